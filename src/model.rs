@@ -1,0 +1,199 @@
+//! The immutable description of one network: everything a run needs that does not change while
+//! it runs (the MuJoCo `mjModel` / Pinocchio `Model` of this crate). Mutable state lives in
+//! [`crate::engine::cpu::NetworkData`].
+
+use crate::network::Coupling;
+use crate::robot::RobotParams;
+use crate::trajectory::Trajectory;
+use nalgebra::Vector2;
+
+/// Control law (MODEL.md 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Law {
+    /// `tau = D (q_r_ddot - Kp e - Kd e_dot) + C q_dot + G`: `e_ddot = -Kp e - Kd e_dot`.
+    ComputedTorque,
+    /// `tau = D q_r_ddot + C q_r_dot + G - Kp e - Kd e_dot` (eq. (3) as printed).
+    PdPlus,
+}
+
+impl Law {
+    /// The name used in sweep files and CSV output.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Law::ComputedTorque => "computed_torque",
+            Law::PdPlus => "pd_plus",
+        }
+    }
+    /// Parses a name from a sweep file.
+    pub fn parse(s: &str) -> Option<Law> {
+        match s {
+            "computed_torque" => Some(Law::ComputedTorque),
+            "pd_plus" => Some(Law::PdPlus),
+            _ => None,
+        }
+    }
+}
+
+/// Integration method (MODEL.md 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Forward Euler, order 1.
+    Euler,
+    /// Bogacki-Shampine 3(2) used as a fixed-step order-3 method (MATLAB's `ode3`).
+    Ode3,
+    /// Classic Runge-Kutta, order 4.
+    Rk4,
+    /// Dormand-Prince 5(4), adaptive, per-network step size.
+    Dopri5,
+}
+
+impl Method {
+    /// The name used in sweep files and CSV output.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Euler => "euler",
+            Method::Ode3 => "ode3",
+            Method::Rk4 => "rk4",
+            Method::Dopri5 => "dopri5",
+        }
+    }
+    /// Parses a name from a sweep file.
+    pub fn parse(s: &str) -> Option<Method> {
+        match s {
+            "euler" => Some(Method::Euler),
+            "ode3" => Some(Method::Ode3),
+            "rk4" => Some(Method::Rk4),
+            "dopri5" => Some(Method::Dopri5),
+            _ => None,
+        }
+    }
+    /// Right-hand-side evaluations per step for the fixed-step methods (the first is shared
+    /// with the metric sample).
+    pub fn stages(&self) -> usize {
+        match self {
+            Method::Euler => 1,
+            Method::Ode3 => 3,
+            Method::Rk4 => 4,
+            Method::Dopri5 => 7,
+        }
+    }
+}
+
+/// PD gains of one robot, per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains {
+    /// Proportional gain per joint (1/s^2 under computed torque; N m/rad under `pd_plus`).
+    pub kp: Vector2<f64>,
+    /// Derivative gain per joint (1/s under computed torque; N m s/rad under `pd_plus`).
+    pub kd: Vector2<f64>,
+}
+
+/// A force pulse at one robot's end effector (MODEL.md 8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disturbance {
+    /// Which robot is pushed (0-based).
+    pub robot: usize,
+    /// Force `(Fx, Fy)` (N).
+    pub force: Vector2<f64>,
+    /// Start time `t0` (s).
+    pub t0: f64,
+    /// Duration `T` (s): active on `[t0, t0 + T)`.
+    pub duration: f64,
+}
+
+/// Time-stepping settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stepping {
+    /// Integration method.
+    pub method: Method,
+    /// Step (s); for `dopri5`, the initial and the largest step.
+    pub dt: f64,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Relative tolerance of `dopri5`.
+    pub rtol: f64,
+    /// Absolute tolerance of `dopri5` (rad, rad/s).
+    pub atol: f64,
+}
+
+impl Stepping {
+    /// Number of fixed steps: `ceil(duration / dt)`, the last one shortened to end on `duration`.
+    pub fn fixed_steps(&self) -> usize {
+        ((self.duration / self.dt) - 1e-9).ceil().max(1.0) as usize
+    }
+    /// Length of fixed step `k` (0-based) (s).
+    pub fn fixed_dt(&self, k: usize) -> f64 {
+        let n = self.fixed_steps();
+        if k + 1 < n {
+            self.dt
+        } else {
+            self.duration - self.dt * (n - 1) as f64
+        }
+    }
+}
+
+/// Thresholds and window of the metrics (MODEL.md 7, 8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetricSettings {
+    /// Synchronisation threshold `eps_sync` (m).
+    pub eps_sync: f64,
+    /// Tracking threshold `eps_track` (m).
+    pub eps_track: f64,
+    /// Start of the metric window (s).
+    pub t_from: f64,
+    /// End of the metric window (s); `f64::INFINITY` for the whole run.
+    pub t_to: f64,
+    /// Joint speed over which a run counts as diverged (rad/s).
+    pub speed_limit: f64,
+    /// `|det Phi_p| / (L3 L4)` under which a robot counts as singular.
+    pub singular_tol: f64,
+}
+
+impl Default for MetricSettings {
+    fn default() -> Self {
+        Self {
+            eps_sync: 1e-3,
+            eps_track: 1e-3,
+            t_from: 0.0,
+            t_to: f64::INFINITY,
+            speed_limit: 1e3,
+            singular_tol: 1e-6,
+        }
+    }
+}
+
+/// One network, fully specified and validated: the unit of work of every engine.
+#[derive(Clone, Debug)]
+pub struct Network {
+    /// The robot (all robots of a network share it).
+    pub robot: RobotParams,
+    /// The desired path.
+    pub trajectory: Trajectory,
+    /// `W`, `b`, `M^{-1}` for this network's size, scheme and topology.
+    pub coupling: Coupling,
+    /// Control law.
+    pub law: Law,
+    /// Gains per robot.
+    pub gains: Vec<Gains>,
+    /// Wrap errors and neighbour differences into `(-pi, pi]`.
+    pub wrap_errors: bool,
+    /// Force pulses.
+    pub disturbances: Vec<Disturbance>,
+    /// Time stepping.
+    pub stepping: Stepping,
+    /// Metric thresholds and window.
+    pub metrics: MetricSettings,
+    /// Initial joint angles per robot (rad).
+    pub q0: Vec<Vector2<f64>>,
+    /// Initial joint velocities per robot (rad/s).
+    pub qd0: Vec<Vector2<f64>>,
+    /// Algebraic connectivity of the coupling graph, where there is one.
+    pub lambda2: Option<f64>,
+}
+
+impl Network {
+    /// Number of robots `N`.
+    pub fn robots(&self) -> usize {
+        self.q0.len()
+    }
+}

@@ -1,0 +1,7 @@
+//! The network: who listens to whom (topology) and how references combine (coupling).
+
+pub mod coupling;
+pub mod topology;
+
+pub use coupling::{Coupling, Scheme};
+pub use topology::{algebraic_connectivity, laplacian, Topology};

@@ -1,0 +1,172 @@
+//! Graphs that say which robot listens to which (MODEL.md 3).
+//!
+//! `A[(i, j)] >= 0` is the weight with which robot `i` listens to robot `j`. The built-in
+//! topologies are undirected and 0/1; a user's adjacency may be weighted and directed.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A network topology, before it is given a size.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Topology {
+    /// Each robot listens to its two neighbours on a cycle.
+    Ring,
+    /// A chain: robot `i` listens to `i - 1` and `i + 1`.
+    Path,
+    /// Robot 1 is the hub; every other robot listens to it and it to all.
+    Star,
+    /// Every robot listens to every other.
+    Complete,
+    /// Watts-Strogatz: a ring lattice with `k` neighbours per node (`k` even), each edge rewired
+    /// with probability `p`, using random stream `seed`.
+    SmallWorld { k: usize, p: f64, seed: u64 },
+    /// Erdos-Renyi `G(n, p)`: each pair linked with probability `p`, using stream `seed`.
+    Random { p: f64, seed: u64 },
+    /// A user-given adjacency matrix (rows listen to columns).
+    Custom(DMatrix<f64>),
+}
+
+impl Topology {
+    /// The name used in sweep files and CSV output.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Topology::Ring => "ring",
+            Topology::Path => "path",
+            Topology::Star => "star",
+            Topology::Complete => "complete",
+            Topology::SmallWorld { .. } => "small_world",
+            Topology::Random { .. } => "random",
+            Topology::Custom(_) => "custom",
+        }
+    }
+
+    /// The names accepted by [`Topology::name`], for error messages.
+    pub const NAMES: &'static [&'static str] =
+        &["ring", "path", "star", "complete", "small_world", "random", "custom"];
+
+    /// The `n x n` adjacency matrix. Errors when the topology cannot have `n` nodes.
+    pub fn adjacency(&self, n: usize) -> Result<DMatrix<f64>, String> {
+        let mut a = DMatrix::zeros(n, n);
+        let link = |a: &mut DMatrix<f64>, i: usize, j: usize| {
+            if i != j {
+                a[(i, j)] = 1.0;
+                a[(j, i)] = 1.0;
+            }
+        };
+        match self {
+            Topology::Ring => {
+                for i in 0..n {
+                    link(&mut a, i, (i + 1) % n);
+                }
+            }
+            Topology::Path => {
+                for i in 1..n {
+                    link(&mut a, i - 1, i);
+                }
+            }
+            Topology::Star => {
+                for i in 1..n {
+                    link(&mut a, 0, i);
+                }
+            }
+            Topology::Complete => {
+                for i in 0..n {
+                    for j in 0..i {
+                        link(&mut a, i, j);
+                    }
+                }
+            }
+            Topology::SmallWorld { k, p, seed } => {
+                if k % 2 != 0 || *k >= n.max(1) {
+                    return Err(format!(
+                        "small_world needs an even k smaller than the number of robots ({n}), got k = {k}"
+                    ));
+                }
+                if !(0.0..=1.0).contains(p) {
+                    return Err(format!("small_world rewiring probability p must be in [0, 1], got {p}"));
+                }
+                for i in 0..n {
+                    for j in 1..=k / 2 {
+                        link(&mut a, i, (i + j) % n);
+                    }
+                }
+                // Rewire each lattice edge (i, i + j) in the classic order: by distance j, then i.
+                let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+                for j in 1..=k / 2 {
+                    for i in 0..n {
+                        let old = (i + j) % n;
+                        if rng.random::<f64>() >= *p {
+                            continue;
+                        }
+                        let free: Vec<usize> =
+                            (0..n).filter(|&m| m != i && a[(i, m)] == 0.0).collect();
+                        if free.is_empty() || a[(i, old)] == 0.0 {
+                            continue;
+                        }
+                        let new = free[rng.random_range(0..free.len())];
+                        a[(i, old)] = 0.0;
+                        a[(old, i)] = 0.0;
+                        link(&mut a, i, new);
+                    }
+                }
+            }
+            Topology::Random { p, seed } => {
+                if !(0.0..=1.0).contains(p) {
+                    return Err(format!("random (Erdos-Renyi) link probability p must be in [0, 1], got {p}"));
+                }
+                let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+                for i in 0..n {
+                    for j in (i + 1)..n {
+                        if rng.random::<f64>() < *p {
+                            link(&mut a, i, j);
+                        }
+                    }
+                }
+            }
+            Topology::Custom(m) => {
+                if m.nrows() != n || m.ncols() != n {
+                    return Err(format!(
+                        "the adjacency matrix is {}x{}, but the network has {n} robots",
+                        m.nrows(),
+                        m.ncols()
+                    ));
+                }
+                if m.iter().any(|&x| !(x.is_finite() && x >= 0.0)) {
+                    return Err("adjacency weights must be finite and >= 0".into());
+                }
+                a.copy_from(m);
+                for i in 0..n {
+                    a[(i, i)] = 0.0;
+                }
+            }
+        }
+        Ok(a)
+    }
+}
+
+/// Graph Laplacian `L = diag(A 1) - A`.
+pub fn laplacian(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.nrows();
+    let mut l = -a.clone();
+    for i in 0..n {
+        l[(i, i)] = a.row(i).sum() - a[(i, i)];
+    }
+    l
+}
+
+/// Algebraic connectivity: the second smallest eigenvalue of the Laplacian of the undirected
+/// graph `(A + A^T) / 2` (1/1, same unit as the weights). `None` for fewer than two nodes.
+/// Zero exactly when the graph is disconnected.
+pub fn algebraic_connectivity(a: &DMatrix<f64>) -> Option<f64> {
+    let n = a.nrows();
+    if n < 2 {
+        return None;
+    }
+    let sym = (a + a.transpose()) * 0.5;
+    let eig = SymmetricEigen::new(laplacian(&sym));
+    let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+    ev.sort_by(|x, y| x.total_cmp(y));
+    // Round-off leaves |lambda2| ~ 1e-15 for a disconnected graph; report that as 0.
+    Some(if ev[1].abs() < 1e-12 { 0.0 } else { ev[1] })
+}
