@@ -22,5 +22,6 @@ pub mod integrate;
 pub mod metrics;
 pub mod model;
 pub mod network;
+pub mod output;
 pub mod robot;
 pub mod trajectory;

@@ -1,0 +1,3 @@
+//! What leaves the engine: CSV rows, traces and figures.
+
+pub mod trace;
