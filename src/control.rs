@@ -183,7 +183,15 @@ pub fn network_accelerations(
         .desired(&net.robot, t)
         .ok_or(Singularity::Unassemblable)?;
     out.p_des = des.p;
-    tracking_errors(&net.coupling, net.wrap_errors, q, q_dot, &des, &mut work.e, &mut work.e_dot);
+    tracking_errors(
+        &net.coupling,
+        net.wrap_errors,
+        q,
+        q_dot,
+        &des,
+        &mut work.e,
+        &mut work.e_dot,
+    );
     for i in 0..n {
         let dy = reduced_dynamics(&net.robot, &q[i], &q_dot[i], net.metrics.singular_tol)?;
         let mut edd = error_acceleration(net.law, &net.gains[i], &dy, &work.e[i], &work.e_dot[i]);

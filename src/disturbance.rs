@@ -27,7 +27,12 @@ pub fn pulse_active(d: &Disturbance, t: f64, side: Side) -> bool {
 }
 
 /// Sum of the forces on robot `robot`'s end effector at time `t` (N).
-pub fn disturbance_force(disturbances: &[Disturbance], robot: usize, t: f64, side: Side) -> Vector2<f64> {
+pub fn disturbance_force(
+    disturbances: &[Disturbance],
+    robot: usize,
+    t: f64,
+    side: Side,
+) -> Vector2<f64> {
     let mut f = Vector2::zeros();
     for d in disturbances {
         if d.robot == robot && pulse_active(d, t, side) {

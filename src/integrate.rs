@@ -25,7 +25,12 @@ pub struct Tableau {
 }
 
 /// Forward Euler.
-pub const EULER: Tableau = Tableau { c: &[0.0], a: &[&[]], b: &[1.0], e: &[] };
+pub const EULER: Tableau = Tableau {
+    c: &[0.0],
+    a: &[&[]],
+    b: &[1.0],
+    e: &[],
+};
 
 /// Bogacki-Shampine, the third-order solution MATLAB's fixed-step `ode3` advances with.
 pub const ODE3: Tableau = Tableau {
@@ -51,11 +56,37 @@ pub const DOPRI5: Tableau = Tableau {
         &[0.2],
         &[3.0 / 40.0, 9.0 / 40.0],
         &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
-        &[19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
-        &[9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
-        &[35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+        &[
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+        ],
+        &[
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+        ],
+        &[
+            35.0 / 384.0,
+            0.0,
+            500.0 / 1113.0,
+            125.0 / 192.0,
+            -2187.0 / 6784.0,
+            11.0 / 84.0,
+        ],
     ],
-    b: &[35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
+    b: &[
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+        0.0,
+    ],
     e: &[
         71.0 / 57600.0,
         0.0,
@@ -134,7 +165,13 @@ pub fn rk_step<F>(
     f: &mut F,
 ) -> Result<(), Singularity>
 where
-    F: FnMut(f64, Side, &[Vector2<f64>], &[Vector2<f64>], &mut [Vector2<f64>]) -> Result<(), Singularity>,
+    F: FnMut(
+        f64,
+        Side,
+        &[Vector2<f64>],
+        &[Vector2<f64>],
+        &mut [Vector2<f64>],
+    ) -> Result<(), Singularity>,
 {
     let n = q.len();
     let stages = tab.b.len();
@@ -156,7 +193,13 @@ where
             work.qd_stage[i] = q_dot[i] + dv * h;
         }
         let side = stage_side(tab.c[s]);
-        f(t + tab.c[s] * h, side, &work.q_stage, &work.qd_stage, &mut work.kv[s])?;
+        f(
+            t + tab.c[s] * h,
+            side,
+            &work.q_stage,
+            &work.qd_stage,
+            &mut work.kv[s],
+        )?;
         work.kq[s].copy_from_slice(&work.qd_stage);
     }
     for i in 0..n {

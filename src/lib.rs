@@ -24,4 +24,6 @@ pub mod model;
 pub mod network;
 pub mod output;
 pub mod robot;
+pub mod runner;
+pub mod sweep;
 pub mod trajectory;

@@ -134,7 +134,14 @@ impl MetricAccumulator {
 
     /// Takes the sample at time `t` (s), which ends a step of length `dt` (s; 0 for the sample
     /// at `t = 0`), with end effectors `p`, the desired point and the torques `tau`.
-    pub fn sample(&mut self, t: f64, dt: f64, p: &[Vector2<f64>], p_des: &Vector2<f64>, tau: &[Vector2<f64>]) {
+    pub fn sample(
+        &mut self,
+        t: f64,
+        dt: f64,
+        p: &[Vector2<f64>],
+        p_des: &Vector2<f64>,
+        tau: &[Vector2<f64>],
+    ) {
         let s = &self.settings;
         let in_window = t >= s.t_from - TIME_TOL && t <= s.t_to + TIME_TOL;
         if !in_window {
@@ -144,7 +151,11 @@ impl MetricAccumulator {
         let track = track_error(p, p_des);
         // The first sample in the window stands for the window's start: an error already under
         // its threshold there has settled "at t_from" (MODEL.md 8).
-        let t_settle = if self.sync_last.is_none() { s.t_from } else { t };
+        let t_settle = if self.sync_last.is_none() {
+            s.t_from
+        } else {
+            t
+        };
         self.sync_max = Some(self.sync_max.map_or(sync, |m| m.max(sync)));
         self.sync_last = Some(sync);
         self.track_last = Some(track);

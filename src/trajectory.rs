@@ -88,10 +88,16 @@ impl Trajectory {
     /// Checks the parameters; the message names the offending one.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(format!("radius must be a non-negative length in m, got {}", self.radius));
+            return Err(format!(
+                "radius must be a non-negative length in m, got {}",
+                self.radius
+            ));
         }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
-            return Err(format!("t_final must be a positive time in s, got {}", self.t_final));
+            return Err(format!(
+                "t_final must be a positive time in s, got {}",
+                self.t_final
+            ));
         }
         if !(self.center[0].is_finite() && self.center[1].is_finite()) {
             return Err("center_x and center_y must be finite".into());

@@ -70,13 +70,22 @@ fn finite(v: &[Vector2<f64>]) -> bool {
 }
 
 fn too_fast(v: &[Vector2<f64>], limit: f64) -> bool {
-    v.iter().any(|x| !(x[0].abs() <= limit && x[1].abs() <= limit))
+    v.iter()
+        .any(|x| !(x[0].abs() <= limit && x[1].abs() <= limit))
 }
 
 /// Evaluates the closed loop at the data's state into `data.now`; classifies failures.
 fn evaluate_now(net: &Network, data: &mut NetworkData, side: Side) -> Result<(), Status> {
-    network_accelerations(net, data.t, side, &data.q, &data.q_dot, &mut data.work, &mut data.now)
-        .map_err(|_| Status::Singular)?;
+    network_accelerations(
+        net,
+        data.t,
+        side,
+        &data.q,
+        &data.q_dot,
+        &mut data.work,
+        &mut data.now,
+    )
+    .map_err(|_| Status::Singular)?;
     if !(finite(&data.now.q_ddot) && finite(&data.now.tau) && finite(&data.now.p)) {
         return Err(Status::Diverged);
     }
@@ -96,7 +105,8 @@ pub fn simulate_observed(net: &Network, observe: &mut dyn FnMut(&Sample)) -> Met
 }
 
 fn take_sample(data: &mut NetworkData, dt: f64, observe: &mut dyn FnMut(&Sample)) {
-    data.metrics.sample(data.t, dt, &data.now.p, &data.now.p_des, &data.now.tau);
+    data.metrics
+        .sample(data.t, dt, &data.now.p, &data.now.p_des, &data.now.tau);
     observe(&Sample {
         t: data.t,
         q: &data.q,
@@ -141,8 +151,14 @@ fn stage_fn<'a>(
     net: &'a Network,
     work: &'a mut RhsWork,
     out: &'a mut RhsOut,
-) -> impl FnMut(f64, Side, &[Vector2<f64>], &[Vector2<f64>], &mut [Vector2<f64>]) -> Result<(), Singularity> + 'a
-{
+) -> impl FnMut(
+    f64,
+    Side,
+    &[Vector2<f64>],
+    &[Vector2<f64>],
+    &mut [Vector2<f64>],
+) -> Result<(), Singularity>
+       + 'a {
     move |t, side, q, qd, acc| {
         network_accelerations(net, t, side, q, qd, work, out)?;
         acc.copy_from_slice(&out.q_ddot);
@@ -150,7 +166,12 @@ fn stage_fn<'a>(
     }
 }
 
-fn run_fixed(net: &Network, data: &mut NetworkData, method: Method, observe: &mut dyn FnMut(&Sample)) -> Result<(), Status> {
+fn run_fixed(
+    net: &Network,
+    data: &mut NetworkData,
+    method: Method,
+    observe: &mut dyn FnMut(&Sample),
+) -> Result<(), Status> {
     let tab = tableau(method);
     let n_steps = net.stepping.fixed_steps();
     for k in 0..n_steps {
@@ -163,8 +184,17 @@ fn run_fixed(net: &Network, data: &mut NetworkData, method: Method, observe: &mu
         };
         {
             let mut f = stage_fn(net, &mut data.work, &mut data.stage_out);
-            rk_step(tab, data.t, h, &data.q, &data.q_dot, &data.now.q_ddot, &mut data.step, &mut f)
-                .map_err(|_| Status::Singular)?;
+            rk_step(
+                tab,
+                data.t,
+                h,
+                &data.q,
+                &data.q_dot,
+                &data.now.q_ddot,
+                &mut data.step,
+                &mut f,
+            )
+            .map_err(|_| Status::Singular)?;
         }
         accept(net, data, t_new)?;
         evaluate_now(net, data, Side::Right)?;
@@ -174,7 +204,11 @@ fn run_fixed(net: &Network, data: &mut NetworkData, method: Method, observe: &mu
     Ok(())
 }
 
-fn run_adaptive(net: &Network, data: &mut NetworkData, observe: &mut dyn FnMut(&Sample)) -> Result<(), Status> {
+fn run_adaptive(
+    net: &Network,
+    data: &mut NetworkData,
+    observe: &mut dyn FnMut(&Sample),
+) -> Result<(), Status> {
     let st = &net.stepping;
     let edges: Vec<f64> = pulse_edges(&net.disturbances)
         .into_iter()
@@ -194,17 +228,50 @@ fn run_adaptive(net: &Network, data: &mut NetworkData, observe: &mut dyn FnMut(&
         }
         {
             let mut f = stage_fn(net, &mut data.work, &mut data.stage_out);
-            rk_step(&DOPRI5, t, h_try, &data.q, &data.q_dot, &data.now.q_ddot, &mut data.step, &mut f)
-                .map_err(|_| Status::Singular)?;
+            rk_step(
+                &DOPRI5,
+                t,
+                h_try,
+                &data.q,
+                &data.q_dot,
+                &data.now.q_ddot,
+                &mut data.step,
+                &mut f,
+            )
+            .map_err(|_| Status::Singular)?;
         }
         // The seventh stage is f at the end state; landing on an edge it sees the left limit.
         let end_side = if on_edge { Side::Left } else { Side::Right };
-        let t_end = if t + h_try >= st.duration - EDGE_TOL { st.duration } else { t + h_try };
-        network_accelerations(net, t_end, end_side, &data.step.q_new, &data.step.qd_new, &mut data.work, &mut data.end_out)
-            .map_err(|_| Status::Singular)?;
-        let err = dopri5_error(h_try, &data.q, &data.q_dot, &data.end_out.q_ddot, &data.step, st.rtol, st.atol);
+        let t_end = if t + h_try >= st.duration - EDGE_TOL {
+            st.duration
+        } else {
+            t + h_try
+        };
+        network_accelerations(
+            net,
+            t_end,
+            end_side,
+            &data.step.q_new,
+            &data.step.qd_new,
+            &mut data.work,
+            &mut data.end_out,
+        )
+        .map_err(|_| Status::Singular)?;
+        let err = dopri5_error(
+            h_try,
+            &data.q,
+            &data.q_dot,
+            &data.end_out.q_ddot,
+            &data.step,
+            st.rtol,
+            st.atol,
+        );
         if !(err <= 1.0) {
-            h = if err.is_finite() { next_step(h_try, err, 5) } else { h_try * 0.2 };
+            h = if err.is_finite() {
+                next_step(h_try, err, 5)
+            } else {
+                h_try * 0.2
+            };
             if h < h_min {
                 return Err(Status::Diverged);
             }

@@ -54,12 +54,21 @@ pub struct Coupling {
 impl Coupling {
     /// Builds the coupling of `n` robots. `strength` is `c` (used by `laplacian` only).
     /// Errors when `M` is not invertible or the topology cannot have `n` nodes.
-    pub fn new(scheme: Scheme, topology: &Topology, strength: f64, n: usize) -> Result<Coupling, String> {
+    pub fn new(
+        scheme: Scheme,
+        topology: &Topology,
+        strength: f64,
+        n: usize,
+    ) -> Result<Coupling, String> {
         let (w, b, graph) = match scheme {
             Scheme::None => (DMatrix::zeros(n, n), DVector::from_element(n, 1.0), None),
             Scheme::Laplacian => {
                 let a = topology.adjacency(n)?;
-                (-laplacian(&a) * strength, DVector::from_element(n, 1.0), Some(a))
+                (
+                    -laplacian(&a) * strength,
+                    DVector::from_element(n, 1.0),
+                    Some(a),
+                )
             }
             Scheme::Cascade => {
                 let mut w = DMatrix::zeros(n, n);

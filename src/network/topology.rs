@@ -42,8 +42,15 @@ impl Topology {
     }
 
     /// The names accepted by [`Topology::name`], for error messages.
-    pub const NAMES: &'static [&'static str] =
-        &["ring", "path", "star", "complete", "small_world", "random", "custom"];
+    pub const NAMES: &'static [&'static str] = &[
+        "ring",
+        "path",
+        "star",
+        "complete",
+        "small_world",
+        "random",
+        "custom",
+    ];
 
     /// The `n x n` adjacency matrix. Errors when the topology cannot have `n` nodes.
     pub fn adjacency(&self, n: usize) -> Result<DMatrix<f64>, String> {
@@ -84,7 +91,9 @@ impl Topology {
                     ));
                 }
                 if !(0.0..=1.0).contains(p) {
-                    return Err(format!("small_world rewiring probability p must be in [0, 1], got {p}"));
+                    return Err(format!(
+                        "small_world rewiring probability p must be in [0, 1], got {p}"
+                    ));
                 }
                 for i in 0..n {
                     for j in 1..=k / 2 {
@@ -113,7 +122,9 @@ impl Topology {
             }
             Topology::Random { p, seed } => {
                 if !(0.0..=1.0).contains(p) {
-                    return Err(format!("random (Erdos-Renyi) link probability p must be in [0, 1], got {p}"));
+                    return Err(format!(
+                        "random (Erdos-Renyi) link probability p must be in [0, 1], got {p}"
+                    ));
                 }
                 let mut rng = ChaCha8Rng::seed_from_u64(*seed);
                 for i in 0..n {

@@ -1,3 +1,6 @@
-//! What leaves the engine: CSV rows, traces and figures.
+//! What leaves the engine: CSV rows, traces, merges, summaries and figures.
 
+pub mod csv;
+pub mod merge;
+pub mod summary;
 pub mod trace;

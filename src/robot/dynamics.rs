@@ -33,7 +33,11 @@ pub struct Dynamics {
 }
 
 /// The loop-closure Jacobian blocks `(Phi_a, Phi_p)` of eq. (23) at a pose.
-fn constraint_jacobian(robot: &RobotParams, q: &Vector2<f64>, pose: &Pose) -> (Matrix2<f64>, Matrix2<f64>) {
+fn constraint_jacobian(
+    robot: &RobotParams,
+    q: &Vector2<f64>,
+    pose: &Pose,
+) -> (Matrix2<f64>, Matrix2<f64>) {
     let [l1, l2, l3, l4, _] = robot.l;
     let (s1, c1) = q[0].sin_cos();
     let (s2, c2) = q[1].sin_cos();
@@ -131,7 +135,8 @@ pub fn reduced_dynamics(
     if !(det.abs() / (l3 * l4) >= singular_tol) {
         return Err(Singularity::Parallel);
     }
-    let phi_p_inv = Matrix2::new(phi_p[(1, 1)], -phi_p[(0, 1)], -phi_p[(1, 0)], phi_p[(0, 0)]) / det;
+    let phi_p_inv =
+        Matrix2::new(phi_p[(1, 1)], -phi_p[(0, 1)], -phi_p[(1, 0)], phi_p[(0, 0)]) / det;
     let rho_p = -(phi_p_inv * phi_a);
     let passive_rates = rho_p * q_dot;
     let th3d = q_dot[0] + passive_rates[0];
@@ -147,11 +152,17 @@ pub fn reduced_dynamics(
         -l1 * s1 * q_dot[0] - l3 * s3 * th3d,
         l2 * s2 * q_dot[1] + l4 * s4 * th4d,
     );
-    let phi_p_dot = Matrix2::new(-l3 * c3 * th3d, l4 * c4 * th4d, -l3 * s3 * th3d, l4 * s4 * th4d);
+    let phi_p_dot = Matrix2::new(
+        -l3 * c3 * th3d,
+        l4 * c4 * th4d,
+        -l3 * s3 * th3d,
+        l4 * s4 * th4d,
+    );
     let rho_p_dot = -(phi_p_inv * (phi_a_dot + phi_p_dot * rho_p));
 
     let mut rho = Matrix4x2::zeros();
-    rho.fixed_view_mut::<2, 2>(0, 0).copy_from(&Matrix2::identity());
+    rho.fixed_view_mut::<2, 2>(0, 0)
+        .copy_from(&Matrix2::identity());
     rho.fixed_view_mut::<2, 2>(2, 0).copy_from(&rho_p);
     let mut rho_dot = Matrix4x2::zeros();
     rho_dot.fixed_view_mut::<2, 2>(2, 0).copy_from(&rho_p_dot);
@@ -191,6 +202,11 @@ pub fn potential_energy(robot: &RobotParams, q: &Vector2<f64>, pose: &Pose) -> f
 }
 
 /// Total mechanical energy `0.5 q_dot^T D q_dot + V` (J).
-pub fn total_energy(robot: &RobotParams, q: &Vector2<f64>, q_dot: &Vector2<f64>, dyn_: &Dynamics) -> f64 {
+pub fn total_energy(
+    robot: &RobotParams,
+    q: &Vector2<f64>,
+    q_dot: &Vector2<f64>,
+    dyn_: &Dynamics,
+) -> f64 {
     0.5 * q_dot.dot(&(dyn_.d * q_dot)) + potential_energy(robot, q, &dyn_.pose)
 }

@@ -44,17 +44,26 @@ impl RobotParams {
         }
         for (i, &l) in self.l.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
-                return Err(format!("l{} must be a positive length in m, got {l}", i + 1));
+                return Err(format!(
+                    "l{} must be a positive length in m, got {l}",
+                    i + 1
+                ));
             }
         }
         for (i, &lc) in self.lc.iter().enumerate() {
             if !(lc.is_finite() && lc >= 0.0) {
-                return Err(format!("lc{} must be a non-negative length in m, got {lc}", i + 1));
+                return Err(format!(
+                    "lc{} must be a non-negative length in m, got {lc}",
+                    i + 1
+                ));
             }
         }
         for (i, &j) in self.inertia.iter().enumerate() {
             if !(j.is_finite() && j >= 0.0) {
-                return Err(format!("i{} must be a non-negative inertia in kg m^2, got {j}", i + 1));
+                return Err(format!(
+                    "i{} must be a non-negative inertia in kg m^2, got {j}",
+                    i + 1
+                ));
             }
         }
         if !self.g.is_finite() {

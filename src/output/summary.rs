@@ -1,0 +1,169 @@
+//! `syncsweep summary`: what a results file found, at a glance.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A results file read into columns of text.
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Reads a results CSV (skipping `#` comment lines).
+    pub fn read(path: &Path) -> Result<Table, String> {
+        let label = path.display();
+        let f = std::fs::File::open(path).map_err(|e| format!("cannot open {label}: {e}"))?;
+        let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(f);
+        let header: Vec<String> = r
+            .headers()
+            .map_err(|e| format!("{label}: {e}"))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| format!("{label}: {e}"))?;
+            rows.push(rec.iter().map(String::from).collect());
+        }
+        Ok(Table { header, rows })
+    }
+
+    /// Index of a column, or an error listing the columns.
+    pub fn column(&self, name: &str, file: &Path) -> Result<usize, String> {
+        self.header.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "no column '{name}' in {}; columns are: {}",
+                file.display(),
+                self.header.join(", ")
+            )
+        })
+    }
+}
+
+fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let med = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    (v[0], med, mean, v[n - 1])
+}
+
+/// The summary text: counts by status, the best `top` rows by `by` (smallest first), and per
+/// varying parameter the `by` metric's statistics for each of its values.
+pub fn summary(path: &Path, by: &str, top: usize) -> Result<String, String> {
+    let t = Table::read(path)?;
+    let status = t.column("status", path)?;
+    let byc = t.column(by, path)?;
+    let row_c = t.column("row", path)?;
+    let first_metric = t.column("sync_err_max", path)?;
+    let mut s = String::new();
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in &t.rows {
+        *counts.entry(r[status].as_str()).or_default() += 1;
+    }
+    let _ = writeln!(s, "{}: {} rows", path.display(), t.rows.len());
+    for (k, v) in &counts {
+        let _ = writeln!(s, "  {k:<9} {v}");
+    }
+    let num = |r: &Vec<String>| r[byc].parse::<f64>().ok().filter(|x| x.is_finite());
+    let mut ranked: Vec<(f64, &Vec<String>)> = t
+        .rows
+        .iter()
+        .filter(|r| r[status] == "ok")
+        .filter_map(|r| num(r).map(|x| (x, r)))
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let varying: Vec<usize> = (row_c + 1..first_metric)
+        .filter(|&c| {
+            let first = t.rows.first().map(|r| &r[c]);
+            t.rows.iter().any(|r| Some(&r[c]) != first)
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nbest {} ok rows by {by} (smallest first; rows without a value left out):",
+        top.min(ranked.len())
+    );
+    for (x, r) in ranked.iter().take(top) {
+        let params: Vec<String> = varying
+            .iter()
+            .map(|&c| format!("{}={}", t.header[c], r[c]))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  row {:>8}  {by} = {x:<12.6e} {}",
+            r[row_c],
+            params.join(" ")
+        );
+    }
+    if varying.is_empty() {
+        let _ = writeln!(s, "\nno parameter varies");
+        return Ok(s);
+    }
+    let _ = writeln!(
+        s,
+        "\nmarginals of {by} over the ok rows, per varying parameter:"
+    );
+    for &c in &varying {
+        let mut groups: BTreeMap<String, (usize, usize, Vec<f64>)> = BTreeMap::new();
+        for r in &t.rows {
+            let g = groups.entry(r[c].clone()).or_default();
+            g.0 += 1;
+            if r[status] == "ok" {
+                g.1 += 1;
+                if let Some(x) = num(r) {
+                    g.2.push(x);
+                }
+            }
+        }
+        let _ = writeln!(s, "  {}:", t.header[c]);
+        if groups.len() > 12 {
+            let mut all: Vec<f64> = t
+                .rows
+                .iter()
+                .filter_map(|r| r[c].parse::<f64>().ok())
+                .collect();
+            if all.is_empty() {
+                let _ = writeln!(s, "    {} distinct values", groups.len());
+            } else {
+                let (lo, med, _, hi) = stats(&mut all);
+                let _ = writeln!(
+                    s,
+                    "    {} distinct values from {lo:.6e} to {hi:.6e} (median {med:.6e})",
+                    groups.len()
+                );
+            }
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "    {:<16} {:>7} {:>7} {:>13} {:>13} {:>13} {:>13}",
+            "value", "rows", "ok", "min", "median", "mean", "max"
+        );
+        let mut entries: Vec<(String, (usize, usize, Vec<f64>))> = groups.into_iter().collect();
+        entries.sort_by(|a, b| match (a.0.parse::<f64>(), b.0.parse::<f64>()) {
+            (Ok(x), Ok(y)) => x.total_cmp(&y),
+            _ => a.0.cmp(&b.0),
+        });
+        for (k, (n, ok, v)) in entries.iter_mut() {
+            if v.is_empty() {
+                let _ = writeln!(s, "    {k:<16} {n:>7} {ok:>7} {:>13}", "-");
+            } else {
+                let (lo, med, mean, hi) = stats(v);
+                let _ = writeln!(
+                    s,
+                    "    {k:<16} {n:>7} {ok:>7} {lo:>13.6e} {med:>13.6e} {mean:>13.6e} {hi:>13.6e}"
+                );
+            }
+        }
+    }
+    Ok(s)
+}

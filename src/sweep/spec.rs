@@ -1,0 +1,683 @@
+//! The sweep file (TOML): every parameter, its default, what it accepts, and how a value, a
+//! list or a range of values is written. See `docs/SWEEPS.md` for the user's view.
+
+use super::value::Value;
+use std::f64::consts::PI;
+use std::fmt;
+
+/// What a parameter accepts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A real number within a bound.
+    Real(Bound),
+    /// A whole number in `[min, max]`.
+    Int(i64, i64),
+    /// One of a set of names.
+    Choice(&'static [&'static str]),
+    /// `true` or `false`.
+    Flag,
+    /// An array of arrays of numbers (not sweepable).
+    Matrix,
+}
+
+/// The admissible range of a real parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bound {
+    /// Any finite number.
+    Any,
+    /// `>= 0` (may be `inf` where said).
+    NonNeg,
+    /// `> 0`.
+    Pos,
+    /// In `[0, 1]`.
+    Unit,
+}
+
+/// One entry of the parameter catalogue.
+#[derive(Clone, Debug)]
+pub struct ParamDef {
+    /// Dotted name: `section.key` (the CSV column; `[section] key = ...` in the file).
+    pub name: String,
+    /// What it accepts.
+    pub kind: Kind,
+    /// Its value when the file does not give one.
+    pub default: Value,
+    /// Unit and meaning, for the docs and error messages.
+    pub doc: &'static str,
+}
+
+/// Names of the control laws.
+pub const LAWS: &[&str] = &["computed_torque", "pd_plus"];
+/// Names of the coupling schemes.
+pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
+/// Names of the topologies.
+pub const TOPOLOGIES: &[&str] = &[
+    "ring",
+    "path",
+    "star",
+    "complete",
+    "small_world",
+    "random",
+    "custom",
+];
+/// Names of the integrators.
+pub const METHODS: &[&str] = &["euler", "ode3", "rk4", "dopri5"];
+/// Kinds of initial conditions.
+pub const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
+/// Sampling designs.
+pub const DESIGNS: &[&str] = &["grid", "random", "lhs", "sobol"];
+
+fn def(name: &str, kind: Kind, default: Value, doc: &'static str) -> ParamDef {
+    ParamDef {
+        name: name.to_string(),
+        kind,
+        default,
+        doc,
+    }
+}
+
+/// The fixed catalogue, in the canonical order that fixes CSV columns and row order.
+pub fn catalogue() -> Vec<ParamDef> {
+    use Bound::*;
+    use Kind::*;
+    use Value::{Bool as B, Int as I, Num as N, Str as S};
+    let s = |x: &str| S(x.to_string());
+    let mut v = vec![
+        def("robot.m1", Real(Pos), N(0.91), "mass of link 1 (kg)"),
+        def("robot.m2", Real(Pos), N(0.28), "mass of link 2 (kg)"),
+        def("robot.m3", Real(Pos), N(0.38), "mass of link 3 (kg)"),
+        def("robot.m4", Real(Pos), N(0.38), "mass of link 4 (kg)"),
+        def("robot.l1", Real(Pos), N(0.08), "length of link 1 (m)"),
+        def("robot.l2", Real(Pos), N(0.10), "length of link 2 (m)"),
+        def("robot.l3", Real(Pos), N(0.25), "length of link 3 (m)"),
+        def("robot.l4", Real(Pos), N(0.25), "length of link 4 (m)"),
+        def("robot.l5", Real(Pos), N(0.25), "base length |AE| (m)"),
+        def(
+            "robot.lc1",
+            Real(NonNeg),
+            N(0.006),
+            "joint-to-COM distance of link 1 (m)",
+        ),
+        def(
+            "robot.lc2",
+            Real(NonNeg),
+            N(0.028),
+            "joint-to-COM distance of link 2 (m)",
+        ),
+        def(
+            "robot.lc3",
+            Real(NonNeg),
+            N(0.125),
+            "joint-to-COM distance of link 3 (m)",
+        ),
+        def(
+            "robot.lc4",
+            Real(NonNeg),
+            N(0.125),
+            "joint-to-COM distance of link 4 (m)",
+        ),
+        def(
+            "robot.i1",
+            Real(NonNeg),
+            N(0.000847),
+            "inertia of link 1 about its COM (kg m^2)",
+        ),
+        def(
+            "robot.i2",
+            Real(NonNeg),
+            N(0.000630),
+            "inertia of link 2 about its COM (kg m^2)",
+        ),
+        def(
+            "robot.i3",
+            Real(NonNeg),
+            N(0.004002),
+            "inertia of link 3 about its COM (kg m^2)",
+        ),
+        def(
+            "robot.i4",
+            Real(NonNeg),
+            N(0.004002),
+            "inertia of link 4 about its COM (kg m^2)",
+        ),
+        def("robot.g", Real(Any), N(9.81), "gravity along -y (m/s^2)"),
+        def(
+            "trajectory.center_x",
+            Real(Any),
+            N(0.14),
+            "circle centre x (m)",
+        ),
+        def(
+            "trajectory.center_y",
+            Real(Any),
+            N(0.21),
+            "circle centre y (m)",
+        ),
+        def(
+            "trajectory.radius",
+            Real(NonNeg),
+            N(0.053),
+            "circle radius (m)",
+        ),
+        def(
+            "trajectory.t_final",
+            Real(Pos),
+            N(4.0),
+            "time to go once round (s)",
+        ),
+        def("network.robots", Int(1, 1024), I(4), "number of robots N"),
+        def(
+            "network.scheme",
+            Choice(SCHEMES),
+            s("laplacian"),
+            "coupling scheme",
+        ),
+        def(
+            "network.topology",
+            Choice(TOPOLOGIES),
+            s("ring"),
+            "graph of the laplacian scheme",
+        ),
+        def(
+            "network.coupling",
+            Real(Any),
+            N(1.0),
+            "coupling strength c (1)",
+        ),
+        def(
+            "network.k",
+            Int(0, 1 << 20),
+            I(2),
+            "small_world: neighbours per node (even)",
+        ),
+        def(
+            "network.p",
+            Real(Unit),
+            N(0.1),
+            "small_world rewiring / random link probability",
+        ),
+        def(
+            "network.graph_seed",
+            Int(0, i64::MAX),
+            I(1),
+            "random stream of small_world/random graphs",
+        ),
+        def(
+            "network.adjacency",
+            Matrix,
+            Value::Unset,
+            "custom: N x N adjacency, rows listen to columns",
+        ),
+        def(
+            "control.law",
+            Choice(LAWS),
+            s("computed_torque"),
+            "control law",
+        ),
+        def(
+            "control.kp",
+            Real(NonNeg),
+            N(100.0),
+            "proportional gain, both joints",
+        ),
+        def(
+            "control.kd",
+            Real(NonNeg),
+            N(20.0),
+            "derivative gain, both joints",
+        ),
+        def(
+            "control.kp1",
+            Real(NonNeg),
+            Value::Unset,
+            "joint-1 Kp (default control.kp)",
+        ),
+        def(
+            "control.kp2",
+            Real(NonNeg),
+            Value::Unset,
+            "joint-2 Kp (default control.kp)",
+        ),
+        def(
+            "control.kd1",
+            Real(NonNeg),
+            Value::Unset,
+            "joint-1 Kd (default control.kd)",
+        ),
+        def(
+            "control.kd2",
+            Real(NonNeg),
+            Value::Unset,
+            "joint-2 Kd (default control.kd)",
+        ),
+        def(
+            "control.wrap_errors",
+            Flag,
+            B(false),
+            "wrap errors into (-pi, pi]",
+        ),
+        def(
+            "integrator.method",
+            Choice(METHODS),
+            s("ode3"),
+            "integration method",
+        ),
+        def(
+            "integrator.dt",
+            Real(Pos),
+            N(0.01),
+            "step; dopri5: initial and largest step (s)",
+        ),
+        def(
+            "integrator.duration",
+            Real(Pos),
+            N(4.0),
+            "simulated time (s)",
+        ),
+        def(
+            "integrator.rtol",
+            Real(Pos),
+            N(1e-9),
+            "dopri5 relative tolerance",
+        ),
+        def(
+            "integrator.atol",
+            Real(Pos),
+            N(1e-12),
+            "dopri5 absolute tolerance",
+        ),
+        def(
+            "initial.kind",
+            Choice(INITIAL_KINDS),
+            s("paper"),
+            "paper (Table II), random, explicit",
+        ),
+        def(
+            "initial.q_min",
+            Real(Any),
+            N(0.0),
+            "random: lower bound of each angle (rad)",
+        ),
+        def(
+            "initial.q_max",
+            Real(Any),
+            N(2.0 * PI),
+            "random: upper bound of each angle (rad)",
+        ),
+        def(
+            "initial.qd_min",
+            Real(Any),
+            N(0.0),
+            "random: lower bound of each velocity (rad/s)",
+        ),
+        def(
+            "initial.qd_max",
+            Real(Any),
+            N(0.0),
+            "random: upper bound of each velocity (rad/s)",
+        ),
+        def(
+            "initial.seed",
+            Int(0, i64::MAX),
+            Value::Unset,
+            "random: stream (default: from sweep.seed and row)",
+        ),
+        def(
+            "initial.q",
+            Matrix,
+            Value::Unset,
+            "explicit: N x 2 angles (rad)",
+        ),
+        def(
+            "initial.qd",
+            Matrix,
+            Value::Unset,
+            "explicit: N x 2 velocities (rad/s), default 0",
+        ),
+        def(
+            "metrics.eps_sync",
+            Real(Pos),
+            N(1e-3),
+            "synchronisation threshold (m)",
+        ),
+        def(
+            "metrics.eps_track",
+            Real(Pos),
+            N(1e-3),
+            "tracking threshold (m)",
+        ),
+        def(
+            "metrics.t_from",
+            Real(NonNeg),
+            N(0.0),
+            "metric window start (s)",
+        ),
+        def(
+            "metrics.t_to",
+            Real(NonNeg),
+            N(f64::INFINITY),
+            "metric window end (s), inf = the end",
+        ),
+        def(
+            "metrics.speed_limit",
+            Real(Pos),
+            N(1e3),
+            "joint speed counted as diverged (rad/s)",
+        ),
+        def(
+            "metrics.singular_tol",
+            Real(NonNeg),
+            N(1e-6),
+            "|sin(theta3 - theta4)| counted as singular",
+        ),
+    ];
+    v.shrink_to_fit();
+    v
+}
+
+/// Catalogue entries of the `k`-th (1-based) `[[disturbance]]` table.
+pub fn disturbance_defs(k: usize) -> Vec<ParamDef> {
+    use Bound::*;
+    use Kind::*;
+    vec![
+        def(
+            &format!("disturbance{k}.robot"),
+            Int(1, 1024),
+            Value::Int(1),
+            "pushed robot (1-based)",
+        ),
+        def(
+            &format!("disturbance{k}.fx"),
+            Real(Any),
+            Value::Num(0.0),
+            "force x (N)",
+        ),
+        def(
+            &format!("disturbance{k}.fy"),
+            Real(Any),
+            Value::Num(0.0),
+            "force y (N)",
+        ),
+        def(
+            &format!("disturbance{k}.t0"),
+            Real(NonNeg),
+            Value::Num(0.0),
+            "start (s)",
+        ),
+        def(
+            &format!("disturbance{k}.duration"),
+            Real(NonNeg),
+            Value::Num(0.1),
+            "length (s)",
+        ),
+    ]
+}
+
+/// Catalogue entries of the `k`-th (1-based) `[[robot_gains]]` table: one robot's own gains.
+pub fn robot_gains_defs(k: usize) -> Vec<ParamDef> {
+    use Bound::*;
+    use Kind::*;
+    vec![
+        def(
+            &format!("robot_gains{k}.robot"),
+            Int(1, 1024),
+            Value::Int(1),
+            "robot (1-based)",
+        ),
+        def(
+            &format!("robot_gains{k}.kp"),
+            Real(NonNeg),
+            Value::Unset,
+            "its Kp, both joints",
+        ),
+        def(
+            &format!("robot_gains{k}.kd"),
+            Real(NonNeg),
+            Value::Unset,
+            "its Kd, both joints",
+        ),
+    ]
+}
+
+/// How one parameter varies over the sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    /// One value for every row.
+    Fixed(Value),
+    /// A list (or an expanded range): an axis of the grid.
+    List(Vec<Value>),
+    /// A range without steps, drawn by a sampling design.
+    Sampled { from: f64, to: f64, log: bool },
+}
+
+/// A parameter of a parsed sweep.
+#[derive(Clone, Debug)]
+pub struct Param {
+    /// Its catalogue entry.
+    pub def: ParamDef,
+    /// How it varies.
+    pub values: Values,
+}
+
+/// A sweep-file problem, naming the file, the key and what was expected.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpecError {
+    /// The sweep file.
+    pub file: String,
+    /// The key (dotted), or empty for the whole file.
+    pub key: String,
+    /// What is wrong and what was expected.
+    pub msg: String,
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.key.is_empty() {
+            write!(f, "{}: {}", self.file, self.msg)
+        } else {
+            write!(f, "{}: {}: {}", self.file, self.key, self.msg)
+        }
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+fn expected(kind: &Kind) -> String {
+    match kind {
+        Kind::Real(Bound::Any) => "a finite number".into(),
+        Kind::Real(Bound::NonNeg) => "a number >= 0".into(),
+        Kind::Real(Bound::Pos) => "a number > 0".into(),
+        Kind::Real(Bound::Unit) => "a number in [0, 1]".into(),
+        Kind::Int(lo, hi) => format!("a whole number in [{lo}, {hi}]"),
+        Kind::Choice(names) => format!("one of {}", names.join(", ")),
+        Kind::Flag => "true or false".into(),
+        Kind::Matrix => "an array of arrays of numbers".into(),
+    }
+}
+
+/// Checks a scalar TOML value against `kind`.
+pub fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String> {
+    let bad = |got: &dyn fmt::Display| format!("expected {}, got {got}", expected(kind));
+    match kind {
+        Kind::Real(bound) => {
+            let x = match v {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                other => return Err(bad(other)),
+            };
+            let inf_ok = name == "metrics.t_to";
+            let ok = match bound {
+                Bound::Any => x.is_finite(),
+                Bound::NonNeg => x >= 0.0 && (x.is_finite() || inf_ok),
+                Bound::Pos => x > 0.0 && x.is_finite(),
+                Bound::Unit => (0.0..=1.0).contains(&x),
+            };
+            if ok {
+                Ok(Value::Num(x))
+            } else {
+                Err(bad(&x))
+            }
+        }
+        Kind::Int(lo, hi) => match v {
+            toml::Value::Integer(i) if (*lo..=*hi).contains(i) => Ok(Value::Int(*i)),
+            toml::Value::Float(x) if x.fract() == 0.0 && (*lo as f64..=*hi as f64).contains(x) => {
+                Ok(Value::Int(*x as i64))
+            }
+            other => Err(bad(other)),
+        },
+        Kind::Choice(names) => match v {
+            toml::Value::String(s) if names.contains(&s.as_str()) => Ok(Value::Str(s.clone())),
+            toml::Value::String(s) => Err(format!(
+                "unknown value \"{s}\"; expected {}",
+                expected(kind)
+            )),
+            other => Err(bad(other)),
+        },
+        Kind::Flag => match v {
+            toml::Value::Boolean(b) => Ok(Value::Bool(*b)),
+            other => Err(bad(other)),
+        },
+        Kind::Matrix => matrix(v).ok_or_else(|| bad(v)),
+    }
+}
+
+fn matrix(v: &toml::Value) -> Option<Value> {
+    let rows = v.as_array()?;
+    let mut m = Vec::with_capacity(rows.len());
+    for r in rows {
+        let mut row = Vec::new();
+        for x in r.as_array()? {
+            row.push(match x {
+                toml::Value::Float(f) if f.is_finite() => *f,
+                toml::Value::Integer(i) => *i as f64,
+                _ => return None,
+            });
+        }
+        m.push(row);
+    }
+    Some(Value::Matrix(m))
+}
+
+/// Most values one range may expand to.
+const MAX_RANGE_STEPS: i64 = 100_000_000;
+
+/// Parses one parameter's TOML value: a scalar, a list of scalars, or a range table
+/// `{ from, to, steps, log }` (`steps` omitted: sampled by the design).
+pub fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> {
+    if def.kind == Kind::Matrix {
+        return Ok(Values::Fixed(scalar(&def.kind, v, &def.name)?));
+    }
+    match v {
+        toml::Value::Array(items) => {
+            if items.is_empty() {
+                return Err(format!(
+                    "an empty list gives no rows; expected {} or a list of them",
+                    expected(&def.kind)
+                ));
+            }
+            let list = items
+                .iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    scalar(&def.kind, x, &def.name).map_err(|e| format!("item {}: {e}", i + 1))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(if list.len() == 1 {
+                Values::Fixed(list.into_iter().next().unwrap())
+            } else {
+                Values::List(list)
+            })
+        }
+        toml::Value::Table(t) => range(def, t),
+        other => Ok(Values::Fixed(scalar(&def.kind, other, &def.name)?)),
+    }
+}
+
+fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
+    if !matches!(def.kind, Kind::Real(_) | Kind::Int(..)) {
+        return Err(format!(
+            "a range needs a numeric parameter; expected {}",
+            expected(&def.kind)
+        ));
+    }
+    for k in t.keys() {
+        if !["from", "to", "steps", "log"].contains(&k.as_str()) {
+            return Err(format!(
+                "unknown range key `{k}`; a range is {{ from, to, steps, log }}"
+            ));
+        }
+    }
+    let num = |k: &str| -> Result<f64, String> {
+        let v = t.get(k).ok_or_else(|| format!("a range needs `{k}`"))?;
+        match scalar(&def.kind, v, &def.name)? {
+            Value::Num(x) => Ok(x),
+            Value::Int(i) => Ok(i as f64),
+            _ => unreachable!(),
+        }
+    };
+    let from = num("from")?;
+    let to = num("to")?;
+    let log = match t.get("log") {
+        None => false,
+        Some(toml::Value::Boolean(b)) => *b,
+        Some(other) => return Err(format!("range `log` expected true or false, got {other}")),
+    };
+    if from > to {
+        return Err(format!("range bounds reversed: from = {from} > to = {to}"));
+    }
+    if log && !(from > 0.0) {
+        return Err(format!("a log range needs from > 0, got from = {from}"));
+    }
+    let Some(steps) = t.get("steps") else {
+        if !matches!(def.kind, Kind::Real(_)) {
+            return Err("a sampled range needs a real-valued parameter; give `steps` for a whole-number one".into());
+        }
+        return Ok(Values::Sampled { from, to, log });
+    };
+    let steps = match steps {
+        toml::Value::Integer(n) if (1..=MAX_RANGE_STEPS).contains(n) => *n as usize,
+        other => {
+            return Err(format!(
+                "range `steps` expected a whole number in [1, {MAX_RANGE_STEPS}], got {other}"
+            ))
+        }
+    };
+    if steps > 1 && from == to {
+        return Err(format!(
+            "a range of {steps} steps needs from < to, got {from} to {to}"
+        ));
+    }
+    let mut list = Vec::with_capacity(steps);
+    for i in 0..steps {
+        let f = if steps == 1 {
+            0.0
+        } else {
+            i as f64 / (steps - 1) as f64
+        };
+        let x = if log {
+            (from.ln() + f * (to.ln() - from.ln())).exp()
+        } else {
+            from + f * (to - from)
+        };
+        // End points exactly as written, not as round-off leaves them.
+        let x = if i == 0 {
+            from
+        } else if i + 1 == steps {
+            to
+        } else {
+            x
+        };
+        list.push(match def.kind {
+            Kind::Int(..) => Value::Int(x.round() as i64),
+            _ => Value::Num(x),
+        });
+    }
+    if let Kind::Int(..) = def.kind {
+        list.dedup();
+    }
+    Ok(if list.len() == 1 {
+        Values::Fixed(list.pop().unwrap())
+    } else {
+        Values::List(list)
+    })
+}
