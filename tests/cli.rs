@@ -1,0 +1,457 @@
+//! The real binary, driven as a user drives it.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_syncsweep"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c.env("XDG_RUNTIME_DIR", runtime_dir());
+    c
+}
+
+fn runtime_dir() -> PathBuf {
+    let d = std::env::temp_dir().join("syncsweep-xdg");
+    std::fs::create_dir_all(&d).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o700)).unwrap();
+    }
+    d
+}
+
+fn read_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let header = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn paper_sweep_gives_three_finite_ok_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper.csv");
+    let o = bin()
+        .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("summary: rows=3 ok=3 diverged=0 singular=0"),
+        "{stderr}"
+    );
+    let (h, rows) = read_rows(&out);
+    assert_eq!(rows.len(), 3);
+    let col = |n: &str| {
+        h.iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("no column {n}"))
+    };
+    let schemes: Vec<&str> = rows
+        .iter()
+        .map(|r| r[col("network.scheme")].as_str())
+        .collect();
+    assert_eq!(schemes, ["none", "laplacian", "cascade"]);
+    for r in &rows {
+        assert_eq!(r[col("status")], "ok");
+        assert_eq!(r[col("steps")], "400");
+        for m in [
+            "sync_err_max",
+            "sync_err_final",
+            "sync_time",
+            "track_err_final",
+            "track_time",
+            "sync_iae",
+            "tau_peak",
+            "tau_rms",
+            "effort",
+        ] {
+            let x: f64 = r[col(m)]
+                .parse()
+                .unwrap_or_else(|_| panic!("{m} = {:?}", r[col(m)]));
+            assert!(x.is_finite(), "{m}");
+        }
+        // The network synchronises and converges well within the 4 s.
+        assert!(r[col("sync_time")].parse::<f64>().unwrap() < 2.0);
+    }
+    // Coupling invariance (MODEL.md 4): the three schemes give the same metrics.
+    for m in ["sync_err_max", "sync_time", "tau_peak", "effort"] {
+        let v: Vec<f64> = rows.iter().map(|r| r[col(m)].parse().unwrap()).collect();
+        assert!(
+            (v[0] - v[1]).abs() <= 1e-9 * v[0].abs().max(1e-12)
+                && (v[0] - v[2]).abs() <= 1e-9 * v[0].abs().max(1e-12),
+            "{m}: {v:?}"
+        );
+    }
+}
+
+#[test]
+fn stdout_output_has_the_tag_and_header() {
+    let o = bin()
+        .args(["run", "sweeps/paper.toml", "--engine", "cpu"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let s = String::from_utf8(o.stdout).unwrap();
+    let mut lines = s.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("# syncsweep sweep=paper sha256="));
+    assert!(lines.next().unwrap().starts_with("row,robot.m1,"));
+    assert_eq!(lines.count(), 3);
+}
+
+#[test]
+fn trace_has_the_documented_columns_and_every_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("trace.csv");
+    let o = bin()
+        .args([
+            "trace",
+            "sweeps/paper.toml",
+            "--row",
+            "1",
+            "--engine",
+            "cpu",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, rows) = read_rows(&out);
+    assert_eq!(&h[..3], ["t", "xd", "yd"]);
+    assert_eq!(
+        &h[3..11],
+        ["q1_1", "q2_1", "dq1_1", "dq2_1", "x_1", "y_1", "tau1_1", "tau2_1"]
+    );
+    assert_eq!(h[h.len() - 2..], ["sync_err", "track_err"]);
+    assert_eq!(h.len(), 3 + 4 * 8 + 2);
+    assert_eq!(rows.len(), 401, "t = 0 and after each of the 400 steps");
+    assert_eq!(rows[0][0], "0.0");
+    assert_eq!(rows[400][0], "4.0");
+    let o = bin()
+        .args([
+            "trace",
+            "sweeps/paper.toml",
+            "--row",
+            "0",
+            "--every",
+            "10",
+            "--engine",
+            "cpu",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8(o.stdout).unwrap().lines().count(), 1 + 41);
+}
+
+#[test]
+fn bad_input_fails_without_leaving_an_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[network]\ntopology = \"torus\"\n").unwrap();
+    let out = dir.path().join("out.csv");
+    let o = bin()
+        .args(["run", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bad.toml") && e.contains("network.topology") && e.contains("torus"),
+        "{e}"
+    );
+    assert!(
+        !out.exists(),
+        "a failed run must not leave a file that looks like a result"
+    );
+    let o = bin().args(["run", "no/such/file.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.toml"));
+    let o = bin()
+        .args(["trace", "sweeps/paper.toml", "--row", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rows 0..3"));
+}
+
+/// A sweep long enough to interrupt: 1200 rows of about a millisecond each.
+const LONG: &str = "[sweep]\nname = \"long\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 4.0\n";
+
+fn run_to(sweep: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .args(["run", "--engine", "cpu", "--quiet", "-o"])
+        .arg(out)
+        .arg(sweep)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn shards_merge_to_the_unsharded_run_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("long.toml");
+    std::fs::write(&sweep, LONG).unwrap();
+    let whole = dir.path().join("whole.csv");
+    assert!(run_to(&sweep, &whole, &[]).status.success());
+    let mut children = Vec::new();
+    let mut parts = Vec::new();
+    for k in 0..3 {
+        let p = dir.path().join(format!("part{k}.csv"));
+        children.push(
+            bin()
+                .args([
+                    "run",
+                    "--engine",
+                    "cpu",
+                    "--quiet",
+                    "--threads",
+                    "1",
+                    "--shard",
+                    &format!("{k}/3"),
+                    "-o",
+                ])
+                .arg(&p)
+                .arg(&sweep)
+                .spawn()
+                .unwrap(),
+        );
+        parts.push(p);
+    }
+    for mut c in children {
+        assert!(c.wait().unwrap().success());
+    }
+    // The shard number can also come from the environment, as under Slurm.
+    let env_part = dir.path().join("env.csv");
+    let o = bin()
+        .args(["run", "--engine", "cpu", "--quiet", "--shard", "auto", "-o"])
+        .arg(&env_part)
+        .arg(&sweep)
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("SLURM_ARRAY_TASK_COUNT", "3")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(&env_part).unwrap(),
+        std::fs::read(&parts[2]).unwrap()
+    );
+
+    let merged = dir.path().join("merged.csv");
+    // Given in the wrong order on purpose.
+    let o = bin()
+        .arg("merge")
+        .arg(&parts[2])
+        .arg(&parts[0])
+        .arg(&parts[1])
+        .arg("-o")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+
+    // Refusals: a missing shard, an overlap, another sweep.
+    let o = bin()
+        .arg("merge")
+        .arg(&parts[0])
+        .arg(&parts[2])
+        .arg("-o")
+        .arg(dir.path().join("m2.csv"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+    let o = bin()
+        .arg("merge")
+        .arg(&parts[0])
+        .arg(&parts[1])
+        .arg(&parts[1])
+        .arg(&parts[2])
+        .arg("-o")
+        .arg(dir.path().join("m3.csv"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("twice"));
+    let paper = dir.path().join("paper.csv");
+    assert!(bin()
+        .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-o"])
+        .arg(&paper)
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let o = bin()
+        .arg("merge")
+        .arg(&parts[0])
+        .arg(&paper)
+        .arg("-o")
+        .arg(dir.path().join("m4.csv"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different sweeps"));
+}
+
+fn wait_for_rows(path: &Path, rows: usize, timeout: Duration) -> bool {
+    let t0 = Instant::now();
+    while t0.elapsed() < timeout {
+        if let Ok(f) = std::fs::File::open(path) {
+            if BufReader::new(f).lines().count() >= rows + 2 {
+                return true;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+fn assert_complete_lines(path: &Path) -> usize {
+    let text = std::fs::read_to_string(path).unwrap();
+    assert!(text.ends_with('\n'), "no partial last line");
+    let (h, rows) = read_rows(path);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), h.len(), "row {i} is complete");
+        assert_eq!(r[0], i.to_string(), "rows in order");
+    }
+    rows.len()
+}
+
+#[cfg(unix)]
+#[test]
+fn killed_and_interrupted_runs_resume_to_the_uninterrupted_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("long.toml");
+    std::fs::write(&sweep, LONG).unwrap();
+    let whole = dir.path().join("whole.csv");
+    assert!(run_to(&sweep, &whole, &[]).status.success());
+    let total = read_rows(&whole).1.len();
+
+    for signal in ["KILL", "INT", "TERM"] {
+        let out = dir.path().join(format!("cut-{signal}.csv"));
+        let mut child = bin()
+            .args(["run", "--engine", "cpu", "--quiet", "--threads", "1", "-o"])
+            .arg(&out)
+            .arg(&sweep)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        assert!(
+            wait_for_rows(&out, 20, Duration::from_secs(60)),
+            "rows appear as chunks finish"
+        );
+        let st = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let status = child.wait().unwrap();
+        assert!(!status.success(), "{signal}: the run was cut short");
+        if signal != "KILL" {
+            assert_eq!(
+                status.code(),
+                Some(130),
+                "{signal}: interrupted runs exit with 130"
+            );
+        }
+        let kept = assert_complete_lines(&out);
+        assert!(
+            kept >= 20 && kept < total,
+            "{signal}: kept {kept} of {total}"
+        );
+        let o = run_to(&sweep, &out, &["--resume"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("skipped={kept}")));
+        assert_eq!(
+            std::fs::read(&out).unwrap(),
+            std::fs::read(&whole).unwrap(),
+            "{signal}: resumed = uninterrupted"
+        );
+    }
+
+    // A torn last line (as a crash mid-write could leave) is dropped and recomputed.
+    let torn = dir.path().join("torn.csv");
+    let text = std::fs::read_to_string(&whole).unwrap();
+    let cut = text.match_indices('\n').nth(50).unwrap().0 + 30;
+    std::fs::write(&torn, &text[..cut]).unwrap();
+    assert!(run_to(&sweep, &torn, &["--resume"]).status.success());
+    assert_eq!(
+        std::fs::read(&torn).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+
+    // Resuming into another sweep's output is refused.
+    let o = bin()
+        .args([
+            "run",
+            "sweeps/paper.toml",
+            "--engine",
+            "cpu",
+            "--resume",
+            "-o",
+        ])
+        .arg(&whole)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not an output of this sweep"));
+}
+
+#[test]
+fn summary_reports_counts_best_rows_and_marginals() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pd.csv");
+    assert!(bin()
+        .args(["run", "sweeps/pd_plus.toml", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let o = bin()
+        .arg("summary")
+        .arg(&out)
+        .args(["--by", "sync_err_max"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        s.contains("8 rows") && s.contains("diverged  4") && s.contains("ok        4"),
+        "{s}"
+    );
+    assert!(
+        s.contains("marginals of sync_err_max") && s.contains("integrator.dt"),
+        "{s}"
+    );
+    let o = bin()
+        .arg("summary")
+        .arg(&out)
+        .args(["--by", "nonsense"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no column 'nonsense'"));
+}
