@@ -97,6 +97,8 @@ enum Command {
         #[arg(long)]
         allow_gaps: bool,
     },
+    /// Every sweep-file key with its default and meaning (a Markdown table).
+    Keys,
     /// Counts by status, best rows and per-parameter marginals of a results file.
     Summary {
         /// A results CSV.
@@ -200,6 +202,10 @@ fn real_main() -> Result<ExitCode, String> {
                 m.status.name(),
                 m.steps
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Keys => {
+            print!("{}", syncsweep::sweep::spec::markdown_table());
             Ok(ExitCode::SUCCESS)
         }
         Command::Merge {

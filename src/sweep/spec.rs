@@ -681,3 +681,21 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
         Values::List(list)
     })
 }
+
+/// The catalogue as a Markdown table (`syncsweep keys`, docs/SWEEPS.md).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| key | default | accepts | meaning |\n|---|---|---|---|\n");
+    let mut rows = catalogue();
+    rows.extend(robot_gains_defs(1));
+    rows.extend(disturbance_defs(1));
+    for d in rows {
+        let default = match &d.default {
+            Value::Unset => "(unset)".to_string(),
+            Value::Str(x) => format!("\"{x}\""),
+            v => v.to_string(),
+        };
+        let name = d.name.replace("robot_gains1.", "[[robot_gains]] ").replace("disturbance1.", "[[disturbance]] ");
+        s.push_str(&format!("| `{name}` | `{default}` | {} | {} |\n", expected(&d.kind), d.doc));
+    }
+    s
+}
