@@ -10,6 +10,10 @@ use super::params::RobotParams;
 use nalgebra::Vector2;
 
 /// The assembled configuration of one robot at given actuated angles.
+///
+/// The distal links' absolute angles `theta3 = q1 + q3`, `theta4 = q2 + q4` are kept as their
+/// sines and cosines, read off the link vectors `P - B = L3 (cos theta3, sin theta3)` and
+/// `P - D = L4 (cos theta4, sin theta4)`: the dynamics needs nothing else, and no `atan2`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
     /// End effector `P` (m).
@@ -18,16 +22,38 @@ pub struct Pose {
     pub b: Vector2<f64>,
     /// Elbow of the right arm, `D = E + L2 (cos q2, sin q2)` (m).
     pub d: Vector2<f64>,
-    /// Absolute angle of distal link 3, `theta3 = q1 + q3` (rad).
-    pub theta3: f64,
-    /// Absolute angle of distal link 4, `theta4 = q2 + q4` (rad).
-    pub theta4: f64,
+    /// `(sin q1, cos q1)`.
+    pub sc1: (f64, f64),
+    /// `(sin q2, cos q2)`.
+    pub sc2: (f64, f64),
+    /// `(sin theta3, cos theta3)` of distal link 3.
+    pub sc3: (f64, f64),
+    /// `(sin theta4, cos theta4)` of distal link 4.
+    pub sc4: (f64, f64),
 }
 
 impl Pose {
-    /// Passive joint angles `[q3, q4]` (rad), relative to the proximal links.
-    pub fn passive(&self, q: &Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(self.theta3 - q[0], self.theta4 - q[1])
+    /// Absolute angle of distal link 3, `theta3 = q1 + q3` (rad, in `(-pi, pi]`).
+    pub fn theta3(&self) -> f64 {
+        self.sc3.0.atan2(self.sc3.1)
+    }
+
+    /// Absolute angle of distal link 4, `theta4 = q2 + q4` (rad, in `(-pi, pi]`).
+    pub fn theta4(&self) -> f64 {
+        self.sc4.0.atan2(self.sc4.1)
+    }
+
+    /// Passive joint angles `[q3, q4]` (rad), relative to the proximal links, wrapped into
+    /// `(-pi, pi]`.
+    pub fn passive(&self) -> Vector2<f64> {
+        let (s1, c1) = self.sc1;
+        let (s2, c2) = self.sc2;
+        let (s3, c3) = self.sc3;
+        let (s4, c4) = self.sc4;
+        Vector2::new(
+            (s3 * c1 - c3 * s1).atan2(c3 * c1 + s3 * s1),
+            (s4 * c2 - c4 * s2).atan2(c4 * c2 + s4 * s2),
+        )
     }
 }
 
@@ -61,14 +87,16 @@ pub fn forward_kinematics(robot: &RobotParams, q: &Vector2<f64>) -> Result<Pose,
     let u = bd / dist;
     let left = Vector2::new(-u[1], u[0]);
     let p = b + u * a + left * h;
-    let theta3 = (p[1] - b[1]).atan2(p[0] - b[0]);
-    let theta4 = (p[1] - d[1]).atan2(p[0] - d[0]);
+    let pb = (p - b) / l3;
+    let pd = (p - d) / l4;
     Ok(Pose {
         p,
         b,
         d,
-        theta3,
-        theta4,
+        sc1: (s1, c1),
+        sc2: (s2, c2),
+        sc3: (pb[1], pb[0]),
+        sc4: (pd[1], pd[0]),
     })
 }
 

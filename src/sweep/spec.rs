@@ -694,8 +694,15 @@ pub fn markdown_table() -> String {
             Value::Str(x) => format!("\"{x}\""),
             v => v.to_string(),
         };
-        let name = d.name.replace("robot_gains1.", "[[robot_gains]] ").replace("disturbance1.", "[[disturbance]] ");
-        s.push_str(&format!("| `{name}` | `{default}` | {} | {} |\n", expected(&d.kind), d.doc));
+        let name = d
+            .name
+            .replace("robot_gains1.", "[[robot_gains]] ")
+            .replace("disturbance1.", "[[disturbance]] ");
+        s.push_str(&format!(
+            "| `{name}` | `{default}` | {} | {} |\n",
+            expected(&d.kind),
+            d.doc
+        ));
     }
     s
 }
