@@ -15,6 +15,7 @@
 //! assert_eq!(metrics.status, syncsweep::metrics::Status::Ok);
 //! ```
 
+pub mod bench;
 pub mod control;
 pub mod disturbance;
 pub mod engine;

@@ -99,6 +99,39 @@ enum Command {
     },
     /// Every sweep-file key with its default and meaning (a Markdown table).
     Keys,
+    /// Robot-steps per second of the CPU and GPU engines, side by side.
+    Bench {
+        /// Batch sizes (networks of 4 robots).
+        #[arg(long, value_delimiter = ',', default_value = "100,1000,10000")]
+        batches: Vec<usize>,
+        /// Network sizes (robots), at the batch size --size-batch.
+        #[arg(long, value_delimiter = ',', default_value = "2,4,8,16,32,64")]
+        robots: Vec<usize>,
+        /// Batch size of the network-size and integrator series.
+        #[arg(long, default_value_t = 1000)]
+        size_batch: usize,
+        /// Integrators (at 4 robots, batch --size-batch).
+        #[arg(long, value_delimiter = ',', default_value = "euler,ode3,rk4")]
+        methods: Vec<String>,
+        /// Simulated time per network (s); 4 s = 400 steps at dt = 0.01.
+        #[arg(long, default_value_t = 4.0)]
+        duration: f64,
+        /// Repeats per point (the best is kept).
+        #[arg(long, default_value_t = 2)]
+        repeats: usize,
+        /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter).
+        #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
+        engines: Vec<String>,
+        /// CPU threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// GPU adapter name filter.
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Also write the table as CSV here.
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+    },
     /// Counts by status, best rows and per-parameter marginals of a results file.
     Summary {
         /// A results CSV.
@@ -120,6 +153,81 @@ fn engine(opts: &EngineOpts) -> Result<Engine, String> {
     let (e, why) = Engine::select(opts.engine.into(), opts.adapter.as_deref(), opts.threads)?;
     eprintln!("{why}");
     Ok(e)
+}
+
+struct BenchArgs {
+    batches: Vec<usize>,
+    robots: Vec<usize>,
+    size_batch: usize,
+    methods: Vec<String>,
+    duration: f64,
+    repeats: usize,
+    engines: Vec<String>,
+    threads: usize,
+    adapter: Option<String>,
+    out: Option<PathBuf>,
+}
+
+fn bench(a: BenchArgs) -> Result<ExitCode, String> {
+    use syncsweep::bench::{machine, time_batch, workload, BenchRow};
+    let mut engines: Vec<Engine> = Vec::new();
+    for name in &a.engines {
+        match name.as_str() {
+            "cpu" => engines.push(Engine::cpu(a.threads)?),
+            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads) {
+                Ok((e, _)) => engines.push(e),
+                Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
+            },
+            other => return Err(format!("--engines: unknown engine '{other}' (cpu, gpu)")),
+        }
+    }
+    eprintln!("bench: machine {}", machine());
+    for e in &engines {
+        eprintln!("bench: {}", e.describe());
+    }
+    let mut points: Vec<(&'static str, usize, usize, String)> = Vec::new();
+    for &b in &a.batches {
+        points.push(("batch", b, 4, "rk4".into()));
+    }
+    for &n in &a.robots {
+        points.push(("robots", a.size_batch, n, "rk4".into()));
+    }
+    for m in &a.methods {
+        points.push(("method", a.size_batch, 4, m.clone()));
+    }
+    let mut rows = Vec::new();
+    println!("{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}", "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step");
+    for (series, nb, nr, method) in points {
+        let nets = workload(nb, nr, &method, a.duration)?;
+        let steps = nets[0].stepping.fixed_steps() as u64;
+        for e in &engines {
+            let wall = time_batch(e, &nets, a.repeats)?;
+            let row = BenchRow { series, engine: e.name().into(), device: e.describe(), networks: nb, robots: nr, method: method.clone(), steps, wall_s: wall };
+            println!(
+                "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10.3} {:>14.4e} {:>12.1}",
+                series, row.engine, nb, nr, method, wall, row.rate(), row.ns_per_robot_step()
+            );
+            rows.push(row);
+        }
+    }
+    // Side-by-side ratios where both engines ran.
+    if engines.len() == 2 {
+        println!("\nGPU / CPU robot-steps per second, same workload, same run:");
+        for pair in rows.chunks(2) {
+            println!("  {:<7} networks={:<8} robots={:<3} {:<6} {:.2}x", pair[0].series, pair[0].networks, pair[0].robots, pair[0].method, pair[1].rate() / pair[0].rate());
+        }
+    }
+    if let Some(p) = a.out {
+        let mut s = String::from(BenchRow::HEADER);
+        s.push('\n');
+        for r in &rows {
+            s.push_str(&r.csv());
+            s.push('\n');
+        }
+        std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        eprintln!("bench: wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn real_main() -> Result<ExitCode, String> {
@@ -204,6 +312,18 @@ fn real_main() -> Result<ExitCode, String> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Bench {
+            batches,
+            robots,
+            size_batch,
+            methods,
+            duration,
+            repeats,
+            engines,
+            threads,
+            adapter,
+            out,
+        } => bench(BenchArgs { batches, robots, size_batch, methods, duration, repeats, engines, threads, adapter, out }),
         Command::Keys => {
             print!("{}", syncsweep::sweep::spec::markdown_table());
             Ok(ExitCode::SUCCESS)
