@@ -19,6 +19,12 @@
 # checks that none of its processes are left. Exit status non-zero if a check
 # fails.
 #
+#   bash scripts/slurm-ci.sh --run CMD [ARGS...]
+# instead starts the same cluster, runs CMD in the current folder with
+# SLURM_CONF set (sbatch, squeue, sinfo, scontrol then talk to it), and stops
+# the cluster again; the exit status is CMD's. E.g. to try deploy/slurm by hand:
+#   bash scripts/slurm-ci.sh --run bash -c 'deploy/slurm/submit.sh --wait sweeps/paper.toml 3'
+#
 # Environment: SYNCSWEEP (default target/release/syncsweep),
 # SLURM_CI_SWEEP (default deploy/slurm/example.toml), SLURM_CI_ENGINE (engine
 # for the whole test, default cpu, so that shards and the reference agree),
@@ -34,14 +40,25 @@ say() { echo "slurm-ci: [$(( $(date +%s) - t0 ))s] $*"; }
 fail() { echo "slurm-ci: FAIL: $*" >&2; exit 1; }
 skip() { echo "slurm: cannot install ($1); skipping the live Slurm test"; exit 0; }
 
-bin=${SYNCSWEEP:-target/release/syncsweep}
-[[ "$bin" == */* ]] || bin=$(command -v "$bin" || echo "$bin")
-[ -x "$bin" ] || fail "syncsweep binary not found or not executable: $bin (set SYNCSWEEP)"
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-sweep=${SLURM_CI_SWEEP:-$deploy/example.toml}
-[ -f "$sweep" ] || fail "no sweep file $sweep"
-sweep=$(cd "$(dirname "$sweep")" && pwd)/$(basename "$sweep")
-export SYNCSWEEP_ENGINE=${SLURM_CI_ENGINE:-cpu}
+mode=test
+if [ "${1:-}" = --run ]; then
+  mode=run; shift
+  [ $# -gt 0 ] || fail "usage: $0 --run CMD [ARGS...]"
+  run_cmd=("$@")
+elif [ $# -gt 0 ]; then
+  fail "usage: $0 [--run CMD [ARGS...]]"
+fi
+
+if [ $mode = test ]; then
+  bin=${SYNCSWEEP:-target/release/syncsweep}
+  [[ "$bin" == */* ]] || bin=$(command -v "$bin" || echo "$bin")
+  [ -x "$bin" ] || fail "syncsweep binary not found or not executable: $bin (set SYNCSWEEP)"
+  bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
+  sweep=${SLURM_CI_SWEEP:-$deploy/example.toml}
+  [ -f "$sweep" ] || fail "no sweep file $sweep"
+  sweep=$(cd "$(dirname "$sweep")" && pwd)/$(basename "$sweep")
+  export SYNCSWEEP_ENGINE=${SLURM_CI_ENGINE:-cpu}
+fi
 
 # ---------------------------------------------------------------- install ---
 have_slurm() {
@@ -106,7 +123,7 @@ cleanup() {
   set +e
   trap - EXIT INT TERM
   exec 1>&3 2>&4          # a signal may arrive inside a redirected command
-  if [ $rc -ne 0 ] || [ $failed -ne 0 ]; then show_logs; fi
+  if [ $mode = test ] && { [ $rc -ne 0 ] || [ $failed -ne 0 ]; }; then show_logs; fi
   if [ -n "${ctld_pid:-}" ] && alive "$ctld_pid"; then
     ids=$(SLURM_CONF=$conf timeout 5 squeue -h -o %A 2>/dev/null)
     [ -n "$ids" ] && SLURM_CONF=$conf timeout 5 scancel $ids 2>/dev/null
@@ -137,7 +154,9 @@ cleanup() {
     echo "slurm-ci: FAIL: processes left running: $left" >&2; rc=1
   fi
   if [ "${SLURM_CI_KEEP:-0}" = 1 ]; then say "kept $T"; else rm -rf "$T"; fi
-  if [ $rc -eq 0 ] && [ $failed -eq 0 ]; then
+  if [ $mode = run ]; then
+    say "cluster stopped after $(( $(date +%s) - t0 )) s; the command exited with $rc"
+  elif [ $rc -eq 0 ] && [ $failed -eq 0 ]; then
     say "PASS in $(( $(date +%s) - t0 )) s (no processes left)"
   else
     echo "slurm-ci: FAILED after $(( $(date +%s) - t0 )) s" >&2
@@ -158,6 +177,7 @@ check() {                 # check DESCRIPTION COMMAND...: record, do not abort
 }
 
 # -------------------------------------- 1. the scripts' logic, no Slurm -----
+if [ $mode = test ]; then
 mkdir -p "$T/stub"
 cat > "$T/stub/syncsweep" <<'EOF'
 #!/usr/bin/env bash
@@ -195,6 +215,8 @@ check "sweep.sbatch passes syncsweep's exit status through (7)" \
   test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=1 STUB_RC=7)" = "rc=7"
 check "sweep.sbatch refuses an index >= NSHARDS" \
   test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=4)" = "rc=2"
+
+fi
 
 # ------------------------------------------------------ start the cluster ---
 mkdir -p "$T/etc" "$T/log" "$T/state" "$T/spool" "$T/runs" "$T/munge"
@@ -276,6 +298,12 @@ done
 [ "$state" = idle ] || fail "node $host not idle after 30 s (state '${state:-no answer}')"
 say "cluster up in $(( $(date +%s) - t0 )) s: node $host, $cpus CPUs, controller port $ctld_port"
 
+if [ $mode = run ]; then
+  say "running: ${run_cmd[*]}"
+  rc=0; bgwait env "$tag" PATH="$PATH:/usr/sbin" "${run_cmd[@]}" || rc=$?
+  exit $rc
+fi
+
 # ------------------------------------------------ 2. the happy path ---------
 ref=$T/ref.csv
 s=$(date +%s%N)
@@ -325,14 +353,33 @@ check "merge.sbatch refuses the incomplete run" \
 check "syncsweep merge itself refuses the gap (shards 0,1,3)" \
   bash -c "! '$bin' merge '$run/shard-0.csv' '$run/shard-1.csv' '$run/shard-3.csv' -o '$T/gap.csv' >/dev/null 2>&1"
 
+# Without --wait, as on a real cluster: the merge job waits on the array with
+# afterok; when a task fails Slurm cancels it (--kill-on-invalid-dep=yes).
+job_state() { timeout 5 scontrol show job -o "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | cut -d= -f2; }
+final_state() {           # final_state JOBID: poll (up to 2 min) until it ended
+  local i st=
+  for ((i = 0; i < 240; i++)); do
+    st=$(job_state "$1")
+    case "$st" in PENDING|RUNNING|CONFIGURING|COMPLETING|'') sleep 0.5;; *) break;; esac
+  done
+  echo "$st"
+}
+rc=0; bgwait env "$tag" RUNS_DIR="$T/runs" SYNCSWEEP="$bin" bash "$deploy/submit.sh" \
+  "$sweep" $ntasks fail -- --array=$K > "$T/fail2.out" 2>&1 || rc=$?
+sed 's/^/  | /' "$T/fail2.out"
+merge_id=$(awk '/^merge job:/ {print $3}' "$T/fail2.out")
+state=$(final_state "${merge_id:-0}")
+reason=$(timeout 5 scontrol show job -o "${merge_id:-0}" 2>/dev/null | grep -o 'Reason=[^ ]*' || true)
+check "with the index still failing, Slurm cancels the afterok merge job ($state, $reason)" \
+  test "$state" = CANCELLED -a ! -e "$run/all.csv"
+
 # Fix the cause, and leave a half-written shard behind as a killed task would:
 # the comment line, the header and the first row of shard K.
 rmdir "$run/shard-$K.csv"
 bgwait env "$tag" "$bin" run "$sweep" -o "$T/part.csv" --shard $K/$ntasks --engine "$SYNCSWEEP_ENGINE" --quiet ||
   fail "local run of shard $K/$ntasks failed"
 head -n 3 "$T/part.csv" > "$run/shard-$K.csv"
-# This time without --wait, as on a real cluster: the merge job waits on the
-# array through --dependency=afterok; poll the controller for it.
+# Again without --wait: this time the merge job runs after the array.
 rc=0; bgwait env "$tag" RUNS_DIR="$T/runs" SYNCSWEEP="$bin" bash "$deploy/submit.sh" \
   "$sweep" $ntasks fail -- --array=$K > "$T/resubmit.out" 2>&1 || rc=$?
 sed 's/^/  | /' "$T/resubmit.out"
@@ -342,13 +389,7 @@ check "submit.sh (no --wait) submitted the array and the merge job and printed t
   test $rc = 0 -a -n "$array_id" -a -n "$merge_id"
 dep=$(timeout 5 scontrol show job -o "${merge_id:-0}" 2>/dev/null | grep -o 'Dependency=[^ ]*' || true)
 say "merge job $merge_id: ${dep:-Dependency=(already satisfied)}"
-job_state() { timeout 5 scontrol show job -o "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | cut -d= -f2; }
-state=
-for ((i = 0; i < 240; i++)); do
-  state=$(job_state "${merge_id:-0}")
-  case "$state" in COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY|'') break;; esac
-  sleep 0.5
-done
+state=$(final_state "${merge_id:-0}")
 check "re-submitted index $K ran, then the merge job ran after it and COMPLETED (state ${state:-unknown})" \
   test "$state" = COMPLETED -a "$(cat "$run/logs/shard-$K.exit" 2>/dev/null)" = 0
 sed 's/^/  | /' "$run"/logs/merge-"$merge_id".out 2>/dev/null | head -n 3
@@ -358,7 +399,7 @@ if grep -q 'skipped=' "$run/logs/shard-$K.out"; then
   check "the re-run task resumed: it skipped the row already in its shard (skipped=1)" \
     grep -q 'skipped=1\b' "$run/logs/shard-$K.out"
 fi
-check "the index's log keeps both attempts (--open-mode=append)" \
-  test "$(grep -c "^syncsweep shard $K/$ntasks of" "$run/logs/shard-$K.out")" = 2
+check "the index's log keeps all 3 attempts (--open-mode=append)" \
+  test "$(grep -c "^syncsweep shard $K/$ntasks of" "$run/logs/shard-$K.out")" = 3
 
 [ $failed -eq 0 ] || fail "$failed check(s) failed"
