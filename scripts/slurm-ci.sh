@@ -11,13 +11,17 @@
 #      (shard K/N, --resume, engine choice, exit status, NSHARDS guard);
 #   2. a 4-task array (sbatch --wait) + merge job: merged CSV == unsharded run
 #      (cmp), and the merge job's summary == `syncsweep summary` of that run;
-#   3. the failure path: one task cannot write its shard, its exit status
-#      reaches `sbatch --wait`, the merge is refused; re-submitting only that
-#      index (--array=K) resumes a half-written shard and completes the run,
-#      again byte for byte equal to the unsharded run.
-# Every daemon it started is stopped by PID on exit (also on failure), and it
-# checks that none of its processes are left. Exit status non-zero if a check
-# fails.
+#   3. the failure path: one task cannot write its shard (a folder stands
+#      where the file goes; root ignores read-only modes), its exit status
+#      reaches `sbatch --wait`, submit.sh names it, the merge is refused
+#      (merge.sbatch and `syncsweep merge` itself), and without --wait Slurm
+#      cancels the afterok merge job; then, with a half-written shard left
+#      behind, re-submitting only that index (and a finished one) without
+#      --wait resumes it, the merge job runs after it, and the merged CSV is
+#      again byte for byte the unsharded run.
+# Every daemon it started is stopped by PID on exit (also on failure or
+# SIGTERM), and it checks that none of its processes are left. Exit status
+# non-zero if a check fails. About 15-25 s, plus about 20 s to install Slurm.
 #
 #   bash scripts/slurm-ci.sh --run CMD [ARGS...]
 # instead starts the same cluster, runs CMD in the current folder with
@@ -148,8 +152,16 @@ cleanup() {
     kill -KILL "$p" 2>/dev/null
   done
   [ -n "${munged_pid:-}" ] && stop_pid "$munged_pid" munged
+  # A finished slurmstepd is re-parented to PID 1 and stays a zombie until PID 1
+  # reaps it (about a second in some containers): wait for that too.
+  for ((i = 0; i < 50; i++)); do
+    ps -eo stat=,comm= | grep -q '^Z.* slurmstepd$' || break
+    sleep 0.1
+  done
   sleep 0.2
   left=$(tagged_pids)
+  zombies=$(ps -eo pid=,stat=,comm= | awk '$2 ~ /^Z/ && $3 == "slurmstepd" {print $1}')
+  [ -n "$zombies" ] && say "note: slurmstepd zombies not yet reaped by PID 1: $zombies"
   if [ -n "$left" ]; then
     echo "slurm-ci: FAIL: processes left running: $left" >&2; rc=1
   fi
@@ -379,9 +391,11 @@ rmdir "$run/shard-$K.csv"
 bgwait env "$tag" "$bin" run "$sweep" -o "$T/part.csv" --shard $K/$ntasks --engine "$SYNCSWEEP_ENGINE" --quiet ||
   fail "local run of shard $K/$ntasks failed"
 head -n 3 "$T/part.csv" > "$run/shard-$K.csv"
-# Again without --wait: this time the merge job runs after the array.
+# Again without --wait: this time the merge job runs after the array. Index 0,
+# already complete, is re-submitted too: that must change nothing.
+sum0=$(md5sum < "$run/shard-0.csv")
 rc=0; bgwait env "$tag" RUNS_DIR="$T/runs" SYNCSWEEP="$bin" bash "$deploy/submit.sh" \
-  "$sweep" $ntasks fail -- --array=$K > "$T/resubmit.out" 2>&1 || rc=$?
+  "$sweep" $ntasks fail -- --array=0,$K > "$T/resubmit.out" 2>&1 || rc=$?
 sed 's/^/  | /' "$T/resubmit.out"
 array_id=$(awk '/^array job:/ {print $3}' "$T/resubmit.out")
 merge_id=$(awk '/^merge job:/ {print $3}' "$T/resubmit.out")
@@ -392,7 +406,9 @@ say "merge job $merge_id: ${dep:-Dependency=(already satisfied)}"
 state=$(final_state "${merge_id:-0}")
 check "re-submitted index $K ran, then the merge job ran after it and COMPLETED (state ${state:-unknown})" \
   test "$state" = COMPLETED -a "$(cat "$run/logs/shard-$K.exit" 2>/dev/null)" = 0
-sed 's/^/  | /' "$run"/logs/merge-"$merge_id".out 2>/dev/null | head -n 3
+{ sed 's/^/  | /' "$run/logs/merge-$merge_id.out" | head -n 3; } 2>/dev/null || true
+check "re-running the finished index 0 left its shard unchanged" \
+  test "$(md5sum < "$run/shard-0.csv")" = "$sum0" -a "$(cat "$run/logs/shard-0.exit")" = 0
 check "the resumed shard equals a fresh run of shard $K/$ntasks" cmp "$run/shard-$K.csv" "$T/part.csv"
 check "merged CSV of the repaired run equals the unsharded run byte for byte (cmp)" cmp "$run/all.csv" "$ref"
 if grep -q 'skipped=' "$run/logs/shard-$K.out"; then

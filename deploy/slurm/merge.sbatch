@@ -39,5 +39,4 @@ fi
 
 out="$run_dir/all.csv"
 "$bin" merge "${shards[@]}" -o "$out"
-echo "merged $nshards shards -> $out ($(($(wc -l < "$out"))) lines)"
 "$bin" summary "$out"

@@ -90,7 +90,7 @@ if [ -z "$array_id" ]; then
 fi
 echo "run:       $run_dir ($ntasks shards of $sweep, binary $bin)"
 echo "array job: $array_id (logs: $run_dir/logs/shard-K.out)"
-echo "$(date -u +%FT%TZ) array=$array_id ntasks=$ntasks args=${extra[*]:-}" >> "$run_dir/jobs.log"
+echo "$(date -u +%FT%TZ) array=$array_id ntasks=$ntasks args=${extra[*]:-}$([ $wait = 1 ] && echo " (waited: exit $rc)")" >> "$run_dir/jobs.log"
 
 if [ $wait = 1 ] && [ $rc -ne 0 ]; then
   failed=()
