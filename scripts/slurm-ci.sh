@@ -44,9 +44,9 @@ say() { echo "slurm-ci: [$(( $(date +%s) - t0 ))s] $*"; }
 fail() { echo "slurm-ci: FAIL: $*" >&2; exit 1; }
 skip() { echo "slurm: cannot install ($1); skipping the live Slurm test"; exit 0; }
 
-mode=test
+mode="test"
 if [ "${1:-}" = --run ]; then
-  mode=run; shift
+  mode="run"; shift
   [ $# -gt 0 ] || fail "usage: $0 --run CMD [ARGS...]"
   run_cmd=("$@")
 elif [ $# -gt 0 ]; then

@@ -32,7 +32,7 @@ for ((k = 0; k < nshards; k++)); do
 done
 if [ ${#missing[@]} -gt 0 ]; then
   list=$(IFS=,; echo "${missing[*]}")
-  echo "merge.sbatch: shard(s) $list of $nshards missing or failed in $run_dir;" \
+  echo "merge.sbatch: shard(s) $list of $nshards missing, unfinished or failed in $run_dir;" \
        "re-submit them with: sbatch --array=$list ... (deploy/slurm/submit.sh SWEEP $nshards NAME -- --array=$list)" >&2
   exit 3
 fi

@@ -21,7 +21,8 @@
 #
 # The exit status of the task is syncsweep's, so a failed shard shows as FAILED
 # in Slurm, `sbatch --wait` returns non-zero and `afterok` dependants do not run.
-# RUN_DIR/logs/shard-K.exit records the last exit status of index K.
+# RUN_DIR/logs/shard-K.exit records the last exit status of index K
+# ("running" while it runs, and if it was killed).
 #
 # Options below are defaults; anything on the sbatch command line wins
 # (submit.sh sets --job-name, --output and --open-mode=append).
@@ -91,6 +92,9 @@ args=(run "$sweep" -o "$out" --shard "$k/$nshards" --resume --engine "$engine" -
 # Use the CPUs Slurm gave the task, not every core of the node.
 [ -n "${SLURM_CPUS_PER_TASK:-}" ] && args+=(--threads "$SLURM_CPUS_PER_TASK")
 
+# "running" until the end: a task killed by scancel, a time limit or a node
+# failure leaves it behind, so merge.sbatch and submit.sh --wait see it.
+echo running > "$status_file"
 rc=0
 "$bin" "${args[@]}" || rc=$?
 echo "$rc" > "$status_file" || true
