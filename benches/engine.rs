@@ -2,7 +2,7 @@
 //! network, and a paper-sized sweep on the CPU engine (1 thread and all threads) and on the
 //! GPU engine when an adapter exists. Throughput is reported in robot-steps (elements).
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::Vector2;
 use std::hint::black_box;
 use syncsweep::bench::workload;
@@ -22,14 +22,67 @@ fn dynamics(c: &mut Criterion) {
 }
 
 fn one_step(c: &mut Criterion) {
-    // One rk4 step of a paper network: a one-step run, minus the cost of the initial sample.
+    // One step of a paper network (4 robots), the stages after the first (which the engine
+    // shares with the metric sample) included.
+    use syncsweep::control::{network_accelerations, RhsOut, RhsWork};
+    use syncsweep::disturbance::Side;
+    use syncsweep::integrate::{rk_step, tableau, StepWork};
+    use syncsweep::model::Method;
     let mut g = c.benchmark_group("network");
-    for method in ["euler", "ode3", "rk4"] {
-        let one = workload(1, 4, method, 0.01).unwrap().remove(0);
+    for method in [Method::Euler, Method::Ode3, Method::Rk4] {
+        let net = workload(1, 4, method.name(), 4.0).unwrap().remove(0);
+        let (mut work, mut out, mut step) = (RhsWork::new(4), RhsOut::new(4), StepWork::new(4));
+        network_accelerations(
+            &net,
+            0.0,
+            Side::Right,
+            &net.q0,
+            &net.qd0,
+            &mut work,
+            &mut out,
+        )
+        .unwrap();
+        let qdd0 = out.q_ddot.clone();
         g.throughput(Throughput::Elements(4));
-        g.bench_function(format!("{method}_one_step_4_robots"), |b| {
-            b.iter_batched(|| one.clone(), |n| syncsweep::engine::cpu::simulate(&n), BatchSize::SmallInput)
+        g.bench_function(format!("{}_step_4_robots", method.name()), |b| {
+            b.iter(|| {
+                let mut f =
+                    |t, side, q: &[Vector2<f64>], qd: &[Vector2<f64>], acc: &mut [Vector2<f64>]| {
+                        network_accelerations(&net, t, side, q, qd, &mut work, &mut out)?;
+                        acc.copy_from_slice(&out.q_ddot);
+                        Ok(())
+                    };
+                rk_step(
+                    tableau(method),
+                    1.0,
+                    0.01,
+                    black_box(&net.q0),
+                    &net.qd0,
+                    &qdd0,
+                    &mut step,
+                    &mut f,
+                )
+                .unwrap();
+                black_box(step.q_new[0])
+            })
         });
+        if method == Method::Rk4 {
+            // One evaluation of the closed loop: what each stage costs.
+            g.bench_function("network_accelerations_4_robots", |b| {
+                b.iter(|| {
+                    network_accelerations(
+                        &net,
+                        1.0,
+                        Side::Right,
+                        black_box(&net.q0),
+                        &net.qd0,
+                        &mut work,
+                        &mut out,
+                    )
+                    .unwrap()
+                })
+            });
+        }
     }
     g.finish();
 }
@@ -41,7 +94,10 @@ fn sweep(c: &mut Criterion) {
     let mut g = c.benchmark_group("paper_sweep_256x4_rk4_400_steps");
     g.sample_size(10);
     g.throughput(Throughput::Elements(robot_steps));
-    let mut engines = vec![("cpu_1_thread", Engine::cpu(1).unwrap()), ("cpu_all_threads", Engine::cpu(0).unwrap())];
+    let mut engines = vec![
+        ("cpu_1_thread", Engine::cpu(1).unwrap()),
+        ("cpu_all_threads", Engine::cpu(0).unwrap()),
+    ];
     match Engine::select(EngineChoice::Gpu, None, 0) {
         Ok((e, _)) => engines.push(("gpu", e)),
         Err(e) => eprintln!("bench: no GPU engine ({e}); GPU bench skipped"),

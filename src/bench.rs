@@ -80,9 +80,20 @@ pub fn workload_toml(networks: usize, robots: usize, method: &str, duration: f64
 }
 
 /// The networks of the workload.
-pub fn workload(networks: usize, robots: usize, method: &str, duration: f64) -> Result<Vec<Network>, String> {
-    let sweep = Sweep::from_toml_str(&workload_toml(networks, robots, method, duration), "bench.toml").map_err(|e| e.to_string())?;
-    (0..sweep.rows()).map(|r| sweep.network(r).map_err(|e| e.to_string())).collect()
+pub fn workload(
+    networks: usize,
+    robots: usize,
+    method: &str,
+    duration: f64,
+) -> Result<Vec<Network>, String> {
+    let sweep = Sweep::from_toml_str(
+        &workload_toml(networks, robots, method, duration),
+        "bench.toml",
+    )
+    .map_err(|e| e.to_string())?;
+    (0..sweep.rows())
+        .map(|r| sweep.network(r).map_err(|e| e.to_string()))
+        .collect()
 }
 
 /// Times `engine` on `nets`: the best of `repeats` runs (after one warm-up for the GPU).
@@ -104,8 +115,14 @@ pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f
 pub fn machine() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     format!("{model}, {cores} cores")
 }

@@ -196,16 +196,35 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
         points.push(("method", a.size_batch, 4, m.clone()));
     }
     let mut rows = Vec::new();
-    println!("{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}", "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step");
+    println!(
+        "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}",
+        "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step"
+    );
     for (series, nb, nr, method) in points {
         let nets = workload(nb, nr, &method, a.duration)?;
         let steps = nets[0].stepping.fixed_steps() as u64;
         for e in &engines {
             let wall = time_batch(e, &nets, a.repeats)?;
-            let row = BenchRow { series, engine: e.name().into(), device: e.describe(), networks: nb, robots: nr, method: method.clone(), steps, wall_s: wall };
+            let row = BenchRow {
+                series,
+                engine: e.name().into(),
+                device: e.describe(),
+                networks: nb,
+                robots: nr,
+                method: method.clone(),
+                steps,
+                wall_s: wall,
+            };
             println!(
                 "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10.3} {:>14.4e} {:>12.1}",
-                series, row.engine, nb, nr, method, wall, row.rate(), row.ns_per_robot_step()
+                series,
+                row.engine,
+                nb,
+                nr,
+                method,
+                wall,
+                row.rate(),
+                row.ns_per_robot_step()
             );
             rows.push(row);
         }
@@ -214,7 +233,14 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
     if engines.len() == 2 {
         println!("\nGPU / CPU robot-steps per second, same workload, same run:");
         for pair in rows.chunks(2) {
-            println!("  {:<7} networks={:<8} robots={:<3} {:<6} {:.2}x", pair[0].series, pair[0].networks, pair[0].robots, pair[0].method, pair[1].rate() / pair[0].rate());
+            println!(
+                "  {:<7} networks={:<8} robots={:<3} {:<6} {:.2}x",
+                pair[0].series,
+                pair[0].networks,
+                pair[0].robots,
+                pair[0].method,
+                pair[1].rate() / pair[0].rate()
+            );
         }
     }
     if let Some(p) = a.out {
@@ -323,7 +349,18 @@ fn real_main() -> Result<ExitCode, String> {
             threads,
             adapter,
             out,
-        } => bench(BenchArgs { batches, robots, size_batch, methods, duration, repeats, engines, threads, adapter, out }),
+        } => bench(BenchArgs {
+            batches,
+            robots,
+            size_batch,
+            methods,
+            duration,
+            repeats,
+            engines,
+            threads,
+            adapter,
+            out,
+        }),
         Command::Keys => {
             print!("{}", syncsweep::sweep::spec::markdown_table());
             Ok(ExitCode::SUCCESS)

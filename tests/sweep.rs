@@ -7,15 +7,29 @@ fn sweep(text: &str) -> Sweep {
 }
 
 fn num(s: &Sweep, row: u64, key: &str) -> f64 {
-    s.assignment(row)[s.param_index(key).unwrap()].as_f64().unwrap()
+    s.assignment(row)[s.param_index(key).unwrap()]
+        .as_f64()
+        .unwrap()
 }
 
 #[test]
 fn grid_rows_cross_axes_with_the_last_fastest() {
     let s = sweep("[control]\nkp = [1.0, 2.0]\nkd = [10.0, 20.0, 30.0]\n");
     assert_eq!(s.rows(), 6);
-    let got: Vec<(f64, f64)> = (0..6).map(|r| (num(&s, r, "control.kp"), num(&s, r, "control.kd"))).collect();
-    assert_eq!(got, [(1.0, 10.0), (1.0, 20.0), (1.0, 30.0), (2.0, 10.0), (2.0, 20.0), (2.0, 30.0)]);
+    let got: Vec<(f64, f64)> = (0..6)
+        .map(|r| (num(&s, r, "control.kp"), num(&s, r, "control.kd")))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            (1.0, 10.0),
+            (1.0, 20.0),
+            (1.0, 30.0),
+            (2.0, 10.0),
+            (2.0, 20.0),
+            (2.0, 30.0)
+        ]
+    );
 }
 
 #[test]
@@ -34,14 +48,32 @@ fn ranges_hit_their_ends_exactly() {
 fn zipped_lists_move_together() {
     let s = sweep("[sweep]\nzip = [[\"control.kp\", \"control.kd\"]]\n[control]\nkp = [100.0, 400.0]\nkd = [20.0, 40.0]\n[network]\ncoupling = [0.0, 1.0]\n");
     assert_eq!(s.rows(), 4);
-    let got: Vec<(f64, f64, f64)> = (0..4).map(|r| (num(&s, r, "control.kp"), num(&s, r, "control.kd"), num(&s, r, "network.coupling"))).collect();
+    let got: Vec<(f64, f64, f64)> = (0..4)
+        .map(|r| {
+            (
+                num(&s, r, "control.kp"),
+                num(&s, r, "control.kd"),
+                num(&s, r, "network.coupling"),
+            )
+        })
+        .collect();
     // [network] comes before [control] in the catalogue: the coupling axis is the slower one.
-    assert_eq!(got, [(100.0, 20.0, 0.0), (400.0, 40.0, 0.0), (100.0, 20.0, 1.0), (400.0, 40.0, 1.0)]);
+    assert_eq!(
+        got,
+        [
+            (100.0, 20.0, 0.0),
+            (400.0, 40.0, 0.0),
+            (100.0, 20.0, 1.0),
+            (400.0, 40.0, 1.0)
+        ]
+    );
 }
 
 #[test]
 fn replicates_repeat_a_point_with_new_initial_conditions() {
-    let s = sweep("[sweep]\nreplicates = 3\n[control]\nkp = [50.0, 100.0]\n[initial]\nkind = \"random\"\n");
+    let s = sweep(
+        "[sweep]\nreplicates = 3\n[control]\nkp = [50.0, 100.0]\n[initial]\nkind = \"random\"\n",
+    );
     assert_eq!(s.rows(), 6);
     let seed_col = s.param_index("initial.seed").unwrap();
     let seeds: Vec<Value> = (0..6).map(|r| s.assignment(r)[seed_col].clone()).collect();
@@ -51,7 +83,10 @@ fn replicates_repeat_a_point_with_new_initial_conditions() {
     }
     for i in 0..6 {
         for j in 0..i {
-            assert_ne!(seeds[i], seeds[j], "rows {i} and {j} share initial conditions");
+            assert_ne!(
+                seeds[i], seeds[j],
+                "rows {i} and {j} share initial conditions"
+            );
         }
     }
     assert_eq!(s.columns().last().unwrap(), "sweep.replicate");
@@ -59,7 +94,9 @@ fn replicates_repeat_a_point_with_new_initial_conditions() {
     let n1 = s.network(1).unwrap();
     assert_ne!(n0.q0, n1.q0);
     // A row is reproducible alone, from another parse of the same file.
-    let again = sweep("[sweep]\nreplicates = 3\n[control]\nkp = [50.0, 100.0]\n[initial]\nkind = \"random\"\n");
+    let again = sweep(
+        "[sweep]\nreplicates = 3\n[control]\nkp = [50.0, 100.0]\n[initial]\nkind = \"random\"\n",
+    );
     assert_eq!(again.network(4).unwrap().q0, s.network(4).unwrap().q0);
 }
 
@@ -80,17 +117,27 @@ fn sampling_designs_stay_in_range_and_fill_it() {
         assert!(c.iter().all(|&x| (0.0..=2.0).contains(&x)), "{design}");
         // Log-uniform: about half the points below the geometric middle, 100.
         let below = kp.iter().filter(|&&x| x < 100.0).count();
-        assert!((70..=130).contains(&below), "{design}: {below} of 200 below 100");
+        assert!(
+            (70..=130).contains(&below),
+            "{design}: {below} of 200 below 100"
+        );
         // The grid axis is slowest: the same samples again for the second scheme.
         assert_eq!(num(&s, 7, "control.kp"), num(&s, 207, "control.kp"));
     }
     // Latin hypercube: every one of the 200 strata of each parameter used exactly once.
     let s = sampled("lhs", 200);
-    for (key, lo, hi, log) in [("control.kp", 10.0f64, 1000.0f64, true), ("network.coupling", 0.0, 2.0, false)] {
+    for (key, lo, hi, log) in [
+        ("control.kp", 10.0f64, 1000.0f64, true),
+        ("network.coupling", 0.0, 2.0, false),
+    ] {
         let mut strata: Vec<usize> = (0..200)
             .map(|r| {
                 let x = num(&s, r, key);
-                let u = if log { (x.ln() - lo.ln()) / (hi.ln() - lo.ln()) } else { (x - lo) / (hi - lo) };
+                let u = if log {
+                    (x.ln() - lo.ln()) / (hi.ln() - lo.ln())
+                } else {
+                    (x - lo) / (hi - lo)
+                };
                 (u * 200.0).floor() as usize
             })
             .collect();
@@ -101,7 +148,8 @@ fn sampling_designs_stay_in_range_and_fill_it() {
     let s = sampled("sobol", 256);
     let mut cells = [0usize; 16 * 16];
     for r in 0..256 {
-        let u = ((num(&s, r, "control.kp").ln() - 10f64.ln()) / (1000f64.ln() - 10f64.ln()) * 16.0) as usize;
+        let u = ((num(&s, r, "control.kp").ln() - 10f64.ln()) / (1000f64.ln() - 10f64.ln()) * 16.0)
+            as usize;
         let v = (num(&s, r, "network.coupling") / 2.0 * 16.0) as usize;
         cells[u.min(15) * 16 + v.min(15)] += 1;
     }
