@@ -1,0 +1,242 @@
+//! Figures: the paper's Figs. 4-6 for one traced network ([`plot_trace`]), an animation of the
+//! mechanisms ([`animate_trace`]) and plots of a sweep's result CSV ([`plot_sweep`]).
+//!
+//! Everything is drawn with `plotters` into PNG / GIF files. There are no system fonts on the
+//! machines this runs on, so DejaVu Sans is embedded (`assets/DejaVuSans.ttf`, licence beside it)
+//! and registered once as the `sans-serif` family; every text of every figure uses it.
+//!
+//! What a trace figure draws is exactly what [`trace_series`] extracts from the [`Trace`], which
+//! is also what `Trace::write_csv` writes, so a figure shows what the trace CSV says.
+
+mod anim;
+mod legend;
+mod sweep;
+mod trace_figs;
+mod workspace;
+
+pub use anim::{animate_trace, animation_frame};
+pub use sweep::plot_sweep;
+pub use trace_figs::{plot_trace, trace_series, TraceSeries, LOG_FLOOR};
+pub use workspace::{workspace_contains, workspace_outline};
+
+use plotters::style::{FontStyle, HSLColor, RGBColor};
+use std::fmt;
+
+#[allow(unused_imports)]
+use crate::output::trace::Trace;
+
+/// Size of every PNG figure (width, height) in pixels.
+pub const FIG_SIZE: (u32, u32) = (1000, 700);
+
+/// Size of the animation's frames (width, height) in pixels.
+pub const GIF_SIZE: (u32, u32) = (800, 600);
+
+/// The font family every text is drawn in (the embedded DejaVu Sans is registered under it).
+pub const FONT: &str = "sans-serif";
+
+/// DejaVu Sans 2.37 (Bitstream Vera licence, see `assets/DejaVuSans-LICENSE.txt`).
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Registers the embedded font with plotters (once per process; later calls do nothing).
+pub fn register_embedded_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        for family in [FONT, "DejaVu Sans"] {
+            for style in [FontStyle::Normal, FontStyle::Bold] {
+                // The bytes are a valid TTF, checked by the tests; a failure leaves plotters
+                // without the family and the first text drawn reports it.
+                let _ = plotters::style::register_font(family, style, DEJAVU_SANS);
+            }
+        }
+    });
+}
+
+/// Why a figure could not be made. The message names the file (and the column, where there is
+/// one).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlotError(pub String);
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+impl PlotError {
+    pub(crate) fn drawing(path: &std::path::Path, e: impl fmt::Display) -> PlotError {
+        PlotError(format!("cannot draw {}: {e}", path.display()))
+    }
+}
+
+/// Result of the drawing code inside one figure; mapped to a [`PlotError`] naming the file.
+pub(crate) type DrawResult<T = ()> = Result<T, Box<dyn std::error::Error>>;
+
+/// Matplotlib's `tab10`, used for up to ten robots.
+const TAB10: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// The colour of robot `i` (0-based) of `n`: `tab10` for up to ten robots, evenly spaced hues
+/// beyond.
+pub fn robot_color(i: usize, n: usize) -> RGBColor {
+    if n <= TAB10.len() {
+        TAB10[i % TAB10.len()]
+    } else {
+        let c = plotters::style::Color::to_rgba(&HSLColor(
+            (i as f64 / n as f64) * 0.85,
+            0.75,
+            0.42,
+        ));
+        RGBColor(c.0, c.1, c.2)
+    }
+}
+
+/// Splits a polyline at its non-finite points, so that a diverged run draws what it has.
+pub(crate) fn finite_runs(points: impl IntoIterator<Item = (f64, f64)>) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = vec![Vec::new()];
+    for (x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            runs.last_mut().unwrap().push((x, y));
+        } else if !runs.last().unwrap().is_empty() {
+            runs.push(Vec::new());
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs
+}
+
+/// `[lo, hi]` of the finite values, padded by `pad` of the span (or by a little when the span
+/// is 0); `None` when there is no finite value.
+pub(crate) fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if lo > hi {
+        return None;
+    }
+    let span = hi - lo;
+    let p = if span > 0.0 {
+        span * pad
+    } else {
+        (lo.abs() * 0.05).max(1e-3)
+    };
+    Some((lo - p, hi + p))
+}
+
+/// Widens `(x, y)` ranges about their centres so that one metre is as long on both axes of a
+/// plot area of `w x h` pixels.
+pub(crate) fn equal_aspect(x: (f64, f64), y: (f64, f64), w: u32, h: u32) -> ((f64, f64), (f64, f64)) {
+    let (w, h) = (w.max(1) as f64, h.max(1) as f64);
+    let sx = (x.1 - x.0) / w;
+    let sy = (y.1 - y.0) / h;
+    let s = sx.max(sy);
+    let cx = 0.5 * (x.0 + x.1);
+    let cy = 0.5 * (y.0 + y.1);
+    (
+        (cx - 0.5 * s * w, cx + 0.5 * s * w),
+        (cy - 0.5 * s * h, cy + 0.5 * s * h),
+    )
+}
+
+/// A compact label for a number on an axis or in a legend.
+pub(crate) fn num_label(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.2e}");
+        // 1.00e-4 -> 1e-4
+        if let Some((m, e)) = s.split_once('e') {
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            return format!("{m}e{e}");
+        }
+        return s;
+    }
+    let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Clips segment `a -> b` to the box `x x y` (Liang-Barsky); `None` when it misses the box.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, a.0 - x.0), (dx, x.1 - a.0), (-dy, a.1 - y.0), (dy, y.1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let at = |t: f64| if t == 0.0 { a } else if t == 1.0 { b } else { (a.0 + t * dx, a.1 + t * dy) };
+    Some((at(t0), at(t1)))
+}
+
+/// Clips a polyline to the box `x x y`: plotters clamps points outside a chart onto its edge,
+/// which would draw lines along the frame. Returns the pieces inside.
+pub(crate) fn clip_polyline(pts: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut open = false;
+    for w in pts.windows(2) {
+        match clip_segment(w[0], w[1], x, y) {
+            Some((c, d)) => {
+                if open && c == w[0] {
+                    out.last_mut().unwrap().push(d);
+                } else {
+                    out.push(vec![c, d]);
+                }
+                open = d == w[1];
+            }
+            None => open = false,
+        }
+    }
+    if pts.len() == 1 {
+        let p = pts[0];
+        if (x.0..=x.1).contains(&p.0) && (y.0..=y.1).contains(&p.1) {
+            out.push(vec![p]);
+        }
+    }
+    out
+}
+
+/// A tick-label formatter for a linear axis over `range`: [`num_label`], with the round-off
+/// residue of a tick at zero (`-2.8e-17`) shown as `0`.
+pub(crate) fn axis_fmt(range: (f64, f64)) -> impl Fn(&f64) -> String {
+    let tiny = 1e-9 * (range.1 - range.0).abs();
+    move |v: &f64| if v.abs() <= tiny { "0".to_string() } else { num_label(*v) }
+}

@@ -1,0 +1,180 @@
+//! An animated GIF of the mechanisms moving.
+
+use super::legend::{self, Entry, Key, Shape};
+use super::trace_figs::{draw_lines, links, robot_entries, trace_series, Line};
+use super::workspace::workspace_outline;
+use super::{axis_fmt, equal_aspect, padded_range, register_embedded_font, robot_color, DrawResult, PlotError, FONT, GIF_SIZE};
+use crate::output::trace::Trace;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Writes an animated GIF ([`GIF_SIZE`] pixels) of the mechanisms moving: every robot's links
+/// `A B P D E` and joints, the path of each end effector so far, the desired circle and point,
+/// and the workspace outline. `frames` samples of the trace are shown, evenly spread from the
+/// first to the last; the frame delay follows the simulated time (clamped to 20..500 ms).
+pub fn animate_trace(trace: &Trace, path: &Path, frames: usize) -> Result<(), PlotError> {
+    render(trace, path, frames, None)
+}
+
+/// Writes frame `frame` (0-based) of the `frames` that [`animate_trace`] draws as a PNG
+/// ([`GIF_SIZE`] pixels): a still of the animation.
+pub fn animation_frame(trace: &Trace, path: &Path, frames: usize, frame: usize) -> Result<(), PlotError> {
+    if frame >= frames {
+        return Err(PlotError(format!(
+            "frame {frame} of {frames} does not exist (frames count from 0); {} not written",
+            path.display()
+        )));
+    }
+    render(trace, path, frames, Some(frame))
+}
+
+fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Result<(), PlotError> {
+    register_embedded_font();
+    if trace.points.is_empty() {
+        return Err(PlotError(format!(
+            "the trace has no samples: nothing to animate into {}",
+            path.display()
+        )));
+    }
+    if frames == 0 {
+        return Err(PlotError(format!(
+            "an animation needs at least one frame ({} not written)",
+            path.display()
+        )));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let s = trace_series(trace);
+    let n = trace.robots;
+    let np = trace.points.len();
+    let idx: Vec<usize> = if frames == 1 || np == 1 {
+        vec![np - 1]
+    } else {
+        (0..frames)
+            .map(|k| ((k as f64) * (np - 1) as f64 / (frames - 1) as f64).round() as usize)
+            .collect()
+    };
+    let t_span = s.t[np - 1] - s.t[0];
+    let delay = if idx.len() > 1 {
+        (t_span / (idx.len() - 1) as f64 * 1000.0).clamp(20.0, 500.0) as u32
+    } else {
+        500
+    };
+
+    let l5 = trace.robot.l[4];
+    let mech: Vec<Vec<Option<[(f64, f64); 5]>>> = idx
+        .iter()
+        .map(|&k| (0..n).map(|i| links(trace, s.q[i][k])).collect())
+        .collect();
+    let ([cx, cy], r) = trace.circle;
+    let xs = mech
+        .iter()
+        .flatten()
+        .flatten()
+        .flat_map(|m| m.iter().map(|p| p.0))
+        .chain([0.0, l5, cx - r, cx + r]);
+    let ys = mech
+        .iter()
+        .flatten()
+        .flatten()
+        .flat_map(|m| m.iter().map(|p| p.1))
+        .chain([0.0, cy - r, cy + r]);
+    let x = padded_range(xs, 0.08).unwrap_or((-0.2, 0.5));
+    let y = padded_range(ys, 0.08).unwrap_or((-0.2, 0.4));
+    let outline = workspace_outline(&trace.robot, 160);
+    let circle: Vec<(f64, f64)> = (0..=240)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 240.0;
+            (cx + r * a.cos(), cy + r * a.sin())
+        })
+        .collect();
+
+    let mut entries = robot_entries(n);
+    entries.push(Entry::new(Key::Line { color: BLACK, width: 2, dashed: true }, "desired circle"));
+    entries.push(Entry::new(Key::Marker { color: BLACK, shape: Shape::Ring }, "desired point"));
+    entries.push(Entry::new(Key::Line { color: RGBColor(170, 170, 170), width: 2, dashed: false }, "workspace"));
+
+    let draw = || -> DrawResult {
+        let root = match still {
+            None => BitMapBackend::gif(path, GIF_SIZE, delay)?,
+            Some(_) => BitMapBackend::new(path, GIF_SIZE),
+        }
+        .into_drawing_area();
+        for (f, &k) in idx.iter().enumerate() {
+            if still.is_some_and(|s| s != f) {
+                continue;
+            }
+            root.fill(&WHITE)?;
+            let main = root.margin(4, 4, 6, 6).titled(
+                &format!("{} five-bar robots, t = {:.2} s", n, s.t[k]),
+                (FONT, 20),
+            )?;
+            let (w, _) = main.dim_in_pixel();
+            let h = legend::height(&main, &entries, w, 14);
+            let (leg, rest) = main.split_vertically(h);
+            legend::draw(&leg, &entries, 14)?;
+            let build = |x: (f64, f64), y: (f64, f64)| {
+                ChartBuilder::on(&rest)
+                    .margin_right(15)
+                    .margin_bottom(5)
+                    .x_label_area_size(40)
+                    .y_label_area_size(60)
+                    .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            };
+            let (pw, ph) = build(x, y)?.plotting_area().dim_in_pixel();
+            let (ex, ey) = equal_aspect(x, y, pw, ph);
+            let mut chart = build(ex, ey)?;
+            chart
+                .configure_mesh()
+                .x_desc("x [m]")
+                .y_desc("y [m]")
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 15))
+                .x_label_formatter(&axis_fmt(ex))
+                .y_label_formatter(&axis_fmt(ey))
+                .light_line_style(BLACK.mix(0.04))
+                .bold_line_style(BLACK.mix(0.12))
+                .draw()?;
+            let mut lines: Vec<Line> = outline
+                .iter()
+                .map(|l| Line {
+                    pts: l.iter().map(|p| (p[0], p[1])).collect(),
+                    color: RGBColor(170, 170, 170),
+                    width: 2,
+                    dashed: false,
+                })
+                .collect();
+            lines.push(Line { pts: circle.clone(), color: BLACK, width: 1, dashed: true });
+            for i in 0..n {
+                lines.push(Line {
+                    pts: s.p[i][..=k].iter().map(|p| (p[0], p[1])).collect(),
+                    color: robot_color(i, n),
+                    width: 2,
+                    dashed: false,
+                });
+            }
+            draw_lines(&mut chart, &lines, Some((ex, ey)))?;
+            // Base.
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(0.0, 0.0), (l5, 0.0)],
+                BLACK.mix(0.5).stroke_width(3),
+            )))?;
+            for (i, m) in mech[f].iter().enumerate() {
+                let Some(m) = m else { continue };
+                let c = robot_color(i, n);
+                chart.draw_series(std::iter::once(PathElement::new(m.to_vec(), c.stroke_width(3))))?;
+                chart.draw_series(m[1..4].iter().map(|&p| Circle::new(p, 4, c.filled())))?;
+            }
+            chart.draw_series([(0.0, 0.0), (l5, 0.0)].iter().map(|&p| {
+                TriangleMarker::new(p, 8, BLACK.filled())
+            }))?;
+            let d = s.desired[k];
+            chart.draw_series(std::iter::once(Circle::new((d[0], d[1]), 7, BLACK.stroke_width(2))))?;
+            root.present()?;
+        }
+        Ok(())
+    };
+    draw().map_err(|e| PlotError::drawing(path, e))
+}

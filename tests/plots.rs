@@ -1,0 +1,329 @@
+//! Figures: sizes, that they show what the trace CSV says, and the errors on bad input.
+//!
+//! Set `SYNCSWEEP_PLOT_DIR=/some/dir` to keep the rendered figures for a look.
+
+use nalgebra::Vector2;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use syncsweep::engine::cpu::simulate_observed;
+use syncsweep::model::{Gains, Law, Method, MetricSettings, Network, Stepping};
+use syncsweep::network::{Coupling, Scheme, Topology};
+use syncsweep::output::plots::{
+    animate_trace, animation_frame, plot_sweep, plot_trace, trace_series, workspace_contains, workspace_outline,
+    FIG_SIZE, GIF_SIZE,
+};
+use syncsweep::output::trace::Trace;
+use syncsweep::robot::{forward_kinematics, RobotParams};
+use syncsweep::trajectory::Trajectory;
+
+/// The paper's network (Table II initial angles), laplacian ring coupling.
+fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
+    let n = q0.len();
+    let coupling = Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).unwrap();
+    Network {
+        robot: RobotParams::default(),
+        trajectory: Trajectory::default(),
+        coupling,
+        law: Law::ComputedTorque,
+        gains: vec![Gains { kp: Vector2::new(100., 100.), kd: Vector2::new(20., 20.) }; n],
+        wrap_errors: false,
+        disturbances: vec![],
+        stepping: Stepping { method: Method::Rk4, dt: 0.01, duration, rtol: 1e-6, atol: 1e-9 },
+        metrics: MetricSettings::default(),
+        q0: q0.iter().map(|&(a, b)| Vector2::new(a, b)).collect(),
+        qd0: vec![Vector2::zeros(); n],
+        lambda2: None,
+    }
+}
+
+const TABLE_II: [(f64, f64); 4] = [(0.0, 0.0), (1.5 * PI, 1.2 * PI), (PI, PI), (PI / 4.0, PI / 4.0)];
+
+fn trace_of(net: &Network) -> Trace {
+    let mut trace = Trace::new(net);
+    simulate_observed(net, &mut |s| trace.push(s));
+    trace
+}
+
+fn paper_trace() -> Trace {
+    trace_of(&paper_network(&TABLE_II, 4.0))
+}
+
+/// Where figures go: `SYNCSWEEP_PLOT_DIR/<sub>` when set (kept), else a temp dir.
+fn out_dir(sub: &str) -> (PathBuf, Option<tempfile::TempDir>) {
+    match std::env::var_os("SYNCSWEEP_PLOT_DIR") {
+        Some(d) => {
+            let p = PathBuf::from(d).join(sub);
+            std::fs::create_dir_all(&p).unwrap();
+            (p, None)
+        }
+        None => {
+            let t = tempfile::tempdir().unwrap();
+            (t.path().to_path_buf(), Some(t))
+        }
+    }
+}
+
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert!(b.len() > 33, "{} is too short for a PNG", path.display());
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+/// Width and height from a GIF's logical screen descriptor, and the number of frames.
+fn gif_info(path: &Path) -> (u32, u32, usize) {
+    let b = std::fs::read(path).unwrap();
+    assert!(&b[..6] == b"GIF89a" || &b[..6] == b"GIF87a", "{} is not a GIF", path.display());
+    let w = u16::from_le_bytes([b[6], b[7]]) as u32;
+    let h = u16::from_le_bytes([b[8], b[9]]) as u32;
+    // Image descriptors (0x2C) each follow a graphic control extension (0x21 0xF9) here.
+    let frames = b.windows(3).filter(|w| w[0] == 0x21 && w[1] == 0xF9 && w[2] == 0x04).count();
+    (w, h, frames)
+}
+
+#[test]
+fn plot_trace_writes_four_pngs_of_the_stated_size() {
+    let trace = paper_trace();
+    let (dir, _keep) = out_dir("paper");
+    let written = plot_trace(&trace, &dir.join("figs")).unwrap();
+    let names: Vec<String> =
+        written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["paths.png", "xy_time.png", "errors.png", "torques.png"]);
+    for p in &written {
+        assert!(std::fs::metadata(p).unwrap().len() > 10_000, "{} is nearly empty", p.display());
+        assert_eq!(png_size(p), FIG_SIZE, "{}", p.display());
+    }
+}
+
+#[test]
+fn plotted_series_are_the_trace_csv() {
+    let trace = trace_of(&paper_network(&TABLE_II, 1.0));
+    let mut buf = Vec::new();
+    trace.write_csv(&mut buf).unwrap();
+    let mut rd = csv::Reader::from_reader(&buf[..]);
+    let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<Vec<f64>> = rd
+        .records()
+        .map(|r| r.unwrap().iter().map(|c| c.parse::<f64>().unwrap()).collect())
+        .collect();
+    let s = trace_series(&trace);
+    assert_eq!(rows.len(), s.t.len());
+    assert!(rows.len() > 50);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(s.t[k], r[col("t")]);
+        assert_eq!(s.desired[k], [r[col("xd")], r[col("yd")]]);
+        assert_eq!(s.sync_err[k], r[col("sync_err")]);
+        assert_eq!(s.track_err_max[k], r[col("track_err")]);
+        let mut worst = 0.0f64;
+        for i in 0..trace.robots {
+            let c = |n: &str| r[col(&format!("{n}_{}", i + 1))];
+            assert_eq!(s.p[i][k], [c("x"), c("y")]);
+            assert_eq!(s.tau[i][k], [c("tau1"), c("tau2")]);
+            assert_eq!(s.q[i][k], [c("q1"), c("q2")]);
+            let e = ((c("x") - r[col("xd")]).powi(2) + (c("y") - r[col("yd")]).powi(2)).sqrt();
+            assert!((s.track_err[i][k] - e).abs() <= 1e-15);
+            worst = worst.max(s.track_err[i][k]);
+        }
+        // The per-robot tracking errors drawn in Fig. 5 have the CSV's track_err as their max.
+        assert!((worst - r[col("track_err")]).abs() <= 1e-14 * (1.0 + worst));
+    }
+}
+
+#[test]
+fn one_robot_with_zero_sync_error_plots_on_log_axes() {
+    let trace = trace_of(&paper_network(&[(PI / 4.0, PI / 4.0)], 1.0));
+    assert!(trace.points.iter().all(|p| p.sync_err == 0.0));
+    let (dir, _keep) = out_dir("one_robot");
+    for p in plot_trace(&trace, &dir).unwrap() {
+        assert_eq!(png_size(&p), FIG_SIZE);
+    }
+}
+
+#[test]
+fn animation_is_a_gif_with_the_frames_asked_for() {
+    let trace = trace_of(&paper_network(&TABLE_II, 4.0));
+    let (dir, _keep) = out_dir("anim");
+    let path = dir.join("robots.gif");
+    animate_trace(&trace, &path, 12).unwrap();
+    let (w, h, frames) = gif_info(&path);
+    assert_eq!((w, h), GIF_SIZE);
+    assert_eq!(frames, 12);
+    let err = animate_trace(&trace, &dir.join("none.gif"), 0).unwrap_err();
+    assert!(err.to_string().contains("frame"), "{err}");
+    // Stills of the same frames.
+    for f in [0, 3, 11] {
+        let p = dir.join(format!("frame_{f:02}.png"));
+        animation_frame(&trace, &p, 12, f).unwrap();
+        assert_eq!(png_size(&p), GIF_SIZE);
+    }
+    assert!(animation_frame(&trace, &dir.join("x.png"), 12, 12).is_err());
+}
+
+#[test]
+fn empty_trace_is_an_error() {
+    let net = paper_network(&TABLE_II, 1.0);
+    let trace = Trace::new(&net);
+    let dir = tempfile::tempdir().unwrap();
+    let err = plot_trace(&trace, dir.path()).unwrap_err();
+    assert!(err.to_string().contains("no samples"), "{err}");
+}
+
+#[test]
+fn workspace_outline_bounds_what_forward_kinematics_reaches() {
+    let robot = RobotParams::default();
+    // Every point forward kinematics reaches passes the membership test.
+    for i in 0..60 {
+        for j in 0..60 {
+            let q = Vector2::new(i as f64 * PI / 30.0, j as f64 * PI / 30.0);
+            let p = forward_kinematics(&robot, &q).unwrap().p;
+            assert!(workspace_contains(&robot, [p[0], p[1]]), "q = {q:?}, P = {p:?}");
+        }
+    }
+    // The paper's circle lies inside it; points far away do not.
+    assert!(workspace_contains(&robot, [0.14, 0.21]));
+    assert!(!workspace_contains(&robot, [0.14, -0.3]));
+    assert!(!workspace_contains(&robot, [1.0, 0.0]));
+    // The outline is a few long polylines, its points on the boundary.
+    let lines = workspace_outline(&robot, 80);
+    assert!(!lines.is_empty() && lines.len() <= 4, "{} polylines", lines.len());
+    assert!(lines.iter().map(Vec::len).sum::<usize>() > 100);
+    for p in lines.iter().flatten() {
+        let near = |dx: f64, dy: f64| workspace_contains(&robot, [p[0] + dx, p[1] + dy]);
+        let h = 1e-6;
+        let inside = [near(h, 0.), near(-h, 0.), near(0., h), near(0., -h)];
+        assert!(inside.iter().any(|&b| b) && inside.iter().any(|&b| !b), "{p:?} is not on the boundary");
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const METRICS: &str = "sync_err_max,sync_err_final,sync_time,track_err_final,track_time,sync_iae,tau_peak,tau_rms,effort,lambda2,steps,status";
+
+/// A 3x3 grid of (kp, coupling) with a duplicate cell, a diverged and a singular row and an
+/// empty sync_time.
+fn grid_csv(dir: &Path) -> PathBuf {
+    let mut s = format!("# syncsweep 0.1.0 sweep test\nrow,control.kp,network.coupling,network.topology,{METRICS}\n");
+    let mut row = 0;
+    for (a, kp) in [10.0, 100.0, 1000.0].iter().enumerate() {
+        for (b, c) in [0.5, 1.0, 2.0].iter().enumerate() {
+            let v = 1e-2 / kp * (1.0 + *c);
+            let topo = ["ring", "star", "complete"][(a + b) % 3];
+            let (st, val, time) = match (a, b) {
+                (0, 2) => ("diverged", String::new(), String::new()),
+                (2, 0) => ("singular", format!("{v}"), String::new()),
+                (1, 1) => ("ok", format!("{v}"), String::new()),
+                _ => ("ok", format!("{v}"), format!("{}", 1.0 / kp)),
+            };
+            s += &format!("{row},{kp},{c},{topo},{val},{val},{time},{val},{time},0.1,1,0.5,2,1.0,400,{st}\n");
+            row += 1;
+        }
+    }
+    // A second row in cell (100, 1.0).
+    s += &format!("{row},100,1.0,ring,3e-4,3e-4,0.2,3e-4,0.2,0.1,1,0.5,2,1.0,400,ok\n");
+    write(dir, "runs.csv", &s)
+}
+
+#[test]
+fn sweep_heatmap_and_line_plots_are_pngs_of_the_stated_size() {
+    let (dir, _keep) = out_dir("sweep");
+    let csv = grid_csv(&dir);
+    let cases: [(&str, Option<&str>, &str, &str); 6] = [
+        ("control.kp", Some("network.coupling"), "sync_err_max", "heat_numeric.png"),
+        ("network.topology", Some("control.kp"), "sync_time", "heat_categorical.png"),
+        ("control.kp", None, "sync_err_max", "line_numeric.png"),
+        ("network.topology", None, "sync_time", "line_categorical.png"),
+        ("network.coupling", None, "tau_rms", "line_dup.png"),
+        ("control.kp", Some("network.coupling"), "sync_time", "heat_time.png"),
+    ];
+    for (x, y, c, name) in cases {
+        let out = dir.join(name);
+        plot_sweep(&csv, x, y, c, &out).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(png_size(&out), FIG_SIZE, "{name}");
+        assert!(std::fs::metadata(&out).unwrap().len() > 5_000, "{name}");
+    }
+}
+
+#[test]
+fn sweep_scatter_for_sampled_designs() {
+    let (dir, _keep) = out_dir("sweep");
+    let mut s = format!("row,control.kp,network.coupling,{METRICS}\n");
+    for r in 0..64 {
+        let kp = 10f64.powf(1.0 + 2.0 * ((r * 37 % 64) as f64 / 64.0));
+        let c = (r * 11 % 64) as f64 / 32.0;
+        let st = if r % 17 == 3 { "diverged" } else { "ok" };
+        let v = 1.0 / kp + 0.001 * c;
+        s += &format!("{r},{kp},{c},{v},{v},,{v},,0.1,1,0.5,2,1.0,400,{st}\n");
+    }
+    let csv = write(&dir, "sampled.csv", &s);
+    let out = dir.join("heat_scatter.png");
+    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_err_final", &out).unwrap();
+    assert_eq!(png_size(&out), FIG_SIZE);
+    let out = dir.join("line_scatter.png");
+    plot_sweep(&csv, "control.kp", None, "sync_err_final", &out).unwrap();
+    assert_eq!(png_size(&out), FIG_SIZE);
+}
+
+#[test]
+fn sweep_unknown_column_names_file_and_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = grid_csv(dir.path());
+    let out = dir.path().join("x.png");
+    for (x, y, c) in [
+        ("foo", None, "sync_err_max"),
+        ("control.kp", Some("foo"), "sync_err_max"),
+        ("control.kp", None, "foo"),
+    ] {
+        let e = plot_sweep(&csv, x, y, c, &out).unwrap_err().to_string();
+        assert!(e.contains("no column 'foo'"), "{e}");
+        assert!(e.contains("runs.csv"), "{e}");
+        assert!(e.contains("columns are: row, control.kp, network.coupling"), "{e}");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn sweep_non_numeric_colour_column_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = grid_csv(dir.path());
+    let out = dir.path().join("x.png");
+    let e = plot_sweep(&csv, "control.kp", None, "network.topology", &out).unwrap_err().to_string();
+    assert!(e.contains("column 'network.topology'"), "{e}");
+    assert!(e.contains("runs.csv"), "{e}");
+    assert!(e.contains("not numeric"), "{e}");
+    assert!(e.contains("'ring'"), "{e}");
+    let e = plot_sweep(&csv, "control.kp", Some("network.coupling"), "status", &out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("column 'status'") && e.contains("not numeric"), "{e}");
+}
+
+#[test]
+fn sweep_missing_or_empty_file_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.csv");
+    let e = plot_sweep(&missing, "a", None, "b", &dir.path().join("x.png")).unwrap_err().to_string();
+    assert!(e.contains("nope.csv"), "{e}");
+    assert!(e.contains("cannot read"), "{e}");
+    let empty = write(dir.path(), "empty.csv", &format!("# syncsweep\nrow,control.kp,{METRICS}\n"));
+    let e = plot_sweep(&empty, "control.kp", None, "sync_err_max", &dir.path().join("x.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("empty.csv") && e.contains("no rows"), "{e}");
+}
+
+#[test]
+fn plot_error_is_a_std_error() {
+    fn takes(_: &dyn std::error::Error) {}
+    let dir = tempfile::tempdir().unwrap();
+    let e = plot_sweep(&dir.path().join("a.csv"), "a", None, "b", &dir.path().join("x.png")).unwrap_err();
+    takes(&e);
+    assert!(!format!("{e:?}").is_empty());
+}
