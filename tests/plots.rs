@@ -9,8 +9,8 @@ use syncsweep::engine::cpu::simulate_observed;
 use syncsweep::model::{Gains, Law, Method, MetricSettings, Network, Stepping};
 use syncsweep::network::{Coupling, Scheme, Topology};
 use syncsweep::output::plots::{
-    animate_trace, animation_frame, plot_sweep, plot_trace, trace_series, workspace_contains, workspace_outline,
-    FIG_SIZE, GIF_SIZE,
+    animate_trace, animation_frame, plot_sweep, plot_trace, trace_series, workspace_contains,
+    workspace_outline, FIG_SIZE, GIF_SIZE,
 };
 use syncsweep::output::trace::Trace;
 use syncsweep::robot::{forward_kinematics, RobotParams};
@@ -25,10 +25,22 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
         trajectory: Trajectory::default(),
         coupling,
         law: Law::ComputedTorque,
-        gains: vec![Gains { kp: Vector2::new(100., 100.), kd: Vector2::new(20., 20.) }; n],
+        gains: vec![
+            Gains {
+                kp: Vector2::new(100., 100.),
+                kd: Vector2::new(20., 20.)
+            };
+            n
+        ],
         wrap_errors: false,
         disturbances: vec![],
-        stepping: Stepping { method: Method::Rk4, dt: 0.01, duration, rtol: 1e-6, atol: 1e-9 },
+        stepping: Stepping {
+            method: Method::Rk4,
+            dt: 0.01,
+            duration,
+            rtol: 1e-6,
+            atol: 1e-9,
+        },
         metrics: MetricSettings::default(),
         q0: q0.iter().map(|&(a, b)| Vector2::new(a, b)).collect(),
         qd0: vec![Vector2::zeros(); n],
@@ -36,7 +48,12 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
     }
 }
 
-const TABLE_II: [(f64, f64); 4] = [(0.0, 0.0), (1.5 * PI, 1.2 * PI), (PI, PI), (PI / 4.0, PI / 4.0)];
+const TABLE_II: [(f64, f64); 4] = [
+    (0.0, 0.0),
+    (1.5 * PI, 1.2 * PI),
+    (PI, PI),
+    (PI / 4.0, PI / 4.0),
+];
 
 fn trace_of(net: &Network) -> Trace {
     let mut trace = Trace::new(net);
@@ -67,7 +84,12 @@ fn out_dir(sub: &str) -> (PathBuf, Option<tempfile::TempDir>) {
 fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
     assert!(b.len() > 33, "{} is too short for a PNG", path.display());
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     assert_eq!(&b[12..16], b"IHDR");
     let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
     (be(16), be(20))
@@ -76,11 +98,18 @@ fn png_size(path: &Path) -> (u32, u32) {
 /// Width and height from a GIF's logical screen descriptor, and the number of frames.
 fn gif_info(path: &Path) -> (u32, u32, usize) {
     let b = std::fs::read(path).unwrap();
-    assert!(&b[..6] == b"GIF89a" || &b[..6] == b"GIF87a", "{} is not a GIF", path.display());
+    assert!(
+        &b[..6] == b"GIF89a" || &b[..6] == b"GIF87a",
+        "{} is not a GIF",
+        path.display()
+    );
     let w = u16::from_le_bytes([b[6], b[7]]) as u32;
     let h = u16::from_le_bytes([b[8], b[9]]) as u32;
     // Image descriptors (0x2C) each follow a graphic control extension (0x21 0xF9) here.
-    let frames = b.windows(3).filter(|w| w[0] == 0x21 && w[1] == 0xF9 && w[2] == 0x04).count();
+    let frames = b
+        .windows(3)
+        .filter(|w| w[0] == 0x21 && w[1] == 0xF9 && w[2] == 0x04)
+        .count();
     (w, h, frames)
 }
 
@@ -89,11 +118,20 @@ fn plot_trace_writes_four_pngs_of_the_stated_size() {
     let trace = paper_trace();
     let (dir, _keep) = out_dir("paper");
     let written = plot_trace(&trace, &dir.join("figs")).unwrap();
-    let names: Vec<String> =
-        written.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["paths.png", "xy_time.png", "errors.png", "torques.png"]);
+    let names: Vec<String> = written
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["paths.png", "xy_time.png", "errors.png", "torques.png"]
+    );
     for p in &written {
-        assert!(std::fs::metadata(p).unwrap().len() > 10_000, "{} is nearly empty", p.display());
+        assert!(
+            std::fs::metadata(p).unwrap().len() > 10_000,
+            "{} is nearly empty",
+            p.display()
+        );
         assert_eq!(png_size(p), FIG_SIZE, "{}", p.display());
     }
 }
@@ -108,7 +146,12 @@ fn plotted_series_are_the_trace_csv() {
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let rows: Vec<Vec<f64>> = rd
         .records()
-        .map(|r| r.unwrap().iter().map(|c| c.parse::<f64>().unwrap()).collect())
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .map(|c| c.parse::<f64>().unwrap())
+                .collect()
+        })
         .collect();
     let s = trace_series(&trace);
     assert_eq!(rows.len(), s.t.len());
@@ -138,6 +181,19 @@ fn one_robot_with_zero_sync_error_plots_on_log_axes() {
     let trace = trace_of(&paper_network(&[(PI / 4.0, PI / 4.0)], 1.0));
     assert!(trace.points.iter().all(|p| p.sync_err == 0.0));
     let (dir, _keep) = out_dir("one_robot");
+    for p in plot_trace(&trace, &dir).unwrap() {
+        assert_eq!(png_size(&p), FIG_SIZE);
+    }
+}
+
+#[test]
+fn sixteen_robots_have_a_capped_legend_and_still_plot() {
+    let q0: Vec<(f64, f64)> = (0..16)
+        .map(|i| TABLE_II[i % 4])
+        .map(|(a, b)| (a + 0.01, b))
+        .collect();
+    let trace = trace_of(&paper_network(&q0, 1.0));
+    let (dir, _keep) = out_dir("sixteen");
     for p in plot_trace(&trace, &dir).unwrap() {
         assert_eq!(png_size(&p), FIG_SIZE);
     }
@@ -180,7 +236,10 @@ fn workspace_outline_bounds_what_forward_kinematics_reaches() {
         for j in 0..60 {
             let q = Vector2::new(i as f64 * PI / 30.0, j as f64 * PI / 30.0);
             let p = forward_kinematics(&robot, &q).unwrap().p;
-            assert!(workspace_contains(&robot, [p[0], p[1]]), "q = {q:?}, P = {p:?}");
+            assert!(
+                workspace_contains(&robot, [p[0], p[1]]),
+                "q = {q:?}, P = {p:?}"
+            );
         }
     }
     // The paper's circle lies inside it; points far away do not.
@@ -189,13 +248,20 @@ fn workspace_outline_bounds_what_forward_kinematics_reaches() {
     assert!(!workspace_contains(&robot, [1.0, 0.0]));
     // The outline is a few long polylines, its points on the boundary.
     let lines = workspace_outline(&robot, 80);
-    assert!(!lines.is_empty() && lines.len() <= 4, "{} polylines", lines.len());
+    assert!(
+        !lines.is_empty() && lines.len() <= 4,
+        "{} polylines",
+        lines.len()
+    );
     assert!(lines.iter().map(Vec::len).sum::<usize>() > 100);
     for p in lines.iter().flatten() {
         let near = |dx: f64, dy: f64| workspace_contains(&robot, [p[0] + dx, p[1] + dy]);
         let h = 1e-6;
         let inside = [near(h, 0.), near(-h, 0.), near(0., h), near(0., -h)];
-        assert!(inside.iter().any(|&b| b) && inside.iter().any(|&b| !b), "{p:?} is not on the boundary");
+        assert!(
+            inside.iter().any(|&b| b) && inside.iter().any(|&b| !b),
+            "{p:?} is not on the boundary"
+        );
     }
 }
 
@@ -222,12 +288,18 @@ fn grid_csv(dir: &Path) -> PathBuf {
                 (1, 1) => ("ok", format!("{v}"), String::new()),
                 _ => ("ok", format!("{v}"), format!("{}", 1.0 / kp)),
             };
-            s += &format!("{row},{kp},{c},{topo},{val},{val},{time},{val},{time},0.1,1,0.5,2,1.0,400,{st}\n");
+            s += &format!(
+                "{row},{kp},{c},{topo},{val},{val},{time},{val},{time},0.1,1,0.5,2,1.0,400,{st}\n"
+            );
             row += 1;
         }
     }
-    // A second row in cell (100, 1.0).
+    // A second row in cell (100, 1.0), and a diverged one beside an ok one in (1000, 2.0).
     s += &format!("{row},100,1.0,ring,3e-4,3e-4,0.2,3e-4,0.2,0.1,1,0.5,2,1.0,400,ok\n");
+    s += &format!(
+        "{},1000,2.0,ring,,,,,,0.1,1,0.5,2,1.0,40,diverged\n",
+        row + 1
+    );
     write(dir, "runs.csv", &s)
 }
 
@@ -236,12 +308,32 @@ fn sweep_heatmap_and_line_plots_are_pngs_of_the_stated_size() {
     let (dir, _keep) = out_dir("sweep");
     let csv = grid_csv(&dir);
     let cases: [(&str, Option<&str>, &str, &str); 6] = [
-        ("control.kp", Some("network.coupling"), "sync_err_max", "heat_numeric.png"),
-        ("network.topology", Some("control.kp"), "sync_time", "heat_categorical.png"),
+        (
+            "control.kp",
+            Some("network.coupling"),
+            "sync_err_max",
+            "heat_numeric.png",
+        ),
+        (
+            "network.topology",
+            Some("control.kp"),
+            "sync_time",
+            "heat_categorical.png",
+        ),
         ("control.kp", None, "sync_err_max", "line_numeric.png"),
-        ("network.topology", None, "sync_time", "line_categorical.png"),
+        (
+            "network.topology",
+            None,
+            "sync_time",
+            "line_categorical.png",
+        ),
         ("network.coupling", None, "tau_rms", "line_dup.png"),
-        ("control.kp", Some("network.coupling"), "sync_time", "heat_time.png"),
+        (
+            "control.kp",
+            Some("network.coupling"),
+            "sync_time",
+            "heat_time.png",
+        ),
     ];
     for (x, y, c, name) in cases {
         let out = dir.join(name);
@@ -264,7 +356,14 @@ fn sweep_scatter_for_sampled_designs() {
     }
     let csv = write(&dir, "sampled.csv", &s);
     let out = dir.join("heat_scatter.png");
-    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_err_final", &out).unwrap();
+    plot_sweep(
+        &csv,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_final",
+        &out,
+    )
+    .unwrap();
     assert_eq!(png_size(&out), FIG_SIZE);
     let out = dir.join("line_scatter.png");
     plot_sweep(&csv, "control.kp", None, "sync_err_final", &out).unwrap();
@@ -284,7 +383,10 @@ fn sweep_unknown_column_names_file_and_columns() {
         let e = plot_sweep(&csv, x, y, c, &out).unwrap_err().to_string();
         assert!(e.contains("no column 'foo'"), "{e}");
         assert!(e.contains("runs.csv"), "{e}");
-        assert!(e.contains("columns are: row, control.kp, network.coupling"), "{e}");
+        assert!(
+            e.contains("columns are: row, control.kp, network.coupling"),
+            "{e}"
+        );
     }
     assert!(!out.exists());
 }
@@ -294,7 +396,9 @@ fn sweep_non_numeric_colour_column_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let csv = grid_csv(dir.path());
     let out = dir.path().join("x.png");
-    let e = plot_sweep(&csv, "control.kp", None, "network.topology", &out).unwrap_err().to_string();
+    let e = plot_sweep(&csv, "control.kp", None, "network.topology", &out)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("column 'network.topology'"), "{e}");
     assert!(e.contains("runs.csv"), "{e}");
     assert!(e.contains("not numeric"), "{e}");
@@ -302,20 +406,35 @@ fn sweep_non_numeric_colour_column_is_an_error() {
     let e = plot_sweep(&csv, "control.kp", Some("network.coupling"), "status", &out)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("column 'status'") && e.contains("not numeric"), "{e}");
+    assert!(
+        e.contains("column 'status'") && e.contains("not numeric"),
+        "{e}"
+    );
 }
 
 #[test]
 fn sweep_missing_or_empty_file_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nope.csv");
-    let e = plot_sweep(&missing, "a", None, "b", &dir.path().join("x.png")).unwrap_err().to_string();
-    assert!(e.contains("nope.csv"), "{e}");
-    assert!(e.contains("cannot read"), "{e}");
-    let empty = write(dir.path(), "empty.csv", &format!("# syncsweep\nrow,control.kp,{METRICS}\n"));
-    let e = plot_sweep(&empty, "control.kp", None, "sync_err_max", &dir.path().join("x.png"))
+    let e = plot_sweep(&missing, "a", None, "b", &dir.path().join("x.png"))
         .unwrap_err()
         .to_string();
+    assert!(e.contains("nope.csv"), "{e}");
+    assert!(e.contains("cannot read"), "{e}");
+    let empty = write(
+        dir.path(),
+        "empty.csv",
+        &format!("# syncsweep\nrow,control.kp,{METRICS}\n"),
+    );
+    let e = plot_sweep(
+        &empty,
+        "control.kp",
+        None,
+        "sync_err_max",
+        &dir.path().join("x.png"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("empty.csv") && e.contains("no rows"), "{e}");
 }
 
@@ -323,7 +442,14 @@ fn sweep_missing_or_empty_file_is_an_error() {
 fn plot_error_is_a_std_error() {
     fn takes(_: &dyn std::error::Error) {}
     let dir = tempfile::tempdir().unwrap();
-    let e = plot_sweep(&dir.path().join("a.csv"), "a", None, "b", &dir.path().join("x.png")).unwrap_err();
+    let e = plot_sweep(
+        &dir.path().join("a.csv"),
+        "a",
+        None,
+        "b",
+        &dir.path().join("x.png"),
+    )
+    .unwrap_err();
     takes(&e);
     assert!(!format!("{e:?}").is_empty());
 }

@@ -7,6 +7,8 @@
 //!
 //! What a trace figure draws is exactly what [`trace_series`] extracts from the [`Trace`], which
 //! is also what `Trace::write_csv` writes, so a figure shows what the trace CSV says.
+//!
+//! [`Trace`]: crate::output::trace::Trace
 
 mod anim;
 mod legend;
@@ -21,9 +23,6 @@ pub use workspace::{workspace_contains, workspace_outline};
 
 use plotters::style::{FontStyle, HSLColor, RGBColor};
 use std::fmt;
-
-#[allow(unused_imports)]
-use crate::output::trace::Trace;
 
 /// Size of every PNG figure (width, height) in pixels.
 pub const FIG_SIZE: (u32, u32) = (1000, 700);
@@ -93,11 +92,8 @@ pub fn robot_color(i: usize, n: usize) -> RGBColor {
     if n <= TAB10.len() {
         TAB10[i % TAB10.len()]
     } else {
-        let c = plotters::style::Color::to_rgba(&HSLColor(
-            (i as f64 / n as f64) * 0.85,
-            0.75,
-            0.42,
-        ));
+        let c =
+            plotters::style::Color::to_rgba(&HSLColor((i as f64 / n as f64) * 0.85, 0.75, 0.42));
         RGBColor(c.0, c.1, c.2)
     }
 }
@@ -140,7 +136,12 @@ pub(crate) fn padded_range(values: impl IntoIterator<Item = f64>, pad: f64) -> O
 
 /// Widens `(x, y)` ranges about their centres so that one metre is as long on both axes of a
 /// plot area of `w x h` pixels.
-pub(crate) fn equal_aspect(x: (f64, f64), y: (f64, f64), w: u32, h: u32) -> ((f64, f64), (f64, f64)) {
+pub(crate) fn equal_aspect(
+    x: (f64, f64),
+    y: (f64, f64),
+    w: u32,
+    h: u32,
+) -> ((f64, f64), (f64, f64)) {
     let (w, h) = (w.max(1) as f64, h.max(1) as f64);
     let sx = (x.1 - x.0) / w;
     let sy = (y.1 - y.0) / h;
@@ -186,7 +187,12 @@ fn clip_segment(
 ) -> Option<((f64, f64), (f64, f64))> {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (p, q) in [(-dx, a.0 - x.0), (dx, x.1 - a.0), (-dy, a.1 - y.0), (dy, y.1 - a.1)] {
+    for (p, q) in [
+        (-dx, a.0 - x.0),
+        (dx, x.1 - a.0),
+        (-dy, a.1 - y.0),
+        (dy, y.1 - a.1),
+    ] {
         if p == 0.0 {
             if q < 0.0 {
                 return None;
@@ -203,13 +209,25 @@ fn clip_segment(
     if t0 > t1 {
         return None;
     }
-    let at = |t: f64| if t == 0.0 { a } else if t == 1.0 { b } else { (a.0 + t * dx, a.1 + t * dy) };
+    let at = |t: f64| {
+        if t == 0.0 {
+            a
+        } else if t == 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
     Some((at(t0), at(t1)))
 }
 
 /// Clips a polyline to the box `x x y`: plotters clamps points outside a chart onto its edge,
 /// which would draw lines along the frame. Returns the pieces inside.
-pub(crate) fn clip_polyline(pts: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn clip_polyline(
+    pts: &[(f64, f64)],
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Vec<Vec<(f64, f64)>> {
     let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
     let mut open = false;
     for w in pts.windows(2) {
@@ -238,5 +256,11 @@ pub(crate) fn clip_polyline(pts: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) ->
 /// residue of a tick at zero (`-2.8e-17`) shown as `0`.
 pub(crate) fn axis_fmt(range: (f64, f64)) -> impl Fn(&f64) -> String {
     let tiny = 1e-9 * (range.1 - range.0).abs();
-    move |v: &f64| if v.abs() <= tiny { "0".to_string() } else { num_label(*v) }
+    move |v: &f64| {
+        if v.abs() <= tiny {
+            "0".to_string()
+        } else {
+            num_label(*v)
+        }
+    }
 }

@@ -3,7 +3,10 @@
 use super::legend::{self, Entry, Key, Shape};
 use super::trace_figs::{draw_lines, links, robot_entries, trace_series, Line};
 use super::workspace::workspace_outline;
-use super::{axis_fmt, equal_aspect, padded_range, register_embedded_font, robot_color, DrawResult, PlotError, FONT, GIF_SIZE};
+use super::{
+    axis_fmt, equal_aspect, padded_range, register_embedded_font, robot_color, DrawResult,
+    PlotError, FONT, GIF_SIZE,
+};
 use crate::output::trace::Trace;
 use plotters::prelude::*;
 use std::path::Path;
@@ -18,7 +21,12 @@ pub fn animate_trace(trace: &Trace, path: &Path, frames: usize) -> Result<(), Pl
 
 /// Writes frame `frame` (0-based) of the `frames` that [`animate_trace`] draws as a PNG
 /// ([`GIF_SIZE`] pixels): a still of the animation.
-pub fn animation_frame(trace: &Trace, path: &Path, frames: usize, frame: usize) -> Result<(), PlotError> {
+pub fn animation_frame(
+    trace: &Trace,
+    path: &Path,
+    frames: usize,
+    frame: usize,
+) -> Result<(), PlotError> {
     if frame >= frames {
         return Err(PlotError(format!(
             "frame {frame} of {frames} does not exist (frames count from 0); {} not written",
@@ -28,7 +36,12 @@ pub fn animation_frame(trace: &Trace, path: &Path, frames: usize, frame: usize) 
     render(trace, path, frames, Some(frame))
 }
 
-fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Result<(), PlotError> {
+fn render(
+    trace: &Trace,
+    path: &Path,
+    frames: usize,
+    still: Option<usize>,
+) -> Result<(), PlotError> {
     register_embedded_font();
     if trace.points.is_empty() {
         return Err(PlotError(format!(
@@ -64,26 +77,29 @@ fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Re
     };
 
     let l5 = trace.robot.l[4];
-    let mech: Vec<Vec<Option<[(f64, f64); 5]>>> = idx
+    type Links = Option<[(f64, f64); 5]>;
+    let mech: Vec<Vec<Links>> = idx
         .iter()
         .map(|&k| (0..n).map(|i| links(trace, s.q[i][k])).collect())
         .collect();
     let ([cx, cy], r) = trace.circle;
+    let outline = workspace_outline(&trace.robot, 160);
     let xs = mech
         .iter()
         .flatten()
         .flatten()
         .flat_map(|m| m.iter().map(|p| p.0))
-        .chain([0.0, l5, cx - r, cx + r]);
+        .chain([0.0, l5, cx - r, cx + r])
+        .chain(outline.iter().flatten().map(|p| p[0]));
     let ys = mech
         .iter()
         .flatten()
         .flatten()
         .flat_map(|m| m.iter().map(|p| p.1))
-        .chain([0.0, cy - r, cy + r]);
+        .chain([0.0, cy - r, cy + r])
+        .chain(outline.iter().flatten().map(|p| p[1]));
     let x = padded_range(xs, 0.08).unwrap_or((-0.2, 0.5));
     let y = padded_range(ys, 0.08).unwrap_or((-0.2, 0.4));
-    let outline = workspace_outline(&trace.robot, 160);
     let circle: Vec<(f64, f64)> = (0..=240)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / 240.0;
@@ -92,9 +108,29 @@ fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Re
         .collect();
 
     let mut entries = robot_entries(n);
-    entries.push(Entry::new(Key::Line { color: BLACK, width: 2, dashed: true }, "desired circle"));
-    entries.push(Entry::new(Key::Marker { color: BLACK, shape: Shape::Ring }, "desired point"));
-    entries.push(Entry::new(Key::Line { color: RGBColor(170, 170, 170), width: 2, dashed: false }, "workspace"));
+    entries.push(Entry::new(
+        Key::Line {
+            color: BLACK,
+            width: 2,
+            dashed: true,
+        },
+        "desired circle",
+    ));
+    entries.push(Entry::new(
+        Key::Marker {
+            color: BLACK,
+            shape: Shape::Ring,
+        },
+        "desired point",
+    ));
+    entries.push(Entry::new(
+        Key::Line {
+            color: RGBColor(170, 170, 170),
+            width: 2,
+            dashed: false,
+        },
+        "workspace",
+    ));
 
     let draw = || -> DrawResult {
         let root = match still {
@@ -146,7 +182,12 @@ fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Re
                     dashed: false,
                 })
                 .collect();
-            lines.push(Line { pts: circle.clone(), color: BLACK, width: 1, dashed: true });
+            lines.push(Line {
+                pts: circle.clone(),
+                color: BLACK,
+                width: 1,
+                dashed: true,
+            });
             for i in 0..n {
                 lines.push(Line {
                     pts: s.p[i][..=k].iter().map(|p| (p[0], p[1])).collect(),
@@ -164,14 +205,23 @@ fn render(trace: &Trace, path: &Path, frames: usize, still: Option<usize>) -> Re
             for (i, m) in mech[f].iter().enumerate() {
                 let Some(m) = m else { continue };
                 let c = robot_color(i, n);
-                chart.draw_series(std::iter::once(PathElement::new(m.to_vec(), c.stroke_width(3))))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    m.to_vec(),
+                    c.stroke_width(3),
+                )))?;
                 chart.draw_series(m[1..4].iter().map(|&p| Circle::new(p, 4, c.filled())))?;
             }
-            chart.draw_series([(0.0, 0.0), (l5, 0.0)].iter().map(|&p| {
-                TriangleMarker::new(p, 8, BLACK.filled())
-            }))?;
+            chart.draw_series(
+                [(0.0, 0.0), (l5, 0.0)]
+                    .iter()
+                    .map(|&p| TriangleMarker::new(p, 8, BLACK.filled())),
+            )?;
             let d = s.desired[k];
-            chart.draw_series(std::iter::once(Circle::new((d[0], d[1]), 7, BLACK.stroke_width(2))))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (d[0], d[1]),
+                7,
+                BLACK.stroke_width(2),
+            )))?;
             root.present()?;
         }
         Ok(())

@@ -8,7 +8,11 @@ use plotters::prelude::*;
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Key {
     /// A line, solid or dashed.
-    Line { color: RGBColor, width: u32, dashed: bool },
+    Line {
+        color: RGBColor,
+        width: u32,
+        dashed: bool,
+    },
     /// A point marker.
     Marker { color: RGBColor, shape: Shape },
     /// A filled cell; `cross` adds an X over it.
@@ -35,7 +39,10 @@ pub(crate) struct Entry {
 
 impl Entry {
     pub fn new(key: Key, label: impl Into<String>) -> Self {
-        Self { key, label: label.into() }
+        Self {
+            key,
+            label: label.into(),
+        }
     }
 }
 
@@ -64,7 +71,11 @@ fn layout<DB: DrawingBackend>(
             .estimate_text_size(&e.label, &font(size))
             .map(|(w, _)| w as i32)
             .unwrap_or(8 * e.label.len() as i32);
-        let sample = if matches!(e.key, Key::Note) { 0 } else { SAMPLE + GAP };
+        let sample = if matches!(e.key, Key::Note) {
+            0
+        } else {
+            SAMPLE + GAP
+        };
         let w = sample + tw;
         if x > PAD && x + w > width as i32 - PAD {
             x = PAD;
@@ -73,7 +84,11 @@ fn layout<DB: DrawingBackend>(
         at.push((x, y));
         x += w + SPACING;
     }
-    let h = if entries.is_empty() { 0 } else { y + row_h + PAD / 2 };
+    let h = if entries.is_empty() {
+        0
+    } else {
+        y + row_h + PAD / 2
+    };
     (at, h.max(0) as u32)
 }
 
@@ -103,7 +118,11 @@ where
         let yc = y + row_h / 2 - 2;
         let mut tx = x + SAMPLE + GAP;
         match e.key {
-            Key::Line { color, width, dashed } => {
+            Key::Line {
+                color,
+                width,
+                dashed,
+            } => {
                 let style = color.stroke_width(width);
                 if dashed {
                     for k in 0..3 {
@@ -123,7 +142,10 @@ where
                 area.draw(&Rectangle::new([a, b], BLACK.mix(0.5).stroke_width(1)))?;
                 if cross {
                     area.draw(&PathElement::new(vec![a, b], BLACK.stroke_width(2)))?;
-                    area.draw(&PathElement::new(vec![(a.0, b.1), (b.0, a.1)], BLACK.stroke_width(2)))?;
+                    area.draw(&PathElement::new(
+                        vec![(a.0, b.1), (b.0, a.1)],
+                        BLACK.stroke_width(2),
+                    ))?;
                 }
             }
             Key::Hatch { color } => {

@@ -1,7 +1,9 @@
 //! Plots of a sweep's result CSV: a metric against one parameter, or a heatmap over two.
 
 use super::legend::{self, draw_marker, Entry, Key, Shape};
-use super::{num_label, padded_range, register_embedded_font, DrawResult, PlotError, FIG_SIZE, FONT};
+use super::{
+    num_label, padded_range, register_embedded_font, DrawResult, PlotError, FIG_SIZE, FONT,
+};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -47,17 +49,25 @@ impl Table {
         if rows.is_empty() {
             return Err(PlotError(format!("{name} has no rows to plot")));
         }
-        Ok(Table { name, headers, rows, lines })
+        Ok(Table {
+            name,
+            headers,
+            rows,
+            lines,
+        })
     }
 
     fn col(&self, column: &str) -> Result<usize, PlotError> {
-        self.headers.iter().position(|h| h == column).ok_or_else(|| {
-            PlotError(format!(
-                "no column '{column}' in {}; columns are: {}",
-                self.name,
-                self.headers.join(", ")
-            ))
-        })
+        self.headers
+            .iter()
+            .position(|h| h == column)
+            .ok_or_else(|| {
+                PlotError(format!(
+                    "no column '{column}' in {}; columns are: {}",
+                    self.name,
+                    self.headers.join(", ")
+                ))
+            })
     }
 
     fn cell(&self, row: usize, col: usize) -> &str {
@@ -75,7 +85,10 @@ fn io_msg(e: &csv::Error) -> String {
 /// A parameter axis: numbers, or categories (strings, or numbers with gaps).
 enum Axis {
     Num(Vec<f64>),
-    Cat { labels: Vec<String>, idx: Vec<usize> },
+    Cat {
+        labels: Vec<String>,
+        idx: Vec<usize>,
+    },
 }
 
 impl Axis {
@@ -108,7 +121,10 @@ impl Axis {
                 let mut d = v.clone();
                 d.sort_by(|a, b| a.partial_cmp(b).unwrap());
                 d.dedup();
-                let idx = v.iter().map(|x| d.iter().position(|y| y == x).unwrap()).collect();
+                let idx = v
+                    .iter()
+                    .map(|x| d.iter().position(|y| y == x).unwrap())
+                    .collect();
                 (d.iter().map(|&x| num_label(x)).collect(), idx)
             }
         }
@@ -130,7 +146,9 @@ impl Tf {
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        Tf { log: any && lo > 0.0 && hi / lo >= 100.0 }
+        Tf {
+            log: any && lo > 0.0 && hi / lo >= 100.0,
+        }
     }
     fn fwd(&self, v: f64) -> f64 {
         if self.log {
@@ -225,7 +243,14 @@ fn classes(t: &Table, color: &str) -> Result<Vec<Class>, PlotError> {
             Ok(match (status, v) {
                 ("ok", Some(v)) => Class::Ok(v),
                 ("ok", None) => Class::NoValue,
-                (st, v) => Class::Bad(if st.is_empty() { "no status".into() } else { st.to_string() }, v),
+                (st, v) => Class::Bad(
+                    if st.is_empty() {
+                        "no status".into()
+                    } else {
+                        st.to_string()
+                    },
+                    v,
+                ),
             })
         })
         .collect()
@@ -246,7 +271,9 @@ fn bad_counts(cl: &[Class]) -> Vec<(String, usize)> {
 }
 
 fn short_name(path: &Path) -> String {
-    path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_else(|| path.display().to_string())
+    path.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
 }
 
 /// Plots a sweep result CSV (lines starting with `#` are skipped; then a header).
@@ -259,7 +286,13 @@ fn short_name(path: &Path) -> String {
 /// axes, e.g. `network.topology`). Rows whose status is not ok are drawn distinctly (crosses in
 /// the status's colour, grey cells where a cell has no ok row, named in the legend); rows with
 /// no value are hatched cells or rings at the bottom edge; no row is dropped.
-pub fn plot_sweep(csv: &Path, x: &str, y: Option<&str>, color: &str, out: &Path) -> Result<(), PlotError> {
+pub fn plot_sweep(
+    csv: &Path,
+    x: &str,
+    y: Option<&str>,
+    color: &str,
+    out: &Path,
+) -> Result<(), PlotError> {
     register_embedded_font();
     let t = Table::read(csv)?;
     let xc = t.col(x)?;
@@ -291,7 +324,10 @@ fn status_entries(cl: &[Class], cells: bool) -> Vec<Entry> {
     let mut e = Vec::new();
     for (s, n) in bad_counts(cl) {
         e.push(Entry::new(
-            Key::Marker { color: status_color(&s), shape: Shape::Cross },
+            Key::Marker {
+                color: status_color(&s),
+                shape: Shape::Cross,
+            },
             format!("{s} ({n} row{})", if n == 1 { "" } else { "s" }),
         ));
     }
@@ -299,14 +335,26 @@ fn status_entries(cl: &[Class], cells: bool) -> Vec<Entry> {
     if nv > 0 {
         let what = format!("ok, no value ({nv} row{})", if nv == 1 { "" } else { "s" });
         e.push(if cells {
-            Entry::new(Key::Hatch { color: RGBColor(110, 110, 110) }, what)
+            Entry::new(
+                Key::Hatch {
+                    color: RGBColor(110, 110, 110),
+                },
+                what,
+            )
         } else {
-            Entry::new(Key::Marker { color: RGBColor(110, 110, 110), shape: Shape::Ring }, what)
+            Entry::new(
+                Key::Marker {
+                    color: RGBColor(110, 110, 110),
+                    shape: Shape::Ring,
+                },
+                what,
+            )
         });
     }
     e
 }
 
+#[allow(clippy::too_many_arguments)]
 fn mesh<DB: DrawingBackend>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     x_desc: &str,
@@ -366,7 +414,14 @@ fn label_area_for(labels: &[String]) -> u32 {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn line_plot(area: &Area, file: &str, xn: &str, xa: &Axis, color: &str, cl: &[Class]) -> DrawResult {
+fn line_plot(
+    area: &Area,
+    file: &str,
+    xn: &str,
+    xa: &Axis,
+    color: &str,
+    cl: &[Class],
+) -> DrawResult {
     let n = cl.len();
     let values = cl.iter().filter_map(|c| match c {
         Class::Ok(v) | Class::Bad(_, Some(v)) => Some(*v),
@@ -378,7 +433,11 @@ fn line_plot(area: &Area, file: &str, xn: &str, xa: &Axis, color: &str, cl: &[Cl
             let tf = Tf::auto(v.iter().copied());
             (v.iter().map(|&x| tf.fwd(x)).collect(), tf, None)
         }
-        Axis::Cat { labels, idx } => (idx.iter().map(|&i| i as f64).collect(), Tf { log: false }, Some(labels.clone())),
+        Axis::Cat { labels, idx } => (
+            idx.iter().map(|&i| i as f64).collect(),
+            Tf { log: false },
+            Some(labels.clone()),
+        ),
     };
     // Mean of the ok rows at each x.
     let mut by_x: Vec<(f64, f64, usize)> = Vec::new();
@@ -395,7 +454,10 @@ fn line_plot(area: &Area, file: &str, xn: &str, xa: &Axis, color: &str, cl: &[Cl
     }
     by_x.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
     let dup = by_x.iter().any(|e| e.2 > 1);
-    let mean: Vec<(f64, f64)> = by_x.iter().map(|e| (e.0, yt.fwd(e.1 / e.2 as f64))).collect();
+    let mean: Vec<(f64, f64)> = by_x
+        .iter()
+        .map(|e| (e.0, yt.fwd(e.1 / e.2 as f64)))
+        .collect();
 
     let xr = match &xlabels {
         Some(l) => (-0.5, l.len() as f64 - 0.5),
@@ -403,14 +465,34 @@ fn line_plot(area: &Area, file: &str, xn: &str, xa: &Axis, color: &str, cl: &[Cl
     };
     let yr = padded_range(values.map(|v| yt.fwd(v)), 0.08).unwrap_or((0.0, 1.0));
     let ok_color = RGBColor(31, 119, 180);
-    let mut entries = vec![Entry::new(Key::Marker { color: ok_color, shape: Shape::Dot }, "ok rows")];
+    let mut entries = vec![Entry::new(
+        Key::Marker {
+            color: ok_color,
+            shape: Shape::Dot,
+        },
+        "ok rows",
+    )];
     entries.push(Entry::new(
-        Key::Line { color: ok_color, width: 2, dashed: false },
-        if dup { "mean of the ok rows at each x" } else { "ok rows, joined" },
+        Key::Line {
+            color: ok_color,
+            width: 2,
+            dashed: false,
+        },
+        if dup {
+            "mean of the ok rows at each x"
+        } else {
+            "ok rows, joined"
+        },
     ));
     entries.extend(status_entries(cl, false));
-    if cl.iter().any(|c| matches!(c, Class::NoValue | Class::Bad(_, None))) {
-        entries.push(Entry::new(Key::Note, "(rows without a value sit on the bottom edge)"));
+    if cl
+        .iter()
+        .any(|c| matches!(c, Class::NoValue | Class::Bad(_, None)))
+    {
+        entries.push(Entry::new(
+            Key::Note,
+            "(rows without a value sit on the bottom edge)",
+        ));
     }
     let title = format!("{color} against {xn} ({n} rows of {file})");
     let main = area.titled(&title, (FONT, 22))?;
@@ -431,7 +513,10 @@ fn line_plot(area: &Area, file: &str, xn: &str, xa: &Axis, color: &str, cl: &[Cl
         Some(l) => Box::new(cat_fmt(l)),
         None => Box::new(xt.fmt(xr)),
     };
-    let xticks = xlabels.as_ref().map(|l| cat_ticks(l, pw, true)).unwrap_or(10);
+    let xticks = xlabels
+        .as_ref()
+        .map(|l| cat_ticks(l, pw, true))
+        .unwrap_or(10);
     mesh(
         &mut chart,
         &format!("{xn}{}", xt.suffix()),
@@ -479,7 +564,11 @@ struct Dodge(HashMap<(i32, i32), i32>);
 impl Dodge {
     fn place(&mut self, px: (i32, i32)) -> (i32, i32) {
         let k = self.0.entry(px).or_insert(0);
-        let off = if *k % 2 == 1 { (*k + 1) / 2 * 17 } else { -(*k / 2) * 17 };
+        let off = if *k % 2 == 1 {
+            (*k + 1) / 2 * 17
+        } else {
+            -(*k / 2) * 17
+        };
         *k += 1;
         (px.0 + off, px.1)
     }
@@ -518,7 +607,11 @@ impl Cell {
     /// The colour of the cross over a cell with non-ok rows (black when statuses mix).
     fn cross(&self) -> Option<RGBColor> {
         let first = self.bad.first()?;
-        Some(if self.bad.iter().all(|s| s == first) { status_color(first) } else { BLACK })
+        Some(if self.bad.iter().all(|s| s == first) {
+            status_color(first)
+        } else {
+            BLACK
+        })
     }
 }
 
@@ -535,7 +628,9 @@ impl Scale {
         let (lo, hi) = values
             .iter()
             .map(|&v| tf.fwd(v))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
         let (lo, hi) = if lo > hi {
             (0.0, 1.0)
         } else if hi > lo {
@@ -570,9 +665,11 @@ fn heatmap(
     let n = cl.len();
     let (xl, xi) = xa.categories();
     let (yl, yi) = ya.categories();
-    let used: std::collections::HashSet<(usize, usize)> = xi.iter().copied().zip(yi.iter().copied()).collect();
+    let used: std::collections::HashSet<(usize, usize)> =
+        xi.iter().copied().zip(yi.iter().copied()).collect();
     let any_cat = matches!(xa, Axis::Cat { .. }) || matches!(ya, Axis::Cat { .. });
-    let grid = xl.len() <= 40 && yl.len() <= 40 && (any_cat || used.len() * 2 >= xl.len() * yl.len());
+    let grid =
+        xl.len() <= 40 && yl.len() <= 40 && (any_cat || used.len() * 2 >= xl.len() * yl.len());
 
     let mut cells: HashMap<(usize, usize), Cell> = HashMap::new();
     if grid {
@@ -588,7 +685,9 @@ fn heatmap(
     let shown: Vec<f64> = if grid {
         cells.values().filter_map(Cell::mean).collect()
     } else {
-        cl.iter().filter_map(|c| if let Class::Ok(v) = c { Some(*v) } else { None }).collect()
+        cl.iter()
+            .filter_map(|c| if let Class::Ok(v) = c { Some(*v) } else { None })
+            .collect()
     };
     let scale = Scale::new(&shown);
     let max_rows = cells.values().map(Cell::rows).max().unwrap_or(1);
@@ -598,11 +697,37 @@ fn heatmap(
         title = format!("{title}; cells: mean of the ok rows (up to {max_rows} rows per cell)");
     }
     let mut entries = status_entries(cl, grid);
-    if grid && cells.values().any(|c| c.vals.is_empty() && !c.bad.is_empty()) {
-        entries.push(Entry::new(Key::Fill { color: GREY, cross: false }, "cell without an ok row"));
+    if grid
+        && cells
+            .values()
+            .any(|c| !c.bad.is_empty() && c.rows() > c.bad.len())
+    {
+        entries.push(Entry::new(
+            Key::Note,
+            "(small cross: the cell also has ok rows)",
+        ));
+    }
+    if grid
+        && cells
+            .values()
+            .any(|c| c.vals.is_empty() && !c.bad.is_empty())
+    {
+        entries.push(Entry::new(
+            Key::Fill {
+                color: GREY,
+                cross: false,
+            },
+            "cell without an ok row",
+        ));
     }
     if grid && cells.len() < xl.len() * yl.len() {
-        entries.push(Entry::new(Key::Fill { color: WHITE, cross: false }, "no row"));
+        entries.push(Entry::new(
+            Key::Fill {
+                color: WHITE,
+                cross: false,
+            },
+            "no row",
+        ));
     }
     if !grid {
         entries.insert(0, Entry::new(Key::Note, "one point per row:"));
@@ -610,7 +735,11 @@ fn heatmap(
     let title_size = if title.len() > 90 { 18 } else { 22 };
     let main = area.titled(&title, (FONT, title_size))?;
     let (w, _) = main.dim_in_pixel();
-    let h = if entries.is_empty() { 0 } else { legend::height(&main, &entries, w, 15) };
+    let h = if entries.is_empty() {
+        0
+    } else {
+        legend::height(&main, &entries, w, 15)
+    };
     let (leg, body) = main.split_vertically(h);
     if !entries.is_empty() {
         legend::draw(&leg, &entries, 15)?;
@@ -641,18 +770,39 @@ fn heatmap(
         let chh = ph as f64 / yl.len() as f64;
         let text = xl.len() * yl.len() <= 100 && cw >= 48.0 && chh >= 22.0;
         for (&(i, j), c) in &cells {
-            let (x0, x1, y0, y1) = (i as f64 - 0.5, i as f64 + 0.5, j as f64 - 0.5, j as f64 + 0.5);
+            let (x0, x1, y0, y1) = (
+                i as f64 - 0.5,
+                i as f64 + 0.5,
+                j as f64 - 0.5,
+                j as f64 + 0.5,
+            );
             let rect = [(x0, y0), (x1, y1)];
             match c.mean() {
                 Some(m) => {
-                    chart.draw_series(std::iter::once(Rectangle::new(rect, scale.color(m).filled())))?;
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        rect,
+                        scale.color(m).filled(),
+                    )))?;
                     if text {
                         let ink = if scale.norm(m) < 0.6 { WHITE } else { BLACK };
+                        let style = (FONT, 14)
+                            .into_font()
+                            .color(&ink)
+                            .pos(Pos::new(HPos::Center, VPos::Center));
+                        let partial = c.vals.len() < c.rows();
+                        let dy = if partial { 9.0 / chh } else { 0.0 };
                         chart.draw_series(std::iter::once(Text::new(
-                            num_label(m),
-                            (i as f64, j as f64),
-                            (FONT, 13).into_font().color(&ink).pos(Pos::new(HPos::Center, VPos::Center)),
+                            sig3(m),
+                            (i as f64, j as f64 + dy),
+                            style.clone(),
                         )))?;
+                        if partial {
+                            chart.draw_series(std::iter::once(Text::new(
+                                format!("mean of {} of {} rows", c.vals.len(), c.rows()),
+                                (i as f64, j as f64 - dy),
+                                style,
+                            )))?;
+                        }
                     }
                 }
                 None if c.bad.is_empty() => {
@@ -671,8 +821,13 @@ fn heatmap(
                 }
             }
             if let Some(cc) = c.cross() {
-                let (a, b) = (0.32, 0.32);
-                let (cx, cy) = (i as f64, j as f64);
+                // Over the whole cell when no row is ok; else small, in the top right corner.
+                let (cx, cy, a, b) = if c.vals.is_empty() && c.no_value == 0 {
+                    (i as f64, j as f64, 0.32, 0.32)
+                } else {
+                    let (a, b) = (0.09f64.min(11.0 / cw), 0.09f64.min(11.0 / chh));
+                    (i as f64 + 0.5 - 1.6 * a, j as f64 + 0.5 - 1.6 * b, a, b)
+                };
                 chart.draw_series([
                     PathElement::new(vec![(cx - a, cy - b), (cx + a, cy + b)], cc.stroke_width(3)),
                     PathElement::new(vec![(cx - a, cy + b), (cx + a, cy - b)], cc.stroke_width(3)),
@@ -682,7 +837,10 @@ fn heatmap(
         // Cell borders.
         chart.draw_series(cells.keys().map(|&(i, j)| {
             Rectangle::new(
-                [(i as f64 - 0.5, j as f64 - 0.5), (i as f64 + 0.5, j as f64 + 0.5)],
+                [
+                    (i as f64 - 0.5, j as f64 - 0.5),
+                    (i as f64 + 0.5, j as f64 + 0.5),
+                ],
                 WHITE.stroke_width(1),
             )
         }))?;
@@ -694,9 +852,11 @@ fn heatmap(
                     let tf = Tf::auto(v.iter().copied());
                     (v.iter().map(|&x| tf.fwd(x)).collect(), tf, None)
                 }
-                Axis::Cat { labels, idx } => {
-                    (idx.iter().map(|&i| i as f64).collect(), Tf { log: false }, Some(labels.clone()))
-                }
+                Axis::Cat { labels, idx } => (
+                    idx.iter().map(|&i| i as f64).collect(),
+                    Tf { log: false },
+                    Some(labels.clone()),
+                ),
             }
         };
         let (xs, xt, xlab) = coord(xa);
@@ -745,10 +905,15 @@ fn heatmap(
                         base.draw(&Circle::new(p, 7, scale.color(*v).filled()))?;
                         base.draw(&Circle::new(p, 7, BLACK.mix(0.4).stroke_width(1)))?;
                     }
-                    (1, Class::NoValue) => {
-                        draw_marker_abs(&plot, dodge.place(px), Shape::Ring, RGBColor(110, 110, 110))?
+                    (1, Class::NoValue) => draw_marker_abs(
+                        &plot,
+                        dodge.place(px),
+                        Shape::Ring,
+                        RGBColor(110, 110, 110),
+                    )?,
+                    (1, Class::Bad(s, _)) => {
+                        draw_marker_abs(&plot, dodge.place(px), Shape::Cross, status_color(s))?
                     }
-                    (1, Class::Bad(s, _)) => draw_marker_abs(&plot, dodge.place(px), Shape::Cross, status_color(s))?,
                     _ => {}
                 }
             }
@@ -791,6 +956,9 @@ fn colour_bar(area: &Area, color: &str, scale: &Scale, any: bool) -> DrawResult 
             (FONT, 13).into_font(),
         )))?;
     }
-    chart.draw_series(std::iter::once(Rectangle::new([(0.0, scale.lo), (1.0, scale.hi)], BLACK.stroke_width(1))))?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(0.0, scale.lo), (1.0, scale.hi)],
+        BLACK.stroke_width(1),
+    )))?;
     Ok(())
 }

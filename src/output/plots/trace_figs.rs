@@ -3,8 +3,8 @@
 use super::legend::{self, Entry, Key, Shape};
 use super::workspace::workspace_outline;
 use super::{
-    axis_fmt, clip_polyline, equal_aspect, finite_runs, num_label, padded_range, register_embedded_font, robot_color,
-    DrawResult, PlotError, FIG_SIZE, FONT,
+    axis_fmt, clip_polyline, equal_aspect, finite_runs, num_label, padded_range,
+    register_embedded_font, robot_color, DrawResult, PlotError, FIG_SIZE, FONT,
 };
 use crate::output::trace::Trace;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -18,24 +18,24 @@ use std::path::{Path, PathBuf};
 pub const LOG_FLOOR: f64 = 1e-12;
 
 /// The series a trace's figures draw, all taken from the [`Trace`] as `Trace::write_csv` writes
-/// it (column names in brackets).
+/// it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TraceSeries {
-    /// Sample times (s) [`t`].
+    /// Sample times (s); CSV column `t`.
     pub t: Vec<f64>,
-    /// Desired point per sample (m) [`xd`, `yd`].
+    /// Desired point per sample (m); CSV columns `xd`, `yd`.
     pub desired: Vec<[f64; 2]>,
-    /// Per robot, end effector per sample (m) [`x_i`, `y_i`].
+    /// Per robot, end effector per sample (m); CSV columns `x_i`, `y_i`.
     pub p: Vec<Vec<[f64; 2]>>,
-    /// Per robot, joint torques per sample (N m) [`tau1_i`, `tau2_i`].
+    /// Per robot, joint torques per sample (N m); CSV columns `tau1_i`, `tau2_i`.
     pub tau: Vec<Vec<[f64; 2]>>,
-    /// Per robot, actuated joint angles per sample (rad) [`q1_i`, `q2_i`].
+    /// Per robot, actuated joint angles per sample (rad); CSV columns `q1_i`, `q2_i`.
     pub q: Vec<Vec<[f64; 2]>>,
     /// Per robot, tracking error `|P_i - P_des|` per sample (m), from the columns above.
     pub track_err: Vec<Vec<f64>>,
-    /// `max_i |P_i - P_des|` per sample (m) [`track_err`].
+    /// `max_i |P_i - P_des|` per sample (m); CSV column `track_err`.
     pub track_err_max: Vec<f64>,
-    /// `max_{i<j} |P_i - P_j|` per sample (m) [`sync_err`].
+    /// `max_{i<j} |P_i - P_j|` per sample (m); CSV column `sync_err`.
     pub sync_err: Vec<f64>,
 }
 
@@ -85,17 +85,23 @@ pub(crate) struct Line {
 
 pub(crate) fn robot_entries(n: usize) -> Vec<Entry> {
     const SHOWN: usize = 12;
-    let mut e: Vec<Entry> = (0..n.min(SHOWN))
-        .map(|i| {
-            Entry::new(
-                Key::Line { color: robot_color(i, n), width: 3, dashed: false },
-                format!("robot {}", i + 1),
-            )
-        })
-        .collect();
-    if n > SHOWN {
-        e.push(Entry::new(Key::Note, format!("... robot {n} (hue by index)")));
+    let entry = |i: usize| {
+        Entry::new(
+            Key::Line {
+                color: robot_color(i, n),
+                width: 3,
+                dashed: false,
+            },
+            format!("robot {}", i + 1),
+        )
+    };
+    if n <= SHOWN {
+        return (0..n).map(entry).collect();
     }
+    // Too many to name: the first few, then the last; the hue runs with the index.
+    let mut e: Vec<Entry> = (0..SHOWN - 2).map(entry).collect();
+    e.push(Entry::new(Key::Note, "..."));
+    e.push(entry(n - 1));
     e
 }
 
@@ -160,6 +166,7 @@ where
         .axis_desc_style((FONT, 16))
         .y_label_formatter(y_fmt)
         .x_label_formatter(&axis_fmt(x))
+        .y_labels(8)
         .light_line_style(BLACK.mix(0.05))
         .bold_line_style(BLACK.mix(0.15))
         .draw()?;
@@ -254,7 +261,10 @@ pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> 
     let s = trace_series(trace);
     let mut out = Vec::new();
     for (name, f) in [
-        ("paths.png", paths_fig as fn(&Trace, &TraceSeries, &Path) -> Result<(), PlotError>),
+        (
+            "paths.png",
+            paths_fig as fn(&Trace, &TraceSeries, &Path) -> Result<(), PlotError>,
+        ),
         ("xy_time.png", xy_time_fig),
         ("errors.png", errors_fig),
         ("torques.png", torques_fig),
@@ -303,10 +313,36 @@ const WS_COLOR: RGBColor = RGBColor(120, 120, 120);
 fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
     let n = trace.robots;
     let mut entries = robot_entries(n);
-    entries.push(Entry::new(Key::Line { color: BLACK, width: 2, dashed: true }, "desired circle"));
-    entries.push(Entry::new(Key::Line { color: WS_COLOR, width: 2, dashed: false }, "workspace outline"));
-    entries.push(Entry::new(Key::Marker { color: BLACK, shape: Shape::Ring }, "start"));
-    entries.push(Entry::new(Key::Marker { color: BLACK, shape: Shape::Dot }, "end"));
+    entries.push(Entry::new(
+        Key::Line {
+            color: BLACK,
+            width: 2,
+            dashed: true,
+        },
+        "desired circle",
+    ));
+    entries.push(Entry::new(
+        Key::Line {
+            color: WS_COLOR,
+            width: 2,
+            dashed: false,
+        },
+        "workspace outline",
+    ));
+    entries.push(Entry::new(
+        Key::Marker {
+            color: BLACK,
+            shape: Shape::Ring,
+        },
+        "start",
+    ));
+    entries.push(Entry::new(
+        Key::Marker {
+            color: BLACK,
+            shape: Shape::Dot,
+        },
+        "end",
+    ));
     let title = format!(
         "Fig. 4a: end-effector paths of {}, circle centre ({}, {}) m, radius {} m",
         robots_word(n),
@@ -316,44 +352,53 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
     );
     let outline = workspace_outline(&trace.robot, 160);
     let circle = desired_circle(trace, 240);
-    let mut lines: Vec<Line> = s
-        .p
+    let mut lines: Vec<Line> =
+        s.p.iter()
+            .enumerate()
+            .map(|(i, pi)| Line {
+                pts: pi.iter().map(|p| (p[0], p[1])).collect(),
+                color: robot_color(i, n),
+                width: 2,
+                dashed: false,
+            })
+            .collect();
+    lines.push(Line {
+        pts: circle.clone(),
+        color: BLACK,
+        width: 2,
+        dashed: true,
+    });
+    let zoom_x = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)), 0.08)
+        .unwrap_or((-0.1, 0.4));
+    let zoom_y = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)), 0.08)
+        .unwrap_or((-0.1, 0.4));
+    type Ends = (usize, (f64, f64), (f64, f64));
+    let ends: Vec<Ends> =
+        s.p.iter()
+            .enumerate()
+            .filter_map(|(i, pi)| {
+                let f = finite_runs(pi.iter().map(|p| (p[0], p[1])));
+                let first = *f.first()?.first()?;
+                let last = *f.last()?.last()?;
+                Some((i, first, last))
+            })
+            .collect();
+    let ws_lines: Vec<Line> = outline
         .iter()
-        .enumerate()
-        .map(|(i, pi)| Line {
-            pts: pi.iter().map(|p| (p[0], p[1])).collect(),
-            color: robot_color(i, n),
+        .map(|l| Line {
+            pts: l.iter().map(|p| (p[0], p[1])).collect(),
+            color: WS_COLOR,
             width: 2,
             dashed: false,
         })
         .collect();
-    lines.push(Line { pts: circle.clone(), color: BLACK, width: 2, dashed: true });
-    let zoom_x = padded_range(
-        lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)),
-        0.08,
-    )
-    .unwrap_or((-0.1, 0.4));
-    let zoom_y = padded_range(
-        lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)),
-        0.08,
-    )
-    .unwrap_or((-0.1, 0.4));
-    let ends: Vec<(usize, (f64, f64), (f64, f64))> = s
-        .p
-        .iter()
-        .enumerate()
-        .filter_map(|(i, pi)| {
-            let f = finite_runs(pi.iter().map(|p| (p[0], p[1])));
-            let first = *f.first()?.first()?;
-            let last = *f.last()?.last()?;
-            Some((i, first, last))
-        })
-        .collect();
-    let ws_lines: Vec<Line> = outline
-        .iter()
-        .map(|l| Line { pts: l.iter().map(|p| (p[0], p[1])).collect(), color: WS_COLOR, width: 2, dashed: false })
-        .collect();
-    let marks = |chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, r: i32| -> DrawResult {
+    let marks = |chart: &mut ChartContext<
+        '_,
+        BitMapBackend<'_>,
+        Cartesian2d<RangedCoordf64, RangedCoordf64>,
+    >,
+                 r: i32|
+     -> DrawResult {
         for &(i, a, b) in &ends {
             let c = robot_color(i, n);
             chart.draw_series(std::iter::once(Circle::new(a, r, c.stroke_width(2))))?;
@@ -397,20 +442,29 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
         // Right: the whole workspace, the links at t = 0 and where the zoom is.
         let right = right.titled("workspace, links at t = 0", (FONT, 18))?;
         let l = trace.robot.l;
-        let start_links: Vec<(usize, [(f64, f64); 5])> = s
-            .q
-            .iter()
-            .enumerate()
-            .filter_map(|(i, qi)| Some((i, links(trace, *qi.first()?)?)))
-            .collect();
+        let start_links: Vec<(usize, [(f64, f64); 5])> =
+            s.q.iter()
+                .enumerate()
+                .filter_map(|(i, qi)| Some((i, links(trace, *qi.first()?)?)))
+                .collect();
         let link_pts = || start_links.iter().flat_map(|(_, k)| k.iter().copied());
         let ws_x = padded_range(
-            outline.iter().flatten().map(|p| p[0]).chain([zx.0, zx.1]).chain(link_pts().map(|p| p.0)),
+            outline
+                .iter()
+                .flatten()
+                .map(|p| p[0])
+                .chain([zx.0, zx.1])
+                .chain(link_pts().map(|p| p.0)),
             0.05,
         )
         .unwrap_or((-0.4, 0.7));
         let ws_y = padded_range(
-            outline.iter().flatten().map(|p| p[1]).chain([zy.0, zy.1]).chain(link_pts().map(|p| p.1)),
+            outline
+                .iter()
+                .flatten()
+                .map(|p| p[1])
+                .chain([zy.0, zy.1])
+                .chain(link_pts().map(|p| p.1)),
             0.05,
         )
         .unwrap_or((-0.4, 0.4));
@@ -445,17 +499,24 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
                 k.to_vec(),
                 robot_color(*i, n).mix(0.8).stroke_width(2),
             )))?;
-            chart.draw_series(k[1..4].iter().map(|&c| Circle::new(c, 3, robot_color(*i, n).filled())))?;
+            chart.draw_series(
+                k[1..4]
+                    .iter()
+                    .map(|&c| Circle::new(c, 3, robot_color(*i, n).filled())),
+            )?;
         }
         draw_lines(&mut chart, &lines, Some((wx, wy)))?;
-        chart.draw_series(
-            [(0.0, 0.0), (l[4], 0.0)]
-                .iter()
-                .map(|&c| Rectangle::new([(c.0 - 0.008, c.1 - 0.008), (c.0 + 0.008, c.1 + 0.008)], BLACK.filled())),
-        )?;
-        chart.draw_series([("A", 0.0), ("E", l[4])].iter().map(|&(name, x)| {
-            Text::new(name, (x - 0.012, -0.022), (FONT, 15).into_font())
+        chart.draw_series([(0.0, 0.0), (l[4], 0.0)].iter().map(|&c| {
+            Rectangle::new(
+                [(c.0 - 0.008, c.1 - 0.008), (c.0 + 0.008, c.1 + 0.008)],
+                BLACK.filled(),
+            )
         }))?;
+        chart.draw_series(
+            [("A", 0.0), ("E", l[4])]
+                .iter()
+                .map(|&(name, x)| Text::new(name, (x - 0.012, -0.022), (FONT, 15).into_font())),
+        )?;
         chart.draw_series(std::iter::once(Rectangle::new(
             [(zx.0, zy.0), (zx.1, zy.1)],
             BLACK.mix(0.6).stroke_width(1),
@@ -467,23 +528,37 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
 fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
     let n = trace.robots;
     let mut entries = robot_entries(n);
-    entries.push(Entry::new(Key::Line { color: BLACK, width: 2, dashed: true }, "desired"));
-    let title = format!("Figs. 4b, 4c: end-effector coordinates of {} against time", robots_word(n));
+    entries.push(Entry::new(
+        Key::Line {
+            color: BLACK,
+            width: 2,
+            dashed: true,
+        },
+        "desired",
+    ));
+    let title = format!(
+        "Figs. 4b, 4c: end-effector coordinates of {} against time",
+        robots_word(n)
+    );
     let t = time_range(s);
     let lines_of = |c: usize| -> Vec<Line> {
-        let mut v: Vec<Line> = s
-            .p
-            .iter()
-            .enumerate()
-            .map(|(i, pi)| Line {
-                pts: s.t.iter().zip(pi).map(|(&t, p)| (t, p[c])).collect(),
-                color: robot_color(i, n),
-                width: 2,
-                dashed: false,
-            })
-            .collect();
+        let mut v: Vec<Line> =
+            s.p.iter()
+                .enumerate()
+                .map(|(i, pi)| Line {
+                    pts: s.t.iter().zip(pi).map(|(&t, p)| (t, p[c])).collect(),
+                    color: robot_color(i, n),
+                    width: 2,
+                    dashed: false,
+                })
+                .collect();
         v.push(Line {
-            pts: s.t.iter().zip(&s.desired).map(|(&t, p)| (t, p[c])).collect(),
+            pts: s
+                .t
+                .iter()
+                .zip(&s.desired)
+                .map(|(&t, p)| (t, p[c]))
+                .collect(),
             color: BLACK,
             width: 2,
             dashed: true,
@@ -495,8 +570,26 @@ fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
     figure(path, &title, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (rx, ry) = (range(&lx), range(&ly));
-        line_panel(&panels[0], "(b) x(t)", "t [s]", "x [m]", t, rx.0..rx.1, &axis_fmt(rx), &lx)?;
-        line_panel(&panels[1], "(c) y(t)", "t [s]", "y [m]", t, ry.0..ry.1, &axis_fmt(ry), &ly)?;
+        line_panel(
+            &panels[0],
+            "(b) x(t)",
+            "t [s]",
+            "x [m]",
+            t,
+            rx.0..rx.1,
+            &axis_fmt(rx),
+            &lx,
+        )?;
+        line_panel(
+            &panels[1],
+            "(c) y(t)",
+            "t [s]",
+            "y [m]",
+            t,
+            ry.0..ry.1,
+            &axis_fmt(ry),
+            &ly,
+        )?;
         Ok(())
     })
 }
@@ -504,41 +597,94 @@ fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
 fn errors_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
     let n = trace.robots;
     let mut entries = robot_entries(n);
-    entries.push(Entry::new(Key::Line { color: BLACK, width: 2, dashed: false }, "sync. error"));
     entries.push(Entry::new(
-        Key::Line { color: RED, width: 2, dashed: true },
-        format!("thresholds: eps_track = {} m, eps_sync = {} m", num_label(trace.eps_track), num_label(trace.eps_sync)),
+        Key::Line {
+            color: BLACK,
+            width: 2,
+            dashed: false,
+        },
+        "sync. error",
     ));
-    let title = format!("Fig. 5: tracking and synchronisation errors of {}", robots_word(n));
+    entries.push(Entry::new(
+        Key::Line {
+            color: RED,
+            width: 2,
+            dashed: true,
+        },
+        if trace.eps_track == trace.eps_sync {
+            format!(
+                "threshold eps_track = eps_sync = {} m",
+                num_label(trace.eps_track)
+            )
+        } else {
+            format!(
+                "thresholds: eps_track = {} m, eps_sync = {} m",
+                num_label(trace.eps_track),
+                num_label(trace.eps_sync)
+            )
+        },
+    ));
+    let title = format!(
+        "Fig. 5: tracking and synchronisation errors of {}",
+        robots_word(n)
+    );
     let t = time_range(s);
     let floor = |v: f64, lo: f64| if v.is_finite() && v < lo { lo } else { v };
 
     let ((tlo, thi), t_under) = log_range(
-        s.track_err.iter().flatten().copied().chain(std::iter::once(trace.eps_track)),
+        s.track_err
+            .iter()
+            .flatten()
+            .copied()
+            .chain(std::iter::once(trace.eps_track)),
     );
     let mut track: Vec<Line> = s
         .track_err
         .iter()
         .enumerate()
         .map(|(i, e)| Line {
-            pts: s.t.iter().zip(e).map(|(&t, &v)| (t, floor(v, tlo))).collect(),
+            pts: s
+                .t
+                .iter()
+                .zip(e)
+                .map(|(&t, &v)| (t, floor(v, tlo)))
+                .collect(),
             color: robot_color(i, n),
             width: 2,
             dashed: false,
         })
         .collect();
-    track.push(Line { pts: vec![(t.0, trace.eps_track), (t.1, trace.eps_track)], color: RED, width: 2, dashed: true });
+    track.push(Line {
+        pts: vec![(t.0, trace.eps_track), (t.1, trace.eps_track)],
+        color: RED,
+        width: 2,
+        dashed: true,
+    });
 
-    let ((slo, shi), s_under) =
-        log_range(s.sync_err.iter().copied().chain(std::iter::once(trace.eps_sync)));
+    let ((slo, shi), s_under) = log_range(
+        s.sync_err
+            .iter()
+            .copied()
+            .chain(std::iter::once(trace.eps_sync)),
+    );
     let sync = vec![
         Line {
-            pts: s.t.iter().zip(&s.sync_err).map(|(&t, &v)| (t, floor(v, slo))).collect(),
+            pts: s
+                .t
+                .iter()
+                .zip(&s.sync_err)
+                .map(|(&t, &v)| (t, floor(v, slo)))
+                .collect(),
             color: BLACK,
             width: 2,
             dashed: false,
         },
-        Line { pts: vec![(t.0, trace.eps_sync), (t.1, trace.eps_sync)], color: RED, width: 2, dashed: true },
+        Line {
+            pts: vec![(t.0, trace.eps_sync), (t.1, trace.eps_sync)],
+            color: RED,
+            width: 2,
+            dashed: true,
+        },
     ];
     let note = |under: bool, lo: f64| {
         if under {
@@ -549,14 +695,38 @@ fn errors_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErr
     };
     let cap_t = format!("(a) tracking error |P_i - P_des|{}", note(t_under, tlo));
     let cap_s = if n < 2 {
-        format!("(b) synchronisation error max |P_i - P_j|: one robot, no pairs{}", note(s_under, slo))
+        format!(
+            "(b) synchronisation error max |P_i - P_j|: one robot, no pairs{}",
+            note(s_under, slo)
+        )
     } else {
-        format!("(b) synchronisation error max over pairs |P_i - P_j|{}", note(s_under, slo))
+        format!(
+            "(b) synchronisation error max over pairs |P_i - P_j|{}",
+            note(s_under, slo)
+        )
     };
     figure(path, &title, &entries, |area| {
         let panels = area.split_evenly((2, 1));
-        line_panel(&panels[0], &cap_t, "t [s]", "error [m]", t, (tlo..thi).log_scale(), &log_fmt, &track)?;
-        line_panel(&panels[1], &cap_s, "t [s]", "error [m]", t, (slo..shi).log_scale(), &log_fmt, &sync)?;
+        line_panel(
+            &panels[0],
+            &cap_t,
+            "t [s]",
+            "error [m]",
+            t,
+            (tlo..thi).log_scale(),
+            &log_fmt,
+            &track,
+        )?;
+        line_panel(
+            &panels[1],
+            &cap_s,
+            "t [s]",
+            "error [m]",
+            t,
+            (slo..shi).log_scale(),
+            &log_fmt,
+            &sync,
+        )?;
         Ok(())
     })
 }
@@ -583,8 +753,26 @@ fn torques_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
     figure(path, &title, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (r1, r2) = (range(&l1), range(&l2));
-        line_panel(&panels[0], "(a) tau1, actuated joint at A", "t [s]", "tau1 [N m]", t, r1.0..r1.1, &axis_fmt(r1), &l1)?;
-        line_panel(&panels[1], "(b) tau2, actuated joint at E", "t [s]", "tau2 [N m]", t, r2.0..r2.1, &axis_fmt(r2), &l2)?;
+        line_panel(
+            &panels[0],
+            "(a) tau1, actuated joint at A",
+            "t [s]",
+            "tau1 [N m]",
+            t,
+            r1.0..r1.1,
+            &axis_fmt(r1),
+            &l1,
+        )?;
+        line_panel(
+            &panels[1],
+            "(b) tau2, actuated joint at E",
+            "t [s]",
+            "tau2 [N m]",
+            t,
+            r2.0..r2.1,
+            &axis_fmt(r2),
+            &l2,
+        )?;
         Ok(())
     })
 }

@@ -12,12 +12,12 @@ fn circle_meet(c1: [f64; 2], r1: f64, c2: [f64; 2], r2: f64) -> Option<[[f64; 2]
     let (dx, dy) = (c2[0] - c1[0], c2[1] - c1[1]);
     let d2 = dx * dx + dy * dy;
     let d = d2.sqrt();
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return None;
     }
     let a = (r1 * r1 - r2 * r2 + d2) / (2.0 * d);
     let h2 = r1 * r1 - a * a;
-    if !(h2 >= 0.0) {
+    if h2.is_nan() || h2 < 0.0 {
         return None;
     }
     let h = h2.sqrt();
@@ -130,7 +130,11 @@ fn outline_segments(robot: &RobotParams, cells: usize) -> Vec<[[f64; 2]; 2]> {
                 let (a, b) = (c[k], c[(k + 1) % 4]);
                 if v[k] != v[(k + 1) % 4] {
                     // The same edge of two cells gives the same point, bit for bit.
-                    let (a, b, va) = if (a.1, a.0) < (b.1, b.0) { (a, b, v[k]) } else { (b, a, v[(k + 1) % 4]) };
+                    let (a, b, va) = if (a.1, a.0) < (b.1, b.0) {
+                        (a, b, v[k])
+                    } else {
+                        (b, a, v[(k + 1) % 4])
+                    };
                     pts.push(refine([gx(a.0), gy(a.1)], [gx(b.0), gy(b.1)], va));
                 }
             }
