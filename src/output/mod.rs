@@ -4,3 +4,4 @@ pub mod csv;
 pub mod merge;
 pub mod summary;
 pub mod trace;
+pub mod plots;
