@@ -165,10 +165,10 @@ fn loop_closure_holds_for_random_q() {
         assert!(phi.norm() <= 1e-15 * 4.0, "phi {phi:?}");
         // Eq. (20) evaluated here, with the distal angles of src's pose.
         let [l1, l2, l3, l4, l5] = r.l;
-        let px = l1 * q[0].cos() + l3 * pose.theta3.cos();
-        let py = l1 * q[0].sin() + l3 * pose.theta3.sin();
-        let dx = l5 + l2 * q[1].cos() + l4 * pose.theta4.cos();
-        let dy = l2 * q[1].sin() + l4 * pose.theta4.sin();
+        let px = l1 * q[0].cos() + l3 * pose.theta3().cos();
+        let py = l1 * q[0].sin() + l3 * pose.theta3().sin();
+        let dx = l5 + l2 * q[1].cos() + l4 * pose.theta4().cos();
+        let dy = l2 * q[1].sin() + l4 * pose.theta4().sin();
         assert!((px - dx).abs() < 1e-15 * 4.0 && (py - dy).abs() < 1e-15 * 4.0);
         // And the pose is the first-principles one (P left of B -> D).
         let mine = my_fk(&r, &q).unwrap();
@@ -231,8 +231,8 @@ fn passive_rates_and_jacobian_match_finite_differences() {
         let fp = forward_kinematics(&r, &(q + qd * h)).unwrap();
         let fm = forward_kinematics(&r, &(q - qd * h)).unwrap();
         let w = |x: f64| syncsweep::control::wrap_angle(x);
-        let th3d = w(fp.theta3 - fm.theta3) / (2.0 * h);
-        let th4d = w(fp.theta4 - fm.theta4) / (2.0 * h);
+        let th3d = w(fp.theta3() - fm.theta3()) / (2.0 * h);
+        let th4d = w(fp.theta4() - fm.theta4()) / (2.0 * h);
         let tol = 2e-8 * (1.0 + qd.norm());
         assert!((dy.passive_rates[0] - (th3d - qd[0])).abs() < tol, "q3_dot {} vs {}", dy.passive_rates[0], th3d - qd[0]);
         assert!((dy.passive_rates[1] - (th4d - qd[1])).abs() < tol, "q4_dot");
@@ -276,7 +276,7 @@ fn unassemblable_and_parallel_singular_configurations_are_detected() {
     let q = V2::new(0.0, hi);
     // Assemblable (just) but at a parallel singularity: sin(th3 - th4) ~ 4e-7 < 1e-6.
     let pose = forward_kinematics(&r, &q).expect("just inside the workspace");
-    assert!((pose.theta3 - pose.theta4).sin().abs() < 1e-6);
+    assert!((pose.theta3() - pose.theta4()).sin().abs() < 1e-6);
     assert_eq!(reduced_dynamics(&r, &q, &V2::zeros(), TOL_SING).unwrap_err(), Singularity::Parallel);
     // Well inside, the same robot is fine.
     assert!(reduced_dynamics(&r, &V2::new(0.0, 2.5), &V2::zeros(), TOL_SING).is_ok());
