@@ -83,8 +83,34 @@ enum Command {
         /// Keep every K-th sample.
         #[arg(long, default_value_t = 1)]
         every: usize,
+        /// Also draw the paper's Figs. 4-6 for this network into this folder (PNG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Also write an animation of the mechanisms moving (GIF).
+        #[arg(long)]
+        gif: Option<PathBuf>,
+        /// Frames of the animation.
+        #[arg(long, default_value_t = 80)]
+        frames: usize,
         #[command(flatten)]
         engine: EngineOpts,
+    },
+    /// Plot a results CSV: a heatmap over two parameters, or a metric against one.
+    Plot {
+        /// A results CSV (from `run` or `merge`).
+        file: PathBuf,
+        /// The parameter on the x axis (a column name, e.g. control.kp).
+        #[arg(long)]
+        x: String,
+        /// The parameter on the y axis: a heatmap (without it, a line/scatter plot).
+        #[arg(long)]
+        y: Option<String>,
+        /// The metric that colours the cells (or is plotted against x).
+        #[arg(long)]
+        color: String,
+        /// Output PNG.
+        #[arg(short, long)]
+        out: PathBuf,
     },
     /// Join shard outputs into one file in row order.
     Merge {
@@ -295,6 +321,9 @@ fn real_main() -> Result<ExitCode, String> {
             row,
             out,
             every,
+            plot,
+            gif,
+            frames,
             engine: eo,
         } => {
             let sweep = load(&sweep)?;
@@ -336,6 +365,18 @@ fn real_main() -> Result<ExitCode, String> {
                 m.status.name(),
                 m.steps
             );
+            if let Some(dir) = plot {
+                let files = syncsweep::output::plots::plot_trace(&trace, &dir)
+                    .map_err(|e| e.to_string())?;
+                for f in files {
+                    eprintln!("trace: wrote {}", f.display());
+                }
+            }
+            if let Some(path) = gif {
+                syncsweep::output::plots::animate_trace(&trace, &path, frames)
+                    .map_err(|e| e.to_string())?;
+                eprintln!("trace: wrote {}", path.display());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
@@ -361,6 +402,18 @@ fn real_main() -> Result<ExitCode, String> {
             adapter,
             out,
         }),
+        Command::Plot {
+            file,
+            x,
+            y,
+            color,
+            out,
+        } => {
+            syncsweep::output::plots::plot_sweep(&file, &x, y.as_deref(), &color, &out)
+                .map_err(|e| e.to_string())?;
+            eprintln!("plot: wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Keys => {
             print!("{}", syncsweep::sweep::spec::markdown_table());
             Ok(ExitCode::SUCCESS)

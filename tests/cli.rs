@@ -455,3 +455,90 @@ fn summary_reports_counts_best_rows_and_marginals() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no column 'nonsense'"));
 }
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is a PNG", path.display());
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn trace_plot_and_sweep_plot_commands_write_pngs() {
+    let dir = tempfile::tempdir().unwrap();
+    let figs = dir.path().join("figs");
+    let gif = dir.path().join("robots.gif");
+    let o = bin()
+        .args([
+            "trace",
+            "sweeps/paper.toml",
+            "--row",
+            "0",
+            "--engine",
+            "cpu",
+            "--frames",
+            "3",
+            "-o",
+        ])
+        .arg(dir.path().join("t.csv"))
+        .arg("--plot")
+        .arg(&figs)
+        .arg("--gif")
+        .arg(&gif)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["paths.png", "xy_time.png", "errors.png", "torques.png"] {
+        assert_eq!(
+            png_size(&figs.join(f)),
+            syncsweep::output::plots::FIG_SIZE,
+            "{f}"
+        );
+    }
+    assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
+
+    let out = dir.path().join("pd.csv");
+    assert!(bin()
+        .args(["run", "sweeps/pd_plus.toml", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let fig = dir.path().join("heat.png");
+    let o = bin()
+        .arg("plot")
+        .arg(&out)
+        .args([
+            "--x",
+            "network.coupling",
+            "--y",
+            "integrator.dt",
+            "--color",
+            "sync_err_max",
+            "-o",
+        ])
+        .arg(&fig)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(png_size(&fig), syncsweep::output::plots::FIG_SIZE);
+    let o = bin()
+        .arg("plot")
+        .arg(&out)
+        .args(["--x", "network.scheme", "--color", "nonsense", "-o"])
+        .arg(&fig)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no column 'nonsense'"));
+    let o = bin()
+        .arg("plot")
+        .arg(&out)
+        .args(["--x", "network.coupling", "--color", "status", "-o"])
+        .arg(&fig)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not numeric"));
+}

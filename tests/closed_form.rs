@@ -50,7 +50,12 @@ fn q0() -> Vec<V2> {
     ]
 }
 fn qd0() -> Vec<V2> {
-    vec![V2::new(0.5, -1.0), V2::new(0.0, 2.0), V2::new(-1.5, 0.3), V2::new(1.0, 1.0)]
+    vec![
+        V2::new(0.5, -1.0),
+        V2::new(0.0, 2.0),
+        V2::new(-1.5, 0.3),
+        V2::new(1.0, 1.0),
+    ]
 }
 
 fn network_text(coupling: &str, method: &str, dt: f64, kp: f64, kd: f64, duration: f64) -> String {
@@ -145,16 +150,28 @@ fn overdamped_and_underdamped_gains_follow_their_closed_forms() {
 fn fixed_step_integrators_converge_at_their_order() {
     // Max error over [0, 1] s at dt, dt/2, dt/4; the observed order log2(E(h)/E(h/2)) must be
     // within 0.3 of 1 (euler), 3 (ode3), 4 (rk4). At dt = 0.01, h * 10 rad/s = 0.1: asymptotic.
-    for (method, order, dt) in [("euler", 1.0, 0.004), ("ode3", 3.0, 0.01), ("rk4", 4.0, 0.01)] {
+    for (method, order, dt) in [
+        ("euler", 1.0, 0.004),
+        ("ode3", 3.0, 0.01),
+        ("rk4", 4.0, 0.01),
+    ] {
         for scheme in [SCHEMES[1], SCHEMES[5]] {
             let e: Vec<f64> = [dt, dt / 2.0, dt / 4.0]
                 .iter()
-                .map(|&h| max_error_vs_closed_form(&net(&network_text(scheme, method, h, 100.0, 20.0, 1.0), 0), 100.0, 20.0))
+                .map(|&h| {
+                    max_error_vs_closed_form(
+                        &net(&network_text(scheme, method, h, 100.0, 20.0, 1.0), 0),
+                        100.0,
+                        20.0,
+                    )
+                })
                 .collect();
             let p1 = (e[0] / e[1]).log2();
             let p2 = (e[1] / e[2]).log2();
-            assert!((p1 - order).abs() < 0.3 && (p2 - order).abs() < 0.3,
-                "{method} {scheme}: errors {e:?}, observed orders {p1:.3} {p2:.3}");
+            assert!(
+                (p1 - order).abs() < 0.3 && (p2 - order).abs() < 0.3,
+                "{method} {scheme}: errors {e:?}, observed orders {p1:.3} {p2:.3}"
+            );
         }
     }
 }
@@ -164,8 +181,10 @@ fn fixed_step_integrators_converge_at_their_order() {
 
 #[test]
 fn one_robot_has_zero_sync_columns() {
-    let text = format!("[network]\nrobots = 1\n[integrator]\ndt = 0.01\nduration = 1.0\n{}",
-        explicit_initial(&[V2::new(0.5, 0.9)], &[V2::new(1.0, 0.0)]));
+    let text = format!(
+        "[network]\nrobots = 1\n[integrator]\ndt = 0.01\nduration = 1.0\n{}",
+        explicit_initial(&[V2::new(0.5, 0.9)], &[V2::new(1.0, 0.0)])
+    );
     let m = syncsweep::engine::cpu::simulate(&net(&text, 0));
     assert_eq!(m.status, Status::Ok);
     assert_eq!(m.sync_err_max, Some(0.0));
@@ -199,8 +218,11 @@ fn by_hand(recs: &[Rec], t_from: f64, t_to: f64, eps_s: f64, eps_t: f64) -> Expe
         w
     };
     let track = |s: &Rec| s.p.iter().map(|p| (p - s.p_des).norm()).fold(0.0, f64::max);
-    let win: Vec<(usize, &Rec)> = recs.iter().enumerate()
-        .filter(|(_, s)| s.t >= t_from - 1e-12 && s.t <= t_to + 1e-12).collect();
+    let win: Vec<(usize, &Rec)> = recs
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.t >= t_from - 1e-12 && s.t <= t_to + 1e-12)
+        .collect();
     let settle = |f: &dyn Fn(&Rec) -> f64, eps: f64| -> Option<f64> {
         // Earliest window sample from which the value stays below eps; t_from if all are.
         let mut since = None;
@@ -262,13 +284,25 @@ fn check_window(t_from: f64, t_to: f64, eps_s: f64, eps_t: f64, qd2: V2) -> Expe
     let r = table1();
     let qdes = my_ik(&r, &V2::new(0.14, 0.21)).unwrap();
     for s in &recs {
-        let e = V2::new(closed_100_20(0.05, qd2[0], s.t), closed_100_20(0.05, qd2[1], s.t));
+        let e = V2::new(
+            closed_100_20(0.05, qd2[0], s.t),
+            closed_100_20(0.05, qd2[1], s.t),
+        );
         assert!((s.p[0] - V2::new(0.14, 0.21)).norm() < 1e-12);
-        assert!((s.p[1] - my_fk(&r, &(qdes + e)).unwrap().p).norm() < 1e-8, "P2 at {}", s.t);
+        assert!(
+            (s.p[1] - my_fk(&r, &(qdes + e)).unwrap().p).norm() < 1e-8,
+            "P2 at {}",
+            s.t
+        );
     }
     let x = by_hand(&recs, t_from, t_to, eps_s, eps_t);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
-    assert!(close(m.sync_err_max.unwrap(), x.sync_max), "sync_max {:?} vs {}", m.sync_err_max, x.sync_max);
+    assert!(
+        close(m.sync_err_max.unwrap(), x.sync_max),
+        "sync_max {:?} vs {}",
+        m.sync_err_max,
+        x.sync_max
+    );
     assert!(close(m.sync_err_final.unwrap(), x.sync_final));
     assert!(close(m.track_err_final.unwrap(), x.track_final));
     assert_eq!(m.sync_time, x.sync_time, "sync_time");
@@ -276,7 +310,12 @@ fn check_window(t_from: f64, t_to: f64, eps_s: f64, eps_t: f64, qd2: V2) -> Expe
     assert!(close(m.sync_iae, x.iae), "iae {} vs {}", m.sync_iae, x.iae);
     assert!(close(m.tau_peak.unwrap(), x.peak));
     assert!(close(m.tau_rms.unwrap(), x.rms));
-    assert!(close(m.effort, x.effort), "effort {} vs {}", m.effort, x.effort);
+    assert!(
+        close(m.effort, x.effort),
+        "effort {} vs {}",
+        m.effort,
+        x.effort
+    );
     x
 }
 
@@ -319,5 +358,8 @@ fn settle_time_is_after_the_last_excursion() {
     let net = net(&window_text(0.0, f64::INFINITY, 1e-4, 1e-4, qd2), 0);
     let (_, recs) = record(&net);
     let early = recs.iter().find(|s| (s.t - 0.02).abs() < 1e-12).unwrap();
-    assert!((early.p[1] - early.p[0]).norm() < 1e-4, "the dip is below eps");
+    assert!(
+        (early.p[1] - early.p[0]).norm() < 1e-4,
+        "the dip is below eps"
+    );
 }

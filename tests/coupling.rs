@@ -12,7 +12,9 @@ fn max_traj_diff(a: &[Rec], b: &[Rec]) -> f64 {
     for (x, y) in a.iter().zip(b) {
         assert!((x.t - y.t).abs() < 1e-12);
         for i in 0..x.q.len() {
-            w = w.max((x.q[i] - y.q[i]).norm()).max((x.qd[i] - y.qd[i]).norm() * 0.01);
+            w = w
+                .max((x.q[i] - y.q[i]).norm())
+                .max((x.qd[i] - y.qd[i]).norm() * 0.01);
         }
     }
     w
@@ -39,7 +41,9 @@ fn shared_gains_make_trajectories_independent_of_the_coupling() {
 }
 
 fn none_vs_coupled_diff(extra: &str, base: &str) -> f64 {
-    let text = format!("[network]\nrobots = 4\nscheme = [\"none\", \"laplacian\"]\ncoupling = 2.0\n{base}{extra}");
+    let text = format!(
+        "[network]\nrobots = 4\nscheme = [\"none\", \"laplacian\"]\ncoupling = 2.0\n{base}{extra}"
+    );
     let (m0, a) = record(&net(&text, 0));
     let (m1, b) = record(&net(&text, 1));
     assert_eq!((m0.status, m1.status), (Status::Ok, Status::Ok));
@@ -52,9 +56,13 @@ fn coupling_matters_with_per_robot_gains_a_disturbance_or_pd_plus() {
     assert!(none_vs_coupled_diff("", BASE) < 1e-9);
     let d = none_vs_coupled_diff("[[robot_gains]]\nrobot = 2\nkp = 50.0\nkd = 14.0\n", BASE);
     assert!(d > 1e-3, "per-robot gains: {d}");
-    let d = none_vs_coupled_diff("[[disturbance]]\nrobot = 1\nfx = 2.0\nt0 = 0.5\nduration = 0.1\n", BASE);
+    let d = none_vs_coupled_diff(
+        "[[disturbance]]\nrobot = 1\nfx = 2.0\nt0 = 0.5\nduration = 0.1\n",
+        BASE,
+    );
     assert!(d > 1e-4, "disturbance: {d}");
-    let pd = "[control]\nlaw = \"pd_plus\"\n[integrator]\nmethod = \"rk4\"\ndt = 1e-4\nduration = 0.3\n";
+    let pd =
+        "[control]\nlaw = \"pd_plus\"\n[integrator]\nmethod = \"rk4\"\ndt = 1e-4\nduration = 0.3\n";
     let d = none_vs_coupled_diff("", pd);
     assert!(d > 1e-3, "pd_plus: {d}");
 }
@@ -76,7 +84,10 @@ fn push_text(scheme: &str, c: f64, pushed: usize) -> String {
 fn pushed_robot_drags_its_neighbours_by_m_inverse() {
     let c = 1.0;
     let k = 1; // robot 2
-    let net = net(&push_text("scheme = \"laplacian\"\ntopology = \"ring\"", c, k + 1), 0);
+    let net = net(
+        &push_text("scheme = \"laplacian\"\ntopology = \"ring\"", c, k + 1),
+        0,
+    );
     // M = I + c L(ring), built here.
     let n = 4;
     let mut l = DMatrix::<f64>::zeros(n, n);
@@ -109,7 +120,11 @@ fn pushed_robot_drags_its_neighbours_by_m_inverse() {
             assert!(e[j].norm() < 1e-9, "e_{j} = {:?} at {}", e[j], s.t);
             let dev_j = s.q[j] - qdes;
             let expect = e[k] * minv[(j, k)];
-            assert!((dev_j - expect).norm() < 1e-9, "robot {j} at {}: {dev_j:?} vs {expect:?}", s.t);
+            assert!(
+                (dev_j - expect).norm() < 1e-9,
+                "robot {j} at {}: {dev_j:?} vs {expect:?}",
+                s.t
+            );
             // Toward the pushed robot, by less than it moved.
             assert!(minv[(j, k)] > 0.0 && minv[(j, k)] < minv[(k, k)]);
             if dev_k.norm() > 1e-6 {
@@ -121,7 +136,10 @@ fn pushed_robot_drags_its_neighbours_by_m_inverse() {
             let j = (k + 2) % n; // the robot opposite the pushed one
             let jump = (s.tau[j] - p[j]).norm();
             if (s.t - 0.3).abs() < 1e-9 {
-                assert!(jump > 100.0 * prev_jump, "no jump of robot {j}'s torque at t0: {jump} vs {prev_jump}");
+                assert!(
+                    jump > 100.0 * prev_jump,
+                    "no jump of robot {j}'s torque at t0: {jump} vs {prev_jump}"
+                );
             }
             prev_jump = jump;
         }
@@ -135,16 +153,28 @@ fn sync_error_shrinks_and_tracking_error_grows_with_coupling() {
     let mut last: Option<(f64, f64)> = None;
     let k = 0;
     for c in [0.0, 0.5, 2.0, 8.0] {
-        let net = net(&push_text("scheme = \"laplacian\"\ntopology = \"ring\"", c, k + 1), 0);
+        let net = net(
+            &push_text("scheme = \"laplacian\"\ntopology = \"ring\"", c, k + 1),
+            0,
+        );
         let (m, recs) = record(&net);
         assert_eq!(m.status, Status::Ok);
         let sync = m.sync_err_max.unwrap();
         // Largest tracking error of the un-pushed robots.
-        let track = recs.iter().flat_map(|s| (0..4).filter(|&j| j != k).map(move |j| (s.p[j] - s.p_des).norm()))
+        let track = recs
+            .iter()
+            .flat_map(|s| {
+                (0..4)
+                    .filter(|&j| j != k)
+                    .map(move |j| (s.p[j] - s.p_des).norm())
+            })
             .fold(0.0, f64::max);
         if let Some((s0, t0)) = last {
             assert!(sync < s0 * 0.95, "c = {c}: sync {sync} not below {s0}");
-            assert!(track > t0 * 1.05 || (t0 == 0.0 && track > 1e-6), "c = {c}: track {track} not above {t0}");
+            assert!(
+                track > t0 * 1.05 || (t0 == 0.0 && track > 1e-6),
+                "c = {c}: track {track} not above {t0}"
+            );
         } else {
             assert!(track < 1e-9, "uncoupled robots must not move: {track}");
         }
@@ -164,12 +194,20 @@ fn cascade_followers_copy_the_pushed_robot() {
         let qdes = my_ik(&r, &p_des(s.t)).unwrap();
         assert!((s.q[0] - qdes).norm() < 1e-9, "leader moved at {}", s.t);
         for j in [2, 3] {
-            assert!((s.q[j] - s.q[k]).norm() < 1e-9, "robot {} does not copy robot 2 at {}", j + 1, s.t);
+            assert!(
+                (s.q[j] - s.q[k]).norm() < 1e-9,
+                "robot {} does not copy robot 2 at {}",
+                j + 1,
+                s.t
+            );
         }
     }
     // The largest pairwise error does not improve over no coupling at all.
     let (a, b) = (mc.sync_err_max.unwrap(), mn.sync_err_max.unwrap());
-    assert!(b > 1e-4 && (a - b).abs() < 1e-9 * b.max(1.0), "cascade {a} vs none {b}");
+    assert!(
+        b > 1e-4 && (a - b).abs() < 1e-9 * b.max(1.0),
+        "cascade {a} vs none {b}"
+    );
 }
 
 #[test]
@@ -178,7 +216,16 @@ fn pd_plus_diverges_at_the_papers_step_and_runs_at_a_small_one() {
     let m = simulate(&net(text, 0));
     assert_eq!(m.status, Status::Diverged, "{m:?}");
     assert!(m.steps < 400);
-    for x in [m.sync_err_max, m.sync_err_final, m.track_err_final, m.tau_peak, m.tau_rms].into_iter().flatten() {
+    for x in [
+        m.sync_err_max,
+        m.sync_err_final,
+        m.track_err_final,
+        m.tau_peak,
+        m.tau_rms,
+    ]
+    .into_iter()
+    .flatten()
+    {
         assert!(x.is_finite(), "{m:?}");
     }
     assert!(m.sync_iae.is_finite() && m.effort.is_finite(), "{m:?}");

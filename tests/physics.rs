@@ -27,7 +27,10 @@ fn inertia_spd_over_torus_with_table1_eigenvalue_range() {
             let q = V2::new(TAU * i as f64 / n as f64, TAU * j as f64 / n as f64);
             let d = dyn_(&r, &q, &V2::zeros()).d;
             // Symmetry: rho^T D' rho is symmetric up to round-off (~eps |D|).
-            assert!((d[(0, 1)] - d[(1, 0)]).abs() <= 1e-14 * d.norm(), "asym at {q:?}");
+            assert!(
+                (d[(0, 1)] - d[(1, 0)]).abs() <= 1e-14 * d.norm(),
+                "asym at {q:?}"
+            );
             let ev = SymmetricEigen::new(d).eigenvalues;
             lo = lo.min(ev.min());
             hi = hi.max(ev.max());
@@ -51,7 +54,10 @@ fn kinetic_energy_of_d_matches_first_principles() {
         let d = dyn_(&r, &q, &qd).d;
         let ke = 0.5 * qd.dot(&(d * qd));
         let ke_ref = kinetic(&r, &q, &qd);
-        assert!((ke - ke_ref).abs() <= 1e-12 * ke_ref.max(1e-12), "{ke} vs {ke_ref}");
+        assert!(
+            (ke - ke_ref).abs() <= 1e-12 * ke_ref.max(1e-12),
+            "{ke} vs {ke_ref}"
+        );
     }
 }
 
@@ -91,7 +97,10 @@ fn d_dot_minus_2c_is_skew_and_c_is_the_lagrangian_coriolis() {
         let n = dd - dy.c * 2.0;
         let scale = dy.d.norm() * qd.norm() + dy.c.norm();
         let sym = (n + n.transpose()).norm();
-        assert!(sym <= 1e-9 * scale, "not skew: {n} sym part {sym} scale {scale} q {q:?} qd {qd:?}");
+        assert!(
+            sym <= 1e-9 * scale,
+            "not skew: {n} sym part {sym} scale {scale} q {q:?} qd {qd:?}"
+        );
         // Lagrange: C qd = D_dot qd - 0.5 d/dq (qd^T D qd).
         let mut grad = V2::zeros();
         for k in 0..2 {
@@ -103,7 +112,11 @@ fn d_dot_minus_2c_is_skew_and_c_is_the_lagrangian_coriolis() {
             grad[k] = ((ke(h) - ke(-h)) * 8.0 - (ke(2.0 * h) - ke(-2.0 * h))) / (12.0 * h);
         }
         let cq = dd * qd - grad * 0.5;
-        assert!((dy.c * qd - cq).norm() <= 1e-9 * scale * qd.norm(), "C qd {:?} vs {cq:?}", dy.c * qd);
+        assert!(
+            (dy.c * qd - cq).norm() <= 1e-9 * scale * qd.norm(),
+            "C qd {:?} vs {cq:?}",
+            dy.c * qd
+        );
     }
 }
 
@@ -146,7 +159,10 @@ fn free_motion_conserves_first_principles_energy() {
         (V2::new(1.8, 0.15), V2::zeros()),
         (V2::new(0.0, 0.0), V2::new(2.0, -1.0)),
         (V2::new(3.0, 4.0), V2::new(-3.0, 5.0)),
-        (V2::new(1.5 * std::f64::consts::PI, 1.2 * std::f64::consts::PI), V2::new(0.5, 0.5)),
+        (
+            V2::new(1.5 * std::f64::consts::PI, 1.2 * std::f64::consts::PI),
+            V2::new(0.5, 0.5),
+        ),
     ];
     for (q0, qd0) in states {
         let drift = free_motion_energy_drift(q0, qd0, 2.0, 2e-4);
@@ -172,7 +188,12 @@ fn loop_closure_holds_for_random_q() {
         assert!((px - dx).abs() < 1e-15 * 4.0 && (py - dy).abs() < 1e-15 * 4.0);
         // And the pose is the first-principles one (P left of B -> D).
         let mine = my_fk(&r, &q).unwrap();
-        assert!((pose.p - mine.p).norm() < 1e-15 * 4.0, "{:?} vs {:?}", pose.p, mine.p);
+        assert!(
+            (pose.p - mine.p).norm() < 1e-15 * 4.0,
+            "{:?} vs {:?}",
+            pose.p,
+            mine.p
+        );
         assert!((pose.b - mine.b).norm() < 1e-16 && (pose.d - mine.d).norm() < 1e-16);
     }
 }
@@ -198,7 +219,10 @@ fn fk_of_ik_is_identity_on_reachable_points() {
         }
         tested += 1;
         let w = |x: f64| syncsweep::control::wrap_angle(x);
-        assert!(w(q[0] - q_ref[0]).abs() < 1e-11 && w(q[1] - q_ref[1]).abs() < 1e-11, "IK {q:?} vs {q_ref:?} at {p:?}");
+        assert!(
+            w(q[0] - q_ref[0]).abs() < 1e-11 && w(q[1] - q_ref[1]).abs() < 1e-11,
+            "IK {q:?} vs {q_ref:?} at {p:?}"
+        );
         let back = forward_kinematics(&r, &q).unwrap().p;
         // cond(IK) ~ 1/|sin| near the workspace boundary; 1e-11 m is ~1e5 eps.
         assert!((back - p).norm() < 1e-11, "FK(IK({p:?})) = {back:?}");
@@ -234,11 +258,20 @@ fn passive_rates_and_jacobian_match_finite_differences() {
         let th3d = w(fp.theta3() - fm.theta3()) / (2.0 * h);
         let th4d = w(fp.theta4() - fm.theta4()) / (2.0 * h);
         let tol = 2e-8 * (1.0 + qd.norm());
-        assert!((dy.passive_rates[0] - (th3d - qd[0])).abs() < tol, "q3_dot {} vs {}", dy.passive_rates[0], th3d - qd[0]);
+        assert!(
+            (dy.passive_rates[0] - (th3d - qd[0])).abs() < tol,
+            "q3_dot {} vs {}",
+            dy.passive_rates[0],
+            th3d - qd[0]
+        );
         assert!((dy.passive_rates[1] - (th4d - qd[1])).abs() < tol, "q4_dot");
         // P_dot = J_P qd, by FD and by first principles.
         let pd_fd = (fp.p - fm.p) / (2.0 * h);
-        assert!((dy.jp * qd - pd_fd).norm() < tol, "J_P qd {:?} vs {pd_fd:?}", dy.jp * qd);
+        assert!(
+            (dy.jp * qd - pd_fd).norm() < tol,
+            "J_P qd {:?} vs {pd_fd:?}",
+            dy.jp * qd
+        );
         assert!((dy.jp * qd - p_dot(&r, &q, &qd)).norm() < 1e-12 * (1.0 + qd.norm()));
     }
 }
@@ -254,7 +287,10 @@ fn unassemblable_and_parallel_singular_configurations_are_detected() {
     let r = wide_base();
     // q = (0, 0): B = (0.08, 0), D = (0.7, 0), |BD| = 0.62 > L3 + L4 = 0.5.
     let q = V2::new(0.0, 0.0);
-    assert_eq!(forward_kinematics(&r, &q).unwrap_err(), Singularity::Unassemblable);
+    assert_eq!(
+        forward_kinematics(&r, &q).unwrap_err(),
+        Singularity::Unassemblable
+    );
     assert!(reduced_dynamics(&r, &q, &V2::zeros(), TOL_SING).is_err());
     // q1 = 0, find q2 with |BD| = 0.5 - 1e-12 (fully stretched): |sin(th3 - th4)| ~ 4e-6 * ...
     let bd = |q2: f64| {
@@ -277,7 +313,10 @@ fn unassemblable_and_parallel_singular_configurations_are_detected() {
     // Assemblable (just) but at a parallel singularity: sin(th3 - th4) ~ 4e-7 < 1e-6.
     let pose = forward_kinematics(&r, &q).expect("just inside the workspace");
     assert!((pose.theta3() - pose.theta4()).sin().abs() < 1e-6);
-    assert_eq!(reduced_dynamics(&r, &q, &V2::zeros(), TOL_SING).unwrap_err(), Singularity::Parallel);
+    assert_eq!(
+        reduced_dynamics(&r, &q, &V2::zeros(), TOL_SING).unwrap_err(),
+        Singularity::Parallel
+    );
     // Well inside, the same robot is fine.
     assert!(reduced_dynamics(&r, &V2::new(0.0, 2.5), &V2::zeros(), TOL_SING).is_ok());
 }
@@ -306,17 +345,29 @@ duration = 1.0
     // Push q1 in the direction that stretches |BD| (found by a difference quotient here).
     let bd = |q1: f64| (my_fk_points(&r, q1, q0[1]).1 - my_fk_points(&r, q1, q0[1]).0).norm();
     let sign = (bd(q0[0] + 1e-6) - bd(q0[0] - 1e-6)).signum();
-    let full = format!("{text}{}", explicit_initial(&[q0, q0], &[V2::zeros(), V2::new(20.0 * sign, 0.0)]));
+    let full = format!(
+        "{text}{}",
+        explicit_initial(&[q0, q0], &[V2::zeros(), V2::new(20.0 * sign, 0.0)])
+    );
     let net = net(&full, 0);
     let m = simulate(&net);
     assert_eq!(m.status, Status::Singular, "{m:?}");
     assert!(m.steps > 0 && m.steps < 1000, "steps {}", m.steps);
-    for x in [m.sync_err_max, m.sync_err_final, m.track_err_final, m.tau_peak, m.tau_rms] {
+    for x in [
+        m.sync_err_max,
+        m.sync_err_final,
+        m.track_err_final,
+        m.tau_peak,
+        m.tau_rms,
+    ] {
         assert!(x.unwrap().is_finite());
     }
     assert!(m.sync_iae.is_finite() && m.effort.is_finite());
     // Starting unassemblable: singular at once, no step.
-    let bad = format!("{text}{}", explicit_initial(&[q0, V2::new(0.0, 0.0)], &[V2::zeros(), V2::zeros()]));
+    let bad = format!(
+        "{text}{}",
+        explicit_initial(&[q0, V2::new(0.0, 0.0)], &[V2::zeros(), V2::zeros()])
+    );
     let m = simulate(&net_from(&bad));
     assert_eq!(m.status, Status::Singular);
     assert_eq!(m.steps, 0);

@@ -54,9 +54,17 @@ fn path_is_the_papers_circle_and_ik_is_exact_along_it() {
     for k in 0..=4000 {
         let t = 4.4 * k as f64 / 4000.0;
         let d = traj().desired(&r, t).unwrap();
-        assert!((d.p - p_des(t)).norm() < 1e-14, "P_des at {t}: {:e}", (d.p - p_des(t)).norm());
+        assert!(
+            (d.p - p_des(t)).norm() < 1e-14,
+            "P_des at {t}: {:e}",
+            (d.p - p_des(t)).norm()
+        );
         let q_ref = my_ik(&r, &d.p).unwrap();
-        assert!((d.q - q_ref).norm() < 1e-12, "q_des {:?} vs {q_ref:?} at t = {t}", d.q);
+        assert!(
+            (d.q - q_ref).norm() < 1e-12,
+            "q_des {:?} vs {q_ref:?} at t = {t}",
+            d.q
+        );
         let back = my_fk(&r, &d.q).unwrap().p;
         assert!((back - d.p).norm() < 1e-12, "FK(q_des) at {t}");
     }
@@ -73,7 +81,11 @@ fn the_path_crosses_a2_zero_twice_and_ik_stays_exact_there() {
             let d = traj().desired(&r, t).unwrap();
             let q_ref = my_ik(&r, &d.p).unwrap();
             // The printed root loses ~0.07 m here (MODEL.md 1); the stable one is exact.
-            assert!((d.q - q_ref).norm() < 1e-12, "q_des {:?} vs {q_ref:?} at {t}", d.q);
+            assert!(
+                (d.q - q_ref).norm() < 1e-12,
+                "q_des {:?} vs {q_ref:?} at {t}",
+                d.q
+            );
             assert!((my_fk(&r, &d.q).unwrap().p - d.p).norm() < 1e-12);
         }
     }
@@ -84,8 +96,16 @@ fn check_rates_at(t: f64) {
     let d = traj().desired(&r, t).unwrap();
     let (d1, d2) = fd(t);
     // Tolerances from fd(): 1e-9 rad/s and 1e-6 rad/s^2 (|q_ddot| up to ~20 rad/s^2).
-    assert!((d.q_dot - d1).norm() < 1e-9, "q_dot {:?} vs FD {d1:?} at t = {t}", d.q_dot);
-    assert!((d.q_ddot - d2).norm() < 1e-6, "q_ddot {:?} vs FD {d2:?} at t = {t}", d.q_ddot);
+    assert!(
+        (d.q_dot - d1).norm() < 1e-9,
+        "q_dot {:?} vs FD {d1:?} at t = {t}",
+        d.q_dot
+    );
+    assert!(
+        (d.q_ddot - d2).norm() < 1e-6,
+        "q_ddot {:?} vs FD {d2:?} at t = {t}",
+        d.q_ddot
+    );
 }
 
 #[test]
@@ -114,7 +134,10 @@ fn rates_at_the_ends_and_hold_after_t_final() {
         assert!(d.q_dot.norm() < 1e-15 && d.q_ddot.norm() < 1e-15, "{d:?}");
         let (d1, d2) = fd(t);
         // The one-sided hold makes the FD a one-sided one: |q'''| h^2 ~ 1e-5 at most.
-        assert!(d1.norm() < 1e-6 && d2.norm() < 1e-2, "FD at {t}: {d1:?} {d2:?}");
+        assert!(
+            d1.norm() < 1e-6 && d2.norm() < 1e-2,
+            "FD at {t}: {d1:?} {d2:?}"
+        );
     }
     // Just inside the ends, analytic rates against FD (FD stencil inside the interval).
     check_rates_at(0.005);
@@ -134,6 +157,10 @@ fn rates_at_the_ends_and_hold_after_t_final() {
         let t = 4.0 * k as f64 / 100.0;
         let tt = t / 4.0;
         let th = std::f64::consts::TAU * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5));
-        assert!((traj().angle(t).0 - th).abs() < 1e-13, "theta at {t}: {:e}", traj().angle(t).0 - th);
+        assert!(
+            (traj().angle(t).0 - th).abs() < 1e-13,
+            "theta at {t}: {:e}",
+            traj().angle(t).0 - th
+        );
     }
 }

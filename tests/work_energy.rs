@@ -64,7 +64,10 @@ fn check(net: &Network, rel_tol: f64) {
     let mut out = RhsOut::new(n);
     for seg in cuts.windows(2) {
         let (a, b) = (seg[0], seg[1]);
-        assert!((b - a) % 2 == 0, "Simpson needs an even number of steps per segment");
+        assert!(
+            (b - a) % 2 == 0,
+            "Simpson needs an even number of steps per segment"
+        );
         let h = recs[a + 1].t - recs[a].t;
         // Left limit at the segment end if it is an edge.
         let end_is_edge = b + 1 < recs.len();
@@ -83,12 +86,24 @@ fn check(net: &Network, rel_tol: f64) {
                         return power(&r, &s.q[i], &s.qd[i], &lt[i], &force(i, s.t, Side::Left));
                     }
                 }
-                power(&r, &s.q[i], &s.qd[i], &s.tau[i], &force(i, s.t, Side::Right))
+                power(
+                    &r,
+                    &s.q[i],
+                    &s.qd[i],
+                    &s.tau[i],
+                    &force(i, s.t, Side::Right),
+                )
             };
             let mut sum = 0.0;
             let mut sabs = 0.0;
             for k in a..=b {
-                let w = if k == a || k == b { 1.0 } else if (k - a) % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if k == a || k == b {
+                    1.0
+                } else if (k - a) % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 let v = p(k);
                 sum += w * v;
                 sabs += w * v.abs();
@@ -102,7 +117,12 @@ fn check(net: &Network, rel_tol: f64) {
     for i in 0..n {
         let de = energy(&r, &last.q[i], &last.qd[i]) - energy(&r, &first.q[i], &first.qd[i]);
         let err = (de - work[i]).abs();
-        assert!(err <= rel_tol * abs_work[i], "robot {i}: dE = {de}, work = {}, |err| = {err}, int|P| = {}", work[i], abs_work[i]);
+        assert!(
+            err <= rel_tol * abs_work[i],
+            "robot {i}: dE = {de}, work = {}, |err| = {err}, int|P| = {}",
+            work[i],
+            abs_work[i]
+        );
     }
 }
 
@@ -115,7 +135,15 @@ fn work_equals_energy_change_computed_torque() {
     check(&net, 1e-6);
     let r = table1();
     let q = my_ik(&r, &p_des(0.0)).unwrap();
-    let init = explicit_initial(&[q, q + V2::new(0.2, -0.1), q, q], &[V2::new(1.0, 0.0), V2::zeros(), V2::zeros(), V2::new(0.0, -1.0)]);
+    let init = explicit_initial(
+        &[q, q + V2::new(0.2, -0.1), q, q],
+        &[
+            V2::new(1.0, 0.0),
+            V2::zeros(),
+            V2::zeros(),
+            V2::new(0.0, -1.0),
+        ],
+    );
     check(&net_from(&text("computed_torque", 5e-4, 1.0, &init)), 1e-6);
 }
 
@@ -126,7 +154,15 @@ fn work_equals_energy_change_pd_plus() {
     // the quadrature alone missed by 6e-5 relative). rk4 at dt = 1e-5 (h * 1e4 = 0.1); 0.3 s.
     let r = table1();
     let q = my_ik(&r, &p_des(0.0)).unwrap();
-    let init = explicit_initial(&[q, q + V2::new(0.2, -0.1), q, q], &[V2::new(1.0, 0.0), V2::zeros(), V2::zeros(), V2::new(0.0, -1.0)]);
+    let init = explicit_initial(
+        &[q, q + V2::new(0.2, -0.1), q, q],
+        &[
+            V2::new(1.0, 0.0),
+            V2::zeros(),
+            V2::zeros(),
+            V2::new(0.0, -1.0),
+        ],
+    );
     check(&net_from(&text("pd_plus", 1e-5, 0.3, &init)), 1e-6);
 }
 
@@ -164,7 +200,12 @@ fn torques_are_the_control_laws_as_written() {
                     Law::PdPlus => dy.d * qr_dd + dy.c * qr_d + dy.g - pd,
                 };
                 let scale = 1.0 + tau.norm();
-                assert!((tau - s.tau[i]).norm() < 1e-9 * scale, "{law} robot {i} t {}: {tau:?} vs {:?}", s.t, s.tau[i]);
+                assert!(
+                    (tau - s.tau[i]).norm() < 1e-9 * scale,
+                    "{law} robot {i} t {}: {tau:?} vs {:?}",
+                    s.t,
+                    s.tau[i]
+                );
                 // The plant: D q_ddot + C q_dot + G = tau + J^T F.
                 let f = force(i, s.t, Side::Right);
                 let lhs = dy.d * s.qdd[i] + dy.c * s.qd[i] + dy.g;

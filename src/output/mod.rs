@@ -2,6 +2,6 @@
 
 pub mod csv;
 pub mod merge;
+pub mod plots;
 pub mod summary;
 pub mod trace;
-pub mod plots;

@@ -178,7 +178,8 @@ impl Rng {
 pub fn p_des(t: f64) -> V2 {
     let tf = 4.0;
     let tt = (t / tf).clamp(0.0, 1.0);
-    let th = 2.0 * std::f64::consts::PI * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5));
+    let th =
+        2.0 * std::f64::consts::PI * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5));
     V2::new(0.14 + 0.053 * th.cos(), 0.21 + 0.053 * th.sin())
 }
 
@@ -243,5 +244,9 @@ pub fn explicit_initial(q: &[V2], qd: &[V2]) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    format!("[initial]\nkind = \"explicit\"\nq = [{}]\nqd = [{}]\n", f(q), f(qd))
+    format!(
+        "[initial]\nkind = \"explicit\"\nq = [{}]\nqd = [{}]\n",
+        f(q),
+        f(qd)
+    )
 }
