@@ -265,8 +265,8 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
     // Chunks sized to take about half a second (bounded memory, prompt progress and
     // interruption); the GPU wants bigger batches to fill the device.
     let (min_chunk, max_chunk, target_s) = match engine.name() {
-        "gpu" => (4096u64, 1 << 18, 2.0),
-        _ => (16u64, 1 << 16, 0.5),
+        "gpu" => (4096u64, 1 << 16, 2.0),
+        _ => (16u64, 1 << 12, 0.5),
     };
     let mut chunk = min_chunk.max(4 * engine.threads() as u64);
     let mut interrupted = false;
@@ -280,14 +280,22 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
         let tc = Instant::now();
         let nets = (next..hi)
             .into_par_iter()
-            .map(|r| sweep.network(r).map(|n| (sweep.assignment(r), n)))
+            .map(|r| sweep.network(r))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| e.to_string())?;
-        let (params, nets): (Vec<_>, Vec<_>) = nets.into_iter().unzip();
         let metrics = engine.run_batch(&nets)?;
+        let lines: Vec<String> = metrics
+            .par_iter()
+            .zip(nets.par_iter())
+            .enumerate()
+            .map(|(k, (m, n))| {
+                let r = next + k as u64;
+                row_line(r, &sweep.assignment(r), m, n.lambda2)
+            })
+            .collect();
         buf.clear();
-        for (k, ((p, m), n)) in params.iter().zip(&metrics).zip(&nets).enumerate() {
-            buf.push_str(&row_line(next + k as u64, p, m, n.lambda2));
+        for (line, (m, n)) in lines.iter().zip(metrics.iter().zip(&nets)) {
+            buf.push_str(line);
             counts.add(m.status);
             robot_steps += m.steps * n.robots() as u64;
         }

@@ -278,9 +278,12 @@ impl Sweep {
                 }
                 let lens: Vec<usize> = group
                     .iter()
-                    .map(|&i| match &params[i].values {
-                        Values::List(l) => l.len(),
-                        _ => 0,
+                    .map(|&i| {
+                        if params[i].values.is_axis() {
+                            params[i].values.len()
+                        } else {
+                            0
+                        }
                     })
                     .collect();
                 if lens.iter().any(|&l| l == 0) || lens.windows(2).any(|w| w[0] != w[1]) {
@@ -305,7 +308,7 @@ impl Sweep {
         let mut sampled = Vec::new();
         for (i, p) in params.iter().enumerate() {
             match &p.values {
-                Values::List(l) => {
+                l if l.is_axis() => {
                     if let Some(g) = zipped.iter().find(|g| g.contains(&i)) {
                         // A zipped group is one axis, placed where its first member stands.
                         if g.iter().min() == Some(&i) {
@@ -322,7 +325,7 @@ impl Sweep {
                     }
                 }
                 Values::Sampled { .. } => sampled.push(i),
-                Values::Fixed(_) => {}
+                _ => {}
             }
         }
         let samples_given = sweep_t.get("samples").is_some();
@@ -454,9 +457,7 @@ impl Sweep {
             .collect();
         for (a, &k) in self.axes.iter().zip(&pos) {
             for &i in &a.members {
-                if let Values::List(l) = &self.params[i].values {
-                    vals[i] = l[k as usize].clone();
-                }
+                vals[i] = self.params[i].values.at(k as usize);
             }
         }
         for (dim, &i) in self.sampled.iter().enumerate() {
@@ -491,10 +492,11 @@ impl Sweep {
     }
 
     /// Checks, before any work starts, that rows can be built: every row of sweeps up to
-    /// 100,000 rows; for larger ones, the first row and each axis value with the others at
-    /// their first value.
+    /// 100,000 rows; for larger ones, the first row and, along each axis with the others at
+    /// their first value, up to 1,000 values spread over the axis (its ends included).
     fn validate(&self) -> Result<(), SpecError> {
         const ALL: u64 = 100_000;
+        const PER_AXIS: u64 = 1_000;
         if self.rows <= ALL {
             for r in 0..self.rows {
                 self.network(r)?;
@@ -504,7 +506,9 @@ impl Sweep {
         self.network(0)?;
         let mut stride = self.samples * self.replicates;
         for a in self.axes.iter().rev() {
-            for k in 1..a.len {
+            let picks = a.len.min(PER_AXIS);
+            for j in 1..picks {
+                let k = j * (a.len - 1) / (picks - 1);
                 self.network(k * stride)?;
             }
             stride *= a.len;

@@ -444,8 +444,15 @@ pub fn robot_gains_defs(k: usize) -> Vec<ParamDef> {
 pub enum Values {
     /// One value for every row.
     Fixed(Value),
-    /// A list (or an expanded range): an axis of the grid.
+    /// A list: an axis of the grid.
     List(Vec<Value>),
+    /// A stepped range of reals: an axis of the grid, computed value by value.
+    Range {
+        from: f64,
+        to: f64,
+        steps: usize,
+        log: bool,
+    },
     /// A range without steps, drawn by a sampling design.
     Sampled { from: f64, to: f64, log: bool },
 }
@@ -647,39 +654,83 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
             "a range of {steps} steps needs from < to, got {from} to {to}"
         ));
     }
-    let mut list = Vec::with_capacity(steps);
-    for i in 0..steps {
-        let f = if steps == 1 {
-            0.0
-        } else {
-            i as f64 / (steps - 1) as f64
-        };
-        let x = if log {
-            (from.ln() + f * (to.ln() - from.ln())).exp()
-        } else {
-            from + f * (to - from)
-        };
-        // End points exactly as written, not as round-off leaves them.
-        let x = if i == 0 {
-            from
-        } else if i + 1 == steps {
-            to
-        } else {
-            x
-        };
-        list.push(match def.kind {
-            Kind::Int(..) => Value::Int(x.round() as i64),
-            _ => Value::Num(x),
-        });
+    if steps == 1 {
+        return Ok(Values::Fixed(match def.kind {
+            Kind::Int(..) => Value::Int(from.round() as i64),
+            _ => Value::Num(from),
+        }));
     }
     if let Kind::Int(..) = def.kind {
+        // Whole numbers: few distinct values, kept as a list without repeats.
+        let mut list: Vec<Value> = (0..steps)
+            .map(|k| Value::Int(range_value(from, to, steps, log, k).round() as i64))
+            .collect();
         list.dedup();
+        return Ok(if list.len() == 1 {
+            Values::Fixed(list.pop().unwrap())
+        } else {
+            Values::List(list)
+        });
     }
-    Ok(if list.len() == 1 {
-        Values::Fixed(list.pop().unwrap())
-    } else {
-        Values::List(list)
+    // Real ranges stay lazy: a million steps cost no memory.
+    Ok(Values::Range {
+        from,
+        to,
+        steps,
+        log,
     })
+}
+
+/// Value `k` of a range of `steps` values from `from` to `to`, its ends exactly as written.
+pub fn range_value(from: f64, to: f64, steps: usize, log: bool, k: usize) -> f64 {
+    if k == 0 {
+        return from;
+    }
+    if k + 1 == steps {
+        return to;
+    }
+    let f = k as f64 / (steps - 1) as f64;
+    if log {
+        (from.ln() + f * (to.ln() - from.ln())).exp()
+    } else {
+        from + f * (to - from)
+    }
+}
+
+impl Values {
+    /// How many values an axis of these values has (1 for fixed or sampled ones).
+    pub fn len(&self) -> usize {
+        match self {
+            Values::List(l) => l.len(),
+            Values::Range { steps, .. } => *steps,
+            _ => 1,
+        }
+    }
+
+    /// Whether there is nothing to iterate (never: a sweep has at least one value).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Whether these values form a grid axis.
+    pub fn is_axis(&self) -> bool {
+        matches!(self, Values::List(_) | Values::Range { .. })
+    }
+
+    /// Value `k` of a grid axis.
+    pub fn at(&self, k: usize) -> Value {
+        match self {
+            Values::List(l) => l[k].clone(),
+            Values::Range {
+                from,
+                to,
+                steps,
+                log,
+            } => Value::Num(range_value(*from, *to, *steps, *log, k)),
+            Values::Fixed(v) => v.clone(),
+            Values::Sampled { .. } => Value::Unset,
+        }
+    }
 }
 
 /// The catalogue as a Markdown table (`syncsweep keys`, docs/SWEEPS.md).
