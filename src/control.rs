@@ -8,6 +8,7 @@
 use crate::disturbance::{disturbance_force, Side};
 use crate::model::{Gains, Law, Network};
 use crate::network::Coupling;
+use crate::robot::dynamics::assembled_pose;
 use crate::robot::{reduced_dynamics, Dynamics, Singularity};
 use crate::trajectory::Desired;
 use nalgebra::{Matrix2, Vector2};
@@ -72,12 +73,17 @@ pub fn error_acceleration(
     e: &Vector2<f64>,
     e_dot: &Vector2<f64>,
 ) -> Vector2<f64> {
-    let pd = gains.kp.component_mul(e) + gains.kd.component_mul(e_dot);
+    let pd = pd_feedback(gains, e, e_dot);
     match law {
         Law::ComputedTorque => -pd,
         // D e_ddot + (C + Kd) e_dot + Kp e = 0.
         Law::PdPlus => -solve2(&dynamics.d, &(dynamics.c * e_dot + pd)),
     }
+}
+
+/// The PD feedback `Kp e + Kd e_dot`, per joint (rad/s^2 under computed torque, N m under PD+).
+pub fn pd_feedback(gains: &Gains, e: &Vector2<f64>, e_dot: &Vector2<f64>) -> Vector2<f64> {
+    gains.kp.component_mul(e) + gains.kd.component_mul(e_dot)
 }
 
 /// `q_ddot = M^{-1} (e_ddot + b q_des_ddot)`, per joint component (rad/s^2).
@@ -100,12 +106,14 @@ pub fn coupled_accelerations(
 /// The controller's torque `tau = D q_ddot + C q_dot + G - tau_ext` (N m): what the motors
 /// must give for the plant to move with `q_ddot` while `tau_ext` pushes it.
 pub fn applied_torque(
-    dynamics: &Dynamics,
+    d: &Matrix2<f64>,
+    c: &Matrix2<f64>,
+    g: &Vector2<f64>,
     q_ddot: &Vector2<f64>,
     q_dot: &Vector2<f64>,
     tau_ext: &Vector2<f64>,
 ) -> Vector2<f64> {
-    dynamics.d * q_ddot + dynamics.c * q_dot + dynamics.g - tau_ext
+    d * q_ddot + c * q_dot + g - tau_ext
 }
 
 /// `A^{-1} x` for a 2x2 `A` by Cramer's rule.
@@ -124,7 +132,9 @@ pub struct RhsWork {
     e_dot: Vec<Vector2<f64>>,
     e_ddot: Vec<Vector2<f64>>,
     tau_ext: Vec<Vector2<f64>>,
-    dynamics: Vec<Option<Dynamics>>,
+    d: Vec<Matrix2<f64>>,
+    c: Vec<Matrix2<f64>>,
+    g: Vec<Vector2<f64>>,
 }
 
 impl RhsWork {
@@ -135,7 +145,9 @@ impl RhsWork {
             e_dot: vec![Vector2::zeros(); n],
             e_ddot: vec![Vector2::zeros(); n],
             tau_ext: vec![Vector2::zeros(); n],
-            dynamics: vec![None; n],
+            d: vec![Matrix2::zeros(); n],
+            c: vec![Matrix2::zeros(); n],
+            g: vec![Vector2::zeros(); n],
         }
     }
 }
@@ -177,6 +189,39 @@ pub fn network_accelerations(
     work: &mut RhsWork,
     out: &mut RhsOut,
 ) -> Result<(), Singularity> {
+    closed_loop(net, t, side, q, q_dot, work, out, true)
+}
+
+/// The accelerations alone, for the integrator's inner stages: `out.q_ddot`, `out.p` and
+/// `out.p_des` as [`network_accelerations`] gives them, and `out.tau` left as it was.
+///
+/// Under computed torque an undisturbed robot's error acceleration `-Kp e - Kd e_dot` needs
+/// none of `D`, `C`, `G`: only the torque does. Such a robot's dynamics is skipped (its pose is
+/// still assembled and checked for singularity), which makes a stage about twice as cheap and
+/// changes no bit of the result.
+pub fn stage_accelerations(
+    net: &Network,
+    t: f64,
+    side: Side,
+    q: &[Vector2<f64>],
+    q_dot: &[Vector2<f64>],
+    work: &mut RhsWork,
+    out: &mut RhsOut,
+) -> Result<(), Singularity> {
+    closed_loop(net, t, side, q, q_dot, work, out, false)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn closed_loop(
+    net: &Network,
+    t: f64,
+    side: Side,
+    q: &[Vector2<f64>],
+    q_dot: &[Vector2<f64>],
+    work: &mut RhsWork,
+    out: &mut RhsOut,
+    torques: bool,
+) -> Result<(), Singularity> {
     let n = q.len();
     let des = net
         .trajectory
@@ -192,23 +237,40 @@ pub fn network_accelerations(
         &mut work.e,
         &mut work.e_dot,
     );
+    let tol = net.metrics.singular_tol;
     for i in 0..n {
-        let dy = reduced_dynamics(&net.robot, &q[i], &q_dot[i], net.metrics.singular_tol)?;
-        let mut edd = error_acceleration(net.law, &net.gains[i], &dy, &work.e[i], &work.e_dot[i]);
         let force = disturbance_force(&net.disturbances, i, t, side);
+        let pushed = force != Vector2::zeros();
+        if !torques && !pushed && net.law == Law::ComputedTorque {
+            out.p[i] = assembled_pose(&net.robot, &q[i], tol)?.p;
+            work.e_ddot[i] = -pd_feedback(&net.gains[i], &work.e[i], &work.e_dot[i]);
+            continue;
+        }
+        let dy = reduced_dynamics(&net.robot, &q[i], &q_dot[i], tol)?;
+        let mut edd = error_acceleration(net.law, &net.gains[i], &dy, &work.e[i], &work.e_dot[i]);
         let tau_ext = dy.jp.transpose() * force;
-        if force != Vector2::zeros() {
+        if pushed {
             edd += solve2(&dy.d, &tau_ext);
         }
         work.e_ddot[i] = edd;
         work.tau_ext[i] = tau_ext;
+        work.d[i] = dy.d;
+        work.c[i] = dy.c;
+        work.g[i] = dy.g;
         out.p[i] = dy.pose.p;
-        work.dynamics[i] = Some(dy);
     }
     coupled_accelerations(&net.coupling, &work.e_ddot, &des.q_ddot, &mut out.q_ddot);
-    for i in 0..n {
-        let dy = work.dynamics[i].as_ref().expect("filled above");
-        out.tau[i] = applied_torque(dy, &out.q_ddot[i], &q_dot[i], &work.tau_ext[i]);
+    if torques {
+        for i in 0..n {
+            out.tau[i] = applied_torque(
+                &work.d[i],
+                &work.c[i],
+                &work.g[i],
+                &out.q_ddot[i],
+                &q_dot[i],
+                &work.tau_ext[i],
+            );
+        }
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! [`simulate`] takes an immutable [`Network`] and keeps everything that changes in a
 //! [`NetworkData`] allocated once before the first step; nothing allocates inside the step loop.
 
-use crate::control::{network_accelerations, RhsOut, RhsWork};
+use crate::control::{network_accelerations, stage_accelerations, RhsOut, RhsWork};
 use crate::disturbance::{pulse_edges, Side, EDGE_TOL};
 use crate::integrate::{dopri5_error, next_step, rk_step, tableau, StepWork, DOPRI5};
 use crate::metrics::{MetricAccumulator, Metrics, Status};
@@ -160,7 +160,7 @@ fn stage_fn<'a>(
 ) -> Result<(), Singularity>
        + 'a {
     move |t, side, q, qd, acc| {
-        network_accelerations(net, t, side, q, qd, work, out)?;
+        stage_accelerations(net, t, side, q, qd, work, out)?;
         acc.copy_from_slice(&out.q_ddot);
         Ok(())
     }

@@ -143,6 +143,23 @@ fn diag_mul(v: &Vector2<f64>, m: &Matrix2<f64>) -> Matrix2<f64> {
     )
 }
 
+/// Forward kinematics plus the parallel-singularity check: the pose at `q` (rad), or why the
+/// robot cannot be simulated there. `singular_tol` bounds
+/// `|det Phi_p| / (L3 L4) = |sin(theta3 - theta4)|` from below.
+pub fn assembled_pose(
+    robot: &RobotParams,
+    q: &Vector2<f64>,
+    singular_tol: f64,
+) -> Result<Pose, Singularity> {
+    let pose = forward_kinematics(robot, q)?;
+    let (s3, c3) = pose.sc3;
+    let (s4, c4) = pose.sc4;
+    if !((s3 * c4 - c3 * s4).abs() >= singular_tol) {
+        return Err(Singularity::Parallel);
+    }
+    Ok(pose)
+}
+
 /// Reduced dynamics at actuated angles `q` (rad) and velocities `q_dot` (rad/s).
 ///
 /// `singular_tol` is the threshold on `|det Phi_p| / (L3 L4) = |sin(theta3 - theta4)|` under
@@ -153,15 +170,13 @@ pub fn reduced_dynamics(
     q_dot: &Vector2<f64>,
     singular_tol: f64,
 ) -> Result<Dynamics, Singularity> {
-    let pose = forward_kinematics(robot, q)?;
+    let pose = assembled_pose(robot, q, singular_tol)?;
     let [l1, l2, l3, l4, _] = robot.l;
     let (phi_a, phi_p) = constraint_jacobian(robot, &pose);
     let det = phi_p[(0, 0)] * phi_p[(1, 1)] - phi_p[(0, 1)] * phi_p[(1, 0)];
-    if !(det.abs() / (l3 * l4) >= singular_tol) {
-        return Err(Singularity::Parallel);
-    }
+    let inv_det = 1.0 / det;
     let phi_p_inv =
-        Matrix2::new(phi_p[(1, 1)], -phi_p[(0, 1)], -phi_p[(1, 0)], phi_p[(0, 0)]) / det;
+        Matrix2::new(phi_p[(1, 1)], -phi_p[(0, 1)], -phi_p[(1, 0)], phi_p[(0, 0)]) * inv_det;
     let r = -(phi_p_inv * phi_a);
     let passive_rates = r * q_dot;
     let th3d = q_dot[0] + passive_rates[0];

@@ -84,11 +84,11 @@ pub fn forward_kinematics(robot: &RobotParams, q: &Vector2<f64>) -> Result<Pose,
         return Err(Singularity::Unassemblable);
     }
     let h = h2.sqrt();
-    let u = bd / dist;
+    let u = bd * (1.0 / dist);
     let left = Vector2::new(-u[1], u[0]);
     let p = b + u * a + left * h;
-    let pb = (p - b) / l3;
-    let pd = (p - d) / l4;
+    let pb = (p - b) * (1.0 / l3);
+    let pd = (p - d) * (1.0 / l4);
     Ok(Pose {
         p,
         b,
