@@ -126,38 +126,7 @@ enum Command {
     /// Every sweep-file key with its default and meaning (a Markdown table).
     Keys,
     /// Robot-steps per second of the CPU and GPU engines, side by side.
-    Bench {
-        /// Batch sizes (networks of 4 robots).
-        #[arg(long, value_delimiter = ',', default_value = "100,1000,10000")]
-        batches: Vec<usize>,
-        /// Network sizes (robots), at the batch size --size-batch.
-        #[arg(long, value_delimiter = ',', default_value = "2,4,8,16,32,64")]
-        robots: Vec<usize>,
-        /// Batch size of the network-size and integrator series.
-        #[arg(long, default_value_t = 1000)]
-        size_batch: usize,
-        /// Integrators (at 4 robots, batch --size-batch).
-        #[arg(long, value_delimiter = ',', default_value = "euler,ode3,rk4")]
-        methods: Vec<String>,
-        /// Simulated time per network (s); 4 s = 400 steps at dt = 0.01.
-        #[arg(long, default_value_t = 4.0)]
-        duration: f64,
-        /// Repeats per point (the best is kept).
-        #[arg(long, default_value_t = 2)]
-        repeats: usize,
-        /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter).
-        #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
-        engines: Vec<String>,
-        /// CPU threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
-        /// GPU adapter name filter.
-        #[arg(long)]
-        adapter: Option<String>,
-        /// Also write the table as CSV here.
-        #[arg(short, long)]
-        out: Option<PathBuf>,
-    },
+    Bench(BenchArgs),
     /// Counts by status, best rows and per-parameter marginals of a results file.
     Summary {
         /// A results CSV.
@@ -181,16 +150,37 @@ fn engine(opts: &EngineOpts) -> Result<Engine, String> {
     Ok(e)
 }
 
+#[derive(clap::Args)]
 struct BenchArgs {
+    /// Batch sizes (networks of 4 robots).
+    #[arg(long, value_delimiter = ',', default_value = "100,1000,10000")]
     batches: Vec<usize>,
+    /// Network sizes (robots), at the batch size --size-batch.
+    #[arg(long, value_delimiter = ',', default_value = "2,4,8,16,32,64")]
     robots: Vec<usize>,
+    /// Batch size of the network-size and integrator series.
+    #[arg(long, default_value_t = 1000)]
     size_batch: usize,
+    /// Integrators (at 4 robots, batch --size-batch).
+    #[arg(long, value_delimiter = ',', default_value = "euler,ode3,rk4")]
     methods: Vec<String>,
+    /// Simulated time per network (s); 4 s = 400 steps at dt = 0.01.
+    #[arg(long, default_value_t = 4.0)]
     duration: f64,
+    /// Repeats per point (the best is kept).
+    #[arg(long, default_value_t = 2)]
     repeats: usize,
+    /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter).
+    #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     engines: Vec<String>,
+    /// CPU threads (default: all cores).
+    #[arg(long, default_value_t = 0)]
     threads: usize,
+    /// GPU adapter name filter.
+    #[arg(long)]
     adapter: Option<String>,
+    /// Also write the table as CSV here.
+    #[arg(short, long)]
     out: Option<PathBuf>,
 }
 
@@ -379,29 +369,7 @@ fn real_main() -> Result<ExitCode, String> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench {
-            batches,
-            robots,
-            size_batch,
-            methods,
-            duration,
-            repeats,
-            engines,
-            threads,
-            adapter,
-            out,
-        } => bench(BenchArgs {
-            batches,
-            robots,
-            size_batch,
-            methods,
-            duration,
-            repeats,
-            engines,
-            threads,
-            adapter,
-            out,
-        }),
+        Command::Bench(args) => bench(args),
         Command::Plot {
             file,
             x,

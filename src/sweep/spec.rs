@@ -51,15 +51,7 @@ pub const LAWS: &[&str] = &["computed_torque", "pd_plus"];
 /// Names of the coupling schemes.
 pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
 /// Names of the topologies.
-pub const TOPOLOGIES: &[&str] = &[
-    "ring",
-    "path",
-    "star",
-    "complete",
-    "small_world",
-    "random",
-    "custom",
-];
+pub const TOPOLOGIES: &[&str] = crate::network::Topology::NAMES;
 /// Names of the integrators.
 pub const METHODS: &[&str] = &["euler", "ode3", "rk4", "dopri5"];
 /// Kinds of initial conditions.
