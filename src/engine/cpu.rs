@@ -216,6 +216,9 @@ fn run_adaptive(
         .collect();
     let mut h = st.dt.min(st.duration);
     let h_min = 1e-12 * st.duration.max(1.0);
+    // Rejections in a row after which a run counts as diverged.
+    const MAX_REJECTED: u32 = 60;
+    let mut rejected = 0;
     while data.t < st.duration - EDGE_TOL {
         let t = data.t;
         let mut h_try = h.min(st.dt).min(st.duration - t);
@@ -267,6 +270,11 @@ fn run_adaptive(
             st.atol,
         );
         if !(err <= 1.0) {
+            rejected += 1;
+            if rejected > MAX_REJECTED {
+                // The controller cannot make progress: treat as a blow-up, not a hang.
+                return Err(Status::Diverged);
+            }
             h = if err.is_finite() {
                 next_step(h_try, err, 5)
             } else {
@@ -277,6 +285,7 @@ fn run_adaptive(
             }
             continue;
         }
+        rejected = 0;
         accept(net, data, t_end)?;
         if on_edge {
             // First-same-as-last does not carry across a pulse edge.
