@@ -1,0 +1,149 @@
+// Mirrors src/control.rs (MODEL.md 4, 8). The CPU's slices become private arrays of the network
+// this invocation steps (capacity MAX_ROBOTS); `net` is the network's model.
+
+const PI: f32 = 3.141592653589793;
+
+// RhsWork on the CPU.
+var<private> e: array<vec2<f32>, MAX_ROBOTS>;
+var<private> e_dot: array<vec2<f32>, MAX_ROBOTS>;
+var<private> e_ddot: array<vec2<f32>, MAX_ROBOTS>;
+var<private> tau_ext: array<vec2<f32>, MAX_ROBOTS>;
+var<private> dyn_d: array<mat2x2<f32>, MAX_ROBOTS>;
+var<private> dyn_c: array<mat2x2<f32>, MAX_ROBOTS>;
+var<private> dyn_g: array<vec2<f32>, MAX_ROBOTS>;
+// RhsOut on the CPU.
+var<private> out_q_ddot: array<vec2<f32>, MAX_ROBOTS>;
+var<private> out_tau: array<vec2<f32>, MAX_ROBOTS>;
+var<private> out_p: array<vec2<f32>, MAX_ROBOTS>;
+var<private> out_p_des: vec2<f32>;
+// The state network_accelerations is evaluated at (the `q`, `q_dot` arguments on the CPU).
+var<private> eval_q: array<vec2<f32>, MAX_ROBOTS>;
+var<private> eval_q_dot: array<vec2<f32>, MAX_ROBOTS>;
+
+fn wrap_angle(x: f32) -> f32 {
+    let y = x - 2.0 * PI * floor((x + PI) / (2.0 * PI));
+    // floor puts +pi at -pi; the interval is closed at +pi.
+    if y <= -PI {
+        return y + 2.0 * PI;
+    }
+    return y;
+}
+
+fn wrap2(v: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(wrap_angle(v.x), wrap_angle(v.y));
+}
+
+fn m_entry(i: u32, j: u32) -> f32 {
+    return coupling[net.mat_offset + i * net.n_robots + j];
+}
+
+fn m_inv_entry(i: u32, j: u32) -> f32 {
+    return coupling[net.mat_offset + net.n_robots * net.n_robots + i * net.n_robots + j];
+}
+
+// Both branches use the difference form e_i = sum_j W_ij (q_i - q_j) + b_i (q_i - q_des), equal
+// to M q - b q_des because every scheme has W 1 + b = 1 (MODEL.md 4). In f32 it matters: the
+// differences are formed first (exactly, when the angles are close) instead of cancelling
+// sums of angles of size 2 pi, which would leave an error floor of ~1e-6 rad in e.
+// W_ij = -M_ij off the diagonal exactly (M = I - W).
+fn tracking_errors(des: Desired) {
+    let n = net.n_robots;
+    let wrap = net.wrap_errors != 0u;
+    // One pass over j for e and e_dot together: loop iterations are a budget on llvmpipe
+    // (see loop_iterations_per_step in src/engine/gpu/mod.rs).
+    for (var i = 0u; i < n; i++) {
+        let bi = robots[net.robot_offset + i].b;
+        var ei: vec2<f32>;
+        if wrap {
+            ei = wrap2(eval_q[i] - des.q) * bi;
+        } else {
+            ei = (eval_q[i] - des.q) * bi;
+        }
+        var edi = (eval_q_dot[i] - des.q_dot) * bi;
+        for (var j = 0u; j < n; j++) {
+            let w = -m_entry(i, j);
+            if w != 0.0 && j != i {
+                if wrap {
+                    ei += wrap2(eval_q[i] - eval_q[j]) * w;
+                } else {
+                    ei += (eval_q[i] - eval_q[j]) * w;
+                }
+                edi += (eval_q_dot[i] - eval_q_dot[j]) * w;
+            }
+        }
+        if wrap {
+            ei = wrap2(ei);
+        }
+        e[i] = ei;
+        e_dot[i] = edi;
+    }
+}
+
+fn solve2(a: mat2x2<f32>, x: vec2<f32>) -> vec2<f32> {
+    let det = a[0][0] * a[1][1] - a[1][0] * a[0][1];
+    return vec2<f32>((a[1][1] * x.x - a[1][0] * x.y) / det, (a[0][0] * x.y - a[0][1] * x.x) / det);
+}
+
+fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: vec2<f32>, edi: vec2<f32>) -> vec2<f32> {
+    let pd = kp * ei + kd * edi;
+    if law == 0u {
+        return -pd;
+    }
+    // D e_ddot + (C + Kd) e_dot + Kp e = 0.
+    return -solve2(dy.d, dy.c * edi + pd);
+}
+
+fn coupled_accelerations(q_des_ddot: vec2<f32>) {
+    let n = net.n_robots;
+    for (var i = 0u; i < n; i++) {
+        var acc = vec2<f32>(0.0, 0.0);
+        for (var j = 0u; j < n; j++) {
+            let bj = robots[net.robot_offset + j].b;
+            acc += (e_ddot[j] + q_des_ddot * bj) * m_inv_entry(i, j);
+        }
+        out_q_ddot[i] = acc;
+    }
+}
+
+fn applied_torque(d: mat2x2<f32>, c: mat2x2<f32>, g: vec2<f32>, q_ddot: vec2<f32>, q_dot: vec2<f32>, tau_ext_i: vec2<f32>) -> vec2<f32> {
+    return d * q_ddot + c * q_dot + g - tau_ext_i;
+}
+
+// The closed loop of network `net` at time t, state eval_q / eval_q_dot, into out_*.
+// Returns false where the CPU returns Err(Singularity). `want_tau` is false for inner RK
+// stages: only their accelerations are used, the torques would be thrown away.
+fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
+    let n = net.n_robots;
+    let des = desired(net.trajectory, net.robot, t);
+    if !des.ok {
+        return false;
+    }
+    out_p_des = des.p;
+    tracking_errors(des);
+    for (var i = 0u; i < n; i++) {
+        let dy = reduced_dynamics(net.robot, eval_q[i], eval_q_dot[i], net.metrics.singular_tol);
+        if dy.singular != SING_NONE {
+            return false;
+        }
+        let rb = robots[net.robot_offset + i];
+        var edd = error_acceleration(net.law, rb.kp, rb.kd, dy, e[i], e_dot[i]);
+        let force = disturbance_force(i, t, side);
+        let te = transpose(dy.jp) * force;
+        if any(force != vec2<f32>(0.0, 0.0)) {
+            edd += solve2(dy.d, te);
+        }
+        e_ddot[i] = edd;
+        tau_ext[i] = te;
+        out_p[i] = dy.pose.p;
+        dyn_d[i] = dy.d;
+        dyn_c[i] = dy.c;
+        dyn_g[i] = dy.g;
+    }
+    coupled_accelerations(des.q_ddot);
+    if want_tau {
+        for (var i = 0u; i < n; i++) {
+            out_tau[i] = applied_torque(dyn_d[i], dyn_c[i], dyn_g[i], out_q_ddot[i], eval_q_dot[i], tau_ext[i]);
+        }
+    }
+    return true;
+}

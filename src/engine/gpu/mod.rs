@@ -1,0 +1,443 @@
+//! The GPU engine: WGSL compute kernels (`shaders/*.wgsl`) driven by wgpu that step thousands of
+//! networks at once in f32 and return the same metric rows as [`crate::engine::cpu`].
+//!
+//! Layout: one invocation steps one network (all its robots, the coupled solve included) for
+//! `steps_per_dispatch` steps; the state stays in storage buffers between dispatches, and only
+//! the metric rows come back, through a staging buffer, when the batch is done. Networks are
+//! grouped by size into pipeline variants whose private arrays hold 4, 16 or 64 robots.
+//! BENCHMARKS.md ("GPU kernel layout") has the measurements behind these choices.
+
+pub mod check;
+mod context;
+pub mod layout;
+pub mod pipelines;
+
+pub use check::{check, CheckReport};
+pub use context::{list_adapters, AdapterReport};
+
+use crate::metrics::Metrics;
+use crate::model::{Method, Network};
+use crate::output::trace::{Trace, TracePoint};
+use layout::*;
+use pipelines::{Pipelines, CAPACITIES, MAX_ROBOTS};
+use std::fmt;
+use bytemuck::Zeroable;
+use wgpu::util::DeviceExt;
+
+/// Why the GPU engine cannot do what was asked.
+#[derive(Debug, Clone)]
+pub struct GpuError(pub String);
+
+impl fmt::Display for GpuError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for GpuError {}
+
+/// Tuning knobs (the defaults are the measured best on lavapipe; see BENCHMARKS.md).
+#[derive(Clone, Copy, Debug)]
+pub struct GpuOptions {
+    /// Invocations (networks) per workgroup.
+    pub workgroup_size: u32,
+    /// Integrator steps each network takes per dispatch.
+    pub steps_per_dispatch: u32,
+    /// Dispatches per queue submission (none of them reads anything back).
+    pub dispatches_per_submit: u32,
+    /// Force one private-array capacity for every network (`None`: smallest that fits).
+    pub capacity: Option<u32>,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        Self {
+            workgroup_size: 64,
+            steps_per_dispatch: 100,
+            dispatches_per_submit: 8,
+            capacity: None,
+        }
+    }
+}
+
+/// The GPU engine: one device, its pipelines, reused for every batch.
+pub struct GpuEngine {
+    adapter: wgpu::Adapter,
+    pub(crate) device: wgpu::Device,
+    pub(crate) queue: wgpu::Queue,
+    pub(crate) pipelines: Pipelines,
+    options: GpuOptions,
+}
+
+const NAN_BITS: u32 = 0x7fc0_0000;
+
+/// Mesa's llvmpipe/lavapipe (gallivm `LP_MAX_TGSI_LOOP_ITERATIONS`) gives each invocation one
+/// loop limiter shared by all its loops: after 65535 loop iterations in total, every loop exits at
+/// once and the kernel silently computes garbage. A dispatch therefore takes no more steps than
+/// fit in this budget (with a margin); other drivers lose nothing but a few dispatches.
+pub const LOOP_BUDGET: u64 = 65535 * 9 / 10;
+
+/// An over-estimate of the loop iterations (all loops of the kernel) of one step of a network of
+/// `n` robots, `n_dist` pulses and `stages` stages: per evaluation `tracking_errors` and
+/// `coupled_accelerations` (n^2 each) plus per-robot loops; the stage sums of `rk_step`; the
+/// pairwise `sample`.
+pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
+    stages * (2 * n * n + (6 + n_dist) * n) + stages * (stages + 3) * n + n * n + 16 * n + 8
+}
+
+/// The buffers of one chunk of a batch.
+pub(crate) struct Buffers {
+    pub bind_group: wgpu::BindGroup,
+    pub dispatch: wgpu::Buffer,
+    pub net_state: wgpu::Buffer,
+    pub trace: wgpu::Buffer,
+    pub test_out: wgpu::Buffer,
+    /// Every buffer of the bind group, held until the work that uses them has been read back.
+    _keep: Vec<wgpu::Buffer>,
+}
+
+/// Inputs of one upload; `None` buffers get a small dummy.
+pub(crate) struct Upload<'a> {
+    pub packed: &'a Packed,
+    pub net_state: Option<&'a [GpuNetState]>,
+    pub trace_floats: usize,
+    pub test_in: &'a [f32],
+    pub test_out_floats: usize,
+    pub dispatch: GpuDispatch,
+}
+
+impl GpuEngine {
+    /// Opens the best adapter, or the first whose name contains `adapter`. Err when no adapter
+    /// exists (the CPU fallback's cue) or the name matches none.
+    pub fn new(adapter: Option<&str>) -> Result<GpuEngine, GpuError> {
+        Self::with_options(adapter, GpuOptions::default())
+    }
+
+    /// As [`GpuEngine::new`] with explicit tuning.
+    pub fn with_options(adapter: Option<&str>, options: GpuOptions) -> Result<GpuEngine, GpuError> {
+        let inst = context::instance();
+        let adapter = context::pick(&inst, adapter)?;
+        let (device, queue) = context::device(&adapter)?;
+        let pipelines = Pipelines::new(&device);
+        let engine = GpuEngine {
+            adapter,
+            device,
+            queue,
+            pipelines,
+            options,
+        };
+        // Compile the common variant now so that a broken shader fails here, with naga's text.
+        engine.pipelines.get(&engine.device, "step", CAPACITIES[0], options.workgroup_size)?;
+        Ok(engine)
+    }
+
+    /// "name (backend, device type)".
+    pub fn adapter_summary(&self) -> String {
+        let i = self.adapter.get_info();
+        format!("{} ({:?}, {:?})", i.name, i.backend, i.device_type)
+    }
+
+    /// The adapter's full report.
+    pub fn adapter_report(&self) -> AdapterReport {
+        context::report(&self.adapter)
+    }
+
+    /// The tuning in use.
+    pub fn options(&self) -> GpuOptions {
+        self.options
+    }
+
+    fn validate(nets: &[Network]) -> Result<(), GpuError> {
+        for (i, n) in nets.iter().enumerate() {
+            if n.stepping.method == Method::Dopri5 {
+                return Err(GpuError(format!(
+                    "row {i}: dopri5 is CPU-only; use --engine cpu (or a fixed-step method: euler, ode3, rk4)"
+                )));
+            }
+            let r = n.robots();
+            if r == 0 || r > MAX_ROBOTS {
+                return Err(GpuError(format!(
+                    "row {i}: the GPU engine takes networks of 1 to {MAX_ROBOTS} robots, got {r}; use --engine cpu"
+                )));
+            }
+            if n.stepping.fixed_steps() > u32::MAX as usize / 2 {
+                return Err(GpuError(format!("row {i}: too many steps for the GPU engine")));
+            }
+        }
+        Ok(())
+    }
+
+    fn capacity_for(&self, robots: usize) -> u32 {
+        if let Some(c) = self.options.capacity {
+            if robots <= c as usize {
+                return c;
+            }
+        }
+        *CAPACITIES.iter().find(|&&c| c as usize >= robots).expect("validated")
+    }
+
+    /// Runs a batch; rows in input order. f32 on the device.
+    pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>, GpuError> {
+        Self::validate(nets)?;
+        let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
+        let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+        for (i, n) in nets.iter().enumerate() {
+            groups.entry(self.capacity_for(n.robots())).or_default().push(i);
+        }
+        for (cap, idx) in groups {
+            for chunk in self.split(nets, &idx) {
+                let rows = self.run_chunk(nets, &chunk, cap, None)?.0;
+                for (k, &i) in chunk.iter().enumerate() {
+                    out[i] = Some(rows[k]);
+                }
+            }
+        }
+        Ok(out.into_iter().map(|m| m.expect("every row run")).collect())
+    }
+
+    /// The metric samples of one network, every `every`-th (sample 0 at t = 0 included), as
+    /// [`Trace`]; torques, positions and states are the kernel's f32 values widened.
+    pub fn trace(&self, net: &Network, every: usize) -> Result<Trace, GpuError> {
+        Self::validate(std::slice::from_ref(net))?;
+        let every = every.max(1);
+        let cap = self.capacity_for(net.robots());
+        let (rows, tr) = self.run_chunk(std::slice::from_ref(net), &[0], cap, Some(every))?;
+        let n = net.robots();
+        let rec = 3 + 8 * n;
+        let taken = rows[0].steps as usize + 1; // samples 0..=steps were taken
+        let mut trace = Trace::new(net);
+        let mut k = 0;
+        while k < taken {
+            let r = &tr[(k / every) * rec..(k / every + 1) * rec];
+            let w = |x: f32| x as f64;
+            let p: Vec<[f64; 2]> = (0..n).map(|i| [w(r[3 + 8 * i + 4]), w(r[3 + 8 * i + 5])]).collect();
+            let pv: Vec<nalgebra::Vector2<f64>> = p.iter().map(|x| nalgebra::Vector2::new(x[0], x[1])).collect();
+            let p_des = [w(r[1]), w(r[2])];
+            trace.points.push(TracePoint {
+                t: w(r[0]),
+                p_des,
+                q: (0..n).map(|i| [w(r[3 + 8 * i]), w(r[3 + 8 * i + 1])]).collect(),
+                q_dot: (0..n).map(|i| [w(r[3 + 8 * i + 2]), w(r[3 + 8 * i + 3])]).collect(),
+                tau: (0..n).map(|i| [w(r[3 + 8 * i + 6]), w(r[3 + 8 * i + 7])]).collect(),
+                sync_err: crate::metrics::sync_error(&pv),
+                track_err: crate::metrics::track_error(&pv, &nalgebra::Vector2::new(p_des[0], p_des[1])),
+                p,
+            });
+            k += every;
+        }
+        Ok(trace)
+    }
+
+    /// Splits `idx` into chunks that fit the device's buffer and dispatch limits.
+    fn split(&self, nets: &[Network], idx: &[usize]) -> Vec<Vec<usize>> {
+        let l = self.device.limits();
+        let cap_bytes = (l.max_storage_buffer_binding_size as u64).min(l.max_buffer_size);
+        let max_nets = l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
+        let mut chunks = Vec::new();
+        let mut cur = Vec::new();
+        let mut used = [0u64; 6];
+        for &i in idx {
+            let add = network_bytes(&nets[i]);
+            let fits = (0..6).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
+            if !fits && !cur.is_empty() {
+                chunks.push(std::mem::take(&mut cur));
+                used = [0; 6];
+            }
+            for k in 0..6 {
+                used[k] += add[k];
+            }
+            cur.push(i);
+        }
+        if !cur.is_empty() {
+            chunks.push(cur);
+        }
+        chunks
+    }
+
+    /// Creates and fills every buffer of one upload, and its bind group.
+    pub(crate) fn upload(&self, up: &Upload) -> Buffers {
+        let d = &self.device;
+        let p = up.packed;
+        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
+            // Empty arrays still need a binding at least one element long: keep 256 bytes,
+            // more than any struct of layout.wgsl.
+            let mut v = bytes.to_vec();
+            if v.len() < 256 {
+                v.resize(256, 0);
+            }
+            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &v,
+                usage,
+            })
+        };
+        let poison = |n: usize| vec![NAN_BITS; n.max(4)];
+        let st = wgpu::BufferUsages::STORAGE;
+        let rw = st | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let dispatch = init("dispatch", bytemuck::bytes_of(&up.dispatch), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+        let nets = init("nets", bytemuck::cast_slice(&p.nets), st);
+        let robots = init("robots", bytemuck::cast_slice(&p.robots), st);
+        let coupling = init("coupling", bytemuck::cast_slice(&p.coupling), st);
+        let dists = init("dists", bytemuck::cast_slice(&p.dists), st);
+        // Every state element is written before it is read (q0 at the first dispatch): NaN
+        // poison makes any element the kernel forgot show up as a diverged row.
+        let state = init("state", bytemuck::cast_slice(&poison(p.robots.len() * 6)), rw);
+        let zero_state;
+        let ns: &[GpuNetState] = match up.net_state {
+            Some(s) => s,
+            None => {
+                zero_state = vec![GpuNetState::zeroed(); p.nets.len()];
+                &zero_state
+            }
+        };
+        let net_state = init("net_state", bytemuck::cast_slice(ns), rw);
+        let trace = init("trace", bytemuck::cast_slice(&poison(up.trace_floats)), rw);
+        let test_in = init("test_in", bytemuck::cast_slice(up.test_in), st);
+        let test_out = init("test_out", bytemuck::cast_slice(&poison(up.test_out_floats)), rw);
+        let bufs = [&dispatch, &nets, &robots, &coupling, &dists, &state, &net_state, &trace, &test_in, &test_out];
+        let entries: Vec<wgpu::BindGroupEntry> = bufs
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("syncsweep"),
+            layout: &self.pipelines.layout,
+            entries: &entries,
+        });
+        let keep = vec![nets, robots, coupling, dists, state, test_in];
+        Buffers {
+            bind_group,
+            dispatch,
+            net_state,
+            trace,
+            test_out,
+            _keep: keep,
+        }
+    }
+
+    /// Copies `src` into a staging buffer and reads it back as `T`s.
+    pub(crate) fn read_back<T: bytemuck::Pod>(&self, src: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+        let size = src.size();
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError(format!("GPU device lost while waiting: {e}")))?;
+        rx.recv()
+            .map_err(|_| GpuError("the read-back was dropped".into()))?
+            .map_err(|e| GpuError(format!("cannot map the read-back buffer: {e}")))?;
+        let view = staging
+            .get_mapped_range(..)
+            .map_err(|e| GpuError(format!("cannot read the mapped buffer: {e}")))?;
+        // Buffers are padded to a minimum size: whole elements only.
+        let whole = view.len() / std::mem::size_of::<T>() * std::mem::size_of::<T>();
+        let v: Vec<T> = bytemuck::pod_collect_to_vec(&view[..whole]);
+        drop(view);
+        staging.unmap();
+        Ok(v)
+    }
+
+    /// Runs `entry` over `groups` workgroups `repeat` times (no read-back in between).
+    pub(crate) fn dispatch(&self, pipeline: &wgpu::ComputePipeline, bufs: &Buffers, groups: u32, repeat: u32) -> Result<(), GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let per_submit = self.options.dispatches_per_submit.max(1);
+        let mut left = repeat;
+        while left > 0 {
+            let now = left.min(per_submit);
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, &bufs.bind_group, &[]);
+                for _ in 0..now {
+                    // Consecutive dispatches in a pass see each other's storage writes.
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+            }
+            self.queue.submit([enc.finish()]);
+            left -= now;
+        }
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(GpuError(format!("GPU dispatch failed: {e}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// Runs one chunk of networks (indices into `nets`) to the end.
+    fn run_chunk(
+        &self,
+        nets: &[Network],
+        chunk: &[usize],
+        capacity: u32,
+        trace_every: Option<usize>,
+    ) -> Result<(Vec<Metrics>, Vec<f32>), GpuError> {
+        let mut packed = Packed::default();
+        let mut max_steps = 0u32;
+        for &i in chunk {
+            let k = packed.push(&nets[i]);
+            max_steps = max_steps.max(packed.nets[k].n_steps);
+        }
+        let mut trace_floats = 0;
+        if let Some(every) = trace_every {
+            let p = &mut packed.nets[0];
+            p.trace_every = every as u32;
+            p.trace_offset = 0;
+            trace_floats = (p.n_steps as usize / every + 1) * (3 + 8 * p.n_robots as usize);
+        }
+        let wg = self.options.workgroup_size;
+        let per_step = chunk
+            .iter()
+            .map(|&i| {
+                let n = &nets[i];
+                loop_iterations_per_step(n.robots() as u64, n.disturbances.len() as u64, n.stepping.method.stages() as u64)
+            })
+            .max()
+            .unwrap_or(1);
+        // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
+        let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32).clamp(1, self.options.steps_per_dispatch.max(1));
+        let bufs = self.upload(&Upload {
+            packed: &packed,
+            net_state: None,
+            trace_floats,
+            test_in: &[],
+            test_out_floats: 0,
+            dispatch: GpuDispatch {
+                n_nets: chunk.len() as u32,
+                steps_per_dispatch: spd,
+                n_cases: 0,
+                total_robots: 0,
+            },
+        });
+        let pipeline = self.pipelines.get(&self.device, "step", capacity, wg)?;
+        let groups = (chunk.len() as u32).div_ceil(wg);
+        self.dispatch(&pipeline, &bufs, groups, max_steps.div_ceil(spd) + 1)?;
+        let states: Vec<GpuNetState> = self.read_back(&bufs.net_state)?;
+        let mut rows = Vec::with_capacity(chunk.len());
+        for s in &states[..chunk.len()] {
+            if s.status < STATUS_OK {
+                return Err(GpuError(format!(
+                    "a network did not finish on the device (status {}, {} steps)",
+                    s.status, s.steps
+                )));
+            }
+            rows.push(finish(s));
+        }
+        let tr = if trace_every.is_some() { self.read_back(&bufs.trace)? } else { Vec::new() };
+        Ok((rows, tr))
+    }
+}

@@ -1,0 +1,187 @@
+//! Shader assembly and the compute pipelines, created once per variant and reused.
+
+use super::GpuError;
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+/// The shader sources in the order they are concatenated: layout first (structs, bindings),
+/// then one file per CPU module in dependency order, the batch entry point, the test kernels.
+pub const SHADER_FILES: [(&str, &str); 9] = [
+    ("layout.wgsl", include_str!("../../../shaders/layout.wgsl")),
+    ("kinematics.wgsl", include_str!("../../../shaders/kinematics.wgsl")),
+    ("dynamics.wgsl", include_str!("../../../shaders/dynamics.wgsl")),
+    ("trajectory.wgsl", include_str!("../../../shaders/trajectory.wgsl")),
+    ("disturbance.wgsl", include_str!("../../../shaders/disturbance.wgsl")),
+    ("control.wgsl", include_str!("../../../shaders/control.wgsl")),
+    ("integrate.wgsl", include_str!("../../../shaders/integrate.wgsl")),
+    ("metrics.wgsl", include_str!("../../../shaders/metrics.wgsl")),
+    ("step.wgsl", include_str!("../../../shaders/step.wgsl")),
+];
+
+/// The test entry points live in their own file, compiled only when a test kernel is used.
+pub const TEST_SHADER: (&str, &str) = ("tests.wgsl", include_str!("../../../shaders/tests.wgsl"));
+
+/// The private-array capacities compiled: a network runs in the smallest that holds it.
+pub const CAPACITIES: [u32; 3] = [4, 16, 64];
+
+/// The largest network the kernels take.
+pub const MAX_ROBOTS: usize = 64;
+
+/// The concatenated source with `MAX_ROBOTS` set to `capacity`.
+pub fn source(capacity: u32, with_tests: bool) -> String {
+    let mut s = String::new();
+    for (name, text) in SHADER_FILES.iter().chain(with_tests.then_some(&TEST_SHADER)) {
+        s.push_str(&format!("// ---- {name} ----\n"));
+        if *name == "layout.wgsl" {
+            s.push_str(&text.replace(
+                "const MAX_ROBOTS: u32 = 64u;",
+                &format!("const MAX_ROBOTS: u32 = {capacity}u;"),
+            ));
+        } else {
+            s.push_str(text);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Compiles WGSL, returning naga's message (with the line) on failure.
+pub fn compile(device: &wgpu::Device, label: &str, src: &str) -> Result<wgpu::ShaderModule, GpuError> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let desc = wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    };
+    let module = device.create_shader_module(desc);
+    let info = pollster::block_on(module.get_compilation_info());
+    let err = pollster::block_on(scope.pop());
+    let mut msgs = Vec::new();
+    for m in &info.messages {
+        if m.message_type == wgpu::CompilationMessageType::Error {
+            let at = m
+                .location
+                .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
+                .unwrap_or_default();
+            msgs.push(format!("{}{at}", m.message));
+        }
+    }
+    // The error scope repeats the compilation messages; keep it only when they said nothing.
+    if let (Some(e), true) = (err, msgs.is_empty()) {
+        msgs.push(e.to_string());
+    }
+    if msgs.is_empty() {
+        Ok(module)
+    } else {
+        Err(GpuError(format!("WGSL shader {label} failed to compile:\n{}", msgs.join("\n"))))
+    }
+}
+
+/// The one bind group layout every pipeline shares (bindings of shaders/layout.wgsl).
+pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let entries = [
+        wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        },
+        storage(1, true),
+        storage(2, true),
+        storage(3, true),
+        storage(4, true),
+        storage(5, false),
+        storage(6, false),
+        storage(7, false),
+        storage(8, true),
+        storage(9, false),
+    ];
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("syncsweep bindings"),
+        entries: &entries,
+    })
+}
+
+/// Pipelines, built on first use and kept.
+pub struct Pipelines {
+    pub layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    modules: Mutex<HashMap<(u32, bool), wgpu::ShaderModule>>,
+    cache: Mutex<HashMap<(String, u32, u32), wgpu::ComputePipeline>>,
+}
+
+impl Pipelines {
+    pub fn new(device: &wgpu::Device) -> Pipelines {
+        let layout = bind_group_layout(device);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("syncsweep"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        Pipelines {
+            layout,
+            pipeline_layout,
+            modules: Mutex::new(HashMap::new()),
+            cache: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The pipeline of `entry` at private capacity `capacity` and workgroup size `wg`
+    /// (ignored by the test kernels, which fix 64).
+    pub fn get(
+        &self,
+        device: &wgpu::Device,
+        entry: &str,
+        capacity: u32,
+        wg: u32,
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
+        let key = (entry.to_string(), capacity, wg);
+        if let Some(p) = self.cache.lock().unwrap().get(&key) {
+            return Ok(p.clone());
+        }
+        let with_tests = entry.starts_with("test_");
+        let module = {
+            let mut mods = self.modules.lock().unwrap();
+            match mods.get(&(capacity, with_tests)) {
+                Some(m) => m.clone(),
+                None => {
+                    let label = format!("syncsweep (MAX_ROBOTS = {capacity})");
+                    let m = compile(device, &label, &source(capacity, with_tests))?;
+                    mods.insert((capacity, with_tests), m.clone());
+                    m
+                }
+            }
+        };
+        let constants: Vec<(&str, f64)> = if with_tests { vec![] } else { vec![("WORKGROUP_SIZE", wg as f64)] };
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&self.pipeline_layout),
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                zero_initialize_workgroup_memory: false,
+            },
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(GpuError(format!("compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}): {e}")));
+        }
+        self.cache.lock().unwrap().insert(key, p.clone());
+        Ok(p)
+    }
+}
