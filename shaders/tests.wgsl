@@ -153,3 +153,17 @@ fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     net_state[i].acc = acc;
 }
+
+// The device's own accuracy of the transcendental functions everything above is built on:
+// WGSL only promises sin/cos to 2^-11 absolute on [-pi, pi] and atan2 to 4096 ulp.
+@compute @workgroup_size(64)
+fn test_trig(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if i >= dispatch.n_cases {
+        return;
+    }
+    let x = test_in[3u * i];
+    test_out[3u * i] = sin(x);
+    test_out[3u * i + 1u] = cos(x);
+    test_out[3u * i + 2u] = atan2(test_in[3u * i + 1u], test_in[3u * i + 2u]);
+}

@@ -1,8 +1,10 @@
 //! Every kernel against the CPU reference on fresh random inputs (`syncsweep check`, and the
 //! tests in tests/gpu_vs_cpu.rs).
 //!
-//! Tolerances are relative to a per-case scale and derived from conditioning: `U = 2^-24` is
-//! f32's unit round-off; an input angle of size up to 2 pi is already rounded by `2 pi U` on
+//! Tolerances are relative to a per-case scale and derived from conditioning. The unit is
+//! `unit = max(U, trig)`: `U = 2^-24` is f32's unit round-off, `trig` the device's measured
+//! absolute error of sin/cos/atan2 (WGSL allows up to 2^-11; lavapipe's is ~5e-6), since every
+//! kinematic quantity is built from them (the metrics kernel, trig-free, uses `U`). An input angle of size up to 2 pi is already rounded by `2 pi U` on
 //! upload, each mirrored function is a few dozen dependent operations, and the five-bar's
 //! kinematics amplify errors by `kappa = 1 / |sin(theta3 - theta4)|` (the distance to a parallel
 //! singularity; random states keep `kappa <= 10`). Dynamics use `rho = -Phi_p^{-1} Phi_a`
@@ -313,6 +315,47 @@ impl GpuEngine {
     }
 }
 
+/// The device's trig accuracy: largest absolute error of `sin`, `cos` (arguments in
+/// [-2 pi, 2 pi]) and `atan2` (rad) over a dense set of f32 inputs, against f64. Every
+/// tolerance below is a multiple of `max(U, this)`: the kernels cannot be more accurate than
+/// the functions they are built from, and WGSL lets a device be as coarse as 2^-11.
+pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
+    let mut input = Vec::with_capacity(3 * cases);
+    let mut packed = Packed::default();
+    for k in 0..cases {
+        let x = (-2.0 * PI + 4.0 * PI * (k as f64 + 0.5) / cases as f64) as f32;
+        let a = 2.0 * PI * k as f64 / cases as f64 * 7.0;
+        let r = 0.05 + 0.5 * ((k * 37) % 101) as f64 / 101.0;
+        input.extend_from_slice(&[x, (r * a.sin()) as f32, (r * a.cos()) as f32]);
+        // The test kernels size their dispatch by the number of networks.
+        if packed.nets.is_empty() {
+            packed.push(&single(RobotParams::default()));
+        }
+    }
+    let mut packed_all = Packed::default();
+    for _ in 0..cases {
+        packed_all.nets.push(packed.nets[0]);
+    }
+    packed_all.robots = packed.robots.clone();
+    packed_all.coupling = packed.coupling.clone();
+    let (out, _) = e.run_test_kernel("test_trig", &packed_all, &input, 3 * cases, None)?;
+    let mut q = Quantity::new("device trig", "sin,cos,atan2", "WGSL bound 2^-11 absolute");
+    for k in 0..cases {
+        let x = input[3 * k] as f64;
+        let (y, xx) = (input[3 * k + 1] as f64, input[3 * k + 2] as f64);
+        q.cmp(out[3 * k] as f64, x.sin(), 1.0, 1.0 / 2048.0, || format!("sin({x})"));
+        q.cmp(out[3 * k + 1] as f64, x.cos(), 1.0, 1.0 / 2048.0, || format!("cos({x})"));
+        let d = crate::control::wrap_angle(out[3 * k + 2] as f64 - y.atan2(xx));
+        q.cmp(y.atan2(xx) + d, y.atan2(xx), 1.0, 1.0 / 2048.0, || format!("atan2({y}, {xx})"));
+    }
+    Ok(q)
+}
+
+/// The round-off unit the tolerances scale with on this device: `max(U, trig accuracy)`.
+pub fn device_unit(e: &GpuEngine) -> Result<f64, GpuError> {
+    Ok(check_trig(e, 4096)?.max_abs.max(U))
+}
+
 /// A one-robot network around `robot`, for the per-robot kernels.
 fn single(robot: RobotParams) -> Network {
     let mut n = paper_network(Method::Rk4, 0.01);
@@ -325,7 +368,7 @@ fn single(robot: RobotParams) -> Network {
 }
 
 /// forward_kinematics: P, theta3, theta4 at random robots and angles.
-pub fn check_forward_kinematics(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_forward_kinematics(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -344,7 +387,7 @@ pub fn check_forward_kinematics(e: &GpuEngine, seed: u64, cases: usize) -> Resul
         cpu.push((forward_kinematics(&rb, &q).ok(), kappa(&rb, &q)));
     }
     let (out, _) = e.run_test_kernel("test_forward_kinematics", &packed, &input, 6 * cases, None)?;
-    const R: &str = "64 U kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
+    const R: &str = "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
     let mut p = Quantity::new("forward_kinematics", "P (m)", R);
     let mut th = Quantity::new("forward_kinematics", "theta3,4 (rad)", R);
     let mut ok = Quantity::new("forward_kinematics", "assembles", "exact");
@@ -352,7 +395,7 @@ pub fn check_forward_kinematics(e: &GpuEngine, seed: u64, cases: usize) -> Resul
         let o = &out[6 * k..6 * k + 6];
         ok.same(o[4] == 1.0, c.is_some(), || format!("case {k}"));
         if let (Some(c), Some(kap)) = (c, kap) {
-            let tol = 64.0 * U * kap;
+            let tol = 64.0 * unit * kap;
             let l = 0.5; // m: the scale of every length in a Table I robot
             p.cmp(o[0] as f64, c.p[0], l, tol, || format!("case {k} x"));
             p.cmp(o[1] as f64, c.p[1], l, tol, || format!("case {k} y"));
@@ -367,7 +410,7 @@ pub fn check_forward_kinematics(e: &GpuEngine, seed: u64, cases: usize) -> Resul
 }
 
 /// reduced_dynamics: D, C, G, J_P, passive rates.
-pub fn check_reduced_dynamics(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_reduced_dynamics(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -390,11 +433,11 @@ pub fn check_reduced_dynamics(e: &GpuEngine, seed: u64, cases: usize) -> Result<
         cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
     }
     let (out, _) = e.run_test_kernel("test_reduced_dynamics", &packed, &input, 18 * cases, None)?;
-    let mut qd = Quantity::new("reduced_dynamics", "D (kg m^2)", "64 U kappa^2 of max|D|: rho enters twice");
-    let mut qc = Quantity::new("reduced_dynamics", "C (kg m^2/s)", "64 U kappa^3 of max|D| |q_dot|: rho twice, rho_dot");
-    let mut qg = Quantity::new("reduced_dynamics", "G (N m)", "64 U kappa of g sum(m L): one rho");
-    let mut qj = Quantity::new("reduced_dynamics", "J_P (m)", "64 U kappa of L1 + L3: one rho");
-    let mut qp = Quantity::new("reduced_dynamics", "passive (rad/s)", "64 U kappa^2 of |q_dot|");
+    let mut qd = Quantity::new("reduced_dynamics", "D (kg m^2)", "64 unit kappa^2 of max|D|: rho enters twice");
+    let mut qc = Quantity::new("reduced_dynamics", "C (kg m^2/s)", "64 unit kappa^3 of max|D| |q_dot|: rho twice, rho_dot");
+    let mut qg = Quantity::new("reduced_dynamics", "G (N m)", "64 unit kappa of g sum(m L): one rho");
+    let mut qj = Quantity::new("reduced_dynamics", "J_P (m)", "64 unit kappa of L1 + L3: one rho");
+    let mut qp = Quantity::new("reduced_dynamics", "passive (rad/s)", "64 unit kappa^2 of |q_dot|");
     for (k, (dy, kap, qdmax, rb)) in cpu.iter().enumerate() {
         let o = &out[18 * k..18 * k + 18];
         let dmax = dy.d.amax();
@@ -402,12 +445,12 @@ pub fn check_reduced_dynamics(e: &GpuEngine, seed: u64, cases: usize) -> Result<
         for r in 0..2 {
             for c in 0..2 {
                 let i = 2 * r + c;
-                qd.cmp(o[i] as f64, dy.d[(r, c)], dmax, 64.0 * U * kap * kap, || format!("case {k} D{r}{c}"));
-                qc.cmp(o[4 + i] as f64, dy.c[(r, c)], dmax * qdmax.max(1e-3), 64.0 * U * kap.powi(3), || format!("case {k} C{r}{c}"));
-                qj.cmp(o[10 + i] as f64, dy.jp[(r, c)], rb.l[0] + rb.l[2], 64.0 * U * kap, || format!("case {k} J{r}{c}"));
+                qd.cmp(o[i] as f64, dy.d[(r, c)], dmax, 64.0 * unit * kap * kap, || format!("case {k} D{r}{c}"));
+                qc.cmp(o[4 + i] as f64, dy.c[(r, c)], dmax * qdmax.max(1e-3), 64.0 * unit * kap.powi(3), || format!("case {k} C{r}{c}"));
+                qj.cmp(o[10 + i] as f64, dy.jp[(r, c)], rb.l[0] + rb.l[2], 64.0 * unit * kap, || format!("case {k} J{r}{c}"));
             }
-            qg.cmp(o[8 + r] as f64, dy.g[r], gscale, 64.0 * U * kap, || format!("case {k} G{r}"));
-            qp.cmp(o[14 + r] as f64, dy.passive_rates[r], qdmax.max(1e-3), 64.0 * U * kap * kap, || format!("case {k} passive{r}"));
+            qg.cmp(o[8 + r] as f64, dy.g[r], gscale, 64.0 * unit * kap, || format!("case {k} G{r}"));
+            qp.cmp(o[14 + r] as f64, dy.passive_rates[r], qdmax.max(1e-3), 64.0 * unit * kap * kap, || format!("case {k} passive{r}"));
         }
     }
     Ok(vec![qd, qc, qg, qj, qp])
@@ -426,7 +469,7 @@ fn ik_kappa(robot: &RobotParams, q: &Vector2<f64>, p: &Vector2<f64>) -> f64 {
 }
 
 /// desired: P_des, q_des and its rates at random times (before, across and after t_final).
-pub fn check_desired(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -445,10 +488,10 @@ pub fn check_desired(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
         cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
     }
     let (out, _) = e.run_test_kernel("test_desired", &packed, &input, 10 * cases, None)?;
-    let mut qp = Quantity::new("desired", "P_des (m)", "16 U of the centre (0.25 m): sin/cos of theta <= 2 pi");
-    let mut qq = Quantity::new("desired", "q_des (rad)", "64 U kappa_ik: root of a quadratic, angle 2 atan");
-    let mut qv = Quantity::new("desired", "q_des_dot", "64 U kappa_ik^2 of |P_dot|/L1");
-    let mut qa = Quantity::new("desired", "q_des_ddot", "64 U kappa_ik^3 of (|P_ddot| + |P_dot|^2)/L1^2");
+    let mut qp = Quantity::new("desired", "P_des (m)", "16 unit of the centre (0.25 m): sin/cos of theta <= 2 pi");
+    let mut qq = Quantity::new("desired", "q_des (rad)", "64 unit kappa_ik: root of a quadratic, angle 2 atan");
+    let mut qv = Quantity::new("desired", "q_des_dot", "64 unit kappa_ik^2 of |P_dot|/L1");
+    let mut qa = Quantity::new("desired", "q_des_ddot", "64 unit kappa_ik^3 of (|P_ddot| + |P_dot|^2)/L1^2");
     let mut ok = Quantity::new("desired", "reachable", "exact");
     for (k, (d, kap, pd, pdd)) in cpu.iter().enumerate() {
         let o = &out[10 * k..10 * k + 10];
@@ -456,10 +499,10 @@ pub fn check_desired(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
         let Some(d) = d else { continue };
         let l1 = 0.08;
         for c in 0..2 {
-            qp.cmp(o[c] as f64, d.p[c], 0.25, 16.0 * U, || format!("case {k} p{c}"));
-            qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * U * kap, || format!("case {k} q{c}"));
-            qv.cmp(o[4 + c] as f64, d.q_dot[c], pd / l1, 64.0 * U * kap * kap, || format!("case {k} qd{c}"));
-            qa.cmp(o[6 + c] as f64, d.q_ddot[c], pdd / (l1 * l1), 64.0 * U * kap.powi(3), || format!("case {k} qdd{c}"));
+            qp.cmp(o[c] as f64, d.p[c], 0.25, 16.0 * unit, || format!("case {k} p{c}"));
+            qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * unit * kap, || format!("case {k} q{c}"));
+            qv.cmp(o[4 + c] as f64, d.q_dot[c], pd / l1, 64.0 * unit * kap * kap, || format!("case {k} qd{c}"));
+            qa.cmp(o[6 + c] as f64, d.q_ddot[c], pdd / (l1 * l1), 64.0 * unit * kap.powi(3), || format!("case {k} qdd{c}"));
         }
     }
     Ok(vec![qp, qq, qv, qa, ok])
@@ -519,7 +562,7 @@ fn accel_scale(net: &Network, q: &[Vector2<f64>], qd: &[Vector2<f64>], t: f64) -
 }
 
 /// network_accelerations: q_ddot, tau, P of every robot, P_des, at random networks and states.
-pub fn check_network_accelerations(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut head = Vec::new();
@@ -555,9 +598,9 @@ pub fn check_network_accelerations(e: &GpuEngine, seed: u64, cases: usize) -> Re
     input.extend_from_slice(&states);
     let total = packed.robots.len();
     let (out, _) = e.run_test_kernel("test_network_accelerations", &packed, &input, 6 * total + 3 * cases, None)?;
-    let mut qa = Quantity::new("network_accelerations", "q_ddot (rad/s^2)", "256 U kappa^2 of the summed term magnitudes");
-    let mut qt = Quantity::new("network_accelerations", "tau (N m)", "256 U kappa^2 of |D| q_ddot terms + |C| |q_dot| + |G|");
-    let mut qp = Quantity::new("network_accelerations", "P (m)", "64 U kappa of 0.5 m");
+    let mut qa = Quantity::new("network_accelerations", "q_ddot (rad/s^2)", "64 unit kappa of the summed term magnitudes");
+    let mut qt = Quantity::new("network_accelerations", "tau (N m)", "64 unit kappa of |D| q_ddot terms + |C| |q_dot| + |G|");
+    let mut qp = Quantity::new("network_accelerations", "P (m)", "64 unit kappa of 0.5 m");
     let mut ok = Quantity::new("network_accelerations", "status", "exact");
     for (k, (net, o, good, s, kap, qd)) in cpu.iter().enumerate() {
         let g = &out[6 * total + 3 * k..6 * total + 3 * k + 3];
@@ -571,25 +614,22 @@ pub fn check_network_accelerations(e: &GpuEngine, seed: u64, cases: usize) -> Re
             let dy = reduced_dynamics(&net.robot, &net.q0[0], &Vector2::zeros(), 1e-6).ok();
             let dscale = dy.map_or(0.07, |d| d.d.amax()).max(0.07);
             let tau_scale = dscale * s + 0.07 * 2.0 * qd[i].amax() * qd[i].amax().max(1.0) + 2.0;
-            let tol = 256.0 * U * kap * kap;
-            if std::env::var_os("DBG").is_some() && ((r[0] as f64 - o.q_ddot[i][0]).abs() > 1e-2 * s) {
-                eprintln!("DBG case {k} robot {i}/{} law {:?} wrap {} dists {:?} t {} scheme b {:?} gpu {:?} cpu {:?}", net.robots(), net.law, net.wrap_errors, net.disturbances, input[2*k], net.coupling.b.as_slice(), &r[0..2], o.q_ddot[i]);
-            }
+            let tol = 64.0 * unit * kap;
             for c in 0..2 {
                 qa.cmp(r[c] as f64, o.q_ddot[i][c], *s, tol, || format!("case {k} robot {i} qdd{c}"));
                 qt.cmp(r[2 + c] as f64, o.tau[i][c], tau_scale, tol, || format!("case {k} robot {i} tau{c}"));
-                qp.cmp(r[4 + c] as f64, o.p[i][c], 0.5, 64.0 * U * kap, || format!("case {k} robot {i} p{c}"));
+                qp.cmp(r[4 + c] as f64, o.p[i][c], 0.5, 64.0 * unit * kap, || format!("case {k} robot {i} p{c}"));
             }
         }
         for c in 0..2 {
-            qp.cmp(g[c] as f64, o.p_des[c], 0.5, 64.0 * U, || format!("case {k} p_des{c}"));
+            qp.cmp(g[c] as f64, o.p_des[c], 0.5, 64.0 * unit, || format!("case {k} p_des{c}"));
         }
     }
     Ok(vec![qa, qt, qp, ok])
 }
 
 /// rk_step: one step of every method from random states.
-pub fn check_rk_step(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut head = Vec::new();
@@ -633,8 +673,8 @@ pub fn check_rk_step(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
     input.extend_from_slice(&states);
     let total = packed.robots.len();
     let (out, _) = e.run_test_kernel("test_rk_step", &packed, &input, 4 * total + packed.nets.len(), None)?;
-    let mut qq = Quantity::new("rk_step", "q_new (rad)", "256 U kappa^2 of |q| + h |q_dot| + h^2 S_acc");
-    let mut qv = Quantity::new("rk_step", "q_dot_new", "256 U kappa^2 of |q_dot| + h S_acc");
+    let mut qq = Quantity::new("rk_step", "q_new (rad)", "64 unit kappa of |q| + h |q_dot| + h^2 S_acc");
+    let mut qv = Quantity::new("rk_step", "q_dot_new", "64 unit kappa of |q_dot| + h S_acc");
     let mut ok = Quantity::new("rk_step", "status", "exact");
     for (k, (n, qn, vn, good, s, kap, h, q, qd)) in cpu.iter().enumerate() {
         ok.same(out[4 * total + k] == 1.0, *good, || format!("case {k}"));
@@ -642,7 +682,7 @@ pub fn check_rk_step(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
             continue;
         }
         let off = packed.nets[k].robot_offset as usize;
-        let tol = 256.0 * U * kap * kap;
+        let tol = 64.0 * unit * kap;
         for i in 0..*n {
             let r = &out[4 * (off + i)..4 * (off + i) + 4];
             let sq = q[i].amax() + h * qd[i].amax() + h * h * s;
@@ -657,7 +697,7 @@ pub fn check_rk_step(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
 }
 
 /// metrics sample: recorded random sample sequences through MetricAccumulator::sample.
-pub fn check_metrics(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_metrics(e: &GpuEngine, _unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input: Vec<f32> = Vec::new();
@@ -677,6 +717,10 @@ pub fn check_metrics(e: &GpuEngine, seed: u64, cases: usize) -> Result<Vec<Quant
             ms.t_from = (a as f64 * 0.01) as f32 as f64;
             ms.t_to = (b as f64 * 0.01) as f32 as f64;
         }
+        // Window ends rounded to f32, as the sample times fed to both sides are (the CPU's
+        // 1e-9 s window tolerance cannot absorb an f32 rounding; real runs never round).
+        ms.t_from = ms.t_from as f32 as f64;
+        ms.t_to = ms.t_to as f32 as f64;
         let eps = ms.eps_sync;
         let mut p32 = packed.clone();
         let k = p32.push(&net);
@@ -817,7 +861,18 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         q.worst = Some(e.0);
         q
     };
-    let runs: [(&'static str, fn(&GpuEngine, u64, usize) -> Result<Vec<Quantity>, GpuError>, usize); 6] = [
+    let unit = match check_trig(engine, 4096) {
+        Ok(q) => {
+            let u = q.max_abs.max(U);
+            quantities.push(q);
+            u
+        }
+        Err(e) => {
+            quantities.push(failed("device trig", e));
+            U
+        }
+    };
+    let runs: [(&'static str, fn(&GpuEngine, f64, u64, usize) -> Result<Vec<Quantity>, GpuError>, usize); 6] = [
         ("forward_kinematics", check_forward_kinematics, 512),
         ("reduced_dynamics", check_reduced_dynamics, 512),
         ("desired", check_desired, 512),
@@ -826,7 +881,7 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         ("metrics sample", check_metrics, 64),
     ];
     for (i, (name, f, n)) in runs.iter().enumerate() {
-        match f(engine, seed.wrapping_add(i as u64), *n) {
+        match f(engine, unit, seed.wrapping_add(i as u64), *n) {
             Ok(q) => quantities.extend(q),
             Err(e) => quantities.push(failed(name, e)),
         }

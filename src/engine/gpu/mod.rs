@@ -88,7 +88,7 @@ pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
 /// The buffers of one chunk of a batch.
 pub(crate) struct Buffers {
     pub bind_group: wgpu::BindGroup,
-    pub dispatch: wgpu::Buffer,
+    pub _dispatch: wgpu::Buffer,
     pub net_state: wgpu::Buffer,
     pub trace: wgpu::Buffer,
     pub test_out: wgpu::Buffer,
@@ -140,6 +140,12 @@ impl GpuEngine {
     /// The adapter's full report.
     pub fn adapter_report(&self) -> AdapterReport {
         context::report(&self.adapter)
+    }
+
+    /// Compiles a WGSL source on this device (for tests of the error path).
+    #[doc(hidden)]
+    pub fn compile_wgsl_for_test(&self, src: &str) -> Result<(), GpuError> {
+        pipelines::compile(&self.device, "test source", src).map(|_| ())
     }
 
     /// The tuning in use.
@@ -311,7 +317,7 @@ impl GpuEngine {
         let keep = vec![nets, robots, coupling, dists, state, test_in];
         Buffers {
             bind_group,
-            dispatch,
+            _dispatch: dispatch,
             net_state,
             trace,
             test_out,
