@@ -32,7 +32,7 @@ fn engine_or_fallback(test: &str) -> Option<&'static GpuEngine> {
             Some(e)
         }
         Err(why) => {
-            eprintln!("no GPU adapter found: {why}; GPU kernel tests skipped, engine tests run on the CPU fallback");
+            eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: "));
             let m = cpu::simulate(&check::paper_network(Method::Ode3, 0.01));
             assert_eq!(m.status, Status::Ok);
             None

@@ -490,8 +490,8 @@ pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
     let (out, _) = e.run_test_kernel("test_desired", &packed, &input, 10 * cases, None)?;
     let mut qp = Quantity::new("desired", "P_des (m)", "16 unit of the centre (0.25 m): sin/cos of theta <= 2 pi");
     let mut qq = Quantity::new("desired", "q_des (rad)", "64 unit kappa_ik: root of a quadratic, angle 2 atan");
-    let mut qv = Quantity::new("desired", "q_des_dot", "64 unit kappa_ik^2 of |P_dot|/L1");
-    let mut qa = Quantity::new("desired", "q_des_ddot", "64 unit kappa_ik^3 of (|P_ddot| + |P_dot|^2)/L1^2");
+    let mut qv = Quantity::new("desired", "q_des_dot", "64 unit kappa_ik of |P_dot|/L1: one division by den");
+    let mut qa = Quantity::new("desired", "q_des_ddot", "64 unit kappa_ik^2 of (|P_ddot| + |P_dot|^2)/L1^2: q_dot enters squared");
     let mut ok = Quantity::new("desired", "reachable", "exact");
     for (k, (d, kap, pd, pdd)) in cpu.iter().enumerate() {
         let o = &out[10 * k..10 * k + 10];
@@ -501,8 +501,8 @@ pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
         for c in 0..2 {
             qp.cmp(o[c] as f64, d.p[c], 0.25, 16.0 * unit, || format!("case {k} p{c}"));
             qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * unit * kap, || format!("case {k} q{c}"));
-            qv.cmp(o[4 + c] as f64, d.q_dot[c], pd / l1, 64.0 * unit * kap * kap, || format!("case {k} qd{c}"));
-            qa.cmp(o[6 + c] as f64, d.q_ddot[c], pdd / (l1 * l1), 64.0 * unit * kap.powi(3), || format!("case {k} qdd{c}"));
+            qv.cmp(o[4 + c] as f64, d.q_dot[c], pd / l1, 64.0 * unit * kap, || format!("case {k} qd{c}"));
+            qa.cmp(o[6 + c] as f64, d.q_ddot[c], pdd / (l1 * l1), 64.0 * unit * kap * kap, || format!("case {k} qdd{c}"));
         }
     }
     Ok(vec![qp, qq, qv, qa, ok])
