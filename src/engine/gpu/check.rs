@@ -181,7 +181,14 @@ pub struct RandomNet {
 /// pulses, method and step, all drawn; always a stable step for its law (computed_torque with
 /// `dt <= 0.01`, pd_plus with `Kd <= 2`, `dt = 2e-3`) so that it runs to the end.
 pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
-    let robot = random_robot(rng);
+    // A robot that reaches the whole circle (a few +-10 % robots do not).
+    let robot = loop {
+        let r = random_robot(rng);
+        let traj = Trajectory::default();
+        if (0..64).all(|k| traj.desired(&r, k as f64 / 63.0 * traj.t_final).is_some()) {
+            break r;
+        }
+    };
     let n = rng.random_range(1..=o.max_robots);
     let scheme = [Scheme::None, Scheme::Laplacian, Scheme::Laplacian, Scheme::Cascade][rng.random_range(0..4)];
     let strength = rng.random_range(0.0..3.0);
