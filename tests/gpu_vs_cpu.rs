@@ -69,6 +69,15 @@ fn unit(e: &GpuEngine) -> f64 {
     check::device_unit(e).expect("trig kernel runs")
 }
 
+/// Says which adapter ran these tests (or that none exists); asserts nothing.
+#[test]
+fn gpu_adapter_in_use() {
+    match engine() {
+        Ok(e) => eprintln!("GPU kernel tests ran on: {}", e.adapter_summary()),
+        Err(why) => eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: ")),
+    }
+}
+
 #[test]
 fn device_trig_is_within_the_wgsl_bound() {
     let Some(e) = engine_or_fallback("trig") else { return };

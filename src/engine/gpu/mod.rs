@@ -47,6 +47,8 @@ pub struct GpuOptions {
     pub dispatches_per_submit: u32,
     /// Force one private-array capacity for every network (`None`: smallest that fits).
     pub capacity: Option<u32>,
+    /// Keep naga's runtime bounds checks and loop bounding in the kernels.
+    pub shader_checks: bool,
 }
 
 impl Default for GpuOptions {
@@ -56,6 +58,7 @@ impl Default for GpuOptions {
             steps_per_dispatch: 100,
             dispatches_per_submit: 8,
             capacity: None,
+            shader_checks: true,
         }
     }
 }
@@ -118,7 +121,7 @@ impl GpuEngine {
         let inst = context::instance();
         let adapter = context::pick(&inst, adapter)?;
         let (device, queue) = context::device(&adapter)?;
-        let pipelines = Pipelines::new(&device);
+        let pipelines = Pipelines::new(&device, options.shader_checks);
         let engine = GpuEngine {
             adapter,
             device,

@@ -47,12 +47,25 @@ pub fn source(capacity: u32, with_tests: bool) -> String {
 
 /// Compiles WGSL, returning naga's message (with the line) on failure.
 pub fn compile(device: &wgpu::Device, label: &str, src: &str) -> Result<wgpu::ShaderModule, GpuError> {
+    compile_with(device, label, src, true)
+}
+
+/// As [`compile`]; `checked = false` leaves out naga's runtime bounds checks and loop bounding.
+pub fn compile_with(device: &wgpu::Device, label: &str, src: &str, checked: bool) -> Result<wgpu::ShaderModule, GpuError> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let desc = wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(src.into()),
     };
-    let module = device.create_shader_module(desc);
+    let module = if checked {
+        device.create_shader_module(desc)
+    } else {
+        // SAFETY: every index the kernels use is bounded by host-validated data: robot loops by
+        // n_robots <= MAX_ROBOTS (GpuEngine::validate, capacity_for), buffer offsets by Packed,
+        // which sizes every buffer for exactly the offsets it hands out; every loop is bounded
+        // by n_robots, n_dist, n_steps or steps_per_dispatch.
+        unsafe { device.create_shader_module_trusted(desc, wgpu::ShaderRuntimeChecks::unchecked()) }
+    };
     let info = pollster::block_on(module.get_compilation_info());
     let err = pollster::block_on(scope.pop());
     let mut msgs = Vec::new();
@@ -118,13 +131,15 @@ pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 /// Pipelines, built on first use and kept.
 pub struct Pipelines {
     pub layout: wgpu::BindGroupLayout,
+    /// Compile with naga's runtime checks (GpuOptions::shader_checks).
+    pub checked: bool,
     pipeline_layout: wgpu::PipelineLayout,
     modules: Mutex<HashMap<(u32, bool), wgpu::ShaderModule>>,
     cache: Mutex<HashMap<(String, u32, u32), wgpu::ComputePipeline>>,
 }
 
 impl Pipelines {
-    pub fn new(device: &wgpu::Device) -> Pipelines {
+    pub fn new(device: &wgpu::Device, checked: bool) -> Pipelines {
         let layout = bind_group_layout(device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("syncsweep"),
@@ -133,6 +148,7 @@ impl Pipelines {
         });
         Pipelines {
             layout,
+            checked,
             pipeline_layout,
             modules: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
@@ -159,7 +175,7 @@ impl Pipelines {
                 Some(m) => m.clone(),
                 None => {
                     let label = format!("syncsweep (MAX_ROBOTS = {capacity})");
-                    let m = compile(device, &label, &source(capacity, with_tests))?;
+                    let m = compile_with(device, &label, &source(capacity, with_tests), self.checked)?;
                     mods.insert((capacity, with_tests), m.clone());
                     m
                 }
