@@ -63,7 +63,10 @@ impl Quantity {
             self.max_abs = self.max_abs.max(abs);
             self.max_rel = self.max_rel.max(rel);
         }
-        if !(rel <= tol) {
+        // Negated on purpose: a NaN difference must fail.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let bad = !(rel <= tol);
+        if bad {
             self.failures += 1;
             if self.worst.is_none() {
                 self.worst = Some(format!("{}: gpu {g:e} cpu {c:e} scale {scale:e} tol {tol:e}", what()));
@@ -104,8 +107,8 @@ impl fmt::Display for CheckReport {
         writeln!(f, "GPU kernels vs CPU reference on {} (seed {})", self.adapter, self.seed)?;
         writeln!(
             f,
-            "{:<28} {:<16} {:>7} {:>10} {:>10} {:>10}  {}",
-            "kernel", "quantity", "cases", "max abs", "max rel", "tol", "result"
+            "{:<28} {:<16} {:>7} {:>10} {:>10} {:>10}  result",
+            "kernel", "quantity", "cases", "max abs", "max rel", "tol"
         )?;
         for q in &self.quantities {
             writeln!(
@@ -628,8 +631,8 @@ pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: u
                 qp.cmp(r[4 + c] as f64, o.p[i][c], 0.5, 64.0 * unit * kap, || format!("case {k} robot {i} p{c}"));
             }
         }
-        for c in 0..2 {
-            qp.cmp(g[c] as f64, o.p_des[c], 0.5, 64.0 * unit, || format!("case {k} p_des{c}"));
+        for (c, &gc) in g.iter().take(2).enumerate() {
+            qp.cmp(gc as f64, o.p_des[c], 0.5, 64.0 * unit, || format!("case {k} p_des{c}"));
         }
     }
     Ok(vec![qa, qt, qp, ok])
@@ -879,7 +882,8 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
             U
         }
     };
-    let runs: [(&'static str, fn(&GpuEngine, f64, u64, usize) -> Result<Vec<Quantity>, GpuError>, usize); 6] = [
+    type KernelCheck = fn(&GpuEngine, f64, u64, usize) -> Result<Vec<Quantity>, GpuError>;
+    let runs: [(&'static str, KernelCheck, usize); 6] = [
         ("forward_kinematics", check_forward_kinematics, 512),
         ("reduced_dynamics", check_reduced_dynamics, 512),
         ("desired", check_desired, 512),

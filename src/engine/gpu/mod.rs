@@ -240,7 +240,7 @@ impl GpuEngine {
     /// Splits `idx` into chunks that fit the device's buffer and dispatch limits.
     fn split(&self, nets: &[Network], idx: &[usize]) -> Vec<Vec<usize>> {
         let l = self.device.limits();
-        let cap_bytes = (l.max_storage_buffer_binding_size as u64).min(l.max_buffer_size);
+        let cap_bytes = (l.max_storage_buffer_binding_size).min(l.max_buffer_size);
         let max_nets = l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
         let mut chunks = Vec::new();
         let mut cur = Vec::new();
