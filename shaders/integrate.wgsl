@@ -1,8 +1,9 @@
 // Mirrors src/integrate.rs: the fixed-step tableaux and rk_step over the network's state.
 // dopri5 (adaptive) is CPU-only; the host refuses it before upload.
 
-// Tableaux padded to 4 stages, as private arrays indexed at run time by method and stage: c[s], a[s][j] flattened as s * 4 + j, b[s]; methods 0 euler,
-// 1 ode3 (Bogacki-Shampine), 2 rk4, as in integrate.rs.
+// Tableaux padded to 4 stages, private arrays indexed at run time by method and stage:
+// c[s], a[s][j] flattened as s * 4 + j, b[s]; methods 0 euler, 1 ode3 (Bogacki-Shampine),
+// 2 rk4, as in integrate.rs.
 var<private> STAGES: array<u32, 3> = array<u32, 3>(1u, 3u, 4u);
 var<private> TAB_C: array<f32, 12> = array<f32, 12>(
     0.0, 0.0, 0.0, 0.0,
