@@ -98,7 +98,7 @@ fn sweep(c: &mut Criterion) {
         ("cpu_1_thread", Engine::cpu(1).unwrap()),
         ("cpu_all_threads", Engine::cpu(0).unwrap()),
     ];
-    match Engine::select(EngineChoice::Gpu, None, 0) {
+    match Engine::select(EngineChoice::Gpu, None, 0, None) {
         Ok((e, _)) => engines.push(("gpu", e)),
         Err(e) => eprintln!("bench: no GPU engine ({e}); GPU bench skipped"),
     }

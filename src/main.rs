@@ -4,7 +4,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use syncsweep::engine::{Engine, EngineChoice};
-use syncsweep::output::trace::Trace;
 use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
 
@@ -144,8 +143,10 @@ fn load(path: &PathBuf) -> Result<Sweep, String> {
     Sweep::from_file(path).map_err(|e| e.to_string())
 }
 
-fn engine(opts: &EngineOpts) -> Result<Engine, String> {
-    let (e, why) = Engine::select(opts.engine.into(), opts.adapter.as_deref(), opts.threads)?;
+fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
+    let dopri5 = sweep.may_use("integrator.method", &syncsweep::sweep::Value::Str("dopri5".into()));
+    let method = dopri5.then_some(syncsweep::model::Method::Dopri5);
+    let (e, why) = Engine::select(opts.engine.into(), opts.adapter.as_deref(), opts.threads, method)?;
     eprintln!("{why}");
     Ok(e)
 }
@@ -190,7 +191,7 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
     for name in &a.engines {
         match name.as_str() {
             "cpu" => engines.push(Engine::cpu(a.threads)?),
-            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads) {
+            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None) {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
@@ -287,7 +288,7 @@ fn real_main() -> Result<ExitCode, String> {
             let shard = shard
                 .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
                 .transpose()?;
-            let engine = engine(&eo)?;
+            let engine = engine(&eo, &sweep)?;
             install_interrupt_handler();
             let report = run_sweep(
                 &sweep,
@@ -328,15 +329,8 @@ fn real_main() -> Result<ExitCode, String> {
                 return Err("--every must be at least 1".into());
             }
             let net = sweep.network(row).map_err(|e| e.to_string())?;
-            let _engine = engine(&eo)?;
-            let mut trace = Trace::new(&net);
-            let mut k = 0usize;
-            let m = syncsweep::engine::cpu::simulate_observed(&net, &mut |s| {
-                if k % every == 0 {
-                    trace.push(s);
-                }
-                k += 1;
-            });
+            let engine = engine(&eo, &sweep)?;
+            let (trace, m) = engine.trace(&net, every)?;
             match out {
                 Some(p) => {
                     let f = std::fs::File::create(&p)

@@ -426,6 +426,16 @@ impl Sweep {
         c
     }
 
+    /// Whether any row can take `value` for parameter `name`.
+    pub fn may_use(&self, name: &str, value: &Value) -> bool {
+        let Some(i) = self.param_index(name) else { return false };
+        match &self.params[i].values {
+            Values::Fixed(v) => v == value,
+            Values::List(l) => l.contains(value),
+            _ => false,
+        }
+    }
+
     /// Position of a parameter by name.
     pub fn param_index(&self, name: &str) -> Option<usize> {
         self.index.get(name).copied()
