@@ -58,7 +58,7 @@ impl Default for GpuOptions {
             steps_per_dispatch: 100,
             dispatches_per_submit: 8,
             capacity: None,
-            shader_checks: true,
+            shader_checks: std::env::var_os("SYNCSWEEP_UNCHECKED").is_none(),
         }
     }
 }
