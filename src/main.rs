@@ -124,6 +124,18 @@ enum Command {
     },
     /// Every sweep-file key with its default and meaning (a Markdown table).
     Keys,
+    /// The GPU adapters wgpu finds: name, backend, type and the limits that matter here.
+    Devices,
+    /// Run every GPU kernel against the CPU reference on fresh random inputs; non-zero exit on
+    /// a failure.
+    Check {
+        /// Seed of the random inputs (default: from the clock, printed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// GPU adapter name filter.
+        #[arg(long)]
+        adapter: Option<String>,
+    },
     /// Robot-steps per second of the CPU and GPU engines, side by side.
     Bench(BenchArgs),
     /// Counts by status, best rows and per-parameter marginals of a results file.
@@ -375,6 +387,32 @@ fn real_main() -> Result<ExitCode, String> {
                 .map_err(|e| e.to_string())?;
             eprintln!("plot: wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Devices => {
+            let adapters = syncsweep::engine::gpu::list_adapters();
+            if adapters.is_empty() {
+                println!("no GPU adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); the CPU engine is used");
+            }
+            for a in adapters {
+                println!("{a}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { seed, adapter } => {
+            let seed = seed.unwrap_or_else(|| {
+                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
+            });
+            let engine = syncsweep::engine::gpu::GpuEngine::new(adapter.as_deref()).map_err(|e| format!("check: {e}"))?;
+            println!("check: adapter {}, seed {seed}", engine.adapter_summary());
+            let report = syncsweep::engine::gpu::check(&engine, seed);
+            println!("{report}");
+            if report.passed() {
+                println!("check: all kernels agree with the CPU reference");
+                Ok(ExitCode::SUCCESS)
+            } else {
+                println!("check: FAILED");
+                Ok(ExitCode::from(1))
+            }
         }
         Command::Keys => {
             print!("{}", syncsweep::sweep::spec::markdown_table());
