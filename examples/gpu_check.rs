@@ -1,7 +1,10 @@
 //! Runs every GPU kernel against the CPU reference and prints the table:
 //! `cargo run --example gpu_check [seed]`.
 fn main() {
-    let seed = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let seed = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     for a in syncsweep::engine::gpu::list_adapters() {
         println!("adapter: {a}");
     }

@@ -21,19 +21,42 @@ fn fields(m: &Metrics) -> [(&'static str, Option<f64>); 9] {
 }
 
 fn main() {
-    let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(500);
-    let seed: u64 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(500);
+    let seed: u64 = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     let e = GpuEngine::new(None).expect("a GPU adapter");
     println!("adapter: {}", e.adapter_summary());
-    let paper = vec![check::paper_network(Method::Ode3, 0.01), check::paper_network(Method::Rk4, 0.01)];
+    let paper = vec![
+        check::paper_network(Method::Ode3, 0.01),
+        check::paper_network(Method::Rk4, 0.01),
+    ];
     for net in &paper {
         let c = cpu::simulate(net);
         let g = e.run_batch(std::slice::from_ref(net)).unwrap()[0];
-        println!("\npaper experiment, {} dt 0.01: status {:?}/{:?}, steps {}/{}", net.stepping.method.name(), g.status, c.status, g.steps, c.steps);
-        println!("{:<16} {:>22} {:>22} {:>10} {:>10}", "metric", "gpu f32", "cpu f64", "abs diff", "rel diff");
+        println!(
+            "\npaper experiment, {} dt 0.01: status {:?}/{:?}, steps {}/{}",
+            net.stepping.method.name(),
+            g.status,
+            c.status,
+            g.steps,
+            c.steps
+        );
+        println!(
+            "{:<16} {:>22} {:>22} {:>10} {:>10}",
+            "metric", "gpu f32", "cpu f64", "abs diff", "rel diff"
+        );
         for ((name, gv), (_, cv)) in fields(&g).iter().zip(fields(&c).iter()) {
             match (gv, cv) {
-                (Some(a), Some(b)) => println!("{name:<16} {a:>22.12e} {b:>22.12e} {:>10.2e} {:>10.2e}", (a - b).abs(), (a - b).abs() / b.abs().max(1e-300)),
+                (Some(a), Some(b)) => println!(
+                    "{name:<16} {a:>22.12e} {b:>22.12e} {:>10.2e} {:>10.2e}",
+                    (a - b).abs(),
+                    (a - b).abs() / b.abs().max(1e-300)
+                ),
                 _ => println!("{name:<16} {gv:>22?} {cv:>22?}"),
             }
         }
@@ -61,10 +84,19 @@ fn main() {
             }
         }
     }
-    println!("\n{} random networks (1..=16 robots, 1 s, seed {seed}): status and steps equal in {same}", nets.len());
-    println!("{:<16} {:>10} {:>10} {:>8}", "metric", "max abs", "max rel", "rows");
+    println!(
+        "\n{} random networks (1..=16 robots, 1 s, seed {seed}): status and steps equal in {same}",
+        nets.len()
+    );
+    println!(
+        "{:<16} {:>10} {:>10} {:>8}",
+        "metric", "max abs", "max rel", "rows"
+    );
     for (i, (name, _)) in fields(&gpu_rows[0]).iter().enumerate() {
-        println!("{name:<16} {:>10.2e} {:>10.2e} {:>8}", worst[i].0, worst[i].1, worst[i].2);
+        println!(
+            "{name:<16} {:>10.2e} {:>10.2e} {:>8}",
+            worst[i].0, worst[i].1, worst[i].2
+        );
     }
     println!("largest settle-time difference: {time_steps:.1} steps");
 }

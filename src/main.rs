@@ -156,9 +156,17 @@ fn load(path: &PathBuf) -> Result<Sweep, String> {
 }
 
 fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
-    let dopri5 = sweep.may_use("integrator.method", &syncsweep::sweep::Value::Str("dopri5".into()));
+    let dopri5 = sweep.may_use(
+        "integrator.method",
+        &syncsweep::sweep::Value::Str("dopri5".into()),
+    );
     let method = dopri5.then_some(syncsweep::model::Method::Dopri5);
-    let (e, why) = Engine::select(opts.engine.into(), opts.adapter.as_deref(), opts.threads, method)?;
+    let (e, why) = Engine::select(
+        opts.engine.into(),
+        opts.adapter.as_deref(),
+        opts.threads,
+        method,
+    )?;
     eprintln!("{why}");
     Ok(e)
 }
@@ -203,7 +211,8 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
     for name in &a.engines {
         match name.as_str() {
             "cpu" => engines.push(Engine::cpu(a.threads)?),
-            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None) {
+            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None)
+            {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
@@ -400,9 +409,13 @@ fn real_main() -> Result<ExitCode, String> {
         }
         Command::Check { seed, adapter } => {
             let seed = seed.unwrap_or_else(|| {
-                std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(1)
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_nanos() as u64)
+                    .unwrap_or(1)
             });
-            let engine = syncsweep::engine::gpu::GpuEngine::new(adapter.as_deref()).map_err(|e| format!("check: {e}"))?;
+            let engine = syncsweep::engine::gpu::GpuEngine::new(adapter.as_deref())
+                .map_err(|e| format!("check: {e}"))?;
             println!("check: adapter {}, seed {seed}", engine.adapter_summary());
             let report = syncsweep::engine::gpu::check(&engine, seed);
             println!("{report}");

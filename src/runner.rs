@@ -279,19 +279,24 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
         let hi = (next + chunk).min(end);
         let tc = Instant::now();
         let nets = engine
-            .install(|| (next..hi).into_par_iter().map(|r| sweep.network(r)).collect::<Result<Vec<_>, _>>())
+            .install(|| {
+                (next..hi)
+                    .into_par_iter()
+                    .map(|r| sweep.network(r))
+                    .collect::<Result<Vec<_>, _>>()
+            })
             .map_err(|e| e.to_string())?;
         let metrics = engine.run_batch(&nets)?;
         let lines: Vec<String> = engine.install(|| {
             metrics
-            .par_iter()
-            .zip(nets.par_iter())
-            .enumerate()
-            .map(|(k, (m, n))| {
-                let r = next + k as u64;
-                row_line(r, &sweep.assignment(r), m, n.lambda2)
-            })
-            .collect()
+                .par_iter()
+                .zip(nets.par_iter())
+                .enumerate()
+                .map(|(k, (m, n))| {
+                    let r = next + k as u64;
+                    row_line(r, &sweep.assignment(r), m, n.lambda2)
+                })
+                .collect()
         });
         buf.clear();
         for (line, (m, n)) in lines.iter().zip(metrics.iter().zip(&nets)) {

@@ -41,15 +41,25 @@ fn engine_or_fallback(test: &str) -> Option<&'static GpuEngine> {
 }
 
 fn seed(salt: u64) -> u64 {
-    let s = std::env::var("SYNCSWEEP_TEST_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or_else(|| {
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as u64
-    });
+    let s = std::env::var("SYNCSWEEP_TEST_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .as_nanos() as u64
+        });
     s ^ salt
 }
 
 fn assert_all(test: &str, seed: u64, qs: Result<Vec<Quantity>, GpuError>) {
     let qs = qs.unwrap_or_else(|e| panic!("{test}: the kernel did not run: {e}"));
-    let report = check::CheckReport { adapter: engine().unwrap().adapter_summary(), seed, quantities: qs };
+    let report = check::CheckReport {
+        adapter: engine().unwrap().adapter_summary(),
+        seed,
+        quantities: qs,
+    };
     println!("{report}");
     for q in &report.quantities {
         assert!(
@@ -80,49 +90,75 @@ fn gpu_adapter_in_use() {
 
 #[test]
 fn device_trig_is_within_the_wgsl_bound() {
-    let Some(e) = engine_or_fallback("trig") else { return };
+    let Some(e) = engine_or_fallback("trig") else {
+        return;
+    };
     let q = check::check_trig(e, 4096);
     assert_all("trig", 0, q.map(|q| vec![q]));
 }
 
 #[test]
 fn forward_kinematics_matches_cpu() {
-    let Some(e) = engine_or_fallback("forward_kinematics") else { return };
+    let Some(e) = engine_or_fallback("forward_kinematics") else {
+        return;
+    };
     let s = seed(1);
-    assert_all("forward_kinematics", s, check::check_forward_kinematics(e, unit(e), s, 1024));
+    assert_all(
+        "forward_kinematics",
+        s,
+        check::check_forward_kinematics(e, unit(e), s, 1024),
+    );
 }
 
 #[test]
 fn reduced_dynamics_matches_cpu() {
-    let Some(e) = engine_or_fallback("reduced_dynamics") else { return };
+    let Some(e) = engine_or_fallback("reduced_dynamics") else {
+        return;
+    };
     let s = seed(2);
-    assert_all("reduced_dynamics", s, check::check_reduced_dynamics(e, unit(e), s, 1024));
+    assert_all(
+        "reduced_dynamics",
+        s,
+        check::check_reduced_dynamics(e, unit(e), s, 1024),
+    );
 }
 
 #[test]
 fn desired_matches_cpu() {
-    let Some(e) = engine_or_fallback("desired") else { return };
+    let Some(e) = engine_or_fallback("desired") else {
+        return;
+    };
     let s = seed(3);
     assert_all("desired", s, check::check_desired(e, unit(e), s, 1024));
 }
 
 #[test]
 fn network_accelerations_match_cpu() {
-    let Some(e) = engine_or_fallback("network_accelerations") else { return };
+    let Some(e) = engine_or_fallback("network_accelerations") else {
+        return;
+    };
     let s = seed(4);
-    assert_all("network_accelerations", s, check::check_network_accelerations(e, unit(e), s, 256));
+    assert_all(
+        "network_accelerations",
+        s,
+        check::check_network_accelerations(e, unit(e), s, 256),
+    );
 }
 
 #[test]
 fn rk_step_matches_cpu() {
-    let Some(e) = engine_or_fallback("rk_step") else { return };
+    let Some(e) = engine_or_fallback("rk_step") else {
+        return;
+    };
     let s = seed(5);
     assert_all("rk_step", s, check::check_rk_step(e, unit(e), s, 256));
 }
 
 #[test]
 fn metrics_sample_matches_cpu() {
-    let Some(e) = engine_or_fallback("metrics") else { return };
+    let Some(e) = engine_or_fallback("metrics") else {
+        return;
+    };
     let s = seed(6);
     assert_all("metrics", s, check::check_metrics(e, unit(e), s, 128));
 }
@@ -135,9 +171,19 @@ fn full_batch_rows_match_cpu() {
     let s = seed(7);
     let nets = check::check_batch(s, 300, 0.3);
     let cpu_rows = cpu::run_batch(&nets);
-    assert_eq!(cpu_rows[2].status, Status::Diverged, "pd_plus at dt = 0.01 diverges");
-    assert_eq!(cpu_rows[3].status, Status::Singular, "L5 = 0.6 cannot assemble");
-    let Some(e) = engine_or_fallback("full_batch") else { return };
+    assert_eq!(
+        cpu_rows[2].status,
+        Status::Diverged,
+        "pd_plus at dt = 0.01 diverges"
+    );
+    assert_eq!(
+        cpu_rows[3].status,
+        Status::Singular,
+        "L5 = 0.6 cannot assemble"
+    );
+    let Some(e) = engine_or_fallback("full_batch") else {
+        return;
+    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -160,12 +206,20 @@ fn large_networks_match_cpu() {
             net.qd0.push(net.qd0[0]);
             net.gains.push(net.gains[0]);
         }
-        let topo = syncsweep::network::Topology::SmallWorld { k: 4, p: 0.3, seed: s };
-        net.coupling = syncsweep::network::Coupling::new(syncsweep::network::Scheme::Laplacian, &topo, 0.5, n).unwrap();
+        let topo = syncsweep::network::Topology::SmallWorld {
+            k: 4,
+            p: 0.3,
+            seed: s,
+        };
+        net.coupling =
+            syncsweep::network::Coupling::new(syncsweep::network::Scheme::Laplacian, &topo, 0.5, n)
+                .unwrap();
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("large_networks") else { return };
+    let Some(e) = engine_or_fallback("large_networks") else {
+        return;
+    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -178,7 +232,9 @@ fn trace_matches_cpu() {
     let net = check::paper_network(Method::Ode3, 0.01);
     let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
     cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
-    let Some(e) = engine_or_fallback("trace") else { return };
+    let Some(e) = engine_or_fallback("trace") else {
+        return;
+    };
     let every = 7;
     let tr = e.trace(&net, every).expect("trace runs");
     assert_eq!(tr.points.len(), 401usize.div_ceil(every));
@@ -188,9 +244,20 @@ fn trace_matches_cpu() {
         for i in 0..4 {
             for j in 0..2 {
                 // f32 state drift over the run (BENCHMARKS.md): well under 1e-5 rad and m.
-                assert!((g.q[i][j] - c.q[i][j]).abs() < 1e-5, "sample {k} robot {i} q {:?} {:?}", g.q[i], c.q[i]);
-                assert!((g.p[i][j] - c.p[i][j]).abs() < 1e-5, "sample {k} robot {i} p");
-                assert!((g.tau[i][j] - c.tau[i][j]).abs() < 1e-3 * (1.0 + c.tau[i][j].abs()), "sample {k} robot {i} tau");
+                assert!(
+                    (g.q[i][j] - c.q[i][j]).abs() < 1e-5,
+                    "sample {k} robot {i} q {:?} {:?}",
+                    g.q[i],
+                    c.q[i]
+                );
+                assert!(
+                    (g.p[i][j] - c.p[i][j]).abs() < 1e-5,
+                    "sample {k} robot {i} p"
+                );
+                assert!(
+                    (g.tau[i][j] - c.tau[i][j]).abs() < 1e-3 * (1.0 + c.tau[i][j].abs()),
+                    "sample {k} robot {i} tau"
+                );
             }
         }
     }
@@ -198,17 +265,32 @@ fn trace_matches_cpu() {
 
 #[test]
 fn dopri5_is_refused_with_a_clear_message() {
-    let Some(e) = engine_or_fallback("dopri5") else { return };
-    let err = e.run_batch(&[check::paper_network(Method::Dopri5, 0.01)]).unwrap_err();
-    assert!(err.to_string().contains("dopri5 is CPU-only; use --engine cpu"), "{err}");
+    let Some(e) = engine_or_fallback("dopri5") else {
+        return;
+    };
+    let err = e
+        .run_batch(&[check::paper_network(Method::Dopri5, 0.01)])
+        .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("dopri5 is CPU-only; use --engine cpu"),
+        "{err}"
+    );
 }
 
 #[test]
 fn shader_errors_carry_nagas_message() {
-    let Some(e) = engine_or_fallback("shader_errors") else { return };
-    let err = e.compile_wgsl_for_test("fn broken() -> f32 { return vec2<f32>(1.0); }").unwrap_err();
+    let Some(e) = engine_or_fallback("shader_errors") else {
+        return;
+    };
+    let err = e
+        .compile_wgsl_for_test("fn broken() -> f32 { return vec2<f32>(1.0); }")
+        .unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("failed to compile") && msg.contains("broken"), "{msg}");
+    assert!(
+        msg.contains("failed to compile") && msg.contains("broken"),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -44,7 +44,9 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
 impl Engine {
     /// A CPU engine on `threads` threads (0: all cores).
     pub fn cpu(threads: usize) -> Result<Engine, String> {
-        Ok(Engine::Cpu { pool: pool(threads)? })
+        Ok(Engine::Cpu {
+            pool: pool(threads)?,
+        })
     }
 
     /// A GPU engine on the adapter whose name contains `adapter` (default: the best one).
@@ -81,17 +83,22 @@ impl Engine {
             EngineChoice::Auto => {
                 if method == Some(Method::Dopri5) {
                     let e = Engine::cpu(threads)?;
-                    let why = format!("engine: {} (auto: dopri5 runs on the CPU only)", e.describe());
+                    let why = format!(
+                        "engine: {} (auto: dopri5 runs on the CPU only)",
+                        e.describe()
+                    );
                     return Ok((e, why));
                 }
                 match Engine::gpu(adapter, threads) {
                     Ok(e) => {
-                        let why = format!("engine: {} (auto: a GPU adapter was found)", e.describe());
+                        let why =
+                            format!("engine: {} (auto: a GPU adapter was found)", e.describe());
                         Ok((e, why))
                     }
                     Err(reason) => {
                         let e = Engine::cpu(threads)?;
-                        let why = format!("engine: {} (auto: no GPU engine: {reason})", e.describe());
+                        let why =
+                            format!("engine: {} (auto: no GPU engine: {reason})", e.describe());
                         Ok((e, why))
                     }
                 }
@@ -146,7 +153,10 @@ impl Engine {
             }
             Engine::Gpu { engine, .. } => {
                 let trace = engine.trace(net, every).map_err(|e| e.to_string())?;
-                let m = engine.run_batch(std::slice::from_ref(net)).map_err(|e| e.to_string())?.remove(0);
+                let m = engine
+                    .run_batch(std::slice::from_ref(net))
+                    .map_err(|e| e.to_string())?
+                    .remove(0);
                 Ok((trace, m))
             }
         }

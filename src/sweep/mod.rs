@@ -428,7 +428,9 @@ impl Sweep {
 
     /// Whether any row can take `value` for parameter `name`.
     pub fn may_use(&self, name: &str, value: &Value) -> bool {
-        let Some(i) = self.param_index(name) else { return false };
+        let Some(i) = self.param_index(name) else {
+            return false;
+        };
         match &self.params[i].values {
             Values::Fixed(v) => v == value,
             Values::List(l) => l.contains(value),

@@ -17,7 +17,7 @@ use crate::disturbance::Side;
 use crate::engine::cpu;
 use crate::integrate::{rk_step, tableau, StepWork};
 use crate::metrics::{MetricAccumulator, Metrics, Status};
-use crate::model::{Disturbance, Gains, Law, MetricSettings, Method, Network, Stepping};
+use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
 use crate::network::{Coupling, Scheme, Topology};
 use crate::robot::kinematics::inverse_kinematics;
 use crate::robot::{forward_kinematics, reduced_dynamics, RobotParams};
@@ -51,7 +51,17 @@ pub struct Quantity {
 
 impl Quantity {
     fn new(kernel: &'static str, name: &'static str, reason: &'static str) -> Self {
-        Quantity { kernel, name, max_abs: 0.0, max_rel: 0.0, tol: 0.0, cases: 0, failures: 0, worst: None, reason }
+        Quantity {
+            kernel,
+            name,
+            max_abs: 0.0,
+            max_rel: 0.0,
+            tol: 0.0,
+            cases: 0,
+            failures: 0,
+            worst: None,
+            reason,
+        }
     }
     /// One comparison: passes when `|g - c| <= tol * scale` (a non-finite GPU value never does).
     fn cmp(&mut self, g: f64, c: f64, scale: f64, tol: f64, what: impl FnOnce() -> String) {
@@ -69,7 +79,10 @@ impl Quantity {
         if bad {
             self.failures += 1;
             if self.worst.is_none() {
-                self.worst = Some(format!("{}: gpu {g:e} cpu {c:e} scale {scale:e} tol {tol:e}", what()));
+                self.worst = Some(format!(
+                    "{}: gpu {g:e} cpu {c:e} scale {scale:e} tol {tol:e}",
+                    what()
+                ));
             }
         }
     }
@@ -104,7 +117,11 @@ impl CheckReport {
 
 impl fmt::Display for CheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "GPU kernels vs CPU reference on {} (seed {})", self.adapter, self.seed)?;
+        writeln!(
+            f,
+            "GPU kernels vs CPU reference on {} (seed {})",
+            self.adapter, self.seed
+        )?;
         writeln!(
             f,
             "{:<28} {:<16} {:>7} {:>10} {:>10} {:>10}  result",
@@ -120,13 +137,25 @@ impl fmt::Display for CheckReport {
                 q.max_abs,
                 q.max_rel,
                 q.tol,
-                if q.passed() { "pass".to_string() } else { format!("FAIL ({} cases)", q.failures) }
+                if q.passed() {
+                    "pass".to_string()
+                } else {
+                    format!("FAIL ({} cases)", q.failures)
+                }
             )?;
             if let Some(w) = &q.worst {
                 writeln!(f, "    first failure: {w}")?;
             }
         }
-        write!(f, "{}", if self.passed() { "all kernels pass" } else { "SOME KERNELS FAIL" })
+        write!(
+            f,
+            "{}",
+            if self.passed() {
+                "all kernels pass"
+            } else {
+                "SOME KERNELS FAIL"
+            }
+        )
     }
 }
 
@@ -153,7 +182,10 @@ pub fn kappa(robot: &RobotParams, q: &Vector2<f64>) -> Option<f64> {
 /// Joint angles anywhere on the torus where the robot assembles with `kappa <= 10`.
 pub fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vector2<f64> {
     loop {
-        let q = Vector2::new(rng.random_range(-PI..3.0 * PI), rng.random_range(-PI..3.0 * PI));
+        let q = Vector2::new(
+            rng.random_range(-PI..3.0 * PI),
+            rng.random_range(-PI..3.0 * PI),
+        );
         if kappa(robot, &q).is_some_and(|k| k <= 10.0) {
             return q;
         }
@@ -166,8 +198,15 @@ fn random_topology(rng: &mut impl Rng, n: usize) -> Topology {
         1 => Topology::Path,
         2 => Topology::Star,
         3 => Topology::Complete,
-        4 if n >= 5 => Topology::SmallWorld { k: 2 * rng.random_range(1..=((n - 1) / 2).min(3)), p: rng.random_range(0.0..0.5), seed: rng.random() },
-        _ => Topology::Random { p: rng.random_range(0.2..0.8), seed: rng.random() },
+        4 if n >= 5 => Topology::SmallWorld {
+            k: 2 * rng.random_range(1..=((n - 1) / 2).min(3)),
+            p: rng.random_range(0.0..0.5),
+            seed: rng.random(),
+        },
+        _ => Topology::Random {
+            p: rng.random_range(0.2..0.8),
+            seed: rng.random(),
+        },
     }
 }
 
@@ -193,16 +232,29 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         }
     };
     let n = rng.random_range(1..=o.max_robots);
-    let scheme = [Scheme::None, Scheme::Laplacian, Scheme::Laplacian, Scheme::Cascade][rng.random_range(0..4)];
+    let scheme = [
+        Scheme::None,
+        Scheme::Laplacian,
+        Scheme::Laplacian,
+        Scheme::Cascade,
+    ][rng.random_range(0..4)];
     let strength = rng.random_range(0.0..3.0);
-    let coupling = Coupling::new(scheme, &random_topology(rng, n), strength, n).expect("c >= 0 couplings invert");
-    let law = if rng.random_bool(0.7) { Law::ComputedTorque } else { Law::PdPlus };
+    let coupling = Coupling::new(scheme, &random_topology(rng, n), strength, n)
+        .expect("c >= 0 couplings invert");
+    let law = if rng.random_bool(0.7) {
+        Law::ComputedTorque
+    } else {
+        Law::PdPlus
+    };
     let shared = rng.random_bool(0.5);
     let draw_gains = |rng: &mut ChaCha8Rng| match law {
         Law::ComputedTorque => {
             let kp = rng.random_range(30.0..200.0);
             let kd = rng.random_range(8.0..30.0);
-            Gains { kp: Vector2::new(kp, kp * rng.random_range(0.8..1.25)), kd: Vector2::new(kd, kd) }
+            Gains {
+                kp: Vector2::new(kp, kp * rng.random_range(0.8..1.25)),
+                kd: Vector2::new(kd, kd),
+            }
         }
         Law::PdPlus => Gains {
             kp: Vector2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
@@ -211,20 +263,35 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     };
     let mut r2 = ChaCha8Rng::seed_from_u64(rng.random());
     let g0 = draw_gains(&mut r2);
-    let gains = (0..n).map(|_| if shared { g0 } else { draw_gains(&mut r2) }).collect();
-    let traj = Trajectory::default();
-    let q_des0 = inverse_kinematics(&robot, &traj.point(0.0).0).expect("the paper's circle is reachable");
-    let q0: Vec<Vector2<f64>> = (0..n)
-        .map(|_| q_des0 + Vector2::new(rng.random_range(-o.spread..o.spread), rng.random_range(-o.spread..o.spread)))
+    let gains = (0..n)
+        .map(|_| if shared { g0 } else { draw_gains(&mut r2) })
         .collect();
-    let qd0 = (0..n).map(|_| Vector2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5))).collect();
+    let traj = Trajectory::default();
+    let q_des0 =
+        inverse_kinematics(&robot, &traj.point(0.0).0).expect("the paper's circle is reachable");
+    let q0: Vec<Vector2<f64>> = (0..n)
+        .map(|_| {
+            q_des0
+                + Vector2::new(
+                    rng.random_range(-o.spread..o.spread),
+                    rng.random_range(-o.spread..o.spread),
+                )
+        })
+        .collect();
+    let qd0 = (0..n)
+        .map(|_| Vector2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)))
+        .collect();
     let nd = rng.random_range(0..3);
     let disturbances = (0..nd)
         .map(|_| Disturbance {
             robot: rng.random_range(0..n),
             force: Vector2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)),
             // On step edges half the time: the edge rule is what this exercises.
-            t0: if rng.random_bool(0.5) { 0.1 * rng.random_range(1..5) as f64 } else { rng.random_range(0.0..o.duration) },
+            t0: if rng.random_bool(0.5) {
+                0.1 * rng.random_range(1..5) as f64
+            } else {
+                rng.random_range(0.0..o.duration)
+            },
             duration: rng.random_range(0.05..0.3),
         })
         .collect();
@@ -235,7 +302,11 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         ),
         Law::PdPlus => ([Method::Ode3, Method::Rk4][rng.random_range(0..2)], 2e-3),
     };
-    let method = if method == Method::Euler && dt > 0.002 { Method::Ode3 } else { method };
+    let method = if method == Method::Euler && dt > 0.002 {
+        Method::Ode3
+    } else {
+        method
+    };
     let mut metrics = MetricSettings::default();
     if rng.random_bool(0.2) {
         metrics.t_from = 0.1 * rng.random_range(0..3) as f64;
@@ -249,7 +320,13 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         gains,
         wrap_errors: rng.random_bool(0.3),
         disturbances,
-        stepping: Stepping { method, dt, duration: o.duration, rtol: 1e-8, atol: 1e-10 },
+        stepping: Stepping {
+            method,
+            dt,
+            duration: o.duration,
+            rtol: 1e-8,
+            atol: 1e-10,
+        },
         metrics,
         q0,
         qd0,
@@ -272,10 +349,22 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
         trajectory: Trajectory::default(),
         coupling: Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).expect("ring couples"),
         law: Law::ComputedTorque,
-        gains: vec![Gains { kp: Vector2::new(100.0, 100.0), kd: Vector2::new(20.0, 20.0) }; n],
+        gains: vec![
+            Gains {
+                kp: Vector2::new(100.0, 100.0),
+                kd: Vector2::new(20.0, 20.0)
+            };
+            n
+        ],
         wrap_errors: false,
         disturbances: vec![],
-        stepping: Stepping { method, dt, duration: 4.0, rtol: 1e-8, atol: 1e-10 },
+        stepping: Stepping {
+            method,
+            dt,
+            duration: 4.0,
+            rtol: 1e-8,
+            atol: 1e-10,
+        },
         metrics: MetricSettings::default(),
         q0,
         qd0: vec![Vector2::zeros(); n],
@@ -313,10 +402,18 @@ impl GpuEngine {
             trace_floats: 0,
             test_in,
             test_out_floats: out_floats,
-            dispatch: GpuDispatch { n_nets: 0, steps_per_dispatch: 0, n_cases, total_robots: packed.robots.len() as u32 },
+            dispatch: GpuDispatch {
+                n_nets: 0,
+                steps_per_dispatch: 0,
+                n_cases,
+                total_robots: packed.robots.len() as u32,
+            },
         });
         let cap = packed.nets.iter().map(|n| n.n_robots).max().unwrap_or(1);
-        let cap = *super::pipelines::CAPACITIES.iter().find(|&&c| c >= cap).unwrap_or(&64);
+        let cap = *super::pipelines::CAPACITIES
+            .iter()
+            .find(|&&c| c >= cap)
+            .unwrap_or(&64);
         let p = self.pipelines.get(&self.device, entry, cap, 64)?;
         self.dispatch(&p, &bufs, n_cases.div_ceil(64), 1)?;
         let out = self.read_back(&bufs.test_out)?;
@@ -353,10 +450,16 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
     for k in 0..cases {
         let x = input[3 * k] as f64;
         let (y, xx) = (input[3 * k + 1] as f64, input[3 * k + 2] as f64);
-        q.cmp(out[3 * k] as f64, x.sin(), 1.0, 1.0 / 2048.0, || format!("sin({x})"));
-        q.cmp(out[3 * k + 1] as f64, x.cos(), 1.0, 1.0 / 2048.0, || format!("cos({x})"));
+        q.cmp(out[3 * k] as f64, x.sin(), 1.0, 1.0 / 2048.0, || {
+            format!("sin({x})")
+        });
+        q.cmp(out[3 * k + 1] as f64, x.cos(), 1.0, 1.0 / 2048.0, || {
+            format!("cos({x})")
+        });
         let d = crate::control::wrap_angle(out[3 * k + 2] as f64 - y.atan2(xx));
-        q.cmp(y.atan2(xx) + d, y.atan2(xx), 1.0, 1.0 / 2048.0, || format!("atan2({y}, {xx})"));
+        q.cmp(y.atan2(xx) + d, y.atan2(xx), 1.0, 1.0 / 2048.0, || {
+            format!("atan2({y}, {xx})")
+        });
     }
     Ok(q)
 }
@@ -378,7 +481,12 @@ fn single(robot: RobotParams) -> Network {
 }
 
 /// forward_kinematics: P, theta3, theta4 at random robots and angles.
-pub fn check_forward_kinematics(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_forward_kinematics(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -393,11 +501,16 @@ pub fn check_forward_kinematics(e: &GpuEngine, unit: f64, seed: u64, cases: usiz
         let q = r32(random_q(&mut rng, &robot));
         packed.push(&single(robot_case));
         input.extend_from_slice(&f32v(&q));
-        let rb = RobotParams { l: robot_case.l.map(|x| x as f32 as f64), ..robot_case };
+        let rb = RobotParams {
+            l: robot_case.l.map(|x| x as f32 as f64),
+            ..robot_case
+        };
         cpu.push((forward_kinematics(&rb, &q).ok(), kappa(&rb, &q)));
     }
-    let (out, _) = e.run_test_kernel("test_forward_kinematics", &packed, &input, 6 * cases, None)?;
-    const R: &str = "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
+    let (out, _) =
+        e.run_test_kernel("test_forward_kinematics", &packed, &input, 6 * cases, None)?;
+    const R: &str =
+        "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
     let mut p = Quantity::new("forward_kinematics", "P (m)", R);
     let mut th = Quantity::new("forward_kinematics", "theta3,4 (rad)", R);
     let mut ok = Quantity::new("forward_kinematics", "assembles", "exact");
@@ -412,15 +525,24 @@ pub fn check_forward_kinematics(e: &GpuEngine, unit: f64, seed: u64, cases: usiz
             // theta compared modulo 2 pi (atan2 branch cut at +-pi).
             let d3 = crate::control::wrap_angle(o[2] as f64 - c.theta3());
             let d4 = crate::control::wrap_angle(o[3] as f64 - c.theta4());
-            th.cmp(c.theta3() + d3, c.theta3(), PI, tol, || format!("case {k} theta3"));
-            th.cmp(c.theta4() + d4, c.theta4(), PI, tol, || format!("case {k} theta4"));
+            th.cmp(c.theta3() + d3, c.theta3(), PI, tol, || {
+                format!("case {k} theta3")
+            });
+            th.cmp(c.theta4() + d4, c.theta4(), PI, tol, || {
+                format!("case {k} theta4")
+            });
         }
     }
     Ok(vec![p, th, ok])
 }
 
 /// reduced_dynamics: D, C, G, J_P, passive rates.
-pub fn check_reduced_dynamics(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_reduced_dynamics(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -435,7 +557,10 @@ pub fn check_reduced_dynamics(e: &GpuEngine, unit: f64, seed: u64, cases: usize)
             g: robot.g as f32 as f64,
         };
         let q = r32(random_q(&mut rng, &robot));
-        let qd = r32(Vector2::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0)));
+        let qd = r32(Vector2::new(
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-10.0..10.0),
+        ));
         packed.push(&single(robot));
         input.extend_from_slice(&f32v(&q));
         input.extend_from_slice(&f32v(&qd));
@@ -443,24 +568,74 @@ pub fn check_reduced_dynamics(e: &GpuEngine, unit: f64, seed: u64, cases: usize)
         cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
     }
     let (out, _) = e.run_test_kernel("test_reduced_dynamics", &packed, &input, 18 * cases, None)?;
-    let mut qd = Quantity::new("reduced_dynamics", "D (kg m^2)", "64 unit kappa^2 of max|D|: rho enters twice");
-    let mut qc = Quantity::new("reduced_dynamics", "C (kg m^2/s)", "64 unit kappa^3 of max|D| |q_dot|: rho twice, rho_dot");
-    let mut qg = Quantity::new("reduced_dynamics", "G (N m)", "64 unit kappa of g sum(m L): one rho");
-    let mut qj = Quantity::new("reduced_dynamics", "J_P (m)", "64 unit kappa of L1 + L3: one rho");
-    let mut qp = Quantity::new("reduced_dynamics", "passive (rad/s)", "64 unit kappa^2 of |q_dot|");
+    let mut qd = Quantity::new(
+        "reduced_dynamics",
+        "D (kg m^2)",
+        "64 unit kappa^2 of max|D|: rho enters twice",
+    );
+    let mut qc = Quantity::new(
+        "reduced_dynamics",
+        "C (kg m^2/s)",
+        "64 unit kappa^3 of max|D| |q_dot|: rho twice, rho_dot",
+    );
+    let mut qg = Quantity::new(
+        "reduced_dynamics",
+        "G (N m)",
+        "64 unit kappa of g sum(m L): one rho",
+    );
+    let mut qj = Quantity::new(
+        "reduced_dynamics",
+        "J_P (m)",
+        "64 unit kappa of L1 + L3: one rho",
+    );
+    let mut qp = Quantity::new(
+        "reduced_dynamics",
+        "passive (rad/s)",
+        "64 unit kappa^2 of |q_dot|",
+    );
     for (k, (dy, kap, qdmax, rb)) in cpu.iter().enumerate() {
         let o = &out[18 * k..18 * k + 18];
         let dmax = dy.d.amax();
-        let gscale = rb.g * (rb.m[0] * rb.lc[0] + rb.m[2] * (rb.l[0] + rb.lc[2]) + rb.m[1] * rb.lc[1] + rb.m[3] * (rb.l[1] + rb.lc[3]));
+        let gscale = rb.g
+            * (rb.m[0] * rb.lc[0]
+                + rb.m[2] * (rb.l[0] + rb.lc[2])
+                + rb.m[1] * rb.lc[1]
+                + rb.m[3] * (rb.l[1] + rb.lc[3]));
         for r in 0..2 {
             for c in 0..2 {
                 let i = 2 * r + c;
-                qd.cmp(o[i] as f64, dy.d[(r, c)], dmax, 64.0 * unit * kap * kap, || format!("case {k} D{r}{c}"));
-                qc.cmp(o[4 + i] as f64, dy.c[(r, c)], dmax * qdmax.max(1e-3), 64.0 * unit * kap.powi(3), || format!("case {k} C{r}{c}"));
-                qj.cmp(o[10 + i] as f64, dy.jp[(r, c)], rb.l[0] + rb.l[2], 64.0 * unit * kap, || format!("case {k} J{r}{c}"));
+                qd.cmp(
+                    o[i] as f64,
+                    dy.d[(r, c)],
+                    dmax,
+                    64.0 * unit * kap * kap,
+                    || format!("case {k} D{r}{c}"),
+                );
+                qc.cmp(
+                    o[4 + i] as f64,
+                    dy.c[(r, c)],
+                    dmax * qdmax.max(1e-3),
+                    64.0 * unit * kap.powi(3),
+                    || format!("case {k} C{r}{c}"),
+                );
+                qj.cmp(
+                    o[10 + i] as f64,
+                    dy.jp[(r, c)],
+                    rb.l[0] + rb.l[2],
+                    64.0 * unit * kap,
+                    || format!("case {k} J{r}{c}"),
+                );
             }
-            qg.cmp(o[8 + r] as f64, dy.g[r], gscale, 64.0 * unit * kap, || format!("case {k} G{r}"));
-            qp.cmp(o[14 + r] as f64, dy.passive_rates[r], qdmax.max(1e-3), 64.0 * unit * kap * kap, || format!("case {k} passive{r}"));
+            qg.cmp(o[8 + r] as f64, dy.g[r], gscale, 64.0 * unit * kap, || {
+                format!("case {k} G{r}")
+            });
+            qp.cmp(
+                o[14 + r] as f64,
+                dy.passive_rates[r],
+                qdmax.max(1e-3),
+                64.0 * unit * kap * kap,
+                || format!("case {k} passive{r}"),
+            );
         }
     }
     Ok(vec![qd, qc, qg, qj, qp])
@@ -479,14 +654,22 @@ fn ik_kappa(robot: &RobotParams, q: &Vector2<f64>, p: &Vector2<f64>) -> f64 {
 }
 
 /// desired: P_des, q_des and its rates at random times (before, across and after t_final).
-pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_desired(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
     let mut cpu = Vec::new();
     for _ in 0..cases {
         let robot = random_robot(&mut rng);
-        let rb32 = RobotParams { l: robot.l.map(|x| x as f32 as f64), ..robot };
+        let rb32 = RobotParams {
+            l: robot.l.map(|x| x as f32 as f64),
+            ..robot
+        };
         let t = rng.random_range(0.0..4.4f64) as f32 as f64;
         packed.push(&single(robot));
         input.push(t as f32);
@@ -498,10 +681,26 @@ pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
         cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
     }
     let (out, _) = e.run_test_kernel("test_desired", &packed, &input, 10 * cases, None)?;
-    let mut qp = Quantity::new("desired", "P_des (m)", "16 unit of the centre (0.25 m): sin/cos of theta <= 2 pi");
-    let mut qq = Quantity::new("desired", "q_des (rad)", "64 unit kappa_ik: root of a quadratic, angle 2 atan");
-    let mut qv = Quantity::new("desired", "q_des_dot", "64 unit kappa_ik of |P_dot|/L1: one division by den");
-    let mut qa = Quantity::new("desired", "q_des_ddot", "64 unit kappa_ik^2 of (|P_ddot| + |P_dot|^2)/L1^2: q_dot enters squared");
+    let mut qp = Quantity::new(
+        "desired",
+        "P_des (m)",
+        "16 unit of the centre (0.25 m): sin/cos of theta <= 2 pi",
+    );
+    let mut qq = Quantity::new(
+        "desired",
+        "q_des (rad)",
+        "64 unit kappa_ik: root of a quadratic, angle 2 atan",
+    );
+    let mut qv = Quantity::new(
+        "desired",
+        "q_des_dot",
+        "64 unit kappa_ik of |P_dot|/L1: one division by den",
+    );
+    let mut qa = Quantity::new(
+        "desired",
+        "q_des_ddot",
+        "64 unit kappa_ik^2 of (|P_ddot| + |P_dot|^2)/L1^2: q_dot enters squared",
+    );
     let mut ok = Quantity::new("desired", "reachable", "exact");
     for (k, (d, kap, pd, pdd)) in cpu.iter().enumerate() {
         let o = &out[10 * k..10 * k + 10];
@@ -509,10 +708,26 @@ pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
         let Some(d) = d else { continue };
         let l1 = 0.08;
         for c in 0..2 {
-            qp.cmp(o[c] as f64, d.p[c], 0.25, 16.0 * unit, || format!("case {k} p{c}"));
-            qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * unit * kap, || format!("case {k} q{c}"));
-            qv.cmp(o[4 + c] as f64, d.q_dot[c], pd / l1, 64.0 * unit * kap, || format!("case {k} qd{c}"));
-            qa.cmp(o[6 + c] as f64, d.q_ddot[c], pdd / (l1 * l1), 64.0 * unit * kap * kap, || format!("case {k} qdd{c}"));
+            qp.cmp(o[c] as f64, d.p[c], 0.25, 16.0 * unit, || {
+                format!("case {k} p{c}")
+            });
+            qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * unit * kap, || {
+                format!("case {k} q{c}")
+            });
+            qv.cmp(
+                o[4 + c] as f64,
+                d.q_dot[c],
+                pd / l1,
+                64.0 * unit * kap,
+                || format!("case {k} qd{c}"),
+            );
+            qa.cmp(
+                o[6 + c] as f64,
+                d.q_ddot[c],
+                pdd / (l1 * l1),
+                64.0 * unit * kap * kap,
+                || format!("case {k} qdd{c}"),
+            );
         }
     }
     Ok(vec![qp, qq, qv, qa, ok])
@@ -521,10 +736,22 @@ pub fn check_desired(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
 /// A random network for the per-network kernels, states near the path, and its f32-rounded twin
 /// that the CPU reference runs on.
 fn random_case(rng: &mut ChaCha8Rng) -> Network {
-    let mut net = random_network(rng, &RandomNet { max_robots: 12, duration: 1.0, spread: 0.6 });
+    let mut net = random_network(
+        rng,
+        &RandomNet {
+            max_robots: 12,
+            duration: 1.0,
+            spread: 0.6,
+        },
+    );
     // Exactly the parameters the GPU sees.
     let r = &mut net.robot;
-    for x in r.m.iter_mut().chain(r.l.iter_mut()).chain(r.lc.iter_mut()).chain(r.inertia.iter_mut()) {
+    for x in
+        r.m.iter_mut()
+            .chain(r.l.iter_mut())
+            .chain(r.lc.iter_mut())
+            .chain(r.inertia.iter_mut())
+    {
         *x = *x as f32 as f64;
     }
     r.g = r.g as f32 as f64;
@@ -567,12 +794,26 @@ fn accel_scale(net: &Network, q: &[Vector2<f64>], qd: &[Vector2<f64>], t: f64) -
         s = s.max(si);
         dnorm = dnorm.max(dy.d.amax() + dy.c.amax() + dy.g.amax());
     }
-    let minv = (0..n).map(|i| net.coupling.m_inv.row(i).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let minv = (0..n)
+        .map(|i| {
+            net.coupling
+                .m_inv
+                .row(i)
+                .iter()
+                .map(|x| x.abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
     (s * minv.max(1.0), worst_kappa.max(dnorm * 0.0 + 1.0))
 }
 
 /// network_accelerations: q_ddot, tau, P of every robot, P_des, at random networks and states.
-pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_network_accelerations(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut head = Vec::new();
@@ -581,8 +822,17 @@ pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: u
     for _ in 0..cases {
         let net = random_case(&mut rng);
         let n = net.robots();
-        let q: Vec<_> = (0..n).map(|_| r32(random_q(&mut rng, &net.robot))).collect();
-        let qd: Vec<_> = (0..n).map(|_| r32(Vector2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)))).collect();
+        let q: Vec<_> = (0..n)
+            .map(|_| r32(random_q(&mut rng, &net.robot)))
+            .collect();
+        let qd: Vec<_> = (0..n)
+            .map(|_| {
+                r32(Vector2::new(
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                ))
+            })
+            .collect();
         // Stage times on pulse edges half the time.
         let t = if rng.random_bool(0.5) && !net.disturbances.is_empty() {
             let d = net.disturbances[0];
@@ -590,7 +840,11 @@ pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: u
         } else {
             rng.random_range(0.0..1.0)
         } as f32 as f64;
-        let side = if rng.random_bool(0.5) { Side::Right } else { Side::Left };
+        let side = if rng.random_bool(0.5) {
+            Side::Right
+        } else {
+            Side::Left
+        };
         packed.push(&net);
         head.push(t as f32);
         head.push(if side == Side::Left { 1.0 } else { 0.0 });
@@ -607,9 +861,23 @@ pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: u
     let mut input = head;
     input.extend_from_slice(&states);
     let total = packed.robots.len();
-    let (out, _) = e.run_test_kernel("test_network_accelerations", &packed, &input, 6 * total + 3 * cases, None)?;
-    let mut qa = Quantity::new("network_accelerations", "q_ddot (rad/s^2)", "64 unit kappa of the summed term magnitudes");
-    let mut qt = Quantity::new("network_accelerations", "tau (N m)", "64 unit kappa of |D| q_ddot terms + |C| |q_dot| + |G|");
+    let (out, _) = e.run_test_kernel(
+        "test_network_accelerations",
+        &packed,
+        &input,
+        6 * total + 3 * cases,
+        None,
+    )?;
+    let mut qa = Quantity::new(
+        "network_accelerations",
+        "q_ddot (rad/s^2)",
+        "64 unit kappa of the summed term magnitudes",
+    );
+    let mut qt = Quantity::new(
+        "network_accelerations",
+        "tau (N m)",
+        "64 unit kappa of |D| q_ddot terms + |C| |q_dot| + |G|",
+    );
     let mut qp = Quantity::new("network_accelerations", "P (m)", "64 unit kappa of 0.5 m");
     let mut ok = Quantity::new("network_accelerations", "status", "exact");
     for (k, (net, o, good, s, kap, qd)) in cpu.iter().enumerate() {
@@ -626,20 +894,33 @@ pub fn check_network_accelerations(e: &GpuEngine, unit: f64, seed: u64, cases: u
             let tau_scale = dscale * s + 0.07 * 2.0 * qd[i].amax() * qd[i].amax().max(1.0) + 2.0;
             let tol = 64.0 * unit * kap;
             for c in 0..2 {
-                qa.cmp(r[c] as f64, o.q_ddot[i][c], *s, tol, || format!("case {k} robot {i} qdd{c}"));
-                qt.cmp(r[2 + c] as f64, o.tau[i][c], tau_scale, tol, || format!("case {k} robot {i} tau{c}"));
-                qp.cmp(r[4 + c] as f64, o.p[i][c], 0.5, 64.0 * unit * kap, || format!("case {k} robot {i} p{c}"));
+                qa.cmp(r[c] as f64, o.q_ddot[i][c], *s, tol, || {
+                    format!("case {k} robot {i} qdd{c}")
+                });
+                qt.cmp(r[2 + c] as f64, o.tau[i][c], tau_scale, tol, || {
+                    format!("case {k} robot {i} tau{c}")
+                });
+                qp.cmp(r[4 + c] as f64, o.p[i][c], 0.5, 64.0 * unit * kap, || {
+                    format!("case {k} robot {i} p{c}")
+                });
             }
         }
         for (c, &gc) in g.iter().take(2).enumerate() {
-            qp.cmp(gc as f64, o.p_des[c], 0.5, 64.0 * unit, || format!("case {k} p_des{c}"));
+            qp.cmp(gc as f64, o.p_des[c], 0.5, 64.0 * unit, || {
+                format!("case {k} p_des{c}")
+            });
         }
     }
     Ok(vec![qa, qt, qp, ok])
 }
 
 /// rk_step: one step of every method from random states.
-pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_rk_step(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut head = Vec::new();
@@ -648,8 +929,17 @@ pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
     for _ in 0..cases {
         let net = random_case(&mut rng);
         let n = net.robots();
-        let q: Vec<_> = (0..n).map(|_| r32(random_q(&mut rng, &net.robot))).collect();
-        let qd: Vec<_> = (0..n).map(|_| r32(Vector2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0)))).collect();
+        let q: Vec<_> = (0..n)
+            .map(|_| r32(random_q(&mut rng, &net.robot)))
+            .collect();
+        let qd: Vec<_> = (0..n)
+            .map(|_| {
+                r32(Vector2::new(
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                ))
+            })
+            .collect();
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
         let mut work = RhsWork::new(n);
@@ -661,12 +951,26 @@ pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
         let mut step = StepWork::new(n);
         let mut stage_out = RhsOut::new(n);
         let ok = {
-            let mut f = |t: f64, side: Side, q: &[Vector2<f64>], qd: &[Vector2<f64>], acc: &mut [Vector2<f64>]| {
+            let mut f = |t: f64,
+                         side: Side,
+                         q: &[Vector2<f64>],
+                         qd: &[Vector2<f64>],
+                         acc: &mut [Vector2<f64>]| {
                 network_accelerations(&net, t, side, q, qd, &mut work, &mut stage_out)?;
                 acc.copy_from_slice(&stage_out.q_ddot);
                 Ok(())
             };
-            rk_step(tableau(net.stepping.method), t, h, &q, &qd, &qdd0, &mut step, &mut f).is_ok()
+            rk_step(
+                tableau(net.stepping.method),
+                t,
+                h,
+                &q,
+                &qd,
+                &qdd0,
+                &mut step,
+                &mut f,
+            )
+            .is_ok()
         };
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         packed.push(&net);
@@ -677,13 +981,33 @@ pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
             states.extend_from_slice(&f32v(&qd[i]));
             states.extend_from_slice(&f32v(&qdd0[i]));
         }
-        cpu.push((n, step.q_new.clone(), step.qd_new.clone(), ok, s, kap, h, q, qd));
+        cpu.push((
+            n,
+            step.q_new.clone(),
+            step.qd_new.clone(),
+            ok,
+            s,
+            kap,
+            h,
+            q,
+            qd,
+        ));
     }
     let mut input = head;
     input.extend_from_slice(&states);
     let total = packed.robots.len();
-    let (out, _) = e.run_test_kernel("test_rk_step", &packed, &input, 4 * total + packed.nets.len(), None)?;
-    let mut qq = Quantity::new("rk_step", "q_new (rad)", "64 unit kappa of |q| + h |q_dot| + h^2 S_acc");
+    let (out, _) = e.run_test_kernel(
+        "test_rk_step",
+        &packed,
+        &input,
+        4 * total + packed.nets.len(),
+        None,
+    )?;
+    let mut qq = Quantity::new(
+        "rk_step",
+        "q_new (rad)",
+        "64 unit kappa of |q| + h |q_dot| + h^2 S_acc",
+    );
     let mut qv = Quantity::new("rk_step", "q_dot_new", "64 unit kappa of |q_dot| + h S_acc");
     let mut ok = Quantity::new("rk_step", "status", "exact");
     for (k, (n, qn, vn, good, s, kap, h, q, qd)) in cpu.iter().enumerate() {
@@ -698,8 +1022,12 @@ pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
             let sq = q[i].amax() + h * qd[i].amax() + h * h * s;
             let sv = qd[i].amax() + h * s;
             for c in 0..2 {
-                qq.cmp(r[c] as f64, qn[i][c], sq, tol, || format!("case {k} robot {i} q{c}"));
-                qv.cmp(r[2 + c] as f64, vn[i][c], sv, tol, || format!("case {k} robot {i} qd{c}"));
+                qq.cmp(r[c] as f64, qn[i][c], sq, tol, || {
+                    format!("case {k} robot {i} q{c}")
+                });
+                qv.cmp(r[2 + c] as f64, vn[i][c], sv, tol, || {
+                    format!("case {k} robot {i} qd{c}")
+                });
             }
         }
     }
@@ -707,7 +1035,12 @@ pub fn check_rk_step(e: &GpuEngine, unit: f64, seed: u64, cases: usize) -> Resul
 }
 
 /// metrics sample: recorded random sample sequences through MetricAccumulator::sample.
-pub fn check_metrics(e: &GpuEngine, _unit: f64, seed: u64, cases: usize) -> Result<Vec<Quantity>, GpuError> {
+pub fn check_metrics(
+    e: &GpuEngine,
+    _unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input: Vec<f32> = Vec::new();
@@ -740,23 +1073,55 @@ pub fn check_metrics(e: &GpuEngine, _unit: f64, seed: u64, cases: usize) -> Resu
         let mut acc = MetricAccumulator::new(net.metrics);
         let base = Vector2::new(0.14, 0.21);
         for s in 0..=steps {
-            let t = if s == 0 { 0.0 } else if s == steps { net.stepping.duration } else { s as f64 * 0.01 };
-            let dt = if s == 0 { 0.0 } else { net.stepping.fixed_dt(s - 1) };
+            let t = if s == 0 {
+                0.0
+            } else if s == steps {
+                net.stepping.duration
+            } else {
+                s as f64 * 0.01
+            };
+            let dt = if s == 0 {
+                0.0
+            } else {
+                net.stepping.fixed_dt(s - 1)
+            };
             let (t, dt) = (t as f32 as f64, dt as f32 as f64);
             // Distances are either well under or well over the thresholds (0.8 eps or >= 1.5
             // eps): a value within f32 round-off of eps may legitimately fall either side.
             let off = |near: bool, rng: &mut ChaCha8Rng| {
-                let r = if near { rng.random_range(0.0..0.4 * eps) } else { rng.random_range(2.0 * eps..0.05) };
+                let r = if near {
+                    rng.random_range(0.0..0.4 * eps)
+                } else {
+                    rng.random_range(2.0 * eps..0.05)
+                };
                 let a = rng.random_range(0.0..2.0 * PI);
                 Vector2::new(r * a.cos(), r * a.sin())
             };
             let sync_near = rng.random_bool(0.6);
             let track_near = sync_near && rng.random_bool(0.6);
             let p: Vec<Vector2<f64>> = (0..n)
-                .map(|i| r32(base + if i == 0 || sync_near { off(true, &mut rng) } else { off(false, &mut rng) * 1.0 + Vector2::new(2.0 * eps, 0.0) }))
+                .map(|i| {
+                    r32(base
+                        + if i == 0 || sync_near {
+                            off(true, &mut rng)
+                        } else {
+                            off(false, &mut rng) * 1.0 + Vector2::new(2.0 * eps, 0.0)
+                        })
+                })
                 .collect();
-            let p_des = r32(if track_near { base + off(true, &mut rng) } else { base + Vector2::new(0.0, 3.0 * eps) + off(true, &mut rng) });
-            let tau: Vec<Vector2<f64>> = (0..n).map(|_| r32(Vector2::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)))).collect();
+            let p_des = r32(if track_near {
+                base + off(true, &mut rng)
+            } else {
+                base + Vector2::new(0.0, 3.0 * eps) + off(true, &mut rng)
+            });
+            let tau: Vec<Vector2<f64>> = (0..n)
+                .map(|_| {
+                    r32(Vector2::new(
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-2.0..2.0),
+                    ))
+                })
+                .collect();
             input.extend_from_slice(&[t as f32, dt as f32, p_des[0] as f32, p_des[1] as f32]);
             for i in 0..n {
                 input.extend_from_slice(&f32v(&p[i]));
@@ -768,29 +1133,111 @@ pub fn check_metrics(e: &GpuEngine, _unit: f64, seed: u64, cases: usize) -> Resu
     }
     let init = vec![GpuNetState::zeroed_state(); cases];
     let (_, st) = e.run_test_kernel("test_metrics", &packed, &input, 0, Some(&init))?;
-    let mut ql = Quantity::new("metrics sample", "lengths (m)", "8 U of |P| (0.35 m): distances of rounded points");
-    let mut qs = Quantity::new("metrics sample", "sums", "(S + 8) U: S-term f32 sums of positive terms");
-    let mut qt = Quantity::new("metrics sample", "tau_peak, times", "2 U: max and time stamps are exact copies");
+    let mut ql = Quantity::new(
+        "metrics sample",
+        "lengths (m)",
+        "8 U of |P| (0.35 m): distances of rounded points",
+    );
+    let mut qs = Quantity::new(
+        "metrics sample",
+        "sums",
+        "(S + 8) U: S-term f32 sums of positive terms",
+    );
+    let mut qt = Quantity::new(
+        "metrics sample",
+        "tau_peak, times",
+        "2 U: max and time stamps are exact copies",
+    );
     let mut qo = Quantity::new("metrics sample", "presence", "exact");
     for (k, (c, steps)) in cpu.iter().enumerate() {
         let g = finish(&st[k], None);
         let sum_tol = (*steps as f64 + 8.0) * U;
-        let opt = |q: &mut Quantity, qo: &mut Quantity, g: Option<f64>, c: Option<f64>, scale: f64, tol: f64, name: &str| {
+        let opt = |q: &mut Quantity,
+                   qo: &mut Quantity,
+                   g: Option<f64>,
+                   c: Option<f64>,
+                   scale: f64,
+                   tol: f64,
+                   name: &str| {
             qo.same(g.is_some(), c.is_some(), || format!("case {k} {name}"));
             if let (Some(g), Some(c)) = (g, c) {
                 q.cmp(g, c, scale, tol, || format!("case {k} {name}"));
             }
         };
-        opt(&mut ql, &mut qo, g.sync_err_max, c.sync_err_max, 0.35, 8.0 * U, "sync_err_max");
-        opt(&mut ql, &mut qo, g.sync_err_final, c.sync_err_final, 0.35, 8.0 * U, "sync_err_final");
-        opt(&mut ql, &mut qo, g.track_err_final, c.track_err_final, 0.35, 8.0 * U, "track_err_final");
-        opt(&mut qt, &mut qo, g.sync_time, c.sync_time, 1.0, 2.0 * U, "sync_time");
-        opt(&mut qt, &mut qo, g.track_time, c.track_time, 1.0, 2.0 * U, "track_time");
-        opt(&mut qt, &mut qo, g.tau_peak, c.tau_peak, c.tau_peak.unwrap_or(1.0), 2.0 * U, "tau_peak");
-        opt(&mut qs, &mut qo, g.tau_rms, c.tau_rms, c.tau_rms.unwrap_or(1.0), sum_tol, "tau_rms");
+        opt(
+            &mut ql,
+            &mut qo,
+            g.sync_err_max,
+            c.sync_err_max,
+            0.35,
+            8.0 * U,
+            "sync_err_max",
+        );
+        opt(
+            &mut ql,
+            &mut qo,
+            g.sync_err_final,
+            c.sync_err_final,
+            0.35,
+            8.0 * U,
+            "sync_err_final",
+        );
+        opt(
+            &mut ql,
+            &mut qo,
+            g.track_err_final,
+            c.track_err_final,
+            0.35,
+            8.0 * U,
+            "track_err_final",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.sync_time,
+            c.sync_time,
+            1.0,
+            2.0 * U,
+            "sync_time",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.track_time,
+            c.track_time,
+            1.0,
+            2.0 * U,
+            "track_time",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.tau_peak,
+            c.tau_peak,
+            c.tau_peak.unwrap_or(1.0),
+            2.0 * U,
+            "tau_peak",
+        );
+        opt(
+            &mut qs,
+            &mut qo,
+            g.tau_rms,
+            c.tau_rms,
+            c.tau_rms.unwrap_or(1.0),
+            sum_tol,
+            "tau_rms",
+        );
         let dur = 0.01 * *steps as f64;
-        qs.cmp(g.sync_iae, c.sync_iae, dur * 0.35, sum_tol, || format!("case {k} sync_iae"));
-        qs.cmp(g.effort, c.effort, c.effort.max(1e-30) + dur * 8.0, sum_tol, || format!("case {k} effort"));
+        qs.cmp(g.sync_iae, c.sync_iae, dur * 0.35, sum_tol, || {
+            format!("case {k} sync_iae")
+        });
+        qs.cmp(
+            g.effort,
+            c.effort,
+            c.effort.max(1e-30) + dur * 8.0,
+            sum_tol,
+            || format!("case {k} effort"),
+        );
     }
     Ok(vec![ql, qs, qt, qo])
 }
@@ -817,43 +1264,105 @@ pub struct RowTolerance {
 }
 
 /// The defaults used by [`check`] and the tests; BENCHMARKS.md has the measured differences.
-pub const ROW_TOLERANCE: RowTolerance = RowTolerance { length: 2e-5, rel: 2e-3, time_steps: 2.5 };
+pub const ROW_TOLERANCE: RowTolerance = RowTolerance {
+    length: 2e-5,
+    rel: 2e-3,
+    time_steps: 2.5,
+};
 
 /// Compares rows quantity by quantity into `qs` (created when empty).
-pub fn compare_rows(nets: &[Network], gpu: &[Metrics], cpu: &[Metrics], tol: RowTolerance, qs: &mut Vec<Quantity>) {
+pub fn compare_rows(
+    nets: &[Network],
+    gpu: &[Metrics],
+    cpu: &[Metrics],
+    tol: RowTolerance,
+    qs: &mut Vec<Quantity>,
+) {
     if qs.is_empty() {
         *qs = vec![
             Quantity::new("run_batch", "status, steps", "exact"),
-            Quantity::new("run_batch", "sync/track err", "abs 2e-5 m: f32 state drift over a run (measured)"),
+            Quantity::new(
+                "run_batch",
+                "sync/track err",
+                "abs 2e-5 m: f32 state drift over a run (measured)",
+            ),
             Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration"),
-            Quantity::new("run_batch", "tau_peak/rms", "rel 2e-3 (measured f32 drift, x10)"),
+            Quantity::new(
+                "run_batch",
+                "tau_peak/rms",
+                "rel 2e-3 (measured f32 drift, x10)",
+            ),
             Quantity::new("run_batch", "effort", "rel 2e-3"),
-            Quantity::new("run_batch", "sync/track time", "2.5 steps: threshold crossings move with the drift"),
+            Quantity::new(
+                "run_batch",
+                "sync/track time",
+                "2.5 steps: threshold crossings move with the drift",
+            ),
         ];
     }
     for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         let net = &nets[k];
-        qs[0].same((g.status, g.steps), (c.status, c.steps), || format!("row {k}"));
+        qs[0].same((g.status, g.steps), (c.status, c.steps), || {
+            format!("row {k}")
+        });
         let len = |q: &mut Quantity, a: Option<f64>, b: Option<f64>, name: &str| match (a, b) {
             (Some(a), Some(b)) => q.cmp(a, b, 1.0, tol.length, || format!("row {k} {name}")),
-            (a, b) => q.same(a.is_some(), b.is_some(), || format!("row {k} {name} presence")),
+            (a, b) => q.same(a.is_some(), b.is_some(), || {
+                format!("row {k} {name} presence")
+            }),
         };
         len(&mut qs[1], g.sync_err_max, c.sync_err_max, "sync_err_max");
-        len(&mut qs[1], g.sync_err_final, c.sync_err_final, "sync_err_final");
-        len(&mut qs[1], g.track_err_final, c.track_err_final, "track_err_final");
-        qs[2].cmp(g.sync_iae, c.sync_iae, net.stepping.duration, tol.length, || format!("row {k} sync_iae"));
-        for (a, b, name) in [(g.tau_peak, c.tau_peak, "tau_peak"), (g.tau_rms, c.tau_rms, "tau_rms")] {
+        len(
+            &mut qs[1],
+            g.sync_err_final,
+            c.sync_err_final,
+            "sync_err_final",
+        );
+        len(
+            &mut qs[1],
+            g.track_err_final,
+            c.track_err_final,
+            "track_err_final",
+        );
+        qs[2].cmp(
+            g.sync_iae,
+            c.sync_iae,
+            net.stepping.duration,
+            tol.length,
+            || format!("row {k} sync_iae"),
+        );
+        for (a, b, name) in [
+            (g.tau_peak, c.tau_peak, "tau_peak"),
+            (g.tau_rms, c.tau_rms, "tau_rms"),
+        ] {
             match (a, b) {
-                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), tol.rel, || format!("row {k} {name}")),
-                (a, b) => qs[3].same(a.is_some(), b.is_some(), || format!("row {k} {name} presence")),
+                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), tol.rel, || {
+                    format!("row {k} {name}")
+                }),
+                (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
+                    format!("row {k} {name} presence")
+                }),
             }
         }
-        qs[4].cmp(g.effort, c.effort, c.effort.abs().max(1e-6), tol.rel, || format!("row {k} effort"));
+        qs[4].cmp(
+            g.effort,
+            c.effort,
+            c.effort.abs().max(1e-6),
+            tol.rel,
+            || format!("row {k} effort"),
+        );
         let dt = net.stepping.dt;
-        for (a, b, name) in [(g.sync_time, c.sync_time, "sync_time"), (g.track_time, c.track_time, "track_time")] {
+        for (a, b, name) in [
+            (g.sync_time, c.sync_time, "sync_time"),
+            (g.track_time, c.track_time, "track_time"),
+        ] {
             match (a, b) {
-                (Some(a), Some(b)) => qs[5].cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}")),
-                (a, b) => qs[5].same(a.is_some(), b.is_some(), || format!("row {k} {name} presence")),
+                (Some(a), Some(b)) => {
+                    qs[5].cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}"))
+                }
+                (a, b) => qs[5].same(a.is_some(), b.is_some(), || {
+                    format!("row {k} {name} presence")
+                }),
             }
         }
     }
@@ -907,7 +1416,11 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         }
         Err(e) => quantities.push(failed("run_batch", e)),
     }
-    CheckReport { adapter: engine.adapter_summary(), seed, quantities }
+    CheckReport {
+        adapter: engine.adapter_summary(),
+        seed,
+        quantities,
+    }
 }
 
 /// A batch for whole-run comparisons: the paper's experiment (ode3 and rk4), a diverging
@@ -915,14 +1428,21 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
 /// random networks of `duration` s.
 pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-    let mut nets = vec![paper_network(Method::Ode3, 0.01), paper_network(Method::Rk4, 0.01)];
+    let mut nets = vec![
+        paper_network(Method::Ode3, 0.01),
+        paper_network(Method::Rk4, 0.01),
+    ];
     let mut pd = paper_network(Method::Ode3, 0.01);
     pd.law = Law::PdPlus;
     nets.push(pd);
     let mut sing = paper_network(Method::Rk4, 0.01);
     sing.robot.l[4] = 0.6;
     nets.push(sing);
-    let o = RandomNet { max_robots: 16, duration, spread: 0.5 };
+    let o = RandomNet {
+        max_robots: 16,
+        duration,
+        spread: 0.5,
+    };
     for _ in 0..random {
         nets.push(random_network(&mut rng, &o));
     }

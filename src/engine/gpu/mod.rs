@@ -18,10 +18,10 @@ pub use context::{list_adapters, AdapterReport};
 use crate::metrics::Metrics;
 use crate::model::{Method, Network};
 use crate::output::trace::{Trace, TracePoint};
+use bytemuck::Zeroable;
 use layout::*;
 use pipelines::{Pipelines, CAPACITIES, MAX_ROBOTS};
 use std::fmt;
-use bytemuck::Zeroable;
 use wgpu::util::DeviceExt;
 
 /// Why the GPU engine cannot do what was asked.
@@ -130,7 +130,12 @@ impl GpuEngine {
             options,
         };
         // Compile the common variant now so that a broken shader fails here, with naga's text.
-        engine.pipelines.get(&engine.device, "step", CAPACITIES[0], options.workgroup_size)?;
+        engine.pipelines.get(
+            &engine.device,
+            "step",
+            CAPACITIES[0],
+            options.workgroup_size,
+        )?;
         Ok(engine)
     }
 
@@ -170,7 +175,9 @@ impl GpuEngine {
                 )));
             }
             if n.stepping.fixed_steps() > u32::MAX as usize / 2 {
-                return Err(GpuError(format!("row {i}: too many steps for the GPU engine")));
+                return Err(GpuError(format!(
+                    "row {i}: too many steps for the GPU engine"
+                )));
             }
         }
         Ok(())
@@ -182,7 +189,10 @@ impl GpuEngine {
                 return c;
             }
         }
-        *CAPACITIES.iter().find(|&&c| c as usize >= robots).expect("validated")
+        *CAPACITIES
+            .iter()
+            .find(|&&c| c as usize >= robots)
+            .expect("validated")
     }
 
     /// Runs a batch; rows in input order. f32 on the device.
@@ -191,7 +201,10 @@ impl GpuEngine {
         let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
         let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
         for (i, n) in nets.iter().enumerate() {
-            groups.entry(self.capacity_for(n.robots())).or_default().push(i);
+            groups
+                .entry(self.capacity_for(n.robots()))
+                .or_default()
+                .push(i);
         }
         for (cap, idx) in groups {
             for chunk in self.split(nets, &idx) {
@@ -219,17 +232,31 @@ impl GpuEngine {
         while k < taken {
             let r = &tr[(k / every) * rec..(k / every + 1) * rec];
             let w = |x: f32| x as f64;
-            let p: Vec<[f64; 2]> = (0..n).map(|i| [w(r[3 + 8 * i + 4]), w(r[3 + 8 * i + 5])]).collect();
-            let pv: Vec<nalgebra::Vector2<f64>> = p.iter().map(|x| nalgebra::Vector2::new(x[0], x[1])).collect();
+            let p: Vec<[f64; 2]> = (0..n)
+                .map(|i| [w(r[3 + 8 * i + 4]), w(r[3 + 8 * i + 5])])
+                .collect();
+            let pv: Vec<nalgebra::Vector2<f64>> = p
+                .iter()
+                .map(|x| nalgebra::Vector2::new(x[0], x[1]))
+                .collect();
             let p_des = [w(r[1]), w(r[2])];
             trace.points.push(TracePoint {
                 t: w(r[0]),
                 p_des,
-                q: (0..n).map(|i| [w(r[3 + 8 * i]), w(r[3 + 8 * i + 1])]).collect(),
-                q_dot: (0..n).map(|i| [w(r[3 + 8 * i + 2]), w(r[3 + 8 * i + 3])]).collect(),
-                tau: (0..n).map(|i| [w(r[3 + 8 * i + 6]), w(r[3 + 8 * i + 7])]).collect(),
+                q: (0..n)
+                    .map(|i| [w(r[3 + 8 * i]), w(r[3 + 8 * i + 1])])
+                    .collect(),
+                q_dot: (0..n)
+                    .map(|i| [w(r[3 + 8 * i + 2]), w(r[3 + 8 * i + 3])])
+                    .collect(),
+                tau: (0..n)
+                    .map(|i| [w(r[3 + 8 * i + 6]), w(r[3 + 8 * i + 7])])
+                    .collect(),
                 sync_err: crate::metrics::sync_error(&pv),
-                track_err: crate::metrics::track_error(&pv, &nalgebra::Vector2::new(p_des[0], p_des[1])),
+                track_err: crate::metrics::track_error(
+                    &pv,
+                    &nalgebra::Vector2::new(p_des[0], p_des[1]),
+                ),
                 p,
             });
             k += every;
@@ -241,13 +268,15 @@ impl GpuEngine {
     fn split(&self, nets: &[Network], idx: &[usize]) -> Vec<Vec<usize>> {
         let l = self.device.limits();
         let cap_bytes = (l.max_storage_buffer_binding_size).min(l.max_buffer_size);
-        let max_nets = l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
+        let max_nets =
+            l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
         let mut chunks = Vec::new();
         let mut cur = Vec::new();
         let mut used = [0u64; 6];
         for &i in idx {
             let add = network_bytes(&nets[i]);
-            let fits = (0..6).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
+            let fits =
+                (0..6).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
             if !fits && !cur.is_empty() {
                 chunks.push(std::mem::take(&mut cur));
                 used = [0; 6];
@@ -283,14 +312,22 @@ impl GpuEngine {
         let poison = |n: usize| vec![NAN_BITS; n.max(4)];
         let st = wgpu::BufferUsages::STORAGE;
         let rw = st | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let dispatch = init("dispatch", bytemuck::bytes_of(&up.dispatch), wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST);
+        let dispatch = init(
+            "dispatch",
+            bytemuck::bytes_of(&up.dispatch),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
         let nets = init("nets", bytemuck::cast_slice(&p.nets), st);
         let robots = init("robots", bytemuck::cast_slice(&p.robots), st);
         let coupling = init("coupling", bytemuck::cast_slice(&p.coupling), st);
         let dists = init("dists", bytemuck::cast_slice(&p.dists), st);
         // Every state element is written before it is read (q0 at the first dispatch): NaN
         // poison makes any element the kernel forgot show up as a diverged row.
-        let state = init("state", bytemuck::cast_slice(&poison(p.robots.len() * 6)), rw);
+        let state = init(
+            "state",
+            bytemuck::cast_slice(&poison(p.robots.len() * 6)),
+            rw,
+        );
         let zero_state;
         let ns: &[GpuNetState] = match up.net_state {
             Some(s) => s,
@@ -302,8 +339,15 @@ impl GpuEngine {
         let net_state = init("net_state", bytemuck::cast_slice(ns), rw);
         let trace = init("trace", bytemuck::cast_slice(&poison(up.trace_floats)), rw);
         let test_in = init("test_in", bytemuck::cast_slice(up.test_in), st);
-        let test_out = init("test_out", bytemuck::cast_slice(&poison(up.test_out_floats)), rw);
-        let bufs = [&dispatch, &nets, &robots, &coupling, &dists, &state, &net_state, &trace, &test_in, &test_out];
+        let test_out = init(
+            "test_out",
+            bytemuck::cast_slice(&poison(up.test_out_floats)),
+            rw,
+        );
+        let bufs = [
+            &dispatch, &nets, &robots, &coupling, &dists, &state, &net_state, &trace, &test_in,
+            &test_out,
+        ];
         let entries: Vec<wgpu::BindGroupEntry> = bufs
             .iter()
             .enumerate()
@@ -329,7 +373,10 @@ impl GpuEngine {
     }
 
     /// Copies `src` into a staging buffer and reads it back as `T`s.
-    pub(crate) fn read_back<T: bytemuck::Pod>(&self, src: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {
+    pub(crate) fn read_back<T: bytemuck::Pod>(
+        &self,
+        src: &wgpu::Buffer,
+    ) -> Result<Vec<T>, GpuError> {
         let size = src.size();
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
@@ -362,7 +409,13 @@ impl GpuEngine {
     }
 
     /// Runs `entry` over `groups` workgroups `repeat` times (no read-back in between).
-    pub(crate) fn dispatch(&self, pipeline: &wgpu::ComputePipeline, bufs: &Buffers, groups: u32, repeat: u32) -> Result<(), GpuError> {
+    pub(crate) fn dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bufs: &Buffers,
+        groups: u32,
+        repeat: u32,
+    ) -> Result<(), GpuError> {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let per_submit = self.options.dispatches_per_submit.max(1);
         let mut left = repeat;
@@ -413,12 +466,17 @@ impl GpuEngine {
             .iter()
             .map(|&i| {
                 let n = &nets[i];
-                loop_iterations_per_step(n.robots() as u64, n.disturbances.len() as u64, n.stepping.method.stages() as u64)
+                loop_iterations_per_step(
+                    n.robots() as u64,
+                    n.disturbances.len() as u64,
+                    n.stepping.method.stages() as u64,
+                )
             })
             .max()
             .unwrap_or(1);
         // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
-        let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32).clamp(1, self.options.steps_per_dispatch.max(1));
+        let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32)
+            .clamp(1, self.options.steps_per_dispatch.max(1));
         let bufs = self.upload(&Upload {
             packed: &packed,
             net_state: None,
@@ -446,7 +504,11 @@ impl GpuEngine {
             }
             rows.push(finish(s, Some(&nets[i])));
         }
-        let tr = if trace_every.is_some() { self.read_back(&bufs.trace)? } else { Vec::new() };
+        let tr = if trace_every.is_some() {
+            self.read_back(&bufs.trace)?
+        } else {
+            Vec::new()
+        };
         Ok((rows, tr))
     }
 }

@@ -8,13 +8,34 @@ use std::sync::Mutex;
 /// then one file per CPU module in dependency order, the batch entry point, the test kernels.
 pub const SHADER_FILES: [(&str, &str); 9] = [
     ("layout.wgsl", include_str!("../../../shaders/layout.wgsl")),
-    ("kinematics.wgsl", include_str!("../../../shaders/kinematics.wgsl")),
-    ("dynamics.wgsl", include_str!("../../../shaders/dynamics.wgsl")),
-    ("trajectory.wgsl", include_str!("../../../shaders/trajectory.wgsl")),
-    ("disturbance.wgsl", include_str!("../../../shaders/disturbance.wgsl")),
-    ("control.wgsl", include_str!("../../../shaders/control.wgsl")),
-    ("integrate.wgsl", include_str!("../../../shaders/integrate.wgsl")),
-    ("metrics.wgsl", include_str!("../../../shaders/metrics.wgsl")),
+    (
+        "kinematics.wgsl",
+        include_str!("../../../shaders/kinematics.wgsl"),
+    ),
+    (
+        "dynamics.wgsl",
+        include_str!("../../../shaders/dynamics.wgsl"),
+    ),
+    (
+        "trajectory.wgsl",
+        include_str!("../../../shaders/trajectory.wgsl"),
+    ),
+    (
+        "disturbance.wgsl",
+        include_str!("../../../shaders/disturbance.wgsl"),
+    ),
+    (
+        "control.wgsl",
+        include_str!("../../../shaders/control.wgsl"),
+    ),
+    (
+        "integrate.wgsl",
+        include_str!("../../../shaders/integrate.wgsl"),
+    ),
+    (
+        "metrics.wgsl",
+        include_str!("../../../shaders/metrics.wgsl"),
+    ),
     ("step.wgsl", include_str!("../../../shaders/step.wgsl")),
 ];
 
@@ -30,7 +51,10 @@ pub const MAX_ROBOTS: usize = 64;
 /// The concatenated source with `MAX_ROBOTS` set to `capacity`.
 pub fn source(capacity: u32, with_tests: bool) -> String {
     let mut s = String::new();
-    for (name, text) in SHADER_FILES.iter().chain(with_tests.then_some(&TEST_SHADER)) {
+    for (name, text) in SHADER_FILES
+        .iter()
+        .chain(with_tests.then_some(&TEST_SHADER))
+    {
         s.push_str(&format!("// ---- {name} ----\n"));
         if *name == "layout.wgsl" {
             s.push_str(&text.replace(
@@ -46,12 +70,21 @@ pub fn source(capacity: u32, with_tests: bool) -> String {
 }
 
 /// Compiles WGSL, returning naga's message (with the line) on failure.
-pub fn compile(device: &wgpu::Device, label: &str, src: &str) -> Result<wgpu::ShaderModule, GpuError> {
+pub fn compile(
+    device: &wgpu::Device,
+    label: &str,
+    src: &str,
+) -> Result<wgpu::ShaderModule, GpuError> {
     compile_with(device, label, src, true)
 }
 
 /// As [`compile`]; `checked = false` leaves out naga's runtime bounds checks and loop bounding.
-pub fn compile_with(device: &wgpu::Device, label: &str, src: &str, checked: bool) -> Result<wgpu::ShaderModule, GpuError> {
+pub fn compile_with(
+    device: &wgpu::Device,
+    label: &str,
+    src: &str,
+    checked: bool,
+) -> Result<wgpu::ShaderModule, GpuError> {
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let desc = wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -85,7 +118,10 @@ pub fn compile_with(device: &wgpu::Device, label: &str, src: &str, checked: bool
     if msgs.is_empty() {
         Ok(module)
     } else {
-        Err(GpuError(format!("WGSL shader {label} failed to compile:\n{}", msgs.join("\n"))))
+        Err(GpuError(format!(
+            "WGSL shader {label} failed to compile:\n{}",
+            msgs.join("\n")
+        )))
     }
 }
 
@@ -175,13 +211,18 @@ impl Pipelines {
                 Some(m) => m.clone(),
                 None => {
                     let label = format!("syncsweep (MAX_ROBOTS = {capacity})");
-                    let m = compile_with(device, &label, &source(capacity, with_tests), self.checked)?;
+                    let m =
+                        compile_with(device, &label, &source(capacity, with_tests), self.checked)?;
                     mods.insert((capacity, with_tests), m.clone());
                     m
                 }
             }
         };
-        let constants: Vec<(&str, f64)> = if with_tests { vec![] } else { vec![("WORKGROUP_SIZE", wg as f64)] };
+        let constants: Vec<(&str, f64)> = if with_tests {
+            vec![]
+        } else {
+            vec![("WORKGROUP_SIZE", wg as f64)]
+        };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
@@ -195,7 +236,9 @@ impl Pipelines {
             cache: None,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(GpuError(format!("compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}): {e}")));
+            return Err(GpuError(format!(
+                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}): {e}"
+            )));
         }
         self.cache.lock().unwrap().insert(key, p.clone());
         Ok(p)
