@@ -807,6 +807,22 @@ fn accel_scale(net: &Network, q: &[Vector2<f64>], qd: &[Vector2<f64>], t: f64) -
     (s * minv.max(1.0), worst_kappa.max(dnorm * 0.0 + 1.0))
 }
 
+/// Random f32-representable angles (assemblable, away from singularities) and velocities in
+/// (-5, 5) rad/s for every robot of `net`.
+fn random_state(rng: &mut ChaCha8Rng, net: &Network) -> (Vec<Vector2<f64>>, Vec<Vector2<f64>>) {
+    let n = net.robots();
+    let q = (0..n).map(|_| r32(random_q(rng, &net.robot))).collect();
+    let qd = (0..n)
+        .map(|_| {
+            r32(Vector2::new(
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+            ))
+        })
+        .collect();
+    (q, qd)
+}
+
 /// network_accelerations: q_ddot, tau, P of every robot, P_des, at random networks and states.
 pub fn check_network_accelerations(
     e: &GpuEngine,
@@ -822,17 +838,7 @@ pub fn check_network_accelerations(
     for _ in 0..cases {
         let net = random_case(&mut rng);
         let n = net.robots();
-        let q: Vec<_> = (0..n)
-            .map(|_| r32(random_q(&mut rng, &net.robot)))
-            .collect();
-        let qd: Vec<_> = (0..n)
-            .map(|_| {
-                r32(Vector2::new(
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                ))
-            })
-            .collect();
+        let (q, qd) = random_state(&mut rng, &net);
         // Stage times on pulse edges half the time.
         let t = if rng.random_bool(0.5) && !net.disturbances.is_empty() {
             let d = net.disturbances[0];
@@ -929,17 +935,7 @@ pub fn check_rk_step(
     for _ in 0..cases {
         let net = random_case(&mut rng);
         let n = net.robots();
-        let q: Vec<_> = (0..n)
-            .map(|_| r32(random_q(&mut rng, &net.robot)))
-            .collect();
-        let qd: Vec<_> = (0..n)
-            .map(|_| {
-                r32(Vector2::new(
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                ))
-            })
-            .collect();
+        let (q, qd) = random_state(&mut rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
         let mut work = RhsWork::new(n);
