@@ -83,8 +83,23 @@ fn unit(e: &GpuEngine) -> f64 {
 #[test]
 fn gpu_adapter_in_use() {
     match engine() {
-        Ok(e) => eprintln!("GPU kernel tests ran on: {}", e.adapter_summary()),
-        Err(why) => eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: ")),
+        Ok(e) => {
+            let name = e.adapter_summary();
+            eprintln!("GPU kernel tests ran on: {name}");
+            // The adapter the engine holds is one that wgpu lists.
+            let listed = syncsweep::engine::gpu::list_adapters();
+            assert!(
+                listed.iter().any(|a| name.starts_with(&a.name)),
+                "{name} is not among {listed:?}"
+            );
+        }
+        Err(why) => {
+            eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: "));
+            assert!(
+                syncsweep::engine::Engine::gpu(None, 1).is_err(),
+                "the engine must not come up where the tests found no adapter"
+            );
+        }
     }
 }
 
