@@ -523,22 +523,21 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(png_size(&fig), syncsweep::output::plots::FIG_SIZE);
-    let o = bin()
-        .arg("plot")
-        .arg(&out)
-        .args(["--x", "network.scheme", "--color", "nonsense", "-o"])
-        .arg(&fig)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no column 'nonsense'"));
-    let o = bin()
-        .arg("plot")
-        .arg(&out)
-        .args(["--x", "network.coupling", "--color", "status", "-o"])
-        .arg(&fig)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("not numeric"));
+    let plot_error = |args: &[&str]| {
+        let o = bin()
+            .arg("plot")
+            .arg(&out)
+            .args(args)
+            .arg("-o")
+            .arg(&fig)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "plot {args:?} should fail");
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    assert!(
+        plot_error(&["--x", "network.scheme", "--color", "nonsense"])
+            .contains("no column 'nonsense'")
+    );
+    assert!(plot_error(&["--x", "network.coupling", "--color", "status"]).contains("not numeric"));
 }

@@ -154,6 +154,73 @@ pub(crate) fn equal_aspect(
     )
 }
 
+/// Margins, label areas and text sizes of an x-y chart in metres (pixels).
+pub(crate) struct XyFrame {
+    pub left: u32,
+    pub right: u32,
+    pub x_area: u32,
+    pub y_area: u32,
+    pub label: u32,
+    pub desc: u32,
+    /// Opacity of the light and bold grid lines.
+    pub grid: (f64, f64),
+    /// Number of labels on (x, y), or the default.
+    pub labels: Option<(usize, usize)>,
+}
+
+/// The chart type of every x-y figure.
+pub(crate) type XyChart<'a, DB> = plotters::chart::ChartContext<
+    'a,
+    DB,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+/// An equal-aspect x-y chart (metres on both axes) on `area` covering at least `x` by `y`, its
+/// mesh drawn; also returns the ranges it shows. The chart is built twice: once to learn the
+/// plotting area's pixels, then with ranges widened to one metre per the same pixels.
+pub(crate) fn xy_chart<'a, DB>(
+    area: &'a plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    x: (f64, f64),
+    y: (f64, f64),
+    f: &XyFrame,
+) -> DrawResult<(XyChart<'a, DB>, (f64, f64), (f64, f64))>
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::*;
+    let build = |x: (f64, f64), y: (f64, f64)| {
+        ChartBuilder::on(area)
+            .margin_left(f.left)
+            .margin_right(f.right)
+            .margin_bottom(5)
+            .x_label_area_size(f.x_area)
+            .y_label_area_size(f.y_area)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+    };
+    let (pw, ph) = build(x, y)?.plotting_area().dim_in_pixel();
+    let (ex, ey) = equal_aspect(x, y, pw, ph);
+    let mut chart = build(ex, ey)?;
+    let (fx, fy) = (axis_fmt(ex), axis_fmt(ey));
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style((FONT, f.label))
+        .axis_desc_style((FONT, f.desc))
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .light_line_style(BLACK.mix(f.grid.0))
+        .bold_line_style(BLACK.mix(f.grid.1));
+    if let Some((nx, ny)) = f.labels {
+        mesh.x_labels(nx).y_labels(ny);
+    }
+    mesh.draw()?;
+    Ok((chart, ex, ey))
+}
+
 /// A compact label for a number on an axis or in a legend.
 pub(crate) fn num_label(v: f64) -> String {
     if v == 0.0 {

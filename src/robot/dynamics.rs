@@ -56,7 +56,8 @@ pub fn constraint_jacobian(robot: &RobotParams, pose: &Pose) -> (Matrix2<f64>, M
 /// zero for every assembled pose.
 pub fn loop_closure(robot: &RobotParams, q: &Vector2<f64>, pose: &Pose) -> Vector2<f64> {
     let [l1, l2, l3, l4, l5] = robot.l;
-    let [q3, q4] = [pose.passive()[0], pose.passive()[1]];
+    let passive = pose.passive();
+    let (q3, q4) = (passive[0], passive[1]);
     Vector2::new(
         l1 * q[0].cos() + l3 * (q[0] + q3).cos() - l5 - l2 * q[1].cos() - l4 * (q[1] + q4).cos(),
         l1 * q[0].sin() + l3 * (q[0] + q3).sin() - l2 * q[1].sin() - l4 * (q[1] + q4).sin(),

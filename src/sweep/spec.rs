@@ -689,6 +689,7 @@ pub fn range_value(from: f64, to: f64, steps: usize, log: bool, k: usize) -> f64
     }
 }
 
+#[allow(clippy::len_without_is_empty)] // a parameter always has at least one value
 impl Values {
     /// How many values an axis of these values has (1 for fixed or sampled ones).
     pub fn len(&self) -> usize {
@@ -697,11 +698,6 @@ impl Values {
             Values::Range { steps, .. } => *steps,
             _ => 1,
         }
-    }
-
-    /// Whether there is nothing to iterate (never: a sweep has at least one value).
-    pub fn is_empty(&self) -> bool {
-        false
     }
 
     /// Whether these values form a grid axis.

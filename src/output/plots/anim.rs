@@ -4,8 +4,8 @@ use super::legend::{self, Entry, Key, Shape};
 use super::trace_figs::{draw_lines, links, robot_entries, trace_series, Line};
 use super::workspace::workspace_outline;
 use super::{
-    axis_fmt, equal_aspect, padded_range, register_embedded_font, robot_color, DrawResult,
-    PlotError, FONT, GIF_SIZE,
+    padded_range, register_embedded_font, robot_color, xy_chart, DrawResult, PlotError, XyFrame,
+    FONT, GIF_SIZE,
 };
 use crate::output::trace::Trace;
 use plotters::prelude::*;
@@ -151,28 +151,17 @@ fn render(
             let h = legend::height(&main, &entries, w, 14);
             let (leg, rest) = main.split_vertically(h);
             legend::draw(&leg, &entries, 14)?;
-            let build = |x: (f64, f64), y: (f64, f64)| {
-                ChartBuilder::on(&rest)
-                    .margin_right(15)
-                    .margin_bottom(5)
-                    .x_label_area_size(40)
-                    .y_label_area_size(60)
-                    .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            let frame = XyFrame {
+                left: 0,
+                right: 15,
+                x_area: 40,
+                y_area: 60,
+                label: 13,
+                desc: 15,
+                grid: (0.04, 0.12),
+                labels: None,
             };
-            let (pw, ph) = build(x, y)?.plotting_area().dim_in_pixel();
-            let (ex, ey) = equal_aspect(x, y, pw, ph);
-            let mut chart = build(ex, ey)?;
-            chart
-                .configure_mesh()
-                .x_desc("x [m]")
-                .y_desc("y [m]")
-                .label_style((FONT, 13))
-                .axis_desc_style((FONT, 15))
-                .x_label_formatter(&axis_fmt(ex))
-                .y_label_formatter(&axis_fmt(ey))
-                .light_line_style(BLACK.mix(0.04))
-                .bold_line_style(BLACK.mix(0.12))
-                .draw()?;
+            let (mut chart, ex, ey) = xy_chart(&rest, x, y, &frame)?;
             let mut lines: Vec<Line> = outline
                 .iter()
                 .map(|l| Line {

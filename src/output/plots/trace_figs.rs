@@ -3,8 +3,8 @@
 use super::legend::{self, Entry, Key, Shape};
 use super::workspace::workspace_outline;
 use super::{
-    axis_fmt, clip_polyline, equal_aspect, finite_runs, num_label, padded_range,
-    register_embedded_font, robot_color, DrawResult, PlotError, FIG_SIZE, FONT,
+    axis_fmt, clip_polyline, finite_runs, num_label, padded_range, register_embedded_font,
+    robot_color, xy_chart, DrawResult, PlotError, XyFrame, FIG_SIZE, FONT,
 };
 use crate::output::trace::Trace;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -412,29 +412,17 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
 
         // Left: zoom on the paths.
         let left = left.titled("paths (zoom)", (FONT, 18))?;
-        let build = |x: (f64, f64), y: (f64, f64)| {
-            ChartBuilder::on(&left)
-                .margin_left(10)
-                .margin_right(20)
-                .margin_bottom(5)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        let frame = XyFrame {
+            left: 10,
+            right: 20,
+            x_area: 45,
+            y_area: 70,
+            label: 15,
+            desc: 16,
+            grid: (0.05, 0.15),
+            labels: None,
         };
-        let (pw, ph) = build(zoom_x, zoom_y)?.plotting_area().dim_in_pixel();
-        let (zx, zy) = equal_aspect(zoom_x, zoom_y, pw, ph);
-        let mut chart = build(zx, zy)?;
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 16))
-            .x_label_formatter(&axis_fmt(zx))
-            .y_label_formatter(&axis_fmt(zy))
-            .light_line_style(BLACK.mix(0.05))
-            .bold_line_style(BLACK.mix(0.15))
-            .draw()?;
+        let (mut chart, zx, zy) = xy_chart(&left, zoom_x, zoom_y, &frame)?;
         draw_lines(&mut chart, &ws_lines, Some((zx, zy)))?;
         draw_lines(&mut chart, &lines, Some((zx, zy)))?;
         marks(&mut chart, 6)?;
@@ -468,31 +456,17 @@ fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotErro
             0.05,
         )
         .unwrap_or((-0.4, 0.4));
-        let build = |x: (f64, f64), y: (f64, f64)| {
-            ChartBuilder::on(&right)
-                .margin_left(5)
-                .margin_right(15)
-                .margin_bottom(5)
-                .x_label_area_size(45)
-                .y_label_area_size(60)
-                .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        let frame = XyFrame {
+            left: 5,
+            right: 15,
+            x_area: 45,
+            y_area: 60,
+            label: 15,
+            desc: 16,
+            grid: (0.05, 0.15),
+            labels: Some((6, 8)),
         };
-        let (pw, ph) = build(ws_x, ws_y)?.plotting_area().dim_in_pixel();
-        let (wx, wy) = equal_aspect(ws_x, ws_y, pw, ph);
-        let mut chart = build(wx, wy)?;
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 16))
-            .x_label_formatter(&axis_fmt(wx))
-            .y_label_formatter(&axis_fmt(wy))
-            .x_labels(6)
-            .y_labels(8)
-            .light_line_style(BLACK.mix(0.05))
-            .bold_line_style(BLACK.mix(0.15))
-            .draw()?;
+        let (mut chart, wx, wy) = xy_chart(&right, ws_x, ws_y, &frame)?;
         draw_lines(&mut chart, &ws_lines, Some((wx, wy)))?;
         for (i, k) in &start_links {
             chart.draw_series(std::iter::once(PathElement::new(
