@@ -1,7 +1,7 @@
 //! External force pulses and the rule that makes their edges independent of step placement
 //! (MODEL.md 8).
 
-use crate::model::Disturbance;
+use crate::model::{Disturbance, Stepping};
 use nalgebra::Vector2;
 
 /// Stage times within this distance of a pulse edge count as on it (s).
@@ -51,4 +51,55 @@ pub fn pulse_edges(disturbances: &[Disturbance]) -> Vec<f64> {
     e.sort_by(|a, b| a.total_cmp(b));
     e.dedup_by(|a, b| (*a - *b).abs() < EDGE_TOL);
     e
+}
+
+/// `d` as a fixed-step run with `stepping` and stage nodes `nodes` sees it, with each edge moved
+/// to where a clock that errs by a few f32 ulps cannot misplace it (s).
+///
+/// Only the stage times `t_k + c h_k` ever look at a pulse, so every edge strictly between two
+/// neighbouring stage times acts the same anywhere in that gap: such an edge goes to the gap's
+/// middle, at least `h / 8` from both stages (`h` the step there). An edge on a stage (within [`EDGE_TOL`]) goes
+/// exactly onto it, where the one-sided rule decides. Then the GPU's f32 stage times, whose
+/// on-edge tolerance is wider than [`EDGE_TOL`], take every decision the CPU takes.
+pub fn on_step_grid(d: &Disturbance, stepping: &Stepping, nodes: &[f64]) -> Disturbance {
+    let on = edge_on_grid(d.t0, stepping, nodes);
+    let off = edge_on_grid(d.t0 + d.duration, stepping, nodes);
+    Disturbance {
+        t0: on,
+        duration: off - on,
+        ..*d
+    }
+}
+
+fn edge_on_grid(e: f64, st: &Stepping, nodes: &[f64]) -> f64 {
+    let n = st.fixed_steps() as i64;
+    let k = (e / st.dt).floor();
+    if !k.is_finite() {
+        return e;
+    }
+    let k = k as i64;
+    let (mut below, mut above) = (f64::NEG_INFINITY, f64::INFINITY);
+    for j in (k - 1).max(0)..=(k + 1).min(n - 1) {
+        let t = j as f64 * st.dt;
+        let h = st.fixed_dt(j as usize);
+        for &c in nodes {
+            // Formed exactly as rk_step forms a stage time.
+            let s = t + c * h;
+            if (s - e).abs() <= EDGE_TOL {
+                return s;
+            }
+            if s < e {
+                below = below.max(s);
+            } else {
+                above = above.min(s);
+            }
+        }
+    }
+    let margin = st.dt / 4.0;
+    match (below.is_finite(), above.is_finite()) {
+        (true, true) => 0.5 * (below + above),
+        (true, false) => e.max(below + margin),
+        (false, true) => e.min(above - margin),
+        (false, false) => e,
+    }
 }

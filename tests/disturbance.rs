@@ -142,3 +142,76 @@ fn wrapped_errors_ignore_whole_turns() {
         "unwrapped errors should unwind the extra turn"
     );
 }
+
+/// `on_step_grid` keeps every decision of every stage of the run, and leaves each edge either
+/// exactly on a stage time or at least `h / 8` from all of them (h the step there) (what an f32 clock needs).
+#[test]
+fn pulses_moved_onto_the_step_grid_act_the_same_at_every_stage() {
+    use rand::{Rng, SeedableRng};
+    use syncsweep::disturbance::on_step_grid;
+    use syncsweep::integrate::tableau;
+    use syncsweep::model::{Method, Stepping};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    let mut moved = 0;
+    for case in 0..400 {
+        let method = [Method::Euler, Method::Ode3, Method::Rk4][case % 3];
+        let dt = [0.01, 0.005, 0.002, 0.003][rng.random_range(0..4)];
+        let st = Stepping {
+            method,
+            dt,
+            duration: rng.random_range(0.2..0.6),
+            rtol: 1e-8,
+            atol: 1e-10,
+        };
+        let nodes = tableau(method).c;
+        let mut stages = Vec::new();
+        for k in 0..st.fixed_steps() {
+            for &c in nodes {
+                stages.push((k as f64 * dt + c * st.fixed_dt(k), c));
+            }
+        }
+        // Edges anywhere, on a stage, or a hair (the f32 clock's error) beside one.
+        let mut edge = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let (s, _) = stages[rng.random_range(0..stages.len())];
+            match rng.random_range(0..3) {
+                0 => rng.random_range(-0.05..st.duration + 0.05),
+                1 => s,
+                _ => s + rng.random_range(-4e-7..4e-7),
+            }
+        };
+        let (a, b) = (edge(&mut rng), edge(&mut rng));
+        let d = Disturbance {
+            robot: 0,
+            force: nalgebra::Vector2::new(1.0, 0.0),
+            t0: a.min(b),
+            duration: (a - b).abs().max(1e-4),
+        };
+        let g = on_step_grid(&d, &st, nodes);
+        if g != d {
+            moved += 1;
+        }
+        for &(s, c) in &stages {
+            let side = syncsweep::integrate::stage_side(c);
+            for side in [side, Side::Right] {
+                assert_eq!(
+                    pulse_active(&d, s, side),
+                    pulse_active(&g, s, side),
+                    "case {case}: {d:?} -> {g:?} at stage {s} ({side:?})"
+                );
+            }
+        }
+        // The last step may be short, and its stages closer together.
+        let h_min = st.fixed_dt(st.fixed_steps() - 1).min(dt);
+        for e in [g.t0, g.t0 + g.duration] {
+            let gap = stages
+                .iter()
+                .map(|&(s, _)| (s - e).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                gap < 1e-12 || gap >= h_min / 8.0 - 1e-12 || e < 0.0 || e > st.duration,
+                "case {case}: edge {e} is {gap} s from a stage"
+            );
+        }
+    }
+    assert!(moved > 200, "only {moved} of 400 pulses were moved");
+}

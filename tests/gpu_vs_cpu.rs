@@ -207,6 +207,48 @@ fn full_batch_rows_match_cpu() {
     assert_eq!(gpu_rows[3].status, Status::Singular);
 }
 
+/// Pulse edges a hair (below the f32 clock's error, above the CPU's 1e-9 s) beside a stage
+/// time: the GPU must still take the CPU's side of each edge.
+#[test]
+fn pulses_beside_a_stage_time_match_cpu() {
+    let s = seed(9);
+    let mut nets = Vec::new();
+    for (k, method) in [Method::Euler, Method::Ode3, Method::Rk4]
+        .into_iter()
+        .enumerate()
+    {
+        for off in [-3e-7, -5e-8, 5e-8, 3e-7] {
+            let mut net = check::paper_network(method, 0.002);
+            net.stepping.duration = 0.5;
+            // Ends near a stage time with c = 1/2 (and c = 1 for euler), on robot 1 and 3.
+            let stage = 0.2 + 0.001 * (k + 1) as f64;
+            net.disturbances = vec![
+                syncsweep::model::Disturbance {
+                    robot: 1,
+                    force: nalgebra::Vector2::new(3.0, -2.0),
+                    t0: 0.1 + off,
+                    duration: stage - 0.1,
+                },
+                syncsweep::model::Disturbance {
+                    robot: 3,
+                    force: nalgebra::Vector2::new(-2.0, 3.0),
+                    t0: stage + 0.0005 + off,
+                    duration: 0.05,
+                },
+            ];
+            nets.push(net);
+        }
+    }
+    let cpu_rows = cpu::run_batch(&nets);
+    let Some(e) = engine_or_fallback("pulses_beside_a_stage_time") else {
+        return;
+    };
+    let gpu_rows = e.run_batch(&nets).expect("batch runs");
+    let mut qs = Vec::new();
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    assert_all("pulses_beside_a_stage_time", s, Ok(qs));
+}
+
 /// Large networks (up to 64 robots) run in the 64-robot variant, one step per dispatch.
 #[test]
 fn large_networks_match_cpu() {

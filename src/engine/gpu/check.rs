@@ -694,12 +694,12 @@ pub fn check_desired(
     let mut qv = Quantity::new(
         "desired",
         "q_des_dot",
-        "64 unit kappa_ik of |P_dot|/L1: one division by den",
+        "64 unit kappa_ik of |P_dot|/L1 + |q_dot|: a solve of condition kappa_ik",
     );
     let mut qa = Quantity::new(
         "desired",
         "q_des_ddot",
-        "64 unit kappa_ik^2 of (|P_ddot| + |P_dot|^2)/L1^2: q_dot enters squared",
+        "64 unit kappa_ik of kappa_ik (|P_ddot| + |P_dot|^2)/L1^2 + |q_ddot|: q_dot enters squared",
     );
     let mut ok = Quantity::new("desired", "reachable", "exact");
     for (k, (d, kap, pd, pdd)) in cpu.iter().enumerate() {
@@ -714,18 +714,20 @@ pub fn check_desired(
             qq.cmp(o[2 + c] as f64, d.q[c], PI, 64.0 * unit * kap, || {
                 format!("case {k} q{c}")
             });
+            // A solve of condition kappa errs relative to the solution as well as to the data:
+            // near the workspace edge |q_ddot| grows like kappa^3 and that term dominates.
             qv.cmp(
                 o[4 + c] as f64,
                 d.q_dot[c],
-                pd / l1,
+                pd / l1 + d.q_dot[c].abs(),
                 64.0 * unit * kap,
                 || format!("case {k} qd{c}"),
             );
             qa.cmp(
                 o[6 + c] as f64,
                 d.q_ddot[c],
-                pdd / (l1 * l1),
-                64.0 * unit * kap * kap,
+                kap * pdd / (l1 * l1) + d.q_ddot[c].abs(),
+                64.0 * unit * kap,
                 || format!("case {k} qdd{c}"),
             );
         }
@@ -1292,7 +1294,7 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "sync/track time",
-                "2.5 steps: threshold crossings move with the drift",
+                "2.5 steps, or inside the CPU's times with the threshold -+ the length tolerance",
             ),
         ];
     }
@@ -1347,20 +1349,84 @@ pub fn compare_rows(
             tol.rel,
             || format!("row {k} effort"),
         );
-        let dt = net.stepping.dt;
-        for (a, b, name) in [
-            (g.sync_time, c.sync_time, "sync_time"),
-            (g.track_time, c.track_time, "track_time"),
-        ] {
-            match (a, b) {
-                (Some(a), Some(b)) => {
-                    qs[5].cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}"))
-                }
-                (a, b) => qs[5].same(a.is_some(), b.is_some(), || {
-                    format!("row {k} {name} presence")
-                }),
-            }
+        for which in [Threshold::Sync, Threshold::Track] {
+            compare_settle_time(net, which, g, c, tol, k, &mut qs[5]);
         }
+    }
+}
+
+/// Which threshold a settle time watches.
+#[derive(Clone, Copy)]
+enum Threshold {
+    Sync,
+    Track,
+}
+
+impl Threshold {
+    fn time(self, m: &Metrics) -> Option<f64> {
+        match self {
+            Threshold::Sync => m.sync_time,
+            Threshold::Track => m.track_time,
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Threshold::Sync => "sync_time",
+            Threshold::Track => "track_time",
+        }
+    }
+    /// `net` with this threshold moved by `delta` (m).
+    fn moved(self, net: &Network, delta: f64) -> Network {
+        let mut n = net.clone();
+        match self {
+            Threshold::Sync => n.metrics.eps_sync += delta,
+            Threshold::Track => n.metrics.eps_track += delta,
+        }
+        n
+    }
+}
+
+/// A settle time agrees when it is within `tol.time_steps` steps of the CPU's, or else within
+/// the times the CPU finds with the threshold moved by the length tolerance either way: an error
+/// that hovers at its threshold may cross it many steps apart under a drift the lengths allow.
+fn compare_settle_time(
+    net: &Network,
+    which: Threshold,
+    g: &Metrics,
+    c: &Metrics,
+    tol: RowTolerance,
+    k: usize,
+    q: &mut Quantity,
+) {
+    let dt = net.stepping.dt;
+    let name = which.name();
+    let (tg, tc) = (which.time(g), which.time(c));
+    let close = match (tg, tc) {
+        (Some(a), Some(b)) => (a - b).abs() <= tol.time_steps * dt,
+        (a, b) => a.is_none() && b.is_none(),
+    };
+    if close {
+        return match (tg, tc) {
+            (Some(a), Some(b)) => q.cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}")),
+            _ => q.same(true, true, String::new),
+        };
+    }
+    // Never settling is settling at infinity; a looser threshold settles no later.
+    let at = |delta: f64| {
+        let row = cpu::run_batch(std::slice::from_ref(&which.moved(net, delta)));
+        which.time(&row[0]).unwrap_or(f64::INFINITY)
+    };
+    let (a, b) = (at(tol.length), at(-tol.length));
+    let (early, late) = (a.min(b), a.max(b));
+    let what = || {
+        format!(
+            "row {k} {name} (cpu, threshold -+{:e} m: {early} to {late} s; never settling is inf)",
+            tol.length
+        )
+    };
+    match tg {
+        None => q.same(true, late.is_infinite(), what),
+        Some(t) => q.cmp(t, t.clamp(early, late), dt, tol.time_steps, what),
     }
 }
 

@@ -3,6 +3,8 @@
 //! every struct is laid out so that neither side inserts padding), and the packing of a batch
 //! of [`Network`]s into the flat buffers the kernels index with offsets.
 
+use crate::disturbance::on_step_grid;
+use crate::integrate::tableau;
 use crate::metrics::{Metrics, Status};
 use crate::model::{Law, Method, Network};
 use bytemuck::{Pod, Zeroable};
@@ -261,6 +263,20 @@ impl Packed {
         }
         self.nets.push(p);
         self.nets.len() - 1
+    }
+
+    /// Appends one network the way a fixed-step run sees it: pulse edges go where the f32 clock
+    /// cannot misplace them ([`on_step_grid`]). Returns its index.
+    pub fn push_run(&mut self, net: &Network) -> usize {
+        let k = self.push(net);
+        let first = self.nets[k].dist_offset as usize;
+        let nodes = tableau(net.stepping.method).c;
+        for (g, d) in self.dists[first..].iter_mut().zip(&net.disturbances) {
+            let d = on_step_grid(d, &net.stepping, nodes);
+            g.t0 = d.t0 as f32;
+            g.duration = d.duration as f32;
+        }
+        k
     }
 
     /// Bytes this batch needs on the device per buffer: (nets, robots, coupling, dists, state,

@@ -451,7 +451,7 @@ impl GpuEngine {
         let mut packed = Packed::default();
         let mut max_steps = 0u32;
         for &i in chunk {
-            let k = packed.push(&nets[i]);
+            let k = packed.push_run(&nets[i]);
             max_steps = max_steps.max(packed.nets[k].n_steps);
         }
         let mut trace_floats = 0;
