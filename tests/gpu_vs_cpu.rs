@@ -249,6 +249,46 @@ fn pulses_beside_a_stage_time_match_cpu() {
     assert_all("pulses_beside_a_stage_time", s, Ok(qs));
 }
 
+/// One SIMD group of lavapipe mixing a 14-robot euler network with 9-robot rk4 ones runs its
+/// loops at 14 robots and 4 stages at once: the steps per dispatch must fit that, not the
+/// costliest network alone (which let the loop limiter cut the second dispatch short).
+#[test]
+fn mixed_sizes_and_methods_share_the_loop_budget() {
+    let s = seed(10);
+    let mut nets = Vec::new();
+    for k in 0..16 {
+        let (n, method) = if k % 2 == 0 {
+            (14, Method::Euler)
+        } else {
+            (9, Method::Rk4)
+        };
+        let mut net = check::paper_network(method, 0.002);
+        net.stepping.duration = 0.3;
+        while net.q0.len() < n {
+            let j = net.q0.len() % 4;
+            net.q0.push(net.q0[j]);
+            net.qd0.push(net.qd0[0]);
+            net.gains.push(net.gains[0]);
+        }
+        net.coupling = syncsweep::network::Coupling::new(
+            syncsweep::network::Scheme::Laplacian,
+            &syncsweep::network::Topology::Ring,
+            0.5,
+            n,
+        )
+        .unwrap();
+        nets.push(net);
+    }
+    let cpu_rows = cpu::run_batch(&nets);
+    let Some(e) = engine_or_fallback("mixed_sizes_and_methods") else {
+        return;
+    };
+    let gpu_rows = e.run_batch(&nets).expect("batch runs");
+    let mut qs = Vec::new();
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    assert_all("mixed_sizes_and_methods", s, Ok(qs));
+}
+
 /// Large networks (up to 64 robots) run in the 64-robot variant, one step per dispatch.
 #[test]
 fn large_networks_match_cpu() {

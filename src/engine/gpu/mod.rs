@@ -76,7 +76,8 @@ const NAN_BITS: u32 = 0x7fc0_0000;
 
 /// Mesa's llvmpipe/lavapipe (gallivm `LP_MAX_TGSI_LOOP_ITERATIONS`) gives each invocation one
 /// loop limiter shared by all its loops: after 65535 loop iterations in total, every loop exits at
-/// once and the kernel silently computes garbage. A dispatch therefore takes no more steps than
+/// once and the kernel silently computes garbage. An "invocation" there is a SIMD group of 8
+/// lanes, whose every loop runs until its last lane is done. A dispatch therefore takes no more steps than
 /// fit in this budget (with a margin); other drivers lose nothing but a few dispatches.
 pub const LOOP_BUDGET: u64 = 65535 * 9 / 10;
 
@@ -462,18 +463,16 @@ impl GpuEngine {
             trace_floats = (p.n_steps as usize / every + 1) * (3 + 8 * p.n_robots as usize);
         }
         let wg = self.options.workgroup_size;
-        let per_step = chunk
-            .iter()
-            .map(|&i| {
-                let n = &nets[i];
-                loop_iterations_per_step(
-                    n.robots() as u64,
-                    n.disturbances.len() as u64,
-                    n.stepping.method.stages() as u64,
-                )
-            })
-            .max()
-            .unwrap_or(1);
+        // Lanes of one SIMD group run each loop as long as any of them needs it, so the budget
+        // is spent at the largest size, pulse count and stage count in the chunk, together.
+        let largest = |f: &dyn Fn(&Network) -> usize| {
+            chunk.iter().map(|&i| f(&nets[i]) as u64).max().unwrap_or(1)
+        };
+        let per_step = loop_iterations_per_step(
+            largest(&|n| n.robots()),
+            largest(&|n| n.disturbances.len()),
+            largest(&|n| n.stepping.method.stages()),
+        );
         // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
         let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32)
             .clamp(1, self.options.steps_per_dispatch.max(1));
