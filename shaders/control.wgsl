@@ -33,12 +33,50 @@ fn wrap2(v: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(wrap_angle(v.x), wrap_angle(v.y));
 }
 
+// The network's gains, b and coupling matrices, copied out of storage once per invocation
+// (load_network). On llvmpipe a storage load whose address differs across the SIMD lanes runs
+// lane by lane with a bounds check each, and the closed loop reads these O(N^2) times per
+// evaluation; a private array gathers in a few instructions (BENCHMARKS.md).
+var<private> gain_kp: array<vec2<f32>, MAX_ROBOTS>;
+var<private> gain_kd: array<vec2<f32>, MAX_ROBOTS>;
+var<private> coupling_b: array<f32, MAX_ROBOTS>;
+var<private> coupling_m: array<f32, MAT_CACHE>;
+var<private> coupling_m_inv: array<f32, MAT_CACHE>;
+
+fn mats_cached() -> bool {
+    return MAT_CACHE >= MAX_ROBOTS * MAX_ROBOTS;
+}
+
+// Fills the private copies for `net` (set `net` first).
+fn load_network() {
+    let n = net_robots();
+    for (var i = 0u; i < n; i++) {
+        let rb = robots[net.robot_offset + i];
+        gain_kp[i] = rb.kp;
+        gain_kd[i] = rb.kd;
+        coupling_b[i] = rb.b;
+    }
+    if mats_cached() {
+        let nn = n * n;
+        for (var k = 0u; k < nn; k++) {
+            coupling_m[k] = coupling[net.mat_offset + k];
+            coupling_m_inv[k] = coupling[net.mat_offset + nn + k];
+        }
+    }
+}
+
 fn m_entry(i: u32, j: u32) -> f32 {
-    return coupling[net.mat_offset + i * net.n_robots + j];
+    if mats_cached() {
+        return coupling_m[i * net_robots() + j];
+    }
+    return coupling[net.mat_offset + i * net_robots() + j];
 }
 
 fn m_inv_entry(i: u32, j: u32) -> f32 {
-    return coupling[net.mat_offset + net.n_robots * net.n_robots + i * net.n_robots + j];
+    if mats_cached() {
+        return coupling_m_inv[i * net_robots() + j];
+    }
+    return coupling[net.mat_offset + net_robots() * net_robots() + i * net_robots() + j];
 }
 
 // Both branches use the difference form e_i = sum_j W_ij (q_i - q_j) + b_i (q_i - q_des), equal
@@ -47,12 +85,12 @@ fn m_inv_entry(i: u32, j: u32) -> f32 {
 // sums of angles of size 2 pi, which would leave an error floor of ~1e-6 rad in e.
 // W_ij = -M_ij off the diagonal exactly (M = I - W).
 fn tracking_errors(des: Desired) {
-    let n = net.n_robots;
-    let wrap = net.wrap_errors != 0u;
+    let n = net_robots();
+    let wrap = net_wrap_errors();
     // One pass over j for e and e_dot together: loop iterations are a budget on llvmpipe
     // (see loop_iterations_per_step in src/engine/gpu/mod.rs).
     for (var i = 0u; i < n; i++) {
-        let bi = robots[net.robot_offset + i].b;
+        let bi = coupling_b[i];
         var ei: vec2<f32>;
         if wrap {
             ei = wrap2(eval_q[i] - des.q) * bi;
@@ -100,11 +138,11 @@ fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: 
 }
 
 fn coupled_accelerations(q_des_ddot: vec2<f32>) {
-    let n = net.n_robots;
+    let n = net_robots();
     for (var i = 0u; i < n; i++) {
         var acc = vec2<f32>(0.0, 0.0);
         for (var j = 0u; j < n; j++) {
-            let bj = robots[net.robot_offset + j].b;
+            let bj = coupling_b[j];
             acc += (e_ddot[j] + q_des_ddot * bj) * m_inv_entry(i, j);
         }
         out_q_ddot[i] = acc;
@@ -120,7 +158,7 @@ fn applied_torque(d: mat2x2<f32>, c: mat2x2<f32>, g: vec2<f32>, q_ddot: vec2<f32
 // stages (the CPU's stage_accelerations): only their accelerations are used, so under computed
 // torque an undisturbed robot skips D, C, G, which its acceleration does not need.
 fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
-    let n = net.n_robots;
+    let n = net_robots();
     let des = desired(net.trajectory, net.robot, t);
     if !des.ok {
         return false;
@@ -128,16 +166,17 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
     out_p_des = des.p;
     tracking_errors(des);
     for (var i = 0u; i < n; i++) {
-        let rb = robots[net.robot_offset + i];
+        let kp = gain_kp[i];
+        let kd = gain_kd[i];
         let force = disturbance_force(i, t, side);
         let pushed = any(force != vec2<f32>(0.0, 0.0));
-        if !want_tau && !pushed && net.law == LAW_COMPUTED_TORQUE {
+        if !want_tau && !pushed && net_law() == LAW_COMPUTED_TORQUE {
             let checked = assembled_pose(net.robot, eval_q[i], net.metrics.singular_tol);
             if checked.singular != SING_NONE {
                 return false;
             }
             out_p[i] = checked.pose.p;
-            e_ddot[i] = -pd_feedback(rb.kp, rb.kd, e[i], e_dot[i]);
+            e_ddot[i] = -pd_feedback(kp, kd, e[i], e_dot[i]);
             tau_ext[i] = vec2<f32>(0.0, 0.0);
             continue;
         }
@@ -145,7 +184,7 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
         if dy.singular != SING_NONE {
             return false;
         }
-        var edd = error_acceleration(net.law, rb.kp, rb.kd, dy, e[i], e_dot[i]);
+        var edd = error_acceleration(net_law(), kp, kd, dy, e[i], e_dot[i]);
         let te = transpose(dy.jp) * force;
         if pushed {
             edd += solve2(dy.d, te);

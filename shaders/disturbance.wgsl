@@ -23,6 +23,9 @@ fn pulse_active(d: Disturbance, t: f32, side: u32) -> bool {
 // Sum of the forces on robot `robot` (0-based in `net`) at time t (N).
 fn disturbance_force(robot: u32, t: f32, side: u32) -> vec2<f32> {
     var f = vec2<f32>(0.0, 0.0);
+    if !net_has_pulses() {
+        return f;
+    }
     for (var k = 0u; k < net.n_dist; k++) {
         let d = dists[net.dist_offset + k];
         if d.robot == robot && pulse_active(d, t, side) {

@@ -38,7 +38,7 @@ fn stage_side(c: f32) -> u32 {
 // One step of size h from (t, cur_*): fills q_new, qd_new. False where the CPU returns
 // Err(Singularity) from a stage.
 fn rk_step(method: u32, t: f32, h: f32) -> bool {
-    let n = net.n_robots;
+    let n = net_robots();
     let stages = STAGES[method];
     for (var i = 0u; i < n; i++) {
         kq[0][i] = cur_q_dot[i];

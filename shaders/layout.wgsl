@@ -131,6 +131,62 @@ const STATUS_SINGULAR: u32 = 4u;
 // Capacity of the per-network private arrays; the host substitutes the value per pipeline
 // variant (small networks need far less private memory per invocation).
 const MAX_ROBOTS: u32 = 64u;
+// Length of the private copies of M and M^-1 (control.wgsl::load_network): MAX_ROBOTS^2 where
+// that fits private memory (capacities 4 and 16), else 1 and the kernels read storage.
+const MAT_CACHE: u32 = 1u;
 
 // The network this invocation works on (a private copy: read once, used by every function).
 var<private> net: NetParams;
+
+// Pipeline specialisation (src/engine/gpu/pipelines.rs::Spec). A value other than SPEC_ANY
+// fixes a setting for every network of the dispatch, and the compiler drops the code of the
+// other values. That matters on lavapipe, which runs both sides of every branch (masked): there
+// the inner RK stages of computed torque without pulses skip D, C, G only when the compiler
+// knows it. The test kernels leave every setting to the network (SPEC_ANY).
+const SPEC_ANY: u32 = 255u;
+// The robots of every network of the dispatch: loops over robots get a constant trip count,
+// which lets the compiler unroll them and index the private arrays by constants.
+override SPEC_ROBOTS: u32 = 255u;
+override SPEC_LAW: u32 = 255u;
+override SPEC_WRAP: u32 = 255u;
+override SPEC_METHOD: u32 = 255u;
+// 0: no network of the dispatch has a pulse.
+override SPEC_PULSES: u32 = 255u;
+// 0: the dispatch traces nothing.
+override SPEC_TRACE: u32 = 255u;
+
+fn net_robots() -> u32 {
+    if SPEC_ROBOTS != SPEC_ANY {
+        return SPEC_ROBOTS;
+    }
+    return net.n_robots;
+}
+
+fn net_law() -> u32 {
+    if SPEC_LAW != SPEC_ANY {
+        return SPEC_LAW;
+    }
+    return net.law;
+}
+
+fn net_wrap_errors() -> bool {
+    if SPEC_WRAP != SPEC_ANY {
+        return SPEC_WRAP != 0u;
+    }
+    return net.wrap_errors != 0u;
+}
+
+fn net_method() -> u32 {
+    if SPEC_METHOD != SPEC_ANY {
+        return SPEC_METHOD;
+    }
+    return net.method;
+}
+
+fn net_has_pulses() -> bool {
+    return SPEC_PULSES != 0u && net.n_dist > 0u;
+}
+
+fn net_traced() -> bool {
+    return SPEC_TRACE != 0u && net.trace_every != 0u;
+}

@@ -45,7 +45,7 @@ fn settle(prev: Settle, t: f32, below: bool) -> Settle {
 // The sample at time t closing a step of length dt (0 for t = 0), from out_p, out_p_des, out_tau.
 fn sample(t: f32, dt: f32) {
     let s = net.metrics;
-    let n = net.n_robots;
+    let n = net_robots();
     let tol = time_tol(t);
     let in_window = t >= s.t_from - tol && t <= s.t_to + tol;
     if !in_window {

@@ -47,7 +47,7 @@ fn too_fast_new(n: u32, limit: f32) -> bool {
 // evaluate_now: the closed loop at (t, cur_q, cur_q_dot) into out_* and cur_q_ddot; returns a
 // STATUS_* (RUNNING when all is well).
 fn evaluate_now(t: f32) -> u32 {
-    let n = net.n_robots;
+    let n = net_robots();
     for (var i = 0u; i < n; i++) {
         eval_q[i] = cur_q[i];
         eval_q_dot[i] = cur_q_dot[i];
@@ -66,10 +66,10 @@ fn evaluate_now(t: f32) -> u32 {
 
 // Writes sample number `k` (0 at t = 0) into the trace when it is one of every `trace_every`.
 fn trace_sample(k: u32, t: f32) {
-    if net.trace_every == 0u || k % net.trace_every != 0u {
+    if !net_traced() || k % net.trace_every != 0u {
         return;
     }
-    let n = net.n_robots;
+    let n = net_robots();
     let base = net.trace_offset + (k / net.trace_every) * (3u + 8u * n);
     trace[base] = t;
     trace[base + 1u] = out_p_des.x;
@@ -114,7 +114,8 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     net = nets[ni];
-    let n = net.n_robots;
+    load_network();
+    let n = net_robots();
     var steps = net_state[ni].steps;
     acc = net_state[ni].acc;
     if status == STATUS_FRESH {
@@ -148,7 +149,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let h = select(net.dt, net.h_last, k + 1u == net.n_steps);
         let t = step_start_time(k);
         let t_new = step_end_time(k);
-        if !rk_step(net.method, t, h) {
+        if !rk_step(net_method(), t, h) {
             status = STATUS_SINGULAR;
             break;
         }

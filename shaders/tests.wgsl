@@ -78,6 +78,7 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     net = nets[i];
+    load_network();
     let n = net.n_robots;
     let t = test_in[2u * i];
     let side = u32(test_in[2u * i + 1u]);
@@ -109,6 +110,7 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     net = nets[i];
+    load_network();
     let n = net.n_robots;
     let t = test_in[2u * i];
     let h = test_in[2u * i + 1u];
@@ -118,7 +120,7 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         cur_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
         cur_q_ddot[r] = vec2<f32>(test_in[x + 4u], test_in[x + 5u]);
     }
-    let ok = rk_step(net.method, t, h);
+    let ok = rk_step(net_method(), t, h);
     for (var r = 0u; r < n; r++) {
         let o = 4u * (net.robot_offset + r);
         test_out[o] = q_new[r].x;
@@ -138,6 +140,7 @@ fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     net = nets[i];
+    load_network();
     let n = net.n_robots;
     acc = net_state[i].acc;
     let rec = 4u + 4u * n;

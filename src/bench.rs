@@ -96,9 +96,11 @@ pub fn workload(
         .collect()
 }
 
-/// Times `engine` on `nets`: the best of `repeats` runs (after one warm-up for the GPU).
+/// Times `engine` on `nets`: the best of `repeats` runs, after the GPU's pipelines for them are
+/// compiled and it has run once (compilation is a one-off per sweep, not a rate).
 pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f64, String> {
     if engine.name() == "gpu" {
+        engine.prepare(nets)?;
         engine.run_batch(&nets[..nets.len().min(64)])?;
     }
     let mut best = f64::INFINITY;

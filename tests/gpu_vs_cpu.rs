@@ -289,6 +289,45 @@ fn mixed_sizes_and_methods_share_the_loop_budget() {
     assert_all("mixed_sizes_and_methods", s, Ok(qs));
 }
 
+/// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
+/// count fixed at compile time) on random networks of six specialisations, every one compiled.
+#[test]
+fn specialised_pipelines_match_cpu() {
+    use rand::SeedableRng;
+    use syncsweep::engine::gpu::pipelines::Spec;
+    let s = seed(11);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
+    let o = check::RandomNet {
+        max_robots: 4,
+        duration: 0.4,
+        spread: 0.5,
+    };
+    // Compilation dominates: keep six specialisations, ten networks each.
+    let mut kept: Vec<(Spec, usize)> = Vec::new();
+    let mut nets = Vec::new();
+    for _ in 0..2000 {
+        let net = check::random_network(&mut rng, &o);
+        let spec = Spec::of(&net, 4);
+        let full = kept.len() >= 6;
+        match kept.iter_mut().find(|(k, _)| *k == spec) {
+            Some((_, count)) if *count < 10 => *count += 1,
+            Some(_) => continue,
+            None if !full => kept.push((spec, 1)),
+            None => continue,
+        }
+        nets.push(net);
+    }
+    assert!(kept.iter().any(|(k, _)| k.pulses == 1) && kept.iter().any(|(k, _)| k.pulses == 0));
+    let cpu_rows = cpu::run_batch(&nets);
+    let Some(e) = engine_or_fallback("specialised_pipelines") else {
+        return;
+    };
+    let gpu_rows = e.run_batch_with(&nets, 0).expect("batch runs");
+    let mut qs = Vec::new();
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    assert_all("specialised_pipelines", s, Ok(qs));
+}
+
 /// Large networks (up to 64 robots) run in the 64-robot variant, one step per dispatch.
 #[test]
 fn large_networks_match_cpu() {

@@ -137,6 +137,15 @@ impl Engine {
         }
     }
 
+    /// Gets ready to run `nets` (the GPU compiles the pipelines they need; the CPU has
+    /// nothing to do).
+    pub fn prepare(&self, nets: &[Network]) -> Result<(), String> {
+        match self {
+            Engine::Cpu { .. } => Ok(()),
+            Engine::Gpu { engine, .. } => engine.prepare(nets).map_err(|e| e.to_string()),
+        }
+    }
+
     /// The metric samples of one network, every `every`-th.
     pub fn trace(&self, net: &Network, every: usize) -> Result<(Trace, Metrics), String> {
         match self {

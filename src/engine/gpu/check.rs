@@ -414,7 +414,7 @@ impl GpuEngine {
             .iter()
             .find(|&&c| c >= cap)
             .unwrap_or(&64);
-        let p = self.pipelines.get(&self.device, entry, cap, 64)?;
+        let p = self.pipelines.get(&self.device, entry, cap, 64, None)?;
         self.dispatch(&p, &bufs, n_cases.div_ceil(64), 1)?;
         let out = self.read_back(&bufs.test_out)?;
         let st = self.read_back(&bufs.net_state)?;
@@ -1470,7 +1470,9 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
     }
     let nets = check_batch(seed, 24, 0.5);
     let cpu = cpu::run_batch(&nets);
-    match engine.run_batch(&nets) {
+    // The small random batch runs in the generic step pipeline; the paper's rows once more in
+    // pipelines specialised to them (constant law, method, robots; no pulses, no trace).
+    match engine.run_batch_with(&nets, u64::MAX) {
         Ok(gpu) => {
             let mut qs = Vec::new();
             compare_rows(&nets, &gpu, &cpu, ROW_TOLERANCE, &mut qs);
@@ -1478,12 +1480,27 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         }
         Err(e) => quantities.push(failed("run_batch", e)),
     }
+    let paper = &nets[..PAPER_ROWS];
+    match engine.run_batch_with(paper, 0) {
+        Ok(gpu) => {
+            let mut qs = Vec::new();
+            compare_rows(paper, &gpu, &cpu[..PAPER_ROWS], ROW_TOLERANCE, &mut qs);
+            for q in qs.iter_mut() {
+                q.kernel = "run_batch specialised";
+            }
+            quantities.extend(qs);
+        }
+        Err(e) => quantities.push(failed("run_batch specialised", e)),
+    }
     CheckReport {
         adapter: engine.adapter_summary(),
         seed,
         quantities,
     }
 }
+
+/// Rows of [`check_batch`] before the random networks.
+pub const PAPER_ROWS: usize = 4;
 
 /// A batch for whole-run comparisons: the paper's experiment (ode3 and rk4), a diverging
 /// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), then `random`

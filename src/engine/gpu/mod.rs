@@ -20,7 +20,7 @@ use crate::model::{Method, Network};
 use crate::output::trace::{Trace, TracePoint};
 use bytemuck::Zeroable;
 use layout::*;
-use pipelines::{Pipelines, CAPACITIES, MAX_ROBOTS};
+use pipelines::{Pipelines, Spec, CAPACITIES, MAX_ROBOTS};
 use std::fmt;
 use wgpu::util::DeviceExt;
 
@@ -49,6 +49,11 @@ pub struct GpuOptions {
     pub capacity: Option<u32>,
     /// Keep naga's runtime bounds checks and loop bounding in the kernels.
     pub shader_checks: bool,
+    /// Work (robot-stage evaluations: robots x steps x stages, summed) from which a group of
+    /// networks that share a [`Spec`] gets its own specialised step pipeline; smaller groups
+    /// run in the generic one. A specialised pipeline costs about 0.5 to 1.5 s to compile on
+    /// lavapipe and runs 1.5x to 2.5x faster there (BENCHMARKS.md). 0: always specialise.
+    pub specialise_min_work: u64,
 }
 
 impl Default for GpuOptions {
@@ -59,6 +64,7 @@ impl Default for GpuOptions {
             dispatches_per_submit: 8,
             capacity: None,
             shader_checks: std::env::var_os("SYNCSWEEP_UNCHECKED").is_none(),
+            specialise_min_work: 8_000_000,
         }
     }
 }
@@ -87,6 +93,14 @@ pub const LOOP_BUDGET: u64 = 65535 * 9 / 10;
 /// pairwise `sample`.
 pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 * n * n + (6 + n_dist) * n) + stages * (stages + 3) * n + n * n + 16 * n + 8
+}
+
+/// Networks (indices) by the step pipeline that runs them: (capacity, specialisation).
+type Groups = std::collections::BTreeMap<(u32, Option<Spec>), Vec<usize>>;
+
+/// Robot-stage evaluations of a fixed-step run of `net`: robots x steps x stages.
+pub fn stage_evaluations(net: &Network) -> u64 {
+    (net.robots() * net.stepping.fixed_steps() * net.stepping.method.stages()) as u64
 }
 
 /// The buffers of one chunk of a batch.
@@ -136,6 +150,7 @@ impl GpuEngine {
             "step",
             CAPACITIES[0],
             options.workgroup_size,
+            None,
         )?;
         Ok(engine)
     }
@@ -196,20 +211,58 @@ impl GpuEngine {
             .expect("validated")
     }
 
-    /// Runs a batch; rows in input order. f32 on the device.
-    pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>, GpuError> {
-        Self::validate(nets)?;
-        let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
-        let mut groups: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+    /// The networks of `nets` by the pipeline that runs them: capacity and specialisation
+    /// (for groups of at least `min_work` stage evaluations).
+    fn groups(&self, nets: &[Network], min_work: u64) -> Groups {
+        let mut by_spec = Groups::new();
         for (i, n) in nets.iter().enumerate() {
-            groups
-                .entry(self.capacity_for(n.robots()))
+            let cap = self.capacity_for(n.robots());
+            by_spec
+                .entry((cap, Some(Spec::of(n, cap))))
                 .or_default()
                 .push(i);
         }
-        for (cap, idx) in groups {
+        // Groups too small to pay for their own compilation share the generic pipeline.
+        let mut groups = Groups::new();
+        for ((cap, spec), idx) in by_spec {
+            let work: u64 = idx.iter().map(|&i| stage_evaluations(&nets[i])).sum();
+            let spec = spec.filter(|_| work >= min_work);
+            groups.entry((cap, spec)).or_default().extend(idx);
+        }
+        groups
+    }
+
+    /// Compiles every pipeline that [`GpuEngine::run_batch`] will use for `nets` (a benchmark
+    /// calls this so that it times the running, not the compiling).
+    pub fn prepare(&self, nets: &[Network]) -> Result<(), GpuError> {
+        Self::validate(nets)?;
+        for (cap, spec) in self
+            .groups(nets, self.options.specialise_min_work)
+            .into_keys()
+        {
+            self.pipelines
+                .get(&self.device, "step", cap, self.options.workgroup_size, spec)?;
+        }
+        Ok(())
+    }
+
+    /// Runs a batch; rows in input order. f32 on the device.
+    pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>, GpuError> {
+        self.run_batch_with(nets, self.options.specialise_min_work)
+    }
+
+    /// [`GpuEngine::run_batch`] with specialised pipelines for every group of at least
+    /// `min_work` stage evaluations (0: every group; `u64::MAX`: none).
+    pub fn run_batch_with(
+        &self,
+        nets: &[Network],
+        min_work: u64,
+    ) -> Result<Vec<Metrics>, GpuError> {
+        Self::validate(nets)?;
+        let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
+        for ((cap, spec), idx) in self.groups(nets, min_work) {
             for chunk in self.split(nets, &idx) {
-                let rows = self.run_chunk(nets, &chunk, cap, None)?.0;
+                let rows = self.run_chunk(nets, &chunk, cap, spec, None)?.0;
                 for (k, &i) in chunk.iter().enumerate() {
                     out[i] = Some(rows[k]);
                 }
@@ -224,7 +277,8 @@ impl GpuEngine {
         Self::validate(std::slice::from_ref(net))?;
         let every = every.max(1);
         let cap = self.capacity_for(net.robots());
-        let (rows, tr) = self.run_chunk(std::slice::from_ref(net), &[0], cap, Some(every))?;
+        // One network never pays for a specialised compilation.
+        let (rows, tr) = self.run_chunk(std::slice::from_ref(net), &[0], cap, None, Some(every))?;
         let n = net.robots();
         let rec = 3 + 8 * n;
         let taken = rows[0].steps as usize + 1; // samples 0..=steps were taken
@@ -447,6 +501,7 @@ impl GpuEngine {
         nets: &[Network],
         chunk: &[usize],
         capacity: u32,
+        spec: Option<Spec>,
         trace_every: Option<usize>,
     ) -> Result<(Vec<Metrics>, Vec<f32>), GpuError> {
         let mut packed = Packed::default();
@@ -489,7 +544,9 @@ impl GpuEngine {
                 total_robots: 0,
             },
         });
-        let pipeline = self.pipelines.get(&self.device, "step", capacity, wg)?;
+        let pipeline = self
+            .pipelines
+            .get(&self.device, "step", capacity, wg, spec)?;
         let groups = (chunk.len() as u32).div_ceil(wg);
         self.dispatch(&pipeline, &bufs, groups, max_steps.div_ceil(spd) + 1)?;
         let states: Vec<GpuNetState> = self.read_back(&bufs.net_state)?;

@@ -1,6 +1,8 @@
 //! Shader assembly and the compute pipelines, created once per variant and reused.
 
+use super::layout::net_params;
 use super::GpuError;
+use crate::model::Network;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -48,6 +50,68 @@ pub const CAPACITIES: [u32; 3] = [4, 16, 64];
 /// The largest network the kernels take.
 pub const MAX_ROBOTS: usize = 64;
 
+/// `SPEC_ANY` of layout.wgsl: the setting is read from each network.
+pub const ANY: u32 = 255;
+
+/// What every network of one step dispatch shares, fixed into its pipeline as the override
+/// constants `SPEC_*` of layout.wgsl so that the compiler drops the code of every other case
+/// (lavapipe runs both sides of each branch, masked, so dead code there costs in full). The
+/// host groups a batch's networks by it; a sweep usually has one or a few.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Spec {
+    /// Robots of every network ([`ANY`]: read from each).
+    pub robots: u32,
+    /// `LAW_*` of the networks.
+    pub law: u32,
+    /// 1: errors are wrapped.
+    pub wrap: u32,
+    /// 0 euler, 1 ode3, 2 rk4.
+    pub method: u32,
+    /// 0: no network has a pulse; 1: some may.
+    pub pulses: u32,
+    /// 1: the dispatch may write a trace (step dispatches of `run_batch` never do).
+    pub trace: u32,
+}
+
+impl Spec {
+    /// The specialisation `net` runs under in the variant of `capacity` robots. The robot
+    /// count is fixed only at capacity 4: unrolled loops of up to 16 robots took lavapipe 20 to
+    /// 40 s to compile (BENCHMARKS.md).
+    pub fn of(net: &Network, capacity: u32) -> Spec {
+        let p = net_params(net);
+        Spec {
+            robots: if capacity <= 4 { p.n_robots } else { ANY },
+            law: p.law,
+            wrap: p.wrap_errors,
+            method: p.method,
+            pulses: u32::from(!net.disturbances.is_empty()),
+            trace: 0,
+        }
+    }
+
+    fn constants(&self) -> [(&'static str, f64); 6] {
+        [
+            ("SPEC_ROBOTS", self.robots as f64),
+            ("SPEC_LAW", self.law as f64),
+            ("SPEC_WRAP", self.wrap as f64),
+            ("SPEC_METHOD", self.method as f64),
+            ("SPEC_PULSES", self.pulses as f64),
+            ("SPEC_TRACE", self.trace as f64),
+        ]
+    }
+}
+
+/// Floats of each private copy of `M` and `M^{-1}` in the variant of `capacity` robots: the
+/// whole matrix up to 16 robots (1 KiB each), none (storage reads) beyond, where 16 KiB per
+/// invocation would crowd private memory.
+pub fn mat_cache(capacity: u32) -> u32 {
+    if capacity <= 4 {
+        capacity * capacity
+    } else {
+        1
+    }
+}
+
 /// The concatenated source with `MAX_ROBOTS` set to `capacity`.
 pub fn source(capacity: u32, with_tests: bool) -> String {
     let mut s = String::new();
@@ -57,10 +121,17 @@ pub fn source(capacity: u32, with_tests: bool) -> String {
     {
         s.push_str(&format!("// ---- {name} ----\n"));
         if *name == "layout.wgsl" {
-            s.push_str(&text.replace(
-                "const MAX_ROBOTS: u32 = 64u;",
-                &format!("const MAX_ROBOTS: u32 = {capacity}u;"),
-            ));
+            s.push_str(
+                &text
+                    .replace(
+                        "const MAX_ROBOTS: u32 = 64u;",
+                        &format!("const MAX_ROBOTS: u32 = {capacity}u;"),
+                    )
+                    .replace(
+                        "const MAT_CACHE: u32 = 1u;",
+                        &format!("const MAT_CACHE: u32 = {}u;", mat_cache(capacity)),
+                    ),
+            );
         } else {
             s.push_str(text);
         }
@@ -171,7 +242,7 @@ pub struct Pipelines {
     pub checked: bool,
     pipeline_layout: wgpu::PipelineLayout,
     modules: Mutex<HashMap<(u32, bool), wgpu::ShaderModule>>,
-    cache: Mutex<HashMap<(String, u32, u32), wgpu::ComputePipeline>>,
+    cache: Mutex<HashMap<(String, u32, u32, Option<Spec>), wgpu::ComputePipeline>>,
 }
 
 impl Pipelines {
@@ -192,15 +263,17 @@ impl Pipelines {
     }
 
     /// The pipeline of `entry` at private capacity `capacity` and workgroup size `wg`
-    /// (ignored by the test kernels, which fix 64).
+    /// (ignored by the test kernels, which fix 64), specialised to `spec` (`None`: every
+    /// setting read from the network, as the test kernels do).
     pub fn get(
         &self,
         device: &wgpu::Device,
         entry: &str,
         capacity: u32,
         wg: u32,
+        spec: Option<Spec>,
     ) -> Result<wgpu::ComputePipeline, GpuError> {
-        let key = (entry.to_string(), capacity, wg);
+        let key = (entry.to_string(), capacity, wg, spec);
         if let Some(p) = self.cache.lock().unwrap().get(&key) {
             return Ok(p.clone());
         }
@@ -218,11 +291,14 @@ impl Pipelines {
                 }
             }
         };
-        let constants: Vec<(&str, f64)> = if with_tests {
+        let mut constants: Vec<(&str, f64)> = if with_tests {
             vec![]
         } else {
             vec![("WORKGROUP_SIZE", wg as f64)]
         };
+        if let Some(spec) = spec {
+            constants.extend(spec.constants());
+        }
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
@@ -237,7 +313,7 @@ impl Pipelines {
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(GpuError(format!(
-                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}): {e}"
+                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}, {spec:?}): {e}"
             )));
         }
         self.cache.lock().unwrap().insert(key, p.clone());
