@@ -131,8 +131,8 @@ const STATUS_SINGULAR: u32 = 4u;
 // Capacity of the per-network private arrays; the host substitutes the value per pipeline
 // variant (small networks need far less private memory per invocation).
 const MAX_ROBOTS: u32 = 64u;
-// Length of the private copies of M and M^-1 (control.wgsl::load_network): MAX_ROBOTS^2 where
-// that fits private memory (capacities 4 and 16), else 1 and the kernels read storage.
+// Length of the private copies of M and M^-1 (control.wgsl::load_network): MAX_ROBOTS^2 at
+// capacity 4, else 1 and the kernels read storage (pipelines.rs::mat_cache).
 const MAT_CACHE: u32 = 1u;
 
 // The network this invocation works on (a private copy: read once, used by every function).

@@ -102,8 +102,8 @@ impl Spec {
 }
 
 /// Floats of each private copy of `M` and `M^{-1}` in the variant of `capacity` robots: the
-/// whole matrix up to 16 robots (1 KiB each), none (storage reads) beyond, where 16 KiB per
-/// invocation would crowd private memory.
+/// whole matrix up to 4 robots, none (storage reads) beyond, to keep private memory and
+/// lavapipe's compile time small (the speed of a copy at capacity 16 was not measured).
 pub fn mat_cache(capacity: u32) -> u32 {
     if capacity <= 4 {
         capacity * capacity
