@@ -189,7 +189,7 @@ pub fn network_accelerations(
     work: &mut RhsWork,
     out: &mut RhsOut,
 ) -> Result<(), Singularity> {
-    closed_loop(net, t, side, q, q_dot, work, out, true)
+    closed_loop(net, t, None, side, q, q_dot, work, out, true)
 }
 
 /// The accelerations alone, for the integrator's inner stages: `out.q_ddot`, `out.p` and
@@ -208,13 +208,33 @@ pub fn stage_accelerations(
     work: &mut RhsWork,
     out: &mut RhsOut,
 ) -> Result<(), Singularity> {
-    closed_loop(net, t, side, q, q_dot, work, out, false)
+    closed_loop(net, t, None, side, q, q_dot, work, out, false)
+}
+
+/// [`network_accelerations`] (`torques`) or [`stage_accelerations`] (not), with the desired
+/// state at `t` given: it depends on the robot, the circle and `t` alone, so the CPU engine
+/// computes it once for all the networks of a batch that share them ([`crate::engine::cpu`]).
+/// `desired` must be `net.trajectory.desired(&net.robot, t)`, which `None` computes.
+#[allow(clippy::too_many_arguments)]
+pub fn accelerations_given(
+    net: &Network,
+    t: f64,
+    desired: Option<&Desired>,
+    side: Side,
+    q: &[Vector2<f64>],
+    q_dot: &[Vector2<f64>],
+    work: &mut RhsWork,
+    out: &mut RhsOut,
+    torques: bool,
+) -> Result<(), Singularity> {
+    closed_loop(net, t, desired, side, q, q_dot, work, out, torques)
 }
 
 #[allow(clippy::too_many_arguments)]
 fn closed_loop(
     net: &Network,
     t: f64,
+    desired: Option<&Desired>,
     side: Side,
     q: &[Vector2<f64>],
     q_dot: &[Vector2<f64>],
@@ -223,10 +243,13 @@ fn closed_loop(
     torques: bool,
 ) -> Result<(), Singularity> {
     let n = q.len();
-    let des = net
-        .trajectory
-        .desired(&net.robot, t)
-        .ok_or(Singularity::Unassemblable)?;
+    let des = match desired {
+        Some(d) => *d,
+        None => net
+            .trajectory
+            .desired(&net.robot, t)
+            .ok_or(Singularity::Unassemblable)?,
+    };
     out.p_des = des.p;
     tracking_errors(
         &net.coupling,

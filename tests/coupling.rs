@@ -234,3 +234,35 @@ fn pd_plus_diverges_at_the_papers_step_and_runs_at_a_small_one() {
     assert_eq!(m.status, Status::Ok, "{m:?}");
     assert_eq!(m.steps, 2000);
 }
+
+/// The CPU engine's batch path reads the desired trajectory from a table shared by networks
+/// with the same robot, circle and steps; its rows must be bit for bit those of single runs
+/// that compute it themselves (a misplaced table entry would move them).
+#[test]
+fn shared_desired_tables_change_no_bit() {
+    use rand::SeedableRng;
+    use syncsweep::engine::cpu::{run_batch, simulate};
+    use syncsweep::engine::gpu::check::{random_network, RandomNet};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+    let o = RandomNet {
+        max_robots: 6,
+        duration: 0.3,
+        spread: 0.5,
+    };
+    let mut nets = Vec::new();
+    for k in 0..48 {
+        let mut net = random_network(&mut rng, &o);
+        // Pairs share robot and stepping (and so a table); every method, pulses, both laws.
+        net.robot = syncsweep::robot::RobotParams::default();
+        net.stepping.dt = [0.01, 0.005, 0.002][k % 3];
+        nets.push(net);
+    }
+    let batch = run_batch(&nets);
+    for (k, (b, net)) in batch.iter().zip(&nets).enumerate() {
+        assert_eq!(
+            format!("{b:?}"),
+            format!("{:?}", simulate(net)),
+            "row {k}: the batch differs from a single run"
+        );
+    }
+}

@@ -3,14 +3,17 @@
 //! [`simulate`] takes an immutable [`Network`] and keeps everything that changes in a
 //! [`NetworkData`] allocated once before the first step; nothing allocates inside the step loop.
 
-use crate::control::{network_accelerations, stage_accelerations, RhsOut, RhsWork};
+use crate::control::{accelerations_given, network_accelerations, RhsOut, RhsWork};
 use crate::disturbance::{pulse_edges, Side, EDGE_TOL};
 use crate::integrate::{dopri5_error, next_step, rk_step, tableau, StepWork, DOPRI5};
 use crate::metrics::{MetricAccumulator, Metrics, Status};
 use crate::model::{Method, Network};
 use crate::robot::Singularity;
+use crate::trajectory::Desired;
 use nalgebra::Vector2;
 use rayon::prelude::*;
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// The mutable state of one network during a run (the `mjData` of this crate).
 #[derive(Clone, Debug)]
@@ -74,16 +77,92 @@ fn too_fast(v: &[Vector2<f64>], limit: f64) -> bool {
         .any(|x| !(x[0].abs() <= limit && x[1].abs() <= limit))
 }
 
+/// The desired state (MODEL.md 2) at every time a fixed-step run of a network evaluates it, in
+/// order: `t = 0`, then per step its inner stages `t_k + c_s h` and its end `t_{k+1}`, each time
+/// formed exactly as the run forms it. It depends only on the robot, the circle and the steps,
+/// so [`run_batch`] builds one per distinct (robot, trajectory, stepping) that several networks
+/// share; the rows are bit-for-bit those of [`simulate`].
+#[derive(Clone, Debug)]
+pub struct DesiredTable {
+    t: Vec<f64>,
+    des: Vec<Desired>,
+    per_step: usize,
+}
+
+impl DesiredTable {
+    /// The table of `net`'s fixed-step run; `None` for `dopri5` or where the circle leaves the
+    /// workspace (the run computes, and reports, that itself).
+    pub fn build(net: &Network) -> Option<DesiredTable> {
+        let st = &net.stepping;
+        if st.method == Method::Dopri5 {
+            return None;
+        }
+        let tab = tableau(st.method);
+        let n_steps = st.fixed_steps();
+        let per_step = tab.b.len();
+        let mut t = Vec::with_capacity(1 + n_steps * per_step);
+        t.push(0.0);
+        for k in 0..n_steps {
+            let (t_k, t_new) = step_times(net, k);
+            let h = st.fixed_dt(k);
+            for &c in &tab.c[1..] {
+                t.push(t_k + c * h);
+            }
+            t.push(t_new);
+        }
+        let des = t
+            .iter()
+            .map(|&t| net.trajectory.desired(&net.robot, t))
+            .collect::<Option<Vec<_>>>()?;
+        Some(DesiredTable { t, des, per_step })
+    }
+
+    /// The entries of step `k`: its inner stages, then its end.
+    fn step(&self, k: usize) -> (&[f64], &[Desired]) {
+        let a = 1 + k * self.per_step;
+        (
+            &self.t[a..a + self.per_step],
+            &self.des[a..a + self.per_step],
+        )
+    }
+}
+
+/// Start and end time of fixed step `k` (s), from the step index rather than by accumulation,
+/// so that rows agree across engines.
+fn step_times(net: &Network, k: usize) -> (f64, f64) {
+    let st = &net.stepping;
+    let t_k = if k == 0 { 0.0 } else { k as f64 * st.dt };
+    let t_new = if k + 1 == st.fixed_steps() {
+        st.duration
+    } else {
+        (k + 1) as f64 * st.dt
+    };
+    (t_k, t_new)
+}
+
+/// The entry of `entries` at exactly `t`, if there is one.
+fn lookup<'a>(entries: Option<(&[f64], &'a [Desired])>, t: f64) -> Option<&'a Desired> {
+    let (ts, ds) = entries?;
+    ts.iter().position(|&x| x == t).map(|i| &ds[i])
+}
+
 /// Evaluates the closed loop at the data's state into `data.now`; classifies failures.
-fn evaluate_now(net: &Network, data: &mut NetworkData, side: Side) -> Result<(), Status> {
-    network_accelerations(
+fn evaluate_now(
+    net: &Network,
+    data: &mut NetworkData,
+    side: Side,
+    desired: Option<&Desired>,
+) -> Result<(), Status> {
+    accelerations_given(
         net,
         data.t,
+        desired,
         side,
         &data.q,
         &data.q_dot,
         &mut data.work,
         &mut data.now,
+        true,
     )
     .map_err(|_| Status::Singular)?;
     if !(finite(&data.now.q_ddot) && finite(&data.now.tau) && finite(&data.now.p)) {
@@ -99,8 +178,19 @@ pub fn simulate(net: &Network) -> Metrics {
 
 /// Runs one network, calling `observe` at every metric sample (for traces).
 pub fn simulate_observed(net: &Network, observe: &mut dyn FnMut(&Sample)) -> Metrics {
+    simulate_with(net, None, observe)
+}
+
+/// [`simulate_observed`] reading the desired state from `table`, which must be
+/// `DesiredTable::build(net)` or one built for a network with the same robot, trajectory and
+/// stepping.
+pub fn simulate_with(
+    net: &Network,
+    table: Option<&DesiredTable>,
+    observe: &mut dyn FnMut(&Sample),
+) -> Metrics {
     let mut data = NetworkData::new(net);
-    let status = run(net, &mut data, observe);
+    let status = run(net, &mut data, table, observe);
     data.metrics.finish(data.steps, status)
 }
 
@@ -115,8 +205,13 @@ fn take_sample(data: &mut NetworkData, dt: f64, observe: &mut dyn FnMut(&Sample)
     });
 }
 
-fn run(net: &Network, data: &mut NetworkData, observe: &mut dyn FnMut(&Sample)) -> Status {
-    if let Err(s) = evaluate_now(net, data, Side::Right) {
+fn run(
+    net: &Network,
+    data: &mut NetworkData,
+    table: Option<&DesiredTable>,
+    observe: &mut dyn FnMut(&Sample),
+) -> Status {
+    if let Err(s) = evaluate_now(net, data, Side::Right, table.map(|tb| &tb.des[0])) {
         return s;
     }
     if too_fast(&data.q_dot, net.metrics.speed_limit) {
@@ -125,7 +220,7 @@ fn run(net: &Network, data: &mut NetworkData, observe: &mut dyn FnMut(&Sample)) 
     take_sample(data, 0.0, observe);
     let result = match net.stepping.method {
         Method::Dopri5 => run_adaptive(net, data, observe),
-        m => run_fixed(net, data, m, observe),
+        m => run_fixed(net, data, m, table, observe),
     };
     match result {
         Ok(()) => Status::Ok,
@@ -149,6 +244,7 @@ fn accept(net: &Network, data: &mut NetworkData, t_new: f64) -> Result<(), Statu
 
 fn stage_fn<'a>(
     net: &'a Network,
+    desired: Option<(&'a [f64], &'a [Desired])>,
     work: &'a mut RhsWork,
     out: &'a mut RhsOut,
 ) -> impl FnMut(
@@ -160,7 +256,8 @@ fn stage_fn<'a>(
 ) -> Result<(), Singularity>
        + 'a {
     move |t, side, q, qd, acc| {
-        stage_accelerations(net, t, side, q, qd, work, out)?;
+        let des = lookup(desired, t);
+        accelerations_given(net, t, des, side, q, qd, work, out, false)?;
         acc.copy_from_slice(&out.q_ddot);
         Ok(())
     }
@@ -170,20 +267,17 @@ fn run_fixed(
     net: &Network,
     data: &mut NetworkData,
     method: Method,
+    table: Option<&DesiredTable>,
     observe: &mut dyn FnMut(&Sample),
 ) -> Result<(), Status> {
     let tab = tableau(method);
     let n_steps = net.stepping.fixed_steps();
     for k in 0..n_steps {
         let h = net.stepping.fixed_dt(k);
-        // Times from the step index, not by accumulation, so that rows agree across engines.
-        let t_new = if k + 1 == n_steps {
-            net.stepping.duration
-        } else {
-            (k + 1) as f64 * net.stepping.dt
-        };
+        let (_, t_new) = step_times(net, k);
+        let desired = table.map(|tb| tb.step(k));
         {
-            let mut f = stage_fn(net, &mut data.work, &mut data.stage_out);
+            let mut f = stage_fn(net, desired, &mut data.work, &mut data.stage_out);
             rk_step(
                 tab,
                 data.t,
@@ -197,7 +291,7 @@ fn run_fixed(
             .map_err(|_| Status::Singular)?;
         }
         accept(net, data, t_new)?;
-        evaluate_now(net, data, Side::Right)?;
+        evaluate_now(net, data, Side::Right, lookup(desired, t_new))?;
         data.steps += 1;
         take_sample(data, h, observe);
     }
@@ -230,7 +324,7 @@ fn run_adaptive(
             }
         }
         {
-            let mut f = stage_fn(net, &mut data.work, &mut data.stage_out);
+            let mut f = stage_fn(net, None, &mut data.work, &mut data.stage_out);
             rk_step(
                 &DOPRI5,
                 t,
@@ -289,7 +383,7 @@ fn run_adaptive(
         accept(net, data, t_end)?;
         if on_edge {
             // First-same-as-last does not carry across a pulse edge.
-            evaluate_now(net, data, Side::Right)?;
+            evaluate_now(net, data, Side::Right, None)?;
         } else {
             std::mem::swap(&mut data.now, &mut data.end_out);
             if !(finite(&data.now.q_ddot) && finite(&data.now.tau)) {
@@ -305,5 +399,48 @@ fn run_adaptive(
 
 /// Runs every network of a batch on the current rayon pool, in parallel; results in input order.
 pub fn run_batch(nets: &[Network]) -> Vec<Metrics> {
-    nets.par_iter().map(simulate).collect()
+    let tables = shared_tables(nets);
+    nets.par_iter()
+        .zip(tables.par_iter())
+        .map(|(net, table)| simulate_with(net, table.as_deref(), &mut |_| {}))
+        .collect()
+}
+
+/// One [`DesiredTable`] per (robot, trajectory, stepping) that at least two fixed-step networks
+/// of `nets` share, handed to each of them; `None` for the others (they compute their own).
+fn shared_tables(nets: &[Network]) -> Vec<Option<Arc<DesiredTable>>> {
+    let key = |n: &Network| -> Option<Vec<u64>> {
+        if n.stepping.method == Method::Dopri5 {
+            return None;
+        }
+        let r = &n.robot;
+        let tr = &n.trajectory;
+        let st = &n.stepping;
+        let mut k: Vec<u64> =
+            r.m.iter()
+                .chain(&r.l)
+                .chain(&r.lc)
+                .chain(&r.inertia)
+                .chain([&r.g, &tr.center[0], &tr.center[1], &tr.radius, &tr.t_final])
+                .chain([&st.dt, &st.duration])
+                .map(|x| x.to_bits())
+                .collect();
+        k.push(st.method as u64);
+        Some(k)
+    };
+    let keys: Vec<Option<Vec<u64>>> = nets.iter().map(key).collect();
+    let mut first: HashMap<&[u64], (usize, usize)> = HashMap::new();
+    for (i, k) in keys.iter().enumerate() {
+        if let Some(k) = k {
+            first.entry(k.as_slice()).or_insert((i, 0)).1 += 1;
+        }
+    }
+    let built: HashMap<&[u64], Arc<DesiredTable>> = first
+        .par_iter()
+        .filter(|(_, &(_, count))| count >= 2)
+        .filter_map(|(&k, &(i, _))| DesiredTable::build(&nets[i]).map(|t| (k, Arc::new(t))))
+        .collect();
+    keys.iter()
+        .map(|k| k.as_ref().and_then(|k| built.get(k.as_slice()).cloned()))
+        .collect()
 }
