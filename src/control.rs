@@ -189,7 +189,7 @@ pub fn network_accelerations(
     work: &mut RhsWork,
     out: &mut RhsOut,
 ) -> Result<(), Singularity> {
-    closed_loop(net, t, None, side, q, q_dot, work, out, true)
+    accelerations_given(net, t, None, side, q, q_dot, work, out, true)
 }
 
 /// The accelerations alone, for the integrator's inner stages: `out.q_ddot`, `out.p` and
@@ -208,7 +208,7 @@ pub fn stage_accelerations(
     work: &mut RhsWork,
     out: &mut RhsOut,
 ) -> Result<(), Singularity> {
-    closed_loop(net, t, None, side, q, q_dot, work, out, false)
+    accelerations_given(net, t, None, side, q, q_dot, work, out, false)
 }
 
 /// [`network_accelerations`] (`torques`) or [`stage_accelerations`] (not), with the desired
@@ -217,21 +217,6 @@ pub fn stage_accelerations(
 /// `desired` must be `net.trajectory.desired(&net.robot, t)`, which `None` computes.
 #[allow(clippy::too_many_arguments)]
 pub fn accelerations_given(
-    net: &Network,
-    t: f64,
-    desired: Option<&Desired>,
-    side: Side,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    work: &mut RhsWork,
-    out: &mut RhsOut,
-    torques: bool,
-) -> Result<(), Singularity> {
-    closed_loop(net, t, desired, side, q, q_dot, work, out, torques)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn closed_loop(
     net: &Network,
     t: f64,
     desired: Option<&Desired>,

@@ -1401,15 +1401,12 @@ fn compare_settle_time(
     let dt = net.stepping.dt;
     let name = which.name();
     let (tg, tc) = (which.time(g), which.time(c));
-    let close = match (tg, tc) {
-        (Some(a), Some(b)) => (a - b).abs() <= tol.time_steps * dt,
-        (a, b) => a.is_none() && b.is_none(),
-    };
-    if close {
-        return match (tg, tc) {
-            (Some(a), Some(b)) => q.cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}")),
-            _ => q.same(true, true, String::new),
-        };
+    match (tg, tc) {
+        (Some(a), Some(b)) if (a - b).abs() <= tol.time_steps * dt => {
+            return q.cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}"));
+        }
+        (None, None) => return q.same(true, true, String::new),
+        _ => {}
     }
     // Never settling is settling at infinity; a looser threshold settles no later.
     let at = |delta: f64| {

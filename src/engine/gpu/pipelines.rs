@@ -69,8 +69,6 @@ pub struct Spec {
     pub method: u32,
     /// 0: no network has a pulse; 1: some may.
     pub pulses: u32,
-    /// 1: the dispatch may write a trace (step dispatches of `run_batch` never do).
-    pub trace: u32,
 }
 
 impl Spec {
@@ -85,7 +83,6 @@ impl Spec {
             wrap: p.wrap_errors,
             method: p.method,
             pulses: u32::from(!net.disturbances.is_empty()),
-            trace: 0,
         }
     }
 
@@ -96,7 +93,8 @@ impl Spec {
             ("SPEC_WRAP", self.wrap as f64),
             ("SPEC_METHOD", self.method as f64),
             ("SPEC_PULSES", self.pulses as f64),
-            ("SPEC_TRACE", self.trace as f64),
+            // Traces run in the generic pipeline (one network never pays for a compile).
+            ("SPEC_TRACE", 0.0),
         ]
     }
 }
