@@ -19,6 +19,10 @@ The elementwise functions below take an array namespace `xp` (numpy or jax.numpy
 NumPy and the JAX peers share one transcription of the physics; the Numba peer has its own
 scalar transcription (model_numba.py) and syncsweep its Rust one, so the agreement checks
 compare three independent codings of MODEL.md.
+
+The peers are lean (README.md, "The lean algorithm"): the desired trajectory is one table per
+batch (stage_times, desired_table), and robot_dynamics runs only at the metric samples; RK4's
+inner stages are linear algebra on q.
 """
 
 from __future__ import annotations
@@ -48,6 +52,8 @@ DT = 0.01
 STEPS = 400
 DURATION = 4.0
 SAMPLES = STEPS + 1  # t = 0 and after every step
+SINGULAR_TOL = 1e-6  # |det Phi_p| / (L3 L4) under this is a parallel singularity (MODEL.md 1)
+SPEED_LIMIT = 1e3  # rad/s: a joint faster than this is `diverged` (MODEL.md 7)
 
 METRICS = ("sync_err_max", "track_err_final", "tau_peak", "tau_rms", "effort")
 
@@ -74,7 +80,9 @@ def ring_laplacian(n: int = N_ROBOTS) -> np.ndarray:
 
 
 def workload(batch: int, dtype=np.float64) -> dict:
-    """The arrays of W(B) in `dtype`: coupling c (B,), M and M^-1 (B, N, N), q0 and qd0 (B, N, 2).
+    """The arrays of W(B) in `dtype`: coupling c (B,), M and M^-1 (B, N, N), the gains Kp and
+    Kd (B,), q0 and qd0 (B, N, 2). They are per-network runtime data for every peer (a sweep
+    varies them), never compile-time constants.
 
     M^-1 is formed in f64 (as syncsweep does on the host) and then rounded to `dtype`.
     """
@@ -89,6 +97,8 @@ def workload(batch: int, dtype=np.float64) -> dict:
         "c": c.astype(dtype),
         "m": m.astype(dtype),
         "m_inv": m_inv.astype(dtype),
+        "kp": np.full(batch, KP, dtype=dtype),
+        "kd": np.full(batch, KD, dtype=dtype),
         "q0": q0.astype(dtype),
         "qd0": np.zeros_like(q0, dtype=dtype),
     }
@@ -99,6 +109,34 @@ def sample_times() -> np.ndarray:
     t = np.arange(SAMPLES) * DT
     t[-1] = DURATION
     return t
+
+
+def stage_times(dtype=np.float64) -> np.ndarray:
+    """Every time RK4 evaluates the closed loop, in `dtype`, each formed as syncsweep forms it:
+    t = 0, then per step k its inner stage times t_k + h/2 (stages 2 and 3) and t_k + h (stage
+    4), and its end t_{k+1} = (k + 1) dt (the metric sample, which is also stage 1 of step
+    k + 1); t_k = k dt is the f64 product rounded to `dtype`, the stage sums are in `dtype`, and
+    the last end is the duration. Shape (1 + 3 * STEPS,); step k's entries are 1 + 3k .. 3 + 3k.
+    """
+    f = np.dtype(dtype).type
+    h = f(DT)
+    t_k = (np.arange(STEPS) * DT).astype(dtype)
+    t_end = (np.arange(1, STEPS + 1) * DT).astype(dtype)
+    t_end[-1] = DURATION
+    per_step = np.stack([t_k + f(0.5) * h, t_k + h, t_end], axis=1)
+    return np.concatenate([np.zeros(1, dtype), per_step.reshape(-1)])
+
+
+# Columns of a desired table (desired_table, and the Numba peer's own).
+DES_PX, DES_PY, DES_Q, DES_QD, DES_QDD = 0, 1, 2, 4, 6
+
+
+def desired_table(xp, t):
+    """The desired state at every time of `t` (shape (T,)) as one (T, 8) array with columns
+    px, py, q1, q2, q1_dot, q2_dot, q1_ddot, q2_ddot. The desired trajectory depends on t only,
+    so one table serves a whole batch."""
+    (px, py), (q1, q2), (q1d, q2d), (q1dd, q2dd) = desired(xp, t)
+    return xp.stack([px, py, q1, q2, q1d, q2d, q1dd, q2dd], axis=-1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -178,7 +216,10 @@ def desired(xp, t):
 
 
 def forward_kinematics(xp, q1, q2):
-    """P by circle intersection (left of B -> D), and theta3, theta4; also sin/cos of q1, q2."""
+    """P by circle intersection (left of B -> D), the distal links' unit vectors
+    (cos theta3, sin theta3) = (P - B) / L3 and (cos theta4, sin theta4) = (P - D) / L4 (no
+    atan2: the angles themselves are never needed), and sin/cos of q1, q2.
+    NaN where the loop cannot close (never with Table I)."""
     s1, c1 = xp.sin(q1), xp.cos(q1)
     s2, c2 = xp.sin(q2), xp.cos(q2)
     bx, by = L1 * c1, L1 * s1
@@ -187,24 +228,25 @@ def forward_kinematics(xp, q1, q2):
     dist2 = bdx * bdx + bdy * bdy
     dist = xp.sqrt(dist2)
     a = (L3 * L3 - L4 * L4 + dist2) / (2.0 * dist)
-    h = xp.sqrt(L3 * L3 - a * a)  # NaN if unassemblable (never with Table I)
+    h = xp.sqrt(L3 * L3 - a * a)  # NaN if unassemblable
     ux, uy = bdx / dist, bdy / dist
     px = bx + ux * a - uy * h
     py = by + uy * a + ux * h
-    th3 = xp.arctan2(py - by, px - bx)
-    th4 = xp.arctan2(py - dy, px - dx)
-    return px, py, th3, th4, s1, c1, s2, c2
+    c3, s3 = (px - bx) / L3, (py - by) / L3
+    c4, s4 = (px - dx) / L4, (py - dy) / L4
+    return px, py, c3, s3, c4, s4, s1, c1, s2, c2
 
 
 def robot_dynamics(xp, q1, q2, qd1, qd2):
-    """Reduced D (symmetric: D11, D12, D22), C (C11, C12, C21, C22), G (G1, G2) and P (px, py).
+    """Reduced D (symmetric: D11, D12, D22), C (C11, C12, C21, C22), G (G1, G2), P (px, py)
+    and sin(theta3 - theta4) = det Phi_p / (L3 L4) (the singularity measure of MODEL.md 1).
 
     rho = [I; R] with R = -Phi_p^-1 Phi_a, R_dot = -Phi_p^-1 (Phi_a_dot + Phi_p_dot R);
     D = rho^T D' rho, C = rho^T C' rho + rho^T D' rho_dot, G = rho^T G' (MODEL.md 1).
+    Four transcendental calls per robot (sin, cos of q1, q2): the distal angles enter only
+    through their unit vectors, and q3 = theta3 - q1 only through cos, sin of the difference.
     """
-    px, py, th3, th4, s1, c1, s2, c2 = forward_kinematics(xp, q1, q2)
-    s3, c3 = xp.sin(th3), xp.cos(th3)
-    s4, c4 = xp.sin(th4), xp.cos(th4)
+    px, py, c3, s3, c4, s4, s1, c1, s2, c2 = forward_kinematics(xp, q1, q2)
     # Constraint Jacobian blocks.
     a11, a12 = -L1 * s1 - L3 * s3, L2 * s2 + L4 * s4
     a21, a22 = L1 * c1 + L3 * c3, -L2 * c2 - L4 * c4
@@ -234,11 +276,9 @@ def robot_dynamics(xp, q1, q2, qd1, qd2):
     rd12 = -(i11 * x12 + i12 * x22)
     rd21 = -(i21 * x11 + i22 * x21)
     rd22 = -(i21 * x12 + i22 * x22)
-    # Free system (two serial 2R arms), q3, q4 relative to the proximal links.
-    q3 = th3 - q1
-    q4 = th4 - q2
-    c3r, s3r = xp.cos(q3), xp.sin(q3)
-    c4r, s4r = xp.cos(q4), xp.sin(q4)
+    # Free system (two serial 2R arms), q3 = theta3 - q1, q4 = theta4 - q2 relative.
+    c3r, s3r = c3 * c1 + s3 * s1, s3 * c1 - c3 * s1
+    c4r, s4r = c4 * c2 + s4 * s2, s4 * c2 - c4 * s2
     d11 = M1 * LC1 * LC1 + M3 * (L1 * L1 + LC3 * LC3 + 2.0 * L1 * LC3 * c3r) + I1 + I3
     d13 = M3 * (LC3 * LC3 + L1 * LC3 * c3r) + I3
     d22 = M2 * LC2 * LC2 + M4 * (L2 * L2 + LC4 * LC4 + 2.0 * L2 * LC4 * c4r) + I2 + I4
@@ -263,7 +303,8 @@ def robot_dynamics(xp, q1, q2, qd1, qd2):
     g4 = GRAV * M4 * LC4 * c4
     g1 = GRAV * ((M1 * LC1 + M3 * L1) * c1) + g3 + r11 * g3 + r21 * g4
     g2 = GRAV * ((M2 * LC2 + M4 * L2) * c2) + g4 + r12 * g3 + r22 * g4
-    return (dd11, dd12, dd22), (cc11, cc12, cc21, cc22), (g1, g2), (px, py)
+    sing = s3 * c4 - c3 * s4  # = det / (L3 L4)
+    return (dd11, dd12, dd22), (cc11, cc12, cc21, cc22), (g1, g2), (px, py), sing
 
 
 # ---------------------------------------------------------------------------------------------

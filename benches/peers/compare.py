@@ -8,6 +8,8 @@
 Timing: each peer is compiled / warmed up first (Numba on a 2-network batch, JAX ahead-of-time
 for the timed batch shape; compile times are reported separately), then run --repeats times
 (default 3); the best wall time counts. robot-steps/s = B * 4 * 400 / seconds.
+Every timed run's time and the spread are printed; so is the desired table's share (each peer
+builds it inside every timed run; it is timed once more alone).
 
 Checks (exit status 1 if any fails):
   * agreement: every f64 peer against every other f64 peer and against syncsweep's CPU engine,
@@ -413,6 +415,13 @@ def main(argv=None):
         finish(rec)
     tmp.cleanup()
 
+    # The desired table is built once per batch inside every timed peer run; its share.
+    for rec in runs:
+        mod = load_peer(rec["tool"])
+        if hasattr(mod, "table_seconds"):
+            rec["table_s"] = mod.table_seconds(PRECISIONS[rec["precision"]])
+            rec["table_share"] = rec["table_s"] / rec["best_s"]
+
     # Peers at a smaller B need f64 references at that B too.
     extra_refs = []
     for b in sorted({r["batch"] for r in runs} - {batch}):
@@ -466,6 +475,28 @@ def main(argv=None):
             ag = ("pass" if r["agree"] else "FAIL") + f" (worst {r['agree_ratio']:.2g} of tol)"
         print(f"{r['tool']:<16}{r['precision']:<10}{r['batch']:>7}{str(r['threads']):>8}{r['best_s']:>10.3f}"
               f"{fmt_rate(rate):>15}{rc:>13}{rg:>13}  {ag}")
+    print()
+    print("timed runs (s), in order; spread = worst / best - 1:")
+    for r in runs + ss_runs:
+        ts = r["times_s"]
+        print(f"  {r['tool']:<14} {r['precision']}: " + " / ".join(f"{t:.3f}" for t in ts)
+              + f"  (spread {max(ts) / min(ts) - 1:.0%})")
+    if any("table_s" in r for r in runs):
+        print("desired table (built once per batch inside every timed run), alone:")
+        for r in runs:
+            if "table_s" in r:
+                print(f"  {r['tool']:<6} {r['precision']}: {r['table_s'] * 1e3:.3f} ms "
+                      f"= {r['table_share']:.2e} of the best run")
+    print("worst relative difference on the metrics over its references (track_err_final apart: "
+          "it has an absolute floor):")
+    for r in runs + ss_runs:
+        worst = None
+        for a in r.get("agreement", []):
+            for k, v in a["details"].items():
+                if k in cm.METRICS and k != "track_err_final" and (worst is None or v["max_rel"] > worst[0]):
+                    worst = (v["max_rel"], k, a["ref"])
+        if worst:
+            print(f"  {r['tool']:<14} {r['precision']}: {worst[0]:.1e} ({worst[1]}, against {worst[2]})")
     print()
     print("physics check (MODEL.md 4 closed form, traced B = 8):")
     for p in phys:
