@@ -12,7 +12,7 @@ mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 {
   echo "date: $(date -u +%FT%TZ)"
   echo "host: $(uname -a)"
-  command -v nvidia-smi >/dev/null && nvidia-smi -L || true
+  if command -v nvidia-smi >/dev/null; then nvidia-smi -L || true; fi
 } > "$out/machine.txt"
 cargo build --release 2>&1 | tail -2
 bin=target/release/syncsweep

@@ -130,6 +130,7 @@ cleanup() {
   if [ $mode = test ] && { [ $rc -ne 0 ] || [ $failed -ne 0 ]; }; then show_logs; fi
   if [ -n "${ctld_pid:-}" ] && alive "$ctld_pid"; then
     ids=$(SLURM_CONF=$conf timeout 5 squeue -h -o %A 2>/dev/null)
+    # shellcheck disable=SC2086 # one job id per word: the split is wanted
     [ -n "$ids" ] && SLURM_CONF=$conf timeout 5 scancel $ids 2>/dev/null
   fi
   # Let finished jobs' slurmstepd exit on their own (about a second) ...
@@ -137,7 +138,7 @@ cleanup() {
   for ((i = 0; i < 50; i++)); do
     left=
     for p in $(tagged_pids); do
-      pp=$(awk '/^PPid:/ {print $2}' /proc/$p/status 2>/dev/null)
+      pp=$(awk '/^PPid:/ {print $2}' "/proc/$p/status" 2>/dev/null)
       printf '%s\n' "${pids[@]}" | grep -qxF -e "$p" -e "${pp:-x}" || left="$left $p"
     done
     [ -z "$left" ] && break
@@ -148,14 +149,14 @@ cleanup() {
   [ -n "${ctld_pid:-}" ] && stop_pid "$ctld_pid" slurmctld
   for p in $(tagged_pids); do
     [ "$p" = "${munged_pid:-}" ] && continue
-    say "killing leftover process $p ($(tr '\0' ' ' < /proc/$p/cmdline 2>/dev/null))"
+    say "killing leftover process $p ($(tr '\0' ' ' < "/proc/$p/cmdline" 2>/dev/null))"
     kill -KILL "$p" 2>/dev/null
   done
   [ -n "${munged_pid:-}" ] && stop_pid "$munged_pid" munged
   # A finished slurmstepd is re-parented to PID 1 and stays a zombie until PID 1
   # reaps it (about a second in some containers): wait for that too.
   for ((i = 0; i < 50; i++)); do
-    ps -eo stat=,comm= | grep -q '^Z.* slurmstepd$' || break
+    ps -eo stat=,comm= | awk '$1 ~ /^Z/ && $2 == "slurmstepd" {z = 1} END {exit !z}' || break
     sleep 0.1
   done
   sleep 0.2
@@ -201,7 +202,7 @@ stub() {                  # stub ENV... : run sweep.sbatch outside Slurm; echo a
   local rc=0
   env -u SYNCSWEEP_ENGINE -u SLURM_JOB_GPUS -u SLURM_STEP_GPUS -u CUDA_VISIBLE_DEVICES -u SLURM_CPUS_PER_TASK \
     PATH=/usr/bin:/bin SYNCSWEEP="$T/stub/syncsweep" STUB_ARGS="$T/stub/args" "$@" \
-    bash "$deploy/sweep.sbatch" "$T/stub/s.toml" "$T/stub/run" ${NSH:-} >/dev/null 2>&1 || rc=$?
+    bash "$deploy/sweep.sbatch" "$T/stub/s.toml" "$T/stub/run" ${NSH:+"$NSH"} >/dev/null 2>&1 || rc=$?
   if [ $rc = 0 ]; then cat "$T/stub/args"; else echo "rc=$rc"; fi
   rm -f "$T/stub/args"
 }
@@ -250,8 +251,8 @@ munge -n -S "$socket" | unmunge -S "$socket" >/dev/null || fail "munge credentia
 
 free_port() {             # first port from $1 on that nobody listens on
   local p=$1
-  while (: < /dev/tcp/127.0.0.1/$p) 2>/dev/null; do p=$((p + 1)); done
-  echo $p
+  while (: < "/dev/tcp/127.0.0.1/$p") 2>/dev/null; do p=$((p + 1)); done
+  echo "$p"
 }
 ctld_port=$(free_port 16817)
 slurmd_port=$(free_port $((ctld_port + 1)))

@@ -36,7 +36,7 @@
 set -euo pipefail
 
 usage() { echo "usage: sbatch --array=0-\$((N-1)) sweep.sbatch SWEEP.toml RUN_DIR [NSHARDS]" >&2; exit 2; }
-[ $# -ge 2 ] && [ $# -le 3 ] || usage
+if [ $# -lt 2 ] || [ $# -gt 3 ]; then usage; fi
 sweep=$1
 run_dir=$2
 nshards=${3:-${SYNCSWEEP_SHARDS:-}}
