@@ -154,9 +154,9 @@ fn applied_torque(d: mat2x2<f32>, c: mat2x2<f32>, g: vec2<f32>, q_ddot: vec2<f32
 }
 
 // The closed loop of network `net` at time t, state eval_q / eval_q_dot, into out_*.
-// Returns false where the CPU returns Err(Singularity). `want_tau` is false for inner RK
-// stages (the CPU's stage_accelerations): only their accelerations are used, so under computed
-// torque an undisturbed robot skips D, C, G, which its acceleration does not need.
+// Returns false where the CPU reports a singular lane. `want_tau` is false for inner RK stages
+// (the CPU's Evaluation::Stage): only their accelerations are used, so under computed torque an
+// undisturbed robot skips its kinematics and dynamics, which its acceleration does not need.
 fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
     let n = net_robots();
     let des = desired(net.trajectory, net.robot, t);
@@ -171,11 +171,8 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
         let force = disturbance_force(i, t, side);
         let pushed = any(force != vec2<f32>(0.0, 0.0));
         if !want_tau && !pushed && net_law() == LAW_COMPUTED_TORQUE {
-            let checked = assembled_pose(net.robot, eval_q[i], net.metrics.singular_tol);
-            if checked.singular != SING_NONE {
-                return false;
-            }
-            out_p[i] = checked.pose.p;
+            // Neither its pose nor its dynamics is needed (the CPU's Evaluation::Stage): its
+            // singularity is checked at the samples.
             e_ddot[i] = -pd_feedback(kp, kd, e[i], e_dot[i]);
             tau_ext[i] = vec2<f32>(0.0, 0.0);
             continue;

@@ -4,61 +4,55 @@
 //! algebraic loop. With the plant equal to the controller's model it closes exactly: each law
 //! gives every robot's error acceleration `e_ddot_i` from its own state, and then
 //! `q_ddot = M^{-1} (e_ddot + b q_des_ddot)` per joint component.
+//!
+//! Generic over [`Real`]: one network for `f64`, one network per lane otherwise, over a
+//! [`Pack`] of networks.
 
 use crate::disturbance::{disturbance_force, Side};
-use crate::model::{Gains, Law, Network};
-use crate::network::Coupling;
-use crate::robot::dynamics::assembled_pose;
-use crate::robot::{reduced_dynamics, Dynamics, Singularity};
+use crate::model::{Gains, LaneCoupling, Law, Pack};
+use crate::real::{Mask, Mat2, Real, Vec2};
+use crate::robot::dynamics::{reduced_dynamics, Dynamics};
 use crate::trajectory::Desired;
-use nalgebra::{Matrix2, Vector2};
+use std::f64::consts::PI;
 
 /// `x` wrapped into `(-pi, pi]` (rad).
-pub fn wrap_angle(x: f64) -> f64 {
-    use std::f64::consts::PI;
-    let y = x - 2.0 * PI * ((x + PI) / (2.0 * PI)).floor();
+#[inline(always)]
+pub fn wrap_angle<R: Real>(x: R) -> R {
+    let y = x - ((x + PI) / (2.0 * PI)).floor() * (2.0 * PI);
     // floor puts +pi at -pi; the interval is closed at +pi.
-    if y <= -PI {
-        y + 2.0 * PI
-    } else {
-        y
-    }
+    R::select(y.le(R::splat(-PI)), y + 2.0 * PI, y)
 }
 
 /// Errors `e = M q - b q_des` and `e_dot = M q_dot - b q_des_dot` of every robot (rad, rad/s).
 ///
 /// With `wrap`, `e_i = wrap(sum_j W_ij wrap(q_i - q_j) + b_i wrap(q_i - q_des))`, which equals
 /// `M q - b q_des` before wrapping because every scheme has `W 1 + b = 1`.
-pub fn tracking_errors(
-    coupling: &Coupling,
+#[inline(always)]
+pub fn tracking_errors<R: Real>(
+    coupling: &LaneCoupling<R>,
     wrap: bool,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    des: &Desired,
-    e: &mut [Vector2<f64>],
-    e_dot: &mut [Vector2<f64>],
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    des: &Desired<R>,
+    e: &mut [Vec2<R>],
+    e_dot: &mut [Vec2<R>],
 ) {
     let n = q.len();
     for i in 0..n {
-        let mut ei = Vector2::zeros();
-        let mut edi = -des.q_dot * coupling.b[i];
+        let b = coupling.b[i];
+        let mut ei = -(des.q * b);
+        let mut edi = -(des.q_dot * b);
+        for j in 0..n {
+            let m = coupling.m(i, j);
+            ei += q[j] * m;
+            edi += q_dot[j] * m;
+        }
         if wrap {
-            let mut sum = (q[i] - des.q).map(wrap_angle) * coupling.b[i];
-            for j in 0..n {
-                let w = coupling.w[(i, j)];
-                if w != 0.0 && j != i {
-                    sum += (q[i] - q[j]).map(wrap_angle) * w;
-                }
+            let mut sum = (q[i] - des.q).map(wrap_angle) * b;
+            for j in (0..n).filter(|&j| j != i) {
+                sum += (q[i] - q[j]).map(wrap_angle) * coupling.w(i, j);
             }
             ei = sum.map(wrap_angle);
-        } else {
-            ei -= des.q * coupling.b[i];
-            for j in 0..n {
-                ei += q[j] * coupling.m[(i, j)];
-            }
-        }
-        for j in 0..n {
-            edi += q_dot[j] * coupling.m[(i, j)];
         }
         e[i] = ei;
         e_dot[i] = edi;
@@ -66,219 +60,217 @@ pub fn tracking_errors(
 }
 
 /// Error acceleration `e_ddot` (rad/s^2) that law `law` imposes on one robot.
-pub fn error_acceleration(
+#[inline(always)]
+pub fn error_acceleration<R: Real>(
     law: Law,
-    gains: &Gains,
-    dynamics: &Dynamics,
-    e: &Vector2<f64>,
-    e_dot: &Vector2<f64>,
-) -> Vector2<f64> {
+    gains: &Gains<R>,
+    dynamics: &Dynamics<R>,
+    e: &Vec2<R>,
+    e_dot: &Vec2<R>,
+) -> Vec2<R> {
     let pd = pd_feedback(gains, e, e_dot);
     match law {
         Law::ComputedTorque => -pd,
         // D e_ddot + (C + Kd) e_dot + Kp e = 0.
-        Law::PdPlus => -solve2(&dynamics.d, &(dynamics.c * e_dot + pd)),
+        Law::PdPlus => -dynamics.d.solve(dynamics.c * *e_dot + pd),
     }
 }
 
 /// The PD feedback `Kp e + Kd e_dot`, per joint (rad/s^2 under computed torque, N m under PD+).
-pub fn pd_feedback(gains: &Gains, e: &Vector2<f64>, e_dot: &Vector2<f64>) -> Vector2<f64> {
-    gains.kp.component_mul(e) + gains.kd.component_mul(e_dot)
+#[inline(always)]
+pub fn pd_feedback<R: Real>(gains: &Gains<R>, e: &Vec2<R>, e_dot: &Vec2<R>) -> Vec2<R> {
+    gains.kp.component_mul(*e) + gains.kd.component_mul(*e_dot)
 }
 
-/// `q_ddot = M^{-1} (e_ddot + b q_des_ddot)`, per joint component (rad/s^2).
-pub fn coupled_accelerations(
-    coupling: &Coupling,
-    e_ddot: &[Vector2<f64>],
-    q_des_ddot: &Vector2<f64>,
-    q_ddot: &mut [Vector2<f64>],
+/// `q_ddot = M^{-1} (e_ddot + b q_des_ddot)`, per joint component (rad/s^2). `e_ddot` is
+/// overwritten with `e_ddot + b q_des_ddot`.
+#[inline(always)]
+pub fn coupled_accelerations<R: Real>(
+    coupling: &LaneCoupling<R>,
+    e_ddot: &mut [Vec2<R>],
+    q_des_ddot: &Vec2<R>,
+    q_ddot: &mut [Vec2<R>],
 ) {
     let n = e_ddot.len();
-    for i in 0..n {
-        let mut acc = Vector2::zeros();
-        for j in 0..n {
-            acc += (e_ddot[j] + q_des_ddot * coupling.b[j]) * coupling.m_inv[(i, j)];
+    for (j, x) in e_ddot.iter_mut().enumerate() {
+        *x += *q_des_ddot * coupling.b[j];
+    }
+    for (i, qdd) in q_ddot.iter_mut().enumerate().take(n) {
+        let mut acc = Vec2::zeros();
+        for (j, x) in e_ddot.iter().enumerate() {
+            acc += *x * coupling.m_inv(i, j);
         }
-        q_ddot[i] = acc;
+        *qdd = acc;
     }
 }
 
 /// The controller's torque `tau = D q_ddot + C q_dot + G - tau_ext` (N m): what the motors
-/// must give for the plant to move with `q_ddot` while `tau_ext` pushes it.
-pub fn applied_torque(
-    d: &Matrix2<f64>,
-    c: &Matrix2<f64>,
-    g: &Vector2<f64>,
-    q_ddot: &Vector2<f64>,
-    q_dot: &Vector2<f64>,
-    tau_ext: &Vector2<f64>,
-) -> Vector2<f64> {
-    d * q_ddot + c * q_dot + g - tau_ext
+/// must give for the plant to move with `q_ddot` while `tau_ext` pushes it. `c_q_dot` is
+/// `C q_dot`.
+#[inline(always)]
+pub fn applied_torque<R: Real>(
+    d: &Mat2<R>,
+    c_q_dot: &Vec2<R>,
+    g: &Vec2<R>,
+    q_ddot: &Vec2<R>,
+    tau_ext: &Vec2<R>,
+) -> Vec2<R> {
+    *d * *q_ddot + *c_q_dot + *g - *tau_ext
 }
 
-/// `A^{-1} x` for a 2x2 `A` by Cramer's rule.
-pub fn solve2(a: &Matrix2<f64>, x: &Vector2<f64>) -> Vector2<f64> {
-    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
-    Vector2::new(
-        (a[(1, 1)] * x[0] - a[(0, 1)] * x[1]) / det,
-        (a[(0, 0)] * x[1] - a[(1, 0)] * x[0]) / det,
-    )
-}
-
-/// Scratch space for [`network_accelerations`], allocated once per network.
+/// Scratch space for [`network_accelerations`], allocated once per pack.
 #[derive(Clone, Debug)]
-pub struct RhsWork {
-    e: Vec<Vector2<f64>>,
-    e_dot: Vec<Vector2<f64>>,
-    e_ddot: Vec<Vector2<f64>>,
-    tau_ext: Vec<Vector2<f64>>,
-    d: Vec<Matrix2<f64>>,
-    c: Vec<Matrix2<f64>>,
-    g: Vec<Vector2<f64>>,
+pub struct RhsWork<R> {
+    e: Vec<Vec2<R>>,
+    e_dot: Vec<Vec2<R>>,
+    e_ddot: Vec<Vec2<R>>,
+    tau_ext: Vec<Vec2<R>>,
+    d: Vec<Mat2<R>>,
+    c_q_dot: Vec<Vec2<R>>,
+    g: Vec<Vec2<R>>,
 }
 
-impl RhsWork {
+impl<R: Real> RhsWork<R> {
     /// Scratch for `n` robots.
     pub fn new(n: usize) -> Self {
         Self {
-            e: vec![Vector2::zeros(); n],
-            e_dot: vec![Vector2::zeros(); n],
-            e_ddot: vec![Vector2::zeros(); n],
-            tau_ext: vec![Vector2::zeros(); n],
-            d: vec![Matrix2::zeros(); n],
-            c: vec![Matrix2::zeros(); n],
-            g: vec![Vector2::zeros(); n],
+            e: vec![Vec2::zeros(); n],
+            e_dot: vec![Vec2::zeros(); n],
+            e_ddot: vec![Vec2::zeros(); n],
+            tau_ext: vec![Vec2::zeros(); n],
+            d: vec![Mat2::from_diagonal(Vec2::zeros()); n],
+            c_q_dot: vec![Vec2::zeros(); n],
+            g: vec![Vec2::zeros(); n],
         }
     }
 }
 
 /// What one evaluation of the network's dynamics gives, per robot.
 #[derive(Clone, Debug)]
-pub struct RhsOut {
+pub struct RhsOut<R = f64> {
     /// Joint accelerations (rad/s^2).
-    pub q_ddot: Vec<Vector2<f64>>,
-    /// Controller torques (N m).
-    pub tau: Vec<Vector2<f64>>,
-    /// End-effector positions (m).
-    pub p: Vec<Vector2<f64>>,
+    pub q_ddot: Vec<Vec2<R>>,
+    /// Controller torques (N m); left as they were by an inner stage.
+    pub tau: Vec<Vec2<R>>,
+    /// End-effector positions (m); left as they were by an inner stage.
+    pub p: Vec<Vec2<R>>,
     /// The desired point at this time (m).
-    pub p_des: Vector2<f64>,
+    pub p_des: Vec2<R>,
 }
 
-impl RhsOut {
+impl<R: Real> RhsOut<R> {
     /// Outputs for `n` robots.
     pub fn new(n: usize) -> Self {
         Self {
-            q_ddot: vec![Vector2::zeros(); n],
-            tau: vec![Vector2::zeros(); n],
-            p: vec![Vector2::zeros(); n],
-            p_des: Vector2::zeros(),
+            q_ddot: vec![Vec2::zeros(); n],
+            tau: vec![Vec2::zeros(); n],
+            p: vec![Vec2::zeros(); n],
+            p_des: Vec2::zeros(),
         }
     }
 }
 
-/// The closed loop of a whole network at time `t` (s): accelerations, torques and end-effector
-/// positions of every robot, given their angles `q` (rad) and velocities `q_dot` (rad/s).
-/// `side` selects the one-sided value of force pulses at their edges.
-pub fn network_accelerations(
-    net: &Network,
-    t: f64,
-    side: Side,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    work: &mut RhsWork,
-    out: &mut RhsOut,
-) -> Result<(), Singularity> {
-    accelerations_given(net, t, None, side, q, q_dot, work, out, true)
+/// Which evaluation of the closed loop is asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Evaluation {
+    /// A metric sample (and the first stage of the next step): accelerations, torques, end
+    /// effectors, and the singularity check of every robot.
+    Sample,
+    /// An inner stage of a step: the accelerations alone.
+    ///
+    /// Under computed torque an undisturbed robot's error acceleration `-Kp e - Kd e_dot`
+    /// needs none of `D`, `C`, `G` and not even its pose, so such a robot's kinematics and
+    /// dynamics are skipped: an inner stage is linear algebra on `q`. Its singularity is
+    /// therefore checked at the samples (each step's end) only; docs/MODEL.md, "Engine
+    /// notes". A pushed robot (its `J_P` and `D` are needed) and every robot under PD+ are
+    /// evaluated in full and checked.
+    Stage,
 }
 
-/// The accelerations alone, for the integrator's inner stages: `out.q_ddot`, `out.p` and
-/// `out.p_des` as [`network_accelerations`] gives them, and `out.tau` left as it was.
-///
-/// Under computed torque an undisturbed robot's error acceleration `-Kp e - Kd e_dot` needs
-/// none of `D`, `C`, `G`: only the torque does. Such a robot's dynamics is skipped (its pose is
-/// still assembled and checked for singularity), which makes a stage about twice as cheap and
-/// changes no bit of the result.
-pub fn stage_accelerations(
-    net: &Network,
-    t: f64,
-    side: Side,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    work: &mut RhsWork,
-    out: &mut RhsOut,
-) -> Result<(), Singularity> {
-    accelerations_given(net, t, None, side, q, q_dot, work, out, false)
-}
-
-/// [`network_accelerations`] (`torques`) or [`stage_accelerations`] (not), with the desired
-/// state at `t` given: it depends on the robot, the circle and `t` alone, so the CPU engine
-/// computes it once for all the networks of a batch that share them ([`crate::engine::cpu`]).
-/// `desired` must be `net.trajectory.desired(&net.robot, t)`, which `None` computes.
+/// The closed loop of every network of `pack` at time `t` (s): accelerations (and for a
+/// [`Evaluation::Sample`] torques and end-effector positions) of every robot, given their
+/// angles `q` (rad), velocities `q_dot` (rad/s) and the desired state `des` at `t`. `side`
+/// selects the one-sided value of force pulses at their edges. Returns the lanes where a robot
+/// that had to be evaluated is singular.
 #[allow(clippy::too_many_arguments)]
-pub fn accelerations_given(
-    net: &Network,
-    t: f64,
-    desired: Option<&Desired>,
+#[inline(always)]
+pub fn network_accelerations<R: Real>(
+    pack: &Pack<R>,
+    t: R,
     side: Side,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    work: &mut RhsWork,
-    out: &mut RhsOut,
-    torques: bool,
-) -> Result<(), Singularity> {
+    des: &Desired<R>,
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    work: &mut RhsWork<R>,
+    out: &mut RhsOut<R>,
+    what: Evaluation,
+) -> R::Mask {
     let n = q.len();
-    let des = match desired {
-        Some(d) => *d,
-        None => net
-            .trajectory
-            .desired(&net.robot, t)
-            .ok_or(Singularity::Unassemblable)?,
-    };
     out.p_des = des.p;
     tracking_errors(
-        &net.coupling,
-        net.wrap_errors,
+        &pack.coupling,
+        pack.wrap_errors,
         q,
         q_dot,
-        &des,
+        des,
         &mut work.e,
         &mut work.e_dot,
     );
-    let tol = net.metrics.singular_tol;
+    let tol = pack.metrics.singular_tol;
+    let mut singular = R::Mask::splat(false);
     for i in 0..n {
-        let force = disturbance_force(&net.disturbances, i, t, side);
-        let pushed = force != Vector2::zeros();
-        if !torques && !pushed && net.law == Law::ComputedTorque {
-            out.p[i] = assembled_pose(&net.robot, &q[i], tol)?.p;
-            work.e_ddot[i] = -pd_feedback(&net.gains[i], &work.e[i], &work.e_dot[i]);
+        // Only a robot that some lane pushes needs J_P and its pulses looked at.
+        let pulsed = pack.pulses.iter().any(|p| p.robot == i);
+        let (force, pushed) = if pulsed {
+            disturbance_force(&pack.pulses, i, t, side)
+        } else {
+            (Vec2::zeros(), R::Mask::splat(false))
+        };
+        let gains = &pack.gains[i];
+        if what == Evaluation::Stage && pack.law == Law::ComputedTorque {
+            let pd = -pd_feedback(gains, &work.e[i], &work.e_dot[i]);
+            work.e_ddot[i] = pd;
+            if pushed.any() {
+                let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
+                let tau_ext = dy.jp.transpose() * force;
+                let edd = pd + dy.d.solve(tau_ext);
+                work.e_ddot[i] = Vec2::select(pushed, edd, pd);
+                singular |= sing & pushed;
+            }
             continue;
         }
-        let dy = reduced_dynamics(&net.robot, &q[i], &q_dot[i], tol)?;
-        let mut edd = error_acceleration(net.law, &net.gains[i], &dy, &work.e[i], &work.e_dot[i]);
-        let tau_ext = dy.jp.transpose() * force;
-        if pushed {
-            edd += solve2(&dy.d, &tau_ext);
+        let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
+        singular |= sing;
+        let edd = error_acceleration(pack.law, gains, &dy, &work.e[i], &work.e_dot[i]);
+        if pulsed {
+            let tau_ext = dy.jp.transpose() * force;
+            work.e_ddot[i] = Vec2::select(pushed, edd + dy.d.solve(tau_ext), edd);
+            work.tau_ext[i] = tau_ext;
+        } else {
+            work.e_ddot[i] = edd;
+            work.tau_ext[i] = Vec2::zeros();
         }
-        work.e_ddot[i] = edd;
-        work.tau_ext[i] = tau_ext;
         work.d[i] = dy.d;
-        work.c[i] = dy.c;
+        work.c_q_dot[i] = dy.c_q_dot;
         work.g[i] = dy.g;
         out.p[i] = dy.pose.p;
     }
-    coupled_accelerations(&net.coupling, &work.e_ddot, &des.q_ddot, &mut out.q_ddot);
-    if torques {
+    coupled_accelerations(
+        &pack.coupling,
+        &mut work.e_ddot,
+        &des.q_ddot,
+        &mut out.q_ddot,
+    );
+    if what == Evaluation::Sample {
         for i in 0..n {
             out.tau[i] = applied_torque(
                 &work.d[i],
-                &work.c[i],
+                &work.c_q_dot[i],
                 &work.g[i],
                 &out.q_ddot[i],
-                &q_dot[i],
                 &work.tau_ext[i],
             );
         }
     }
-    Ok(())
+    singular
 }

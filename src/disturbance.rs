@@ -1,8 +1,8 @@
 //! External force pulses and the rule that makes their edges independent of step placement
 //! (MODEL.md 8).
 
-use crate::model::{Disturbance, Stepping};
-use nalgebra::Vector2;
+use crate::model::{Disturbance, Pulse, Stepping};
+use crate::real::{Real, Vec2};
 
 /// Stage times within this distance of a pulse edge count as on it (s).
 pub const EDGE_TOL: f64 = 1e-9;
@@ -17,29 +17,46 @@ pub enum Side {
     Left,
 }
 
-/// Whether pulse `d` acts at `t` (s), seen from `side`.
-pub fn pulse_active(d: &Disturbance, t: f64, side: Side) -> bool {
-    let (on, off) = (d.t0, d.t0 + d.duration);
-    match side {
-        Side::Right => t >= on - EDGE_TOL && t < off - EDGE_TOL,
-        Side::Left => t > on + EDGE_TOL && t <= off + EDGE_TOL,
+impl From<&Disturbance> for Pulse<f64> {
+    fn from(d: &Disturbance) -> Self {
+        Pulse {
+            robot: d.robot,
+            force: d.force,
+            t0: d.t0,
+            t1: d.t0 + d.duration,
+        }
     }
 }
 
-/// Sum of the forces on robot `robot`'s end effector at time `t` (N).
-pub fn disturbance_force(
-    disturbances: &[Disturbance],
-    robot: usize,
-    t: f64,
-    side: Side,
-) -> Vector2<f64> {
-    let mut f = Vector2::zeros();
-    for d in disturbances {
-        if d.robot == robot && pulse_active(d, t, side) {
-            f += d.force;
-        }
+/// The lanes where pulse `p` acts at `t` (s), seen from `side`.
+#[inline(always)]
+pub fn pulse_on<R: Real>(p: &Pulse<R>, t: R, side: Side) -> R::Mask {
+    match side {
+        Side::Right => t.ge(p.t0 - EDGE_TOL) & t.lt(p.t1 - EDGE_TOL),
+        Side::Left => t.gt(p.t0 + EDGE_TOL) & t.le(p.t1 + EDGE_TOL),
     }
-    f
+}
+
+/// Whether disturbance `d` acts at `t` (s), seen from `side`.
+pub fn pulse_active(d: &Disturbance, t: f64, side: Side) -> bool {
+    pulse_on(&Pulse::from(d), t, side)
+}
+
+/// Sum of the forces on robot `robot`'s end effector at time `t` (N), and the lanes where it
+/// is pushed (a non-zero force).
+#[inline(always)]
+pub fn disturbance_force<R: Real>(
+    pulses: &[Pulse<R>],
+    robot: usize,
+    t: R,
+    side: Side,
+) -> (Vec2<R>, R::Mask) {
+    let mut f = Vec2::zeros();
+    for p in pulses.iter().filter(|p| p.robot == robot) {
+        f += Vec2::select(pulse_on(p, t, side), p.force, Vec2::zeros());
+    }
+    let pushed = !(f.x.eq(R::zero()) & f.y.eq(R::zero()));
+    (f, pushed)
 }
 
 /// Every pulse edge (s), sorted, for adaptive steppers that must stop on them.

@@ -8,8 +8,7 @@
 
 use crate::disturbance::Side;
 use crate::model::Method;
-use crate::robot::Singularity;
-use nalgebra::Vector2;
+use crate::real::{Mask, Real, Vec2};
 
 /// A Butcher tableau: nodes `c`, lower-triangular `a` (row `i` has `i` entries), weights `b`,
 /// and for embedded pairs the error weights `e = b - b_hat`.
@@ -117,27 +116,27 @@ pub fn stage_side(c: f64) -> Side {
     }
 }
 
-/// Stage derivatives and the proposed new state, allocated once per network.
+/// Stage derivatives and the proposed new state, allocated once per pack.
 #[derive(Clone, Debug)]
-pub struct StepWork {
+pub struct StepWork<R> {
     /// `k_s` for `q`: the velocities at stage `s`.
-    pub kq: Vec<Vec<Vector2<f64>>>,
+    pub kq: Vec<Vec<Vec2<R>>>,
     /// `k_s` for `q_dot`: the accelerations at stage `s`.
-    pub kv: Vec<Vec<Vector2<f64>>>,
+    pub kv: Vec<Vec<Vec2<R>>>,
     /// Stage state (angles).
-    q_stage: Vec<Vector2<f64>>,
+    q_stage: Vec<Vec2<R>>,
     /// Stage state (velocities).
-    qd_stage: Vec<Vector2<f64>>,
+    qd_stage: Vec<Vec2<R>>,
     /// The state at the end of the step (angles, rad).
-    pub q_new: Vec<Vector2<f64>>,
+    pub q_new: Vec<Vec2<R>>,
     /// The state at the end of the step (velocities, rad/s).
-    pub qd_new: Vec<Vector2<f64>>,
+    pub qd_new: Vec<Vec2<R>>,
 }
 
-impl StepWork {
+impl<R: Real> StepWork<R> {
     /// Work space for `n` robots and up to 7 stages.
     pub fn new(n: usize) -> Self {
-        let z = vec![Vector2::zeros(); n];
+        let z = vec![Vec2::zeros(); n];
         Self {
             kq: vec![z.clone(); 7],
             kv: vec![z.clone(); 7],
@@ -149,92 +148,103 @@ impl StepWork {
     }
 }
 
-/// One step of size `h` (s) from `(t, q, q_dot)`: fills `work.q_new`, `work.qd_new`.
+/// `y + h sum_j coef_j k_j` over the stages `k` with non-zero coefficients.
+#[inline(always)]
+fn combine<R: Real>(y: Vec2<R>, h: R, coef: &[f64], k: &[Vec<Vec2<R>>], i: usize) -> Vec2<R> {
+    let mut dy = Vec2::zeros();
+    for (j, &a) in coef.iter().enumerate() {
+        if a != 0.0 {
+            dy += k[j][i] * R::splat(a);
+        }
+    }
+    y + dy * h
+}
+
+/// The accelerations of a network's inner stages: what [`rk_step`] evaluates.
 ///
-/// `q_ddot0` is `f(t, y)`'s acceleration, already evaluated. `f(t, side, q, q_dot, q_ddot)`
-/// evaluates the network. Stages at index `>= skip_from` are not evaluated: `dopri5` leaves its
-/// seventh (FSAL) stage to the caller, who evaluates the end state anyway.
-pub fn rk_step<F>(
+/// A trait rather than a closure: a closure is compiled as a function of its own, which a
+/// kernel compiled for AVX-512 would call compiled for the baseline (closures do not take
+/// their surroundings' target features); an `#[inline(always)]` method is compiled into the
+/// kernel.
+pub trait Stages<R: Real> {
+    /// Stage `s` at time `t` (s), pulses seen from `side`, state `(q, q_dot)`: writes the
+    /// accelerations into `q_ddot` and returns the singular lanes.
+    fn stage(
+        &mut self,
+        s: usize,
+        t: R,
+        side: Side,
+        q: &[Vec2<R>],
+        q_dot: &[Vec2<R>],
+        q_ddot: &mut [Vec2<R>],
+    ) -> R::Mask;
+}
+
+/// One step of size `h` (s) from `(t, q, q_dot)`: fills `work.q_new`, `work.qd_new`, and
+/// returns the lanes where a stage evaluation was singular.
+///
+/// `q_ddot0` is `f(t, y)`'s acceleration, already evaluated; `f` evaluates the later stages.
+/// `dopri5`'s seventh (FSAL) stage is left to the caller, who evaluates the end state anyway.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn rk_step<R: Real, F: Stages<R>>(
     tab: &Tableau,
-    t: f64,
-    h: f64,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    q_ddot0: &[Vector2<f64>],
-    work: &mut StepWork,
+    t: R,
+    h: R,
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    q_ddot0: &[Vec2<R>],
+    work: &mut StepWork<R>,
     f: &mut F,
-) -> Result<(), Singularity>
-where
-    F: FnMut(
-        f64,
-        Side,
-        &[Vector2<f64>],
-        &[Vector2<f64>],
-        &mut [Vector2<f64>],
-    ) -> Result<(), Singularity>,
-{
+) -> R::Mask {
     let n = q.len();
     let stages = tab.b.len();
     work.kq[0].copy_from_slice(q_dot);
     work.kv[0].copy_from_slice(q_ddot0);
     // The last dopri5 stage is the end state itself (FSAL): it needs no stage of its own.
     let evaluated = if tab.e.is_empty() { stages } else { stages - 1 };
+    let mut singular = R::Mask::splat(false);
     for s in 1..evaluated {
         for i in 0..n {
-            let mut dq = Vector2::zeros();
-            let mut dv = Vector2::zeros();
-            for (j, &a) in tab.a[s].iter().enumerate() {
-                if a != 0.0 {
-                    dq += work.kq[j][i] * a;
-                    dv += work.kv[j][i] * a;
-                }
-            }
-            work.q_stage[i] = q[i] + dq * h;
-            work.qd_stage[i] = q_dot[i] + dv * h;
+            work.q_stage[i] = combine(q[i], h, tab.a[s], &work.kq, i);
+            work.qd_stage[i] = combine(q_dot[i], h, tab.a[s], &work.kv, i);
         }
         let side = stage_side(tab.c[s]);
-        f(
-            t + tab.c[s] * h,
+        singular |= f.stage(
+            s,
+            t + h * tab.c[s],
             side,
             &work.q_stage,
             &work.qd_stage,
             &mut work.kv[s],
-        )?;
+        );
         work.kq[s].copy_from_slice(&work.qd_stage);
     }
     for i in 0..n {
-        let mut dq = Vector2::zeros();
-        let mut dv = Vector2::zeros();
-        for s in 0..evaluated {
-            let b = tab.b[s];
-            if b != 0.0 {
-                dq += work.kq[s][i] * b;
-                dv += work.kv[s][i] * b;
-            }
-        }
-        work.q_new[i] = q[i] + dq * h;
-        work.qd_new[i] = q_dot[i] + dv * h;
+        work.q_new[i] = combine(q[i], h, &tab.b[..evaluated], &work.kq, i);
+        work.qd_new[i] = combine(q_dot[i], h, &tab.b[..evaluated], &work.kv, i);
     }
-    Ok(())
+    singular
 }
 
 /// Hairer's scaled RMS error norm of a `dopri5` step, given the seventh stage's acceleration
 /// `q_ddot_end = f(t + h, y_new)`. A step is acceptable when the result is `<= 1`.
-pub fn dopri5_error(
-    h: f64,
-    q: &[Vector2<f64>],
-    q_dot: &[Vector2<f64>],
-    q_ddot_end: &[Vector2<f64>],
-    work: &StepWork,
-    rtol: f64,
-    atol: f64,
-) -> f64 {
+#[inline(always)]
+pub fn dopri5_error<R: Real>(
+    h: R,
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    q_ddot_end: &[Vec2<R>],
+    work: &StepWork<R>,
+    rtol: R,
+    atol: R,
+) -> R {
     let tab = &DOPRI5;
     let n = q.len();
-    let mut sum = 0.0;
+    let mut sum = R::zero();
     for i in 0..n {
-        let mut eq = Vector2::zeros();
-        let mut ev = Vector2::zeros();
+        let mut eq = Vec2::zeros();
+        let mut ev = Vec2::zeros();
         for s in 0..7 {
             let e = tab.e[s];
             if e == 0.0 {
@@ -245,13 +255,31 @@ pub fn dopri5_error(
             } else {
                 (work.kq[s][i], work.kv[s][i])
             };
-            eq += kq * e;
-            ev += kv * e;
+            eq += kq * R::splat(e);
+            ev += kv * R::splat(e);
         }
-        for c in 0..2 {
-            let sq = atol + rtol * q[i][c].abs().max(work.q_new[i][c].abs());
-            let sv = atol + rtol * q_dot[i][c].abs().max(work.qd_new[i][c].abs());
-            sum += (eq[c] * h / sq).powi(2) + (ev[c] * h / sv).powi(2);
+        for (eqc, evc, qc, qnc, qdc, qdnc) in [
+            (
+                eq.x,
+                ev.x,
+                q[i].x,
+                work.q_new[i].x,
+                q_dot[i].x,
+                work.qd_new[i].x,
+            ),
+            (
+                eq.y,
+                ev.y,
+                q[i].y,
+                work.q_new[i].y,
+                q_dot[i].y,
+                work.qd_new[i].y,
+            ),
+        ] {
+            let sq = atol + rtol * qc.abs().max(qnc.abs());
+            let sv = atol + rtol * qdc.abs().max(qdnc.abs());
+            let (a, b) = (eqc * h / sq, evc * h / sv);
+            sum += a * a + b * b;
         }
     }
     (sum / (4 * n) as f64).sqrt()
@@ -259,11 +287,10 @@ pub fn dopri5_error(
 
 /// Step-size update for an embedded pair of order `order` (5 for `dopri5`): the standard
 /// controller with safety 0.9, shrinking at most 5x and growing at most 10x.
-pub fn next_step(h: f64, err: f64, order: u32) -> f64 {
-    let fac = if err == 0.0 {
-        10.0
-    } else {
-        (0.9 * err.powf(-1.0 / order as f64)).clamp(0.2, 10.0)
-    };
-    h * fac
+#[inline(always)]
+pub fn next_step<R: Real>(h: R, err: R, order: u32) -> R {
+    let fac = (err.powf(-1.0 / order as f64) * 0.9)
+        .max(R::splat(0.2))
+        .min(R::splat(10.0));
+    h * R::select(err.eq(R::zero()), R::splat(10.0), fac)
 }

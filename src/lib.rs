@@ -24,6 +24,7 @@ pub mod metrics;
 pub mod model;
 pub mod network;
 pub mod output;
+pub mod real;
 pub mod robot;
 pub mod runner;
 pub mod sweep;

@@ -156,10 +156,7 @@ fn load(path: &PathBuf) -> Result<Sweep, String> {
 }
 
 fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
-    let dopri5 = sweep.may_use(
-        "integrator.method",
-        &syncsweep::sweep::Value::Str("dopri5".into()),
-    );
+    let dopri5 = sweep.may_use("integrator.method", &syncsweep::sweep::Value::Str("dopri5"));
     let method = dopri5.then_some(syncsweep::model::Method::Dopri5);
     let (e, why) = Engine::select(
         opts.engine.into(),

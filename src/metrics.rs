@@ -2,7 +2,7 @@
 //! sample so that no trajectory is ever stored.
 
 use crate::model::MetricSettings;
-use nalgebra::Vector2;
+use crate::real::{Mask, Real, Vec2};
 
 /// Window comparisons tolerate this much round-off in sample times (s).
 const TIME_TOL: f64 = 1e-9;
@@ -67,129 +67,145 @@ pub struct Metrics {
 }
 
 /// Largest pairwise distance `max_{i<j} |P_i - P_j|` (m); 0 for fewer than two robots.
-pub fn sync_error(p: &[Vector2<f64>]) -> f64 {
-    let mut worst = 0.0f64;
+///
+/// The largest squared distance is found first and its root taken once: the square root is
+/// correctly rounded and monotone, so this is exactly the largest of the distances.
+#[inline(always)]
+pub fn sync_error<R: Real>(p: &[Vec2<R>]) -> R {
+    let mut worst = R::zero();
     for i in 0..p.len() {
         for j in (i + 1)..p.len() {
-            worst = worst.max((p[i] - p[j]).norm());
+            worst = worst.max((p[i] - p[j]).norm_squared());
         }
     }
-    worst
+    worst.sqrt()
 }
 
 /// Largest distance to the desired point `max_i |P_i - P_des|` (m).
-pub fn track_error(p: &[Vector2<f64>], p_des: &Vector2<f64>) -> f64 {
-    p.iter().map(|pi| (pi - p_des).norm()).fold(0.0, f64::max)
-}
-
-/// "Stays under the threshold from here on": the earliest sample time after the last violation.
-#[derive(Clone, Copy, Debug, Default)]
-struct SettleTime {
-    since: Option<f64>,
-}
-
-impl SettleTime {
-    fn sample(&mut self, t: f64, below: bool) {
-        if !below {
-            self.since = None;
-        } else if self.since.is_none() {
-            self.since = Some(t);
-        }
+#[inline(always)]
+pub fn track_error<R: Real>(p: &[Vec2<R>], p_des: &Vec2<R>) -> R {
+    let mut worst = R::zero();
+    for pi in p {
+        worst = worst.max((*pi - *p_des).norm_squared());
     }
+    worst.sqrt()
 }
 
-/// Running accumulators of one network's metrics.
+/// Running accumulators of the metrics of each lane's network.
+///
+/// A quantity that does not exist yet (no sample in the window, a threshold not yet held) is
+/// NaN, which [`MetricAccumulator::finish`] reports as `None`.
 #[derive(Clone, Debug)]
-pub struct MetricAccumulator {
-    settings: MetricSettings,
-    sync_max: Option<f64>,
-    sync_last: Option<f64>,
-    track_last: Option<f64>,
-    sync_settle: SettleTime,
-    track_settle: SettleTime,
-    sync_iae: f64,
-    tau_peak: Option<f64>,
-    tau_sq: f64,
-    tau_count: u64,
-    effort: f64,
+pub struct MetricAccumulator<R: Real> {
+    settings: MetricSettings<R>,
+    sync_max: R,
+    sync_last: R,
+    track_last: R,
+    sync_since: R,
+    track_since: R,
+    sync_iae: R,
+    tau_peak: R,
+    tau_sq: R,
+    tau_count: R,
+    effort: R,
 }
 
-impl MetricAccumulator {
+/// "Stays under the threshold from here on": the earliest sample time after the last violation,
+/// NaN while there is none.
+#[inline(always)]
+fn settle<R: Real>(since: R, t: R, below: R::Mask) -> R {
+    let unset = !since.eq(since);
+    R::select(below, R::select(unset, t, since), R::splat(f64::NAN))
+}
+
+impl<R: Real> MetricAccumulator<R> {
     /// Fresh accumulators.
-    pub fn new(settings: MetricSettings) -> Self {
+    pub fn new(settings: MetricSettings<R>) -> Self {
+        let none = R::splat(f64::NAN);
         Self {
             settings,
-            sync_max: None,
-            sync_last: None,
-            track_last: None,
-            sync_settle: SettleTime::default(),
-            track_settle: SettleTime::default(),
-            sync_iae: 0.0,
-            tau_peak: None,
-            tau_sq: 0.0,
-            tau_count: 0,
-            effort: 0.0,
+            sync_max: none,
+            sync_last: none,
+            track_last: none,
+            sync_since: none,
+            track_since: none,
+            sync_iae: R::zero(),
+            tau_peak: none,
+            tau_sq: R::zero(),
+            tau_count: R::zero(),
+            effort: R::zero(),
         }
     }
 
     /// Takes the sample at time `t` (s), which ends a step of length `dt` (s; 0 for the sample
-    /// at `t = 0`), with end effectors `p`, the desired point and the torques `tau`.
+    /// at `t = 0`), with end effectors `p`, the desired point and the torques `tau`, in the
+    /// lanes of `take` (the others are left as they are).
+    #[inline(always)]
     pub fn sample(
         &mut self,
-        t: f64,
-        dt: f64,
-        p: &[Vector2<f64>],
-        p_des: &Vector2<f64>,
-        tau: &[Vector2<f64>],
+        t: R,
+        dt: R,
+        p: &[Vec2<R>],
+        p_des: &Vec2<R>,
+        tau: &[Vec2<R>],
+        take: R::Mask,
     ) {
         let s = &self.settings;
-        let in_window = t >= s.t_from - TIME_TOL && t <= s.t_to + TIME_TOL;
-        if !in_window {
+        let take = take & t.ge(s.t_from - TIME_TOL) & t.le(s.t_to + TIME_TOL);
+        if !take.any() {
             return;
         }
         let sync = sync_error(p);
         let track = track_error(p, p_des);
         // The first sample in the window stands for the window's start: an error already under
         // its threshold there has settled "at t_from" (MODEL.md 8).
-        let t_settle = if self.sync_last.is_none() {
-            s.t_from
-        } else {
-            t
-        };
-        self.sync_max = Some(self.sync_max.map_or(sync, |m| m.max(sync)));
-        self.sync_last = Some(sync);
-        self.track_last = Some(track);
-        self.sync_settle.sample(t_settle, sync < s.eps_sync);
-        self.track_settle.sample(t_settle, track < s.eps_track);
-        let mut sq = 0.0;
-        let mut peak = self.tau_peak.unwrap_or(0.0);
+        let first = !self.sync_last.eq(self.sync_last);
+        let t_settle = R::select(first, s.t_from, t);
+        let keep = |new: R, old: R| R::select(take, new, old);
+        self.sync_max = keep(
+            R::select(first, sync, self.sync_max.max(sync)),
+            self.sync_max,
+        );
+        self.sync_last = keep(sync, self.sync_last);
+        self.track_last = keep(track, self.track_last);
+        self.sync_since = keep(
+            settle(self.sync_since, t_settle, sync.lt(s.eps_sync)),
+            self.sync_since,
+        );
+        self.track_since = keep(
+            settle(self.track_since, t_settle, track.lt(s.eps_track)),
+            self.track_since,
+        );
+        let mut sq = R::zero();
+        let mut peak = R::select(first, R::zero(), self.tau_peak);
         for ti in tau {
             sq += ti.norm_squared();
-            peak = peak.max(ti[0].abs()).max(ti[1].abs());
+            peak = peak.max(ti.x.abs()).max(ti.y.abs());
         }
-        self.tau_peak = Some(peak);
-        self.tau_sq += sq;
-        self.tau_count += 2 * tau.len() as u64;
+        self.tau_peak = keep(peak, self.tau_peak);
+        self.tau_sq = keep(self.tau_sq + sq, self.tau_sq);
+        self.tau_count = keep(self.tau_count + (2 * tau.len()) as f64, self.tau_count);
         // Sums take the samples strictly after t_from: the sample at t_from closes no step
         // inside the window.
-        if t > s.t_from + TIME_TOL {
-            self.sync_iae += dt * sync;
-            self.effort += dt * sq;
-        }
+        let sums = take & t.gt(s.t_from + TIME_TOL);
+        self.sync_iae = R::select(sums, self.sync_iae + dt * sync, self.sync_iae);
+        self.effort = R::select(sums, self.effort + dt * sq, self.effort);
     }
 
-    /// The row's metrics after `steps` steps, ending with `status`.
-    pub fn finish(&self, steps: u64, status: Status) -> Metrics {
+    /// Lane `lane`'s metrics after `steps` steps, ending with `status`.
+    pub fn finish(&self, lane: usize, steps: u64, status: Status) -> Metrics {
+        let some = |x: R| Some(x.lane(lane)).filter(|v| !v.is_nan());
+        let count = self.tau_count.lane(lane);
         Metrics {
-            sync_err_max: self.sync_max,
-            sync_err_final: self.sync_last,
-            sync_time: self.sync_settle.since,
-            track_err_final: self.track_last,
-            track_time: self.track_settle.since,
-            sync_iae: self.sync_iae,
-            tau_peak: self.tau_peak,
-            tau_rms: (self.tau_count > 0).then(|| (self.tau_sq / self.tau_count as f64).sqrt()),
-            effort: self.effort,
+            sync_err_max: some(self.sync_max),
+            sync_err_final: some(self.sync_last),
+            sync_time: some(self.sync_since),
+            track_err_final: some(self.track_last),
+            track_time: some(self.track_since),
+            sync_iae: self.sync_iae.lane(lane),
+            tau_peak: some(self.tau_peak),
+            tau_rms: (count > 0.0).then(|| (self.tau_sq.lane(lane) / count).sqrt()),
+            effort: self.effort.lane(lane),
             steps,
             status,
         }

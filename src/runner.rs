@@ -2,8 +2,9 @@
 //! output in row order as chunks finish, with progress, interruption, shards and resume.
 
 use crate::engine::Engine;
-use crate::output::csv::{header_line, row_line, FileTag, StatusCounts};
-use crate::sweep::Sweep;
+use crate::model::Network;
+use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
+use crate::sweep::{Sweep, Value};
 use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, IsTerminal, Seek, SeekFrom, Write};
@@ -209,6 +210,7 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
     let tag = FileTag::new(sweep, start, end);
     let header = header_line(sweep);
+    let format = RowFormat::new(sweep);
     let mut next = start;
     let mut sink: Box<dyn Write> = match &opts.out {
         None => {
@@ -278,29 +280,36 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
         }
         let hi = (next + chunk).min(end);
         let tc = Instant::now();
-        let nets = engine
+        let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = engine
             .install(|| {
                 (next..hi)
                     .into_par_iter()
-                    .map(|r| sweep.network(r))
+                    .map(|r| {
+                        let vals = sweep.assignment(r);
+                        sweep.network_of(r, &vals).map(|n| (vals, n))
+                    })
                     .collect::<Result<Vec<_>, _>>()
             })
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| e.to_string())?
+            .into_iter()
+            .unzip();
         let metrics = engine.run_batch(&nets)?;
         let lines: Vec<String> = engine.install(|| {
             metrics
                 .par_iter()
-                .zip(nets.par_iter())
+                .zip(nets.par_iter().zip(vals.par_iter()))
                 .enumerate()
-                .map(|(k, (m, n))| {
-                    let r = next + k as u64;
-                    row_line(r, &sweep.assignment(r), m, n.lambda2)
+                .fold(String::new, |mut out, (k, (m, (n, v)))| {
+                    format.line(next + k as u64, v, m, n.lambda2, &mut out);
+                    out
                 })
                 .collect()
         });
         buf.clear();
-        for (line, (m, n)) in lines.iter().zip(metrics.iter().zip(&nets)) {
-            buf.push_str(line);
+        for s in &lines {
+            buf.push_str(s);
+        }
+        for (m, n) in metrics.iter().zip(&nets) {
             counts.add(m.status);
             robot_steps += m.steps * n.robots() as u64;
         }

@@ -194,6 +194,10 @@ fn bad_input_fails_without_leaving_an_output() {
 /// A sweep long enough to interrupt: 1200 rows of about a millisecond each.
 const LONG: &str = "[sweep]\nname = \"long\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 4.0\n";
 
+/// Long enough (1,200 rows of 4,000 steps) that a run on one thread is still going when it is
+/// killed after its first rows.
+const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
+
 fn run_to(sweep: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     bin()
         .args(["run", "--engine", "cpu", "--quiet", "-o"])
@@ -343,7 +347,7 @@ fn assert_complete_lines(path: &Path) -> usize {
 fn killed_and_interrupted_runs_resume_to_the_uninterrupted_result() {
     let dir = tempfile::tempdir().unwrap();
     let sweep = dir.path().join("long.toml");
-    std::fs::write(&sweep, LONG).unwrap();
+    std::fs::write(&sweep, LONGER).unwrap();
     let whole = dir.path().join("whole.csv");
     assert!(run_to(&sweep, &whole, &[]).status.success());
     let total = read_rows(&whole).1.len();

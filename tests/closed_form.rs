@@ -74,9 +74,10 @@ fn max_error_vs_closed_form(net: &Network, kp: f64, kd: f64) -> f64 {
     let c = &net.coupling;
     let r = table1();
     let qdes0 = my_ik(&r, &p_des(0.0)).unwrap();
-    let e0 = errors(&c.m, &c.b, &net.q0, &qdes0);
+    let na = |v: &[syncsweep::real::Vec2<f64>]| v.iter().map(|&x| V2::from(x)).collect::<Vec<_>>();
+    let e0 = errors(&c.m, &c.b, &na(&net.q0), &qdes0);
     // q_des_dot(0) = 0 (theta_dot(0) = 0), so e_dot(0) = M q_dot(0).
-    let ed0 = errors(&c.m, &c.b, &net.qd0, &V2::zeros());
+    let ed0 = errors(&c.m, &c.b, &na(&net.qd0), &V2::zeros());
     let mut worst = 0.0f64;
     for s in &recs {
         let qdes = my_ik(&r, &p_des(s.t)).unwrap();

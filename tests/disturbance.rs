@@ -17,7 +17,7 @@ fn net(text: &str) -> syncsweep::model::Network {
 fn pulse_edges_follow_the_one_sided_rule() {
     let d = Disturbance {
         robot: 0,
-        force: nalgebra::Vector2::new(1.0, 0.0),
+        force: syncsweep::real::Vec2::new(1.0, 0.0),
         t0: 1.0,
         duration: 0.5,
     };
@@ -182,7 +182,7 @@ fn pulses_moved_onto_the_step_grid_act_the_same_at_every_stage() {
         let (a, b) = (edge(&mut rng), edge(&mut rng));
         let d = Disturbance {
             robot: 0,
-            force: nalgebra::Vector2::new(1.0, 0.0),
+            force: syncsweep::real::Vec2::new(1.0, 0.0),
             t0: a.min(b),
             duration: (a - b).abs().max(1e-4),
         };

@@ -225,13 +225,13 @@ fn pulses_beside_a_stage_time_match_cpu() {
             net.disturbances = vec![
                 syncsweep::model::Disturbance {
                     robot: 1,
-                    force: nalgebra::Vector2::new(3.0, -2.0),
+                    force: syncsweep::real::Vec2::new(3.0, -2.0),
                     t0: 0.1 + off,
                     duration: stage - 0.1,
                 },
                 syncsweep::model::Disturbance {
                     robot: 3,
-                    force: nalgebra::Vector2::new(-2.0, 3.0),
+                    force: syncsweep::real::Vec2::new(-2.0, 3.0),
                     t0: stage + 0.0005 + off,
                     duration: 0.05,
                 },
@@ -276,7 +276,8 @@ fn mixed_sizes_and_methods_share_the_loop_budget() {
             0.5,
             n,
         )
-        .unwrap();
+        .unwrap()
+        .into();
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);
@@ -349,7 +350,8 @@ fn large_networks_match_cpu() {
         };
         net.coupling =
             syncsweep::network::Coupling::new(syncsweep::network::Scheme::Laplacian, &topo, 0.5, n)
-                .unwrap();
+                .unwrap()
+                .into();
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);

@@ -2,18 +2,19 @@
 //! singularities. Every expected value comes from the first-principles model in `common`.
 
 mod common;
+use common::reference::{
+    forward_kinematics, inverse_kinematics, loop_closure, reduced_dynamics, NaDynamics,
+};
 use common::*;
 use nalgebra::{Matrix2, SymmetricEigen, Vector2};
 use syncsweep::engine::cpu::simulate;
 use syncsweep::metrics::Status;
-use syncsweep::robot::dynamics::{loop_closure, reduced_dynamics};
-use syncsweep::robot::kinematics::{forward_kinematics, inverse_kinematics};
 use syncsweep::robot::{RobotParams, Singularity};
 
 const TAU: f64 = std::f64::consts::TAU;
 const TOL_SING: f64 = 1e-6;
 
-fn dyn_(r: &RobotParams, q: &V2, qd: &V2) -> syncsweep::robot::Dynamics {
+fn dyn_(r: &RobotParams, q: &V2, qd: &V2) -> NaDynamics {
     reduced_dynamics(r, q, qd, TOL_SING).expect("Table I never singular")
 }
 

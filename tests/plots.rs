@@ -2,7 +2,6 @@
 //!
 //! Set `SYNCSWEEP_PLOT_DIR=/some/dir` to keep the rendered figures for a look.
 
-use nalgebra::Vector2;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use syncsweep::engine::cpu::simulate_observed;
@@ -13,13 +12,16 @@ use syncsweep::output::plots::{
     workspace_outline, FIG_SIZE, GIF_SIZE,
 };
 use syncsweep::output::trace::Trace;
-use syncsweep::robot::{forward_kinematics, RobotParams};
+use syncsweep::real::Vec2;
+use syncsweep::robot::{Pose, RobotParams};
 use syncsweep::trajectory::Trajectory;
 
 /// The paper's network (Table II initial angles), laplacian ring coupling.
 fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
     let n = q0.len();
-    let coupling = Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).unwrap();
+    let coupling = Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n)
+        .unwrap()
+        .into();
     Network {
         robot: RobotParams::default(),
         trajectory: Trajectory::default(),
@@ -27,8 +29,8 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
         law: Law::ComputedTorque,
         gains: vec![
             Gains {
-                kp: Vector2::new(100., 100.),
-                kd: Vector2::new(20., 20.)
+                kp: Vec2::new(100., 100.),
+                kd: Vec2::new(20., 20.)
             };
             n
         ],
@@ -42,8 +44,8 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
             atol: 1e-9,
         },
         metrics: MetricSettings::default(),
-        q0: q0.iter().map(|&(a, b)| Vector2::new(a, b)).collect(),
-        qd0: vec![Vector2::zeros(); n],
+        q0: q0.iter().map(|&(a, b)| Vec2::new(a, b)).collect(),
+        qd0: vec![Vec2::zeros(); n],
         lambda2: None,
     }
 }
@@ -234,8 +236,8 @@ fn workspace_outline_bounds_what_forward_kinematics_reaches() {
     // Every point forward kinematics reaches passes the membership test.
     for i in 0..60 {
         for j in 0..60 {
-            let q = Vector2::new(i as f64 * PI / 30.0, j as f64 * PI / 30.0);
-            let p = forward_kinematics(&robot, &q).unwrap().p;
+            let q = Vec2::new(i as f64 * PI / 30.0, j as f64 * PI / 30.0);
+            let p = Pose::checked(&robot, &q, 0.0).unwrap().p;
             assert!(
                 workspace_contains(&robot, [p[0], p[1]]),
                 "q = {q:?}, P = {p:?}"

@@ -15,7 +15,7 @@ fn traj() -> Trajectory {
 fn fd(t: f64) -> (V2, V2) {
     let r = table1();
     let h = 1e-3;
-    let q = |s: f64| traj().desired(&r, t + s).unwrap().q;
+    let q = |s: f64| src_desired(&traj(), &r, t + s).unwrap().q;
     let d1 = ((q(h) - q(-h)) * 8.0 - (q(2.0 * h) - q(-2.0 * h))) / (12.0 * h);
     let d2 = ((q(h) + q(-h)) * 16.0 - (q(2.0 * h) + q(-2.0 * h)) - q(0.0) * 30.0) / (12.0 * h * h);
     (d1, d2)
@@ -53,7 +53,7 @@ fn path_is_the_papers_circle_and_ik_is_exact_along_it() {
     let r = table1();
     for k in 0..=4000 {
         let t = 4.4 * k as f64 / 4000.0;
-        let d = traj().desired(&r, t).unwrap();
+        let d = src_desired(&traj(), &r, t).unwrap();
         assert!(
             (d.p - p_des(t)).norm() < 1e-14,
             "P_des at {t}: {:e}",
@@ -78,7 +78,7 @@ fn the_path_crosses_a2_zero_twice_and_ik_stays_exact_there() {
     for t0 in ts {
         for dt in [-1e-6, -1e-9, 0.0, 1e-9, 1e-6] {
             let t = t0 + dt;
-            let d = traj().desired(&r, t).unwrap();
+            let d = src_desired(&traj(), &r, t).unwrap();
             let q_ref = my_ik(&r, &d.p).unwrap();
             // The printed root loses ~0.07 m here (MODEL.md 1); the stable one is exact.
             assert!(
@@ -93,7 +93,7 @@ fn the_path_crosses_a2_zero_twice_and_ik_stays_exact_there() {
 
 fn check_rates_at(t: f64) {
     let r = table1();
-    let d = traj().desired(&r, t).unwrap();
+    let d = src_desired(&traj(), &r, t).unwrap();
     let (d1, d2) = fd(t);
     // Tolerances from fd(): 1e-9 rad/s and 1e-6 rad/s^2 (|q_ddot| up to ~20 rad/s^2).
     assert!(
@@ -130,7 +130,7 @@ fn rates_at_the_ends_and_hold_after_t_final() {
     // theta_dot = theta_ddot = 0 at T = 0 and T = 1 (quintic), so the rates vanish there; the
     // path is C^2 across both ends (held before 0 by clamping, after t_final by definition).
     for t in [0.0, 4.0] {
-        let d = traj().desired(&r, t).unwrap();
+        let d = src_desired(&traj(), &r, t).unwrap();
         assert!(d.q_dot.norm() < 1e-15 && d.q_ddot.norm() < 1e-15, "{d:?}");
         let (d1, d2) = fd(t);
         // The one-sided hold makes the FD a one-sided one: |q'''| h^2 ~ 1e-5 at most.
@@ -142,9 +142,9 @@ fn rates_at_the_ends_and_hold_after_t_final() {
     // Just inside the ends, analytic rates against FD (FD stencil inside the interval).
     check_rates_at(0.005);
     check_rates_at(3.995);
-    let end = traj().desired(&r, 4.0).unwrap();
+    let end = src_desired(&traj(), &r, 4.0).unwrap();
     for t in [4.0 + 1e-12, 4.01, 5.0, 100.0] {
-        let d = traj().desired(&r, t).unwrap();
+        let d = src_desired(&traj(), &r, t).unwrap();
         assert_eq!(d.q_dot, V2::zeros());
         assert_eq!(d.q_ddot, V2::zeros());
         assert!((d.p - end.p).norm() < 1e-15 && (d.q - end.q).norm() < 1e-15);

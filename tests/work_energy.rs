@@ -4,12 +4,11 @@
 //! control laws of MODEL.md 4 as written.
 
 mod common;
+use common::reference::{network_accelerations, reduced_dynamics};
 use common::*;
-use syncsweep::control::{network_accelerations, RhsOut, RhsWork};
 use syncsweep::disturbance::Side;
 use syncsweep::metrics::Status;
 use syncsweep::model::{Law, Network};
-use syncsweep::robot::reduced_dynamics;
 
 const T0: f64 = 0.2;
 const TP: f64 = 0.05;
@@ -60,8 +59,6 @@ fn check(net: &Network, rel_tol: f64) {
     cuts.push(recs.len() - 1);
     let mut work = vec![0.0; n];
     let mut abs_work = vec![0.0; n];
-    let mut ws = RhsWork::new(n);
-    let mut out = RhsOut::new(n);
     for seg in cuts.windows(2) {
         let (a, b) = (seg[0], seg[1]);
         assert!(
@@ -73,8 +70,8 @@ fn check(net: &Network, rel_tol: f64) {
         let end_is_edge = b + 1 < recs.len();
         let left_tau = if end_is_edge {
             let s = &recs[b];
-            network_accelerations(net, s.t, Side::Left, &s.q, &s.qd, &mut ws, &mut out).unwrap();
-            Some(out.tau.clone())
+            let out = network_accelerations(net, s.t, Side::Left, &s.q, &s.qd).unwrap();
+            Some(out.tau)
         } else {
             None
         };
@@ -182,19 +179,20 @@ fn torques_are_the_control_laws_as_written() {
         let c = &net.coupling;
         let n = net.robots();
         for s in recs.iter().step_by(10) {
-            let des = net.trajectory.desired(&net.robot, s.t).unwrap();
-            let e = errors(&c.m, &c.b, &s.q, &des.q);
-            let ed = errors(&c.m, &c.b, &s.qd, &des.q_dot);
+            let des = net.trajectory.desired_checked(&net.robot, s.t).unwrap();
+            let (dq, dqd, dqdd) = (V2::from(des.q), V2::from(des.q_dot), V2::from(des.q_ddot));
+            let e = errors(&c.m, &c.b, &s.q, &dq);
+            let ed = errors(&c.m, &c.b, &s.qd, &dqd);
             for i in 0..n {
-                let mut qr_dd = des.q_ddot * c.b[i];
-                let mut qr_d = des.q_dot * c.b[i];
+                let mut qr_dd = dqdd * c.b[i];
+                let mut qr_d = dqd * c.b[i];
                 for j in 0..n {
                     qr_dd += s.qdd[j] * c.w[(i, j)];
                     qr_d += s.qd[j] * c.w[(i, j)];
                 }
                 let dy = reduced_dynamics(&net.robot, &s.q[i], &s.qd[i], 1e-6).unwrap();
                 let g = &net.gains[i];
-                let pd = g.kp.component_mul(&e[i]) + g.kd.component_mul(&ed[i]);
+                let pd = V2::from(g.kp).component_mul(&e[i]) + V2::from(g.kd).component_mul(&ed[i]);
                 let tau = match net.law {
                     Law::ComputedTorque => dy.d * (qr_dd - pd) + dy.c * s.qd[i] + dy.g,
                     Law::PdPlus => dy.d * qr_dd + dy.c * qr_d + dy.g - pd,

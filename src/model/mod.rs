@@ -1,11 +1,16 @@
 //! The immutable description of one network: everything a run needs that does not change while
-//! it runs (the MuJoCo `mjModel` / Pinocchio `Model` of this crate). Mutable state lives in
-//! [`crate::engine::cpu::NetworkData`].
+//! it runs (the MuJoCo `mjModel` / Pinocchio `Model` of this crate), and of several networks
+//! side by side in the lanes of a vector ([`Pack`]). Mutable state lives in
+//! [`crate::engine::cpu::PackData`].
+
+mod pack;
+
+pub use pack::{LaneCoupling, Pack, Pulse};
 
 use crate::network::Coupling;
+use crate::real::{Real, Vec2};
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
-use nalgebra::Vector2;
 
 /// Control law (MODEL.md 4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -81,11 +86,11 @@ impl Method {
 
 /// PD gains of one robot, per joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Gains {
+pub struct Gains<R = f64> {
     /// Proportional gain per joint (1/s^2 under computed torque; N m/rad under `pd_plus`).
-    pub kp: Vector2<f64>,
+    pub kp: Vec2<R>,
     /// Derivative gain per joint (1/s under computed torque; N m s/rad under `pd_plus`).
-    pub kd: Vector2<f64>,
+    pub kd: Vec2<R>,
 }
 
 /// A force pulse at one robot's end effector (MODEL.md 8).
@@ -94,7 +99,7 @@ pub struct Disturbance {
     /// Which robot is pushed (0-based).
     pub robot: usize,
     /// Force `(Fx, Fy)` (N).
-    pub force: Vector2<f64>,
+    pub force: Vec2<f64>,
     /// Start time `t0` (s).
     pub t0: f64,
     /// Duration `T` (s): active on `[t0, t0 + T)`.
@@ -134,22 +139,36 @@ impl Stepping {
 
 /// Thresholds and window of the metrics (MODEL.md 7, 8).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MetricSettings {
+pub struct MetricSettings<R = f64> {
     /// Synchronisation threshold `eps_sync` (m).
-    pub eps_sync: f64,
+    pub eps_sync: R,
     /// Tracking threshold `eps_track` (m).
-    pub eps_track: f64,
+    pub eps_track: R,
     /// Start of the metric window (s).
-    pub t_from: f64,
+    pub t_from: R,
     /// End of the metric window (s); `f64::INFINITY` for the whole run.
-    pub t_to: f64,
+    pub t_to: R,
     /// Joint speed over which a run counts as diverged (rad/s).
-    pub speed_limit: f64,
+    pub speed_limit: R,
     /// `|det Phi_p| / (L3 L4)` under which a robot counts as singular.
-    pub singular_tol: f64,
+    pub singular_tol: R,
 }
 
-impl Default for MetricSettings {
+impl<R: Real> MetricSettings<R> {
+    /// Lane `i` holds the settings `lane(i)`.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a MetricSettings) -> Self {
+        MetricSettings {
+            eps_sync: R::from_fn(|i| lane(i).eps_sync),
+            eps_track: R::from_fn(|i| lane(i).eps_track),
+            t_from: R::from_fn(|i| lane(i).t_from),
+            t_to: R::from_fn(|i| lane(i).t_to),
+            speed_limit: R::from_fn(|i| lane(i).speed_limit),
+            singular_tol: R::from_fn(|i| lane(i).singular_tol),
+        }
+    }
+}
+
+impl Default for MetricSettings<f64> {
     fn default() -> Self {
         Self {
             eps_sync: 1e-3,
@@ -169,8 +188,9 @@ pub struct Network {
     pub robot: RobotParams,
     /// The desired path.
     pub trajectory: Trajectory,
-    /// `W`, `b`, `M^{-1}` for this network's size, scheme and topology.
-    pub coupling: Coupling,
+    /// `W`, `b`, `M^{-1}` for this network's size, scheme and topology (shared by the rows of
+    /// a sweep that have the same).
+    pub coupling: std::sync::Arc<Coupling>,
     /// Control law.
     pub law: Law,
     /// Gains per robot.
@@ -184,9 +204,9 @@ pub struct Network {
     /// Metric thresholds and window.
     pub metrics: MetricSettings,
     /// Initial joint angles per robot (rad).
-    pub q0: Vec<Vector2<f64>>,
+    pub q0: Vec<Vec2<f64>>,
     /// Initial joint velocities per robot (rad/s).
-    pub qd0: Vec<Vector2<f64>>,
+    pub qd0: Vec<Vec2<f64>>,
     /// Algebraic connectivity of the coupling graph, where there is one.
     pub lambda2: Option<f64>,
 }

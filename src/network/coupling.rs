@@ -1,7 +1,7 @@
 //! Coupling schemes (MODEL.md 3): each robot's reference is `q_r = W q + b q_des`, the same for
 //! both joint components, so the error is `e = M q - b q_des` with `M = I - W`.
 
-use super::topology::{laplacian, Topology};
+use super::topology::{algebraic_connectivity, laplacian, Topology};
 use nalgebra::{DMatrix, DVector};
 
 /// How robots' references are combined.
@@ -51,24 +51,32 @@ pub struct Coupling {
     pub graph: Option<DMatrix<f64>>,
 }
 
-impl Coupling {
-    /// Builds the coupling of `n` robots. `strength` is `c` (used by `laplacian` only).
-    /// Errors when `M` is not invertible or the topology cannot have `n` nodes.
-    pub fn new(
-        scheme: Scheme,
-        topology: &Topology,
-        strength: f64,
-        n: usize,
-    ) -> Result<Coupling, String> {
-        let (w, b, graph) = match scheme {
+/// What a coupling owes to its scheme, topology and size alone, before the strength `c`:
+/// the reference weights per unit strength, `b`, and the graph (with its algebraic
+/// connectivity, which does not depend on `c` either). A sweep over `c` builds it once.
+#[derive(Clone, Debug)]
+pub struct CouplingGraph {
+    scheme: Scheme,
+    topology: &'static str,
+    /// `W` at `c = 1` (`laplacian`), or `W` itself (`none`, `cascade`).
+    w_unit: DMatrix<f64>,
+    b: DVector<f64>,
+    graph: Option<DMatrix<f64>>,
+    /// The graph is undirected with weights 0/1 (every built-in topology).
+    symmetric_unit: bool,
+    /// Algebraic connectivity of the graph (`None` for `none`, or one robot).
+    pub lambda2: Option<f64>,
+}
+
+impl CouplingGraph {
+    /// The graph of `n` robots under `scheme` over `topology`. Errors when the topology cannot
+    /// have `n` nodes.
+    pub fn new(scheme: Scheme, topology: &Topology, n: usize) -> Result<CouplingGraph, String> {
+        let (w_unit, b, graph) = match scheme {
             Scheme::None => (DMatrix::zeros(n, n), DVector::from_element(n, 1.0), None),
             Scheme::Laplacian => {
                 let a = topology.adjacency(n)?;
-                (
-                    -laplacian(&a) * strength,
-                    DVector::from_element(n, 1.0),
-                    Some(a),
-                )
+                (-laplacian(&a), DVector::from_element(n, 1.0), Some(a))
             }
             Scheme::Cascade => {
                 let mut w = DMatrix::zeros(n, n);
@@ -82,22 +90,72 @@ impl Coupling {
                 (w, b, Some(Topology::Path.adjacency(n)?))
             }
         };
+        let lambda2 = match scheme {
+            Scheme::None => None,
+            _ => graph.as_ref().and_then(algebraic_connectivity),
+        };
+        Ok(CouplingGraph {
+            scheme,
+            topology: topology.name(),
+            w_unit,
+            b,
+            graph,
+            symmetric_unit: !matches!(topology, Topology::Custom(_)),
+            lambda2,
+        })
+    }
+
+    /// The coupling at strength `c` (used by `laplacian` only). Errors when `M` is not
+    /// invertible.
+    pub fn coupling(&self, strength: f64) -> Result<Coupling, String> {
+        let n = self.b.len();
+        let w = match self.scheme {
+            Scheme::Laplacian => &self.w_unit * strength,
+            _ => self.w_unit.clone(),
+        };
         let m = DMatrix::identity(n, n) - &w;
-        let m_inv = invert_checked(&m).ok_or_else(|| {
+        // M needs no singular-value check where it is known to be well conditioned: identity
+        // (none); unit lower triangular (cascade); I + c L with L the Laplacian of an undirected
+        // 0/1 graph and 0 <= c (symmetric positive definite, eigenvalues in [1, 1 + 2 c n]).
+        let known_good = match self.scheme {
+            Scheme::None | Scheme::Cascade => true,
+            Scheme::Laplacian => {
+                self.symmetric_unit && strength >= 0.0 && strength * 2.0 * (n as f64) < 1e11
+            }
+        };
+        let m_inv = if known_good {
+            m.clone().try_inverse()
+        } else {
+            invert_checked(&m)
+        };
+        let m_inv = m_inv.ok_or_else(|| {
             format!(
                 "the coupling makes M = I - W singular (scheme {}, topology {}, coupling {strength}); \
                  choose a coupling strength c >= 0 or another topology",
-                scheme.name(),
-                topology.name()
+                self.scheme.name(),
+                self.topology
             )
         })?;
         Ok(Coupling {
             w,
-            b,
+            b: self.b.clone(),
             m,
             m_inv,
-            graph,
+            graph: self.graph.clone(),
         })
+    }
+}
+
+impl Coupling {
+    /// Builds the coupling of `n` robots. `strength` is `c` (used by `laplacian` only).
+    /// Errors when `M` is not invertible or the topology cannot have `n` nodes.
+    pub fn new(
+        scheme: Scheme,
+        topology: &Topology,
+        strength: f64,
+        n: usize,
+    ) -> Result<Coupling, String> {
+        CouplingGraph::new(scheme, topology, n)?.coupling(strength)
     }
 }
 

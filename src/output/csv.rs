@@ -106,30 +106,86 @@ pub fn header_line(sweep: &Sweep) -> String {
     String::from_utf8(w.into_inner().expect("in memory")).expect("utf8")
 }
 
-fn opt(x: Option<f64>) -> String {
-    x.map(|v| format!("{v:?}")).unwrap_or_default()
+/// One CSV cell, quoted where it must be (a matrix holds commas).
+fn cell(text: &str, out: &mut String) {
+    if text.contains([',', '"', '\n', '\r']) {
+        out.push('"');
+        out.push_str(&text.replace('"', "\"\""));
+        out.push('"');
+    } else {
+        out.push_str(text);
+    }
 }
 
-/// One results line (with its newline) for row `row`.
-pub fn row_line(row: u64, params: &[Value], m: &Metrics, lambda2: Option<f64>) -> String {
-    let mut rec: Vec<String> = Vec::with_capacity(params.len() + 13);
-    rec.push(row.to_string());
-    rec.extend(params.iter().map(|v| v.to_string()));
-    rec.push(opt(m.sync_err_max));
-    rec.push(opt(m.sync_err_final));
-    rec.push(opt(m.sync_time));
-    rec.push(opt(m.track_err_final));
-    rec.push(opt(m.track_time));
-    rec.push(format!("{:?}", m.sync_iae));
-    rec.push(opt(m.tau_peak));
-    rec.push(opt(m.tau_rms));
-    rec.push(format!("{:?}", m.effort));
-    rec.push(opt(lambda2));
-    rec.push(m.steps.to_string());
-    rec.push(m.status.name().to_string());
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(&rec).expect("in memory");
-    String::from_utf8(w.into_inner().expect("in memory")).expect("utf8")
+/// Writes the results lines of one sweep. The parameters that no row changes are formatted
+/// once, not once per row: a row costs the formatting of what varies.
+#[derive(Clone, Debug)]
+pub struct RowFormat {
+    /// Per parameter column: its cell, where it is the same on every row.
+    fixed: Vec<Option<String>>,
+}
+
+impl RowFormat {
+    /// The format of `sweep`'s rows.
+    pub fn new(sweep: &Sweep) -> Self {
+        let mut fixed: Vec<Option<String>> = sweep
+            .params
+            .iter()
+            .map(|p| match &p.values {
+                crate::sweep::Values::Fixed(v) => {
+                    let mut c = String::new();
+                    cell(&v.to_string(), &mut c);
+                    Some(c)
+                }
+                _ => None,
+            })
+            .collect();
+        // Random initial conditions draw a seed per row.
+        if let Some(i) = sweep.param_index("initial.seed") {
+            fixed[i] = None;
+        }
+        // The replicate column, where there is one.
+        fixed.resize(sweep.columns().len(), None);
+        RowFormat { fixed }
+    }
+
+    /// Appends the results line (with its newline) of row `row`, whose parameter values are
+    /// `params`.
+    pub fn line(
+        &self,
+        row: u64,
+        params: &[Value],
+        m: &Metrics,
+        lambda2: Option<f64>,
+        out: &mut String,
+    ) {
+        use std::fmt::Write as _;
+        let _ = write!(out, "{row}");
+        for (p, fixed) in params.iter().zip(&self.fixed) {
+            out.push(',');
+            match fixed {
+                Some(c) => out.push_str(c),
+                None => cell(&p.to_string(), out),
+            }
+        }
+        let mut num = |x: Option<f64>| {
+            out.push(',');
+            if let Some(v) = x {
+                let _ = write!(out, "{v:?}");
+            }
+        };
+        num(m.sync_err_max);
+        num(m.sync_err_final);
+        num(m.sync_time);
+        num(m.track_err_final);
+        num(m.track_time);
+        num(Some(m.sync_iae));
+        num(m.tau_peak);
+        num(m.tau_rms);
+        num(Some(m.effort));
+        num(lambda2);
+        let _ = writeln!(out, ",{},{}", m.steps, m.status.name());
+    }
 }
 
 /// Counts of rows by status.

@@ -4,6 +4,7 @@
 use crate::engine::cpu::Sample;
 use crate::metrics::{sync_error, track_error};
 use crate::model::Network;
+use crate::real::Vec2;
 use crate::robot::RobotParams;
 use std::io::Write;
 
@@ -52,7 +53,7 @@ impl Trace {
             robots: net.robots(),
             robot: net.robot,
             circle: (
-                [net.trajectory.center[0], net.trajectory.center[1]],
+                [net.trajectory.center.x, net.trajectory.center.y],
                 net.trajectory.radius,
             ),
             eps_sync: net.metrics.eps_sync,
@@ -63,7 +64,7 @@ impl Trace {
 
     /// Records an engine sample.
     pub fn push(&mut self, s: &Sample) {
-        let v = |x: &nalgebra::Vector2<f64>| [x[0], x[1]];
+        let v = |x: &Vec2<f64>| [x.x, x.y];
         self.points.push(TracePoint {
             t: s.t,
             p_des: v(&s.out.p_des),

@@ -5,9 +5,13 @@
 //! eqs. (11)-(13) with the sign typo of eq. (10) corrected, but without their division by
 //! `B_x - D_x`. Inverse kinematics is eq. (8) with `sigma1 = +1`, `sigma2 = -1`, written in the
 //! cancellation-free form wherever the printed one would lose digits.
+//!
+//! Every function is generic over [`Real`]: `f64` for one robot, a lane type for one robot per
+//! lane. Where a lane cannot be computed (no assembly, a point out of reach) the function says
+//! so in a mask and its value there is meaningless.
 
 use super::params::RobotParams;
-use nalgebra::Vector2;
+use crate::real::{Mask, Real, Vec2};
 
 /// The assembled configuration of one robot at given actuated angles.
 ///
@@ -15,24 +19,24 @@ use nalgebra::Vector2;
 /// sines and cosines, read off the link vectors `P - B = L3 (cos theta3, sin theta3)` and
 /// `P - D = L4 (cos theta4, sin theta4)`: the dynamics needs nothing else, and no `atan2`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pose {
+pub struct Pose<R = f64> {
     /// End effector `P` (m).
-    pub p: Vector2<f64>,
+    pub p: Vec2<R>,
     /// Elbow of the left arm, `B = A + L1 (cos q1, sin q1)` (m).
-    pub b: Vector2<f64>,
+    pub b: Vec2<R>,
     /// Elbow of the right arm, `D = E + L2 (cos q2, sin q2)` (m).
-    pub d: Vector2<f64>,
+    pub d: Vec2<R>,
     /// `(sin q1, cos q1)`.
-    pub sc1: (f64, f64),
+    pub sc1: (R, R),
     /// `(sin q2, cos q2)`.
-    pub sc2: (f64, f64),
+    pub sc2: (R, R),
     /// `(sin theta3, cos theta3)` of distal link 3.
-    pub sc3: (f64, f64),
+    pub sc3: (R, R),
     /// `(sin theta4, cos theta4)` of distal link 4.
-    pub sc4: (f64, f64),
+    pub sc4: (R, R),
 }
 
-impl Pose {
+impl Pose<f64> {
     /// Absolute angle of distal link 3, `theta3 = q1 + q3` (rad, in `(-pi, pi]`).
     pub fn theta3(&self) -> f64 {
         self.sc3.0.atan2(self.sc3.1)
@@ -45,15 +49,32 @@ impl Pose {
 
     /// Passive joint angles `[q3, q4]` (rad), relative to the proximal links, wrapped into
     /// `(-pi, pi]`.
-    pub fn passive(&self) -> Vector2<f64> {
+    pub fn passive(&self) -> Vec2<f64> {
         let (s1, c1) = self.sc1;
         let (s2, c2) = self.sc2;
         let (s3, c3) = self.sc3;
         let (s4, c4) = self.sc4;
-        Vector2::new(
+        Vec2::new(
             (s3 * c1 - c3 * s1).atan2(c3 * c1 + s3 * s1),
             (s4 * c2 - c4 * s2).atan2(c4 * c2 + s4 * s2),
         )
+    }
+
+    /// The pose at `q` (rad), or why the robot cannot be simulated there: forward kinematics
+    /// and the parallel-singularity check under `singular_tol` together.
+    pub fn checked(
+        robot: &RobotParams,
+        q: &Vec2<f64>,
+        singular_tol: f64,
+    ) -> Result<Self, Singularity> {
+        let (pose, unassemblable) = forward_kinematics(robot, q);
+        if unassemblable {
+            Err(Singularity::Unassemblable)
+        } else if parallel_singular(&pose, singular_tol) {
+            Err(Singularity::Parallel)
+        } else {
+            Ok(pose)
+        }
     }
 }
 
@@ -67,100 +88,111 @@ pub enum Singularity {
     Parallel,
 }
 
-/// Forward kinematics: the assembled pose for actuated angles `q = [q1, q2]` (rad).
-pub fn forward_kinematics(robot: &RobotParams, q: &Vector2<f64>) -> Result<Pose, Singularity> {
+/// Forward kinematics: the assembled pose for actuated angles `q = [q1, q2]` (rad), and the
+/// lanes where the loop cannot close.
+#[inline(always)]
+pub fn forward_kinematics<R: Real>(robot: &RobotParams<R>, q: &Vec2<R>) -> (Pose<R>, R::Mask) {
     let [l1, l2, l3, l4, l5] = robot.l;
-    let (s1, c1) = q[0].sin_cos();
-    let (s2, c2) = q[1].sin_cos();
-    let b = Vector2::new(l1 * c1, l1 * s1);
-    let d = Vector2::new(l5 + l2 * c2, l2 * s2);
+    let (s1, c1) = q.x.sin_cos();
+    let (s2, c2) = q.y.sin_cos();
+    let b = Vec2::new(l1 * c1, l1 * s1);
+    let d = Vec2::new(l5 + l2 * c2, l2 * s2);
     let bd = d - b;
     let dist2 = bd.norm_squared();
     let dist = dist2.sqrt();
     // Distance from B, along B->D, to the chord through the two intersections.
-    let a = (l3 * l3 - l4 * l4 + dist2) / (2.0 * dist);
+    let a = (l3 * l3 - l4 * l4 + dist2) / (dist * 2.0);
     let h2 = l3 * l3 - a * a;
-    if !(dist > 0.0) || !(h2 >= 0.0) {
-        return Err(Singularity::Unassemblable);
-    }
+    let unassemblable = !(dist.gt(R::zero()) & h2.ge(R::zero()));
     let h = h2.sqrt();
-    let u = bd * (1.0 / dist);
-    let left = Vector2::new(-u[1], u[0]);
+    let u = bd * (R::splat(1.0) / dist);
+    let left = Vec2::new(-u.y, u.x);
     let p = b + u * a + left * h;
-    let pb = (p - b) * (1.0 / l3);
-    let pd = (p - d) * (1.0 / l4);
-    Ok(Pose {
+    let pb = (p - b) * (R::splat(1.0) / l3);
+    let pd = (p - d) * (R::splat(1.0) / l4);
+    let pose = Pose {
         p,
         b,
         d,
         sc1: (s1, c1),
         sc2: (s2, c2),
-        sc3: (pb[1], pb[0]),
-        sc4: (pd[1], pd[0]),
-    })
+        sc3: (pb.y, pb.x),
+        sc4: (pd.y, pd.x),
+    };
+    (pose, unassemblable)
+}
+
+/// The lanes at a parallel singularity: `|det Phi_p| / (L3 L4) = |sin(theta3 - theta4)|` under
+/// `singular_tol` (or not a number).
+#[inline(always)]
+pub fn parallel_singular<R: Real>(pose: &Pose<R>, singular_tol: R) -> R::Mask {
+    let (s3, c3) = pose.sc3;
+    let (s4, c4) = pose.sc4;
+    !(s3 * c4 - c3 * s4).abs().ge(singular_tol)
 }
 
 /// One root of `a z^2 + b z + c = 0`, `z = (-b + sigma sqrt(b^2 - 4ac)) / (2a)`, evaluated in
-/// whichever of its two algebraically equal forms does not cancel. Returns `q = 2 atan(z)` (rad).
+/// whichever of its two algebraically equal forms does not cancel. Returns `q = 2 atan(z)` (rad)
+/// and the lanes without a real root.
 ///
 /// When `a -> 0` with no cancellation the printed form tends to `+-inf` and `atan` gives the
 /// correct `+-pi`; when the signs cancel the form `2c / (-b - sigma sqrt(..))` is used instead.
-pub fn half_angle_root(a: f64, b: f64, c: f64, sigma: f64) -> Option<f64> {
-    let disc = b * b - 4.0 * a * c;
-    if !(disc >= 0.0) {
-        return None;
-    }
-    let s = sigma * disc.sqrt();
-    let z = if -b * sigma > 0.0 {
-        (-b + s) / (2.0 * a)
-    } else {
-        2.0 * c / (-b - s)
-    };
-    Some(2.0 * z.atan())
+#[inline(always)]
+pub fn half_angle_root<R: Real>(a: R, b: R, c: R, sigma: f64) -> (R, R::Mask) {
+    let disc = b * b - a * c * 4.0;
+    let no_root = !disc.ge(R::zero());
+    let s = disc.sqrt() * sigma;
+    let printed = (-b + s) / (a * 2.0);
+    let cancellation_free = c * 2.0 / (-b - s);
+    let z = R::select((-b * sigma).gt(R::zero()), printed, cancellation_free);
+    (z.atan() * 2.0, no_root)
 }
 
 /// Inverse kinematics, eq. (8): actuated angles `[q1, q2]` (rad) that put `P` at `point` (m),
-/// both elbows outward (`sigma1 = +1`, `sigma2 = -1`). `None` when `point` is out of reach.
-pub fn inverse_kinematics(robot: &RobotParams, point: &Vector2<f64>) -> Option<Vector2<f64>> {
+/// both elbows outward (`sigma1 = +1`, `sigma2 = -1`), and the lanes where `point` is out of
+/// reach.
+#[inline(always)]
+pub fn inverse_kinematics<R: Real>(robot: &RobotParams<R>, point: &Vec2<R>) -> (Vec2<R>, R::Mask) {
     let [l1, l2, l3, l4, l5] = robot.l;
-    let (x, y) = (point[0], point[1]);
+    let (x, y) = (point.x, point.y);
     let r2 = x * x + y * y;
-    let a1 = r2 + l1 * l1 - l3 * l3 + 2.0 * x * l1;
-    let b1 = -4.0 * y * l1;
-    let c1 = r2 + l1 * l1 - l3 * l3 - 2.0 * x * l1;
-    let base2 = r2 + l2 * l2 - l4 * l4 + l5 * l5 - 2.0 * x * l5;
-    let a2 = base2 - 2.0 * l2 * (l5 - x);
-    let b2 = -4.0 * y * l2;
-    let c2 = base2 + 2.0 * l2 * (l5 - x);
-    let q1 = half_angle_root(a1, b1, c1, 1.0)?;
-    let q2 = half_angle_root(a2, b2, c2, -1.0)?;
-    Some(Vector2::new(q1, q2))
+    let a1 = r2 + l1 * l1 - l3 * l3 + x * 2.0 * l1;
+    let b1 = -(y * 4.0) * l1;
+    let c1 = r2 + l1 * l1 - l3 * l3 - x * 2.0 * l1;
+    let base2 = r2 + l2 * l2 - l4 * l4 + l5 * l5 - x * 2.0 * l5;
+    let a2 = base2 - l2 * 2.0 * (l5 - x);
+    let b2 = -(y * 4.0) * l2;
+    let c2 = base2 + l2 * 2.0 * (l5 - x);
+    let (q1, bad1) = half_angle_root(a1, b1, c1, 1.0);
+    let (q2, bad2) = half_angle_root(a2, b2, c2, -1.0);
+    (Vec2::new(q1, q2), bad1 | bad2)
 }
 
 /// Joint velocity and acceleration of one arm that keep its distal link's far end on a moving
 /// point, from differentiating the constraint `|P - elbow| = L_distal` (eqs. (6)-(7)) once and
 /// twice (the distal length drops out). `base_x` is the arm's base (`0` for joint 1, `L5` for
 /// joint 2), `l` its proximal link length (m). Returns `(q_dot, q_ddot)` in rad/s, rad/s^2.
-pub fn arm_rates(
-    base_x: f64,
-    l: f64,
-    q: f64,
-    p: &Vector2<f64>,
-    p_dot: &Vector2<f64>,
-    p_ddot: &Vector2<f64>,
-) -> (f64, f64) {
+#[inline(always)]
+pub fn arm_rates<R: Real>(
+    base_x: R,
+    l: R,
+    q: R,
+    p: &Vec2<R>,
+    p_dot: &Vec2<R>,
+    p_ddot: &Vec2<R>,
+) -> (R, R) {
     let (s, c) = q.sin_cos();
     // u, v: the distal link vector P - elbow.
-    let u = p[0] - base_x - l * c;
-    let v = p[1] - l * s;
+    let u = p.x - base_x - l * c;
+    let v = p.y - l * s;
     let den = l * (u * s - v * c);
-    let q_dot = -(u * p_dot[0] + v * p_dot[1]) / den;
-    let u_dot = p_dot[0] + l * s * q_dot;
-    let v_dot = p_dot[1] - l * c * q_dot;
+    let q_dot = -(u * p_dot.x + v * p_dot.y) / den;
+    let u_dot = p_dot.x + l * s * q_dot;
+    let v_dot = p_dot.y - l * c * q_dot;
     let q_ddot = -(u_dot * u_dot
         + v_dot * v_dot
-        + u * p_ddot[0]
-        + v * p_ddot[1]
+        + u * p_ddot.x
+        + v * p_ddot.y
         + l * q_dot * q_dot * (u * c + v * s))
         / den;
     (q_dot, q_ddot)
@@ -168,14 +200,21 @@ pub fn arm_rates(
 
 /// Joint-space velocity and acceleration `([q1_dot, q2_dot], [q1_ddot, q2_ddot])` for an end
 /// effector moving with `p_dot` (m/s) and `p_ddot` (m/s^2) at actuated angles `q` (rad).
-pub fn inverse_rates(
-    robot: &RobotParams,
-    q: &Vector2<f64>,
-    p: &Vector2<f64>,
-    p_dot: &Vector2<f64>,
-    p_ddot: &Vector2<f64>,
-) -> (Vector2<f64>, Vector2<f64>) {
-    let (q1d, q1dd) = arm_rates(0.0, robot.l[0], q[0], p, p_dot, p_ddot);
-    let (q2d, q2dd) = arm_rates(robot.l[4], robot.l[1], q[1], p, p_dot, p_ddot);
-    (Vector2::new(q1d, q2d), Vector2::new(q1dd, q2dd))
+#[inline(always)]
+pub fn inverse_rates<R: Real>(
+    robot: &RobotParams<R>,
+    q: &Vec2<R>,
+    p: &Vec2<R>,
+    p_dot: &Vec2<R>,
+    p_ddot: &Vec2<R>,
+) -> (Vec2<R>, Vec2<R>) {
+    let (q1d, q1dd) = arm_rates(R::zero(), robot.l[0], q.x, p, p_dot, p_ddot);
+    let (q2d, q2dd) = arm_rates(robot.l[4], robot.l[1], q.y, p, p_dot, p_ddot);
+    (Vec2::new(q1d, q2d), Vec2::new(q1dd, q2dd))
+}
+
+/// The f64 form of [`inverse_kinematics`]: `None` when `point` is out of reach.
+pub fn inverse_kinematics_checked(robot: &RobotParams, point: &Vec2<f64>) -> Option<Vec2<f64>> {
+    let (q, out_of_reach) = inverse_kinematics(robot, point);
+    (!out_of_reach.any()).then_some(q)
 }

@@ -1,27 +1,43 @@
 //! The mechanical parameters of one five-bar robot (paper Table I).
 
+use crate::real::Real;
+
 /// Standard gravity used by the paper and MODEL.md (m/s^2), acting along `-y`.
 pub const GRAVITY: f64 = 9.81;
 
-/// Mass, geometry and inertia of one planar five-bar robot.
+/// Mass, geometry and inertia of one planar five-bar robot (`R = f64`), or of one robot per
+/// lane (see [`crate::real`]).
 ///
 /// Index `0..4` is link 1..4 (link 1 and 3 form the left arm from `A = (0, 0)`, link 2 and 4 the
 /// right arm from `E = (L5, 0)`); `l[4]` is the base length `L5`. All values SI.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotParams {
+pub struct RobotParams<R = f64> {
     /// Link masses (kg).
-    pub m: [f64; 4],
+    pub m: [R; 4],
     /// Link lengths `L1..L5` (m).
-    pub l: [f64; 5],
+    pub l: [R; 5],
     /// Distance from each link's proximal joint to its centre of mass, along the link (m).
-    pub lc: [f64; 4],
+    pub lc: [R; 4],
     /// Moment of inertia of each link about its centre of mass (kg m^2).
-    pub inertia: [f64; 4],
+    pub inertia: [R; 4],
     /// Gravity (m/s^2), acting along `-y`.
-    pub g: f64,
+    pub g: R,
 }
 
-impl Default for RobotParams {
+impl<R: Real> RobotParams<R> {
+    /// Lane `i` holds the robot `lane(i)`.
+    pub fn gather<'a>(lane: impl Fn(usize) -> &'a RobotParams) -> Self {
+        RobotParams {
+            m: std::array::from_fn(|k| R::from_fn(|i| lane(i).m[k])),
+            l: std::array::from_fn(|k| R::from_fn(|i| lane(i).l[k])),
+            lc: std::array::from_fn(|k| R::from_fn(|i| lane(i).lc[k])),
+            inertia: std::array::from_fn(|k| R::from_fn(|i| lane(i).inertia[k])),
+            g: R::from_fn(|i| lane(i).g),
+        }
+    }
+}
+
+impl Default for RobotParams<f64> {
     /// Table I of the paper.
     fn default() -> Self {
         Self {
@@ -34,7 +50,7 @@ impl Default for RobotParams {
     }
 }
 
-impl RobotParams {
+impl RobotParams<f64> {
     /// Checks that every parameter is physically meaningful; the message names the offending one.
     pub fn validate(&self) -> Result<(), String> {
         for (i, &m) in self.m.iter().enumerate() {

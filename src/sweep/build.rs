@@ -3,10 +3,11 @@
 use super::value::Value;
 use super::Sweep;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
-use crate::network::{algebraic_connectivity, Coupling, Scheme, Topology};
+use crate::network::{Scheme, Topology};
+use crate::real::Vec2;
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
-use nalgebra::{DMatrix, Vector2};
+use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -105,25 +106,16 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     };
     robot.validate().map_err(|m| e("robot", m))?;
     let trajectory = Trajectory {
-        center: Vector2::new(r.num("trajectory.center_x"), r.num("trajectory.center_y")),
+        center: Vec2::new(r.num("trajectory.center_x"), r.num("trajectory.center_y")),
         radius: r.num("trajectory.radius"),
         t_final: r.num("trajectory.t_final"),
     };
     trajectory.validate().map_err(|m| e("trajectory", m))?;
     // The whole circle must be reachable in the chosen assembly mode.
-    for k in 0..=64 {
-        let t = trajectory.t_final * k as f64 / 64.0;
-        if trajectory.desired(&robot, t).is_none() {
-            let (p, _, _) = trajectory.point(t);
-            return Err(e(
-                "trajectory",
-                format!(
-                    "the desired point ({:.4}, {:.4}) m is out of the robot's reach",
-                    p[0], p[1]
-                ),
-            ));
-        }
-    }
+    sweep
+        .cache
+        .reach(&robot, &trajectory)
+        .map_err(|m| e("trajectory", m))?;
 
     let n = r.int("network.robots") as usize;
     let scheme = Scheme::parse(r.str("network.scheme")).expect("checked by the catalogue");
@@ -162,7 +154,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         other => unreachable!("topology {other} passed the catalogue"),
     };
     let c = r.num("network.coupling");
-    let coupling = Coupling::new(scheme, &topology, c, n).map_err(|m| {
+    let (coupling, lambda2) = sweep.cache.coupling(scheme, &topology, c, n).map_err(|m| {
         let key = if m.contains("singular") {
             "network.coupling"
         } else {
@@ -170,21 +162,15 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         };
         e(key, m)
     })?;
-    let lambda2 = coupling.graph.as_ref().and_then(algebraic_connectivity);
-    let lambda2 = if scheme == Scheme::None {
-        None
-    } else {
-        lambda2
-    };
 
     let law = Law::parse(r.str("control.law")).expect("checked by the catalogue");
     let (kp, kd) = (r.num("control.kp"), r.num("control.kd"));
     let shared = Gains {
-        kp: Vector2::new(
+        kp: Vec2::new(
             r.opt("control.kp1").unwrap_or(kp),
             r.opt("control.kp2").unwrap_or(kp),
         ),
-        kd: Vector2::new(
+        kd: Vec2::new(
             r.opt("control.kd1").unwrap_or(kd),
             r.opt("control.kd2").unwrap_or(kd),
         ),
@@ -202,10 +188,10 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         }
         let g = &mut gains[who - 1];
         if let Some(x) = r.opt(&format!("robot_gains{k}.kp")) {
-            g.kp = Vector2::new(x, x);
+            g.kp = Vec2::new(x, x);
         }
         if let Some(x) = r.opt(&format!("robot_gains{k}.kd")) {
-            g.kd = Vector2::new(x, x);
+            g.kd = Vec2::new(x, x);
         }
         k += 1;
     }
@@ -274,7 +260,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         }
         disturbances.push(Disturbance {
             robot: who - 1,
-            force: Vector2::new(
+            force: Vec2::new(
                 r.num(&format!("disturbance{k}.fx")),
                 r.num(&format!("disturbance{k}.fy")),
             ),
@@ -303,10 +289,10 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     })
 }
 
-type Ics = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
+type Ics = (Vec<Vec2<f64>>, Vec<Vec2<f64>>);
 
 fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
-    let zero = vec![Vector2::zeros(); n];
+    let zero = vec![Vec2::zeros(); n];
     match r.str("initial.kind") {
         "paper" => {
             if n != 4 {
@@ -316,7 +302,7 @@ fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
                 ));
             }
             Ok((
-                PAPER_Q0.iter().map(|q| Vector2::new(q[0], q[1])).collect(),
+                PAPER_Q0.iter().map(|q| Vec2::new(q[0], q[1])).collect(),
                 zero,
             ))
         }
@@ -345,10 +331,10 @@ fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
                 }
             };
             let q: Vec<_> = (0..n)
-                .map(|_| Vector2::new(draw(lo, hi), draw(lo, hi)))
+                .map(|_| Vec2::new(draw(lo, hi), draw(lo, hi)))
                 .collect();
             let qd: Vec<_> = (0..n)
-                .map(|_| Vector2::new(draw(vlo, vhi), draw(vlo, vhi)))
+                .map(|_| Vec2::new(draw(vlo, vhi), draw(vlo, vhi)))
                 .collect();
             Ok((q, qd))
         }
@@ -367,7 +353,7 @@ fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
     }
 }
 
-fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vector2<f64>>, BuildError> {
+fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vec2<f64>>, BuildError> {
     if m.len() != n {
         return Err(e(
             key,
@@ -381,7 +367,7 @@ fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vector2<f64>>, Build
         .enumerate()
         .map(|(i, p)| {
             if p.len() == 2 {
-                Ok(Vector2::new(p[0], p[1]))
+                Ok(Vec2::new(p[0], p[1]))
             } else {
                 Err(e(
                     key,

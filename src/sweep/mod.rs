@@ -7,6 +7,7 @@
 //! shard or thread count.
 
 pub mod build;
+mod cache;
 pub mod design;
 pub mod spec;
 pub mod value;
@@ -15,8 +16,8 @@ pub use design::Design;
 pub use spec::{Param, ParamDef, SpecError, Values};
 pub use value::Value;
 
+use rustc_hash::FxHashMap as HashMap;
 use sha2::{Digest, Sha256};
-use std::collections::HashMap;
 use std::path::Path;
 
 /// One axis of the grid: the parameters that move together along it.
@@ -50,6 +51,7 @@ pub struct Sweep {
     sampled: Vec<usize>,
     grid_rows: u64,
     rows: u64,
+    cache: std::sync::Arc<cache::BuildCache>,
 }
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
@@ -402,7 +404,12 @@ impl Sweep {
             sampled,
             grid_rows,
             rows,
+            cache: Default::default(),
         };
+        sweep.cache.set_policy(
+            !sweep.sampled_under(&["robot.", "trajectory."]),
+            !sweep.sampled_under(&["network.coupling"]),
+        );
         sweep.validate()?;
         Ok(sweep)
     }
@@ -481,7 +488,7 @@ impl Sweep {
         // Each row draws its own initial conditions, reproducible from the row alone.
         let seed_i = self.index["initial.seed"];
         let kind_i = self.index["initial.kind"];
-        if vals[seed_i] == Value::Unset && vals[kind_i] == Value::Str("random".into()) {
+        if vals[seed_i] == Value::Unset && vals[kind_i] == Value::Str("random") {
             vals[seed_i] = Value::Int(design::derive_seed(self.seed, row) as i64);
         }
         if self.replicates > 1 {
@@ -492,8 +499,22 @@ impl Sweep {
 
     /// The network of row `row`.
     pub fn network(&self, row: u64) -> Result<crate::model::Network, SpecError> {
-        let vals = self.assignment(row);
-        build::network(self, &vals).map_err(|(key, msg)| {
+        self.network_of(row, &self.assignment(row))
+    }
+
+    /// Whether a parameter whose name starts with one of `prefixes` is drawn by the design
+    /// (a different value on every row).
+    fn sampled_under(&self, prefixes: &[&str]) -> bool {
+        self.params.iter().any(|p| {
+            matches!(p.values, Values::Sampled { .. })
+                && prefixes.iter().any(|x| p.def.name.starts_with(x))
+        })
+    }
+
+    /// The network of row `row`, whose parameter values `vals` are
+    /// [`Sweep::assignment`]`(row)`.
+    pub fn network_of(&self, row: u64, vals: &[Value]) -> Result<crate::model::Network, SpecError> {
+        build::network(self, vals).map_err(|(key, msg)| {
             let msg = if self.rows > 1 {
                 format!("{msg} (row {row})")
             } else {
@@ -510,10 +531,15 @@ impl Sweep {
         const ALL: u64 = 100_000;
         const PER_AXIS: u64 = 1_000;
         if self.rows <= ALL {
-            for r in 0..self.rows {
-                self.network(r)?;
-            }
-            return Ok(());
+            use rayon::prelude::*;
+            // The error of the first failing row, whichever thread finds it.
+            return match (0..self.rows)
+                .into_par_iter()
+                .find_map_first(|r| self.network(r).err())
+            {
+                Some(e) => Err(e),
+                None => Ok(()),
+            };
         }
         self.network(0)?;
         let mut stride = self.samples * self.replicates;

@@ -73,7 +73,7 @@ pub fn catalogue() -> Vec<ParamDef> {
     use Bound::*;
     use Kind::*;
     use Value::{Bool as B, Int as I, Num as N, Str as S};
-    let s = |x: &str| S(x.to_string());
+    let s = |x: &'static str| S(x);
     let mut v = vec![
         def("robot.m1", Real(Pos), N(0.91), "mass of link 1 (kg)"),
         def("robot.m2", Real(Pos), N(0.28), "mass of link 2 (kg)"),
@@ -525,7 +525,12 @@ pub fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String>
             other => Err(bad(other)),
         },
         Kind::Choice(names) => match v {
-            toml::Value::String(s) if names.contains(&s.as_str()) => Ok(Value::Str(s.clone())),
+            toml::Value::String(s) if names.contains(&s.as_str()) => Ok(Value::Str(
+                names
+                    .iter()
+                    .find(|n| **n == s.as_str())
+                    .expect("just found"),
+            )),
             toml::Value::String(s) => Err(format!(
                 "unknown value \"{s}\"; expected {}",
                 expected(kind)

@@ -10,7 +10,7 @@ pub enum Value {
     /// A whole number.
     Int(i64),
     /// A name (law, scheme, topology, method, initial-condition kind).
-    Str(String),
+    Str(&'static str),
     /// A flag.
     Bool(bool),
     /// A matrix (an adjacency, explicit initial angles), written as a TOML array of arrays.

@@ -208,15 +208,16 @@ pub struct Rec {
 /// Runs `net`, recording every sample.
 pub fn record(net: &Network) -> (Metrics, Vec<Rec>) {
     let mut recs = Vec::new();
+    let na = |v: &[syncsweep::real::Vec2<f64>]| v.iter().map(|&x| V2::from(x)).collect();
     let m = simulate_observed(net, &mut |s| {
         recs.push(Rec {
             t: s.t,
-            q: s.q.to_vec(),
-            qd: s.q_dot.to_vec(),
-            qdd: s.out.q_ddot.clone(),
-            tau: s.out.tau.clone(),
-            p: s.out.p.clone(),
-            p_des: s.out.p_des,
+            q: na(s.q),
+            qd: na(s.q_dot),
+            qdd: na(&s.out.q_ddot),
+            tau: na(&s.out.tau),
+            p: na(&s.out.p),
+            p_des: s.out.p_des.into(),
         })
     });
     (m, recs)
@@ -249,4 +250,139 @@ pub fn explicit_initial(q: &[V2], qd: &[V2]) -> String {
         f(q),
         f(qd)
     )
+}
+
+/// syncsweep's `f64` reference in the tests' own language (nalgebra types), so that the
+/// physics tests read as before the physics became generic over `Real`.
+pub mod reference {
+    use super::V2;
+    use nalgebra::Matrix2;
+    use syncsweep::control::{Evaluation, RhsOut};
+    use syncsweep::disturbance::Side;
+    use syncsweep::engine::cpu::Reference;
+    use syncsweep::model::Network;
+    use syncsweep::real::Vec2;
+    use syncsweep::robot::{Dynamics, Pose, RobotParams, Singularity};
+
+    fn v(x: &V2) -> Vec2<f64> {
+        Vec2::from(*x)
+    }
+
+    /// src's pose, with nalgebra points.
+    #[derive(Clone, Copy, Debug)]
+    pub struct NaPose {
+        pub p: V2,
+        pub b: V2,
+        pub d: V2,
+        pose: Pose,
+    }
+    impl NaPose {
+        fn new(pose: Pose) -> Self {
+            NaPose {
+                p: pose.p.into(),
+                b: pose.b.into(),
+                d: pose.d.into(),
+                pose,
+            }
+        }
+        pub fn theta3(&self) -> f64 {
+            self.pose.theta3()
+        }
+        pub fn theta4(&self) -> f64 {
+            self.pose.theta4()
+        }
+        pub fn src(&self) -> &Pose {
+            &self.pose
+        }
+    }
+
+    /// src's dynamics, with nalgebra matrices.
+    #[derive(Clone, Copy, Debug)]
+    pub struct NaDynamics {
+        pub pose: NaPose,
+        pub d: Matrix2<f64>,
+        pub c: Matrix2<f64>,
+        pub g: V2,
+        pub jp: Matrix2<f64>,
+        pub passive_rates: V2,
+    }
+
+    pub fn forward_kinematics(r: &RobotParams, q: &V2) -> Result<NaPose, Singularity> {
+        Pose::checked(r, &v(q), 0.0).map(NaPose::new)
+    }
+
+    pub fn inverse_kinematics(r: &RobotParams, p: &V2) -> Option<V2> {
+        syncsweep::robot::kinematics::inverse_kinematics_checked(r, &v(p)).map(V2::from)
+    }
+
+    pub fn reduced_dynamics(
+        r: &RobotParams,
+        q: &V2,
+        qd: &V2,
+        tol: f64,
+    ) -> Result<NaDynamics, Singularity> {
+        Dynamics::checked(r, &v(q), &v(qd), tol).map(|dy| NaDynamics {
+            pose: NaPose::new(dy.pose),
+            d: dy.d.into(),
+            c: dy.c.into(),
+            g: dy.g.into(),
+            jp: dy.jp.into(),
+            passive_rates: dy.passive_rates.into(),
+        })
+    }
+
+    pub fn loop_closure(r: &RobotParams, q: &V2, pose: &NaPose) -> V2 {
+        syncsweep::robot::dynamics::loop_closure(r, &v(q), pose.src()).into()
+    }
+
+    /// A full evaluation (a metric sample) of `net`'s closed loop, in nalgebra types.
+    pub struct NaRhs {
+        pub q_ddot: Vec<V2>,
+        pub tau: Vec<V2>,
+        pub p: Vec<V2>,
+        pub p_des: V2,
+    }
+
+    pub fn network_accelerations(
+        net: &Network,
+        t: f64,
+        side: Side,
+        q: &[V2],
+        qd: &[V2],
+    ) -> Option<NaRhs> {
+        let q: Vec<Vec2<f64>> = q.iter().map(v).collect();
+        let qd: Vec<Vec2<f64>> = qd.iter().map(v).collect();
+        let mut r = Reference::new(net);
+        let out: &RhsOut = r.evaluate(t, side, &q, &qd, Evaluation::Sample)?;
+        let na = |x: &[Vec2<f64>]| x.iter().map(|&y| V2::from(y)).collect();
+        Some(NaRhs {
+            q_ddot: na(&out.q_ddot),
+            tau: na(&out.tau),
+            p: na(&out.p),
+            p_des: out.p_des.into(),
+        })
+    }
+}
+
+/// The desired state of src's trajectory, in nalgebra types.
+#[derive(Clone, Copy, Debug)]
+pub struct NaDesired {
+    pub p: V2,
+    pub q: V2,
+    pub q_dot: V2,
+    pub q_ddot: V2,
+}
+
+/// src's `Trajectory::desired` in nalgebra types; `None` out of reach.
+pub fn src_desired(
+    traj: &syncsweep::trajectory::Trajectory,
+    r: &RobotParams,
+    t: f64,
+) -> Option<NaDesired> {
+    traj.desired_checked(r, t).map(|d| NaDesired {
+        p: d.p.into(),
+        q: d.q.into(),
+        q_dot: d.q_dot.into(),
+        q_ddot: d.q_ddot.into(),
+    })
 }

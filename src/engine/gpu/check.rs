@@ -12,17 +12,16 @@
 
 use super::layout::*;
 use super::{GpuEngine, GpuError, Upload};
-use crate::control::{network_accelerations, RhsOut, RhsWork};
+use crate::control::Evaluation;
 use crate::disturbance::Side;
-use crate::engine::cpu;
-use crate::integrate::{rk_step, tableau, StepWork};
+use crate::engine::cpu::{self, Reference};
 use crate::metrics::{MetricAccumulator, Metrics, Status};
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
 use crate::network::{Coupling, Scheme, Topology};
-use crate::robot::kinematics::inverse_kinematics;
-use crate::robot::{forward_kinematics, reduced_dynamics, RobotParams};
+use crate::real::Vec2;
+use crate::robot::kinematics::inverse_kinematics_checked;
+use crate::robot::{Dynamics, Pose, RobotParams};
 use crate::trajectory::Trajectory;
-use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -174,15 +173,15 @@ pub fn random_robot(rng: &mut impl Rng) -> RobotParams {
 }
 
 /// `1 / |sin(theta3 - theta4)|` at `q`, or `None` where the robot does not assemble.
-pub fn kappa(robot: &RobotParams, q: &Vector2<f64>) -> Option<f64> {
-    let p = forward_kinematics(robot, q).ok()?;
+pub fn kappa(robot: &RobotParams, q: &Vec2<f64>) -> Option<f64> {
+    let p = Pose::checked(robot, q, 0.0).ok()?;
     Some(1.0 / (p.theta3() - p.theta4()).sin().abs())
 }
 
 /// Joint angles anywhere on the torus where the robot assembles with `kappa <= 10`.
-pub fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vector2<f64> {
+pub fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
     loop {
-        let q = Vector2::new(
+        let q = Vec2::new(
             rng.random_range(-PI..3.0 * PI),
             rng.random_range(-PI..3.0 * PI),
         );
@@ -227,7 +226,10 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let robot = loop {
         let r = random_robot(rng);
         let traj = Trajectory::default();
-        if (0..64).all(|k| traj.desired(&r, k as f64 / 63.0 * traj.t_final).is_some()) {
+        if (0..64).all(|k| {
+            traj.desired_checked(&r, k as f64 / 63.0 * traj.t_final)
+                .is_some()
+        }) {
             break r;
         }
     };
@@ -252,13 +254,13 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
             let kp = rng.random_range(30.0..200.0);
             let kd = rng.random_range(8.0..30.0);
             Gains {
-                kp: Vector2::new(kp, kp * rng.random_range(0.8..1.25)),
-                kd: Vector2::new(kd, kd),
+                kp: Vec2::new(kp, kp * rng.random_range(0.8..1.25)),
+                kd: Vec2::new(kd, kd),
             }
         }
         Law::PdPlus => Gains {
-            kp: Vector2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
-            kd: Vector2::new(rng.random_range(0.3..2.0), rng.random_range(0.3..2.0)),
+            kp: Vec2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
+            kd: Vec2::new(rng.random_range(0.3..2.0), rng.random_range(0.3..2.0)),
         },
     };
     let mut r2 = ChaCha8Rng::seed_from_u64(rng.random());
@@ -267,25 +269,25 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         .map(|_| if shared { g0 } else { draw_gains(&mut r2) })
         .collect();
     let traj = Trajectory::default();
-    let q_des0 =
-        inverse_kinematics(&robot, &traj.point(0.0).0).expect("the paper's circle is reachable");
-    let q0: Vec<Vector2<f64>> = (0..n)
+    let q_des0 = inverse_kinematics_checked(&robot, &traj.point(0.0).0)
+        .expect("the paper's circle is reachable");
+    let q0: Vec<Vec2<f64>> = (0..n)
         .map(|_| {
             q_des0
-                + Vector2::new(
+                + Vec2::new(
                     rng.random_range(-o.spread..o.spread),
                     rng.random_range(-o.spread..o.spread),
                 )
         })
         .collect();
     let qd0 = (0..n)
-        .map(|_| Vector2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)))
+        .map(|_| Vec2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)))
         .collect();
     let nd = rng.random_range(0..3);
     let disturbances = (0..nd)
         .map(|_| Disturbance {
             robot: rng.random_range(0..n),
-            force: Vector2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)),
+            force: Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)),
             // On step edges half the time: the edge rule is what this exercises.
             t0: if rng.random_bool(0.5) {
                 0.1 * rng.random_range(1..5) as f64
@@ -315,7 +317,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     Network {
         robot,
         trajectory: traj,
-        coupling,
+        coupling: std::sync::Arc::new(coupling),
         law,
         gains,
         wrap_errors: rng.random_bool(0.3),
@@ -339,20 +341,22 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
 pub fn paper_network(method: Method, dt: f64) -> Network {
     let n = 4;
     let q0 = vec![
-        Vector2::new(0.0, 0.0),
-        Vector2::new(1.5 * PI, 1.2 * PI),
-        Vector2::new(PI, PI),
-        Vector2::new(PI / 4.0, PI / 4.0),
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.5 * PI, 1.2 * PI),
+        Vec2::new(PI, PI),
+        Vec2::new(PI / 4.0, PI / 4.0),
     ];
     Network {
         robot: RobotParams::default(),
         trajectory: Trajectory::default(),
-        coupling: Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).expect("ring couples"),
+        coupling: std::sync::Arc::new(
+            Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).expect("ring couples"),
+        ),
         law: Law::ComputedTorque,
         gains: vec![
             Gains {
-                kp: Vector2::new(100.0, 100.0),
-                kd: Vector2::new(20.0, 20.0)
+                kp: Vec2::new(100.0, 100.0),
+                kd: Vec2::new(20.0, 20.0)
             };
             n
         ],
@@ -367,7 +371,7 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
         },
         metrics: MetricSettings::default(),
         q0,
-        qd0: vec![Vector2::zeros(); n],
+        qd0: vec![Vec2::zeros(); n],
         lambda2: None,
     }
 }
@@ -375,13 +379,13 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
 // ---------------------------------------------------------------------------------------------
 // Running the test kernels.
 
-fn f32v(v: &Vector2<f64>) -> [f32; 2] {
+fn f32v(v: &Vec2<f64>) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
 }
 
 /// f32 round trip: the CPU reference is fed exactly the inputs the GPU sees.
-fn r32(v: Vector2<f64>) -> Vector2<f64> {
-    Vector2::new(v[0] as f32 as f64, v[1] as f32 as f64)
+fn r32(v: Vec2<f64>) -> Vec2<f64> {
+    Vec2::new(v[0] as f32 as f64, v[1] as f32 as f64)
 }
 
 impl GpuEngine {
@@ -473,7 +477,7 @@ pub fn device_unit(e: &GpuEngine) -> Result<f64, GpuError> {
 fn single(robot: RobotParams) -> Network {
     let mut n = paper_network(Method::Rk4, 0.01);
     n.robot = robot;
-    n.coupling = Coupling::new(Scheme::None, &Topology::Ring, 0.0, 1).unwrap();
+    n.coupling = std::sync::Arc::new(Coupling::new(Scheme::None, &Topology::Ring, 0.0, 1).unwrap());
     n.gains.truncate(1);
     n.q0.truncate(1);
     n.qd0.truncate(1);
@@ -505,7 +509,7 @@ pub fn check_forward_kinematics(
             l: robot_case.l.map(|x| x as f32 as f64),
             ..robot_case
         };
-        cpu.push((forward_kinematics(&rb, &q).ok(), kappa(&rb, &q)));
+        cpu.push((Pose::checked(&rb, &q, 0.0).ok(), kappa(&rb, &q)));
     }
     let (out, _) =
         e.run_test_kernel("test_forward_kinematics", &packed, &input, 6 * cases, None)?;
@@ -557,14 +561,14 @@ pub fn check_reduced_dynamics(
             g: robot.g as f32 as f64,
         };
         let q = r32(random_q(&mut rng, &robot));
-        let qd = r32(Vector2::new(
+        let qd = r32(Vec2::new(
             rng.random_range(-10.0..10.0),
             rng.random_range(-10.0..10.0),
         ));
         packed.push(&single(robot));
         input.extend_from_slice(&f32v(&q));
         input.extend_from_slice(&f32v(&qd));
-        let dy = reduced_dynamics(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
+        let dy = Dynamics::checked(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
         cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
     }
     let (out, _) = e.run_test_kernel("test_reduced_dynamics", &packed, &input, 18 * cases, None)?;
@@ -643,7 +647,7 @@ pub fn check_reduced_dynamics(
 
 /// The IK conditioning of the desired point: max over arms of `l L_distal / |den|` of
 /// arm_rates, i.e. 1 / |sin| of the angle between proximal and distal link.
-fn ik_kappa(robot: &RobotParams, q: &Vector2<f64>, p: &Vector2<f64>) -> f64 {
+fn ik_kappa(robot: &RobotParams, q: &Vec2<f64>, p: &Vec2<f64>) -> f64 {
     let arm = |base_x: f64, l: f64, ld: f64, q: f64| {
         let (s, c) = q.sin_cos();
         let u = p[0] - base_x - l * c;
@@ -676,7 +680,7 @@ pub fn check_desired(
         let traj = Trajectory::default();
         // The scale of the rates: their largest values along the whole path.
         let (_, pd, pdd) = traj.point(2.0);
-        let d = traj.desired(&rb32, t);
+        let d = traj.desired_checked(&rb32, t);
         let kap = d.map_or(1.0, |d| ik_kappa(&rb32, &d.q, &d.p));
         cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
     }
@@ -774,14 +778,14 @@ fn random_case(rng: &mut ChaCha8Rng) -> Network {
 
 /// Term scale of the accelerations of `net` at one state: the sum of the magnitudes of what is
 /// added up (a sum's error is U times this, not U times the result).
-fn accel_scale(net: &Network, q: &[Vector2<f64>], qd: &[Vector2<f64>], t: f64) -> (f64, f64) {
-    let des = net.trajectory.desired(&net.robot, t).unwrap();
+fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f64) -> (f64, f64) {
+    let des = net.trajectory.desired_checked(&net.robot, t).unwrap();
     let n = q.len();
     let mut worst_kappa: f64 = 1.0;
     let mut s = 0.0f64;
     let mut dnorm = 0.0f64;
     for i in 0..n {
-        let dy = reduced_dynamics(&net.robot, &q[i], &qd[i], 1e-6).unwrap();
+        let dy = Dynamics::checked(&net.robot, &q[i], &qd[i], 1e-6).unwrap();
         let kap = kappa(&net.robot, &q[i]).unwrap();
         worst_kappa = worst_kappa.max(kap);
         let g = &net.gains[i];
@@ -811,12 +815,12 @@ fn accel_scale(net: &Network, q: &[Vector2<f64>], qd: &[Vector2<f64>], t: f64) -
 
 /// Random f32-representable angles (assemblable, away from singularities) and velocities in
 /// (-5, 5) rad/s for every robot of `net`.
-fn random_state(rng: &mut ChaCha8Rng, net: &Network) -> (Vec<Vector2<f64>>, Vec<Vector2<f64>>) {
+fn random_state(rng: &mut ChaCha8Rng, net: &Network) -> (Vec<Vec2<f64>>, Vec<Vec2<f64>>) {
     let n = net.robots();
     let q = (0..n).map(|_| r32(random_q(rng, &net.robot))).collect();
     let qd = (0..n)
         .map(|_| {
-            r32(Vector2::new(
+            r32(Vec2::new(
                 rng.random_range(-5.0..5.0),
                 rng.random_range(-5.0..5.0),
             ))
@@ -860,9 +864,12 @@ pub fn check_network_accelerations(
             states.extend_from_slice(&f32v(&q[i]));
             states.extend_from_slice(&f32v(&qd[i]));
         }
-        let mut work = RhsWork::new(n);
-        let mut out = RhsOut::new(n);
-        let ok = network_accelerations(&net, t, side, &q, &qd, &mut work, &mut out).is_ok();
+        let mut reference = Reference::new(&net);
+        let out = reference
+            .evaluate(t, side, &q, &qd, Evaluation::Sample)
+            .cloned();
+        let ok = out.is_some();
+        let out = out.unwrap_or_else(|| crate::control::RhsOut::new(n));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         cpu.push((net, out, ok, s, kap, qd));
     }
@@ -897,7 +904,7 @@ pub fn check_network_accelerations(
         let off = packed.nets[k].robot_offset as usize;
         for i in 0..net.robots() {
             let r = &out[6 * (off + i)..6 * (off + i) + 6];
-            let dy = reduced_dynamics(&net.robot, &net.q0[0], &Vector2::zeros(), 1e-6).ok();
+            let dy = Dynamics::checked(&net.robot, &net.q0[0], &Vec2::zeros(), 1e-6).ok();
             let dscale = dy.map_or(0.07, |d| d.d.amax()).max(0.07);
             let tau_scale = dscale * s + 0.07 * 2.0 * qd[i].amax() * qd[i].amax().max(1.0) + 2.0;
             let tol = 64.0 * unit * kap;
@@ -940,35 +947,14 @@ pub fn check_rk_step(
         let (q, qd) = random_state(&mut rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
-        let mut work = RhsWork::new(n);
-        let mut out = RhsOut::new(n);
-        if network_accelerations(&net, t, Side::Right, &q, &qd, &mut work, &mut out).is_err() {
+        let mut reference = Reference::new(&net);
+        let Some(out) = reference.evaluate(t, Side::Right, &q, &qd, Evaluation::Sample) else {
             continue;
-        }
+        };
         let qdd0: Vec<_> = out.q_ddot.iter().map(|x| r32(*x)).collect();
-        let mut step = StepWork::new(n);
-        let mut stage_out = RhsOut::new(n);
-        let ok = {
-            let mut f = |t: f64,
-                         side: Side,
-                         q: &[Vector2<f64>],
-                         qd: &[Vector2<f64>],
-                         acc: &mut [Vector2<f64>]| {
-                network_accelerations(&net, t, side, q, qd, &mut work, &mut stage_out)?;
-                acc.copy_from_slice(&stage_out.q_ddot);
-                Ok(())
-            };
-            rk_step(
-                tableau(net.stepping.method),
-                t,
-                h,
-                &q,
-                &qd,
-                &qdd0,
-                &mut step,
-                &mut f,
-            )
-            .is_ok()
+        let (ok, q_new, qd_new) = match reference.step(t, h, &q, &qd, &qdd0) {
+            Some((q_new, qd_new)) => (true, q_new.to_vec(), qd_new.to_vec()),
+            None => (false, vec![Vec2::zeros(); n], vec![Vec2::zeros(); n]),
         };
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         packed.push(&net);
@@ -979,17 +965,7 @@ pub fn check_rk_step(
             states.extend_from_slice(&f32v(&qd[i]));
             states.extend_from_slice(&f32v(&qdd0[i]));
         }
-        cpu.push((
-            n,
-            step.q_new.clone(),
-            step.qd_new.clone(),
-            ok,
-            s,
-            kap,
-            h,
-            q,
-            qd,
-        ));
+        cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd));
     }
     let mut input = head;
     input.extend_from_slice(&states);
@@ -1069,7 +1045,7 @@ pub fn check_metrics(
         packed = p32;
         let steps = net.stepping.fixed_steps();
         let mut acc = MetricAccumulator::new(net.metrics);
-        let base = Vector2::new(0.14, 0.21);
+        let base = Vec2::new(0.14, 0.21);
         for s in 0..=steps {
             let t = if s == 0 {
                 0.0
@@ -1093,28 +1069,28 @@ pub fn check_metrics(
                     rng.random_range(2.0 * eps..0.05)
                 };
                 let a = rng.random_range(0.0..2.0 * PI);
-                Vector2::new(r * a.cos(), r * a.sin())
+                Vec2::new(r * a.cos(), r * a.sin())
             };
             let sync_near = rng.random_bool(0.6);
             let track_near = sync_near && rng.random_bool(0.6);
-            let p: Vec<Vector2<f64>> = (0..n)
+            let p: Vec<Vec2<f64>> = (0..n)
                 .map(|i| {
                     r32(base
                         + if i == 0 || sync_near {
                             off(true, &mut rng)
                         } else {
-                            off(false, &mut rng) * 1.0 + Vector2::new(2.0 * eps, 0.0)
+                            off(false, &mut rng) * 1.0 + Vec2::new(2.0 * eps, 0.0)
                         })
                 })
                 .collect();
             let p_des = r32(if track_near {
                 base + off(true, &mut rng)
             } else {
-                base + Vector2::new(0.0, 3.0 * eps) + off(true, &mut rng)
+                base + Vec2::new(0.0, 3.0 * eps) + off(true, &mut rng)
             });
-            let tau: Vec<Vector2<f64>> = (0..n)
+            let tau: Vec<Vec2<f64>> = (0..n)
                 .map(|_| {
-                    r32(Vector2::new(
+                    r32(Vec2::new(
                         rng.random_range(-2.0..2.0),
                         rng.random_range(-2.0..2.0),
                     ))
@@ -1125,9 +1101,9 @@ pub fn check_metrics(
                 input.extend_from_slice(&f32v(&p[i]));
                 input.extend_from_slice(&f32v(&tau[i]));
             }
-            acc.sample(t, dt, &p, &p_des, &tau);
+            acc.sample(t, dt, &p, &p_des, &tau, true);
         }
-        cpu.push((acc.finish(0, Status::Ok), steps));
+        cpu.push((acc.finish(0, 0, Status::Ok), steps));
     }
     let init = vec![GpuNetState::zeroed_state(); cases];
     let (_, st) = e.run_test_kernel("test_metrics", &packed, &input, 0, Some(&init))?;

@@ -142,7 +142,7 @@ pub const STATUS_OK: u32 = 2;
 pub const STATUS_DIVERGED: u32 = 3;
 pub const STATUS_SINGULAR: u32 = 4;
 
-fn v2(v: &nalgebra::Vector2<f64>) -> [f32; 2] {
+fn v2(v: &crate::real::Vec2<f64>) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
 }
 

@@ -290,9 +290,9 @@ impl GpuEngine {
             let p: Vec<[f64; 2]> = (0..n)
                 .map(|i| [w(r[3 + 8 * i + 4]), w(r[3 + 8 * i + 5])])
                 .collect();
-            let pv: Vec<nalgebra::Vector2<f64>> = p
+            let pv: Vec<crate::real::Vec2<f64>> = p
                 .iter()
-                .map(|x| nalgebra::Vector2::new(x[0], x[1]))
+                .map(|x| crate::real::Vec2::new(x[0], x[1]))
                 .collect();
             let p_des = [w(r[1]), w(r[2])];
             trace.points.push(TracePoint {
@@ -310,7 +310,7 @@ impl GpuEngine {
                 sync_err: crate::metrics::sync_error(&pv),
                 track_err: crate::metrics::track_error(
                     &pv,
-                    &nalgebra::Vector2::new(p_des[0], p_des[1]),
+                    &crate::real::Vec2::new(p_des[0], p_des[1]),
                 ),
                 p,
             });

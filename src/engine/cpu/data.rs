@@ -1,0 +1,153 @@
+//! The mutable state of a pack of networks during a run (the `mjData` of this crate), and what
+//! an observer sees at each metric sample.
+
+use crate::control::{RhsOut, RhsWork};
+use crate::integrate::StepWork;
+use crate::metrics::{MetricAccumulator, Metrics, Status};
+use crate::model::Pack;
+use crate::real::{Mask, Real, Vec2};
+
+/// The mutable state of every lane's network: allocated once before the first step, nothing
+/// allocates inside the step loop.
+#[derive(Clone, Debug)]
+pub struct PackData<R: Real> {
+    /// Time of the current state (s).
+    pub t: R,
+    /// Joint angles per robot (rad).
+    pub q: Vec<Vec2<R>>,
+    /// Joint velocities per robot (rad/s).
+    pub q_dot: Vec<Vec2<R>>,
+    /// The closed loop evaluated at `(t, q, q_dot)`: the current sample, and the first stage of
+    /// the next step.
+    pub now: RhsOut<R>,
+    /// Metric accumulators.
+    pub metrics: MetricAccumulator<R>,
+    /// The lanes still stepping. A lane that has stopped keeps computing (its values are never
+    /// read again), so that lanes never break the pack.
+    pub running: R::Mask,
+    /// How each lane ended (meaningful once it stopped).
+    pub status: Vec<Status>,
+    /// Steps each lane took.
+    pub steps: Vec<u64>,
+    pub(super) stage_out: RhsOut<R>,
+    pub(super) end_out: RhsOut<R>,
+    pub(super) work: RhsWork<R>,
+    pub(super) step: StepWork<R>,
+}
+
+impl<R: Real> PackData<R> {
+    /// Data for `pack` at its initial state (not yet evaluated); padding lanes never run.
+    pub fn new(pack: &Pack<R>) -> Self {
+        let n = pack.robots;
+        Self {
+            t: R::zero(),
+            q: pack.q0.clone(),
+            q_dot: pack.qd0.clone(),
+            now: RhsOut::new(n),
+            metrics: MetricAccumulator::new(pack.metrics),
+            running: R::Mask::from_fn(|i| i < pack.lanes),
+            status: vec![Status::Ok; R::LANES],
+            steps: vec![0; R::LANES],
+            stage_out: RhsOut::new(n),
+            end_out: RhsOut::new(n),
+            work: RhsWork::new(n),
+            step: StepWork::new(n),
+        }
+    }
+
+    /// The data of `pack` at its initial state, reusing this one's room where it fits.
+    pub fn reset(&mut self, pack: &Pack<R>) {
+        if self.q.len() != pack.robots {
+            *self = PackData::new(pack);
+            return;
+        }
+        self.t = R::zero();
+        self.q.copy_from_slice(&pack.q0);
+        self.q_dot.copy_from_slice(&pack.qd0);
+        self.metrics = MetricAccumulator::new(pack.metrics);
+        self.running = R::Mask::from_fn(|i| i < pack.lanes);
+        self.status.fill(Status::Ok);
+        self.steps.fill(0);
+    }
+
+    /// Stops the running lanes of `lanes` with `status`.
+    #[inline(always)]
+    pub(super) fn stop(&mut self, lanes: R::Mask, status: Status) {
+        let lanes = lanes & self.running;
+        if lanes.any() {
+            for i in 0..R::LANES {
+                if lanes.lane(i) {
+                    self.status[i] = status;
+                }
+            }
+            self.running &= !lanes;
+        }
+    }
+
+    /// The rows of the pack's real lanes.
+    pub fn rows(&self, pack: &Pack<R>) -> Vec<Metrics> {
+        (0..pack.lanes)
+            .map(|i| self.metrics.finish(i, self.steps[i], self.status[i]))
+            .collect()
+    }
+}
+
+/// The lanes where any robot's value is not finite.
+#[inline(always)]
+pub(super) fn not_finite<R: Real>(v: &[Vec2<R>]) -> R::Mask {
+    let mut bad = R::Mask::splat(false);
+    for x in v {
+        bad |= !x.is_finite();
+    }
+    bad
+}
+
+/// The lanes where any joint speed exceeds `limit` (rad/s), or is not a number.
+#[inline(always)]
+pub(super) fn too_fast<R: Real>(v: &[Vec2<R>], limit: R) -> R::Mask {
+    let mut bad = R::Mask::splat(false);
+    for x in v {
+        bad |= !(x.x.abs().le(limit) & x.y.abs().le(limit));
+    }
+    bad
+}
+
+/// What a trace observer sees at each metric sample of a one-network run.
+pub struct Sample<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Joint angles (rad).
+    pub q: &'a [Vec2<f64>],
+    /// Joint velocities (rad/s).
+    pub q_dot: &'a [Vec2<f64>],
+    /// End effectors, torques and the desired point at `t`.
+    pub out: &'a RhsOut<f64>,
+}
+
+/// Called at every metric sample a run takes.
+pub trait Observer<R: Real> {
+    /// The sample just taken (the lanes of `data.running` took it).
+    fn sample(&mut self, data: &PackData<R>);
+}
+
+/// Observes nothing.
+pub struct Unobserved;
+
+impl<R: Real> Observer<R> for Unobserved {
+    #[inline(always)]
+    fn sample(&mut self, _: &PackData<R>) {}
+}
+
+/// A closure over each [`Sample`] of a one-network run.
+pub struct Observe<'f>(pub &'f mut dyn FnMut(&Sample));
+
+impl Observer<f64> for Observe<'_> {
+    fn sample(&mut self, data: &PackData<f64>) {
+        (self.0)(&Sample {
+            t: data.t,
+            q: &data.q,
+            q_dot: &data.q_dot,
+            out: &data.now,
+        });
+    }
+}

@@ -1,0 +1,196 @@
+//! Several networks of one shape, one per lane of a [`Real`] type: the model the CPU engine
+//! steps. With `R = f64` a pack is one network, and the engine over it is the reference.
+//!
+//! The networks of a pack share what changes the code path (robot count, law, integrator,
+//! error wrapping); everything else (robot and trajectory parameters, gains, coupling
+//! matrices, pulses, steps, metric settings, initial states) may differ from lane to lane.
+
+use super::{Gains, Law, Method, MetricSettings, Network};
+use crate::real::{Real, Vec2};
+use crate::robot::RobotParams;
+use crate::trajectory::Trajectory;
+
+/// `W`, `b`, `M = I - W` and `M^{-1}` of every lane, row-major `N x N` (dimensionless).
+#[derive(Clone, Debug)]
+pub struct LaneCoupling<R> {
+    /// Robots `N`.
+    pub n: usize,
+    /// Reference weights `W`, entry `(i, j)` at `i * n + j`.
+    pub w: Vec<R>,
+    /// `M = I - W`.
+    pub m: Vec<R>,
+    /// `M^{-1}`.
+    pub m_inv: Vec<R>,
+    /// Weight of `q_des` in each reference (`N`).
+    pub b: Vec<R>,
+}
+
+impl<R: Real> LaneCoupling<R> {
+    /// `M(i, j)`.
+    #[inline(always)]
+    pub fn m(&self, i: usize, j: usize) -> R {
+        self.m[i * self.n + j]
+    }
+    /// `M^{-1}(i, j)`.
+    #[inline(always)]
+    pub fn m_inv(&self, i: usize, j: usize) -> R {
+        self.m_inv[i * self.n + j]
+    }
+    /// `W(i, j)`.
+    #[inline(always)]
+    pub fn w(&self, i: usize, j: usize) -> R {
+        self.w[i * self.n + j]
+    }
+}
+
+/// A force pulse on one robot, lane by lane (MODEL.md 8): lanes without it have zero force
+/// and start at infinity, so it is never on for them.
+#[derive(Clone, Copy, Debug)]
+pub struct Pulse<R> {
+    /// The pushed robot (0-based), the same in every lane.
+    pub robot: usize,
+    /// Force `(Fx, Fy)` (N).
+    pub force: Vec2<R>,
+    /// On from `t0` (s).
+    pub t0: R,
+    /// Off from `t0 + duration` (s).
+    pub t1: R,
+}
+
+/// Networks of one shape in the lanes of `R` (see the module docs).
+#[derive(Clone, Debug)]
+pub struct Pack<R: Real> {
+    /// Networks in the pack (`<= R::LANES`); the lanes past them repeat lane 0 and are never
+    /// reported.
+    pub lanes: usize,
+    /// Robots per network `N`.
+    pub robots: usize,
+    /// Control law.
+    pub law: Law,
+    /// Wrap errors into `(-pi, pi]`.
+    pub wrap_errors: bool,
+    /// Integrator.
+    pub method: Method,
+    /// The robot of each lane.
+    pub robot: RobotParams<R>,
+    /// The desired circle of each lane.
+    pub trajectory: Trajectory<R>,
+    /// The coupling of each lane.
+    pub coupling: LaneCoupling<R>,
+    /// Gains per robot.
+    pub gains: Vec<Gains<R>>,
+    /// Force pulses, grouped by robot in the order each network lists them.
+    pub pulses: Vec<Pulse<R>>,
+    /// Step (s); for `dopri5`, the initial and largest step.
+    pub dt: R,
+    /// Simulated time (s).
+    pub duration: R,
+    /// Length of the last fixed step (s), which ends on `duration`.
+    pub last_dt: R,
+    /// Fixed steps of each lane.
+    pub steps: Vec<u64>,
+    /// `dopri5` relative tolerance.
+    pub rtol: R,
+    /// `dopri5` absolute tolerance (rad, rad/s).
+    pub atol: R,
+    /// Metric thresholds and window.
+    pub metrics: MetricSettings<R>,
+    /// Initial joint angles per robot (rad).
+    pub q0: Vec<Vec2<R>>,
+    /// Initial joint velocities per robot (rad/s).
+    pub qd0: Vec<Vec2<R>>,
+}
+
+impl<R: Real> Pack<R> {
+    /// Packs `nets` (at most `R::LANES`, at least one), which must agree on robot count, law,
+    /// integrator and error wrapping.
+    pub fn new(nets: &[&Network]) -> Self {
+        assert!(
+            !nets.is_empty() && nets.len() <= R::LANES,
+            "a pack holds 1..=LANES networks"
+        );
+        let first = nets[0];
+        for net in nets {
+            assert!(
+                net.robots() == first.robots()
+                    && net.law == first.law
+                    && net.stepping.method == first.stepping.method
+                    && net.wrap_errors == first.wrap_errors,
+                "the networks of a pack must share robot count, law, integrator and wrapping"
+            );
+        }
+        let net = |i: usize| nets.get(i).copied().unwrap_or(first);
+        let n = first.robots();
+        let matrix = |get: &dyn Fn(&Network, usize, usize) -> f64| -> Vec<R> {
+            (0..n * n)
+                .map(|k| R::from_fn(|i| get(net(i), k / n, k % n)))
+                .collect()
+        };
+        let coupling = LaneCoupling {
+            n,
+            w: matrix(&|nw, i, j| nw.coupling.w[(i, j)]),
+            m: matrix(&|nw, i, j| nw.coupling.m[(i, j)]),
+            m_inv: matrix(&|nw, i, j| nw.coupling.m_inv[(i, j)]),
+            b: (0..n)
+                .map(|j| R::from_fn(|i| net(i).coupling.b[j]))
+                .collect(),
+        };
+        let gains = (0..n)
+            .map(|r| Gains {
+                kp: Vec2::from_fn(|i| net(i).gains[r].kp),
+                kd: Vec2::from_fn(|i| net(i).gains[r].kd),
+            })
+            .collect();
+        let per_robot = |nw: &Network, r: usize| -> Vec<usize> {
+            (0..nw.disturbances.len())
+                .filter(|&k| nw.disturbances[k].robot == r)
+                .collect()
+        };
+        let mut pulses = Vec::new();
+        for r in 0..n {
+            let slots = (0..R::LANES)
+                .map(|i| per_robot(net(i), r).len())
+                .max()
+                .unwrap_or(0);
+            for slot in 0..slots {
+                let d = |i: usize| {
+                    per_robot(net(i), r)
+                        .get(slot)
+                        .map(|&k| net(i).disturbances[k])
+                };
+                pulses.push(Pulse {
+                    robot: r,
+                    force: Vec2::from_fn(|i| d(i).map_or(Vec2::new(0.0, 0.0), |d| d.force)),
+                    t0: R::from_fn(|i| d(i).map_or(f64::INFINITY, |d| d.t0)),
+                    t1: R::from_fn(|i| d(i).map_or(f64::INFINITY, |d| d.t0 + d.duration)),
+                });
+            }
+        }
+        Pack {
+            lanes: nets.len(),
+            robots: n,
+            law: first.law,
+            wrap_errors: first.wrap_errors,
+            method: first.stepping.method,
+            robot: RobotParams::gather(|i| &net(i).robot),
+            trajectory: Trajectory::gather(|i| &net(i).trajectory),
+            coupling,
+            gains,
+            pulses,
+            dt: R::from_fn(|i| net(i).stepping.dt),
+            duration: R::from_fn(|i| net(i).stepping.duration),
+            last_dt: R::from_fn(|i| {
+                let st = &net(i).stepping;
+                st.fixed_dt(st.fixed_steps() - 1)
+            }),
+            steps: (0..R::LANES)
+                .map(|i| net(i).stepping.fixed_steps() as u64)
+                .collect(),
+            rtol: R::from_fn(|i| net(i).stepping.rtol),
+            atol: R::from_fn(|i| net(i).stepping.atol),
+            metrics: MetricSettings::gather(|i| &net(i).metrics),
+            q0: (0..n).map(|r| Vec2::from_fn(|i| net(i).q0[r])).collect(),
+            qd0: (0..n).map(|r| Vec2::from_fn(|i| net(i).qd0[r])).collect(),
+        }
+    }
+}
