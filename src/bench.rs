@@ -86,11 +86,7 @@ pub fn workload(
     method: &str,
     duration: f64,
 ) -> Result<Vec<Network>, String> {
-    let sweep = Sweep::from_toml_str(
-        &workload_toml(networks, robots, method, duration),
-        "bench.toml",
-    )
-    .map_err(|e| e.to_string())?;
+    let sweep = workload_sweep(networks, robots, method, duration)?;
     (0..sweep.rows())
         .map(|r| sweep.network(r).map_err(|e| e.to_string()))
         .collect()
@@ -111,6 +107,46 @@ pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f
         std::hint::black_box(rows);
     }
     Ok(best)
+}
+
+/// Times `engine` on every row of `sweep`, built `chunk` rows at a time outside the clock (so
+/// memory stays flat at a million networks of 64 robots): the sum over chunks of the best of
+/// `repeats` runs of each.
+pub fn time_sweep(
+    engine: &Engine,
+    sweep: &Sweep,
+    chunk: u64,
+    repeats: usize,
+) -> Result<f64, String> {
+    use rayon::prelude::*;
+    let mut total = 0.0;
+    let mut start = 0;
+    while start < sweep.rows() {
+        let end = (start + chunk.max(1)).min(sweep.rows());
+        let nets: Vec<Network> = engine.install(|| {
+            (start..end)
+                .into_par_iter()
+                .map(|r| sweep.network(r).map_err(|e| e.to_string()))
+                .collect::<Result<_, _>>()
+        })?;
+        total += time_batch(engine, &nets, repeats)?;
+        start = end;
+    }
+    Ok(total)
+}
+
+/// The benchmark's sweep.
+pub fn workload_sweep(
+    networks: usize,
+    robots: usize,
+    method: &str,
+    duration: f64,
+) -> Result<Sweep, String> {
+    Sweep::from_toml_str(
+        &workload_toml(networks, robots, method, duration),
+        "bench.toml",
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// A short description of this machine's processor.

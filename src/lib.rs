@@ -20,6 +20,7 @@ pub mod control;
 pub mod disturbance;
 pub mod engine;
 pub mod integrate;
+pub mod interrupt;
 pub mod metrics;
 pub mod model;
 pub mod network;

@@ -188,9 +188,20 @@ struct BenchArgs {
     /// Repeats per point (the best is kept).
     #[arg(long, default_value_t = 2)]
     repeats: usize,
-    /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter).
+    /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter);
+    /// `cpu:ISA` (scalar, sse2, avx2, avx512, neon) runs the CPU engine on those instructions.
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     engines: Vec<String>,
+    /// Batch sizes of the scaling grid (each at every --grid-robots); empty: no grid.
+    #[arg(long, value_delimiter = ',')]
+    grid_batches: Vec<usize>,
+    /// Network sizes of the scaling grid.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,16,64")]
+    grid_robots: Vec<usize>,
+    /// Simulated time per network in the grid (s); short, so that 1e6 networks of 64 robots
+    /// fit in minutes.
+    #[arg(long, default_value_t = 0.4)]
+    grid_duration: f64,
     /// CPU threads (default: all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -203,17 +214,26 @@ struct BenchArgs {
 }
 
 fn bench(a: BenchArgs) -> Result<ExitCode, String> {
-    use syncsweep::bench::{machine, time_batch, workload, BenchRow};
+    use syncsweep::bench::{machine, time_sweep, workload_sweep, BenchRow};
     let mut engines: Vec<Engine> = Vec::new();
     for name in &a.engines {
         match name.as_str() {
             "cpu" => engines.push(Engine::cpu(a.threads)?),
+            n if n.starts_with("cpu:") => {
+                let isa = syncsweep::engine::cpu::Isa::from_name(&n[4..])
+                    .map_err(|e| format!("--engines {n}: {e}"))?;
+                engines.push(Engine::cpu_with(a.threads, isa)?)
+            }
             "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None)
             {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
-            other => return Err(format!("--engines: unknown engine '{other}' (cpu, gpu)")),
+            other => {
+                return Err(format!(
+                    "--engines: unknown engine '{other}' (cpu, cpu:ISA, gpu)"
+                ))
+            }
         }
     }
     eprintln!("bench: machine {}", machine());
@@ -230,16 +250,24 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
     for m in &a.methods {
         points.push(("method", a.size_batch, 4, m.clone()));
     }
+    for &b in &a.grid_batches {
+        for &n in &a.grid_robots {
+            points.push(("grid", b, n, "rk4".into()));
+        }
+    }
     let mut rows = Vec::new();
     println!(
         "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}",
         "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step"
     );
     for (series, nb, nr, method) in points {
-        let nets = workload(nb, nr, &method, a.duration)?;
-        let steps = nets[0].stepping.fixed_steps() as u64;
+        let duration = if series == "grid" { a.grid_duration } else { a.duration };
+        let sweep = workload_sweep(nb, nr, &method, duration)?;
+        let steps = sweep.network(0).map_err(|e| e.to_string())?.stepping.fixed_steps() as u64;
+        // Chunks as a run would make them (the grid reaches a million networks).
+        let chunk = (1u64 << 22) / (nr as u64 * nr as u64 + 16);
         for e in &engines {
-            let wall = time_batch(e, &nets, a.repeats)?;
+            let wall = time_sweep(e, &sweep, chunk.max(256), a.repeats)?;
             let row = BenchRow {
                 series,
                 engine: e.name().into(),
@@ -265,16 +293,23 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
         }
     }
     // Side-by-side ratios where both engines ran.
-    if engines.len() == 2 {
-        println!("\nGPU / CPU robot-steps per second, same workload, same run:");
-        for pair in rows.chunks(2) {
+    if engines.len() >= 2 {
+        println!(
+            "\nrobot-steps per second against the first engine ({}), same workload, same run:",
+            engines[0].describe()
+        );
+        for pair in rows.chunks(engines.len()) {
+            let others: Vec<String> = pair[1..]
+                .iter()
+                .map(|r| format!("{}: {:.2}x", r.device, r.rate() / pair[0].rate()))
+                .collect();
             println!(
-                "  {:<7} networks={:<8} robots={:<3} {:<6} {:.2}x",
+                "  {:<7} networks={:<8} robots={:<3} {:<6} {}",
                 pair[0].series,
                 pair[0].networks,
                 pair[0].robots,
                 pair[0].method,
-                pair[1].rate() / pair[0].rate()
+                others.join("  ")
             );
         }
     }
@@ -395,13 +430,26 @@ fn real_main() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Devices => {
+            use syncsweep::engine::cpu::Isa;
+            let isa = Isa::best()?;
+            let others: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
+            println!(
+                "cpu: {} threads; f64 vectors {isa} ({} networks per vector; available: {})",
+                rayon::current_num_threads(),
+                isa.lanes(),
+                others.join(", ")
+            );
             let adapters = syncsweep::engine::gpu::list_adapters();
             if adapters.is_empty() {
-                println!("no GPU adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); the CPU engine is used");
+                println!("gpu: no adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); auto runs the CPU engine");
             }
-            for a in adapters {
-                println!("{a}");
+            for a in &adapters {
+                let tag = if a.is_cpu { " [CPU adapter: auto prefers the CPU engine]" } else { "" };
+                println!("gpu: {a}{tag}");
             }
+            let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
+            let (_, why) = syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
+            println!("{why}");
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { seed, adapter } => {

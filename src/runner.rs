@@ -9,24 +9,9 @@ use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, IsTerminal, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Set by Ctrl-C / SIGTERM: the run stops after the chunk in flight, its rows written.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Installs the Ctrl-C / SIGTERM handler (once).
-pub fn install_interrupt_handler() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = ctrlc::set_handler(|| {
-            if INTERRUPTED.swap(true, Ordering::SeqCst) {
-                // A second signal: the user insists.
-                std::process::exit(130);
-            }
-        });
-    });
-}
+pub use crate::interrupt::install_handler as install_interrupt_handler;
 
 /// Shard `index` of `count`: a contiguous block of rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -274,7 +259,7 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
     let mut interrupted = false;
     let mut buf = String::new();
     while next < end {
-        if INTERRUPTED.load(Ordering::SeqCst) {
+        if crate::interrupt::requested() {
             interrupted = true;
             break;
         }

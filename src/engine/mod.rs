@@ -10,9 +10,9 @@ use crate::output::trace::Trace;
 /// Which engine the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EngineChoice {
-    /// The GPU when an adapter exists, else the CPU.
+    /// The GPU when it is a real one (not a CPU adapter), else the CPU.
     Auto,
-    /// The f64 CPU reference on all (or `--threads`) cores.
+    /// The f64 CPU engine on all (or `--threads`) cores.
     Cpu,
     /// The f32 GPU engine; an error when no adapter exists.
     Gpu,
@@ -20,10 +20,12 @@ pub enum EngineChoice {
 
 /// A ready engine.
 pub enum Engine {
-    /// The CPU reference engine on its own thread pool.
+    /// The CPU engine on its own thread pool.
     Cpu {
         /// Its rayon pool.
         pool: rayon::ThreadPool,
+        /// The vector instructions its kernels use.
+        isa: cpu::Isa,
     },
     /// The GPU engine (its CPU pool builds the batches and formats the rows).
     Gpu {
@@ -41,11 +43,38 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
         .map_err(|e| format!("cannot start {threads} threads: {e}"))
 }
 
+/// What `--engine auto` runs, given the adapter the GPU engine would take (or why there is
+/// none), and why, for one line on stderr.
+///
+/// A CPU adapter (Mesa's lavapipe or llvmpipe, SwiftShader) runs the f32 kernels on the same
+/// cores as the CPU engine and is slower than it on every sweep here (BENCHMARKS.md), after
+/// compiling shaders for seconds; `auto` takes it only when asked for by `--adapter`.
+pub fn auto_choice(adapter: Result<&gpu::AdapterReport, &str>, named: bool) -> (EngineChoice, String) {
+    match adapter {
+        Err(reason) => (EngineChoice::Cpu, format!("auto: no GPU engine: {reason}")),
+        Ok(a) if a.is_cpu && !named => (
+            EngineChoice::Cpu,
+            format!(
+                "auto: the GPU adapter {} is a CPU adapter, slower here than the CPU engine (--engine gpu runs it)",
+                a.name
+            ),
+        ),
+        Ok(a) => (EngineChoice::Gpu, format!("auto: GPU adapter {}", a.name)),
+    }
+}
+
 impl Engine {
-    /// A CPU engine on `threads` threads (0: all cores).
+    /// A CPU engine on `threads` threads (0: all cores), with the widest vector instructions
+    /// this CPU has, or those `SYNCSWEEP_SIMD` names.
     pub fn cpu(threads: usize) -> Result<Engine, String> {
+        Engine::cpu_with(threads, cpu::Isa::best()?)
+    }
+
+    /// A CPU engine on `threads` threads (0: all cores) whose kernels use `isa`.
+    pub fn cpu_with(threads: usize, isa: cpu::Isa) -> Result<Engine, String> {
         Ok(Engine::Cpu {
             pool: pool(threads)?,
+            isa,
         })
     }
 
@@ -66,41 +95,34 @@ impl Engine {
         threads: usize,
         method: Option<Method>,
     ) -> Result<(Engine, String), String> {
+        let chosen = |e: Engine, why: &str| {
+            let d = e.describe();
+            (e, format!("engine: {d} ({why})"))
+        };
         match choice {
-            EngineChoice::Cpu => {
-                let e = Engine::cpu(threads)?;
-                let why = format!("engine: {} (asked for)", e.describe());
-                Ok((e, why))
-            }
+            EngineChoice::Cpu => Ok(chosen(Engine::cpu(threads)?, "asked for")),
             EngineChoice::Gpu => {
                 if method == Some(Method::Dopri5) {
                     return Err("--engine gpu: dopri5 is CPU-only; use --engine cpu (or a fixed-step method)".into());
                 }
                 let e = Engine::gpu(adapter, threads).map_err(|e| format!("--engine gpu: {e}"))?;
-                let why = format!("engine: {} (asked for)", e.describe());
-                Ok((e, why))
+                Ok(chosen(e, "asked for"))
             }
             EngineChoice::Auto => {
                 if method == Some(Method::Dopri5) {
-                    let e = Engine::cpu(threads)?;
-                    let why = format!(
-                        "engine: {} (auto: dopri5 runs on the CPU only)",
-                        e.describe()
-                    );
-                    return Ok((e, why));
+                    return Ok(chosen(Engine::cpu(threads)?, "auto: dopri5 runs on the CPU only"));
                 }
-                match Engine::gpu(adapter, threads) {
-                    Ok(e) => {
-                        let why =
-                            format!("engine: {} (auto: a GPU adapter was found)", e.describe());
-                        Ok((e, why))
-                    }
-                    Err(reason) => {
-                        let e = Engine::cpu(threads)?;
-                        let why =
-                            format!("engine: {} (auto: no GPU engine: {reason})", e.describe());
-                        Ok((e, why))
-                    }
+                let probe = gpu::best_adapter(adapter).map_err(|e| e.to_string());
+                let (pick, why) = auto_choice(probe.as_ref().map_err(|e| e.as_str()), adapter.is_some());
+                match pick {
+                    EngineChoice::Gpu => match Engine::gpu(adapter, threads) {
+                        Ok(e) => Ok(chosen(e, &why)),
+                        Err(reason) => Ok(chosen(
+                            Engine::cpu(threads)?,
+                            &format!("auto: no GPU engine: {reason}"),
+                        )),
+                    },
+                    _ => Ok(chosen(Engine::cpu(threads)?, &why)),
                 }
             }
         }
@@ -117,22 +139,32 @@ impl Engine {
     /// Threads (CPU) or the adapter (GPU), for summaries.
     pub fn describe(&self) -> String {
         match self {
-            Engine::Cpu { pool } => format!("cpu (f64, {} threads)", pool.current_num_threads()),
+            Engine::Cpu { pool, isa } => {
+                format!("cpu (f64, {isa}, {} threads)", pool.current_num_threads())
+            }
             Engine::Gpu { engine, .. } => format!("gpu (f32, {})", engine.adapter_summary()),
+        }
+    }
+
+    /// The arithmetic of its rows: `f64` (CPU) or `f32` (GPU).
+    pub fn precision(&self) -> &'static str {
+        match self {
+            Engine::Cpu { .. } => "f64",
+            Engine::Gpu { .. } => "f32",
         }
     }
 
     /// CPU threads in use.
     pub fn threads(&self) -> usize {
         match self {
-            Engine::Cpu { pool } | Engine::Gpu { pool, .. } => pool.current_num_threads(),
+            Engine::Cpu { pool, .. } | Engine::Gpu { pool, .. } => pool.current_num_threads(),
         }
     }
 
     /// Runs a batch; results in input order.
     pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>, String> {
         match self {
-            Engine::Cpu { pool } => Ok(pool.install(|| cpu::run_batch(nets))),
+            Engine::Cpu { pool, isa } => Ok(pool.install(|| cpu::run_batch_with(nets, *isa))),
             Engine::Gpu { engine, .. } => engine.run_batch(nets).map_err(|e| e.to_string()),
         }
     }
@@ -174,7 +206,50 @@ impl Engine {
     /// Runs `f` on this engine's thread pool (host-side parallel work: building and formatting).
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         match self {
-            Engine::Cpu { pool } | Engine::Gpu { pool, .. } => pool.install(f),
+            Engine::Cpu { pool, .. } | Engine::Gpu { pool, .. } => pool.install(f),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn adapter(device_type: &str, is_cpu: bool) -> gpu::AdapterReport {
+        gpu::AdapterReport {
+            name: format!("test {device_type}"),
+            backend: "Vulkan".into(),
+            device_type: device_type.into(),
+            is_cpu,
+            driver: "test".into(),
+            max_storage_buffer_binding_size: 1 << 27,
+            max_buffer_size: 1 << 31,
+            max_compute_workgroups_per_dimension: 65535,
+            max_compute_invocations_per_workgroup: 1024,
+        }
+    }
+
+    #[test]
+    fn auto_runs_the_cpu_engine_on_a_cpu_adapter_unless_one_is_named() {
+        let lavapipe = adapter("Cpu", true);
+        let (pick, why) = auto_choice(Ok(&lavapipe), false);
+        assert_eq!(pick, EngineChoice::Cpu);
+        assert!(why.contains("CPU adapter"), "{why}");
+        assert_eq!(auto_choice(Ok(&lavapipe), true).0, EngineChoice::Gpu);
+    }
+
+    #[test]
+    fn auto_runs_the_gpu_engine_on_a_real_gpu() {
+        for t in ["DiscreteGpu", "IntegratedGpu", "VirtualGpu"] {
+            let (pick, why) = auto_choice(Ok(&adapter(t, false)), false);
+            assert_eq!(pick, EngineChoice::Gpu, "{t}: {why}");
+        }
+    }
+
+    #[test]
+    fn auto_runs_the_cpu_engine_without_an_adapter_and_says_why() {
+        let (pick, why) = auto_choice(Err("no Vulkan adapter"), false);
+        assert_eq!(pick, EngineChoice::Cpu);
+        assert!(why.contains("no Vulkan adapter"), "{why}");
     }
 }

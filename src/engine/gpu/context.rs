@@ -9,6 +9,8 @@ pub struct AdapterReport {
     pub name: String,
     pub backend: String,
     pub device_type: String,
+    /// A CPU adapter (lavapipe, llvmpipe, SwiftShader): the kernels run on the host's cores.
+    pub is_cpu: bool,
     pub driver: String,
     pub max_storage_buffer_binding_size: u64,
     pub max_buffer_size: u64,
@@ -80,6 +82,7 @@ pub(crate) fn report(a: &wgpu::Adapter) -> AdapterReport {
         name: info.name.clone(),
         backend: format!("{:?}", info.backend),
         device_type: format!("{:?}", info.device_type),
+        is_cpu: info.device_type == wgpu::DeviceType::Cpu,
         driver: format!("{} {}", info.driver, info.driver_info)
             .trim()
             .to_string(),
@@ -96,6 +99,11 @@ pub fn list_adapters() -> Vec<AdapterReport> {
     let mut a = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::VULKAN));
     a.sort_by_key(|x| rank(x.get_info().device_type));
     a.iter().map(report).collect()
+}
+
+/// The adapter [`pick`] would take, without opening a device.
+pub fn best_adapter(name: Option<&str>) -> Result<AdapterReport, GpuError> {
+    pick(&instance(), name).map(|a| report(&a))
 }
 
 /// Picks an adapter: the first whose name contains `name` (case-insensitive), else the best by

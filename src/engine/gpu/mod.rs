@@ -13,7 +13,7 @@ pub mod layout;
 pub mod pipelines;
 
 pub use check::{check, CheckReport};
-pub use context::{list_adapters, AdapterReport};
+pub use context::{best_adapter, list_adapters, AdapterReport};
 
 use crate::metrics::Metrics;
 use crate::model::{Method, Network};

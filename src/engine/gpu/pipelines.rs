@@ -6,6 +6,31 @@ use crate::model::Network;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
+/// Runs a compile of `what`, saying on stderr when it took long (on a CPU adapter a pipeline
+/// takes from half a second to a minute), and letting Ctrl-C end the process while it runs.
+fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
+    let t0 = std::time::Instant::now();
+    let announce = std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        // Say so only when it lasts: a fast compile prints nothing.
+        let notice = s.spawn(move || {
+            if rx.recv_timeout(std::time::Duration::from_secs(1)).is_err() {
+                eprintln!("gpu: compiling the {what} (Ctrl-C stops) ...");
+                return true;
+            }
+            false
+        });
+        let out = crate::interrupt::immediately(f);
+        let _ = tx.send(());
+        (out, notice.join().unwrap_or(false))
+    });
+    let (out, announced) = announce;
+    if announced {
+        eprintln!("gpu: compiled the {what} in {:.1} s", t0.elapsed().as_secs_f64());
+    }
+    out
+}
+
 /// The shader sources in the order they are concatenated: layout first (structs, bindings),
 /// then one file per CPU module in dependency order, the batch entry point, the test kernels.
 pub const SHADER_FILES: [(&str, &str); 9] = [
@@ -282,8 +307,9 @@ impl Pipelines {
                 Some(m) => m.clone(),
                 None => {
                     let label = format!("syncsweep (MAX_ROBOTS = {capacity})");
-                    let m =
-                        compile_with(device, &label, &source(capacity, with_tests), self.checked)?;
+                    let m = compiling(&label, || {
+                        compile_with(device, &label, &source(capacity, with_tests), self.checked)
+                    })?;
                     mods.insert((capacity, with_tests), m.clone());
                     m
                 }
@@ -297,19 +323,26 @@ impl Pipelines {
         if let Some(spec) = spec {
             constants.extend(spec.constants());
         }
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: Some(&self.pipeline_layout),
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: wgpu::PipelineCompilationOptions {
-                constants: &constants,
-                zero_initialize_workgroup_memory: false,
-            },
-            cache: None,
+        let what = match spec {
+            Some(s) => format!("{entry} pipeline (capacity {capacity}, {s:?})"),
+            None => format!("{entry} pipeline (capacity {capacity})"),
+        };
+        let (p, err) = compiling(&what, || {
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&self.pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            });
+            (p, pollster::block_on(scope.pop()))
         });
-        if let Some(e) = pollster::block_on(scope.pop()) {
+        if let Some(e) = err {
             return Err(GpuError(format!(
                 "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}, {spec:?}): {e}"
             )));
