@@ -202,8 +202,13 @@ for f in sorted(files):
     print(f)
 PY
 
+same_data() {             # same_data A B: the same header and rows (comment lines aside: the image's
+                          # build has no git commit, and each run has its own run record)
+  cmp -s <(grep -v '^#' "$1") <(grep -v '^#' "$2")
+}
+
 host_cpu_csv() {          # host_cpu_csv SWEEP OUT: the reference rows, CPU engine
-  "$bin" run "$1" -o "$2" --engine cpu --quiet 2>>"$work/host-runs.log"
+  "$bin" run "$1" -o "$2" --engine cpu --quiet --force 2>>"$work/host-runs.log"
 }
 
 # ------------------------------------------------------------------ shellcheck ---
@@ -364,7 +369,7 @@ EOF
     cat "$work/image-paper.err"; why="syncsweep run sweeps/paper.toml failed in the image"; return 1
   fi
   host_cpu_csv sweeps/paper.toml "$work/host-paper.csv"
-  if ! cmp -s "$work/image-paper.csv" "$work/host-paper.csv"; then
+  if ! same_data "$work/image-paper.csv" "$work/host-paper.csv"; then
     diff "$work/host-paper.csv" "$work/image-paper.csv" | head -n 20
     why="the image's rows of sweeps/paper.toml differ from the host binary's"; return 1
   fi
@@ -443,7 +448,7 @@ PY
     "$c" -- /bin/sh -c "$(cat "$spec/$merge.sh")" >"$work/k8s/merge.log" 2>&1 || rc=$?
   if [ $rc != 0 ]; then cat "$work/k8s/pods.log" "$work/k8s/merge.log"; why="the merge pod exited $rc"; return 1; fi
   host_cpu_csv "deploy/slurm/$sweep_file" "$work/k8s/one.csv"
-  if ! cmp -s "$work/k8s/runs/$run/all.csv" "$work/k8s/one.csv"; then
+  if ! same_data "$work/k8s/runs/$run/all.csv" "$work/k8s/one.csv"; then
     cat "$work/k8s/merge.log"
     why="the pods' merged CSV differs from the unsharded run of deploy/slurm/$sweep_file"; return 1
   fi
@@ -467,7 +472,7 @@ context_path() {          # 0 passed, 1 failed
   say "context: cargo build --release --locked --offline --bin syncsweep on it: ok in $((SECONDS - ts)) s (target $target)"
   "$target/release/syncsweep" run sweeps/paper.toml -o "$work/context-paper.csv" --engine cpu --quiet 2>>"$work/host-runs.log"
   host_cpu_csv sweeps/paper.toml "$work/host-paper.csv"
-  if ! cmp -s "$work/context-paper.csv" "$work/host-paper.csv"; then
+  if ! same_data "$work/context-paper.csv" "$work/host-paper.csv"; then
     diff "$work/host-paper.csv" "$work/context-paper.csv" | head -n 20
     why="the context build's rows of sweeps/paper.toml differ from the host binary's"; return 1
   fi

@@ -185,6 +185,10 @@ trap 'exit 143' TERM
 # this script is handled (cleanup) at once instead of after the command.
 bgwait() { "$@" & wait $!; }
 
+same_rows() {             # same_rows A B: equal but for the run records (`# run ...` lines)
+  cmp -s <(grep -v '^# run ' "$1") <(grep -v '^# run ' "$2")
+}
+
 check() {                 # check DESCRIPTION COMMAND...: record, do not abort
   if "${@:2}"; then say "ok: $1"; else echo "slurm-ci: FAIL: $1" >&2; failed=$((failed + 1)); fi
 }
@@ -343,7 +347,7 @@ check "the shards hold $rows rows together, each with a '# syncsweep' first line
   test "$total" = "$rows" -a "$(head -qn1 "$run"/shard-{0,1,2,3}.csv | grep -c '^# syncsweep')" = 4
 check "each task wrote its own shard (4 different files)" \
   test "$(md5sum "$run"/shard-{0,1,2,3}.csv | awk '{print $1}' | sort -u | wc -l)" = 4
-check "merged CSV equals the unsharded run byte for byte (cmp)" cmp "$run/all.csv" "$ref"
+check "merged CSV equals the unsharded run byte for byte, run records aside (cmp)" same_rows "$run/all.csv" "$ref"
 check "merge job printed syncsweep summary of the merged CSV" \
   grep -qxFf <(grep -v '^[[:space:]]*$' "$T/ref.summary") "$run"/logs/merge-*.out
 
@@ -410,8 +414,8 @@ check "re-submitted index $K ran, then the merge job ran after it and COMPLETED 
 { sed 's/^/  | /' "$run/logs/merge-$merge_id.out" | head -n 3; } 2>/dev/null || true
 check "re-running the finished index 0 left its shard unchanged" \
   test "$(md5sum < "$run/shard-0.csv")" = "$sum0" -a "$(cat "$run/logs/shard-0.exit")" = 0
-check "the resumed shard equals a fresh run of shard $K/$ntasks" cmp "$run/shard-$K.csv" "$T/part.csv"
-check "merged CSV of the repaired run equals the unsharded run byte for byte (cmp)" cmp "$run/all.csv" "$ref"
+check "the resumed shard equals a fresh run of shard $K/$ntasks" same_rows "$run/shard-$K.csv" "$T/part.csv"
+check "merged CSV of the repaired run equals the unsharded run byte for byte, run records aside (cmp)" same_rows "$run/all.csv" "$ref"
 if grep -q 'skipped=' "$run/logs/shard-$K.out"; then
   check "the re-run task resumed: it skipped the row already in its shard (skipped=1)" \
     grep -q 'skipped=1\b' "$run/logs/shard-$K.out"

@@ -65,6 +65,13 @@ enum Command {
         /// Continue into an existing output, skipping the rows already there.
         #[arg(long)]
         resume: bool,
+        /// Overwrite an existing non-empty output (without it, the run refuses).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// With --resume: continue a file made by another syncsweep version, engine or
+        /// precision (the file's first line then records the mix).
+        #[arg(long, requires = "resume")]
+        allow_mixed: bool,
         /// No progress bar.
         #[arg(short, long)]
         quiet: bool,
@@ -91,6 +98,9 @@ enum Command {
         /// Frames of the animation.
         #[arg(long, default_value_t = 80)]
         frames: usize,
+        /// Overwrite an existing non-empty output.
+        #[arg(long)]
+        force: bool,
         #[command(flatten)]
         engine: EngineOpts,
     },
@@ -118,9 +128,16 @@ enum Command {
         /// Merged output.
         #[arg(short, long)]
         out: PathBuf,
-        /// Merge even when rows are missing.
+        /// Merge even when rows are missing (the output's first line lists the rows it holds).
         #[arg(long)]
         allow_gaps: bool,
+        /// Merge files of different syncsweep versions, engines or precisions (the output's
+        /// first line records the mix).
+        #[arg(long)]
+        allow_mixed: bool,
+        /// Overwrite an existing non-empty output.
+        #[arg(long)]
+        force: bool,
     },
     /// Every sweep-file key with its default and meaning (a Markdown table).
     Keys,
@@ -335,6 +352,8 @@ fn real_main() -> Result<ExitCode, String> {
             engine: eo,
             shard,
             resume,
+            force,
+            allow_mixed,
             quiet,
         } => {
             let sweep = load(&sweep)?;
@@ -351,6 +370,8 @@ fn real_main() -> Result<ExitCode, String> {
                     shard,
                     resume,
                     quiet,
+                    force,
+                    allow_mixed,
                 },
             )?;
             eprintln!("{}", report.summary_line(&engine));
@@ -368,6 +389,7 @@ fn real_main() -> Result<ExitCode, String> {
             plot,
             gif,
             frames,
+            force,
             engine: eo,
         } => {
             let sweep = load(&sweep)?;
@@ -383,17 +405,32 @@ fn real_main() -> Result<ExitCode, String> {
             }
             let net = sweep.network(row).map_err(|e| e.to_string())?;
             let engine = engine(&eo, &sweep)?;
+            if let Some(p) = &out {
+                if !force && p.metadata().map(|m| m.len() > 0).unwrap_or(false) {
+                    return Err(format!(
+                        "{} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
+                        p.display()
+                    ));
+                }
+            }
             let (trace, m) = engine.trace(&net, every)?;
+            let tag = syncsweep::output::csv::FileTag::new(&sweep, row, row + 1, engine.maker());
+            let prelude = format!(
+                "{}{}",
+                tag.line().replacen("# syncsweep ", "# syncsweep trace ", 1),
+                engine.run_record(&sweep.file, (row, row + 1)).line()
+            );
+            let single = engine.precision() == "f32";
             match out {
                 Some(p) => {
                     let f = std::fs::File::create(&p)
                         .map_err(|e| format!("cannot create {}: {e}", p.display()))?;
                     trace
-                        .write_csv(std::io::BufWriter::new(f))
+                        .write_csv(std::io::BufWriter::new(f), &prelude, single)
                         .map_err(|e| e.to_string())?;
                 }
                 None => trace
-                    .write_csv(std::io::stdout().lock())
+                    .write_csv(std::io::stdout().lock(), &prelude, single)
                     .map_err(|e| e.to_string())?,
             }
             eprintln!(
@@ -480,8 +517,16 @@ fn real_main() -> Result<ExitCode, String> {
             inputs,
             out,
             allow_gaps,
+            allow_mixed,
+            force,
         } => {
-            let n = syncsweep::output::merge::merge(&inputs, &out, allow_gaps)?;
+            use syncsweep::output::merge::{merge, MergeOptions};
+            let opts = MergeOptions {
+                allow_gaps,
+                allow_mixed,
+                force,
+            };
+            let n = merge(&inputs, &out, opts)?;
             eprintln!(
                 "merged {} files, {n} rows, into {}",
                 inputs.len(),

@@ -4,6 +4,7 @@
 use crate::engine::Engine;
 use crate::model::Network;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
+use crate::output::provenance::describe_differences;
 use crate::sweep::{Sweep, Value};
 use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
@@ -86,6 +87,11 @@ pub struct RunOptions {
     pub resume: bool,
     /// No progress bar.
     pub quiet: bool,
+    /// Overwrite an existing non-empty output.
+    pub force: bool,
+    /// Let `--resume` continue a file made by another version, engine or precision (the
+    /// file's identity line records it).
+    pub allow_mixed: bool,
 }
 
 /// What a run did.
@@ -122,9 +128,26 @@ impl RunReport {
     }
 }
 
-/// Checks an existing output for `--resume`: same sweep and block, every line complete.
-/// Truncates a torn last line and returns the next row to compute.
-fn resume_point(path: &Path, tag: &FileTag, header: &str) -> Result<u64, String> {
+/// The compact form of maker differences for a `mixed=` field: `engine:cpu+gpu,...`.
+fn mixed_field(earlier: Option<&str>, d: &[(&'static str, String, String)]) -> String {
+    let mut parts: Vec<String> = earlier
+        .map(|e| e.split(',').map(String::from).collect())
+        .unwrap_or_default();
+    for (n, a, b) in d {
+        parts.push(format!("{n}:{a}+{b}"));
+    }
+    parts.join(",")
+}
+
+/// Checks an existing output for `--resume`: same sweep and block, the same maker (unless
+/// `allow_mixed`), every line complete. Truncates a torn last line and returns the next row to
+/// compute and the file's identity line.
+fn resume_point(
+    path: &Path,
+    tag: &FileTag,
+    header: &str,
+    allow_mixed: bool,
+) -> Result<(u64, Option<FileTag>), String> {
     let label = path.display();
     let mut f = OpenOptions::new()
         .read(true)
@@ -136,6 +159,7 @@ fn resume_point(path: &Path, tag: &FileTag, header: &str) -> Result<u64, String>
     let mut good_len: u64 = 0;
     let mut expect_row = tag.start;
     let mut n_line = 0;
+    let mut found_tag = None;
     loop {
         line.clear();
         let n = reader
@@ -147,14 +171,22 @@ fn resume_point(path: &Path, tag: &FileTag, header: &str) -> Result<u64, String>
         n_line += 1;
         match n_line {
             1 => {
-                let found = FileTag::parse(&line);
-                if found.as_ref() != Some(tag) {
+                let found = FileTag::parse(&line).filter(|f| f.same_rows(tag));
+                let Some(found) = found else {
                     return Err(format!(
                         "--resume: {label} is not an output of this sweep and shard (its first line is {:?}, expected {:?})",
                         line.trim_end(),
                         tag.line().trim_end()
                     ));
+                };
+                let d = found.maker.differences(&tag.maker);
+                if !d.is_empty() && !allow_mixed {
+                    return Err(format!(
+                        "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
+                        describe_differences(&d)
+                    ));
                 }
+                found_tag = Some(found);
             }
             2 => {
                 if line != header {
@@ -163,6 +195,7 @@ fn resume_point(path: &Path, tag: &FileTag, header: &str) -> Result<u64, String>
                     ));
                 }
             }
+            _ if line.starts_with('#') => {}
             _ => {
                 let row: u64 = line
                     .split(',')
@@ -181,22 +214,102 @@ fn resume_point(path: &Path, tag: &FileTag, header: &str) -> Result<u64, String>
         // Not even a header: start over.
         f.set_len(0)
             .map_err(|e| format!("--resume: {label}: {e}"))?;
-        return Ok(tag.start);
+        return Ok((tag.start, None));
     }
     f.set_len(good_len)
         .map_err(|e| format!("--resume: truncating {label}: {e}"))?;
-    Ok(expect_row)
+    Ok((expect_row, found_tag))
 }
 
-/// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish.
+/// Replaces the first line of `path` (through a temporary file and a rename, so that a crash
+/// leaves the old file or the new one).
+fn rewrite_first_line(path: &Path, first: &str) -> Result<(), String> {
+    let label = path.display();
+    let tmp = path.with_extension("rewrite.partial");
+    let mut r = BufReader::new(File::open(path).map_err(|e| format!("{label}: {e}"))?);
+    let mut old = String::new();
+    r.read_line(&mut old).map_err(|e| format!("{label}: {e}"))?;
+    let mut w = std::io::BufWriter::new(
+        File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?,
+    );
+    w.write_all(first.as_bytes())
+        .and_then(|_| std::io::copy(&mut r, &mut w).map(|_| ()))
+        .and_then(|_| w.flush())
+        .map_err(|e| format!("{}: {e}", tmp.display()))?;
+    drop(w);
+    std::fs::rename(&tmp, path).map_err(|e| format!("{label}: {e}"))
+}
+
+/// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output
+/// ending in `.parquet` is written through its CSV sidecar ([`crate::output::results`]).
 pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport, String> {
+    use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
+    let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
+        return run_csv(sweep, engine, opts);
+    };
+    let side = sidecar(out);
+    let label = out.display();
+    let nonempty = |p: &Path| p.metadata().map(|m| m.len() > 0).unwrap_or(false);
+    if opts.force {
+        for p in [out, &side] {
+            if p.exists() {
+                std::fs::remove_file(p).map_err(|e| format!("--force: {}: {e}", p.display()))?;
+            }
+        }
+    } else if nonempty(out) {
+        if opts.resume && !side.exists() {
+            // Complete: check it is this sweep's, then there is nothing to do.
+            let t = crate::output::results::ParquetRows::open(out)?;
+            let found = t.comments.first().and_then(|l| FileTag::parse(l));
+            let (start, end) = opts
+                .shard
+                .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
+            let tag = FileTag::new(sweep, start, end, engine.maker());
+            if !found.is_some_and(|f| f.same_rows(&tag)) {
+                return Err(format!(
+                    "--resume: {label} is not an output of this sweep and shard"
+                ));
+            }
+            return Ok(RunReport {
+                rows: 0,
+                skipped: end - start,
+                counts: StatusCounts::default(),
+                wall_s: 0.0,
+                robot_steps: 0,
+                interrupted: false,
+            });
+        }
+        return Err(format!(
+            "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
+        ));
+    } else if nonempty(&side) && !opts.resume {
+        return Err(format!(
+            "{} holds the rows of an interrupted run into {label}; pass --resume to continue it, or --force to start over",
+            side.display()
+        ));
+    }
+    let csv_opts = RunOptions {
+        out: Some(side.clone()),
+        ..opts.clone()
+    };
+    let report = run_csv(sweep, engine, &csv_opts)?;
+    if !report.interrupted {
+        csv_to_parquet(&side, out)?;
+        std::fs::remove_file(&side).map_err(|e| format!("{}: {e}", side.display()))?;
+    }
+    Ok(report)
+}
+
+/// [`run_sweep`] into a CSV file or stdout.
+fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport, String> {
     let (start, end) = opts
         .shard
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
-    let tag = FileTag::new(sweep, start, end);
+    let tag = FileTag::new(sweep, start, end, engine.maker());
     let header = header_line(sweep);
-    let format = RowFormat::new(sweep);
+    let format = RowFormat::new(sweep, engine.precision());
     let mut next = start;
+    let record = |from: u64| engine.run_record(&sweep.file, (from, end)).line();
     let mut sink: Box<dyn Write> = match &opts.out {
         None => {
             if opts.resume {
@@ -205,13 +318,29 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
             let mut out = std::io::stdout().lock();
             out.write_all(tag.line().as_bytes())
                 .and_then(|_| out.write_all(header.as_bytes()))
+                .and_then(|_| out.write_all(record(start).as_bytes()))
                 .map_err(|e| e.to_string())?;
             Box::new(out)
         }
         Some(path) => {
             let label = path.display();
-            if opts.resume && path.exists() {
-                next = resume_point(path, &tag, &header)?;
+            let holds_something = path.metadata().map(|m| m.len() > 0).unwrap_or(false);
+            if holds_something && !opts.resume && !opts.force {
+                return Err(format!(
+                    "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
+                ));
+            }
+            if opts.resume && holds_something {
+                let (from, found) = resume_point(path, &tag, &header, opts.allow_mixed)?;
+                next = from;
+                if let Some(found) = &found {
+                    let d = found.maker.differences(&tag.maker);
+                    if !d.is_empty() {
+                        let mut marked = found.clone();
+                        marked.mixed = Some(mixed_field(found.mixed.as_deref(), &d));
+                        rewrite_first_line(path, &marked.line())?;
+                    }
+                }
                 let mut f = OpenOptions::new()
                     .append(true)
                     .open(path)
@@ -221,12 +350,17 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
                         .and_then(|_| f.write_all(header.as_bytes()))
                         .map_err(|e| format!("{label}: {e}"))?;
                 }
+                if next < end {
+                    f.write_all(record(next).as_bytes())
+                        .map_err(|e| format!("{label}: {e}"))?;
+                }
                 Box::new(f)
             } else {
                 let mut f =
                     File::create(path).map_err(|e| format!("cannot create {label}: {e}"))?;
                 f.write_all(tag.line().as_bytes())
                     .and_then(|_| f.write_all(header.as_bytes()))
+                    .and_then(|_| f.write_all(record(start).as_bytes()))
                     .map_err(|e| format!("{label}: {e}"))?;
                 Box::new(f)
             }
@@ -257,7 +391,6 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
     };
     let mut chunk = min_chunk.max(4 * engine.threads() as u64);
     let mut interrupted = false;
-    let mut buf = String::new();
     while next < end {
         if crate::interrupt::requested() {
             interrupted = true;
@@ -285,21 +418,22 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
                 .zip(nets.par_iter().zip(vals.par_iter()))
                 .enumerate()
                 .fold(String::new, |mut out, (k, (m, (n, v)))| {
-                    format.line(next + k as u64, v, m, n.lambda2, &mut out);
+                    format.line(next + k as u64, v, m, n, &mut out);
                     out
                 })
                 .collect()
         });
-        buf.clear();
-        for s in &lines {
-            buf.push_str(s);
-        }
         for (m, n) in metrics.iter().zip(&nets) {
             counts.add(m.status);
             robot_steps += m.steps * n.robots() as u64;
         }
-        // One write per chunk, then flush: a finished chunk is on disk before the next starts.
-        sink.write_all(buf.as_bytes())
+        // The threads' pieces in order (whole lines each; not copied into one buffer), then
+        // flush: a finished chunk is on disk before the next starts. A kill between two
+        // pieces leaves whole rows in order, and at worst a torn last line, which --resume
+        // drops.
+        lines
+            .iter()
+            .try_for_each(|s| sink.write_all(s.as_bytes()))
             .and_then(|_| sink.flush())
             .map_err(|e| format!("writing the output: {e}"))?;
         let done = hi - next;

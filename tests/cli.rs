@@ -23,6 +23,16 @@ fn runtime_dir() -> PathBuf {
     d
 }
 
+/// A results file without its run records (`# run` lines: start time, command line, threads),
+/// which are all that differs between runs of the same rows.
+fn results(path: &Path) -> Vec<u8> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.split_inclusive('\n')
+        .filter(|l| !l.starts_with("# run "))
+        .collect::<String>()
+        .into_bytes()
+}
+
 fn read_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut r = csv::ReaderBuilder::new()
@@ -110,6 +120,11 @@ fn stdout_output_has_the_tag_and_header() {
         .unwrap()
         .starts_with("# syncsweep sweep=paper sha256="));
     assert!(lines.next().unwrap().starts_with("row,robot.m1,"));
+    let run = lines.next().unwrap();
+    assert!(run.starts_with("# run started="), "{run}");
+    for field in ["engine=cpu", "precision=f64", "threads=", "vectors=", "command="] {
+        assert!(run.contains(field), "{field} in {run}");
+    }
     assert_eq!(lines.count(), 3);
 }
 
@@ -155,7 +170,9 @@ fn trace_has_the_documented_columns_and_every_sample() {
         ])
         .output()
         .unwrap();
-    assert_eq!(String::from_utf8(o.stdout).unwrap().lines().count(), 1 + 41);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.starts_with("# syncsweep trace sweep=paper"), "{text}");
+    assert_eq!(text.lines().filter(|l| !l.starts_with('#')).count(), 1 + 41);
 }
 
 #[test]
@@ -254,8 +271,8 @@ fn shards_merge_to_the_unsharded_run_byte_for_byte() {
         .unwrap();
     assert!(o.status.success());
     assert_eq!(
-        std::fs::read(&env_part).unwrap(),
-        std::fs::read(&parts[2]).unwrap()
+        results(&env_part),
+        results(&parts[2])
     );
 
     let merged = dir.path().join("merged.csv");
@@ -271,8 +288,8 @@ fn shards_merge_to_the_unsharded_run_byte_for_byte() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
-        std::fs::read(&merged).unwrap(),
-        std::fs::read(&whole).unwrap()
+        results(&merged),
+        results(&whole)
     );
 
     // Refusals: a missing shard, an overlap, another sweep.
@@ -389,8 +406,8 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_result() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("skipped={kept}")));
         assert_eq!(
-            std::fs::read(&out).unwrap(),
-            std::fs::read(&whole).unwrap(),
+            results(&out),
+            results(&whole),
             "{signal}: resumed = uninterrupted"
         );
     }
@@ -402,8 +419,8 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_result() {
     std::fs::write(&torn, &text[..cut]).unwrap();
     assert!(run_to(&sweep, &torn, &["--resume"]).status.success());
     assert_eq!(
-        std::fs::read(&torn).unwrap(),
-        std::fs::read(&whole).unwrap()
+        results(&torn),
+        results(&whole)
     );
 
     // Resuming into another sweep's output is refused.
@@ -544,4 +561,136 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
             .contains("no column 'nonsense'")
     );
     assert!(plot_error(&["--x", "network.coupling", "--color", "status"]).contains("not numeric"));
+}
+
+#[test]
+fn outputs_are_never_overwritten_or_mixed_silently() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper.csv");
+    let run = |extra: &[&str]| {
+        bin()
+            .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-q", "-o"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&[]).status.success());
+    let first = std::fs::read(&out).unwrap();
+    // The identity line says what made the rows.
+    let tag = String::from_utf8_lossy(&first).lines().next().unwrap().to_string();
+    for field in ["version=", "commit=", "engine=cpu", "precision=f64"] {
+        assert!(tag.contains(field), "{field} in {tag}");
+    }
+    // Running onto it again refuses and leaves it as it was.
+    let o = run(&[]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("paper.csv") && e.contains("--resume") && e.contains("--force"), "{e}");
+    assert_eq!(std::fs::read(&out).unwrap(), first, "left untouched");
+    // --force overwrites: the same rows.
+    assert!(run(&["--force"]).status.success());
+    assert_eq!(results(&out), {
+        let t = String::from_utf8(first.clone()).unwrap();
+        t.split_inclusive('\n').filter(|l| !l.starts_with("# run ")).collect::<String>().into_bytes()
+    });
+
+    // A file that another engine made: --resume refuses, naming the field ...
+    let text = std::fs::read_to_string(&out).unwrap();
+    let (head, rest) = text.split_once('\n').unwrap();
+    let cut: Vec<&str> = rest.split_inclusive('\n').collect();
+    let gpu_made = format!("{}\n{}", head.replace("engine=cpu", "engine=gpu").replace("precision=f64", "precision=f32"), cut[..3].concat());
+    std::fs::write(&out, &gpu_made).unwrap();
+    let o = run(&["--resume"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("engine (gpu vs cpu)") && e.contains("precision (f32 vs f64)"), "{e}");
+    assert!(e.contains("--allow-mixed"), "{e}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), gpu_made, "left untouched");
+    // ... and with --allow-mixed continues it and records the mix.
+    let o = run(&["--resume", "--allow-mixed"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let line1 = text.lines().next().unwrap();
+    assert!(line1.contains("mixed=engine:gpu+cpu,precision:f32+f64"), "{line1}");
+    assert_eq!(read_rows(&out).1.len(), 3);
+    assert_eq!(text.lines().filter(|l| l.starts_with("# run ")).count(), 2, "one run record per session");
+    let o = bin().arg("summary").arg(&out).output().unwrap();
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("MIXED") && s.contains("made by") && s.contains("run "), "{s}");
+
+    // merge refuses makers that differ, and with --allow-mixed records them.
+    let a = dir.path().join("a.csv");
+    let b = dir.path().join("b.csv");
+    for (p, shard) in [(&a, "0/2"), (&b, "1/2")] {
+        assert!(bin()
+            .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-q", "--shard", shard, "-o"])
+            .arg(p)
+            .status()
+            .unwrap()
+            .success());
+    }
+    let t = std::fs::read_to_string(&b).unwrap().replacen("engine=cpu", "engine=gpu", 1);
+    std::fs::write(&b, t).unwrap();
+    let merged = dir.path().join("m.csv");
+    let merge = |extra: &[&str]| {
+        bin().arg("merge").arg(&a).arg(&b).arg("-o").arg(&merged).args(extra).output().unwrap()
+    };
+    let o = merge(&[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("engine (cpu vs gpu)"));
+    assert!(!merged.exists());
+    let o = merge(&["--allow-mixed"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = std::fs::read_to_string(&merged).unwrap();
+    assert!(m.lines().next().unwrap().contains("mixed=engine:cpu+gpu"));
+    assert_eq!(m.lines().filter(|l| l.starts_with("# run ")).count(), 2, "each shard's record kept");
+    // Onto an existing output: refused without --force.
+    let o = merge(&["--allow-mixed"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    // With gaps: the first line says which rows the file holds.
+    let gaps = dir.path().join("gaps.csv");
+    let o = bin().arg("merge").arg(&a).arg("--allow-gaps").arg("-o").arg(&gaps).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let g = std::fs::read_to_string(&gaps).unwrap();
+    let rows_a = read_rows(&a).1.len();
+    assert!(g.lines().next().unwrap().ends_with(&format!("holds=0..{rows_a}")), "{g}");
+}
+
+#[test]
+fn numbers_are_clean() {
+    // The paper's track_time is step 82: 0.82, not 82 * 0.01 = 0.8200000000000001.
+    let o = bin()
+        .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-q"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text.as_bytes());
+    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    for row in &rows {
+        for c in ["sync_time", "track_time"] {
+            let v = &row[col(c)];
+            assert!(v.is_empty() || v.len() <= 6, "{c} = {v}");
+        }
+    }
+    assert!(rows.iter().any(|r| &r[col("track_time")] == "0.82"));
+    // Log ranges hit their interior values exactly.
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("log.toml");
+    std::fs::write(
+        &sweep,
+        "[sweep]\nname = \"log\"\n[control]\nkp = { from = 50.0, to = 400.0, steps = 4, log = true }\n[integrator]\nmethod = \"euler\"\ndt = 0.01\nduration = 0.02\n",
+    )
+    .unwrap();
+    let o = bin().args(["run", "--engine", "cpu", "-q"]).arg(&sweep).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text.as_bytes());
+    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let kp = h.iter().position(|x| x == "control.kp").unwrap();
+    let kps: Vec<String> = r.records().map(|x| x.unwrap()[kp].to_string()).collect();
+    assert_eq!(kps, ["50.0", "100.0", "200.0", "400.0"]);
 }

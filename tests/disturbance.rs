@@ -171,7 +171,7 @@ fn pulses_moved_onto_the_step_grid_act_the_same_at_every_stage() {
             }
         }
         // Edges anywhere, on a stage, or a hair (the f32 clock's error) beside one.
-        let mut edge = |rng: &mut rand_chacha::ChaCha8Rng| {
+        let edge = |rng: &mut rand_chacha::ChaCha8Rng| {
             let (s, _) = stages[rng.random_range(0..stages.len())];
             match rng.random_range(0..3) {
                 0 => rng.random_range(-0.05..st.duration + 0.05),

@@ -309,7 +309,8 @@ fn specialised_pipelines_match_cpu() {
     for _ in 0..2000 {
         let net = check::random_network(&mut rng, &o);
         let spec = Spec::of(&net, 4);
-        let full = kept.len() >= 6;
+        // Three specialisations with pulses and three without, whatever the seed draws first.
+        let full = kept.iter().filter(|(k, _)| k.pulses == spec.pulses).count() >= 3;
         match kept.iter_mut().find(|(k, _)| *k == spec) {
             Some((_, count)) if *count < 10 => *count += 1,
             Some(_) => continue,

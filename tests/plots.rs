@@ -142,7 +142,7 @@ fn plot_trace_writes_four_pngs_of_the_stated_size() {
 fn plotted_series_are_the_trace_csv() {
     let trace = trace_of(&paper_network(&TABLE_II, 1.0));
     let mut buf = Vec::new();
-    trace.write_csv(&mut buf).unwrap();
+    trace.write_csv(&mut buf, "", false).unwrap();
     let mut rd = csv::Reader::from_reader(&buf[..]);
     let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();

@@ -118,7 +118,7 @@ spec:
               done
               files=""; k=0
               while [ $k -lt $n ]; do files="$files $dir/shard-$k.csv"; k=$((k + 1)); done
-              syncsweep merge $files -o "$dir/all.csv" && syncsweep summary "$dir/all.csv"
+              syncsweep merge $files -o "$dir/all.csv" --force && syncsweep summary "$dir/all.csv"
           resources:
             requests: {cpu: "100m", memory: 128Mi}
           volumeMounts:

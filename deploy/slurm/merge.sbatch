@@ -38,5 +38,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 out="$run_dir/all.csv"
-"$bin" merge "${shards[@]}" -o "$out"
+# --force: all.csv is derived from the shards alone; a re-run after repairing a shard
+# rebuilds it (the shards themselves are never overwritten).
+"$bin" merge "${shards[@]}" -o "$out" --force
 "$bin" summary "$out"

@@ -154,6 +154,43 @@ impl Engine {
         }
     }
 
+    /// What made its rows, for an output's identity line.
+    pub fn maker(&self) -> crate::output::provenance::Maker {
+        crate::output::provenance::Maker::this_build(self.name(), self.precision())
+    }
+
+    /// The run record of a session writing rows `rows` of `sweep_file` on this engine.
+    pub fn run_record(
+        &self,
+        sweep_file: &str,
+        rows: (u64, u64),
+    ) -> crate::output::provenance::RunRecord {
+        use crate::output::provenance::{command_line, utc_now, RunRecord};
+        let (vectors, adapter, driver) = match self {
+            Engine::Cpu { isa, .. } => (
+                format!("{}x{}", isa.name(), isa.lanes()),
+                "-".to_string(),
+                "-".to_string(),
+            ),
+            Engine::Gpu { engine, .. } => {
+                let r = engine.adapter_report();
+                ("-".to_string(), r.name, r.driver)
+            }
+        };
+        RunRecord {
+            started: utc_now(),
+            engine: self.name().into(),
+            precision: self.precision().into(),
+            vectors,
+            threads: self.threads(),
+            adapter,
+            driver,
+            sweep_file: sweep_file.into(),
+            rows,
+            command: command_line(),
+        }
+    }
+
     /// CPU threads in use.
     pub fn threads(&self) -> usize {
         match self {

@@ -168,7 +168,8 @@ pub fn laplacian(a: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Algebraic connectivity: the second smallest eigenvalue of the Laplacian of the undirected
 /// graph `(A + A^T) / 2` (1/1, same unit as the weights). `None` for fewer than two nodes.
-/// Zero exactly when the graph is disconnected.
+/// Zero exactly when the graph is disconnected. Given to 12 significant digits, the
+/// accuracy of the eigen solver: a complete graph of 8 is `8`, not `8.000000000000004`.
 pub fn algebraic_connectivity(a: &DMatrix<f64>) -> Option<f64> {
     let n = a.nrows();
     if n < 2 {
@@ -179,5 +180,34 @@ pub fn algebraic_connectivity(a: &DMatrix<f64>) -> Option<f64> {
     let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
     ev.sort_by(|x, y| x.total_cmp(y));
     // Round-off leaves |lambda2| ~ 1e-15 for a disconnected graph; report that as 0.
-    Some(if ev[1].abs() < 1e-12 { 0.0 } else { ev[1] })
+    Some(if ev[1].abs() < 1e-12 {
+        0.0
+    } else {
+        significant(ev[1], 12)
+    })
+}
+
+/// `v` rounded to `digits` significant decimal digits.
+pub fn significant(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    // Through the decimal text: correctly rounded both ways, no pow() noise.
+    format!("{:.*e}", (digits - 1) as usize, v)
+        .parse()
+        .unwrap_or(v)
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eigenvalues_lose_their_round_off() {
+        assert_eq!(significant(8.000000000000004, 12), 8.0);
+        assert_eq!(significant(0.9999999999999998, 12), 1.0);
+        assert_eq!(significant(0.5857864376269049, 12), 0.585786437627);
+        assert_eq!(significant(0.0, 12), 0.0);
+    }
 }

@@ -1,12 +1,16 @@
 //! The results CSV: one identifying comment line, a header, then one row per network in row
 //! order.
 //!
-//! The comment line (`# syncsweep ...`) records which sweep (by content hash) and which block of
-//! rows a file holds, so that `merge` and `--resume` can refuse files of another sweep. It holds
-//! nothing that varies between runs (no times, no paths), so a merged set of shards is byte for
-//! byte the file an unsharded run writes.
+//! The first comment line (`# syncsweep ...`, [`FileTag`]) records which sweep (by content hash)
+//! and which block of rows a file holds and what made them (version, commit, engine,
+//! precision), so that `merge` and `--resume` refuse files of another sweep or maker. It holds
+//! nothing that varies between runs; what does (time, command, threads, adapter) is on the
+//! `# run` lines of [`super::provenance`], one before the rows of each session. Without those
+//! lines a merged set of shards is byte for byte the file an unsharded run writes.
 
+use super::provenance::Maker;
 use crate::metrics::{Metrics, Status};
+use crate::model::{Method, Network, Stepping};
 use crate::sweep::{Sweep, Value};
 use std::fmt::Write as _;
 
@@ -26,7 +30,8 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "status",
 ];
 
-/// What the comment line of a results file says.
+/// What the first comment line of a results file says: which rows of which sweep it holds
+/// and what made them (rows of other makers do not mix silently).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FileTag {
     /// `sweep.name`.
@@ -39,30 +44,53 @@ pub struct FileTag {
     pub start: u64,
     /// One past the last row of this file's block.
     pub end: u64,
+    /// syncsweep version and commit, engine and precision ("unknown" in files of versions
+    /// that did not record them).
+    pub maker: Maker,
+    /// Where rows of other makers were let in (`--allow-mixed`): what differed.
+    pub mixed: Option<String>,
 }
 
 impl FileTag {
-    /// The tag for rows `start..end` of `sweep`.
-    pub fn new(sweep: &Sweep, start: u64, end: u64) -> Self {
+    /// The tag for rows `start..end` of `sweep`, made by `maker`.
+    pub fn new(sweep: &Sweep, start: u64, end: u64, maker: Maker) -> Self {
         Self {
             name: sweep.name.clone(),
             hash: sweep.hash.clone(),
             total: sweep.rows(),
             start,
             end,
+            maker,
+            mixed: None,
         }
+    }
+
+    /// Whether `other` holds the same rows of the same sweep (makers aside).
+    pub fn same_rows(&self, other: &FileTag) -> bool {
+        (&self.name, &self.hash, self.total, self.start, self.end)
+            == (&other.name, &other.hash, other.total, other.start, other.end)
     }
 
     /// The comment line, with its newline.
     pub fn line(&self) -> String {
-        format!(
-            "# syncsweep sweep={} sha256={} rows={} block={}..{}\n",
+        let m = &self.maker;
+        let mut s = format!(
+            "# syncsweep sweep={} sha256={} rows={} block={}..{} version={} commit={} engine={} precision={}",
             self.name.replace(char::is_whitespace, "_"),
             self.hash,
             self.total,
             self.start,
-            self.end
-        )
+            self.end,
+            m.version,
+            m.commit,
+            m.engine,
+            m.precision
+        );
+        if let Some(x) = &self.mixed {
+            let _ = write!(s, " mixed={}", x.replace(char::is_whitespace, "_"));
+        }
+        s.push('\n');
+        s
     }
 
     /// Parses a comment line.
@@ -72,6 +100,14 @@ impl FileTag {
         let mut hash = None;
         let mut total = None;
         let mut block = None;
+        let unknown = || "unknown".to_string();
+        let mut maker = Maker {
+            version: unknown(),
+            commit: unknown(),
+            engine: unknown(),
+            precision: unknown(),
+        };
+        let mut mixed = None;
         for field in rest.split(' ') {
             let (k, v) = field.split_once('=')?;
             match k {
@@ -82,6 +118,11 @@ impl FileTag {
                     let (a, b) = v.split_once("..")?;
                     block = Some((a.parse().ok()?, b.parse().ok()?));
                 }
+                "version" => maker.version = v.to_string(),
+                "commit" => maker.commit = v.to_string(),
+                "engine" => maker.engine = v.to_string(),
+                "precision" => maker.precision = v.to_string(),
+                "mixed" => mixed = Some(v.to_string()),
                 _ => {}
             }
         }
@@ -92,6 +133,8 @@ impl FileTag {
             total: total?,
             start,
             end,
+            maker,
+            mixed,
         })
     }
 }
@@ -119,15 +162,24 @@ fn cell(text: &str, out: &mut String) {
 
 /// Writes the results lines of one sweep. The parameters that no row changes are formatted
 /// once, not once per row: a row costs the formatting of what varies.
+///
+/// Numbers are the shortest decimal that reads back to the value in the precision that
+/// computed it (`f32` values of the GPU engine as `f32`); sample and settle times of
+/// fixed-step runs are `k dt` from the step index `k` (`0.82`, not `0.8200000000000001`);
+/// `lambda2`, an eigenvalue, comes to 12 significant digits from
+/// [`crate::network::topology::algebraic_connectivity`].
 #[derive(Clone, Debug)]
 pub struct RowFormat {
     /// Per parameter column: its cell, where it is the same on every row.
     fixed: Vec<Option<String>>,
+    /// The metrics were computed in `f32`.
+    f32_metrics: bool,
 }
 
 impl RowFormat {
-    /// The format of `sweep`'s rows.
-    pub fn new(sweep: &Sweep) -> Self {
+    /// The format of `sweep`'s rows, whose metrics an engine computed at `precision`
+    /// (`f64` or `f32`).
+    pub fn new(sweep: &Sweep, precision: &str) -> Self {
         let mut fixed: Vec<Option<String>> = sweep
             .params
             .iter()
@@ -146,19 +198,15 @@ impl RowFormat {
         }
         // The replicate column, where there is one.
         fixed.resize(sweep.columns().len(), None);
-        RowFormat { fixed }
+        RowFormat {
+            fixed,
+            f32_metrics: precision == "f32",
+        }
     }
 
     /// Appends the results line (with its newline) of row `row`, whose parameter values are
-    /// `params`.
-    pub fn line(
-        &self,
-        row: u64,
-        params: &[Value],
-        m: &Metrics,
-        lambda2: Option<f64>,
-        out: &mut String,
-    ) {
+    /// `params` and network `net`.
+    pub fn line(&self, row: u64, params: &[Value], m: &Metrics, net: &Network, out: &mut String) {
         use std::fmt::Write as _;
         let _ = write!(out, "{row}");
         for (p, fixed) in params.iter().zip(&self.fixed) {
@@ -168,24 +216,104 @@ impl RowFormat {
                 None => cell(&p.to_string(), out),
             }
         }
-        let mut num = |x: Option<f64>| {
+        let f32m = self.f32_metrics;
+        let num = |x: Option<f64>, out: &mut String| {
             out.push(',');
             if let Some(v) = x {
-                let _ = write!(out, "{v:?}");
+                shortest(v, f32m, out);
             }
         };
-        num(m.sync_err_max);
-        num(m.sync_err_final);
-        num(m.sync_time);
-        num(m.track_err_final);
-        num(m.track_time);
-        num(Some(m.sync_iae));
-        num(m.tau_peak);
-        num(m.tau_rms);
-        num(Some(m.effort));
-        num(lambda2);
+        num(m.sync_err_max, out);
+        num(m.sync_err_final, out);
+        out.push(',');
+        if let Some(t) = m.sync_time {
+            sample_time(t, &net.stepping, f32m, out);
+        }
+        num(m.track_err_final, out);
+        out.push(',');
+        if let Some(t) = m.track_time {
+            sample_time(t, &net.stepping, f32m, out);
+        }
+        num(Some(m.sync_iae), out);
+        num(m.tau_peak, out);
+        num(m.tau_rms, out);
+        num(Some(m.effort), out);
+        num(net.lambda2, out);
         let _ = writeln!(out, ",{},{}", m.steps, m.status.name());
     }
+}
+
+/// Appends the shortest decimal that reads back to `v` (to `v as f32` where `single`).
+pub fn shortest(v: f64, single: bool, out: &mut String) {
+    use std::fmt::Write as _;
+    let _ = if single {
+        write!(out, "{:?}", v as f32)
+    } else {
+        write!(out, "{v:?}")
+    };
+}
+
+/// A sample time `t` (s) of a run stepped by `stepping` as it is written: for fixed steps
+/// `k dt` from the step index, the decimal `k` times `dt`'s shortest decimal reads, rounded
+/// once (or the duration, for the last, shortened step); for adaptive runs, or a time off the
+/// grid, `t` itself (`single`: as f32).
+pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
+    if stepping.method != Method::Dopri5 && stepping.dt > 0.0 {
+        let tol = if single { 1e-6 * t.abs().max(stepping.dt) } else { 0.0 };
+        if (t - stepping.duration).abs() <= tol {
+            return stepping.duration;
+        }
+        let k = (t / stepping.dt).round();
+        if k >= 0.0 && k < 1e15 && (k * stepping.dt - t).abs() <= tol {
+            if let Some(v) = decimal_multiple(k as u64, stepping.dt) {
+                return v;
+            }
+        }
+    }
+    if single {
+        f64::from(t as f32)
+    } else {
+        t
+    }
+}
+
+/// Appends [`clean_time`]'s shortest decimal.
+pub fn sample_time(t: f64, stepping: &Stepping, single: bool, out: &mut String) {
+    use std::fmt::Write as _;
+    let v = clean_time(t, stepping, single);
+    if single && v == f64::from(t as f32) {
+        shortest(v, true, out);
+    } else {
+        let _ = write!(out, "{v:?}");
+    }
+}
+
+/// `k` times the value of `dt`'s shortest decimal, rounded once to `f64` (`82 * 0.01 = 0.82`).
+fn decimal_multiple(k: u64, dt: f64) -> Option<f64> {
+    // dt = digits * 10^exp, from its shortest decimal; the last dt's is kept per thread (rows
+    // of a sweep mostly share one).
+    thread_local! {
+        static LAST: std::cell::Cell<(u64, u64, i32)> = const { std::cell::Cell::new((u64::MAX, 0, 0)) };
+    }
+    let (bits, mut digits, mut exp) = LAST.with(|c| c.get());
+    if bits != dt.to_bits() {
+        let text = format!("{dt:e}"); // "1e-2", "2.5e-3"
+        let (mant, e) = text.split_once('e')?;
+        let (int, frac) = mant.split_once('.').unwrap_or((mant, ""));
+        digits = format!("{int}{frac}").parse().ok()?;
+        exp = e.parse::<i32>().ok()? - frac.len() as i32;
+        LAST.with(|c| c.set((dt.to_bits(), digits, exp)));
+    }
+    let scaled = digits.checked_mul(k)?;
+    // An integer below 2^53 over an exact power of ten: one correctly rounded division.
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+        1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    if scaled < (1 << 53) && (-22..=0).contains(&exp) {
+        return Some(scaled as f64 / POW10[(-exp) as usize]);
+    }
+    format!("{scaled}e{exp}").parse().ok()
 }
 
 /// Counts of rows by status.
@@ -222,4 +350,55 @@ impl StatusCounts {
         );
         s
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stepping(method: Method, dt: f64, duration: f64) -> Stepping {
+        Stepping {
+            method,
+            dt,
+            duration,
+            rtol: 1e-8,
+            atol: 1e-10,
+        }
+    }
+
+    fn time(t: f64, s: &Stepping, single: bool) -> String {
+        let mut out = String::new();
+        sample_time(t, s, single, &mut out);
+        out
+    }
+
+    #[test]
+    fn sample_times_are_step_multiples_as_decimals() {
+        let s = stepping(Method::Rk4, 0.01, 4.0);
+        assert_eq!(82.0 * 0.01, 0.8200000000000001);
+        assert_eq!(time(82.0 * 0.01, &s, false), "0.82");
+        assert_eq!(time(0.0, &s, false), "0.0");
+        assert_eq!(time(4.0, &s, false), "4.0");
+        assert_eq!(time(300.0 * 0.01, &s, false), "3.0");
+        // The GPU's f32 clock.
+        assert_eq!(time((82.0f32 * 0.01f32) as f64, &s, true), "0.82");
+        // A shortened last step ends on the duration.
+        let s = stepping(Method::Euler, 0.003, 0.01);
+        assert_eq!(time(0.01, &s, false), "0.01");
+        assert_eq!(time(3.0 * 0.003, &s, false), "0.009");
+        // Adaptive runs: the time itself.
+        let s = stepping(Method::Dopri5, 0.01, 4.0);
+        assert_eq!(time(0.8200000000000001, &s, false), "0.8200000000000001");
+    }
+
+    #[test]
+    fn f32_values_are_written_as_f32() {
+        let mut out = String::new();
+        shortest(0.01f32 as f64, true, &mut out);
+        assert_eq!(out, "0.01");
+        out.clear();
+        shortest(0.01f32 as f64, false, &mut out);
+        assert_eq!(out, "0.009999999776482582");
+    }
+
 }

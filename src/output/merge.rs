@@ -1,15 +1,101 @@
 //! Joining shard outputs back into one file in row order.
 
 use super::csv::FileTag;
+use super::provenance::describe_differences;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
-/// Merges shard files into `out`. Refuses files of different sweeps, different columns,
-/// overlapping rows, and missing rows unless `allow_gaps`. Returns the number of rows written.
-pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, String> {
+/// How `merge` may bend its rules.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MergeOptions {
+    /// Merge although rows are missing; the output's first line lists the rows it holds.
+    pub allow_gaps: bool,
+    /// Merge files of different versions, engines or precisions; the output records it.
+    pub allow_mixed: bool,
+    /// Overwrite an existing non-empty output.
+    pub force: bool,
+}
+
+/// `a..b,c..d`: the row ranges in `rows` (sorted, distinct).
+fn ranges(rows: &[(u64, u64)]) -> String {
+    if rows.is_empty() {
+        return "none".into();
+    }
+    rows.iter()
+        .map(|(a, b)| format!("{a}..{b}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Merges shard files into `out`. Refuses files of different sweeps, different columns or
+/// different makers (unless `allow_mixed`), overlapping rows, missing rows unless
+/// `allow_gaps`, and an existing output unless `force`. Run records (`# run` lines) are kept
+/// before the rows they made. Returns the number of rows written.
+///
+/// Inputs and output may be CSV or Parquet (by extension): Parquet inputs are read through a
+/// temporary CSV beside the output, a Parquet output is merged into its CSV sidecar and then
+/// converted.
+pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, String> {
+    use super::results::{csv_to_parquet, is_parquet, parquet_to_csv, sidecar};
+    if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
+        return Err(format!(
+            "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
+            out.display()
+        ));
+    }
+    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let mut csv_inputs = Vec::new();
+    let cleanup = |temps: &[(PathBuf, PathBuf)]| {
+        for (t, _) in temps {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for (k, p) in inputs.iter().enumerate() {
+        if is_parquet(p) {
+            let mut t = out.as_os_str().to_owned();
+            t.push(format!(".input{k}.partial.csv"));
+            let t = PathBuf::from(t);
+            if let Err(e) = parquet_to_csv(p, &t) {
+                temps.push((t, p.clone()));
+                cleanup(&temps);
+                return Err(format!("merge: {e}"));
+            }
+            temps.push((t.clone(), p.clone()));
+            csv_inputs.push(t);
+        } else {
+            csv_inputs.push(p.clone());
+        }
+    }
+    let target = if is_parquet(out) { sidecar(out) } else { out.to_path_buf() };
+    let result = merge_csv(&csv_inputs, &target, MergeOptions { force: true, ..opts })
+        .and_then(|n| {
+            if is_parquet(out) {
+                csv_to_parquet(&target, out)?;
+                std::fs::remove_file(&target).map_err(|e| e.to_string())?;
+            }
+            Ok(n)
+        });
+    cleanup(&temps);
+    // Errors name the files the user gave.
+    result.map_err(|mut e| {
+        for (t, p) in &temps {
+            e = e.replace(&t.display().to_string(), &p.display().to_string());
+        }
+        e
+    })
+}
+
+fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, String> {
+    let allow_gaps = opts.allow_gaps;
     if inputs.is_empty() {
         return Err("merge: no input files".into());
+    }
+    if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
+        return Err(format!(
+            "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
+            out.display()
+        ));
     }
     struct Part {
         path: PathBuf,
@@ -34,8 +120,15 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
             )
         })?;
         let mut first = String::new();
-        r.read_line(&mut first)
-            .map_err(|e| format!("merge: {label}: {e}"))?;
+        loop {
+            first.clear();
+            let n = r
+                .read_line(&mut first)
+                .map_err(|e| format!("merge: {label}: {e}"))?;
+            if n == 0 || !first.starts_with('#') {
+                break;
+            }
+        }
         let first_row = first.split(',').next().and_then(|s| s.trim().parse().ok());
         parts.push(Part {
             path: p.clone(),
@@ -63,6 +156,28 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
             ));
         }
     }
+    let mut mixed: Vec<String> = Vec::new();
+    for p in &parts {
+        if let Some(m) = &p.tag.mixed {
+            mixed.extend(m.split(',').map(String::from));
+        }
+        let d = base.tag.maker.differences(&p.tag.maker);
+        if !d.is_empty() && !opts.allow_mixed {
+            return Err(format!(
+                "merge: {} and {} were made by a different {}; their rows would mix. Pass --allow-mixed to merge them anyway (the output records it)",
+                base.path.display(),
+                p.path.display(),
+                describe_differences(&d)
+            ));
+        }
+        for (n, a, b) in d {
+            let f = format!("{n}:{a}+{b}");
+            if !mixed.contains(&f) {
+                mixed.push(f);
+            }
+        }
+    }
+    let maker = base.tag.maker.clone();
     let (name, hash, total, header) = (
         base.tag.name.clone(),
         base.tag.hash.clone(),
@@ -70,25 +185,19 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
         base.header.clone(),
     );
     parts.sort_by_key(|p| (p.first_row.unwrap_or(p.tag.start), p.tag.start));
+    // The body first: the first line says which rows it holds, known at the end.
     let tmp = out.with_extension("csv.partial");
+    let body = out.with_extension("csv.body.partial");
     let mut w = std::io::BufWriter::new(
-        File::create(&tmp).map_err(|e| format!("merge: cannot create {}: {e}", tmp.display()))?,
+        File::create(&body).map_err(|e| format!("merge: cannot create {}: {e}", body.display()))?,
     );
-    let tag = FileTag {
-        name,
-        hash,
-        total,
-        start: 0,
-        end: total,
-    };
-    w.write_all(tag.line().as_bytes())
-        .map_err(|e| e.to_string())?;
-    w.write_all(header.as_bytes()).map_err(|e| e.to_string())?;
     let mut expect: u64 = 0;
     let mut written = 0u64;
     let mut line = String::new();
+    let mut held: Vec<(u64, u64)> = Vec::new();
     let fail = |msg: String| -> Result<u64, String> {
         let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(&body);
         Err(msg)
     };
     for p in &parts {
@@ -101,6 +210,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
             }
             n_line += 1;
             if n_line <= 2 {
+                continue;
+            }
+            if line.starts_with('#') && line.ends_with('\n') {
+                // A run record: it stays before the rows it made.
+                w.write_all(line.as_bytes()).map_err(|e| e.to_string())?;
                 continue;
             }
             if !line.ends_with('\n') {
@@ -127,6 +241,10 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
                     p.path.display()
                 ));
             }
+            match held.last_mut() {
+                Some((_, b)) if *b == row => *b = row + 1,
+                _ => held.push((row, row + 1)),
+            }
             expect = row + 1;
             w.write_all(line.as_bytes()).map_err(|e| e.to_string())?;
             written += 1;
@@ -139,6 +257,35 @@ pub fn merge(inputs: &[PathBuf], out: &Path, allow_gaps: bool) -> Result<u64, St
     }
     w.flush().map_err(|e| e.to_string())?;
     drop(w);
+    let complete = total == 0 || held == [(0, total)];
+    let tag = FileTag {
+        name,
+        hash,
+        total,
+        start: 0,
+        end: total,
+        maker,
+        mixed: (!mixed.is_empty()).then(|| mixed.join(",")),
+    };
+    let mut first = tag.line();
+    if !complete {
+        // A merge with gaps says which rows it holds.
+        first.pop();
+        first.push_str(&format!(" holds={}\n", ranges(&held)));
+    }
+    let mut o = std::io::BufWriter::new(
+        File::create(&tmp).map_err(|e| format!("merge: cannot create {}: {e}", tmp.display()))?,
+    );
+    let copied = o
+        .write_all(first.as_bytes())
+        .and_then(|_| o.write_all(header.as_bytes()))
+        .and_then(|_| std::io::copy(&mut File::open(&body)?, &mut o).map(|_| ()))
+        .and_then(|_| o.flush());
+    drop(o);
+    let _ = std::fs::remove_file(&body);
+    if let Err(e) = copied {
+        return fail(format!("merge: writing {}: {e}", tmp.display()));
+    }
     std::fs::rename(&tmp, out).map_err(|e| format!("merge: {}: {e}", out.display()))?;
     Ok(written)
 }

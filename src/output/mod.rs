@@ -3,5 +3,7 @@
 pub mod csv;
 pub mod merge;
 pub mod plots;
+pub mod provenance;
+pub mod results;
 pub mod summary;
 pub mod trace;

@@ -4,45 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// A results file read into columns of text.
-pub struct Table {
-    /// Column names.
-    pub header: Vec<String>,
-    /// Rows of cells.
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// Reads a results CSV (skipping `#` comment lines).
-    pub fn read(path: &Path) -> Result<Table, String> {
-        let label = path.display();
-        let f = std::fs::File::open(path).map_err(|e| format!("cannot open {label}: {e}"))?;
-        let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(f);
-        let header: Vec<String> = r
-            .headers()
-            .map_err(|e| format!("{label}: {e}"))?
-            .iter()
-            .map(String::from)
-            .collect();
-        let mut rows = Vec::new();
-        for rec in r.records() {
-            let rec = rec.map_err(|e| format!("{label}: {e}"))?;
-            rows.push(rec.iter().map(String::from).collect());
-        }
-        Ok(Table { header, rows })
-    }
-
-    /// Index of a column, or an error listing the columns.
-    pub fn column(&self, name: &str, file: &Path) -> Result<usize, String> {
-        self.header.iter().position(|h| h == name).ok_or_else(|| {
-            format!(
-                "no column '{name}' in {}; columns are: {}",
-                file.display(),
-                self.header.join(", ")
-            )
-        })
-    }
-}
+pub use super::results::Table;
 
 fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -54,6 +16,35 @@ fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     };
     (v[0], med, mean, v[n - 1])
+}
+
+/// What made a results file: its identity line and every run record, one field per line.
+pub fn provenance(t: &Table) -> String {
+    let mut s = String::new();
+    for line in &t.comments {
+        if let Some(tag) = super::csv::FileTag::parse(line) {
+            let m = &tag.maker;
+            let _ = writeln!(
+                s,
+                "  made by  syncsweep {} (commit {}), engine {}, precision {}",
+                m.version, m.commit, m.engine, m.precision
+            );
+            let _ = writeln!(
+                s,
+                "  sweep    {} (sha256 {}), rows {}..{} of {}",
+                tag.name, tag.hash, tag.start, tag.end, tag.total
+            );
+            if let Some(x) = &tag.mixed {
+                let _ = writeln!(s, "  MIXED    {x}");
+            }
+            if let Some(h) = line.split(' ').find_map(|f| f.strip_prefix("holds=")) {
+                let _ = writeln!(s, "  holds    rows {h} (a merge with gaps)");
+            }
+        } else if let Some(run) = line.strip_prefix("# run ") {
+            let _ = writeln!(s, "  run      {run}");
+        }
+    }
+    s
 }
 
 /// The summary text: counts by status, the best `top` rows by `by` (smallest first), and per
@@ -70,6 +61,7 @@ pub fn summary(path: &Path, by: &str, top: usize) -> Result<String, String> {
         *counts.entry(r[status].as_str()).or_default() += 1;
     }
     let _ = writeln!(s, "{}: {} rows", path.display(), t.rows.len());
+    let _ = write!(s, "{}", provenance(&t));
     for (k, v) in &counts {
         let _ = writeln!(s, "  {k:<9} {v}");
     }

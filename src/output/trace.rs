@@ -3,7 +3,8 @@
 
 use crate::engine::cpu::Sample;
 use crate::metrics::{sync_error, track_error};
-use crate::model::Network;
+use crate::model::{Network, Stepping};
+use crate::output::csv::{sample_time, shortest};
 use crate::real::Vec2;
 use crate::robot::RobotParams;
 use std::io::Write;
@@ -42,6 +43,8 @@ pub struct Trace {
     pub eps_sync: f64,
     /// Tracking threshold (m).
     pub eps_track: f64,
+    /// How the run was stepped (to write sample times as step multiples).
+    pub stepping: Stepping,
     /// The samples, every `every`-th of the run's metric samples.
     pub points: Vec<TracePoint>,
 }
@@ -58,6 +61,7 @@ impl Trace {
             ),
             eps_sync: net.metrics.eps_sync,
             eps_track: net.metrics.eps_track,
+            stepping: net.stepping,
             points: Vec::new(),
         }
     }
@@ -91,14 +95,25 @@ impl Trace {
         h
     }
 
-    /// Writes the trace as CSV.
-    pub fn write_csv<W: Write>(&self, w: W) -> csv::Result<()> {
+    /// Writes the trace as CSV after the comment lines `prelude` (what made it, each line
+    /// starting with `#`). Values are the shortest decimals that read back to them in the
+    /// precision that computed them (`single`: `f32`); times of fixed-step runs are `k dt`
+    /// from the step index.
+    pub fn write_csv<W: Write>(&self, mut w: W, prelude: &str, single: bool) -> csv::Result<()> {
+        w.write_all(prelude.as_bytes())?;
         let mut out = csv::Writer::from_writer(w);
         out.write_record(self.header())?;
+        let fmt = |x: f64| {
+            let mut s = String::new();
+            shortest(x, single, &mut s);
+            s
+        };
         let mut rec: Vec<String> = Vec::new();
         for p in &self.points {
             rec.clear();
-            rec.push(fmt(p.t));
+            let mut t = String::new();
+            sample_time(p.t, &self.stepping, single, &mut t);
+            rec.push(t);
             rec.push(fmt(p.p_des[0]));
             rec.push(fmt(p.p_des[1]));
             for i in 0..self.robots {
@@ -116,7 +131,3 @@ impl Trace {
     }
 }
 
-/// Shortest representation that reads back to the same f64.
-pub fn fmt(x: f64) -> String {
-    format!("{x:?}")
-}

@@ -9,6 +9,7 @@
 pub mod build;
 mod cache;
 pub mod design;
+mod exact;
 pub mod spec;
 pub mod value;
 

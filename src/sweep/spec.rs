@@ -678,20 +678,10 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
     })
 }
 
-/// Value `k` of a range of `steps` values from `from` to `to`, its ends exactly as written.
+/// Value `k` of a range of `steps` values from `from` to `to`: its ends exactly as written,
+/// its interior values correctly rounded.
 pub fn range_value(from: f64, to: f64, steps: usize, log: bool, k: usize) -> f64 {
-    if k == 0 {
-        return from;
-    }
-    if k + 1 == steps {
-        return to;
-    }
-    let f = k as f64 / (steps - 1) as f64;
-    if log {
-        (from.ln() + f * (to.ln() - from.ln())).exp()
-    } else {
-        from + f * (to - from)
-    }
+    super::exact::range_value(from, to, steps, log, k)
 }
 
 #[allow(clippy::len_without_is_empty)] // a parameter always has at least one value

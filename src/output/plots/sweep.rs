@@ -25,6 +25,19 @@ struct Table {
 impl Table {
     fn read(path: &Path) -> Result<Table, PlotError> {
         let name = path.display().to_string();
+        if crate::output::results::is_parquet(path) {
+            // Parquet has rows, not lines: messages count rows from 1.
+            let t = crate::output::results::Table::read(path).map_err(PlotError)?;
+            if t.rows.is_empty() {
+                return Err(PlotError(format!("{name} has no rows to plot")));
+            }
+            return Ok(Table {
+                name,
+                headers: t.header,
+                lines: (1..=t.rows.len() as u64).collect(),
+                rows: t.rows,
+            });
+        }
         let mut rd = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)

@@ -62,7 +62,12 @@ pub fn trace_series(trace: &Trace) -> TraceSeries {
         })
         .collect();
     TraceSeries {
-        t: trace.points.iter().map(|pt| pt.t).collect(),
+        // The times as the trace CSV writes them (k dt from the step index).
+        t: trace
+            .points
+            .iter()
+            .map(|pt| crate::output::csv::clean_time(pt.t, &trace.stepping, false))
+            .collect(),
         desired,
         tau: per_robot(&|pt, i| pt.tau[i]),
         q: per_robot(&|pt, i| pt.q[i]),

@@ -1,0 +1,199 @@
+//! What made an output: the build, the engine and the run, written into every results file and
+//! trace so that results are never mixed or misread silently.
+//!
+//! Two kinds of facts, on two kinds of comment lines:
+//! - what must be equal for rows to belong in one file (sweep, block, syncsweep version and
+//!   commit, engine, precision) is the identity line [`super::csv::FileTag`], the first line;
+//! - what may differ between runs of the same rows (start time, command line, threads, adapter,
+//!   CPU vectors) is a `# run ...` line ([`RunRecord`]) written before the rows that run wrote:
+//!   a resumed file holds one per session, a merged file those of every shard, in row order.
+
+use std::fmt::Write as _;
+
+/// The crate version.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The git commit the binary was built from (`-dirty` if tracked files differed), or
+/// `unknown`.
+pub const COMMIT: &str = env!("SYNCSWEEP_GIT_COMMIT");
+
+/// The engine facts of an output's identity: rows of different makers do not mix silently.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Maker {
+    /// syncsweep version.
+    pub version: String,
+    /// Git commit of the build.
+    pub commit: String,
+    /// `cpu` or `gpu`.
+    pub engine: String,
+    /// `f64` or `f32`.
+    pub precision: String,
+}
+
+impl Maker {
+    /// This build, running `engine` at `precision`.
+    pub fn this_build(engine: &str, precision: &str) -> Self {
+        Maker {
+            version: VERSION.into(),
+            commit: COMMIT.into(),
+            engine: engine.into(),
+            precision: precision.into(),
+        }
+    }
+
+    /// The fields (name, this value, other value) where `self` and `other` differ.
+    pub fn differences(&self, other: &Maker) -> Vec<(&'static str, String, String)> {
+        let mut d = Vec::new();
+        for (name, a, b) in [
+            ("version", &self.version, &other.version),
+            ("commit", &self.commit, &other.commit),
+            ("engine", &self.engine, &other.engine),
+            ("precision", &self.precision, &other.precision),
+        ] {
+            if a != b {
+                d.push((name, a.clone(), b.clone()));
+            }
+        }
+        d
+    }
+}
+
+/// Describes differences for an error or a `mixed=` field: `engine (cpu vs gpu), ...`.
+pub fn describe_differences(d: &[(&'static str, String, String)]) -> String {
+    d.iter()
+        .map(|(n, a, b)| format!("{n} ({a} vs {b})"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The run-specific facts of one session that wrote rows.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunRecord {
+    /// UTC start time, ISO 8601.
+    pub started: String,
+    /// `cpu` or `gpu`.
+    pub engine: String,
+    /// `f64` or `f32`.
+    pub precision: String,
+    /// CPU vector instructions and width (`avx512x8`), or `-` for the GPU engine.
+    pub vectors: String,
+    /// CPU threads.
+    pub threads: usize,
+    /// GPU adapter name, or `-`.
+    pub adapter: String,
+    /// GPU driver, or `-`.
+    pub driver: String,
+    /// The sweep file as given.
+    pub sweep_file: String,
+    /// First and one-past-last row this session set out to write.
+    pub rows: (u64, u64),
+    /// The command line.
+    pub command: String,
+}
+
+/// Quotes a value that holds spaces, quotes or `=` (adapter names, paths, command lines).
+fn quoted(v: &str) -> String {
+    if v.is_empty() || v.contains([' ', '"', '=', '\t']) {
+        format!("\"{}\"", v.replace('\\', "\\\\").replace('"', "\\\""))
+    } else {
+        v.to_string()
+    }
+}
+
+impl RunRecord {
+    /// The comment line, with its newline.
+    pub fn line(&self) -> String {
+        let mut s = String::from("# run");
+        let _ = write!(
+            s,
+            " started={} syncsweep={} commit={} engine={} precision={} vectors={} threads={} adapter={} driver={} sweep_file={} rows={}..{} command={}",
+            self.started,
+            VERSION,
+            COMMIT,
+            self.engine,
+            self.precision,
+            quoted(&self.vectors),
+            self.threads,
+            quoted(&self.adapter),
+            quoted(&self.driver),
+            quoted(&self.sweep_file),
+            self.rows.0,
+            self.rows.1,
+            quoted(&self.command)
+        );
+        s.push('\n');
+        s
+    }
+}
+
+/// Whether a line is a run record.
+pub fn is_run_line(line: &str) -> bool {
+    line.starts_with("# run ")
+}
+
+/// The command line of this process, shell-quoted where needed.
+pub fn command_line() -> String {
+    std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$\\".contains(c)) {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Now, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    utc_from_unix(secs)
+}
+
+/// `secs` after 1970-01-01T00:00:00Z as ISO 8601 (Howard Hinnant's civil-from-days).
+pub fn utc_from_unix(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_dates_match_known_instants() {
+        assert_eq!(utc_from_unix(0), "1970-01-01T00:00:00Z");
+        assert_eq!(utc_from_unix(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(utc_from_unix(1_797_428_645), "2026-12-16T13:44:05Z");
+    }
+
+    #[test]
+    fn differences_name_each_field() {
+        let a = Maker::this_build("cpu", "f64");
+        let b = Maker::this_build("gpu", "f32");
+        let d = a.differences(&b);
+        assert_eq!(
+            describe_differences(&d),
+            "engine (cpu vs gpu), precision (f64 vs f32)"
+        );
+        assert!(a.differences(&a.clone()).is_empty());
+    }
+}

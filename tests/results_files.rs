@@ -1,0 +1,174 @@
+//! Results files as users keep them: Parquet beside CSV, the same rows either way, and a killed
+//! Parquet run resumed to the uninterrupted file.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_syncsweep"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    let xdg = std::env::temp_dir().join("syncsweep-xdg");
+    std::fs::create_dir_all(&xdg).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&xdg, std::fs::Permissions::from_mode(0o700)).unwrap();
+    }
+    c.env("XDG_RUNTIME_DIR", xdg);
+    c
+}
+
+/// The lines of a CSV that are not comments: header and rows.
+fn data_lines(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(String::from)
+        .collect()
+}
+
+/// A Parquet results file back as CSV, through `merge`.
+fn as_csv(parquet: &Path, dir: &Path) -> PathBuf {
+    let out = dir.join(format!(
+        "{}.back.csv",
+        parquet.file_name().unwrap().to_string_lossy()
+    ));
+    let o = bin().arg("merge").arg(parquet).arg("-o").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+fn run(sweep: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .args(["run", sweep, "--engine", "cpu", "-q", "-o"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn parquet_holds_the_csv_rows_typed_and_small() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("t.csv");
+    let pq = dir.path().join("t.parquet");
+    for p in [&csv, &pq] {
+        let o = run("sweeps/topology.toml", p, &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let bytes = std::fs::read(&pq).unwrap();
+    assert_eq!(&bytes[..4], b"PAR1");
+    assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
+    assert!(!dir.path().join("t.parquet.partial.csv").exists(), "the sidecar is gone");
+    let back = as_csv(&pq, dir.path());
+    assert_eq!(data_lines(&back), data_lines(&csv), "same cells, same order");
+    // The identity line travels in the metadata.
+    let tag = |p: &Path| std::fs::read_to_string(p).unwrap().lines().next().unwrap().to_string();
+    assert_eq!(tag(&back), tag(&csv));
+    // Constant parameter columns cost nearly nothing: 3,000 one-step rows.
+    let many = dir.path().join("many.toml");
+    std::fs::write(
+        &many,
+        "[sweep]\nname = \"many\"\nseed = 7\ndesign = \"random\"\nsamples = 3000\n[network]\ncoupling = { from = 0.0, to = 2.0 }\n[control]\nkp = { from = 50.0, to = 200.0 }\n[integrator]\nmethod = \"rk4\"\ndt = 0.01\nduration = 0.01\n",
+    )
+    .unwrap();
+    let (mc, mp) = (dir.path().join("many.csv"), dir.path().join("many.parquet"));
+    for p in [&mc, &mp] {
+        let o = run(many.to_str().unwrap(), p, &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (cb, pb) = (
+        std::fs::metadata(&mc).unwrap().len(),
+        std::fs::metadata(&mp).unwrap().len(),
+    );
+    assert!(pb * 3 < cb, "parquet {pb} bytes, csv {cb}");
+    assert_eq!(data_lines(&as_csv(&mp, dir.path())), data_lines(&mc));
+    // summary reads both, with the provenance.
+    for p in [&csv, &pq] {
+        let o = bin().arg("summary").arg(p).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s = String::from_utf8_lossy(&o.stdout);
+        assert!(s.contains("made by  syncsweep") && s.contains("engine cpu"), "{s}");
+    }
+    // plot reads it as it reads the CSV.
+    let png = dir.path().join("t.png");
+    let o = bin()
+        .arg("plot")
+        .arg(&pq)
+        .args(["--x", "network.coupling", "--color", "sync_iae", "-o"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    // Shards in Parquet merge to the whole.
+    let mut parts = Vec::new();
+    for k in 0..2 {
+        let p = dir.path().join(format!("s{k}.parquet"));
+        let o = run("sweeps/topology.toml", &p, &["--shard", &format!("{k}/2")]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        parts.push(p);
+    }
+    let merged = dir.path().join("m.parquet");
+    let o = bin().arg("merge").args(&parts).arg("-o").arg(&merged).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(data_lines(&as_csv(&merged, dir.path())), data_lines(&csv));
+    // Overwriting is refused here too.
+    let o = run("sweeps/topology.toml", &pq, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+}
+
+const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
+
+#[cfg(unix)]
+#[test]
+fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = dir.path().join("longer.toml");
+    std::fs::write(&sweep, LONGER).unwrap();
+    let sweep = sweep.to_str().unwrap();
+    let whole = dir.path().join("whole.csv");
+    assert!(run(sweep, &whole, &[]).status.success());
+    let out = dir.path().join("cut.parquet");
+    let side = dir.path().join("cut.parquet.partial.csv");
+    let mut child = bin()
+        .args(["run", sweep, "--engine", "cpu", "-q", "--threads", "1", "-o"])
+        .arg(&out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    loop {
+        let rows = std::fs::File::open(&side)
+            .map(|f| BufReader::new(f).lines().count())
+            .unwrap_or(0);
+        if rows >= 23 {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "rows appear in the sidecar");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Command::new("kill")
+        .arg("-KILL")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(!child.wait().unwrap().success());
+    assert!(!out.exists(), "no Parquet file until every row is in");
+    assert!(side.exists());
+    // Without --resume the interrupted rows are not thrown away.
+    let o = run(sweep, &out, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    let o = run(sweep, &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.exists() && !side.exists());
+    assert_eq!(data_lines(&as_csv(&out, dir.path())), data_lines(&whole));
+    // Resuming a complete file does nothing.
+    let o = run(sweep, &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
