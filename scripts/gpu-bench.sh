@@ -18,7 +18,12 @@ cargo build --release 2>&1 | tail -2
 bin=target/release/syncsweep
 $bin devices | tee "$out/devices.txt"
 $bin check --seed 1 | tee "$out/check.txt"
-# The 10^4..10^6-network series is where a real GPU pulls ahead; the CPU columns are the same run.
-$bin bench --batches 1000,10000,100000,1000000 --robots 2,4,8,16,32,64 --size-batch 10000 \
-  --methods euler,ode3,rk4 --repeats 2 -o "$out/bench.csv" | tee "$out/bench.txt"
+# Issue 12's points: 1e3..1e6 paper networks (rk4, 4 s), 1e4 networks of 16 and 64 robots, the
+# three fixed-step methods, and 1e3..1e7 networks of 4 robots over 0.4 s (the grid, networks
+# built outside the clock in run-sized chunks). The CPU engine is measured in the same run on
+# this machine's cores, with its vector width in the device column.
+$bin bench --batches 1000,10000,100000,1000000 --robots 4,16,64 --size-batch 10000 \
+  --methods euler,ode3,rk4 --repeats 2 \
+  --grid-batches 1000,10000,100000,1000000,10000000 --grid-robots 4 --grid-duration 0.4 \
+  -o "$out/bench.csv" | tee "$out/bench.txt"
 echo "gpu-bench: wrote $out/{machine,devices,check,bench}.txt and $out/bench.csv"

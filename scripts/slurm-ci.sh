@@ -325,7 +325,7 @@ fi
 ref=$T/ref.csv
 s=$(date +%s%N)
 bgwait env "$tag" "$bin" run "$sweep" -o "$ref" --engine "$SYNCSWEEP_ENGINE" --quiet || fail "unsharded reference run failed"
-rows=$(( $(wc -l < "$ref") - 2 ))
+rows=$(( $(grep -vc '^#' "$ref") - 1 ))   # not comments, less the header
 say "reference: $rows rows, unsharded, engine $SYNCSWEEP_ENGINE, $(( ($(date +%s%N) - s) / 1000000 )) ms"
 "$bin" summary "$ref" > "$T/ref.summary" || fail "syncsweep summary failed on the reference"
 
@@ -341,7 +341,8 @@ check "all 4 tasks recorded exit status 0" \
   test "$(cat "$run"/logs/shard-{0,1,2,3}.exit 2>/dev/null | tr -d '\n')" = 0000
 total=0
 for k in 0 1 2 3; do
-  n=$(( $(wc -l < "$run/shard-$k.csv") - 2 )) || n=0; total=$((total + n))
+  # rows: the lines that are not comments (identity line, run records), less the header
+  n=$(( $(grep -vc '^#' "$run/shard-$k.csv") - 1 )) || n=0; total=$((total + n))
 done
 check "the shards hold $rows rows together, each with a '# syncsweep' first line" \
   test "$total" = "$rows" -a "$(head -qn1 "$run"/shard-{0,1,2,3}.csv | grep -c '^# syncsweep')" = 4
@@ -391,11 +392,11 @@ check "with the index still failing, Slurm cancels the afterok merge job ($state
   test "$state" = CANCELLED -a ! -e "$run/all.csv"
 
 # Fix the cause, and leave a half-written shard behind as a killed task would:
-# the comment line, the header and the first row of shard K.
+# the identity line, the header, the run record and the first row of shard K.
 rmdir "$run/shard-$K.csv"
 bgwait env "$tag" "$bin" run "$sweep" -o "$T/part.csv" --shard $K/$ntasks --engine "$SYNCSWEEP_ENGINE" --quiet ||
   fail "local run of shard $K/$ntasks failed"
-head -n 3 "$T/part.csv" > "$run/shard-$K.csv"
+head -n 4 "$T/part.csv" > "$run/shard-$K.csv"
 # Again without --wait: this time the merge job runs after the array. Index 0,
 # already complete, is re-submitted too: that must change nothing.
 sum0=$(md5sum < "$run/shard-0.csv")

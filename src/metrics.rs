@@ -27,15 +27,6 @@ impl Status {
             Status::Singular => "singular",
         }
     }
-    /// Parses a `status` column value.
-    pub fn parse(s: &str) -> Option<Status> {
-        match s {
-            "ok" => Some(Status::Ok),
-            "diverged" => Some(Status::Diverged),
-            "singular" => Some(Status::Singular),
-            _ => None,
-        }
-    }
 }
 
 /// The metric columns of one row. `None` where a value does not exist (a time never reached,

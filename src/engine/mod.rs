@@ -222,7 +222,7 @@ impl Engine {
                 let mut trace = Trace::new(net);
                 let mut k = 0usize;
                 let m = cpu::simulate_observed(net, &mut |s| {
-                    if k % every == 0 {
+                    if k.is_multiple_of(every) {
                         trace.push(s);
                     }
                     k += 1;

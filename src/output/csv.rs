@@ -264,7 +264,7 @@ pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
             return stepping.duration;
         }
         let k = (t / stepping.dt).round();
-        if k >= 0.0 && k < 1e15 && (k * stepping.dt - t).abs() <= tol {
+        if (0.0..1e15).contains(&k) && (k * stepping.dt - t).abs() <= tol {
             if let Some(v) = decimal_multiple(k as u64, stepping.dt) {
                 return v;
             }

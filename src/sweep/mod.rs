@@ -289,7 +289,7 @@ impl Sweep {
                         }
                     })
                     .collect();
-                if lens.iter().any(|&l| l == 0) || lens.windows(2).any(|w| w[0] != w[1]) {
+                if lens.contains(&0) || lens.windows(2).any(|w| w[0] != w[1]) {
                     let desc: Vec<String> = group
                         .iter()
                         .zip(&lens)

@@ -172,11 +172,6 @@ impl GpuEngine {
         pipelines::compile(&self.device, "test source", src).map(|_| ())
     }
 
-    /// The tuning in use.
-    pub fn options(&self) -> GpuOptions {
-        self.options
-    }
-
     fn validate(nets: &[Network]) -> Result<(), GpuError> {
         for (i, n) in nets.iter().enumerate() {
             if n.stepping.method == Method::Dopri5 {
