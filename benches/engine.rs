@@ -96,7 +96,7 @@ fn sweep(c: &mut Criterion) {
     g.bench_function("cpu_all_threads", |b| {
         b.iter(|| cpu.run_batch(black_box(&nets)).unwrap())
     });
-    match Engine::select(EngineChoice::Gpu, None, 0, None) {
+    match Engine::select(EngineChoice::Gpu, None, 0, None, None) {
         Ok((e, _)) => {
             g.bench_function("gpu", |b| b.iter(|| e.run_batch(black_box(&nets)).unwrap()));
         }

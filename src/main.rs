@@ -175,11 +175,20 @@ fn load(path: &PathBuf) -> Result<Sweep, String> {
 fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
     let dopri5 = sweep.may_use("integrator.method", &syncsweep::sweep::Value::Str("dopri5"));
     let method = dopri5.then_some(syncsweep::model::Method::Dopri5);
+    // The sweep's work, from its first row (rows of a sweep mostly share robots and steps).
+    let work = sweep.network(0).ok().map(|n| {
+        let steps = match n.stepping.method {
+            syncsweep::model::Method::Dopri5 => (n.stepping.duration / n.stepping.dt).ceil() as u64,
+            _ => n.stepping.fixed_steps() as u64,
+        };
+        sweep.rows().saturating_mul(n.robots() as u64 * steps)
+    });
     let (e, why) = Engine::select(
         opts.engine.into(),
         opts.adapter.as_deref(),
         opts.threads,
         method,
+        work,
     )?;
     eprintln!("{why}");
     Ok(e)
@@ -241,7 +250,7 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
                     .map_err(|e| format!("--engines {n}: {e}"))?;
                 engines.push(Engine::cpu_with(a.threads, isa)?)
             }
-            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None)
+            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None, None)
             {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),

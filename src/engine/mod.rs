@@ -43,6 +43,15 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
         .map_err(|e| format!("cannot start {threads} threads: {e}"))
 }
 
+/// Whether a sweep of `robot_steps` runs on `threads` CPU threads in less time than the GPU
+/// engine needs before its first step: opening the device and compiling its pipelines takes
+/// 0.5 s or more even with a warm shader cache (README, "Engines"), and the Vulkan probe
+/// alone 30 to 50 ms, while the CPU engine does at least 1e7 robot-steps/s per thread
+/// (BENCHMARKS.md: 2e7 to 2.4e7 with AVX-512). Conservative on purpose: 0.25 s of CPU work.
+pub fn too_small_for_a_gpu(robot_steps: u64, threads: usize) -> bool {
+    (robot_steps as f64) < 0.25 * 1e7 * threads.max(1) as f64
+}
+
 /// What `--engine auto` runs, given the adapter the GPU engine would take (or why there is
 /// none), and why, for one line on stderr.
 ///
@@ -88,12 +97,15 @@ impl Engine {
     }
 
     /// Picks an engine; the second value says which and why, for one line on stderr.
-    /// `method` is the sweep's integrator when it is known (`dopri5` runs on the CPU only).
+    /// `method` is the sweep's integrator when it is known (`dopri5` runs on the CPU only);
+    /// `robot_steps` the sweep's work when it is known (a sweep too small for any GPU to win
+    /// runs on the CPU without probing for one, [`too_small_for_a_gpu`]).
     pub fn select(
         choice: EngineChoice,
         adapter: Option<&str>,
         threads: usize,
         method: Option<Method>,
+        robot_steps: Option<u64>,
     ) -> Result<(Engine, String), String> {
         let chosen = |e: Engine, why: &str| {
             let d = e.describe();
@@ -111,6 +123,15 @@ impl Engine {
             EngineChoice::Auto => {
                 if method == Some(Method::Dopri5) {
                     return Ok(chosen(Engine::cpu(threads)?, "auto: dopri5 runs on the CPU only"));
+                }
+                if let Some(work) = robot_steps.filter(|_| adapter.is_none()) {
+                    let cpu = Engine::cpu(threads)?;
+                    if too_small_for_a_gpu(work, cpu.threads()) {
+                        let why = format!(
+                            "auto: {work} robot-steps take the CPU engine less time than a GPU engine takes to start"
+                        );
+                        return Ok(chosen(cpu, &why));
+                    }
                 }
                 let probe = gpu::best_adapter(adapter).map_err(|e| e.to_string());
                 let (pick, why) = auto_choice(probe.as_ref().map_err(|e| e.as_str()), adapter.is_some());
@@ -281,6 +302,16 @@ mod tests {
             let (pick, why) = auto_choice(Ok(&adapter(t, false)), false);
             assert_eq!(pick, EngineChoice::Gpu, "{t}: {why}");
         }
+    }
+
+    #[test]
+    fn sweeps_too_small_for_any_gpu_stay_on_the_cpu() {
+        // The paper sweep: 3 networks x 4 robots x 400 steps.
+        assert!(too_small_for_a_gpu(3 * 4 * 400, 2));
+        // 10,000 paper networks: 1.6e7 robot-steps, 0.4 s on two threads: a GPU may win.
+        assert!(!too_small_for_a_gpu(10_000 * 4 * 400, 2));
+        // More threads, more work stays on the CPU.
+        assert!(too_small_for_a_gpu(10_000 * 4 * 400, 16));
     }
 
     #[test]
