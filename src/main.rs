@@ -250,8 +250,13 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
                     .map_err(|e| format!("--engines {n}: {e}"))?;
                 engines.push(Engine::cpu_with(a.threads, isa)?)
             }
-            "gpu" => match Engine::select(EngineChoice::Gpu, a.adapter.as_deref(), a.threads, None, None)
-            {
+            "gpu" => match Engine::select(
+                EngineChoice::Gpu,
+                a.adapter.as_deref(),
+                a.threads,
+                None,
+                None,
+            ) {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
@@ -287,9 +292,17 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
         "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step"
     );
     for (series, nb, nr, method) in points {
-        let duration = if series == "grid" { a.grid_duration } else { a.duration };
+        let duration = if series == "grid" {
+            a.grid_duration
+        } else {
+            a.duration
+        };
         let sweep = workload_sweep(nb, nr, &method, duration)?;
-        let steps = sweep.network(0).map_err(|e| e.to_string())?.stepping.fixed_steps() as u64;
+        let steps = sweep
+            .network(0)
+            .map_err(|e| e.to_string())?
+            .stepping
+            .fixed_steps() as u64;
         // Chunks as a run would make them (the grid reaches a million networks).
         let chunk = (1u64 << 22) / (nr as u64 * nr as u64 + 16);
         for e in &engines {
@@ -490,11 +503,16 @@ fn real_main() -> Result<ExitCode, String> {
                 println!("gpu: no adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); auto runs the CPU engine");
             }
             for a in &adapters {
-                let tag = if a.is_cpu { " [CPU adapter: auto prefers the CPU engine]" } else { "" };
+                let tag = if a.is_cpu {
+                    " [CPU adapter: auto prefers the CPU engine]"
+                } else {
+                    ""
+                };
                 println!("gpu: {a}{tag}");
             }
             let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
-            let (_, why) = syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
+            let (_, why) =
+                syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
             println!("{why}");
             Ok(ExitCode::SUCCESS)
         }

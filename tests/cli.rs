@@ -122,7 +122,13 @@ fn stdout_output_has_the_tag_and_header() {
     assert!(lines.next().unwrap().starts_with("row,robot.m1,"));
     let run = lines.next().unwrap();
     assert!(run.starts_with("# run started="), "{run}");
-    for field in ["engine=cpu", "precision=f64", "threads=", "vectors=", "command="] {
+    for field in [
+        "engine=cpu",
+        "precision=f64",
+        "threads=",
+        "vectors=",
+        "command=",
+    ] {
         assert!(run.contains(field), "{field} in {run}");
     }
     assert_eq!(lines.count(), 3);
@@ -270,10 +276,7 @@ fn shards_merge_to_the_unsharded_run_byte_for_byte() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    assert_eq!(
-        results(&env_part),
-        results(&parts[2])
-    );
+    assert_eq!(results(&env_part), results(&parts[2]));
 
     let merged = dir.path().join("merged.csv");
     // Given in the wrong order on purpose.
@@ -287,10 +290,7 @@ fn shards_merge_to_the_unsharded_run_byte_for_byte() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        results(&merged),
-        results(&whole)
-    );
+    assert_eq!(results(&merged), results(&whole));
 
     // Refusals: a missing shard, an overlap, another sweep.
     let o = bin()
@@ -418,10 +418,7 @@ fn killed_and_interrupted_runs_resume_to_the_uninterrupted_result() {
     let cut = text.match_indices('\n').nth(50).unwrap().0 + 30;
     std::fs::write(&torn, &text[..cut]).unwrap();
     assert!(run_to(&sweep, &torn, &["--resume"]).status.success());
-    assert_eq!(
-        results(&torn),
-        results(&whole)
-    );
+    assert_eq!(results(&torn), results(&whole));
 
     // Resuming into another sweep's output is refused.
     let o = bin()
@@ -578,7 +575,11 @@ fn outputs_are_never_overwritten_or_mixed_silently() {
     assert!(run(&[]).status.success());
     let first = std::fs::read(&out).unwrap();
     // The identity line says what made the rows.
-    let tag = String::from_utf8_lossy(&first).lines().next().unwrap().to_string();
+    let tag = String::from_utf8_lossy(&first)
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
     for field in ["version=", "commit=", "engine=cpu", "precision=f64"] {
         assert!(tag.contains(field), "{field} in {tag}");
     }
@@ -586,55 +587,102 @@ fn outputs_are_never_overwritten_or_mixed_silently() {
     let o = run(&[]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("paper.csv") && e.contains("--resume") && e.contains("--force"), "{e}");
+    assert!(
+        e.contains("paper.csv") && e.contains("--resume") && e.contains("--force"),
+        "{e}"
+    );
     assert_eq!(std::fs::read(&out).unwrap(), first, "left untouched");
     // --force overwrites: the same rows.
     assert!(run(&["--force"]).status.success());
     assert_eq!(results(&out), {
         let t = String::from_utf8(first.clone()).unwrap();
-        t.split_inclusive('\n').filter(|l| !l.starts_with("# run ")).collect::<String>().into_bytes()
+        t.split_inclusive('\n')
+            .filter(|l| !l.starts_with("# run "))
+            .collect::<String>()
+            .into_bytes()
     });
 
     // A file that another engine made: --resume refuses, naming the field ...
     let text = std::fs::read_to_string(&out).unwrap();
     let (head, rest) = text.split_once('\n').unwrap();
     let cut: Vec<&str> = rest.split_inclusive('\n').collect();
-    let gpu_made = format!("{}\n{}", head.replace("engine=cpu", "engine=gpu").replace("precision=f64", "precision=f32"), cut[..3].concat());
+    let gpu_made = format!(
+        "{}\n{}",
+        head.replace("engine=cpu", "engine=gpu")
+            .replace("precision=f64", "precision=f32"),
+        cut[..3].concat()
+    );
     std::fs::write(&out, &gpu_made).unwrap();
     let o = run(&["--resume"]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("engine (gpu vs cpu)") && e.contains("precision (f32 vs f64)"), "{e}");
+    assert!(
+        e.contains("engine (gpu vs cpu)") && e.contains("precision (f32 vs f64)"),
+        "{e}"
+    );
     assert!(e.contains("--allow-mixed"), "{e}");
-    assert_eq!(std::fs::read_to_string(&out).unwrap(), gpu_made, "left untouched");
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        gpu_made,
+        "left untouched"
+    );
     // ... and with --allow-mixed continues it and records the mix.
     let o = run(&["--resume", "--allow-mixed"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
     let line1 = text.lines().next().unwrap();
-    assert!(line1.contains("mixed=engine:gpu+cpu,precision:f32+f64"), "{line1}");
+    assert!(
+        line1.contains("mixed=engine:gpu+cpu,precision:f32+f64"),
+        "{line1}"
+    );
     assert_eq!(read_rows(&out).1.len(), 3);
-    assert_eq!(text.lines().filter(|l| l.starts_with("# run ")).count(), 2, "one run record per session");
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("# run ")).count(),
+        2,
+        "one run record per session"
+    );
     let o = bin().arg("summary").arg(&out).output().unwrap();
     let s = String::from_utf8_lossy(&o.stdout);
-    assert!(s.contains("MIXED") && s.contains("made by") && s.contains("run "), "{s}");
+    assert!(
+        s.contains("MIXED") && s.contains("made by") && s.contains("run "),
+        "{s}"
+    );
 
     // merge refuses makers that differ, and with --allow-mixed records them.
     let a = dir.path().join("a.csv");
     let b = dir.path().join("b.csv");
     for (p, shard) in [(&a, "0/2"), (&b, "1/2")] {
         assert!(bin()
-            .args(["run", "sweeps/paper.toml", "--engine", "cpu", "-q", "--shard", shard, "-o"])
+            .args([
+                "run",
+                "sweeps/paper.toml",
+                "--engine",
+                "cpu",
+                "-q",
+                "--shard",
+                shard,
+                "-o"
+            ])
             .arg(p)
             .status()
             .unwrap()
             .success());
     }
-    let t = std::fs::read_to_string(&b).unwrap().replacen("engine=cpu", "engine=gpu", 1);
+    let t = std::fs::read_to_string(&b)
+        .unwrap()
+        .replacen("engine=cpu", "engine=gpu", 1);
     std::fs::write(&b, t).unwrap();
     let merged = dir.path().join("m.csv");
     let merge = |extra: &[&str]| {
-        bin().arg("merge").arg(&a).arg(&b).arg("-o").arg(&merged).args(extra).output().unwrap()
+        bin()
+            .arg("merge")
+            .arg(&a)
+            .arg(&b)
+            .arg("-o")
+            .arg(&merged)
+            .args(extra)
+            .output()
+            .unwrap()
     };
     let o = merge(&[]);
     assert!(!o.status.success());
@@ -644,18 +692,35 @@ fn outputs_are_never_overwritten_or_mixed_silently() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let m = std::fs::read_to_string(&merged).unwrap();
     assert!(m.lines().next().unwrap().contains("mixed=engine:cpu+gpu"));
-    assert_eq!(m.lines().filter(|l| l.starts_with("# run ")).count(), 2, "each shard's record kept");
+    assert_eq!(
+        m.lines().filter(|l| l.starts_with("# run ")).count(),
+        2,
+        "each shard's record kept"
+    );
     // Onto an existing output: refused without --force.
     let o = merge(&["--allow-mixed"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
     // With gaps: the first line says which rows the file holds.
     let gaps = dir.path().join("gaps.csv");
-    let o = bin().arg("merge").arg(&a).arg("--allow-gaps").arg("-o").arg(&gaps).output().unwrap();
+    let o = bin()
+        .arg("merge")
+        .arg(&a)
+        .arg("--allow-gaps")
+        .arg("-o")
+        .arg(&gaps)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let g = std::fs::read_to_string(&gaps).unwrap();
     let rows_a = read_rows(&a).1.len();
-    assert!(g.lines().next().unwrap().ends_with(&format!("holds=0..{rows_a}")), "{g}");
+    assert!(
+        g.lines()
+            .next()
+            .unwrap()
+            .ends_with(&format!("holds=0..{rows_a}")),
+        "{g}"
+    );
 }
 
 #[test]
@@ -666,7 +731,9 @@ fn numbers_are_clean() {
         .output()
         .unwrap();
     let text = String::from_utf8(o.stdout).unwrap();
-    let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text.as_bytes());
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
     let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
@@ -685,10 +752,16 @@ fn numbers_are_clean() {
         "[sweep]\nname = \"log\"\n[control]\nkp = { from = 50.0, to = 400.0, steps = 4, log = true }\n[integrator]\nmethod = \"euler\"\ndt = 0.01\nduration = 0.02\n",
     )
     .unwrap();
-    let o = bin().args(["run", "--engine", "cpu", "-q"]).arg(&sweep).output().unwrap();
+    let o = bin()
+        .args(["run", "--engine", "cpu", "-q"])
+        .arg(&sweep)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
-    let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).from_reader(text.as_bytes());
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
     let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     let kp = h.iter().position(|x| x == "control.kp").unwrap();
     let kps: Vec<String> = r.records().map(|x| x.unwrap()[kp].to_string()).collect();

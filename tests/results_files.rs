@@ -36,7 +36,13 @@ fn as_csv(parquet: &Path, dir: &Path) -> PathBuf {
         "{}.back.csv",
         parquet.file_name().unwrap().to_string_lossy()
     ));
-    let o = bin().arg("merge").arg(parquet).arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("merge")
+        .arg(parquet)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
@@ -62,11 +68,25 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
     let bytes = std::fs::read(&pq).unwrap();
     assert_eq!(&bytes[..4], b"PAR1");
     assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
-    assert!(!dir.path().join("t.parquet.partial.csv").exists(), "the sidecar is gone");
+    assert!(
+        !dir.path().join("t.parquet.partial.csv").exists(),
+        "the sidecar is gone"
+    );
     let back = as_csv(&pq, dir.path());
-    assert_eq!(data_lines(&back), data_lines(&csv), "same cells, same order");
+    assert_eq!(
+        data_lines(&back),
+        data_lines(&csv),
+        "same cells, same order"
+    );
     // The identity line travels in the metadata.
-    let tag = |p: &Path| std::fs::read_to_string(p).unwrap().lines().next().unwrap().to_string();
+    let tag = |p: &Path| {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_string()
+    };
     assert_eq!(tag(&back), tag(&csv));
     // Constant parameter columns cost nearly nothing: 3,000 one-step rows.
     let many = dir.path().join("many.toml");
@@ -91,7 +111,10 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
         let o = bin().arg("summary").arg(p).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let s = String::from_utf8_lossy(&o.stdout);
-        assert!(s.contains("made by  syncsweep") && s.contains("engine cpu"), "{s}");
+        assert!(
+            s.contains("made by  syncsweep") && s.contains("engine cpu"),
+            "{s}"
+        );
     }
     // plot reads it as it reads the CSV.
     let png = dir.path().join("t.png");
@@ -113,7 +136,13 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
         parts.push(p);
     }
     let merged = dir.path().join("m.parquet");
-    let o = bin().arg("merge").args(&parts).arg("-o").arg(&merged).output().unwrap();
+    let o = bin()
+        .arg("merge")
+        .args(&parts)
+        .arg("-o")
+        .arg(&merged)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(data_lines(&as_csv(&merged, dir.path())), data_lines(&csv));
     // Overwriting is refused here too.
@@ -136,7 +165,16 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
     let out = dir.path().join("cut.parquet");
     let side = dir.path().join("cut.parquet.partial.csv");
     let mut child = bin()
-        .args(["run", sweep, "--engine", "cpu", "-q", "--threads", "1", "-o"])
+        .args([
+            "run",
+            sweep,
+            "--engine",
+            "cpu",
+            "-q",
+            "--threads",
+            "1",
+            "-o",
+        ])
         .arg(&out)
         .stderr(Stdio::piped())
         .spawn()
@@ -149,7 +187,10 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         if rows >= 23 {
             break;
         }
-        assert!(t0.elapsed() < Duration::from_secs(60), "rows appear in the sidecar");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "rows appear in the sidecar"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
     Command::new("kill")

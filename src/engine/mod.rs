@@ -58,7 +58,10 @@ pub fn too_small_for_a_gpu(robot_steps: u64, threads: usize) -> bool {
 /// A CPU adapter (Mesa's lavapipe or llvmpipe, SwiftShader) runs the f32 kernels on the same
 /// cores as the CPU engine and is slower than it on every sweep here (BENCHMARKS.md), after
 /// compiling shaders for seconds; `auto` takes it only when asked for by `--adapter`.
-pub fn auto_choice(adapter: Result<&gpu::AdapterReport, &str>, named: bool) -> (EngineChoice, String) {
+pub fn auto_choice(
+    adapter: Result<&gpu::AdapterReport, &str>,
+    named: bool,
+) -> (EngineChoice, String) {
     match adapter {
         Err(reason) => (EngineChoice::Cpu, format!("auto: no GPU engine: {reason}")),
         Ok(a) if a.is_cpu && !named => (
@@ -122,7 +125,10 @@ impl Engine {
             }
             EngineChoice::Auto => {
                 if method == Some(Method::Dopri5) {
-                    return Ok(chosen(Engine::cpu(threads)?, "auto: dopri5 runs on the CPU only"));
+                    return Ok(chosen(
+                        Engine::cpu(threads)?,
+                        "auto: dopri5 runs on the CPU only",
+                    ));
                 }
                 if let Some(work) = robot_steps.filter(|_| adapter.is_none()) {
                     let cpu = Engine::cpu(threads)?;
@@ -134,7 +140,8 @@ impl Engine {
                     }
                 }
                 let probe = gpu::best_adapter(adapter).map_err(|e| e.to_string());
-                let (pick, why) = auto_choice(probe.as_ref().map_err(|e| e.as_str()), adapter.is_some());
+                let (pick, why) =
+                    auto_choice(probe.as_ref().map_err(|e| e.as_str()), adapter.is_some());
                 match pick {
                     EngineChoice::Gpu => match Engine::gpu(adapter, threads) {
                         Ok(e) => Ok(chosen(e, &why)),

@@ -198,7 +198,6 @@ pub fn significant(v: f64, digits: i32) -> f64 {
         .unwrap_or(v)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

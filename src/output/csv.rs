@@ -68,7 +68,13 @@ impl FileTag {
     /// Whether `other` holds the same rows of the same sweep (makers aside).
     pub fn same_rows(&self, other: &FileTag) -> bool {
         (&self.name, &self.hash, self.total, self.start, self.end)
-            == (&other.name, &other.hash, other.total, other.start, other.end)
+            == (
+                &other.name,
+                &other.hash,
+                other.total,
+                other.start,
+                other.end,
+            )
     }
 
     /// The comment line, with its newline.
@@ -259,7 +265,11 @@ pub fn shortest(v: f64, single: bool, out: &mut String) {
 /// grid, `t` itself (`single`: as f32).
 pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
     if stepping.method != Method::Dopri5 && stepping.dt > 0.0 {
-        let tol = if single { 1e-6 * t.abs().max(stepping.dt) } else { 0.0 };
+        let tol = if single {
+            1e-6 * t.abs().max(stepping.dt)
+        } else {
+            0.0
+        };
         if (t - stepping.duration).abs() <= tol {
             return stepping.duration;
         }
@@ -307,8 +317,8 @@ fn decimal_multiple(k: u64, dt: f64) -> Option<f64> {
     let scaled = digits.checked_mul(k)?;
     // An integer below 2^53 over an exact power of ten: one correctly rounded division.
     const POW10: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-        1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
     ];
     if scaled < (1 << 53) && (-22..=0).contains(&exp) {
         return Some(scaled as f64 / POW10[(-exp) as usize]);
@@ -400,5 +410,4 @@ mod tests {
         shortest(0.01f32 as f64, false, &mut out);
         assert_eq!(out, "0.009999999776482582");
     }
-
 }

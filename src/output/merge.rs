@@ -67,15 +67,26 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
             csv_inputs.push(p.clone());
         }
     }
-    let target = if is_parquet(out) { sidecar(out) } else { out.to_path_buf() };
-    let result = merge_csv(&csv_inputs, &target, MergeOptions { force: true, ..opts })
-        .and_then(|n| {
-            if is_parquet(out) {
-                csv_to_parquet(&target, out)?;
-                std::fs::remove_file(&target).map_err(|e| e.to_string())?;
-            }
-            Ok(n)
-        });
+    let target = if is_parquet(out) {
+        sidecar(out)
+    } else {
+        out.to_path_buf()
+    };
+    let result = merge_csv(
+        &csv_inputs,
+        &target,
+        MergeOptions {
+            force: true,
+            ..opts
+        },
+    )
+    .and_then(|n| {
+        if is_parquet(out) {
+            csv_to_parquet(&target, out)?;
+            std::fs::remove_file(&target).map_err(|e| e.to_string())?;
+        }
+        Ok(n)
+    });
     cleanup(&temps);
     // Errors name the files the user gave.
     result.map_err(|mut e| {

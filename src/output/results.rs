@@ -163,11 +163,7 @@ impl Iterator for ParquetRows {
         let row = self.iter.next()?;
         Some(
             row.map_err(|e| format!("{}: {e}", self.label))
-                .map(|row| {
-                    row.get_column_iter()
-                        .map(|(_, f)| cell_text(f))
-                        .collect()
-                }),
+                .map(|row| row.get_column_iter().map(|(_, f)| cell_text(f)).collect()),
         )
     }
 }
@@ -251,12 +247,20 @@ enum Values {
 
 impl Column {
     /// Column `c` of `block` (whose first row is row `first` of the file) as `kind`.
-    fn parse(kind: Kind, block: &[csv::StringRecord], c: usize, first: u64) -> Result<Column, String> {
+    fn parse(
+        kind: Kind,
+        block: &[csv::StringRecord],
+        c: usize,
+        first: u64,
+    ) -> Result<Column, String> {
         let cells = || block.iter().map(move |rec| rec.get(c).unwrap_or(""));
         let defs = cells().map(|s| i16::from(!s.is_empty())).collect();
         let present = || cells().enumerate().filter(|(_, s)| !s.is_empty());
         fn bad(first: u64, k: usize, s: &str, what: &str) -> String {
-            format!("row {} of the file holds {s:?}, not {what}", first + k as u64)
+            format!(
+                "row {} of the file holds {s:?}, not {what}",
+                first + k as u64
+            )
         }
         let values = match kind {
             Kind::Int => Values::Int(
@@ -270,7 +274,9 @@ impl Column {
                     .collect::<Result<_, _>>()?,
             ),
             Kind::Bool => Values::Bool(present().map(|(_, s)| s == "true").collect()),
-            Kind::Text | Kind::Empty => Values::Text(present().map(|(_, s)| ByteArray::from(s)).collect()),
+            Kind::Text | Kind::Empty => {
+                Values::Text(present().map(|(_, s)| ByteArray::from(s)).collect())
+            }
         };
         Ok(Column { defs, values })
     }
@@ -305,14 +311,16 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
         .collect();
     let mut kinds = vec![Kind::Empty; header.len()];
     let mut rec = csv::StringRecord::new();
-    while r.read_record(&mut rec).map_err(|e| format!("{label}: {e}"))? {
+    while r
+        .read_record(&mut rec)
+        .map_err(|e| format!("{label}: {e}"))?
+    {
         for (k, c) in kinds.iter_mut().zip(rec.iter()) {
             *k = k.widen(c);
         }
     }
     let mut comments = Vec::new();
-    for line in BufReader::new(File::open(csv_path).map_err(|e| format!("{label}: {e}"))?).lines()
-    {
+    for line in BufReader::new(File::open(csv_path).map_err(|e| format!("{label}: {e}"))?).lines() {
         let line = line.map_err(|e| format!("{label}: {e}"))?;
         if line.starts_with('#') {
             comments.push(line);
@@ -361,11 +369,15 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
     // Pass 2: row groups; the cells of each column parsed in parallel, the columns written in
     // order. Records are reused, not allocated per row.
     let mut r = open()?;
-    let mut block: Vec<csv::StringRecord> = (0..ROW_GROUP).map(|_| csv::StringRecord::new()).collect();
+    let mut block: Vec<csv::StringRecord> =
+        (0..ROW_GROUP).map(|_| csv::StringRecord::new()).collect();
     let mut rows = 0u64;
     loop {
         let mut n = 0;
-        while n < ROW_GROUP && r.read_record(&mut block[n]).map_err(|e| format!("{label}: {e}"))? {
+        while n < ROW_GROUP
+            && r.read_record(&mut block[n])
+                .map_err(|e| format!("{label}: {e}"))?
+        {
             n += 1;
         }
         if n == 0 {
@@ -377,17 +389,27 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
         let block = &block[..n];
         let columns: Vec<Column> = (0..header.len())
             .into_par_iter()
-            .map(|c| Column::parse(kinds[c], block, c, first_row).map_err(|e| format!("{label}: column {}: {e}", header[c])))
+            .map(|c| {
+                Column::parse(kinds[c], block, c, first_row)
+                    .map_err(|e| format!("{label}: column {}: {e}", header[c]))
+            })
             .collect::<Result<_, _>>()?;
         let mut rg = w.next_row_group().map_err(werr)?;
         let mut columns = columns.into_iter();
         while let Some(mut col) = rg.next_column().map_err(werr)? {
             let Some(c) = columns.next() else { break };
             match c.values {
-                Values::Int(v) => col.typed::<Int64Type>().write_batch(&v, Some(&c.defs), None),
-                Values::Double(v) => col.typed::<DoubleType>().write_batch(&v, Some(&c.defs), None),
+                Values::Int(v) => col
+                    .typed::<Int64Type>()
+                    .write_batch(&v, Some(&c.defs), None),
+                Values::Double(v) => col
+                    .typed::<DoubleType>()
+                    .write_batch(&v, Some(&c.defs), None),
                 Values::Bool(v) => col.typed::<BoolType>().write_batch(&v, Some(&c.defs), None),
-                Values::Text(v) => col.typed::<ByteArrayType>().write_batch(&v, Some(&c.defs), None),
+                Values::Text(v) => {
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&v, Some(&c.defs), None)
+                }
             }
             .map_err(werr)?;
             col.close().map_err(werr)?;

@@ -134,25 +134,30 @@ mod tests {
 
     #[test]
     fn decimal_points_come_out_as_written() {
-        let lin: Vec<f64> = (0..11).map(|k| range_value(0.0, 1.0, 11, false, k)).collect();
-        assert_eq!(
-            lin,
-            [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
-        );
+        let lin: Vec<f64> = (0..11)
+            .map(|k| range_value(0.0, 1.0, 11, false, k))
+            .collect();
+        assert_eq!(lin, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]);
         let lin: Vec<f64> = (0..5).map(|k| range_value(0.5, 2.5, 5, false, k)).collect();
         assert_eq!(lin, [0.5, 1.0, 1.5, 2.0, 2.5]);
-        let lin: Vec<f64> = (0..4).map(|k| range_value(50.0, 200.0, 4, false, k)).collect();
+        let lin: Vec<f64> = (0..4)
+            .map(|k| range_value(50.0, 200.0, 4, false, k))
+            .collect();
         assert_eq!(lin, [50.0, 100.0, 150.0, 200.0]);
     }
 
     #[test]
     fn log_ranges_hit_powers_exactly() {
-        let log: Vec<f64> = (0..4).map(|k| range_value(50.0, 400.0, 4, true, k)).collect();
+        let log: Vec<f64> = (0..4)
+            .map(|k| range_value(50.0, 400.0, 4, true, k))
+            .collect();
         // The naive exp(ln a + f (ln b - ln a)) gives 99.99999999999996 and 199.99999999999991.
         assert_eq!(log, [50.0, 100.0, 200.0, 400.0]);
         let log: Vec<f64> = (0..7).map(|k| range_value(1.0, 1e6, 7, true, k)).collect();
         assert_eq!(log, [1.0, 10.0, 100.0, 1000.0, 1e4, 1e5, 1e6]);
-        let log: Vec<f64> = (0..5).map(|k| range_value(1e-3, 10.0, 5, true, k)).collect();
+        let log: Vec<f64> = (0..5)
+            .map(|k| range_value(1e-3, 10.0, 5, true, k))
+            .collect();
         assert_eq!(log, [1e-3, 1e-2, 0.1, 1.0, 10.0]);
         // The naive exp(ln a + f (ln b - ln a)) is off by an ulp or more on these.
         let naive = (1f64.ln() + (1.0 / 3.0) * (1000f64.ln() - 1f64.ln())).exp();

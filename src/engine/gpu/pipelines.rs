@@ -26,7 +26,10 @@ fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
     });
     let (out, announced) = announce;
     if announced {
-        eprintln!("gpu: compiled the {what} in {:.1} s", t0.elapsed().as_secs_f64());
+        eprintln!(
+            "gpu: compiled the {what} in {:.1} s",
+            t0.elapsed().as_secs_f64()
+        );
     }
     out
 }
