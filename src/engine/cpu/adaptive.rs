@@ -3,7 +3,7 @@
 //! rejected, or it has finished) is masked while the others move.
 
 use super::data::{not_finite, too_fast, Observer, PackData};
-use super::fixed::{not_finite_rhs, start, take_sample};
+use super::fixed::{inner_stage, not_finite_rhs, start, take_sample};
 use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
 use crate::disturbance::{Side, EDGE_TOL};
 use crate::integrate::{dopri5_error, next_step, rk_step, Stages, DOPRI5};
@@ -51,19 +51,17 @@ impl<R: Real> Stages<R> for ComputedStages<'_, R> {
     ) -> R::Mask {
         let p = self.pack;
         let (des, out_of_reach) = p.trajectory.desired(&p.robot, t);
-        let singular = network_accelerations(
+        inner_stage(
             p,
             t,
             side,
-            &des,
+            (&des, out_of_reach),
             q,
             q_dot,
             self.work,
             self.out,
-            Evaluation::Stage,
-        );
-        q_ddot.copy_from_slice(&self.out.q_ddot);
-        singular | out_of_reach
+            q_ddot,
+        )
     }
 }
 

@@ -153,20 +153,39 @@ impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
         q_ddot: &mut [Vec2<R>],
     ) -> R::Mask {
         let (des, out_of_reach) = self.desireds.entry(self.pack, self.k, s - 1, t);
-        let singular = network_accelerations(
+        inner_stage(
             self.pack,
             t,
             side,
-            &des,
+            (&des, out_of_reach),
             q,
             q_dot,
             self.work,
             self.out,
-            Evaluation::Stage,
-        );
-        q_ddot.copy_from_slice(&self.out.q_ddot);
-        singular | out_of_reach
+            q_ddot,
+        )
     }
+}
+
+/// An inner stage of a step, given the desired state at `t` and the lanes where it is out of
+/// reach: writes the accelerations into `q_ddot` and returns the lanes that failed.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn inner_stage<R: Real>(
+    pack: &Pack<R>,
+    t: R,
+    side: Side,
+    (des, out_of_reach): (&Desired<R>, R::Mask),
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    work: &mut RhsWork<R>,
+    out: &mut RhsOut<R>,
+    q_ddot: &mut [Vec2<R>],
+) -> R::Mask {
+    let singular =
+        network_accelerations(pack, t, side, des, q, q_dot, work, out, Evaluation::Stage);
+    q_ddot.copy_from_slice(&out.q_ddot);
+    singular | out_of_reach
 }
 
 /// Step `k` of every running lane.
