@@ -18,12 +18,18 @@ cargo build --release 2>&1 | tail -2
 bin=target/release/syncsweep
 $bin devices | tee "$out/devices.txt"
 $bin check --seed 1 | tee "$out/check.txt"
-# Issue 12's points: 1e3..1e6 paper networks (rk4, 4 s), 1e4 networks of 16 and 64 robots, the
-# three fixed-step methods, and 1e3..1e7 networks of 4 robots over 0.4 s (the grid, networks
-# built outside the clock in run-sized chunks). The CPU engine is measured in the same run on
-# this machine's cores, with its vector width in the device column.
+# Issue 12's points: 1e3..1e6 paper networks (rk4, 4 s), 1e4 networks of 16 and 64 robots, every
+# method at 1e4 networks (dopri5 at rtol 1e-5, atol 1e-7), and rk4 and dopri5 grids: 1e3..1e7
+# networks of 4 robots and 1e4 of 16 and 64 over 0.4 s (networks built outside the clock in
+# run-sized chunks). The CPU engine is measured in the same run on this machine's cores, with
+# its vector width in the device column.
 $bin bench --batches 1000,10000,100000,1000000 --robots 4,16,64 --size-batch 10000 \
-  --methods euler,ode3,rk4 --repeats 2 \
+  --methods euler,ode3,rk4,dopri5 --repeats 2 \
   --grid-batches 1000,10000,100000,1000000,10000000 --grid-robots 4 --grid-duration 0.4 \
+  --grid-methods rk4,dopri5 \
   -o "$out/bench.csv" | tee "$out/bench.txt"
-echo "gpu-bench: wrote $out/{machine,devices,check,bench}.txt and $out/bench.csv"
+# 1e4 networks of 16 and 64 robots under dopri5 over the full 4 s (the grid series).
+$bin bench --batches 10000 --robots 4 --size-batch 10000 --methods dopri5 --repeats 1 \
+  --grid-batches 10000 --grid-robots 16,64 --grid-methods rk4,dopri5 --grid-duration 4 \
+  -o "$out/bench_sizes.csv" | tee "$out/bench_sizes.txt"
+echo "gpu-bench: wrote $out/{machine,devices,check,bench,bench_sizes}.txt and $out/bench*.csv"

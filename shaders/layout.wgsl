@@ -37,16 +37,18 @@ struct NetParams {
     metrics: MetricSettings,
     law: u32,          // 0 computed_torque, 1 pd_plus
     wrap_errors: u32,
-    method: u32,       // 0 euler, 1 ode3, 2 rk4
+    method: u32,       // METHOD_* of integrate.wgsl
     n_robots: u32,
     robot_offset: u32, // into robots[] and state[]
     mat_offset: u32,   // into coupling[]: M (n x n, row-major), then M^{-1}
     dist_offset: u32,  // into dists[]
     n_dist: u32,
-    n_steps: u32,
-    dt: f32,
+    n_steps: u32,      // fixed-step methods; dopri5: ceil(duration / dt), an estimate
+    dt: f32,           // the step; dopri5: the first and the largest step
     h_last: f32,       // the last step, shortened to end on duration (host f64)
     duration: f32,
+    rtol: f32,         // dopri5 tolerances (Stepping::rtol, atol)
+    atol: f32,
     trace_offset: u32, // into trace[]; samples of (3 + 8 n) floats
     trace_every: u32,  // 0: no trace
 }
@@ -96,11 +98,15 @@ struct MetricAccumulator {
     effort: f32,
 }
 
-// Per network run state; this is the row that is read back.
+// Per network run state; this is the row that is read back. `t`, `h`, `rejected` are the
+// adaptive run's clock, next step and rejections in a row (adaptive.rs keeps them per lane).
 struct NetState {
     status: u32, // STATUS_* below
-    steps: u32,
+    steps: u32,  // accepted steps
     acc: MetricAccumulator,
+    t: f32,
+    h: f32,
+    rejected: u32,
 }
 
 // Per dispatch: how many networks, how many steps each may take.

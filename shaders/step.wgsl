@@ -1,6 +1,7 @@
-// The batch entry point: one invocation steps one network (src/engine/cpu.rs run / run_fixed),
-// `dispatch.steps_per_dispatch` steps per dispatch, state kept in `state` / `net_state` between
-// dispatches so that nothing is read back until the batch is done.
+// The batch entry points: one invocation steps one network, `dispatch.steps_per_dispatch` steps
+// (adaptive: tries) per dispatch, state kept in `state` / `net_state` between dispatches.
+// `step` mirrors src/engine/cpu/fixed.rs (euler, ode3, rk4), `step_adaptive`
+// src/engine/cpu/adaptive.rs (dopri5).
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -71,6 +72,11 @@ fn trace_sample(k: u32, t: f32) {
     }
     let n = net_robots();
     let base = net.trace_offset + (k / net.trace_every) * (3u + 8u * n);
+    // An adaptive run takes as many steps as it needs: the host sized the trace for an
+    // estimate, and runs again with a larger one when the steps read back say it was short.
+    if base + 3u + 8u * n > arrayLength(&trace) {
+        return;
+    }
     trace[base] = t;
     trace[base + 1u] = out_p_des.x;
     trace[base + 2u] = out_p_des.y;
@@ -181,4 +187,163 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     net_state[ni].status = status;
     net_state[ni].steps = steps;
     net_state[ni].acc = acc;
+}
+
+// The first pulse edge of the network after t (s) and up to the end (an edge on the end
+// included): the next breakpoint of adaptive.rs lane_edges, or -1 for none. Edges are formed
+// as pulse_active forms them.
+fn next_edge(t: f32) -> f32 {
+    var next = -1.0;
+    if !net_has_pulses() {
+        return next;
+    }
+    let end = net.duration + edge_tol(net.duration);
+    for (var k = 0u; k < net.n_dist; k++) {
+        let d = dists[net.dist_offset + k];
+        for (var side = 0u; side < 2u; side++) {
+            let e = select(d.t0, d.t0 + d.duration, side == 1u);
+            if e > t + edge_tol(t) && e > edge_tol(e) && e < end && (next < 0.0 || e < next) {
+                next = e;
+            }
+        }
+    }
+    return next;
+}
+
+// The smallest step an adaptive run may shrink to before it counts as diverged (s):
+// adaptive.rs uses 1e-12 max(duration, 1), far below what an f32 clock resolves; here 2^-20
+// max(duration, 1), 8 ulps of the end time, so that every accepted step moves the clock.
+fn h_min() -> f32 {
+    return max(net.duration, 1.0) * 9.5367431640625e-7;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let ni = gid.x;
+    if ni >= dispatch.n_nets {
+        return;
+    }
+    var status = net_state[ni].status;
+    if status >= STATUS_OK {
+        return;
+    }
+    net = nets[ni];
+    load_network();
+    let n = net_robots();
+    var steps = net_state[ni].steps;
+    var t = net_state[ni].t;
+    var h = net_state[ni].h;
+    var rejected = net_state[ni].rejected;
+    acc = net_state[ni].acc;
+    if status == STATUS_FRESH {
+        t = 0.0;
+        h = min(net.dt, net.duration);
+        rejected = 0u;
+        for (var i = 0u; i < n; i++) {
+            let rb = robots[net.robot_offset + i];
+            cur_q[i] = rb.q0;
+            cur_q_dot[i] = rb.qd0;
+        }
+        status = evaluate_now(0.0);
+        if status == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
+            status = STATUS_DIVERGED;
+        }
+        if status == STATUS_RUNNING {
+            sample(0.0, 0.0);
+            trace_sample(0u, 0.0);
+        }
+    } else {
+        for (var i = 0u; i < n; i++) {
+            let st = state[net.robot_offset + i];
+            cur_q[i] = st.q;
+            cur_q_dot[i] = st.q_dot;
+            cur_q_ddot[i] = st.q_ddot;
+        }
+    }
+    let t_end_run = net.duration - edge_tol(net.duration);
+    for (var s = 0u; s < dispatch.steps_per_dispatch && status == STATUS_RUNNING; s++) {
+        if t >= t_end_run {
+            status = STATUS_OK;
+            break;
+        }
+        // The step to try, shortened to land on the next pulse edge.
+        var h_try = min(min(h, net.dt), net.duration - t);
+        let edge = next_edge(t);
+        let on_edge = edge >= 0.0 && t + h_try >= edge - edge_tol(edge);
+        if on_edge {
+            h_try = edge - t;
+        }
+        if !rk_step(METHOD_DOPRI5, t, h_try) {
+            status = STATUS_SINGULAR;
+            break;
+        }
+        // The end lands exactly on the edge or the duration, which an f32 sum may miss by an ulp.
+        var t_new = select(t + h_try, net.duration, t + h_try >= t_end_run);
+        if on_edge {
+            t_new = select(edge, net.duration, edge >= t_end_run);
+        }
+        // The end evaluation: the seventh stage, and the new state's evaluation unless the step
+        // ends on an edge (there it sees the pulse from the left).
+        for (var i = 0u; i < n; i++) {
+            eval_q[i] = q_new[i];
+            eval_q_dot[i] = qd_new[i];
+        }
+        if !network_accelerations(t_new, select(SIDE_RIGHT, SIDE_LEFT, on_edge), true) {
+            status = STATUS_SINGULAR;
+            break;
+        }
+        let err = dopri5_error(h_try, net.rtol, net.atol);
+        if !(err <= 1.0) {
+            let shrunk = select(h_try * 0.2, next_step(h_try, err, 5.0), is_finite_f32(err));
+            rejected += 1u;
+            if rejected > MAX_REJECTED || shrunk < h_min() {
+                status = STATUS_DIVERGED;
+                break;
+            }
+            h = shrunk;
+            continue;
+        }
+        rejected = 0u;
+        if !finite_new(n) || too_fast_new(n, net.metrics.speed_limit) {
+            status = STATUS_DIVERGED;
+            break;
+        }
+        h = next_step(h_try, err, 5.0);
+        for (var i = 0u; i < n; i++) {
+            cur_q[i] = q_new[i];
+            cur_q_dot[i] = qd_new[i];
+        }
+        t = t_new;
+        if on_edge {
+            status = evaluate_now(t);
+            if status != STATUS_RUNNING {
+                break;
+            }
+        } else {
+            if !finite_out(n) {
+                status = STATUS_DIVERGED;
+                break;
+            }
+            for (var i = 0u; i < n; i++) {
+                cur_q_ddot[i] = out_q_ddot[i];
+            }
+        }
+        steps += 1u;
+        sample(t, h_try);
+        trace_sample(steps, t);
+    }
+    if status == STATUS_RUNNING && t >= t_end_run {
+        status = STATUS_OK;
+    }
+    if status == STATUS_RUNNING {
+        for (var i = 0u; i < n; i++) {
+            state[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
+        }
+    }
+    net_state[ni].status = status;
+    net_state[ni].steps = steps;
+    net_state[ni].acc = acc;
+    net_state[ni].t = t;
+    net_state[ni].h = h;
+    net_state[ni].rejected = rejected;
 }

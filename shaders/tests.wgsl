@@ -120,7 +120,8 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         cur_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
         cur_q_ddot[r] = vec2<f32>(test_in[x + 4u], test_in[x + 5u]);
     }
-    let ok = rk_step(net_method(), t, h);
+    let method = net_method();
+    let ok = rk_step(method, t, h);
     for (var r = 0u; r < n; r++) {
         let o = 4u * (net.robot_offset + r);
         test_out[o] = q_new[r].x;
@@ -128,7 +129,20 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         test_out[o + 2u] = qd_new[r].x;
         test_out[o + 3u] = qd_new[r].y;
     }
-    test_out[4u * dispatch.total_robots + i] = select(0.0, 1.0, ok);
+    // dopri5: the error norm, after the end state's evaluation (-1 where that is singular).
+    var err = 0.0;
+    if ok && method == METHOD_DOPRI5 {
+        for (var r = 0u; r < n; r++) {
+            eval_q[r] = q_new[r];
+            eval_q_dot[r] = qd_new[r];
+        }
+        err = -1.0;
+        if network_accelerations(t + h, SIDE_RIGHT, true) {
+            err = dopri5_error(h, net.rtol, net.atol);
+        }
+    }
+    test_out[4u * dispatch.total_robots + 2u * i] = select(0.0, 1.0, ok);
+    test_out[4u * dispatch.total_robots + 2u * i + 1u] = err;
 }
 
 // Feeds `n_steps + 1` recorded samples (t, dt, p_des, then p and tau per robot) starting at

@@ -73,9 +73,16 @@ pub fn workload_toml(networks: usize, robots: usize, method: &str, duration: f64
     } else {
         "0.0".into()
     };
+    // dopri5 at tolerances an f32 state can honour (its steps then mostly stay at dt); the
+    // fixed-step methods ignore them.
+    let tolerances = if method == "dopri5" {
+        "rtol = 1e-5\natol = 1e-7\n"
+    } else {
+        ""
+    };
     format!(
         "[sweep]\nname = \"bench\"\nseed = 5\n[network]\nrobots = {robots}\nscheme = \"laplacian\"\ntopology = \"ring\"\ncoupling = {coupling}\n\
-         [control]\nlaw = \"computed_torque\"\nkp = 100.0\nkd = 20.0\n[integrator]\nmethod = \"{method}\"\ndt = 0.01\nduration = {duration:?}\n[initial]\n{initial}\n"
+         [control]\nlaw = \"computed_torque\"\nkp = 100.0\nkd = 20.0\n[integrator]\nmethod = \"{method}\"\ndt = 0.01\nduration = {duration:?}\n{tolerances}[initial]\n{initial}\n"
     )
 }
 

@@ -173,8 +173,17 @@ fn load(path: &PathBuf) -> Result<Sweep, String> {
 }
 
 fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
-    let dopri5 = sweep.may_use("integrator.method", &syncsweep::sweep::Value::Str("dopri5"));
-    let method = dopri5.then_some(syncsweep::model::Method::Dopri5);
+    use syncsweep::sweep::Value;
+    let tolerance = |key: &str| sweep.lowest(key).unwrap_or(f64::INFINITY);
+    let gpu_unfit = sweep
+        .may_use("integrator.method", &Value::Str("dopri5"))
+        .then(|| {
+            syncsweep::engine::gpu::dopri5_unfit(
+                tolerance("integrator.rtol"),
+                tolerance("integrator.atol"),
+            )
+        })
+        .flatten();
     // The sweep's work, from its first row (rows of a sweep mostly share robots and steps).
     let work = sweep.network(0).ok().map(|n| {
         let steps = match n.stepping.method {
@@ -187,7 +196,7 @@ fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
         opts.engine.into(),
         opts.adapter.as_deref(),
         opts.threads,
-        method,
+        gpu_unfit.as_deref(),
         work,
     )?;
     eprintln!("{why}");
@@ -224,6 +233,10 @@ struct BenchArgs {
     /// Network sizes of the scaling grid.
     #[arg(long, value_delimiter = ',', default_value = "1,4,16,64")]
     grid_robots: Vec<usize>,
+    /// Integrators of the scaling grid (each at every batch size and network size; dopri5 at
+    /// rtol 1e-5, atol 1e-7, and its rate counts duration / dt steps per network).
+    #[arg(long, value_delimiter = ',', default_value = "rk4")]
+    grid_methods: Vec<String>,
     /// Simulated time per network in the grid (s); short, so that 1e6 networks of 64 robots
     /// fit in minutes.
     #[arg(long, default_value_t = 0.4)]
@@ -281,9 +294,11 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
     for m in &a.methods {
         points.push(("method", a.size_batch, 4, m.clone()));
     }
-    for &b in &a.grid_batches {
-        for &n in &a.grid_robots {
-            points.push(("grid", b, n, "rk4".into()));
+    for m in &a.grid_methods {
+        for &b in &a.grid_batches {
+            for &n in &a.grid_robots {
+                points.push(("grid", b, n, m.clone()));
+            }
         }
     }
     let mut rows = Vec::new();

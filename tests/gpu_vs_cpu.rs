@@ -8,7 +8,7 @@
 use std::sync::OnceLock;
 use syncsweep::engine::cpu;
 use syncsweep::engine::gpu::check::{self, Quantity, ROW_TOLERANCE};
-use syncsweep::engine::gpu::{GpuEngine, GpuError};
+use syncsweep::engine::gpu::{GpuEngine, GpuError, DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
 use syncsweep::metrics::Status;
 use syncsweep::model::Method;
 
@@ -402,19 +402,203 @@ fn trace_matches_cpu() {
     }
 }
 
+/// dopri5 on the device: random networks (pulses on a third of them, both laws, 1 to 16
+/// robots) at the tightest tolerances the f32 engine takes and at loose ones, each network
+/// with its own step size, in the generic and in specialised pipelines.
 #[test]
-fn dopri5_is_refused_with_a_clear_message() {
-    let Some(e) = engine_or_fallback("dopri5") else {
+fn dopri5_rows_match_cpu() {
+    use rand::{Rng, SeedableRng};
+    let s = seed(12);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
+    let o = check::RandomNet {
+        max_robots: 16,
+        duration: 0.6,
+        spread: 0.5,
+    };
+    let tolerances = [
+        (DOPRI5_MIN_RTOL, DOPRI5_MIN_ATOL),
+        (1e-4, 1e-6),
+        (1e-3, 1e-5),
+    ];
+    let nets: Vec<_> = (0..90)
+        .map(|k| {
+            let (rtol, atol) = tolerances[k % 3];
+            let mut net = check::random_network(&mut rng, &o);
+            // At most the paper's step: a first try of 0.05 s from a random start can reach a
+            // stage on the singular boundary, where f32 and f64 decide differently. Errors are
+            // not wrapped: a loop chattering on the +-pi switch is ill-posed (README, Engines).
+            net.stepping.dt = [0.01, 0.005][rng.random_range(0..2)];
+            net.wrap_errors = false;
+            // The whole run as the window: a window that starts between samples takes its
+            // first value where each engine's steps happen to fall (check::compare_rows).
+            net.metrics.t_from = 0.0;
+            net.metrics.t_to = f64::INFINITY;
+            check::with_dopri5(net, rtol, atol)
+        })
+        .collect();
+    assert!(nets.iter().any(|n| !n.disturbances.is_empty()));
+    let cpu_rows = cpu::run_batch(&nets);
+    let Some(e) = engine_or_fallback("dopri5_rows") else {
         return;
     };
-    let err = e
-        .run_batch(&[check::paper_network(Method::Dopri5, 0.01)])
-        .unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("dopri5 is CPU-only; use --engine cpu"),
-        "{err}"
+    let mut qs = Vec::new();
+    let gpu_rows = e.run_batch_with(&nets, u64::MAX).expect("batch runs");
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    // Networks of up to 4 robots in pipelines specialised to them.
+    let small: Vec<usize> = (0..nets.len()).filter(|&i| nets[i].robots() <= 4).collect();
+    let sub: Vec<_> = small.iter().map(|&i| nets[i].clone()).collect();
+    let sub_cpu: Vec<_> = small.iter().map(|&i| cpu_rows[i]).collect();
+    let gpu_sub = e.run_batch_with(&sub, 0).expect("specialised batch runs");
+    check::compare_rows(&sub, &gpu_sub, &sub_cpu, ROW_TOLERANCE, &mut qs);
+    assert_all("dopri5_rows", s, Ok(qs));
+}
+
+/// A network whose step must shrink below the smallest either engine takes gives up on both,
+/// at its first step, while the fixed-step networks of the same batch run to the end.
+#[test]
+fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks() {
+    let nets = vec![
+        check::paper_network(Method::Rk4, 0.01),
+        check::dopri5_giving_up(),
+        check::paper_network(Method::Ode3, 0.01),
+    ];
+    let cpu_rows = cpu::run_batch(&nets);
+    assert_eq!(
+        (cpu_rows[1].status, cpu_rows[1].steps),
+        (Status::Diverged, 0)
     );
+    let Some(e) = engine_or_fallback("dopri5_gives_up") else {
+        return;
+    };
+    let gpu_rows = e.run_batch(&nets).expect("batch runs");
+    for (g, c) in gpu_rows.iter().zip(&cpu_rows) {
+        assert_eq!((g.status, g.steps), (c.status, c.steps));
+    }
+}
+
+/// Tolerances below what an f32 state resolves are refused, naming the keys and the way out.
+#[test]
+fn dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message() {
+    let Some(e) = engine_or_fallback("dopri5_refused") else {
+        return;
+    };
+    let net = check::paper_network(Method::Dopri5, 0.01); // rtol 1e-9 by default
+    let err = e.run_batch(&[net]).unwrap_err().to_string();
+    for part in ["integrator.rtol", "rtol >= 1e-5", "use --engine cpu"] {
+        assert!(err.contains(part), "{err}");
+    }
+}
+
+/// A dopri5 trace on the device lands a sample on each pulse edge (the steps stop there), as
+/// the CPU's does, and its state follows the CPU's within the f32 drift of a run.
+#[test]
+fn dopri5_trace_stops_on_pulse_edges() {
+    let mut net = check::with_dopri5(check::paper_network(Method::Rk4, 0.05), 1e-4, 1e-6);
+    net.stepping.duration = 1.0;
+    net.disturbances = vec![syncsweep::model::Disturbance {
+        robot: 2,
+        force: syncsweep::real::Vec2::new(1.5, 2.0),
+        t0: 0.3217,
+        duration: 0.25,
+    }];
+    let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
+    cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
+    let Some(e) = engine_or_fallback("dopri5_trace") else {
+        return;
+    };
+    let tr = e.trace(&net, 1).expect("trace runs");
+    for edge in [0.3217f64, 0.5717] {
+        let f32_edge = if edge < 0.4 {
+            edge as f32
+        } else {
+            0.3217f32 + 0.25f32
+        };
+        assert!(
+            tr.points.iter().any(|p| p.t == f32_edge as f64),
+            "no GPU sample at the edge {edge} s"
+        );
+        assert!(cpu_trace.points.iter().any(|p| (p.t - edge).abs() < 1e-12));
+    }
+    let (g, c) = (tr.points.last().unwrap(), cpu_trace.points.last().unwrap());
+    assert_eq!(g.t, 1.0);
+    assert!((tr.points.len() as f64 - cpu_trace.points.len() as f64).abs() <= 3.0);
+    for i in 0..4 {
+        for j in 0..2 {
+            assert!((g.q[i][j] - c.q[i][j]).abs() < 1e-5, "robot {i} q");
+        }
+    }
+}
+
+/// Free motion (tau = 0: PD+ with zero gains, a still desired point, no gravity, no coupling)
+/// under GPU dopri5 keeps its kinetic energy, the only energy left, to within the f32 bound:
+/// the drift is at most that of the f64 CPU engine's dopri5 at the same tolerances plus
+/// 1e-5 of the energy (f32 states round by 2^-24 per step over ~200 steps, times the
+/// conditioning of D near the workspace's edge, measured below 2e-6).
+#[test]
+fn dopri5_free_motion_keeps_energy_on_the_gpu() {
+    use syncsweep::real::Vec2;
+    let mut net = check::with_dopri5(check::paper_network(Method::Rk4, 0.01), 1e-5, 1e-7);
+    net.law = syncsweep::model::Law::PdPlus;
+    net.robot.g = 0.0;
+    net.trajectory.radius = 0.0;
+    net.stepping.duration = 2.0;
+    for g in net.gains.iter_mut() {
+        g.kp = Vec2::zeros();
+        g.kd = Vec2::zeros();
+    }
+    net.coupling = syncsweep::network::Coupling::new(
+        syncsweep::network::Scheme::None,
+        &syncsweep::network::Topology::Ring,
+        0.0,
+        4,
+    )
+    .unwrap()
+    .into();
+    net.qd0 = vec![
+        Vec2::new(2.0, -1.5),
+        Vec2::new(-1.0, 1.0),
+        Vec2::new(0.5, 2.5),
+        Vec2::new(-3.0, -0.5),
+    ];
+    let robot = net.robot;
+    let energy = |q: [f64; 2], qd: [f64; 2]| {
+        let (q, qd) = (Vec2::new(q[0], q[1]), Vec2::new(qd[0], qd[1]));
+        let d = syncsweep::robot::Dynamics::checked(&robot, &q, &qd, 1e-9)
+            .expect("free motion stays assemblable")
+            .d;
+        0.5 * qd.dot(d * qd)
+    };
+    let drift = |points: &[syncsweep::output::trace::TracePoint]| {
+        let mut worst: f64 = 0.0;
+        for i in 0..4 {
+            let e0 = energy(points[0].q[i], points[0].q_dot[i]);
+            for p in points {
+                worst = worst.max((energy(p.q[i], p.q_dot[i]) - e0).abs() / e0);
+            }
+        }
+        worst
+    };
+    let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
+    cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
+    assert_eq!(cpu::simulate(&net).status, Status::Ok);
+    let cpu_drift = drift(&cpu_trace.points);
+    let Some(e) = engine_or_fallback("dopri5_free_motion") else {
+        assert!(cpu_drift < 1e-4, "cpu drift {cpu_drift}");
+        return;
+    };
+    let tr = e.trace(&net, 1).expect("trace runs");
+    assert_eq!(tr.points.last().unwrap().t, 2.0);
+    let gpu_drift = drift(&tr.points);
+    println!("free motion, dopri5 rtol 1e-5: energy drift gpu {gpu_drift:e}, cpu {cpu_drift:e}");
+    assert!(
+        gpu_drift <= cpu_drift + 1e-5,
+        "gpu drift {gpu_drift:e} vs cpu {cpu_drift:e}"
+    );
+    for p in &tr.points {
+        for t in &p.tau {
+            assert!(t[0].abs() < 1e-4 && t[1].abs() < 1e-4, "tau {t:?} is not 0");
+        }
+    }
 }
 
 #[test]

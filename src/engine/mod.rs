@@ -4,7 +4,7 @@ pub mod cpu;
 pub mod gpu;
 
 use crate::metrics::Metrics;
-use crate::model::{Method, Network};
+use crate::model::Network;
 use crate::output::trace::Trace;
 
 /// Which engine the user asked for.
@@ -100,14 +100,14 @@ impl Engine {
     }
 
     /// Picks an engine; the second value says which and why, for one line on stderr.
-    /// `method` is the sweep's integrator when it is known (`dopri5` runs on the CPU only);
-    /// `robot_steps` the sweep's work when it is known (a sweep too small for any GPU to win
+    /// `gpu_unfit` says why the sweep asks for what no GPU engine runs (such a sweep runs on the
+    /// CPU under `auto`, and `gpu` refuses it); `robot_steps` the sweep's work when it is known (a sweep too small for any GPU to win
     /// runs on the CPU without probing for one, [`too_small_for_a_gpu`]).
     pub fn select(
         choice: EngineChoice,
         adapter: Option<&str>,
         threads: usize,
-        method: Option<Method>,
+        gpu_unfit: Option<&str>,
         robot_steps: Option<u64>,
     ) -> Result<(Engine, String), String> {
         let chosen = |e: Engine, why: &str| {
@@ -117,18 +117,15 @@ impl Engine {
         match choice {
             EngineChoice::Cpu => Ok(chosen(Engine::cpu(threads)?, "asked for")),
             EngineChoice::Gpu => {
-                if method == Some(Method::Dopri5) {
-                    return Err("--engine gpu: dopri5 is CPU-only; use --engine cpu (or a fixed-step method)".into());
+                if let Some(why) = gpu_unfit {
+                    return Err(format!("--engine gpu: {why}"));
                 }
                 let e = Engine::gpu(adapter, threads).map_err(|e| format!("--engine gpu: {e}"))?;
                 Ok(chosen(e, "asked for"))
             }
             EngineChoice::Auto => {
-                if method == Some(Method::Dopri5) {
-                    return Ok(chosen(
-                        Engine::cpu(threads)?,
-                        "auto: dopri5 runs on the CPU only",
-                    ));
+                if let Some(why) = gpu_unfit {
+                    return Ok(chosen(Engine::cpu(threads)?, &format!("auto: {why}")));
                 }
                 if let Some(work) = robot_steps.filter(|_| adapter.is_none()) {
                     let cpu = Engine::cpu(threads)?;

@@ -446,6 +446,23 @@ impl Sweep {
         }
     }
 
+    /// The smallest number any row can take for parameter `name` (`None` for a parameter that
+    /// is not a number).
+    pub fn lowest(&self, name: &str) -> Option<f64> {
+        let num = |v: &Value| match v {
+            Value::Num(x) => Some(*x),
+            Value::Int(k) => Some(*k as f64),
+            _ => None,
+        };
+        match &self.params[self.param_index(name)?].values {
+            Values::Fixed(v) => num(v),
+            Values::List(l) => l.iter().filter_map(num).reduce(f64::min),
+            Values::Range { from, to, .. } | Values::Sampled { from, to, .. } => {
+                Some(from.min(*to))
+            }
+        }
+    }
+
     /// Position of a parameter by name.
     pub fn param_index(&self, name: &str) -> Option<usize> {
         self.index.get(name).copied()

@@ -270,13 +270,13 @@ pub fn catalogue() -> Vec<ParamDef> {
             "integrator.rtol",
             Real(Pos),
             N(1e-9),
-            "dopri5 relative tolerance",
+            "dopri5 relative tolerance (the GPU engine takes >= 1e-5)",
         ),
         def(
             "integrator.atol",
             Real(Pos),
             N(1e-12),
-            "dopri5 absolute tolerance",
+            "dopri5 absolute tolerance (rad, rad/s; the GPU engine takes >= 1e-7)",
         ),
         def(
             "initial.kind",

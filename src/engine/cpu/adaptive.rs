@@ -15,8 +15,18 @@ use crate::real::{Mask, Real, Vec2};
 /// progress: a blow-up, not a hang).
 const MAX_REJECTED: u32 = 60;
 
-/// Every pulse edge of lane `i` strictly inside `(0, duration)` (s), sorted, without
-/// duplicates: the breakpoints its steps must land on.
+/// The smallest step, as a fraction of `max(duration, 1)`, that a lane may shrink to before it
+/// counts as diverged: 2^-20, 8 f32 ulps of the end time, the same floor as the GPU engine's f32
+/// clock (step.wgsl::h_min), so that both engines give up on the same runs. Smooth closed loops
+/// never come near it (their time scales are milliseconds, pulse edges are breakpoints); a run
+/// that does is chattering on a discontinuity (a wrapped error at +-pi under `wrap_errors`),
+/// which took ~1e6 steps of 1e-9 s per network with the former floor of 1e-12.
+pub const H_MIN_FRACTION: f64 = 1.0 / 1048576.0;
+
+/// Every pulse edge of lane `i` after 0 and up to the end (s), sorted, without duplicates: the
+/// breakpoints its steps must land on. An edge on the end counts: the last step then ends on
+/// it like on any edge, its error estimate sees the pulse from the left (no jump inside the
+/// step), and the final sample sees it from the right.
 fn lane_edges<R: Real>(pack: &Pack<R>, i: usize) -> Vec<f64> {
     let duration = pack.duration.lane(i);
     let mut e: Vec<f64> = pack
@@ -27,7 +37,7 @@ fn lane_edges<R: Real>(pack: &Pack<R>, i: usize) -> Vec<f64> {
         .collect();
     e.sort_by(|a, b| a.total_cmp(b));
     e.dedup_by(|a, b| (*a - *b).abs() < EDGE_TOL);
-    e.retain(|&e| e > EDGE_TOL && e < duration - EDGE_TOL);
+    e.retain(|&e| e > EDGE_TOL && e < duration + EDGE_TOL);
     e
 }
 
@@ -76,7 +86,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
     start(pack, data, &des, out_of_reach, observe);
     let edges: Vec<Vec<f64>> = (0..R::LANES).map(|i| lane_edges(pack, i)).collect();
     let mut h = pack.dt.min(pack.duration);
-    let h_min = pack.duration.max(R::splat(1.0)) * 1e-12;
+    let h_min = pack.duration.max(R::splat(1.0)) * H_MIN_FRACTION;
     let mut rejected = vec![0u32; R::LANES];
     loop {
         data.stop(data.t.ge(pack.duration - EDGE_TOL), Status::Ok);

@@ -480,4 +480,40 @@ impl Reference {
         );
         (!singular).then_some((&self.step.q_new[..], &self.step.qd_new[..]))
     }
+
+    /// After a [`Reference::step`] of `dopri5` from `(t, q, q_dot)` with `h` (s): its error norm
+    /// ([`crate::integrate::dopri5_error`]), or `None` where the end state is singular.
+    pub fn dopri5_error(
+        &mut self,
+        t: f64,
+        h: f64,
+        q: &[crate::real::Vec2<f64>],
+        q_dot: &[crate::real::Vec2<f64>],
+    ) -> Option<f64> {
+        let p = &self.pack;
+        let (des, out_of_reach) = p.trajectory.desired(&p.robot, t + h);
+        let singular = crate::control::network_accelerations(
+            p,
+            t + h,
+            crate::disturbance::Side::Right,
+            &des,
+            &self.step.q_new,
+            &self.step.qd_new,
+            &mut self.work,
+            &mut self.out,
+            crate::control::Evaluation::Sample,
+        );
+        if singular || out_of_reach {
+            return None;
+        }
+        Some(crate::integrate::dopri5_error(
+            h,
+            q,
+            q_dot,
+            &self.out.q_ddot,
+            &self.step,
+            p.rtol,
+            p.atol,
+        ))
+    }
 }

@@ -929,7 +929,7 @@ pub fn check_network_accelerations(
     Ok(vec![qa, qt, qp, ok])
 }
 
-/// rk_step: one step of every method from random states.
+/// rk_step: one step of every method from random states, and for dopri5 the error norm.
 pub fn check_rk_step(
     e: &GpuEngine,
     unit: f64,
@@ -941,8 +941,15 @@ pub fn check_rk_step(
     let mut head = Vec::new();
     let mut states = Vec::new();
     let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let net = random_case(&mut rng);
+    for case in 0..cases {
+        let mut net = random_case(&mut rng);
+        if case % 3 == 0 {
+            // dopri5 at tolerances from the GPU's tightest to loose ones.
+            let st = &mut net.stepping;
+            st.method = Method::Dopri5;
+            st.rtol = [1e-5, 1e-4, 1e-3][rng.random_range(0..3)] as f32 as f64;
+            st.atol = (st.rtol * 1e-2) as f32 as f64;
+        }
         let n = net.robots();
         let (q, qd) = random_state(&mut rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
@@ -956,6 +963,8 @@ pub fn check_rk_step(
             Some((q_new, qd_new)) => (true, q_new.to_vec(), qd_new.to_vec()),
             None => (false, vec![Vec2::zeros(); n], vec![Vec2::zeros(); n]),
         };
+        let err = (ok && net.stepping.method == Method::Dopri5)
+            .then(|| reference.dopri5_error(t, h, &q, &qd));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         packed.push(&net);
         head.push(t as f32);
@@ -965,7 +974,7 @@ pub fn check_rk_step(
             states.extend_from_slice(&f32v(&qd[i]));
             states.extend_from_slice(&f32v(&qdd0[i]));
         }
-        cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd));
+        cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping));
     }
     let mut input = head;
     input.extend_from_slice(&states);
@@ -974,7 +983,7 @@ pub fn check_rk_step(
         "test_rk_step",
         &packed,
         &input,
-        4 * total + packed.nets.len(),
+        4 * total + 2 * packed.nets.len(),
         None,
     )?;
     let mut qq = Quantity::new(
@@ -984,10 +993,40 @@ pub fn check_rk_step(
     );
     let mut qv = Quantity::new("rk_step", "q_dot_new", "64 unit kappa of |q_dot| + h S_acc");
     let mut ok = Quantity::new("rk_step", "status", "exact");
-    for (k, (n, qn, vn, good, s, kap, h, q, qd)) in cpu.iter().enumerate() {
-        ok.same(out[4 * total + k] == 1.0, *good, || format!("case {k}"));
+    let mut qe = Quantity::new(
+        "rk_step",
+        "dopri5 error norm",
+        "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
+    );
+    for (k, (n, qn, vn, good, s, kap, h, q, qd, err, st)) in cpu.iter().enumerate() {
+        ok.same(out[4 * total + 2 * k] == 1.0, *good, || format!("case {k}"));
         if !good {
             continue;
+        }
+        if let Some(err) = err {
+            let g = out[4 * total + 2 * k + 1] as f64;
+            match err {
+                None => qe.same(g, -1.0, || format!("case {k} end singular")),
+                Some(c) => {
+                    // Each stage's velocity errs like q_dot + h S, its acceleration like S; the
+                    // norm adds them up with weights |e_s| h over the component scales.
+                    let e_sum: f64 = crate::integrate::DOPRI5.e.iter().map(|x| x.abs()).sum();
+                    let mut sum = 0.0;
+                    for i in 0..*n {
+                        for c in 0..2 {
+                            let sq = st.atol + st.rtol * q[i][c].abs().max(qn[i][c].abs());
+                            let sv = st.atol + st.rtol * qd[i][c].abs().max(vn[i][c].abs());
+                            let aq = e_sum * (qd[i].amax() + h * s) * h / sq;
+                            let av = e_sum * s * h / sv;
+                            sum += aq * aq + av * av;
+                        }
+                    }
+                    let scale = (sum / (4 * n) as f64).sqrt();
+                    qe.cmp(g, *c, scale, 64.0 * unit * kap, || {
+                        format!("case {k} err (rtol {:e})", st.rtol)
+                    });
+                }
+            }
         }
         let off = packed.nets[k].robot_offset as usize;
         let tol = 64.0 * unit * kap;
@@ -1005,7 +1044,7 @@ pub fn check_rk_step(
             }
         }
     }
-    Ok(vec![qq, qv, ok])
+    Ok(vec![qq, qv, ok, qe])
 }
 
 /// metrics sample: recorded random sample sequences through MetricAccumulator::sample.
@@ -1235,6 +1274,12 @@ pub struct RowTolerance {
     pub rel: f64,
     /// Absolute, on the settle times, in steps.
     pub time_steps: f64,
+    /// `dopri5` rows: relative, on the step count (f32 stages move the error estimate, and
+    /// with it an accept/reject decision now and then), plus 2 steps.
+    pub adaptive_steps: f64,
+    /// `dopri5` rows: relative, on the torque metrics, which are sums and means over samples
+    /// whose times differ with the step sequence.
+    pub adaptive_rel: f64,
 }
 
 /// The defaults used by [`check`] and the tests; BENCHMARKS.md has the measured differences.
@@ -1242,9 +1287,46 @@ pub const ROW_TOLERANCE: RowTolerance = RowTolerance {
     length: 2e-5,
     rel: 2e-3,
     time_steps: 2.5,
+    adaptive_steps: 0.08,
+    adaptive_rel: 1e-2,
 };
 
+/// What a `dopri5` row's metrics may move by when only its step sequence changes, measured on
+/// the CPU engine itself: `net` at rtol 1e-10 (the row's own error) and at its tolerances
+/// scaled by 0.8 and 1.25 (a slightly different sequence of steps, as f32 error estimates
+/// give the GPU).
+fn step_sequence_references(net: &Network) -> Vec<Metrics> {
+    let st = net.stepping;
+    let nets: Vec<Network> = [
+        (1e-10, 1e-12),
+        (st.rtol * 0.8, st.atol * 0.8),
+        (st.rtol * 1.25, st.atol * 1.25),
+    ]
+    .into_iter()
+    .map(|(rtol, atol)| {
+        let mut n = net.clone();
+        n.stepping.rtol = rtol;
+        n.stepping.atol = atol;
+        n
+    })
+    .collect();
+    cpu::run_batch(&nets)
+}
+
 /// Compares rows quantity by quantity into `qs` (created when empty).
+///
+/// `dopri5` rows take other steps on the GPU than on the CPU (its f32 error estimates decide
+/// some rejections differently), and their metrics are maxima, sums and means over samples
+/// at the step times, so each quantity may differ by what the step sequence itself changes,
+/// on top of the fixed-step tolerance: twice the largest error, against a run at rtol 1e-10,
+/// of the CPU row and of its runs at its tolerances scaled by 0.8 and 1.25
+/// ([`step_sequence_references`]): the GPU's row must be as accurate as a CPU run at about
+/// those tolerances, not equal to one sequence of steps. Sums over steps (`sync_iae`,
+/// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
+/// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
+/// over other sample times and counts. Maxima and the final values are taken at shared times
+/// (t = 0, pulse edges, the end) or at smooth extrema, except where a metric window starts
+/// between samples: the random dopri5 rows of the tests and `check` use the whole run.
 pub fn compare_rows(
     nets: &[Network],
     gpu: &[Metrics],
@@ -1254,19 +1336,23 @@ pub fn compare_rows(
 ) {
     if qs.is_empty() {
         *qs = vec![
-            Quantity::new("run_batch", "status, steps", "exact"),
+            Quantity::new(
+                "run_batch",
+                "status, steps",
+                "exact; dopri5 steps within 8 % + 2 (measured up to 5.3 %: pd_plus at rtol 1e-5)",
+            ),
             Quantity::new(
                 "run_batch",
                 "sync/track err",
-                "abs 2e-5 m: f32 state drift over a run (measured)",
+                "abs 2e-5 m: f32 state drift over a run (measured); dopri5 + its step-sequence spread",
             ),
-            Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration"),
+            Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration; dopri5 as above"),
             Quantity::new(
                 "run_batch",
                 "tau_peak/rms",
-                "rel 2e-3 (measured f32 drift, x10)",
+                "rel 2e-3 (measured f32 drift, x10); dopri5 rel 1e-2 + its step-sequence spread",
             ),
-            Quantity::new("run_batch", "effort", "rel 2e-3"),
+            Quantity::new("run_batch", "effort", "rel 2e-3; dopri5 rel 1e-2 + its step-sequence spread"),
             Quantity::new(
                 "run_batch",
                 "sync/track time",
@@ -1276,41 +1362,91 @@ pub fn compare_rows(
     }
     for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         let net = &nets[k];
-        qs[0].same((g.status, g.steps), (c.status, c.steps), || {
-            format!("row {k}")
-        });
-        let len = |q: &mut Quantity, a: Option<f64>, b: Option<f64>, name: &str| match (a, b) {
-            (Some(a), Some(b)) => q.cmp(a, b, 1.0, tol.length, || format!("row {k} {name}")),
+        let adaptive = net.stepping.method == Method::Dopri5;
+        // What the step sequence alone moves each quantity by (0 for fixed-step rows).
+        let references = if adaptive {
+            step_sequence_references(net)
+        } else {
+            Vec::new()
+        };
+        // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
+        // this tolerance: the GPU's answer must be as accurate as the CPU engine's.
+        let own = |f: fn(&Metrics) -> Option<f64>| match references.split_first() {
+            Some((tight, near)) if tight.status == c.status => std::iter::once(c)
+                .chain(near.iter().filter(|r| r.status == c.status))
+                .filter_map(|r| Some(2.0 * (f(r)? - f(tight)?).abs()))
+                .fold(0.0, f64::max),
+            _ => 0.0,
+        };
+        if adaptive {
+            qs[0].same(g.status, c.status, || format!("row {k} (dopri5) status"));
+            let slack = 2.0 + tol.adaptive_steps * c.steps as f64;
+            qs[0].cmp(g.steps as f64, c.steps as f64, slack, 1.0, || {
+                format!("row {k} (dopri5) steps")
+            });
+        } else {
+            qs[0].same((g.status, g.steps), (c.status, c.steps), || {
+                format!("row {k}")
+            });
+        }
+        let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
+        let len = |q: &mut Quantity, f: fn(&Metrics) -> Option<f64>, name: &str| match (f(g), f(c))
+        {
+            (Some(a), Some(b)) => {
+                q.cmp(a, b, 1.0, tol.length + own(f), || format!("row {k} {name}"))
+            }
             (a, b) => q.same(a.is_some(), b.is_some(), || {
                 format!("row {k} {name} presence")
             }),
         };
-        len(&mut qs[1], g.sync_err_max, c.sync_err_max, "sync_err_max");
-        len(
-            &mut qs[1],
-            g.sync_err_final,
-            c.sync_err_final,
-            "sync_err_final",
-        );
-        len(
-            &mut qs[1],
-            g.track_err_final,
-            c.track_err_final,
-            "track_err_final",
-        );
+        len(&mut qs[1], |m| m.sync_err_max, "sync_err_max");
+        len(&mut qs[1], |m| m.sync_err_final, "sync_err_final");
+        len(&mut qs[1], |m| m.track_err_final, "track_err_final");
+        let d = net.stepping.duration;
+        // Sums over the steps are Riemann sums over other partitions: two with steps of at most
+        // dt differ by up to dt times the integrand's total variation, taken as 4x its peak.
+        let (dt, n) = (net.stepping.dt, net.robots() as f64);
+        let partition = |peak: Option<f64>| {
+            if adaptive {
+                4.0 * dt * peak.unwrap_or(0.0)
+            } else {
+                0.0
+            }
+        };
+        let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
         qs[2].cmp(
             g.sync_iae,
             c.sync_iae,
-            net.stepping.duration,
-            tol.length,
+            d,
+            tol.length + (own(|m| Some(m.sync_iae)) + partition(c.sync_err_max)) / d,
             || format!("row {k} sync_iae"),
         );
-        for (a, b, name) in [
-            (g.tau_peak, c.tau_peak, "tau_peak"),
-            (g.tau_rms, c.tau_rms, "tau_rms"),
+        let rms_scale = c.tau_rms.unwrap_or(1.0).abs().max(1e-3);
+        // A mean over samples at other times, and a few more or fewer of them: half the
+        // relative change of the mean square.
+        let resampled = match (c.tau_peak, c.tau_rms) {
+            (Some(p), Some(r)) if adaptive && r > 0.0 => {
+                let share = (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0);
+                0.5 * (4.0 * dt / d + share) * (p / r).powi(2)
+            }
+            _ => 0.0,
+        };
+        for (a, b, name, extra) in [
+            (
+                g.tau_peak,
+                c.tau_peak,
+                "tau_peak",
+                own(|m| m.tau_peak) / c.tau_peak.unwrap_or(1.0).abs().max(1e-3),
+            ),
+            (
+                g.tau_rms,
+                c.tau_rms,
+                "tau_rms",
+                own(|m| m.tau_rms) / rms_scale + resampled,
+            ),
         ] {
             match (a, b) {
-                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), tol.rel, || {
+                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), rel + extra, || {
                     format!("row {k} {name}")
                 }),
                 (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
@@ -1318,11 +1454,12 @@ pub fn compare_rows(
                 }),
             }
         }
+        let scale = c.effort.abs().max(1e-6);
         qs[4].cmp(
             g.effort,
             c.effort,
-            c.effort.abs().max(1e-6),
-            tol.rel,
+            scale,
+            rel + (own(|m| Some(m.effort)) + partition(tau_sq_peak)) / scale,
             || format!("row {k} effort"),
         );
         for which in [Threshold::Sync, Threshold::Track] {
@@ -1473,11 +1610,34 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
 }
 
 /// Rows of [`check_batch`] before the random networks.
-pub const PAPER_ROWS: usize = 4;
+pub const PAPER_ROWS: usize = 7;
+
+/// `net` under `dopri5` at tolerances `rtol`, `atol` (f32-representable, as the GPU sees them).
+pub fn with_dopri5(mut net: Network, rtol: f64, atol: f64) -> Network {
+    net.stepping.method = Method::Dopri5;
+    net.stepping.rtol = rtol as f32 as f64;
+    net.stepping.atol = atol as f32 as f64;
+    net
+}
+
+/// The paper's network under `dopri5` made to give up at its first step: a stiff loop
+/// (Kp = 1e6, Kd = 2e3, about 1000 rad/s) needs steps far below 4 ms, and a duration of
+/// 4096 s puts the smallest step either engine takes (2^-20 of it) at 3.9 ms.
+pub fn dopri5_giving_up() -> Network {
+    let mut net = with_dopri5(paper_network(Method::Rk4, 0.01), 1e-5, 1e-7);
+    for g in net.gains.iter_mut() {
+        g.kp = Vec2::new(1e6, 1e6);
+        g.kd = Vec2::new(2e3, 2e3);
+    }
+    net.stepping.duration = 4096.0;
+    net
+}
 
 /// A batch for whole-run comparisons: the paper's experiment (ode3 and rk4), a diverging
-/// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), then `random`
-/// random networks of `duration` s.
+/// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), the paper's
+/// network under dopri5 at the GPU's tightest tolerances, at loose ones with a pulse whose edges
+/// are breakpoints, and giving up; then `random` random networks of `duration` s, every third
+/// under dopri5 at tolerances drawn from the tightest to loose ones.
 pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut nets = vec![
@@ -1490,13 +1650,37 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut sing = paper_network(Method::Rk4, 0.01);
     sing.robot.l[4] = 0.6;
     nets.push(sing);
+    let tightest = (super::DOPRI5_MIN_RTOL, super::DOPRI5_MIN_ATOL);
+    let mut short = paper_network(Method::Rk4, 0.01);
+    short.stepping.duration = duration.max(0.5);
+    nets.push(with_dopri5(short.clone(), tightest.0, tightest.1));
+    let mut pushed = with_dopri5(short, 1e-3, 1e-5);
+    pushed.disturbances.push(Disturbance {
+        robot: 1,
+        force: Vec2::new(2.0, -1.0),
+        t0: 0.123,
+        duration: 0.2,
+    });
+    nets.push(pushed);
+    nets.push(dopri5_giving_up());
     let o = RandomNet {
         max_robots: 16,
         duration,
         spread: 0.5,
     };
-    for _ in 0..random {
-        nets.push(random_network(&mut rng, &o));
+    for k in 0..random {
+        let net = random_network(&mut rng, &o);
+        nets.push(if k % 3 == 2 {
+            let (rtol, atol) = [tightest, (1e-4, 1e-6), (1e-3, 1e-5)][rng.random_range(0..3)];
+            // Not wrapped: a loop chattering on the +-pi switch is ill-posed under dopri5.
+            let mut net = with_dopri5(net, rtol, atol);
+            net.wrap_errors = false;
+            net.metrics.t_from = 0.0;
+            net.metrics.t_to = f64::INFINITY;
+            net
+        } else {
+            net
+        });
     }
     nets
 }

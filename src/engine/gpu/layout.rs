@@ -61,6 +61,8 @@ pub struct GpuNetParams {
     pub dt: f32,
     pub h_last: f32,
     pub duration: f32,
+    pub rtol: f32,
+    pub atol: f32,
     pub trace_offset: u32,
     pub trace_every: u32,
 }
@@ -123,6 +125,9 @@ pub struct GpuNetState {
     pub status: u32,
     pub steps: u32,
     pub acc: GpuMetricAccumulator,
+    pub t: f32,
+    pub h: f32,
+    pub rejected: u32,
 }
 
 /// Twin of WGSL `Dispatch` (the uniform).
@@ -141,6 +146,19 @@ pub const STATUS_RUNNING: u32 = 1;
 pub const STATUS_OK: u32 = 2;
 pub const STATUS_DIVERGED: u32 = 3;
 pub const STATUS_SINGULAR: u32 = 4;
+
+/// WGSL `METHOD_*` (integrate.wgsl) of a method.
+pub fn method_code(m: Method) -> u32 {
+    match m {
+        Method::Euler => 0,
+        Method::Ode3 => 1,
+        Method::Rk4 => 2,
+        Method::Dopri5 => METHOD_DOPRI5,
+    }
+}
+
+/// WGSL `METHOD_DOPRI5`: the adaptive method, stepped by the `step_adaptive` entry point.
+pub const METHOD_DOPRI5: u32 = 3;
 
 fn v2(v: &crate::real::Vec2<f64>) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
@@ -194,11 +212,7 @@ pub fn net_params(net: &Network) -> GpuNetParams {
             Law::PdPlus => 1,
         },
         wrap_errors: net.wrap_errors as u32,
-        method: match st.method {
-            Method::Euler => 0,
-            Method::Ode3 => 1,
-            Method::Rk4 | Method::Dopri5 => 2,
-        },
+        method: method_code(st.method),
         n_robots: net.robots() as u32,
         robot_offset: 0,
         mat_offset: 0,
@@ -208,6 +222,8 @@ pub fn net_params(net: &Network) -> GpuNetParams {
         dt: st.dt as f32,
         h_last: st.fixed_dt(n_steps - 1) as f32,
         duration: st.duration as f32,
+        rtol: st.rtol as f32,
+        atol: st.atol as f32,
         trace_offset: 0,
         trace_every: 0,
     }
@@ -269,6 +285,10 @@ impl Packed {
     /// cannot misplace them ([`on_step_grid`]). Returns its index.
     pub fn push_run(&mut self, net: &Network) -> usize {
         let k = self.push(net);
+        if net.stepping.method == Method::Dopri5 {
+            // Its steps stop on the edges themselves (step.wgsl::next_edge).
+            return k;
+        }
         let first = self.nets[k].dist_offset as usize;
         let nodes = tableau(net.stepping.method).c;
         for (g, d) in self.dists[first..].iter_mut().zip(&net.disturbances) {
@@ -308,6 +328,7 @@ pub fn network_bytes(net: &Network) -> [u64; 6] {
 
 /// The f64 sample time that an f32 time stamp of `net`'s run stands for: `t_from` (where the
 /// window starts between samples), `k dt`, or the duration, exactly as the CPU engine writes it.
+/// An adaptive run's samples fall anywhere: there the f32 time itself (or `t_from`).
 pub fn sample_time(net: &Network, t: f32) -> f64 {
     let t = t as f64;
     let tol = 1e-6 * t.abs().max(1.0);
@@ -315,6 +336,9 @@ pub fn sample_time(net: &Network, t: f32) -> f64 {
         return net.metrics.t_from;
     }
     let st = &net.stepping;
+    if st.method == Method::Dopri5 {
+        return t;
+    }
     let k = (t / st.dt).round();
     if k >= st.fixed_steps() as f64 {
         st.duration
@@ -354,10 +378,10 @@ mod tests {
     #[test]
     fn sizes_match_wgsl() {
         // WGSL sizes of the twins (all members 4-byte scalars or vec2<f32>, no implicit padding).
-        assert_eq!(std::mem::size_of::<GpuNetParams>(), 42 * 4);
+        assert_eq!(std::mem::size_of::<GpuNetParams>(), 44 * 4);
         assert_eq!(std::mem::size_of::<GpuRobotIn>(), 40);
         assert_eq!(std::mem::size_of::<GpuDisturbance>(), 24);
         assert_eq!(std::mem::size_of::<GpuRobotState>(), 24);
-        assert_eq!(std::mem::size_of::<GpuNetState>(), 15 * 4);
+        assert_eq!(std::mem::size_of::<GpuNetState>(), 18 * 4);
     }
 }

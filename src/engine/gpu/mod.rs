@@ -4,7 +4,10 @@
 //! Layout: one invocation steps one network (all its robots, the coupled solve included) for
 //! `steps_per_dispatch` steps; the state stays in storage buffers between dispatches, and only
 //! the metric rows come back, through a staging buffer, when the batch is done. Networks are
-//! grouped by size into pipeline variants whose private arrays hold 4, 16 or 64 robots.
+//! grouped by size into pipeline variants whose private arrays hold 4, 16 or 64 robots, and by
+//! entry point: `step` for the fixed-step methods, `step_adaptive` for `dopri5`, whose networks
+//! each keep their own clock and step size on the device (the host reads the rows back between
+//! rounds of dispatches only to learn whether any network is still running).
 //! BENCHMARKS.md ("GPU kernel layout") has the measurements behind these choices.
 
 pub mod check;
@@ -95,10 +98,57 @@ pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 * n * n + (6 + n_dist) * n) + stages * (stages + 3) * n + n * n + 16 * n + 8
 }
 
-/// Networks (indices) by the step pipeline that runs them: (capacity, specialisation).
-type Groups = std::collections::BTreeMap<(u32, Option<Spec>), Vec<usize>>;
+/// As [`loop_iterations_per_step`] for one try of `step_adaptive`: dopri5's five inner stages,
+/// the end evaluation and, on a pulse edge, one more (counted as 8 stages), the error norm and
+/// the search for the next edge.
+pub fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
+    loop_iterations_per_step(n, n_dist, 8) + 7 * n + 2 * n_dist + 2
+}
 
-/// Robot-stage evaluations of a fixed-step run of `net`: robots x steps x stages.
+/// The most dispatches of `step_adaptive` between two read-backs of the rows (a read-back is
+/// 72 bytes per network; 256 dispatches are 16,000 tries of a 4-robot network).
+pub const ADAPTIVE_ROUND: u32 = 256;
+
+/// The entry point that steps `net`: `step_adaptive` for `dopri5`, `step` for the others.
+pub fn entry_point(net: &Network) -> &'static str {
+    if net.stepping.method == Method::Dopri5 {
+        "step_adaptive"
+    } else {
+        "step"
+    }
+}
+
+/// The tightest `dopri5` relative tolerance the f32 engine takes. Below it the error estimate
+/// of a step measures the rounding of the f32 stages (sin/cos on the device err by up to 5e-6
+/// on lavapipe), not truncation: on 1,000 random paper networks rtol 1e-6 took 19 % more steps
+/// than the f64 CPU engine and moved tau_rms by 12 %, 1e-7 four times the steps, against 0.3 %
+/// and 0.5 % at 1e-5 (BENCHMARKS.md).
+pub const DOPRI5_MIN_RTOL: f64 = 1e-5;
+
+/// The tightest `dopri5` absolute tolerance the f32 engine takes (rad, rad/s): about half an
+/// f32 ulp of an angle of pi. At 1e-10 robots coming to rest gave up (rounding read as error).
+pub const DOPRI5_MIN_ATOL: f64 = 1e-7;
+
+/// Why the GPU engine does not run `dopri5` at these tolerances (`None`: it does).
+pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
+    // Compared as the device sees them: 1e-5 itself rounds to just below 1e-5 in f32.
+    let below = |x: f64, floor: f64| (x as f32) < (floor as f32);
+    (below(rtol, DOPRI5_MIN_RTOL) || below(atol, DOPRI5_MIN_ATOL)).then(|| {
+        format!(
+            "dopri5 at integrator.rtol = {rtol:e}, integrator.atol = {atol:e} asks for more than \
+             the f32 GPU engine resolves (it takes rtol >= {DOPRI5_MIN_RTOL:e}, atol >= \
+             {DOPRI5_MIN_ATOL:e}: below them its error estimate measures rounding, not \
+             truncation); use --engine cpu (f64), or loosen the tolerances"
+        )
+    })
+}
+
+/// Networks (indices) by the step pipeline that runs them: (capacity, entry point,
+/// specialisation).
+type Groups = std::collections::BTreeMap<(u32, &'static str, Option<Spec>), Vec<usize>>;
+
+/// Robot-stage evaluations of a run of `net`: robots x steps x stages (for `dopri5`, of a run
+/// at its largest step, the fewest it may take).
 pub fn stage_evaluations(net: &Network) -> u64 {
     (net.robots() * net.stepping.fixed_steps() * net.stepping.method.stages()) as u64
 }
@@ -174,10 +224,11 @@ impl GpuEngine {
 
     fn validate(nets: &[Network]) -> Result<(), GpuError> {
         for (i, n) in nets.iter().enumerate() {
-            if n.stepping.method == Method::Dopri5 {
-                return Err(GpuError(format!(
-                    "row {i}: dopri5 is CPU-only; use --engine cpu (or a fixed-step method: euler, ode3, rk4)"
-                )));
+            let st = &n.stepping;
+            if st.method == Method::Dopri5 {
+                if let Some(why) = dopri5_unfit(st.rtol, st.atol) {
+                    return Err(GpuError(format!("row {i}: {why}")));
+                }
             }
             let r = n.robots();
             if r == 0 || r > MAX_ROBOTS {
@@ -213,16 +264,16 @@ impl GpuEngine {
         for (i, n) in nets.iter().enumerate() {
             let cap = self.capacity_for(n.robots());
             by_spec
-                .entry((cap, Some(Spec::of(n, cap))))
+                .entry((cap, entry_point(n), Some(Spec::of(n, cap))))
                 .or_default()
                 .push(i);
         }
         // Groups too small to pay for their own compilation share the generic pipeline.
         let mut groups = Groups::new();
-        for ((cap, spec), idx) in by_spec {
+        for ((cap, entry, spec), idx) in by_spec {
             let work: u64 = idx.iter().map(|&i| stage_evaluations(&nets[i])).sum();
             let spec = spec.filter(|_| work >= min_work);
-            groups.entry((cap, spec)).or_default().extend(idx);
+            groups.entry((cap, entry, spec)).or_default().extend(idx);
         }
         groups
     }
@@ -231,12 +282,12 @@ impl GpuEngine {
     /// calls this so that it times the running, not the compiling).
     pub fn prepare(&self, nets: &[Network]) -> Result<(), GpuError> {
         Self::validate(nets)?;
-        for (cap, spec) in self
+        for (cap, entry, spec) in self
             .groups(nets, self.options.specialise_min_work)
             .into_keys()
         {
             self.pipelines
-                .get(&self.device, "step", cap, self.options.workgroup_size, spec)?;
+                .get(&self.device, entry, cap, self.options.workgroup_size, spec)?;
         }
         Ok(())
     }
@@ -255,9 +306,9 @@ impl GpuEngine {
     ) -> Result<Vec<Metrics>, GpuError> {
         Self::validate(nets)?;
         let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
-        for ((cap, spec), idx) in self.groups(nets, min_work) {
+        for ((cap, entry, spec), idx) in self.groups(nets, min_work) {
             for chunk in self.split(nets, &idx) {
-                let rows = self.run_chunk(nets, &chunk, cap, spec, None)?.0;
+                let rows = self.run_chunk(nets, &chunk, entry, cap, spec, None)?.0;
                 for (k, &i) in chunk.iter().enumerate() {
                     out[i] = Some(rows[k]);
                 }
@@ -272,8 +323,26 @@ impl GpuEngine {
         Self::validate(std::slice::from_ref(net))?;
         let every = every.max(1);
         let cap = self.capacity_for(net.robots());
-        // One network never pays for a specialised compilation.
-        let (rows, tr) = self.run_chunk(std::slice::from_ref(net), &[0], cap, None, Some(every))?;
+        let entry = entry_point(net);
+        // Room for the samples of a run at the largest step; an adaptive run that took more
+        // steps runs again with room for all of them (it is deterministic).
+        let mut samples = net.stepping.fixed_steps() / every + 1;
+        let (rows, tr) = loop {
+            // One network never pays for a specialised compilation.
+            let (rows, tr) = self.run_chunk(
+                std::slice::from_ref(net),
+                &[0],
+                entry,
+                cap,
+                None,
+                Some((every, samples)),
+            )?;
+            let needed = rows[0].steps as usize / every + 1;
+            if needed <= samples {
+                break (rows, tr);
+            }
+            samples = needed;
+        };
         let n = net.robots();
         let rec = 3 + 8 * n;
         let taken = rows[0].steps as usize + 1; // samples 0..=steps were taken
@@ -490,14 +559,16 @@ impl GpuEngine {
         }
     }
 
-    /// Runs one chunk of networks (indices into `nets`) to the end.
+    /// Runs one chunk of networks (indices into `nets`) to the end with entry point `entry`;
+    /// `trace` is (every how many samples, room for how many) for a chunk of one network.
     fn run_chunk(
         &self,
         nets: &[Network],
         chunk: &[usize],
+        entry: &str,
         capacity: u32,
         spec: Option<Spec>,
-        trace_every: Option<usize>,
+        trace: Option<(usize, usize)>,
     ) -> Result<(Vec<Metrics>, Vec<f32>), GpuError> {
         let mut packed = Packed::default();
         let mut max_steps = 0u32;
@@ -506,11 +577,11 @@ impl GpuEngine {
             max_steps = max_steps.max(packed.nets[k].n_steps);
         }
         let mut trace_floats = 0;
-        if let Some(every) = trace_every {
+        if let Some((every, samples)) = trace {
             let p = &mut packed.nets[0];
             p.trace_every = every as u32;
             p.trace_offset = 0;
-            trace_floats = (p.n_steps as usize / every + 1) * (3 + 8 * p.n_robots as usize);
+            trace_floats = samples * (3 + 8 * p.n_robots as usize);
         }
         let wg = self.options.workgroup_size;
         // Lanes of one SIMD group run each loop as long as any of them needs it, so the budget
@@ -518,11 +589,13 @@ impl GpuEngine {
         let largest = |f: &dyn Fn(&Network) -> usize| {
             chunk.iter().map(|&i| f(&nets[i]) as u64).max().unwrap_or(1)
         };
-        let per_step = loop_iterations_per_step(
-            largest(&|n| n.robots()),
-            largest(&|n| n.disturbances.len()),
-            largest(&|n| n.stepping.method.stages()),
-        );
+        let adaptive = entry == "step_adaptive";
+        let (robots, pulses) = (largest(&|n| n.robots()), largest(&|n| n.disturbances.len()));
+        let per_step = if adaptive {
+            loop_iterations_per_try(robots, pulses)
+        } else {
+            loop_iterations_per_step(robots, pulses, largest(&|n| n.stepping.method.stages()))
+        };
         // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
         let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32)
             .clamp(1, self.options.steps_per_dispatch.max(1));
@@ -541,10 +614,14 @@ impl GpuEngine {
         });
         let pipeline = self
             .pipelines
-            .get(&self.device, "step", capacity, wg, spec)?;
+            .get(&self.device, entry, capacity, wg, spec)?;
         let groups = (chunk.len() as u32).div_ceil(wg);
-        self.dispatch(&pipeline, &bufs, groups, max_steps.div_ceil(spd) + 1)?;
-        let states: Vec<GpuNetState> = self.read_back(&bufs.net_state)?;
+        let states = if adaptive {
+            self.run_adaptive(chunk, nets, &pipeline, &bufs, groups, spd, max_steps)?
+        } else {
+            self.dispatch(&pipeline, &bufs, groups, max_steps.div_ceil(spd) + 1)?;
+            self.read_back(&bufs.net_state)?
+        };
         let mut rows = Vec::with_capacity(chunk.len());
         for (s, &i) in states[..chunk.len()].iter().zip(chunk) {
             if s.status < STATUS_OK {
@@ -555,11 +632,60 @@ impl GpuEngine {
             }
             rows.push(finish(s, Some(&nets[i])));
         }
-        let tr = if trace_every.is_some() {
+        let tr = if trace.is_some() {
             self.read_back(&bufs.trace)?
         } else {
             Vec::new()
         };
         Ok((rows, tr))
+    }
+
+    /// Dispatches `step_adaptive` over a chunk until every network has finished: first as many
+    /// dispatches as a run at the largest step needs (`max_steps` accepted steps, `spd` tries
+    /// per dispatch), then, after each read-back, as many as the slowest running network needs
+    /// at its present step size; never more than [`ADAPTIVE_ROUND`] between read-backs, so that
+    /// networks that finish (or give up) early leave no long tail of idle dispatches. Returns
+    /// the rows read back last.
+    #[allow(clippy::too_many_arguments)]
+    fn run_adaptive(
+        &self,
+        chunk: &[usize],
+        nets: &[Network],
+        pipeline: &wgpu::ComputePipeline,
+        bufs: &Buffers,
+        groups: u32,
+        spd: u32,
+        max_steps: u32,
+    ) -> Result<Vec<GpuNetState>, GpuError> {
+        // Every try either moves the clock by at least h_min = 2^-20 max(duration, 1) (8 ulps
+        // of the end) or is one of at most MAX_REJECTED + 1 rejections in a row, so no network
+        // takes more tries than this; a chunk past it is a kernel bug, not a slow run.
+        const MOST_TRIES: u64 = (1 << 20) * 61;
+        let mut rounds = (max_steps.div_ceil(spd) + 1).min(ADAPTIVE_ROUND);
+        let mut tries = 0u64;
+        loop {
+            self.dispatch(pipeline, bufs, groups, rounds)?;
+            tries += rounds as u64 * spd as u64;
+            let states: Vec<GpuNetState> = self.read_back(&bufs.net_state)?;
+            let (mut need, mut running) = (0f64, false);
+            for (s, &i) in states[..chunk.len()].iter().zip(chunk) {
+                if s.status < STATUS_OK {
+                    running = true;
+                    let st = &nets[i].stepping;
+                    let h = (s.h as f64).min(st.dt).max(1e-9);
+                    let edges = 2 * nets[i].disturbances.len();
+                    need = need.max((st.duration - s.t as f64) / h + edges as f64 + 1.0);
+                }
+            }
+            if !running {
+                return Ok(states);
+            }
+            if tries > MOST_TRIES {
+                return Err(GpuError(format!(
+                    "dopri5 networks still running on the device after {tries} tries each"
+                )));
+            }
+            rounds = ((need * 1.1 / spd as f64).ceil() as u32).clamp(1, ADAPTIVE_ROUND);
+        }
     }
 }
