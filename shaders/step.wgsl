@@ -109,6 +109,46 @@ fn step_start_time(k: u32) -> f32 {
     return step_end_time(k - 1u);
 }
 
+// The network's state at the start of a dispatch (fixed.rs start / adaptive.rs run): a fresh
+// network from its initial conditions, evaluated, checked and sampled at t = 0; a running one
+// as the last dispatch left it. Returns the status.
+fn begin(status: u32) -> u32 {
+    let n = net_robots();
+    if status != STATUS_FRESH {
+        for (var i = 0u; i < n; i++) {
+            let st = state[net.robot_offset + i];
+            cur_q[i] = st.q;
+            cur_q_dot[i] = st.q_dot;
+            cur_q_ddot[i] = st.q_ddot;
+        }
+        return status;
+    }
+    for (var i = 0u; i < n; i++) {
+        let rb = robots[net.robot_offset + i];
+        cur_q[i] = rb.q0;
+        cur_q_dot[i] = rb.qd0;
+    }
+    var st = evaluate_now(0.0);
+    if st == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
+        st = STATUS_DIVERGED;
+    }
+    if st == STATUS_RUNNING {
+        sample(0.0, 0.0);
+        trace_sample(0u, 0.0);
+    }
+    return st;
+}
+
+// Keeps a running network's state for the next dispatch.
+fn keep_state(status: u32) {
+    if status != STATUS_RUNNING {
+        return;
+    }
+    for (var i = 0u; i < net_robots(); i++) {
+        state[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
+    }
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let ni = gid.x;
@@ -124,28 +164,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = net_robots();
     var steps = net_state[ni].steps;
     acc = net_state[ni].acc;
-    if status == STATUS_FRESH {
-        for (var i = 0u; i < n; i++) {
-            let rb = robots[net.robot_offset + i];
-            cur_q[i] = rb.q0;
-            cur_q_dot[i] = rb.qd0;
-        }
-        status = evaluate_now(0.0);
-        if status == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
-            status = STATUS_DIVERGED;
-        }
-        if status == STATUS_RUNNING {
-            sample(0.0, 0.0);
-            trace_sample(0u, 0.0);
-        }
-    } else {
-        for (var i = 0u; i < n; i++) {
-            let st = state[net.robot_offset + i];
-            cur_q[i] = st.q;
-            cur_q_dot[i] = st.q_dot;
-            cur_q_ddot[i] = st.q_ddot;
-        }
-    }
+    status = begin(status);
     for (var s = 0u; s < dispatch.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if steps >= net.n_steps {
             status = STATUS_OK;
@@ -179,11 +198,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     if status == STATUS_RUNNING && steps >= net.n_steps {
         status = STATUS_OK;
     }
-    if status == STATUS_RUNNING {
-        for (var i = 0u; i < n; i++) {
-            state[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
-        }
-    }
+    keep_state(status);
     net_state[ni].status = status;
     net_state[ni].steps = steps;
     net_state[ni].acc = acc;
@@ -239,27 +254,8 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         t = 0.0;
         h = min(net.dt, net.duration);
         rejected = 0u;
-        for (var i = 0u; i < n; i++) {
-            let rb = robots[net.robot_offset + i];
-            cur_q[i] = rb.q0;
-            cur_q_dot[i] = rb.qd0;
-        }
-        status = evaluate_now(0.0);
-        if status == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
-            status = STATUS_DIVERGED;
-        }
-        if status == STATUS_RUNNING {
-            sample(0.0, 0.0);
-            trace_sample(0u, 0.0);
-        }
-    } else {
-        for (var i = 0u; i < n; i++) {
-            let st = state[net.robot_offset + i];
-            cur_q[i] = st.q;
-            cur_q_dot[i] = st.q_dot;
-            cur_q_ddot[i] = st.q_ddot;
-        }
     }
+    status = begin(status);
     let t_end_run = net.duration - edge_tol(net.duration);
     for (var s = 0u; s < dispatch.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if t >= t_end_run {
@@ -335,11 +331,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
     if status == STATUS_RUNNING && t >= t_end_run {
         status = STATUS_OK;
     }
-    if status == STATUS_RUNNING {
-        for (var i = 0u; i < n; i++) {
-            state[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
-        }
-    }
+    keep_state(status);
     net_state[ni].status = status;
     net_state[ni].steps = steps;
     net_state[ni].acc = acc;
