@@ -51,7 +51,7 @@ fn mats_cached() -> bool {
 fn load_network() {
     let n = net_robots();
     for (var i = 0u; i < n; i++) {
-        let rb = robots[net.robot_offset + i];
+        let rb = robots_in[net.robot_offset + i];
         gain_kp[i] = rb.kp;
         gain_kd[i] = rb.kd;
         coupling_b[i] = rb.b;
@@ -59,8 +59,8 @@ fn load_network() {
     if mats_cached() {
         let nn = n * n;
         for (var k = 0u; k < nn; k++) {
-            coupling_m[k] = coupling[net.mat_offset + k];
-            coupling_m_inv[k] = coupling[net.mat_offset + nn + k];
+            coupling_m[k] = coupling_in[net.mat_offset + k];
+            coupling_m_inv[k] = coupling_in[net.mat_offset + nn + k];
         }
     }
 }
@@ -69,14 +69,14 @@ fn m_entry(i: u32, j: u32) -> f32 {
     if mats_cached() {
         return coupling_m[i * net_robots() + j];
     }
-    return coupling[net.mat_offset + i * net_robots() + j];
+    return coupling_in[net.mat_offset + i * net_robots() + j];
 }
 
 fn m_inv_entry(i: u32, j: u32) -> f32 {
     if mats_cached() {
         return coupling_m_inv[i * net_robots() + j];
     }
-    return coupling[net.mat_offset + net_robots() * net_robots() + i * net_robots() + j];
+    return coupling_in[net.mat_offset + net_robots() * net_robots() + i * net_robots() + j];
 }
 
 // Both branches use the difference form e_i = sum_j W_ij (q_i - q_j) + b_i (q_i - q_des), equal
@@ -121,8 +121,6 @@ fn solve2(a: mat2x2<f32>, x: vec2<f32>) -> vec2<f32> {
     let det = a[0][0] * a[1][1] - a[1][0] * a[0][1];
     return vec2<f32>((a[1][1] * x.x - a[1][0] * x.y) / det, (a[0][0] * x.y - a[0][1] * x.x) / det);
 }
-
-const LAW_COMPUTED_TORQUE: u32 = 0u;
 
 fn pd_feedback(kp: vec2<f32>, kd: vec2<f32>, ei: vec2<f32>, edi: vec2<f32>) -> vec2<f32> {
     return kp * ei + kd * edi;

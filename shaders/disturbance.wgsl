@@ -1,8 +1,5 @@
 // Mirrors src/disturbance.rs (MODEL.md 8).
 
-const SIDE_RIGHT: u32 = 0u;
-const SIDE_LEFT: u32 = 1u;
-
 // The CPU's EDGE_TOL is 1e-9 s, below one f32 ulp of any t > 0.01 s; a stage time that is on an
 // edge in exact arithmetic lands a few ulps off it in f32 (t_n = k dt and t_n + c h are rounded),
 // so the tolerance widens to a few ulps of t. Stages of a real step are c h >> 1e-6 s apart.
@@ -27,7 +24,7 @@ fn disturbance_force(robot: u32, t: f32, side: u32) -> vec2<f32> {
         return f;
     }
     for (var k = 0u; k < net.n_dist; k++) {
-        let d = dists[net.dist_offset + k];
+        let d = dists_in[net.dist_offset + k];
         if d.robot == robot && pulse_active(d, t, side) {
             f += d.force;
         }

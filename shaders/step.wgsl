@@ -1,4 +1,4 @@
-// The batch entry points: one invocation steps one network, `dispatch.steps_per_dispatch` steps
+// The batch entry points: one invocation steps one network, `dispatch_in.steps_per_dispatch` steps
 // (adaptive: tries) per dispatch, state kept in `state` / `net_state` between dispatches.
 // `step` mirrors src/engine/cpu/fixed.rs (euler, ode3, rk4), `step_adaptive`
 // src/engine/cpu/adaptive.rs (dopri5).
@@ -71,25 +71,26 @@ fn trace_sample(k: u32, t: f32) {
         return;
     }
     let n = net_robots();
-    let base = net.trace_offset + (k / net.trace_every) * (3u + 8u * n);
+    let rec = TRACE_HEAD + TRACE_ROBOT * n;
+    let base = net.trace_offset + (k / net.trace_every) * rec;
     // An adaptive run takes as many steps as it needs: the host sized the trace for an
     // estimate, and runs again with a larger one when the steps read back say it was short.
-    if base + 3u + 8u * n > arrayLength(&trace) {
+    if base + rec > arrayLength(&trace_out) {
         return;
     }
-    trace[base] = t;
-    trace[base + 1u] = out_p_des.x;
-    trace[base + 2u] = out_p_des.y;
+    trace_out[base] = t;
+    trace_out[base + TRACE_P_DES] = out_p_des.x;
+    trace_out[base + TRACE_P_DES + 1u] = out_p_des.y;
     for (var i = 0u; i < n; i++) {
-        let r = base + 3u + 8u * i;
-        trace[r] = cur_q[i].x;
-        trace[r + 1u] = cur_q[i].y;
-        trace[r + 2u] = cur_q_dot[i].x;
-        trace[r + 3u] = cur_q_dot[i].y;
-        trace[r + 4u] = out_p[i].x;
-        trace[r + 5u] = out_p[i].y;
-        trace[r + 6u] = out_tau[i].x;
-        trace[r + 7u] = out_tau[i].y;
+        let r = base + TRACE_HEAD + TRACE_ROBOT * i;
+        trace_out[r + TRACE_Q] = cur_q[i].x;
+        trace_out[r + TRACE_Q + 1u] = cur_q[i].y;
+        trace_out[r + TRACE_Q_DOT] = cur_q_dot[i].x;
+        trace_out[r + TRACE_Q_DOT + 1u] = cur_q_dot[i].y;
+        trace_out[r + TRACE_P] = out_p[i].x;
+        trace_out[r + TRACE_P + 1u] = out_p[i].y;
+        trace_out[r + TRACE_TAU] = out_tau[i].x;
+        trace_out[r + TRACE_TAU + 1u] = out_tau[i].y;
     }
 }
 
@@ -116,7 +117,7 @@ fn begin(status: u32) -> u32 {
     let n = net_robots();
     if status != STATUS_FRESH {
         for (var i = 0u; i < n; i++) {
-            let st = state[net.robot_offset + i];
+            let st = state_io[net.robot_offset + i];
             cur_q[i] = st.q;
             cur_q_dot[i] = st.q_dot;
             cur_q_ddot[i] = st.q_ddot;
@@ -124,7 +125,7 @@ fn begin(status: u32) -> u32 {
         return status;
     }
     for (var i = 0u; i < n; i++) {
-        let rb = robots[net.robot_offset + i];
+        let rb = robots_in[net.robot_offset + i];
         cur_q[i] = rb.q0;
         cur_q_dot[i] = rb.qd0;
     }
@@ -145,27 +146,27 @@ fn keep_state(status: u32) {
         return;
     }
     for (var i = 0u; i < net_robots(); i++) {
-        state[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
+        state_io[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
     }
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let ni = gid.x;
-    if ni >= dispatch.n_nets {
+    if ni >= dispatch_in.n_nets {
         return;
     }
-    var status = net_state[ni].status;
+    var status = net_state_io[ni].status;
     if status >= STATUS_OK {
         return;
     }
-    net = nets[ni];
+    net = nets_in[ni];
     load_network();
     let n = net_robots();
-    var steps = net_state[ni].steps;
-    acc = net_state[ni].acc;
+    var steps = net_state_io[ni].steps;
+    acc = net_state_io[ni].acc;
     status = begin(status);
-    for (var s = 0u; s < dispatch.steps_per_dispatch && status == STATUS_RUNNING; s++) {
+    for (var s = 0u; s < dispatch_in.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if steps >= net.n_steps {
             status = STATUS_OK;
             break;
@@ -199,9 +200,9 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         status = STATUS_OK;
     }
     keep_state(status);
-    net_state[ni].status = status;
-    net_state[ni].steps = steps;
-    net_state[ni].acc = acc;
+    net_state_io[ni].status = status;
+    net_state_io[ni].steps = steps;
+    net_state_io[ni].acc = acc;
 }
 
 // The first pulse edge of the network after t (s) and up to the end (an edge on the end
@@ -214,7 +215,7 @@ fn next_edge(t: f32) -> f32 {
     }
     let end = net.duration + edge_tol(net.duration);
     for (var k = 0u; k < net.n_dist; k++) {
-        let d = dists[net.dist_offset + k];
+        let d = dists_in[net.dist_offset + k];
         for (var side = 0u; side < 2u; side++) {
             let e = select(d.t0, d.t0 + d.duration, side == 1u);
             if e > t + edge_tol(t) && e > edge_tol(e) && e < end && (next < 0.0 || e < next) {
@@ -229,27 +230,27 @@ fn next_edge(t: f32) -> f32 {
 // adaptive.rs uses 1e-12 max(duration, 1), far below what an f32 clock resolves; here 2^-20
 // max(duration, 1), 8 ulps of the end time, so that every accepted step moves the clock.
 fn h_min() -> f32 {
-    return max(net.duration, 1.0) * 9.5367431640625e-7;
+    return max(net.duration, 1.0) * H_MIN_FRACTION;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
     let ni = gid.x;
-    if ni >= dispatch.n_nets {
+    if ni >= dispatch_in.n_nets {
         return;
     }
-    var status = net_state[ni].status;
+    var status = net_state_io[ni].status;
     if status >= STATUS_OK {
         return;
     }
-    net = nets[ni];
+    net = nets_in[ni];
     load_network();
     let n = net_robots();
-    var steps = net_state[ni].steps;
-    var t = net_state[ni].t;
-    var h = net_state[ni].h;
-    var rejected = net_state[ni].rejected;
-    acc = net_state[ni].acc;
+    var steps = net_state_io[ni].steps;
+    var t = net_state_io[ni].t;
+    var h = net_state_io[ni].h;
+    var rejected = net_state_io[ni].rejected;
+    acc = net_state_io[ni].acc;
     if status == STATUS_FRESH {
         t = 0.0;
         h = min(net.dt, net.duration);
@@ -257,7 +258,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     status = begin(status);
     let t_end_run = net.duration - edge_tol(net.duration);
-    for (var s = 0u; s < dispatch.steps_per_dispatch && status == STATUS_RUNNING; s++) {
+    for (var s = 0u; s < dispatch_in.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if t >= t_end_run {
             status = STATUS_OK;
             break;
@@ -290,7 +291,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let err = dopri5_error(h_try, net.rtol, net.atol);
         if !(err <= 1.0) {
-            let shrunk = select(h_try * 0.2, next_step(h_try, err, 5.0), is_finite_f32(err));
+            let shrunk = select(h_try * STEP_SHRINK, next_step(h_try, err, 5.0), is_finite_f32(err));
             rejected += 1u;
             if rejected > MAX_REJECTED || shrunk < h_min() {
                 status = STATUS_DIVERGED;
@@ -332,10 +333,10 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         status = STATUS_OK;
     }
     keep_state(status);
-    net_state[ni].status = status;
-    net_state[ni].steps = steps;
-    net_state[ni].acc = acc;
-    net_state[ni].t = t;
-    net_state[ni].h = h;
-    net_state[ni].rejected = rejected;
+    net_state_io[ni].status = status;
+    net_state_io[ni].steps = steps;
+    net_state_io[ni].acc = acc;
+    net_state_io[ni].t = t;
+    net_state_io[ni].h = h;
+    net_state_io[ni].rejected = rejected;
 }

@@ -5,11 +5,11 @@
 @compute @workgroup_size(64)
 fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
     let q = vec2<f32>(test_in[2u * i], test_in[2u * i + 1u]);
-    let pose = forward_kinematics(nets[i].robot, q);
+    let pose = forward_kinematics(nets_in[i].robot, q);
     let o = 6u * i;
     test_out[o] = pose.p.x;
     test_out[o + 1u] = pose.p.y;
@@ -22,12 +22,12 @@ fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn test_reduced_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
     let q = vec2<f32>(test_in[4u * i], test_in[4u * i + 1u]);
     let qd = vec2<f32>(test_in[4u * i + 2u], test_in[4u * i + 3u]);
-    let dy = reduced_dynamics(nets[i].robot, q, qd, nets[i].metrics.singular_tol);
+    let dy = reduced_dynamics(nets_in[i].robot, q, qd, nets_in[i].metrics.singular_tol);
     let o = 18u * i;
     // Matrices row-major, as nalgebra's (row, col).
     test_out[o] = dy.d[0][0];
@@ -53,10 +53,10 @@ fn test_reduced_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn test_desired(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
-    let des = desired(nets[i].trajectory, nets[i].robot, test_in[i]);
+    let des = desired(nets_in[i].trajectory, nets_in[i].robot, test_in[i]);
     let o = 10u * i;
     test_out[o] = des.p.x;
     test_out[o + 1u] = des.p.y;
@@ -70,20 +70,20 @@ fn test_desired(@builtin(global_invocation_id) gid: vec3<u32>) {
     test_out[o + 9u] = 0.0;
 }
 
-// One network per invocation; `dispatch.total_robots` is the total number of robots of all cases.
+// One network per invocation; `dispatch_in.total_robots` is the total number of robots of all cases.
 @compute @workgroup_size(64)
 fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
-    net = nets[i];
+    net = nets_in[i];
     load_network();
     let n = net.n_robots;
     let t = test_in[2u * i];
     let side = u32(test_in[2u * i + 1u]);
     for (var r = 0u; r < n; r++) {
-        let x = 2u * dispatch.n_cases + 4u * (net.robot_offset + r);
+        let x = 2u * dispatch_in.n_cases + 4u * (net.robot_offset + r);
         eval_q[r] = vec2<f32>(test_in[x], test_in[x + 1u]);
         eval_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
     }
@@ -97,7 +97,7 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
         test_out[o + 4u] = out_p[r].x;
         test_out[o + 5u] = out_p[r].y;
     }
-    let o = 6u * dispatch.total_robots + 3u * i;
+    let o = 6u * dispatch_in.total_robots + 3u * i;
     test_out[o] = out_p_des.x;
     test_out[o + 1u] = out_p_des.y;
     test_out[o + 2u] = select(0.0, 1.0, ok);
@@ -106,16 +106,16 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
-    net = nets[i];
+    net = nets_in[i];
     load_network();
     let n = net.n_robots;
     let t = test_in[2u * i];
     let h = test_in[2u * i + 1u];
     for (var r = 0u; r < n; r++) {
-        let x = 2u * dispatch.n_cases + 6u * (net.robot_offset + r);
+        let x = 2u * dispatch_in.n_cases + 6u * (net.robot_offset + r);
         cur_q[r] = vec2<f32>(test_in[x], test_in[x + 1u]);
         cur_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
         cur_q_ddot[r] = vec2<f32>(test_in[x + 4u], test_in[x + 5u]);
@@ -141,8 +141,8 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             err = dopri5_error(h, net.rtol, net.atol);
         }
     }
-    test_out[4u * dispatch.total_robots + 2u * i] = select(0.0, 1.0, ok);
-    test_out[4u * dispatch.total_robots + 2u * i + 1u] = err;
+    test_out[4u * dispatch_in.total_robots + 2u * i] = select(0.0, 1.0, ok);
+    test_out[4u * dispatch_in.total_robots + 2u * i + 1u] = err;
 }
 
 // Feeds `n_steps + 1` recorded samples (t, dt, p_des, then p and tau per robot) starting at
@@ -150,13 +150,13 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
-    net = nets[i];
+    net = nets_in[i];
     load_network();
     let n = net.n_robots;
-    acc = net_state[i].acc;
+    acc = net_state_io[i].acc;
     let rec = 4u + 4u * n;
     for (var k = 0u; k <= net.n_steps; k++) {
         let x = net.trace_offset + k * rec;
@@ -168,7 +168,7 @@ fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         sample(test_in[x], test_in[x + 1u]);
     }
-    net_state[i].acc = acc;
+    net_state_io[i].acc = acc;
 }
 
 // The device's own accuracy of the transcendental functions everything above is built on:
@@ -176,7 +176,7 @@ fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
 @compute @workgroup_size(64)
 fn test_trig(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i >= dispatch.n_cases {
+    if i >= dispatch_in.n_cases {
         return;
     }
     let x = test_in[3u * i];

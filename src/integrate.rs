@@ -285,12 +285,30 @@ pub fn dopri5_error<R: Real>(
     (sum / (4 * n) as f64).sqrt()
 }
 
-/// Step-size update for an embedded pair of order `order` (5 for `dopri5`): the standard
-/// controller with safety 0.9, shrinking at most 5x and growing at most 10x.
+/// The step-size controller's constants (dimensionless), shared with the WGSL prelude.
+#[derive(Clone, Copy, Debug)]
+pub struct Controller {
+    /// Factor on the optimal step `h err^(-1/order)`.
+    pub safety: f64,
+    /// Least ratio of the next step to this one.
+    pub min_ratio: f64,
+    /// Largest ratio (also the one taken at a zero error estimate).
+    pub max_ratio: f64,
+}
+
+/// The standard controller: safety 0.9, shrinking at most 5x and growing at most 10x.
+pub const CONTROLLER: Controller = Controller {
+    safety: 0.9,
+    min_ratio: 0.2,
+    max_ratio: 10.0,
+};
+
+/// Step-size update for an embedded pair of order `order` (5 for `dopri5`) by [`CONTROLLER`].
 #[inline(always)]
 pub fn next_step<R: Real>(h: R, err: R, order: u32) -> R {
-    let fac = (err.powf(-1.0 / order as f64) * 0.9)
-        .max(R::splat(0.2))
-        .min(R::splat(10.0));
-    h * R::select(err.eq(R::zero()), R::splat(10.0), fac)
+    let c = CONTROLLER;
+    let fac = (err.powf(-1.0 / order as f64) * c.safety)
+        .max(R::splat(c.min_ratio))
+        .min(R::splat(c.max_ratio));
+    h * R::select(err.eq(R::zero()), R::splat(c.max_ratio), fac)
 }

@@ -29,4 +29,5 @@ pub mod real;
 pub mod robot;
 pub mod runner;
 pub mod sweep;
+pub mod trace;
 pub mod trajectory;

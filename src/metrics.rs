@@ -1,7 +1,7 @@
 //! Per-network metrics (MODEL.md 7) and their window (MODEL.md 8), accumulated sample by
 //! sample so that no trajectory is ever stored.
 
-use crate::model::MetricSettings;
+use crate::model::{MetricSettings, Network};
 use crate::real::{Mask, Real, Vec2};
 
 /// Window comparisons tolerate this much round-off in sample times (s).
@@ -56,6 +56,94 @@ pub struct Metrics {
     /// How the run ended.
     pub status: Status,
 }
+
+/// A metric cell of a results row, by how it is written.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell {
+    /// A value in the engine's precision; `None` is an empty cell.
+    Value(Option<f64>),
+    /// A sample time, written as the step grid puts it (`k dt`); `None` is an empty cell.
+    Time(Option<f64>),
+    /// A count.
+    Count(u64),
+    /// A name.
+    Name(&'static str),
+}
+
+/// One metric column of the results: the CSV/Parquet header, the writer, `summary` and the
+/// README's table all follow this list (a test holds the README to it).
+pub struct MetricColumn {
+    /// Column name.
+    pub name: &'static str,
+    /// Unit, as the README writes it ("1" for counts, "" for names).
+    pub unit: &'static str,
+    /// The cell of a row with metrics `m` of network `net`.
+    pub cell: fn(m: &Metrics, net: &Network) -> Cell,
+}
+
+/// The metric columns of a results row, in order, after the parameters (README "Output").
+pub const METRIC_COLUMNS: [MetricColumn; 12] = [
+    MetricColumn {
+        name: "sync_err_max",
+        unit: "m",
+        cell: |m, _| Cell::Value(m.sync_err_max),
+    },
+    MetricColumn {
+        name: "sync_err_final",
+        unit: "m",
+        cell: |m, _| Cell::Value(m.sync_err_final),
+    },
+    MetricColumn {
+        name: "sync_time",
+        unit: "s",
+        cell: |m, _| Cell::Time(m.sync_time),
+    },
+    MetricColumn {
+        name: "track_err_final",
+        unit: "m",
+        cell: |m, _| Cell::Value(m.track_err_final),
+    },
+    MetricColumn {
+        name: "track_time",
+        unit: "s",
+        cell: |m, _| Cell::Time(m.track_time),
+    },
+    MetricColumn {
+        name: "sync_iae",
+        unit: "m s",
+        cell: |m, _| Cell::Value(Some(m.sync_iae)),
+    },
+    MetricColumn {
+        name: "tau_peak",
+        unit: "N m",
+        cell: |m, _| Cell::Value(m.tau_peak),
+    },
+    MetricColumn {
+        name: "tau_rms",
+        unit: "N m",
+        cell: |m, _| Cell::Value(m.tau_rms),
+    },
+    MetricColumn {
+        name: "effort",
+        unit: "N^2 m^2 s",
+        cell: |m, _| Cell::Value(Some(m.effort)),
+    },
+    MetricColumn {
+        name: "lambda2",
+        unit: "1",
+        cell: |_, net| Cell::Value(net.lambda2),
+    },
+    MetricColumn {
+        name: "steps",
+        unit: "1",
+        cell: |m, _| Cell::Count(m.steps),
+    },
+    MetricColumn {
+        name: "status",
+        unit: "",
+        cell: |m, _| Cell::Name(m.status.name()),
+    },
+];
 
 /// Largest pairwise distance `max_{i<j} |P_i - P_j|` (m); 0 for fewer than two robots.
 ///

@@ -383,12 +383,8 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
     let t0 = Instant::now();
     let mut counts = StatusCounts::default();
     let mut robot_steps: u64 = 0;
-    // Chunks sized to take about half a second (bounded memory, prompt progress and
-    // interruption); the GPU wants bigger batches to fill the device.
-    let (min_chunk, max_chunk, target_s) = match engine.name() {
-        "gpu" => (4096u64, 1 << 16, 2.0),
-        _ => (16u64, 1 << 12, 0.5),
-    };
+    let sizing = engine.chunking();
+    let (min_chunk, max_chunk, target_s) = (sizing.min_rows, sizing.max_rows, sizing.target_s);
     let mut chunk = min_chunk.max(4 * engine.threads() as u64);
     let mut interrupted = false;
     while next < end {

@@ -3,8 +3,11 @@
 //! Each test draws a fresh seed (printed, so a failure can be replayed with
 //! `SYNCSWEEP_TEST_SEED=<seed>`). Tolerances and their reasons live next to each comparison in
 //! src/engine/gpu/check.rs and are printed in the table of each test (`--nocapture`).
-//! Without a GPU adapter every test says so on stderr and checks the CPU engine instead.
+//! Without a GPU adapter the kernel tests are reported ignored (not passed), the run says why,
+//! and the CPU fallback's own test runs in their place. This file has its own harness
+//! (libtest-mimic) for that: the standard one cannot decide at run time that a test is skipped.
 
+use libtest_mimic::{Arguments, Failed, Trial};
 use std::sync::OnceLock;
 use syncsweep::engine::cpu;
 use syncsweep::engine::gpu::check::{self, Quantity, ROW_TOLERANCE};
@@ -22,22 +25,6 @@ fn engine() -> Result<&'static GpuEngine, &'static str> {
         r
     });
     e.as_ref().map_err(|s| s.as_str())
-}
-
-/// The engine, or `None` after running the CPU fallback's own check (the paper's experiment).
-fn engine_or_fallback(test: &str) -> Option<&'static GpuEngine> {
-    match engine() {
-        Ok(e) => {
-            println!("{test}: adapter {}", e.adapter_summary());
-            Some(e)
-        }
-        Err(why) => {
-            eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: "));
-            let m = cpu::simulate(&check::paper_network(Method::Ode3, 0.01));
-            assert_eq!(m.status, Status::Ok);
-            None
-        }
-    }
 }
 
 fn seed(salt: u64) -> u64 {
@@ -80,7 +67,6 @@ fn unit(e: &GpuEngine) -> f64 {
 }
 
 /// Says which adapter ran these tests (or that none exists); asserts nothing.
-#[test]
 fn gpu_adapter_in_use() {
     match engine() {
         Ok(e) => {
@@ -94,7 +80,10 @@ fn gpu_adapter_in_use() {
             );
         }
         Err(why) => {
-            eprintln!("no GPU adapter found: {}; GPU kernel tests skipped, engine tests run on the CPU fallback", why.trim_start_matches("no GPU adapter found: "));
+            eprintln!(
+                "no GPU adapter found: {}; the GPU kernel tests are ignored",
+                why.trim_start_matches("no GPU adapter found: ")
+            );
             assert!(
                 syncsweep::engine::Engine::gpu(None, 1).is_err(),
                 "the engine must not come up where the tests found no adapter"
@@ -103,20 +92,12 @@ fn gpu_adapter_in_use() {
     }
 }
 
-#[test]
-fn device_trig_is_within_the_wgsl_bound() {
-    let Some(e) = engine_or_fallback("trig") else {
-        return;
-    };
+fn device_trig_is_within_the_wgsl_bound(e: &'static GpuEngine) {
     let q = check::check_trig(e, 4096);
     assert_all("trig", 0, q.map(|q| vec![q]));
 }
 
-#[test]
-fn forward_kinematics_matches_cpu() {
-    let Some(e) = engine_or_fallback("forward_kinematics") else {
-        return;
-    };
+fn forward_kinematics_matches_cpu(e: &'static GpuEngine) {
     let s = seed(1);
     assert_all(
         "forward_kinematics",
@@ -125,11 +106,7 @@ fn forward_kinematics_matches_cpu() {
     );
 }
 
-#[test]
-fn reduced_dynamics_matches_cpu() {
-    let Some(e) = engine_or_fallback("reduced_dynamics") else {
-        return;
-    };
+fn reduced_dynamics_matches_cpu(e: &'static GpuEngine) {
     let s = seed(2);
     assert_all(
         "reduced_dynamics",
@@ -138,20 +115,12 @@ fn reduced_dynamics_matches_cpu() {
     );
 }
 
-#[test]
-fn desired_matches_cpu() {
-    let Some(e) = engine_or_fallback("desired") else {
-        return;
-    };
+fn desired_matches_cpu(e: &'static GpuEngine) {
     let s = seed(3);
     assert_all("desired", s, check::check_desired(e, unit(e), s, 1024));
 }
 
-#[test]
-fn network_accelerations_match_cpu() {
-    let Some(e) = engine_or_fallback("network_accelerations") else {
-        return;
-    };
+fn network_accelerations_match_cpu(e: &'static GpuEngine) {
     let s = seed(4);
     assert_all(
         "network_accelerations",
@@ -160,20 +129,12 @@ fn network_accelerations_match_cpu() {
     );
 }
 
-#[test]
-fn rk_step_matches_cpu() {
-    let Some(e) = engine_or_fallback("rk_step") else {
-        return;
-    };
+fn rk_step_matches_cpu(e: &'static GpuEngine) {
     let s = seed(5);
     assert_all("rk_step", s, check::check_rk_step(e, unit(e), s, 256));
 }
 
-#[test]
-fn metrics_sample_matches_cpu() {
-    let Some(e) = engine_or_fallback("metrics") else {
-        return;
-    };
+fn metrics_sample_matches_cpu(e: &'static GpuEngine) {
     let s = seed(6);
     assert_all("metrics", s, check::check_metrics(e, unit(e), s, 128));
 }
@@ -181,8 +142,7 @@ fn metrics_sample_matches_cpu() {
 /// Several hundred random networks (sizes 1..=16, every scheme, topology, law, method, pulse
 /// and window kind) plus the paper's experiment, a diverging pd_plus (MODEL.md 4) and an
 /// unassemblable robot, in one batch: same status and steps, metrics within ROW_TOLERANCE.
-#[test]
-fn full_batch_rows_match_cpu() {
+fn full_batch_rows_match_cpu(e: &'static GpuEngine) {
     let s = seed(7);
     let nets = check::check_batch(s, 300, 0.3);
     let cpu_rows = cpu::run_batch(&nets);
@@ -196,9 +156,6 @@ fn full_batch_rows_match_cpu() {
         Status::Singular,
         "L5 = 0.6 cannot assemble"
     );
-    let Some(e) = engine_or_fallback("full_batch") else {
-        return;
-    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -209,8 +166,7 @@ fn full_batch_rows_match_cpu() {
 
 /// Pulse edges a hair (below the f32 clock's error, above the CPU's 1e-9 s) beside a stage
 /// time: the GPU must still take the CPU's side of each edge.
-#[test]
-fn pulses_beside_a_stage_time_match_cpu() {
+fn pulses_beside_a_stage_time_match_cpu(e: &'static GpuEngine) {
     let s = seed(9);
     let mut nets = Vec::new();
     for (k, method) in [Method::Euler, Method::Ode3, Method::Rk4]
@@ -240,9 +196,6 @@ fn pulses_beside_a_stage_time_match_cpu() {
         }
     }
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("pulses_beside_a_stage_time") else {
-        return;
-    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -252,8 +205,7 @@ fn pulses_beside_a_stage_time_match_cpu() {
 /// One SIMD group of lavapipe mixing a 14-robot euler network with 9-robot rk4 ones runs its
 /// loops at 14 robots and 4 stages at once: the steps per dispatch must fit that, not the
 /// costliest network alone (which let the loop limiter cut the second dispatch short).
-#[test]
-fn mixed_sizes_and_methods_share_the_loop_budget() {
+fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
     let s = seed(10);
     let mut nets = Vec::new();
     for k in 0..16 {
@@ -281,9 +233,6 @@ fn mixed_sizes_and_methods_share_the_loop_budget() {
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("mixed_sizes_and_methods") else {
-        return;
-    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -292,8 +241,7 @@ fn mixed_sizes_and_methods_share_the_loop_budget() {
 
 /// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
 /// count fixed at compile time) on random networks of six specialisations, every one compiled.
-#[test]
-fn specialised_pipelines_match_cpu() {
+fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
     use rand::SeedableRng;
     use syncsweep::engine::gpu::pipelines::Spec;
     let s = seed(11);
@@ -321,9 +269,6 @@ fn specialised_pipelines_match_cpu() {
     }
     assert!(kept.iter().any(|(k, _)| k.pulses == 1) && kept.iter().any(|(k, _)| k.pulses == 0));
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("specialised_pipelines") else {
-        return;
-    };
     let gpu_rows = e.run_batch_with(&nets, 0).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -331,8 +276,7 @@ fn specialised_pipelines_match_cpu() {
 }
 
 /// Large networks (up to 64 robots) run in the 64-robot variant, one step per dispatch.
-#[test]
-fn large_networks_match_cpu() {
+fn large_networks_match_cpu(e: &'static GpuEngine) {
     let s = seed(8);
     let mut nets = Vec::new();
     for n in [17usize, 40, 64] {
@@ -356,9 +300,6 @@ fn large_networks_match_cpu() {
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("large_networks") else {
-        return;
-    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     let mut qs = Vec::new();
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -366,14 +307,10 @@ fn large_networks_match_cpu() {
 }
 
 /// The trace has every `every`-th sample, and its values are those of the CPU run.
-#[test]
-fn trace_matches_cpu() {
+fn trace_matches_cpu(e: &'static GpuEngine) {
     let net = check::paper_network(Method::Ode3, 0.01);
-    let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
-    cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
-    let Some(e) = engine_or_fallback("trace") else {
-        return;
-    };
+    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     let every = 7;
     let tr = e.trace(&net, every).expect("trace runs");
     assert_eq!(tr.points.len(), 401usize.div_ceil(every));
@@ -405,8 +342,7 @@ fn trace_matches_cpu() {
 /// dopri5 on the device: random networks (pulses on a third of them, both laws, 1 to 16
 /// robots) at the tightest tolerances the f32 engine takes and at loose ones, each network
 /// with its own step size, in the generic and in specialised pipelines.
-#[test]
-fn dopri5_rows_match_cpu() {
+fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     use rand::{Rng, SeedableRng};
     let s = seed(12);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
@@ -438,9 +374,6 @@ fn dopri5_rows_match_cpu() {
         .collect();
     assert!(nets.iter().any(|n| !n.disturbances.is_empty()));
     let cpu_rows = cpu::run_batch(&nets);
-    let Some(e) = engine_or_fallback("dopri5_rows") else {
-        return;
-    };
     let mut qs = Vec::new();
     let gpu_rows = e.run_batch_with(&nets, u64::MAX).expect("batch runs");
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
@@ -455,8 +388,7 @@ fn dopri5_rows_match_cpu() {
 
 /// A network whose step must shrink below the smallest either engine takes gives up on both,
 /// at its first step, while the fixed-step networks of the same batch run to the end.
-#[test]
-fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks() {
+fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks(e: &'static GpuEngine) {
     let nets = vec![
         check::paper_network(Method::Rk4, 0.01),
         check::dopri5_giving_up(),
@@ -467,9 +399,6 @@ fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks() {
         (cpu_rows[1].status, cpu_rows[1].steps),
         (Status::Diverged, 0)
     );
-    let Some(e) = engine_or_fallback("dopri5_gives_up") else {
-        return;
-    };
     let gpu_rows = e.run_batch(&nets).expect("batch runs");
     for (g, c) in gpu_rows.iter().zip(&cpu_rows) {
         assert_eq!((g.status, g.steps), (c.status, c.steps));
@@ -477,11 +406,7 @@ fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks() {
 }
 
 /// Tolerances below what an f32 state resolves are refused, naming the keys and the way out.
-#[test]
-fn dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message() {
-    let Some(e) = engine_or_fallback("dopri5_refused") else {
-        return;
-    };
+fn dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message(e: &'static GpuEngine) {
     let net = check::paper_network(Method::Dopri5, 0.01); // rtol 1e-9 by default
     let err = e.run_batch(&[net]).unwrap_err().to_string();
     for part in ["integrator.rtol", "rtol >= 1e-5", "use --engine cpu"] {
@@ -491,8 +416,7 @@ fn dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message() {
 
 /// A dopri5 trace on the device lands a sample on each pulse edge (the steps stop there), as
 /// the CPU's does, and its state follows the CPU's within the f32 drift of a run.
-#[test]
-fn dopri5_trace_stops_on_pulse_edges() {
+fn dopri5_trace_stops_on_pulse_edges(e: &'static GpuEngine) {
     let mut net = check::with_dopri5(check::paper_network(Method::Rk4, 0.05), 1e-4, 1e-6);
     net.stepping.duration = 1.0;
     net.disturbances = vec![syncsweep::model::Disturbance {
@@ -501,11 +425,8 @@ fn dopri5_trace_stops_on_pulse_edges() {
         t0: 0.3217,
         duration: 0.25,
     }];
-    let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
-    cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
-    let Some(e) = engine_or_fallback("dopri5_trace") else {
-        return;
-    };
+    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     let tr = e.trace(&net, 1).expect("trace runs");
     for edge in [0.3217f64, 0.5717] {
         let f32_edge = if edge < 0.4 {
@@ -534,8 +455,7 @@ fn dopri5_trace_stops_on_pulse_edges() {
 /// the drift is at most that of the f64 CPU engine's dopri5 at the same tolerances plus
 /// 1e-5 of the energy (f32 states round by 2^-24 per step over ~200 steps, times the
 /// conditioning of D near the workspace's edge, measured below 2e-6).
-#[test]
-fn dopri5_free_motion_keeps_energy_on_the_gpu() {
+fn dopri5_free_motion_keeps_energy_on_the_gpu(e: &'static GpuEngine) {
     use syncsweep::real::Vec2;
     let mut net = check::with_dopri5(check::paper_network(Method::Rk4, 0.01), 1e-5, 1e-7);
     net.law = syncsweep::model::Law::PdPlus;
@@ -568,7 +488,7 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu() {
             .d;
         0.5 * qd.dot(d * qd)
     };
-    let drift = |points: &[syncsweep::output::trace::TracePoint]| {
+    let drift = |points: &[syncsweep::trace::TracePoint]| {
         let mut worst: f64 = 0.0;
         for i in 0..4 {
             let e0 = energy(points[0].q[i], points[0].q_dot[i]);
@@ -578,14 +498,11 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu() {
         }
         worst
     };
-    let mut cpu_trace = syncsweep::output::trace::Trace::new(&net);
-    cpu::simulate_observed(&net, &mut |s| cpu_trace.push(s));
+    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     assert_eq!(cpu::simulate(&net).status, Status::Ok);
     let cpu_drift = drift(&cpu_trace.points);
-    let Some(e) = engine_or_fallback("dopri5_free_motion") else {
-        assert!(cpu_drift < 1e-4, "cpu drift {cpu_drift}");
-        return;
-    };
+    assert!(cpu_drift < 1e-4, "cpu drift {cpu_drift}");
     let tr = e.trace(&net, 1).expect("trace runs");
     assert_eq!(tr.points.last().unwrap().t, 2.0);
     let gpu_drift = drift(&tr.points);
@@ -601,11 +518,7 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu() {
     }
 }
 
-#[test]
-fn shader_errors_carry_nagas_message() {
-    let Some(e) = engine_or_fallback("shader_errors") else {
-        return;
-    };
+fn shader_errors_carry_nagas_message(e: &'static GpuEngine) {
     let err = e
         .compile_wgsl_for_test("fn broken() -> f32 { return vec2<f32>(1.0); }")
         .unwrap_err();
@@ -616,7 +529,6 @@ fn shader_errors_carry_nagas_message() {
     );
 }
 
-#[test]
 fn adapters_are_listed() {
     let list = syncsweep::engine::gpu::list_adapters();
     for a in &list {
@@ -626,4 +538,112 @@ fn adapters_are_listed() {
         assert!(!list.is_empty());
         assert!(GpuEngine::new(Some("no-such-adapter-name")).is_err());
     }
+}
+
+/// Runs on every machine: where no adapter exists this is the engine that runs instead.
+fn cpu_fallback_runs_the_paper() {
+    let m = cpu::simulate(&check::paper_network(Method::Ode3, 0.01));
+    assert_eq!(m.status, Status::Ok);
+}
+
+/// A test body as a trial; a panic is its failure, with the panic's message.
+fn trial(name: &'static str, f: impl FnOnce() + Send + std::panic::UnwindSafe + 'static) -> Trial {
+    Trial::test(name, move || {
+        std::panic::catch_unwind(f).map_err(|p| {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "panicked".into());
+            Failed::from(msg)
+        })
+    })
+}
+
+fn main() {
+    let args = Arguments::from_args();
+    // Listing must not open a device.
+    let adapter = if args.list {
+        Ok(())
+    } else {
+        engine().map(|_| ())
+    };
+    if let Err(why) = adapter {
+        eprintln!(
+            "no GPU adapter found: {}; the GPU kernel tests are ignored, the CPU fallback's test runs",
+            why.trim_start_matches("no GPU adapter found: ")
+        );
+    }
+    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 19] = [
+        (
+            "device_trig_is_within_the_wgsl_bound",
+            device_trig_is_within_the_wgsl_bound,
+        ),
+        (
+            "forward_kinematics_matches_cpu",
+            forward_kinematics_matches_cpu,
+        ),
+        ("reduced_dynamics_matches_cpu", reduced_dynamics_matches_cpu),
+        ("desired_matches_cpu", desired_matches_cpu),
+        (
+            "network_accelerations_match_cpu",
+            network_accelerations_match_cpu,
+        ),
+        ("rk_step_matches_cpu", rk_step_matches_cpu),
+        ("metrics_sample_matches_cpu", metrics_sample_matches_cpu),
+        (
+            "dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message",
+            dopri5_beyond_f32_tolerances_is_refused_with_a_clear_message,
+        ),
+        (
+            "shader_errors_carry_nagas_message",
+            shader_errors_carry_nagas_message,
+        ),
+        ("full_batch_rows_match_cpu", full_batch_rows_match_cpu),
+        (
+            "pulses_beside_a_stage_time_match_cpu",
+            pulses_beside_a_stage_time_match_cpu,
+        ),
+        (
+            "mixed_sizes_and_methods_share_the_loop_budget",
+            mixed_sizes_and_methods_share_the_loop_budget,
+        ),
+        (
+            "specialised_pipelines_match_cpu",
+            specialised_pipelines_match_cpu,
+        ),
+        ("large_networks_match_cpu", large_networks_match_cpu),
+        ("trace_matches_cpu", trace_matches_cpu),
+        ("dopri5_rows_match_cpu", dopri5_rows_match_cpu),
+        (
+            "dopri5_gives_up_like_the_cpu_beside_fixed_step_networks",
+            dopri5_gives_up_like_the_cpu_beside_fixed_step_networks,
+        ),
+        (
+            "dopri5_trace_stops_on_pulse_edges",
+            dopri5_trace_stops_on_pulse_edges,
+        ),
+        (
+            "dopri5_free_motion_keeps_energy_on_the_gpu",
+            dopri5_free_motion_keeps_energy_on_the_gpu,
+        ),
+    ];
+    let mut trials: Vec<Trial> = gpu_tests
+        .into_iter()
+        .map(|(name, f)| {
+            trial(name, move || {
+                let e = engine().expect("a GPU adapter (this test is ignored without one)");
+                println!("{name}: adapter {}", e.adapter_summary());
+                f(e)
+            })
+            .with_ignored_flag(adapter.is_err())
+        })
+        .collect();
+    let always: [(&'static str, fn()); 3] = [
+        ("gpu_adapter_in_use", gpu_adapter_in_use),
+        ("adapters_are_listed", adapters_are_listed),
+        ("cpu_fallback_runs_the_paper", cpu_fallback_runs_the_paper),
+    ];
+    trials.extend(always.into_iter().map(|(name, f)| trial(name, f)));
+    libtest_mimic::run(&args, trials).exit();
 }

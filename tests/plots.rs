@@ -59,7 +59,7 @@ const TABLE_II: [(f64, f64); 4] = [
 
 fn trace_of(net: &Network) -> Trace {
     let mut trace = Trace::new(net);
-    simulate_observed(net, &mut |s| trace.push(s));
+    simulate_observed(net, &mut |s| trace.points.push(s.into()));
     trace
 }
 

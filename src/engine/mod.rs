@@ -5,7 +5,18 @@ pub mod gpu;
 
 use crate::metrics::Metrics;
 use crate::model::Network;
-use crate::output::trace::Trace;
+use crate::trace::Trace;
+
+/// The batch sizes that suit an engine ([`Engine::chunking`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chunking {
+    /// Fewest rows per batch.
+    pub min_rows: u64,
+    /// Most rows per batch.
+    pub max_rows: u64,
+    /// Wall time a batch should take (s).
+    pub target_s: f64,
+}
 
 /// Which engine the user asked for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -179,40 +190,21 @@ impl Engine {
         }
     }
 
-    /// What made its rows, for an output's identity line.
-    pub fn maker(&self) -> crate::output::provenance::Maker {
-        crate::output::provenance::Maker::this_build(self.name(), self.precision())
-    }
-
-    /// The run record of a session writing rows `rows` of `sweep_file` on this engine.
-    pub fn run_record(
-        &self,
-        sweep_file: &str,
-        rows: (u64, u64),
-    ) -> crate::output::provenance::RunRecord {
-        use crate::output::provenance::{command_line, utc_now, RunRecord};
-        let (vectors, adapter, driver) = match self {
-            Engine::Cpu { isa, .. } => (
-                format!("{}x{}", isa.name(), isa.lanes()),
-                "-".to_string(),
-                "-".to_string(),
-            ),
-            Engine::Gpu { engine, .. } => {
-                let r = engine.adapter_report();
-                ("-".to_string(), r.name, r.driver)
-            }
-        };
-        RunRecord {
-            started: utc_now(),
-            engine: self.name().into(),
-            precision: self.precision().into(),
-            vectors,
-            threads: self.threads(),
-            adapter,
-            driver,
-            sweep_file: sweep_file.into(),
-            rows,
-            command: command_line(),
+    /// How many rows a batch of this engine should hold: each batch is sized to take about
+    /// `target_s`, for bounded memory, prompt progress and interruption.
+    pub fn chunking(&self) -> Chunking {
+        match self {
+            Engine::Cpu { .. } => Chunking {
+                min_rows: 16,
+                max_rows: 1 << 12,
+                target_s: 0.5,
+            },
+            // A device wants bigger batches to fill it.
+            Engine::Gpu { .. } => Chunking {
+                min_rows: 4096,
+                max_rows: 1 << 16,
+                target_s: 2.0,
+            },
         }
     }
 
@@ -248,7 +240,7 @@ impl Engine {
                 let mut k = 0usize;
                 let m = cpu::simulate_observed(net, &mut |s| {
                     if k.is_multiple_of(every) {
-                        trace.push(s);
+                        trace.points.push(s.into());
                     }
                     k += 1;
                 });

@@ -22,6 +22,8 @@ pub enum Law {
 }
 
 impl Law {
+    /// Every law, in the order of its GPU code (`Law as u32`).
+    pub const ALL: [Law; 2] = [Law::ComputedTorque, Law::PdPlus];
     /// The name used in sweep files and CSV output.
     pub fn name(&self) -> &'static str {
         match self {
@@ -53,6 +55,8 @@ pub enum Method {
 }
 
 impl Method {
+    /// Every method, in the order of its GPU code (`Method as u32`).
+    pub const ALL: [Method; 4] = [Method::Euler, Method::Ode3, Method::Rk4, Method::Dopri5];
     /// The name used in sweep files and CSV output.
     pub fn name(&self) -> &'static str {
         match self {

@@ -9,26 +9,10 @@
 //! lines a merged set of shards is byte for byte the file an unsharded run writes.
 
 use super::provenance::Maker;
-use crate::metrics::{Metrics, Status};
+use crate::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
 use crate::model::{Method, Network, Stepping};
 use crate::sweep::{Sweep, Value};
 use std::fmt::Write as _;
-
-/// The metric columns, after the parameters.
-pub const METRIC_COLUMNS: &[&str] = &[
-    "sync_err_max",
-    "sync_err_final",
-    "sync_time",
-    "track_err_final",
-    "track_time",
-    "sync_iae",
-    "tau_peak",
-    "tau_rms",
-    "effort",
-    "lambda2",
-    "steps",
-    "status",
-];
 
 /// What the first comment line of a results file says: which rows of which sweep it holds
 /// and what made them (rows of other makers do not mix silently).
@@ -149,7 +133,7 @@ impl FileTag {
 pub fn header_line(sweep: &Sweep) -> String {
     let mut cols = vec!["row".to_string()];
     cols.extend(sweep.columns());
-    cols.extend(METRIC_COLUMNS.iter().map(|s| s.to_string()));
+    cols.extend(METRIC_COLUMNS.iter().map(|c| c.name.to_string()));
     let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
     w.write_record(&cols).expect("in memory");
     String::from_utf8(w.into_inner().expect("in memory")).expect("utf8")
@@ -222,30 +206,20 @@ impl RowFormat {
                 None => cell(&p.to_string(), out),
             }
         }
-        let f32m = self.f32_metrics;
-        let num = |x: Option<f64>, out: &mut String| {
+        let single = self.f32_metrics;
+        for col in &METRIC_COLUMNS {
             out.push(',');
-            if let Some(v) = x {
-                shortest(v, f32m, out);
+            match (col.cell)(m, net) {
+                Cell::Value(Some(v)) => shortest(v, single, out),
+                Cell::Time(Some(t)) => sample_time(t, &net.stepping, single, out),
+                Cell::Value(None) | Cell::Time(None) => {}
+                Cell::Count(k) => {
+                    let _ = write!(out, "{k}");
+                }
+                Cell::Name(s) => out.push_str(s),
             }
-        };
-        num(m.sync_err_max, out);
-        num(m.sync_err_final, out);
-        out.push(',');
-        if let Some(t) = m.sync_time {
-            sample_time(t, &net.stepping, f32m, out);
         }
-        num(m.track_err_final, out);
-        out.push(',');
-        if let Some(t) = m.track_time {
-            sample_time(t, &net.stepping, f32m, out);
-        }
-        num(Some(m.sync_iae), out);
-        num(m.tau_peak, out);
-        num(m.tau_rms, out);
-        num(Some(m.effort), out);
-        num(net.lambda2, out);
-        let _ = writeln!(out, ",{},{}", m.steps, m.status.name());
+        out.push('\n');
     }
 }
 

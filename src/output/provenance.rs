@@ -8,6 +8,7 @@
 //!   CPU vectors) is a `# run ...` line ([`RunRecord`]) written before the rows that run wrote:
 //!   a resumed file holds one per session, a merged file those of every shard, in row order.
 
+use crate::engine::Engine;
 use std::fmt::Write as _;
 
 /// The crate version.
@@ -172,6 +173,42 @@ pub fn utc_from_unix(secs: u64) -> String {
         rem % 3600 / 60,
         rem % 60
     )
+}
+
+/// What an engine tells an output about itself (written here, not in the engine, so that
+/// engines know nothing of outputs).
+impl Engine {
+    /// What made its rows, for an output's identity line.
+    pub fn maker(&self) -> Maker {
+        Maker::this_build(self.name(), self.precision())
+    }
+
+    /// The run record of a session writing rows `rows` of `sweep_file` on this engine.
+    pub fn run_record(&self, sweep_file: &str, rows: (u64, u64)) -> RunRecord {
+        let (vectors, adapter, driver) = match self {
+            Engine::Cpu { isa, .. } => (
+                format!("{}x{}", isa.name(), isa.lanes()),
+                "-".to_string(),
+                "-".to_string(),
+            ),
+            Engine::Gpu { engine, .. } => {
+                let r = engine.adapter_report();
+                ("-".to_string(), r.name, r.driver)
+            }
+        };
+        RunRecord {
+            started: utc_now(),
+            engine: self.name().into(),
+            precision: self.precision().into(),
+            vectors,
+            threads: self.threads(),
+            adapter,
+            driver,
+            sweep_file: sweep_file.into(),
+            rows,
+            command: command_line(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -54,7 +54,7 @@ pub fn summary(path: &Path, by: &str, top: usize) -> Result<String, String> {
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;
     let row_c = t.column("row", path)?;
-    let first_metric = t.column("sync_err_max", path)?;
+    let first_metric = t.column(crate::metrics::METRIC_COLUMNS[0].name, path)?;
     let mut s = String::new();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for r in &t.rows {

@@ -1,86 +1,11 @@
-//! Time series of one network, sampled as the metrics are (MODEL.md 7): the in-memory form that
-//! both the trace CSV and the figures are made from, so that a plot shows what the CSV says.
+//! The trace CSV: one row per sample of [`Trace`], in the precision that computed it.
 
-use crate::engine::cpu::Sample;
-use crate::metrics::{sync_error, track_error};
-use crate::model::{Network, Stepping};
 use crate::output::csv::{sample_time, shortest};
-use crate::real::Vec2;
-use crate::robot::RobotParams;
 use std::io::Write;
 
-/// One sample of a traced network.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TracePoint {
-    /// Time (s).
-    pub t: f64,
-    /// Desired point `(xd, yd)` (m).
-    pub p_des: [f64; 2],
-    /// Per robot: joint angles `[q1, q2]` (rad).
-    pub q: Vec<[f64; 2]>,
-    /// Per robot: joint velocities `[dq1, dq2]` (rad/s).
-    pub q_dot: Vec<[f64; 2]>,
-    /// Per robot: end effector `[x, y]` (m).
-    pub p: Vec<[f64; 2]>,
-    /// Per robot: joint torques `[tau1, tau2]` (N m).
-    pub tau: Vec<[f64; 2]>,
-    /// `max_{i<j} |P_i - P_j|` (m).
-    pub sync_err: f64,
-    /// `max_i |P_i - P_des|` (m).
-    pub track_err: f64,
-}
-
-/// The time series of one network, with what a figure needs to draw it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trace {
-    /// Number of robots.
-    pub robots: usize,
-    /// The robot's parameters (to draw links and the workspace).
-    pub robot: RobotParams,
-    /// Desired circle centre (m) and radius (m).
-    pub circle: ([f64; 2], f64),
-    /// Synchronisation threshold (m).
-    pub eps_sync: f64,
-    /// Tracking threshold (m).
-    pub eps_track: f64,
-    /// How the run was stepped (to write sample times as step multiples).
-    pub stepping: Stepping,
-    /// The samples, every `every`-th of the run's metric samples.
-    pub points: Vec<TracePoint>,
-}
+pub use crate::trace::{Trace, TracePoint};
 
 impl Trace {
-    /// An empty trace for `net`.
-    pub fn new(net: &Network) -> Self {
-        Self {
-            robots: net.robots(),
-            robot: net.robot,
-            circle: (
-                [net.trajectory.center.x, net.trajectory.center.y],
-                net.trajectory.radius,
-            ),
-            eps_sync: net.metrics.eps_sync,
-            eps_track: net.metrics.eps_track,
-            stepping: net.stepping,
-            points: Vec::new(),
-        }
-    }
-
-    /// Records an engine sample.
-    pub fn push(&mut self, s: &Sample) {
-        let v = |x: &Vec2<f64>| [x.x, x.y];
-        self.points.push(TracePoint {
-            t: s.t,
-            p_des: v(&s.out.p_des),
-            q: s.q.iter().map(v).collect(),
-            q_dot: s.q_dot.iter().map(v).collect(),
-            p: s.out.p.iter().map(v).collect(),
-            tau: s.out.tau.iter().map(v).collect(),
-            sync_err: sync_error(&s.out.p),
-            track_err: track_error(&s.out.p, &s.out.p_des),
-        });
-    }
-
     /// The CSV header: `t, xd, yd`, per robot `q1_i, q2_i, dq1_i, dq2_i, x_i, y_i, tau1_i,
     /// tau2_i` (robots numbered from 1), then `sync_err, track_err`.
     pub fn header(&self) -> Vec<String> {

@@ -6,14 +6,14 @@ use super::data::{not_finite, too_fast, Observer, PackData};
 use super::fixed::{inner_stage, not_finite_rhs, start, take_sample};
 use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
 use crate::disturbance::{Side, EDGE_TOL};
-use crate::integrate::{dopri5_error, next_step, rk_step, Stages, DOPRI5};
+use crate::integrate::{dopri5_error, next_step, rk_step, Stages, CONTROLLER, DOPRI5};
 use crate::metrics::Status;
 use crate::model::Pack;
 use crate::real::{Mask, Real, Vec2};
 
 /// Rejections in a row after which a lane counts as diverged (the controller cannot make
 /// progress: a blow-up, not a hang).
-const MAX_REJECTED: u32 = 60;
+pub(crate) const MAX_REJECTED: u32 = 60;
 
 /// The smallest step, as a fraction of `max(duration, 1)`, that a lane may shrink to before it
 /// counts as diverged: 2^-20, 8 f32 ulps of the end time, the same floor as the GPU engine's f32
@@ -141,7 +141,11 @@ pub(super) fn run<R: Real, O: Observer<R>>(
 
         // Rejected lanes shrink their step and try again.
         let reject = !err.le(R::splat(1.0)) & data.running;
-        let shrunk = R::select(err.is_finite(), next_step(h_try, err, 5), h_try * 0.2);
+        let shrunk = R::select(
+            err.is_finite(),
+            next_step(h_try, err, 5),
+            h_try * CONTROLLER.min_ratio,
+        );
         let gave_up = R::Mask::from_fn(|i| {
             if !reject.lane(i) {
                 rejected[i] = 0;

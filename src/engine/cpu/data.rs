@@ -124,6 +124,20 @@ pub struct Sample<'a> {
     pub out: &'a RhsOut<f64>,
 }
 
+impl From<&Sample<'_>> for crate::trace::TracePoint {
+    fn from(s: &Sample<'_>) -> Self {
+        let v = |x: &Vec2<f64>| [x.x, x.y];
+        crate::trace::TracePoint::new(
+            s.t,
+            v(&s.out.p_des),
+            s.q.iter().map(v).collect(),
+            s.q_dot.iter().map(v).collect(),
+            s.out.p.iter().map(v).collect(),
+            s.out.tau.iter().map(v).collect(),
+        )
+    }
+}
+
 /// Called at every metric sample a run takes.
 pub trait Observer<R: Real> {
     /// The sample just taken (the lanes of `data.running` took it).

@@ -14,7 +14,7 @@
 //! memory stays bounded however long the run; a network that shares it with no other computes
 //! its own, in its pack.
 
-mod adaptive;
+pub(crate) mod adaptive;
 mod data;
 mod fixed;
 mod isa;

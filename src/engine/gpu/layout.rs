@@ -1,164 +1,373 @@
-//! Buffer layouts: one `#[repr(C)]` Pod struct per WGSL struct of `shaders/layout.wgsl`, same
-//! name with a `Gpu` prefix, same fields in the same order (WGSL `vec2<f32>` is `[f32; 2]` here;
-//! every struct is laid out so that neither side inserts padding), and the packing of a batch
-//! of [`Network`]s into the flat buffers the kernels index with offsets.
+//! Buffer layouts, defined here once: the `#[repr(C)]` Pod structs (their WGSL twins, named
+//! without the `Gpu` prefix, are written from them by [`super::prelude`]), the codes and the
+//! binding table the kernels share with the host, and the packing of a batch of [`Network`]s
+//! into the flat buffers the kernels index with offsets. Every struct is laid out so that
+//! neither side inserts padding (`vec2<f32>` fields at even words).
 
-use crate::disturbance::on_step_grid;
+use super::prelude::{gpu_struct, WgslType};
+use crate::disturbance::{on_step_grid, Side};
 use crate::integrate::tableau;
 use crate::metrics::{Metrics, Status};
 use crate::model::{Law, Method, Network};
-use bytemuck::{Pod, Zeroable};
 
-/// Twin of WGSL `RobotParams`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuRobotParams {
-    pub m: [f32; 4],
-    pub l: [f32; 5],
-    pub lc: [f32; 4],
-    pub inertia: [f32; 4],
-    pub g: f32,
-}
-
-/// Twin of WGSL `Trajectory`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuTrajectory {
-    pub center_x: f32,
-    pub center_y: f32,
-    pub radius: f32,
-    pub t_final: f32,
-}
-
-/// Twin of WGSL `MetricSettings`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuMetricSettings {
-    pub eps_sync: f32,
-    pub eps_track: f32,
-    pub t_from: f32,
-    pub t_to: f32,
-    pub speed_limit: f32,
-    pub singular_tol: f32,
-}
-
-/// Twin of WGSL `NetParams`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuNetParams {
-    pub robot: GpuRobotParams,
-    pub trajectory: GpuTrajectory,
-    pub metrics: GpuMetricSettings,
-    pub law: u32,
-    pub wrap_errors: u32,
-    pub method: u32,
-    pub n_robots: u32,
-    pub robot_offset: u32,
-    pub mat_offset: u32,
-    pub dist_offset: u32,
-    pub n_dist: u32,
-    pub n_steps: u32,
-    pub dt: f32,
-    pub h_last: f32,
-    pub duration: f32,
-    pub rtol: f32,
-    pub atol: f32,
-    pub trace_offset: u32,
-    pub trace_every: u32,
-}
-
-/// Twin of WGSL `RobotIn`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuRobotIn {
-    pub kp: [f32; 2],
-    pub kd: [f32; 2],
-    pub q0: [f32; 2],
-    pub qd0: [f32; 2],
-    pub b: f32,
-    pub pad: f32,
-}
-
-/// Twin of WGSL `Disturbance`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuDisturbance {
-    pub force: [f32; 2],
-    pub t0: f32,
-    pub duration: f32,
-    pub robot: u32,
-    pub pad: u32,
-}
-
-/// Twin of WGSL `RobotState`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuRobotState {
-    pub q: [f32; 2],
-    pub q_dot: [f32; 2],
-    pub q_ddot: [f32; 2],
-}
-
-/// Twin of WGSL `MetricAccumulator`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuMetricAccumulator {
-    pub samples: u32,
-    pub sync_settled: u32,
-    pub track_settled: u32,
-    pub tau_count: u32,
-    pub sync_max: f32,
-    pub sync_last: f32,
-    pub track_last: f32,
-    pub sync_since: f32,
-    pub track_since: f32,
-    pub sync_iae: f32,
-    pub tau_peak: f32,
-    pub tau_sq: f32,
-    pub effort: f32,
-}
-
-/// Twin of WGSL `NetState`: the row read back.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuNetState {
-    pub status: u32,
-    pub steps: u32,
-    pub acc: GpuMetricAccumulator,
-    pub t: f32,
-    pub h: f32,
-    pub rejected: u32,
-}
-
-/// Twin of WGSL `Dispatch` (the uniform).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct GpuDispatch {
-    pub n_nets: u32,
-    pub steps_per_dispatch: u32,
-    pub n_cases: u32,
-    pub total_robots: u32,
-}
-
-/// WGSL `STATUS_*`.
-pub const STATUS_FRESH: u32 = 0;
-pub const STATUS_RUNNING: u32 = 1;
-pub const STATUS_OK: u32 = 2;
-pub const STATUS_DIVERGED: u32 = 3;
-pub const STATUS_SINGULAR: u32 = 4;
-
-/// WGSL `METHOD_*` (integrate.wgsl) of a method.
-pub fn method_code(m: Method) -> u32 {
-    match m {
-        Method::Euler => 0,
-        Method::Ode3 => 1,
-        Method::Rk4 => 2,
-        Method::Dopri5 => METHOD_DOPRI5,
+gpu_struct! {
+    /// The robot's parameters (robot::RobotParams), SI units: masses (kg), lengths (m),
+    /// inertias (kg m^2), gravity (m/s^2).
+    pub struct GpuRobotParams => RobotParams {
+        pub m: [f32; 4],
+        pub l: [f32; 5],
+        pub lc: [f32; 4],
+        pub inertia: [f32; 4],
+        pub g: f32,
     }
 }
 
+gpu_struct! {
+    /// The desired circle (trajectory::Trajectory): centre and radius (m), period (s).
+    pub struct GpuTrajectory => Trajectory {
+        pub center_x: f32,
+        pub center_y: f32,
+        pub radius: f32,
+        pub t_final: f32,
+    }
+}
+
+gpu_struct! {
+    /// The metric window and thresholds (model::MetricSettings); an infinite t_to arrives as
+    /// f32::MAX.
+    pub struct GpuMetricSettings => MetricSettings {
+        /// m
+        pub eps_sync: f32,
+        /// m
+        pub eps_track: f32,
+        /// s
+        pub t_from: f32,
+        /// s
+        pub t_to: f32,
+        /// rad/s
+        pub speed_limit: f32,
+        /// |sin(theta3 - theta4)| under which a pose is singular.
+        pub singular_tol: f32,
+    }
+}
+
+gpu_struct! {
+    /// The immutable model of one network (model::Network); its robots, coupling rows and
+    /// pulses are found through offsets into the flat buffers.
+    pub struct GpuNetParams => NetParams {
+        pub robot: GpuRobotParams,
+        pub trajectory: GpuTrajectory,
+        pub metrics: GpuMetricSettings,
+        /// LAW_*
+        pub law: u32,
+        /// 1: errors wrapped to (-pi, pi].
+        pub wrap_errors: u32,
+        /// METHOD_*
+        pub method: u32,
+        pub n_robots: u32,
+        /// Into robots_in[] and state_io[].
+        pub robot_offset: u32,
+        /// Into coupling_in[]: M (n x n, row-major), then M^-1.
+        pub mat_offset: u32,
+        /// Into dists_in[].
+        pub dist_offset: u32,
+        pub n_dist: u32,
+        /// Fixed-step methods: steps; dopri5: ceil(duration / dt), an estimate.
+        pub n_steps: u32,
+        /// The step (s); dopri5: the first and the largest step.
+        pub dt: f32,
+        /// The last step (s), shortened to end on the duration (computed in f64 on the host).
+        pub h_last: f32,
+        /// s
+        pub duration: f32,
+        /// dopri5's relative tolerance (model::Stepping::rtol).
+        pub rtol: f32,
+        /// dopri5's absolute tolerance (rad, rad/s).
+        pub atol: f32,
+        /// Into trace_out[]: samples of TRACE_HEAD + TRACE_ROBOT n floats.
+        pub trace_offset: u32,
+        /// Every how many samples one is traced; 0: no trace.
+        pub trace_every: u32,
+    }
+}
+
+gpu_struct! {
+    /// Per robot: gains (model::Gains), b_i of the coupling, initial state (rad, rad/s).
+    pub struct GpuRobotIn => RobotIn {
+        pub kp: [f32; 2],
+        pub kd: [f32; 2],
+        pub q0: [f32; 2],
+        pub qd0: [f32; 2],
+        pub b: f32,
+        pub pad: f32,
+    }
+}
+
+gpu_struct! {
+    /// A force pulse (model::Disturbance): force (N) from t0 for duration (s) on robot (0-based
+    /// within its network).
+    pub struct GpuDisturbance => Disturbance {
+        pub force: [f32; 2],
+        pub t0: f32,
+        pub duration: f32,
+        pub robot: u32,
+        pub pad: u32,
+    }
+}
+
+gpu_struct! {
+    /// Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
+    /// evaluation (the first stage of the next step, data.now.q_ddot on the CPU).
+    pub struct GpuRobotState => RobotState {
+        pub q: [f32; 2],
+        pub q_dot: [f32; 2],
+        pub q_ddot: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// metrics::MetricAccumulator. Options become flags: `samples` counts window samples
+    /// (sync_max, sync_last, track_last, tau_peak are Some once it is > 0).
+    pub struct GpuMetricAccumulator => MetricAccumulator {
+        pub samples: u32,
+        pub sync_settled: u32,
+        pub track_settled: u32,
+        pub tau_count: u32,
+        /// m
+        pub sync_max: f32,
+        /// m
+        pub sync_last: f32,
+        /// m
+        pub track_last: f32,
+        /// s
+        pub sync_since: f32,
+        /// s
+        pub track_since: f32,
+        /// m s
+        pub sync_iae: f32,
+        /// N m
+        pub tau_peak: f32,
+        /// Sum of squared torques (N^2 m^2).
+        pub tau_sq: f32,
+        /// N^2 m^2 s
+        pub effort: f32,
+    }
+}
+
+gpu_struct! {
+    /// Per network run state; the row read back. `t`, `h`, `rejected` are the adaptive run's
+    /// clock (s), next step (s) and rejections in a row (adaptive.rs keeps them per lane).
+    pub struct GpuNetState => NetState {
+        /// STATUS_*
+        pub status: u32,
+        /// Accepted steps.
+        pub steps: u32,
+        pub acc: GpuMetricAccumulator,
+        pub t: f32,
+        pub h: f32,
+        pub rejected: u32,
+    }
+}
+
+gpu_struct! {
+    /// Per dispatch: how many networks, how many steps each may take.
+    pub struct GpuDispatch => Dispatch {
+        pub n_nets: u32,
+        pub steps_per_dispatch: u32,
+        /// Test kernels: cases in this dispatch.
+        pub n_cases: u32,
+        /// Test kernels: robots of all cases.
+        pub total_robots: u32,
+    }
+}
+
+/// `NetState::status`: not started yet.
+pub const STATUS_FRESH: u32 = 0;
+/// Started, not finished.
+pub const STATUS_RUNNING: u32 = 1;
+/// [`Status::Ok`].
+pub const STATUS_OK: u32 = 2;
+/// [`Status::Diverged`].
+pub const STATUS_DIVERGED: u32 = 3;
+/// [`Status::Singular`].
+pub const STATUS_SINGULAR: u32 = 4;
+
+/// The WGSL `STATUS_*` names and codes.
+pub const STATUS_CODES: [(&str, u32); 5] = [
+    ("FRESH", STATUS_FRESH),
+    ("RUNNING", STATUS_RUNNING),
+    ("OK", STATUS_OK),
+    ("DIVERGED", STATUS_DIVERGED),
+    ("SINGULAR", STATUS_SINGULAR),
+];
+
+/// WGSL `LAW_*` of a law.
+pub fn law_code(l: Law) -> u32 {
+    l as u32
+}
+
+/// WGSL `METHOD_*` of a method.
+pub fn method_code(m: Method) -> u32 {
+    m as u32
+}
+
 /// WGSL `METHOD_DOPRI5`: the adaptive method, stepped by the `step_adaptive` entry point.
-pub const METHOD_DOPRI5: u32 = 3;
+pub const METHOD_DOPRI5: u32 = Method::Dopri5 as u32;
+
+/// The WGSL `SIDE_*` names of the pulse sides.
+pub const SIDES: [(&str, Side); 2] = [("RIGHT", Side::Right), ("LEFT", Side::Left)];
+
+/// WGSL `SIDE_*` of a side.
+pub fn side_code(s: Side) -> u32 {
+    match s {
+        Side::Right => 0,
+        Side::Left => 1,
+    }
+}
+
+/// A trace sample's layout in floats: `HEAD` (t, then p_des x, y), then `ROBOT` per robot, at
+/// offsets `Q`, `Q_DOT`, `P`, `TAU` (each an x, y pair) within it. WGSL `TRACE_*`.
+pub const TRACE_OFFSETS: [(&str, usize); 7] = [
+    ("HEAD", TRACE_HEAD),
+    ("ROBOT", TRACE_ROBOT),
+    ("P_DES", TRACE_P_DES),
+    ("Q", TRACE_Q),
+    ("Q_DOT", TRACE_Q_DOT),
+    ("P", TRACE_P),
+    ("TAU", TRACE_TAU),
+];
+/// Floats of a trace sample before its robots.
+pub const TRACE_HEAD: usize = 3;
+/// Floats per robot of a trace sample.
+pub const TRACE_ROBOT: usize = 8;
+/// Offset of the desired point's x, y within the head (t is at 0).
+pub const TRACE_P_DES: usize = 1;
+/// Offset of a robot's joint angles within its floats.
+pub const TRACE_Q: usize = 0;
+/// Offset of its joint velocities.
+pub const TRACE_Q_DOT: usize = 2;
+/// Offset of its end effector.
+pub const TRACE_P: usize = 4;
+/// Offset of its torques.
+pub const TRACE_TAU: usize = 6;
+
+/// Floats of one trace sample of a network of `n` robots.
+pub fn trace_record(n: usize) -> usize {
+    TRACE_HEAD + TRACE_ROBOT * n
+}
+
+/// How the kernels use a binding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Access {
+    /// The uniform (one struct).
+    Uniform,
+    /// A storage array the kernels only read.
+    Read,
+    /// A storage array the kernels write (and may read).
+    ReadWrite,
+}
+
+/// The buffers, in binding order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    /// [`GpuDispatch`], the uniform.
+    Dispatch,
+    /// [`GpuNetParams`] per network.
+    Nets,
+    /// [`GpuRobotIn`] per robot.
+    Robots,
+    /// `M` then `M^-1` per network, row-major.
+    Coupling,
+    /// [`GpuDisturbance`] per pulse.
+    Dists,
+    /// [`GpuRobotState`] per robot.
+    State,
+    /// [`GpuNetState`] per network: the rows read back.
+    NetState,
+    /// Trace samples (floats, [`trace_record`] per sample).
+    Trace,
+    /// Test kernel inputs (floats).
+    TestIn,
+    /// Test kernel outputs (floats).
+    TestOut,
+}
+
+/// One binding of group 0.
+pub struct Binding {
+    /// Which buffer.
+    pub slot: Slot,
+    /// The WGSL global.
+    pub name: &'static str,
+    /// How the kernels use it.
+    pub access: Access,
+    /// WGSL type of the uniform, or of one element of the storage array.
+    pub element: fn() -> String,
+}
+
+/// Every binding, at its index: the WGSL declarations, the bind group layout and the upload
+/// are all built from this table.
+pub const BINDINGS: [Binding; 10] = [
+    Binding {
+        slot: Slot::Dispatch,
+        name: "dispatch_in",
+        access: Access::Uniform,
+        element: GpuDispatch::wgsl,
+    },
+    Binding {
+        slot: Slot::Nets,
+        name: "nets_in",
+        access: Access::Read,
+        element: GpuNetParams::wgsl,
+    },
+    Binding {
+        slot: Slot::Robots,
+        name: "robots_in",
+        access: Access::Read,
+        element: GpuRobotIn::wgsl,
+    },
+    Binding {
+        slot: Slot::Coupling,
+        name: "coupling_in",
+        access: Access::Read,
+        element: f32::wgsl,
+    },
+    Binding {
+        slot: Slot::Dists,
+        name: "dists_in",
+        access: Access::Read,
+        element: GpuDisturbance::wgsl,
+    },
+    Binding {
+        slot: Slot::State,
+        name: "state_io",
+        access: Access::ReadWrite,
+        element: GpuRobotState::wgsl,
+    },
+    Binding {
+        slot: Slot::NetState,
+        name: "net_state_io",
+        access: Access::ReadWrite,
+        element: GpuNetState::wgsl,
+    },
+    Binding {
+        slot: Slot::Trace,
+        name: "trace_out",
+        access: Access::ReadWrite,
+        element: f32::wgsl,
+    },
+    Binding {
+        slot: Slot::TestIn,
+        name: "test_in",
+        access: Access::Read,
+        element: f32::wgsl,
+    },
+    Binding {
+        slot: Slot::TestOut,
+        name: "test_out",
+        access: Access::ReadWrite,
+        element: f32::wgsl,
+    },
+];
 
 fn v2(v: &crate::real::Vec2<f64>) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
@@ -207,10 +416,7 @@ pub fn net_params(net: &Network) -> GpuNetParams {
             speed_limit: finite_f32(ms.speed_limit),
             singular_tol: ms.singular_tol as f32,
         },
-        law: match net.law {
-            Law::ComputedTorque => 0,
-            Law::PdPlus => 1,
-        },
+        law: law_code(net.law),
         wrap_errors: net.wrap_errors as u32,
         method: method_code(st.method),
         n_robots: net.robots() as u32,
@@ -369,19 +575,5 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
             STATUS_SINGULAR => Status::Singular,
             _ => Status::Ok,
         },
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    #[test]
-    fn sizes_match_wgsl() {
-        // WGSL sizes of the twins (all members 4-byte scalars or vec2<f32>, no implicit padding).
-        assert_eq!(std::mem::size_of::<GpuNetParams>(), 44 * 4);
-        assert_eq!(std::mem::size_of::<GpuRobotIn>(), 40);
-        assert_eq!(std::mem::size_of::<GpuDisturbance>(), 24);
-        assert_eq!(std::mem::size_of::<GpuRobotState>(), 24);
-        assert_eq!(std::mem::size_of::<GpuNetState>(), 18 * 4);
     }
 }

@@ -14,13 +14,14 @@ pub mod check;
 mod context;
 pub mod layout;
 pub mod pipelines;
+pub mod prelude;
 
 pub use check::{check, CheckReport};
 pub use context::{best_adapter, list_adapters, AdapterReport};
 
 use crate::metrics::Metrics;
 use crate::model::{Method, Network};
-use crate::output::trace::{Trace, TracePoint};
+use crate::trace::{Trace, TracePoint};
 use bytemuck::Zeroable;
 use layout::*;
 use pipelines::{Pipelines, Spec, CAPACITIES, MAX_ROBOTS};
@@ -156,7 +157,6 @@ pub fn stage_evaluations(net: &Network) -> u64 {
 /// The buffers of one chunk of a batch.
 pub(crate) struct Buffers {
     pub bind_group: wgpu::BindGroup,
-    pub _dispatch: wgpu::Buffer,
     pub net_state: wgpu::Buffer,
     pub trace: wgpu::Buffer,
     pub test_out: wgpu::Buffer,
@@ -344,41 +344,25 @@ impl GpuEngine {
             samples = needed;
         };
         let n = net.robots();
-        let rec = 3 + 8 * n;
+        let rec = trace_record(n);
         let taken = rows[0].steps as usize + 1; // samples 0..=steps were taken
         let mut trace = Trace::new(net);
-        let mut k = 0;
-        while k < taken {
+        for k in (0..taken).step_by(every) {
             let r = &tr[(k / every) * rec..(k / every + 1) * rec];
-            let w = |x: f32| x as f64;
-            let p: Vec<[f64; 2]> = (0..n)
-                .map(|i| [w(r[3 + 8 * i + 4]), w(r[3 + 8 * i + 5])])
-                .collect();
-            let pv: Vec<crate::real::Vec2<f64>> = p
-                .iter()
-                .map(|x| crate::real::Vec2::new(x[0], x[1]))
-                .collect();
-            let p_des = [w(r[1]), w(r[2])];
-            trace.points.push(TracePoint {
-                t: w(r[0]),
-                p_des,
-                q: (0..n)
-                    .map(|i| [w(r[3 + 8 * i]), w(r[3 + 8 * i + 1])])
-                    .collect(),
-                q_dot: (0..n)
-                    .map(|i| [w(r[3 + 8 * i + 2]), w(r[3 + 8 * i + 3])])
-                    .collect(),
-                tau: (0..n)
-                    .map(|i| [w(r[3 + 8 * i + 6]), w(r[3 + 8 * i + 7])])
-                    .collect(),
-                sync_err: crate::metrics::sync_error(&pv),
-                track_err: crate::metrics::track_error(
-                    &pv,
-                    &crate::real::Vec2::new(p_des[0], p_des[1]),
-                ),
-                p,
-            });
-            k += every;
+            let pair = |at: usize| [r[at] as f64, r[at + 1] as f64];
+            let robots = |field: usize| -> Vec<[f64; 2]> {
+                (0..n)
+                    .map(|i| pair(TRACE_HEAD + TRACE_ROBOT * i + field))
+                    .collect()
+            };
+            trace.points.push(TracePoint::new(
+                r[0] as f64,
+                pair(TRACE_P_DES),
+                robots(TRACE_Q),
+                robots(TRACE_Q_DOT),
+                robots(TRACE_P),
+                robots(TRACE_TAU),
+            ));
         }
         Ok(trace)
     }
@@ -417,7 +401,7 @@ impl GpuEngine {
         let p = up.packed;
         let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
             // Empty arrays still need a binding at least one element long: keep 256 bytes,
-            // more than any struct of layout.wgsl.
+            // more than any struct of the prelude.
             let mut v = bytes.to_vec();
             if v.len() < 256 {
                 v.resize(256, 0);
@@ -431,22 +415,6 @@ impl GpuEngine {
         let poison = |n: usize| vec![NAN_BITS; n.max(4)];
         let st = wgpu::BufferUsages::STORAGE;
         let rw = st | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let dispatch = init(
-            "dispatch",
-            bytemuck::bytes_of(&up.dispatch),
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        );
-        let nets = init("nets", bytemuck::cast_slice(&p.nets), st);
-        let robots = init("robots", bytemuck::cast_slice(&p.robots), st);
-        let coupling = init("coupling", bytemuck::cast_slice(&p.coupling), st);
-        let dists = init("dists", bytemuck::cast_slice(&p.dists), st);
-        // Every state element is written before it is read (q0 at the first dispatch): NaN
-        // poison makes any element the kernel forgot show up as a diverged row.
-        let state = init(
-            "state",
-            bytemuck::cast_slice(&poison(p.robots.len() * 6)),
-            rw,
-        );
         let zero_state;
         let ns: &[GpuNetState] = match up.net_state {
             Some(s) => s,
@@ -455,18 +423,32 @@ impl GpuEngine {
                 &zero_state
             }
         };
-        let net_state = init("net_state", bytemuck::cast_slice(ns), rw);
-        let trace = init("trace", bytemuck::cast_slice(&poison(up.trace_floats)), rw);
-        let test_in = init("test_in", bytemuck::cast_slice(up.test_in), st);
-        let test_out = init(
-            "test_out",
-            bytemuck::cast_slice(&poison(up.test_out_floats)),
-            rw,
-        );
-        let bufs = [
-            &dispatch, &nets, &robots, &coupling, &dists, &state, &net_state, &trace, &test_in,
-            &test_out,
-        ];
+        // Every state element is written before it is read (q0 at the first dispatch): NaN
+        // poison makes any element the kernel forgot show up as a diverged row.
+        let state = poison(p.robots.len() * 6);
+        let trace = poison(up.trace_floats);
+        let test_out = poison(up.test_out_floats);
+        let bufs: Vec<wgpu::Buffer> = BINDINGS
+            .iter()
+            .map(|b| {
+                let (bytes, usage): (&[u8], _) = match b.slot {
+                    Slot::Dispatch => (
+                        bytemuck::bytes_of(&up.dispatch),
+                        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    ),
+                    Slot::Nets => (bytemuck::cast_slice(&p.nets), st),
+                    Slot::Robots => (bytemuck::cast_slice(&p.robots), st),
+                    Slot::Coupling => (bytemuck::cast_slice(&p.coupling), st),
+                    Slot::Dists => (bytemuck::cast_slice(&p.dists), st),
+                    Slot::State => (bytemuck::cast_slice(&state), rw),
+                    Slot::NetState => (bytemuck::cast_slice(ns), rw),
+                    Slot::Trace => (bytemuck::cast_slice(&trace), rw),
+                    Slot::TestIn => (bytemuck::cast_slice(up.test_in), st),
+                    Slot::TestOut => (bytemuck::cast_slice(&test_out), rw),
+                };
+                init(b.name, bytes, usage)
+            })
+            .collect();
         let entries: Vec<wgpu::BindGroupEntry> = bufs
             .iter()
             .enumerate()
@@ -480,14 +462,13 @@ impl GpuEngine {
             layout: &self.pipelines.layout,
             entries: &entries,
         });
-        let keep = vec![nets, robots, coupling, dists, state, test_in];
+        let slot = |s: Slot| bufs[BINDINGS.iter().position(|b| b.slot == s).unwrap()].clone();
         Buffers {
             bind_group,
-            _dispatch: dispatch,
-            net_state,
-            trace,
-            test_out,
-            _keep: keep,
+            net_state: slot(Slot::NetState),
+            trace: slot(Slot::Trace),
+            test_out: slot(Slot::TestOut),
+            _keep: bufs,
         }
     }
 
@@ -581,7 +562,7 @@ impl GpuEngine {
             let p = &mut packed.nets[0];
             p.trace_every = every as u32;
             p.trace_offset = 0;
-            trace_floats = samples * (3 + 8 * p.n_robots as usize);
+            trace_floats = samples * trace_record(p.n_robots as usize);
         }
         let wg = self.options.workgroup_size;
         // Lanes of one SIMD group run each loop as long as any of them needs it, so the budget

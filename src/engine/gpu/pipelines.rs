@@ -1,6 +1,6 @@
 //! Shader assembly and the compute pipelines, created once per variant and reused.
 
-use super::layout::net_params;
+use super::layout::{net_params, Access, BINDINGS};
 use super::GpuError;
 use crate::model::Network;
 use std::collections::HashMap;
@@ -34,10 +34,10 @@ fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
     out
 }
 
-/// The shader sources in the order they are concatenated: layout first (structs, bindings),
-/// then one file per CPU module in dependency order, the batch entry point, the test kernels.
+/// The shader sources in the order they are concatenated after the generated prelude: the
+/// network accessors, then one file per CPU module in dependency order, the batch entry points.
 pub const SHADER_FILES: [(&str, &str); 9] = [
-    ("layout.wgsl", include_str!("../../../shaders/layout.wgsl")),
+    ("net.wgsl", include_str!("../../../shaders/net.wgsl")),
     (
         "kinematics.wgsl",
         include_str!("../../../shaders/kinematics.wgsl"),
@@ -78,11 +78,11 @@ pub const CAPACITIES: [u32; 3] = [4, 16, 64];
 /// The largest network the kernels take.
 pub const MAX_ROBOTS: usize = 64;
 
-/// `SPEC_ANY` of layout.wgsl: the setting is read from each network.
+/// WGSL `SPEC_ANY`: the setting is read from each network.
 pub const ANY: u32 = 255;
 
 /// What every network of one step dispatch shares, fixed into its pipeline as the override
-/// constants `SPEC_*` of layout.wgsl so that the compiler drops the code of every other case
+/// constants `SPEC_*` of the prelude so that the compiler drops the code of every other case
 /// (lavapipe runs both sides of each branch, masked, so dead code there costs in full). The
 /// host groups a batch's networks by it; a sweep usually has one or a few.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -114,16 +114,31 @@ impl Spec {
         }
     }
 
+    /// The WGSL override constants, and what each fixes.
+    pub const OVERRIDES: [(&'static str, &'static str); 6] = [
+        (
+            "SPEC_ROBOTS",
+            "The robots of every network: loops over robots get a constant trip count, which \
+             lets the compiler unroll them and index the private arrays by constants.",
+        ),
+        ("SPEC_LAW", "LAW_* of every network."),
+        ("SPEC_WRAP", "1: every network wraps its errors."),
+        ("SPEC_METHOD", "METHOD_* of every network."),
+        ("SPEC_PULSES", "0: no network of the dispatch has a pulse."),
+        ("SPEC_TRACE", "0: the dispatch traces nothing."),
+    ];
+
     fn constants(&self) -> [(&'static str, f64); 6] {
-        [
-            ("SPEC_ROBOTS", self.robots as f64),
-            ("SPEC_LAW", self.law as f64),
-            ("SPEC_WRAP", self.wrap as f64),
-            ("SPEC_METHOD", self.method as f64),
-            ("SPEC_PULSES", self.pulses as f64),
+        let v = [
+            self.robots,
+            self.law,
+            self.wrap,
+            self.method,
+            self.pulses,
             // Traces run in the generic pipeline (one network never pays for a compile).
-            ("SPEC_TRACE", 0.0),
-        ]
+            0,
+        ];
+        std::array::from_fn(|i| (Self::OVERRIDES[i].0, v[i] as f64))
     }
 }
 
@@ -138,30 +153,15 @@ pub fn mat_cache(capacity: u32) -> u32 {
     }
 }
 
-/// The concatenated source with `MAX_ROBOTS` set to `capacity`.
+/// The generated prelude of the variant of `capacity` robots, then the kernels.
 pub fn source(capacity: u32, with_tests: bool) -> String {
-    let mut s = String::new();
+    let mut s = super::prelude::prelude(capacity);
     for (name, text) in SHADER_FILES
         .iter()
         .chain(with_tests.then_some(&TEST_SHADER))
     {
-        s.push_str(&format!("// ---- {name} ----\n"));
-        if *name == "layout.wgsl" {
-            s.push_str(
-                &text
-                    .replace(
-                        "const MAX_ROBOTS: u32 = 64u;",
-                        &format!("const MAX_ROBOTS: u32 = {capacity}u;"),
-                    )
-                    .replace(
-                        "const MAT_CACHE: u32 = 1u;",
-                        &format!("const MAT_CACHE: u32 = {}u;", mat_cache(capacity)),
-                    ),
-            );
-        } else {
-            s.push_str(text);
-        }
-        s.push('\n');
+        s.push_str(&format!("\n// ---- {name} ----\n"));
+        s.push_str(text);
     }
     s
 }
@@ -222,39 +222,26 @@ pub fn compile_with(
     }
 }
 
-/// The one bind group layout every pipeline shares (bindings of shaders/layout.wgsl).
+/// The one bind group layout every pipeline shares ([`BINDINGS`]).
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let entries = [
-        wgpu::BindGroupLayoutEntry {
-            binding: 0,
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupLayoutEntry {
+            binding: i as u32,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
+                ty: match b.access {
+                    Access::Uniform => wgpu::BufferBindingType::Uniform,
+                    Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                    Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                },
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
             count: None,
-        },
-        storage(1, true),
-        storage(2, true),
-        storage(3, true),
-        storage(4, true),
-        storage(5, false),
-        storage(6, false),
-        storage(7, false),
-        storage(8, true),
-        storage(9, false),
-    ];
+        })
+        .collect();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("syncsweep bindings"),
         entries: &entries,

@@ -1,0 +1,536 @@
+//! The WGSL prelude, written from the Rust definitions: every struct the host shares with the
+//! kernels, the bindings, the codes (status, law, method, pulse side), the capacities, the trace
+//! record layout, the Butcher tableaux and the adaptive controller's constants. The kernels in
+//! `shaders/*.wgsl` are compiled after it, so a field, code or coefficient is edited in Rust
+//! only and both sides change together. `shaders/prelude.wgsl` is a copy for readers, kept
+//! current by a test (it is never compiled).
+//!
+//! A struct gets its WGSL twin by being declared through [`gpu_struct!`]: the macro writes the
+//! `#[repr(C)]` Pod struct and a [`WgslStruct`] description of it (names, WGSL types, byte
+//! offsets, doc comments). A naga reflection test checks that WGSL lays each one out at the
+//! offsets Rust gives it (`tests::wgsl_layout_matches_rust`).
+
+use super::layout::{self, Access, BINDINGS};
+use super::pipelines::{mat_cache, Spec, ANY};
+use crate::integrate::{tableau, DOPRI5};
+use crate::model::{Law, Method};
+use std::fmt::Write;
+
+/// A Rust type with a WGSL spelling of the same size and layout.
+pub trait WgslType {
+    /// The WGSL type name.
+    fn wgsl() -> String;
+}
+
+impl WgslType for f32 {
+    fn wgsl() -> String {
+        "f32".into()
+    }
+}
+
+impl WgslType for u32 {
+    fn wgsl() -> String {
+        "u32".into()
+    }
+}
+
+/// `[f32; 2]` is a `vec2<f32>` (a joint pair, a point, a force): WGSL aligns it to 8 bytes, so
+/// a struct places it at an even word (the reflection test holds every struct to that).
+/// Longer arrays are `array<f32, N>` (4-byte aligned, stride 4).
+impl<const N: usize> WgslType for [f32; N] {
+    fn wgsl() -> String {
+        if N == 2 {
+            "vec2<f32>".into()
+        } else {
+            format!("array<f32, {N}>")
+        }
+    }
+}
+
+/// One field of a [`WgslStruct`].
+#[derive(Clone, Debug)]
+pub struct Member {
+    /// Field name, the same on both sides.
+    pub name: &'static str,
+    /// WGSL type.
+    pub wgsl: String,
+    /// Byte offset in the Rust struct (`offset_of!`).
+    pub offset: usize,
+    /// Bytes.
+    pub size: usize,
+    /// The Rust doc comment, one entry per line; it becomes the WGSL comment.
+    pub doc: &'static [&'static str],
+}
+
+/// A `#[repr(C)]` struct with a WGSL twin of the same name less its `Gpu` prefix.
+pub trait WgslStruct: bytemuck::Pod {
+    /// The WGSL name.
+    const NAME: &'static str;
+    /// The Rust doc comment, one entry per line.
+    const DOC: &'static [&'static str];
+    /// The fields in order.
+    fn members() -> Vec<Member>;
+}
+
+/// Declares a `#[repr(C)]` Pod struct whose WGSL twin is written by [`prelude`]: `pub struct
+/// GpuX => X { /// doc \n pub field: type, ... }`. Field types must implement [`WgslType`].
+macro_rules! gpu_struct {
+    (
+        $(#[doc = $doc:literal])*
+        pub struct $rust:ident => $wgsl:ident {
+            $( $(#[doc = $fdoc:literal])* pub $f:ident : $t:ty ),* $(,)?
+        }
+    ) => {
+        $(#[doc = $doc])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct $rust {
+            $( $(#[doc = $fdoc])* pub $f: $t ),*
+        }
+
+        impl $crate::engine::gpu::prelude::WgslStruct for $rust {
+            const NAME: &'static str = stringify!($wgsl);
+            const DOC: &'static [&'static str] = &[$($doc),*];
+            fn members() -> Vec<$crate::engine::gpu::prelude::Member> {
+                vec![$($crate::engine::gpu::prelude::Member {
+                    name: stringify!($f),
+                    wgsl: <$t as $crate::engine::gpu::prelude::WgslType>::wgsl(),
+                    offset: std::mem::offset_of!($rust, $f),
+                    size: std::mem::size_of::<$t>(),
+                    doc: &[$($fdoc),*],
+                }),*]
+            }
+        }
+
+        impl $crate::engine::gpu::prelude::WgslType for $rust {
+            fn wgsl() -> String {
+                stringify!($wgsl).into()
+            }
+        }
+    };
+}
+pub(crate) use gpu_struct;
+
+/// A struct's WGSL text and its description, for writing and for the reflection test.
+pub struct StructDef {
+    /// WGSL name.
+    pub name: &'static str,
+    /// Rust `size_of`.
+    pub size: usize,
+    /// Doc lines.
+    pub doc: &'static [&'static str],
+    /// Fields.
+    pub members: Vec<Member>,
+}
+
+impl StructDef {
+    /// The description of `T`.
+    pub fn of<T: WgslStruct>() -> StructDef {
+        StructDef {
+            name: T::NAME,
+            size: std::mem::size_of::<T>(),
+            doc: T::DOC,
+            members: T::members(),
+        }
+    }
+}
+
+fn comment(out: &mut String, indent: &str, doc: &[&str]) {
+    for line in doc {
+        match line.strip_prefix(' ').unwrap_or(line) {
+            "" => {
+                let _ = writeln!(out, "{indent}//");
+            }
+            text => {
+                let _ = writeln!(out, "{indent}// {text}");
+            }
+        }
+    }
+}
+
+fn write_struct(out: &mut String, s: &StructDef) {
+    comment(out, "", s.doc);
+    let _ = writeln!(out, "struct {} {{", s.name);
+    for m in &s.members {
+        match m.doc {
+            // A unit or a code name reads best beside its field.
+            [one] if one.len() <= 24 => {
+                let _ = writeln!(out, "    {}: {}, // {}", m.name, m.wgsl, one.trim());
+            }
+            doc => {
+                comment(out, "    ", doc);
+                let _ = writeln!(out, "    {}: {},", m.name, m.wgsl);
+            }
+        }
+    }
+    out.push_str("}\n\n");
+}
+
+/// `doc` as `//` lines of at most 100 columns.
+fn wrapped(out: &mut String, doc: &str) {
+    let mut line = String::from("//");
+    for word in doc.split_whitespace() {
+        if line.len() + 1 + word.len() > 100 {
+            let _ = writeln!(out, "{line}");
+            line = String::from("//");
+        }
+        line.push(' ');
+        line.push_str(word);
+    }
+    if line.len() > 2 {
+        let _ = writeln!(out, "{line}");
+    }
+}
+
+fn write_u32(out: &mut String, name: &str, v: u32, doc: &str) {
+    wrapped(out, doc);
+    let _ = writeln!(out, "const {name}: u32 = {v}u;");
+}
+
+/// An f32 literal WGSL parses to the f32 nearest the f64 (Rust's shortest round-trip digits of
+/// the f64; WGSL rounds the literal once, as `as f32` does).
+fn f32_literal(x: f64) -> String {
+    let s = format!("{x:?}");
+    if s.contains(['.', 'e']) {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn write_f32_array(out: &mut String, name: &str, rows: &[Vec<f64>], doc: &str) {
+    let len: usize = rows.iter().map(Vec::len).sum();
+    wrapped(out, doc);
+    let _ = writeln!(
+        out,
+        "var<private> {name}: array<f32, {len}> = array<f32, {len}>("
+    );
+    for r in rows {
+        let items: Vec<String> = r.iter().map(|&x| f32_literal(x)).collect();
+        let _ = writeln!(out, "    {},", items.join(", "));
+    }
+    out.push_str(");\n");
+}
+
+/// Every struct shared with the host, in declaration order (a struct after those it contains).
+pub fn structs() -> Vec<StructDef> {
+    use layout::*;
+    vec![
+        StructDef::of::<GpuRobotParams>(),
+        StructDef::of::<GpuTrajectory>(),
+        StructDef::of::<GpuMetricSettings>(),
+        StructDef::of::<GpuNetParams>(),
+        StructDef::of::<GpuRobotIn>(),
+        StructDef::of::<GpuDisturbance>(),
+        StructDef::of::<GpuRobotState>(),
+        StructDef::of::<GpuMetricAccumulator>(),
+        StructDef::of::<GpuNetState>(),
+        StructDef::of::<GpuDispatch>(),
+    ]
+}
+
+/// Stages to which every tableau is padded on the device (dopri5's seven).
+pub const PADDED_STAGES: usize = 7;
+
+fn tableaux(out: &mut String) {
+    let s = PADDED_STAGES;
+    write_u32(
+        out,
+        "PADDED_STAGES",
+        s as u32,
+        "Stages of every padded tableau below.",
+    );
+    let tabs: Vec<_> = Method::ALL.iter().map(|&m| (m, tableau(m))).collect();
+    let stages: Vec<String> = tabs
+        .iter()
+        .map(|(_, t)| format!("{}u", t.c.len()))
+        .collect();
+    let _ = writeln!(
+        out,
+        "// Butcher tableaux of integrate.rs padded to {s} stages, indexed at run time by method\n\
+         // (METHOD_*) and stage: c[m * {s} + i], a[m * {} + i * {s} + j], b[m * {s} + i].",
+        s * s
+    );
+    let _ = writeln!(
+        out,
+        "var<private> STAGES: array<u32, {n}> = array<u32, {n}>({});",
+        stages.join(", "),
+        n = tabs.len()
+    );
+    let pad = |v: &[f64]| {
+        let mut r = v.to_vec();
+        r.resize(s, 0.0);
+        r
+    };
+    let c: Vec<Vec<f64>> = tabs.iter().map(|(_, t)| pad(t.c)).collect();
+    let mut a = Vec::new();
+    for (_, t) in &tabs {
+        for i in 0..s {
+            a.push(pad(t.a.get(i).copied().unwrap_or(&[])));
+        }
+    }
+    let b: Vec<Vec<f64>> = tabs.iter().map(|(_, t)| pad(t.b)).collect();
+    write_f32_array(out, "TAB_C", &c, "Nodes.");
+    write_f32_array(
+        out,
+        "TAB_A",
+        &a,
+        "Coupling coefficients, a row per stage (dopri5's row 6 is its FSAL row, equal to b).",
+    );
+    write_f32_array(out, "TAB_B", &b, "Weights.");
+    write_f32_array(
+        out,
+        "DOPRI5_E",
+        &[pad(DOPRI5.e)],
+        "dopri5's error weights b - b_hat.",
+    );
+}
+
+/// The prelude of the variant whose private arrays hold `capacity` robots.
+pub fn prelude(capacity: u32) -> String {
+    let mut out = String::from(
+        "// Generated by src/engine/gpu/prelude.rs from the Rust definitions (layout.rs, \
+         integrate.rs,\n// model, adaptive.rs): edit those, not this. Every struct has a \
+         #[repr(C)] twin named\n// with a `Gpu` prefix; tests::wgsl_layout_matches_rust checks \
+         their offsets with naga.\n\n",
+    );
+    for s in structs() {
+        write_struct(&mut out, &s);
+    }
+
+    out.push_str("// How a network's run stands (NetState::status).\n");
+    for (name, v) in layout::STATUS_CODES {
+        write_u32(&mut out, &format!("STATUS_{name}"), v, "");
+    }
+    out.push_str("// Control laws (NetParams::law), model::Law.\n");
+    for law in Law::ALL {
+        write_u32(
+            &mut out,
+            &format!("LAW_{}", law.name().to_uppercase()),
+            layout::law_code(law),
+            "",
+        );
+    }
+    out.push_str("// Integration methods (NetParams::method), model::Method.\n");
+    for m in Method::ALL {
+        write_u32(
+            &mut out,
+            &format!("METHOD_{}", m.name().to_uppercase()),
+            layout::method_code(m),
+            "",
+        );
+    }
+    out.push_str(
+        "// Which one-sided value of a pulse a stage sees at an edge (disturbance::Side).\n",
+    );
+    for (name, side) in layout::SIDES {
+        write_u32(
+            &mut out,
+            &format!("SIDE_{name}"),
+            layout::side_code(side),
+            "",
+        );
+    }
+    out.push('\n');
+
+    write_u32(
+        &mut out,
+        "MAX_ROBOTS",
+        capacity,
+        "Robots the private arrays of this pipeline variant hold (pipelines.rs::CAPACITIES).",
+    );
+    write_u32(
+        &mut out,
+        "MAT_CACHE",
+        mat_cache(capacity),
+        "Floats of the private copies of M and M^-1 (pipelines.rs::mat_cache): the whole \
+         matrix at capacity 4, else 1 and the kernels read storage.",
+    );
+    write_u32(
+        &mut out,
+        "SPEC_ANY",
+        ANY,
+        "A SPEC_* value that leaves the setting to each network.",
+    );
+    write_u32(
+        &mut out,
+        "MAX_REJECTED",
+        crate::engine::cpu::adaptive::MAX_REJECTED,
+        "adaptive.rs: rejections in a row after which a network counts as diverged.",
+    );
+    let _ = writeln!(
+        out,
+        "// adaptive.rs: a step under H_MIN_FRACTION max(duration, 1) s gives up.\n\
+         const H_MIN_FRACTION: f32 = {};",
+        f32_literal(crate::engine::cpu::adaptive::H_MIN_FRACTION)
+    );
+    let ctl = crate::integrate::CONTROLLER;
+    let _ = writeln!(
+        out,
+        "// integrate.rs::next_step: safety factor, and the least and largest step ratios.\n\
+         const STEP_SAFETY: f32 = {};\nconst STEP_SHRINK: f32 = {};\nconst STEP_GROW: f32 = {};",
+        f32_literal(ctl.safety),
+        f32_literal(ctl.min_ratio),
+        f32_literal(ctl.max_ratio)
+    );
+    out.push_str(
+        "// A trace sample: TRACE_HEAD floats (t, then p_des), then TRACE_ROBOT floats per robot\n\
+         // at the offsets TRACE_Q, TRACE_Q_DOT, TRACE_P, TRACE_TAU (each an x, y pair).\n",
+    );
+    for (name, v) in layout::TRACE_OFFSETS {
+        write_u32(&mut out, &format!("TRACE_{name}"), v as u32, "");
+    }
+    out.push('\n');
+    tableaux(&mut out);
+    out.push('\n');
+
+    out.push_str(
+        "// Bindings (layout.rs::BINDINGS): `_in` the kernels only read, `_out` they only write,\n\
+         // `_io` they read and write (a network's state, kept between dispatches).\n",
+    );
+    for (i, b) in BINDINGS.iter().enumerate() {
+        let space = match b.access {
+            Access::Uniform => "uniform".to_string(),
+            Access::Read => "storage, read".to_string(),
+            Access::ReadWrite => "storage, read_write".to_string(),
+        };
+        let ty = if b.access == Access::Uniform {
+            (b.element)()
+        } else {
+            format!("array<{}>", (b.element)())
+        };
+        let _ = writeln!(
+            out,
+            "@group(0) @binding({i}) var<{space}> {}: {ty};",
+            b.name
+        );
+    }
+    out.push('\n');
+
+    out.push_str(
+        "// Pipeline specialisation (pipelines.rs::Spec): a value other than SPEC_ANY fixes a\n\
+         // setting for every network of the dispatch, and the compiler drops the code of the\n\
+         // other values.\n",
+    );
+    for (name, doc) in Spec::OVERRIDES {
+        wrapped(&mut out, doc);
+        let _ = writeln!(out, "override {name}: u32 = {ANY}u;");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::gpu::pipelines::{source, CAPACITIES};
+    use naga::{AddressSpace, StorageAccess, TypeInner};
+
+    fn module(capacity: u32) -> naga::Module {
+        let src = source(capacity, true);
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)))
+    }
+
+    /// naga's layout of every shared struct equals Rust's: size, each field's name and offset,
+    /// and an alignment that divides the size (an array of it has Rust's stride).
+    #[test]
+    fn wgsl_layout_matches_rust() {
+        let m = module(4);
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(m.to_ctx()).expect("layout");
+        for s in structs() {
+            let (h, ty) = m
+                .types
+                .iter()
+                .find(|(_, t)| t.name.as_deref() == Some(s.name))
+                .unwrap_or_else(|| panic!("struct {} missing from the WGSL", s.name));
+            let TypeInner::Struct { members, span } = &ty.inner else {
+                panic!("{} is not a struct", s.name);
+            };
+            assert_eq!(*span as usize, s.size, "size of {}", s.name);
+            let align = layouter[h].alignment.round_up(1) as usize;
+            assert_eq!(
+                s.size % align,
+                0,
+                "{} (align {align}) has a stride other than Rust's",
+                s.name
+            );
+            let names: Vec<_> = members.iter().map(|x| x.name.clone().unwrap()).collect();
+            let rust: Vec<_> = s.members.iter().map(|x| x.name.to_string()).collect();
+            assert_eq!(names, rust, "fields of {}", s.name);
+            for (w, r) in members.iter().zip(&s.members) {
+                assert_eq!(
+                    w.offset as usize, r.offset,
+                    "offset of {}.{}",
+                    s.name, r.name
+                );
+                assert_eq!(
+                    layouter[w.ty].size as usize, r.size,
+                    "size of {}.{}",
+                    s.name, r.name
+                );
+            }
+        }
+    }
+
+    /// Every binding the WGSL declares is the table's, at its index, with its access.
+    #[test]
+    fn wgsl_bindings_match_the_table() {
+        let m = module(16);
+        let mut seen = 0;
+        for (_, g) in m.global_variables.iter() {
+            let Some(rb) = &g.binding else { continue };
+            seen += 1;
+            let b = &BINDINGS[rb.binding as usize];
+            assert_eq!(rb.group, 0);
+            assert_eq!(g.name.as_deref(), Some(b.name));
+            let ok = match (&g.space, b.access) {
+                (AddressSpace::Uniform, Access::Uniform) => true,
+                (AddressSpace::Storage { access }, Access::Read) => *access == StorageAccess::LOAD,
+                (AddressSpace::Storage { access }, Access::ReadWrite) => {
+                    access.contains(StorageAccess::LOAD | StorageAccess::STORE)
+                }
+                _ => false,
+            };
+            assert!(
+                ok,
+                "binding {} ({}) has access {:?}",
+                rb.binding, b.name, g.space
+            );
+        }
+        assert_eq!(seen, BINDINGS.len());
+    }
+
+    /// Each variant's source parses, with its capacity in MAX_ROBOTS.
+    #[test]
+    fn every_variant_parses_with_its_capacity() {
+        for cap in CAPACITIES {
+            let m = module(cap);
+            let c = m
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some("MAX_ROBOTS"))
+                .expect("MAX_ROBOTS");
+            let naga::Expression::Literal(naga::Literal::U32(v)) = m.global_expressions[c.1.init]
+            else {
+                panic!("MAX_ROBOTS is not a literal");
+            };
+            assert_eq!(v, cap);
+        }
+    }
+
+    /// The copy for readers is the prelude of the largest variant. `SYNCSWEEP_BLESS=1` rewrites it.
+    #[test]
+    fn shaders_prelude_copy_is_current() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/prelude.wgsl");
+        let want = prelude(*CAPACITIES.last().unwrap());
+        if std::env::var_os("SYNCSWEEP_BLESS").is_some() {
+            std::fs::write(path, &want).unwrap();
+        }
+        let have = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            have == want,
+            "shaders/prelude.wgsl is out of date with the Rust definitions: run \
+             `SYNCSWEEP_BLESS=1 cargo test --lib prelude` and commit it"
+        );
+    }
+}
