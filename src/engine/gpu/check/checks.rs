@@ -1,0 +1,714 @@
+//! The checks: each test kernel against its CPU twin on random inputs.
+
+use super::fixtures::{random_case, random_q, random_robot, random_state, single};
+use super::harness::{
+    f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PerNetwork, PoseOut, StepNet,
+    StepRobot, TrigOut,
+};
+use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
+use crate::control::Evaluation;
+use crate::disturbance::Side;
+use crate::engine::cpu::Reference;
+use crate::engine::gpu::layout::{finish, GpuNetState, Packed};
+use crate::engine::gpu::{GpuEngine, GpuError};
+use crate::metrics::{MetricAccumulator, Status};
+use crate::model::Method;
+use crate::real::Vec2;
+use crate::robot::{Dynamics, Pose, RobotParams};
+use crate::trajectory::Trajectory;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+/// The device's trig accuracy: largest absolute error of `sin`, `cos` (arguments in
+/// [-2 pi, 2 pi]) and `atan2` (rad) over a dense set of f32 inputs, against f64. Every
+/// tolerance below is a multiple of `max(U, this)`: the kernels cannot be more accurate than
+/// the functions they are built from, and WGSL lets a device be as coarse as 2^-11.
+pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
+    // One `[x, y, x']` per case: sin(x), cos(x), atan2(y, x').
+    let mut args: Vec<[f32; 3]> = Vec::with_capacity(cases);
+    let mut packed = Packed::default();
+    for k in 0..cases {
+        let x = (-2.0 * PI + 4.0 * PI * (k as f64 + 0.5) / cases as f64) as f32;
+        let a = 2.0 * PI * k as f64 / cases as f64 * 7.0;
+        let r = 0.05 + 0.5 * ((k * 37) % 101) as f64 / 101.0;
+        args.push([x, (r * a.sin()) as f32, (r * a.cos()) as f32]);
+        // The test kernels size their dispatch by the number of networks.
+        if packed.nets.is_empty() {
+            packed.push(&single(RobotParams::default()));
+        }
+    }
+    let mut packed_all = Packed::default();
+    for _ in 0..cases {
+        packed_all.nets.push(packed.nets[0]);
+    }
+    packed_all.robots = packed.robots.clone();
+    packed_all.coupling = packed.coupling.clone();
+    let out: Vec<TrigOut> = e.run_per_case("test_trig", &packed_all, args.as_flattened())?;
+    let mut q = Quantity::new("device trig", "sin,cos,atan2", "WGSL bound 2^-11 absolute");
+    for (a, o) in args.iter().zip(&out) {
+        let [x, y, xx] = a.map(|v| v as f64);
+        q.cmp(o.sin, x.sin(), 1.0, 1.0 / 2048.0, || format!("sin({x})"));
+        q.cmp(o.cos, x.cos(), 1.0, 1.0 / 2048.0, || format!("cos({x})"));
+        let d = crate::control::wrap_angle(o.atan2 - y.atan2(xx));
+        q.cmp(y.atan2(xx) + d, y.atan2(xx), 1.0, 1.0 / 2048.0, || {
+            format!("atan2({y}, {xx})")
+        });
+    }
+    Ok(q)
+}
+
+/// The round-off unit the tolerances scale with on this device: `max(U, trig accuracy)`.
+pub fn device_unit(e: &GpuEngine) -> Result<f64, GpuError> {
+    Ok(check_trig(e, 4096)?.max_abs.max(U))
+}
+
+/// forward_kinematics: P, theta3, theta4 at random robots and angles.
+pub fn check_forward_kinematics(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input = Vec::new();
+    let mut cpu = Vec::new();
+    for k in 0..cases {
+        let robot = random_robot(&mut rng);
+        // One case in 8 cannot assemble (base too long): the flag must agree too.
+        let mut robot_case = robot;
+        if k % 8 == 7 {
+            robot_case.l[4] = 0.6;
+        }
+        let q = r32(random_q(&mut rng, &robot));
+        packed.push(&single(robot_case));
+        input.extend_from_slice(&f32v(&q));
+        let rb = RobotParams {
+            l: robot_case.l.map(|x| x as f32 as f64),
+            ..robot_case
+        };
+        cpu.push((Pose::checked(&rb, &q, 0.0).ok(), kappa(&rb, &q)));
+    }
+    let out: Vec<PoseOut> = e.run_per_case("test_forward_kinematics", &packed, &input)?;
+    const R: &str =
+        "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
+    let mut p = Quantity::new("forward_kinematics", "P (m)", R);
+    let mut th = Quantity::new("forward_kinematics", "theta3,4 (rad)", R);
+    let mut ok = Quantity::new("forward_kinematics", "assembles", "exact");
+    for (k, ((c, kap), o)) in cpu.iter().zip(&out).enumerate() {
+        ok.same(o.assembles, c.is_some(), || format!("case {k}"));
+        if let (Some(c), Some(kap)) = (c, kap) {
+            let tol = 64.0 * unit * kap;
+            let l = 0.5; // m: the scale of every length in a Table I robot
+            p.cmp(o.p[0], c.p[0], l, tol, || format!("case {k} x"));
+            p.cmp(o.p[1], c.p[1], l, tol, || format!("case {k} y"));
+            // theta compared modulo 2 pi (atan2 branch cut at +-pi).
+            let d3 = crate::control::wrap_angle(o.theta3 - c.theta3());
+            let d4 = crate::control::wrap_angle(o.theta4 - c.theta4());
+            th.cmp(c.theta3() + d3, c.theta3(), PI, tol, || {
+                format!("case {k} theta3")
+            });
+            th.cmp(c.theta4() + d4, c.theta4(), PI, tol, || {
+                format!("case {k} theta4")
+            });
+        }
+    }
+    Ok(vec![p, th, ok])
+}
+
+/// reduced_dynamics: D, C, G, J_P, passive rates.
+pub fn check_reduced_dynamics(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..cases {
+        let robot = random_robot(&mut rng);
+        let rb32 = RobotParams {
+            m: robot.m.map(|x| x as f32 as f64),
+            l: robot.l.map(|x| x as f32 as f64),
+            lc: robot.lc.map(|x| x as f32 as f64),
+            inertia: robot.inertia.map(|x| x as f32 as f64),
+            g: robot.g as f32 as f64,
+        };
+        let q = r32(random_q(&mut rng, &robot));
+        let qd = r32(Vec2::new(
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-10.0..10.0),
+        ));
+        packed.push(&single(robot));
+        input.extend_from_slice(&f32v(&q));
+        input.extend_from_slice(&f32v(&qd));
+        let dy = Dynamics::checked(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
+        cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
+    }
+    let out: Vec<DynamicsOut> = e.run_per_case("test_reduced_dynamics", &packed, &input)?;
+    let mut qd = Quantity::new(
+        "reduced_dynamics",
+        "D (kg m^2)",
+        "64 unit kappa^2 of max|D|: rho enters twice",
+    );
+    let mut qc = Quantity::new(
+        "reduced_dynamics",
+        "C (kg m^2/s)",
+        "64 unit kappa^3 of max|D| |q_dot|: rho twice, rho_dot",
+    );
+    let mut qg = Quantity::new(
+        "reduced_dynamics",
+        "G (N m)",
+        "64 unit kappa of g sum(m L): one rho",
+    );
+    let mut qj = Quantity::new(
+        "reduced_dynamics",
+        "J_P (m)",
+        "64 unit kappa of L1 + L3: one rho",
+    );
+    let mut qp = Quantity::new(
+        "reduced_dynamics",
+        "passive (rad/s)",
+        "64 unit kappa^2 of |q_dot|",
+    );
+    for (k, ((dy, kap, qdmax, rb), o)) in cpu.iter().zip(&out).enumerate() {
+        let dmax = dy.d.amax();
+        let gscale = rb.g
+            * (rb.m[0] * rb.lc[0]
+                + rb.m[2] * (rb.l[0] + rb.lc[2])
+                + rb.m[1] * rb.lc[1]
+                + rb.m[3] * (rb.l[1] + rb.lc[3]));
+        for r in 0..2 {
+            for c in 0..2 {
+                qd.cmp(
+                    o.d[r][c],
+                    dy.d[(r, c)],
+                    dmax,
+                    64.0 * unit * kap * kap,
+                    || format!("case {k} D{r}{c}"),
+                );
+                qc.cmp(
+                    o.c[r][c],
+                    dy.c[(r, c)],
+                    dmax * qdmax.max(1e-3),
+                    64.0 * unit * kap.powi(3),
+                    || format!("case {k} C{r}{c}"),
+                );
+                qj.cmp(
+                    o.jp[r][c],
+                    dy.jp[(r, c)],
+                    rb.l[0] + rb.l[2],
+                    64.0 * unit * kap,
+                    || format!("case {k} J{r}{c}"),
+                );
+            }
+            qg.cmp(o.g[r], dy.g[r], gscale, 64.0 * unit * kap, || {
+                format!("case {k} G{r}")
+            });
+            qp.cmp(
+                o.passive_rates[r],
+                dy.passive_rates[r],
+                qdmax.max(1e-3),
+                64.0 * unit * kap * kap,
+                || format!("case {k} passive{r}"),
+            );
+        }
+    }
+    Ok(vec![qd, qc, qg, qj, qp])
+}
+
+/// desired: P_des, q_des and its rates at random times (before, across and after t_final).
+pub fn check_desired(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..cases {
+        let robot = random_robot(&mut rng);
+        let rb32 = RobotParams {
+            l: robot.l.map(|x| x as f32 as f64),
+            ..robot
+        };
+        let t = rng.random_range(0.0..4.4f64) as f32 as f64;
+        packed.push(&single(robot));
+        input.push(t as f32);
+        let traj = Trajectory::default();
+        // The scale of the rates: their largest values along the whole path.
+        let (_, pd, pdd) = traj.point(2.0);
+        let d = traj.desired_checked(&rb32, t);
+        let kap = d.map_or(1.0, |d| ik_kappa(&rb32, &d.q, &d.p));
+        cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
+    }
+    let out: Vec<DesiredOut> = e.run_per_case("test_desired", &packed, &input)?;
+    let mut qp = Quantity::new(
+        "desired",
+        "P_des (m)",
+        "16 unit of the centre (0.25 m): sin/cos of theta <= 2 pi",
+    );
+    let mut qq = Quantity::new(
+        "desired",
+        "q_des (rad)",
+        "64 unit kappa_ik: root of a quadratic, angle 2 atan",
+    );
+    let mut qv = Quantity::new(
+        "desired",
+        "q_des_dot",
+        "64 unit kappa_ik of |P_dot|/L1 + |q_dot|: a solve of condition kappa_ik",
+    );
+    let mut qa = Quantity::new(
+        "desired",
+        "q_des_ddot",
+        "64 unit kappa_ik of kappa_ik (|P_ddot| + |P_dot|^2)/L1^2 + |q_ddot|: q_dot enters squared",
+    );
+    let mut ok = Quantity::new("desired", "reachable", "exact");
+    for (k, ((d, kap, pd, pdd), o)) in cpu.iter().zip(&out).enumerate() {
+        ok.same(o.reachable, d.is_some(), || format!("case {k}"));
+        let Some(d) = d else { continue };
+        let l1 = 0.08;
+        for c in 0..2 {
+            qp.cmp(o.p[c], d.p[c], 0.25, 16.0 * unit, || {
+                format!("case {k} p{c}")
+            });
+            qq.cmp(o.q[c], d.q[c], PI, 64.0 * unit * kap, || {
+                format!("case {k} q{c}")
+            });
+            // A solve of condition kappa errs relative to the solution as well as to the data:
+            // near the workspace edge |q_ddot| grows like kappa^3 and that term dominates.
+            qv.cmp(
+                o.q_dot[c],
+                d.q_dot[c],
+                pd / l1 + d.q_dot[c].abs(),
+                64.0 * unit * kap,
+                || format!("case {k} qd{c}"),
+            );
+            qa.cmp(
+                o.q_ddot[c],
+                d.q_ddot[c],
+                kap * pdd / (l1 * l1) + d.q_ddot[c].abs(),
+                64.0 * unit * kap,
+                || format!("case {k} qdd{c}"),
+            );
+        }
+    }
+    Ok(vec![qp, qq, qv, qa, ok])
+}
+
+/// network_accelerations: q_ddot, tau, P of every robot, P_des, at random networks and states.
+pub fn check_network_accelerations(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut head = Vec::new();
+    let mut states = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..cases {
+        let net = random_case(&mut rng);
+        let n = net.robots();
+        let (q, qd) = random_state(&mut rng, &net);
+        // Stage times on pulse edges half the time.
+        let t = if rng.random_bool(0.5) && !net.disturbances.is_empty() {
+            let d = net.disturbances[0];
+            [d.t0, d.t0 + d.duration][rng.random_range(0..2)]
+        } else {
+            rng.random_range(0.0..1.0)
+        } as f32 as f64;
+        let side = if rng.random_bool(0.5) {
+            Side::Right
+        } else {
+            Side::Left
+        };
+        packed.push(&net);
+        head.push(t as f32);
+        head.push(if side == Side::Left { 1.0 } else { 0.0 });
+        for i in 0..n {
+            states.extend_from_slice(&f32v(&q[i]));
+            states.extend_from_slice(&f32v(&qd[i]));
+        }
+        let mut reference = Reference::new(&net);
+        let out = reference
+            .evaluate(t, side, &q, &qd, Evaluation::Sample)
+            .cloned();
+        let ok = out.is_some();
+        let out = out.unwrap_or_else(|| crate::control::RhsOut::new(n));
+        let (s, kap) = accel_scale(&net, &q, &qd, t);
+        cpu.push((net, out, ok, s, kap, qd));
+    }
+    let mut input = head;
+    input.extend_from_slice(&states);
+    let out: PerNetwork<AccelRobot, AccelNet> =
+        e.run_per_network("test_network_accelerations", &packed, &input)?;
+    let mut qa = Quantity::new(
+        "network_accelerations",
+        "q_ddot (rad/s^2)",
+        "64 unit kappa of the summed term magnitudes",
+    );
+    let mut qt = Quantity::new(
+        "network_accelerations",
+        "tau (N m)",
+        "64 unit kappa of |D| q_ddot terms + |C| |q_dot| + |G|",
+    );
+    let mut qp = Quantity::new("network_accelerations", "P (m)", "64 unit kappa of 0.5 m");
+    let mut ok = Quantity::new("network_accelerations", "status", "exact");
+    for (k, (net, o, good, s, kap, qd)) in cpu.iter().enumerate() {
+        let g = &out.nets[k];
+        ok.same(g.ok, *good, || format!("case {k}"));
+        if !good {
+            continue;
+        }
+        // One state per robot of `net`.
+        for (i, qd) in qd.iter().enumerate() {
+            let r = out.robot(&packed, k, i);
+            let dy = Dynamics::checked(&net.robot, &net.q0[0], &Vec2::zeros(), 1e-6).ok();
+            let dscale = dy.map_or(0.07, |d| d.d.amax()).max(0.07);
+            let tau_scale = dscale * s + 0.07 * 2.0 * qd.amax() * qd.amax().max(1.0) + 2.0;
+            let tol = 64.0 * unit * kap;
+            for c in 0..2 {
+                qa.cmp(r.q_ddot[c], o.q_ddot[i][c], *s, tol, || {
+                    format!("case {k} robot {i} qdd{c}")
+                });
+                qt.cmp(r.tau[c], o.tau[i][c], tau_scale, tol, || {
+                    format!("case {k} robot {i} tau{c}")
+                });
+                qp.cmp(r.p[c], o.p[i][c], 0.5, 64.0 * unit * kap, || {
+                    format!("case {k} robot {i} p{c}")
+                });
+            }
+        }
+        for (c, &gc) in g.p_des.iter().enumerate() {
+            qp.cmp(gc, o.p_des[c], 0.5, 64.0 * unit, || {
+                format!("case {k} p_des{c}")
+            });
+        }
+    }
+    Ok(vec![qa, qt, qp, ok])
+}
+
+/// rk_step: one step of every method from random states, and for dopri5 the error norm.
+pub fn check_rk_step(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut head = Vec::new();
+    let mut states = Vec::new();
+    let mut cpu = Vec::new();
+    for case in 0..cases {
+        let mut net = random_case(&mut rng);
+        if case % 3 == 0 {
+            // dopri5 at tolerances from the GPU's tightest to loose ones.
+            let st = &mut net.stepping;
+            st.method = Method::Dopri5;
+            st.rtol = [1e-5, 1e-4, 1e-3][rng.random_range(0..3)] as f32 as f64;
+            st.atol = (st.rtol * 1e-2) as f32 as f64;
+        }
+        let n = net.robots();
+        let (q, qd) = random_state(&mut rng, &net);
+        let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
+        let h = net.stepping.dt as f32 as f64;
+        let mut reference = Reference::new(&net);
+        let Some(out) = reference.evaluate(t, Side::Right, &q, &qd, Evaluation::Sample) else {
+            continue;
+        };
+        let qdd0: Vec<_> = out.q_ddot.iter().map(|x| r32(*x)).collect();
+        let (ok, q_new, qd_new) = match reference.step(t, h, &q, &qd, &qdd0) {
+            Some((q_new, qd_new)) => (true, q_new.to_vec(), qd_new.to_vec()),
+            None => (false, vec![Vec2::zeros(); n], vec![Vec2::zeros(); n]),
+        };
+        let err = (ok && net.stepping.method == Method::Dopri5)
+            .then(|| reference.dopri5_error(t, h, &q, &qd));
+        let (s, kap) = accel_scale(&net, &q, &qd, t);
+        packed.push(&net);
+        head.push(t as f32);
+        head.push(h as f32);
+        for i in 0..n {
+            states.extend_from_slice(&f32v(&q[i]));
+            states.extend_from_slice(&f32v(&qd[i]));
+            states.extend_from_slice(&f32v(&qdd0[i]));
+        }
+        cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping));
+    }
+    let mut input = head;
+    input.extend_from_slice(&states);
+    let out: PerNetwork<StepRobot, StepNet> = e.run_per_network("test_rk_step", &packed, &input)?;
+    let mut qq = Quantity::new(
+        "rk_step",
+        "q_new (rad)",
+        "64 unit kappa of |q| + h |q_dot| + h^2 S_acc",
+    );
+    let mut qv = Quantity::new("rk_step", "q_dot_new", "64 unit kappa of |q_dot| + h S_acc");
+    let mut ok = Quantity::new("rk_step", "status", "exact");
+    let mut qe = Quantity::new(
+        "rk_step",
+        "dopri5 error norm",
+        "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
+    );
+    for (k, (n, qn, vn, good, s, kap, h, q, qd, err, st)) in cpu.iter().enumerate() {
+        ok.same(out.nets[k].ok, *good, || format!("case {k}"));
+        if !good {
+            continue;
+        }
+        if let Some(err) = err {
+            let g = out.nets[k].err;
+            match err {
+                None => qe.same(g, -1.0, || format!("case {k} end singular")),
+                Some(c) => {
+                    // Each stage's velocity errs like q_dot + h S, its acceleration like S; the
+                    // norm adds them up with weights |e_s| h over the component scales.
+                    let e_sum: f64 = crate::integrate::DOPRI5.e.iter().map(|x| x.abs()).sum();
+                    let mut sum = 0.0;
+                    for i in 0..*n {
+                        for c in 0..2 {
+                            let sq = st.atol + st.rtol * q[i][c].abs().max(qn[i][c].abs());
+                            let sv = st.atol + st.rtol * qd[i][c].abs().max(vn[i][c].abs());
+                            let aq = e_sum * (qd[i].amax() + h * s) * h / sq;
+                            let av = e_sum * s * h / sv;
+                            sum += aq * aq + av * av;
+                        }
+                    }
+                    let scale = (sum / (4 * n) as f64).sqrt();
+                    qe.cmp(g, *c, scale, 64.0 * unit * kap, || {
+                        format!("case {k} err (rtol {:e})", st.rtol)
+                    });
+                }
+            }
+        }
+        let tol = 64.0 * unit * kap;
+        for i in 0..*n {
+            let r = out.robot(&packed, k, i);
+            let sq = q[i].amax() + h * qd[i].amax() + h * h * s;
+            let sv = qd[i].amax() + h * s;
+            for c in 0..2 {
+                qq.cmp(r.q_new[c], qn[i][c], sq, tol, || {
+                    format!("case {k} robot {i} q{c}")
+                });
+                qv.cmp(r.q_dot_new[c], vn[i][c], sv, tol, || {
+                    format!("case {k} robot {i} qd{c}")
+                });
+            }
+        }
+    }
+    Ok(vec![qq, qv, ok, qe])
+}
+
+/// metrics sample: recorded random sample sequences through MetricAccumulator::sample.
+pub fn check_metrics(
+    e: &GpuEngine,
+    _unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input: Vec<f32> = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..cases {
+        let mut net = random_case(&mut rng);
+        let n = net.robots();
+        let samples = rng.random_range(5..60);
+        net.stepping.dt = 0.01;
+        net.stepping.duration = 0.01 * samples as f64 - 0.004; // last step shortened
+        let ms = &mut net.metrics;
+        if rng.random_bool(0.3) {
+            // Window ends on sample times, rounded to f32 as the samples fed to both sides are
+            // (the CPU's 1e-9 s window tolerance cannot absorb an f32 rounding).
+            let a = rng.random_range(0..samples);
+            let b = a + rng.random_range(0..samples);
+            ms.t_from = (a as f64 * 0.01) as f32 as f64;
+            ms.t_to = (b as f64 * 0.01) as f32 as f64;
+        }
+        // Window ends rounded to f32, as the sample times fed to both sides are (the CPU's
+        // 1e-9 s window tolerance cannot absorb an f32 rounding; real runs never round).
+        ms.t_from = ms.t_from as f32 as f64;
+        ms.t_to = ms.t_to as f32 as f64;
+        let eps = ms.eps_sync;
+        let mut p32 = packed.clone();
+        let k = p32.push(&net);
+        p32.nets[k].trace_offset = input.len() as u32;
+        packed = p32;
+        let steps = net.stepping.fixed_steps();
+        let mut acc = MetricAccumulator::new(net.metrics);
+        let base = Vec2::new(0.14, 0.21);
+        for s in 0..=steps {
+            let t = if s == 0 {
+                0.0
+            } else if s == steps {
+                net.stepping.duration
+            } else {
+                s as f64 * 0.01
+            };
+            let dt = if s == 0 {
+                0.0
+            } else {
+                net.stepping.fixed_dt(s - 1)
+            };
+            let (t, dt) = (t as f32 as f64, dt as f32 as f64);
+            // Distances are either well under or well over the thresholds (0.8 eps or >= 1.5
+            // eps): a value within f32 round-off of eps may legitimately fall either side.
+            let off = |near: bool, rng: &mut ChaCha8Rng| {
+                let r = if near {
+                    rng.random_range(0.0..0.4 * eps)
+                } else {
+                    rng.random_range(2.0 * eps..0.05)
+                };
+                let a = rng.random_range(0.0..2.0 * PI);
+                Vec2::new(r * a.cos(), r * a.sin())
+            };
+            let sync_near = rng.random_bool(0.6);
+            let track_near = sync_near && rng.random_bool(0.6);
+            let p: Vec<Vec2<f64>> = (0..n)
+                .map(|i| {
+                    r32(base
+                        + if i == 0 || sync_near {
+                            off(true, &mut rng)
+                        } else {
+                            off(false, &mut rng) * 1.0 + Vec2::new(2.0 * eps, 0.0)
+                        })
+                })
+                .collect();
+            let p_des = r32(if track_near {
+                base + off(true, &mut rng)
+            } else {
+                base + Vec2::new(0.0, 3.0 * eps) + off(true, &mut rng)
+            });
+            let tau: Vec<Vec2<f64>> = (0..n)
+                .map(|_| {
+                    r32(Vec2::new(
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-2.0..2.0),
+                    ))
+                })
+                .collect();
+            input.extend_from_slice(&[t as f32, dt as f32, p_des[0] as f32, p_des[1] as f32]);
+            for i in 0..n {
+                input.extend_from_slice(&f32v(&p[i]));
+                input.extend_from_slice(&f32v(&tau[i]));
+            }
+            acc.sample(t, dt, &p, &p_des, &tau, true);
+        }
+        cpu.push((acc.finish(0, 0, Status::Ok), steps));
+    }
+    let init = vec![GpuNetState::zeroed_state(); cases];
+    let (_, st) = e.run_test_kernel("test_metrics", &packed, &input, 0, Some(&init))?;
+    let mut ql = Quantity::new(
+        "metrics sample",
+        "lengths (m)",
+        "8 U of |P| (0.35 m): distances of rounded points",
+    );
+    let mut qs = Quantity::new(
+        "metrics sample",
+        "sums",
+        "(S + 8) U: S-term f32 sums of positive terms",
+    );
+    let mut qt = Quantity::new(
+        "metrics sample",
+        "tau_peak, times",
+        "2 U: max and time stamps are exact copies",
+    );
+    let mut qo = Quantity::new("metrics sample", "presence", "exact");
+    for (k, (c, steps)) in cpu.iter().enumerate() {
+        let g = finish(&st[k], None);
+        let sum_tol = (*steps as f64 + 8.0) * U;
+        let opt = |q: &mut Quantity,
+                   qo: &mut Quantity,
+                   g: Option<f64>,
+                   c: Option<f64>,
+                   scale: f64,
+                   tol: f64,
+                   name: &str| {
+            qo.same(g.is_some(), c.is_some(), || format!("case {k} {name}"));
+            if let (Some(g), Some(c)) = (g, c) {
+                q.cmp(g, c, scale, tol, || format!("case {k} {name}"));
+            }
+        };
+        opt(
+            &mut ql,
+            &mut qo,
+            g.sync_err_max,
+            c.sync_err_max,
+            0.35,
+            8.0 * U,
+            "sync_err_max",
+        );
+        opt(
+            &mut ql,
+            &mut qo,
+            g.sync_err_final,
+            c.sync_err_final,
+            0.35,
+            8.0 * U,
+            "sync_err_final",
+        );
+        opt(
+            &mut ql,
+            &mut qo,
+            g.track_err_final,
+            c.track_err_final,
+            0.35,
+            8.0 * U,
+            "track_err_final",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.sync_time,
+            c.sync_time,
+            1.0,
+            2.0 * U,
+            "sync_time",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.track_time,
+            c.track_time,
+            1.0,
+            2.0 * U,
+            "track_time",
+        );
+        opt(
+            &mut qt,
+            &mut qo,
+            g.tau_peak,
+            c.tau_peak,
+            c.tau_peak.unwrap_or(1.0),
+            2.0 * U,
+            "tau_peak",
+        );
+        opt(
+            &mut qs,
+            &mut qo,
+            g.tau_rms,
+            c.tau_rms,
+            c.tau_rms.unwrap_or(1.0),
+            sum_tol,
+            "tau_rms",
+        );
+        let dur = 0.01 * *steps as f64;
+        qs.cmp(g.sync_iae, c.sync_iae, dur * 0.35, sum_tol, || {
+            format!("case {k} sync_iae")
+        });
+        qs.cmp(
+            g.effort,
+            c.effort,
+            c.effort.max(1e-30) + dur * 8.0,
+            sum_tol,
+            || format!("case {k} effort"),
+        );
+    }
+    Ok(vec![ql, qs, qt, qo])
+}

@@ -1,0 +1,373 @@
+//! Fixtures: random robots, states and networks, the paper's network, and the batches of
+//! whole runs the checks and tests compare.
+
+use super::harness::r32;
+use super::tolerance::kappa;
+use crate::engine::gpu::{DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
+use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
+use crate::network::{Coupling, Scheme, Topology};
+use crate::real::Vec2;
+use crate::robot::kinematics::inverse_kinematics_checked;
+use crate::robot::RobotParams;
+use crate::trajectory::Trajectory;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
+
+// ---------------------------------------------------------------------------------------------
+// Random inputs.
+
+/// A robot within +-10 % of Table I in every parameter.
+pub fn random_robot(rng: &mut impl Rng) -> RobotParams {
+    let mut r = RobotParams::default();
+    let mut j = |x: &mut f64| *x *= rng.random_range(0.9..1.1);
+    r.m.iter_mut().for_each(&mut j);
+    r.l.iter_mut().for_each(&mut j);
+    r.lc.iter_mut().for_each(&mut j);
+    r.inertia.iter_mut().for_each(&mut j);
+    r
+}
+
+/// Joint angles anywhere on the torus where the robot assembles with `kappa <= 10`.
+pub fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
+    loop {
+        let q = Vec2::new(
+            rng.random_range(-PI..3.0 * PI),
+            rng.random_range(-PI..3.0 * PI),
+        );
+        if kappa(robot, &q).is_some_and(|k| k <= 10.0) {
+            return q;
+        }
+    }
+}
+
+fn random_topology(rng: &mut impl Rng, n: usize) -> Topology {
+    match rng.random_range(0..6) {
+        0 => Topology::Ring,
+        1 => Topology::Path,
+        2 => Topology::Star,
+        3 => Topology::Complete,
+        4 if n >= 5 => Topology::SmallWorld {
+            k: 2 * rng.random_range(1..=((n - 1) / 2).min(3)),
+            p: rng.random_range(0.0..0.5),
+            seed: rng.random(),
+        },
+        _ => Topology::Random {
+            p: rng.random_range(0.2..0.8),
+            seed: rng.random(),
+        },
+    }
+}
+
+/// Settings of [`random_network`].
+#[derive(Clone, Copy, Debug)]
+pub struct RandomNet {
+    pub max_robots: usize,
+    pub duration: f64,
+    /// Initial angles within this of `q_des(0)` (rad); states are near the path, as in sweeps.
+    pub spread: f64,
+}
+
+/// A random network: size, scheme, topology, coupling strength, law, per-robot gains, wrap,
+/// pulses, method and step, all drawn; always a stable step for its law (computed_torque with
+/// `dt <= 0.01`, pd_plus with `Kd <= 2`, `dt = 2e-3`) so that it runs to the end.
+pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
+    // A robot that reaches the whole circle (a few +-10 % robots do not).
+    let robot = loop {
+        let r = random_robot(rng);
+        let traj = Trajectory::default();
+        if (0..64).all(|k| {
+            traj.desired_checked(&r, k as f64 / 63.0 * traj.t_final)
+                .is_some()
+        }) {
+            break r;
+        }
+    };
+    let n = rng.random_range(1..=o.max_robots);
+    let scheme = [
+        Scheme::None,
+        Scheme::Laplacian,
+        Scheme::Laplacian,
+        Scheme::Cascade,
+    ][rng.random_range(0..4)];
+    let strength = rng.random_range(0.0..3.0);
+    let coupling = Coupling::new(scheme, &random_topology(rng, n), strength, n)
+        .expect("c >= 0 couplings invert");
+    let law = if rng.random_bool(0.7) {
+        Law::ComputedTorque
+    } else {
+        Law::PdPlus
+    };
+    let shared = rng.random_bool(0.5);
+    let draw_gains = |rng: &mut ChaCha8Rng| match law {
+        Law::ComputedTorque => {
+            let kp = rng.random_range(30.0..200.0);
+            let kd = rng.random_range(8.0..30.0);
+            Gains {
+                kp: Vec2::new(kp, kp * rng.random_range(0.8..1.25)),
+                kd: Vec2::new(kd, kd),
+            }
+        }
+        Law::PdPlus => Gains {
+            kp: Vec2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
+            kd: Vec2::new(rng.random_range(0.3..2.0), rng.random_range(0.3..2.0)),
+        },
+    };
+    let mut r2 = ChaCha8Rng::seed_from_u64(rng.random());
+    let g0 = draw_gains(&mut r2);
+    let gains = (0..n)
+        .map(|_| if shared { g0 } else { draw_gains(&mut r2) })
+        .collect();
+    let traj = Trajectory::default();
+    let q_des0 = inverse_kinematics_checked(&robot, &traj.point(0.0).0)
+        .expect("the paper's circle is reachable");
+    let q0: Vec<Vec2<f64>> = (0..n)
+        .map(|_| {
+            q_des0
+                + Vec2::new(
+                    rng.random_range(-o.spread..o.spread),
+                    rng.random_range(-o.spread..o.spread),
+                )
+        })
+        .collect();
+    let qd0 = (0..n)
+        .map(|_| Vec2::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)))
+        .collect();
+    let nd = rng.random_range(0..3);
+    let disturbances = (0..nd)
+        .map(|_| Disturbance {
+            robot: rng.random_range(0..n),
+            force: Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)),
+            // On step edges half the time: the edge rule is what this exercises.
+            t0: if rng.random_bool(0.5) {
+                0.1 * rng.random_range(1..5) as f64
+            } else {
+                rng.random_range(0.0..o.duration)
+            },
+            duration: rng.random_range(0.05..0.3),
+        })
+        .collect();
+    let (method, dt) = match law {
+        Law::ComputedTorque => (
+            [Method::Euler, Method::Ode3, Method::Rk4][rng.random_range(0..3)],
+            [0.01, 0.005, 0.002][rng.random_range(0..3)],
+        ),
+        Law::PdPlus => ([Method::Ode3, Method::Rk4][rng.random_range(0..2)], 2e-3),
+    };
+    let method = if method == Method::Euler && dt > 0.002 {
+        Method::Ode3
+    } else {
+        method
+    };
+    let mut metrics = MetricSettings::default();
+    if rng.random_bool(0.2) {
+        metrics.t_from = 0.1 * rng.random_range(0..3) as f64;
+        metrics.t_to = metrics.t_from + 0.1 * rng.random_range(1..8) as f64;
+    }
+    Network {
+        robot,
+        trajectory: traj,
+        coupling: std::sync::Arc::new(coupling),
+        law,
+        gains,
+        wrap_errors: rng.random_bool(0.3),
+        disturbances,
+        stepping: Stepping {
+            method,
+            dt,
+            duration: o.duration,
+            rtol: 1e-8,
+            atol: 1e-10,
+        },
+        metrics,
+        q0,
+        qd0,
+        lambda2: None,
+    }
+}
+
+/// The paper's experiment (MODEL.md 5) with `method` and `dt`: four Table I robots, Table II
+/// initial angles, laplacian ring `c = 1`, computed torque `Kp = 100`, `Kd = 20`, 4 s.
+pub fn paper_network(method: Method, dt: f64) -> Network {
+    let n = 4;
+    let q0 = vec![
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.5 * PI, 1.2 * PI),
+        Vec2::new(PI, PI),
+        Vec2::new(PI / 4.0, PI / 4.0),
+    ];
+    Network {
+        robot: RobotParams::default(),
+        trajectory: Trajectory::default(),
+        coupling: std::sync::Arc::new(
+            Coupling::new(Scheme::Laplacian, &Topology::Ring, 1.0, n).expect("ring couples"),
+        ),
+        law: Law::ComputedTorque,
+        gains: vec![
+            Gains {
+                kp: Vec2::new(100.0, 100.0),
+                kd: Vec2::new(20.0, 20.0)
+            };
+            n
+        ],
+        wrap_errors: false,
+        disturbances: vec![],
+        stepping: Stepping {
+            method,
+            dt,
+            duration: 4.0,
+            rtol: 1e-8,
+            atol: 1e-10,
+        },
+        metrics: MetricSettings::default(),
+        q0,
+        qd0: vec![Vec2::zeros(); n],
+        lambda2: None,
+    }
+}
+
+/// A one-robot network around `robot`, for the per-robot kernels.
+pub(super) fn single(robot: RobotParams) -> Network {
+    let mut n = paper_network(Method::Rk4, 0.01);
+    n.robot = robot;
+    n.coupling = std::sync::Arc::new(Coupling::new(Scheme::None, &Topology::Ring, 0.0, 1).unwrap());
+    n.gains.truncate(1);
+    n.q0.truncate(1);
+    n.qd0.truncate(1);
+    n
+}
+
+/// A random network for the per-network kernels, states near the path, and its f32-rounded twin
+/// that the CPU reference runs on.
+pub(super) fn random_case(rng: &mut ChaCha8Rng) -> Network {
+    let mut net = random_network(
+        rng,
+        &RandomNet {
+            max_robots: 12,
+            duration: 1.0,
+            spread: 0.6,
+        },
+    );
+    // Exactly the parameters the GPU sees.
+    let r = &mut net.robot;
+    for x in
+        r.m.iter_mut()
+            .chain(r.l.iter_mut())
+            .chain(r.lc.iter_mut())
+            .chain(r.inertia.iter_mut())
+    {
+        *x = *x as f32 as f64;
+    }
+    r.g = r.g as f32 as f64;
+    for g in net.gains.iter_mut() {
+        g.kp = r32(g.kp);
+        g.kd = r32(g.kd);
+    }
+    // Pulse edges on multiples of 2^-10 s: then t0 + T is exact in f32 and f64 alike, and a
+    // stage placed on an edge is on it for both engines (the CPU's 1e-9 s tolerance cannot
+    // absorb an f32 rounding of the edge time; real runs never round it).
+    for d in net.disturbances.iter_mut() {
+        d.force = r32(d.force);
+        d.t0 = (d.t0 * 1024.0).round() / 1024.0;
+        d.duration = ((d.duration * 1024.0).round() / 1024.0).max(1.0 / 1024.0);
+    }
+    net
+}
+
+/// Random f32-representable angles (assemblable, away from singularities) and velocities in
+/// (-5, 5) rad/s for every robot of `net`.
+pub(super) fn random_state(
+    rng: &mut ChaCha8Rng,
+    net: &Network,
+) -> (Vec<Vec2<f64>>, Vec<Vec2<f64>>) {
+    let n = net.robots();
+    let q = (0..n).map(|_| r32(random_q(rng, &net.robot))).collect();
+    let qd = (0..n)
+        .map(|_| {
+            r32(Vec2::new(
+                rng.random_range(-5.0..5.0),
+                rng.random_range(-5.0..5.0),
+            ))
+        })
+        .collect();
+    (q, qd)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole runs.
+
+/// Rows of [`check_batch`] before the random networks.
+pub const PAPER_ROWS: usize = 7;
+
+/// `net` under `dopri5` at tolerances `rtol`, `atol` (f32-representable, as the GPU sees them).
+pub fn with_dopri5(mut net: Network, rtol: f64, atol: f64) -> Network {
+    net.stepping.method = Method::Dopri5;
+    net.stepping.rtol = rtol as f32 as f64;
+    net.stepping.atol = atol as f32 as f64;
+    net
+}
+
+/// The paper's network under `dopri5` made to give up at its first step: a stiff loop
+/// (Kp = 1e6, Kd = 2e3, about 1000 rad/s) needs steps far below 4 ms, and a duration of
+/// 4096 s puts the smallest step either engine takes (2^-20 of it) at 3.9 ms.
+pub fn dopri5_giving_up() -> Network {
+    let mut net = with_dopri5(paper_network(Method::Rk4, 0.01), 1e-5, 1e-7);
+    for g in net.gains.iter_mut() {
+        g.kp = Vec2::new(1e6, 1e6);
+        g.kd = Vec2::new(2e3, 2e3);
+    }
+    net.stepping.duration = 4096.0;
+    net
+}
+
+/// A batch for whole-run comparisons: the paper's experiment (ode3 and rk4), a diverging
+/// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), the paper's
+/// network under dopri5 at the GPU's tightest tolerances, at loose ones with a pulse whose edges
+/// are breakpoints, and giving up; then `random` random networks of `duration` s, every third
+/// under dopri5 at tolerances drawn from the tightest to loose ones.
+pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut nets = vec![
+        paper_network(Method::Ode3, 0.01),
+        paper_network(Method::Rk4, 0.01),
+    ];
+    let mut pd = paper_network(Method::Ode3, 0.01);
+    pd.law = Law::PdPlus;
+    nets.push(pd);
+    let mut sing = paper_network(Method::Rk4, 0.01);
+    sing.robot.l[4] = 0.6;
+    nets.push(sing);
+    let tightest = (DOPRI5_MIN_RTOL, DOPRI5_MIN_ATOL);
+    let mut short = paper_network(Method::Rk4, 0.01);
+    short.stepping.duration = duration.max(0.5);
+    nets.push(with_dopri5(short.clone(), tightest.0, tightest.1));
+    let mut pushed = with_dopri5(short, 1e-3, 1e-5);
+    pushed.disturbances.push(Disturbance {
+        robot: 1,
+        force: Vec2::new(2.0, -1.0),
+        t0: 0.123,
+        duration: 0.2,
+    });
+    nets.push(pushed);
+    nets.push(dopri5_giving_up());
+    let o = RandomNet {
+        max_robots: 16,
+        duration,
+        spread: 0.5,
+    };
+    for k in 0..random {
+        let net = random_network(&mut rng, &o);
+        nets.push(if k % 3 == 2 {
+            let (rtol, atol) = [tightest, (1e-4, 1e-6), (1e-3, 1e-5)][rng.random_range(0..3)];
+            // Not wrapped: a loop chattering on the +-pi switch is ill-posed under dopri5.
+            let mut net = with_dopri5(net, rtol, atol);
+            net.wrap_errors = false;
+            net.metrics.t_from = 0.0;
+            net.metrics.t_to = f64::INFINITY;
+            net
+        } else {
+            net
+        });
+    }
+    nets
+}

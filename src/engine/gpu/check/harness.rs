@@ -1,0 +1,283 @@
+//! The kernel harness: runs a test entry point of shaders/tests.wgsl over packed cases and
+//! decodes its `test_out` records.
+
+use crate::engine::gpu::layout::{GpuDispatch, GpuNetState, Packed};
+use crate::engine::gpu::pipelines::CAPACITIES;
+use crate::engine::gpu::{GpuEngine, GpuError, Upload};
+use crate::real::Vec2;
+
+pub(super) fn f32v(v: &Vec2<f64>) -> [f32; 2] {
+    [v[0] as f32, v[1] as f32]
+}
+
+/// f32 round trip: the CPU reference is fed exactly the inputs the GPU sees.
+pub(super) fn r32(v: Vec2<f64>) -> Vec2<f64> {
+    Vec2::new(v[0] as f32 as f64, v[1] as f32 as f64)
+}
+
+impl GpuEngine {
+    /// Runs test entry point `entry` over `n_cases` cases; returns `test_out` (NaN-poisoned
+    /// before the dispatch) and the net states.
+    pub fn run_test_kernel(
+        &self,
+        entry: &str,
+        packed: &Packed,
+        test_in: &[f32],
+        out_floats: usize,
+        net_state: Option<&[GpuNetState]>,
+    ) -> Result<(Vec<f32>, Vec<GpuNetState>), GpuError> {
+        let n_cases = packed.nets.len() as u32;
+        let bufs = self.upload(&Upload {
+            packed,
+            net_state,
+            trace_floats: 0,
+            test_in,
+            test_out_floats: out_floats,
+            dispatch: GpuDispatch {
+                n_nets: 0,
+                steps_per_dispatch: 0,
+                n_cases,
+                total_robots: packed.robots.len() as u32,
+            },
+        });
+        let cap = packed.nets.iter().map(|n| n.n_robots).max().unwrap_or(1);
+        let cap = *CAPACITIES.iter().find(|&&c| c >= cap).unwrap_or(&64);
+        let p = self.pipelines.get(&self.device, entry, cap, 64, None)?;
+        self.dispatch(&p, &bufs, n_cases.div_ceil(64), 1)?;
+        let out = self.read_back(&bufs.test_out)?;
+        let st = self.read_back(&bufs.net_state)?;
+        Ok((out, st))
+    }
+
+    /// Runs per-case test kernel `entry`, one case per network of `packed`; returns its `R`
+    /// records, one per case.
+    pub(super) fn run_per_case<R: Record>(
+        &self,
+        entry: &str,
+        packed: &Packed,
+        test_in: &[f32],
+    ) -> Result<Vec<R>, GpuError> {
+        let floats = R::FLOATS * packed.nets.len();
+        let (out, _) = self.run_test_kernel(entry, packed, test_in, floats, None)?;
+        Ok(records(&out[..floats]))
+    }
+
+    /// Runs per-network test kernel `entry`, one case per network of `packed`; returns its `R`
+    /// records, one per robot, and its `N` records, one per network.
+    pub(super) fn run_per_network<R: Record, N: Record>(
+        &self,
+        entry: &str,
+        packed: &Packed,
+        test_in: &[f32],
+    ) -> Result<PerNetwork<R, N>, GpuError> {
+        let robot_floats = R::FLOATS * packed.robots.len();
+        let floats = robot_floats + N::FLOATS * packed.nets.len();
+        let (out, _) = self.run_test_kernel(entry, packed, test_in, floats, None)?;
+        Ok(PerNetwork {
+            robots: records(&out[..robot_floats]),
+            nets: records(&out[robot_floats..floats]),
+        })
+    }
+}
+
+impl GpuNetState {
+    /// A fresh row.
+    pub fn zeroed_state() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The test kernels' output records: the layouts of shaders/tests.wgsl's `test_out`, here only.
+
+/// One record of a test kernel's `test_out`: `FLOATS` consecutive f32s, read as f64 (the checks
+/// compare in f64) and flags (`1.0` is true).
+pub(super) trait Record: Sized {
+    /// f32s per record.
+    const FLOATS: usize;
+    /// Decodes one record from `o`, `FLOATS` long.
+    fn from_slice(o: &[f32]) -> Self;
+}
+
+/// `out` as consecutive records.
+fn records<R: Record>(out: &[f32]) -> Vec<R> {
+    out.chunks_exact(R::FLOATS).map(R::from_slice).collect()
+}
+
+/// The pair at `o[i]`, `o[i + 1]`.
+fn pair(o: &[f32], i: usize) -> [f64; 2] {
+    [o[i] as f64, o[i + 1] as f64]
+}
+
+/// A 2x2 matrix written row-major at `o[i..i + 4]`, indexed `[row][col]` as nalgebra's
+/// `(row, col)`.
+fn matrix(o: &[f32], i: usize) -> [[f64; 2]; 2] {
+    [pair(o, i), pair(o, i + 2)]
+}
+
+/// What a per-network kernel writes: one `R` per robot, at its network's `robot_offset`, then
+/// one `N` per network.
+pub(super) struct PerNetwork<R, N> {
+    pub robots: Vec<R>,
+    pub nets: Vec<N>,
+}
+
+impl<R, N> PerNetwork<R, N> {
+    /// The record of robot `i` of network `k` of `packed`.
+    pub fn robot(&self, packed: &Packed, k: usize, i: usize) -> &R {
+        &self.robots[packed.nets[k].robot_offset as usize + i]
+    }
+}
+
+/// `test_trig`, per case of input `[x, y, x']`: `sin(x)`, `cos(x)`, `atan2(y, x')`.
+pub(super) struct TrigOut {
+    pub sin: f64,
+    pub cos: f64,
+    pub atan2: f64,
+}
+
+impl Record for TrigOut {
+    const FLOATS: usize = 3;
+    fn from_slice(o: &[f32]) -> Self {
+        TrigOut {
+            sin: o[0] as f64,
+            cos: o[1] as f64,
+            atan2: o[2] as f64,
+        }
+    }
+}
+
+/// `test_forward_kinematics`, per case: P (m), theta3, theta4 (rad, from atan2), whether the
+/// robot assembles; then a float of padding.
+pub(super) struct PoseOut {
+    pub p: [f64; 2],
+    pub theta3: f64,
+    pub theta4: f64,
+    pub assembles: bool,
+}
+
+impl Record for PoseOut {
+    const FLOATS: usize = 6;
+    fn from_slice(o: &[f32]) -> Self {
+        PoseOut {
+            p: pair(o, 0),
+            theta3: o[2] as f64,
+            theta4: o[3] as f64,
+            assembles: o[4] == 1.0,
+        }
+    }
+}
+
+/// `test_reduced_dynamics`, per case: D, C (row-major), G, J_P (row-major), the passive rates;
+/// then the kernel's singular flag (not compared: the cases keep `kappa <= 10`) and a float of
+/// padding.
+pub(super) struct DynamicsOut {
+    pub d: [[f64; 2]; 2],
+    pub c: [[f64; 2]; 2],
+    pub g: [f64; 2],
+    pub jp: [[f64; 2]; 2],
+    pub passive_rates: [f64; 2],
+}
+
+impl Record for DynamicsOut {
+    const FLOATS: usize = 18;
+    fn from_slice(o: &[f32]) -> Self {
+        DynamicsOut {
+            d: matrix(o, 0),
+            c: matrix(o, 4),
+            g: pair(o, 8),
+            jp: matrix(o, 10),
+            passive_rates: pair(o, 14),
+        }
+    }
+}
+
+/// `test_desired`, per case: P_des, q_des, q_des_dot, q_des_ddot, whether the point is
+/// reachable; then a float of padding.
+pub(super) struct DesiredOut {
+    pub p: [f64; 2],
+    pub q: [f64; 2],
+    pub q_dot: [f64; 2],
+    pub q_ddot: [f64; 2],
+    pub reachable: bool,
+}
+
+impl Record for DesiredOut {
+    const FLOATS: usize = 10;
+    fn from_slice(o: &[f32]) -> Self {
+        DesiredOut {
+            p: pair(o, 0),
+            q: pair(o, 2),
+            q_dot: pair(o, 4),
+            q_ddot: pair(o, 6),
+            reachable: o[8] == 1.0,
+        }
+    }
+}
+
+/// `test_network_accelerations`, per robot: q_ddot, tau, P.
+pub(super) struct AccelRobot {
+    pub q_ddot: [f64; 2],
+    pub tau: [f64; 2],
+    pub p: [f64; 2],
+}
+
+impl Record for AccelRobot {
+    const FLOATS: usize = 6;
+    fn from_slice(o: &[f32]) -> Self {
+        AccelRobot {
+            q_ddot: pair(o, 0),
+            tau: pair(o, 2),
+            p: pair(o, 4),
+        }
+    }
+}
+
+/// `test_network_accelerations`, per network: P_des, whether the evaluation succeeded.
+pub(super) struct AccelNet {
+    pub p_des: [f64; 2],
+    pub ok: bool,
+}
+
+impl Record for AccelNet {
+    const FLOATS: usize = 3;
+    fn from_slice(o: &[f32]) -> Self {
+        AccelNet {
+            p_des: pair(o, 0),
+            ok: o[2] == 1.0,
+        }
+    }
+}
+
+/// `test_rk_step`, per robot: the state after the step.
+pub(super) struct StepRobot {
+    pub q_new: [f64; 2],
+    pub q_dot_new: [f64; 2],
+}
+
+impl Record for StepRobot {
+    const FLOATS: usize = 4;
+    fn from_slice(o: &[f32]) -> Self {
+        StepRobot {
+            q_new: pair(o, 0),
+            q_dot_new: pair(o, 2),
+        }
+    }
+}
+
+/// `test_rk_step`, per network: whether the step succeeded, and for dopri5 the error norm (-1
+/// where the end state is singular; 0 for the other methods).
+pub(super) struct StepNet {
+    pub ok: bool,
+    pub err: f64,
+}
+
+impl Record for StepNet {
+    const FLOATS: usize = 2;
+    fn from_slice(o: &[f32]) -> Self {
+        StepNet {
+            ok: o[0] == 1.0,
+            err: o[1] as f64,
+        }
+    }
+}

@@ -1,0 +1,432 @@
+//! The tolerance model: [`Quantity`] (one compared quantity and its pass rule), the
+//! conditioning measures every tolerance scales with, and the whole-run row comparison
+//! ([`RowTolerance`], [`compare_rows`]).
+
+use crate::engine::cpu;
+use crate::metrics::Metrics;
+use crate::model::{Law, Method, Network};
+use crate::real::Vec2;
+use crate::robot::{Dynamics, Pose, RobotParams};
+use std::f64::consts::PI;
+use std::fmt;
+
+/// f32 unit round-off.
+pub const U: f64 = 5.960464477539063e-8;
+
+/// One compared quantity.
+#[derive(Clone, Debug)]
+pub struct Quantity {
+    pub kernel: &'static str,
+    pub name: &'static str,
+    /// Largest `|gpu - cpu|`.
+    pub max_abs: f64,
+    /// Largest `|gpu - cpu| / scale` (the tolerance's unit).
+    pub max_rel: f64,
+    /// Largest tolerance applied (per case it may be smaller).
+    pub tol: f64,
+    pub cases: usize,
+    pub failures: usize,
+    /// The first failure, for the report.
+    pub worst: Option<String>,
+    pub reason: &'static str,
+}
+
+impl Quantity {
+    pub(super) fn new(kernel: &'static str, name: &'static str, reason: &'static str) -> Self {
+        Quantity {
+            kernel,
+            name,
+            max_abs: 0.0,
+            max_rel: 0.0,
+            tol: 0.0,
+            cases: 0,
+            failures: 0,
+            worst: None,
+            reason,
+        }
+    }
+    /// One comparison: passes when `|g - c| <= tol * scale` (a non-finite GPU value never does).
+    pub(super) fn cmp(
+        &mut self,
+        g: f64,
+        c: f64,
+        scale: f64,
+        tol: f64,
+        what: impl FnOnce() -> String,
+    ) {
+        let abs = (g - c).abs();
+        let rel = abs / scale;
+        self.cases += 1;
+        self.tol = self.tol.max(tol);
+        if abs.is_finite() {
+            self.max_abs = self.max_abs.max(abs);
+            self.max_rel = self.max_rel.max(rel);
+        }
+        // Negated on purpose: a NaN difference must fail.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let bad = !(rel <= tol);
+        if bad {
+            self.failures += 1;
+            if self.worst.is_none() {
+                self.worst = Some(format!(
+                    "{}: gpu {g:e} cpu {c:e} scale {scale:e} tol {tol:e}",
+                    what()
+                ));
+            }
+        }
+    }
+    /// An exact agreement (flags, status, step counts).
+    pub(super) fn same<T: PartialEq + fmt::Debug>(
+        &mut self,
+        g: T,
+        c: T,
+        what: impl FnOnce() -> String,
+    ) {
+        self.cases += 1;
+        if g != c {
+            self.failures += 1;
+            if self.worst.is_none() {
+                self.worst = Some(format!("{}: gpu {g:?} cpu {c:?}", what()));
+            }
+        }
+    }
+    pub fn passed(&self) -> bool {
+        self.failures == 0 && self.cases > 0
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Conditioning: what the per-kernel tolerances scale with.
+
+/// `1 / |sin(theta3 - theta4)|` at `q`, or `None` where the robot does not assemble.
+pub fn kappa(robot: &RobotParams, q: &Vec2<f64>) -> Option<f64> {
+    let p = Pose::checked(robot, q, 0.0).ok()?;
+    Some(1.0 / (p.theta3() - p.theta4()).sin().abs())
+}
+
+/// The IK conditioning of the desired point: max over arms of `l L_distal / |den|` of
+/// arm_rates, i.e. 1 / |sin| of the angle between proximal and distal link.
+pub(super) fn ik_kappa(robot: &RobotParams, q: &Vec2<f64>, p: &Vec2<f64>) -> f64 {
+    let arm = |base_x: f64, l: f64, ld: f64, q: f64| {
+        let (s, c) = q.sin_cos();
+        let u = p[0] - base_x - l * c;
+        let v = p[1] - l * s;
+        (l * ld / (l * (u * s - v * c)).abs()).max(1.0)
+    };
+    arm(0.0, robot.l[0], robot.l[2], q[0]).max(arm(robot.l[4], robot.l[1], robot.l[3], q[1]))
+}
+
+/// Term scale of the accelerations of `net` at one state: the sum of the magnitudes of what is
+/// added up (a sum's error is U times this, not U times the result).
+pub(super) fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f64) -> (f64, f64) {
+    let des = net.trajectory.desired_checked(&net.robot, t).unwrap();
+    let n = q.len();
+    let mut worst_kappa: f64 = 1.0;
+    let mut s = 0.0f64;
+    let mut dnorm = 0.0f64;
+    for i in 0..n {
+        let dy = Dynamics::checked(&net.robot, &q[i], &qd[i], 1e-6).unwrap();
+        let kap = kappa(&net.robot, &q[i]).unwrap();
+        worst_kappa = worst_kappa.max(kap);
+        let g = &net.gains[i];
+        let dinv = dy.d.try_inverse().unwrap().amax() * 2.0;
+        let fmax: f64 = net.disturbances.iter().map(|d| d.force.amax()).sum();
+        let terms = g.kp.amax() * 2.0 * PI + g.kd.amax() * (qd[i].amax() + des.q_dot.amax());
+        let si = match net.law {
+            Law::ComputedTorque => terms,
+            Law::PdPlus => dinv * (terms + dy.c.amax() * 2.0 * (qd[i].amax() + des.q_dot.amax())),
+        } + dinv * dy.jp.amax() * 2.0 * fmax
+            + des.q_ddot.amax();
+        s = s.max(si);
+        dnorm = dnorm.max(dy.d.amax() + dy.c.amax() + dy.g.amax());
+    }
+    let minv = (0..n)
+        .map(|i| {
+            net.coupling
+                .m_inv
+                .row(i)
+                .iter()
+                .map(|x| x.abs())
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max);
+    (s * minv.max(1.0), worst_kappa.max(dnorm * 0.0 + 1.0))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Whole runs.
+
+/// How closely a GPU row must match its CPU row.
+#[derive(Clone, Copy, Debug)]
+pub struct RowTolerance {
+    /// Absolute, on lengths (m).
+    pub length: f64,
+    /// Relative, on the torque metrics and sums.
+    pub rel: f64,
+    /// Absolute, on the settle times, in steps.
+    pub time_steps: f64,
+    /// `dopri5` rows: relative, on the step count (f32 stages move the error estimate, and
+    /// with it an accept/reject decision now and then), plus 2 steps.
+    pub adaptive_steps: f64,
+    /// `dopri5` rows: relative, on the torque metrics, which are sums and means over samples
+    /// whose times differ with the step sequence.
+    pub adaptive_rel: f64,
+}
+
+/// The defaults used by [`check`](super::check()) and the tests; BENCHMARKS.md has the measured differences.
+pub const ROW_TOLERANCE: RowTolerance = RowTolerance {
+    length: 2e-5,
+    rel: 2e-3,
+    time_steps: 2.5,
+    adaptive_steps: 0.08,
+    adaptive_rel: 1e-2,
+};
+
+/// What a `dopri5` row's metrics may move by when only its step sequence changes, measured on
+/// the CPU engine itself: `net` at rtol 1e-10 (the row's own error) and at its tolerances
+/// scaled by 0.8 and 1.25 (a slightly different sequence of steps, as f32 error estimates
+/// give the GPU).
+fn step_sequence_references(net: &Network) -> Vec<Metrics> {
+    let st = net.stepping;
+    let nets: Vec<Network> = [
+        (1e-10, 1e-12),
+        (st.rtol * 0.8, st.atol * 0.8),
+        (st.rtol * 1.25, st.atol * 1.25),
+    ]
+    .into_iter()
+    .map(|(rtol, atol)| {
+        let mut n = net.clone();
+        n.stepping.rtol = rtol;
+        n.stepping.atol = atol;
+        n
+    })
+    .collect();
+    cpu::run_batch(&nets)
+}
+
+/// Compares rows quantity by quantity into `qs` (created when empty).
+///
+/// `dopri5` rows take other steps on the GPU than on the CPU (its f32 error estimates decide
+/// some rejections differently), and their metrics are maxima, sums and means over samples
+/// at the step times, so each quantity may differ by what the step sequence itself changes,
+/// on top of the fixed-step tolerance: twice the largest error, against a run at rtol 1e-10,
+/// of the CPU row and of its runs at its tolerances scaled by 0.8 and 1.25
+/// ([`step_sequence_references`]): the GPU's row must be as accurate as a CPU run at about
+/// those tolerances, not equal to one sequence of steps. Sums over steps (`sync_iae`,
+/// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
+/// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
+/// over other sample times and counts. Maxima and the final values are taken at shared times
+/// (t = 0, pulse edges, the end) or at smooth extrema, except where a metric window starts
+/// between samples: the random dopri5 rows of the tests and `check` use the whole run.
+pub fn compare_rows(
+    nets: &[Network],
+    gpu: &[Metrics],
+    cpu: &[Metrics],
+    tol: RowTolerance,
+    qs: &mut Vec<Quantity>,
+) {
+    if qs.is_empty() {
+        *qs = vec![
+            Quantity::new(
+                "run_batch",
+                "status, steps",
+                "exact; dopri5 steps within 8 % + 2 (measured up to 5.3 %: pd_plus at rtol 1e-5)",
+            ),
+            Quantity::new(
+                "run_batch",
+                "sync/track err",
+                "abs 2e-5 m: f32 state drift over a run (measured); dopri5 + its step-sequence spread",
+            ),
+            Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration; dopri5 as above"),
+            Quantity::new(
+                "run_batch",
+                "tau_peak/rms",
+                "rel 2e-3 (measured f32 drift, x10); dopri5 rel 1e-2 + its step-sequence spread",
+            ),
+            Quantity::new("run_batch", "effort", "rel 2e-3; dopri5 rel 1e-2 + its step-sequence spread"),
+            Quantity::new(
+                "run_batch",
+                "sync/track time",
+                "2.5 steps, or inside the CPU's times with the threshold -+ the length tolerance",
+            ),
+        ];
+    }
+    for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        let net = &nets[k];
+        let adaptive = net.stepping.method == Method::Dopri5;
+        // What the step sequence alone moves each quantity by (0 for fixed-step rows).
+        let references = if adaptive {
+            step_sequence_references(net)
+        } else {
+            Vec::new()
+        };
+        // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
+        // this tolerance: the GPU's answer must be as accurate as the CPU engine's.
+        let own = |f: fn(&Metrics) -> Option<f64>| match references.split_first() {
+            Some((tight, near)) if tight.status == c.status => std::iter::once(c)
+                .chain(near.iter().filter(|r| r.status == c.status))
+                .filter_map(|r| Some(2.0 * (f(r)? - f(tight)?).abs()))
+                .fold(0.0, f64::max),
+            _ => 0.0,
+        };
+        if adaptive {
+            qs[0].same(g.status, c.status, || format!("row {k} (dopri5) status"));
+            let slack = 2.0 + tol.adaptive_steps * c.steps as f64;
+            qs[0].cmp(g.steps as f64, c.steps as f64, slack, 1.0, || {
+                format!("row {k} (dopri5) steps")
+            });
+        } else {
+            qs[0].same((g.status, g.steps), (c.status, c.steps), || {
+                format!("row {k}")
+            });
+        }
+        let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
+        let len = |q: &mut Quantity, f: fn(&Metrics) -> Option<f64>, name: &str| match (f(g), f(c))
+        {
+            (Some(a), Some(b)) => {
+                q.cmp(a, b, 1.0, tol.length + own(f), || format!("row {k} {name}"))
+            }
+            (a, b) => q.same(a.is_some(), b.is_some(), || {
+                format!("row {k} {name} presence")
+            }),
+        };
+        len(&mut qs[1], |m| m.sync_err_max, "sync_err_max");
+        len(&mut qs[1], |m| m.sync_err_final, "sync_err_final");
+        len(&mut qs[1], |m| m.track_err_final, "track_err_final");
+        let d = net.stepping.duration;
+        // Sums over the steps are Riemann sums over other partitions: two with steps of at most
+        // dt differ by up to dt times the integrand's total variation, taken as 4x its peak.
+        let (dt, n) = (net.stepping.dt, net.robots() as f64);
+        let partition = |peak: Option<f64>| {
+            if adaptive {
+                4.0 * dt * peak.unwrap_or(0.0)
+            } else {
+                0.0
+            }
+        };
+        let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
+        qs[2].cmp(
+            g.sync_iae,
+            c.sync_iae,
+            d,
+            tol.length + (own(|m| Some(m.sync_iae)) + partition(c.sync_err_max)) / d,
+            || format!("row {k} sync_iae"),
+        );
+        let rms_scale = c.tau_rms.unwrap_or(1.0).abs().max(1e-3);
+        // A mean over samples at other times, and a few more or fewer of them: half the
+        // relative change of the mean square.
+        let resampled = match (c.tau_peak, c.tau_rms) {
+            (Some(p), Some(r)) if adaptive && r > 0.0 => {
+                let share = (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0);
+                0.5 * (4.0 * dt / d + share) * (p / r).powi(2)
+            }
+            _ => 0.0,
+        };
+        for (a, b, name, extra) in [
+            (
+                g.tau_peak,
+                c.tau_peak,
+                "tau_peak",
+                own(|m| m.tau_peak) / c.tau_peak.unwrap_or(1.0).abs().max(1e-3),
+            ),
+            (
+                g.tau_rms,
+                c.tau_rms,
+                "tau_rms",
+                own(|m| m.tau_rms) / rms_scale + resampled,
+            ),
+        ] {
+            match (a, b) {
+                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), rel + extra, || {
+                    format!("row {k} {name}")
+                }),
+                (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
+                    format!("row {k} {name} presence")
+                }),
+            }
+        }
+        let scale = c.effort.abs().max(1e-6);
+        qs[4].cmp(
+            g.effort,
+            c.effort,
+            scale,
+            rel + (own(|m| Some(m.effort)) + partition(tau_sq_peak)) / scale,
+            || format!("row {k} effort"),
+        );
+        for which in [Threshold::Sync, Threshold::Track] {
+            compare_settle_time(net, which, g, c, tol, k, &mut qs[5]);
+        }
+    }
+}
+
+/// Which threshold a settle time watches.
+#[derive(Clone, Copy)]
+enum Threshold {
+    Sync,
+    Track,
+}
+
+impl Threshold {
+    fn time(self, m: &Metrics) -> Option<f64> {
+        match self {
+            Threshold::Sync => m.sync_time,
+            Threshold::Track => m.track_time,
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Threshold::Sync => "sync_time",
+            Threshold::Track => "track_time",
+        }
+    }
+    /// `net` with this threshold moved by `delta` (m).
+    fn moved(self, net: &Network, delta: f64) -> Network {
+        let mut n = net.clone();
+        match self {
+            Threshold::Sync => n.metrics.eps_sync += delta,
+            Threshold::Track => n.metrics.eps_track += delta,
+        }
+        n
+    }
+}
+
+/// A settle time agrees when it is within `tol.time_steps` steps of the CPU's, or else within
+/// the times the CPU finds with the threshold moved by the length tolerance either way: an error
+/// that hovers at its threshold may cross it many steps apart under a drift the lengths allow.
+fn compare_settle_time(
+    net: &Network,
+    which: Threshold,
+    g: &Metrics,
+    c: &Metrics,
+    tol: RowTolerance,
+    k: usize,
+    q: &mut Quantity,
+) {
+    let dt = net.stepping.dt;
+    let name = which.name();
+    let (tg, tc) = (which.time(g), which.time(c));
+    match (tg, tc) {
+        (Some(a), Some(b)) if (a - b).abs() <= tol.time_steps * dt => {
+            return q.cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}"));
+        }
+        (None, None) => return q.same(true, true, String::new),
+        _ => {}
+    }
+    // Never settling is settling at infinity; a looser threshold settles no later.
+    let at = |delta: f64| {
+        let row = cpu::run_batch(std::slice::from_ref(&which.moved(net, delta)));
+        which.time(&row[0]).unwrap_or(f64::INFINITY)
+    };
+    let (a, b) = (at(tol.length), at(-tol.length));
+    let (early, late) = (a.min(b), a.max(b));
+    let what = || {
+        format!(
+            "row {k} {name} (cpu, threshold -+{:e} m: {early} to {late} s; never settling is inf)",
+            tol.length
+        )
+    };
+    match tg {
+        None => q.same(true, late.is_infinite(), what),
+        Some(t) => q.cmp(t, t.clamp(early, late), dt, tol.time_steps, what),
+    }
+}
