@@ -1,6 +1,6 @@
 // Test entry points: each evaluates one mirrored function on arrays of inputs, one case per
 // invocation, so that tests/gpu_vs_cpu.rs can hold every kernel against its CPU twin. Input
-// and output layouts are documented at their host twins in src/engine/gpu/check.rs.
+// and output layouts are documented at their host twins in src/engine/gpu/check/harness.rs.
 
 @compute @workgroup_size(64)
 fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {

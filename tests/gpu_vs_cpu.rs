@@ -2,7 +2,7 @@
 //!
 //! Each test draws a fresh seed (printed, so a failure can be replayed with
 //! `SYNCSWEEP_TEST_SEED=<seed>`). Tolerances and their reasons live next to each comparison in
-//! src/engine/gpu/check.rs and are printed in the table of each test (`--nocapture`).
+//! src/engine/gpu/check/ (tolerance.rs, checks.rs) and are printed in the table of each test (`--nocapture`).
 //! Without a GPU adapter the kernel tests are reported ignored (not passed), the run says why,
 //! and the CPU fallback's own test runs in their place. This file has its own harness
 //! (libtest-mimic) for that: the standard one cannot decide at run time that a test is skipped.

@@ -9,7 +9,7 @@ use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
 use crate::control::Evaluation;
 use crate::disturbance::Side;
 use crate::engine::cpu::Reference;
-use crate::engine::gpu::layout::{finish, GpuNetState, Packed};
+use crate::engine::gpu::layout::{finish, side_code, GpuNetState, Packed};
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::metrics::{MetricAccumulator, Status};
 use crate::model::Method;
@@ -331,7 +331,7 @@ pub fn check_network_accelerations(
         };
         packed.push(&net);
         head.push(t as f32);
-        head.push(if side == Side::Left { 1.0 } else { 0.0 });
+        head.push(side_code(side) as f32);
         for i in 0..n {
             states.extend_from_slice(&f32v(&q[i]));
             states.extend_from_slice(&f32v(&qd[i]));
