@@ -1,9 +1,11 @@
 //! The `syncsweep` command line: a thin layer over the library.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use syncsweep::bench::BenchRow;
 use syncsweep::engine::{Engine, EngineChoice};
+use syncsweep::output::trace::Trace;
 use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
 
@@ -51,156 +53,142 @@ struct EngineOpts {
 #[derive(Subcommand)]
 enum Command {
     /// Run a sweep: one CSV row per network.
-    Run {
-        /// The sweep file (TOML).
-        sweep: PathBuf,
-        /// Output CSV (default: stdout).
-        #[arg(short, long)]
-        out: Option<PathBuf>,
-        #[command(flatten)]
-        engine: EngineOpts,
-        /// Run one shard: K/N, N (K from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX), or auto.
-        #[arg(long)]
-        shard: Option<String>,
-        /// Continue into an existing output, skipping the rows already there.
-        #[arg(long)]
-        resume: bool,
-        /// Overwrite an existing non-empty output (without it, the run refuses).
-        #[arg(long, conflicts_with = "resume")]
-        force: bool,
-        /// With --resume: continue a file made by another syncsweep version, engine or
-        /// precision (the file's first line then records the mix).
-        #[arg(long, requires = "resume")]
-        allow_mixed: bool,
-        /// No progress bar.
-        #[arg(short, long)]
-        quiet: bool,
-    },
+    Run(RunArgs),
     /// The time series of one network.
-    Trace {
-        /// The sweep file (TOML).
-        sweep: PathBuf,
-        /// Which row of the sweep (0-based, as in the `row` column).
-        #[arg(long)]
-        row: u64,
-        /// Output CSV (default: stdout).
-        #[arg(short, long)]
-        out: Option<PathBuf>,
-        /// Keep every K-th sample.
-        #[arg(long, default_value_t = 1)]
-        every: usize,
-        /// Also draw the paper's Figs. 4-6 for this network into this folder (PNG).
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Also write an animation of the mechanisms moving (GIF).
-        #[arg(long)]
-        gif: Option<PathBuf>,
-        /// Frames of the animation.
-        #[arg(long, default_value_t = 80)]
-        frames: usize,
-        /// Overwrite an existing non-empty output.
-        #[arg(long)]
-        force: bool,
-        #[command(flatten)]
-        engine: EngineOpts,
-    },
+    Trace(TraceArgs),
     /// Plot a results CSV: a heatmap over two parameters, or a metric against one.
-    Plot {
-        /// A results CSV (from `run` or `merge`).
-        file: PathBuf,
-        /// The parameter on the x axis (a column name, e.g. control.kp).
-        #[arg(long)]
-        x: String,
-        /// The parameter on the y axis: a heatmap (without it, a line/scatter plot).
-        #[arg(long)]
-        y: Option<String>,
-        /// The metric that colours the cells (or is plotted against x).
-        #[arg(long)]
-        color: String,
-        /// Output PNG.
-        #[arg(short, long)]
-        out: PathBuf,
-    },
+    Plot(PlotArgs),
     /// Join shard outputs into one file in row order.
-    Merge {
-        /// Shard outputs.
-        inputs: Vec<PathBuf>,
-        /// Merged output.
-        #[arg(short, long)]
-        out: PathBuf,
-        /// Merge even when rows are missing (the output's first line lists the rows it holds).
-        #[arg(long)]
-        allow_gaps: bool,
-        /// Merge files of different syncsweep versions, engines or precisions (the output's
-        /// first line records the mix).
-        #[arg(long)]
-        allow_mixed: bool,
-        /// Overwrite an existing non-empty output.
-        #[arg(long)]
-        force: bool,
-    },
+    Merge(MergeArgs),
     /// Every sweep-file key with its default and meaning (a Markdown table).
     Keys,
     /// The GPU adapters wgpu finds: name, backend, type and the limits that matter here.
     Devices,
     /// Run every GPU kernel against the CPU reference on fresh random inputs; non-zero exit on
     /// a failure.
-    Check {
-        /// Seed of the random inputs (default: from the clock, printed).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// GPU adapter name filter.
-        #[arg(long)]
-        adapter: Option<String>,
-    },
+    Check(CheckArgs),
     /// Robot-steps per second of the CPU and GPU engines, side by side.
     Bench(BenchArgs),
     /// Counts by status, best rows and per-parameter marginals of a results file.
-    Summary {
-        /// A results CSV.
-        file: PathBuf,
-        /// The metric to rank by (smallest first).
-        #[arg(long, default_value = "sync_iae")]
-        by: String,
-        /// How many best rows to list.
-        #[arg(long, default_value_t = 5)]
-        top: usize,
-    },
+    Summary(SummaryArgs),
 }
 
-fn load(path: &PathBuf) -> Result<Sweep, String> {
-    Sweep::from_file(path).map_err(|e| e.to_string())
+// The argument structs carry no doc comment of their own: clap would take it for the
+// subcommand's help, which the variant's doc comment above gives.
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The sweep file (TOML).
+    sweep: PathBuf,
+    /// Output CSV (default: stdout).
+    #[arg(short, long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    engine: EngineOpts,
+    /// Run one shard: K/N, N (K from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX), or auto.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Continue into an existing output, skipping the rows already there.
+    #[arg(long)]
+    resume: bool,
+    /// Overwrite an existing non-empty output (without it, the run refuses).
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// With --resume: continue a file made by another syncsweep version, engine or
+    /// precision (the file's first line then records the mix).
+    #[arg(long, requires = "resume")]
+    allow_mixed: bool,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
-fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
-    use syncsweep::sweep::Value;
-    let tolerance = |key: &str| sweep.lowest(key).unwrap_or(f64::INFINITY);
-    let gpu_unfit = sweep
-        .may_use("integrator.method", &Value::Str("dopri5"))
-        .then(|| {
-            syncsweep::engine::gpu::dopri5_unfit(
-                tolerance("integrator.rtol"),
-                tolerance("integrator.atol"),
-            )
-        })
-        .flatten();
-    // The sweep's work, from its first row (rows of a sweep mostly share robots and steps).
-    let work = sweep.network(0).ok().map(|n| {
-        let steps = match n.stepping.method {
-            syncsweep::model::Method::Dopri5 => (n.stepping.duration / n.stepping.dt).ceil() as u64,
-            _ => n.stepping.fixed_steps() as u64,
-        };
-        sweep.rows().saturating_mul(n.robots() as u64 * steps)
-    });
-    let (e, why) = Engine::select(
-        opts.engine.into(),
-        opts.adapter.as_deref(),
-        opts.threads,
-        gpu_unfit.as_deref(),
-        work,
-    )?;
-    eprintln!("{why}");
-    Ok(e)
+#[derive(clap::Args)]
+struct TraceArgs {
+    /// The sweep file (TOML).
+    sweep: PathBuf,
+    /// Which row of the sweep (0-based, as in the `row` column).
+    #[arg(long)]
+    row: u64,
+    /// Output CSV (default: stdout).
+    #[arg(short, long)]
+    out: Option<PathBuf>,
+    /// Keep every K-th sample.
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Also draw the paper's Figs. 4-6 for this network into this folder (PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Also write an animation of the mechanisms moving (GIF).
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Frames of the animation.
+    #[arg(long, default_value_t = 80)]
+    frames: usize,
+    /// Overwrite an existing non-empty output.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    engine: EngineOpts,
+}
+
+#[derive(clap::Args)]
+struct PlotArgs {
+    /// A results CSV (from `run` or `merge`).
+    file: PathBuf,
+    /// The parameter on the x axis (a column name, e.g. control.kp).
+    #[arg(long)]
+    x: String,
+    /// The parameter on the y axis: a heatmap (without it, a line/scatter plot).
+    #[arg(long)]
+    y: Option<String>,
+    /// The metric that colours the cells (or is plotted against x).
+    #[arg(long)]
+    color: String,
+    /// Output PNG.
+    #[arg(short, long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Shard outputs.
+    inputs: Vec<PathBuf>,
+    /// Merged output.
+    #[arg(short, long)]
+    out: PathBuf,
+    /// Merge even when rows are missing (the output's first line lists the rows it holds).
+    #[arg(long)]
+    allow_gaps: bool,
+    /// Merge files of different syncsweep versions, engines or precisions (the output's
+    /// first line records the mix).
+    #[arg(long)]
+    allow_mixed: bool,
+    /// Overwrite an existing non-empty output.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// Seed of the random inputs (default: from the clock, printed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// GPU adapter name filter.
+    #[arg(long)]
+    adapter: Option<String>,
+}
+
+#[derive(clap::Args)]
+struct SummaryArgs {
+    /// A results CSV.
+    file: PathBuf,
+    /// The metric to rank by (smallest first).
+    #[arg(long, default_value = "sync_iae")]
+    by: String,
+    /// How many best rows to list.
+    #[arg(long, default_value_t = 5)]
+    top: usize,
 }
 
 #[derive(clap::Args)]
@@ -252,8 +240,260 @@ struct BenchArgs {
     out: Option<PathBuf>,
 }
 
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// One function per subcommand; each returns the exit code, or the message `main` prints.
+fn real_main() -> Result<ExitCode, String> {
+    match Cli::parse().command {
+        Command::Run(a) => run(a),
+        Command::Trace(a) => trace(a),
+        Command::Plot(a) => plot(a),
+        Command::Merge(a) => merge(a),
+        Command::Keys => keys(),
+        Command::Devices => devices(),
+        Command::Check(a) => check(a),
+        Command::Bench(a) => bench(a),
+        Command::Summary(a) => summary(a),
+    }
+}
+
+fn run(a: RunArgs) -> Result<ExitCode, String> {
+    let sweep = load(&a.sweep)?;
+    let shard = a
+        .shard
+        .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+        .transpose()?;
+    let engine = engine(&a.engine, &sweep)?;
+    install_interrupt_handler();
+    let report = run_sweep(
+        &sweep,
+        &engine,
+        &RunOptions {
+            out: a.out,
+            shard,
+            resume: a.resume,
+            quiet: a.quiet,
+            force: a.force,
+            allow_mixed: a.allow_mixed,
+        },
+    )?;
+    eprintln!("{}", report.summary_line(&engine));
+    if report.interrupted {
+        eprintln!(
+            "interrupted: every finished row is written; run again with --resume to continue"
+        );
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn trace(a: TraceArgs) -> Result<ExitCode, String> {
+    let sweep = load(&a.sweep)?;
+    check_trace_args(&sweep, a.row, a.every)?;
+    let net = sweep.network(a.row).map_err(|e| e.to_string())?;
+    let engine = engine(&a.engine, &sweep)?;
+    // Before tracing, so that a refusal costs no simulation.
+    refuse_overwrite(a.out.as_deref(), a.force)?;
+    let (trace, m) = engine.trace(&net, a.every)?;
+    write_trace(&trace, &sweep, a.row, &engine, a.out.as_deref())?;
+    eprintln!(
+        "trace: row {}, {} samples, status {}, steps {}",
+        a.row,
+        trace.points.len(),
+        m.status.name(),
+        m.steps
+    );
+    draw_trace(&trace, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check_trace_args(sweep: &Sweep, row: u64, every: usize) -> Result<(), String> {
+    if row >= sweep.rows() {
+        return Err(format!(
+            "--row {row}: {} has rows 0..{}",
+            sweep.file,
+            sweep.rows()
+        ));
+    }
+    if every == 0 {
+        return Err("--every must be at least 1".into());
+    }
+    Ok(())
+}
+
+fn refuse_overwrite(out: Option<&Path>, force: bool) -> Result<(), String> {
+    if let Some(p) = out {
+        if !force && p.metadata().map(|m| m.len() > 0).unwrap_or(false) {
+            return Err(format!(
+                "{} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
+                p.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Writes the trace CSV of row `row` to `out` (stdout without it), after the same provenance
+/// lines a sweep's output starts with.
+fn write_trace(
+    trace: &Trace,
+    sweep: &Sweep,
+    row: u64,
+    engine: &Engine,
+    out: Option<&Path>,
+) -> Result<(), String> {
+    let tag = syncsweep::output::csv::FileTag::new(sweep, row, row + 1, engine.maker());
+    let prelude = format!(
+        "{}{}",
+        tag.line().replacen("# syncsweep ", "# syncsweep trace ", 1),
+        engine.run_record(&sweep.file, (row, row + 1)).line()
+    );
+    let single = engine.precision() == "f32";
+    match out {
+        Some(p) => {
+            let f = std::fs::File::create(p)
+                .map_err(|e| format!("cannot create {}: {e}", p.display()))?;
+            trace
+                .write_csv(std::io::BufWriter::new(f), &prelude, single)
+                .map_err(|e| e.to_string())
+        }
+        None => trace
+            .write_csv(std::io::stdout().lock(), &prelude, single)
+            .map_err(|e| e.to_string()),
+    }
+}
+
+/// The figures and the animation asked for with `--plot` and `--gif`.
+fn draw_trace(
+    trace: &Trace,
+    plot: Option<&Path>,
+    gif: Option<&Path>,
+    frames: usize,
+) -> Result<(), String> {
+    if let Some(dir) = plot {
+        let files = syncsweep::output::plots::plot_trace(trace, dir).map_err(|e| e.to_string())?;
+        for f in files {
+            eprintln!("trace: wrote {}", f.display());
+        }
+    }
+    if let Some(path) = gif {
+        syncsweep::output::plots::animate_trace(trace, path, frames).map_err(|e| e.to_string())?;
+        eprintln!("trace: wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn plot(a: PlotArgs) -> Result<ExitCode, String> {
+    syncsweep::output::plots::plot_sweep(&a.file, &a.x, a.y.as_deref(), &a.color, &a.out)
+        .map_err(|e| e.to_string())?;
+    eprintln!("plot: wrote {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(a: MergeArgs) -> Result<ExitCode, String> {
+    use syncsweep::output::merge::{merge, MergeOptions};
+    let opts = MergeOptions {
+        allow_gaps: a.allow_gaps,
+        allow_mixed: a.allow_mixed,
+        force: a.force,
+    };
+    let n = merge(&a.inputs, &a.out, opts)?;
+    eprintln!(
+        "merged {} files, {n} rows, into {}",
+        a.inputs.len(),
+        a.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn keys() -> Result<ExitCode, String> {
+    print!("{}", syncsweep::sweep::spec::markdown_table());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn devices() -> Result<ExitCode, String> {
+    use syncsweep::engine::cpu::Isa;
+    let isa = Isa::best()?;
+    let others: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
+    println!(
+        "cpu: {} threads; f64 vectors {isa} ({} networks per vector; available: {})",
+        rayon::current_num_threads(),
+        isa.lanes(),
+        others.join(", ")
+    );
+    let adapters = syncsweep::engine::gpu::list_adapters();
+    if adapters.is_empty() {
+        println!("gpu: no adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); auto runs the CPU engine");
+    }
+    for a in &adapters {
+        let tag = if a.is_cpu {
+            " [CPU adapter: auto prefers the CPU engine]"
+        } else {
+            ""
+        };
+        println!("gpu: {a}{tag}");
+    }
+    let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
+    let (_, why) = syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
+    println!("{why}");
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check(a: CheckArgs) -> Result<ExitCode, String> {
+    let seed = a.seed.unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(1)
+    });
+    let engine = syncsweep::engine::gpu::GpuEngine::new(a.adapter.as_deref())
+        .map_err(|e| format!("check: {e}"))?;
+    println!("check: adapter {}, seed {seed}", engine.adapter_summary());
+    let report = syncsweep::engine::gpu::check(&engine, seed);
+    println!("{report}");
+    if report.passed() {
+        println!("check: all kernels agree with the CPU reference");
+        Ok(ExitCode::SUCCESS)
+    } else {
+        println!("check: FAILED");
+        Ok(ExitCode::from(1))
+    }
+}
+
+fn summary(a: SummaryArgs) -> Result<ExitCode, String> {
+    print!(
+        "{}",
+        syncsweep::output::summary::summary(&a.file, &a.by, a.top)?
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn bench(a: BenchArgs) -> Result<ExitCode, String> {
-    use syncsweep::bench::{machine, time_sweep, workload_sweep, BenchRow};
+    let engines = bench_engines(&a)?;
+    eprintln!("bench: machine {}", syncsweep::bench::machine());
+    for e in &engines {
+        eprintln!("bench: {}", e.describe());
+    }
+    let rows = bench_table(&a, &engines)?;
+    if engines.len() >= 2 {
+        print_ratios(&engines, &rows);
+    }
+    if let Some(p) = &a.out {
+        write_bench_csv(p, &rows)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The engines of `--engines`; a GPU that cannot start is skipped, and said so.
+fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>, String> {
     let mut engines: Vec<Engine> = Vec::new();
     for name in &a.engines {
         match name.as_str() {
@@ -280,11 +520,15 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
             }
         }
     }
-    eprintln!("bench: machine {}", machine());
-    for e in &engines {
-        eprintln!("bench: {}", e.describe());
-    }
-    let mut points: Vec<(&'static str, usize, usize, String)> = Vec::new();
+    Ok(engines)
+}
+
+/// One workload of the bench: (series, networks, robots per network, integrator).
+type BenchPoint = (&'static str, usize, usize, String);
+
+/// The workloads, series by series: batch sizes, network sizes, integrators, then the grid.
+fn bench_points(a: &BenchArgs) -> Vec<BenchPoint> {
+    let mut points: Vec<BenchPoint> = Vec::new();
     for &b in &a.batches {
         points.push(("batch", b, 4, "rk4".into()));
     }
@@ -301,294 +545,146 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
             }
         }
     }
+    points
+}
+
+/// Times every workload on every engine, printing each row as it is measured.
+fn bench_table(a: &BenchArgs, engines: &[Engine]) -> Result<Vec<BenchRow>, String> {
     let mut rows = Vec::new();
     println!(
         "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}",
         "series", "eng", "networks", "robots", "method", "wall_s", "robot-steps/s", "ns/robot-step"
     );
-    for (series, nb, nr, method) in points {
-        let duration = if series == "grid" {
-            a.grid_duration
-        } else {
-            a.duration
+    for point in bench_points(a) {
+        rows.extend(bench_point(a, engines, point)?);
+    }
+    Ok(rows)
+}
+
+/// Times one workload on every engine (one row per engine, in engine order).
+fn bench_point(
+    a: &BenchArgs,
+    engines: &[Engine],
+    (series, nb, nr, method): BenchPoint,
+) -> Result<Vec<BenchRow>, String> {
+    let duration = if series == "grid" {
+        a.grid_duration
+    } else {
+        a.duration
+    };
+    let sweep = syncsweep::bench::workload_sweep(nb, nr, &method, duration)?;
+    let steps = sweep
+        .network(0)
+        .map_err(|e| e.to_string())?
+        .stepping
+        .fixed_steps() as u64;
+    // Chunks as a run would make them (the grid reaches a million networks).
+    let chunk = (1u64 << 22) / (nr as u64 * nr as u64 + 16);
+    let mut rows = Vec::new();
+    for e in engines {
+        let wall = syncsweep::bench::time_sweep(e, &sweep, chunk.max(256), a.repeats)?;
+        let row = BenchRow {
+            series,
+            engine: e.name().into(),
+            device: e.describe(),
+            networks: nb,
+            robots: nr,
+            method: method.clone(),
+            steps,
+            wall_s: wall,
         };
-        let sweep = workload_sweep(nb, nr, &method, duration)?;
-        let steps = sweep
-            .network(0)
-            .map_err(|e| e.to_string())?
-            .stepping
-            .fixed_steps() as u64;
-        // Chunks as a run would make them (the grid reaches a million networks).
-        let chunk = (1u64 << 22) / (nr as u64 * nr as u64 + 16);
-        for e in &engines {
-            let wall = time_sweep(e, &sweep, chunk.max(256), a.repeats)?;
-            let row = BenchRow {
-                series,
-                engine: e.name().into(),
-                device: e.describe(),
-                networks: nb,
-                robots: nr,
-                method: method.clone(),
-                steps,
-                wall_s: wall,
-            };
-            println!(
-                "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10.3} {:>14.4e} {:>12.1}",
-                series,
-                row.engine,
-                nb,
-                nr,
-                method,
-                wall,
-                row.rate(),
-                row.ns_per_robot_step()
-            );
-            rows.push(row);
-        }
-    }
-    // Side-by-side ratios where both engines ran.
-    if engines.len() >= 2 {
         println!(
-            "\nrobot-steps per second against the first engine ({}), same workload, same run:",
-            engines[0].describe()
+            "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10.3} {:>14.4e} {:>12.1}",
+            series,
+            row.engine,
+            nb,
+            nr,
+            method,
+            wall,
+            row.rate(),
+            row.ns_per_robot_step()
         );
-        for pair in rows.chunks(engines.len()) {
-            let others: Vec<String> = pair[1..]
-                .iter()
-                .map(|r| format!("{}: {:.2}x", r.device, r.rate() / pair[0].rate()))
-                .collect();
-            println!(
-                "  {:<7} networks={:<8} robots={:<3} {:<6} {}",
-                pair[0].series,
-                pair[0].networks,
-                pair[0].robots,
-                pair[0].method,
-                others.join("  ")
-            );
-        }
+        rows.push(row);
     }
-    if let Some(p) = a.out {
-        let mut s = String::from(BenchRow::HEADER);
+    Ok(rows)
+}
+
+/// Side-by-side ratios where several engines ran: `rows` holds one run of each engine per
+/// workload, in engine order.
+fn print_ratios(engines: &[Engine], rows: &[BenchRow]) {
+    println!(
+        "\nrobot-steps per second against the first engine ({}), same workload, same run:",
+        engines[0].describe()
+    );
+    for pair in rows.chunks(engines.len()) {
+        let others: Vec<String> = pair[1..]
+            .iter()
+            .map(|r| format!("{}: {:.2}x", r.device, r.rate() / pair[0].rate()))
+            .collect();
+        println!(
+            "  {:<7} networks={:<8} robots={:<3} {:<6} {}",
+            pair[0].series,
+            pair[0].networks,
+            pair[0].robots,
+            pair[0].method,
+            others.join("  ")
+        );
+    }
+}
+
+fn write_bench_csv(p: &Path, rows: &[BenchRow]) -> Result<(), String> {
+    let mut s = String::from(BenchRow::HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&r.csv());
         s.push('\n');
-        for r in &rows {
-            s.push_str(&r.csv());
-            s.push('\n');
-        }
-        std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
-        eprintln!("bench: wrote {}", p.display());
     }
-    Ok(ExitCode::SUCCESS)
+    std::fs::write(p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    eprintln!("bench: wrote {}", p.display());
+    Ok(())
 }
 
-fn real_main() -> Result<ExitCode, String> {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Run {
-            sweep,
-            out,
-            engine: eo,
-            shard,
-            resume,
-            force,
-            allow_mixed,
-            quiet,
-        } => {
-            let sweep = load(&sweep)?;
-            let shard = shard
-                .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
-                .transpose()?;
-            let engine = engine(&eo, &sweep)?;
-            install_interrupt_handler();
-            let report = run_sweep(
-                &sweep,
-                &engine,
-                &RunOptions {
-                    out,
-                    shard,
-                    resume,
-                    quiet,
-                    force,
-                    allow_mixed,
-                },
-            )?;
-            eprintln!("{}", report.summary_line(&engine));
-            if report.interrupted {
-                eprintln!("interrupted: every finished row is written; run again with --resume to continue");
-                return Ok(ExitCode::from(130));
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Trace {
-            sweep,
-            row,
-            out,
-            every,
-            plot,
-            gif,
-            frames,
-            force,
-            engine: eo,
-        } => {
-            let sweep = load(&sweep)?;
-            if row >= sweep.rows() {
-                return Err(format!(
-                    "--row {row}: {} has rows 0..{}",
-                    sweep.file,
-                    sweep.rows()
-                ));
-            }
-            if every == 0 {
-                return Err("--every must be at least 1".into());
-            }
-            let net = sweep.network(row).map_err(|e| e.to_string())?;
-            let engine = engine(&eo, &sweep)?;
-            if let Some(p) = &out {
-                if !force && p.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-                    return Err(format!(
-                        "{} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
-                        p.display()
-                    ));
-                }
-            }
-            let (trace, m) = engine.trace(&net, every)?;
-            let tag = syncsweep::output::csv::FileTag::new(&sweep, row, row + 1, engine.maker());
-            let prelude = format!(
-                "{}{}",
-                tag.line().replacen("# syncsweep ", "# syncsweep trace ", 1),
-                engine.run_record(&sweep.file, (row, row + 1)).line()
-            );
-            let single = engine.precision() == "f32";
-            match out {
-                Some(p) => {
-                    let f = std::fs::File::create(&p)
-                        .map_err(|e| format!("cannot create {}: {e}", p.display()))?;
-                    trace
-                        .write_csv(std::io::BufWriter::new(f), &prelude, single)
-                        .map_err(|e| e.to_string())?;
-                }
-                None => trace
-                    .write_csv(std::io::stdout().lock(), &prelude, single)
-                    .map_err(|e| e.to_string())?,
-            }
-            eprintln!(
-                "trace: row {row}, {} samples, status {}, steps {}",
-                trace.points.len(),
-                m.status.name(),
-                m.steps
-            );
-            if let Some(dir) = plot {
-                let files = syncsweep::output::plots::plot_trace(&trace, &dir)
-                    .map_err(|e| e.to_string())?;
-                for f in files {
-                    eprintln!("trace: wrote {}", f.display());
-                }
-            }
-            if let Some(path) = gif {
-                syncsweep::output::plots::animate_trace(&trace, &path, frames)
-                    .map_err(|e| e.to_string())?;
-                eprintln!("trace: wrote {}", path.display());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Bench(args) => bench(args),
-        Command::Plot {
-            file,
-            x,
-            y,
-            color,
-            out,
-        } => {
-            syncsweep::output::plots::plot_sweep(&file, &x, y.as_deref(), &color, &out)
-                .map_err(|e| e.to_string())?;
-            eprintln!("plot: wrote {}", out.display());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Devices => {
-            use syncsweep::engine::cpu::Isa;
-            let isa = Isa::best()?;
-            let others: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
-            println!(
-                "cpu: {} threads; f64 vectors {isa} ({} networks per vector; available: {})",
-                rayon::current_num_threads(),
-                isa.lanes(),
-                others.join(", ")
-            );
-            let adapters = syncsweep::engine::gpu::list_adapters();
-            if adapters.is_empty() {
-                println!("gpu: no adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); auto runs the CPU engine");
-            }
-            for a in &adapters {
-                let tag = if a.is_cpu {
-                    " [CPU adapter: auto prefers the CPU engine]"
-                } else {
-                    ""
-                };
-                println!("gpu: {a}{tag}");
-            }
-            let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
-            let (_, why) =
-                syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
-            println!("{why}");
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Check { seed, adapter } => {
-            let seed = seed.unwrap_or_else(|| {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map(|d| d.as_nanos() as u64)
-                    .unwrap_or(1)
-            });
-            let engine = syncsweep::engine::gpu::GpuEngine::new(adapter.as_deref())
-                .map_err(|e| format!("check: {e}"))?;
-            println!("check: adapter {}, seed {seed}", engine.adapter_summary());
-            let report = syncsweep::engine::gpu::check(&engine, seed);
-            println!("{report}");
-            if report.passed() {
-                println!("check: all kernels agree with the CPU reference");
-                Ok(ExitCode::SUCCESS)
-            } else {
-                println!("check: FAILED");
-                Ok(ExitCode::from(1))
-            }
-        }
-        Command::Keys => {
-            print!("{}", syncsweep::sweep::spec::markdown_table());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Merge {
-            inputs,
-            out,
-            allow_gaps,
-            allow_mixed,
-            force,
-        } => {
-            use syncsweep::output::merge::{merge, MergeOptions};
-            let opts = MergeOptions {
-                allow_gaps,
-                allow_mixed,
-                force,
-            };
-            let n = merge(&inputs, &out, opts)?;
-            eprintln!(
-                "merged {} files, {n} rows, into {}",
-                inputs.len(),
-                out.display()
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Summary { file, by, top } => {
-            print!("{}", syncsweep::output::summary::summary(&file, &by, top)?);
-            Ok(ExitCode::SUCCESS)
-        }
-    }
+fn load(path: &Path) -> Result<Sweep, String> {
+    Sweep::from_file(path).map_err(|e| e.to_string())
 }
 
-fn main() -> ExitCode {
-    match real_main() {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-    }
+/// The engine `opts` asks for, fitted to the sweep; says on stderr which and why.
+fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
+    let (e, why) = Engine::select(
+        opts.engine.into(),
+        opts.adapter.as_deref(),
+        opts.threads,
+        gpu_unfit(sweep).as_deref(),
+        work(sweep),
+    )?;
+    eprintln!("{why}");
+    Ok(e)
+}
+
+/// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
+/// floor), if it cannot.
+fn gpu_unfit(sweep: &Sweep) -> Option<String> {
+    use syncsweep::sweep::Value;
+    let tolerance = |key: &str| sweep.lowest(key).unwrap_or(f64::INFINITY);
+    sweep
+        .may_use("integrator.method", &Value::Str("dopri5"))
+        .then(|| {
+            syncsweep::engine::gpu::dopri5_unfit(
+                tolerance("integrator.rtol"),
+                tolerance("integrator.atol"),
+            )
+        })
+        .flatten()
+}
+
+/// The sweep's work in robot-steps, from its first row (rows of a sweep mostly share robots
+/// and steps).
+fn work(sweep: &Sweep) -> Option<u64> {
+    sweep.network(0).ok().map(|n| {
+        let steps = match n.stepping.method {
+            syncsweep::model::Method::Dopri5 => (n.stepping.duration / n.stepping.dt).ceil() as u64,
+            _ => n.stepping.fixed_steps() as u64,
+        };
+        sweep.rows().saturating_mul(n.robots() as u64 * steps)
+    })
 }
