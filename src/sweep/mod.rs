@@ -10,6 +10,7 @@ pub mod build;
 mod cache;
 pub mod design;
 mod exact;
+mod parse;
 pub mod spec;
 pub mod value;
 
@@ -63,20 +64,6 @@ fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
     }
 }
 
-const SECTIONS: &[&str] = &[
-    "sweep",
-    "robot",
-    "trajectory",
-    "network",
-    "control",
-    "integrator",
-    "initial",
-    "metrics",
-    "disturbance",
-    "robot_gains",
-];
-const SWEEP_KEYS: &[&str] = &["name", "seed", "design", "samples", "replicates", "zip"];
-
 impl Sweep {
     /// Reads and parses a sweep file.
     pub fn from_file(path: &Path) -> Result<Sweep, SpecError> {
@@ -88,309 +75,20 @@ impl Sweep {
 
     /// Parses a sweep from TOML text; `file` names it in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Sweep, SpecError> {
-        let table: toml::Table =
-            toml::from_str(text).map_err(|e| err(file, "", format!("not valid TOML: {e}")))?;
+        let table = parse::toml_table(text, file)?;
         let hash = format!("{:x}", Sha256::digest(text.as_bytes()));
-        for key in table.keys() {
-            if !SECTIONS.contains(&key.as_str()) {
-                return Err(err(
-                    file,
-                    key,
-                    format!("unknown section; expected one of {}", SECTIONS.join(", ")),
-                ));
-            }
-        }
-        let sweep_t = section(&table, "sweep", file)?;
-        for key in sweep_t.keys() {
-            if !SWEEP_KEYS.contains(&key.as_str()) {
-                return Err(err(
-                    file,
-                    &format!("sweep.{key}"),
-                    format!("unknown key; expected one of {}", SWEEP_KEYS.join(", ")),
-                ));
-            }
-        }
-        let stem = Path::new(file)
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
-        let name = match sweep_t.get("name") {
-            None => stem,
-            Some(toml::Value::String(s)) => s.clone(),
-            Some(o) => {
-                return Err(err(
-                    file,
-                    "sweep.name",
-                    format!("expected a string, got {o}"),
-                ))
-            }
-        };
-        let uint = |key: &str, default: u64, min: u64| -> Result<u64, SpecError> {
-            match sweep_t.get(key) {
-                None => Ok(default),
-                Some(toml::Value::Integer(i)) if *i >= min as i64 => Ok(*i as u64),
-                Some(o) => Err(err(
-                    file,
-                    &format!("sweep.{key}"),
-                    format!("expected a whole number >= {min}, got {o}"),
-                )),
-            }
-        };
-        let seed = uint("seed", 1, 0)?;
-        let replicates = uint("replicates", 1, 1)?;
-        let design = match sweep_t.get("design") {
-            None => Design::Grid,
-            Some(toml::Value::String(s)) => Design::parse(s).ok_or_else(|| {
-                err(
-                    file,
-                    "sweep.design",
-                    format!(
-                        "unknown design \"{s}\"; expected one of {}",
-                        spec::DESIGNS.join(", ")
-                    ),
-                )
-            })?,
-            Some(o) => {
-                return Err(err(
-                    file,
-                    "sweep.design",
-                    format!("expected a string, got {o}"),
-                ))
-            }
-        };
-
-        // The catalogue, with one block per [[disturbance]] and [[robot_gains]] table.
-        let mut defs = spec::catalogue();
-        let n_dist = array_len(&table, "disturbance", file)?;
-        let n_gains = array_len(&table, "robot_gains", file)?;
-        for k in 1..=n_gains {
-            defs.extend(spec::robot_gains_defs(k));
-        }
-        for k in 1..=n_dist {
-            defs.extend(spec::disturbance_defs(k));
-        }
-        let index: HashMap<String, usize> = defs
-            .iter()
-            .enumerate()
-            .map(|(i, d)| (d.name.clone(), i))
-            .collect();
-        let mut params: Vec<Param> = defs
-            .into_iter()
-            .map(|def| Param {
-                values: Values::Fixed(def.default.clone()),
-                def,
-            })
-            .collect();
-
-        let mut set = |name: &str, v: &toml::Value| -> Result<(), SpecError> {
-            let i = index[name];
-            params[i].values = spec::values(&params[i].def, v).map_err(|m| err(file, name, m))?;
-            Ok(())
-        };
-        for sec in [
-            "robot",
-            "trajectory",
-            "network",
-            "control",
-            "integrator",
-            "initial",
-            "metrics",
-        ] {
-            let t = section(&table, sec, file)?;
-            for (k, v) in t {
-                let name = format!("{sec}.{k}");
-                if !index.contains_key(&name) {
-                    let known: Vec<&str> = index
-                        .keys()
-                        .filter_map(|n| n.strip_prefix(&format!("{sec}.")))
-                        .collect::<std::collections::BTreeSet<_>>()
-                        .into_iter()
-                        .collect();
-                    return Err(err(
-                        file,
-                        &name,
-                        format!("unknown key; [{sec}] takes {}", known.join(", ")),
-                    ));
-                }
-                set(&name, v)?;
-            }
-        }
-        for (arr, prefix) in [
-            ("disturbance", "disturbance"),
-            ("robot_gains", "robot_gains"),
-        ] {
-            if let Some(toml::Value::Array(items)) = table.get(arr) {
-                for (k, item) in items.iter().enumerate() {
-                    let t = item
-                        .as_table()
-                        .ok_or_else(|| err(file, arr, "expected [[tables]]"))?;
-                    for (key, v) in t {
-                        let name = format!("{prefix}{}.{key}", k + 1);
-                        if !index.contains_key(&name) {
-                            let keys = if arr == "disturbance" {
-                                "robot, fx, fy, t0, duration"
-                            } else {
-                                "robot, kp, kd"
-                            };
-                            return Err(err(
-                                file,
-                                &name,
-                                format!("unknown key; [[{arr}]] takes {keys}"),
-                            ));
-                        }
-                        set(&name, v)?;
-                    }
-                }
-            }
-        }
-
-        // Zipped groups: equal-length lists that move together.
-        let mut zipped: Vec<Vec<usize>> = Vec::new();
-        if let Some(z) = sweep_t.get("zip") {
-            let groups = z.as_array().ok_or_else(|| {
-                err(
-                    file,
-                    "sweep.zip",
-                    "expected a list of lists of parameter names",
-                )
-            })?;
-            for g in groups {
-                let names = g.as_array().ok_or_else(|| {
-                    err(
-                        file,
-                        "sweep.zip",
-                        "expected a list of lists of parameter names",
-                    )
-                })?;
-                let mut group = Vec::new();
-                for n in names {
-                    let n = n
-                        .as_str()
-                        .ok_or_else(|| err(file, "sweep.zip", "parameter names are strings"))?;
-                    let &i = index
-                        .get(n)
-                        .ok_or_else(|| err(file, "sweep.zip", format!("no parameter \"{n}\"")))?;
-                    if zipped.iter().flatten().any(|&j| j == i) || group.contains(&i) {
-                        return Err(err(
-                            file,
-                            "sweep.zip",
-                            format!("\"{n}\" is in more than one zip group"),
-                        ));
-                    }
-                    group.push(i);
-                }
-                let lens: Vec<usize> = group
-                    .iter()
-                    .map(|&i| {
-                        if params[i].values.is_axis() {
-                            params[i].values.len()
-                        } else {
-                            0
-                        }
-                    })
-                    .collect();
-                if lens.contains(&0) || lens.windows(2).any(|w| w[0] != w[1]) {
-                    let desc: Vec<String> = group
-                        .iter()
-                        .zip(&lens)
-                        .map(|(&i, l)| format!("{} ({l} values)", params[i].def.name))
-                        .collect();
-                    return Err(err(
-                        file,
-                        "sweep.zip",
-                        format!(
-                            "zipped parameters need lists of equal length: {}",
-                            desc.join(", ")
-                        ),
-                    ));
-                }
-                zipped.push(group);
-            }
-        }
-        let mut axes: Vec<Axis> = Vec::new();
-        let mut sampled = Vec::new();
-        for (i, p) in params.iter().enumerate() {
-            match &p.values {
-                l if l.is_axis() => {
-                    if let Some(g) = zipped.iter().find(|g| g.contains(&i)) {
-                        // A zipped group is one axis, placed where its first member stands.
-                        if g.iter().min() == Some(&i) {
-                            axes.push(Axis {
-                                members: g.clone(),
-                                len: l.len() as u64,
-                            });
-                        }
-                    } else {
-                        axes.push(Axis {
-                            members: vec![i],
-                            len: l.len() as u64,
-                        });
-                    }
-                }
-                Values::Sampled { .. } => sampled.push(i),
-                _ => {}
-            }
-        }
-        let samples_given = sweep_t.get("samples").is_some();
-        let samples = uint("samples", 0, 1)?;
-        let samples = match design {
-            Design::Grid => {
-                if let Some(&i) = sampled.first() {
-                    return Err(err(file, &params[i].def.name, "a range without `steps` needs a sampling design (sweep.design = random, lhs or sobol); a grid needs `steps`"));
-                }
-                if samples_given {
-                    return Err(err(
-                        file,
-                        "sweep.samples",
-                        "a grid has no samples; set sweep.design = random, lhs or sobol",
-                    ));
-                }
-                1
-            }
-            _ => {
-                if !samples_given {
-                    return Err(err(
-                        file,
-                        "sweep.samples",
-                        "a sampling design needs a count: sweep.samples = N (N >= 1)",
-                    ));
-                }
-                if sampled.is_empty() {
-                    return Err(err(
-                        file,
-                        "sweep.design",
-                        "a sampling design needs at least one range without `steps` to sample",
-                    ));
-                }
-                if design == Design::Sobol {
-                    if samples > u32::MAX as u64 {
-                        return Err(err(
-                            file,
-                            "sweep.samples",
-                            format!("sobol supports at most {} samples", u32::MAX),
-                        ));
-                    }
-                    if sampled.len() > 256 {
-                        return Err(err(
-                            file,
-                            "sweep.design",
-                            "sobol supports at most 256 sampled parameters",
-                        ));
-                    }
-                }
-                samples
-            }
-        };
-        let mut grid_rows: u64 = 1;
-        for a in &axes {
-            grid_rows = grid_rows
-                .checked_mul(a.len)
-                .ok_or_else(|| err(file, "", "the sweep has more than 2^64 rows"))?;
-        }
-        let rows = grid_rows
-            .checked_mul(samples)
-            .and_then(|r| r.checked_mul(replicates))
-            .ok_or_else(|| err(file, "", "the sweep has more than 2^64 rows"))?;
+        parse::check_sections(&table, file)?;
+        let head = parse::Head::read(&table, file)?;
+        let name = head.name()?;
+        let seed = head.uint("seed", 1, 0)?;
+        let replicates = head.uint("replicates", 1, 1)?;
+        let design = head.design()?;
+        let mut p = parse::Params::defaults(&table, file)?;
+        p.read(&table, file)?;
+        let zipped = parse::zip_groups(head.zip(), &p, file)?;
+        let (axes, sampled) = parse::axes(&p.params, &zipped);
+        let samples = parse::samples(&head, design, &p.params, &sampled)?;
+        let (grid_rows, rows) = parse::row_counts(&axes, samples, replicates, file)?;
         let sweep = Sweep {
             file: file.to_string(),
             name,
@@ -399,8 +97,8 @@ impl Sweep {
             design,
             samples,
             replicates,
-            params,
-            index,
+            params: p.params,
+            index: p.index,
             axes,
             sampled,
             grid_rows,
@@ -570,30 +268,5 @@ impl Sweep {
             stride *= a.len;
         }
         Ok(())
-    }
-}
-
-fn section<'a>(
-    table: &'a toml::Table,
-    name: &str,
-    file: &str,
-) -> Result<&'a toml::Table, SpecError> {
-    static EMPTY: std::sync::OnceLock<toml::Table> = std::sync::OnceLock::new();
-    match table.get(name) {
-        None => Ok(EMPTY.get_or_init(toml::Table::new)),
-        Some(toml::Value::Table(t)) => Ok(t),
-        Some(_) => Err(err(file, name, format!("expected a [{name}] table"))),
-    }
-}
-
-fn array_len(table: &toml::Table, name: &str, file: &str) -> Result<usize, SpecError> {
-    match table.get(name) {
-        None => Ok(0),
-        Some(toml::Value::Array(a)) => Ok(a.len()),
-        Some(_) => Err(err(
-            file,
-            name,
-            format!("expected [[{name}]] tables (an array of tables)"),
-        )),
     }
 }

@@ -1,0 +1,497 @@
+//! From a sweep file's TOML tables to its parameters and its shape (axes, samples, rows).
+//!
+//! [`Sweep::from_toml_str`](super::Sweep::from_toml_str) calls these in the order in which a
+//! file's problems are reported: a file with several gets the first of them, always the same.
+
+use super::spec::{self, Param, SpecError, Values};
+use super::{err, Axis, Design};
+use rustc_hash::FxHashMap as HashMap;
+use std::path::Path;
+
+/// The top-level tables a sweep file may have.
+const SECTIONS: &[&str] = &[
+    "sweep",
+    "robot",
+    "trajectory",
+    "network",
+    "control",
+    "integrator",
+    "initial",
+    "metrics",
+    "disturbance",
+    "robot_gains",
+];
+
+/// The sections of `key = value` parameters, in the order they are read.
+const PARAM_SECTIONS: &[&str] = &[
+    "robot",
+    "trajectory",
+    "network",
+    "control",
+    "integrator",
+    "initial",
+    "metrics",
+];
+
+/// The `[[table]]` arrays of parameters, in the order they are read (not catalogue order:
+/// their problems have always been reported disturbances first).
+const PARAM_TABLES: &[&str] = &["disturbance", "robot_gains"];
+
+const SWEEP_KEYS: &[&str] = &["name", "seed", "design", "samples", "replicates", "zip"];
+
+/// The file's text as a TOML table.
+pub(super) fn toml_table(text: &str, file: &str) -> Result<toml::Table, SpecError> {
+    toml::from_str(text).map_err(|e| err(file, "", format!("not valid TOML: {e}")))
+}
+
+/// Refuses a top-level table the format does not have (a misspelt section would otherwise be
+/// ignored, and its values with it).
+pub(super) fn check_sections(table: &toml::Table, file: &str) -> Result<(), SpecError> {
+    for key in table.keys() {
+        if !SECTIONS.contains(&key.as_str()) {
+            return Err(err(
+                file,
+                key,
+                format!("unknown section; expected one of {}", SECTIONS.join(", ")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The `[sweep]` table: the keys that shape the sweep rather than its networks.
+pub(super) struct Head<'a> {
+    t: &'a toml::Table,
+    file: &'a str,
+}
+
+impl<'a> Head<'a> {
+    /// The `[sweep]` table of `table` (empty when absent), its keys checked.
+    pub(super) fn read(table: &'a toml::Table, file: &'a str) -> Result<Head<'a>, SpecError> {
+        let t = section(table, "sweep", file)?;
+        for key in t.keys() {
+            if !SWEEP_KEYS.contains(&key.as_str()) {
+                return Err(err(
+                    file,
+                    &format!("sweep.{key}"),
+                    format!("unknown key; expected one of {}", SWEEP_KEYS.join(", ")),
+                ));
+            }
+        }
+        Ok(Head { t, file })
+    }
+
+    /// `sweep.name`, default the file's stem.
+    pub(super) fn name(&self) -> Result<String, SpecError> {
+        match self.t.get("name") {
+            None => Ok(Path::new(self.file)
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default()),
+            Some(toml::Value::String(s)) => Ok(s.clone()),
+            Some(o) => Err(err(
+                self.file,
+                "sweep.name",
+                format!("expected a string, got {o}"),
+            )),
+        }
+    }
+
+    /// `sweep.<key>`, a whole number `>= min`, or `default` when absent.
+    pub(super) fn uint(&self, key: &str, default: u64, min: u64) -> Result<u64, SpecError> {
+        match self.t.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Integer(i)) if *i >= min as i64 => Ok(*i as u64),
+            Some(o) => Err(err(
+                self.file,
+                &format!("sweep.{key}"),
+                format!("expected a whole number >= {min}, got {o}"),
+            )),
+        }
+    }
+
+    /// `sweep.design`, default a grid.
+    pub(super) fn design(&self) -> Result<Design, SpecError> {
+        match self.t.get("design") {
+            None => Ok(Design::Grid),
+            Some(toml::Value::String(s)) => Design::parse(s).ok_or_else(|| {
+                err(
+                    self.file,
+                    "sweep.design",
+                    format!(
+                        "unknown design \"{s}\"; expected one of {}",
+                        spec::DESIGNS.join(", ")
+                    ),
+                )
+            }),
+            Some(o) => Err(err(
+                self.file,
+                "sweep.design",
+                format!("expected a string, got {o}"),
+            )),
+        }
+    }
+
+    /// `sweep.zip`, unchecked.
+    pub(super) fn zip(&self) -> Option<&'a toml::Value> {
+        self.t.get("zip")
+    }
+
+    /// Whether the file gives `sweep.<key>`.
+    fn has(&self, key: &str) -> bool {
+        self.t.get(key).is_some()
+    }
+}
+
+/// Every parameter of one file, in canonical (column) order, and the position of each by name.
+pub(super) struct Params {
+    pub(super) params: Vec<Param>,
+    pub(super) index: HashMap<String, usize>,
+}
+
+impl Params {
+    /// The catalogue, with one block per `[[robot_gains]]` and `[[disturbance]]` table of the
+    /// file, every parameter at its default.
+    pub(super) fn defaults(table: &toml::Table, file: &str) -> Result<Params, SpecError> {
+        let mut defs = spec::catalogue();
+        let n_dist = array_len(table, "disturbance", file)?;
+        let n_gains = array_len(table, "robot_gains", file)?;
+        for k in 1..=n_gains {
+            defs.extend(spec::robot_gains_defs(k));
+        }
+        for k in 1..=n_dist {
+            defs.extend(spec::disturbance_defs(k));
+        }
+        let index = defs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.clone(), i))
+            .collect();
+        let params = defs
+            .into_iter()
+            .map(|def| Param {
+                values: Values::Fixed(def.default.clone()),
+                def,
+            })
+            .collect();
+        Ok(Params { params, index })
+    }
+
+    /// Sets every parameter the file gives: its sections, then its `[[tables]]`.
+    pub(super) fn read(&mut self, table: &toml::Table, file: &str) -> Result<(), SpecError> {
+        for sec in PARAM_SECTIONS {
+            self.read_section(section(table, sec, file)?, sec, file)?;
+        }
+        for arr in PARAM_TABLES {
+            if let Some(toml::Value::Array(items)) = table.get(*arr) {
+                for (k, item) in items.iter().enumerate() {
+                    self.read_table(item, arr, k + 1, file)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The keys of section `[sec]`.
+    fn read_section(&mut self, t: &toml::Table, sec: &str, file: &str) -> Result<(), SpecError> {
+        for (k, v) in t {
+            let name = format!("{sec}.{k}");
+            if !self.index.contains_key(&name) {
+                return Err(self.unknown_in_section(sec, &name, file));
+            }
+            self.set(&name, v, file)?;
+        }
+        Ok(())
+    }
+
+    /// The `unknown key` error of `[sec]`, listing what the section takes (sorted).
+    fn unknown_in_section(&self, sec: &str, name: &str, file: &str) -> SpecError {
+        let known: Vec<&str> = self
+            .index
+            .keys()
+            .filter_map(|n| n.strip_prefix(&format!("{sec}.")))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        err(
+            file,
+            name,
+            format!("unknown key; [{sec}] takes {}", known.join(", ")),
+        )
+    }
+
+    /// The keys of the `k`-th (1-based) table of the `[[arr]]` array.
+    fn read_table(
+        &mut self,
+        item: &toml::Value,
+        arr: &str,
+        k: usize,
+        file: &str,
+    ) -> Result<(), SpecError> {
+        let t = item
+            .as_table()
+            .ok_or_else(|| err(file, arr, "expected [[tables]]"))?;
+        for (key, v) in t {
+            let name = format!("{arr}{k}.{key}");
+            if !self.index.contains_key(&name) {
+                let keys = if arr == "disturbance" {
+                    "robot, fx, fy, t0, duration"
+                } else {
+                    "robot, kp, kd"
+                };
+                return Err(err(
+                    file,
+                    &name,
+                    format!("unknown key; [[{arr}]] takes {keys}"),
+                ));
+            }
+            self.set(&name, v, file)?;
+        }
+        Ok(())
+    }
+
+    /// Sets the values of the known parameter `name` from its TOML value.
+    fn set(&mut self, name: &str, v: &toml::Value, file: &str) -> Result<(), SpecError> {
+        let p = &mut self.params[self.index[name]];
+        p.values = spec::values(&p.def, v).map_err(|m| err(file, name, m))?;
+        Ok(())
+    }
+}
+
+/// The groups of `sweep.zip` (equal-length lists that move together), as parameter positions.
+pub(super) fn zip_groups(
+    zip: Option<&toml::Value>,
+    p: &Params,
+    file: &str,
+) -> Result<Vec<Vec<usize>>, SpecError> {
+    let mut zipped: Vec<Vec<usize>> = Vec::new();
+    let Some(z) = zip else {
+        return Ok(zipped);
+    };
+    let groups = z.as_array().ok_or_else(|| not_lists(file))?;
+    for g in groups {
+        let group = zip_group(g, &zipped, p, file)?;
+        check_zip_lengths(&group, &p.params, file)?;
+        zipped.push(group);
+    }
+    Ok(zipped)
+}
+
+fn not_lists(file: &str) -> SpecError {
+    err(
+        file,
+        "sweep.zip",
+        "expected a list of lists of parameter names",
+    )
+}
+
+/// One group of `sweep.zip`: known parameters, none of them in an earlier group or twice.
+fn zip_group(
+    g: &toml::Value,
+    zipped: &[Vec<usize>],
+    p: &Params,
+    file: &str,
+) -> Result<Vec<usize>, SpecError> {
+    let names = g.as_array().ok_or_else(|| not_lists(file))?;
+    let mut group = Vec::new();
+    for n in names {
+        let n = n
+            .as_str()
+            .ok_or_else(|| err(file, "sweep.zip", "parameter names are strings"))?;
+        let &i = p
+            .index
+            .get(n)
+            .ok_or_else(|| err(file, "sweep.zip", format!("no parameter \"{n}\"")))?;
+        if zipped.iter().flatten().any(|&j| j == i) || group.contains(&i) {
+            return Err(err(
+                file,
+                "sweep.zip",
+                format!("\"{n}\" is in more than one zip group"),
+            ));
+        }
+        group.push(i);
+    }
+    Ok(group)
+}
+
+/// Refuses a zip group whose members are not all axes of one length.
+fn check_zip_lengths(group: &[usize], params: &[Param], file: &str) -> Result<(), SpecError> {
+    let lens: Vec<usize> = group
+        .iter()
+        .map(|&i| {
+            if params[i].values.is_axis() {
+                params[i].values.len()
+            } else {
+                0
+            }
+        })
+        .collect();
+    if lens.contains(&0) || lens.windows(2).any(|w| w[0] != w[1]) {
+        let desc: Vec<String> = group
+            .iter()
+            .zip(&lens)
+            .map(|(&i, l)| format!("{} ({l} values)", params[i].def.name))
+            .collect();
+        return Err(err(
+            file,
+            "sweep.zip",
+            format!(
+                "zipped parameters need lists of equal length: {}",
+                desc.join(", ")
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The grid axes in catalogue order, and the positions of the parameters the design samples.
+pub(super) fn axes(params: &[Param], zipped: &[Vec<usize>]) -> (Vec<Axis>, Vec<usize>) {
+    let mut axes: Vec<Axis> = Vec::new();
+    let mut sampled = Vec::new();
+    for (i, p) in params.iter().enumerate() {
+        match &p.values {
+            l if l.is_axis() => {
+                if let Some(g) = zipped.iter().find(|g| g.contains(&i)) {
+                    // A zipped group is one axis, placed where its first member stands.
+                    if g.iter().min() == Some(&i) {
+                        axes.push(Axis {
+                            members: g.clone(),
+                            len: l.len() as u64,
+                        });
+                    }
+                } else {
+                    axes.push(Axis {
+                        members: vec![i],
+                        len: l.len() as u64,
+                    });
+                }
+            }
+            Values::Sampled { .. } => sampled.push(i),
+            _ => {}
+        }
+    }
+    (axes, sampled)
+}
+
+/// Samples of the design: 1 for a grid, `sweep.samples` for a sampling design.
+pub(super) fn samples(
+    head: &Head,
+    design: Design,
+    params: &[Param],
+    sampled: &[usize],
+) -> Result<u64, SpecError> {
+    let given = head.has("samples");
+    let samples = head.uint("samples", 0, 1)?;
+    match design {
+        Design::Grid => grid_samples(head.file, given, params, sampled),
+        _ => design_samples(head.file, design, given, samples, sampled),
+    }
+}
+
+/// A grid has one sample, and neither a count of samples nor a range to sample.
+fn grid_samples(
+    file: &str,
+    given: bool,
+    params: &[Param],
+    sampled: &[usize],
+) -> Result<u64, SpecError> {
+    if let Some(&i) = sampled.first() {
+        return Err(err(file, &params[i].def.name, "a range without `steps` needs a sampling design (sweep.design = random, lhs or sobol); a grid needs `steps`"));
+    }
+    if given {
+        return Err(err(
+            file,
+            "sweep.samples",
+            "a grid has no samples; set sweep.design = random, lhs or sobol",
+        ));
+    }
+    Ok(1)
+}
+
+/// A sampling design needs a count and a range to sample, within what the design supports.
+fn design_samples(
+    file: &str,
+    design: Design,
+    given: bool,
+    samples: u64,
+    sampled: &[usize],
+) -> Result<u64, SpecError> {
+    if !given {
+        return Err(err(
+            file,
+            "sweep.samples",
+            "a sampling design needs a count: sweep.samples = N (N >= 1)",
+        ));
+    }
+    if sampled.is_empty() {
+        return Err(err(
+            file,
+            "sweep.design",
+            "a sampling design needs at least one range without `steps` to sample",
+        ));
+    }
+    if design == Design::Sobol {
+        if samples > u32::MAX as u64 {
+            return Err(err(
+                file,
+                "sweep.samples",
+                format!("sobol supports at most {} samples", u32::MAX),
+            ));
+        }
+        if sampled.len() > 256 {
+            return Err(err(
+                file,
+                "sweep.design",
+                "sobol supports at most 256 sampled parameters",
+            ));
+        }
+    }
+    Ok(samples)
+}
+
+/// `(grid points, rows)`: the product of the axes' lengths, then times the samples and the
+/// replicates.
+pub(super) fn row_counts(
+    axes: &[Axis],
+    samples: u64,
+    replicates: u64,
+    file: &str,
+) -> Result<(u64, u64), SpecError> {
+    let too_many = || err(file, "", "the sweep has more than 2^64 rows");
+    let mut grid_rows: u64 = 1;
+    for a in axes {
+        grid_rows = grid_rows.checked_mul(a.len).ok_or_else(too_many)?;
+    }
+    let rows = grid_rows
+        .checked_mul(samples)
+        .and_then(|r| r.checked_mul(replicates))
+        .ok_or_else(too_many)?;
+    Ok((grid_rows, rows))
+}
+
+/// Section `[name]` of `table` (empty when absent).
+fn section<'a>(
+    table: &'a toml::Table,
+    name: &str,
+    file: &str,
+) -> Result<&'a toml::Table, SpecError> {
+    static EMPTY: std::sync::OnceLock<toml::Table> = std::sync::OnceLock::new();
+    match table.get(name) {
+        None => Ok(EMPTY.get_or_init(toml::Table::new)),
+        Some(toml::Value::Table(t)) => Ok(t),
+        Some(_) => Err(err(file, name, format!("expected a [{name}] table"))),
+    }
+}
+
+/// How many tables the `[[name]]` array of `table` has (0 when absent).
+fn array_len(table: &toml::Table, name: &str, file: &str) -> Result<usize, SpecError> {
+    match table.get(name) {
+        None => Ok(0),
+        Some(toml::Value::Array(a)) => Ok(a.len()),
+        Some(_) => Err(err(
+            file,
+            name,
+            format!("expected [[{name}]] tables (an array of tables)"),
+        )),
+    }
+}
