@@ -1,5 +1,6 @@
 //! From one row's parameter values to a validated [`Network`].
 
+use super::cache::CouplingEntry;
 use super::value::Value;
 use super::Sweep;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
@@ -74,8 +75,41 @@ fn e(key: &str, msg: impl Into<String>) -> BuildError {
 }
 
 /// Builds and validates the network of one row.
+///
+/// The parts are built in a fixed order (robot, circle, coupling, gains, stepping, metrics,
+/// disturbances, initial conditions): a row with several problems reports the first of them.
 pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     let r = Row { sweep, vals };
+    let robot = robot(&r)?;
+    let trajectory = trajectory(&r, &robot)?;
+    let n = r.int("network.robots") as usize;
+    let (coupling, lambda2) = coupling(&r, n)?;
+    let law = Law::parse(r.str("control.law")).expect("checked by the catalogue");
+    let gains = gains(&r, n)?;
+    let stepping = stepping(&r)?;
+    let metrics = metrics(&r, &stepping)?;
+    let disturbances = disturbances(&r, n)?;
+    // Initial angles that cannot be assembled are not an input error: the row runs and
+    // reports `singular`.
+    let (q0, qd0) = initial_conditions(&r, n)?;
+    Ok(Network {
+        robot,
+        trajectory,
+        coupling,
+        law,
+        gains,
+        wrap_errors: r.flag("control.wrap_errors"),
+        disturbances,
+        stepping,
+        metrics,
+        q0,
+        qd0,
+        lambda2,
+    })
+}
+
+/// The mechanism: masses, lengths, centres of mass, inertias and gravity.
+fn robot(r: &Row) -> Result<RobotParams, BuildError> {
     let robot = RobotParams {
         m: [
             r.num("robot.m1"),
@@ -105,6 +139,11 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         g: r.num("robot.g"),
     };
     robot.validate().map_err(|m| e("robot", m))?;
+    Ok(robot)
+}
+
+/// The desired circle, which `robot` must reach all round.
+fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
     let trajectory = Trajectory {
         center: Vec2::new(r.num("trajectory.center_x"), r.num("trajectory.center_y")),
         radius: r.num("trajectory.radius"),
@@ -112,14 +151,34 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     };
     trajectory.validate().map_err(|m| e("trajectory", m))?;
     // The whole circle must be reachable in the chosen assembly mode.
-    sweep
+    r.sweep
         .cache
-        .reach(&robot, &trajectory)
+        .reach(robot, &trajectory)
         .map_err(|m| e("trajectory", m))?;
+    Ok(trajectory)
+}
 
-    let n = r.int("network.robots") as usize;
+/// The coupling of `n` robots and the algebraic connectivity of its graph.
+fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
     let scheme = Scheme::parse(r.str("network.scheme")).expect("checked by the catalogue");
-    let topology = match r.str("network.topology") {
+    let topology = topology(r, n)?;
+    let c = r.num("network.coupling");
+    r.sweep
+        .cache
+        .coupling(scheme, &topology, c, n)
+        .map_err(|m| {
+            let key = if m.contains("singular") {
+                "network.coupling"
+            } else {
+                "network.topology"
+            };
+            e(key, m)
+        })
+}
+
+/// The graph of `n` robots.
+fn topology(r: &Row, n: usize) -> Result<Topology, BuildError> {
+    Ok(match r.str("network.topology") {
         "ring" => Topology::Ring,
         "path" => Topology::Path,
         "star" => Topology::Star,
@@ -133,37 +192,34 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
             p: r.num("network.p"),
             seed: r.int("network.graph_seed") as u64,
         },
-        "custom" => {
-            let m = r.matrix("network.adjacency").ok_or_else(|| {
-                e(
-                    "network.adjacency",
-                    "topology = \"custom\" needs network.adjacency = [[...], ...] (N x N)",
-                )
-            })?;
-            if m.len() != n || m.iter().any(|row| row.len() != n) {
-                return Err(e(
-                    "network.adjacency",
-                    format!(
-                        "expected a {n} x {n} matrix for network.robots = {n}, got {} rows",
-                        m.len()
-                    ),
-                ));
-            }
-            Topology::Custom(DMatrix::from_fn(n, n, |i, j| m[i][j]))
-        }
+        "custom" => Topology::Custom(adjacency(r, n)?),
         other => unreachable!("topology {other} passed the catalogue"),
-    };
-    let c = r.num("network.coupling");
-    let (coupling, lambda2) = sweep.cache.coupling(scheme, &topology, c, n).map_err(|m| {
-        let key = if m.contains("singular") {
-            "network.coupling"
-        } else {
-            "network.topology"
-        };
-        e(key, m)
-    })?;
+    })
+}
 
-    let law = Law::parse(r.str("control.law")).expect("checked by the catalogue");
+/// `network.adjacency` of a custom topology: `n x n`.
+fn adjacency(r: &Row, n: usize) -> Result<DMatrix<f64>, BuildError> {
+    let m = r.matrix("network.adjacency").ok_or_else(|| {
+        e(
+            "network.adjacency",
+            "topology = \"custom\" needs network.adjacency = [[...], ...] (N x N)",
+        )
+    })?;
+    if m.len() != n || m.iter().any(|row| row.len() != n) {
+        return Err(e(
+            "network.adjacency",
+            format!(
+                "expected a {n} x {n} matrix for network.robots = {n}, got {} rows",
+                m.len()
+            ),
+        ));
+    }
+    Ok(DMatrix::from_fn(n, n, |i, j| m[i][j]))
+}
+
+/// The gains of each of `n` robots: the shared ones (per joint where given), then each
+/// `[[robot_gains]]` table's, in file order.
+fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
     let (kp, kd) = (r.num("control.kp"), r.num("control.kd"));
     let shared = Gains {
         kp: Vec2::new(
@@ -178,15 +234,8 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     let mut gains = vec![shared; n];
     let mut k = 1;
     while r.has(&format!("robot_gains{k}.robot")) {
-        let key = format!("robot_gains{k}.robot");
-        let who = r.int(&key) as usize;
-        if who > n {
-            return Err(e(
-                &key,
-                format!("robot {who} does not exist in a network of {n} robots"),
-            ));
-        }
-        let g = &mut gains[who - 1];
+        let who = robot_of(r, &format!("robot_gains{k}.robot"), n)?;
+        let g = &mut gains[who];
         if let Some(x) = r.opt(&format!("robot_gains{k}.kp")) {
             g.kp = Vec2::new(x, x);
         }
@@ -195,7 +244,23 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         }
         k += 1;
     }
+    Ok(gains)
+}
 
+/// The 0-based robot that the 1-based `key` names, which must be one of `n`.
+fn robot_of(r: &Row, key: &str, n: usize) -> Result<usize, BuildError> {
+    let who = r.int(key) as usize;
+    if who > n {
+        return Err(e(
+            key,
+            format!("robot {who} does not exist in a network of {n} robots"),
+        ));
+    }
+    Ok(who - 1)
+}
+
+/// The integrator, its step and tolerances, and how long it runs.
+fn stepping(r: &Row) -> Result<Stepping, BuildError> {
     let method = Method::parse(r.str("integrator.method")).expect("checked by the catalogue");
     let stepping = Stepping {
         method,
@@ -219,7 +284,11 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
             "more than 2^32 steps: choose a larger dt or a shorter duration",
         ));
     }
+    Ok(stepping)
+}
 
+/// The thresholds and the window of the metrics, which must start within the run.
+fn metrics(r: &Row, stepping: &Stepping) -> Result<MetricSettings, BuildError> {
     let metrics = MetricSettings {
         eps_sync: r.num("metrics.eps_sync"),
         eps_track: r.num("metrics.eps_track"),
@@ -246,20 +315,16 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
             ),
         ));
     }
+    Ok(metrics)
+}
 
+/// The pushes of the `[[disturbance]]` tables, in file order.
+fn disturbances(r: &Row, n: usize) -> Result<Vec<Disturbance>, BuildError> {
     let mut disturbances = Vec::new();
     let mut k = 1;
     while r.has(&format!("disturbance{k}.robot")) {
-        let key = format!("disturbance{k}.robot");
-        let who = r.int(&key) as usize;
-        if who > n {
-            return Err(e(
-                &key,
-                format!("robot {who} does not exist in a network of {n} robots"),
-            ));
-        }
         disturbances.push(Disturbance {
-            robot: who - 1,
+            robot: robot_of(r, &format!("disturbance{k}.robot"), n)?,
             force: Vec2::new(
                 r.num(&format!("disturbance{k}.fx")),
                 r.num(&format!("disturbance{k}.fy")),
@@ -269,88 +334,84 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         });
         k += 1;
     }
-
-    // Initial angles that cannot be assembled are not an input error: the row runs and
-    // reports `singular`.
-    let (q0, qd0) = initial_conditions(&r, n)?;
-    Ok(Network {
-        robot,
-        trajectory,
-        coupling,
-        law,
-        gains,
-        wrap_errors: r.flag("control.wrap_errors"),
-        disturbances,
-        stepping,
-        metrics,
-        q0,
-        qd0,
-        lambda2,
-    })
+    Ok(disturbances)
 }
 
+/// Initial joint angles (rad) and velocities (rad/s), one pair per robot.
 type Ics = (Vec<Vec2<f64>>, Vec<Vec2<f64>>);
 
 fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
-    let zero = vec![Vec2::zeros(); n];
     match r.str("initial.kind") {
-        "paper" => {
-            if n != 4 {
-                return Err(e(
-                    "initial.kind",
-                    format!("\"paper\" initial conditions (Table II) are for 4 robots, but network.robots = {n}; use kind = \"random\" or \"explicit\""),
-                ));
-            }
-            Ok((
-                PAPER_Q0.iter().map(|q| Vec2::new(q[0], q[1])).collect(),
-                zero,
-            ))
-        }
-        "random" => {
-            let (lo, hi) = (r.num("initial.q_min"), r.num("initial.q_max"));
-            let (vlo, vhi) = (r.num("initial.qd_min"), r.num("initial.qd_max"));
-            if lo > hi {
-                return Err(e(
-                    "initial.q_min",
-                    format!("the box is reversed: q_min = {lo} > q_max = {hi}"),
-                ));
-            }
-            if vlo > vhi {
-                return Err(e(
-                    "initial.qd_min",
-                    format!("the box is reversed: qd_min = {vlo} > qd_max = {vhi}"),
-                ));
-            }
-            let seed = r.int("initial.seed") as u64;
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut draw = |a: f64, b: f64| {
-                if a == b {
-                    a
-                } else {
-                    a + (b - a) * rng.random::<f64>()
-                }
-            };
-            let q: Vec<_> = (0..n)
-                .map(|_| Vec2::new(draw(lo, hi), draw(lo, hi)))
-                .collect();
-            let qd: Vec<_> = (0..n)
-                .map(|_| Vec2::new(draw(vlo, vhi), draw(vlo, vhi)))
-                .collect();
-            Ok((q, qd))
-        }
-        "explicit" => {
-            let q = r
-                .matrix("initial.q")
-                .ok_or_else(|| e("initial.q", "kind = \"explicit\" needs initial.q = [[q1, q2], ...] (rad), one pair per robot"))?;
-            let q = pairs(q, n, "initial.q")?;
-            let qd = match r.matrix("initial.qd") {
-                Some(m) => pairs(m, n, "initial.qd")?,
-                None => zero,
-            };
-            Ok((q, qd))
-        }
+        "paper" => paper_initial(n),
+        "random" => random_initial(r, n),
+        "explicit" => explicit_initial(r, n),
         other => unreachable!("initial kind {other} passed the catalogue"),
     }
+}
+
+/// Table II, at rest: only for the paper's four robots.
+fn paper_initial(n: usize) -> Result<Ics, BuildError> {
+    if n != 4 {
+        return Err(e(
+            "initial.kind",
+            format!("\"paper\" initial conditions (Table II) are for 4 robots, but network.robots = {n}; use kind = \"random\" or \"explicit\""),
+        ));
+    }
+    Ok((
+        PAPER_Q0.iter().map(|q| Vec2::new(q[0], q[1])).collect(),
+        vec![Vec2::zeros(); n],
+    ))
+}
+
+/// Angles and velocities drawn uniformly from their boxes, from the row's own stream.
+fn random_initial(r: &Row, n: usize) -> Result<Ics, BuildError> {
+    let (lo, hi) = (r.num("initial.q_min"), r.num("initial.q_max"));
+    let (vlo, vhi) = (r.num("initial.qd_min"), r.num("initial.qd_max"));
+    if lo > hi {
+        return Err(e(
+            "initial.q_min",
+            format!("the box is reversed: q_min = {lo} > q_max = {hi}"),
+        ));
+    }
+    if vlo > vhi {
+        return Err(e(
+            "initial.qd_min",
+            format!("the box is reversed: qd_min = {vlo} > qd_max = {vhi}"),
+        ));
+    }
+    let seed = r.int("initial.seed") as u64;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut draw = |a: f64, b: f64| {
+        if a == b {
+            a
+        } else {
+            a + (b - a) * rng.random::<f64>()
+        }
+    };
+    // All angles first, then all velocities: the order of the draws fixes the values.
+    let q: Vec<_> = (0..n)
+        .map(|_| Vec2::new(draw(lo, hi), draw(lo, hi)))
+        .collect();
+    let qd: Vec<_> = (0..n)
+        .map(|_| Vec2::new(draw(vlo, vhi), draw(vlo, vhi)))
+        .collect();
+    Ok((q, qd))
+}
+
+/// `initial.q` as given, and `initial.qd` (at rest without it).
+fn explicit_initial(r: &Row, n: usize) -> Result<Ics, BuildError> {
+    let q = r.matrix("initial.q").ok_or_else(|| {
+        e(
+            "initial.q",
+            "kind = \"explicit\" needs initial.q = [[q1, q2], ...] (rad), one pair per robot",
+        )
+    })?;
+    let q = pairs(q, n, "initial.q")?;
+    let qd = match r.matrix("initial.qd") {
+        Some(m) => pairs(m, n, "initial.qd")?,
+        None => vec![Vec2::zeros(); n],
+    };
+    Ok((q, qd))
 }
 
 fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vec2<f64>>, BuildError> {
