@@ -664,14 +664,14 @@ fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
 /// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
 /// floor), if it cannot.
 fn gpu_unfit(sweep: &Sweep) -> Option<String> {
-    use syncsweep::sweep::Value;
-    let tolerance = |key: &str| sweep.lowest(key).unwrap_or(f64::INFINITY);
+    use syncsweep::sweep::{Key, Value};
+    let tolerance = |key: Key| sweep.lowest(&key.name()).unwrap_or(f64::INFINITY);
     sweep
-        .may_use("integrator.method", &Value::Str("dopri5"))
+        .may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str("dopri5"))
         .then(|| {
             syncsweep::engine::gpu::dopri5_unfit(
-                tolerance("integrator.rtol"),
-                tolerance("integrator.atol"),
+                tolerance(Key::INTEGRATOR_RTOL),
+                tolerance(Key::INTEGRATOR_ATOL),
             )
         })
         .flatten()

@@ -1,6 +1,7 @@
 //! From one row's parameter values to a validated [`Network`].
 
 use super::cache::CouplingEntry;
+use super::spec::Key;
 use super::value::Value;
 use super::Sweep;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
@@ -30,48 +31,55 @@ struct Row<'a> {
 }
 
 impl Row<'_> {
-    fn get(&self, name: &str) -> &Value {
+    fn get(&self, key: Key) -> &Value {
+        let name = key.name();
         &self.vals[self
             .sweep
-            .param_index(name)
+            .param_index(&name)
             .unwrap_or_else(|| panic!("no parameter {name}"))]
     }
-    fn has(&self, name: &str) -> bool {
-        self.sweep.param_index(name).is_some()
+    /// Whether the sweep has `key`: a `[[table]]`'s keys exist only for the tables the file has.
+    fn has(&self, key: Key) -> bool {
+        self.sweep.param_index(&key.name()).is_some()
     }
-    fn num(&self, name: &str) -> f64 {
-        self.get(name)
+    fn num(&self, key: Key) -> f64 {
+        self.get(key)
             .as_f64()
-            .unwrap_or_else(|| panic!("{name} is not numeric"))
+            .unwrap_or_else(|| panic!("{} is not numeric", key.name()))
     }
-    fn opt(&self, name: &str) -> Option<f64> {
-        self.get(name).as_f64()
+    fn opt(&self, key: Key) -> Option<f64> {
+        self.get(key).as_f64()
     }
-    fn int(&self, name: &str) -> i64 {
-        match self.get(name) {
+    fn int(&self, key: Key) -> i64 {
+        match self.get(key) {
             Value::Int(i) => *i,
-            v => panic!("{name} = {v} is not an integer"),
+            v => panic!("{} = {v} is not an integer", key.name()),
         }
     }
-    fn str(&self, name: &str) -> &str {
-        match self.get(name) {
+    fn str(&self, key: Key) -> &str {
+        match self.get(key) {
             Value::Str(s) => s,
-            v => panic!("{name} = {v} is not a name"),
+            v => panic!("{} = {v} is not a name", key.name()),
         }
     }
-    fn flag(&self, name: &str) -> bool {
-        matches!(self.get(name), Value::Bool(true))
+    fn flag(&self, key: Key) -> bool {
+        matches!(self.get(key), Value::Bool(true))
     }
-    fn matrix(&self, name: &str) -> Option<&Vec<Vec<f64>>> {
-        match self.get(name) {
+    fn matrix(&self, key: Key) -> Option<&Vec<Vec<f64>>> {
+        match self.get(key) {
             Value::Matrix(m) => Some(m),
             _ => None,
         }
     }
 }
 
-fn e(key: &str, msg: impl Into<String>) -> BuildError {
-    (key.to_string(), msg.into())
+fn e(key: Key, msg: impl Into<String>) -> BuildError {
+    (key.name().into_owned(), msg.into())
+}
+
+/// A problem with a whole section (`robot`, `trajectory`) rather than one of its keys.
+fn e_section(section: &str, msg: impl Into<String>) -> BuildError {
+    (section.to_string(), msg.into())
 }
 
 /// Builds and validates the network of one row.
@@ -82,9 +90,9 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     let r = Row { sweep, vals };
     let robot = robot(&r)?;
     let trajectory = trajectory(&r, &robot)?;
-    let n = r.int("network.robots") as usize;
+    let n = r.int(Key::NETWORK_ROBOTS) as usize;
     let (coupling, lambda2) = coupling(&r, n)?;
-    let law = Law::parse(r.str("control.law")).expect("checked by the catalogue");
+    let law = Law::parse(r.str(Key::CONTROL_LAW)).expect("checked by the catalogue");
     let gains = gains(&r, n)?;
     let stepping = stepping(&r)?;
     let metrics = metrics(&r, &stepping)?;
@@ -98,7 +106,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         coupling,
         law,
         gains,
-        wrap_errors: r.flag("control.wrap_errors"),
+        wrap_errors: r.flag(Key::CONTROL_WRAP_ERRORS),
         disturbances,
         stepping,
         metrics,
@@ -112,65 +120,70 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
 fn robot(r: &Row) -> Result<RobotParams, BuildError> {
     let robot = RobotParams {
         m: [
-            r.num("robot.m1"),
-            r.num("robot.m2"),
-            r.num("robot.m3"),
-            r.num("robot.m4"),
+            r.num(Key::ROBOT_M1),
+            r.num(Key::ROBOT_M2),
+            r.num(Key::ROBOT_M3),
+            r.num(Key::ROBOT_M4),
         ],
         l: [
-            r.num("robot.l1"),
-            r.num("robot.l2"),
-            r.num("robot.l3"),
-            r.num("robot.l4"),
-            r.num("robot.l5"),
+            r.num(Key::ROBOT_L1),
+            r.num(Key::ROBOT_L2),
+            r.num(Key::ROBOT_L3),
+            r.num(Key::ROBOT_L4),
+            r.num(Key::ROBOT_L5),
         ],
         lc: [
-            r.num("robot.lc1"),
-            r.num("robot.lc2"),
-            r.num("robot.lc3"),
-            r.num("robot.lc4"),
+            r.num(Key::ROBOT_LC1),
+            r.num(Key::ROBOT_LC2),
+            r.num(Key::ROBOT_LC3),
+            r.num(Key::ROBOT_LC4),
         ],
         inertia: [
-            r.num("robot.i1"),
-            r.num("robot.i2"),
-            r.num("robot.i3"),
-            r.num("robot.i4"),
+            r.num(Key::ROBOT_I1),
+            r.num(Key::ROBOT_I2),
+            r.num(Key::ROBOT_I3),
+            r.num(Key::ROBOT_I4),
         ],
-        g: r.num("robot.g"),
+        g: r.num(Key::ROBOT_G),
     };
-    robot.validate().map_err(|m| e("robot", m))?;
+    robot.validate().map_err(|m| e_section("robot", m))?;
     Ok(robot)
 }
 
 /// The desired circle, which `robot` must reach all round.
 fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
     let trajectory = Trajectory {
-        center: Vec2::new(r.num("trajectory.center_x"), r.num("trajectory.center_y")),
-        radius: r.num("trajectory.radius"),
-        t_final: r.num("trajectory.t_final"),
+        center: Vec2::new(
+            r.num(Key::TRAJECTORY_CENTER_X),
+            r.num(Key::TRAJECTORY_CENTER_Y),
+        ),
+        radius: r.num(Key::TRAJECTORY_RADIUS),
+        t_final: r.num(Key::TRAJECTORY_T_FINAL),
     };
-    trajectory.validate().map_err(|m| e("trajectory", m))?;
+    trajectory
+        .validate()
+        .map_err(|m| e_section("trajectory", m))?;
     // The whole circle must be reachable in the chosen assembly mode.
     r.sweep
         .cache
         .reach(robot, &trajectory)
-        .map_err(|m| e("trajectory", m))?;
+        .map_err(|m| e_section("trajectory", m))?;
     Ok(trajectory)
 }
 
 /// The coupling of `n` robots and the algebraic connectivity of its graph.
 fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
-    let scheme = Scheme::parse(r.str("network.scheme")).expect("checked by the catalogue");
+    let scheme = Scheme::parse(r.str(Key::NETWORK_SCHEME)).expect("checked by the catalogue");
     let topology = topology(r, n)?;
-    let c = r.num("network.coupling");
+    let c = r.num(Key::NETWORK_COUPLING);
     r.sweep
         .cache
         .coupling(scheme, &topology, c, n)
         .map_err(|m| {
             let key = if m.contains("singular") {
-                "network.coupling"
+                Key::NETWORK_COUPLING
             } else {
-                "network.topology"
+                Key::NETWORK_TOPOLOGY
             };
             e(key, m)
         })
@@ -178,19 +191,19 @@ fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
 
 /// The graph of `n` robots.
 fn topology(r: &Row, n: usize) -> Result<Topology, BuildError> {
-    Ok(match r.str("network.topology") {
+    Ok(match r.str(Key::NETWORK_TOPOLOGY) {
         "ring" => Topology::Ring,
         "path" => Topology::Path,
         "star" => Topology::Star,
         "complete" => Topology::Complete,
         "small_world" => Topology::SmallWorld {
-            k: r.int("network.k") as usize,
-            p: r.num("network.p"),
-            seed: r.int("network.graph_seed") as u64,
+            k: r.int(Key::NETWORK_K) as usize,
+            p: r.num(Key::NETWORK_P),
+            seed: r.int(Key::NETWORK_GRAPH_SEED) as u64,
         },
         "random" => Topology::Random {
-            p: r.num("network.p"),
-            seed: r.int("network.graph_seed") as u64,
+            p: r.num(Key::NETWORK_P),
+            seed: r.int(Key::NETWORK_GRAPH_SEED) as u64,
         },
         "custom" => Topology::Custom(adjacency(r, n)?),
         other => unreachable!("topology {other} passed the catalogue"),
@@ -199,15 +212,15 @@ fn topology(r: &Row, n: usize) -> Result<Topology, BuildError> {
 
 /// `network.adjacency` of a custom topology: `n x n`.
 fn adjacency(r: &Row, n: usize) -> Result<DMatrix<f64>, BuildError> {
-    let m = r.matrix("network.adjacency").ok_or_else(|| {
+    let m = r.matrix(Key::NETWORK_ADJACENCY).ok_or_else(|| {
         e(
-            "network.adjacency",
+            Key::NETWORK_ADJACENCY,
             "topology = \"custom\" needs network.adjacency = [[...], ...] (N x N)",
         )
     })?;
     if m.len() != n || m.iter().any(|row| row.len() != n) {
         return Err(e(
-            "network.adjacency",
+            Key::NETWORK_ADJACENCY,
             format!(
                 "expected a {n} x {n} matrix for network.robots = {n}, got {} rows",
                 m.len()
@@ -220,26 +233,26 @@ fn adjacency(r: &Row, n: usize) -> Result<DMatrix<f64>, BuildError> {
 /// The gains of each of `n` robots: the shared ones (per joint where given), then each
 /// `[[robot_gains]]` table's, in file order.
 fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
-    let (kp, kd) = (r.num("control.kp"), r.num("control.kd"));
+    let (kp, kd) = (r.num(Key::CONTROL_KP), r.num(Key::CONTROL_KD));
     let shared = Gains {
         kp: Vec2::new(
-            r.opt("control.kp1").unwrap_or(kp),
-            r.opt("control.kp2").unwrap_or(kp),
+            r.opt(Key::CONTROL_KP1).unwrap_or(kp),
+            r.opt(Key::CONTROL_KP2).unwrap_or(kp),
         ),
         kd: Vec2::new(
-            r.opt("control.kd1").unwrap_or(kd),
-            r.opt("control.kd2").unwrap_or(kd),
+            r.opt(Key::CONTROL_KD1).unwrap_or(kd),
+            r.opt(Key::CONTROL_KD2).unwrap_or(kd),
         ),
     };
     let mut gains = vec![shared; n];
     let mut k = 1;
-    while r.has(&format!("robot_gains{k}.robot")) {
-        let who = robot_of(r, &format!("robot_gains{k}.robot"), n)?;
+    while r.has(Key::robot_gains_robot(k)) {
+        let who = robot_of(r, Key::robot_gains_robot(k), n)?;
         let g = &mut gains[who];
-        if let Some(x) = r.opt(&format!("robot_gains{k}.kp")) {
+        if let Some(x) = r.opt(Key::robot_gains_kp(k)) {
             g.kp = Vec2::new(x, x);
         }
-        if let Some(x) = r.opt(&format!("robot_gains{k}.kd")) {
+        if let Some(x) = r.opt(Key::robot_gains_kd(k)) {
             g.kd = Vec2::new(x, x);
         }
         k += 1;
@@ -248,7 +261,7 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
 }
 
 /// The 0-based robot that the 1-based `key` names, which must be one of `n`.
-fn robot_of(r: &Row, key: &str, n: usize) -> Result<usize, BuildError> {
+fn robot_of(r: &Row, key: Key, n: usize) -> Result<usize, BuildError> {
     let who = r.int(key) as usize;
     if who > n {
         return Err(e(
@@ -261,17 +274,17 @@ fn robot_of(r: &Row, key: &str, n: usize) -> Result<usize, BuildError> {
 
 /// The integrator, its step and tolerances, and how long it runs.
 fn stepping(r: &Row) -> Result<Stepping, BuildError> {
-    let method = Method::parse(r.str("integrator.method")).expect("checked by the catalogue");
+    let method = Method::parse(r.str(Key::INTEGRATOR_METHOD)).expect("checked by the catalogue");
     let stepping = Stepping {
         method,
-        dt: r.num("integrator.dt"),
-        duration: r.num("integrator.duration"),
-        rtol: r.num("integrator.rtol"),
-        atol: r.num("integrator.atol"),
+        dt: r.num(Key::INTEGRATOR_DT),
+        duration: r.num(Key::INTEGRATOR_DURATION),
+        rtol: r.num(Key::INTEGRATOR_RTOL),
+        atol: r.num(Key::INTEGRATOR_ATOL),
     };
     if stepping.duration < stepping.dt {
         return Err(e(
-            "integrator.duration",
+            Key::INTEGRATOR_DURATION,
             format!(
                 "expected a duration >= dt = {} s, got {} s",
                 stepping.dt, stepping.duration
@@ -280,7 +293,7 @@ fn stepping(r: &Row) -> Result<Stepping, BuildError> {
     }
     if stepping.fixed_steps() > 1 << 32 {
         return Err(e(
-            "integrator.dt",
+            Key::INTEGRATOR_DT,
             "more than 2^32 steps: choose a larger dt or a shorter duration",
         ));
     }
@@ -290,16 +303,16 @@ fn stepping(r: &Row) -> Result<Stepping, BuildError> {
 /// The thresholds and the window of the metrics, which must start within the run.
 fn metrics(r: &Row, stepping: &Stepping) -> Result<MetricSettings, BuildError> {
     let metrics = MetricSettings {
-        eps_sync: r.num("metrics.eps_sync"),
-        eps_track: r.num("metrics.eps_track"),
-        t_from: r.num("metrics.t_from"),
-        t_to: r.num("metrics.t_to"),
-        speed_limit: r.num("metrics.speed_limit"),
-        singular_tol: r.num("metrics.singular_tol"),
+        eps_sync: r.num(Key::METRICS_EPS_SYNC),
+        eps_track: r.num(Key::METRICS_EPS_TRACK),
+        t_from: r.num(Key::METRICS_T_FROM),
+        t_to: r.num(Key::METRICS_T_TO),
+        speed_limit: r.num(Key::METRICS_SPEED_LIMIT),
+        singular_tol: r.num(Key::METRICS_SINGULAR_TOL),
     };
     if metrics.t_from > metrics.t_to {
         return Err(e(
-            "metrics.t_from",
+            Key::METRICS_T_FROM,
             format!(
                 "the window is reversed: t_from = {} > t_to = {}",
                 metrics.t_from, metrics.t_to
@@ -308,7 +321,7 @@ fn metrics(r: &Row, stepping: &Stepping) -> Result<MetricSettings, BuildError> {
     }
     if metrics.t_from > stepping.duration {
         return Err(e(
-            "metrics.t_from",
+            Key::METRICS_T_FROM,
             format!(
                 "the window starts at {} s, after the run ends ({} s)",
                 metrics.t_from, stepping.duration
@@ -322,15 +335,12 @@ fn metrics(r: &Row, stepping: &Stepping) -> Result<MetricSettings, BuildError> {
 fn disturbances(r: &Row, n: usize) -> Result<Vec<Disturbance>, BuildError> {
     let mut disturbances = Vec::new();
     let mut k = 1;
-    while r.has(&format!("disturbance{k}.robot")) {
+    while r.has(Key::disturbance_robot(k)) {
         disturbances.push(Disturbance {
-            robot: robot_of(r, &format!("disturbance{k}.robot"), n)?,
-            force: Vec2::new(
-                r.num(&format!("disturbance{k}.fx")),
-                r.num(&format!("disturbance{k}.fy")),
-            ),
-            t0: r.num(&format!("disturbance{k}.t0")),
-            duration: r.num(&format!("disturbance{k}.duration")),
+            robot: robot_of(r, Key::disturbance_robot(k), n)?,
+            force: Vec2::new(r.num(Key::disturbance_fx(k)), r.num(Key::disturbance_fy(k))),
+            t0: r.num(Key::disturbance_t0(k)),
+            duration: r.num(Key::disturbance_duration(k)),
         });
         k += 1;
     }
@@ -341,7 +351,7 @@ fn disturbances(r: &Row, n: usize) -> Result<Vec<Disturbance>, BuildError> {
 type Ics = (Vec<Vec2<f64>>, Vec<Vec2<f64>>);
 
 fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
-    match r.str("initial.kind") {
+    match r.str(Key::INITIAL_KIND) {
         "paper" => paper_initial(n),
         "random" => random_initial(r, n),
         "explicit" => explicit_initial(r, n),
@@ -352,8 +362,7 @@ fn initial_conditions(r: &Row, n: usize) -> Result<Ics, BuildError> {
 /// Table II, at rest: only for the paper's four robots.
 fn paper_initial(n: usize) -> Result<Ics, BuildError> {
     if n != 4 {
-        return Err(e(
-            "initial.kind",
+        return Err(e(Key::INITIAL_KIND,
             format!("\"paper\" initial conditions (Table II) are for 4 robots, but network.robots = {n}; use kind = \"random\" or \"explicit\""),
         ));
     }
@@ -365,21 +374,21 @@ fn paper_initial(n: usize) -> Result<Ics, BuildError> {
 
 /// Angles and velocities drawn uniformly from their boxes, from the row's own stream.
 fn random_initial(r: &Row, n: usize) -> Result<Ics, BuildError> {
-    let (lo, hi) = (r.num("initial.q_min"), r.num("initial.q_max"));
-    let (vlo, vhi) = (r.num("initial.qd_min"), r.num("initial.qd_max"));
+    let (lo, hi) = (r.num(Key::INITIAL_Q_MIN), r.num(Key::INITIAL_Q_MAX));
+    let (vlo, vhi) = (r.num(Key::INITIAL_QD_MIN), r.num(Key::INITIAL_QD_MAX));
     if lo > hi {
         return Err(e(
-            "initial.q_min",
+            Key::INITIAL_Q_MIN,
             format!("the box is reversed: q_min = {lo} > q_max = {hi}"),
         ));
     }
     if vlo > vhi {
         return Err(e(
-            "initial.qd_min",
+            Key::INITIAL_QD_MIN,
             format!("the box is reversed: qd_min = {vlo} > qd_max = {vhi}"),
         ));
     }
-    let seed = r.int("initial.seed") as u64;
+    let seed = r.int(Key::INITIAL_SEED) as u64;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut draw = |a: f64, b: f64| {
         if a == b {
@@ -400,21 +409,21 @@ fn random_initial(r: &Row, n: usize) -> Result<Ics, BuildError> {
 
 /// `initial.q` as given, and `initial.qd` (at rest without it).
 fn explicit_initial(r: &Row, n: usize) -> Result<Ics, BuildError> {
-    let q = r.matrix("initial.q").ok_or_else(|| {
+    let q = r.matrix(Key::INITIAL_Q).ok_or_else(|| {
         e(
-            "initial.q",
+            Key::INITIAL_Q,
             "kind = \"explicit\" needs initial.q = [[q1, q2], ...] (rad), one pair per robot",
         )
     })?;
-    let q = pairs(q, n, "initial.q")?;
-    let qd = match r.matrix("initial.qd") {
-        Some(m) => pairs(m, n, "initial.qd")?,
+    let q = pairs(q, n, Key::INITIAL_Q)?;
+    let qd = match r.matrix(Key::INITIAL_QD) {
+        Some(m) => pairs(m, n, Key::INITIAL_QD)?,
         None => vec![Vec2::zeros(); n],
     };
     Ok((q, qd))
 }
 
-fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vec2<f64>>, BuildError> {
+fn pairs(m: &[Vec<f64>], n: usize, key: Key) -> Result<Vec<Vec2<f64>>, BuildError> {
     if m.len() != n {
         return Err(e(
             key,
@@ -441,4 +450,24 @@ fn pairs(m: &[Vec<f64>], n: usize, key: &str) -> Result<Vec<Vec2<f64>>, BuildErr
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::spec;
+    use super::*;
+
+    /// `Row::get` panics on a key the sweep lacks: every typed key must be a parameter of every
+    /// sweep (and each `[[table]]`'s keys, of a sweep with that table).
+    #[test]
+    fn every_typed_key_is_a_parameter_of_a_sweep() {
+        let s = Sweep::from_toml_str("[[robot_gains]]\n[[disturbance]]\n", "keys.toml").unwrap();
+        let mut keys = Key::ALL.to_vec();
+        keys.extend(spec::robot_gains_keys(1));
+        keys.extend(spec::disturbance_keys(1));
+        for k in keys {
+            assert!(s.param_index(&k.name()).is_some(), "{}", k.name());
+        }
+        assert_eq!(s.param_index(&Key::disturbance_robot(2).name()), None);
+    }
 }

@@ -15,7 +15,7 @@ pub mod spec;
 pub mod value;
 
 pub use design::Design;
-pub use spec::{Param, ParamDef, SpecError, Values};
+pub use spec::{Key, Param, ParamDef, SpecError, Values};
 pub use value::Value;
 
 use rustc_hash::FxHashMap as HashMap;
@@ -107,7 +107,7 @@ impl Sweep {
         };
         sweep.cache.set_policy(
             !sweep.sampled_under(&["robot.", "trajectory."]),
-            !sweep.sampled_under(&["network.coupling"]),
+            !sweep.sampled_under(&[&Key::NETWORK_COUPLING.name()]),
         );
         sweep.validate()?;
         Ok(sweep)
@@ -202,8 +202,8 @@ impl Sweep {
             }
         }
         // Each row draws its own initial conditions, reproducible from the row alone.
-        let seed_i = self.index["initial.seed"];
-        let kind_i = self.index["initial.kind"];
+        let seed_i = self.index[Key::INITIAL_SEED.name().as_ref()];
+        let kind_i = self.index[Key::INITIAL_KIND.name().as_ref()];
         if vals[seed_i] == Value::Unset && vals[kind_i] == Value::Str("random") {
             vals[seed_i] = Value::Int(design::derive_seed(self.seed, row) as i64);
         }

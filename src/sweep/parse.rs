@@ -234,11 +234,9 @@ impl Params {
         for (key, v) in t {
             let name = format!("{arr}{k}.{key}");
             if !self.index.contains_key(&name) {
-                let keys = if arr == "disturbance" {
-                    "robot, fx, fy, t0, duration"
-                } else {
-                    "robot, kp, kd"
-                };
+                let keys = spec::table_fields(arr)
+                    .expect("PARAM_TABLES are tables of the catalogue")
+                    .join(", ");
                 return Err(err(
                     file,
                     &name,

@@ -2,6 +2,7 @@
 //! list or a range of values is written. See `docs/SWEEPS.md` for the user's view.
 
 use super::value::Value;
+use std::borrow::Cow;
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -68,367 +69,193 @@ fn def(name: &str, kind: Kind, default: Value, doc: &'static str) -> ParamDef {
     }
 }
 
-/// The fixed catalogue, in the canonical order that fixes CSV columns and row order.
-pub fn catalogue() -> Vec<ParamDef> {
-    use Bound::*;
-    use Kind::*;
-    use Value::{Bool as B, Int as I, Num as N, Str as S};
-    let s = |x: &'static str| S(x);
-    let mut v = vec![
-        def("robot.m1", Real(Pos), N(0.91), "mass of link 1 (kg)"),
-        def("robot.m2", Real(Pos), N(0.28), "mass of link 2 (kg)"),
-        def("robot.m3", Real(Pos), N(0.38), "mass of link 3 (kg)"),
-        def("robot.m4", Real(Pos), N(0.38), "mass of link 4 (kg)"),
-        def("robot.l1", Real(Pos), N(0.08), "length of link 1 (m)"),
-        def("robot.l2", Real(Pos), N(0.10), "length of link 2 (m)"),
-        def("robot.l3", Real(Pos), N(0.25), "length of link 3 (m)"),
-        def("robot.l4", Real(Pos), N(0.25), "length of link 4 (m)"),
-        def("robot.l5", Real(Pos), N(0.25), "base length |AE| (m)"),
-        def(
-            "robot.lc1",
-            Real(NonNeg),
-            N(0.006),
-            "joint-to-COM distance of link 1 (m)",
-        ),
-        def(
-            "robot.lc2",
-            Real(NonNeg),
-            N(0.028),
-            "joint-to-COM distance of link 2 (m)",
-        ),
-        def(
-            "robot.lc3",
-            Real(NonNeg),
-            N(0.125),
-            "joint-to-COM distance of link 3 (m)",
-        ),
-        def(
-            "robot.lc4",
-            Real(NonNeg),
-            N(0.125),
-            "joint-to-COM distance of link 4 (m)",
-        ),
-        def(
-            "robot.i1",
-            Real(NonNeg),
-            N(0.000847),
-            "inertia of link 1 about its COM (kg m^2)",
-        ),
-        def(
-            "robot.i2",
-            Real(NonNeg),
-            N(0.000630),
-            "inertia of link 2 about its COM (kg m^2)",
-        ),
-        def(
-            "robot.i3",
-            Real(NonNeg),
-            N(0.004002),
-            "inertia of link 3 about its COM (kg m^2)",
-        ),
-        def(
-            "robot.i4",
-            Real(NonNeg),
-            N(0.004002),
-            "inertia of link 4 about its COM (kg m^2)",
-        ),
-        def("robot.g", Real(Any), N(9.81), "gravity along -y (m/s^2)"),
-        def(
-            "trajectory.center_x",
-            Real(Any),
-            N(0.14),
-            "circle centre x (m)",
-        ),
-        def(
-            "trajectory.center_y",
-            Real(Any),
-            N(0.21),
-            "circle centre y (m)",
-        ),
-        def(
-            "trajectory.radius",
-            Real(NonNeg),
-            N(0.053),
-            "circle radius (m)",
-        ),
-        def(
-            "trajectory.t_final",
-            Real(Pos),
-            N(4.0),
-            "time to go once round (s)",
-        ),
-        def("network.robots", Int(1, 1024), I(4), "number of robots N"),
-        def(
-            "network.scheme",
-            Choice(SCHEMES),
-            s("laplacian"),
-            "coupling scheme",
-        ),
-        def(
-            "network.topology",
-            Choice(TOPOLOGIES),
-            s("ring"),
-            "graph of the laplacian scheme",
-        ),
-        def(
-            "network.coupling",
-            Real(Any),
-            N(1.0),
-            "coupling strength c (1)",
-        ),
-        def(
-            "network.k",
-            Int(0, 1 << 20),
-            I(2),
-            "small_world: neighbours per node (even)",
-        ),
-        def(
-            "network.p",
-            Real(Unit),
-            N(0.1),
-            "small_world rewiring / random link probability",
-        ),
-        def(
-            "network.graph_seed",
-            Int(0, i64::MAX),
-            I(1),
-            "random stream of small_world/random graphs",
-        ),
-        def(
-            "network.adjacency",
-            Matrix,
-            Value::Unset,
-            "custom: N x N adjacency, rows listen to columns",
-        ),
-        def(
-            "control.law",
-            Choice(LAWS),
-            s("computed_torque"),
-            "control law",
-        ),
-        def(
-            "control.kp",
-            Real(NonNeg),
-            N(100.0),
-            "proportional gain, both joints",
-        ),
-        def(
-            "control.kd",
-            Real(NonNeg),
-            N(20.0),
-            "derivative gain, both joints",
-        ),
-        def(
-            "control.kp1",
-            Real(NonNeg),
-            Value::Unset,
-            "joint-1 Kp (default control.kp)",
-        ),
-        def(
-            "control.kp2",
-            Real(NonNeg),
-            Value::Unset,
-            "joint-2 Kp (default control.kp)",
-        ),
-        def(
-            "control.kd1",
-            Real(NonNeg),
-            Value::Unset,
-            "joint-1 Kd (default control.kd)",
-        ),
-        def(
-            "control.kd2",
-            Real(NonNeg),
-            Value::Unset,
-            "joint-2 Kd (default control.kd)",
-        ),
-        def(
-            "control.wrap_errors",
-            Flag,
-            B(false),
-            "wrap errors into (-pi, pi]",
-        ),
-        def(
-            "integrator.method",
-            Choice(METHODS),
-            s("ode3"),
-            "integration method",
-        ),
-        def(
-            "integrator.dt",
-            Real(Pos),
-            N(0.01),
-            "step; dopri5: initial and largest step (s)",
-        ),
-        def(
-            "integrator.duration",
-            Real(Pos),
-            N(4.0),
-            "simulated time (s)",
-        ),
-        def(
-            "integrator.rtol",
-            Real(Pos),
-            N(1e-9),
-            "dopri5 relative tolerance (the GPU engine takes >= 1e-5)",
-        ),
-        def(
-            "integrator.atol",
-            Real(Pos),
-            N(1e-12),
-            "dopri5 absolute tolerance (rad, rad/s; the GPU engine takes >= 1e-7)",
-        ),
-        def(
-            "initial.kind",
-            Choice(INITIAL_KINDS),
-            s("paper"),
-            "paper (Table II), random, explicit",
-        ),
-        def(
-            "initial.q_min",
-            Real(Any),
-            N(0.0),
-            "random: lower bound of each angle (rad)",
-        ),
-        def(
-            "initial.q_max",
-            Real(Any),
-            N(2.0 * PI),
-            "random: upper bound of each angle (rad)",
-        ),
-        def(
-            "initial.qd_min",
-            Real(Any),
-            N(0.0),
-            "random: lower bound of each velocity (rad/s)",
-        ),
-        def(
-            "initial.qd_max",
-            Real(Any),
-            N(0.0),
-            "random: upper bound of each velocity (rad/s)",
-        ),
-        def(
-            "initial.seed",
-            Int(0, i64::MAX),
-            Value::Unset,
-            "random: stream (default: from sweep.seed and row)",
-        ),
-        def(
-            "initial.q",
-            Matrix,
-            Value::Unset,
-            "explicit: N x 2 angles (rad)",
-        ),
-        def(
-            "initial.qd",
-            Matrix,
-            Value::Unset,
-            "explicit: N x 2 velocities (rad/s), default 0",
-        ),
-        def(
-            "metrics.eps_sync",
-            Real(Pos),
-            N(1e-3),
-            "synchronisation threshold (m)",
-        ),
-        def(
-            "metrics.eps_track",
-            Real(Pos),
-            N(1e-3),
-            "tracking threshold (m)",
-        ),
-        def(
-            "metrics.t_from",
-            Real(NonNeg),
-            N(0.0),
-            "metric window start (s)",
-        ),
-        def(
-            "metrics.t_to",
-            Real(NonNeg),
-            N(f64::INFINITY),
-            "metric window end (s), inf = the end",
-        ),
-        def(
-            "metrics.speed_limit",
-            Real(Pos),
-            N(1e3),
-            "joint speed counted as diverged (rad/s)",
-        ),
-        def(
-            "metrics.singular_tol",
-            Real(NonNeg),
-            N(1e-6),
-            "|sin(theta3 - theta4)| counted as singular",
-        ),
-    ];
-    v.shrink_to_fit();
-    v
+/// A sweep-file key. Keys are made only by the catalogue below (constants for the fixed keys,
+/// constructors for those of the `k`-th `[[table]]`), so that looking up a key that does not
+/// exist is a compile error, not a panic on a sweep's first row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Key {
+    /// For a key of a `[[table]]`: the table and its 1-based index.
+    table: Option<(&'static str, usize)>,
+    /// The dotted name; for a key of a `[[table]]`, the part after the dot.
+    field: &'static str,
 }
 
-/// Catalogue entries of the `k`-th (1-based) `[[disturbance]]` table.
-pub fn disturbance_defs(k: usize) -> Vec<ParamDef> {
-    use Bound::*;
-    use Kind::*;
-    vec![
-        def(
-            &format!("disturbance{k}.robot"),
-            Int(1, 1024),
-            Value::Int(1),
-            "pushed robot (1-based)",
-        ),
-        def(
-            &format!("disturbance{k}.fx"),
-            Real(Any),
-            Value::Num(0.0),
-            "force x (N)",
-        ),
-        def(
-            &format!("disturbance{k}.fy"),
-            Real(Any),
-            Value::Num(0.0),
-            "force y (N)",
-        ),
-        def(
-            &format!("disturbance{k}.t0"),
-            Real(NonNeg),
-            Value::Num(0.0),
-            "start (s)",
-        ),
-        def(
-            &format!("disturbance{k}.duration"),
-            Real(NonNeg),
-            Value::Num(0.1),
-            "length (s)",
-        ),
-    ]
+impl Key {
+    /// The dotted name: the CSV column, and the key that messages name.
+    pub fn name(&self) -> Cow<'static, str> {
+        match self.table {
+            None => Cow::Borrowed(self.field),
+            Some((table, k)) => Cow::Owned(format!("{table}{k}.{}", self.field)),
+        }
+    }
 }
 
-/// Catalogue entries of the `k`-th (1-based) `[[robot_gains]]` table: one robot's own gains.
-pub fn robot_gains_defs(k: usize) -> Vec<ParamDef> {
-    use Bound::*;
-    use Kind::*;
-    vec![
-        def(
-            &format!("robot_gains{k}.robot"),
-            Int(1, 1024),
-            Value::Int(1),
-            "robot (1-based)",
-        ),
-        def(
-            &format!("robot_gains{k}.kp"),
-            Real(NonNeg),
-            Value::Unset,
-            "its Kp, both joints",
-        ),
-        def(
-            &format!("robot_gains{k}.kd"),
-            Real(NonNeg),
-            Value::Unset,
-            "its Kd, both joints",
-        ),
-    ]
+/// Writes, from one table of keys, both the typed keys ([`Key`]) and the catalogue entries
+/// ([`ParamDef`]), so that the keys the code looks up and the keys a file may give cannot
+/// drift apart.
+macro_rules! catalogue {
+    (
+        fixed {
+            $( $key:ident = $name:literal, $kind:expr, $default:expr, $doc:literal; )*
+        }
+        $(
+            $(#[$meta:meta])*
+            table $table:literal => $defs:ident, $keys:ident {
+                $( $tkey:ident = $field:literal, $tkind:expr, $tdefault:expr, $tdoc:literal; )*
+            }
+        )*
+    ) => {
+        impl Key {
+            $(
+                #[doc = concat!("`", $name, "`: ", $doc, ".")]
+                pub const $key: Key = Key { table: None, field: $name };
+            )*
+
+            /// Every key of the fixed catalogue, in catalogue order.
+            pub const ALL: &'static [Key] = &[$(Key::$key),*];
+
+            $($(
+                #[doc = concat!(
+                    "`", $field, "` of the `k`-th (1-based) `[[", $table, "]]` table: ", $tdoc, "."
+                )]
+                pub fn $tkey(k: usize) -> Key {
+                    Key { table: Some(($table, k)), field: $field }
+                }
+            )*)*
+        }
+
+        /// The fixed catalogue, in the canonical order that fixes CSV columns and row order.
+        pub fn catalogue() -> Vec<ParamDef> {
+            use Bound::*;
+            use Kind::*;
+            use Value::{Bool as B, Int as I, Num as N, Str as S};
+            vec![$(def($name, $kind, $default, $doc)),*]
+        }
+
+        $(
+            $(#[$meta])*
+            pub fn $defs(k: usize) -> Vec<ParamDef> {
+                #[allow(unused_imports)] // each table uses some of them
+                use {Bound::*, Kind::*, Value::{Int as I, Num as N}};
+                vec![$(def(&Key::$tkey(k).name(), $tkind, $tdefault, $tdoc)),*]
+            }
+
+            #[doc = concat!(
+                "The keys of the `k`-th (1-based) `[[", $table, "]]` table, in catalogue order."
+            )]
+            pub fn $keys(k: usize) -> Vec<Key> {
+                vec![$(Key::$tkey(k)),*]
+            }
+        )*
+
+        /// The keys a `[[table]]` takes (the part after the dot), in catalogue order; `None`
+        /// for a name that is not a table of the catalogue.
+        pub fn table_fields(table: &str) -> Option<&'static [&'static str]> {
+            match table {
+                $($table => Some(&[$($field),*]),)*
+                _ => None,
+            }
+        }
+    };
+}
+
+// The catalogue: one line per key (typed name = dotted name, what it accepts, default, unit
+// and meaning). The order of the fixed keys is the canonical order of CSV columns and rows.
+catalogue! {
+    fixed {
+        ROBOT_M1 = "robot.m1", Real(Pos), N(0.91), "mass of link 1 (kg)";
+        ROBOT_M2 = "robot.m2", Real(Pos), N(0.28), "mass of link 2 (kg)";
+        ROBOT_M3 = "robot.m3", Real(Pos), N(0.38), "mass of link 3 (kg)";
+        ROBOT_M4 = "robot.m4", Real(Pos), N(0.38), "mass of link 4 (kg)";
+        ROBOT_L1 = "robot.l1", Real(Pos), N(0.08), "length of link 1 (m)";
+        ROBOT_L2 = "robot.l2", Real(Pos), N(0.10), "length of link 2 (m)";
+        ROBOT_L3 = "robot.l3", Real(Pos), N(0.25), "length of link 3 (m)";
+        ROBOT_L4 = "robot.l4", Real(Pos), N(0.25), "length of link 4 (m)";
+        ROBOT_L5 = "robot.l5", Real(Pos), N(0.25), "base length |AE| (m)";
+        ROBOT_LC1 = "robot.lc1", Real(NonNeg), N(0.006), "joint-to-COM distance of link 1 (m)";
+        ROBOT_LC2 = "robot.lc2", Real(NonNeg), N(0.028), "joint-to-COM distance of link 2 (m)";
+        ROBOT_LC3 = "robot.lc3", Real(NonNeg), N(0.125), "joint-to-COM distance of link 3 (m)";
+        ROBOT_LC4 = "robot.lc4", Real(NonNeg), N(0.125), "joint-to-COM distance of link 4 (m)";
+        ROBOT_I1 = "robot.i1", Real(NonNeg), N(0.000847),
+            "inertia of link 1 about its COM (kg m^2)";
+        ROBOT_I2 = "robot.i2", Real(NonNeg), N(0.000630),
+            "inertia of link 2 about its COM (kg m^2)";
+        ROBOT_I3 = "robot.i3", Real(NonNeg), N(0.004002),
+            "inertia of link 3 about its COM (kg m^2)";
+        ROBOT_I4 = "robot.i4", Real(NonNeg), N(0.004002),
+            "inertia of link 4 about its COM (kg m^2)";
+        ROBOT_G = "robot.g", Real(Any), N(9.81), "gravity along -y (m/s^2)";
+        TRAJECTORY_CENTER_X = "trajectory.center_x", Real(Any), N(0.14), "circle centre x (m)";
+        TRAJECTORY_CENTER_Y = "trajectory.center_y", Real(Any), N(0.21), "circle centre y (m)";
+        TRAJECTORY_RADIUS = "trajectory.radius", Real(NonNeg), N(0.053), "circle radius (m)";
+        TRAJECTORY_T_FINAL = "trajectory.t_final", Real(Pos), N(4.0), "time to go once round (s)";
+        NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "number of robots N";
+        NETWORK_SCHEME = "network.scheme", Choice(SCHEMES), S("laplacian"), "coupling scheme";
+        NETWORK_TOPOLOGY = "network.topology", Choice(TOPOLOGIES), S("ring"),
+            "graph of the laplacian scheme";
+        NETWORK_COUPLING = "network.coupling", Real(Any), N(1.0), "coupling strength c (1)";
+        NETWORK_K = "network.k", Int(0, 1 << 20), I(2), "small_world: neighbours per node (even)";
+        NETWORK_P = "network.p", Real(Unit), N(0.1),
+            "small_world rewiring / random link probability";
+        NETWORK_GRAPH_SEED = "network.graph_seed", Int(0, i64::MAX), I(1),
+            "random stream of small_world/random graphs";
+        NETWORK_ADJACENCY = "network.adjacency", Matrix, Value::Unset,
+            "custom: N x N adjacency, rows listen to columns";
+        CONTROL_LAW = "control.law", Choice(LAWS), S("computed_torque"), "control law";
+        CONTROL_KP = "control.kp", Real(NonNeg), N(100.0), "proportional gain, both joints";
+        CONTROL_KD = "control.kd", Real(NonNeg), N(20.0), "derivative gain, both joints";
+        CONTROL_KP1 = "control.kp1", Real(NonNeg), Value::Unset, "joint-1 Kp (default control.kp)";
+        CONTROL_KP2 = "control.kp2", Real(NonNeg), Value::Unset, "joint-2 Kp (default control.kp)";
+        CONTROL_KD1 = "control.kd1", Real(NonNeg), Value::Unset, "joint-1 Kd (default control.kd)";
+        CONTROL_KD2 = "control.kd2", Real(NonNeg), Value::Unset, "joint-2 Kd (default control.kd)";
+        CONTROL_WRAP_ERRORS = "control.wrap_errors", Flag, B(false), "wrap errors into (-pi, pi]";
+        INTEGRATOR_METHOD = "integrator.method", Choice(METHODS), S("ode3"), "integration method";
+        INTEGRATOR_DT = "integrator.dt", Real(Pos), N(0.01),
+            "step; dopri5: initial and largest step (s)";
+        INTEGRATOR_DURATION = "integrator.duration", Real(Pos), N(4.0), "simulated time (s)";
+        INTEGRATOR_RTOL = "integrator.rtol", Real(Pos), N(1e-9),
+            "dopri5 relative tolerance (the GPU engine takes >= 1e-5)";
+        INTEGRATOR_ATOL = "integrator.atol", Real(Pos), N(1e-12),
+            "dopri5 absolute tolerance (rad, rad/s; the GPU engine takes >= 1e-7)";
+        INITIAL_KIND = "initial.kind", Choice(INITIAL_KINDS), S("paper"),
+            "paper (Table II), random, explicit";
+        INITIAL_Q_MIN = "initial.q_min", Real(Any), N(0.0),
+            "random: lower bound of each angle (rad)";
+        INITIAL_Q_MAX = "initial.q_max", Real(Any), N(2.0 * PI),
+            "random: upper bound of each angle (rad)";
+        INITIAL_QD_MIN = "initial.qd_min", Real(Any), N(0.0),
+            "random: lower bound of each velocity (rad/s)";
+        INITIAL_QD_MAX = "initial.qd_max", Real(Any), N(0.0),
+            "random: upper bound of each velocity (rad/s)";
+        INITIAL_SEED = "initial.seed", Int(0, i64::MAX), Value::Unset,
+            "random: stream (default: from sweep.seed and row)";
+        INITIAL_Q = "initial.q", Matrix, Value::Unset, "explicit: N x 2 angles (rad)";
+        INITIAL_QD = "initial.qd", Matrix, Value::Unset,
+            "explicit: N x 2 velocities (rad/s), default 0";
+        METRICS_EPS_SYNC = "metrics.eps_sync", Real(Pos), N(1e-3), "synchronisation threshold (m)";
+        METRICS_EPS_TRACK = "metrics.eps_track", Real(Pos), N(1e-3), "tracking threshold (m)";
+        METRICS_T_FROM = "metrics.t_from", Real(NonNeg), N(0.0), "metric window start (s)";
+        METRICS_T_TO = "metrics.t_to", Real(NonNeg), N(f64::INFINITY),
+            "metric window end (s), inf = the end";
+        METRICS_SPEED_LIMIT = "metrics.speed_limit", Real(Pos), N(1e3),
+            "joint speed counted as diverged (rad/s)";
+        METRICS_SINGULAR_TOL = "metrics.singular_tol", Real(NonNeg), N(1e-6),
+            "|sin(theta3 - theta4)| counted as singular";
+    }
+    /// Catalogue entries of the `k`-th (1-based) `[[robot_gains]]` table: one robot's own gains.
+    table "robot_gains" => robot_gains_defs, robot_gains_keys {
+        robot_gains_robot = "robot", Int(1, 1024), I(1), "robot (1-based)";
+        robot_gains_kp = "kp", Real(NonNeg), Value::Unset, "its Kp, both joints";
+        robot_gains_kd = "kd", Real(NonNeg), Value::Unset, "its Kd, both joints";
+    }
+    /// Catalogue entries of the `k`-th (1-based) `[[disturbance]]` table.
+    table "disturbance" => disturbance_defs, disturbance_keys {
+        disturbance_robot = "robot", Int(1, 1024), I(1), "pushed robot (1-based)";
+        disturbance_fx = "fx", Real(Any), N(0.0), "force x (N)";
+        disturbance_fy = "fy", Real(Any), N(0.0), "force y (N)";
+        disturbance_t0 = "t0", Real(NonNeg), N(0.0), "start (s)";
+        disturbance_duration = "duration", Real(NonNeg), N(0.1), "length (s)";
+    }
 }
 
 /// How one parameter varies over the sweep.
@@ -504,7 +331,7 @@ pub fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String>
                 toml::Value::Integer(i) => *i as f64,
                 other => return Err(bad(other)),
             };
-            let inf_ok = name == "metrics.t_to";
+            let inf_ok = name == Key::METRICS_T_TO.name();
             let ok = match bound {
                 Bound::Any => x.is_finite(),
                 Bound::NonNeg => x >= 0.0 && (x.is_finite() || inf_ok),
@@ -739,4 +566,56 @@ pub fn markdown_table() -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(defs: Vec<ParamDef>) -> Vec<String> {
+        defs.into_iter().map(|d| d.name).collect()
+    }
+
+    fn key_names(keys: &[Key]) -> Vec<String> {
+        keys.iter().map(|k| k.name().into_owned()).collect()
+    }
+
+    #[test]
+    fn every_catalogue_entry_has_a_typed_key_and_back() {
+        assert_eq!(key_names(Key::ALL), names(catalogue()));
+        for k in [1, 2, 11] {
+            assert_eq!(key_names(&robot_gains_keys(k)), names(robot_gains_defs(k)));
+            assert_eq!(key_names(&disturbance_keys(k)), names(disturbance_defs(k)));
+        }
+    }
+
+    #[test]
+    fn no_two_keys_share_a_name() {
+        let mut all = key_names(Key::ALL);
+        all.extend(key_names(&robot_gains_keys(1)));
+        all.extend(key_names(&disturbance_keys(1)));
+        let n = all.len();
+        all.sort();
+        all.dedup();
+        assert_eq!(all.len(), n);
+    }
+
+    #[test]
+    fn table_fields_are_the_tables_keys() {
+        let after_dot = |keys: Vec<Key>| -> Vec<String> {
+            key_names(&keys)
+                .into_iter()
+                .map(|n| n.split_once('.').unwrap().1.to_string())
+                .collect()
+        };
+        assert_eq!(
+            table_fields("disturbance").unwrap(),
+            after_dot(disturbance_keys(1))
+        );
+        assert_eq!(
+            table_fields("robot_gains").unwrap(),
+            after_dot(robot_gains_keys(1))
+        );
+        assert_eq!(table_fields("robot"), None);
+    }
 }
