@@ -16,8 +16,15 @@ fn main() {
         Some(c) if !c.is_empty() => {
             // Tracked files changed since the commit: say so, the commit alone would not
             // reproduce the binary.
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            // --no-optional-locks: a status that refreshed the index would touch the file this
+            // script watches, and every build would compile the crate again.
+            let dirty = git(&[
+                "--no-optional-locks",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+            ])
+            .is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{c}-dirty")
             } else {

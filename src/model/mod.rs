@@ -24,8 +24,18 @@ pub enum Law {
 impl Law {
     /// Every law, in the order of its GPU code (`Law as u32`).
     pub const ALL: [Law; 2] = [Law::ComputedTorque, Law::PdPlus];
+    /// Their names, in the same order (the choices of `control.law`).
+    pub const NAMES: [&'static str; 2] = {
+        let mut n = [""; 2];
+        let mut i = 0;
+        while i < n.len() {
+            n[i] = Law::ALL[i].name();
+            i += 1;
+        }
+        n
+    };
     /// The name used in sweep files and CSV output.
-    pub fn name(&self) -> &'static str {
+    pub const fn name(&self) -> &'static str {
         match self {
             Law::ComputedTorque => "computed_torque",
             Law::PdPlus => "pd_plus",
@@ -33,11 +43,7 @@ impl Law {
     }
     /// Parses a name from a sweep file.
     pub fn parse(s: &str) -> Option<Law> {
-        match s {
-            "computed_torque" => Some(Law::ComputedTorque),
-            "pd_plus" => Some(Law::PdPlus),
-            _ => None,
-        }
+        Law::ALL.into_iter().find(|l| l.name() == s)
     }
 }
 
@@ -57,8 +63,18 @@ pub enum Method {
 impl Method {
     /// Every method, in the order of its GPU code (`Method as u32`).
     pub const ALL: [Method; 4] = [Method::Euler, Method::Ode3, Method::Rk4, Method::Dopri5];
+    /// Their names, in the same order (the choices of `integrator.method`).
+    pub const NAMES: [&'static str; 4] = {
+        let mut n = [""; 4];
+        let mut i = 0;
+        while i < n.len() {
+            n[i] = Method::ALL[i].name();
+            i += 1;
+        }
+        n
+    };
     /// The name used in sweep files and CSV output.
-    pub fn name(&self) -> &'static str {
+    pub const fn name(&self) -> &'static str {
         match self {
             Method::Euler => "euler",
             Method::Ode3 => "ode3",
@@ -68,13 +84,7 @@ impl Method {
     }
     /// Parses a name from a sweep file.
     pub fn parse(s: &str) -> Option<Method> {
-        match s {
-            "euler" => Some(Method::Euler),
-            "ode3" => Some(Method::Ode3),
-            "rk4" => Some(Method::Rk4),
-            "dopri5" => Some(Method::Dopri5),
-            _ => None,
-        }
+        Method::ALL.into_iter().find(|m| m.name() == s)
     }
     /// Right-hand-side evaluations per step for the fixed-step methods (the first is shared
     /// with the metric sample).

@@ -68,14 +68,38 @@ pub struct CouplingGraph {
     pub lambda2: Option<f64>,
 }
 
+/// Why a coupling cannot be built; each names the sweep key at fault.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CouplingError {
+    /// The topology cannot have that many robots (`network.topology`, `network.robots`).
+    Topology(String),
+    /// `M = I - W` is singular at this strength (`network.coupling`).
+    Singular(String),
+}
+
+impl std::fmt::Display for CouplingError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CouplingError::Topology(m) | CouplingError::Singular(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for CouplingError {}
+
 impl CouplingGraph {
     /// The graph of `n` robots under `scheme` over `topology`. Errors when the topology cannot
     /// have `n` nodes.
-    pub fn new(scheme: Scheme, topology: &Topology, n: usize) -> Result<CouplingGraph, String> {
+    pub fn new(
+        scheme: Scheme,
+        topology: &Topology,
+        n: usize,
+    ) -> Result<CouplingGraph, CouplingError> {
+        let adjacency = |t: &Topology| t.adjacency(n).map_err(CouplingError::Topology);
         let (w_unit, b, graph) = match scheme {
             Scheme::None => (DMatrix::zeros(n, n), DVector::from_element(n, 1.0), None),
             Scheme::Laplacian => {
-                let a = topology.adjacency(n)?;
+                let a = adjacency(topology)?;
                 (-laplacian(&a), DVector::from_element(n, 1.0), Some(a))
             }
             Scheme::Cascade => {
@@ -87,7 +111,7 @@ impl CouplingGraph {
                 for i in 1..n {
                     w[(i, i - 1)] = 1.0;
                 }
-                (w, b, Some(Topology::Path.adjacency(n)?))
+                (w, b, Some(adjacency(&Topology::Path)?))
             }
         };
         let lambda2 = match scheme {
@@ -107,7 +131,7 @@ impl CouplingGraph {
 
     /// The coupling at strength `c` (used by `laplacian` only). Errors when `M` is not
     /// invertible.
-    pub fn coupling(&self, strength: f64) -> Result<Coupling, String> {
+    pub fn coupling(&self, strength: f64) -> Result<Coupling, CouplingError> {
         let n = self.b.len();
         let w = match self.scheme {
             Scheme::Laplacian => &self.w_unit * strength,
@@ -129,12 +153,12 @@ impl CouplingGraph {
             invert_checked(&m)
         };
         let m_inv = m_inv.ok_or_else(|| {
-            format!(
+            CouplingError::Singular(format!(
                 "the coupling makes M = I - W singular (scheme {}, topology {}, coupling {strength}); \
                  choose a coupling strength c >= 0 or another topology",
                 self.scheme.name(),
                 self.topology
-            )
+            ))
         })?;
         Ok(Coupling {
             w,
@@ -154,7 +178,7 @@ impl Coupling {
         topology: &Topology,
         strength: f64,
         n: usize,
-    ) -> Result<Coupling, String> {
+    ) -> Result<Coupling, CouplingError> {
         CouplingGraph::new(scheme, topology, n)?.coupling(strength)
     }
 }

@@ -3,5 +3,5 @@
 pub mod coupling;
 pub mod topology;
 
-pub use coupling::{Coupling, CouplingGraph, Scheme};
+pub use coupling::{Coupling, CouplingError, CouplingGraph, Scheme};
 pub use topology::{algebraic_connectivity, laplacian, Topology};

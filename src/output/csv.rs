@@ -183,7 +183,7 @@ impl RowFormat {
             })
             .collect();
         // Random initial conditions draw a seed per row.
-        if let Some(i) = sweep.param_index("initial.seed") {
+        if let Some(i) = sweep.param_index(&crate::sweep::Key::INITIAL_SEED.name()) {
             fixed[i] = None;
         }
         // The replicate column, where there is one.

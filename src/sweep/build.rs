@@ -5,7 +5,7 @@ use super::spec::Key;
 use super::value::Value;
 use super::Sweep;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
-use crate::network::{Scheme, Topology};
+use crate::network::{CouplingError, Scheme, Topology};
 use crate::real::Vec2;
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
@@ -179,13 +179,12 @@ fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
     r.sweep
         .cache
         .coupling(scheme, &topology, c, n)
-        .map_err(|m| {
-            let key = if m.contains("singular") {
-                Key::NETWORK_COUPLING
-            } else {
-                Key::NETWORK_TOPOLOGY
+        .map_err(|err| {
+            let key = match err {
+                CouplingError::Singular(_) => Key::NETWORK_COUPLING,
+                CouplingError::Topology(_) => Key::NETWORK_TOPOLOGY,
             };
-            e(key, m)
+            e(key, err.to_string())
         })
 }
 

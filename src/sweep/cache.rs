@@ -2,7 +2,7 @@
 //! coupling's `M^{-1}` and algebraic connectivity. A sweep that varies gains over a fixed robot
 //! and topology asks the same questions on every row; the answers are the same bits.
 
-use crate::network::{Coupling, CouplingGraph, Scheme, Topology};
+use crate::network::{Coupling, CouplingError, CouplingGraph, Scheme, Topology};
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
 use rustc_hash::FxHashMap as HashMap;
@@ -57,8 +57,8 @@ pub struct BuildCache {
     /// draw the robot (or the strength) from a range asks each question once.
     policy: std::sync::OnceLock<(bool, bool)>,
     reach: Memo<Vec<u64>, Result<(), String>>,
-    graphs: Memo<GraphKey, Result<Arc<CouplingGraph>, String>>,
-    couplings: Memo<(GraphKey, u64), Result<CouplingEntry, String>>,
+    graphs: Memo<GraphKey, Result<Arc<CouplingGraph>, CouplingError>>,
+    couplings: Memo<(GraphKey, u64), Result<CouplingEntry, CouplingError>>,
 }
 
 impl std::fmt::Debug for BuildCache {
@@ -136,7 +136,7 @@ impl BuildCache {
         topology: &Topology,
         c: f64,
         n: usize,
-    ) -> Result<CouplingEntry, String> {
+    ) -> Result<CouplingEntry, CouplingError> {
         let shape = match topology {
             Topology::Ring => vec![0],
             Topology::Path => vec![1],

@@ -48,13 +48,13 @@ pub struct ParamDef {
 }
 
 /// Names of the control laws.
-pub const LAWS: &[&str] = &["computed_torque", "pd_plus"];
+pub const LAWS: &[&str] = &crate::model::Law::NAMES;
 /// Names of the coupling schemes.
 pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
 /// Names of the topologies.
 pub const TOPOLOGIES: &[&str] = crate::network::Topology::NAMES;
 /// Names of the integrators.
-pub const METHODS: &[&str] = &["euler", "ode3", "rk4", "dopri5"];
+pub const METHODS: &[&str] = &crate::model::Method::NAMES;
 /// Kinds of initial conditions.
 pub const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
 /// Sampling designs.
