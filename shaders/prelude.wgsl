@@ -5,19 +5,20 @@
 // The robot's parameters (robot::RobotParams), SI units: masses (kg), lengths (m),
 // inertias (kg m^2), gravity (m/s^2).
 struct RobotParams {
-    m: array<f32, 4>,
+    m: array<f32, 4>, // kg, links 1-4
+    // m, links 1-4 and the base
     l: array<f32, 5>,
-    lc: array<f32, 4>,
-    inertia: array<f32, 4>,
-    g: f32,
+    lc: array<f32, 4>, // m, joint to COM
+    inertia: array<f32, 4>, // kg m^2, about the COM
+    g: f32, // m/s^2, along -y
 }
 
 // The desired circle (trajectory::Trajectory): centre and radius (m), period (s).
 struct Trajectory {
-    center_x: f32,
-    center_y: f32,
-    radius: f32,
-    t_final: f32,
+    center_x: f32, // m
+    center_y: f32, // m
+    radius: f32, // m
+    t_final: f32, // s, once round
 }
 
 // The metric window and thresholds (model::MetricSettings); an infinite t_to arrives as
@@ -35,20 +36,20 @@ struct MetricSettings {
 // The immutable model of one network (model::Network); its robots, coupling rows and
 // pulses are found through offsets into the flat buffers.
 struct NetParams {
-    robot: RobotParams,
-    trajectory: Trajectory,
-    metrics: MetricSettings,
+    robot: RobotParams, // Shared by its robots.
+    trajectory: Trajectory, // The desired circle.
+    metrics: MetricSettings, // Metric window.
     law: u32, // LAW_*
     // 1: errors wrapped to (-pi, pi].
     wrap_errors: u32,
     method: u32, // METHOD_*
-    n_robots: u32,
+    n_robots: u32, // Robots of the network.
     // Into robots_in[] and state_io[].
     robot_offset: u32,
     // Into coupling_in[]: M (n x n, row-major), then M^-1.
     mat_offset: u32,
     dist_offset: u32, // Into dists_in[].
-    n_dist: u32,
+    n_dist: u32, // Its pulses.
     // Fixed-step methods: steps; dopri5: ceil(duration / dt), an estimate.
     n_steps: u32,
     // The step (s); dopri5: the first and the largest step.
@@ -68,38 +69,41 @@ struct NetParams {
 
 // Per robot: gains (model::Gains), b_i of the coupling, initial state (rad, rad/s).
 struct RobotIn {
-    kp: vec2<f32>,
-    kd: vec2<f32>,
-    q0: vec2<f32>,
-    qd0: vec2<f32>,
-    b: f32,
+    kp: vec2<f32>, // 1/s^2, per joint
+    kd: vec2<f32>, // 1/s, per joint
+    q0: vec2<f32>, // rad
+    qd0: vec2<f32>, // rad/s
+    b: f32, // b_i of the coupling
+    // Keeps the size a multiple of 8 (vec2 alignment).
     pad: f32,
 }
 
 // A force pulse (model::Disturbance): force (N) from t0 for duration (s) on robot (0-based
 // within its network).
 struct Disturbance {
-    force: vec2<f32>,
-    t0: f32,
-    duration: f32,
-    robot: u32,
+    force: vec2<f32>, // N, at the end effector
+    t0: f32, // s
+    duration: f32, // s
+    robot: u32, // 0-based in its network
+    // Keeps the size a multiple of 8 (vec2 alignment).
     pad: u32,
 }
 
 // Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
 // evaluation (the first stage of the next step, data.now.q_ddot on the CPU).
 struct RobotState {
-    q: vec2<f32>,
-    q_dot: vec2<f32>,
-    q_ddot: vec2<f32>,
+    q: vec2<f32>, // rad
+    q_dot: vec2<f32>, // rad/s
+    q_ddot: vec2<f32>, // rad/s^2
 }
 
 // metrics::MetricAccumulator. Options become flags: `samples` counts window samples
 // (sync_max, sync_last, track_last, tau_peak are Some once it is > 0).
 struct MetricAccumulator {
-    samples: u32,
-    sync_settled: u32,
-    track_settled: u32,
+    samples: u32, // Samples in the window.
+    sync_settled: u32, // 1: sync_since holds.
+    track_settled: u32, // 1: track_since holds.
+    // Torque samples summed in tau_sq.
     tau_count: u32,
     sync_max: f32, // m
     sync_last: f32, // m
@@ -118,16 +122,17 @@ struct MetricAccumulator {
 struct NetState {
     status: u32, // STATUS_*
     steps: u32, // Accepted steps.
-    acc: MetricAccumulator,
-    t: f32,
-    h: f32,
-    rejected: u32,
+    acc: MetricAccumulator, // The metrics so far.
+    t: f32, // s
+    h: f32, // s
+    rejected: u32, // In a row.
 }
 
 // Per dispatch: how many networks, how many steps each may take.
 struct Dispatch {
+    // Networks of the dispatch.
     n_nets: u32,
-    steps_per_dispatch: u32,
+    steps_per_dispatch: u32, // Steps each may take.
     // Test kernels: cases in this dispatch.
     n_cases: u32,
     // Test kernels: robots of all cases.

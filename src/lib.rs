@@ -15,12 +15,14 @@
 //! assert_eq!(metrics.status, syncsweep::metrics::Status::Ok);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod control;
 pub mod disturbance;
 pub mod engine;
 pub mod integrate;
-pub mod interrupt;
+pub(crate) mod interrupt;
 pub mod metrics;
 pub mod model;
 pub mod network;

@@ -20,9 +20,21 @@ pub enum Topology {
     Complete,
     /// Watts-Strogatz: a ring lattice with `k` neighbours per node (`k` even), each edge rewired
     /// with probability `p`, using random stream `seed`.
-    SmallWorld { k: usize, p: f64, seed: u64 },
+    SmallWorld {
+        /// Neighbours per node in the lattice (even).
+        k: usize,
+        /// Rewiring probability.
+        p: f64,
+        /// Random stream.
+        seed: u64,
+    },
     /// Erdos-Renyi `G(n, p)`: each pair linked with probability `p`, using stream `seed`.
-    Random { p: f64, seed: u64 },
+    Random {
+        /// Link probability.
+        p: f64,
+        /// Random stream.
+        seed: u64,
+    },
     /// A user-given adjacency matrix (rows listen to columns).
     Custom(DMatrix<f64>),
 }

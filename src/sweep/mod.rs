@@ -6,7 +6,7 @@
 //! computed from `i` alone, so it means the same parameters whatever the engine, chunking,
 //! shard or thread count.
 
-pub mod build;
+pub(crate) mod build;
 mod cache;
 pub mod design;
 mod exact;

@@ -267,13 +267,24 @@ pub enum Values {
     List(Vec<Value>),
     /// A stepped range of reals: an axis of the grid, computed value by value.
     Range {
+        /// First value.
         from: f64,
+        /// Last value.
         to: f64,
+        /// Number of values.
         steps: usize,
+        /// Spaced evenly in log scale.
         log: bool,
     },
     /// A range without steps, drawn by a sampling design.
-    Sampled { from: f64, to: f64, log: bool },
+    Sampled {
+        /// Lower end.
+        from: f64,
+        /// Upper end.
+        to: f64,
+        /// Drawn uniformly in log scale.
+        log: bool,
+    },
 }
 
 /// A parameter of a parsed sweep.

@@ -6,15 +6,23 @@ use std::fmt;
 /// What one adapter is and can do (the limits that bound a batch).
 #[derive(Clone, Debug)]
 pub struct AdapterReport {
+    /// The adapter's name.
     pub name: String,
+    /// Vulkan, Metal, DX12, GL.
     pub backend: String,
+    /// Discrete, integrated, virtual or CPU.
     pub device_type: String,
     /// A CPU adapter (lavapipe, llvmpipe, SwiftShader): the kernels run on the host's cores.
     pub is_cpu: bool,
+    /// Driver name and version.
     pub driver: String,
+    /// Largest storage binding (bytes).
     pub max_storage_buffer_binding_size: u64,
+    /// Largest buffer (bytes).
     pub max_buffer_size: u64,
+    /// Workgroups per dispatch dimension.
     pub max_compute_workgroups_per_dimension: u32,
+    /// Invocations per workgroup.
     pub max_compute_invocations_per_workgroup: u32,
 }
 

@@ -14,10 +14,15 @@ gpu_struct! {
     /// The robot's parameters (robot::RobotParams), SI units: masses (kg), lengths (m),
     /// inertias (kg m^2), gravity (m/s^2).
     pub struct GpuRobotParams => RobotParams {
+        /// kg, links 1-4
         pub m: [f32; 4],
+        /// m, links 1-4 and the base
         pub l: [f32; 5],
+        /// m, joint to COM
         pub lc: [f32; 4],
+        /// kg m^2, about the COM
         pub inertia: [f32; 4],
+        /// m/s^2, along -y
         pub g: f32,
     }
 }
@@ -25,9 +30,13 @@ gpu_struct! {
 gpu_struct! {
     /// The desired circle (trajectory::Trajectory): centre and radius (m), period (s).
     pub struct GpuTrajectory => Trajectory {
+        /// m
         pub center_x: f32,
+        /// m
         pub center_y: f32,
+        /// m
         pub radius: f32,
+        /// s, once round
         pub t_final: f32,
     }
 }
@@ -55,8 +64,11 @@ gpu_struct! {
     /// The immutable model of one network (model::Network); its robots, coupling rows and
     /// pulses are found through offsets into the flat buffers.
     pub struct GpuNetParams => NetParams {
+        /// Shared by its robots.
         pub robot: GpuRobotParams,
+        /// The desired circle.
         pub trajectory: GpuTrajectory,
+        /// Metric window.
         pub metrics: GpuMetricSettings,
         /// LAW_*
         pub law: u32,
@@ -64,6 +76,7 @@ gpu_struct! {
         pub wrap_errors: u32,
         /// METHOD_*
         pub method: u32,
+        /// Robots of the network.
         pub n_robots: u32,
         /// Into robots_in[] and state_io[].
         pub robot_offset: u32,
@@ -71,6 +84,7 @@ gpu_struct! {
         pub mat_offset: u32,
         /// Into dists_in[].
         pub dist_offset: u32,
+        /// Its pulses.
         pub n_dist: u32,
         /// Fixed-step methods: steps; dopri5: ceil(duration / dt), an estimate.
         pub n_steps: u32,
@@ -94,11 +108,17 @@ gpu_struct! {
 gpu_struct! {
     /// Per robot: gains (model::Gains), b_i of the coupling, initial state (rad, rad/s).
     pub struct GpuRobotIn => RobotIn {
+        /// 1/s^2, per joint
         pub kp: [f32; 2],
+        /// 1/s, per joint
         pub kd: [f32; 2],
+        /// rad
         pub q0: [f32; 2],
+        /// rad/s
         pub qd0: [f32; 2],
+        /// b_i of the coupling
         pub b: f32,
+        /// Keeps the size a multiple of 8 (vec2 alignment).
         pub pad: f32,
     }
 }
@@ -107,10 +127,15 @@ gpu_struct! {
     /// A force pulse (model::Disturbance): force (N) from t0 for duration (s) on robot (0-based
     /// within its network).
     pub struct GpuDisturbance => Disturbance {
+        /// N, at the end effector
         pub force: [f32; 2],
+        /// s
         pub t0: f32,
+        /// s
         pub duration: f32,
+        /// 0-based in its network
         pub robot: u32,
+        /// Keeps the size a multiple of 8 (vec2 alignment).
         pub pad: u32,
     }
 }
@@ -119,8 +144,11 @@ gpu_struct! {
     /// Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
     /// evaluation (the first stage of the next step, data.now.q_ddot on the CPU).
     pub struct GpuRobotState => RobotState {
+        /// rad
         pub q: [f32; 2],
+        /// rad/s
         pub q_dot: [f32; 2],
+        /// rad/s^2
         pub q_ddot: [f32; 2],
     }
 }
@@ -129,9 +157,13 @@ gpu_struct! {
     /// metrics::MetricAccumulator. Options become flags: `samples` counts window samples
     /// (sync_max, sync_last, track_last, tau_peak are Some once it is > 0).
     pub struct GpuMetricAccumulator => MetricAccumulator {
+        /// Samples in the window.
         pub samples: u32,
+        /// 1: sync_since holds.
         pub sync_settled: u32,
+        /// 1: track_since holds.
         pub track_settled: u32,
+        /// Torque samples summed in tau_sq.
         pub tau_count: u32,
         /// m
         pub sync_max: f32,
@@ -162,9 +194,13 @@ gpu_struct! {
         pub status: u32,
         /// Accepted steps.
         pub steps: u32,
+        /// The metrics so far.
         pub acc: GpuMetricAccumulator,
+        /// s
         pub t: f32,
+        /// s
         pub h: f32,
+        /// In a row.
         pub rejected: u32,
     }
 }
@@ -172,7 +208,9 @@ gpu_struct! {
 gpu_struct! {
     /// Per dispatch: how many networks, how many steps each may take.
     pub struct GpuDispatch => Dispatch {
+        /// Networks of the dispatch.
         pub n_nets: u32,
+        /// Steps each may take.
         pub steps_per_dispatch: u32,
         /// Test kernels: cases in this dispatch.
         pub n_cases: u32,
@@ -438,10 +476,13 @@ pub fn net_params(net: &Network) -> GpuNetParams {
 /// A batch packed into flat arrays, offsets filled in.
 #[derive(Default, Clone)]
 pub struct Packed {
+    /// One per network.
     pub nets: Vec<GpuNetParams>,
+    /// One per robot, network after network.
     pub robots: Vec<GpuRobotIn>,
     /// Per network `M` then `M^{-1}`, row-major (f64 on the host, rounded once).
     pub coupling: Vec<f32>,
+    /// Every network's pulses, network after network.
     pub dists: Vec<GpuDisturbance>,
 }
 

@@ -14,7 +14,7 @@ pub mod check;
 mod context;
 pub mod layout;
 pub mod pipelines;
-pub mod prelude;
+pub(crate) mod prelude;
 
 pub use check::{check, CheckReport};
 pub use context::{best_adapter, list_adapters, AdapterReport};

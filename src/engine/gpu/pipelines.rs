@@ -250,6 +250,7 @@ pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 
 /// Pipelines, built on first use and kept.
 pub struct Pipelines {
+    /// The bind group layout every pipeline shares.
     pub layout: wgpu::BindGroupLayout,
     /// Compile with naga's runtime checks (GpuOptions::shader_checks).
     pub checked: bool,
@@ -259,6 +260,7 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
+    /// No pipeline yet; each is compiled on first use.
     pub fn new(device: &wgpu::Device, checked: bool) -> Pipelines {
         let layout = bind_group_layout(device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

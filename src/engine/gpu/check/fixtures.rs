@@ -62,7 +62,9 @@ fn random_topology(rng: &mut impl Rng, n: usize) -> Topology {
 /// Settings of [`random_network`].
 #[derive(Clone, Copy, Debug)]
 pub struct RandomNet {
+    /// Robots per network, drawn from 1 up to this.
     pub max_robots: usize,
+    /// Run length (s).
     pub duration: f64,
     /// Initial angles within this of `q_des(0)` (rad); states are near the path, as in sweeps.
     pub spread: f64,

@@ -13,12 +13,16 @@ use std::fmt;
 /// What [`check`] found.
 #[derive(Clone, Debug)]
 pub struct CheckReport {
+    /// The adapter the kernels ran on.
     pub adapter: String,
+    /// The seed of the random inputs (`--seed` replays it).
     pub seed: u64,
+    /// Every compared quantity.
     pub quantities: Vec<Quantity>,
 }
 
 impl CheckReport {
+    /// Every quantity passed.
     pub fn passed(&self) -> bool {
         self.quantities.iter().all(|q| q.passed())
     }

@@ -16,7 +16,9 @@ pub const U: f64 = 5.960464477539063e-8;
 /// One compared quantity.
 #[derive(Clone, Debug)]
 pub struct Quantity {
+    /// The kernel (or batch run) compared.
     pub kernel: &'static str,
+    /// What of its output, with its unit.
     pub name: &'static str,
     /// Largest `|gpu - cpu|`.
     pub max_abs: f64,
@@ -24,10 +26,13 @@ pub struct Quantity {
     pub max_rel: f64,
     /// Largest tolerance applied (per case it may be smaller).
     pub tol: f64,
+    /// Values compared.
     pub cases: usize,
+    /// Values out of tolerance.
     pub failures: usize,
     /// The first failure, for the report.
     pub worst: Option<String>,
+    /// The tolerance and why it is that.
     pub reason: &'static str,
 }
 
@@ -90,6 +95,7 @@ impl Quantity {
             }
         }
     }
+    /// Nothing failed, and something was compared.
     pub fn passed(&self) -> bool {
         self.failures == 0 && self.cases > 0
     }
