@@ -219,7 +219,11 @@ const LONG: &str = "[sweep]\nname = \"long\"\n[control]\nkp = { from = 50.0, to 
 
 /// Long enough (1,200 rows of 4,000 steps) that a run on one thread is still going when it is
 /// killed after its first rows.
-const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
+/// 12,000 rows: more than the first chunks (16 rows, then at most 4,096 each on the CPU,
+/// `Engine::chunking`) can finish between the 20th row appearing and a signal landing, so the
+/// run is cut short however fast the machine is (with 1,200 rows an AVX-512 release build
+/// finished before the signal).
+const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 2000 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 1.0\n";
 
 fn run_to(sweep: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     bin()
