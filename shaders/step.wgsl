@@ -150,18 +150,24 @@ fn keep_state(status: u32) {
     }
 }
 
-@compute @workgroup_size(WORKGROUP_SIZE)
-fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let ni = gid.x;
-    if ni >= dispatch_in.n_nets {
-        return;
-    }
-    var status = net_state_io[ni].status;
-    if status >= STATUS_OK {
-        return;
+// Loads network `ni` of the dispatch into `net` (and its matrices, load_network); false where
+// there is no such network or it has finished in an earlier dispatch.
+fn open_network(ni: u32) -> bool {
+    if ni >= dispatch_in.n_nets || net_state_io[ni].status >= STATUS_OK {
+        return false;
     }
     net = nets_in[ni];
     load_network();
+    return true;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let ni = gid.x;
+    if !open_network(ni) {
+        return;
+    }
+    var status = net_state_io[ni].status;
     let n = net_robots();
     var steps = net_state_io[ni].steps;
     acc = net_state_io[ni].acc;
@@ -226,9 +232,9 @@ fn next_edge(t: f32) -> f32 {
     return next;
 }
 
-// The smallest step an adaptive run may shrink to before it counts as diverged (s):
-// adaptive.rs uses 1e-12 max(duration, 1), far below what an f32 clock resolves; here 2^-20
-// max(duration, 1), 8 ulps of the end time, so that every accepted step moves the clock.
+// The smallest step an adaptive run may shrink to before it counts as diverged (s), as
+// adaptive.rs: 2^-20 max(duration, 1), 8 f32 ulps of the end time, so that every accepted step
+// moves the f32 clock.
 fn h_min() -> f32 {
     return max(net.duration, 1.0) * H_MIN_FRACTION;
 }
@@ -236,15 +242,10 @@ fn h_min() -> f32 {
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
     let ni = gid.x;
-    if ni >= dispatch_in.n_nets {
+    if !open_network(ni) {
         return;
     }
     var status = net_state_io[ni].status;
-    if status >= STATUS_OK {
-        return;
-    }
-    net = nets_in[ni];
-    load_network();
     let n = net_robots();
     var steps = net_state_io[ni].steps;
     var t = net_state_io[ni].t;

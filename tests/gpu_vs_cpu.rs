@@ -7,7 +7,7 @@
 //! and the CPU fallback's own test runs in their place. This file has its own harness
 //! (libtest-mimic) for that: the standard one cannot decide at run time that a test is skipped.
 
-use libtest_mimic::{Arguments, Failed, Trial};
+use libtest_mimic::{Arguments, Trial};
 use std::sync::OnceLock;
 use syncsweep::engine::cpu;
 use syncsweep::engine::gpu::check::{self, Quantity, ROW_TOLERANCE};
@@ -546,17 +546,11 @@ fn cpu_fallback_runs_the_paper() {
     assert_eq!(m.status, Status::Ok);
 }
 
-/// A test body as a trial; a panic is its failure, with the panic's message.
-fn trial(name: &'static str, f: impl FnOnce() + Send + std::panic::UnwindSafe + 'static) -> Trial {
+/// A test body as a trial (libtest-mimic reports a panic as the trial's failure).
+fn trial(name: &'static str, f: impl FnOnce() + Send + 'static) -> Trial {
     Trial::test(name, move || {
-        std::panic::catch_unwind(f).map_err(|p| {
-            let msg = p
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "panicked".into());
-            Failed::from(msg)
-        })
+        f();
+        Ok(())
     })
 }
 

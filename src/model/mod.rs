@@ -12,6 +12,19 @@ use crate::real::{Real, Vec2};
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
 
+/// `[T::ALL[0].name(), ..]` as a constant: an enum's names in the order of its `ALL`.
+macro_rules! names_of {
+    ($t:ident, $n:literal) => {{
+        let mut names = [""; $n];
+        let mut i = 0;
+        while i < $n {
+            names[i] = $t::ALL[i].name();
+            i += 1;
+        }
+        names
+    }};
+}
+
 /// Control law (MODEL.md 4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Law {
@@ -25,15 +38,7 @@ impl Law {
     /// Every law, in the order of its GPU code (`Law as u32`).
     pub const ALL: [Law; 2] = [Law::ComputedTorque, Law::PdPlus];
     /// Their names, in the same order (the choices of `control.law`).
-    pub const NAMES: [&'static str; 2] = {
-        let mut n = [""; 2];
-        let mut i = 0;
-        while i < n.len() {
-            n[i] = Law::ALL[i].name();
-            i += 1;
-        }
-        n
-    };
+    pub const NAMES: [&'static str; 2] = names_of!(Law, 2);
     /// The name used in sweep files and CSV output.
     pub const fn name(&self) -> &'static str {
         match self {
@@ -64,15 +69,7 @@ impl Method {
     /// Every method, in the order of its GPU code (`Method as u32`).
     pub const ALL: [Method; 4] = [Method::Euler, Method::Ode3, Method::Rk4, Method::Dopri5];
     /// Their names, in the same order (the choices of `integrator.method`).
-    pub const NAMES: [&'static str; 4] = {
-        let mut n = [""; 4];
-        let mut i = 0;
-        while i < n.len() {
-            n[i] = Method::ALL[i].name();
-            i += 1;
-        }
-        n
-    };
+    pub const NAMES: [&'static str; 4] = names_of!(Method, 4);
     /// The name used in sweep files and CSV output.
     pub const fn name(&self) -> &'static str {
         match self {

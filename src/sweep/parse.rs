@@ -8,20 +8,6 @@ use super::{err, Axis, Design};
 use rustc_hash::FxHashMap as HashMap;
 use std::path::Path;
 
-/// The top-level tables a sweep file may have.
-const SECTIONS: &[&str] = &[
-    "sweep",
-    "robot",
-    "trajectory",
-    "network",
-    "control",
-    "integrator",
-    "initial",
-    "metrics",
-    "disturbance",
-    "robot_gains",
-];
-
 /// The sections of `key = value` parameters, in the order they are read.
 const PARAM_SECTIONS: &[&str] = &[
     "robot",
@@ -37,6 +23,13 @@ const PARAM_SECTIONS: &[&str] = &[
 /// their problems have always been reported disturbances first).
 const PARAM_TABLES: &[&str] = &["disturbance", "robot_gains"];
 
+/// The top-level tables a sweep file may have: `[sweep]`, then the parameters'.
+fn sections() -> impl Iterator<Item = &'static str> {
+    std::iter::once("sweep")
+        .chain(PARAM_SECTIONS.iter().copied())
+        .chain(PARAM_TABLES.iter().copied())
+}
+
 const SWEEP_KEYS: &[&str] = &["name", "seed", "design", "samples", "replicates", "zip"];
 
 /// The file's text as a TOML table.
@@ -48,11 +41,12 @@ pub(super) fn toml_table(text: &str, file: &str) -> Result<toml::Table, SpecErro
 /// ignored, and its values with it).
 pub(super) fn check_sections(table: &toml::Table, file: &str) -> Result<(), SpecError> {
     for key in table.keys() {
-        if !SECTIONS.contains(&key.as_str()) {
+        if !sections().any(|s| s == key) {
+            let all: Vec<&str> = sections().collect();
             return Err(err(
                 file,
                 key,
-                format!("unknown section; expected one of {}", SECTIONS.join(", ")),
+                format!("unknown section; expected one of {}", all.join(", ")),
             ));
         }
     }

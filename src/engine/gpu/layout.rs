@@ -257,10 +257,7 @@ pub const SIDES: [(&str, Side); 2] = [("RIGHT", Side::Right), ("LEFT", Side::Lef
 
 /// WGSL `SIDE_*` of a side.
 pub fn side_code(s: Side) -> u32 {
-    match s {
-        Side::Right => 0,
-        Side::Left => 1,
-    }
+    s as u32
 }
 
 /// A trace sample's layout in floats: `HEAD` (t, then p_des x, y), then `ROBOT` per robot, at
