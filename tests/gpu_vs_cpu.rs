@@ -1,6 +1,6 @@
 //! Every GPU kernel against its CPU twin on fresh random inputs, and whole batches GPU vs CPU.
 //!
-//! Each test draws a fresh seed (printed, so a failure can be replayed with
+//! Each run draws a fresh seed, salted per test (printed, so a failure can be replayed with
 //! `SYNCSWEEP_TEST_SEED=<seed>`). Tolerances and their reasons live next to each comparison in
 //! src/engine/gpu/check/ (tolerance.rs, checks.rs) and are printed in the table of each test (`--nocapture`).
 //! Without a GPU adapter the kernel tests are reported ignored (not passed), the run says why,
@@ -20,24 +20,37 @@ fn engine() -> Result<&'static GpuEngine, &'static str> {
     let e = E.get_or_init(|| {
         let r = GpuEngine::new(None).map_err(|e| e.0);
         if let Ok(e) = &r {
-            eprintln!("GPU tests run on adapter: {}", e.adapter_summary());
+            eprintln!(
+                "GPU tests run on adapter: {} (SYNCSWEEP_TEST_SEED={} replays this run)",
+                e.adapter_summary(),
+                base_seed()
+            );
         }
         r
     });
     e.as_ref().map_err(|s| s.as_str())
 }
 
+/// The run's seed: `SYNCSWEEP_TEST_SEED`, else the clock; one for all tests of the run, so the
+/// value a failure prints replays it.
+fn base_seed() -> u64 {
+    static S: OnceLock<u64> = OnceLock::new();
+    *S.get_or_init(|| {
+        std::env::var("SYNCSWEEP_TEST_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| {
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .unwrap()
+                    .as_nanos() as u64
+            })
+    })
+}
+
+/// Each test's own seed: the run's, salted so that tests draw different inputs.
 fn seed(salt: u64) -> u64 {
-    let s = std::env::var("SYNCSWEEP_TEST_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos() as u64
-        });
-    s ^ salt
+    base_seed() ^ salt
 }
 
 fn assert_all(test: &str, seed: u64, qs: Result<Vec<Quantity>, GpuError>) {
@@ -51,7 +64,8 @@ fn assert_all(test: &str, seed: u64, qs: Result<Vec<Quantity>, GpuError>) {
     for q in &report.quantities {
         assert!(
             q.passed(),
-            "{test} (SYNCSWEEP_TEST_SEED={seed}): {} / {} failed in {} of {} cases (tolerance: {}); first: {}",
+            "{test} (seed {seed}; SYNCSWEEP_TEST_SEED={} replays it): {} / {} failed in {} of {} cases (tolerance: {}); first: {}",
+            base_seed(),
             q.kernel,
             q.name,
             q.failures,

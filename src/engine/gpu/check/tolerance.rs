@@ -80,6 +80,19 @@ impl Quantity {
             }
         }
     }
+    /// A value that must lie in `[lo, hi]` around the CPU's `c`; reported as the distance from
+    /// `c` over the allowed distance on that side (tolerance 1).
+    pub(super) fn within(
+        &mut self,
+        g: f64,
+        c: f64,
+        lo: f64,
+        hi: f64,
+        what: impl FnOnce() -> String,
+    ) {
+        let allowed = if g >= c { hi - c } else { c - lo };
+        self.cmp(g, c, allowed.max(f64::MIN_POSITIVE), 1.0, what);
+    }
     /// An exact agreement (flags, status, step counts).
     pub(super) fn same<T: PartialEq + fmt::Debug>(
         &mut self,
@@ -171,8 +184,13 @@ pub struct RowTolerance {
     pub rel: f64,
     /// Absolute, on the settle times, in steps.
     pub time_steps: f64,
-    /// `dopri5` rows: relative, on the step count (f32 stages move the error estimate, and
-    /// with it an accept/reject decision now and then), plus 2 steps.
+    /// `dopri5` rows: the step count must lie within what the CPU engine takes at the row's
+    /// tolerances divided and multiplied by this factor (f32 rounding in the stage
+    /// accelerations adds to the error estimate; at rtol 1e-5 on `pd_plus` the GPU takes the
+    /// steps of a CPU run at up to 1/4 of the tolerance) ...
+    pub adaptive_span: f64,
+    /// ... give or take this many steps (accept/reject decisions on an error estimate near 1
+    /// go the other way now and then, and move the steps after them).
     pub adaptive_steps: f64,
     /// `dopri5` rows: relative, on the torque metrics, which are sums and means over samples
     /// whose times differ with the step sequence.
@@ -184,30 +202,48 @@ pub const ROW_TOLERANCE: RowTolerance = RowTolerance {
     length: 2e-5,
     rel: 2e-3,
     time_steps: 2.5,
-    adaptive_steps: 0.08,
+    adaptive_span: 4.0,
+    adaptive_steps: 8.0,
     adaptive_rel: 1e-2,
 };
 
-/// What a `dopri5` row's metrics may move by when only its step sequence changes, measured on
-/// the CPU engine itself: `net` at rtol 1e-10 (the row's own error) and at its tolerances
-/// scaled by 0.8 and 1.25 (a slightly different sequence of steps, as f32 error estimates
-/// give the GPU).
-fn step_sequence_references(net: &Network) -> Vec<Metrics> {
-    let st = net.stepping;
-    let nets: Vec<Network> = [
-        (1e-10, 1e-12),
-        (st.rtol * 0.8, st.atol * 0.8),
-        (st.rtol * 1.25, st.atol * 1.25),
-    ]
-    .into_iter()
-    .map(|(rtol, atol)| {
-        let mut n = net.clone();
-        n.stepping.rtol = rtol;
-        n.stepping.atol = atol;
-        n
-    })
-    .collect();
-    cpu::run_batch(&nets)
+/// What the CPU engine itself does with a `dopri5` row at other tolerances.
+struct StepReferences {
+    /// At rtol 1e-10: a row's error is its distance from this.
+    tight: Metrics,
+    /// At the row's tolerances scaled by 0.8 and 1.25: a slightly different sequence of
+    /// steps, as f32 error estimates give the GPU. What these move the metrics by is what the
+    /// step sequence alone moves them by.
+    near: [Metrics; 2],
+    /// The steps taken at the row's tolerances scaled by `span` and `1 / span`.
+    steps: (u64, u64),
+}
+
+impl StepReferences {
+    fn of(net: &Network, span: f64) -> Self {
+        let st = net.stepping;
+        let nets: Vec<Network> = [
+            (1e-10, 1e-12),
+            (st.rtol * 0.8, st.atol * 0.8),
+            (st.rtol * 1.25, st.atol * 1.25),
+            (st.rtol * span, st.atol * span),
+            (st.rtol / span, st.atol / span),
+        ]
+        .into_iter()
+        .map(|(rtol, atol)| {
+            let mut n = net.clone();
+            n.stepping.rtol = rtol;
+            n.stepping.atol = atol;
+            n
+        })
+        .collect();
+        let m = cpu::run_batch(&nets);
+        StepReferences {
+            tight: m[0],
+            near: [m[1], m[2]],
+            steps: (m[3].steps, m[4].steps),
+        }
+    }
 }
 
 /// Compares rows quantity by quantity into `qs` (created when empty).
@@ -217,8 +253,10 @@ fn step_sequence_references(net: &Network) -> Vec<Metrics> {
 /// at the step times, so each quantity may differ by what the step sequence itself changes,
 /// on top of the fixed-step tolerance: twice the largest error, against a run at rtol 1e-10,
 /// of the CPU row and of its runs at its tolerances scaled by 0.8 and 1.25
-/// ([`step_sequence_references`]): the GPU's row must be as accurate as a CPU run at about
-/// those tolerances, not equal to one sequence of steps. Sums over steps (`sync_iae`,
+/// ([`StepReferences`]): the GPU's row must be as accurate as a CPU run at about
+/// those tolerances, not equal to one sequence of steps. Its step count must lie within the
+/// CPU's at tolerances from 1/4 to 4 times the row's, give or take 8 steps
+/// ([`RowTolerance::adaptive_span`]). Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
 /// over other sample times and counts. Maxima and the final values are taken at shared times
@@ -236,7 +274,7 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "status, steps",
-                "exact; dopri5 steps within 8 % + 2 (measured up to 5.3 %: pd_plus at rtol 1e-5)",
+                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5)",
             ),
             Quantity::new(
                 "run_batch",
@@ -261,26 +299,27 @@ pub fn compare_rows(
         let net = &nets[k];
         let adaptive = net.stepping.method == Method::Dopri5;
         // What the step sequence alone moves each quantity by (0 for fixed-step rows).
-        let references = if adaptive {
-            step_sequence_references(net)
-        } else {
-            Vec::new()
-        };
+        let references = adaptive.then(|| StepReferences::of(net, tol.adaptive_span));
         // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
         // this tolerance: the GPU's answer must be as accurate as the CPU engine's.
-        let own = |f: fn(&Metrics) -> Option<f64>| match references.split_first() {
-            Some((tight, near)) if tight.status == c.status => std::iter::once(c)
-                .chain(near.iter().filter(|r| r.status == c.status))
-                .filter_map(|r| Some(2.0 * (f(r)? - f(tight)?).abs()))
+        let own = |f: fn(&Metrics) -> Option<f64>| match &references {
+            Some(r) if r.tight.status == c.status => std::iter::once(c)
+                .chain(r.near.iter().filter(|m| m.status == c.status))
+                .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
                 .fold(0.0, f64::max),
             _ => 0.0,
         };
-        if adaptive {
+        if let Some(r) = &references {
             qs[0].same(g.status, c.status, || format!("row {k} (dopri5) status"));
-            let slack = 2.0 + tol.adaptive_steps * c.steps as f64;
-            qs[0].cmp(g.steps as f64, c.steps as f64, slack, 1.0, || {
-                format!("row {k} (dopri5) steps")
-            });
+            let (loose, tight) = (r.steps.0 as f64, r.steps.1 as f64);
+            let cs = c.steps as f64;
+            qs[0].within(
+                g.steps as f64,
+                cs,
+                cs.min(loose) - tol.adaptive_steps,
+                cs.max(tight) + tol.adaptive_steps,
+                || format!("row {k} (dopri5) steps (cpu at x4 / x1/4 the tolerances: {loose} / {tight})"),
+            );
         } else {
             qs[0].same((g.status, g.steps), (c.status, c.steps), || {
                 format!("row {k}")
