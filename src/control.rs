@@ -37,26 +37,42 @@ pub fn tracking_errors<R: Real>(
     e: &mut [Vec2<R>],
     e_dot: &mut [Vec2<R>],
 ) {
-    let n = q.len();
-    for i in 0..n {
-        let b = coupling.b[i];
-        let mut ei = -(des.q * b);
-        let mut edi = -(des.q_dot * b);
-        for j in 0..n {
-            let m = coupling.m(i, j);
-            ei += q[j] * m;
-            edi += q_dot[j] * m;
-        }
-        if wrap {
-            let mut sum = (q[i] - des.q).map(wrap_angle) * b;
-            for j in (0..n).filter(|&j| j != i) {
-                sum += (q[i] - q[j]).map(wrap_angle) * coupling.w(i, j);
-            }
-            ei = sum.map(wrap_angle);
-        }
-        e[i] = ei;
-        e_dot[i] = edi;
+    for i in 0..q.len() {
+        (e[i], e_dot[i]) = error_row(coupling, wrap, i, (q[i], q_dot[i]), q, q_dot, des);
     }
+}
+
+/// Robot `i`'s row of [`tracking_errors`] with its own state `own` and its neighbours' `q`,
+/// `q_dot` (entry `i` unused): a sampled controller sees its neighbours as measured, perhaps
+/// delayed, and itself as it is now (MODEL.md 9).
+#[inline(always)]
+pub fn error_row<R: Real>(
+    coupling: &LaneCoupling<R>,
+    wrap: bool,
+    i: usize,
+    own: (Vec2<R>, Vec2<R>),
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    des: &Desired<R>,
+) -> (Vec2<R>, Vec2<R>) {
+    let n = q.len();
+    let b = coupling.b[i];
+    let mut ei = -(des.q * b);
+    let mut edi = -(des.q_dot * b);
+    for j in 0..n {
+        let m = coupling.m(i, j);
+        let (qj, qdj) = if j == i { own } else { (q[j], q_dot[j]) };
+        ei += qj * m;
+        edi += qdj * m;
+    }
+    if wrap {
+        let mut sum = (own.0 - des.q).map(wrap_angle) * b;
+        for j in (0..n).filter(|&j| j != i) {
+            sum += (own.0 - q[j]).map(wrap_angle) * coupling.w(i, j);
+        }
+        ei = sum.map(wrap_angle);
+    }
+    (ei, edi)
 }
 
 /// Error acceleration `e_ddot` (rad/s^2) that law `law` imposes on one robot.

@@ -27,6 +27,7 @@ pub mod metrics;
 pub mod model;
 pub mod network;
 pub mod output;
+pub mod plant;
 pub mod real;
 pub mod robot;
 pub mod runner;

@@ -51,6 +51,9 @@ pub struct Metrics {
     pub tau_rms: Option<f64>,
     /// Integral of the summed squared torque norms (N^2 m^2 s).
     pub effort: f64,
+    /// Fraction of torque components, over samples, robots and joints, commanded beyond the
+    /// actuators' limit (1); 0 in the exact mode, which has none (MODEL.md 9).
+    pub tau_sat_frac: Option<f64>,
     /// Steps taken.
     pub steps: u64,
     /// How the run ended.
@@ -82,7 +85,7 @@ pub struct MetricColumn {
 }
 
 /// The metric columns of a results row, in order, after the parameters (README "Output").
-pub const METRIC_COLUMNS: [MetricColumn; 12] = [
+pub const METRIC_COLUMNS: [MetricColumn; 13] = [
     MetricColumn {
         name: "sync_err_max",
         unit: "m",
@@ -127,6 +130,11 @@ pub const METRIC_COLUMNS: [MetricColumn; 12] = [
         name: "effort",
         unit: "N^2 m^2 s",
         cell: |m, _| Cell::Value(Some(m.effort)),
+    },
+    MetricColumn {
+        name: "tau_sat_frac",
+        unit: "1",
+        cell: |m, _| Cell::Value(m.tau_sat_frac),
     },
     MetricColumn {
         name: "lambda2",
@@ -187,6 +195,7 @@ pub struct MetricAccumulator<R: Real> {
     tau_sq: R,
     tau_count: R,
     effort: R,
+    tau_over: R,
 }
 
 /// "Stays under the threshold from here on": the earliest sample time after the last violation,
@@ -213,7 +222,17 @@ impl<R: Real> MetricAccumulator<R> {
             tau_sq: R::zero(),
             tau_count: R::zero(),
             effort: R::zero(),
+            tau_over: R::zero(),
         }
+    }
+
+    /// Counts, in the lanes of `take` whose window holds `t` (s), `over` torque components
+    /// of the sample at `t` commanded beyond the actuators' limit (MODEL.md 9).
+    #[inline(always)]
+    pub fn saturated(&mut self, t: R, over: R, take: R::Mask) {
+        let s = &self.settings;
+        let take = take & t.ge(s.t_from - TIME_TOL) & t.le(s.t_to + TIME_TOL);
+        self.tau_over = R::select(take, self.tau_over + over, self.tau_over);
     }
 
     /// Takes the sample at time `t` (s), which ends a step of length `dt` (s; 0 for the sample
@@ -285,6 +304,7 @@ impl<R: Real> MetricAccumulator<R> {
             tau_peak: some(self.tau_peak),
             tau_rms: (count > 0.0).then(|| (self.tau_sq.lane(lane) / count).sqrt()),
             effort: self.effort.lane(lane),
+            tau_sat_frac: (count > 0.0).then(|| self.tau_over.lane(lane) / count),
             steps,
             status,
         }

@@ -47,6 +47,7 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
         q0: q0.iter().map(|&(a, b)| Vec2::new(a, b)).collect(),
         qd0: vec![Vec2::zeros(); n],
         lambda2: None,
+        plant: None,
     }
 }
 
@@ -273,7 +274,7 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-const METRICS: &str = "sync_err_max,sync_err_final,sync_time,track_err_final,track_time,sync_iae,tau_peak,tau_rms,effort,lambda2,steps,status";
+const METRICS: &str = "sync_err_max,sync_err_final,sync_time,track_err_final,track_time,sync_iae,tau_peak,tau_rms,effort,tau_sat_frac,lambda2,steps,status";
 
 /// A 3x3 grid of (kp, coupling) with a duplicate cell, a diverged and a singular row and an
 /// empty sync_time.
@@ -291,15 +292,15 @@ fn grid_csv(dir: &Path) -> PathBuf {
                 _ => ("ok", format!("{v}"), format!("{}", 1.0 / kp)),
             };
             s += &format!(
-                "{row},{kp},{c},{topo},{val},{val},{time},{val},{time},0.1,1,0.5,2,1.0,400,{st}\n"
+                "{row},{kp},{c},{topo},{val},{val},{time},{val},{time},0.1,1,0.5,2,0,1.0,400,{st}\n"
             );
             row += 1;
         }
     }
     // A second row in cell (100, 1.0), and a diverged one beside an ok one in (1000, 2.0).
-    s += &format!("{row},100,1.0,ring,3e-4,3e-4,0.2,3e-4,0.2,0.1,1,0.5,2,1.0,400,ok\n");
+    s += &format!("{row},100,1.0,ring,3e-4,3e-4,0.2,3e-4,0.2,0.1,1,0.5,2,0,1.0,400,ok\n");
     s += &format!(
-        "{},1000,2.0,ring,,,,,,0.1,1,0.5,2,1.0,40,diverged\n",
+        "{},1000,2.0,ring,,,,,,0.1,1,0.5,2,0,1.0,40,diverged\n",
         row + 1
     );
     write(dir, "runs.csv", &s)
@@ -354,7 +355,7 @@ fn sweep_scatter_for_sampled_designs() {
         let c = (r * 11 % 64) as f64 / 32.0;
         let st = if r % 17 == 3 { "diverged" } else { "ok" };
         let v = 1.0 / kp + 0.001 * c;
-        s += &format!("{r},{kp},{c},{v},{v},,{v},,0.1,1,0.5,2,1.0,400,{st}\n");
+        s += &format!("{r},{kp},{c},{v},{v},,{v},,0.1,1,0.5,2,0,1.0,400,{st}\n");
     }
     let csv = write(&dir, "sampled.csv", &s);
     let out = dir.join("heat_scatter.png");

@@ -5,7 +5,7 @@
 
 mod pack;
 
-pub use pack::{LaneCoupling, Pack, Pulse};
+pub use pack::{LaneCoupling, Pack, PlantPack, Pulse};
 
 use crate::network::Coupling;
 use crate::real::{Real, Vec2};
@@ -220,6 +220,8 @@ pub struct Network {
     pub qd0: Vec<Vec2<f64>>,
     /// Algebraic connectivity of the coupling graph, where there is one.
     pub lambda2: Option<f64>,
+    /// The plant, where it differs from the model (MODEL.md 9); `None` is the exact mode.
+    pub plant: Option<std::sync::Arc<crate::plant::Plant>>,
 }
 
 impl Network {

@@ -6,6 +6,7 @@
 //! matrices, pulses, steps, metric settings, initial states) may differ from lane to lane.
 
 use super::{Gains, Law, Method, MetricSettings, Network};
+use crate::plant::Friction;
 use crate::real::{Real, Vec2};
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
@@ -57,6 +58,69 @@ pub struct Pulse<R> {
     pub t1: R,
 }
 
+/// The plants of a pack's lanes (MODEL.md 9), which share the control period and the delay.
+#[derive(Clone, Debug)]
+pub struct PlantPack<R: Real> {
+    /// Each robot's true parameters.
+    pub robots: Vec<RobotParams<R>>,
+    /// Each robot's friction.
+    pub friction: Vec<Friction<R>>,
+    /// Actuator limit per joint (N m; `inf` for none).
+    pub tau_max: Vec2<R>,
+    /// Control period `Ts = n dt` (s).
+    pub ts: R,
+    /// Control period in steps `n`, the same in every lane.
+    pub control_steps: u64,
+    /// Delay in control periods `d`, the same in every lane.
+    pub delay: usize,
+    /// Angle noise (rad).
+    pub sigma_q: R,
+    /// Velocity noise (rad/s).
+    pub sigma_qd: R,
+    /// Whether any lane has sensor noise.
+    pub noisy: bool,
+    /// Encoder resolution (rad; 0 for none).
+    pub delta_q: R,
+    /// Each lane's seed (the noise).
+    pub seeds: Vec<u64>,
+}
+
+impl<R: Real> PlantPack<R> {
+    fn new<'a>(net: &dyn Fn(usize) -> &'a Network, n: usize) -> Option<Self> {
+        let plant = |i: usize| net(i).plant.as_deref();
+        let first = plant(0)?;
+        for i in 0..R::LANES {
+            let p = plant(i).expect("a pack is all exact or all plant");
+            assert!(
+                p.control_steps == first.control_steps && p.delay == first.delay,
+                "the plants of a pack share the control period and the delay"
+            );
+        }
+        let p = |i: usize| plant(i).expect("checked above");
+        Some(PlantPack {
+            robots: (0..n)
+                .map(|r| RobotParams::gather(|i| &p(i).robots[r]))
+                .collect(),
+            friction: (0..n)
+                .map(|r| Friction {
+                    viscous: Vec2::from_fn(|i| p(i).friction[r].viscous),
+                    coulomb: Vec2::from_fn(|i| p(i).friction[r].coulomb),
+                    v_eps: R::from_fn(|i| p(i).friction[r].v_eps),
+                })
+                .collect(),
+            tau_max: Vec2::from_fn(|i| p(i).tau_max),
+            ts: R::from_fn(|i| p(i).control_steps as f64 * net(i).stepping.dt),
+            control_steps: first.control_steps,
+            delay: first.delay,
+            sigma_q: R::from_fn(|i| p(i).sigma_q),
+            sigma_qd: R::from_fn(|i| p(i).sigma_qd),
+            noisy: (0..R::LANES).any(|i| p(i).sigma_q > 0.0 || p(i).sigma_qd > 0.0),
+            delta_q: R::from_fn(|i| p(i).delta_q),
+            seeds: (0..R::LANES).map(|i| p(i).seed).collect(),
+        })
+    }
+}
+
 /// Networks of one shape in the lanes of `R` (see the module docs).
 #[derive(Clone, Debug)]
 pub struct Pack<R: Real> {
@@ -99,6 +163,8 @@ pub struct Pack<R: Real> {
     pub q0: Vec<Vec2<R>>,
     /// Initial joint velocities per robot (rad/s).
     pub qd0: Vec<Vec2<R>>,
+    /// The lanes' plants, in the plant mode (MODEL.md 9).
+    pub plant: Option<PlantPack<R>>,
 }
 
 impl<R: Real> Pack<R> {
@@ -115,8 +181,9 @@ impl<R: Real> Pack<R> {
                 net.robots() == first.robots()
                     && net.law == first.law
                     && net.stepping.method == first.stepping.method
-                    && net.wrap_errors == first.wrap_errors,
-                "the networks of a pack must share robot count, law, integrator and wrapping"
+                    && net.wrap_errors == first.wrap_errors
+                    && net.plant.is_some() == first.plant.is_some(),
+                "the networks of a pack must share robot count, law, integrator, wrapping and mode"
             );
         }
         let net = |i: usize| nets.get(i).copied().unwrap_or(first);
@@ -191,6 +258,7 @@ impl<R: Real> Pack<R> {
             metrics: MetricSettings::gather(|i| &net(i).metrics),
             q0: (0..n).map(|r| Vec2::from_fn(|i| net(i).q0[r])).collect(),
             qd0: (0..n).map(|r| Vec2::from_fn(|i| net(i).qd0[r])).collect(),
+            plant: PlantPack::new(&net, n),
         }
     }
 }

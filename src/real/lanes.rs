@@ -193,6 +193,10 @@ macro_rules! lane_type {
                 self.map(f64::atan)
             }
             #[inline(always)]
+            fn tanh(self) -> Self {
+                self.map(f64::tanh)
+            }
+            #[inline(always)]
             fn powf(self, e: f64) -> Self {
                 self.map(|a| a.powf(e))
             }

@@ -109,6 +109,8 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     /// Arc tangent (rad), the platform's `atan`.
     fn atan(self) -> Self;
+    /// Hyperbolic tangent.
+    fn tanh(self) -> Self;
     /// `self^e`, the platform's `powf`.
     fn powf(self, e: f64) -> Self;
     /// `self < other`, per lane.
@@ -201,6 +203,10 @@ impl Real for f64 {
     #[inline(always)]
     fn atan(self) -> Self {
         f64::atan(self)
+    }
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        f64::tanh(self)
     }
     #[inline(always)]
     fn powf(self, e: f64) -> Self {

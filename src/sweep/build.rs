@@ -6,6 +6,7 @@ use super::value::Value;
 use super::Sweep;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
 use crate::network::{CouplingError, Scheme, Topology};
+use crate::plant::{Plant, PlantSpec, Spread};
 use crate::real::Vec2;
 use crate::robot::RobotParams;
 use crate::trajectory::Trajectory;
@@ -100,6 +101,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     // Initial angles that cannot be assembled are not an input error: the row runs and
     // reports `singular`.
     let (q0, qd0) = initial_conditions(&r, n)?;
+    let plant = plant(&r, &robot, n, law, &stepping)?;
     Ok(Network {
         robot,
         trajectory,
@@ -113,6 +115,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
         q0,
         qd0,
         lambda2,
+        plant,
     })
 }
 
@@ -297,6 +300,68 @@ fn stepping(r: &Row) -> Result<Stepping, BuildError> {
         ));
     }
     Ok(stepping)
+}
+
+/// The plant of MODEL.md 9, where the row has one: `None` is the exact mode.
+fn plant(
+    r: &Row,
+    model: &RobotParams,
+    n: usize,
+    law: Law,
+    stepping: &Stepping,
+) -> Result<Option<std::sync::Arc<Plant>>, BuildError> {
+    let spread = |nominal: Key, spread: Key| Spread {
+        nominal: r.num(nominal),
+        spread: r.num(spread),
+    };
+    let mode = r.str(Key::PLANT_MODE);
+    let spec = PlantSpec {
+        forced: mode == "plant",
+        mass_scale: spread(Key::PLANT_MASS_SCALE, Key::PLANT_MASS_SPREAD),
+        lc_scale: spread(Key::PLANT_LC_SCALE, Key::PLANT_LC_SPREAD),
+        inertia_scale: spread(Key::PLANT_INERTIA_SCALE, Key::PLANT_INERTIA_SPREAD),
+        payload: spread(Key::PLANT_PAYLOAD, Key::PLANT_PAYLOAD_SPREAD),
+        viscous: spread(Key::PLANT_VISCOUS, Key::PLANT_VISCOUS_SPREAD),
+        coulomb: spread(Key::PLANT_COULOMB, Key::PLANT_COULOMB_SPREAD),
+        v_eps: r.num(Key::PLANT_V_EPS),
+        tau_max: r.num(Key::ACTUATOR_TAU_MAX),
+        control_steps: r.int(Key::CONTROL_SAMPLE_STEPS) as u64,
+        sigma_q: r.num(Key::SENSING_SIGMA_Q),
+        sigma_qd: r.num(Key::SENSING_SIGMA_QD),
+        delta_q: r.num(Key::SENSING_ENCODER),
+        delay: r.int(Key::SENSING_DELAY) as usize,
+        seed: r.int(Key::PLANT_SEED) as u64,
+    };
+    if mode == "exact" && !spec.neutral() {
+        return Err(e(
+            Key::PLANT_MODE,
+            "\"exact\" asks for the controller's model as the plant, but a [plant], [actuator] \
+             or [sensing] value (or control.sample_steps) is not neutral; use \"auto\" or \
+             \"plant\"",
+        ));
+    }
+    let Some(plant) = spec.plant(model, n) else {
+        return Ok(None);
+    };
+    if law != Law::ComputedTorque {
+        return Err(e(
+            Key::CONTROL_LAW,
+            format!(
+                "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
+                 plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, or \
+                 use computed_torque",
+                law.name()
+            ),
+        ));
+    }
+    if stepping.method == Method::Dopri5 {
+        return Err(e(
+            Key::INTEGRATOR_METHOD,
+            "the plant mode's sampled controller runs on fixed steps (euler, ode3, rk4); \
+             dopri5 is not supported there",
+        ));
+    }
+    Ok(Some(std::sync::Arc::new(plant)))
 }
 
 /// The thresholds and the window of the metrics, which must start within the run.

@@ -17,6 +17,9 @@ const PARAM_SECTIONS: &[&str] = &[
     "integrator",
     "initial",
     "metrics",
+    "plant",
+    "actuator",
+    "sensing",
 ];
 
 /// The `[[table]]` arrays of parameters, in the order they are read (not catalogue order:

@@ -57,6 +57,8 @@ pub const TOPOLOGIES: &[&str] = crate::network::Topology::NAMES;
 pub const METHODS: &[&str] = &crate::model::Method::NAMES;
 /// Kinds of initial conditions.
 pub const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
+/// Modes of the plant (MODEL.md 9).
+pub const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
 /// Sampling designs.
 pub const DESIGNS: &[&str] = &["grid", "random", "lhs", "sobol"];
 
@@ -241,6 +243,48 @@ catalogue! {
             "joint speed counted as diverged (rad/s)";
         METRICS_SINGULAR_TOL = "metrics.singular_tol", Real(NonNeg), N(1e-6),
             "|sin(theta3 - theta4)| counted as singular";
+        PLANT_MODE = "plant.mode", Choice(PLANT_MODES), S("auto"),
+            "auto: the plant mode (MODEL.md 9) where a plant, actuator or sensing value is not \
+             neutral; plant: always; exact: never";
+        PLANT_MASS_SCALE = "plant.mass_scale", Real(Pos), N(1.0),
+            "plant / model mass of every link (1)";
+        PLANT_MASS_SPREAD = "plant.mass_spread", Real(Unit), N(0.0),
+            "per-robot, per-link relative spread of mass_scale (1)";
+        PLANT_LC_SCALE = "plant.lc_scale", Real(Pos), N(1.0),
+            "plant / model joint-to-COM distance of every link (1)";
+        PLANT_LC_SPREAD = "plant.lc_spread", Real(Unit), N(0.0),
+            "per-robot, per-link relative spread of lc_scale (1)";
+        PLANT_INERTIA_SCALE = "plant.inertia_scale", Real(Pos), N(1.0),
+            "plant / model inertia of every link (1)";
+        PLANT_INERTIA_SPREAD = "plant.inertia_spread", Real(Unit), N(0.0),
+            "per-robot, per-link relative spread of inertia_scale (1)";
+        PLANT_PAYLOAD = "plant.payload", Real(NonNeg), N(0.0), "payload at P (kg)";
+        PLANT_PAYLOAD_SPREAD = "plant.payload_spread", Real(Unit), N(0.0),
+            "per-robot relative spread of the payload (1)";
+        PLANT_VISCOUS = "plant.viscous", Real(NonNeg), N(0.0),
+            "viscous friction b_v of both actuated joints (N m s/rad)";
+        PLANT_VISCOUS_SPREAD = "plant.viscous_spread", Real(Unit), N(0.0),
+            "per-robot, per-joint relative spread of viscous (1)";
+        PLANT_COULOMB = "plant.coulomb", Real(NonNeg), N(0.0),
+            "Coulomb friction tau_c of both actuated joints (N m)";
+        PLANT_COULOMB_SPREAD = "plant.coulomb_spread", Real(Unit), N(0.0),
+            "per-robot, per-joint relative spread of coulomb (1)";
+        PLANT_V_EPS = "plant.v_eps", Real(Pos), N(0.01),
+            "velocity of the tanh Coulomb smoothing (rad/s)";
+        PLANT_SEED = "plant.seed", Int(0, i64::MAX), I(0),
+            "stream of the per-robot draws and the sensor noise";
+        ACTUATOR_TAU_MAX = "actuator.tau_max", Real(NonNeg), N(f64::INFINITY),
+            "torque limit of both actuated joints (N m), inf = none";
+        CONTROL_SAMPLE_STEPS = "control.sample_steps", Int(1, 1 << 20), I(1),
+            "plant mode: control period Ts in integrator steps";
+        SENSING_SIGMA_Q = "sensing.sigma_q", Real(NonNeg), N(0.0),
+            "standard deviation of the angle noise (rad)";
+        SENSING_SIGMA_QD = "sensing.sigma_qd", Real(NonNeg), N(0.0),
+            "standard deviation of the velocity noise (rad/s)";
+        SENSING_ENCODER = "sensing.encoder", Real(NonNeg), N(0.0),
+            "encoder resolution delta_q (rad), 0 = none";
+        SENSING_DELAY = "sensing.delay", Int(0, 1 << 16), I(0),
+            "delay of the neighbours' states (control periods)";
     }
     /// Catalogue entries of the `k`-th (1-based) `[[robot_gains]]` table: one robot's own gains.
     table "robot_gains" => robot_gains_defs, robot_gains_keys {
@@ -342,7 +386,7 @@ pub fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String>
                 toml::Value::Integer(i) => *i as f64,
                 other => return Err(bad(other)),
             };
-            let inf_ok = name == Key::METRICS_T_TO.name();
+            let inf_ok = name == Key::METRICS_T_TO.name() || name == Key::ACTUATOR_TAU_MAX.name();
             let ok = match bound {
                 Bound::Any => x.is_finite(),
                 Bound::NonNeg => x >= 0.0 && (x.is_finite() || inf_ok),

@@ -1,6 +1,7 @@
 //! The mutable state of a pack of networks during a run (the `mjData` of this crate), and what
 //! an observer sees at each metric sample.
 
+use super::plant::PlantData;
 use crate::control::{RhsOut, RhsWork};
 use crate::integrate::StepWork;
 use crate::metrics::{MetricAccumulator, Metrics, Status};
@@ -33,6 +34,8 @@ pub struct PackData<R: Real> {
     pub(super) end_out: RhsOut<R>,
     pub(super) work: RhsWork<R>,
     pub(super) step: StepWork<R>,
+    /// The sampled controller's state, in the plant mode.
+    pub(super) plant: Option<PlantData<R>>,
 }
 
 impl<R: Real> PackData<R> {
@@ -52,6 +55,7 @@ impl<R: Real> PackData<R> {
             end_out: RhsOut::new(n),
             work: RhsWork::new(n),
             step: StepWork::new(n),
+            plant: pack.plant.as_ref().map(|p| PlantData::new(pack, p)),
         }
     }
 
@@ -68,6 +72,7 @@ impl<R: Real> PackData<R> {
         self.running = R::Mask::from_fn(|i| i < pack.lanes);
         self.status.fill(Status::Ok);
         self.steps.fill(0);
+        self.plant = pack.plant.as_ref().map(|p| PlantData::new(pack, p));
     }
 
     /// Stops the running lanes of `lanes` with `status`.

@@ -24,7 +24,7 @@ impl Desireds<'_> {
     /// The desired state of entry `j` of step `k` (see [`super::DesiredTable::entry`]),
     /// at time `t` (s), and the lanes where it is out of reach.
     #[inline(always)]
-    fn entry<R: Real>(&self, pack: &Pack<R>, k: u64, j: usize, t: R) -> (Desired<R>, R::Mask) {
+    pub(super) fn entry<R: Real>(&self, pack: &Pack<R>, k: u64, j: usize, t: R) -> (Desired<R>, R::Mask) {
         match self {
             Desireds::Tables(tables) => tables.entry(k, j),
             Desireds::Computed => pack.trajectory.desired(&pack.robot, t),
@@ -32,7 +32,7 @@ impl Desireds<'_> {
     }
 
     #[inline(always)]
-    fn initial<R: Real>(&self, pack: &Pack<R>) -> (Desired<R>, R::Mask) {
+    pub(super) fn initial<R: Real>(&self, pack: &Pack<R>) -> (Desired<R>, R::Mask) {
         match self {
             Desireds::Tables(tables) => tables.initial(),
             Desireds::Computed => pack.trajectory.desired(&pack.robot, R::zero()),
@@ -120,15 +120,26 @@ pub(super) fn advance<R: Real, O: Observer<R>>(
     k1: u64,
     observe: &mut O,
 ) {
+    let plant = pack.plant.is_some();
     if k0 == 0 {
         let (des, out) = desireds.initial(pack);
-        start(pack, data, &des, out, observe);
+        if plant {
+            super::plant::start(pack, data, &des, out, observe);
+        } else {
+            start(pack, data, &des, out, observe);
+        }
     }
     for k in k0..k1 {
         if !data.running.any() {
             break;
         }
-        step(pack, data, desireds, k, observe);
+        if plant {
+            if finish_lanes(pack, data, k) {
+                super::plant::step(pack, data, desireds, k, observe);
+            }
+        } else {
+            step(pack, data, desireds, k, observe);
+        }
     }
 }
 
@@ -188,6 +199,22 @@ pub(super) fn inner_stage<R: Real>(
     singular | out_of_reach
 }
 
+/// Stops, `ok`, the lanes that have taken all their steps before step `k`; whether any lane
+/// still runs.
+#[inline(always)]
+fn finish_lanes<R: Real>(pack: &Pack<R>, data: &mut PackData<R>, k: u64) -> bool {
+    let finished = R::Mask::from_fn(|i| k >= pack.steps[i]);
+    if (finished & data.running).any() {
+        for i in 0..R::LANES {
+            if finished.lane(i) && data.running.lane(i) {
+                data.steps[i] = pack.steps[i];
+            }
+        }
+        data.stop(finished, Status::Ok);
+    }
+    data.running.any()
+}
+
 /// Step `k` of every running lane.
 #[inline(always)]
 fn step<R: Real, O: Observer<R>>(
@@ -197,17 +224,8 @@ fn step<R: Real, O: Observer<R>>(
     k: u64,
     observe: &mut O,
 ) {
-    let finished = R::Mask::from_fn(|i| k >= pack.steps[i]);
-    if (finished & data.running).any() {
-        for i in 0..R::LANES {
-            if finished.lane(i) && data.running.lane(i) {
-                data.steps[i] = pack.steps[i];
-            }
-        }
-        data.stop(finished, Status::Ok);
-        if !data.running.any() {
-            return;
-        }
+    if !finish_lanes(pack, data, k) {
+        return;
     }
     let tab = tableau(pack.method);
     let last = R::Mask::from_fn(|i| k + 1 == pack.steps[i]);

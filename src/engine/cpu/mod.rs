@@ -18,6 +18,7 @@ pub(crate) mod adaptive;
 mod data;
 mod fixed;
 mod isa;
+mod plant;
 mod table;
 
 pub use data::{Observer, PackData, Sample};
@@ -162,6 +163,8 @@ struct Shape {
     method: u8,
     wrap: bool,
     pulses: bool,
+    /// The plant mode's control period and delay (steps, periods).
+    plant: Option<(u64, usize)>,
 }
 
 impl Shape {
@@ -173,6 +176,7 @@ impl Shape {
             method: net.stepping.method as u8,
             wrap: net.wrap_errors,
             pulses: !net.disturbances.is_empty(),
+            plant: net.plant.as_ref().map(|p| (p.control_steps, p.delay)),
         }
     }
 }

@@ -607,6 +607,8 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
         tau_peak: some(a.tau_peak),
         tau_rms: (a.tau_count > 0).then(|| (a.tau_sq as f64 / a.tau_count as f64).sqrt()),
         effort: a.effort as f64,
+        // The GPU runs the exact mode only, which has no actuator limit.
+        tau_sat_frac: (a.tau_count > 0).then_some(0.0),
         steps: st.steps as u64,
         status: match st.status {
             STATUS_DIVERGED => Status::Diverged,

@@ -130,6 +130,11 @@ pub const DOPRI5_MIN_RTOL: f64 = 1e-5;
 /// f32 ulp of an angle of pi. At 1e-10 robots coming to rest gave up (rounding read as error).
 pub const DOPRI5_MIN_ATOL: f64 = 1e-7;
 
+/// Why the GPU engine does not run a row in the plant mode (MODEL.md 9).
+pub const PLANT_UNFIT: &str = "the plant mode (MODEL.md 9: [plant], [actuator], [sensing], \
+     control.sample_steps, plant.mode = \"plant\") runs on the CPU engine only; its WGSL \
+     kernels are not written yet; use --engine cpu (--engine auto chooses it)";
+
 /// Why the GPU engine does not run `dopri5` at these tolerances (`None`: it does).
 pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
     // Compared as the device sees them: 1e-5 itself rounds to just below 1e-5 in f32.
@@ -224,6 +229,9 @@ impl GpuEngine {
 
     fn validate(nets: &[Network]) -> Result<(), GpuError> {
         for (i, n) in nets.iter().enumerate() {
+            if n.plant.is_some() {
+                return Err(GpuError(format!("row {i}: {PLANT_UNFIT}")));
+            }
             let st = &n.stepping;
             if st.method == Method::Dopri5 {
                 if let Some(why) = dopri5_unfit(st.rtol, st.atol) {

@@ -185,6 +185,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         q0,
         qd0,
         lambda2: None,
+        plant: None,
     }
 }
 
@@ -225,6 +226,7 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
         q0,
         qd0: vec![Vec2::zeros(); n],
         lambda2: None,
+        plant: None,
     }
 }
 

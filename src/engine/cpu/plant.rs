@@ -1,0 +1,317 @@
+//! The plant mode's fixed-step run (MODEL.md 9): each robot's own plant moves under the
+//! torque its sampled controller holds, and the controller, at every `n`-th step end, reads
+//! the measured state, estimates the neighbours' accelerations and solves its own row of the
+//! coupling loop.
+//!
+//! Between control instants the robots are independent: a stage is one plant evaluation per
+//! robot, `D_p q_ddot = sat(tau) + tau_ext - tau_f - C_p q_dot - G_p`, with no coupling loop.
+
+use super::data::{not_finite, too_fast, Observer, PackData};
+use super::fixed::{take_sample, Desireds};
+use crate::control::{error_row, pd_feedback};
+use crate::disturbance::{disturbance_force, Side};
+use crate::integrate::{rk_step, tableau, Stages};
+use crate::metrics::Status;
+use crate::model::{Pack, PlantPack};
+use crate::plant::{normal_pair, Measured};
+use crate::real::{Mask, Real, Vec2};
+use crate::robot::dynamics::reduced_dynamics;
+use crate::trajectory::Desired;
+
+/// One control instant's measurements of every robot.
+#[derive(Clone, Debug)]
+struct Measurement<R> {
+    q: Vec<Vec2<R>>,
+    q_dot: Vec<Vec2<R>>,
+    /// The estimated accelerations `a^` (rad/s^2).
+    a: Vec<Vec2<R>>,
+}
+
+/// The controller's state in the plant mode: the held torques and the measurements the delay
+/// still needs.
+#[derive(Clone, Debug)]
+pub struct PlantData<R> {
+    /// Commanded torque per robot, held until the next control instant (N m).
+    pub tau_cmd: Vec<Vec2<R>>,
+    /// Applied torque `sat(tau_cmd)` (N m).
+    pub tau: Vec<Vec2<R>>,
+    /// The last `d + 1` instants' measurements, instant `m` at `m % (d + 1)`.
+    history: Vec<Measurement<R>>,
+    /// What the neighbours are seen at before `t = d Ts`: the initial state, `a^ = 0`.
+    initial: Measurement<R>,
+    /// Control instants taken.
+    instants: u64,
+}
+
+impl<R: Real> PlantData<R> {
+    /// Fresh controller state for `pack`'s plants.
+    pub fn new(pack: &Pack<R>, plant: &PlantPack<R>) -> Self {
+        let n = pack.robots;
+        let zeros = vec![Vec2::zeros(); n];
+        let initial = Measurement {
+            q: pack.q0.clone(),
+            q_dot: pack.qd0.clone(),
+            a: zeros.clone(),
+        };
+        PlantData {
+            tau_cmd: zeros.clone(),
+            tau: zeros,
+            history: vec![initial.clone(); plant.delay + 1],
+            initial,
+            instants: 0,
+        }
+    }
+}
+
+/// The plants' accelerations at `(t, q, q_dot)` under the applied torques `tau`, pulses seen
+/// from `side`; with `p`, also the end effectors. Returns the singular lanes.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn plant_accelerations<R: Real>(
+    pack: &Pack<R>,
+    plant: &PlantPack<R>,
+    t: R,
+    side: Side,
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    tau: &[Vec2<R>],
+    q_ddot: &mut [Vec2<R>],
+    mut p: Option<&mut [Vec2<R>]>,
+) -> R::Mask {
+    let tol = pack.metrics.singular_tol;
+    let mut singular = R::Mask::splat(false);
+    for i in 0..q.len() {
+        let (dy, sing) = reduced_dynamics(&plant.robots[i], &q[i], &q_dot[i], tol);
+        singular |= sing;
+        let mut rhs = tau[i] - plant.friction[i].torque(&q_dot[i]) - dy.c_q_dot - dy.g;
+        if pack.pulses.iter().any(|p| p.robot == i) {
+            let (force, _) = disturbance_force(&pack.pulses, i, t, side);
+            rhs += dy.jp.transpose() * force;
+        }
+        q_ddot[i] = dy.d.solve(rhs);
+        if let Some(p) = p.as_deref_mut() {
+            p[i] = dy.pose.p;
+        }
+    }
+    singular
+}
+
+struct PlantStages<'a, R: Real> {
+    pack: &'a Pack<R>,
+    plant: &'a PlantPack<R>,
+    tau: &'a [Vec2<R>],
+}
+
+impl<R: Real> Stages<R> for PlantStages<'_, R> {
+    #[inline(always)]
+    fn stage(
+        &mut self,
+        _: usize,
+        t: R,
+        side: Side,
+        q: &[Vec2<R>],
+        q_dot: &[Vec2<R>],
+        q_ddot: &mut [Vec2<R>],
+    ) -> R::Mask {
+        plant_accelerations(
+            self.pack, self.plant, t, side, q, q_dot, self.tau, q_ddot, None,
+        )
+    }
+}
+
+/// The measured value of `x` (angles or velocities) of robot `i` at instant `m`.
+#[inline(always)]
+fn measure<R: Real>(
+    plant: &PlantPack<R>,
+    x: Vec2<R>,
+    sigma: R,
+    i: usize,
+    what: Measured,
+    m: u64,
+) -> Vec2<R> {
+    if !plant.noisy {
+        return x;
+    }
+    let z: Vec2<R> = Vec2::from_fn(|l| normal_pair(plant.seeds[l], i, what, m));
+    x + Vec2::new(z.x * sigma, z.y * sigma)
+}
+
+/// `delta round(x / delta)` where `delta > 0` (an encoder), `x` elsewhere.
+#[inline(always)]
+fn quantise<R: Real>(x: R, delta: R) -> R {
+    let on = delta.gt(R::zero());
+    R::select(on, delta * (x / delta + R::splat(0.5)).floor(), x)
+}
+
+/// Control instant `m` at the data's state: measures, estimates, and sets every robot's held
+/// torque from its own row of the loop (MODEL.md 9). Stops the lanes where the model is
+/// singular at a measured state.
+#[inline(always)]
+fn control<R: Real>(pack: &Pack<R>, plant: &PlantPack<R>, data: &mut PackData<R>, des: &Desired<R>) {
+    let n = pack.robots;
+    let pd = data.plant.as_mut().expect("plant data in the plant mode");
+    let m = pd.instants;
+    let slots = plant.delay as u64 + 1;
+    let prev = pd.history[((m + slots - 1) % slots) as usize].q_dot.clone();
+    let now = &mut pd.history[(m % slots) as usize];
+    for i in 0..n {
+        let q = measure(plant, data.q[i], plant.sigma_q, i, Measured::Angle, m);
+        now.q[i] = q.map(|x| quantise(x, plant.delta_q));
+        now.q_dot[i] = measure(plant, data.q_dot[i], plant.sigma_qd, i, Measured::Velocity, m);
+        now.a[i] = if m == 0 {
+            Vec2::zeros()
+        } else {
+            (now.q_dot[i] - prev[i]) * (R::splat(1.0) / plant.ts)
+        };
+    }
+    let own = pd.history[(m % slots) as usize].clone();
+    let seen = if m >= plant.delay as u64 {
+        &pd.history[((m - plant.delay as u64) % slots) as usize]
+    } else {
+        &pd.initial
+    };
+    let tol = pack.metrics.singular_tol;
+    let mut singular = R::Mask::splat(false);
+    let c = &pack.coupling;
+    for i in 0..n {
+        let (e, e_dot) = error_row(
+            c,
+            pack.wrap_errors,
+            i,
+            (own.q[i], own.q_dot[i]),
+            &seen.q,
+            &seen.q_dot,
+            des,
+        );
+        let mut acc = des.q_ddot * c.b[i] - pd_feedback(&pack.gains[i], &e, &e_dot);
+        for j in (0..n).filter(|&j| j != i) {
+            acc += seen.a[j] * c.w(i, j);
+        }
+        let q_ddot = acc * (R::splat(1.0) / c.m(i, i));
+        let (dy, sing) = reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol);
+        singular |= sing;
+        let tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
+        let lim = plant.tau_max;
+        pd.tau_cmd[i] = tau;
+        pd.tau[i] = Vec2::new(tau.x.max(-lim.x).min(lim.x), tau.y.max(-lim.y).min(lim.y));
+    }
+    pd.instants += 1;
+    data.stop(singular, Status::Singular);
+}
+
+/// The data's state evaluated into `data.now` under the held torque (the current sample and
+/// the next step's first stage); stops the lanes that are singular or not finite there.
+#[inline(always)]
+fn evaluate_now<R: Real>(
+    pack: &Pack<R>,
+    plant: &PlantPack<R>,
+    data: &mut PackData<R>,
+    des: &Desired<R>,
+    out_of_reach: R::Mask,
+) {
+    let pd = data.plant.as_ref().expect("plant data in the plant mode");
+    let singular = plant_accelerations(
+        pack,
+        plant,
+        data.t,
+        Side::Right,
+        &data.q,
+        &data.q_dot,
+        &pd.tau,
+        &mut data.now.q_ddot,
+        Some(&mut data.now.p),
+    );
+    data.now.tau.copy_from_slice(&pd.tau);
+    data.now.p_des = des.p;
+    data.stop(singular | out_of_reach, Status::Singular);
+    let bad = not_finite(&data.now.q_ddot) | not_finite(&data.now.tau) | not_finite(&data.now.p);
+    data.stop(bad, Status::Diverged);
+}
+
+/// The sample at the data's state, ending a step of `dt` (s), with the count of torque
+/// components whose command exceeds the limit.
+#[inline(always)]
+fn sample<R: Real, O: Observer<R>>(
+    plant: &PlantPack<R>,
+    data: &mut PackData<R>,
+    dt: R,
+    observe: &mut O,
+) {
+    let pd = data.plant.as_ref().expect("plant data in the plant mode");
+    let lim = plant.tau_max;
+    let mut over = R::zero();
+    for t in &pd.tau_cmd {
+        over += R::select(t.x.abs().gt(lim.x), R::splat(1.0), R::zero());
+        over += R::select(t.y.abs().gt(lim.y), R::splat(1.0), R::zero());
+    }
+    data.metrics.saturated(data.t, over, data.running);
+    take_sample(data, dt, data.running, observe);
+}
+
+/// The state at `t = 0`: the first control instant, evaluated, checked and sampled.
+#[inline(always)]
+pub(super) fn start<R: Real, O: Observer<R>>(
+    pack: &Pack<R>,
+    data: &mut PackData<R>,
+    des: &Desired<R>,
+    out_of_reach: R::Mask,
+    observe: &mut O,
+) {
+    let plant = pack.plant.as_ref().expect("a plant pack");
+    control(pack, plant, data, des);
+    evaluate_now(pack, plant, data, des, out_of_reach);
+    data.stop(
+        too_fast(&data.q_dot, pack.metrics.speed_limit),
+        Status::Diverged,
+    );
+    sample(plant, data, R::zero(), observe);
+}
+
+/// Step `k` of every running lane (`fixed::step` for the plant mode).
+#[inline(always)]
+pub(super) fn step<R: Real, O: Observer<R>>(
+    pack: &Pack<R>,
+    data: &mut PackData<R>,
+    desireds: &Desireds,
+    k: u64,
+    observe: &mut O,
+) {
+    let plant = pack.plant.as_ref().expect("a plant pack");
+    let tab = tableau(pack.method);
+    let last = R::Mask::from_fn(|i| k + 1 == pack.steps[i]);
+    let h = R::select(last, pack.last_dt, pack.dt);
+    let t_new = R::select(last, pack.duration, R::splat((k + 1) as f64) * pack.dt);
+    let tau = &data.plant.as_ref().expect("plant data").tau;
+    let mut stages = PlantStages { pack, plant, tau };
+    let singular = rk_step(
+        tab,
+        data.t,
+        h,
+        &data.q,
+        &data.q_dot,
+        &data.now.q_ddot,
+        &mut data.step,
+        &mut stages,
+    );
+    let running_before = data.running;
+    data.stop(singular, Status::Singular);
+    let st = &data.step;
+    let bad = not_finite(&st.q_new)
+        | not_finite(&st.qd_new)
+        | too_fast(&st.qd_new, pack.metrics.speed_limit);
+    data.stop(bad, Status::Diverged);
+    std::mem::swap(&mut data.q, &mut data.step.q_new);
+    std::mem::swap(&mut data.q_dot, &mut data.step.qd_new);
+    data.t = t_new;
+    let (des, out_of_reach) = desireds.entry(pack, k, tab.b.len() - 1, t_new);
+    if (k + 1) % plant.control_steps == 0 {
+        control(pack, plant, data, &des);
+    }
+    evaluate_now(pack, plant, data, &des, out_of_reach);
+    for i in 0..R::LANES {
+        if running_before.lane(i) {
+            data.steps[i] = if data.running.lane(i) { k + 1 } else { k };
+        }
+    }
+    sample(plant, data, h, observe);
+}

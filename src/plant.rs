@@ -1,0 +1,337 @@
+//! The plant apart from the controller's model (MODEL.md 9): each robot's own inertial
+//! parameters and friction, the actuators' limit, a sampled controller with zero-order hold,
+//! sensor noise, encoder quantisation and a communication delay.
+//!
+//! A [`Plant`] is part of the immutable model of a network (`Network::plant`); `None` is the
+//! exact mode of MODEL.md 1-8. The per-robot draws are made here, on the host, from the row's
+//! seed, so that every engine steps the same plant; the sensor noise comes from a
+//! counter-based generator ([`philox2x32`]) that any engine can evaluate on its own.
+
+use crate::real::{Real, Vec2};
+use crate::robot::RobotParams;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Viscous and Coulomb friction on the two actuated joints of one robot:
+/// `tau_f,k = b_v,k q_dot_k + tau_c,k tanh(q_dot_k / v_eps)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Friction<R = f64> {
+    /// Viscous coefficient per joint (N m s/rad).
+    pub viscous: Vec2<R>,
+    /// Coulomb torque per joint (N m).
+    pub coulomb: Vec2<R>,
+    /// Velocity over which the Coulomb term rises, smoothed by `tanh` (rad/s).
+    pub v_eps: R,
+}
+
+impl<R: Real> Friction<R> {
+    /// The friction torque at joint velocities `q_dot` (rad/s) (N m).
+    #[inline(always)]
+    pub fn torque(&self, q_dot: &Vec2<R>) -> Vec2<R> {
+        let k = |b: R, c: R, v: R| b * v + c * (v / self.v_eps).tanh();
+        Vec2::new(
+            k(self.viscous.x, self.coulomb.x, q_dot.x),
+            k(self.viscous.y, self.coulomb.y, q_dot.y),
+        )
+    }
+}
+
+/// The plant of one network: what differs from the controller's model, robot by robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plant {
+    /// Each robot's true parameters (the model's lengths; scaled masses, centres of mass and
+    /// inertias, and the payload folded into link 3).
+    pub robots: Vec<RobotParams>,
+    /// Each robot's friction.
+    pub friction: Vec<Friction>,
+    /// Actuator limit per joint (N m); `inf` for none.
+    pub tau_max: Vec2<f64>,
+    /// Control period in integrator steps `n`: `Ts = n dt`.
+    pub control_steps: u64,
+    /// Standard deviation of the angle noise (rad).
+    pub sigma_q: f64,
+    /// Standard deviation of the velocity noise (rad/s).
+    pub sigma_qd: f64,
+    /// Encoder resolution `delta_q` (rad); 0 for none.
+    pub delta_q: f64,
+    /// Delay of the neighbours' states, in control periods `d`.
+    pub delay: usize,
+    /// The row's seed: the per-robot draws and the sensor noise.
+    pub seed: u64,
+}
+
+/// A plant parameter as a sweep gives it: a nominal value and a relative spread, robot `i`
+/// getting `nominal * (1 + spread * u_i)` with `u_i` uniform in `[-1, 1]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    /// Nominal value (the parameter's unit).
+    pub nominal: f64,
+    /// Relative half-width of the per-robot range (1).
+    pub spread: f64,
+}
+
+impl Spread {
+    /// No spread.
+    pub fn fixed(nominal: f64) -> Self {
+        Spread {
+            nominal,
+            spread: 0.0,
+        }
+    }
+    fn draw(&self, rng: &mut ChaCha8Rng) -> f64 {
+        // Drawn even without a spread, so that one parameter's spread does not move the
+        // others' draws.
+        let u: f64 = rng.random_range(-1.0..=1.0);
+        self.nominal * (1.0 + self.spread * u)
+    }
+    fn neutral(&self, value: f64) -> bool {
+        self.nominal == value && self.spread == 0.0
+    }
+}
+
+/// What a sweep row says of the plant, before the per-robot draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantSpec {
+    /// Ask for the plant mode even when every quantity is neutral.
+    pub forced: bool,
+    /// Scale factor of every link's mass `s_m` (1).
+    pub mass_scale: Spread,
+    /// Scale factor of every link's joint-to-COM distance `s_lc` (1).
+    pub lc_scale: Spread,
+    /// Scale factor of every link's inertia `s_I` (1).
+    pub inertia_scale: Spread,
+    /// Payload at `P` (kg).
+    pub payload: Spread,
+    /// Viscous friction, both joints (N m s/rad).
+    pub viscous: Spread,
+    /// Coulomb friction, both joints (N m).
+    pub coulomb: Spread,
+    /// Coulomb smoothing velocity (rad/s).
+    pub v_eps: f64,
+    /// Actuator limit, both joints (N m); `inf` for none.
+    pub tau_max: f64,
+    /// Control period in integrator steps.
+    pub control_steps: u64,
+    /// Angle noise (rad).
+    pub sigma_q: f64,
+    /// Velocity noise (rad/s).
+    pub sigma_qd: f64,
+    /// Encoder resolution (rad), 0 for none.
+    pub delta_q: f64,
+    /// Delay in control periods.
+    pub delay: usize,
+    /// Seed of the draws and the noise.
+    pub seed: u64,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        PlantSpec {
+            forced: false,
+            mass_scale: Spread::fixed(1.0),
+            lc_scale: Spread::fixed(1.0),
+            inertia_scale: Spread::fixed(1.0),
+            payload: Spread::fixed(0.0),
+            viscous: Spread::fixed(0.0),
+            coulomb: Spread::fixed(0.0),
+            v_eps: 0.01,
+            tau_max: f64::INFINITY,
+            control_steps: 1,
+            sigma_q: 0.0,
+            sigma_qd: 0.0,
+            delta_q: 0.0,
+            delay: 0,
+            seed: 0,
+        }
+    }
+}
+
+impl PlantSpec {
+    /// Whether every quantity is neutral: the plant is the model, control continuous.
+    pub fn neutral(&self) -> bool {
+        self.mass_scale.neutral(1.0)
+            && self.lc_scale.neutral(1.0)
+            && self.inertia_scale.neutral(1.0)
+            && self.payload.neutral(0.0)
+            && self.viscous.neutral(0.0)
+            && self.coulomb.neutral(0.0)
+            && self.tau_max == f64::INFINITY
+            && self.control_steps == 1
+            && self.sigma_q == 0.0
+            && self.sigma_qd == 0.0
+            && self.delta_q == 0.0
+            && self.delay == 0
+    }
+
+    /// The plant of a network of `n` copies of `model`: `None` (the exact mode) unless some
+    /// quantity is not neutral or the mode was asked for. Robot `i`'s draws are, in order, its
+    /// four mass, four COM and four inertia factors, its payload, then its viscous and Coulomb
+    /// coefficients of joints 1 and 2, from `ChaCha8Rng::seed_from_u64(seed)`.
+    pub fn plant(&self, model: &RobotParams, n: usize) -> Option<Plant> {
+        if !self.forced && self.neutral() {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut robots = Vec::with_capacity(n);
+        let mut friction = Vec::with_capacity(n);
+        for _ in 0..n {
+            let s_m: [f64; 4] = std::array::from_fn(|_| self.mass_scale.draw(&mut rng));
+            let s_lc: [f64; 4] = std::array::from_fn(|_| self.lc_scale.draw(&mut rng));
+            let s_i: [f64; 4] = std::array::from_fn(|_| self.inertia_scale.draw(&mut rng));
+            let payload = self.payload.draw(&mut rng);
+            let mut p = model.clone();
+            for j in 0..4 {
+                p.m[j] *= s_m[j];
+                p.lc[j] *= s_lc[j];
+                p.inertia[j] *= s_i[j];
+            }
+            robots.push(with_payload(&p, payload));
+            let v: [f64; 2] = std::array::from_fn(|_| self.viscous.draw(&mut rng));
+            let c: [f64; 2] = std::array::from_fn(|_| self.coulomb.draw(&mut rng));
+            friction.push(Friction {
+                viscous: Vec2::new(v[0], v[1]),
+                coulomb: Vec2::new(c[0], c[1]),
+                v_eps: self.v_eps,
+            });
+        }
+        Some(Plant {
+            robots,
+            friction,
+            tau_max: Vec2::new(self.tau_max, self.tau_max),
+            control_steps: self.control_steps,
+            sigma_q: self.sigma_q,
+            sigma_qd: self.sigma_qd,
+            delta_q: self.delta_q,
+            delay: self.delay,
+            seed: self.seed,
+        })
+    }
+}
+
+/// `robot` carrying a point mass `m_l` (kg) at `P`, on link 3 at distance `L3` from `B`:
+/// link 3's mass, centre of mass and inertia about it by the parallel-axis theorem
+/// (MODEL.md 9), so that the dynamics of MODEL.md 1 hold with the new values.
+pub fn with_payload(robot: &RobotParams, m_l: f64) -> RobotParams {
+    let mut r = robot.clone();
+    if m_l == 0.0 {
+        return r;
+    }
+    let (m3, lc3, i3, l3) = (robot.m[2], robot.lc[2], robot.inertia[2], robot.l[2]);
+    let m = m3 + m_l;
+    let lc = (m3 * lc3 + m_l * l3) / m;
+    r.m[2] = m;
+    r.lc[2] = lc;
+    r.inertia[2] = i3 + m3 * (lc3 - lc).powi(2) + m_l * (l3 - lc).powi(2);
+    r
+}
+
+/// Philox-2x32-10 (Salmon et al., SC'11; Random123): the block of counter `ctr` under `key`.
+pub fn philox2x32(ctr: [u32; 2], key: u32) -> [u32; 2] {
+    const M: u64 = 0xD256_D193;
+    const W: u32 = 0x9E37_79B9;
+    let (mut c, mut k) = (ctr, key);
+    for round in 0..10 {
+        if round > 0 {
+            k = k.wrapping_add(W);
+        }
+        let prod = M * c[0] as u64;
+        c = [((prod >> 32) as u32) ^ k ^ c[1], prod as u32];
+    }
+    c
+}
+
+/// What a noise draw measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measured {
+    /// The angles (rad).
+    Angle = 0,
+    /// The velocities (rad/s).
+    Velocity = 1,
+}
+
+/// The standard normal pair (joint 1, joint 2) of robot `robot`'s `what` at control instant
+/// `m` of the row seeded `seed`: one Philox-2x32-10 block at counter
+/// `(m, 2 robot + what)` under key `lo32(seed) ^ hi32(seed)`, through Box-Muller with
+/// `u1 = (x0 + 1) / 2^32` (never 0) and `u2 = x1 / 2^32`.
+pub fn normal_pair(seed: u64, robot: usize, what: Measured, m: u64) -> Vec2<f64> {
+    let key = (seed as u32) ^ ((seed >> 32) as u32);
+    let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
+    let u1 = (x0 as f64 + 1.0) / 4_294_967_296.0;
+    let u2 = x1 as f64 / 4_294_967_296.0;
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+    Vec2::new(r * c, r * s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn philox_matches_the_random123_answers() {
+        // Random123's tests/kat_vectors, philox2x32 with 10 rounds.
+        assert_eq!(philox2x32([0, 0], 0), [0xff1d_ae59, 0x6cd1_0df2]);
+        assert_eq!(
+            philox2x32([0xffff_ffff, 0xffff_ffff], 0xffff_ffff),
+            [0x2c3f_628b, 0xab4f_d7ad]
+        );
+        assert_eq!(
+            philox2x32([0x243f_6a88, 0x85a3_08d3], 0x1319_8a2e),
+            [0xdd7c_e038, 0xf62a_4c12]
+        );
+    }
+
+    #[test]
+    fn normal_pairs_have_unit_variance_and_no_correlation() {
+        let n = 20_000;
+        let (mut s, mut ss, mut sxy) = (0.0, 0.0, 0.0);
+        for m in 0..n {
+            let z = normal_pair(42, 3, Measured::Velocity, m);
+            s += z.x + z.y;
+            ss += z.x * z.x + z.y * z.y;
+            sxy += z.x * z.y;
+        }
+        let k = 2.0 * n as f64;
+        let mean = s / k;
+        // Standard errors: 1/sqrt(k) for the mean, sqrt(2/k) for the variance.
+        assert!(mean.abs() < 4.0 / k.sqrt(), "mean {mean}");
+        assert!((ss / k - 1.0).abs() < 4.0 * (2.0 / k).sqrt(), "var {}", ss / k);
+        assert!((sxy / n as f64).abs() < 4.0 / (n as f64).sqrt());
+    }
+
+    #[test]
+    fn payload_moves_link_3_by_the_parallel_axis_formulas() {
+        let r = RobotParams::default();
+        let p = with_payload(&r, 0.2);
+        let (m3, lc3, i3, l3) = (r.m[2], r.lc[2], r.inertia[2], r.l[2]);
+        assert!((p.m[2] - (m3 + 0.2)).abs() < 1e-15);
+        // The COM of the pair, and its inertia about that COM.
+        let com = (m3 * lc3 + 0.2 * l3) / (m3 + 0.2);
+        assert!((p.lc[2] - com).abs() < 1e-15);
+        let i = i3 + m3 * (lc3 - com).powi(2) + 0.2 * (l3 - com).powi(2);
+        assert!((p.inertia[2] - i).abs() < 1e-15);
+        // The inertia about B is unchanged by where the COM is taken: I3 + m3 lc3^2 + mL L3^2.
+        let about_b = i3 + m3 * lc3 * lc3 + 0.2 * l3 * l3;
+        assert!((p.inertia[2] + p.m[2] * p.lc[2].powi(2) - about_b).abs() < 1e-14);
+        assert_eq!(with_payload(&r, 0.0), r);
+    }
+
+    #[test]
+    fn neutral_spec_is_the_exact_mode_unless_forced() {
+        let r = RobotParams::default();
+        let mut s = PlantSpec::default();
+        assert!(s.plant(&r, 4).is_none());
+        s.forced = true;
+        let p = s.plant(&r, 4).expect("forced");
+        assert!(p.robots.iter().all(|x| *x == r));
+        s.forced = false;
+        s.mass_scale.spread = 0.1;
+        let p = s.plant(&r, 4).expect("a spread is not neutral");
+        assert!(p.robots[0].m != p.robots[1].m);
+        for x in &p.robots {
+            for j in 0..4 {
+                assert!((x.m[j] / r.m[j] - 1.0).abs() <= 0.1 + 1e-15);
+            }
+        }
+    }
+}

@@ -1,0 +1,279 @@
+//! The plant mode (MODEL.md 9) against physics and against the exact mode: convergence as the
+//! control period shrinks, payload statics, friction's energy balance, saturation, delay,
+//! mismatch and the coupling, and the SIMD engine against the reference.
+
+mod common;
+use common::*;
+use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
+use syncsweep::metrics::Status;
+use syncsweep::plant::with_payload;
+use syncsweep::robot::RobotParams;
+use syncsweep::sweep::Sweep;
+
+/// The paper's network (ring, c = 1, rk4) over `duration` s with `dt`, plus `extra` TOML.
+fn paper(dt: f64, duration: f64, extra: &str) -> String {
+    format!(
+        "[integrator]\nmethod = \"rk4\"\ndt = {dt}\nduration = {duration}\n{extra}"
+    )
+}
+
+/// The largest joint-angle difference between two runs at the sample nearest `t` (rad).
+fn q_gap_at(a: &[Rec], b: &[Rec], t: f64) -> f64 {
+    let at = |r: &[Rec]| {
+        r.iter()
+            .min_by(|x, y| (x.t - t).abs().total_cmp(&(y.t - t).abs()))
+            .expect("samples")
+            .q
+            .clone()
+    };
+    at(a)
+        .iter()
+        .zip(at(b))
+        .map(|(x, y)| (x - y).abs().max())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn neutral_plant_converges_to_the_exact_mode_at_first_order() {
+    // MODEL.md 9: an independent implementation found 4.9e-3, 2.4e-3, 1.2e-3 rad at t = 1 s.
+    let independent = [4.9e-3, 2.4e-3, 1.2e-3];
+    let mut gaps = Vec::new();
+    for dt in [0.01, 0.005, 0.0025] {
+        let (_, exact) = record(&net(&paper(dt, 1.0, ""), 0));
+        let forced = paper(dt, 1.0, "[plant]\nmode = \"plant\"\n");
+        let (m, plant) = record(&net(&forced, 0));
+        assert_eq!(m.status, Status::Ok);
+        gaps.push(q_gap_at(&exact, &plant, 1.0));
+    }
+    eprintln!("|q_plant - q_exact| at t = 1 s: {gaps:?}");
+    for (g, want) in gaps.iter().zip(independent) {
+        assert!((g / want - 1.0).abs() < 0.1, "{g} vs {want}");
+    }
+    // Halving Ts halves the gap.
+    for w in gaps.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 1.0).abs() < 0.1, "order {order}");
+    }
+}
+
+/// The error a sweep file gets, from parsing or from building its first row.
+fn refusal(text: &str, file: &str) -> String {
+    match Sweep::from_toml_str(text, file) {
+        Err(e) => e.to_string(),
+        Ok(s) => s.network(0).expect_err("refused").to_string(),
+    }
+}
+
+#[test]
+fn plant_mode_under_pd_plus_is_refused_naming_the_key() {
+    let err = refusal("[control]\nlaw = \"pd_plus\"\n[plant]\npayload = 0.1\n", "pd.toml");
+    for part in ["pd.toml", "control.law", "computed_torque", "pd_plus"] {
+        assert!(err.contains(part), "{err}");
+    }
+    // "exact" with a non-neutral value is refused too.
+    let err = refusal("[plant]\nmode = \"exact\"\npayload = 0.1\n", "ex.toml");
+    assert!(err.contains("ex.toml") && err.contains("plant.mode"), "{err}");
+    // dopri5 has no sampled controller here.
+    let err = refusal("[integrator]\nmethod = \"dopri5\"\n[actuator]\ntau_max = 1.0\n", "d.toml");
+    assert!(err.contains("integrator.method"), "{err}");
+}
+
+#[test]
+fn payload_static_torque_is_gravity_of_the_links_plus_the_point_mass() {
+    let r = table1();
+    let m_l = 0.3;
+    let plant = with_payload(&r, m_l);
+    let mut rng = Rng(7);
+    for _ in 0..50 {
+        let q = V2::new(rng.uniform(0.5, 2.5), rng.uniform(0.5, 2.5));
+        let (dy, singular) = syncsweep::robot::reduced_dynamics(
+            &plant,
+            &syncsweep::real::Vec2::new(q[0], q[1]),
+            &syncsweep::real::Vec2::zeros(),
+            1e-6,
+        );
+        if singular || my_fk(&r, &q).is_none() {
+            continue;
+        }
+        // By hand: the links' gravity torque plus m_L g dy_P/dq, both by central differences
+        // of the first-principles potential and kinematics (tests/common).
+        let h = 1e-6;
+        let mut expect = gravity_fd(&r, &q);
+        for k in 0..2 {
+            let (mut a, mut b) = (q, q);
+            a[k] += h;
+            b[k] -= h;
+            let y = |x: &V2| my_fk(&r, x).expect("assembles").p[1];
+            expect[k] += m_l * r.g * (y(&a) - y(&b)) / (2.0 * h);
+        }
+        let got = V2::new(dy.g.x, dy.g.y);
+        assert!((got - expect).norm() < 1e-8, "{got} vs {expect} at {q}");
+    }
+    // Total mass and the COM of link 3 with its load (MODEL.md 9).
+    let total = |p: &RobotParams| p.m.iter().sum::<f64>();
+    assert!((total(&plant) - total(&r) - m_l).abs() < 1e-15);
+    let lc3 = (r.m[2] * r.lc[2] + m_l * r.l[2]) / (r.m[2] + m_l);
+    assert!((plant.lc[2] - lc3).abs() < 1e-15);
+}
+
+#[test]
+fn friction_alone_dissipates_energy_at_its_power() {
+    // No torque (tau_max = 0): the robot falls and swings under gravity, friction takes the
+    // energy at the rate -sum (b_v q_dot^2 + tau_c q_dot tanh(q_dot / v_eps)).
+    let (bv, tc, eps) = (0.02, 0.005, 0.01);
+    let text = format!(
+        "[network]\nrobots = 1\n[integrator]\nmethod = \"rk4\"\ndt = 0.0005\nduration = 1.0\n\
+         [initial]\nkind = \"explicit\"\nq = [[1.2, 1.6]]\nqd = [[2.0, -1.0]]\n\
+         [plant]\nviscous = {bv}\ncoulomb = {tc}\nv_eps = {eps}\n[actuator]\ntau_max = 0.0\n"
+    );
+    let n = net(&text, 0);
+    let robot = n.plant.as_ref().expect("plant mode").robots[0].clone();
+    let (m, recs) = record(&n);
+    assert_eq!(m.status, Status::Ok, "{m:?}");
+    let power = |qd: &V2| {
+        (0..2)
+            .map(|k| bv * qd[k] * qd[k] + tc * qd[k] * (qd[k] / eps).tanh())
+            .sum::<f64>()
+    };
+    let (mut lost, mut dissipated) = (0.0, 0.0);
+    for w in recs.windows(2) {
+        assert_eq!(w[1].tau[0], V2::zeros());
+        let e0 = energy(&robot, &w[0].q[0], &w[0].qd[0]);
+        let e1 = energy(&robot, &w[1].q[0], &w[1].qd[0]);
+        assert!(e1 <= e0 + 1e-12, "energy rose at t = {}: {e0} -> {e1}", w[1].t);
+        lost += e0 - e1;
+        // Trapezoidal rule on the power, O(dt^2).
+        dissipated += 0.5 * (w[1].t - w[0].t) * (power(&w[0].qd[0]) + power(&w[1].qd[0]));
+    }
+    let rel = (lost - dissipated).abs() / dissipated;
+    eprintln!("energy lost {lost:e} J, friction's work {dissipated:e} J, relative gap {rel:e}");
+    assert!(lost > 0.1 * energy(&robot, &recs[0].q[0], &recs[0].qd[0]).abs().max(1e-3));
+    assert!(rel < 1e-3, "{rel}");
+}
+
+#[test]
+fn saturated_torques_stay_within_the_limit_and_are_counted() {
+    let base = paper(0.01, 1.0, "");
+    let with = |tau_max: &str| net(&format!("{base}[actuator]\ntau_max = {tau_max}\n"), 0);
+    // The exact mode has no limit.
+    assert_eq!(simulate(&net(&base, 0)).tau_sat_frac, Some(0.0));
+    // A limit no torque reaches: the plant mode, nothing counted.
+    assert_eq!(simulate(&with("1e6")).tau_sat_frac, Some(0.0));
+    // A zero limit: every commanded component exceeds it.
+    assert_eq!(simulate(&with("0.0")).tau_sat_frac, Some(1.0));
+    // In between: applied components sit on the limit exactly where they were cut.
+    let lim = 0.3;
+    let (m, recs) = record(&with(&lim.to_string()));
+    let mut on = 0usize;
+    let mut all = 0usize;
+    for r in &recs {
+        for t in &r.tau {
+            for k in 0..2 {
+                assert!(t[k].abs() <= lim, "|tau| = {} at t = {}", t[k].abs(), r.t);
+                on += (t[k].abs() == lim) as usize;
+                all += 1;
+            }
+        }
+    }
+    let frac = m.tau_sat_frac.expect("samples");
+    assert!(on > 0 && on < all, "{on} of {all}");
+    assert_eq!(frac, on as f64 / all as f64);
+}
+
+#[test]
+fn a_delay_changes_only_coupled_rows() {
+    let row = |scheme: &str, delay: usize| {
+        simulate(&net(
+            &paper(
+                0.01,
+                2.0,
+                &format!(
+                    "[network]\nscheme = \"{scheme}\"\n[sensing]\ndelay = {delay}\n\
+                     [plant]\nmode = \"plant\"\npayload = 0.2\n"
+                ),
+            ),
+            0,
+        ))
+    };
+    // d = 0 is the undelayed controller.
+    let none = simulate(&net(
+        &paper(0.01, 2.0, "[plant]\nmode = \"plant\"\npayload = 0.2\n"),
+        0,
+    ));
+    assert_eq!(row("laplacian", 0), none);
+    // Uncoupled robots never look at their neighbours.
+    assert_eq!(row("none", 3), row("none", 0));
+    assert_ne!(row("laplacian", 3), row("laplacian", 0));
+}
+
+#[test]
+fn mismatch_makes_the_coupling_trade_tracking_for_synchronisation() {
+    // Two robots carrying payloads the controller does not know, drawn per robot in
+    // [0, 0.6] kg (0.25 and 0.34 kg with seed 3). Uncoupled, each lags the circle by its own
+    // load and they drift apart; coupled, each is pulled toward its neighbour's measured
+    // state: the pair stays closer together.
+    let run = |c: f64| {
+        let text = format!(
+            "[network]\nrobots = 2\ntopology = \"complete\"\ncoupling = {c}\n\
+             [integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 4.0\n\
+             [initial]\nkind = \"explicit\"\nq = [[0.0, 0.0], [0.0, 0.0]]\n\
+             [plant]\npayload = 0.3\npayload_spread = 1.0\nseed = 3\n"
+        );
+        let n = net(&text, 0);
+        let loads: Vec<f64> = n
+            .plant
+            .as_ref()
+            .unwrap()
+            .robots
+            .iter()
+            .map(|r| r.m[2] - table1().m[2])
+            .collect();
+        (simulate(&n), loads)
+    };
+    let (m0, loads) = run(0.0);
+    let (m1, _) = run(2.0);
+    eprintln!("payloads {loads:?}; sync_iae uncoupled {} coupled {}", m0.sync_iae, m1.sync_iae);
+    assert!(
+        (loads[0] - loads[1]).abs() > 0.05,
+        "the draw must make the robots differ: {loads:?}"
+    );
+    assert_eq!((m0.status, m1.status), (Status::Ok, Status::Ok));
+    // The exact mode's invariance (MODEL.md 4) is broken: the rows differ ...
+    assert_ne!(m0.sync_iae, m1.sync_iae);
+    // ... in the direction of synchronisation.
+    assert!(m1.sync_iae < m0.sync_iae, "{} vs {}", m1.sync_iae, m0.sync_iae);
+    assert!(m1.sync_err_max.unwrap() < m0.sync_err_max.unwrap());
+}
+
+#[test]
+fn noise_is_reproducible_from_the_seed_and_moves_with_it() {
+    let text = |seed: u64| {
+        paper(
+            0.01,
+            1.0,
+            &format!("[sensing]\nsigma_q = 1e-3\nsigma_qd = 1e-2\nencoder = 1e-4\n[plant]\nseed = {seed}\n"),
+        )
+    };
+    let a = simulate(&net(&text(1), 0));
+    assert_eq!(a.status, Status::Ok);
+    assert_eq!(a, simulate(&net(&text(1), 0)));
+    assert_ne!(a, simulate(&net(&text(2), 0)));
+}
+
+#[test]
+fn every_instruction_set_steps_the_plant_mode_like_the_reference() {
+    // Spreads, friction, limits, noise, a delay, control periods of 1 and 2 steps; six rows
+    // per pack shape, so that no lane width of 4 or 8 divides them.
+    let text = "[network]\ncoupling = [0.0, 1.0, 2.0]\n\
+                [integrator]\nmethod = [\"euler\", \"rk4\"]\ndt = 0.01\nduration = 0.5\n\
+                [plant]\nmass_spread = 0.2\npayload = 0.1\npayload_spread = 0.5\n\
+                viscous = 0.01\ncoulomb = 0.002\nseed = [1, 2]\n\
+                [actuator]\ntau_max = 0.8\n[sensing]\nsigma_qd = 0.01\ndelay = 1\n\
+                [control]\nsample_steps = [1, 2]\n";
+    let s = Sweep::from_toml_str(text, "simd.toml").unwrap();
+    let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
+    let reference: Vec<_> = nets.iter().map(simulate).collect();
+    for isa in Isa::ALL.into_iter().filter(|i| i.is_available()) {
+        assert_eq!(run_batch_with(&nets, isa), reference, "{isa}");
+    }
+}
