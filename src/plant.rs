@@ -295,7 +295,11 @@ mod tests {
         let mean = s / k;
         // Standard errors: 1/sqrt(k) for the mean, sqrt(2/k) for the variance.
         assert!(mean.abs() < 4.0 / k.sqrt(), "mean {mean}");
-        assert!((ss / k - 1.0).abs() < 4.0 * (2.0 / k).sqrt(), "var {}", ss / k);
+        assert!(
+            (ss / k - 1.0).abs() < 4.0 * (2.0 / k).sqrt(),
+            "var {}",
+            ss / k
+        );
         assert!((sxy / n as f64).abs() < 4.0 / (n as f64).sqrt());
     }
 

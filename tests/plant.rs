@@ -12,9 +12,7 @@ use syncsweep::sweep::Sweep;
 
 /// The paper's network (ring, c = 1, rk4) over `duration` s with `dt`, plus `extra` TOML.
 fn paper(dt: f64, duration: f64, extra: &str) -> String {
-    format!(
-        "[integrator]\nmethod = \"rk4\"\ndt = {dt}\nduration = {duration}\n{extra}"
-    )
+    format!("[integrator]\nmethod = \"rk4\"\ndt = {dt}\nduration = {duration}\n{extra}")
 }
 
 /// The largest joint-angle difference between two runs at the sample nearest `t` (rad).
@@ -66,15 +64,24 @@ fn refusal(text: &str, file: &str) -> String {
 
 #[test]
 fn plant_mode_under_pd_plus_is_refused_naming_the_key() {
-    let err = refusal("[control]\nlaw = \"pd_plus\"\n[plant]\npayload = 0.1\n", "pd.toml");
+    let err = refusal(
+        "[control]\nlaw = \"pd_plus\"\n[plant]\npayload = 0.1\n",
+        "pd.toml",
+    );
     for part in ["pd.toml", "control.law", "computed_torque", "pd_plus"] {
         assert!(err.contains(part), "{err}");
     }
     // "exact" with a non-neutral value is refused too.
     let err = refusal("[plant]\nmode = \"exact\"\npayload = 0.1\n", "ex.toml");
-    assert!(err.contains("ex.toml") && err.contains("plant.mode"), "{err}");
+    assert!(
+        err.contains("ex.toml") && err.contains("plant.mode"),
+        "{err}"
+    );
     // dopri5 has no sampled controller here.
-    let err = refusal("[integrator]\nmethod = \"dopri5\"\n[actuator]\ntau_max = 1.0\n", "d.toml");
+    let err = refusal(
+        "[integrator]\nmethod = \"dopri5\"\n[actuator]\ntau_max = 1.0\n",
+        "d.toml",
+    );
     assert!(err.contains("integrator.method"), "{err}");
 }
 
@@ -140,14 +147,23 @@ fn friction_alone_dissipates_energy_at_its_power() {
         assert_eq!(w[1].tau[0], V2::zeros());
         let e0 = energy(&robot, &w[0].q[0], &w[0].qd[0]);
         let e1 = energy(&robot, &w[1].q[0], &w[1].qd[0]);
-        assert!(e1 <= e0 + 1e-12, "energy rose at t = {}: {e0} -> {e1}", w[1].t);
+        assert!(
+            e1 <= e0 + 1e-12,
+            "energy rose at t = {}: {e0} -> {e1}",
+            w[1].t
+        );
         lost += e0 - e1;
         // Trapezoidal rule on the power, O(dt^2).
         dissipated += 0.5 * (w[1].t - w[0].t) * (power(&w[0].qd[0]) + power(&w[1].qd[0]));
     }
     let rel = (lost - dissipated).abs() / dissipated;
     eprintln!("energy lost {lost:e} J, friction's work {dissipated:e} J, relative gap {rel:e}");
-    assert!(lost > 0.1 * energy(&robot, &recs[0].q[0], &recs[0].qd[0]).abs().max(1e-3));
+    assert!(
+        lost > 0.1
+            * energy(&robot, &recs[0].q[0], &recs[0].qd[0])
+                .abs()
+                .max(1e-3)
+    );
     assert!(rel < 1e-3, "{rel}");
 }
 
@@ -232,7 +248,10 @@ fn mismatch_makes_the_coupling_trade_tracking_for_synchronisation() {
     };
     let (m0, loads) = run(0.0);
     let (m1, _) = run(2.0);
-    eprintln!("payloads {loads:?}; sync_iae uncoupled {} coupled {}", m0.sync_iae, m1.sync_iae);
+    eprintln!(
+        "payloads {loads:?}; sync_iae uncoupled {} coupled {}",
+        m0.sync_iae, m1.sync_iae
+    );
     assert!(
         (loads[0] - loads[1]).abs() > 0.05,
         "the draw must make the robots differ: {loads:?}"
@@ -241,7 +260,12 @@ fn mismatch_makes_the_coupling_trade_tracking_for_synchronisation() {
     // The exact mode's invariance (MODEL.md 4) is broken: the rows differ ...
     assert_ne!(m0.sync_iae, m1.sync_iae);
     // ... in the direction of synchronisation.
-    assert!(m1.sync_iae < m0.sync_iae, "{} vs {}", m1.sync_iae, m0.sync_iae);
+    assert!(
+        m1.sync_iae < m0.sync_iae,
+        "{} vs {}",
+        m1.sync_iae,
+        m0.sync_iae
+    );
     assert!(m1.sync_err_max.unwrap() < m0.sync_err_max.unwrap());
 }
 

@@ -169,7 +169,9 @@ impl Sweep {
                     .iter()
                     .any(|s| name.starts_with(s))
                     || *k == Key::CONTROL_SAMPLE_STEPS;
-                plant_key && *k != Key::PLANT_MODE && *k != Key::PLANT_SEED
+                plant_key
+                    && *k != Key::PLANT_MODE
+                    && *k != Key::PLANT_SEED
                     && *k != Key::PLANT_V_EPS
                     && self.departs_from_default(&name)
             })

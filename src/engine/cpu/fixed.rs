@@ -24,7 +24,13 @@ impl Desireds<'_> {
     /// The desired state of entry `j` of step `k` (see [`super::DesiredTable::entry`]),
     /// at time `t` (s), and the lanes where it is out of reach.
     #[inline(always)]
-    pub(super) fn entry<R: Real>(&self, pack: &Pack<R>, k: u64, j: usize, t: R) -> (Desired<R>, R::Mask) {
+    pub(super) fn entry<R: Real>(
+        &self,
+        pack: &Pack<R>,
+        k: u64,
+        j: usize,
+        t: R,
+    ) -> (Desired<R>, R::Mask) {
         match self {
             Desireds::Tables(tables) => tables.entry(k, j),
             Desireds::Computed => pack.trajectory.desired(&pack.robot, t),

@@ -147,7 +147,12 @@ fn quantise<R: Real>(x: R, delta: R) -> R {
 /// torque from its own row of the loop (MODEL.md 9). Stops the lanes where the model is
 /// singular at a measured state.
 #[inline(always)]
-fn control<R: Real>(pack: &Pack<R>, plant: &PlantPack<R>, data: &mut PackData<R>, des: &Desired<R>) {
+fn control<R: Real>(
+    pack: &Pack<R>,
+    plant: &PlantPack<R>,
+    data: &mut PackData<R>,
+    des: &Desired<R>,
+) {
     let n = pack.robots;
     let pd = data.plant.as_mut().expect("plant data in the plant mode");
     let m = pd.instants;
@@ -157,7 +162,14 @@ fn control<R: Real>(pack: &Pack<R>, plant: &PlantPack<R>, data: &mut PackData<R>
     for i in 0..n {
         let q = measure(plant, data.q[i], plant.sigma_q, i, Measured::Angle, m);
         now.q[i] = q.map(|x| quantise(x, plant.delta_q));
-        now.q_dot[i] = measure(plant, data.q_dot[i], plant.sigma_qd, i, Measured::Velocity, m);
+        now.q_dot[i] = measure(
+            plant,
+            data.q_dot[i],
+            plant.sigma_qd,
+            i,
+            Measured::Velocity,
+            m,
+        );
         now.a[i] = if m == 0 {
             Vec2::zeros()
         } else {
