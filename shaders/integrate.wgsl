@@ -46,7 +46,7 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
             eval_q_dot[i] = cur_q_dot[i] + dv * h;
         }
         let c = TAB_C[method * PADDED_STAGES + s];
-        if !network_accelerations(t + h * c, stage_side(c), false) {
+        if !stage_accelerations(t + h * c, stage_side(c)) {
             return false;
         }
         for (var i = 0u; i < n; i++) {

@@ -42,6 +42,16 @@ fn settle(prev: Settle, t: f32, below: bool) -> Settle {
     return prev;
 }
 
+// MetricAccumulator::saturated: counts `over` commanded torque components beyond the limit of
+// the sample at t, in the window.
+fn saturated(t: f32, over: f32) {
+    let s = net.metrics;
+    let tol = time_tol(t);
+    if t >= s.t_from - tol && t <= s.t_to + tol {
+        acc.tau_over += over;
+    }
+}
+
 // The sample at time t closing a step of length dt (0 for t = 0), from out_p, out_p_des, out_tau.
 fn sample(t: f32, dt: f32) {
     let s = net.metrics;

@@ -65,6 +65,29 @@ struct NetParams {
     trace_offset: u32,
     // Every how many samples one is traced; 0: no trace.
     trace_every: u32,
+    // 1: the plant mode (MODEL.md 9; model::Network::plant); the fields below are its.
+    plant: u32,
+    // Control period in steps n (Ts = n dt).
+    control_steps: u32,
+    // Delay of the neighbours' states, in control periods.
+    delay: u32,
+    // Into plants_in[]: the network's robots' plants.
+    plant_offset: u32,
+    // Into plant_io[]: the held torques (4 n floats), then the delay's history.
+    plant_io_offset: u32,
+    // Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
+    noise_key: u32,
+    // 1: sensor noise is drawn.
+    noisy: u32,
+    ts: f32, // s, the control period
+    sigma_q: f32, // rad, angle noise
+    sigma_qd: f32, // rad/s, velocity noise
+    // rad, encoder resolution (0: none)
+    delta_q: f32,
+    // Keeps tau_max at an even word.
+    pad: f32,
+    // N m per joint, the actuators' limit (f32::MAX for none)
+    tau_max: vec2<f32>,
 }
 
 // Per robot: gains (model::Gains), b_i of the coupling, initial state (rad, rad/s).
@@ -87,6 +110,18 @@ struct Disturbance {
     robot: u32, // 0-based in its network
     // Keeps the size a multiple of 8 (vec2 alignment).
     pad: u32,
+}
+
+// One robot's plant in the plant mode (plant::Plant): its own parameters and friction.
+struct PlantRobot {
+    // The plant's masses, lengths, COMs, inertias.
+    robot: RobotParams,
+    viscous: vec2<f32>, // N m s/rad, per joint
+    coulomb: vec2<f32>, // N m, per joint
+    // rad/s, the tanh smoothing of the Coulomb term
+    v_eps: f32,
+    // Keeps the size a multiple of 8 (vec2 alignment).
+    pad: f32,
 }
 
 // Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
@@ -115,6 +150,8 @@ struct MetricAccumulator {
     // Sum of squared torques (N^2 m^2).
     tau_sq: f32,
     effort: f32, // N^2 m^2 s
+    // Torque components commanded beyond the limit (the plant mode), counted.
+    tau_over: f32,
 }
 
 // Per network run state; the row read back. `t`, `h`, `rejected` are the adaptive run's
@@ -244,11 +281,13 @@ var<private> DOPRI5_E: array<f32, 7> = array<f32, 7>(
 @group(0) @binding(2) var<storage, read> robots_in: array<RobotIn>;
 @group(0) @binding(3) var<storage, read> coupling_in: array<f32>;
 @group(0) @binding(4) var<storage, read> dists_in: array<Disturbance>;
-@group(0) @binding(5) var<storage, read_write> state_io: array<RobotState>;
-@group(0) @binding(6) var<storage, read_write> net_state_io: array<NetState>;
-@group(0) @binding(7) var<storage, read_write> trace_out: array<f32>;
-@group(0) @binding(8) var<storage, read> test_in: array<f32>;
-@group(0) @binding(9) var<storage, read_write> test_out: array<f32>;
+@group(0) @binding(5) var<storage, read> plants_in: array<PlantRobot>;
+@group(0) @binding(6) var<storage, read_write> plant_io: array<f32>;
+@group(0) @binding(7) var<storage, read_write> state_io: array<RobotState>;
+@group(0) @binding(8) var<storage, read_write> net_state_io: array<NetState>;
+@group(0) @binding(9) var<storage, read_write> trace_out: array<f32>;
+@group(0) @binding(10) var<storage, read> test_in: array<f32>;
+@group(0) @binding(11) var<storage, read_write> test_out: array<f32>;
 
 // Pipeline specialisation (pipelines.rs::Spec): a value other than SPEC_ANY fixes a
 // setting for every network of the dispatch, and the compiler drops the code of the
@@ -266,3 +305,5 @@ override SPEC_METHOD: u32 = 255u;
 override SPEC_PULSES: u32 = 255u;
 // 0: the dispatch traces nothing.
 override SPEC_TRACE: u32 = 255u;
+// 1: every network is in the plant mode; 0: none is.
+override SPEC_PLANT: u32 = 255u;

@@ -171,7 +171,12 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = net_robots();
     var steps = net_state_io[ni].steps;
     acc = net_state_io[ni].acc;
-    status = begin(status);
+    let plant = net_plant();
+    if plant {
+        status = plant_begin(status);
+    } else {
+        status = begin(status);
+    }
     for (var s = 0u; s < dispatch_in.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if steps >= net.n_steps {
             status = STATUS_OK;
@@ -181,6 +186,16 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let h = select(net.dt, net.h_last, k + 1u == net.n_steps);
         let t = step_start_time(k);
         let t_new = step_end_time(k);
+        if plant {
+            status = plant_step(k, t, t_new, h);
+            if status != STATUS_RUNNING {
+                break;
+            }
+            steps += 1u;
+            plant_sample(t_new, h);
+            trace_sample(steps, t_new);
+            continue;
+        }
         if !rk_step(net_method(), t, h) {
             status = STATUS_SINGULAR;
             break;
@@ -206,6 +221,9 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         status = STATUS_OK;
     }
     keep_state(status);
+    if plant {
+        plant_keep(status);
+    }
     net_state_io[ni].status = status;
     net_state_io[ni].steps = steps;
     net_state_io[ni].acc = acc;

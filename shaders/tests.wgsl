@@ -184,3 +184,28 @@ fn test_trig(@builtin(global_invocation_id) gid: vec3<u32>) {
     test_out[3u * i + 1u] = cos(x);
     test_out[3u * i + 2u] = atan2(test_in[3u * i + 1u], test_in[3u * i + 2u]);
 }
+
+// plant.wgsl's noise, per case of input [key_hi16, key_lo16, robot, what, m] (integers held
+// exactly in f32): the Philox-2x32-10 block at (m, 2 robot + what) as four 16-bit halves
+// (x0 hi, x0 lo, x1 hi, x1 lo), then normal_pair's two normals.
+@compute @workgroup_size(64)
+fn test_noise(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if i >= dispatch_in.n_cases {
+        return;
+    }
+    let a = 5u * i;
+    let key = (u32(test_in[a]) << 16u) | u32(test_in[a + 1u]);
+    let robot = u32(test_in[a + 2u]);
+    let what = u32(test_in[a + 3u]);
+    let m = u32(test_in[a + 4u]);
+    let x = philox2x32(vec2<u32>(m, 2u * robot + what), key);
+    let z = normal_pair(key, robot, what, m);
+    let o = 6u * i;
+    test_out[o] = f32(x.x >> 16u);
+    test_out[o + 1u] = f32(x.x & 0xffffu);
+    test_out[o + 2u] = f32(x.y >> 16u);
+    test_out[o + 3u] = f32(x.y & 0xffffu);
+    test_out[o + 4u] = z.x;
+    test_out[o + 5u] = z.y;
+}

@@ -661,13 +661,10 @@ fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
     Ok(e)
 }
 
-/// Why the GPU engine cannot run some row of the sweep (the plant mode, a dopri5 tolerance
-/// below its f32 floor), if it cannot.
+/// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
+/// floor), if it cannot.
 fn gpu_unfit(sweep: &Sweep) -> Option<String> {
     use syncsweep::sweep::{Key, Value};
-    if sweep.may_use_plant() {
-        return Some(syncsweep::engine::gpu::PLANT_UNFIT.to_string());
-    }
     let tolerance = |key: Key| sweep.lowest(&key.name()).unwrap_or(f64::INFINITY);
     sweep
         .may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str("dopri5"))

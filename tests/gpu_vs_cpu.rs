@@ -111,6 +111,11 @@ fn device_trig_is_within_the_wgsl_bound(e: &'static GpuEngine) {
     assert_all("trig", 0, q.map(|q| vec![q]));
 }
 
+fn noise_matches_cpu(e: &'static GpuEngine) {
+    let s = seed(14);
+    assert_all("noise", s, check::check_noise(e, unit(e), s, 2048));
+}
+
 fn forward_kinematics_matches_cpu(e: &'static GpuEngine) {
     let s = seed(1);
     assert_all(
@@ -400,6 +405,52 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     assert_all("dopri5_rows", s, Ok(qs));
 }
 
+/// Random networks in the plant mode (MODEL.md 9: mismatch, payload, friction, limits, sampled
+/// control, delay, sensor noise; no encoder, check::with_random_plant), GPU rows against CPU
+/// rows within the fixed-step tolerances, in the generic pipeline and in one specialised to the
+/// plant mode.
+fn plant_rows_match_cpu(e: &'static GpuEngine) {
+    use rand::SeedableRng;
+    let s = seed(13);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
+    let o = check::RandomNet {
+        max_robots: 8,
+        duration: 0.5,
+        spread: 0.5,
+    };
+    let nets: Vec<_> = (0..48)
+        .map(|_| {
+            let net = check::random_network(&mut rng, &o);
+            check::with_random_plant(&mut rng, net)
+        })
+        .collect();
+    assert!(nets.iter().all(|n| n.plant.is_some()));
+    let cpu_rows = cpu::run_batch(&nets);
+    let mut qs = Vec::new();
+    let gpu_rows = e.run_batch_with(&nets, u64::MAX).expect("batch runs");
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    // One specialised pipeline (plant mode, rk4, no wrapping, no pulses, 5 to 8 robots), not
+    // one per shape: each costs lavapipe seconds to compile.
+    let shaped: Vec<_> = nets
+        .iter()
+        .filter(|n| n.robots() > 4)
+        .map(|n| {
+            let mut n = n.clone();
+            n.stepping.method = Method::Rk4;
+            n.wrap_errors = false;
+            n.disturbances.clear();
+            n
+        })
+        .collect();
+    assert!(!shaped.is_empty());
+    let shaped_cpu = cpu::run_batch(&shaped);
+    let gpu_spec = e
+        .run_batch_with(&shaped, 0)
+        .expect("specialised batch runs");
+    check::compare_rows(&shaped, &gpu_spec, &shaped_cpu, ROW_TOLERANCE, &mut qs);
+    assert_all("plant_rows", s, Ok(qs));
+}
+
 /// A network whose step must shrink below the smallest either engine takes gives up on both,
 /// at its first step, while the fixed-step networks of the same batch run to the end.
 fn dopri5_gives_up_like_the_cpu_beside_fixed_step_networks(e: &'static GpuEngine) {
@@ -582,7 +633,7 @@ fn main() {
             why.trim_start_matches("no GPU adapter found: ")
         );
     }
-    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 19] = [
+    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 21] = [
         (
             "device_trig_is_within_the_wgsl_bound",
             device_trig_is_within_the_wgsl_bound,
@@ -623,6 +674,8 @@ fn main() {
         ("large_networks_match_cpu", large_networks_match_cpu),
         ("trace_matches_cpu", trace_matches_cpu),
         ("dopri5_rows_match_cpu", dopri5_rows_match_cpu),
+        ("plant_rows_match_cpu", plant_rows_match_cpu),
+        ("noise_matches_cpu", noise_matches_cpu),
         (
             "dopri5_gives_up_like_the_cpu_beside_fixed_step_networks",
             dopri5_gives_up_like_the_cpu_beside_fixed_step_networks,

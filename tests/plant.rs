@@ -301,3 +301,20 @@ fn every_instruction_set_steps_the_plant_mode_like_the_reference() {
         assert_eq!(run_batch_with(&nets, isa), reference, "{isa}");
     }
 }
+
+#[test]
+fn a_sampled_loop_that_runs_away_is_reported_diverged_and_the_others_run_on() {
+    // Stiff gains held for 10 steps (Ts = 0.1 s): the sampled loop is unstable (Kp Ts^2 = 100
+    // is far beyond the ~4 that zero-order hold tolerates), so the run must stop as diverged,
+    // never as NaN metrics; the continuous controller beside it in the same batch is fine.
+    let text = "[control]\nkp = 10000.0\nkd = 200.0\nsample_steps = [1, 10]\n\
+                [integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 2.0\n\
+                [plant]\nmode = \"plant\"\n";
+    let s = Sweep::from_toml_str(text, "runaway.toml").unwrap();
+    let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
+    let rows = syncsweep::engine::cpu::run_batch(&nets);
+    assert_eq!(rows[0].status, Status::Ok, "{:?}", rows[0]);
+    assert_eq!(rows[1].status, Status::Diverged, "{:?}", rows[1]);
+    assert!(rows[1].steps < 2000, "stopped part-way: {}", rows[1].steps);
+    assert!(rows[1].sync_iae.is_finite() && rows[1].effort.is_finite());
+}

@@ -144,39 +144,6 @@ impl Sweep {
         }
     }
 
-    /// Whether some row can take a value other than its default for parameter `name`.
-    pub fn departs_from_default(&self, name: &str) -> bool {
-        let Some(i) = self.param_index(name) else {
-            return false;
-        };
-        let p = &self.params[i];
-        match &p.values {
-            Values::Fixed(v) => *v != p.def.default,
-            Values::List(l) => l.iter().any(|v| *v != p.def.default),
-            Values::Range { from, to, .. } | Values::Sampled { from, to, .. } => {
-                p.def.default != Value::Num(*from) || from != to
-            }
-        }
-    }
-
-    /// Whether some row can run in the plant mode (MODEL.md 9): asked for, or some plant,
-    /// actuator or sensing value away from its neutral default.
-    pub fn may_use_plant(&self) -> bool {
-        self.may_use(&Key::PLANT_MODE.name(), &Value::Str("plant"))
-            || Key::ALL.iter().any(|k| {
-                let name = k.name();
-                let plant_key = ["plant.", "actuator.", "sensing."]
-                    .iter()
-                    .any(|s| name.starts_with(s))
-                    || *k == Key::CONTROL_SAMPLE_STEPS;
-                plant_key
-                    && *k != Key::PLANT_MODE
-                    && *k != Key::PLANT_SEED
-                    && *k != Key::PLANT_V_EPS
-                    && self.departs_from_default(&name)
-            })
-    }
-
     /// The smallest number any row can take for parameter `name` (`None` for a parameter that
     /// is not a number).
     pub fn lowest(&self, name: &str) -> Option<f64> {

@@ -205,7 +205,9 @@ fn control<R: Real>(
         let tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
         let lim = plant.tau_max;
         pd.tau_cmd[i] = tau;
-        pd.tau[i] = Vec2::new(tau.x.max(-lim.x).min(lim.x), tau.y.max(-lim.y).min(lim.y));
+        // A torque that is not finite stays so (and stops the run as diverged).
+        let sat = |x: R, l: R| R::select(x.is_finite(), x.max(-l).min(l), x);
+        pd.tau[i] = Vec2::new(sat(tau.x, lim.x), sat(tau.y, lim.y));
     }
     pd.instants += 1;
     data.stop(singular, Status::Singular);

@@ -102,6 +102,48 @@ gpu_struct! {
         pub trace_offset: u32,
         /// Every how many samples one is traced; 0: no trace.
         pub trace_every: u32,
+        /// 1: the plant mode (MODEL.md 9; model::Network::plant); the fields below are its.
+        pub plant: u32,
+        /// Control period in steps n (Ts = n dt).
+        pub control_steps: u32,
+        /// Delay of the neighbours' states, in control periods.
+        pub delay: u32,
+        /// Into plants_in[]: the network's robots' plants.
+        pub plant_offset: u32,
+        /// Into plant_io[]: the held torques (4 n floats), then the delay's history.
+        pub plant_io_offset: u32,
+        /// Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
+        pub noise_key: u32,
+        /// 1: sensor noise is drawn.
+        pub noisy: u32,
+        /// s, the control period
+        pub ts: f32,
+        /// rad, angle noise
+        pub sigma_q: f32,
+        /// rad/s, velocity noise
+        pub sigma_qd: f32,
+        /// rad, encoder resolution (0: none)
+        pub delta_q: f32,
+        /// Keeps tau_max at an even word.
+        pub pad: f32,
+        /// N m per joint, the actuators' limit (f32::MAX for none)
+        pub tau_max: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// One robot's plant in the plant mode (plant::Plant): its own parameters and friction.
+    pub struct GpuPlantRobot => PlantRobot {
+        /// The plant's masses, lengths, COMs, inertias.
+        pub robot: GpuRobotParams,
+        /// N m s/rad, per joint
+        pub viscous: [f32; 2],
+        /// N m, per joint
+        pub coulomb: [f32; 2],
+        /// rad/s, the tanh smoothing of the Coulomb term
+        pub v_eps: f32,
+        /// Keeps the size a multiple of 8 (vec2 alignment).
+        pub pad: f32,
     }
 }
 
@@ -183,6 +225,8 @@ gpu_struct! {
         pub tau_sq: f32,
         /// N^2 m^2 s
         pub effort: f32,
+        /// Torque components commanded beyond the limit (the plant mode), counted.
+        pub tau_over: f32,
     }
 }
 
@@ -315,6 +359,10 @@ pub enum Slot {
     Coupling,
     /// [`GpuDisturbance`] per pulse.
     Dists,
+    /// [`GpuPlantRobot`] per robot of the plant-mode networks.
+    Plants,
+    /// Floats per plant-mode network: held torques, then the delay's history.
+    PlantIo,
     /// [`GpuRobotState`] per robot.
     State,
     /// [`GpuNetState`] per network: the rows read back.
@@ -341,7 +389,7 @@ pub struct Binding {
 
 /// Every binding, at its index: the WGSL declarations, the bind group layout and the upload
 /// are all built from this table.
-pub const BINDINGS: [Binding; 10] = [
+pub const BINDINGS: [Binding; 12] = [
     Binding {
         slot: Slot::Dispatch,
         name: "dispatch_in",
@@ -371,6 +419,18 @@ pub const BINDINGS: [Binding; 10] = [
         name: "dists_in",
         access: Access::Read,
         element: GpuDisturbance::wgsl,
+    },
+    Binding {
+        slot: Slot::Plants,
+        name: "plants_in",
+        access: Access::Read,
+        element: GpuPlantRobot::wgsl,
+    },
+    Binding {
+        slot: Slot::PlantIo,
+        name: "plant_io",
+        access: Access::ReadWrite,
+        element: f32::wgsl,
     },
     Binding {
         slot: Slot::State,
@@ -467,6 +527,30 @@ pub fn net_params(net: &Network) -> GpuNetParams {
         atol: st.atol as f32,
         trace_offset: 0,
         trace_every: 0,
+        plant: net.plant.is_some() as u32,
+        control_steps: net.plant.as_ref().map_or(1, |p| p.control_steps as u32),
+        delay: net.plant.as_ref().map_or(0, |p| p.delay as u32),
+        plant_offset: 0,
+        plant_io_offset: 0,
+        noise_key: net
+            .plant
+            .as_ref()
+            .map_or(0, |p| (p.seed as u32) ^ ((p.seed >> 32) as u32)),
+        noisy: net
+            .plant
+            .as_ref()
+            .is_some_and(|p| p.sigma_q > 0.0 || p.sigma_qd > 0.0) as u32,
+        ts: net
+            .plant
+            .as_ref()
+            .map_or(st.dt, |p| p.control_steps as f64 * st.dt) as f32,
+        sigma_q: net.plant.as_ref().map_or(0.0, |p| p.sigma_q) as f32,
+        sigma_qd: net.plant.as_ref().map_or(0.0, |p| p.sigma_qd) as f32,
+        delta_q: net.plant.as_ref().map_or(0.0, |p| p.delta_q) as f32,
+        pad: 0.0,
+        tau_max: net.plant.as_ref().map_or([f32::MAX; 2], |p| {
+            [finite_f32(p.tau_max.x), finite_f32(p.tau_max.y)]
+        }),
     }
 }
 
@@ -481,6 +565,16 @@ pub struct Packed {
     pub coupling: Vec<f32>,
     /// Every network's pulses, network after network.
     pub dists: Vec<GpuDisturbance>,
+    /// The plants of the plant-mode networks' robots, network after network.
+    pub plants: Vec<GpuPlantRobot>,
+    /// Floats of plant_io[] the plant-mode networks use.
+    pub plant_io: usize,
+}
+
+/// Floats of plant_io[] a network of `n` robots with delay `d` uses: its held torques
+/// (commanded, applied), then `d + 1` control instants of (q, q_dot, a^) per robot.
+pub fn plant_io_floats(n: usize, delay: usize) -> usize {
+    4 * n + (delay + 1) * n * 6
 }
 
 impl Packed {
@@ -511,6 +605,20 @@ impl Packed {
             for j in 0..n {
                 self.coupling.push(net.coupling.m_inv[(i, j)] as f32);
             }
+        }
+        if let Some(plant) = &net.plant {
+            p.plant_offset = self.plants.len() as u32;
+            p.plant_io_offset = self.plant_io as u32;
+            for (r, f) in plant.robots.iter().zip(&plant.friction) {
+                self.plants.push(GpuPlantRobot {
+                    robot: robot_params(r),
+                    viscous: v2(&f.viscous),
+                    coulomb: v2(&f.coulomb),
+                    v_eps: f.v_eps as f32,
+                    pad: 0.0,
+                });
+            }
+            self.plant_io += plant_io_floats(n, plant.delay);
         }
         for d in &net.disturbances {
             self.dists.push(GpuDisturbance {
@@ -544,8 +652,8 @@ impl Packed {
     }
 
     /// Bytes this batch needs on the device per buffer: (nets, robots, coupling, dists, state,
-    /// net_state).
-    pub fn sizes(&self) -> [u64; 6] {
+    /// net_state, plants, plant_io).
+    pub fn sizes(&self) -> [u64; 8] {
         [
             (self.nets.len() * std::mem::size_of::<GpuNetParams>()) as u64,
             (self.robots.len() * std::mem::size_of::<GpuRobotIn>()) as u64,
@@ -553,13 +661,16 @@ impl Packed {
             (self.dists.len() * std::mem::size_of::<GpuDisturbance>()) as u64,
             (self.robots.len() * std::mem::size_of::<GpuRobotState>()) as u64,
             (self.nets.len() * std::mem::size_of::<GpuNetState>()) as u64,
+            (self.plants.len() * std::mem::size_of::<GpuPlantRobot>()) as u64,
+            (self.plant_io * 4) as u64,
         ]
     }
 }
 
 /// Bytes one network adds to each buffer (same order as [`Packed::sizes`]).
-pub fn network_bytes(net: &Network) -> [u64; 6] {
+pub fn network_bytes(net: &Network) -> [u64; 8] {
     let n = net.robots() as u64;
+    let plant = net.plant.as_ref();
     [
         std::mem::size_of::<GpuNetParams>() as u64,
         n * std::mem::size_of::<GpuRobotIn>() as u64,
@@ -567,6 +678,8 @@ pub fn network_bytes(net: &Network) -> [u64; 6] {
         net.disturbances.len() as u64 * std::mem::size_of::<GpuDisturbance>() as u64,
         n * std::mem::size_of::<GpuRobotState>() as u64,
         std::mem::size_of::<GpuNetState>() as u64,
+        plant.map_or(0, |_| n * std::mem::size_of::<GpuPlantRobot>() as u64),
+        plant.map_or(0, |p| 4 * plant_io_floats(n as usize, p.delay) as u64),
     ]
 }
 
@@ -607,8 +720,7 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
         tau_peak: some(a.tau_peak),
         tau_rms: (a.tau_count > 0).then(|| (a.tau_sq as f64 / a.tau_count as f64).sqrt()),
         effort: a.effort as f64,
-        // The GPU runs the exact mode only, which has no actuator limit.
-        tau_sat_frac: (a.tau_count > 0).then_some(0.0),
+        tau_sat_frac: (a.tau_count > 0).then(|| a.tau_over as f64 / a.tau_count as f64),
         steps: st.steps as u64,
         status: match st.status {
             STATUS_DIVERGED => Status::Diverged,

@@ -99,6 +99,14 @@ pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 * n * n + (6 + n_dist) * n) + stages * (stages + 3) * n + n * n + 16 * n + 8
 }
 
+/// As [`loop_iterations_per_step`] for a network in the plant mode (plant.wgsl): per stage the
+/// plants (n robots, their pulses), the stage sums of `rk_step`, and per step end one control
+/// instant at most (measurement with two 10-round Philox blocks per robot, each robot's row
+/// over its neighbours), the evaluation and the sample.
+pub fn plant_loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
+    stages * (2 + n_dist) * n + stages * (stages + 3) * n + 3 * n * n + 48 * n + 8
+}
+
 /// As [`loop_iterations_per_step`] for one try of `step_adaptive`: dopri5's five inner stages,
 /// the end evaluation and, on a pulse edge, one more (counted as 8 stages), the error norm and
 /// the search for the next edge.
@@ -129,11 +137,6 @@ pub const DOPRI5_MIN_RTOL: f64 = 1e-5;
 /// The tightest `dopri5` absolute tolerance the f32 engine takes (rad, rad/s): about half an
 /// f32 ulp of an angle of pi. At 1e-10 robots coming to rest gave up (rounding read as error).
 pub const DOPRI5_MIN_ATOL: f64 = 1e-7;
-
-/// Why the GPU engine does not run a row in the plant mode (MODEL.md 9).
-pub const PLANT_UNFIT: &str = "the plant mode (MODEL.md 9: [plant], [actuator], [sensing], \
-     control.sample_steps, plant.mode = \"plant\") runs on the CPU engine only; its WGSL \
-     kernels are not written yet; use --engine cpu (--engine auto chooses it)";
 
 /// Why the GPU engine does not run `dopri5` at these tolerances (`None`: it does).
 pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
@@ -229,9 +232,6 @@ impl GpuEngine {
 
     fn validate(nets: &[Network]) -> Result<(), GpuError> {
         for (i, n) in nets.iter().enumerate() {
-            if n.plant.is_some() {
-                return Err(GpuError(format!("row {i}: {PLANT_UNFIT}")));
-            }
             let st = &n.stepping;
             if st.method == Method::Dopri5 {
                 if let Some(why) = dopri5_unfit(st.rtol, st.atol) {
@@ -315,10 +315,16 @@ impl GpuEngine {
         Self::validate(nets)?;
         let mut out: Vec<Option<Metrics>> = vec![None; nets.len()];
         for ((cap, entry, spec), idx) in self.groups(nets, min_work) {
-            for chunk in self.split(nets, &idx) {
-                let rows = self.run_chunk(nets, &chunk, entry, cap, spec, None)?.0;
-                for (k, &i) in chunk.iter().enumerate() {
-                    out[i] = Some(rows[k]);
+            // Plant-mode and exact networks run through different loops: in one SIMD group
+            // every lane would wait through both, on the group's one loop budget (LOOP_BUDGET).
+            let (plant, exact): (Vec<usize>, Vec<usize>) =
+                idx.iter().partition(|&&i| nets[i].plant.is_some());
+            for part in [exact, plant].iter().filter(|p| !p.is_empty()) {
+                for chunk in self.split(nets, part) {
+                    let rows = self.run_chunk(nets, &chunk, entry, cap, spec, None)?.0;
+                    for (k, &i) in chunk.iter().enumerate() {
+                        out[i] = Some(rows[k]);
+                    }
                 }
             }
         }
@@ -383,16 +389,16 @@ impl GpuEngine {
             l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
         let mut chunks = Vec::new();
         let mut cur = Vec::new();
-        let mut used = [0u64; 6];
+        let mut used = [0u64; 8];
         for &i in idx {
             let add = network_bytes(&nets[i]);
             let fits =
-                (0..6).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
+                (0..8).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
             if !fits && !cur.is_empty() {
                 chunks.push(std::mem::take(&mut cur));
-                used = [0; 6];
+                used = [0; 8];
             }
-            for k in 0..6 {
+            for k in 0..8 {
                 used[k] += add[k];
             }
             cur.push(i);
@@ -435,6 +441,7 @@ impl GpuEngine {
         // poison makes any element the kernel forgot show up as a diverged row.
         let state = poison(p.robots.len() * 6);
         let trace = poison(up.trace_floats);
+        let plant_io = poison(p.plant_io);
         let test_out = poison(up.test_out_floats);
         let bufs: Vec<wgpu::Buffer> = BINDINGS
             .iter()
@@ -448,6 +455,8 @@ impl GpuEngine {
                     Slot::Robots => (bytemuck::cast_slice(&p.robots), st),
                     Slot::Coupling => (bytemuck::cast_slice(&p.coupling), st),
                     Slot::Dists => (bytemuck::cast_slice(&p.dists), st),
+                    Slot::Plants => (bytemuck::cast_slice(&p.plants), st),
+                    Slot::PlantIo => (bytemuck::cast_slice(&plant_io), rw),
                     Slot::State => (bytemuck::cast_slice(&state), rw),
                     Slot::NetState => (bytemuck::cast_slice(ns), rw),
                     Slot::Trace => (bytemuck::cast_slice(&trace), rw),
@@ -580,10 +589,14 @@ impl GpuEngine {
         };
         let adaptive = entry == "step_adaptive";
         let (robots, pulses) = (largest(&|n| n.robots()), largest(&|n| n.disturbances.len()));
+        let stages = largest(&|n| n.stepping.method.stages());
         let per_step = if adaptive {
             loop_iterations_per_try(robots, pulses)
+        } else if chunk.iter().any(|&i| nets[i].plant.is_some()) {
+            plant_loop_iterations_per_step(robots, pulses, stages)
+                .max(loop_iterations_per_step(robots, pulses, stages))
         } else {
-            loop_iterations_per_step(robots, pulses, largest(&|n| n.stepping.method.stages()))
+            loop_iterations_per_step(robots, pulses, stages)
         };
         // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
         let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32)

@@ -36,7 +36,7 @@ fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
 
 /// The shader sources in the order they are concatenated after the generated prelude: the
 /// network accessors, then one file per CPU module in dependency order, the batch entry points.
-pub const SHADER_FILES: [(&str, &str); 9] = [
+pub const SHADER_FILES: [(&str, &str); 10] = [
     ("net.wgsl", include_str!("../../../shaders/net.wgsl")),
     (
         "kinematics.wgsl",
@@ -66,6 +66,7 @@ pub const SHADER_FILES: [(&str, &str); 9] = [
         "metrics.wgsl",
         include_str!("../../../shaders/metrics.wgsl"),
     ),
+    ("plant.wgsl", include_str!("../../../shaders/plant.wgsl")),
     ("step.wgsl", include_str!("../../../shaders/step.wgsl")),
 ];
 
@@ -97,6 +98,8 @@ pub struct Spec {
     pub method: u32,
     /// 0: no network has a pulse; 1: some may.
     pub pulses: u32,
+    /// 1: the plant mode (MODEL.md 9); 0: the exact mode.
+    pub plant: u32,
 }
 
 impl Spec {
@@ -111,11 +114,12 @@ impl Spec {
             wrap: p.wrap_errors,
             method: p.method,
             pulses: u32::from(!net.disturbances.is_empty()),
+            plant: p.plant,
         }
     }
 
     /// The WGSL override constants, and what each fixes.
-    pub const OVERRIDES: [(&'static str, &'static str); 6] = [
+    pub const OVERRIDES: [(&'static str, &'static str); 7] = [
         (
             "SPEC_ROBOTS",
             "The robots of every network: loops over robots get a constant trip count, which \
@@ -126,9 +130,13 @@ impl Spec {
         ("SPEC_METHOD", "METHOD_* of every network."),
         ("SPEC_PULSES", "0: no network of the dispatch has a pulse."),
         ("SPEC_TRACE", "0: the dispatch traces nothing."),
+        (
+            "SPEC_PLANT",
+            "1: every network is in the plant mode; 0: none is.",
+        ),
     ];
 
-    fn constants(&self) -> [(&'static str, f64); 6] {
+    fn constants(&self) -> [(&'static str, f64); 7] {
         let v = [
             self.robots,
             self.law,
@@ -137,6 +145,7 @@ impl Spec {
             self.pulses,
             // Traces run in the generic pipeline (one network never pays for a compile).
             0,
+            self.plant,
         ];
         std::array::from_fn(|i| (Self::OVERRIDES[i].0, v[i] as f64))
     }

@@ -225,6 +225,7 @@ pub fn structs() -> Vec<StructDef> {
         StructDef::of::<GpuNetParams>(),
         StructDef::of::<GpuRobotIn>(),
         StructDef::of::<GpuDisturbance>(),
+        StructDef::of::<GpuPlantRobot>(),
         StructDef::of::<GpuRobotState>(),
         StructDef::of::<GpuMetricAccumulator>(),
         StructDef::of::<GpuNetState>(),

@@ -2,8 +2,8 @@
 
 use super::fixtures::{random_case, random_q, random_robot, random_state, single};
 use super::harness::{
-    f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PerNetwork, PoseOut, StepNet,
-    StepRobot, TrigOut,
+    f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, NoiseOut, PerNetwork, PoseOut,
+    StepNet, StepRobot, TrigOut,
 };
 use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
 use crate::control::Evaluation;
@@ -56,6 +56,60 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
         });
     }
     Ok(q)
+}
+
+/// The plant mode's sensor noise (plant.wgsl against src/plant.rs) at random keys, robots,
+/// kinds and control instants: the Philox-2x32-10 words exactly (integer arithmetic), the
+/// normals as an f32 Box-Muller can give them.
+pub fn check_noise(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    use crate::plant::{normal_pair, philox2x32, Measured};
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..cases {
+        let seed: u64 = rng.random();
+        let key = (seed as u32) ^ ((seed >> 32) as u32);
+        let robot = rng.random_range(0..64usize);
+        let what = if rng.random_bool(0.5) {
+            Measured::Angle
+        } else {
+            Measured::Velocity
+        };
+        let m = rng.random_range(0..1u64 << 24);
+        packed.push(&single(RobotParams::default()));
+        input.extend_from_slice(&[
+            (key >> 16) as f32,
+            (key & 0xffff) as f32,
+            robot as f32,
+            what as u32 as f32,
+            m as f32,
+        ]);
+        let words = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
+        cpu.push((words, normal_pair(seed, robot, what, m), key));
+    }
+    let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, &input)?;
+    let mut w = Quantity::new("noise", "philox2x32 words", "exact");
+    // u1 = (x0 + 1) / 2^32 rounded to f32 moves r = sqrt(-2 ln u1) by up to sqrt(2 U) where
+    // u1 is near 1; elsewhere the device's log, sqrt, sin, cos err by its unit.
+    let mut z = Quantity::new(
+        "noise",
+        "normal_pair",
+        "abs sqrt(2 U) + 16 unit (1 + |z|) (f32 Box-Muller)",
+    );
+    for (k, ((words, zc, key), o)) in cpu.iter().zip(&out).enumerate() {
+        w.same(o.words, *words, || format!("case {k} (key {key:#x})"));
+        for j in 0..2 {
+            let tol = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + zc[j].abs());
+            z.cmp(o.z[j], zc[j], 1.0, tol, || format!("case {k} z{j}"));
+        }
+    }
+    Ok(vec![w, z])
 }
 
 /// The round-off unit the tolerances scale with on this device: `max(U, trig accuracy)`.

@@ -324,11 +324,55 @@ pub fn dopri5_giving_up() -> Network {
     net
 }
 
+/// `net` under computed torque on a fixed step in the plant mode (MODEL.md 9) with every
+/// quantity drawn: mass, COM and inertia factors with per-robot spreads, a payload, friction,
+/// a torque limit half the time, a control period of 1 to 3 steps, a delay of 0 to 2 periods,
+/// sensor noise half the time; never an encoder, whose rounding would step the f32 and f64
+/// states a whole resolution apart (the cross-engine comparisons are encoder-free).
+pub fn with_random_plant(rng: &mut impl Rng, mut net: Network) -> Network {
+    use crate::plant::{PlantSpec, Spread};
+    net.law = Law::ComputedTorque;
+    if net.stepping.method == Method::Dopri5 {
+        net.stepping.method = Method::Rk4;
+    }
+    let mut spread = |lo: f64, hi: f64| Spread {
+        nominal: rng.random_range(lo..hi),
+        spread: rng.random_range(0.0..0.2),
+    };
+    let mut spec = PlantSpec {
+        forced: true,
+        mass_scale: spread(0.8, 1.2),
+        lc_scale: spread(0.9, 1.1),
+        inertia_scale: spread(0.8, 1.2),
+        payload: spread(0.0, 0.3),
+        viscous: spread(0.0, 0.02),
+        coulomb: spread(0.0, 0.01),
+        ..PlantSpec::default()
+    };
+    if rng.random_bool(0.5) {
+        spec.tau_max = rng.random_range(0.3..2.0);
+    }
+    spec.control_steps = rng.random_range(1..=3);
+    spec.delay = rng.random_range(0..=2);
+    if rng.random_bool(0.5) {
+        // Large enough to move a row by more than the tolerances when an engine draws other
+        // numbers (a counter off by one is caught).
+        spec.sigma_q = 1e-3;
+        spec.sigma_qd = 1e-2;
+    }
+    spec.seed = rng.random();
+    net.plant = spec
+        .plant(&net.robot, net.robots())
+        .map(std::sync::Arc::new);
+    net
+}
+
 /// A batch for whole-run comparisons: the paper's experiment (ode3 and rk4), a diverging
 /// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), the paper's
 /// network under dopri5 at the GPU's tightest tolerances, at loose ones with a pulse whose edges
 /// are breakpoints, and giving up; then `random` random networks of `duration` s, every third
-/// under dopri5 at tolerances drawn from the tightest to loose ones.
+/// under dopri5 at tolerances drawn from the tightest to loose ones, every third in the plant
+/// mode ([`with_random_plant`]).
 pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut nets = vec![
@@ -369,6 +413,8 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
             net
+        } else if k % 3 == 1 {
+            with_random_plant(&mut rng, net)
         } else {
             net
         });

@@ -147,6 +147,23 @@ impl Record for TrigOut {
     }
 }
 
+/// `test_noise`, per case: the Philox block's two words, and the two normals of `normal_pair`.
+pub(super) struct NoiseOut {
+    pub words: [u32; 2],
+    pub z: [f64; 2],
+}
+
+impl Record for NoiseOut {
+    const FLOATS: usize = 6;
+    fn from_slice(o: &[f32]) -> Self {
+        let word = |hi: f32, lo: f32| ((hi as u32) << 16) | lo as u32;
+        NoiseOut {
+            words: [word(o[0], o[1]), word(o[2], o[3])],
+            z: pair(o, 4),
+        }
+    }
+}
+
 /// `test_forward_kinematics`, per case: P (m), theta3, theta4 (rad, from atan2), whether the
 /// robot assembles; then a float of padding.
 pub(super) struct PoseOut {

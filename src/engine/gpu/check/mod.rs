@@ -24,11 +24,11 @@ mod tolerance;
 
 pub use checks::{
     check_desired, check_forward_kinematics, check_metrics, check_network_accelerations,
-    check_reduced_dynamics, check_rk_step, check_trig, device_unit,
+    check_noise, check_reduced_dynamics, check_rk_step, check_trig, device_unit,
 };
 pub use fixtures::{
     check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,
-    with_dopri5, RandomNet, PAPER_ROWS,
+    with_dopri5, with_random_plant, RandomNet, PAPER_ROWS,
 };
 pub use report::{check, CheckReport};
 pub use tolerance::{compare_rows, kappa, Quantity, RowTolerance, ROW_TOLERANCE, U};

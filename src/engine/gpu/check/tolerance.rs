@@ -284,8 +284,9 @@ pub fn compare_rows(
             Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration; dopri5 as above"),
             Quantity::new(
                 "run_batch",
-                "tau_peak/rms",
-                "rel 2e-3 (measured f32 drift, x10); dopri5 rel 1e-2 + its step-sequence spread",
+                "tau_peak/rms/sat",
+                "rel 2e-3 (measured f32 drift, x10); dopri5 rel 1e-2 + its step-sequence spread; \
+                 tau_sat_frac abs 0.01",
             ),
             Quantity::new("run_batch", "effort", "rel 2e-3; dopri5 rel 1e-2 + its step-sequence spread"),
             Quantity::new(
@@ -389,6 +390,14 @@ pub fn compare_rows(
                     format!("row {k} {name} presence")
                 }),
             }
+        }
+        // Saturation counts: a component within rounding of the limit may count on one
+        // engine only (the plant mode; 0 on both in the exact mode).
+        match (g.tau_sat_frac, c.tau_sat_frac) {
+            (Some(a), Some(b)) => qs[3].cmp(a, b, 1.0, 0.01, || format!("row {k} tau_sat_frac")),
+            (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
+                format!("row {k} tau_sat_frac presence")
+            }),
         }
         let scale = c.effort.abs().max(1e-6);
         qs[4].cmp(

@@ -1,0 +1,308 @@
+// The plant mode (MODEL.md 9). Mirrors src/plant.rs (Friction::torque, philox2x32,
+// normal_pair) and src/engine/cpu/plant.rs (plant_accelerations, measure, quantise, control,
+// evaluate_now, sample): each robot's own plant moves under the torque its sampled controller
+// holds; at every `control_steps`-th step end the controller reads the measured state,
+// estimates its neighbours' accelerations and solves its own row of the coupling loop.
+//
+// plant_io[] per network, from net.plant_io_offset: the held torques (commanded x, y, applied
+// x, y per robot), then the last delay + 1 control instants' measurements (q, q_dot, a^: six
+// floats per robot), instant m in slot m % (delay + 1).
+
+// The held torques (PlantData::tau_cmd, tau on the CPU).
+var<private> plant_tau_cmd: array<vec2<f32>, MAX_ROBOTS>;
+var<private> plant_tau: array<vec2<f32>, MAX_ROBOTS>;
+
+fn net_plant() -> bool {
+    if SPEC_PLANT != SPEC_ANY {
+        return SPEC_PLANT != 0u;
+    }
+    return net.plant != 0u;
+}
+
+// Friction::torque: b_v q_dot + tau_c tanh(q_dot / v_eps) per joint (N m).
+fn friction_torque(pr: PlantRobot, q_dot: vec2<f32>) -> vec2<f32> {
+    return pr.viscous * q_dot + pr.coulomb * tanh(q_dot / pr.v_eps);
+}
+
+// The 64-bit product a b as (hi, lo) words, from 16-bit halves (WGSL has no 64-bit integers).
+fn mul_hi_lo(a: u32, b: u32) -> vec2<u32> {
+    let a0 = a & 0xffffu;
+    let a1 = a >> 16u;
+    let b0 = b & 0xffffu;
+    let b1 = b >> 16u;
+    let ll = a0 * b0;
+    let lh = a0 * b1;
+    let hl = a1 * b0;
+    let hh = a1 * b1;
+    let mid = (ll >> 16u) + (lh & 0xffffu) + (hl & 0xffffu);
+    return vec2<u32>(hh + (lh >> 16u) + (hl >> 16u) + (mid >> 16u), (ll & 0xffffu) | (mid << 16u));
+}
+
+// Philox-2x32-10: the block of counter `ctr` under `key`.
+fn philox2x32(ctr: vec2<u32>, key: u32) -> vec2<u32> {
+    var c = ctr;
+    var k = key;
+    for (var round = 0u; round < 10u; round++) {
+        if round > 0u {
+            k += 0x9E3779B9u;
+        }
+        let p = mul_hi_lo(0xD256D193u, c.x);
+        c = vec2<u32>(p.x ^ k ^ c.y, p.y);
+    }
+    return c;
+}
+
+// normal_pair: the standard normal pair (joint 1, joint 2) of robot `robot`'s `what` (0
+// angles, 1 velocities) at control instant m, by Box-Muller (in f32 here, f64 on the CPU).
+fn normal_pair(key: u32, robot: u32, what: u32, m: u32) -> vec2<f32> {
+    let x = philox2x32(vec2<u32>(m, 2u * robot + what), key);
+    let u1 = (f32(x.x) + 1.0) / 4294967296.0;
+    let u2 = f32(x.y) / 4294967296.0;
+    let r = sqrt(-2.0 * log(u1));
+    let a = 6.283185307179586 * u2;
+    return vec2<f32>(r * cos(a), r * sin(a));
+}
+
+// The plants' accelerations at (t, eval_q, eval_q_dot) under the held applied torques, pulses
+// seen from `side`, into out_q_ddot, and the end effectors into out_p. False where a plant is
+// singular.
+fn plant_accelerations(t: f32, side: u32) -> bool {
+    let n = net_robots();
+    for (var i = 0u; i < n; i++) {
+        let pr = plants_in[net.plant_offset + i];
+        let dy = reduced_dynamics(pr.robot, eval_q[i], eval_q_dot[i], net.metrics.singular_tol);
+        if dy.singular != SING_NONE {
+            return false;
+        }
+        var rhs = plant_tau[i] - friction_torque(pr, eval_q_dot[i]) - dy.c * eval_q_dot[i] - dy.g;
+        if net_has_pulses() {
+            rhs += transpose(dy.jp) * disturbance_force(i, t, side);
+        }
+        out_q_ddot[i] = solve2(dy.d, rhs);
+        out_p[i] = dy.pose.p;
+    }
+    return true;
+}
+
+// An inner stage of rk_step: the plants in the plant mode, the closed loop otherwise.
+fn stage_accelerations(t: f32, side: u32) -> bool {
+    if net_plant() {
+        return plant_accelerations(t, side);
+    }
+    return network_accelerations(t, side, false);
+}
+
+// delta round(x / delta) where an encoder is given, x elsewhere.
+fn quantise(x: vec2<f32>, delta: f32) -> vec2<f32> {
+    if delta > 0.0 {
+        return delta * floor(x / delta + 0.5);
+    }
+    return x;
+}
+
+// Where robot i's measurement of slot `slot` starts in plant_io[].
+fn history_at(slot: u32, i: u32) -> u32 {
+    let n = net_robots();
+    return net.plant_io_offset + 4u * n + (slot * n + i) * 6u;
+}
+
+fn history_vec(base: u32, k: u32) -> vec2<f32> {
+    return vec2<f32>(plant_io[base + k], plant_io[base + k + 1u]);
+}
+
+// Control instant m at (cur_q, cur_q_dot), the desired state `des` at its time: measures,
+// estimates and sets every robot's held torque from its own row of the loop. False where the
+// model is singular at a measured state.
+fn control(m: u32, des: Desired) -> bool {
+    let n = net_robots();
+    let slots = net.delay + 1u;
+    let now = m % slots;
+    let prev = (m + slots - 1u) % slots;
+    for (var i = 0u; i < n; i++) {
+        var q = cur_q[i];
+        var qd = cur_q_dot[i];
+        if net.noisy != 0u {
+            q += normal_pair(net.noise_key, i, 0u, m) * net.sigma_q;
+            qd += normal_pair(net.noise_key, i, 1u, m) * net.sigma_qd;
+        }
+        q = quantise(q, net.delta_q);
+        var a = vec2<f32>(0.0, 0.0);
+        if m > 0u {
+            a = (qd - history_vec(history_at(prev, i), 2u)) * (1.0 / net.ts);
+        }
+        let base = history_at(now, i);
+        plant_io[base] = q.x;
+        plant_io[base + 1u] = q.y;
+        plant_io[base + 2u] = qd.x;
+        plant_io[base + 3u] = qd.y;
+        plant_io[base + 4u] = a.x;
+        plant_io[base + 5u] = a.y;
+    }
+    let delayed = m >= net.delay;
+    let seen = (m + slots - net.delay % slots) % slots;
+    let wrap = net_wrap_errors();
+    for (var i = 0u; i < n; i++) {
+        let own = history_at(now, i);
+        let q_i = history_vec(own, 0u);
+        let qd_i = history_vec(own, 2u);
+        // The difference form of tracking_errors (control.wgsl), own state against the
+        // neighbours' as seen.
+        let bi = coupling_b[i];
+        var ei: vec2<f32>;
+        if wrap {
+            ei = wrap2(q_i - des.q) * bi;
+        } else {
+            ei = (q_i - des.q) * bi;
+        }
+        var edi = (qd_i - des.q_dot) * bi;
+        var acc = des.q_ddot * bi;
+        for (var j = 0u; j < n; j++) {
+            let w = -m_entry(i, j);
+            if w != 0.0 && j != i {
+                var q_j: vec2<f32>;
+                var qd_j: vec2<f32>;
+                var a_j = vec2<f32>(0.0, 0.0);
+                if delayed {
+                    let b = history_at(seen, j);
+                    q_j = history_vec(b, 0u);
+                    qd_j = history_vec(b, 2u);
+                    a_j = history_vec(b, 4u);
+                } else {
+                    let rb = robots_in[net.robot_offset + j];
+                    q_j = rb.q0;
+                    qd_j = rb.qd0;
+                }
+                if wrap {
+                    ei += wrap2(q_i - q_j) * w;
+                } else {
+                    ei += (q_i - q_j) * w;
+                }
+                edi += (qd_i - qd_j) * w;
+                acc += a_j * w;
+            }
+        }
+        if wrap {
+            ei = wrap2(ei);
+        }
+        acc -= pd_feedback(gain_kp[i], gain_kd[i], ei, edi);
+        let q_ddot = acc * (1.0 / m_entry(i, i));
+        let dy = reduced_dynamics(net.robot, q_i, qd_i, net.metrics.singular_tol);
+        if dy.singular != SING_NONE {
+            return false;
+        }
+        let tau = dy.d * q_ddot + dy.c * qd_i + dy.g;
+        plant_tau_cmd[i] = tau;
+        // A torque that is not finite stays so (and stops the run as diverged).
+        plant_tau[i] = select(clamp(tau, -net.tau_max, net.tau_max), tau, !is_finite_vec2(tau));
+    }
+    return true;
+}
+
+// evaluate_now in the plant mode: the plants at (t, cur_q, cur_q_dot) under the held torque
+// into out_* and cur_q_ddot, the desired point `des.p`; returns a STATUS_*.
+fn plant_evaluate_now(t: f32, des: Desired) -> u32 {
+    let n = net_robots();
+    for (var i = 0u; i < n; i++) {
+        eval_q[i] = cur_q[i];
+        eval_q_dot[i] = cur_q_dot[i];
+    }
+    if !des.ok || !plant_accelerations(t, SIDE_RIGHT) {
+        return STATUS_SINGULAR;
+    }
+    for (var i = 0u; i < n; i++) {
+        out_tau[i] = plant_tau[i];
+    }
+    out_p_des = des.p;
+    if !finite_out(n) {
+        return STATUS_DIVERGED;
+    }
+    for (var i = 0u; i < n; i++) {
+        cur_q_ddot[i] = out_q_ddot[i];
+    }
+    return STATUS_RUNNING;
+}
+
+// The sample at t closing a step of dt, with the count of commanded components over the limit.
+fn plant_sample(t: f32, dt: f32) {
+    var over = 0.0;
+    for (var i = 0u; i < net_robots(); i++) {
+        let c = abs(plant_tau_cmd[i]) > net.tau_max;
+        over += select(0.0, 1.0, c.x) + select(0.0, 1.0, c.y);
+    }
+    saturated(t, over);
+    sample(t, dt);
+}
+
+// The plant mode's state at the start of a dispatch (plant::start): fresh from the initial
+// conditions with the first control instant, evaluated, checked and sampled; else as the last
+// dispatch left it. Returns the status.
+fn plant_begin(status: u32) -> u32 {
+    let n = net_robots();
+    if status != STATUS_FRESH {
+        for (var i = 0u; i < n; i++) {
+            let st = state_io[net.robot_offset + i];
+            cur_q[i] = st.q;
+            cur_q_dot[i] = st.q_dot;
+            cur_q_ddot[i] = st.q_ddot;
+            let b = net.plant_io_offset + 4u * i;
+            plant_tau_cmd[i] = history_vec(b, 0u);
+            plant_tau[i] = history_vec(b, 2u);
+        }
+        return status;
+    }
+    for (var i = 0u; i < n; i++) {
+        let rb = robots_in[net.robot_offset + i];
+        cur_q[i] = rb.q0;
+        cur_q_dot[i] = rb.qd0;
+    }
+    let des = desired(net.trajectory, net.robot, 0.0);
+    if !des.ok || !control(0u, des) {
+        return STATUS_SINGULAR;
+    }
+    var st = plant_evaluate_now(0.0, des);
+    if st == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
+        st = STATUS_DIVERGED;
+    }
+    if st == STATUS_RUNNING {
+        plant_sample(0.0, 0.0);
+        trace_sample(0u, 0.0);
+    }
+    return st;
+}
+
+// Keeps the held torques for the next dispatch (keep_state keeps the robots' state).
+fn plant_keep(status: u32) {
+    if status != STATUS_RUNNING {
+        return;
+    }
+    for (var i = 0u; i < net_robots(); i++) {
+        let b = net.plant_io_offset + 4u * i;
+        plant_io[b] = plant_tau_cmd[i].x;
+        plant_io[b + 1u] = plant_tau_cmd[i].y;
+        plant_io[b + 2u] = plant_tau[i].x;
+        plant_io[b + 3u] = plant_tau[i].y;
+    }
+}
+
+// Step k of the plant mode (plant::step): the plants under the held torque, then at a control
+// instant the controller, then the evaluation at the end. Returns a STATUS_*.
+fn plant_step(k: u32, t: f32, t_new: f32, h: f32) -> u32 {
+    let n = net_robots();
+    if !rk_step(net_method(), t, h) {
+        return STATUS_SINGULAR;
+    }
+    if !finite_new(n) || too_fast_new(n, net.metrics.speed_limit) {
+        return STATUS_DIVERGED;
+    }
+    for (var i = 0u; i < n; i++) {
+        cur_q[i] = q_new[i];
+        cur_q_dot[i] = qd_new[i];
+    }
+    let des = desired(net.trajectory, net.robot, t_new);
+    if (k + 1u) % net.control_steps == 0u && des.ok {
+        if !control((k + 1u) / net.control_steps, des) {
+            return STATUS_SINGULAR;
+        }
+    }
+    return plant_evaluate_now(t_new, des);
+}
