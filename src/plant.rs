@@ -94,12 +94,12 @@ impl Spread {
 pub struct PlantSpec {
     /// Ask for the plant mode even when every quantity is neutral.
     pub forced: bool,
-    /// Scale factor of every link's mass `s_m` (1).
-    pub mass_scale: Spread,
-    /// Scale factor of every link's joint-to-COM distance `s_lc` (1).
-    pub lc_scale: Spread,
-    /// Scale factor of every link's inertia `s_I` (1).
-    pub inertia_scale: Spread,
+    /// Scale factors of the links' masses `s_m,j`, links 1-4 (1).
+    pub mass_scale: [Spread; 4],
+    /// Scale factors of the links' joint-to-COM distances `s_lc,j` (1).
+    pub lc_scale: [Spread; 4],
+    /// Scale factors of the links' inertias `s_I,j` (1).
+    pub inertia_scale: [Spread; 4],
     /// Payload at `P` (kg).
     pub payload: Spread,
     /// Viscous friction, both joints (N m s/rad).
@@ -128,9 +128,9 @@ impl Default for PlantSpec {
     fn default() -> Self {
         PlantSpec {
             forced: false,
-            mass_scale: Spread::fixed(1.0),
-            lc_scale: Spread::fixed(1.0),
-            inertia_scale: Spread::fixed(1.0),
+            mass_scale: [Spread::fixed(1.0); 4],
+            lc_scale: [Spread::fixed(1.0); 4],
+            inertia_scale: [Spread::fixed(1.0); 4],
             payload: Spread::fixed(0.0),
             viscous: Spread::fixed(0.0),
             coulomb: Spread::fixed(0.0),
@@ -149,9 +149,10 @@ impl Default for PlantSpec {
 impl PlantSpec {
     /// Whether every quantity is neutral: the plant is the model, control continuous.
     pub fn neutral(&self) -> bool {
-        self.mass_scale.neutral(1.0)
-            && self.lc_scale.neutral(1.0)
-            && self.inertia_scale.neutral(1.0)
+        let unit = |s: &[Spread; 4]| s.iter().all(|x| x.neutral(1.0));
+        unit(&self.mass_scale)
+            && unit(&self.lc_scale)
+            && unit(&self.inertia_scale)
             && self.payload.neutral(0.0)
             && self.viscous.neutral(0.0)
             && self.coulomb.neutral(0.0)
@@ -175,9 +176,9 @@ impl PlantSpec {
         let mut robots = Vec::with_capacity(n);
         let mut friction = Vec::with_capacity(n);
         for _ in 0..n {
-            let s_m: [f64; 4] = std::array::from_fn(|_| self.mass_scale.draw(&mut rng));
-            let s_lc: [f64; 4] = std::array::from_fn(|_| self.lc_scale.draw(&mut rng));
-            let s_i: [f64; 4] = std::array::from_fn(|_| self.inertia_scale.draw(&mut rng));
+            let s_m: [f64; 4] = std::array::from_fn(|j| self.mass_scale[j].draw(&mut rng));
+            let s_lc: [f64; 4] = std::array::from_fn(|j| self.lc_scale[j].draw(&mut rng));
+            let s_i: [f64; 4] = std::array::from_fn(|j| self.inertia_scale[j].draw(&mut rng));
             let payload = self.payload.draw(&mut rng);
             let mut p = model.clone();
             for j in 0..4 {
@@ -321,6 +322,21 @@ mod tests {
     }
 
     #[test]
+    fn per_link_factors_scale_their_own_link() {
+        let r = RobotParams::default();
+        let mut s = PlantSpec::default();
+        s.mass_scale[2] = Spread::fixed(1.5);
+        s.inertia_scale[0] = Spread::fixed(0.5);
+        let p = s.plant(&r, 2).expect("not neutral");
+        for x in &p.robots {
+            assert_eq!(x.m[2], r.m[2] * 1.5);
+            assert_eq!([x.m[0], x.m[1], x.m[3]], [r.m[0], r.m[1], r.m[3]]);
+            assert_eq!(x.inertia[0], r.inertia[0] * 0.5);
+            assert_eq!(x.lc, r.lc);
+        }
+    }
+
+    #[test]
     fn neutral_spec_is_the_exact_mode_unless_forced() {
         let r = RobotParams::default();
         let mut s = PlantSpec::default();
@@ -329,7 +345,9 @@ mod tests {
         let p = s.plant(&r, 4).expect("forced");
         assert!(p.robots.iter().all(|x| *x == r));
         s.forced = false;
-        s.mass_scale.spread = 0.1;
+        for x in &mut s.mass_scale {
+            x.spread = 0.1;
+        }
         let p = s.plant(&r, 4).expect("a spread is not neutral");
         assert!(p.robots[0].m != p.robots[1].m);
         for x in &p.robots {

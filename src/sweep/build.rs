@@ -314,12 +314,46 @@ fn plant(
         nominal: r.num(nominal),
         spread: r.num(spread),
     };
+    // A link's own factor where the row gives one, else the factor of every link.
+    let per_link = |links: [Key; 4], all: Key, spread: Key| {
+        links.map(|k| Spread {
+            nominal: r.opt(k).unwrap_or(r.num(all)),
+            spread: r.num(spread),
+        })
+    };
     let mode = r.str(Key::PLANT_MODE);
     let spec = PlantSpec {
         forced: mode == "plant",
-        mass_scale: spread(Key::PLANT_MASS_SCALE, Key::PLANT_MASS_SPREAD),
-        lc_scale: spread(Key::PLANT_LC_SCALE, Key::PLANT_LC_SPREAD),
-        inertia_scale: spread(Key::PLANT_INERTIA_SCALE, Key::PLANT_INERTIA_SPREAD),
+        mass_scale: per_link(
+            [
+                Key::PLANT_MASS_SCALE1,
+                Key::PLANT_MASS_SCALE2,
+                Key::PLANT_MASS_SCALE3,
+                Key::PLANT_MASS_SCALE4,
+            ],
+            Key::PLANT_MASS_SCALE,
+            Key::PLANT_MASS_SPREAD,
+        ),
+        lc_scale: per_link(
+            [
+                Key::PLANT_LC_SCALE1,
+                Key::PLANT_LC_SCALE2,
+                Key::PLANT_LC_SCALE3,
+                Key::PLANT_LC_SCALE4,
+            ],
+            Key::PLANT_LC_SCALE,
+            Key::PLANT_LC_SPREAD,
+        ),
+        inertia_scale: per_link(
+            [
+                Key::PLANT_INERTIA_SCALE1,
+                Key::PLANT_INERTIA_SCALE2,
+                Key::PLANT_INERTIA_SCALE3,
+                Key::PLANT_INERTIA_SCALE4,
+            ],
+            Key::PLANT_INERTIA_SCALE,
+            Key::PLANT_INERTIA_SPREAD,
+        ),
         payload: spread(Key::PLANT_PAYLOAD, Key::PLANT_PAYLOAD_SPREAD),
         viscous: spread(Key::PLANT_VISCOUS, Key::PLANT_VISCOUS_SPREAD),
         coulomb: spread(Key::PLANT_COULOMB, Key::PLANT_COULOMB_SPREAD),

@@ -248,14 +248,38 @@ catalogue! {
              neutral; plant: always; exact: never";
         PLANT_MASS_SCALE = "plant.mass_scale", Real(Pos), N(1.0),
             "plant / model mass of every link (1)";
+        PLANT_MASS_SCALE1 = "plant.mass_scale1", Real(Pos), Value::Unset,
+            "link-1 mass factor (default plant.mass_scale)";
+        PLANT_MASS_SCALE2 = "plant.mass_scale2", Real(Pos), Value::Unset,
+            "link-2 mass factor (default plant.mass_scale)";
+        PLANT_MASS_SCALE3 = "plant.mass_scale3", Real(Pos), Value::Unset,
+            "link-3 mass factor (default plant.mass_scale)";
+        PLANT_MASS_SCALE4 = "plant.mass_scale4", Real(Pos), Value::Unset,
+            "link-4 mass factor (default plant.mass_scale)";
         PLANT_MASS_SPREAD = "plant.mass_spread", Real(Unit), N(0.0),
             "per-robot, per-link relative spread of mass_scale (1)";
         PLANT_LC_SCALE = "plant.lc_scale", Real(Pos), N(1.0),
             "plant / model joint-to-COM distance of every link (1)";
+        PLANT_LC_SCALE1 = "plant.lc_scale1", Real(Pos), Value::Unset,
+            "link-1 COM distance factor (default plant.lc_scale)";
+        PLANT_LC_SCALE2 = "plant.lc_scale2", Real(Pos), Value::Unset,
+            "link-2 COM distance factor (default plant.lc_scale)";
+        PLANT_LC_SCALE3 = "plant.lc_scale3", Real(Pos), Value::Unset,
+            "link-3 COM distance factor (default plant.lc_scale)";
+        PLANT_LC_SCALE4 = "plant.lc_scale4", Real(Pos), Value::Unset,
+            "link-4 COM distance factor (default plant.lc_scale)";
         PLANT_LC_SPREAD = "plant.lc_spread", Real(Unit), N(0.0),
             "per-robot, per-link relative spread of lc_scale (1)";
         PLANT_INERTIA_SCALE = "plant.inertia_scale", Real(Pos), N(1.0),
             "plant / model inertia of every link (1)";
+        PLANT_INERTIA_SCALE1 = "plant.inertia_scale1", Real(Pos), Value::Unset,
+            "link-1 inertia factor (default plant.inertia_scale)";
+        PLANT_INERTIA_SCALE2 = "plant.inertia_scale2", Real(Pos), Value::Unset,
+            "link-2 inertia factor (default plant.inertia_scale)";
+        PLANT_INERTIA_SCALE3 = "plant.inertia_scale3", Real(Pos), Value::Unset,
+            "link-3 inertia factor (default plant.inertia_scale)";
+        PLANT_INERTIA_SCALE4 = "plant.inertia_scale4", Real(Pos), Value::Unset,
+            "link-4 inertia factor (default plant.inertia_scale)";
         PLANT_INERTIA_SPREAD = "plant.inertia_spread", Real(Unit), N(0.0),
             "per-robot, per-link relative spread of inertia_scale (1)";
         PLANT_PAYLOAD = "plant.payload", Real(NonNeg), N(0.0), "payload at P (kg)";

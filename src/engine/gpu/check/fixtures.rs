@@ -341,9 +341,9 @@ pub fn with_random_plant(rng: &mut impl Rng, mut net: Network) -> Network {
     };
     let mut spec = PlantSpec {
         forced: true,
-        mass_scale: spread(0.8, 1.2),
-        lc_scale: spread(0.9, 1.1),
-        inertia_scale: spread(0.8, 1.2),
+        mass_scale: std::array::from_fn(|_| spread(0.8, 1.2)),
+        lc_scale: std::array::from_fn(|_| spread(0.9, 1.1)),
+        inertia_scale: std::array::from_fn(|_| spread(0.8, 1.2)),
         payload: spread(0.0, 0.3),
         viscous: spread(0.0, 0.02),
         coulomb: spread(0.0, 0.01),
