@@ -222,82 +222,30 @@ fn plant_evaluate_now(t: f32, des: Desired) -> u32 {
     return STATUS_RUNNING;
 }
 
-// The sample at t closing a step of dt, with the count of commanded components over the limit.
-fn plant_sample(t: f32, dt: f32) {
+// Counts, for the sample at t, the commanded torque components over the limit
+// (plant::count_saturated).
+fn plant_count_saturated(t: f32) {
     var over = 0.0;
     for (var i = 0u; i < net_robots(); i++) {
         let c = abs(plant_tau_cmd[i]) > net.tau_max;
         over += select(0.0, 1.0, c.x) + select(0.0, 1.0, c.y);
     }
     saturated(t, over);
-    sample(t, dt);
 }
 
-// The plant mode's state at the start of a dispatch (plant::start): fresh from the initial
-// conditions with the first control instant, evaluated, checked and sampled; else as the last
-// dispatch left it. Returns the status.
-fn plant_begin(status: u32) -> u32 {
-    let n = net_robots();
-    if status != STATUS_FRESH {
-        for (var i = 0u; i < n; i++) {
-            let st = state_io[net.robot_offset + i];
-            cur_q[i] = st.q;
-            cur_q_dot[i] = st.q_dot;
-            cur_q_ddot[i] = st.q_ddot;
-            let b = net.plant_io_offset + 4u * i;
-            plant_tau_cmd[i] = history_vec(b, 0u);
-            plant_tau[i] = history_vec(b, 2u);
-        }
-        return status;
-    }
-    for (var i = 0u; i < n; i++) {
-        let rb = robots_in[net.robot_offset + i];
-        cur_q[i] = rb.q0;
-        cur_q_dot[i] = rb.qd0;
-    }
+// The state at t = 0 (plant::start): the first control instant, then the evaluation under its
+// torque. Returns a STATUS_*.
+fn plant_start() -> u32 {
     let des = desired(net.trajectory, net.robot, 0.0);
     if !des.ok || !control(0u, des) {
         return STATUS_SINGULAR;
     }
-    var st = plant_evaluate_now(0.0, des);
-    if st == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
-        st = STATUS_DIVERGED;
-    }
-    if st == STATUS_RUNNING {
-        plant_sample(0.0, 0.0);
-        trace_sample(0u, 0.0);
-    }
-    return st;
+    return plant_evaluate_now(0.0, des);
 }
 
-// Keeps the held torques for the next dispatch (keep_state keeps the robots' state).
-fn plant_keep(status: u32) {
-    if status != STATUS_RUNNING {
-        return;
-    }
-    for (var i = 0u; i < net_robots(); i++) {
-        let b = net.plant_io_offset + 4u * i;
-        plant_io[b] = plant_tau_cmd[i].x;
-        plant_io[b + 1u] = plant_tau_cmd[i].y;
-        plant_io[b + 2u] = plant_tau[i].x;
-        plant_io[b + 3u] = plant_tau[i].y;
-    }
-}
-
-// Step k of the plant mode (plant::step): the plants under the held torque, then at a control
-// instant the controller, then the evaluation at the end. Returns a STATUS_*.
-fn plant_step(k: u32, t: f32, t_new: f32, h: f32) -> u32 {
-    let n = net_robots();
-    if !rk_step(net_method(), t, h) {
-        return STATUS_SINGULAR;
-    }
-    if !finite_new(n) || too_fast_new(n, net.metrics.speed_limit) {
-        return STATUS_DIVERGED;
-    }
-    for (var i = 0u; i < n; i++) {
-        cur_q[i] = q_new[i];
-        cur_q_dot[i] = qd_new[i];
-    }
+// The end of step k at t_new (plant::end_step): a control instant at every n-th step end, then
+// the evaluation under the held torque. Returns a STATUS_*.
+fn plant_end_step(k: u32, t_new: f32) -> u32 {
     let des = desired(net.trajectory, net.robot, t_new);
     if (k + 1u) % net.control_steps == 0u && des.ok {
         if !control((k + 1u) / net.control_steps, des) {
@@ -305,4 +253,24 @@ fn plant_step(k: u32, t: f32, t_new: f32, h: f32) -> u32 {
         }
     }
     return plant_evaluate_now(t_new, des);
+}
+
+// The held torques as the last dispatch left them.
+fn plant_resume() {
+    for (var i = 0u; i < net_robots(); i++) {
+        let b = net.plant_io_offset + 4u * i;
+        plant_tau_cmd[i] = history_vec(b, 0u);
+        plant_tau[i] = history_vec(b, 2u);
+    }
+}
+
+// Keeps the held torques for the next dispatch (keep_state keeps the robots' state).
+fn plant_keep() {
+    for (var i = 0u; i < net_robots(); i++) {
+        let b = net.plant_io_offset + 4u * i;
+        plant_io[b] = plant_tau_cmd[i].x;
+        plant_io[b + 1u] = plant_tau_cmd[i].y;
+        plant_io[b + 2u] = plant_tau[i].x;
+        plant_io[b + 3u] = plant_tau[i].y;
+    }
 }

@@ -122,6 +122,9 @@ fn begin(status: u32) -> u32 {
             cur_q_dot[i] = st.q_dot;
             cur_q_ddot[i] = st.q_ddot;
         }
+        if net_plant() {
+            plant_resume();
+        }
         return status;
     }
     for (var i = 0u; i < n; i++) {
@@ -129,15 +132,29 @@ fn begin(status: u32) -> u32 {
         cur_q[i] = rb.q0;
         cur_q_dot[i] = rb.qd0;
     }
-    var st = evaluate_now(0.0);
+    var st: u32;
+    if net_plant() {
+        st = plant_start();
+    } else {
+        st = evaluate_now(0.0);
+    }
     if st == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
         st = STATUS_DIVERGED;
     }
     if st == STATUS_RUNNING {
-        sample(0.0, 0.0);
+        sample_step(0.0, 0.0);
         trace_sample(0u, 0.0);
     }
     return st;
+}
+
+// The metric sample at t ending a step of dt (fixed.rs sample_step), with the plant mode's
+// saturation count.
+fn sample_step(t: f32, dt: f32) {
+    if net_plant() {
+        plant_count_saturated(t);
+    }
+    sample(t, dt);
 }
 
 // Keeps a running network's state for the next dispatch.
@@ -147,6 +164,9 @@ fn keep_state(status: u32) {
     }
     for (var i = 0u; i < net_robots(); i++) {
         state_io[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
+    }
+    if net_plant() {
+        plant_keep();
     }
 }
 
@@ -171,12 +191,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n = net_robots();
     var steps = net_state_io[ni].steps;
     acc = net_state_io[ni].acc;
-    let plant = net_plant();
-    if plant {
-        status = plant_begin(status);
-    } else {
-        status = begin(status);
-    }
+    status = begin(status);
     for (var s = 0u; s < dispatch_in.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if steps >= net.n_steps {
             status = STATUS_OK;
@@ -186,16 +201,6 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         let h = select(net.dt, net.h_last, k + 1u == net.n_steps);
         let t = step_start_time(k);
         let t_new = step_end_time(k);
-        if plant {
-            status = plant_step(k, t, t_new, h);
-            if status != STATUS_RUNNING {
-                break;
-            }
-            steps += 1u;
-            plant_sample(t_new, h);
-            trace_sample(steps, t_new);
-            continue;
-        }
         if !rk_step(net_method(), t, h) {
             status = STATUS_SINGULAR;
             break;
@@ -209,21 +214,22 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];
         }
-        status = evaluate_now(t_new);
+        if net_plant() {
+            status = plant_end_step(k, t_new);
+        } else {
+            status = evaluate_now(t_new);
+        }
         if status != STATUS_RUNNING {
             break;
         }
         steps += 1u;
-        sample(t_new, h);
+        sample_step(t_new, h);
         trace_sample(steps, t_new);
     }
     if status == STATUS_RUNNING && steps >= net.n_steps {
         status = STATUS_OK;
     }
     keep_state(status);
-    if plant {
-        plant_keep(status);
-    }
     net_state_io[ni].status = status;
     net_state_io[ni].steps = steps;
     net_state_io[ni].acc = acc;

@@ -7,6 +7,7 @@
 //! otherwise.
 
 use crate::engine::Engine;
+use crate::error::Result;
 use crate::model::Network;
 use crate::sweep::Sweep;
 use std::time::Instant;
@@ -92,16 +93,14 @@ pub fn workload(
     robots: usize,
     method: &str,
     duration: f64,
-) -> Result<Vec<Network>, String> {
+) -> Result<Vec<Network>> {
     let sweep = workload_sweep(networks, robots, method, duration)?;
-    (0..sweep.rows())
-        .map(|r| sweep.network(r).map_err(|e| e.to_string()))
-        .collect()
+    (0..sweep.rows()).map(|r| Ok(sweep.network(r)?)).collect()
 }
 
 /// Times `engine` on `nets`: the best of `repeats` runs, after the GPU's pipelines for them are
 /// compiled and it has run once (compilation is a one-off per sweep, not a rate).
-pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f64, String> {
+pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f64> {
     if engine.name() == "gpu" {
         engine.prepare(nets)?;
         engine.run_batch(&nets[..nets.len().min(64)])?;
@@ -119,12 +118,7 @@ pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f
 /// Times `engine` on every row of `sweep`, built `chunk` rows at a time outside the clock (so
 /// memory stays flat at a million networks of 64 robots): the sum over chunks of the best of
 /// `repeats` runs of each.
-pub fn time_sweep(
-    engine: &Engine,
-    sweep: &Sweep,
-    chunk: u64,
-    repeats: usize,
-) -> Result<f64, String> {
+pub fn time_sweep(engine: &Engine, sweep: &Sweep, chunk: u64, repeats: usize) -> Result<f64> {
     use rayon::prelude::*;
     let mut total = 0.0;
     let mut start = 0;
@@ -133,7 +127,7 @@ pub fn time_sweep(
         let nets: Vec<Network> = engine.install(|| {
             (start..end)
                 .into_par_iter()
-                .map(|r| sweep.network(r).map_err(|e| e.to_string()))
+                .map(|r| sweep.network(r))
                 .collect::<Result<_, _>>()
         })?;
         total += time_batch(engine, &nets, repeats)?;
@@ -148,12 +142,11 @@ pub fn workload_sweep(
     robots: usize,
     method: &str,
     duration: f64,
-) -> Result<Sweep, String> {
-    Sweep::from_toml_str(
+) -> Result<Sweep> {
+    Ok(Sweep::from_toml_str(
         &workload_toml(networks, robots, method, duration),
         "bench.toml",
-    )
-    .map_err(|e| e.to_string())
+    )?)
 }
 
 /// A short description of this machine's processor.

@@ -21,6 +21,7 @@ pub mod bench;
 pub mod control;
 pub mod disturbance;
 pub mod engine;
+pub mod error;
 pub mod integrate;
 pub(crate) mod interrupt;
 pub mod metrics;

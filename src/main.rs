@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use syncsweep::bench::BenchRow;
 use syncsweep::engine::{Engine, EngineChoice};
+use syncsweep::error::{Error, Result};
 use syncsweep::output::trace::Trace;
 use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
@@ -251,7 +252,7 @@ fn main() -> ExitCode {
 }
 
 /// One function per subcommand; each returns the exit code, or the message `main` prints.
-fn real_main() -> Result<ExitCode, String> {
+fn real_main() -> Result<ExitCode> {
     match Cli::parse().command {
         Command::Run(a) => run(a),
         Command::Trace(a) => trace(a),
@@ -265,7 +266,7 @@ fn real_main() -> Result<ExitCode, String> {
     }
 }
 
-fn run(a: RunArgs) -> Result<ExitCode, String> {
+fn run(a: RunArgs) -> Result<ExitCode> {
     let sweep = load(&a.sweep)?;
     let shard = a
         .shard
@@ -295,10 +296,10 @@ fn run(a: RunArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn trace(a: TraceArgs) -> Result<ExitCode, String> {
+fn trace(a: TraceArgs) -> Result<ExitCode> {
     let sweep = load(&a.sweep)?;
     check_trace_args(&sweep, a.row, a.every)?;
-    let net = sweep.network(a.row).map_err(|e| e.to_string())?;
+    let net = sweep.network(a.row)?;
     let engine = engine(&a.engine, &sweep)?;
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
@@ -315,27 +316,27 @@ fn trace(a: TraceArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check_trace_args(sweep: &Sweep, row: u64, every: usize) -> Result<(), String> {
+fn check_trace_args(sweep: &Sweep, row: u64, every: usize) -> Result<()> {
     if row >= sweep.rows() {
-        return Err(format!(
+        return Err(Error::Invalid(format!(
             "--row {row}: {} has rows 0..{}",
             sweep.file,
             sweep.rows()
-        ));
+        )));
     }
     if every == 0 {
-        return Err("--every must be at least 1".into());
+        return Err(Error::Invalid("--every must be at least 1".into()));
     }
     Ok(())
 }
 
-fn refuse_overwrite(out: Option<&Path>, force: bool) -> Result<(), String> {
+fn refuse_overwrite(out: Option<&Path>, force: bool) -> Result<()> {
     if let Some(p) = out {
         if !force && p.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-            return Err(format!(
+            return Err(Error::Refused(format!(
                 "{} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
                 p.display()
-            ));
+            )));
         }
     }
     Ok(())
@@ -349,7 +350,7 @@ fn write_trace(
     row: u64,
     engine: &Engine,
     out: Option<&Path>,
-) -> Result<(), String> {
+) -> Result<()> {
     let tag = syncsweep::output::csv::FileTag::new(sweep, row, row + 1, engine.maker());
     let prelude = format!(
         "{}{}",
@@ -359,46 +360,42 @@ fn write_trace(
     let single = engine.precision() == "f32";
     match out {
         Some(p) => {
-            let f = std::fs::File::create(p)
-                .map_err(|e| format!("cannot create {}: {e}", p.display()))?;
+            let f = std::fs::File::create(p).map_err(|source| Error::Io {
+                what: format!("cannot create {}", p.display()),
+                source,
+            })?;
             trace
                 .write_csv(std::io::BufWriter::new(f), &prelude, single)
-                .map_err(|e| e.to_string())
+                .map_err(|e| Error::Results(format!("writing {}: {e}", p.display())))
         }
         None => trace
             .write_csv(std::io::stdout().lock(), &prelude, single)
-            .map_err(|e| e.to_string()),
+            .map_err(|e| Error::Results(format!("writing the trace: {e}"))),
     }
 }
 
 /// The figures and the animation asked for with `--plot` and `--gif`.
-fn draw_trace(
-    trace: &Trace,
-    plot: Option<&Path>,
-    gif: Option<&Path>,
-    frames: usize,
-) -> Result<(), String> {
+fn draw_trace(trace: &Trace, plot: Option<&Path>, gif: Option<&Path>, frames: usize) -> Result<()> {
     if let Some(dir) = plot {
-        let files = syncsweep::output::plots::plot_trace(trace, dir).map_err(|e| e.to_string())?;
+        let files = syncsweep::output::plots::plot_trace(trace, dir)?;
         for f in files {
             eprintln!("trace: wrote {}", f.display());
         }
     }
     if let Some(path) = gif {
-        syncsweep::output::plots::animate_trace(trace, path, frames).map_err(|e| e.to_string())?;
+        syncsweep::output::plots::animate_trace(trace, path, frames)?;
         eprintln!("trace: wrote {}", path.display());
     }
     Ok(())
 }
 
-fn plot(a: PlotArgs) -> Result<ExitCode, String> {
-    syncsweep::output::plots::plot_sweep(&a.file, &a.x, a.y.as_deref(), &a.color, &a.out)
-        .map_err(|e| e.to_string())?;
+fn plot(a: PlotArgs) -> Result<ExitCode> {
+    syncsweep::output::plots::plot_sweep(&a.file, &a.x, a.y.as_deref(), &a.color, &a.out)?;
     eprintln!("plot: wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
-fn merge(a: MergeArgs) -> Result<ExitCode, String> {
+fn merge(a: MergeArgs) -> Result<ExitCode> {
     use syncsweep::output::merge::{merge, MergeOptions};
     let opts = MergeOptions {
         allow_gaps: a.allow_gaps,
@@ -414,12 +411,12 @@ fn merge(a: MergeArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn keys() -> Result<ExitCode, String> {
+fn keys() -> Result<ExitCode> {
     print!("{}", syncsweep::sweep::spec::markdown_table());
     Ok(ExitCode::SUCCESS)
 }
 
-fn devices() -> Result<ExitCode, String> {
+fn devices() -> Result<ExitCode> {
     use syncsweep::engine::cpu::Isa;
     let isa = Isa::best()?;
     let others: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
@@ -447,7 +444,7 @@ fn devices() -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check(a: CheckArgs) -> Result<ExitCode, String> {
+fn check(a: CheckArgs) -> Result<ExitCode> {
     let seed = a.seed.unwrap_or_else(|| {
         std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -455,7 +452,7 @@ fn check(a: CheckArgs) -> Result<ExitCode, String> {
             .unwrap_or(1)
     });
     let engine = syncsweep::engine::gpu::GpuEngine::new(a.adapter.as_deref())
-        .map_err(|e| format!("check: {e}"))?;
+        .map_err(|e| Error::from(e).context("check"))?;
     println!("check: adapter {}, seed {seed}", engine.adapter_summary());
     let report = syncsweep::engine::gpu::check(&engine, seed);
     println!("{report}");
@@ -468,7 +465,7 @@ fn check(a: CheckArgs) -> Result<ExitCode, String> {
     }
 }
 
-fn summary(a: SummaryArgs) -> Result<ExitCode, String> {
+fn summary(a: SummaryArgs) -> Result<ExitCode> {
     print!(
         "{}",
         syncsweep::output::summary::summary(&a.file, &a.by, a.top)?
@@ -476,7 +473,7 @@ fn summary(a: SummaryArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench(a: BenchArgs) -> Result<ExitCode, String> {
+fn bench(a: BenchArgs) -> Result<ExitCode> {
     let engines = bench_engines(&a)?;
     eprintln!("bench: machine {}", syncsweep::bench::machine());
     for e in &engines {
@@ -493,14 +490,14 @@ fn bench(a: BenchArgs) -> Result<ExitCode, String> {
 }
 
 /// The engines of `--engines`; a GPU that cannot start is skipped, and said so.
-fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>, String> {
+fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>> {
     let mut engines: Vec<Engine> = Vec::new();
     for name in &a.engines {
         match name.as_str() {
             "cpu" => engines.push(Engine::cpu(a.threads)?),
             n if n.starts_with("cpu:") => {
                 let isa = syncsweep::engine::cpu::Isa::from_name(&n[4..])
-                    .map_err(|e| format!("--engines {n}: {e}"))?;
+                    .map_err(|e| e.context(format!("--engines {n}")))?;
                 engines.push(Engine::cpu_with(a.threads, isa)?)
             }
             "gpu" => match Engine::select(
@@ -514,9 +511,9 @@ fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>, String> {
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
             other => {
-                return Err(format!(
+                return Err(Error::Invalid(format!(
                     "--engines: unknown engine '{other}' (cpu, cpu:ISA, gpu)"
-                ))
+                )))
             }
         }
     }
@@ -549,7 +546,7 @@ fn bench_points(a: &BenchArgs) -> Vec<BenchPoint> {
 }
 
 /// Times every workload on every engine, printing each row as it is measured.
-fn bench_table(a: &BenchArgs, engines: &[Engine]) -> Result<Vec<BenchRow>, String> {
+fn bench_table(a: &BenchArgs, engines: &[Engine]) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
     println!(
         "{:<7} {:<4} {:>9} {:>6} {:<6} {:>10} {:>14} {:>12}",
@@ -566,18 +563,14 @@ fn bench_point(
     a: &BenchArgs,
     engines: &[Engine],
     (series, nb, nr, method): BenchPoint,
-) -> Result<Vec<BenchRow>, String> {
+) -> Result<Vec<BenchRow>> {
     let duration = if series == "grid" {
         a.grid_duration
     } else {
         a.duration
     };
     let sweep = syncsweep::bench::workload_sweep(nb, nr, &method, duration)?;
-    let steps = sweep
-        .network(0)
-        .map_err(|e| e.to_string())?
-        .stepping
-        .fixed_steps() as u64;
+    let steps = sweep.network(0)?.stepping.fixed_steps() as u64;
     // Chunks as a run would make them (the grid reaches a million networks).
     let chunk = (1u64 << 22) / (nr as u64 * nr as u64 + 16);
     let mut rows = Vec::new();
@@ -632,24 +625,27 @@ fn print_ratios(engines: &[Engine], rows: &[BenchRow]) {
     }
 }
 
-fn write_bench_csv(p: &Path, rows: &[BenchRow]) -> Result<(), String> {
+fn write_bench_csv(p: &Path, rows: &[BenchRow]) -> Result<()> {
     let mut s = String::from(BenchRow::HEADER);
     s.push('\n');
     for r in rows {
         s.push_str(&r.csv());
         s.push('\n');
     }
-    std::fs::write(p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    std::fs::write(p, s).map_err(|source| Error::Io {
+        what: format!("cannot write {}", p.display()),
+        source,
+    })?;
     eprintln!("bench: wrote {}", p.display());
     Ok(())
 }
 
-fn load(path: &Path) -> Result<Sweep, String> {
-    Sweep::from_file(path).map_err(|e| e.to_string())
+fn load(path: &Path) -> Result<Sweep> {
+    Ok(Sweep::from_file(path)?)
 }
 
 /// The engine `opts` asks for, fitted to the sweep; says on stderr which and why.
-fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine, String> {
+fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine> {
     let (e, why) = Engine::select(
         opts.engine.into(),
         opts.adapter.as_deref(),

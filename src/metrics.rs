@@ -73,6 +73,66 @@ pub enum Cell {
     Name(&'static str),
 }
 
+impl Cell {
+    /// The cell as a number: a value, a time (s) or a count; `None` for an empty cell or a
+    /// name.
+    pub fn number(self) -> Option<f64> {
+        match self {
+            Cell::Value(v) | Cell::Time(v) => v,
+            Cell::Count(n) => Some(n as f64),
+            Cell::Name(_) => None,
+        }
+    }
+}
+
+/// Which threshold a settle time watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Threshold {
+    /// `eps_sync` (m), watched by the synchronisation error.
+    Sync,
+    /// `eps_track` (m), watched by the tracking error.
+    Track,
+}
+
+impl Threshold {
+    /// The threshold's value in `settings` (m).
+    pub fn eps_mut(self, settings: &mut crate::model::MetricSettings) -> &mut f64 {
+        match self {
+            Threshold::Sync => &mut settings.eps_sync,
+            Threshold::Track => &mut settings.eps_track,
+        }
+    }
+}
+
+/// How a metric of the GPU engine (f32) is held to the CPU engine's (f64): by the physical
+/// quantity it is, each with its bound in `engine::gpu::check::tolerance::compare_rows` (a new
+/// metric picks its kind here and needs no edit there).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Agreement {
+    /// The steps taken, compared with the status: exact for fixed steps; for dopri5 within the
+    /// CPU's step counts at nearby tolerances.
+    Steps,
+    /// A distance at a sample (m): absolute, the f32 state drift over a run.
+    Length,
+    /// The synchronisation error integrated over the run (m s): the length bound per second of
+    /// the run, plus the partition of the sum where steps differ.
+    SyncIntegral,
+    /// A torque at a sample (N m): relative.
+    Torque,
+    /// The root mean square of the torque over the samples (N m): relative, plus resampling.
+    TorqueMean,
+    /// The squared torque integrated over the run (N^2 m^2 s): relative, plus the partition.
+    TorqueIntegral,
+    /// A share of samples (1): absolute 0.01, since a value within rounding of its limit may
+    /// count on one engine only.
+    Share,
+    /// The time from which an error stays under a threshold (s).
+    SettleTime(Threshold),
+    /// A property of the network, not of its run, computed on the host for both engines: not
+    /// compared.
+    Network,
+}
+
 /// One metric column of the results: the CSV/Parquet header, the writer, `summary` and the
 /// README's table all follow this list (a test holds the README to it).
 pub struct MetricColumn {
@@ -82,6 +142,8 @@ pub struct MetricColumn {
     pub unit: &'static str,
     /// The cell of a row with metrics `m` of network `net`.
     pub cell: fn(m: &Metrics, net: &Network) -> Cell,
+    /// How the GPU engine's value is held to the CPU engine's.
+    pub agreement: Agreement,
 }
 
 /// The metric columns of a results row, in order, after the parameters (README "Output").
@@ -90,66 +152,79 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "sync_err_max",
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_max),
+        agreement: Agreement::Length,
     },
     MetricColumn {
         name: "sync_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_final),
+        agreement: Agreement::Length,
     },
     MetricColumn {
         name: "sync_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.sync_time),
+        agreement: Agreement::SettleTime(Threshold::Sync),
     },
     MetricColumn {
         name: "track_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.track_err_final),
+        agreement: Agreement::Length,
     },
     MetricColumn {
         name: "track_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.track_time),
+        agreement: Agreement::SettleTime(Threshold::Track),
     },
     MetricColumn {
         name: "sync_iae",
         unit: "m s",
         cell: |m, _| Cell::Value(Some(m.sync_iae)),
+        agreement: Agreement::SyncIntegral,
     },
     MetricColumn {
         name: "tau_peak",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_peak),
+        agreement: Agreement::Torque,
     },
     MetricColumn {
         name: "tau_rms",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_rms),
+        agreement: Agreement::TorqueMean,
     },
     MetricColumn {
         name: "effort",
         unit: "N^2 m^2 s",
         cell: |m, _| Cell::Value(Some(m.effort)),
+        agreement: Agreement::TorqueIntegral,
     },
     MetricColumn {
         name: "tau_sat_frac",
         unit: "1",
         cell: |m, _| Cell::Value(m.tau_sat_frac),
+        agreement: Agreement::Share,
     },
     MetricColumn {
         name: "lambda2",
         unit: "1",
         cell: |_, net| Cell::Value(net.lambda2),
+        agreement: Agreement::Network,
     },
     MetricColumn {
         name: "steps",
         unit: "1",
         cell: |m, _| Cell::Count(m.steps),
+        agreement: Agreement::Steps,
     },
     MetricColumn {
         name: "status",
         unit: "",
         cell: |m, _| Cell::Name(m.status.name()),
+        agreement: Agreement::Steps,
     },
 ];
 

@@ -2,6 +2,7 @@
 //! output in row order as chunks finish, with progress, interruption, shards and resume.
 
 use crate::engine::Engine;
+use crate::error::{Error, IoContext, Result};
 use crate::model::Network;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
 use crate::output::provenance::describe_differences;
@@ -26,22 +27,24 @@ pub struct Shard {
 impl Shard {
     /// Parses `K/N`, `N` (K from `SLURM_ARRAY_TASK_ID` or `JOB_COMPLETION_INDEX`) or `auto`
     /// (K as before, N from `SLURM_ARRAY_TASK_COUNT` or `SYNCSWEEP_SHARDS`).
-    pub fn parse(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard, String> {
-        let env_index = || -> Result<u64, String> {
+    pub fn parse(spec: &str, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard> {
+        let bad = Error::Invalid;
+        let env_index = || -> Result<u64> {
             for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"] {
                 if let Some(v) = env(var) {
-                    return v
-                        .trim()
-                        .parse()
-                        .map_err(|_| format!("--shard: {var} = \"{v}\" is not a shard number"));
+                    return v.trim().parse().map_err(|_| {
+                        bad(format!("--shard: {var} = \"{v}\" is not a shard number"))
+                    });
                 }
             }
-            Err(format!("--shard {spec}: no shard number given and neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set"))
+            Err(bad(format!("--shard {spec}: no shard number given and neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set")))
         };
-        let num = |s: &str, what: &str| -> Result<u64, String> {
-            s.trim()
-                .parse()
-                .map_err(|_| format!("--shard {spec}: {what} \"{s}\" is not a whole number"))
+        let num = |s: &str, what: &str| -> Result<u64> {
+            s.trim().parse().map_err(|_| {
+                bad(format!(
+                    "--shard {spec}: {what} \"{s}\" is not a whole number"
+                ))
+            })
         };
         let (index, count) = if spec == "auto" {
             let mut count = None;
@@ -52,8 +55,10 @@ impl Shard {
                 }
             }
             let count = count.ok_or_else(|| {
-                "--shard auto: neither SLURM_ARRAY_TASK_COUNT nor SYNCSWEEP_SHARDS is set"
-                    .to_string()
+                bad(
+                    "--shard auto: neither SLURM_ARRAY_TASK_COUNT nor SYNCSWEEP_SHARDS is set"
+                        .into(),
+                )
             })?;
             (env_index()?, count)
         } else if let Some((k, n)) = spec.split_once('/') {
@@ -62,9 +67,9 @@ impl Shard {
             (env_index()?, num(spec, "count")?)
         };
         if count == 0 || index >= count {
-            return Err(format!(
+            return Err(bad(format!(
                 "--shard: shard {index} of {count} does not exist (shards are 0..{count})"
-            ));
+            )));
         }
         Ok(Shard { index, count })
     }
@@ -147,13 +152,13 @@ fn resume_point(
     tag: &FileTag,
     header: &str,
     allow_mixed: bool,
-) -> Result<(u64, Option<FileTag>), String> {
+) -> Result<(u64, Option<FileTag>)> {
     let label = path.display();
     let mut f = OpenOptions::new()
         .read(true)
         .write(true)
         .open(path)
-        .map_err(|e| format!("--resume: cannot open {label}: {e}"))?;
+        .io(|| format!("--resume: cannot open {label}"))?;
     let mut reader = BufReader::new(&mut f);
     let mut line = String::new();
     let mut good_len: u64 = 0;
@@ -164,7 +169,7 @@ fn resume_point(
         line.clear();
         let n = reader
             .read_line(&mut line)
-            .map_err(|e| format!("--resume: reading {label}: {e}"))?;
+            .io(|| format!("--resume: reading {label}"))?;
         if n == 0 || !line.ends_with('\n') {
             break; // end, or a torn last line that the next write replaces
         }
@@ -173,26 +178,26 @@ fn resume_point(
             1 => {
                 let found = FileTag::parse(&line).filter(|f| f.same_rows(tag));
                 let Some(found) = found else {
-                    return Err(format!(
+                    return Err(Error::Refused(format!(
                         "--resume: {label} is not an output of this sweep and shard (its first line is {:?}, expected {:?})",
                         line.trim_end(),
                         tag.line().trim_end()
-                    ));
+                    )));
                 };
                 let d = found.maker.differences(&tag.maker);
                 if !d.is_empty() && !allow_mixed {
-                    return Err(format!(
+                    return Err(Error::Refused(format!(
                         "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
                         describe_differences(&d)
-                    ));
+                    )));
                 }
                 found_tag = Some(found);
             }
             2 => {
                 if line != header {
-                    return Err(format!(
+                    return Err(Error::Refused(format!(
                         "--resume: {label} has other columns than this sweep writes"
-                    ));
+                    )));
                 }
             }
             _ if line.starts_with('#') => {}
@@ -201,9 +206,13 @@ fn resume_point(
                     .split(',')
                     .next()
                     .and_then(|s| s.parse().ok())
-                    .ok_or_else(|| format!("--resume: {label}: line {n_line} has no row number"))?;
+                    .ok_or_else(|| {
+                        Error::Results(format!(
+                            "--resume: {label}: line {n_line} has no row number"
+                        ))
+                    })?;
                 if row != expect_row {
-                    return Err(format!("--resume: {label}: line {n_line} holds row {row}, expected row {expect_row}"));
+                    return Err(Error::Refused(format!("--resume: {label}: line {n_line} holds row {row}, expected row {expect_row}")));
                 }
                 expect_row += 1;
             }
@@ -212,37 +221,36 @@ fn resume_point(
     }
     if n_line < 2 {
         // Not even a header: start over.
-        f.set_len(0)
-            .map_err(|e| format!("--resume: {label}: {e}"))?;
+        f.set_len(0).io(|| format!("--resume: {label}"))?;
         return Ok((tag.start, None));
     }
     f.set_len(good_len)
-        .map_err(|e| format!("--resume: truncating {label}: {e}"))?;
+        .io(|| format!("--resume: truncating {label}"))?;
     Ok((expect_row, found_tag))
 }
 
 /// Replaces the first line of `path` (through a temporary file and a rename, so that a crash
 /// leaves the old file or the new one).
-fn rewrite_first_line(path: &Path, first: &str) -> Result<(), String> {
+fn rewrite_first_line(path: &Path, first: &str) -> Result<()> {
     let label = path.display();
     let tmp = path.with_extension("rewrite.partial");
-    let mut r = BufReader::new(File::open(path).map_err(|e| format!("{label}: {e}"))?);
+    let mut r = BufReader::new(File::open(path).io(|| label.to_string())?);
     let mut old = String::new();
-    r.read_line(&mut old).map_err(|e| format!("{label}: {e}"))?;
+    r.read_line(&mut old).io(|| label.to_string())?;
     let mut w = std::io::BufWriter::new(
-        File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?,
+        File::create(&tmp).io(|| format!("cannot create {}", tmp.display()))?,
     );
     w.write_all(first.as_bytes())
         .and_then(|_| std::io::copy(&mut r, &mut w).map(|_| ()))
         .and_then(|_| w.flush())
-        .map_err(|e| format!("{}: {e}", tmp.display()))?;
+        .io(|| tmp.display().to_string())?;
     drop(w);
-    std::fs::rename(&tmp, path).map_err(|e| format!("{label}: {e}"))
+    std::fs::rename(&tmp, path).io(|| label.to_string())
 }
 
 /// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output
 /// ending in `.parquet` is written through its CSV sidecar ([`crate::output::results`]).
-pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport, String> {
+pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
     use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
     let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
         return run_csv(sweep, engine, opts);
@@ -253,7 +261,7 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
     if opts.force {
         for p in [out, &side] {
             if p.exists() {
-                std::fs::remove_file(p).map_err(|e| format!("--force: {}: {e}", p.display()))?;
+                std::fs::remove_file(p).io(|| format!("--force: {}", p.display()))?;
             }
         }
     } else if nonempty(out) {
@@ -266,9 +274,9 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
                 .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
             let tag = FileTag::new(sweep, start, end, engine.maker());
             if !found.is_some_and(|f| f.same_rows(&tag)) {
-                return Err(format!(
+                return Err(Error::Refused(format!(
                     "--resume: {label} is not an output of this sweep and shard"
-                ));
+                )));
             }
             return Ok(RunReport {
                 rows: 0,
@@ -279,14 +287,14 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
                 interrupted: false,
             });
         }
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
-        ));
+        )));
     } else if nonempty(&side) && !opts.resume {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "{} holds the rows of an interrupted run into {label}; pass --resume to continue it, or --force to start over",
             side.display()
-        ));
+        )));
     }
     let csv_opts = RunOptions {
         out: Some(side.clone()),
@@ -295,13 +303,13 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
     let report = run_csv(sweep, engine, &csv_opts)?;
     if !report.interrupted {
         csv_to_parquet(&side, out)?;
-        std::fs::remove_file(&side).map_err(|e| format!("{}: {e}", side.display()))?;
+        std::fs::remove_file(&side).io(|| side.display().to_string())?;
     }
     Ok(report)
 }
 
 /// [`run_sweep`] into a CSV file or stdout.
-fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport, String> {
+fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
     let (start, end) = opts
         .shard
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
@@ -313,22 +321,22 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
     let mut sink: Box<dyn Write> = match &opts.out {
         None => {
             if opts.resume {
-                return Err("--resume needs an output file (-o)".into());
+                return Err(Error::Invalid("--resume needs an output file (-o)".into()));
             }
             let mut out = std::io::stdout().lock();
             out.write_all(tag.line().as_bytes())
                 .and_then(|_| out.write_all(header.as_bytes()))
                 .and_then(|_| out.write_all(record(start).as_bytes()))
-                .map_err(|e| e.to_string())?;
+                .io(|| "writing the output".to_string())?;
             Box::new(out)
         }
         Some(path) => {
             let label = path.display();
             let holds_something = path.metadata().map(|m| m.len() > 0).unwrap_or(false);
             if holds_something && !opts.resume && !opts.force {
-                return Err(format!(
+                return Err(Error::Refused(format!(
                     "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
-                ));
+                )));
             }
             if opts.resume && holds_something {
                 let (from, found) = resume_point(path, &tag, &header, opts.allow_mixed)?;
@@ -344,24 +352,23 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
                 let mut f = OpenOptions::new()
                     .append(true)
                     .open(path)
-                    .map_err(|e| format!("{label}: {e}"))?;
-                if f.seek(SeekFrom::End(0)).map_err(|e| e.to_string())? == 0 {
+                    .io(|| label.to_string())?;
+                if f.seek(SeekFrom::End(0)).io(|| label.to_string())? == 0 {
                     f.write_all(tag.line().as_bytes())
                         .and_then(|_| f.write_all(header.as_bytes()))
-                        .map_err(|e| format!("{label}: {e}"))?;
+                        .io(|| label.to_string())?;
                 }
                 if next < end {
                     f.write_all(record(next).as_bytes())
-                        .map_err(|e| format!("{label}: {e}"))?;
+                        .io(|| label.to_string())?;
                 }
                 Box::new(f)
             } else {
-                let mut f =
-                    File::create(path).map_err(|e| format!("cannot create {label}: {e}"))?;
+                let mut f = File::create(path).io(|| format!("cannot create {label}"))?;
                 f.write_all(tag.line().as_bytes())
                     .and_then(|_| f.write_all(header.as_bytes()))
                     .and_then(|_| f.write_all(record(start).as_bytes()))
-                    .map_err(|e| format!("{label}: {e}"))?;
+                    .io(|| label.to_string())?;
                 Box::new(f)
             }
         }
@@ -400,11 +407,10 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
                     .into_par_iter()
                     .map(|r| {
                         let vals = sweep.assignment(r);
-                        sweep.network_of(r, &vals).map(|n| (vals, n))
+                        sweep.take_network(r, &vals).map(|n| (vals, n))
                     })
                     .collect::<Result<Vec<_>, _>>()
-            })
-            .map_err(|e| e.to_string())?
+            })?
             .into_iter()
             .unzip();
         let metrics = engine.run_batch(&nets)?;
@@ -431,7 +437,7 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
             .iter()
             .try_for_each(|s| sink.write_all(s.as_bytes()))
             .and_then(|_| sink.flush())
-            .map_err(|e| format!("writing the output: {e}"))?;
+            .io(|| "writing the output".to_string())?;
         let done = hi - next;
         next = hi;
         bar.inc(done);

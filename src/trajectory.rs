@@ -145,21 +145,23 @@ impl Trajectory<f64> {
     }
 
     /// Checks the parameters; the message names the offending one.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::error::Result<()> {
         if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(format!(
+            return Err(crate::error::Error::Invalid(format!(
                 "radius must be a non-negative length in m, got {}",
                 self.radius
-            ));
+            )));
         }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
-            return Err(format!(
+            return Err(crate::error::Error::Invalid(format!(
                 "t_final must be a positive time in s, got {}",
                 self.t_final
-            ));
+            )));
         }
         if !(self.center.x.is_finite() && self.center.y.is_finite()) {
-            return Err("center_x and center_y must be finite".into());
+            return Err(crate::error::Error::Invalid(
+                "center_x and center_y must be finite".into(),
+            ));
         }
         Ok(())
     }

@@ -31,22 +31,9 @@ fn engine() -> Result<&'static GpuEngine, &'static str> {
     e.as_ref().map_err(|s| s.as_str())
 }
 
-/// The run's seed: `SYNCSWEEP_TEST_SEED`, else the clock; one for all tests of the run, so the
-/// value a failure prints replays it.
-fn base_seed() -> u64 {
-    static S: OnceLock<u64> = OnceLock::new();
-    *S.get_or_init(|| {
-        std::env::var("SYNCSWEEP_TEST_SEED")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or_else(|| {
-                std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .unwrap()
-                    .as_nanos() as u64
-            })
-    })
-}
+#[path = "common/seed.rs"]
+mod seed_of_the_run;
+use seed_of_the_run::run_seed as base_seed;
 
 /// Each test's own seed: the run's, salted so that tests draw different inputs.
 fn seed(salt: u64) -> u64 {
@@ -262,7 +249,7 @@ fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
 /// count fixed at compile time) on random networks of six specialisations, every one compiled.
 fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
     use rand::SeedableRng;
-    use syncsweep::engine::gpu::pipelines::Spec;
+    use syncsweep::engine::gpu::Spec;
     let s = seed(11);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
     let o = check::RandomNet {

@@ -14,19 +14,15 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
 use syncsweep::engine::gpu::check::{random_network, RandomNet};
+use syncsweep::error::Error;
 use syncsweep::metrics::{Metrics, Status};
 use syncsweep::model::{Law, Method, Network};
 
+#[path = "common/seed.rs"]
+mod seed;
+
 fn fresh_seed(name: &str) -> u64 {
-    let seed = std::env::var("SYNCSWEEP_TEST_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos() as u64
-        });
+    let seed = seed::run_seed();
     eprintln!("{name}: seed {seed} (SYNCSWEEP_TEST_SEED={seed} repeats it)");
     seed
 }
@@ -172,13 +168,16 @@ fn instruction_sets_are_named_and_refused_when_absent() {
         assert_eq!(Isa::parse(isa.name()), Some(isa));
         match Isa::from_name(isa.name()) {
             Ok(i) => assert!(i.is_available()),
-            Err(msg) => {
+            Err(e) => {
                 assert!(!isa.is_available());
-                assert!(msg.contains("this CPU cannot run it"), "{msg}");
+                assert!(matches!(e, Error::Unavailable(_)), "{e:?}");
+                assert!(e.to_string().contains("this CPU cannot run it"), "{e}");
             }
         }
     }
-    assert!(Isa::from_name("avx9000").unwrap_err().contains("unknown"));
+    let unknown = Isa::from_name("avx9000").unwrap_err();
+    assert!(matches!(unknown, Error::Invalid(_)), "{unknown:?}");
+    assert!(unknown.to_string().contains("unknown"));
     assert!(Isa::available().contains(&Isa::Scalar));
     #[cfg(target_arch = "x86_64")]
     {

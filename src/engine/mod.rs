@@ -3,6 +3,7 @@
 pub mod cpu;
 pub mod gpu;
 
+use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::model::Network;
 use crate::trace::Trace;
@@ -47,11 +48,11 @@ pub enum Engine {
     },
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))
+        .map_err(|e| Error::Unavailable(format!("cannot start {threads} threads: {e}")))
 }
 
 /// Whether a sweep of `robot_steps` runs on `threads` CPU threads in less time than the GPU
@@ -89,12 +90,12 @@ pub fn auto_choice(
 impl Engine {
     /// A CPU engine on `threads` threads (0: all cores), with the widest vector instructions
     /// this CPU has, or those `SYNCSWEEP_SIMD` names.
-    pub fn cpu(threads: usize) -> Result<Engine, String> {
+    pub fn cpu(threads: usize) -> Result<Engine> {
         Engine::cpu_with(threads, cpu::Isa::best()?)
     }
 
     /// A CPU engine on `threads` threads (0: all cores) whose kernels use `isa`.
-    pub fn cpu_with(threads: usize, isa: cpu::Isa) -> Result<Engine, String> {
+    pub fn cpu_with(threads: usize, isa: cpu::Isa) -> Result<Engine> {
         Ok(Engine::Cpu {
             pool: pool(threads)?,
             isa,
@@ -102,8 +103,8 @@ impl Engine {
     }
 
     /// A GPU engine on the adapter whose name contains `adapter` (default: the best one).
-    pub fn gpu(adapter: Option<&str>, threads: usize) -> Result<Engine, String> {
-        let engine = gpu::GpuEngine::new(adapter).map_err(|e| e.to_string())?;
+    pub fn gpu(adapter: Option<&str>, threads: usize) -> Result<Engine> {
+        let engine = gpu::GpuEngine::new(adapter)?;
         Ok(Engine::Gpu {
             engine: Box::new(engine),
             pool: pool(threads)?,
@@ -120,7 +121,7 @@ impl Engine {
         threads: usize,
         gpu_unfit: Option<&str>,
         robot_steps: Option<u64>,
-    ) -> Result<(Engine, String), String> {
+    ) -> Result<(Engine, String)> {
         let chosen = |e: Engine, why: &str| {
             let d = e.describe();
             (e, format!("engine: {d} ({why})"))
@@ -129,9 +130,9 @@ impl Engine {
             EngineChoice::Cpu => Ok(chosen(Engine::cpu(threads)?, "asked for")),
             EngineChoice::Gpu => {
                 if let Some(why) = gpu_unfit {
-                    return Err(format!("--engine gpu: {why}"));
+                    return Err(Error::Gpu(gpu::GpuError(format!("--engine gpu: {why}"))));
                 }
-                let e = Engine::gpu(adapter, threads).map_err(|e| format!("--engine gpu: {e}"))?;
+                let e = Engine::gpu(adapter, threads).map_err(|e| e.context("--engine gpu"))?;
                 Ok(chosen(e, "asked for"))
             }
             EngineChoice::Auto => {
@@ -216,24 +217,24 @@ impl Engine {
     }
 
     /// Runs a batch; results in input order.
-    pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>, String> {
+    pub fn run_batch(&self, nets: &[Network]) -> Result<Vec<Metrics>> {
         match self {
             Engine::Cpu { pool, isa } => Ok(pool.install(|| cpu::run_batch_with(nets, *isa))),
-            Engine::Gpu { engine, .. } => engine.run_batch(nets).map_err(|e| e.to_string()),
+            Engine::Gpu { engine, .. } => Ok(engine.run_batch(nets)?),
         }
     }
 
     /// Gets ready to run `nets` (the GPU compiles the pipelines they need; the CPU has
     /// nothing to do).
-    pub fn prepare(&self, nets: &[Network]) -> Result<(), String> {
+    pub fn prepare(&self, nets: &[Network]) -> Result<()> {
         match self {
             Engine::Cpu { .. } => Ok(()),
-            Engine::Gpu { engine, .. } => engine.prepare(nets).map_err(|e| e.to_string()),
+            Engine::Gpu { engine, .. } => Ok(engine.prepare(nets)?),
         }
     }
 
     /// The metric samples of one network, every `every`-th.
-    pub fn trace(&self, net: &Network, every: usize) -> Result<(Trace, Metrics), String> {
+    pub fn trace(&self, net: &Network, every: usize) -> Result<(Trace, Metrics)> {
         match self {
             Engine::Cpu { .. } => {
                 let mut trace = Trace::new(net);
@@ -247,11 +248,8 @@ impl Engine {
                 Ok((trace, m))
             }
             Engine::Gpu { engine, .. } => {
-                let trace = engine.trace(net, every).map_err(|e| e.to_string())?;
-                let m = engine
-                    .run_batch(std::slice::from_ref(net))
-                    .map_err(|e| e.to_string())?
-                    .remove(0);
+                let trace = engine.trace(net, every)?;
+                let m = engine.run_batch(std::slice::from_ref(net))?.remove(0);
                 Ok((trace, m))
             }
         }

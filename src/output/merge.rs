@@ -2,6 +2,7 @@
 
 use super::csv::FileTag;
 use super::provenance::describe_differences;
+use crate::error::{Error, IoContext, Result};
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -36,13 +37,13 @@ fn ranges(rows: &[(u64, u64)]) -> String {
 /// Inputs and output may be CSV or Parquet (by extension): Parquet inputs are read through a
 /// temporary CSV beside the output, a Parquet output is merged into its CSV sidecar and then
 /// converted.
-pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, String> {
+pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
     use super::results::{csv_to_parquet, is_parquet, parquet_to_csv, sidecar};
     if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
             out.display()
-        ));
+        )));
     }
     let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
     let mut csv_inputs = Vec::new();
@@ -59,7 +60,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
             if let Err(e) = parquet_to_csv(p, &t) {
                 temps.push((t, p.clone()));
                 cleanup(&temps);
-                return Err(format!("merge: {e}"));
+                return Err(e.context("merge"));
             }
             temps.push((t.clone(), p.clone()));
             csv_inputs.push(t);
@@ -83,30 +84,32 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
     .and_then(|n| {
         if is_parquet(out) {
             csv_to_parquet(&target, out)?;
-            std::fs::remove_file(&target).map_err(|e| e.to_string())?;
+            std::fs::remove_file(&target).io(|| format!("merge: {}", target.display()))?;
         }
         Ok(n)
     });
     cleanup(&temps);
     // Errors name the files the user gave.
-    result.map_err(|mut e| {
-        for (t, p) in &temps {
-            e = e.replace(&t.display().to_string(), &p.display().to_string());
-        }
-        e
+    result.map_err(|e| {
+        e.map_text(|mut m| {
+            for (t, p) in &temps {
+                m = m.replace(&t.display().to_string(), &p.display().to_string());
+            }
+            m
+        })
     })
 }
 
-fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, String> {
+fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
     let allow_gaps = opts.allow_gaps;
     if inputs.is_empty() {
-        return Err("merge: no input files".into());
+        return Err(Error::Invalid("merge: no input files".into()));
     }
     if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(format!(
+        return Err(Error::Refused(format!(
             "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
             out.display()
-        ));
+        )));
     }
     struct Part {
         path: PathBuf,
@@ -117,25 +120,22 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
     let mut parts = Vec::new();
     for p in inputs {
         let label = p.display();
-        let f = File::open(p).map_err(|e| format!("merge: cannot open {label}: {e}"))?;
+        let f = File::open(p).io(|| format!("merge: cannot open {label}"))?;
         let mut r = BufReader::new(f);
         let mut tag_line = String::new();
         let mut header = String::new();
         r.read_line(&mut tag_line)
-            .map_err(|e| format!("merge: {label}: {e}"))?;
-        r.read_line(&mut header)
-            .map_err(|e| format!("merge: {label}: {e}"))?;
+            .io(|| format!("merge: {label}"))?;
+        r.read_line(&mut header).io(|| format!("merge: {label}"))?;
         let tag = FileTag::parse(&tag_line).ok_or_else(|| {
-            format!(
+            Error::Results(format!(
                 "merge: {label} does not start with a '# syncsweep' line: not a syncsweep output"
-            )
+            ))
         })?;
         let mut first = String::new();
         loop {
             first.clear();
-            let n = r
-                .read_line(&mut first)
-                .map_err(|e| format!("merge: {label}: {e}"))?;
+            let n = r.read_line(&mut first).io(|| format!("merge: {label}"))?;
             if n == 0 || !first.starts_with('#') {
                 break;
             }
@@ -151,20 +151,20 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
     let base = &parts[0];
     for p in &parts[1..] {
         if p.tag.hash != base.tag.hash || p.tag.total != base.tag.total {
-            return Err(format!(
+            return Err(Error::Refused(format!(
                 "merge: {} and {} come from different sweeps (sha256 {} vs {})",
                 base.path.display(),
                 p.path.display(),
                 &base.tag.hash[..12.min(base.tag.hash.len())],
                 &p.tag.hash[..12.min(p.tag.hash.len())]
-            ));
+            )));
         }
         if p.header != base.header {
-            return Err(format!(
+            return Err(Error::Refused(format!(
                 "merge: {} and {} have different columns",
                 base.path.display(),
                 p.path.display()
-            ));
+            )));
         }
     }
     let mut mixed: Vec<String> = Vec::new();
@@ -174,12 +174,12 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
         }
         let d = base.tag.maker.differences(&p.tag.maker);
         if !d.is_empty() && !opts.allow_mixed {
-            return Err(format!(
+            return Err(Error::Refused(format!(
                 "merge: {} and {} were made by a different {}; their rows would mix. Pass --allow-mixed to merge them anyway (the output records it)",
                 base.path.display(),
                 p.path.display(),
                 describe_differences(&d)
-            ));
+            )));
         }
         for (n, a, b) in d {
             let f = format!("{n}:{a}+{b}");
@@ -200,23 +200,25 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
     let tmp = out.with_extension("csv.partial");
     let body = out.with_extension("csv.body.partial");
     let mut w = std::io::BufWriter::new(
-        File::create(&body).map_err(|e| format!("merge: cannot create {}: {e}", body.display()))?,
+        File::create(&body).io(|| format!("merge: cannot create {}", body.display()))?,
     );
     let mut expect: u64 = 0;
     let mut written = 0u64;
     let mut line = String::new();
     let mut held: Vec<(u64, u64)> = Vec::new();
-    let fail = |msg: String| -> Result<u64, String> {
+    let fail = |e: Error| -> Result<u64> {
         let _ = std::fs::remove_file(&tmp);
         let _ = std::fs::remove_file(&body);
-        Err(msg)
+        Err(e)
     };
     for p in &parts {
-        let mut r = BufReader::new(File::open(&p.path).map_err(|e| e.to_string())?);
+        let label = p.path.display();
+        let mut r =
+            BufReader::new(File::open(&p.path).io(|| format!("merge: cannot open {label}"))?);
         let mut n_line = 0;
         loop {
             line.clear();
-            if r.read_line(&mut line).map_err(|e| e.to_string())? == 0 {
+            if r.read_line(&mut line).io(|| format!("merge: {label}"))? == 0 {
                 break;
             }
             n_line += 1;
@@ -225,48 +227,51 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
             }
             if line.starts_with('#') && line.ends_with('\n') {
                 // A run record: it stays before the rows it made.
-                w.write_all(line.as_bytes()).map_err(|e| e.to_string())?;
+                w.write_all(line.as_bytes())
+                    .io(|| format!("merge: writing {}", body.display()))?;
                 continue;
             }
             if !line.ends_with('\n') {
-                return fail(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display()));
+                return fail(Error::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display())));
             }
             let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
                 Some(r) => r,
                 None => {
-                    return fail(format!(
+                    return fail(Error::Results(format!(
                         "merge: {}: line {n_line} has no row number",
                         p.path.display()
-                    ))
+                    )))
                 }
             };
             if row < expect {
-                return fail(format!(
+                return fail(Error::Refused(format!(
                     "merge: row {row} appears twice (again in {})",
                     p.path.display()
-                ));
+                )));
             }
             if row > expect && !allow_gaps {
-                return fail(format!(
+                return fail(Error::Refused(format!(
                     "merge: rows {expect}..{row} are missing (before {}); pass --allow-gaps to merge anyway",
                     p.path.display()
-                ));
+                )));
             }
             match held.last_mut() {
                 Some((_, b)) if *b == row => *b = row + 1,
                 _ => held.push((row, row + 1)),
             }
             expect = row + 1;
-            w.write_all(line.as_bytes()).map_err(|e| e.to_string())?;
+            w.write_all(line.as_bytes())
+                .io(|| format!("merge: writing {}", body.display()))?;
             written += 1;
         }
     }
     if expect < total && !allow_gaps {
-        return fail(format!(
+        return fail(Error::Refused(format!(
             "merge: rows {expect}..{total} are missing; pass --allow-gaps to merge anyway"
-        ));
+        )));
     }
-    w.flush().map_err(|e| e.to_string())?;
+    w.flush()
+        .io(|| format!("merge: writing {}", body.display()))?;
     drop(w);
     let complete = total == 0 || held == [(0, total)];
     let tag = FileTag {
@@ -285,7 +290,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
         first.push_str(&format!(" holds={}\n", ranges(&held)));
     }
     let mut o = std::io::BufWriter::new(
-        File::create(&tmp).map_err(|e| format!("merge: cannot create {}: {e}", tmp.display()))?,
+        File::create(&tmp).io(|| format!("merge: cannot create {}", tmp.display()))?,
     );
     let copied = o
         .write_all(first.as_bytes())
@@ -294,9 +299,12 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64, 
         .and_then(|_| o.flush());
     drop(o);
     let _ = std::fs::remove_file(&body);
-    if let Err(e) = copied {
-        return fail(format!("merge: writing {}: {e}", tmp.display()));
+    if let Err(source) = copied {
+        return fail(Error::Io {
+            what: format!("merge: writing {}", tmp.display()),
+            source,
+        });
     }
-    std::fs::rename(&tmp, out).map_err(|e| format!("merge: {}: {e}", out.display()))?;
+    std::fs::rename(&tmp, out).io(|| format!("merge: {}", out.display()))?;
     Ok(written)
 }

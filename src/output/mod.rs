@@ -3,7 +3,9 @@
 pub mod csv;
 pub mod merge;
 pub mod plots;
-pub mod provenance;
+pub(crate) mod provenance;
 pub mod results;
 pub mod summary;
 pub mod trace;
+
+pub use provenance::{Maker, RunRecord, COMMIT, VERSION};

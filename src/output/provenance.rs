@@ -126,11 +126,6 @@ impl RunRecord {
     }
 }
 
-/// Whether a line is a run record.
-pub fn is_run_line(line: &str) -> bool {
-    line.starts_with("# run ")
-}
-
 /// The command line of this process, shell-quoted where needed.
 pub fn command_line() -> String {
     std::env::args()

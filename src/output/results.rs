@@ -16,6 +16,7 @@
 //! `syncsweep.runs`.
 
 use super::csv::FileTag;
+use crate::error::{Error, IoContext, Result, ResultsContext};
 use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::metadata::KeyValue;
@@ -61,7 +62,7 @@ pub struct Table {
 
 impl Table {
     /// Reads a results file, CSV or Parquet.
-    pub fn read(path: &Path) -> Result<Table, String> {
+    pub fn read(path: &Path) -> Result<Table> {
         let label = path.display();
         let mut t = Table {
             tag: None,
@@ -77,23 +78,23 @@ impl Table {
                 t.rows.push(row?);
             }
         } else {
-            let f = File::open(path).map_err(|e| format!("cannot open {label}: {e}"))?;
+            let f = File::open(path).io(|| format!("cannot open {label}"))?;
             let mut r = csv::ReaderBuilder::new()
                 .comment(Some(b'#'))
                 .from_reader(BufReader::new(f));
             t.header = r
                 .headers()
-                .map_err(|e| format!("{label}: {e}"))?
+                .results(|| label.to_string())?
                 .iter()
                 .map(String::from)
                 .collect();
             for rec in r.records() {
-                let rec = rec.map_err(|e| format!("{label}: {e}"))?;
+                let rec = rec.results(|| label.to_string())?;
                 t.rows.push(rec.iter().map(String::from).collect());
             }
-            let f = File::open(path).map_err(|e| format!("cannot open {label}: {e}"))?;
+            let f = File::open(path).io(|| format!("cannot open {label}"))?;
             for line in BufReader::new(f).lines() {
-                let line = line.map_err(|e| format!("{label}: {e}"))?;
+                let line = line.io(|| label.to_string())?;
                 if line.starts_with('#') {
                     t.comments.push(line);
                 }
@@ -104,13 +105,13 @@ impl Table {
     }
 
     /// Index of a column, or an error listing the columns.
-    pub fn column(&self, name: &str, file: &Path) -> Result<usize, String> {
+    pub fn column(&self, name: &str, file: &Path) -> Result<usize> {
         self.header.iter().position(|h| h == name).ok_or_else(|| {
-            format!(
+            Error::Results(format!(
                 "no column '{name}' in {}; columns are: {}",
                 file.display(),
                 self.header.join(", ")
-            )
+            ))
         })
     }
 }
@@ -127,11 +128,11 @@ pub struct ParquetRows {
 
 impl ParquetRows {
     /// Opens a Parquet results file.
-    pub fn open(path: &Path) -> Result<ParquetRows, String> {
+    pub fn open(path: &Path) -> Result<ParquetRows> {
         let label = path.display().to_string();
-        let f = File::open(path).map_err(|e| format!("cannot open {label}: {e}"))?;
+        let f = File::open(path).io(|| format!("cannot open {label}"))?;
         let reader = SerializedFileReader::new(f)
-            .map_err(|e| format!("{label}: not a Parquet file that syncsweep can read: {e}"))?;
+            .results(|| format!("{label}: not a Parquet file that syncsweep can read"))?;
         let meta = reader.metadata().file_metadata();
         let kv = |k: &str| {
             meta.key_value_metadata()
@@ -158,11 +159,11 @@ impl ParquetRows {
 }
 
 impl Iterator for ParquetRows {
-    type Item = Result<Vec<String>, String>;
+    type Item = Result<Vec<String>>;
     fn next(&mut self) -> Option<Self::Item> {
         let row = self.iter.next()?;
         Some(
-            row.map_err(|e| format!("{}: {e}", self.label))
+            row.results(|| self.label.clone())
                 .map(|row| row.get_column_iter().map(|(_, f)| cell_text(f)).collect()),
         )
     }
@@ -293,10 +294,10 @@ pub struct Converted {
 
 /// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary
 /// file, then renamed onto `out`): two streaming passes, the first to type the columns.
-pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> {
+pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
     let label = csv_path.display();
-    let open = || -> Result<csv::Reader<BufReader<File>>, String> {
-        let f = File::open(csv_path).map_err(|e| format!("cannot open {label}: {e}"))?;
+    let open = || -> Result<csv::Reader<BufReader<File>>> {
+        let f = File::open(csv_path).io(|| format!("cannot open {label}"))?;
         Ok(csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .from_reader(BufReader::new(f)))
@@ -305,23 +306,20 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
     let mut r = open()?;
     let header: Vec<String> = r
         .headers()
-        .map_err(|e| format!("{label}: {e}"))?
+        .results(|| label.to_string())?
         .iter()
         .map(String::from)
         .collect();
     let mut kinds = vec![Kind::Empty; header.len()];
     let mut rec = csv::StringRecord::new();
-    while r
-        .read_record(&mut rec)
-        .map_err(|e| format!("{label}: {e}"))?
-    {
+    while r.read_record(&mut rec).results(|| label.to_string())? {
         for (k, c) in kinds.iter_mut().zip(rec.iter()) {
             *k = k.widen(c);
         }
     }
     let mut comments = Vec::new();
-    for line in BufReader::new(File::open(csv_path).map_err(|e| format!("{label}: {e}"))?).lines() {
-        let line = line.map_err(|e| format!("{label}: {e}"))?;
+    for line in BufReader::new(File::open(csv_path).io(|| label.to_string())?).lines() {
+        let line = line.io(|| label.to_string())?;
         if line.starts_with('#') {
             comments.push(line);
         }
@@ -344,13 +342,13 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
                 .with_logical_type(logical)
                 .build()
                 .map(Arc::new)
-                .map_err(|e| format!("parquet schema, column {name}: {e}"))
+                .results(|| format!("parquet schema, column {name}"))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let schema = Type::group_type_builder("syncsweep_results")
         .with_fields(fields)
         .build()
-        .map_err(|e| format!("parquet schema: {e}"))?;
+        .results(|| "parquet schema".to_string())?;
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
         .set_key_value_metadata(Some(vec![
@@ -361,8 +359,10 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
     let mut tmp = out.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    let file = File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-    let werr = |e: parquet::errors::ParquetError| format!("writing {}: {e}", tmp.display());
+    let file = File::create(&tmp).io(|| format!("cannot create {}", tmp.display()))?;
+    let werr = |e: parquet::errors::ParquetError| {
+        Error::Results(format!("writing {}: {e}", tmp.display()))
+    };
     let mut w = SerializedFileWriter::new(BufWriter::new(file), Arc::new(schema), Arc::new(props))
         .map_err(werr)?;
 
@@ -374,10 +374,7 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
     let mut rows = 0u64;
     loop {
         let mut n = 0;
-        while n < ROW_GROUP
-            && r.read_record(&mut block[n])
-                .map_err(|e| format!("{label}: {e}"))?
-        {
+        while n < ROW_GROUP && r.read_record(&mut block[n]).results(|| label.to_string())? {
             n += 1;
         }
         if n == 0 {
@@ -391,7 +388,7 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
             .into_par_iter()
             .map(|c| {
                 Column::parse(kinds[c], block, c, first_row)
-                    .map_err(|e| format!("{label}: column {}: {e}", header[c]))
+                    .map_err(|e| Error::Results(format!("{label}: column {}: {e}", header[c])))
             })
             .collect::<Result<_, _>>()?;
         let mut rg = w.next_row_group().map_err(werr)?;
@@ -418,32 +415,39 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted, String> 
     }
     w.close().map_err(werr)?;
     let bytes = std::fs::metadata(&tmp).map(|m| m.len()).unwrap_or(0);
-    std::fs::rename(&tmp, out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::rename(&tmp, out).io(|| out.display().to_string())?;
     Ok(Converted { rows, bytes })
 }
 
 /// Writes the Parquet results file `path` as the CSV the run would have written (identity
 /// line, header, run records, rows), for `merge`: streaming, so memory stays flat.
-pub fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64, String> {
+pub fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64> {
     let rows = ParquetRows::open(path)?;
-    let mut w = BufWriter::new(
-        File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?,
-    );
-    let io = |e: std::io::Error| format!("writing {}: {e}", out.display());
+    let mut w =
+        BufWriter::new(File::create(out).io(|| format!("cannot create {}", out.display()))?);
+    let io = |e: std::io::Error| Error::Io {
+        what: format!("writing {}", out.display()),
+        source: e,
+    };
     if let Some(tag) = rows.comments.first() {
         writeln!(w, "{tag}").map_err(io)?;
     }
     let mut cw = csv::WriterBuilder::new().from_writer(Vec::new());
-    cw.write_record(&rows.header).map_err(|e| e.to_string())?;
-    w.write_all(&cw.into_inner().map_err(|e| e.to_string())?)
-        .map_err(io)?;
+    cw.write_record(&rows.header)
+        .results(|| format!("writing {}", out.display()))?;
+    w.write_all(
+        &cw.into_inner()
+            .results(|| format!("writing {}", out.display()))?,
+    )
+    .map_err(io)?;
     for run in rows.comments.iter().skip(1) {
         writeln!(w, "{run}").map_err(io)?;
     }
     let mut n = 0;
     let mut cw = csv::WriterBuilder::new().from_writer(w);
     for row in rows {
-        cw.write_record(&row?).map_err(|e| e.to_string())?;
+        cw.write_record(&row?)
+            .results(|| format!("writing {}", out.display()))?;
         n += 1;
     }
     cw.flush().map_err(io)?;

@@ -49,7 +49,7 @@ pub fn provenance(t: &Table) -> String {
 
 /// The summary text: counts by status, the best `top` rows by `by` (smallest first), and per
 /// varying parameter the `by` metric's statistics for each of its values.
-pub fn summary(path: &Path, by: &str, top: usize) -> Result<String, String> {
+pub fn summary(path: &Path, by: &str, top: usize) -> crate::error::Result<String> {
     let t = Table::read(path)?;
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;

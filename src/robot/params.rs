@@ -52,38 +52,44 @@ impl Default for RobotParams<f64> {
 
 impl RobotParams<f64> {
     /// Checks that every parameter is physically meaningful; the message names the offending one.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::error::Result<()> {
         for (i, &m) in self.m.iter().enumerate() {
             if !(m.is_finite() && m > 0.0) {
-                return Err(format!("m{} must be a positive mass in kg, got {m}", i + 1));
+                return Err(crate::error::Error::Invalid(format!(
+                    "m{} must be a positive mass in kg, got {m}",
+                    i + 1
+                )));
             }
         }
         for (i, &l) in self.l.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
-                return Err(format!(
+                return Err(crate::error::Error::Invalid(format!(
                     "l{} must be a positive length in m, got {l}",
                     i + 1
-                ));
+                )));
             }
         }
         for (i, &lc) in self.lc.iter().enumerate() {
             if !(lc.is_finite() && lc >= 0.0) {
-                return Err(format!(
+                return Err(crate::error::Error::Invalid(format!(
                     "lc{} must be a non-negative length in m, got {lc}",
                     i + 1
-                ));
+                )));
             }
         }
         for (i, &j) in self.inertia.iter().enumerate() {
             if !(j.is_finite() && j >= 0.0) {
-                return Err(format!(
+                return Err(crate::error::Error::Invalid(format!(
                     "i{} must be a non-negative inertia in kg m^2, got {j}",
                     i + 1
-                ));
+                )));
             }
         }
         if !self.g.is_finite() {
-            return Err(format!("g must be finite, got {}", self.g));
+            return Err(crate::error::Error::Invalid(format!(
+                "g must be finite, got {}",
+                self.g
+            )));
         }
         Ok(())
     }

@@ -149,7 +149,9 @@ fn robot(r: &Row) -> Result<RobotParams, BuildError> {
         ],
         g: r.num(Key::ROBOT_G),
     };
-    robot.validate().map_err(|m| e_section("robot", m))?;
+    robot
+        .validate()
+        .map_err(|e| e_section("robot", e.to_string()))?;
     Ok(robot)
 }
 
@@ -165,12 +167,12 @@ fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
     };
     trajectory
         .validate()
-        .map_err(|m| e_section("trajectory", m))?;
+        .map_err(|e| e_section("trajectory", e.to_string()))?;
     // The whole circle must be reachable in the chosen assembly mode.
     r.sweep
         .cache
         .reach(robot, &trajectory)
-        .map_err(|m| e_section("trajectory", m))?;
+        .map_err(|e| e_section("trajectory", e.to_string()))?;
     Ok(trajectory)
 }
 

@@ -89,7 +89,7 @@ impl BuildCache {
 
     /// Whether `robot` reaches every point of `trajectory` (checked at 65 points of the circle's
     /// timing); the error says where it does not.
-    pub fn reach(&self, robot: &RobotParams, trajectory: &Trajectory) -> Result<(), String> {
+    pub fn reach(&self, robot: &RobotParams, trajectory: &Trajectory) -> crate::error::Result<()> {
         let key = bits(
             robot
                 .m
@@ -124,6 +124,7 @@ impl BuildCache {
         } else {
             check()
         }
+        .map_err(crate::error::Error::Invalid)
     }
 
     /// The coupling of `n` robots under `scheme` over `topology` with strength `c`, and its

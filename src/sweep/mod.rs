@@ -54,7 +54,25 @@ pub struct Sweep {
     grid_rows: u64,
     rows: u64,
     cache: std::sync::Arc<cache::BuildCache>,
+    built: std::sync::Arc<Built>,
 }
+
+/// The networks the validation built, kept for the run to take, so that each row is built once
+/// (sweeps of at most [`KEEP_ROBOTS`] robots in all; larger ones are built again by the run).
+#[derive(Default)]
+struct Built(std::sync::Mutex<Vec<Option<crate::model::Network>>>);
+
+impl std::fmt::Debug for Built {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kept = self.0.lock().map_or(0, |b| b.iter().flatten().count());
+        write!(f, "Built({kept} networks kept)")
+    }
+}
+
+/// Most robots, over all rows, whose networks the validation keeps for the run: about 64 MB
+/// (a four-robot network holds about 1 KB), so that a sweep of up to 65,536 such rows is
+/// built once.
+const KEEP_ROBOTS: u64 = 262_144;
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
     SpecError {
@@ -104,6 +122,7 @@ impl Sweep {
             grid_rows,
             rows,
             cache: Default::default(),
+            built: Default::default(),
         };
         sweep.cache.set_policy(
             !sweep.sampled_under(&["robot.", "trajectory."]),
@@ -147,16 +166,31 @@ impl Sweep {
     /// The smallest number any row can take for parameter `name` (`None` for a parameter that
     /// is not a number).
     pub fn lowest(&self, name: &str) -> Option<f64> {
+        self.bounds(name).map(|b| b.0)
+    }
+
+    /// The largest number any row can take for parameter `name` (`None` for a parameter that
+    /// is not a number).
+    pub fn highest(&self, name: &str) -> Option<f64> {
+        self.bounds(name).map(|b| b.1)
+    }
+
+    /// The smallest and the largest number any row can take for parameter `name`.
+    fn bounds(&self, name: &str) -> Option<(f64, f64)> {
         let num = |v: &Value| match v {
             Value::Num(x) => Some(*x),
             Value::Int(k) => Some(*k as f64),
             _ => None,
         };
         match &self.params[self.param_index(name)?].values {
-            Values::Fixed(v) => num(v),
-            Values::List(l) => l.iter().filter_map(num).reduce(f64::min),
+            Values::Fixed(v) => num(v).map(|x| (x, x)),
+            Values::List(l) => l
+                .iter()
+                .filter_map(num)
+                .map(|x| (x, x))
+                .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1))),
             Values::Range { from, to, .. } | Values::Sampled { from, to, .. } => {
-                Some(from.min(*to))
+                Some((from.min(*to), from.max(*to)))
             }
         }
     }
@@ -227,6 +261,26 @@ impl Sweep {
         })
     }
 
+    /// The network of row `row` for its run: the one the validation built, taken (each row of
+    /// a sweep of at most [`KEEP_ROBOTS`] robots is built once), or else built now. `vals` are
+    /// [`Sweep::assignment`]`(row)`.
+    pub fn take_network(
+        &self,
+        row: u64,
+        vals: &[Value],
+    ) -> Result<crate::model::Network, SpecError> {
+        let kept = self
+            .built
+            .0
+            .lock()
+            .ok()
+            .and_then(|mut b| b.get_mut(row as usize).and_then(Option::take));
+        match kept {
+            Some(net) => Ok(net),
+            None => self.network_of(row, vals),
+        }
+    }
+
     /// The network of row `row`, whose parameter values `vals` are
     /// [`Sweep::assignment`]`(row)`.
     pub fn network_of(&self, row: u64, vals: &[Value]) -> Result<crate::model::Network, SpecError> {
@@ -246,6 +300,27 @@ impl Sweep {
     fn validate(&self) -> Result<(), SpecError> {
         const ALL: u64 = 100_000;
         const PER_AXIS: u64 = 1_000;
+        // `network.robots` is always a number (the catalogue's `Int`); the bound is its
+        // largest.
+        let most_robots = self
+            .highest(&Key::NETWORK_ROBOTS.name())
+            .map_or(u64::MAX, |n| n as u64);
+        if self.rows.saturating_mul(most_robots) <= KEEP_ROBOTS {
+            use rayon::prelude::*;
+            let built: Vec<_> = (0..self.rows)
+                .into_par_iter()
+                .map(|r| self.network(r))
+                .collect();
+            // The error of the first failing row, as below.
+            let nets = built
+                .into_iter()
+                .map(|n| n.map(Some))
+                .collect::<Result<Vec<_>, _>>()?;
+            if let Ok(mut b) = self.built.0.lock() {
+                *b = nets;
+            }
+            return Ok(());
+        }
         if self.rows <= ALL {
             use rayon::prelude::*;
             // The error of the first failing row, whichever thread finds it.
@@ -268,5 +343,44 @@ impl Sweep {
             stride *= a.len;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kept(s: &Sweep) -> usize {
+        s.built.0.lock().unwrap().iter().flatten().count()
+    }
+
+    #[test]
+    fn validation_builds_each_row_once_and_the_run_takes_it() {
+        let s = Sweep::from_toml_str(
+            "[network]\nrobots = [2, 3, 4]\n[initial]\nkind = \"random\"\n",
+            "t.toml",
+        )
+        .unwrap();
+        assert_eq!(kept(&s), 3);
+        let taken = s.take_network(1, &s.assignment(1)).unwrap();
+        assert_eq!(kept(&s), 2);
+        assert_eq!(format!("{taken:?}"), format!("{:?}", s.network(1).unwrap()));
+        // Taken once: a second run of the same sweep builds the row again, to the same network.
+        let again = s.take_network(1, &s.assignment(1)).unwrap();
+        assert_eq!(format!("{again:?}"), format!("{taken:?}"));
+        assert_eq!(kept(&s), 2);
+    }
+
+    #[test]
+    fn a_sweep_of_many_robots_is_not_kept() {
+        // 300 rows of 1,000 robots: over KEEP_ROBOTS, validated but not held.
+        let s = Sweep::from_toml_str(
+            "[network]\nrobots = 1000\n[initial]\nkind = \"random\"\n[sweep]\nreplicates = 300\n",
+            "t.toml",
+        );
+        match s {
+            Ok(s) => assert_eq!(kept(&s), 0),
+            Err(e) => panic!("{e}"),
+        }
     }
 }

@@ -400,8 +400,9 @@ fn expected(kind: &Kind) -> String {
     }
 }
 
-/// Checks a scalar TOML value against `kind`.
-pub fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String> {
+/// Checks a scalar TOML value against `kind`; the message is a [`SpecError`]'s, which the
+/// caller completes with the file and the key.
+pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String> {
     let bad = |got: &dyn fmt::Display| format!("expected {}, got {got}", expected(kind));
     match kind {
         Kind::Real(bound) => {
@@ -473,7 +474,7 @@ const MAX_RANGE_STEPS: i64 = 100_000_000;
 
 /// Parses one parameter's TOML value: a scalar, a list of scalars, or a range table
 /// `{ from, to, steps, log }` (`steps` omitted: sampled by the design).
-pub fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> {
+pub(crate) fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> {
     if def.kind == Kind::Matrix {
         return Ok(Values::Fixed(scalar(&def.kind, v, &def.name)?));
     }

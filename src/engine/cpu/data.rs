@@ -1,11 +1,10 @@
 //! The mutable state of a pack of networks during a run (the `mjData` of this crate), and what
 //! an observer sees at each metric sample.
 
-use super::plant::PlantData;
 use crate::control::{RhsOut, RhsWork};
 use crate::integrate::StepWork;
 use crate::metrics::{MetricAccumulator, Metrics, Status};
-use crate::model::Pack;
+use crate::model::{Pack, PlantPack};
 use crate::real::{Mask, Real, Vec2};
 
 /// The mutable state of every lane's network: allocated once before the first step, nothing
@@ -168,5 +167,52 @@ impl Observer<f64> for Observe<'_> {
             q_dot: &data.q_dot,
             out: &data.now,
         });
+    }
+}
+
+/// One control instant's measurements of every robot.
+#[derive(Clone, Debug)]
+pub(super) struct Measurement<R> {
+    /// Measured angles (rad).
+    pub(super) q: Vec<Vec2<R>>,
+    /// Measured velocities (rad/s).
+    pub(super) q_dot: Vec<Vec2<R>>,
+    /// The estimated accelerations `a^` (rad/s^2).
+    pub(super) a: Vec<Vec2<R>>,
+}
+
+/// The controller's state in the plant mode: the held torques and the measurements the delay
+/// still needs.
+#[derive(Clone, Debug)]
+pub struct PlantData<R> {
+    /// Commanded torque per robot, held until the next control instant (N m).
+    pub tau_cmd: Vec<Vec2<R>>,
+    /// Applied torque `sat(tau_cmd)` (N m).
+    pub tau: Vec<Vec2<R>>,
+    /// The last `d + 1` instants' measurements, instant `m` at `m % (d + 1)`.
+    pub(super) history: Vec<Measurement<R>>,
+    /// What the neighbours are seen at before `t = d Ts`: the initial state, `a^ = 0`.
+    pub(super) initial: Measurement<R>,
+    /// Control instants taken.
+    pub(super) instants: u64,
+}
+
+impl<R: Real> PlantData<R> {
+    /// Fresh controller state for `pack`'s plants.
+    pub(super) fn new(pack: &Pack<R>, plant: &PlantPack<R>) -> Self {
+        let n = pack.robots;
+        let zeros = vec![Vec2::zeros(); n];
+        let initial = Measurement {
+            q: pack.q0.clone(),
+            q_dot: pack.qd0.clone(),
+            a: zeros.clone(),
+        };
+        PlantData {
+            tau_cmd: zeros.clone(),
+            tau: zeros,
+            history: vec![initial.clone(); plant.delay + 1],
+            initial,
+            instants: 0,
+        }
     }
 }

@@ -2,6 +2,7 @@
 //! at once, each with its own step length and end.
 
 use super::data::{not_finite, too_fast, Observer, PackData};
+use super::plant;
 use super::table::LaneTables;
 use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
 use crate::disturbance::Side;
@@ -98,7 +99,8 @@ pub(super) fn take_sample<R: Real, O: Observer<R>>(
     }
 }
 
-/// The state at `t = 0`: evaluated, checked and sampled.
+/// The state at `t = 0`: evaluated, checked and sampled (in the plant mode, after the first
+/// control instant).
 #[inline(always)]
 pub(super) fn start<R: Real, O: Observer<R>>(
     pack: &Pack<R>,
@@ -107,12 +109,29 @@ pub(super) fn start<R: Real, O: Observer<R>>(
     out_of_reach: R::Mask,
     observe: &mut O,
 ) {
-    evaluate_now(pack, data, Side::Right, des, out_of_reach);
+    match &pack.plant {
+        None => evaluate_now(pack, data, Side::Right, des, out_of_reach),
+        Some(plant) => plant::start(pack, plant, data, des, out_of_reach),
+    }
     data.stop(
         too_fast(&data.q_dot, pack.metrics.speed_limit),
         Status::Diverged,
     );
-    take_sample(data, R::zero(), data.running, observe);
+    sample_step(pack, data, R::zero(), observe);
+}
+
+/// The metric sample at the data's state, ending a step of `dt` (s), in every running lane.
+#[inline(always)]
+fn sample_step<R: Real, O: Observer<R>>(
+    pack: &Pack<R>,
+    data: &mut PackData<R>,
+    dt: R,
+    observe: &mut O,
+) {
+    if let Some(plant) = &pack.plant {
+        plant::count_saturated(plant, data);
+    }
+    take_sample(data, dt, data.running, observe);
 }
 
 /// Steps `k0..k1` of the run (the start first when `k0 == 0`), reading the desired state from
@@ -126,25 +145,39 @@ pub(super) fn advance<R: Real, O: Observer<R>>(
     k1: u64,
     observe: &mut O,
 ) {
-    let plant = pack.plant.is_some();
     if k0 == 0 {
         let (des, out) = desireds.initial(pack);
-        if plant {
-            super::plant::start(pack, data, &des, out, observe);
-        } else {
-            start(pack, data, &des, out, observe);
-        }
+        start(pack, data, &des, out, observe);
     }
     for k in k0..k1 {
         if !data.running.any() {
             break;
         }
-        if plant {
-            if finish_lanes(pack, data, k) {
-                super::plant::step(pack, data, desireds, k, observe);
-            }
-        } else {
-            step(pack, data, desireds, k, observe);
+        step(pack, data, desireds, k, observe);
+    }
+}
+
+/// The inner stages of a step: the coupled loop's in the exact mode, each plant's under its
+/// held torque in the plant mode.
+enum StepStages<'a, 'd, R: Real> {
+    Exact(FixedStages<'a, 'd, R>),
+    Plant(plant::PlantStages<'a, R>),
+}
+
+impl<R: Real> Stages<R> for StepStages<'_, '_, R> {
+    #[inline(always)]
+    fn stage(
+        &mut self,
+        s: usize,
+        t: R,
+        side: Side,
+        q: &[Vec2<R>],
+        q_dot: &[Vec2<R>],
+        q_ddot: &mut [Vec2<R>],
+    ) -> R::Mask {
+        match self {
+            StepStages::Exact(st) => st.stage(s, t, side, q, q_dot, q_ddot),
+            StepStages::Plant(st) => st.stage(s, t, side, q, q_dot, q_ddot),
         }
     }
 }
@@ -238,12 +271,23 @@ fn step<R: Real, O: Observer<R>>(
     let h = R::select(last, pack.last_dt, pack.dt);
     // Times from the step index, not by accumulation, so that rows agree across engines.
     let t_new = R::select(last, pack.duration, R::splat((k + 1) as f64) * pack.dt);
-    let mut stages = FixedStages {
-        pack,
-        desireds,
-        k,
-        work: &mut data.work,
-        out: &mut data.stage_out,
+    let mut stages = match &pack.plant {
+        None => StepStages::Exact(FixedStages {
+            pack,
+            desireds,
+            k,
+            work: &mut data.work,
+            out: &mut data.stage_out,
+        }),
+        Some(plant) => StepStages::Plant(plant::PlantStages {
+            pack,
+            plant,
+            tau: &data
+                .plant
+                .as_ref()
+                .expect("plant data in the plant mode")
+                .tau,
+        }),
     };
     let singular = rk_step(
         tab,
@@ -266,14 +310,17 @@ fn step<R: Real, O: Observer<R>>(
     std::mem::swap(&mut data.q_dot, &mut data.step.qd_new);
     data.t = t_new;
     let (des, out_of_reach) = desireds.entry(pack, k, tab.b.len() - 1, t_new);
-    evaluate_now(pack, data, Side::Right, &des, out_of_reach);
+    match &pack.plant {
+        None => evaluate_now(pack, data, Side::Right, &des, out_of_reach),
+        Some(plant) => plant::end_step(pack, plant, data, k, &des, out_of_reach),
+    }
     // Lanes that stopped during this step took k steps; the others have taken k + 1.
     for i in 0..R::LANES {
         if running_before.lane(i) {
             data.steps[i] = if data.running.lane(i) { k + 1 } else { k };
         }
     }
-    take_sample(data, h, data.running, observe);
+    sample_step(pack, data, h, observe);
 }
 
 /// Stops the lanes still running after the last step, `ok`.

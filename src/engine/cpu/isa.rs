@@ -11,6 +11,7 @@
 //! `SYNCSWEEP_SIMD=scalar|sse2|avx2|avx512|neon` forces a choice (for tests and
 //! measurements); asking for one the CPU lacks is an error.
 
+use crate::error::{Error, Result};
 use std::fmt;
 
 /// An instruction set the CPU engine can run its kernels with.
@@ -94,7 +95,7 @@ impl Isa {
     }
 
     /// The widest available one, or `SYNCSWEEP_SIMD`'s choice.
-    pub fn best() -> Result<Isa, String> {
+    pub fn best() -> Result<Isa> {
         match std::env::var("SYNCSWEEP_SIMD") {
             Ok(name) if !name.is_empty() => Isa::from_name(&name),
             _ => Ok(Isa::widest()),
@@ -107,22 +108,22 @@ impl Isa {
     }
 
     /// The instruction set called `name`, if this CPU has it.
-    pub fn from_name(name: &str) -> Result<Isa, String> {
+    pub fn from_name(name: &str) -> Result<Isa> {
         let isa = Isa::parse(name).ok_or_else(|| {
-            format!(
+            Error::Invalid(format!(
                 "SYNCSWEEP_SIMD={name}: unknown; expected one of {}",
                 Isa::ALL.map(|i| i.name()).join(", ")
-            )
+            ))
         })?;
         if !isa.is_available() {
-            return Err(format!(
+            return Err(Error::Unavailable(format!(
                 "SYNCSWEEP_SIMD={name}: this CPU cannot run it; it can run {}",
                 Isa::available()
                     .iter()
                     .map(|i| i.name())
                     .collect::<Vec<_>>()
                     .join(", ")
-            ));
+            )));
         }
         Ok(isa)
     }

@@ -6,62 +6,16 @@
 //! Between control instants the robots are independent: a stage is one plant evaluation per
 //! robot, `D_p q_ddot = sat(tau) + tau_ext - tau_f - C_p q_dot - G_p`, with no coupling loop.
 
-use super::data::{not_finite, too_fast, Observer, PackData};
-use super::fixed::{take_sample, Desireds};
+use super::data::{not_finite, PackData};
 use crate::control::{error_row, pd_feedback};
 use crate::disturbance::{disturbance_force, Side};
-use crate::integrate::{rk_step, tableau, Stages};
+use crate::integrate::Stages;
 use crate::metrics::Status;
 use crate::model::{Pack, PlantPack};
 use crate::plant::{normal_pair, Measured};
 use crate::real::{Mask, Real, Vec2};
 use crate::robot::dynamics::reduced_dynamics;
 use crate::trajectory::Desired;
-
-/// One control instant's measurements of every robot.
-#[derive(Clone, Debug)]
-struct Measurement<R> {
-    q: Vec<Vec2<R>>,
-    q_dot: Vec<Vec2<R>>,
-    /// The estimated accelerations `a^` (rad/s^2).
-    a: Vec<Vec2<R>>,
-}
-
-/// The controller's state in the plant mode: the held torques and the measurements the delay
-/// still needs.
-#[derive(Clone, Debug)]
-pub struct PlantData<R> {
-    /// Commanded torque per robot, held until the next control instant (N m).
-    pub tau_cmd: Vec<Vec2<R>>,
-    /// Applied torque `sat(tau_cmd)` (N m).
-    pub tau: Vec<Vec2<R>>,
-    /// The last `d + 1` instants' measurements, instant `m` at `m % (d + 1)`.
-    history: Vec<Measurement<R>>,
-    /// What the neighbours are seen at before `t = d Ts`: the initial state, `a^ = 0`.
-    initial: Measurement<R>,
-    /// Control instants taken.
-    instants: u64,
-}
-
-impl<R: Real> PlantData<R> {
-    /// Fresh controller state for `pack`'s plants.
-    pub fn new(pack: &Pack<R>, plant: &PlantPack<R>) -> Self {
-        let n = pack.robots;
-        let zeros = vec![Vec2::zeros(); n];
-        let initial = Measurement {
-            q: pack.q0.clone(),
-            q_dot: pack.qd0.clone(),
-            a: zeros.clone(),
-        };
-        PlantData {
-            tau_cmd: zeros.clone(),
-            tau: zeros,
-            history: vec![initial.clone(); plant.delay + 1],
-            initial,
-            instants: 0,
-        }
-    }
-}
 
 /// The plants' accelerations at `(t, q, q_dot)` under the applied torques `tau`, pulses seen
 /// from `side`; with `p`, also the end effectors. Returns the singular lanes.
@@ -96,10 +50,11 @@ fn plant_accelerations<R: Real>(
     singular
 }
 
-struct PlantStages<'a, R: Real> {
-    pack: &'a Pack<R>,
-    plant: &'a PlantPack<R>,
-    tau: &'a [Vec2<R>],
+/// The inner stages of a step: each plant under its held torque `tau` (N m).
+pub(super) struct PlantStages<'a, R: Real> {
+    pub(super) pack: &'a Pack<R>,
+    pub(super) plant: &'a PlantPack<R>,
+    pub(super) tau: &'a [Vec2<R>],
 }
 
 impl<R: Real> Stages<R> for PlantStages<'_, R> {
@@ -242,15 +197,10 @@ fn evaluate_now<R: Real>(
     data.stop(bad, Status::Diverged);
 }
 
-/// The sample at the data's state, ending a step of `dt` (s), with the count of torque
-/// components whose command exceeds the limit.
+/// Counts, for the sample at the data's state, the torque components whose command exceeds
+/// the limit.
 #[inline(always)]
-fn sample<R: Real, O: Observer<R>>(
-    plant: &PlantPack<R>,
-    data: &mut PackData<R>,
-    dt: R,
-    observe: &mut O,
-) {
+pub(super) fn count_saturated<R: Real>(plant: &PlantPack<R>, data: &mut PackData<R>) {
     let pd = data.plant.as_ref().expect("plant data in the plant mode");
     let lim = plant.tau_max;
     let mut over = R::zero();
@@ -259,73 +209,34 @@ fn sample<R: Real, O: Observer<R>>(
         over += R::select(t.y.abs().gt(lim.y), R::splat(1.0), R::zero());
     }
     data.metrics.saturated(data.t, over, data.running);
-    take_sample(data, dt, data.running, observe);
 }
 
-/// The state at `t = 0`: the first control instant, evaluated, checked and sampled.
+/// The state at `t = 0`: the first control instant, then the evaluation under its torque.
 #[inline(always)]
-pub(super) fn start<R: Real, O: Observer<R>>(
+pub(super) fn start<R: Real>(
     pack: &Pack<R>,
+    plant: &PlantPack<R>,
     data: &mut PackData<R>,
     des: &Desired<R>,
     out_of_reach: R::Mask,
-    observe: &mut O,
 ) {
-    let plant = pack.plant.as_ref().expect("a plant pack");
     control(pack, plant, data, des);
     evaluate_now(pack, plant, data, des, out_of_reach);
-    data.stop(
-        too_fast(&data.q_dot, pack.metrics.speed_limit),
-        Status::Diverged,
-    );
-    sample(plant, data, R::zero(), observe);
 }
 
-/// Step `k` of every running lane (`fixed::step` for the plant mode).
+/// The end of step `k` (`fixed::evaluate_now` for the plant mode): a control instant at every
+/// `n`-th step end, then the evaluation under the held torque.
 #[inline(always)]
-pub(super) fn step<R: Real, O: Observer<R>>(
+pub(super) fn end_step<R: Real>(
     pack: &Pack<R>,
+    plant: &PlantPack<R>,
     data: &mut PackData<R>,
-    desireds: &Desireds,
     k: u64,
-    observe: &mut O,
+    des: &Desired<R>,
+    out_of_reach: R::Mask,
 ) {
-    let plant = pack.plant.as_ref().expect("a plant pack");
-    let tab = tableau(pack.method);
-    let last = R::Mask::from_fn(|i| k + 1 == pack.steps[i]);
-    let h = R::select(last, pack.last_dt, pack.dt);
-    let t_new = R::select(last, pack.duration, R::splat((k + 1) as f64) * pack.dt);
-    let tau = &data.plant.as_ref().expect("plant data").tau;
-    let mut stages = PlantStages { pack, plant, tau };
-    let singular = rk_step(
-        tab,
-        data.t,
-        h,
-        &data.q,
-        &data.q_dot,
-        &data.now.q_ddot,
-        &mut data.step,
-        &mut stages,
-    );
-    let running_before = data.running;
-    data.stop(singular, Status::Singular);
-    let st = &data.step;
-    let bad = not_finite(&st.q_new)
-        | not_finite(&st.qd_new)
-        | too_fast(&st.qd_new, pack.metrics.speed_limit);
-    data.stop(bad, Status::Diverged);
-    std::mem::swap(&mut data.q, &mut data.step.q_new);
-    std::mem::swap(&mut data.q_dot, &mut data.step.qd_new);
-    data.t = t_new;
-    let (des, out_of_reach) = desireds.entry(pack, k, tab.b.len() - 1, t_new);
     if (k + 1) % plant.control_steps == 0 {
-        control(pack, plant, data, &des);
+        control(pack, plant, data, des);
     }
-    evaluate_now(pack, plant, data, &des, out_of_reach);
-    for i in 0..R::LANES {
-        if running_before.lane(i) {
-            data.steps[i] = if data.running.lane(i) { k + 1 } else { k };
-        }
-    }
-    sample(plant, data, h, observe);
+    evaluate_now(pack, plant, data, des, out_of_reach);
 }

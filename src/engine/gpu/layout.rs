@@ -4,7 +4,7 @@
 //! into the flat buffers the kernels index with offsets. Every struct is laid out so that
 //! neither side inserts padding (`vec2<f32>` fields at even words).
 
-use super::prelude::{gpu_struct, WgslType};
+use super::wgsl::{gpu_struct, WgslType};
 use crate::disturbance::{on_step_grid, Side};
 use crate::integrate::tableau;
 use crate::metrics::{Metrics, Status};
@@ -292,9 +292,6 @@ pub fn law_code(l: Law) -> u32 {
 pub fn method_code(m: Method) -> u32 {
     m as u32
 }
-
-/// WGSL `METHOD_DOPRI5`: the adaptive method, stepped by the `step_adaptive` entry point.
-pub const METHOD_DOPRI5: u32 = Method::Dopri5 as u32;
 
 /// The WGSL `SIDE_*` names of the pulse sides.
 pub const SIDES: [(&str, Side); 2] = [("RIGHT", Side::Right), ("LEFT", Side::Left)];

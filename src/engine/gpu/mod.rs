@@ -12,9 +12,11 @@
 
 pub mod check;
 mod context;
-pub mod layout;
-pub mod pipelines;
+pub(crate) mod layout;
+pub(crate) mod pipelines;
 pub(crate) mod prelude;
+pub(crate) mod variant;
+pub(crate) mod wgsl;
 
 pub use check::{check, CheckReport};
 pub use context::{best_adapter, list_adapters, AdapterReport};
@@ -24,8 +26,10 @@ use crate::model::{Method, Network};
 use crate::trace::{Trace, TracePoint};
 use bytemuck::Zeroable;
 use layout::*;
-use pipelines::{Pipelines, Spec, CAPACITIES, MAX_ROBOTS};
+use pipelines::Pipelines;
 use std::fmt;
+pub use variant::Spec;
+use variant::{CAPACITIES, MAX_ROBOTS};
 use wgpu::util::DeviceExt;
 
 /// Why the GPU engine cannot do what was asked.

@@ -1,8 +1,8 @@
 //! Shader assembly and the compute pipelines, created once per variant and reused.
 
-use super::layout::{net_params, Access, BINDINGS};
+use super::layout::{Access, BINDINGS};
+use super::variant::Spec;
 use super::GpuError;
-use crate::model::Network;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -72,95 +72,6 @@ pub const SHADER_FILES: [(&str, &str); 10] = [
 
 /// The test entry points live in their own file, compiled only when a test kernel is used.
 pub const TEST_SHADER: (&str, &str) = ("tests.wgsl", include_str!("../../../shaders/tests.wgsl"));
-
-/// The private-array capacities compiled: a network runs in the smallest that holds it.
-pub const CAPACITIES: [u32; 3] = [4, 16, 64];
-
-/// The largest network the kernels take.
-pub const MAX_ROBOTS: usize = 64;
-
-/// WGSL `SPEC_ANY`: the setting is read from each network.
-pub const ANY: u32 = 255;
-
-/// What every network of one step dispatch shares, fixed into its pipeline as the override
-/// constants `SPEC_*` of the prelude so that the compiler drops the code of every other case
-/// (lavapipe runs both sides of each branch, masked, so dead code there costs in full). The
-/// host groups a batch's networks by it; a sweep usually has one or a few.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Spec {
-    /// Robots of every network ([`ANY`]: read from each).
-    pub robots: u32,
-    /// `LAW_*` of the networks.
-    pub law: u32,
-    /// 1: errors are wrapped.
-    pub wrap: u32,
-    /// 0 euler, 1 ode3, 2 rk4.
-    pub method: u32,
-    /// 0: no network has a pulse; 1: some may.
-    pub pulses: u32,
-    /// 1: the plant mode (MODEL.md 9); 0: the exact mode.
-    pub plant: u32,
-}
-
-impl Spec {
-    /// The specialisation `net` runs under in the variant of `capacity` robots. The robot
-    /// count is fixed only at capacity 4: unrolled loops of up to 16 robots took lavapipe 20 to
-    /// 40 s to compile (BENCHMARKS.md).
-    pub fn of(net: &Network, capacity: u32) -> Spec {
-        let p = net_params(net);
-        Spec {
-            robots: if capacity <= 4 { p.n_robots } else { ANY },
-            law: p.law,
-            wrap: p.wrap_errors,
-            method: p.method,
-            pulses: u32::from(!net.disturbances.is_empty()),
-            plant: p.plant,
-        }
-    }
-
-    /// The WGSL override constants, and what each fixes.
-    pub const OVERRIDES: [(&'static str, &'static str); 7] = [
-        (
-            "SPEC_ROBOTS",
-            "The robots of every network: loops over robots get a constant trip count, which \
-             lets the compiler unroll them and index the private arrays by constants.",
-        ),
-        ("SPEC_LAW", "LAW_* of every network."),
-        ("SPEC_WRAP", "1: every network wraps its errors."),
-        ("SPEC_METHOD", "METHOD_* of every network."),
-        ("SPEC_PULSES", "0: no network of the dispatch has a pulse."),
-        ("SPEC_TRACE", "0: the dispatch traces nothing."),
-        (
-            "SPEC_PLANT",
-            "1: every network is in the plant mode; 0: none is.",
-        ),
-    ];
-
-    fn constants(&self) -> [(&'static str, f64); 7] {
-        let v = [
-            self.robots,
-            self.law,
-            self.wrap,
-            self.method,
-            self.pulses,
-            // Traces run in the generic pipeline (one network never pays for a compile).
-            0,
-            self.plant,
-        ];
-        std::array::from_fn(|i| (Self::OVERRIDES[i].0, v[i] as f64))
-    }
-}
-
-/// Floats of each private copy of `M` and `M^{-1}` in the variant of `capacity` robots: the
-/// whole matrix up to 4 robots, none (storage reads) beyond, to keep private memory and
-/// lavapipe's compile time small (the speed of a copy at capacity 16 was not measured).
-pub fn mat_cache(capacity: u32) -> u32 {
-    if capacity <= 4 {
-        capacity * capacity
-    } else {
-        1
-    }
-}
 
 /// The generated prelude of the variant of `capacity` robots, then the kernels.
 pub fn source(capacity: u32, with_tests: bool) -> String {

@@ -5,138 +5,17 @@
 //! only and both sides change together. `shaders/prelude.wgsl` is a copy for readers, kept
 //! current by a test (it is never compiled).
 //!
-//! A struct gets its WGSL twin by being declared through [`gpu_struct!`]: the macro writes the
-//! `#[repr(C)]` Pod struct and a [`WgslStruct`] description of it (names, WGSL types, byte
+//! A struct gets its WGSL twin by being declared through `wgsl::gpu_struct!`: the macro writes
+//! the `#[repr(C)]` Pod struct and a `WgslStruct` description of it (names, WGSL types, byte
 //! offsets, doc comments). A naga reflection test checks that WGSL lays each one out at the
 //! offsets Rust gives it (`tests::wgsl_layout_matches_rust`).
 
 use super::layout::{self, Access, BINDINGS};
-use super::pipelines::{mat_cache, Spec, ANY};
+use super::variant::{mat_cache, Spec, ANY};
+use super::wgsl::StructDef;
 use crate::integrate::{tableau, DOPRI5};
 use crate::model::{Law, Method};
 use std::fmt::Write;
-
-/// A Rust type with a WGSL spelling of the same size and layout.
-pub trait WgslType {
-    /// The WGSL type name.
-    fn wgsl() -> String;
-}
-
-impl WgslType for f32 {
-    fn wgsl() -> String {
-        "f32".into()
-    }
-}
-
-impl WgslType for u32 {
-    fn wgsl() -> String {
-        "u32".into()
-    }
-}
-
-/// `[f32; 2]` is a `vec2<f32>` (a joint pair, a point, a force): WGSL aligns it to 8 bytes, so
-/// a struct places it at an even word (the reflection test holds every struct to that).
-/// Longer arrays are `array<f32, N>` (4-byte aligned, stride 4).
-impl<const N: usize> WgslType for [f32; N] {
-    fn wgsl() -> String {
-        if N == 2 {
-            "vec2<f32>".into()
-        } else {
-            format!("array<f32, {N}>")
-        }
-    }
-}
-
-/// One field of a [`WgslStruct`].
-#[derive(Clone, Debug)]
-pub struct Member {
-    /// Field name, the same on both sides.
-    pub name: &'static str,
-    /// WGSL type.
-    pub wgsl: String,
-    /// Byte offset in the Rust struct (`offset_of!`).
-    #[cfg_attr(not(test), allow(dead_code))] // read by the reflection test
-    pub offset: usize,
-    /// Bytes.
-    #[cfg_attr(not(test), allow(dead_code))]
-    pub size: usize,
-    /// The Rust doc comment, one entry per line; it becomes the WGSL comment.
-    pub doc: &'static [&'static str],
-}
-
-/// A `#[repr(C)]` struct with a WGSL twin of the same name less its `Gpu` prefix.
-pub trait WgslStruct: bytemuck::Pod {
-    /// The WGSL name.
-    const NAME: &'static str;
-    /// The Rust doc comment, one entry per line.
-    const DOC: &'static [&'static str];
-    /// The fields in order.
-    fn members() -> Vec<Member>;
-}
-
-/// Declares a `#[repr(C)]` Pod struct whose WGSL twin is written by [`prelude`]: `pub struct
-/// GpuX => X { /// doc \n pub field: type, ... }`. Field types must implement [`WgslType`].
-macro_rules! gpu_struct {
-    (
-        $(#[doc = $doc:literal])*
-        pub struct $rust:ident => $wgsl:ident {
-            $( $(#[doc = $fdoc:literal])* pub $f:ident : $t:ty ),* $(,)?
-        }
-    ) => {
-        $(#[doc = $doc])*
-        #[repr(C)]
-        #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-        pub struct $rust {
-            $( $(#[doc = $fdoc])* pub $f: $t ),*
-        }
-
-        impl $crate::engine::gpu::prelude::WgslStruct for $rust {
-            const NAME: &'static str = stringify!($wgsl);
-            const DOC: &'static [&'static str] = &[$($doc),*];
-            fn members() -> Vec<$crate::engine::gpu::prelude::Member> {
-                vec![$($crate::engine::gpu::prelude::Member {
-                    name: stringify!($f),
-                    wgsl: <$t as $crate::engine::gpu::prelude::WgslType>::wgsl(),
-                    offset: std::mem::offset_of!($rust, $f),
-                    size: std::mem::size_of::<$t>(),
-                    doc: &[$($fdoc),*],
-                }),*]
-            }
-        }
-
-        impl $crate::engine::gpu::prelude::WgslType for $rust {
-            fn wgsl() -> String {
-                stringify!($wgsl).into()
-            }
-        }
-    };
-}
-pub(crate) use gpu_struct;
-
-/// A struct's WGSL text and its description, for writing and for the reflection test.
-pub struct StructDef {
-    /// WGSL name.
-    pub name: &'static str,
-    /// Rust `size_of`.
-    #[cfg_attr(not(test), allow(dead_code))] // read by the reflection test
-    pub size: usize,
-    /// Doc lines.
-    pub doc: &'static [&'static str],
-    /// Fields.
-    pub members: Vec<Member>,
-}
-
-impl StructDef {
-    /// The description of `T`.
-    pub fn of<T: WgslStruct>() -> StructDef {
-        StructDef {
-            name: T::NAME,
-            size: std::mem::size_of::<T>(),
-            doc: T::DOC,
-            members: T::members(),
-        }
-    }
-}
 
 fn comment(out: &mut String, indent: &str, doc: &[&str]) {
     for line in doc {
@@ -426,7 +305,8 @@ pub fn prelude(capacity: u32) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::gpu::pipelines::{source, CAPACITIES};
+    use crate::engine::gpu::pipelines::source;
+    use crate::engine::gpu::variant::CAPACITIES;
     use naga::{AddressSpace, StorageAccess, TypeInner};
 
     fn module(capacity: u32) -> naga::Module {

@@ -32,7 +32,8 @@ impl Table {
         let name = path.display().to_string();
         if crate::output::results::is_parquet(path) {
             // Parquet has rows, not lines: messages count rows from 1.
-            let t = crate::output::results::Table::read(path).map_err(PlotError)?;
+            let t =
+                crate::output::results::Table::read(path).map_err(|e| PlotError(e.to_string()))?;
             if t.rows.is_empty() {
                 return Err(PlotError(format!("{name} has no rows to plot")));
             }

@@ -2,7 +2,7 @@
 //! decodes its `test_out` records.
 
 use crate::engine::gpu::layout::{GpuDispatch, GpuNetState, Packed};
-use crate::engine::gpu::pipelines::CAPACITIES;
+use crate::engine::gpu::variant::CAPACITIES;
 use crate::engine::gpu::{GpuEngine, GpuError, Upload};
 use crate::real::Vec2;
 

@@ -3,7 +3,7 @@
 //! ([`RowTolerance`], [`compare_rows`]).
 
 use crate::engine::cpu;
-use crate::metrics::Metrics;
+use crate::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
 use crate::model::{Law, Method, Network};
 use crate::real::Vec2;
 use crate::robot::{Dynamics, Pose, RobotParams};
@@ -303,7 +303,7 @@ pub fn compare_rows(
         let references = adaptive.then(|| StepReferences::of(net, tol.adaptive_span));
         // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
         // this tolerance: the GPU's answer must be as accurate as the CPU engine's.
-        let own = |f: fn(&Metrics) -> Option<f64>| match &references {
+        let own = |f: &dyn Fn(&Metrics) -> Option<f64>| match &references {
             Some(r) if r.tight.status == c.status => std::iter::once(c)
                 .chain(r.near.iter().filter(|m| m.status == c.status))
                 .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
@@ -327,18 +327,6 @@ pub fn compare_rows(
             });
         }
         let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
-        let len = |q: &mut Quantity, f: fn(&Metrics) -> Option<f64>, name: &str| match (f(g), f(c))
-        {
-            (Some(a), Some(b)) => {
-                q.cmp(a, b, 1.0, tol.length + own(f), || format!("row {k} {name}"))
-            }
-            (a, b) => q.same(a.is_some(), b.is_some(), || {
-                format!("row {k} {name} presence")
-            }),
-        };
-        len(&mut qs[1], |m| m.sync_err_max, "sync_err_max");
-        len(&mut qs[1], |m| m.sync_err_final, "sync_err_final");
-        len(&mut qs[1], |m| m.track_err_final, "track_err_final");
         let d = net.stepping.duration;
         // Sums over the steps are Riemann sums over other partitions: two with steps of at most
         // dt differ by up to dt times the integrand's total variation, taken as 4x its peak.
@@ -350,15 +338,6 @@ pub fn compare_rows(
                 0.0
             }
         };
-        let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
-        qs[2].cmp(
-            g.sync_iae,
-            c.sync_iae,
-            d,
-            tol.length + (own(|m| Some(m.sync_iae)) + partition(c.sync_err_max)) / d,
-            || format!("row {k} sync_iae"),
-        );
-        let rms_scale = c.tau_rms.unwrap_or(1.0).abs().max(1e-3);
         // A mean over samples at other times, and a few more or fewer of them: half the
         // relative change of the mean square.
         let resampled = match (c.tau_peak, c.tau_rms) {
@@ -368,80 +347,55 @@ pub fn compare_rows(
             }
             _ => 0.0,
         };
-        for (a, b, name, extra) in [
-            (
-                g.tau_peak,
-                c.tau_peak,
-                "tau_peak",
-                own(|m| m.tau_peak) / c.tau_peak.unwrap_or(1.0).abs().max(1e-3),
-            ),
-            (
-                g.tau_rms,
-                c.tau_rms,
-                "tau_rms",
-                own(|m| m.tau_rms) / rms_scale + resampled,
-            ),
-        ] {
-            match (a, b) {
-                (Some(a), Some(b)) => qs[3].cmp(a, b, b.abs().max(1e-3), rel + extra, || {
-                    format!("row {k} {name}")
-                }),
-                (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
+        for col in &METRIC_COLUMNS {
+            let f = |m: &Metrics| (col.cell)(m, net).number();
+            let name = col.name;
+            // The group the quantity is reported in, its scale and its bound in that scale.
+            let (q, scale, bound) = match col.agreement {
+                Agreement::Steps | Agreement::Network => continue,
+                Agreement::SettleTime(which) => {
+                    let settle = Settle {
+                        which,
+                        name,
+                        time: &f,
+                    };
+                    compare_settle_time(net, settle, g, c, tol, k, &mut qs[5]);
+                    continue;
+                }
+                Agreement::Length => (1, 1.0, tol.length + own(&f)),
+                Agreement::SyncIntegral => {
+                    (2, d, tol.length + (own(&f) + partition(c.sync_err_max)) / d)
+                }
+                Agreement::Torque => {
+                    let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
+                    (3, scale, rel + own(&f) / scale)
+                }
+                Agreement::TorqueMean => {
+                    let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
+                    (3, scale, rel + own(&f) / scale + resampled)
+                }
+                Agreement::Share => (3, 1.0, 0.01),
+                Agreement::TorqueIntegral => {
+                    let scale = f(c).unwrap_or(0.0).abs().max(1e-6);
+                    let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
+                    (4, scale, rel + (own(&f) + partition(tau_sq_peak)) / scale)
+                }
+            };
+            match (f(g), f(c)) {
+                (Some(a), Some(b)) => qs[q].cmp(a, b, scale, bound, || format!("row {k} {name}")),
+                (a, b) => qs[q].same(a.is_some(), b.is_some(), || {
                     format!("row {k} {name} presence")
                 }),
             }
         }
-        // Saturation counts: a component within rounding of the limit may count on one
-        // engine only (the plant mode; 0 on both in the exact mode).
-        match (g.tau_sat_frac, c.tau_sat_frac) {
-            (Some(a), Some(b)) => qs[3].cmp(a, b, 1.0, 0.01, || format!("row {k} tau_sat_frac")),
-            (a, b) => qs[3].same(a.is_some(), b.is_some(), || {
-                format!("row {k} tau_sat_frac presence")
-            }),
-        }
-        let scale = c.effort.abs().max(1e-6);
-        qs[4].cmp(
-            g.effort,
-            c.effort,
-            scale,
-            rel + (own(|m| Some(m.effort)) + partition(tau_sq_peak)) / scale,
-            || format!("row {k} effort"),
-        );
-        for which in [Threshold::Sync, Threshold::Track] {
-            compare_settle_time(net, which, g, c, tol, k, &mut qs[5]);
-        }
     }
 }
 
-/// Which threshold a settle time watches.
-#[derive(Clone, Copy)]
-enum Threshold {
-    Sync,
-    Track,
-}
-
-impl Threshold {
-    fn time(self, m: &Metrics) -> Option<f64> {
-        match self {
-            Threshold::Sync => m.sync_time,
-            Threshold::Track => m.track_time,
-        }
-    }
-    fn name(self) -> &'static str {
-        match self {
-            Threshold::Sync => "sync_time",
-            Threshold::Track => "track_time",
-        }
-    }
-    /// `net` with this threshold moved by `delta` (m).
-    fn moved(self, net: &Network, delta: f64) -> Network {
-        let mut n = net.clone();
-        match self {
-            Threshold::Sync => n.metrics.eps_sync += delta,
-            Threshold::Track => n.metrics.eps_track += delta,
-        }
-        n
-    }
+/// A settle-time column: its threshold, name and value.
+struct Settle<'a> {
+    which: Threshold,
+    name: &'a str,
+    time: &'a dyn Fn(&Metrics) -> Option<f64>,
 }
 
 /// A settle time agrees when it is within `tol.time_steps` steps of the CPU's, or else within
@@ -449,7 +403,7 @@ impl Threshold {
 /// that hovers at its threshold may cross it many steps apart under a drift the lengths allow.
 fn compare_settle_time(
     net: &Network,
-    which: Threshold,
+    Settle { which, name, time }: Settle,
     g: &Metrics,
     c: &Metrics,
     tol: RowTolerance,
@@ -457,8 +411,7 @@ fn compare_settle_time(
     q: &mut Quantity,
 ) {
     let dt = net.stepping.dt;
-    let name = which.name();
-    let (tg, tc) = (which.time(g), which.time(c));
+    let (tg, tc) = (time(g), time(c));
     match (tg, tc) {
         (Some(a), Some(b)) if (a - b).abs() <= tol.time_steps * dt => {
             return q.cmp(a, b, dt, tol.time_steps, || format!("row {k} {name}"));
@@ -468,8 +421,10 @@ fn compare_settle_time(
     }
     // Never settling is settling at infinity; a looser threshold settles no later.
     let at = |delta: f64| {
-        let row = cpu::run_batch(std::slice::from_ref(&which.moved(net, delta)));
-        which.time(&row[0]).unwrap_or(f64::INFINITY)
+        let mut moved = net.clone();
+        *which.eps_mut(&mut moved.metrics) += delta;
+        let row = cpu::run_batch(std::slice::from_ref(&moved));
+        time(&row[0]).unwrap_or(f64::INFINITY)
     };
     let (a, b) = (at(tol.length), at(-tol.length));
     let (early, late) = (a.min(b), a.max(b));
