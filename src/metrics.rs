@@ -144,6 +144,8 @@ pub struct MetricColumn {
     pub cell: fn(m: &Metrics, net: &Network) -> Cell,
     /// How the GPU engine's value is held to the CPU engine's.
     pub agreement: Agreement,
+    /// What it is, as README's table of columns says (Markdown).
+    pub meaning: &'static str,
 }
 
 /// The metric columns of a results row, in order, after the parameters (README "Output").
@@ -153,80 +155,108 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_max),
         agreement: Agreement::Length,
+        meaning: "max over samples of the largest pairwise end-effector distance `max_{i<j} |P_i - P_j|`",
     },
     MetricColumn {
         name: "sync_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_final),
         agreement: Agreement::Length,
+        meaning: "the same at the last sample",
     },
     MetricColumn {
         name: "sync_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.sync_time),
         agreement: Agreement::SettleTime(Threshold::Sync),
+        meaning: "earliest sample time from which that distance stays under `eps_sync` (empty: never)",
     },
     MetricColumn {
         name: "track_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.track_err_final),
         agreement: Agreement::Length,
+        meaning: "`max_i |P_i - P_des|` at the last sample",
     },
     MetricColumn {
         name: "track_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.track_time),
         agreement: Agreement::SettleTime(Threshold::Track),
+        meaning: "as `sync_time`, for the tracking error and `eps_track`",
     },
     MetricColumn {
         name: "sync_iae",
         unit: "m s",
         cell: |m, _| Cell::Value(Some(m.sync_iae)),
         agreement: Agreement::SyncIntegral,
+        meaning: "sum over steps of `dt_k` times the synchronisation error",
     },
     MetricColumn {
         name: "tau_peak",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_peak),
         agreement: Agreement::Torque,
+        meaning: "largest absolute joint torque (in the plant mode: the applied, saturated and held torque, as `tau_rms` and `effort`)",
     },
     MetricColumn {
         name: "tau_rms",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_rms),
         agreement: Agreement::TorqueMean,
+        meaning: "root mean square of every torque sample",
     },
     MetricColumn {
         name: "effort",
         unit: "N^2 m^2 s",
         cell: |m, _| Cell::Value(Some(m.effort)),
         agreement: Agreement::TorqueIntegral,
+        meaning: "sum over steps of `dt_k * sum_i |tau_i|^2`",
     },
     MetricColumn {
         name: "tau_sat_frac",
         unit: "1",
         cell: |m, _| Cell::Value(m.tau_sat_frac),
         agreement: Agreement::Share,
+        meaning: "fraction of torque components (samples x robots x joints) commanded beyond `actuator.tau_max`; 0 in the exact mode",
     },
     MetricColumn {
         name: "lambda2",
         unit: "1",
         cell: |_, net| Cell::Value(net.lambda2),
         agreement: Agreement::Network,
+        meaning: "algebraic connectivity of the coupling graph (empty for `none`, or one robot)",
     },
     MetricColumn {
         name: "steps",
         unit: "1",
         cell: |m, _| Cell::Count(m.steps),
         agreement: Agreement::Steps,
+        meaning: "integrator steps taken",
     },
     MetricColumn {
         name: "status",
         unit: "",
         cell: |m, _| Cell::Name(m.status.name()),
         agreement: Agreement::Steps,
+        meaning: "`ok`, `diverged` (non-finite, or a joint speed over `metrics.speed_limit`), `singular` (cannot assemble, or a parallel singularity)",
     },
 ];
+
+/// README's table of the result columns (Markdown), written from [`METRIC_COLUMNS`]
+/// (`tests/docs.rs` holds README to it; `SYNCSWEEP_BLESS=1 cargo test --test docs` rewrites it).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| column | unit | meaning |\n|---|---|---|\n");
+    for c in &METRIC_COLUMNS {
+        let unit = if c.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", c.unit)
+        };
+        s.push_str(&format!("| `{}` |{unit} | {} |\n", c.name, c.meaning));
+    }
+    s
+}
 
 /// Largest pairwise distance `max_{i<j} |P_i - P_j|` (m); 0 for fewer than two robots.
 ///

@@ -1,29 +1,29 @@
-//! The documentation says what the code does: README's table of metric columns lists the
-//! columns the writer writes, in order, with their units.
+//! The documentation says what the code does: README's table of metric columns is the one
+//! `metrics::markdown_table` writes from `METRIC_COLUMNS` (names, units, meanings, in the
+//! writer's order). `SYNCSWEEP_BLESS=1 cargo test --test docs` rewrites it after a change there.
 
-use syncsweep::metrics::METRIC_COLUMNS;
+use syncsweep::metrics::markdown_table;
 
 #[test]
 fn readme_metric_table_is_the_metric_columns() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README.md");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+    let readme = std::fs::read_to_string(path).expect("README.md");
     let head = "| column | unit | meaning |";
     let start = readme.find(head).expect("README has the metric table");
-    let rows: Vec<(String, String)> = readme[start..]
+    let len: usize = readme[start..]
         .lines()
-        .skip(2)
         .take_while(|l| l.starts_with('|'))
-        .map(|l| {
-            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
-            (cells[1].trim_matches('`').to_string(), cells[2].to_string())
-        })
-        .collect();
-    let want: Vec<(String, String)> = METRIC_COLUMNS
-        .iter()
-        .map(|c| (c.name.to_string(), c.unit.to_string()))
-        .collect();
+        .map(|l| l.len() + 1)
+        .sum();
+    let (have, want) = (&readme[start..start + len], markdown_table());
+    if have != want && std::env::var_os("SYNCSWEEP_BLESS").is_some() {
+        let mut fixed = readme.clone();
+        fixed.replace_range(start..start + len, &want);
+        std::fs::write(path, fixed).expect("README.md written");
+        return;
+    }
     assert_eq!(
-        rows, want,
-        "README's metric table (name, unit) vs metrics::METRIC_COLUMNS"
+        have, want,
+        "README's metric table vs metrics::METRIC_COLUMNS (SYNCSWEEP_BLESS=1 rewrites README's)"
     );
 }

@@ -8,7 +8,7 @@ use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
 use crate::disturbance::Side;
 use crate::integrate::{rk_step, tableau, Stages};
 use crate::metrics::Status;
-use crate::model::Pack;
+use crate::model::{Pack, PlantPack};
 use crate::real::{Mask, Real, Vec2};
 use crate::trajectory::Desired;
 
@@ -157,38 +157,16 @@ pub(super) fn advance<R: Real, O: Observer<R>>(
     }
 }
 
-/// The inner stages of a step: the coupled loop's in the exact mode, each plant's under its
-/// held torque in the plant mode.
-enum StepStages<'a, 'd, R: Real> {
-    Exact(FixedStages<'a, 'd, R>),
-    Plant(plant::PlantStages<'a, R>),
-}
-
-impl<R: Real> Stages<R> for StepStages<'_, '_, R> {
-    #[inline(always)]
-    fn stage(
-        &mut self,
-        s: usize,
-        t: R,
-        side: Side,
-        q: &[Vec2<R>],
-        q_dot: &[Vec2<R>],
-        q_ddot: &mut [Vec2<R>],
-    ) -> R::Mask {
-        match self {
-            StepStages::Exact(st) => st.stage(s, t, side, q, q_dot, q_ddot),
-            StepStages::Plant(st) => st.stage(s, t, side, q, q_dot, q_ddot),
-        }
-    }
-}
-
-/// The inner stages of step `k`, their desired state from `desireds`.
+/// The inner stages of step `k`: the coupled loop's, its desired state from `desireds`; in
+/// the plant mode each plant's under its held torque instead.
 struct FixedStages<'a, 'd, R: Real> {
     pack: &'a Pack<R>,
     desireds: &'a Desireds<'d>,
     k: u64,
     work: &'a mut RhsWork<R>,
     out: &'a mut RhsOut<R>,
+    /// The plant mode's plants and their held torques (N m).
+    plant: Option<(&'a PlantPack<R>, &'a [Vec2<R>])>,
 }
 
 impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
@@ -202,6 +180,11 @@ impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
         q_dot: &[Vec2<R>],
         q_ddot: &mut [Vec2<R>],
     ) -> R::Mask {
+        if let Some((plant, tau)) = self.plant {
+            return plant::plant_accelerations(
+                self.pack, plant, t, side, q, q_dot, tau, q_ddot, None,
+            );
+        }
         let (des, out_of_reach) = self.desireds.entry(self.pack, self.k, s - 1, t);
         inner_stage(
             self.pack,
@@ -271,22 +254,15 @@ fn step<R: Real, O: Observer<R>>(
     let h = R::select(last, pack.last_dt, pack.dt);
     // Times from the step index, not by accumulation, so that rows agree across engines.
     let t_new = R::select(last, pack.duration, R::splat((k + 1) as f64) * pack.dt);
-    let mut stages = match &pack.plant {
-        None => StepStages::Exact(FixedStages {
-            pack,
-            desireds,
-            k,
-            work: &mut data.work,
-            out: &mut data.stage_out,
-        }),
-        Some(plant) => StepStages::Plant(plant::PlantStages {
-            pack,
-            plant,
-            tau: &data
-                .plant
-                .as_ref()
-                .expect("plant data in the plant mode")
-                .tau,
+    let mut stages = FixedStages {
+        pack,
+        desireds,
+        k,
+        work: &mut data.work,
+        out: &mut data.stage_out,
+        plant: pack.plant.as_ref().map(|p| {
+            let pd = data.plant.as_ref().expect("plant data in the plant mode");
+            (p, &pd.tau[..])
         }),
     };
     let singular = rk_step(

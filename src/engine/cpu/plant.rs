@@ -9,7 +9,6 @@
 use super::data::{not_finite, PackData};
 use crate::control::{error_row, pd_feedback};
 use crate::disturbance::{disturbance_force, Side};
-use crate::integrate::Stages;
 use crate::metrics::Status;
 use crate::model::{Pack, PlantPack};
 use crate::plant::{normal_pair, Measured};
@@ -18,10 +17,11 @@ use crate::robot::dynamics::reduced_dynamics;
 use crate::trajectory::Desired;
 
 /// The plants' accelerations at `(t, q, q_dot)` under the applied torques `tau`, pulses seen
-/// from `side`; with `p`, also the end effectors. Returns the singular lanes.
+/// from `side`; with `p`, also the end effectors. Returns the singular lanes. A step's inner
+/// stage is this with no end effectors (between control instants the robots are independent).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn plant_accelerations<R: Real>(
+pub(super) fn plant_accelerations<R: Real>(
     pack: &Pack<R>,
     plant: &PlantPack<R>,
     t: R,
@@ -48,30 +48,6 @@ fn plant_accelerations<R: Real>(
         }
     }
     singular
-}
-
-/// The inner stages of a step: each plant under its held torque `tau` (N m).
-pub(super) struct PlantStages<'a, R: Real> {
-    pub(super) pack: &'a Pack<R>,
-    pub(super) plant: &'a PlantPack<R>,
-    pub(super) tau: &'a [Vec2<R>],
-}
-
-impl<R: Real> Stages<R> for PlantStages<'_, R> {
-    #[inline(always)]
-    fn stage(
-        &mut self,
-        _: usize,
-        t: R,
-        side: Side,
-        q: &[Vec2<R>],
-        q_dot: &[Vec2<R>],
-        q_ddot: &mut [Vec2<R>],
-    ) -> R::Mask {
-        plant_accelerations(
-            self.pack, self.plant, t, side, q, q_dot, self.tau, q_ddot, None,
-        )
-    }
 }
 
 /// The measured value of `x` (angles or velocities) of robot `i` at instant `m`.
