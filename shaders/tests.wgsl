@@ -1,6 +1,7 @@
 // Test entry points: each evaluates one mirrored function on arrays of inputs, one case per
-// invocation, so that tests/gpu_vs_cpu.rs can hold every kernel against its CPU twin. Input
-// and output layouts are documented at their host twins in src/engine/gpu/check/harness.rs.
+// invocation, so that tests/gpu_vs_cpu.rs can hold every kernel against its CPU twin. The
+// output records (PoseOut, ..., their *_FLOATS and store_* functions) are generated from
+// src/engine/gpu/test_records.rs; the inputs are packed by src/engine/gpu/check/checks.rs.
 
 @compute @workgroup_size(64)
 fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -10,13 +11,14 @@ fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let q = vec2<f32>(test_in[2u * i], test_in[2u * i + 1u]);
     let pose = forward_kinematics(nets_in[i].robot, q);
-    let o = 6u * i;
-    test_out[o] = pose.p.x;
-    test_out[o + 1u] = pose.p.y;
-    test_out[o + 2u] = atan2(pose.sc3.x, pose.sc3.y);
-    test_out[o + 3u] = atan2(pose.sc4.x, pose.sc4.y);
-    test_out[o + 4u] = select(0.0, 1.0, pose.ok);
-    test_out[o + 5u] = 0.0;
+    let theta3 = atan2(pose.sc3.x, pose.sc3.y);
+    let theta4 = atan2(pose.sc4.x, pose.sc4.y);
+    store_pose_out(POSE_OUT_FLOATS * i, PoseOut(pose.p, theta3, theta4, select(0.0, 1.0, pose.ok)));
+}
+
+// A 2x2 matrix row-major, as nalgebra's (row, col): WGSL indexes m[col][row].
+fn row_major(m: mat2x2<f32>) -> array<f32, 4> {
+    return array<f32, 4>(m[0][0], m[1][0], m[0][1], m[1][1]);
 }
 
 @compute @workgroup_size(64)
@@ -28,26 +30,15 @@ fn test_reduced_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let q = vec2<f32>(test_in[4u * i], test_in[4u * i + 1u]);
     let qd = vec2<f32>(test_in[4u * i + 2u], test_in[4u * i + 3u]);
     let dy = reduced_dynamics(nets_in[i].robot, q, qd, nets_in[i].metrics.singular_tol);
-    let o = 18u * i;
-    // Matrices row-major, as nalgebra's (row, col).
-    test_out[o] = dy.d[0][0];
-    test_out[o + 1u] = dy.d[1][0];
-    test_out[o + 2u] = dy.d[0][1];
-    test_out[o + 3u] = dy.d[1][1];
-    test_out[o + 4u] = dy.c[0][0];
-    test_out[o + 5u] = dy.c[1][0];
-    test_out[o + 6u] = dy.c[0][1];
-    test_out[o + 7u] = dy.c[1][1];
-    test_out[o + 8u] = dy.g.x;
-    test_out[o + 9u] = dy.g.y;
-    test_out[o + 10u] = dy.jp[0][0];
-    test_out[o + 11u] = dy.jp[1][0];
-    test_out[o + 12u] = dy.jp[0][1];
-    test_out[o + 13u] = dy.jp[1][1];
-    test_out[o + 14u] = dy.passive_rates.x;
-    test_out[o + 15u] = dy.passive_rates.y;
-    test_out[o + 16u] = f32(dy.singular);
-    test_out[o + 17u] = 0.0;
+    let r = DynamicsOut(
+        row_major(dy.d),
+        row_major(dy.c),
+        dy.g,
+        row_major(dy.jp),
+        dy.passive_rates,
+        f32(dy.singular),
+    );
+    store_dynamics_out(DYNAMICS_OUT_FLOATS * i, r);
 }
 
 @compute @workgroup_size(64)
@@ -57,17 +48,8 @@ fn test_desired(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let des = desired(nets_in[i].trajectory, nets_in[i].robot, test_in[i]);
-    let o = 10u * i;
-    test_out[o] = des.p.x;
-    test_out[o + 1u] = des.p.y;
-    test_out[o + 2u] = des.q.x;
-    test_out[o + 3u] = des.q.y;
-    test_out[o + 4u] = des.q_dot.x;
-    test_out[o + 5u] = des.q_dot.y;
-    test_out[o + 6u] = des.q_ddot.x;
-    test_out[o + 7u] = des.q_ddot.y;
-    test_out[o + 8u] = select(0.0, 1.0, des.ok);
-    test_out[o + 9u] = 0.0;
+    let r = DesiredOut(des.p, des.q, des.q_dot, des.q_ddot, select(0.0, 1.0, des.ok));
+    store_desired_out(DESIRED_OUT_FLOATS * i, r);
 }
 
 // One network per invocation; `dispatch_in.total_robots` is the total number of robots of all cases.
@@ -89,18 +71,11 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let ok = network_accelerations(t, side, true);
     for (var r = 0u; r < n; r++) {
-        let o = 6u * (net.robot_offset + r);
-        test_out[o] = out_q_ddot[r].x;
-        test_out[o + 1u] = out_q_ddot[r].y;
-        test_out[o + 2u] = out_tau[r].x;
-        test_out[o + 3u] = out_tau[r].y;
-        test_out[o + 4u] = out_p[r].x;
-        test_out[o + 5u] = out_p[r].y;
+        let o = ACCEL_ROBOT_FLOATS * (net.robot_offset + r);
+        store_accel_robot(o, AccelRobot(out_q_ddot[r], out_tau[r], out_p[r]));
     }
-    let o = 6u * dispatch_in.total_robots + 3u * i;
-    test_out[o] = out_p_des.x;
-    test_out[o + 1u] = out_p_des.y;
-    test_out[o + 2u] = select(0.0, 1.0, ok);
+    let o = ACCEL_ROBOT_FLOATS * dispatch_in.total_robots + ACCEL_NET_FLOATS * i;
+    store_accel_net(o, AccelNet(out_p_des, select(0.0, 1.0, ok)));
 }
 
 @compute @workgroup_size(64)
@@ -123,11 +98,7 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     let method = net_method();
     let ok = rk_step(method, t, h);
     for (var r = 0u; r < n; r++) {
-        let o = 4u * (net.robot_offset + r);
-        test_out[o] = q_new[r].x;
-        test_out[o + 1u] = q_new[r].y;
-        test_out[o + 2u] = qd_new[r].x;
-        test_out[o + 3u] = qd_new[r].y;
+        store_step_robot(STEP_ROBOT_FLOATS * (net.robot_offset + r), StepRobot(q_new[r], qd_new[r]));
     }
     // dopri5: the error norm, after the end state's evaluation (-1 where that is singular).
     var err = 0.0;
@@ -141,8 +112,8 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
             err = dopri5_error(h, net.rtol, net.atol);
         }
     }
-    test_out[4u * dispatch_in.total_robots + 2u * i] = select(0.0, 1.0, ok);
-    test_out[4u * dispatch_in.total_robots + 2u * i + 1u] = err;
+    let o = STEP_ROBOT_FLOATS * dispatch_in.total_robots + STEP_NET_FLOATS * i;
+    store_step_net(o, StepNet(select(0.0, 1.0, ok), err));
 }
 
 // Feeds `n_steps + 1` recorded samples (t, dt, p_des, then p and tau per robot) starting at
@@ -180,9 +151,8 @@ fn test_trig(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let x = test_in[3u * i];
-    test_out[3u * i] = sin(x);
-    test_out[3u * i + 1u] = cos(x);
-    test_out[3u * i + 2u] = atan2(test_in[3u * i + 1u], test_in[3u * i + 2u]);
+    let r = TrigOut(sin(x), cos(x), atan2(test_in[3u * i + 1u], test_in[3u * i + 2u]));
+    store_trig_out(TRIG_OUT_FLOATS * i, r);
 }
 
 // plant.wgsl's noise, per case of input [key_hi16, key_lo16, robot, what, m] (integers held
@@ -201,11 +171,11 @@ fn test_noise(@builtin(global_invocation_id) gid: vec3<u32>) {
     let m = u32(test_in[a + 4u]);
     let x = philox2x32(vec2<u32>(m, 2u * robot + what), key);
     let z = normal_pair(key, robot, what, m);
-    let o = 6u * i;
-    test_out[o] = f32(x.x >> 16u);
-    test_out[o + 1u] = f32(x.x & 0xffffu);
-    test_out[o + 2u] = f32(x.y >> 16u);
-    test_out[o + 3u] = f32(x.y & 0xffffu);
-    test_out[o + 4u] = z.x;
-    test_out[o + 5u] = z.y;
+    let halves = array<f32, 4>(
+        f32(x.x >> 16u),
+        f32(x.x & 0xffffu),
+        f32(x.y >> 16u),
+        f32(x.y & 0xffffu),
+    );
+    store_noise_out(NOISE_OUT_FLOATS * i, NoiseOut(halves, z));
 }

@@ -15,6 +15,7 @@ mod context;
 pub(crate) mod layout;
 pub(crate) mod pipelines;
 pub(crate) mod prelude;
+pub(crate) mod test_records;
 pub(crate) mod variant;
 pub(crate) mod wgsl;
 

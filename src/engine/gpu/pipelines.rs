@@ -76,10 +76,14 @@ pub const TEST_SHADER: (&str, &str) = ("tests.wgsl", include_str!("../../../shad
 /// The generated prelude of the variant of `capacity` robots, then the kernels.
 pub fn source(capacity: u32, with_tests: bool) -> String {
     let mut s = super::prelude::prelude(capacity);
-    for (name, text) in SHADER_FILES
-        .iter()
-        .chain(with_tests.then_some(&TEST_SHADER))
-    {
+    for (name, text) in SHADER_FILES.iter() {
+        s.push_str(&format!("\n// ---- {name} ----\n"));
+        s.push_str(text);
+    }
+    if with_tests {
+        s.push('\n');
+        s.push_str(&super::test_records::test_prelude());
+        let (name, text) = TEST_SHADER;
         s.push_str(&format!("\n// ---- {name} ----\n"));
         s.push_str(text);
     }

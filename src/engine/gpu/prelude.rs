@@ -30,7 +30,8 @@ fn comment(out: &mut String, indent: &str, doc: &[&str]) {
     }
 }
 
-fn write_struct(out: &mut String, s: &StructDef) {
+/// `s` as a WGSL struct, its doc comments as `//` lines.
+pub(super) fn write_struct(out: &mut String, s: &StructDef) {
     comment(out, "", s.doc);
     let _ = writeln!(out, "struct {} {{", s.name);
     for m in &s.members {

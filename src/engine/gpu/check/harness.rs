@@ -2,7 +2,9 @@
 //! decodes its `test_out` records.
 
 use crate::engine::gpu::layout::{GpuDispatch, GpuNetState, Packed};
+use crate::engine::gpu::test_records::*;
 use crate::engine::gpu::variant::CAPACITIES;
+use crate::engine::gpu::wgsl::WgslStruct;
 use crate::engine::gpu::{GpuEngine, GpuError, Upload};
 use crate::real::Vec2;
 
@@ -88,15 +90,23 @@ impl GpuNetState {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The test kernels' output records: the layouts of shaders/tests.wgsl's `test_out`, here only.
+// The test kernels' output records, decoded: their layouts are `engine::gpu::test_records`'s
+// structs, whose WGSL twins and store functions the kernels write with.
 
-/// One record of a test kernel's `test_out`: `FLOATS` consecutive f32s, read as f64 (the checks
-/// compare in f64) and flags (`1.0` is true).
+/// One record of a test kernel's `test_out`, read as f64 (the checks compare in f64) and flags
+/// (`1.0` is true).
 pub(super) trait Record: Sized {
+    /// The record as the kernel writes it.
+    type Gpu: WgslStruct;
     /// f32s per record.
-    const FLOATS: usize;
+    const FLOATS: usize = floats::<Self::Gpu>();
+    /// The decoded record.
+    fn from_gpu(r: &Self::Gpu) -> Self;
     /// Decodes one record from `o`, `FLOATS` long.
-    fn from_slice(o: &[f32]) -> Self;
+    fn from_slice(o: &[f32]) -> Self {
+        let r: Self::Gpu = bytemuck::pod_read_unaligned(bytemuck::cast_slice(&o[..Self::FLOATS]));
+        Self::from_gpu(&r)
+    }
 }
 
 /// `out` as consecutive records.
@@ -104,15 +114,13 @@ fn records<R: Record>(out: &[f32]) -> Vec<R> {
     out.chunks_exact(R::FLOATS).map(R::from_slice).collect()
 }
 
-/// The pair at `o[i]`, `o[i + 1]`.
-fn pair(o: &[f32], i: usize) -> [f64; 2] {
-    [o[i] as f64, o[i + 1] as f64]
+fn pair(v: [f32; 2]) -> [f64; 2] {
+    [v[0] as f64, v[1] as f64]
 }
 
-/// A 2x2 matrix written row-major at `o[i..i + 4]`, indexed `[row][col]` as nalgebra's
-/// `(row, col)`.
-fn matrix(o: &[f32], i: usize) -> [[f64; 2]; 2] {
-    [pair(o, i), pair(o, i + 2)]
+/// A 2x2 matrix written row-major, indexed `[row][col]` as nalgebra's `(row, col)`.
+fn matrix(m: [f32; 4]) -> [[f64; 2]; 2] {
+    [pair([m[0], m[1]]), pair([m[2], m[3]])]
 }
 
 /// What a per-network kernel writes: one `R` per robot, at its network's `robot_offset`, then
@@ -137,12 +145,12 @@ pub(super) struct TrigOut {
 }
 
 impl Record for TrigOut {
-    const FLOATS: usize = 3;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuTrigOut;
+    fn from_gpu(r: &GpuTrigOut) -> Self {
         TrigOut {
-            sin: o[0] as f64,
-            cos: o[1] as f64,
-            atan2: o[2] as f64,
+            sin: r.sin as f64,
+            cos: r.cos as f64,
+            atan2: r.atan2 as f64,
         }
     }
 }
@@ -154,18 +162,19 @@ pub(super) struct NoiseOut {
 }
 
 impl Record for NoiseOut {
-    const FLOATS: usize = 6;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuNoiseOut;
+    fn from_gpu(r: &GpuNoiseOut) -> Self {
         let word = |hi: f32, lo: f32| ((hi as u32) << 16) | lo as u32;
+        let h = r.halves;
         NoiseOut {
-            words: [word(o[0], o[1]), word(o[2], o[3])],
-            z: pair(o, 4),
+            words: [word(h[0], h[1]), word(h[2], h[3])],
+            z: pair(r.z),
         }
     }
 }
 
 /// `test_forward_kinematics`, per case: P (m), theta3, theta4 (rad, from atan2), whether the
-/// robot assembles; then a float of padding.
+/// robot assembles.
 pub(super) struct PoseOut {
     pub p: [f64; 2],
     pub theta3: f64,
@@ -174,20 +183,19 @@ pub(super) struct PoseOut {
 }
 
 impl Record for PoseOut {
-    const FLOATS: usize = 6;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuPoseOut;
+    fn from_gpu(r: &GpuPoseOut) -> Self {
         PoseOut {
-            p: pair(o, 0),
-            theta3: o[2] as f64,
-            theta4: o[3] as f64,
-            assembles: o[4] == 1.0,
+            p: pair(r.p),
+            theta3: r.theta3 as f64,
+            theta4: r.theta4 as f64,
+            assembles: r.assembles == 1.0,
         }
     }
 }
 
-/// `test_reduced_dynamics`, per case: D, C (row-major), G, J_P (row-major), the passive rates;
-/// then the kernel's singular flag (not compared: the cases keep `kappa <= 10`) and a float of
-/// padding.
+/// `test_reduced_dynamics`, per case: D, C, G, J_P, the passive rates (the kernel's singular
+/// flag is not compared: the cases keep `kappa <= 10`).
 pub(super) struct DynamicsOut {
     pub d: [[f64; 2]; 2],
     pub c: [[f64; 2]; 2],
@@ -197,20 +205,20 @@ pub(super) struct DynamicsOut {
 }
 
 impl Record for DynamicsOut {
-    const FLOATS: usize = 18;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuDynamicsOut;
+    fn from_gpu(r: &GpuDynamicsOut) -> Self {
         DynamicsOut {
-            d: matrix(o, 0),
-            c: matrix(o, 4),
-            g: pair(o, 8),
-            jp: matrix(o, 10),
-            passive_rates: pair(o, 14),
+            d: matrix(r.d),
+            c: matrix(r.c),
+            g: pair(r.g),
+            jp: matrix(r.jp),
+            passive_rates: pair(r.passive_rates),
         }
     }
 }
 
 /// `test_desired`, per case: P_des, q_des, q_des_dot, q_des_ddot, whether the point is
-/// reachable; then a float of padding.
+/// reachable.
 pub(super) struct DesiredOut {
     pub p: [f64; 2],
     pub q: [f64; 2],
@@ -220,14 +228,14 @@ pub(super) struct DesiredOut {
 }
 
 impl Record for DesiredOut {
-    const FLOATS: usize = 10;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuDesiredOut;
+    fn from_gpu(r: &GpuDesiredOut) -> Self {
         DesiredOut {
-            p: pair(o, 0),
-            q: pair(o, 2),
-            q_dot: pair(o, 4),
-            q_ddot: pair(o, 6),
-            reachable: o[8] == 1.0,
+            p: pair(r.p),
+            q: pair(r.q),
+            q_dot: pair(r.q_dot),
+            q_ddot: pair(r.q_ddot),
+            reachable: r.reachable == 1.0,
         }
     }
 }
@@ -240,12 +248,12 @@ pub(super) struct AccelRobot {
 }
 
 impl Record for AccelRobot {
-    const FLOATS: usize = 6;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuAccelRobot;
+    fn from_gpu(r: &GpuAccelRobot) -> Self {
         AccelRobot {
-            q_ddot: pair(o, 0),
-            tau: pair(o, 2),
-            p: pair(o, 4),
+            q_ddot: pair(r.q_ddot),
+            tau: pair(r.tau),
+            p: pair(r.p),
         }
     }
 }
@@ -257,11 +265,11 @@ pub(super) struct AccelNet {
 }
 
 impl Record for AccelNet {
-    const FLOATS: usize = 3;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuAccelNet;
+    fn from_gpu(r: &GpuAccelNet) -> Self {
         AccelNet {
-            p_des: pair(o, 0),
-            ok: o[2] == 1.0,
+            p_des: pair(r.p_des),
+            ok: r.ok == 1.0,
         }
     }
 }
@@ -273,11 +281,11 @@ pub(super) struct StepRobot {
 }
 
 impl Record for StepRobot {
-    const FLOATS: usize = 4;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuStepRobot;
+    fn from_gpu(r: &GpuStepRobot) -> Self {
         StepRobot {
-            q_new: pair(o, 0),
-            q_dot_new: pair(o, 2),
+            q_new: pair(r.q_new),
+            q_dot_new: pair(r.q_dot_new),
         }
     }
 }
@@ -290,11 +298,11 @@ pub(super) struct StepNet {
 }
 
 impl Record for StepNet {
-    const FLOATS: usize = 2;
-    fn from_slice(o: &[f32]) -> Self {
+    type Gpu = GpuStepNet;
+    fn from_gpu(r: &GpuStepNet) -> Self {
         StepNet {
-            ok: o[0] == 1.0,
-            err: o[1] as f64,
+            ok: r.ok == 1.0,
+            err: r.err as f64,
         }
     }
 }
