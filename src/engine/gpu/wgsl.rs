@@ -43,10 +43,8 @@ pub struct Member {
     /// WGSL type.
     pub wgsl: String,
     /// Byte offset in the Rust struct (`offset_of!`).
-    #[cfg_attr(not(test), allow(dead_code))] // read by the reflection test
     pub offset: usize,
     /// Bytes.
-    #[cfg_attr(not(test), allow(dead_code))]
     pub size: usize,
     /// The Rust doc comment, one entry per line; it becomes the WGSL comment.
     pub doc: &'static [&'static str],
@@ -106,7 +104,6 @@ pub struct StructDef {
     /// WGSL name.
     pub name: &'static str,
     /// Rust `size_of`.
-    #[cfg_attr(not(test), allow(dead_code))] // read by the reflection test
     pub size: usize,
     /// Doc lines.
     pub doc: &'static [&'static str],
