@@ -92,7 +92,17 @@ fn stage_accelerations(t: f32, side: u32) -> bool {
     return network_accelerations(t, side, false);
 }
 
-// delta round(x / delta) where an encoder is given, x elsewhere.
+// The measured value of `x` (angles or velocities: MEASURED_*) of robot i at control instant
+// m: x plus sigma times the network's normal pair where it is noisy (plant::measure).
+fn measure(x: vec2<f32>, sigma: f32, i: u32, what: u32, m: u32) -> vec2<f32> {
+    if net.noisy == 0u {
+        return x;
+    }
+    return x + normal_pair(net.noise_key, i, what, m) * sigma;
+}
+
+// delta round(x / delta) where an encoder of resolution delta is given, x elsewhere; halves
+// round up (plant::quantise).
 fn quantise(x: vec2<f32>, delta: f32) -> vec2<f32> {
     if delta > 0.0 {
         return delta * floor(x / delta + 0.5);
@@ -119,13 +129,8 @@ fn control(m: u32, des: Desired) -> bool {
     let now = m % slots;
     let prev = (m + slots - 1u) % slots;
     for (var i = 0u; i < n; i++) {
-        var q = cur_q[i];
-        var qd = cur_q_dot[i];
-        if net.noisy != 0u {
-            q += normal_pair(net.noise_key, i, 0u, m) * net.sigma_q;
-            qd += normal_pair(net.noise_key, i, 1u, m) * net.sigma_qd;
-        }
-        q = quantise(q, net.delta_q);
+        let q = quantise(measure(cur_q[i], net.sigma_q, i, MEASURED_ANGLE, m), net.delta_q);
+        let qd = measure(cur_q_dot[i], net.sigma_qd, i, MEASURED_VELOCITY, m);
         var a = vec2<f32>(0.0, 0.0);
         if m > 0u {
             a = (qd - history_vec(history_at(prev, i), 2u)) * (1.0 / net.ts);

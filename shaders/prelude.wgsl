@@ -193,6 +193,9 @@ const METHOD_DOPRI5: u32 = 3u;
 // Which one-sided value of a pulse a stage sees at an edge (disturbance::Side).
 const SIDE_RIGHT: u32 = 0u;
 const SIDE_LEFT: u32 = 1u;
+// What a sensor-noise draw measures (plant::Measured).
+const MEASURED_ANGLE: u32 = 0u;
+const MEASURED_VELOCITY: u32 = 1u;
 
 // Robots the private arrays of this pipeline variant hold (pipelines.rs::CAPACITIES).
 const MAX_ROBOTS: u32 = 64u;

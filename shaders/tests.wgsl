@@ -1,7 +1,8 @@
 // Test entry points: each evaluates one mirrored function on arrays of inputs, one case per
 // invocation, so that tests/gpu_vs_cpu.rs can hold every kernel against its CPU twin. The
-// output records (PoseOut, ..., their *_FLOATS and store_* functions) are generated from
-// src/engine/gpu/test_records.rs; the inputs are packed by src/engine/gpu/check/checks.rs.
+// records they read and write (PoseIn, PoseOut, ..., their *_FLOATS, load_* and store_*
+// functions) are generated from src/engine/gpu/test_records.rs; src/engine/gpu/check/checks.rs
+// packs the inputs and reads the outputs by the same layout.
 
 @compute @workgroup_size(64)
 fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -9,8 +10,8 @@ fn test_forward_kinematics(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= dispatch_in.n_cases {
         return;
     }
-    let q = vec2<f32>(test_in[2u * i], test_in[2u * i + 1u]);
-    let pose = forward_kinematics(nets_in[i].robot, q);
+    let c = load_pose_in(POSE_IN_FLOATS * i);
+    let pose = forward_kinematics(nets_in[i].robot, c.q);
     let theta3 = atan2(pose.sc3.x, pose.sc3.y);
     let theta4 = atan2(pose.sc4.x, pose.sc4.y);
     store_pose_out(POSE_OUT_FLOATS * i, PoseOut(pose.p, theta3, theta4, select(0.0, 1.0, pose.ok)));
@@ -27,9 +28,8 @@ fn test_reduced_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= dispatch_in.n_cases {
         return;
     }
-    let q = vec2<f32>(test_in[4u * i], test_in[4u * i + 1u]);
-    let qd = vec2<f32>(test_in[4u * i + 2u], test_in[4u * i + 3u]);
-    let dy = reduced_dynamics(nets_in[i].robot, q, qd, nets_in[i].metrics.singular_tol);
+    let c = load_joint_state_in(JOINT_STATE_IN_FLOATS * i);
+    let dy = reduced_dynamics(nets_in[i].robot, c.q, c.q_dot, nets_in[i].metrics.singular_tol);
     let r = DynamicsOut(
         row_major(dy.d),
         row_major(dy.c),
@@ -47,7 +47,8 @@ fn test_desired(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= dispatch_in.n_cases {
         return;
     }
-    let des = desired(nets_in[i].trajectory, nets_in[i].robot, test_in[i]);
+    let t = load_desired_in(DESIRED_IN_FLOATS * i).t;
+    let des = desired(nets_in[i].trajectory, nets_in[i].robot, t);
     let r = DesiredOut(des.p, des.q, des.q_dot, des.q_ddot, select(0.0, 1.0, des.ok));
     store_desired_out(DESIRED_OUT_FLOATS * i, r);
 }
@@ -62,14 +63,14 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
     net = nets_in[i];
     load_network();
     let n = net.n_robots;
-    let t = test_in[2u * i];
-    let side = u32(test_in[2u * i + 1u]);
+    let c = load_accel_in(ACCEL_IN_FLOATS * i);
+    let robots = ACCEL_IN_FLOATS * dispatch_in.n_cases;
     for (var r = 0u; r < n; r++) {
-        let x = 2u * dispatch_in.n_cases + 4u * (net.robot_offset + r);
-        eval_q[r] = vec2<f32>(test_in[x], test_in[x + 1u]);
-        eval_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
+        let s = load_joint_state_in(robots + JOINT_STATE_IN_FLOATS * (net.robot_offset + r));
+        eval_q[r] = s.q;
+        eval_q_dot[r] = s.q_dot;
     }
-    let ok = network_accelerations(t, side, true);
+    let ok = network_accelerations(c.t, u32(c.side), true);
     for (var r = 0u; r < n; r++) {
         let o = ACCEL_ROBOT_FLOATS * (net.robot_offset + r);
         store_accel_robot(o, AccelRobot(out_q_ddot[r], out_tau[r], out_p[r]));
@@ -87,13 +88,15 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     net = nets_in[i];
     load_network();
     let n = net.n_robots;
-    let t = test_in[2u * i];
-    let h = test_in[2u * i + 1u];
+    let c = load_step_in(STEP_IN_FLOATS * i);
+    let t = c.t;
+    let h = c.h;
+    let robots = STEP_IN_FLOATS * dispatch_in.n_cases;
     for (var r = 0u; r < n; r++) {
-        let x = 2u * dispatch_in.n_cases + 6u * (net.robot_offset + r);
-        cur_q[r] = vec2<f32>(test_in[x], test_in[x + 1u]);
-        cur_q_dot[r] = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
-        cur_q_ddot[r] = vec2<f32>(test_in[x + 4u], test_in[x + 5u]);
+        let s = load_step_state_in(robots + STEP_STATE_IN_FLOATS * (net.robot_offset + r));
+        cur_q[r] = s.q;
+        cur_q_dot[r] = s.q_dot;
+        cur_q_ddot[r] = s.q_ddot;
     }
     let method = net_method();
     let ok = rk_step(method, t, h);
@@ -116,8 +119,8 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     store_step_net(o, StepNet(select(0.0, 1.0, ok), err));
 }
 
-// Feeds `n_steps + 1` recorded samples (t, dt, p_des, then p and tau per robot) starting at
-// test_in[trace_offset] through `sample`, and leaves the accumulator in net_state.
+// Feeds `n_steps + 1` recorded samples (a SampleIn, then a SampleRobotIn per robot) starting
+// at test_in[trace_offset] through `sample`, and leaves the accumulator in net_state.
 @compute @workgroup_size(64)
 fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
@@ -128,16 +131,17 @@ fn test_metrics(@builtin(global_invocation_id) gid: vec3<u32>) {
     load_network();
     let n = net.n_robots;
     acc = net_state_io[i].acc;
-    let rec = 4u + 4u * n;
+    let rec = SAMPLE_IN_FLOATS + SAMPLE_ROBOT_IN_FLOATS * n;
     for (var k = 0u; k <= net.n_steps; k++) {
         let x = net.trace_offset + k * rec;
-        out_p_des = vec2<f32>(test_in[x + 2u], test_in[x + 3u]);
+        let s = load_sample_in(x);
+        out_p_des = s.p_des;
         for (var r = 0u; r < n; r++) {
-            let y = x + 4u + 4u * r;
-            out_p[r] = vec2<f32>(test_in[y], test_in[y + 1u]);
-            out_tau[r] = vec2<f32>(test_in[y + 2u], test_in[y + 3u]);
+            let y = load_sample_robot_in(x + SAMPLE_IN_FLOATS + SAMPLE_ROBOT_IN_FLOATS * r);
+            out_p[r] = y.p;
+            out_tau[r] = y.tau;
         }
-        sample(test_in[x], test_in[x + 1u]);
+        sample(s.t, s.dt);
     }
     net_state_io[i].acc = acc;
 }
@@ -150,25 +154,24 @@ fn test_trig(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= dispatch_in.n_cases {
         return;
     }
-    let x = test_in[3u * i];
-    let r = TrigOut(sin(x), cos(x), atan2(test_in[3u * i + 1u], test_in[3u * i + 2u]));
+    let c = load_trig_in(TRIG_IN_FLOATS * i);
+    let r = TrigOut(sin(c.x), cos(c.x), atan2(c.y, c.x_atan));
     store_trig_out(TRIG_OUT_FLOATS * i, r);
 }
 
-// plant.wgsl's noise, per case of input [key_hi16, key_lo16, robot, what, m] (integers held
-// exactly in f32): the Philox-2x32-10 block at (m, 2 robot + what) as four 16-bit halves
-// (x0 hi, x0 lo, x1 hi, x1 lo), then normal_pair's two normals.
+// plant.wgsl's noise, per NoiseIn: the Philox-2x32-10 block at (m, 2 robot + what) as four
+// 16-bit halves (x0 hi, x0 lo, x1 hi, x1 lo), then normal_pair's two normals.
 @compute @workgroup_size(64)
 fn test_noise(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if i >= dispatch_in.n_cases {
         return;
     }
-    let a = 5u * i;
-    let key = (u32(test_in[a]) << 16u) | u32(test_in[a + 1u]);
-    let robot = u32(test_in[a + 2u]);
-    let what = u32(test_in[a + 3u]);
-    let m = u32(test_in[a + 4u]);
+    let c = load_noise_in(NOISE_IN_FLOATS * i);
+    let key = (u32(c.key_hi) << 16u) | u32(c.key_lo);
+    let robot = u32(c.robot);
+    let what = u32(c.what);
+    let m = u32(c.m);
     let x = philox2x32(vec2<u32>(m, 2u * robot + what), key);
     let z = normal_pair(key, robot, what, m);
     let halves = array<f32, 4>(
@@ -178,4 +181,20 @@ fn test_noise(@builtin(global_invocation_id) gid: vec3<u32>) {
         f32(x.y & 0xffffu),
     );
     store_noise_out(NOISE_OUT_FLOATS * i, NoiseOut(halves, z));
+}
+
+// plant.wgsl's measurement, per MeasureIn: measure(x, sigma, robot, what, m) under its key
+// and noisy flag, and the encoder's quantise of that measured value.
+@compute @workgroup_size(64)
+fn test_measure(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if i >= dispatch_in.n_cases {
+        return;
+    }
+    let c = load_measure_in(MEASURE_IN_FLOATS * i);
+    net = nets_in[i];
+    net.noisy = u32(c.noisy);
+    net.noise_key = (u32(c.key_hi) << 16u) | u32(c.key_lo);
+    let y = measure(c.x, c.sigma, u32(c.robot), u32(c.what), u32(c.m));
+    store_measure_out(MEASURE_OUT_FLOATS * i, MeasureOut(y, quantise(y, c.delta)));
 }

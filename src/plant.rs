@@ -250,6 +250,12 @@ pub enum Measured {
     Velocity = 1,
 }
 
+impl Measured {
+    /// Both, with the names the WGSL constants take (`MEASURED_ANGLE`, ...).
+    pub const ALL: [(&'static str, Measured); 2] =
+        [("ANGLE", Measured::Angle), ("VELOCITY", Measured::Velocity)];
+}
+
 /// The standard normal pair (joint 1, joint 2) of robot `robot`'s `what` at control instant
 /// `m` of the row seeded `seed`: one Philox-2x32-10 block at counter
 /// `(m, 2 robot + what)` under key `lo32(seed) ^ hi32(seed)`, through Box-Muller with

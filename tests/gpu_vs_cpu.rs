@@ -103,6 +103,11 @@ fn noise_matches_cpu(e: &'static GpuEngine) {
     assert_all("noise", s, check::check_noise(e, unit(e), s, 2048));
 }
 
+fn measurement_matches_cpu(e: &'static GpuEngine) {
+    let s = seed(15);
+    assert_all("measure", s, check::check_measure(e, unit(e), s, 4096));
+}
+
 fn forward_kinematics_matches_cpu(e: &'static GpuEngine) {
     let s = seed(1);
     assert_all(
@@ -620,7 +625,7 @@ fn main() {
             why.trim_start_matches("no GPU adapter found: ")
         );
     }
-    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 21] = [
+    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 22] = [
         (
             "device_trig_is_within_the_wgsl_bound",
             device_trig_is_within_the_wgsl_bound,
@@ -663,6 +668,7 @@ fn main() {
         ("dopri5_rows_match_cpu", dopri5_rows_match_cpu),
         ("plant_rows_match_cpu", plant_rows_match_cpu),
         ("noise_matches_cpu", noise_matches_cpu),
+        ("measurement_matches_cpu", measurement_matches_cpu),
         (
             "dopri5_gives_up_like_the_cpu_beside_fixed_step_networks",
             dopri5_gives_up_like_the_cpu_beside_fixed_step_networks,

@@ -18,7 +18,7 @@ pub(crate) mod adaptive;
 mod data;
 mod fixed;
 mod isa;
-mod plant;
+pub(crate) mod plant;
 mod table;
 
 pub use data::{Observer, PackData, Sample};

@@ -50,26 +50,29 @@ pub(super) fn plant_accelerations<R: Real>(
     singular
 }
 
-/// The measured value of `x` (angles or velocities) of robot `i` at instant `m`.
+/// The measured value of `x` (angles or velocities) of robot `i` at instant `m`: `x` plus
+/// `sigma` times the lane's normal pair where the pack is `noisy`, one seed per lane.
 #[inline(always)]
-fn measure<R: Real>(
-    plant: &PlantPack<R>,
+pub(crate) fn measure<R: Real>(
+    noisy: bool,
+    seeds: &[u64],
     x: Vec2<R>,
     sigma: R,
     i: usize,
     what: Measured,
     m: u64,
 ) -> Vec2<R> {
-    if !plant.noisy {
+    if !noisy {
         return x;
     }
-    let z: Vec2<R> = Vec2::from_fn(|l| normal_pair(plant.seeds[l], i, what, m));
+    let z: Vec2<R> = Vec2::from_fn(|l| normal_pair(seeds[l], i, what, m));
     x + Vec2::new(z.x * sigma, z.y * sigma)
 }
 
-/// `delta round(x / delta)` where `delta > 0` (an encoder), `x` elsewhere.
+/// `delta round(x / delta)` where `delta > 0` (an encoder of resolution `delta`, rad), `x`
+/// elsewhere; halves round up.
 #[inline(always)]
-fn quantise<R: Real>(x: R, delta: R) -> R {
+pub(crate) fn quantise<R: Real>(x: R, delta: R) -> R {
     let on = delta.gt(R::zero());
     R::select(on, delta * (x / delta + R::splat(0.5)).floor(), x)
 }
@@ -91,10 +94,20 @@ fn control<R: Real>(
     let prev = pd.history[((m + slots - 1) % slots) as usize].q_dot.clone();
     let now = &mut pd.history[(m % slots) as usize];
     for i in 0..n {
-        let q = measure(plant, data.q[i], plant.sigma_q, i, Measured::Angle, m);
+        let (noisy, seeds) = (plant.noisy, &plant.seeds[..]);
+        let q = measure(
+            noisy,
+            seeds,
+            data.q[i],
+            plant.sigma_q,
+            i,
+            Measured::Angle,
+            m,
+        );
         now.q[i] = q.map(|x| quantise(x, plant.delta_q));
         now.q_dot[i] = measure(
-            plant,
+            noisy,
+            seeds,
             data.q_dot[i],
             plant.sigma_qd,
             i,

@@ -15,6 +15,7 @@ use super::variant::{mat_cache, Spec, ANY};
 use super::wgsl::StructDef;
 use crate::integrate::{tableau, DOPRI5};
 use crate::model::{Law, Method};
+use crate::plant::Measured;
 use std::fmt::Write;
 
 fn comment(out: &mut String, indent: &str, doc: &[&str]) {
@@ -214,6 +215,10 @@ pub fn prelude(capacity: u32) -> String {
             layout::side_code(side),
             "",
         );
+    }
+    out.push_str("// What a sensor-noise draw measures (plant::Measured).\n");
+    for (name, what) in Measured::ALL {
+        write_u32(&mut out, &format!("MEASURED_{name}"), what as u32, "");
     }
     out.push('\n');
 

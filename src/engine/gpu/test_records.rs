@@ -2,10 +2,11 @@
 //! here: each is a `gpu_struct!` whose WGSL twin, float count (`POSE_OUT_FLOATS`, ...) and
 //! `store_pose_out(o, r)` function (its fields, in order, at `test_out[o..]`) are written in
 //! front of the test kernels ([`test_prelude`]); the host reads them back by the same layout
-//! (`check::harness`). A flag is 1.0 for true.
+//! (`check::harness`). The inputs the kernels read from `test_in` are records too, read by
+//! `load_pose_in(o)` functions and packed by the checks with bytemuck. A flag is 1.0 for true.
 
 use super::prelude::write_struct;
-use super::wgsl::{gpu_struct, StructDef, WgslStruct};
+use super::wgsl::{gpu_struct, Member, StructDef, WgslStruct};
 use std::fmt::Write;
 
 gpu_struct! {
@@ -23,6 +24,15 @@ gpu_struct! {
     pub struct GpuNoiseOut => NoiseOut {
         pub halves: [f32; 4],
         pub z: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// `test_measure`, per case: `measure`'s value of the joint pair, then `quantise` of that
+    /// value at the case's resolution (rad or rad/s).
+    pub struct GpuMeasureOut => MeasureOut {
+        pub measured: [f32; 2],
+        pub quantised: [f32; 2],
     }
 }
 
@@ -96,11 +106,122 @@ gpu_struct! {
     }
 }
 
-/// Every record, as the generator reads it.
+// ---- The inputs: what each test kernel reads from `test_in`, by the same kind of layout. ----
+
+gpu_struct! {
+    /// `test_trig`, per case: sin and cos are taken of `x`, atan2 of `(y, x_atan)`.
+    pub struct GpuTrigIn => TrigIn {
+        pub x: f32,
+        pub y: f32,
+        pub x_atan: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_noise`, per case: the key as two 16-bit halves (hi, lo), the robot, what is
+    /// measured (MEASURED_*) and the control instant m (integers, exact in f32).
+    pub struct GpuNoiseIn => NoiseIn {
+        pub key_hi: f32,
+        pub key_lo: f32,
+        pub robot: f32,
+        pub what: f32,
+        pub m: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_measure`, per case: the true joint pair x (rad or rad/s), the noise level sigma,
+    /// noisy (1 or 0), then the key, robot, what and m as `NoiseIn`, and the encoder's
+    /// resolution delta (0: none).
+    pub struct GpuMeasureIn => MeasureIn {
+        pub x: [f32; 2],
+        pub sigma: f32,
+        pub noisy: f32,
+        pub key_hi: f32,
+        pub key_lo: f32,
+        pub robot: f32,
+        pub what: f32,
+        pub m: f32,
+        pub delta: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_forward_kinematics`, per case: the active joint angles q (rad).
+    pub struct GpuPoseIn => PoseIn {
+        pub q: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// A robot's joint state: q (rad), q_dot (rad/s). `test_reduced_dynamics` reads one per
+    /// case, `test_network_accelerations` one per robot.
+    pub struct GpuJointStateIn => JointStateIn {
+        pub q: [f32; 2],
+        pub q_dot: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// `test_desired`, per case: the time t (s).
+    pub struct GpuDesiredIn => DesiredIn {
+        pub t: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_network_accelerations`, per network: the stage time t (s) and the side its
+    /// pulses are seen from (SIDE_*). Every network's record comes first, then each robot's
+    /// `JointStateIn` in robot order.
+    pub struct GpuAccelIn => AccelIn {
+        pub t: f32,
+        pub side: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_rk_step`, per network: the step's start t and length h (s). Every network's
+    /// record comes first, then each robot's `StepStateIn` in robot order.
+    pub struct GpuStepIn => StepIn {
+        pub t: f32,
+        pub h: f32,
+    }
+}
+
+gpu_struct! {
+    /// `test_rk_step`, per robot: q (rad), q_dot (rad/s) and q_ddot (rad/s^2) at the step's
+    /// start.
+    pub struct GpuStepStateIn => StepStateIn {
+        pub q: [f32; 2],
+        pub q_dot: [f32; 2],
+        pub q_ddot: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// `test_metrics`, per recorded sample (from the network's `trace_offset`): its time t and
+    /// step length dt (s), P_des (m); each robot's `SampleRobotIn` follows.
+    pub struct GpuSampleIn => SampleIn {
+        pub t: f32,
+        pub dt: f32,
+        pub p_des: [f32; 2],
+    }
+}
+
+gpu_struct! {
+    /// `test_metrics`, per robot of a sample: P (m), tau (N m).
+    pub struct GpuSampleRobotIn => SampleRobotIn {
+        pub p: [f32; 2],
+        pub tau: [f32; 2],
+    }
+}
+
+/// Every output record, as the generator reads it.
 pub fn records() -> Vec<StructDef> {
     vec![
         StructDef::of::<GpuTrigOut>(),
         StructDef::of::<GpuNoiseOut>(),
+        StructDef::of::<GpuMeasureOut>(),
         StructDef::of::<GpuPoseOut>(),
         StructDef::of::<GpuDynamicsOut>(),
         StructDef::of::<GpuDesiredOut>(),
@@ -109,6 +230,35 @@ pub fn records() -> Vec<StructDef> {
         StructDef::of::<GpuStepRobot>(),
         StructDef::of::<GpuStepNet>(),
     ]
+}
+
+/// Every input record.
+pub fn inputs() -> Vec<StructDef> {
+    vec![
+        StructDef::of::<GpuTrigIn>(),
+        StructDef::of::<GpuNoiseIn>(),
+        StructDef::of::<GpuMeasureIn>(),
+        StructDef::of::<GpuPoseIn>(),
+        StructDef::of::<GpuJointStateIn>(),
+        StructDef::of::<GpuDesiredIn>(),
+        StructDef::of::<GpuAccelIn>(),
+        StructDef::of::<GpuStepIn>(),
+        StructDef::of::<GpuStepStateIn>(),
+        StructDef::of::<GpuSampleIn>(),
+        StructDef::of::<GpuSampleRobotIn>(),
+    ]
+}
+
+/// The floats of a record's fields, in order: `r.p.x`, `r.p.y`, `r.theta3`, ... for a store;
+/// a load builds the same fields from `test_in[o + k]`.
+fn parts(m: &Member) -> Vec<String> {
+    match m.size / 4 {
+        1 => vec![format!("r.{}", m.name)],
+        2 if m.wgsl == "vec2<f32>" => {
+            vec![format!("r.{}.x", m.name), format!("r.{}.y", m.name)]
+        }
+        n => (0..n).map(|k| format!("r.{}[{k}]", m.name)).collect(),
+    }
 }
 
 /// f32s in one record of `T`.
@@ -154,18 +304,40 @@ pub fn test_prelude() -> String {
         );
         for m in &r.members {
             let at = m.offset / 4;
-            let parts: Vec<String> = match m.size / 4 {
-                1 => vec![format!("r.{}", m.name)],
-                2 if m.wgsl == "vec2<f32>" => {
-                    vec![format!("r.{}.x", m.name), format!("r.{}.y", m.name)]
-                }
-                n => (0..n).map(|k| format!("r.{}[{k}]", m.name)).collect(),
-            };
-            for (k, p) in parts.iter().enumerate() {
+            for (k, p) in parts(m).iter().enumerate() {
                 let _ = writeln!(out, "    test_out[o + {}u] = {p};", at + k);
             }
         }
         out.push_str("}\n\n");
+    }
+    for r in inputs() {
+        write_struct(&mut out, &r);
+        let snake = snake(r.name);
+        let floats = r.size / 4;
+        let _ = writeln!(
+            out,
+            "const {}_FLOATS: u32 = {floats}u;\n",
+            snake.to_ascii_uppercase()
+        );
+        let _ = writeln!(
+            out,
+            "// Reads a {} from test_in[o], {floats} floats.\nfn load_{snake}(o: u32) -> {} {{\n    return {}(",
+            r.name, r.name, r.name
+        );
+        for m in &r.members {
+            let at = m.offset / 4;
+            let n = parts(m).len();
+            let floats: Vec<String> = (0..n)
+                .map(|k| format!("test_in[o + {}u]", at + k))
+                .collect();
+            let value = if n == 1 {
+                floats[0].clone()
+            } else {
+                format!("{}({})", m.wgsl, floats.join(", "))
+            };
+            let _ = writeln!(out, "        {value},");
+        }
+        out.push_str("    );\n}\n\n");
     }
     out
 }
@@ -187,6 +359,22 @@ mod tests {
                 .map(|l| l[..l.find('u').unwrap()].parse().unwrap())
                 .collect();
             assert_eq!(written, (0..r.size / 4).collect::<Vec<_>>(), "{}", r.name);
+        }
+    }
+
+    #[test]
+    fn load_functions_read_every_float_once_in_order() {
+        let text = test_prelude();
+        for r in inputs() {
+            let name = format!("fn load_{}(", snake(r.name));
+            let body = &text[text.find(&name).expect("a load function")..];
+            let body = &body[..body.find("\n}\n").unwrap()];
+            let read: Vec<usize> = body
+                .split("test_in[o + ")
+                .skip(1)
+                .map(|l| l[..l.find('u').unwrap()].parse().unwrap())
+                .collect();
+            assert_eq!(read, (0..r.size / 4).collect::<Vec<_>>(), "{}", r.name);
         }
     }
 

@@ -2,17 +2,22 @@
 
 use super::fixtures::{random_case, random_q, random_robot, random_state, single};
 use super::harness::{
-    f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, NoiseOut, PerNetwork, PoseOut,
-    StepNet, StepRobot, TrigOut,
+    as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, MeasureOut, NoiseOut,
+    PerNetwork, PoseOut, StepNet, StepRobot, TrigOut,
 };
 use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
 use crate::control::Evaluation;
 use crate::disturbance::Side;
 use crate::engine::cpu::Reference;
 use crate::engine::gpu::layout::{finish, side_code, GpuNetState, Packed};
+use crate::engine::gpu::test_records::{
+    GpuAccelIn, GpuDesiredIn, GpuJointStateIn, GpuMeasureIn, GpuNoiseIn, GpuPoseIn, GpuSampleIn,
+    GpuSampleRobotIn, GpuStepIn, GpuStepStateIn, GpuTrigIn,
+};
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::metrics::{MetricAccumulator, Status};
 use crate::model::Method;
+use crate::plant::Measured;
 use crate::real::Vec2;
 use crate::robot::{Dynamics, Pose, RobotParams};
 use crate::trajectory::Trajectory;
@@ -25,14 +30,17 @@ use std::f64::consts::PI;
 /// tolerance below is a multiple of `max(U, this)`: the kernels cannot be more accurate than
 /// the functions they are built from, and WGSL lets a device be as coarse as 2^-11.
 pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
-    // One `[x, y, x']` per case: sin(x), cos(x), atan2(y, x').
-    let mut args: Vec<[f32; 3]> = Vec::with_capacity(cases);
+    let mut args: Vec<GpuTrigIn> = Vec::with_capacity(cases);
     let mut packed = Packed::default();
     for k in 0..cases {
         let x = (-2.0 * PI + 4.0 * PI * (k as f64 + 0.5) / cases as f64) as f32;
         let a = 2.0 * PI * k as f64 / cases as f64 * 7.0;
         let r = 0.05 + 0.5 * ((k * 37) % 101) as f64 / 101.0;
-        args.push([x, (r * a.sin()) as f32, (r * a.cos()) as f32]);
+        args.push(GpuTrigIn {
+            x,
+            y: (r * a.sin()) as f32,
+            x_atan: (r * a.cos()) as f32,
+        });
         // The test kernels size their dispatch by the number of networks.
         if packed.nets.is_empty() {
             packed.push(&single(RobotParams::default()));
@@ -44,10 +52,10 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
     }
     packed_all.robots = packed.robots.clone();
     packed_all.coupling = packed.coupling.clone();
-    let out: Vec<TrigOut> = e.run_per_case("test_trig", &packed_all, args.as_flattened())?;
+    let out: Vec<TrigOut> = e.run_per_case("test_trig", &packed_all, as_floats(&args))?;
     let mut q = Quantity::new("device trig", "sin,cos,atan2", "WGSL bound 2^-11 absolute");
     for (a, o) in args.iter().zip(&out) {
-        let [x, y, xx] = a.map(|v| v as f64);
+        let (x, y, xx) = (a.x as f64, a.y as f64, a.x_atan as f64);
         q.cmp(o.sin, x.sin(), 1.0, 1.0 / 2048.0, || format!("sin({x})"));
         q.cmp(o.cos, x.cos(), 1.0, 1.0 / 2048.0, || format!("cos({x})"));
         let d = crate::control::wrap_angle(o.atan2 - y.atan2(xx));
@@ -56,6 +64,45 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
         });
     }
     Ok(q)
+}
+
+/// One sensor-noise draw: a row's seed, a robot, what it measures, a control instant.
+struct NoiseDraw {
+    seed: u64,
+    robot: usize,
+    what: Measured,
+    m: u64,
+}
+
+impl NoiseDraw {
+    fn random(rng: &mut ChaCha8Rng) -> Self {
+        NoiseDraw {
+            seed: rng.random(),
+            robot: rng.random_range(0..64usize),
+            what: if rng.random_bool(0.5) {
+                Measured::Angle
+            } else {
+                Measured::Velocity
+            },
+            m: rng.random_range(0..1u64 << 24),
+        }
+    }
+
+    /// The Philox key of the seed, `lo32 ^ hi32` as `plant::normal_pair` forms it.
+    fn key(&self) -> u32 {
+        (self.seed as u32) ^ ((self.seed >> 32) as u32)
+    }
+
+    /// As `test_noise` reads it: the key in 16-bit halves, integers exact in f32.
+    fn gpu(&self) -> GpuNoiseIn {
+        GpuNoiseIn {
+            key_hi: (self.key() >> 16) as f32,
+            key_lo: (self.key() & 0xffff) as f32,
+            robot: self.robot as f32,
+            what: self.what as u32 as f32,
+            m: self.m as f32,
+        }
+    }
 }
 
 /// The plant mode's sensor noise (plant.wgsl against src/plant.rs) at random keys, robots,
@@ -67,33 +114,20 @@ pub fn check_noise(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    use crate::plant::{normal_pair, philox2x32, Measured};
+    use crate::plant::{normal_pair, philox2x32};
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
     let mut cpu = Vec::new();
     for _ in 0..cases {
-        let seed: u64 = rng.random();
-        let key = (seed as u32) ^ ((seed >> 32) as u32);
-        let robot = rng.random_range(0..64usize);
-        let what = if rng.random_bool(0.5) {
-            Measured::Angle
-        } else {
-            Measured::Velocity
-        };
-        let m = rng.random_range(0..1u64 << 24);
+        let d = NoiseDraw::random(&mut rng);
+        let (seed, key, robot, what, m) = (d.seed, d.key(), d.robot, d.what, d.m);
         packed.push(&single(RobotParams::default()));
-        input.extend_from_slice(&[
-            (key >> 16) as f32,
-            (key & 0xffff) as f32,
-            robot as f32,
-            what as u32 as f32,
-            m as f32,
-        ]);
+        input.push(d.gpu());
         let words = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
         cpu.push((words, normal_pair(seed, robot, what, m), key));
     }
-    let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, &input)?;
+    let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, as_floats(&input))?;
     let mut w = Quantity::new("noise", "philox2x32 words", "exact");
     // u1 = (x0 + 1) / 2^32 rounded to f32 moves r = sqrt(-2 ln u1) by up to sqrt(2 U) where
     // u1 is near 1; elsewhere the device's log, sqrt, sin, cos err by its unit.
@@ -110,6 +144,129 @@ pub fn check_noise(
         }
     }
     Ok(vec![w, z])
+}
+
+/// The plant mode's measurement (plant.wgsl's `measure` and `quantise` against
+/// engine/cpu/plant.rs's) at random joint values, noise levels (none in a quarter of the
+/// cases), keys, robots, kinds, instants and encoder resolutions (none in a quarter).
+///
+/// The measured value as the f32 noise of [`check_noise`] can move it. The quantised value is
+/// held to the reference's quantise of the device's own measured value, a multiple of the
+/// resolution: exactly that multiple (to the product's rounding), or its neighbour where
+/// `x / delta + 1/2` lies within f32 rounding of an integer, where the two precisions may
+/// round a half step either way. A device that truncates, or rounds anything but halves
+/// differently, fails.
+pub fn check_measure(
+    e: &GpuEngine,
+    unit: f64,
+    seed: u64,
+    cases: usize,
+) -> Result<Vec<Quantity>, GpuError> {
+    use crate::engine::cpu::plant::{measure, quantise};
+    use crate::plant::normal_pair;
+    struct Case {
+        x: Vec2<f64>,
+        sigma: f64,
+        z: Vec2<f64>,
+        measured: Vec2<f64>,
+        delta: f64,
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut packed = Packed::default();
+    let mut input = Vec::new();
+    let mut cpu = Vec::new();
+    let f32_of = |x: f64| x as f32 as f64;
+    for _ in 0..cases {
+        let d = NoiseDraw::random(&mut rng);
+        let (seed, key, robot, what, m) = (d.seed, d.key(), d.robot, d.what, d.m);
+        let noisy = rng.random_bool(0.75);
+        // A noisy network may have one of its two levels at 0.
+        let sigma = if rng.random_bool(0.2) {
+            0.0
+        } else {
+            f32_of(10f64.powf(rng.random_range(-5.0..-1.0)))
+        };
+        let reach = if what == Measured::Angle { PI } else { 10.0 };
+        let x = r32(Vec2::new(
+            rng.random_range(-reach..reach),
+            rng.random_range(-reach..reach),
+        ));
+        // Encoders of 2^8 to 2^20 counts per turn, and resolutions between those.
+        let delta = if rng.random_bool(0.25) {
+            0.0
+        } else {
+            f32_of(2.0 * PI / 2f64.powf(rng.random_range(8.0..20.0)))
+        };
+        packed.push(&single(RobotParams::default()));
+        let n = d.gpu();
+        input.push(GpuMeasureIn {
+            x: f32v(&x),
+            sigma: sigma as f32,
+            noisy: noisy as u32 as f32,
+            key_hi: n.key_hi,
+            key_lo: n.key_lo,
+            robot: n.robot,
+            what: n.what,
+            m: n.m,
+            delta: delta as f32,
+        });
+        cpu.push(Case {
+            x,
+            sigma,
+            z: if noisy {
+                normal_pair(seed, robot, what, m)
+            } else {
+                Vec2::zeros()
+            },
+            measured: measure::<f64>(noisy, &[seed], x, sigma, robot, what, m),
+            delta,
+        });
+    }
+    let out: Vec<MeasureOut> = e.run_per_case("test_measure", &packed, as_floats(&input))?;
+    let mut meas = Quantity::new(
+        "measure",
+        "measured value",
+        "abs sigma (sqrt(2 U) + 16 unit (1 + |z|)) + 2 U (|x| + |y|) (f32 noise, sum)",
+    );
+    let mut quant = Quantity::new(
+        "measure",
+        "quantise",
+        "rel 2 U of delta k, k the reference's count or, within f32 rounding of a half step, its neighbour",
+    );
+    for (i, (c, o)) in cpu.iter().zip(&out).enumerate() {
+        for j in 0..2 {
+            let y = c.measured[j];
+            let noise = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + c.z[j].abs());
+            let tol = c.sigma * noise + 2.0 * U * (c.x[j].abs() + y.abs());
+            meas.cmp(o.measured[j], y, 1.0, tol, || format!("case {i} joint {j}"));
+            // The device's own measured value, exact in f64, through the reference.
+            let own = o.measured[j];
+            let d = c.delta;
+            let mut allowed = vec![quantise(own, d)];
+            if d > 0.0 {
+                let v = own / d + 0.5;
+                let k = v.floor();
+                let band = 4.0 * U * (own / d).abs() + 2.0 * U;
+                if v - k < band {
+                    allowed.push(d * (k - 1.0));
+                }
+                if k + 1.0 - v < band {
+                    allowed.push(d * (k + 1.0));
+                }
+            }
+            let g = o.quantised[j];
+            let best = allowed
+                .iter()
+                .copied()
+                .min_by(|a, b| (g - a).abs().total_cmp(&(g - b).abs()))
+                .expect("one allowed value");
+            let scale = best.abs().max(d).max(f64::MIN_POSITIVE);
+            quant.cmp(g, best, scale, 2.0 * U, || {
+                format!("case {i} joint {j}: measured {own:e}, delta {d:e}")
+            });
+        }
+    }
+    Ok(vec![meas, quant])
 }
 
 /// The round-off unit the tolerances scale with on this device: `max(U, trig accuracy)`.
@@ -137,14 +294,15 @@ pub fn check_forward_kinematics(
         }
         let q = r32(random_q(&mut rng, &robot));
         packed.push(&single(robot_case));
-        input.extend_from_slice(&f32v(&q));
+        input.push(GpuPoseIn { q: f32v(&q) });
         let rb = RobotParams {
             l: robot_case.l.map(|x| x as f32 as f64),
             ..robot_case
         };
         cpu.push((Pose::checked(&rb, &q, 0.0).ok(), kappa(&rb, &q)));
     }
-    let out: Vec<PoseOut> = e.run_per_case("test_forward_kinematics", &packed, &input)?;
+    let out: Vec<PoseOut> =
+        e.run_per_case("test_forward_kinematics", &packed, as_floats(&input))?;
     const R: &str =
         "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
     let mut p = Quantity::new("forward_kinematics", "P (m)", R);
@@ -197,12 +355,15 @@ pub fn check_reduced_dynamics(
             rng.random_range(-10.0..10.0),
         ));
         packed.push(&single(robot));
-        input.extend_from_slice(&f32v(&q));
-        input.extend_from_slice(&f32v(&qd));
+        input.push(GpuJointStateIn {
+            q: f32v(&q),
+            q_dot: f32v(&qd),
+        });
         let dy = Dynamics::checked(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
         cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
     }
-    let out: Vec<DynamicsOut> = e.run_per_case("test_reduced_dynamics", &packed, &input)?;
+    let out: Vec<DynamicsOut> =
+        e.run_per_case("test_reduced_dynamics", &packed, as_floats(&input))?;
     let mut qd = Quantity::new(
         "reduced_dynamics",
         "D (kg m^2)",
@@ -293,7 +454,7 @@ pub fn check_desired(
         };
         let t = rng.random_range(0.0..4.4f64) as f32 as f64;
         packed.push(&single(robot));
-        input.push(t as f32);
+        input.push(GpuDesiredIn { t: t as f32 });
         let traj = Trajectory::default();
         // The scale of the rates: their largest values along the whole path.
         let (_, pd, pdd) = traj.point(2.0);
@@ -301,7 +462,7 @@ pub fn check_desired(
         let kap = d.map_or(1.0, |d| ik_kappa(&rb32, &d.q, &d.p));
         cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
     }
-    let out: Vec<DesiredOut> = e.run_per_case("test_desired", &packed, &input)?;
+    let out: Vec<DesiredOut> = e.run_per_case("test_desired", &packed, as_floats(&input))?;
     let mut qp = Quantity::new(
         "desired",
         "P_des (m)",
@@ -384,11 +545,15 @@ pub fn check_network_accelerations(
             Side::Left
         };
         packed.push(&net);
-        head.push(t as f32);
-        head.push(side_code(side) as f32);
+        head.push(GpuAccelIn {
+            t: t as f32,
+            side: side_code(side) as f32,
+        });
         for i in 0..n {
-            states.extend_from_slice(&f32v(&q[i]));
-            states.extend_from_slice(&f32v(&qd[i]));
+            states.push(GpuJointStateIn {
+                q: f32v(&q[i]),
+                q_dot: f32v(&qd[i]),
+            });
         }
         let mut reference = Reference::new(&net);
         let out = reference
@@ -399,8 +564,7 @@ pub fn check_network_accelerations(
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         cpu.push((net, out, ok, s, kap, qd));
     }
-    let mut input = head;
-    input.extend_from_slice(&states);
+    let input = [as_floats(&head), as_floats(&states)].concat();
     let out: PerNetwork<AccelRobot, AccelNet> =
         e.run_per_network("test_network_accelerations", &packed, &input)?;
     let mut qa = Quantity::new(
@@ -487,17 +651,20 @@ pub fn check_rk_step(
             .then(|| reference.dopri5_error(t, h, &q, &qd));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         packed.push(&net);
-        head.push(t as f32);
-        head.push(h as f32);
+        head.push(GpuStepIn {
+            t: t as f32,
+            h: h as f32,
+        });
         for i in 0..n {
-            states.extend_from_slice(&f32v(&q[i]));
-            states.extend_from_slice(&f32v(&qd[i]));
-            states.extend_from_slice(&f32v(&qdd0[i]));
+            states.push(GpuStepStateIn {
+                q: f32v(&q[i]),
+                q_dot: f32v(&qd[i]),
+                q_ddot: f32v(&qdd0[i]),
+            });
         }
         cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping));
     }
-    let mut input = head;
-    input.extend_from_slice(&states);
+    let input = [as_floats(&head), as_floats(&states)].concat();
     let out: PerNetwork<StepRobot, StepNet> = e.run_per_network("test_rk_step", &packed, &input)?;
     let mut qq = Quantity::new(
         "rk_step",
@@ -647,10 +814,18 @@ pub fn check_metrics(
                     ))
                 })
                 .collect();
-            input.extend_from_slice(&[t as f32, dt as f32, p_des[0] as f32, p_des[1] as f32]);
+            let head = GpuSampleIn {
+                t: t as f32,
+                dt: dt as f32,
+                p_des: f32v(&p_des),
+            };
+            input.extend_from_slice(as_floats(&[head]));
             for i in 0..n {
-                input.extend_from_slice(&f32v(&p[i]));
-                input.extend_from_slice(&f32v(&tau[i]));
+                let robot = GpuSampleRobotIn {
+                    p: f32v(&p[i]),
+                    tau: f32v(&tau[i]),
+                };
+                input.extend_from_slice(as_floats(&[robot]));
             }
             acc.sample(t, dt, &p, &p_des, &tau, true);
         }

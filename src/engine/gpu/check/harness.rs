@@ -12,6 +12,11 @@ pub(super) fn f32v(v: &Vec2<f64>) -> [f32; 2] {
     [v[0] as f32, v[1] as f32]
 }
 
+/// Input records as the f32s of `test_in`.
+pub(super) fn as_floats<T: WgslStruct>(records: &[T]) -> &[f32] {
+    bytemuck::cast_slice(records)
+}
+
 /// f32 round trip: the CPU reference is fed exactly the inputs the GPU sees.
 pub(super) fn r32(v: Vec2<f64>) -> Vec2<f64> {
     Vec2::new(v[0] as f32 as f64, v[1] as f32 as f64)
@@ -169,6 +174,22 @@ impl Record for NoiseOut {
         NoiseOut {
             words: [word(h[0], h[1]), word(h[2], h[3])],
             z: pair(r.z),
+        }
+    }
+}
+
+/// `test_measure`, per case: the measured joint pair and its quantised value.
+pub(super) struct MeasureOut {
+    pub measured: [f64; 2],
+    pub quantised: [f64; 2],
+}
+
+impl Record for MeasureOut {
+    type Gpu = GpuMeasureOut;
+    fn from_gpu(r: &GpuMeasureOut) -> Self {
+        MeasureOut {
+            measured: pair(r.measured),
+            quantised: pair(r.quantised),
         }
     }
 }

@@ -23,8 +23,9 @@ mod report;
 mod tolerance;
 
 pub use checks::{
-    check_desired, check_forward_kinematics, check_metrics, check_network_accelerations,
-    check_noise, check_reduced_dynamics, check_rk_step, check_trig, device_unit,
+    check_desired, check_forward_kinematics, check_measure, check_metrics,
+    check_network_accelerations, check_noise, check_reduced_dynamics, check_rk_step, check_trig,
+    device_unit,
 };
 pub use fixtures::{
     check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,

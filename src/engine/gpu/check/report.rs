@@ -1,8 +1,8 @@
 //! [`check`], which runs every check and the whole-run comparisons, and its [`CheckReport`].
 
 use super::checks::{
-    check_desired, check_forward_kinematics, check_metrics, check_network_accelerations,
-    check_noise, check_reduced_dynamics, check_rk_step, check_trig,
+    check_desired, check_forward_kinematics, check_measure, check_metrics,
+    check_network_accelerations, check_noise, check_reduced_dynamics, check_rk_step, check_trig,
 };
 use super::fixtures::{check_batch, PAPER_ROWS};
 use super::tolerance::{compare_rows, Quantity, ROW_TOLERANCE, U};
@@ -96,7 +96,7 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         }
     };
     type KernelCheck = fn(&GpuEngine, f64, u64, usize) -> Result<Vec<Quantity>, GpuError>;
-    let runs: [(&'static str, KernelCheck, usize); 7] = [
+    let runs: [(&'static str, KernelCheck, usize); 8] = [
         ("forward_kinematics", check_forward_kinematics, 512),
         ("reduced_dynamics", check_reduced_dynamics, 512),
         ("desired", check_desired, 512),
@@ -104,6 +104,7 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         ("rk_step", check_rk_step, 128),
         ("metrics sample", check_metrics, 64),
         ("noise", check_noise, 512),
+        ("measure", check_measure, 512),
     ];
     for (i, (name, f, n)) in runs.iter().enumerate() {
         match f(engine, unit, seed.wrapping_add(i as u64), *n) {
