@@ -32,4 +32,11 @@ $bin bench --batches 1000,10000,100000,1000000 --robots 4,16,64 --size-batch 100
 $bin bench --batches 10000 --robots 4 --size-batch 10000 --methods dopri5 --repeats 1 \
   --grid-batches 10000 --grid-robots 16,64 --grid-methods rk4,dopri5 --grid-duration 4 \
   -o "$out/bench_sizes.csv" | tee "$out/bench_sizes.txt"
-echo "gpu-bench: wrote $out/{machine,devices,check,bench,bench_sizes}.txt and $out/bench*.csv"
+# The layout knobs on this card (issue 12: workgroup size, steps per dispatch, dispatches per
+# submission, private capacity, specialisation), each beside the defaults in one run: 1e6 paper
+# networks (rk4, 0.4 s), 1e4 networks of 16 and 64 robots; ratios to the first engine printed.
+$bin bench --batches 1000000 --robots 16,64 --size-batch 10000 --methods rk4 --duration 0.4 \
+  --repeats 1 \
+  --engines gpu,gpu:wg=32,gpu:wg=128,gpu:wg=256,gpu:spd=25,gpu:spd=400,gpu:dps=32,gpu:cap=64,gpu:spec=0 \
+  -o "$out/tune.csv" | tee "$out/tune.txt"
+echo "gpu-bench: wrote $out/{machine,devices,check,bench,bench_sizes,tune}.txt and $out/*.csv"

@@ -213,7 +213,10 @@ struct BenchArgs {
     #[arg(long, default_value_t = 2)]
     repeats: usize,
     /// Which engines: cpu, gpu, or both (the GPU is skipped, and said so, without an adapter);
-    /// `cpu:ISA` (scalar, sse2, avx2, avx512, neon) runs the CPU engine on those instructions.
+    /// `cpu:ISA` (scalar, sse2, avx2, avx512, neon) runs the CPU engine on those instructions;
+    /// `gpu:TUNING` the GPU engine under `key=value` settings joined by `:` (`gpu:wg=128:spd=400`;
+    /// wg invocations per workgroup, spd steps per dispatch, dps dispatches per submission, cap
+    /// private capacity 4/16/64, spec the specialisation threshold).
     #[arg(long, value_delimiter = ',', default_value = "cpu,gpu")]
     engines: Vec<String>,
     /// Batch sizes of the scaling grid (each at every --grid-robots); empty: no grid.
@@ -510,9 +513,17 @@ fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>> {
                 Ok((e, _)) => engines.push(e),
                 Err(e) => eprintln!("bench: GPU engine skipped: {e}"),
             },
+            n if n.starts_with("gpu:") => {
+                let options = syncsweep::engine::gpu::GpuOptions::parse(&n[4..])
+                    .map_err(|e| e.context(format!("--engines {n}")))?;
+                match Engine::gpu_with(a.adapter.as_deref(), a.threads, options) {
+                    Ok(e) => engines.push(e),
+                    Err(e) => eprintln!("bench: GPU engine {n} skipped: {e}"),
+                }
+            }
             other => {
                 return Err(Error::Invalid(format!(
-                    "--engines: unknown engine '{other}' (cpu, cpu:ISA, gpu)"
+                    "--engines: unknown engine '{other}' (cpu, cpu:ISA, gpu, gpu:TUNING)"
                 )))
             }
         }

@@ -180,7 +180,7 @@ impl PlantSpec {
             let s_lc: [f64; 4] = std::array::from_fn(|j| self.lc_scale[j].draw(&mut rng));
             let s_i: [f64; 4] = std::array::from_fn(|j| self.inertia_scale[j].draw(&mut rng));
             let payload = self.payload.draw(&mut rng);
-            let mut p = model.clone();
+            let mut p = *model;
             for j in 0..4 {
                 p.m[j] *= s_m[j];
                 p.lc[j] *= s_lc[j];
@@ -213,7 +213,7 @@ impl PlantSpec {
 /// link 3's mass, centre of mass and inertia about it by the parallel-axis theorem
 /// (MODEL.md 9), so that the dynamics of MODEL.md 1 hold with the new values.
 pub fn with_payload(robot: &RobotParams, m_l: f64) -> RobotParams {
-    let mut r = robot.clone();
+    let mut r = *robot;
     if m_l == 0.0 {
         return r;
     }

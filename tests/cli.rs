@@ -771,3 +771,17 @@ fn numbers_are_clean() {
     let kps: Vec<String> = r.records().map(|x| x.unwrap()[kp].to_string()).collect();
     assert_eq!(kps, ["50.0", "100.0", "200.0", "400.0"]);
 }
+
+#[test]
+fn bench_refuses_a_bad_gpu_tuning_naming_the_setting() {
+    let o = bin()
+        .args(["bench", "--batches", "10", "--engines", "cpu,gpu:wg=0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("--engines gpu:wg=0") && err.contains("wg = 0: expected 1 to 1024"),
+        "{err}"
+    );
+}

@@ -31,7 +31,7 @@ fn merge_refuses_to_overwrite_and_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.csv");
     std::fs::write(&out, "kept\n").unwrap();
-    let e = merge(&[out.clone()], &out, MergeOptions::default()).unwrap_err();
+    let e = merge(std::slice::from_ref(&out), &out, MergeOptions::default()).unwrap_err();
     assert!(matches!(e, Error::Refused(_)), "{e:?}");
     assert!(
         e.to_string().contains("already exists and is not empty"),

@@ -252,6 +252,26 @@ fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
 
 /// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
 /// count fixed at compile time) on random networks of six specialisations, every one compiled.
+/// The layout knobs move work between workgroups, dispatches and submissions and size the
+/// private arrays, but change no arithmetic: a tuned engine's rows are the default's, bit for
+/// bit (fixed-step and dopri5 rows, plant rows, pulses, singular and diverging rows).
+fn tunings_change_no_row(e: &'static GpuEngine) {
+    use syncsweep::engine::gpu::GpuOptions;
+    let s = seed(16);
+    let nets = check::check_batch(s, 24, 0.3);
+    let rows = e.run_batch(&nets).expect("batch runs");
+    for tuning in ["wg=32:spd=7:dps=3", "wg=128:cap=64"] {
+        let t0 = std::time::Instant::now();
+        let options = GpuOptions::parse(tuning).unwrap();
+        let tuned = GpuEngine::with_options(None, options).expect("a tuned engine");
+        let tuned_rows = tuned.run_batch(&nets).expect("batch runs");
+        for (k, (a, b)) in rows.iter().zip(&tuned_rows).enumerate() {
+            assert_eq!(a, b, "seed {s}, tuning {tuning}: row {k} differs");
+        }
+        println!("tuning {tuning}: {:.1} s", t0.elapsed().as_secs_f64());
+    }
+}
+
 fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
     use rand::SeedableRng;
     use syncsweep::engine::gpu::Spec;
@@ -625,7 +645,8 @@ fn main() {
             why.trim_start_matches("no GPU adapter found: ")
         );
     }
-    let gpu_tests: [(&'static str, fn(&'static GpuEngine)); 22] = [
+    type GpuTest = (&'static str, fn(&'static GpuEngine));
+    let gpu_tests: [GpuTest; 23] = [
         (
             "device_trig_is_within_the_wgsl_bound",
             device_trig_is_within_the_wgsl_bound,
@@ -669,6 +690,7 @@ fn main() {
         ("plant_rows_match_cpu", plant_rows_match_cpu),
         ("noise_matches_cpu", noise_matches_cpu),
         ("measurement_matches_cpu", measurement_matches_cpu),
+        ("tunings_change_no_row", tunings_change_no_row),
         (
             "dopri5_gives_up_like_the_cpu_beside_fixed_step_networks",
             dopri5_gives_up_like_the_cpu_beside_fixed_step_networks,

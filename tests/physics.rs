@@ -39,8 +39,8 @@ fn inertia_spd_over_torus_with_table1_eigenvalue_range() {
         }
     }
     // MODEL.md 1: eigenvalues in about [1.88e-3, 6.81e-2]; a 96x96 grid gets within ~0.5 %.
-    assert!(lo >= 1.87e-3 && lo <= 1.90e-3, "lambda_min {lo}");
-    assert!(hi <= 6.82e-2 && hi >= 6.75e-2, "lambda_max {hi}");
+    assert!((1.87e-3..=1.90e-3).contains(&lo), "lambda_min {lo}");
+    assert!((6.75e-2..=6.82e-2).contains(&hi), "lambda_max {hi}");
 }
 
 #[test]

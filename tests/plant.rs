@@ -134,7 +134,7 @@ fn friction_alone_dissipates_energy_at_its_power() {
          [plant]\nviscous = {bv}\ncoulomb = {tc}\nv_eps = {eps}\n[actuator]\ntau_max = 0.0\n"
     );
     let n = net(&text, 0);
-    let robot = n.plant.as_ref().expect("plant mode").robots[0].clone();
+    let robot = n.plant.as_ref().expect("plant mode").robots[0];
     let (m, recs) = record(&n);
     assert_eq!(m.status, Status::Ok, "{m:?}");
     let power = |qd: &V2| {

@@ -26,7 +26,7 @@ fn text(law: &str, dt: f64, duration: f64, initial: &str) -> String {
 
 fn force(robot: usize, t: f64, side: Side) -> V2 {
     let on = match side {
-        Side::Right => t >= T0 - 1e-9 && t < T0 + TP - 1e-9,
+        Side::Right => (T0 - 1e-9..T0 + TP - 1e-9).contains(&t),
         Side::Left => t > T0 + 1e-9 && t <= T0 + TP + 1e-9,
     };
     if robot == PUSHED && on {

@@ -104,7 +104,16 @@ impl Engine {
 
     /// A GPU engine on the adapter whose name contains `adapter` (default: the best one).
     pub fn gpu(adapter: Option<&str>, threads: usize) -> Result<Engine> {
-        let engine = gpu::GpuEngine::new(adapter)?;
+        Engine::gpu_with(adapter, threads, gpu::GpuOptions::default())
+    }
+
+    /// The GPU engine under a tuning of its own (`bench --engines gpu:wg=128`).
+    pub fn gpu_with(
+        adapter: Option<&str>,
+        threads: usize,
+        options: gpu::GpuOptions,
+    ) -> Result<Engine> {
+        let engine = gpu::GpuEngine::with_options(adapter, options)?;
         Ok(Engine::Gpu {
             engine: Box::new(engine),
             pool: pool(threads)?,
@@ -179,7 +188,10 @@ impl Engine {
             Engine::Cpu { pool, isa } => {
                 format!("cpu (f64, {isa}, {} threads)", pool.current_num_threads())
             }
-            Engine::Gpu { engine, .. } => format!("gpu (f32, {})", engine.adapter_summary()),
+            Engine::Gpu { engine, .. } => match engine.options().label() {
+                t if t.is_empty() => format!("gpu (f32, {})", engine.adapter_summary()),
+                t => format!("gpu (f32, {}, {t})", engine.adapter_summary()),
+            },
         }
     }
 

@@ -192,6 +192,8 @@ fn invert_checked(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         lo = lo.min(s);
         hi = hi.max(s);
     }
+    // Negated on purpose: a NaN singular value must count as singular.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if !(lo > 1e-12 * hi) {
         return None;
     }

@@ -178,6 +178,9 @@ pub(crate) type XyChart<'a, DB> = plotters::chart::ChartContext<
     >,
 >;
 
+/// An x-y chart with the x and y ranges (m) it shows.
+pub(crate) type Framed<'a, DB> = (XyChart<'a, DB>, (f64, f64), (f64, f64));
+
 /// An equal-aspect x-y chart (metres on both axes) on `area` covering at least `x` by `y`, its
 /// mesh drawn; also returns the ranges it shows. The chart is built twice: once to learn the
 /// plotting area's pixels, then with ranges widened to one metre per the same pixels.
@@ -186,7 +189,7 @@ pub(crate) fn xy_chart<'a, DB>(
     x: (f64, f64),
     y: (f64, f64),
     f: &XyFrame,
-) -> DrawResult<(XyChart<'a, DB>, (f64, f64), (f64, f64))>
+) -> DrawResult<Framed<'a, DB>>
 where
     DB: plotters::prelude::DrawingBackend + 'a,
     DB::ErrorType: 'static,

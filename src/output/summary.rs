@@ -140,7 +140,7 @@ pub fn summary(path: &Path, by: &str, top: usize) -> crate::error::Result<String
             "    {:<16} {:>7} {:>7} {:>13} {:>13} {:>13} {:>13}",
             "value", "rows", "ok", "min", "median", "mean", "max"
         );
-        let mut entries: Vec<(String, (usize, usize, Vec<f64>))> = groups.into_iter().collect();
+        let mut entries: Vec<_> = groups.into_iter().collect();
         entries.sort_by(|a, b| match (a.0.parse::<f64>(), b.0.parse::<f64>()) {
             (Ok(x), Ok(y)) => x.total_cmp(&y),
             _ => a.0.cmp(&b.0),

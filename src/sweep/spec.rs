@@ -536,6 +536,8 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
     if from > to {
         return Err(format!("range bounds reversed: from = {from} > to = {to}"));
     }
+    // Negated on purpose: NaN must be refused too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if log && !(from > 0.0) {
         return Err(format!("a log range needs from > 0, got from = {from}"));
     }

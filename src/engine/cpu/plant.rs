@@ -93,8 +93,9 @@ fn control<R: Real>(
     let slots = plant.delay as u64 + 1;
     let prev = pd.history[((m + slots - 1) % slots) as usize].q_dot.clone();
     let now = &mut pd.history[(m % slots) as usize];
+    let (noisy, seeds) = (plant.noisy, &plant.seeds[..]);
+    #[allow(clippy::needless_range_loop)] // i is the robot, an argument of measure
     for i in 0..n {
-        let (noisy, seeds) = (plant.noisy, &plant.seeds[..]);
         let q = measure(
             noisy,
             seeds,
@@ -224,7 +225,7 @@ pub(super) fn end_step<R: Real>(
     des: &Desired<R>,
     out_of_reach: R::Mask,
 ) {
-    if (k + 1) % plant.control_steps == 0 {
+    if (k + 1).is_multiple_of(plant.control_steps) {
         control(pack, plant, data, des);
     }
     evaluate_now(pack, plant, data, des, out_of_reach);

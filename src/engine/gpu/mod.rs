@@ -78,6 +78,74 @@ impl Default for GpuOptions {
     }
 }
 
+impl GpuOptions {
+    /// The defaults with the settings of `spec`, `key=value` pairs joined by `:`
+    /// (`wg=128:spd=400`): `wg` invocations (networks) per workgroup, 1 to 1024; `spd` steps
+    /// per dispatch, `dps` dispatches per submission, both at least 1; `cap` the private-array
+    /// capacity, one of [`CAPACITIES`] (networks larger than it take the smallest that fits);
+    /// `spec` the work (robot-stage evaluations) from which a group gets its own specialised
+    /// pipeline, 0 for always. `bench --engines gpu:SPEC` measures a tuning.
+    pub fn parse(spec: &str) -> Result<GpuOptions, crate::error::Error> {
+        let bad =
+            |what: String| crate::error::Error::Invalid(format!("GPU tuning '{spec}': {what}"));
+        let mut o = GpuOptions::default();
+        for pair in spec.split(':').filter(|p| !p.is_empty()) {
+            let (key, value) = pair
+                .split_once('=')
+                .ok_or_else(|| bad(format!("'{pair}' is not key=value")))?;
+            let n: u64 = value
+                .parse()
+                .map_err(|_| bad(format!("{key} = '{value}' is not a whole number")))?;
+            let at_least_1 = |n: u64| {
+                u32::try_from(n)
+                    .ok()
+                    .filter(|&n| n >= 1)
+                    .ok_or_else(|| bad(format!("{key} = {n}: expected 1 to {}", u32::MAX)))
+            };
+            match key {
+                "wg" if (1..=1024).contains(&n) => o.workgroup_size = n as u32,
+                "wg" => return Err(bad(format!("wg = {n}: expected 1 to 1024"))),
+                "spd" => o.steps_per_dispatch = at_least_1(n)?,
+                "dps" => o.dispatches_per_submit = at_least_1(n)?,
+                "cap" if CAPACITIES.contains(&(n as u32)) && n <= u32::MAX as u64 => {
+                    o.capacity = Some(n as u32)
+                }
+                "cap" => return Err(bad(format!("cap = {n}: expected one of {CAPACITIES:?}"))),
+                "spec" => o.specialise_min_work = n,
+                other => {
+                    return Err(bad(format!(
+                        "unknown key '{other}' (wg, spd, dps, cap, spec)"
+                    )))
+                }
+            }
+        }
+        Ok(o)
+    }
+
+    /// The settings that differ from the defaults, as [`GpuOptions::parse`] reads them
+    /// (`wg=128:spd=400`); empty for the defaults.
+    pub fn label(&self) -> String {
+        let d = GpuOptions::default();
+        let mut parts = Vec::new();
+        if self.workgroup_size != d.workgroup_size {
+            parts.push(format!("wg={}", self.workgroup_size));
+        }
+        if self.steps_per_dispatch != d.steps_per_dispatch {
+            parts.push(format!("spd={}", self.steps_per_dispatch));
+        }
+        if self.dispatches_per_submit != d.dispatches_per_submit {
+            parts.push(format!("dps={}", self.dispatches_per_submit));
+        }
+        if let Some(c) = self.capacity {
+            parts.push(format!("cap={c}"));
+        }
+        if self.specialise_min_work != d.specialise_min_work {
+            parts.push(format!("spec={}", self.specialise_min_work));
+        }
+        parts.join(":")
+    }
+}
+
 /// The GPU engine: one device, its pipelines, reused for every batch.
 pub struct GpuEngine {
     adapter: wgpu::Adapter,
@@ -199,6 +267,16 @@ impl GpuEngine {
         let inst = context::instance();
         let adapter = context::pick(&inst, adapter)?;
         let (device, queue) = context::device(&adapter)?;
+        let l = device.limits();
+        let most = l
+            .max_compute_invocations_per_workgroup
+            .min(l.max_compute_workgroup_size_x);
+        if options.workgroup_size > most {
+            return Err(GpuError(format!(
+                "a workgroup of {} invocations is more than this device takes ({most})",
+                options.workgroup_size
+            )));
+        }
         let pipelines = Pipelines::new(&device, options.shader_checks);
         let engine = GpuEngine {
             adapter,
@@ -216,6 +294,11 @@ impl GpuEngine {
             None,
         )?;
         Ok(engine)
+    }
+
+    /// The tuning it runs with.
+    pub fn options(&self) -> GpuOptions {
+        self.options
     }
 
     /// "name (backend, device type)".
@@ -694,5 +777,42 @@ impl GpuEngine {
             }
             rounds = ((need * 1.1 / spd as f64).ceil() as u32).clamp(1, ADAPTIVE_ROUND);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tuning_reads_back_as_its_label() {
+        let o = GpuOptions::parse("wg=128:spd=400:cap=16").unwrap();
+        assert_eq!(
+            (o.workgroup_size, o.steps_per_dispatch, o.capacity),
+            (128, 400, Some(16))
+        );
+        assert_eq!(o.label(), "wg=128:spd=400:cap=16");
+        assert_eq!(GpuOptions::parse("").unwrap().label(), "");
+        let all = GpuOptions::parse("dps=3:spec=0:wg=1").unwrap();
+        assert_eq!(
+            GpuOptions::parse(&all.label()).unwrap().label(),
+            all.label()
+        );
+    }
+
+    #[test]
+    fn a_bad_tuning_names_the_setting_and_what_it_takes() {
+        let err = |s: &str| GpuOptions::parse(s).unwrap_err().to_string();
+        assert!(
+            err("wg=0").contains("wg = 0: expected 1 to 1024"),
+            "{}",
+            err("wg=0")
+        );
+        assert!(err("wg=2048").contains("expected 1 to 1024"));
+        assert!(err("spd=0").contains("spd = 0: expected 1 to"));
+        assert!(err("cap=8").contains("cap = 8: expected one of [4, 16, 64]"));
+        assert!(err("spd=ten").contains("spd = 'ten' is not a whole number"));
+        assert!(err("speed=1").contains("unknown key 'speed' (wg, spd, dps, cap, spec)"));
+        assert!(err("wg").contains("'wg' is not key=value"));
     }
 }

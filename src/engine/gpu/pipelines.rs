@@ -180,8 +180,11 @@ pub struct Pipelines {
     pub checked: bool,
     pipeline_layout: wgpu::PipelineLayout,
     modules: Mutex<HashMap<(u32, bool), wgpu::ShaderModule>>,
-    cache: Mutex<HashMap<(String, u32, u32, Option<Spec>), wgpu::ComputePipeline>>,
+    cache: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
 }
+
+/// A pipeline's identity: entry point, capacity, workgroup size, specialisation.
+type PipelineKey = (String, u32, u32, Option<Spec>);
 
 impl Pipelines {
     /// No pipeline yet; each is compiled on first use.

@@ -2,8 +2,8 @@
 
 use super::fixtures::{random_case, random_q, random_robot, random_state, single};
 use super::harness::{
-    as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, MeasureOut, NoiseOut,
-    PerNetwork, PoseOut, StepNet, StepRobot, TrigOut,
+    as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PerNetwork, PoseOut,
+    StepNet, StepRobot, TrigOut,
 };
 use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
 use crate::control::Evaluation;
@@ -11,13 +11,12 @@ use crate::disturbance::Side;
 use crate::engine::cpu::Reference;
 use crate::engine::gpu::layout::{finish, side_code, GpuNetState, Packed};
 use crate::engine::gpu::test_records::{
-    GpuAccelIn, GpuDesiredIn, GpuJointStateIn, GpuMeasureIn, GpuNoiseIn, GpuPoseIn, GpuSampleIn,
-    GpuSampleRobotIn, GpuStepIn, GpuStepStateIn, GpuTrigIn,
+    GpuAccelIn, GpuDesiredIn, GpuJointStateIn, GpuPoseIn, GpuSampleIn, GpuSampleRobotIn, GpuStepIn,
+    GpuStepStateIn, GpuTrigIn,
 };
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::metrics::{MetricAccumulator, Status};
 use crate::model::Method;
-use crate::plant::Measured;
 use crate::real::Vec2;
 use crate::robot::{Dynamics, Pose, RobotParams};
 use crate::trajectory::Trajectory;
@@ -64,209 +63,6 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
         });
     }
     Ok(q)
-}
-
-/// One sensor-noise draw: a row's seed, a robot, what it measures, a control instant.
-struct NoiseDraw {
-    seed: u64,
-    robot: usize,
-    what: Measured,
-    m: u64,
-}
-
-impl NoiseDraw {
-    fn random(rng: &mut ChaCha8Rng) -> Self {
-        NoiseDraw {
-            seed: rng.random(),
-            robot: rng.random_range(0..64usize),
-            what: if rng.random_bool(0.5) {
-                Measured::Angle
-            } else {
-                Measured::Velocity
-            },
-            m: rng.random_range(0..1u64 << 24),
-        }
-    }
-
-    /// The Philox key of the seed, `lo32 ^ hi32` as `plant::normal_pair` forms it.
-    fn key(&self) -> u32 {
-        (self.seed as u32) ^ ((self.seed >> 32) as u32)
-    }
-
-    /// As `test_noise` reads it: the key in 16-bit halves, integers exact in f32.
-    fn gpu(&self) -> GpuNoiseIn {
-        GpuNoiseIn {
-            key_hi: (self.key() >> 16) as f32,
-            key_lo: (self.key() & 0xffff) as f32,
-            robot: self.robot as f32,
-            what: self.what as u32 as f32,
-            m: self.m as f32,
-        }
-    }
-}
-
-/// The plant mode's sensor noise (plant.wgsl against src/plant.rs) at random keys, robots,
-/// kinds and control instants: the Philox-2x32-10 words exactly (integer arithmetic), the
-/// normals as an f32 Box-Muller can give them.
-pub fn check_noise(
-    e: &GpuEngine,
-    unit: f64,
-    seed: u64,
-    cases: usize,
-) -> Result<Vec<Quantity>, GpuError> {
-    use crate::plant::{normal_pair, philox2x32};
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let d = NoiseDraw::random(&mut rng);
-        let (seed, key, robot, what, m) = (d.seed, d.key(), d.robot, d.what, d.m);
-        packed.push(&single(RobotParams::default()));
-        input.push(d.gpu());
-        let words = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
-        cpu.push((words, normal_pair(seed, robot, what, m), key));
-    }
-    let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, as_floats(&input))?;
-    let mut w = Quantity::new("noise", "philox2x32 words", "exact");
-    // u1 = (x0 + 1) / 2^32 rounded to f32 moves r = sqrt(-2 ln u1) by up to sqrt(2 U) where
-    // u1 is near 1; elsewhere the device's log, sqrt, sin, cos err by its unit.
-    let mut z = Quantity::new(
-        "noise",
-        "normal_pair",
-        "abs sqrt(2 U) + 16 unit (1 + |z|) (f32 Box-Muller)",
-    );
-    for (k, ((words, zc, key), o)) in cpu.iter().zip(&out).enumerate() {
-        w.same(o.words, *words, || format!("case {k} (key {key:#x})"));
-        for j in 0..2 {
-            let tol = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + zc[j].abs());
-            z.cmp(o.z[j], zc[j], 1.0, tol, || format!("case {k} z{j}"));
-        }
-    }
-    Ok(vec![w, z])
-}
-
-/// The plant mode's measurement (plant.wgsl's `measure` and `quantise` against
-/// engine/cpu/plant.rs's) at random joint values, noise levels (none in a quarter of the
-/// cases), keys, robots, kinds, instants and encoder resolutions (none in a quarter).
-///
-/// The measured value as the f32 noise of [`check_noise`] can move it. The quantised value is
-/// held to the reference's quantise of the device's own measured value, a multiple of the
-/// resolution: exactly that multiple (to the product's rounding), or its neighbour where
-/// `x / delta + 1/2` lies within f32 rounding of an integer, where the two precisions may
-/// round a half step either way. A device that truncates, or rounds anything but halves
-/// differently, fails.
-pub fn check_measure(
-    e: &GpuEngine,
-    unit: f64,
-    seed: u64,
-    cases: usize,
-) -> Result<Vec<Quantity>, GpuError> {
-    use crate::engine::cpu::plant::{measure, quantise};
-    use crate::plant::normal_pair;
-    struct Case {
-        x: Vec2<f64>,
-        sigma: f64,
-        z: Vec2<f64>,
-        measured: Vec2<f64>,
-        delta: f64,
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    let f32_of = |x: f64| x as f32 as f64;
-    for _ in 0..cases {
-        let d = NoiseDraw::random(&mut rng);
-        let (seed, key, robot, what, m) = (d.seed, d.key(), d.robot, d.what, d.m);
-        let noisy = rng.random_bool(0.75);
-        // A noisy network may have one of its two levels at 0.
-        let sigma = if rng.random_bool(0.2) {
-            0.0
-        } else {
-            f32_of(10f64.powf(rng.random_range(-5.0..-1.0)))
-        };
-        let reach = if what == Measured::Angle { PI } else { 10.0 };
-        let x = r32(Vec2::new(
-            rng.random_range(-reach..reach),
-            rng.random_range(-reach..reach),
-        ));
-        // Encoders of 2^8 to 2^20 counts per turn, and resolutions between those.
-        let delta = if rng.random_bool(0.25) {
-            0.0
-        } else {
-            f32_of(2.0 * PI / 2f64.powf(rng.random_range(8.0..20.0)))
-        };
-        packed.push(&single(RobotParams::default()));
-        let n = d.gpu();
-        input.push(GpuMeasureIn {
-            x: f32v(&x),
-            sigma: sigma as f32,
-            noisy: noisy as u32 as f32,
-            key_hi: n.key_hi,
-            key_lo: n.key_lo,
-            robot: n.robot,
-            what: n.what,
-            m: n.m,
-            delta: delta as f32,
-        });
-        cpu.push(Case {
-            x,
-            sigma,
-            z: if noisy {
-                normal_pair(seed, robot, what, m)
-            } else {
-                Vec2::zeros()
-            },
-            measured: measure::<f64>(noisy, &[seed], x, sigma, robot, what, m),
-            delta,
-        });
-    }
-    let out: Vec<MeasureOut> = e.run_per_case("test_measure", &packed, as_floats(&input))?;
-    let mut meas = Quantity::new(
-        "measure",
-        "measured value",
-        "abs sigma (sqrt(2 U) + 16 unit (1 + |z|)) + 2 U (|x| + |y|) (f32 noise, sum)",
-    );
-    let mut quant = Quantity::new(
-        "measure",
-        "quantise",
-        "rel 2 U of delta k, k the reference's count or, within f32 rounding of a half step, its neighbour",
-    );
-    for (i, (c, o)) in cpu.iter().zip(&out).enumerate() {
-        for j in 0..2 {
-            let y = c.measured[j];
-            let noise = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + c.z[j].abs());
-            let tol = c.sigma * noise + 2.0 * U * (c.x[j].abs() + y.abs());
-            meas.cmp(o.measured[j], y, 1.0, tol, || format!("case {i} joint {j}"));
-            // The device's own measured value, exact in f64, through the reference.
-            let own = o.measured[j];
-            let d = c.delta;
-            let mut allowed = vec![quantise(own, d)];
-            if d > 0.0 {
-                let v = own / d + 0.5;
-                let k = v.floor();
-                let band = 4.0 * U * (own / d).abs() + 2.0 * U;
-                if v - k < band {
-                    allowed.push(d * (k - 1.0));
-                }
-                if k + 1.0 - v < band {
-                    allowed.push(d * (k + 1.0));
-                }
-            }
-            let g = o.quantised[j];
-            let best = allowed
-                .iter()
-                .copied()
-                .min_by(|a, b| (g - a).abs().total_cmp(&(g - b).abs()))
-                .expect("one allowed value");
-            let scale = best.abs().max(d).max(f64::MIN_POSITIVE);
-            quant.cmp(g, best, scale, 2.0 * U, || {
-                format!("case {i} joint {j}: measured {own:e}, delta {d:e}")
-            });
-        }
-    }
-    Ok(vec![meas, quant])
 }
 
 /// The round-off unit the tolerances scale with on this device: `max(U, trig accuracy)`.

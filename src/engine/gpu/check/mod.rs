@@ -13,23 +13,25 @@
 //! The module is split by job: `fixtures` (random robots, states and networks, the paper's
 //! network, the batches of whole runs), `tolerance` ([`Quantity`], the conditioning measures
 //! and [`compare_rows`]), `harness` (running the test kernels and decoding their outputs),
-//! `checks` (one function per kernel) and `report` ([`check`] and [`CheckReport`]). Every item
+//! `checks` (one function per kernel), `sensing` (the plant mode's noise and measurement) and
+//! `report` ([`check`] and [`CheckReport`]). Every item
 //! is re-exported here, at the paths it has always had.
 
 mod checks;
 mod fixtures;
 mod harness;
 mod report;
+mod sensing;
 mod tolerance;
 
 pub use checks::{
-    check_desired, check_forward_kinematics, check_measure, check_metrics,
-    check_network_accelerations, check_noise, check_reduced_dynamics, check_rk_step, check_trig,
-    device_unit,
+    check_desired, check_forward_kinematics, check_metrics, check_network_accelerations,
+    check_reduced_dynamics, check_rk_step, check_trig, device_unit,
 };
 pub use fixtures::{
     check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,
     with_dopri5, with_random_plant, RandomNet, PAPER_ROWS,
 };
 pub use report::{check, CheckReport};
+pub use sensing::{check_measure, check_noise};
 pub use tolerance::{compare_rows, kappa, Quantity, RowTolerance, ROW_TOLERANCE, U};
