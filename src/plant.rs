@@ -256,13 +256,17 @@ impl Measured {
         [("ANGLE", Measured::Angle), ("VELOCITY", Measured::Velocity)];
 }
 
+/// The Philox key of a row seeded `seed`: `lo32(seed) ^ hi32(seed)` (the GPU gets it as is).
+pub fn noise_key(seed: u64) -> u32 {
+    (seed as u32) ^ ((seed >> 32) as u32)
+}
+
 /// The standard normal pair (joint 1, joint 2) of robot `robot`'s `what` at control instant
 /// `m` of the row seeded `seed`: one Philox-2x32-10 block at counter
-/// `(m, 2 robot + what)` under key `lo32(seed) ^ hi32(seed)`, through Box-Muller with
+/// `(m, 2 robot + what)` under key [`noise_key`]`(seed)`, through Box-Muller with
 /// `u1 = (x0 + 1) / 2^32` (never 0) and `u2 = x1 / 2^32`.
 pub fn normal_pair(seed: u64, robot: usize, what: Measured, m: u64) -> Vec2<f64> {
-    let key = (seed as u32) ^ ((seed >> 32) as u32);
-    let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
+    let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], noise_key(seed));
     let u1 = (x0 as f64 + 1.0) / 4_294_967_296.0;
     let u2 = x1 as f64 / 4_294_967_296.0;
     let r = (-2.0 * u1.ln()).sqrt();

@@ -261,14 +261,12 @@ fn tunings_change_no_row(e: &'static GpuEngine) {
     let nets = check::check_batch(s, 24, 0.3);
     let rows = e.run_batch(&nets).expect("batch runs");
     for tuning in ["wg=32:spd=7:dps=3", "wg=128:cap=64"] {
-        let t0 = std::time::Instant::now();
         let options = GpuOptions::parse(tuning).unwrap();
         let tuned = GpuEngine::with_options(None, options).expect("a tuned engine");
         let tuned_rows = tuned.run_batch(&nets).expect("batch runs");
         for (k, (a, b)) in rows.iter().zip(&tuned_rows).enumerate() {
             assert_eq!(a, b, "seed {s}, tuning {tuning}: row {k} differs");
         }
-        println!("tuning {tuning}: {:.1} s", t0.elapsed().as_secs_f64());
     }
 }
 

@@ -532,7 +532,7 @@ pub fn net_params(net: &Network) -> GpuNetParams {
         noise_key: net
             .plant
             .as_ref()
-            .map_or(0, |p| (p.seed as u32) ^ ((p.seed >> 32) as u32)),
+            .map_or(0, |p| crate::plant::noise_key(p.seed)),
         noisy: net
             .plant
             .as_ref()

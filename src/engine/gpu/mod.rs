@@ -107,9 +107,7 @@ impl GpuOptions {
                 "wg" => return Err(bad(format!("wg = {n}: expected 1 to 1024"))),
                 "spd" => o.steps_per_dispatch = at_least_1(n)?,
                 "dps" => o.dispatches_per_submit = at_least_1(n)?,
-                "cap" if CAPACITIES.contains(&(n as u32)) && n <= u32::MAX as u64 => {
-                    o.capacity = Some(n as u32)
-                }
+                "cap" if CAPACITIES.iter().any(|&c| c as u64 == n) => o.capacity = Some(n as u32),
                 "cap" => return Err(bad(format!("cap = {n}: expected one of {CAPACITIES:?}"))),
                 "spec" => o.specialise_min_work = n,
                 other => {

@@ -217,7 +217,7 @@ gpu_struct! {
 }
 
 /// Every output record, as the generator reads it.
-pub fn records() -> Vec<StructDef> {
+pub fn outputs() -> Vec<StructDef> {
     vec![
         StructDef::of::<GpuTrigOut>(),
         StructDef::of::<GpuNoiseOut>(),
@@ -249,8 +249,8 @@ pub fn inputs() -> Vec<StructDef> {
     ]
 }
 
-/// The floats of a record's fields, in order: `r.p.x`, `r.p.y`, `r.theta3`, ... for a store;
-/// a load builds the same fields from `test_in[o + k]`.
+/// The floats of a record's field as a store function names them: `r.p.x`, `r.p.y`,
+/// `r.theta3`, `r.d[0]`, ...
 fn parts(m: &Member) -> Vec<String> {
     match m.size / 4 {
         1 => vec![format!("r.{}", m.name)],
@@ -282,21 +282,29 @@ fn snake(name: &str) -> String {
     s
 }
 
-/// The WGSL of every record: its struct, its float count and its store function, which writes
-/// the fields in Rust's order at the Rust offsets (a record is a run of f32s in `test_out`).
+/// Writes a record's WGSL struct and its `*_FLOATS` count; returns its snake-case name and
+/// the count.
+fn write_record(out: &mut String, r: &StructDef) -> (String, usize) {
+    write_struct(out, r);
+    let snake = snake(r.name);
+    let floats = r.size / 4;
+    let _ = writeln!(
+        out,
+        "const {}_FLOATS: u32 = {floats}u;\n",
+        snake.to_ascii_uppercase()
+    );
+    (snake, floats)
+}
+
+/// The WGSL of every record: its struct, its float count, and for an output its store
+/// function, for an input its load function, which write or read the fields in Rust's order
+/// at the Rust offsets (a record is a run of f32s in `test_out` or `test_in`).
 pub fn test_prelude() -> String {
     let mut out = String::from(
         "// ---- test records (generated from src/engine/gpu/test_records.rs) ----\n\n",
     );
-    for r in records() {
-        write_struct(&mut out, &r);
-        let snake = snake(r.name);
-        let floats = r.size / 4;
-        let _ = writeln!(
-            out,
-            "const {}_FLOATS: u32 = {floats}u;\n",
-            snake.to_ascii_uppercase()
-        );
+    for r in outputs() {
+        let (snake, floats) = write_record(&mut out, &r);
         let _ = writeln!(
             out,
             "// Writes a {} at test_out[o], {floats} floats.\nfn store_{snake}(o: u32, r: {}) {{",
@@ -311,14 +319,7 @@ pub fn test_prelude() -> String {
         out.push_str("}\n\n");
     }
     for r in inputs() {
-        write_struct(&mut out, &r);
-        let snake = snake(r.name);
-        let floats = r.size / 4;
-        let _ = writeln!(
-            out,
-            "const {}_FLOATS: u32 = {floats}u;\n",
-            snake.to_ascii_uppercase()
-        );
+        let (snake, floats) = write_record(&mut out, &r);
         let _ = writeln!(
             out,
             "// Reads a {} from test_in[o], {floats} floats.\nfn load_{snake}(o: u32) -> {} {{\n    return {}(",
@@ -326,7 +327,7 @@ pub fn test_prelude() -> String {
         );
         for m in &r.members {
             let at = m.offset / 4;
-            let n = parts(m).len();
+            let n = m.size / 4;
             let floats: Vec<String> = (0..n)
                 .map(|k| format!("test_in[o + {}u]", at + k))
                 .collect();
@@ -349,7 +350,7 @@ mod tests {
     #[test]
     fn store_functions_write_every_float_once_in_order() {
         let text = test_prelude();
-        for r in records() {
+        for r in outputs() {
             let name = format!("fn store_{}(", snake(r.name));
             let body = &text[text.find(&name).expect("a store function")..];
             let body = &body[..body.find("\n}\n").unwrap()];

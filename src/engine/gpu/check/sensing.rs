@@ -7,7 +7,7 @@ use super::tolerance::{Quantity, U};
 use crate::engine::gpu::layout::Packed;
 use crate::engine::gpu::test_records::{GpuMeasureIn, GpuNoiseIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
-use crate::plant::Measured;
+use crate::plant::{noise_key, Measured};
 use crate::real::Vec2;
 use crate::robot::RobotParams;
 use rand::{Rng, SeedableRng};
@@ -36,9 +36,8 @@ impl NoiseDraw {
         }
     }
 
-    /// The Philox key of the seed, `lo32 ^ hi32` as `plant::normal_pair` forms it.
     fn key(&self) -> u32 {
-        (self.seed as u32) ^ ((self.seed >> 32) as u32)
+        noise_key(self.seed)
     }
 
     /// As `test_noise` reads it: the key in 16-bit halves, integers exact in f32.
@@ -51,6 +50,13 @@ impl NoiseDraw {
             m: self.m as f32,
         }
     }
+}
+
+/// How far an f32 Box-Muller normal may be from the f64 one `z`: u1 = (x0 + 1) / 2^32 rounded
+/// to f32 moves r = sqrt(-2 ln u1) by up to sqrt(2 U) where u1 is near 1; elsewhere the
+/// device's log, sqrt, sin, cos err by its unit.
+fn normal_tol(unit: f64, z: f64) -> f64 {
+    (2.0 * U).sqrt() + 16.0 * unit * (1.0 + z.abs())
 }
 
 /// The plant mode's sensor noise (plant.wgsl against src/plant.rs) at random keys, robots,
@@ -77,8 +83,6 @@ pub fn check_noise(
     }
     let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, as_floats(&input))?;
     let mut w = Quantity::new("noise", "philox2x32 words", "exact");
-    // u1 = (x0 + 1) / 2^32 rounded to f32 moves r = sqrt(-2 ln u1) by up to sqrt(2 U) where
-    // u1 is near 1; elsewhere the device's log, sqrt, sin, cos err by its unit.
     let mut z = Quantity::new(
         "noise",
         "normal_pair",
@@ -87,7 +91,7 @@ pub fn check_noise(
     for (k, ((words, zc, key), o)) in cpu.iter().zip(&out).enumerate() {
         w.same(o.words, *words, || format!("case {k} (key {key:#x})"));
         for j in 0..2 {
-            let tol = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + zc[j].abs());
+            let tol = normal_tol(unit, zc[j]);
             z.cmp(o.z[j], zc[j], 1.0, tol, || format!("case {k} z{j}"));
         }
     }
@@ -184,8 +188,7 @@ pub fn check_measure(
     for (i, (c, o)) in cpu.iter().zip(&out).enumerate() {
         for j in 0..2 {
             let y = c.measured[j];
-            let noise = (2.0 * U).sqrt() + 16.0 * unit * (1.0 + c.z[j].abs());
-            let tol = c.sigma * noise + 2.0 * U * (c.x[j].abs() + y.abs());
+            let tol = c.sigma * normal_tol(unit, c.z[j]) + 2.0 * U * (c.x[j].abs() + y.abs());
             meas.cmp(o.measured[j], y, 1.0, tol, || format!("case {i} joint {j}"));
             // The device's own measured value, exact in f64, through the reference.
             let own = o.measured[j];
