@@ -7,13 +7,13 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 use syncsweep::bench::workload;
-use syncsweep::control::Evaluation;
-use syncsweep::disturbance::Side;
 use syncsweep::engine::cpu::{run_batch_with, Isa, Reference};
 use syncsweep::engine::{Engine, EngineChoice};
+use syncsweep::model::robot::{reduced_dynamics, RobotParams};
 use syncsweep::model::Method;
+use syncsweep::physics::control::Evaluation;
+use syncsweep::physics::disturbance::Side;
 use syncsweep::real::{F64x8, Real, Vec2};
-use syncsweep::robot::{reduced_dynamics, RobotParams};
 
 fn dynamics(c: &mut Criterion) {
     let robot = RobotParams::default();

@@ -126,13 +126,26 @@ fn pd_feedback(kp: vec2<f32>, kd: vec2<f32>, ei: vec2<f32>, edi: vec2<f32>) -> v
     return kp * ei + kd * edi;
 }
 
+// A quiet NaN, computed at run time so that no compiler folds it away.
+fn nan_f32() -> f32 {
+    return bitcast<f32>(0x7fc00000u);
+}
+
 fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: vec2<f32>, edi: vec2<f32>) -> vec2<f32> {
     let pd = pd_feedback(kp, kd, ei, edi);
-    if law == LAW_COMPUTED_TORQUE {
-        return -pd;
+    switch law {
+        case LAW_COMPUTED_TORQUE: {
+            return -pd;
+        }
+        case LAW_PD_PLUS: {
+            // D e_ddot + (C + Kd) e_dot + Kp e = 0.
+            return -solve2(dy.d, dy.c * edi + pd);
+        }
+        default: {
+            // A law this kernel does not know: the row diverges rather than run another law.
+            return vec2<f32>(nan_f32(), nan_f32());
+        }
     }
-    // D e_ddot + (C + Kd) e_dot + Kp e = 0.
-    return -solve2(dy.d, dy.c * edi + pd);
 }
 
 fn coupled_accelerations(q_des_ddot: vec2<f32>) {
@@ -168,7 +181,7 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
         let kd = gain_kd[i];
         let force = disturbance_force(i, t, side);
         let pushed = any(force != vec2<f32>(0.0, 0.0));
-        if !want_tau && !pushed && net_law() == LAW_COMPUTED_TORQUE {
+        if !want_tau && !pushed && law_cancels_dynamics(net_law()) {
             // Neither its pose nor its dynamics is needed (the CPU's Evaluation::Stage): its
             // singularity is checked at the samples.
             e_ddot[i] = -pd_feedback(kp, kd, e[i], e_dot[i]);

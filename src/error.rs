@@ -1,10 +1,17 @@
 //! The library's error: what went wrong, by kind, so that a caller can tell a bad sweep file
 //! from a results file it cannot read or a command that refuses. Every message names the file
 //! (and the key or column) at fault and what was expected; the CLI prints it after `error: `.
+//!
+//! Each layer has its own error ([`InvalidParameter`] in the model, [`SpecError`] in sweep
+//! files, [`EngineError`] in the engines, [`OutputError`] and [`PlotError`] in the outputs);
+//! this module sits above them and gathers them by kind, so no layer imports it from below.
 
 use crate::engine::gpu::GpuError;
-use crate::network::CouplingError;
+use crate::engine::EngineError;
+use crate::model::network::CouplingError;
+use crate::model::InvalidParameter;
 use crate::output::plots::PlotError;
+use crate::output::OutputError;
 use crate::sweep::SpecError;
 use std::fmt::Display;
 
@@ -79,29 +86,29 @@ impl Error {
 /// The library's result.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// The file and operation added to an I/O error.
-pub(crate) trait IoContext<T> {
-    /// `Error::Io` naming `what` ("cannot open out.csv").
-    fn io(self, what: impl FnOnce() -> String) -> Result<T>;
-}
-
-impl<T> IoContext<T> for std::io::Result<T> {
-    fn io(self, what: impl FnOnce() -> String) -> Result<T> {
-        self.map_err(|source| Error::Io {
-            what: what(),
-            source,
-        })
+impl From<InvalidParameter> for Error {
+    fn from(e: InvalidParameter) -> Error {
+        Error::Invalid(e.0)
     }
 }
 
-/// A results-format error (CSV or Parquet) with the file and where in it.
-pub(crate) trait ResultsContext<T> {
-    /// `Error::Results`, `"{what}: {error}"`.
-    fn results(self, what: impl FnOnce() -> String) -> Result<T>;
+impl From<EngineError> for Error {
+    fn from(e: EngineError) -> Error {
+        match e {
+            EngineError::Gpu(g) => Error::Gpu(g),
+            EngineError::Invalid(m) => Error::Invalid(m),
+            EngineError::Unavailable(m) => Error::Unavailable(m),
+        }
+    }
 }
 
-impl<T, E: Display> ResultsContext<T> for std::result::Result<T, E> {
-    fn results(self, what: impl FnOnce() -> String) -> Result<T> {
-        self.map_err(|e| Error::Results(format!("{}: {e}", what())))
+impl From<OutputError> for Error {
+    fn from(e: OutputError) -> Error {
+        match e {
+            OutputError::Io { what, source } => Error::Io { what, source },
+            OutputError::Results(m) => Error::Results(m),
+            OutputError::Refused(m) => Error::Refused(m),
+            OutputError::Invalid(m) => Error::Invalid(m),
+        }
     }
 }

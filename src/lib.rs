@@ -12,26 +12,21 @@
 //! let sweep = Sweep::from_toml_str("[network]\nrobots = 4\n", "example.toml").unwrap();
 //! let net = sweep.network(0).unwrap();
 //! let metrics = syncsweep::engine::cpu::simulate(&net);
-//! assert_eq!(metrics.status, syncsweep::metrics::Status::Ok);
+//! assert_eq!(metrics.status, syncsweep::physics::metrics::Status::Ok);
 //! ```
 
 #![warn(missing_docs)]
 
+// The layers, bottom to top; a module imports only from the layers below it (tests/layers.rs
+// reads every `use crate::` and holds this order).
 pub mod bench;
-pub mod control;
-pub mod disturbance;
+pub mod check;
 pub mod engine;
 pub mod error;
-pub mod integrate;
 pub(crate) mod interrupt;
-pub mod metrics;
 pub mod model;
-pub mod network;
 pub mod output;
-pub mod plant;
+pub mod physics;
 pub mod real;
-pub mod robot;
 pub mod runner;
 pub mod sweep;
-pub mod trace;
-pub mod trajectory;

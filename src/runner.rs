@@ -2,9 +2,10 @@
 //! output in row order as chunks finish, with progress, interruption, shards and resume.
 
 use crate::engine::Engine;
-use crate::error::{Error, IoContext, Result};
+use crate::error::{Error, Result};
 use crate::model::Network;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
+use crate::output::error::IoContext;
 use crate::output::provenance::describe_differences;
 use crate::sweep::{Sweep, Value};
 use rayon::prelude::*;
@@ -245,7 +246,7 @@ fn rewrite_first_line(path: &Path, first: &str) -> Result<()> {
         .and_then(|_| w.flush())
         .io(|| tmp.display().to_string())?;
     drop(w);
-    std::fs::rename(&tmp, path).io(|| label.to_string())
+    Ok(std::fs::rename(&tmp, path).io(|| label.to_string())?)
 }
 
 /// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output

@@ -5,8 +5,8 @@
 
 mod common;
 use common::*;
-use syncsweep::metrics::Status;
 use syncsweep::model::Network;
+use syncsweep::physics::metrics::Status;
 
 const PI: f64 = std::f64::consts::PI;
 

@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use nalgebra::DMatrix;
 use syncsweep::engine::cpu::simulate;
-use syncsweep::metrics::Status;
+use syncsweep::physics::metrics::Status;
 
 fn max_traj_diff(a: &[Rec], b: &[Rec]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -241,8 +241,8 @@ fn pd_plus_diverges_at_the_papers_step_and_runs_at_a_small_one() {
 #[test]
 fn shared_desired_tables_change_no_bit() {
     use rand::SeedableRng;
+    use syncsweep::check::{random_network, RandomNet};
     use syncsweep::engine::cpu::{run_batch, simulate};
-    use syncsweep::engine::gpu::check::{random_network, RandomNet};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
     let o = RandomNet {
         max_robots: 6,
@@ -253,7 +253,7 @@ fn shared_desired_tables_change_no_bit() {
     for k in 0..48 {
         let mut net = random_network(&mut rng, &o);
         // Pairs share robot and stepping (and so a table); every method, pulses, both laws.
-        net.robot = syncsweep::robot::RobotParams::default();
+        net.robot = syncsweep::model::robot::RobotParams::default();
         net.stepping.dt = [0.01, 0.005, 0.002][k % 3];
         nets.push(net);
     }

@@ -1,9 +1,9 @@
 //! Force pulses (MODEL.md 8): the edge rule, adaptive steps that stop on edges, and error
 //! wrapping.
 
-use syncsweep::disturbance::{pulse_active, Side, EDGE_TOL};
 use syncsweep::engine::cpu::simulate_observed;
 use syncsweep::model::Disturbance;
+use syncsweep::physics::disturbance::{pulse_active, Side, EDGE_TOL};
 use syncsweep::sweep::Sweep;
 
 fn net(text: &str) -> syncsweep::model::Network {
@@ -51,7 +51,7 @@ fn fixed_steps_see_each_pulse_for_exactly_its_duration() {
     let final_q = |text: String| {
         let mut last = Vec::new();
         let m = simulate_observed(&net(&text), &mut |s| last = s.q.to_vec());
-        assert_eq!(m.status, syncsweep::metrics::Status::Ok);
+        assert_eq!(m.status, syncsweep::physics::metrics::Status::Ok);
         last
     };
     let reference = final_q(with_method("dopri5", 0.005));
@@ -148,9 +148,9 @@ fn wrapped_errors_ignore_whole_turns() {
 #[test]
 fn pulses_moved_onto_the_step_grid_act_the_same_at_every_stage() {
     use rand::{Rng, SeedableRng};
-    use syncsweep::disturbance::on_step_grid;
-    use syncsweep::integrate::tableau;
     use syncsweep::model::{Method, Stepping};
+    use syncsweep::physics::disturbance::on_step_grid;
+    use syncsweep::physics::integrate::tableau;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
     let mut moved = 0;
     for case in 0..400 {
@@ -191,7 +191,7 @@ fn pulses_moved_onto_the_step_grid_act_the_same_at_every_stage() {
             moved += 1;
         }
         for &(s, c) in &stages {
-            let side = syncsweep::integrate::stage_side(c);
+            let side = syncsweep::physics::integrate::stage_side(c);
             for side in [side, Side::Right] {
                 assert_eq!(
                     pulse_active(&d, s, side),

@@ -2,7 +2,7 @@
 //! `metrics::markdown_table` writes from `METRIC_COLUMNS` (names, units, meanings, in the
 //! writer's order). `SYNCSWEEP_BLESS=1 cargo test --test docs` rewrites it after a change there.
 
-use syncsweep::metrics::markdown_table;
+use syncsweep::physics::metrics::markdown_table;
 
 #[test]
 fn readme_metric_table_is_the_metric_columns() {

@@ -1,6 +1,7 @@
 //! The library's errors come by kind ([`syncsweep::error::Error`]), each with the message a
 //! user reads: a caller can tell a bad sweep file from a results file it cannot read or a
-//! command that refuses without matching on text.
+//! command that refuses without matching on text. Each layer's own error (`OutputError`,
+//! `EngineError`, ...) converts into it with its kind.
 
 use std::path::{Path, PathBuf};
 use syncsweep::error::Error;
@@ -11,9 +12,11 @@ use syncsweep::sweep::Sweep;
 
 #[test]
 fn a_missing_results_file_is_an_io_error_that_names_it() {
-    let e = Table::read(Path::new("/nonexistent/r.csv"))
-        .err()
-        .expect("no such file");
+    let e = Error::from(
+        Table::read(Path::new("/nonexistent/r.csv"))
+            .err()
+            .expect("no such file"),
+    );
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
     assert!(
         e.to_string()
@@ -31,7 +34,8 @@ fn merge_refuses_to_overwrite_and_names_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.csv");
     std::fs::write(&out, "kept\n").unwrap();
-    let e = merge(std::slice::from_ref(&out), &out, MergeOptions::default()).unwrap_err();
+    let e =
+        Error::from(merge(std::slice::from_ref(&out), &out, MergeOptions::default()).unwrap_err());
     assert!(matches!(e, Error::Refused(_)), "{e:?}");
     assert!(
         e.to_string().contains("already exists and is not empty"),
@@ -45,12 +49,14 @@ fn a_file_that_is_not_a_syncsweep_output_is_a_results_error() {
     let dir = tempfile::tempdir().unwrap();
     let input: PathBuf = dir.path().join("other.csv");
     std::fs::write(&input, "x,y\n1,2\n").unwrap();
-    let e = merge(
-        &[input],
-        &dir.path().join("out.csv"),
-        MergeOptions::default(),
-    )
-    .unwrap_err();
+    let e = Error::from(
+        merge(
+            &[input],
+            &dir.path().join("out.csv"),
+            MergeOptions::default(),
+        )
+        .unwrap_err(),
+    );
     assert!(matches!(e, Error::Results(_)), "{e:?}");
     assert!(e.to_string().contains("not a syncsweep output"), "{e}");
 }

@@ -9,11 +9,11 @@
 
 use libtest_mimic::{Arguments, Trial};
 use std::sync::OnceLock;
+use syncsweep::check::{self, Quantity, ROW_TOLERANCE};
 use syncsweep::engine::cpu;
-use syncsweep::engine::gpu::check::{self, Quantity, ROW_TOLERANCE};
 use syncsweep::engine::gpu::{GpuEngine, GpuError, DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
-use syncsweep::metrics::Status;
 use syncsweep::model::Method;
+use syncsweep::physics::metrics::Status;
 
 fn engine() -> Result<&'static GpuEngine, &'static str> {
     static E: OnceLock<Result<GpuEngine, String>> = OnceLock::new();
@@ -233,9 +233,9 @@ fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
             net.qd0.push(net.qd0[0]);
             net.gains.push(net.gains[0]);
         }
-        net.coupling = syncsweep::network::Coupling::new(
-            syncsweep::network::Scheme::Laplacian,
-            &syncsweep::network::Topology::Ring,
+        net.coupling = syncsweep::model::network::Coupling::new(
+            syncsweep::model::network::Scheme::Laplacian,
+            &syncsweep::model::network::Topology::Ring,
             0.5,
             n,
         )
@@ -317,15 +317,19 @@ fn large_networks_match_cpu(e: &'static GpuEngine) {
             net.qd0.push(net.qd0[0]);
             net.gains.push(net.gains[0]);
         }
-        let topo = syncsweep::network::Topology::SmallWorld {
+        let topo = syncsweep::model::network::Topology::SmallWorld {
             k: 4,
             p: 0.3,
             seed: s,
         };
-        net.coupling =
-            syncsweep::network::Coupling::new(syncsweep::network::Scheme::Laplacian, &topo, 0.5, n)
-                .unwrap()
-                .into();
+        net.coupling = syncsweep::model::network::Coupling::new(
+            syncsweep::model::network::Scheme::Laplacian,
+            &topo,
+            0.5,
+            n,
+        )
+        .unwrap()
+        .into();
         nets.push(net);
     }
     let cpu_rows = cpu::run_batch(&nets);
@@ -338,7 +342,7 @@ fn large_networks_match_cpu(e: &'static GpuEngine) {
 /// The trace has every `every`-th sample, and its values are those of the CPU run.
 fn trace_matches_cpu(e: &'static GpuEngine) {
     let net = check::paper_network(Method::Ode3, 0.01);
-    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    let mut cpu_trace = syncsweep::physics::trace::Trace::new(&net);
     cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     let every = 7;
     let tr = e.trace(&net, every).expect("trace runs");
@@ -500,7 +504,7 @@ fn dopri5_trace_stops_on_pulse_edges(e: &'static GpuEngine) {
         t0: 0.3217,
         duration: 0.25,
     }];
-    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    let mut cpu_trace = syncsweep::physics::trace::Trace::new(&net);
     cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     let tr = e.trace(&net, 1).expect("trace runs");
     for edge in [0.3217f64, 0.5717] {
@@ -541,9 +545,9 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu(e: &'static GpuEngine) {
         g.kp = Vec2::zeros();
         g.kd = Vec2::zeros();
     }
-    net.coupling = syncsweep::network::Coupling::new(
-        syncsweep::network::Scheme::None,
-        &syncsweep::network::Topology::Ring,
+    net.coupling = syncsweep::model::network::Coupling::new(
+        syncsweep::model::network::Scheme::None,
+        &syncsweep::model::network::Topology::Ring,
         0.0,
         4,
     )
@@ -558,12 +562,12 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu(e: &'static GpuEngine) {
     let robot = net.robot;
     let energy = |q: [f64; 2], qd: [f64; 2]| {
         let (q, qd) = (Vec2::new(q[0], q[1]), Vec2::new(qd[0], qd[1]));
-        let d = syncsweep::robot::Dynamics::checked(&robot, &q, &qd, 1e-9)
+        let d = syncsweep::model::robot::Dynamics::checked(&robot, &q, &qd, 1e-9)
             .expect("free motion stays assemblable")
             .d;
         0.5 * qd.dot(d * qd)
     };
-    let drift = |points: &[syncsweep::trace::TracePoint]| {
+    let drift = |points: &[syncsweep::physics::trace::TracePoint]| {
         let mut worst: f64 = 0.0;
         for i in 0..4 {
             let e0 = energy(points[0].q[i], points[0].q_dot[i]);
@@ -573,7 +577,7 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu(e: &'static GpuEngine) {
         }
         worst
     };
-    let mut cpu_trace = syncsweep::trace::Trace::new(&net);
+    let mut cpu_trace = syncsweep::physics::trace::Trace::new(&net);
     cpu::simulate_observed(&net, &mut |s| cpu_trace.points.push(s.into()));
     assert_eq!(cpu::simulate(&net).status, Status::Ok);
     let cpu_drift = drift(&cpu_trace.points);

@@ -8,8 +8,8 @@ use common::reference::{
 use common::*;
 use nalgebra::{Matrix2, SymmetricEigen, Vector2};
 use syncsweep::engine::cpu::simulate;
-use syncsweep::metrics::Status;
-use syncsweep::robot::{RobotParams, Singularity};
+use syncsweep::model::robot::{RobotParams, Singularity};
+use syncsweep::physics::metrics::Status;
 
 const TAU: f64 = std::f64::consts::TAU;
 const TOL_SING: f64 = 1e-6;
@@ -219,7 +219,7 @@ fn fk_of_ik_is_identity_on_reachable_points() {
             continue;
         }
         tested += 1;
-        let w = |x: f64| syncsweep::control::wrap_angle(x);
+        let w = |x: f64| syncsweep::physics::control::wrap_angle(x);
         assert!(
             w(q[0] - q_ref[0]).abs() < 1e-11 && w(q[1] - q_ref[1]).abs() < 1e-11,
             "IK {q:?} vs {q_ref:?} at {p:?}"
@@ -255,7 +255,7 @@ fn passive_rates_and_jacobian_match_finite_differences() {
         let dy = dyn_(&r, &q, &qd);
         let fp = forward_kinematics(&r, &(q + qd * h)).unwrap();
         let fm = forward_kinematics(&r, &(q - qd * h)).unwrap();
-        let w = |x: f64| syncsweep::control::wrap_angle(x);
+        let w = |x: f64| syncsweep::physics::control::wrap_angle(x);
         let th3d = w(fp.theta3() - fm.theta3()) / (2.0 * h);
         let th4d = w(fp.theta4() - fm.theta4()) / (2.0 * h);
         let tol = 2e-8 * (1.0 + qd.norm());

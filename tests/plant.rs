@@ -5,9 +5,9 @@
 mod common;
 use common::*;
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
-use syncsweep::metrics::Status;
-use syncsweep::plant::with_payload;
-use syncsweep::robot::RobotParams;
+use syncsweep::model::plant::with_payload;
+use syncsweep::model::robot::RobotParams;
+use syncsweep::physics::metrics::Status;
 use syncsweep::sweep::Sweep;
 
 /// The paper's network (ring, c = 1, rk4) over `duration` s with `dt`, plus `extra` TOML.
@@ -93,7 +93,7 @@ fn payload_static_torque_is_gravity_of_the_links_plus_the_point_mass() {
     let mut rng = Rng(7);
     for _ in 0..50 {
         let q = V2::new(rng.uniform(0.5, 2.5), rng.uniform(0.5, 2.5));
-        let (dy, singular) = syncsweep::robot::reduced_dynamics(
+        let (dy, singular) = syncsweep::model::robot::reduced_dynamics(
             &plant,
             &syncsweep::real::Vec2::new(q[0], q[1]),
             &syncsweep::real::Vec2::zeros(),

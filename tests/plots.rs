@@ -5,16 +5,16 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use syncsweep::engine::cpu::simulate_observed;
+use syncsweep::model::network::{Coupling, Scheme, Topology};
+use syncsweep::model::robot::{Pose, RobotParams};
+use syncsweep::model::trajectory::Trajectory;
 use syncsweep::model::{Gains, Law, Method, MetricSettings, Network, Stepping};
-use syncsweep::network::{Coupling, Scheme, Topology};
 use syncsweep::output::plots::{
     animate_trace, animation_frame, plot_sweep, plot_trace, trace_series, workspace_contains,
     workspace_outline, FIG_SIZE, GIF_SIZE,
 };
 use syncsweep::output::trace::Trace;
 use syncsweep::real::Vec2;
-use syncsweep::robot::{Pose, RobotParams};
-use syncsweep::trajectory::Trajectory;
 
 /// The paper's network (Table II initial angles), laplacian ring coupling.
 fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {

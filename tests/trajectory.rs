@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use syncsweep::trajectory::Trajectory;
+use syncsweep::model::trajectory::Trajectory;
 
 fn traj() -> Trajectory {
     Trajectory::default()

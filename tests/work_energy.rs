@@ -6,9 +6,9 @@
 mod common;
 use common::reference::{network_accelerations, reduced_dynamics};
 use common::*;
-use syncsweep::disturbance::Side;
-use syncsweep::metrics::Status;
 use syncsweep::model::{Law, Network};
+use syncsweep::physics::disturbance::Side;
+use syncsweep::physics::metrics::Status;
 
 const T0: f64 = 0.2;
 const TP: f64 = 0.05;
@@ -37,7 +37,7 @@ fn force(robot: usize, t: f64, side: Side) -> V2 {
 }
 
 /// Power into robot i at a sample: tau . qd + F . P_dot (P_dot from first principles).
-fn power(r: &syncsweep::robot::RobotParams, q: &V2, qd: &V2, tau: &V2, f: &V2) -> f64 {
+fn power(r: &syncsweep::model::robot::RobotParams, q: &V2, qd: &V2, tau: &V2, f: &V2) -> f64 {
     tau.dot(qd) + f.dot(&p_dot(r, q, qd))
 }
 

@@ -1,12 +1,15 @@
 //! Engines that step batches of networks: the f64 CPU reference and the f32 GPU engine.
 
 pub mod cpu;
+pub mod error;
 pub mod gpu;
 
-use crate::error::{Error, Result};
-use crate::metrics::Metrics;
+pub use error::EngineError;
+
 use crate::model::Network;
-use crate::trace::Trace;
+use crate::physics::metrics::Metrics;
+use crate::physics::trace::Trace;
+use error::Result;
 
 /// The batch sizes that suit an engine ([`Engine::chunking`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,7 +55,7 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Unavailable(format!("cannot start {threads} threads: {e}")))
+        .map_err(|e| EngineError::Unavailable(format!("cannot start {threads} threads: {e}")))
 }
 
 /// Whether a sweep of `robot_steps` runs on `threads` CPU threads in less time than the GPU
@@ -139,7 +142,9 @@ impl Engine {
             EngineChoice::Cpu => Ok(chosen(Engine::cpu(threads)?, "asked for")),
             EngineChoice::Gpu => {
                 if let Some(why) = gpu_unfit {
-                    return Err(Error::Gpu(gpu::GpuError(format!("--engine gpu: {why}"))));
+                    return Err(EngineError::Gpu(gpu::GpuError(format!(
+                        "--engine gpu: {why}"
+                    ))));
                 }
                 let e = Engine::gpu(adapter, threads).map_err(|e| e.context("--engine gpu"))?;
                 Ok(chosen(e, "asked for"))

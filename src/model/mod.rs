@@ -3,15 +3,6 @@
 //! side by side in the lanes of a vector ([`Pack`]). Mutable state lives in
 //! [`crate::engine::cpu::PackData`].
 
-mod pack;
-
-pub use pack::{LaneCoupling, Pack, PlantPack, Pulse};
-
-use crate::network::Coupling;
-use crate::real::{Real, Vec2};
-use crate::robot::RobotParams;
-use crate::trajectory::Trajectory;
-
 /// `[T::ALL[0].name(), ..]` as a constant: an enum's names in the order of its `ALL`.
 macro_rules! names_of {
     ($t:ident, $n:literal) => {{
@@ -25,8 +16,23 @@ macro_rules! names_of {
     }};
 }
 
+mod invalid;
+pub mod network;
+mod pack;
+pub mod plant;
+pub mod robot;
+pub mod trajectory;
+
+pub use invalid::InvalidParameter;
+pub use pack::{LaneCoupling, Pack, PlantPack, Pulse};
+
+use crate::model::network::Coupling;
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::Trajectory;
+use crate::real::{Real, Vec2};
+
 /// Control law (MODEL.md 4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Law {
     /// `tau = D (q_r_ddot - Kp e - Kd e_dot) + C q_dot + G`: `e_ddot = -Kp e - Kd e_dot`.
     ComputedTorque,
@@ -46,6 +52,16 @@ impl Law {
             Law::PdPlus => "pd_plus",
         }
     }
+    /// Whether the closed-loop error acceleration is `-Kp e - Kd e_dot` whatever the robot's
+    /// dynamics (computed torque cancels them): an unpushed robot's inner stage then needs
+    /// neither its pose nor its dynamics (`network_accelerations`, and the WGSL
+    /// `law_cancels_dynamics` the prelude writes from this).
+    pub const fn cancels_dynamics(&self) -> bool {
+        match self {
+            Law::ComputedTorque => true,
+            Law::PdPlus => false,
+        }
+    }
     /// Parses a name from a sweep file.
     pub fn parse(s: &str) -> Option<Law> {
         Law::ALL.into_iter().find(|l| l.name() == s)
@@ -53,7 +69,7 @@ impl Law {
 }
 
 /// Integration method (MODEL.md 6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Method {
     /// Forward Euler, order 1.
     Euler,
@@ -82,6 +98,15 @@ impl Method {
     /// Parses a name from a sweep file.
     pub fn parse(s: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+    /// Whether the method picks its own step size (an embedded error estimate and a step
+    /// controller, MODEL.md 6): such a network keeps its own clock, lands on pulse edges and is
+    /// stepped by `engine::cpu::adaptive` and `step_adaptive` on the GPU.
+    pub const fn is_adaptive(&self) -> bool {
+        match self {
+            Method::Euler | Method::Ode3 | Method::Rk4 => false,
+            Method::Dopri5 => true,
+        }
     }
     /// Right-hand-side evaluations per step for the fixed-step methods (the first is shared
     /// with the metric sample).
@@ -221,7 +246,7 @@ pub struct Network {
     /// Algebraic connectivity of the coupling graph, where there is one.
     pub lambda2: Option<f64>,
     /// The plant, where it differs from the model (MODEL.md 9); `None` is the exact mode.
-    pub plant: Option<std::sync::Arc<crate::plant::Plant>>,
+    pub plant: Option<std::sync::Arc<crate::model::plant::Plant>>,
 }
 
 impl Network {

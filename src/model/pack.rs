@@ -6,10 +6,10 @@
 //! matrices, pulses, steps, metric settings, initial states) may differ from lane to lane.
 
 use super::{Gains, Law, Method, MetricSettings, Network};
-use crate::plant::Friction;
+use crate::model::plant::Friction;
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::Trajectory;
 use crate::real::{Real, Vec2};
-use crate::robot::RobotParams;
-use crate::trajectory::Trajectory;
 
 /// `W`, `b`, `M = I - W` and `M^{-1}` of every lane, row-major `N x N` (dimensionless).
 #[derive(Clone, Debug)]

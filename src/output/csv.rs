@@ -9,8 +9,8 @@
 //! lines a merged set of shards is byte for byte the file an unsharded run writes.
 
 use super::provenance::Maker;
-use crate::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
-use crate::model::{Method, Network, Stepping};
+use crate::model::{Network, Stepping};
+use crate::physics::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
 use crate::sweep::{Sweep, Value};
 use std::fmt::Write as _;
 
@@ -157,7 +157,7 @@ fn cell(text: &str, out: &mut String) {
 /// computed it (`f32` values of the GPU engine as `f32`); sample and settle times of
 /// fixed-step runs are `k dt` from the step index `k` (`0.82`, not `0.8200000000000001`);
 /// `lambda2`, an eigenvalue, comes to 12 significant digits from
-/// [`crate::network::topology::algebraic_connectivity`].
+/// [`crate::model::network::topology::algebraic_connectivity`].
 #[derive(Clone, Debug)]
 pub struct RowFormat {
     /// Per parameter column: its cell, where it is the same on every row.
@@ -238,7 +238,7 @@ pub fn shortest(v: f64, single: bool, out: &mut String) {
 /// once (or the duration, for the last, shortened step); for adaptive runs, or a time off the
 /// grid, `t` itself (`single`: as f32).
 pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
-    if stepping.method != Method::Dopri5 && stepping.dt > 0.0 {
+    if !stepping.method.is_adaptive() && stepping.dt > 0.0 {
         let tol = if single {
             1e-6 * t.abs().max(stepping.dt)
         } else {
@@ -339,6 +339,7 @@ impl StatusCounts {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Method;
 
     fn stepping(method: Method, dt: f64, duration: f64) -> Stepping {
         Stepping {

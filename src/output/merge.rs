@@ -1,8 +1,8 @@
 //! Joining shard outputs back into one file in row order.
 
 use super::csv::FileTag;
+use super::error::{IoContext, OutputError, Result};
 use super::provenance::describe_differences;
-use crate::error::{Error, IoContext, Result};
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ fn ranges(rows: &[(u64, u64)]) -> String {
 pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
     use super::results::{csv_to_parquet, is_parquet, parquet_to_csv, sidecar};
     if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(Error::Refused(format!(
+        return Err(OutputError::Refused(format!(
             "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
             out.display()
         )));
@@ -103,10 +103,10 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
 fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
     let allow_gaps = opts.allow_gaps;
     if inputs.is_empty() {
-        return Err(Error::Invalid("merge: no input files".into()));
+        return Err(OutputError::Invalid("merge: no input files".into()));
     }
     if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(Error::Refused(format!(
+        return Err(OutputError::Refused(format!(
             "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
             out.display()
         )));
@@ -128,7 +128,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
             .io(|| format!("merge: {label}"))?;
         r.read_line(&mut header).io(|| format!("merge: {label}"))?;
         let tag = FileTag::parse(&tag_line).ok_or_else(|| {
-            Error::Results(format!(
+            OutputError::Results(format!(
                 "merge: {label} does not start with a '# syncsweep' line: not a syncsweep output"
             ))
         })?;
@@ -151,7 +151,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
     let base = &parts[0];
     for p in &parts[1..] {
         if p.tag.hash != base.tag.hash || p.tag.total != base.tag.total {
-            return Err(Error::Refused(format!(
+            return Err(OutputError::Refused(format!(
                 "merge: {} and {} come from different sweeps (sha256 {} vs {})",
                 base.path.display(),
                 p.path.display(),
@@ -160,7 +160,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
             )));
         }
         if p.header != base.header {
-            return Err(Error::Refused(format!(
+            return Err(OutputError::Refused(format!(
                 "merge: {} and {} have different columns",
                 base.path.display(),
                 p.path.display()
@@ -174,7 +174,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
         }
         let d = base.tag.maker.differences(&p.tag.maker);
         if !d.is_empty() && !opts.allow_mixed {
-            return Err(Error::Refused(format!(
+            return Err(OutputError::Refused(format!(
                 "merge: {} and {} were made by a different {}; their rows would mix. Pass --allow-mixed to merge them anyway (the output records it)",
                 base.path.display(),
                 p.path.display(),
@@ -206,7 +206,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
     let mut written = 0u64;
     let mut line = String::new();
     let mut held: Vec<(u64, u64)> = Vec::new();
-    let fail = |e: Error| -> Result<u64> {
+    let fail = |e: OutputError| -> Result<u64> {
         let _ = std::fs::remove_file(&tmp);
         let _ = std::fs::remove_file(&body);
         Err(e)
@@ -232,25 +232,25 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
                 continue;
             }
             if !line.ends_with('\n') {
-                return fail(Error::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display())));
+                return fail(OutputError::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display())));
             }
             let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
                 Some(r) => r,
                 None => {
-                    return fail(Error::Results(format!(
+                    return fail(OutputError::Results(format!(
                         "merge: {}: line {n_line} has no row number",
                         p.path.display()
                     )))
                 }
             };
             if row < expect {
-                return fail(Error::Refused(format!(
+                return fail(OutputError::Refused(format!(
                     "merge: row {row} appears twice (again in {})",
                     p.path.display()
                 )));
             }
             if row > expect && !allow_gaps {
-                return fail(Error::Refused(format!(
+                return fail(OutputError::Refused(format!(
                     "merge: rows {expect}..{row} are missing (before {}); pass --allow-gaps to merge anyway",
                     p.path.display()
                 )));
@@ -266,7 +266,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
         }
     }
     if expect < total && !allow_gaps {
-        return fail(Error::Refused(format!(
+        return fail(OutputError::Refused(format!(
             "merge: rows {expect}..{total} are missing; pass --allow-gaps to merge anyway"
         )));
     }
@@ -300,7 +300,7 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
     drop(o);
     let _ = std::fs::remove_file(&body);
     if let Err(source) = copied {
-        return fail(Error::Io {
+        return fail(OutputError::Io {
             what: format!("merge: writing {}", tmp.display()),
             source,
         });

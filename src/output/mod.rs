@@ -1,6 +1,7 @@
 //! What leaves the engine: CSV rows, traces, merges, summaries and figures.
 
 pub mod csv;
+pub mod error;
 pub mod merge;
 pub mod plots;
 pub(crate) mod provenance;
@@ -8,4 +9,5 @@ pub mod results;
 pub mod summary;
 pub mod trace;
 
+pub use error::OutputError;
 pub use provenance::{Maker, RunRecord, COMMIT, VERSION};

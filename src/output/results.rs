@@ -16,7 +16,7 @@
 //! `syncsweep.runs`.
 
 use super::csv::FileTag;
-use crate::error::{Error, IoContext, Result, ResultsContext};
+use super::error::{IoContext, OutputError, Result, ResultsContext};
 use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
 use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::metadata::KeyValue;
@@ -107,7 +107,7 @@ impl Table {
     /// Index of a column, or an error listing the columns.
     pub fn column(&self, name: &str, file: &Path) -> Result<usize> {
         self.header.iter().position(|h| h == name).ok_or_else(|| {
-            Error::Results(format!(
+            OutputError::Results(format!(
                 "no column '{name}' in {}; columns are: {}",
                 file.display(),
                 self.header.join(", ")
@@ -361,7 +361,7 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
     let tmp = PathBuf::from(tmp);
     let file = File::create(&tmp).io(|| format!("cannot create {}", tmp.display()))?;
     let werr = |e: parquet::errors::ParquetError| {
-        Error::Results(format!("writing {}: {e}", tmp.display()))
+        OutputError::Results(format!("writing {}: {e}", tmp.display()))
     };
     let mut w = SerializedFileWriter::new(BufWriter::new(file), Arc::new(schema), Arc::new(props))
         .map_err(werr)?;
@@ -387,8 +387,9 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
         let columns: Vec<Column> = (0..header.len())
             .into_par_iter()
             .map(|c| {
-                Column::parse(kinds[c], block, c, first_row)
-                    .map_err(|e| Error::Results(format!("{label}: column {}: {e}", header[c])))
+                Column::parse(kinds[c], block, c, first_row).map_err(|e| {
+                    OutputError::Results(format!("{label}: column {}: {e}", header[c]))
+                })
             })
             .collect::<Result<_, _>>()?;
         let mut rg = w.next_row_group().map_err(werr)?;
@@ -425,7 +426,7 @@ pub fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64> {
     let rows = ParquetRows::open(path)?;
     let mut w =
         BufWriter::new(File::create(out).io(|| format!("cannot create {}", out.display()))?);
-    let io = |e: std::io::Error| Error::Io {
+    let io = |e: std::io::Error| OutputError::Io {
         what: format!("writing {}", out.display()),
         source: e,
     };

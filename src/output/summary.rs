@@ -49,12 +49,12 @@ pub fn provenance(t: &Table) -> String {
 
 /// The summary text: counts by status, the best `top` rows by `by` (smallest first), and per
 /// varying parameter the `by` metric's statistics for each of its values.
-pub fn summary(path: &Path, by: &str, top: usize) -> crate::error::Result<String> {
+pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String> {
     let t = Table::read(path)?;
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;
     let row_c = t.column("row", path)?;
-    let first_metric = t.column(crate::metrics::METRIC_COLUMNS[0].name, path)?;
+    let first_metric = t.column(crate::physics::metrics::METRIC_COLUMNS[0].name, path)?;
     let mut s = String::new();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for r in &t.rows {

@@ -3,7 +3,7 @@
 use crate::output::csv::{sample_time, shortest};
 use std::io::Write;
 
-pub use crate::trace::{Trace, TracePoint};
+pub use crate::physics::trace::{Trace, TracePoint};
 
 impl Trace {
     /// The CSV header: `t, xd, yd`, per robot `q1_i, q2_i, dq1_i, dq2_i, x_i, y_i, tau1_i,

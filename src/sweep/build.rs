@@ -4,12 +4,12 @@ use super::cache::CouplingEntry;
 use super::spec::Key;
 use super::value::Value;
 use super::Sweep;
+use crate::model::network::{CouplingError, Scheme, Topology, TopologyKind};
+use crate::model::plant::{Plant, PlantSpec, Spread};
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::Trajectory;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
-use crate::network::{CouplingError, Scheme, Topology};
-use crate::plant::{Plant, PlantSpec, Spread};
 use crate::real::Vec2;
-use crate::robot::RobotParams;
-use crate::trajectory::Trajectory;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -195,22 +195,24 @@ fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
 
 /// The graph of `n` robots.
 fn topology(r: &Row, n: usize) -> Result<Topology, BuildError> {
-    Ok(match r.str(Key::NETWORK_TOPOLOGY) {
-        "ring" => Topology::Ring,
-        "path" => Topology::Path,
-        "star" => Topology::Star,
-        "complete" => Topology::Complete,
-        "small_world" => Topology::SmallWorld {
+    let name = r.str(Key::NETWORK_TOPOLOGY);
+    let kind = TopologyKind::parse(name)
+        .unwrap_or_else(|| unreachable!("topology {name} passed the catalogue"));
+    Ok(match kind {
+        TopologyKind::Ring => Topology::Ring,
+        TopologyKind::Path => Topology::Path,
+        TopologyKind::Star => Topology::Star,
+        TopologyKind::Complete => Topology::Complete,
+        TopologyKind::SmallWorld => Topology::SmallWorld {
             k: r.int(Key::NETWORK_K) as usize,
             p: r.num(Key::NETWORK_P),
             seed: r.int(Key::NETWORK_GRAPH_SEED) as u64,
         },
-        "random" => Topology::Random {
+        TopologyKind::Random => Topology::Random {
             p: r.num(Key::NETWORK_P),
             seed: r.int(Key::NETWORK_GRAPH_SEED) as u64,
         },
-        "custom" => Topology::Custom(adjacency(r, n)?),
-        other => unreachable!("topology {other} passed the catalogue"),
+        TopologyKind::Custom => Topology::Custom(adjacency(r, n)?),
     })
 }
 
@@ -379,18 +381,22 @@ fn plant(
     let Some(plant) = spec.plant(model, n) else {
         return Ok(None);
     };
-    if law != Law::ComputedTorque {
-        return Err(e(
-            Key::CONTROL_LAW,
-            format!(
-                "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
-                 plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, or \
-                 use computed_torque",
-                law.name()
-            ),
-        ));
+    // The sampled controller of MODEL.md 9 is written for computed torque.
+    match law {
+        Law::ComputedTorque => {}
+        Law::PdPlus => {
+            return Err(e(
+                Key::CONTROL_LAW,
+                format!(
+                    "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
+                     plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, \
+                     or use computed_torque",
+                    law.name()
+                ),
+            ));
+        }
     }
-    if stepping.method == Method::Dopri5 {
+    if stepping.method.is_adaptive() {
         return Err(e(
             Key::INTEGRATOR_METHOD,
             "the plant mode's sampled controller runs on fixed steps (euler, ode3, rk4); \

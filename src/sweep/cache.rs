@@ -2,9 +2,9 @@
 //! coupling's `M^{-1}` and algebraic connectivity. A sweep that varies gains over a fixed robot
 //! and topology asks the same questions on every row; the answers are the same bits.
 
-use crate::network::{Coupling, CouplingError, CouplingGraph, Scheme, Topology};
-use crate::robot::RobotParams;
-use crate::trajectory::Trajectory;
+use crate::model::network::{Coupling, CouplingError, CouplingGraph, Scheme, Topology};
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::Trajectory;
 use rustc_hash::FxHashMap as HashMap;
 use std::hash::Hash;
 use std::sync::{Arc, Mutex};
@@ -89,7 +89,11 @@ impl BuildCache {
 
     /// Whether `robot` reaches every point of `trajectory` (checked at 65 points of the circle's
     /// timing); the error says where it does not.
-    pub fn reach(&self, robot: &RobotParams, trajectory: &Trajectory) -> crate::error::Result<()> {
+    pub fn reach(
+        &self,
+        robot: &RobotParams,
+        trajectory: &Trajectory,
+    ) -> Result<(), crate::model::InvalidParameter> {
         let key = bits(
             robot
                 .m
@@ -124,7 +128,7 @@ impl BuildCache {
         } else {
             check()
         }
-        .map_err(crate::error::Error::Invalid)
+        .map_err(crate::model::InvalidParameter)
     }
 
     /// The coupling of `n` robots under `scheme` over `topology` with strength `c`, and its

@@ -52,7 +52,7 @@ pub const LAWS: &[&str] = &crate::model::Law::NAMES;
 /// Names of the coupling schemes.
 pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
 /// Names of the topologies.
-pub const TOPOLOGIES: &[&str] = crate::network::Topology::NAMES;
+pub const TOPOLOGIES: &[&str] = &crate::model::network::Topology::NAMES;
 /// Names of the integrators.
 pub const METHODS: &[&str] = &crate::model::Method::NAMES;
 /// Kinds of initial conditions.

@@ -6,9 +6,9 @@
 
 use nalgebra::{DMatrix, Vector2};
 use syncsweep::engine::cpu::simulate_observed;
-use syncsweep::metrics::Metrics;
+use syncsweep::model::robot::RobotParams;
 use syncsweep::model::Network;
-use syncsweep::robot::RobotParams;
+use syncsweep::physics::metrics::Metrics;
 use syncsweep::sweep::Sweep;
 
 pub type V2 = Vector2<f64>;
@@ -257,12 +257,12 @@ pub fn explicit_initial(q: &[V2], qd: &[V2]) -> String {
 pub mod reference {
     use super::V2;
     use nalgebra::Matrix2;
-    use syncsweep::control::{Evaluation, RhsOut};
-    use syncsweep::disturbance::Side;
     use syncsweep::engine::cpu::Reference;
+    use syncsweep::model::robot::{Dynamics, Pose, RobotParams, Singularity};
     use syncsweep::model::Network;
+    use syncsweep::physics::control::{Evaluation, RhsOut};
+    use syncsweep::physics::disturbance::Side;
     use syncsweep::real::Vec2;
-    use syncsweep::robot::{Dynamics, Pose, RobotParams, Singularity};
 
     fn v(x: &V2) -> Vec2<f64> {
         Vec2::from(*x)
@@ -312,7 +312,7 @@ pub mod reference {
     }
 
     pub fn inverse_kinematics(r: &RobotParams, p: &V2) -> Option<V2> {
-        syncsweep::robot::kinematics::inverse_kinematics_checked(r, &v(p)).map(V2::from)
+        syncsweep::model::robot::kinematics::inverse_kinematics_checked(r, &v(p)).map(V2::from)
     }
 
     pub fn reduced_dynamics(
@@ -332,7 +332,7 @@ pub mod reference {
     }
 
     pub fn loop_closure(r: &RobotParams, q: &V2, pose: &NaPose) -> V2 {
-        syncsweep::robot::dynamics::loop_closure(r, &v(q), pose.src()).into()
+        syncsweep::model::robot::dynamics::loop_closure(r, &v(q), pose.src()).into()
     }
 
     /// A full evaluation (a metric sample) of `net`'s closed loop, in nalgebra types.
@@ -375,7 +375,7 @@ pub struct NaDesired {
 
 /// src's `Trajectory::desired` in nalgebra types; `None` out of reach.
 pub fn src_desired(
-    traj: &syncsweep::trajectory::Trajectory,
+    traj: &syncsweep::model::trajectory::Trajectory,
     r: &RobotParams,
     t: f64,
 ) -> Option<NaDesired> {

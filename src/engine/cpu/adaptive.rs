@@ -4,24 +4,14 @@
 
 use super::data::{not_finite, too_fast, Observer, PackData};
 use super::fixed::{inner_stage, not_finite_rhs, start, take_sample};
-use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
-use crate::disturbance::{Side, EDGE_TOL};
-use crate::integrate::{dopri5_error, next_step, rk_step, Stages, CONTROLLER, DOPRI5};
-use crate::metrics::Status;
 use crate::model::Pack;
+use crate::physics::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
+use crate::physics::disturbance::{Side, EDGE_TOL};
+use crate::physics::integrate::{
+    dopri5_error, next_step, rk_step, Stages, CONTROLLER, DOPRI5, H_MIN_FRACTION, MAX_REJECTED,
+};
+use crate::physics::metrics::Status;
 use crate::real::{Mask, Real, Vec2};
-
-/// Rejections in a row after which a lane counts as diverged (the controller cannot make
-/// progress: a blow-up, not a hang).
-pub(crate) const MAX_REJECTED: u32 = 60;
-
-/// The smallest step, as a fraction of `max(duration, 1)`, that a lane may shrink to before it
-/// counts as diverged: 2^-20, 8 f32 ulps of the end time, the same floor as the GPU engine's f32
-/// clock (step.wgsl::h_min), so that both engines give up on the same runs. Smooth closed loops
-/// never come near it (their time scales are milliseconds, pulse edges are breakpoints); a run
-/// that does is chattering on a discontinuity (a wrapped error at +-pi under `wrap_errors`),
-/// which took ~1e6 steps of 1e-9 s per network with the former floor of 1e-12.
-pub const H_MIN_FRACTION: f64 = 1.0 / 1048576.0;
 
 /// Every pulse edge of lane `i` after 0 and up to the end (s), sorted, without duplicates: the
 /// breakpoints its steps must land on. An edge on the end counts: the last step then ends on

@@ -1,10 +1,10 @@
 //! The mutable state of a pack of networks during a run (the `mjData` of this crate), and what
 //! an observer sees at each metric sample.
 
-use crate::control::{RhsOut, RhsWork};
-use crate::integrate::StepWork;
-use crate::metrics::{MetricAccumulator, Metrics, Status};
 use crate::model::{Pack, PlantPack};
+use crate::physics::control::{RhsOut, RhsWork};
+use crate::physics::integrate::StepWork;
+use crate::physics::metrics::{MetricAccumulator, Metrics, Status};
 use crate::real::{Mask, Real, Vec2};
 
 /// The mutable state of every lane's network: allocated once before the first step, nothing
@@ -128,10 +128,10 @@ pub struct Sample<'a> {
     pub out: &'a RhsOut<f64>,
 }
 
-impl From<&Sample<'_>> for crate::trace::TracePoint {
+impl From<&Sample<'_>> for crate::physics::trace::TracePoint {
     fn from(s: &Sample<'_>) -> Self {
         let v = |x: &Vec2<f64>| [x.x, x.y];
-        crate::trace::TracePoint::new(
+        crate::physics::trace::TracePoint::new(
             s.t,
             v(&s.out.p_des),
             s.q.iter().map(v).collect(),

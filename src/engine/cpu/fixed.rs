@@ -4,13 +4,13 @@
 use super::data::{not_finite, too_fast, Observer, PackData};
 use super::plant;
 use super::table::LaneTables;
-use crate::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
-use crate::disturbance::Side;
-use crate::integrate::{rk_step, tableau, Stages};
-use crate::metrics::Status;
+use crate::model::trajectory::Desired;
 use crate::model::{Pack, PlantPack};
+use crate::physics::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
+use crate::physics::disturbance::Side;
+use crate::physics::integrate::{rk_step, tableau, Stages};
+use crate::physics::metrics::Status;
 use crate::real::{Mask, Real, Vec2};
-use crate::trajectory::Desired;
 
 /// Where a fixed-step run reads the desired state.
 pub enum Desireds<'a> {

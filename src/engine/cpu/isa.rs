@@ -11,7 +11,7 @@
 //! `SYNCSWEEP_SIMD=scalar|sse2|avx2|avx512|neon` forces a choice (for tests and
 //! measurements); asking for one the CPU lacks is an error.
 
-use crate::error::{Error, Result};
+use crate::engine::error::{EngineError, Result};
 use std::fmt;
 
 /// An instruction set the CPU engine can run its kernels with.
@@ -110,13 +110,13 @@ impl Isa {
     /// The instruction set called `name`, if this CPU has it.
     pub fn from_name(name: &str) -> Result<Isa> {
         let isa = Isa::parse(name).ok_or_else(|| {
-            Error::Invalid(format!(
+            EngineError::Invalid(format!(
                 "SYNCSWEEP_SIMD={name}: unknown; expected one of {}",
                 Isa::ALL.map(|i| i.name()).join(", ")
             ))
         })?;
         if !isa.is_available() {
-            return Err(Error::Unavailable(format!(
+            return Err(EngineError::Unavailable(format!(
                 "SYNCSWEEP_SIMD={name}: this CPU cannot run it; it can run {}",
                 Isa::available()
                     .iter()

@@ -25,8 +25,8 @@ pub use data::{Observer, PackData, Sample};
 pub use isa::Isa;
 pub use table::{DesiredTable, TableKey};
 
-use crate::metrics::Metrics;
 use crate::model::{Law, Method, Network, Pack};
+use crate::physics::metrics::Metrics;
 use crate::real::{F64x2, F64x4, F64x8, Real};
 use data::{Observe, Unobserved};
 use fixed::Desireds;
@@ -56,7 +56,7 @@ pub fn simulate_observed(net: &Network, observe: &mut dyn FnMut(&Sample)) -> Met
 fn run_one<O: Observer<f64>>(net: &Network, observe: &mut O) -> Metrics {
     let pack = Pack::<f64>::new(&[net]);
     let mut data = PackData::new(&pack);
-    if pack.method == Method::Dopri5 {
+    if pack.method.is_adaptive() {
         adaptive::run(&pack, &mut data, observe);
     } else {
         fixed::advance(
@@ -159,8 +159,8 @@ mod kernels {
 struct Shape {
     laned: bool,
     robots: usize,
-    law: u8,
-    method: u8,
+    law: Law,
+    method: Method,
     wrap: bool,
     pulses: bool,
     /// The plant mode's control period and delay (steps, periods).
@@ -172,8 +172,8 @@ impl Shape {
         Shape {
             laned: net.robots() <= MAX_LANED_ROBOTS,
             robots: net.robots(),
-            law: (net.law == Law::PdPlus) as u8,
-            method: net.stepping.method as u8,
+            law: net.law,
+            method: net.stepping.method,
             wrap: net.wrap_errors,
             pulses: !net.disturbances.is_empty(),
             plant: net.plant.as_ref().map(|p| (p.control_steps, p.delay)),
@@ -212,7 +212,7 @@ impl<R: Real> Slot<R> {
 
     /// Ends the run (the whole `dopri5` run, or the fixed-step run's last lanes).
     fn finish(mut self, kernels: &Kernels<R>) -> (Vec<usize>, Vec<Metrics>) {
-        if self.pack.method == Method::Dopri5 {
+        if self.pack.method.is_adaptive() {
             // SAFETY: as in Slot::advance.
             unsafe { (kernels.adaptive)(&self.pack, &mut self.data) };
         } else {
@@ -230,7 +230,7 @@ fn run_laned<R: Real>(nets: &[Network], kernels: &Kernels<R>) -> Vec<Metrics> {
     // Tables for the (robot, circle, stepping) keys that two or more fixed-step networks share.
     let keys: Vec<Option<TableKey>> = nets
         .iter()
-        .map(|n| (n.stepping.method != Method::Dopri5).then(|| TableKey::of(n)))
+        .map(|n| (!n.stepping.method.is_adaptive()).then(|| TableKey::of(n)))
         .collect();
     let mut count: HashMap<&TableKey, (usize, usize)> = HashMap::default();
     for (i, k) in keys.iter().enumerate() {
@@ -277,7 +277,7 @@ fn run_laned<R: Real>(nets: &[Network], kernels: &Kernels<R>) -> Vec<Metrics> {
     // Fixed-step runs take at most `max_steps`; the tables hold a block of steps at once.
     let max_steps = nets
         .iter()
-        .filter(|n| n.stepping.method != Method::Dopri5)
+        .filter(|n| !n.stepping.method.is_adaptive())
         .map(|n| n.stepping.fixed_steps() as u64)
         .max()
         .unwrap_or(0);
@@ -333,11 +333,11 @@ fn run_laned<R: Real>(nets: &[Network], kernels: &Kernels<R>) -> Vec<Metrics> {
                 .par_iter_mut()
                 .for_each(|t| unsafe { (kernels.fill)(t, k0, k1) });
             wide.par_iter_mut()
-                .filter(|s| s.pack.method != Method::Dopri5)
+                .filter(|s| !s.pack.method.is_adaptive())
                 .for_each(|s| s.advance(kernels, &tables, k0, k1));
             narrow
                 .par_iter_mut()
-                .filter(|s| s.pack.method != Method::Dopri5)
+                .filter(|s| !s.pack.method.is_adaptive())
                 .for_each(|s| s.advance(scalar, &tables, k0, k1));
             k0 = k1;
         }
@@ -370,7 +370,7 @@ fn run_through<R: Real>(
     };
     // SAFETY: as in Slot::advance.
     unsafe {
-        if pack.method == Method::Dopri5 {
+        if pack.method.is_adaptive() {
             (kernels.adaptive)(&pack, data);
         } else {
             let idx = lane_table_indices(&members, table_of, R::LANES);
@@ -412,9 +412,9 @@ fn desireds<'a>(idx: Option<&[usize]>, tables: &'a [DesiredTable]) -> Desireds<'
 /// `syncsweep check` and the tests compare other implementations with.
 pub struct Reference {
     pack: Pack<f64>,
-    work: crate::control::RhsWork<f64>,
-    out: crate::control::RhsOut<f64>,
-    step: crate::integrate::StepWork<f64>,
+    work: crate::physics::control::RhsWork<f64>,
+    out: crate::physics::control::RhsOut<f64>,
+    step: crate::physics::integrate::StepWork<f64>,
 }
 
 impl Reference {
@@ -423,9 +423,9 @@ impl Reference {
         let n = net.robots();
         Reference {
             pack: Pack::new(&[net]),
-            work: crate::control::RhsWork::new(n),
-            out: crate::control::RhsOut::new(n),
-            step: crate::integrate::StepWork::new(n),
+            work: crate::physics::control::RhsWork::new(n),
+            out: crate::physics::control::RhsOut::new(n),
+            step: crate::physics::integrate::StepWork::new(n),
         }
     }
 
@@ -435,14 +435,14 @@ impl Reference {
     pub fn evaluate(
         &mut self,
         t: f64,
-        side: crate::disturbance::Side,
+        side: crate::physics::disturbance::Side,
         q: &[crate::real::Vec2<f64>],
         q_dot: &[crate::real::Vec2<f64>],
-        what: crate::control::Evaluation,
-    ) -> Option<&crate::control::RhsOut<f64>> {
+        what: crate::physics::control::Evaluation,
+    ) -> Option<&crate::physics::control::RhsOut<f64>> {
         let p = &self.pack;
         let (des, out_of_reach) = p.trajectory.desired(&p.robot, t);
-        let singular = crate::control::network_accelerations(
+        let singular = crate::physics::control::network_accelerations(
             p,
             t,
             side,
@@ -472,8 +472,8 @@ impl Reference {
             work: &mut self.work,
             out: &mut self.out,
         };
-        let singular = crate::integrate::rk_step(
-            crate::integrate::tableau(self.pack.method),
+        let singular = crate::physics::integrate::rk_step(
+            crate::physics::integrate::tableau(self.pack.method),
             t,
             h,
             q,
@@ -486,7 +486,7 @@ impl Reference {
     }
 
     /// After a [`Reference::step`] of `dopri5` from `(t, q, q_dot)` with `h` (s): its error norm
-    /// ([`crate::integrate::dopri5_error`]), or `None` where the end state is singular.
+    /// ([`crate::physics::integrate::dopri5_error`]), or `None` where the end state is singular.
     pub fn dopri5_error(
         &mut self,
         t: f64,
@@ -496,21 +496,21 @@ impl Reference {
     ) -> Option<f64> {
         let p = &self.pack;
         let (des, out_of_reach) = p.trajectory.desired(&p.robot, t + h);
-        let singular = crate::control::network_accelerations(
+        let singular = crate::physics::control::network_accelerations(
             p,
             t + h,
-            crate::disturbance::Side::Right,
+            crate::physics::disturbance::Side::Right,
             &des,
             &self.step.q_new,
             &self.step.qd_new,
             &mut self.work,
             &mut self.out,
-            crate::control::Evaluation::Sample,
+            crate::physics::control::Evaluation::Sample,
         );
         if singular || out_of_reach {
             return None;
         }
-        Some(crate::integrate::dopri5_error(
+        Some(crate::physics::integrate::dopri5_error(
             h,
             q,
             q_dot,

@@ -7,14 +7,14 @@
 //! robot, `D_p q_ddot = sat(tau) + tau_ext - tau_f - C_p q_dot - G_p`, with no coupling loop.
 
 use super::data::{not_finite, PackData};
-use crate::control::{error_row, pd_feedback};
-use crate::disturbance::{disturbance_force, Side};
-use crate::metrics::Status;
+use crate::model::robot::dynamics::reduced_dynamics;
+use crate::model::trajectory::Desired;
 use crate::model::{Pack, PlantPack};
-use crate::plant::{normal_pair, Measured};
+use crate::physics::control::{error_row, pd_feedback};
+use crate::physics::disturbance::{disturbance_force, Side};
+use crate::physics::metrics::Status;
+use crate::physics::sensing::{measure, quantise, Measured};
 use crate::real::{Mask, Real, Vec2};
-use crate::robot::dynamics::reduced_dynamics;
-use crate::trajectory::Desired;
 
 /// The plants' accelerations at `(t, q, q_dot)` under the applied torques `tau`, pulses seen
 /// from `side`; with `p`, also the end effectors. Returns the singular lanes. A step's inner
@@ -48,33 +48,6 @@ pub(super) fn plant_accelerations<R: Real>(
         }
     }
     singular
-}
-
-/// The measured value of `x` (angles or velocities) of robot `i` at instant `m`: `x` plus
-/// `sigma` times the lane's normal pair where the pack is `noisy`, one seed per lane.
-#[inline(always)]
-pub(crate) fn measure<R: Real>(
-    noisy: bool,
-    seeds: &[u64],
-    x: Vec2<R>,
-    sigma: R,
-    i: usize,
-    what: Measured,
-    m: u64,
-) -> Vec2<R> {
-    if !noisy {
-        return x;
-    }
-    let z: Vec2<R> = Vec2::from_fn(|l| normal_pair(seeds[l], i, what, m));
-    x + Vec2::new(z.x * sigma, z.y * sigma)
-}
-
-/// `delta round(x / delta)` where `delta > 0` (an encoder of resolution `delta`, rad), `x`
-/// elsewhere; halves round up.
-#[inline(always)]
-pub(crate) fn quantise<R: Real>(x: R, delta: R) -> R {
-    let on = delta.gt(R::zero());
-    R::select(on, delta * (x / delta + R::splat(0.5)).floor(), x)
 }
 
 /// Control instant `m` at the data's state: measures, estimates, and sets every robot's held

@@ -1,11 +1,11 @@
 //! The desired trajectory at the times a fixed-step run evaluates it, computed once for every
 //! network of a batch that shares the robot, the circle and the steps.
 
-use crate::integrate::tableau;
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::{Desired, Trajectory};
 use crate::model::{Network, Stepping};
+use crate::physics::integrate::tableau;
 use crate::real::{Mask, Real};
-use crate::robot::RobotParams;
-use crate::trajectory::{Desired, Trajectory};
 
 /// What a desired table depends on, bit for bit (robot, circle, step, duration, method):
 /// networks with equal keys share one table.

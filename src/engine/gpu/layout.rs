@@ -5,10 +5,10 @@
 //! neither side inserts padding (`vec2<f32>` fields at even words).
 
 use super::wgsl::{gpu_struct, WgslType};
-use crate::disturbance::{on_step_grid, Side};
-use crate::integrate::tableau;
-use crate::metrics::{Metrics, Status};
 use crate::model::{Law, Method, Network};
+use crate::physics::disturbance::{on_step_grid, Side};
+use crate::physics::integrate::tableau;
+use crate::physics::metrics::{Metrics, Status};
 
 gpu_struct! {
     /// The robot's parameters (robot::RobotParams), SI units: masses (kg), lengths (m),
@@ -466,7 +466,7 @@ fn v2(v: &crate::real::Vec2<f64>) -> [f32; 2] {
 }
 
 /// The f32 twin of a robot's parameters.
-pub fn robot_params(r: &crate::robot::RobotParams) -> GpuRobotParams {
+pub fn robot_params(r: &crate::model::robot::RobotParams) -> GpuRobotParams {
     GpuRobotParams {
         m: r.m.map(|x| x as f32),
         l: r.l.map(|x| x as f32),
@@ -532,7 +532,7 @@ pub fn net_params(net: &Network) -> GpuNetParams {
         noise_key: net
             .plant
             .as_ref()
-            .map_or(0, |p| crate::plant::noise_key(p.seed)),
+            .map_or(0, |p| crate::physics::sensing::noise_key(p.seed)),
         noisy: net
             .plant
             .as_ref()
@@ -634,7 +634,7 @@ impl Packed {
     /// cannot misplace them ([`on_step_grid`]). Returns its index.
     pub fn push_run(&mut self, net: &Network) -> usize {
         let k = self.push(net);
-        if net.stepping.method == Method::Dopri5 {
+        if net.stepping.method.is_adaptive() {
             // Its steps stop on the edges themselves (step.wgsl::next_edge).
             return k;
         }
@@ -690,7 +690,7 @@ pub fn sample_time(net: &Network, t: f32) -> f64 {
         return net.metrics.t_from;
     }
     let st = &net.stepping;
-    if st.method == Method::Dopri5 {
+    if st.method.is_adaptive() {
         return t;
     }
     let k = (t / st.dt).round();

@@ -10,7 +10,6 @@
 //! rounds of dispatches only to learn whether any network is still running).
 //! BENCHMARKS.md ("GPU kernel layout") has the measurements behind these choices.
 
-pub mod check;
 mod context;
 pub(crate) mod layout;
 pub(crate) mod pipelines;
@@ -19,12 +18,11 @@ pub(crate) mod test_records;
 pub(crate) mod variant;
 pub(crate) mod wgsl;
 
-pub use check::{check, CheckReport};
 pub use context::{best_adapter, list_adapters, AdapterReport};
 
-use crate::metrics::Metrics;
-use crate::model::{Method, Network};
-use crate::trace::{Trace, TracePoint};
+use crate::model::Network;
+use crate::physics::metrics::Metrics;
+use crate::physics::trace::{Trace, TracePoint};
 use bytemuck::Zeroable;
 use layout::*;
 use pipelines::Pipelines;
@@ -85,9 +83,10 @@ impl GpuOptions {
     /// capacity, one of [`CAPACITIES`] (networks larger than it take the smallest that fits);
     /// `spec` the work (robot-stage evaluations) from which a group gets its own specialised
     /// pipeline, 0 for always. `bench --engines gpu:SPEC` measures a tuning.
-    pub fn parse(spec: &str) -> Result<GpuOptions, crate::error::Error> {
-        let bad =
-            |what: String| crate::error::Error::Invalid(format!("GPU tuning '{spec}': {what}"));
+    pub fn parse(spec: &str) -> Result<GpuOptions, crate::engine::EngineError> {
+        let bad = |what: String| {
+            crate::engine::EngineError::Invalid(format!("GPU tuning '{spec}': {what}"))
+        };
         let mut o = GpuOptions::default();
         for pair in spec.split(':').filter(|p| !p.is_empty()) {
             let (key, value) = pair
@@ -191,7 +190,7 @@ pub const ADAPTIVE_ROUND: u32 = 256;
 
 /// The entry point that steps `net`: `step_adaptive` for `dopri5`, `step` for the others.
 pub fn entry_point(net: &Network) -> &'static str {
-    if net.stepping.method == Method::Dopri5 {
+    if net.stepping.method.is_adaptive() {
         "step_adaptive"
     } else {
         "step"
@@ -319,7 +318,7 @@ impl GpuEngine {
     fn validate(nets: &[Network]) -> Result<(), GpuError> {
         for (i, n) in nets.iter().enumerate() {
             let st = &n.stepping;
-            if st.method == Method::Dopri5 {
+            if st.method.is_adaptive() {
                 if let Some(why) = dopri5_unfit(st.rtol, st.atol) {
                     return Err(GpuError(format!("row {i}: {why}")));
                 }

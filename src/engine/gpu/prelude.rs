@@ -13,9 +13,9 @@
 use super::layout::{self, Access, BINDINGS};
 use super::variant::{mat_cache, Spec, ANY};
 use super::wgsl::StructDef;
-use crate::integrate::{tableau, DOPRI5};
 use crate::model::{Law, Method};
-use crate::plant::Measured;
+use crate::physics::integrate::{tableau, DOPRI5};
+use crate::physics::sensing::Measured;
 use std::fmt::Write;
 
 fn comment(out: &mut String, indent: &str, doc: &[&str]) {
@@ -196,6 +196,17 @@ pub fn prelude(capacity: u32) -> String {
             "",
         );
     }
+    // Law::cancels_dynamics, for the inner stages' shortcut (control.wgsl).
+    let cancel: Vec<String> = Law::ALL
+        .iter()
+        .filter(|l| l.cancels_dynamics())
+        .map(|l| format!("law == LAW_{}", l.name().to_uppercase()))
+        .collect();
+    out.push_str(&format!(
+        "// model::Law::cancels_dynamics: the error acceleration is -Kp e - Kd e_dot whatever the\n\
+         // robot's dynamics.\nfn law_cancels_dynamics(law: u32) -> bool {{\n    return {};\n}}\n",
+        if cancel.is_empty() { "false".to_string() } else { cancel.join(" || ") }
+    ));
     out.push_str("// Integration methods (NetParams::method), model::Method.\n");
     for m in Method::ALL {
         write_u32(
@@ -216,7 +227,7 @@ pub fn prelude(capacity: u32) -> String {
             "",
         );
     }
-    out.push_str("// What a sensor-noise draw measures (plant::Measured).\n");
+    out.push_str("// What a sensor-noise draw measures (sensing::Measured).\n");
     for (name, what) in Measured::ALL {
         write_u32(&mut out, &format!("MEASURED_{name}"), what as u32, "");
     }
@@ -244,16 +255,16 @@ pub fn prelude(capacity: u32) -> String {
     write_u32(
         &mut out,
         "MAX_REJECTED",
-        crate::engine::cpu::adaptive::MAX_REJECTED,
+        crate::physics::integrate::MAX_REJECTED,
         "adaptive.rs: rejections in a row after which a network counts as diverged.",
     );
     let _ = writeln!(
         out,
-        "// adaptive.rs: a step under H_MIN_FRACTION max(duration, 1) s gives up.\n\
+        "// integrate.rs: a step under H_MIN_FRACTION max(duration, 1) s gives up.\n\
          const H_MIN_FRACTION: f32 = {};",
-        f32_literal(crate::engine::cpu::adaptive::H_MIN_FRACTION)
+        f32_literal(crate::physics::integrate::H_MIN_FRACTION)
     );
-    let ctl = crate::integrate::CONTROLLER;
+    let ctl = crate::physics::integrate::CONTROLLER;
     let _ = writeln!(
         out,
         "// integrate.rs::next_step: safety factor, and the least and largest step ratios.\n\
@@ -422,5 +433,19 @@ mod tests {
             "shaders/prelude.wgsl is out of date with the Rust definitions: run \
              `SYNCSWEEP_BLESS=1 cargo test --lib prelude` and commit it"
         );
+    }
+
+    /// Every law has its case in the kernels' switch on the law (a new law must be written in
+    /// WGSL, not fall to the default, which makes the row diverge).
+    #[test]
+    fn every_law_has_its_case_in_control_wgsl() {
+        let control = include_str!("../../../shaders/control.wgsl");
+        for law in Law::ALL {
+            let case = format!("case LAW_{}:", law.name().to_uppercase());
+            assert!(
+                control.contains(&case),
+                "shaders/control.wgsl::error_acceleration has no `{case}`"
+            );
+        }
     }
 }

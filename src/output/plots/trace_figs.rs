@@ -302,7 +302,7 @@ fn desired_circle(trace: &Trace, samples: usize) -> Vec<(f64, f64)> {
 /// The links `A B P D E` of robot `i` at sample `k`, where it assembles.
 pub(crate) fn links(trace: &Trace, q: [f64; 2]) -> Option<[(f64, f64); 5]> {
     let (pose, unassemblable) =
-        crate::robot::forward_kinematics(&trace.robot, &crate::real::Vec2::new(q[0], q[1]));
+        crate::model::robot::forward_kinematics(&trace.robot, &crate::real::Vec2::new(q[0], q[1]));
     if unassemblable {
         return None;
     }

@@ -6,7 +6,7 @@
 //! corresponding angles then returns that `P`. The outline is traced by marching squares over
 //! that exact test, each crossing refined by bisection.
 
-use crate::robot::RobotParams;
+use crate::model::robot::RobotParams;
 
 fn circle_meet(c1: [f64; 2], r1: f64, c2: [f64; 2], r2: f64) -> Option<[[f64; 2]; 2]> {
     let (dx, dy) = (c2[0] - c1[0], c2[1] - c1[1]);

@@ -52,10 +52,10 @@ impl Default for RobotParams<f64> {
 
 impl RobotParams<f64> {
     /// Checks that every parameter is physically meaningful; the message names the offending one.
-    pub fn validate(&self) -> crate::error::Result<()> {
+    pub fn validate(&self) -> Result<(), crate::model::InvalidParameter> {
         for (i, &m) in self.m.iter().enumerate() {
             if !(m.is_finite() && m > 0.0) {
-                return Err(crate::error::Error::Invalid(format!(
+                return Err(crate::model::InvalidParameter(format!(
                     "m{} must be a positive mass in kg, got {m}",
                     i + 1
                 )));
@@ -63,7 +63,7 @@ impl RobotParams<f64> {
         }
         for (i, &l) in self.l.iter().enumerate() {
             if !(l.is_finite() && l > 0.0) {
-                return Err(crate::error::Error::Invalid(format!(
+                return Err(crate::model::InvalidParameter(format!(
                     "l{} must be a positive length in m, got {l}",
                     i + 1
                 )));
@@ -71,7 +71,7 @@ impl RobotParams<f64> {
         }
         for (i, &lc) in self.lc.iter().enumerate() {
             if !(lc.is_finite() && lc >= 0.0) {
-                return Err(crate::error::Error::Invalid(format!(
+                return Err(crate::model::InvalidParameter(format!(
                     "lc{} must be a non-negative length in m, got {lc}",
                     i + 1
                 )));
@@ -79,14 +79,14 @@ impl RobotParams<f64> {
         }
         for (i, &j) in self.inertia.iter().enumerate() {
             if !(j.is_finite() && j >= 0.0) {
-                return Err(crate::error::Error::Invalid(format!(
+                return Err(crate::model::InvalidParameter(format!(
                     "i{} must be a non-negative inertia in kg m^2, got {j}",
                     i + 1
                 )));
             }
         }
         if !self.g.is_finite() {
-            return Err(crate::error::Error::Invalid(format!(
+            return Err(crate::model::InvalidParameter(format!(
                 "g must be finite, got {}",
                 self.g
             )));

@@ -1,16 +1,18 @@
 //! GPU kernel layout measurements (BENCHMARKS.md, "GPU kernel layout"):
-//! `cargo run --release --example gpu_layout [networks] [reps] [variant]`.
+//! `cargo bench --bench gpu_layout -- [networks] [reps] [variant]`.
 //!
 //! 10,000 paper-sized networks (MODEL.md 5 with rk4, dt 0.01, 4 s): the CPU engine on all cores
 //! (rayon) and the GPU engine under several layouts, side by side; robot-steps per second.
 
 use std::time::Instant;
+use syncsweep::check;
 use syncsweep::engine::cpu;
-use syncsweep::engine::gpu::{check, GpuEngine, GpuOptions};
+use syncsweep::engine::gpu::{GpuEngine, GpuOptions};
 use syncsweep::model::Method;
 
 fn main() {
     let count: usize = std::env::args()
+        .filter(|a| a != "--bench")
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(10_000);
@@ -25,6 +27,7 @@ fn main() {
     println!("rayon threads: {}", rayon::current_num_threads());
 
     let reps: usize = std::env::args()
+        .filter(|a| a != "--bench")
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(3);
@@ -74,6 +77,7 @@ fn main() {
     // One variant per process when asked (`gpu_layout N REPS VARIANT`): with many lavapipe
     // devices alive in one process, later ones ran measurably slower.
     if let Some(v) = std::env::args()
+        .filter(|a| a != "--bench")
         .nth(3)
         .and_then(|s| s.parse::<usize>().ok())
     {

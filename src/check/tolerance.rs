@@ -3,10 +3,10 @@
 //! ([`RowTolerance`], [`compare_rows`]).
 
 use crate::engine::cpu;
-use crate::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
+use crate::model::robot::{Dynamics, Pose, RobotParams};
 use crate::model::{Law, Method, Network};
+use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
-use crate::robot::{Dynamics, Pose, RobotParams};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -22,10 +22,11 @@ pub struct Quantity {
     pub name: &'static str,
     /// Largest `|gpu - cpu|`.
     pub max_abs: f64,
-    /// Largest `|gpu - cpu| / scale` (the tolerance's unit).
-    pub max_rel: f64,
-    /// Largest tolerance applied (per case it may be smaller).
-    pub tol: f64,
+    /// The worst case's error over its own bound, `|gpu - cpu| / (tol scale)`: at most 1 where
+    /// the quantity passes; how close it came to failing.
+    pub worst_ratio: f64,
+    /// The bound `tol scale` of that worst case, in the quantity's unit.
+    pub bound_at_worst: f64,
     /// Values compared.
     pub cases: usize,
     /// Values out of tolerance.
@@ -42,8 +43,8 @@ impl Quantity {
             kernel,
             name,
             max_abs: 0.0,
-            max_rel: 0.0,
-            tol: 0.0,
+            worst_ratio: 0.0,
+            bound_at_worst: 0.0,
             cases: 0,
             failures: 0,
             worst: None,
@@ -62,10 +63,18 @@ impl Quantity {
         let abs = (g - c).abs();
         let rel = abs / scale;
         self.cases += 1;
-        self.tol = self.tol.max(tol);
         if abs.is_finite() {
             self.max_abs = self.max_abs.max(abs);
-            self.max_rel = self.max_rel.max(rel);
+        }
+        // A NaN ratio (a non-finite GPU value) is the worst there is.
+        let ratio = if rel.is_nan() {
+            f64::INFINITY
+        } else {
+            rel / tol
+        };
+        if ratio > self.worst_ratio || self.cases == 1 {
+            self.worst_ratio = ratio;
+            self.bound_at_worst = tol * scale;
         }
         // Negated on purpose: a NaN difference must fail.
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -102,6 +111,7 @@ impl Quantity {
     ) {
         self.cases += 1;
         if g != c {
+            self.worst_ratio = f64::INFINITY;
             self.failures += 1;
             if self.worst.is_none() {
                 self.worst = Some(format!("{}: gpu {g:?} cpu {c:?}", what()));

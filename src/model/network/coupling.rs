@@ -1,7 +1,7 @@
 //! Coupling schemes (MODEL.md 3): each robot's reference is `q_r = W q + b q_des`, the same for
 //! both joint components, so the error is `e = M q - b q_des` with `M = I - W`.
 
-use super::topology::{algebraic_connectivity, laplacian, Topology};
+use super::topology::{algebraic_connectivity, laplacian, Topology, TopologyError};
 use nalgebra::{DMatrix, DVector};
 
 /// How robots' references are combined.
@@ -72,7 +72,7 @@ pub struct CouplingGraph {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum CouplingError {
     /// The topology cannot have that many robots (`network.topology`, `network.robots`).
-    Topology(String),
+    Topology(TopologyError),
     /// `M = I - W` is singular at this strength (`network.coupling`).
     Singular(String),
 }
@@ -80,7 +80,8 @@ pub enum CouplingError {
 impl std::fmt::Display for CouplingError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            CouplingError::Topology(m) | CouplingError::Singular(m) => f.write_str(m),
+            CouplingError::Topology(e) => write!(f, "{e}"),
+            CouplingError::Singular(m) => f.write_str(m),
         }
     }
 }

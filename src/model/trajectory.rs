@@ -1,9 +1,9 @@
 //! The desired path (MODEL.md 2, paper eqs. (33)-(34)): a circle traversed once with a quintic
 //! (minimum-jerk) timing law, then held, and its image in joint space by inverse kinematics.
 
+use crate::model::robot::kinematics::{inverse_kinematics, inverse_rates};
+use crate::model::robot::RobotParams;
 use crate::real::{Mask, Real, Vec2};
-use crate::robot::kinematics::{inverse_kinematics, inverse_rates};
-use crate::robot::RobotParams;
 use std::f64::consts::PI;
 
 /// The circle and its timing (`R = f64`), or one per lane.
@@ -145,21 +145,21 @@ impl Trajectory<f64> {
     }
 
     /// Checks the parameters; the message names the offending one.
-    pub fn validate(&self) -> crate::error::Result<()> {
+    pub fn validate(&self) -> Result<(), crate::model::InvalidParameter> {
         if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(crate::error::Error::Invalid(format!(
+            return Err(crate::model::InvalidParameter(format!(
                 "radius must be a non-negative length in m, got {}",
                 self.radius
             )));
         }
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
-            return Err(crate::error::Error::Invalid(format!(
+            return Err(crate::model::InvalidParameter(format!(
                 "t_final must be a positive time in s, got {}",
                 self.t_final
             )));
         }
         if !(self.center.x.is_finite() && self.center.y.is_finite()) {
-            return Err(crate::error::Error::Invalid(
+            return Err(crate::model::InvalidParameter(
                 "center_x and center_y must be finite".into(),
             ));
         }

@@ -6,8 +6,8 @@
 //! take the metric sample at `t_n`, so a step costs `stages - 1` new evaluations. Stages with
 //! `c = 1` see force pulses from the left ([`Side::Left`], MODEL.md 8).
 
-use crate::disturbance::Side;
 use crate::model::Method;
+use crate::physics::disturbance::Side;
 use crate::real::{Mask, Real, Vec2};
 
 /// A Butcher tableau: nodes `c`, lower-triangular `a` (row `i` has `i` entries), weights `b`,
@@ -312,3 +312,15 @@ pub fn next_step<R: Real>(h: R, err: R, order: u32) -> R {
         .min(R::splat(c.max_ratio));
     h * R::select(err.eq(R::zero()), R::splat(c.max_ratio), fac)
 }
+/// The adaptive controller's limits (MODEL.md 6), shared by both engines.
+/// Rejections in a row after which a lane counts as diverged (the controller cannot make
+/// progress: a blow-up, not a hang).
+pub const MAX_REJECTED: u32 = 60;
+
+/// The smallest step, as a fraction of `max(duration, 1)`, that a lane may shrink to before it
+/// counts as diverged: 2^-20, 8 f32 ulps of the end time, the same floor as the GPU engine's f32
+/// clock (`step.wgsl::h_min`), so that both engines give up on the same runs. Smooth closed loops
+/// never come near it (their time scales are milliseconds, pulse edges are breakpoints); a run
+/// that does is chattering on a discontinuity (a wrapped error at +-pi under `wrap_errors`),
+/// which took ~1e6 steps of 1e-9 s per network with the former floor of 1e-12.
+pub const H_MIN_FRACTION: f64 = 1.0 / 1048576.0;

@@ -2,10 +2,10 @@
 //! fill and every output reads (the trace CSV, the figures), so that a plot shows what the CSV
 //! says and neither engine depends on an output.
 
-use crate::metrics::{sync_error, track_error};
+use crate::model::robot::RobotParams;
 use crate::model::{Network, Stepping};
+use crate::physics::metrics::{sync_error, track_error};
 use crate::real::Vec2;
-use crate::robot::RobotParams;
 
 /// One sample of a traced network.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,12 +4,12 @@
 use super::harness::r32;
 use super::tolerance::kappa;
 use crate::engine::gpu::{DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
+use crate::model::network::{Coupling, Scheme, Topology};
+use crate::model::robot::kinematics::inverse_kinematics_checked;
+use crate::model::robot::RobotParams;
+use crate::model::trajectory::Trajectory;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
-use crate::network::{Coupling, Scheme, Topology};
 use crate::real::Vec2;
-use crate::robot::kinematics::inverse_kinematics_checked;
-use crate::robot::RobotParams;
-use crate::trajectory::Trajectory;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -330,7 +330,7 @@ pub fn dopri5_giving_up() -> Network {
 /// sensor noise half the time; never an encoder, whose rounding would step the f32 and f64
 /// states a whole resolution apart (the cross-engine comparisons are encoder-free).
 pub fn with_random_plant(rng: &mut impl Rng, mut net: Network) -> Network {
-    use crate::plant::{PlantSpec, Spread};
+    use crate::model::plant::{PlantSpec, Spread};
     net.law = Law::ComputedTorque;
     if net.stepping.method == Method::Dopri5 {
         net.stepping.method = Method::Rk4;

@@ -11,7 +11,8 @@ use crate::engine::cpu;
 use crate::engine::gpu::{GpuEngine, GpuError};
 use std::fmt;
 
-/// What [`check`] found.
+/// What [`check`] found. Per quantity it shows the largest error, the worst case's error over
+/// that case's own bound (`err/bound`, at most 1 to pass) and the bound there.
 #[derive(Clone, Debug)]
 pub struct CheckReport {
     /// The adapter the kernels ran on.
@@ -39,7 +40,7 @@ impl fmt::Display for CheckReport {
         writeln!(
             f,
             "{:<28} {:<16} {:>7} {:>10} {:>10} {:>10}  result",
-            "kernel", "quantity", "cases", "max abs", "max rel", "tol"
+            "kernel", "quantity", "cases", "max |err|", "err/bound", "bound"
         )?;
         for q in &self.quantities {
             writeln!(
@@ -49,8 +50,8 @@ impl fmt::Display for CheckReport {
                 q.name,
                 q.cases,
                 q.max_abs,
-                q.max_rel,
-                q.tol,
+                q.worst_ratio,
+                q.bound_at_worst,
                 if q.passed() {
                     "pass".to_string()
                 } else {
@@ -82,6 +83,7 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         let mut q = Quantity::new(kernel, "kernel ran", "must run");
         q.cases = 1;
         q.failures = 1;
+        q.worst_ratio = f64::INFINITY;
         q.worst = Some(e.0);
         q
     };

@@ -7,9 +7,9 @@ use super::tolerance::{Quantity, U};
 use crate::engine::gpu::layout::Packed;
 use crate::engine::gpu::test_records::{GpuMeasureIn, GpuNoiseIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
-use crate::plant::{noise_key, Measured};
+use crate::model::robot::RobotParams;
+use crate::physics::sensing::{noise_key, Measured};
 use crate::real::Vec2;
-use crate::robot::RobotParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -68,7 +68,7 @@ pub fn check_noise(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    use crate::plant::{normal_pair, philox2x32};
+    use crate::physics::sensing::{normal_pair, philox2x32};
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut packed = Packed::default();
     let mut input = Vec::new();
@@ -114,8 +114,8 @@ pub fn check_measure(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    use crate::engine::cpu::plant::{measure, quantise};
-    use crate::plant::normal_pair;
+    use crate::physics::sensing::normal_pair;
+    use crate::physics::sensing::{measure, quantise};
     struct Case {
         x: Vec2<f64>,
         sigma: f64,

@@ -1,11 +1,11 @@
 //! Robot-steps/s of the CPU engine with each instruction set on one sweep file, rows built
-//! beforehand (not timed): `cargo run --release --example isa_speed -- SWEEP [REPEATS]`.
+//! beforehand (not timed): `cargo bench --bench isa_speed -- SWEEP [REPEATS]`.
 use std::time::Instant;
 use syncsweep::engine::cpu::{run_batch_with, Isa};
 use syncsweep::sweep::Sweep;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    let args: Vec<String> = std::env::args().filter(|a| a != "--bench").collect();
     let sweep = Sweep::from_file(std::path::Path::new(&args[1])).expect("sweep");
     let repeats: usize = args.get(2).map_or(3, |s| s.parse().unwrap());
     let nets: Vec<_> = (0..sweep.rows())

@@ -1,10 +1,11 @@
 //! f32 (GPU) vs f64 (CPU) metric differences (BENCHMARKS.md):
-//! `cargo run --release --example gpu_precision [random networks] [seed]`.
+//! `cargo bench --bench gpu_precision -- [random networks] [seed]`.
 
+use syncsweep::check;
 use syncsweep::engine::cpu;
-use syncsweep::engine::gpu::{check, GpuEngine};
-use syncsweep::metrics::Metrics;
+use syncsweep::engine::gpu::GpuEngine;
 use syncsweep::model::Method;
+use syncsweep::physics::metrics::Metrics;
 
 fn fields(m: &Metrics) -> [(&'static str, Option<f64>); 9] {
     [
@@ -22,10 +23,12 @@ fn fields(m: &Metrics) -> [(&'static str, Option<f64>); 9] {
 
 fn main() {
     let n: usize = std::env::args()
+        .filter(|a| a != "--bench")
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(500);
     let seed: u64 = std::env::args()
+        .filter(|a| a != "--bench")
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);

@@ -6,8 +6,6 @@ use super::harness::{
     StepNet, StepRobot, TrigOut,
 };
 use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
-use crate::control::Evaluation;
-use crate::disturbance::Side;
 use crate::engine::cpu::Reference;
 use crate::engine::gpu::layout::{finish, side_code, GpuNetState, Packed};
 use crate::engine::gpu::test_records::{
@@ -15,11 +13,13 @@ use crate::engine::gpu::test_records::{
     GpuStepStateIn, GpuTrigIn,
 };
 use crate::engine::gpu::{GpuEngine, GpuError};
-use crate::metrics::{MetricAccumulator, Status};
+use crate::model::robot::{Dynamics, Pose, RobotParams};
+use crate::model::trajectory::Trajectory;
 use crate::model::Method;
+use crate::physics::control::Evaluation;
+use crate::physics::disturbance::Side;
+use crate::physics::metrics::{Agreement, MetricAccumulator, Status, METRIC_COLUMNS};
 use crate::real::Vec2;
-use crate::robot::{Dynamics, Pose, RobotParams};
-use crate::trajectory::Trajectory;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -57,7 +57,7 @@ pub fn check_trig(e: &GpuEngine, cases: usize) -> Result<Quantity, GpuError> {
         let (x, y, xx) = (a.x as f64, a.y as f64, a.x_atan as f64);
         q.cmp(o.sin, x.sin(), 1.0, 1.0 / 2048.0, || format!("sin({x})"));
         q.cmp(o.cos, x.cos(), 1.0, 1.0 / 2048.0, || format!("cos({x})"));
-        let d = crate::control::wrap_angle(o.atan2 - y.atan2(xx));
+        let d = crate::physics::control::wrap_angle(o.atan2 - y.atan2(xx));
         q.cmp(y.atan2(xx) + d, y.atan2(xx), 1.0, 1.0 / 2048.0, || {
             format!("atan2({y}, {xx})")
         });
@@ -112,8 +112,8 @@ pub fn check_forward_kinematics(
             p.cmp(o.p[0], c.p[0], l, tol, || format!("case {k} x"));
             p.cmp(o.p[1], c.p[1], l, tol, || format!("case {k} y"));
             // theta compared modulo 2 pi (atan2 branch cut at +-pi).
-            let d3 = crate::control::wrap_angle(o.theta3 - c.theta3());
-            let d4 = crate::control::wrap_angle(o.theta4 - c.theta4());
+            let d3 = crate::physics::control::wrap_angle(o.theta3 - c.theta3());
+            let d4 = crate::physics::control::wrap_angle(o.theta4 - c.theta4());
             th.cmp(c.theta3() + d3, c.theta3(), PI, tol, || {
                 format!("case {k} theta3")
             });
@@ -356,7 +356,7 @@ pub fn check_network_accelerations(
             .evaluate(t, side, &q, &qd, Evaluation::Sample)
             .cloned();
         let ok = out.is_some();
-        let out = out.unwrap_or_else(|| crate::control::RhsOut::new(n));
+        let out = out.unwrap_or_else(|| crate::physics::control::RhsOut::new(n));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         cpu.push((net, out, ok, s, kap, qd));
     }
@@ -486,7 +486,11 @@ pub fn check_rk_step(
                 Some(c) => {
                     // Each stage's velocity errs like q_dot + h S, its acceleration like S; the
                     // norm adds them up with weights |e_s| h over the component scales.
-                    let e_sum: f64 = crate::integrate::DOPRI5.e.iter().map(|x| x.abs()).sum();
+                    let e_sum: f64 = crate::physics::integrate::DOPRI5
+                        .e
+                        .iter()
+                        .map(|x| x.abs())
+                        .sum();
                     let mut sum = 0.0;
                     for i in 0..*n {
                         for c in 0..2 {
@@ -625,115 +629,112 @@ pub fn check_metrics(
             }
             acc.sample(t, dt, &p, &p_des, &tau, true);
         }
-        cpu.push((acc.finish(0, 0, Status::Ok), steps));
+        cpu.push((acc.finish(0, 0, Status::Ok), steps, net.clone()));
     }
     let init = vec![GpuNetState::zeroed_state(); cases];
     let (_, st) = e.run_test_kernel("test_metrics", &packed, &input, 0, Some(&init))?;
-    let mut ql = Quantity::new(
-        "metrics sample",
-        "lengths (m)",
-        "8 U of |P| (0.35 m): distances of rounded points",
-    );
-    let mut qs = Quantity::new(
-        "metrics sample",
-        "sums",
-        "(S + 8) U: S-term f32 sums of positive terms",
-    );
-    let mut qt = Quantity::new(
-        "metrics sample",
-        "tau_peak, times",
-        "2 U: max and time stamps are exact copies",
-    );
-    let mut qo = Quantity::new("metrics sample", "presence", "exact");
-    for (k, (c, steps)) in cpu.iter().enumerate() {
+    // One quantity per kind of metric (METRIC_COLUMNS' agreement), so that every column the
+    // kernel accumulates is compared, a new one included.
+    let mut by_kind: Vec<(Agreement, Quantity)> = Vec::new();
+    let mut presence = Quantity::new("metrics sample", "presence", "exact");
+    for (k, (c, steps, net)) in cpu.iter().enumerate() {
         let g = finish(&st[k], None);
-        let sum_tol = (*steps as f64 + 8.0) * U;
-        let opt = |q: &mut Quantity,
-                   qo: &mut Quantity,
-                   g: Option<f64>,
-                   c: Option<f64>,
-                   scale: f64,
-                   tol: f64,
-                   name: &str| {
-            qo.same(g.is_some(), c.is_some(), || format!("case {k} {name}"));
-            if let (Some(g), Some(c)) = (g, c) {
-                q.cmp(g, c, scale, tol, || format!("case {k} {name}"));
-            }
-        };
-        opt(
-            &mut ql,
-            &mut qo,
-            g.sync_err_max,
-            c.sync_err_max,
-            0.35,
-            8.0 * U,
-            "sync_err_max",
-        );
-        opt(
-            &mut ql,
-            &mut qo,
-            g.sync_err_final,
-            c.sync_err_final,
-            0.35,
-            8.0 * U,
-            "sync_err_final",
-        );
-        opt(
-            &mut ql,
-            &mut qo,
-            g.track_err_final,
-            c.track_err_final,
-            0.35,
-            8.0 * U,
-            "track_err_final",
-        );
-        opt(
-            &mut qt,
-            &mut qo,
-            g.sync_time,
-            c.sync_time,
-            1.0,
-            2.0 * U,
-            "sync_time",
-        );
-        opt(
-            &mut qt,
-            &mut qo,
-            g.track_time,
-            c.track_time,
-            1.0,
-            2.0 * U,
-            "track_time",
-        );
-        opt(
-            &mut qt,
-            &mut qo,
-            g.tau_peak,
-            c.tau_peak,
-            c.tau_peak.unwrap_or(1.0),
-            2.0 * U,
-            "tau_peak",
-        );
-        opt(
-            &mut qs,
-            &mut qo,
-            g.tau_rms,
-            c.tau_rms,
-            c.tau_rms.unwrap_or(1.0),
-            sum_tol,
-            "tau_rms",
-        );
         let dur = 0.01 * *steps as f64;
-        qs.cmp(g.sync_iae, c.sync_iae, dur * 0.35, sum_tol, || {
-            format!("case {k} sync_iae")
-        });
-        qs.cmp(
-            g.effort,
-            c.effort,
-            c.effort.max(1e-30) + dur * 8.0,
-            sum_tol,
-            || format!("case {k} effort"),
-        );
+        for col in &METRIC_COLUMNS {
+            let Some(bound) = sample_bound(col.agreement, *steps, dur) else {
+                continue;
+            };
+            let (gv, cv) = ((col.cell)(&g, net).number(), (col.cell)(c, net).number());
+            presence.same(gv.is_some(), cv.is_some(), || {
+                format!("case {k} {}", col.name)
+            });
+            let (Some(gv), Some(cv)) = (gv, cv) else {
+                continue;
+            };
+            let q = match by_kind.iter().position(|(a, _)| *a == col.agreement) {
+                Some(i) => &mut by_kind[i].1,
+                None => {
+                    by_kind.push((
+                        col.agreement,
+                        Quantity::new("metrics sample", bound.name, bound.reason),
+                    ));
+                    &mut by_kind.last_mut().unwrap().1
+                }
+            };
+            q.cmp(gv, cv, (bound.scale)(cv), bound.tol, || {
+                format!("case {k} {}", col.name)
+            });
+        }
     }
-    Ok(vec![ql, qs, qt, qo])
+    let mut out: Vec<Quantity> = by_kind.into_iter().map(|(_, q)| q).collect();
+    out.push(presence);
+    Ok(out)
+}
+
+/// How the metrics kernel's accumulation of one kind of metric is held to the reference's, on
+/// f32-rounded samples of `steps` steps over `dur` s: `|gpu - cpu| <= tol scale(cpu)`. `None`
+/// for what the sample kernel does not accumulate (the step count and status come from the
+/// step loop, the network's own properties from the host).
+struct SampleBound {
+    name: &'static str,
+    reason: &'static str,
+    scale: Box<dyn Fn(f64) -> f64>,
+    tol: f64,
+}
+
+fn sample_bound(kind: Agreement, steps: usize, dur: f64) -> Option<SampleBound> {
+    let sum_tol = (steps as f64 + 8.0) * U;
+    let b = |name, reason, scale: Box<dyn Fn(f64) -> f64>, tol| {
+        Some(SampleBound {
+            name,
+            reason,
+            scale,
+            tol,
+        })
+    };
+    match kind {
+        Agreement::Length => b(
+            "lengths (m)",
+            "8 U of |P| (0.35 m): distances of rounded points",
+            Box::new(|_| 0.35),
+            8.0 * U,
+        ),
+        Agreement::SettleTime(_) => b(
+            "settle times (s)",
+            "2 U of 1 s: time stamps are exact copies",
+            Box::new(|_| 1.0),
+            2.0 * U,
+        ),
+        Agreement::Torque => b(
+            "tau_peak (N m)",
+            "2 U: a max is an exact copy",
+            Box::new(|c| if c == 0.0 { 1.0 } else { c }),
+            2.0 * U,
+        ),
+        Agreement::TorqueMean => b(
+            "tau_rms (N m)",
+            "(S + 8) U: S-term f32 sums of positive terms",
+            Box::new(|c| if c == 0.0 { 1.0 } else { c }),
+            sum_tol,
+        ),
+        Agreement::SyncIntegral => b(
+            "sync_iae (m s)",
+            "(S + 8) U of 0.35 m times the duration",
+            Box::new(move |_| dur * 0.35),
+            sum_tol,
+        ),
+        Agreement::TorqueIntegral => b(
+            "effort (N^2 m^2 s)",
+            "(S + 8) U of the sum and 8 N^2 m^2 per second",
+            Box::new(move |c| c.max(1e-30) + dur * 8.0),
+            sum_tol,
+        ),
+        Agreement::Share => b(
+            "shares (1)",
+            "2 U: a ratio of exact counts",
+            Box::new(|_| 1.0),
+            2.0 * U,
+        ),
+        Agreement::Steps | Agreement::Network => None,
+    }
 }

@@ -8,11 +8,11 @@
 //! Generic over [`Real`]: one network for `f64`, one network per lane otherwise, over a
 //! [`Pack`] of networks.
 
-use crate::disturbance::{disturbance_force, Side};
+use crate::model::robot::dynamics::{reduced_dynamics, Dynamics};
+use crate::model::trajectory::Desired;
 use crate::model::{Gains, LaneCoupling, Law, Pack};
+use crate::physics::disturbance::{disturbance_force, Side};
 use crate::real::{Mask, Mat2, Real, Vec2};
-use crate::robot::dynamics::{reduced_dynamics, Dynamics};
-use crate::trajectory::Desired;
 use std::f64::consts::PI;
 
 /// `x` wrapped into `(-pi, pi]` (rad).
@@ -243,7 +243,7 @@ pub fn network_accelerations<R: Real>(
             (Vec2::zeros(), R::Mask::splat(false))
         };
         let gains = &pack.gains[i];
-        if what == Evaluation::Stage && pack.law == Law::ComputedTorque {
+        if what == Evaluation::Stage && pack.law.cancels_dynamics() {
             let pd = -pd_feedback(gains, &work.e[i], &work.e_dot[i]);
             work.e_ddot[i] = pd;
             if pushed.any() {

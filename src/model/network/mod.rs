@@ -4,4 +4,4 @@ pub mod coupling;
 pub mod topology;
 
 pub use coupling::{Coupling, CouplingError, CouplingGraph, Scheme};
-pub use topology::{algebraic_connectivity, laplacian, Topology};
+pub use topology::{algebraic_connectivity, laplacian, Topology, TopologyError, TopologyKind};

@@ -39,33 +39,86 @@ pub enum Topology {
     Custom(DMatrix<f64>),
 }
 
-impl Topology {
+/// What `network.topology` names: a [`Topology`] without its parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TopologyKind {
+    /// [`Topology::Ring`].
+    Ring,
+    /// [`Topology::Path`].
+    Path,
+    /// [`Topology::Star`].
+    Star,
+    /// [`Topology::Complete`].
+    Complete,
+    /// [`Topology::SmallWorld`].
+    SmallWorld,
+    /// [`Topology::Random`].
+    Random,
+    /// [`Topology::Custom`].
+    Custom,
+}
+
+impl TopologyKind {
+    /// Every kind, in the order of [`Topology::NAMES`].
+    pub const ALL: [TopologyKind; 7] = [
+        TopologyKind::Ring,
+        TopologyKind::Path,
+        TopologyKind::Star,
+        TopologyKind::Complete,
+        TopologyKind::SmallWorld,
+        TopologyKind::Random,
+        TopologyKind::Custom,
+    ];
+
     /// The name used in sweep files and CSV output.
-    pub fn name(&self) -> &'static str {
+    pub const fn name(&self) -> &'static str {
         match self {
-            Topology::Ring => "ring",
-            Topology::Path => "path",
-            Topology::Star => "star",
-            Topology::Complete => "complete",
-            Topology::SmallWorld { .. } => "small_world",
-            Topology::Random { .. } => "random",
-            Topology::Custom(_) => "custom",
+            TopologyKind::Ring => "ring",
+            TopologyKind::Path => "path",
+            TopologyKind::Star => "star",
+            TopologyKind::Complete => "complete",
+            TopologyKind::SmallWorld => "small_world",
+            TopologyKind::Random => "random",
+            TopologyKind::Custom => "custom",
         }
     }
 
-    /// The names accepted by [`Topology::name`], for error messages.
-    pub const NAMES: &'static [&'static str] = &[
-        "ring",
-        "path",
-        "star",
-        "complete",
-        "small_world",
-        "random",
-        "custom",
-    ];
+    /// The kind called `s` in a sweep file.
+    pub fn parse(s: &str) -> Option<TopologyKind> {
+        TopologyKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
+/// A topology that cannot have the number of robots asked for (a small world's `k` too large,
+/// a probability outside `[0, 1]`); the message says which and what it takes.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct TopologyError(pub(crate) String);
+
+impl Topology {
+    /// Its kind.
+    pub fn kind(&self) -> TopologyKind {
+        match self {
+            Topology::Ring => TopologyKind::Ring,
+            Topology::Path => TopologyKind::Path,
+            Topology::Star => TopologyKind::Star,
+            Topology::Complete => TopologyKind::Complete,
+            Topology::SmallWorld { .. } => TopologyKind::SmallWorld,
+            Topology::Random { .. } => TopologyKind::Random,
+            Topology::Custom(_) => TopologyKind::Custom,
+        }
+    }
+
+    /// The name used in sweep files and CSV output.
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    /// The names of every kind (the choices of `network.topology`).
+    pub const NAMES: [&'static str; 7] = names_of!(TopologyKind, 7);
 
     /// The `n x n` adjacency matrix. Errors when the topology cannot have `n` nodes.
-    pub fn adjacency(&self, n: usize) -> Result<DMatrix<f64>, String> {
+    pub fn adjacency(&self, n: usize) -> Result<DMatrix<f64>, TopologyError> {
         let mut a = DMatrix::zeros(n, n);
         let link = |a: &mut DMatrix<f64>, i: usize, j: usize| {
             if i != j {
@@ -98,14 +151,14 @@ impl Topology {
             }
             Topology::SmallWorld { k, p, seed } => {
                 if k % 2 != 0 || *k >= n.max(1) {
-                    return Err(format!(
+                    return Err(TopologyError(format!(
                         "small_world needs an even k smaller than the number of robots ({n}), got k = {k}"
-                    ));
+                    )));
                 }
                 if !(0.0..=1.0).contains(p) {
-                    return Err(format!(
+                    return Err(TopologyError(format!(
                         "small_world rewiring probability p must be in [0, 1], got {p}"
-                    ));
+                    )));
                 }
                 for i in 0..n {
                     for j in 1..=k / 2 {
@@ -134,9 +187,9 @@ impl Topology {
             }
             Topology::Random { p, seed } => {
                 if !(0.0..=1.0).contains(p) {
-                    return Err(format!(
+                    return Err(TopologyError(format!(
                         "random (Erdos-Renyi) link probability p must be in [0, 1], got {p}"
-                    ));
+                    )));
                 }
                 let mut rng = ChaCha8Rng::seed_from_u64(*seed);
                 for i in 0..n {
@@ -149,14 +202,16 @@ impl Topology {
             }
             Topology::Custom(m) => {
                 if m.nrows() != n || m.ncols() != n {
-                    return Err(format!(
+                    return Err(TopologyError(format!(
                         "the adjacency matrix is {}x{}, but the network has {n} robots",
                         m.nrows(),
                         m.ncols()
-                    ));
+                    )));
                 }
                 if m.iter().any(|&x| !(x.is_finite() && x >= 0.0)) {
-                    return Err("adjacency weights must be finite and >= 0".into());
+                    return Err(TopologyError(
+                        "adjacency weights must be finite and >= 0".into(),
+                    ));
                 }
                 a.copy_from(m);
                 for i in 0..n {

@@ -1,0 +1,122 @@
+//! What the plant mode's controller reads (MODEL.md 9): the measured joint values, sensor
+//! noise from a counter-based generator that every engine evaluates on its own (Philox-2x32-10,
+//! so the GPU draws the same numbers without a stream of state) and the encoder's rounding.
+//! `shaders/plant.wgsl` has the same functions under the same names.
+
+use crate::real::{Real, Vec2};
+
+/// The measured value of `x` (angles or velocities) of robot `i` at instant `m`: `x` plus
+/// `sigma` times the lane's normal pair where the pack is `noisy`, one seed per lane.
+#[inline(always)]
+pub fn measure<R: Real>(
+    noisy: bool,
+    seeds: &[u64],
+    x: Vec2<R>,
+    sigma: R,
+    i: usize,
+    what: Measured,
+    m: u64,
+) -> Vec2<R> {
+    if !noisy {
+        return x;
+    }
+    let z: Vec2<R> = Vec2::from_fn(|l| normal_pair(seeds[l], i, what, m));
+    x + Vec2::new(z.x * sigma, z.y * sigma)
+}
+
+/// `delta round(x / delta)` where `delta > 0` (an encoder of resolution `delta`, rad), `x`
+/// elsewhere; halves round up.
+#[inline(always)]
+pub fn quantise<R: Real>(x: R, delta: R) -> R {
+    let on = delta.gt(R::zero());
+    R::select(on, delta * (x / delta + R::splat(0.5)).floor(), x)
+}
+
+/// Philox-2x32-10 (Salmon et al., SC'11; Random123): the block of counter `ctr` under `key`.
+pub fn philox2x32(ctr: [u32; 2], key: u32) -> [u32; 2] {
+    const M: u64 = 0xD256_D193;
+    const W: u32 = 0x9E37_79B9;
+    let (mut c, mut k) = (ctr, key);
+    for round in 0..10 {
+        if round > 0 {
+            k = k.wrapping_add(W);
+        }
+        let prod = M * c[0] as u64;
+        c = [((prod >> 32) as u32) ^ k ^ c[1], prod as u32];
+    }
+    c
+}
+
+/// What a noise draw measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measured {
+    /// The angles (rad).
+    Angle = 0,
+    /// The velocities (rad/s).
+    Velocity = 1,
+}
+
+impl Measured {
+    /// Both, with the names the WGSL constants take (`MEASURED_ANGLE`, ...).
+    pub const ALL: [(&'static str, Measured); 2] =
+        [("ANGLE", Measured::Angle), ("VELOCITY", Measured::Velocity)];
+}
+
+/// The Philox key of a row seeded `seed`: `lo32(seed) ^ hi32(seed)` (the GPU gets it as is).
+pub fn noise_key(seed: u64) -> u32 {
+    (seed as u32) ^ ((seed >> 32) as u32)
+}
+
+/// The standard normal pair (joint 1, joint 2) of robot `robot`'s `what` at control instant
+/// `m` of the row seeded `seed`: one Philox-2x32-10 block at counter
+/// `(m, 2 robot + what)` under key [`noise_key`]`(seed)`, through Box-Muller with
+/// `u1 = (x0 + 1) / 2^32` (never 0) and `u2 = x1 / 2^32`.
+pub fn normal_pair(seed: u64, robot: usize, what: Measured, m: u64) -> Vec2<f64> {
+    let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], noise_key(seed));
+    let u1 = (x0 as f64 + 1.0) / 4_294_967_296.0;
+    let u2 = x1 as f64 / 4_294_967_296.0;
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+    Vec2::new(r * c, r * s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn philox_matches_the_random123_answers() {
+        // Random123's tests/kat_vectors, philox2x32 with 10 rounds.
+        assert_eq!(philox2x32([0, 0], 0), [0xff1d_ae59, 0x6cd1_0df2]);
+        assert_eq!(
+            philox2x32([0xffff_ffff, 0xffff_ffff], 0xffff_ffff),
+            [0x2c3f_628b, 0xab4f_d7ad]
+        );
+        assert_eq!(
+            philox2x32([0x243f_6a88, 0x85a3_08d3], 0x1319_8a2e),
+            [0xdd7c_e038, 0xf62a_4c12]
+        );
+    }
+
+    #[test]
+    fn normal_pairs_have_unit_variance_and_no_correlation() {
+        let n = 20_000;
+        let (mut s, mut ss, mut sxy) = (0.0, 0.0, 0.0);
+        for m in 0..n {
+            let z = normal_pair(42, 3, Measured::Velocity, m);
+            s += z.x + z.y;
+            ss += z.x * z.x + z.y * z.y;
+            sxy += z.x * z.y;
+        }
+        let k = 2.0 * n as f64;
+        let mean = s / k;
+        // Standard errors: 1/sqrt(k) for the mean, sqrt(2/k) for the variance.
+        assert!(mean.abs() < 4.0 / k.sqrt(), "mean {mean}");
+        assert!(
+            (ss / k - 1.0).abs() < 4.0 * (2.0 / k).sqrt(),
+            "var {}",
+            ss / k
+        );
+        assert!((sxy / n as f64).abs() < 4.0 / (n as f64).sqrt());
+    }
+}
