@@ -88,7 +88,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl From<InvalidParameter> for Error {
     fn from(e: InvalidParameter) -> Error {
-        Error::Invalid(e.0)
+        Error::Invalid(e.message().to_string())
     }
 }
 
@@ -99,6 +99,12 @@ impl From<EngineError> for Error {
             EngineError::Invalid(m) => Error::Invalid(m),
             EngineError::Unavailable(m) => Error::Unavailable(m),
         }
+    }
+}
+
+impl From<crate::engine::cpu::IsaError> for Error {
+    fn from(e: crate::engine::cpu::IsaError) -> Error {
+        EngineError::from(e).into()
     }
 }
 

@@ -17,16 +17,17 @@
 
 #![warn(missing_docs)]
 
-// The layers, bottom to top; a module imports only from the layers below it (tests/layers.rs
-// reads every `use crate::` and holds this order).
+// The layers, bottom to top: real, model, physics, cpu (the syncsweep-core crate in core/,
+// re-exported at the same paths), interrupt, engine, check, sweep, output, error, runner,
+// bench. A module imports only from the layers below it; tests/layers.rs reads every
+// `crate::` path of both crates and holds that order.
+pub use syncsweep_core::{model, physics, real};
+
 pub mod bench;
 pub mod check;
 pub mod engine;
 pub mod error;
 pub(crate) mod interrupt;
-pub mod model;
 pub mod output;
-pub mod physics;
-pub mod real;
 pub mod runner;
 pub mod sweep;

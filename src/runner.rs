@@ -317,77 +317,11 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
     let tag = FileTag::new(sweep, start, end, engine.maker());
     let header = header_line(sweep);
     let format = RowFormat::new(sweep, engine.precision());
-    let mut next = start;
     let record = |from: u64| engine.run_record(&sweep.file, (from, end)).line();
-    let mut sink: Box<dyn Write> = match &opts.out {
-        None => {
-            if opts.resume {
-                return Err(Error::Invalid("--resume needs an output file (-o)".into()));
-            }
-            let mut out = std::io::stdout().lock();
-            out.write_all(tag.line().as_bytes())
-                .and_then(|_| out.write_all(header.as_bytes()))
-                .and_then(|_| out.write_all(record(start).as_bytes()))
-                .io(|| "writing the output".to_string())?;
-            Box::new(out)
-        }
-        Some(path) => {
-            let label = path.display();
-            let holds_something = path.metadata().map(|m| m.len() > 0).unwrap_or(false);
-            if holds_something && !opts.resume && !opts.force {
-                return Err(Error::Refused(format!(
-                    "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
-                )));
-            }
-            if opts.resume && holds_something {
-                let (from, found) = resume_point(path, &tag, &header, opts.allow_mixed)?;
-                next = from;
-                if let Some(found) = &found {
-                    let d = found.maker.differences(&tag.maker);
-                    if !d.is_empty() {
-                        let mut marked = found.clone();
-                        marked.mixed = Some(mixed_field(found.mixed.as_deref(), &d));
-                        rewrite_first_line(path, &marked.line())?;
-                    }
-                }
-                let mut f = OpenOptions::new()
-                    .append(true)
-                    .open(path)
-                    .io(|| label.to_string())?;
-                if f.seek(SeekFrom::End(0)).io(|| label.to_string())? == 0 {
-                    f.write_all(tag.line().as_bytes())
-                        .and_then(|_| f.write_all(header.as_bytes()))
-                        .io(|| label.to_string())?;
-                }
-                if next < end {
-                    f.write_all(record(next).as_bytes())
-                        .io(|| label.to_string())?;
-                }
-                Box::new(f)
-            } else {
-                let mut f = File::create(path).io(|| format!("cannot create {label}"))?;
-                f.write_all(tag.line().as_bytes())
-                    .and_then(|_| f.write_all(header.as_bytes()))
-                    .and_then(|_| f.write_all(record(start).as_bytes()))
-                    .io(|| label.to_string())?;
-                Box::new(f)
-            }
-        }
-    };
+    let (mut sink, mut next) = open_sink(opts, &tag, &header, (start, end), &record)?;
     let skipped = next - start;
     let todo = end - next;
-    let bar = if opts.quiet || !std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new(todo);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} rows  {per_sec}  ETA {eta}  {msg}",
-            )
-            .expect("template"),
-        );
-        b
-    };
+    let bar = progress_bar(opts.quiet, todo);
     let t0 = Instant::now();
     let mut counts = StatusCounts::default();
     let mut robot_steps: u64 = 0;
@@ -402,34 +336,14 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
         }
         let hi = (next + chunk).min(end);
         let tc = Instant::now();
-        let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = engine
-            .install(|| {
-                (next..hi)
-                    .into_par_iter()
-                    .map(|r| {
-                        let vals = sweep.assignment(r);
-                        sweep.take_network(r, &vals).map(|n| (vals, n))
-                    })
-                    .collect::<Result<Vec<_>, _>>()
-            })?
-            .into_iter()
-            .unzip();
-        let metrics = engine.run_batch(&nets)?;
-        let lines: Vec<String> = engine.install(|| {
-            metrics
-                .par_iter()
-                .zip(nets.par_iter().zip(vals.par_iter()))
-                .enumerate()
-                .fold(String::new, |mut out, (k, (m, (n, v)))| {
-                    format.line(next + k as u64, v, m, n, &mut out);
-                    out
-                })
-                .collect()
-        });
-        for (m, n) in metrics.iter().zip(&nets) {
-            counts.add(m.status);
-            robot_steps += m.steps * n.robots() as u64;
-        }
+        let lines = run_chunk(
+            sweep,
+            engine,
+            &format,
+            (next, hi),
+            &mut counts,
+            &mut robot_steps,
+        )?;
         // The threads' pieces in order (whole lines each; not copied into one buffer), then
         // flush: a finished chunk is on disk before the next starts. A kill between two
         // pieces leaves whole rows in order, and at worst a torn last line, which --resume
@@ -460,4 +374,143 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
         robot_steps,
         interrupted,
     })
+}
+
+/// Opens where the rows go, its first lines written (identity, header, run record), so that
+/// the chunks only append; returns it and the first row to compute (past the rows `--resume`
+/// found done).
+fn open_sink(
+    opts: &RunOptions,
+    tag: &FileTag,
+    header: &str,
+    (start, end): (u64, u64),
+    record: &dyn Fn(u64) -> String,
+) -> Result<(Box<dyn Write>, u64)> {
+    match &opts.out {
+        None => {
+            if opts.resume {
+                return Err(Error::Invalid("--resume needs an output file (-o)".into()));
+            }
+            let mut out = std::io::stdout().lock();
+            out.write_all(tag.line().as_bytes())
+                .and_then(|_| out.write_all(header.as_bytes()))
+                .and_then(|_| out.write_all(record(start).as_bytes()))
+                .io(|| "writing the output".to_string())?;
+            Ok((Box::new(out), start))
+        }
+        Some(path) => {
+            let label = path.display();
+            let holds_something = path.metadata().map(|m| m.len() > 0).unwrap_or(false);
+            if holds_something && !opts.resume && !opts.force {
+                return Err(Error::Refused(format!(
+                    "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
+                )));
+            }
+            if opts.resume && holds_something {
+                let (f, next) = resume_file(path, tag, header, opts.allow_mixed, end, record)?;
+                Ok((Box::new(f), next))
+            } else {
+                let mut f = File::create(path).io(|| format!("cannot create {label}"))?;
+                f.write_all(tag.line().as_bytes())
+                    .and_then(|_| f.write_all(header.as_bytes()))
+                    .and_then(|_| f.write_all(record(start).as_bytes()))
+                    .io(|| label.to_string())?;
+                Ok((Box::new(f), start))
+            }
+        }
+    }
+}
+
+/// Continues an existing output for `--resume`: checks it, records a maker mix in its
+/// identity line, and returns it open for appending with the next row to compute.
+fn resume_file(
+    path: &Path,
+    tag: &FileTag,
+    header: &str,
+    allow_mixed: bool,
+    end: u64,
+    record: &dyn Fn(u64) -> String,
+) -> Result<(File, u64)> {
+    let label = path.display();
+    let (next, found) = resume_point(path, tag, header, allow_mixed)?;
+    if let Some(found) = &found {
+        let d = found.maker.differences(&tag.maker);
+        if !d.is_empty() {
+            let mut marked = found.clone();
+            marked.mixed = Some(mixed_field(found.mixed.as_deref(), &d));
+            rewrite_first_line(path, &marked.line())?;
+        }
+    }
+    let mut f = OpenOptions::new()
+        .append(true)
+        .open(path)
+        .io(|| label.to_string())?;
+    if f.seek(SeekFrom::End(0)).io(|| label.to_string())? == 0 {
+        f.write_all(tag.line().as_bytes())
+            .and_then(|_| f.write_all(header.as_bytes()))
+            .io(|| label.to_string())?;
+    }
+    if next < end {
+        f.write_all(record(next).as_bytes())
+            .io(|| label.to_string())?;
+    }
+    Ok((f, next))
+}
+
+/// The progress bar on stderr, or a hidden one where nobody watches (`--quiet`, not a
+/// terminal).
+fn progress_bar(quiet: bool, todo: u64) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(todo);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} rows  {per_sec}  ETA {eta}  {msg}",
+            )
+            .expect("template"),
+        );
+        b
+    }
+}
+
+/// Computes rows `next..hi` on the engine and formats them, as the threads' pieces of whole
+/// lines in row order; adds their statuses and robot steps to the run's totals.
+fn run_chunk(
+    sweep: &Sweep,
+    engine: &Engine,
+    format: &RowFormat,
+    (next, hi): (u64, u64),
+    counts: &mut StatusCounts,
+    robot_steps: &mut u64,
+) -> Result<Vec<String>> {
+    let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = engine
+        .install(|| {
+            (next..hi)
+                .into_par_iter()
+                .map(|r| {
+                    let vals = sweep.assignment(r);
+                    sweep.take_network(r, &vals).map(|n| (vals, n))
+                })
+                .collect::<Result<Vec<_>, _>>()
+        })?
+        .into_iter()
+        .unzip();
+    let metrics = engine.run_batch(&nets)?;
+    let lines: Vec<String> = engine.install(|| {
+        metrics
+            .par_iter()
+            .zip(nets.par_iter().zip(vals.par_iter()))
+            .enumerate()
+            .fold(String::new, |mut out, (k, (m, (n, v)))| {
+                format.line(next + k as u64, v, m, n, &mut out);
+                out
+            })
+            .collect()
+    });
+    for (m, n) in metrics.iter().zip(&nets) {
+        counts.add(m.status);
+        *robot_steps += m.steps * n.robots() as u64;
+    }
+    Ok(lines)
 }

@@ -1,27 +1,21 @@
 //! The library's folders are its layers, and imports go one way: a module may name only the
 //! layers below its own (`LAYERS`, bottom first, as in `src/lib.rs` and CONTRIBUTING.md), and
 //! no two modules import each other. This reads every `crate::` and `super::` path in the code
-//! of `src/` (comments aside) and fails on a path against that order.
+//! of `core/src/` (the syncsweep-core crate: real, model, physics, cpu) and `src/` (which
+//! re-exports the first three at the same paths), comments aside, and fails on a path against
+//! that order.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Bottom first. A module of layer `k` may import from layers `0..k` only.
-const LAYERS: [&str; 11] = [
-    "real",
-    "interrupt",
-    "model",
-    "physics",
-    "engine",
-    "check",
-    "sweep",
-    "output",
-    "error",
-    "runner",
-    "bench",
+const LAYERS: [&str; 12] = [
+    "real", "model", "physics", "cpu", // the syncsweep-core crate
+    "interrupt", "engine", "check", "sweep", "output", "error", "runner", "bench",
 ];
 
-/// The module path of a file under `src/` (`src/model/robot/params.rs` -> model, robot, params).
+/// The module path of a file under its crate's `src/` (`model/robot/params.rs` -> model, robot,
+/// params).
 fn module_of(rel: &str) -> Vec<String> {
     let mut parts: Vec<String> = rel
         .trim_end_matches(".rs")
@@ -34,9 +28,8 @@ fn module_of(rel: &str) -> Vec<String> {
     parts
 }
 
-/// The crate paths that `text` (the file at module path `module`, a `mod.rs` or not) names in
-/// code: `crate::a::b` as `[a, b]`, `super::x` resolved against `module`.
-fn paths_named(module: &[String], is_mod_rs: bool, text: &str) -> Vec<(usize, Vec<String>)> {
+/// The crate paths that `text` (the file at module path `module`) names in code: `crate::a::b` as `[a, b]`, `super::x` resolved against `module`.
+fn paths_named(module: &[String], text: &str) -> Vec<(usize, Vec<String>)> {
     let mut out = Vec::new();
     for (ln, line) in text.lines().enumerate() {
         let code = line.trim_start();
@@ -60,7 +53,6 @@ fn paths_named(module: &[String], is_mod_rs: bool, text: &str) -> Vec<(usize, Ve
                     up += 1;
                     t = s;
                 }
-                let _ = is_mod_rs;
                 let keep = module.len().saturating_sub(up);
                 (module[..keep].to_vec(), t)
             } else {
@@ -111,13 +103,13 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
         let Some(own) = rank(&module[0]) else {
             continue;
         };
-        for (ln, path) in paths_named(&module, rel.ends_with("mod.rs"), text) {
+        for (ln, path) in paths_named(&module, text) {
             let Some(target) = rank(&path[0]) else {
                 continue;
             };
             if path[0] != module[0] && target >= own {
                 found.push(format!(
-                    "src/{rel}:{ln}: {} (layer {}) imports {} (layer {}): only layers below may be imported",
+                    "{rel}:{ln}: {} (layer {}) imports {} (layer {}): only layers below may be imported",
                     module.join("::"),
                     module[0],
                     path.join("::"),
@@ -128,7 +120,7 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
             if a != b && !b.starts_with(&format!("{a}::")) {
                 edges
                     .entry((a, b))
-                    .or_insert_with(|| format!("src/{rel}:{ln}"));
+                    .or_insert_with(|| format!("{rel}:{ln}"));
             }
         }
     }
@@ -164,16 +156,18 @@ fn sources(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
 
 #[test]
 fn imports_follow_the_layer_order() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
-    sources(&root, &root, &mut files);
-    assert!(files.len() > 50, "read {} files of src/", files.len());
+    for crate_src in ["core/src", "src"] {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(crate_src);
+        sources(&root, &root, &mut files);
+    }
+    assert!(files.len() > 50, "read {} files of core/src/ and src/", files.len());
     // Every folder or file at the top of src/ is a layer (a new one must be placed).
     for (rel, _) in &files {
         let top = module_of(rel)[0].clone();
         assert!(
             LAYERS.contains(&top.as_str()),
-            "src/{rel}: `{top}` is not in tests/layers.rs LAYERS; place it in the order"
+            "{rel}: `{top}` is not in tests/layers.rs LAYERS; place it in the order"
         );
     }
     let found = violations(&files);
@@ -205,9 +199,10 @@ fn an_upward_import_and_a_cycle_are_caught() {
         f("output/csv.rs", "use crate::model::robot::RobotParams;\n"),
     ];
     let found = violations(&files);
-    assert_eq!(found.len(), 2, "{found:#?}");
+    assert_eq!(found.len(), 3, "{found:#?}");
     assert!(found[0].contains("model::robot::params (layer model) imports output::csv::write"));
-    assert!(found[1].contains("physics::control and physics::metrics import each other"));
+    assert!(found[1].contains("model::robot and output::csv import each other"));
+    assert!(found[2].contains("physics::control and physics::metrics import each other"));
 }
 
 #[test]
@@ -215,7 +210,6 @@ fn paths_resolve_super_and_skip_comments() {
     let m = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
     let p = paths_named(
         &m("engine::cpu::fixed"),
-        false,
         "use super::data::{x, y};\n// crate::output\nlet a = crate::model::Pack::new(); // crate::runner\n",
     );
     assert_eq!(

@@ -5,7 +5,8 @@
 mod common;
 use common::*;
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
-use syncsweep::model::plant::with_payload;
+use syncsweep::model::plant::{with_payload, PlantSpec, Spread};
+use syncsweep::physics::sensing::{normal_pair, philox2x32, Measured};
 use syncsweep::model::robot::RobotParams;
 use syncsweep::physics::metrics::Status;
 use syncsweep::sweep::Sweep;
@@ -317,4 +318,93 @@ fn a_sampled_loop_that_runs_away_is_reported_diverged_and_the_others_run_on() {
     assert_eq!(rows[1].status, Status::Diverged, "{:?}", rows[1]);
     assert!(rows[1].steps < 2000, "stopped part-way: {}", rows[1].steps);
     assert!(rows[1].sync_iae.is_finite() && rows[1].effort.is_finite());
+}
+
+#[test]
+fn payload_moves_link_3_by_the_parallel_axis_formulas() {
+    let r = RobotParams::default();
+    let p = with_payload(&r, 0.2);
+    let (m3, lc3, i3, l3) = (r.m[2], r.lc[2], r.inertia[2], r.l[2]);
+    assert!((p.m[2] - (m3 + 0.2)).abs() < 1e-15);
+    // The COM of the pair, and its inertia about that COM.
+    let com = (m3 * lc3 + 0.2 * l3) / (m3 + 0.2);
+    assert!((p.lc[2] - com).abs() < 1e-15);
+    let i = i3 + m3 * (lc3 - com).powi(2) + 0.2 * (l3 - com).powi(2);
+    assert!((p.inertia[2] - i).abs() < 1e-15);
+    // The inertia about B is unchanged by where the COM is taken: I3 + m3 lc3^2 + mL L3^2.
+    let about_b = i3 + m3 * lc3 * lc3 + 0.2 * l3 * l3;
+    assert!((p.inertia[2] + p.m[2] * p.lc[2].powi(2) - about_b).abs() < 1e-14);
+    assert_eq!(with_payload(&r, 0.0), r);
+}
+
+#[test]
+fn per_link_factors_scale_their_own_link() {
+    let r = RobotParams::default();
+    let mut s = PlantSpec::default();
+    s.mass_scale[2] = Spread::fixed(1.5);
+    s.inertia_scale[0] = Spread::fixed(0.5);
+    let p = s.plant(&r, 2).expect("not neutral");
+    for x in &p.robots {
+        assert_eq!(x.m[2], r.m[2] * 1.5);
+        assert_eq!([x.m[0], x.m[1], x.m[3]], [r.m[0], r.m[1], r.m[3]]);
+        assert_eq!(x.inertia[0], r.inertia[0] * 0.5);
+        assert_eq!(x.lc, r.lc);
+    }
+}
+
+#[test]
+fn neutral_spec_is_the_exact_mode_unless_forced() {
+    let r = RobotParams::default();
+    let mut s = PlantSpec::default();
+    assert!(s.plant(&r, 4).is_none());
+    s.forced = true;
+    let p = s.plant(&r, 4).expect("forced");
+    assert!(p.robots.iter().all(|x| *x == r));
+    s.forced = false;
+    for x in &mut s.mass_scale {
+        x.spread = 0.1;
+    }
+    let p = s.plant(&r, 4).expect("a spread is not neutral");
+    assert!(p.robots[0].m != p.robots[1].m);
+    for x in &p.robots {
+        for j in 0..4 {
+            assert!((x.m[j] / r.m[j] - 1.0).abs() <= 0.1 + 1e-15);
+        }
+    }
+}
+
+#[test]
+fn philox_matches_the_random123_answers() {
+    // Random123's tests/kat_vectors, philox2x32 with 10 rounds.
+    assert_eq!(philox2x32([0, 0], 0), [0xff1d_ae59, 0x6cd1_0df2]);
+    assert_eq!(
+        philox2x32([0xffff_ffff, 0xffff_ffff], 0xffff_ffff),
+        [0x2c3f_628b, 0xab4f_d7ad]
+    );
+    assert_eq!(
+        philox2x32([0x243f_6a88, 0x85a3_08d3], 0x1319_8a2e),
+        [0xdd7c_e038, 0xf62a_4c12]
+    );
+}
+
+#[test]
+fn normal_pairs_have_unit_variance_and_no_correlation() {
+    let n = 20_000;
+    let (mut s, mut ss, mut sxy) = (0.0, 0.0, 0.0);
+    for m in 0..n {
+        let z = normal_pair(42, 3, Measured::Velocity, m);
+        s += z.x + z.y;
+        ss += z.x * z.x + z.y * z.y;
+        sxy += z.x * z.y;
+    }
+    let k = 2.0 * n as f64;
+    let mean = s / k;
+    // Standard errors: 1/sqrt(k) for the mean, sqrt(2/k) for the variance.
+    assert!(mean.abs() < 4.0 / k.sqrt(), "mean {mean}");
+    assert!(
+        (ss / k - 1.0).abs() < 4.0 * (2.0 / k).sqrt(),
+        "var {}",
+        ss / k
+    );
+    assert!((sxy / n as f64).abs() < 4.0 / (n as f64).sqrt());
 }

@@ -13,7 +13,7 @@ use syncsweep::output::plots::{
     animate_trace, animation_frame, plot_sweep, plot_trace, trace_series, workspace_contains,
     workspace_outline, FIG_SIZE, GIF_SIZE,
 };
-use syncsweep::output::trace::Trace;
+use syncsweep::output::trace::{Trace, TraceCsv};
 use syncsweep::real::Vec2;
 
 /// The paper's network (Table II initial angles), laplacian ring coupling.

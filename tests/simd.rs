@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use syncsweep::check::{random_network, RandomNet};
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
-use syncsweep::engine::EngineError;
+use syncsweep::engine::cpu::IsaError;
 use syncsweep::model::{Law, Method, Network};
 use syncsweep::physics::metrics::{Metrics, Status};
 
@@ -170,13 +170,13 @@ fn instruction_sets_are_named_and_refused_when_absent() {
             Ok(i) => assert!(i.is_available()),
             Err(e) => {
                 assert!(!isa.is_available());
-                assert!(matches!(e, EngineError::Unavailable(_)), "{e:?}");
+                assert!(matches!(e, IsaError::Unavailable(_)), "{e:?}");
                 assert!(e.to_string().contains("this CPU cannot run it"), "{e}");
             }
         }
     }
     let unknown = Isa::from_name("avx9000").unwrap_err();
-    assert!(matches!(unknown, EngineError::Invalid(_)), "{unknown:?}");
+    assert!(matches!(unknown, IsaError::Unknown(_)), "{unknown:?}");
     assert!(unknown.to_string().contains("unknown"));
     assert!(Isa::available().contains(&Isa::Scalar));
     #[cfg(target_arch = "x86_64")]

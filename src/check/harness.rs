@@ -1,7 +1,8 @@
 //! The kernel harness: runs a test entry point of shaders/tests.wgsl over packed cases and
 //! decodes its `test_out` records.
 
-use crate::engine::gpu::layout::{GpuDispatch, GpuNetState, Packed};
+use crate::engine::gpu::layout::{GpuDispatch, GpuNetState};
+use crate::engine::gpu::packing::Packed;
 use crate::engine::gpu::test_records::*;
 use crate::engine::gpu::variant::CAPACITIES;
 use crate::engine::gpu::wgsl::WgslStruct;

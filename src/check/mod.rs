@@ -20,14 +20,16 @@
 mod checks;
 mod fixtures;
 mod harness;
+mod metric_sample;
 mod report;
 mod sensing;
 mod tolerance;
 
 pub use checks::{
-    check_desired, check_forward_kinematics, check_metrics, check_network_accelerations,
-    check_reduced_dynamics, check_rk_step, check_trig, device_unit,
+    check_desired, check_forward_kinematics, check_network_accelerations, check_reduced_dynamics,
+    check_rk_step, check_trig, device_unit,
 };
+pub use metric_sample::check_metrics;
 pub use fixtures::{
     check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,
     with_dopri5, with_random_plant, RandomNet, PAPER_ROWS,

@@ -4,7 +4,7 @@
 use super::fixtures::single;
 use super::harness::{as_floats, f32v, r32, MeasureOut, NoiseOut};
 use super::tolerance::{Quantity, U};
-use crate::engine::gpu::layout::Packed;
+use crate::engine::gpu::packing::Packed;
 use crate::engine::gpu::test_records::{GpuMeasureIn, GpuNoiseIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::model::robot::RobotParams;

@@ -83,7 +83,7 @@ fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>> {
             "cpu" => engines.push(Engine::cpu(a.threads)?),
             n if n.starts_with("cpu:") => {
                 let isa = syncsweep::engine::cpu::Isa::from_name(&n[4..])
-                    .map_err(|e| e.context(format!("--engines {n}")))?;
+                    .map_err(|e| Error::from(e).context(format!("--engines {n}")))?;
                 engines.push(Engine::cpu_with(a.threads, isa)?)
             }
             "gpu" => match Engine::select(
@@ -98,7 +98,7 @@ fn bench_engines(a: &BenchArgs) -> Result<Vec<Engine>> {
             },
             n if n.starts_with("gpu:") => {
                 let options = syncsweep::engine::gpu::GpuOptions::parse(&n[4..])
-                    .map_err(|e| e.context(format!("--engines {n}")))?;
+                    .map_err(|e| Error::from(e).context(format!("--engines {n}")))?;
                 match Engine::gpu_with(a.adapter.as_deref(), a.threads, options) {
                     Ok(e) => engines.push(e),
                     Err(e) => eprintln!("bench: GPU engine {n} skipped: {e}"),

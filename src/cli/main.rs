@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use syncsweep::engine::{Engine, EngineChoice};
 use syncsweep::error::{Error, Result};
-use syncsweep::output::trace::Trace;
+use syncsweep::output::trace::{Trace, TraceCsv};
 use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
 

@@ -2,6 +2,7 @@
 //! or a thread count this machine does not have, a setting out of range. Converts into
 //! [`crate::error::Error`] with the same kinds.
 
+use super::cpu::IsaError;
 use super::gpu::GpuError;
 use std::fmt::Display;
 
@@ -27,6 +28,15 @@ impl EngineError {
             EngineError::Gpu(GpuError(m)) => EngineError::Gpu(GpuError(format!("{what}: {m}"))),
             EngineError::Invalid(m) => EngineError::Invalid(format!("{what}: {m}")),
             EngineError::Unavailable(m) => EngineError::Unavailable(format!("{what}: {m}")),
+        }
+    }
+}
+
+impl From<IsaError> for EngineError {
+    fn from(e: IsaError) -> EngineError {
+        match e {
+            IsaError::Unknown(m) => EngineError::Invalid(m),
+            IsaError::Unavailable(m) => EngineError::Unavailable(m),
         }
     }
 }

@@ -1,10 +1,10 @@
 //! Engines that step batches of networks: the f64 CPU reference and the f32 GPU engine.
 
-pub mod cpu;
 pub mod error;
 pub mod gpu;
 
 pub use error::EngineError;
+pub use syncsweep_core::cpu;
 
 use crate::model::Network;
 use crate::physics::metrics::Metrics;

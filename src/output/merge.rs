@@ -100,6 +100,28 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
     })
 }
 
+/// One input, as its first lines describe it.
+struct Part {
+    path: PathBuf,
+    tag: FileTag,
+    header: String,
+    first_row: Option<u64>,
+}
+
+/// The rows copied into the body so far.
+#[derive(Default)]
+struct Rows {
+    /// The row the next one must be (one past the last copied).
+    expect: u64,
+    /// How many rows were copied.
+    written: u64,
+    /// The row ranges copied, `a..b` each, in order.
+    held: Vec<(u64, u64)>,
+}
+
+/// Undoes a merge that failed part-way: removes its temporary files and passes the error on.
+type Discard<'a> = &'a dyn Fn(OutputError) -> OutputError;
+
 fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
     let allow_gaps = opts.allow_gaps;
     if inputs.is_empty() {
@@ -111,43 +133,77 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
             out.display()
         )));
     }
-    struct Part {
-        path: PathBuf,
-        tag: FileTag,
-        header: String,
-        first_row: Option<u64>,
-    }
-    let mut parts = Vec::new();
-    for p in inputs {
-        let label = p.display();
-        let f = File::open(p).io(|| format!("merge: cannot open {label}"))?;
-        let mut r = BufReader::new(f);
-        let mut tag_line = String::new();
-        let mut header = String::new();
-        r.read_line(&mut tag_line)
-            .io(|| format!("merge: {label}"))?;
-        r.read_line(&mut header).io(|| format!("merge: {label}"))?;
-        let tag = FileTag::parse(&tag_line).ok_or_else(|| {
-            OutputError::Results(format!(
-                "merge: {label} does not start with a '# syncsweep' line: not a syncsweep output"
-            ))
-        })?;
-        let mut first = String::new();
-        loop {
-            first.clear();
-            let n = r.read_line(&mut first).io(|| format!("merge: {label}"))?;
-            if n == 0 || !first.starts_with('#') {
-                break;
-            }
+    let mut parts = inputs.iter().map(read_part).collect::<Result<Vec<_>>>()?;
+    check_same_sweep(&parts)?;
+    let mixed = mixed_makers(&parts, opts.allow_mixed)?;
+    let base = &parts[0];
+    let maker = base.tag.maker.clone();
+    let (name, hash, total, header) = (
+        base.tag.name.clone(),
+        base.tag.hash.clone(),
+        base.tag.total,
+        base.header.clone(),
+    );
+    parts.sort_by_key(|p| (p.first_row.unwrap_or(p.tag.start), p.tag.start));
+    // The body first: the first line says which rows it holds, known at the end.
+    let tmp = out.with_extension("csv.partial");
+    let body = out.with_extension("csv.body.partial");
+    let discard = |e: OutputError| -> OutputError {
+        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(&body);
+        e
+    };
+    let rows = write_body(&parts, &body, total, allow_gaps, &discard)?;
+    let tag = FileTag {
+        name,
+        hash,
+        total,
+        start: 0,
+        end: total,
+        maker,
+        mixed: (!mixed.is_empty()).then(|| mixed.join(",")),
+    };
+    let first = identity_line(&tag, &rows.held);
+    assemble(&tmp, &body, &first, &header, &discard)?;
+    std::fs::rename(&tmp, out).io(|| format!("merge: {}", out.display()))?;
+    Ok(rows.written)
+}
+
+/// Reads an input's identity line, header and first row: what decides whether it may join
+/// the others, and where.
+fn read_part(p: &PathBuf) -> Result<Part> {
+    let label = p.display();
+    let f = File::open(p).io(|| format!("merge: cannot open {label}"))?;
+    let mut r = BufReader::new(f);
+    let mut tag_line = String::new();
+    let mut header = String::new();
+    r.read_line(&mut tag_line)
+        .io(|| format!("merge: {label}"))?;
+    r.read_line(&mut header).io(|| format!("merge: {label}"))?;
+    let tag = FileTag::parse(&tag_line).ok_or_else(|| {
+        OutputError::Results(format!(
+            "merge: {label} does not start with a '# syncsweep' line: not a syncsweep output"
+        ))
+    })?;
+    let mut first = String::new();
+    loop {
+        first.clear();
+        let n = r.read_line(&mut first).io(|| format!("merge: {label}"))?;
+        if n == 0 || !first.starts_with('#') {
+            break;
         }
-        let first_row = first.split(',').next().and_then(|s| s.trim().parse().ok());
-        parts.push(Part {
-            path: p.clone(),
-            tag,
-            header,
-            first_row,
-        });
     }
+    let first_row = first.split(',').next().and_then(|s| s.trim().parse().ok());
+    Ok(Part {
+        path: p.clone(),
+        tag,
+        header,
+        first_row,
+    })
+}
+
+/// Refuses inputs of different sweeps or different columns: their rows are not one table.
+fn check_same_sweep(parts: &[Part]) -> Result<()> {
     let base = &parts[0];
     for p in &parts[1..] {
         if p.tag.hash != base.tag.hash || p.tag.total != base.tag.total {
@@ -167,13 +223,20 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
             )));
         }
     }
+    Ok(())
+}
+
+/// The output's `mixed=` items: the inputs' own and where their makers differ from the
+/// first's. Refuses a difference unless `allow_mixed`.
+fn mixed_makers(parts: &[Part], allow_mixed: bool) -> Result<Vec<String>> {
+    let base = &parts[0];
     let mut mixed: Vec<String> = Vec::new();
-    for p in &parts {
+    for p in parts {
         if let Some(m) = &p.tag.mixed {
             mixed.extend(m.split(',').map(String::from));
         }
         let d = base.tag.maker.differences(&p.tag.maker);
-        if !d.is_empty() && !opts.allow_mixed {
+        if !d.is_empty() && !allow_mixed {
             return Err(OutputError::Refused(format!(
                 "merge: {} and {} were made by a different {}; their rows would mix. Pass --allow-mixed to merge them anyway (the output records it)",
                 base.path.display(),
@@ -188,123 +251,143 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
             }
         }
     }
-    let maker = base.tag.maker.clone();
-    let (name, hash, total, header) = (
-        base.tag.name.clone(),
-        base.tag.hash.clone(),
-        base.tag.total,
-        base.header.clone(),
-    );
-    parts.sort_by_key(|p| (p.first_row.unwrap_or(p.tag.start), p.tag.start));
-    // The body first: the first line says which rows it holds, known at the end.
-    let tmp = out.with_extension("csv.partial");
-    let body = out.with_extension("csv.body.partial");
+    Ok(mixed)
+}
+
+/// Copies the inputs' records and rows, in order, into `body`: the output less its first two
+/// lines, which wait for the rows it holds to be known.
+fn write_body(
+    parts: &[Part],
+    body: &Path,
+    total: u64,
+    allow_gaps: bool,
+    discard: Discard,
+) -> Result<Rows> {
     let mut w = std::io::BufWriter::new(
-        File::create(&body).io(|| format!("merge: cannot create {}", body.display()))?,
+        File::create(body).io(|| format!("merge: cannot create {}", body.display()))?,
     );
-    let mut expect: u64 = 0;
-    let mut written = 0u64;
-    let mut line = String::new();
-    let mut held: Vec<(u64, u64)> = Vec::new();
-    let fail = |e: OutputError| -> Result<u64> {
-        let _ = std::fs::remove_file(&tmp);
-        let _ = std::fs::remove_file(&body);
-        Err(e)
-    };
-    for p in &parts {
-        let label = p.path.display();
-        let mut r =
-            BufReader::new(File::open(&p.path).io(|| format!("merge: cannot open {label}"))?);
-        let mut n_line = 0;
-        loop {
-            line.clear();
-            if r.read_line(&mut line).io(|| format!("merge: {label}"))? == 0 {
-                break;
-            }
-            n_line += 1;
-            if n_line <= 2 {
-                continue;
-            }
-            if line.starts_with('#') && line.ends_with('\n') {
-                // A run record: it stays before the rows it made.
-                w.write_all(line.as_bytes())
-                    .io(|| format!("merge: writing {}", body.display()))?;
-                continue;
-            }
-            if !line.ends_with('\n') {
-                return fail(OutputError::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display())));
-            }
-            let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
-                Some(r) => r,
-                None => {
-                    return fail(OutputError::Results(format!(
-                        "merge: {}: line {n_line} has no row number",
-                        p.path.display()
-                    )))
-                }
-            };
-            if row < expect {
-                return fail(OutputError::Refused(format!(
-                    "merge: row {row} appears twice (again in {})",
-                    p.path.display()
-                )));
-            }
-            if row > expect && !allow_gaps {
-                return fail(OutputError::Refused(format!(
-                    "merge: rows {expect}..{row} are missing (before {}); pass --allow-gaps to merge anyway",
-                    p.path.display()
-                )));
-            }
-            match held.last_mut() {
-                Some((_, b)) if *b == row => *b = row + 1,
-                _ => held.push((row, row + 1)),
-            }
-            expect = row + 1;
-            w.write_all(line.as_bytes())
-                .io(|| format!("merge: writing {}", body.display()))?;
-            written += 1;
-        }
+    let mut rows = Rows::default();
+    for p in parts {
+        copy_part(p, &mut w, body, &mut rows, allow_gaps, discard)?;
     }
+    let expect = rows.expect;
     if expect < total && !allow_gaps {
-        return fail(OutputError::Refused(format!(
+        return Err(discard(OutputError::Refused(format!(
             "merge: rows {expect}..{total} are missing; pass --allow-gaps to merge anyway"
-        )));
+        ))));
     }
     w.flush()
         .io(|| format!("merge: writing {}", body.display()))?;
     drop(w);
+    Ok(rows)
+}
+
+/// Copies one input past its first two lines into the body, refusing torn lines, rows seen
+/// before and (unless `allow_gaps`) rows skipped.
+fn copy_part(
+    p: &Part,
+    w: &mut impl Write,
+    body: &Path,
+    rows: &mut Rows,
+    allow_gaps: bool,
+    discard: Discard,
+) -> Result<()> {
+    let label = p.path.display();
+    let mut r = BufReader::new(File::open(&p.path).io(|| format!("merge: cannot open {label}"))?);
+    let mut line = String::new();
+    let mut n_line = 0;
+    loop {
+        line.clear();
+        if r.read_line(&mut line).io(|| format!("merge: {label}"))? == 0 {
+            break;
+        }
+        n_line += 1;
+        if n_line <= 2 {
+            continue;
+        }
+        if line.starts_with('#') && line.ends_with('\n') {
+            // A run record: it stays before the rows it made.
+            w.write_all(line.as_bytes())
+                .io(|| format!("merge: writing {}", body.display()))?;
+            continue;
+        }
+        if !line.ends_with('\n') {
+            return Err(discard(OutputError::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display()))));
+        }
+        let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
+            Some(r) => r,
+            None => {
+                return Err(discard(OutputError::Results(format!(
+                    "merge: {}: line {n_line} has no row number",
+                    p.path.display()
+                ))))
+            }
+        };
+        rows.admit(row, &p.path, allow_gaps).map_err(discard)?;
+        w.write_all(line.as_bytes())
+            .io(|| format!("merge: writing {}", body.display()))?;
+        rows.written += 1;
+    }
+    Ok(())
+}
+
+impl Rows {
+    /// Records `row` as copied from `path`, where it may come next: not seen before, and
+    /// (unless `allow_gaps`) with no row skipped.
+    fn admit(&mut self, row: u64, path: &Path, allow_gaps: bool) -> Result<()> {
+        let expect = self.expect;
+        if row < expect {
+            return Err(OutputError::Refused(format!(
+                "merge: row {row} appears twice (again in {})",
+                path.display()
+            )));
+        }
+        if row > expect && !allow_gaps {
+            return Err(OutputError::Refused(format!(
+                "merge: rows {expect}..{row} are missing (before {}); pass --allow-gaps to merge anyway",
+                path.display()
+            )));
+        }
+        match self.held.last_mut() {
+            Some((_, b)) if *b == row => *b = row + 1,
+            _ => self.held.push((row, row + 1)),
+        }
+        self.expect = row + 1;
+        Ok(())
+    }
+}
+
+/// The output's identity line: the sweep's, with the rows it holds where some are missing.
+fn identity_line(tag: &FileTag, held: &[(u64, u64)]) -> String {
+    let total = tag.total;
     let complete = total == 0 || held == [(0, total)];
-    let tag = FileTag {
-        name,
-        hash,
-        total,
-        start: 0,
-        end: total,
-        maker,
-        mixed: (!mixed.is_empty()).then(|| mixed.join(",")),
-    };
     let mut first = tag.line();
     if !complete {
         // A merge with gaps says which rows it holds.
         first.pop();
-        first.push_str(&format!(" holds={}\n", ranges(&held)));
+        first.push_str(&format!(" holds={}\n", ranges(held)));
     }
+    first
+}
+
+/// Writes the output whole into `tmp`: the identity line and header, then the body, which it
+/// removes.
+fn assemble(tmp: &Path, body: &Path, first: &str, header: &str, discard: Discard) -> Result<()> {
     let mut o = std::io::BufWriter::new(
-        File::create(&tmp).io(|| format!("merge: cannot create {}", tmp.display()))?,
+        File::create(tmp).io(|| format!("merge: cannot create {}", tmp.display()))?,
     );
     let copied = o
         .write_all(first.as_bytes())
         .and_then(|_| o.write_all(header.as_bytes()))
-        .and_then(|_| std::io::copy(&mut File::open(&body)?, &mut o).map(|_| ()))
+        .and_then(|_| std::io::copy(&mut File::open(body)?, &mut o).map(|_| ()))
         .and_then(|_| o.flush());
     drop(o);
-    let _ = std::fs::remove_file(&body);
+    let _ = std::fs::remove_file(body);
     if let Err(source) = copied {
-        return fail(OutputError::Io {
+        return Err(discard(OutputError::Io {
             what: format!("merge: writing {}", tmp.display()),
             source,
-        });
+        }));
     }
-    std::fs::rename(&tmp, out).io(|| format!("merge: {}", out.display()))?;
-    Ok(written)
+    Ok(())
 }

@@ -13,12 +13,15 @@
 mod anim;
 mod legend;
 mod sweep;
+mod trace_errors;
 mod trace_figs;
+mod trace_paths;
 mod workspace;
 
 pub use anim::{animate_trace, animation_frame};
 pub use sweep::plot_sweep;
-pub use trace_figs::{plot_trace, trace_series, TraceSeries, LOG_FLOOR};
+pub use trace_errors::LOG_FLOOR;
+pub use trace_figs::{plot_trace, trace_series, TraceSeries};
 pub use workspace::{workspace_contains, workspace_outline};
 
 use plotters::style::{FontStyle, HSLColor, RGBColor};

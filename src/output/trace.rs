@@ -5,10 +5,18 @@ use std::io::Write;
 
 pub use crate::physics::trace::{Trace, TracePoint};
 
-impl Trace {
+/// A [`Trace`] as CSV (the trait lets the output layer add this to the physics layer's type).
+pub trait TraceCsv {
+    /// The CSV header: `t, xd, yd`, per robot `q1_i, ...`, then `sync_err, track_err`.
+    fn header(&self) -> Vec<String>;
+    /// Writes the trace as CSV after the comment lines `prelude`.
+    fn write_csv<W: Write>(&self, w: W, prelude: &str, single: bool) -> csv::Result<()>;
+}
+
+impl TraceCsv for Trace {
     /// The CSV header: `t, xd, yd`, per robot `q1_i, q2_i, dq1_i, dq2_i, x_i, y_i, tau1_i,
     /// tau2_i` (robots numbered from 1), then `sync_err, track_err`.
-    pub fn header(&self) -> Vec<String> {
+    fn header(&self) -> Vec<String> {
         let mut h = vec!["t".to_string(), "xd".into(), "yd".into()];
         for i in 1..=self.robots {
             for name in ["q1", "q2", "dq1", "dq2", "x", "y", "tau1", "tau2"] {
@@ -24,7 +32,7 @@ impl Trace {
     /// starting with `#`). Values are the shortest decimals that read back to them in the
     /// precision that computed them (`single`: `f32`); times of fixed-step runs are `k dt`
     /// from the step index.
-    pub fn write_csv<W: Write>(&self, mut w: W, prelude: &str, single: bool) -> csv::Result<()> {
+    fn write_csv<W: Write>(&self, mut w: W, prelude: &str, single: bool) -> csv::Result<()> {
         w.write_all(prelude.as_bytes())?;
         let mut out = csv::Writer::from_writer(w);
         out.write_record(self.header())?;

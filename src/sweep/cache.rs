@@ -128,7 +128,7 @@ impl BuildCache {
         } else {
             check()
         }
-        .map_err(crate::model::InvalidParameter)
+        .map_err(crate::model::InvalidParameter::new)
     }
 
     /// The coupling of `n` robots under `scheme` over `topology` with strength `c`, and its

@@ -12,6 +12,7 @@ pub mod design;
 mod exact;
 mod parse;
 pub mod spec;
+mod spec_values;
 pub mod value;
 
 pub use design::Design;

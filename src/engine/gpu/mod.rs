@@ -10,7 +10,10 @@
 //! rounds of dispatches only to learn whether any network is still running).
 //! BENCHMARKS.md ("GPU kernel layout") has the measurements behind these choices.
 
+mod buffers;
 mod context;
+mod options;
+pub(crate) mod packing;
 pub(crate) mod layout;
 pub(crate) mod pipelines;
 pub(crate) mod prelude;
@@ -18,18 +21,19 @@ pub(crate) mod test_records;
 pub(crate) mod variant;
 pub(crate) mod wgsl;
 
+pub(crate) use buffers::{Buffers, Upload};
 pub use context::{best_adapter, list_adapters, AdapterReport};
+pub use options::GpuOptions;
 
 use crate::model::Network;
 use crate::physics::metrics::Metrics;
 use crate::physics::trace::{Trace, TracePoint};
-use bytemuck::Zeroable;
 use layout::*;
+use packing::{finish, network_bytes, Packed};
 use pipelines::Pipelines;
 use std::fmt;
 pub use variant::Spec;
 use variant::{CAPACITIES, MAX_ROBOTS};
-use wgpu::util::DeviceExt;
 
 /// Why the GPU engine cannot do what was asked.
 #[derive(Debug, Clone)]
@@ -43,106 +47,6 @@ impl fmt::Display for GpuError {
 
 impl std::error::Error for GpuError {}
 
-/// Tuning knobs (the defaults are the measured best on lavapipe; see BENCHMARKS.md).
-#[derive(Clone, Copy, Debug)]
-pub struct GpuOptions {
-    /// Invocations (networks) per workgroup.
-    pub workgroup_size: u32,
-    /// Integrator steps each network takes per dispatch.
-    pub steps_per_dispatch: u32,
-    /// Dispatches per queue submission (none of them reads anything back).
-    pub dispatches_per_submit: u32,
-    /// Force one private-array capacity for every network (`None`: smallest that fits).
-    pub capacity: Option<u32>,
-    /// Keep naga's runtime bounds checks and loop bounding in the kernels.
-    pub shader_checks: bool,
-    /// Work (robot-stage evaluations: robots x steps x stages, summed) from which a group of
-    /// networks that share a [`Spec`] gets its own specialised step pipeline; smaller groups
-    /// run in the generic one. A specialised pipeline costs about 0.5 to 1.5 s to compile on
-    /// lavapipe and runs 1.5x to 2.5x faster there (BENCHMARKS.md). 0: always specialise.
-    pub specialise_min_work: u64,
-}
-
-impl Default for GpuOptions {
-    fn default() -> Self {
-        Self {
-            workgroup_size: 64,
-            steps_per_dispatch: 100,
-            dispatches_per_submit: 8,
-            capacity: None,
-            shader_checks: std::env::var_os("SYNCSWEEP_UNCHECKED").is_none(),
-            specialise_min_work: 8_000_000,
-        }
-    }
-}
-
-impl GpuOptions {
-    /// The defaults with the settings of `spec`, `key=value` pairs joined by `:`
-    /// (`wg=128:spd=400`): `wg` invocations (networks) per workgroup, 1 to 1024; `spd` steps
-    /// per dispatch, `dps` dispatches per submission, both at least 1; `cap` the private-array
-    /// capacity, one of [`CAPACITIES`] (networks larger than it take the smallest that fits);
-    /// `spec` the work (robot-stage evaluations) from which a group gets its own specialised
-    /// pipeline, 0 for always. `bench --engines gpu:SPEC` measures a tuning.
-    pub fn parse(spec: &str) -> Result<GpuOptions, crate::engine::EngineError> {
-        let bad = |what: String| {
-            crate::engine::EngineError::Invalid(format!("GPU tuning '{spec}': {what}"))
-        };
-        let mut o = GpuOptions::default();
-        for pair in spec.split(':').filter(|p| !p.is_empty()) {
-            let (key, value) = pair
-                .split_once('=')
-                .ok_or_else(|| bad(format!("'{pair}' is not key=value")))?;
-            let n: u64 = value
-                .parse()
-                .map_err(|_| bad(format!("{key} = '{value}' is not a whole number")))?;
-            let at_least_1 = |n: u64| {
-                u32::try_from(n)
-                    .ok()
-                    .filter(|&n| n >= 1)
-                    .ok_or_else(|| bad(format!("{key} = {n}: expected 1 to {}", u32::MAX)))
-            };
-            match key {
-                "wg" if (1..=1024).contains(&n) => o.workgroup_size = n as u32,
-                "wg" => return Err(bad(format!("wg = {n}: expected 1 to 1024"))),
-                "spd" => o.steps_per_dispatch = at_least_1(n)?,
-                "dps" => o.dispatches_per_submit = at_least_1(n)?,
-                "cap" if CAPACITIES.iter().any(|&c| c as u64 == n) => o.capacity = Some(n as u32),
-                "cap" => return Err(bad(format!("cap = {n}: expected one of {CAPACITIES:?}"))),
-                "spec" => o.specialise_min_work = n,
-                other => {
-                    return Err(bad(format!(
-                        "unknown key '{other}' (wg, spd, dps, cap, spec)"
-                    )))
-                }
-            }
-        }
-        Ok(o)
-    }
-
-    /// The settings that differ from the defaults, as [`GpuOptions::parse`] reads them
-    /// (`wg=128:spd=400`); empty for the defaults.
-    pub fn label(&self) -> String {
-        let d = GpuOptions::default();
-        let mut parts = Vec::new();
-        if self.workgroup_size != d.workgroup_size {
-            parts.push(format!("wg={}", self.workgroup_size));
-        }
-        if self.steps_per_dispatch != d.steps_per_dispatch {
-            parts.push(format!("spd={}", self.steps_per_dispatch));
-        }
-        if self.dispatches_per_submit != d.dispatches_per_submit {
-            parts.push(format!("dps={}", self.dispatches_per_submit));
-        }
-        if let Some(c) = self.capacity {
-            parts.push(format!("cap={c}"));
-        }
-        if self.specialise_min_work != d.specialise_min_work {
-            parts.push(format!("spec={}", self.specialise_min_work));
-        }
-        parts.join(":")
-    }
-}
-
 /// The GPU engine: one device, its pipelines, reused for every batch.
 pub struct GpuEngine {
     adapter: wgpu::Adapter,
@@ -150,6 +54,8 @@ pub struct GpuEngine {
     pub(crate) queue: wgpu::Queue,
     pub(crate) pipelines: Pipelines,
     options: GpuOptions,
+    /// Device buffers kept from chunk to chunk.
+    pool: buffers::SharedPool,
 }
 
 const NAN_BITS: u32 = 0x7fc0_0000;
@@ -232,26 +138,6 @@ pub fn stage_evaluations(net: &Network) -> u64 {
     (net.robots() * net.stepping.fixed_steps() * net.stepping.method.stages()) as u64
 }
 
-/// The buffers of one chunk of a batch.
-pub(crate) struct Buffers {
-    pub bind_group: wgpu::BindGroup,
-    pub net_state: wgpu::Buffer,
-    pub trace: wgpu::Buffer,
-    pub test_out: wgpu::Buffer,
-    /// Every buffer of the bind group, held until the work that uses them has been read back.
-    _keep: Vec<wgpu::Buffer>,
-}
-
-/// Inputs of one upload; `None` buffers get a small dummy.
-pub(crate) struct Upload<'a> {
-    pub packed: &'a Packed,
-    pub net_state: Option<&'a [GpuNetState]>,
-    pub trace_floats: usize,
-    pub test_in: &'a [f32],
-    pub test_out_floats: usize,
-    pub dispatch: GpuDispatch,
-}
-
 impl GpuEngine {
     /// Opens the best adapter, or the first whose name contains `adapter`. Err when no adapter
     /// exists (the CPU fallback's cue) or the name matches none.
@@ -281,6 +167,7 @@ impl GpuEngine {
             queue,
             pipelines,
             options,
+            pool: Default::default(),
         };
         // Compile the common variant now so that a broken shader fails here, with naga's text.
         engine.pipelines.get(
@@ -494,122 +381,6 @@ impl GpuEngine {
         chunks
     }
 
-    /// Creates and fills every buffer of one upload, and its bind group.
-    pub(crate) fn upload(&self, up: &Upload) -> Buffers {
-        let d = &self.device;
-        let p = up.packed;
-        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
-            // Empty arrays still need a binding at least one element long: keep 256 bytes,
-            // more than any struct of the prelude.
-            let mut v = bytes.to_vec();
-            if v.len() < 256 {
-                v.resize(256, 0);
-            }
-            d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: &v,
-                usage,
-            })
-        };
-        let poison = |n: usize| vec![NAN_BITS; n.max(4)];
-        let st = wgpu::BufferUsages::STORAGE;
-        let rw = st | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let zero_state;
-        let ns: &[GpuNetState] = match up.net_state {
-            Some(s) => s,
-            None => {
-                zero_state = vec![GpuNetState::zeroed(); p.nets.len()];
-                &zero_state
-            }
-        };
-        // Every state element is written before it is read (q0 at the first dispatch): NaN
-        // poison makes any element the kernel forgot show up as a diverged row.
-        let state = poison(p.robots.len() * 6);
-        let trace = poison(up.trace_floats);
-        let plant_io = poison(p.plant_io);
-        let test_out = poison(up.test_out_floats);
-        let bufs: Vec<wgpu::Buffer> = BINDINGS
-            .iter()
-            .map(|b| {
-                let (bytes, usage): (&[u8], _) = match b.slot {
-                    Slot::Dispatch => (
-                        bytemuck::bytes_of(&up.dispatch),
-                        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                    ),
-                    Slot::Nets => (bytemuck::cast_slice(&p.nets), st),
-                    Slot::Robots => (bytemuck::cast_slice(&p.robots), st),
-                    Slot::Coupling => (bytemuck::cast_slice(&p.coupling), st),
-                    Slot::Dists => (bytemuck::cast_slice(&p.dists), st),
-                    Slot::Plants => (bytemuck::cast_slice(&p.plants), st),
-                    Slot::PlantIo => (bytemuck::cast_slice(&plant_io), rw),
-                    Slot::State => (bytemuck::cast_slice(&state), rw),
-                    Slot::NetState => (bytemuck::cast_slice(ns), rw),
-                    Slot::Trace => (bytemuck::cast_slice(&trace), rw),
-                    Slot::TestIn => (bytemuck::cast_slice(up.test_in), st),
-                    Slot::TestOut => (bytemuck::cast_slice(&test_out), rw),
-                };
-                init(b.name, bytes, usage)
-            })
-            .collect();
-        let entries: Vec<wgpu::BindGroupEntry> = bufs
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("syncsweep"),
-            layout: &self.pipelines.layout,
-            entries: &entries,
-        });
-        let slot = |s: Slot| bufs[BINDINGS.iter().position(|b| b.slot == s).unwrap()].clone();
-        Buffers {
-            bind_group,
-            net_state: slot(Slot::NetState),
-            trace: slot(Slot::Trace),
-            test_out: slot(Slot::TestOut),
-            _keep: bufs,
-        }
-    }
-
-    /// Copies `src` into a staging buffer and reads it back as `T`s.
-    pub(crate) fn read_back<T: bytemuck::Pod>(
-        &self,
-        src: &wgpu::Buffer,
-    ) -> Result<Vec<T>, GpuError> {
-        let size = src.size();
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("staging"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = self.device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(src, 0, &staging, 0, size);
-        self.queue.submit([enc.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError(format!("GPU device lost while waiting: {e}")))?;
-        rx.recv()
-            .map_err(|_| GpuError("the read-back was dropped".into()))?
-            .map_err(|e| GpuError(format!("cannot map the read-back buffer: {e}")))?;
-        let view = staging
-            .get_mapped_range(..)
-            .map_err(|e| GpuError(format!("cannot read the mapped buffer: {e}")))?;
-        // Buffers are padded to a minimum size: whole elements only.
-        let whole = view.len() / std::mem::size_of::<T>() * std::mem::size_of::<T>();
-        let v: Vec<T> = bytemuck::pod_collect_to_vec(&view[..whole]);
-        drop(view);
-        staging.unmap();
-        Ok(v)
-    }
-
     /// Runs `entry` over `groups` workgroups `repeat` times (no read-back in between).
     pub(crate) fn dispatch(
         &self,
@@ -774,42 +545,5 @@ impl GpuEngine {
             }
             rounds = ((need * 1.1 / spd as f64).ceil() as u32).clamp(1, ADAPTIVE_ROUND);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_tuning_reads_back_as_its_label() {
-        let o = GpuOptions::parse("wg=128:spd=400:cap=16").unwrap();
-        assert_eq!(
-            (o.workgroup_size, o.steps_per_dispatch, o.capacity),
-            (128, 400, Some(16))
-        );
-        assert_eq!(o.label(), "wg=128:spd=400:cap=16");
-        assert_eq!(GpuOptions::parse("").unwrap().label(), "");
-        let all = GpuOptions::parse("dps=3:spec=0:wg=1").unwrap();
-        assert_eq!(
-            GpuOptions::parse(&all.label()).unwrap().label(),
-            all.label()
-        );
-    }
-
-    #[test]
-    fn a_bad_tuning_names_the_setting_and_what_it_takes() {
-        let err = |s: &str| GpuOptions::parse(s).unwrap_err().to_string();
-        assert!(
-            err("wg=0").contains("wg = 0: expected 1 to 1024"),
-            "{}",
-            err("wg=0")
-        );
-        assert!(err("wg=2048").contains("expected 1 to 1024"));
-        assert!(err("spd=0").contains("spd = 0: expected 1 to"));
-        assert!(err("cap=8").contains("cap = 8: expected one of [4, 16, 64]"));
-        assert!(err("spd=ten").contains("spd = 'ten' is not a whole number"));
-        assert!(err("speed=1").contains("unknown key 'speed' (wg, spd, dps, cap, spec)"));
-        assert!(err("wg").contains("'wg' is not key=value"));
     }
 }

@@ -2,7 +2,7 @@
 //! specialisation ([`Spec`]) fixed into a pipeline as override constants. The prelude declares
 //! what this module names; the pipelines compile by it.
 
-use super::layout::net_params;
+use super::packing::net_params;
 use crate::model::Network;
 
 /// The private-array capacities compiled: a network runs in the smallest that holds it.

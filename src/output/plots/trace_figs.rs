@@ -1,21 +1,17 @@
 //! The paper's Figs. 4-6 for one traced network.
 
-use super::legend::{self, Entry, Key, Shape};
-use super::workspace::workspace_outline;
+use super::legend::{self, Entry, Key};
+use super::trace_errors::errors_fig;
+use super::trace_paths::paths_fig;
 use super::{
-    axis_fmt, clip_polyline, finite_runs, num_label, padded_range, register_embedded_font,
-    robot_color, xy_chart, DrawResult, PlotError, XyFrame, FIG_SIZE, FONT,
+    axis_fmt, clip_polyline, finite_runs, padded_range, register_embedded_font, robot_color,
+    DrawResult, PlotError, FIG_SIZE, FONT,
 };
 use crate::output::trace::Trace;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
-use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-
-/// Values under this are drawn at it on logarithmic axes (m): errors can be exactly 0 (one
-/// robot, perfect synchronisation).
-pub const LOG_FLOOR: f64 = 1e-12;
 
 /// The series a trace's figures draw, all taken from the [`Trace`] as `Trace::write_csv` writes
 /// it.
@@ -78,7 +74,7 @@ pub fn trace_series(trace: &Trace) -> TraceSeries {
     }
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 /// One line of a panel.
 pub(crate) struct Line {
@@ -141,7 +137,7 @@ where
 
 /// A panel of lines against `x`, with a caption above it; `y` may be linear or logarithmic.
 #[allow(clippy::too_many_arguments)]
-fn line_panel<Y>(
+pub(super) fn line_panel<Y>(
     area: &Area,
     caption: &str,
     x_label: &str,
@@ -180,7 +176,7 @@ where
 }
 
 /// Draws a figure: title, a legend strip, then `body` in the rest.
-fn figure(
+pub(super) fn figure(
     path: &Path,
     title: &str,
     entries: &[Entry],
@@ -202,7 +198,7 @@ fn figure(
     draw().map_err(|e| PlotError::drawing(path, e))
 }
 
-fn time_range(s: &TraceSeries) -> (f64, f64) {
+pub(super) fn time_range(s: &TraceSeries) -> (f64, f64) {
     let (a, b) = padded_range(s.t.iter().copied(), 0.0).unwrap_or((0.0, 1.0));
     if b > a {
         (a, b)
@@ -213,34 +209,6 @@ fn time_range(s: &TraceSeries) -> (f64, f64) {
 
 fn lin_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     padded_range(values, 0.06).unwrap_or((-1.0, 1.0))
-}
-
-/// `[lo, hi]` of a logarithmic axis for positive `values` (zeros and values under
-/// [`LOG_FLOOR`] are drawn at `lo`), and whether any value falls under `lo`.
-fn log_range(values: impl IntoIterator<Item = f64>) -> ((f64, f64), bool) {
-    let values: Vec<f64> = values.into_iter().collect();
-    let pos = values.iter().copied().filter(|v| v.is_finite() && *v > 0.0);
-    let min_pos = pos.clone().fold(f64::INFINITY, f64::min);
-    let max = pos.fold(0.0f64, f64::max);
-    let lo = if min_pos.is_finite() {
-        (min_pos / 3.0).max(LOG_FLOOR)
-    } else {
-        LOG_FLOOR
-    };
-    let lo = 10f64.powf(lo.log10().floor());
-    let hi = if max > 0.0 { max * 3.0 } else { lo * 1e3 };
-    let hi = 10f64.powf(hi.log10().ceil()).max(lo * 10.0);
-    let under = values.into_iter().any(|v| v.is_finite() && v < lo);
-    ((lo, hi), under)
-}
-
-fn log_fmt(v: &f64) -> String {
-    let e = v.log10().round() as i32;
-    if (v / 10f64.powi(e) - 1.0).abs() < 1e-6 {
-        format!("1e{e}")
-    } else {
-        format!("{v:.0e}")
-    }
 }
 
 /// Writes the paper's figures for one traced network into `dir` (created if missing):
@@ -281,22 +249,12 @@ pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> 
     Ok(out)
 }
 
-fn robots_word(n: usize) -> String {
+pub(super) fn robots_word(n: usize) -> String {
     if n == 1 {
         "1 robot".into()
     } else {
         format!("{n} robots")
     }
-}
-
-fn desired_circle(trace: &Trace, samples: usize) -> Vec<(f64, f64)> {
-    let ([cx, cy], r) = trace.circle;
-    (0..=samples)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / samples as f64;
-            (cx + r * a.cos(), cy + r * a.sin())
-        })
-        .collect()
 }
 
 /// The links `A B P D E` of robot `i` at sample `k`, where it assembles.
@@ -314,197 +272,6 @@ pub(crate) fn links(trace: &Trace, q: [f64; 2]) -> Option<[(f64, f64); 5]> {
         (pose.d[0], pose.d[1]),
         (l5, 0.0),
     ])
-}
-
-const WS_COLOR: RGBColor = RGBColor(120, 120, 120);
-
-fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
-    let n = trace.robots;
-    let mut entries = robot_entries(n);
-    entries.push(Entry::new(
-        Key::Line {
-            color: BLACK,
-            width: 2,
-            dashed: true,
-        },
-        "desired circle",
-    ));
-    entries.push(Entry::new(
-        Key::Line {
-            color: WS_COLOR,
-            width: 2,
-            dashed: false,
-        },
-        "workspace outline",
-    ));
-    entries.push(Entry::new(
-        Key::Marker {
-            color: BLACK,
-            shape: Shape::Ring,
-        },
-        "start",
-    ));
-    entries.push(Entry::new(
-        Key::Marker {
-            color: BLACK,
-            shape: Shape::Dot,
-        },
-        "end",
-    ));
-    let title = format!(
-        "Fig. 4a: end-effector paths of {}, circle centre ({}, {}) m, radius {} m",
-        robots_word(n),
-        num_label(trace.circle.0[0]),
-        num_label(trace.circle.0[1]),
-        num_label(trace.circle.1)
-    );
-    let outline = workspace_outline(&trace.robot, 160);
-    let circle = desired_circle(trace, 240);
-    let mut lines: Vec<Line> =
-        s.p.iter()
-            .enumerate()
-            .map(|(i, pi)| Line {
-                pts: pi.iter().map(|p| (p[0], p[1])).collect(),
-                color: robot_color(i, n),
-                width: 2,
-                dashed: false,
-            })
-            .collect();
-    lines.push(Line {
-        pts: circle.clone(),
-        color: BLACK,
-        width: 2,
-        dashed: true,
-    });
-    let zoom_x = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)), 0.08)
-        .unwrap_or((-0.1, 0.4));
-    let zoom_y = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)), 0.08)
-        .unwrap_or((-0.1, 0.4));
-    type Ends = (usize, (f64, f64), (f64, f64));
-    let ends: Vec<Ends> =
-        s.p.iter()
-            .enumerate()
-            .filter_map(|(i, pi)| {
-                let f = finite_runs(pi.iter().map(|p| (p[0], p[1])));
-                let first = *f.first()?.first()?;
-                let last = *f.last()?.last()?;
-                Some((i, first, last))
-            })
-            .collect();
-    let ws_lines: Vec<Line> = outline
-        .iter()
-        .map(|l| Line {
-            pts: l.iter().map(|p| (p[0], p[1])).collect(),
-            color: WS_COLOR,
-            width: 2,
-            dashed: false,
-        })
-        .collect();
-    let marks = |chart: &mut ChartContext<
-        '_,
-        BitMapBackend<'_>,
-        Cartesian2d<RangedCoordf64, RangedCoordf64>,
-    >,
-                 r: i32|
-     -> DrawResult {
-        for &(i, a, b) in &ends {
-            let c = robot_color(i, n);
-            chart.draw_series(std::iter::once(Circle::new(a, r, c.stroke_width(2))))?;
-            chart.draw_series(std::iter::once(Circle::new(b, r - 1, c.filled())))?;
-        }
-        Ok(())
-    };
-    figure(path, &title, &entries, |area| {
-        let (w, _) = area.dim_in_pixel();
-        let (left, right) = area.split_horizontally((w as f64 * 0.6) as u32);
-
-        // Left: zoom on the paths.
-        let left = left.titled("paths (zoom)", (FONT, 18))?;
-        let frame = XyFrame {
-            left: 10,
-            right: 20,
-            x_area: 45,
-            y_area: 70,
-            label: 15,
-            desc: 16,
-            grid: (0.05, 0.15),
-            labels: None,
-        };
-        let (mut chart, zx, zy) = xy_chart(&left, zoom_x, zoom_y, &frame)?;
-        draw_lines(&mut chart, &ws_lines, Some((zx, zy)))?;
-        draw_lines(&mut chart, &lines, Some((zx, zy)))?;
-        marks(&mut chart, 6)?;
-
-        // Right: the whole workspace, the links at t = 0 and where the zoom is.
-        let right = right.titled("workspace, links at t = 0", (FONT, 18))?;
-        let l = trace.robot.l;
-        let start_links: Vec<(usize, [(f64, f64); 5])> =
-            s.q.iter()
-                .enumerate()
-                .filter_map(|(i, qi)| Some((i, links(trace, *qi.first()?)?)))
-                .collect();
-        let link_pts = || start_links.iter().flat_map(|(_, k)| k.iter().copied());
-        let ws_x = padded_range(
-            outline
-                .iter()
-                .flatten()
-                .map(|p| p[0])
-                .chain([zx.0, zx.1])
-                .chain(link_pts().map(|p| p.0)),
-            0.05,
-        )
-        .unwrap_or((-0.4, 0.7));
-        let ws_y = padded_range(
-            outline
-                .iter()
-                .flatten()
-                .map(|p| p[1])
-                .chain([zy.0, zy.1])
-                .chain(link_pts().map(|p| p.1)),
-            0.05,
-        )
-        .unwrap_or((-0.4, 0.4));
-        let frame = XyFrame {
-            left: 5,
-            right: 15,
-            x_area: 45,
-            y_area: 60,
-            label: 15,
-            desc: 16,
-            grid: (0.05, 0.15),
-            labels: Some((6, 8)),
-        };
-        let (mut chart, wx, wy) = xy_chart(&right, ws_x, ws_y, &frame)?;
-        draw_lines(&mut chart, &ws_lines, Some((wx, wy)))?;
-        for (i, k) in &start_links {
-            chart.draw_series(std::iter::once(PathElement::new(
-                k.to_vec(),
-                robot_color(*i, n).mix(0.8).stroke_width(2),
-            )))?;
-            chart.draw_series(
-                k[1..4]
-                    .iter()
-                    .map(|&c| Circle::new(c, 3, robot_color(*i, n).filled())),
-            )?;
-        }
-        draw_lines(&mut chart, &lines, Some((wx, wy)))?;
-        chart.draw_series([(0.0, 0.0), (l[4], 0.0)].iter().map(|&c| {
-            Rectangle::new(
-                [(c.0 - 0.008, c.1 - 0.008), (c.0 + 0.008, c.1 + 0.008)],
-                BLACK.filled(),
-            )
-        }))?;
-        chart.draw_series(
-            [("A", 0.0), ("E", l[4])]
-                .iter()
-                .map(|&(name, x)| Text::new(name, (x - 0.012, -0.022), (FONT, 15).into_font())),
-        )?;
-        chart.draw_series(std::iter::once(Rectangle::new(
-            [(zx.0, zy.0), (zx.1, zy.1)],
-            BLACK.mix(0.6).stroke_width(1),
-        )))?;
-        Ok(())
-    })
 }
 
 fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
@@ -571,143 +338,6 @@ fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
             ry.0..ry.1,
             &axis_fmt(ry),
             &ly,
-        )?;
-        Ok(())
-    })
-}
-
-fn errors_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
-    let n = trace.robots;
-    let mut entries = robot_entries(n);
-    entries.push(Entry::new(
-        Key::Line {
-            color: BLACK,
-            width: 2,
-            dashed: false,
-        },
-        "sync. error",
-    ));
-    entries.push(Entry::new(
-        Key::Line {
-            color: RED,
-            width: 2,
-            dashed: true,
-        },
-        if trace.eps_track == trace.eps_sync {
-            format!(
-                "threshold eps_track = eps_sync = {} m",
-                num_label(trace.eps_track)
-            )
-        } else {
-            format!(
-                "thresholds: eps_track = {} m, eps_sync = {} m",
-                num_label(trace.eps_track),
-                num_label(trace.eps_sync)
-            )
-        },
-    ));
-    let title = format!(
-        "Fig. 5: tracking and synchronisation errors of {}",
-        robots_word(n)
-    );
-    let t = time_range(s);
-    let floor = |v: f64, lo: f64| if v.is_finite() && v < lo { lo } else { v };
-
-    let ((tlo, thi), t_under) = log_range(
-        s.track_err
-            .iter()
-            .flatten()
-            .copied()
-            .chain(std::iter::once(trace.eps_track)),
-    );
-    let mut track: Vec<Line> = s
-        .track_err
-        .iter()
-        .enumerate()
-        .map(|(i, e)| Line {
-            pts: s
-                .t
-                .iter()
-                .zip(e)
-                .map(|(&t, &v)| (t, floor(v, tlo)))
-                .collect(),
-            color: robot_color(i, n),
-            width: 2,
-            dashed: false,
-        })
-        .collect();
-    track.push(Line {
-        pts: vec![(t.0, trace.eps_track), (t.1, trace.eps_track)],
-        color: RED,
-        width: 2,
-        dashed: true,
-    });
-
-    let ((slo, shi), s_under) = log_range(
-        s.sync_err
-            .iter()
-            .copied()
-            .chain(std::iter::once(trace.eps_sync)),
-    );
-    let sync = vec![
-        Line {
-            pts: s
-                .t
-                .iter()
-                .zip(&s.sync_err)
-                .map(|(&t, &v)| (t, floor(v, slo)))
-                .collect(),
-            color: BLACK,
-            width: 2,
-            dashed: false,
-        },
-        Line {
-            pts: vec![(t.0, trace.eps_sync), (t.1, trace.eps_sync)],
-            color: RED,
-            width: 2,
-            dashed: true,
-        },
-    ];
-    let note = |under: bool, lo: f64| {
-        if under {
-            format!(" (values under {} m drawn at the axis floor)", log_fmt(&lo))
-        } else {
-            String::new()
-        }
-    };
-    let cap_t = format!("(a) tracking error |P_i - P_des|{}", note(t_under, tlo));
-    let cap_s = if n < 2 {
-        format!(
-            "(b) synchronisation error max |P_i - P_j|: one robot, no pairs{}",
-            note(s_under, slo)
-        )
-    } else {
-        format!(
-            "(b) synchronisation error max over pairs |P_i - P_j|{}",
-            note(s_under, slo)
-        )
-    };
-    figure(path, &title, &entries, |area| {
-        let panels = area.split_evenly((2, 1));
-        line_panel(
-            &panels[0],
-            &cap_t,
-            "t [s]",
-            "error [m]",
-            t,
-            (tlo..thi).log_scale(),
-            &log_fmt,
-            &track,
-        )?;
-        line_panel(
-            &panels[1],
-            &cap_s,
-            "t [s]",
-            "error [m]",
-            t,
-            (slo..shi).log_scale(),
-            &log_fmt,
-            &sync,
         )?;
         Ok(())
     })

@@ -11,8 +11,21 @@
 //! `SYNCSWEEP_SIMD=scalar|sse2|avx2|avx512|neon` forces a choice (for tests and
 //! measurements); asking for one the CPU lacks is an error.
 
-use crate::engine::error::{EngineError, Result};
 use std::fmt;
+
+/// Why an instruction set cannot be used: a name that is none, or one this CPU lacks; the
+/// message names the choices.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum IsaError {
+    /// `SYNCSWEEP_SIMD` (or `--engines cpu:ISA`) names no instruction set.
+    #[error("{0}")]
+    Unknown(String),
+    /// This CPU cannot run the instruction set named.
+    #[error("{0}")]
+    Unavailable(String),
+}
+
+type Result<T> = std::result::Result<T, IsaError>;
 
 /// An instruction set the CPU engine can run its kernels with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -110,13 +123,13 @@ impl Isa {
     /// The instruction set called `name`, if this CPU has it.
     pub fn from_name(name: &str) -> Result<Isa> {
         let isa = Isa::parse(name).ok_or_else(|| {
-            EngineError::Invalid(format!(
+            IsaError::Unknown(format!(
                 "SYNCSWEEP_SIMD={name}: unknown; expected one of {}",
                 Isa::ALL.map(|i| i.name()).join(", ")
             ))
         })?;
         if !isa.is_available() {
-            return Err(EngineError::Unavailable(format!(
+            return Err(IsaError::Unavailable(format!(
                 "SYNCSWEEP_SIMD={name}: this CPU cannot run it; it can run {}",
                 Isa::available()
                     .iter()

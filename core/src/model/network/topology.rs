@@ -264,16 +264,3 @@ pub fn significant(v: f64, digits: i32) -> f64 {
         .parse()
         .unwrap_or(v)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn eigenvalues_lose_their_round_off() {
-        assert_eq!(significant(8.000000000000004, 12), 8.0);
-        assert_eq!(significant(0.9999999999999998, 12), 1.0);
-        assert_eq!(significant(0.5857864376269049, 12), 0.585786437627);
-        assert_eq!(significant(0.0, 12), 0.0);
-    }
-}

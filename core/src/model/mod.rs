@@ -1,7 +1,7 @@
 //! The immutable description of one network: everything a run needs that does not change while
 //! it runs (the MuJoCo `mjModel` / Pinocchio `Model` of this crate), and of several networks
 //! side by side in the lanes of a vector ([`Pack`]). Mutable state lives in
-//! [`crate::engine::cpu::PackData`].
+//! [`crate::cpu::PackData`].
 
 /// `[T::ALL[0].name(), ..]` as a constant: an enum's names in the order of its `ALL`.
 macro_rules! names_of {

@@ -7,6 +7,10 @@
 pub struct InvalidParameter(pub(crate) String);
 
 impl InvalidParameter {
+    /// The error with its message (the parameter, its value, what it takes).
+    pub fn new(message: impl Into<String>) -> Self {
+        InvalidParameter(message.into())
+    }
     /// What is wrong, for the user.
     pub fn message(&self) -> &str {
         &self.0

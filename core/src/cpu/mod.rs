@@ -22,7 +22,7 @@ pub(crate) mod plant;
 mod table;
 
 pub use data::{Observer, PackData, Sample};
-pub use isa::Isa;
+pub use isa::{Isa, IsaError};
 pub use table::{DesiredTable, TableKey};
 
 use crate::model::{Law, Method, Network, Pack};
