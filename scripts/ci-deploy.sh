@@ -29,7 +29,8 @@
 # CI_DEPLOY_CONTAINER=auto|image|context (auto: image if it can run, else context; image: a
 # failure to set up buildah is a failure); CI_DEPLOY_TARGET_DIR (cargo target folder of the
 # context build, default target/ci-deploy-context); DEBIAN_MIRROR (for debootstrap);
-# CI_DEPLOY_KEEP=1 keeps the temporary folder. About 5 minutes with the image, most of it the
+# CI_DEPLOY_KEEP=1 keeps the temporary folder; CI_DEPLOY_COLD=1 builds the image without the
+# host's cargo cache (a full release build inside it). About 5 minutes with the image, most of it the
 # release build inside it.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -279,11 +280,12 @@ deb_img=localhost/syncsweep-ci/debian:bookworm-slim
 rust_img=localhost/syncsweep-ci/rust:1-bookworm
 img=localhost/syncsweep:ci
 image_path() {
-  local c m d sysroot rootfs=$work/rootfs mirror=${DEBIAN_MIRROR:-http://deb.debian.org/debian}
+  local c m d sysroot cargo_home rootfs=$work/rootfs mirror=${DEBIAN_MIRROR:-http://deb.debian.org/debian}
   local ts
   if [ "$(id -u)" != 0 ]; then why="not root (the base images are made with debootstrap)"; return 2; fi
   need buildah debootstrap || return 2
   sysroot=$(rustc --print sysroot 2>/dev/null || true)
+  cargo_home=${CARGO_HOME:-$HOME/.cargo}
   if [ -z "$sysroot" ] || [ ! -x "$sysroot/bin/cargo" ]; then
     why="no Rust toolchain found (rustc --print sysroot) to put in the build image"; return 2
   fi
@@ -346,21 +348,43 @@ EOF
   [ -f /etc/ssl/certs/ca-certificates.crt ] && "${B[@]}" copy -q "$c" /etc/ssl/certs/ca-certificates.crt /etc/ssl/certs/ >/dev/null
   "${B[@]}" copy -q "$c" "$sysroot/bin" /usr/local/rust/bin >/dev/null
   "${B[@]}" copy -q "$c" "$sysroot/lib" /usr/local/rust/lib >/dev/null
-  "${B[@]}" config --env CARGO_HOME=/usr/local/cargo \
-    --env PATH=/usr/local/cargo/bin:/usr/local/rust/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin "$c"
+  # CARGO_HOME at the host's path, so that the host's registry (mounted below) gives every
+  # dependency the same source path and cargo finds the host's build of it fresh.
+  "${B[@]}" config --env CARGO_HOME="$cargo_home" \
+    --env PATH=/usr/local/rust/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin "$c"
   "${B[@]}" commit -q --rm "$c" "$rust_img" >/dev/null
   say "image: base $rust_img with $("$sysroot/bin/rustc" --version) ($((SECONDS - ts)) s)"
 
-  # The Dockerfile itself, as a user builds it (only the base images substituted).
+  # The Dockerfile itself, as a user builds it (only the base images substituted). Its
+  # `cargo build` runs with a warm cache, as a builder's cache mount would give it: a copy of
+  # the host's target/release at /src/target and the host's cargo registry, so that what the
+  # host compiled from the same sources and lock file is fresh, and cargo compiles only what
+  # differs (a file missing from the build context, for one). CI_DEPLOY_COLD=1 builds with
+  # neither.
   ts=$SECONDS
+  local vols=()
+  if [ "${CI_DEPLOY_COLD:-0}" != 1 ] && [ -d "$repo/target/release/deps" ] && [ -d "$cargo_home/registry" ]; then
+    mkdir -p "$work/target-cache"
+    cp -a --reflink=auto "$repo/target/release" "$work/target-cache/release"
+    vols=(-v "$work/target-cache:/src/target" -v "$cargo_home/registry:$cargo_home/registry")
+    # The build script records the commit and watches the git folder's HEAD and index (at
+    # their absolute paths): mounted read-only where they are, they read as unchanged, so the
+    # image's binary records the commit it was built from and nothing compiles again.
+    local g
+    for g in $( (git -C "$repo" rev-parse --absolute-git-dir
+                 git -C "$repo" rev-parse --path-format=absolute --git-common-dir) 2>/dev/null | sort -u); do
+      [ -d "$g" ] && vols+=(-v "$g:$g:ro")
+    done
+    say "image: cargo inside starts from a copy of the host's target/release and registry ($(du -sh "$work/target-cache" | cut -f1), $((SECONDS - ts)) s)"
+  fi
   say "image: buildah bud -f deploy/k8s/Dockerfile . (log: cargo inside) ..."
-  if ! timeout 2400 "${B[@]}" bud --isolation chroot --pull=never \
+  if ! timeout 2400 "${B[@]}" bud --isolation chroot --pull=never "${vols[@]}" \
       --build-arg RUST_IMAGE="$rust_img" --build-arg RUNTIME_IMAGE="$deb_img" \
       -f deploy/k8s/Dockerfile -t "$img" . >"$work/bud.log" 2>&1; then
     tail -n 40 "$work/bud.log"
     why="buildah bud -f deploy/k8s/Dockerfile failed (log above)"; return 1
   fi
-  say "image: built $img ($("${B[@]}" images --format '{{.Size}}' "$img")) in $((SECONDS - ts)) s; $(grep -m1 'Finished' "$work/bud.log" | sed 's/^ *//')"
+  say "image: built $img ($("${B[@]}" images --format '{{.Size}}' "$img")) in $((SECONDS - ts)) s; cargo compiled $(grep -c '^ *Compiling' "$work/bud.log" || true) crates ($(grep '^ *Compiling' "$work/bud.log" | awk '{print $2}' | tr '\n' ' ')); $(grep -m1 'Finished' "$work/bud.log" | sed 's/^ *//')"
 
   # syncsweep run sweeps/paper.toml in the image == the host binary's rows.
   c=$("${B[@]}" from -q "$img")

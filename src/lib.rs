@@ -5,7 +5,12 @@
 //!
 //! The data flow: a sweep file ([`sweep`]) expands into rows; each row becomes an immutable
 //! [`model::Network`]; an engine ([`engine::cpu`], [`engine::gpu`]) steps it with mutable
-//! per-network data, accumulating [`metrics`]; [`output`] streams one CSV row per network.
+//! per-network data, accumulating [`physics::metrics`]; [`output`] streams one CSV row per network.
+//!
+//! The entry points a program (the CLI, the Python package) needs are re-exported here:
+//! [`Sweep`] (a sweep file), [`Engine`] and [`EngineChoice`], [`run_sweep`] with
+//! [`RunOptions`] and [`Shard`] (a sweep into a results file), [`Error`] and [`Result`]. The
+//! layers below them stay reachable at their paths for the tests and benchmarks.
 //!
 //! ```
 //! use syncsweep::sweep::Sweep;
@@ -22,6 +27,11 @@
 // bench. A module imports only from the layers below it; tests/layers.rs reads every
 // `crate::` path of both crates and holds that order.
 pub use syncsweep_core::{model, physics, real};
+
+pub use engine::{Engine, EngineChoice};
+pub use error::{Error, Result};
+pub use runner::{run_sweep, RunOptions, RunReport, Shard};
+pub use sweep::Sweep;
 
 pub mod bench;
 pub mod check;

@@ -270,8 +270,20 @@ fn shared_desired_tables_change_no_bit() {
 // Lambda2 is written with 12 significant digits (the eigen-solver's accuracy).
 #[test]
 fn eigenvalues_lose_their_round_off() {
-    assert_eq!(syncsweep::model::network::topology::significant(8.000000000000004, 12), 8.0);
-    assert_eq!(syncsweep::model::network::topology::significant(0.9999999999999998, 12), 1.0);
-    assert_eq!(syncsweep::model::network::topology::significant(0.5857864376269049, 12), 0.585786437627);
-    assert_eq!(syncsweep::model::network::topology::significant(0.0, 12), 0.0);
+    assert_eq!(
+        syncsweep::model::network::topology::significant(8.000000000000004, 12),
+        8.0
+    );
+    assert_eq!(
+        syncsweep::model::network::topology::significant(0.9999999999999998, 12),
+        1.0
+    );
+    assert_eq!(
+        syncsweep::model::network::topology::significant(0.5857864376269049, 12),
+        0.585786437627
+    );
+    assert_eq!(
+        syncsweep::model::network::topology::significant(0.0, 12),
+        0.0
+    );
 }

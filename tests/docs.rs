@@ -1,6 +1,6 @@
 //! The documentation says what the code does: README's table of metric columns is the one
 //! `metrics::markdown_table` writes from `METRIC_COLUMNS` (names, units, meanings, in the
-//! writer's order). `SYNCSWEEP_BLESS=1 cargo test --test docs` rewrites it after a change there.
+//! writer's order). `SYNCSWEEP_BLESS=1 cargo test --release --test docs` rewrites it after a change there.
 
 use syncsweep::physics::metrics::markdown_table;
 

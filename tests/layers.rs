@@ -10,8 +10,18 @@ use std::path::Path;
 
 /// Bottom first. A module of layer `k` may import from layers `0..k` only.
 const LAYERS: [&str; 12] = [
-    "real", "model", "physics", "cpu", // the syncsweep-core crate
-    "interrupt", "engine", "check", "sweep", "output", "error", "runner", "bench",
+    "real",
+    "model",
+    "physics",
+    "cpu", // the syncsweep-core crate
+    "interrupt",
+    "engine",
+    "check",
+    "sweep",
+    "output",
+    "error",
+    "runner",
+    "bench",
 ];
 
 /// The module path of a file under its crate's `src/` (`model/robot/params.rs` -> model, robot,
@@ -118,9 +128,7 @@ fn violations(files: &[(String, String)]) -> Vec<String> {
             }
             let (a, b) = (node(&module), node(&path));
             if a != b && !b.starts_with(&format!("{a}::")) {
-                edges
-                    .entry((a, b))
-                    .or_insert_with(|| format!("{rel}:{ln}"));
+                edges.entry((a, b)).or_insert_with(|| format!("{rel}:{ln}"));
             }
         }
     }
@@ -161,7 +169,11 @@ fn imports_follow_the_layer_order() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(crate_src);
         sources(&root, &root, &mut files);
     }
-    assert!(files.len() > 50, "read {} files of core/src/ and src/", files.len());
+    assert!(
+        files.len() > 50,
+        "read {} files of core/src/ and src/",
+        files.len()
+    );
     // Every folder or file at the top of src/ is a layer (a new one must be placed).
     for (rel, _) in &files {
         let top = module_of(rel)[0].clone();

@@ -6,9 +6,9 @@ mod common;
 use common::*;
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
 use syncsweep::model::plant::{with_payload, PlantSpec, Spread};
-use syncsweep::physics::sensing::{normal_pair, philox2x32, Measured};
 use syncsweep::model::robot::RobotParams;
 use syncsweep::physics::metrics::Status;
+use syncsweep::physics::sensing::{normal_pair, philox2x32, Measured};
 use syncsweep::sweep::Sweep;
 
 /// The paper's network (ring, c = 1, rk4) over `duration` s with `dt`, plus `extra` TOML.

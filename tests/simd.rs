@@ -13,8 +13,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use syncsweep::check::{random_network, RandomNet};
-use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
 use syncsweep::engine::cpu::IsaError;
+use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
 use syncsweep::model::{Law, Method, Network};
 use syncsweep::physics::metrics::{Metrics, Status};
 

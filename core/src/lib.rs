@@ -11,8 +11,9 @@
 
 #![warn(missing_docs)]
 
-// The layers, bottom to top (tests/layers.rs holds the order across both crates).
-pub mod real;
+// The layers, bottom to top: real, model, physics, cpu (tests/layers.rs holds the order
+// across both crates).
+pub mod cpu;
 pub mod model;
 pub mod physics;
-pub mod cpu;
+pub mod real;

@@ -16,7 +16,10 @@ ARG RUNTIME_IMAGE=debian:bookworm-slim
 FROM ${RUST_IMAGE} AS build
 WORKDIR /src
 COPY . .
-RUN cargo build --release --locked --bin syncsweep
+# The binary is copied out of target/ in the same step, so that a builder may keep target/ in
+# a cache mount or volume (CI does) and the image still gets it.
+RUN cargo build --release --locked --bin syncsweep \
+ && cp target/release/syncsweep /usr/local/bin/syncsweep
 
 FROM ${RUNTIME_IMAGE}
 # libvulkan1: the Vulkan loader for the GPU engine (wgpu). The GPU driver's
@@ -27,6 +30,6 @@ RUN apt-get update \
  && apt-get install -y --no-install-recommends libvulkan1 \
  && rm -rf /var/lib/apt/lists/*
 ENV NVIDIA_DRIVER_CAPABILITIES=compute,utility,graphics
-COPY --from=build /src/target/release/syncsweep /usr/local/bin/syncsweep
+COPY --from=build /usr/local/bin/syncsweep /usr/local/bin/syncsweep
 COPY sweeps /usr/local/share/syncsweep/sweeps
 CMD ["syncsweep", "--help"]

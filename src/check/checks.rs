@@ -1,9 +1,10 @@
 //! The checks: each test kernel against its CPU twin on random inputs.
 
+use super::cases::Cases;
 use super::fixtures::{random_case, random_q, random_robot, random_state, single};
 use super::harness::{
-    as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PerNetwork, PoseOut,
-    StepNet, StepRobot, TrigOut,
+    as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PoseOut, StepNet,
+    StepRobot, TrigOut,
 };
 use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
 use crate::engine::cpu::Reference;
@@ -19,8 +20,7 @@ use crate::model::Method;
 use crate::physics::control::Evaluation;
 use crate::physics::disturbance::Side;
 use crate::real::Vec2;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 use std::f64::consts::PI;
 
 /// The device's trig accuracy: largest absolute error of `sin`, `cos` (arguments in
@@ -76,34 +76,31 @@ pub fn check_forward_kinematics(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    for k in 0..cases {
-        let robot = random_robot(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, k, cs| {
+        let robot = random_robot(rng);
         // One case in 8 cannot assemble (base too long): the flag must agree too.
         let mut robot_case = robot;
         if k % 8 == 7 {
             robot_case.l[4] = 0.6;
         }
-        let q = r32(random_q(&mut rng, &robot));
-        packed.push(&single(robot_case));
-        input.push(GpuPoseIn { q: f32v(&q) });
+        let q = r32(random_q(rng, &robot));
         let rb = RobotParams {
             l: robot_case.l.map(|x| x as f32 as f64),
             ..robot_case
         };
-        cpu.push((Pose::checked(&rb, &q, 0.0).ok(), kappa(&rb, &q)));
-    }
-    let out: Vec<PoseOut> =
-        e.run_per_case("test_forward_kinematics", &packed, as_floats(&input))?;
+        cs.push(
+            &single(robot_case),
+            GpuPoseIn { q: f32v(&q) },
+            (Pose::checked(&rb, &q, 0.0).ok(), kappa(&rb, &q)),
+        );
+    })
+    .run_per_case::<PoseOut>(e, "test_forward_kinematics")?;
     const R: &str =
         "64 unit kappa: angle rounding 2 pi U, ~10 flops, circle intersection amplified by kappa";
     let mut p = Quantity::new("forward_kinematics", "P (m)", R);
     let mut th = Quantity::new("forward_kinematics", "theta3,4 (rad)", R);
     let mut ok = Quantity::new("forward_kinematics", "assembles", "exact");
-    for (k, ((c, kap), o)) in cpu.iter().zip(&out).enumerate() {
+    for (k, ((c, kap), o)) in out.iter().enumerate() {
         ok.same(o.assembles, c.is_some(), || format!("case {k}"));
         if let (Some(c), Some(kap)) = (c, kap) {
             let tol = 64.0 * unit * kap;
@@ -131,12 +128,8 @@ pub fn check_reduced_dynamics(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let robot = random_robot(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let robot = random_robot(rng);
         let rb32 = RobotParams {
             m: robot.m.map(|x| x as f32 as f64),
             l: robot.l.map(|x| x as f32 as f64),
@@ -144,21 +137,20 @@ pub fn check_reduced_dynamics(
             inertia: robot.inertia.map(|x| x as f32 as f64),
             g: robot.g as f32 as f64,
         };
-        let q = r32(random_q(&mut rng, &robot));
+        let q = r32(random_q(rng, &robot));
         let qd = r32(Vec2::new(
             rng.random_range(-10.0..10.0),
             rng.random_range(-10.0..10.0),
         ));
-        packed.push(&single(robot));
-        input.push(GpuJointStateIn {
+        let input = GpuJointStateIn {
             q: f32v(&q),
             q_dot: f32v(&qd),
-        });
+        };
         let dy = Dynamics::checked(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
-        cpu.push((dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32));
-    }
-    let out: Vec<DynamicsOut> =
-        e.run_per_case("test_reduced_dynamics", &packed, as_floats(&input))?;
+        let cpu = (dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32);
+        cs.push(&single(robot), input, cpu);
+    })
+    .run_per_case::<DynamicsOut>(e, "test_reduced_dynamics")?;
     let mut qd = Quantity::new(
         "reduced_dynamics",
         "D (kg m^2)",
@@ -184,7 +176,7 @@ pub fn check_reduced_dynamics(
         "passive (rad/s)",
         "64 unit kappa^2 of |q_dot|",
     );
-    for (k, ((dy, kap, qdmax, rb), o)) in cpu.iter().zip(&out).enumerate() {
+    for (k, ((dy, kap, qdmax, rb), o)) in out.iter().enumerate() {
         let dmax = dy.d.amax();
         let gscale = rb.g
             * (rb.m[0] * rb.lc[0]
@@ -237,27 +229,25 @@ pub fn check_desired(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let robot = random_robot(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let robot = random_robot(rng);
         let rb32 = RobotParams {
             l: robot.l.map(|x| x as f32 as f64),
             ..robot
         };
         let t = rng.random_range(0.0..4.4f64) as f32 as f64;
-        packed.push(&single(robot));
-        input.push(GpuDesiredIn { t: t as f32 });
         let traj = Trajectory::default();
         // The scale of the rates: their largest values along the whole path.
         let (_, pd, pdd) = traj.point(2.0);
         let d = traj.desired_checked(&rb32, t);
         let kap = d.map_or(1.0, |d| ik_kappa(&rb32, &d.q, &d.p));
-        cpu.push((d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())));
-    }
-    let out: Vec<DesiredOut> = e.run_per_case("test_desired", &packed, as_floats(&input))?;
+        cs.push(
+            &single(robot),
+            GpuDesiredIn { t: t as f32 },
+            (d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())),
+        );
+    })
+    .run_per_case::<DesiredOut>(e, "test_desired")?;
     let mut qp = Quantity::new(
         "desired",
         "P_des (m)",
@@ -279,7 +269,7 @@ pub fn check_desired(
         "64 unit kappa_ik of kappa_ik (|P_ddot| + |P_dot|^2)/L1^2 + |q_ddot|: q_dot enters squared",
     );
     let mut ok = Quantity::new("desired", "reachable", "exact");
-    for (k, ((d, kap, pd, pdd), o)) in cpu.iter().zip(&out).enumerate() {
+    for (k, ((d, kap, pd, pdd), o)) in out.iter().enumerate() {
         ok.same(o.reachable, d.is_some(), || format!("case {k}"));
         let Some(d) = d else { continue };
         let l1 = 0.08;
@@ -318,15 +308,10 @@ pub fn check_network_accelerations(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut head = Vec::new();
-    let mut states = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let net = random_case(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let net = random_case(rng);
         let n = net.robots();
-        let (q, qd) = random_state(&mut rng, &net);
+        let (q, qd) = random_state(rng, &net);
         // Stage times on pulse edges half the time.
         let t = if rng.random_bool(0.5) && !net.disturbances.is_empty() {
             let d = net.disturbances[0];
@@ -339,17 +324,16 @@ pub fn check_network_accelerations(
         } else {
             Side::Left
         };
-        packed.push(&net);
-        head.push(GpuAccelIn {
+        let head = GpuAccelIn {
             t: t as f32,
             side: side_code(side) as f32,
-        });
-        for i in 0..n {
-            states.push(GpuJointStateIn {
+        };
+        let states: Vec<_> = (0..n)
+            .map(|i| GpuJointStateIn {
                 q: f32v(&q[i]),
                 q_dot: f32v(&qd[i]),
-            });
-        }
+            })
+            .collect();
         let mut reference = Reference::new(&net);
         let out = reference
             .evaluate(t, side, &q, &qd, Evaluation::Sample)
@@ -357,11 +341,10 @@ pub fn check_network_accelerations(
         let ok = out.is_some();
         let out = out.unwrap_or_else(|| crate::physics::control::RhsOut::new(n));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
-        cpu.push((net, out, ok, s, kap, qd));
-    }
-    let input = [as_floats(&head), as_floats(&states)].concat();
-    let out: PerNetwork<AccelRobot, AccelNet> =
-        e.run_per_network("test_network_accelerations", &packed, &input)?;
+        let cpu = (net.clone(), out, ok, s, kap, qd);
+        cs.push_network(&net, head, &states, cpu);
+    })
+    .run_per_network::<AccelRobot, AccelNet>(e, "test_network_accelerations")?;
     let mut qa = Quantity::new(
         "network_accelerations",
         "q_ddot (rad/s^2)",
@@ -374,15 +357,14 @@ pub fn check_network_accelerations(
     );
     let mut qp = Quantity::new("network_accelerations", "P (m)", "64 unit kappa of 0.5 m");
     let mut ok = Quantity::new("network_accelerations", "status", "exact");
-    for (k, (net, o, good, s, kap, qd)) in cpu.iter().enumerate() {
-        let g = &out.nets[k];
+    for (k, ((net, o, good, s, kap, qd), g, robots)) in out.iter().enumerate() {
         ok.same(g.ok, *good, || format!("case {k}"));
         if !good {
             continue;
         }
         // One state per robot of `net`.
         for (i, qd) in qd.iter().enumerate() {
-            let r = out.robot(&packed, k, i);
+            let r = &robots[i];
             let dy = Dynamics::checked(&net.robot, &net.q0[0], &Vec2::zeros(), 1e-6).ok();
             let dscale = dy.map_or(0.07, |d| d.d.amax()).max(0.07);
             let tau_scale = dscale * s + 0.07 * 2.0 * qd.amax() * qd.amax().max(1.0) + 2.0;
@@ -415,13 +397,8 @@ pub fn check_rk_step(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut head = Vec::new();
-    let mut states = Vec::new();
-    let mut cpu = Vec::new();
-    for case in 0..cases {
-        let mut net = random_case(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, case, cs| {
+        let mut net = random_case(rng);
         if case % 3 == 0 {
             // dopri5 at tolerances from the GPU's tightest to loose ones.
             let st = &mut net.stepping;
@@ -430,12 +407,12 @@ pub fn check_rk_step(
             st.atol = (st.rtol * 1e-2) as f32 as f64;
         }
         let n = net.robots();
-        let (q, qd) = random_state(&mut rng, &net);
+        let (q, qd) = random_state(rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
         let mut reference = Reference::new(&net);
         let Some(out) = reference.evaluate(t, Side::Right, &q, &qd, Evaluation::Sample) else {
-            continue;
+            return;
         };
         let qdd0: Vec<_> = out.q_ddot.iter().map(|x| r32(*x)).collect();
         let (ok, q_new, qd_new) = match reference.step(t, h, &q, &qd, &qdd0) {
@@ -445,22 +422,21 @@ pub fn check_rk_step(
         let err = (ok && net.stepping.method == Method::Dopri5)
             .then(|| reference.dopri5_error(t, h, &q, &qd));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
-        packed.push(&net);
-        head.push(GpuStepIn {
+        let head = GpuStepIn {
             t: t as f32,
             h: h as f32,
-        });
-        for i in 0..n {
-            states.push(GpuStepStateIn {
+        };
+        let states: Vec<_> = (0..n)
+            .map(|i| GpuStepStateIn {
                 q: f32v(&q[i]),
                 q_dot: f32v(&qd[i]),
                 q_ddot: f32v(&qdd0[i]),
-            });
-        }
-        cpu.push((n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping));
-    }
-    let input = [as_floats(&head), as_floats(&states)].concat();
-    let out: PerNetwork<StepRobot, StepNet> = e.run_per_network("test_rk_step", &packed, &input)?;
+            })
+            .collect();
+        let cpu = (n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping);
+        cs.push_network(&net, head, &states, cpu);
+    })
+    .run_per_network::<StepRobot, StepNet>(e, "test_rk_step")?;
     let mut qq = Quantity::new(
         "rk_step",
         "q_new (rad)",
@@ -473,13 +449,15 @@ pub fn check_rk_step(
         "dopri5 error norm",
         "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
     );
-    for (k, (n, qn, vn, good, s, kap, h, q, qd, err, st)) in cpu.iter().enumerate() {
-        ok.same(out.nets[k].ok, *good, || format!("case {k}"));
+    for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, st), net_out, robots)) in
+        out.iter().enumerate()
+    {
+        ok.same(net_out.ok, *good, || format!("case {k}"));
         if !good {
             continue;
         }
         if let Some(err) = err {
-            let g = out.nets[k].err;
+            let g = net_out.err;
             match err {
                 None => qe.same(g, -1.0, || format!("case {k} end singular")),
                 Some(c) => {
@@ -509,7 +487,7 @@ pub fn check_rk_step(
         }
         let tol = 64.0 * unit * kap;
         for i in 0..*n {
-            let r = out.robot(&packed, k, i);
+            let r = &robots[i];
             let sq = q[i].amax() + h * qd[i].amax() + h * h * s;
             let sv = qd[i].amax() + h * s;
             for c in 0..2 {

@@ -95,11 +95,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let strength = rng.random_range(0.0..3.0);
     let coupling = Coupling::new(scheme, &random_topology(rng, n), strength, n)
         .expect("c >= 0 couplings invert");
-    let law = if rng.random_bool(0.7) {
-        Law::ComputedTorque
-    } else {
-        Law::PdPlus
-    };
+    let law = draw_law(rng);
     let shared = rng.random_bool(0.5);
     let draw_gains = |rng: &mut ChaCha8Rng| match law {
         Law::ComputedTorque => {
@@ -309,6 +305,28 @@ pub fn with_dopri5(mut net: Network, rtol: f64, atol: f64) -> Network {
     net.stepping.rtol = rtol as f32 as f64;
     net.stepping.atol = atol as f32 as f64;
     net
+}
+
+/// How often the random networks have each law: computed torque (the paper's) most. Every law
+/// has its weight here, so that `syncsweep check` and the GPU tests cover a new one.
+fn law_weight(law: Law) -> f64 {
+    match law {
+        Law::ComputedTorque => 0.7,
+        Law::PdPlus => 0.3,
+    }
+}
+
+/// A law drawn with the weights of [`law_weight`].
+fn draw_law(rng: &mut impl Rng) -> Law {
+    let total: f64 = Law::ALL.iter().map(|&l| law_weight(l)).sum();
+    let mut u = rng.random_range(0.0..total);
+    for law in Law::ALL {
+        if u < law_weight(law) {
+            return law;
+        }
+        u -= law_weight(law);
+    }
+    Law::ALL[Law::ALL.len() - 1]
 }
 
 /// The paper's network under `dopri5` made to give up at its first step: a stiff loop

@@ -136,13 +136,6 @@ pub(super) struct PerNetwork<R, N> {
     pub nets: Vec<N>,
 }
 
-impl<R, N> PerNetwork<R, N> {
-    /// The record of robot `i` of network `k` of `packed`.
-    pub fn robot(&self, packed: &Packed, k: usize, i: usize) -> &R {
-        &self.robots[packed.nets[k].robot_offset as usize + i]
-    }
-}
-
 /// `test_trig`, per case of input `[x, y, x']`: `sin(x)`, `cos(x)`, `atan2(y, x')`.
 pub(super) struct TrigOut {
     pub sin: f64,

@@ -2,16 +2,16 @@
 //! samples fed to both, every column of `METRIC_COLUMNS` that a sample accumulates compared
 //! with the bound of its kind.
 
+use super::cases::Cases;
 use super::fixtures::random_case;
 use super::harness::{as_floats, f32v, r32};
 use super::tolerance::{Quantity, U};
-use crate::engine::gpu::layout::GpuNetState;
-use crate::engine::gpu::packing::{finish, Packed};
+use crate::engine::gpu::packing::finish;
 use crate::engine::gpu::test_records::{GpuSampleIn, GpuSampleRobotIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::physics::metrics::{Agreement, MetricAccumulator, Status, METRIC_COLUMNS};
 use crate::real::Vec2;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
@@ -22,12 +22,8 @@ pub fn check_metrics(
     seed: u64,
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input: Vec<f32> = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let mut net = random_case(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let mut net = random_case(rng);
         let n = net.robots();
         let samples = rng.random_range(5..60);
         net.stepping.dt = 0.01;
@@ -46,10 +42,8 @@ pub fn check_metrics(
         ms.t_from = ms.t_from as f32 as f64;
         ms.t_to = ms.t_to as f32 as f64;
         let eps = ms.eps_sync;
-        let mut p32 = packed.clone();
-        let k = p32.push(&net);
-        p32.nets[k].trace_offset = input.len() as u32;
-        packed = p32;
+        // The case's samples, at its network's trace_offset.
+        let mut trace: Vec<f32> = Vec::new();
         let steps = net.stepping.fixed_steps();
         let mut acc = MetricAccumulator::new(net.metrics);
         let base = Vec2::new(0.14, 0.21);
@@ -84,16 +78,16 @@ pub fn check_metrics(
                 .map(|i| {
                     r32(base
                         + if i == 0 || sync_near {
-                            off(true, &mut rng)
+                            off(true, rng)
                         } else {
-                            off(false, &mut rng) * 1.0 + Vec2::new(2.0 * eps, 0.0)
+                            off(false, rng) * 1.0 + Vec2::new(2.0 * eps, 0.0)
                         })
                 })
                 .collect();
             let p_des = r32(if track_near {
-                base + off(true, &mut rng)
+                base + off(true, rng)
             } else {
-                base + Vec2::new(0.0, 3.0 * eps) + off(true, &mut rng)
+                base + Vec2::new(0.0, 3.0 * eps) + off(true, rng)
             });
             let tau: Vec<Vec2<f64>> = (0..n)
                 .map(|_| {
@@ -108,26 +102,26 @@ pub fn check_metrics(
                 dt: dt as f32,
                 p_des: f32v(&p_des),
             };
-            input.extend_from_slice(as_floats(&[head]));
+            trace.extend_from_slice(as_floats(&[head]));
             for i in 0..n {
                 let robot = GpuSampleRobotIn {
                     p: f32v(&p[i]),
                     tau: f32v(&tau[i]),
                 };
-                input.extend_from_slice(as_floats(&[robot]));
+                trace.extend_from_slice(as_floats(&[robot]));
             }
             acc.sample(t, dt, &p, &p_des, &tau, true);
         }
-        cpu.push((acc.finish(0, 0, Status::Ok), steps, net.clone()));
-    }
-    let init = vec![GpuNetState::zeroed_state(); cases];
-    let (_, st) = e.run_test_kernel("test_metrics", &packed, &input, 0, Some(&init))?;
+        let cpu = (acc.finish(0, 0, Status::Ok), steps, net.clone());
+        cs.push_trace(&net, &trace, cpu);
+    })
+    .run_net_states(e, "test_metrics")?;
     // One quantity per kind of metric (METRIC_COLUMNS' agreement), so that every column the
     // kernel accumulates is compared, a new one included.
     let mut by_kind: Vec<(Agreement, Quantity)> = Vec::new();
     let mut presence = Quantity::new("metrics sample", "presence", "exact");
-    for (k, (c, steps, net)) in cpu.iter().enumerate() {
-        let g = finish(&st[k], None);
+    for (k, ((c, steps, net), st)) in out.iter().enumerate() {
+        let g = finish(st, None);
         let dur = 0.01 * *steps as f64;
         for col in &METRIC_COLUMNS {
             let Some(bound) = sample_bound(col.agreement, *steps, dur) else {

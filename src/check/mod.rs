@@ -13,10 +13,12 @@
 //! The module is split by job: `fixtures` (random robots, states and networks, the paper's
 //! network, the batches of whole runs), `tolerance` ([`Quantity`], the conditioning measures
 //! and [`compare_rows`]), `harness` (running the test kernels and decoding their outputs),
-//! `checks` (one function per kernel), `sensing` (the plant mode's noise and measurement) and
-//! `report` ([`check`] and [`CheckReport`]). Every item
-//! is re-exported here, at the paths it has always had.
+//! `cases` (the scaffold the checks share: seeded random cases, packed, run, paired with their
+//! references), `checks` (one function per kernel), `sensing` (the plant mode's noise and
+//! measurement) and `report` ([`check`] and [`CheckReport`]). Every item is re-exported here,
+//! at the paths it has always had.
 
+mod cases;
 mod checks;
 mod fixtures;
 mod harness;
@@ -29,11 +31,11 @@ pub use checks::{
     check_desired, check_forward_kinematics, check_network_accelerations, check_reduced_dynamics,
     check_rk_step, check_trig, device_unit,
 };
-pub use metric_sample::check_metrics;
 pub use fixtures::{
     check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,
     with_dopri5, with_random_plant, RandomNet, PAPER_ROWS,
 };
+pub use metric_sample::check_metrics;
 pub use report::{check, CheckReport};
 pub use sensing::{check_measure, check_noise};
 pub use tolerance::{compare_rows, kappa, Quantity, RowTolerance, ROW_TOLERANCE, U};

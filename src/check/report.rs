@@ -4,8 +4,8 @@ use super::checks::{
     check_desired, check_forward_kinematics, check_network_accelerations, check_reduced_dynamics,
     check_rk_step, check_trig,
 };
-use super::metric_sample::check_metrics;
 use super::fixtures::{check_batch, PAPER_ROWS};
+use super::metric_sample::check_metrics;
 use super::sensing::{check_measure, check_noise};
 use super::tolerance::{compare_rows, Quantity, ROW_TOLERANCE, U};
 use crate::engine::cpu;

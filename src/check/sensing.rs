@@ -1,16 +1,16 @@
 //! The plant mode's sensing on the device (plant.wgsl against src/plant.rs and
 //! engine/cpu/plant.rs): the noise generator and the measurement, noise and encoder.
 
+use super::cases::Cases;
 use super::fixtures::single;
-use super::harness::{as_floats, f32v, r32, MeasureOut, NoiseOut};
+use super::harness::{f32v, r32, MeasureOut, NoiseOut};
 use super::tolerance::{Quantity, U};
-use crate::engine::gpu::packing::Packed;
 use crate::engine::gpu::test_records::{GpuMeasureIn, GpuNoiseIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::model::robot::RobotParams;
 use crate::physics::sensing::{noise_key, Measured};
 use crate::real::Vec2;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
@@ -69,26 +69,21 @@ pub fn check_noise(
     cases: usize,
 ) -> Result<Vec<Quantity>, GpuError> {
     use crate::physics::sensing::{normal_pair, philox2x32};
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..cases {
-        let d = NoiseDraw::random(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let d = NoiseDraw::random(rng);
         let (seed, key, robot, what, m) = (d.seed, d.key(), d.robot, d.what, d.m);
-        packed.push(&single(RobotParams::default()));
-        input.push(d.gpu());
         let words = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
-        cpu.push((words, normal_pair(seed, robot, what, m), key));
-    }
-    let out: Vec<NoiseOut> = e.run_per_case("test_noise", &packed, as_floats(&input))?;
+        let cpu = (words, normal_pair(seed, robot, what, m), key);
+        cs.push(&single(RobotParams::default()), d.gpu(), cpu);
+    })
+    .run_per_case::<NoiseOut>(e, "test_noise")?;
     let mut w = Quantity::new("noise", "philox2x32 words", "exact");
     let mut z = Quantity::new(
         "noise",
         "normal_pair",
         "abs sqrt(2 U) + 16 unit (1 + |z|) (f32 Box-Muller)",
     );
-    for (k, ((words, zc, key), o)) in cpu.iter().zip(&out).enumerate() {
+    for (k, ((words, zc, key), o)) in out.iter().enumerate() {
         w.same(o.words, *words, || format!("case {k} (key {key:#x})"));
         for j in 0..2 {
             let tol = normal_tol(unit, zc[j]);
@@ -123,13 +118,9 @@ pub fn check_measure(
         measured: Vec2<f64>,
         delta: f64,
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut packed = Packed::default();
-    let mut input = Vec::new();
-    let mut cpu = Vec::new();
     let f32_of = |x: f64| x as f32 as f64;
-    for _ in 0..cases {
-        let d = NoiseDraw::random(&mut rng);
+    let out = Cases::draw(seed, cases, |rng, _, cs| {
+        let d = NoiseDraw::random(rng);
         let (seed, robot, what, m) = (d.seed, d.robot, d.what, d.m);
         let noisy = rng.random_bool(0.75);
         // A noisy network may have one of its two levels at 0.
@@ -149,9 +140,8 @@ pub fn check_measure(
         } else {
             f32_of(2.0 * PI / 2f64.powf(rng.random_range(8.0..20.0)))
         };
-        packed.push(&single(RobotParams::default()));
         let n = d.gpu();
-        input.push(GpuMeasureIn {
+        let input = GpuMeasureIn {
             x: f32v(&x),
             sigma: sigma as f32,
             noisy: noisy as u32 as f32,
@@ -161,8 +151,8 @@ pub fn check_measure(
             what: n.what,
             m: n.m,
             delta: delta as f32,
-        });
-        cpu.push(Case {
+        };
+        let cpu = Case {
             x,
             sigma,
             z: if noisy {
@@ -172,9 +162,10 @@ pub fn check_measure(
             },
             measured: measure::<f64>(noisy, &[seed], x, sigma, robot, what, m),
             delta,
-        });
-    }
-    let out: Vec<MeasureOut> = e.run_per_case("test_measure", &packed, as_floats(&input))?;
+        };
+        cs.push(&single(RobotParams::default()), input, cpu);
+    })
+    .run_per_case::<MeasureOut>(e, "test_measure")?;
     let mut meas = Quantity::new(
         "measure",
         "measured value",
@@ -185,7 +176,7 @@ pub fn check_measure(
         "quantise",
         "rel 2 U of delta k, k the reference's count or, within f32 rounding of a half step, its neighbour",
     );
-    for (i, (c, o)) in cpu.iter().zip(&out).enumerate() {
+    for (i, (c, o)) in out.iter().enumerate() {
         for j in 0..2 {
             let y = c.measured[j];
             let tol = c.sigma * normal_tol(unit, c.z[j]) + 2.0 * U * (c.x[j].abs() + y.abs());

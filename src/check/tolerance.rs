@@ -4,7 +4,7 @@
 
 use crate::engine::cpu;
 use crate::model::robot::{Dynamics, Pose, RobotParams};
-use crate::model::{Law, Method, Network};
+use crate::model::{Method, Network};
 use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use std::f64::consts::PI;
@@ -161,9 +161,11 @@ pub(super) fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f
         let dinv = dy.d.try_inverse().unwrap().amax() * 2.0;
         let fmax: f64 = net.disturbances.iter().map(|d| d.force.amax()).sum();
         let terms = g.kp.amax() * 2.0 * PI + g.kd.amax() * (qd[i].amax() + des.q_dot.amax());
-        let si = match net.law {
-            Law::ComputedTorque => terms,
-            Law::PdPlus => dinv * (terms + dy.c.amax() * 2.0 * (qd[i].amax() + des.q_dot.amax())),
+        // A law that does not cancel the dynamics solves D e_ddot = ... with C q_dot in it.
+        let si = if net.law.cancels_dynamics() {
+            terms
+        } else {
+            dinv * (terms + dy.c.amax() * 2.0 * (qd[i].amax() + des.q_dot.amax()))
         } + dinv * dy.jp.amax() * 2.0 * fmax
             + des.q_ddot.amax();
         s = s.max(si);
@@ -263,7 +265,7 @@ impl StepReferences {
 /// at the step times, so each quantity may differ by what the step sequence itself changes,
 /// on top of the fixed-step tolerance: twice the largest error, against a run at rtol 1e-10,
 /// of the CPU row and of its runs at its tolerances scaled by 0.8 and 1.25
-/// ([`StepReferences`]): the GPU's row must be as accurate as a CPU run at about
+/// (`StepReferences`): the GPU's row must be as accurate as a CPU run at about
 /// those tolerances, not equal to one sequence of steps. Its step count must lie within the
 /// CPU's at tolerances from 1/4 to 4 times the row's, give or take 8 steps
 /// ([`RowTolerance::adaptive_span`]). Sums over steps (`sync_iae`,

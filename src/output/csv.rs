@@ -5,7 +5,7 @@
 //! and which block of rows a file holds and what made them (version, commit, engine,
 //! precision), so that `merge` and `--resume` refuse files of another sweep or maker. It holds
 //! nothing that varies between runs; what does (time, command, threads, adapter) is on the
-//! `# run` lines of [`super::provenance`], one before the rows of each session. Without those
+//! `# run` lines of `output::provenance`, one before the rows of each session. Without those
 //! lines a merged set of shards is byte for byte the file an unsharded run writes.
 
 use super::provenance::Maker;

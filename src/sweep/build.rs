@@ -381,20 +381,16 @@ fn plant(
     let Some(plant) = spec.plant(model, n) else {
         return Ok(None);
     };
-    // The sampled controller of MODEL.md 9 is written for computed torque.
-    match law {
-        Law::ComputedTorque => {}
-        Law::PdPlus => {
-            return Err(e(
-                Key::CONTROL_LAW,
-                format!(
-                    "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
-                     plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, \
-                     or use computed_torque",
-                    law.name()
-                ),
-            ));
-        }
+    if !law.has_plant_controller() {
+        return Err(e(
+            Key::CONTROL_LAW,
+            format!(
+                "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
+                 plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, or \
+                 use computed_torque",
+                law.name()
+            ),
+        ));
     }
     if stepping.method.is_adaptive() {
         return Err(e(

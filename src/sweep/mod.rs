@@ -263,7 +263,7 @@ impl Sweep {
     }
 
     /// The network of row `row` for its run: the one the validation built, taken (each row of
-    /// a sweep of at most [`KEEP_ROBOTS`] robots is built once), or else built now. `vals` are
+    /// a sweep of at most `KEEP_ROBOTS` robots is built once), or else built now. `vals` are
     /// [`Sweep::assignment`]`(row)`.
     pub fn take_network(
         &self,

@@ -1,8 +1,6 @@
 //! The sweep file (TOML): every parameter, its default, what it accepts, and how a value, a
 //! list or a range of values is written. See `docs/SWEEPS.md` for the user's view.
 
-use super::spec_values::expected;
-pub(crate) use super::spec_values::values;
 use super::value::Value;
 use std::borrow::Cow;
 use std::f64::consts::PI;
@@ -21,6 +19,22 @@ pub enum Kind {
     Flag,
     /// An array of arrays of numbers (not sweepable).
     Matrix,
+}
+
+impl Kind {
+    /// What a parameter of this kind accepts, as messages and the docs say it.
+    pub(crate) fn expected(&self) -> String {
+        match self {
+            Kind::Real(Bound::Any) => "a finite number".into(),
+            Kind::Real(Bound::NonNeg) => "a number >= 0".into(),
+            Kind::Real(Bound::Pos) => "a number > 0".into(),
+            Kind::Real(Bound::Unit) => "a number in [0, 1]".into(),
+            Kind::Int(lo, hi) => format!("a whole number in [{lo}, {hi}]"),
+            Kind::Choice(names) => format!("one of {}", names.join(", ")),
+            Kind::Flag => "true or false".into(),
+            Kind::Matrix => "an array of arrays of numbers".into(),
+        }
+    }
 }
 
 /// The admissible range of a real parameter.
@@ -445,7 +459,7 @@ pub fn markdown_table() -> String {
             .replace("disturbance1.", "[[disturbance]] ");
         s.push_str(&format!(
             "| `{name}` | `{default}` | {} | {} |\n",
-            expected(&d.kind),
+            d.kind.expected(),
             d.doc
         ));
     }

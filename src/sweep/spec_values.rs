@@ -5,26 +5,12 @@ use super::spec::{range_value, Bound, Key, Kind, ParamDef, Values};
 use super::value::Value;
 use std::fmt;
 
-/// What a parameter of `kind` accepts, as messages and the docs say it.
-pub(super) fn expected(kind: &Kind) -> String {
-    match kind {
-        Kind::Real(Bound::Any) => "a finite number".into(),
-        Kind::Real(Bound::NonNeg) => "a number >= 0".into(),
-        Kind::Real(Bound::Pos) => "a number > 0".into(),
-        Kind::Real(Bound::Unit) => "a number in [0, 1]".into(),
-        Kind::Int(lo, hi) => format!("a whole number in [{lo}, {hi}]"),
-        Kind::Choice(names) => format!("one of {}", names.join(", ")),
-        Kind::Flag => "true or false".into(),
-        Kind::Matrix => "an array of arrays of numbers".into(),
-    }
-}
-
 /// Checks a scalar TOML value against `kind`; the message is a [`SpecError`]'s, which the
 /// caller completes with the file and the key.
 ///
 /// [`SpecError`]: super::SpecError
 pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String> {
-    let bad = |got: &dyn fmt::Display| format!("expected {}, got {got}", expected(kind));
+    let bad = |got: &dyn fmt::Display| format!("expected {}, got {got}", kind.expected());
     match kind {
         Kind::Real(bound) => {
             let x = match v {
@@ -61,7 +47,7 @@ pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, 
             )),
             toml::Value::String(s) => Err(format!(
                 "unknown value \"{s}\"; expected {}",
-                expected(kind)
+                kind.expected()
             )),
             other => Err(bad(other)),
         },
@@ -104,7 +90,7 @@ pub(crate) fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> 
             if items.is_empty() {
                 return Err(format!(
                     "an empty list gives no rows; expected {} or a list of them",
-                    expected(&def.kind)
+                    def.kind.expected()
                 ));
             }
             let list = items
@@ -129,7 +115,7 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
     if !matches!(def.kind, Kind::Real(_) | Kind::Int(..)) {
         return Err(format!(
             "a range needs a numeric parameter; expected {}",
-            expected(&def.kind)
+            def.kind.expected()
         ));
     }
     for k in t.keys() {

@@ -62,6 +62,14 @@ impl Law {
             Law::PdPlus => false,
         }
     }
+    /// Whether the plant mode's sampled controller (MODEL.md 9) is defined for the law: it
+    /// solves its row of the coupling loop with computed torque's error dynamics.
+    pub const fn has_plant_controller(&self) -> bool {
+        match self {
+            Law::ComputedTorque => true,
+            Law::PdPlus => false,
+        }
+    }
     /// Parses a name from a sweep file.
     pub fn parse(s: &str) -> Option<Law> {
         Law::ALL.into_iter().find(|l| l.name() == s)

@@ -244,7 +244,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
 ];
 
 /// README's table of the result columns (Markdown), written from [`METRIC_COLUMNS`]
-/// (`tests/docs.rs` holds README to it; `SYNCSWEEP_BLESS=1 cargo test --test docs` rewrites it).
+/// (`tests/docs.rs` holds README to it; `SYNCSWEEP_BLESS=1 cargo test --release --test docs` rewrites it).
 pub fn markdown_table() -> String {
     let mut s = String::from("| column | unit | meaning |\n|---|---|---|\n");
     for c in &METRIC_COLUMNS {

@@ -9,7 +9,7 @@
 //!   2, 4 or 8 networks. They are the fast engine.
 //!
 //! A lane type is exactly `W` copies of `f64`: every operation, `sin_cos` included, is the
-//! `f64` operation applied lane by lane (see [`lanes`]), and no operation is fused or
+//! `f64` operation applied lane by lane (see `real::lanes`), and no operation is fused or
 //! reordered, so lane `i` of a result is bit for bit the `f64` result on lane `i` of the
 //! inputs. That is what makes the vector engine's rows equal the reference's, not merely close.
 //!

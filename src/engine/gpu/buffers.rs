@@ -201,7 +201,10 @@ impl GpuEngine {
         });
         let v = self.map_staging::<T>(&src.buffer, &staging, size);
         let mut p = self.pool.lock().unwrap_or_else(|e| e.into_inner());
-        if p.staging.as_ref().is_none_or(|old| old.size() < staging.size()) {
+        if p.staging
+            .as_ref()
+            .is_none_or(|old| old.size() < staging.size())
+        {
             p.staging = Some(staging);
         }
         v

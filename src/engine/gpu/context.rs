@@ -109,7 +109,7 @@ pub fn list_adapters() -> Vec<AdapterReport> {
     a.iter().map(report).collect()
 }
 
-/// The adapter [`pick`] would take, without opening a device.
+/// The adapter `pick` would take, without opening a device.
 pub fn best_adapter(name: Option<&str>) -> Result<AdapterReport, GpuError> {
     pick(&instance(), name).map(|a| report(&a))
 }

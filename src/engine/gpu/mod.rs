@@ -12,9 +12,9 @@
 
 mod buffers;
 mod context;
+pub(crate) mod layout;
 mod options;
 pub(crate) mod packing;
-pub(crate) mod layout;
 pub(crate) mod pipelines;
 pub(crate) mod prelude;
 pub(crate) mod test_records;

@@ -42,7 +42,7 @@ impl GpuOptions {
     /// The defaults with the settings of `spec`, `key=value` pairs joined by `:`
     /// (`wg=128:spd=400`): `wg` invocations (networks) per workgroup, 1 to 1024; `spd` steps
     /// per dispatch, `dps` dispatches per submission, both at least 1; `cap` the private-array
-    /// capacity, one of [`CAPACITIES`] (networks larger than it take the smallest that fits);
+    /// capacity, one of `CAPACITIES` (4, 16, 64) (networks larger than it take the smallest that fits);
     /// `spec` the work (robot-stage evaluations) from which a group gets its own specialised
     /// pipeline, 0 for always. `bench --engines gpu:SPEC` measures a tuning.
     pub fn parse(spec: &str) -> Result<GpuOptions, crate::engine::EngineError> {
@@ -104,7 +104,6 @@ impl GpuOptions {
         parts.join(":")
     }
 }
-
 
 #[cfg(test)]
 mod tests {

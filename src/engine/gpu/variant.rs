@@ -20,7 +20,7 @@ pub const ANY: u32 = 255;
 /// host groups a batch's networks by it; a sweep usually has one or a few.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Spec {
-    /// Robots of every network ([`ANY`]: read from each).
+    /// Robots of every network (`ANY`: read from each).
     pub robots: u32,
     /// `LAW_*` of the networks.
     pub law: u32,

@@ -1,0 +1,2 @@
+//! Nothing: this package holds the criterion benchmarks of syncsweep (`engine.rs`), run with
+//! `cargo bench -p syncsweep-benches`.
