@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # On a machine with a real GPU: build, check every kernel against the CPU reference, and
 # measure both engines side by side. Writes everything under OUT_DIR (default gpu-bench-out/,
-# or $OUT on the lent device machine) for BENCHMARKS.md.
+# or $OUT where the caller sets it) for BENCHMARKS.md.
 #   bash scripts/gpu-bench.sh [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,7 +18,7 @@ cargo build --release 2>&1 | tail -2
 bin=target/release/syncsweep
 $bin devices | tee "$out/devices.txt"
 $bin check --seed 1 | tee "$out/check.txt"
-# Issue 12's points: 1e3..1e6 paper networks (rk4, 4 s), 1e4 networks of 16 and 64 robots, every
+# The points: 1e3..1e6 paper networks (rk4, 4 s), 1e4 networks of 16 and 64 robots, every
 # method at 1e4 networks (dopri5 at rtol 1e-5, atol 1e-7), and rk4 and dopri5 grids: 1e3..1e7
 # networks of 4 robots and 1e4 of 16 and 64 over 0.4 s (networks built outside the clock in
 # run-sized chunks). The CPU engine is measured in the same run on this machine's cores, with
@@ -32,7 +32,7 @@ $bin bench --batches 1000,10000,100000,1000000 --robots 4,16,64 --size-batch 100
 $bin bench --batches 10000 --robots 4 --size-batch 10000 --methods dopri5 --repeats 1 \
   --grid-batches 10000 --grid-robots 16,64 --grid-methods rk4,dopri5 --grid-duration 4 \
   -o "$out/bench_sizes.csv" | tee "$out/bench_sizes.txt"
-# The layout knobs on this card (issue 12: workgroup size, steps per dispatch, dispatches per
+# The layout knobs on this card (workgroup size, steps per dispatch, dispatches per
 # submission, private capacity, specialisation), each beside the defaults in one run: 1e6 paper
 # networks (rk4, 0.4 s), 1e4 networks of 16 and 64 robots; ratios to the first engine printed.
 $bin bench --batches 1000000 --robots 16,64 --size-batch 10000 --methods rk4 --duration 0.4 \

@@ -9,7 +9,7 @@ use super::tolerance::{Quantity, U};
 use crate::engine::gpu::packing::finish;
 use crate::engine::gpu::test_records::{GpuSampleIn, GpuSampleRobotIn};
 use crate::engine::gpu::{GpuEngine, GpuError};
-use crate::physics::metrics::{Agreement, MetricAccumulator, Status, METRIC_COLUMNS};
+use crate::physics::metrics::{Agreement, MetricAccumulator, Status, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -182,8 +182,14 @@ fn sample_bound(kind: Agreement, steps: usize, dur: f64) -> Option<SampleBound> 
             Box::new(|_| 0.35),
             8.0 * U,
         ),
-        Agreement::SettleTime(_) => b(
-            "settle times (s)",
+        Agreement::SettleTime(Threshold::Sync) => b(
+            "sync_time (s)",
+            "2 U of 1 s: time stamps are exact copies",
+            Box::new(|_| 1.0),
+            2.0 * U,
+        ),
+        Agreement::SettleTime(Threshold::Track) => b(
+            "track_time (s)",
             "2 U of 1 s: time stamps are exact copies",
             Box::new(|_| 1.0),
             2.0 * U,

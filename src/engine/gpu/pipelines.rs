@@ -243,7 +243,7 @@ impl Pipelines {
             constants.extend(spec.constants());
         }
         let what = match spec {
-            Some(s) => format!("{entry} pipeline (capacity {capacity}, {s:?})"),
+            Some(s) => format!("{entry} pipeline (capacity {capacity}; {s})"),
             None => format!("{entry} pipeline (capacity {capacity})"),
         };
         let (p, err) = compiling(&what, || {
@@ -263,7 +263,8 @@ impl Pipelines {
         });
         if let Some(e) = err {
             return Err(GpuError(format!(
-                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}, {spec:?}): {e}"
+                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}, {}): {e}",
+                spec.map_or("generic".to_string(), |s| s.to_string())
             )));
         }
         self.cache.lock().unwrap().insert(key, p.clone());

@@ -3,7 +3,8 @@
 //! what this module names; the pipelines compile by it.
 
 use super::packing::net_params;
-use crate::model::Network;
+use crate::model::{Law, Method, Network};
+use std::fmt;
 
 /// The private-array capacities compiled: a network runs in the smallest that holds it.
 pub const CAPACITIES: [u32; 3] = [4, 16, 64];
@@ -32,6 +33,39 @@ pub struct Spec {
     pub pulses: u32,
     /// 1: the plant mode (MODEL.md 9); 0: the exact mode.
     pub plant: u32,
+}
+
+/// For the user: `4 robots, computed_torque, rk4, no pulses, exact mode` (`any` where the
+/// setting is read from each network).
+impl fmt::Display for Spec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = |code: u32, names: &[&str]| -> String {
+            match code {
+                ANY => "any".to_string(),
+                c => names
+                    .get(c as usize)
+                    .map_or(format!("code {c}"), |n| n.to_string()),
+            }
+        };
+        let robots = match self.robots {
+            ANY => "any robots".to_string(),
+            n => format!("{n} robots"),
+        };
+        let flag = |code: u32, off: &str, on: &str| match code {
+            0 => off.to_string(),
+            1 => on.to_string(),
+            _ => format!("{on} or {off}"),
+        };
+        write!(
+            f,
+            "{robots}, {}, {}, {}, {}, {}",
+            name(self.law, &Law::NAMES),
+            name(self.method, &Method::NAMES),
+            flag(self.wrap, "unwrapped errors", "wrapped errors"),
+            flag(self.pulses, "no pulses", "pulses"),
+            flag(self.plant, "exact mode", "plant mode"),
+        )
+    }
 }
 
 impl Spec {
