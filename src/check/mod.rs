@@ -15,8 +15,8 @@
 //! and [`compare_rows`]), `harness` (running the test kernels and decoding their outputs),
 //! `cases` (the scaffold the checks share: seeded random cases, packed, run, paired with their
 //! references), `checks` (one function per kernel), `sensing` (the plant mode's noise and
-//! measurement) and `report` ([`check`] and [`CheckReport`]). Every item is re-exported here,
-//! at the paths it has always had.
+//! measurement) and `report` ([`check`] and [`CheckReport`]). What the CLI, the tests and
+//! the benches use is re-exported here; the rest stays inside the crate.
 
 mod cases;
 mod checks;
@@ -32,10 +32,10 @@ pub use checks::{
     check_rk_step, check_trig, device_unit,
 };
 pub use fixtures::{
-    check_batch, dopri5_giving_up, paper_network, random_network, random_q, random_robot,
-    with_dopri5, with_random_plant, RandomNet, PAPER_ROWS,
+    check_batch, dopri5_giving_up, paper_network, random_network, with_dopri5, with_random_plant,
+    RandomNet,
 };
 pub use metric_sample::check_metrics;
 pub use report::{check, CheckReport};
 pub use sensing::{check_measure, check_noise};
-pub use tolerance::{compare_rows, kappa, Quantity, RowTolerance, ROW_TOLERANCE, U};
+pub use tolerance::{compare_rows, Quantity, RowTolerance, ROW_TOLERANCE};

@@ -63,7 +63,7 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// 0.5 s or more even with a warm shader cache (README, "Engines"), and the Vulkan probe
 /// alone 30 to 50 ms, while the CPU engine does at least 1e7 robot-steps/s per thread
 /// (BENCHMARKS.md: 2e7 to 2.4e7 with AVX-512). Conservative on purpose: 0.25 s of CPU work.
-pub fn too_small_for_a_gpu(robot_steps: u64, threads: usize) -> bool {
+pub(crate) fn too_small_for_a_gpu(robot_steps: u64, threads: usize) -> bool {
     (robot_steps as f64) < 0.25 * 1e7 * threads.max(1) as f64
 }
 
@@ -126,7 +126,7 @@ impl Engine {
     /// Picks an engine; the second value says which and why, for one line on stderr.
     /// `gpu_unfit` says why the sweep asks for what no GPU engine runs (such a sweep runs on the
     /// CPU under `auto`, and `gpu` refuses it); `robot_steps` the sweep's work when it is known (a sweep too small for any GPU to win
-    /// runs on the CPU without probing for one, [`too_small_for_a_gpu`]).
+    /// runs on the CPU without probing for one, `too_small_for_a_gpu`).
     pub fn select(
         choice: EngineChoice,
         adapter: Option<&str>,

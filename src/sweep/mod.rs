@@ -8,12 +8,12 @@
 
 pub(crate) mod build;
 mod cache;
-pub mod design;
+pub(crate) mod design;
 mod exact;
 mod parse;
 pub mod spec;
 mod spec_values;
-pub mod value;
+pub(crate) mod value;
 
 pub use design::Design;
 pub use spec::{Key, Param, ParamDef, SpecError, Values};

@@ -71,7 +71,7 @@ pub const LOOP_BUDGET: u64 = 65535 * 9 / 10;
 /// `n` robots, `n_dist` pulses and `stages` stages: per evaluation `tracking_errors` and
 /// `coupled_accelerations` (n^2 each) plus per-robot loops; the stage sums of `rk_step`; the
 /// pairwise `sample`.
-pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
+pub(crate) fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 * n * n + (6 + n_dist) * n) + stages * (stages + 3) * n + n * n + 16 * n + 8
 }
 
@@ -79,14 +79,14 @@ pub fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
 /// plants (n robots, their pulses), the stage sums of `rk_step`, and per step end one control
 /// instant at most (measurement with two 10-round Philox blocks per robot, each robot's row
 /// over its neighbours), the evaluation and the sample.
-pub fn plant_loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
+pub(crate) fn plant_loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 + n_dist) * n + stages * (stages + 3) * n + 3 * n * n + 48 * n + 8
 }
 
 /// As [`loop_iterations_per_step`] for one try of `step_adaptive`: dopri5's five inner stages,
 /// the end evaluation and, on a pulse edge, one more (counted as 8 stages), the error norm and
 /// the search for the next edge.
-pub fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
+pub(crate) fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
     loop_iterations_per_step(n, n_dist, 8) + 7 * n + 2 * n_dist + 2
 }
 
@@ -95,7 +95,7 @@ pub fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
 pub const ADAPTIVE_ROUND: u32 = 256;
 
 /// The entry point that steps `net`: `step_adaptive` for `dopri5`, `step` for the others.
-pub fn entry_point(net: &Network) -> &'static str {
+pub(crate) fn entry_point(net: &Network) -> &'static str {
     if net.stepping.method.is_adaptive() {
         "step_adaptive"
     } else {
@@ -134,7 +134,7 @@ type Groups = std::collections::BTreeMap<(u32, &'static str, Option<Spec>), Vec<
 
 /// Robot-stage evaluations of a run of `net`: robots x steps x stages (for `dopri5`, of a run
 /// at its largest step, the fewest it may take).
-pub fn stage_evaluations(net: &Network) -> u64 {
+pub(crate) fn stage_evaluations(net: &Network) -> u64 {
     (net.robots() * net.stepping.fixed_steps() * net.stepping.method.stages()) as u64
 }
 
