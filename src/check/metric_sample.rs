@@ -124,10 +124,10 @@ pub fn check_metrics(
         let g = finish(st, None);
         let dur = 0.01 * *steps as f64;
         for col in &METRIC_COLUMNS {
-            let Some(bound) = sample_bound(col.agreement, *steps, dur) else {
+            let (gv, cv) = ((col.cell)(&g, net).number(), (col.cell)(c, net).number());
+            let Some(bound) = sample_bound(col.agreement, *steps, dur, cv.unwrap_or(0.0)) else {
                 continue;
             };
-            let (gv, cv) = ((col.cell)(&g, net).number(), (col.cell)(c, net).number());
             presence.same(gv.is_some(), cv.is_some(), || {
                 format!("case {k} {}", col.name)
             });
@@ -144,7 +144,7 @@ pub fn check_metrics(
                     &mut by_kind.last_mut().unwrap().1
                 }
             };
-            q.cmp(gv, cv, (bound.scale)(cv), bound.tol, || {
+            q.cmp(gv, cv, bound.scale, bound.tol, || {
                 format!("case {k} {}", col.name)
             });
         }
@@ -154,76 +154,67 @@ pub fn check_metrics(
     Ok(out)
 }
 
-/// How the metrics kernel's accumulation of one kind of metric is held to the reference's, on
-/// f32-rounded samples of `steps` steps over `dur` s: `|gpu - cpu| <= tol scale(cpu)`. `None`
-/// for what the sample kernel does not accumulate (the step count and status come from the
-/// step loop, the network's own properties from the host).
+/// How the metrics kernel's accumulation of one kind of metric is held to the reference's
+/// value `c`, on f32-rounded samples of `steps` steps over `dur` s: `|gpu - c| <= tol scale`.
+/// `None` for what the sample kernel does not accumulate (the step count and status come from
+/// the step loop, the network's own properties from the host).
 struct SampleBound {
     name: &'static str,
     reason: &'static str,
-    scale: Box<dyn Fn(f64) -> f64>,
+    scale: f64,
     tol: f64,
 }
 
-fn sample_bound(kind: Agreement, steps: usize, dur: f64) -> Option<SampleBound> {
+fn sample_bound(kind: Agreement, steps: usize, dur: f64, c: f64) -> Option<SampleBound> {
     let sum_tol = (steps as f64 + 8.0) * U;
-    let b = |name, reason, scale: Box<dyn Fn(f64) -> f64>, tol| {
-        Some(SampleBound {
-            name,
-            reason,
-            scale,
-            tol,
-        })
-    };
-    match kind {
-        Agreement::Length => b(
+    let relative = if c == 0.0 { 1.0 } else { c };
+    let (name, reason, scale, tol) = match kind {
+        Agreement::Length => (
             "lengths (m)",
             "8 U of |P| (0.35 m): distances of rounded points",
-            Box::new(|_| 0.35),
+            0.35,
             8.0 * U,
         ),
-        Agreement::SettleTime(Threshold::Sync) => b(
-            "sync_time (s)",
+        Agreement::SettleTime(t) => (
+            match t {
+                Threshold::Sync => "sync_time (s)",
+                Threshold::Track => "track_time (s)",
+            },
             "2 U of 1 s: time stamps are exact copies",
-            Box::new(|_| 1.0),
+            1.0,
             2.0 * U,
         ),
-        Agreement::SettleTime(Threshold::Track) => b(
-            "track_time (s)",
-            "2 U of 1 s: time stamps are exact copies",
-            Box::new(|_| 1.0),
-            2.0 * U,
-        ),
-        Agreement::Torque => b(
+        Agreement::Torque => (
             "tau_peak (N m)",
             "2 U: a max is an exact copy",
-            Box::new(|c| if c == 0.0 { 1.0 } else { c }),
+            relative,
             2.0 * U,
         ),
-        Agreement::TorqueMean => b(
+        Agreement::TorqueMean => (
             "tau_rms (N m)",
             "(S + 8) U: S-term f32 sums of positive terms",
-            Box::new(|c| if c == 0.0 { 1.0 } else { c }),
+            relative,
             sum_tol,
         ),
-        Agreement::SyncIntegral => b(
+        Agreement::SyncIntegral => (
             "sync_iae (m s)",
             "(S + 8) U of 0.35 m times the duration",
-            Box::new(move |_| dur * 0.35),
+            dur * 0.35,
             sum_tol,
         ),
-        Agreement::TorqueIntegral => b(
+        Agreement::TorqueIntegral => (
             "effort (N^2 m^2 s)",
             "(S + 8) U of the sum and 8 N^2 m^2 per second",
-            Box::new(move |c| c.max(1e-30) + dur * 8.0),
+            c.max(1e-30) + dur * 8.0,
             sum_tol,
         ),
-        Agreement::Share => b(
-            "shares (1)",
-            "2 U: a ratio of exact counts",
-            Box::new(|_| 1.0),
-            2.0 * U,
-        ),
-        Agreement::Steps | Agreement::Network => None,
-    }
+        Agreement::Share => ("shares (1)", "2 U: a ratio of exact counts", 1.0, 2.0 * U),
+        Agreement::Steps | Agreement::Network => return None,
+    };
+    Some(SampleBound {
+        name,
+        reason,
+        scale,
+        tol,
+    })
 }

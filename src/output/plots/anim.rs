@@ -71,15 +71,9 @@ fn render(
         .iter()
         .map(|&k| (0..n).map(|i| links(trace, s.q[i][k])).collect())
         .collect();
-    let ([cx, cy], r) = trace.circle;
     let outline = workspace_outline(&trace.robot, 160);
     let (x, y) = view(trace, &mech, &outline);
-    let circle: Vec<(f64, f64)> = (0..=240)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / 240.0;
-            (cx + r * a.cos(), cy + r * a.sin())
-        })
-        .collect();
+    let circle = super::trace_paths::desired_circle(trace, 240);
     let scene = Scene {
         s,
         n,

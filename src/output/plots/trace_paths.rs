@@ -94,7 +94,7 @@ fn paths_entries(n: usize) -> Vec<Entry> {
     entries
 }
 
-fn desired_circle(trace: &Trace, samples: usize) -> Vec<(f64, f64)> {
+pub(super) fn desired_circle(trace: &Trace, samples: usize) -> Vec<(f64, f64)> {
     let ([cx, cy], r) = trace.circle;
     (0..=samples)
         .map(|k| {
