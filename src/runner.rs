@@ -4,9 +4,12 @@
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::Network;
+use crate::output::batch::RowBatch;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
 use crate::output::error::IoContext;
+use crate::output::parquet::ParquetWriter;
 use crate::output::provenance::describe_differences;
+use crate::output::schema::{sweep_schema, Column};
 use crate::sweep::{Sweep, Value};
 use rayon::prelude::*;
 use std::fs::{File, OpenOptions};
@@ -15,6 +18,53 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use crate::interrupt::install_handler as install_interrupt_handler;
+
+/// The engine `choice` asks for (`adapter`: a GPU adapter name filter; `threads`: CPU
+/// threads, 0 for all cores), fitted to `sweep` (auto weighs its work and whether the GPU can
+/// run it), and the line that says which and why.
+pub fn engine_for(
+    sweep: &Sweep,
+    choice: crate::engine::EngineChoice,
+    adapter: Option<&str>,
+    threads: usize,
+) -> Result<(Engine, String)> {
+    Ok(Engine::select(
+        choice,
+        adapter,
+        threads,
+        gpu_unfit(sweep).as_deref(),
+        work(sweep),
+    )?)
+}
+
+/// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
+/// floor), if it cannot.
+fn gpu_unfit(sweep: &Sweep) -> Option<String> {
+    use crate::sweep::{Key, Value};
+    let tolerance = |key: Key| sweep.lowest(&key.name()).unwrap_or(f64::INFINITY);
+    sweep
+        .may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str("dopri5"))
+        .then(|| {
+            crate::engine::gpu::dopri5_unfit(
+                tolerance(Key::INTEGRATOR_RTOL),
+                tolerance(Key::INTEGRATOR_ATOL),
+            )
+        })
+        .flatten()
+}
+
+/// The sweep's work in robot-steps, from its first row (rows of a sweep mostly share robots
+/// and steps).
+fn work(sweep: &Sweep) -> Option<u64> {
+    sweep.network(0).ok().map(|n| {
+        let steps = if n.stepping.method.is_adaptive() {
+            (n.stepping.duration / n.stepping.dt).ceil() as u64
+        } else {
+            n.stepping.fixed_steps() as u64
+        };
+        sweep.rows().saturating_mul(n.robots() as u64 * steps)
+    })
+}
 
 /// Shard `index` of `count`: a contiguous block of rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,6 +148,21 @@ pub struct RunOptions {
     /// Let `--resume` continue a file made by another version, engine or precision (the
     /// file's identity line records it).
     pub allow_mixed: bool,
+}
+
+/// Told each chunk's rows as typed columns, in row order.
+pub type RowsHook<'a> = dyn FnMut(&RowBatch) -> Result<()> + 'a;
+
+/// What a caller other than the CLI (the Python package) hooks into a run.
+#[derive(Default)]
+pub struct RunHooks<'a> {
+    /// Receives each chunk's rows as typed columns, in row order, once they are written.
+    pub rows: Option<&'a mut RowsHook<'a>>,
+    /// Told after each chunk the rows this run has done and has to do in all; returning
+    /// `false` stops the run there, as an interrupt does (every finished row written).
+    pub progress: Option<&'a mut (dyn FnMut(u64, u64) -> bool + 'a)>,
+    /// Without an output file, write the rows nowhere but to `rows` (not to stdout).
+    pub no_stdout: bool,
 }
 
 /// What a run did.
@@ -252,9 +317,27 @@ fn rewrite_first_line(path: &Path, first: &str) -> Result<()> {
 /// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output
 /// ending in `.parquet` is written through its CSV sidecar ([`crate::output::results`]).
 pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
+    run_sweep_with(sweep, engine, opts, RunHooks::default())
+}
+
+/// [`run_sweep`], with `hooks` told of each chunk's rows and of the progress.
+pub fn run_sweep_with(
+    sweep: &Sweep,
+    engine: &Engine,
+    opts: &RunOptions,
+    hooks: RunHooks,
+) -> Result<RunReport> {
     use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
     let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
-        return run_csv(sweep, engine, opts);
+        return run_csv(
+            sweep,
+            engine,
+            opts,
+            hooks.rows,
+            hooks.progress,
+            hooks.no_stdout,
+        )
+        .map(|(report, _)| report);
     };
     let side = sidecar(out);
     let label = out.display();
@@ -274,9 +357,18 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
                 .shard
                 .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
             let tag = FileTag::new(sweep, start, end, engine.maker());
-            if !found.is_some_and(|f| f.same_rows(&tag)) {
+            let Some(found) = found.filter(|f| f.same_rows(&tag)) else {
                 return Err(Error::Refused(format!(
                     "--resume: {label} is not an output of this sweep and shard"
+                )));
+            };
+            // The same rule as for a file still to be continued: a run of another maker
+            // does not adopt the file as its own.
+            let d = found.maker.differences(&tag.maker);
+            if !d.is_empty() && !opts.allow_mixed {
+                return Err(Error::Refused(format!(
+                    "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
+                    describe_differences(&d)
                 )));
             }
             return Ok(RunReport {
@@ -301,16 +393,62 @@ pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<Ru
         out: Some(side.clone()),
         ..opts.clone()
     };
-    let report = run_csv(sweep, engine, &csv_opts)?;
-    if !report.interrupted {
-        csv_to_parquet(&side, out)?;
-        std::fs::remove_file(&side).io(|| side.display().to_string())?;
+    if nonempty(&side) {
+        // Resuming: the sidecar's rows and the new ones, converted at the end.
+        let (report, _) = run_csv(sweep, engine, &csv_opts, hooks.rows, hooks.progress, false)?;
+        if !report.interrupted {
+            csv_to_parquet(&side, out)?;
+            std::fs::remove_file(&side).io(|| side.display().to_string())?;
+        }
+        return Ok(report);
     }
+    // A fresh run: the rows go into Parquet row groups straight from the engine's values; the
+    // sidecar is only there to be resumed from after a kill.
+    let mut writer = ParquetWriter::create(out, &sweep_schema(sweep), Vec::new())?;
+    let RunHooks {
+        rows: mut user_rows,
+        progress,
+        ..
+    } = hooks;
+    // (Encoding on a thread of its own, beside the engine's, measured slower on 2 cores.)
+    let mut both = |batch: &RowBatch| -> Result<()> {
+        writer.write(batch)?;
+        match user_rows.as_mut() {
+            Some(f) => f(batch),
+            None => Ok(()),
+        }
+    };
+    let run = run_csv(sweep, engine, &csv_opts, Some(&mut both), progress, false);
+    let (report, prelude) = match run {
+        Ok(r) => r,
+        Err(e) => {
+            writer.abandon();
+            return Err(e);
+        }
+    };
+    if report.interrupted {
+        writer.abandon();
+        return Ok(report);
+    }
+    for line in prelude {
+        writer.add_comment(&line);
+    }
+    writer.finish()?;
+    std::fs::remove_file(&side).io(|| side.display().to_string())?;
     Ok(report)
 }
 
-/// [`run_sweep`] into a CSV file or stdout.
-fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
+/// [`run_sweep`] into a CSV file or stdout (or, with `hooks.no_stdout` and no file, only
+/// into `hooks.rows`); also returns the comment lines a fresh output starts with (identity,
+/// run record).
+fn run_csv(
+    sweep: &Sweep,
+    engine: &Engine,
+    opts: &RunOptions,
+    mut rows_hook: Option<&mut RowsHook<'_>>,
+    mut progress: Option<&mut dyn FnMut(u64, u64) -> bool>,
+    no_stdout: bool,
+) -> Result<(RunReport, Vec<String>)> {
     let (start, end) = opts
         .shard
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
@@ -318,7 +456,17 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
     let header = header_line(sweep);
     let format = RowFormat::new(sweep, engine.precision());
     let record = |from: u64| engine.run_record(&sweep.file, (from, end)).line();
-    let (mut sink, mut next) = open_sink(opts, &tag, &header, (start, end), &record)?;
+    let prelude = vec![tag.line(), record(start)];
+    let (mut sink, mut next) = if opts.out.is_none() && no_stdout {
+        if opts.resume {
+            return Err(Error::Invalid("resume needs an output file".into()));
+        }
+        (Box::new(std::io::sink()) as Box<dyn Write>, start)
+    } else {
+        open_sink(opts, &prelude, &header, (start, end), &tag, &record)?
+    };
+    let text = !(opts.out.is_none() && no_stdout);
+    let schema = rows_hook.is_some().then(|| sweep_schema(sweep));
     let skipped = next - start;
     let todo = end - next;
     let bar = progress_bar(opts.quiet, todo);
@@ -336,10 +484,10 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
         }
         let hi = (next + chunk).min(end);
         let tc = Instant::now();
-        let lines = run_chunk(
+        let (lines, batch) = run_chunk(
             sweep,
             engine,
-            &format,
+            (text.then_some(&format), schema.as_deref()),
             (next, hi),
             &mut counts,
             &mut robot_steps,
@@ -353,9 +501,20 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
             .try_for_each(|s| sink.write_all(s.as_bytes()))
             .and_then(|_| sink.flush())
             .io(|| "writing the output".to_string())?;
+        if let (Some(f), Some(pieces)) = (rows_hook.as_mut(), &batch) {
+            for piece in pieces {
+                f(piece)?;
+            }
+        }
         let done = hi - next;
         next = hi;
         bar.inc(done);
+        if let Some(f) = progress.as_mut() {
+            if !f(next - start - skipped, todo) {
+                interrupted = next < end;
+                break;
+            }
+        }
         let elapsed = t0.elapsed().as_secs_f64();
         bar.set_message(format!(
             "{:.3e} robot-steps/s  {}",
@@ -366,14 +525,15 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
         chunk = ((target_s / per_row.max(1e-9)) as u64).clamp(min_chunk, max_chunk);
     }
     bar.finish_and_clear();
-    Ok(RunReport {
+    let report = RunReport {
         rows: counts.total(),
         skipped,
         counts,
         wall_s: t0.elapsed().as_secs_f64(),
         robot_steps,
         interrupted,
-    })
+    };
+    Ok((report, prelude))
 }
 
 /// Opens where the rows go, its first lines written (identity, header, run record), so that
@@ -381,21 +541,24 @@ fn run_csv(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunRepor
 /// found done).
 fn open_sink(
     opts: &RunOptions,
-    tag: &FileTag,
+    prelude: &[String],
     header: &str,
     (start, end): (u64, u64),
+    tag: &FileTag,
     record: &dyn Fn(u64) -> String,
 ) -> Result<(Box<dyn Write>, u64)> {
+    let write_fresh = |w: &mut dyn Write| {
+        w.write_all(prelude[0].as_bytes())
+            .and_then(|_| w.write_all(header.as_bytes()))
+            .and_then(|_| w.write_all(prelude[1].as_bytes()))
+    };
     match &opts.out {
         None => {
             if opts.resume {
                 return Err(Error::Invalid("--resume needs an output file (-o)".into()));
             }
             let mut out = std::io::stdout().lock();
-            out.write_all(tag.line().as_bytes())
-                .and_then(|_| out.write_all(header.as_bytes()))
-                .and_then(|_| out.write_all(record(start).as_bytes()))
-                .io(|| "writing the output".to_string())?;
+            write_fresh(&mut out).io(|| "writing the output".to_string())?;
             Ok((Box::new(out), start))
         }
         Some(path) => {
@@ -411,10 +574,7 @@ fn open_sink(
                 Ok((Box::new(f), next))
             } else {
                 let mut f = File::create(path).io(|| format!("cannot create {label}"))?;
-                f.write_all(tag.line().as_bytes())
-                    .and_then(|_| f.write_all(header.as_bytes()))
-                    .and_then(|_| f.write_all(record(start).as_bytes()))
-                    .io(|| label.to_string())?;
+                write_fresh(&mut f).io(|| label.to_string())?;
                 Ok((Box::new(f), start))
             }
         }
@@ -474,16 +634,18 @@ fn progress_bar(quiet: bool, todo: u64) -> indicatif::ProgressBar {
     }
 }
 
-/// Computes rows `next..hi` on the engine and formats them, as the threads' pieces of whole
-/// lines in row order; adds their statuses and robot steps to the run's totals.
+/// Computes rows `next..hi` on the engine and formats them (with `format`), as the threads'
+/// pieces of whole lines in row order, and as typed columns (of `schema`, also the threads'
+/// pieces in row order); adds their
+/// statuses and robot steps to the run's totals.
 fn run_chunk(
     sweep: &Sweep,
     engine: &Engine,
-    format: &RowFormat,
+    (format, schema): (Option<&RowFormat>, Option<&[Column]>),
     (next, hi): (u64, u64),
     counts: &mut StatusCounts,
     robot_steps: &mut u64,
-) -> Result<Vec<String>> {
+) -> Result<(Vec<String>, Option<Vec<RowBatch>>)> {
     let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = engine
         .install(|| {
             (next..hi)
@@ -497,20 +659,42 @@ fn run_chunk(
         .into_iter()
         .unzip();
     let metrics = engine.run_batch(&nets)?;
-    let lines: Vec<String> = engine.install(|| {
-        metrics
-            .par_iter()
-            .zip(nets.par_iter().zip(vals.par_iter()))
-            .enumerate()
-            .fold(String::new, |mut out, (k, (m, (n, v)))| {
-                format.line(next + k as u64, v, m, n, &mut out);
-                out
-            })
-            .collect()
+    let lines: Vec<String> = match format {
+        Some(format) => engine.install(|| {
+            metrics
+                .par_iter()
+                .zip(nets.par_iter().zip(vals.par_iter()))
+                .enumerate()
+                .fold(String::new, |mut out, (k, (m, (n, v)))| {
+                    format.line(next + k as u64, v, m, n, &mut out);
+                    out
+                })
+                .collect()
+        }),
+        None => Vec::new(),
+    };
+    let batch = schema.map(|schema| {
+        let single = engine.precision() == "f32";
+        // The threads' pieces, in row order.
+        let pieces: Vec<RowBatch> = engine.install(|| {
+            metrics
+                .par_iter()
+                .zip(nets.par_iter().zip(vals.par_iter()))
+                .enumerate()
+                .fold(
+                    || RowBatch::new(schema),
+                    |mut b, (k, (m, (n, v)))| {
+                        b.push_row(next + k as u64, v, m, n, single);
+                        b
+                    },
+                )
+                .collect()
+        });
+        pieces
     });
     for (m, n) in metrics.iter().zip(&nets) {
         counts.add(m.status);
         *robot_steps += m.steps * n.robots() as u64;
     }
-    Ok(lines)
+    Ok((lines, batch))
 }

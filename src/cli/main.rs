@@ -432,42 +432,12 @@ fn load(path: &Path) -> Result<Sweep> {
 
 /// The engine `opts` asks for, fitted to the sweep; says on stderr which and why.
 fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine> {
-    let (e, why) = Engine::select(
+    let (e, why) = syncsweep::runner::engine_for(
+        sweep,
         opts.engine.into(),
         opts.adapter.as_deref(),
         opts.threads,
-        gpu_unfit(sweep).as_deref(),
-        work(sweep),
     )?;
     eprintln!("{why}");
     Ok(e)
-}
-
-/// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
-/// floor), if it cannot.
-fn gpu_unfit(sweep: &Sweep) -> Option<String> {
-    use syncsweep::sweep::{Key, Value};
-    let tolerance = |key: Key| sweep.lowest(&key.name()).unwrap_or(f64::INFINITY);
-    sweep
-        .may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str("dopri5"))
-        .then(|| {
-            syncsweep::engine::gpu::dopri5_unfit(
-                tolerance(Key::INTEGRATOR_RTOL),
-                tolerance(Key::INTEGRATOR_ATOL),
-            )
-        })
-        .flatten()
-}
-
-/// The sweep's work in robot-steps, from its first row (rows of a sweep mostly share robots
-/// and steps).
-fn work(sweep: &Sweep) -> Option<u64> {
-    sweep.network(0).ok().map(|n| {
-        let steps = if n.stepping.method.is_adaptive() {
-            (n.stepping.duration / n.stepping.dt).ceil() as u64
-        } else {
-            n.stepping.fixed_steps() as u64
-        };
-        sweep.rows().saturating_mul(n.robots() as u64 * steps)
-    })
 }

@@ -49,11 +49,14 @@ impl FileTag {
         }
     }
 
-    /// Whether `other` holds the same rows of the same sweep (makers aside).
+    /// Whether `other` holds the same rows of the same sweep (makers aside). Names compare
+    /// as the line writes them (whitespace as `_`), so a tag read back from a file matches
+    /// the tag of the sweep that wrote it.
     pub fn same_rows(&self, other: &FileTag) -> bool {
-        (&self.name, &self.hash, self.total, self.start, self.end)
+        let name = |t: &FileTag| t.name.replace(char::is_whitespace, "_");
+        (name(self), &self.hash, self.total, self.start, self.end)
             == (
-                &other.name,
+                name(other),
                 &other.hash,
                 other.total,
                 other.start,
@@ -374,6 +377,22 @@ mod tests {
         // Adaptive runs: the time itself.
         let s = stepping(Method::Dopri5, 0.01, 4.0);
         assert_eq!(time(0.8200000000000001, &s, false), "0.8200000000000001");
+    }
+
+    #[test]
+    fn a_tag_read_back_holds_the_same_rows_whatever_the_name() {
+        let tag = FileTag {
+            name: "my sweep".into(),
+            hash: "ab".into(),
+            total: 4,
+            start: 0,
+            end: 4,
+            maker: super::super::provenance::Maker::this_build("cpu", "f64"),
+            mixed: None,
+        };
+        let back = FileTag::parse(&tag.line()).unwrap();
+        assert_eq!(back.name, "my_sweep");
+        assert!(back.same_rows(&tag) && tag.same_rows(&back));
     }
 
     #[test]

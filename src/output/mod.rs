@@ -1,11 +1,14 @@
 //! What leaves the engine: CSV rows, traces, merges, summaries and figures.
 
+pub mod batch;
 pub mod csv;
 pub mod error;
 pub mod merge;
+pub mod parquet;
 pub mod plots;
 pub(crate) mod provenance;
 pub mod results;
+pub mod schema;
 pub mod summary;
 pub mod trace;
 

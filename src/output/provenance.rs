@@ -91,10 +91,16 @@ pub struct RunRecord {
     pub command: String,
 }
 
-/// Quotes a value that holds spaces, quotes or `=` (adapter names, paths, command lines).
+/// Quotes a value that holds spaces, quotes or `=` (adapter names, paths, command lines);
+/// line breaks are escaped (`\n`), so that a record stays one line of the file.
 fn quoted(v: &str) -> String {
-    if v.is_empty() || v.contains([' ', '"', '=', '\t']) {
-        format!("\"{}\"", v.replace('\\', "\\\\").replace('"', "\\\""))
+    if v.is_empty() || v.contains([' ', '"', '=', '\t', '\n', '\r']) {
+        let escaped = v
+            .replace('\\', "\\\\")
+            .replace('"', "\\\"")
+            .replace('\n', "\\n")
+            .replace('\r', "\\r");
+        format!("\"{escaped}\"")
     } else {
         v.to_string()
     }
@@ -215,6 +221,14 @@ mod tests {
         assert_eq!(utc_from_unix(0), "1970-01-01T00:00:00Z");
         assert_eq!(utc_from_unix(951_782_400), "2000-02-29T00:00:00Z");
         assert_eq!(utc_from_unix(1_797_428_645), "2026-12-16T13:44:05Z");
+    }
+
+    #[test]
+    fn a_command_with_line_breaks_stays_one_line() {
+        assert_eq!(quoted("plain"), "plain");
+        assert_eq!(quoted("a b"), "\"a b\"");
+        assert_eq!(quoted("python -c \"x\ny\""), "\"python -c \\\"x\\ny\\\"\"");
+        assert!(!quoted("a\r\nb").contains(['\n', '\r']));
     }
 
     #[test]

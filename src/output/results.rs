@@ -8,30 +8,21 @@
 //! leaves the sidecar, which `--resume` completes and converts: the same file as an
 //! uninterrupted run.
 //!
-//! In Parquet the columns are typed (INT64, DOUBLE, BOOLEAN or UTF8 strings, inferred from
-//! the CSV cells: every non-empty cell of the column parses as that type), empty cells are
-//! nulls, every column is dictionary-encoded where that pays (constant parameter columns cost
-//! a few bytes per row group) and Snappy-compressed, in row groups of [`ROW_GROUP`] rows. The
-//! identity line and the run records are the file's key-value metadata `syncsweep.tag` and
-//! `syncsweep.runs`.
+//! In Parquet ([`super::parquet`]) the columns are typed by their names, from the key
+//! catalogue ([`super::schema`]): the same types in every file of a sweep, whatever the
+//! cells hold. Empty cells are nulls. The identity line and the run records are the file's
+//! key-value metadata `syncsweep.tag` and `syncsweep.runs`.
 
+use super::batch::RowBatch;
 use super::csv::FileTag;
 use super::error::{IoContext, OutputError, Result, ResultsContext};
-use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
-use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use super::parquet::{ParquetWriter, ROW_GROUP};
+use super::schema::header_schema;
 use parquet::file::reader::{FileReader, SerializedFileReader};
-use parquet::file::writer::SerializedFileWriter;
 use parquet::record::Field;
-use parquet::schema::types::Type;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-
-/// Rows per Parquet row group.
-pub const ROW_GROUP: usize = 65_536;
 
 /// Whether `path` names a Parquet file (`.parquet` or `.pq`).
 pub fn is_parquet(path: &Path) -> bool {
@@ -188,101 +179,6 @@ fn cell_text(f: &Field) -> String {
     }
 }
 
-/// Column types of a Parquet results file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kind {
-    /// Every cell empty so far.
-    Empty,
-    Int,
-    Double,
-    Bool,
-    Text,
-}
-
-impl Kind {
-    /// The narrowest kind that holds `self`'s cells and `cell`, by the cell's characters
-    /// rather than by parsing it (the first pass reads every cell of the file); the second
-    /// pass parses, and a cell that does not parse after all is an error.
-    fn widen(self, cell: &str) -> Kind {
-        if cell.is_empty() {
-            return self;
-        }
-        let b = cell.as_bytes();
-        let digits = |s: &[u8]| !s.is_empty() && s.iter().all(u8::is_ascii_digit);
-        let int = {
-            let d = b.strip_prefix(b"-").unwrap_or(b);
-            // 18 digits always fit an i64; longer ones (a u64 seed) only if they parse.
-            digits(d) && (d.len() <= 18 || cell.parse::<i64>().is_ok())
-        };
-        let float = || {
-            matches!(cell, "inf" | "-inf" | "NaN")
-                || (b.iter().any(u8::is_ascii_digit)
-                    && b.iter().all(|c| c.is_ascii_digit() || b"+-.eE".contains(c)))
-        };
-        let is_int_text = digits(b.strip_prefix(b"-").unwrap_or(b));
-        match self {
-            Kind::Text => Kind::Text,
-            Kind::Empty | Kind::Int if int => Kind::Int,
-            // An integer too wide for i64 stays text: as a double it would lose digits.
-            _ if is_int_text && !int => Kind::Text,
-            Kind::Empty | Kind::Int | Kind::Double if float() => Kind::Double,
-            Kind::Empty | Kind::Bool if cell == "true" || cell == "false" => Kind::Bool,
-            _ => Kind::Text,
-        }
-    }
-}
-
-/// One column's cells of a row group, parsed.
-struct Column {
-    /// 1 where the cell has a value, 0 where it is empty (null).
-    defs: Vec<i16>,
-    values: Values,
-}
-
-enum Values {
-    Int(Vec<i64>),
-    Double(Vec<f64>),
-    Bool(Vec<bool>),
-    Text(Vec<ByteArray>),
-}
-
-impl Column {
-    /// Column `c` of `block` (whose first row is row `first` of the file) as `kind`.
-    fn parse(
-        kind: Kind,
-        block: &[csv::StringRecord],
-        c: usize,
-        first: u64,
-    ) -> Result<Column, String> {
-        let cells = || block.iter().map(move |rec| rec.get(c).unwrap_or(""));
-        let defs = cells().map(|s| i16::from(!s.is_empty())).collect();
-        let present = || cells().enumerate().filter(|(_, s)| !s.is_empty());
-        fn bad(first: u64, k: usize, s: &str, what: &str) -> String {
-            format!(
-                "row {} of the file holds {s:?}, not {what}",
-                first + k as u64
-            )
-        }
-        let values = match kind {
-            Kind::Int => Values::Int(
-                present()
-                    .map(|(k, s)| s.parse().map_err(|_| bad(first, k, s, "an integer")))
-                    .collect::<Result<_, _>>()?,
-            ),
-            Kind::Double => Values::Double(
-                present()
-                    .map(|(k, s)| s.parse().map_err(|_| bad(first, k, s, "a number")))
-                    .collect::<Result<_, _>>()?,
-            ),
-            Kind::Bool => Values::Bool(present().map(|(_, s)| s == "true").collect()),
-            Kind::Text | Kind::Empty => {
-                Values::Text(present().map(|(_, s)| ByteArray::from(s)).collect())
-            }
-        };
-        Ok(Column { defs, values })
-    }
-}
-
 /// What a conversion wrote.
 #[derive(Clone, Copy, Debug)]
 pub struct Converted {
@@ -292,131 +188,79 @@ pub struct Converted {
     pub bytes: u64,
 }
 
-/// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary
-/// file, then renamed onto `out`): two streaming passes, the first to type the columns.
-pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
-    let label = csv_path.display();
-    let open = || -> Result<csv::Reader<BufReader<File>>> {
-        let f = File::open(csv_path).io(|| format!("cannot open {label}"))?;
-        Ok(csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .from_reader(BufReader::new(f)))
-    };
-    // Pass 1: column kinds and the comment lines.
-    let mut r = open()?;
+/// The rows of the results CSV `path` as typed columns (typed by their names, never by the
+/// cells: [`super::schema::header_schema`]), and its comment lines (identity, run records).
+pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
+    let label = path.display();
+    let f = File::open(path).io(|| format!("cannot open {label}"))?;
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(BufReader::new(f));
     let header: Vec<String> = r
         .headers()
         .results(|| label.to_string())?
         .iter()
         .map(String::from)
         .collect();
-    let mut kinds = vec![Kind::Empty; header.len()];
+    let mut batch = RowBatch::new(&header_schema(&header));
     let mut rec = csv::StringRecord::new();
     while r.read_record(&mut rec).results(|| label.to_string())? {
-        for (k, c) in kinds.iter_mut().zip(rec.iter()) {
-            *k = k.widen(c);
-        }
+        batch
+            .push_cells(rec.iter())
+            .map_err(|e| OutputError::Results(format!("{label}: {e}")))?;
     }
+    Ok((batch, comment_lines(path)?))
+}
+
+/// The comment lines (`#`) of the CSV `path`, without their newlines.
+fn comment_lines(path: &Path) -> Result<Vec<String>> {
+    let label = path.display();
     let mut comments = Vec::new();
-    for line in BufReader::new(File::open(csv_path).io(|| label.to_string())?).lines() {
+    for line in BufReader::new(File::open(path).io(|| format!("cannot open {label}"))?).lines() {
         let line = line.io(|| label.to_string())?;
         if line.starts_with('#') {
             comments.push(line);
         }
     }
-    let tag = comments.first().cloned().unwrap_or_default();
-    let runs: Vec<&str> = comments.iter().skip(1).map(String::as_str).collect();
+    Ok(comments)
+}
 
-    let fields = header
+/// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary
+/// file, then renamed onto `out`), streaming, its columns typed by their names.
+pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
+    let label = csv_path.display();
+    let f = File::open(csv_path).io(|| format!("cannot open {label}"))?;
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(BufReader::new(f));
+    let header: Vec<String> = r
+        .headers()
+        .results(|| label.to_string())?
         .iter()
-        .zip(&kinds)
-        .map(|(name, k)| {
-            let (phys, logical) = match k {
-                Kind::Int => (Physical::INT64, None),
-                Kind::Double => (Physical::DOUBLE, None),
-                Kind::Bool => (Physical::BOOLEAN, None),
-                Kind::Text | Kind::Empty => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
-            };
-            Type::primitive_type_builder(name, phys)
-                .with_repetition(Repetition::OPTIONAL)
-                .with_logical_type(logical)
-                .build()
-                .map(Arc::new)
-                .results(|| format!("parquet schema, column {name}"))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let schema = Type::group_type_builder("syncsweep_results")
-        .with_fields(fields)
-        .build()
-        .results(|| "parquet schema".to_string())?;
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .set_key_value_metadata(Some(vec![
-            KeyValue::new("syncsweep.tag".into(), tag),
-            KeyValue::new("syncsweep.runs".into(), runs.join("\n")),
-        ]))
-        .build();
-    let mut tmp = out.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let file = File::create(&tmp).io(|| format!("cannot create {}", tmp.display()))?;
-    let werr = |e: parquet::errors::ParquetError| {
-        OutputError::Results(format!("writing {}: {e}", tmp.display()))
-    };
-    let mut w = SerializedFileWriter::new(BufWriter::new(file), Arc::new(schema), Arc::new(props))
-        .map_err(werr)?;
-
-    // Pass 2: row groups; the cells of each column parsed in parallel, the columns written in
-    // order. Records are reused, not allocated per row.
-    let mut r = open()?;
-    let mut block: Vec<csv::StringRecord> =
-        (0..ROW_GROUP).map(|_| csv::StringRecord::new()).collect();
+        .map(String::from)
+        .collect();
+    let schema = header_schema(&header);
+    let mut w = ParquetWriter::create(out, &schema, comment_lines(csv_path)?)?;
+    let mut block = RowBatch::new(&schema);
+    let mut rec = csv::StringRecord::new();
     let mut rows = 0u64;
     loop {
-        let mut n = 0;
-        while n < ROW_GROUP && r.read_record(&mut block[n]).results(|| label.to_string())? {
-            n += 1;
+        let more = r.read_record(&mut rec).results(|| label.to_string())?;
+        if more {
+            block.push_cells(rec.iter()).map_err(|e| {
+                OutputError::Results(format!("{label}: {e} (data row {} of the file)", rows + 1))
+            })?;
+            rows += 1;
         }
-        if n == 0 {
+        if block.len() == ROW_GROUP || (!more && !block.is_empty()) {
+            w.write(&block.take())?;
+        }
+        if !more {
             break;
         }
-        let first_row = rows;
-        rows += n as u64;
-        use rayon::prelude::*;
-        let block = &block[..n];
-        let columns: Vec<Column> = (0..header.len())
-            .into_par_iter()
-            .map(|c| {
-                Column::parse(kinds[c], block, c, first_row).map_err(|e| {
-                    OutputError::Results(format!("{label}: column {}: {e}", header[c]))
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        let mut rg = w.next_row_group().map_err(werr)?;
-        let mut columns = columns.into_iter();
-        while let Some(mut col) = rg.next_column().map_err(werr)? {
-            let Some(c) = columns.next() else { break };
-            match c.values {
-                Values::Int(v) => col
-                    .typed::<Int64Type>()
-                    .write_batch(&v, Some(&c.defs), None),
-                Values::Double(v) => col
-                    .typed::<DoubleType>()
-                    .write_batch(&v, Some(&c.defs), None),
-                Values::Bool(v) => col.typed::<BoolType>().write_batch(&v, Some(&c.defs), None),
-                Values::Text(v) => {
-                    col.typed::<ByteArrayType>()
-                        .write_batch(&v, Some(&c.defs), None)
-                }
-            }
-            .map_err(werr)?;
-            col.close().map_err(werr)?;
-        }
-        rg.close().map_err(werr)?;
     }
-    w.close().map_err(werr)?;
-    let bytes = std::fs::metadata(&tmp).map(|m| m.len()).unwrap_or(0);
-    std::fs::rename(&tmp, out).io(|| out.display().to_string())?;
+    w.finish()?;
+    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     Ok(Converted { rows, bytes })
 }
 

@@ -23,7 +23,7 @@ pub enum Kind {
 
 impl Kind {
     /// What a parameter of this kind accepts, as messages and the docs say it.
-    pub(crate) fn expected(&self) -> String {
+    pub fn expected(&self) -> String {
         match self {
             Kind::Real(Bound::Any) => "a finite number".into(),
             Kind::Real(Bound::NonNeg) => "a number >= 0".into(),
@@ -165,6 +165,15 @@ macro_rules! catalogue {
                 vec![$(Key::$tkey(k)),*]
             }
         )*
+
+        /// The catalogue entries of the `k`-th (1-based) `[[table]]` named `table`; `None`
+        /// for a name that is not a table of the catalogue.
+        pub fn table_defs(table: &str, k: usize) -> Option<Vec<ParamDef>> {
+            match table {
+                $($table => Some($defs(k)),)*
+                _ => None,
+            }
+        }
 
         /// The keys a `[[table]]` takes (the part after the dot), in catalogue order; `None`
         /// for a name that is not a table of the catalogue.
@@ -441,6 +450,19 @@ impl Values {
     }
 }
 
+/// The catalogue entry of a column name: a fixed key (`control.kp`) or a key of the `k`-th
+/// `[[table]]` (`robot_gains2.kp`); `None` for a name the catalogue does not hold.
+pub fn lookup(name: &str) -> Option<ParamDef> {
+    if let Some(d) = catalogue().into_iter().find(|d| d.name == name) {
+        return Some(d);
+    }
+    let (head, _) = name.split_once('.')?;
+    let (table, k) = head.split_at(head.find(|c: char| c.is_ascii_digit())?);
+    table_defs(table, k.parse().ok()?)?
+        .into_iter()
+        .find(|d| d.name == name)
+}
+
 /// The catalogue as a Markdown table (`syncsweep keys`, docs/SWEEPS.md).
 pub fn markdown_table() -> String {
     let mut s = String::from("| key | default | accepts | meaning |\n|---|---|---|---|\n");
@@ -515,5 +537,27 @@ mod tests {
             after_dot(robot_gains_keys(1))
         );
         assert_eq!(table_fields("robot"), None);
+    }
+
+    #[test]
+    fn lookup_finds_fixed_and_table_keys() {
+        assert_eq!(
+            lookup("control.kp").unwrap().kind,
+            Kind::Real(Bound::NonNeg)
+        );
+        assert_eq!(lookup("robot_gains12.kd").unwrap().name, "robot_gains12.kd");
+        assert_eq!(
+            lookup("disturbance3.robot").unwrap().kind,
+            Kind::Int(1, 1024)
+        );
+        for missing in [
+            "control.kq",
+            "robot_gains.kp",
+            "robot_gainsx.kp",
+            "nosuch2.kp",
+            "row",
+        ] {
+            assert!(lookup(missing).is_none(), "{missing}");
+        }
     }
 }

@@ -73,7 +73,31 @@ pub enum Cell {
     Name(&'static str),
 }
 
+/// What a metric column holds, known before any row: the results files type their columns
+/// by it (`Value` and `Time` as 64-bit floats, `Count` as 64-bit integers, `Name` as a string).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CellKind {
+    /// [`Cell::Value`].
+    Value,
+    /// [`Cell::Time`].
+    Time,
+    /// [`Cell::Count`].
+    Count,
+    /// [`Cell::Name`].
+    Name,
+}
+
 impl Cell {
+    /// Which kind of cell this is.
+    pub fn kind(self) -> CellKind {
+        match self {
+            Cell::Value(_) => CellKind::Value,
+            Cell::Time(_) => CellKind::Time,
+            Cell::Count(_) => CellKind::Count,
+            Cell::Name(_) => CellKind::Name,
+        }
+    }
+
     /// The cell as a number: a value, a time (s) or a count; `None` for an empty cell or a
     /// name.
     pub fn number(self) -> Option<f64> {
@@ -142,6 +166,8 @@ pub struct MetricColumn {
     pub unit: &'static str,
     /// The cell of a row with metrics `m` of network `net`.
     pub cell: fn(m: &Metrics, net: &Network) -> Cell,
+    /// The kind of cell that `cell` returns, for every row.
+    pub kind: CellKind,
     /// How the GPU engine's value is held to the CPU engine's.
     pub agreement: Agreement,
     /// What it is, as README's table of columns says (Markdown).
@@ -154,6 +180,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "sync_err_max",
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_max),
+        kind: CellKind::Value,
         agreement: Agreement::Length,
         meaning: "max over samples of the largest pairwise end-effector distance `max_{i<j} |P_i - P_j|`",
     },
@@ -161,6 +188,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "sync_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.sync_err_final),
+        kind: CellKind::Value,
         agreement: Agreement::Length,
         meaning: "the same at the last sample",
     },
@@ -168,6 +196,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "sync_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.sync_time),
+        kind: CellKind::Time,
         agreement: Agreement::SettleTime(Threshold::Sync),
         meaning: "earliest sample time from which that distance stays under `eps_sync` (empty: never)",
     },
@@ -175,6 +204,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "track_err_final",
         unit: "m",
         cell: |m, _| Cell::Value(m.track_err_final),
+        kind: CellKind::Value,
         agreement: Agreement::Length,
         meaning: "`max_i |P_i - P_des|` at the last sample",
     },
@@ -182,6 +212,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "track_time",
         unit: "s",
         cell: |m, _| Cell::Time(m.track_time),
+        kind: CellKind::Time,
         agreement: Agreement::SettleTime(Threshold::Track),
         meaning: "as `sync_time`, for the tracking error and `eps_track`",
     },
@@ -189,6 +220,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "sync_iae",
         unit: "m s",
         cell: |m, _| Cell::Value(Some(m.sync_iae)),
+        kind: CellKind::Value,
         agreement: Agreement::SyncIntegral,
         meaning: "sum over steps of `dt_k` times the synchronisation error",
     },
@@ -196,6 +228,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "tau_peak",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_peak),
+        kind: CellKind::Value,
         agreement: Agreement::Torque,
         meaning: "largest absolute joint torque (in the plant mode: the applied, saturated and held torque, as `tau_rms` and `effort`)",
     },
@@ -203,6 +236,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "tau_rms",
         unit: "N m",
         cell: |m, _| Cell::Value(m.tau_rms),
+        kind: CellKind::Value,
         agreement: Agreement::TorqueMean,
         meaning: "root mean square of every torque sample",
     },
@@ -210,6 +244,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "effort",
         unit: "N^2 m^2 s",
         cell: |m, _| Cell::Value(Some(m.effort)),
+        kind: CellKind::Value,
         agreement: Agreement::TorqueIntegral,
         meaning: "sum over steps of `dt_k * sum_i |tau_i|^2`",
     },
@@ -217,6 +252,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "tau_sat_frac",
         unit: "1",
         cell: |m, _| Cell::Value(m.tau_sat_frac),
+        kind: CellKind::Value,
         agreement: Agreement::Share,
         meaning: "fraction of torque components (samples x robots x joints) commanded beyond `actuator.tau_max`; 0 in the exact mode",
     },
@@ -224,6 +260,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "lambda2",
         unit: "1",
         cell: |_, net| Cell::Value(net.lambda2),
+        kind: CellKind::Value,
         agreement: Agreement::Network,
         meaning: "algebraic connectivity of the coupling graph (empty for `none`, or one robot)",
     },
@@ -231,6 +268,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "steps",
         unit: "1",
         cell: |m, _| Cell::Count(m.steps),
+        kind: CellKind::Count,
         agreement: Agreement::Steps,
         meaning: "integrator steps taken",
     },
@@ -238,6 +276,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         name: "status",
         unit: "",
         cell: |m, _| Cell::Name(m.status.name()),
+        kind: CellKind::Name,
         agreement: Agreement::Steps,
         meaning: "`ok`, `diverged` (non-finite, or a joint speed over `metrics.speed_limit`), `singular` (cannot assemble, or a parallel singularity)",
     },

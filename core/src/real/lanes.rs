@@ -1,9 +1,11 @@
 //! `W` networks in the lanes of one value: `F64x2` (SSE2, NEON), `F64x4` (AVX2), `F64x8`
 //! (AVX-512).
 //!
-//! Each operation is a loop over the lanes applying the `f64` operation, marked
+//! Each operation applies the `f64` operation to every lane, written out lane by lane rather
+//! than as a loop over the lanes: thousands of such loops inlined into one kernel made LLVM's
+//! loop passes (LoopRotate above all) most of this crate's compile time. Every operation is
 //! `#[inline(always)]`. Inside a function compiled for AVX2 or AVX-512
-//! (`engine::cpu::isa`), LLVM turns each such loop into one vector instruction; the
+//! (`engine::cpu::isa`), LLVM turns the lanes of each into one vector instruction; the
 //! arithmetic is the IEEE operation either way, never fused (no FMA) or reassociated, so every
 //! lane equals the scalar result bit for bit. The `wide` crate was not used because it chooses
 //! its instructions when it is compiled, not at run time: in a portable build its `f64x4` runs
@@ -18,7 +20,7 @@ use std::ops::{
 };
 
 macro_rules! lane_type {
-    ($name:ident, $mask:ident, $w:literal, $align:literal) => {
+    ($name:ident, $mask:ident, $w:literal, $align:literal, [$($i:literal),*]) => {
         #[doc = concat!($w, " lanes of `f64`, one network each.")]
         #[derive(Clone, Copy, Debug, PartialEq)]
         #[repr(C, align($align))]
@@ -31,27 +33,15 @@ macro_rules! lane_type {
         impl $name {
             #[inline(always)]
             fn map(self, f: impl Fn(f64) -> f64) -> Self {
-                let mut r = [0.0; $w];
-                for i in 0..$w {
-                    r[i] = f(self.0[i]);
-                }
-                $name(r)
+                $name([$(f(self.0[$i])),*])
             }
             #[inline(always)]
             fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-                let mut r = [0.0; $w];
-                for i in 0..$w {
-                    r[i] = f(self.0[i], o.0[i]);
-                }
-                $name(r)
+                $name([$(f(self.0[$i], o.0[$i])),*])
             }
             #[inline(always)]
             fn test(self, o: Self, f: impl Fn(f64, f64) -> bool) -> $mask {
-                let mut r = [false; $w];
-                for i in 0..$w {
-                    r[i] = f(self.0[i], o.0[i]);
-                }
-                $mask(r)
+                $mask([$(f(self.0[$i], o.0[$i])),*])
             }
         }
 
@@ -62,11 +52,7 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
-                let mut r = [false; $w];
-                for (i, x) in r.iter_mut().enumerate() {
-                    *x = f(i);
-                }
-                $mask(r)
+                $mask([$(f($i)),*])
             }
             #[inline(always)]
             fn lane(self, i: usize) -> bool {
@@ -74,19 +60,11 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn any(self) -> bool {
-                let mut r = false;
-                for i in 0..$w {
-                    r |= self.0[i];
-                }
-                r
+                false $(| self.0[$i])*
             }
             #[inline(always)]
             fn all(self) -> bool {
-                let mut r = true;
-                for i in 0..$w {
-                    r &= self.0[i];
-                }
-                r
+                true $(& self.0[$i])*
             }
         }
 
@@ -94,33 +72,21 @@ macro_rules! lane_type {
             type Output = Self;
             #[inline(always)]
             fn bitand(self, o: Self) -> Self {
-                let mut r = self.0;
-                for i in 0..$w {
-                    r[i] &= o.0[i];
-                }
-                $mask(r)
+                $mask([$(self.0[$i] & o.0[$i]),*])
             }
         }
         impl BitOr for $mask {
             type Output = Self;
             #[inline(always)]
             fn bitor(self, o: Self) -> Self {
-                let mut r = self.0;
-                for i in 0..$w {
-                    r[i] |= o.0[i];
-                }
-                $mask(r)
+                $mask([$(self.0[$i] | o.0[$i]),*])
             }
         }
         impl Not for $mask {
             type Output = Self;
             #[inline(always)]
             fn not(self) -> Self {
-                let mut r = self.0;
-                for x in r.iter_mut() {
-                    *x = !*x;
-                }
-                $mask(r)
+                $mask([$(!self.0[$i]),*])
             }
         }
         impl BitAndAssign for $mask {
@@ -145,11 +111,7 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
-                let mut r = [0.0; $w];
-                for (i, x) in r.iter_mut().enumerate() {
-                    *x = f(i);
-                }
-                $name(r)
+                $name([$(f($i)),*])
             }
             #[inline(always)]
             fn lane(self, i: usize) -> f64 {
@@ -181,12 +143,8 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
-                let mut s = [0.0; $w];
-                let mut c = [0.0; $w];
-                for i in 0..$w {
-                    (s[i], c[i]) = trig::sin_cos(self.0[i]);
-                }
-                ($name(s), $name(c))
+                let sc = [$(trig::sin_cos(self.0[$i])),*];
+                ($name([$(sc[$i].0),*]), $name([$(sc[$i].1),*]))
             }
             #[inline(always)]
             fn atan(self) -> Self {
@@ -226,11 +184,7 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn select(m: $mask, a: Self, b: Self) -> Self {
-                let mut r = [0.0; $w];
-                for i in 0..$w {
-                    r[i] = if m.0[i] { a.0[i] } else { b.0[i] };
-                }
-                $name(r)
+                $name([$(if m.0[$i] { a.0[$i] } else { b.0[$i] }),*])
             }
         }
 
@@ -287,6 +241,6 @@ macro_rules! lane_ops {
     };
 }
 
-lane_type!(F64x2, Mask2, 2, 16);
-lane_type!(F64x4, Mask4, 4, 32);
-lane_type!(F64x8, Mask8, 8, 64);
+lane_type!(F64x2, Mask2, 2, 16, [0, 1]);
+lane_type!(F64x4, Mask4, 4, 32, [0, 1, 2, 3]);
+lane_type!(F64x8, Mask8, 8, 64, [0, 1, 2, 3, 4, 5, 6, 7]);

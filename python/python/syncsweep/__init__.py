@@ -1,0 +1,325 @@
+"""syncsweep from Python: sweeps of networks of synchronising five-bar robots, run in-process.
+
+    import syncsweep
+    table = syncsweep.run({"network": {"robots": 4, "coupling": [0.5, 1, 2]}})
+    df = table.to_pandas()
+
+Every function returns a ``pyarrow.Table`` whose columns are typed by the key catalogue
+(``syncsweep.keys()``), the same in every file and every call: real keys and metrics are
+float64, whole-number keys, ``row`` and ``steps`` int64, flags bool, names (laws, topologies,
+``status``) dictionary strings; an unset parameter or a settle time that never came is null.
+What made the rows (version, engine, precision, sweep hash, run records) is in the schema
+metadata; ``syncsweep.provenance(table)`` parses it.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import Any, Callable, Dict, List, Mapping, Optional, Union
+
+import pyarrow as pa
+
+from . import _native
+from ._native import EngineError, ResultsError, SweepError
+
+__version__ = _native.__version__
+__all__ = [
+    "run",
+    "trace",
+    "read",
+    "keys",
+    "devices",
+    "check",
+    "provenance",
+    "SweepError",
+    "ResultsError",
+    "EngineError",
+]
+
+Sweep = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+
+
+def _sweep_source(sweep: Sweep):
+    """(kind, payload) for the native module: a dict, a TOML text, or a path."""
+    if isinstance(sweep, Mapping):
+        return "dict", dict(sweep)
+    if isinstance(sweep, os.PathLike):
+        return "path", os.fspath(sweep)
+    if isinstance(sweep, str):
+        # A file that exists is a path; otherwise a TOML text has a table header or a
+        # key = value line, and a path has neither.
+        if "\n" not in sweep and os.path.isfile(sweep):
+            return "path", sweep
+        if "\n" in sweep or "=" in sweep or sweep.lstrip().startswith("["):
+            return "toml", sweep
+        return "path", sweep
+    raise TypeError(
+        f"sweep: expected a path, a TOML string or a dict, got {type(sweep).__name__}"
+    )
+
+
+def _count(name: str, value) -> int:
+    """A whole number >= 0 (None: 0, which means the default), or a SweepError naming it."""
+    if value is None:
+        return 0
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        raise SweepError(f"{name}={value!r}: expected a whole number >= 0") from None
+    if n < 0 or n != value:
+        raise SweepError(f"{name}={value!r}: expected a whole number >= 0")
+    return n
+
+
+def _table(batches, schema=None) -> pa.Table:
+    batches = [pa.record_batch(b) for b in batches]
+    if not batches:
+        return pa.table({}, schema=schema)
+    return pa.Table.from_batches(batches)
+
+
+def _progress(progress, total_hint=None):
+    """The native progress callback, and what to close after the run."""
+    if progress is False:
+        return None, None
+    if callable(progress):
+        return progress, None
+    if progress is None or progress is True:
+        if progress is None and not sys.stderr.isatty():
+            return None, None
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            if progress is None:
+                return None, None
+
+            # Asked for without tqdm: a plain line on stderr.
+            def line(done, total):
+                sys.stderr.write(f"\rsyncsweep: {done}/{total} rows")
+                if done == total:
+                    sys.stderr.write("\n")
+                sys.stderr.flush()
+
+            return line, None
+        bar = {"bar": None}
+
+        def tell(done, total):
+            if bar["bar"] is None:
+                bar["bar"] = tqdm(total=total, unit="row", desc="syncsweep")
+            bar["bar"].n = done
+            bar["bar"].refresh()
+
+        def close():
+            if bar["bar"] is not None:
+                bar["bar"].close()
+
+        return tell, close
+    raise TypeError("progress: expected None, True, False or a callable(done, total)")
+
+
+def run(
+    sweep: Sweep,
+    *,
+    engine: str = "auto",
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+    shard: Optional[str] = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    resume: bool = False,
+    force: bool = False,
+    allow_mixed: bool = False,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
+) -> pa.Table:
+    """Run a sweep: one row per network, as a pyarrow.Table (``syncsweep run``).
+
+    sweep: the sweep file (a path), its TOML text, or a dict with the same sections and keys
+        (``{"network": {"robots": 4, "coupling": {"from": 0, "to": 4, "steps": 9}}}``).
+    engine: "auto" (the CPU engine, unless the sweep is large enough for a GPU adapter that
+        is not a CPU adapter to win; see ``devices()``), "gpu" or "cpu".
+    adapter: pick a GPU adapter whose name contains this text (see ``devices()``).
+    threads: CPU threads (default: all cores).
+    shard: run one shard: "K/N" (0-based K), "N" (K from SLURM_ARRAY_TASK_ID or
+        JOB_COMPLETION_INDEX) or "auto".
+    out: also write the rows to this results file, exactly as ``syncsweep run -o`` writes
+        them (CSV, or Parquet for .parquet/.pq); the table returned is then the file's.
+    resume: continue into an existing ``out``, skipping the rows already there.
+    force: overwrite an existing non-empty ``out`` (without it, the run refuses with
+        ResultsError and leaves the file untouched).
+    allow_mixed: with resume, continue a file made by another syncsweep version, engine or
+        precision (the file's first line then records the mix).
+    progress: None (a tqdm bar on a terminal, when tqdm is installed), True (a tqdm bar),
+        False (nothing), or a callable(done, total) told after every chunk.
+
+    The GIL is released while the engine runs. Ctrl-C raises KeyboardInterrupt within one
+    chunk; with ``out`` every finished row is then on disk, whole, and ``resume=True``
+    continues it. Bad input raises SweepError (a ValueError naming the key and what was
+    expected); a refused overwrite or mix, or a damaged results file, ResultsError.
+    """
+    kind, payload = _sweep_source(sweep)
+    threads = _count("threads", threads)
+    tell, close = _progress(progress)
+    out_path = None if out is None else os.fspath(out)
+    try:
+        batches, _why, _summary, _ = _native.run(
+            kind,
+            payload,
+            engine,
+            adapter,
+            threads,
+            shard,
+            out_path,
+            bool(resume),
+            bool(force),
+            bool(allow_mixed),
+            tell,
+        )
+    finally:
+        if close is not None:
+            close()
+    if out_path is not None:
+        return read(out_path)
+    return _table(batches)
+
+
+def trace(
+    sweep: Sweep,
+    row: int,
+    *,
+    every: int = 1,
+    engine: str = "auto",
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+) -> pa.Table:
+    """The time series of one network of a sweep (``syncsweep trace``), as a pyarrow.Table.
+
+    row: which row of the sweep (0-based, as in the ``row`` column).
+    every: keep every K-th sample.
+    Columns (float64): t (s), xd, yd (m), per robot i q1_i, q2_i (rad), dq1_i, dq2_i (rad/s),
+    x_i, y_i (m), tau1_i, tau2_i (N m), then sync_err, track_err (m).
+    """
+    kind, payload = _sweep_source(sweep)
+    batch, _why = _native.trace(
+        kind,
+        payload,
+        _count("row", row),
+        _count("every", every),
+        engine,
+        adapter,
+        _count("threads", threads),
+    )
+    return _table([batch])
+
+
+def read(path: Union[str, "os.PathLike[str]"]) -> pa.Table:
+    """A results file (CSV or Parquet, from ``run`` or ``merge``) as a pyarrow.Table.
+
+    Columns are typed by their names (the key catalogue), not by their cells, so that every
+    file of a sweep reads with the same schema; the identity line and the run records are in
+    the schema metadata (``provenance``).
+    """
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path}: no such results file")
+    if path.endswith((".parquet", ".pq")):
+        import pyarrow.parquet as pq
+
+        try:
+            t = pq.read_table(path)
+        except (OSError, pa.ArrowInvalid) as e:
+            raise ResultsError(f"{path}: not a Parquet file that syncsweep can read: {e}") from e
+        types = _native.column_types(t.column_names)
+        fields = []
+        for f, ty in zip(t.schema, types):
+            if ty == "dictionary":
+                f = f.with_type(pa.dictionary(pa.int32(), pa.string()))
+            fields.append(f)
+        schema = pa.schema(fields, metadata=t.schema.metadata)
+        return t.cast(schema)
+    return _table([_native.read_csv(path)])
+
+
+def _fields(line: str) -> Dict[str, str]:
+    """The `k=v` fields of a comment line; a value in double quotes may hold spaces and the
+    escapes \\, \" and \n (as the run records write them)."""
+    out: Dict[str, str] = {}
+    i, n = 0, len(line)
+    while i < n:
+        while i < n and line[i] == " ":
+            i += 1
+        eq = line.find("=", i)
+        if eq < 0:
+            break
+        key = line[i:eq]
+        i = eq + 1
+        if i < n and line[i] == '"':
+            i += 1
+            val = []
+            while i < n and line[i] != '"':
+                if line[i] == "\\" and i + 1 < n:
+                    i += 1
+                    val.append({"n": "\n", "r": "\r"}.get(line[i], line[i]))
+                else:
+                    val.append(line[i])
+                i += 1
+            i += 1
+            out[key] = "".join(val)
+        else:
+            end = line.find(" ", i)
+            end = n if end < 0 else end
+            out[key] = line[i:end]
+            i = end
+    return out
+
+
+def provenance(table: pa.Table) -> Dict[str, Any]:
+    """What made a table's rows, from its schema metadata: the identity line's fields
+    (sweep, sha256, rows, block, version, commit, engine, precision, and mixed where rows of
+    several makers were let in) and the run records (``runs``, one dict per session)."""
+    meta = table.schema.metadata or {}
+    tag = meta.get(b"syncsweep.tag", b"").decode()
+    runs = meta.get(b"syncsweep.runs", b"").decode()
+    out: Dict[str, Any] = {}
+    if tag:
+        body = tag[len("# syncsweep ") :] if tag.startswith("# syncsweep ") else tag
+        if body.startswith("trace "):
+            out["trace"] = True
+            body = body[len("trace ") :]
+        out.update(_fields(body))
+    out["runs"] = [_fields(r[len("# run ") :]) for r in runs.splitlines() if r.strip()]
+    for d in [out] + out["runs"]:
+        for k in ("rows", "threads"):
+            if k in d and d[k].isdigit():
+                d[k] = int(d[k])
+        for k in ("block", "rows"):
+            v = d.get(k)
+            if isinstance(v, str) and ".." in v:
+                a, b = v.split("..", 1)
+                d[k] = (int(a), int(b))
+    return out
+
+
+def keys() -> List[Dict[str, Any]]:
+    """The key catalogue (``syncsweep keys``): one dict per key with its name, column type,
+    what it accepts, default (None: unset) and meaning with unit. Keys of the
+    ``[[robot_gains]]`` and ``[[disturbance]]`` tables are listed as their first table's
+    (``robot_gains1.kp``)."""
+    return _native.keys()
+
+
+def devices() -> Dict[str, Any]:
+    """The CPU's vector instructions and the GPU adapters wgpu finds (``syncsweep devices``),
+    and which engine ``engine="auto"`` would take."""
+    return _native.devices()
+
+
+def check(seed: Optional[int] = None, adapter: Optional[str] = None) -> Dict[str, Any]:
+    """Run every GPU kernel against the CPU reference on fresh random inputs
+    (``syncsweep check``): ``{"passed": bool, "seed": int, "report": str}``. Raises
+    EngineError where no GPU adapter exists."""
+    if seed is None:
+        import time
+
+        seed = time.time_ns() & ((1 << 63) - 1)
+    passed, report = _native.check(int(seed), adapter)
+    return {"passed": passed, "seed": int(seed), "report": report}

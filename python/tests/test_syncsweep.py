@@ -1,0 +1,394 @@
+"""The Python package against the command line: the same rows, types, metadata, errors and
+interruption rules. The CLI is the release binary (SYNCSWEEP_BIN, default
+target/release/syncsweep of this checkout); the engine is the CPU engine throughout, so that
+every comparison is exact."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import pyarrow as pa
+import pytest
+
+import syncsweep
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("SYNCSWEEP_BIN", ROOT / "target" / "release" / "syncsweep"))
+
+RANDOM_START = """\
+[sweep]
+name = "random_start"
+replicates = 3
+[network]
+robots = 4
+coupling = [0.5, 2.0]
+topology = ["ring", "complete"]
+[integrator]
+duration = 0.5
+[initial]
+kind = "random"
+[[disturbance]]
+robot = 2
+fx = 5.0
+t0 = 0.1
+duration = 0.05
+"""
+
+PLANT = """\
+[sweep]
+name = "plant_small"
+[network]
+robots = 4
+coupling = [0.0, 1.0]
+[control]
+sample_steps = 2
+[integrator]
+dt = 0.005
+duration = 0.5
+[plant]
+payload = [0.0, 0.3]
+payload_spread = 1.0
+mass_spread = 0.1
+seed = [1, 2]
+"""
+
+
+def cli(*args, check=True):
+    if not BIN.exists():
+        pytest.fail(f"{BIN} does not exist: build it with cargo build --release (or set SYNCSWEEP_BIN)")
+    return subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True, check=check)
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def cli_table(tmp_path, sweep_path, *extra, name="cli.csv", engine="cpu"):
+    out = tmp_path / name
+    cli("run", sweep_path, "--engine", engine, "-q", "-o", out, *extra)
+    return syncsweep.read(out), out
+
+
+def assert_same_rows(a: pa.Table, b: pa.Table):
+    assert a.schema.remove_metadata() == b.schema.remove_metadata()
+    assert a.num_rows == b.num_rows
+    for name in a.column_names:
+        assert a.column(name).to_pylist() == b.column(name).to_pylist(), name
+
+
+def assert_same_maker(a: pa.Table, b: pa.Table):
+    pa_, pb = syncsweep.provenance(a), syncsweep.provenance(b)
+    runs_a, runs_b = pa_.pop("runs"), pb.pop("runs")
+    assert pa_ == pb
+    assert len(runs_a) == len(runs_b) == 1
+    for k in ("syncsweep", "commit", "engine", "precision", "vectors", "sweep_file", "rows"):
+        assert runs_a[0][k] == runs_b[0][k], k
+
+
+@pytest.mark.parametrize("which", ["paper", "random_start", "plant"])
+def test_table_equals_the_cli_results_file(tmp_path, which):
+    path = {
+        "paper": ROOT / "sweeps" / "paper.toml",
+        "random_start": write(tmp_path, "random_start.toml", RANDOM_START),
+        "plant": write(tmp_path, "plant_small.toml", PLANT),
+    }[which]
+    expected, _ = cli_table(tmp_path, path)
+    got = syncsweep.run(path, engine="cpu", progress=False)
+    assert_same_rows(got, expected)
+    assert_same_maker(got, expected)
+    assert got.num_rows > 0
+
+
+def test_gpu_rows_equal_the_cli_gpu_file(tmp_path):
+    if not syncsweep.devices()["gpus"]:
+        pytest.skip("no GPU adapter (install a Vulkan driver, e.g. mesa-vulkan-drivers)")
+    path = write(tmp_path, "random_start.toml", RANDOM_START)
+    expected, _ = cli_table(tmp_path, path, name="gpu.csv", engine="gpu")
+    got = syncsweep.run(path, engine="gpu", progress=False)
+    assert syncsweep.provenance(got)["precision"] == "f32"
+    assert_same_rows(got, expected)
+
+
+def test_a_shard_equals_the_cli_shard(tmp_path):
+    path = write(tmp_path, "random_start.toml", RANDOM_START)
+    expected, _ = cli_table(tmp_path, path, "--shard", "1/3")
+    got = syncsweep.run(path, engine="cpu", shard="1/3", progress=False)
+    assert_same_rows(got, expected)
+    assert syncsweep.provenance(got)["block"] == syncsweep.provenance(expected)["block"] == (4, 8)
+
+
+def test_out_writes_what_the_cli_writes(tmp_path):
+    path = write(tmp_path, "random_start.toml", RANDOM_START)
+    for suffix in ("csv", "parquet"):
+        _, cli_file = cli_table(tmp_path, path, name=f"cli.{suffix}")
+        out = tmp_path / f"py.{suffix}"
+        table = syncsweep.run(path, engine="cpu", out=out, progress=False)
+        assert_same_rows(table, syncsweep.read(cli_file))
+        if suffix == "csv":
+            rows = lambda p: [l for l in p.read_text().splitlines() if not l.startswith("# run")]
+            assert rows(out) == rows(cli_file)
+
+
+def test_threads_do_not_change_rows():
+    one = syncsweep.run(RANDOM_START, engine="cpu", threads=1, progress=False)
+    two = syncsweep.run(RANDOM_START, engine="cpu", threads=2, progress=False)
+    assert_same_rows(one, two)
+
+
+def test_a_dict_sweep_equals_the_same_toml():
+    as_dict = {
+        "sweep": {"name": "random_start", "replicates": 3},
+        "network": {"robots": 4, "coupling": [0.5, 2.0], "topology": ["ring", "complete"]},
+        "integrator": {"duration": 0.5},
+        "initial": {"kind": "random"},
+        "disturbance": [{"robot": 2, "fx": 5.0, "t0": 0.1, "duration": 0.05}],
+    }
+    assert_same_rows(
+        syncsweep.run(as_dict, engine="cpu", progress=False),
+        syncsweep.run(RANDOM_START, engine="cpu", progress=False),
+    )
+    ranged = {"control": {"kp": {"from": 50.0, "to": 150.0, "steps": 3}}, "integrator": {"duration": 0.1}}
+    t = syncsweep.run(ranged, engine="cpu", progress=False)
+    assert t.column("control.kp").to_pylist() == [50.0, 100.0, 150.0]
+
+
+def test_numpy_values_in_a_dict_sweep():
+    np = pytest.importorskip("numpy")
+    sweep = {"network": {"robots": np.int64(4), "coupling": np.array([0.5, 2.0])},
+             "integrator": {"duration": np.float64(0.1)}}
+    t = syncsweep.run(sweep, engine="cpu", progress=False)
+    assert t.column("network.coupling").to_pylist() == [0.5, 2.0]
+    assert t.column("network.robots").to_pylist() == [4, 4]
+
+
+def test_a_complete_parquet_file_of_another_engine_is_not_resumed(tmp_path):
+    if not syncsweep.devices()["gpus"]:
+        pytest.skip("no GPU adapter (install a Vulkan driver, e.g. mesa-vulkan-drivers)")
+    sweep = "[network]\nrobots = 4\n[integrator]\nduration = 0.1\n"
+    for suffix in ("csv", "parquet"):
+        out = tmp_path / f"r.{suffix}"
+        syncsweep.run(sweep, engine="cpu", out=out, progress=False)
+        with pytest.raises(syncsweep.ResultsError, match="another engine"):
+            syncsweep.run(sweep, engine="gpu", out=out, resume=True, progress=False)
+
+
+BAD = [
+    ({"network": {"robot": 4}}, ["network.robot", "unknown key", "robots"]),
+    ({"netwrok": {"robots": 4}}, ["netwrok", "unknown section"]),
+    ({"network": {"topology": "torus"}}, ["network.topology", "torus", "ring"]),
+    ({"control": {"law": "lqr"}}, ["control.law", "lqr", "pd_plus"]),
+    ({"control": {"kp": -1.0}}, ["control.kp", ">= 0"]),
+    ({"control": {"kd": [20.0, -3.0]}}, ["control.kd", "item 2"]),
+    ({"integrator": {"dt": -0.01}}, ["integrator.dt", "> 0"]),
+    ({"integrator": {"dt": 0.1, "duration": 0.05}}, ["integrator.duration", "dt"]),
+    ({"network": {"robots": 3}, "initial": {"kind": "paper"}}, ["initial.kind", "4 robots"]),
+    ({"network": {"robots": 4, "topology": "ring", "coupling": -0.25}}, ["network.coupling", "singular"]),
+    ({"control": {"kp": {"from": 200.0, "to": 100.0, "steps": 3}}}, ["control.kp", "reversed"]),
+    ({"sweep": {"design": "halton"}}, ["sweep.design", "halton", "sobol"]),
+    ({"disturbance": [{"robot": 7, "fx": 1.0}]}, ["disturbance1.robot", "robot 7"]),
+    ({"metrics": {"t_from": 3.0, "t_to": 1.0}}, ["metrics.t_from", "reversed"]),
+    ({"trajectory": {"center_x": 2.0}}, ["trajectory", "reach"]),
+    ({"control": {"kp": "fast"}}, ["control.kp", "a number >= 0", "fast"]),
+]
+
+
+@pytest.mark.parametrize("sweep,parts", BAD, ids=[str(p[0]) for _, p in enumerate(BAD)])
+def test_bad_input_raises_sweep_error_naming_the_key(sweep, parts):
+    with pytest.raises(syncsweep.SweepError) as e:
+        syncsweep.run(sweep, engine="cpu", progress=False)
+    assert isinstance(e.value, ValueError)
+    for p in parts:
+        assert p in str(e.value), (p, str(e.value))
+
+
+def test_bad_arguments_are_sweep_errors(tmp_path):
+    with pytest.raises(syncsweep.SweepError, match="engine"):
+        syncsweep.run(RANDOM_START, engine="tpu")
+    with pytest.raises(syncsweep.SweepError, match="shard"):
+        syncsweep.run(RANDOM_START, shard="3/2")
+    with pytest.raises(syncsweep.SweepError, match="out="):
+        syncsweep.run(RANDOM_START, resume=True)
+    with pytest.raises(syncsweep.SweepError, match="threads=-1"):
+        syncsweep.run(RANDOM_START, threads=-1)
+    with pytest.raises(syncsweep.SweepError, match="row=-1"):
+        syncsweep.trace(RANDOM_START, -1)
+    with pytest.raises(FileNotFoundError):
+        syncsweep.read(tmp_path / "none.parquet")
+    with pytest.raises(syncsweep.SweepError, match="does-not-exist.toml: cannot read"):
+        syncsweep.run(tmp_path / "does-not-exist.toml")
+
+
+def test_a_refused_overwrite_raises_results_error_and_leaves_the_file(tmp_path):
+    out = tmp_path / "r.csv"
+    syncsweep.run(RANDOM_START, engine="cpu", out=out, progress=False)
+    before = out.read_bytes()
+    with pytest.raises(syncsweep.ResultsError, match="force=True"):
+        syncsweep.run(RANDOM_START, engine="cpu", out=out, progress=False)
+    assert out.read_bytes() == before
+    other = RANDOM_START.replace("duration = 0.5", "duration = 0.4")
+    with pytest.raises(syncsweep.ResultsError, match="not an output of this sweep"):
+        syncsweep.run(other, engine="cpu", out=out, resume=True, progress=False)
+    assert out.read_bytes() == before
+    syncsweep.run(other, engine="cpu", out=out, force=True, progress=False)
+    assert out.read_bytes() != before
+
+
+def test_a_damaged_results_file_raises_results_error(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("row,control.kp\n0,fast\n")
+    with pytest.raises(syncsweep.ResultsError, match="control.kp"):
+        syncsweep.read(bad)
+    with pytest.raises(syncsweep.ResultsError):
+        syncsweep.read(write(tmp_path, "bad.parquet", "not parquet"))
+
+
+LONG = """\
+[sweep]
+name = "long"
+replicates = 20000
+[network]
+robots = 4
+[integrator]
+duration = 4.0
+[initial]
+kind = "random"
+"""
+
+
+def test_keyboard_interrupt_keeps_whole_rows_and_resume_completes(tmp_path):
+    sweep = write(tmp_path, "long.toml", LONG)
+    out = tmp_path / "long.csv"
+    script = textwrap.dedent(
+        f"""
+        import syncsweep
+        syncsweep.run({str(sweep)!r}, engine="cpu", threads=1, out={str(out)!r}, progress=False)
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if out.exists() and sum(1 for l in out.read_text().splitlines() if l[:1].isdigit()) > 0:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    assert "KeyboardInterrupt" in err, err
+    lines = out.read_text().split("\n")
+    assert lines[-1] == "", "the file ends with a whole line"
+    rows = [int(l.split(",")[0]) for l in lines if l[:1].isdigit()]
+    assert 0 < len(rows) < 20000, len(rows)
+    assert rows == list(range(len(rows)))
+    done = syncsweep.run(sweep, engine="cpu", out=out, resume=True, progress=False)
+    whole = syncsweep.run(sweep, engine="cpu", progress=False)
+    assert_same_rows(done, whole)
+    assert len(syncsweep.provenance(done)["runs"]) == 2
+
+
+def test_the_gil_is_released_while_the_engine_runs():
+    count = [0]
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            count[0] += 1
+
+    t = threading.Thread(target=spin)
+    t.start()
+    try:
+        start = count[0]
+        syncsweep.run(LONG.replace("replicates = 20000", "replicates = 1500"), engine="cpu", threads=1, progress=False)
+        during = count[0] - start
+    finally:
+        stop.set()
+        t.join()
+    assert during > 100_000, during
+
+
+def test_progress_callable_sees_every_row():
+    seen = []
+    syncsweep.run(LONG.replace("replicates = 20000", "replicates = 300"), engine="cpu",
+                  progress=lambda done, total: seen.append((done, total)))
+    assert seen and seen[-1] == (300, 300)
+    assert all(a <= b for (a, _), (b, _) in zip(seen, seen[1:]))
+
+
+def test_pandas_and_polars_keep_types_and_nulls():
+    t = syncsweep.run(RANDOM_START.replace("[integrator]", "[metrics]\neps_sync = 1e-12\n[integrator]"),
+                      engine="cpu", progress=False)
+    assert t.schema.field("sync_time").type == pa.float64()
+    assert t.column("sync_time").null_count == t.num_rows
+    assert t.schema.field("status").type == pa.dictionary(pa.int32(), pa.string())
+    assert t.schema.field("steps").type == pa.int64()
+    assert t.schema.field("initial.seed").type == pa.int64()
+    assert t.schema.field("control.wrap_errors").type == pa.bool_()
+    df = t.to_pandas()
+    assert str(df["sync_time"].dtype) == "float64" and df["sync_time"].isna().all()
+    assert str(df["status"].dtype) == "category"
+    assert not [c for c in df.columns if df[c].dtype == object and c not in _text_columns(t)]
+    import polars as pl
+
+    p = pl.from_arrow(t)
+    assert p["sync_time"].dtype == pl.Float64 and p["sync_time"].null_count() == t.num_rows
+    assert p["steps"].dtype == pl.Int64
+
+
+def _text_columns(t):
+    return {f.name for f in t.schema if f.type == pa.string()}
+
+
+def test_parquet_shards_scan_together(tmp_path):
+    # Shard 0 holds rows that never synchronise (eps 1e-12 m), shard 1 rows that do at once.
+    sweep = write(tmp_path, "eps.toml", "[network]\nrobots = 4\n[integrator]\nduration = 0.2\n[metrics]\neps_sync = [1e-12, 1.0]\n")
+    for k in (0, 1):
+        cli("run", sweep, "--engine", "cpu", "-q", "--shard", f"{k}/2", "-o", tmp_path / f"shard{k}.parquet")
+    a, b = (syncsweep.read(tmp_path / f"shard{k}.parquet") for k in (0, 1))
+    assert a.column("sync_time").null_count == 1 and b.column("sync_time").null_count == 0
+    import pyarrow.parquet as pq
+
+    assert pq.read_schema(tmp_path / "shard0.parquet").field("sync_time").type == pa.float64()
+    import polars as pl
+
+    both = pl.scan_parquet(str(tmp_path / "shard*.parquet")).collect()
+    assert both.height == 2 and both["sync_time"].dtype == pl.Float64
+    import pandas as pd
+
+    df = pd.concat([syncsweep.read(tmp_path / f"shard{k}.parquet").to_pandas() for k in (0, 1)])
+    assert str(df["sync_time"].dtype) == "float64"
+    assert not [c for c in df.columns if df[c].dtype == object and c not in _text_columns(a)]
+
+
+def test_trace_equals_the_cli_trace(tmp_path):
+    out = tmp_path / "trace.csv"
+    cli("trace", ROOT / "sweeps" / "paper.toml", "--row", 0, "--every", 10, "--engine", "cpu", "-o", out)
+    import csv
+
+    with open(out) as f:
+        rows = [r for r in csv.reader(l for l in f if not l.startswith("#"))]
+    t = syncsweep.trace(ROOT / "sweeps" / "paper.toml", 0, every=10, engine="cpu")
+    assert t.column_names == rows[0]
+    for name, col in zip(rows[0], zip(*rows[1:])):
+        assert t.column(name).to_pylist() == [float(x) for x in col], name
+    assert syncsweep.provenance(t)["trace"] is True
+    assert syncsweep.provenance(t)["sweep"] == "paper"
+
+
+def test_keys_devices_and_help():
+    keys = {k["name"]: k for k in syncsweep.keys()}
+    assert keys["control.kp"]["type"] == "float64" and keys["control.kp"]["default"] == 100.0
+    assert keys["network.topology"]["type"] == "dictionary"
+    assert keys["initial.seed"]["default"] is None
+    d = syncsweep.devices()
+    assert d["cpu"]["lanes"] >= 1 and isinstance(d["gpus"], list)
+    doc = syncsweep.run.__doc__
+    helptext = cli("run", "--help").stdout
+    for option in ("engine", "adapter", "threads", "shard", "out", "resume", "force", "allow_mixed"):
+        assert f"--{option.replace('_', '-')}" in helptext
+        assert f"{option}:" in doc, option

@@ -1,0 +1,250 @@
+//! Writing a results file in Apache Parquet from typed rows ([`RowBatch`]): the column types
+//! of [`super::schema`] (INT64, DOUBLE, BOOLEAN, UTF8 strings; every column optional, so a
+//! null is an empty cell), Snappy, dictionary encoding where it pays, row groups of
+//! [`ROW_GROUP`] rows. The identity line and run records go into the key-value metadata
+//! `syncsweep.tag` and `syncsweep.runs`.
+//!
+//! The file is written as `NAME.tmp` and renamed onto its name when finished, so that a
+//! results file under its own name is always whole.
+
+use super::batch::{ColumnData, RowBatch};
+use super::error::{OutputError, Result, ResultsContext};
+use super::schema::{Column, ColumnType};
+use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
+use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::Type;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Rows per Parquet row group.
+pub const ROW_GROUP: usize = 65_536;
+
+/// The Parquet schema of results columns `cols`.
+fn parquet_schema(cols: &[Column]) -> Result<Type> {
+    let fields = cols
+        .iter()
+        .map(|c| {
+            let (phys, logical) = match c.ty {
+                ColumnType::Int64 => (Physical::INT64, None),
+                ColumnType::Float64 => (Physical::DOUBLE, None),
+                ColumnType::Bool => (Physical::BOOLEAN, None),
+                ColumnType::Name | ColumnType::Text => {
+                    (Physical::BYTE_ARRAY, Some(LogicalType::String))
+                }
+            };
+            Type::primitive_type_builder(&c.name, phys)
+                .with_repetition(Repetition::OPTIONAL)
+                .with_logical_type(logical)
+                .build()
+                .map(Arc::new)
+                .results(|| format!("parquet schema, column {}", c.name))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Type::group_type_builder("syncsweep_results")
+        .with_fields(fields)
+        .build()
+        .results(|| "parquet schema".to_string())
+}
+
+/// A Parquet results file being written: rows go in as [`RowBatch`]es of any size and out in
+/// row groups of [`ROW_GROUP`].
+pub struct ParquetWriter {
+    out: PathBuf,
+    tmp: PathBuf,
+    writer: Option<SerializedFileWriter<BufWriter<File>>>,
+    schema: Arc<Type>,
+    pending: RowBatch,
+    /// The comment lines the metadata records: identity, then run records.
+    comments: Vec<String>,
+    rows: u64,
+}
+
+impl ParquetWriter {
+    /// Starts the Parquet file `out` of columns `cols`; `comments` are the identity line and
+    /// the run records so far (without their newlines), which [`ParquetWriter::add_comment`]
+    /// may extend before [`ParquetWriter::finish`] writes them.
+    pub fn create(out: &Path, cols: &[Column], comments: Vec<String>) -> Result<ParquetWriter> {
+        let mut tmp = out.as_os_str().to_owned();
+        tmp.push(".tmp");
+        Ok(ParquetWriter {
+            out: out.to_path_buf(),
+            tmp: PathBuf::from(tmp),
+            writer: None,
+            schema: Arc::new(parquet_schema(cols)?),
+            pending: RowBatch::new(cols),
+            comments,
+            rows: 0,
+        })
+    }
+
+    /// Adds a comment line (a run record) to what the metadata will record.
+    pub fn add_comment(&mut self, line: &str) {
+        self.comments.push(line.trim_end().to_string());
+    }
+
+    fn werr(&self) -> impl Fn(parquet::errors::ParquetError) -> OutputError + '_ {
+        |e| OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
+    }
+
+    /// Appends rows; full row groups are written as they fill.
+    pub fn write(&mut self, batch: &RowBatch) -> Result<()> {
+        let mut at = 0;
+        while at < batch.len() {
+            let take = (ROW_GROUP - self.pending.len()).min(batch.len() - at);
+            self.pending.append_rows(batch, at..at + take);
+            at += take;
+            if self.pending.len() == ROW_GROUP {
+                self.flush_group()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn flush_group(&mut self) -> Result<()> {
+        if self.writer.is_none() {
+            // Metadata is fixed when the writer is made; the final file's is written in
+            // `finish`, which appends it to the footer.
+            // Dictionary encoding pays for names and for numbers that repeat (a parameter
+            // a sweep keeps constant costs a few bytes per row group); a number that varies
+            // from row to row is written plain, without hashing every value first.
+            let mut props = WriterProperties::builder().set_compression(Compression::SNAPPY);
+            for (col, data) in self.schema.get_fields().iter().zip(&self.pending.columns) {
+                if varies(data) {
+                    props = props.set_column_dictionary_enabled(
+                        parquet::schema::types::ColumnPath::from(col.name()),
+                        false,
+                    );
+                }
+            }
+            let props = props.build();
+            let file = File::create(&self.tmp).map_err(|source| OutputError::Io {
+                what: format!("cannot create {}", self.tmp.display()),
+                source,
+            })?;
+            let w = SerializedFileWriter::new(
+                BufWriter::new(file),
+                self.schema.clone(),
+                Arc::new(props),
+            )
+            .map_err(self.werr())?;
+            self.writer = Some(w);
+        }
+        let group = self.pending.take();
+        self.rows += group.len() as u64;
+        let werr = |e: parquet::errors::ParquetError| {
+            OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
+        };
+        let w = self.writer.as_mut().expect("made above");
+        let mut rg = w.next_row_group().map_err(werr)?;
+        let mut columns = group.columns.iter();
+        while let Some(mut col) = rg.next_column().map_err(werr)? {
+            let c = columns
+                .next()
+                .expect("one column of data per schema column");
+            let defs: Vec<i16> = c.valid().iter().map(|&v| i16::from(v)).collect();
+            match c {
+                ColumnData::Int64 { values, valid } => {
+                    let v: Vec<i64> = present(values, valid);
+                    col.typed::<Int64Type>().write_batch(&v, Some(&defs), None)
+                }
+                ColumnData::Float64 { values, valid } => {
+                    let v: Vec<f64> = present(values, valid);
+                    col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
+                }
+                ColumnData::Bool { values, valid } => {
+                    let v: Vec<bool> = present(values, valid);
+                    col.typed::<BoolType>().write_batch(&v, Some(&defs), None)
+                }
+                ColumnData::Strings {
+                    dict, keys, valid, ..
+                } => {
+                    let words: Vec<ByteArray> =
+                        dict.iter().map(|s| ByteArray::from(s.as_str())).collect();
+                    let v: Vec<ByteArray> = keys
+                        .iter()
+                        .zip(valid)
+                        .filter(|(_, &ok)| ok)
+                        .map(|(&k, _)| words[k as usize].clone())
+                        .collect();
+                    col.typed::<ByteArrayType>()
+                        .write_batch(&v, Some(&defs), None)
+                }
+            }
+            .map_err(werr)?;
+            col.close().map_err(werr)?;
+        }
+        rg.close().map_err(werr)?;
+        Ok(())
+    }
+
+    /// Stops without a file: the temporary one is removed (an interrupted run's rows are in
+    /// its CSV sidecar, which a resumed run completes and converts).
+    pub fn abandon(mut self) {
+        self.writer = None;
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+
+    /// Writes the last row group and the metadata, and renames the file onto its name;
+    /// returns the rows written.
+    pub fn finish(mut self) -> Result<u64> {
+        if !self.pending.is_empty() || self.writer.is_none() {
+            self.flush_group()?;
+        }
+        let tag = self.comments.first().cloned().unwrap_or_default();
+        let runs = self.comments[1.min(self.comments.len())..].join("\n");
+        let werr = |e: parquet::errors::ParquetError| {
+            OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
+        };
+        let mut w = self.writer.take().expect("made by flush_group");
+        w.append_key_value_metadata(KeyValue::new("syncsweep.tag".into(), tag));
+        w.append_key_value_metadata(KeyValue::new("syncsweep.runs".into(), runs));
+        w.close().map_err(werr)?;
+        std::fs::rename(&self.tmp, &self.out).map_err(|source| OutputError::Io {
+            what: format!(
+                "renaming {} onto {}",
+                self.tmp.display(),
+                self.out.display()
+            ),
+            source,
+        })?;
+        Ok(self.rows)
+    }
+}
+
+/// Whether a numeric column takes more than a few distinct values in its first row group.
+fn varies(c: &ColumnData) -> bool {
+    fn many<T: PartialEq + Copy>(values: &[T]) -> bool {
+        let mut seen: Vec<T> = Vec::new();
+        for &v in values {
+            if !seen.contains(&v) {
+                seen.push(v);
+                if seen.len() > 64 {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+    match c {
+        ColumnData::Int64 { values, .. } => many(values),
+        ColumnData::Float64 { values, .. } => {
+            many(&values.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+        }
+        ColumnData::Bool { .. } | ColumnData::Strings { .. } => false,
+    }
+}
+
+/// The values of the valid cells, in order (Parquet stores no value for a null).
+fn present<T: Copy>(values: &[T], valid: &[bool]) -> Vec<T> {
+    values
+        .iter()
+        .zip(valid)
+        .filter(|(_, &ok)| ok)
+        .map(|(&v, _)| v)
+        .collect()
+}
