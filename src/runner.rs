@@ -150,8 +150,8 @@ pub struct RunOptions {
     pub allow_mixed: bool,
 }
 
-/// Told each chunk's rows as typed columns, in row order.
-pub type RowsHook<'a> = dyn FnMut(&RowBatch) -> Result<()> + 'a;
+/// Given each chunk's rows as typed columns (the threads' pieces, in row order).
+pub type RowsHook<'a> = dyn FnMut(RowBatch) -> Result<()> + 'a;
 
 /// What a caller other than the CLI (the Python package) hooks into a run.
 #[derive(Default)]
@@ -411,8 +411,8 @@ pub fn run_sweep_with(
         ..
     } = hooks;
     // (Encoding on a thread of its own, beside the engine's, measured slower on 2 cores.)
-    let mut both = |batch: &RowBatch| -> Result<()> {
-        writer.write(batch)?;
+    let mut both = |batch: RowBatch| -> Result<()> {
+        writer.write(&batch)?;
         match user_rows.as_mut() {
             Some(f) => f(batch),
             None => Ok(()),
@@ -501,7 +501,7 @@ fn run_csv(
             .try_for_each(|s| sink.write_all(s.as_bytes()))
             .and_then(|_| sink.flush())
             .io(|| "writing the output".to_string())?;
-        if let (Some(f), Some(pieces)) = (rows_hook.as_mut(), &batch) {
+        if let (Some(f), Some(pieces)) = (rows_hook.as_mut(), batch) {
             for piece in pieces {
                 f(piece)?;
             }
@@ -681,6 +681,8 @@ fn run_chunk(
                 .par_iter()
                 .zip(nets.par_iter().zip(vals.par_iter()))
                 .enumerate()
+                // About one piece per thread: a piece has a column of its own per column.
+                .with_min_len(((hi - next) as usize / engine.threads().max(1)).max(1))
                 .fold(
                     || RowBatch::new(schema),
                     |mut b, (k, (m, (n, v)))| {

@@ -324,14 +324,23 @@ fn run(
         let (engine, why) =
             syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
         // One batch for the whole run: its string columns share one dictionary.
+        // One batch for the whole run, reserved at its size: its string columns share one
+        // dictionary, and a million rows cost one copy, not a copy per doubling.
         let mut rows: Option<RowBatch> = None;
         let todo = opts.shard.map_or(sweep.rows(), |s| {
             let (a, b) = s.range(sweep.rows());
             b - a
         }) as usize;
-        let mut keep = |b: &RowBatch| -> syncsweep::Result<()> {
-            rows.get_or_insert_with(|| RowBatch::with_capacity(&b.schema, todo))
-                .append_rows(b, 0..b.len());
+        let mut keep = |b: RowBatch| -> syncsweep::Result<()> {
+            match &mut rows {
+                None if b.len() == todo => rows = Some(b),
+                None => {
+                    let mut all = RowBatch::with_capacity(&b.schema, todo);
+                    all.append_rows(&b, 0..b.len());
+                    rows = Some(all);
+                }
+                Some(all) => all.append_rows(&b, 0..b.len()),
+            }
             Ok(())
         };
         let mut stop: Option<PyErr> = None;

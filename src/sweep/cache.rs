@@ -56,7 +56,7 @@ pub struct BuildCache {
     /// Which answers are worth keeping: `(reach, couplings by strength)`. A sweep whose rows
     /// draw the robot (or the strength) from a range asks each question once.
     policy: std::sync::OnceLock<(bool, bool)>,
-    reach: Memo<Vec<u64>, Result<(), String>>,
+    reach: Memo<Vec<u64>, Result<(), crate::model::InvalidParameter>>,
     graphs: Memo<GraphKey, Result<Arc<CouplingGraph>, CouplingError>>,
     couplings: Memo<(GraphKey, u64), Result<CouplingEntry, CouplingError>>,
 }
@@ -115,10 +115,10 @@ impl BuildCache {
                 let t = trajectory.t_final * k as f64 / 64.0;
                 if trajectory.desired_checked(robot, t).is_none() {
                     let (p, _, _) = trajectory.point(t);
-                    return Err(format!(
+                    return Err(crate::model::InvalidParameter::new(format!(
                         "the desired point ({:.4}, {:.4}) m is out of the robot's reach",
                         p.x, p.y
-                    ));
+                    )));
                 }
             }
             Ok(())
@@ -128,7 +128,6 @@ impl BuildCache {
         } else {
             check()
         }
-        .map_err(crate::model::InvalidParameter::new)
     }
 
     /// The coupling of `n` robots under `scheme` over `topology` with strength `c`, and its

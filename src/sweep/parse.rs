@@ -248,7 +248,8 @@ impl Params {
     /// Sets the values of the known parameter `name` from its TOML value.
     fn set(&mut self, name: &str, v: &toml::Value, file: &str) -> Result<(), SpecError> {
         let p = &mut self.params[self.index[name]];
-        p.values = super::spec_values::values(&p.def, v).map_err(|m| err(file, name, m))?;
+        p.values =
+            super::spec_values::values(&p.def, v).map_err(|m| err(file, name, m.to_string()))?;
         Ok(())
     }
 }

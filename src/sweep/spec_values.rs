@@ -5,12 +5,95 @@ use super::spec::{range_value, Bound, Key, Kind, ParamDef, Values};
 use super::value::Value;
 use std::fmt;
 
+/// Why a TOML value is not one its key takes: a [`SpecError`]'s message, which the caller
+/// completes with the file and the key.
+///
+/// [`SpecError`]: super::SpecError
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum ValueError {
+    /// Not of the key's kind: what it takes, what was given.
+    Expected { expected: String, got: String },
+    /// A name that is not one of the key's choices.
+    UnknownName { got: String, expected: String },
+    /// `[]`, which gives no rows.
+    EmptyList { expected: String },
+    /// Item `index` (1-based) of a list.
+    Item {
+        index: usize,
+        inner: Box<ValueError>,
+    },
+    /// A range of a key that is not a number.
+    NotNumeric { expected: String },
+    /// A key of a range table other than `from`, `to`, `steps`, `log`.
+    UnknownRangeKey(String),
+    /// A range table without `from` or `to`.
+    MissingRangeKey(&'static str),
+    /// `log` that is not a flag.
+    Log(String),
+    /// `from > to`.
+    Reversed { from: f64, to: f64 },
+    /// A log range from a value <= 0.
+    LogFrom { from: f64 },
+    /// A range without `steps` of a whole-number key.
+    SampledWholeNumber,
+    /// `steps` that is not a whole number in range.
+    Steps(String),
+    /// Several steps over an empty span.
+    EmptySpan { steps: usize, from: f64, to: f64 },
+}
+
+impl fmt::Display for ValueError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ValueError::Expected { expected, got } => write!(f, "expected {expected}, got {got}"),
+            ValueError::UnknownName { got, expected } => {
+                write!(f, "unknown value \"{got}\"; expected {expected}")
+            }
+            ValueError::EmptyList { expected } => write!(
+                f,
+                "an empty list gives no rows; expected {expected} or a list of them"
+            ),
+            ValueError::Item { index, inner } => write!(f, "item {index}: {inner}"),
+            ValueError::NotNumeric { expected } => {
+                write!(f, "a range needs a numeric parameter; expected {expected}")
+            }
+            ValueError::UnknownRangeKey(k) => write!(
+                f,
+                "unknown range key `{k}`; a range is {{ from, to, steps, log }}"
+            ),
+            ValueError::MissingRangeKey(k) => write!(f, "a range needs `{k}`"),
+            ValueError::Log(got) => write!(f, "range `log` expected true or false, got {got}"),
+            ValueError::Reversed { from, to } => {
+                write!(f, "range bounds reversed: from = {from} > to = {to}")
+            }
+            ValueError::LogFrom { from } => {
+                write!(f, "a log range needs from > 0, got from = {from}")
+            }
+            ValueError::SampledWholeNumber => write!(
+                f,
+                "a sampled range needs a real-valued parameter; give `steps` for a whole-number one"
+            ),
+            ValueError::Steps(got) => write!(
+                f,
+                "range `steps` expected a whole number in [1, {MAX_RANGE_STEPS}], got {got}"
+            ),
+            ValueError::EmptySpan { steps, from, to } => write!(
+                f,
+                "a range of {steps} steps needs from < to, got {from} to {to}"
+            ),
+        }
+    }
+}
+
 /// Checks a scalar TOML value against `kind`; the message is a [`SpecError`]'s, which the
 /// caller completes with the file and the key.
 ///
 /// [`SpecError`]: super::SpecError
-pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, String> {
-    let bad = |got: &dyn fmt::Display| format!("expected {}, got {got}", kind.expected());
+pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, ValueError> {
+    let bad = |got: &dyn fmt::Display| ValueError::Expected {
+        expected: kind.expected(),
+        got: got.to_string(),
+    };
     match kind {
         Kind::Real(bound) => {
             let x = match v {
@@ -45,10 +128,10 @@ pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, 
                     .find(|n| **n == s.as_str())
                     .expect("just found"),
             )),
-            toml::Value::String(s) => Err(format!(
-                "unknown value \"{s}\"; expected {}",
-                kind.expected()
-            )),
+            toml::Value::String(s) => Err(ValueError::UnknownName {
+                got: s.clone(),
+                expected: kind.expected(),
+            }),
             other => Err(bad(other)),
         },
         Kind::Flag => match v {
@@ -81,23 +164,25 @@ const MAX_RANGE_STEPS: i64 = 100_000_000;
 
 /// Parses one parameter's TOML value: a scalar, a list of scalars, or a range table
 /// `{ from, to, steps, log }` (`steps` omitted: sampled by the design).
-pub(crate) fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> {
+pub(crate) fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, ValueError> {
     if def.kind == Kind::Matrix {
         return Ok(Values::Fixed(scalar(&def.kind, v, &def.name)?));
     }
     match v {
         toml::Value::Array(items) => {
             if items.is_empty() {
-                return Err(format!(
-                    "an empty list gives no rows; expected {} or a list of them",
-                    def.kind.expected()
-                ));
+                return Err(ValueError::EmptyList {
+                    expected: def.kind.expected(),
+                });
             }
             let list = items
                 .iter()
                 .enumerate()
                 .map(|(i, x)| {
-                    scalar(&def.kind, x, &def.name).map_err(|e| format!("item {}: {e}", i + 1))
+                    scalar(&def.kind, x, &def.name).map_err(|e| ValueError::Item {
+                        index: i + 1,
+                        inner: Box::new(e),
+                    })
                 })
                 .collect::<Result<Vec<_>, _>>()?;
             Ok(if list.len() == 1 {
@@ -111,22 +196,19 @@ pub(crate) fn values(def: &ParamDef, v: &toml::Value) -> Result<Values, String> 
     }
 }
 
-fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
+fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, ValueError> {
     if !matches!(def.kind, Kind::Real(_) | Kind::Int(..)) {
-        return Err(format!(
-            "a range needs a numeric parameter; expected {}",
-            def.kind.expected()
-        ));
+        return Err(ValueError::NotNumeric {
+            expected: def.kind.expected(),
+        });
     }
     for k in t.keys() {
         if !["from", "to", "steps", "log"].contains(&k.as_str()) {
-            return Err(format!(
-                "unknown range key `{k}`; a range is {{ from, to, steps, log }}"
-            ));
+            return Err(ValueError::UnknownRangeKey(k.clone()));
         }
     }
-    let num = |k: &str| -> Result<f64, String> {
-        let v = t.get(k).ok_or_else(|| format!("a range needs `{k}`"))?;
+    let num = |k: &'static str| -> Result<f64, ValueError> {
+        let v = t.get(k).ok_or(ValueError::MissingRangeKey(k))?;
         match scalar(&def.kind, v, &def.name)? {
             Value::Num(x) => Ok(x),
             Value::Int(i) => Ok(i as f64),
@@ -138,34 +220,28 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, String> {
     let log = match t.get("log") {
         None => false,
         Some(toml::Value::Boolean(b)) => *b,
-        Some(other) => return Err(format!("range `log` expected true or false, got {other}")),
+        Some(other) => return Err(ValueError::Log(other.to_string())),
     };
     if from > to {
-        return Err(format!("range bounds reversed: from = {from} > to = {to}"));
+        return Err(ValueError::Reversed { from, to });
     }
     // Negated on purpose: NaN must be refused too.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     if log && !(from > 0.0) {
-        return Err(format!("a log range needs from > 0, got from = {from}"));
+        return Err(ValueError::LogFrom { from });
     }
     let Some(steps) = t.get("steps") else {
         if !matches!(def.kind, Kind::Real(_)) {
-            return Err("a sampled range needs a real-valued parameter; give `steps` for a whole-number one".into());
+            return Err(ValueError::SampledWholeNumber);
         }
         return Ok(Values::Sampled { from, to, log });
     };
     let steps = match steps {
         toml::Value::Integer(n) if (1..=MAX_RANGE_STEPS).contains(n) => *n as usize,
-        other => {
-            return Err(format!(
-                "range `steps` expected a whole number in [1, {MAX_RANGE_STEPS}], got {other}"
-            ))
-        }
+        other => return Err(ValueError::Steps(other.to_string())),
     };
     if steps > 1 && from == to {
-        return Err(format!(
-            "a range of {steps} steps needs from < to, got {from} to {to}"
-        ));
+        return Err(ValueError::EmptySpan { steps, from, to });
     }
     if steps == 1 {
         return Ok(Values::Fixed(match def.kind {

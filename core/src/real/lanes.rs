@@ -1,10 +1,13 @@
 //! `W` networks in the lanes of one value: `F64x2` (SSE2, NEON), `F64x4` (AVX2), `F64x8`
 //! (AVX-512).
 //!
-//! Each operation applies the `f64` operation to every lane, written out lane by lane rather
-//! than as a loop over the lanes: thousands of such loops inlined into one kernel made LLVM's
-//! loop passes (LoopRotate above all) most of this crate's compile time. Every operation is
-//! `#[inline(always)]`. Inside a function compiled for AVX2 or AVX-512
+//! Each operation applies the `f64` operation to every lane. The arithmetic is written out
+//! lane by lane rather than as a loop over the lanes: thousands of such loops inlined into one
+//! kernel made LLVM's loop passes (LoopRotate above all) 10 of the 11 minutes this crate took
+//! to compile; written out, it compiles in about a minute. Comparisons, `select` and the mask
+//! logic stay loops: written out too, they made the AVX2 kernels 5 % slower (`syncsweep
+//! bench`, the two builds alternated), and there are few enough of them to cost little
+//! compile time. Every operation is `#[inline(always)]`. Inside a function compiled for AVX2 or AVX-512
 //! (`engine::cpu::isa`), LLVM turns the lanes of each into one vector instruction; the
 //! arithmetic is the IEEE operation either way, never fused (no FMA) or reassociated, so every
 //! lane equals the scalar result bit for bit. The `wide` crate was not used because it chooses
@@ -41,7 +44,11 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn test(self, o: Self, f: impl Fn(f64, f64) -> bool) -> $mask {
-                $mask([$(f(self.0[$i], o.0[$i])),*])
+                let mut r = [false; $w];
+                for i in 0..$w {
+                    r[i] = f(self.0[i], o.0[i]);
+                }
+                $mask(r)
             }
         }
 
@@ -60,11 +67,19 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn any(self) -> bool {
-                false $(| self.0[$i])*
+                let mut r = false;
+                for i in 0..$w {
+                    r |= self.0[i];
+                }
+                r
             }
             #[inline(always)]
             fn all(self) -> bool {
-                true $(& self.0[$i])*
+                let mut r = true;
+                for i in 0..$w {
+                    r &= self.0[i];
+                }
+                r
             }
         }
 
@@ -72,21 +87,33 @@ macro_rules! lane_type {
             type Output = Self;
             #[inline(always)]
             fn bitand(self, o: Self) -> Self {
-                $mask([$(self.0[$i] & o.0[$i]),*])
+                let mut r = self.0;
+                for i in 0..$w {
+                    r[i] &= o.0[i];
+                }
+                $mask(r)
             }
         }
         impl BitOr for $mask {
             type Output = Self;
             #[inline(always)]
             fn bitor(self, o: Self) -> Self {
-                $mask([$(self.0[$i] | o.0[$i]),*])
+                let mut r = self.0;
+                for i in 0..$w {
+                    r[i] |= o.0[i];
+                }
+                $mask(r)
             }
         }
         impl Not for $mask {
             type Output = Self;
             #[inline(always)]
             fn not(self) -> Self {
-                $mask([$(!self.0[$i]),*])
+                let mut r = self.0;
+                for x in r.iter_mut() {
+                    *x = !*x;
+                }
+                $mask(r)
             }
         }
         impl BitAndAssign for $mask {
@@ -184,7 +211,11 @@ macro_rules! lane_type {
             }
             #[inline(always)]
             fn select(m: $mask, a: Self, b: Self) -> Self {
-                $name([$(if m.0[$i] { a.0[$i] } else { b.0[$i] }),*])
+                let mut r = [0.0; $w];
+                for i in 0..$w {
+                    r[i] = if m.0[i] { a.0[i] } else { b.0[i] };
+                }
+                $name(r)
             }
         }
 
