@@ -100,6 +100,80 @@ fn replicates_repeat_a_point_with_new_initial_conditions() {
     assert_eq!(again.network(4).unwrap().q0, s.network(4).unwrap().q0);
 }
 
+#[test]
+fn seed_by_replicate_gives_every_grid_point_of_a_replicate_the_same_start() {
+    let text = |by: &str| {
+        format!(
+            "[sweep]\nreplicates = 3\n[network]\ntopology = [\"ring\", \"complete\"]\ncoupling = [0.5, 2.0]\n[initial]\nkind = \"random\"\nseed_by = \"{by}\"\n"
+        )
+    };
+    let crn = sweep(&text("replicate"));
+    let own = sweep(&text("row"));
+    assert_eq!(crn.rows(), 12);
+    let rep = |s: &Sweep, r: u64| s.assignment(r).last().cloned().unwrap();
+    for a in 0..12 {
+        for b in 0..a {
+            let (na, nb) = (crn.network(a).unwrap(), crn.network(b).unwrap());
+            if rep(&crn, a) == rep(&crn, b) {
+                // Bit for bit: the same stream, the same draws.
+                assert_eq!(na.q0, nb.q0, "rows {a} and {b}, one replicate");
+                assert_eq!(na.qd0, nb.qd0);
+            } else {
+                assert_ne!(na.q0, nb.q0, "rows {a} and {b}, two replicates");
+            }
+            assert_ne!(own.network(a).unwrap().q0, own.network(b).unwrap().q0);
+        }
+    }
+    // The default is the row, as before the key existed.
+    let default = sweep(&text("row").replace("seed_by = \"row\"\n", ""));
+    for r in 0..12 {
+        assert_eq!(default.network(r).unwrap().q0, own.network(r).unwrap().q0);
+    }
+    // The CSV shows each row's seed, and the row pasted back alone reproduces it.
+    let seed = crn.assignment(7)[crn.param_index("initial.seed").unwrap()].clone();
+    let Value::Int(seed) = seed else {
+        panic!("a drawn seed")
+    };
+    let alone = sweep(&format!(
+        "[network]\ntopology = \"complete\"\ncoupling = 2.0\n[initial]\nkind = \"random\"\nseed = {seed}\n"
+    ));
+    assert_eq!(alone.network(0).unwrap().q0, crn.network(7).unwrap().q0);
+}
+
+#[test]
+fn a_sharded_crn_sweep_gives_the_rows_of_the_whole() {
+    use syncsweep::runner::{run_sweep, RunOptions, Shard};
+    let s = sweep(
+        "[sweep]\nreplicates = 2\n[network]\ncoupling = [0.5, 1.0, 2.0]\n[integrator]\nduration = 0.05\n[initial]\nkind = \"random\"\nseed_by = \"replicate\"\n",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let engine = syncsweep::Engine::cpu(1).unwrap();
+    let rows = |p: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .map(String::from)
+            .collect()
+    };
+    let whole = dir.path().join("whole.csv");
+    let opts = |out: &std::path::Path, shard| RunOptions {
+        out: Some(out.to_path_buf()),
+        shard,
+        quiet: true,
+        ..RunOptions::default()
+    };
+    run_sweep(&s, &engine, &opts(&whole, None)).unwrap();
+    let mut parts = Vec::new();
+    for index in 0..3 {
+        let p = dir.path().join(format!("s{index}.csv"));
+        run_sweep(&s, &engine, &opts(&p, Some(Shard { index, count: 3 }))).unwrap();
+        parts.extend(rows(&p));
+    }
+    assert_eq!(parts, rows(&whole));
+}
+
 fn sampled(design: &str, n: u64) -> Sweep {
     sweep(&format!(
         "[sweep]\ndesign = \"{design}\"\nsamples = {n}\nseed = 3\n[control]\nkp = {{ from = 10.0, to = 1000.0, log = true }}\n[network]\ncoupling = {{ from = 0.0, to = 2.0 }}\nscheme = [\"none\", \"laplacian\"]\n"

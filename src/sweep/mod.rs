@@ -236,11 +236,19 @@ impl Sweep {
                 vals[i] = Value::Num(design::scale(u, from, to, log));
             }
         }
-        // Each row draws its own initial conditions, reproducible from the row alone.
+        // Random initial conditions, reproducible from the row alone: each row draws its own
+        // (seed_by = "row"), or every row of a replicate draws the same (seed_by =
+        // "replicate"), so that grid points compared within a replicate share their start.
         let seed_i = self.index[Key::INITIAL_SEED.name().as_ref()];
         let kind_i = self.index[Key::INITIAL_KIND.name().as_ref()];
         if vals[seed_i] == Value::Unset && vals[kind_i] == Value::Str("random") {
-            vals[seed_i] = Value::Int(design::derive_seed(self.seed, row) as i64);
+            let by = &vals[self.index[Key::INITIAL_SEED_BY.name().as_ref()]];
+            let stream = if *by == Value::Str("replicate") {
+                replicate
+            } else {
+                row
+            };
+            vals[seed_i] = Value::Int(design::derive_seed(self.seed, stream) as i64);
         }
         if self.replicates > 1 {
             vals.push(Value::Int(replicate as i64));

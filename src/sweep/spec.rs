@@ -73,6 +73,8 @@ pub const TOPOLOGIES: &[&str] = &crate::model::network::Topology::NAMES;
 pub const METHODS: &[&str] = &crate::model::Method::NAMES;
 /// Kinds of initial conditions.
 pub const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
+/// What a random start's default stream follows.
+pub const SEED_BY: &[&str] = &["row", "replicate"];
 /// Modes of the plant (MODEL.md 9).
 pub const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
 /// Sampling designs.
@@ -255,7 +257,9 @@ catalogue! {
         INITIAL_QD_MAX = "initial.qd_max", Real(Any), N(0.0),
             "random: upper bound of each velocity (rad/s)";
         INITIAL_SEED = "initial.seed", Int(0, i64::MAX), Value::Unset,
-            "random: stream (default: from sweep.seed and row)";
+            "random: stream (default: from sweep.seed and, by seed_by, the row or the replicate)";
+        INITIAL_SEED_BY = "initial.seed_by", Choice(SEED_BY), S("row"),
+            "random: what the default stream follows: row (every row its own start) or replicate (every row of a replicate the same start: common random numbers)";
         INITIAL_Q = "initial.q", Matrix, Value::Unset, "explicit: N x 2 angles (rad)";
         INITIAL_QD = "initial.qd", Matrix, Value::Unset,
             "explicit: N x 2 velocities (rad/s), default 0";
