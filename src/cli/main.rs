@@ -74,6 +74,9 @@ enum Command {
     Bench(BenchArgs),
     /// Counts by status, best rows and per-parameter marginals of a results file.
     Summary(SummaryArgs),
+    /// How much a metric differs between the levels of one parameter, the others held
+    /// equal: mean and median difference, a 95 % t interval, the share each level wins.
+    Compare(CompareArgs),
 }
 
 // The argument structs carry no doc comment of their own: clap would take it for the
@@ -194,6 +197,29 @@ struct SummaryArgs {
     top: usize,
 }
 
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// A results file (CSV or Parquet).
+    file: PathBuf,
+    /// The metric compared.
+    #[arg(long, default_value = "sync_iae")]
+    metric: String,
+    /// The parameter whose levels are compared (e.g. network.topology).
+    #[arg(long)]
+    between: String,
+    /// Pair the rows of two levels that share this column's value (e.g. sweep.replicate,
+    /// with initial.seed_by = "replicate"); without it, the levels are compared as two
+    /// samples per cell.
+    #[arg(long)]
+    paired_on: Option<String>,
+    /// A higher value of the metric is the better one (default: lower).
+    #[arg(long)]
+    higher_is_better: bool,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
 fn main() -> ExitCode {
     match real_main() {
         Ok(c) => c,
@@ -216,6 +242,7 @@ fn real_main() -> Result<ExitCode> {
         Command::Check(a) => check(a),
         Command::Bench(a) => bench(a),
         Command::Summary(a) => summary(a),
+        Command::Compare(a) => compare(a),
     }
 }
 
@@ -423,6 +450,21 @@ fn summary(a: SummaryArgs) -> Result<ExitCode> {
         "{}",
         syncsweep::output::summary::summary(&a.file, &a.by, a.top)?
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn compare(a: CompareArgs) -> Result<ExitCode> {
+    use syncsweep::output::compare::{compare, CompareOptions};
+    let c = compare(
+        &a.file,
+        &CompareOptions {
+            metric: a.metric,
+            between: a.between,
+            paired_on: a.paired_on,
+            higher_is_better: a.higher_is_better,
+        },
+    )?;
+    print!("{}", if a.json { c.json() } else { c.text() });
     Ok(ExitCode::SUCCESS)
 }
 

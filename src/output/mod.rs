@@ -1,6 +1,7 @@
 //! What leaves the engine: CSV rows, traces, merges, summaries and figures.
 
 pub mod batch;
+pub mod compare;
 pub mod csv;
 pub mod error;
 pub mod merge;

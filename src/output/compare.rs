@@ -1,0 +1,411 @@
+//! `syncsweep compare`: for each pair of levels of one parameter (`network.topology`), with
+//! every other parameter held equal, how much one metric differs between them, how sure that
+//! is, and how often each level wins.
+//!
+//! Rows are grouped into *cells*: rows whose parameters agree everywhere but in the compared
+//! column, the replicate and the drawn `initial.seed`. *Paired* (`--paired-on
+//! sweep.replicate`): in each cell, the row of level A and the row of level B with the same
+//! replicate make a pair; with common random numbers (`initial.seed_by = "replicate"`) they
+//! share their start, so their difference is the parameter's alone. The estimate is the mean
+//! of the pair differences `A - B`, with Student's t interval on them (n - 1 degrees of
+//! freedom). *Unpaired*: every row of A against every row of B of the same cell; the estimate
+//! is the mean over cells of `mean(A) - mean(B)`, with Welch's t interval on the rows after
+//! each cell's mean is taken out of them (so that the cells' own differences are not noise).
+//! The median is that of the differences (paired) or of all A x B differences in the cells
+//! (unpaired); "wins" is the share of those differences in which a level has the better value
+//! (lower by default). Rows that are not `ok` or whose metric is empty are left out, and
+//! counted.
+
+use super::error::{OutputError, Result};
+use super::results::Table;
+use crate::physics::metrics::METRIC_COLUMNS;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What to compare.
+#[derive(Clone, Debug)]
+pub struct CompareOptions {
+    /// The metric column (`sync_iae`).
+    pub metric: String,
+    /// The parameter whose levels are compared (`network.topology`).
+    pub between: String,
+    /// The column that pairs rows across levels (`sweep.replicate`), if any.
+    pub paired_on: Option<String>,
+    /// Whether a higher value of the metric is the better one.
+    pub higher_is_better: bool,
+}
+
+/// The comparison of two levels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairResult {
+    /// The first level.
+    pub a: String,
+    /// The second level.
+    pub b: String,
+    /// Pairs (paired), or A x B combinations within cells (unpaired).
+    pub n: usize,
+    /// Cells that hold both levels.
+    pub cells: usize,
+    /// The estimate of `A - B` (the metric's unit).
+    pub mean: f64,
+    /// The median difference.
+    pub median: f64,
+    /// The 95 % interval of the estimate (lower, upper); NaN with too few values.
+    pub ci: (f64, f64),
+    /// The share of differences in which A has the better value.
+    pub a_wins: f64,
+    /// The share in which B has.
+    pub b_wins: f64,
+}
+
+/// What [`compare`] found.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The options it ran with.
+    pub options: CompareOptions,
+    /// The unit of the metric ("" where the column has none).
+    pub unit: &'static str,
+    /// Rows read.
+    pub rows: usize,
+    /// Rows left out (not `ok`, or an empty metric).
+    pub left_out: usize,
+    /// One entry per pair of levels, in the order the levels first appear.
+    pub pairs: Vec<PairResult>,
+}
+
+/// Compares the levels of `opts.between` in the results file `path` (CSV or Parquet).
+pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
+    let t = Table::read(path)?;
+    let metric = t.column(&opts.metric, path)?;
+    let between = t.column(&opts.between, path)?;
+    let paired = opts
+        .paired_on
+        .as_deref()
+        .map(|c| t.column(c, path))
+        .transpose()?;
+    let status = t.column("status", path)?;
+    let unit = METRIC_COLUMNS
+        .iter()
+        .find(|c| c.name == opts.metric)
+        .map(|c| c.unit)
+        .ok_or_else(|| {
+            OutputError::Invalid(format!(
+                "--metric {}: not a metric column; metrics are: {}",
+                opts.metric,
+                METRIC_COLUMNS
+                    .iter()
+                    .map(|c| c.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+    let first_metric = t.column(METRIC_COLUMNS[0].name, path)?;
+    if between >= first_metric {
+        return Err(OutputError::Invalid(format!(
+            "--between {}: a metric; compare the levels of a parameter (network.topology, network.scheme, control.law, ...)",
+            opts.between
+        )));
+    }
+    // The cell of a row: every parameter but the compared one, the pairing column, the
+    // replicate and the drawn seed.
+    let skip: Vec<&str> = [
+        "row",
+        opts.between.as_str(),
+        "sweep.replicate",
+        "initial.seed",
+    ]
+    .into_iter()
+    .chain(opts.paired_on.as_deref())
+    .collect();
+    let key_cols: Vec<usize> = (0..first_metric)
+        .filter(|&c| !skip.contains(&t.header[c].as_str()))
+        .collect();
+    let mut levels: Vec<String> = Vec::new();
+    // cell -> level -> (pairing value, metric)
+    type Cells = BTreeMap<Vec<String>, BTreeMap<String, Vec<(String, f64)>>>;
+    let mut cells: Cells = BTreeMap::new();
+    let mut left_out = 0;
+    for r in &t.rows {
+        let value = r[metric].parse::<f64>().ok().filter(|x| x.is_finite());
+        let (true, Some(v)) = (r[status] == "ok", value) else {
+            left_out += 1;
+            continue;
+        };
+        let level = &r[between];
+        if !levels.contains(level) {
+            levels.push(level.clone());
+        }
+        let key: Vec<String> = key_cols.iter().map(|&c| r[c].clone()).collect();
+        let pair_value = paired.map(|c| r[c].clone()).unwrap_or_default();
+        cells
+            .entry(key)
+            .or_default()
+            .entry(level.clone())
+            .or_default()
+            .push((pair_value, v));
+    }
+    if levels.len() < 2 {
+        return Err(OutputError::Invalid(format!(
+            "--between {}: {} holds {} level(s) among its ok rows; a comparison needs two",
+            opts.between,
+            path.display(),
+            levels.len()
+        )));
+    }
+    let better = |d: f64| {
+        if opts.higher_is_better {
+            d > 0.0
+        } else {
+            d < 0.0
+        }
+    };
+    let mut pairs = Vec::new();
+    for i in 0..levels.len() {
+        for j in i + 1..levels.len() {
+            let (a, b) = (&levels[i], &levels[j]);
+            let mut diffs = Vec::new();
+            let (mut centred_a, mut centred_b, mut cell_means) =
+                (Vec::new(), Vec::new(), Vec::new());
+            let mut n_cells = 0;
+            for by_level in cells.values() {
+                let (Some(xa), Some(xb)) = (by_level.get(a), by_level.get(b)) else {
+                    continue;
+                };
+                n_cells += 1;
+                if paired.is_some() {
+                    for (p, va) in xa {
+                        if let Some((_, vb)) = xb.iter().find(|(q, _)| q == p) {
+                            diffs.push(va - vb);
+                        }
+                    }
+                } else {
+                    let ma = mean(xa.iter().map(|x| x.1));
+                    let mb = mean(xb.iter().map(|x| x.1));
+                    cell_means.push(ma - mb);
+                    let m = mean(xa.iter().chain(xb).map(|x| x.1));
+                    centred_a.extend(xa.iter().map(|x| x.1 - m));
+                    centred_b.extend(xb.iter().map(|x| x.1 - m));
+                    for (_, va) in xa {
+                        for (_, vb) in xb {
+                            diffs.push(va - vb);
+                        }
+                    }
+                }
+            }
+            let (estimate, ci) = if paired.is_some() {
+                let m = mean(diffs.iter().copied());
+                let half =
+                    t95(diffs.len() as f64 - 1.0) * (variance(&diffs) / diffs.len() as f64).sqrt();
+                (m, (m - half, m + half))
+            } else {
+                let m = mean(cell_means.iter().copied());
+                let (va, vb) = (
+                    variance(&centred_a) / centred_a.len() as f64,
+                    variance(&centred_b) / centred_b.len() as f64,
+                );
+                let df = (va + vb).powi(2)
+                    / (va * va / (centred_a.len() as f64 - 1.0)
+                        + vb * vb / (centred_b.len() as f64 - 1.0));
+                let half = t95(df) * (va + vb).sqrt();
+                (m, (m - half, m + half))
+            };
+            let n = diffs.len();
+            let wins = |f: &dyn Fn(f64) -> bool| {
+                diffs.iter().filter(|&&d| f(d)).count() as f64 / n.max(1) as f64
+            };
+            pairs.push(PairResult {
+                a: a.clone(),
+                b: b.clone(),
+                n,
+                cells: n_cells,
+                mean: estimate,
+                median: median(&mut diffs.clone()),
+                ci,
+                a_wins: wins(&|d| better(d)),
+                b_wins: wins(&|d| better(-d)),
+            });
+        }
+    }
+    Ok(Comparison {
+        options: opts.clone(),
+        unit,
+        rows: t.rows.len(),
+        left_out,
+        pairs,
+    })
+}
+
+fn mean(x: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for v in x {
+        s += v;
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        s / n as f64
+    }
+}
+
+/// The sample variance (n - 1); NaN below two values.
+fn variance(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return f64::NAN;
+    }
+    let m = mean(x.iter().copied());
+    x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() - 1) as f64
+}
+
+fn median(x: &mut [f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    x.sort_by(f64::total_cmp);
+    let n = x.len();
+    if n % 2 == 1 {
+        x[n / 2]
+    } else {
+        0.5 * (x[n / 2 - 1] + x[n / 2])
+    }
+}
+
+/// The two-sided 95 % quantile of Student's t with `df` degrees of freedom (a table to 30,
+/// then the Cornish-Fisher expansion, within 1e-4 of the exact value there); NaN for df < 1.
+pub fn t95(df: f64) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    if df.is_nan() || df < 1.0 {
+        return f64::NAN;
+    }
+    if df < 30.5 {
+        // Welch's df is fractional: the next lower whole df, the wider interval.
+        return TABLE[(df.floor() as usize).clamp(1, 30) - 1];
+    }
+    let z: f64 = 1.959964;
+    let g1 = (z.powi(3) + z) / 4.0;
+    let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
+    let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
+    z + g1 / df + g2 / (df * df) + g3 / (df * df * df)
+}
+
+impl Comparison {
+    /// The table `syncsweep compare` prints.
+    pub fn text(&self) -> String {
+        let o = &self.options;
+        let u = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", self.unit)
+        };
+        let mut s = String::new();
+        let _ =
+            writeln!(
+            s,
+            "{} between levels of {}, {}; {} rows, {} left out (not ok, or empty); {} is better",
+            o.metric,
+            o.between,
+            match &o.paired_on {
+                Some(p) => format!("paired on {p} (t interval on the pair differences)"),
+                None => "unpaired (Welch t interval, cell means taken out)".into(),
+            },
+            self.rows,
+            self.left_out,
+            if o.higher_is_better { "higher" } else { "lower" }
+        );
+        let _ = writeln!(
+            s,
+            "{:<14} {:<14} {:>6} {:>6} {:>13} {:>13} {:>27} {:>7} {:>7}",
+            "A",
+            "B",
+            "n",
+            "cells",
+            format!("mean A-B{u}"),
+            "median",
+            "95 % interval",
+            "A wins",
+            "B wins"
+        );
+        for p in &self.pairs {
+            let _ = writeln!(
+                s,
+                "{:<14} {:<14} {:>6} {:>6} {:>13.5e} {:>13.5e} [{:>12.5e}, {:>12.5e}] {:>6.1}% {:>6.1}%",
+                p.a,
+                p.b,
+                p.n,
+                p.cells,
+                p.mean,
+                p.median,
+                p.ci.0,
+                p.ci.1,
+                100.0 * p.a_wins,
+                100.0 * p.b_wins
+            );
+        }
+        s
+    }
+
+    /// The same as JSON, for scripts.
+    pub fn json(&self) -> String {
+        let num = |x: f64| {
+            if x.is_finite() {
+                format!("{x:?}")
+            } else {
+                "null".into()
+            }
+        };
+        let str_ = |x: &str| format!("\"{}\"", x.replace('\\', "\\\\").replace('"', "\\\""));
+        let o = &self.options;
+        let pairs: Vec<String> = self
+            .pairs
+            .iter()
+            .map(|p| {
+                format!(
+                    "{{\"a\": {}, \"b\": {}, \"n\": {}, \"cells\": {}, \"mean\": {}, \"median\": {}, \"ci95\": [{}, {}], \"a_wins\": {}, \"b_wins\": {}}}",
+                    str_(&p.a),
+                    str_(&p.b),
+                    p.n,
+                    p.cells,
+                    num(p.mean),
+                    num(p.median),
+                    num(p.ci.0),
+                    num(p.ci.1),
+                    num(p.a_wins),
+                    num(p.b_wins)
+                )
+            })
+            .collect();
+        format!(
+            "{{\"metric\": {}, \"unit\": {}, \"between\": {}, \"paired_on\": {}, \"interval\": {}, \"better\": {}, \"rows\": {}, \"left_out\": {}, \"pairs\": [{}]}}\n",
+            str_(&o.metric),
+            str_(self.unit),
+            str_(&o.between),
+            o.paired_on.as_deref().map_or("null".into(), str_),
+            str_(if o.paired_on.is_some() { "student_t_paired" } else { "welch_t_cell_centred" }),
+            str_(if o.higher_is_better { "higher" } else { "lower" }),
+            self.rows,
+            self.left_out,
+            pairs.join(", ")
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        assert_eq!(t95(1.0), 12.706);
+        assert_eq!(t95(10.0), 2.228);
+        // Published: t(0.975, 40) = 2.0211, t(0.975, 120) = 1.9799.
+        assert!((t95(40.0) - 2.0211).abs() < 2e-4, "{}", t95(40.0));
+        assert!((t95(120.0) - 1.9799).abs() < 1e-4);
+        assert!((t95(1e9) - 1.96).abs() < 1e-3);
+        assert!(t95(0.5).is_nan());
+    }
+}
