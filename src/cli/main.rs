@@ -42,7 +42,8 @@ impl From<EngineArg> for EngineChoice {
 
 #[derive(clap::Args)]
 struct EngineOpts {
-    /// auto: the GPU when an adapter exists, else the CPU.
+    /// auto: the CPU engine, unless the sweep is large enough for a GPU adapter that is not a
+    /// CPU adapter (lavapipe, llvmpipe) to win; then that GPU (`syncsweep devices` says which).
     #[arg(long, value_enum, default_value = "auto")]
     engine: EngineArg,
     /// Pick a GPU adapter whose name contains this text (see `syncsweep devices`).
@@ -55,11 +56,11 @@ struct EngineOpts {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a sweep: one CSV row per network.
+    /// Run a sweep: one row per network (CSV, or Parquet for .parquet/.pq).
     Run(RunArgs),
     /// The time series of one network.
     Trace(TraceArgs),
-    /// Plot a results CSV: a heatmap over two parameters, or a metric against one.
+    /// Plot a results file: a heatmap over two parameters, or a metric against one.
     Plot(PlotArgs),
     /// Join shard outputs into one file in row order.
     Merge(MergeArgs),
@@ -86,12 +87,13 @@ enum Command {
 struct RunArgs {
     /// The sweep file (TOML).
     sweep: PathBuf,
-    /// Output CSV (default: stdout).
+    /// Output file: CSV, or Parquet where it ends in .parquet or .pq (default: CSV on stdout).
     #[arg(short, long)]
     out: Option<PathBuf>,
     #[command(flatten)]
     engine: EngineOpts,
-    /// Run one shard: K/N, N (K from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX), or auto.
+    /// Run one shard: K/N (K from 0 to N-1), N (K from SLURM_ARRAY_TASK_ID or
+    /// JOB_COMPLETION_INDEX), or auto.
     #[arg(long)]
     shard: Option<String>,
     /// Continue into an existing output, skipping the rows already there.
@@ -140,7 +142,7 @@ struct TraceArgs {
 
 #[derive(clap::Args)]
 struct PlotArgs {
-    /// A results CSV (from `run` or `merge`).
+    /// A results file, CSV or Parquet (from `run` or `merge`).
     file: PathBuf,
     /// The parameter on the x axis (a column name, e.g. control.kp).
     #[arg(long)]
@@ -187,7 +189,7 @@ struct CheckArgs {
 
 #[derive(clap::Args)]
 struct SummaryArgs {
-    /// A results CSV.
+    /// A results file, CSV or Parquet.
     file: PathBuf,
     /// The metric to rank by (smallest first).
     #[arg(long, default_value = "sync_iae")]
