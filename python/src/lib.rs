@@ -575,6 +575,30 @@ fn trace(
     Ok((record_batch(batch, &schema)?, why))
 }
 
+/// `syncsweep compare`: the levels of `between` against each other in the results file
+/// `path`; the comparison as the JSON the CLI's `--json` prints.
+#[pyfunction]
+#[pyo3(signature = (path, metric, between, paired_on=None, higher_is_better=false))]
+fn compare(
+    py: Python<'_>,
+    path: PathBuf,
+    metric: String,
+    between: String,
+    paired_on: Option<String>,
+    higher_is_better: bool,
+) -> PyResult<String> {
+    use syncsweep::output::compare::{compare, CompareOptions};
+    let opts = CompareOptions {
+        metric,
+        between,
+        paired_on,
+        higher_is_better,
+    };
+    py.detach(|| compare(&path, &opts))
+        .map(|c| c.json())
+        .map_err(|e| py_err(e.into()))
+}
+
 /// The native half of the `syncsweep` package.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -591,5 +615,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(devices, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(trace, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
 }

@@ -380,6 +380,20 @@ def test_trace_equals_the_cli_trace(tmp_path):
     assert syncsweep.provenance(t)["sweep"] == "paper"
 
 
+def test_compare_equals_the_cli_json(tmp_path):
+    import json
+
+    out = tmp_path / "crn.parquet"
+    cli("run", ROOT / "sweeps" / "topology_crn.toml", "--engine", "cpu", "-q", "-o", out)
+    got = syncsweep.compare(out, between="network.topology", paired_on="sweep.replicate")
+    want = json.loads(cli("compare", out, "--between", "network.topology", "--paired-on",
+                          "sweep.replicate", "--json").stdout)
+    assert got == want
+    assert len(got["pairs"]) == 6 and got["unit"] == "m s"
+    with pytest.raises(syncsweep.ResultsError, match="sync_tme"):
+        syncsweep.compare(out, between="network.topology", metric="sync_tme")
+
+
 def test_keys_devices_and_help():
     keys = {k["name"]: k for k in syncsweep.keys()}
     assert keys["control.kp"]["type"] == "float64" and keys["control.kp"]["default"] == 100.0

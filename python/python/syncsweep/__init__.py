@@ -32,6 +32,7 @@ __all__ = [
     "devices",
     "check",
     "provenance",
+    "compare",
     "SweepError",
     "ResultsError",
     "EngineError",
@@ -297,6 +298,28 @@ def provenance(table: pa.Table) -> Dict[str, Any]:
                 a, b = v.split("..", 1)
                 d[k] = (int(a), int(b))
     return out
+
+
+def compare(
+    path: Union[str, "os.PathLike[str]"],
+    *,
+    between: str,
+    metric: str = "sync_iae",
+    paired_on: Optional[str] = None,
+    higher_is_better: bool = False,
+) -> Dict[str, Any]:
+    """How much `metric` differs between the levels of the parameter `between` in a results
+    file, every other parameter held equal (``syncsweep compare``): for each pair of levels A,
+    B the mean and median of A - B, a 95 % interval ("ci95": Student's t on the pair
+    differences with `paired_on`, e.g. "sweep.replicate" on a sweep with
+    ``initial.seed_by = "replicate"``; Welch's t with each cell's mean taken out without it),
+    n, the cells that hold both, and the share of differences each level wins (lower is
+    better unless `higher_is_better`). Returns the dict ``syncsweep compare --json`` prints."""
+    import json
+
+    return json.loads(
+        _native.compare(os.fspath(path), metric, between, paired_on, bool(higher_is_better))
+    )
 
 
 def keys() -> List[Dict[str, Any]]:
