@@ -438,11 +438,6 @@ impl RowBatch {
         Ok(())
     }
 
-    /// The cells of row `i` as the CSV writes them.
-    pub fn row_text(&self, i: usize) -> Vec<String> {
-        self.columns.iter().map(|c| c.text(i)).collect()
-    }
-
     /// Appends rows `range` of `from`, whose schema is this batch's.
     pub fn append_rows(&mut self, from: &RowBatch, range: std::ops::Range<usize>) {
         use rayon::prelude::*;

@@ -87,10 +87,6 @@ impl ParquetWriter {
         self.comments.push(line.trim_end().to_string());
     }
 
-    fn werr(&self) -> impl Fn(parquet::errors::ParquetError) -> OutputError + '_ {
-        |e| OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
-    }
-
     /// Appends rows; full row groups are written as they fill.
     pub fn write(&mut self, batch: &RowBatch) -> Result<()> {
         let mut at = 0;
@@ -131,14 +127,12 @@ impl ParquetWriter {
                 self.schema.clone(),
                 Arc::new(props),
             )
-            .map_err(self.werr())?;
+            .map_err(werr(&self.tmp))?;
             self.writer = Some(w);
         }
         let group = self.pending.take();
         self.rows += group.len() as u64;
-        let werr = |e: parquet::errors::ParquetError| {
-            OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
-        };
+        let werr = werr(&self.tmp);
         let w = self.writer.as_mut().expect("made above");
         let mut rg = w.next_row_group().map_err(werr)?;
         let mut columns = group.columns.iter();
@@ -197,9 +191,7 @@ impl ParquetWriter {
         }
         let tag = self.comments.first().cloned().unwrap_or_default();
         let runs = self.comments[1.min(self.comments.len())..].join("\n");
-        let werr = |e: parquet::errors::ParquetError| {
-            OutputError::Results(format!("writing {}: {e}", self.tmp.display()))
-        };
+        let werr = werr(&self.tmp);
         let mut w = self.writer.take().expect("made by flush_group");
         w.append_key_value_metadata(KeyValue::new("syncsweep.tag".into(), tag));
         w.append_key_value_metadata(KeyValue::new("syncsweep.runs".into(), runs));
@@ -237,6 +229,11 @@ fn varies(c: &ColumnData) -> bool {
         }
         ColumnData::Bool { .. } | ColumnData::Strings { .. } => false,
     }
+}
+
+/// A Parquet error while writing `tmp`, as the output layer's.
+fn werr(tmp: &Path) -> impl Fn(parquet::errors::ParquetError) -> OutputError + Copy + '_ {
+    move |e| OutputError::Results(format!("writing {}: {e}", tmp.display()))
 }
 
 /// The values of the valid cells, in order (Parquet stores no value for a null).

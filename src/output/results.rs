@@ -192,16 +192,7 @@ pub struct Converted {
 /// cells: [`super::schema::header_schema`]), and its comment lines (identity, run records).
 pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     let label = path.display();
-    let f = File::open(path).io(|| format!("cannot open {label}"))?;
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .from_reader(BufReader::new(f));
-    let header: Vec<String> = r
-        .headers()
-        .results(|| label.to_string())?
-        .iter()
-        .map(String::from)
-        .collect();
+    let (mut r, header) = open_csv(path)?;
     let mut batch = RowBatch::new(&header_schema(&header));
     let mut rec = csv::StringRecord::new();
     while r.read_record(&mut rec).results(|| label.to_string())? {
@@ -210,6 +201,22 @@ pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
             .map_err(|e| OutputError::Results(format!("{label}: {e}")))?;
     }
     Ok((batch, comment_lines(path)?))
+}
+
+/// A reader of the results CSV `path` past its comment lines, and its header.
+fn open_csv(path: &Path) -> Result<(csv::Reader<BufReader<File>>, Vec<String>)> {
+    let label = path.display();
+    let f = File::open(path).io(|| format!("cannot open {label}"))?;
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(BufReader::new(f));
+    let header = r
+        .headers()
+        .results(|| label.to_string())?
+        .iter()
+        .map(String::from)
+        .collect();
+    Ok((r, header))
 }
 
 /// The comment lines (`#`) of the CSV `path`, without their newlines.
@@ -229,16 +236,7 @@ fn comment_lines(path: &Path) -> Result<Vec<String>> {
 /// file, then renamed onto `out`), streaming, its columns typed by their names.
 pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
     let label = csv_path.display();
-    let f = File::open(csv_path).io(|| format!("cannot open {label}"))?;
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .from_reader(BufReader::new(f));
-    let header: Vec<String> = r
-        .headers()
-        .results(|| label.to_string())?
-        .iter()
-        .map(String::from)
-        .collect();
+    let (mut r, header) = open_csv(csv_path)?;
     let schema = header_schema(&header);
     let mut w = ParquetWriter::create(out, &schema, comment_lines(csv_path)?)?;
     let mut block = RowBatch::new(&schema);
