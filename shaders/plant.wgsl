@@ -198,7 +198,8 @@ fn control(m: u32, des: Desired) -> bool {
         let tau = dy.d * q_ddot + dy.c * qd_i + dy.g;
         plant_tau_cmd[i] = tau;
         // A torque that is not finite stays so (and stops the run as diverged).
-        plant_tau[i] = select(clamp(tau, -net.tau_max, net.tau_max), tau, !is_finite_vec2(tau));
+        let lim = plants_in[net.plant_offset + i].tau_max;
+        plant_tau[i] = select(clamp(tau, -lim, lim), tau, !is_finite_vec2(tau));
     }
     return true;
 }
@@ -232,7 +233,7 @@ fn plant_evaluate_now(t: f32, des: Desired) -> u32 {
 fn plant_count_saturated(t: f32) {
     var over = 0.0;
     for (var i = 0u; i < net_robots(); i++) {
-        let c = abs(plant_tau_cmd[i]) > net.tau_max;
+        let c = abs(plant_tau_cmd[i]) > plants_in[net.plant_offset + i].tau_max;
         over += select(0.0, 1.0, c.x) + select(0.0, 1.0, c.y);
     }
     saturated(t, over);

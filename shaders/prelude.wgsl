@@ -84,10 +84,6 @@ struct NetParams {
     sigma_qd: f32, // rad/s, velocity noise
     // rad, encoder resolution (0: none)
     delta_q: f32,
-    // Keeps tau_max at an even word.
-    pad: f32,
-    // N m per joint, the actuators' limit (f32::MAX for none)
-    tau_max: vec2<f32>,
 }
 
 // Per robot: gains (model::Gains), b_i of the coupling, initial state (rad, rad/s).
@@ -120,8 +116,10 @@ struct PlantRobot {
     coulomb: vec2<f32>, // N m, per joint
     // rad/s, the tanh smoothing of the Coulomb term
     v_eps: f32,
-    // Keeps the size a multiple of 8 (vec2 alignment).
+    // Keeps tau_max at an even word (vec2 alignment).
     pad: f32,
+    // N m per joint, the actuators' limit (f32::MAX for none)
+    tau_max: vec2<f32>,
 }
 
 // Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample

@@ -155,3 +155,36 @@ fn unreachable_circle() {
     let m = error_of("[trajectory]\ncenter_x = 2.0\n");
     assert_mentions(&m, &["trajectory", "reach"]);
 }
+
+#[test]
+fn robot_plant_names_a_robot_that_is_not_there_and_its_keys() {
+    let m = error_of("[[robot_plant]]\nrobot = 0\npayload = 0.1\n");
+    assert_mentions(&m, &["bad.toml", "robot_plant1.robot", "[1, 1024]", "0"]);
+    let m = error_of("[[robot_plant]]\nrobot = 5\npayload = 0.1\n");
+    assert_mentions(
+        &m,
+        &["bad.toml", "robot_plant1.robot", "robot 5", "4 robots"],
+    );
+    let m = error_of(
+        "[[robot_plant]]\nrobot = 2\npayload = 0.1\n[[robot_plant]]\nrobot = 1\nmass = 1.2\n",
+    );
+    assert_mentions(
+        &m,
+        &[
+            "bad.toml",
+            "robot_plant2.mass",
+            "unknown key",
+            "[[robot_plant]] takes",
+            "mass_scale",
+            "tau_max",
+        ],
+    );
+    // The network's stream and mode are the network's.
+    let m = error_of("[[robot_plant]]\nrobot = 2\nseed = 3\n");
+    assert_mentions(&m, &["robot_plant1.seed", "unknown key"]);
+    let m = error_of("[[robot_plant]]\nrobot = 2\npayload = -0.1\n");
+    assert_mentions(&m, &["robot_plant1.payload", ">= 0"]);
+    // An exact-mode file refuses a robot's own plant as it refuses the network's.
+    let m = error_of("[plant]\nmode = \"exact\"\n[[robot_plant]]\nrobot = 2\npayload = 0.1\n");
+    assert_mentions(&m, &["plant.mode", "[[robot_plant]]"]);
+}

@@ -7,7 +7,8 @@ use common::*;
 use syncsweep::engine::cpu::{run_batch_with, simulate, Isa};
 use syncsweep::model::plant::{with_payload, PlantSpec, Spread};
 use syncsweep::model::robot::RobotParams;
-use syncsweep::physics::metrics::Status;
+use syncsweep::model::Network;
+use syncsweep::physics::metrics::{Metrics, Status};
 use syncsweep::physics::sensing::{normal_pair, philox2x32, Measured};
 use syncsweep::sweep::Sweep;
 
@@ -294,7 +295,8 @@ fn every_instruction_set_steps_the_plant_mode_like_the_reference() {
                 [plant]\nmass_spread = 0.2\npayload = 0.1\npayload_spread = 0.5\n\
                 viscous = 0.01\ncoulomb = 0.002\nseed = [1, 2]\n\
                 [actuator]\ntau_max = 0.8\n[sensing]\nsigma_qd = 0.01\ndelay = 1\n\
-                [control]\nsample_steps = [1, 2]\n";
+                [control]\nsample_steps = [1, 2]\n\
+                [[robot_plant]]\nrobot = 3\npayload = 0.3\ntau_max = 0.5\ncoulomb = 0.004\n";
     let s = Sweep::from_toml_str(text, "simd.toml").unwrap();
     let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
     let reference: Vec<_> = nets.iter().map(simulate).collect();
@@ -341,8 +343,8 @@ fn payload_moves_link_3_by_the_parallel_axis_formulas() {
 fn per_link_factors_scale_their_own_link() {
     let r = RobotParams::default();
     let mut s = PlantSpec::default();
-    s.mass_scale[2] = Spread::fixed(1.5);
-    s.inertia_scale[0] = Spread::fixed(0.5);
+    s.robot.mass_scale[2] = Spread::fixed(1.5);
+    s.robot.inertia_scale[0] = Spread::fixed(0.5);
     let p = s.plant(&r, 2).expect("not neutral");
     for x in &p.robots {
         assert_eq!(x.m[2], r.m[2] * 1.5);
@@ -361,7 +363,7 @@ fn neutral_spec_is_the_exact_mode_unless_forced() {
     let p = s.plant(&r, 4).expect("forced");
     assert!(p.robots.iter().all(|x| *x == r));
     s.forced = false;
-    for x in &mut s.mass_scale {
+    for x in &mut s.robot.mass_scale {
         x.spread = 0.1;
     }
     let p = s.plant(&r, 4).expect("a spread is not neutral");
@@ -407,4 +409,94 @@ fn normal_pairs_have_unit_variance_and_no_correlation() {
         ss / k
     );
     assert!((sxy / n as f64).abs() < 4.0 / (n as f64).sqrt());
+}
+
+/// Every metric of `a` within `tol` (relative to the larger, or absolute below 1) of `b`'s,
+/// the same cells empty, the same status and step count.
+fn assert_rows_close(a: &Metrics, b: &Metrics, net: &Network, tol: f64) {
+    use syncsweep::physics::metrics::{Cell, METRIC_COLUMNS};
+    for c in METRIC_COLUMNS {
+        match ((c.cell)(a, net), (c.cell)(b, net)) {
+            (Cell::Value(Some(x)), Cell::Value(Some(y)))
+            | (Cell::Time(Some(x)), Cell::Time(Some(y))) => {
+                let scale = x.abs().max(y.abs()).max(1.0);
+                assert!((x - y).abs() <= tol * scale, "{}: {x} vs {y}", c.name);
+            }
+            (x, y) => assert_eq!(x, y, "{}", c.name),
+        }
+    }
+}
+
+/// A payload that one `[[robot_plant]]` table gives robot 2, on top of a network-wide mass
+/// spread.
+const ONE_ROBOT: &str =
+    "[plant]\nmass_spread = 0.1\nseed = 7\n[[robot_plant]]\nrobot = 2\npayload = 0.2\n";
+
+#[test]
+fn a_robot_plant_table_changes_only_its_robot() {
+    let base = paper(0.01, 1.0, "[plant]\nmass_spread = 0.1\nseed = 7\n");
+    let own = paper(0.01, 1.0, ONE_ROBOT);
+    let (without, with) = (net(&base, 0), net(&own, 0));
+    let (p0, p1) = (without.plant.clone().unwrap(), with.plant.clone().unwrap());
+    for i in [0, 2, 3] {
+        assert_eq!(p1.robots[i], p0.robots[i], "robot {}", i + 1);
+    }
+    // Its spread draws are the network's (every robot draws the same numbers whatever its
+    // table), the payload folded in on top.
+    assert_eq!(p1.robots[1], with_payload(&p0.robots[1], 0.2));
+    assert_ne!(p1.robots[1], p0.robots[1]);
+    assert_eq!(p1.friction, p0.friction);
+    assert_eq!(p1.tau_max, p0.tau_max);
+    // And the row moves.
+    assert_ne!(simulate(&with), simulate(&without));
+}
+
+#[test]
+fn a_robot_plant_table_equals_the_network_written_robot_by_robot() {
+    let short = net(&paper(0.01, 1.0, ONE_ROBOT), 0);
+    let mut every = String::from("[plant]\nseed = 7\n");
+    for k in 1..=4 {
+        let payload = if k == 2 { 0.2 } else { 0.0 };
+        every.push_str(&format!(
+            "[[robot_plant]]\nrobot = {k}\nmass_spread = 0.1\npayload = {payload}\n"
+        ));
+    }
+    let long = net(&paper(0.01, 1.0, &every), 0);
+    assert_eq!(short.plant, long.plant);
+    assert_rows_close(&simulate(&short), &simulate(&long), &short, 1e-12);
+}
+
+#[test]
+fn one_robots_torque_limit_saturates_only_its_own_torques() {
+    // A zero limit on robot 3 of 4: its two components of every sample exceed it, no other.
+    let text = paper(0.01, 1.0, "[[robot_plant]]\nrobot = 3\ntau_max = 0.0\n");
+    let (m, recs) = record(&net(&text, 0));
+    assert_eq!(m.tau_sat_frac, Some(0.25));
+    for r in &recs {
+        assert_eq!([r.tau[2][0], r.tau[2][1]], [0.0, 0.0], "t = {}", r.t);
+        assert!(r.tau[0][0] != 0.0 || r.tau[0][1] != 0.0);
+    }
+}
+
+#[test]
+fn robot_plant_keys_sweep_and_set_per_link_factors_over_the_networks() {
+    // Robot 1's link 3 is its own; its other links take its all-links factor over the
+    // network's link-2 factor; robot 2 keeps the network's.
+    let text = paper(
+        0.01,
+        0.1,
+        "[plant]\nmass_scale2 = 0.9\n\
+         [[robot_plant]]\nrobot = 1\nmass_scale = 1.2\nmass_scale3 = 1.5\n\
+         viscous = [0.0, 0.01]\n",
+    );
+    assert_eq!(rows(&text), 2);
+    let model = RobotParams::default();
+    let n = net(&text, 1);
+    let p = n.plant.as_ref().unwrap();
+    let masses = |factors: [f64; 4]| std::array::from_fn(|j| model.m[j] * factors[j]);
+    assert_eq!(p.robots[0].m, masses([1.2, 1.2, 1.5, 1.2]));
+    assert_eq!(p.robots[1].m, masses([1.0, 0.9, 1.0, 1.0]));
+    assert_eq!(p.friction[0].viscous.x, 0.01);
+    assert_eq!(p.friction[1].viscous.x, 0.0);
+    assert_eq!(net(&text, 0).plant.unwrap().friction[0].viscous.x, 0.0);
 }

@@ -345,30 +345,35 @@ pub fn dopri5_giving_up() -> Network {
 /// `net` under computed torque on a fixed step in the plant mode (MODEL.md 9) with every
 /// quantity drawn: mass, COM and inertia factors with per-robot spreads, a payload, friction,
 /// a torque limit half the time, a control period of 1 to 3 steps, a delay of 0 to 2 periods,
-/// sensor noise half the time; never an encoder, whose rounding would step the f32 and f64
-/// states a whole resolution apart (the cross-engine comparisons are encoder-free).
-pub fn with_random_plant(rng: &mut impl Rng, mut net: Network) -> Network {
-    use crate::model::plant::{PlantSpec, Spread};
+/// sensor noise half the time, one robot with its own limit, payload and friction half the
+/// time; never an encoder, whose rounding would step the f32 and f64 states a whole
+/// resolution apart (the cross-engine comparisons are encoder-free).
+pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
+    use crate::model::plant::{PlantSpec, RobotPlantSpec, Spread};
     net.law = Law::ComputedTorque;
     if net.stepping.method == Method::Dopri5 {
         net.stepping.method = Method::Rk4;
     }
-    let mut spread = |lo: f64, hi: f64| Spread {
+    let spread = |rng: &mut R, lo: f64, hi: f64| Spread {
         nominal: rng.random_range(lo..hi),
         spread: rng.random_range(0.0..0.2),
     };
+    let robot = RobotPlantSpec {
+        mass_scale: std::array::from_fn(|_| spread(rng, 0.8, 1.2)),
+        lc_scale: std::array::from_fn(|_| spread(rng, 0.9, 1.1)),
+        inertia_scale: std::array::from_fn(|_| spread(rng, 0.8, 1.2)),
+        payload: spread(rng, 0.0, 0.3),
+        viscous: spread(rng, 0.0, 0.02),
+        coulomb: spread(rng, 0.0, 0.01),
+        ..RobotPlantSpec::default()
+    };
     let mut spec = PlantSpec {
         forced: true,
-        mass_scale: std::array::from_fn(|_| spread(0.8, 1.2)),
-        lc_scale: std::array::from_fn(|_| spread(0.9, 1.1)),
-        inertia_scale: std::array::from_fn(|_| spread(0.8, 1.2)),
-        payload: spread(0.0, 0.3),
-        viscous: spread(0.0, 0.02),
-        coulomb: spread(0.0, 0.01),
+        robot,
         ..PlantSpec::default()
     };
     if rng.random_bool(0.5) {
-        spec.tau_max = rng.random_range(0.3..2.0);
+        spec.robot.tau_max = rng.random_range(0.3..2.0);
     }
     spec.control_steps = rng.random_range(1..=3);
     spec.delay = rng.random_range(0..=2);
@@ -379,9 +384,16 @@ pub fn with_random_plant(rng: &mut impl Rng, mut net: Network) -> Network {
         spec.sigma_qd = 1e-2;
     }
     spec.seed = rng.random();
-    net.plant = spec
-        .plant(&net.robot, net.robots())
-        .map(std::sync::Arc::new);
+    // Half the time one robot has a plant of its own (a `[[robot_plant]]` table): its own
+    // limit, payload and friction over the network's.
+    let mut robots = vec![spec.robot; net.robots()];
+    if rng.random_bool(0.5) {
+        let own = &mut robots[rng.random_range(0..net.robots())];
+        own.tau_max = rng.random_range(0.3..2.0);
+        own.payload = spread(rng, 0.0, 0.3);
+        own.viscous = spread(rng, 0.0, 0.02);
+    }
+    net.plant = spec.plant_of(&net.robot, &robots).map(std::sync::Arc::new);
     net
 }
 

@@ -5,7 +5,7 @@ use super::spec::Key;
 use super::value::Value;
 use super::Sweep;
 use crate::model::network::{CouplingError, Scheme, Topology, TopologyKind};
-use crate::model::plant::{Plant, PlantSpec, Spread};
+use crate::model::plant::{Plant, PlantSpec, RobotPlantSpec, Spread};
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
@@ -326,8 +326,7 @@ fn plant(
         })
     };
     let mode = r.str(Key::PLANT_MODE);
-    let spec = PlantSpec {
-        forced: mode == "plant",
+    let network_robot = RobotPlantSpec {
         mass_scale: per_link(
             [
                 Key::PLANT_MASS_SCALE1,
@@ -363,6 +362,10 @@ fn plant(
         coulomb: spread(Key::PLANT_COULOMB, Key::PLANT_COULOMB_SPREAD),
         v_eps: r.num(Key::PLANT_V_EPS),
         tau_max: r.num(Key::ACTUATOR_TAU_MAX),
+    };
+    let spec = PlantSpec {
+        forced: mode == "plant",
+        robot: network_robot,
         control_steps: r.int(Key::CONTROL_SAMPLE_STEPS) as u64,
         sigma_q: r.num(Key::SENSING_SIGMA_Q),
         sigma_qd: r.num(Key::SENSING_SIGMA_QD),
@@ -370,15 +373,17 @@ fn plant(
         delay: r.int(Key::SENSING_DELAY) as usize,
         seed: r.int(Key::PLANT_SEED) as u64,
     };
-    if mode == "exact" && !spec.neutral() {
+    let robots = robot_plants(r, network_robot, n)?;
+    let neutral = spec.loop_neutral() && robots.iter().all(RobotPlantSpec::neutral);
+    if mode == "exact" && !neutral {
         return Err(e(
             Key::PLANT_MODE,
-            "\"exact\" asks for the controller's model as the plant, but a [plant], [actuator] \
-             or [sensing] value (or control.sample_steps) is not neutral; use \"auto\" or \
-             \"plant\"",
+            "\"exact\" asks for the controller's model as the plant, but a [plant], [actuator], \
+             [sensing] or [[robot_plant]] value (or control.sample_steps) is not neutral; use \
+             \"auto\" or \"plant\"",
         ));
     }
-    let Some(plant) = spec.plant(model, n) else {
+    let Some(plant) = spec.plant_of(model, &robots) else {
         return Ok(None);
     };
     if !law.has_plant_controller() {
@@ -400,6 +405,102 @@ fn plant(
         ));
     }
     Ok(Some(std::sync::Arc::new(plant)))
+}
+
+/// Each of `n` robots' plant: `network` (the `[plant]` and `actuator.tau_max` values), with
+/// each `[[robot_plant]]` table's keys over its robot's, in file order. A robot's own value
+/// wins over the network's, a link's own factor over every link's: robot `k`'s link `j` mass
+/// factor is its `mass_scaleJ`, else its `mass_scale`, else `plant.mass_scaleJ`, else
+/// `plant.mass_scale`.
+fn robot_plants(
+    r: &Row,
+    network: RobotPlantSpec,
+    n: usize,
+) -> Result<Vec<RobotPlantSpec>, BuildError> {
+    let mut robots = vec![network; n];
+    let mut k = 1;
+    while r.has(Key::robot_plant_robot(k)) {
+        let who = robot_of(r, Key::robot_plant_robot(k), n)?;
+        let s = &mut robots[who];
+        let set = |x: &mut f64, key: Key| {
+            if let Some(v) = r.opt(key) {
+                *x = v;
+            }
+        };
+        type Links = (fn(usize) -> Key, [fn(usize) -> Key; 4], fn(usize) -> Key);
+        let factors: [(&mut [Spread; 4], Links); 3] = [
+            (
+                &mut s.mass_scale,
+                (
+                    Key::robot_plant_mass_scale,
+                    [
+                        Key::robot_plant_mass_scale1,
+                        Key::robot_plant_mass_scale2,
+                        Key::robot_plant_mass_scale3,
+                        Key::robot_plant_mass_scale4,
+                    ],
+                    Key::robot_plant_mass_spread,
+                ),
+            ),
+            (
+                &mut s.lc_scale,
+                (
+                    Key::robot_plant_lc_scale,
+                    [
+                        Key::robot_plant_lc_scale1,
+                        Key::robot_plant_lc_scale2,
+                        Key::robot_plant_lc_scale3,
+                        Key::robot_plant_lc_scale4,
+                    ],
+                    Key::robot_plant_lc_spread,
+                ),
+            ),
+            (
+                &mut s.inertia_scale,
+                (
+                    Key::robot_plant_inertia_scale,
+                    [
+                        Key::robot_plant_inertia_scale1,
+                        Key::robot_plant_inertia_scale2,
+                        Key::robot_plant_inertia_scale3,
+                        Key::robot_plant_inertia_scale4,
+                    ],
+                    Key::robot_plant_inertia_spread,
+                ),
+            ),
+        ];
+        for (links, (all, each, spread)) in factors {
+            for (j, link) in links.iter_mut().enumerate() {
+                set(&mut link.nominal, all(k));
+                set(&mut link.nominal, each[j](k));
+                set(&mut link.spread, spread(k));
+            }
+        }
+        for (x, nominal, spread) in [
+            (
+                &mut s.payload,
+                Key::robot_plant_payload(k),
+                Key::robot_plant_payload_spread(k),
+            ),
+            (
+                &mut s.viscous,
+                Key::robot_plant_viscous(k),
+                Key::robot_plant_viscous_spread(k),
+            ),
+            (
+                &mut s.coulomb,
+                Key::robot_plant_coulomb(k),
+                Key::robot_plant_coulomb_spread(k),
+            ),
+        ] {
+            set(&mut x.nominal, nominal);
+            set(&mut x.spread, spread);
+        }
+        set(&mut s.v_eps, Key::robot_plant_v_eps(k));
+        set(&mut s.tau_max, Key::robot_plant_tau_max(k));
+        k += 1;
+    }
+    Ok(robots)
 }
 
 /// The thresholds and the window of the metrics, which must start within the run.
@@ -563,9 +664,14 @@ mod tests {
     /// sweep (and each `[[table]]`'s keys, of a sweep with that table).
     #[test]
     fn every_typed_key_is_a_parameter_of_a_sweep() {
-        let s = Sweep::from_toml_str("[[robot_gains]]\n[[disturbance]]\n", "keys.toml").unwrap();
+        let s = Sweep::from_toml_str(
+            "[[robot_gains]]\n[[robot_plant]]\n[[disturbance]]\n",
+            "keys.toml",
+        )
+        .unwrap();
         let mut keys = Key::ALL.to_vec();
         keys.extend(spec::robot_gains_keys(1));
+        keys.extend(spec::robot_plant_keys(1));
         keys.extend(spec::disturbance_keys(1));
         for k in keys {
             assert!(s.param_index(&k.name()).is_some(), "{}", k.name());

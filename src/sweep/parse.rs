@@ -24,7 +24,7 @@ const PARAM_SECTIONS: &[&str] = &[
 
 /// The `[[table]]` arrays of parameters, in the order they are read (not catalogue order:
 /// their problems have always been reported disturbances first).
-const PARAM_TABLES: &[&str] = &["disturbance", "robot_gains"];
+const PARAM_TABLES: &[&str] = &["disturbance", "robot_gains", "robot_plant"];
 
 /// The top-level tables a sweep file may have: `[sweep]`, then the parameters'.
 fn sections() -> impl Iterator<Item = &'static str> {
@@ -147,14 +147,18 @@ pub(super) struct Params {
 }
 
 impl Params {
-    /// The catalogue, with one block per `[[robot_gains]]` and `[[disturbance]]` table of the
-    /// file, every parameter at its default.
+    /// The catalogue, with one block per `[[robot_gains]]`, `[[robot_plant]]` and
+    /// `[[disturbance]]` table of the file, every parameter at its default.
     pub(super) fn defaults(table: &toml::Table, file: &str) -> Result<Params, SpecError> {
         let mut defs = spec::catalogue();
         let n_dist = array_len(table, "disturbance", file)?;
         let n_gains = array_len(table, "robot_gains", file)?;
+        let n_plants = array_len(table, "robot_plant", file)?;
         for k in 1..=n_gains {
             defs.extend(spec::robot_gains_defs(k));
+        }
+        for k in 1..=n_plants {
+            defs.extend(spec::robot_plant_defs(k));
         }
         for k in 1..=n_dist {
             defs.extend(spec::disturbance_defs(k));

@@ -345,6 +345,61 @@ catalogue! {
         robot_gains_kp = "kp", Real(NonNeg), Value::Unset, "its Kp, both joints";
         robot_gains_kd = "kd", Real(NonNeg), Value::Unset, "its Kd, both joints";
     }
+    /// Catalogue entries of the `k`-th (1-based) `[[robot_plant]]` table: one robot's own
+    /// plant (MODEL.md 9), each key unset = the network-wide value.
+    table "robot_plant" => robot_plant_defs, robot_plant_keys {
+        robot_plant_robot = "robot", Int(1, 1024), I(1), "robot (1-based)";
+        robot_plant_mass_scale = "mass_scale", Real(Pos), Value::Unset,
+            "its plant.mass_scale (1)";
+        robot_plant_mass_scale1 = "mass_scale1", Real(Pos), Value::Unset,
+            "its link-1 mass factor (1)";
+        robot_plant_mass_scale2 = "mass_scale2", Real(Pos), Value::Unset,
+            "its link-2 mass factor (1)";
+        robot_plant_mass_scale3 = "mass_scale3", Real(Pos), Value::Unset,
+            "its link-3 mass factor (1)";
+        robot_plant_mass_scale4 = "mass_scale4", Real(Pos), Value::Unset,
+            "its link-4 mass factor (1)";
+        robot_plant_mass_spread = "mass_spread", Real(Unit), Value::Unset,
+            "its plant.mass_spread (1)";
+        robot_plant_lc_scale = "lc_scale", Real(Pos), Value::Unset, "its plant.lc_scale (1)";
+        robot_plant_lc_scale1 = "lc_scale1", Real(Pos), Value::Unset,
+            "its link-1 COM distance factor (1)";
+        robot_plant_lc_scale2 = "lc_scale2", Real(Pos), Value::Unset,
+            "its link-2 COM distance factor (1)";
+        robot_plant_lc_scale3 = "lc_scale3", Real(Pos), Value::Unset,
+            "its link-3 COM distance factor (1)";
+        robot_plant_lc_scale4 = "lc_scale4", Real(Pos), Value::Unset,
+            "its link-4 COM distance factor (1)";
+        robot_plant_lc_spread = "lc_spread", Real(Unit), Value::Unset,
+            "its plant.lc_spread (1)";
+        robot_plant_inertia_scale = "inertia_scale", Real(Pos), Value::Unset,
+            "its plant.inertia_scale (1)";
+        robot_plant_inertia_scale1 = "inertia_scale1", Real(Pos), Value::Unset,
+            "its link-1 inertia factor (1)";
+        robot_plant_inertia_scale2 = "inertia_scale2", Real(Pos), Value::Unset,
+            "its link-2 inertia factor (1)";
+        robot_plant_inertia_scale3 = "inertia_scale3", Real(Pos), Value::Unset,
+            "its link-3 inertia factor (1)";
+        robot_plant_inertia_scale4 = "inertia_scale4", Real(Pos), Value::Unset,
+            "its link-4 inertia factor (1)";
+        robot_plant_inertia_spread = "inertia_spread", Real(Unit), Value::Unset,
+            "its plant.inertia_spread (1)";
+        robot_plant_payload = "payload", Real(NonNeg), Value::Unset, "its payload at P (kg)";
+        robot_plant_payload_spread = "payload_spread", Real(Unit), Value::Unset,
+            "its plant.payload_spread (1)";
+        robot_plant_viscous = "viscous", Real(NonNeg), Value::Unset,
+            "its viscous friction, both joints (N m s/rad)";
+        robot_plant_viscous_spread = "viscous_spread", Real(Unit), Value::Unset,
+            "its plant.viscous_spread (1)";
+        robot_plant_coulomb = "coulomb", Real(NonNeg), Value::Unset,
+            "its Coulomb friction, both joints (N m)";
+        robot_plant_coulomb_spread = "coulomb_spread", Real(Unit), Value::Unset,
+            "its plant.coulomb_spread (1)";
+        robot_plant_v_eps = "v_eps", Real(Pos), Value::Unset,
+            "its Coulomb smoothing velocity (rad/s)";
+        robot_plant_tau_max = "tau_max", Real(NonNeg), Value::Unset,
+            "its actuator.tau_max, both joints (N m)";
+    }
     /// Catalogue entries of the `k`-th (1-based) `[[disturbance]]` table.
     table "disturbance" => disturbance_defs, disturbance_keys {
         disturbance_robot = "robot", Int(1, 1024), I(1), "pushed robot (1-based)";
@@ -472,6 +527,7 @@ pub fn markdown_table() -> String {
     let mut s = String::from("| key | default | accepts | meaning |\n|---|---|---|---|\n");
     let mut rows = catalogue();
     rows.extend(robot_gains_defs(1));
+    rows.extend(robot_plant_defs(1));
     rows.extend(disturbance_defs(1));
     for d in rows {
         let default = match &d.default {
@@ -482,6 +538,7 @@ pub fn markdown_table() -> String {
         let name = d
             .name
             .replace("robot_gains1.", "[[robot_gains]] ")
+            .replace("robot_plant1.", "[[robot_plant]] ")
             .replace("disturbance1.", "[[disturbance]] ");
         s.push_str(&format!(
             "| `{name}` | `{default}` | {} | {} |\n",
@@ -509,6 +566,7 @@ mod tests {
         assert_eq!(key_names(Key::ALL), names(catalogue()));
         for k in [1, 2, 11] {
             assert_eq!(key_names(&robot_gains_keys(k)), names(robot_gains_defs(k)));
+            assert_eq!(key_names(&robot_plant_keys(k)), names(robot_plant_defs(k)));
             assert_eq!(key_names(&disturbance_keys(k)), names(disturbance_defs(k)));
         }
     }
@@ -517,6 +575,7 @@ mod tests {
     fn no_two_keys_share_a_name() {
         let mut all = key_names(Key::ALL);
         all.extend(key_names(&robot_gains_keys(1)));
+        all.extend(key_names(&robot_plant_keys(1)));
         all.extend(key_names(&disturbance_keys(1)));
         let n = all.len();
         all.sort();

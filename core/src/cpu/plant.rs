@@ -121,7 +121,7 @@ fn control<R: Real>(
         let (dy, sing) = reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol);
         singular |= sing;
         let tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
-        let lim = plant.tau_max;
+        let lim = plant.tau_max[i];
         pd.tau_cmd[i] = tau;
         // A torque that is not finite stays so (and stops the run as diverged).
         let sat = |x: R, l: R| R::select(x.is_finite(), x.max(-l).min(l), x);
@@ -165,9 +165,8 @@ fn evaluate_now<R: Real>(
 #[inline(always)]
 pub(super) fn count_saturated<R: Real>(plant: &PlantPack<R>, data: &mut PackData<R>) {
     let pd = data.plant.as_ref().expect("plant data in the plant mode");
-    let lim = plant.tau_max;
     let mut over = R::zero();
-    for t in &pd.tau_cmd {
+    for (t, lim) in pd.tau_cmd.iter().zip(&plant.tau_max) {
         over += R::select(t.x.abs().gt(lim.x), R::splat(1.0), R::zero());
         over += R::select(t.y.abs().gt(lim.y), R::splat(1.0), R::zero());
     }

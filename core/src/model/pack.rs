@@ -65,8 +65,8 @@ pub struct PlantPack<R: Real> {
     pub robots: Vec<RobotParams<R>>,
     /// Each robot's friction.
     pub friction: Vec<Friction<R>>,
-    /// Actuator limit per joint (N m; `inf` for none).
-    pub tau_max: Vec2<R>,
+    /// Each robot's actuator limit per joint (N m; `inf` for none).
+    pub tau_max: Vec<Vec2<R>>,
     /// Control period `Ts = n dt` (s).
     pub ts: R,
     /// Control period in steps `n`, the same in every lane.
@@ -108,7 +108,7 @@ impl<R: Real> PlantPack<R> {
                     v_eps: R::from_fn(|i| p(i).friction[r].v_eps),
                 })
                 .collect(),
-            tau_max: Vec2::from_fn(|i| p(i).tau_max),
+            tau_max: (0..n).map(|r| Vec2::from_fn(|i| p(i).tau_max[r])).collect(),
             ts: R::from_fn(|i| p(i).control_steps as f64 * net(i).stepping.dt),
             control_steps: first.control_steps,
             delay: first.delay,

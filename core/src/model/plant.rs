@@ -44,8 +44,8 @@ pub struct Plant {
     pub robots: Vec<RobotParams>,
     /// Each robot's friction.
     pub friction: Vec<Friction>,
-    /// Actuator limit per joint (N m); `inf` for none.
-    pub tau_max: Vec2<f64>,
+    /// Each robot's actuator limit per joint (N m); `inf` for none.
+    pub tau_max: Vec<Vec2<f64>>,
     /// Control period in integrator steps `n`: `Ts = n dt`.
     pub control_steps: u64,
     /// Standard deviation of the angle noise (rad).
@@ -89,11 +89,10 @@ impl Spread {
     }
 }
 
-/// What a sweep row says of the plant, before the per-robot draws.
+/// What a sweep row says of one robot's plant, before its draws: the network-wide `[plant]`
+/// and `actuator.tau_max` values, or a `[[robot_plant]]` table's over them.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantSpec {
-    /// Ask for the plant mode even when every quantity is neutral.
-    pub forced: bool,
+pub struct RobotPlantSpec {
     /// Scale factors of the links' masses `s_m,j`, links 1-4 (1).
     pub mass_scale: [Spread; 4],
     /// Scale factors of the links' joint-to-COM distances `s_lc,j` (1).
@@ -110,6 +109,68 @@ pub struct PlantSpec {
     pub v_eps: f64,
     /// Actuator limit, both joints (N m); `inf` for none.
     pub tau_max: f64,
+}
+
+impl Default for RobotPlantSpec {
+    fn default() -> Self {
+        RobotPlantSpec {
+            mass_scale: [Spread::fixed(1.0); 4],
+            lc_scale: [Spread::fixed(1.0); 4],
+            inertia_scale: [Spread::fixed(1.0); 4],
+            payload: Spread::fixed(0.0),
+            viscous: Spread::fixed(0.0),
+            coulomb: Spread::fixed(0.0),
+            v_eps: 0.01,
+            tau_max: f64::INFINITY,
+        }
+    }
+}
+
+impl RobotPlantSpec {
+    /// Whether this robot's plant is the model, its actuators unlimited (`v_eps` alone does
+    /// not count: it smooths a friction that is then zero).
+    pub fn neutral(&self) -> bool {
+        let unit = |s: &[Spread; 4]| s.iter().all(|x| x.neutral(1.0));
+        unit(&self.mass_scale)
+            && unit(&self.lc_scale)
+            && unit(&self.inertia_scale)
+            && self.payload.neutral(0.0)
+            && self.viscous.neutral(0.0)
+            && self.coulomb.neutral(0.0)
+            && self.tau_max == f64::INFINITY
+    }
+
+    /// One robot drawn from `rng`: its four mass, four COM and four inertia factors, its
+    /// payload, then its viscous and Coulomb coefficients of joints 1 and 2, in that order.
+    fn draw(&self, model: &RobotParams, rng: &mut ChaCha8Rng) -> (RobotParams, Friction) {
+        let s_m: [f64; 4] = std::array::from_fn(|j| self.mass_scale[j].draw(rng));
+        let s_lc: [f64; 4] = std::array::from_fn(|j| self.lc_scale[j].draw(rng));
+        let s_i: [f64; 4] = std::array::from_fn(|j| self.inertia_scale[j].draw(rng));
+        let payload = self.payload.draw(rng);
+        let mut p = *model;
+        for j in 0..4 {
+            p.m[j] *= s_m[j];
+            p.lc[j] *= s_lc[j];
+            p.inertia[j] *= s_i[j];
+        }
+        let v: [f64; 2] = std::array::from_fn(|_| self.viscous.draw(rng));
+        let c: [f64; 2] = std::array::from_fn(|_| self.coulomb.draw(rng));
+        let friction = Friction {
+            viscous: Vec2::new(v[0], v[1]),
+            coulomb: Vec2::new(c[0], c[1]),
+            v_eps: self.v_eps,
+        };
+        (with_payload(&p, payload), friction)
+    }
+}
+
+/// What a sweep row says of the plant, before the per-robot draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantSpec {
+    /// Ask for the plant mode even when every quantity is neutral.
+    pub forced: bool,
+    /// Every robot's plant, unless [`PlantSpec::plant_of`] is given one per robot.
+    pub robot: RobotPlantSpec,
     /// Control period in integrator steps.
     pub control_steps: u64,
     /// Angle noise (rad).
@@ -128,14 +189,7 @@ impl Default for PlantSpec {
     fn default() -> Self {
         PlantSpec {
             forced: false,
-            mass_scale: [Spread::fixed(1.0); 4],
-            lc_scale: [Spread::fixed(1.0); 4],
-            inertia_scale: [Spread::fixed(1.0); 4],
-            payload: Spread::fixed(0.0),
-            viscous: Spread::fixed(0.0),
-            coulomb: Spread::fixed(0.0),
-            v_eps: 0.01,
-            tau_max: f64::INFINITY,
+            robot: RobotPlantSpec::default(),
             control_steps: 1,
             sigma_q: 0.0,
             sigma_qd: 0.0,
@@ -149,56 +203,42 @@ impl Default for PlantSpec {
 impl PlantSpec {
     /// Whether every quantity is neutral: the plant is the model, control continuous.
     pub fn neutral(&self) -> bool {
-        let unit = |s: &[Spread; 4]| s.iter().all(|x| x.neutral(1.0));
-        unit(&self.mass_scale)
-            && unit(&self.lc_scale)
-            && unit(&self.inertia_scale)
-            && self.payload.neutral(0.0)
-            && self.viscous.neutral(0.0)
-            && self.coulomb.neutral(0.0)
-            && self.tau_max == f64::INFINITY
-            && self.control_steps == 1
+        self.robot.neutral() && self.loop_neutral()
+    }
+
+    /// Whether the loop's own quantities (control period, sensing, delay) are neutral.
+    pub fn loop_neutral(&self) -> bool {
+        self.control_steps == 1
             && self.sigma_q == 0.0
             && self.sigma_qd == 0.0
             && self.delta_q == 0.0
             && self.delay == 0
     }
 
-    /// The plant of a network of `n` copies of `model`: `None` (the exact mode) unless some
-    /// quantity is not neutral or the mode was asked for. Robot `i`'s draws are, in order, its
-    /// four mass, four COM and four inertia factors, its payload, then its viscous and Coulomb
-    /// coefficients of joints 1 and 2, from `ChaCha8Rng::seed_from_u64(seed)`.
+    /// The plant of a network of `n` robots that all follow [`PlantSpec::robot`]
+    /// ([`PlantSpec::plant_of`] with `n` copies of it).
     pub fn plant(&self, model: &RobotParams, n: usize) -> Option<Plant> {
-        if !self.forced && self.neutral() {
+        self.plant_of(model, &vec![self.robot; n])
+    }
+
+    /// The plant of a network of copies of `model`, robot `i` following `robots[i]`: `None`
+    /// (the exact mode) unless some quantity is not neutral or the mode was asked for. Robot
+    /// `i`'s draws follow robot `i - 1`'s in one stream, `ChaCha8Rng::seed_from_u64(seed)`,
+    /// and every robot draws the same count of numbers whatever its spec, so that changing
+    /// one robot's spec leaves every other robot as it was.
+    pub fn plant_of(&self, model: &RobotParams, robots: &[RobotPlantSpec]) -> Option<Plant> {
+        if !self.forced && self.loop_neutral() && robots.iter().all(RobotPlantSpec::neutral) {
             return None;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let mut robots = Vec::with_capacity(n);
-        let mut friction = Vec::with_capacity(n);
-        for _ in 0..n {
-            let s_m: [f64; 4] = std::array::from_fn(|j| self.mass_scale[j].draw(&mut rng));
-            let s_lc: [f64; 4] = std::array::from_fn(|j| self.lc_scale[j].draw(&mut rng));
-            let s_i: [f64; 4] = std::array::from_fn(|j| self.inertia_scale[j].draw(&mut rng));
-            let payload = self.payload.draw(&mut rng);
-            let mut p = *model;
-            for j in 0..4 {
-                p.m[j] *= s_m[j];
-                p.lc[j] *= s_lc[j];
-                p.inertia[j] *= s_i[j];
-            }
-            robots.push(with_payload(&p, payload));
-            let v: [f64; 2] = std::array::from_fn(|_| self.viscous.draw(&mut rng));
-            let c: [f64; 2] = std::array::from_fn(|_| self.coulomb.draw(&mut rng));
-            friction.push(Friction {
-                viscous: Vec2::new(v[0], v[1]),
-                coulomb: Vec2::new(c[0], c[1]),
-                v_eps: self.v_eps,
-            });
-        }
+        let (robots_p, friction) = robots.iter().map(|r| r.draw(model, &mut rng)).unzip();
         Some(Plant {
-            robots,
+            robots: robots_p,
             friction,
-            tau_max: Vec2::new(self.tau_max, self.tau_max),
+            tau_max: robots
+                .iter()
+                .map(|r| Vec2::new(r.tau_max, r.tau_max))
+                .collect(),
             control_steps: self.control_steps,
             sigma_q: self.sigma_q,
             sigma_qd: self.sigma_qd,

@@ -123,10 +123,6 @@ gpu_struct! {
         pub sigma_qd: f32,
         /// rad, encoder resolution (0: none)
         pub delta_q: f32,
-        /// Keeps tau_max at an even word.
-        pub pad: f32,
-        /// N m per joint, the actuators' limit (f32::MAX for none)
-        pub tau_max: [f32; 2],
     }
 }
 
@@ -141,8 +137,10 @@ gpu_struct! {
         pub coulomb: [f32; 2],
         /// rad/s, the tanh smoothing of the Coulomb term
         pub v_eps: f32,
-        /// Keeps the size a multiple of 8 (vec2 alignment).
+        /// Keeps tau_max at an even word (vec2 alignment).
         pub pad: f32,
+        /// N m per joint, the actuators' limit (f32::MAX for none)
+        pub tau_max: [f32; 2],
     }
 }
 

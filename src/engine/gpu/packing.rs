@@ -91,10 +91,6 @@ pub fn net_params(net: &Network) -> GpuNetParams {
         sigma_q: net.plant.as_ref().map_or(0.0, |p| p.sigma_q) as f32,
         sigma_qd: net.plant.as_ref().map_or(0.0, |p| p.sigma_qd) as f32,
         delta_q: net.plant.as_ref().map_or(0.0, |p| p.delta_q) as f32,
-        pad: 0.0,
-        tau_max: net.plant.as_ref().map_or([f32::MAX; 2], |p| {
-            [finite_f32(p.tau_max.x), finite_f32(p.tau_max.y)]
-        }),
     }
 }
 
@@ -153,13 +149,14 @@ impl Packed {
         if let Some(plant) = &net.plant {
             p.plant_offset = self.plants.len() as u32;
             p.plant_io_offset = self.plant_io as u32;
-            for (r, f) in plant.robots.iter().zip(&plant.friction) {
+            for ((r, f), lim) in plant.robots.iter().zip(&plant.friction).zip(&plant.tau_max) {
                 self.plants.push(GpuPlantRobot {
                     robot: robot_params(r),
                     viscous: v2(&f.viscous),
                     coulomb: v2(&f.coulomb),
                     v_eps: f.v_eps as f32,
                     pad: 0.0,
+                    tau_max: [finite_f32(lim.x), finite_f32(lim.y)],
                 });
             }
             self.plant_io += plant_io_floats(n, plant.delay);
