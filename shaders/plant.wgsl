@@ -242,11 +242,38 @@ fn plant_count_saturated(t: f32) {
 // The state at t = 0 (plant::start): the first control instant, then the evaluation under its
 // torque. Returns a STATUS_*.
 fn plant_start() -> u32 {
-    let des = desired(net.trajectory, net.robot, 0.0);
-    if !des.ok || !control(0u, des) {
+    return plant_instant(0u, 0.0);
+}
+
+// Control instant m at t (plant::instant): the measurement and the new held torque, then the
+// evaluation under it. Returns a STATUS_*.
+fn plant_instant(m: u32, t: f32) -> u32 {
+    let des = desired(net.trajectory, net.robot, t);
+    if !des.ok || !control(m, des) {
         return STATUS_SINGULAR;
     }
-    return plant_evaluate_now(0.0, des);
+    return plant_evaluate_now(t, des);
+}
+
+// The index of the first control instant after t, whose time is that times Ts
+// (plant::next_instant); t on an instant counts as past it.
+fn next_instant(t: f32) -> u32 {
+    return u32(floor((t + edge_tol(t)) / net.ts)) + 1u;
+}
+
+// The plants at (t, eval_q, eval_q_dot) under the held torques, pulses seen from `side`, into
+// out_* with the desired point (plant::evaluate_into): a dopri5 step's end evaluation. False
+// where a plant is singular or the circle out of reach.
+fn plant_evaluate_into(t: f32, side: u32) -> bool {
+    let des = desired(net.trajectory, net.robot, t);
+    if !des.ok || !plant_accelerations(t, side) {
+        return false;
+    }
+    for (var i = 0u; i < net_robots(); i++) {
+        out_tau[i] = plant_tau[i];
+    }
+    out_p_des = des.p;
+    return true;
 }
 
 // The end of step k at t_new (plant::end_step): a control instant at every n-th step end, then

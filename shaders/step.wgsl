@@ -288,29 +288,54 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             status = STATUS_OK;
             break;
         }
-        // The step to try, shortened to land on the next pulse edge.
+        // The step to try, shortened to land on the next breakpoint: a pulse edge or, in the
+        // plant mode, a control instant.
         var h_try = min(min(h, net.dt), net.duration - t);
         let edge = next_edge(t);
-        let on_edge = edge >= 0.0 && t + h_try >= edge - edge_tol(edge);
-        if on_edge {
-            h_try = edge - t;
+        var m_next = 0u;
+        var instant = -1.0;
+        if net_plant() {
+            m_next = next_instant(t);
+            instant = f32(m_next) * net.ts;
+        }
+        var b = edge;
+        if instant >= 0.0 && (b < 0.0 || instant < b) {
+            b = instant;
+        }
+        var on_edge = false;
+        var on_instant = false;
+        if b >= 0.0 && t + h_try >= b - edge_tol(b) {
+            h_try = b - t;
+            on_edge = edge >= 0.0 && abs(edge - b) <= edge_tol(b);
+            on_instant = instant >= 0.0 && abs(instant - b) <= edge_tol(b);
         }
         if !rk_step(METHOD_DOPRI5, t, h_try) {
             status = STATUS_SINGULAR;
             break;
         }
-        // The end lands exactly on the edge or the duration, which an f32 sum may miss by an ulp.
+        // The end lands exactly on the breakpoint or the duration, which an f32 sum may miss
+        // by an ulp.
         var t_new = select(t + h_try, net.duration, t + h_try >= t_end_run);
-        if on_edge {
+        if on_instant {
+            t_new = select(instant, net.duration, instant >= t_end_run);
+        } else if on_edge {
             t_new = select(edge, net.duration, edge >= t_end_run);
         }
         // The end evaluation: the seventh stage, and the new state's evaluation unless the step
-        // ends on an edge (there it sees the pulse from the left).
+        // ends on a breakpoint (on an edge it sees the pulse from the left; on an instant the
+        // torque changes there).
         for (var i = 0u; i < n; i++) {
             eval_q[i] = q_new[i];
             eval_q_dot[i] = qd_new[i];
         }
-        if !network_accelerations(t_new, select(SIDE_RIGHT, SIDE_LEFT, on_edge), true) {
+        let side = select(SIDE_RIGHT, SIDE_LEFT, on_edge);
+        var evaluated: bool;
+        if net_plant() {
+            evaluated = plant_evaluate_into(t_new, side);
+        } else {
+            evaluated = network_accelerations(t_new, side, true);
+        }
+        if !evaluated {
             status = STATUS_SINGULAR;
             break;
         }
@@ -336,8 +361,17 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             cur_q_dot[i] = qd_new[i];
         }
         t = t_new;
-        if on_edge {
-            status = evaluate_now(t);
+        if on_instant {
+            status = plant_instant(m_next, t);
+            if status != STATUS_RUNNING {
+                break;
+            }
+        } else if on_edge {
+            if net_plant() {
+                status = plant_evaluate_now(t, desired(net.trajectory, net.robot, t));
+            } else {
+                status = evaluate_now(t);
+            }
             if status != STATUS_RUNNING {
                 break;
             }
@@ -351,7 +385,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         steps += 1u;
-        sample(t, h_try);
+        sample_step(t, h_try);
         trace_sample(steps, t);
     }
     if status == STATUS_RUNNING && t >= t_end_run {

@@ -374,7 +374,8 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
 
 /// dopri5 on the device: random networks (pulses on a third of them, both laws, 1 to 16
 /// robots) at the tightest tolerances the f32 engine takes and at loose ones, each network
-/// with its own step size, in the generic and in specialised pipelines.
+/// with its own step size, every fourth in the plant mode, in the generic and in specialised
+/// pipelines.
 fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     use rand::{Rng, SeedableRng};
     let s = seed(12);
@@ -402,10 +403,17 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
             // first value where each engine's steps happen to fall (check::compare_rows).
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
-            check::with_dopri5(net, rtol, atol)
+            let net = check::with_dopri5(net, rtol, atol);
+            // Every fourth in the plant mode: its control instants are breakpoints.
+            if k % 4 == 3 {
+                check::with_random_plant(&mut rng, net)
+            } else {
+                net
+            }
         })
         .collect();
     assert!(nets.iter().any(|n| !n.disturbances.is_empty()));
+    assert!(nets.iter().any(|n| n.plant.is_some()));
     let cpu_rows = cpu::run_batch(&nets);
     let mut qs = Vec::new();
     let gpu_rows = e.run_batch_with(&nets, u64::MAX).expect("batch runs");

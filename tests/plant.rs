@@ -79,12 +79,6 @@ fn plant_mode_under_pd_plus_is_refused_naming_the_key() {
         err.contains("ex.toml") && err.contains("plant.mode"),
         "{err}"
     );
-    // dopri5 has no sampled controller here.
-    let err = refusal(
-        "[integrator]\nmethod = \"dopri5\"\n[actuator]\ntau_max = 1.0\n",
-        "d.toml",
-    );
-    assert!(err.contains("integrator.method"), "{err}");
 }
 
 #[test]
@@ -297,12 +291,18 @@ fn every_instruction_set_steps_the_plant_mode_like_the_reference() {
                 [actuator]\ntau_max = 0.8\n[sensing]\nsigma_qd = 0.01\ndelay = 1\n\
                 [control]\nsample_steps = [1, 2]\n\
                 [[robot_plant]]\nrobot = 3\npayload = 0.3\ntau_max = 0.5\ncoulomb = 0.004\n";
+    every_isa_is_the_reference(text);
+}
+
+/// Every instruction set's rows of the sweep `text` equal the scalar reference's; those rows.
+fn every_isa_is_the_reference(text: &str) -> Vec<Metrics> {
     let s = Sweep::from_toml_str(text, "simd.toml").unwrap();
     let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
     let reference: Vec<_> = nets.iter().map(simulate).collect();
     for isa in Isa::ALL.into_iter().filter(|i| i.is_available()) {
         assert_eq!(run_batch_with(&nets, isa), reference, "{isa}");
     }
+    reference
 }
 
 #[test]
@@ -310,16 +310,25 @@ fn a_sampled_loop_that_runs_away_is_reported_diverged_and_the_others_run_on() {
     // Stiff gains held for 10 steps (Ts = 0.1 s): the sampled loop is unstable (Kp Ts^2 = 100
     // is far beyond the ~4 that zero-order hold tolerates), so the run must stop as diverged,
     // never as NaN metrics; the continuous controller beside it in the same batch is fine.
-    let text = "[control]\nkp = 10000.0\nkd = 200.0\nsample_steps = [1, 10]\n\
-                [integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 2.0\n\
-                [plant]\nmode = \"plant\"\n";
-    let s = Sweep::from_toml_str(text, "runaway.toml").unwrap();
-    let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
-    let rows = syncsweep::engine::cpu::run_batch(&nets);
-    assert_eq!(rows[0].status, Status::Ok, "{:?}", rows[0]);
-    assert_eq!(rows[1].status, Status::Diverged, "{:?}", rows[1]);
-    assert!(rows[1].steps < 2000, "stopped part-way: {}", rows[1].steps);
-    assert!(rows[1].sync_iae.is_finite() && rows[1].effort.is_finite());
+    // Under dopri5 too, whose steps land on every instant.
+    for method in ["rk4", "dopri5"] {
+        let text = format!(
+            "[control]\nkp = 10000.0\nkd = 200.0\nsample_steps = [1, 10]\n\
+             [integrator]\nmethod = \"{method}\"\ndt = 0.001\nduration = 2.0\n\
+             [plant]\nmode = \"plant\"\n"
+        );
+        let s = Sweep::from_toml_str(&text, "runaway.toml").unwrap();
+        let nets: Vec<_> = (0..s.rows()).map(|k| s.network(k).unwrap()).collect();
+        let rows = syncsweep::engine::cpu::run_batch(&nets);
+        assert_eq!(rows[0].status, Status::Ok, "{method}: {:?}", rows[0]);
+        assert_eq!(rows[1].status, Status::Diverged, "{method}: {:?}", rows[1]);
+        assert!(
+            rows[1].steps < 2000,
+            "{method}: stopped part-way: {}",
+            rows[1].steps
+        );
+        assert!(rows[1].sync_iae.is_finite() && rows[1].effort.is_finite());
+    }
 }
 
 #[test]
@@ -499,4 +508,101 @@ fn robot_plant_keys_sweep_and_set_per_link_factors_over_the_networks() {
     assert_eq!(p.friction[0].viscous.x, 0.01);
     assert_eq!(p.friction[1].viscous.x, 0.0);
     assert_eq!(net(&text, 0).plant.unwrap().friction[0].viscous.x, 0.0);
+}
+
+#[test]
+fn dopri5_lands_on_every_control_instant_and_holds_the_torque_between() {
+    // Ts = 3 dt = 0.03 s with a payload, friction and a limit: dopri5's steps never cross an
+    // instant, the applied torque changes only there, and the step count is bounded.
+    let text = "[integrator]\nmethod = \"dopri5\"\ndt = 0.01\nduration = 1.0\n\
+                rtol = 1e-8\natol = 1e-10\n[control]\nsample_steps = 3\n\
+                [plant]\npayload = 0.2\nviscous = 0.01\n[actuator]\ntau_max = 1.5\n";
+    let (m, recs) = record(&net(text, 0));
+    assert_eq!(m.status, Status::Ok);
+    let ts = 0.03;
+    let instants = (1.0_f64 / ts).floor() as usize;
+    assert!(
+        m.steps as usize >= instants && m.steps < 2_000,
+        "{} steps for {instants} instants",
+        m.steps
+    );
+    let at = |t: f64| (t / ts).round() as usize;
+    let on = |t: f64| (t - at(t) as f64 * ts).abs() < 1e-12;
+    for k in 0..=instants {
+        assert!(
+            recs.iter().any(|r| (r.t - k as f64 * ts).abs() < 1e-12),
+            "no sample at instant {k}"
+        );
+    }
+    let mut held = None;
+    for r in &recs {
+        if on(r.t) {
+            held = Some(r.tau.clone());
+        } else {
+            assert_eq!(Some(&r.tau), held.as_ref(), "torque moved at t = {}", r.t);
+        }
+    }
+    assert!(m.tau_sat_frac.unwrap() > 0.0 && m.tau_sat_frac.unwrap() < 1.0);
+}
+
+#[test]
+fn dopri5_in_the_plant_mode_agrees_with_a_fine_fixed_step_run() {
+    // The same sampled loop (Ts = 0.01 s, noise and a delay included): dopri5 at tight
+    // tolerances against rk4 at a tenth of the period. Between instants both integrate the
+    // same smooth plant, so the end state and the peak torque (sampled at every instant by
+    // both) agree to rk4's accuracy.
+    let common = "[plant]\nmass_spread = 0.2\npayload = 0.1\ncoulomb = 0.002\nseed = 4\n\
+                  [sensing]\nsigma_qd = 0.005\ndelay = 1\n[network]\ncoupling = 2.0\n";
+    let fine = net(
+        &format!(
+            "{common}[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 2.0\n\
+             [control]\nsample_steps = 10\n"
+        ),
+        0,
+    );
+    let adaptive = net(
+        &format!(
+            "{common}[integrator]\nmethod = \"dopri5\"\ndt = 0.01\nduration = 2.0\n\
+             rtol = 1e-10\natol = 1e-12\n"
+        ),
+        0,
+    );
+    let (a, b) = (simulate(&fine), simulate(&adaptive));
+    assert_eq!((a.status, b.status), (Status::Ok, Status::Ok));
+    let close = |x: Option<f64>, y: Option<f64>, tol: f64, what: &str| {
+        let (x, y) = (x.unwrap(), y.unwrap());
+        assert!((x - y).abs() <= tol, "{what}: {x} vs {y}");
+    };
+    close(a.sync_err_final, b.sync_err_final, 1e-9, "sync_err_final");
+    close(
+        a.track_err_final,
+        b.track_err_final,
+        1e-9,
+        "track_err_final",
+    );
+    close(a.tau_peak, b.tau_peak, 1e-7, "tau_peak");
+    assert!(
+        b.steps < a.steps,
+        "dopri5 {} steps vs rk4 {}",
+        b.steps,
+        a.steps
+    );
+}
+
+#[test]
+fn every_instruction_set_steps_dopri5_in_the_plant_mode_like_the_reference() {
+    // Lanes with other step sizes (so other instant times) and other tolerances in one pack:
+    // each waits at its instant for the others; six rows per pack shape.
+    let text = "[network]\ncoupling = [0.0, 2.0]\n\
+                [integrator]\nmethod = \"dopri5\"\ndt = [0.01, 0.007, 0.013]\nduration = 0.6\n\
+                rtol = 1e-7\natol = 1e-9\n\
+                [plant]\nmass_spread = 0.2\npayload = 0.1\nviscous = 0.01\nseed = 5\n\
+                [actuator]\ntau_max = 0.8\n[sensing]\nsigma_qd = 0.01\ndelay = [0, 2]\n\
+                [control]\nsample_steps = [1, 3]\n\
+                [[disturbance]]\nrobot = 2\nfx = 2.0\nt0 = 0.2\nduration = 0.05\n";
+    let reference = every_isa_is_the_reference(text);
+    assert!(
+        reference.iter().all(|m| m.status == Status::Ok),
+        "{reference:?}"
+    );
 }

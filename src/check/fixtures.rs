@@ -342,7 +342,7 @@ pub fn dopri5_giving_up() -> Network {
     net
 }
 
-/// `net` under computed torque on a fixed step in the plant mode (MODEL.md 9) with every
+/// `net` under computed torque, on its own integrator, in the plant mode (MODEL.md 9) with every
 /// quantity drawn: mass, COM and inertia factors with per-robot spreads, a payload, friction,
 /// a torque limit half the time, a control period of 1 to 3 steps, a delay of 0 to 2 periods,
 /// sensor noise half the time, one robot with its own limit, payload and friction half the
@@ -351,9 +351,6 @@ pub fn dopri5_giving_up() -> Network {
 pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
     use crate::model::plant::{PlantSpec, RobotPlantSpec, Spread};
     net.law = Law::ComputedTorque;
-    if net.stepping.method == Method::Dopri5 {
-        net.stepping.method = Method::Rk4;
-    }
     let spread = |rng: &mut R, lo: f64, hi: f64| Spread {
         nominal: rng.random_range(lo..hi),
         spread: rng.random_range(0.0..0.2),
@@ -401,8 +398,8 @@ pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
 /// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), the paper's
 /// network under dopri5 at the GPU's tightest tolerances, at loose ones with a pulse whose edges
 /// are breakpoints, and giving up; then `random` random networks of `duration` s, every third
-/// under dopri5 at tolerances drawn from the tightest to loose ones, every third in the plant
-/// mode ([`with_random_plant`]).
+/// under dopri5 at tolerances drawn from the tightest to loose ones (every other of them in the
+/// plant mode), every third in the plant mode on a fixed step ([`with_random_plant`]).
 pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut nets = vec![
@@ -442,8 +439,16 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
             net.wrap_errors = false;
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
+            // Every other one in the plant mode: control instants as breakpoints.
+            if k % 6 == 5 {
+                net = with_random_plant(&mut rng, net);
+            }
             net
         } else if k % 3 == 1 {
+            let mut net = net;
+            if net.stepping.method == Method::Dopri5 {
+                net.stepping.method = Method::Rk4;
+            }
             with_random_plant(&mut rng, net)
         } else {
             net

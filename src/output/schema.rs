@@ -143,7 +143,10 @@ mod tests {
         assert_eq!(ty("steps"), ColumnType::Int64);
         assert_eq!(ty("status"), ColumnType::Name);
         assert_eq!(column_type("robot_gains2.kp"), Some(ColumnType::Float64));
-        assert_eq!(column_type("robot_plant3.tau_max"), Some(ColumnType::Float64));
+        assert_eq!(
+            column_type("robot_plant3.tau_max"),
+            Some(ColumnType::Float64)
+        );
         // Each metric column's cells are of the kind it declares, on rows that settle and
         // rows that do not.
         for row in 0..sweep.rows() {

@@ -101,7 +101,7 @@ pub fn network(sweep: &Sweep, vals: &[Value]) -> Result<Network, BuildError> {
     // Initial angles that cannot be assembled are not an input error: the row runs and
     // reports `singular`.
     let (q0, qd0) = initial_conditions(&r, n)?;
-    let plant = plant(&r, &robot, n, law, &stepping)?;
+    let plant = plant(&r, &robot, n, law)?;
     Ok(Network {
         robot,
         trajectory,
@@ -312,7 +312,6 @@ fn plant(
     model: &RobotParams,
     n: usize,
     law: Law,
-    stepping: &Stepping,
 ) -> Result<Option<std::sync::Arc<Plant>>, BuildError> {
     let spread = |nominal: Key, spread: Key| Spread {
         nominal: r.num(nominal),
@@ -395,13 +394,6 @@ fn plant(
                  use computed_torque",
                 law.name()
             ),
-        ));
-    }
-    if stepping.method.is_adaptive() {
-        return Err(e(
-            Key::INTEGRATOR_METHOD,
-            "the plant mode's sampled controller runs on fixed steps (euler, ode3, rk4); \
-             dopri5 is not supported there",
         ));
     }
     Ok(Some(std::sync::Arc::new(plant)))

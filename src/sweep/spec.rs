@@ -329,7 +329,7 @@ catalogue! {
         ACTUATOR_TAU_MAX = "actuator.tau_max", Real(NonNeg), N(f64::INFINITY),
             "torque limit of both actuated joints (N m), inf = none";
         CONTROL_SAMPLE_STEPS = "control.sample_steps", Int(1, 1 << 20), I(1),
-            "plant mode: control period Ts in integrator steps";
+            "plant mode: control period Ts = sample_steps * dt, in integrator steps (dopri5: in dt)";
         SENSING_SIGMA_Q = "sensing.sigma_q", Real(NonNeg), N(0.0),
             "standard deviation of the angle noise (rad)";
         SENSING_SIGMA_QD = "sensing.sigma_qd", Real(NonNeg), N(0.0),

@@ -111,7 +111,7 @@ pub(super) fn start<R: Real, O: Observer<R>>(
 ) {
     match &pack.plant {
         None => evaluate_now(pack, data, Side::Right, des, out_of_reach),
-        Some(plant) => plant::start(pack, plant, data, des, out_of_reach),
+        Some(plant) => plant::instant(pack, plant, data, des, out_of_reach),
     }
     data.stop(
         too_fast(&data.q_dot, pack.metrics.speed_limit),
@@ -129,7 +129,7 @@ fn sample_step<R: Real, O: Observer<R>>(
     observe: &mut O,
 ) {
     if let Some(plant) = &pack.plant {
-        plant::count_saturated(plant, data);
+        plant::count_saturated(plant, data, data.running);
     }
     take_sample(data, dt, data.running, observe);
 }

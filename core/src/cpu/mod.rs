@@ -471,6 +471,7 @@ impl Reference {
             pack: &self.pack,
             work: &mut self.work,
             out: &mut self.out,
+            plant: None,
         };
         let singular = crate::physics::integrate::rk_step(
             crate::physics::integrate::tableau(self.pack.method),

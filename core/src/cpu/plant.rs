@@ -6,11 +6,11 @@
 //! Between control instants the robots are independent: a stage is one plant evaluation per
 //! robot, `D_p q_ddot = sat(tau) + tau_ext - tau_f - C_p q_dot - G_p`, with no coupling loop.
 
-use super::data::{not_finite, PackData};
+use super::data::{not_finite, PackData, PlantData};
 use crate::model::robot::dynamics::reduced_dynamics;
 use crate::model::trajectory::Desired;
 use crate::model::{Pack, PlantPack};
-use crate::physics::control::{error_row, pd_feedback};
+use crate::physics::control::{error_row, pd_feedback, RhsOut};
 use crate::physics::disturbance::{disturbance_force, Side};
 use crate::physics::metrics::Status;
 use crate::physics::sensing::{measure, quantise, Measured};
@@ -160,22 +160,28 @@ fn evaluate_now<R: Real>(
     data.stop(bad, Status::Diverged);
 }
 
-/// Counts, for the sample at the data's state, the torque components whose command exceeds
-/// the limit.
+/// Counts, for the sample at the data's state in the lanes of `lanes`, the torque components
+/// whose command exceeds the limit.
 #[inline(always)]
-pub(super) fn count_saturated<R: Real>(plant: &PlantPack<R>, data: &mut PackData<R>) {
+pub(super) fn count_saturated<R: Real>(
+    plant: &PlantPack<R>,
+    data: &mut PackData<R>,
+    lanes: R::Mask,
+) {
     let pd = data.plant.as_ref().expect("plant data in the plant mode");
     let mut over = R::zero();
     for (t, lim) in pd.tau_cmd.iter().zip(&plant.tau_max) {
         over += R::select(t.x.abs().gt(lim.x), R::splat(1.0), R::zero());
         over += R::select(t.y.abs().gt(lim.y), R::splat(1.0), R::zero());
     }
-    data.metrics.saturated(data.t, over, data.running);
+    data.metrics.saturated(data.t, over, lanes);
 }
 
-/// The state at `t = 0`: the first control instant, then the evaluation under its torque.
+/// A control instant at the data's state (the one at `t = 0` included), then the evaluation
+/// under its torque. Every lane takes instant `m` together: an adaptive run has its lanes
+/// wait at their own time of instant `m` until all are there.
 #[inline(always)]
-pub(super) fn start<R: Real>(
+pub(super) fn instant<R: Real>(
     pack: &Pack<R>,
     plant: &PlantPack<R>,
     data: &mut PackData<R>,
@@ -184,6 +190,45 @@ pub(super) fn start<R: Real>(
 ) {
     control(pack, plant, data, des);
     evaluate_now(pack, plant, data, des, out_of_reach);
+}
+
+/// The time of each lane's next control instant (s): `m Ts` for the `m`-th.
+#[inline(always)]
+pub(super) fn next_instant<R: Real>(plant: &PlantPack<R>, data: &PackData<R>) -> R {
+    let pd = data.plant.as_ref().expect("plant data in the plant mode");
+    R::splat(pd.instants as f64) * plant.ts
+}
+
+/// The plants evaluated at `(t, q, q_dot)` under the held torques, pulses seen from `side`,
+/// into `out` (accelerations, end effectors, applied torques, the desired point `des.p`);
+/// returns the singular lanes. The plant mode's counterpart of a full
+/// `network_accelerations`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn evaluate_into<R: Real>(
+    pack: &Pack<R>,
+    plant: &PlantPack<R>,
+    pd: &PlantData<R>,
+    t: R,
+    side: Side,
+    des: &Desired<R>,
+    (q, q_dot): (&[Vec2<R>], &[Vec2<R>]),
+    out: &mut RhsOut<R>,
+) -> R::Mask {
+    let singular = plant_accelerations(
+        pack,
+        plant,
+        t,
+        side,
+        q,
+        q_dot,
+        &pd.tau,
+        &mut out.q_ddot,
+        Some(&mut out.p),
+    );
+    out.tau.copy_from_slice(&pd.tau);
+    out.p_des = des.p;
+    singular
 }
 
 /// The end of step `k` (`fixed::evaluate_now` for the plant mode): a control instant at every
