@@ -38,6 +38,7 @@ pub mod check;
 pub mod engine;
 pub mod error;
 pub(crate) mod interrupt;
+pub mod optimize;
 pub mod output;
 pub mod runner;
 pub mod sweep;

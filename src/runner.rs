@@ -328,6 +328,16 @@ pub fn run_sweep_with(
     hooks: RunHooks,
 ) -> Result<RunReport> {
     use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
+    if sweep.search.is_some() {
+        return Err(crate::sweep::SpecError {
+            file: sweep.file.clone(),
+            key: "optimize".into(),
+            msg: "this file is a search (it has [optimize]): run it with `syncsweep optimize`, \
+                  or remove [optimize] and give its ranges `steps` or a sweep.design"
+                .into(),
+        }
+        .into());
+    }
     let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
         return run_csv(
             sweep,

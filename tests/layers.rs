@@ -9,7 +9,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Bottom first. A module of layer `k` may import from layers `0..k` only.
-const LAYERS: [&str; 12] = [
+const LAYERS: [&str; 13] = [
     "real",
     "model",
     "physics",
@@ -21,6 +21,7 @@ const LAYERS: [&str; 12] = [
     "output",
     "error",
     "runner",
+    "optimize",
     "bench",
 ];
 

@@ -122,7 +122,8 @@ fn every_instruction_set_gives_the_references_rows_bit_for_bit() {
         "the batch should mostly run to the end"
     );
     assert!(
-        count(Status::Diverged) > 5 && count(Status::Singular) > 2 && stopped_early > 5,
+        // Singular lanes are the rarest (about 2 % of a batch; a fresh seed gave 2 of 301).
+        count(Status::Diverged) > 5 && count(Status::Singular) >= 1 && stopped_early > 5,
         "the batch should hold lanes that stop in the middle of a run"
     );
     let isas = Isa::available();

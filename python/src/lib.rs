@@ -241,15 +241,25 @@ fn toml_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
 
 /// Reads a sweep: `kind` is `path` (a file), `toml` (the text of one) or `dict`.
 fn load(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<Sweep> {
-    match kind {
+    load_text(kind, sweep).map(|(s, _)| s)
+}
+
+/// [`load`], with the sweep's TOML text.
+fn load_text(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<(Sweep, String)> {
+    let (text, label) = match kind {
         "path" => {
             let p: PathBuf = sweep.extract()?;
-            Sweep::from_file(&p).map_err(|e| py_err(e.into()))
+            // The file's own error (a SweepError naming it) where it cannot be read.
+            let s = Sweep::from_file(&p).map_err(|e| py_err(e.into()))?;
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                py_err(Error::Io {
+                    what: format!("{}: cannot read the sweep file", p.display()),
+                    source: e,
+                })
+            })?;
+            return Ok((s, text));
         }
-        "toml" => {
-            let text: String = sweep.extract()?;
-            Sweep::from_toml_str(&text, "<toml string>").map_err(|e| py_err(e.into()))
-        }
+        "toml" => (sweep.extract()?, "<toml string>".to_string()),
         "dict" => {
             let table = match toml_value(sweep, "")? {
                 toml::Value::Table(t) => t,
@@ -257,12 +267,16 @@ fn load(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<Sweep> {
             };
             let text = toml::to_string(&table)
                 .map_err(|e| SweepError::new_err(format!("the sweep dict as TOML: {e}")))?;
-            Sweep::from_toml_str(&text, "<dict>").map_err(|e| py_err(e.into()))
+            (text, "<dict>".to_string())
         }
-        other => Err(PyValueError::new_err(format!(
-            "unknown sweep kind {other:?}"
-        ))),
-    }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown sweep kind {other:?}"
+            )))
+        }
+    };
+    let s = Sweep::from_toml_str(&text, &label).map_err(|e| py_err(e.into()))?;
+    Ok((s, text))
 }
 
 fn choice(engine: &str) -> PyResult<EngineChoice> {
@@ -410,6 +424,121 @@ fn run(
         Vec::new()
     };
     Ok((batches, why, summary, false))
+}
+
+/// Runs a search (`syncsweep optimize`) into `out`; returns the engine line, each search's
+/// best as a dict, the summary line and, with `pin`, the pinned sweep file's text.
+#[pyfunction]
+#[pyo3(signature = (kind, sweep, out, engine, adapter, threads, resume, force, allow_mixed, validate, pin))]
+#[allow(clippy::too_many_arguments)]
+fn optimize<'py>(
+    py: Python<'py>,
+    kind: &str,
+    sweep: &Bound<'py, PyAny>,
+    out: PathBuf,
+    engine: &str,
+    adapter: Option<String>,
+    threads: usize,
+    resume: bool,
+    force: bool,
+    allow_mixed: bool,
+    validate: Option<usize>,
+    pin: bool,
+) -> PyResult<(String, Bound<'py, PyList>, String, Option<String>)> {
+    use syncsweep::optimize::{best_sweep_file, dimensions, OptimizeOptions};
+    let (sweep, text) = load_text(kind, sweep)?;
+    let choice = choice(engine)?;
+    if resume && force {
+        return Err(SweepError::new_err(
+            "resume=True and force=True contradict each other",
+        ));
+    }
+    if validate == Some(0) {
+        return Err(SweepError::new_err(
+            "validate=0: give at least one held-out draw",
+        ));
+    }
+    let opts = OptimizeOptions {
+        out,
+        resume,
+        force,
+        allow_mixed,
+        quiet: true,
+        validate,
+    };
+    let mut stop: Option<PyErr> = None;
+    let (why, report, engine_name, threads, pinned) = py
+        .detach(|| -> Result<_, Error> {
+            let (engine, why) =
+                syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
+            // Ctrl-C stops the search after the generation in flight, as on the CLI.
+            let mut go_on = |_: u64, _: u64| {
+                Python::attach(|py| match py.check_signals() {
+                    Ok(()) => true,
+                    Err(e) => {
+                        stop = Some(e);
+                        false
+                    }
+                })
+            };
+            let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut go_on)?;
+            let pinned = if pin {
+                Some(best_sweep_file(&sweep, &text, &report.best)?)
+            } else {
+                None
+            };
+            Ok((why, report, engine.name(), engine.threads(), pinned))
+        })
+        .map_err(py_err)?;
+    if let Some(e) = stop {
+        if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+            return Err(PyKeyboardInterrupt::new_err(
+                "interrupted: every finished generation is written; run again with resume=True \
+                 to continue",
+            ));
+        }
+        return Err(e);
+    }
+    let dims = dimensions(&sweep);
+    let best = PyList::empty(py);
+    for b in &report.best {
+        let d = PyDict::new(py);
+        d.set_item("search", b.search)?;
+        d.set_item("generation", b.generation)?;
+        d.set_item("candidate", b.candidate)?;
+        let values = PyDict::new(py);
+        for (dim, v) in dims.iter().zip(&b.values) {
+            values.set_item(&dim.name, *v)?;
+        }
+        d.set_item("values", values)?;
+        let point = PyDict::new(py);
+        for (i, p) in sweep.params.iter().enumerate() {
+            if p.values.is_axis() {
+                point.set_item(&p.def.name, b.params[i].to_string())?;
+            }
+        }
+        d.set_item("grid_point", point)?;
+        d.set_item("objective", b.objective)?;
+        d.set_item("feasible", b.rank.feasible)?;
+        d.set_item("violation", b.rank.violation)?;
+        d.set_item("validated", b.validated.map(|v| v.0))?;
+        d.set_item("validated_feasible", b.validated.map(|v| v.1))?;
+        d.set_item("reference", b.reference.map(|v| v.0))?;
+        d.set_item("reference_feasible", b.reference.map(|v| v.1))?;
+        best.append(d)?;
+    }
+    let summary = format!(
+        "summary: evaluations={} replayed={} generations={} wall_s={:.3} engine_s={:.3} engine={} threads={}{}",
+        report.evaluated,
+        report.replayed,
+        report.generations,
+        report.wall_s,
+        report.engine_s,
+        engine_name,
+        threads,
+        if report.interrupted { " interrupted" } else { "" }
+    );
+    Ok((why, best, summary, pinned))
 }
 
 /// A results CSV as one record batch, its columns typed by their names.
@@ -616,5 +745,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
     Ok(())
 }

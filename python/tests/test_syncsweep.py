@@ -406,3 +406,70 @@ def test_keys_devices_and_help():
     for option in ("engine", "adapter", "threads", "shard", "out", "resume", "force", "allow_mixed"):
         assert f"--{option.replace('_', '-')}" in helptext
         assert f"{option}:" in doc, option
+
+
+SEARCH = {
+    "sweep": {"name": "py_search"},
+    "optimize": {
+        "minimize": "sync_iae",
+        "subject_to": ["tau_sat_frac <= 0.05"],
+        "population": 6,
+        "generations": 4,
+        "draws": 2,
+        "seed": 5,
+        "reference": {"control.kp": 100.0, "control.kd": 20.0},
+    },
+    "network": {"topology": ["ring", "path"]},
+    "control": {"kp": {"from": 20.0, "to": 400.0, "log": True}, "kd": {"from": 4.0, "to": 60.0}},
+    "integrator": {"method": "rk4", "dt": 0.01, "duration": 1.0},
+    "initial": {"kind": "random", "q_min": 0.0, "q_max": 6.283185307179586},
+    "plant": {"payload": 0.1, "payload_spread": 1.0},
+    "actuator": {"tau_max": 1.2},
+}
+
+
+def test_optimize_writes_what_the_cli_writes_and_reports_each_search(tmp_path):
+    out = tmp_path / "py.csv"
+    r = syncsweep.optimize(SEARCH, out=out, engine="cpu", validate=4, best=tmp_path / "best.toml")
+    assert r["evaluations"].num_rows == 2 * 4 * 6 * 2
+    assert r["evaluations"].schema.field("opt.generation").type == pa.int64()
+    assert r["evaluations"].schema.field("opt.objective").type == pa.float64()
+    assert [b["grid_point"]["network.topology"] for b in r["best"]] == ["ring", "path"]
+    for b in r["best"]:
+        assert set(b["values"]) == {"control.kp", "control.kd"}
+        assert b["validated"] is not None and b["reference"] is not None
+    # The same search from the CLI: the same rows.
+    text = (tmp_path / "best.toml").read_text()
+    assert "py_search_best" in text
+    search_file = tmp_path / "search.toml"
+    search_file.write_text(_toml(SEARCH))
+    cli("optimize", search_file, "--engine", "cpu", "-q", "-o", tmp_path / "cli.csv")
+    rows = lambda p: [l for l in p.read_text().splitlines() if not l.startswith("#")]
+    assert rows(out) == rows(tmp_path / "cli.csv")
+    with pytest.raises(syncsweep.ResultsError, match="resume=True"):
+        syncsweep.optimize(SEARCH, out=out, engine="cpu")
+    with pytest.raises(syncsweep.SweepError, match="optimize.minimize"):
+        syncsweep.optimize({**SEARCH, "optimize": {"generations": 2}}, out=tmp_path / "x.csv")
+    assert not (tmp_path / "x.csv").exists()
+
+
+def _toml(d):
+    """A sweep dict (sections of keys) as a TOML file's text."""
+    import json
+
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{json.dumps(k)} = {value(x)}" for k, x in v.items()) + " }"
+        raise TypeError(v)
+
+    return "".join(
+        f"[{sec}]\n" + "".join(f"{k} = {value(v)}\n" for k, v in body.items()) for sec, body in d.items()
+    )

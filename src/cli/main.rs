@@ -78,6 +78,9 @@ enum Command {
     /// How much a metric differs between the levels of one parameter, the others held
     /// equal: mean and median difference, a 95 % t interval, the share each level wins.
     Compare(CompareArgs),
+    /// Search a file's ranges without steps for the best gains and coupling ([optimize]):
+    /// CMA-ES (or a baseline), one search per grid point, every candidate on the same draws.
+    Optimize(OptimizeArgs),
 }
 
 // The argument structs carry no doc comment of their own: clap would take it for the
@@ -107,6 +110,40 @@ struct RunArgs {
     #[arg(long, requires = "resume")]
     allow_mixed: bool,
     /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct OptimizeArgs {
+    /// The search file (TOML with an [optimize] table).
+    sweep: PathBuf,
+    /// Evaluations file, one row per candidate and draw: CSV, or Parquet where it ends in
+    /// .parquet or .pq.
+    #[arg(short, long)]
+    out: PathBuf,
+    #[command(flatten)]
+    engine: EngineOpts,
+    /// Continue the search an earlier run left in the output (its finished generations are
+    /// replayed from the file, not run again).
+    #[arg(long)]
+    resume: bool,
+    /// Overwrite an existing non-empty output (without it, the search refuses).
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// With --resume: continue a file made by another syncsweep version, engine or
+    /// precision.
+    #[arg(long, requires = "resume")]
+    allow_mixed: bool,
+    /// Also write a sweep file pinned to each search's best candidate, which `syncsweep run`
+    /// reproduces row for row (refuses an existing file without --force).
+    #[arg(long)]
+    best: Option<PathBuf>,
+    /// Re-run each search's best candidate on N draws of the plant and the start that the
+    /// search never saw, and report its objective there.
+    #[arg(long, value_name = "N")]
+    validate: Option<usize>,
+    /// No progress lines.
     #[arg(short, long)]
     quiet: bool,
 }
@@ -145,14 +182,19 @@ struct PlotArgs {
     /// A results file, CSV or Parquet (from `run` or `merge`).
     file: PathBuf,
     /// The parameter on the x axis (a column name, e.g. control.kp).
-    #[arg(long)]
-    x: String,
+    #[arg(long, required_unless_present = "convergence")]
+    x: Option<String>,
     /// The parameter on the y axis: a heatmap (without it, a line/scatter plot).
     #[arg(long)]
     y: Option<String>,
-    /// The metric that colours the cells (or is plotted against x).
-    #[arg(long)]
-    color: String,
+    /// The metric that colours the cells (or is plotted against x); with --convergence, the
+    /// search's objective metric, which names the axis.
+    #[arg(long, required_unless_present = "convergence")]
+    color: Option<String>,
+    /// An evaluations file of `syncsweep optimize`: the best objective so far against the
+    /// evaluations, one line per search.
+    #[arg(long, conflicts_with_all = ["x", "y"])]
+    convergence: bool,
     /// Output PNG.
     #[arg(short, long)]
     out: PathBuf,
@@ -245,6 +287,7 @@ fn real_main() -> Result<ExitCode> {
         Command::Bench(a) => bench(a),
         Command::Summary(a) => summary(a),
         Command::Compare(a) => compare(a),
+        Command::Optimize(a) => optimize(a),
     }
 }
 
@@ -272,6 +315,79 @@ fn run(a: RunArgs) -> Result<ExitCode> {
     if report.interrupted {
         eprintln!(
             "interrupted: every finished row is written; run again with --resume to continue"
+        );
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
+    use syncsweep::optimize::{best_lines, best_sweep_file, OptimizeOptions};
+    let sweep = load(&a.sweep)?;
+    if let Some(validate) = a.validate.filter(|&n| n == 0) {
+        return Err(Error::Invalid(format!(
+            "--validate {validate}: give at least one held-out draw"
+        )));
+    }
+    // Before the search, so that a refusal costs no simulation.
+    if a.best.as_deref() == Some(a.out.as_path()) {
+        return Err(Error::Invalid(
+            "--best names the evaluations file; give it a file of its own".into(),
+        ));
+    }
+    refuse_overwrite(a.best.as_deref(), a.force)?;
+    let engine = engine(&a.engine, &sweep)?;
+    install_interrupt_handler();
+    let report = syncsweep::optimize::optimize(
+        &sweep,
+        &engine,
+        &OptimizeOptions {
+            out: a.out.clone(),
+            resume: a.resume,
+            force: a.force,
+            allow_mixed: a.allow_mixed,
+            quiet: a.quiet,
+            validate: a.validate,
+        },
+    )?;
+    for line in best_lines(&sweep, &report.best) {
+        eprintln!("{line}");
+    }
+    let overhead = 1.0 - report.engine_s / report.wall_s.max(1e-9);
+    eprintln!(
+        "summary: evaluations={} replayed={} generations={} wall_s={:.3} engine_s={:.3} \
+         overhead={:.1}% evaluations_per_s={:.4e} engine={} threads={}{}",
+        report.evaluated,
+        report.replayed,
+        report.generations,
+        report.wall_s,
+        report.engine_s,
+        100.0 * overhead,
+        report.evaluated as f64 / report.wall_s.max(1e-9),
+        engine.name(),
+        engine.threads(),
+        if report.interrupted {
+            " interrupted"
+        } else {
+            ""
+        }
+    );
+    if let Some(path) = &a.best {
+        let text = std::fs::read_to_string(&a.sweep).map_err(|e| Error::Io {
+            what: format!("cannot read {}", a.sweep.display()),
+            source: e,
+        })?;
+        let pinned = best_sweep_file(&sweep, &text, &report.best)?;
+        std::fs::write(path, pinned).map_err(|e| Error::Io {
+            what: format!("cannot write {}", path.display()),
+            source: e,
+        })?;
+        eprintln!("best: {} pins the best candidates", path.display());
+    }
+    if report.interrupted {
+        eprintln!(
+            "interrupted: every finished generation is written; run again with --resume to \
+             continue"
         );
         return Ok(ExitCode::from(130));
     }
@@ -372,7 +488,15 @@ fn draw_trace(trace: &Trace, plot: Option<&Path>, gif: Option<&Path>, frames: us
 }
 
 fn plot(a: PlotArgs) -> Result<ExitCode> {
-    syncsweep::output::plots::plot_sweep(&a.file, &a.x, a.y.as_deref(), &a.color, &a.out)?;
+    match (a.convergence, &a.x, &a.color) {
+        (true, _, _) => {
+            syncsweep::output::plots::plot_convergence(&a.file, a.color.as_deref(), &a.out)?
+        }
+        (false, Some(x), Some(color)) => {
+            syncsweep::output::plots::plot_sweep(&a.file, x, a.y.as_deref(), color, &a.out)?
+        }
+        _ => unreachable!("clap requires --x and --color without --convergence"),
+    }
     eprintln!("plot: wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }

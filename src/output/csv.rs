@@ -197,6 +197,19 @@ impl RowFormat {
         }
     }
 
+    /// The same format, with the parameter at `index` written per row (a search's draws set
+    /// `plant.seed`, which the sweep fixes).
+    pub fn varying(mut self, index: usize) -> Self {
+        self.fixed[index] = None;
+        self
+    }
+
+    /// The same format, with `n` more columns after the parameters, written per row.
+    pub fn with_extra(mut self, n: usize) -> Self {
+        self.fixed.resize(self.fixed.len() + n, None);
+        self
+    }
+
     /// Appends the results line (with its newline) of row `row`, whose parameter values are
     /// `params` and network `net`.
     pub fn line(&self, row: u64, params: &[Value], m: &Metrics, net: &Network, out: &mut String) {

@@ -19,7 +19,7 @@ mod trace_paths;
 mod workspace;
 
 pub use anim::{animate_trace, animation_frame};
-pub use sweep::plot_sweep;
+pub use sweep::{plot_convergence, plot_sweep};
 pub use trace_errors::LOG_FLOOR;
 pub use trace_figs::{plot_trace, trace_series, TraceSeries};
 pub use workspace::{workspace_contains, workspace_outline};

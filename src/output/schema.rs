@@ -69,6 +69,20 @@ pub struct Column {
 /// The name of the replicate column that sweeps with `replicates > 1` write.
 pub const REPLICATE: &str = "sweep.replicate";
 
+/// The columns a search's evaluations file (`syncsweep optimize`) has between the parameters
+/// and the metrics: which search (grid point, 0-based), generation, candidate and draw the row
+/// is, the candidate's objective (the aggregate over its draws, in the metric's unit; empty
+/// where a draw has none), its total constraint violation and whether it is feasible.
+pub const SEARCH_COLUMNS: [(&str, ColumnType); 7] = [
+    ("opt.search", ColumnType::Int64),
+    ("opt.generation", ColumnType::Int64),
+    ("opt.candidate", ColumnType::Int64),
+    ("opt.draw", ColumnType::Int64),
+    ("opt.objective", ColumnType::Float64),
+    ("opt.violation", ColumnType::Float64),
+    ("opt.feasible", ColumnType::Bool),
+];
+
 /// The type of the column named `name` of any results file: `row`, a catalogue key, the
 /// replicate, or a metric; `None` for a name that is none of these (a file of another
 /// version).
@@ -78,6 +92,9 @@ pub fn column_type(name: &str) -> Option<ColumnType> {
     }
     if let Some(c) = METRIC_COLUMNS.iter().find(|c| c.name == name) {
         return Some(ColumnType::of_cell(c.kind));
+    }
+    if let Some((_, ty)) = SEARCH_COLUMNS.iter().find(|(n, _)| *n == name) {
+        return Some(*ty);
     }
     lookup(name).map(|d| ColumnType::of_kind(&d.kind))
 }

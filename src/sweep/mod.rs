@@ -49,6 +49,9 @@ pub struct Sweep {
     pub replicates: u64,
     /// Every parameter, in canonical (column) order.
     pub params: Vec<Param>,
+    /// The `[optimize]` table of a search file (`crate::optimize`), as written; `None` for a
+    /// sweep. A search's ranges without steps are its search space.
+    pub search: Option<toml::Table>,
     index: HashMap<String, usize>,
     axes: Vec<Axis>,
     sampled: Vec<usize>,
@@ -101,12 +104,22 @@ impl Sweep {
         let name = head.name()?;
         let seed = head.uint("seed", 1, 0)?;
         let replicates = head.uint("replicates", 1, 1)?;
-        let design = head.design()?;
+        let search = match table.get("optimize") {
+            None => None,
+            Some(toml::Value::Table(t)) => Some(t.clone()),
+            Some(_) => return Err(err(file, "optimize", "expected a table: [optimize]")),
+        };
+        // A search draws its candidates itself; its validation builds one random point.
+        let design = if search.is_some() {
+            Design::Random
+        } else {
+            head.design()?
+        };
         let mut p = parse::Params::defaults(&table, file)?;
         p.read(&table, file)?;
         let zipped = parse::zip_groups(head.zip(), &p, file)?;
         let (axes, sampled) = parse::axes(&p.params, &zipped);
-        let samples = parse::samples(&head, design, &p.params, &sampled)?;
+        let samples = parse::samples(&head, design, &p.params, &sampled, search.is_some())?;
         let (grid_rows, rows) = parse::row_counts(&axes, samples, replicates, file)?;
         let sweep = Sweep {
             file: file.to_string(),
@@ -117,6 +130,7 @@ impl Sweep {
             samples,
             replicates,
             params: p.params,
+            search,
             index: p.index,
             axes,
             sampled,
@@ -194,6 +208,12 @@ impl Sweep {
                 Some((from.min(*to), from.max(*to)))
             }
         }
+    }
+
+    /// The positions of the parameters given as ranges without steps, in column order: a
+    /// design's sampled parameters, a search's search space.
+    pub fn sampled(&self) -> &[usize] {
+        &self.sampled
     }
 
     /// Position of a parameter by name.

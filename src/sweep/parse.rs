@@ -26,11 +26,13 @@ const PARAM_SECTIONS: &[&str] = &[
 /// their problems have always been reported disturbances first).
 const PARAM_TABLES: &[&str] = &["disturbance", "robot_gains", "robot_plant"];
 
-/// The top-level tables a sweep file may have: `[sweep]`, then the parameters'.
+/// The top-level tables a sweep file may have: `[sweep]`, then the parameters', then
+/// `[optimize]` (a search: `crate::optimize`).
 fn sections() -> impl Iterator<Item = &'static str> {
     std::iter::once("sweep")
         .chain(PARAM_SECTIONS.iter().copied())
         .chain(PARAM_TABLES.iter().copied())
+        .chain(std::iter::once("optimize"))
 }
 
 const SWEEP_KEYS: &[&str] = &["name", "seed", "design", "samples", "replicates", "zip"];
@@ -379,8 +381,32 @@ pub(super) fn samples(
     design: Design,
     params: &[Param],
     sampled: &[usize],
+    search: bool,
 ) -> Result<u64, SpecError> {
     let given = head.has("samples");
+    if search {
+        // A search's ranges without steps are its search space, not a design's samples.
+        for key in ["design", "samples", "replicates"] {
+            if head.has(key) {
+                return Err(err(
+                    head.file,
+                    &format!("sweep.{key}"),
+                    "a search ([optimize]) searches its ranges without steps and evaluates each \
+                     candidate on optimize.draws draws; leave sweep.design, sweep.samples and \
+                     sweep.replicates out",
+                ));
+            }
+        }
+        if sampled.is_empty() {
+            return Err(err(
+                head.file,
+                "optimize",
+                "nothing to search: give at least one key as a range without steps, e.g. \
+                 kp = { from = 10.0, to = 400.0, log = true }",
+            ));
+        }
+        return Ok(1);
+    }
     let samples = head.uint("samples", 0, 1)?;
     match design {
         Design::Grid => grid_samples(head.file, given, params, sampled),

@@ -4,6 +4,8 @@
 //! that the tests check `src/` against physics and not against itself.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use nalgebra::{DMatrix, Vector2};
 use syncsweep::engine::cpu::simulate_observed;
 use syncsweep::model::robot::RobotParams;

@@ -26,6 +26,7 @@ from ._native import EngineError, ResultsError, SweepError
 __version__ = _native.__version__
 __all__ = [
     "run",
+    "optimize",
     "trace",
     "read",
     "keys",
@@ -320,6 +321,59 @@ def compare(
     return json.loads(
         _native.compare(os.fspath(path), metric, between, paired_on, bool(higher_is_better))
     )
+
+
+def optimize(
+    sweep: Sweep,
+    *,
+    out: Union[str, "os.PathLike[str]"],
+    engine: str = "auto",
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+    resume: bool = False,
+    force: bool = False,
+    allow_mixed: bool = False,
+    validate: Optional[int] = None,
+    best: Optional[Union[str, "os.PathLike[str]"]] = None,
+) -> Dict[str, Any]:
+    """Search a sweep's ranges without steps for the best candidate (``syncsweep optimize``).
+
+    sweep: a search (a path, TOML text or dict with an ``[optimize]`` table: ``minimize`` or
+        ``maximize`` a metric, ``subject_to``, ``method`` cmaes/random/sobol, ``population``,
+        ``generations`` or ``budget``, ``draws``, ``aggregate``, ``seed``, ``reference``). Its
+        lists and stepped ranges are grid axes: one search per grid point.
+    out: the evaluations file (one row per candidate and draw, CSV or Parquet), which is also
+        the checkpoint: ``resume=True`` continues a search an earlier call left there.
+    force: overwrite an existing ``out`` (and ``best``).
+    validate: re-run each best candidate (and ``[optimize] reference``) on this many draws
+        the search never saw.
+    best: also write a sweep file pinned to the best candidates, which ``run`` reproduces.
+
+    Returns ``{"evaluations": pyarrow.Table, "best": [dict per search], "engine": str,
+    "summary": str}``; each best has its ``search``, ``generation``, ``candidate``,
+    ``values`` (search key -> value), ``grid_point``, ``objective``, ``feasible``,
+    ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives.
+    """
+    if best is not None and not force and os.path.exists(best) and os.path.getsize(best) > 0:
+        raise ResultsError(f"{os.fspath(best)} exists; pass force=True to overwrite it")
+    kind, payload = _sweep_source(sweep)
+    why, bests, summary, pinned = _native.optimize(
+        kind,
+        payload,
+        os.fspath(out),
+        engine,
+        adapter,
+        _count("threads", threads),
+        bool(resume),
+        bool(force),
+        bool(allow_mixed),
+        None if validate is None else _count("validate", validate),
+        best is not None,
+    )
+    if best is not None and pinned is not None:
+        with open(best, "w", encoding="utf-8") as f:
+            f.write(pinned)
+    return {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
 
 
 def keys() -> List[Dict[str, Any]]:

@@ -44,6 +44,19 @@ def compare(
     paired_on: Optional[str] = None,
     higher_is_better: bool = False,
 ) -> Dict[str, Any]: ...
+def optimize(
+    sweep: _Sweep,
+    *,
+    out: _Path,
+    engine: str = "auto",
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+    resume: bool = False,
+    force: bool = False,
+    allow_mixed: bool = False,
+    validate: Optional[int] = None,
+    best: Optional[_Path] = None,
+) -> Dict[str, Any]: ...
 def keys() -> List[Dict[str, Any]]: ...
 def devices() -> Dict[str, Any]: ...
 def check(seed: Optional[int] = None, adapter: Optional[str] = None) -> Dict[str, Any]: ...

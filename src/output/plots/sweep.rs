@@ -1,6 +1,7 @@
 //! Plots of a sweep's result CSV: a metric against one parameter, or a heatmap over two.
 
 mod axes;
+mod convergence;
 mod heatmap;
 mod line;
 
@@ -207,6 +208,29 @@ pub fn plot_sweep(
     draw_png(out, |area| match &ya {
         Some((yn, ya)) => heatmap(area, &file, x, &xa, yn, ya, color, &cl),
         None => line_plot(area, &file, x, &xa, color, &cl),
+    })
+}
+
+/// Plots a search's evaluations file (`syncsweep optimize`): the best feasible objective so
+/// far against the evaluations spent, one line per search. `metric` names the objective on
+/// the axis (with its unit from the metric columns); without it the axis says `opt.objective`.
+pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<(), PlotError> {
+    register_embedded_font();
+    let t = Table::read(csv)?;
+    let label = match metric {
+        None => "opt.objective".to_string(),
+        Some(m) => {
+            let c = crate::physics::metrics::METRIC_COLUMNS
+                .iter()
+                .find(|c| c.name == m)
+                .ok_or_else(|| PlotError(format!("--color {m}: not a metric column")))?;
+            format!("{m} ({})", c.unit)
+        }
+    };
+    create_parent(out)?;
+    let file = short_name(csv);
+    draw_png(out, |area| {
+        convergence::convergence_plot(area, &t, &file, &label)
     })
 }
 

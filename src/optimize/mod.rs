@@ -1,0 +1,715 @@
+//! `syncsweep optimize`: a search, not a grid. A sweep file with an `[optimize]` table searches
+//! every key given as a range without steps (within it; `log = true` in log space); its lists
+//! and stepped ranges stay grid axes, one independent search per grid point, all advancing
+//! together: a generation of every search is one batch for the engine. Each candidate is
+//! scored on `draws` draws of the plant and the start, the same draws for every candidate of
+//! every generation (common random numbers), folded by `aggregate`.
+//!
+//! The evaluations file is the checkpoint: a resumed search replays its finished generations
+//! from the file (the method is a function of its seed and of the ranks it is told) and goes
+//! on, so the file it ends with is the one an uninterrupted search writes.
+
+pub mod cmaes;
+mod evaluations;
+mod pinned;
+pub mod spec;
+mod strategy;
+
+pub use spec::OptimizeSpec;
+
+use crate::engine::Engine;
+use crate::error::{Error, Result};
+use crate::model::Network;
+use crate::output::csv::RowFormat;
+use crate::physics::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
+use crate::sweep::design::{derive_seed, scale};
+use crate::sweep::{Key, Sweep, Value, Values};
+use cmaes::Rank;
+use evaluations::{DoneRow, Evaluations};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+use strategy::Strategy;
+
+/// What a draw that is not `ok`, or that has no value of the objective or of a constrained
+/// metric, adds to its candidate's violation: more than any constraint's own shortfall.
+pub const MISSING_PENALTY: f64 = 1e6;
+
+/// A search key: a parameter given as a range without steps, searched within it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dimension {
+    /// Its position among the sweep's parameters.
+    pub index: usize,
+    /// Its column name.
+    pub name: String,
+    /// Lower end (the key's unit).
+    pub from: f64,
+    /// Upper end.
+    pub to: f64,
+    /// Searched in log space.
+    pub log: bool,
+}
+
+impl Dimension {
+    /// The value at unit coordinate `u` in `[0, 1]`.
+    pub fn value(&self, u: f64) -> f64 {
+        scale(u, self.from, self.to, self.log)
+    }
+}
+
+/// The search space of a search file: its ranges without steps, in column order.
+pub fn dimensions(sweep: &Sweep) -> Vec<Dimension> {
+    sweep
+        .sampled()
+        .iter()
+        .filter_map(|&i| match sweep.params[i].values {
+            Values::Sampled { from, to, log } => Some(Dimension {
+                index: i,
+                name: sweep.params[i].def.name.clone(),
+                from,
+                to,
+                log,
+            }),
+            _ => None,
+        })
+        .collect()
+}
+
+/// What `syncsweep optimize` is asked besides the file.
+#[derive(Clone, Debug, Default)]
+pub struct OptimizeOptions {
+    /// The evaluations file (CSV, or Parquet through a CSV sidecar).
+    pub out: PathBuf,
+    /// Continue the search an earlier session left in `out`.
+    pub resume: bool,
+    /// Overwrite `out`.
+    pub force: bool,
+    /// Let `--resume` continue a file of another version, engine or precision.
+    pub allow_mixed: bool,
+    /// No progress lines.
+    pub quiet: bool,
+    /// Re-run each search's best candidate on this many draws it never saw.
+    pub validate: Option<usize>,
+}
+
+/// The best candidate of one search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Best {
+    /// The search (grid point, 0-based).
+    pub search: u64,
+    /// Where it was found.
+    pub generation: u64,
+    /// Its number in that generation.
+    pub candidate: u64,
+    /// The search keys' values (their units), in [`dimensions`] order.
+    pub values: Vec<f64>,
+    /// The grid point's parameter values and the candidate's, in column order.
+    pub params: Vec<Value>,
+    /// How it ranked.
+    pub rank: Rank,
+    /// Its objective (the metric's unit), where every draw has one.
+    pub objective: Option<f64>,
+    /// On the held-out draws of `--validate`: the objective (where every draw has one) and
+    /// whether every constraint held.
+    pub validated: Option<(Option<f64>, bool)>,
+    /// The same for `[optimize] reference` at this search's grid point.
+    pub reference: Option<(Option<f64>, bool)>,
+}
+
+/// What a search did.
+#[derive(Clone, Debug)]
+pub struct OptimizeReport {
+    /// Rows (candidate x draw) evaluated by this session.
+    pub evaluated: u64,
+    /// Rows replayed from the file (`--resume`).
+    pub replayed: u64,
+    /// Generations in all.
+    pub generations: u64,
+    /// The best of each search.
+    pub best: Vec<Best>,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Of it, in the engine's batches (s); the rest is the search's own work: asking,
+    /// building the networks, ranking, formatting and writing the rows.
+    pub engine_s: f64,
+    /// Stopped by a signal between generations (every finished generation written).
+    pub interrupted: bool,
+}
+
+/// One search of the grid.
+struct Search {
+    /// The grid point's parameter values (the search keys to be set).
+    base: Vec<Value>,
+    strategy: Strategy,
+    /// Rows evaluated (candidates x draws).
+    evaluations: usize,
+    generations: usize,
+    best: Option<Best>,
+}
+
+/// The seeds of draw `j`: its plant's (`plant.seed`) and its random start's (`initial.seed`).
+pub fn draw_seeds(spec: &OptimizeSpec, j: u64) -> (i64, i64) {
+    (
+        derive_seed(spec.seed, 2 * j) as i64,
+        derive_seed(spec.seed, 2 * j + 1) as i64,
+    )
+}
+
+/// The parameter value of `metric` in row `m` of `net` (`None` where the cell is empty).
+fn metric_value(metric: &str, m: &Metrics, net: &Network) -> Option<f64> {
+    let c = METRIC_COLUMNS.iter().find(|c| c.name == metric)?;
+    match (c.cell)(m, net) {
+        Cell::Value(v) | Cell::Time(v) => v,
+        Cell::Count(k) => Some(k as f64),
+        Cell::Name(_) => None,
+    }
+}
+
+/// A candidate scored on its draws: its rank (objective negated for `maximize`) and objective.
+fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64>) {
+    let mut values = Vec::with_capacity(rows.len());
+    let mut violation = 0.0;
+    for (m, net) in rows {
+        if m.status != Status::Ok {
+            violation += MISSING_PENALTY;
+        }
+        match metric_value(spec.metric, m, net) {
+            Some(v) => values.push(v),
+            None => violation += MISSING_PENALTY,
+        }
+        for c in &spec.subject_to {
+            violation += metric_value(c.metric, m, net).map_or(MISSING_PENALTY, |v| c.violation(v));
+        }
+    }
+    let objective = (values.len() == rows.len()).then(|| spec.aggregate.of(&values));
+    let sign = if spec.maximize { -1.0 } else { 1.0 };
+    (
+        Rank {
+            feasible: violation == 0.0,
+            objective: objective.map_or(f64::INFINITY, |o| sign * o),
+            violation,
+        },
+        objective,
+    )
+}
+
+/// The plan of a search file: its spec, its space and where the draws go.
+struct Plan<'a> {
+    sweep: &'a Sweep,
+    spec: OptimizeSpec,
+    dims: Vec<Dimension>,
+    plant_seed: usize,
+    initial_seed: Option<usize>,
+}
+
+impl Plan<'_> {
+    /// The parameter values of candidate `u` of a search at `base` on draw `j`.
+    fn values(&self, base: &[Value], u: &[f64], j: u64) -> Vec<Value> {
+        let mut v = base.to_vec();
+        for (d, x) in self.dims.iter().zip(u) {
+            v[d.index] = Value::Num(d.value(*x));
+        }
+        let (plant, start) = draw_seeds(&self.spec, j);
+        v[self.plant_seed] = Value::Int(plant);
+        if let Some(i) = self.initial_seed {
+            v[i] = Value::Int(start);
+        }
+        v
+    }
+
+    /// Whether a search may take another generation of `population` candidates.
+    fn goes_on(&self, s: &Search) -> bool {
+        if s.strategy.converged() {
+            return false;
+        }
+        match (self.spec.generations, self.spec.budget) {
+            (Some(g), _) => s.generations < g,
+            (None, Some(b)) => s.evaluations + s.strategy.population() * self.spec.draws <= b,
+            (None, None) => false,
+        }
+    }
+}
+
+/// Runs the search of `sweep` (a file with `[optimize]`) on `engine`, writing every
+/// evaluation to `opts.out`.
+pub fn optimize(sweep: &Sweep, engine: &Engine, opts: &OptimizeOptions) -> Result<OptimizeReport> {
+    optimize_with(sweep, engine, opts, &mut |_, _| true)
+}
+
+/// [`optimize`], with `go_on` told after each generation the generations and the rows done;
+/// returning `false` stops the search there, as an interrupt does (every finished generation
+/// written).
+pub fn optimize_with(
+    sweep: &Sweep,
+    engine: &Engine,
+    opts: &OptimizeOptions,
+    go_on: &mut dyn FnMut(u64, u64) -> bool,
+) -> Result<OptimizeReport> {
+    let start = Instant::now();
+    let table = sweep
+        .search
+        .as_ref()
+        .ok_or_else(|| crate::sweep::SpecError {
+            file: sweep.file.clone(),
+            key: "optimize".into(),
+            msg: "this file has no [optimize] table: it is a sweep; run it with `syncsweep run`, \
+              or add [optimize] (see README, Search)"
+                .into(),
+        })?;
+    let spec = OptimizeSpec::parse(table, &sweep.file)?;
+    let dims = dimensions(sweep);
+    reference_point(sweep, &spec, &dims)?;
+    let random_start = sweep.params[sweep
+        .param_index(&Key::INITIAL_KIND.name())
+        .expect("a catalogue key")]
+    .values
+        == Values::Fixed(Value::Str("random"));
+    let plan = Plan {
+        sweep,
+        dims,
+        plant_seed: sweep
+            .param_index(&Key::PLANT_SEED.name())
+            .expect("a catalogue key"),
+        initial_seed: random_start.then(|| {
+            sweep
+                .param_index(&Key::INITIAL_SEED.name())
+                .expect("a catalogue key")
+        }),
+        spec,
+    };
+    let population = plan
+        .spec
+        .population
+        .unwrap_or_else(|| cmaes::default_population(plan.dims.len()));
+    let mut searches: Vec<Search> = (0..sweep.grid_rows())
+        .map(|g| Search {
+            base: sweep.assignment(g),
+            strategy: Strategy::new(
+                plan.spec.method,
+                plan.dims.len(),
+                population,
+                plan.spec.restarts,
+                derive_seed(plan.spec.seed ^ 0x5EA2_C400, g),
+            ),
+            evaluations: 0,
+            generations: 0,
+            best: None,
+        })
+        .collect();
+    let mut file = Evaluations::open(
+        sweep,
+        engine,
+        &plan.dims,
+        &opts.out,
+        (opts.resume, opts.force, opts.allow_mixed),
+    )?;
+    let format = RowFormat::new(sweep, engine.precision())
+        .varying(plan.plant_seed)
+        .with_extra(crate::output::schema::SEARCH_COLUMNS.len());
+    let mut row: usize = 0;
+    let mut generation: u64 = 0;
+    let mut writing = false;
+    let mut report = OptimizeReport {
+        evaluated: 0,
+        replayed: 0,
+        generations: 0,
+        best: Vec::new(),
+        wall_s: 0.0,
+        engine_s: 0.0,
+        interrupted: false,
+    };
+    loop {
+        let active: Vec<usize> = (0..searches.len())
+            .filter(|&s| plan.goes_on(&searches[s]))
+            .collect();
+        if active.is_empty() {
+            break;
+        }
+        if crate::interrupt::requested() || !go_on(generation, row as u64) {
+            report.interrupted = true;
+            break;
+        }
+        let asked: Vec<(usize, Vec<Vec<f64>>)> = active
+            .iter()
+            .map(|&s| (s, searches[s].strategy.ask()))
+            .collect();
+        let n_rows: usize = asked.iter().map(|(_, xs)| xs.len()).sum::<usize>() * plan.spec.draws;
+        let ranks = match replayed(&plan, &file.done, row, generation, &asked) {
+            Some(r) if !writing => {
+                report.replayed += n_rows as u64;
+                r
+            }
+            _ => {
+                if !writing {
+                    file.begin(row)?;
+                    writing = true;
+                }
+                let (ranks, lines, engine_s) =
+                    evaluate(&plan, &searches, engine, &format, row, generation, &asked)?;
+                report.engine_s += engine_s;
+                file.write(&lines)?;
+                report.evaluated += n_rows as u64;
+                ranks
+            }
+        };
+        for ((s, xs), rs) in asked.iter().zip(&ranks) {
+            let search = &mut searches[*s];
+            let only: Vec<Rank> = rs.iter().map(|r| r.0).collect();
+            search.strategy.tell(&only);
+            search.evaluations += xs.len() * plan.spec.draws;
+            search.generations += 1;
+            for (c, (u, (rank, objective))) in xs.iter().zip(rs).enumerate() {
+                let better = search
+                    .best
+                    .as_ref()
+                    .is_none_or(|b| rank.order(&b.rank) == std::cmp::Ordering::Less);
+                if better {
+                    search.best = Some(Best {
+                        search: *s as u64,
+                        generation,
+                        candidate: c as u64,
+                        values: plan.dims.iter().zip(u).map(|(d, x)| d.value(*x)).collect(),
+                        params: plan.values(&search.base, u, 0),
+                        rank: *rank,
+                        objective: *objective,
+                        validated: None,
+                        reference: None,
+                    });
+                }
+            }
+        }
+        row += n_rows;
+        generation += 1;
+        if !opts.quiet {
+            eprintln!(
+                "{}",
+                progress_line(&plan, &searches, generation, row, start)
+            );
+        }
+    }
+    if !writing {
+        file.begin(row)?;
+    }
+    file.finish()?;
+    report.generations = generation;
+    report.best = searches.into_iter().filter_map(|s| s.best).collect();
+    if let Some(n) = opts.validate {
+        validate(&plan, engine, &mut report.best, n)?;
+    }
+    report.wall_s = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The ranks of a generation that the resumed file holds whole, its candidates checked
+/// against the file's; `None` where the file ends before the generation does.
+#[allow(clippy::type_complexity)]
+fn replayed(
+    plan: &Plan,
+    done: &[DoneRow],
+    row: usize,
+    generation: u64,
+    asked: &[(usize, Vec<Vec<f64>>)],
+) -> Option<Vec<Vec<(Rank, Option<f64>)>>> {
+    let n: usize = asked.iter().map(|(_, xs)| xs.len()).sum::<usize>() * plan.spec.draws;
+    let rows = done.get(row..row + n)?;
+    let sign = if plan.spec.maximize { -1.0 } else { 1.0 };
+    let mut it = rows.iter();
+    let mut out = Vec::new();
+    for (s, xs) in asked {
+        let mut ranks = Vec::new();
+        for (c, u) in xs.iter().enumerate() {
+            let mut first = None;
+            for j in 0..plan.spec.draws {
+                let r = it.next()?;
+                let want: Vec<String> = plan
+                    .dims
+                    .iter()
+                    .zip(u)
+                    .map(|(d, x)| Value::Num(d.value(*x)).to_string())
+                    .collect();
+                let same = (r.search, r.generation, r.candidate, r.draw)
+                    == (*s as u64, generation, c as u64, j as u64)
+                    && r.keys == want;
+                if !same {
+                    return None;
+                }
+                first.get_or_insert(r);
+            }
+            let r = first?;
+            ranks.push((
+                Rank {
+                    feasible: r.feasible,
+                    objective: r.objective.map_or(f64::INFINITY, |o| sign * o),
+                    violation: r.violation,
+                },
+                r.objective,
+            ));
+        }
+        out.push(ranks);
+    }
+    Some(out)
+}
+
+/// One generation of every active search in one batch: the ranks of its candidates, its
+/// rows' lines (from row `row` on), and the seconds the engine took over them.
+#[allow(clippy::type_complexity)]
+fn evaluate(
+    plan: &Plan,
+    searches: &[Search],
+    engine: &Engine,
+    format: &RowFormat,
+    row: usize,
+    generation: u64,
+    asked: &[(usize, Vec<Vec<f64>>)],
+) -> Result<(Vec<Vec<(Rank, Option<f64>)>>, String, f64)> {
+    let draws = plan.spec.draws;
+    let mut jobs: Vec<(usize, usize, u64)> = Vec::new();
+    for (k, (_, xs)) in asked.iter().enumerate() {
+        for c in 0..xs.len() {
+            for j in 0..draws as u64 {
+                jobs.push((k, c, j));
+            }
+        }
+    }
+    let built: Vec<(Vec<Value>, Network)> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(i, &(k, c, j))| {
+            let (s, xs) = &asked[k];
+            let v = plan.values(&searches[*s].base, &xs[c], j);
+            let net = plan.sweep.network_of((row + i) as u64, &v).map_err(|e| {
+                Error::from(e).context(format!(
+                    "search {s}, generation {generation}, candidate {c}"
+                ))
+            })?;
+            Ok((v, net))
+        })
+        .collect::<Result<_>>()?;
+    let nets: Vec<Network> = built.iter().map(|(_, n)| n.clone()).collect();
+    let t0 = Instant::now();
+    let metrics = engine.install(|| engine.run_batch(&nets))?;
+    let engine_s = t0.elapsed().as_secs_f64();
+    let mut ranks: Vec<Vec<(Rank, Option<f64>)>> = Vec::new();
+    let mut lines = String::new();
+    let mut i = 0;
+    for (s, xs) in asked {
+        let mut rs = Vec::new();
+        for c in 0..xs.len() {
+            let rows: Vec<(Metrics, &Network)> =
+                (i..i + draws).map(|k| (metrics[k], &nets[k])).collect();
+            let (rank, objective) = score(&plan.spec, &rows);
+            for j in 0..draws {
+                let (v, net) = &built[i + j];
+                let mut cells = v.clone();
+                cells.extend([
+                    Value::Int(*s as i64),
+                    Value::Int(generation as i64),
+                    Value::Int(c as i64),
+                    Value::Int(j as i64),
+                    objective.map_or(Value::Unset, Value::Num),
+                    Value::Num(rank.violation),
+                    Value::Bool(rank.feasible),
+                ]);
+                format.line(
+                    (row + i + j) as u64,
+                    &cells,
+                    &metrics[i + j],
+                    net,
+                    &mut lines,
+                );
+            }
+            rs.push((rank, objective));
+            i += draws;
+        }
+        ranks.push(rs);
+    }
+    Ok((ranks, lines, engine_s))
+}
+
+/// The terminal line after a generation: evaluations, the best so far, the rate.
+fn progress_line(
+    plan: &Plan,
+    searches: &[Search],
+    generation: u64,
+    rows: usize,
+    start: Instant,
+) -> String {
+    let best = searches
+        .iter()
+        .filter_map(|s| s.best.as_ref())
+        .min_by(|a, b| a.rank.order(&b.rank));
+    let best = match best {
+        Some(b) if b.rank.feasible => format!(
+            "best {} {:.6e} (search {})",
+            plan.spec.metric,
+            b.objective.unwrap_or(f64::NAN),
+            b.search
+        ),
+        Some(_) => "no feasible candidate yet".to_string(),
+        None => String::new(),
+    };
+    let secs = start.elapsed().as_secs_f64().max(1e-9);
+    format!(
+        "optimize: generation {generation}, {rows} evaluations, {best}, {:.3e} evaluations/s",
+        rows as f64 / secs
+    )
+}
+
+/// `[optimize] reference` in the box's unit coordinates, one per search key; `None` without
+/// one. Refuses a reference that misses a search key, names another key, or lies outside a
+/// key's range.
+fn reference_point(
+    sweep: &Sweep,
+    spec: &OptimizeSpec,
+    dims: &[Dimension],
+) -> Result<Option<Vec<f64>>> {
+    if spec.reference.is_empty() {
+        return Ok(None);
+    }
+    let bad = |msg: String| crate::sweep::SpecError {
+        file: sweep.file.clone(),
+        key: "optimize.reference".into(),
+        msg,
+    };
+    for (name, _) in &spec.reference {
+        if !dims.iter().any(|d| &d.name == name) {
+            let keys: Vec<&str> = dims.iter().map(|d| d.name.as_str()).collect();
+            return Err(bad(format!(
+                "{name} is not a search key; the search keys are {}",
+                keys.join(", ")
+            ))
+            .into());
+        }
+    }
+    dims.iter()
+        .map(|d| {
+            let (_, x) = spec
+                .reference
+                .iter()
+                .find(|(n, _)| n == &d.name)
+                .ok_or_else(|| bad(format!("gives no value of the search key {}", d.name)))?;
+            let (lo, hi) = (d.from.min(d.to), d.from.max(d.to));
+            if !(lo..=hi).contains(x) {
+                return Err(bad(format!(
+                    "{} = {x} is outside its range [{lo}, {hi}]",
+                    d.name
+                )));
+            }
+            Ok(if d.log {
+                (x.ln() - d.from.ln()) / (d.to.ln() - d.from.ln())
+            } else {
+                (x - d.from) / (d.to - d.from)
+            })
+        })
+        .collect::<Result<Vec<f64>, _>>()
+        .map(Some)
+        .map_err(Into::into)
+}
+
+/// Re-runs each search's best candidate, and `[optimize] reference` at its grid point, on `n`
+/// draws the search never saw (draws `draws..draws + n`), recording objective and
+/// feasibility there.
+fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result<()> {
+    let reference = reference_point(plan.sweep, &plan.spec, &plan.dims)?;
+    let first = plan.spec.draws as u64;
+    let mut nets = Vec::new();
+    let mut candidates: Vec<Vec<Value>> = Vec::new();
+    for b in best.iter() {
+        candidates.push(b.params.clone());
+        if let Some(u) = &reference {
+            candidates.push(plan.values(&b.params, u, 0));
+        }
+    }
+    for params in &candidates {
+        for j in first..first + n as u64 {
+            let mut v = params.clone();
+            let (plant, start) = draw_seeds(&plan.spec, j);
+            v[plan.plant_seed] = Value::Int(plant);
+            if let Some(i) = plan.initial_seed {
+                v[i] = Value::Int(start);
+            }
+            nets.push(plan.sweep.network_of(0, &v)?);
+        }
+    }
+    let metrics = engine.install(|| engine.run_batch(&nets))?;
+    let scored = |k: usize| {
+        let rows: Vec<(Metrics, &Network)> = (k * n..(k + 1) * n)
+            .map(|i| (metrics[i], &nets[i]))
+            .collect();
+        let (rank, objective) = score(&plan.spec, &rows);
+        (objective, rank.feasible)
+    };
+    let per = if reference.is_some() { 2 } else { 1 };
+    for (k, b) in best.iter_mut().enumerate() {
+        b.validated = Some(scored(per * k));
+        if reference.is_some() {
+            b.reference = Some(scored(per * k + 1));
+        }
+    }
+    Ok(())
+}
+
+/// The sweep file that `syncsweep run` reproduces the best candidates' rows with: `text` (the
+/// search file) without `[optimize]`, each search key pinned to its best value, the grid
+/// points of the searches zipped with them, the draws' seeds as a zipped axis.
+pub fn best_sweep_file(sweep: &Sweep, text: &str, best: &[Best]) -> Result<String> {
+    let table = sweep.search.as_ref().expect("a search file");
+    let spec = OptimizeSpec::parse(table, &sweep.file)?;
+    pinned::best_file(sweep, &spec, &dimensions(sweep), text, best)
+}
+
+/// The lines on stderr at the end: each search's best (grid point, values, objective).
+pub fn best_lines(sweep: &Sweep, best: &[Best]) -> Vec<String> {
+    let table = sweep.search.as_ref().expect("a search file");
+    let Ok(spec) = OptimizeSpec::parse(table, &sweep.file) else {
+        return Vec::new();
+    };
+    let dims = dimensions(sweep);
+    let axes: Vec<usize> = (0..sweep.params.len())
+        .filter(|&i| sweep.params[i].values.is_axis())
+        .collect();
+    best.iter()
+        .map(|b| {
+            let point: Vec<String> = axes
+                .iter()
+                .map(|&i| format!("{} = {}", sweep.params[i].def.name, b.params[i]))
+                .collect();
+            let values: Vec<String> = dims
+                .iter()
+                .zip(&b.values)
+                .map(|(d, v)| format!("{} = {v:.6e}", d.name))
+                .collect();
+            let objective = b
+                .objective
+                .map_or("(none)".to_string(), |o| format!("{o:.6e}"));
+            let mut line = format!(
+                "best of search {}{}: {} -> {} {} over {} draws{}",
+                b.search,
+                if point.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", point.join(", "))
+                },
+                values.join(", "),
+                spec.metric,
+                objective,
+                spec.draws,
+                if b.rank.feasible { "" } else { " (infeasible)" }
+            );
+            let shown = |(o, feasible): (Option<f64>, bool)| {
+                format!(
+                    "{}{}",
+                    o.map_or("(none)".to_string(), |o| format!("{o:.6e}")),
+                    if feasible { "" } else { " (infeasible)" }
+                )
+            };
+            if let Some(v) = b.validated {
+                line.push_str(&format!("; on the held-out draws {}", shown(v)));
+            }
+            if let Some(v) = b.reference {
+                line.push_str(&format!(", the reference there {}", shown(v)));
+            }
+            line
+        })
+        .collect()
+}

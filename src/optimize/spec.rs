@@ -1,0 +1,474 @@
+//! The `[optimize]` table of a search file: what to minimise or maximise, under which
+//! constraints, by which method, with how many candidates, generations or evaluations, and on
+//! how many draws of the plant and the start each candidate is scored.
+
+use crate::physics::metrics::{CellKind, METRIC_COLUMNS};
+use crate::sweep::SpecError;
+
+/// The keys `[optimize]` takes.
+pub const KEYS: &[&str] = &[
+    "minimize",
+    "maximize",
+    "subject_to",
+    "method",
+    "population",
+    "generations",
+    "budget",
+    "draws",
+    "aggregate",
+    "seed",
+    "restarts",
+    "reference",
+];
+
+/// The search methods: CMA-ES, and two baselines that draw every generation afresh.
+pub const METHODS: &[&str] = &["cmaes", "random", "sobol"];
+
+/// How a search proposes candidates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// CMA-ES with IPOP restarts ([`super::cmaes`]).
+    Cmaes,
+    /// Independent uniform points of the box.
+    Random,
+    /// Owen-scrambled Sobol points of the box, in sequence.
+    Sobol,
+}
+
+/// How the draws of one candidate are folded into its objective.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Aggregate {
+    /// The mean.
+    Mean,
+    /// The largest value.
+    Max,
+    /// The smallest value.
+    Min,
+    /// The `q`-quantile (linear interpolation between order statistics), `q` in `[0, 1]`.
+    Quantile(f64),
+}
+
+impl Aggregate {
+    /// The aggregate of `v` (not empty).
+    pub fn of(&self, v: &[f64]) -> f64 {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        match *self {
+            Aggregate::Mean => s.iter().sum::<f64>() / s.len() as f64,
+            Aggregate::Max => s[s.len() - 1],
+            Aggregate::Min => s[0],
+            Aggregate::Quantile(q) => {
+                let pos = q * (s.len() - 1) as f64;
+                let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+                s[lo] + (s[hi] - s[lo]) * (pos - lo as f64)
+            }
+        }
+    }
+}
+
+/// A comparison of a constraint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Relation {
+    /// `<=` (or `<`: the same for continuous metrics).
+    AtMost,
+    /// `>=` (or `>`).
+    AtLeast,
+}
+
+/// One constraint `metric <= bound` or `metric >= bound`, which must hold on every draw.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    /// A metric column.
+    pub metric: &'static str,
+    /// Its relation to the bound.
+    pub relation: Relation,
+    /// The bound, in the metric's unit.
+    pub bound: f64,
+    /// As written.
+    pub text: String,
+}
+
+impl Constraint {
+    /// How far `value` is on the wrong side of the bound (0 where it holds).
+    pub fn violation(&self, value: f64) -> f64 {
+        match self.relation {
+            Relation::AtMost => (value - self.bound).max(0.0),
+            Relation::AtLeast => (self.bound - value).max(0.0),
+        }
+    }
+}
+
+/// What `[optimize]` says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeSpec {
+    /// The metric column scored.
+    pub metric: &'static str,
+    /// Larger is better (`maximize`).
+    pub maximize: bool,
+    /// Constraints on metric columns.
+    pub subject_to: Vec<Constraint>,
+    /// How candidates are proposed.
+    pub method: Method,
+    /// Candidates per generation (CMA-ES: of its first run; restarts double it); `None`: the
+    /// default of the dimension.
+    pub population: Option<usize>,
+    /// Generations of each search, if given.
+    pub generations: Option<usize>,
+    /// Evaluations of each search (candidates, each over its draws counted once), if given.
+    pub budget: Option<usize>,
+    /// Draws (plants and starts) every candidate is scored on.
+    pub draws: usize,
+    /// How the draws are folded.
+    pub aggregate: Aggregate,
+    /// The stream of the methods' draws and of the draws' seeds.
+    pub seed: u64,
+    /// CMA-ES's IPOP restarts at most.
+    pub restarts: usize,
+    /// A candidate to hold the best against on `--validate`'s held-out draws (the paper's
+    /// gains, say): a value for every search key, by column name.
+    pub reference: Vec<(String, f64)>,
+}
+
+fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
+    SpecError {
+        file: file.into(),
+        key: format!("optimize.{key}"),
+        msg: msg.into(),
+    }
+}
+
+/// A metric column that holds numbers, by name.
+fn metric(file: &str, key: &str, name: &str) -> Result<&'static str, SpecError> {
+    let numeric: Vec<&str> = METRIC_COLUMNS
+        .iter()
+        .filter(|c| matches!(c.kind, CellKind::Value | CellKind::Time))
+        .map(|c| c.name)
+        .collect();
+    numeric
+        .iter()
+        .find(|&&c| c == name)
+        .copied()
+        .ok_or_else(|| {
+            err(
+                file,
+                key,
+                format!(
+                    "unknown metric \"{name}\"; expected one of {}",
+                    numeric.join(", ")
+                ),
+            )
+        })
+}
+
+impl OptimizeSpec {
+    /// Reads `[optimize]` of the sweep file `file`.
+    pub fn parse(t: &toml::Table, file: &str) -> Result<OptimizeSpec, SpecError> {
+        for k in t.keys() {
+            if !KEYS.contains(&k.as_str()) {
+                return Err(err(
+                    file,
+                    k,
+                    format!("unknown key; [optimize] takes {}", KEYS.join(", ")),
+                ));
+            }
+        }
+        let text = |key: &str| -> Result<Option<&str>, SpecError> {
+            match t.get(key) {
+                None => Ok(None),
+                Some(toml::Value::String(s)) => Ok(Some(s)),
+                Some(v) => Err(err(file, key, format!("expected a string, got {v}"))),
+            }
+        };
+        let whole = |key: &str, min: i64| -> Result<Option<usize>, SpecError> {
+            match t.get(key) {
+                None => Ok(None),
+                Some(toml::Value::Integer(i)) if *i >= min => Ok(Some(*i as usize)),
+                Some(v) => Err(err(
+                    file,
+                    key,
+                    format!("expected a whole number >= {min}, got {v}"),
+                )),
+            }
+        };
+        let (metric_name, maximize) =
+            match (text("minimize")?, text("maximize")?) {
+                (Some(m), None) => (m, false),
+                (None, Some(m)) => (m, true),
+                (Some(_), Some(_)) => {
+                    return Err(err(file, "maximize", "give minimize or maximize, not both"))
+                }
+                (None, None) => return Err(err(
+                    file,
+                    "minimize",
+                    "a search needs an objective: minimize = \"sync_iae\" (or maximize = ...), \
+                     any numeric metric column",
+                )),
+            };
+        let metric_key = if maximize { "maximize" } else { "minimize" };
+        let method = match text("method")?.unwrap_or("cmaes") {
+            "cmaes" => Method::Cmaes,
+            "random" => Method::Random,
+            "sobol" => Method::Sobol,
+            m => {
+                return Err(err(
+                    file,
+                    "method",
+                    format!(
+                        "unknown method \"{m}\"; expected one of {}",
+                        METHODS.join(", ")
+                    ),
+                ))
+            }
+        };
+        let aggregate = match text("aggregate")?.unwrap_or("mean") {
+            "mean" => Aggregate::Mean,
+            "max" => Aggregate::Max,
+            "min" => Aggregate::Min,
+            a => match a.strip_prefix("quantile:").map(str::parse::<f64>) {
+                Some(Ok(q)) if (0.0..=1.0).contains(&q) => Aggregate::Quantile(q),
+                _ => {
+                    return Err(err(
+                        file,
+                        "aggregate",
+                        format!(
+                            "unknown aggregate \"{a}\"; expected mean, max, min or quantile:Q \
+                             with Q in [0, 1]"
+                        ),
+                    ))
+                }
+            },
+        };
+        let generations = whole("generations", 1)?;
+        let budget = whole("budget", 1)?;
+        if generations.is_none() && budget.is_none() {
+            return Err(err(
+                file,
+                "generations",
+                "a search needs a length: generations = N or budget = N evaluations (>= 1)",
+            ));
+        }
+        if generations.is_some() && budget.is_some() {
+            return Err(err(file, "budget", "give generations or budget, not both"));
+        }
+        let subject_to = match t.get("subject_to") {
+            None => Vec::new(),
+            Some(toml::Value::Array(items)) => items
+                .iter()
+                .map(|v| match v {
+                    toml::Value::String(s) => constraint(file, s),
+                    v => Err(err(
+                        file,
+                        "subject_to",
+                        format!("expected strings like \"tau_peak <= 2.0\", got {v}"),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+            Some(v) => {
+                return Err(err(
+                    file,
+                    "subject_to",
+                    format!("expected a list of strings like [\"tau_peak <= 2.0\"], got {v}"),
+                ))
+            }
+        };
+        let seed = match t.get("seed") {
+            None => 0,
+            Some(toml::Value::Integer(i)) if *i >= 0 => *i as u64,
+            Some(v) => {
+                return Err(err(
+                    file,
+                    "seed",
+                    format!("expected a whole number >= 0, got {v}"),
+                ))
+            }
+        };
+        let mut reference = Vec::new();
+        match t.get("reference") {
+            None => {}
+            Some(toml::Value::Table(r)) => flatten(file, "", r, &mut reference)?,
+            Some(v) => {
+                return Err(err(
+                    file,
+                    "reference",
+                    format!(
+                        "expected a table of search keys, e.g. reference = {{ \"control.kp\" = \
+                         100.0, \"control.kd\" = 20.0 }}, got {v}"
+                    ),
+                ))
+            }
+        }
+        Ok(OptimizeSpec {
+            metric: metric(file, metric_key, metric_name)?,
+            maximize,
+            subject_to,
+            method,
+            population: whole("population", 2)?,
+            generations,
+            budget,
+            draws: whole("draws", 1)?.unwrap_or(1),
+            aggregate,
+            seed,
+            restarts: whole("restarts", 0)?.unwrap_or(4),
+            reference,
+        })
+    }
+}
+
+/// The numbers of `t` by dotted name (`{ "control.kp" = 100.0 }` or `{ control = { kp = 100.0 } }`).
+fn flatten(
+    file: &str,
+    prefix: &str,
+    t: &toml::Table,
+    out: &mut Vec<(String, f64)>,
+) -> Result<(), SpecError> {
+    for (k, v) in t {
+        let name = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(inner) => flatten(file, &name, inner, out)?,
+            toml::Value::Float(x) => out.push((name, *x)),
+            toml::Value::Integer(i) => out.push((name, *i as f64)),
+            v => {
+                return Err(err(
+                    file,
+                    "reference",
+                    format!("{name}: expected a number, got {v}"),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `"metric <= bound"` (or `>=`, `<`, `>`).
+fn constraint(file: &str, s: &str) -> Result<Constraint, SpecError> {
+    let bad = || {
+        err(
+            file,
+            "subject_to",
+            format!(
+                "cannot read \"{s}\"; expected \"METRIC <= NUMBER\" or \"METRIC >= NUMBER\", \
+                 e.g. \"tau_peak <= 2.0\""
+            ),
+        )
+    };
+    let (op, relation) = [
+        ("<=", Relation::AtMost),
+        (">=", Relation::AtLeast),
+        ("<", Relation::AtMost),
+        (">", Relation::AtLeast),
+    ]
+    .into_iter()
+    .find(|(op, _)| s.contains(op))
+    .ok_or_else(bad)?;
+    let (lhs, rhs) = s.split_once(op).ok_or_else(bad)?;
+    let bound: f64 = rhs.trim().parse().map_err(|_| bad())?;
+    if !bound.is_finite() {
+        return Err(bad());
+    }
+    Ok(Constraint {
+        metric: metric(file, "subject_to", lhs.trim())?,
+        relation,
+        bound,
+        text: s.trim().to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<OptimizeSpec, String> {
+        let t: toml::Table = toml::from_str(text).unwrap();
+        OptimizeSpec::parse(&t, "s.toml").map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_full_table_reads_back() {
+        let s = parse(
+            "maximize = \"tau_rms\"\nsubject_to = [\"tau_peak <= 2.0\", \"sync_err_final > 1e-3\"]\n\
+             method = \"sobol\"\npopulation = 12\nbudget = 100\ndraws = 4\n\
+             aggregate = \"quantile:0.9\"\nseed = 3\nrestarts = 0\n",
+        )
+        .unwrap();
+        assert_eq!(s.metric, "tau_rms");
+        assert!(s.maximize);
+        assert_eq!(s.subject_to[0].relation, Relation::AtMost);
+        assert_eq!(s.subject_to[1].bound, 1e-3);
+        assert_eq!(s.subject_to[1].relation, Relation::AtLeast);
+        assert_eq!(
+            (s.population, s.budget, s.draws, s.seed),
+            (Some(12), Some(100), 4, 3)
+        );
+        assert_eq!(s.aggregate, Aggregate::Quantile(0.9));
+    }
+
+    #[test]
+    fn aggregates() {
+        let v = [3.0, 1.0, 2.0, 10.0];
+        assert_eq!(Aggregate::Mean.of(&v), 4.0);
+        assert_eq!(Aggregate::Max.of(&v), 10.0);
+        assert_eq!(Aggregate::Min.of(&v), 1.0);
+        assert_eq!(Aggregate::Quantile(0.5).of(&v), 2.5);
+        assert_eq!(Aggregate::Quantile(1.0).of(&v), 10.0);
+    }
+
+    #[test]
+    fn bad_tables_name_the_key() {
+        for (text, parts) in [
+            ("generations = 3\n", &["optimize.minimize", "objective"][..]),
+            (
+                "minimize = \"sync_iea\"\ngenerations = 3\n",
+                &["optimize.minimize", "sync_iea", "sync_iae"],
+            ),
+            (
+                "minimize = \"status\"\ngenerations = 3\n",
+                &["unknown metric \"status\""],
+            ),
+            (
+                "minimize = \"sync_iae\"\nmaximize = \"tau_rms\"\ngenerations = 3\n",
+                &["not both"],
+            ),
+            (
+                "minimize = \"sync_iae\"\n",
+                &["optimize.generations", "budget"],
+            ),
+            (
+                "minimize = \"sync_iae\"\nbudget = 0\n",
+                &["optimize.budget", ">= 1"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\nbudget = 9\n",
+                &["not both"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\nsubject_to = [\"tau_peak = 2\"]\n",
+                &["optimize.subject_to", "tau_peak = 2", "<="],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\nsubject_to = [\"tau_pk <= 2\"]\n",
+                &["tau_pk", "tau_peak"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\nmethod = \"nelder\"\n",
+                &["optimize.method", "cmaes"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\naggregate = \"quantile:2\"\n",
+                &["optimize.aggregate"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 2\npopsize = 3\n",
+                &["optimize.popsize", "unknown key", "population"],
+            ),
+        ] {
+            let e = parse(text).expect_err(text);
+            for p in parts {
+                assert!(e.contains(p), "{text:?}: {e:?} lacks {p:?}");
+            }
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! `syncsweep optimize`, driven as a user drives it: a search is a function of its file and
+//! seed, every search of a grid advances, the reported best respects the constraints, the
+//! pinned file reproduces the best rows, a killed search resumes to the uninterrupted file,
+//! and bad searches are refused before any work.
+
+mod common;
+use common::cli::{bin, read_rows as rows, results};
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+/// Two searches (ring, path) over Kp, Kd and the coupling on three draws of mismatched robots
+/// from random starts, a torque limit that binds.
+const SEARCH: &str = "[sweep]\nname = \"small_search\"\n\
+    [optimize]\nminimize = \"sync_iae\"\nsubject_to = [\"tau_sat_frac <= 0.05\"]\n\
+    population = 6\ngenerations = 5\ndraws = 3\nseed = 11\n\
+    [network]\ntopology = [\"ring\", \"path\"]\ncoupling = { from = 0.1, to = 4.0, log = true }\n\
+    [control]\nkp = { from = 20.0, to = 400.0, log = true }\nkd = { from = 4.0, to = 60.0 }\n\
+    [integrator]\nmethod = \"rk4\"\ndt = 0.01\nduration = 1.5\n\
+    [initial]\nkind = \"random\"\nq_min = 0.0\nq_max = 6.283185307179586\n\
+    [metrics]\nt_from = 0.5\n\
+    [plant]\npayload = 0.1\npayload_spread = 1.0\nmass_spread = 0.1\n\
+    [actuator]\ntau_max = 1.2\n";
+
+fn optimize(sweep: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .args(["optimize", "--engine", "cpu", "--quiet", "-o"])
+        .arg(out)
+        .arg(sweep)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_search_is_deterministic_advances_every_search_and_pins_its_best() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write(dir.path(), "s.toml", SEARCH);
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    let best = dir.path().join("best.toml");
+    let o = optimize(&sweep, &a, &["--best", best.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("best of search 0 (network.topology = ring)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("best of search 1 (network.topology = path)"),
+        "{err}"
+    );
+    assert!(optimize(&sweep, &b, &[]).status.success());
+    assert_eq!(results(&a), results(&b), "the same seed, the same search");
+
+    let (h, r) = rows(&a);
+    let (search, gen, cand, draw) = (
+        col(&h, "opt.search"),
+        col(&h, "opt.generation"),
+        col(&h, "opt.candidate"),
+        col(&h, "opt.draw"),
+    );
+    // 2 searches x 5 generations x 6 candidates x 3 draws, in that order.
+    assert_eq!(r.len(), 2 * 5 * 6 * 3);
+    for (i, row) in r.iter().enumerate() {
+        assert_eq!(row[0], i.to_string());
+        let want = [(i % 36) / 18, i / 36, (i % 18) / 3, i % 3];
+        let have: Vec<usize> = [search, gen, cand, draw]
+            .iter()
+            .map(|&c| row[c].parse().unwrap())
+            .collect();
+        assert_eq!(have, want, "row {i}");
+    }
+    // Every candidate meets the same draws: the seeds of draw j do not depend on the candidate.
+    let seed = col(&h, "plant.seed");
+    for row in &r {
+        let j: usize = row[draw].parse().unwrap();
+        assert_eq!(row[seed], r[j][seed]);
+    }
+
+    // The best of each search: feasible, every draw within the constraint, and the pinned
+    // file's rows equal its rows metric for metric.
+    let (obj, feasible, sat) = (
+        col(&h, "opt.objective"),
+        col(&h, "opt.feasible"),
+        col(&h, "tau_sat_frac"),
+    );
+    let best_rows = |s: usize| -> Vec<&Vec<String>> {
+        let cands = r
+            .iter()
+            .filter(|x| x[search] == s.to_string() && x[feasible] == "true");
+        let top = cands
+            .min_by(|x, y| {
+                let (p, q): (f64, f64) = (x[obj].parse().unwrap(), y[obj].parse().unwrap());
+                p.total_cmp(&q)
+            })
+            .expect("a feasible candidate");
+        r.iter()
+            .filter(|x| x[search] == top[search] && x[gen] == top[gen] && x[cand] == top[cand])
+            .collect()
+    };
+    let out = dir.path().join("best.csv");
+    let o = bin()
+        .args(["run", "--engine", "cpu", "--quiet", "-o"])
+        .arg(&out)
+        .arg(&best)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (bh, br) = rows(&out);
+    assert_eq!(br.len(), 2 * 3);
+    let metrics = [
+        "sync_err_max",
+        "sync_iae",
+        "tau_peak",
+        "tau_rms",
+        "tau_sat_frac",
+        "steps",
+        "status",
+    ];
+    for s in 0..2 {
+        let mine = best_rows(s);
+        assert_eq!(mine.len(), 3);
+        for (j, row) in mine.iter().enumerate() {
+            assert!(row[sat].parse::<f64>().unwrap() <= 0.05);
+            let pinned = &br[s * 3 + j];
+            for m in metrics.iter().chain(&[
+                "control.kp",
+                "control.kd",
+                "network.coupling",
+                "plant.seed",
+                "initial.seed",
+            ]) {
+                assert_eq!(
+                    row[col(&h, m)],
+                    pinned[col(&bh, m)],
+                    "search {s} draw {j}: {m}"
+                );
+            }
+        }
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_search_resumes_to_the_uninterrupted_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // Long enough to be killed part-way: 12 generations of 2 x 8 candidates x 4 draws.
+    let text = SEARCH
+        .replace(
+            "population = 6\ngenerations = 5\ndraws = 3",
+            "population = 8\ngenerations = 12\ndraws = 4",
+        )
+        .replace("duration = 1.5", "duration = 3.0");
+    let sweep = write(dir.path(), "s.toml", &text);
+    let whole = dir.path().join("whole.csv");
+    assert!(optimize(&sweep, &whole, &["--threads", "1"])
+        .status
+        .success());
+    let total = rows(&whole).1.len();
+    let cut = dir.path().join("cut.csv");
+    let mut child = bin()
+        .args([
+            "optimize",
+            "--engine",
+            "cpu",
+            "--quiet",
+            "--threads",
+            "1",
+            "-o",
+        ])
+        .arg(&cut)
+        .arg(&sweep)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once two generations (128 rows) are on disk.
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(60) {
+        let n = std::fs::read_to_string(&cut)
+            .map(|t| t.lines().filter(|l| !l.starts_with('#')).count())
+            .unwrap_or(0);
+        if n > 128 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let st = std::process::Command::new("kill")
+        .args(["-KILL", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(!child.wait().unwrap().success());
+    let kept = rows(&cut).1.len();
+    assert!(kept > 0 && kept < total, "kept {kept} of {total}");
+    let o = optimize(&sweep, &cut, &["--resume", "--threads", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("replayed="));
+    assert_eq!(results(&cut), results(&whole), "resumed = uninterrupted");
+}
+
+#[test]
+fn baselines_and_a_budget_run_and_stay_within_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for method in ["random", "sobol", "cmaes"] {
+        let text = SEARCH.replace("generations = 5", "budget = 100").replace(
+            "population = 6",
+            &format!("population = 6\nmethod = \"{method}\""),
+        );
+        let sweep = write(dir.path(), &format!("{method}.toml"), &text);
+        let out = dir.path().join(format!("{method}.parquet"));
+        let o = optimize(&sweep, &out, &[]);
+        assert!(
+            o.status.success(),
+            "{method}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // Parquet through its sidecar, which goes; 100 evaluations per search at most:
+        // 5 generations of 6 candidates x 3 draws = 90.
+        assert!(out.exists() && !dir.path().join(format!("{method}.parquet.csv")).exists());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("evaluations=180 "), "{method}: {err}");
+    }
+}
+
+#[test]
+fn bad_searches_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    for (text, parts) in [
+        (
+            SEARCH.replace("minimize = \"sync_iae\"", "minimize = \"sync_iea\""),
+            &["s.toml", "optimize.minimize", "unknown metric", "sync_iae"][..],
+        ),
+        (
+            SEARCH.replace("\"tau_sat_frac <= 0.05\"", "\"tau_sat_frac == 0.05\""),
+            &["optimize.subject_to", "METRIC <= NUMBER"],
+        ),
+        (
+            SEARCH.replace("generations = 5", "budget = 0"),
+            &["optimize.budget", ">= 1"],
+        ),
+        (
+            SEARCH.replace(
+                "minimize = \"sync_iae\"",
+                "minimize = \"sync_iae\"\nmaximize = \"tau_rms\"",
+            ),
+            &["optimize.maximize", "not both"],
+        ),
+        (
+            SEARCH
+                .replace(
+                    "coupling = { from = 0.1, to = 4.0, log = true }",
+                    "coupling = 1.0",
+                )
+                .replace("kp = { from = 20.0, to = 400.0, log = true }", "kp = 100.0")
+                .replace("kd = { from = 4.0, to = 60.0 }", "kd = 20.0"),
+            &["optimize", "nothing to search", "range without steps"],
+        ),
+        (
+            SEARCH.replace(
+                "name = \"small_search\"",
+                "name = \"small_search\"\nreplicates = 2",
+            ),
+            &["sweep.replicates", "optimize.draws"],
+        ),
+    ] {
+        let sweep = write(dir.path(), "s.toml", &text);
+        let o = optimize(&sweep, &out, &[]);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        for p in parts {
+            assert!(err.contains(p), "{err:?} lacks {p:?}");
+        }
+        assert!(!out.exists(), "refused before any work: {err}");
+    }
+    // A search file is not a sweep, and a sweep is not a search.
+    let sweep = write(dir.path(), "s.toml", SEARCH);
+    let o = bin()
+        .args(["run", "--quiet", "-o"])
+        .arg(&out)
+        .arg(&sweep)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("syncsweep optimize"));
+    let plain = write(dir.path(), "p.toml", "[control]\nkp = [50.0, 100.0]\n");
+    let o = optimize(&plain, &out, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no [optimize]"));
+    // An existing file is refused without --force or --resume.
+    std::fs::write(&out, "precious\n").unwrap();
+    let o = optimize(&sweep, &out, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious\n");
+}
