@@ -115,7 +115,13 @@ impl Shard {
         } else if let Some((k, n)) = spec.split_once('/') {
             (num(k, "shard")?, num(n, "count")?)
         } else {
-            (env_index()?, num(spec, "count")?)
+            let count: u64 = spec.trim().parse().map_err(|_| {
+                bad(format!(
+                    "--shard {spec}: expected K/N (shard K of N, K from 0 to N-1, e.g. 3/16), N \
+                     (K from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX) or auto"
+                ))
+            })?;
+            (env_index()?, count)
         };
         if count == 0 || index >= count {
             return Err(bad(format!(

@@ -188,3 +188,45 @@ fn robot_plant_names_a_robot_that_is_not_there_and_its_keys() {
     let m = error_of("[plant]\nmode = \"exact\"\n[[robot_plant]]\nrobot = 2\npayload = 0.1\n");
     assert_mentions(&m, &["plant.mode", "[[robot_plant]]"]);
 }
+
+#[test]
+fn misspelt_and_misplaced_keys_say_what_was_meant() {
+    // A slip within a section: the closest key.
+    let m = error_of("[control]\nwrap_error = true\n");
+    assert_mentions(&m, &["control.wrap_error", "did you mean wrap_errors?"]);
+    // A key of another section: that section.
+    let m = error_of("[network]\nkp = 100.0\n");
+    assert_mentions(&m, &["network.kp", "[network] takes no `kp`", "[control]"]);
+    // A key above every section header.
+    let m = error_of("kp = 100.0\n");
+    assert_mentions(&m, &["kp", "outside any section", "[control]"]);
+    // A misspelt section, a [sweep] key, a [[table]] key.
+    let m = error_of("[netwrok]\nrobots = 4\n");
+    assert_mentions(&m, &["netwrok", "unknown section", "did you mean network?"]);
+    let m = error_of("[sweep]\nreplicate = 2\n");
+    assert_mentions(&m, &["sweep.replicate", "did you mean replicates?"]);
+    let m = error_of("[[robot_gains]]\nrobot = 2\nkpp = 50.0\n");
+    assert_mentions(&m, &["robot_gains1.kpp", "did you mean kp?"]);
+}
+
+#[test]
+fn a_shard_that_is_not_k_of_n_says_the_forms() {
+    let e = syncsweep::Shard::parse("3-16", &|_| None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("expected K/N") && e.contains("3/16"), "{e}");
+}
+
+#[test]
+fn a_misspelt_name_says_which_was_meant() {
+    let m = error_of("[network]\ntopology = \"rnig\"\n");
+    assert_mentions(
+        &m,
+        &[
+            "network.topology",
+            "unknown value \"rnig\"",
+            "did you mean \"ring\"?",
+            "small_world",
+        ],
+    );
+}

@@ -506,12 +506,22 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(png_size(&fig), syncsweep::output::plots::FIG_SIZE);
+    // A figure is not overwritten silently.
+    let again = bin()
+        .arg("plot")
+        .arg(&out)
+        .args(["--x", "network.coupling", "--color", "sync_err_max", "-o"])
+        .arg(&fig)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
     let plot_error = |args: &[&str]| {
         let o = bin()
             .arg("plot")
             .arg(&out)
             .args(args)
-            .arg("-o")
+            .args(["--force", "-o"])
             .arg(&fig)
             .output()
             .unwrap();

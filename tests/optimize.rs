@@ -64,6 +64,37 @@ fn a_search_is_deterministic_advances_every_search_and_pins_its_best() {
     );
     assert!(optimize(&sweep, &b, &[]).status.success());
     assert_eq!(results(&a), results(&b), "the same seed, the same search");
+    // Its figures: the convergence of each search, a heatmap over the evaluations.
+    for (args, png) in [
+        (vec!["--convergence", "--color", "sync_iae"], "conv.png"),
+        (
+            vec![
+                "--x",
+                "control.kp",
+                "--y",
+                "control.kd",
+                "--color",
+                "sync_iae",
+            ],
+            "heat.png",
+        ),
+    ] {
+        let out = dir.path().join(png);
+        let o = bin()
+            .arg("plot")
+            .arg(&a)
+            .args(&args)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{png}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.metadata().unwrap().len() > 10_000, "{png} is drawn");
+    }
 
     let (h, r) = rows(&a);
     let (search, gen, cand, draw) = (

@@ -195,6 +195,9 @@ struct PlotArgs {
     /// evaluations, one line per search.
     #[arg(long, conflicts_with_all = ["x", "y"])]
     convergence: bool,
+    /// Overwrite an existing figure (without it, the plot refuses and leaves it).
+    #[arg(long)]
+    force: bool,
     /// Output PNG.
     #[arg(short, long)]
     out: PathBuf,
@@ -488,6 +491,7 @@ fn draw_trace(trace: &Trace, plot: Option<&Path>, gif: Option<&Path>, frames: us
 }
 
 fn plot(a: PlotArgs) -> Result<ExitCode> {
+    refuse_overwrite(Some(&a.out), a.force)?;
     match (a.convergence, &a.x, &a.color) {
         (true, _, _) => {
             syncsweep::output::plots::plot_convergence(&a.file, a.color.as_deref(), &a.out)?

@@ -362,33 +362,53 @@ mod tests {
             .sum()
     }
 
-    // Budgets: pycma (cma 3.x, default settings, sigma0 = 0.3 of the range) needs about
-    // 600 evaluations for the 10-D sphere to 1e-8, about 6,000 for the 10-D ellipsoid
-    // (condition 1e6) and 5,000 to 10,000 for the 10-D Rosenbrock (Hansen's tutorial, fig. 4;
-    // the CMA-ES benchmarks of BBOB 2009). The budgets below are about twice those.
+    /// Evaluations pycma 4.6.0 took to reach 1e-8 on the same problems (the unit box, x0 at
+    /// its centre, sigma0 = 0.3, bounds [0, 1], default population), the median of seeds 1,
+    /// 2, 3: `CMAEvolutionStrategy([0.5] * n, 0.3, {"bounds": [0, 1], "seed": s})`, run once
+    /// and recorded here. Ours must take at most twice as many (the median of three seeds).
+    const PYCMA: [(&str, usize, usize); 9] = [
+        ("sphere", 2, 282),
+        ("sphere", 5, 696),
+        ("sphere", 10, 1510),
+        ("ellipsoid", 2, 444),
+        ("ellipsoid", 5, 1464),
+        ("ellipsoid", 10, 3790),
+        ("rosenbrock", 2, 576),
+        ("rosenbrock", 5, 1816),
+        ("rosenbrock", 10, 5010),
+    ];
+
+    fn against_pycma(name: &str, f: fn(&[f64]) -> f64, bounds: (f64, f64)) {
+        for &(_, n, theirs) in PYCMA.iter().filter(|p| p.0 == name) {
+            let mut ours: Vec<usize> = (1..=3)
+                .map(|seed| {
+                    solve(n, bounds, f, 0.0, 1e-8, 100 * theirs, seed)
+                        .unwrap_or_else(|| panic!("{name} {n}-D did not reach 1e-8"))
+                })
+                .collect();
+            ours.sort();
+            eprintln!("{name} {n}-D: {ours:?} evaluations (pycma median {theirs})");
+            assert!(
+                ours[1] <= 2 * theirs,
+                "{name} {n}-D: median {} evaluations, pycma {theirs}",
+                ours[1]
+            );
+        }
+    }
 
     #[test]
     fn sphere_in_2_to_10_dimensions() {
-        for n in [2, 5, 10] {
-            let e = solve(n, (-4.0, 6.0), sphere, 0.0, 1e-8, 400 * n, 1);
-            assert!(e.is_some(), "sphere {n}-D did not reach 1e-8");
-        }
+        against_pycma("sphere", sphere, (-4.0, 6.0));
     }
 
     #[test]
     fn ellipsoid_of_condition_1e6() {
-        for n in [2, 5, 10] {
-            let e = solve(n, (-4.0, 6.0), ellipsoid, 0.0, 1e-8, 1_500 * n, 2);
-            assert!(e.is_some(), "ellipsoid {n}-D did not reach 1e-8");
-        }
+        against_pycma("ellipsoid", ellipsoid, (-4.0, 6.0));
     }
 
     #[test]
     fn rosenbrock_with_restarts() {
-        for n in [2, 5, 10] {
-            let e = solve(n, (-2.0, 2.0), rosenbrock, 0.0, 1e-8, 2_000 * n, 3);
-            assert!(e.is_some(), "rosenbrock {n}-D did not reach 1e-8");
-        }
+        against_pycma("rosenbrock", rosenbrock, (-2.0, 2.0));
     }
 
     #[test]

@@ -199,7 +199,8 @@ struct Plan<'a> {
     spec: OptimizeSpec,
     dims: Vec<Dimension>,
     plant_seed: usize,
-    initial_seed: Option<usize>,
+    initial_seed: usize,
+    initial_kind: usize,
 }
 
 impl Plan<'_> {
@@ -209,12 +210,17 @@ impl Plan<'_> {
         for (d, x) in self.dims.iter().zip(u) {
             v[d.index] = Value::Num(d.value(*x));
         }
+        self.on_draw(&mut v, j);
+        v
+    }
+
+    /// Sets the seeds of draw `j` in `v`: the plant's, and the start's where it is random.
+    fn on_draw(&self, v: &mut [Value], j: u64) {
         let (plant, start) = draw_seeds(&self.spec, j);
         v[self.plant_seed] = Value::Int(plant);
-        if let Some(i) = self.initial_seed {
-            v[i] = Value::Int(start);
+        if v[self.initial_kind] == Value::Str("random") {
+            v[self.initial_seed] = Value::Int(start);
         }
-        v
     }
 
     /// Whether a search may take another generation of `population` candidates.
@@ -259,22 +265,13 @@ pub fn optimize_with(
     let spec = OptimizeSpec::parse(table, &sweep.file)?;
     let dims = dimensions(sweep);
     reference_point(sweep, &spec, &dims)?;
-    let random_start = sweep.params[sweep
-        .param_index(&Key::INITIAL_KIND.name())
-        .expect("a catalogue key")]
-    .values
-        == Values::Fixed(Value::Str("random"));
+    let index = |k: Key| sweep.param_index(&k.name()).expect("a catalogue key");
     let plan = Plan {
         sweep,
         dims,
-        plant_seed: sweep
-            .param_index(&Key::PLANT_SEED.name())
-            .expect("a catalogue key"),
-        initial_seed: random_start.then(|| {
-            sweep
-                .param_index(&Key::INITIAL_SEED.name())
-                .expect("a catalogue key")
-        }),
+        plant_seed: index(Key::PLANT_SEED),
+        initial_seed: index(Key::INITIAL_SEED),
+        initial_kind: index(Key::INITIAL_KIND),
         spec,
     };
     let population = plan
@@ -485,7 +482,7 @@ fn evaluate(
             Ok((v, net))
         })
         .collect::<Result<_>>()?;
-    let nets: Vec<Network> = built.iter().map(|(_, n)| n.clone()).collect();
+    let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = built.into_iter().unzip();
     let t0 = Instant::now();
     let metrics = engine.install(|| engine.run_batch(&nets))?;
     let engine_s = t0.elapsed().as_secs_f64();
@@ -499,7 +496,7 @@ fn evaluate(
                 (i..i + draws).map(|k| (metrics[k], &nets[k])).collect();
             let (rank, objective) = score(&plan.spec, &rows);
             for j in 0..draws {
-                let (v, net) = &built[i + j];
+                let (v, net) = (&vals[i + j], &nets[i + j]);
                 let mut cells = v.clone();
                 cells.extend([
                     Value::Int(*s as i64),
@@ -623,11 +620,7 @@ fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result
     for params in &candidates {
         for j in first..first + n as u64 {
             let mut v = params.clone();
-            let (plant, start) = draw_seeds(&plan.spec, j);
-            v[plan.plant_seed] = Value::Int(plant);
-            if let Some(i) = plan.initial_seed {
-                v[i] = Value::Int(start);
-            }
+            plan.on_draw(&mut v, j);
             nets.push(plan.sweep.network_of(0, &v)?);
         }
     }

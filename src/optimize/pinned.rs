@@ -114,12 +114,11 @@ pub(super) fn best_file(
         &plant,
         one_or_list(seeds.iter().map(|s| toml::Value::Integer(s.0)).collect()),
     )?;
-    let random = sweep.params[sweep
+    // The starts' seeds where a best starts at random (a row of another kind ignores them).
+    let kind = sweep
         .param_index(&Key::INITIAL_KIND.name())
-        .expect("a catalogue key")]
-    .values
-        == crate::sweep::Values::Fixed(Value::Str("random"));
-    if random {
+        .expect("a catalogue key");
+    if best.iter().any(|b| b.params[kind] == Value::Str("random")) {
         let initial = Key::INITIAL_SEED.name();
         set(
             &mut doc,

@@ -13,6 +13,7 @@ mod exact;
 mod parse;
 pub mod spec;
 mod spec_values;
+pub mod suggest;
 pub(crate) mod value;
 
 pub use design::Design;

@@ -35,7 +35,10 @@ fn sections() -> impl Iterator<Item = &'static str> {
         .chain(std::iter::once("optimize"))
 }
 
-const SWEEP_KEYS: &[&str] = &["name", "seed", "design", "samples", "replicates", "zip"];
+/// The keys of `[sweep]`, in [`spec::SWEEP_KEYS`] order.
+fn sweep_keys() -> impl Iterator<Item = &'static str> + Clone {
+    spec::SWEEP_KEYS.iter().map(|k| k.name)
+}
 
 /// The file's text as a TOML table.
 pub(super) fn toml_table(text: &str, file: &str) -> Result<toml::Table, SpecError> {
@@ -45,17 +48,64 @@ pub(super) fn toml_table(text: &str, file: &str) -> Result<toml::Table, SpecErro
 /// Refuses a top-level table the format does not have (a misspelt section would otherwise be
 /// ignored, and its values with it).
 pub(super) fn check_sections(table: &toml::Table, file: &str) -> Result<(), SpecError> {
-    for key in table.keys() {
-        if !sections().any(|s| s == key) {
-            let all: Vec<&str> = sections().collect();
-            return Err(err(
-                file,
-                key,
-                format!("unknown section; expected one of {}", all.join(", ")),
-            ));
+    for (key, value) in table {
+        if sections().any(|s| s == key) {
+            continue;
         }
+        // A key written above every section header (`kp = 100.0` on the first line).
+        if !value.is_table() && !value.is_array() {
+            let homes = sections_taking(key);
+            if !homes.is_empty() {
+                return Err(err(
+                    file,
+                    key,
+                    format!(
+                        "a key outside any section; it belongs under {} (e.g. [{}] {key} = ...)",
+                        homes
+                            .iter()
+                            .map(|s| if PARAM_TABLES.contains(s) {
+                                format!("[[{s}]]")
+                            } else {
+                                format!("[{s}]")
+                            })
+                            .collect::<Vec<_>>()
+                            .join(" or "),
+                        homes[0]
+                    ),
+                ));
+            }
+        }
+        let all: Vec<&str> = sections().collect();
+        return Err(err(
+            file,
+            key,
+            format!(
+                "unknown section{}; expected one of {}",
+                super::suggest::did_you_mean(key, sections()),
+                all.join(", ")
+            ),
+        ));
     }
     Ok(())
+}
+
+/// The sections (and `[[tables]]`) that take a key named `key`.
+fn sections_taking(key: &str) -> Vec<&'static str> {
+    let mut homes: Vec<&'static str> = PARAM_SECTIONS
+        .iter()
+        .copied()
+        .filter(|s| spec::lookup(&format!("{s}.{key}")).is_some())
+        .collect();
+    homes.extend(
+        PARAM_TABLES
+            .iter()
+            .copied()
+            .filter(|t| spec::table_fields(t).is_some_and(|f| f.contains(&key))),
+    );
+    if sweep_keys().any(|k| k == key) {
+        homes.push("sweep");
+    }
+    homes
 }
 
 /// The `[sweep]` table: the keys that shape the sweep rather than its networks.
@@ -69,11 +119,16 @@ impl<'a> Head<'a> {
     pub(super) fn read(table: &'a toml::Table, file: &'a str) -> Result<Head<'a>, SpecError> {
         let t = section(table, "sweep", file)?;
         for key in t.keys() {
-            if !SWEEP_KEYS.contains(&key.as_str()) {
+            if !sweep_keys().any(|k| k == key) {
+                let all: Vec<&str> = sweep_keys().collect();
                 return Err(err(
                     file,
                     &format!("sweep.{key}"),
-                    format!("unknown key; expected one of {}", SWEEP_KEYS.join(", ")),
+                    format!(
+                        "unknown key{}; [sweep] takes {}",
+                        super::suggest::did_you_mean(key, sweep_keys()),
+                        all.join(", ")
+                    ),
                 ));
             }
         }
@@ -207,7 +262,8 @@ impl Params {
         Ok(())
     }
 
-    /// The `unknown key` error of `[sec]`, listing what the section takes (sorted).
+    /// The `unknown key` error of `[sec]`: the section that takes the key where another
+    /// does, else the closest key of `[sec]` and what it takes (sorted).
     fn unknown_in_section(&self, sec: &str, name: &str, file: &str) -> SpecError {
         let known: Vec<&str> = self
             .index
@@ -216,10 +272,35 @@ impl Params {
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
+        let key = name.strip_prefix(&format!("{sec}.")).unwrap_or(name);
+        let near = super::suggest::did_you_mean(key, known.iter().copied());
+        let homes: Vec<&str> = sections_taking(key)
+            .into_iter()
+            .filter(|h| *h != sec)
+            .collect();
+        // A key of another section wins over a near key of this one (`kp` under [network] is
+        // not a slip for `k`); a field of a [[table]] does not (`robot` there is `robots`).
+        let home = homes
+            .iter()
+            .find(|h| !PARAM_TABLES.contains(h))
+            .or(homes.first().filter(|_| near.is_empty()));
+        if let Some(home) = home {
+            let table = PARAM_TABLES.contains(home);
+            return err(
+                file,
+                name,
+                format!(
+                    "unknown key; [{sec}] takes no `{key}`: it is a key of {}{home}{} (move it \
+                     there)",
+                    if table { "[[" } else { "[" },
+                    if table { "]]" } else { "]" },
+                ),
+            );
+        }
         err(
             file,
             name,
-            format!("unknown key; [{sec}] takes {}", known.join(", ")),
+            format!("unknown key{near}; [{sec}] takes {}", known.join(", ")),
         )
     }
 
@@ -237,13 +318,13 @@ impl Params {
         for (key, v) in t {
             let name = format!("{arr}{k}.{key}");
             if !self.index.contains_key(&name) {
-                let keys = spec::table_fields(arr)
-                    .expect("PARAM_TABLES are tables of the catalogue")
-                    .join(", ");
+                let fields =
+                    spec::table_fields(arr).expect("PARAM_TABLES are tables of the catalogue");
+                let near = super::suggest::did_you_mean(key, fields.iter().copied());
                 return Err(err(
                     file,
                     &name,
-                    format!("unknown key; [[{arr}]] takes {keys}"),
+                    format!("unknown key{near}; [[{arr}]] takes {}", fields.join(", ")),
                 ));
             }
             self.set(&name, v, file)?;

@@ -80,6 +80,59 @@ pub const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
 /// Sampling designs.
 pub const DESIGNS: &[&str] = &["grid", "random", "lhs", "sobol"];
 
+/// A key of `[sweep]`: the keys that shape a sweep rather than its networks (no column).
+#[derive(Clone, Copy, Debug)]
+pub struct SweepKey {
+    /// The key.
+    pub name: &'static str,
+    /// Its default, as the docs write it.
+    pub default: &'static str,
+    /// What it accepts.
+    pub accepts: &'static str,
+    /// What it does.
+    pub doc: &'static str,
+}
+
+/// The keys of `[sweep]`.
+pub const SWEEP_KEYS: [SweepKey; 6] = [
+    SweepKey {
+        name: "name",
+        default: "(the file's stem)",
+        accepts: "a string",
+        doc: "the sweep's name in its outputs' identity lines",
+    },
+    SweepKey {
+        name: "seed",
+        default: "1",
+        accepts: "a whole number >= 0",
+        doc: "the stream of the sampling designs and of random starts",
+    },
+    SweepKey {
+        name: "design",
+        default: "\"grid\"",
+        accepts: "one of grid, random, lhs, sobol",
+        doc: "how ranges without steps are filled (grid: none allowed)",
+    },
+    SweepKey {
+        name: "samples",
+        default: "(none)",
+        accepts: "a whole number >= 1",
+        doc: "points of a sampling design",
+    },
+    SweepKey {
+        name: "replicates",
+        default: "1",
+        accepts: "a whole number >= 1",
+        doc: "rows per point, each with its own random start (column sweep.replicate)",
+    },
+    SweepKey {
+        name: "zip",
+        default: "[]",
+        accepts: "a list of lists of keys",
+        doc: "lists of equal length that move together as one grid axis",
+    },
+];
+
 fn def(name: &str, kind: Kind, default: Value, doc: &'static str) -> ParamDef {
     ParamDef {
         name: name.to_string(),
@@ -525,6 +578,17 @@ pub fn lookup(name: &str) -> Option<ParamDef> {
 /// The catalogue as a Markdown table (`syncsweep keys`, docs/SWEEPS.md).
 pub fn markdown_table() -> String {
     let mut s = String::from("| key | default | accepts | meaning |\n|---|---|---|---|\n");
+    for k in SWEEP_KEYS {
+        let default = if k.default.starts_with('(') {
+            k.default.to_string()
+        } else {
+            format!("`{}`", k.default)
+        };
+        s.push_str(&format!(
+            "| `sweep.{}` | {default} | {} | {} |\n",
+            k.name, k.accepts, k.doc
+        ));
+    }
     let mut rows = catalogue();
     rows.extend(robot_gains_defs(1));
     rows.extend(robot_plant_defs(1));

@@ -13,8 +13,12 @@ use std::fmt;
 pub(crate) enum ValueError {
     /// Not of the key's kind: what it takes, what was given.
     Expected { expected: String, got: String },
-    /// A name that is not one of the key's choices.
-    UnknownName { got: String, expected: String },
+    /// A name that is not one of the key's choices (`near`: the closest of them, if any).
+    UnknownName {
+        got: String,
+        expected: String,
+        near: Option<&'static str>,
+    },
     /// `[]`, which gives no rows.
     EmptyList { expected: String },
     /// Item `index` (1-based) of a list.
@@ -46,8 +50,16 @@ impl fmt::Display for ValueError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ValueError::Expected { expected, got } => write!(f, "expected {expected}, got {got}"),
-            ValueError::UnknownName { got, expected } => {
-                write!(f, "unknown value \"{got}\"; expected {expected}")
+            ValueError::UnknownName {
+                got,
+                expected,
+                near,
+            } => {
+                write!(f, "unknown value \"{got}\"")?;
+                if let Some(n) = near {
+                    write!(f, " (did you mean \"{n}\"?)")?;
+                }
+                write!(f, "; expected {expected}")
             }
             ValueError::EmptyList { expected } => write!(
                 f,
@@ -131,6 +143,7 @@ pub(crate) fn scalar(kind: &Kind, v: &toml::Value, name: &str) -> Result<Value, 
             toml::Value::String(s) => Err(ValueError::UnknownName {
                 got: s.clone(),
                 expected: kind.expected(),
+                near: super::suggest::closest(s, names.iter().copied()),
             }),
             other => Err(bad(other)),
         },

@@ -82,11 +82,19 @@ impl Table {
             .iter()
             .position(|h| h == column)
             .ok_or_else(|| {
-                PlotError(format!(
-                    "no column '{column}' in {}; columns are: {}",
-                    self.name,
-                    self.headers.join(", ")
-                ))
+                let near =
+                    crate::sweep::suggest::closest(column, self.headers.iter().map(String::as_str));
+                match near {
+                    Some(c) => PlotError(format!(
+                        "no column '{column}' in {}; did you mean {c}?",
+                        self.name
+                    )),
+                    None => PlotError(format!(
+                        "no column '{column}' in {}; its columns are: {}",
+                        self.name,
+                        self.headers.join(", ")
+                    )),
+                }
             })
     }
 

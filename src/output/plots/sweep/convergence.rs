@@ -123,3 +123,40 @@ pub(super) fn convergence_plot(area: &Area, t: &Table, file: &str, label: &str) 
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_search_keeps_its_best_feasible_objective_by_its_own_evaluations() {
+        let cells = [
+            // search, generation, objective, feasible
+            ("0", "0", "5.0", "true"),
+            ("1", "0", "9.0", "true"),
+            ("0", "1", "1.0", "false"), // infeasible: not a best
+            ("1", "1", "2.0", "true"),
+            ("0", "2", "3.0", "true"),
+            ("0", "3", "4.0", "true"), // worse: the line holds
+        ];
+        let t = Table {
+            name: "e.csv".into(),
+            headers: [
+                "opt.search",
+                "opt.generation",
+                "opt.objective",
+                "opt.feasible",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: cells
+                .iter()
+                .map(|c| [c.0, c.1, c.2, c.3].map(String::from).to_vec())
+                .collect(),
+            lines: (2..8).collect(),
+        };
+        let c = curves(&t).unwrap();
+        assert_eq!(c[0], (0, vec![(1.0, 5.0), (3.0, 3.0), (4.0, 3.0)]));
+        assert_eq!(c[1], (1, vec![(1.0, 9.0), (2.0, 2.0), (2.0, 2.0)]));
+    }
+}
