@@ -2,7 +2,9 @@
 //! `metrics::markdown_table` writes from `METRIC_COLUMNS` (names, units, meanings, in the
 //! writer's order), and docs/SWEEPS.md's table of keys is `syncsweep keys`
 //! (`spec::markdown_table`). `SYNCSWEEP_BLESS=1 cargo test --release --test docs` rewrites
-//! them after a change there.
+//! them after a change there. Every ```toml block of README.md and docs/ is a sweep file that
+//! parses and builds its rows, or a fragment of a file it names on its first line (`# A
+//! fragment of sweeps/x.toml`), which does so over that file.
 
 use syncsweep::physics::metrics::markdown_table;
 
@@ -47,4 +49,73 @@ fn assert_table_is(file: &str, head: &str, want: &str) {
         have, want,
         "{file}'s table vs the code that writes it (SYNCSWEEP_BLESS=1 rewrites {file}'s)"
     );
+}
+
+/// Every ```toml block of `text`: its first line (1-based) and its text.
+fn toml_blocks(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut block: Option<(usize, String)> = None;
+    for (i, line) in text.lines().enumerate() {
+        match (&mut block, line.trim_start()) {
+            (None, "```toml") => block = Some((i + 2, String::new())),
+            (Some(_), "```") => out.push(block.take().expect("open")),
+            (Some((_, b)), l) => {
+                b.push_str(l);
+                b.push('\n');
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// `block` as a whole sweep file: itself, or the file its first line names with the block's
+/// tables over that file's.
+fn as_sweep_file(block: &str) -> Result<String, String> {
+    let Some(base) = block
+        .lines()
+        .next()
+        .and_then(|l| l.strip_prefix("# A fragment of "))
+        .and_then(|l| l.split([':', ' ']).next())
+    else {
+        return Ok(block.to_string());
+    };
+    let path = format!("{}/{base}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{base}: {e}"))?;
+    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| format!("{base}: {e}"))?;
+    let over: toml::Table = toml::from_str(block).map_err(|e| e.to_string())?;
+    for (section, table) in over {
+        match (doc.get_mut(&section), table) {
+            (Some(toml::Value::Table(d)), toml::Value::Table(t)) => d.extend(t),
+            (_, t) => {
+                doc.insert(section, t);
+            }
+        }
+    }
+    toml::to_string(&doc).map_err(|e| e.to_string())
+}
+
+#[test]
+fn every_toml_block_of_the_docs_is_a_sweep_that_builds() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut files = vec![format!("{root}/README.md")];
+    let mut docs: Vec<String> = std::fs::read_dir(format!("{root}/docs"))
+        .expect("docs/")
+        .filter_map(|e| e.ok().map(|e| e.path().display().to_string()))
+        .filter(|p| p.ends_with(".md"))
+        .collect();
+    docs.sort();
+    files.extend(docs);
+    let mut checked = 0;
+    for f in &files {
+        let text = std::fs::read_to_string(f).expect("a doc");
+        for (line, block) in toml_blocks(&text) {
+            let whole = as_sweep_file(&block).unwrap_or_else(|e| panic!("{f}:{line}: {e}"));
+            if let Err(e) = syncsweep::sweep::Sweep::from_toml_str(&whole, &format!("{f}:{line}")) {
+                panic!("{e}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10, "{checked} blocks");
 }

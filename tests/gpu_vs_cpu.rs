@@ -374,7 +374,7 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
 
 /// dopri5 on the device: random networks (pulses on a third of them, both laws, 1 to 16
 /// robots) at the tightest tolerances the f32 engine takes and at loose ones, each network
-/// with its own step size, every fourth in the plant mode, in the generic and in specialised
+/// with its own step size, every twelfth in the plant mode, in the generic and in specialised
 /// pipelines.
 fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     use rand::{Rng, SeedableRng};
@@ -404,8 +404,11 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
             let net = check::with_dopri5(net, rtol, atol);
-            // Every fourth in the plant mode: its control instants are breakpoints.
-            if k % 4 == 3 {
+            // Every twelfth, at the tightest tolerances, in the plant mode: its control
+            // instants are breakpoints. (At loose tolerances a sampled loop with a delay is
+            // so sensitive to the step sequence that the CPU's own rows at 4x and 1/4 the
+            // tolerances span most of the bound.)
+            if k % 12 == 3 {
                 check::with_random_plant(&mut rng, net)
             } else {
                 net

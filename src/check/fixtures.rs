@@ -439,9 +439,11 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
             net.wrap_errors = false;
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
-            // Every other one in the plant mode: control instants as breakpoints.
+            // Every other one in the plant mode (control instants as breakpoints), at the
+            // tightest tolerances: a sampled loop with a delay at loose ones is too sensitive
+            // to the step sequence for f32 and f64 rows to be held to one bound.
             if k % 6 == 5 {
-                net = with_random_plant(&mut rng, net);
+                net = with_random_plant(&mut rng, with_dopri5(net, tightest.0, tightest.1));
             }
             net
         } else if k % 3 == 1 {

@@ -298,7 +298,8 @@ pub fn compare_rows(
                 "run_batch",
                 "tau_peak/rms/sat",
                 "rel 2e-3 (measured f32 drift, x10); dopri5 rel 1e-2 + its step-sequence spread; \
-                 tau_sat_frac abs 0.01",
+                 tau_sat_frac abs 0.01, dopri5 + its spread and the share of samples the step \
+                 counts differ by",
             ),
             Quantity::new("run_batch", "effort", "rel 2e-3; dopri5 rel 1e-2 + its step-sequence spread"),
             Quantity::new(
@@ -359,6 +360,13 @@ pub fn compare_rows(
             }
             _ => 0.0,
         };
+        // A share of the samples, whose count and times follow each engine's steps: at most
+        // the share of samples one engine has and the other has not.
+        let resampled_share = if adaptive {
+            (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0)
+        } else {
+            0.0
+        };
         for col in &METRIC_COLUMNS {
             let f = |m: &Metrics| (col.cell)(m, net).number();
             let name = col.name;
@@ -386,7 +394,7 @@ pub fn compare_rows(
                     let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
                     (3, scale, rel + own(&f) / scale + resampled)
                 }
-                Agreement::Share => (3, 1.0, 0.01),
+                Agreement::Share => (3, 1.0, 0.01 + own(&f) + resampled_share),
                 Agreement::TorqueIntegral => {
                     let scale = f(c).unwrap_or(0.0).abs().max(1e-6);
                     let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
