@@ -212,13 +212,9 @@ fn plant_evaluate_now(t: f32, des: Desired) -> u32 {
         eval_q[i] = cur_q[i];
         eval_q_dot[i] = cur_q_dot[i];
     }
-    if !des.ok || !plant_accelerations(t, SIDE_RIGHT) {
+    if !plant_evaluate_into(t, SIDE_RIGHT, des) {
         return STATUS_SINGULAR;
     }
-    for (var i = 0u; i < n; i++) {
-        out_tau[i] = plant_tau[i];
-    }
-    out_p_des = des.p;
     if !finite_out(n) {
         return STATUS_DIVERGED;
     }
@@ -262,10 +258,9 @@ fn next_instant(t: f32) -> u32 {
 }
 
 // The plants at (t, eval_q, eval_q_dot) under the held torques, pulses seen from `side`, into
-// out_* with the desired point (plant::evaluate_into): a dopri5 step's end evaluation. False
-// where a plant is singular or the circle out of reach.
-fn plant_evaluate_into(t: f32, side: u32) -> bool {
-    let des = desired(net.trajectory, net.robot, t);
+// out_* with the desired point `des.p` (plant::evaluate_into): the evaluation of a sample and
+// of a dopri5 step's end. False where a plant is singular or the circle out of reach.
+fn plant_evaluate_into(t: f32, side: u32, des: Desired) -> bool {
     if !des.ok || !plant_accelerations(t, side) {
         return false;
     }

@@ -331,7 +331,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         let side = select(SIDE_RIGHT, SIDE_LEFT, on_edge);
         var evaluated: bool;
         if net_plant() {
-            evaluated = plant_evaluate_into(t_new, side);
+            evaluated = plant_evaluate_into(t_new, side, desired(net.trajectory, net.robot, t_new));
         } else {
             evaluated = network_accelerations(t_new, side, true);
         }

@@ -248,22 +248,8 @@ fn resume_point(
         n_line += 1;
         match n_line {
             1 => {
-                let found = FileTag::parse(&line).filter(|f| f.same_rows(tag));
-                let Some(found) = found else {
-                    return Err(Error::Refused(format!(
-                        "--resume: {label} is not an output of this sweep and shard (its first line is {:?}, expected {:?})",
-                        line.trim_end(),
-                        tag.line().trim_end()
-                    )));
-                };
-                let d = found.maker.differences(&tag.maker);
-                if !d.is_empty() && !allow_mixed {
-                    return Err(Error::Refused(format!(
-                        "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
-                        describe_differences(&d)
-                    )));
-                }
-                found_tag = Some(found);
+                let what = "an output of this sweep and shard";
+                found_tag = Some(tag.resumable(&line, &label.to_string(), what, allow_mixed)?);
             }
             2 => {
                 if line != header {

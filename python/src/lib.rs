@@ -467,7 +467,7 @@ fn optimize<'py>(
         validate,
     };
     let mut stop: Option<PyErr> = None;
-    let (why, report, engine_name, threads, pinned) = py
+    let (why, report, summary, pinned) = py
         .detach(|| -> Result<_, Error> {
             let (engine, why) =
                 syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
@@ -483,11 +483,12 @@ fn optimize<'py>(
             };
             let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut go_on)?;
             let pinned = if pin {
-                Some(best_sweep_file(&sweep, &text, &report.best)?)
+                Some(best_sweep_file(&sweep, &text, &report)?)
             } else {
                 None
             };
-            Ok((why, report, engine.name(), engine.threads(), pinned))
+            let summary = report.summary_line(&engine);
+            Ok((why, report, summary, pinned))
         })
         .map_err(py_err)?;
     if let Some(e) = stop {
@@ -527,17 +528,6 @@ fn optimize<'py>(
         d.set_item("reference_feasible", b.reference.map(|v| v.1))?;
         best.append(d)?;
     }
-    let summary = format!(
-        "summary: evaluations={} replayed={} generations={} wall_s={:.3} engine_s={:.3} engine={} threads={}{}",
-        report.evaluated,
-        report.replayed,
-        report.generations,
-        report.wall_s,
-        report.engine_s,
-        engine_name,
-        threads,
-        if report.interrupted { " interrupted" } else { "" }
-    );
     Ok((why, best, summary, pinned))
 }
 

@@ -353,34 +353,16 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
             validate: a.validate,
         },
     )?;
-    for line in best_lines(&sweep, &report.best) {
+    for line in best_lines(&sweep, &report) {
         eprintln!("{line}");
     }
-    let overhead = 1.0 - report.engine_s / report.wall_s.max(1e-9);
-    eprintln!(
-        "summary: evaluations={} replayed={} generations={} wall_s={:.3} engine_s={:.3} \
-         overhead={:.1}% evaluations_per_s={:.4e} engine={} threads={}{}",
-        report.evaluated,
-        report.replayed,
-        report.generations,
-        report.wall_s,
-        report.engine_s,
-        100.0 * overhead,
-        report.evaluated as f64 / report.wall_s.max(1e-9),
-        engine.name(),
-        engine.threads(),
-        if report.interrupted {
-            " interrupted"
-        } else {
-            ""
-        }
-    );
+    eprintln!("{}", report.summary_line(&engine));
     if let Some(path) = &a.best {
         let text = std::fs::read_to_string(&a.sweep).map_err(|e| Error::Io {
             what: format!("cannot read {}", a.sweep.display()),
             source: e,
         })?;
-        let pinned = best_sweep_file(&sweep, &text, &report.best)?;
+        let pinned = best_sweep_file(&sweep, &text, &report)?;
         std::fs::write(path, pinned).map_err(|e| Error::Io {
             what: format!("cannot write {}", path.display()),
             source: e,

@@ -51,8 +51,6 @@ pub struct Cmaes {
     rng: ChaCha8Rng,
     /// Candidates per generation of the current run.
     lambda: usize,
-    /// The population the first run had.
-    lambda0: usize,
     restarts_left: usize,
     mean: DVector<f64>,
     sigma: f64,
@@ -135,11 +133,10 @@ impl Cmaes {
     /// `restarts` IPOP restarts, drawing from `seed`. The first run starts at the box's centre.
     pub fn new(n: usize, lambda: usize, restarts: usize, seed: u64) -> Self {
         assert!(n >= 1 && lambda >= 2, "n = {n}, lambda = {lambda}");
-        let mut s = Cmaes {
+        Cmaes {
             n,
             rng: ChaCha8Rng::seed_from_u64(seed),
             lambda,
-            lambda0: lambda,
             restarts_left: restarts,
             mean: DVector::from_element(n, 0.5),
             sigma: SIGMA0,
@@ -152,11 +149,10 @@ impl Cmaes {
             history: Vec::new(),
             asked: Vec::new(),
             converged: false,
-        };
-        s.reset(DVector::from_element(n, 0.5));
-        s
+        }
     }
 
+    /// A new run from `mean` (an IPOP restart): the strategy's state as `new` sets it.
     fn reset(&mut self, mean: DVector<f64>) {
         let n = self.n;
         self.mean = mean;
@@ -296,11 +292,6 @@ impl Cmaes {
         let now = span(&mut ranks.iter().filter(|r| r.feasible).map(|r| r.objective));
         let past = span(&mut recent.iter().copied());
         past.is_finite() && now.is_finite() && past < 1e-12 && now < 1e-12
-    }
-
-    /// The population of the first run.
-    pub fn initial_population(&self) -> usize {
-        self.lambda0
     }
 }
 

@@ -8,7 +8,6 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::output::csv::FileTag;
 use crate::output::error::IoContext;
-use crate::output::provenance::describe_differences;
 use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
 use crate::output::schema::SEARCH_COLUMNS;
 use crate::physics::metrics::METRIC_COLUMNS;
@@ -154,24 +153,8 @@ impl Evaluations {
             n_line += 1;
             match n_line {
                 1 => {
-                    let found = FileTag::parse(&line).filter(|f| f.same_rows(tag));
-                    let Some(found) = found else {
-                        return Err(Error::Refused(format!(
-                            "--resume: {label} is not an evaluations file of this search (its \
-                             first line is {:?}, expected {:?})",
-                            line.trim_end(),
-                            tag.line().trim_end()
-                        )));
-                    };
-                    let d = found.maker.differences(&tag.maker);
-                    if !d.is_empty() && !allow_mixed {
-                        return Err(Error::Refused(format!(
-                            "--resume: {label} was made by another {} than this run; its \
-                             evaluations and this run's would mix. Search into a new file, or \
-                             pass --allow-mixed",
-                            describe_differences(&d)
-                        )));
-                    }
+                    let what = "an evaluations file of this search";
+                    tag.resumable(&line, &label, what, allow_mixed)?;
                 }
                 2 => {
                     if line != header {

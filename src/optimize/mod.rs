@@ -21,7 +21,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::Network;
 use crate::output::csv::RowFormat;
-use crate::physics::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
+use crate::physics::metrics::{Metrics, Status, METRIC_COLUMNS};
 use crate::sweep::design::{derive_seed, scale};
 use crate::sweep::{Key, Sweep, Value, Values};
 use cmaes::Rank;
@@ -134,6 +134,29 @@ pub struct OptimizeReport {
     pub engine_s: f64,
     /// Stopped by a signal between generations (every finished generation written).
     pub interrupted: bool,
+    /// What `[optimize]` asked.
+    pub spec: OptimizeSpec,
+}
+
+impl OptimizeReport {
+    /// The one-line summary printed on stderr.
+    pub fn summary_line(&self, engine: &Engine) -> String {
+        let wall = self.wall_s.max(1e-9);
+        format!(
+            "summary: evaluations={} replayed={} generations={} wall_s={:.3} engine_s={:.3} \
+             overhead={:.1}% evaluations_per_s={:.4e} engine={} threads={}{}",
+            self.evaluated,
+            self.replayed,
+            self.generations,
+            self.wall_s,
+            self.engine_s,
+            100.0 * (1.0 - self.engine_s / wall),
+            self.evaluated as f64 / wall,
+            engine.name(),
+            engine.threads(),
+            if self.interrupted { " interrupted" } else { "" }
+        )
+    }
 }
 
 /// One search of the grid.
@@ -158,11 +181,7 @@ pub fn draw_seeds(spec: &OptimizeSpec, j: u64) -> (i64, i64) {
 /// The parameter value of `metric` in row `m` of `net` (`None` where the cell is empty).
 fn metric_value(metric: &str, m: &Metrics, net: &Network) -> Option<f64> {
     let c = METRIC_COLUMNS.iter().find(|c| c.name == metric)?;
-    match (c.cell)(m, net) {
-        Cell::Value(v) | Cell::Time(v) => v,
-        Cell::Count(k) => Some(k as f64),
-        Cell::Name(_) => None,
-    }
+    (c.cell)(m, net).number()
 }
 
 /// A candidate scored on its draws: its rank (objective negated for `maximize`) and objective.
@@ -314,6 +333,7 @@ pub fn optimize_with(
         wall_s: 0.0,
         engine_s: 0.0,
         interrupted: false,
+        spec: plan.spec.clone(),
     };
     loop {
         let active: Vec<usize> = (0..searches.len())
@@ -415,15 +435,16 @@ fn replayed(
     for (s, xs) in asked {
         let mut ranks = Vec::new();
         for (c, u) in xs.iter().enumerate() {
+            // The search keys' cells this candidate writes.
+            let want: Vec<String> = plan
+                .dims
+                .iter()
+                .zip(u)
+                .map(|(d, x)| Value::Num(d.value(*x)).to_string())
+                .collect();
             let mut first = None;
             for j in 0..plan.spec.draws {
                 let r = it.next()?;
-                let want: Vec<String> = plan
-                    .dims
-                    .iter()
-                    .zip(u)
-                    .map(|(d, x)| Value::Num(d.value(*x)).to_string())
-                    .collect();
                 let same = (r.search, r.generation, r.candidate, r.draw)
                     == (*s as u64, generation, c as u64, j as u64)
                     && r.keys == want;
@@ -644,19 +665,15 @@ fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result
 
 /// The sweep file that `syncsweep run` reproduces the best candidates' rows with: `text` (the
 /// search file) without `[optimize]`, each search key pinned to its best value, the grid
-/// points of the searches zipped with them, the draws' seeds as a zipped axis.
-pub fn best_sweep_file(sweep: &Sweep, text: &str, best: &[Best]) -> Result<String> {
-    let table = sweep.search.as_ref().expect("a search file");
-    let spec = OptimizeSpec::parse(table, &sweep.file)?;
-    pinned::best_file(sweep, &spec, &dimensions(sweep), text, best)
+/// points of the searches zipped with them, the draws' seeds as a zipped axis (`report`: the
+/// search's).
+pub fn best_sweep_file(sweep: &Sweep, text: &str, report: &OptimizeReport) -> Result<String> {
+    pinned::best_file(sweep, &report.spec, &dimensions(sweep), text, &report.best)
 }
 
 /// The lines on stderr at the end: each search's best (grid point, values, objective).
-pub fn best_lines(sweep: &Sweep, best: &[Best]) -> Vec<String> {
-    let table = sweep.search.as_ref().expect("a search file");
-    let Ok(spec) = OptimizeSpec::parse(table, &sweep.file) else {
-        return Vec::new();
-    };
+pub fn best_lines(sweep: &Sweep, report: &OptimizeReport) -> Vec<String> {
+    let (spec, best) = (&report.spec, &report.best);
     let dims = dimensions(sweep);
     let axes: Vec<usize> = (0..sweep.params.len())
         .filter(|&i| sweep.params[i].values.is_axis())

@@ -64,6 +64,36 @@ impl FileTag {
             )
     }
 
+    /// The identity `line` of a file that `--resume` would continue, checked against this
+    /// run's tag: the same rows of the same sweep (`what`: what the file must be, for the
+    /// message), and the same maker unless `allow_mixed`. Returns the file's tag.
+    pub fn resumable(
+        &self,
+        line: &str,
+        label: &str,
+        what: &str,
+        allow_mixed: bool,
+    ) -> Result<FileTag, super::OutputError> {
+        use super::OutputError::Refused;
+        let Some(found) = FileTag::parse(line).filter(|f| f.same_rows(self)) else {
+            return Err(Refused(format!(
+                "--resume: {label} is not {what} (its first line is {:?}, expected {:?})",
+                line.trim_end(),
+                self.line().trim_end()
+            )));
+        };
+        let d = found.maker.differences(&self.maker);
+        if !d.is_empty() && !allow_mixed {
+            return Err(Refused(format!(
+                "--resume: {label} was made by another {} than this run; its rows and this run's \
+                 would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the \
+                 file then records the mix)",
+                super::provenance::describe_differences(&d)
+            )));
+        }
+        Ok(found)
+    }
+
     /// The comment line, with its newline.
     pub fn line(&self) -> String {
         let m = &self.maker;

@@ -142,19 +142,16 @@ fn evaluate_now<R: Real>(
     out_of_reach: R::Mask,
 ) {
     let pd = data.plant.as_ref().expect("plant data in the plant mode");
-    let singular = plant_accelerations(
+    let singular = evaluate_into(
         pack,
         plant,
+        pd,
         data.t,
         Side::Right,
-        &data.q,
-        &data.q_dot,
-        &pd.tau,
-        &mut data.now.q_ddot,
-        Some(&mut data.now.p),
+        des,
+        (&data.q, &data.q_dot),
+        &mut data.now,
     );
-    data.now.tau.copy_from_slice(&pd.tau);
-    data.now.p_des = des.p;
     data.stop(singular | out_of_reach, Status::Singular);
     let bad = not_finite(&data.now.q_ddot) | not_finite(&data.now.tau) | not_finite(&data.now.p);
     data.stop(bad, Status::Diverged);
