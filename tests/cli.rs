@@ -479,6 +479,31 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
         );
     }
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
+    // The figures and the animation are not overwritten silently either: the second trace
+    // refuses before simulating, and leaves them; --force redraws them.
+    let before = std::fs::metadata(figs.join("errors.png")).unwrap().modified().unwrap();
+    let trace_again = |extra: &[&str]| {
+        bin()
+            .args(["trace", "sweeps/paper.toml", "--row", "0", "--engine", "cpu", "--frames", "3"])
+            .args(["-o"])
+            .arg(dir.path().join("t2.csv"))
+            .arg("--plot")
+            .arg(&figs)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = trace_again(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("paths.png") && e.contains("--force"), "{e}");
+    assert!(!dir.path().join("t2.csv").exists(), "the refused trace wrote its CSV");
+    assert_eq!(
+        std::fs::metadata(figs.join("errors.png")).unwrap().modified().unwrap(),
+        before
+    );
+    let o = trace_again(&["--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
     let out = dir.path().join("pd.csv");
     assert!(bin()
@@ -533,6 +558,32 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
             .contains("no column 'nonsense'")
     );
     assert!(plot_error(&["--x", "network.coupling", "--color", "status"]).contains("not numeric"));
+    // SVG by the extension, with the colour scale and the spread asked for.
+    let svg = dir.path().join("heat.svg");
+    let o = bin()
+        .arg("plot")
+        .arg(&out)
+        .args(["--x", "network.coupling", "--y", "integrator.dt", "--color", "sync_err_max"])
+        .args(["--color-scale", "log", "--spread", "iqr", "-o"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("log scale"));
+    assert!(
+        text.contains("pd.csv: made by syncsweep") && text.contains("engine cpu, precision f64"),
+        "the foot does not say what made the rows"
+    );
+    let o = bin()
+        .arg("plot")
+        .arg(&out)
+        .args(["--x", "network.coupling", "--color", "sync_err_max", "--spread", "sd", "-o"])
+        .arg(dir.path().join("x.png"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("minmax"));
 }
 
 #[test]

@@ -423,7 +423,7 @@ fn sweep_missing_or_empty_file_is_an_error() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("nope.csv"), "{e}");
-    assert!(e.contains("cannot read"), "{e}");
+    assert!(e.contains("No such file"), "{e}");
     let empty = write(
         dir.path(),
         "empty.csv",
@@ -455,4 +455,214 @@ fn plot_error_is_a_std_error() {
     .unwrap_err();
     takes(&e);
     assert!(!format!("{e:?}").is_empty());
+}
+
+/// The texts of an SVG figure, unescaped.
+fn svg_texts(path: &Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap();
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = t.split_once('>')?.1;
+            Some(body.split("</text>").next()?.to_string())
+        })
+        .map(|t| {
+            t.replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&quot;", "\"")
+                .replace("&#39;", "'")
+                .replace("&amp;", "&")
+                .trim()
+                .to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn sweep_figures_carry_units_on_every_axis_and_the_colour_bar_and_say_what_made_them() {
+    let (dir, _keep) = out_dir("sweep");
+    let csv = grid_csv(&dir);
+    let heat = dir.join("units_heat.svg");
+    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_time", &heat).unwrap();
+    let t = svg_texts(&heat);
+    for want in ["control.kp (1/s^2)", "network.coupling (1)", "sync_time (s)"] {
+        assert!(t.iter().any(|x| x == want), "{want} not among {t:?}");
+    }
+    // A file without an identity line says so in the foot (tests/cli.rs checks the foot of
+    // a real run's figure).
+    assert!(
+        t.iter().any(|x| x.contains("runs.csv (no identity line); figure by syncsweep")),
+        "no foot: {t:?}"
+    );
+    let line = dir.join("units_line.svg");
+    plot_sweep(&csv, "control.kp", None, "tau_rms", &line).unwrap();
+    let t = svg_texts(&line);
+    // kp spans two decades: its axis is logarithmic, and says so after the unit.
+    for want in ["control.kp (1/s^2), log scale", "tau_rms (N m)"] {
+        assert!(t.iter().any(|x| x == want), "{want} not among {t:?}");
+    }
+}
+
+#[test]
+fn a_figure_is_png_or_svg_by_its_extension_and_other_extensions_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = grid_csv(dir.path());
+    let svg = dir.path().join("x.svg");
+    plot_sweep(&csv, "control.kp", None, "sync_err_max", &svg).unwrap();
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    for bad in ["x.pdf", "x"] {
+        let e = plot_sweep(&csv, "control.kp", None, "sync_err_max", &dir.path().join(bad))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(".png or .svg") && e.contains(bad), "{e}");
+        assert!(!dir.path().join(bad).exists());
+    }
+}
+
+/// Rows whose metric spans `decades` decades, five per kp, on a grid of kp x c.
+fn spanning_csv(dir: &Path, decades: f64) -> PathBuf {
+    let mut s = format!("row,control.kp,network.coupling,sweep.replicate,{METRICS}\n");
+    let mut row = 0;
+    for (i, kp) in [10.0, 100.0, 1000.0].iter().enumerate() {
+        for (j, c) in [0.5, 1.0].iter().enumerate() {
+            for rep in 1..=5 {
+                let v = 1e-4
+                    * 10f64.powf(decades * (i * 2 + j) as f64 / 5.0)
+                    * (1.0 + 0.1 * rep as f64);
+                s += &format!(
+                    "{row},{kp},{c},{rep},{v},{v},0.5,{v},0.5,0.1,1,0.5,2,0,1.0,400,ok\n"
+                );
+                row += 1;
+            }
+        }
+    }
+    write(dir, &format!("span{decades}.csv"), &s)
+}
+
+#[test]
+fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_says_so() {
+    use syncsweep::output::plots::{plot_sweep_styled, ColorScale, PlotStyle};
+    let (dir, _keep) = out_dir("sweep");
+    let wide = spanning_csv(&dir, 3.0);
+    let out = dir.join("log_auto.svg");
+    plot_sweep(&wide, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    let t = svg_texts(&out);
+    assert!(t.iter().any(|x| x.contains("log scale")), "{t:?}");
+    assert!(
+        t.iter().any(|x| x.starts_with("colour: log scale") && x.contains("decades")),
+        "{t:?}"
+    );
+    let narrow = spanning_csv(&dir, 1.0);
+    let out = dir.join("lin_auto.svg");
+    plot_sweep(&narrow, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
+    // Asked for, linear and log hold whatever the span.
+    let lin = PlotStyle {
+        scale: ColorScale::Linear,
+        ..PlotStyle::default()
+    };
+    let out = dir.join("lin_forced.svg");
+    plot_sweep_styled(&wide, "control.kp", Some("network.coupling"), "sync_err_max", lin, &out)
+        .unwrap();
+    assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
+    let log = PlotStyle {
+        scale: ColorScale::Log,
+        ..PlotStyle::default()
+    };
+    let out = dir.join("log_forced.svg");
+    plot_sweep_styled(&narrow, "control.kp", Some("network.coupling"), "sync_err_max", log, &out)
+        .unwrap();
+    let t = svg_texts(&out);
+    assert!(t.iter().any(|x| x == "sync_err_max (m)"), "{t:?}");
+    assert!(t.iter().any(|x| x == "log scale"), "{t:?}");
+    assert!(!t.iter().any(|x| x.starts_with("colour: log scale")), "asked, not chosen: {t:?}");
+    // A log scale of values that are not all positive is refused, naming the column.
+    let e = plot_sweep_styled(
+        &grid_csv(&dir),
+        "control.kp",
+        Some("network.coupling"),
+        "tau_sat_frac",
+        log,
+        &dir.join("never.svg"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("tau_sat_frac") && e.contains("positive"), "{e}");
+}
+
+#[test]
+fn spread_is_drawn_in_cells_and_as_bars_and_named_in_the_legend() {
+    use syncsweep::output::plots::{plot_sweep_styled, PlotStyle, Spread};
+    let (dir, _keep) = out_dir("sweep");
+    let csv = spanning_csv(&dir, 1.0);
+    for (spread, cell) in [
+        (Spread::Std, "\u{b1} "),
+        (Spread::Iqr, " to "),
+        (Spread::MinMax, " to "),
+    ] {
+        let style = PlotStyle {
+            spread: Some(spread),
+            ..PlotStyle::default()
+        };
+        let heat = dir.join(format!("spread_{spread:?}.svg"));
+        plot_sweep_styled(&csv, "control.kp", Some("network.coupling"), "sync_err_max", style, &heat)
+            .unwrap();
+        let t = svg_texts(&heat);
+        let in_cells = t.iter().filter(|x| match spread {
+            Spread::Std => x.starts_with(cell),
+            _ => x.contains(cell) && !x.contains("ok rows"),
+        });
+        assert_eq!(in_cells.count(), 6, "{spread:?}: {t:?}");
+        assert!(t.iter().any(|x| x.starts_with("second line of a cell")), "{t:?}");
+        let line = dir.join(format!("spread_line_{spread:?}.svg"));
+        plot_sweep_styled(&csv, "control.kp", None, "sync_err_max", style, &line).unwrap();
+        assert!(svg_texts(&line).iter().any(|x| x.starts_with("bars: ")));
+    }
+    // The standard deviation written in a cell is that of its rows: kp = 10, c = 0.5 holds
+    // 1e-4 * (1.1, 1.2, ..., 1.5), whose sample standard deviation is 1e-4 * 0.158.
+    let style = PlotStyle {
+        spread: Some(Spread::Std),
+        ..PlotStyle::default()
+    };
+    let heat = dir.join("spread_value.svg");
+    plot_sweep_styled(&csv, "control.kp", Some("network.coupling"), "sync_err_max", style, &heat)
+        .unwrap();
+    assert!(svg_texts(&heat).iter().any(|x| x == "\u{b1} 1.58e-5"), "{:?}", svg_texts(&heat));
+}
+
+#[test]
+fn long_titles_are_wrapped_to_fit_the_figure() {
+    let (dir, _keep) = out_dir("sweep");
+    let long = "a_results_file_with_a_name_long_enough_to_push_any_title_past_the_edge_of_a_figure";
+    let csv = write(&dir, &format!("{long}.csv"), &std::fs::read_to_string(grid_csv(&dir)).unwrap());
+    let out = dir.join("long_title.svg");
+    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    let t = svg_texts(&out);
+    let title: Vec<&String> = t
+        .iter()
+        .filter(|x| x.starts_with("sync_err_max over") || x.contains(long))
+        .filter(|x| !x.contains("figure by"))
+        .collect();
+    assert!(title.len() >= 2, "the title is not wrapped: {t:?}");
+    // The file name alone is 86 characters: it cannot share a line with much else.
+    assert!(title.iter().all(|l| l.chars().count() < 140), "{title:?}");
+}
+
+#[test]
+fn a_trace_figure_caption_names_the_row_and_the_parameters_that_vary() {
+    let sweep = syncsweep::sweep::Sweep::from_file(Path::new("sweeps/gains.toml")).unwrap();
+    let c = syncsweep::output::trace::row_caption(&sweep, 7);
+    let vals = sweep.assignment(7);
+    let kp = &vals[sweep.param_index("control.kp").unwrap()];
+    let kd = &vals[sweep.param_index("control.kd").unwrap()];
+    assert_eq!(
+        c,
+        format!("{}, row 7: control.kp = {kp} 1/s^2, control.kd = {kd} 1/s", sweep.file)
+    );
+    // The paper's sweep varies the scheme alone, a choice without a unit.
+    let paper = syncsweep::sweep::Sweep::from_file(Path::new("sweeps/paper.toml")).unwrap();
+    assert_eq!(
+        syncsweep::output::trace::row_caption(&paper, 1),
+        format!("{}, row 1: network.scheme = laplacian", paper.file)
+    );
 }

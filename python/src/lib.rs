@@ -562,13 +562,15 @@ fn py_value<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
     })
 }
 
-/// The key catalogue: one dict per key (`name`, `type`, `accepts`, `default`, `doc`); keys of
-/// the `[[robot_gains]]` and `[[disturbance]]` tables as `robot_gainsK.kp`, with K = 1.
+/// The key catalogue: one dict per key (`name`, `type`, `accepts`, `default`, `unit`, `doc`);
+/// keys of the `[[robot_gains]]`, `[[robot_plant]]` and `[[disturbance]]` tables as
+/// `robot_gainsK.kp`, with K = 1.
 #[pyfunction]
 fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     use syncsweep::sweep::spec;
     let mut defs = spec::catalogue();
     defs.extend(spec::robot_gains_defs(1));
+    defs.extend(spec::robot_plant_defs(1));
     defs.extend(spec::disturbance_defs(1));
     let list = PyList::empty(py);
     for d in defs {
@@ -578,6 +580,7 @@ fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         e.set_item("accepts", d.kind.expected())?;
         e.set_item("default", py_value(py, &d.default)?)?;
         e.set_item("doc", d.doc)?;
+        e.set_item("unit", d.unit)?;
         list.append(e)?;
     }
     Ok(list)

@@ -399,6 +399,8 @@ def test_keys_devices_and_help():
     assert keys["control.kp"]["type"] == "float64" and keys["control.kp"]["default"] == 100.0
     assert keys["network.topology"]["type"] == "dictionary"
     assert keys["initial.seed"]["default"] is None
+    assert keys["control.kp"]["unit"] == "1/s^2" and keys["network.topology"]["unit"] == ""
+    assert keys["robot_plant1.payload"]["unit"] == "kg"
     d = syncsweep.devices()
     assert d["cpu"]["lanes"] >= 1 and isinstance(d["gpus"], list)
     doc = syncsweep.run.__doc__

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use syncsweep::engine::{Engine, EngineChoice};
 use syncsweep::error::{Error, Result};
+use syncsweep::output::plots::{ColorScale, Spread};
 use syncsweep::output::trace::{Trace, TraceCsv};
 use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
@@ -161,7 +162,8 @@ struct TraceArgs {
     /// Keep every K-th sample.
     #[arg(long, default_value_t = 1)]
     every: usize,
-    /// Also draw the paper's Figs. 4-6 for this network into this folder (PNG).
+    /// Also draw the paper's Figs. 4-6 for this network into this folder (paths.png,
+    /// xy_time.png, errors.png, torques.png), titled with the row and its parameters.
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Also write an animation of the mechanisms moving (GIF).
@@ -170,7 +172,8 @@ struct TraceArgs {
     /// Frames of the animation.
     #[arg(long, default_value_t = 80)]
     frames: usize,
-    /// Overwrite an existing non-empty output.
+    /// Overwrite an existing non-empty output, figures and animation included (without it,
+    /// the trace refuses before simulating and leaves them).
     #[arg(long)]
     force: bool,
     #[command(flatten)]
@@ -195,10 +198,19 @@ struct PlotArgs {
     /// evaluations, one line per search.
     #[arg(long, conflicts_with_all = ["x", "y"])]
     convergence: bool,
+    /// The colour scale of a heatmap (the value axis of a line plot): auto is logarithmic
+    /// where the values are positive and span more than two decades, and the legend says so.
+    #[arg(long, default_value = "auto", value_parser = clap::builder::PossibleValuesParser::new(ColorScale::NAMES))]
+    color_scale: String,
+    /// Draw the spread of the ok rows beside each mean: error bars on a line plot, a second
+    /// line in a heatmap's cells (std: mean ± 1 standard deviation; iqr: first to third
+    /// quartile; minmax: smallest to largest).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(Spread::NAMES))]
+    spread: Option<String>,
     /// Overwrite an existing figure (without it, the plot refuses and leaves it).
     #[arg(long)]
     force: bool,
-    /// Output PNG.
+    /// Output figure: .png, or .svg for vector graphics.
     #[arg(short, long)]
     out: PathBuf,
 }
@@ -386,8 +398,23 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
     let engine = engine(&a.engine, &sweep)?;
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
+    refuse_overwrite(a.gif.as_deref(), a.force)?;
+    if let Some(dir) = &a.plot {
+        for f in syncsweep::output::plots::TRACE_FIGURES {
+            refuse_overwrite(Some(&dir.join(f)), a.force)?;
+        }
+    }
     let (trace, m) = engine.trace(&net, a.every)?;
     write_trace(&trace, &sweep, a.row, &engine, a.out.as_deref())?;
+    let label = syncsweep::output::plots::TraceLabel {
+        subtitle: syncsweep::output::trace::row_caption(&sweep, a.row),
+        made_by: format!(
+            "{}, row {}: made by {}",
+            sweep.file,
+            a.row,
+            engine.maker().describe()
+        ),
+    };
     eprintln!(
         "trace: row {}, {} samples, status {}, steps {}",
         a.row,
@@ -395,7 +422,7 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
         m.status.name(),
         m.steps
     );
-    draw_trace(&trace, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
+    draw_trace(&trace, &label, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -458,9 +485,15 @@ fn write_trace(
 }
 
 /// The figures and the animation asked for with `--plot` and `--gif`.
-fn draw_trace(trace: &Trace, plot: Option<&Path>, gif: Option<&Path>, frames: usize) -> Result<()> {
+fn draw_trace(
+    trace: &Trace,
+    label: &syncsweep::output::plots::TraceLabel,
+    plot: Option<&Path>,
+    gif: Option<&Path>,
+    frames: usize,
+) -> Result<()> {
     if let Some(dir) = plot {
-        let files = syncsweep::output::plots::plot_trace(trace, dir)?;
+        let files = syncsweep::output::plots::plot_trace_labelled(trace, dir, label)?;
         for f in files {
             eprintln!("trace: wrote {}", f.display());
         }
@@ -473,13 +506,21 @@ fn draw_trace(trace: &Trace, plot: Option<&Path>, gif: Option<&Path>, frames: us
 }
 
 fn plot(a: PlotArgs) -> Result<ExitCode> {
+    use syncsweep::output::plots::{plot_convergence, plot_sweep_styled, PlotStyle};
     refuse_overwrite(Some(&a.out), a.force)?;
+    let pick = |names: &[&str], v: &str| names.iter().position(|n| *n == v).unwrap();
+    let style = PlotStyle {
+        scale: [ColorScale::Auto, ColorScale::Linear, ColorScale::Log]
+            [pick(&ColorScale::NAMES, &a.color_scale)],
+        spread: a
+            .spread
+            .as_deref()
+            .map(|s| [Spread::Std, Spread::Iqr, Spread::MinMax][pick(&Spread::NAMES, s)]),
+    };
     match (a.convergence, &a.x, &a.color) {
-        (true, _, _) => {
-            syncsweep::output::plots::plot_convergence(&a.file, a.color.as_deref(), &a.out)?
-        }
+        (true, _, _) => plot_convergence(&a.file, a.color.as_deref(), &a.out)?,
         (false, Some(x), Some(color)) => {
-            syncsweep::output::plots::plot_sweep(&a.file, x, a.y.as_deref(), color, &a.out)?
+            plot_sweep_styled(&a.file, x, a.y.as_deref(), color, style, &a.out)?
         }
         _ => unreachable!("clap requires --x and --color without --convergence"),
     }

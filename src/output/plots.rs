@@ -1,9 +1,10 @@
 //! Figures: the paper's Figs. 4-6 for one traced network ([`plot_trace`]), an animation of the
 //! mechanisms ([`animate_trace`]) and plots of a sweep's result CSV ([`plot_sweep`]).
 //!
-//! Everything is drawn with `plotters` into PNG / GIF files. There are no system fonts on the
-//! machines this runs on, so DejaVu Sans is embedded (`assets/DejaVuSans.ttf`, licence beside it)
-//! and registered once as the `sans-serif` family; every text of every figure uses it.
+//! Everything is drawn with `plotters` into PNG or SVG files (by the extension; GIF for the
+//! animation). There are no system fonts on the machines this runs on, so DejaVu Sans is
+//! embedded (`assets/DejaVuSans.ttf`, licence beside it) and registered once as the
+//! `sans-serif` family; every text of every PNG uses it, and an SVG names the same family.
 //!
 //! What a trace figure draws is exactly what [`trace_series`] extracts from the [`Trace`], which
 //! is also what `Trace::write_csv` writes, so a figure shows what the trace CSV says.
@@ -19,12 +20,14 @@ mod trace_paths;
 mod workspace;
 
 pub use anim::{animate_trace, animation_frame};
-pub use sweep::{plot_convergence, plot_sweep};
+pub use sweep::{plot_convergence, plot_sweep, plot_sweep_styled, ColorScale, PlotStyle, Spread};
 pub use trace_errors::LOG_FLOOR;
-pub use trace_figs::{plot_trace, trace_series, TraceSeries};
+pub use trace_figs::{
+    plot_trace, plot_trace_labelled, trace_series, TraceLabel, TraceSeries, TRACE_FIGURES,
+};
 pub use workspace::{workspace_contains, workspace_outline};
 
-use plotters::style::{FontStyle, HSLColor, RGBColor};
+use plotters::style::{FontStyle, HSLColor, IntoFont, RGBColor};
 use std::fmt;
 
 /// Size of every PNG figure (width, height) in pixels.
@@ -51,6 +54,154 @@ pub fn register_embedded_font() {
             }
         }
     });
+}
+
+/// The file format of a figure, chosen by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// `.png`: a bitmap of [`FIG_SIZE`] pixels.
+    Png,
+    /// `.svg`: vector graphics of the same size, for papers (convert to PDF with any SVG tool).
+    Svg,
+}
+
+impl Format {
+    /// The format `path`'s extension names; an error naming the file and the extensions
+    /// that work otherwise.
+    pub fn of(path: &std::path::Path) -> Result<Format, PlotError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("png") => Ok(Format::Png),
+            Some("svg") => Ok(Format::Svg),
+            other => Err(PlotError(format!(
+                "{}: a figure is written as .png or .svg (by the extension), not {}; \
+                 e.g. -o fig.png or -o fig.svg",
+                path.display(),
+                match other {
+                    Some(e) => format!(".{e}"),
+                    None => "a name without an extension".to_string(),
+                }
+            ))),
+        }
+    }
+
+    /// The extension, without its dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+/// Draws one figure of [`FIG_SIZE`] into `$out` in `$format`: a white page, the foot line
+/// `$foot` (what made it) along its bottom edge, and `$body` (an expression over the drawing
+/// area `$area`, generic over the backend) above it. Written as a macro because the body is
+/// instantiated once per backend.
+macro_rules! render {
+    ($format:expr, $out:expr, $foot:expr, |$area:ident| $body:expr) => {{
+        let out: &std::path::Path = $out;
+        let result: $crate::output::plots::DrawResult = match $format {
+            $crate::output::plots::Format::Png => (|| {
+                let root = plotters::prelude::BitMapBackend::new(out, $crate::output::plots::FIG_SIZE)
+                    .into_drawing_area();
+                let $area = &$crate::output::plots::page(&root, $foot)?;
+                $body?;
+                root.present()?;
+                Ok(())
+            })(),
+            $crate::output::plots::Format::Svg => (|| {
+                let root = plotters::prelude::SVGBackend::new(out, $crate::output::plots::FIG_SIZE)
+                    .into_drawing_area();
+                let $area = &$crate::output::plots::page(&root, $foot)?;
+                $body?;
+                root.present()?;
+                Ok(())
+            })(),
+        };
+        result.map_err(|e| $crate::output::plots::PlotError::drawing(out, e))
+    }};
+}
+pub(crate) use render;
+
+/// Fills the page white, writes `foot` small and grey along its bottom edge, and returns the
+/// area above it, inside the margins.
+pub(crate) fn page<DB>(
+    root: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    foot: &str,
+) -> DrawResult<plotters::drawing::DrawingArea<DB, plotters::coord::Shift>>
+where
+    DB: plotters::prelude::DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    root.fill(&WHITE)?;
+    let (w, h) = root.dim_in_pixel();
+    let style = (FONT, 12)
+        .into_font()
+        .color(&RGBColor(110, 110, 110))
+        .pos(Pos::new(HPos::Right, VPos::Bottom));
+    root.draw(&Text::new(
+        fit_line(root, foot, 12, w.saturating_sub(16)),
+        (w as i32 - 8, h as i32 - 4),
+        style,
+    ))?;
+    let (body, _) = root.split_vertically(h.saturating_sub(18));
+    Ok(body.margin(6, 0, 8, 8))
+}
+
+/// `text` cut at a word, with an ellipsis, so that it fits `width` pixels at `size`.
+pub(crate) fn fit_line<DB: plotters::prelude::DrawingBackend>(
+    area: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    size: u32,
+    width: u32,
+) -> String {
+    let font: plotters::style::TextStyle = (FONT, size).into_font().into();
+    let fits = |t: &str| {
+        area.estimate_text_size(t, &font)
+            .map(|(w, _)| w <= width)
+            .unwrap_or(true)
+    };
+    if fits(text) {
+        return text.to_string();
+    }
+    let mut words: Vec<&str> = text.split(' ').collect();
+    while words.len() > 1 {
+        words.pop();
+        let t = format!("{} ...", words.join(" "));
+        if fits(&t) {
+            return t;
+        }
+    }
+    text.to_string()
+}
+
+/// `text` in lines that each fit `width` pixels at `size`, broken at spaces (a word longer than
+/// the width gets a line of its own).
+pub(crate) fn wrap_lines<DB: plotters::prelude::DrawingBackend>(
+    area: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    size: u32,
+    width: u32,
+) -> Vec<String> {
+    let font: plotters::style::TextStyle = (FONT, size).into_font().into();
+    let w = |t: &str| area.estimate_text_size(t, &font).map(|s| s.0).unwrap_or(0);
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(l) if w(&format!("{l} {word}")) <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// Why a figure could not be made. The message names the file (and the column, where there is

@@ -31,6 +31,15 @@ pub struct Maker {
 }
 
 impl Maker {
+    /// `syncsweep 0.1.0 (commit abc1234), engine cpu, precision f64`: what a figure's foot says
+    /// made its data.
+    pub fn describe(&self) -> String {
+        format!(
+            "syncsweep {} (commit {}), engine {}, precision {}",
+            self.version, self.commit, self.engine, self.precision
+        )
+    }
+
     /// This build, running `engine` at `precision`.
     pub fn this_build(engine: &str, precision: &str) -> Self {
         Maker {

@@ -63,3 +63,31 @@ impl TraceCsv for Trace {
         Ok(())
     }
 }
+
+/// The subtitle of a trace's figures: the sweep file, the row, and the values of the parameters
+/// that vary over the sweep (those that tell this row from the others), with their units:
+/// `sweeps/gains.toml, row 7: control.kp = 100 1/s^2, control.kd = 20 1/s`.
+pub fn row_caption(sweep: &crate::sweep::Sweep, row: u64) -> String {
+    use crate::sweep::spec::{column_unit, Values};
+    let values = sweep.assignment(row);
+    let columns = sweep.columns();
+    let varies = |i: usize| match sweep.params.get(i) {
+        Some(p) => !matches!(p.values, Values::Fixed(_)),
+        None => true, // sweep.replicate
+    };
+    let parts: Vec<String> = columns
+        .iter()
+        .zip(&values)
+        .enumerate()
+        .filter(|(i, _)| varies(*i))
+        .map(|(_, (c, v))| match column_unit(c) {
+            Some(u) if u != "1" => format!("{c} = {v} {u}"),
+            _ => format!("{c} = {v}"),
+        })
+        .collect();
+    if parts.is_empty() {
+        format!("{}, row {row}", sweep.file)
+    } else {
+        format!("{}, row {row}: {}", sweep.file, parts.join(", "))
+    }
+}

@@ -59,8 +59,47 @@ pub struct ParamDef {
     pub kind: Kind,
     /// Its value when the file does not give one.
     pub default: Value,
-    /// Unit and meaning, for the docs and error messages.
+    /// Unit of its values, as axes and tables write it (`1/s^2`, `N m`; `1` for a ratio; empty
+    /// for names, choices, flags, indices and seeds).
+    pub unit: &'static str,
+    /// Meaning, for the docs and error messages.
     pub doc: &'static str,
+}
+
+impl ParamDef {
+    /// The column's name with its unit, as figure axes label it: `control.kp (1/s^2)`; the bare
+    /// name where there is no unit.
+    pub fn label(&self) -> String {
+        with_unit(&self.name, self.unit)
+    }
+}
+
+/// `name (unit)`, or `name` for an empty unit.
+fn with_unit(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} ({unit})")
+    }
+}
+
+/// The unit of a results column: a catalogue key's or a metric's (`METRIC_COLUMNS`); `None`
+/// for any other column (`row`, `status`, `sweep.replicate`, ...) or a unitless one.
+pub fn column_unit(column: &str) -> Option<&'static str> {
+    let unit = match crate::physics::metrics::METRIC_COLUMNS
+        .iter()
+        .find(|c| c.name == column)
+    {
+        Some(c) => c.unit,
+        None => lookup(column)?.unit,
+    };
+    (!unit.is_empty()).then_some(unit)
+}
+
+/// A results column's name with its unit, as figure axes and colour bars label it:
+/// `sync_time (s)`, `control.kp (1/s^2)`; the bare name where there is none.
+pub fn column_label(column: &str) -> String {
+    with_unit(column, column_unit(column).unwrap_or(""))
 }
 
 /// Names of the control laws.
@@ -133,11 +172,12 @@ pub const SWEEP_KEYS: [SweepKey; 6] = [
     },
 ];
 
-fn def(name: &str, kind: Kind, default: Value, doc: &'static str) -> ParamDef {
+fn def(name: &str, kind: Kind, default: Value, unit: &'static str, doc: &'static str) -> ParamDef {
     ParamDef {
         name: name.to_string(),
         kind,
         default,
+        unit,
         doc,
     }
 }
@@ -169,12 +209,12 @@ impl Key {
 macro_rules! catalogue {
     (
         fixed {
-            $( $key:ident = $name:literal, $kind:expr, $default:expr, $doc:literal; )*
+            $( $key:ident = $name:literal, $kind:expr, $default:expr, $unit:literal, $doc:literal; )*
         }
         $(
             $(#[$meta:meta])*
             table $table:literal => $defs:ident, $keys:ident {
-                $( $tkey:ident = $field:literal, $tkind:expr, $tdefault:expr, $tdoc:literal; )*
+                $( $tkey:ident = $field:literal, $tkind:expr, $tdefault:expr, $tunit:literal, $tdoc:literal; )*
             }
         )*
     ) => {
@@ -202,7 +242,7 @@ macro_rules! catalogue {
             use Bound::*;
             use Kind::*;
             use Value::{Bool as B, Int as I, Num as N, Str as S};
-            vec![$(def($name, $kind, $default, $doc)),*]
+            vec![$(def($name, $kind, $default, $unit, $doc)),*]
         }
 
         $(
@@ -210,7 +250,7 @@ macro_rules! catalogue {
             pub fn $defs(k: usize) -> Vec<ParamDef> {
                 #[allow(unused_imports)] // each table uses some of them
                 use {Bound::*, Kind::*, Value::{Int as I, Num as N}};
-                vec![$(def(&Key::$tkey(k).name(), $tkind, $tdefault, $tdoc)),*]
+                vec![$(def(&Key::$tkey(k).name(), $tkind, $tdefault, $tunit, $tdoc)),*]
             }
 
             #[doc = concat!(
@@ -242,224 +282,224 @@ macro_rules! catalogue {
 }
 
 // The catalogue: one line per key (typed name = dotted name, what it accepts, default, unit
-// and meaning). The order of the fixed keys is the canonical order of CSV columns and rows.
+// and meaning; the unit is empty for names, choices, flags, indices and seeds). The order of the fixed keys is the canonical order of CSV columns and rows.
 catalogue! {
     fixed {
-        ROBOT_M1 = "robot.m1", Real(Pos), N(0.91), "mass of link 1 (kg)";
-        ROBOT_M2 = "robot.m2", Real(Pos), N(0.28), "mass of link 2 (kg)";
-        ROBOT_M3 = "robot.m3", Real(Pos), N(0.38), "mass of link 3 (kg)";
-        ROBOT_M4 = "robot.m4", Real(Pos), N(0.38), "mass of link 4 (kg)";
-        ROBOT_L1 = "robot.l1", Real(Pos), N(0.08), "length of link 1 (m)";
-        ROBOT_L2 = "robot.l2", Real(Pos), N(0.10), "length of link 2 (m)";
-        ROBOT_L3 = "robot.l3", Real(Pos), N(0.25), "length of link 3 (m)";
-        ROBOT_L4 = "robot.l4", Real(Pos), N(0.25), "length of link 4 (m)";
-        ROBOT_L5 = "robot.l5", Real(Pos), N(0.25), "base length |AE| (m)";
-        ROBOT_LC1 = "robot.lc1", Real(NonNeg), N(0.006), "joint-to-COM distance of link 1 (m)";
-        ROBOT_LC2 = "robot.lc2", Real(NonNeg), N(0.028), "joint-to-COM distance of link 2 (m)";
-        ROBOT_LC3 = "robot.lc3", Real(NonNeg), N(0.125), "joint-to-COM distance of link 3 (m)";
-        ROBOT_LC4 = "robot.lc4", Real(NonNeg), N(0.125), "joint-to-COM distance of link 4 (m)";
+        ROBOT_M1 = "robot.m1", Real(Pos), N(0.91), "kg", "mass of link 1";
+        ROBOT_M2 = "robot.m2", Real(Pos), N(0.28), "kg", "mass of link 2";
+        ROBOT_M3 = "robot.m3", Real(Pos), N(0.38), "kg", "mass of link 3";
+        ROBOT_M4 = "robot.m4", Real(Pos), N(0.38), "kg", "mass of link 4";
+        ROBOT_L1 = "robot.l1", Real(Pos), N(0.08), "m", "length of link 1";
+        ROBOT_L2 = "robot.l2", Real(Pos), N(0.10), "m", "length of link 2";
+        ROBOT_L3 = "robot.l3", Real(Pos), N(0.25), "m", "length of link 3";
+        ROBOT_L4 = "robot.l4", Real(Pos), N(0.25), "m", "length of link 4";
+        ROBOT_L5 = "robot.l5", Real(Pos), N(0.25), "m", "base length |AE|";
+        ROBOT_LC1 = "robot.lc1", Real(NonNeg), N(0.006), "m", "joint-to-COM distance of link 1";
+        ROBOT_LC2 = "robot.lc2", Real(NonNeg), N(0.028), "m", "joint-to-COM distance of link 2";
+        ROBOT_LC3 = "robot.lc3", Real(NonNeg), N(0.125), "m", "joint-to-COM distance of link 3";
+        ROBOT_LC4 = "robot.lc4", Real(NonNeg), N(0.125), "m", "joint-to-COM distance of link 4";
         ROBOT_I1 = "robot.i1", Real(NonNeg), N(0.000847),
-            "inertia of link 1 about its COM (kg m^2)";
+            "kg m^2", "inertia of link 1 about its COM";
         ROBOT_I2 = "robot.i2", Real(NonNeg), N(0.000630),
-            "inertia of link 2 about its COM (kg m^2)";
+            "kg m^2", "inertia of link 2 about its COM";
         ROBOT_I3 = "robot.i3", Real(NonNeg), N(0.004002),
-            "inertia of link 3 about its COM (kg m^2)";
+            "kg m^2", "inertia of link 3 about its COM";
         ROBOT_I4 = "robot.i4", Real(NonNeg), N(0.004002),
-            "inertia of link 4 about its COM (kg m^2)";
-        ROBOT_G = "robot.g", Real(Any), N(9.81), "gravity along -y (m/s^2)";
-        TRAJECTORY_CENTER_X = "trajectory.center_x", Real(Any), N(0.14), "circle centre x (m)";
-        TRAJECTORY_CENTER_Y = "trajectory.center_y", Real(Any), N(0.21), "circle centre y (m)";
-        TRAJECTORY_RADIUS = "trajectory.radius", Real(NonNeg), N(0.053), "circle radius (m)";
-        TRAJECTORY_T_FINAL = "trajectory.t_final", Real(Pos), N(4.0), "time to go once round (s)";
-        NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "number of robots N";
-        NETWORK_SCHEME = "network.scheme", Choice(SCHEMES), S("laplacian"), "coupling scheme";
+            "kg m^2", "inertia of link 4 about its COM";
+        ROBOT_G = "robot.g", Real(Any), N(9.81), "m/s^2", "gravity along -y";
+        TRAJECTORY_CENTER_X = "trajectory.center_x", Real(Any), N(0.14), "m", "circle centre x";
+        TRAJECTORY_CENTER_Y = "trajectory.center_y", Real(Any), N(0.21), "m", "circle centre y";
+        TRAJECTORY_RADIUS = "trajectory.radius", Real(NonNeg), N(0.053), "m", "circle radius";
+        TRAJECTORY_T_FINAL = "trajectory.t_final", Real(Pos), N(4.0), "s", "time to go once round";
+        NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "1", "number of robots N";
+        NETWORK_SCHEME = "network.scheme", Choice(SCHEMES), S("laplacian"), "", "coupling scheme";
         NETWORK_TOPOLOGY = "network.topology", Choice(TOPOLOGIES), S("ring"),
-            "graph of the laplacian scheme";
-        NETWORK_COUPLING = "network.coupling", Real(Any), N(1.0), "coupling strength c (1)";
-        NETWORK_K = "network.k", Int(0, 1 << 20), I(2), "small_world: neighbours per node (even)";
+            "", "graph of the laplacian scheme";
+        NETWORK_COUPLING = "network.coupling", Real(Any), N(1.0), "1", "coupling strength c";
+        NETWORK_K = "network.k", Int(0, 1 << 20), I(2), "1", "small_world: neighbours per node (even)";
         NETWORK_P = "network.p", Real(Unit), N(0.1),
-            "small_world rewiring / random link probability";
+            "1", "small_world rewiring / random link probability";
         NETWORK_GRAPH_SEED = "network.graph_seed", Int(0, i64::MAX), I(1),
-            "random stream of small_world/random graphs";
+            "", "random stream of small_world/random graphs";
         NETWORK_ADJACENCY = "network.adjacency", Matrix, Value::Unset,
-            "custom: N x N adjacency, rows listen to columns";
-        CONTROL_LAW = "control.law", Choice(LAWS), S("computed_torque"), "control law";
-        CONTROL_KP = "control.kp", Real(NonNeg), N(100.0), "proportional gain, both joints";
-        CONTROL_KD = "control.kd", Real(NonNeg), N(20.0), "derivative gain, both joints";
-        CONTROL_KP1 = "control.kp1", Real(NonNeg), Value::Unset, "joint-1 Kp (default control.kp)";
-        CONTROL_KP2 = "control.kp2", Real(NonNeg), Value::Unset, "joint-2 Kp (default control.kp)";
-        CONTROL_KD1 = "control.kd1", Real(NonNeg), Value::Unset, "joint-1 Kd (default control.kd)";
-        CONTROL_KD2 = "control.kd2", Real(NonNeg), Value::Unset, "joint-2 Kd (default control.kd)";
-        CONTROL_WRAP_ERRORS = "control.wrap_errors", Flag, B(false), "wrap errors into (-pi, pi]";
-        INTEGRATOR_METHOD = "integrator.method", Choice(METHODS), S("ode3"), "integration method";
+            "", "custom: N x N adjacency, rows listen to columns";
+        CONTROL_LAW = "control.law", Choice(LAWS), S("computed_torque"), "", "control law";
+        CONTROL_KP = "control.kp", Real(NonNeg), N(100.0), "1/s^2", "proportional gain, both joints";
+        CONTROL_KD = "control.kd", Real(NonNeg), N(20.0), "1/s", "derivative gain, both joints";
+        CONTROL_KP1 = "control.kp1", Real(NonNeg), Value::Unset, "1/s^2", "joint-1 Kp (default control.kp)";
+        CONTROL_KP2 = "control.kp2", Real(NonNeg), Value::Unset, "1/s^2", "joint-2 Kp (default control.kp)";
+        CONTROL_KD1 = "control.kd1", Real(NonNeg), Value::Unset, "1/s", "joint-1 Kd (default control.kd)";
+        CONTROL_KD2 = "control.kd2", Real(NonNeg), Value::Unset, "1/s", "joint-2 Kd (default control.kd)";
+        CONTROL_WRAP_ERRORS = "control.wrap_errors", Flag, B(false), "", "wrap errors into (-pi, pi]";
+        INTEGRATOR_METHOD = "integrator.method", Choice(METHODS), S("ode3"), "", "integration method";
         INTEGRATOR_DT = "integrator.dt", Real(Pos), N(0.01),
-            "step; dopri5: initial and largest step (s)";
-        INTEGRATOR_DURATION = "integrator.duration", Real(Pos), N(4.0), "simulated time (s)";
+            "s", "step; dopri5: initial and largest step";
+        INTEGRATOR_DURATION = "integrator.duration", Real(Pos), N(4.0), "s", "simulated time";
         INTEGRATOR_RTOL = "integrator.rtol", Real(Pos), N(1e-9),
-            "dopri5 relative tolerance (the GPU engine takes >= 1e-5)";
+            "1", "dopri5 relative tolerance (the GPU engine takes >= 1e-5)";
         INTEGRATOR_ATOL = "integrator.atol", Real(Pos), N(1e-12),
-            "dopri5 absolute tolerance (rad, rad/s; the GPU engine takes >= 1e-7)";
+            "rad, rad/s", "dopri5 absolute tolerance (the GPU engine takes >= 1e-7)";
         INITIAL_KIND = "initial.kind", Choice(INITIAL_KINDS), S("paper"),
-            "paper (Table II), random, explicit";
+            "", "paper (Table II), random, explicit";
         INITIAL_Q_MIN = "initial.q_min", Real(Any), N(0.0),
-            "random: lower bound of each angle (rad)";
+            "rad", "random: lower bound of each angle";
         INITIAL_Q_MAX = "initial.q_max", Real(Any), N(2.0 * PI),
-            "random: upper bound of each angle (rad)";
+            "rad", "random: upper bound of each angle";
         INITIAL_QD_MIN = "initial.qd_min", Real(Any), N(0.0),
-            "random: lower bound of each velocity (rad/s)";
+            "rad/s", "random: lower bound of each velocity";
         INITIAL_QD_MAX = "initial.qd_max", Real(Any), N(0.0),
-            "random: upper bound of each velocity (rad/s)";
+            "rad/s", "random: upper bound of each velocity";
         INITIAL_SEED = "initial.seed", Int(0, i64::MAX), Value::Unset,
-            "random: stream (default: from sweep.seed and, by seed_by, the row or the replicate)";
+            "", "random: stream (default: from sweep.seed and, by seed_by, the row or the replicate)";
         INITIAL_SEED_BY = "initial.seed_by", Choice(SEED_BY), S("row"),
-            "random: what the default stream follows: row (every row its own start) or replicate (every row of a replicate the same start: common random numbers)";
-        INITIAL_Q = "initial.q", Matrix, Value::Unset, "explicit: N x 2 angles (rad)";
+            "", "random: what the default stream follows: row (every row its own start) or replicate (every row of a replicate the same start: common random numbers)";
+        INITIAL_Q = "initial.q", Matrix, Value::Unset, "rad", "explicit: N x 2 angles";
         INITIAL_QD = "initial.qd", Matrix, Value::Unset,
-            "explicit: N x 2 velocities (rad/s), default 0";
-        METRICS_EPS_SYNC = "metrics.eps_sync", Real(Pos), N(1e-3), "synchronisation threshold (m)";
-        METRICS_EPS_TRACK = "metrics.eps_track", Real(Pos), N(1e-3), "tracking threshold (m)";
-        METRICS_T_FROM = "metrics.t_from", Real(NonNeg), N(0.0), "metric window start (s)";
+            "rad/s", "explicit: N x 2 velocities, default 0";
+        METRICS_EPS_SYNC = "metrics.eps_sync", Real(Pos), N(1e-3), "m", "synchronisation threshold";
+        METRICS_EPS_TRACK = "metrics.eps_track", Real(Pos), N(1e-3), "m", "tracking threshold";
+        METRICS_T_FROM = "metrics.t_from", Real(NonNeg), N(0.0), "s", "metric window start";
         METRICS_T_TO = "metrics.t_to", Real(NonNeg), N(f64::INFINITY),
-            "metric window end (s), inf = the end";
+            "s", "metric window end, inf = the end";
         METRICS_SPEED_LIMIT = "metrics.speed_limit", Real(Pos), N(1e3),
-            "joint speed counted as diverged (rad/s)";
+            "rad/s", "joint speed counted as diverged";
         METRICS_SINGULAR_TOL = "metrics.singular_tol", Real(NonNeg), N(1e-6),
-            "|sin(theta3 - theta4)| counted as singular";
+            "1", "|sin(theta3 - theta4)| counted as singular";
         PLANT_MODE = "plant.mode", Choice(PLANT_MODES), S("auto"),
-            "auto: the plant mode (MODEL.md 9) where a plant, actuator or sensing value is not \
+            "", "auto: the plant mode (MODEL.md 9) where a plant, actuator or sensing value is not \
              neutral; plant: always; exact: never";
         PLANT_MASS_SCALE = "plant.mass_scale", Real(Pos), N(1.0),
-            "plant / model mass of every link (1)";
+            "1", "plant / model mass of every link";
         PLANT_MASS_SCALE1 = "plant.mass_scale1", Real(Pos), Value::Unset,
-            "link-1 mass factor (default plant.mass_scale)";
+            "1", "link-1 mass factor (default plant.mass_scale)";
         PLANT_MASS_SCALE2 = "plant.mass_scale2", Real(Pos), Value::Unset,
-            "link-2 mass factor (default plant.mass_scale)";
+            "1", "link-2 mass factor (default plant.mass_scale)";
         PLANT_MASS_SCALE3 = "plant.mass_scale3", Real(Pos), Value::Unset,
-            "link-3 mass factor (default plant.mass_scale)";
+            "1", "link-3 mass factor (default plant.mass_scale)";
         PLANT_MASS_SCALE4 = "plant.mass_scale4", Real(Pos), Value::Unset,
-            "link-4 mass factor (default plant.mass_scale)";
+            "1", "link-4 mass factor (default plant.mass_scale)";
         PLANT_MASS_SPREAD = "plant.mass_spread", Real(Unit), N(0.0),
-            "per-robot, per-link relative spread of mass_scale (1)";
+            "1", "per-robot, per-link relative spread of mass_scale";
         PLANT_LC_SCALE = "plant.lc_scale", Real(Pos), N(1.0),
-            "plant / model joint-to-COM distance of every link (1)";
+            "1", "plant / model joint-to-COM distance of every link";
         PLANT_LC_SCALE1 = "plant.lc_scale1", Real(Pos), Value::Unset,
-            "link-1 COM distance factor (default plant.lc_scale)";
+            "1", "link-1 COM distance factor (default plant.lc_scale)";
         PLANT_LC_SCALE2 = "plant.lc_scale2", Real(Pos), Value::Unset,
-            "link-2 COM distance factor (default plant.lc_scale)";
+            "1", "link-2 COM distance factor (default plant.lc_scale)";
         PLANT_LC_SCALE3 = "plant.lc_scale3", Real(Pos), Value::Unset,
-            "link-3 COM distance factor (default plant.lc_scale)";
+            "1", "link-3 COM distance factor (default plant.lc_scale)";
         PLANT_LC_SCALE4 = "plant.lc_scale4", Real(Pos), Value::Unset,
-            "link-4 COM distance factor (default plant.lc_scale)";
+            "1", "link-4 COM distance factor (default plant.lc_scale)";
         PLANT_LC_SPREAD = "plant.lc_spread", Real(Unit), N(0.0),
-            "per-robot, per-link relative spread of lc_scale (1)";
+            "1", "per-robot, per-link relative spread of lc_scale";
         PLANT_INERTIA_SCALE = "plant.inertia_scale", Real(Pos), N(1.0),
-            "plant / model inertia of every link (1)";
+            "1", "plant / model inertia of every link";
         PLANT_INERTIA_SCALE1 = "plant.inertia_scale1", Real(Pos), Value::Unset,
-            "link-1 inertia factor (default plant.inertia_scale)";
+            "1", "link-1 inertia factor (default plant.inertia_scale)";
         PLANT_INERTIA_SCALE2 = "plant.inertia_scale2", Real(Pos), Value::Unset,
-            "link-2 inertia factor (default plant.inertia_scale)";
+            "1", "link-2 inertia factor (default plant.inertia_scale)";
         PLANT_INERTIA_SCALE3 = "plant.inertia_scale3", Real(Pos), Value::Unset,
-            "link-3 inertia factor (default plant.inertia_scale)";
+            "1", "link-3 inertia factor (default plant.inertia_scale)";
         PLANT_INERTIA_SCALE4 = "plant.inertia_scale4", Real(Pos), Value::Unset,
-            "link-4 inertia factor (default plant.inertia_scale)";
+            "1", "link-4 inertia factor (default plant.inertia_scale)";
         PLANT_INERTIA_SPREAD = "plant.inertia_spread", Real(Unit), N(0.0),
-            "per-robot, per-link relative spread of inertia_scale (1)";
-        PLANT_PAYLOAD = "plant.payload", Real(NonNeg), N(0.0), "payload at P (kg)";
+            "1", "per-robot, per-link relative spread of inertia_scale";
+        PLANT_PAYLOAD = "plant.payload", Real(NonNeg), N(0.0), "kg", "payload at P";
         PLANT_PAYLOAD_SPREAD = "plant.payload_spread", Real(Unit), N(0.0),
-            "per-robot relative spread of the payload (1)";
+            "1", "per-robot relative spread of the payload";
         PLANT_VISCOUS = "plant.viscous", Real(NonNeg), N(0.0),
-            "viscous friction b_v of both actuated joints (N m s/rad)";
+            "N m s/rad", "viscous friction b_v of both actuated joints";
         PLANT_VISCOUS_SPREAD = "plant.viscous_spread", Real(Unit), N(0.0),
-            "per-robot, per-joint relative spread of viscous (1)";
+            "1", "per-robot, per-joint relative spread of viscous";
         PLANT_COULOMB = "plant.coulomb", Real(NonNeg), N(0.0),
-            "Coulomb friction tau_c of both actuated joints (N m)";
+            "N m", "Coulomb friction tau_c of both actuated joints";
         PLANT_COULOMB_SPREAD = "plant.coulomb_spread", Real(Unit), N(0.0),
-            "per-robot, per-joint relative spread of coulomb (1)";
+            "1", "per-robot, per-joint relative spread of coulomb";
         PLANT_V_EPS = "plant.v_eps", Real(Pos), N(0.01),
-            "velocity of the tanh Coulomb smoothing (rad/s)";
+            "rad/s", "velocity of the tanh Coulomb smoothing";
         PLANT_SEED = "plant.seed", Int(0, i64::MAX), I(0),
-            "stream of the per-robot draws and the sensor noise";
+            "", "stream of the per-robot draws and the sensor noise";
         ACTUATOR_TAU_MAX = "actuator.tau_max", Real(NonNeg), N(f64::INFINITY),
-            "torque limit of both actuated joints (N m), inf = none";
+            "N m", "torque limit of both actuated joints, inf = none";
         CONTROL_SAMPLE_STEPS = "control.sample_steps", Int(1, 1 << 20), I(1),
-            "plant mode: control period Ts = sample_steps * dt, in integrator steps (dopri5: in dt)";
+            "1", "plant mode: control period Ts = sample_steps * dt, in integrator steps (dopri5: in dt)";
         SENSING_SIGMA_Q = "sensing.sigma_q", Real(NonNeg), N(0.0),
-            "standard deviation of the angle noise (rad)";
+            "rad", "standard deviation of the angle noise";
         SENSING_SIGMA_QD = "sensing.sigma_qd", Real(NonNeg), N(0.0),
-            "standard deviation of the velocity noise (rad/s)";
+            "rad/s", "standard deviation of the velocity noise";
         SENSING_ENCODER = "sensing.encoder", Real(NonNeg), N(0.0),
-            "encoder resolution delta_q (rad), 0 = none";
+            "rad", "encoder resolution delta_q, 0 = none";
         SENSING_DELAY = "sensing.delay", Int(0, 1 << 16), I(0),
-            "delay of the neighbours' states (control periods)";
+            "1", "delay of the neighbours' states (control periods)";
     }
     /// Catalogue entries of the `k`-th (1-based) `[[robot_gains]]` table: one robot's own gains.
     table "robot_gains" => robot_gains_defs, robot_gains_keys {
-        robot_gains_robot = "robot", Int(1, 1024), I(1), "robot (1-based)";
-        robot_gains_kp = "kp", Real(NonNeg), Value::Unset, "its Kp, both joints";
-        robot_gains_kd = "kd", Real(NonNeg), Value::Unset, "its Kd, both joints";
+        robot_gains_robot = "robot", Int(1, 1024), I(1), "", "robot (1-based)";
+        robot_gains_kp = "kp", Real(NonNeg), Value::Unset, "1/s^2", "its Kp, both joints";
+        robot_gains_kd = "kd", Real(NonNeg), Value::Unset, "1/s", "its Kd, both joints";
     }
     /// Catalogue entries of the `k`-th (1-based) `[[robot_plant]]` table: one robot's own
     /// plant (MODEL.md 9), each key unset = the network-wide value.
     table "robot_plant" => robot_plant_defs, robot_plant_keys {
-        robot_plant_robot = "robot", Int(1, 1024), I(1), "robot (1-based)";
+        robot_plant_robot = "robot", Int(1, 1024), I(1), "", "robot (1-based)";
         robot_plant_mass_scale = "mass_scale", Real(Pos), Value::Unset,
-            "its plant.mass_scale (1)";
+            "1", "its plant.mass_scale";
         robot_plant_mass_scale1 = "mass_scale1", Real(Pos), Value::Unset,
-            "its link-1 mass factor (1)";
+            "1", "its link-1 mass factor";
         robot_plant_mass_scale2 = "mass_scale2", Real(Pos), Value::Unset,
-            "its link-2 mass factor (1)";
+            "1", "its link-2 mass factor";
         robot_plant_mass_scale3 = "mass_scale3", Real(Pos), Value::Unset,
-            "its link-3 mass factor (1)";
+            "1", "its link-3 mass factor";
         robot_plant_mass_scale4 = "mass_scale4", Real(Pos), Value::Unset,
-            "its link-4 mass factor (1)";
+            "1", "its link-4 mass factor";
         robot_plant_mass_spread = "mass_spread", Real(Unit), Value::Unset,
-            "its plant.mass_spread (1)";
-        robot_plant_lc_scale = "lc_scale", Real(Pos), Value::Unset, "its plant.lc_scale (1)";
+            "1", "its plant.mass_spread";
+        robot_plant_lc_scale = "lc_scale", Real(Pos), Value::Unset, "1", "its plant.lc_scale";
         robot_plant_lc_scale1 = "lc_scale1", Real(Pos), Value::Unset,
-            "its link-1 COM distance factor (1)";
+            "1", "its link-1 COM distance factor";
         robot_plant_lc_scale2 = "lc_scale2", Real(Pos), Value::Unset,
-            "its link-2 COM distance factor (1)";
+            "1", "its link-2 COM distance factor";
         robot_plant_lc_scale3 = "lc_scale3", Real(Pos), Value::Unset,
-            "its link-3 COM distance factor (1)";
+            "1", "its link-3 COM distance factor";
         robot_plant_lc_scale4 = "lc_scale4", Real(Pos), Value::Unset,
-            "its link-4 COM distance factor (1)";
+            "1", "its link-4 COM distance factor";
         robot_plant_lc_spread = "lc_spread", Real(Unit), Value::Unset,
-            "its plant.lc_spread (1)";
+            "1", "its plant.lc_spread";
         robot_plant_inertia_scale = "inertia_scale", Real(Pos), Value::Unset,
-            "its plant.inertia_scale (1)";
+            "1", "its plant.inertia_scale";
         robot_plant_inertia_scale1 = "inertia_scale1", Real(Pos), Value::Unset,
-            "its link-1 inertia factor (1)";
+            "1", "its link-1 inertia factor";
         robot_plant_inertia_scale2 = "inertia_scale2", Real(Pos), Value::Unset,
-            "its link-2 inertia factor (1)";
+            "1", "its link-2 inertia factor";
         robot_plant_inertia_scale3 = "inertia_scale3", Real(Pos), Value::Unset,
-            "its link-3 inertia factor (1)";
+            "1", "its link-3 inertia factor";
         robot_plant_inertia_scale4 = "inertia_scale4", Real(Pos), Value::Unset,
-            "its link-4 inertia factor (1)";
+            "1", "its link-4 inertia factor";
         robot_plant_inertia_spread = "inertia_spread", Real(Unit), Value::Unset,
-            "its plant.inertia_spread (1)";
-        robot_plant_payload = "payload", Real(NonNeg), Value::Unset, "its payload at P (kg)";
+            "1", "its plant.inertia_spread";
+        robot_plant_payload = "payload", Real(NonNeg), Value::Unset, "kg", "its payload at P";
         robot_plant_payload_spread = "payload_spread", Real(Unit), Value::Unset,
-            "its plant.payload_spread (1)";
+            "1", "its plant.payload_spread";
         robot_plant_viscous = "viscous", Real(NonNeg), Value::Unset,
-            "its viscous friction, both joints (N m s/rad)";
+            "N m s/rad", "its viscous friction, both joints";
         robot_plant_viscous_spread = "viscous_spread", Real(Unit), Value::Unset,
-            "its plant.viscous_spread (1)";
+            "1", "its plant.viscous_spread";
         robot_plant_coulomb = "coulomb", Real(NonNeg), Value::Unset,
-            "its Coulomb friction, both joints (N m)";
+            "N m", "its Coulomb friction, both joints";
         robot_plant_coulomb_spread = "coulomb_spread", Real(Unit), Value::Unset,
-            "its plant.coulomb_spread (1)";
+            "1", "its plant.coulomb_spread";
         robot_plant_v_eps = "v_eps", Real(Pos), Value::Unset,
-            "its Coulomb smoothing velocity (rad/s)";
+            "rad/s", "its Coulomb smoothing velocity";
         robot_plant_tau_max = "tau_max", Real(NonNeg), Value::Unset,
-            "its actuator.tau_max, both joints (N m)";
+            "N m", "its actuator.tau_max, both joints";
     }
     /// Catalogue entries of the `k`-th (1-based) `[[disturbance]]` table.
     table "disturbance" => disturbance_defs, disturbance_keys {
-        disturbance_robot = "robot", Int(1, 1024), I(1), "pushed robot (1-based)";
-        disturbance_fx = "fx", Real(Any), N(0.0), "force x (N)";
-        disturbance_fy = "fy", Real(Any), N(0.0), "force y (N)";
-        disturbance_t0 = "t0", Real(NonNeg), N(0.0), "start (s)";
-        disturbance_duration = "duration", Real(NonNeg), N(0.1), "length (s)";
+        disturbance_robot = "robot", Int(1, 1024), I(1), "", "pushed robot (1-based)";
+        disturbance_fx = "fx", Real(Any), N(0.0), "N", "force x";
+        disturbance_fy = "fy", Real(Any), N(0.0), "N", "force y";
+        disturbance_t0 = "t0", Real(NonNeg), N(0.0), "s", "start";
+        disturbance_duration = "duration", Real(NonNeg), N(0.1), "s", "length";
     }
 }
 
@@ -577,7 +617,8 @@ pub fn lookup(name: &str) -> Option<ParamDef> {
 
 /// The catalogue as a Markdown table (`syncsweep keys`, docs/SWEEPS.md).
 pub fn markdown_table() -> String {
-    let mut s = String::from("| key | default | accepts | meaning |\n|---|---|---|---|\n");
+    let mut s =
+        String::from("| key | default | unit | accepts | meaning |\n|---|---|---|---|---|\n");
     for k in SWEEP_KEYS {
         let default = if k.default.starts_with('(') {
             k.default.to_string()
@@ -585,7 +626,7 @@ pub fn markdown_table() -> String {
             format!("`{}`", k.default)
         };
         s.push_str(&format!(
-            "| `sweep.{}` | {default} | {} | {} |\n",
+            "| `sweep.{}` | {default} | | {} | {} |\n",
             k.name, k.accepts, k.doc
         ));
     }
@@ -605,7 +646,8 @@ pub fn markdown_table() -> String {
             .replace("robot_plant1.", "[[robot_plant]] ")
             .replace("disturbance1.", "[[disturbance]] ");
         s.push_str(&format!(
-            "| `{name}` | `{default}` | {} | {} |\n",
+            "| `{name}` | `{default}` | {} | {} | {} |\n",
+            d.unit,
             d.kind.expected(),
             d.doc
         ));

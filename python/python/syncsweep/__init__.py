@@ -378,8 +378,9 @@ def optimize(
 
 def keys() -> List[Dict[str, Any]]:
     """The key catalogue (``syncsweep keys``): one dict per key with its name, column type,
-    what it accepts, default (None: unset) and meaning with unit. Keys of the
-    ``[[robot_gains]]`` and ``[[disturbance]]`` tables are listed as their first table's
+    what it accepts, default (None: unset), unit (``"1/s^2"``, ``"N m"``; ``"1"`` for a ratio,
+    ``""`` for names, choices and seeds) and meaning. Keys of the ``[[robot_gains]]``,
+    ``[[robot_plant]]`` and ``[[disturbance]]`` tables are listed as their first table's
     (``robot_gains1.kp``)."""
     return _native.keys()
 

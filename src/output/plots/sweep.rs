@@ -6,7 +6,8 @@ mod heatmap;
 mod line;
 
 use super::legend::{Entry, Key, Shape};
-use super::{register_embedded_font, DrawResult, PlotError, FIG_SIZE};
+use super::{register_embedded_font, render, Format, PlotError};
+use crate::sweep::spec::column_label;
 use axes::Axis;
 use heatmap::heatmap;
 use line::line_plot;
@@ -14,7 +15,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+/// The drawing area of a sweep figure, on any backend (PNG, SVG).
+type Area<DB> = DrawingArea<DB, Shift>;
 
 /// The colour of rows without a value (rings, hatching).
 const NO_VALUE_GREY: RGBColor = RGBColor(110, 110, 110);
@@ -22,59 +24,49 @@ const NO_VALUE_GREY: RGBColor = RGBColor(110, 110, 110);
 /// The CSV, as strings.
 struct Table {
     name: String,
+    /// The `#` lines before the header: the identity line says what made the rows.
+    comments: Vec<String>,
     headers: Vec<String>,
     rows: Vec<Vec<String>>,
-    /// Line of each row in the file (1-based), for messages.
-    lines: Vec<u64>,
 }
 
 impl Table {
+    /// Reads a results file through the reader every command shares (so a damaged file is
+    /// worded alike everywhere); its rows are counted from 1 in messages.
     fn read(path: &Path) -> Result<Table, PlotError> {
         let name = path.display().to_string();
-        if crate::output::results::is_parquet(path) {
-            // Parquet has rows, not lines: messages count rows from 1.
-            let t =
-                crate::output::results::Table::read(path).map_err(|e| PlotError(e.to_string()))?;
-            if t.rows.is_empty() {
-                return Err(PlotError(format!("{name} has no rows to plot")));
-            }
-            return Ok(Table {
-                name,
-                headers: t.header,
-                lines: (1..=t.rows.len() as u64).collect(),
-                rows: t.rows,
-            });
-        }
-        let mut rd = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| PlotError(format!("cannot read sweep file {name}: {}", io_msg(&e))))?;
-        let headers: Vec<String> = rd
-            .headers()
-            .map_err(|e| PlotError(format!("cannot read the header of {name}: {e}")))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        if headers.iter().all(|h| h.is_empty()) {
+        let t = crate::output::results::Table::read(path).map_err(|e| PlotError(e.to_string()))?;
+        if t.header.iter().all(|h| h.is_empty()) {
             return Err(PlotError(format!("{name} has no header line")));
         }
-        let mut rows = Vec::new();
-        let mut lines = Vec::new();
-        for rec in rd.records() {
-            let rec = rec.map_err(|e| PlotError(format!("cannot read {name}: {e}")))?;
-            lines.push(rec.position().map(|p| p.line()).unwrap_or(0));
-            rows.push(rec.iter().map(str::to_string).collect());
-        }
-        if rows.is_empty() {
+        if t.rows.is_empty() {
             return Err(PlotError(format!("{name} has no rows to plot")));
         }
         Ok(Table {
             name,
-            headers,
-            rows,
-            lines,
+            comments: t.comments,
+            headers: t.header,
+            rows: t.rows,
         })
+    }
+
+    /// The figure's foot: the file, and what made its rows (from its identity line).
+    fn made_by(&self, file: &str) -> String {
+        let tag = self
+            .comments
+            .first()
+            .and_then(|l| crate::output::csv::FileTag::parse(l));
+        match tag {
+            Some(t) => format!(
+                "{file}: made by {}; figure by syncsweep {}",
+                t.maker.describe(),
+                env!("CARGO_PKG_VERSION")
+            ),
+            None => format!(
+                "{file} (no identity line); figure by syncsweep {}",
+                env!("CARGO_PKG_VERSION")
+            ),
+        }
     }
 
     fn col(&self, column: &str) -> Result<usize, PlotError> {
@@ -100,13 +92,6 @@ impl Table {
 
     fn cell(&self, row: usize, col: usize) -> &str {
         self.rows[row].get(col).map(String::as_str).unwrap_or("")
-    }
-}
-
-fn io_msg(e: &csv::Error) -> String {
-    match e.kind() {
-        csv::ErrorKind::Io(io) => io.to_string(),
-        _ => e.to_string(),
     }
 }
 
@@ -143,9 +128,9 @@ fn classes(t: &Table, color: &str) -> Result<Vec<Class>, PlotError> {
                     Ok(_) => None,
                     Err(_) => {
                         return Err(PlotError(format!(
-                            "column '{color}' in {} is not numeric (line {} has '{cell}'); \
+                            "column '{color}' in {} is not numeric (row {} has '{cell}'); \
                              the colour / value of a sweep plot must be a number, such as a metric",
-                            t.name, t.lines[r]
+                            t.name, r + 1
                         )))
                     }
                 }
@@ -187,7 +172,103 @@ fn short_name(path: &Path) -> String {
         .unwrap_or_else(|| path.display().to_string())
 }
 
-/// Plots a sweep result CSV (lines starting with `#` are skipped; then a header).
+/// How the colour (or the value axis) of a sweep plot is scaled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColorScale {
+    /// Logarithmic where the values are positive and span more than two decades (the legend
+    /// says so), else linear.
+    #[default]
+    Auto,
+    /// Linear.
+    Linear,
+    /// Logarithmic (every value must be positive).
+    Log,
+}
+
+impl ColorScale {
+    /// The command-line names, in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["auto", "linear", "log"];
+}
+
+/// The spread drawn beside each mean: error bars on a line plot, a second line of text in a
+/// heatmap's cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spread {
+    /// Mean ± one (sample) standard deviation.
+    Std,
+    /// The interquartile range, first to third quartile.
+    Iqr,
+    /// The smallest and the largest value.
+    MinMax,
+}
+
+impl Spread {
+    /// The command-line names, in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["std", "iqr", "minmax"];
+
+    /// What the bars or the cells' second line show, for the legend.
+    fn meaning(self) -> &'static str {
+        match self {
+            Spread::Std => "mean \u{b1} 1 standard deviation",
+            Spread::Iqr => "first to third quartile",
+            Spread::MinMax => "smallest to largest value",
+        }
+    }
+
+    /// `(low, high)` of `v` (sorted or not; at least one value).
+    fn of(self, v: &[f64]) -> (f64, f64) {
+        let mut s = v.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        match self {
+            Spread::Std => {
+                let m = s.iter().sum::<f64>() / n as f64;
+                let var = if n > 1 {
+                    s.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64
+                } else {
+                    0.0
+                };
+                (m - var.sqrt(), m + var.sqrt())
+            }
+            Spread::Iqr => (quantile(&s, 0.25), quantile(&s, 0.75)),
+            Spread::MinMax => (s[0], s[n - 1]),
+        }
+    }
+}
+
+/// The `p` quantile of sorted `s` (linear between order statistics, as numpy's default).
+fn quantile(s: &[f64], p: f64) -> f64 {
+    let h = p * (s.len() - 1) as f64;
+    let (i, f) = (h.floor() as usize, h - h.floor());
+    if i + 1 < s.len() {
+        s[i] + f * (s[i + 1] - s[i])
+    } else {
+        s[i]
+    }
+}
+
+/// How a sweep plot is drawn, beyond its columns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PlotStyle {
+    /// The colour scale of a heatmap, the value axis of a line plot.
+    pub scale: ColorScale,
+    /// A spread beside each mean, or none.
+    pub spread: Option<Spread>,
+}
+
+/// Plots a sweep result CSV with the default [`PlotStyle`]; see [`plot_sweep_styled`].
+pub fn plot_sweep(
+    csv: &Path,
+    x: &str,
+    y: Option<&str>,
+    color: &str,
+    out: &Path,
+) -> Result<(), PlotError> {
+    plot_sweep_styled(csv, x, y, color, PlotStyle::default(), out)
+}
+
+/// Plots a sweep results file (CSV or Parquet; lines of a CSV starting with `#` are skipped,
+/// then a header) into `out`, a PNG or an SVG by its extension.
 ///
 /// With `y`, a heatmap over `(x, y)` coloured by the metric `color`, with a colour bar named
 /// after it: a grid of cells where the parameters take few distinct values (rows sharing a
@@ -196,72 +277,89 @@ fn short_name(path: &Path) -> String {
 /// ok rows at each `x` as a line. `x` and `y` may be numeric or string-valued (categorical
 /// axes, e.g. `network.topology`). Rows whose status is not ok are drawn distinctly (crosses in
 /// the status's colour, grey cells where a cell has no ok row, named in the legend); rows with
-/// no value are hatched cells or rings at the bottom edge; no row is dropped.
-pub fn plot_sweep(
+/// no value are hatched cells or rings at the bottom edge; no row is dropped. Every axis and the
+/// colour bar carry their column's unit (from the key catalogue and the metric columns); the
+/// foot of the figure says which file and which syncsweep made it.
+pub fn plot_sweep_styled(
     csv: &Path,
     x: &str,
     y: Option<&str>,
     color: &str,
+    style: PlotStyle,
     out: &Path,
 ) -> Result<(), PlotError> {
     register_embedded_font();
+    let format = Format::of(out)?;
     let t = Table::read(csv)?;
     let xc = t.col(x)?;
     let yc = y.map(|y| t.col(y)).transpose()?;
     let cl = classes(&t, color)?;
+    check_scale(&t, color, &cl, style.scale)?;
     let xa = Axis::of(&t, xc);
     let ya = y.zip(yc.map(|c| Axis::of(&t, c)));
     create_parent(out)?;
     let file = short_name(csv);
-    draw_png(out, |area| match &ya {
-        Some((yn, ya)) => heatmap(area, &file, x, &xa, yn, ya, color, &cl),
-        None => line_plot(area, &file, x, &xa, color, &cl),
+    let foot = t.made_by(&file);
+    render!(format, out, &foot, |area| match &ya {
+        Some((yn, ya)) => heatmap(area, &file, (x, &xa), (yn, ya), color, &cl, style),
+        None => line_plot(area, &file, (x, &xa), color, &cl, style),
     })
+}
+
+/// A log scale asked for on values that are not all positive is refused, naming the column.
+fn check_scale(t: &Table, color: &str, cl: &[Class], scale: ColorScale) -> Result<(), PlotError> {
+    if scale != ColorScale::Log {
+        return Ok(());
+    }
+    let bad = cl.iter().find_map(|c| match c {
+        Class::Ok(v) | Class::Bad(_, Some(v)) if *v <= 0.0 => Some(*v),
+        _ => None,
+    });
+    match bad {
+        Some(v) => Err(PlotError(format!(
+            "--color-scale log: column '{color}' of {} has the value {v}, and a log scale needs \
+             positive values; use --color-scale linear (or auto)",
+            t.name
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// Plots a search's evaluations file (`syncsweep optimize`): the best feasible objective so
 /// far against the evaluations spent, one line per search. `metric` names the objective on
 /// the axis (with its unit from the metric columns); without it the axis says `opt.objective`.
+/// `out` is a PNG or an SVG by its extension.
 pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<(), PlotError> {
     register_embedded_font();
+    let format = Format::of(out)?;
     let t = Table::read(csv)?;
     let label = match metric {
         None => "opt.objective".to_string(),
         Some(m) => {
-            let c = crate::physics::metrics::METRIC_COLUMNS
+            if !crate::physics::metrics::METRIC_COLUMNS
                 .iter()
-                .find(|c| c.name == m)
-                .ok_or_else(|| PlotError(format!("--color {m}: not a metric column")))?;
-            format!("{m} ({})", c.unit)
+                .any(|c| c.name == m)
+            {
+                return Err(PlotError(format!("--color {m}: not a metric column")));
+            }
+            column_label(m)
         }
     };
     create_parent(out)?;
     let file = short_name(csv);
-    draw_png(out, |area| {
-        convergence::convergence_plot(area, &t, &file, &label)
-    })
+    let foot = t.made_by(&file);
+    render!(format, out, &foot, |area| convergence::convergence_plot(
+        area, &t, &file, &label
+    ))
 }
 
 /// Creates the folder `out` goes into, if it has one.
-fn create_parent(out: &Path) -> Result<(), PlotError> {
+pub(crate) fn create_parent(out: &Path) -> Result<(), PlotError> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
     }
     Ok(())
-}
-
-/// A white figure of [`FIG_SIZE`] with `draw`'s chart inside its margins, written to `out`
-/// (PNG).
-fn draw_png(out: &Path, draw: impl FnOnce(&Area) -> DrawResult) -> Result<(), PlotError> {
-    let figure = || -> DrawResult {
-        let root = BitMapBackend::new(out, FIG_SIZE).into_drawing_area();
-        root.fill(&WHITE)?;
-        draw(&root.margin(6, 6, 8, 8))?;
-        root.present()?;
-        Ok(())
-    };
-    figure().map_err(|e| PlotError::drawing(out, e))
 }
 
 /// Legend entries for the non-ok statuses and missing values that occur.

@@ -3,7 +3,7 @@
 
 use super::legend::{Entry, Key};
 use super::trace_figs::{
-    figure, line_panel, robot_entries, robots_word, time_range, Line, TraceSeries,
+    figure, line_panel, robot_entries, robots_word, time_range, Line, TraceLabel, TraceSeries,
 };
 use super::{num_label, robot_color, PlotError};
 use crate::output::trace::Trace;
@@ -52,7 +52,12 @@ struct LogPanel {
 }
 
 /// Fig. 5: `errors.png`.
-pub(super) fn errors_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
+pub(super) fn errors_fig(
+    trace: &Trace,
+    s: &TraceSeries,
+    path: &Path,
+    label: &TraceLabel,
+) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = errors_entries(trace);
     let title = format!(
@@ -79,7 +84,7 @@ pub(super) fn errors_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<
             floor_note(s_under, slo)
         )
     };
-    figure(path, &title, &entries, |area| {
+    figure(path, &title, label, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         line_panel(
             &panels[0],

@@ -175,19 +175,36 @@ where
     Ok(())
 }
 
-/// Draws a figure: title, a legend strip, then `body` in the rest.
+/// What a trace figure says of its network: a subtitle (the sweep file, the row and the
+/// parameters that define it) and the foot (what made the trace).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TraceLabel {
+    /// Under the title, e.g. `sweeps/gains.toml, row 7: control.kp = 100, control.kd = 20`.
+    pub subtitle: String,
+    /// Along the bottom edge, e.g. `made by syncsweep 0.1.0 (abc1234), engine cpu, precision f64`.
+    pub made_by: String,
+}
+
+/// Draws a figure: the page with its foot, the title (and the subtitle under it), a legend
+/// strip, then `body` in the rest.
 pub(super) fn figure(
     path: &Path,
     title: &str,
+    label: &TraceLabel,
     entries: &[Entry],
     body: impl FnOnce(&Area) -> DrawResult,
 ) -> Result<(), PlotError> {
     let draw = || -> DrawResult {
         let root = BitMapBackend::new(path, FIG_SIZE).into_drawing_area();
-        root.fill(&WHITE)?;
-        let root2 = root.margin(6, 4, 6, 6);
-        let main = root2.titled(title, (FONT, 24))?;
-        let (w, _) = main.dim_in_pixel();
+        let page = super::page(&root, &label.made_by)?;
+        let (w, _) = page.dim_in_pixel();
+        let main = page.titled(title, (FONT, 24))?;
+        let main = if label.subtitle.is_empty() {
+            main
+        } else {
+            let sub = super::fit_line(&main, &label.subtitle, 16, w.saturating_sub(20));
+            main.titled(&sub, (FONT, 16).into_font().color(&RGBColor(60, 60, 60)))?
+        };
         let h = legend::height(&main, entries, w, 16);
         let (leg, rest) = main.split_vertically(h);
         legend::draw(&leg, entries, 16)?;
@@ -220,8 +237,21 @@ fn lin_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
 ///   logarithmic axes, with the `eps_track` / `eps_sync` lines;
 /// - `torques.png` (Fig. 6): `tau1` and `tau2` of every robot vs `t`, two panels.
 ///
-/// Every figure is [`FIG_SIZE`] pixels. Returns the paths written.
+/// Every figure is [`FIG_SIZE`] pixels. Returns the paths written. See [`plot_trace_labelled`]
+/// for figures that say which network they show.
 pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    plot_trace_labelled(trace, dir, &TraceLabel::default())
+}
+
+/// The names of the figures [`plot_trace`] writes into its folder.
+pub const TRACE_FIGURES: [&str; 4] = ["paths.png", "xy_time.png", "errors.png", "torques.png"];
+
+/// [`plot_trace`], each figure with `label`'s subtitle under its title and its foot.
+pub fn plot_trace_labelled(
+    trace: &Trace,
+    dir: &Path,
+    label: &TraceLabel,
+) -> Result<Vec<PathBuf>, PlotError> {
     register_embedded_font();
     if trace.points.is_empty() {
         return Err(PlotError(format!(
@@ -233,17 +263,11 @@ pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> 
         .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
     let s = trace_series(trace);
     let mut out = Vec::new();
-    for (name, f) in [
-        (
-            "paths.png",
-            paths_fig as fn(&Trace, &TraceSeries, &Path) -> Result<(), PlotError>,
-        ),
-        ("xy_time.png", xy_time_fig),
-        ("errors.png", errors_fig),
-        ("torques.png", torques_fig),
-    ] {
+    type Fig = fn(&Trace, &TraceSeries, &Path, &TraceLabel) -> Result<(), PlotError>;
+    let figs: [Fig; 4] = [paths_fig, xy_time_fig, errors_fig, torques_fig];
+    for (name, f) in TRACE_FIGURES.iter().zip(figs) {
         let path = dir.join(name);
-        f(trace, &s, &path)?;
+        f(trace, &s, &path, label)?;
         out.push(path);
     }
     Ok(out)
@@ -274,7 +298,12 @@ pub(crate) fn links(trace: &Trace, q: [f64; 2]) -> Option<[(f64, f64); 5]> {
     ])
 }
 
-fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
+fn xy_time_fig(
+    trace: &Trace,
+    s: &TraceSeries,
+    path: &Path,
+    label: &TraceLabel,
+) -> Result<(), PlotError> {
     let n = trace.robots;
     let mut entries = robot_entries(n);
     entries.push(Entry::new(
@@ -316,7 +345,7 @@ fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
     };
     let (lx, ly) = (lines_of(0), lines_of(1));
     let range = |ls: &[Line]| lin_range(ls.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
-    figure(path, &title, &entries, |area| {
+    figure(path, &title, label, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (rx, ry) = (range(&lx), range(&ly));
         line_panel(
@@ -343,7 +372,12 @@ fn xy_time_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
     })
 }
 
-fn torques_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
+fn torques_fig(
+    trace: &Trace,
+    s: &TraceSeries,
+    path: &Path,
+    label: &TraceLabel,
+) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = robot_entries(n);
     let title = format!("Fig. 6: joint torques of {}", robots_word(n));
@@ -362,7 +396,7 @@ fn torques_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotEr
     };
     let (l1, l2) = (lines_of(0), lines_of(1));
     let range = |ls: &[Line]| lin_range(ls.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
-    figure(path, &title, &entries, |area| {
+    figure(path, &title, label, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (r1, r2) = (range(&l1), range(&l2));
         line_panel(

@@ -3,7 +3,7 @@
 
 use super::legend::{Entry, Key, Shape};
 use super::trace_figs::{
-    draw_lines, figure, links, robot_entries, robots_word, Area, Line, TraceSeries,
+    draw_lines, figure, links, robot_entries, robots_word, Area, Line, TraceLabel, TraceSeries,
 };
 use super::workspace::workspace_outline;
 use super::{
@@ -23,7 +23,12 @@ type Ends = (usize, (f64, f64), (f64, f64));
 type Ranges = ((f64, f64), (f64, f64));
 
 /// Fig. 4a: `paths.png`.
-pub(super) fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(), PlotError> {
+pub(super) fn paths_fig(
+    trace: &Trace,
+    s: &TraceSeries,
+    path: &Path,
+    label: &TraceLabel,
+) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = paths_entries(n);
     let title = format!(
@@ -50,7 +55,7 @@ pub(super) fn paths_fig(trace: &Trace, s: &TraceSeries, path: &Path) -> Result<(
             dashed: false,
         })
         .collect();
-    figure(path, &title, &entries, |area| {
+    figure(path, &title, label, &entries, |area| {
         let (w, _) = area.dim_in_pixel();
         let (left, right) = area.split_horizontally((w as f64 * 0.6) as u32);
         let zoom = zoom_panel(&left, (zoom_x, zoom_y), &ws_lines, &lines, &ends, n)?;

@@ -3,16 +3,16 @@
 //! pixel.
 
 use super::super::legend::{self, draw_marker, Entry, Shape};
-use super::super::{num_label, padded_range, DrawResult, FONT};
+use super::super::{num_label, padded_range, wrap_lines, DrawResult, FONT};
 use super::{Area, Table};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::collections::HashMap;
 
 /// A chart of a sweep plot, in its drawn coordinates (transformed where logarithmic; category
 /// indices on a categorical axis).
-pub(super) type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(super) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A parameter axis: numbers, or categories (strings, or numbers with gaps).
 pub(super) enum Axis {
@@ -124,6 +124,17 @@ pub(super) struct Tf {
 }
 
 impl Tf {
+    /// A linear axis.
+    pub(super) const LINEAR: Tf = Tf { log: false };
+    /// A logarithmic axis.
+    pub(super) const LOG: Tf = Tf { log: true };
+
+    /// Whether the axis is logarithmic.
+    pub(super) fn is_log(self) -> bool {
+        self.log
+    }
+
+    /// Logarithmic where the values are positive and span two decades or more.
     pub(super) fn auto(values: impl IntoIterator<Item = f64> + Clone) -> Tf {
         let fin = values.into_iter().filter(|v| v.is_finite());
         let (mut lo, mut hi, mut any) = (f64::INFINITY, f64::NEG_INFINITY, false);
@@ -164,11 +175,14 @@ impl Tf {
             }
         }
     }
-    pub(super) fn suffix(&self) -> &'static str {
+    /// The axis label of column `name`: its unit from the catalogue, and the scale where it
+    /// is logarithmic (`sync_time (s), log scale`).
+    pub(super) fn label(&self, name: &str) -> String {
+        let l = crate::sweep::spec::column_label(name);
         if self.log {
-            " (log scale)"
+            format!("{l}, log scale")
         } else {
-            ""
+            l
         }
     }
 }
@@ -244,15 +258,39 @@ pub(super) fn label_area_for(labels: &[String]) -> u32 {
     (labels.iter().map(|l| l.chars().count()).max().unwrap_or(1) as u32 * 9 + 24).clamp(60, 220)
 }
 
-/// Titles `area` and draws the legend's rows under the title (none for no entries); returns
-/// what remains for the chart.
-pub(super) fn title_and_legend<'a>(
-    area: &Area<'a>,
+/// Titles `area` (the title shrunk, then wrapped onto more lines, until it fits) and draws
+/// the legend's rows under the title (none for no entries); returns what remains for the chart.
+pub(super) fn title_and_legend<DB>(
+    area: &Area<DB>,
     title: &str,
     title_size: u32,
     entries: &[Entry],
-) -> DrawResult<Area<'a>> {
-    let main = area.titled(title, (FONT, title_size))?;
+) -> DrawResult<Area<DB>>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    let (w, _) = area.dim_in_pixel();
+    let room = w.saturating_sub(20);
+    let mut size = title_size;
+    let mut lines = wrap_lines(area, title, size, room);
+    while lines.len() > 1 && size > 16 {
+        size -= 2;
+        lines = wrap_lines(area, title, size, room);
+    }
+    let line_h = size + 6;
+    let (head, main) = area.split_vertically(line_h * lines.len() as u32 + 8);
+    let style = (FONT, size)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, l) in lines.iter().enumerate() {
+        head.draw(&Text::new(
+            l.as_str(),
+            ((w / 2) as i32, 4 + (i as u32 * line_h) as i32),
+            style.clone(),
+        ))?;
+    }
     let (w, _) = main.dim_in_pixel();
     let h = if entries.is_empty() {
         0
@@ -266,20 +304,17 @@ pub(super) fn title_and_legend<'a>(
     Ok(body)
 }
 
-/// Moves markers that would land on one another sideways: 0, +17, -17, +34, ... pixels.
+/// Stacks markers that would land on one another upwards, 14 pixels apart, so that each
+/// stays at its own x (moving them sideways would put them over other x values).
 #[derive(Default)]
 pub(super) struct Dodge(HashMap<(i32, i32), i32>);
 
 impl Dodge {
     pub(super) fn place(&mut self, px: (i32, i32)) -> (i32, i32) {
         let k = self.0.entry(px).or_insert(0);
-        let off = if *k % 2 == 1 {
-            (*k + 1) / 2 * 17
-        } else {
-            -(*k / 2) * 17
-        };
+        let off = *k * 14;
         *k += 1;
-        (px.0 + off, px.1)
+        (px.0, px.1 - off)
     }
 }
 
@@ -296,4 +331,25 @@ where
     let base = plot.strip_coord_spec();
     let (ox, oy) = base.get_base_pixel();
     draw_marker(&base, (px.0 - ox, px.1 - oy), shape, color, 6)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dodged_markers_keep_their_x_and_stack_upwards() {
+        let mut d = Dodge::default();
+        let placed: Vec<(i32, i32)> = (0..4).map(|_| d.place((100, 500))).collect();
+        assert_eq!(placed, [(100, 500), (100, 486), (100, 472), (100, 458)]);
+        assert_eq!(d.place((130, 500)), (130, 500));
+    }
+
+    #[test]
+    fn axis_labels_carry_the_unit_and_a_log_scale() {
+        assert_eq!(Tf::LINEAR.label("control.kp"), "control.kp (1/s^2)");
+        assert_eq!(Tf::LOG.label("sync_time"), "sync_time (s), log scale");
+        assert_eq!(Tf::LINEAR.label("network.topology"), "network.topology");
+        assert_eq!(Tf::LINEAR.label("not_a_column"), "not_a_column");
+    }
 }

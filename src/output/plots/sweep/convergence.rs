@@ -27,9 +27,9 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
     for r in 0..t.rows.len() {
         let bad = |c: usize| {
             PlotError(format!(
-                "{} line {}: {} is {:?}, expected a number",
+                "{} row {}: {} is {:?}, expected a number",
                 t.name,
-                t.lines[r],
+                r + 1,
                 t.headers[c],
                 t.cell(r, c)
             ))
@@ -67,7 +67,11 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
 
 /// The figure: x the evaluations (rows: candidate x draw) of each search, y the best
 /// objective, log scale where it spans two decades or more.
-pub(super) fn convergence_plot(area: &Area, t: &Table, file: &str, label: &str) -> DrawResult {
+pub(super) fn convergence_plot<DB>(area: &Area<DB>, t: &Table, file: &str, label: &str) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let curves = curves(t)?;
     let all: Vec<f64> = curves
         .iter()
@@ -103,7 +107,7 @@ pub(super) fn convergence_plot(area: &Area, t: &Table, file: &str, label: &str) 
     mesh(
         &mut chart,
         "evaluations (candidates x draws, per search)",
-        &format!("best {label}{}", yt.suffix()),
+        &format!("best {label}{}", if yt.is_log() { ", log scale" } else { "" }),
         &|v: &f64| format!("{v:.0}"),
         &yt.fmt(yr),
         8,
@@ -153,7 +157,7 @@ mod tests {
                 .iter()
                 .map(|c| [c.0, c.1, c.2, c.3].map(String::from).to_vec())
                 .collect(),
-            lines: (2..8).collect(),
+            comments: Vec::new(),
         };
         let c = curves(&t).unwrap();
         assert_eq!(c[0], (0, vec![(1.0, 5.0), (3.0, 3.0), (4.0, 3.0)]));

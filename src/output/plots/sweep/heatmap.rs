@@ -3,12 +3,13 @@
 //! the colour bar of either.
 
 use super::super::legend::{Entry, Key, Shape};
-use super::super::{DrawResult, FONT};
+use super::super::{wrap_lines, DrawResult, FONT};
 use super::axes::{
     cat_fmt, cat_ticks, draw_marker_abs, label_area_for, mesh, sig3, title_and_legend, Axis, Chart,
     Dodge, Tf,
 };
-use super::{status_color, status_entries, Area, Class, NO_VALUE_GREY};
+use super::{status_color, status_entries, Area, Class, ColorScale, PlotStyle, Spread, NO_VALUE_GREY};
+use crate::sweep::spec::column_label;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::HashMap;
@@ -27,6 +28,10 @@ impl Cell {
     }
     fn mean(&self) -> Option<f64> {
         (!self.vals.is_empty()).then(|| self.vals.iter().sum::<f64>() / self.vals.len() as f64)
+    }
+    /// The spread of the ok values, where there are two or more.
+    fn spread(&self, spread: Option<Spread>) -> Option<(f64, f64)> {
+        spread.filter(|_| self.vals.len() > 1).map(|s| s.of(&self.vals))
     }
     /// The colour of the cross over a cell with non-ok rows (black when statuses mix).
     fn cross(&self) -> Option<RGBColor> {
@@ -47,11 +52,17 @@ struct Scale {
     tf: Tf,
     lo: f64,
     hi: f64,
+    /// Chosen logarithmic by [`ColorScale::Auto`] (the legend says so).
+    auto_log: bool,
 }
 
 impl Scale {
-    fn new(values: &[f64]) -> Scale {
-        let tf = Tf::auto(values.iter().copied());
+    fn new(values: &[f64], asked: ColorScale) -> Scale {
+        let tf = match asked {
+            ColorScale::Auto => Tf::auto(values.iter().copied()),
+            ColorScale::Linear => Tf::LINEAR,
+            ColorScale::Log => Tf::LOG,
+        };
         let (lo, hi) = values
             .iter()
             .map(|&v| tf.fwd(v))
@@ -66,7 +77,12 @@ impl Scale {
             let p = (lo.abs() * 0.05).max(1e-9);
             (lo - p, hi + p)
         };
-        Scale { tf, lo, hi }
+        Scale {
+            tf,
+            lo,
+            hi,
+            auto_log: asked == ColorScale::Auto && tf.is_log(),
+        }
     }
     fn norm(&self, v: f64) -> f64 {
         ((self.tf.fwd(v) - self.lo) / (self.hi - self.lo)).clamp(0.0, 1.0)
@@ -79,17 +95,19 @@ impl Scale {
 /// The fill of a cell without an ok row.
 const GREY: RGBColor = RGBColor(200, 200, 200);
 
-#[allow(clippy::too_many_arguments)]
-pub(super) fn heatmap(
-    area: &Area,
+pub(super) fn heatmap<DB>(
+    area: &Area<DB>,
     file: &str,
-    xn: &str,
-    xa: &Axis,
-    yn: &str,
-    ya: &Axis,
+    (xn, xa): (&str, &Axis),
+    (yn, ya): (&str, &Axis),
     color: &str,
     cl: &[Class],
-) -> DrawResult {
+    style: PlotStyle,
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let (xl, xi) = xa.categories();
     let (yl, yi) = ya.categories();
     let grid = is_grid(xa, ya, &xl, &yl, &xi, &yi);
@@ -99,19 +117,48 @@ pub(super) fn heatmap(
         Cells::new()
     };
     let shown = shown_values(grid, &cells, cl);
-    let scale = Scale::new(&shown);
+    let scale = Scale::new(&shown, style.scale);
     let title = heatmap_title(color, xn, yn, cl.len(), file, grid, &cells);
-    let entries = heatmap_entries(cl, grid, &cells, xl.len() * yl.len());
-    let title_size = if title.len() > 90 { 18 } else { 22 };
-    let body = title_and_legend(area, &title, title_size, &entries)?;
+    let mut entries = heatmap_entries(cl, grid, &cells, xl.len() * yl.len());
+    scale_entries(&mut entries, &scale, &shown, grid, style.spread);
+    let body = title_and_legend(area, &title, 22, &entries)?;
     let (bw, _) = body.dim_in_pixel();
     let (plot_area, bar_area) = body.split_horizontally(bw.saturating_sub(150));
     if grid {
-        draw_grid(&plot_area, (xn, &xl), (yn, &yl), &cells, &scale)?;
+        draw_grid(&plot_area, (xn, &xl), (yn, &yl), &cells, &scale, style.spread)?;
     } else {
         draw_scatter(&plot_area, (xn, xa), (yn, ya), cl, &scale)?;
     }
     colour_bar(&bar_area, color, &scale, !shown.is_empty())
+}
+
+/// What the legend says of the colour scale (when it is logarithmic because the values span
+/// more than two decades) and of the cells' second line (the spread).
+fn scale_entries(
+    entries: &mut Vec<Entry>,
+    scale: &Scale,
+    shown: &[f64],
+    grid: bool,
+    spread: Option<Spread>,
+) {
+    if scale.auto_log {
+        let (lo, hi) = shown
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        entries.push(Entry::new(
+            Key::Note,
+            format!(
+                "colour: log scale, as the values span {:.1} decades (--color-scale linear for a linear one)",
+                (hi / lo).log10()
+            ),
+        ));
+    }
+    if let (true, Some(s)) = (grid, spread) {
+        entries.push(Entry::new(
+            Key::Note,
+            format!("second line of a cell: {} of its ok rows", s.meaning()),
+        ));
+    }
 }
 
 /// Whether to draw cells: few categories along each axis, and either one axis categorical or
@@ -212,13 +259,18 @@ fn heatmap_entries(cl: &[Class], grid: bool, cells: &Cells, places: usize) -> Ve
 
 /// The grid of cells over the categories `xl` (named `xn`) and `yl` (named `yn`), with white
 /// borders.
-fn draw_grid(
-    area: &Area,
+fn draw_grid<DB>(
+    area: &Area<DB>,
     (xn, xl): (&str, &[String]),
     (yn, yl): (&str, &[String]),
     cells: &Cells,
     scale: &Scale,
-) -> DrawResult {
+    spread: Option<Spread>,
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let mut chart = ChartBuilder::on(area)
         .margin_right(15)
         .margin_top(10)
@@ -229,8 +281,8 @@ fn draw_grid(
     let (xf, yf) = (cat_fmt(xl), cat_fmt(yl));
     mesh(
         &mut chart,
-        xn,
-        yn,
+        &column_label(xn),
+        &column_label(yn),
         &xf,
         &yf,
         cat_ticks(xl, pw, true),
@@ -242,7 +294,7 @@ fn draw_grid(
     let chh = ph as f64 / yl.len() as f64;
     let text = xl.len() * yl.len() <= 100 && cw >= 48.0 && chh >= 22.0;
     for (&at, c) in cells {
-        draw_cell(&mut chart, at, c, scale, text.then_some(chh))?;
+        draw_cell(&mut chart, at, c, scale, text.then_some(chh), spread)?;
         if let Some(cc) = c.cross() {
             draw_cross(&mut chart, at, c, cc, (cw, chh))?;
         }
@@ -261,13 +313,18 @@ fn draw_grid(
 
 /// One cell's fill: its mean's colour (and the value, given `text`, the cell's height in
 /// pixels); hatched where its ok rows have no value; grey where no row is ok.
-fn draw_cell(
-    chart: &mut Chart,
+fn draw_cell<DB>(
+    chart: &mut Chart<DB>,
     (i, j): (usize, usize),
     c: &Cell,
     scale: &Scale,
     text: Option<f64>,
-) -> DrawResult {
+    spread: Option<Spread>,
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let (x0, x1, y0, y1) = (
         i as f64 - 0.5,
         i as f64 + 0.5,
@@ -282,7 +339,7 @@ fn draw_cell(
                 scale.color(m).filled(),
             )))?;
             if let Some(chh) = text {
-                draw_cell_value(chart, (i, j), c, m, scale, chh)?;
+                draw_cell_value(chart, (i, j), c, m, scale, chh, spread)?;
             }
         }
         None if c.bad.is_empty() => {
@@ -303,33 +360,47 @@ fn draw_cell(
     Ok(())
 }
 
-/// The mean `m` written in its cell, in ink that shows on its colour; over "mean of k of n
-/// rows" where not every row of the cell is ok. `chh` is the cell's height in pixels.
-fn draw_cell_value(
-    chart: &mut Chart,
+/// The mean `m` written in its cell, in ink that shows on its colour; under it the spread
+/// (given one) and "mean of k of n rows" where not every row of the cell is ok, as many of
+/// these lines as the cell's height `chh` (pixels) has room for.
+fn draw_cell_value<DB>(
+    chart: &mut Chart<DB>,
     (i, j): (usize, usize),
     c: &Cell,
     m: f64,
     scale: &Scale,
     chh: f64,
-) -> DrawResult {
+    spread: Option<Spread>,
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let ink = if scale.norm(m) < 0.6 { WHITE } else { BLACK };
     let style = (FONT, 14)
         .into_font()
         .color(&ink)
         .pos(Pos::new(HPos::Center, VPos::Center));
-    let partial = c.vals.len() < c.rows();
-    let dy = if partial { 9.0 / chh } else { 0.0 };
-    chart.draw_series(std::iter::once(Text::new(
-        sig3(m),
-        (i as f64, j as f64 + dy),
-        style.clone(),
-    )))?;
-    if partial {
+    let mut lines = vec![sig3(m)];
+    if let (Some((lo, hi)), Some(s)) = (c.spread(spread), spread) {
+        lines.push(match s {
+            Spread::Std => format!("\u{b1} {}", sig3(0.5 * (hi - lo))),
+            Spread::Iqr | Spread::MinMax => format!("{} to {}", sig3(lo), sig3(hi)),
+        });
+    }
+    if c.vals.len() < c.rows() {
+        lines.push(format!("mean of {} of {} rows", c.vals.len(), c.rows()));
+    }
+    let fit = ((chh / 17.0).floor() as usize).clamp(1, lines.len());
+    lines.truncate(fit);
+    // Lines 17 pixels apart, centred on the cell.
+    let step = 17.0 / chh;
+    let top = j as f64 + 0.5 * step * (lines.len() - 1) as f64;
+    for (k, l) in lines.into_iter().enumerate() {
         chart.draw_series(std::iter::once(Text::new(
-            format!("mean of {} of {} rows", c.vals.len(), c.rows()),
-            (i as f64, j as f64 - dy),
-            style,
+            l,
+            (i as f64, top - k as f64 * step),
+            style.clone(),
         )))?;
     }
     Ok(())
@@ -337,13 +408,17 @@ fn draw_cell_value(
 
 /// The cross, in colour `cc`, of a cell with non-ok rows: over the whole cell when no row is
 /// ok; else small, in the top right corner. `(cw, chh)` is the cell's size in pixels.
-fn draw_cross(
-    chart: &mut Chart,
+fn draw_cross<DB>(
+    chart: &mut Chart<DB>,
     (i, j): (usize, usize),
     c: &Cell,
     cc: RGBColor,
     (cw, chh): (f64, f64),
-) -> DrawResult {
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let (cx, cy, a, b) = if c.vals.is_empty() && c.no_value == 0 {
         (i as f64, j as f64, 0.32, 0.32)
     } else {
@@ -359,13 +434,17 @@ fn draw_cross(
 
 /// The scatter: one point per row at its parameter values `xa` (named `xn`) and `ya` (named
 /// `yn`).
-fn draw_scatter(
-    area: &Area,
+fn draw_scatter<DB>(
+    area: &Area<DB>,
     (xn, xa): (&str, &Axis),
     (yn, ya): (&str, &Axis),
     cl: &[Class],
     scale: &Scale,
-) -> DrawResult {
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let (x, y) = (xa.coords(), ya.coords());
     let (xr, yr) = (x.range(0.05), y.range(0.05));
     let mut chart = ChartBuilder::on(area)
@@ -377,8 +456,8 @@ fn draw_scatter(
     let (pw, ph) = chart.plotting_area().dim_in_pixel();
     mesh(
         &mut chart,
-        &format!("{xn}{}", x.tf.suffix()),
-        &format!("{yn}{}", y.tf.suffix()),
+        &x.tf.label(xn),
+        &y.tf.label(yn),
         &x.formatter(xr),
         &y.formatter(yr),
         x.ticks(pw, true),
@@ -390,12 +469,16 @@ fn draw_scatter(
 
 /// The rows of a scatter: ok rows as dots in their value's colour, then the others on top
 /// (rings without a value, crosses in their status's colour), moved aside where they overlap.
-fn draw_points(
-    chart: &Chart,
+fn draw_points<DB>(
+    chart: &Chart<DB>,
     cl: &[Class],
     (xs, ys): (&[f64], &[f64]),
     scale: &Scale,
-) -> DrawResult {
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let plot = chart.plotting_area().clone();
     let mut dodge = Dodge::default();
     for pass in 0..2 {
@@ -422,27 +505,37 @@ fn draw_points(
     Ok(())
 }
 
-/// The colour bar beside the chart, named after the metric; "no ok value" when nothing is
-/// coloured.
-fn colour_bar(area: &Area, color: &str, scale: &Scale, any: bool) -> DrawResult {
-    let name = format!("{color}{}", scale.tf.suffix());
-    let size = if name.len() > 16 { 13 } else { 15 };
-    let area = area.titled(&name, (FONT, size))?;
+/// The colour bar beside the chart, titled with the metric and its unit (wrapped to fit);
+/// "no ok value" when nothing is coloured. Its ticks point into the bar, so that a tick next
+/// to a label cannot read as a minus sign.
+fn colour_bar<DB>(area: &Area<DB>, color: &str, scale: &Scale, any: bool) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    let (w, _) = area.dim_in_pixel();
+    let mut lines = wrap_lines(area, &column_label(color), 14, w.saturating_sub(8));
+    if scale.tf.is_log() {
+        lines.push("log scale".into());
+    }
+    let (head, area) = area.split_vertically(20 * lines.len() as u32 + 6);
+    let style = (FONT, 14)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (k, l) in lines.iter().enumerate() {
+        head.draw(&Text::new(
+            l.as_str(),
+            ((w / 2) as i32, 4 + 20 * k as i32),
+            style.clone(),
+        ))?;
+    }
     let mut chart = ChartBuilder::on(&area)
         .margin_top(10)
         .margin_bottom(50)
         .margin_left(10)
-        .right_y_label_area_size(80)
+        .margin_right(84)
         .build_cartesian_2d(0.0..1.0, scale.lo..scale.hi)?;
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .disable_x_axis()
-        .disable_y_mesh()
-        .label_style((FONT, 13))
-        .y_label_formatter(&scale.tf.fmt((scale.lo, scale.hi)))
-        .y_labels(8)
-        .draw()?;
     if any {
         let k = 120;
         chart.draw_series((0..k).map(|s| {
@@ -458,9 +551,87 @@ fn colour_bar(area: &Area, color: &str, scale: &Scale, any: bool) -> DrawResult 
             (FONT, 13).into_font(),
         )))?;
     }
+    // Ticks and labels drawn by hand: a 5-pixel tick out of the bar, then a gap of 5 pixels,
+    // then the label, so that no tick touches its label.
+    // On the whole bar area: the plotting area clips what lies outside the bar.
+    let plot = chart.plotting_area().clone();
+    let base = &area;
+    let (ox, oy) = base.get_base_pixel();
+    let label = (FONT, 13)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (v, text) in bar_ticks(scale) {
+        let (px, py) = plot.map_coordinate(&(1.0, v));
+        let (px, py) = (px - ox, py - oy);
+        base.draw(&PathElement::new(vec![(px, py), (px + 5, py)], BLACK.stroke_width(1)))?;
+        base.draw(&Text::new(text, (px + 10, py), label.clone()))?;
+    }
     chart.draw_series(std::iter::once(Rectangle::new(
         [(0.0, scale.lo), (1.0, scale.hi)],
         BLACK.stroke_width(1),
     )))?;
     Ok(())
+}
+
+/// The colour bar's ticks: (position on the bar's axis, label). Whole decades on a log scale
+/// (with 2 and 5 between them where it spans less than two decades), round numbers on a linear
+/// one, about six of them.
+fn bar_ticks(scale: &Scale) -> Vec<(f64, String)> {
+    let (lo, hi) = (scale.lo, scale.hi);
+    if scale.tf.is_log() {
+        let mut t = Vec::new();
+        let few = hi - lo < 2.0;
+        for d in lo.floor() as i32..=hi.ceil() as i32 {
+            let steps: &[f64] = if few { &[1.0, 2.0, 5.0] } else { &[1.0] };
+            for &m in steps {
+                let u = d as f64 + m.log10();
+                if u >= lo - 1e-9 && u <= hi + 1e-9 {
+                    t.push((u, sig3(m * 10f64.powi(d))));
+                }
+            }
+        }
+        // Too many decades: every other one.
+        while t.len() > 9 {
+            t = t.into_iter().step_by(2).collect();
+        }
+        return t;
+    }
+    let raw = (hi - lo) / 6.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let mut t = Vec::new();
+    let mut k = (lo / step).ceil();
+    while k * step <= hi + 1e-9 * step {
+        let v = k * step;
+        let v = if v.abs() < 1e-9 * step { 0.0 } else { v };
+        t.push((v, sig3(v)));
+        k += 1.0;
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ticks(values: &[f64], asked: ColorScale) -> Vec<String> {
+        bar_ticks(&Scale::new(values, asked))
+            .into_iter()
+            .map(|t| t.1)
+            .collect()
+    }
+
+    #[test]
+    fn colour_bar_ticks_are_round_numbers_or_decades_inside_the_bar() {
+        assert_eq!(ticks(&[0.0, 1.0], ColorScale::Linear), ["0", "0.2", "0.4", "0.6", "0.8", "1"]);
+        assert_eq!(ticks(&[7e-5, 2.45e-3], ColorScale::Log), ["1e-4", "2e-4", "5e-4", "0.001", "0.002"]);
+        assert_eq!(ticks(&[1e-6, 1e-1], ColorScale::Log), ["1e-6", "1e-5", "1e-4", "0.001", "0.01", "0.1"]);
+        let s = Scale::new(&[3.0, 47.0], ColorScale::Linear);
+        assert!(bar_ticks(&s).iter().all(|t| t.0 >= s.lo && t.0 <= s.hi));
+    }
 }

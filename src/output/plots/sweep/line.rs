@@ -4,27 +4,38 @@
 use super::super::legend::{Entry, Key, Shape};
 use super::super::{padded_range, DrawResult};
 use super::axes::{draw_marker_abs, mesh, title_and_legend, Axis, Chart, Dodge, Tf};
-use super::{status_color, status_entries, Area, Class, NO_VALUE_GREY};
+use super::{
+    status_color, status_entries, Area, Class, ColorScale, PlotStyle, Spread, NO_VALUE_GREY,
+};
 use plotters::prelude::*;
 
 /// The colour of the ok rows and of their mean.
 const OK_BLUE: RGBColor = RGBColor(31, 119, 180);
 
-pub(super) fn line_plot(
-    area: &Area,
+pub(super) fn line_plot<DB>(
+    area: &Area<DB>,
     file: &str,
-    xn: &str,
-    xa: &Axis,
+    (xn, xa): (&str, &Axis),
     color: &str,
     cl: &[Class],
-) -> DrawResult {
-    let yt = Tf::auto(values(cl));
+    style: PlotStyle,
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    let yt = match style.scale {
+        ColorScale::Auto => Tf::auto(values(cl)),
+        ColorScale::Linear => Tf::LINEAR,
+        ColorScale::Log => Tf::LOG,
+    };
     let x = xa.coords();
-    let (mean, dup) = means_by_x(cl, &x.pos, yt);
+    let (mean, dup) = means_by_x(cl, &x.pos, yt, style.spread);
     let xr = x.range(0.05);
-    let yr = padded_range(values(cl).map(|v| yt.fwd(v)), 0.08).unwrap_or((0.0, 1.0));
+    let bars = mean.iter().filter_map(|m| m.spread).flat_map(|(a, b)| [a, b]);
+    let yr = padded_range(values(cl).map(|v| yt.fwd(v)).chain(bars), 0.08).unwrap_or((0.0, 1.0));
     let title = format!("{color} against {xn} ({} rows of {file})", cl.len());
-    let body = title_and_legend(area, &title, 22, &line_entries(cl, dup))?;
+    let body = title_and_legend(area, &title, 22, &line_entries(cl, dup, style.spread))?;
     let mut chart = ChartBuilder::on(&body)
         .margin_right(25)
         .margin_top(10)
@@ -34,8 +45,8 @@ pub(super) fn line_plot(
     let (pw, _) = chart.plotting_area().dim_in_pixel();
     mesh(
         &mut chart,
-        &format!("{xn}{}", x.tf.suffix()),
-        &format!("{color}{}", yt.suffix()),
+        &x.tf.label(xn),
+        &yt.label(color),
         &x.formatter(xr),
         &yt.fmt(yr),
         x.ticks(pw, true),
@@ -46,6 +57,14 @@ pub(super) fn line_plot(
     draw_rows(&chart, cl, &x.pos, yt, yr)
 }
 
+/// The ok rows at one x: their mean and, asked for, their spread (both transformed by the value
+/// axis; a low end that a log axis cannot show is left out).
+struct Mean {
+    x: f64,
+    mean: f64,
+    spread: Option<(f64, f64)>,
+}
+
 /// The value of every row that has one, ok or not.
 fn values(cl: &[Class]) -> impl Iterator<Item = f64> + Clone + '_ {
     cl.iter().filter_map(|c| match c {
@@ -54,32 +73,41 @@ fn values(cl: &[Class]) -> impl Iterator<Item = f64> + Clone + '_ {
     })
 }
 
-/// The mean of the ok rows at each x, in x order (the mean transformed by `yt`), and whether
-/// any x has more than one ok row.
-fn means_by_x(cl: &[Class], xs: &[f64], yt: Tf) -> (Vec<(f64, f64)>, bool) {
-    let mut by_x: Vec<(f64, f64, usize)> = Vec::new();
+/// The mean (and spread) of the ok rows at each x, in x order, transformed by `yt`, and
+/// whether any x has more than one ok row.
+fn means_by_x(cl: &[Class], xs: &[f64], yt: Tf, spread: Option<Spread>) -> (Vec<Mean>, bool) {
+    let mut by_x: Vec<(f64, Vec<f64>)> = Vec::new();
     for (c, &x) in cl.iter().zip(xs) {
         if let Class::Ok(v) = c {
             match by_x.iter_mut().find(|e| e.0 == x) {
-                Some(e) => {
-                    e.1 += v;
-                    e.2 += 1;
-                }
-                None => by_x.push((x, *v, 1)),
+                Some(e) => e.1.push(*v),
+                None => by_x.push((x, vec![*v])),
             }
         }
     }
     by_x.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
-    let dup = by_x.iter().any(|e| e.2 > 1);
+    let dup = by_x.iter().any(|e| e.1.len() > 1);
     let mean = by_x
         .iter()
-        .map(|e| (e.0, yt.fwd(e.1 / e.2 as f64)))
+        .map(|(x, v)| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            let spread = spread.filter(|_| v.len() > 1).map(|s| {
+                let (lo, hi) = s.of(v);
+                let lo = if yt.is_log() && lo <= 0.0 { f64::NAN } else { yt.fwd(lo) };
+                (lo, yt.fwd(hi))
+            });
+            Mean {
+                x: *x,
+                mean: yt.fwd(m),
+                spread,
+            }
+        })
         .collect();
     (mean, dup)
 }
 
 /// The legend: ok rows, their line (a mean where an x has several), the other statuses.
-fn line_entries(cl: &[Class], dup: bool) -> Vec<Entry> {
+fn line_entries(cl: &[Class], dup: bool, spread: Option<Spread>) -> Vec<Entry> {
     let mut entries = vec![Entry::new(
         Key::Marker {
             color: OK_BLUE,
@@ -99,6 +127,16 @@ fn line_entries(cl: &[Class], dup: bool) -> Vec<Entry> {
             "ok rows, joined"
         },
     ));
+    if let (true, Some(s)) = (dup, spread) {
+        entries.push(Entry::new(
+            Key::Line {
+                color: OK_BLUE,
+                width: 1,
+                dashed: false,
+            },
+            format!("bars: {} of the ok rows at each x", s.meaning()),
+        ));
+    }
     entries.extend(status_entries(cl, false));
     if cl
         .iter()
@@ -113,21 +151,48 @@ fn line_entries(cl: &[Class], dup: bool) -> Vec<Entry> {
 }
 
 /// The means: joined along a numeric x; a bar at each category's mean, as categories have no
-/// order to join.
-fn draw_means(chart: &mut Chart, mean: &[(f64, f64)], categorical: bool) -> DrawResult {
+/// order to join; then the spreads as error bars with caps.
+fn draw_means<DB>(chart: &mut Chart<DB>, mean: &[Mean], categorical: bool) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     if categorical {
-        chart.draw_series(mean.iter().map(|&(x, m)| {
-            PathElement::new(vec![(x - 0.3, m), (x + 0.3, m)], OK_BLUE.stroke_width(3))
+        chart.draw_series(mean.iter().map(|m| {
+            PathElement::new(
+                vec![(m.x - 0.3, m.mean), (m.x + 0.3, m.mean)],
+                OK_BLUE.stroke_width(3),
+            )
         }))?;
     } else if mean.len() > 1 {
-        chart.draw_series(LineSeries::new(mean.to_vec(), OK_BLUE.stroke_width(2)))?;
+        let line: Vec<(f64, f64)> = mean.iter().map(|m| (m.x, m.mean)).collect();
+        chart.draw_series(LineSeries::new(line, OK_BLUE.stroke_width(2)))?;
+    }
+    let (y_lo, _) = (chart.y_range().start, chart.y_range().end);
+    let plot = chart.plotting_area().clone();
+    for m in mean {
+        let Some((lo, hi)) = m.spread else { continue };
+        let lo = if lo.is_nan() { y_lo } else { lo };
+        let (a, b) = (plot.map_coordinate(&(m.x, lo)), plot.map_coordinate(&(m.x, hi)));
+        let base = plot.strip_coord_spec();
+        let (ox, oy) = base.get_base_pixel();
+        let (a, b) = ((a.0 - ox, a.1 - oy), (b.0 - ox, b.1 - oy));
+        let ink = OK_BLUE.stroke_width(2);
+        base.draw(&PathElement::new(vec![a, b], ink))?;
+        for p in [a, b] {
+            base.draw(&PathElement::new(vec![(p.0 - 6, p.1), (p.0 + 6, p.1)], ink))?;
+        }
     }
     Ok(())
 }
 
 /// Every row as a marker at its x: ok rows as dots at their value, the others as crosses (at
-/// their value, if any) or rings on the bottom edge, moved aside where they would overlap.
-fn draw_rows(chart: &Chart, cl: &[Class], xs: &[f64], yt: Tf, yr: (f64, f64)) -> DrawResult {
+/// their value, if any) or rings on the bottom edge, stacked upwards where they would overlap.
+fn draw_rows<DB>(chart: &Chart<DB>, cl: &[Class], xs: &[f64], yt: Tf, yr: (f64, f64)) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let bottom = yr.0 + 0.015 * (yr.1 - yr.0);
     let plot = chart.plotting_area().clone();
     let mut dodge = Dodge::default();
