@@ -140,6 +140,29 @@ fn plot_trace_writes_four_pngs_of_the_stated_size() {
 }
 
 #[test]
+fn trace_figures_as_svg_carry_the_row_under_their_titles_and_what_made_them() {
+    use syncsweep::output::plots::{plot_trace_with, Format, TraceFigures};
+    let trace = paper_trace();
+    let (dir, _keep) = out_dir("paper");
+    let opts = TraceFigures {
+        subtitle: "sweeps/paper.toml, row 2: network.scheme = cascade".into(),
+        made_by: "made by syncsweep 0.1.0 (commit x), engine cpu, precision f64".into(),
+        format: Format::Svg,
+    };
+    let written = plot_trace_with(&trace, &dir.join("svg"), &opts).unwrap();
+    let names: Vec<String> = written
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["paths.svg", "xy_time.svg", "errors.svg", "torques.svg"]);
+    for p in &written {
+        let t = svg_texts(p);
+        assert!(t.contains(&opts.subtitle), "{}: {t:?}", p.display());
+        assert!(t.contains(&opts.made_by), "{}: {t:?}", p.display());
+    }
+}
+
+#[test]
 fn plotted_series_are_the_trace_csv() {
     let trace = trace_of(&paper_network(&TABLE_II, 1.0));
     let mut buf = Vec::new();

@@ -162,10 +162,14 @@ struct TraceArgs {
     /// Keep every K-th sample.
     #[arg(long, default_value_t = 1)]
     every: usize,
-    /// Also draw the paper's Figs. 4-6 for this network into this folder (paths.png,
-    /// xy_time.png, errors.png, torques.png), titled with the row and its parameters.
+    /// Also draw the paper's Figs. 4-6 for this network into this folder (paths, xy_time,
+    /// errors, torques; .png or, with --plot-format svg, .svg), titled with the row and its
+    /// parameters.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// The file format of the --plot figures.
+    #[arg(long, default_value = "png", value_parser = ["png", "svg"])]
+    plot_format: String,
     /// Also write an animation of the mechanisms moving (GIF).
     #[arg(long)]
     gif: Option<PathBuf>,
@@ -399,14 +403,7 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
     refuse_overwrite(a.gif.as_deref(), a.force)?;
-    if let Some(dir) = &a.plot {
-        for f in syncsweep::output::plots::TRACE_FIGURES {
-            refuse_overwrite(Some(&dir.join(f)), a.force)?;
-        }
-    }
-    let (trace, m) = engine.trace(&net, a.every)?;
-    write_trace(&trace, &sweep, a.row, &engine, a.out.as_deref())?;
-    let label = syncsweep::output::plots::TraceLabel {
+    let figures = syncsweep::output::plots::TraceFigures {
         subtitle: syncsweep::output::trace::row_caption(&sweep, a.row),
         made_by: format!(
             "{}, row {}: made by {}",
@@ -414,7 +411,16 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
             a.row,
             engine.maker().describe()
         ),
+        format: syncsweep::output::plots::Format::of(Path::new(&format!("x.{}", a.plot_format)))?,
     };
+    if let Some(dir) = &a.plot {
+        for f in figures.files(dir) {
+            refuse_overwrite(Some(&f), a.force)?;
+        }
+    }
+    let (trace, m) = engine.trace(&net, a.every)?;
+    write_trace(&trace, &sweep, a.row, &engine, a.out.as_deref())?;
+
     eprintln!(
         "trace: row {}, {} samples, status {}, steps {}",
         a.row,
@@ -422,7 +428,7 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
         m.status.name(),
         m.steps
     );
-    draw_trace(&trace, &label, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
+    draw_trace(&trace, &figures, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -487,13 +493,13 @@ fn write_trace(
 /// The figures and the animation asked for with `--plot` and `--gif`.
 fn draw_trace(
     trace: &Trace,
-    label: &syncsweep::output::plots::TraceLabel,
+    figures: &syncsweep::output::plots::TraceFigures,
     plot: Option<&Path>,
     gif: Option<&Path>,
     frames: usize,
 ) -> Result<()> {
     if let Some(dir) = plot {
-        let files = syncsweep::output::plots::plot_trace_labelled(trace, dir, label)?;
+        let files = syncsweep::output::plots::plot_trace_with(trace, dir, figures)?;
         for f in files {
             eprintln!("trace: wrote {}", f.display());
         }

@@ -12,10 +12,10 @@
 //! [`Trace`]: crate::output::trace::Trace
 
 mod anim;
-mod legend;
+pub(crate) mod legend;
 mod sweep;
 mod trace_errors;
-mod trace_figs;
+pub(crate) mod trace_figs;
 mod trace_paths;
 mod workspace;
 
@@ -23,7 +23,7 @@ pub use anim::{animate_trace, animation_frame};
 pub use sweep::{plot_convergence, plot_sweep, plot_sweep_styled, ColorScale, PlotStyle, Spread};
 pub use trace_errors::LOG_FLOOR;
 pub use trace_figs::{
-    plot_trace, plot_trace_labelled, trace_series, TraceLabel, TraceSeries, TRACE_FIGURES,
+    plot_trace, plot_trace_with, trace_series, TraceFigures, TraceSeries, TRACE_FIGURES,
 };
 pub use workspace::{workspace_contains, workspace_outline};
 

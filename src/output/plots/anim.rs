@@ -201,7 +201,7 @@ fn anim_entries(n: usize) -> Vec<Entry> {
 }
 
 /// One frame: sample `k`, with `mech` the mechanisms at it, over the paths so far.
-fn draw_frame(root: &Area, sc: &Scene, k: usize, mech: &[Links]) -> DrawResult {
+fn draw_frame(root: &Area<BitMapBackend<'_>>, sc: &Scene, k: usize, mech: &[Links]) -> DrawResult {
     let (s, n) = (&sc.s, sc.n);
     root.fill(&WHITE)?;
     let main = root.margin(4, 4, 6, 6).titled(

@@ -3,7 +3,7 @@
 
 use super::legend::{Entry, Key};
 use super::trace_figs::{
-    figure, line_panel, robot_entries, robots_word, time_range, Line, TraceLabel, TraceSeries,
+    figure, line_panel, robot_entries, robots_word, time_range, Line, TraceFigures, TraceSeries,
 };
 use super::{num_label, robot_color, PlotError};
 use crate::output::trace::Trace;
@@ -56,7 +56,7 @@ pub(super) fn errors_fig(
     trace: &Trace,
     s: &TraceSeries,
     path: &Path,
-    label: &TraceLabel,
+    opts: &TraceFigures,
 ) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = errors_entries(trace);
@@ -84,7 +84,7 @@ pub(super) fn errors_fig(
             floor_note(s_under, slo)
         )
     };
-    figure(path, &title, label, &entries, |area| {
+    figure!(path, &title, opts, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         line_panel(
             &panels[0],

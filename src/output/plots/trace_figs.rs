@@ -5,7 +5,7 @@ use super::trace_errors::errors_fig;
 use super::trace_paths::paths_fig;
 use super::{
     axis_fmt, clip_polyline, finite_runs, padded_range, register_embedded_font, robot_color,
-    DrawResult, PlotError, FIG_SIZE, FONT,
+    DrawResult, Format, PlotError, FONT,
 };
 use crate::output::trace::Trace;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -74,7 +74,7 @@ pub fn trace_series(trace: &Trace) -> TraceSeries {
     }
 }
 
-pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+pub(super) type Area<DB> = DrawingArea<DB, Shift>;
 
 /// One line of a panel.
 pub(crate) struct Line {
@@ -137,8 +137,8 @@ where
 
 /// A panel of lines against `x`, with a caption above it; `y` may be linear or logarithmic.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn line_panel<Y>(
-    area: &Area,
+pub(super) fn line_panel<DB, Y>(
+    area: &Area<DB>,
     caption: &str,
     x_label: &str,
     y_label: &str,
@@ -148,6 +148,8 @@ pub(super) fn line_panel<Y>(
     lines: &[Line],
 ) -> DrawResult
 where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
@@ -175,44 +177,81 @@ where
     Ok(())
 }
 
-/// What a trace figure says of its network: a subtitle (the sweep file, the row and the
-/// parameters that define it) and the foot (what made the trace).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct TraceLabel {
-    /// Under the title, e.g. `sweeps/gains.toml, row 7: control.kp = 100, control.kd = 20`.
+/// How a traced network's figures are drawn: what they say of it (a subtitle naming the
+/// sweep file, the row and the parameters that define it; a foot saying what made the trace)
+/// and their file format.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TraceFigures {
+    /// Under the title, e.g. `sweeps/gains.toml, row 7: control.kp = 100 1/s^2`.
     pub subtitle: String,
-    /// Along the bottom edge, e.g. `made by syncsweep 0.1.0 (abc1234), engine cpu, precision f64`.
+    /// Along the bottom edge, e.g. `made by syncsweep 0.1.0 (commit abc1234), engine cpu, ...`.
     pub made_by: String,
+    /// PNG or SVG: the figures are `paths.png`, ... or `paths.svg`, ...
+    pub format: Format,
 }
 
-/// Draws a figure: the page with its foot, the title (and the subtitle under it), a legend
-/// strip, then `body` in the rest.
-pub(super) fn figure(
-    path: &Path,
+impl Default for TraceFigures {
+    fn default() -> Self {
+        TraceFigures {
+            subtitle: String::new(),
+            made_by: String::new(),
+            format: Format::Png,
+        }
+    }
+}
+
+impl TraceFigures {
+    /// The files the figures go to in `dir`, in the order of [`TRACE_FIGURES`].
+    pub fn files(&self, dir: &Path) -> Vec<PathBuf> {
+        TRACE_FIGURES
+            .iter()
+            .map(|n| dir.join(format!("{n}.{}", self.format.extension())))
+            .collect()
+    }
+}
+
+/// Draws a figure into `$path` in `$opts.format`: the page with its foot, the title (and the
+/// subtitle under it), a legend strip, then `$body` (over the drawing area `$area`, generic
+/// over the backend) in the rest. A macro because the body is instantiated once per backend.
+macro_rules! figure {
+    ($path:expr, $title:expr, $opts:expr, $entries:expr, |$area:ident| $body:expr) => {{
+        let opts: &$crate::output::plots::TraceFigures = $opts;
+        let (title, entries): (&str, &[$crate::output::plots::legend::Entry]) = ($title, $entries);
+        $crate::output::plots::render!(opts.format, $path, &opts.made_by, |page| {
+            $crate::output::plots::trace_figs::titled(page, title, &opts.subtitle, entries)
+                .and_then(|rest| {
+                    let $area = &rest;
+                    $body
+                })
+        })
+    }};
+}
+pub(super) use figure;
+
+/// The title (and the subtitle under it, cut to fit) and a legend strip over `page`; returns
+/// the rest.
+pub(super) fn titled<DB>(
+    page: &Area<DB>,
     title: &str,
-    label: &TraceLabel,
+    subtitle: &str,
     entries: &[Entry],
-    body: impl FnOnce(&Area) -> DrawResult,
-) -> Result<(), PlotError> {
-    let draw = || -> DrawResult {
-        let root = BitMapBackend::new(path, FIG_SIZE).into_drawing_area();
-        let page = super::page(&root, &label.made_by)?;
-        let (w, _) = page.dim_in_pixel();
-        let main = page.titled(title, (FONT, 24))?;
-        let main = if label.subtitle.is_empty() {
-            main
-        } else {
-            let sub = super::fit_line(&main, &label.subtitle, 16, w.saturating_sub(20));
-            main.titled(&sub, (FONT, 16).into_font().color(&RGBColor(60, 60, 60)))?
-        };
-        let h = legend::height(&main, entries, w, 16);
-        let (leg, rest) = main.split_vertically(h);
-        legend::draw(&leg, entries, 16)?;
-        body(&rest)?;
-        root.present()?;
-        Ok(())
+) -> DrawResult<Area<DB>>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    let (w, _) = page.dim_in_pixel();
+    let main = page.titled(title, (FONT, 24))?;
+    let main = if subtitle.is_empty() {
+        main
+    } else {
+        let sub = super::fit_line(&main, subtitle, 16, w.saturating_sub(20));
+        main.titled(&sub, (FONT, 16).into_font().color(&RGBColor(60, 60, 60)))?
     };
-    draw().map_err(|e| PlotError::drawing(path, e))
+    let h = legend::height(&main, entries, w, 16);
+    let (leg, rest) = main.split_vertically(h);
+    legend::draw(&leg, entries, 16)?;
+    Ok(rest)
 }
 
 pub(super) fn time_range(s: &TraceSeries) -> (f64, f64) {
@@ -237,20 +276,21 @@ fn lin_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
 ///   logarithmic axes, with the `eps_track` / `eps_sync` lines;
 /// - `torques.png` (Fig. 6): `tau1` and `tau2` of every robot vs `t`, two panels.
 ///
-/// Every figure is [`FIG_SIZE`] pixels. Returns the paths written. See [`plot_trace_labelled`]
-/// for figures that say which network they show.
+/// Every figure is [`FIG_SIZE`] pixels. Returns the paths written. See [`plot_trace_with`]
+/// for SVG and for figures that say which network they show.
 pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
-    plot_trace_labelled(trace, dir, &TraceLabel::default())
+    plot_trace_with(trace, dir, &TraceFigures::default())
 }
 
-/// The names of the figures [`plot_trace`] writes into its folder.
-pub const TRACE_FIGURES: [&str; 4] = ["paths.png", "xy_time.png", "errors.png", "torques.png"];
+/// The names (without extension) of the figures [`plot_trace`] writes into its folder.
+pub const TRACE_FIGURES: [&str; 4] = ["paths", "xy_time", "errors", "torques"];
 
-/// [`plot_trace`], each figure with `label`'s subtitle under its title and its foot.
-pub fn plot_trace_labelled(
+/// [`plot_trace`] in `opts.format`, each figure with `opts`' subtitle under its title and its
+/// foot.
+pub fn plot_trace_with(
     trace: &Trace,
     dir: &Path,
-    label: &TraceLabel,
+    opts: &TraceFigures,
 ) -> Result<Vec<PathBuf>, PlotError> {
     register_embedded_font();
     if trace.points.is_empty() {
@@ -263,11 +303,10 @@ pub fn plot_trace_labelled(
         .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
     let s = trace_series(trace);
     let mut out = Vec::new();
-    type Fig = fn(&Trace, &TraceSeries, &Path, &TraceLabel) -> Result<(), PlotError>;
+    type Fig = fn(&Trace, &TraceSeries, &Path, &TraceFigures) -> Result<(), PlotError>;
     let figs: [Fig; 4] = [paths_fig, xy_time_fig, errors_fig, torques_fig];
-    for (name, f) in TRACE_FIGURES.iter().zip(figs) {
-        let path = dir.join(name);
-        f(trace, &s, &path, label)?;
+    for (path, f) in opts.files(dir).into_iter().zip(figs) {
+        f(trace, &s, &path, opts)?;
         out.push(path);
     }
     Ok(out)
@@ -302,7 +341,7 @@ fn xy_time_fig(
     trace: &Trace,
     s: &TraceSeries,
     path: &Path,
-    label: &TraceLabel,
+    opts: &TraceFigures,
 ) -> Result<(), PlotError> {
     let n = trace.robots;
     let mut entries = robot_entries(n);
@@ -345,7 +384,7 @@ fn xy_time_fig(
     };
     let (lx, ly) = (lines_of(0), lines_of(1));
     let range = |ls: &[Line]| lin_range(ls.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
-    figure(path, &title, label, &entries, |area| {
+    figure!(path, &title, opts, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (rx, ry) = (range(&lx), range(&ly));
         line_panel(
@@ -376,7 +415,7 @@ fn torques_fig(
     trace: &Trace,
     s: &TraceSeries,
     path: &Path,
-    label: &TraceLabel,
+    opts: &TraceFigures,
 ) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = robot_entries(n);
@@ -396,7 +435,7 @@ fn torques_fig(
     };
     let (l1, l2) = (lines_of(0), lines_of(1));
     let range = |ls: &[Line]| lin_range(ls.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
-    figure(path, &title, label, &entries, |area| {
+    figure!(path, &title, opts, &entries, |area| {
         let panels = area.split_evenly((2, 1));
         let (r1, r2) = (range(&l1), range(&l2));
         line_panel(

@@ -3,7 +3,7 @@
 
 use super::legend::{Entry, Key, Shape};
 use super::trace_figs::{
-    draw_lines, figure, links, robot_entries, robots_word, Area, Line, TraceLabel, TraceSeries,
+    figure, draw_lines, links, robot_entries, robots_word, Area, Line, TraceFigures, TraceSeries,
 };
 use super::workspace::workspace_outline;
 use super::{
@@ -27,7 +27,7 @@ pub(super) fn paths_fig(
     trace: &Trace,
     s: &TraceSeries,
     path: &Path,
-    label: &TraceLabel,
+    opts: &TraceFigures,
 ) -> Result<(), PlotError> {
     let n = trace.robots;
     let entries = paths_entries(n);
@@ -55,7 +55,7 @@ pub(super) fn paths_fig(
             dashed: false,
         })
         .collect();
-    figure(path, &title, label, &entries, |area| {
+    figure!(path, &title, opts, &entries, |area| {
         let (w, _) = area.dim_in_pixel();
         let (left, right) = area.split_horizontally((w as f64 * 0.6) as u32);
         let zoom = zoom_panel(&left, (zoom_x, zoom_y), &ws_lines, &lines, &ends, n)?;
@@ -144,12 +144,11 @@ fn path_ends(s: &TraceSeries) -> Vec<Ends> {
 }
 
 /// The start (ring) and end (dot) markers of radius `r` pixels, in the robots' colours.
-fn draw_ends(
-    chart: &mut XyChart<'_, BitMapBackend<'_>>,
-    ends: &[Ends],
-    n: usize,
-    r: i32,
-) -> DrawResult {
+fn draw_ends<DB>(chart: &mut XyChart<'_, DB>, ends: &[Ends], n: usize, r: i32) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     for &(i, a, b) in ends {
         let c = robot_color(i, n);
         chart.draw_series(std::iter::once(Circle::new(a, r, c.stroke_width(2))))?;
@@ -160,14 +159,18 @@ fn draw_ends(
 
 /// The left panel, close enough to tell the paths apart; returns the ranges it shows, which
 /// the right panel frames.
-fn zoom_panel(
-    area: &Area,
+fn zoom_panel<DB>(
+    area: &Area<DB>,
     (zoom_x, zoom_y): Ranges,
     ws_lines: &[Line],
     lines: &[Line],
     ends: &[Ends],
     n: usize,
-) -> DrawResult<Ranges> {
+) -> DrawResult<Ranges>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     // Left: zoom on the paths.
     let left = area.titled("paths (zoom)", (FONT, 18))?;
     let frame = XyFrame {
@@ -189,15 +192,19 @@ fn zoom_panel(
 
 /// The right panel, the paths in their context: the whole workspace, the mechanisms at the
 /// start and the box the zoom shows.
-fn workspace_panel(
-    area: &Area,
+fn workspace_panel<DB>(
+    area: &Area<DB>,
     trace: &Trace,
     s: &TraceSeries,
     outline: &[Vec<[f64; 2]>],
     (zx, zy): Ranges,
     ws_lines: &[Line],
     lines: &[Line],
-) -> DrawResult {
+) -> DrawResult
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+{
     let n = trace.robots;
     // Right: the whole workspace, the links at t = 0 and where the zoom is.
     let right = area.titled("workspace, links at t = 0", (FONT, 18))?;
