@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::model::Network;
 use crate::output::batch::RowBatch;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
+use crate::output::damage::{damaged, Damage};
 use crate::output::error::IoContext;
 use crate::output::parquet::ParquetWriter;
 use crate::output::provenance::describe_differences;
@@ -154,6 +155,9 @@ pub struct RunOptions {
     /// Let `--resume` continue a file made by another version, engine or precision (the
     /// file's identity line records it).
     pub allow_mixed: bool,
+    /// When the run began, for its `wall_s` and `setup_s`: the CLI sets it before it reads
+    /// the sweep file and starts the engine (default: when [`run_sweep`] is called).
+    pub started: Option<Instant>,
 }
 
 /// Given each chunk's rows as typed columns (the threads' pieces, in row order).
@@ -180,8 +184,16 @@ pub struct RunReport {
     pub skipped: u64,
     /// Rows by status.
     pub counts: StatusCounts,
-    /// Wall time (s).
+    /// Wall time of the whole run (s): from [`RunOptions::started`] to the last row written
+    /// (and, for Parquet, the file finished).
     pub wall_s: f64,
+    /// Set-up time within it (s): from the start to the first chunk (the sweep read, the
+    /// engine started, the output opened or checked for `--resume`), plus the GPU pipeline
+    /// compiles done while stepping.
+    pub setup_s: f64,
+    /// Stepping time within it (s): computing and writing the rows, pipeline compiles left
+    /// out. `robot_steps_per_s` is over it.
+    pub step_s: f64,
     /// Integrator steps times robots, summed over rows.
     pub robot_steps: u64,
     /// Stopped by a signal before the end.
@@ -189,15 +201,18 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    /// The one-line summary printed on stderr.
+    /// The one-line summary printed on stderr: rows by status, then the times (`wall_s` the
+    /// whole run, `setup_s` and `step_s` within it) and `robot_steps_per_s` over `step_s`.
     pub fn summary_line(&self, engine: &Engine) -> String {
         format!(
-            "summary: rows={} {} skipped={} wall_s={:.3} robot_steps_per_s={:.4e} engine={} threads={}{}",
+            "summary: rows={} {} skipped={} wall_s={:.3} setup_s={:.3} step_s={:.3} robot_steps_per_s={:.4e} engine={} threads={}{}",
             self.rows,
             self.counts.describe(),
             self.skipped,
             self.wall_s,
-            self.robot_steps as f64 / self.wall_s.max(1e-9),
+            self.setup_s,
+            self.step_s,
+            self.robot_steps as f64 / self.step_s.max(1e-9),
             engine.name(),
             engine.threads(),
             if self.interrupted { " interrupted" } else { "" }
@@ -226,6 +241,7 @@ fn resume_point(
     allow_mixed: bool,
 ) -> Result<(u64, Option<FileTag>)> {
     let label = path.display();
+    crate::output::damage::check_results_file(path).map_err(|e| e.context("--resume"))?;
     let mut f = OpenOptions::new()
         .read(true)
         .write(true)
@@ -265,9 +281,8 @@ fn resume_point(
                     .next()
                     .and_then(|s| s.parse().ok())
                     .ok_or_else(|| {
-                        Error::Results(format!(
-                            "--resume: {label}: line {n_line} has no row number"
-                        ))
+                        let bad = Damage::NoRowNumber { line: n_line };
+                        Error::from(damaged(path, bad).context("--resume"))
                     })?;
                 if row != expect_row {
                     return Err(Error::Refused(format!("--resume: {label}: line {n_line} holds row {row}, expected row {expect_row}")));
@@ -330,6 +345,22 @@ pub fn run_sweep_with(
         }
         .into());
     }
+    let started = opts.started.unwrap_or_else(Instant::now);
+    let opts = &RunOptions {
+        started: Some(started),
+        ..opts.clone()
+    };
+    if let Some(out) = opts
+        .out
+        .as_ref()
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    {
+        return Err(Error::Invalid(format!(
+            "-o {}: that is a sweep file's name; a results file is CSV (.csv) or Parquet \
+             (.parquet, .pq)",
+            out.display()
+        )));
+    }
     let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
         return run_csv(
             sweep,
@@ -373,11 +404,14 @@ pub fn run_sweep_with(
                     describe_differences(&d)
                 )));
             }
+            let wall_s = started.elapsed().as_secs_f64();
             return Ok(RunReport {
                 rows: 0,
                 skipped: end - start,
                 counts: StatusCounts::default(),
-                wall_s: 0.0,
+                wall_s,
+                setup_s: wall_s,
+                step_s: 0.0,
                 robot_steps: 0,
                 interrupted: false,
             });
@@ -397,11 +431,12 @@ pub fn run_sweep_with(
     };
     if nonempty(&side) {
         // Resuming: the sidecar's rows and the new ones, converted at the end.
-        let (report, _) = run_csv(sweep, engine, &csv_opts, hooks.rows, hooks.progress, false)?;
+        let (mut report, _) = run_csv(sweep, engine, &csv_opts, hooks.rows, hooks.progress, false)?;
         if !report.interrupted {
             csv_to_parquet(&side, out)?;
             std::fs::remove_file(&side).io(|| side.display().to_string())?;
         }
+        report.wall_s = started.elapsed().as_secs_f64();
         return Ok(report);
     }
     // A fresh run: the rows go into Parquet row groups straight from the engine's values; the
@@ -421,7 +456,7 @@ pub fn run_sweep_with(
         }
     };
     let run = run_csv(sweep, engine, &csv_opts, Some(&mut both), progress, false);
-    let (report, prelude) = match run {
+    let (mut report, prelude) = match run {
         Ok(r) => r,
         Err(e) => {
             writer.abandon();
@@ -437,6 +472,7 @@ pub fn run_sweep_with(
     }
     writer.finish()?;
     std::fs::remove_file(&side).io(|| side.display().to_string())?;
+    report.wall_s = started.elapsed().as_secs_f64();
     Ok(report)
 }
 
@@ -472,7 +508,9 @@ fn run_csv(
     let skipped = next - start;
     let todo = end - next;
     let bar = progress_bar(opts.quiet, todo);
+    let started = opts.started.unwrap_or_else(Instant::now);
     let t0 = Instant::now();
+    let compiled_before = engine.compile_s();
     let mut counts = StatusCounts::default();
     let mut robot_steps: u64 = 0;
     let sizing = engine.chunking();
@@ -527,11 +565,15 @@ fn run_csv(
         chunk = ((target_s / per_row.max(1e-9)) as u64).clamp(min_chunk, max_chunk);
     }
     bar.finish_and_clear();
+    // Compiles of pipeline variants met on the way count as set-up, not stepping.
+    let compiles = engine.compile_s() - compiled_before;
     let report = RunReport {
         rows: counts.total(),
         skipped,
         counts,
-        wall_s: t0.elapsed().as_secs_f64(),
+        wall_s: started.elapsed().as_secs_f64(),
+        setup_s: t0.duration_since(started).as_secs_f64() + compiles,
+        step_s: (t0.elapsed().as_secs_f64() - compiles).max(0.0),
         robot_steps,
         interrupted,
     };

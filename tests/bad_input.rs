@@ -230,3 +230,243 @@ fn a_misspelt_name_says_which_was_meant() {
         ],
     );
 }
+
+// Damaged results files: every command that reads one words the same damage alike, naming the
+// file, the line, what was expected and the likely fix.
+
+mod damaged_results {
+    use std::path::{Path, PathBuf};
+    use syncsweep::output::compare::{compare, CompareOptions};
+    use syncsweep::output::merge::{merge, MergeOptions};
+    use syncsweep::output::summary::summary;
+    use syncsweep::runner::{run_sweep, RunOptions};
+
+    /// `sweeps/paper.toml` (3 rows) run into `dir/name`.
+    fn results(dir: &Path, name: &str) -> PathBuf {
+        let sweep = syncsweep::sweep::Sweep::from_file(Path::new("sweeps/paper.toml")).unwrap();
+        let engine = syncsweep::Engine::cpu(1).unwrap();
+        let out = dir.join(name);
+        let opts = RunOptions {
+            out: Some(out.clone()),
+            quiet: true,
+            ..RunOptions::default()
+        };
+        run_sweep(&sweep, &engine, &opts).unwrap();
+        out
+    }
+
+    /// The messages of `summary`, `compare` and `merge` for `file`.
+    fn messages(file: &Path) -> [String; 3] {
+        let out = file.with_extension("merged.csv");
+        let s = summary(file, "sync_iae", 5).unwrap_err().to_string();
+        let c = compare(
+            file,
+            &CompareOptions {
+                metric: "sync_iae".into(),
+                between: "network.scheme".into(),
+                paired_on: None,
+                higher_is_better: false,
+            },
+        )
+        .expect_err("compare refuses")
+        .to_string();
+        let m = merge(&[file.to_path_buf()], &out, MergeOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(!out.exists(), "a refused merge leaves no output");
+        [s, c, m]
+    }
+
+    /// The three commands give one message (merge's prefixed with `merge: `), which mentions
+    /// every one of `parts`.
+    fn assert_one_message(file: &Path, parts: &[&str]) -> String {
+        let [s, c, m] = messages(file);
+        assert_eq!(s, c, "summary and compare word it alike");
+        assert_eq!(m, format!("merge: {s}"), "merge words it alike");
+        super::assert_mentions(&s, parts);
+        s
+    }
+
+    #[test]
+    fn a_truncated_results_file_says_where_it_is_cut_and_how_to_finish_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = results(dir.path(), "cut.csv");
+        let text = std::fs::read_to_string(&f).unwrap();
+        let lines = text.lines().count();
+        // Cut within the last row: fewer cells than the header, and no line end.
+        let cut = text.trim_end().rfind(',').unwrap() - 30;
+        std::fs::write(&f, &text[..cut]).unwrap();
+        assert_one_message(
+            &f,
+            &[
+                "cut.csv",
+                &format!("line {lines}"),
+                "cut off",
+                "of the header's",
+                "interrupted",
+                "syncsweep run sweeps/paper.toml -o",
+                "--resume",
+            ],
+        );
+        // Cut at the end of its last cell: as many cells as the header, no line end.
+        std::fs::write(&f, text.trim_end_matches('\n')).unwrap();
+        let m = assert_one_message(&f, &["cut.csv", &format!("line {lines}"), "no line end"]);
+        assert!(m.contains("--resume"), "{m}");
+    }
+
+    #[test]
+    fn a_sweep_file_given_as_results_says_to_run_it_first() {
+        assert_one_message(
+            Path::new("sweeps/paper.toml"),
+            &[
+                "sweeps/paper.toml is a sweep file, not a results file",
+                "`syncsweep run sweeps/paper.toml -o paper.csv` first",
+            ],
+        );
+        // Under another name: its first line that is not a comment opens a table.
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("notes.csv");
+        std::fs::write(&f, "# my sweep\n[network]\nrobots = 4\n").unwrap();
+        assert_one_message(&f, &["notes.csv is a sweep file, not a results file"]);
+    }
+
+    #[test]
+    fn a_results_file_without_a_header_says_so() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = results(dir.path(), "head.csv");
+        let first = std::fs::read_to_string(&f)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_string();
+        std::fs::write(&f, format!("{first}\n")).unwrap();
+        assert_one_message(
+            &f,
+            &[
+                "head.csv has no header line",
+                "expected the column names",
+                "--force",
+            ],
+        );
+        std::fs::write(&f, "").unwrap();
+        assert_one_message(&f, &["head.csv is empty", "expected a results file"]);
+    }
+
+    #[test]
+    fn a_missing_results_file_names_it_and_what_was_expected() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("gone.csv");
+        assert_one_message(
+            &f,
+            &[
+                "cannot open",
+                "gone.csv",
+                "No such file",
+                "syncsweep run -o FILE",
+                "check the path",
+            ],
+        );
+    }
+
+    #[test]
+    fn a_line_of_another_width_in_the_middle_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = results(dir.path(), "ragged.csv");
+        let text = std::fs::read_to_string(&f).unwrap();
+        let mut lines: Vec<&str> = text.lines().collect();
+        let n = lines.len();
+        // The first row loses its last cell.
+        let short = lines[n - 3].rsplit_once(',').unwrap().0.to_string();
+        lines[n - 3] = &short;
+        std::fs::write(&f, lines.join("\n") + "\n").unwrap();
+        assert_one_message(
+            &f,
+            &["ragged.csv", &format!("line {}", n - 2), "cells, expected"],
+        );
+    }
+
+    #[test]
+    fn a_damaged_parquet_file_says_what_it_is_and_where_its_rows_are() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("bad.parquet");
+        std::fs::write(&f, "row,status\n0,ok\n").unwrap();
+        let s = summary(&f, "sync_iae", 5).unwrap_err().to_string();
+        super::assert_mentions(
+            &s,
+            &[
+                "bad.parquet is not a Parquet file",
+                "bad.parquet.partial.csv",
+                "--resume",
+            ],
+        );
+        let p = syncsweep::output::plots::plot_sweep(
+            &f,
+            "network.scheme",
+            None,
+            "sync_iae",
+            &dir.path().join("x.png"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            p.contains(&s),
+            "plot reads Parquet through the shared reader: {p}"
+        );
+    }
+
+    #[test]
+    fn resume_words_a_damaged_output_as_the_readers_do() {
+        let sweep = syncsweep::sweep::Sweep::from_file(Path::new("sweeps/paper.toml")).unwrap();
+        let engine = syncsweep::Engine::cpu(1).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let resume = |out: &Path| {
+            let opts = RunOptions {
+                out: Some(out.to_path_buf()),
+                quiet: true,
+                resume: true,
+                ..RunOptions::default()
+            };
+            run_sweep(&sweep, &engine, &opts).unwrap_err().to_string()
+        };
+        // A sweep file where the output should be.
+        let f = dir.path().join("notes.csv");
+        std::fs::write(&f, "[network]\nrobots = 4\n").unwrap();
+        let e = resume(&f);
+        assert_eq!(
+            e,
+            format!("--resume: {}", summary(&f, "sync_iae", 5).unwrap_err())
+        );
+        assert_eq!(
+            std::fs::read_to_string(&f).unwrap(),
+            "[network]\nrobots = 4\n"
+        );
+        // A row without its row number.
+        let f = results(dir.path(), "rows.csv");
+        let text = std::fs::read_to_string(&f).unwrap();
+        let n = text.lines().count();
+        std::fs::write(&f, text.replace("\n2,", "\nx,")).unwrap();
+        super::assert_mentions(
+            &resume(&f),
+            &[
+                "--resume: ",
+                "rows.csv",
+                &format!("line {n}"),
+                "does not start with a row number",
+            ],
+        );
+        // -o naming a sweep file is refused before anything is written.
+        let e = run_sweep(
+            &sweep,
+            &engine,
+            &RunOptions {
+                out: Some(dir.path().join("x.toml")),
+                quiet: true,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        super::assert_mentions(&e, &["x.toml", "sweep file", ".csv", ".parquet"]);
+    }
+}

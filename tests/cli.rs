@@ -756,3 +756,201 @@ fn bench_refuses_a_bad_gpu_tuning_naming_the_setting() {
         "{err}"
     );
 }
+
+/// `sweep` (TOML text) written as `dir/name.toml` and run on the CPU into `dir/name.csv`;
+/// returns the CSV's path and the run's stderr.
+fn run_toml(dir: &Path, name: &str, sweep: &str) -> (std::path::PathBuf, String) {
+    let toml = dir.join(format!("{name}.toml"));
+    std::fs::write(&toml, sweep).unwrap();
+    let out = dir.join(format!("{name}.csv"));
+    let o = bin()
+        .arg("run")
+        .arg(&toml)
+        .args(["--engine", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{stderr}");
+    (out, stderr)
+}
+
+fn summary_of(file: &Path, by: &str) -> String {
+    let o = bin()
+        .arg("summary")
+        .arg(file)
+        .args(["--by", by])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+#[test]
+fn summary_gives_values_in_their_units_and_counts_the_empty_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, _) = run_toml(
+        dir.path(),
+        "gains",
+        &std::fs::read_to_string("sweeps/gains.toml").unwrap(),
+    );
+    let (h, rows) = read_rows(&out);
+    let c = h.iter().position(|x| x == "sync_time").unwrap();
+    let with = rows.iter().filter(|r| !r[c].is_empty()).count();
+    assert!(
+        with > 0 && with < rows.len(),
+        "the gains sweep has rows that never synchronise"
+    );
+    let s = summary_of(&out, "sync_time");
+    assert!(
+        s.contains(&format!(
+            "sync_time (s): {with} of {} ok rows have a value; {} never synchronised (empty",
+            rows.len(),
+            rows.len() - with
+        )),
+        "{s}"
+    );
+    // Every statistic says how many rows it is over; values are in seconds, 4 digits, plain.
+    assert!(s.contains(&format!("over those {with}: min ")), "{s}");
+    assert!(
+        s.contains(&format!("best 5 of those {with} by sync_time")),
+        "{s}"
+    );
+    assert!(
+        s.contains("ok rows with a value (the statistics' count)"),
+        "{s}"
+    );
+    let best = s.lines().find(|l| l.contains("sync_time = ")).unwrap();
+    let value = best.split("sync_time = ").nth(1).unwrap();
+    let (num, rest) = value.split_once(' ').unwrap();
+    assert!(rest.starts_with("s "), "{best}");
+    assert!(!num.contains('e') && num.len() <= 6, "{best}");
+    assert!(
+        !s.contains("e0 ") && !s.contains("e-1 "),
+        "no e-notation for plain values: {s}"
+    );
+    // A metric in m s, with values below 1e-3: short e-notation.
+    let s = summary_of(&out, "sync_iae");
+    assert!(
+        s.contains("sync_iae (m s): 30 of 30 ok rows have a value"),
+        "{s}"
+    );
+    assert!(s.contains(" m s"), "{s}");
+}
+
+#[test]
+fn summary_of_a_file_without_an_ok_row_says_why_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, _) = run_toml(
+        dir.path(),
+        "fast",
+        "[network]\ncoupling = [0.5, 1.0, 2.0]\n[integrator]\nduration = 0.5\n[metrics]\nspeed_limit = 1e-3\n",
+    );
+    let s = summary_of(&out, "sync_time");
+    assert!(
+        s.contains("\nno ok row: 3 diverged; nothing to rank by sync_time\n"),
+        "{s}"
+    );
+    assert!(!s.contains(" - "), "no column of dashes: {s}");
+    assert!(!s.contains("marginals"), "{s}");
+}
+
+#[test]
+fn summary_counts_rows_not_ok_by_status_beside_the_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pd.csv");
+    assert!(bin()
+        .args(["run", "sweeps/pd_plus.toml", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap()
+        .status
+        .success());
+    let s = summary_of(&out, "sync_err_max");
+    assert!(
+        s.contains(
+            "sync_err_max (m): 4 of 4 ok rows have a value; rows not ok, left out: 4 diverged"
+        ),
+        "{s}"
+    );
+}
+
+#[test]
+fn summary_notes_replicates_that_a_deterministic_start_makes_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let base =
+        "[sweep]\nreplicates = 3\n[network]\ncoupling = [0.5, 1.0]\n[integrator]\nduration = 0.5\n";
+    let (out, _) = run_toml(dir.path(), "paper", base);
+    let s = summary_of(&out, "sync_iae");
+    assert!(
+        s.contains("note: replicates 0..2 of each point are identical (initial.kind = paper is deterministic); use initial.kind = \"random\""),
+        "{s}"
+    );
+    let (out, _) = run_toml(
+        dir.path(),
+        "random",
+        &format!("{base}[initial]\nkind = \"random\"\n"),
+    );
+    let s = summary_of(&out, "sync_iae");
+    assert!(!s.contains("identical"), "random starts differ: {s}");
+}
+
+#[test]
+fn summary_of_a_damaged_file_explains_it_instead_of_a_reader_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, _) = run_toml(
+        dir.path(),
+        "p",
+        &std::fs::read_to_string("sweeps/paper.toml").unwrap(),
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    std::fs::write(&out, &text[..text.len() - 40]).unwrap();
+    for (file, says) in [
+        (out.as_path(), "is cut off"),
+        (
+            Path::new("sweeps/paper.toml"),
+            "is a sweep file, not a results file",
+        ),
+    ] {
+        let o = bin().arg("summary").arg(file).output().unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(says), "{e}");
+        assert!(
+            !e.contains("CSV error") && !e.contains("found record with"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn run_summary_line_times_the_whole_run_with_setup_and_stepping_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, stderr) = run_toml(
+        dir.path(),
+        "g",
+        &std::fs::read_to_string("sweeps/gains.toml").unwrap(),
+    );
+    let line = stderr.lines().find(|l| l.starts_with("summary: ")).unwrap();
+    let field = |k: &str| -> f64 {
+        line.split(' ')
+            .find_map(|f| f.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("no {k}= in {line}"))
+            .parse()
+            .unwrap()
+    };
+    let (wall, setup, step) = (field("wall_s"), field("setup_s"), field("step_s"));
+    assert!(setup >= 0.0 && step > 0.0, "{line}");
+    assert!(wall >= setup && wall >= step, "{line}");
+    assert!(
+        wall + 2e-3 >= setup + step,
+        "set-up and stepping are parts of the whole: {line}"
+    );
+    // The rate is over the stepping time.
+    let rate = field("robot_steps_per_s");
+    let robot_steps = 30.0 * 4.0 * 800.0;
+    assert!(
+        (rate * step / robot_steps - 1.0).abs() < 0.05 || step < 0.01,
+        "{line}"
+    );
+}

@@ -232,8 +232,10 @@ def parse_csv(path):
 
 
 def prepare_syncsweep(binary, engine, batch, workdir):
-    """A run record whose `run` executes syncsweep once; the time that counts is its own
-    `wall_s` (the process wall time, with start-up and CSV writing, is kept too)."""
+    """A run record whose `run` executes syncsweep once; the time that counts is the stepping
+    time of its `summary:` line, `step_s` (rows computed and written; the engine's set-up and
+    pipeline compiles are its `setup_s`). Binaries whose line has no `step_s` give `wall_s`,
+    which was that time then. The process wall time, with start-up, is kept too."""
     toml = Path(workdir) / f"w{batch}.toml"
     toml.write_text(sweep_toml(batch))
     out_csv = Path(workdir) / f"w{batch}_{engine}.csv"
@@ -272,7 +274,7 @@ def prepare_syncsweep(binary, engine, batch, workdir):
         rec["summaries"].append(summary)
         rec["process_wall_s"].append(wall)
         rec["result"] = result
-        return float(summary["wall_s"])
+        return float(summary.get("step_s", summary["wall_s"]))
 
     rec["run_timed"] = run
     return rec

@@ -333,6 +333,7 @@ fn run(
         quiet: true,
         force,
         allow_mixed,
+        started: Some(std::time::Instant::now()),
     };
     let outcome = py.detach(|| -> Result<_, Error> {
         let (engine, why) =

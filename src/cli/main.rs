@@ -42,14 +42,18 @@ impl From<EngineArg> for EngineChoice {
 
 #[derive(clap::Args)]
 struct EngineOpts {
-    /// auto: the CPU engine, unless the sweep is large enough for a GPU adapter that is not a
-    /// CPU adapter (lavapipe, llvmpipe) to win; then that GPU (`syncsweep devices` says which).
+    /// cpu: f64 on the CPU cores. gpu: f32 on a GPU adapter (an error where there is none).
+    /// auto: the GPU when wgpu finds one that is not a CPU adapter (lavapipe, llvmpipe;
+    /// unless --adapter names it), the sweep is large enough to pay for starting it, and its
+    /// f32 kernels run every row (dopri5 tolerances); else the CPU. It says on stderr which
+    /// it took and why (`syncsweep devices`: what it would take).
     #[arg(long, value_enum, default_value = "auto")]
     engine: EngineArg,
     /// Pick a GPU adapter whose name contains this text (see `syncsweep devices`).
     #[arg(long)]
     adapter: Option<String>,
-    /// CPU threads (default: all cores).
+    /// CPU threads: the CPU engine's, or the GPU engine's host-side work (default: all
+    /// cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
 }
@@ -64,16 +68,20 @@ enum Command {
     Plot(PlotArgs),
     /// Join shard outputs into one file in row order.
     Merge(MergeArgs),
-    /// Every sweep-file key with its default and meaning (a Markdown table).
+    /// Every sweep-file key with its default, what it accepts and its meaning (a Markdown
+    /// table).
     Keys,
-    /// The GPU adapters wgpu finds: name, backend, type and the limits that matter here.
+    /// The CPU's threads and vector instructions, the GPU adapters wgpu finds (name, backend,
+    /// type, the limits that matter here), and which engine `--engine auto` would take.
     Devices,
     /// Run every GPU kernel against the CPU reference on fresh random inputs; non-zero exit on
     /// a failure.
     Check(CheckArgs),
     /// Robot-steps per second of the CPU and GPU engines, side by side.
     Bench(BenchArgs),
-    /// Counts by status, best rows and per-parameter marginals of a results file.
+    /// What made a results file, its counts by status, and the ranking column's values (in
+    /// their units, with the rows each statistic is over): the best rows and per-parameter
+    /// marginals.
     Summary(SummaryArgs),
     /// How much a metric differs between the levels of one parameter, the others held
     /// equal: mean and median difference, a 95 % t interval, the share each level wins.
@@ -90,16 +98,20 @@ enum Command {
 struct RunArgs {
     /// The sweep file (TOML).
     sweep: PathBuf,
-    /// Output file: CSV, or Parquet where it ends in .parquet or .pq (default: CSV on stdout).
+    /// Output file: CSV, or Parquet where it ends in .parquet or .pq (default: CSV on
+    /// stdout). An existing non-empty file is refused without --resume or --force.
     #[arg(short, long)]
     out: Option<PathBuf>,
     #[command(flatten)]
     engine: EngineOpts,
-    /// Run one shard: K/N (K from 0 to N-1), N (K from SLURM_ARRAY_TASK_ID or
-    /// JOB_COMPLETION_INDEX), or auto.
+    /// Run one shard, a contiguous block of rows: K/N (shard K of N, K from 0 to N-1), N (K
+    /// from SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX), or auto (K so, N from
+    /// SLURM_ARRAY_TASK_COUNT or SYNCSWEEP_SHARDS).
     #[arg(long)]
     shard: Option<String>,
-    /// Continue into an existing output, skipping the rows already there.
+    /// Continue into an existing output, skipping the rows already there (a cut-off last
+    /// line is computed again); without one, a fresh run. Refuses a file of another sweep,
+    /// shard, version, engine or precision.
     #[arg(long)]
     resume: bool,
     /// Overwrite an existing non-empty output (without it, the run refuses).
@@ -205,9 +217,9 @@ struct PlotArgs {
 
 #[derive(clap::Args)]
 struct MergeArgs {
-    /// Shard outputs.
+    /// Shard outputs (CSV or Parquet), in any order.
     inputs: Vec<PathBuf>,
-    /// Merged output.
+    /// Merged output: CSV, or Parquet where it ends in .parquet or .pq.
     #[arg(short, long)]
     out: PathBuf,
     /// Merge even when rows are missing (the output's first line lists the rows it holds).
@@ -236,7 +248,7 @@ struct CheckArgs {
 struct SummaryArgs {
     /// A results file, CSV or Parquet.
     file: PathBuf,
-    /// The metric to rank by (smallest first).
+    /// The column to rank by, smallest first: a metric, or any numeric column.
     #[arg(long, default_value = "sync_iae")]
     by: String,
     /// How many best rows to list.
@@ -295,6 +307,7 @@ fn real_main() -> Result<ExitCode> {
 }
 
 fn run(a: RunArgs) -> Result<ExitCode> {
+    let started = std::time::Instant::now();
     let sweep = load(&a.sweep)?;
     let shard = a
         .shard
@@ -312,6 +325,7 @@ fn run(a: RunArgs) -> Result<ExitCode> {
             quiet: a.quiet,
             force: a.force,
             allow_mixed: a.allow_mixed,
+            started: Some(started),
         },
     )?;
     eprintln!("{}", report.summary_line(&engine));

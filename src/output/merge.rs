@@ -1,6 +1,7 @@
 //! Joining shard outputs back into one file in row order.
 
 use super::csv::FileTag;
+use super::damage::{check_results_file, damaged, Damage};
 use super::error::{IoContext, OutputError, Result};
 use super::provenance::describe_differences;
 use std::fs::File;
@@ -173,7 +174,9 @@ fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
 /// the others, and where.
 fn read_part(p: &PathBuf) -> Result<Part> {
     let label = p.display();
-    let f = File::open(p).io(|| format!("merge: cannot open {label}"))?;
+    let merge = |e: OutputError| e.context("merge");
+    check_results_file(p).map_err(merge)?;
+    let f = File::open(p).map_err(|e| merge(damaged(p, Damage::Unopenable(e))))?;
     let mut r = BufReader::new(f);
     let mut tag_line = String::new();
     let mut header = String::new();
@@ -181,10 +184,16 @@ fn read_part(p: &PathBuf) -> Result<Part> {
         .io(|| format!("merge: {label}"))?;
     r.read_line(&mut header).io(|| format!("merge: {label}"))?;
     let tag = FileTag::parse(&tag_line).ok_or_else(|| {
-        OutputError::Results(format!(
-            "merge: {label} does not start with a '# syncsweep' line: not a syncsweep output"
+        merge(damaged(
+            p,
+            Damage::NoIdentity {
+                found: tag_line.clone(),
+            },
         ))
     })?;
+    if header.trim().is_empty() || header.starts_with('#') {
+        return Err(merge(damaged(p, Damage::NoHeader)));
+    }
     let mut first = String::new();
     loop {
         first.clear();
@@ -282,6 +291,20 @@ fn write_body(
     Ok(rows)
 }
 
+/// The cells of one CSV line: its commas outside quotes, plus one.
+fn cells(line: &str) -> usize {
+    let mut quoted = false;
+    let mut n = 1;
+    for b in line.trim_end_matches(['\n', '\r']).bytes() {
+        match b {
+            b'"' => quoted = !quoted,
+            b',' if !quoted => n += 1,
+            _ => {}
+        }
+    }
+    n
+}
+
 /// Copies one input past its first two lines into the body, refusing torn lines, rows seen
 /// before and (unless `allow_gaps`) rows skipped.
 fn copy_part(
@@ -296,6 +319,7 @@ fn copy_part(
     let mut r = BufReader::new(File::open(&p.path).io(|| format!("merge: cannot open {label}"))?);
     let mut line = String::new();
     let mut n_line = 0;
+    let want = cells(&p.header);
     loop {
         line.clear();
         if r.read_line(&mut line).io(|| format!("merge: {label}"))? == 0 {
@@ -312,15 +336,27 @@ fn copy_part(
             continue;
         }
         if !line.ends_with('\n') {
-            return Err(discard(OutputError::Results(format!("merge: {}: the last line is incomplete (an interrupted run? finish it with --resume)", p.path.display()))));
+            let torn = Damage::Torn {
+                line: n_line,
+                cells: cells(&line),
+                want,
+            };
+            return Err(discard(damaged(&p.path, torn).context("merge")));
+        }
+        let got = cells(&line);
+        if got != want {
+            let bad = Damage::Ragged {
+                line: n_line,
+                cells: got,
+                want,
+            };
+            return Err(discard(damaged(&p.path, bad).context("merge")));
         }
         let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
             Some(r) => r,
             None => {
-                return Err(discard(OutputError::Results(format!(
-                    "merge: {}: line {n_line} has no row number",
-                    p.path.display()
-                ))))
+                let bad = Damage::NoRowNumber { line: n_line };
+                return Err(discard(damaged(&p.path, bad).context("merge")));
             }
         };
         rows.admit(row, &p.path, allow_gaps).map_err(discard)?;

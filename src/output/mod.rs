@@ -3,6 +3,7 @@
 pub mod batch;
 pub mod compare;
 pub mod csv;
+pub mod damage;
 pub mod error;
 pub mod merge;
 pub mod parquet;

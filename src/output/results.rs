@@ -15,6 +15,7 @@
 
 use super::batch::RowBatch;
 use super::csv::FileTag;
+use super::damage::{check_results_file, csv_damage, damaged, record_lines, torn_tail, Damage};
 use super::error::{IoContext, OutputError, Result, ResultsContext};
 use super::parquet::{ParquetWriter, ROW_GROUP};
 use super::schema::header_schema;
@@ -49,17 +50,23 @@ pub struct Table {
     pub header: Vec<String>,
     /// Rows of cells.
     pub rows: Vec<Vec<String>>,
+    /// The line of each row in the file (1-based; for Parquet, which has no lines, the row's
+    /// place from 1), for messages.
+    pub lines: Vec<u64>,
 }
 
 impl Table {
-    /// Reads a results file, CSV or Parquet.
+    /// Reads a results file, CSV or Parquet. A file that is not one (missing, a sweep file,
+    /// empty, without a header, cut off, ...) is refused with the message every command
+    /// gives for it ([`super::damage::damaged`]).
     pub fn read(path: &Path) -> Result<Table> {
-        let label = path.display();
+        check_results_file(path)?;
         let mut t = Table {
             tag: None,
             comments: Vec::new(),
             header: Vec::new(),
             rows: Vec::new(),
+            lines: Vec::new(),
         };
         if is_parquet(path) {
             let r = ParquetRows::open(path)?;
@@ -67,27 +74,39 @@ impl Table {
             t.header = r.header.clone();
             for row in r {
                 t.rows.push(row?);
+                t.lines.push(t.rows.len() as u64);
             }
         } else {
-            let f = File::open(path).io(|| format!("cannot open {label}"))?;
-            let mut r = csv::ReaderBuilder::new()
-                .comment(Some(b'#'))
-                .from_reader(BufReader::new(f));
-            t.header = r
-                .headers()
-                .results(|| label.to_string())?
-                .iter()
-                .map(String::from)
-                .collect();
-            for rec in r.records() {
-                let rec = rec.results(|| label.to_string())?;
+            let (mut r, header) = open_csv(path)?;
+            t.header = header;
+            let want = t.header.len();
+            let mut rec = csv::StringRecord::new();
+            while r
+                .read_record(&mut rec)
+                .map_err(|e| csv_damage(path, &e, want))?
+            {
                 t.rows.push(rec.iter().map(String::from).collect());
             }
-            let f = File::open(path).io(|| format!("cannot open {label}"))?;
-            for line in BufReader::new(f).lines() {
-                let line = line.io(|| label.to_string())?;
-                if line.starts_with('#') {
-                    t.comments.push(line);
+            // Each row's line, counted past the comment lines (which the reader's own count
+            // puts at the start of the row after them).
+            t.lines = record_lines(path).into_iter().skip(1).collect();
+            t.lines.resize(t.rows.len(), 0);
+            t.comments = comment_lines(path)?;
+            // A syncsweep output ends every line: one that does not was cut off, although
+            // its cells may be as many as the header's.
+            if t.comments
+                .first()
+                .is_some_and(|l| FileTag::parse(l).is_some())
+            {
+                if let Some(line) = torn_tail(path) {
+                    return Err(damaged(
+                        path,
+                        Damage::Torn {
+                            line,
+                            cells: t.rows.last().map_or(0, Vec::len),
+                            want,
+                        },
+                    ));
                 }
             }
         }
@@ -120,10 +139,11 @@ pub struct ParquetRows {
 impl ParquetRows {
     /// Opens a Parquet results file.
     pub fn open(path: &Path) -> Result<ParquetRows> {
+        check_results_file(path)?;
         let label = path.display().to_string();
-        let f = File::open(path).io(|| format!("cannot open {label}"))?;
+        let f = File::open(path).map_err(|e| damaged(path, Damage::Unopenable(e)))?;
         let reader = SerializedFileReader::new(f)
-            .results(|| format!("{label}: not a Parquet file that syncsweep can read"))?;
+            .map_err(|e| damaged(path, Damage::NotParquet(e.to_string())))?;
         let meta = reader.metadata().file_metadata();
         let kv = |k: &str| {
             meta.key_value_metadata()
@@ -195,7 +215,10 @@ pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     let (mut r, header) = open_csv(path)?;
     let mut batch = RowBatch::new(&header_schema(&header));
     let mut rec = csv::StringRecord::new();
-    while r.read_record(&mut rec).results(|| label.to_string())? {
+    while r
+        .read_record(&mut rec)
+        .map_err(|e| csv_damage(path, &e, header.len()))?
+    {
         batch
             .push_cells(rec.iter())
             .map_err(|e| OutputError::Results(format!("{label}: {e}")))?;
@@ -203,19 +226,23 @@ pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     Ok((batch, comment_lines(path)?))
 }
 
-/// A reader of the results CSV `path` past its comment lines, and its header.
+/// A reader of the results CSV `path` past its comment lines, and its header (refused
+/// where there is none).
 fn open_csv(path: &Path) -> Result<(csv::Reader<BufReader<File>>, Vec<String>)> {
-    let label = path.display();
-    let f = File::open(path).io(|| format!("cannot open {label}"))?;
+    check_results_file(path)?;
+    let f = File::open(path).map_err(|e| damaged(path, Damage::Unopenable(e)))?;
     let mut r = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .from_reader(BufReader::new(f));
-    let header = r
+    let header: Vec<String> = r
         .headers()
-        .results(|| label.to_string())?
+        .map_err(|e| csv_damage(path, &e, 0))?
         .iter()
         .map(String::from)
         .collect();
+    if header.iter().all(String::is_empty) {
+        return Err(damaged(path, Damage::NoHeader));
+    }
     Ok((r, header))
 }
 
@@ -243,7 +270,9 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
     let mut rec = csv::StringRecord::new();
     let mut rows = 0u64;
     loop {
-        let more = r.read_record(&mut rec).results(|| label.to_string())?;
+        let more = r
+            .read_record(&mut rec)
+            .map_err(|e| csv_damage(csv_path, &e, header.len()))?;
         if more {
             block.push_cells(rec.iter()).map_err(|e| {
                 OutputError::Results(format!("{label}: {e} (data row {} of the file)", rows + 1))

@@ -1,5 +1,8 @@
-//! `syncsweep summary`: what a results file found, at a glance.
+//! `syncsweep summary`: what a results file found, at a glance. Values are printed in their
+//! units (from [`METRIC_COLUMNS`]) with four significant digits, every statistic with the
+//! number of rows it is taken over, and empty cells counted with what they mean.
 
+use crate::physics::metrics::{Agreement, Threshold, METRIC_COLUMNS};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -16,6 +19,81 @@ fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     };
     (v[0], med, mean, v[n - 1])
+}
+
+/// `v` with four significant digits: plain where `1e-3 <= |v| < 1e5` (`1.705`, `0.02`,
+/// `12345`), else in short e-notation with three (`2.45e-3`, `1.2e7`); trailing zeros dropped.
+pub fn number(v: f64) -> String {
+    if !v.is_finite() {
+        return v.to_string();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e5).contains(&a) {
+        let mag = a.log10().floor() as i32;
+        let decimals = (3 - mag).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        // Rounding may carry into a fifth digit (99999.7 -> 100000): plain still.
+        trim_zeros(&s)
+    } else {
+        let s = format!("{v:.2e}");
+        match s.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim_zeros(m)),
+            None => s,
+        }
+    }
+}
+
+fn trim_zeros(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// The unit of column `name` as the metric catalogue gives it; none for counts, names and
+/// columns it does not list.
+pub fn unit_of(name: &str) -> Option<&'static str> {
+    METRIC_COLUMNS
+        .iter()
+        .find(|c| c.name == name)
+        .map(|c| c.unit)
+        .filter(|u| !u.is_empty() && *u != "1")
+}
+
+/// `v` in the unit of column `name` (`1.705 s`).
+fn with_unit(v: f64, name: &str) -> String {
+    match unit_of(name) {
+        Some(u) => format!("{} {u}", number(v)),
+        None => number(v),
+    }
+}
+
+/// What an empty cell of column `name` means (in an ok row).
+fn empty_meaning(name: &str) -> &'static str {
+    match METRIC_COLUMNS.iter().find(|c| c.name == name).map(|c| c.agreement) {
+        Some(Agreement::SettleTime(Threshold::Sync)) => {
+            "never synchronised (empty: the synchronisation error never stayed under metrics.eps_sync)"
+        }
+        Some(Agreement::SettleTime(Threshold::Track)) => {
+            "never settled on the path (empty: the tracking error never stayed under metrics.eps_track)"
+        }
+        Some(Agreement::Network) => "have no coupling graph (empty: scheme none, or one robot)",
+        _ => "are empty",
+    }
+}
+
+/// `5 diverged, 1 singular`: the rows not ok, by status.
+fn not_ok(counts: &BTreeMap<&str, usize>) -> String {
+    counts
+        .iter()
+        .filter(|(k, _)| **k != "ok")
+        .map(|(k, v)| format!("{v} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// What made a results file: its identity line and every run record, one field per line.
@@ -47,14 +125,65 @@ pub fn provenance(t: &Table) -> String {
     s
 }
 
-/// The summary text: counts by status, the best `top` rows by `by` (smallest first), and per
-/// varying parameter the `by` metric's statistics for each of its values.
+/// The note on replicates that cannot differ: where the file has `sweep.replicate` with more
+/// than one value and every set of rows that differ only in it (and `row`) has the same
+/// metric cells, a line saying so and how to make them differ.
+fn identical_replicates(t: &Table, params: std::ops::Range<usize>, rep: usize) -> Option<String> {
+    let mut reps: Vec<i64> = t.rows.iter().filter_map(|r| r[rep].parse().ok()).collect();
+    reps.sort_unstable();
+    reps.dedup();
+    if reps.len() < 2 {
+        return None;
+    }
+    let first_metric = params.end;
+    let mut groups: BTreeMap<Vec<&str>, &[String]> = BTreeMap::new();
+    let mut repeated = false;
+    for r in &t.rows {
+        let key: Vec<&str> = params
+            .clone()
+            .filter(|&c| c != rep)
+            .map(|c| r[c].as_str())
+            .collect();
+        let metrics = &r[first_metric..];
+        match groups.get(&key) {
+            Some(m) if *m != metrics => return None,
+            Some(_) => repeated = true,
+            None => {
+                groups.insert(key, metrics);
+            }
+        }
+    }
+    if !repeated {
+        return None;
+    }
+    let kind = t
+        .header
+        .iter()
+        .position(|h| h == "initial.kind")
+        .and_then(|c| t.rows.first().map(|r| r[c].clone()))
+        .filter(|k| !k.is_empty())
+        .unwrap_or_else(|| "paper".into());
+    let (lo, hi) = (reps[0], reps[reps.len() - 1]);
+    let why = if kind == "random" {
+        "every replicate starts alike and nothing random tells them apart".to_string()
+    } else {
+        format!("initial.kind = {kind} is deterministic")
+    };
+    Some(format!(
+        "note: replicates {lo}..{hi} of each point are identical ({why}); use initial.kind = \
+         \"random\" (with the default initial.seed_by = \"row\") to vary the start"
+    ))
+}
+
+/// The summary text: counts by status, what the `by` column holds, the best `top` rows by
+/// `by` (smallest first), and per varying parameter the `by` column's statistics for each
+/// of its values, each with the rows it is taken over.
 pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String> {
     let t = Table::read(path)?;
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;
     let row_c = t.column("row", path)?;
-    let first_metric = t.column(crate::physics::metrics::METRIC_COLUMNS[0].name, path)?;
+    let first_metric = t.column(METRIC_COLUMNS[0].name, path)?;
     let mut s = String::new();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for r in &t.rows {
@@ -65,6 +194,21 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
     for (k, v) in &counts {
         let _ = writeln!(s, "  {k:<9} {v}");
     }
+    if let Some(rep) = t.header.iter().position(|h| h == "sweep.replicate") {
+        if let Some(note) = identical_replicates(&t, row_c + 1..first_metric, rep) {
+            let _ = writeln!(s, "{note}");
+        }
+    }
+    let ok_rows = counts.get("ok").copied().unwrap_or(0);
+    if ok_rows == 0 {
+        let why = if t.rows.is_empty() {
+            "the file has no rows".to_string()
+        } else {
+            not_ok(&counts)
+        };
+        let _ = writeln!(s, "\nno ok row: {why}; nothing to rank by {by}");
+        return Ok(s);
+    }
     let num = |r: &Vec<String>| r[byc].parse::<f64>().ok().filter(|x| x.is_finite());
     let mut ranked: Vec<(f64, &Vec<String>)> = t
         .rows
@@ -73,6 +217,43 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
         .filter_map(|r| num(r).map(|x| (x, r)))
         .collect();
     ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let unit = unit_of(by).map(|u| format!(" ({u})")).unwrap_or_default();
+
+    // What the `by` column holds.
+    let ok_iter = || t.rows.iter().filter(|r| r[status] == "ok");
+    let empty = ok_iter().filter(|r| r[byc].is_empty()).count();
+    let other = ok_rows - ranked.len() - empty;
+    let mut line = format!(
+        "\n{by}{unit}: {} of {ok_rows} ok rows have a value",
+        ranked.len()
+    );
+    if empty > 0 {
+        let _ = write!(line, "; {empty} {}", empty_meaning(by));
+    }
+    if other > 0 {
+        let _ = write!(line, "; {other} hold no finite number");
+    }
+    let bad = not_ok(&counts);
+    if !bad.is_empty() {
+        let _ = write!(line, "; rows not ok, left out: {bad}");
+    }
+    let _ = writeln!(s, "{line}");
+    if ranked.is_empty() {
+        let _ = writeln!(s, "\nno ok row has a value of {by}: nothing to rank");
+        return Ok(s);
+    }
+    let mut all: Vec<f64> = ranked.iter().map(|(x, _)| *x).collect();
+    let (lo, med, mean, hi) = stats(&mut all);
+    let _ = writeln!(
+        s,
+        "  over those {}: min {}, median {}, mean {}, max {}",
+        ranked.len(),
+        with_unit(lo, by),
+        with_unit(med, by),
+        with_unit(mean, by),
+        with_unit(hi, by)
+    );
+
     let varying: Vec<usize> = (row_c + 1..first_metric)
         .filter(|&c| {
             let first = t.rows.first().map(|r| &r[c]);
@@ -81,8 +262,9 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
         .collect();
     let _ = writeln!(
         s,
-        "\nbest {} ok rows by {by} (smallest first; rows without a value left out):",
-        top.min(ranked.len())
+        "\nbest {} of those {} by {by} (smallest first):",
+        top.min(ranked.len()),
+        ranked.len()
     );
     for (x, r) in ranked.iter().take(top) {
         let params: Vec<String> = varying
@@ -91,8 +273,9 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
             .collect();
         let _ = writeln!(
             s,
-            "  row {:>8}  {by} = {x:<12.6e} {}",
+            "  row {:>8}  {by} = {:<12} {}",
             r[row_c],
+            with_unit(*x, by),
             params.join(" ")
         );
     }
@@ -102,7 +285,8 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
     }
     let _ = writeln!(
         s,
-        "\nmarginals of {by} over the ok rows, per varying parameter:"
+        "\nmarginals of {by}{unit} per varying parameter: rows, ok rows, ok rows with a value \
+         (the statistics' count), min, median, mean, max:"
     );
     for &c in &varying {
         let mut groups: BTreeMap<String, (usize, usize, Vec<f64>)> = BTreeMap::new();
@@ -126,19 +310,23 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
             if all.is_empty() {
                 let _ = writeln!(s, "    {} distinct values", groups.len());
             } else {
+                let n = all.len();
                 let (lo, med, _, hi) = stats(&mut all);
                 let _ = writeln!(
                     s,
-                    "    {} distinct values from {lo:.6e} to {hi:.6e} (median {med:.6e})",
-                    groups.len()
+                    "    {} distinct values from {} to {} (median {} over {n} rows)",
+                    groups.len(),
+                    number(lo),
+                    number(hi),
+                    number(med)
                 );
             }
             continue;
         }
         let _ = writeln!(
             s,
-            "    {:<16} {:>7} {:>7} {:>13} {:>13} {:>13} {:>13}",
-            "value", "rows", "ok", "min", "median", "mean", "max"
+            "    {:<16} {:>6} {:>6} {:>6} {:>10} {:>10} {:>10} {:>10}",
+            "value", "rows", "ok", "values", "min", "median", "mean", "max"
         );
         let mut entries: Vec<_> = groups.into_iter().collect();
         entries.sort_by(|a, b| match (a.0.parse::<f64>(), b.0.parse::<f64>()) {
@@ -146,16 +334,42 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
             _ => a.0.cmp(&b.0),
         });
         for (k, (n, ok, v)) in entries.iter_mut() {
+            let count = v.len();
             if v.is_empty() {
-                let _ = writeln!(s, "    {k:<16} {n:>7} {ok:>7} {:>13}", "-");
+                let _ = writeln!(s, "    {k:<16} {n:>6} {ok:>6} {count:>6} {:>10}", "-");
             } else {
                 let (lo, med, mean, hi) = stats(v);
                 let _ = writeln!(
                     s,
-                    "    {k:<16} {n:>7} {ok:>7} {lo:>13.6e} {med:>13.6e} {mean:>13.6e} {hi:>13.6e}"
+                    "    {k:<16} {n:>6} {ok:>6} {count:>6} {:>10} {:>10} {:>10} {:>10}",
+                    number(lo),
+                    number(med),
+                    number(mean),
+                    number(hi)
                 );
             }
         }
     }
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_have_four_digits_plain_in_the_middle_and_short_exponents_outside() {
+        assert_eq!(number(1.705), "1.705");
+        assert_eq!(number(1.70500001), "1.705");
+        assert_eq!(number(0.02), "0.02");
+        assert_eq!(number(0.001), "0.001");
+        assert_eq!(number(12345.6), "12346");
+        assert_eq!(number(100.0), "100");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(-2.71234), "-2.712");
+        assert_eq!(number(2.45e-3), "0.00245");
+        assert_eq!(number(2.4512e-4), "2.45e-4");
+        assert_eq!(number(1e-5), "1e-5");
+        assert_eq!(number(1.2e7), "1.2e7");
+    }
 }

@@ -180,6 +180,12 @@ impl GpuEngine {
         Ok(engine)
     }
 
+    /// Seconds spent compiling shaders and pipelines so far (at its creation, and of each
+    /// variant on first use).
+    pub fn compile_s(&self) -> f64 {
+        self.pipelines.compile_s()
+    }
+
     /// The tuning it runs with.
     pub fn options(&self) -> GpuOptions {
         self.options

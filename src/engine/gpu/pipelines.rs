@@ -4,6 +4,7 @@ use super::layout::{Access, BINDINGS};
 use super::variant::Spec;
 use super::GpuError;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 /// Runs a compile of `what`, saying on stderr when it took long (on a CPU adapter a pipeline
@@ -181,6 +182,8 @@ pub struct Pipelines {
     pipeline_layout: wgpu::PipelineLayout,
     modules: Mutex<HashMap<(u32, bool), wgpu::ShaderModule>>,
     cache: Mutex<HashMap<PipelineKey, wgpu::ComputePipeline>>,
+    /// Nanoseconds spent compiling shader modules and pipelines so far.
+    compile_ns: AtomicU64,
 }
 
 /// A pipeline's identity: entry point, capacity, workgroup size, specialisation.
@@ -201,7 +204,22 @@ impl Pipelines {
             pipeline_layout,
             modules: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
+            compile_ns: AtomicU64::new(0),
         }
+    }
+
+    /// Seconds spent compiling shader modules and pipelines so far.
+    pub fn compile_s(&self) -> f64 {
+        self.compile_ns.load(Ordering::Relaxed) as f64 * 1e-9
+    }
+
+    /// [`compiling`], its time added to [`Pipelines::compile_s`].
+    fn timed<T>(&self, what: &str, f: impl FnOnce() -> T) -> T {
+        let t0 = std::time::Instant::now();
+        let out = compiling(what, f);
+        let ns = t0.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+        self.compile_ns.fetch_add(ns, Ordering::Relaxed);
+        out
     }
 
     /// The pipeline of `entry` at private capacity `capacity` and workgroup size `wg`
@@ -226,7 +244,7 @@ impl Pipelines {
                 Some(m) => m.clone(),
                 None => {
                     let label = format!("syncsweep (MAX_ROBOTS = {capacity})");
-                    let m = compiling(&label, || {
+                    let m = self.timed(&label, || {
                         compile_with(device, &label, &source(capacity, with_tests), self.checked)
                     })?;
                     mods.insert((capacity, with_tests), m.clone());
@@ -246,7 +264,7 @@ impl Pipelines {
             Some(s) => format!("{entry} pipeline (capacity {capacity}; {s})"),
             None => format!("{entry} pipeline (capacity {capacity})"),
         };
-        let (p, err) = compiling(&what, || {
+        let (p, err) = self.timed(&what, || {
             let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
             let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
