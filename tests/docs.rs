@@ -4,8 +4,13 @@
 //! (`spec::markdown_table`). `SYNCSWEEP_BLESS=1 cargo test --release --test docs` rewrites
 //! them after a change there. Every ```toml block of README.md and docs/ is a sweep file that
 //! parses and builds its rows, or a fragment of a file it names on its first line (`# A
-//! fragment of sweeps/x.toml`), which does so over that file.
+//! fragment of sweeps/x.toml`), which does so over that file. The commands of README.md's
+//! "What a user does" run, in order, as written, and exit 0.
 
+mod common;
+
+use std::path::Path;
+use std::process::Command;
 use syncsweep::physics::metrics::markdown_table;
 
 #[test]
@@ -118,4 +123,92 @@ fn every_toml_block_of_the_docs_is_a_sweep_that_builds() {
         }
     }
     assert!(checked >= 10, "{checked} blocks");
+}
+
+/// The commands of the ```sh blocks of `text`'s section `heading`, up to the next heading
+/// (`##` or `###`): each with its line (1-based). Blank lines and comment lines are left out.
+fn section_commands(text: &str, heading: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut inside = false;
+    let mut in_block = false;
+    for (i, line) in text.lines().enumerate() {
+        if !in_block && line.starts_with('#') {
+            if inside {
+                break;
+            }
+            inside = line == heading;
+            continue;
+        }
+        if !inside {
+            continue;
+        }
+        match line.trim() {
+            "```sh" => in_block = true,
+            "```" => in_block = false,
+            l if in_block && !l.is_empty() && !l.starts_with('#') => {
+                out.push((i + 1, l.to_string()))
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Marks a README command the walk-through test leaves out (in its trailing comment).
+const NOT_RUN: &str = "(not run by the tests";
+
+#[test]
+fn readme_what_a_user_does_runs_as_written() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("README.md")).expect("README.md");
+    let commands = section_commands(&text, "## What a user does");
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path();
+    // The user's checkout: the example sweeps, and `syncsweep` on the PATH.
+    std::fs::create_dir(work.join("sweeps")).unwrap();
+    for e in std::fs::read_dir(root.join("sweeps")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            std::fs::copy(&p, work.join("sweeps").join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    let bin_dir = work.join("bin");
+    std::fs::create_dir(&bin_dir).unwrap();
+    std::os::unix::fs::symlink(env!("CARGO_BIN_EXE_syncsweep"), bin_dir.join("syncsweep")).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin_dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let (mut ran, mut left_out) = (Vec::new(), 0);
+    for (line, cmd) in &commands {
+        if cmd.contains(NOT_RUN) {
+            left_out += 1;
+            continue;
+        }
+        let t = std::time::Instant::now();
+        let o = Command::new("bash")
+            .args(["-c", cmd])
+            .current_dir(work)
+            .env("PATH", &path)
+            .env("XDG_RUNTIME_DIR", common::cli::runtime_dir())
+            .output()
+            .expect("bash");
+        assert!(
+            o.status.success(),
+            "README.md:{line}: `{cmd}` exited {:?}:\n{}{}",
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        ran.push(format!("{line}: {:.2} s", t.elapsed().as_secs_f64()));
+    }
+    assert!(ran.len() >= 12, "ran {ran:?}, left out {left_out}");
+    // What the walk-through says of the shards: merged, they are the unsharded run's rows.
+    assert_eq!(
+        common::cli::results(&work.join("merged.csv")),
+        common::cli::results(&work.join("topology.csv")),
+        "merged.csv holds the rows of topology.csv byte for byte"
+    );
+    eprintln!("README commands run (line: time): {ran:?}; {left_out} left out");
 }
