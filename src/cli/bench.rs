@@ -48,7 +48,7 @@ pub(crate) struct BenchArgs {
     /// fit in minutes.
     #[arg(long, default_value_t = 0.4)]
     grid_duration: f64,
-    /// CPU threads (default: all cores).
+    /// CPU threads; 0, the default, for all cores.
     #[arg(long, default_value_t = 0)]
     threads: usize,
     /// GPU adapter name filter.

@@ -52,8 +52,8 @@ struct EngineOpts {
     /// Pick a GPU adapter whose name contains this text (see `syncsweep devices`).
     #[arg(long)]
     adapter: Option<String>,
-    /// CPU threads: the CPU engine's, or the GPU engine's host-side work (default: all
-    /// cores).
+    /// CPU threads: the CPU engine's, or the GPU engine's host-side work; 0, the default,
+    /// for all cores.
     #[arg(long, default_value_t = 0)]
     threads: usize,
 }
