@@ -13,6 +13,22 @@ use crate::model::{Network, Stepping};
 use crate::physics::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
 use crate::sweep::{Sweep, Value};
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Whether `path` names a Parquet file (`.parquet` or `.pq`).
+pub fn is_parquet(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()),
+        Some("parquet") | Some("pq")
+    )
+}
+
+/// The CSV a run into the Parquet file `out` streams its rows to.
+pub fn sidecar(out: &Path) -> PathBuf {
+    let mut s = out.as_os_str().to_owned();
+    s.push(".partial.csv");
+    PathBuf::from(s)
+}
 
 /// What the first comment line of a results file says: which rows of which sweep it holds
 /// and what made them (rows of other makers do not mix silently).

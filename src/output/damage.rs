@@ -141,7 +141,7 @@ pub fn damaged(path: &Path, d: Damage) -> OutputError {
         Damage::NotParquet(why) => format!(
             "{f} is not a Parquet file that syncsweep can read ({why}); expected {expected}. A \
              Parquet run that was interrupted leaves its rows in {}: finish it with {}",
-            super::results::sidecar(path).display(),
+            super::csv::sidecar(path).display(),
             rerun(path, "--resume")
         ),
         Damage::Unreadable { line, why } => match line {
@@ -217,7 +217,7 @@ pub fn check_results_file(path: &Path) -> Result<(), OutputError> {
     if head.iter().all(u8::is_ascii_whitespace) {
         return Err(damaged(path, Damage::Empty));
     }
-    if super::results::is_parquet(path) {
+    if super::csv::is_parquet(path) {
         return Ok(());
     }
     if head.starts_with(b"PAR1") {

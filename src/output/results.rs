@@ -23,22 +23,9 @@ use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Whether `path` names a Parquet file (`.parquet` or `.pq`).
-pub fn is_parquet(path: &Path) -> bool {
-    matches!(
-        path.extension().and_then(|e| e.to_str()),
-        Some("parquet") | Some("pq")
-    )
-}
-
-/// The CSV a run into the Parquet file `out` streams its rows to.
-pub fn sidecar(out: &Path) -> PathBuf {
-    let mut s = out.as_os_str().to_owned();
-    s.push(".partial.csv");
-    PathBuf::from(s)
-}
+pub use super::csv::{is_parquet, sidecar};
 
 /// A results file in memory, cells as text (as the CSV has them).
 pub struct Table {
