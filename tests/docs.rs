@@ -26,7 +26,7 @@ fn readme_metric_table_is_the_metric_columns() {
 fn sweeps_key_table_is_the_catalogue() {
     assert_table_is(
         "docs/SWEEPS.md",
-        "| key | default | accepts | meaning |",
+        "| key | default | unit | accepts | meaning |",
         &syncsweep::sweep::spec::markdown_table(),
     );
 }

@@ -27,12 +27,14 @@ struct Table {
     /// The `#` lines before the header: the identity line says what made the rows.
     comments: Vec<String>,
     headers: Vec<String>,
+    /// Each row's line in the file (its place from 1 in a Parquet file), for messages.
+    lines: Vec<u64>,
     rows: Vec<Vec<String>>,
 }
 
 impl Table {
     /// Reads a results file through the reader every command shares (so a damaged file is
-    /// worded alike everywhere); its rows are counted from 1 in messages.
+    /// worded alike everywhere).
     fn read(path: &Path) -> Result<Table, PlotError> {
         let name = path.display().to_string();
         let t = crate::output::results::Table::read(path).map_err(|e| PlotError(e.to_string()))?;
@@ -46,6 +48,7 @@ impl Table {
             name,
             comments: t.comments,
             headers: t.header,
+            lines: t.lines,
             rows: t.rows,
         })
     }
@@ -128,9 +131,9 @@ fn classes(t: &Table, color: &str) -> Result<Vec<Class>, PlotError> {
                     Ok(_) => None,
                     Err(_) => {
                         return Err(PlotError(format!(
-                            "column '{color}' in {} is not numeric (row {} has '{cell}'); \
+                            "column '{color}' in {} is not numeric (line {} has '{cell}'); \
                              the colour / value of a sweep plot must be a number, such as a metric",
-                            t.name, r + 1
+                            t.name, t.lines[r]
                         )))
                     }
                 }

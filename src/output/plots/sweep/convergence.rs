@@ -27,9 +27,9 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
     for r in 0..t.rows.len() {
         let bad = |c: usize| {
             PlotError(format!(
-                "{} row {}: {} is {:?}, expected a number",
+                "{} line {}: {} is {:?}, expected a number",
                 t.name,
-                r + 1,
+                t.lines[r],
                 t.headers[c],
                 t.cell(r, c)
             ))
@@ -158,6 +158,7 @@ mod tests {
                 .map(|c| [c.0, c.1, c.2, c.3].map(String::from).to_vec())
                 .collect(),
             comments: Vec::new(),
+            lines: (2..8).collect(),
         };
         let c = curves(&t).unwrap();
         assert_eq!(c[0], (0, vec![(1.0, 5.0), (3.0, 3.0), (4.0, 3.0)]));
