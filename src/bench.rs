@@ -63,7 +63,7 @@ impl BenchRow {
 }
 
 /// The sweep file of the benchmark workload.
-pub fn workload_toml(networks: usize, robots: usize, method: &str, duration: f64) -> String {
+pub(crate) fn workload_toml(networks: usize, robots: usize, method: &str, duration: f64) -> String {
     let initial = if robots == 4 {
         "kind = \"paper\"".to_string()
     } else {
@@ -100,7 +100,7 @@ pub fn workload(
 
 /// Times `engine` on `nets`: the best of `repeats` runs, after the GPU's pipelines for them are
 /// compiled and it has run once (compilation is a one-off per sweep, not a rate).
-pub fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f64> {
+pub(crate) fn time_batch(engine: &Engine, nets: &[Network], repeats: usize) -> Result<f64> {
     if engine.name() == "gpu" {
         engine.prepare(nets)?;
         engine.run_batch(&nets[..nets.len().min(64)])?;

@@ -4,13 +4,13 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Set by Ctrl-C / SIGTERM: the run stops after the chunk in flight.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+pub(crate) static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Sections under way in which an interrupt may end the process at once.
 static IMMEDIATE: AtomicUsize = AtomicUsize::new(0);
 
 /// Exit code of an interrupted run.
-pub const EXIT_INTERRUPTED: i32 = 130;
+pub(crate) const EXIT_INTERRUPTED: i32 = 130;
 
 /// Installs the handler (once).
 pub fn install_handler() {
@@ -27,13 +27,13 @@ pub fn install_handler() {
 }
 
 /// Whether an interrupt has been asked for.
-pub fn requested() -> bool {
+pub(crate) fn requested() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
 /// Runs `f` (a long call that cannot look at [`requested`], such as a shader compile, with no
 /// row in flight) so that an interrupt during it ends the process at once.
-pub fn immediately<T>(f: impl FnOnce() -> T) -> T {
+pub(crate) fn immediately<T>(f: impl FnOnce() -> T) -> T {
     IMMEDIATE.fetch_add(1, Ordering::SeqCst);
     if requested() {
         std::process::exit(EXIT_INTERRUPTED);

@@ -161,7 +161,7 @@ pub struct RunOptions {
 }
 
 /// Given each chunk's rows as typed columns (the threads' pieces, in row order).
-pub type RowsHook<'a> = dyn FnMut(RowBatch) -> Result<()> + 'a;
+pub(crate) type RowsHook<'a> = dyn FnMut(RowBatch) -> Result<()> + 'a;
 
 /// What a caller other than the CLI (the Python package) hooks into a run.
 #[derive(Default)]

@@ -481,10 +481,22 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
     assert!(std::fs::read(&gif).unwrap().starts_with(b"GIF89a"));
     // The figures and the animation are not overwritten silently either: the second trace
     // refuses before simulating, and leaves them; --force redraws them.
-    let before = std::fs::metadata(figs.join("errors.png")).unwrap().modified().unwrap();
+    let before = std::fs::metadata(figs.join("errors.png"))
+        .unwrap()
+        .modified()
+        .unwrap();
     let trace_again = |extra: &[&str]| {
         bin()
-            .args(["trace", "sweeps/paper.toml", "--row", "0", "--engine", "cpu", "--frames", "3"])
+            .args([
+                "trace",
+                "sweeps/paper.toml",
+                "--row",
+                "0",
+                "--engine",
+                "cpu",
+                "--frames",
+                "3",
+            ])
             .args(["-o"])
             .arg(dir.path().join("t2.csv"))
             .arg("--plot")
@@ -497,9 +509,15 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("paths.png") && e.contains("--force"), "{e}");
-    assert!(!dir.path().join("t2.csv").exists(), "the refused trace wrote its CSV");
+    assert!(
+        !dir.path().join("t2.csv").exists(),
+        "the refused trace wrote its CSV"
+    );
     assert_eq!(
-        std::fs::metadata(figs.join("errors.png")).unwrap().modified().unwrap(),
+        std::fs::metadata(figs.join("errors.png"))
+            .unwrap()
+            .modified()
+            .unwrap(),
         before
     );
     let o = trace_again(&["--force"]);
@@ -563,7 +581,14 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
     let o = bin()
         .arg("plot")
         .arg(&out)
-        .args(["--x", "network.coupling", "--y", "integrator.dt", "--color", "sync_err_max"])
+        .args([
+            "--x",
+            "network.coupling",
+            "--y",
+            "integrator.dt",
+            "--color",
+            "sync_err_max",
+        ])
         .args(["--color-scale", "log", "--spread", "iqr", "-o"])
         .arg(&svg)
         .output()
@@ -578,7 +603,15 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
     let o = bin()
         .arg("plot")
         .arg(&out)
-        .args(["--x", "network.coupling", "--color", "sync_err_max", "--spread", "sd", "-o"])
+        .args([
+            "--x",
+            "network.coupling",
+            "--color",
+            "sync_err_max",
+            "--spread",
+            "sd",
+            "-o",
+        ])
         .arg(dir.path().join("x.png"))
         .output()
         .unwrap();

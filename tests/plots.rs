@@ -154,7 +154,10 @@ fn trace_figures_as_svg_carry_the_row_under_their_titles_and_what_made_them() {
         .iter()
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["paths.svg", "xy_time.svg", "errors.svg", "torques.svg"]);
+    assert_eq!(
+        names,
+        ["paths.svg", "xy_time.svg", "errors.svg", "torques.svg"]
+    );
     for p in &written {
         let t = svg_texts(p);
         assert!(t.contains(&opts.subtitle), "{}: {t:?}", p.display());
@@ -506,15 +509,27 @@ fn sweep_figures_carry_units_on_every_axis_and_the_colour_bar_and_say_what_made_
     let (dir, _keep) = out_dir("sweep");
     let csv = grid_csv(&dir);
     let heat = dir.join("units_heat.svg");
-    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_time", &heat).unwrap();
+    plot_sweep(
+        &csv,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_time",
+        &heat,
+    )
+    .unwrap();
     let t = svg_texts(&heat);
-    for want in ["control.kp (1/s^2)", "network.coupling (1)", "sync_time (s)"] {
+    for want in [
+        "control.kp (1/s^2)",
+        "network.coupling (1)",
+        "sync_time (s)",
+    ] {
         assert!(t.iter().any(|x| x == want), "{want} not among {t:?}");
     }
     // A file without an identity line says so in the foot (tests/cli.rs checks the foot of
     // a real run's figure).
     assert!(
-        t.iter().any(|x| x.contains("runs.csv (no identity line); figure by syncsweep")),
+        t.iter()
+            .any(|x| x.contains("runs.csv (no identity line); figure by syncsweep")),
         "no foot: {t:?}"
     );
     let line = dir.join("units_line.svg");
@@ -534,9 +549,15 @@ fn a_figure_is_png_or_svg_by_its_extension_and_other_extensions_are_refused() {
     plot_sweep(&csv, "control.kp", None, "sync_err_max", &svg).unwrap();
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
     for bad in ["x.pdf", "x"] {
-        let e = plot_sweep(&csv, "control.kp", None, "sync_err_max", &dir.path().join(bad))
-            .unwrap_err()
-            .to_string();
+        let e = plot_sweep(
+            &csv,
+            "control.kp",
+            None,
+            "sync_err_max",
+            &dir.path().join(bad),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains(".png or .svg") && e.contains(bad), "{e}");
         assert!(!dir.path().join(bad).exists());
     }
@@ -552,9 +573,8 @@ fn spanning_csv(dir: &Path, decades: f64) -> PathBuf {
                 let v = 1e-4
                     * 10f64.powf(decades * (i * 2 + j) as f64 / 5.0)
                     * (1.0 + 0.1 * rep as f64);
-                s += &format!(
-                    "{row},{kp},{c},{rep},{v},{v},0.5,{v},0.5,0.1,1,0.5,2,0,1.0,400,ok\n"
-                );
+                s +=
+                    &format!("{row},{kp},{c},{rep},{v},{v},0.5,{v},0.5,0.1,1,0.5,2,0,1.0,400,ok\n");
                 row += 1;
             }
         }
@@ -568,16 +588,31 @@ fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_say
     let (dir, _keep) = out_dir("sweep");
     let wide = spanning_csv(&dir, 3.0);
     let out = dir.join("log_auto.svg");
-    plot_sweep(&wide, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    plot_sweep(
+        &wide,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        &out,
+    )
+    .unwrap();
     let t = svg_texts(&out);
     assert!(t.iter().any(|x| x.contains("log scale")), "{t:?}");
     assert!(
-        t.iter().any(|x| x.starts_with("colour: log scale") && x.contains("decades")),
+        t.iter()
+            .any(|x| x.starts_with("colour: log scale") && x.contains("decades")),
         "{t:?}"
     );
     let narrow = spanning_csv(&dir, 1.0);
     let out = dir.join("lin_auto.svg");
-    plot_sweep(&narrow, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    plot_sweep(
+        &narrow,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        &out,
+    )
+    .unwrap();
     assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
     // Asked for, linear and log hold whatever the span.
     let lin = PlotStyle {
@@ -585,20 +620,37 @@ fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_say
         ..PlotStyle::default()
     };
     let out = dir.join("lin_forced.svg");
-    plot_sweep_styled(&wide, "control.kp", Some("network.coupling"), "sync_err_max", lin, &out)
-        .unwrap();
+    plot_sweep_styled(
+        &wide,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        lin,
+        &out,
+    )
+    .unwrap();
     assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
     let log = PlotStyle {
         scale: ColorScale::Log,
         ..PlotStyle::default()
     };
     let out = dir.join("log_forced.svg");
-    plot_sweep_styled(&narrow, "control.kp", Some("network.coupling"), "sync_err_max", log, &out)
-        .unwrap();
+    plot_sweep_styled(
+        &narrow,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        log,
+        &out,
+    )
+    .unwrap();
     let t = svg_texts(&out);
     assert!(t.iter().any(|x| x == "sync_err_max (m)"), "{t:?}");
     assert!(t.iter().any(|x| x == "log scale"), "{t:?}");
-    assert!(!t.iter().any(|x| x.starts_with("colour: log scale")), "asked, not chosen: {t:?}");
+    assert!(
+        !t.iter().any(|x| x.starts_with("colour: log scale")),
+        "asked, not chosen: {t:?}"
+    );
     // A log scale of values that are not all positive is refused, naming the column.
     let e = plot_sweep_styled(
         &grid_csv(&dir),
@@ -628,15 +680,25 @@ fn spread_is_drawn_in_cells_and_as_bars_and_named_in_the_legend() {
             ..PlotStyle::default()
         };
         let heat = dir.join(format!("spread_{spread:?}.svg"));
-        plot_sweep_styled(&csv, "control.kp", Some("network.coupling"), "sync_err_max", style, &heat)
-            .unwrap();
+        plot_sweep_styled(
+            &csv,
+            "control.kp",
+            Some("network.coupling"),
+            "sync_err_max",
+            style,
+            &heat,
+        )
+        .unwrap();
         let t = svg_texts(&heat);
         let in_cells = t.iter().filter(|x| match spread {
             Spread::Std => x.starts_with(cell),
             _ => x.contains(cell) && !x.contains("ok rows"),
         });
         assert_eq!(in_cells.count(), 6, "{spread:?}: {t:?}");
-        assert!(t.iter().any(|x| x.starts_with("second line of a cell")), "{t:?}");
+        assert!(
+            t.iter().any(|x| x.starts_with("second line of a cell")),
+            "{t:?}"
+        );
         let line = dir.join(format!("spread_line_{spread:?}.svg"));
         plot_sweep_styled(&csv, "control.kp", None, "sync_err_max", style, &line).unwrap();
         assert!(svg_texts(&line).iter().any(|x| x.starts_with("bars: ")));
@@ -648,18 +710,40 @@ fn spread_is_drawn_in_cells_and_as_bars_and_named_in_the_legend() {
         ..PlotStyle::default()
     };
     let heat = dir.join("spread_value.svg");
-    plot_sweep_styled(&csv, "control.kp", Some("network.coupling"), "sync_err_max", style, &heat)
-        .unwrap();
-    assert!(svg_texts(&heat).iter().any(|x| x == "\u{b1} 1.58e-5"), "{:?}", svg_texts(&heat));
+    plot_sweep_styled(
+        &csv,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        style,
+        &heat,
+    )
+    .unwrap();
+    assert!(
+        svg_texts(&heat).iter().any(|x| x == "\u{b1} 1.58e-5"),
+        "{:?}",
+        svg_texts(&heat)
+    );
 }
 
 #[test]
 fn long_titles_are_wrapped_to_fit_the_figure() {
     let (dir, _keep) = out_dir("sweep");
     let long = "a_results_file_with_a_name_long_enough_to_push_any_title_past_the_edge_of_a_figure";
-    let csv = write(&dir, &format!("{long}.csv"), &std::fs::read_to_string(grid_csv(&dir)).unwrap());
+    let csv = write(
+        &dir,
+        &format!("{long}.csv"),
+        &std::fs::read_to_string(grid_csv(&dir)).unwrap(),
+    );
     let out = dir.join("long_title.svg");
-    plot_sweep(&csv, "control.kp", Some("network.coupling"), "sync_err_max", &out).unwrap();
+    plot_sweep(
+        &csv,
+        "control.kp",
+        Some("network.coupling"),
+        "sync_err_max",
+        &out,
+    )
+    .unwrap();
     let t = svg_texts(&out);
     let title: Vec<&String> = t
         .iter()
@@ -680,7 +764,10 @@ fn a_trace_figure_caption_names_the_row_and_the_parameters_that_vary() {
     let kd = &vals[sweep.param_index("control.kd").unwrap()];
     assert_eq!(
         c,
-        format!("{}, row 7: control.kp = {kp} 1/s^2, control.kd = {kd} 1/s", sweep.file)
+        format!(
+            "{}, row 7: control.kp = {kp} 1/s^2, control.kd = {kd} 1/s",
+            sweep.file
+        )
     );
     // The paper's sweep varies the scheme alone, a choice without a unit.
     let paper = syncsweep::sweep::Sweep::from_file(Path::new("sweeps/paper.toml")).unwrap();

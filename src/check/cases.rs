@@ -51,7 +51,7 @@ impl<C> Cases<C> {
 
     /// One case of a per-network kernel: `net`, its input record, one record per robot (read
     /// after every case's input record), its reference result.
-    pub fn push_network<I: WgslStruct, S: WgslStruct>(
+    pub(crate) fn push_network<I: WgslStruct, S: WgslStruct>(
         &mut self,
         net: &Network,
         input: I,
@@ -64,7 +64,7 @@ impl<C> Cases<C> {
 
     /// One case of a kernel that reads a trace: `net`, with its `trace_offset` at `trace`, the
     /// case's floats of `test_in`, its reference result.
-    pub fn push_trace(&mut self, net: &Network, trace: &[f32], cpu: C) {
+    pub(crate) fn push_trace(&mut self, net: &Network, trace: &[f32], cpu: C) {
         let k = self.packed.push(net);
         self.packed.nets[k].trace_offset = self.input.len() as u32;
         self.input.extend_from_slice(trace);
@@ -77,7 +77,7 @@ impl<C> Cases<C> {
     }
 
     /// Runs per-case kernel `entry`; returns each case's reference result with its `O` record.
-    pub fn run_per_case<O: Record>(
+    pub(crate) fn run_per_case<O: Record>(
         self,
         e: &GpuEngine,
         entry: &str,
@@ -88,7 +88,7 @@ impl<C> Cases<C> {
 
     /// Runs per-network kernel `entry`; returns each case's reference result with its
     /// network's `N` record and its robots' `R` records.
-    pub fn run_per_network<R: Record, N: Record>(
+    pub(crate) fn run_per_network<R: Record, N: Record>(
         self,
         e: &GpuEngine,
         entry: &str,
@@ -114,7 +114,7 @@ impl<C> Cases<C> {
 
     /// Runs kernel `entry`, which writes no `test_out`, from zeroed net states; returns each
     /// case's reference result with its network's state after the kernel.
-    pub fn run_net_states(
+    pub(crate) fn run_net_states(
         self,
         e: &GpuEngine,
         entry: &str,

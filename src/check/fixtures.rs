@@ -18,7 +18,7 @@ use std::f64::consts::PI;
 // Random inputs.
 
 /// A robot within +-10 % of Table I in every parameter.
-pub fn random_robot(rng: &mut impl Rng) -> RobotParams {
+pub(crate) fn random_robot(rng: &mut impl Rng) -> RobotParams {
     let mut r = RobotParams::default();
     let mut j = |x: &mut f64| *x *= rng.random_range(0.9..1.1);
     r.m.iter_mut().for_each(&mut j);
@@ -29,7 +29,7 @@ pub fn random_robot(rng: &mut impl Rng) -> RobotParams {
 }
 
 /// Joint angles anywhere on the torus where the robot assembles with `kappa <= 10`.
-pub fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
+pub(crate) fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
     loop {
         let q = Vec2::new(
             rng.random_range(-PI..3.0 * PI),
@@ -297,7 +297,7 @@ pub(super) fn random_state(
 // Whole runs.
 
 /// Rows of [`check_batch`] before the random networks.
-pub const PAPER_ROWS: usize = 7;
+pub(crate) const PAPER_ROWS: usize = 7;
 
 /// `net` under `dopri5` at tolerances `rtol`, `atol` (f32-representable, as the GPU sees them).
 pub fn with_dopri5(mut net: Network, rtol: f64, atol: f64) -> Network {

@@ -26,7 +26,7 @@ pub(super) fn r32(v: Vec2<f64>) -> Vec2<f64> {
 impl GpuEngine {
     /// Runs test entry point `entry` over `n_cases` cases; returns `test_out` (NaN-poisoned
     /// before the dispatch) and the net states.
-    pub fn run_test_kernel(
+    pub(crate) fn run_test_kernel(
         &self,
         entry: &str,
         packed: &Packed,
@@ -90,7 +90,7 @@ impl GpuEngine {
 
 impl GpuNetState {
     /// A fresh row.
-    pub fn zeroed_state() -> Self {
+    pub(crate) fn zeroed_state() -> Self {
         bytemuck::Zeroable::zeroed()
     }
 }

@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 use std::fmt;
 
 /// f32 unit round-off.
-pub const U: f64 = 5.960464477539063e-8;
+pub(crate) const U: f64 = 5.960464477539063e-8;
 
 /// One compared quantity.
 #[derive(Clone, Debug)]
@@ -128,7 +128,7 @@ impl Quantity {
 // Conditioning: what the per-kernel tolerances scale with.
 
 /// `1 / |sin(theta3 - theta4)|` at `q`, or `None` where the robot does not assemble.
-pub fn kappa(robot: &RobotParams, q: &Vec2<f64>) -> Option<f64> {
+pub(crate) fn kappa(robot: &RobotParams, q: &Vec2<f64>) -> Option<f64> {
     let p = Pose::checked(robot, q, 0.0).ok()?;
     Some(1.0 / (p.theta3() - p.theta4()).sin().abs())
 }

@@ -442,7 +442,13 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
         m.status.name(),
         m.steps
     );
-    draw_trace(&trace, &figures, a.plot.as_deref(), a.gif.as_deref(), a.frames)?;
+    draw_trace(
+        &trace,
+        &figures,
+        a.plot.as_deref(),
+        a.gif.as_deref(),
+        a.frames,
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 

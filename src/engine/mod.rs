@@ -228,7 +228,7 @@ impl Engine {
 
     /// Seconds the engine has spent compiling GPU shaders and pipelines so far (0 for the
     /// CPU engine, whose kernels are compiled with syncsweep).
-    pub fn compile_s(&self) -> f64 {
+    pub(crate) fn compile_s(&self) -> f64 {
         match self {
             Engine::Cpu { .. } => 0.0,
             Engine::Gpu { engine, .. } => engine.compile_s(),

@@ -37,16 +37,16 @@ impl Rank {
 }
 
 /// The default population of a search of `n` dimensions: `4 + floor(3 ln n)`.
-pub fn default_population(n: usize) -> usize {
+pub(crate) fn default_population(n: usize) -> usize {
     4 + (3.0 * (n.max(1) as f64).ln()).floor() as usize
 }
 
 /// The initial step size, in units of the box's side.
-pub const SIGMA0: f64 = 0.3;
+pub(crate) const SIGMA0: f64 = 0.3;
 
 /// One CMA-ES run (and its restarts) in `[0, 1]^n`.
 #[derive(Clone, Debug)]
-pub struct Cmaes {
+pub(crate) struct Cmaes {
     n: usize,
     rng: ChaCha8Rng,
     /// Candidates per generation of the current run.
@@ -172,12 +172,12 @@ impl Cmaes {
     }
 
     /// Whether the search has converged with no restart left (it asks nothing more).
-    pub fn converged(&self) -> bool {
+    pub(crate) fn converged(&self) -> bool {
         self.converged
     }
 
     /// The next generation's candidates, each in `[0, 1]^n`.
-    pub fn ask(&mut self) -> Vec<Vec<f64>> {
+    pub(crate) fn ask(&mut self) -> Vec<Vec<f64>> {
         let n = self.n;
         self.asked = (0..self.lambda)
             .map(|_| {

@@ -33,7 +33,7 @@ use strategy::Strategy;
 
 /// What a draw that is not `ok`, or that has no value of the objective or of a constrained
 /// metric, adds to its candidate's violation: more than any constraint's own shortfall.
-pub const MISSING_PENALTY: f64 = 1e6;
+pub(crate) const MISSING_PENALTY: f64 = 1e6;
 
 /// A search key: a parameter given as a range without steps, searched within it.
 #[derive(Clone, Debug, PartialEq)]
@@ -171,7 +171,7 @@ struct Search {
 }
 
 /// The seeds of draw `j`: its plant's (`plant.seed`) and its random start's (`initial.seed`).
-pub fn draw_seeds(spec: &OptimizeSpec, j: u64) -> (i64, i64) {
+pub(crate) fn draw_seeds(spec: &OptimizeSpec, j: u64) -> (i64, i64) {
     (
         derive_seed(spec.seed, 2 * j) as i64,
         derive_seed(spec.seed, 2 * j + 1) as i64,

@@ -6,7 +6,7 @@ use crate::physics::metrics::{CellKind, METRIC_COLUMNS};
 use crate::sweep::SpecError;
 
 /// The keys `[optimize]` takes.
-pub const KEYS: &[&str] = &[
+pub(crate) const KEYS: &[&str] = &[
     "minimize",
     "maximize",
     "subject_to",
@@ -22,7 +22,7 @@ pub const KEYS: &[&str] = &[
 ];
 
 /// The search methods: CMA-ES, and two baselines that draw every generation afresh.
-pub const METHODS: &[&str] = &["cmaes", "random", "sobol"];
+pub(crate) const METHODS: &[&str] = &["cmaes", "random", "sobol"];
 
 /// How a search proposes candidates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

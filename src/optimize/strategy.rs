@@ -7,7 +7,7 @@ use crate::sweep::design::{unit_coordinate, Design};
 
 /// One search's method and its state.
 #[derive(Clone, Debug)]
-pub enum Strategy {
+pub(crate) enum Strategy {
     /// CMA-ES in the unit box.
     Cmaes(Box<Cmaes>),
     /// A fresh design every generation: `population` points numbered on from `next`.
@@ -53,7 +53,7 @@ impl Strategy {
     }
 
     /// Whether the method has nothing more to ask (CMA-ES converged with no restart left).
-    pub fn converged(&self) -> bool {
+    pub(crate) fn converged(&self) -> bool {
         match self {
             Strategy::Cmaes(c) => c.converged(),
             Strategy::Design { .. } => false,
@@ -61,7 +61,7 @@ impl Strategy {
     }
 
     /// The next generation's candidates, in the unit box.
-    pub fn ask(&mut self) -> Vec<Vec<f64>> {
+    pub(crate) fn ask(&mut self) -> Vec<Vec<f64>> {
         match self {
             Strategy::Cmaes(c) => c.ask(),
             Strategy::Design {

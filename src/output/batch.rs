@@ -4,7 +4,7 @@
 //!
 //! A value is the one the CSV cell of the same row reads back to: metrics of an `f32` engine
 //! are the `f64` of their shortest `f32` decimal, sample times of fixed-step runs are `k dt`
-//! as [`super::csv::clean_time`] writes them. So a table built here equals, value for value,
+//! as `csv::clean_time` writes them. So a table built here equals, value for value,
 //! the results file read back.
 
 use super::csv::clean_time;
@@ -317,7 +317,7 @@ impl ColumnData {
 
 /// A cell of a results CSV that does not hold its column's type.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct CellError {
+pub(crate) struct CellError {
     /// The column's name.
     pub column: String,
     /// 0-based index of the row among the rows read.
@@ -383,7 +383,7 @@ impl RowBatch {
     /// Appends row `row`, whose parameter values are `params` (in [`crate::sweep::Sweep::columns`]
     /// order) and network `net`, with the metrics `m` that an engine computed in `f32`
     /// (`single`) or `f64`. The schema must be the sweep's ([`super::schema::sweep_schema`]).
-    pub fn push_row(
+    pub(crate) fn push_row(
         &mut self,
         row: u64,
         params: &[Value],
@@ -416,7 +416,7 @@ impl RowBatch {
     }
 
     /// Appends a row of a results CSV, its cells in schema order.
-    pub fn push_cells<'a>(
+    pub(crate) fn push_cells<'a>(
         &mut self,
         cells: impl IntoIterator<Item = &'a str>,
     ) -> Result<(), CellError> {

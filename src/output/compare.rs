@@ -273,7 +273,7 @@ fn median(x: &mut [f64]) -> f64 {
 
 /// The two-sided 95 % quantile of Student's t with `df` degrees of freedom (a table to 30,
 /// then the Cornish-Fisher expansion, within 1e-4 of the exact value there); NaN for df < 1.
-pub fn t95(df: f64) -> f64 {
+pub(crate) fn t95(df: f64) -> f64 {
     const TABLE: [f64; 30] = [
         12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
         2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,

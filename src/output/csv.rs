@@ -68,7 +68,7 @@ impl FileTag {
     /// Whether `other` holds the same rows of the same sweep (makers aside). Names compare
     /// as the line writes them (whitespace as `_`), so a tag read back from a file matches
     /// the tag of the sweep that wrote it.
-    pub fn same_rows(&self, other: &FileTag) -> bool {
+    pub(crate) fn same_rows(&self, other: &FileTag) -> bool {
         let name = |t: &FileTag| t.name.replace(char::is_whitespace, "_");
         (name(self), &self.hash, self.total, self.start, self.end)
             == (
@@ -83,7 +83,7 @@ impl FileTag {
     /// The identity `line` of a file that `--resume` would continue, checked against this
     /// run's tag: the same rows of the same sweep (`what`: what the file must be, for the
     /// message), and the same maker unless `allow_mixed`. Returns the file's tag.
-    pub fn resumable(
+    pub(crate) fn resumable(
         &self,
         line: &str,
         label: &str,
@@ -179,7 +179,7 @@ impl FileTag {
 }
 
 /// The header line, with its newline.
-pub fn header_line(sweep: &Sweep) -> String {
+pub(crate) fn header_line(sweep: &Sweep) -> String {
     let mut cols = vec!["row".to_string()];
     cols.extend(sweep.columns());
     cols.extend(METRIC_COLUMNS.iter().map(|c| c.name.to_string()));
@@ -208,7 +208,7 @@ fn cell(text: &str, out: &mut String) {
 /// `lambda2`, an eigenvalue, comes to 12 significant digits from
 /// [`crate::model::network::topology::algebraic_connectivity`].
 #[derive(Clone, Debug)]
-pub struct RowFormat {
+pub(crate) struct RowFormat {
     /// Per parameter column: its cell, where it is the same on every row.
     fixed: Vec<Option<String>>,
     /// The metrics were computed in `f32`.
@@ -245,13 +245,13 @@ impl RowFormat {
 
     /// The same format, with the parameter at `index` written per row (a search's draws set
     /// `plant.seed`, which the sweep fixes).
-    pub fn varying(mut self, index: usize) -> Self {
+    pub(crate) fn varying(mut self, index: usize) -> Self {
         self.fixed[index] = None;
         self
     }
 
     /// The same format, with `n` more columns after the parameters, written per row.
-    pub fn with_extra(mut self, n: usize) -> Self {
+    pub(crate) fn with_extra(mut self, n: usize) -> Self {
         self.fixed.resize(self.fixed.len() + n, None);
         self
     }
@@ -286,7 +286,7 @@ impl RowFormat {
 }
 
 /// Appends the shortest decimal that reads back to `v` (to `v as f32` where `single`).
-pub fn shortest(v: f64, single: bool, out: &mut String) {
+pub(crate) fn shortest(v: f64, single: bool, out: &mut String) {
     use std::fmt::Write as _;
     let _ = if single {
         write!(out, "{:?}", v as f32)
@@ -299,7 +299,7 @@ pub fn shortest(v: f64, single: bool, out: &mut String) {
 /// `k dt` from the step index, the decimal `k` times `dt`'s shortest decimal reads, rounded
 /// once (or the duration, for the last, shortened step); for adaptive runs, or a time off the
 /// grid, `t` itself (`single`: as f32).
-pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
+pub(crate) fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
     if !stepping.method.is_adaptive() && stepping.dt > 0.0 {
         let tol = if single {
             1e-6 * t.abs().max(stepping.dt)
@@ -324,7 +324,7 @@ pub fn clean_time(t: f64, stepping: &Stepping, single: bool) -> f64 {
 }
 
 /// Appends [`clean_time`]'s shortest decimal.
-pub fn sample_time(t: f64, stepping: &Stepping, single: bool, out: &mut String) {
+pub(crate) fn sample_time(t: f64, stepping: &Stepping, single: bool, out: &mut String) {
     use std::fmt::Write as _;
     let v = clean_time(t, stepping, single);
     if single && v == f64::from(t as f32) {

@@ -200,7 +200,7 @@ fn sweep_file_of(path: &Path) -> Option<String> {
 
 /// What a file given as a results file is, before it is parsed: refuses a file that cannot
 /// be opened, a sweep file, a trace, an empty file, and (for a CSV) a Parquet file.
-pub fn check_results_file(path: &Path) -> Result<(), OutputError> {
+pub(crate) fn check_results_file(path: &Path) -> Result<(), OutputError> {
     let mut f = File::open(path).map_err(|e| damaged(path, Damage::Unopenable(e)))?;
     if path.is_dir() {
         let e = std::io::Error::other("it is a folder");
@@ -248,7 +248,7 @@ pub fn check_results_file(path: &Path) -> Result<(), OutputError> {
 /// The error for a CSV reader's `e` on the results file `path` (whose header has `want`
 /// cells): a cut-off last line, a ragged line, bytes that are not text, or the reader's words
 /// with the line.
-pub fn csv_damage(path: &Path, e: &csv::Error, want: usize) -> OutputError {
+pub(crate) fn csv_damage(path: &Path, e: &csv::Error, want: usize) -> OutputError {
     let line = e.position().map(|p| p.line());
     let d = match e.kind() {
         csv::ErrorKind::Io(io) => {
@@ -285,7 +285,7 @@ pub fn csv_damage(path: &Path, e: &csv::Error, want: usize) -> OutputError {
 
 /// The line (1-based) of each record of the CSV `path` (the header first): its lines that
 /// are neither blank nor `#` comments.
-pub fn record_lines(path: &Path) -> Vec<u64> {
+pub(crate) fn record_lines(path: &Path) -> Vec<u64> {
     let Ok(f) = File::open(path) else {
         return Vec::new();
     };
@@ -329,7 +329,7 @@ fn is_last_line_torn(path: &Path, line: u64) -> bool {
 
 /// Whether the file `path` ends without a line end (its last row cut off), and if so that
 /// line's number (1-based).
-pub fn torn_tail(path: &Path) -> Option<u64> {
+pub(crate) fn torn_tail(path: &Path) -> Option<u64> {
     let mut f = File::open(path).ok()?;
     let len = f.seek(SeekFrom::End(0)).ok()?;
     if len == 0 {

@@ -1,7 +1,7 @@
 //! Writing a results file in Apache Parquet from typed rows ([`RowBatch`]): the column types
 //! of [`super::schema`] (INT64, DOUBLE, BOOLEAN, UTF8 strings; every column optional, so a
 //! null is an empty cell), Snappy, dictionary encoding where it pays, row groups of
-//! [`ROW_GROUP`] rows. The identity line and run records go into the key-value metadata
+//! `ROW_GROUP` rows. The identity line and run records go into the key-value metadata
 //! `syncsweep.tag` and `syncsweep.runs`.
 //!
 //! The file is written as `NAME.tmp` and renamed onto its name when finished, so that a
@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Rows per Parquet row group.
-pub const ROW_GROUP: usize = 65_536;
+pub(crate) const ROW_GROUP: usize = 65_536;
 
 /// The Parquet schema of results columns `cols`.
 fn parquet_schema(cols: &[Column]) -> Result<Type> {
@@ -53,7 +53,7 @@ fn parquet_schema(cols: &[Column]) -> Result<Type> {
 
 /// A Parquet results file being written: rows go in as [`RowBatch`]es of any size and out in
 /// row groups of [`ROW_GROUP`].
-pub struct ParquetWriter {
+pub(crate) struct ParquetWriter {
     out: PathBuf,
     tmp: PathBuf,
     writer: Option<SerializedFileWriter<BufWriter<File>>>,
@@ -83,7 +83,7 @@ impl ParquetWriter {
     }
 
     /// Adds a comment line (a run record) to what the metadata will record.
-    pub fn add_comment(&mut self, line: &str) {
+    pub(crate) fn add_comment(&mut self, line: &str) {
         self.comments.push(line.trim_end().to_string());
     }
 
@@ -178,7 +178,7 @@ impl ParquetWriter {
 
     /// Stops without a file: the temporary one is removed (an interrupted run's rows are in
     /// its CSV sidecar, which a resumed run completes and converts).
-    pub fn abandon(mut self) {
+    pub(crate) fn abandon(mut self) {
         self.writer = None;
         let _ = std::fs::remove_file(&self.tmp);
     }

@@ -37,13 +37,13 @@ pub const FIG_SIZE: (u32, u32) = (1000, 700);
 pub const GIF_SIZE: (u32, u32) = (800, 600);
 
 /// The font family every text is drawn in (the embedded DejaVu Sans is registered under it).
-pub const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// DejaVu Sans 2.37 (Bitstream Vera licence, see `assets/DejaVuSans-LICENSE.txt`).
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Registers the embedded font with plotters (once per process; later calls do nothing).
-pub fn register_embedded_font() {
+pub(crate) fn register_embedded_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         for family in [FONT, "DejaVu Sans"] {
@@ -106,8 +106,9 @@ macro_rules! render {
         let out: &std::path::Path = $out;
         let result: $crate::output::plots::DrawResult = match $format {
             $crate::output::plots::Format::Png => (|| {
-                let root = plotters::prelude::BitMapBackend::new(out, $crate::output::plots::FIG_SIZE)
-                    .into_drawing_area();
+                let root =
+                    plotters::prelude::BitMapBackend::new(out, $crate::output::plots::FIG_SIZE)
+                        .into_drawing_area();
                 let $area = &$crate::output::plots::page(&root, $foot)?;
                 $body?;
                 root.present()?;

@@ -41,7 +41,7 @@ impl Maker {
     }
 
     /// This build, running `engine` at `precision`.
-    pub fn this_build(engine: &str, precision: &str) -> Self {
+    pub(crate) fn this_build(engine: &str, precision: &str) -> Self {
         Maker {
             version: VERSION.into(),
             commit: COMMIT.into(),
@@ -68,7 +68,7 @@ impl Maker {
 }
 
 /// Describes differences for an error or a `mixed=` field: `engine (cpu vs gpu), ...`.
-pub fn describe_differences(d: &[(&'static str, String, String)]) -> String {
+pub(crate) fn describe_differences(d: &[(&'static str, String, String)]) -> String {
     d.iter()
         .map(|(n, a, b)| format!("{n} ({a} vs {b})"))
         .collect::<Vec<_>>()
@@ -142,7 +142,7 @@ impl RunRecord {
 }
 
 /// The command line of this process, shell-quoted where needed.
-pub fn command_line() -> String {
+pub(crate) fn command_line() -> String {
     std::env::args()
         .map(|a| {
             if a.is_empty() || a.contains(|c: char| c.is_whitespace() || "'\"$\\".contains(c)) {
@@ -156,7 +156,7 @@ pub fn command_line() -> String {
 }
 
 /// Now, UTC, as `YYYY-MM-DDTHH:MM:SSZ`.
-pub fn utc_now() -> String {
+pub(crate) fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -165,7 +165,7 @@ pub fn utc_now() -> String {
 }
 
 /// `secs` after 1970-01-01T00:00:00Z as ISO 8601 (Howard Hinnant's civil-from-days).
-pub fn utc_from_unix(secs: u64) -> String {
+pub(crate) fn utc_from_unix(secs: u64) -> String {
     let days = (secs / 86_400) as i64;
     let rem = secs % 86_400;
     let z = days + 719_468;

@@ -114,7 +114,7 @@ impl Table {
 }
 
 /// The rows of a Parquet results file, one at a time, as text cells.
-pub struct ParquetRows {
+pub(crate) struct ParquetRows {
     /// The identity line and run records.
     pub comments: Vec<String>,
     /// Column names.
@@ -186,17 +186,8 @@ fn cell_text(f: &Field) -> String {
     }
 }
 
-/// What a conversion wrote.
-#[derive(Clone, Copy, Debug)]
-pub struct Converted {
-    /// Rows.
-    pub rows: u64,
-    /// Bytes of the Parquet file.
-    pub bytes: u64,
-}
-
 /// The rows of the results CSV `path` as typed columns (typed by their names, never by the
-/// cells: [`super::schema::header_schema`]), and its comment lines (identity, run records).
+/// cells: `schema::header_schema`), and its comment lines (identity, run records).
 pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     let label = path.display();
     let (mut r, header) = open_csv(path)?;
@@ -247,8 +238,9 @@ fn comment_lines(path: &Path) -> Result<Vec<String>> {
 }
 
 /// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary
-/// file, then renamed onto `out`), streaming, its columns typed by their names.
-pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
+/// file, then renamed onto `out`), streaming, its columns typed by their names; returns the
+/// rows written.
+pub(crate) fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<u64> {
     let label = csv_path.display();
     let (mut r, header) = open_csv(csv_path)?;
     let schema = header_schema(&header);
@@ -274,13 +266,12 @@ pub fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<Converted> {
         }
     }
     w.finish()?;
-    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
-    Ok(Converted { rows, bytes })
+    Ok(rows)
 }
 
 /// Writes the Parquet results file `path` as the CSV the run would have written (identity
 /// line, header, run records, rows), for `merge`: streaming, so memory stays flat.
-pub fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64> {
+pub(crate) fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64> {
     let rows = ParquetRows::open(path)?;
     let mut w =
         BufWriter::new(File::create(out).io(|| format!("cannot create {}", out.display()))?);

@@ -36,7 +36,7 @@ impl ColumnType {
     }
 
     /// The type of a metric column whose cells are of kind `kind`.
-    pub fn of_cell(kind: CellKind) -> ColumnType {
+    pub(crate) fn of_cell(kind: CellKind) -> ColumnType {
         match kind {
             CellKind::Value | CellKind::Time => ColumnType::Float64,
             CellKind::Count => ColumnType::Int64,
@@ -67,13 +67,13 @@ pub struct Column {
 }
 
 /// The name of the replicate column that sweeps with `replicates > 1` write.
-pub const REPLICATE: &str = "sweep.replicate";
+pub(crate) const REPLICATE: &str = "sweep.replicate";
 
 /// The columns a search's evaluations file (`syncsweep optimize`) has between the parameters
 /// and the metrics: which search (grid point, 0-based), generation, candidate and draw the row
 /// is, the candidate's objective (the aggregate over its draws, in the metric's unit; empty
 /// where a draw has none), its total constraint violation and whether it is feasible.
-pub const SEARCH_COLUMNS: [(&str, ColumnType); 7] = [
+pub(crate) const SEARCH_COLUMNS: [(&str, ColumnType); 7] = [
     ("opt.search", ColumnType::Int64),
     ("opt.generation", ColumnType::Int64),
     ("opt.candidate", ColumnType::Int64),
@@ -125,7 +125,7 @@ pub fn sweep_schema(sweep: &Sweep) -> Vec<Column> {
 
 /// The columns of a file whose header is `header`, typed by name ([`column_type`]); a name
 /// the catalogue does not know is read as text.
-pub fn header_schema(header: &[String]) -> Vec<Column> {
+pub(crate) fn header_schema(header: &[String]) -> Vec<Column> {
     header
         .iter()
         .map(|h| Column {

@@ -56,7 +56,7 @@ fn trim_zeros(s: &str) -> String {
 
 /// The unit of column `name` as the metric catalogue gives it; none for counts, names and
 /// columns it does not list.
-pub fn unit_of(name: &str) -> Option<&'static str> {
+pub(crate) fn unit_of(name: &str) -> Option<&'static str> {
     METRIC_COLUMNS
         .iter()
         .find(|c| c.name == name)

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
 /// Table II: the paper's initial joint angles of its four robots (rad).
-pub const PAPER_Q0: [[f64; 2]; 4] = [
+pub(crate) const PAPER_Q0: [[f64; 2]; 4] = [
     [0.0, 0.0],
     [1.5 * PI, 1.2 * PI],
     [PI, PI],
@@ -24,7 +24,7 @@ pub const PAPER_Q0: [[f64; 2]; 4] = [
 ];
 
 /// A problem with one key of a row: `(key, message)`.
-pub type BuildError = (String, String);
+pub(crate) type BuildError = (String, String);
 
 struct Row<'a> {
     sweep: &'a Sweep,

@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 const CAPACITY: usize = 1 << 16;
 
 /// A coupling and the algebraic connectivity of its graph (`None` for `none`, or one robot).
-pub type CouplingEntry = (Arc<Coupling>, Option<f64>);
+pub(crate) type CouplingEntry = (Arc<Coupling>, Option<f64>);
 
 /// A small map from a key to a computed answer, shared by the threads that build rows.
 struct Memo<K, V>(Mutex<HashMap<K, V>>);
@@ -52,7 +52,7 @@ type GraphKey = (u8, Vec<u64>, usize);
 
 /// The caches of one sweep.
 #[derive(Default)]
-pub struct BuildCache {
+pub(crate) struct BuildCache {
     /// Which answers are worth keeping: `(reach, couplings by strength)`. A sweep whose rows
     /// draw the robot (or the strength) from a range asks each question once.
     policy: std::sync::OnceLock<(bool, bool)>,
@@ -79,7 +79,7 @@ fn bits(x: impl IntoIterator<Item = f64>) -> Vec<u64> {
 
 impl BuildCache {
     /// Keep the reach answers (`reach`) and the couplings per strength (`by_strength`).
-    pub fn set_policy(&self, reach: bool, by_strength: bool) {
+    pub(crate) fn set_policy(&self, reach: bool, by_strength: bool) {
         let _ = self.policy.set((reach, by_strength));
     }
 

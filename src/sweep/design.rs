@@ -29,7 +29,7 @@ impl Design {
 }
 
 /// SplitMix64: a bijective mixer, the source of every derived seed.
-pub fn splitmix64(x: u64) -> u64 {
+pub(crate) fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -37,7 +37,7 @@ pub fn splitmix64(x: u64) -> u64 {
 }
 
 /// A seed derived from a parent seed and an index, in `[0, 2^63)` so it fits a TOML integer.
-pub fn derive_seed(parent: u64, index: u64) -> u64 {
+pub(crate) fn derive_seed(parent: u64, index: u64) -> u64 {
     splitmix64(splitmix64(parent) ^ index) >> 1
 }
 
@@ -73,7 +73,13 @@ fn permute(i: u64, n: u64, key: u64) -> u64 {
 }
 
 /// The unit-cube coordinate of sample `sample` (of `samples`) in dimension `dim`.
-pub fn unit_coordinate(design: Design, seed: u64, sample: u64, samples: u64, dim: usize) -> f64 {
+pub(crate) fn unit_coordinate(
+    design: Design,
+    seed: u64,
+    sample: u64,
+    samples: u64,
+    dim: usize,
+) -> f64 {
     match design {
         Design::Grid => 0.5,
         Design::Random => unit(seed, sample, dim as u64),

@@ -106,7 +106,7 @@ fn ln_dd(x: f64) -> Dd {
 
 /// Value `k` of `steps` values from `from` to `to` (both included), linearly spaced or
 /// (`log`) geometrically, correctly rounded. `from > 0` for a log range.
-pub fn range_value(from: f64, to: f64, steps: usize, log: bool, k: usize) -> f64 {
+pub(crate) fn range_value(from: f64, to: f64, steps: usize, log: bool, k: usize) -> f64 {
     if k == 0 || steps < 2 {
         return from;
     }

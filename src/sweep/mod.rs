@@ -154,7 +154,7 @@ impl Sweep {
     }
 
     /// Number of grid points (before samples and replicates).
-    pub fn grid_rows(&self) -> u64 {
+    pub(crate) fn grid_rows(&self) -> u64 {
         self.grid_rows
     }
 
@@ -168,7 +168,7 @@ impl Sweep {
     }
 
     /// Whether any row can take `value` for parameter `name`.
-    pub fn may_use(&self, name: &str, value: &Value) -> bool {
+    pub(crate) fn may_use(&self, name: &str, value: &Value) -> bool {
         let Some(i) = self.param_index(name) else {
             return false;
         };
@@ -181,13 +181,13 @@ impl Sweep {
 
     /// The smallest number any row can take for parameter `name` (`None` for a parameter that
     /// is not a number).
-    pub fn lowest(&self, name: &str) -> Option<f64> {
+    pub(crate) fn lowest(&self, name: &str) -> Option<f64> {
         self.bounds(name).map(|b| b.0)
     }
 
     /// The largest number any row can take for parameter `name` (`None` for a parameter that
     /// is not a number).
-    pub fn highest(&self, name: &str) -> Option<f64> {
+    pub(crate) fn highest(&self, name: &str) -> Option<f64> {
         self.bounds(name).map(|b| b.1)
     }
 
@@ -294,7 +294,7 @@ impl Sweep {
     /// The network of row `row` for its run: the one the validation built, taken (each row of
     /// a sweep of at most `KEEP_ROBOTS` robots is built once), or else built now. `vals` are
     /// [`Sweep::assignment`]`(row)`.
-    pub fn take_network(
+    pub(crate) fn take_network(
         &self,
         row: u64,
         vals: &[Value],
@@ -313,7 +313,11 @@ impl Sweep {
 
     /// The network of row `row`, whose parameter values `vals` are
     /// [`Sweep::assignment`]`(row)`.
-    pub fn network_of(&self, row: u64, vals: &[Value]) -> Result<crate::model::Network, SpecError> {
+    pub(crate) fn network_of(
+        &self,
+        row: u64,
+        vals: &[Value],
+    ) -> Result<crate::model::Network, SpecError> {
         build::network(self, vals).map_err(|(key, msg)| {
             let msg = if self.rows > 1 {
                 format!("{msg} (row {row})")

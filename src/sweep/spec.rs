@@ -85,7 +85,7 @@ fn with_unit(name: &str, unit: &str) -> String {
 
 /// The unit of a results column: a catalogue key's or a metric's (`METRIC_COLUMNS`); `None`
 /// for any other column (`row`, `status`, `sweep.replicate`, ...) or a unitless one.
-pub fn column_unit(column: &str) -> Option<&'static str> {
+pub(crate) fn column_unit(column: &str) -> Option<&'static str> {
     let unit = match crate::physics::metrics::METRIC_COLUMNS
         .iter()
         .find(|c| c.name == column)
@@ -98,30 +98,30 @@ pub fn column_unit(column: &str) -> Option<&'static str> {
 
 /// A results column's name with its unit, as figure axes and colour bars label it:
 /// `sync_time (s)`, `control.kp (1/s^2)`; the bare name where there is none.
-pub fn column_label(column: &str) -> String {
+pub(crate) fn column_label(column: &str) -> String {
     with_unit(column, column_unit(column).unwrap_or(""))
 }
 
 /// Names of the control laws.
-pub const LAWS: &[&str] = &crate::model::Law::NAMES;
+pub(crate) const LAWS: &[&str] = &crate::model::Law::NAMES;
 /// Names of the coupling schemes.
 pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
 /// Names of the topologies.
-pub const TOPOLOGIES: &[&str] = &crate::model::network::Topology::NAMES;
+pub(crate) const TOPOLOGIES: &[&str] = &crate::model::network::Topology::NAMES;
 /// Names of the integrators.
-pub const METHODS: &[&str] = &crate::model::Method::NAMES;
+pub(crate) const METHODS: &[&str] = &crate::model::Method::NAMES;
 /// Kinds of initial conditions.
-pub const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
+pub(crate) const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
 /// What a random start's default stream follows.
-pub const SEED_BY: &[&str] = &["row", "replicate"];
+pub(crate) const SEED_BY: &[&str] = &["row", "replicate"];
 /// Modes of the plant (MODEL.md 9).
-pub const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
+pub(crate) const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
 /// Sampling designs.
-pub const DESIGNS: &[&str] = &["grid", "random", "lhs", "sobol"];
+pub(crate) const DESIGNS: &[&str] = &["grid", "random", "lhs", "sobol"];
 
 /// A key of `[sweep]`: the keys that shape a sweep rather than its networks (no column).
 #[derive(Clone, Copy, Debug)]
-pub struct SweepKey {
+pub(crate) struct SweepKey {
     /// The key.
     pub name: &'static str,
     /// Its default, as the docs write it.
@@ -133,7 +133,7 @@ pub struct SweepKey {
 }
 
 /// The keys of `[sweep]`.
-pub const SWEEP_KEYS: [SweepKey; 6] = [
+pub(crate) const SWEEP_KEYS: [SweepKey; 6] = [
     SweepKey {
         name: "name",
         default: "(the file's stem)",

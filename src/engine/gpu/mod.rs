@@ -65,7 +65,7 @@ const NAN_BITS: u32 = 0x7fc0_0000;
 /// once and the kernel silently computes garbage. An "invocation" there is a SIMD group of 8
 /// lanes, whose every loop runs until its last lane is done. A dispatch therefore takes no more steps than
 /// fit in this budget (with a margin); other drivers lose nothing but a few dispatches.
-pub const LOOP_BUDGET: u64 = 65535 * 9 / 10;
+pub(crate) const LOOP_BUDGET: u64 = 65535 * 9 / 10;
 
 /// An over-estimate of the loop iterations (all loops of the kernel) of one step of a network of
 /// `n` robots, `n_dist` pulses and `stages` stages: per evaluation `tracking_errors` and
@@ -92,7 +92,7 @@ pub(crate) fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
 
 /// The most dispatches of `step_adaptive` between two read-backs of the rows (a read-back is
 /// 72 bytes per network; 256 dispatches are 16,000 tries of a 4-robot network).
-pub const ADAPTIVE_ROUND: u32 = 256;
+pub(crate) const ADAPTIVE_ROUND: u32 = 256;
 
 /// The entry point that steps `net`: `step_adaptive` for `dopri5`, `step` for the others.
 pub(crate) fn entry_point(net: &Network) -> &'static str {
@@ -115,7 +115,7 @@ pub const DOPRI5_MIN_RTOL: f64 = 1e-5;
 pub const DOPRI5_MIN_ATOL: f64 = 1e-7;
 
 /// Why the GPU engine does not run `dopri5` at these tolerances (`None`: it does).
-pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
+pub(crate) fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
     // Compared as the device sees them: 1e-5 itself rounds to just below 1e-5 in f32.
     let below = |x: f64, floor: f64| (x as f32) < (floor as f32);
     (below(rtol, DOPRI5_MIN_RTOL) || below(atol, DOPRI5_MIN_ATOL)).then(|| {
@@ -182,7 +182,7 @@ impl GpuEngine {
 
     /// Seconds spent compiling shaders and pipelines so far (at its creation, and of each
     /// variant on first use).
-    pub fn compile_s(&self) -> f64 {
+    pub(crate) fn compile_s(&self) -> f64 {
         self.pipelines.compile_s()
     }
 
@@ -198,7 +198,7 @@ impl GpuEngine {
     }
 
     /// The adapter's full report.
-    pub fn adapter_report(&self) -> AdapterReport {
+    pub(crate) fn adapter_report(&self) -> AdapterReport {
         context::report(&self.adapter)
     }
 

@@ -13,7 +13,7 @@ fn v2(v: &crate::real::Vec2<f64>) -> [f32; 2] {
 }
 
 /// The f32 twin of a robot's parameters.
-pub fn robot_params(r: &crate::model::robot::RobotParams) -> GpuRobotParams {
+pub(crate) fn robot_params(r: &crate::model::robot::RobotParams) -> GpuRobotParams {
     GpuRobotParams {
         m: r.m.map(|x| x as f32),
         l: r.l.map(|x| x as f32),
@@ -35,7 +35,7 @@ fn finite_f32(x: f64) -> f32 {
 }
 
 /// The f32 twin of a network's scalar model; offsets are left to [`Packed::push`].
-pub fn net_params(net: &Network) -> GpuNetParams {
+pub(crate) fn net_params(net: &Network) -> GpuNetParams {
     let st = &net.stepping;
     let n_steps = st.fixed_steps();
     let ms = &net.metrics;
@@ -96,7 +96,7 @@ pub fn net_params(net: &Network) -> GpuNetParams {
 
 /// A batch packed into flat arrays, offsets filled in.
 #[derive(Default, Clone)]
-pub struct Packed {
+pub(crate) struct Packed {
     /// One per network.
     pub nets: Vec<GpuNetParams>,
     /// One per robot, network after network.
@@ -113,7 +113,7 @@ pub struct Packed {
 
 /// Floats of plant_io[] a network of `n` robots with delay `d` uses: its held torques
 /// (commanded, applied), then `d + 1` control instants of (q, q_dot, a^) per robot.
-pub fn plant_io_floats(n: usize, delay: usize) -> usize {
+pub(crate) fn plant_io_floats(n: usize, delay: usize) -> usize {
     4 * n + (delay + 1) * n * 6
 }
 
@@ -176,7 +176,7 @@ impl Packed {
 
     /// Appends one network the way a fixed-step run sees it: pulse edges go where the f32 clock
     /// cannot misplace them ([`on_step_grid`]). Returns its index.
-    pub fn push_run(&mut self, net: &Network) -> usize {
+    pub(crate) fn push_run(&mut self, net: &Network) -> usize {
         let k = self.push(net);
         if net.stepping.method.is_adaptive() {
             // Its steps stop on the edges themselves (step.wgsl::next_edge).
@@ -191,25 +191,11 @@ impl Packed {
         }
         k
     }
-
-    /// Bytes this batch needs on the device per buffer: (nets, robots, coupling, dists, state,
-    /// net_state, plants, plant_io).
-    pub fn sizes(&self) -> [u64; 8] {
-        [
-            (self.nets.len() * std::mem::size_of::<GpuNetParams>()) as u64,
-            (self.robots.len() * std::mem::size_of::<GpuRobotIn>()) as u64,
-            (self.coupling.len() * 4) as u64,
-            (self.dists.len() * std::mem::size_of::<GpuDisturbance>()) as u64,
-            (self.robots.len() * std::mem::size_of::<GpuRobotState>()) as u64,
-            (self.nets.len() * std::mem::size_of::<GpuNetState>()) as u64,
-            (self.plants.len() * std::mem::size_of::<GpuPlantRobot>()) as u64,
-            (self.plant_io * 4) as u64,
-        ]
-    }
 }
 
-/// Bytes one network adds to each buffer (same order as [`Packed::sizes`]).
-pub fn network_bytes(net: &Network) -> [u64; 8] {
+/// Bytes one network adds to each buffer: (nets, robots, coupling, dists, state, net_state,
+/// plants, plant_io).
+pub(crate) fn network_bytes(net: &Network) -> [u64; 8] {
     let n = net.robots() as u64;
     let plant = net.plant.as_ref();
     [
@@ -227,7 +213,7 @@ pub fn network_bytes(net: &Network) -> [u64; 8] {
 /// The f64 sample time that an f32 time stamp of `net`'s run stands for: `t_from` (where the
 /// window starts between samples), `k dt`, or the duration, exactly as the CPU engine writes it.
 /// An adaptive run's samples fall anywhere: there the f32 time itself (or `t_from`).
-pub fn sample_time(net: &Network, t: f32) -> f64 {
+pub(crate) fn sample_time(net: &Network, t: f32) -> f64 {
     let t = t as f64;
     let tol = 1e-6 * t.abs().max(1.0);
     if (t - net.metrics.t_from).abs() <= tol {

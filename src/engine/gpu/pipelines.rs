@@ -37,7 +37,7 @@ fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
 
 /// The shader sources in the order they are concatenated after the generated prelude: the
 /// network accessors, then one file per CPU module in dependency order, the batch entry points.
-pub const SHADER_FILES: [(&str, &str); 10] = [
+pub(crate) const SHADER_FILES: [(&str, &str); 10] = [
     ("net.wgsl", include_str!("../../../shaders/net.wgsl")),
     (
         "kinematics.wgsl",
@@ -72,7 +72,8 @@ pub const SHADER_FILES: [(&str, &str); 10] = [
 ];
 
 /// The test entry points live in their own file, compiled only when a test kernel is used.
-pub const TEST_SHADER: (&str, &str) = ("tests.wgsl", include_str!("../../../shaders/tests.wgsl"));
+pub(crate) const TEST_SHADER: (&str, &str) =
+    ("tests.wgsl", include_str!("../../../shaders/tests.wgsl"));
 
 /// The generated prelude of the variant of `capacity` robots, then the kernels.
 pub fn source(capacity: u32, with_tests: bool) -> String {
@@ -101,7 +102,7 @@ pub fn compile(
 }
 
 /// As [`compile`]; `checked = false` leaves out naga's runtime bounds checks and loop bounding.
-pub fn compile_with(
+pub(crate) fn compile_with(
     device: &wgpu::Device,
     label: &str,
     src: &str,
@@ -148,7 +149,7 @@ pub fn compile_with(
 }
 
 /// The one bind group layout every pipeline shares ([`BINDINGS`]).
-pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+pub(crate) fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
         .iter()
         .enumerate()
@@ -174,7 +175,7 @@ pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
 }
 
 /// Pipelines, built on first use and kept.
-pub struct Pipelines {
+pub(crate) struct Pipelines {
     /// The bind group layout every pipeline shares.
     pub layout: wgpu::BindGroupLayout,
     /// Compile with naga's runtime checks (GpuOptions::shader_checks).
@@ -209,7 +210,7 @@ impl Pipelines {
     }
 
     /// Seconds spent compiling shader modules and pipelines so far.
-    pub fn compile_s(&self) -> f64 {
+    pub(crate) fn compile_s(&self) -> f64 {
         self.compile_ns.load(Ordering::Relaxed) as f64 * 1e-9
     }
 

@@ -115,7 +115,7 @@ pub fn structs() -> Vec<StructDef> {
 }
 
 /// Stages to which every tableau is padded on the device (dopri5's seven).
-pub const PADDED_STAGES: usize = 7;
+pub(crate) const PADDED_STAGES: usize = 7;
 
 fn tableaux(out: &mut String) {
     let s = PADDED_STAGES;

@@ -7,13 +7,13 @@ use crate::model::{Law, Method, Network};
 use std::fmt;
 
 /// The private-array capacities compiled: a network runs in the smallest that holds it.
-pub const CAPACITIES: [u32; 3] = [4, 16, 64];
+pub(crate) const CAPACITIES: [u32; 3] = [4, 16, 64];
 
 /// The largest network the kernels take.
-pub const MAX_ROBOTS: usize = 64;
+pub(crate) const MAX_ROBOTS: usize = 64;
 
 /// WGSL `SPEC_ANY`: the setting is read from each network.
-pub const ANY: u32 = 255;
+pub(crate) const ANY: u32 = 255;
 
 /// What every network of one step dispatch shares, fixed into its pipeline as the override
 /// constants `SPEC_*` of the prelude so that the compiler drops the code of every other case
@@ -85,7 +85,7 @@ impl Spec {
     }
 
     /// The WGSL override constants, and what each fixes.
-    pub const OVERRIDES: [(&'static str, &'static str); 7] = [
+    pub(crate) const OVERRIDES: [(&'static str, &'static str); 7] = [
         (
             "SPEC_ROBOTS",
             "The robots of every network: loops over robots get a constant trip count, which \
@@ -121,7 +121,7 @@ impl Spec {
 /// Floats of each private copy of `M` and `M^{-1}` in the variant of `capacity` robots: the
 /// whole matrix up to 4 robots, none (storage reads) beyond, to keep private memory and
 /// lavapipe's compile time small (the speed of a copy at capacity 16 was not measured).
-pub fn mat_cache(capacity: u32) -> u32 {
+pub(crate) fn mat_cache(capacity: u32) -> u32 {
     if capacity <= 4 {
         capacity * capacity
     } else {

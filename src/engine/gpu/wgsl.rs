@@ -5,7 +5,7 @@
 //! not the reverse.
 
 /// A Rust type with a WGSL spelling of the same size and layout.
-pub trait WgslType {
+pub(crate) trait WgslType {
     /// The WGSL type name.
     fn wgsl() -> String;
 }
@@ -37,7 +37,7 @@ impl<const N: usize> WgslType for [f32; N] {
 
 /// One field of a [`WgslStruct`].
 #[derive(Clone, Debug)]
-pub struct Member {
+pub(crate) struct Member {
     /// Field name, the same on both sides.
     pub name: &'static str,
     /// WGSL type.
@@ -51,7 +51,7 @@ pub struct Member {
 }
 
 /// A `#[repr(C)]` struct with a WGSL twin of the same name less its `Gpu` prefix.
-pub trait WgslStruct: bytemuck::Pod {
+pub(crate) trait WgslStruct: bytemuck::Pod {
     /// The WGSL name.
     const NAME: &'static str;
     /// The Rust doc comment, one entry per line.

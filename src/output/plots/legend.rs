@@ -6,7 +6,7 @@ use plotters::prelude::*;
 
 /// What an entry's sample looks like.
 #[derive(Clone, Copy, Debug)]
-pub(crate) enum Key {
+pub enum Key {
     /// A line, solid or dashed.
     Line {
         color: RGBColor,

@@ -276,7 +276,7 @@ fn lin_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
 ///   logarithmic axes, with the `eps_track` / `eps_sync` lines;
 /// - `torques.png` (Fig. 6): `tau1` and `tau2` of every robot vs `t`, two panels.
 ///
-/// Every figure is [`FIG_SIZE`] pixels. Returns the paths written. See [`plot_trace_with`]
+/// Every figure is [`FIG_SIZE`](super::FIG_SIZE) pixels. Returns the paths written. See [`plot_trace_with`]
 /// for SVG and for figures that say which network they show.
 pub fn plot_trace(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     plot_trace_with(trace, dir, &TraceFigures::default())

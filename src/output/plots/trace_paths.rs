@@ -3,7 +3,7 @@
 
 use super::legend::{Entry, Key, Shape};
 use super::trace_figs::{
-    figure, draw_lines, links, robot_entries, robots_word, Area, Line, TraceFigures, TraceSeries,
+    draw_lines, figure, links, robot_entries, robots_word, Area, Line, TraceFigures, TraceSeries,
 };
 use super::workspace::workspace_outline;
 use super::{

@@ -5,9 +5,9 @@
 use super::super::legend::{self, draw_marker, Entry, Shape};
 use super::super::{num_label, padded_range, wrap_lines, DrawResult, FONT};
 use super::{Area, Table};
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::HashMap;
 
 /// A chart of a sweep plot, in its drawn coordinates (transformed where logarithmic; category

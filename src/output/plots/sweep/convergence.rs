@@ -67,7 +67,12 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
 
 /// The figure: x the evaluations (rows: candidate x draw) of each search, y the best
 /// objective, log scale where it spans two decades or more.
-pub(super) fn convergence_plot<DB>(area: &Area<DB>, t: &Table, file: &str, label: &str) -> DrawResult
+pub(super) fn convergence_plot<DB>(
+    area: &Area<DB>,
+    t: &Table,
+    file: &str,
+    label: &str,
+) -> DrawResult
 where
     DB: DrawingBackend,
     DB::ErrorType: 'static,
@@ -107,7 +112,10 @@ where
     mesh(
         &mut chart,
         "evaluations (candidates x draws, per search)",
-        &format!("best {label}{}", if yt.is_log() { ", log scale" } else { "" }),
+        &format!(
+            "best {label}{}",
+            if yt.is_log() { ", log scale" } else { "" }
+        ),
         &|v: &f64| format!("{v:.0}"),
         &yt.fmt(yr),
         8,

@@ -8,7 +8,9 @@ use super::axes::{
     cat_fmt, cat_ticks, draw_marker_abs, label_area_for, mesh, sig3, title_and_legend, Axis, Chart,
     Dodge, Tf,
 };
-use super::{status_color, status_entries, Area, Class, ColorScale, PlotStyle, Spread, NO_VALUE_GREY};
+use super::{
+    status_color, status_entries, Area, Class, ColorScale, PlotStyle, Spread, NO_VALUE_GREY,
+};
 use crate::sweep::spec::column_label;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -31,7 +33,9 @@ impl Cell {
     }
     /// The spread of the ok values, where there are two or more.
     fn spread(&self, spread: Option<Spread>) -> Option<(f64, f64)> {
-        spread.filter(|_| self.vals.len() > 1).map(|s| s.of(&self.vals))
+        spread
+            .filter(|_| self.vals.len() > 1)
+            .map(|s| s.of(&self.vals))
     }
     /// The colour of the cross over a cell with non-ok rows (black when statuses mix).
     fn cross(&self) -> Option<RGBColor> {
@@ -125,7 +129,14 @@ where
     let (bw, _) = body.dim_in_pixel();
     let (plot_area, bar_area) = body.split_horizontally(bw.saturating_sub(150));
     if grid {
-        draw_grid(&plot_area, (xn, &xl), (yn, &yl), &cells, &scale, style.spread)?;
+        draw_grid(
+            &plot_area,
+            (xn, &xl),
+            (yn, &yl),
+            &cells,
+            &scale,
+            style.spread,
+        )?;
     } else {
         draw_scatter(&plot_area, (xn, xa), (yn, ya), cl, &scale)?;
     }
@@ -564,7 +575,10 @@ where
     for (v, text) in bar_ticks(scale) {
         let (px, py) = plot.map_coordinate(&(1.0, v));
         let (px, py) = (px - ox, py - oy);
-        base.draw(&PathElement::new(vec![(px, py), (px + 5, py)], BLACK.stroke_width(1)))?;
+        base.draw(&PathElement::new(
+            vec![(px, py), (px + 5, py)],
+            BLACK.stroke_width(1),
+        ))?;
         base.draw(&Text::new(text, (px + 10, py), label.clone()))?;
     }
     chart.draw_series(std::iter::once(Rectangle::new(
@@ -628,9 +642,18 @@ mod tests {
 
     #[test]
     fn colour_bar_ticks_are_round_numbers_or_decades_inside_the_bar() {
-        assert_eq!(ticks(&[0.0, 1.0], ColorScale::Linear), ["0", "0.2", "0.4", "0.6", "0.8", "1"]);
-        assert_eq!(ticks(&[7e-5, 2.45e-3], ColorScale::Log), ["1e-4", "2e-4", "5e-4", "0.001", "0.002"]);
-        assert_eq!(ticks(&[1e-6, 1e-1], ColorScale::Log), ["1e-6", "1e-5", "1e-4", "0.001", "0.01", "0.1"]);
+        assert_eq!(
+            ticks(&[0.0, 1.0], ColorScale::Linear),
+            ["0", "0.2", "0.4", "0.6", "0.8", "1"]
+        );
+        assert_eq!(
+            ticks(&[7e-5, 2.45e-3], ColorScale::Log),
+            ["1e-4", "2e-4", "5e-4", "0.001", "0.002"]
+        );
+        assert_eq!(
+            ticks(&[1e-6, 1e-1], ColorScale::Log),
+            ["1e-6", "1e-5", "1e-4", "0.001", "0.01", "0.1"]
+        );
         let s = Scale::new(&[3.0, 47.0], ColorScale::Linear);
         assert!(bar_ticks(&s).iter().all(|t| t.0 >= s.lo && t.0 <= s.hi));
     }

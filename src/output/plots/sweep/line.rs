@@ -32,7 +32,10 @@ where
     let x = xa.coords();
     let (mean, dup) = means_by_x(cl, &x.pos, yt, style.spread);
     let xr = x.range(0.05);
-    let bars = mean.iter().filter_map(|m| m.spread).flat_map(|(a, b)| [a, b]);
+    let bars = mean
+        .iter()
+        .filter_map(|m| m.spread)
+        .flat_map(|(a, b)| [a, b]);
     let yr = padded_range(values(cl).map(|v| yt.fwd(v)).chain(bars), 0.08).unwrap_or((0.0, 1.0));
     let title = format!("{color} against {xn} ({} rows of {file})", cl.len());
     let body = title_and_legend(area, &title, 22, &line_entries(cl, dup, style.spread))?;
@@ -93,7 +96,11 @@ fn means_by_x(cl: &[Class], xs: &[f64], yt: Tf, spread: Option<Spread>) -> (Vec<
             let m = v.iter().sum::<f64>() / v.len() as f64;
             let spread = spread.filter(|_| v.len() > 1).map(|s| {
                 let (lo, hi) = s.of(v);
-                let lo = if yt.is_log() && lo <= 0.0 { f64::NAN } else { yt.fwd(lo) };
+                let lo = if yt.is_log() && lo <= 0.0 {
+                    f64::NAN
+                } else {
+                    yt.fwd(lo)
+                };
                 (lo, yt.fwd(hi))
             });
             Mean {
@@ -173,7 +180,10 @@ where
     for m in mean {
         let Some((lo, hi)) = m.spread else { continue };
         let lo = if lo.is_nan() { y_lo } else { lo };
-        let (a, b) = (plot.map_coordinate(&(m.x, lo)), plot.map_coordinate(&(m.x, hi)));
+        let (a, b) = (
+            plot.map_coordinate(&(m.x, lo)),
+            plot.map_coordinate(&(m.x, hi)),
+        );
         let base = plot.strip_coord_spec();
         let (ox, oy) = base.get_base_pixel();
         let (a, b) = ((a.0 - ox, a.1 - oy), (b.0 - ox, b.1 - oy));
