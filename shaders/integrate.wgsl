@@ -1,18 +1,19 @@
-// Mirrors src/integrate.rs: the Butcher tableaux, rk_step over the network's state, and
-// dopri5's error norm and step-size controller (the adaptive loop is step.wgsl::step_adaptive,
-// mirroring src/engine/cpu/adaptive.rs).
+// Mirrors core/src/physics/integrate.rs: rk_step over the network's state, and an embedded
+// pair's error norm and step-size controller (the adaptive loop is step.wgsl::step_adaptive,
+// mirroring core/src/cpu/adaptive.rs).
 
-// The codes METHOD_*, the tableaux (STAGES, TAB_C, TAB_A, TAB_B, DOPRI5_E), MAX_REJECTED and
-// the controller's STEP_* constants are in the prelude, written from integrate.rs.
+// The codes METHOD_*, the tableaux (STAGES, TAB_C, TAB_A, TAB_B, TAB_E, TAB_ORDER, TAB_FSAL),
+// MAX_REJECTED and the controller's STEP_* constants are in the prelude, written from
+// integrate.rs: every method reads its own by its code, so a new one needs no WGSL.
 
 // The network's current state (data.q, data.q_dot, data.now.q_ddot on the CPU).
 var<private> cur_q: array<vec2<f32>, MAX_ROBOTS>;
 var<private> cur_q_dot: array<vec2<f32>, MAX_ROBOTS>;
 var<private> cur_q_ddot: array<vec2<f32>, MAX_ROBOTS>;
-// StepWork on the CPU; dopri5's seventh stage is the end state (FSAL), kept in qd_new and
-// out_q_ddot, so six stages are stored.
-var<private> kq: array<array<vec2<f32>, MAX_ROBOTS>, 6>;
-var<private> kv: array<array<vec2<f32>, MAX_ROBOTS>, 6>;
+// StepWork on the CPU; a FSAL pair's last stage is the end state's evaluation, kept in qd_new
+// and out_q_ddot, so KEPT_STAGES are stored.
+var<private> kq: array<array<vec2<f32>, MAX_ROBOTS>, KEPT_STAGES>;
+var<private> kv: array<array<vec2<f32>, MAX_ROBOTS>, KEPT_STAGES>;
 var<private> q_new: array<vec2<f32>, MAX_ROBOTS>;
 var<private> qd_new: array<vec2<f32>, MAX_ROBOTS>;
 
@@ -21,12 +22,12 @@ fn stage_side(c: f32) -> u32 {
 }
 
 // One step of size h from (t, cur_*): fills q_new, qd_new. False where the CPU returns
-// a singular lane from a stage. dopri5's seventh (FSAL) stage is left to the caller.
+// a singular lane from a stage. A FSAL pair's last stage is left to the caller.
 fn rk_step(method: u32, t: f32, h: f32) -> bool {
     let n = net_robots();
     let stages = STAGES[method];
-    // The last dopri5 stage is the end state itself (FSAL): it needs no stage of its own.
-    let evaluated = select(stages, stages - 1u, method == METHOD_DOPRI5);
+    // A FSAL pair's last stage is the end state's evaluation: it needs no stage of its own.
+    let evaluated = stages - TAB_FSAL[method];
     for (var i = 0u; i < n; i++) {
         kq[0][i] = cur_q_dot[i];
         kv[0][i] = cur_q_ddot[i];
@@ -70,23 +71,30 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
     return true;
 }
 
-// Hairer's scaled RMS error norm of the dopri5 step of size h just taken by rk_step, given the
-// seventh stage's acceleration in out_q_ddot (the end state's evaluation). Acceptable when <= 1.
-fn dopri5_error(h: f32, rtol: f32, atol: f32) -> f32 {
+// Hairer's scaled RMS error norm of the step of size h that rk_step just took with the
+// embedded pair `method`, given the end state's acceleration in out_q_ddot (a FSAL pair's last
+// stage). Acceptable when <= 1.
+fn error_norm(method: u32, h: f32, rtol: f32, atol: f32) -> f32 {
     let n = net_robots();
+    let stages = STAGES[method];
+    let fsal = TAB_FSAL[method] != 0u;
+    let kept = select(stages, stages - 1u, fsal);
+    let e_last = TAB_E[method * PADDED_STAGES + stages - 1u];
     var sum = 0.0;
     for (var i = 0u; i < n; i++) {
         var eq = vec2<f32>(0.0, 0.0);
         var ev = vec2<f32>(0.0, 0.0);
-        for (var s = 0u; s < 6u; s++) {
-            let e = DOPRI5_E[s];
+        for (var s = 0u; s < kept; s++) {
+            let e = TAB_E[method * PADDED_STAGES + s];
             if e != 0.0 {
                 eq += kq[s][i] * e;
                 ev += kv[s][i] * e;
             }
         }
-        eq += qd_new[i] * DOPRI5_E[PADDED_STAGES - 1u];
-        ev += out_q_ddot[i] * DOPRI5_E[PADDED_STAGES - 1u];
+        if fsal {
+            eq += qd_new[i] * e_last;
+            ev += out_q_ddot[i] * e_last;
+        }
         let sq = vec2<f32>(atol) + rtol * max(abs(cur_q[i]), abs(q_new[i]));
         let sv = vec2<f32>(atol) + rtol * max(abs(cur_q_dot[i]), abs(qd_new[i]));
         let a = eq * h / sq;
@@ -96,7 +104,7 @@ fn dopri5_error(h: f32, rtol: f32, atol: f32) -> f32 {
     return sqrt(sum / f32(4u * n));
 }
 
-// Step-size update for an embedded pair of order `order` (5 for dopri5) by integrate.rs's
+// Step-size update for an embedded pair of order `order` (TAB_ORDER) by integrate.rs's
 // CONTROLLER (the largest ratio at a zero error, where err^(-1/order) is infinite).
 fn next_step(h: f32, err: f32, order: f32) -> f32 {
     if err == 0.0 {

@@ -259,7 +259,7 @@ fn next_instant(t: f32) -> u32 {
 
 // The plants at (t, eval_q, eval_q_dot) under the held torques, pulses seen from `side`, into
 // out_* with the desired point `des.p` (plant::evaluate_into): the evaluation of a sample and
-// of a dopri5 step's end. False where a plant is singular or the circle out of reach.
+// of an adaptive step's end. False where a plant is singular or the circle out of reach.
 fn plant_evaluate_into(t: f32, side: u32, des: Desired) -> bool {
     if !des.ok || !plant_accelerations(t, side) {
         return false;

@@ -193,6 +193,11 @@ const METHOD_EULER: u32 = 0u;
 const METHOD_ODE3: u32 = 1u;
 const METHOD_RK4: u32 = 2u;
 const METHOD_DOPRI5: u32 = 3u;
+// model::Method::is_adaptive: an embedded pair with its error estimate and step-size
+// controller (step_adaptive).
+fn method_is_adaptive(method: u32) -> bool {
+    return method == METHOD_DOPRI5;
+}
 // Which one-sided value of a pulse a stage sees at an edge (disturbance::Side).
 const SIDE_RIGHT: u32 = 0u;
 const SIDE_LEFT: u32 = 1u;
@@ -227,9 +232,16 @@ const TRACE_TAU: u32 = 6u;
 
 // Stages of every padded tableau below.
 const PADDED_STAGES: u32 = 7u;
+// Stages rk_step keeps in kq, kv: every method's but a FSAL pair's last, which is the end state's
+// evaluation (qd_new, out_q_ddot).
+const KEPT_STAGES: u32 = 6u;
 // Butcher tableaux of integrate.rs padded to 7 stages, indexed at run time by method
-// (METHOD_*) and stage: c[m * 7 + i], a[m * 49 + i * 7 + j], b[m * 7 + i].
+// (METHOD_*) and stage: c[m * 7 + i], a[m * 49 + i * 7 + j], b[m * 7 + i], and
+// the error weights e[m * 7 + i] (zero for fixed-step methods); per method its stages,
+// order (the step-size controller's exponent) and 1 where it is FSAL.
 var<private> STAGES: array<u32, 4> = array<u32, 4>(1u, 3u, 4u, 7u);
+var<private> TAB_ORDER: array<u32, 4> = array<u32, 4>(1u, 3u, 4u, 5u);
+var<private> TAB_FSAL: array<u32, 4> = array<u32, 4>(0u, 0u, 0u, 1u);
 // Nodes.
 var<private> TAB_C: array<f32, 28> = array<f32, 28>(
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -237,7 +249,7 @@ var<private> TAB_C: array<f32, 28> = array<f32, 28>(
     0.0, 0.5, 0.5, 1.0, 0.0, 0.0, 0.0,
     0.0, 0.2, 0.3, 0.8, 0.8888888888888888, 1.0, 1.0,
 );
-// Coupling coefficients, a row per stage (dopri5's row 6 is its FSAL row, equal to b).
+// Coupling coefficients, a row per stage (a FSAL pair's last row equals its b).
 var<private> TAB_A: array<f32, 196> = array<f32, 196>(
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
@@ -275,8 +287,11 @@ var<private> TAB_B: array<f32, 28> = array<f32, 28>(
     0.16666666666666666, 0.3333333333333333, 0.3333333333333333, 0.16666666666666666, 0.0, 0.0, 0.0,
     0.09114583333333333, 0.0, 0.44923629829290207, 0.6510416666666666, -0.322376179245283, 0.13095238095238096, 0.0,
 );
-// dopri5's error weights b - b_hat.
-var<private> DOPRI5_E: array<f32, 7> = array<f32, 7>(
+// Error weights b - b_hat.
+var<private> TAB_E: array<f32, 28> = array<f32, 28>(
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     0.0012326388888888888, 0.0, -0.0042527702905061394, 0.03697916666666667, -0.05086379716981132, 0.0419047619047619, -0.025,
 );
 

@@ -1,7 +1,7 @@
 // The batch entry points: one invocation steps one network, `dispatch_in.steps_per_dispatch` steps
 // (adaptive: tries) per dispatch, state kept in `state` / `net_state` between dispatches.
-// `step` mirrors src/engine/cpu/fixed.rs (euler, ode3, rk4), `step_adaptive`
-// src/engine/cpu/adaptive.rs (dopri5).
+// `step` mirrors core/src/cpu/fixed.rs (the fixed-step methods), `step_adaptive`
+// core/src/cpu/adaptive.rs (the embedded pairs, Method::is_adaptive).
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -282,6 +282,13 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         rejected = 0u;
     }
     status = begin(status);
+    let method = net_method();
+    // A method without an error estimate, or a code this prelude does not know: the row
+    // diverges rather than step with another method's tableau.
+    if status == STATUS_RUNNING && !method_is_adaptive(method) {
+        status = STATUS_DIVERGED;
+    }
+    let order = f32(TAB_ORDER[method]);
     let t_end_run = net.duration - edge_tol(net.duration);
     for (var s = 0u; s < dispatch_in.steps_per_dispatch && status == STATUS_RUNNING; s++) {
         if t >= t_end_run {
@@ -309,7 +316,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             on_edge = edge >= 0.0 && abs(edge - b) <= edge_tol(b);
             on_instant = instant >= 0.0 && abs(instant - b) <= edge_tol(b);
         }
-        if !rk_step(METHOD_DOPRI5, t, h_try) {
+        if !rk_step(method, t, h_try) {
             status = STATUS_SINGULAR;
             break;
         }
@@ -321,8 +328,8 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         } else if on_edge {
             t_new = select(edge, net.duration, edge >= t_end_run);
         }
-        // The end evaluation: the seventh stage, and the new state's evaluation unless the step
-        // ends on a breakpoint (on an edge it sees the pulse from the left; on an instant the
+        // The end evaluation: a FSAL pair's last stage, and the new state's evaluation unless the
+        // step ends on a breakpoint (on an edge it sees the pulse from the left; on an instant the
         // torque changes there).
         for (var i = 0u; i < n; i++) {
             eval_q[i] = q_new[i];
@@ -339,9 +346,9 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             status = STATUS_SINGULAR;
             break;
         }
-        let err = dopri5_error(h_try, net.rtol, net.atol);
+        let err = error_norm(method, h_try, net.rtol, net.atol);
         if !(err <= 1.0) {
-            let shrunk = select(h_try * STEP_SHRINK, next_step(h_try, err, 5.0), is_finite_f32(err));
+            let shrunk = select(h_try * STEP_SHRINK, next_step(h_try, err, order), is_finite_f32(err));
             rejected += 1u;
             if rejected > MAX_REJECTED || shrunk < h_min() {
                 status = STATUS_DIVERGED;
@@ -355,7 +362,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             status = STATUS_DIVERGED;
             break;
         }
-        h = next_step(h_try, err, 5.0);
+        h = next_step(h_try, err, order);
         for (var i = 0u; i < n; i++) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];

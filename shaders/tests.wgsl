@@ -103,16 +103,17 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var r = 0u; r < n; r++) {
         store_step_robot(STEP_ROBOT_FLOATS * (net.robot_offset + r), StepRobot(q_new[r], qd_new[r]));
     }
-    // dopri5: the error norm, after the end state's evaluation (-1 where that is singular).
+    // An adaptive method: the error norm, after the end state's evaluation (-1 where that is
+    // singular).
     var err = 0.0;
-    if ok && method == METHOD_DOPRI5 {
+    if ok && method_is_adaptive(method) {
         for (var r = 0u; r < n; r++) {
             eval_q[r] = q_new[r];
             eval_q_dot[r] = qd_new[r];
         }
         err = -1.0;
         if network_accelerations(t + h, SIDE_RIGHT, true) {
-            err = dopri5_error(h, net.rtol, net.atol);
+            err = error_norm(method, h, net.rtol, net.atol);
         }
     }
     let o = STEP_ROBOT_FLOATS * dispatch_in.total_robots + STEP_NET_FLOATS * i;

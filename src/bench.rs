@@ -8,7 +8,7 @@
 
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::model::Network;
+use crate::model::{Method, Network};
 use crate::sweep::Sweep;
 use std::time::Instant;
 
@@ -74,9 +74,9 @@ pub fn workload_toml(networks: usize, robots: usize, method: &str, duration: f64
     } else {
         "0.0".into()
     };
-    // dopri5 at tolerances an f32 state can honour (its steps then mostly stay at dt); the
-    // fixed-step methods ignore them.
-    let tolerances = if method == "dopri5" {
+    // An adaptive method at tolerances an f32 state can honour (its steps then mostly stay at
+    // dt); the fixed-step methods ignore them.
+    let tolerances = if Method::parse(method).is_some_and(|m| m.is_adaptive()) {
         "rtol = 1e-5\natol = 1e-7\n"
     } else {
         ""

@@ -3,7 +3,7 @@
 
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::model::Network;
+use crate::model::{Method, Network};
 use crate::output::batch::RowBatch;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
 use crate::output::error::IoContext;
@@ -37,20 +37,22 @@ pub fn engine_for(
     )?)
 }
 
-/// Why the GPU engine cannot run some row of the sweep (a dopri5 tolerance below its f32
-/// floor), if it cannot.
+/// Why the GPU engine cannot run some row of the sweep (an adaptive method's tolerance below
+/// its f32 floor), if it cannot.
 fn gpu_unfit(sweep: &Sweep) -> Option<String> {
-    use crate::sweep::{Key, Value};
+    use crate::sweep::Key;
     let tolerance = |key: Key| sweep.lowest(&key.name()).unwrap_or(f64::INFINITY);
-    sweep
-        .may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str("dopri5"))
-        .then(|| {
-            crate::engine::gpu::dopri5_unfit(
+    Method::ALL
+        .into_iter()
+        .filter(|m| m.is_adaptive())
+        .filter(|m| sweep.may_use(&Key::INTEGRATOR_METHOD.name(), &Value::Str(m.name())))
+        .find_map(|m| {
+            crate::engine::gpu::adaptive_unfit(
+                m,
                 tolerance(Key::INTEGRATOR_RTOL),
                 tolerance(Key::INTEGRATOR_ATOL),
             )
         })
-        .flatten()
 }
 
 /// The sweep's work in robot-steps, from its first row (rows of a sweep mostly share robots

@@ -1,11 +1,16 @@
 //! Closed forms (MODEL.md 4, 7, 8): under computed torque with the exact model the network error
 //! e = M q - b q_des obeys e_ddot + Kd e_dot + Kp e = 0 exactly, for every scheme; its solution is
-//! compared with the simulation for every integrator, and the fixed-step integrators must show
-//! their order. Then the metrics, on cases computed by hand.
+//! compared with the simulation for every integrator, the fixed-step integrators must show
+//! their order, and every tableau its order and structure. Then the metrics, on cases computed
+//! by hand.
 
 mod common;
 use common::*;
-use syncsweep::model::Network;
+use syncsweep::engine::cpu::Reference;
+use syncsweep::model::{Method, Network};
+use syncsweep::physics::control::Evaluation;
+use syncsweep::physics::disturbance::Side;
+use syncsweep::physics::integrate::tableau;
 use syncsweep::physics::metrics::Status;
 
 const PI: f64 = std::f64::consts::PI;
@@ -126,24 +131,131 @@ fn closed_form_is_right() {
     }
 }
 
+/// The adaptive methods' names (`dopri5`, ...).
+fn adaptive_methods() -> impl Iterator<Item = &'static str> {
+    Method::ALL
+        .into_iter()
+        .filter(|m| m.is_adaptive())
+        .map(|m| m.name())
+}
+
 #[test]
-fn every_scheme_follows_the_closed_form_under_dopri5() {
+fn every_scheme_follows_the_closed_form_under_every_adaptive_method() {
     // dopri5 at rtol 1e-11: global error ~1e-9 rad on errors of order 1 rad; tolerance 1e-7.
-    for scheme in SCHEMES {
-        let net = net(&network_text(scheme, "dopri5", 0.01, 100.0, 20.0, 1.5), 0);
-        let err = max_error_vs_closed_form(&net, 100.0, 20.0);
-        assert!(err < 1e-7, "{scheme}: max |e - closed form| = {err}");
+    for method in adaptive_methods() {
+        for scheme in SCHEMES {
+            let net = net(&network_text(scheme, method, 0.01, 100.0, 20.0, 1.5), 0);
+            let err = max_error_vs_closed_form(&net, 100.0, 20.0);
+            assert!(
+                err < 1e-7,
+                "{method} {scheme}: max |e - closed form| = {err}"
+            );
+        }
     }
 }
 
 #[test]
 fn overdamped_and_underdamped_gains_follow_their_closed_forms() {
-    for (kp, kd) in [(16.0, 10.0), (100.0, 4.0)] {
-        for scheme in [SCHEMES[1], SCHEMES[5]] {
-            let net = net(&network_text(scheme, "dopri5", 0.01, kp, kd, 1.5), 0);
-            let err = max_error_vs_closed_form(&net, kp, kd);
-            assert!(err < 1e-7, "Kp {kp} Kd {kd} {scheme}: {err}");
+    for method in adaptive_methods() {
+        for (kp, kd) in [(16.0, 10.0), (100.0, 4.0)] {
+            for scheme in [SCHEMES[1], SCHEMES[5]] {
+                let net = net(&network_text(scheme, method, 0.01, kp, kd, 1.5), 0);
+                let err = max_error_vs_closed_form(&net, kp, kd);
+                assert!(err < 1e-7, "{method} Kp {kp} Kd {kd} {scheme}: {err}");
+            }
         }
+    }
+}
+
+#[test]
+fn every_tableau_is_consistent_with_its_method() {
+    for m in Method::ALL {
+        let t = tableau(m);
+        let s = t.b.len();
+        assert_eq!(m.stages(), s, "{}: Method::stages", m.name());
+        assert_eq!((t.c.len(), t.a.len()), (s, s), "{}: c, a", m.name());
+        for (i, row) in t.a.iter().enumerate() {
+            assert_eq!(row.len(), i, "{}: row {i} of a", m.name());
+            let sum: f64 = row.iter().sum();
+            assert!(
+                (sum - t.c[i]).abs() < 1e-14,
+                "{}: c[{i}] = sum of a's row",
+                m.name()
+            );
+        }
+        assert!(
+            (t.b.iter().sum::<f64>() - 1.0).abs() < 1e-14,
+            "{}: sum b",
+            m.name()
+        );
+        assert_eq!(
+            m.is_adaptive(),
+            !t.e.is_empty(),
+            "{}: error weights",
+            m.name()
+        );
+        if m.is_adaptive() {
+            assert_eq!(t.e.len(), s, "{}: one error weight per stage", m.name());
+            // b and b_hat are both consistent: their difference sums to zero.
+            assert!(t.e.iter().sum::<f64>().abs() < 1e-14, "{}: sum e", m.name());
+        }
+        if t.fsal {
+            assert!(
+                m.is_adaptive(),
+                "{}: FSAL without an error estimate",
+                m.name()
+            );
+            assert_eq!(t.c[s - 1], 1.0, "{}: FSAL stage at c = 1", m.name());
+            assert_eq!(
+                t.b[s - 1],
+                0.0,
+                "{}: FSAL stage out of the solution",
+                m.name()
+            );
+            for (a, b) in t.a[s - 1].iter().zip(t.b) {
+                assert!((a - b).abs() < 1e-15, "{}: FSAL row equals b", m.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn every_error_estimate_has_its_tableau_order() {
+    // One step of the paper's network from its start at h and h/2: the error norm (atol 1,
+    // rtol 0: unscaled) shrinks by 2^order, the exponent the step-size controller uses.
+    for m in Method::ALL.into_iter().filter(|m| m.is_adaptive()) {
+        let order = tableau(m).order as f64;
+        let mut net = net(
+            &network_text(SCHEMES[1], m.name(), 0.01, 100.0, 20.0, 1.0),
+            0,
+        );
+        net.stepping.rtol = 0.0;
+        net.stepping.atol = 1.0;
+        let mut reference = Reference::new(&net);
+        let (q, qd) = (net.q0.clone(), net.qd0.clone());
+        let qdd0 = reference
+            .evaluate(0.0, Side::Right, &q, &qd, Evaluation::Sample)
+            .expect("the start is regular")
+            .q_ddot
+            .clone();
+        let e: Vec<f64> = [0.01, 0.005, 0.0025]
+            .iter()
+            .map(|&h| {
+                reference
+                    .step(0.0, h, &q, &qd, &qdd0)
+                    .expect("a regular step");
+                reference
+                    .error_norm(0.0, h, &q, &qd)
+                    .expect("a regular end")
+            })
+            .collect();
+        let p1 = (e[0] / e[1]).log2();
+        let p2 = (e[1] / e[2]).log2();
+        assert!(
+            (p1 - order).abs() < 0.3 && (p2 - order).abs() < 0.3,
+            "{}: error norms {e:?}, observed orders {p1:.3} {p2:.3}, tableau order {order}",
+            m.name()
+        );
     }
 }
 

@@ -11,7 +11,7 @@ use libtest_mimic::{Arguments, Trial};
 use std::sync::OnceLock;
 use syncsweep::check::{self, Quantity, ROW_TOLERANCE};
 use syncsweep::engine::cpu;
-use syncsweep::engine::gpu::{GpuEngine, GpuError, DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
+use syncsweep::engine::gpu::{GpuEngine, GpuError, ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use syncsweep::model::Method;
 use syncsweep::physics::metrics::Status;
 
@@ -386,7 +386,7 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
         spread: 0.5,
     };
     let tolerances = [
-        (DOPRI5_MIN_RTOL, DOPRI5_MIN_ATOL),
+        (ADAPTIVE_MIN_RTOL, ADAPTIVE_MIN_ATOL),
         (1e-4, 1e-6),
         (1e-3, 1e-5),
     ];

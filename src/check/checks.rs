@@ -1,7 +1,7 @@
 //! The checks: each test kernel against its CPU twin on random inputs.
 
 use super::cases::Cases;
-use super::fixtures::{random_case, random_q, random_robot, random_state, single};
+use super::fixtures::{adaptive_method, random_case, random_q, random_robot, random_state, single};
 use super::harness::{
     as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PoseOut, StepNet,
     StepRobot, TrigOut,
@@ -16,7 +16,6 @@ use crate::engine::gpu::test_records::{
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::model::robot::{Dynamics, Pose, RobotParams};
 use crate::model::trajectory::Trajectory;
-use crate::model::Method;
 use crate::physics::control::Evaluation;
 use crate::physics::disturbance::Side;
 use crate::real::Vec2;
@@ -390,7 +389,8 @@ pub fn check_network_accelerations(
     Ok(vec![qa, qt, qp, ok])
 }
 
-/// rk_step: one step of every method from random states, and for dopri5 the error norm.
+/// rk_step: one step of every method from random states, and for the adaptive ones the error
+/// norm.
 pub fn check_rk_step(
     e: &GpuEngine,
     unit: f64,
@@ -400,9 +400,9 @@ pub fn check_rk_step(
     let out = Cases::draw(seed, cases, |rng, case, cs| {
         let mut net = random_case(rng);
         if case % 3 == 0 {
-            // dopri5 at tolerances from the GPU's tightest to loose ones.
+            // Each adaptive method in turn, at tolerances from the GPU's tightest to loose ones.
             let st = &mut net.stepping;
-            st.method = Method::Dopri5;
+            st.method = adaptive_method(case / 3);
             st.rtol = [1e-5, 1e-4, 1e-3][rng.random_range(0..3)] as f32 as f64;
             st.atol = (st.rtol * 1e-2) as f32 as f64;
         }
@@ -419,8 +419,8 @@ pub fn check_rk_step(
             Some((q_new, qd_new)) => (true, q_new.to_vec(), qd_new.to_vec()),
             None => (false, vec![Vec2::zeros(); n], vec![Vec2::zeros(); n]),
         };
-        let err = (ok && net.stepping.method == Method::Dopri5)
-            .then(|| reference.dopri5_error(t, h, &q, &qd));
+        let err =
+            (ok && net.stepping.method.is_adaptive()).then(|| reference.error_norm(t, h, &q, &qd));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         let head = GpuStepIn {
             t: t as f32,
@@ -446,7 +446,7 @@ pub fn check_rk_step(
     let mut ok = Quantity::new("rk_step", "status", "exact");
     let mut qe = Quantity::new(
         "rk_step",
-        "dopri5 error norm",
+        "error norm",
         "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
     );
     for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, st), net_out, robots)) in
@@ -463,7 +463,7 @@ pub fn check_rk_step(
                 Some(c) => {
                     // Each stage's velocity errs like q_dot + h S, its acceleration like S; the
                     // norm adds them up with weights |e_s| h over the component scales.
-                    let e_sum: f64 = crate::physics::integrate::DOPRI5
+                    let e_sum: f64 = crate::physics::integrate::tableau(st.method)
                         .e
                         .iter()
                         .map(|x| x.abs())

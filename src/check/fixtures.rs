@@ -3,7 +3,7 @@
 
 use super::harness::r32;
 use super::tolerance::kappa;
-use crate::engine::gpu::{DOPRI5_MIN_ATOL, DOPRI5_MIN_RTOL};
+use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use crate::model::network::{Coupling, Scheme, Topology};
 use crate::model::robot::kinematics::inverse_kinematics_checked;
 use crate::model::robot::RobotParams;
@@ -299,12 +299,28 @@ pub(super) fn random_state(
 /// Rows of [`check_batch`] before the random networks.
 pub const PAPER_ROWS: usize = 7;
 
-/// `net` under `dopri5` at tolerances `rtol`, `atol` (f32-representable, as the GPU sees them).
-pub fn with_dopri5(mut net: Network, rtol: f64, atol: f64) -> Network {
-    net.stepping.method = Method::Dopri5;
+/// `net` under the adaptive `method` at tolerances `rtol`, `atol` (f32-representable, as the
+/// GPU sees them).
+pub fn with_adaptive(mut net: Network, method: Method, rtol: f64, atol: f64) -> Network {
+    net.stepping.method = method;
     net.stepping.rtol = rtol as f32 as f64;
     net.stepping.atol = atol as f32 as f64;
     net
+}
+
+/// `net` under `dopri5` at tolerances `rtol`, `atol` ([`with_adaptive`]).
+pub fn with_dopri5(net: Network, rtol: f64, atol: f64) -> Network {
+    with_adaptive(net, Method::Dopri5, rtol, atol)
+}
+
+/// The `k`-th adaptive method, round the adaptive ones of `Method::ALL`: the random networks
+/// take each in turn, so that `syncsweep check` and the GPU tests cover a new one.
+pub(super) fn adaptive_method(k: usize) -> Method {
+    let adaptive: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|m| m.is_adaptive())
+        .collect();
+    adaptive[k % adaptive.len()]
 }
 
 /// How often the random networks have each law: computed torque (the paper's) most. Every law
@@ -398,8 +414,9 @@ pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
 /// pd_plus at the paper's step (MODEL.md 4), an unassemblable robot (L5 = 0.6), the paper's
 /// network under dopri5 at the GPU's tightest tolerances, at loose ones with a pulse whose edges
 /// are breakpoints, and giving up; then `random` random networks of `duration` s, every third
-/// under dopri5 at tolerances drawn from the tightest to loose ones (every other of them in the
-/// plant mode), every third in the plant mode on a fixed step ([`with_random_plant`]).
+/// under an adaptive method ([`adaptive_method`]) at tolerances drawn from the tightest to
+/// loose ones (every other of them in the plant mode), every third in the plant mode on a
+/// fixed step ([`with_random_plant`]).
 pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut nets = vec![
@@ -412,7 +429,7 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
     let mut sing = paper_network(Method::Rk4, 0.01);
     sing.robot.l[4] = 0.6;
     nets.push(sing);
-    let tightest = (DOPRI5_MIN_RTOL, DOPRI5_MIN_ATOL);
+    let tightest = (ADAPTIVE_MIN_RTOL, ADAPTIVE_MIN_ATOL);
     let mut short = paper_network(Method::Rk4, 0.01);
     short.stepping.duration = duration.max(0.5);
     nets.push(with_dopri5(short.clone(), tightest.0, tightest.1));
@@ -434,8 +451,11 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
         let net = random_network(&mut rng, &o);
         nets.push(if k % 3 == 2 {
             let (rtol, atol) = [tightest, (1e-4, 1e-6), (1e-3, 1e-5)][rng.random_range(0..3)];
-            // Not wrapped: a loop chattering on the +-pi switch is ill-posed under dopri5.
-            let mut net = with_dopri5(net, rtol, atol);
+            // Every adaptive method, and each both in the plant mode and out of it.
+            let method = adaptive_method(k / 6);
+            // Not wrapped: a loop chattering on the +-pi switch is ill-posed under an adaptive
+            // step.
+            let mut net = with_adaptive(net, method, rtol, atol);
             net.wrap_errors = false;
             net.metrics.t_from = 0.0;
             net.metrics.t_to = f64::INFINITY;
@@ -443,12 +463,13 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
             // tightest tolerances: a sampled loop with a delay at loose ones is too sensitive
             // to the step sequence for f32 and f64 rows to be held to one bound.
             if k % 6 == 5 {
-                net = with_random_plant(&mut rng, with_dopri5(net, tightest.0, tightest.1));
+                net =
+                    with_random_plant(&mut rng, with_adaptive(net, method, tightest.0, tightest.1));
             }
             net
         } else if k % 3 == 1 {
             let mut net = net;
-            if net.stepping.method == Method::Dopri5 {
+            if net.stepping.method.is_adaptive() {
                 net.stepping.method = Method::Rk4;
             }
             with_random_plant(&mut rng, net)

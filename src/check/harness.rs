@@ -305,8 +305,8 @@ impl Record for StepRobot {
     }
 }
 
-/// `test_rk_step`, per network: whether the step succeeded, and for dopri5 the error norm (-1
-/// where the end state is singular; 0 for the other methods).
+/// `test_rk_step`, per network: whether the step succeeded, and for an adaptive method the
+/// error norm (-1 where the end state is singular; 0 for the fixed-step methods).
 pub(super) struct StepNet {
     pub ok: bool,
     pub err: f64,

@@ -32,8 +32,8 @@ pub use checks::{
     check_rk_step, check_trig, device_unit,
 };
 pub use fixtures::{
-    check_batch, dopri5_giving_up, paper_network, random_network, with_dopri5, with_random_plant,
-    RandomNet,
+    check_batch, dopri5_giving_up, paper_network, random_network, with_adaptive, with_dopri5,
+    with_random_plant, RandomNet,
 };
 pub use metric_sample::check_metrics;
 pub use report::{check, CheckReport};

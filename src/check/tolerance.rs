@@ -4,7 +4,7 @@
 
 use crate::engine::cpu;
 use crate::model::robot::{Dynamics, Pose, RobotParams};
-use crate::model::{Method, Network};
+use crate::model::Network;
 use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use std::f64::consts::PI;
@@ -311,7 +311,7 @@ pub fn compare_rows(
     }
     for (k, (g, c)) in gpu.iter().zip(cpu).enumerate() {
         let net = &nets[k];
-        let adaptive = net.stepping.method == Method::Dopri5;
+        let adaptive = net.stepping.method.is_adaptive();
         // What the step sequence alone moves each quantity by (0 for fixed-step rows).
         let references = adaptive.then(|| StepReferences::of(net, tol.adaptive_span));
         // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about

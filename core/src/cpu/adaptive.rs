@@ -1,7 +1,8 @@
-//! The adaptive run (`dopri5`) of a pack: every lane keeps its own time, step size, error and
-//! accept/reject decision, and stops on its own pulse edges and, in the plant mode, control
-//! instants; a lane that waits (its step was rejected, it stands on a control instant, or it
-//! has finished) is masked while the others move.
+//! The adaptive run (an embedded pair, `Method::is_adaptive`, stepped by its tableau) of a
+//! pack: every lane keeps its own time, step size, error and accept/reject decision, and stops
+//! on its own pulse edges and, in the plant mode, control instants; a lane that waits (its
+//! step was rejected, it stands on a control instant, or it has finished) is masked while the
+//! others move.
 
 use super::data::{not_finite, too_fast, Observer, PackData};
 use super::fixed::{inner_stage, not_finite_rhs, start, take_sample};
@@ -10,7 +11,7 @@ use crate::model::{Pack, PlantPack};
 use crate::physics::control::{network_accelerations, Evaluation, RhsOut, RhsWork};
 use crate::physics::disturbance::{Side, EDGE_TOL};
 use crate::physics::integrate::{
-    dopri5_error, next_step, rk_step, Stages, CONTROLLER, DOPRI5, H_MIN_FRACTION, MAX_REJECTED,
+    error_norm, next_step, rk_step, tableau, Stages, CONTROLLER, H_MIN_FRACTION, MAX_REJECTED,
 };
 use crate::physics::metrics::Status;
 use crate::real::{Mask, Real, Vec2};
@@ -128,6 +129,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
     data: &mut PackData<R>,
     observe: &mut O,
 ) {
+    let tab = tableau(pack.method);
     let (des, out_of_reach) = pack.trajectory.desired(&pack.robot, data.t);
     start(pack, data, &des, out_of_reach, observe);
     let edges: Vec<Vec<f64>> = (0..R::LANES).map(|i| lane_edges(pack, i)).collect();
@@ -191,7 +193,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
             }),
         };
         let singular = rk_step(
-            &DOPRI5,
+            tab,
             t,
             h_try,
             &data.q,
@@ -209,7 +211,8 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         );
         let singular = end_evaluation(pack, data, t_end, on_edge, moving);
         data.stop(singular & moving, Status::Singular);
-        let err = dopri5_error(
+        let err = error_norm(
+            tab,
             h_try,
             &data.q,
             &data.q_dot,
@@ -224,7 +227,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         let reject = !err.le(R::splat(1.0)) & moving;
         let shrunk = R::select(
             err.is_finite(),
-            next_step(h_try, err, 5),
+            next_step(h_try, err, tab.order),
             h_try * CONTROLLER.min_ratio,
         );
         let gave_up = R::Mask::from_fn(|i| {
@@ -246,7 +249,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         let accept = accept & data.running;
         h = R::select(
             accept,
-            next_step(h_try, err, 5),
+            next_step(h_try, err, tab.order),
             R::select(reject, shrunk, h),
         );
         if !accept.any() {
@@ -256,13 +259,13 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         merge(&mut data.q, &data.step.q_new, accept);
         merge(&mut data.q_dot, &data.step.qd_new, accept);
         data.t = R::select(accept, t_end, data.t);
-        // The end evaluation is the new state's (first same as last), except on a breakpoint:
+        // The end evaluation is the new state's, except on a breakpoint:
         // on a pulse edge it saw the pulse from the left, and there the state is evaluated
         // again; on a control instant the instant re-evaluates it under the new torque.
-        let fsal = accept & !on_edge & !on_instant;
-        merge_rhs(&mut data.now, &data.end_out, fsal);
+        let reused = accept & !on_edge & !on_instant;
+        merge_rhs(&mut data.now, &data.end_out, reused);
         data.stop(
-            fsal & (not_finite(&data.now.q_ddot) | not_finite(&data.now.tau)),
+            reused & (not_finite(&data.now.q_ddot) | not_finite(&data.now.tau)),
             Status::Diverged,
         );
         let fresh = accept & on_edge & !on_instant;

@@ -6,7 +6,7 @@
 //! count, law, integrator, error wrapping, pulses or not) into the lanes of `F64x2`, `F64x4` or
 //! `F64x8` ([`Isa`]) and steps each pack as one. A lane's row equals the reference's bit for bit
 //! (`tests/simd.rs`): the lane types apply exactly the `f64` operations, and per-lane events (a
-//! lane turning singular or diverged, a pulse, the metric window, a rejected `dopri5` step) are
+//! lane turning singular or diverged, a pulse, the metric window, a rejected adaptive step) are
 //! masks, never branches that break the pack.
 //!
 //! Fixed-step runs read the desired trajectory from one [`DesiredTable`] per robot, circle and
@@ -103,7 +103,7 @@ pub fn run_batch_with(nets: &[Network], isa: Isa) -> Vec<Metrics> {
 struct Kernels<R: Real> {
     /// Fixed-step run, steps `k0..k1`.
     fixed: unsafe fn(&Pack<R>, &mut PackData<R>, &Desireds, u64, u64),
-    /// The whole `dopri5` run.
+    /// The whole adaptive run.
     adaptive: unsafe fn(&Pack<R>, &mut PackData<R>),
     /// Desired-table entries of steps `k0..k1`.
     fill: unsafe fn(&mut DesiredTable, u64, u64),
@@ -210,7 +210,7 @@ impl<R: Real> Slot<R> {
         unsafe { (kernels.fixed)(&self.pack, &mut self.data, &source, k0, k1) };
     }
 
-    /// Ends the run (the whole `dopri5` run, or the fixed-step run's last lanes).
+    /// Ends the run (the whole adaptive run, or the fixed-step run's last lanes).
     fn finish(mut self, kernels: &Kernels<R>) -> (Vec<usize>, Vec<Metrics>) {
         if self.pack.method.is_adaptive() {
             // SAFETY: as in Slot::advance.
@@ -486,9 +486,10 @@ impl Reference {
         (!singular).then_some((&self.step.q_new[..], &self.step.qd_new[..]))
     }
 
-    /// After a [`Reference::step`] of `dopri5` from `(t, q, q_dot)` with `h` (s): its error norm
-    /// ([`crate::physics::integrate::dopri5_error`]), or `None` where the end state is singular.
-    pub fn dopri5_error(
+    /// After a [`Reference::step`] of an adaptive method from `(t, q, q_dot)` with `h` (s): its
+    /// error norm ([`crate::physics::integrate::error_norm`]), or `None` where the end state is
+    /// singular.
+    pub fn error_norm(
         &mut self,
         t: f64,
         h: f64,
@@ -511,7 +512,8 @@ impl Reference {
         if singular || out_of_reach {
             return None;
         }
-        Some(crate::physics::integrate::dopri5_error(
+        Some(crate::physics::integrate::error_norm(
+            crate::physics::integrate::tableau(p.method),
             h,
             q,
             q_dot,

@@ -1,6 +1,8 @@
 //! Explicit Runge-Kutta steppers (MODEL.md 6): `euler`, `ode3` (Bogacki-Shampine), `rk4`, and
 //! the Dormand-Prince 5(4) pair with its error estimate, all as Butcher tableaux over the
-//! second-order state `(q, q_dot)` of a whole network.
+//! second-order state `(q, q_dot)` of a whole network. The adaptive engines read everything an
+//! embedded pair needs (its error weights, order and first-same-as-last stage) from its
+//! [`Tableau`], so that a new pair is a tableau, not new stepping code.
 //!
 //! The first stage of every tableau is `f(t_n, y_n)`, which the engine has already evaluated to
 //! take the metric sample at `t_n`, so a step costs `stages - 1` new evaluations. Stages with
@@ -19,8 +21,16 @@ pub struct Tableau {
     pub a: &'static [&'static [f64]],
     /// Solution weights.
     pub b: &'static [f64],
-    /// Error weights (empty for fixed-step methods).
+    /// Error weights, one per stage (empty for fixed-step methods).
     pub e: &'static [f64],
+    /// The order of the solution `b`. An embedded pair advances its higher-order solution
+    /// (local extrapolation), so its error estimate is `O(h^order)` and the step-size
+    /// controller scales the step by `err^(-1/order)` ([`next_step`]).
+    pub order: u32,
+    /// First same as last: the last stage is `f(t + h, y_new)`, the end state's own
+    /// evaluation, which the engine makes anyway (for the next step's first stage and the
+    /// metric sample). [`rk_step`] leaves it to the caller, and [`error_norm`] reads it there.
+    pub fsal: bool,
 }
 
 /// Forward Euler.
@@ -29,6 +39,8 @@ pub const EULER: Tableau = Tableau {
     a: &[&[]],
     b: &[1.0],
     e: &[],
+    order: 1,
+    fsal: false,
 };
 
 /// Bogacki-Shampine, the third-order solution MATLAB's fixed-step `ode3` advances with.
@@ -37,6 +49,8 @@ pub const ODE3: Tableau = Tableau {
     a: &[&[], &[0.5], &[0.0, 0.75]],
     b: &[2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0],
     e: &[],
+    order: 3,
+    fsal: false,
 };
 
 /// Classic fourth-order Runge-Kutta.
@@ -45,6 +59,8 @@ pub const RK4: Tableau = Tableau {
     a: &[&[], &[0.5], &[0.0, 0.5], &[0.0, 0.0, 1.0]],
     b: &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
     e: &[],
+    order: 4,
+    fsal: false,
 };
 
 /// Dormand-Prince 5(4): the fifth-order solution, FSAL, with the fourth-order error estimate.
@@ -95,10 +111,12 @@ pub const DOPRI5: Tableau = Tableau {
         22.0 / 525.0,
         -1.0 / 40.0,
     ],
+    order: 5,
+    fsal: true,
 };
 
 /// The tableau of a method.
-pub fn tableau(method: Method) -> &'static Tableau {
+pub const fn tableau(method: Method) -> &'static Tableau {
     match method {
         Method::Euler => &EULER,
         Method::Ode3 => &ODE3,
@@ -106,6 +124,21 @@ pub fn tableau(method: Method) -> &'static Tableau {
         Method::Dopri5 => &DOPRI5,
     }
 }
+
+/// The most stages of any method: the work space of a step, and the length to which the
+/// kernels' tableaux are padded.
+pub const MAX_STAGES: usize = {
+    let mut most = 0;
+    let mut i = 0;
+    while i < Method::ALL.len() {
+        let stages = tableau(Method::ALL[i]).b.len();
+        if stages > most {
+            most = stages;
+        }
+        i += 1;
+    }
+    most
+};
 
 /// Which side of a pulse edge a stage at node `c` sees.
 pub fn stage_side(c: f64) -> Side {
@@ -134,12 +167,12 @@ pub struct StepWork<R> {
 }
 
 impl<R: Real> StepWork<R> {
-    /// Work space for `n` robots and up to 7 stages.
+    /// Work space for `n` robots and every method's stages.
     pub fn new(n: usize) -> Self {
         let z = vec![Vec2::zeros(); n];
         Self {
-            kq: vec![z.clone(); 7],
-            kv: vec![z.clone(); 7],
+            kq: vec![z.clone(); MAX_STAGES],
+            kv: vec![z.clone(); MAX_STAGES],
             q_stage: z.clone(),
             qd_stage: z.clone(),
             q_new: z.clone(),
@@ -184,7 +217,8 @@ pub trait Stages<R: Real> {
 /// returns the lanes where a stage evaluation was singular.
 ///
 /// `q_ddot0` is `f(t, y)`'s acceleration, already evaluated; `f` evaluates the later stages.
-/// `dopri5`'s seventh (FSAL) stage is left to the caller, who evaluates the end state anyway.
+/// The last stage of a [`Tableau::fsal`] pair is left to the caller, who evaluates the end
+/// state anyway.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn rk_step<R: Real, F: Stages<R>>(
@@ -201,8 +235,8 @@ pub fn rk_step<R: Real, F: Stages<R>>(
     let stages = tab.b.len();
     work.kq[0].copy_from_slice(q_dot);
     work.kv[0].copy_from_slice(q_ddot0);
-    // The last dopri5 stage is the end state itself (FSAL): it needs no stage of its own.
-    let evaluated = if tab.e.is_empty() { stages } else { stages - 1 };
+    // A FSAL pair's last stage is the end state's evaluation: it needs no stage of its own.
+    let evaluated = if tab.fsal { stages - 1 } else { stages };
     let mut singular = R::Mask::splat(false);
     for s in 1..evaluated {
         for i in 0..n {
@@ -227,10 +261,13 @@ pub fn rk_step<R: Real, F: Stages<R>>(
     singular
 }
 
-/// Hairer's scaled RMS error norm of a `dopri5` step, given the seventh stage's acceleration
-/// `q_ddot_end = f(t + h, y_new)`. A step is acceptable when the result is `<= 1`.
+/// Hairer's scaled RMS error norm of the step of the embedded pair `tab` that [`rk_step`] just
+/// took into `work`, given the end state's acceleration `q_ddot_end = f(t + h, y_new)` (the
+/// last stage of a [`Tableau::fsal`] pair). A step is acceptable when the result is `<= 1`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn dopri5_error<R: Real>(
+pub fn error_norm<R: Real>(
+    tab: &Tableau,
     h: R,
     q: &[Vec2<R>],
     q_dot: &[Vec2<R>],
@@ -239,18 +276,17 @@ pub fn dopri5_error<R: Real>(
     rtol: R,
     atol: R,
 ) -> R {
-    let tab = &DOPRI5;
     let n = q.len();
+    let last = tab.e.len() - 1;
     let mut sum = R::zero();
     for i in 0..n {
         let mut eq = Vec2::zeros();
         let mut ev = Vec2::zeros();
-        for s in 0..7 {
-            let e = tab.e[s];
+        for (s, &e) in tab.e.iter().enumerate() {
             if e == 0.0 {
                 continue;
             }
-            let (kq, kv) = if s == 6 {
+            let (kq, kv) = if tab.fsal && s == last {
                 (work.qd_new[i], q_ddot_end[i])
             } else {
                 (work.kq[s][i], work.kv[s][i])
@@ -303,7 +339,7 @@ pub const CONTROLLER: Controller = Controller {
     max_ratio: 10.0,
 };
 
-/// Step-size update for an embedded pair of order `order` (5 for `dopri5`) by [`CONTROLLER`].
+/// Step-size update for an embedded pair of order `order` ([`Tableau::order`]) by [`CONTROLLER`].
 #[inline(always)]
 pub fn next_step<R: Real>(h: R, err: R, order: u32) -> R {
     let c = CONTROLLER;

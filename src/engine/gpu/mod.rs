@@ -5,9 +5,9 @@
 //! `steps_per_dispatch` steps; the state stays in storage buffers between dispatches, and only
 //! the metric rows come back, through a staging buffer, when the batch is done. Networks are
 //! grouped by size into pipeline variants whose private arrays hold 4, 16 or 64 robots, and by
-//! entry point: `step` for the fixed-step methods, `step_adaptive` for `dopri5`, whose networks
-//! each keep their own clock and step size on the device (the host reads the rows back between
-//! rounds of dispatches only to learn whether any network is still running).
+//! entry point: `step` for the fixed-step methods, `step_adaptive` for the adaptive ones, whose
+//! networks each keep their own clock and step size on the device (the host reads the rows
+//! back between rounds of dispatches only to learn whether any network is still running).
 //! BENCHMARKS.md ("GPU kernel layout") has the measurements behind these choices.
 
 mod buffers;
@@ -25,7 +25,7 @@ pub(crate) use buffers::{Buffers, Upload};
 pub use context::{best_adapter, list_adapters, AdapterReport};
 pub use options::GpuOptions;
 
-use crate::model::Network;
+use crate::model::{Method, Network};
 use crate::physics::metrics::Metrics;
 use crate::physics::trace::{Trace, TracePoint};
 use layout::*;
@@ -83,18 +83,19 @@ pub(crate) fn plant_loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -
     stages * (2 + n_dist) * n + stages * (stages + 3) * n + 3 * n * n + 48 * n + 8
 }
 
-/// As [`loop_iterations_per_step`] for one try of `step_adaptive`: dopri5's five inner stages,
-/// the end evaluation and, on a pulse edge, one more (counted as 8 stages), the error norm and
-/// the search for the next edge.
-pub(crate) fn loop_iterations_per_try(n: u64, n_dist: u64) -> u64 {
-    loop_iterations_per_step(n, n_dist, 8) + 7 * n + 2 * n_dist + 2
+/// As [`loop_iterations_per_step`] for one try of `step_adaptive` with a pair of `stages`
+/// stages: its inner stages, the end evaluation and, on a pulse edge, one more (counted as
+/// `stages + 1` stages), the error norm and the search for the next edge.
+pub(crate) fn loop_iterations_per_try(n: u64, n_dist: u64, stages: u64) -> u64 {
+    loop_iterations_per_step(n, n_dist, stages + 1) + stages * n + 2 * n_dist + 2
 }
 
 /// The most dispatches of `step_adaptive` between two read-backs of the rows (a read-back is
 /// 72 bytes per network; 256 dispatches are 16,000 tries of a 4-robot network).
 pub const ADAPTIVE_ROUND: u32 = 256;
 
-/// The entry point that steps `net`: `step_adaptive` for `dopri5`, `step` for the others.
+/// The entry point that steps `net`: `step_adaptive` for an adaptive method, `step` for the
+/// others.
 pub(crate) fn entry_point(net: &Network) -> &'static str {
     if net.stepping.method.is_adaptive() {
         "step_adaptive"
@@ -103,27 +104,29 @@ pub(crate) fn entry_point(net: &Network) -> &'static str {
     }
 }
 
-/// The tightest `dopri5` relative tolerance the f32 engine takes. Below it the error estimate
-/// of a step measures the rounding of the f32 stages (sin/cos on the device err by up to 5e-6
-/// on lavapipe), not truncation: on 1,000 random paper networks rtol 1e-6 took 19 % more steps
-/// than the f64 CPU engine and moved tau_rms by 12 %, 1e-7 four times the steps, against 0.3 %
-/// and 0.5 % at 1e-5 (BENCHMARKS.md).
-pub const DOPRI5_MIN_RTOL: f64 = 1e-5;
+/// The tightest relative tolerance the f32 engine takes for an adaptive method. Below it the
+/// error estimate of a step measures the rounding of the f32 stages (sin/cos on the device err
+/// by up to 5e-6 on lavapipe), not truncation: on 1,000 random paper networks under `dopri5`
+/// rtol 1e-6 took 19 % more steps than the f64 CPU engine and moved tau_rms by 12 %, 1e-7 four
+/// times the steps, against 0.3 % and 0.5 % at 1e-5 (BENCHMARKS.md).
+pub const ADAPTIVE_MIN_RTOL: f64 = 1e-5;
 
-/// The tightest `dopri5` absolute tolerance the f32 engine takes (rad, rad/s): about half an
-/// f32 ulp of an angle of pi. At 1e-10 robots coming to rest gave up (rounding read as error).
-pub const DOPRI5_MIN_ATOL: f64 = 1e-7;
+/// The tightest absolute tolerance the f32 engine takes for an adaptive method (rad, rad/s):
+/// about half an f32 ulp of an angle of pi. At 1e-10 robots coming to rest gave up (rounding
+/// read as error).
+pub const ADAPTIVE_MIN_ATOL: f64 = 1e-7;
 
-/// Why the GPU engine does not run `dopri5` at these tolerances (`None`: it does).
-pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
+/// Why the GPU engine does not run the adaptive `method` at these tolerances (`None`: it does).
+pub fn adaptive_unfit(method: Method, rtol: f64, atol: f64) -> Option<String> {
     // Compared as the device sees them: 1e-5 itself rounds to just below 1e-5 in f32.
     let below = |x: f64, floor: f64| (x as f32) < (floor as f32);
-    (below(rtol, DOPRI5_MIN_RTOL) || below(atol, DOPRI5_MIN_ATOL)).then(|| {
+    (below(rtol, ADAPTIVE_MIN_RTOL) || below(atol, ADAPTIVE_MIN_ATOL)).then(|| {
         format!(
-            "dopri5 at integrator.rtol = {rtol:e}, integrator.atol = {atol:e} asks for more than \
-             the f32 GPU engine resolves (it takes rtol >= {DOPRI5_MIN_RTOL:e}, atol >= \
-             {DOPRI5_MIN_ATOL:e}: below them its error estimate measures rounding, not \
-             truncation); use --engine cpu (f64), or loosen the tolerances"
+            "{} at integrator.rtol = {rtol:e}, integrator.atol = {atol:e} asks for more than \
+             the f32 GPU engine resolves (it takes rtol >= {ADAPTIVE_MIN_RTOL:e}, atol >= \
+             {ADAPTIVE_MIN_ATOL:e}: below them its error estimate measures rounding, not \
+             truncation); use --engine cpu (f64), or loosen the tolerances",
+            method.name()
         )
     })
 }
@@ -132,8 +135,8 @@ pub fn dopri5_unfit(rtol: f64, atol: f64) -> Option<String> {
 /// specialisation).
 type Groups = std::collections::BTreeMap<(u32, &'static str, Option<Spec>), Vec<usize>>;
 
-/// Robot-stage evaluations of a run of `net`: robots x steps x stages (for `dopri5`, of a run
-/// at its largest step, the fewest it may take).
+/// Robot-stage evaluations of a run of `net`: robots x steps x stages (for an adaptive method,
+/// of a run at its largest step, the fewest it may take).
 pub(crate) fn stage_evaluations(net: &Network) -> u64 {
     (net.robots() * net.stepping.fixed_steps() * net.stepping.method.stages()) as u64
 }
@@ -206,7 +209,7 @@ impl GpuEngine {
         for (i, n) in nets.iter().enumerate() {
             let st = &n.stepping;
             if st.method.is_adaptive() {
-                if let Some(why) = dopri5_unfit(st.rtol, st.atol) {
+                if let Some(why) = adaptive_unfit(st.method, st.rtol, st.atol) {
                     return Err(GpuError(format!("row {i}: {why}")));
                 }
             }
@@ -447,7 +450,7 @@ impl GpuEngine {
         let (robots, pulses) = (largest(&|n| n.robots()), largest(&|n| n.disturbances.len()));
         let stages = largest(&|n| n.stepping.method.stages());
         let per_step = if adaptive {
-            loop_iterations_per_try(robots, pulses)
+            loop_iterations_per_try(robots, pulses, stages)
         } else if chunk.iter().any(|&i| nets[i].plant.is_some()) {
             plant_loop_iterations_per_step(robots, pulses, stages)
                 .max(loop_iterations_per_step(robots, pulses, stages))
@@ -540,7 +543,7 @@ impl GpuEngine {
             }
             if tries > MOST_TRIES {
                 return Err(GpuError(format!(
-                    "dopri5 networks still running on the device after {tries} tries each"
+                    "adaptive networks still running on the device after {tries} tries each"
                 )));
             }
             rounds = ((need * 1.1 / spd as f64).ceil() as u32).clamp(1, ADAPTIVE_ROUND);

@@ -14,7 +14,7 @@ use super::layout::{self, Access, BINDINGS};
 use super::variant::{mat_cache, Spec, ANY};
 use super::wgsl::StructDef;
 use crate::model::{Law, Method};
-use crate::physics::integrate::{tableau, DOPRI5};
+use crate::physics::integrate::{tableau, MAX_STAGES};
 use crate::physics::sensing::Measured;
 use std::fmt::Write;
 
@@ -114,8 +114,8 @@ pub fn structs() -> Vec<StructDef> {
     ]
 }
 
-/// Stages to which every tableau is padded on the device (dopri5's seven).
-pub const PADDED_STAGES: usize = 7;
+/// Stages to which every tableau is padded on the device (the most of any method).
+pub const PADDED_STAGES: usize = MAX_STAGES;
 
 fn tableaux(out: &mut String) {
     let s = PADDED_STAGES;
@@ -125,50 +125,66 @@ fn tableaux(out: &mut String) {
         s as u32,
         "Stages of every padded tableau below.",
     );
-    let tabs: Vec<_> = Method::ALL.iter().map(|&m| (m, tableau(m))).collect();
-    let stages: Vec<String> = tabs
+    let tabs: Vec<_> = Method::ALL.iter().map(|&m| tableau(m)).collect();
+    // A FSAL pair's last stage is the end state's evaluation, which the kernels keep apart.
+    let kept = tabs
         .iter()
-        .map(|(_, t)| format!("{}u", t.c.len()))
-        .collect();
+        .map(|t| t.b.len() - usize::from(t.fsal))
+        .max()
+        .unwrap_or(0);
+    write_u32(
+        out,
+        "KEPT_STAGES",
+        kept as u32,
+        "Stages rk_step keeps in kq, kv: every method's but a FSAL pair's last, which is the \
+         end state's evaluation (qd_new, out_q_ddot).",
+    );
+    let u32s = |f: &dyn Fn(&crate::physics::integrate::Tableau) -> u32| -> String {
+        let v: Vec<String> = tabs.iter().map(|t| format!("{}u", f(t))).collect();
+        v.join(", ")
+    };
     let _ = writeln!(
         out,
         "// Butcher tableaux of integrate.rs padded to {s} stages, indexed at run time by method\n\
-         // (METHOD_*) and stage: c[m * {s} + i], a[m * {} + i * {s} + j], b[m * {s} + i].",
+         // (METHOD_*) and stage: c[m * {s} + i], a[m * {} + i * {s} + j], b[m * {s} + i], and\n\
+         // the error weights e[m * {s} + i] (zero for fixed-step methods); per method its stages,\n\
+         // order (the step-size controller's exponent) and 1 where it is FSAL.",
         s * s
     );
-    let _ = writeln!(
-        out,
-        "var<private> STAGES: array<u32, {n}> = array<u32, {n}>({});",
-        stages.join(", "),
-        n = tabs.len()
-    );
+    for (name, values) in [
+        ("STAGES", u32s(&|t| t.b.len() as u32)),
+        ("TAB_ORDER", u32s(&|t| t.order)),
+        ("TAB_FSAL", u32s(&|t| u32::from(t.fsal))),
+    ] {
+        let _ = writeln!(
+            out,
+            "var<private> {name}: array<u32, {n}> = array<u32, {n}>({values});",
+            n = tabs.len()
+        );
+    }
     let pad = |v: &[f64]| {
         let mut r = v.to_vec();
         r.resize(s, 0.0);
         r
     };
-    let c: Vec<Vec<f64>> = tabs.iter().map(|(_, t)| pad(t.c)).collect();
+    let c: Vec<Vec<f64>> = tabs.iter().map(|t| pad(t.c)).collect();
     let mut a = Vec::new();
-    for (_, t) in &tabs {
+    for t in &tabs {
         for i in 0..s {
             a.push(pad(t.a.get(i).copied().unwrap_or(&[])));
         }
     }
-    let b: Vec<Vec<f64>> = tabs.iter().map(|(_, t)| pad(t.b)).collect();
+    let b: Vec<Vec<f64>> = tabs.iter().map(|t| pad(t.b)).collect();
+    let e: Vec<Vec<f64>> = tabs.iter().map(|t| pad(t.e)).collect();
     write_f32_array(out, "TAB_C", &c, "Nodes.");
     write_f32_array(
         out,
         "TAB_A",
         &a,
-        "Coupling coefficients, a row per stage (dopri5's row 6 is its FSAL row, equal to b).",
+        "Coupling coefficients, a row per stage (a FSAL pair's last row equals its b).",
     );
     write_f32_array(out, "TAB_B", &b, "Weights.");
-    write_f32_array(
-        out,
-        "DOPRI5_E",
-        &[pad(DOPRI5.e)],
-        "dopri5's error weights b - b_hat.",
-    );
+    write_f32_array(out, "TAB_E", &e, "Error weights b - b_hat.");
 }
 
 /// The prelude of the variant whose private arrays hold `capacity` robots.
@@ -216,6 +232,18 @@ pub fn prelude(capacity: u32) -> String {
             "",
         );
     }
+    // Method::is_adaptive, for the kernels that take an error estimate (a code of no adaptive
+    // method, known or not, has none).
+    let adaptive: Vec<String> = Method::ALL
+        .iter()
+        .filter(|m| m.is_adaptive())
+        .map(|m| format!("method == METHOD_{}", m.name().to_uppercase()))
+        .collect();
+    out.push_str(&format!(
+        "// model::Method::is_adaptive: an embedded pair with its error estimate and step-size\n\
+         // controller (step_adaptive).\nfn method_is_adaptive(method: u32) -> bool {{\n    return {};\n}}\n",
+        if adaptive.is_empty() { "false".to_string() } else { adaptive.join(" || ") }
+    ));
     out.push_str(
         "// Which one-sided value of a pulse a stage sees at an edge (disturbance::Side).\n",
     );

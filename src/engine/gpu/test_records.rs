@@ -98,8 +98,8 @@ gpu_struct! {
 }
 
 gpu_struct! {
-    /// `test_rk_step`, per network: 1 where the step succeeded; for dopri5 the error norm (-1
-    /// where the end state is singular; 0 for the other methods).
+    /// `test_rk_step`, per network: 1 where the step succeeded; for an adaptive method the error
+    /// norm (-1 where the end state is singular; 0 for the fixed-step methods).
     pub struct GpuStepNet => StepNet {
         pub ok: f32,
         pub err: f32,

@@ -27,7 +27,7 @@ pub struct Spec {
     pub law: u32,
     /// 1: errors are wrapped.
     pub wrap: u32,
-    /// 0 euler, 1 ode3, 2 rk4.
+    /// `METHOD_*` of the networks.
     pub method: u32,
     /// 0: no network has a pulse; 1: some may.
     pub pulses: u32,
