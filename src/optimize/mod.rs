@@ -12,7 +12,9 @@
 pub mod cmaes;
 mod evaluations;
 mod pinned;
+mod report;
 pub mod spec;
+pub use report::best_lines;
 mod strategy;
 
 pub use spec::OptimizeSpec;
@@ -669,57 +671,4 @@ fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result
 /// search's).
 pub fn best_sweep_file(sweep: &Sweep, text: &str, report: &OptimizeReport) -> Result<String> {
     pinned::best_file(sweep, &report.spec, &dimensions(sweep), text, &report.best)
-}
-
-/// The lines on stderr at the end: each search's best (grid point, values, objective).
-pub fn best_lines(sweep: &Sweep, report: &OptimizeReport) -> Vec<String> {
-    let (spec, best) = (&report.spec, &report.best);
-    let dims = dimensions(sweep);
-    let axes: Vec<usize> = (0..sweep.params.len())
-        .filter(|&i| sweep.params[i].values.is_axis())
-        .collect();
-    best.iter()
-        .map(|b| {
-            let point: Vec<String> = axes
-                .iter()
-                .map(|&i| format!("{} = {}", sweep.params[i].def.name, b.params[i]))
-                .collect();
-            let values: Vec<String> = dims
-                .iter()
-                .zip(&b.values)
-                .map(|(d, v)| format!("{} = {v:.6e}", d.name))
-                .collect();
-            let objective = b
-                .objective
-                .map_or("(none)".to_string(), |o| format!("{o:.6e}"));
-            let mut line = format!(
-                "best of search {}{}: {} -> {} {} over {} draws{}",
-                b.search,
-                if point.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({})", point.join(", "))
-                },
-                values.join(", "),
-                spec.metric,
-                objective,
-                spec.draws,
-                if b.rank.feasible { "" } else { " (infeasible)" }
-            );
-            let shown = |(o, feasible): (Option<f64>, bool)| {
-                format!(
-                    "{}{}",
-                    o.map_or("(none)".to_string(), |o| format!("{o:.6e}")),
-                    if feasible { "" } else { " (infeasible)" }
-                )
-            };
-            if let Some(v) = b.validated {
-                line.push_str(&format!("; on the held-out draws {}", shown(v)));
-            }
-            if let Some(v) = b.reference {
-                line.push_str(&format!(", the reference there {}", shown(v)));
-            }
-            line
-        })
-        .collect()
 }
