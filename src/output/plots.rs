@@ -155,6 +155,35 @@ where
     Ok(body.margin(6, 0, 8, 8))
 }
 
+/// Draws `lines` centred across the top of `area`, `line_h` pixels apart in `size`, in a strip
+/// of `line_h` per line plus `pad`; returns the area under the strip.
+pub(crate) fn centred_lines<DB>(
+    area: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    lines: &[String],
+    (size, line_h, pad): (u32, u32, u32),
+) -> DrawResult<plotters::drawing::DrawingArea<DB, plotters::coord::Shift>>
+where
+    DB: plotters::prelude::DrawingBackend,
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let (w, _) = area.dim_in_pixel();
+    let (head, rest) = area.split_vertically(line_h * lines.len() as u32 + pad);
+    let style = (FONT, size)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, l) in lines.iter().enumerate() {
+        head.draw(&Text::new(
+            l.as_str(),
+            ((w / 2) as i32, 4 + (i as u32 * line_h) as i32),
+            style.clone(),
+        ))?;
+    }
+    Ok(rest)
+}
+
 /// `text` cut at a word, with an ellipsis, so that it fits `width` pixels at `size`.
 pub(crate) fn fit_line<DB: plotters::prelude::DrawingBackend>(
     area: &plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,

@@ -66,14 +66,6 @@ pub struct ParamDef {
     pub doc: &'static str,
 }
 
-impl ParamDef {
-    /// The column's name with its unit, as figure axes label it: `control.kp (1/s^2)`; the bare
-    /// name where there is no unit.
-    pub fn label(&self) -> String {
-        with_unit(&self.name, self.unit)
-    }
-}
-
 /// `name (unit)`, or `name` for an empty unit.
 fn with_unit(name: &str, unit: &str) -> String {
     if unit.is_empty() {
@@ -282,7 +274,8 @@ macro_rules! catalogue {
 }
 
 // The catalogue: one line per key (typed name = dotted name, what it accepts, default, unit
-// and meaning; the unit is empty for names, choices, flags, indices and seeds). The order of the fixed keys is the canonical order of CSV columns and rows.
+// and meaning; the unit is empty for names, choices, flags, indices and seeds). The order of
+// the fixed keys is the canonical order of CSV columns and rows.
 catalogue! {
     fixed {
         ROBOT_M1 = "robot.m1", Real(Pos), N(0.91), "kg", "mass of link 1";

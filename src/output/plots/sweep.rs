@@ -24,8 +24,8 @@ const NO_VALUE_GREY: RGBColor = RGBColor(110, 110, 110);
 /// The CSV, as strings.
 struct Table {
     name: String,
-    /// The `#` lines before the header: the identity line says what made the rows.
-    comments: Vec<String>,
+    /// The identity line: what made the rows.
+    tag: Option<crate::output::csv::FileTag>,
     headers: Vec<String>,
     /// Each row's line in the file (its place from 1 in a Parquet file), for messages.
     lines: Vec<u64>,
@@ -46,7 +46,7 @@ impl Table {
         }
         Ok(Table {
             name,
-            comments: t.comments,
+            tag: t.tag,
             headers: t.header,
             lines: t.lines,
             rows: t.rows,
@@ -55,11 +55,7 @@ impl Table {
 
     /// The figure's foot: the file, and what made its rows (from its identity line).
     fn made_by(&self, file: &str) -> String {
-        let tag = self
-            .comments
-            .first()
-            .and_then(|l| crate::output::csv::FileTag::parse(l));
-        match tag {
+        match &self.tag {
             Some(t) => format!(
                 "{file}: made by {}; figure by syncsweep {}",
                 t.maker.describe(),

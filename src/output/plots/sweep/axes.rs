@@ -3,11 +3,10 @@
 //! pixel.
 
 use super::super::legend::{self, draw_marker, Entry, Shape};
-use super::super::{num_label, padded_range, wrap_lines, DrawResult, FONT};
+use super::super::{centred_lines, num_label, padded_range, wrap_lines, DrawResult, FONT};
 use super::{Area, Table};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::HashMap;
 
 /// A chart of a sweep plot, in its drawn coordinates (transformed where logarithmic; category
@@ -278,19 +277,7 @@ where
         size -= 2;
         lines = wrap_lines(area, title, size, room);
     }
-    let line_h = size + 6;
-    let (head, main) = area.split_vertically(line_h * lines.len() as u32 + 8);
-    let style = (FONT, size)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Center, VPos::Top));
-    for (i, l) in lines.iter().enumerate() {
-        head.draw(&Text::new(
-            l.as_str(),
-            ((w / 2) as i32, 4 + (i as u32 * line_h) as i32),
-            style.clone(),
-        ))?;
-    }
+    let main = centred_lines(area, &lines, (size, size + 6, 8))?;
     let (w, _) = main.dim_in_pixel();
     let h = if entries.is_empty() {
         0

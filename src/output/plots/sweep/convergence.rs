@@ -165,7 +165,7 @@ mod tests {
                 .iter()
                 .map(|c| [c.0, c.1, c.2, c.3].map(String::from).to_vec())
                 .collect(),
-            comments: Vec::new(),
+            tag: None,
             lines: (2..8).collect(),
         };
         let c = curves(&t).unwrap();

@@ -3,7 +3,7 @@
 //! the colour bar of either.
 
 use super::super::legend::{Entry, Key, Shape};
-use super::super::{wrap_lines, DrawResult, FONT};
+use super::super::{centred_lines, wrap_lines, DrawResult, FONT};
 use super::axes::{
     cat_fmt, cat_ticks, draw_marker_abs, label_area_for, mesh, sig3, title_and_legend, Axis, Chart,
     Dodge, Tf,
@@ -529,18 +529,7 @@ where
     if scale.tf.is_log() {
         lines.push("log scale".into());
     }
-    let (head, area) = area.split_vertically(20 * lines.len() as u32 + 6);
-    let style = (FONT, 14)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Center, VPos::Top));
-    for (k, l) in lines.iter().enumerate() {
-        head.draw(&Text::new(
-            l.as_str(),
-            ((w / 2) as i32, 4 + 20 * k as i32),
-            style.clone(),
-        ))?;
-    }
+    let area = centred_lines(area, &lines, (14, 20, 6))?;
     let mut chart = ChartBuilder::on(&area)
         .margin_top(10)
         .margin_bottom(50)
