@@ -8,8 +8,6 @@ use crate::output::batch::RowBatch;
 use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
 use crate::output::damage::{damaged, Damage};
 use crate::output::error::IoContext;
-use crate::output::parquet::ParquetWriter;
-use crate::output::provenance::describe_differences;
 use crate::output::schema::sweep_schema;
 use crate::sweep::{Sweep, Value};
 use std::fs::{File, OpenOptions};
@@ -18,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod chunk;
+mod to_parquet;
 use chunk::run_chunk;
 
 pub use crate::interrupt::install_handler as install_interrupt_handler;
@@ -326,7 +325,8 @@ fn rewrite_first_line(path: &Path, first: &str) -> Result<()> {
 }
 
 /// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output
-/// ending in `.parquet` is written through its CSV sidecar ([`crate::output::results`]).
+/// ending in `.parquet` gets row groups as they fill, and a journal of the finished rows for
+/// `--resume` until it is complete ([`crate::output::journal`]).
 pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
     run_sweep_with(sweep, engine, opts, RunHooks::default())
 }
@@ -338,7 +338,7 @@ pub fn run_sweep_with(
     opts: &RunOptions,
     hooks: RunHooks,
 ) -> Result<RunReport> {
-    use crate::output::results::{csv_to_parquet, is_parquet, sidecar};
+    use crate::output::results::is_parquet;
     if sweep.search.is_some() {
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
@@ -372,124 +372,23 @@ pub fn run_sweep_with(
             opts,
             hooks.rows,
             hooks.progress,
-            hooks.no_stdout,
+            hooks.no_stdout.then_some(0),
         )
         .map(|(report, _)| report);
     };
-    let side = sidecar(out);
-    let label = out.display();
-    let nonempty = |p: &Path| p.metadata().map(|m| m.len() > 0).unwrap_or(false);
-    if opts.force {
-        for p in [out, &side] {
-            if p.exists() {
-                std::fs::remove_file(p).io(|| format!("--force: {}", p.display()))?;
-            }
-        }
-    } else if nonempty(out) {
-        if opts.resume && !side.exists() {
-            // Complete: check it is this sweep's, then there is nothing to do.
-            let t = crate::output::results::ParquetRows::open(out)?;
-            let found = t.comments.first().and_then(|l| FileTag::parse(l));
-            let (start, end) = opts
-                .shard
-                .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
-            let tag = FileTag::new(sweep, start, end, engine.maker());
-            let Some(found) = found.filter(|f| f.same_rows(&tag)) else {
-                return Err(Error::Refused(format!(
-                    "--resume: {label} is not an output of this sweep and shard"
-                )));
-            };
-            // The same rule as for a file still to be continued: a run of another maker
-            // does not adopt the file as its own.
-            let d = found.maker.differences(&tag.maker);
-            if !d.is_empty() && !opts.allow_mixed {
-                return Err(Error::Refused(format!(
-                    "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
-                    describe_differences(&d)
-                )));
-            }
-            let wall_s = started.elapsed().as_secs_f64();
-            return Ok(RunReport {
-                rows: 0,
-                skipped: end - start,
-                counts: StatusCounts::default(),
-                wall_s,
-                setup_s: wall_s,
-                step_s: 0.0,
-                robot_steps: 0,
-                interrupted: false,
-            });
-        }
-        return Err(Error::Refused(format!(
-            "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
-        )));
-    } else if nonempty(&side) && !opts.resume {
-        return Err(Error::Refused(format!(
-            "{} holds the rows of an interrupted run into {label}; pass --resume to continue it, or --force to start over",
-            side.display()
-        )));
-    }
-    let csv_opts = RunOptions {
-        out: Some(side.clone()),
-        ..opts.clone()
-    };
-    if nonempty(&side) {
-        // Resuming: the sidecar's rows and the new ones, converted at the end.
-        let (mut report, _) = run_csv(sweep, engine, &csv_opts, hooks.rows, hooks.progress, false)?;
-        if !report.interrupted {
-            csv_to_parquet(&side, out)?;
-            std::fs::remove_file(&side).io(|| side.display().to_string())?;
-        }
-        report.wall_s = started.elapsed().as_secs_f64();
-        return Ok(report);
-    }
-    // A fresh run: the rows go into Parquet row groups straight from the engine's values; the
-    // sidecar is only there to be resumed from after a kill.
-    let mut writer = ParquetWriter::create(out, &sweep_schema(sweep), Vec::new())?;
-    let RunHooks {
-        rows: mut user_rows,
-        progress,
-        ..
-    } = hooks;
-    // (Encoding on a thread of its own, beside the engine's, measured slower on 2 cores.)
-    let mut both = |batch: RowBatch| -> Result<()> {
-        writer.write(&batch)?;
-        match user_rows.as_mut() {
-            Some(f) => f(batch),
-            None => Ok(()),
-        }
-    };
-    let run = run_csv(sweep, engine, &csv_opts, Some(&mut both), progress, false);
-    let (mut report, prelude) = match run {
-        Ok(r) => r,
-        Err(e) => {
-            writer.abandon();
-            return Err(e);
-        }
-    };
-    if report.interrupted {
-        writer.abandon();
-        return Ok(report);
-    }
-    for line in prelude {
-        writer.add_comment(&line);
-    }
-    writer.finish()?;
-    std::fs::remove_file(&side).io(|| side.display().to_string())?;
-    report.wall_s = started.elapsed().as_secs_f64();
-    Ok(report)
+    to_parquet::run_parquet(sweep, engine, opts, hooks, out)
 }
 
-/// [`run_sweep`] into a CSV file or stdout (or, with `hooks.no_stdout` and no file, only
-/// into `hooks.rows`); also returns the comment lines a fresh output starts with (identity,
-/// run record).
+/// [`run_sweep`] into a CSV file or stdout (or, with `rows_only = Some(from)` and no file,
+/// only into `rows_hook`, from row `from` or the block's start if later); also returns the
+/// comment lines a fresh output starts with (identity, run record).
 fn run_csv(
     sweep: &Sweep,
     engine: &Engine,
     opts: &RunOptions,
     mut rows_hook: Option<&mut RowsHook<'_>>,
     mut progress: Option<&mut dyn FnMut(u64, u64) -> bool>,
-    no_stdout: bool,
+    rows_only: Option<u64>,
 ) -> Result<(RunReport, Vec<String>)> {
     let (start, end) = opts
         .shard
@@ -499,15 +398,19 @@ fn run_csv(
     let format = RowFormat::new(sweep, engine.precision());
     let record = |from: u64| engine.run_record(&sweep.file, (from, end)).line();
     let prelude = vec![tag.line(), record(start)];
-    let (mut sink, mut next) = if opts.out.is_none() && no_stdout {
+    let no_text = opts.out.is_none() && rows_only.is_some();
+    let (mut sink, mut next) = if let Some(from) = rows_only.filter(|_| no_text) {
         if opts.resume {
             return Err(Error::Invalid("resume needs an output file".into()));
         }
-        (Box::new(std::io::sink()) as Box<dyn Write>, start)
+        (
+            Box::new(std::io::sink()) as Box<dyn Write>,
+            from.clamp(start, end),
+        )
     } else {
         open_sink(opts, &prelude, &header, (start, end), &tag, &record)?
     };
-    let text = !(opts.out.is_none() && no_stdout);
+    let text = !no_text;
     let schema = rows_hook.is_some().then(|| sweep_schema(sweep));
     let skipped = next - start;
     let todo = end - next;

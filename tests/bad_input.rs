@@ -396,7 +396,7 @@ mod damaged_results {
             &s,
             &[
                 "bad.parquet is not a Parquet file",
-                "bad.parquet.partial.csv",
+                "bad.parquet.partial.rows",
                 "--resume",
             ],
         );

@@ -1,7 +1,7 @@
 //! Results files as users keep them: Parquet beside CSV, the same rows either way, and a killed
 //! Parquet run resumed to the uninterrupted file.
 
-use std::io::{BufRead, BufReader};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -153,6 +153,27 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
 
 const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
 
+/// Frames of rows in the journal `path` (0 while there is none): each frame is a kind byte,
+/// its length (u64, little-endian) and that many bytes, after the journal's first line.
+fn row_frames(path: &Path) -> usize {
+    let Ok(bytes) = std::fs::read(path) else {
+        return 0;
+    };
+    let Some(mut at) = bytes.iter().position(|&b| b == b'\n').map(|i| i + 1) else {
+        return 0;
+    };
+    let mut rows = 0;
+    while at + 9 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if at + 9 + len > bytes.len() {
+            break;
+        }
+        rows += usize::from(bytes[at] == b'R');
+        at += 9 + len;
+    }
+    rows
+}
+
 #[cfg(unix)]
 #[test]
 fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
@@ -163,7 +184,7 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
     let whole = dir.path().join("whole.csv");
     assert!(run(sweep, &whole, &[]).status.success());
     let out = dir.path().join("cut.parquet");
-    let side = dir.path().join("cut.parquet.partial.csv");
+    let journal = dir.path().join("cut.parquet.partial.rows");
     let mut child = bin()
         .args([
             "run",
@@ -180,16 +201,10 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    loop {
-        let rows = std::fs::File::open(&side)
-            .map(|f| BufReader::new(f).lines().count())
-            .unwrap_or(0);
-        if rows >= 23 {
-            break;
-        }
+    while row_frames(&journal) < 3 {
         assert!(
             t0.elapsed() < Duration::from_secs(60),
-            "rows appear in the sidecar"
+            "rows appear in the journal"
         );
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -200,16 +215,52 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         .unwrap();
     assert!(!child.wait().unwrap().success());
     assert!(!out.exists(), "no Parquet file until every row is in");
-    assert!(side.exists());
+    assert!(journal.exists());
+    assert!(
+        !dir.path().join("cut.parquet.partial.csv").exists(),
+        "no CSV copy of the rows"
+    );
+    // A kill during a write leaves a frame cut short: --resume drops it.
+    let f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&journal)
+        .unwrap();
+    (&f).write_all(b"R\x40\x00\x00\x00\x00\x00\x00\x00torn")
+        .unwrap();
     // Without --resume the interrupted rows are not thrown away.
     let o = run(sweep, &out, &[]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
     let o = run(sweep, &out, &["--resume"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.exists() && !side.exists());
-    assert_eq!(data_lines(&as_csv(&out, dir.path())), data_lines(&whole));
+    assert!(out.exists() && !journal.exists());
+    let back = as_csv(&out, dir.path());
+    assert_eq!(data_lines(&back), data_lines(&whole));
+    let back = std::fs::read_to_string(back).unwrap();
+    assert_eq!(
+        back.lines().filter(|l| l.starts_with("# run ")).count(),
+        2,
+        "a run record for each session:\n{}",
+        &back[..back.len().min(2000)]
+    );
     // Resuming a complete file does nothing.
     let o = run(sweep, &out, &["--resume"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_csv_sidecar_left_by_an_earlier_version_is_resumed_into_the_parquet_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole.csv");
+    assert!(run("sweeps/topology.toml", &whole, &[]).status.success());
+    let text = std::fs::read_to_string(&whole).unwrap();
+    // Identity, header, run record and the first rows, as a killed run of that version left them.
+    let cut: String = text.lines().take(3 + 5).map(|l| format!("{l}\n")).collect();
+    let out = dir.path().join("old.parquet");
+    let side = dir.path().join("old.parquet.partial.csv");
+    std::fs::write(&side, cut).unwrap();
+    let o = run("sweeps/topology.toml", &out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.exists() && !side.exists());
+    assert_eq!(data_lines(&as_csv(&out, dir.path())), data_lines(&whole));
 }

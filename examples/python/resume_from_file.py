@@ -7,7 +7,7 @@ The sweep is a TOML file (default: sweeps/topology.toml of this repository); the
 to the path given by -o/--out, by default `results.parquet` in the current directory (CSV for
 any other extension than .parquet/.pq). The run is `syncsweep.run(path, out=..., resume=True)`:
 the first run computes every row; stopped with Ctrl-C, it leaves every finished row on disk
-(for Parquet in the sidecar `results.parquet.partial.csv`) and the next run computes only the
+(for Parquet in the journal `results.parquet.partial.rows`) and the next run computes only the
 rest; once the file is complete, a run computes nothing and adds no run record. A file made
 from another sweep is refused (ResultsError), never overwritten.
 
@@ -28,8 +28,8 @@ DEFAULT_SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "topology.toml"
 
 
 def rows_on_disk(out: str) -> int:
-    """Rows an earlier run left in `out` (or in the sidecar of an interrupted Parquet run)."""
-    for path in (out, out + ".partial.csv"):
+    """Rows an earlier run left in `out` (or in the journal of an interrupted Parquet run)."""
+    for path in (out, out + ".partial.rows"):
         if os.path.exists(path) and os.path.getsize(path) > 0:
             return syncsweep.read(path).num_rows
     return 0

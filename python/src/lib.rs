@@ -542,6 +542,17 @@ fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
     record_batch(batch, &schema)
 }
 
+/// The rows so far of an interrupted Parquet run (its journal, `OUT.partial.rows`) as one
+/// record batch.
+#[pyfunction]
+fn read_journal(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
+    let (batch, comments) = py
+        .detach(|| syncsweep::output::results::read_journal_batch(&path))
+        .map_err(|e| py_err(e.into()))?;
+    let schema = arrow_schema(&batch, &metadata(&comments));
+    record_batch(batch, &schema)
+}
+
 /// The type of each named column (`int64`, `float64`, `bool`, `dictionary`, `string`;
 /// `string` for a name the catalogue does not know).
 #[pyfunction]
@@ -733,6 +744,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ArrowBatch>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(read_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(read_journal, m)?)?;
     m.add_function(wrap_pyfunction!(column_types, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add_function(wrap_pyfunction!(devices, m)?)?;

@@ -262,9 +262,22 @@ kind = "random"
 """
 
 
-def test_keyboard_interrupt_keeps_whole_rows_and_resume_completes(tmp_path):
+def finished_rows(out):
+    """The row numbers on disk: of a CSV output, or of a Parquet output's journal."""
+    if out.suffix == ".csv":
+        lines = out.read_text().split("\n") if out.exists() else [""]
+        assert lines[-1] == "", "the file ends with a whole line"
+        return [int(l.split(",")[0]) for l in lines if l[:1].isdigit()]
+    journal = out.with_name(out.name + ".partial.rows")
+    if not journal.exists():
+        return []
+    return syncsweep.read(journal).column("row").to_pylist()
+
+
+@pytest.mark.parametrize("name", ["long.csv", "long.parquet"])
+def test_keyboard_interrupt_keeps_whole_rows_and_resume_completes(tmp_path, name):
     sweep = write(tmp_path, "long.toml", LONG)
-    out = tmp_path / "long.csv"
+    out = tmp_path / name
     script = textwrap.dedent(
         f"""
         import syncsweep
@@ -273,17 +286,13 @@ def test_keyboard_interrupt_keeps_whole_rows_and_resume_completes(tmp_path):
     )
     proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while time.time() < deadline:
-        if out.exists() and sum(1 for l in out.read_text().splitlines() if l[:1].isdigit()) > 0:
-            break
+    while time.time() < deadline and not finished_rows(out):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
     assert "KeyboardInterrupt" in err, err
-    lines = out.read_text().split("\n")
-    assert lines[-1] == "", "the file ends with a whole line"
-    rows = [int(l.split(",")[0]) for l in lines if l[:1].isdigit()]
+    rows = finished_rows(out)
     assert 0 < len(rows) < 20000, len(rows)
     assert rows == list(range(len(rows)))
     done = syncsweep.run(sweep, engine="cpu", out=out, resume=True, progress=False)

@@ -55,6 +55,22 @@ pub enum ColumnData {
 }
 
 impl ColumnData {
+    /// A string column of the distinct strings `dict` and, per row, the index of its string
+    /// (`keys`) and whether it is not null (`valid`).
+    pub(crate) fn strings(dict: Vec<String>, keys: Vec<u32>, valid: Vec<bool>) -> ColumnData {
+        let index = dict
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (s.clone(), k as u32))
+            .collect();
+        ColumnData::Strings {
+            dict,
+            keys,
+            valid,
+            index,
+        }
+    }
+
     fn new(ty: ColumnType) -> ColumnData {
         match ty {
             ColumnType::Int64 => ColumnData::Int64 {
@@ -368,6 +384,21 @@ impl RowBatch {
             c.reserve(rows);
         }
         b
+    }
+
+    /// The batch of `len` rows whose columns (of `schema`, in order) are `columns`.
+    pub(crate) fn from_columns(
+        schema: &[Column],
+        columns: Vec<ColumnData>,
+        len: usize,
+    ) -> RowBatch {
+        debug_assert_eq!(schema.len(), columns.len());
+        debug_assert!(columns.iter().all(|c| c.valid().len() == len));
+        RowBatch {
+            schema: schema.to_vec(),
+            columns,
+            len,
+        }
     }
 
     /// Rows held.

@@ -23,7 +23,8 @@ pub fn is_parquet(path: &Path) -> bool {
     )
 }
 
-/// The CSV a run into the Parquet file `out` streams its rows to.
+/// The CSV that `merge` and `syncsweep optimize` write a Parquet output `out` through (and
+/// that earlier versions streamed a Parquet run's rows to).
 pub fn sidecar(out: &Path) -> PathBuf {
     let mut s = out.as_os_str().to_owned();
     s.push(".partial.csv");

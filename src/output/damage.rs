@@ -141,7 +141,7 @@ pub fn damaged(path: &Path, d: Damage) -> OutputError {
         Damage::NotParquet(why) => format!(
             "{f} is not a Parquet file that syncsweep can read ({why}); expected {expected}. A \
              Parquet run that was interrupted leaves its rows in {}: finish it with {}",
-            super::csv::sidecar(path).display(),
+            super::journal::journal_path(path).display(),
             rerun(path, "--resume")
         ),
         Damage::Unreadable { line, why } => match line {

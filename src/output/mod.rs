@@ -5,6 +5,7 @@ pub mod compare;
 pub mod csv;
 pub mod damage;
 pub mod error;
+pub(crate) mod journal;
 pub mod merge;
 pub mod parquet;
 pub mod plots;

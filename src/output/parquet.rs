@@ -10,12 +10,15 @@
 use super::batch::{ColumnData, RowBatch};
 use super::error::{OutputError, Result, ResultsContext};
 use super::schema::{Column, ColumnType};
+use bytes::Bytes;
 use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
-use parquet::data_type::{BoolType, ByteArray, ByteArrayType, DoubleType, Int64Type};
+use parquet::column::writer::{get_column_writer, ColumnCloseResult, ColumnWriter};
+use parquet::data_type::ByteArray;
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
-use parquet::file::writer::SerializedFileWriter;
-use parquet::schema::types::Type;
+use parquet::file::properties::{WriterProperties, WriterPropertiesPtr};
+use parquet::file::writer::{SerializedFileWriter, SerializedPageWriter, TrackedWrite};
+use parquet::schema::types::{ColumnDescPtr, Type};
+use rayon::prelude::*;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -134,50 +137,28 @@ impl ParquetWriter {
         self.rows += group.len() as u64;
         let werr = werr(&self.tmp);
         let w = self.writer.as_mut().expect("made above");
-        let mut rg = w.next_row_group().map_err(werr)?;
-        let mut columns = group.columns.iter();
-        while let Some(mut col) = rg.next_column().map_err(werr)? {
-            let c = columns
-                .next()
-                .expect("one column of data per schema column");
-            let defs: Vec<i16> = c.valid().iter().map(|&v| i16::from(v)).collect();
-            match c {
-                ColumnData::Int64 { values, valid } => {
-                    let v: Vec<i64> = present(values, valid);
-                    col.typed::<Int64Type>().write_batch(&v, Some(&defs), None)
-                }
-                ColumnData::Float64 { values, valid } => {
-                    let v: Vec<f64> = present(values, valid);
-                    col.typed::<DoubleType>().write_batch(&v, Some(&defs), None)
-                }
-                ColumnData::Bool { values, valid } => {
-                    let v: Vec<bool> = present(values, valid);
-                    col.typed::<BoolType>().write_batch(&v, Some(&defs), None)
-                }
-                ColumnData::Strings {
-                    dict, keys, valid, ..
-                } => {
-                    let words: Vec<ByteArray> =
-                        dict.iter().map(|s| ByteArray::from(s.as_str())).collect();
-                    let v: Vec<ByteArray> = keys
-                        .iter()
-                        .zip(valid)
-                        .filter(|(_, &ok)| ok)
-                        .map(|(&k, _)| words[k as usize].clone())
-                        .collect();
-                    col.typed::<ByteArrayType>()
-                        .write_batch(&v, Some(&defs), None)
-                }
-            }
+        // Each column is encoded (dictionary, Snappy) into a buffer of its own, on the
+        // threads, and the buffers are then spliced into the row group in order: encoding
+        // is most of a Parquet run's writing, and one column at a time kept a core idle.
+        let descrs = w.schema_descr().columns().to_vec();
+        let props = w.properties().clone();
+        let chunks: Vec<(Bytes, ColumnCloseResult)> = group
+            .columns
+            .par_iter()
+            .zip(descrs)
+            .map(|(c, descr)| encode_column(c, descr, props.clone()))
+            .collect::<std::result::Result<_, _>>()
             .map_err(werr)?;
-            col.close().map_err(werr)?;
+        let mut rg = w.next_row_group().map_err(werr)?;
+        for (bytes, close) in chunks {
+            rg.append_column(&bytes, close).map_err(werr)?;
         }
         rg.close().map_err(werr)?;
         Ok(())
     }
 
     /// Stops without a file: the temporary one is removed (an interrupted run's rows are in
-    /// its CSV sidecar, which a resumed run completes and converts).
+    /// its journal, which a resumed run continues).
     pub(crate) fn abandon(mut self) {
         self.writer = None;
         let _ = std::fs::remove_file(&self.tmp);
@@ -206,6 +187,50 @@ impl ParquetWriter {
         })?;
         Ok(self.rows)
     }
+}
+
+/// One column chunk of a row group, encoded into memory: its bytes and what the row group
+/// records of it.
+fn encode_column(
+    c: &ColumnData,
+    descr: ColumnDescPtr,
+    props: WriterPropertiesPtr,
+) -> parquet::errors::Result<(Bytes, ColumnCloseResult)> {
+    let mut sink = TrackedWrite::new(Vec::new());
+    let pages = Box::new(SerializedPageWriter::new(&mut sink));
+    let defs: Vec<i16> = c.valid().iter().map(|&v| i16::from(v)).collect();
+    let close = match (get_column_writer(descr, props, pages), c) {
+        (ColumnWriter::Int64ColumnWriter(mut w), ColumnData::Int64 { values, valid }) => {
+            w.write_batch(&present(values, valid), Some(&defs), None)?;
+            w.close()?
+        }
+        (ColumnWriter::DoubleColumnWriter(mut w), ColumnData::Float64 { values, valid }) => {
+            w.write_batch(&present(values, valid), Some(&defs), None)?;
+            w.close()?
+        }
+        (ColumnWriter::BoolColumnWriter(mut w), ColumnData::Bool { values, valid }) => {
+            w.write_batch(&present(values, valid), Some(&defs), None)?;
+            w.close()?
+        }
+        (
+            ColumnWriter::ByteArrayColumnWriter(mut w),
+            ColumnData::Strings {
+                dict, keys, valid, ..
+            },
+        ) => {
+            let words: Vec<ByteArray> = dict.iter().map(|s| ByteArray::from(s.as_str())).collect();
+            let v: Vec<ByteArray> = keys
+                .iter()
+                .zip(valid)
+                .filter(|(_, &ok)| ok)
+                .map(|(&k, _)| words[k as usize].clone())
+                .collect();
+            w.write_batch(&v, Some(&defs), None)?;
+            w.close()?
+        }
+        _ => unreachable!("the schema's column types are the batch's"),
+    };
+    Ok((Bytes::from(sink.into_inner()?), close))
 }
 
 /// Whether a numeric column takes more than a few distinct values in its first row group.

@@ -1,12 +1,11 @@
 //! Results files in either format, CSV or Apache Parquet: one reader and one converter behind
 //! `run`, `merge`, `summary` and `plot`.
 //!
-//! A run always streams its rows as CSV, whose complete lines survive a kill, and whose
-//! `--resume` logic is the runner's. For `-o out.parquet` that CSV is the sidecar
-//! `out.parquet.partial.csv`; when the last row is written it is converted into
-//! `out.parquet` (through a temporary file and a rename) and removed. A killed Parquet run
-//! leaves the sidecar, which `--resume` completes and converts: the same file as an
-//! uninterrupted run.
+//! A CSV run streams its rows, whose complete lines survive a kill. A Parquet run writes row
+//! groups as they fill and each finished chunk's rows to its journal
+//! ([`super::journal`], `out.parquet.partial.rows`), which a killed run leaves for
+//! `--resume`; `merge` and `syncsweep optimize` write a Parquet output through a CSV
+//! (`out.parquet.partial.csv`) converted here when it is complete.
 //!
 //! In Parquet ([`super::parquet`]) the columns are typed by their names, from the key
 //! catalogue ([`super::schema`]): the same types in every file of a sweep, whatever the
@@ -235,6 +234,23 @@ fn comment_lines(path: &Path) -> Result<Vec<String>> {
         }
     }
     Ok(comments)
+}
+
+/// The rows so far of an interrupted Parquet run, from its journal (`OUT.partial.rows`,
+/// [`super::journal`]), as one batch, with the comment lines its Parquet file would record
+/// (identity, run records).
+pub fn read_journal_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
+    let mut all: Option<RowBatch> = None;
+    let head = super::journal::read_journal(path, &mut |b| {
+        match all.as_mut() {
+            Some(a) => a.append_rows(&b, 0..b.len()),
+            None => all = Some(b),
+        }
+        Ok(())
+    })?;
+    let mut comments = vec![head.tags.last().cloned().unwrap_or_default()];
+    comments.extend(head.records);
+    Ok((all.unwrap_or_else(|| RowBatch::new(&head.schema)), comments))
 }
 
 /// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary

@@ -33,15 +33,14 @@ struct Row<'a> {
 
 impl Row<'_> {
     fn get(&self, key: Key) -> &Value {
-        let name = key.name();
         &self.vals[self
             .sweep
-            .param_index(&name)
-            .unwrap_or_else(|| panic!("no parameter {name}"))]
+            .key_index(key)
+            .unwrap_or_else(|| panic!("no parameter {}", key.name()))]
     }
     /// Whether the sweep has `key`: a `[[table]]`'s keys exist only for the tables the file has.
     fn has(&self, key: Key) -> bool {
-        self.sweep.param_index(&key.name()).is_some()
+        self.sweep.key_index(key).is_some()
     }
     fn num(&self, key: Key) -> f64 {
         self.get(key)
@@ -667,7 +666,13 @@ mod tests {
         keys.extend(spec::disturbance_keys(1));
         for k in keys {
             assert!(s.param_index(&k.name()).is_some(), "{}", k.name());
+            // Found by its ordinal (a fixed key) or its name (a table's), the same parameter.
+            assert_eq!(s.key_index(k), s.param_index(&k.name()), "{}", k.name());
+        }
+        for (i, k) in Key::ALL.iter().enumerate() {
+            assert_eq!(k.ordinal(), Some(i), "{}", k.name());
         }
         assert_eq!(s.param_index(&Key::disturbance_robot(2).name()), None);
+        assert_eq!(s.key_index(Key::disturbance_robot(2)), None);
     }
 }

@@ -54,6 +54,8 @@ pub struct Sweep {
     /// sweep. A search's ranges without steps are its search space.
     pub search: Option<toml::Table>,
     index: HashMap<String, usize>,
+    /// Per fixed key ([`Key::ordinal`]), its parameter's index.
+    fixed: Vec<Option<usize>>,
     axes: Vec<Axis>,
     sampled: Vec<usize>,
     grid_rows: u64,
@@ -132,6 +134,10 @@ impl Sweep {
             replicates,
             params: p.params,
             search,
+            fixed: Key::ALL
+                .iter()
+                .map(|k| p.index.get(k.name().as_ref()).copied())
+                .collect(),
             index: p.index,
             axes,
             sampled,
@@ -222,6 +228,15 @@ impl Sweep {
         self.index.get(name).copied()
     }
 
+    /// The index of `key`'s parameter in [`Sweep::params`], if the sweep has it.
+    #[inline]
+    pub fn key_index(&self, key: Key) -> Option<usize> {
+        match key.ordinal() {
+            Some(o) => self.fixed[o],
+            None => self.param_index(&key.name()),
+        }
+    }
+
     /// Parameter values of row `row`, in [`Sweep::columns`] order (the replicate last, if any).
     pub fn assignment(&self, row: u64) -> Vec<Value> {
         assert!(
@@ -260,10 +275,12 @@ impl Sweep {
         // Random initial conditions, reproducible from the row alone: each row draws its own
         // (seed_by = "row"), or every row of a replicate draws the same (seed_by =
         // "replicate"), so that grid points compared within a replicate share their start.
-        let seed_i = self.index[Key::INITIAL_SEED.name().as_ref()];
-        let kind_i = self.index[Key::INITIAL_KIND.name().as_ref()];
+        let seed_i = self.key_index(Key::INITIAL_SEED).expect("a catalogue key");
+        let kind_i = self.key_index(Key::INITIAL_KIND).expect("a catalogue key");
         if vals[seed_i] == Value::Unset && vals[kind_i] == Value::Str("random") {
-            let by = &vals[self.index[Key::INITIAL_SEED_BY.name().as_ref()]];
+            let by = &vals[self
+                .key_index(Key::INITIAL_SEED_BY)
+                .expect("a catalogue key")];
             let stream = if *by == Value::Str("replicate") {
                 replicate
             } else {

@@ -183,9 +183,17 @@ pub struct Key {
     table: Option<(&'static str, usize)>,
     /// The dotted name; for a key of a `[[table]]`, the part after the dot.
     field: &'static str,
+    /// A fixed key's place in [`Key::ALL`], so that a row's value of it is found without
+    /// hashing its name (rows are built by the million); `u16::MAX` for a table's key.
+    ordinal: u16,
 }
 
 impl Key {
+    /// A fixed key's place in [`Key::ALL`]; `None` for a key of a `[[table]]`.
+    pub fn ordinal(&self) -> Option<usize> {
+        (self.ordinal != u16::MAX).then_some(self.ordinal as usize)
+    }
+
     /// The dotted name: the CSV column, and the key that messages name.
     pub fn name(&self) -> Cow<'static, str> {
         match self.table {
@@ -210,10 +218,14 @@ macro_rules! catalogue {
             }
         )*
     ) => {
+        /// The fixed keys, numbered in catalogue order.
+        #[allow(non_camel_case_types, clippy::upper_case_acronyms, dead_code)]
+        enum Ordinal { $($key),* }
+
         impl Key {
             $(
                 #[doc = concat!("`", $name, "`: ", $doc, ".")]
-                pub const $key: Key = Key { table: None, field: $name };
+                pub const $key: Key = Key { table: None, field: $name, ordinal: Ordinal::$key as u16 };
             )*
 
             /// Every key of the fixed catalogue, in catalogue order.
@@ -224,7 +236,7 @@ macro_rules! catalogue {
                     "`", $field, "` of the `k`-th (1-based) `[[", $table, "]]` table: ", $tdoc, "."
                 )]
                 pub fn $tkey(k: usize) -> Key {
-                    Key { table: Some(($table, k)), field: $field }
+                    Key { table: Some(($table, k)), field: $field, ordinal: u16::MAX }
                 }
             )*)*
         }

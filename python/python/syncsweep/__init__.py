@@ -218,7 +218,8 @@ def read(path: Union[str, "os.PathLike[str]"]) -> pa.Table:
 
     Columns are typed by their names (the key catalogue), not by their cells, so that every
     file of a sweep reads with the same schema; the identity line and the run records are in
-    the schema metadata (``provenance``).
+    the schema metadata (``provenance``). The journal ``OUT.partial.rows`` of an interrupted
+    run into the Parquet file ``OUT`` reads as the rows it has finished so far.
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
@@ -238,6 +239,8 @@ def read(path: Union[str, "os.PathLike[str]"]) -> pa.Table:
             fields.append(f)
         schema = pa.schema(fields, metadata=t.schema.metadata)
         return t.cast(schema)
+    if path.endswith(".partial.rows"):
+        return _table([_native.read_journal(path)])
     return _table([_native.read_csv(path)])
 
 
