@@ -478,7 +478,7 @@ mod tests {
                 format!("{}", 0.1 * i as f64)
             };
             let status = if i % 2 == 0 { "ok" } else { "diverged" };
-            b.push_cells([r.as_str(), &kp, "true", status, ""].into_iter())
+            b.push_cells([r.as_str(), &kp, "true", status, ""])
                 .expect("cells of the schema's types");
         }
         b

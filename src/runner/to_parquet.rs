@@ -100,10 +100,11 @@ pub(super) fn run_parquet(
         progress,
         ..
     } = hooks;
-    // (Encoding on a thread of its own, beside the engine's, measured slower on 2 cores.)
+    // Row groups are encoded between chunks, on the engine's threads (so that `--threads`
+    // bounds the cores a run takes); encoding beside the engine measured slower on 2 cores.
     let mut each = |batch: RowBatch| -> Result<()> {
         j.rows(&batch)?;
-        writer.write(&batch)?;
+        engine.install(|| writer.write(&batch))?;
         match user_rows.as_mut() {
             Some(f) => f(batch),
             None => Ok(()),
@@ -122,7 +123,6 @@ pub(super) fn run_parquet(
         progress,
         Some(next),
     );
-    drop(each);
     let report = match run {
         Ok((r, _)) if !r.interrupted => r,
         other => {
@@ -134,7 +134,7 @@ pub(super) fn run_parquet(
     for line in comments {
         writer.add_comment(&line);
     }
-    writer.finish()?;
+    engine.install(|| writer.finish())?;
     std::fs::remove_file(&journal).io(|| journal.display().to_string())?;
     Ok(RunReport {
         wall_s: started.elapsed().as_secs_f64(),
