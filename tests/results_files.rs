@@ -243,9 +243,18 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         "a run record for each session:\n{}",
         &back[..back.len().min(2000)]
     );
-    // Resuming a complete file does nothing.
+    // Resuming a complete file does nothing; a journal a kill left beside it (between the
+    // file's rename and the journal's removal) goes.
+    std::fs::write(&journal, b"left over").unwrap();
+    let before = std::fs::read(&out).unwrap();
     let o = run(sweep, &out, &["--resume"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!journal.exists());
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        before,
+        "the file is left as it was"
+    );
 }
 
 #[test]

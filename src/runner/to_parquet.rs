@@ -42,8 +42,14 @@ pub(super) fn run_parquet(
             }
         }
     } else if nonempty(out) {
-        if opts.resume && !side.exists() && !journal.exists() {
-            return finished(out, &tag, opts, started);
+        if opts.resume && !side.exists() {
+            let report = finished(out, &tag, opts, started)?;
+            // A journal beside a finished file is one a kill left between the file's rename
+            // and the journal's removal: its rows are all in the file.
+            if journal.exists() {
+                std::fs::remove_file(&journal).io(|| journal.display().to_string())?;
+            }
+            return Ok(report);
         }
         return Err(Error::Refused(format!(
             "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
