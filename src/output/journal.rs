@@ -247,6 +247,7 @@ pub(crate) fn read_journal(
         what: format!("cannot open {label}"),
         source,
     })?;
+    let size = file.metadata().map_err(|e| io_err(&label, e))?.len();
     let mut r = BufReader::with_capacity(1 << 20, file);
     let mut magic = vec![0u8; MAGIC.len()];
     if read_full(&mut r, &mut magic).map_err(|e| io_err(&label, e))? < MAGIC.len() || magic != MAGIC
@@ -270,15 +271,12 @@ pub(crate) fn read_journal(
             break; // the end, or a frame cut short in its length
         }
         let len = u64::from_le_bytes(lead[1..].try_into().expect("8 bytes"));
-        if len > 1 << 40 {
-            return Err(damaged(format!(
-                "a frame of {len} bytes at byte {}",
-                head.whole_len
-            )));
+        if len > size.saturating_sub(head.whole_len + lead.len() as u64) {
+            break; // cut short (a length past the file's end is not allocated)
         }
         payload.resize(len as usize, 0);
         if read_full(&mut r, &mut payload).map_err(|e| io_err(&label, e))? < payload.len() {
-            break; // cut short
+            break; // cut short while this reads (the run still writing it)
         }
         let at = head.whole_len;
         let text = || {
@@ -397,6 +395,8 @@ impl<'a> Cursor<'a> {
 fn decode_rows(schema: &[Column], payload: &[u8]) -> Option<RowBatch> {
     let mut c = Cursor(payload);
     let n = usize::try_from(c.u64()?).ok()?;
+    // Every results schema starts with `row`, whose values differ from row to row (9 bytes a
+    // row): a larger count is damage, not something to allocate.
     if n > payload.len() {
         return None;
     }
