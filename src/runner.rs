@@ -223,17 +223,6 @@ impl RunReport {
     }
 }
 
-/// The compact form of maker differences for a `mixed=` field: `engine:cpu+gpu,...`.
-fn mixed_field(earlier: Option<&str>, d: &[(&'static str, String, String)]) -> String {
-    let mut parts: Vec<String> = earlier
-        .map(|e| e.split(',').map(String::from).collect())
-        .unwrap_or_default();
-    for (n, a, b) in d {
-        parts.push(format!("{n}:{a}+{b}"));
-    }
-    parts.join(",")
-}
-
 /// Checks an existing output for `--resume`: same sweep and block, the same maker (unless
 /// `allow_mixed`), every line complete. Truncates a torn last line and returns the next row to
 /// compute and the file's identity line.
@@ -545,10 +534,7 @@ fn resume_file(
     let label = path.display();
     let (next, found) = resume_point(path, tag, header, allow_mixed)?;
     if let Some(found) = &found {
-        let d = found.maker.differences(&tag.maker);
-        if !d.is_empty() {
-            let mut marked = found.clone();
-            marked.mixed = Some(mixed_field(found.mixed.as_deref(), &d));
+        if let Some(marked) = found.mixed_with(&tag.maker) {
             rewrite_first_line(path, &marked.line())?;
         }
     }

@@ -174,17 +174,20 @@ fn row_frames(path: &Path) -> usize {
     rows
 }
 
-#[cfg(unix)]
-#[test]
-fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let sweep = dir.path().join("longer.toml");
+/// The sweep [`LONGER`], written into `dir`; its path.
+fn longer(dir: &Path) -> String {
+    let sweep = dir.join("longer.toml");
     std::fs::write(&sweep, LONGER).unwrap();
-    let sweep = sweep.to_str().unwrap();
-    let whole = dir.path().join("whole.csv");
-    assert!(run(sweep, &whole, &[]).status.success());
-    let out = dir.path().join("cut.parquet");
-    let journal = dir.path().join("cut.parquet.partial.rows");
+    sweep.to_str().unwrap().to_string()
+}
+
+/// Starts a Parquet run of `sweep` into `out` and kills it (`kill -9`) once its journal holds
+/// three frames of rows; returns the journal's path.
+#[cfg(unix)]
+fn killed_parquet_run(sweep: &str, out: &Path) -> PathBuf {
+    let mut journal = out.as_os_str().to_owned();
+    journal.push(".partial.rows");
+    let journal = PathBuf::from(journal);
     let mut child = bin()
         .args([
             "run",
@@ -196,7 +199,7 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
             "1",
             "-o",
         ])
-        .arg(&out)
+        .arg(out)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
@@ -214,6 +217,48 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         .status()
         .unwrap();
     assert!(!child.wait().unwrap().success());
+    journal
+}
+
+#[cfg(unix)]
+#[test]
+fn a_journal_of_another_maker_is_continued_only_with_allow_mixed_which_the_file_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = &longer(dir.path());
+    let out = dir.path().join("mixed.parquet");
+    let journal = killed_parquet_run(sweep, &out);
+    // As if an f32 engine had made the rows so far: the identity frame edited in place.
+    let mut bytes = std::fs::read(&journal).unwrap();
+    let at = bytes
+        .windows(13)
+        .position(|w| w == b"precision=f64")
+        .expect("the identity frame names the precision");
+    bytes[at..at + 13].copy_from_slice(b"precision=f32");
+    std::fs::write(&journal, &bytes).unwrap();
+    let o = run(sweep, &out, &["--resume"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--allow-mixed"));
+    assert_eq!(
+        std::fs::read(&journal).unwrap(),
+        bytes,
+        "refused, left as it was"
+    );
+    let o = run(sweep, &out, &["--resume", "--allow-mixed"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let back = std::fs::read_to_string(as_csv(&out, dir.path())).unwrap();
+    let tag = back.lines().next().unwrap();
+    assert!(tag.contains("mixed=precision:f32+f64"), "{tag}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = &longer(dir.path());
+    let whole = dir.path().join("whole.csv");
+    assert!(run(sweep, &whole, &[]).status.success());
+    let out = dir.path().join("cut.parquet");
+    let journal = killed_parquet_run(sweep, &out);
     assert!(!out.exists(), "no Parquet file until every row is in");
     assert!(journal.exists());
     assert!(
@@ -227,6 +272,17 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         .unwrap();
     (&f).write_all(b"R\x40\x00\x00\x00\x00\x00\x00\x00torn")
         .unwrap();
+    // Another block's --resume is refused, and leaves the journal as it was.
+    let before = std::fs::read(&journal).unwrap();
+    let o = run(sweep, &out, &["--resume", "--shard", "1/2"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("cut.parquet.partial.rows") && e.contains("is not"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(&journal).unwrap(), before);
+    assert!(!dir.path().join("cut.parquet.tmp").exists() && !out.exists());
     // Without --resume the interrupted rows are not thrown away.
     let o = run(sweep, &out, &[]);
     assert!(!o.status.success());

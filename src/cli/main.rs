@@ -111,8 +111,8 @@ struct RunArgs {
     #[arg(long)]
     shard: Option<String>,
     /// Continue into an existing output, skipping the rows already there (a cut-off last
-    /// line is computed again); without one, a fresh run. Refuses a file of another sweep,
-    /// shard, version, engine or precision.
+    /// line, or a Parquet run's journal frame cut short, is computed again); without one, a
+    /// fresh run. Refuses a file of another sweep, shard, version, engine or precision.
     #[arg(long)]
     resume: bool,
     /// Overwrite an existing non-empty output (without it, the run refuses).

@@ -94,7 +94,7 @@ impl FileTag {
         use super::OutputError::Refused;
         let Some(found) = FileTag::parse(line).filter(|f| f.same_rows(self)) else {
             return Err(Refused(format!(
-                "--resume: {label} is not {what} (its first line is {:?}, expected {:?})",
+                "--resume: {label} is not {what} (its identity line is {:?}, expected {:?})",
                 line.trim_end(),
                 self.line().trim_end()
             )));
@@ -109,6 +109,26 @@ impl FileTag {
             )));
         }
         Ok(found)
+    }
+
+    /// This tag of a file that rows of `maker` are about to join (`--allow-mixed`), with what
+    /// differs added to its `mixed=` field (`engine:cpu+gpu,...`); `None` when `maker` is the
+    /// file's own.
+    pub(crate) fn mixed_with(&self, maker: &super::Maker) -> Option<FileTag> {
+        let d = self.maker.differences(maker);
+        if d.is_empty() {
+            return None;
+        }
+        let mut parts: Vec<String> = self
+            .mixed
+            .as_deref()
+            .map(|e| e.split(',').map(String::from).collect())
+            .unwrap_or_default();
+        parts.extend(d.iter().map(|(n, a, b)| format!("{n}:{a}+{b}")));
+        Some(FileTag {
+            mixed: Some(parts.join(",")),
+            ..self.clone()
+        })
     }
 
     /// The comment line, with its newline.

@@ -6,18 +6,21 @@
 //!
 //! Format (integers little-endian): the line `syncsweep rows journal 1`, then frames, each a
 //! kind byte, the payload's length (u64) and the payload:
-//! - `S`, the columns: a line `NAME\tTYPE` each (TYPE `int64`, `float64`, `bool`, `name` or
-//!   `text`);
-//! - `T`, an identity line (the last one holds: a resumed run of another maker adds one that
-//!   records the mix);
-//! - `C`, a run record line;
-//! - `R`, rows: how many (u64), then per column a mode byte, 0 when every cell is null, 1 when
-//!   every cell holds the one value that follows, 2 when a validity byte per cell and then
-//!   the values follow (int64 and float64 in 8 bytes, bool in 1; strings as the distinct ones,
-//!   a u32 count and each a u32 length and its UTF-8, then a u32 index per cell).
+//! - `S`, the columns (the first frame, and only there): a line `NAME\tTYPE` each (TYPE
+//!   `int64`, `float64`, `bool`, `name` or `text`);
+//! - `T`, an identity line, without its newline (the last one holds: a resumed run of another
+//!   maker adds one that records the mix);
+//! - `C`, a run record line, without its newline;
+//! - `R`, rows in order (a chunk's rows in one frame per thread that built them): how many
+//!   (u64), then per column a mode byte, 0 when every cell is null, 1 when every cell holds
+//!   the one value that follows, 2 when a validity byte per cell follows and then a value per
+//!   cell, nulls included (int64 and float64 in 8 bytes, bool in 1; strings as the distinct
+//!   ones, a u32 count and each a u32 length and its UTF-8, then a u32 index per cell).
 //!
-//! A frame cut short (a kill during its write) is left out on reading, and `--resume` cuts
-//! the file back to the frames before it.
+//! The first line and the `S`, `T` and `C` frames are written to a temporary file renamed
+//! onto the journal's name, so a journal always has them whole. A frame cut short (a kill
+//! during its write) is left out on reading, and `--resume` cuts the file back to the frames
+//! before it.
 
 use super::batch::{ColumnData, RowBatch};
 use super::error::{OutputError, Result};
@@ -56,13 +59,14 @@ impl JournalWriter {
     /// Starts the journal `path` of rows of columns `schema`, made by the run whose identity
     /// line is `tag` and run record `record`.
     pub fn create(path: &Path, schema: &[Column], tag: &str, record: &str) -> Result<Self> {
-        let file = File::create(path).map_err(|source| OutputError::Io {
-            what: format!("cannot create {}", path.display()),
-            source,
-        })?;
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp = PathBuf::from(tmp);
+        let io = |what: String| move |source| OutputError::Io { what, source };
+        let file = File::create(&tmp).map_err(io(format!("cannot create {}", tmp.display())))?;
         let mut j = JournalWriter {
             file,
-            path: path.to_path_buf(),
+            path: tmp.clone(),
             buf: MAGIC.to_vec(),
         };
         let cols: String = schema
@@ -73,6 +77,12 @@ impl JournalWriter {
         j.frame(b'T', |b| b.extend_from_slice(tag.trim_end().as_bytes()));
         j.frame(b'C', |b| b.extend_from_slice(record.trim_end().as_bytes()));
         j.flush()?;
+        std::fs::rename(&tmp, path).map_err(io(format!(
+            "renaming {} onto {}",
+            tmp.display(),
+            path.display()
+        )))?;
+        j.path = path.to_path_buf();
         Ok(j)
     }
 
@@ -229,11 +239,12 @@ pub(crate) struct JournalHead {
     pub whole_len: u64,
 }
 
-/// Reads the journal `path`, handing each frame of rows to `on_rows` in order; a last frame cut
-/// short is left out.
+/// Reads the journal `path`, handing each frame of rows to `on_rows` in order (or, without
+/// `on_rows`, only counting them, their columns not decoded); a last frame cut short is left
+/// out.
 pub(crate) fn read_journal(
     path: &Path,
-    on_rows: &mut dyn FnMut(RowBatch) -> Result<()>,
+    mut on_rows: Option<&mut dyn FnMut(RowBatch) -> Result<()>>,
 ) -> Result<JournalHead> {
     let label = path.display().to_string();
     let damaged = |why: String| {
@@ -283,19 +294,30 @@ pub(crate) fn read_journal(
             String::from_utf8(payload.clone())
                 .map_err(|_| damaged(format!("the frame at byte {at} is not text")))
         };
+        let first = at == MAGIC.len() as u64;
         match lead[0] {
-            b'S' => {
+            b'S' if first => {
                 head.schema = parse_schema(&text()?)
                     .ok_or_else(|| damaged(format!("the columns at byte {at}")))?;
             }
+            _ if first => return Err(damaged("its first frame is not its columns".into())),
+            b'S' => return Err(damaged(format!("a second frame of columns at byte {at}"))),
             b'T' => head.tags.push(text()?),
             b'C' => head.records.push(text()?),
-            b'R' => {
-                let batch = decode_rows(&head.schema, &payload)
-                    .ok_or_else(|| damaged(format!("the rows at byte {at} do not decode")))?;
-                head.rows += batch.len() as u64;
-                on_rows(batch)?;
-            }
+            b'R' => match on_rows.as_mut() {
+                Some(f) => {
+                    let batch = decode_rows(&head.schema, &payload)
+                        .ok_or_else(|| damaged(format!("the rows at byte {at} do not decode")))?;
+                    head.rows += batch.len() as u64;
+                    f(batch)?;
+                }
+                None => {
+                    let n = payload
+                        .get(..8)
+                        .map(|b| u64::from_le_bytes(b.try_into().expect("8")));
+                    head.rows += n.ok_or_else(|| damaged(format!("the rows at byte {at}")))?;
+                }
+            },
             k => return Err(damaged(format!("a frame of unknown kind {k} at byte {at}"))),
         }
         head.whole_len += lead.len() as u64 + len;
@@ -502,27 +524,48 @@ mod tests {
         f.set_len(std::fs::metadata(&path).unwrap().len() - 3)
             .unwrap();
         let mut got = Vec::new();
-        let head = read_journal(&path, &mut |b| {
-            got.push(b);
-            Ok(())
-        })
+        let head = read_journal(
+            &path,
+            Some(&mut |b| {
+                got.push(b);
+                Ok(())
+            }),
+        )
         .unwrap();
+        let counted = read_journal(&path, None).unwrap();
         assert_eq!(got, vec![a, b]);
         assert_eq!(head.schema, schema());
         assert_eq!(head.tags, vec!["# tag a", "# tag b"]);
         assert_eq!(head.records, vec!["# run 1", "# run 2"]);
         assert_eq!((head.rows, head.whole_len), (8, whole));
+        assert_eq!(counted, head, "counting without decoding reads the same");
         // Continued after its whole frames, it reads as if never cut.
         let mut j = JournalWriter::continue_at(&path, head.whole_len).unwrap();
         let c = rows(8, 2);
         j.rows(&c).unwrap();
         let mut n = 0;
-        let head = read_journal(&path, &mut |b| {
-            n += b.len();
-            Ok(())
-        })
+        let head = read_journal(
+            &path,
+            Some(&mut |b| {
+                n += b.len();
+                Ok(())
+            }),
+        )
         .unwrap();
         assert_eq!((n, head.rows), (10, 10));
+    }
+
+    #[test]
+    fn a_journal_has_its_header_whole_and_one_frame_of_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("h.parquet.partial.rows");
+        let mut j = JournalWriter::create(&path, &schema(), "# tag", "# run").unwrap();
+        assert!(!dir.path().join("h.parquet.partial.rows.tmp").exists());
+        j.rows(&rows(0, 2)).unwrap();
+        j.frame(b'S', |b| b.extend_from_slice(b"row\tfloat64\n"));
+        j.flush().unwrap();
+        let e = read_journal(&path, None).unwrap_err().to_string();
+        assert!(e.contains("a second frame of columns"), "{e}");
     }
 
     #[test]
@@ -530,9 +573,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("x.partial.rows");
         std::fs::write(&path, "row,control.kp\n0,1\n").unwrap();
-        let e = read_journal(&path, &mut |_| Ok(()))
-            .unwrap_err()
-            .to_string();
+        let e = read_journal(&path, None).unwrap_err().to_string();
         assert!(
             e.contains("x.partial.rows") && e.contains("not a rows journal"),
             "{e}"

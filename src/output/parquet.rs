@@ -65,6 +65,8 @@ pub(crate) struct ParquetWriter {
     /// The comment lines the metadata records: identity, then run records.
     comments: Vec<String>,
     rows: u64,
+    /// Renamed onto `out`: nothing to remove when dropped.
+    finished: bool,
 }
 
 impl ParquetWriter {
@@ -82,6 +84,7 @@ impl ParquetWriter {
             pending: RowBatch::new(cols),
             comments,
             rows: 0,
+            finished: false,
         })
     }
 
@@ -158,11 +161,9 @@ impl ParquetWriter {
     }
 
     /// Stops without a file: the temporary one is removed (an interrupted run's rows are in
-    /// its journal, which a resumed run continues).
-    pub(crate) fn abandon(mut self) {
-        self.writer = None;
-        let _ = std::fs::remove_file(&self.tmp);
-    }
+    /// its journal, which a resumed run continues). Dropping the writer does the same, so that
+    /// no error on the way leaves a temporary file behind.
+    pub(crate) fn abandon(self) {}
 
     /// Writes the last row group and the metadata, and renames the file onto its name;
     /// returns the rows written.
@@ -185,7 +186,17 @@ impl ParquetWriter {
             ),
             source,
         })?;
+        self.finished = true;
         Ok(self.rows)
+    }
+}
+
+impl Drop for ParquetWriter {
+    fn drop(&mut self) {
+        if !self.finished {
+            self.writer = None; // closes the file before it goes
+            let _ = std::fs::remove_file(&self.tmp);
+        }
     }
 }
 

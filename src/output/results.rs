@@ -241,13 +241,16 @@ fn comment_lines(path: &Path) -> Result<Vec<String>> {
 /// (identity, run records).
 pub fn read_journal_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     let mut all: Option<RowBatch> = None;
-    let head = super::journal::read_journal(path, &mut |b| {
-        match all.as_mut() {
-            Some(a) => a.append_rows(&b, 0..b.len()),
-            None => all = Some(b),
-        }
-        Ok(())
-    })?;
+    let head = super::journal::read_journal(
+        path,
+        Some(&mut |b| {
+            match all.as_mut() {
+                Some(a) => a.append_rows(&b, 0..b.len()),
+                None => all = Some(b),
+            }
+            Ok(())
+        }),
+    )?;
     let mut comments = vec![head.tags.last().cloned().unwrap_or_default()];
     comments.extend(head.records);
     Ok((all.unwrap_or_else(|| RowBatch::new(&head.schema)), comments))

@@ -3,15 +3,14 @@
 //! `--resume` continues after a kill. A CSV sidecar left by an earlier version is continued
 //! as a CSV and converted at the end.
 
-use super::{mixed_field, run_csv, RunHooks, RunOptions, RunReport};
+use super::{run_csv, RunHooks, RunOptions, RunReport};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::output::batch::RowBatch;
+use crate::output::batch::{ColumnData, RowBatch};
 use crate::output::csv::{FileTag, StatusCounts};
 use crate::output::error::IoContext;
 use crate::output::journal::{journal_path, read_journal, JournalWriter};
 use crate::output::parquet::ParquetWriter;
-use crate::output::provenance::describe_differences;
 use crate::output::results::{csv_to_parquet, sidecar};
 use crate::output::schema::sweep_schema;
 use crate::sweep::Sweep;
@@ -148,26 +147,14 @@ pub(super) fn run_parquet(
     })
 }
 
-/// `--resume` of a Parquet file that is finished: checks it is this sweep's, then there is
-/// nothing to do.
+/// `--resume` of a Parquet file that is finished: checks it is this sweep's (and, as for a file
+/// still to be continued, that a run of another maker does not adopt it as its own unless
+/// `--allow-mixed`), then there is nothing to do.
 fn finished(out: &Path, tag: &FileTag, opts: &RunOptions, started: Instant) -> Result<RunReport> {
-    let label = out.display();
     let t = crate::output::results::ParquetRows::open(out)?;
-    let found = t.comments.first().and_then(|l| FileTag::parse(l));
-    let Some(found) = found.filter(|f| f.same_rows(tag)) else {
-        return Err(Error::Refused(format!(
-            "--resume: {label} is not an output of this sweep and shard"
-        )));
-    };
-    // The same rule as for a file still to be continued: a run of another maker does not
-    // adopt the file as its own.
-    let d = found.maker.differences(&tag.maker);
-    if !d.is_empty() && !opts.allow_mixed {
-        return Err(Error::Refused(format!(
-            "--resume: {label} was made by another {} than this run; its rows and this run's would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the file then records the mix)",
-            describe_differences(&d)
-        )));
-    }
+    let first = t.comments.first().map_or("", String::as_str);
+    let what = "an output of this sweep and shard";
+    tag.resumable(first, &out.display().to_string(), what, opts.allow_mixed)?;
     let wall_s = started.elapsed().as_secs_f64();
     Ok(RunReport {
         rows: 0,
@@ -195,15 +182,22 @@ fn continue_journal(
     end: u64,
 ) -> Result<(JournalWriter, u64, Vec<String>)> {
     let label = path.display().to_string();
-    let schema = sweep_schema(sweep);
+    let context = |e: crate::output::OutputError| Error::from(e.context("--resume"));
+    // The identity and the columns first, the rows not decoded: a refusal costs a read of
+    // the journal, not the encoding of its rows.
+    let head = read_journal(path, None).map_err(context)?;
+    let last = head.tags.last().expect("read_journal demands one");
+    let what = "the journal of this sweep and shard";
+    let found = tag.resumable(last, &label, what, allow_mixed)?;
+    if head.schema != sweep_schema(sweep) {
+        return Err(Error::Refused(format!(
+            "--resume: {label} has other columns than this sweep writes"
+        )));
+    }
     let mut next = tag.start;
     let mut out_of_order = None;
-    let head = read_journal(path, &mut |batch| {
-        if batch.schema != schema {
-            return Ok(()); // refused below, by the journal's columns
-        }
-        if let Some(crate::output::batch::ColumnData::Int64 { values, .. }) = batch.columns.first()
-        {
+    let mut each = |batch: RowBatch| {
+        if let Some(ColumnData::Int64 { values, .. }) = batch.columns.first() {
             for &r in values {
                 if r as u64 != next && out_of_order.is_none() {
                     out_of_order = Some((r, next));
@@ -211,35 +205,23 @@ fn continue_journal(
                 next += 1;
             }
         }
-        writer.write(&batch)
-    })
-    .map_err(|e| Error::from(e.context("--resume")))?;
-    let last = head.tags.last().expect("read_journal demands one");
-    let found = tag.resumable(
-        last,
-        &label,
-        "the journal of this sweep and shard",
-        allow_mixed,
-    )?;
-    if head.schema != schema {
-        return Err(Error::Refused(format!(
-            "--resume: {label} has other columns than this sweep writes"
-        )));
-    }
+        engine.install(|| writer.write(&batch))
+    };
+    read_journal(path, Some(&mut each)).map_err(context)?;
     if let Some((r, expected)) = out_of_order {
         return Err(Error::Refused(format!(
             "--resume: {label} holds row {r} where row {expected} belongs: it is damaged; run again with --force"
         )));
     }
     let mut j = JournalWriter::continue_at(path, head.whole_len)?;
-    let d = found.maker.differences(&tag.maker);
-    let mut identity = last.clone();
-    if !d.is_empty() {
-        let mut marked = found.clone();
-        marked.mixed = Some(mixed_field(found.mixed.as_deref(), &d));
-        identity = marked.line().trim_end().to_string();
-        j.tag(&identity)?;
-    }
+    let identity = match found.mixed_with(&tag.maker) {
+        Some(marked) => {
+            let line = marked.line().trim_end().to_string();
+            j.tag(&line)?;
+            line
+        }
+        None => last.clone(),
+    };
     let mut comments = vec![identity];
     comments.extend(head.records);
     if next < end {
