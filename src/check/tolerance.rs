@@ -315,13 +315,24 @@ pub fn compare_rows(
         // What the step sequence alone moves each quantity by (0 for fixed-step rows).
         let references = adaptive.then(|| StepReferences::of(net, tol.adaptive_span));
         // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
-        // this tolerance: the GPU's answer must be as accurate as the CPU engine's.
+        // this tolerance: the GPU's answer must be as accurate as the CPU engine's. Where the
+        // rtol 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries
+        // through), there is no error to measure, and what is left is twice what the step
+        // sequence alone moves the CPU's own value by.
         let own = |f: &dyn Fn(&Metrics) -> Option<f64>| match &references {
-            Some(r) if r.tight.status == c.status => std::iter::once(c)
-                .chain(r.near.iter().filter(|m| m.status == c.status))
-                .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
-                .fold(0.0, f64::max),
-            _ => 0.0,
+            Some(r) => {
+                let near = r.near.iter().filter(|m| m.status == c.status);
+                if r.tight.status == c.status {
+                    std::iter::once(c)
+                        .chain(near)
+                        .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
+                        .fold(0.0, f64::max)
+                } else {
+                    near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+                        .fold(0.0, f64::max)
+                }
+            }
+            None => 0.0,
         };
         if let Some(r) = &references {
             qs[0].same(g.status, c.status, || format!("row {k} (dopri5) status"));
