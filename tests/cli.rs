@@ -531,43 +531,36 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
         .unwrap()
         .status
         .success());
-    let fig = dir.path().join("heat.png");
-    let o = bin()
-        .arg("plot")
-        .arg(&out)
-        .args([
-            "--x",
-            "network.coupling",
-            "--y",
-            "integrator.dt",
-            "--color",
-            "sync_err_max",
-            "-o",
-        ])
-        .arg(&fig)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(png_size(&fig), syncsweep::output::plots::FIG_SIZE);
-    // A figure is not overwritten silently.
-    let again = bin()
-        .arg("plot")
-        .arg(&out)
-        .args(["--x", "network.coupling", "--color", "sync_err_max", "-o"])
-        .arg(&fig)
-        .output()
-        .unwrap();
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
-    let plot_error = |args: &[&str]| {
-        let o = bin()
+    // `syncsweep plot pd.csv ARGS -o FIG`.
+    let plot = |args: &[&str], fig: &Path| {
+        bin()
             .arg("plot")
             .arg(&out)
             .args(args)
-            .args(["--force", "-o"])
-            .arg(&fig)
+            .arg("-o")
+            .arg(fig)
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let heat = [
+        "--x",
+        "network.coupling",
+        "--y",
+        "integrator.dt",
+        "--color",
+        "sync_err_max",
+    ];
+    let fig = dir.path().join("heat.png");
+    let o = plot(&heat, &fig);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(png_size(&fig), syncsweep::output::plots::FIG_SIZE);
+    // A figure is not overwritten silently.
+    let line = ["--x", "network.coupling", "--color", "sync_err_max"];
+    let again = plot(&line, &fig);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    let plot_error = |args: &[&str]| {
+        let o = plot(&[args, &["--force"]].concat(), &fig);
         assert_eq!(o.status.code(), Some(2), "plot {args:?} should fail");
         String::from_utf8_lossy(&o.stderr).to_string()
     };
@@ -578,21 +571,8 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
     assert!(plot_error(&["--x", "network.coupling", "--color", "status"]).contains("not numeric"));
     // SVG by the extension, with the colour scale and the spread asked for.
     let svg = dir.path().join("heat.svg");
-    let o = bin()
-        .arg("plot")
-        .arg(&out)
-        .args([
-            "--x",
-            "network.coupling",
-            "--y",
-            "integrator.dt",
-            "--color",
-            "sync_err_max",
-        ])
-        .args(["--color-scale", "log", "--spread", "iqr", "-o"])
-        .arg(&svg)
-        .output()
-        .unwrap();
+    let styled = [&heat[..], &["--color-scale", "log", "--spread", "iqr"]].concat();
+    let o = plot(&styled, &svg);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.contains("log scale"));
@@ -600,21 +580,10 @@ fn trace_plot_and_sweep_plot_commands_write_pngs() {
         text.contains("pd.csv: made by syncsweep") && text.contains("engine cpu, precision f64"),
         "the foot does not say what made the rows"
     );
-    let o = bin()
-        .arg("plot")
-        .arg(&out)
-        .args([
-            "--x",
-            "network.coupling",
-            "--color",
-            "sync_err_max",
-            "--spread",
-            "sd",
-            "-o",
-        ])
-        .arg(dir.path().join("x.png"))
-        .output()
-        .unwrap();
+    let o = plot(
+        &[&line[..], &["--spread", "sd"]].concat(),
+        &dir.path().join("x.png"),
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("minmax"));
 }

@@ -586,17 +586,19 @@ fn spanning_csv(dir: &Path, decades: f64) -> PathBuf {
 fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_says_so() {
     use syncsweep::output::plots::{plot_sweep_styled, ColorScale, PlotStyle};
     let (dir, _keep) = out_dir("sweep");
+    // The texts of the heatmap of control.kp x network.coupling, coloured by `color` of `csv`
+    // on `scale`, drawn into `name`.
+    let heat = |csv: &Path, color: &str, scale: ColorScale, name: &str| {
+        let out = dir.join(name);
+        let style = PlotStyle {
+            scale,
+            ..PlotStyle::default()
+        };
+        let kp_c = ("control.kp", Some("network.coupling"));
+        plot_sweep_styled(csv, kp_c.0, kp_c.1, color, style, &out).map(|()| svg_texts(&out))
+    };
     let wide = spanning_csv(&dir, 3.0);
-    let out = dir.join("log_auto.svg");
-    plot_sweep(
-        &wide,
-        "control.kp",
-        Some("network.coupling"),
-        "sync_err_max",
-        &out,
-    )
-    .unwrap();
-    let t = svg_texts(&out);
+    let t = heat(&wide, "sync_err_max", ColorScale::Auto, "log_auto.svg").unwrap();
     assert!(t.iter().any(|x| x.contains("log scale")), "{t:?}");
     assert!(
         t.iter()
@@ -604,47 +606,12 @@ fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_say
         "{t:?}"
     );
     let narrow = spanning_csv(&dir, 1.0);
-    let out = dir.join("lin_auto.svg");
-    plot_sweep(
-        &narrow,
-        "control.kp",
-        Some("network.coupling"),
-        "sync_err_max",
-        &out,
-    )
-    .unwrap();
-    assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
+    let t = heat(&narrow, "sync_err_max", ColorScale::Auto, "lin_auto.svg").unwrap();
+    assert!(!t.iter().any(|x| x.contains("log scale")));
     // Asked for, linear and log hold whatever the span.
-    let lin = PlotStyle {
-        scale: ColorScale::Linear,
-        ..PlotStyle::default()
-    };
-    let out = dir.join("lin_forced.svg");
-    plot_sweep_styled(
-        &wide,
-        "control.kp",
-        Some("network.coupling"),
-        "sync_err_max",
-        lin,
-        &out,
-    )
-    .unwrap();
-    assert!(!svg_texts(&out).iter().any(|x| x.contains("log scale")));
-    let log = PlotStyle {
-        scale: ColorScale::Log,
-        ..PlotStyle::default()
-    };
-    let out = dir.join("log_forced.svg");
-    plot_sweep_styled(
-        &narrow,
-        "control.kp",
-        Some("network.coupling"),
-        "sync_err_max",
-        log,
-        &out,
-    )
-    .unwrap();
-    let t = svg_texts(&out);
+    let t = heat(&wide, "sync_err_max", ColorScale::Linear, "lin_forced.svg").unwrap();
+    assert!(!t.iter().any(|x| x.contains("log scale")));
+    let t = heat(&narrow, "sync_err_max", ColorScale::Log, "log_forced.svg").unwrap();
     assert!(t.iter().any(|x| x == "sync_err_max (m)"), "{t:?}");
     assert!(t.iter().any(|x| x == "log scale"), "{t:?}");
     assert!(
@@ -652,13 +619,11 @@ fn colour_scale_is_log_when_values_span_more_than_two_decades_and_the_legend_say
         "asked, not chosen: {t:?}"
     );
     // A log scale of values that are not all positive is refused, naming the column.
-    let e = plot_sweep_styled(
+    let e = heat(
         &grid_csv(&dir),
-        "control.kp",
-        Some("network.coupling"),
         "tau_sat_frac",
-        log,
-        &dir.join("never.svg"),
+        ColorScale::Log,
+        "never.svg",
     )
     .unwrap_err()
     .to_string();

@@ -14,7 +14,7 @@ use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyOSError, PyRuntimeErr
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyCapsule, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use syncsweep::engine::EngineChoice;
 use syncsweep::output::batch::{ColumnData, RowBatch};
@@ -535,20 +535,23 @@ fn optimize<'py>(
 /// A results CSV as one record batch, its columns typed by their names.
 #[pyfunction]
 fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
-    let (batch, comments) = py
-        .detach(|| syncsweep::output::results::read_csv_batch(&path))
-        .map_err(|e| py_err(e.into()))?;
-    let schema = arrow_schema(&batch, &metadata(&comments));
-    record_batch(batch, &schema)
+    read_with(py, &path, syncsweep::output::results::read_csv_batch)
 }
 
 /// The rows so far of an interrupted Parquet run (its journal, `OUT.partial.rows`) as one
 /// record batch.
 #[pyfunction]
 fn read_journal(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
-    let (batch, comments) = py
-        .detach(|| syncsweep::output::results::read_journal_batch(&path))
-        .map_err(|e| py_err(e.into()))?;
+    read_with(py, &path, syncsweep::output::results::read_journal_batch)
+}
+
+/// A reader of a file's rows as one batch, with its comment lines (identity, run records).
+type BatchReader = fn(&Path) -> syncsweep::output::error::Result<(RowBatch, Vec<String>)>;
+
+/// The file `path` read by `read` (the GIL released) as one record batch, its comment lines
+/// in the schema's metadata.
+fn read_with(py: Python<'_>, path: &Path, read: BatchReader) -> PyResult<ArrowBatch> {
+    let (batch, comments) = py.detach(|| read(path)).map_err(|e| py_err(e.into()))?;
     let schema = arrow_schema(&batch, &metadata(&comments));
     record_batch(batch, &schema)
 }

@@ -425,7 +425,8 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
             a.row,
             engine.maker().describe()
         ),
-        format: syncsweep::output::plots::Format::of(Path::new(&format!("x.{}", a.plot_format)))?,
+        format: syncsweep::output::plots::Format::from_extension(&a.plot_format)
+            .expect("clap admits png and svg only"),
     };
     if let Some(dir) = &a.plot {
         for f in figures.files(dir) {
@@ -534,14 +535,13 @@ fn draw_trace(
 fn plot(a: PlotArgs) -> Result<ExitCode> {
     use syncsweep::output::plots::{plot_convergence, plot_sweep_styled, PlotStyle};
     refuse_overwrite(Some(&a.out), a.force)?;
-    let pick = |names: &[&str], v: &str| names.iter().position(|n| *n == v).unwrap();
+    // clap admits only the names these take.
     let style = PlotStyle {
-        scale: [ColorScale::Auto, ColorScale::Linear, ColorScale::Log]
-            [pick(&ColorScale::NAMES, &a.color_scale)],
+        scale: ColorScale::from_name(&a.color_scale).expect("a colour scale's name"),
         spread: a
             .spread
             .as_deref()
-            .map(|s| [Spread::Std, Spread::Iqr, Spread::MinMax][pick(&Spread::NAMES, s)]),
+            .map(|s| Spread::from_name(s).expect("a spread's name")),
     };
     match (a.convergence, &a.x, &a.color) {
         (true, _, _) => plot_convergence(&a.file, a.color.as_deref(), &a.out)?,

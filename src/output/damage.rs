@@ -269,7 +269,7 @@ pub(crate) fn csv_damage(path: &Path, e: &csv::Error, want: usize) -> OutputErro
                 .and_then(|p| record_lines(path).get(p.record() as usize).copied())
                 .unwrap_or_else(|| pos.as_ref().map_or(0, |p| p.line()));
             let cells = *len as usize;
-            if is_last_line_torn(path, line) {
+            if torn_tail(path) == Some(line) {
                 Damage::Torn { line, cells, want }
             } else {
                 Damage::Ragged { line, cells, want }
@@ -302,29 +302,6 @@ pub(crate) fn record_lines(path: &Path) -> Vec<u64> {
         buf.clear();
     }
     out
-}
-
-/// Whether `line` (1-based) is the last line of `path` and the file does not end with a line
-/// end: a row cut off while it was written.
-fn is_last_line_torn(path: &Path, line: u64) -> bool {
-    let Ok(f) = File::open(path) else {
-        return false;
-    };
-    let mut lines = 0u64;
-    let mut last_end = true;
-    let mut r = BufReader::new(f);
-    let mut buf = Vec::new();
-    loop {
-        buf.clear();
-        match r.read_until(b'\n', &mut buf) {
-            Ok(0) | Err(_) => break,
-            Ok(_) => {
-                lines += 1;
-                last_end = buf.ends_with(b"\n");
-            }
-        }
-    }
-    !last_end && line == lines
 }
 
 /// Whether the file `path` ends without a line end (its last row cut off), and if so that

@@ -73,19 +73,25 @@ impl Format {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("png") => Ok(Format::Png),
-            Some("svg") => Ok(Format::Svg),
+        match ext.as_deref().map(|e| (e, Format::from_extension(e))) {
+            Some((_, Some(f))) => Ok(f),
             other => Err(PlotError(format!(
                 "{}: a figure is written as .png or .svg (by the extension), not {}; \
                  e.g. -o fig.png or -o fig.svg",
                 path.display(),
                 match other {
-                    Some(e) => format!(".{e}"),
+                    Some((e, _)) => format!(".{e}"),
                     None => "a name without an extension".to_string(),
                 }
             ))),
         }
+    }
+
+    /// The format of the extension `ext` (without its dot, lower case), if it is one.
+    pub fn from_extension(ext: &str) -> Option<Format> {
+        [Format::Png, Format::Svg]
+            .into_iter()
+            .find(|f| f.extension() == ext)
     }
 
     /// The extension, without its dot.

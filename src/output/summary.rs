@@ -54,14 +54,10 @@ fn trim_zeros(s: &str) -> String {
     }
 }
 
-/// The unit of column `name` as the metric catalogue gives it; none for counts, names and
-/// columns it does not list.
-pub(crate) fn unit_of(name: &str) -> Option<&'static str> {
-    METRIC_COLUMNS
-        .iter()
-        .find(|c| c.name == name)
-        .map(|c| c.unit)
-        .filter(|u| !u.is_empty() && *u != "1")
+/// The unit of column `name` (a metric's or a parameter's, from the catalogues); none for
+/// counts, names, dimensionless columns and columns the catalogues do not list.
+fn unit_of(name: &str) -> Option<&'static str> {
+    crate::sweep::spec::column_unit(name).filter(|u| *u != "1")
 }
 
 /// `v` in the unit of column `name` (`1.705 s`).

@@ -185,8 +185,16 @@ pub enum ColorScale {
 }
 
 impl ColorScale {
-    /// The command-line names, in the order of the variants.
+    /// The command-line names, in the order of [`ColorScale::ALL`].
     pub const NAMES: [&'static str; 3] = ["auto", "linear", "log"];
+    /// Every scale.
+    pub const ALL: [ColorScale; 3] = [ColorScale::Auto, ColorScale::Linear, ColorScale::Log];
+
+    /// The scale the command-line name `name` names.
+    pub fn from_name(name: &str) -> Option<ColorScale> {
+        let i = Self::NAMES.iter().position(|n| *n == name)?;
+        Some(Self::ALL[i])
+    }
 }
 
 /// The spread drawn beside each mean: error bars on a line plot, a second line of text in a
@@ -202,8 +210,16 @@ pub enum Spread {
 }
 
 impl Spread {
-    /// The command-line names, in the order of the variants.
+    /// The command-line names, in the order of [`Spread::ALL`].
     pub const NAMES: [&'static str; 3] = ["std", "iqr", "minmax"];
+    /// Every spread.
+    pub const ALL: [Spread; 3] = [Spread::Std, Spread::Iqr, Spread::MinMax];
+
+    /// The spread the command-line name `name` names.
+    pub fn from_name(name: &str) -> Option<Spread> {
+        let i = Self::NAMES.iter().position(|n| *n == name)?;
+        Some(Self::ALL[i])
+    }
 
     /// What the bars or the cells' second line show, for the legend.
     fn meaning(self) -> &'static str {
