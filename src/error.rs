@@ -31,23 +31,10 @@ pub enum Error {
     /// A figure cannot be made.
     #[error(transparent)]
     Plot(#[from] PlotError),
-    /// A file could not be opened, read or written; `what` names the file and the operation.
-    #[error("{what}: {source}")]
-    Io {
-        /// The operation and the file ("cannot open out.csv").
-        what: String,
-        /// The system's error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A results file (CSV or Parquet) that is not one syncsweep can read or write: its
-    /// format, a header, a cell.
-    #[error("{0}")]
-    Results(String),
-    /// The command would overwrite or mix results, or resume from a file that is not this
-    /// sweep's: it refuses and says why.
-    #[error("{0}")]
-    Refused(String),
+    /// A results file could not be read or written, is not one syncsweep can read, or would
+    /// be overwritten or mixed ([`OutputError`]: its kinds `Io`, `Results`, `Refused`, ...).
+    #[error(transparent)]
+    Output(OutputError),
     /// An argument or a parameter outside what it may be (a shard, a robot's lengths, a
     /// trajectory out of reach).
     #[error("{0}")]
@@ -68,12 +55,7 @@ impl Error {
     /// the message is text of its own.
     pub(crate) fn map_text(self, f: impl FnOnce(String) -> String) -> Error {
         match self {
-            Error::Io { what, source } => Error::Io {
-                what: f(what),
-                source,
-            },
-            Error::Results(m) => Error::Results(f(m)),
-            Error::Refused(m) => Error::Refused(f(m)),
+            Error::Output(e) => Error::Output(e.map_text(f)),
             Error::Invalid(m) => Error::Invalid(f(m)),
             Error::Unavailable(m) => Error::Unavailable(f(m)),
             Error::Gpu(GpuError(m)) => Error::Gpu(GpuError(f(m))),
@@ -111,10 +93,27 @@ impl From<crate::engine::cpu::IsaError> for Error {
 impl From<OutputError> for Error {
     fn from(e: OutputError) -> Error {
         match e {
-            OutputError::Io { what, source } => Error::Io { what, source },
-            OutputError::Results(m) => Error::Results(m),
-            OutputError::Refused(m) => Error::Refused(m),
+            // An argument is an argument, whichever layer read it.
             OutputError::Invalid(m) => Error::Invalid(m),
+            e => Error::Output(e),
         }
+    }
+}
+
+impl From<crate::output::error::Refusal> for Error {
+    fn from(r: crate::output::error::Refusal) -> Error {
+        Error::Output(r.into())
+    }
+}
+
+impl Error {
+    /// An I/O error naming the operation and file `what`.
+    pub fn io(what: impl Into<String>, source: std::io::Error) -> Error {
+        Error::Output(OutputError::io(what, source))
+    }
+
+    /// Whether the command refused to overwrite or mix results (`Output(Refused)`).
+    pub fn is_refusal(&self) -> bool {
+        matches!(self, Error::Output(OutputError::Refused(_)))
     }
 }

@@ -5,18 +5,15 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::Method;
 use crate::output::batch::RowBatch;
-use crate::output::csv::{header_line, FileTag, RowFormat, StatusCounts};
-use crate::output::damage::{damaged, Damage};
-use crate::output::error::IoContext;
+use crate::output::csv::{FileTag, RowFormat, StatusCounts};
+use crate::output::error::Contents;
 use crate::output::schema::sweep_schema;
+use crate::output::sink::{Layout, Policy, Sink, Target};
 use crate::sweep::{Sweep, Value};
-use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, IsTerminal, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
 use std::time::Instant;
 
 mod chunk;
-mod to_parquet;
 use chunk::run_chunk;
 
 pub use crate::interrupt::install_handler as install_interrupt_handler;
@@ -145,38 +142,22 @@ impl Shard {
 /// How to run.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// Output file; `None` writes to stdout.
-    pub out: Option<PathBuf>,
+    /// Where the rows go: a file, stdout, or memory (returned in [`RunReport::table`]).
+    pub target: Target,
     /// Run only this shard.
     pub shard: Option<Shard>,
-    /// Continue into an existing output.
-    pub resume: bool,
+    /// What may happen to a file already there (`--resume`, `--force`, `--allow-mixed`).
+    pub policy: Policy,
     /// No progress bar.
     pub quiet: bool,
-    /// Overwrite an existing non-empty output.
-    pub force: bool,
-    /// Let `--resume` continue a file made by another version, engine or precision (the
-    /// file's identity line records it).
-    pub allow_mixed: bool,
     /// When the run began, for its `wall_s` and `setup_s`: the CLI sets it before it reads
     /// the sweep file and starts the engine (default: when [`run_sweep`] is called).
     pub started: Option<Instant>,
 }
 
-/// Given each chunk's rows as typed columns (the threads' pieces, in row order).
-pub(crate) type RowsHook<'a> = dyn FnMut(RowBatch) -> Result<()> + 'a;
-
-/// What a caller other than the CLI (the Python package) hooks into a run.
-#[derive(Default)]
-pub struct RunHooks<'a> {
-    /// Receives each chunk's rows as typed columns, in row order, once they are written.
-    pub rows: Option<&'a mut RowsHook<'a>>,
-    /// Told after each chunk the rows this run has done and has to do in all; returning
-    /// `false` stops the run there, as an interrupt does (every finished row written).
-    pub progress: Option<&'a mut (dyn FnMut(u64, u64) -> bool + 'a)>,
-    /// Without an output file, write the rows nowhere but to `rows` (not to stdout).
-    pub no_stdout: bool,
-}
+/// Told after each chunk the rows a run has done and has to do in all; returning `false`
+/// stops the run there, as an interrupt does (every finished row written).
+pub type Progress<'a> = dyn FnMut(u64, u64) -> bool + 'a;
 
 /// What a run did.
 #[derive(Clone, Debug)]
@@ -201,6 +182,10 @@ pub struct RunReport {
     pub robot_steps: u64,
     /// Stopped by a signal before the end.
     pub interrupted: bool,
+    /// What the output records: its identity line and run records (without newlines).
+    pub comments: Vec<String>,
+    /// The rows of a run into [`Target::Memory`], typed.
+    pub table: Option<RowBatch>,
 }
 
 impl RunReport {
@@ -223,111 +208,19 @@ impl RunReport {
     }
 }
 
-/// Checks an existing output for `--resume`: same sweep and block, the same maker (unless
-/// `allow_mixed`), every line complete. Truncates a torn last line and returns the next row to
-/// compute and the file's identity line.
-fn resume_point(
-    path: &Path,
-    tag: &FileTag,
-    header: &str,
-    allow_mixed: bool,
-) -> Result<(u64, Option<FileTag>)> {
-    let label = path.display();
-    crate::output::damage::check_results_file(path).map_err(|e| e.context("--resume"))?;
-    let mut f = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .open(path)
-        .io(|| format!("--resume: cannot open {label}"))?;
-    let mut reader = BufReader::new(&mut f);
-    let mut line = String::new();
-    let mut good_len: u64 = 0;
-    let mut expect_row = tag.start;
-    let mut n_line = 0;
-    let mut found_tag = None;
-    loop {
-        line.clear();
-        let n = reader
-            .read_line(&mut line)
-            .io(|| format!("--resume: reading {label}"))?;
-        if n == 0 || !line.ends_with('\n') {
-            break; // end, or a torn last line that the next write replaces
-        }
-        n_line += 1;
-        match n_line {
-            1 => {
-                let what = "an output of this sweep and shard";
-                found_tag = Some(tag.resumable(&line, &label.to_string(), what, allow_mixed)?);
-            }
-            2 => {
-                if line != header {
-                    return Err(Error::Refused(format!(
-                        "--resume: {label} has other columns than this sweep writes"
-                    )));
-                }
-            }
-            _ if line.starts_with('#') => {}
-            _ => {
-                let row: u64 = line
-                    .split(',')
-                    .next()
-                    .and_then(|s| s.parse().ok())
-                    .ok_or_else(|| {
-                        let bad = Damage::NoRowNumber { line: n_line };
-                        Error::from(damaged(path, bad).context("--resume"))
-                    })?;
-                if row != expect_row {
-                    return Err(Error::Refused(format!("--resume: {label}: line {n_line} holds row {row}, expected row {expect_row}")));
-                }
-                expect_row += 1;
-            }
-        }
-        good_len += n as u64;
-    }
-    if n_line < 2 {
-        // Not even a header: start over.
-        f.set_len(0).io(|| format!("--resume: {label}"))?;
-        return Ok((tag.start, None));
-    }
-    f.set_len(good_len)
-        .io(|| format!("--resume: truncating {label}"))?;
-    Ok((expect_row, found_tag))
-}
-
-/// Replaces the first line of `path` (through a temporary file and a rename, so that a crash
-/// leaves the old file or the new one).
-fn rewrite_first_line(path: &Path, first: &str) -> Result<()> {
-    let label = path.display();
-    let tmp = path.with_extension("rewrite.partial");
-    let mut r = BufReader::new(File::open(path).io(|| label.to_string())?);
-    let mut old = String::new();
-    r.read_line(&mut old).io(|| label.to_string())?;
-    let mut w = std::io::BufWriter::new(
-        File::create(&tmp).io(|| format!("cannot create {}", tmp.display()))?,
-    );
-    w.write_all(first.as_bytes())
-        .and_then(|_| std::io::copy(&mut r, &mut w).map(|_| ()))
-        .and_then(|_| w.flush())
-        .io(|| tmp.display().to_string())?;
-    drop(w);
-    Ok(std::fs::rename(&tmp, path).io(|| label.to_string())?)
-}
-
-/// Runs `sweep` (or one shard of it) on `engine`, streaming rows as chunks finish. An output
-/// ending in `.parquet` gets row groups as they fill, and a journal of the finished rows for
-/// `--resume` until it is complete ([`crate::output::journal`]).
+/// Runs `sweep` (or one shard of it) on `engine`, streaming rows into `opts.target` as
+/// chunks finish ([`crate::output::sink`]: a CSV, a Parquet file and its journal, or memory).
 pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
-    run_sweep_with(sweep, engine, opts, RunHooks::default())
+    run_sweep_with(sweep, engine, opts, None)
 }
 
-/// [`run_sweep`], with `hooks` told of each chunk's rows and of the progress.
+/// [`run_sweep`], with `progress` told after each chunk.
 pub fn run_sweep_with(
     sweep: &Sweep,
     engine: &Engine,
     opts: &RunOptions,
-    hooks: RunHooks,
+    mut progress: Option<&mut Progress>,
 ) -> Result<RunReport> {
-    use crate::output::results::is_parquet;
     if sweep.search.is_some() {
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
@@ -339,13 +232,9 @@ pub fn run_sweep_with(
         .into());
     }
     let started = opts.started.unwrap_or_else(Instant::now);
-    let opts = &RunOptions {
-        started: Some(started),
-        ..opts.clone()
-    };
     if let Some(out) = opts
-        .out
-        .as_ref()
+        .target
+        .path()
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
     {
         return Err(Error::Invalid(format!(
@@ -354,57 +243,25 @@ pub fn run_sweep_with(
             out.display()
         )));
     }
-    let Some(out) = opts.out.as_ref().filter(|p| is_parquet(p)) else {
-        return run_csv(
-            sweep,
-            engine,
-            opts,
-            hooks.rows,
-            hooks.progress,
-            hooks.no_stdout.then_some(0),
-        )
-        .map(|(report, _)| report);
-    };
-    to_parquet::run_parquet(sweep, engine, opts, hooks, out)
-}
-
-/// [`run_sweep`] into a CSV file or stdout (or, with `rows_only = Some(from)` and no file,
-/// only into `rows_hook`, from row `from` or the block's start if later); also returns the
-/// comment lines a fresh output starts with (identity, run record).
-fn run_csv(
-    sweep: &Sweep,
-    engine: &Engine,
-    opts: &RunOptions,
-    mut rows_hook: Option<&mut RowsHook<'_>>,
-    mut progress: Option<&mut dyn FnMut(u64, u64) -> bool>,
-    rows_only: Option<u64>,
-) -> Result<(RunReport, Vec<String>)> {
     let (start, end) = opts
         .shard
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
-    let tag = FileTag::new(sweep, start, end, engine.maker());
-    let header = header_line(sweep);
-    let format = RowFormat::new(sweep, engine.precision());
-    let record = |from: u64| engine.run_record(&sweep.file, (from, end)).line();
-    let prelude = vec![tag.line(), record(start)];
-    let no_text = opts.out.is_none() && rows_only.is_some();
-    let (mut sink, mut next) = if let Some(from) = rows_only.filter(|_| no_text) {
-        if opts.resume {
-            return Err(Error::Invalid("resume needs an output file".into()));
-        }
-        (
-            Box::new(std::io::sink()) as Box<dyn Write>,
-            from.clamp(start, end),
-        )
-    } else {
-        open_sink(opts, &prelude, &header, (start, end), &tag, &record)?
-    };
-    let text = !no_text;
-    let schema = rows_hook.is_some().then(|| sweep_schema(sweep));
+    let layout = Layout::new(
+        Contents::Rows,
+        FileTag::new(sweep, start, end, engine.maker()),
+        sweep_schema(sweep),
+        RowFormat::new(sweep, engine.precision()),
+    );
+    // On the engine's threads: a resumed journal's rows are encoded again.
+    let mut sink = engine.install(|| Sink::open(opts.target.clone(), layout, opts.policy))?;
+    let mut next = start + sink.done();
     let skipped = next - start;
+    if next < end {
+        let record = engine.run_record(&sweep.file, (next, end)).line();
+        engine.install(|| sink.begin(sink.done(), Some(&record)))?;
+    }
     let todo = end - next;
     let bar = progress_bar(opts.quiet, todo);
-    let started = opts.started.unwrap_or_else(Instant::now);
     let t0 = Instant::now();
     let compiled_before = engine.compile_s();
     let mut counts = StatusCounts::default();
@@ -420,31 +277,12 @@ fn run_csv(
         }
         let hi = (next + chunk).min(end);
         let tc = Instant::now();
-        let (lines, batch) = run_chunk(
-            sweep,
-            engine,
-            (text.then_some(&format), schema.as_deref()),
-            (next, hi),
-            &mut counts,
-            &mut robot_steps,
-        )?;
-        // The threads' pieces in order (whole lines each; not copied into one buffer), then
-        // flush: a finished chunk is on disk before the next starts. A kill between two
-        // pieces leaves whole rows in order, and at worst a torn last line, which --resume
-        // drops.
-        lines
-            .iter()
-            .try_for_each(|s| sink.write_all(s.as_bytes()))
-            .and_then(|_| sink.flush())
-            .io(|| "writing the output".to_string())?;
-        if let (Some(f), Some(pieces)) = (rows_hook.as_mut(), batch) {
-            for piece in pieces {
-                f(piece)?;
-            }
-        }
-        let done = hi - next;
+        let done = run_chunk(sweep, engine, &mut sink, (next, hi))?;
+        counts.add_counts(&done.counts);
+        robot_steps += done.robot_steps;
+        let rows = hi - next;
         next = hi;
-        bar.inc(done);
+        bar.inc(rows);
         if let Some(f) = progress.as_mut() {
             if !f(next - start - skipped, todo) {
                 interrupted = next < end;
@@ -457,101 +295,31 @@ fn run_csv(
             robot_steps as f64 / elapsed.max(1e-9),
             engine.describe()
         ));
-        let per_row = tc.elapsed().as_secs_f64() / done as f64;
+        let per_row = tc.elapsed().as_secs_f64() / rows as f64;
         chunk = ((target_s / per_row.max(1e-9)) as u64).clamp(min_chunk, max_chunk);
     }
     bar.finish_and_clear();
     // Compiles of pipeline variants met on the way count as set-up, not stepping.
     let compiles = engine.compile_s() - compiled_before;
-    let report = RunReport {
+    let step_s = (t0.elapsed().as_secs_f64() - compiles).max(0.0);
+    let finished = if interrupted {
+        sink.stop()?
+    } else {
+        // Its last row group and footer encoded on the engine's threads.
+        engine.install(|| sink.finish())?
+    };
+    Ok(RunReport {
         rows: counts.total(),
         skipped,
         counts,
         wall_s: started.elapsed().as_secs_f64(),
         setup_s: t0.duration_since(started).as_secs_f64() + compiles,
-        step_s: (t0.elapsed().as_secs_f64() - compiles).max(0.0),
+        step_s,
         robot_steps,
         interrupted,
-    };
-    Ok((report, prelude))
-}
-
-/// Opens where the rows go, its first lines written (identity, header, run record), so that
-/// the chunks only append; returns it and the first row to compute (past the rows `--resume`
-/// found done).
-fn open_sink(
-    opts: &RunOptions,
-    prelude: &[String],
-    header: &str,
-    (start, end): (u64, u64),
-    tag: &FileTag,
-    record: &dyn Fn(u64) -> String,
-) -> Result<(Box<dyn Write>, u64)> {
-    let write_fresh = |w: &mut dyn Write| {
-        w.write_all(prelude[0].as_bytes())
-            .and_then(|_| w.write_all(header.as_bytes()))
-            .and_then(|_| w.write_all(prelude[1].as_bytes()))
-    };
-    match &opts.out {
-        None => {
-            if opts.resume {
-                return Err(Error::Invalid("--resume needs an output file (-o)".into()));
-            }
-            let mut out = std::io::stdout().lock();
-            write_fresh(&mut out).io(|| "writing the output".to_string())?;
-            Ok((Box::new(out), start))
-        }
-        Some(path) => {
-            let label = path.display();
-            let holds_something = path.metadata().map(|m| m.len() > 0).unwrap_or(false);
-            if holds_something && !opts.resume && !opts.force {
-                return Err(Error::Refused(format!(
-                    "{label} already exists and is not empty; it is left untouched. Pass --resume to continue it, or --force to overwrite it"
-                )));
-            }
-            if opts.resume && holds_something {
-                let (f, next) = resume_file(path, tag, header, opts.allow_mixed, end, record)?;
-                Ok((Box::new(f), next))
-            } else {
-                let mut f = File::create(path).io(|| format!("cannot create {label}"))?;
-                write_fresh(&mut f).io(|| label.to_string())?;
-                Ok((Box::new(f), start))
-            }
-        }
-    }
-}
-
-/// Continues an existing output for `--resume`: checks it, records a maker mix in its
-/// identity line, and returns it open for appending with the next row to compute.
-fn resume_file(
-    path: &Path,
-    tag: &FileTag,
-    header: &str,
-    allow_mixed: bool,
-    end: u64,
-    record: &dyn Fn(u64) -> String,
-) -> Result<(File, u64)> {
-    let label = path.display();
-    let (next, found) = resume_point(path, tag, header, allow_mixed)?;
-    if let Some(found) = &found {
-        if let Some(marked) = found.mixed_with(&tag.maker) {
-            rewrite_first_line(path, &marked.line())?;
-        }
-    }
-    let mut f = OpenOptions::new()
-        .append(true)
-        .open(path)
-        .io(|| label.to_string())?;
-    if f.seek(SeekFrom::End(0)).io(|| label.to_string())? == 0 {
-        f.write_all(tag.line().as_bytes())
-            .and_then(|_| f.write_all(header.as_bytes()))
-            .io(|| label.to_string())?;
-    }
-    if next < end {
-        f.write_all(record(next).as_bytes())
-            .io(|| label.to_string())?;
-    }
-    Ok((f, next))
+        comments: finished.comments,
+        table: finished.batch,
+    })
 }
 
 /// The progress bar on stderr, or a hidden one where nobody watches (`--quiet`, not a
@@ -569,4 +337,61 @@ fn progress_bar(quiet: bool, todo: u64) -> indicatif::ProgressBar {
         );
         b
     }
+}
+
+/// The time series of one row of a sweep, with what made it.
+#[derive(Clone, Debug)]
+pub struct TraceRun {
+    /// The samples.
+    pub trace: crate::output::trace::Trace,
+    /// The row's metrics.
+    pub metrics: crate::physics::metrics::Metrics,
+    /// What a trace file records of it: its identity line (`# syncsweep trace ...`) and run
+    /// record, without newlines.
+    pub comments: Vec<String>,
+}
+
+/// Refuses a trace `syncsweep trace` (or `syncsweep.trace`) cannot take: a row the sweep does
+/// not have, `every = 0`, a search file (whose rows are not fixed until it runs).
+pub fn check_trace(sweep: &Sweep, row: u64, every: usize) -> Result<()> {
+    if sweep.search.is_some() {
+        return Err(crate::sweep::SpecError {
+            file: sweep.file.clone(),
+            key: "optimize".into(),
+            msg: "this file is a search (it has [optimize]), whose rows are the search's \
+                  candidates: trace a file that pins them (`syncsweep optimize ... --best \
+                  best.toml`, then `syncsweep trace best.toml --row N`)"
+                .into(),
+        }
+        .into());
+    }
+    if row >= sweep.rows() {
+        return Err(Error::Invalid(format!(
+            "--row {row}: {} has rows 0..{}",
+            sweep.file,
+            sweep.rows()
+        )));
+    }
+    if every == 0 {
+        return Err(Error::Invalid("--every must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// Traces row `row` of `sweep` on `engine`, keeping every `every`-th sample (after
+/// [`check_trace`]).
+pub fn trace_row(sweep: &Sweep, engine: &Engine, row: u64, every: usize) -> Result<TraceRun> {
+    check_trace(sweep, row, every)?;
+    let net = sweep.network(row)?;
+    let (trace, metrics) = engine.trace(&net, every)?;
+    let tag = FileTag::new(sweep, row, row + 1, engine.maker());
+    let record = engine.run_record(&sweep.file, (row, row + 1)).line();
+    Ok(TraceRun {
+        trace,
+        metrics,
+        comments: [tag.trace_line(), record]
+            .iter()
+            .map(|l| l.trim_end().to_string())
+            .collect(),
+    })
 }

@@ -247,7 +247,7 @@ mod damaged_results {
         let engine = syncsweep::Engine::cpu(1).unwrap();
         let out = dir.join(name);
         let opts = RunOptions {
-            out: Some(out.clone()),
+            target: syncsweep::output::sink::Target::File(out.clone()),
             quiet: true,
             ..RunOptions::default()
         };
@@ -422,9 +422,12 @@ mod damaged_results {
         let dir = tempfile::tempdir().unwrap();
         let resume = |out: &Path| {
             let opts = RunOptions {
-                out: Some(out.to_path_buf()),
+                target: syncsweep::output::sink::Target::File(out.to_path_buf()),
                 quiet: true,
-                resume: true,
+                policy: syncsweep::output::sink::Policy {
+                    resume: true,
+                    ..Default::default()
+                },
                 ..RunOptions::default()
             };
             run_sweep(&sweep, &engine, &opts).unwrap_err().to_string()
@@ -460,7 +463,7 @@ mod damaged_results {
             &sweep,
             &engine,
             &RunOptions {
-                out: Some(dir.path().join("x.toml")),
+                target: syncsweep::output::sink::Target::File(dir.path().join("x.toml")),
                 quiet: true,
                 ..RunOptions::default()
             },

@@ -100,7 +100,7 @@ fn a_crn_sweep_pairs_tighter_than_it_compares_unpaired() {
         &sweep,
         &engine,
         &RunOptions {
-            out: Some(out.clone()),
+            target: syncsweep::output::sink::Target::File(out.clone()),
             quiet: true,
             ..RunOptions::default()
         },

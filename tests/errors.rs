@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 use syncsweep::error::Error;
+use syncsweep::output::error::{OutputError, Refusal};
 use syncsweep::output::merge::{merge, MergeOptions};
 use syncsweep::output::results::Table;
 use syncsweep::runner::Shard;
@@ -17,7 +18,7 @@ fn a_missing_results_file_is_an_io_error_that_names_it() {
             .err()
             .expect("no such file"),
     );
-    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    assert!(matches!(e, Error::Output(OutputError::Io { .. })), "{e:?}");
     assert!(
         e.to_string()
             .starts_with("cannot open /nonexistent/r.csv: "),
@@ -36,7 +37,17 @@ fn merge_refuses_to_overwrite_and_names_the_file() {
     std::fs::write(&out, "kept\n").unwrap();
     let e =
         Error::from(merge(std::slice::from_ref(&out), &out, MergeOptions::default()).unwrap_err());
-    assert!(matches!(e, Error::Refused(_)), "{e:?}");
+    // The refusal carries the file it refuses, not only words.
+    match &e {
+        Error::Output(OutputError::Refused(Refusal::Exists { path, resumable })) => {
+            assert_eq!(path, &out);
+            assert!(
+                !resumable,
+                "a merge's output is written whole, never resumed"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
     assert!(
         e.to_string().contains("already exists and is not empty"),
         "{e}"
@@ -57,7 +68,7 @@ fn a_file_that_is_not_a_syncsweep_output_is_a_results_error() {
         )
         .unwrap_err(),
     );
-    assert!(matches!(e, Error::Results(_)), "{e:?}");
+    assert!(matches!(e, Error::Output(OutputError::Results(_))), "{e:?}");
     assert!(e.to_string().contains("not a syncsweep output"), "{e}");
 }
 

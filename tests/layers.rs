@@ -1,9 +1,11 @@
 //! The library's folders are its layers, and imports go one way: a module may name only the
 //! layers below its own (`LAYERS`, bottom first, as in `src/lib.rs` and CONTRIBUTING.md), and
-//! no two modules import each other. This reads every `crate::` and `super::` path in the code
-//! of `core/src/` (the syncsweep-core crate: real, model, physics, cpu) and `src/` (which
-//! re-exports the first three at the same paths), comments aside, and fails on a path against
-//! that order.
+//! no file imports, through any chain of files, a file that imports it back. This reads every
+//! `crate::` and `super::` path in the code of `core/src/` (the syncsweep-core crate: real,
+//! model, physics, cpu) and `src/` (which re-exports the first three at the same paths),
+//! grouped imports (`use crate::{a::x, b::{y, z}}`) included and comments and strings left
+//! out, builds the graph of files, and fails on a path against the order or on a circle of
+//! files of any length.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -39,108 +41,306 @@ fn module_of(rel: &str) -> Vec<String> {
     parts
 }
 
-/// The crate paths that `text` (the file at module path `module`) names in code: `crate::a::b` as `[a, b]`, `super::x` resolved against `module`.
-fn paths_named(module: &[String], text: &str) -> Vec<(usize, Vec<String>)> {
-    let mut out = Vec::new();
-    for (ln, line) in text.lines().enumerate() {
-        let code = line.trim_start();
-        if code.starts_with("//") {
-            continue;
-        }
-        let code = code.split(" //").next().unwrap_or(code);
-        let bytes = code.as_bytes();
-        let mut i = 0;
-        while i < code.len() {
-            let rest = &code[i..];
-            let word_start =
-                i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
-            let (base, mut tail) = if word_start && rest.starts_with("crate::") {
-                (Vec::new(), &rest["crate::".len()..])
-            } else if word_start && rest.starts_with("super::") {
-                // `super` of a file `a/b.rs` (module a::b) is `a`; of `a/b/mod.rs` (a::b) too.
-                let mut up = 1;
-                let mut t = &rest["super::".len()..];
-                while let Some(s) = t.strip_prefix("super::") {
-                    up += 1;
-                    t = s;
-                }
-                let keep = module.len().saturating_sub(up);
-                (module[..keep].to_vec(), t)
-            } else {
-                i += rest.chars().next().map_or(1, char::len_utf8);
-                continue;
-            };
-            let mut path = base;
-            loop {
-                let n = tail
-                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-                    .unwrap_or(tail.len());
-                if n == 0 || !tail[..n].starts_with(|c: char| c.is_ascii_lowercase()) {
-                    break;
-                }
-                path.push(tail[..n].to_string());
-                match tail[n..].strip_prefix("::") {
-                    Some(t) => tail = t,
-                    None => break,
-                }
+/// `text` with its comments and the insides of its string literals blanked (line breaks
+/// kept, so that lines still count), so that a path in a comment or a message is not an
+/// import.
+fn code_only(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i..].starts_with(b"//") {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
             }
-            if !path.is_empty() {
-                out.push((ln + 1, path));
+        } else if b[i..].starts_with(b"/*") {
+            i += 2;
+            while i < b.len() && !b[i..].starts_with(b"*/") {
+                if b[i] == b'\n' {
+                    out.push('\n');
+                }
+                i += 1;
             }
-            i += "crate::".len();
+            i += 2;
+        } else if b[i] == b'"' {
+            i += 1;
+            while i < b.len() && b[i] != b'"' {
+                if b[i] == b'\\' {
+                    i += 1;
+                }
+                if b.get(i) == Some(&b'\n') {
+                    out.push('\n');
+                }
+                i += 1;
+            }
+            i += 1;
+            out.push_str("\"\"");
+        } else {
+            let c = text[i..].chars().next().expect("in bounds");
+            out.push(c);
+            i += c.len_utf8();
         }
     }
     out
 }
 
-/// Every import against the layer order, and every pair of modules (two levels deep:
-/// `engine::cpu`, `model::robot`, or a top-level file) that import each other; a module naming
-/// its own children (declaring and re-exporting them) does not count.
+/// Reads the path that starts at `s` (after `crate::` or `super::`): segments joined by `::`,
+/// a `{...}` group branching into several; returns every full path (`prefix` and the
+/// segments) and where the path ends.
+fn read_paths(s: &[u8], mut i: usize, prefix: Vec<String>, out: &mut Vec<Vec<String>>) -> usize {
+    let mut path = prefix;
+    loop {
+        while i < s.len() && s[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        if i < s.len() && s[i] == b'{' {
+            // A group: each item continues the path.
+            i += 1;
+            loop {
+                i = read_paths(s, i, path.clone(), out);
+                while i < s.len() && s[i].is_ascii_whitespace() {
+                    i += 1;
+                }
+                match s.get(i) {
+                    Some(b',') => i += 1,
+                    Some(b'}') => return i + 1,
+                    _ => return i,
+                }
+                while i < s.len() && s[i].is_ascii_whitespace() {
+                    i += 1;
+                }
+                if s.get(i) == Some(&b'}') {
+                    return i + 1;
+                }
+            }
+        }
+        let start = i;
+        while i < s.len() && (s[i].is_ascii_alphanumeric() || s[i] == b'_') {
+            i += 1;
+        }
+        let word = std::str::from_utf8(&s[start..i]).expect("ascii");
+        if word == "self" {
+            // `a::{self, b}`: the prefix itself.
+        } else if word.starts_with(|c: char| c.is_ascii_lowercase()) {
+            path.push(word.to_string());
+        }
+        // Past `as name`, a type, a function: the path names no deeper module.
+        if word.is_empty() || !word.starts_with(|c: char| c.is_ascii_lowercase() || c == '_') {
+            out.push(path);
+            return i;
+        }
+        if s[i..].starts_with(b"::") {
+            i += 2;
+        } else {
+            out.push(path);
+            return i;
+        }
+    }
+}
+
+/// The crate paths the code of the file at module path `module` names: `crate::a::b` as
+/// `[a, b]`, `super::x` resolved against `module`, groups expanded; each with its line.
+fn paths_named(module: &[String], text: &str) -> Vec<(usize, Vec<String>)> {
+    let code = code_only(text);
+    let s = code.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let mut line = 1;
+    while i < s.len() {
+        if s[i] == b'\n' {
+            line += 1;
+        }
+        let word_start = i == 0 || !(s[i - 1].is_ascii_alphanumeric() || s[i - 1] == b'_');
+        let base = if !word_start {
+            None
+        } else if s[i..].starts_with(b"crate::") {
+            Some((Vec::new(), i + "crate::".len()))
+        } else if s[i..].starts_with(b"super::") {
+            // `super` of a file `a/b.rs` (module a::b) is `a`; of `a/b/mod.rs` (a::b) too.
+            let mut up = 1;
+            let mut j = i + "super::".len();
+            while s[j..].starts_with(b"super::") {
+                up += 1;
+                j += "super::".len();
+            }
+            let keep = module.len().saturating_sub(up);
+            Some((module[..keep].to_vec(), j))
+        } else {
+            None
+        };
+        match base {
+            Some((prefix, at)) => {
+                let mut paths = Vec::new();
+                let end = read_paths(s, at, prefix, &mut paths);
+                out.extend(
+                    paths
+                        .into_iter()
+                        .filter(|p| !p.is_empty())
+                        .map(|p| (line, p)),
+                );
+                line += s[i..end].iter().filter(|&&c| c == b'\n').count();
+                i = end;
+            }
+            None => i += 1,
+        }
+    }
+    out
+}
+
+/// Every import against the layer order, and every circle of files: a file that imports,
+/// through a chain of one or more files, a file that imports it back. A path names the file
+/// of its deepest module; a module naming its own descendants (declaring and re-exporting
+/// them) is not an import of them.
 fn violations(files: &[(String, String)]) -> Vec<String> {
     let rank = |m: &str| LAYERS.iter().position(|l| *l == m);
     let modules: BTreeSet<Vec<String>> = files.iter().map(|(p, _)| module_of(p)).collect();
-    // The two-level node of a path: `engine::cpu` where that is a module, else its layer.
-    let node = |p: &[String]| -> String {
-        if p.len() >= 2 && modules.iter().any(|m| m.len() >= 2 && m[..2] == p[..2]) {
-            format!("{}::{}", p[0], p[1])
-        } else {
-            p[0].clone()
-        }
+    let file_of = |p: &[String]| -> Option<Vec<String>> {
+        (1..=p.len())
+            .rev()
+            .map(|n| p[..n].to_vec())
+            .find(|m| modules.contains(m))
     };
     let mut found = Vec::new();
-    let mut edges: BTreeMap<(String, String), String> = BTreeMap::new();
+    // Edges between files, with where each was first seen.
+    let mut edges: BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>> = BTreeMap::new();
     for (rel, text) in files {
         let module = module_of(rel);
-        let Some(own) = rank(&module[0]) else {
-            continue;
-        };
+        let own = rank(&module[0]);
         for (ln, path) in paths_named(&module, text) {
-            let Some(target) = rank(&path[0]) else {
+            if let (Some(own), Some(target)) = (own, rank(&path[0])) {
+                if path[0] != module[0] && target >= own {
+                    found.push(format!(
+                        "{rel}:{ln}: {} (layer {}) imports {} (layer {}): only layers below may be imported",
+                        module.join("::"),
+                        module[0],
+                        path.join("::"),
+                        path[0]
+                    ));
+                }
+            }
+            let Some(to) = file_of(&path) else {
                 continue;
             };
-            if path[0] != module[0] && target >= own {
-                found.push(format!(
-                    "{rel}:{ln}: {} (layer {}) imports {} (layer {}): only layers below may be imported",
-                    module.join("::"),
-                    module[0],
-                    path.join("::"),
-                    path[0]
-                ));
-            }
-            let (a, b) = (node(&module), node(&path));
-            if a != b && !b.starts_with(&format!("{a}::")) {
-                edges.entry((a, b)).or_insert_with(|| format!("{rel}:{ln}"));
+            if to != module && !to.starts_with(&module) {
+                edges
+                    .entry(module.clone())
+                    .or_default()
+                    .entry(to)
+                    .or_insert_with(|| format!("{rel}:{ln}"));
             }
         }
     }
-    for ((a, b), at) in &edges {
-        if a < b {
-            if let Some(back) = edges.get(&(b.clone(), a.clone())) {
-                found.push(format!("{a} and {b} import each other ({at}, {back})"));
-            }
-        }
+    for circle in circles(&edges) {
+        let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
+        let at: Vec<&str> = circle
+            .iter()
+            .zip(circle.iter().cycle().skip(1))
+            .map(|(a, b)| edges[a][b].as_str())
+            .collect();
+        found.push(format!(
+            "a circle of files: {} -> {} ({})",
+            names.join(" -> "),
+            names[0],
+            at.join(", ")
+        ));
     }
     found
+}
+
+/// The circles of the graph `edges`: for each group of files that reach each other
+/// (Tarjan's strongly connected components of more than one file), one circle through it.
+fn circles(edges: &BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>>) -> Vec<Vec<Vec<String>>> {
+    type Node = Vec<String>;
+    struct Tarjan<'a> {
+        edges: &'a BTreeMap<Node, BTreeMap<Node, String>>,
+        index: BTreeMap<Node, usize>,
+        low: BTreeMap<Node, usize>,
+        stack: Vec<Node>,
+        on_stack: BTreeSet<Node>,
+        groups: Vec<Vec<Node>>,
+    }
+    impl Tarjan<'_> {
+        fn visit(&mut self, v: &Node) {
+            let n = self.index.len();
+            self.index.insert(v.clone(), n);
+            self.low.insert(v.clone(), n);
+            self.stack.push(v.clone());
+            self.on_stack.insert(v.clone());
+            let next: Vec<Node> = self
+                .edges
+                .get(v)
+                .map(|m| m.keys().cloned().collect())
+                .unwrap_or_default();
+            for w in &next {
+                if !self.index.contains_key(w) {
+                    self.visit(w);
+                    let l = self.low[v].min(self.low[w]);
+                    self.low.insert(v.clone(), l);
+                } else if self.on_stack.contains(w) {
+                    let l = self.low[v].min(self.index[w]);
+                    self.low.insert(v.clone(), l);
+                }
+            }
+            if self.low[v] == self.index[v] {
+                let mut group = Vec::new();
+                while let Some(w) = self.stack.pop() {
+                    self.on_stack.remove(&w);
+                    let done = &w == v;
+                    group.push(w);
+                    if done {
+                        break;
+                    }
+                }
+                if group.len() > 1 {
+                    self.groups.push(group);
+                }
+            }
+        }
+    }
+    let mut t = Tarjan {
+        edges,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on_stack: BTreeSet::new(),
+        groups: Vec::new(),
+    };
+    for v in edges.keys() {
+        if !t.index.contains_key(v) {
+            t.visit(v);
+        }
+    }
+    // One circle through each group: a breadth-first path back to its first file.
+    t.groups
+        .iter()
+        .map(|group| {
+            let inside: BTreeSet<&Node> = group.iter().collect();
+            let start = group.iter().min().expect("not empty").clone();
+            let mut came: BTreeMap<Node, Node> = BTreeMap::new();
+            let mut queue = std::collections::VecDeque::from([start.clone()]);
+            let mut last = None;
+            while let Some(v) = queue.pop_front() {
+                for w in edges[&v].keys().filter(|w| inside.contains(w)) {
+                    if *w == start {
+                        last = Some(v.clone());
+                        queue.clear();
+                        break;
+                    }
+                    if !came.contains_key(w) {
+                        came.insert(w.clone(), v.clone());
+                        queue.push_back(w.clone());
+                    }
+                }
+            }
+            let mut path = vec![last.expect("a group holds a circle")];
+            while path.last() != Some(&start) {
+                let prev = came[path.last().expect("not empty")].clone();
+                path.push(prev);
+            }
+            path.reverse();
+            path
+        })
+        .collect()
 }
 
 fn sources(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
@@ -164,7 +364,7 @@ fn sources(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
 }
 
 #[test]
-fn imports_follow_the_layer_order() {
+fn imports_follow_the_layer_order_and_no_files_import_each_other() {
     let mut files = Vec::new();
     for crate_src in ["core/src", "src"] {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(crate_src);
@@ -188,7 +388,7 @@ fn imports_follow_the_layer_order() {
 }
 
 #[test]
-fn an_upward_import_and_a_cycle_are_caught() {
+fn an_upward_import_and_circles_of_any_length_are_caught() {
     let f = |p: &str, t: &str| (p.to_string(), t.to_string());
     let files = vec![
         f("model/robot/params.rs", "use crate::output::csv::write;\n"),
@@ -197,6 +397,30 @@ fn an_upward_import_and_a_cycle_are_caught() {
             "pub mod robot;\npub use robot::RobotParams; // children are fine\n",
         ),
         f("model/robot/mod.rs", "use super::Network;\n"),
+        // Three files in a circle, through a grouped import over two lines and a nested group.
+        f(
+            "output/plots/a.rs",
+            "use super::{\n    b::draw,\n    legend::{self, Entry},\n};\n",
+        ),
+        f("output/plots/b.rs", "fn f() { crate::output::plots::c::g(); }\n"),
+        f(
+            "output/plots/c.rs",
+            "// crate::runner::nothing, in a comment\nconst S: &str = \"crate::runner\";\nuse super::a::Fig;\n",
+        ),
+        f("output/plots/legend.rs", "use crate::output::plots::Area;\n"),
+        f("output/plots.rs", "mod a;\nmod b;\npub use a::Fig;\n"),
+        f("output/csv.rs", "use crate::model::robot::RobotParams;\n"),
+    ];
+    let found = violations(&files);
+    assert_eq!(found.len(), 2, "{found:#?}");
+    assert!(found[0].contains("model::robot::params (layer model) imports output::csv::write"));
+    assert_eq!(
+        found[1],
+        "a circle of files: output::plots::a -> output::plots::b -> output::plots::c -> \
+         output::plots::a (output/plots/a.rs:1, output/plots/b.rs:1, output/plots/c.rs:3)"
+    );
+    // Two files are a circle too.
+    let two = vec![
         f(
             "physics/control.rs",
             "use crate::physics::metrics::Status;\n",
@@ -205,29 +429,35 @@ fn an_upward_import_and_a_cycle_are_caught() {
             "physics/metrics.rs",
             "fn f() { crate::physics::control::g(); }\n",
         ),
-        f(
-            "physics/trace.rs",
-            "// crate::runner::nothing, in a comment\nuse super::metrics;\n",
-        ),
-        f("output/csv.rs", "use crate::model::robot::RobotParams;\n"),
     ];
-    let found = violations(&files);
-    assert_eq!(found.len(), 3, "{found:#?}");
-    assert!(found[0].contains("model::robot::params (layer model) imports output::csv::write"));
-    assert!(found[1].contains("model::robot and output::csv import each other"));
-    assert!(found[2].contains("physics::control and physics::metrics import each other"));
+    let found = violations(&two);
+    assert_eq!(
+        found,
+        vec![
+            "a circle of files: physics::control -> physics::metrics -> physics::control \
+              (physics/control.rs:1, physics/metrics.rs:1)"
+        ]
+    );
 }
 
 #[test]
-fn paths_resolve_super_and_skip_comments() {
+fn paths_resolve_super_read_groups_and_skip_comments() {
     let m = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
     let p = paths_named(
         &m("engine::cpu::fixed"),
-        "use super::data::{x, y};\n// crate::output\nlet a = crate::model::Pack::new(); // crate::runner\n",
+        "use super::data::{x, y};\n// crate::output\nlet a = crate::model::Pack::new(); // crate::runner\nuse crate::{sweep::Key, output::{csv, sink::Sink as S}};\n",
     );
     assert_eq!(
         p,
-        vec![(1, m("engine::cpu::data")), (3, m("model"))],
-        "`Pack` is a type, not a module"
+        vec![
+            (1, m("engine::cpu::data::x")),
+            (1, m("engine::cpu::data::y")),
+            (3, m("model")),
+            (4, m("sweep")),
+            (4, m("output::csv")),
+            (4, m("output::sink")),
+        ],
+        "`Pack` is a type; a lowercase item (a function) stays, and the graph takes the \
+         deepest module file of each path"
     );
 }

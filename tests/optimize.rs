@@ -258,9 +258,10 @@ fn baselines_and_a_budget_run_and_stay_within_it() {
             "{method}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        // Parquet through its sidecar, which goes; 100 evaluations per search at most:
-        // 5 generations of 6 candidates x 3 draws = 90.
-        assert!(out.exists() && !dir.path().join(format!("{method}.parquet.csv")).exists());
+        // Parquet, its journal gone once the search ends; 100 evaluations per search at
+        // most: 5 generations of 6 candidates x 3 draws = 90.
+        let journal = dir.path().join(format!("{method}.parquet.partial.rows"));
+        assert!(out.exists() && !journal.exists());
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains("evaluations=180 "), "{method}: {err}");
     }

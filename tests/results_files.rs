@@ -69,8 +69,8 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
     assert_eq!(&bytes[..4], b"PAR1");
     assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
     assert!(
-        !dir.path().join("t.parquet.partial.csv").exists(),
-        "the sidecar is gone"
+        !dir.path().join("t.parquet.partial.rows").exists(),
+        "the journal is gone"
     );
     let back = as_csv(&pq, dir.path());
     assert_eq!(
@@ -311,21 +311,4 @@ fn a_killed_parquet_run_resumes_to_the_uninterrupted_file() {
         before,
         "the file is left as it was"
     );
-}
-
-#[test]
-fn a_csv_sidecar_left_by_an_earlier_version_is_resumed_into_the_parquet_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let whole = dir.path().join("whole.csv");
-    assert!(run("sweeps/topology.toml", &whole, &[]).status.success());
-    let text = std::fs::read_to_string(&whole).unwrap();
-    // Identity, header, run record and the first rows, as a killed run of that version left them.
-    let cut: String = text.lines().take(3 + 5).map(|l| format!("{l}\n")).collect();
-    let out = dir.path().join("old.parquet");
-    let side = dir.path().join("old.parquet.partial.csv");
-    std::fs::write(&side, cut).unwrap();
-    let o = run("sweeps/topology.toml", &out, &["--resume"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.exists() && !side.exists());
-    assert_eq!(data_lines(&as_csv(&out, dir.path())), data_lines(&whole));
 }

@@ -159,7 +159,7 @@ fn a_sharded_crn_sweep_gives_the_rows_of_the_whole() {
     };
     let whole = dir.path().join("whole.csv");
     let opts = |out: &std::path::Path, shard| RunOptions {
-        out: Some(out.to_path_buf()),
+        target: syncsweep::output::sink::Target::File(out.to_path_buf()),
         shard,
         quiet: true,
         ..RunOptions::default()

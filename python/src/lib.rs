@@ -1,28 +1,25 @@
 //! `syncsweep._native`: the engine in-process for the Python package (`python/python/syncsweep`
-//! wraps it). Rows come back as Arrow record batches through the Arrow C data interface
-//! (`__arrow_c_array__`), built from the engine's typed values ([`syncsweep::output::batch`]),
-//! never through text. The GIL is released while an engine runs.
+//! wraps it). A thin binding: Python values become a sweep and options, the library runs them
+//! and decides everything a command decides (refusals, resume, provenance), and its typed rows
+//! come back as Arrow record batches ([`arrow`]). The GIL is released while an engine runs.
 
-use arrow_array::{
-    Array, ArrayRef, BooleanArray, DictionaryArray, Float64Array, Int32Array, Int64Array,
-    RecordBatch, StringArray, StructArray,
-};
-use arrow_buffer::NullBuffer;
-use arrow_schema::{DataType, Field, Schema};
+mod arrow;
+mod values;
+
+use arrow::{record_batch, ArrowBatch};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyCapsule, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use std::collections::HashMap;
+use pyo3::types::{PyDict, PyList};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use syncsweep::engine::EngineChoice;
-use syncsweep::output::batch::{ColumnData, RowBatch};
-use syncsweep::output::csv::FileTag;
+use syncsweep::output::error::OutputError;
 use syncsweep::output::schema::{column_type, ColumnType};
-use syncsweep::runner::{run_sweep_with, RunHooks, RunOptions, Shard};
-use syncsweep::sweep::{Sweep, Value};
+use syncsweep::output::sink::{Policy, Target};
+use syncsweep::runner::{run_sweep_with, RunOptions, Shard};
+use syncsweep::sweep::Sweep;
 use syncsweep::Error;
+use values::{py_value, toml_value};
 
 create_exception!(
     syncsweep,
@@ -43,227 +40,56 @@ create_exception!(
     "The engine asked for cannot run here (no GPU adapter, a tolerance below the GPU's f32 floor, threads)."
 );
 
-/// The library's error as the Python exception of its kind, with the CLI's message.
-fn py_err(e: Error) -> PyErr {
-    // The CLI's message, with the options spelt as this package's arguments.
+/// The library's error as the Python exception of its kind, with the CLI's message (its
+/// options spelt as this package's arguments).
+pub(crate) fn py_err(e: impl Into<Error>) -> PyErr {
+    let e = e.into();
     let msg = e
         .to_string()
         .replace("--resume", "resume=True")
         .replace("--force", "force=True")
         .replace("--allow-mixed", "allow_mixed=True")
         .replace("--shard", "shard")
+        .replace("--row", "row=")
+        .replace("--every", "every")
+        .replace("(-o)", "(out=)")
         .replace("--engine gpu", "engine=\"gpu\"");
     match e {
         Error::Spec(_) | Error::Coupling(_) | Error::Invalid(_) => SweepError::new_err(msg),
-        Error::Results(_) | Error::Refused(_) => ResultsError::new_err(msg),
-        Error::Io { .. } => PyOSError::new_err(msg),
+        // Arguments that do not go together.
+        Error::Output(
+            OutputError::ResumeWithoutFile | OutputError::ResumeAndForce | OutputError::NoInputs,
+        ) => SweepError::new_err(msg),
+        Error::Output(OutputError::Io { .. }) => PyOSError::new_err(msg),
+        Error::Output(_) => ResultsError::new_err(msg),
         Error::Gpu(_) | Error::Unavailable(_) => EngineError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
 }
 
-/// A record batch handed to Python by the Arrow PyCapsule interface: `pyarrow.record_batch(b)`
-/// takes it without copying.
-#[pyclass(module = "syncsweep._native", frozen)]
-struct ArrowBatch {
-    batch: RecordBatch,
-}
+/// A sweep as Python gives it: `(kind, payload)`, `kind` being `path` (a file), `toml` (the
+/// text of one) or `dict`.
+type Source<'py> = (String, Bound<'py, PyAny>);
 
-#[pymethods]
-impl ArrowBatch {
-    /// The Arrow C data interface: `(schema capsule, array capsule)`.
-    #[pyo3(signature = (requested_schema=None))]
-    fn __arrow_c_array__<'py>(
-        &self,
-        py: Python<'py>,
-        requested_schema: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
-        let _ = requested_schema; // the batch is given in its own schema
-        let data = StructArray::from(self.batch.clone()).to_data();
-        let array = arrow_array::ffi::FFI_ArrowArray::new(&data);
-        // A struct schema whose fields are the columns, with the table's metadata.
-        let schema = arrow_schema::ffi::FFI_ArrowSchema::try_from(self.batch.schema().as_ref())
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let s = PyCapsule::new_with_value(py, schema, c"arrow_schema")?;
-        let a = PyCapsule::new_with_value(py, array, c"arrow_array")?;
-        PyTuple::new(py, [s.into_any(), a.into_any()])
-    }
-
-    /// Rows.
-    #[getter]
-    fn num_rows(&self) -> usize {
-        self.batch.num_rows()
-    }
-}
-
-/// The Arrow type of a results column.
-fn arrow_type(ty: ColumnType) -> DataType {
-    match ty {
-        ColumnType::Int64 => DataType::Int64,
-        ColumnType::Float64 => DataType::Float64,
-        ColumnType::Bool => DataType::Boolean,
-        ColumnType::Name => {
-            DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8))
-        }
-        ColumnType::Text => DataType::Utf8,
-    }
-}
-
-fn nulls(valid: &[bool]) -> Option<NullBuffer> {
-    valid
-        .iter()
-        .any(|v| !v)
-        .then(|| NullBuffer::from(valid.to_vec()))
-}
-
-/// One typed column as an Arrow array; the values move into Arrow's buffers, not copied.
-fn arrow_column(ty: ColumnType, c: ColumnData) -> ArrayRef {
-    match c {
-        ColumnData::Int64 { values, valid } => {
-            Arc::new(Int64Array::new(values.into(), nulls(&valid)))
-        }
-        ColumnData::Float64 { values, valid } => {
-            Arc::new(Float64Array::new(values.into(), nulls(&valid)))
-        }
-        ColumnData::Bool { values, valid } => {
-            Arc::new(BooleanArray::new(values.as_slice().into(), nulls(&valid)))
-        }
-        ColumnData::Strings {
-            dict, keys, valid, ..
-        } => {
-            if ty == ColumnType::Name {
-                let k: Vec<i32> = keys.into_iter().map(|k| k as i32).collect();
-                let keys = Int32Array::new(k.into(), nulls(&valid));
-                let values = StringArray::from_iter_values(dict.iter());
-                Arc::new(
-                    DictionaryArray::try_new(keys, Arc::new(values))
-                        .expect("keys index the dictionary"),
-                )
-            } else {
-                Arc::new(StringArray::from_iter(
-                    keys.iter()
-                        .zip(&valid)
-                        .map(|(&k, &ok)| ok.then(|| dict[k as usize].as_str())),
-                ))
-            }
-        }
-    }
-}
-
-/// The Arrow schema of `batch`'s columns, with `metadata`.
-fn arrow_schema(batch: &RowBatch, metadata: &HashMap<String, String>) -> Arc<Schema> {
-    let fields: Vec<Field> = batch
-        .schema
-        .iter()
-        .map(|c| Field::new(&c.name, arrow_type(c.ty), true))
-        .collect();
-    Arc::new(Schema::new(fields).with_metadata(metadata.clone()))
-}
-
-/// `batch` as an Arrow record batch of `schema` (its values moved, not copied).
-fn record_batch(batch: RowBatch, schema: &Arc<Schema>) -> PyResult<ArrowBatch> {
-    let cols: Vec<ArrayRef> = batch
-        .schema
-        .iter()
-        .zip(batch.columns)
-        .map(|(c, d)| arrow_column(c.ty, d))
-        .collect();
-    let batch = RecordBatch::try_new(schema.clone(), cols)
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    Ok(ArrowBatch { batch })
-}
-
-/// The metadata of a results table: the identity line and the run records, under the keys
-/// the Parquet files use.
-fn metadata(comments: &[String]) -> HashMap<String, String> {
-    let tag = comments
-        .first()
-        .map(|l| l.trim_end().to_string())
-        .unwrap_or_default();
-    let runs: Vec<&str> = comments.iter().skip(1).map(|l| l.trim_end()).collect();
-    HashMap::from([
-        ("syncsweep.tag".to_string(), tag),
-        ("syncsweep.runs".to_string(), runs.join("\n")),
-    ])
-}
-
-/// A Python value of a sweep dict as TOML.
-fn toml_value(v: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
-    if v.is_instance_of::<PyBool>() {
-        return Ok(toml::Value::Boolean(v.extract()?));
-    }
-    if v.is_instance_of::<PyInt>() {
-        return Ok(toml::Value::Integer(v.extract().map_err(|_| {
-            SweepError::new_err(format!("{at}: an integer too large for a sweep file"))
-        })?));
-    }
-    if v.is_instance_of::<PyFloat>() {
-        return Ok(toml::Value::Float(v.extract()?));
-    }
-    // NumPy's and other integer types: whatever `operator.index` takes.
-    if v.hasattr("__index__")? {
-        if let Ok(i) = v.extract::<i64>() {
-            return Ok(toml::Value::Integer(i));
-        }
-    }
-    if let Ok(s) = v.cast::<PyString>() {
-        return Ok(toml::Value::String(s.extract()?));
-    }
-    if let Ok(d) = v.cast::<PyDict>() {
-        let mut t = toml::Table::new();
-        for (k, x) in d.iter() {
-            let k: String = k.extract().map_err(|_| {
-                SweepError::new_err(format!("{at}: keys of a sweep dict are strings"))
-            })?;
-            let here = if at.is_empty() {
-                k.clone()
-            } else {
-                format!("{at}.{k}")
-            };
-            t.insert(k, toml_value(&x, &here)?);
-        }
-        return Ok(toml::Value::Table(t));
-    }
-    if let Ok(items) = v.try_iter() {
-        if !v.is_instance_of::<PyString>() {
-            let mut a = Vec::new();
-            for (i, x) in items.enumerate() {
-                a.push(toml_value(&x?, &format!("{at}[{i}]"))?);
-            }
-            return Ok(toml::Value::Array(a));
-        }
-    }
-    Err(SweepError::new_err(format!(
-        "{at}: {} is not a sweep value; expected a number, a string, a bool, a list or a dict",
-        v.get_type().name()?
-    )))
-}
-
-/// Reads a sweep: `kind` is `path` (a file), `toml` (the text of one) or `dict`.
-fn load(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<Sweep> {
-    load_text(kind, sweep).map(|(s, _)| s)
-}
-
-/// [`load`], with the sweep's TOML text.
-fn load_text(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<(Sweep, String)> {
-    let (text, label) = match kind {
+/// Reads a sweep, and its TOML text.
+fn load((kind, sweep): &Source<'_>) -> PyResult<(Sweep, String)> {
+    let (text, label) = match kind.as_str() {
         "path" => {
             let p: PathBuf = sweep.extract()?;
             // The file's own error (a SweepError naming it) where it cannot be read.
-            let s = Sweep::from_file(&p).map_err(|e| py_err(e.into()))?;
+            let s = Sweep::from_file(&p).map_err(py_err)?;
             let text = std::fs::read_to_string(&p).map_err(|e| {
-                py_err(Error::Io {
-                    what: format!("{}: cannot read the sweep file", p.display()),
-                    source: e,
-                })
+                py_err(Error::io(
+                    format!("{}: cannot read the sweep file", p.display()),
+                    e,
+                ))
             })?;
             return Ok((s, text));
         }
         "toml" => (sweep.extract()?, "<toml string>".to_string()),
         "dict" => {
-            let table = match toml_value(sweep, "")? {
-                toml::Value::Table(t) => t,
-                _ => return Err(SweepError::new_err("a sweep dict must be a dict")),
+            let toml::Value::Table(table) = toml_value(sweep, "")? else {
+                return Err(SweepError::new_err("a sweep dict must be a dict"));
             };
             let text = toml::to_string(&table)
                 .map_err(|e| SweepError::new_err(format!("the sweep dict as TOML: {e}")))?;
@@ -275,10 +101,11 @@ fn load_text(kind: &str, sweep: &Bound<'_, PyAny>) -> PyResult<(Sweep, String)> 
             )))
         }
     };
-    let s = Sweep::from_toml_str(&text, &label).map_err(|e| py_err(e.into()))?;
+    let s = Sweep::from_toml_str(&text, &label).map_err(py_err)?;
     Ok((s, text))
 }
 
+/// The engine a name asks for.
 fn choice(engine: &str) -> PyResult<EngineChoice> {
     match engine {
         "auto" => Ok(EngineChoice::Auto),
@@ -290,218 +117,140 @@ fn choice(engine: &str) -> PyResult<EngineChoice> {
     }
 }
 
-/// Runs a sweep; returns the record batches (empty with `out`, whose file the caller reads),
-/// the line that says which engine and why, and the run's summary line.
-#[pyfunction]
-#[pyo3(signature = (kind, sweep, engine, adapter, threads, shard, out, resume, force, allow_mixed, progress))]
-#[allow(clippy::too_many_arguments)]
-fn run(
-    py: Python<'_>,
-    kind: &str,
-    sweep: &Bound<'_, PyAny>,
-    engine: &str,
-    adapter: Option<String>,
-    threads: usize,
-    shard: Option<String>,
-    out: Option<PathBuf>,
-    resume: bool,
-    force: bool,
-    allow_mixed: bool,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<(Vec<ArrowBatch>, String, String, bool)> {
-    let sweep = load(kind, sweep)?;
-    let shard = shard
-        .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
-        .transpose()
-        .map_err(py_err)?;
-    let choice = choice(engine)?;
-    if resume && force {
-        return Err(SweepError::new_err(
-            "resume=True and force=True contradict each other",
-        ));
-    }
-    if resume && out.is_none() {
-        return Err(SweepError::new_err(
-            "resume=True needs out= (the file to continue)",
-        ));
-    }
-    let collect = out.is_none();
-    let opts = RunOptions {
-        out,
-        shard,
-        resume,
-        quiet: true,
-        force,
-        allow_mixed,
-        started: Some(std::time::Instant::now()),
-    };
-    let outcome = py.detach(|| -> Result<_, Error> {
-        let (engine, why) =
-            syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
-        // One batch for the whole run: its string columns share one dictionary.
-        // One batch for the whole run, reserved at its size: its string columns share one
-        // dictionary, and a million rows cost one copy, not a copy per doubling.
-        let mut rows: Option<RowBatch> = None;
-        let todo = opts.shard.map_or(sweep.rows(), |s| {
-            let (a, b) = s.range(sweep.rows());
-            b - a
-        }) as usize;
-        let mut keep = |b: RowBatch| -> syncsweep::Result<()> {
-            match &mut rows {
-                None if b.len() == todo => rows = Some(b),
-                None => {
-                    let mut all = RowBatch::with_capacity(&b.schema, todo);
-                    all.append_rows(&b, 0..b.len());
-                    rows = Some(all);
-                }
-                Some(all) => all.append_rows(&b, 0..b.len()),
-            }
-            Ok(())
-        };
-        let mut stop: Option<PyErr> = None;
-        let mut tell = |done: u64, total: u64| -> bool {
-            Python::attach(|py| {
-                if let Err(e) = py.check_signals() {
-                    stop = Some(e);
-                    return false;
-                }
-                if let Some(f) = &progress {
-                    if let Err(e) = f.call1(py, (done, total)) {
-                        stop = Some(e);
-                        return false;
-                    }
-                }
-                true
-            })
-        };
-        let report = run_sweep_with(
-            &sweep,
-            &engine,
-            &opts,
-            RunHooks {
-                rows: if collect { Some(&mut keep) } else { None },
-                progress: Some(&mut tell),
-                no_stdout: true,
-            },
-        )?;
-        let (start, end) = opts
-            .shard
-            .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
-        let comments = vec![
-            FileTag::new(&sweep, start, end, engine.maker()).line(),
-            engine.run_record(&sweep.file, (start, end)).line(),
-        ];
-        Ok((
-            rows,
-            why,
-            report.summary_line(&engine),
-            report.interrupted,
-            stop,
-            comments,
-        ))
-    });
-    let (rows, why, summary, interrupted, stop, comments) = outcome.map_err(py_err)?;
-    if let Some(e) = stop {
-        if e.is_instance_of::<PyKeyboardInterrupt>(py) {
-            return Err(PyKeyboardInterrupt::new_err(if collect {
-                "interrupted: the rows of this call are lost (pass out= to keep finished rows)"
-            } else {
-                "interrupted: every finished row is written; run again with resume=True to continue"
-            }));
-        }
-        return Err(e);
-    }
-    if interrupted {
-        return Err(PyKeyboardInterrupt::new_err(
-            "interrupted: every finished row is written; run again with resume=True to continue",
-        ));
-    }
-    let rows =
-        rows.unwrap_or_else(|| RowBatch::new(&syncsweep::output::schema::sweep_schema(&sweep)));
-    let schema = arrow_schema(&rows, &metadata(&comments));
-    let batches = if collect {
-        vec![record_batch(rows, &schema)?]
-    } else {
-        Vec::new()
-    };
-    Ok((batches, why, summary, false))
+/// Which engine, where and on how many threads: `(engine, adapter, threads)`.
+type EngineArgs = (String, Option<String>, usize);
+
+/// The engine of `args` fitted to `sweep`, and the line that says which and why.
+fn engine_of(sweep: &Sweep, args: &EngineArgs) -> syncsweep::Result<(syncsweep::Engine, String)> {
+    let c = choice(&args.0).map_err(|e| Error::Invalid(e.to_string()))?;
+    syncsweep::runner::engine_for(sweep, c, args.1.as_deref(), args.2)
 }
 
-/// Runs a search (`syncsweep optimize`) into `out`; returns the engine line, each search's
-/// best as a dict, the summary line and, with `pin`, the pinned sweep file's text.
+/// The Ctrl-C a callback from the engine's thread saw, raised as the package says it.
+fn interrupted(py: Python<'_>, stop: PyErr, what: &str) -> PyErr {
+    if stop.is_instance_of::<PyKeyboardInterrupt>(py) {
+        PyKeyboardInterrupt::new_err(format!("interrupted: {what}"))
+    } else {
+        stop
+    }
+}
+
+/// Runs a sweep; returns its rows (empty with `out`, whose file the caller reads), the line
+/// that says which engine and why, and the run's summary line.
 #[pyfunction]
-#[pyo3(signature = (kind, sweep, out, engine, adapter, threads, resume, force, allow_mixed, validate, pin))]
-#[allow(clippy::too_many_arguments)]
-fn optimize<'py>(
-    py: Python<'py>,
-    kind: &str,
-    sweep: &Bound<'py, PyAny>,
-    out: PathBuf,
-    engine: &str,
-    adapter: Option<String>,
-    threads: usize,
-    resume: bool,
-    force: bool,
-    allow_mixed: bool,
-    validate: Option<usize>,
-    pin: bool,
-) -> PyResult<(String, Bound<'py, PyList>, String, Option<String>)> {
-    use syncsweep::optimize::{best_sweep_file, dimensions, OptimizeOptions};
-    let (sweep, text) = load_text(kind, sweep)?;
-    let choice = choice(engine)?;
-    if resume && force {
-        return Err(SweepError::new_err(
-            "resume=True and force=True contradict each other",
-        ));
-    }
-    if validate == Some(0) {
-        return Err(SweepError::new_err(
-            "validate=0: give at least one held-out draw",
-        ));
-    }
-    let opts = OptimizeOptions {
-        out,
-        resume,
-        force,
-        allow_mixed,
+#[pyo3(signature = (sweep, engine, shard, out, policy, progress))]
+fn run(
+    py: Python<'_>,
+    sweep: Source<'_>,
+    engine: EngineArgs,
+    shard: Option<String>,
+    out: Option<PathBuf>,
+    policy: (bool, bool, bool),
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(Vec<ArrowBatch>, String, String)> {
+    let (sweep, _) = load(&sweep)?;
+    let opts = RunOptions {
+        target: out.map_or(Target::Memory, Target::File),
+        shard: shard
+            .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+            .transpose()
+            .map_err(py_err)?,
+        policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
         quiet: true,
-        validate,
+        started: Some(std::time::Instant::now()),
     };
     let mut stop: Option<PyErr> = None;
-    let (why, report, summary, pinned) = py
-        .detach(|| -> Result<_, Error> {
-            let (engine, why) =
-                syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
-            // Ctrl-C stops the search after the generation in flight, as on the CLI.
-            let mut go_on = |_: u64, _: u64| {
-                Python::attach(|py| match py.check_signals() {
+    let outcome = py.detach(|| -> syncsweep::Result<_> {
+        let (engine, why) = engine_of(&sweep, &engine)?;
+        let mut tell = |done: u64, total: u64| -> bool {
+            Python::attach(|py| {
+                let told = match &progress {
+                    Some(f) => f.call1(py, (done, total)).map(|_| ()),
+                    None => Ok(()),
+                };
+                match py.check_signals().and(told) {
                     Ok(()) => true,
                     Err(e) => {
                         stop = Some(e);
                         false
                     }
-                })
+                }
+            })
+        };
+        let report = run_sweep_with(&sweep, &engine, &opts, Some(&mut tell))?;
+        Ok((report.summary_line(&engine), why, report))
+    });
+    let (summary, why, report) = outcome.map_err(py_err)?;
+    let kept = match opts.target {
+        Target::Memory => "the rows of this call are lost (pass out= to keep finished rows)",
+        _ => "every finished row is written; run again with resume=True to continue",
+    };
+    if let Some(e) = stop {
+        return Err(interrupted(py, e, kept));
+    }
+    if report.interrupted {
+        return Err(PyKeyboardInterrupt::new_err(format!("interrupted: {kept}")));
+    }
+    let batches = match report.table {
+        Some(rows) => vec![record_batch(rows, &report.comments)?],
+        None => Vec::new(),
+    };
+    Ok((batches, why, summary))
+}
+
+/// Runs a search (`syncsweep optimize`) into `out`; returns the engine line, each search's
+/// best as a dict and the summary line; with `best`, writes the pinned sweep file there.
+#[pyfunction]
+#[pyo3(signature = (sweep, out, engine, policy, validate, best))]
+fn optimize<'py>(
+    py: Python<'py>,
+    sweep: Source<'py>,
+    out: PathBuf,
+    engine: EngineArgs,
+    policy: (bool, bool, bool),
+    validate: Option<usize>,
+    best: Option<PathBuf>,
+) -> PyResult<(String, Bound<'py, PyList>, String)> {
+    use syncsweep::optimize::{check_outputs, write_best_file, OptimizeOptions};
+    let (sweep, text) = load(&sweep)?;
+    let opts = OptimizeOptions {
+        out,
+        policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
+        quiet: true,
+        validate,
+    };
+    check_outputs(&opts, best.as_deref()).map_err(py_err)?;
+    let mut stop: Option<PyErr> = None;
+    let (why, report, summary) = py
+        .detach(|| -> syncsweep::Result<_> {
+            let (engine, why) = engine_of(&sweep, &engine)?;
+            // Ctrl-C stops the search after the generation in flight, as on the CLI.
+            let mut go_on = |_: u64, _: u64| {
+                Python::attach(|py| py.check_signals())
+                    .map_err(|e| stop = Some(e))
+                    .is_ok()
             };
             let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut go_on)?;
-            let pinned = if pin {
-                Some(best_sweep_file(&sweep, &text, &report)?)
-            } else {
-                None
-            };
-            let summary = report.summary_line(&engine);
-            Ok((why, report, summary, pinned))
+            if let Some(path) = &best {
+                write_best_file(&sweep, &text, &report, path)?;
+            }
+            Ok((why, report.clone(), report.summary_line(&engine)))
         })
         .map_err(py_err)?;
     if let Some(e) = stop {
-        if e.is_instance_of::<PyKeyboardInterrupt>(py) {
-            return Err(PyKeyboardInterrupt::new_err(
-                "interrupted: every finished generation is written; run again with resume=True \
-                 to continue",
-            ));
-        }
-        return Err(e);
+        let kept = "every finished generation is written; run again with resume=True to continue";
+        return Err(interrupted(py, e, kept));
     }
-    let dims = dimensions(&sweep);
+    Ok((why, best_dicts(py, &sweep, &report)?, summary))
+}
+
+/// Each search's best candidate as a dict.
+fn best_dicts<'py>(
+    py: Python<'py>,
+    sweep: &Sweep,
+    report: &syncsweep::optimize::OptimizeReport,
+) -> PyResult<Bound<'py, PyList>> {
+    let dims = syncsweep::optimize::dimensions(sweep);
     let best = PyList::empty(py);
     for b in &report.best {
         let d = PyDict::new(py);
@@ -529,31 +278,21 @@ fn optimize<'py>(
         d.set_item("reference_feasible", b.reference.map(|v| v.1))?;
         best.append(d)?;
     }
-    Ok((why, best, summary, pinned))
+    Ok(best)
 }
 
-/// A results CSV as one record batch, its columns typed by their names.
+/// A results file's rows as one record batch, its columns typed by their names: a CSV, or the
+/// journal (`OUT.partial.rows`) of an interrupted Parquet run (the rows finished so far).
 #[pyfunction]
-fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
-    read_with(py, &path, syncsweep::output::results::read_csv_batch)
-}
-
-/// The rows so far of an interrupted Parquet run (its journal, `OUT.partial.rows`) as one
-/// record batch.
-#[pyfunction]
-fn read_journal(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
-    read_with(py, &path, syncsweep::output::results::read_journal_batch)
-}
-
-/// A reader of a file's rows as one batch, with its comment lines (identity, run records).
-type BatchReader = fn(&Path) -> syncsweep::output::error::Result<(RowBatch, Vec<String>)>;
-
-/// The file `path` read by `read` (the GIL released) as one record batch, its comment lines
-/// in the schema's metadata.
-fn read_with(py: Python<'_>, path: &Path, read: BatchReader) -> PyResult<ArrowBatch> {
-    let (batch, comments) = py.detach(|| read(path)).map_err(|e| py_err(e.into()))?;
-    let schema = arrow_schema(&batch, &metadata(&comments));
-    record_batch(batch, &schema)
+fn read_rows(py: Python<'_>, path: PathBuf) -> PyResult<ArrowBatch> {
+    use syncsweep::output::results::{read_csv_batch, read_journal_batch};
+    let journal = path.to_string_lossy().ends_with(".partial.rows");
+    let read = |p: &Path| match journal {
+        true => read_journal_batch(p),
+        false => read_csv_batch(p),
+    };
+    let (batch, comments) = py.detach(|| read(&path)).map_err(py_err)?;
+    record_batch(batch, &comments)
 }
 
 /// The type of each named column (`int64`, `float64`, `bool`, `dictionary`, `string`;
@@ -564,17 +303,6 @@ fn column_types(names: Vec<String>) -> Vec<&'static str> {
         .iter()
         .map(|n| column_type(n).unwrap_or(ColumnType::Text).name())
         .collect()
-}
-
-fn py_value<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        Value::Num(x) => x.into_pyobject(py)?.into_any(),
-        Value::Int(i) => i.into_pyobject(py)?.into_any(),
-        Value::Str(s) => s.into_pyobject(py)?.into_any(),
-        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
-        Value::Matrix(m) => m.clone().into_pyobject(py)?.into_any(),
-        Value::Unset => py.None().into_bound(py),
-    })
 }
 
 /// The key catalogue: one dict per key (`name`, `type`, `accepts`, `default`, `unit`, `doc`);
@@ -604,31 +332,19 @@ fn keys(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 /// The CPU's vector instructions and the GPU adapters wgpu finds, and what `auto` would pick.
 #[pyfunction]
 fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    use syncsweep::engine::cpu::Isa;
-    let (isa, available, adapters, why) = py.detach(|| {
-        let isa = Isa::best();
-        let available: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
-        let adapters = syncsweep::engine::gpu::list_adapters();
-        let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
-        let (_, why) =
-            syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
-        (isa, available, adapters, why)
-    });
-    let isa = isa.map_err(|e| py_err(e.into()))?;
+    let found = py
+        .detach(syncsweep::engine::Devices::probe)
+        .map_err(py_err)?;
     let d = PyDict::new(py);
     let cpu = PyDict::new(py);
-    cpu.set_item(
-        "threads",
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    )?;
-    cpu.set_item("vectors", isa.to_string())?;
-    cpu.set_item("lanes", isa.lanes())?;
+    cpu.set_item("threads", found.threads)?;
+    cpu.set_item("vectors", found.isa.to_string())?;
+    cpu.set_item("lanes", found.isa.lanes())?;
+    let available: Vec<String> = found.available.iter().map(|i| i.to_string()).collect();
     cpu.set_item("available", available)?;
     d.set_item("cpu", cpu)?;
     let gpus = PyList::empty(py);
-    for a in adapters {
+    for a in &found.adapters {
         let g = PyDict::new(py);
         g.set_item("name", &a.name)?;
         g.set_item("backend", &a.backend)?;
@@ -643,7 +359,7 @@ fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         gpus.append(g)?;
     }
     d.set_item("gpus", gpus)?;
-    d.set_item("auto", why)?;
+    d.set_item("auto", &found.auto)?;
     Ok(d)
 }
 
@@ -652,17 +368,15 @@ fn devices(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 #[pyfunction]
 #[pyo3(signature = (seed, adapter=None))]
 fn check(py: Python<'_>, seed: u64, adapter: Option<String>) -> PyResult<(bool, String)> {
-    let out = py.detach(|| -> Result<(bool, String), Error> {
+    let out = py.detach(|| -> syncsweep::Result<(bool, String)> {
         let engine = syncsweep::engine::gpu::GpuEngine::new(adapter.as_deref())
             .map_err(|e| Error::from(e).context("check"))?;
         let report = syncsweep::check::check(&engine, seed);
-        Ok((
-            report.passed(),
-            format!(
-                "check: adapter {}, seed {seed}\n{report}",
-                engine.adapter_summary()
-            ),
-        ))
+        let text = format!(
+            "check: adapter {}, seed {seed}\n{report}",
+            engine.adapter_summary()
+        );
+        Ok((report.passed(), text))
     });
     out.map_err(py_err)
 }
@@ -670,46 +384,25 @@ fn check(py: Python<'_>, seed: u64, adapter: Option<String>) -> PyResult<(bool, 
 /// The time series of row `row` of a sweep as one record batch (columns as `syncsweep
 /// trace` writes them), and the engine line.
 #[pyfunction]
-#[pyo3(signature = (kind, sweep, row, every, engine, adapter, threads))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (sweep, row, every, engine))]
 fn trace(
     py: Python<'_>,
-    kind: &str,
-    sweep: &Bound<'_, PyAny>,
+    sweep: Source<'_>,
     row: u64,
     every: usize,
-    engine: &str,
-    adapter: Option<String>,
-    threads: usize,
+    engine: EngineArgs,
 ) -> PyResult<(ArrowBatch, String)> {
-    let sweep = load(kind, sweep)?;
-    if row >= sweep.rows() {
-        return Err(SweepError::new_err(format!(
-            "row={row}: {} has rows 0..{}",
-            sweep.file,
-            sweep.rows()
-        )));
-    }
-    if every == 0 {
-        return Err(SweepError::new_err("every must be at least 1"));
-    }
-    let choice = choice(engine)?;
-    let out = py.detach(|| -> Result<_, Error> {
-        let net = sweep.network(row)?;
-        let (engine, why) =
-            syncsweep::runner::engine_for(&sweep, choice, adapter.as_deref(), threads)?;
-        let (trace, _) = engine.trace(&net, every)?;
+    let (sweep, _) = load(&sweep)?;
+    syncsweep::runner::check_trace(&sweep, row, every).map_err(py_err)?;
+    let out = py.detach(|| -> syncsweep::Result<_> {
+        let (engine, why) = engine_of(&sweep, &engine)?;
+        let run = syncsweep::runner::trace_row(&sweep, &engine, row, every)?;
         let single = engine.precision() == "f32";
-        let batch = syncsweep::output::batch::trace_batch(&trace, single);
-        let tag = FileTag::new(&sweep, row, row + 1, engine.maker())
-            .line()
-            .replacen("# syncsweep ", "# syncsweep trace ", 1);
-        let comments = vec![tag, engine.run_record(&sweep.file, (row, row + 1)).line()];
-        Ok((batch, comments, why))
+        let batch = syncsweep::output::batch::trace_batch(&run.trace, single);
+        Ok((batch, run.comments, why))
     });
     let (batch, comments, why) = out.map_err(py_err)?;
-    let schema = arrow_schema(&batch, &metadata(&comments));
-    Ok((record_batch(batch, &schema)?, why))
+    Ok((record_batch(batch, &comments)?, why))
 }
 
 /// `syncsweep compare`: the levels of `between` against each other in the results file
@@ -733,7 +426,34 @@ fn compare(
     };
     py.detach(|| compare(&path, &opts))
         .map(|c| c.json())
-        .map_err(|e| py_err(e.into()))
+        .map_err(py_err)
+}
+
+/// What a comment line says: its kind (`identity`, `trace` or `run`) and its fields, the
+/// numbers of `rows` and `threads` as integers and the ranges `a..b` as pairs; `None` for a
+/// line of no known kind.
+#[pyfunction]
+fn comment_fields<'py>(py: Python<'py>, line: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
+    use syncsweep::output::{comment, CommentKind};
+    let Some((kind, fields)) = comment(line) else {
+        return Ok(None);
+    };
+    let d = PyDict::new(py);
+    if kind == CommentKind::Trace {
+        d.set_item("trace", true)?;
+    }
+    for (k, v) in fields {
+        let range = v.split_once("..").and_then(|(a, b)| {
+            let n = |s: &str| s.parse::<u64>().ok();
+            Some((n(a)?, n(b)?))
+        });
+        match (k.as_str(), range, v.parse::<u64>()) {
+            ("rows" | "block", Some(r), _) => d.set_item(k, r)?,
+            ("rows" | "threads", None, Ok(n)) => d.set_item(k, n)?,
+            _ => d.set_item(k, v)?,
+        }
+    }
+    Ok(Some(d))
 }
 
 /// The native half of the `syncsweep` package.
@@ -746,8 +466,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("COMMIT", syncsweep::output::COMMIT)?;
     m.add_class::<ArrowBatch>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
-    m.add_function(wrap_pyfunction!(read_csv, m)?)?;
-    m.add_function(wrap_pyfunction!(read_journal, m)?)?;
+    m.add_function(wrap_pyfunction!(read_rows, m)?)?;
     m.add_function(wrap_pyfunction!(column_types, m)?)?;
     m.add_function(wrap_pyfunction!(keys, m)?)?;
     m.add_function(wrap_pyfunction!(devices, m)?)?;
@@ -755,5 +474,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(comment_fields, m)?)?;
     Ok(())
 }

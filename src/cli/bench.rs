@@ -226,10 +226,7 @@ fn write_bench_csv(p: &Path, rows: &[BenchRow]) -> Result<()> {
         s.push_str(&r.csv());
         s.push('\n');
     }
-    std::fs::write(p, s).map_err(|source| Error::Io {
-        what: format!("cannot write {}", p.display()),
-        source,
-    })?;
+    std::fs::write(p, s).map_err(|e| Error::io(format!("cannot write {}", p.display()), e))?;
     eprintln!("bench: wrote {}", p.display());
     Ok(())
 }

@@ -9,8 +9,11 @@ use std::process::ExitCode;
 use syncsweep::engine::{Engine, EngineChoice};
 use syncsweep::error::{Error, Result};
 use syncsweep::output::plots::{ColorScale, Spread};
-use syncsweep::output::trace::{Trace, TraceCsv};
-use syncsweep::runner::{install_interrupt_handler, run_sweep, RunOptions, Shard};
+use syncsweep::output::sink::{Policy, Target};
+use syncsweep::output::trace::{write_trace, Trace};
+use syncsweep::runner::{
+    check_trace, install_interrupt_handler, run_sweep, trace_row, RunOptions, Shard,
+};
 use syncsweep::sweep::Sweep;
 
 #[derive(Parser)]
@@ -335,12 +338,10 @@ fn run(a: RunArgs) -> Result<ExitCode> {
         &sweep,
         &engine,
         &RunOptions {
-            out: a.out,
+            target: Target::file_or_stdout(a.out),
             shard,
-            resume: a.resume,
+            policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
             quiet: a.quiet,
-            force: a.force,
-            allow_mixed: a.allow_mixed,
             started: Some(started),
         },
     )?;
@@ -355,48 +356,26 @@ fn run(a: RunArgs) -> Result<ExitCode> {
 }
 
 fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
-    use syncsweep::optimize::{best_lines, best_sweep_file, OptimizeOptions};
+    use syncsweep::optimize::{best_lines, check_outputs, write_best_file, OptimizeOptions};
     let sweep = load(&a.sweep)?;
-    if let Some(validate) = a.validate.filter(|&n| n == 0) {
-        return Err(Error::Invalid(format!(
-            "--validate {validate}: give at least one held-out draw"
-        )));
-    }
-    // Before the search, so that a refusal costs no simulation.
-    if a.best.as_deref() == Some(a.out.as_path()) {
-        return Err(Error::Invalid(
-            "--best names the evaluations file; give it a file of its own".into(),
-        ));
-    }
-    refuse_overwrite(a.best.as_deref(), a.force)?;
+    let opts = OptimizeOptions {
+        out: a.out.clone(),
+        policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
+        quiet: a.quiet,
+        validate: a.validate,
+    };
+    check_outputs(&opts, a.best.as_deref())?;
     let engine = engine(&a.engine, &sweep)?;
     install_interrupt_handler();
-    let report = syncsweep::optimize::optimize(
-        &sweep,
-        &engine,
-        &OptimizeOptions {
-            out: a.out.clone(),
-            resume: a.resume,
-            force: a.force,
-            allow_mixed: a.allow_mixed,
-            quiet: a.quiet,
-            validate: a.validate,
-        },
-    )?;
+    let report = syncsweep::optimize::optimize(&sweep, &engine, &opts)?;
     for line in best_lines(&sweep, &report) {
         eprintln!("{line}");
     }
     eprintln!("{}", report.summary_line(&engine));
     if let Some(path) = &a.best {
-        let text = std::fs::read_to_string(&a.sweep).map_err(|e| Error::Io {
-            what: format!("cannot read {}", a.sweep.display()),
-            source: e,
-        })?;
-        let pinned = best_sweep_file(&sweep, &text, &report)?;
-        std::fs::write(path, pinned).map_err(|e| Error::Io {
-            what: format!("cannot write {}", path.display()),
-            source: e,
-        })?;
+        let text = std::fs::read_to_string(&a.sweep)
+            .map_err(|e| Error::io(format!("cannot read {}", a.sweep.display()), e))?;
+        write_best_file(&sweep, &text, &report, path)?;
         eprintln!("best: {} pins the best candidates", path.display());
     }
     if report.interrupted {
@@ -411,8 +390,7 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
 
 fn trace(a: TraceArgs) -> Result<ExitCode> {
     let sweep = load(&a.sweep)?;
-    check_trace_args(&sweep, a.row, a.every)?;
-    let net = sweep.network(a.row)?;
+    check_trace(&sweep, a.row, a.every)?;
     let engine = engine(&a.engine, &sweep)?;
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
@@ -433,18 +411,18 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
             refuse_overwrite(Some(&f), a.force)?;
         }
     }
-    let (trace, m) = engine.trace(&net, a.every)?;
-    write_trace(&trace, &sweep, a.row, &engine, a.out.as_deref())?;
-
+    let run = trace_row(&sweep, &engine, a.row, a.every)?;
+    let single = engine.precision() == "f32";
+    write_trace(&run.trace, &run.comments, single, a.out.as_deref())?;
     eprintln!(
         "trace: row {}, {} samples, status {}, steps {}",
         a.row,
-        trace.points.len(),
-        m.status.name(),
-        m.steps
+        run.trace.points.len(),
+        run.metrics.status.name(),
+        run.metrics.steps
     );
     draw_trace(
-        &trace,
+        &run.trace,
         &figures,
         a.plot.as_deref(),
         a.gif.as_deref(),
@@ -453,61 +431,11 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check_trace_args(sweep: &Sweep, row: u64, every: usize) -> Result<()> {
-    if row >= sweep.rows() {
-        return Err(Error::Invalid(format!(
-            "--row {row}: {} has rows 0..{}",
-            sweep.file,
-            sweep.rows()
-        )));
-    }
-    if every == 0 {
-        return Err(Error::Invalid("--every must be at least 1".into()));
-    }
-    Ok(())
-}
-
+/// Refuses to overwrite `out` (where given) without `force`.
 fn refuse_overwrite(out: Option<&Path>, force: bool) -> Result<()> {
-    if let Some(p) = out {
-        if !force && p.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-            return Err(Error::Refused(format!(
-                "{} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
-                p.display()
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Writes the trace CSV of row `row` to `out` (stdout without it), after the same provenance
-/// lines a sweep's output starts with.
-fn write_trace(
-    trace: &Trace,
-    sweep: &Sweep,
-    row: u64,
-    engine: &Engine,
-    out: Option<&Path>,
-) -> Result<()> {
-    let tag = syncsweep::output::csv::FileTag::new(sweep, row, row + 1, engine.maker());
-    let prelude = format!(
-        "{}{}",
-        tag.line().replacen("# syncsweep ", "# syncsweep trace ", 1),
-        engine.run_record(&sweep.file, (row, row + 1)).line()
-    );
-    let single = engine.precision() == "f32";
     match out {
-        Some(p) => {
-            let f = std::fs::File::create(p).map_err(|source| Error::Io {
-                what: format!("cannot create {}", p.display()),
-                source,
-            })?;
-            trace
-                .write_csv(std::io::BufWriter::new(f), &prelude, single)
-                .map_err(|e| Error::Results(format!("writing {}: {e}", p.display())))
-        }
-        None => trace
-            .write_csv(std::io::stdout().lock(), &prelude, single)
-            .map_err(|e| Error::Results(format!("writing the trace: {e}"))),
+        Some(p) => Ok(syncsweep::output::sink::refuse_overwrite(p, force)?),
+        None => Ok(()),
     }
 }
 
@@ -576,30 +504,7 @@ fn keys() -> Result<ExitCode> {
 }
 
 fn devices() -> Result<ExitCode> {
-    use syncsweep::engine::cpu::Isa;
-    let isa = Isa::best()?;
-    let others: Vec<String> = Isa::available().iter().map(|i| i.to_string()).collect();
-    println!(
-        "cpu: {} threads; f64 vectors {isa} ({} networks per vector; available: {})",
-        rayon::current_num_threads(),
-        isa.lanes(),
-        others.join(", ")
-    );
-    let adapters = syncsweep::engine::gpu::list_adapters();
-    if adapters.is_empty() {
-        println!("gpu: no adapter found (install a Vulkan driver, e.g. Debian's mesa-vulkan-drivers for lavapipe); auto runs the CPU engine");
-    }
-    for a in &adapters {
-        let tag = if a.is_cpu {
-            " [CPU adapter: auto prefers the CPU engine]"
-        } else {
-            ""
-        };
-        println!("gpu: {a}{tag}");
-    }
-    let probe = syncsweep::engine::gpu::best_adapter(None).map_err(|e| e.to_string());
-    let (_, why) = syncsweep::engine::auto_choice(probe.as_ref().map_err(|e| e.as_str()), false);
-    println!("{why}");
+    print!("{}", syncsweep::engine::Devices::probe()?);
     Ok(ExitCode::SUCCESS)
 }
 

@@ -1,8 +1,10 @@
 //! Engines that step batches of networks: the f64 CPU reference and the f32 GPU engine.
 
+mod devices;
 pub mod error;
 pub mod gpu;
 
+pub use devices::Devices;
 pub use error::EngineError;
 pub use syncsweep_core::cpu;
 

@@ -22,7 +22,7 @@ pub use spec::OptimizeSpec;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::Network;
-use crate::output::csv::RowFormat;
+use crate::output::sink::{Policy, Rows};
 use crate::physics::metrics::{Metrics, Status, METRIC_COLUMNS};
 use crate::sweep::design::{derive_seed, scale};
 use crate::sweep::{Key, Sweep, Value, Values};
@@ -80,14 +80,12 @@ pub fn dimensions(sweep: &Sweep) -> Vec<Dimension> {
 /// What `syncsweep optimize` is asked besides the file.
 #[derive(Clone, Debug, Default)]
 pub struct OptimizeOptions {
-    /// The evaluations file (CSV, or Parquet through a CSV sidecar).
+    /// The evaluations file (CSV, or Parquet with its journal while the search runs).
     pub out: PathBuf,
-    /// Continue the search an earlier session left in `out`.
-    pub resume: bool,
-    /// Overwrite `out`.
-    pub force: bool,
-    /// Let `--resume` continue a file of another version, engine or precision.
-    pub allow_mixed: bool,
+    /// What may happen to `out` if it is there (`--resume` continues the search an earlier
+    /// session left in it, `--force` overwrites it, `--allow-mixed` lets a resumed file be of
+    /// another version, engine or precision).
+    pub policy: Policy,
     /// No progress lines.
     pub quiet: bool,
     /// Re-run each search's best candidate on this many draws it never saw.
@@ -314,16 +312,16 @@ pub fn optimize_with(
             best: None,
         })
         .collect();
-    let mut file = Evaluations::open(
-        sweep,
-        engine,
-        &plan.dims,
-        &opts.out,
-        (opts.resume, opts.force, opts.allow_mixed),
-    )?;
-    let format = RowFormat::new(sweep, engine.precision())
-        .varying(plan.plant_seed)
-        .with_extra(crate::output::schema::SEARCH_COLUMNS.len());
+    let mut file = engine.install(|| {
+        Evaluations::open(
+            sweep,
+            engine,
+            &plan.dims,
+            plan.plant_seed,
+            &opts.out,
+            opts.policy,
+        )
+    })?;
     let mut row: usize = 0;
     let mut generation: u64 = 0;
     let mut writing = false;
@@ -363,10 +361,16 @@ pub fn optimize_with(
                     file.begin(row)?;
                     writing = true;
                 }
-                let (ranks, lines, engine_s) =
-                    evaluate(&plan, &searches, engine, &format, row, generation, &asked)?;
+                let (ranks, done, engine_s) =
+                    evaluate(&plan, &searches, engine, (row, generation), &asked)?;
                 report.engine_s += engine_s;
-                file.write(&lines)?;
+                let rows = Rows {
+                    first: row as u64,
+                    params: &done.params,
+                    nets: &done.nets,
+                    metrics: &done.metrics,
+                };
+                engine.install(|| file.write(&rows))?;
                 report.evaluated += n_rows as u64;
                 ranks
             }
@@ -409,7 +413,7 @@ pub fn optimize_with(
     if !writing {
         file.begin(row)?;
     }
-    file.finish()?;
+    engine.install(|| file.finish(report.interrupted))?;
     report.generations = generation;
     report.best = searches.into_iter().filter_map(|s| s.best).collect();
     if let Some(n) = opts.validate {
@@ -437,19 +441,19 @@ fn replayed(
     for (s, xs) in asked {
         let mut ranks = Vec::new();
         for (c, u) in xs.iter().enumerate() {
-            // The search keys' cells this candidate writes.
-            let want: Vec<String> = plan
+            // The search keys' values this candidate writes.
+            let want: Vec<u64> = plan
                 .dims
                 .iter()
                 .zip(u)
-                .map(|(d, x)| Value::Num(d.value(*x)).to_string())
+                .map(|(d, x)| d.value(*x).to_bits())
                 .collect();
             let mut first = None;
             for j in 0..plan.spec.draws {
                 let r = it.next()?;
                 let same = (r.search, r.generation, r.candidate, r.draw)
                     == (*s as u64, generation, c as u64, j as u64)
-                    && r.keys == want;
+                    && r.keys.iter().map(|k| k.to_bits()).eq(want.iter().copied());
                 if !same {
                     return None;
                 }
@@ -470,18 +474,24 @@ fn replayed(
     Some(out)
 }
 
+/// A generation's rows: each one's parameter cells (the search columns after the
+/// parameters), network and metrics.
+struct Evaluated {
+    params: Vec<Vec<Value>>,
+    nets: Vec<Network>,
+    metrics: Vec<Metrics>,
+}
+
 /// One generation of every active search in one batch: the ranks of its candidates, its
-/// rows' lines (from row `row` on), and the seconds the engine took over them.
+/// rows, and the seconds the engine took over them.
 #[allow(clippy::type_complexity)]
 fn evaluate(
     plan: &Plan,
     searches: &[Search],
     engine: &Engine,
-    format: &RowFormat,
-    row: usize,
-    generation: u64,
+    (row, generation): (usize, u64),
     asked: &[(usize, Vec<Vec<f64>>)],
-) -> Result<(Vec<Vec<(Rank, Option<f64>)>>, String, f64)> {
+) -> Result<(Vec<Vec<(Rank, Option<f64>)>>, Evaluated, f64)> {
     let draws = plan.spec.draws;
     let mut jobs: Vec<(usize, usize, u64)> = Vec::new();
     for (k, (_, xs)) in asked.iter().enumerate() {
@@ -505,12 +515,11 @@ fn evaluate(
             Ok((v, net))
         })
         .collect::<Result<_>>()?;
-    let (vals, nets): (Vec<Vec<Value>>, Vec<Network>) = built.into_iter().unzip();
+    let (mut params, nets): (Vec<Vec<Value>>, Vec<Network>) = built.into_iter().unzip();
     let t0 = Instant::now();
     let metrics = engine.install(|| engine.run_batch(&nets))?;
     let engine_s = t0.elapsed().as_secs_f64();
     let mut ranks: Vec<Vec<(Rank, Option<f64>)>> = Vec::new();
-    let mut lines = String::new();
     let mut i = 0;
     for (s, xs) in asked {
         let mut rs = Vec::new();
@@ -518,9 +527,7 @@ fn evaluate(
             let rows: Vec<(Metrics, &Network)> =
                 (i..i + draws).map(|k| (metrics[k], &nets[k])).collect();
             let (rank, objective) = score(&plan.spec, &rows);
-            for j in 0..draws {
-                let (v, net) = (&vals[i + j], &nets[i + j]);
-                let mut cells = v.clone();
+            for (j, cells) in params[i..i + draws].iter_mut().enumerate() {
                 cells.extend([
                     Value::Int(*s as i64),
                     Value::Int(generation as i64),
@@ -530,20 +537,18 @@ fn evaluate(
                     Value::Num(rank.violation),
                     Value::Bool(rank.feasible),
                 ]);
-                format.line(
-                    (row + i + j) as u64,
-                    &cells,
-                    &metrics[i + j],
-                    net,
-                    &mut lines,
-                );
             }
             rs.push((rank, objective));
             i += draws;
         }
         ranks.push(rs);
     }
-    Ok((ranks, lines, engine_s))
+    let done = Evaluated {
+        params,
+        nets,
+        metrics,
+    };
+    Ok((ranks, done, engine_s))
 }
 
 /// The terminal line after a generation: evaluations, the best so far, the rate.
@@ -663,6 +668,38 @@ fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result
         }
     }
     Ok(())
+}
+
+/// Refuses, before a search runs (so that a refusal costs no simulation), what it would write
+/// over: `--validate 0`, a `--best` file that is the evaluations file, or one already there
+/// without `--force`. The evaluations file's own refusal is [`crate::output::sink::Sink::open`]'s.
+pub fn check_outputs(opts: &OptimizeOptions, best: Option<&std::path::Path>) -> Result<()> {
+    if opts.validate == Some(0) {
+        return Err(Error::Invalid(
+            "--validate 0: give at least one held-out draw".into(),
+        ));
+    }
+    if let Some(best) = best {
+        if best == opts.out {
+            return Err(Error::Invalid(
+                "--best names the evaluations file; give it a file of its own".into(),
+            ));
+        }
+        crate::output::sink::refuse_overwrite(best, opts.policy.force)?;
+    }
+    Ok(())
+}
+
+/// Writes [`best_sweep_file`] (of the search file `sweep`, whose text is `text`) to `path`.
+pub fn write_best_file(
+    sweep: &Sweep,
+    text: &str,
+    report: &OptimizeReport,
+    path: &std::path::Path,
+) -> Result<()> {
+    let pinned = best_sweep_file(sweep, text, report)?;
+    std::fs::write(path, pinned)
+        .map_err(|e| Error::io(format!("cannot write {}", path.display()), e))
 }
 
 /// The sweep file that `syncsweep run` reproduces the best candidates' rows with: `text` (the

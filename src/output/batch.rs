@@ -12,6 +12,7 @@ use super::schema::{Column, ColumnType};
 use crate::model::Network;
 use crate::physics::metrics::{Cell, Metrics, METRIC_COLUMNS};
 use crate::sweep::Value;
+use parquet::record::Field;
 use rustc_hash::FxHashMap;
 use std::fmt;
 
@@ -469,6 +470,39 @@ impl RowBatch {
         Ok(())
     }
 
+    /// Appends a row of a Parquet results file, its values in schema order; a value not of its
+    /// column's type is read as its CSV cell would be.
+    pub(crate) fn push_fields<'a>(
+        &mut self,
+        fields: impl IntoIterator<Item = &'a Field>,
+    ) -> Result<(), CellError> {
+        let mut n = 0;
+        for ((f, c), col) in fields.into_iter().zip(&mut self.columns).zip(&self.schema) {
+            match (f, &*c) {
+                (Field::Null, _) => c.push_null(),
+                (Field::Long(i), ColumnData::Int64 { .. }) => c.push_int(*i),
+                (Field::Double(x), ColumnData::Float64 { .. }) => c.push_float(Some(*x)),
+                (Field::Bool(b), ColumnData::Bool { .. }) => c.push_bool(*b),
+                (Field::Str(s), ColumnData::Strings { .. }) => c.push_str(s),
+                (other, _) => {
+                    let text = cell_text(other);
+                    c.push_text(&text).map_err(|expected| CellError {
+                        column: col.name.clone(),
+                        index: self.len,
+                        text,
+                        expected,
+                    })?;
+                }
+            }
+            n += 1;
+        }
+        for c in &mut self.columns[n..] {
+            c.push_null();
+        }
+        self.len += 1;
+        Ok(())
+    }
+
     /// Appends rows `range` of `from`, whose schema is this batch's.
     pub fn append_rows(&mut self, from: &RowBatch, range: std::ops::Range<usize>) {
         use rayon::prelude::*;
@@ -523,6 +557,25 @@ pub fn trace_batch(trace: &super::trace::Trace, single: bool) -> RowBatch {
         b.len += 1;
     }
     b
+}
+
+/// A Parquet value as the CSV writes it.
+pub(crate) fn cell_text(f: &Field) -> String {
+    match f {
+        Field::Null => String::new(),
+        Field::Bool(b) => b.to_string(),
+        Field::Long(i) => i.to_string(),
+        Field::Int(i) => i.to_string(),
+        Field::Double(x) => {
+            let mut s = String::new();
+            // The CSV's cell parsed as f64 (an f32 engine's cells are f32's shortest decimals,
+            // whose f64 prints the same).
+            super::csv::shortest(*x, false, &mut s);
+            s
+        }
+        Field::Str(s) => s.clone(),
+        other => other.to_string(),
+    }
 }
 
 /// `v` as its CSV cell reads back: for an `f32` engine, the `f64` of the shortest decimal of

@@ -8,12 +8,12 @@
 //! `# run` lines of `output::provenance`, one before the rows of each session. Without those
 //! lines a merged set of shards is byte for byte the file an unsharded run writes.
 
-use super::provenance::Maker;
+use super::provenance::{Maker, IDENTITY, TRACE_IDENTITY};
 use crate::model::{Network, Stepping};
 use crate::physics::metrics::{Cell, Metrics, Status, METRIC_COLUMNS};
 use crate::sweep::{Sweep, Value};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Whether `path` names a Parquet file (`.parquet` or `.pq`).
 pub fn is_parquet(path: &Path) -> bool {
@@ -21,14 +21,6 @@ pub fn is_parquet(path: &Path) -> bool {
         path.extension().and_then(|e| e.to_str()),
         Some("parquet") | Some("pq")
     )
-}
-
-/// The CSV that `merge` and `syncsweep optimize` write a Parquet output `out` through (and
-/// that earlier versions streamed a Parquet run's rows to).
-pub fn sidecar(out: &Path) -> PathBuf {
-    let mut s = out.as_os_str().to_owned();
-    s.push(".partial.csv");
-    PathBuf::from(s)
 }
 
 /// What the first comment line of a results file says: which rows of which sweep it holds
@@ -81,32 +73,31 @@ impl FileTag {
             )
     }
 
-    /// The identity `line` of a file that `--resume` would continue, checked against this
-    /// run's tag: the same rows of the same sweep (`what`: what the file must be, for the
-    /// message), and the same maker unless `allow_mixed`. Returns the file's tag.
+    /// The identity `line` of the file `path` that `--resume` would continue, checked against
+    /// this run's tag: the same rows of the same sweep (the file holding `contents`), and the
+    /// same maker unless `allow_mixed`. Returns the file's tag.
     pub(crate) fn resumable(
         &self,
         line: &str,
-        label: &str,
-        what: &str,
+        path: &Path,
+        contents: super::error::Contents,
         allow_mixed: bool,
-    ) -> Result<FileTag, super::OutputError> {
-        use super::OutputError::Refused;
+    ) -> Result<FileTag, super::error::Refusal> {
+        use super::error::Refusal;
         let Some(found) = FileTag::parse(line).filter(|f| f.same_rows(self)) else {
-            return Err(Refused(format!(
-                "--resume: {label} is not {what} (its identity line is {:?}, expected {:?})",
-                line.trim_end(),
-                self.line().trim_end()
-            )));
+            return Err(Refusal::NotThis {
+                path: path.to_path_buf(),
+                contents,
+                found: line.trim_end().to_string(),
+                expected: self.line().trim_end().to_string(),
+            });
         };
         let d = found.maker.differences(&self.maker);
         if !d.is_empty() && !allow_mixed {
-            return Err(Refused(format!(
-                "--resume: {label} was made by another {} than this run; its rows and this run's \
-                 would mix. Run into a new file, or pass --allow-mixed to continue it anyway (the \
-                 file then records the mix)",
-                super::provenance::describe_differences(&d)
-            )));
+            return Err(Refusal::OtherMaker {
+                path: path.to_path_buf(),
+                differences: super::provenance::describe_differences(&d),
+            });
         }
         Ok(found)
     }
@@ -153,60 +144,55 @@ impl FileTag {
         s
     }
 
-    /// Parses a comment line.
+    /// The comment line of a trace of this tag's row (`# syncsweep trace ...`), with its
+    /// newline: a trace is not a sweep's results, and says so.
+    pub fn trace_line(&self) -> String {
+        self.line().replacen(IDENTITY, TRACE_IDENTITY, 1)
+    }
+
+    /// Parses a comment line (an identity line, or a trace's).
     pub fn parse(line: &str) -> Option<FileTag> {
-        let rest = line.trim_end().strip_prefix("# syncsweep ")?;
-        let mut name = None;
-        let mut hash = None;
-        let mut total = None;
-        let mut block = None;
+        use super::provenance::{comment, CommentKind};
+        let (kind, fields) = comment(line)?;
+        if kind == CommentKind::Run {
+            return None;
+        }
         let unknown = || "unknown".to_string();
-        let mut maker = Maker {
-            version: unknown(),
-            commit: unknown(),
-            engine: unknown(),
-            precision: unknown(),
+        let mut tag = FileTag {
+            name: String::new(),
+            hash: String::new(),
+            total: 0,
+            start: 0,
+            end: 0,
+            maker: Maker {
+                version: unknown(),
+                commit: unknown(),
+                engine: unknown(),
+                precision: unknown(),
+            },
+            mixed: None,
         };
-        let mut mixed = None;
-        for field in rest.split(' ') {
-            let (k, v) = field.split_once('=')?;
-            match k {
-                "sweep" => name = Some(v.to_string()),
-                "sha256" => hash = Some(v.to_string()),
-                "rows" => total = v.parse().ok(),
+        let (mut name, mut hash, mut total, mut block) = (false, false, false, false);
+        for (k, v) in fields {
+            match k.as_str() {
+                "sweep" => (tag.name, name) = (v, true),
+                "sha256" => (tag.hash, hash) = (v, true),
+                "rows" => (tag.total, total) = (v.parse().ok()?, true),
                 "block" => {
                     let (a, b) = v.split_once("..")?;
-                    block = Some((a.parse().ok()?, b.parse().ok()?));
+                    (tag.start, tag.end) = (a.parse().ok()?, b.parse().ok()?);
+                    block = true;
                 }
-                "version" => maker.version = v.to_string(),
-                "commit" => maker.commit = v.to_string(),
-                "engine" => maker.engine = v.to_string(),
-                "precision" => maker.precision = v.to_string(),
-                "mixed" => mixed = Some(v.to_string()),
+                "version" => tag.maker.version = v,
+                "commit" => tag.maker.commit = v,
+                "engine" => tag.maker.engine = v,
+                "precision" => tag.maker.precision = v,
+                "mixed" => tag.mixed = Some(v),
                 _ => {}
             }
         }
-        let (start, end) = block?;
-        Some(FileTag {
-            name: name?,
-            hash: hash?,
-            total: total?,
-            start,
-            end,
-            maker,
-            mixed,
-        })
+        (name && hash && total && block).then_some(tag)
     }
-}
-
-/// The header line, with its newline.
-pub(crate) fn header_line(sweep: &Sweep) -> String {
-    let mut cols = vec!["row".to_string()];
-    cols.extend(sweep.columns());
-    cols.extend(METRIC_COLUMNS.iter().map(|c| c.name.to_string()));
-    let mut w = csv::WriterBuilder::new().from_writer(Vec::new());
-    w.write_record(&cols).expect("in memory");
-    String::from_utf8(w.into_inner().expect("in memory")).expect("utf8")
 }
 
 /// One CSV cell, quoted where it must be (a matrix holds commas).
@@ -269,6 +255,11 @@ impl RowFormat {
     pub(crate) fn varying(mut self, index: usize) -> Self {
         self.fixed[index] = None;
         self
+    }
+
+    /// Whether the metrics were computed in `f32`.
+    pub(crate) fn single(&self) -> bool {
+        self.f32_metrics
     }
 
     /// The same format, with `n` more columns after the parameters, written per row.
@@ -402,6 +393,12 @@ impl StatusCounts {
             Status::Diverged => self.diverged += 1,
             Status::Singular => self.singular += 1,
         }
+    }
+    /// Adds the counts of `other`.
+    pub fn add_counts(&mut self, other: &StatusCounts) {
+        self.ok += other.ok;
+        self.diverged += other.diverged;
+        self.singular += other.singular;
     }
     /// All rows.
     pub fn total(&self) -> u64 {

@@ -230,7 +230,7 @@ pub(crate) fn check_results_file(path: &Path) -> Result<(), OutputError> {
         ));
     }
     let text = String::from_utf8_lossy(&head);
-    if text.starts_with("# syncsweep trace ") {
+    if text.starts_with(super::provenance::TRACE_IDENTITY) {
         return Err(damaged(path, Damage::Trace));
     }
     // A sweep file under another name: its first line that is neither blank nor a comment

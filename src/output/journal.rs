@@ -17,8 +17,8 @@
 //!   cell, nulls included (int64 and float64 in 8 bytes, bool in 1; strings as the distinct
 //!   ones, a u32 count and each a u32 length and its UTF-8, then a u32 index per cell).
 //!
-//! The first line and the `S`, `T` and `C` frames are written to a temporary file renamed
-//! onto the journal's name, so a journal always has them whole. A frame cut short (a kill
+//! The first line and the `S` and `T` frames are written to a temporary file renamed onto the
+//! journal's name, so a journal always has its columns and identity whole. A frame cut short (a kill
 //! during its write) is left out on reading, and `--resume` cuts the file back to the frames
 //! before it.
 
@@ -57,8 +57,8 @@ pub(crate) struct JournalWriter {
 
 impl JournalWriter {
     /// Starts the journal `path` of rows of columns `schema`, made by the run whose identity
-    /// line is `tag` and run record `record`.
-    pub fn create(path: &Path, schema: &[Column], tag: &str, record: &str) -> Result<Self> {
+    /// line is `tag` (its run record follows, [`JournalWriter::record`]).
+    pub fn create(path: &Path, schema: &[Column], tag: &str) -> Result<Self> {
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let tmp = PathBuf::from(tmp);
@@ -75,7 +75,6 @@ impl JournalWriter {
             .collect();
         j.frame(b'S', |b| b.extend_from_slice(cols.as_bytes()));
         j.frame(b'T', |b| b.extend_from_slice(tag.trim_end().as_bytes()));
-        j.frame(b'C', |b| b.extend_from_slice(record.trim_end().as_bytes()));
         j.flush()?;
         std::fs::rename(&tmp, path).map_err(io(format!(
             "renaming {} onto {}",
@@ -237,6 +236,51 @@ pub(crate) struct JournalHead {
     pub rows: u64,
     /// Bytes of its whole frames: where a cut-short frame (if any) starts.
     pub whole_len: u64,
+    /// Each whole frame: its kind, where it starts and the rows it holds.
+    pub frames: Vec<(u8, u64, u64)>,
+}
+
+/// Where a journal is cut back to keep its first rows ([`JournalHead::cut`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Cut {
+    /// Bytes kept.
+    pub offset: u64,
+    /// Rows in the frames kept (the rows after them, up to those to keep, are written again).
+    pub rows_before: u64,
+    /// Identity lines kept.
+    pub tags: usize,
+    /// Run records kept.
+    pub records: usize,
+}
+
+impl JournalHead {
+    /// Where to cut the journal to keep its first `keep` rows: before the first frame of rows
+    /// that goes past them.
+    pub fn cut(&self, keep: u64) -> Cut {
+        let (mut rows, mut tags, mut records) = (0, 0, 0);
+        for &(kind, start, n) in &self.frames {
+            match kind {
+                b'R' if rows + n > keep => {
+                    return Cut {
+                        offset: start,
+                        rows_before: rows,
+                        tags,
+                        records,
+                    }
+                }
+                b'R' => rows += n,
+                b'T' => tags += 1,
+                b'C' => records += 1,
+                _ => {}
+            }
+        }
+        Cut {
+            offset: self.whole_len,
+            rows_before: rows,
+            tags,
+            records,
+        }
+    }
 }
 
 /// Reads the journal `path`, handing each frame of rows to `on_rows` in order (or, without
@@ -273,6 +317,7 @@ pub(crate) fn read_journal(
         records: Vec::new(),
         rows: 0,
         whole_len: MAGIC.len() as u64,
+        frames: Vec::new(),
     };
     let mut payload = Vec::new();
     loop {
@@ -295,6 +340,7 @@ pub(crate) fn read_journal(
                 .map_err(|_| damaged(format!("the frame at byte {at} is not text")))
         };
         let first = at == MAGIC.len() as u64;
+        let rows_before = head.rows;
         match lead[0] {
             b'S' if first => {
                 head.schema = parse_schema(&text()?)
@@ -320,6 +366,7 @@ pub(crate) fn read_journal(
             },
             k => return Err(damaged(format!("a frame of unknown kind {k} at byte {at}"))),
         }
+        head.frames.push((lead[0], at, head.rows - rows_before));
         head.whole_len += lead.len() as u64 + len;
     }
     if head.schema.is_empty() || head.tags.is_empty() {
@@ -510,7 +557,8 @@ mod tests {
     fn rows_read_back_as_written_and_a_frame_cut_short_is_left_out() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("r.parquet.partial.rows");
-        let mut j = JournalWriter::create(&path, &schema(), "# tag a\n", "# run 1\n").unwrap();
+        let mut j = JournalWriter::create(&path, &schema(), "# tag a\n").unwrap();
+        j.record("# run 1\n").unwrap();
         let (a, b) = (rows(0, 7), rows(7, 1));
         j.rows(&a).unwrap();
         j.rows(&b).unwrap();
@@ -556,10 +604,53 @@ mod tests {
     }
 
     #[test]
+    fn a_cut_keeps_the_frames_before_the_rows_it_drops() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.parquet.partial.rows");
+        let mut j = JournalWriter::create(&path, &schema(), "# tag a").unwrap();
+        j.record("# run 1").unwrap();
+        j.rows(&rows(0, 4)).unwrap();
+        let after_first = std::fs::metadata(&path).unwrap().len();
+        j.rows(&rows(4, 4)).unwrap();
+        j.record("# run 2").unwrap();
+        j.rows(&rows(8, 4)).unwrap();
+        drop(j);
+        let head = read_journal(&path, None).unwrap();
+        // Inside the second frame: cut before it, its first rows to be written again.
+        let cut = head.cut(6);
+        assert_eq!(
+            cut,
+            Cut {
+                offset: after_first,
+                rows_before: 4,
+                tags: 1,
+                records: 1
+            }
+        );
+        // At a frame's end: the records before the next frame stay.
+        let cut = head.cut(8);
+        assert_eq!((cut.rows_before, cut.records), (8, 2));
+        // Everything: the whole journal.
+        assert_eq!(head.cut(12).offset, head.whole_len);
+        // Nothing: up to the first frame of rows (columns, identity, record).
+        let first_rows = head.frames[3];
+        assert_eq!(first_rows.0, b'R');
+        assert_eq!(
+            head.cut(0),
+            Cut {
+                offset: first_rows.1,
+                rows_before: 0,
+                tags: 1,
+                records: 1
+            }
+        );
+    }
+
+    #[test]
     fn a_journal_has_its_header_whole_and_one_frame_of_columns() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("h.parquet.partial.rows");
-        let mut j = JournalWriter::create(&path, &schema(), "# tag", "# run").unwrap();
+        let mut j = JournalWriter::create(&path, &schema(), "# tag").unwrap();
         assert!(!dir.path().join("h.parquet.partial.rows.tmp").exists());
         j.rows(&rows(0, 2)).unwrap();
         j.frame(b'S', |b| b.extend_from_slice(b"row\tfloat64\n"));

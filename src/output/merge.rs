@@ -1,11 +1,15 @@
 //! Joining shard outputs back into one file in row order.
 
-use super::csv::FileTag;
+use super::batch::ColumnData;
+use super::csv::{is_parquet, FileTag};
 use super::damage::{check_results_file, damaged, Damage};
-use super::error::{IoContext, OutputError, Result};
+use super::error::{Contents, IoContext, OutputError, Refusal, Result};
 use super::provenance::describe_differences;
+use super::results::{ParquetBatches, ParquetRows};
+use super::schema::header_schema;
+use super::sink::{refuse_overwrite, Durability, Layout, Policy, Sink, Target};
 use std::fs::File;
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 /// How `merge` may bend its rules.
@@ -35,81 +39,78 @@ fn ranges(rows: &[(u64, u64)]) -> String {
 /// `allow_gaps`, and an existing output unless `force`. Run records (`# run` lines) are kept
 /// before the rows they made. Returns the number of rows written.
 ///
-/// Inputs and output may be CSV or Parquet (by extension): Parquet inputs are read through a
-/// temporary CSV beside the output, a Parquet output is merged into its CSV sidecar and then
-/// converted.
+/// Inputs and output may be CSV or Parquet (by extension), in any mix: rows go from each
+/// input to the output through [`super::sink`], as CSV lines where both are CSV and typed
+/// otherwise, never through a temporary file of the other format. The output is written
+/// under a temporary name and renamed onto its own once whole.
 pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
-    use super::results::{csv_to_parquet, is_parquet, parquet_to_csv, sidecar};
-    if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(OutputError::Refused(format!(
-            "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
-            out.display()
-        )));
+    if inputs.is_empty() {
+        return Err(OutputError::NoInputs);
     }
-    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let mut csv_inputs = Vec::new();
-    let cleanup = |temps: &[(PathBuf, PathBuf)]| {
-        for (t, _) in temps {
-            let _ = std::fs::remove_file(t);
-        }
+    // Before reading the inputs, so that a refusal costs nothing.
+    refuse_overwrite(out, opts.force)?;
+    let mut parts = inputs.iter().map(read_part).collect::<Result<Vec<_>>>()?;
+    check_same_sweep(&parts)?;
+    let mixed = mixed_makers(&parts, opts.allow_mixed)?;
+    let base = &parts[0];
+    let tag = FileTag {
+        start: 0,
+        end: base.tag.total,
+        mixed: (!mixed.is_empty()).then(|| mixed.join(",")),
+        ..base.tag.clone()
     };
-    for (k, p) in inputs.iter().enumerate() {
-        if is_parquet(p) {
-            let mut t = out.as_os_str().to_owned();
-            t.push(format!(".input{k}.partial.csv"));
-            let t = PathBuf::from(t);
-            if let Err(e) = parquet_to_csv(p, &t) {
-                temps.push((t, p.clone()));
-                cleanup(&temps);
-                return Err(e.context("merge"));
-            }
-            temps.push((t.clone(), p.clone()));
-            csv_inputs.push(t);
-        } else {
-            csv_inputs.push(p.clone());
+    let layout = Layout::of_rows(
+        Contents::Rows,
+        tag.clone(),
+        header_schema(&base.header),
+        Durability::Whole,
+    );
+    parts.sort_by_key(|p| (p.first_row.unwrap_or(p.tag.start), p.tag.start));
+    let policy = Policy {
+        force: true,
+        ..Policy::default()
+    };
+    let mut sink = Sink::open(Target::File(out.to_path_buf()), layout, policy)?;
+    sink.begin(0, None)?;
+    let mut rows = Rows::default();
+    for p in &parts {
+        match p.format {
+            Format::Csv => copy_csv(p, &mut sink, &mut rows, opts.allow_gaps)?,
+            Format::Parquet => copy_parquet(p, &mut sink, &mut rows, opts.allow_gaps)?,
         }
     }
-    let target = if is_parquet(out) {
-        sidecar(out)
-    } else {
-        out.to_path_buf()
-    };
-    let result = merge_csv(
-        &csv_inputs,
-        &target,
-        MergeOptions {
-            force: true,
-            ..opts
-        },
-    )
-    .and_then(|n| {
-        if is_parquet(out) {
-            csv_to_parquet(&target, out)?;
-            std::fs::remove_file(&target).io(|| format!("merge: {}", target.display()))?;
+    let total = tag.total;
+    if rows.expect < total && !opts.allow_gaps {
+        return Err(Refusal::RowsMissing {
+            from: rows.expect,
+            to: total,
+            before: None,
         }
-        Ok(n)
-    });
-    cleanup(&temps);
-    // Errors name the files the user gave.
-    result.map_err(|e| {
-        e.map_text(|mut m| {
-            for (t, p) in &temps {
-                m = m.replace(&t.display().to_string(), &p.display().to_string());
-            }
-            m
-        })
-    })
+        .into());
+    }
+    // The first line says which rows the output holds, known now.
+    sink.retag(&identity_line(&tag, &rows.held));
+    sink.finish()?;
+    Ok(rows.written)
+}
+
+/// How an input is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Csv,
+    Parquet,
 }
 
 /// One input, as its first lines describe it.
 struct Part {
     path: PathBuf,
+    format: Format,
     tag: FileTag,
-    header: String,
+    header: Vec<String>,
     first_row: Option<u64>,
 }
 
-/// The rows copied into the body so far.
+/// The rows copied so far.
 #[derive(Default)]
 struct Rows {
     /// The row the next one must be (one past the last copied).
@@ -120,62 +121,30 @@ struct Rows {
     held: Vec<(u64, u64)>,
 }
 
-/// Undoes a merge that failed part-way: removes its temporary files and passes the error on.
-type Discard<'a> = &'a dyn Fn(OutputError) -> OutputError;
-
-fn merge_csv(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> {
-    let allow_gaps = opts.allow_gaps;
-    if inputs.is_empty() {
-        return Err(OutputError::Invalid("merge: no input files".into()));
-    }
-    if !opts.force && out.metadata().map(|m| m.len() > 0).unwrap_or(false) {
-        return Err(OutputError::Refused(format!(
-            "merge: {} already exists and is not empty; it is left untouched. Pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    let mut parts = inputs.iter().map(read_part).collect::<Result<Vec<_>>>()?;
-    check_same_sweep(&parts)?;
-    let mixed = mixed_makers(&parts, opts.allow_mixed)?;
-    let base = &parts[0];
-    let maker = base.tag.maker.clone();
-    let (name, hash, total, header) = (
-        base.tag.name.clone(),
-        base.tag.hash.clone(),
-        base.tag.total,
-        base.header.clone(),
-    );
-    parts.sort_by_key(|p| (p.first_row.unwrap_or(p.tag.start), p.tag.start));
-    // The body first: the first line says which rows it holds, known at the end.
-    let tmp = out.with_extension("csv.partial");
-    let body = out.with_extension("csv.body.partial");
-    let discard = |e: OutputError| -> OutputError {
-        let _ = std::fs::remove_file(&tmp);
-        let _ = std::fs::remove_file(&body);
-        e
-    };
-    let rows = write_body(&parts, &body, total, allow_gaps, &discard)?;
-    let tag = FileTag {
-        name,
-        hash,
-        total,
-        start: 0,
-        end: total,
-        maker,
-        mixed: (!mixed.is_empty()).then(|| mixed.join(",")),
-    };
-    let first = identity_line(&tag, &rows.held);
-    assemble(&tmp, &body, &first, &header, &discard)?;
-    std::fs::rename(&tmp, out).io(|| format!("merge: {}", out.display()))?;
-    Ok(rows.written)
-}
-
 /// Reads an input's identity line, header and first row: what decides whether it may join
 /// the others, and where.
 fn read_part(p: &PathBuf) -> Result<Part> {
-    let label = p.display();
     let merge = |e: OutputError| e.context("merge");
     check_results_file(p).map_err(merge)?;
+    let no_identity = |found: String| merge(damaged(p, Damage::NoIdentity { found }));
+    if is_parquet(p) {
+        let mut rows = ParquetRows::open(p).map_err(merge)?;
+        let first = rows.comments.first().cloned().unwrap_or_default();
+        let tag = FileTag::parse(&first).ok_or_else(|| no_identity(first.clone()))?;
+        let header = rows.header.clone();
+        let first_row = match rows.next() {
+            Some(row) => row.map_err(merge)?.first().and_then(|c| c.parse().ok()),
+            None => None,
+        };
+        return Ok(Part {
+            path: p.clone(),
+            format: Format::Parquet,
+            tag,
+            header,
+            first_row,
+        });
+    }
+    let label = p.display();
     let f = File::open(p).map_err(|e| merge(damaged(p, Damage::Unopenable(e))))?;
     let mut r = BufReader::new(f);
     let mut tag_line = String::new();
@@ -183,17 +152,18 @@ fn read_part(p: &PathBuf) -> Result<Part> {
     r.read_line(&mut tag_line)
         .io(|| format!("merge: {label}"))?;
     r.read_line(&mut header).io(|| format!("merge: {label}"))?;
-    let tag = FileTag::parse(&tag_line).ok_or_else(|| {
-        merge(damaged(
-            p,
-            Damage::NoIdentity {
-                found: tag_line.clone(),
-            },
-        ))
-    })?;
+    let tag = FileTag::parse(&tag_line).ok_or_else(|| no_identity(tag_line.clone()))?;
     if header.trim().is_empty() || header.starts_with('#') {
         return Err(merge(damaged(p, Damage::NoHeader)));
     }
+    let header = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(header.as_bytes())
+        .records()
+        .next()
+        .and_then(|r| r.ok())
+        .map(|r| r.iter().map(String::from).collect())
+        .unwrap_or_default();
     let mut first = String::new();
     loop {
         first.clear();
@@ -205,6 +175,7 @@ fn read_part(p: &PathBuf) -> Result<Part> {
     let first_row = first.split(',').next().and_then(|s| s.trim().parse().ok());
     Ok(Part {
         path: p.clone(),
+        format: Format::Csv,
         tag,
         header,
         first_row,
@@ -216,20 +187,20 @@ fn check_same_sweep(parts: &[Part]) -> Result<()> {
     let base = &parts[0];
     for p in &parts[1..] {
         if p.tag.hash != base.tag.hash || p.tag.total != base.tag.total {
-            return Err(OutputError::Refused(format!(
-                "merge: {} and {} come from different sweeps (sha256 {} vs {})",
-                base.path.display(),
-                p.path.display(),
-                &base.tag.hash[..12.min(base.tag.hash.len())],
-                &p.tag.hash[..12.min(p.tag.hash.len())]
-            )));
+            return Err(Refusal::OtherSweeps {
+                a: base.path.clone(),
+                b: p.path.clone(),
+                hash_a: base.tag.hash.clone(),
+                hash_b: p.tag.hash.clone(),
+            }
+            .into());
         }
         if p.header != base.header {
-            return Err(OutputError::Refused(format!(
-                "merge: {} and {} have different columns",
-                base.path.display(),
-                p.path.display()
-            )));
+            return Err(Refusal::ColumnsDiffer {
+                a: base.path.clone(),
+                b: p.path.clone(),
+            }
+            .into());
         }
     }
     Ok(())
@@ -246,12 +217,12 @@ fn mixed_makers(parts: &[Part], allow_mixed: bool) -> Result<Vec<String>> {
         }
         let d = base.tag.maker.differences(&p.tag.maker);
         if !d.is_empty() && !allow_mixed {
-            return Err(OutputError::Refused(format!(
-                "merge: {} and {} were made by a different {}; their rows would mix. Pass --allow-mixed to merge them anyway (the output records it)",
-                base.path.display(),
-                p.path.display(),
-                describe_differences(&d)
-            )));
+            return Err(Refusal::MakersDiffer {
+                a: base.path.clone(),
+                b: p.path.clone(),
+                differences: describe_differences(&d),
+            }
+            .into());
         }
         for (n, a, b) in d {
             let f = format!("{n}:{a}+{b}");
@@ -261,34 +232,6 @@ fn mixed_makers(parts: &[Part], allow_mixed: bool) -> Result<Vec<String>> {
         }
     }
     Ok(mixed)
-}
-
-/// Copies the inputs' records and rows, in order, into `body`: the output less its first two
-/// lines, which wait for the rows it holds to be known.
-fn write_body(
-    parts: &[Part],
-    body: &Path,
-    total: u64,
-    allow_gaps: bool,
-    discard: Discard,
-) -> Result<Rows> {
-    let mut w = std::io::BufWriter::new(
-        File::create(body).io(|| format!("merge: cannot create {}", body.display()))?,
-    );
-    let mut rows = Rows::default();
-    for p in parts {
-        copy_part(p, &mut w, body, &mut rows, allow_gaps, discard)?;
-    }
-    let expect = rows.expect;
-    if expect < total && !allow_gaps {
-        return Err(discard(OutputError::Refused(format!(
-            "merge: rows {expect}..{total} are missing; pass --allow-gaps to merge anyway"
-        ))));
-    }
-    w.flush()
-        .io(|| format!("merge: writing {}", body.display()))?;
-    drop(w);
-    Ok(rows)
 }
 
 /// The cells of one CSV line: its commas outside quotes, plus one.
@@ -305,21 +248,20 @@ fn cells(line: &str) -> usize {
     n
 }
 
-/// Copies one input past its first two lines into the body, refusing torn lines, rows seen
-/// before and (unless `allow_gaps`) rows skipped.
-fn copy_part(
-    p: &Part,
-    w: &mut impl Write,
-    body: &Path,
-    rows: &mut Rows,
-    allow_gaps: bool,
-    discard: Discard,
-) -> Result<()> {
+/// Rows of CSV lines gathered before they go to the sink together.
+const LINES_PER_WRITE: u64 = 65_536;
+
+/// Copies one CSV input past its first two lines into the sink, refusing torn lines, rows
+/// seen before and (unless `allow_gaps`) rows skipped; its run records stay before the rows
+/// they made.
+fn copy_csv(p: &Part, sink: &mut Sink, rows: &mut Rows, allow_gaps: bool) -> Result<()> {
     let label = p.path.display();
+    let merge = |e: OutputError| e.context("merge");
     let mut r = BufReader::new(File::open(&p.path).io(|| format!("merge: cannot open {label}"))?);
     let mut line = String::new();
     let mut n_line = 0;
-    let want = cells(&p.header);
+    let want = p.header.len();
+    let (mut pending, mut n_pending) = (String::new(), 0u64);
     loop {
         line.clear();
         if r.read_line(&mut line).io(|| format!("merge: {label}"))? == 0 {
@@ -331,8 +273,9 @@ fn copy_part(
         }
         if line.starts_with('#') && line.ends_with('\n') {
             // A run record: it stays before the rows it made.
-            w.write_all(line.as_bytes())
-                .io(|| format!("merge: writing {}", body.display()))?;
+            sink.write_lines(&pending, n_pending)?;
+            (pending, n_pending) = (String::new(), 0);
+            sink.record(&line)?;
             continue;
         }
         if !line.ends_with('\n') {
@@ -341,7 +284,7 @@ fn copy_part(
                 cells: cells(&line),
                 want,
             };
-            return Err(discard(damaged(&p.path, torn).context("merge")));
+            return Err(merge(damaged(&p.path, torn)));
         }
         let got = cells(&line);
         if got != want {
@@ -350,19 +293,43 @@ fn copy_part(
                 cells: got,
                 want,
             };
-            return Err(discard(damaged(&p.path, bad).context("merge")));
+            return Err(merge(damaged(&p.path, bad)));
         }
-        let row: u64 = match line.split(',').next().and_then(|s| s.parse().ok()) {
-            Some(r) => r,
-            None => {
-                let bad = Damage::NoRowNumber { line: n_line };
-                return Err(discard(damaged(&p.path, bad).context("merge")));
-            }
+        let Some(row) = line.split(',').next().and_then(|s| s.parse().ok()) else {
+            let bad = Damage::NoRowNumber { line: n_line };
+            return Err(merge(damaged(&p.path, bad)));
         };
-        rows.admit(row, &p.path, allow_gaps).map_err(discard)?;
-        w.write_all(line.as_bytes())
-            .io(|| format!("merge: writing {}", body.display()))?;
-        rows.written += 1;
+        rows.admit(row, &p.path, allow_gaps)?;
+        pending.push_str(&line);
+        n_pending += 1;
+        if n_pending == LINES_PER_WRITE {
+            sink.write_lines(&pending, n_pending)?;
+            (pending, n_pending) = (String::new(), 0);
+        }
+    }
+    sink.write_lines(&pending, n_pending)
+}
+
+/// Copies one Parquet input into the sink, typed: its run records, then its rows (refused as
+/// [`copy_csv`] refuses them).
+fn copy_parquet(p: &Part, sink: &mut Sink, rows: &mut Rows, allow_gaps: bool) -> Result<()> {
+    let merge = |e: OutputError| e.context("merge");
+    let batches = ParquetBatches::open(&p.path).map_err(merge)?;
+    for record in batches.comments.iter().skip(1) {
+        sink.record(record)?;
+    }
+    for batch in batches {
+        let batch = batch.map_err(merge)?;
+        if let Some(ColumnData::Int64 { values, valid }) = batch.columns.first() {
+            for (i, (&row, &ok)) in values.iter().zip(valid).enumerate() {
+                if !ok {
+                    let bad = Damage::NoRowNumber { line: i as u64 + 1 };
+                    return Err(merge(damaged(&p.path, bad)));
+                }
+                rows.admit(row as u64, &p.path, allow_gaps)?;
+            }
+        }
+        sink.write_batch(&batch)?;
     }
     Ok(())
 }
@@ -373,22 +340,26 @@ impl Rows {
     fn admit(&mut self, row: u64, path: &Path, allow_gaps: bool) -> Result<()> {
         let expect = self.expect;
         if row < expect {
-            return Err(OutputError::Refused(format!(
-                "merge: row {row} appears twice (again in {})",
-                path.display()
-            )));
+            return Err(Refusal::RowTwice {
+                row,
+                path: path.to_path_buf(),
+            }
+            .into());
         }
         if row > expect && !allow_gaps {
-            return Err(OutputError::Refused(format!(
-                "merge: rows {expect}..{row} are missing (before {}); pass --allow-gaps to merge anyway",
-                path.display()
-            )));
+            return Err(Refusal::RowsMissing {
+                from: expect,
+                to: row,
+                before: Some(path.to_path_buf()),
+            }
+            .into());
         }
         match self.held.last_mut() {
             Some((_, b)) if *b == row => *b = row + 1,
             _ => self.held.push((row, row + 1)),
         }
         self.expect = row + 1;
+        self.written += 1;
         Ok(())
     }
 }
@@ -404,26 +375,4 @@ fn identity_line(tag: &FileTag, held: &[(u64, u64)]) -> String {
         first.push_str(&format!(" holds={}\n", ranges(held)));
     }
     first
-}
-
-/// Writes the output whole into `tmp`: the identity line and header, then the body, which it
-/// removes.
-fn assemble(tmp: &Path, body: &Path, first: &str, header: &str, discard: Discard) -> Result<()> {
-    let mut o = std::io::BufWriter::new(
-        File::create(tmp).io(|| format!("merge: cannot create {}", tmp.display()))?,
-    );
-    let copied = o
-        .write_all(first.as_bytes())
-        .and_then(|_| o.write_all(header.as_bytes()))
-        .and_then(|_| std::io::copy(&mut File::open(body)?, &mut o).map(|_| ()))
-        .and_then(|_| o.flush());
-    drop(o);
-    let _ = std::fs::remove_file(body);
-    if let Err(source) = copied {
-        return Err(discard(OutputError::Io {
-            what: format!("merge: writing {}", tmp.display()),
-            source,
-        }));
-    }
-    Ok(())
 }

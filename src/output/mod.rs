@@ -1,4 +1,5 @@
-//! What leaves the engine: CSV rows, traces, merges, summaries and figures.
+//! What leaves the engine: results files (one [`sink`] owns each from open to finish), traces,
+//! merges, summaries and figures.
 
 pub mod batch;
 pub mod compare;
@@ -12,8 +13,9 @@ pub mod plots;
 pub(crate) mod provenance;
 pub mod results;
 pub mod schema;
+pub mod sink;
 pub mod summary;
 pub mod trace;
 
 pub use error::OutputError;
-pub use provenance::{Maker, RunRecord, COMMIT, VERSION};
+pub use provenance::{comment, fields, CommentKind, Maker, RunRecord, COMMIT, VERSION};

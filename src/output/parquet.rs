@@ -70,10 +70,10 @@ pub(crate) struct ParquetWriter {
 }
 
 impl ParquetWriter {
-    /// Starts the Parquet file `out` of columns `cols`; `comments` are the identity line and
-    /// the run records so far (without their newlines), which [`ParquetWriter::add_comment`]
-    /// may extend before [`ParquetWriter::finish`] writes them.
-    pub fn create(out: &Path, cols: &[Column], comments: Vec<String>) -> Result<ParquetWriter> {
+    /// Starts the Parquet file `out` of columns `cols`; the identity line and the run records
+    /// ([`ParquetWriter::add_comment`], without their newlines) are written by
+    /// [`ParquetWriter::finish`].
+    pub fn create(out: &Path, cols: &[Column]) -> Result<ParquetWriter> {
         let mut tmp = out.as_os_str().to_owned();
         tmp.push(".tmp");
         Ok(ParquetWriter {
@@ -82,13 +82,14 @@ impl ParquetWriter {
             writer: None,
             schema: Arc::new(parquet_schema(cols)?),
             pending: RowBatch::new(cols),
-            comments,
+            comments: Vec::new(),
             rows: 0,
             finished: false,
         })
     }
 
-    /// Adds a comment line (a run record) to what the metadata will record.
+    /// Adds a comment line (the identity line first, then the run records) to what the
+    /// metadata will record.
     pub(crate) fn add_comment(&mut self, line: &str) {
         self.comments.push(line.trim_end().to_string());
     }

@@ -15,16 +15,16 @@ mod anim;
 pub(crate) mod legend;
 mod sweep;
 mod trace_errors;
-pub(crate) mod trace_figs;
+mod trace_figs;
+pub(crate) mod trace_parts;
 mod trace_paths;
 mod workspace;
 
 pub use anim::{animate_trace, animation_frame};
 pub use sweep::{plot_convergence, plot_sweep, plot_sweep_styled, ColorScale, PlotStyle, Spread};
 pub use trace_errors::LOG_FLOOR;
-pub use trace_figs::{
-    plot_trace, plot_trace_with, trace_series, TraceFigures, TraceSeries, TRACE_FIGURES,
-};
+pub use trace_figs::{plot_trace, plot_trace_with};
+pub use trace_parts::{trace_series, TraceFigures, TraceSeries, TRACE_FIGURES};
 pub use workspace::{workspace_contains, workspace_outline};
 
 use plotters::style::{FontStyle, HSLColor, IntoFont, RGBColor};

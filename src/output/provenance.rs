@@ -11,6 +11,11 @@
 use crate::engine::Engine;
 use std::fmt::Write as _;
 
+/// How a results file's identity line starts.
+pub(crate) const IDENTITY: &str = "# syncsweep ";
+/// How a trace's identity line starts.
+pub(crate) const TRACE_IDENTITY: &str = "# syncsweep trace ";
+
 /// The crate version.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The git commit the binary was built from (`-dirty` if tracked files differed), or
@@ -185,6 +190,84 @@ pub(crate) fn utc_from_unix(secs: u64) -> String {
     )
 }
 
+/// The `key=value` fields of a comment line's body (an identity line or a run record without
+/// its `# syncsweep ` or `# run ` start), values in double quotes read as [`quoted`] writes
+/// them (spaces kept, `\\`, `\"`, `\n` and `\r` escaped); a word without `=` is left out.
+pub fn fields(body: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut chars = body.chars().peekable();
+    loop {
+        while chars.peek() == Some(&' ') {
+            chars.next();
+        }
+        if chars.peek().is_none() {
+            return out;
+        }
+        let mut key = String::new();
+        while let Some(&c) = chars.peek() {
+            if c == '=' || c == ' ' {
+                break;
+            }
+            key.push(c);
+            chars.next();
+        }
+        if chars.next() != Some('=') {
+            continue; // a word without a value
+        }
+        let mut value = String::new();
+        if chars.peek() == Some(&'"') {
+            chars.next();
+            while let Some(c) = chars.next() {
+                match c {
+                    '"' => break,
+                    '\\' => match chars.next() {
+                        Some('n') => value.push('\n'),
+                        Some('r') => value.push('\r'),
+                        Some(e) => value.push(e),
+                        None => {}
+                    },
+                    c => value.push(c),
+                }
+            }
+        } else {
+            while let Some(&c) = chars.peek() {
+                if c == ' ' {
+                    break;
+                }
+                value.push(c);
+                chars.next();
+            }
+        }
+        out.push((key, value));
+    }
+}
+
+/// What kind of comment line a results file or trace holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CommentKind {
+    /// A results file's identity line (`# syncsweep ...`).
+    Identity,
+    /// A trace's identity line (`# syncsweep trace ...`).
+    Trace,
+    /// A run record (`# run ...`).
+    Run,
+}
+
+/// A comment line's kind and fields ([`fields`]); `None` for a line of no known kind.
+pub fn comment(line: &str) -> Option<(CommentKind, Vec<(String, String)>)> {
+    let line = line.trim_end();
+    let (kind, body) = if let Some(b) = line.strip_prefix(TRACE_IDENTITY) {
+        (CommentKind::Trace, b)
+    } else if let Some(b) = line.strip_prefix(IDENTITY) {
+        (CommentKind::Identity, b)
+    } else if let Some(b) = line.strip_prefix("# run ") {
+        (CommentKind::Run, b)
+    } else {
+        return None;
+    };
+    Some((kind, fields(body)))
+}
+
 /// What an engine tells an output about itself (written here, not in the engine, so that
 /// engines know nothing of outputs).
 impl Engine {
@@ -238,6 +321,32 @@ mod tests {
         assert_eq!(quoted("a b"), "\"a b\"");
         assert_eq!(quoted("python -c \"x\ny\""), "\"python -c \\\"x\\ny\\\"\"");
         assert!(!quoted("a\r\nb").contains(['\n', '\r']));
+    }
+
+    #[test]
+    fn a_run_record_reads_back_to_its_fields() {
+        let r = RunRecord {
+            started: "2026-12-16T13:44:05Z".into(),
+            engine: "gpu".into(),
+            precision: "f32".into(),
+            vectors: "-".into(),
+            threads: 8,
+            adapter: "NVIDIA H100 \"SXM\"".into(),
+            driver: "a=b".into(),
+            sweep_file: "my sweeps/x.toml".into(),
+            rows: (3, 9),
+            command: "syncsweep run 'x y.toml'\nz".into(),
+        };
+        let (kind, f) = comment(&r.line()).unwrap();
+        assert_eq!(kind, CommentKind::Run);
+        let get = |k: &str| f.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
+        assert_eq!(get("adapter"), Some("NVIDIA H100 \"SXM\""));
+        assert_eq!(get("driver"), Some("a=b"));
+        assert_eq!(get("sweep_file"), Some("my sweeps/x.toml"));
+        assert_eq!(get("rows"), Some("3..9"));
+        assert_eq!(get("command"), Some("syncsweep run 'x y.toml'\nz"));
+        assert_eq!(get("threads"), Some("8"));
+        assert_eq!(comment("# other"), None);
     }
 
     #[test]

@@ -1,30 +1,28 @@
-//! Results files in either format, CSV or Apache Parquet: one reader and one converter behind
-//! `run`, `merge`, `summary` and `plot`.
+//! Results files in either format, CSV or Apache Parquet: the readers behind `merge`,
+//! `summary`, `compare`, `plot` and the Python package.
 //!
-//! A CSV run streams its rows, whose complete lines survive a kill. A Parquet run writes row
-//! groups as they fill and each finished chunk's rows to its journal
-//! ([`super::journal`], `out.parquet.partial.rows`), which a killed run leaves for
-//! `--resume`; `merge` and `syncsweep optimize` write a Parquet output through a CSV
-//! (`out.parquet.partial.csv`) converted here when it is complete.
+//! Every results file is written through [`super::sink`]: a CSV streams its rows, whose
+//! complete lines survive a kill; a Parquet file writes row groups as they fill and each
+//! finished chunk's rows to its journal ([`super::journal`], `out.parquet.partial.rows`),
+//! which a killed run leaves for `--resume`.
 //!
 //! In Parquet ([`super::parquet`]) the columns are typed by their names, from the key
 //! catalogue ([`super::schema`]): the same types in every file of a sweep, whatever the
 //! cells hold. Empty cells are nulls. The identity line and the run records are the file's
 //! key-value metadata `syncsweep.tag` and `syncsweep.runs`.
 
-use super::batch::RowBatch;
+use super::batch::{cell_text, RowBatch};
 use super::csv::FileTag;
 use super::damage::{check_results_file, csv_damage, damaged, record_lines, torn_tail, Damage};
 use super::error::{IoContext, OutputError, Result, ResultsContext};
-use super::parquet::{ParquetWriter, ROW_GROUP};
+use super::parquet::ROW_GROUP;
 use super::schema::header_schema;
 use parquet::file::reader::{FileReader, SerializedFileReader};
-use parquet::record::Field;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-pub use super::csv::{is_parquet, sidecar};
+pub use super::csv::is_parquet;
 
 /// A results file in memory, cells as text (as the CSV has them).
 pub struct Table {
@@ -166,25 +164,6 @@ impl Iterator for ParquetRows {
     }
 }
 
-/// A Parquet value as the CSV writes it.
-fn cell_text(f: &Field) -> String {
-    match f {
-        Field::Null => String::new(),
-        Field::Bool(b) => b.to_string(),
-        Field::Long(i) => i.to_string(),
-        Field::Int(i) => i.to_string(),
-        Field::Double(x) => {
-            let mut s = String::new();
-            // The CSV's cell parsed as f64 (an f32 engine's cells are f32's shortest decimals,
-            // whose f64 prints the same).
-            super::csv::shortest(*x, false, &mut s);
-            s
-        }
-        Field::Str(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
 /// The rows of the results CSV `path` as typed columns (typed by their names, never by the
 /// cells: `schema::header_schema`), and its comment lines (identity, run records).
 pub fn read_csv_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
@@ -256,69 +235,67 @@ pub fn read_journal_batch(path: &Path) -> Result<(RowBatch, Vec<String>)> {
     Ok((all.unwrap_or_else(|| RowBatch::new(&head.schema)), comments))
 }
 
-/// Converts the results CSV `csv_path` into the Parquet file `out` (written to a temporary
-/// file, then renamed onto `out`), streaming, its columns typed by their names; returns the
-/// rows written.
-pub(crate) fn csv_to_parquet(csv_path: &Path, out: &Path) -> Result<u64> {
-    let label = csv_path.display();
-    let (mut r, header) = open_csv(csv_path)?;
-    let schema = header_schema(&header);
-    let mut w = ParquetWriter::create(out, &schema, comment_lines(csv_path)?)?;
-    let mut block = RowBatch::new(&schema);
+/// Rows given as whole lines of a results CSV whose columns are `schema`, typed.
+pub(crate) fn parse_lines(text: &str, schema: &[super::schema::Column]) -> Result<RowBatch> {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    let mut batch = RowBatch::new(schema);
     let mut rec = csv::StringRecord::new();
-    let mut rows = 0u64;
-    loop {
-        let more = r
-            .read_record(&mut rec)
-            .map_err(|e| csv_damage(csv_path, &e, header.len()))?;
-        if more {
-            block.push_cells(rec.iter()).map_err(|e| {
-                OutputError::Results(format!("{label}: {e} (data row {} of the file)", rows + 1))
-            })?;
-            rows += 1;
-        }
-        if block.len() == ROW_GROUP || (!more && !block.is_empty()) {
-            w.write(&block.take())?;
-        }
-        if !more {
-            break;
-        }
+    while r
+        .read_record(&mut rec)
+        .results(|| "reading rows".to_string())?
+    {
+        batch
+            .push_cells(rec.iter())
+            .map_err(|e| OutputError::Results(e.to_string()))?;
     }
-    w.finish()?;
-    Ok(rows)
+    Ok(batch)
 }
 
-/// Writes the Parquet results file `path` as the CSV the run would have written (identity
-/// line, header, run records, rows), for `merge`: streaming, so memory stays flat.
-pub(crate) fn parquet_to_csv(path: &Path, out: &Path) -> Result<u64> {
-    let rows = ParquetRows::open(path)?;
-    let mut w =
-        BufWriter::new(File::create(out).io(|| format!("cannot create {}", out.display()))?);
-    let io = |e: std::io::Error| OutputError::Io {
-        what: format!("writing {}", out.display()),
-        source: e,
-    };
-    if let Some(tag) = rows.comments.first() {
-        writeln!(w, "{tag}").map_err(io)?;
+/// The rows of a Parquet results file, typed, a row group's worth at a time (no text in
+/// between): what `merge` reads its Parquet inputs as.
+pub(crate) struct ParquetBatches {
+    /// The identity line and run records.
+    pub comments: Vec<String>,
+    /// The columns, typed by their names.
+    pub schema: Vec<super::schema::Column>,
+    rows: ParquetRows,
+}
+
+impl ParquetBatches {
+    /// Opens a Parquet results file.
+    pub fn open(path: &Path) -> Result<ParquetBatches> {
+        let rows = ParquetRows::open(path)?;
+        Ok(ParquetBatches {
+            comments: rows.comments.clone(),
+            schema: super::schema::header_schema(&rows.header),
+            rows,
+        })
     }
-    let mut cw = csv::WriterBuilder::new().from_writer(Vec::new());
-    cw.write_record(&rows.header)
-        .results(|| format!("writing {}", out.display()))?;
-    w.write_all(
-        &cw.into_inner()
-            .results(|| format!("writing {}", out.display()))?,
-    )
-    .map_err(io)?;
-    for run in rows.comments.iter().skip(1) {
-        writeln!(w, "{run}").map_err(io)?;
+}
+
+impl Iterator for ParquetBatches {
+    type Item = Result<RowBatch>;
+    fn next(&mut self) -> Option<Self::Item> {
+        let mut batch = RowBatch::new(&self.schema);
+        while batch.len() < ROW_GROUP {
+            match self.rows.iter.next() {
+                None => break,
+                Some(Err(e)) => {
+                    return Some(Err(OutputError::Results(format!(
+                        "{}: {e}",
+                        self.rows.label
+                    ))))
+                }
+                Some(Ok(row)) => {
+                    if let Err(e) = batch.push_fields(row.get_column_iter().map(|(_, f)| f)) {
+                        let label = &self.rows.label;
+                        return Some(Err(OutputError::Results(format!("{label}: {e}"))));
+                    }
+                }
+            }
+        }
+        (!batch.is_empty()).then_some(Ok(batch))
     }
-    let mut n = 0;
-    let mut cw = csv::WriterBuilder::new().from_writer(w);
-    for row in rows {
-        cw.write_record(&row?)
-            .results(|| format!("writing {}", out.display()))?;
-        n += 1;
-    }
-    cw.flush().map_err(io)?;
-    Ok(n)
 }

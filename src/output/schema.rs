@@ -123,6 +123,21 @@ pub fn sweep_schema(sweep: &Sweep) -> Vec<Column> {
     cols
 }
 
+/// The columns of a search's evaluations file: `sweep`'s, with [`SEARCH_COLUMNS`] between
+/// the parameters and the metrics.
+pub fn search_schema(sweep: &Sweep) -> Vec<Column> {
+    let mut cols = sweep_schema(sweep);
+    let at = cols.len() - METRIC_COLUMNS.len();
+    cols.splice(
+        at..at,
+        SEARCH_COLUMNS.iter().map(|(name, ty)| Column {
+            name: (*name).into(),
+            ty: *ty,
+        }),
+    );
+    cols
+}
+
 /// The columns of a file whose header is `header`, typed by name ([`column_type`]); a name
 /// the catalogue does not know is read as text.
 pub(crate) fn header_schema(header: &[String]) -> Vec<Column> {

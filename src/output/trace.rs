@@ -1,7 +1,9 @@
 //! The trace CSV: one row per sample of [`Trace`], in the precision that computed it.
 
 use crate::output::csv::{sample_time, shortest};
+use crate::output::error::{IoContext, OutputError, ResultsContext};
 use std::io::Write;
+use std::path::Path;
 
 pub use crate::physics::trace::{Trace, TracePoint};
 
@@ -61,6 +63,29 @@ impl TraceCsv for Trace {
         }
         out.flush()?;
         Ok(())
+    }
+}
+
+/// Writes `trace`'s CSV to `out` (stdout without one) after the comment lines `comments` (its
+/// identity line and run record, [`crate::runner::TraceRun::comments`]); `single`: computed in
+/// `f32`.
+pub fn write_trace(
+    trace: &Trace,
+    comments: &[String],
+    single: bool,
+    out: Option<&Path>,
+) -> Result<(), OutputError> {
+    let prelude: String = comments.iter().map(|c| format!("{c}\n")).collect();
+    match out {
+        Some(p) => {
+            let f = std::fs::File::create(p).io(|| format!("cannot create {}", p.display()))?;
+            trace
+                .write_csv(std::io::BufWriter::new(f), &prelude, single)
+                .results(|| format!("writing {}", p.display()))
+        }
+        None => trace
+            .write_csv(std::io::stdout().lock(), &prelude, single)
+            .results(|| "writing the trace".to_string()),
     }
 }
 

@@ -163,17 +163,12 @@ def run(
     tell, close = _progress(progress)
     out_path = None if out is None else os.fspath(out)
     try:
-        batches, _why, _summary, _ = _native.run(
-            kind,
-            payload,
-            engine,
-            adapter,
-            threads,
+        batches, _why, _summary = _native.run(
+            (kind, payload),
+            (engine, adapter, threads),
             shard,
             out_path,
-            bool(resume),
-            bool(force),
-            bool(allow_mixed),
+            (bool(resume), bool(force), bool(allow_mixed)),
             tell,
         )
     finally:
@@ -202,13 +197,10 @@ def trace(
     """
     kind, payload = _sweep_source(sweep)
     batch, _why = _native.trace(
-        kind,
-        payload,
+        (kind, payload),
         _count("row", row),
         _count("every", every),
-        engine,
-        adapter,
-        _count("threads", threads),
+        (engine, adapter, _count("threads", threads)),
     )
     return _table([batch])
 
@@ -239,42 +231,7 @@ def read(path: Union[str, "os.PathLike[str]"]) -> pa.Table:
             fields.append(f)
         schema = pa.schema(fields, metadata=t.schema.metadata)
         return t.cast(schema)
-    if path.endswith(".partial.rows"):
-        return _table([_native.read_journal(path)])
-    return _table([_native.read_csv(path)])
-
-
-def _fields(line: str) -> Dict[str, str]:
-    """The `k=v` fields of a comment line; a value in double quotes may hold spaces and the
-    escapes \\, \" and \n (as the run records write them)."""
-    out: Dict[str, str] = {}
-    i, n = 0, len(line)
-    while i < n:
-        while i < n and line[i] == " ":
-            i += 1
-        eq = line.find("=", i)
-        if eq < 0:
-            break
-        key = line[i:eq]
-        i = eq + 1
-        if i < n and line[i] == '"':
-            i += 1
-            val = []
-            while i < n and line[i] != '"':
-                if line[i] == "\\" and i + 1 < n:
-                    i += 1
-                    val.append({"n": "\n", "r": "\r"}.get(line[i], line[i]))
-                else:
-                    val.append(line[i])
-                i += 1
-            i += 1
-            out[key] = "".join(val)
-        else:
-            end = line.find(" ", i)
-            end = n if end < 0 else end
-            out[key] = line[i:end]
-            i = end
-    return out
+    return _table([_native.read_rows(path)])
 
 
 def provenance(table: pa.Table) -> Dict[str, Any]:
@@ -284,23 +241,8 @@ def provenance(table: pa.Table) -> Dict[str, Any]:
     meta = table.schema.metadata or {}
     tag = meta.get(b"syncsweep.tag", b"").decode()
     runs = meta.get(b"syncsweep.runs", b"").decode()
-    out: Dict[str, Any] = {}
-    if tag:
-        body = tag[len("# syncsweep ") :] if tag.startswith("# syncsweep ") else tag
-        if body.startswith("trace "):
-            out["trace"] = True
-            body = body[len("trace ") :]
-        out.update(_fields(body))
-    out["runs"] = [_fields(r[len("# run ") :]) for r in runs.splitlines() if r.strip()]
-    for d in [out] + out["runs"]:
-        for k in ("rows", "threads"):
-            if k in d and d[k].isdigit():
-                d[k] = int(d[k])
-        for k in ("block", "rows"):
-            v = d.get(k)
-            if isinstance(v, str) and ".." in v:
-                a, b = v.split("..", 1)
-                d[k] = (int(a), int(b))
+    out: Dict[str, Any] = dict(_native.comment_fields(tag) or {})
+    out["runs"] = [_native.comment_fields(r) or {} for r in runs.splitlines() if r.strip()]
     return out
 
 
@@ -357,25 +299,15 @@ def optimize(
     ``values`` (search key -> value), ``grid_point``, ``objective``, ``feasible``,
     ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives.
     """
-    if best is not None and not force and os.path.exists(best) and os.path.getsize(best) > 0:
-        raise ResultsError(f"{os.fspath(best)} exists; pass force=True to overwrite it")
     kind, payload = _sweep_source(sweep)
-    why, bests, summary, pinned = _native.optimize(
-        kind,
-        payload,
+    why, bests, summary = _native.optimize(
+        (kind, payload),
         os.fspath(out),
-        engine,
-        adapter,
-        _count("threads", threads),
-        bool(resume),
-        bool(force),
-        bool(allow_mixed),
+        (engine, adapter, _count("threads", threads)),
+        (bool(resume), bool(force), bool(allow_mixed)),
         None if validate is None else _count("validate", validate),
-        best is not None,
+        None if best is None else os.fspath(best),
     )
-    if best is not None and pinned is not None:
-        with open(best, "w", encoding="utf-8") as f:
-            f.write(pinned)
     return {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
 
 

@@ -1,7 +1,7 @@
 //! An animated GIF of the mechanisms moving.
 
 use super::legend::{self, Entry, Key, Shape};
-use super::trace_figs::{draw_lines, links, robot_entries, trace_series, Area, Line, TraceSeries};
+use super::trace_parts::{draw_lines, links, robot_entries, trace_series, Area, Line, TraceSeries};
 use super::workspace::workspace_outline;
 use super::{
     padded_range, register_embedded_font, robot_color, xy_chart, DrawResult, PlotError, XyChart,

@@ -2,7 +2,7 @@
 //! logarithmic axes.
 
 use super::legend::{Entry, Key};
-use super::trace_figs::{
+use super::trace_parts::{
     figure, line_panel, robot_entries, robots_word, time_range, Line, TraceFigures, TraceSeries,
 };
 use super::{num_label, robot_color, PlotError};

@@ -2,7 +2,7 @@
 //! the whole workspace.
 
 use super::legend::{Entry, Key, Shape};
-use super::trace_figs::{
+use super::trace_parts::{
     draw_lines, figure, links, robot_entries, robots_word, Area, Line, TraceFigures, TraceSeries,
 };
 use super::workspace::workspace_outline;
