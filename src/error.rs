@@ -3,8 +3,10 @@
 //! (and the key or column) at fault and what was expected; the CLI prints it after `error: `.
 //!
 //! Each layer has its own error ([`InvalidParameter`] in the model, [`SpecError`] in sweep
-//! files, [`EngineError`] in the engines, [`OutputError`] and [`PlotError`] in the outputs);
-//! this module sits above them and gathers them by kind, so no layer imports it from below.
+//! files, [`EngineError`] in the engines, [`OutputError`] and [`PlotError`] in the outputs),
+//! each carrying what a caller could act on (the file, the key, the row, what was expected)
+//! and forming its sentence in `Display`; this module sits above them and holds each whole,
+//! so no layer imports it from below and no kind is defined twice.
 
 use crate::engine::gpu::GpuError;
 use crate::engine::EngineError;
@@ -25,9 +27,10 @@ pub enum Error {
     /// A network's coupling cannot be built (a topology of the wrong size, a singular `I - W`).
     #[error(transparent)]
     Coupling(#[from] CouplingError),
-    /// The GPU engine cannot run what was asked, or there is no adapter.
+    /// An engine cannot run what was asked: no GPU adapter, a GPU that refuses, an
+    /// instruction set or a thread count this machine has not ([`EngineError`]).
     #[error(transparent)]
-    Gpu(#[from] GpuError),
+    Engine(#[from] EngineError),
     /// A figure cannot be made.
     #[error(transparent)]
     Plot(#[from] PlotError),
@@ -39,16 +42,16 @@ pub enum Error {
     /// trajectory out of reach).
     #[error("{0}")]
     Invalid(String),
-    /// What was asked for does not exist on this machine (threads, an instruction set).
-    #[error("{0}")]
-    Unavailable(String),
 }
 
 impl Error {
     /// The same error, its message prefixed with `what` (`"--engines cpu:avx2: ..."`), where
     /// the message is text of its own.
     pub fn context(self, what: impl Display) -> Error {
-        self.map_text(|m| format!("{what}: {m}"))
+        match self {
+            Error::Engine(e) => Error::Engine(e.context(what)),
+            e => e.map_text(|m| format!("{what}: {m}")),
+        }
     }
 
     /// The same error with its message passed through `f` (a prefix, a file renamed), where
@@ -57,10 +60,8 @@ impl Error {
         match self {
             Error::Output(e) => Error::Output(e.map_text(f)),
             Error::Invalid(m) => Error::Invalid(f(m)),
-            Error::Unavailable(m) => Error::Unavailable(f(m)),
-            Error::Gpu(GpuError(m)) => Error::Gpu(GpuError(f(m))),
-            Error::Plot(PlotError(m)) => Error::Plot(PlotError(f(m))),
-            e @ (Error::Spec(_) | Error::Coupling(_)) => e,
+            Error::Engine(e) => Error::Engine(e.map_text(f)),
+            e @ (Error::Spec(_) | Error::Coupling(_) | Error::Plot(_)) => e,
         }
     }
 }
@@ -74,13 +75,9 @@ impl From<InvalidParameter> for Error {
     }
 }
 
-impl From<EngineError> for Error {
-    fn from(e: EngineError) -> Error {
-        match e {
-            EngineError::Gpu(g) => Error::Gpu(g),
-            EngineError::Invalid(m) => Error::Invalid(m),
-            EngineError::Unavailable(m) => Error::Unavailable(m),
-        }
+impl From<GpuError> for Error {
+    fn from(e: GpuError) -> Error {
+        EngineError::from(e).into()
     }
 }
 

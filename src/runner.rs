@@ -225,6 +225,7 @@ pub fn run_sweep_with(
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
             key: "optimize".into(),
+            row: None,
             msg: "this file is a search (it has [optimize]): run it with `syncsweep optimize`, \
                   or remove [optimize] and give its ranges `steps` or a sweep.design"
                 .into(),
@@ -358,6 +359,7 @@ pub fn check_trace(sweep: &Sweep, row: u64, every: usize) -> Result<()> {
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
             key: "optimize".into(),
+            row: None,
             msg: "this file is a search (it has [optimize]), whose rows are the search's \
                   candidates: trace a file that pins them (`syncsweep optimize ... --best \
                   best.toml`, then `syncsweep trace best.toml --row N`)"

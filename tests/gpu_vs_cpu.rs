@@ -18,7 +18,7 @@ use syncsweep::physics::metrics::Status;
 fn engine() -> Result<&'static GpuEngine, &'static str> {
     static E: OnceLock<Result<GpuEngine, String>> = OnceLock::new();
     let e = E.get_or_init(|| {
-        let r = GpuEngine::new(None).map_err(|e| e.0);
+        let r = GpuEngine::new(None).map_err(|e| e.to_string());
         if let Ok(e) = &r {
             eprintln!(
                 "GPU tests run on adapter: {} (SYNCSWEEP_TEST_SEED={} replays this run)",

@@ -171,13 +171,13 @@ fn instruction_sets_are_named_and_refused_when_absent() {
             Ok(i) => assert!(i.is_available()),
             Err(e) => {
                 assert!(!isa.is_available());
-                assert!(matches!(e, IsaError::Unavailable(_)), "{e:?}");
+                assert!(matches!(e, IsaError::Unavailable { .. }), "{e:?}");
                 assert!(e.to_string().contains("this CPU cannot run it"), "{e}");
             }
         }
     }
     let unknown = Isa::from_name("avx9000").unwrap_err();
-    assert!(matches!(unknown, IsaError::Unknown(_)), "{unknown:?}");
+    assert!(matches!(unknown, IsaError::Unknown { .. }), "{unknown:?}");
     assert!(unknown.to_string().contains("unknown"));
     assert!(Isa::available().contains(&Isa::Scalar));
     #[cfg(target_arch = "x86_64")]

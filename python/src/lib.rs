@@ -62,7 +62,7 @@ pub(crate) fn py_err(e: impl Into<Error>) -> PyErr {
         ) => SweepError::new_err(msg),
         Error::Output(OutputError::Io { .. }) => PyOSError::new_err(msg),
         Error::Output(_) => ResultsError::new_err(msg),
-        Error::Gpu(_) | Error::Unavailable(_) => EngineError::new_err(msg),
+        Error::Engine(_) => EngineError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
 }

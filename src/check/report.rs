@@ -85,7 +85,7 @@ pub fn check(engine: &GpuEngine, seed: u64) -> CheckReport {
         q.cases = 1;
         q.failures = 1;
         q.worst_ratio = f64::INFINITY;
-        q.worst = Some(e.0);
+        q.worst = Some(e.to_string());
         q
     };
     let unit = match check_trig(engine, 4096) {

@@ -57,7 +57,10 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| EngineError::Unavailable(format!("cannot start {threads} threads: {e}")))
+        .map_err(|e| EngineError::Threads {
+            threads,
+            why: e.to_string(),
+        })
 }
 
 /// Whether a sweep of `robot_steps` runs on `threads` CPU threads in less time than the GPU
@@ -144,9 +147,9 @@ impl Engine {
             EngineChoice::Cpu => Ok(chosen(Engine::cpu(threads)?, "asked for")),
             EngineChoice::Gpu => {
                 if let Some(why) = gpu_unfit {
-                    return Err(EngineError::Gpu(gpu::GpuError(format!(
-                        "--engine gpu: {why}"
-                    ))));
+                    let why = why.to_string();
+                    let unfit = gpu::GpuError::Unfit { row: None, why };
+                    return Err(EngineError::Gpu(unfit.context("--engine gpu")));
                 }
                 let e = Engine::gpu(adapter, threads).map_err(|e| e.context("--engine gpu"))?;
                 Ok(chosen(e, "asked for"))

@@ -277,6 +277,7 @@ pub fn optimize_with(
         .ok_or_else(|| crate::sweep::SpecError {
             file: sweep.file.clone(),
             key: "optimize".into(),
+            row: None,
             msg: "this file has no [optimize] table: it is a sweep; run it with `syncsweep run`, \
               or add [optimize] (see README, Search)"
                 .into(),
@@ -594,6 +595,7 @@ fn reference_point(
     let bad = |msg: String| crate::sweep::SpecError {
         file: sweep.file.clone(),
         key: "optimize.reference".into(),
+        row: None,
         msg,
     };
     for (name, _) in &spec.reference {

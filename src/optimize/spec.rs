@@ -133,6 +133,7 @@ fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
     SpecError {
         file: file.into(),
         key: format!("optimize.{key}"),
+        row: None,
         msg: msg.into(),
     }
 }

@@ -12,6 +12,7 @@
 //! [`Trace`]: crate::output::trace::Trace
 
 mod anim;
+mod error;
 pub(crate) mod legend;
 mod sweep;
 mod trace_errors;
@@ -21,6 +22,7 @@ mod trace_paths;
 mod workspace;
 
 pub use anim::{animate_trace, animation_frame};
+pub use error::PlotError;
 pub use sweep::{plot_convergence, plot_sweep, plot_sweep_styled, ColorScale, PlotStyle, Spread};
 pub use trace_errors::LOG_FLOOR;
 pub use trace_figs::{plot_trace, plot_trace_with};
@@ -28,7 +30,6 @@ pub use trace_parts::{trace_series, TraceFigures, TraceSeries, TRACE_FIGURES};
 pub use workspace::{workspace_contains, workspace_outline};
 
 use plotters::style::{FontStyle, HSLColor, IntoFont, RGBColor};
-use std::fmt;
 
 /// Size of every PNG figure (width, height) in pixels.
 pub const FIG_SIZE: (u32, u32) = (1000, 700);
@@ -73,17 +74,12 @@ impl Format {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        match ext.as_deref().map(|e| (e, Format::from_extension(e))) {
-            Some((_, Some(f))) => Ok(f),
-            other => Err(PlotError(format!(
-                "{}: a figure is written as .png or .svg (by the extension), not {}; \
-                 e.g. -o fig.png or -o fig.svg",
-                path.display(),
-                match other {
-                    Some((e, _)) => format!(".{e}"),
-                    None => "a name without an extension".to_string(),
-                }
-            ))),
+        match ext.as_deref().and_then(Format::from_extension) {
+            Some(f) => Ok(f),
+            None => Err(PlotError::Format {
+                path: path.to_path_buf(),
+                extension: ext,
+            }),
         }
     }
 
@@ -238,25 +234,6 @@ pub(crate) fn wrap_lines<DB: plotters::prelude::DrawingBackend>(
         }
     }
     lines
-}
-
-/// Why a figure could not be made. The message names the file (and the column, where there is
-/// one).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PlotError(pub String);
-
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for PlotError {}
-
-impl PlotError {
-    pub(crate) fn drawing(path: &std::path::Path, e: impl fmt::Display) -> PlotError {
-        PlotError(format!("cannot draw {}: {e}", path.display()))
-    }
 }
 
 /// Result of the drawing code inside one figure; mapped to a [`PlotError`] naming the file.

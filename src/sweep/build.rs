@@ -23,8 +23,15 @@ pub(crate) const PAPER_Q0: [[f64; 2]; 4] = [
     [PI / 4.0, PI / 4.0],
 ];
 
-/// A problem with one key of a row: `(key, message)`.
-pub(crate) type BuildError = (String, String);
+/// A problem with one key of a row (or a whole section): the key, and what is wrong with its
+/// value in this row and what was expected.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct BuildError {
+    /// The key (dotted), or the section.
+    pub key: String,
+    /// What is wrong and what was expected.
+    pub msg: String,
+}
 
 struct Row<'a> {
     sweep: &'a Sweep,
@@ -74,12 +81,18 @@ impl Row<'_> {
 }
 
 fn e(key: Key, msg: impl Into<String>) -> BuildError {
-    (key.name().into_owned(), msg.into())
+    BuildError {
+        key: key.name().into_owned(),
+        msg: msg.into(),
+    }
 }
 
 /// A problem with a whole section (`robot`, `trajectory`) rather than one of its keys.
 fn e_section(section: &str, msg: impl Into<String>) -> BuildError {
-    (section.to_string(), msg.into())
+    BuildError {
+        key: section.to_string(),
+        msg: msg.into(),
+    }
 }
 
 /// Builds and validates the network of one row.
@@ -185,7 +198,7 @@ fn coupling(r: &Row, n: usize) -> Result<CouplingEntry, BuildError> {
         .coupling(scheme, &topology, c, n)
         .map_err(|err| {
             let key = match err {
-                CouplingError::Singular(_) => Key::NETWORK_COUPLING,
+                CouplingError::Singular { .. } => Key::NETWORK_COUPLING,
                 CouplingError::Topology(_) => Key::NETWORK_TOPOLOGY,
             };
             e(key, err.to_string())

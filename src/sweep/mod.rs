@@ -85,6 +85,7 @@ fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
     SpecError {
         file: file.to_string(),
         key: key.to_string(),
+        row: None,
         msg: msg.into(),
     }
 }
@@ -335,13 +336,11 @@ impl Sweep {
         row: u64,
         vals: &[Value],
     ) -> Result<crate::model::Network, SpecError> {
-        build::network(self, vals).map_err(|(key, msg)| {
-            let msg = if self.rows > 1 {
-                format!("{msg} (row {row})")
-            } else {
-                msg
-            };
-            err(&self.file, &key, msg)
+        build::network(self, vals).map_err(|e| SpecError {
+            file: self.file.clone(),
+            key: e.key,
+            row: (self.rows > 1).then_some(row),
+            msg: e.msg,
         })
     }
 

@@ -553,6 +553,8 @@ pub struct SpecError {
     pub file: String,
     /// The key (dotted), or empty for the whole file.
     pub key: String,
+    /// The row whose values are at fault, where the key's value holds in others.
+    pub row: Option<u64>,
     /// What is wrong and what was expected.
     pub msg: String,
 }
@@ -560,9 +562,13 @@ pub struct SpecError {
 impl fmt::Display for SpecError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.key.is_empty() {
-            write!(f, "{}: {}", self.file, self.msg)
+            write!(f, "{}: {}", self.file, self.msg)?;
         } else {
-            write!(f, "{}: {}: {}", self.file, self.key, self.msg)
+            write!(f, "{}: {}: {}", self.file, self.key, self.msg)?;
+        }
+        match self.row {
+            Some(r) => write!(f, " (row {r})"),
+            None => Ok(()),
         }
     }
 }

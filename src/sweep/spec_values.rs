@@ -29,11 +29,17 @@ pub(crate) enum ValueError {
     /// A range of a key that is not a number.
     NotNumeric { expected: String },
     /// A key of a range table other than `from`, `to`, `steps`, `log`.
-    UnknownRangeKey(String),
+    UnknownRangeKey {
+        /// The key given.
+        key: String,
+    },
     /// A range table without `from` or `to`.
     MissingRangeKey(&'static str),
     /// `log` that is not a flag.
-    Log(String),
+    Log {
+        /// What was given.
+        got: String,
+    },
     /// `from > to`.
     Reversed { from: f64, to: f64 },
     /// A log range from a value <= 0.
@@ -41,7 +47,10 @@ pub(crate) enum ValueError {
     /// A range without `steps` of a whole-number key.
     SampledWholeNumber,
     /// `steps` that is not a whole number in range.
-    Steps(String),
+    Steps {
+        /// What was given.
+        got: String,
+    },
     /// Several steps over an empty span.
     EmptySpan { steps: usize, from: f64, to: f64 },
 }
@@ -69,12 +78,12 @@ impl fmt::Display for ValueError {
             ValueError::NotNumeric { expected } => {
                 write!(f, "a range needs a numeric parameter; expected {expected}")
             }
-            ValueError::UnknownRangeKey(k) => write!(
+            ValueError::UnknownRangeKey { key: k } => write!(
                 f,
                 "unknown range key `{k}`; a range is {{ from, to, steps, log }}"
             ),
             ValueError::MissingRangeKey(k) => write!(f, "a range needs `{k}`"),
-            ValueError::Log(got) => write!(f, "range `log` expected true or false, got {got}"),
+            ValueError::Log { got } => write!(f, "range `log` expected true or false, got {got}"),
             ValueError::Reversed { from, to } => {
                 write!(f, "range bounds reversed: from = {from} > to = {to}")
             }
@@ -85,7 +94,7 @@ impl fmt::Display for ValueError {
                 f,
                 "a sampled range needs a real-valued parameter; give `steps` for a whole-number one"
             ),
-            ValueError::Steps(got) => write!(
+            ValueError::Steps { got } => write!(
                 f,
                 "range `steps` expected a whole number in [1, {MAX_RANGE_STEPS}], got {got}"
             ),
@@ -217,7 +226,7 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, ValueError> {
     }
     for k in t.keys() {
         if !["from", "to", "steps", "log"].contains(&k.as_str()) {
-            return Err(ValueError::UnknownRangeKey(k.clone()));
+            return Err(ValueError::UnknownRangeKey { key: k.clone() });
         }
     }
     let num = |k: &'static str| -> Result<f64, ValueError> {
@@ -233,7 +242,11 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, ValueError> {
     let log = match t.get("log") {
         None => false,
         Some(toml::Value::Boolean(b)) => *b,
-        Some(other) => return Err(ValueError::Log(other.to_string())),
+        Some(other) => {
+            return Err(ValueError::Log {
+                got: other.to_string(),
+            })
+        }
     };
     if from > to {
         return Err(ValueError::Reversed { from, to });
@@ -251,7 +264,11 @@ fn range(def: &ParamDef, t: &toml::Table) -> Result<Values, ValueError> {
     };
     let steps = match steps {
         toml::Value::Integer(n) if (1..=MAX_RANGE_STEPS).contains(n) => *n as usize,
-        other => return Err(ValueError::Steps(other.to_string())),
+        other => {
+            return Err(ValueError::Steps {
+                got: other.to_string(),
+            })
+        }
     };
     if steps > 1 && from == to {
         return Err(ValueError::EmptySpan { steps, from, to });

@@ -18,11 +18,21 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum IsaError {
     /// `SYNCSWEEP_SIMD` (or `--engines cpu:ISA`) names no instruction set.
-    #[error("{0}")]
-    Unknown(String),
+    #[error("SYNCSWEEP_SIMD={name}: unknown; expected one of {}", .choices.join(", "))]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The instruction sets there are.
+        choices: Vec<&'static str>,
+    },
     /// This CPU cannot run the instruction set named.
-    #[error("{0}")]
-    Unavailable(String),
+    #[error("SYNCSWEEP_SIMD={name}: this CPU cannot run it; it can run {}", .available.join(", "))]
+    Unavailable {
+        /// The name given.
+        name: String,
+        /// What this CPU can run.
+        available: Vec<&'static str>,
+    },
 }
 
 type Result<T> = std::result::Result<T, IsaError>;
@@ -122,21 +132,15 @@ impl Isa {
 
     /// The instruction set called `name`, if this CPU has it.
     pub fn from_name(name: &str) -> Result<Isa> {
-        let isa = Isa::parse(name).ok_or_else(|| {
-            IsaError::Unknown(format!(
-                "SYNCSWEEP_SIMD={name}: unknown; expected one of {}",
-                Isa::ALL.map(|i| i.name()).join(", ")
-            ))
+        let isa = Isa::parse(name).ok_or_else(|| IsaError::Unknown {
+            name: name.to_string(),
+            choices: Isa::ALL.map(|i| i.name()).to_vec(),
         })?;
         if !isa.is_available() {
-            return Err(IsaError::Unavailable(format!(
-                "SYNCSWEEP_SIMD={name}: this CPU cannot run it; it can run {}",
-                Isa::available()
-                    .iter()
-                    .map(|i| i.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
+            return Err(IsaError::Unavailable {
+                name: name.to_string(),
+                available: Isa::available().iter().map(|i| i.name()).collect(),
+            });
         }
         Ok(isa)
     }

@@ -226,18 +226,26 @@ impl GpuEngine {
         });
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| GpuError(format!("GPU device lost while waiting: {e}")))?;
+            .map_err(|e| device_error("GPU device lost while waiting", e))?;
         rx.recv()
-            .map_err(|_| GpuError("the read-back was dropped".into()))?
-            .map_err(|e| GpuError(format!("cannot map the read-back buffer: {e}")))?;
+            .map_err(|e| device_error("the read-back was dropped", e))?
+            .map_err(|e| device_error("cannot map the read-back buffer", e))?;
         let view = staging
             .get_mapped_range(..size)
-            .map_err(|e| GpuError(format!("cannot read the mapped buffer: {e}")))?;
+            .map_err(|e| device_error("cannot read the mapped buffer", e))?;
         // Buffers are padded to a minimum size: whole elements only.
         let whole = view.len() / std::mem::size_of::<T>() * std::mem::size_of::<T>();
         let v: Vec<T> = bytemuck::pod_collect_to_vec(&view[..whole]);
         drop(view);
         staging.unmap();
         Ok(v)
+    }
+}
+
+/// A wait or read-back that failed, with wgpu's words.
+fn device_error(what: &'static str, e: impl std::fmt::Display) -> GpuError {
+    GpuError::Failed {
+        what,
+        message: e.to_string(),
     }
 }

@@ -125,15 +125,9 @@ pub(crate) fn pick(inst: &wgpu::Instance, name: Option<&str>) -> Result<wgpu::Ad
         return all
             .into_iter()
             .find(|a| a.get_info().name.to_lowercase().contains(&w))
-            .ok_or_else(|| {
-                GpuError(format!(
-                    "no GPU adapter matches {want:?}; found: {}",
-                    if names.is_empty() {
-                        "none".to_string()
-                    } else {
-                        names.join(", ")
-                    }
-                ))
+            .ok_or_else(|| GpuError::NoMatch {
+                wanted: want.to_string(),
+                found: names,
             });
     }
     if let Some(a) = all.into_iter().next() {
@@ -144,8 +138,7 @@ pub(crate) fn pick(inst: &wgpu::Instance, name: Option<&str>) -> Result<wgpu::Ad
         power_preference: wgpu::PowerPreference::HighPerformance,
         ..Default::default()
     };
-    pollster::block_on(inst.request_adapter(&opts))
-        .map_err(|e| GpuError(format!("no GPU adapter found: {e}")))
+    pollster::block_on(inst.request_adapter(&opts)).map_err(|e| GpuError::NoAdapter(e.to_string()))
 }
 
 pub(crate) fn device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Queue), GpuError> {
@@ -158,6 +151,5 @@ pub(crate) fn device(adapter: &wgpu::Adapter) -> Result<(wgpu::Device, wgpu::Que
         memory_hints: wgpu::MemoryHints::Performance,
         trace: wgpu::Trace::Off,
     };
-    pollster::block_on(adapter.request_device(&desc))
-        .map_err(|e| GpuError(format!("cannot open the GPU device: {e}")))
+    pollster::block_on(adapter.request_device(&desc)).map_err(|e| GpuError::Device(e.to_string()))
 }

@@ -35,17 +35,105 @@ use std::fmt;
 pub use variant::Spec;
 use variant::{CAPACITIES, MAX_ROBOTS};
 
-/// Why the GPU engine cannot do what was asked.
-#[derive(Debug, Clone)]
-pub struct GpuError(pub String);
-
-impl fmt::Display for GpuError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Why the GPU engine cannot do what was asked: no adapter (or none of the name asked for), a
+/// device that refuses, a row it cannot run, a shader that does not compile, a dispatch that
+/// fails.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum GpuError {
+    /// wgpu finds no adapter; its reason.
+    #[error("no GPU adapter found: {0}")]
+    NoAdapter(String),
+    /// No adapter's name holds the text asked for.
+    #[error("no GPU adapter matches {wanted:?}; found: {}", if .found.is_empty() { "none".to_string() } else { .found.join(", ") })]
+    NoMatch {
+        /// The text asked for (`--adapter`).
+        wanted: String,
+        /// The adapters' names.
+        found: Vec<String>,
+    },
+    /// The device cannot be opened; wgpu's reason.
+    #[error("cannot open the GPU device: {0}")]
+    Device(String),
+    /// A workgroup larger than the device takes.
+    #[error("a workgroup of {asked} invocations is more than this device takes ({most})")]
+    Workgroup {
+        /// Invocations asked for.
+        asked: u32,
+        /// The device's most.
+        most: u32,
+    },
+    /// A row the GPU engine cannot run (in a batch: its index), and why.
+    #[error("{}{why}", .row.map_or(String::new(), |r| format!("row {r}: ")))]
+    Unfit {
+        /// Its index in the batch, if it is one row's.
+        row: Option<usize>,
+        /// What it needs that the GPU engine has not.
+        why: String,
+    },
+    /// A WGSL shader that does not compile: naga's messages.
+    #[error("WGSL shader {label} failed to compile:\n{}", .messages.join("\n"))]
+    Shader {
+        /// The shader.
+        label: String,
+        /// naga's messages.
+        messages: Vec<String>,
+    },
+    /// A compute pipeline the device refuses.
+    #[error("compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {workgroup}, {spec}): {message}")]
+    Pipeline {
+        /// The kernel.
+        entry: String,
+        /// The variant's robot capacity.
+        capacity: u32,
+        /// The workgroup size.
+        workgroup: u32,
+        /// The specialisation, or `generic`.
+        spec: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// A dispatch, a wait or a read-back that failed: what was being done, wgpu's words.
+    #[error("{what}: {message}")]
+    Failed {
+        /// What was being done (`GPU dispatch failed`, `cannot map the read-back buffer`).
+        what: &'static str,
+        /// wgpu's words.
+        message: String,
+    },
+    /// A network that did not end on the device.
+    #[error("a network did not finish on the device (status {status}, {steps} steps)")]
+    Unfinished {
+        /// Its status code.
+        status: u32,
+        /// The steps it took.
+        steps: u32,
+    },
+    /// Adaptive networks still running after every try.
+    #[error("adaptive networks still running on the device after {tries} tries each")]
+    StillRunning {
+        /// The tries each had.
+        tries: u64,
+    },
+    /// The same error, in the context `what` (`--engine gpu`, `check`).
+    #[error("{what}: {source}")]
+    In {
+        /// The context.
+        what: String,
+        /// The error.
+        source: Box<GpuError>,
+    },
 }
 
-impl std::error::Error for GpuError {}
+impl GpuError {
+    /// The same error in the context `what`.
+    pub fn context(self, what: impl fmt::Display) -> GpuError {
+        GpuError::In {
+            what: what.to_string(),
+            source: Box::new(self),
+        }
+    }
+}
 
 /// The GPU engine: one device, its pipelines, reused for every batch.
 pub struct GpuEngine {
@@ -158,10 +246,10 @@ impl GpuEngine {
             .max_compute_invocations_per_workgroup
             .min(l.max_compute_workgroup_size_x);
         if options.workgroup_size > most {
-            return Err(GpuError(format!(
-                "a workgroup of {} invocations is more than this device takes ({most})",
-                options.workgroup_size
-            )));
+            return Err(GpuError::Workgroup {
+                asked: options.workgroup_size,
+                most,
+            });
         }
         let pipelines = Pipelines::new(&device, options.shader_checks);
         let engine = GpuEngine {
@@ -216,19 +304,23 @@ impl GpuEngine {
             let st = &n.stepping;
             if st.method.is_adaptive() {
                 if let Some(why) = adaptive_unfit(st.method, st.rtol, st.atol) {
-                    return Err(GpuError(format!("row {i}: {why}")));
+                    return Err(GpuError::Unfit { row: Some(i), why });
                 }
             }
             let r = n.robots();
             if r == 0 || r > MAX_ROBOTS {
-                return Err(GpuError(format!(
-                    "row {i}: the GPU engine takes networks of 1 to {MAX_ROBOTS} robots, got {r}; use --engine cpu"
-                )));
+                return Err(GpuError::Unfit {
+                    row: Some(i),
+                    why: format!(
+                        "the GPU engine takes networks of 1 to {MAX_ROBOTS} robots, got {r}; use --engine cpu"
+                    ),
+                });
             }
             if n.stepping.fixed_steps() > u32::MAX as usize / 2 {
-                return Err(GpuError(format!(
-                    "row {i}: too many steps for the GPU engine"
-                )));
+                return Err(GpuError::Unfit {
+                    row: Some(i),
+                    why: "too many steps for the GPU engine".into(),
+                });
             }
         }
         Ok(())
@@ -417,7 +509,10 @@ impl GpuEngine {
             left -= now;
         }
         match pollster::block_on(scope.pop()) {
-            Some(e) => Err(GpuError(format!("GPU dispatch failed: {e}"))),
+            Some(e) => Err(GpuError::Failed {
+                what: "GPU dispatch failed",
+                message: e.to_string(),
+            }),
             None => Ok(()),
         }
     }
@@ -492,10 +587,10 @@ impl GpuEngine {
         let mut rows = Vec::with_capacity(chunk.len());
         for (s, &i) in states[..chunk.len()].iter().zip(chunk) {
             if s.status < STATUS_OK {
-                return Err(GpuError(format!(
-                    "a network did not finish on the device (status {}, {} steps)",
-                    s.status, s.steps
-                )));
+                return Err(GpuError::Unfinished {
+                    status: s.status,
+                    steps: s.steps,
+                });
             }
             rows.push(finish(s, Some(&nets[i])));
         }
@@ -548,9 +643,7 @@ impl GpuEngine {
                 return Ok(states);
             }
             if tries > MOST_TRIES {
-                return Err(GpuError(format!(
-                    "adaptive networks still running on the device after {tries} tries each"
-                )));
+                return Err(GpuError::StillRunning { tries });
             }
             rounds = ((need * 1.1 / spd as f64).ceil() as u32).clamp(1, ADAPTIVE_ROUND);
         }

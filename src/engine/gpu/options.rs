@@ -46,8 +46,9 @@ impl GpuOptions {
     /// `spec` the work (robot-stage evaluations) from which a group gets its own specialised
     /// pipeline, 0 for always. `bench --engines gpu:SPEC` measures a tuning.
     pub fn parse(spec: &str) -> Result<GpuOptions, crate::engine::EngineError> {
-        let bad = |what: String| {
-            crate::engine::EngineError::Invalid(format!("GPU tuning '{spec}': {what}"))
+        let bad = |what: String| crate::engine::EngineError::Tuning {
+            spec: spec.to_string(),
+            what,
         };
         let mut o = GpuOptions::default();
         for pair in spec.split(':').filter(|p| !p.is_empty()) {

@@ -141,10 +141,10 @@ pub(crate) fn compile_with(
     if msgs.is_empty() {
         Ok(module)
     } else {
-        Err(GpuError(format!(
-            "WGSL shader {label} failed to compile:\n{}",
-            msgs.join("\n")
-        )))
+        Err(GpuError::Shader {
+            label: label.to_string(),
+            messages: msgs,
+        })
     }
 }
 
@@ -281,10 +281,13 @@ impl Pipelines {
             (p, pollster::block_on(scope.pop()))
         });
         if let Some(e) = err {
-            return Err(GpuError(format!(
-                "compute pipeline {entry} (MAX_ROBOTS = {capacity}, workgroup {wg}, {}): {e}",
-                spec.map_or("generic".to_string(), |s| s.to_string())
-            )));
+            return Err(GpuError::Pipeline {
+                entry: entry.to_string(),
+                capacity,
+                workgroup: wg,
+                spec: spec.map_or("generic".to_string(), |s| s.to_string()),
+                message: e.to_string(),
+            });
         }
         self.cache.lock().unwrap().insert(key, p.clone());
         Ok(p)

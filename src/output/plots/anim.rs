@@ -28,10 +28,11 @@ pub fn animation_frame(
     frame: usize,
 ) -> Result<(), PlotError> {
     if frame >= frames {
-        return Err(PlotError(format!(
-            "frame {frame} of {frames} does not exist (frames count from 0); {} not written",
-            path.display()
-        )));
+        return Err(PlotError::NoFrame {
+            frame,
+            frames,
+            path: path.to_path_buf(),
+        });
     }
     render(trace, path, frames, Some(frame))
 }
@@ -106,20 +107,18 @@ fn render(
 /// Refuses what cannot be animated before anything is drawn, and makes the output's folder.
 fn check_request(trace: &Trace, path: &Path, frames: usize) -> Result<(), PlotError> {
     if trace.points.is_empty() {
-        return Err(PlotError(format!(
-            "the trace has no samples: nothing to animate into {}",
-            path.display()
-        )));
+        return Err(PlotError::NoSamples {
+            what: "animate",
+            path: path.to_path_buf(),
+        });
     }
     if frames == 0 {
-        return Err(PlotError(format!(
-            "an animation needs at least one frame ({} not written)",
-            path.display()
-        )));
+        return Err(PlotError::NoFrames {
+            path: path.to_path_buf(),
+        });
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| PlotError::folder(dir, e))?;
     }
     Ok(())
 }

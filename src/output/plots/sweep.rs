@@ -23,7 +23,8 @@ const NO_VALUE_GREY: RGBColor = RGBColor(110, 110, 110);
 
 /// The CSV, as strings.
 struct Table {
-    name: String,
+    /// The file, for messages.
+    path: std::path::PathBuf,
     /// The identity line: what made the rows.
     tag: Option<crate::output::csv::FileTag>,
     headers: Vec<String>,
@@ -36,16 +37,16 @@ impl Table {
     /// Reads a results file through the reader every command shares (so a damaged file is
     /// worded alike everywhere).
     fn read(path: &Path) -> Result<Table, PlotError> {
-        let name = path.display().to_string();
-        let t = crate::output::results::Table::read(path).map_err(|e| PlotError(e.to_string()))?;
+        let t = crate::output::results::Table::read(path)?;
+        let file = path.to_path_buf();
         if t.header.iter().all(|h| h.is_empty()) {
-            return Err(PlotError(format!("{name} has no header line")));
+            return Err(PlotError::NoHeader { file });
         }
         if t.rows.is_empty() {
-            return Err(PlotError(format!("{name} has no rows to plot")));
+            return Err(PlotError::NoRows { file });
         }
         Ok(Table {
-            name,
+            path: file,
             tag: t.tag,
             headers: t.header,
             lines: t.lines,
@@ -75,16 +76,11 @@ impl Table {
             .ok_or_else(|| {
                 let near =
                     crate::sweep::suggest::closest(column, self.headers.iter().map(String::as_str));
-                match near {
-                    Some(c) => PlotError(format!(
-                        "no column '{column}' in {}; did you mean {c}?",
-                        self.name
-                    )),
-                    None => PlotError(format!(
-                        "no column '{column}' in {}; its columns are: {}",
-                        self.name,
-                        self.headers.join(", ")
-                    )),
+                PlotError::NoColumn {
+                    file: self.path.clone(),
+                    column: column.to_string(),
+                    suggestion: near.map(str::to_string),
+                    columns: self.headers.clone(),
                 }
             })
     }
@@ -126,11 +122,12 @@ fn classes(t: &Table, color: &str) -> Result<Vec<Class>, PlotError> {
                     Ok(v) if v.is_finite() => Some(v),
                     Ok(_) => None,
                     Err(_) => {
-                        return Err(PlotError(format!(
-                            "column '{color}' in {} is not numeric (line {} has '{cell}'); \
-                             the colour / value of a sweep plot must be a number, such as a metric",
-                            t.name, t.lines[r]
-                        )))
+                        return Err(PlotError::NotNumeric {
+                            file: t.path.clone(),
+                            column: color.to_string(),
+                            line: t.lines[r],
+                            cell: cell.to_string(),
+                        })
                     }
                 }
             };
@@ -331,11 +328,11 @@ fn check_scale(t: &Table, color: &str, cl: &[Class], scale: ColorScale) -> Resul
         _ => None,
     });
     match bad {
-        Some(v) => Err(PlotError(format!(
-            "--color-scale log: column '{color}' of {} has the value {v}, and a log scale needs \
-             positive values; use --color-scale linear (or auto)",
-            t.name
-        ))),
+        Some(v) => Err(PlotError::NotPositive {
+            file: t.path.clone(),
+            column: color.to_string(),
+            value: v,
+        }),
         None => Ok(()),
     }
 }
@@ -355,7 +352,9 @@ pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<
                 .iter()
                 .any(|c| c.name == m)
             {
-                return Err(PlotError(format!("--color {m}: not a metric column")));
+                return Err(PlotError::NotAMetric {
+                    column: m.to_string(),
+                });
             }
             column_label(m)
         }
@@ -371,8 +370,7 @@ pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<
 /// Creates the folder `out` goes into, if it has one.
 pub(crate) fn create_parent(out: &Path) -> Result<(), PlotError> {
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| PlotError::folder(dir, e))?;
     }
     Ok(())
 }

@@ -37,13 +37,12 @@ pub fn plot_trace_with(
 ) -> Result<Vec<PathBuf>, PlotError> {
     register_embedded_font();
     if trace.points.is_empty() {
-        return Err(PlotError(format!(
-            "the trace has no samples: nothing to plot into {}",
-            dir.display()
-        )));
+        return Err(PlotError::NoSamples {
+            what: "plot",
+            path: dir.to_path_buf(),
+        });
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| PlotError(format!("cannot create {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| PlotError::folder(dir, e))?;
     let s = trace_series(trace);
     let mut out = Vec::new();
     type Fig = fn(&Trace, &TraceSeries, &Path, &TraceFigures) -> Result<(), PlotError>;

@@ -69,24 +69,22 @@ pub struct CouplingGraph {
 }
 
 /// Why a coupling cannot be built; each names the sweep key at fault.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CouplingError {
     /// The topology cannot have that many robots (`network.topology`, `network.robots`).
+    #[error(transparent)]
     Topology(TopologyError),
     /// `M = I - W` is singular at this strength (`network.coupling`).
-    Singular(String),
+    #[error("the coupling makes M = I - W singular (scheme {scheme}, topology {topology}, coupling {coupling}); choose a coupling strength c >= 0 or another topology")]
+    Singular {
+        /// The scheme's name.
+        scheme: &'static str,
+        /// The topology, as a sweep file names it.
+        topology: String,
+        /// The coupling strength `c`.
+        coupling: f64,
+    },
 }
-
-impl std::fmt::Display for CouplingError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            CouplingError::Topology(e) => write!(f, "{e}"),
-            CouplingError::Singular(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for CouplingError {}
 
 impl CouplingGraph {
     /// The graph of `n` robots under `scheme` over `topology`. Errors when the topology cannot
@@ -153,13 +151,10 @@ impl CouplingGraph {
         } else {
             invert_checked(&m)
         };
-        let m_inv = m_inv.ok_or_else(|| {
-            CouplingError::Singular(format!(
-                "the coupling makes M = I - W singular (scheme {}, topology {}, coupling {strength}); \
-                 choose a coupling strength c >= 0 or another topology",
-                self.scheme.name(),
-                self.topology
-            ))
+        let m_inv = m_inv.ok_or_else(|| CouplingError::Singular {
+            scheme: self.scheme.name(),
+            topology: self.topology.to_string(),
+            coupling: strength,
         })?;
         Ok(Coupling {
             w,

@@ -90,10 +90,42 @@ impl TopologyKind {
 }
 
 /// A topology that cannot have the number of robots asked for (a small world's `k` too large,
-/// a probability outside `[0, 1]`); the message says which and what it takes.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct TopologyError(pub(crate) String);
+/// a probability outside `[0, 1]`), with what it was given and what it takes.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TopologyError {
+    /// A small world's `k` is odd or not smaller than the number of robots.
+    #[error(
+        "small_world needs an even k smaller than the number of robots ({robots}), got k = {k}"
+    )]
+    SmallWorldK {
+        /// The `k` given.
+        k: usize,
+        /// The number of robots.
+        robots: usize,
+    },
+    /// A probability outside `[0, 1]`.
+    #[error("{topology} link probability p must be in [0, 1], got {p}")]
+    Probability {
+        /// Which topology's (`small_world` rewiring, `random (Erdos-Renyi)`).
+        topology: &'static str,
+        /// The `p` given.
+        p: f64,
+    },
+    /// A user's adjacency matrix of another size than the network.
+    #[error("the adjacency matrix is {rows}x{cols}, but the network has {robots} robots")]
+    MatrixSize {
+        /// Its rows.
+        rows: usize,
+        /// Its columns.
+        cols: usize,
+        /// The number of robots.
+        robots: usize,
+    },
+    /// A user's adjacency matrix with a weight that is negative or not finite.
+    #[error("adjacency weights must be finite and >= 0")]
+    Weights,
+}
 
 impl Topology {
     /// Its kind.
@@ -151,14 +183,13 @@ impl Topology {
             }
             Topology::SmallWorld { k, p, seed } => {
                 if k % 2 != 0 || *k >= n.max(1) {
-                    return Err(TopologyError(format!(
-                        "small_world needs an even k smaller than the number of robots ({n}), got k = {k}"
-                    )));
+                    return Err(TopologyError::SmallWorldK { k: *k, robots: n });
                 }
                 if !(0.0..=1.0).contains(p) {
-                    return Err(TopologyError(format!(
-                        "small_world rewiring probability p must be in [0, 1], got {p}"
-                    )));
+                    return Err(TopologyError::Probability {
+                        topology: "small_world rewiring",
+                        p: *p,
+                    });
                 }
                 for i in 0..n {
                     for j in 1..=k / 2 {
@@ -187,9 +218,10 @@ impl Topology {
             }
             Topology::Random { p, seed } => {
                 if !(0.0..=1.0).contains(p) {
-                    return Err(TopologyError(format!(
-                        "random (Erdos-Renyi) link probability p must be in [0, 1], got {p}"
-                    )));
+                    return Err(TopologyError::Probability {
+                        topology: "random (Erdos-Renyi)",
+                        p: *p,
+                    });
                 }
                 let mut rng = ChaCha8Rng::seed_from_u64(*seed);
                 for i in 0..n {
@@ -202,16 +234,14 @@ impl Topology {
             }
             Topology::Custom(m) => {
                 if m.nrows() != n || m.ncols() != n {
-                    return Err(TopologyError(format!(
-                        "the adjacency matrix is {}x{}, but the network has {n} robots",
-                        m.nrows(),
-                        m.ncols()
-                    )));
+                    return Err(TopologyError::MatrixSize {
+                        rows: m.nrows(),
+                        cols: m.ncols(),
+                        robots: n,
+                    });
                 }
                 if m.iter().any(|&x| !(x.is_finite() && x >= 0.0)) {
-                    return Err(TopologyError(
-                        "adjacency weights must be finite and >= 0".into(),
-                    ));
+                    return Err(TopologyError::Weights);
                 }
                 a.copy_from(m);
                 for i in 0..n {

@@ -25,14 +25,11 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
     );
     let mut out: Vec<Reading> = Vec::new();
     for r in 0..t.rows.len() {
-        let bad = |c: usize| {
-            PlotError(format!(
-                "{} line {}: {} is {:?}, expected a number",
-                t.name,
-                t.lines[r],
-                t.headers[c],
-                t.cell(r, c)
-            ))
+        let bad = |c: usize| PlotError::NotANumber {
+            file: t.path.clone(),
+            line: t.lines[r],
+            column: t.headers[c].clone(),
+            cell: t.cell(r, c).to_string(),
         };
         let search: u64 = t.cell(r, s).parse().map_err(|_| bad(s))?;
         let _: u64 = t.cell(r, g).parse().map_err(|_| bad(g))?;
@@ -152,7 +149,7 @@ mod tests {
             ("0", "3", "4.0", "true"), // worse: the line holds
         ];
         let t = Table {
-            name: "e.csv".into(),
+            path: "e.csv".into(),
             headers: [
                 "opt.search",
                 "opt.generation",
