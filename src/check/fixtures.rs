@@ -4,7 +4,7 @@
 use super::harness::r32;
 use super::tolerance::kappa;
 use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
-use crate::model::network::{Coupling, Scheme, Topology};
+use crate::model::network::{Coupling, Scheme, Topology, TopologyKind};
 use crate::model::robot::kinematics::inverse_kinematics_checked;
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
@@ -41,21 +41,38 @@ pub(crate) fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
     }
 }
 
+/// A topology of every kind in turn at random, with random parameters: a new kind is a
+/// compile error here until it is drawn.
 fn random_topology(rng: &mut impl Rng, n: usize) -> Topology {
-    match rng.random_range(0..6) {
-        0 => Topology::Ring,
-        1 => Topology::Path,
-        2 => Topology::Star,
-        3 => Topology::Complete,
-        4 if n >= 5 => Topology::SmallWorld {
-            k: 2 * rng.random_range(1..=((n - 1) / 2).min(3)),
+    let kind = TopologyKind::ALL[rng.random_range(0..TopologyKind::ALL.len())];
+    match kind {
+        TopologyKind::Ring => Topology::Ring,
+        TopologyKind::Path => Topology::Path,
+        TopologyKind::Star => Topology::Star,
+        TopologyKind::Complete => Topology::Complete,
+        // An even k below n (none below 3 robots).
+        TopologyKind::SmallWorld => Topology::SmallWorld {
+            k: 2 * rng.random_range(0..=(n.saturating_sub(1) / 2).min(3)),
             p: rng.random_range(0.0..0.5),
             seed: rng.random(),
         },
-        _ => Topology::Random {
+        TopologyKind::Random => Topology::Random {
             p: rng.random_range(0.2..0.8),
             seed: rng.random(),
         },
+        // A symmetric 0/1 matrix, as a user writes one.
+        TopologyKind::Custom => {
+            let mut a = nalgebra::DMatrix::zeros(n, n);
+            for i in 0..n {
+                for j in 0..i {
+                    if rng.random_bool(0.5) {
+                        a[(i, j)] = 1.0;
+                        a[(j, i)] = 1.0;
+                    }
+                }
+            }
+            Topology::Custom(a)
+        }
     }
 }
 

@@ -141,13 +141,12 @@ impl BuildCache {
         c: f64,
         n: usize,
     ) -> Result<CouplingEntry, CouplingError> {
+        // The kind, then its parameters' bits.
+        let kind = topology.kind() as u64;
         let shape = match topology {
-            Topology::Ring => vec![0],
-            Topology::Path => vec![1],
-            Topology::Star => vec![2],
-            Topology::Complete => vec![3],
-            Topology::SmallWorld { k, p, seed } => vec![4, *k as u64, p.to_bits(), *seed],
-            Topology::Random { p, seed } => vec![5, p.to_bits(), *seed],
+            Topology::Ring | Topology::Path | Topology::Star | Topology::Complete => vec![kind],
+            Topology::SmallWorld { k, p, seed } => vec![kind, *k as u64, p.to_bits(), *seed],
+            Topology::Random { p, seed } => vec![kind, p.to_bits(), *seed],
             // A user's matrix is seldom repeated row after row: not worth keying.
             Topology::Custom(_) => {
                 let graph = CouplingGraph::new(scheme, topology, n)?;
