@@ -4,16 +4,40 @@
 //! [`crate::cpu::PackData`].
 
 /// `[T::ALL[0].name(), ..]` as a constant: an enum's names in the order of its `ALL`.
-macro_rules! names_of {
-    ($t:ident, $n:literal) => {{
-        let mut names = [""; $n];
-        let mut i = 0;
-        while i < $n {
-            names[i] = $t::ALL[i].name();
-            i += 1;
+/// An enum whose variants are named in sweep files, declared with its names in one list, so
+/// that a new variant is in `ALL` (its GPU code is its place there), `NAMES` (a sweep key's
+/// choices), `name` and `parse` without another edit: `named_enum! { pub enum Law {
+/// ComputedTorque = "computed_torque", ... } }`. Properties of the variants stay exhaustive
+/// `match`es of their own, which the compiler asks for.
+macro_rules! named_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $t:ident {
+            $($(#[$vmeta:meta])* $v:ident = $name:literal,)*
         }
-        names
-    }};
+    ) => {
+        $(#[$meta])*
+        pub enum $t {
+            $($(#[$vmeta])* $v,)*
+        }
+
+        impl $t {
+            /// Every variant, in declaration order (the order of its GPU code, `as u32`).
+            pub const ALL: [$t; [$($name),*].len()] = [$($t::$v),*];
+            /// Their names, in the same order (the choices of the sweep key).
+            pub const NAMES: [&'static str; [$($name),*].len()] = [$($name),*];
+            /// The name used in sweep files and CSV output.
+            pub const fn name(&self) -> &'static str {
+                match self {
+                    $($t::$v => $name,)*
+                }
+            }
+            /// The variant called `s` in a sweep file.
+            pub fn parse(s: &str) -> Option<$t> {
+                Self::ALL.into_iter().find(|v| v.name() == s)
+            }
+        }
+    };
 }
 
 mod invalid;
@@ -31,27 +55,18 @@ use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
 use crate::real::{Real, Vec2};
 
-/// Control law (MODEL.md 4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Law {
-    /// `tau = D (q_r_ddot - Kp e - Kd e_dot) + C q_dot + G`: `e_ddot = -Kp e - Kd e_dot`.
-    ComputedTorque,
-    /// `tau = D q_r_ddot + C q_r_dot + G - Kp e - Kd e_dot` (eq. (3) as printed).
-    PdPlus,
+named_enum! {
+    /// Control law (MODEL.md 4).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+    pub enum Law {
+        /// `tau = D (q_r_ddot - Kp e - Kd e_dot) + C q_dot + G`: `e_ddot = -Kp e - Kd e_dot`.
+        ComputedTorque = "computed_torque",
+        /// `tau = D q_r_ddot + C q_r_dot + G - Kp e - Kd e_dot` (eq. (3) as printed).
+        PdPlus = "pd_plus",
+    }
 }
 
 impl Law {
-    /// Every law, in the order of its GPU code (`Law as u32`).
-    pub const ALL: [Law; 2] = [Law::ComputedTorque, Law::PdPlus];
-    /// Their names, in the same order (the choices of `control.law`).
-    pub const NAMES: [&'static str; 2] = names_of!(Law, 2);
-    /// The name used in sweep files and CSV output.
-    pub const fn name(&self) -> &'static str {
-        match self {
-            Law::ComputedTorque => "computed_torque",
-            Law::PdPlus => "pd_plus",
-        }
-    }
     /// Whether the closed-loop error acceleration is `-Kp e - Kd e_dot` whatever the robot's
     /// dynamics (computed torque cancels them): an unpushed robot's inner stage then needs
     /// neither its pose nor its dynamics (`network_accelerations`, and the WGSL
@@ -70,43 +85,24 @@ impl Law {
             Law::PdPlus => false,
         }
     }
-    /// Parses a name from a sweep file.
-    pub fn parse(s: &str) -> Option<Law> {
-        Law::ALL.into_iter().find(|l| l.name() == s)
-    }
 }
 
-/// Integration method (MODEL.md 6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Method {
-    /// Forward Euler, order 1.
-    Euler,
-    /// Bogacki-Shampine 3(2) used as a fixed-step order-3 method (MATLAB's `ode3`).
-    Ode3,
-    /// Classic Runge-Kutta, order 4.
-    Rk4,
-    /// Dormand-Prince 5(4), adaptive, per-network step size.
-    Dopri5,
+named_enum! {
+    /// Integration method (MODEL.md 6).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+    pub enum Method {
+        /// Forward Euler, order 1.
+        Euler = "euler",
+        /// Bogacki-Shampine 3(2) used as a fixed-step order-3 method (MATLAB's `ode3`).
+        Ode3 = "ode3",
+        /// Classic Runge-Kutta, order 4.
+        Rk4 = "rk4",
+        /// Dormand-Prince 5(4), adaptive, per-network step size.
+        Dopri5 = "dopri5",
+    }
 }
 
 impl Method {
-    /// Every method, in the order of its GPU code (`Method as u32`).
-    pub const ALL: [Method; 4] = [Method::Euler, Method::Ode3, Method::Rk4, Method::Dopri5];
-    /// Their names, in the same order (the choices of `integrator.method`).
-    pub const NAMES: [&'static str; 4] = names_of!(Method, 4);
-    /// The name used in sweep files and CSV output.
-    pub const fn name(&self) -> &'static str {
-        match self {
-            Method::Euler => "euler",
-            Method::Ode3 => "ode3",
-            Method::Rk4 => "rk4",
-            Method::Dopri5 => "dopri5",
-        }
-    }
-    /// Parses a name from a sweep file.
-    pub fn parse(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
-    }
     /// Whether the method picks its own step size (an embedded error estimate and a step
     /// controller, MODEL.md 6): such a network keeps its own clock, lands on pulse edges and is
     /// stepped by `engine::cpu::adaptive` and `step_adaptive` on the GPU.

@@ -39,53 +39,24 @@ pub enum Topology {
     Custom(DMatrix<f64>),
 }
 
-/// What `network.topology` names: a [`Topology`] without its parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum TopologyKind {
-    /// [`Topology::Ring`].
-    Ring,
-    /// [`Topology::Path`].
-    Path,
-    /// [`Topology::Star`].
-    Star,
-    /// [`Topology::Complete`].
-    Complete,
-    /// [`Topology::SmallWorld`].
-    SmallWorld,
-    /// [`Topology::Random`].
-    Random,
-    /// [`Topology::Custom`].
-    Custom,
-}
-
-impl TopologyKind {
-    /// Every kind, in the order of [`Topology::NAMES`].
-    pub const ALL: [TopologyKind; 7] = [
-        TopologyKind::Ring,
-        TopologyKind::Path,
-        TopologyKind::Star,
-        TopologyKind::Complete,
-        TopologyKind::SmallWorld,
-        TopologyKind::Random,
-        TopologyKind::Custom,
-    ];
-
-    /// The name used in sweep files and CSV output.
-    pub const fn name(&self) -> &'static str {
-        match self {
-            TopologyKind::Ring => "ring",
-            TopologyKind::Path => "path",
-            TopologyKind::Star => "star",
-            TopologyKind::Complete => "complete",
-            TopologyKind::SmallWorld => "small_world",
-            TopologyKind::Random => "random",
-            TopologyKind::Custom => "custom",
-        }
-    }
-
-    /// The kind called `s` in a sweep file.
-    pub fn parse(s: &str) -> Option<TopologyKind> {
-        TopologyKind::ALL.into_iter().find(|k| k.name() == s)
+named_enum! {
+    /// What `network.topology` names: a [`Topology`] without its parameters.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum TopologyKind {
+        /// [`Topology::Ring`].
+        Ring = "ring",
+        /// [`Topology::Path`].
+        Path = "path",
+        /// [`Topology::Star`].
+        Star = "star",
+        /// [`Topology::Complete`].
+        Complete = "complete",
+        /// [`Topology::SmallWorld`].
+        SmallWorld = "small_world",
+        /// [`Topology::Random`].
+        Random = "random",
+        /// [`Topology::Custom`].
+        Custom = "custom",
     }
 }
 
@@ -147,7 +118,7 @@ impl Topology {
     }
 
     /// The names of every kind (the choices of `network.topology`).
-    pub const NAMES: [&'static str; 7] = names_of!(TopologyKind, 7);
+    pub const NAMES: [&'static str; TopologyKind::ALL.len()] = TopologyKind::NAMES;
 
     /// The `n x n` adjacency matrix. Errors when the topology cannot have `n` nodes.
     pub fn adjacency(&self, n: usize) -> Result<DMatrix<f64>, TopologyError> {
