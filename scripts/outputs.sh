@@ -88,4 +88,4 @@ dump_parquet "$work/tune.parquet" "$dir/tune.parquet.txt"
 if "$py" -c "import syncsweep" 2>/dev/null; then
   "$py" scripts/python_outputs.py "$dir" >/dev/null
 fi
-echo "outputs: $(ls "$dir" | wc -l) files in $dir"
+echo "outputs: $(find "$dir" -maxdepth 1 -type f | wc -l) files in $dir"
