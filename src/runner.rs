@@ -19,21 +19,102 @@ use chunk::run_chunk;
 pub use crate::interrupt::install_handler as install_interrupt_handler;
 
 /// The engine `choice` asks for (`adapter`: a GPU adapter name filter; `threads`: CPU
-/// threads, 0 for all cores), fitted to `sweep` (auto weighs its work and whether the GPU can
-/// run it), and the line that says which and why.
+/// threads, 0 for all cores), fitted to `sweep` (auto weighs its work, [`Work::of_sweep`], and
+/// whether the GPU can run it), and the line that says which and why.
 pub fn engine_for(
     sweep: &Sweep,
     choice: crate::engine::EngineChoice,
     adapter: Option<&str>,
     threads: usize,
 ) -> Result<(Engine, String)> {
+    engine_for_work(sweep, choice, (adapter, threads), Work::of_sweep(sweep))
+}
+
+/// [`engine_for`], given the work (a search's, which counts its candidates and draws).
+pub fn engine_for_work(
+    sweep: &Sweep,
+    choice: crate::engine::EngineChoice,
+    (adapter, threads): (Option<&str>, usize),
+    work: Work,
+) -> Result<(Engine, String)> {
+    let how = format!("{} robot-steps ({})", work.robot_steps, work.how);
     Ok(Engine::select(
         choice,
         adapter,
         threads,
         gpu_unfit(sweep).as_deref(),
-        work(sweep),
+        Some((work.robot_steps, how.as_str())),
     )?)
+}
+
+/// How much a run steps, for `--engine auto`: integrator steps times robots, and how they were
+/// counted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Work {
+    /// Robot-steps.
+    pub robot_steps: u64,
+    /// How they were counted (`over all 6 rows`, `estimated from 100,000 of 10,000,000 rows`).
+    pub how: String,
+}
+
+/// Rows whose work [`Work::of_sweep`] adds up one by one; a larger sweep is counted from this
+/// many rows spread over it.
+const COUNTED_ROWS: u64 = 100_000;
+
+impl Work {
+    /// The work of every row of `sweep` (rows of other robot counts, steps or durations
+    /// included): summed over its rows, or estimated from [`COUNTED_ROWS`] of them spread
+    /// evenly over a larger sweep.
+    pub fn of_sweep(sweep: &Sweep) -> Work {
+        let rows = sweep.rows();
+        let every = rows.div_ceil(COUNTED_ROWS).max(1);
+        let (mut sum, mut counted) = (0u128, 0u64);
+        let mut r = 0;
+        while r < rows {
+            sum += row_work(sweep, &sweep.assignment(r)) as u128;
+            counted += 1;
+            r += every;
+        }
+        let total = (sum * rows as u128 / counted.max(1) as u128).min(u64::MAX as u128) as u64;
+        let how = if counted == rows {
+            format!("over all {rows} rows")
+        } else {
+            format!("estimated from {counted} of {rows} rows")
+        };
+        Work {
+            robot_steps: total,
+            how,
+        }
+    }
+}
+
+/// The robot-steps of one row whose parameter values are `vals`: robots times its fixed steps
+/// (for an adaptive method, its duration over `dt`, the step it starts with).
+pub fn row_work(sweep: &Sweep, vals: &[Value]) -> u64 {
+    use crate::sweep::Key;
+    let value = |k: Key| sweep.key_index(k).map(|i| &vals[i]);
+    let num = |k: Key| match value(k) {
+        Some(Value::Num(x)) => *x,
+        Some(Value::Int(i)) => *i as f64,
+        _ => f64::NAN,
+    };
+    let robots = num(Key::NETWORK_ROBOTS).max(1.0);
+    let stepping = crate::model::Stepping {
+        method: match value(Key::INTEGRATOR_METHOD) {
+            Some(Value::Str(m)) => Method::parse(m).unwrap_or(Method::Rk4),
+            _ => Method::Rk4,
+        },
+        dt: num(Key::INTEGRATOR_DT),
+        duration: num(Key::INTEGRATOR_DURATION),
+        rtol: 0.0,
+        atol: 0.0,
+    };
+    let steps = if stepping.method.is_adaptive() {
+        (stepping.duration / stepping.dt).ceil().max(1.0)
+    } else {
+        stepping.fixed_steps() as f64
+    };
+    (robots * steps) as u64
 }
 
 /// Why the GPU engine cannot run some row of the sweep (an adaptive method's tolerance below
@@ -52,19 +133,6 @@ fn gpu_unfit(sweep: &Sweep) -> Option<String> {
                 tolerance(Key::INTEGRATOR_ATOL),
             )
         })
-}
-
-/// The sweep's work in robot-steps, from its first row (rows of a sweep mostly share robots
-/// and steps).
-fn work(sweep: &Sweep) -> Option<u64> {
-    sweep.network(0).ok().map(|n| {
-        let steps = if n.stepping.method.is_adaptive() {
-            (n.stepping.duration / n.stepping.dt).ceil() as u64
-        } else {
-            n.stepping.fixed_steps() as u64
-        };
-        sweep.rows().saturating_mul(n.robots() as u64 * steps)
-    })
 }
 
 /// Shard `index` of `count`: a contiguous block of rows.
@@ -159,6 +227,16 @@ pub struct RunOptions {
 /// stops the run there, as an interrupt does (every finished row written).
 pub type Progress<'a> = dyn FnMut(u64, u64) -> bool + 'a;
 
+/// What a caller hooks into a run.
+#[derive(Default)]
+pub struct RunHooks<'a> {
+    /// Called once the output is open and checked, before the first chunk: the work starts
+    /// (the CLI says which engine here, after any refusal).
+    pub on_start: Option<&'a mut dyn FnMut()>,
+    /// Told after each chunk ([`Progress`]).
+    pub progress: Option<&'a mut Progress<'a>>,
+}
+
 /// What a run did.
 #[derive(Clone, Debug)]
 pub struct RunReport {
@@ -211,16 +289,20 @@ impl RunReport {
 /// Runs `sweep` (or one shard of it) on `engine`, streaming rows into `opts.target` as
 /// chunks finish ([`crate::output::sink`]: a CSV, a Parquet file and its journal, or memory).
 pub fn run_sweep(sweep: &Sweep, engine: &Engine, opts: &RunOptions) -> Result<RunReport> {
-    run_sweep_with(sweep, engine, opts, None)
+    run_sweep_with(sweep, engine, opts, RunHooks::default())
 }
 
-/// [`run_sweep`], with `progress` told after each chunk.
+/// [`run_sweep`], with `hooks` told when the work starts and after each chunk.
 pub fn run_sweep_with(
     sweep: &Sweep,
     engine: &Engine,
     opts: &RunOptions,
-    mut progress: Option<&mut Progress>,
+    hooks: RunHooks,
 ) -> Result<RunReport> {
+    let RunHooks {
+        on_start,
+        mut progress,
+    } = hooks;
     if sweep.search.is_some() {
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
@@ -262,6 +344,9 @@ pub fn run_sweep_with(
         engine.install(|| sink.begin(sink.done(), Some(&record)))?;
     }
     let todo = end - next;
+    if let Some(f) = on_start {
+        f();
+    }
     let bar = progress_bar(opts.quiet, todo);
     let t0 = Instant::now();
     let compiled_before = engine.compile_s();

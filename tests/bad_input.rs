@@ -163,7 +163,17 @@ fn robot_plant_names_a_robot_that_is_not_there_and_its_keys() {
     let m = error_of("[[robot_plant]]\nrobot = 5\npayload = 0.1\n");
     assert_mentions(
         &m,
-        &["bad.toml", "robot_plant1.robot", "robot 5", "4 robots"],
+        &["bad.toml", "robot_plant5.robot", "robot 5", "4 robots"],
+    );
+    // A table must say whose it is, one robot.
+    let m = error_of("[[robot_plant]]\npayload = 0.1\n");
+    assert_mentions(&m, &["robot_plant1.robot", "missing", "names no robot"]);
+    let m = error_of("[[robot_gains]]\nkp = 50.0\n");
+    assert_mentions(&m, &["robot_gains1.robot", "missing"]);
+    let m = error_of("[[robot_plant]]\nrobot = [1, 2]\npayload = 0.1\n");
+    assert_mentions(
+        &m,
+        &["robot_plant1.robot", "one robot", "one table per robot"],
     );
     let m = error_of(
         "[[robot_plant]]\nrobot = 2\npayload = 0.1\n[[robot_plant]]\nrobot = 1\nmass = 1.2\n",
@@ -172,7 +182,7 @@ fn robot_plant_names_a_robot_that_is_not_there_and_its_keys() {
         &m,
         &[
             "bad.toml",
-            "robot_plant2.mass",
+            "robot_plant1.mass",
             "unknown key",
             "[[robot_plant]] takes",
             "mass_scale",
@@ -181,9 +191,9 @@ fn robot_plant_names_a_robot_that_is_not_there_and_its_keys() {
     );
     // The network's stream and mode are the network's.
     let m = error_of("[[robot_plant]]\nrobot = 2\nseed = 3\n");
-    assert_mentions(&m, &["robot_plant1.seed", "unknown key"]);
+    assert_mentions(&m, &["robot_plant2.seed", "unknown key"]);
     let m = error_of("[[robot_plant]]\nrobot = 2\npayload = -0.1\n");
-    assert_mentions(&m, &["robot_plant1.payload", ">= 0"]);
+    assert_mentions(&m, &["robot_plant2.payload", ">= 0"]);
     // An exact-mode file refuses a robot's own plant as it refuses the network's.
     let m = error_of("[plant]\nmode = \"exact\"\n[[robot_plant]]\nrobot = 2\npayload = 0.1\n");
     assert_mentions(&m, &["plant.mode", "[[robot_plant]]"]);
@@ -205,8 +215,9 @@ fn misspelt_and_misplaced_keys_say_what_was_meant() {
     assert_mentions(&m, &["netwrok", "unknown section", "did you mean network?"]);
     let m = error_of("[sweep]\nreplicate = 2\n");
     assert_mentions(&m, &["sweep.replicate", "did you mean replicates?"]);
+    // A robot's table is named by its robot.
     let m = error_of("[[robot_gains]]\nrobot = 2\nkpp = 50.0\n");
-    assert_mentions(&m, &["robot_gains1.kpp", "did you mean kp?"]);
+    assert_mentions(&m, &["robot_gains2.kpp", "did you mean kp?"]);
 }
 
 #[test]

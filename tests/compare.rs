@@ -85,16 +85,11 @@ fn the_interval_covers_a_known_difference_and_pairing_narrows_it() {
     assert!(paired.json().contains("\"ci95\": ["));
 }
 
-#[test]
-fn a_crn_sweep_pairs_tighter_than_it_compares_unpaired() {
+/// `text` (a sweep file) run into a Parquet file in `dir`.
+fn run(dir: &std::path::Path, text: &str) -> std::path::PathBuf {
     use syncsweep::runner::{run_sweep, RunOptions};
-    let sweep = syncsweep::Sweep::from_toml_str(
-        "[sweep]\nreplicates = 6\n[network]\ntopology = [\"ring\", \"complete\"]\ncoupling = 2.0\n[integrator]\nduration = 1.0\n[initial]\nkind = \"random\"\nseed_by = \"replicate\"\n[[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 0.5\nduration = 0.05\n",
-        "crn.toml",
-    )
-    .unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("crn.parquet");
+    let sweep = syncsweep::Sweep::from_toml_str(text, "crn.toml").unwrap();
+    let out = dir.join("crn.parquet");
     let engine = syncsweep::Engine::cpu(1).unwrap();
     run_sweep(
         &sweep,
@@ -102,19 +97,77 @@ fn a_crn_sweep_pairs_tighter_than_it_compares_unpaired() {
         &RunOptions {
             target: syncsweep::output::sink::Target::File(out.clone()),
             quiet: true,
+            policy: syncsweep::output::sink::Policy {
+                force: true,
+                ..Default::default()
+            },
             ..RunOptions::default()
         },
     )
     .unwrap();
+    out
+}
+
+/// Two topologies, 6 replicates of a random start (common to a replicate), robot 2 pushed.
+const CRN: &str = "[sweep]\nreplicates = 6\n[network]\ntopology = [\"ring\", \"complete\"]\ncoupling = 2.0\n[integrator]\ndt = 0.005\nduration = 1.0\n[initial]\nkind = \"random\"\nseed_by = \"replicate\"\n[[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 0.5\nduration = 0.05\n";
+
+#[test]
+fn a_crn_sweep_pairs_tighter_than_it_compares_unpaired() {
+    // Robots 10 % off the model, the same in the rows of a replicate: the coupling acts on
+    // them, so that each replicate's difference between the topologies is its own.
+    let dir = tempfile::tempdir().unwrap();
+    let plants = "[plant]\nmass_spread = 0.1\ninertia_spread = 0.1\nseed_by = \"replicate\"\n";
+    let out = run(dir.path(), &format!("{CRN}{plants}"));
     let paired = compare(&out, &options(true)).unwrap();
     let unpaired = compare(&out, &options(false)).unwrap();
     let width = |c: &syncsweep::output::compare::Comparison| c.pairs[0].ci.1 - c.pairs[0].ci.0;
     assert_eq!(paired.pairs[0].n, 6);
+    assert_eq!(paired.pairs[0].distinct, 6, "{:?}", paired.pairs[0]);
+    assert_eq!(paired.pairs[0].note, None);
     assert!(
         width(&paired) < width(&unpaired),
         "{} vs {}",
         width(&paired),
         width(&unpaired)
+    );
+}
+
+#[test]
+fn pairs_of_copies_count_once_and_the_interval_is_not_given() {
+    // Identical robots in the exact mode: the topology changes only the response to the push,
+    // the same on every replicate, so the six pair differences are one difference six times.
+    // Scored after the start has decayed (as sweeps/topology_crn.toml once was).
+    let dir = tempfile::tempdir().unwrap();
+    let late = CRN
+        .replace("duration = 1.0", "duration = 5.0")
+        .replace("t0 = 0.5", "t0 = 4.5")
+        + "[metrics]\nt_from = 4.5\n";
+    let out = run(dir.path(), &late);
+    let paired = compare(&out, &options(true)).unwrap();
+    let p = &paired.pairs[0];
+    assert_eq!((p.n, p.distinct, p.cells), (6, 1, 1), "{p:?}");
+    assert!(p.ci.0.is_nan() && p.ci.1.is_nan(), "{p:?}");
+    let note = p.note.as_deref().unwrap();
+    assert!(
+        note.contains("6 pairs give 1 distinct differences") && note.contains("not meaningful"),
+        "{note}"
+    );
+    assert!(
+        paired.text().contains("not meaningful"),
+        "{}",
+        paired.text()
+    );
+    assert!(
+        paired.json().contains("\"distinct\": 1"),
+        "{}",
+        paired.json()
+    );
+    // Unpaired too: the rows of a level are copies where they are scored.
+    let unpaired = compare(&out, &options(false)).unwrap();
+    let note = unpaired.pairs[0].note.as_deref().unwrap();
+    assert!(
+        note.contains("6 rows per level give 1 distinct values"),
+        "{note}"
     );
 }
 

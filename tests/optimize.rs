@@ -274,11 +274,28 @@ fn bad_searches_are_refused_before_any_work() {
     for (text, parts) in [
         (
             SEARCH.replace("minimize = \"sync_iae\"", "minimize = \"sync_iea\""),
-            &["s.toml", "optimize.minimize", "unknown metric", "sync_iae"][..],
+            &[
+                "s.toml",
+                "optimize.minimize",
+                "unknown metric",
+                "did you mean sync_iae?",
+            ][..],
         ),
         (
             SEARCH.replace("\"tau_sat_frac <= 0.05\"", "\"tau_sat_frac == 0.05\""),
-            &["optimize.subject_to", "METRIC <= NUMBER"],
+            &["optimize.subject_to", "operator `==`", "<="],
+        ),
+        (
+            SEARCH.replace("\"tau_sat_frac <= 0.05\"", "\"tau_sat_frac =< 0.05\""),
+            &["optimize.subject_to", "operator `=<`", "write `<=`"],
+        ),
+        (
+            SEARCH.replace("\"tau_sat_frac <= 0.05\"", "\"tau_sat_fac <= 0.05\""),
+            &["optimize.subject_to", "did you mean tau_sat_frac?"],
+        ),
+        (
+            SEARCH.replace("minimize = \"sync_iae\"", "minimise = \"sync_iae\""),
+            &["optimize.minimise", "did you mean minimize?"],
         ),
         (
             SEARCH.replace("generations = 5", "budget = 0"),
@@ -338,4 +355,155 @@ fn bad_searches_are_refused_before_any_work() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious\n");
+}
+
+#[test]
+fn validate_writes_the_held_out_rows_that_the_pinned_file_reproduces() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = SEARCH.replace(
+        "seed = 11\n",
+        "seed = 11\nreference = { \"control.kp\" = 100.0, \"control.kd\" = 20.0, \"network.coupling\" = 1.0 }\n",
+    );
+    let sweep = write(dir.path(), "s.toml", &text);
+    let out = dir.path().join("e.csv");
+    let best = dir.path().join("best.toml");
+    let b = best.to_str().unwrap();
+    let args = ["--validate", "4", "--best", b, "--best-draws", "validate"];
+    let o = optimize(&sweep, &out, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let file = dir.path().join("e.validate.csv");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("e.validate.csv"), "{err}");
+    let (vh, v) = rows(&file);
+    // Two searches, each its best then (after every best) its reference, 4 draws each.
+    assert_eq!(v.len(), 2 * 2 * 4);
+    let role = col(&vh, "opt.role");
+    assert_eq!(v[0][role], "best");
+    assert_eq!(v[15][role], "reference");
+    let draw = col(&vh, "opt.draw");
+    assert_eq!(v[0][draw], "3", "the held-out draws follow the search's 3");
+    // The pinned file gives the same rows again.
+    let again = dir.path().join("again.csv");
+    let o = bin()
+        .args(["run", "--engine", "cpu", "--quiet", "-o"])
+        .arg(&again)
+        .arg(&best)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ah, a) = rows(&again);
+    for m in ["sync_iae", "tau_sat_frac", "tau_rms", "status"] {
+        let (x, y) = (col(&vh, m), col(&ah, m));
+        let vm: Vec<&String> = v.iter().map(|r| &r[x]).collect();
+        let am: Vec<&String> = a.iter().map(|r| &r[y]).collect();
+        assert_eq!(vm, am, "{m}");
+    }
+    // A second search into the same file refuses the validation file before any work.
+    let o = optimize(&sweep, &dir.path().join("other.csv"), &["--validate", "4"]);
+    assert!(o.status.success());
+    let o = optimize(&sweep, &dir.path().join("other.csv"), &["--validate", "4"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("already exists"), "{err}");
+}
+
+#[test]
+fn summary_of_an_evaluations_file_ranks_candidates_not_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write(dir.path(), "s.toml", SEARCH);
+    let out = dir.path().join("e.csv");
+    let o = optimize(&sweep, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bin()
+        .args(["summary", "--top", "2"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        s.contains("a search's evaluations: 2 searches, 5 generations, 60 candidates on 3 draws each (180 evaluations)"),
+        "{s}"
+    );
+    assert!(s.contains("objective sync_iae (m s), minimised"), "{s}");
+    assert!(s.contains("network.topology = ring: 30 candidates"), "{s}");
+    assert!(s.contains("network.topology = path: 30 candidates"), "{s}");
+    assert!(!s.contains("rows 0..0 of 0"), "{s}");
+    // Each search's first line is its best: feasible, with the smallest objective of them.
+    let (h, r) = rows(&out);
+    let (search, objective, feasible) = (
+        col(&h, "opt.search"),
+        col(&h, "opt.objective"),
+        col(&h, "opt.feasible"),
+    );
+    let best = r
+        .iter()
+        .filter(|x| x[search] == "0" && x[feasible] == "true")
+        .filter_map(|x| x[objective].parse::<f64>().ok())
+        .fold(f64::INFINITY, f64::min);
+    let first = s
+        .lines()
+        .skip_while(|l| !l.starts_with("network.topology = ring"))
+        .nth(2)
+        .unwrap();
+    let shown = syncsweep::output::summary::number(best);
+    assert!(
+        first.contains(&format!("{shown} m s")) && first.contains(" yes "),
+        "{first} vs {best}"
+    );
+}
+
+#[test]
+fn figures_of_an_evaluations_file_draw_candidates_per_search_named_by_their_grid_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write(dir.path(), "s.toml", SEARCH);
+    let out = dir.path().join("e.csv");
+    assert!(optimize(&sweep, &out, &[]).status.success());
+    let conv = dir.path().join("conv.svg");
+    let o = bin()
+        .args([
+            "plot",
+            "--convergence",
+            "--color",
+            "sync_iae",
+            "--color-scale",
+            "log",
+            "-o",
+        ])
+        .arg(&conv)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&conv).unwrap();
+    assert!(svg.contains("log scale"), "the log scale asked for");
+    assert!(svg.contains("network.topology = ring") && svg.contains("network.topology = path"));
+    let scatter = dir.path().join("kp_kd.svg");
+    let o = bin()
+        .args([
+            "plot",
+            "--x",
+            "control.kp",
+            "--y",
+            "control.kd",
+            "--color",
+            "sync_iae",
+            "-o",
+        ])
+        .arg(&scatter)
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&scatter).unwrap();
+    // One panel per search, one point per candidate (30 each, not 90 rows of draws).
+    // (The titles wrap: their words are looked for, not a whole line.)
+    assert!(svg.contains("network.topology = ring: candidates"), "ring");
+    assert!(svg.contains("network.topology = path: candidates"), "path");
+    assert_eq!(
+        svg.matches("(30 rows of e.csv").count(),
+        2,
+        "30 candidates each"
+    );
+    assert!(!svg.contains("90 rows"), "draws are not points");
 }

@@ -520,7 +520,8 @@ fn sweep_figures_carry_units_on_every_axis_and_the_colour_bar_and_say_what_made_
     let t = svg_texts(&heat);
     for want in [
         "control.kp (1/s^2)",
-        "network.coupling (1)",
+        // A ratio's unit, "1", is left off.
+        "network.coupling",
         "sync_time (s)",
     ] {
         assert!(t.iter().any(|x| x == want), "{want} not among {t:?}");

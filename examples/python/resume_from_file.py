@@ -1,9 +1,10 @@
 """Run a sweep file into a results file that a second run continues.
 
-    python examples/python/resume_from_file.py                      # sweeps/topology.toml -> ./results.parquet
+    python examples/python/resume_from_file.py                      # sweeps/coupling_map.toml -> ./results.parquet
     python examples/python/resume_from_file.py sweeps/gains.toml -o gains.csv
 
-The sweep is a TOML file (default: sweeps/topology.toml of this repository); the results go
+The sweep is a TOML file (default: sweeps/coupling_map.toml of this repository, 20,604 rows:
+seconds to run, long enough to stop with Ctrl-C); the results go
 to the path given by -o/--out, by default `results.parquet` in the current directory (CSV for
 any other extension than .parquet/.pq). The run is `syncsweep.run(path, out=..., resume=True)`:
 the first run computes every row; stopped with Ctrl-C, it leaves every finished row on disk
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import syncsweep
 
-DEFAULT_SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "topology.toml"
+DEFAULT_SWEEP = Path(__file__).resolve().parents[2] / "sweeps" / "coupling_map.toml"
 
 
 def rows_on_disk(out: str) -> int:

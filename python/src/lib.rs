@@ -16,7 +16,7 @@ use syncsweep::engine::EngineChoice;
 use syncsweep::output::error::OutputError;
 use syncsweep::output::schema::{column_type, ColumnType};
 use syncsweep::output::sink::{Policy, Target};
-use syncsweep::runner::{run_sweep_with, RunOptions, Shard};
+use syncsweep::runner::{run_sweep_with, RunHooks, RunOptions, Shard};
 use syncsweep::sweep::Sweep;
 use syncsweep::Error;
 use values::{py_value, toml_value};
@@ -32,6 +32,18 @@ create_exception!(
     ResultsError,
     PyException,
     "A results file syncsweep will not write or cannot read: an overwrite or a mix it refuses, a damaged file."
+);
+create_exception!(
+    syncsweep,
+    ColumnError,
+    PyValueError,
+    "A column asked for by name (a metric, a parameter) that the results file does not have; the message names it and the column it most likely meant."
+);
+create_exception!(
+    syncsweep,
+    SweepWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A sweep file that is valid but most likely does not mean what it says (replicates that cannot differ, a push after the run, a key set twice for one robot); strict=True refuses it."
 );
 create_exception!(
     syncsweep,
@@ -61,18 +73,37 @@ pub(crate) fn py_err(e: impl Into<Error>) -> PyErr {
             OutputError::ResumeWithoutFile | OutputError::ResumeAndForce | OutputError::NoInputs,
         ) => SweepError::new_err(msg),
         Error::Output(OutputError::Io { .. }) => PyOSError::new_err(msg),
+        Error::Output(OutputError::NoColumn { .. }) => ColumnError::new_err(msg),
         Error::Output(_) => ResultsError::new_err(msg),
         Error::Engine(_) => EngineError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
 }
 
-/// A sweep as Python gives it: `(kind, payload)`, `kind` being `path` (a file), `toml` (the
-/// text of one) or `dict`.
-type Source<'py> = (String, Bound<'py, PyAny>);
+/// A sweep as Python gives it: `(kind, payload, strict)`, `kind` being `path` (a file), `toml`
+/// (the text of one) or `dict`; `strict` refuses a sweep its lints warn of.
+type Source<'py> = (String, Bound<'py, PyAny>, bool);
 
-/// Reads a sweep, and its TOML text.
-fn load((kind, sweep): &Source<'_>) -> PyResult<(Sweep, String)> {
+/// Reads a sweep, and its TOML text; its lints are `SweepWarning`s (or, `strict`, the first
+/// a `SweepError`).
+fn load(source: &Source<'_>) -> PyResult<(Sweep, String)> {
+    let (sweep, text) = parse(source)?;
+    let py = source.1.py();
+    if let (true, Some(first)) = (source.2, sweep.lints.first()) {
+        return Err(SweepError::new_err(format!(
+            "{first} (refused: strict=True)"
+        )));
+    }
+    for l in &sweep.lints {
+        let category = py.get_type::<SweepWarning>();
+        let msg = std::ffi::CString::new(l.to_string()).unwrap_or_default();
+        PyErr::warn(py, &category, &msg, 2)?;
+    }
+    Ok((sweep, text))
+}
+
+/// Parses a sweep, and its TOML text.
+fn parse((kind, sweep, _): &Source<'_>) -> PyResult<(Sweep, String)> {
     let (text, label) = match kind.as_str() {
         "path" => {
             let p: PathBuf = sweep.extract()?;
@@ -120,10 +151,14 @@ fn choice(engine: &str) -> PyResult<EngineChoice> {
 /// Which engine, where and on how many threads: `(engine, adapter, threads)`.
 type EngineArgs = (String, Option<String>, usize);
 
-/// The engine of `args` fitted to `sweep`, and the line that says which and why.
+/// The engine of `args` fitted to `sweep` (a search's work counted as a search's), and the
+/// line that says which and why.
 fn engine_of(sweep: &Sweep, args: &EngineArgs) -> syncsweep::Result<(syncsweep::Engine, String)> {
     let c = choice(&args.0).map_err(|e| Error::Invalid(e.to_string()))?;
-    syncsweep::runner::engine_for(sweep, c, args.1.as_deref(), args.2)
+    match sweep.search {
+        Some(_) => syncsweep::optimize::engine_for(sweep, c, args.1.as_deref(), args.2),
+        None => syncsweep::runner::engine_for(sweep, c, args.1.as_deref(), args.2),
+    }
 }
 
 /// The Ctrl-C a callback from the engine's thread saw, raised as the package says it.
@@ -177,7 +212,11 @@ fn run(
                 }
             })
         };
-        let report = run_sweep_with(&sweep, &engine, &opts, Some(&mut tell))?;
+        let hooks = RunHooks {
+            on_start: None,
+            progress: Some(&mut tell),
+        };
+        let report = run_sweep_with(&sweep, &engine, &opts, hooks)?;
         Ok((report.summary_line(&engine), why, report))
     });
     let (summary, why, report) = outcome.map_err(py_err)?;
@@ -199,7 +238,8 @@ fn run(
 }
 
 /// Runs a search (`syncsweep optimize`) into `out`; returns the engine line, each search's
-/// best as a dict and the summary line; with `best`, writes the pinned sweep file there.
+/// best as a dict, the summary line and the validation file (with `validate`); with `best`,
+/// writes the pinned sweep file there.
 #[pyfunction]
 #[pyo3(signature = (sweep, out, engine, policy, validate, best))]
 fn optimize<'py>(
@@ -209,9 +249,19 @@ fn optimize<'py>(
     engine: EngineArgs,
     policy: (bool, bool, bool),
     validate: Option<usize>,
-    best: Option<PathBuf>,
-) -> PyResult<(String, Bound<'py, PyList>, String)> {
-    use syncsweep::optimize::{check_outputs, write_best_file, OptimizeOptions};
+    best: Option<(PathBuf, String)>,
+) -> PyResult<(String, Bound<'py, PyList>, String, Option<PathBuf>)> {
+    use syncsweep::optimize::{check_outputs, write_best_file, BestDraws, OptimizeOptions};
+    let which = match best.as_ref().map(|b| b.1.as_str()) {
+        None | Some("search") => BestDraws::Search,
+        Some("validate") => BestDraws::Validate,
+        Some(other) => {
+            return Err(SweepError::new_err(format!(
+                "best_draws={other:?}: expected \"search\" or \"validate\""
+            )))
+        }
+    };
+    let best = best.map(|b| b.0);
     let (sweep, text) = load(&sweep)?;
     let opts = OptimizeOptions {
         out,
@@ -232,7 +282,7 @@ fn optimize<'py>(
             };
             let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut go_on)?;
             if let Some(path) = &best {
-                write_best_file(&sweep, &text, &report, path)?;
+                write_best_file(&sweep, &text, &report, (path, which))?;
             }
             Ok((why, report.clone(), report.summary_line(&engine)))
         })
@@ -241,7 +291,8 @@ fn optimize<'py>(
         let kept = "every finished generation is written; run again with resume=True to continue";
         return Err(interrupted(py, e, kept));
     }
-    Ok((why, best_dicts(py, &sweep, &report)?, summary))
+    let validation = report.validation.as_ref().map(|v| v.1.clone());
+    Ok((why, best_dicts(py, &sweep, &report)?, summary, validation))
 }
 
 /// Each search's best candidate as a dict.
@@ -462,6 +513,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SweepError", m.py().get_type::<SweepError>())?;
     m.add("ResultsError", m.py().get_type::<ResultsError>())?;
     m.add("EngineError", m.py().get_type::<EngineError>())?;
+    m.add("ColumnError", m.py().get_type::<ColumnError>())?;
+    m.add("SweepWarning", m.py().get_type::<SweepWarning>())?;
     m.add("__version__", syncsweep::output::VERSION)?;
     m.add("COMMIT", syncsweep::output::COMMIT)?;
     m.add_class::<ArrowBatch>()?;

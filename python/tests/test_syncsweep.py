@@ -399,8 +399,11 @@ def test_compare_equals_the_cli_json(tmp_path):
                           "sweep.replicate", "--json").stdout)
     assert got == want
     assert len(got["pairs"]) == 6 and got["unit"] == "m s"
-    with pytest.raises(syncsweep.ResultsError, match="sync_tme"):
+    # A misspelt name is a ValueError that names it and what it most likely meant.
+    with pytest.raises(syncsweep.ColumnError, match="did you mean 'sync_time'"):
         syncsweep.compare(out, between="network.topology", metric="sync_tme")
+    with pytest.raises(ValueError, match="network.topology"):
+        syncsweep.compare(out, between="network.topolgy")
 
 
 def test_keys_devices_and_help():
@@ -484,3 +487,39 @@ def _toml(d):
     return "".join(
         f"[{sec}]\n" + "".join(f"{k} = {value(v)}\n" for k, v in body.items()) for sec, body in d.items()
     )
+
+
+def test_lints_warn_and_strict_refuses():
+    text = "[sweep]\nreplicates = 3\n[integrator]\nduration = 0.1\n"
+    with pytest.warns(syncsweep.SweepWarning, match="sweep.replicates.*cannot differ"):
+        t = syncsweep.run(text, engine="cpu", progress=False)
+    assert t.num_rows == 3
+    with pytest.raises(syncsweep.SweepError, match="strict=True"):
+        syncsweep.run(text, engine="cpu", progress=False, strict=True)
+    # A [[robot_plant]] table must say whose it is, and its columns are named by that robot.
+    with pytest.raises(syncsweep.SweepError, match="robot_plant1.robot.*names no robot"):
+        syncsweep.run("[[robot_plant]]\npayload = 0.2\n", engine="cpu", progress=False)
+    t = syncsweep.run("[integrator]\nduration = 0.1\n[[robot_plant]]\nrobot = 3\npayload = 0.2\n",
+                      engine="cpu", progress=False)
+    assert t.column("robot_plant3.payload").to_pylist() == [0.2]
+    assert t.column("plant.mode").to_pylist() == ["plant"]
+
+
+def test_validate_writes_the_held_out_rows_and_best_pins_them(tmp_path):
+    search = {
+        "optimize": {"minimize": "sync_iae", "population": 4, "generations": 2, "draws": 2,
+                     "reference": {"control.kp": 100.0}},
+        "control": {"kp": {"from": 50.0, "to": 200.0}},
+        "plant": {"mass_spread": 0.1},
+        "integrator": {"duration": 0.3},
+    }
+    out = tmp_path / "tune.csv"
+    best = tmp_path / "best.toml"
+    r = syncsweep.optimize(search, out=out, engine="cpu", validate=3, best=best,
+                           best_draws="validate")
+    v = r["validation"]
+    assert v.num_rows == 2 * 3
+    assert v.column("opt.role").to_pylist() == ["best"] * 3 + ["reference"] * 3
+    again = syncsweep.run(best, engine="cpu", progress=False)
+    assert again.column("sync_iae").to_pylist() == v.column("sync_iae").to_pylist()
+

@@ -12,7 +12,7 @@ use syncsweep::output::plots::{ColorScale, Spread};
 use syncsweep::output::sink::{Policy, Target};
 use syncsweep::output::trace::{write_trace, Trace};
 use syncsweep::runner::{
-    check_trace, install_interrupt_handler, run_sweep, trace_row, RunOptions, Shard,
+    check_trace, install_interrupt_handler, run_sweep_with, trace_row, RunHooks, RunOptions, Shard,
 };
 use syncsweep::sweep::Sweep;
 
@@ -45,6 +45,14 @@ impl From<EngineArg> for EngineChoice {
 }
 
 #[derive(clap::Args)]
+struct LintOpts {
+    /// Refuse a sweep file its lints warn of (replicates that cannot differ, a push after
+    /// the run, a key set twice for one robot), instead of warning on stderr.
+    #[arg(long)]
+    strict: bool,
+}
+
+#[derive(clap::Args)]
 struct EngineOpts {
     /// cpu: f64 on the CPU cores. gpu: f32 on a GPU adapter (an error where there is none).
     /// auto: the GPU when wgpu finds one that is not a CPU adapter (lavapipe, llvmpipe;
@@ -72,9 +80,10 @@ enum Command {
     Plot(PlotArgs),
     /// Join shard outputs into one file in row order.
     Merge(MergeArgs),
-    /// Every sweep-file key with its default, what it accepts and its meaning (a Markdown
-    /// table).
-    Keys,
+    /// Every sweep-file key with its default, unit, what it accepts and its meaning (a
+    /// Markdown table): those of a section or table (`keys plant`, `keys robot_plant`, `keys
+    /// optimize`), or those whose name holds a text (`keys seed`).
+    Keys(KeysArgs),
     /// The CPU's threads and vector instructions, the GPU adapters wgpu finds (name, backend,
     /// type, the limits that matter here), and which engine `--engine auto` would take.
     Devices,
@@ -102,6 +111,8 @@ enum Command {
 struct RunArgs {
     /// The sweep file (TOML).
     sweep: PathBuf,
+    #[command(flatten)]
+    lint: LintOpts,
     /// Output file: CSV, or Parquet where it ends in .parquet or .pq (default: CSV on
     /// stdout). An existing non-empty file is refused without --resume or --force.
     #[arg(short, long)]
@@ -134,6 +145,8 @@ struct RunArgs {
 struct OptimizeArgs {
     /// The search file (TOML with an [optimize] table).
     sweep: PathBuf,
+    #[command(flatten)]
+    lint: LintOpts,
     /// Evaluations file, one row per candidate and draw: CSV, or Parquet where it ends in
     /// .parquet or .pq.
     #[arg(short, long)]
@@ -155,10 +168,16 @@ struct OptimizeArgs {
     /// reproduces row for row (refuses an existing file without --force).
     #[arg(long)]
     best: Option<PathBuf>,
-    /// Re-run each search's best candidate on N draws of the plant and the start that the
-    /// search never saw, and report its objective there.
+    /// Re-run each search's best candidate (and [optimize] reference) on N draws of the plant
+    /// and the start that the search never saw, report its objective there, and write those
+    /// rows to OUT.validate.csv (or .parquet, as OUT).
     #[arg(long, value_name = "N")]
     validate: Option<usize>,
+    /// Which draws --best pins: the search's own (search), or the held-out draws of
+    /// --validate with each search's reference after its best (validate: `syncsweep run` on
+    /// it gives the validation file's rows again).
+    #[arg(long, default_value = "search", value_parser = ["search", "validate"], requires = "best")]
+    best_draws: String,
     /// No progress lines.
     #[arg(short, long)]
     quiet: bool,
@@ -168,6 +187,8 @@ struct OptimizeArgs {
 struct TraceArgs {
     /// The sweep file (TOML).
     sweep: PathBuf,
+    #[command(flatten)]
+    lint: LintOpts,
     /// Which row of the sweep (0-based, as in the `row` column).
     #[arg(long)]
     row: u64,
@@ -254,6 +275,13 @@ struct MergeArgs {
 }
 
 #[derive(clap::Args)]
+struct KeysArgs {
+    /// A section or table (plant, robot_plant, optimize), or a part of a key's name; without
+    /// it, every key.
+    filter: Option<String>,
+}
+
+#[derive(clap::Args)]
 struct CheckArgs {
     /// Seed of the random inputs (default: from the clock, printed).
     #[arg(long)]
@@ -315,7 +343,7 @@ fn real_main() -> Result<ExitCode> {
         Command::Trace(a) => trace(a),
         Command::Plot(a) => plot(a),
         Command::Merge(a) => merge(a),
-        Command::Keys => keys(),
+        Command::Keys(a) => keys(a),
         Command::Devices => devices(),
         Command::Check(a) => check(a),
         Command::Bench(a) => bench(a),
@@ -327,14 +355,14 @@ fn real_main() -> Result<ExitCode> {
 
 fn run(a: RunArgs) -> Result<ExitCode> {
     let started = std::time::Instant::now();
-    let sweep = load(&a.sweep)?;
+    let sweep = load(&a.sweep, &a.lint)?;
     let shard = a
         .shard
         .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
         .transpose()?;
-    let engine = engine(&a.engine, &sweep)?;
+    let (engine, why) = engine(&a.engine, &sweep)?;
     install_interrupt_handler();
-    let report = run_sweep(
+    let report = run_sweep_with(
         &sweep,
         &engine,
         &RunOptions {
@@ -343,6 +371,10 @@ fn run(a: RunArgs) -> Result<ExitCode> {
             policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
             quiet: a.quiet,
             started: Some(started),
+        },
+        RunHooks {
+            on_start: Some(&mut || eprintln!("{why}")),
+            progress: None,
         },
     )?;
     eprintln!("{}", report.summary_line(&engine));
@@ -356,8 +388,10 @@ fn run(a: RunArgs) -> Result<ExitCode> {
 }
 
 fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
-    use syncsweep::optimize::{best_lines, check_outputs, write_best_file, OptimizeOptions};
-    let sweep = load(&a.sweep)?;
+    use syncsweep::optimize::{
+        best_lines, check_outputs, write_best_file, BestDraws, OptimizeOptions,
+    };
+    let sweep = load(&a.sweep, &a.lint)?;
     let opts = OptimizeOptions {
         out: a.out.clone(),
         policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
@@ -365,17 +399,29 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
         validate: a.validate,
     };
     check_outputs(&opts, a.best.as_deref())?;
-    let engine = engine(&a.engine, &sweep)?;
+    let e = &a.engine;
+    let (engine, why) =
+        syncsweep::optimize::engine_for(&sweep, e.engine.into(), e.adapter.as_deref(), e.threads)?;
     install_interrupt_handler();
-    let report = syncsweep::optimize::optimize(&sweep, &engine, &opts)?;
+    let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut say_once(why))?;
     for line in best_lines(&sweep, &report) {
         eprintln!("{line}");
+    }
+    if let Some((n, file)) = &report.validation {
+        eprintln!(
+            "validate: the rows of the {n} held-out draws are in {}",
+            file.display()
+        );
     }
     eprintln!("{}", report.summary_line(&engine));
     if let Some(path) = &a.best {
         let text = std::fs::read_to_string(&a.sweep)
             .map_err(|e| Error::io(format!("cannot read {}", a.sweep.display()), e))?;
-        write_best_file(&sweep, &text, &report, path)?;
+        let which = match a.best_draws.as_str() {
+            "validate" => BestDraws::Validate,
+            _ => BestDraws::Search,
+        };
+        write_best_file(&sweep, &text, &report, (path, which))?;
         eprintln!("best: {} pins the best candidates", path.display());
     }
     if report.interrupted {
@@ -389,12 +435,12 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
 }
 
 fn trace(a: TraceArgs) -> Result<ExitCode> {
-    let sweep = load(&a.sweep)?;
+    let sweep = load(&a.sweep, &a.lint)?;
     check_trace(&sweep, a.row, a.every)?;
-    let engine = engine(&a.engine, &sweep)?;
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
     refuse_overwrite(a.gif.as_deref(), a.force)?;
+    let (engine, why) = engine(&a.engine, &sweep)?;
     let figures = syncsweep::output::plots::TraceFigures {
         subtitle: syncsweep::output::trace::row_caption(&sweep, a.row),
         made_by: format!(
@@ -411,6 +457,7 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
             refuse_overwrite(Some(&f), a.force)?;
         }
     }
+    eprintln!("{why}");
     let run = trace_row(&sweep, &engine, a.row, a.every)?;
     let single = engine.precision() == "f32";
     write_trace(&run.trace, &run.comments, single, a.out.as_deref())?;
@@ -472,7 +519,7 @@ fn plot(a: PlotArgs) -> Result<ExitCode> {
             .map(|s| Spread::from_name(s).expect("a spread's name")),
     };
     match (a.convergence, &a.x, &a.color) {
-        (true, _, _) => plot_convergence(&a.file, a.color.as_deref(), &a.out)?,
+        (true, _, _) => plot_convergence(&a.file, a.color.as_deref(), style.scale, &a.out)?,
         (false, Some(x), Some(color)) => {
             plot_sweep_styled(&a.file, x, a.y.as_deref(), color, style, &a.out)?
         }
@@ -498,8 +545,53 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn keys() -> Result<ExitCode> {
-    print!("{}", syncsweep::sweep::spec::markdown_table());
+fn keys(a: KeysArgs) -> Result<ExitCode> {
+    let table =
+        syncsweep::sweep::spec::markdown_table() + &syncsweep::optimize::spec::markdown_rows();
+    let Some(filter) = a.filter else {
+        print!("{table}");
+        return Ok(ExitCode::SUCCESS);
+    };
+    let mut lines = table.lines();
+    let head: Vec<&str> = lines.by_ref().take(2).collect();
+    let key_of = |line: &str| line.split('`').nth(1).unwrap_or("").to_string();
+    let rows: Vec<&str> = lines.collect();
+    // A section or table by its name, else a part of a key's name.
+    let section = |k: &str| {
+        let k = k.trim_start_matches("[[").replace("]] ", ".");
+        k.split('.').next().unwrap_or("").to_string()
+    };
+    let mut shown: Vec<&str> = rows
+        .iter()
+        .copied()
+        .filter(|l| section(&key_of(l)) == filter)
+        .collect();
+    if shown.is_empty() {
+        shown = rows
+            .iter()
+            .copied()
+            .filter(|l| key_of(l).contains(filter.as_str()))
+            .collect();
+    }
+    if shown.is_empty() {
+        let sections: Vec<String> = rows.iter().map(|l| section(&key_of(l))).collect();
+        let mut names: Vec<&str> = Vec::new();
+        for n in &sections {
+            if !names.contains(&n.as_str()) {
+                names.push(n);
+            }
+        }
+        let near = syncsweep::sweep::suggest::closest(&filter, names.iter().copied());
+        return Err(Error::Invalid(format!(
+            "keys {filter}: no section, table or key name holds it{}; sections are {}",
+            near.map_or(String::new(), |n| format!(" (did you mean {n}?)")),
+            names.join(", ")
+        )));
+    }
+    println!("{}", head.join("\n"));
+    for l in shown {
+        println!("{l}");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -552,18 +644,40 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn load(path: &Path) -> Result<Sweep> {
-    Ok(Sweep::from_file(path)?)
+/// The sweep file `path`, its lints printed as warnings on stderr (or, `strict`, the first
+/// refused).
+fn load(path: &Path, lint: &LintOpts) -> Result<Sweep> {
+    let sweep = Sweep::from_file(path)?;
+    if let (true, Some(first)) = (lint.strict, sweep.lints.first()) {
+        let mut refused = first.clone();
+        refused.msg.push_str(" (refused: --strict)");
+        return Err(Error::Spec(refused));
+    }
+    for l in &sweep.lints {
+        eprintln!("warning: {l}");
+    }
+    Ok(sweep)
 }
 
-/// The engine `opts` asks for, fitted to the sweep; says on stderr which and why.
-fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<Engine> {
-    let (e, why) = syncsweep::runner::engine_for(
+/// The engine `opts` asks for, fitted to the sweep, and the line that says which and why
+/// (printed once the work starts, after any refusal).
+fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<(Engine, String)> {
+    syncsweep::runner::engine_for(
         sweep,
         opts.engine.into(),
         opts.adapter.as_deref(),
         opts.threads,
-    )?;
-    eprintln!("{why}");
-    Ok(e)
+    )
+}
+
+/// A callback that prints `line` on stderr the first time it is called.
+fn say_once(line: String) -> impl FnMut(u64, u64) -> bool {
+    let mut said = false;
+    move |_, _| {
+        if !said {
+            eprintln!("{line}");
+            said = true;
+        }
+        true
+    }
 }

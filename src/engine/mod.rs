@@ -130,14 +130,14 @@ impl Engine {
 
     /// Picks an engine; the second value says which and why, for one line on stderr.
     /// `gpu_unfit` says why the sweep asks for what no GPU engine runs (such a sweep runs on the
-    /// CPU under `auto`, and `gpu` refuses it); `robot_steps` the sweep's work when it is known (a sweep too small for any GPU to win
+    /// CPU under `auto`, and `gpu` refuses it); `work` the sweep's robot-steps and how they were counted, when known (a sweep too small for any GPU to win
     /// runs on the CPU without probing for one, `too_small_for_a_gpu`).
     pub fn select(
         choice: EngineChoice,
         adapter: Option<&str>,
         threads: usize,
         gpu_unfit: Option<&str>,
-        robot_steps: Option<u64>,
+        work: Option<(u64, &str)>,
     ) -> Result<(Engine, String)> {
         let chosen = |e: Engine, why: &str| {
             let d = e.describe();
@@ -158,11 +158,11 @@ impl Engine {
                 if let Some(why) = gpu_unfit {
                     return Ok(chosen(Engine::cpu(threads)?, &format!("auto: {why}")));
                 }
-                if let Some(work) = robot_steps.filter(|_| adapter.is_none()) {
+                if let Some((steps, how)) = work.filter(|_| adapter.is_none()) {
                     let cpu = Engine::cpu(threads)?;
-                    if too_small_for_a_gpu(work, cpu.threads()) {
+                    if too_small_for_a_gpu(steps, cpu.threads()) {
                         let why = format!(
-                            "auto: {work} robot-steps take the CPU engine less time than a GPU engine takes to start"
+                            "auto: {how} take the CPU engine less time than a GPU engine takes to start"
                         );
                         return Ok(chosen(cpu, &why));
                     }

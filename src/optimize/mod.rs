@@ -16,6 +16,8 @@ mod report;
 pub mod spec;
 pub use report::best_lines;
 mod strategy;
+mod validation;
+pub use validation::path as validation_path;
 
 pub use spec::OptimizeSpec;
 
@@ -136,6 +138,8 @@ pub struct OptimizeReport {
     pub interrupted: bool,
     /// What `[optimize]` asked.
     pub spec: OptimizeSpec,
+    /// With `--validate N`: N, and the file the held-out rows went to.
+    pub validation: Option<(usize, PathBuf)>,
 }
 
 impl OptimizeReport {
@@ -271,17 +275,7 @@ pub fn optimize_with(
     go_on: &mut dyn FnMut(u64, u64) -> bool,
 ) -> Result<OptimizeReport> {
     let start = Instant::now();
-    let table = sweep
-        .search
-        .as_ref()
-        .ok_or_else(|| crate::sweep::SpecError {
-            file: sweep.file.clone(),
-            key: "optimize".into(),
-            row: None,
-            msg: "this file has no [optimize] table: it is a sweep; run it with `syncsweep run`, \
-              or add [optimize] (see README, Search)"
-                .into(),
-        })?;
+    let table = sweep.search.as_ref().ok_or_else(|| not_a_search(sweep))?;
     let spec = OptimizeSpec::parse(table, &sweep.file)?;
     let dims = dimensions(sweep);
     reference_point(sweep, &spec, &dims)?;
@@ -335,6 +329,7 @@ pub fn optimize_with(
         engine_s: 0.0,
         interrupted: false,
         spec: plan.spec.clone(),
+        validation: None,
     };
     loop {
         let active: Vec<usize> = (0..searches.len())
@@ -417,8 +412,10 @@ pub fn optimize_with(
     engine.install(|| file.finish(report.interrupted))?;
     report.generations = generation;
     report.best = searches.into_iter().filter_map(|s| s.best).collect();
-    if let Some(n) = opts.validate {
-        validate(&plan, engine, &mut report.best, n)?;
+    if let (Some(n), false) = (opts.validate, report.interrupted) {
+        let file = validation::path(&opts.out);
+        engine.install(|| validation::validate(&plan, engine, &mut report.best, n, &file))?;
+        report.validation = Some((n, file));
     }
     report.wall_s = start.elapsed().as_secs_f64();
     Ok(report)
@@ -507,12 +504,13 @@ fn evaluate(
         .enumerate()
         .map(|(i, &(k, c, j))| {
             let (s, xs) = &asked[k];
-            let v = plan.values(&searches[*s].base, &xs[c], j);
+            let mut v = plan.values(&searches[*s].base, &xs[c], j);
             let net = plan.sweep.network_of((row + i) as u64, &v).map_err(|e| {
                 Error::from(e).context(format!(
                     "search {s}, generation {generation}, candidate {c}"
                 ))
             })?;
+            plan.sweep.settle(&mut v, &net);
             Ok((v, net))
         })
         .collect::<Result<_>>()?;
@@ -633,43 +631,57 @@ fn reference_point(
         .map_err(Into::into)
 }
 
-/// Re-runs each search's best candidate, and `[optimize] reference` at its grid point, on `n`
-/// draws the search never saw (draws `draws..draws + n`), recording objective and
-/// feasibility there.
-fn validate(plan: &Plan, engine: &Engine, best: &mut [Best], n: usize) -> Result<()> {
-    let reference = reference_point(plan.sweep, &plan.spec, &plan.dims)?;
-    let first = plan.spec.draws as u64;
-    let mut nets = Vec::new();
-    let mut candidates: Vec<Vec<Value>> = Vec::new();
-    for b in best.iter() {
-        candidates.push(b.params.clone());
-        if let Some(u) = &reference {
-            candidates.push(plan.values(&b.params, u, 0));
-        }
-    }
-    for params in &candidates {
-        for j in first..first + n as u64 {
-            let mut v = params.clone();
-            plan.on_draw(&mut v, j);
-            nets.push(plan.sweep.network_of(0, &v)?);
-        }
-    }
-    let metrics = engine.install(|| engine.run_batch(&nets))?;
-    let scored = |k: usize| {
-        let rows: Vec<(Metrics, &Network)> = (k * n..(k + 1) * n)
-            .map(|i| (metrics[i], &nets[i]))
-            .collect();
-        let (rank, objective) = score(&plan.spec, &rows);
-        (objective, rank.feasible)
+/// The work of the search of `sweep`, for `--engine auto`: every generation of every search
+/// (its population times its draws, each row's robots times steps at its grid point), or its
+/// budget of evaluations.
+pub fn work(sweep: &Sweep) -> Result<crate::runner::Work> {
+    let table = sweep.search.as_ref().ok_or_else(|| not_a_search(sweep))?;
+    let spec = OptimizeSpec::parse(table, &sweep.file)?;
+    let population = spec
+        .population
+        .unwrap_or_else(|| cmaes::default_population(dimensions(sweep).len()));
+    let per_search = match (spec.generations, spec.budget) {
+        (Some(g), _) => (population * spec.draws * g) as u64,
+        (None, Some(b)) => b as u64,
+        (None, None) => 0,
     };
-    let per = if reference.is_some() { 2 } else { 1 };
-    for (k, b) in best.iter_mut().enumerate() {
-        b.validated = Some(scored(per * k));
-        if reference.is_some() {
-            b.reference = Some(scored(per * k + 1));
-        }
+    let grid = sweep.grid_rows();
+    let steps: u64 = (0..grid)
+        .map(|g| crate::runner::row_work(sweep, &sweep.assignment(g)))
+        .sum();
+    let how = match spec.generations {
+        Some(g) => format!(
+            "{grid} searches x {population} candidates x {} draws x {g} generations",
+            spec.draws
+        ),
+        None => format!("{grid} searches x a budget of {per_search} evaluations"),
+    };
+    Ok(crate::runner::Work {
+        robot_steps: steps.saturating_mul(per_search),
+        how,
+    })
+}
+
+/// The engine `choice` asks for, fitted to the search of `sweep` ([`work`]), and the line
+/// that says which and why.
+pub fn engine_for(
+    sweep: &Sweep,
+    choice: crate::engine::EngineChoice,
+    adapter: Option<&str>,
+    threads: usize,
+) -> Result<(Engine, String)> {
+    crate::runner::engine_for_work(sweep, choice, (adapter, threads), work(sweep)?)
+}
+
+fn not_a_search(sweep: &Sweep) -> crate::sweep::SpecError {
+    crate::sweep::SpecError {
+        file: sweep.file.clone(),
+        key: "optimize".into(),
+        row: None,
+        msg: "this file has no [optimize] table: it is a sweep; run it with `syncsweep run`, \
+              or add [optimize] (see README, Search)"
+            .into(),
     }
-    Ok(())
 }
 
 /// Refuses, before a search runs (so that a refusal costs no simulation), what it would write
@@ -689,6 +701,11 @@ pub fn check_outputs(opts: &OptimizeOptions, best: Option<&std::path::Path>) -> 
         }
         crate::output::sink::refuse_overwrite(best, opts.policy.force)?;
     }
+    // A resumed search computes its validation again, to the same rows.
+    if opts.validate.is_some() {
+        let p = opts.policy;
+        crate::output::sink::refuse_overwrite(&validation::path(&opts.out), p.force || p.resume)?;
+    }
     Ok(())
 }
 
@@ -697,17 +714,56 @@ pub fn write_best_file(
     sweep: &Sweep,
     text: &str,
     report: &OptimizeReport,
-    path: &std::path::Path,
+    (path, which): (&std::path::Path, BestDraws),
 ) -> Result<()> {
-    let pinned = best_sweep_file(sweep, text, report)?;
+    let pinned = best_sweep_file(sweep, text, report, which)?;
     std::fs::write(path, pinned)
         .map_err(|e| Error::io(format!("cannot write {}", path.display()), e))
 }
 
+/// Which draws `--best` pins.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BestDraws {
+    /// The search's own draws: the rows of the best candidates in the evaluations file.
+    #[default]
+    Search,
+    /// The held-out draws of `--validate`, with each search's reference after its best: the
+    /// rows of the validation file.
+    Validate,
+}
+
 /// The sweep file that `syncsweep run` reproduces the best candidates' rows with: `text` (the
 /// search file) without `[optimize]`, each search key pinned to its best value, the grid
-/// points of the searches zipped with them, the draws' seeds as a zipped axis (`report`: the
-/// search's).
-pub fn best_sweep_file(sweep: &Sweep, text: &str, report: &OptimizeReport) -> Result<String> {
-    pinned::best_file(sweep, &report.spec, &dimensions(sweep), text, &report.best)
+/// points of the searches zipped with them, the draws' seeds as a zipped axis (`which`: the
+/// search's draws, or the held-out draws of `--validate` with the references).
+pub fn best_sweep_file(
+    sweep: &Sweep,
+    text: &str,
+    report: &OptimizeReport,
+    which: BestDraws,
+) -> Result<String> {
+    let dims = dimensions(sweep);
+    let first = report.spec.draws as u64;
+    let mut points: Vec<Vec<Value>> = report.best.iter().map(|b| b.params.clone()).collect();
+    let draws =
+        match (which, &report.validation) {
+            (BestDraws::Search, _) => 0..first,
+            (BestDraws::Validate, Some((n, _))) => {
+                if let Some(u) = reference_point(sweep, &report.spec, &dims)? {
+                    for b in &report.best {
+                        let mut v = b.params.clone();
+                        for (d, x) in dims.iter().zip(&u) {
+                            v[d.index] = Value::Num(d.value(*x));
+                        }
+                        points.push(v);
+                    }
+                }
+                first..first + *n as u64
+            }
+            (BestDraws::Validate, None) => return Err(Error::Invalid(
+                "--best-draws validate pins the held-out draws of --validate N: give --validate"
+                    .into(),
+            )),
+        };
+    pinned::best_file(sweep, &report.spec, &dims, text, (&points, draws))
 }

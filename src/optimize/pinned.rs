@@ -1,9 +1,11 @@
 //! The sweep file pinned to a search's best candidates (`syncsweep optimize --best`): the
 //! search file's own text as TOML, without `[optimize]`, its search keys and grid axes set to
-//! each search's best (zipped, one value per search), its draws as a zipped axis of seeds.
-//! `syncsweep run` on it computes the best candidates' rows again, draw for draw.
+//! each search's best (zipped, one value per search; with the held-out draws, each search's
+//! reference after them), its draws as a zipped axis of seeds: the search's draws, or the
+//! held-out ones of `--validate`. `syncsweep run` on it computes those rows again, draw for
+//! draw.
 
-use super::{draw_seeds, Best, Dimension, OptimizeSpec};
+use super::{draw_seeds, Dimension, OptimizeSpec};
 use crate::error::{Error, Result};
 use crate::sweep::{Key, Sweep, Value};
 
@@ -23,7 +25,8 @@ fn toml_value(v: &Value) -> Option<toml::Value> {
     })
 }
 
-/// Sets the parameter `name` (`section.key` or `tableK.key`) of the sweep file `doc`.
+/// Sets the parameter `name` (`section.key` or `tableK.key`: the `K`-th table, or the table of
+/// robot `K` for a robot's table) of the sweep file `doc`.
 fn set(doc: &mut toml::Table, name: &str, value: toml::Value) -> Result<()> {
     let (head, key) = name
         .split_once('.')
@@ -39,8 +42,15 @@ fn set(doc: &mut toml::Table, name: &str, value: toml::Value) -> Result<()> {
                 .get_mut(arr)
                 .and_then(|v| v.as_array_mut())
                 .ok_or_else(|| Error::Invalid(format!("the search file has no [[{arr}]]")))?;
-            tables
-                .get_mut(k - 1)
+            // A robot's tables are numbered by their robot; the last that names it holds.
+            let at = if ["robot_gains", "robot_plant"].contains(&arr) {
+                tables
+                    .iter()
+                    .rposition(|t| t.get("robot").and_then(|r| r.as_integer()) == Some(k as i64))
+            } else {
+                Some(k - 1)
+            };
+            at.and_then(|i| tables.get_mut(i))
                 .and_then(|t| t.as_table_mut())
                 .ok_or_else(|| Error::Invalid(format!("the search file has no {name}")))?
         }
@@ -63,13 +73,14 @@ fn one_or_list(mut v: Vec<toml::Value>) -> toml::Value {
     }
 }
 
-/// The pinned file's text.
+/// The pinned file's text: the points `best` (each a search's best or a reference: its
+/// parameter values), each on the draws `draws`.
 pub(super) fn best_file(
     sweep: &Sweep,
     spec: &OptimizeSpec,
     dims: &[Dimension],
     text: &str,
-    best: &[Best],
+    (best, draws): (&[Vec<Value>], std::ops::Range<u64>),
 ) -> Result<String> {
     let mut doc: toml::Table = toml::from_str(text)
         .map_err(|e| Error::Invalid(format!("{}: not valid TOML: {e}", sweep.file)))?;
@@ -94,7 +105,7 @@ pub(super) fn best_file(
         let name = &sweep.params[i].def.name;
         let values: Vec<toml::Value> = best
             .iter()
-            .map(|b| toml_value(&b.params[i]).unwrap_or(toml::Value::Float(f64::NAN)))
+            .map(|b| toml_value(&b[i]).unwrap_or(toml::Value::Float(f64::NAN)))
             .collect();
         set(&mut doc, name, one_or_list(values))?;
         pinned.push(name.clone());
@@ -105,9 +116,8 @@ pub(super) fn best_file(
         ));
     }
     // The draws.
-    let seeds: Vec<(i64, i64)> = (0..spec.draws as u64)
-        .map(|j| draw_seeds(spec, j))
-        .collect();
+    let n_draws = draws.end - draws.start;
+    let seeds: Vec<(i64, i64)> = draws.map(|j| draw_seeds(spec, j)).collect();
     let plant = Key::PLANT_SEED.name();
     set(
         &mut doc,
@@ -118,7 +128,7 @@ pub(super) fn best_file(
     let kind = sweep
         .param_index(&Key::INITIAL_KIND.name())
         .expect("a catalogue key");
-    if best.iter().any(|b| b.params[kind] == Value::Str("random")) {
+    if best.iter().any(|b| b[kind] == Value::Str("random")) {
         let initial = Key::INITIAL_SEED.name();
         set(
             &mut doc,
@@ -141,7 +151,7 @@ pub(super) fn best_file(
     let body = toml::to_string(&doc)
         .map_err(|e| Error::Invalid(format!("cannot write the pinned sweep: {e}")))?;
     Ok(format!(
-        "# The best candidates of the search {}\n# (sha256 {}), pinned:\n\
+        "# The best candidates of the search {}\n# (sha256 {}), pinned on {n_draws} draws:\n\
          # `syncsweep run` on this file computes their rows again, one per draw.\n{body}",
         sweep.file, sweep.hash
     ))

@@ -5,21 +5,43 @@
 use crate::physics::metrics::{CellKind, METRIC_COLUMNS};
 use crate::sweep::SpecError;
 
-/// The keys `[optimize]` takes.
-pub(crate) const KEYS: &[&str] = &[
-    "minimize",
-    "maximize",
-    "subject_to",
-    "method",
-    "population",
-    "generations",
-    "budget",
-    "draws",
-    "aggregate",
-    "seed",
-    "restarts",
-    "reference",
+/// The keys `[optimize]` takes: name, what it accepts, its default and its meaning (the
+/// `syncsweep keys` table).
+pub const KEY_DOCS: &[(&str, &str, &str, &str)] = &[
+    ("minimize", "a numeric metric column", "(none)", "the objective, smallest best (this or maximize)"),
+    ("maximize", "a numeric metric column", "(none)", "the objective, largest best"),
+    ("subject_to", "a list of \"METRIC <= NUMBER\" or \">=\"", "[]", "constraints each draw of a candidate must hold; a candidate that breaks one is infeasible"),
+    ("method", "cmaes, random, sobol", "\"cmaes\"", "how candidates are proposed: CMA-ES with IPOP restarts, or the random and Sobol baselines"),
+    ("population", "a whole number >= 2", "(4 + 3 ln D)", "candidates per generation"),
+    ("generations", "a whole number >= 1", "(none)", "generations of each search (this or budget)"),
+    ("budget", "a whole number >= 1", "(none)", "evaluations (candidates x draws) of each search"),
+    ("draws", "a whole number >= 1", "1", "draws of the plant and the start each candidate is scored on, the same for every candidate"),
+    ("aggregate", "mean, max, min, quantile:Q", "\"mean\"", "how a candidate's draws fold into its objective"),
+    ("seed", "a whole number >= 0", "0", "stream of the methods' draws and of the draws' seeds"),
+    ("restarts", "a whole number >= 0", "4", "CMA-ES's IPOP restarts at most"),
+    ("reference", "a table of search keys", "{}", "a candidate held against each best on --validate's held-out draws"),
 ];
+
+/// The keys `[optimize]` takes.
+pub(crate) const KEYS: [&str; KEY_DOCS.len()] = {
+    let mut k = [""; KEY_DOCS.len()];
+    let mut i = 0;
+    while i < k.len() {
+        k[i] = KEY_DOCS[i].0;
+        i += 1;
+    }
+    k
+};
+
+/// The `[optimize]` keys as rows of the `syncsweep keys` table.
+pub fn markdown_rows() -> String {
+    KEY_DOCS
+        .iter()
+        .map(|(k, accepts, default, doc)| {
+            format!("| `optimize.{k}` | {default} | | {accepts} | {doc} |\n")
+        })
+        .collect()
+}
 
 /// The search methods: CMA-ES, and two baselines that draw every generation afresh.
 pub(crate) const METHODS: &[&str] = &["cmaes", "random", "sobol"];
@@ -150,11 +172,12 @@ fn metric(file: &str, key: &str, name: &str) -> Result<&'static str, SpecError> 
         .find(|&&c| c == name)
         .copied()
         .ok_or_else(|| {
+            let near = crate::sweep::suggest::did_you_mean(name, numeric.iter().copied());
             err(
                 file,
                 key,
                 format!(
-                    "unknown metric \"{name}\"; expected one of {}",
+                    "unknown metric \"{name}\"{near}; expected one of {}",
                     numeric.join(", ")
                 ),
             )
@@ -166,10 +189,11 @@ impl OptimizeSpec {
     pub fn parse(t: &toml::Table, file: &str) -> Result<OptimizeSpec, SpecError> {
         for k in t.keys() {
             if !KEYS.contains(&k.as_str()) {
+                let near = crate::sweep::suggest::did_you_mean(k, KEYS.iter().copied());
                 return Err(err(
                     file,
                     k,
-                    format!("unknown key; [optimize] takes {}", KEYS.join(", ")),
+                    format!("unknown key{near}; [optimize] takes {}", KEYS.join(", ")),
                 ));
             }
         }
@@ -356,6 +380,25 @@ fn constraint(file: &str, s: &str) -> Result<Constraint, SpecError> {
             ),
         )
     };
+    // A comparison written the other way round, or as an equality, is a slip of the operator,
+    // not of the metric's name.
+    for (slip, meant) in [
+        ("=<", "<="),
+        ("=>", ">="),
+        ("==", "<= or >="),
+        ("!=", "<= or >="),
+    ] {
+        if s.contains(slip) {
+            return Err(err(
+                file,
+                "subject_to",
+                format!(
+                    "\"{s}\": the comparison operator `{slip}` is not one; write `{meant}`, e.g. \
+                     \"tau_peak <= 2.0\""
+                ),
+            ));
+        }
+    }
     let (op, relation) = [
         ("<=", Relation::AtMost),
         (">=", Relation::AtLeast),

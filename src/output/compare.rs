@@ -3,7 +3,7 @@
 //! is, and how often each level wins.
 //!
 //! Rows are grouped into *cells*: rows whose parameters agree everywhere but in the compared
-//! column, the replicate and the drawn `initial.seed`. *Paired* (`--paired-on
+//! column, the replicate and the drawn `initial.seed` and `plant.seed`. *Paired* (`--paired-on
 //! sweep.replicate`): in each cell, the row of level A and the row of level B with the same
 //! replicate make a pair; with common random numbers (`initial.seed_by = "replicate"`) they
 //! share their start, so their difference is the parameter's alone. The estimate is the mean
@@ -45,6 +45,12 @@ pub struct PairResult {
     pub b: String,
     /// Pairs (paired), or A x B combinations within cells (unpaired).
     pub n: usize,
+    /// Of them, those that are not copies: pairs whose differences (paired), or values of a
+    /// level (unpaired), agree within a cell to a relative [`COPY_TOL`] count once. The
+    /// estimate and its interval are over these.
+    pub distinct: usize,
+    /// Why the interval is not to be read as the data's (their copies), where it is not.
+    pub note: Option<String>,
     /// Cells that hold both levels.
     pub cells: usize,
     /// The estimate of `A - B` (the metric's unit).
@@ -57,6 +63,25 @@ pub struct PairResult {
     pub a_wins: f64,
     /// The share in which B has.
     pub b_wins: f64,
+}
+
+/// Values that agree to this relative difference are copies of one run (the same start, the
+/// same plant, a deterministic engine), not independent draws.
+pub const COPY_TOL: f64 = 1e-12;
+
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= COPY_TOL * a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+}
+
+/// `values` without the copies of an earlier one.
+fn distinct(values: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for v in values {
+        if !out.iter().any(|&u| same(u, v)) {
+            out.push(v);
+        }
+    }
+    out
 }
 
 /// What [`compare`] found.
@@ -90,8 +115,10 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
         .find(|c| c.name == opts.metric)
         .map(|c| c.unit)
         .ok_or_else(|| {
+            let names = METRIC_COLUMNS.iter().map(|c| c.name);
+            let near = crate::sweep::suggest::did_you_mean(&opts.metric, names);
             OutputError::Invalid(format!(
-                "--metric {}: not a metric column; metrics are: {}",
+                "--metric {}: not a metric column{near}; metrics are: {}",
                 opts.metric,
                 METRIC_COLUMNS
                     .iter()
@@ -114,6 +141,7 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
         opts.between.as_str(),
         "sweep.replicate",
         "initial.seed",
+        "plant.seed",
     ]
     .into_iter()
     .chain(opts.paired_on.as_deref())
@@ -165,38 +193,49 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
         for j in i + 1..levels.len() {
             let (a, b) = (&levels[i], &levels[j]);
             let mut diffs = Vec::new();
+            let mut kept = Vec::new();
             let (mut centred_a, mut centred_b, mut cell_means) =
                 (Vec::new(), Vec::new(), Vec::new());
-            let mut n_cells = 0;
+            let (mut n_cells, mut all, mut most_each) = (0, 0, 0);
             for by_level in cells.values() {
                 let (Some(xa), Some(xb)) = (by_level.get(a), by_level.get(b)) else {
                     continue;
                 };
                 n_cells += 1;
                 if paired.is_some() {
+                    let mut cell = Vec::new();
                     for (p, va) in xa {
                         if let Some((_, vb)) = xb.iter().find(|(q, _)| q == p) {
-                            diffs.push(va - vb);
+                            cell.push(va - vb);
                         }
                     }
+                    all += cell.len();
+                    most_each = most_each.max(cell.len());
+                    diffs.extend(cell.iter().copied());
+                    kept.extend(distinct(cell));
                 } else {
-                    let ma = mean(xa.iter().map(|x| x.1));
-                    let mb = mean(xb.iter().map(|x| x.1));
+                    let da = distinct(xa.iter().map(|x| x.1));
+                    let db = distinct(xb.iter().map(|x| x.1));
+                    all += xa.len().max(xb.len());
+                    most_each = most_each.max(xa.len().max(xb.len()));
+                    let ma = mean(da.iter().copied());
+                    let mb = mean(db.iter().copied());
                     cell_means.push(ma - mb);
-                    let m = mean(xa.iter().chain(xb).map(|x| x.1));
-                    centred_a.extend(xa.iter().map(|x| x.1 - m));
-                    centred_b.extend(xb.iter().map(|x| x.1 - m));
-                    for (_, va) in xa {
-                        for (_, vb) in xb {
+                    let m = mean(da.iter().chain(&db).copied());
+                    centred_a.extend(da.iter().map(|x| x - m));
+                    centred_b.extend(db.iter().map(|x| x - m));
+                    for va in &da {
+                        for vb in &db {
                             diffs.push(va - vb);
+                            kept.push(va - vb);
                         }
                     }
                 }
             }
             let (estimate, ci) = if paired.is_some() {
-                let m = mean(diffs.iter().copied());
+                let m = mean(kept.iter().copied());
                 let half =
-                    t95(diffs.len() as f64 - 1.0) * (variance(&diffs) / diffs.len() as f64).sqrt();
+                    t95(kept.len() as f64 - 1.0) * (variance(&kept) / kept.len() as f64).sqrt();
                 (m, (m - half, m + half))
             } else {
                 let m = mean(cell_means.iter().copied());
@@ -210,17 +249,46 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
                 let half = t95(df) * (va + vb).sqrt();
                 (m, (m - half, m + half))
             };
+            let unique = if paired.is_some() {
+                kept.len()
+            } else {
+                centred_a.len().max(centred_b.len())
+            };
+            let note = (unique < all).then(|| {
+                let what = if paired.is_some() {
+                    format!("{all} pairs give {unique} distinct differences")
+                } else {
+                    format!("{all} rows per level give {unique} distinct values")
+                };
+                if unique <= n_cells {
+                    format!(
+                        "{what}: the {most_each} replicates of a cell are copies (1 distinct \
+                         {} per cell), so the interval is not meaningful; make the replicates \
+                         differ where the metric is scored (a random start scored from the start, \
+                         a plant spread or sensor noise with plant.seed_by = \"replicate\")",
+                        if paired.is_some() {
+                            "difference"
+                        } else {
+                            "value"
+                        }
+                    )
+                } else {
+                    format!("{what}: copies (equal to a relative {COPY_TOL:e}) count once")
+                }
+            });
             let n = diffs.len();
             let wins = |f: &dyn Fn(f64) -> bool| {
-                diffs.iter().filter(|&&d| f(d)).count() as f64 / n.max(1) as f64
+                kept.iter().filter(|&&d| f(d)).count() as f64 / kept.len().max(1) as f64
             };
             pairs.push(PairResult {
                 a: a.clone(),
                 b: b.clone(),
                 n,
+                distinct: unique,
+                note,
                 cells: n_cells,
                 mean: estimate,
-                median: median(&mut diffs.clone()),
+                median: median(&mut kept.clone()),
                 ci,
                 a_wins: wins(&|d| better(d)),
                 b_wins: wins(&|d| better(-d)),
@@ -346,6 +414,17 @@ impl Comparison {
                 100.0 * p.b_wins
             );
         }
+        let notes: Vec<&PairResult> = self.pairs.iter().filter(|p| p.note.is_some()).collect();
+        let one =
+            notes.len() == self.pairs.len() && notes.windows(2).all(|w| w[0].note == w[1].note);
+        if let (true, Some(p)) = (one && notes.len() > 1, notes.first()) {
+            let _ = writeln!(s, "note, every pair: {}", p.note.as_deref().unwrap_or(""));
+        } else {
+            for p in notes {
+                let n = p.note.as_deref().unwrap_or("");
+                let _ = writeln!(s, "note, {} against {}: {n}", p.a, p.b);
+            }
+        }
         s
     }
 
@@ -365,10 +444,12 @@ impl Comparison {
             .iter()
             .map(|p| {
                 format!(
-                    "{{\"a\": {}, \"b\": {}, \"n\": {}, \"cells\": {}, \"mean\": {}, \"median\": {}, \"ci95\": [{}, {}], \"a_wins\": {}, \"b_wins\": {}}}",
+                    "{{\"a\": {}, \"b\": {}, \"n\": {}, \"distinct\": {}, \"note\": {}, \"cells\": {}, \"mean\": {}, \"median\": {}, \"ci95\": [{}, {}], \"a_wins\": {}, \"b_wins\": {}}}",
                     str_(&p.a),
                     str_(&p.b),
                     p.n,
+                    p.distinct,
+                    p.note.as_deref().map_or("null".into(), str_),
                     p.cells,
                     num(p.mean),
                     num(p.median),

@@ -238,9 +238,13 @@ impl RowFormat {
                 _ => None,
             })
             .collect();
-        // Random initial conditions draw a seed per row.
-        if let Some(i) = sweep.param_index(&crate::sweep::Key::INITIAL_SEED.name()) {
-            fixed[i] = None;
+        // Random initial conditions draw a seed per row, the plant's may (plant.seed_by),
+        // and `plant.mode = "auto"` is written as the mode each row ran in.
+        use crate::sweep::Key;
+        for key in [Key::INITIAL_SEED, Key::PLANT_SEED, Key::PLANT_MODE] {
+            if let Some(i) = sweep.param_index(&key.name()) {
+                fixed[i] = None;
+            }
         }
         // The replicate column, where there is one.
         fixed.resize(sweep.columns().len(), None);

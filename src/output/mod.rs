@@ -13,6 +13,7 @@ pub mod plots;
 pub(crate) mod provenance;
 pub mod results;
 pub mod schema;
+pub mod search_file;
 pub mod sink;
 pub mod summary;
 pub mod trace;

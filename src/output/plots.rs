@@ -239,8 +239,9 @@ pub(crate) fn wrap_lines<DB: plotters::prelude::DrawingBackend>(
 /// Result of the drawing code inside one figure; mapped to a [`PlotError`] naming the file.
 pub(crate) type DrawResult<T = ()> = Result<T, Box<dyn std::error::Error>>;
 
-/// Matplotlib's `tab10`, used for up to ten robots.
-const TAB10: [RGBColor; 10] = [
+/// Matplotlib's `tab10` without its grey (the grey of the workspace outline and of rows with
+/// no value), used for up to nine robots.
+const TAB10: [RGBColor; 9] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -248,13 +249,12 @@ const TAB10: [RGBColor; 10] = [
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
 ];
 
-/// The colour of robot `i` (0-based) of `n`: `tab10` for up to ten robots, evenly spaced hues
-/// beyond.
+/// The colour of robot `i` (0-based) of `n`: `tab10` without its grey for up to nine robots,
+/// evenly spaced saturated hues beyond (never a grey).
 pub fn robot_color(i: usize, n: usize) -> RGBColor {
     if n <= TAB10.len() {
         TAB10[i % TAB10.len()]
@@ -498,6 +498,26 @@ pub(crate) fn axis_fmt(range: (f64, f64)) -> impl Fn(&f64) -> String {
             "0".to_string()
         } else {
             num_label(*v)
+        }
+    }
+}
+
+#[cfg(test)]
+mod palette_tests {
+    use super::*;
+
+    #[test]
+    fn no_robot_is_drawn_in_a_grey() {
+        for n in [1, 4, 8, 9, 10, 64] {
+            for i in 0..n {
+                let RGBColor(r, g, b) = robot_color(i, n);
+                let (hi, lo) = (r.max(g).max(b), r.min(g).min(b));
+                assert!(
+                    hi - lo > 40,
+                    "robot {} of {n} is a grey: ({r}, {g}, {b})",
+                    i + 1
+                );
+            }
         }
     }
 }

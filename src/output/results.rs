@@ -98,14 +98,17 @@ impl Table {
         Ok(t)
     }
 
-    /// Index of a column, or an error listing the columns.
+    /// Index of a column, or an error naming it with the column it most likely meant (or the
+    /// columns there are).
     pub fn column(&self, name: &str, file: &Path) -> Result<usize> {
         self.header.iter().position(|h| h == name).ok_or_else(|| {
-            OutputError::Results(format!(
-                "no column '{name}' in {}; columns are: {}",
-                file.display(),
-                self.header.join(", ")
-            ))
+            let near = crate::sweep::suggest::closest(name, self.header.iter().map(String::as_str));
+            OutputError::NoColumn {
+                file: file.to_path_buf(),
+                name: name.to_string(),
+                columns: self.header.clone(),
+                suggestion: near.map(str::to_string),
+            }
         })
     }
 }

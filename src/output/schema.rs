@@ -83,6 +83,10 @@ pub(crate) const SEARCH_COLUMNS: [(&str, ColumnType); 7] = [
     ("opt.feasible", ColumnType::Bool),
 ];
 
+/// The column a validation file (`syncsweep optimize --validate`) has after
+/// [`SEARCH_COLUMNS`]: whose rows it are, the search's `best` or the `reference`.
+pub(crate) const VALIDATION_COLUMNS: [(&str, ColumnType); 1] = [("opt.role", ColumnType::Name)];
+
 /// The type of the column named `name` of any results file: `row`, a catalogue key, the
 /// replicate, or a metric; `None` for a name that is none of these (a file of another
 /// version).
@@ -93,7 +97,11 @@ pub fn column_type(name: &str) -> Option<ColumnType> {
     if let Some(c) = METRIC_COLUMNS.iter().find(|c| c.name == name) {
         return Some(ColumnType::of_cell(c.kind));
     }
-    if let Some((_, ty)) = SEARCH_COLUMNS.iter().find(|(n, _)| *n == name) {
+    if let Some((_, ty)) = SEARCH_COLUMNS
+        .iter()
+        .chain(&VALIDATION_COLUMNS)
+        .find(|(n, _)| *n == name)
+    {
         return Some(*ty);
     }
     lookup(name).map(|d| ColumnType::of_kind(&d.kind))
@@ -131,6 +139,21 @@ pub fn search_schema(sweep: &Sweep) -> Vec<Column> {
     cols.splice(
         at..at,
         SEARCH_COLUMNS.iter().map(|(name, ty)| Column {
+            name: (*name).into(),
+            ty: *ty,
+        }),
+    );
+    cols
+}
+
+/// The columns of a search's validation file: [`search_schema`]'s, with
+/// [`VALIDATION_COLUMNS`] before the metrics.
+pub fn validation_schema(sweep: &Sweep) -> Vec<Column> {
+    let mut cols = search_schema(sweep);
+    let at = cols.len() - METRIC_COLUMNS.len();
+    cols.splice(
+        at..at,
+        VALIDATION_COLUMNS.iter().map(|(name, ty)| Column {
             name: (*name).into(),
             ty: *ty,
         }),

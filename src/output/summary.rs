@@ -21,6 +21,87 @@ fn stats(v: &mut [f64]) -> (f64, f64, f64, f64) {
     (v[0], med, mean, v[n - 1])
 }
 
+/// The summary of a search's evaluations file: what it holds (searches, generations,
+/// candidates, draws), and each search's best `top` candidates, feasible first, by the
+/// objective their draws give together.
+fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<String> {
+    use super::search_file::{objective_of, SearchFile};
+    let f = SearchFile::of(path, &t.header, &t.rows)?;
+    let mut s = String::new();
+    let draws = f.candidates.first().map_or(0, |c| c.draws);
+    let _ = writeln!(
+        s,
+        "{}: a search's evaluations: {} searches, {} generations, {} candidates on {} draws each ({} evaluations)",
+        path.display(),
+        f.searches.len(),
+        f.generations,
+        f.candidates.len(),
+        draws,
+        f.evaluations
+    );
+    let _ = write!(s, "{}", provenance(t));
+    let hash = t.tag.as_ref().map_or("", |tag| tag.hash.as_str());
+    let (metric, maximize) = match objective_of(&t.comments, hash) {
+        Some((m, max)) => {
+            let _ = writeln!(
+                s,
+                "  objective {m}{}, {} (the search file's [optimize])",
+                unit_of(&m).map(|u| format!(" ({u})")).unwrap_or_default(),
+                if max { "maximised" } else { "minimised" }
+            );
+            (m, max)
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "  objective opt.objective, ranked smallest first (the search file that would say \
+                 more is not at hand)"
+            );
+            ("opt.objective".to_string(), false)
+        }
+    };
+    let unit = unit_of(&metric)
+        .map(|u| format!(" {u}"))
+        .unwrap_or_default();
+    for (search, name) in &f.searches {
+        let ranked = f.ranked(*search, maximize);
+        let feasible = ranked.iter().filter(|c| c.feasible).count();
+        let _ = writeln!(
+            s,
+            "\n{name}: {} candidates, {feasible} feasible; the best {}:",
+            ranked.len(),
+            top.min(ranked.len())
+        );
+        let mut head = format!(
+            "  {:>4} {:>10} {:>9} {:>14} {:>8} {:>9}",
+            "rank", "generation", "candidate", "objective", "feasible", "violation"
+        );
+        for k in &f.keys {
+            let _ = write!(head, " {k:>16}");
+        }
+        let _ = writeln!(s, "{head}");
+        for (i, c) in ranked.iter().take(top).enumerate() {
+            let objective = c
+                .objective
+                .map_or("none".to_string(), |o| format!("{}{unit}", number(o)));
+            let mut line = format!(
+                "  {:>4} {:>10} {:>9} {:>14} {:>8} {:>9}",
+                i + 1,
+                c.generation,
+                c.candidate,
+                objective,
+                if c.feasible { "yes" } else { "no" },
+                number(c.violation)
+            );
+            for v in &c.keys {
+                let _ = write!(line, " {:>16}", number(*v));
+            }
+            let _ = writeln!(s, "{line}");
+        }
+    }
+    Ok(s)
+}
+
 /// `v` with four significant digits: plain where `1e-3 <= |v| < 1e5` (`1.705`, `0.02`,
 /// `12345`), else in short e-notation with three (`2.45e-3`, `1.2e7`); trailing zeros dropped.
 pub fn number(v: f64) -> String {
@@ -103,11 +184,19 @@ pub fn provenance(t: &Table) -> String {
                 "  made by  syncsweep {} (commit {}), engine {}, precision {}",
                 m.version, m.commit, m.engine, m.precision
             );
-            let _ = writeln!(
-                s,
-                "  sweep    {} (sha256 {}), rows {}..{} of {}",
-                tag.name, tag.hash, tag.start, tag.end, tag.total
-            );
+            if tag.total == 0 && tag.end == 0 {
+                let _ = writeln!(
+                    s,
+                    "  search   {} (sha256 {}), its rows the evaluations as they came",
+                    tag.name, tag.hash
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "  sweep    {} (sha256 {}), rows {}..{} of {}",
+                    tag.name, tag.hash, tag.start, tag.end, tag.total
+                );
+            }
             if let Some(x) = &tag.mixed {
                 let _ = writeln!(s, "  MIXED    {x}");
             }
@@ -176,6 +265,9 @@ fn identical_replicates(t: &Table, params: std::ops::Range<usize>, rep: usize) -
 /// of its values, each with the rows it is taken over.
 pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String> {
     let t = Table::read(path)?;
+    if super::search_file::is_search(&t.header) {
+        return search_summary(path, &t, top);
+    }
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;
     let row_c = t.column("row", path)?;

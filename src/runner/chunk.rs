@@ -29,10 +29,12 @@ pub(super) fn run_chunk(
             (next..hi)
                 .into_par_iter()
                 .map(|r| {
-                    let vals = sweep.assignment(r);
-                    sweep.take_network(r, &vals).map(|n| (vals, n))
+                    let mut vals = sweep.assignment(r);
+                    let net = sweep.take_network(r, &vals)?;
+                    sweep.settle(&mut vals, &net);
+                    Ok((vals, net))
                 })
-                .collect::<Result<Vec<_>, _>>()
+                .collect::<Result<Vec<_>, crate::sweep::SpecError>>()
         })?
         .into_iter()
         .unzip();

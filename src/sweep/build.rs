@@ -263,8 +263,7 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
         ),
     };
     let mut gains = vec![shared; n];
-    let mut k = 1;
-    while r.has(Key::robot_gains_robot(k)) {
+    for &k in &r.sweep.gains_robots {
         let who = robot_of(r, Key::robot_gains_robot(k), n)?;
         let g = &mut gains[who];
         if let Some(x) = r.opt(Key::robot_gains_kp(k)) {
@@ -273,7 +272,6 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
         if let Some(x) = r.opt(Key::robot_gains_kd(k)) {
             g.kd = Vec2::new(x, x);
         }
-        k += 1;
     }
     Ok(gains)
 }
@@ -422,8 +420,7 @@ fn robot_plants(
     n: usize,
 ) -> Result<Vec<RobotPlantSpec>, BuildError> {
     let mut robots = vec![network; n];
-    let mut k = 1;
-    while r.has(Key::robot_plant_robot(k)) {
+    for &k in &r.sweep.plant_robots {
         let who = robot_of(r, Key::robot_plant_robot(k), n)?;
         let s = &mut robots[who];
         let set = |x: &mut f64, key: Key| {
@@ -502,7 +499,6 @@ fn robot_plants(
         }
         set(&mut s.v_eps, Key::robot_plant_v_eps(k));
         set(&mut s.tau_max, Key::robot_plant_tau_max(k));
-        k += 1;
     }
     Ok(robots)
 }
@@ -669,7 +665,7 @@ mod tests {
     #[test]
     fn every_typed_key_is_a_parameter_of_a_sweep() {
         let s = Sweep::from_toml_str(
-            "[[robot_gains]]\n[[robot_plant]]\n[[disturbance]]\n",
+            "[[robot_gains]]\nrobot = 1\n[[robot_plant]]\nrobot = 1\n[[disturbance]]\n",
             "keys.toml",
         )
         .unwrap();

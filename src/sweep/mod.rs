@@ -53,6 +53,15 @@ pub struct Sweep {
     /// The `[optimize]` table of a search file (`crate::optimize`), as written; `None` for a
     /// sweep. A search's ranges without steps are its search space.
     pub search: Option<toml::Table>,
+    /// What the file most likely does not mean, though it is valid (replicates that cannot
+    /// differ, a push after the run, a key set twice for one robot): warnings naming the
+    /// file, the key and the row where there is one, printed before a run (`--strict` makes
+    /// them errors).
+    pub lints: Vec<SpecError>,
+    /// The robots the `[[robot_gains]]` tables name, ascending.
+    pub(crate) gains_robots: Vec<usize>,
+    /// The robots the `[[robot_plant]]` tables name, ascending.
+    pub(crate) plant_robots: Vec<usize>,
     index: HashMap<String, usize>,
     /// Per fixed key ([`Key::ordinal`]), its parameter's index.
     fixed: Vec<Option<usize>>,
@@ -80,6 +89,10 @@ impl std::fmt::Debug for Built {
 /// (a four-robot network holds about 1 KB), so that a sweep of up to 65,536 such rows is
 /// built once.
 const KEEP_ROBOTS: u64 = 262_144;
+
+/// What `sweep.seed` is mixed with for the plant's streams (`plant.seed_by`), so that they are
+/// not the random starts' streams.
+const PLANT_STREAMS: u64 = 0x9A47_5EED;
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
     SpecError {
@@ -135,6 +148,9 @@ impl Sweep {
             replicates,
             params: p.params,
             search,
+            lints: p.lints,
+            gains_robots: p.robots[0].clone(),
+            plant_robots: p.robots[1].clone(),
             fixed: Key::ALL
                 .iter()
                 .map(|k| p.index.get(k.name().as_ref()).copied())
@@ -151,7 +167,10 @@ impl Sweep {
             !sweep.sampled_under(&["robot.", "trajectory."]),
             !sweep.sampled_under(&[&Key::NETWORK_COUPLING.name()]),
         );
-        sweep.validate()?;
+        let row_lints = sweep.validate()?;
+        let mut sweep = sweep;
+        sweep.lints.extend(row_lints);
+        sweep.lints.extend(sweep.replicate_lint());
         Ok(sweep)
     }
 
@@ -289,10 +308,56 @@ impl Sweep {
             };
             vals[seed_i] = Value::Int(design::derive_seed(self.seed, stream) as i64);
         }
+        // The plant's draws and noise, likewise, where plant.seed_by asks.
+        let by = &vals[self.key_index(Key::PLANT_SEED_BY).expect("a catalogue key")];
+        let stream = match by {
+            Value::Str("replicate") => Some(replicate),
+            Value::Str("row") => Some(row),
+            _ => None,
+        };
+        if let Some(stream) = stream {
+            let i = self.key_index(Key::PLANT_SEED).expect("a catalogue key");
+            vals[i] = Value::Int(design::derive_seed(self.seed ^ PLANT_STREAMS, stream) as i64);
+        }
         if self.replicates > 1 {
             vals.push(Value::Int(replicate as i64));
         }
         vals
+    }
+
+    /// The lint of replicates that cannot differ: every one starts from the same state and
+    /// draws the same plant, so they are copies (and a comparison over them a comparison of
+    /// copies).
+    fn replicate_lint(&self) -> Option<SpecError> {
+        if self.replicates < 2 {
+            return None;
+        }
+        let seed = self.key_index(Key::INITIAL_SEED).expect("a catalogue key");
+        let drawn_start = self.may_use(&Key::INITIAL_KIND.name(), &Value::Str("random"))
+            && matches!(self.params[seed].values, Values::Fixed(Value::Unset));
+        let varied_plant = ["replicate", "row"]
+            .iter()
+            .any(|b| self.may_use(&Key::PLANT_SEED_BY.name(), &Value::Str(b)));
+        let random_plant = self.params.iter().any(|p| {
+            let n = p.def.name.as_str();
+            (n.ends_with("_spread") || n == "sensing.sigma_q" || n == "sensing.sigma_qd")
+                && self.highest(n).is_some_and(|x| x > 0.0)
+        });
+        if drawn_start || (varied_plant && random_plant) {
+            return None;
+        }
+        Some(err(
+            &self.file,
+            "sweep.replicates",
+            format!(
+                "the {} replicates of each grid point cannot differ: each starts from the same \
+                 state (a fixed start, or one initial.seed) and draws the same plant (plant.seed \
+                 the same for every replicate), so they are copies; give initial.kind = \
+                 \"random\" (a start drawn per replicate), or plant spreads or sensor noise \
+                 with plant.seed_by = \"replicate\"",
+                self.replicates
+            ),
+        ))
     }
 
     /// The network of row `row`.
@@ -307,6 +372,20 @@ impl Sweep {
             matches!(p.values, Values::Sampled { .. })
                 && prefixes.iter().any(|x| p.def.name.starts_with(x))
         })
+    }
+
+    /// Sets the cells that a row's network settles: `plant.mode = "auto"` becomes the mode the
+    /// row runs in (`exact` or `plant`), so that a reader of the row knows which it ran.
+    pub(crate) fn settle(&self, vals: &mut [Value], net: &crate::model::Network) {
+        if let Some(i) = self.key_index(Key::PLANT_MODE) {
+            if vals[i] == Value::Str("auto") {
+                vals[i] = Value::Str(if net.plant.is_some() {
+                    "plant"
+                } else {
+                    "exact"
+                });
+            }
+        }
     }
 
     /// The network of row `row` for its run: the one the validation built, taken (each row of
@@ -347,7 +426,8 @@ impl Sweep {
     /// Checks, before any work starts, that rows can be built: every row of sweeps up to
     /// 100,000 rows; for larger ones, the first row and, along each axis with the others at
     /// their first value, up to 1,000 values spread over the axis (its ends included).
-    fn validate(&self) -> Result<(), SpecError> {
+    fn validate(&self) -> Result<Vec<SpecError>, SpecError> {
+        use rayon::prelude::*;
         const ALL: u64 = 100_000;
         const PER_AXIS: u64 = 1_000;
         // `network.robots` is always a number (the catalogue's `Int`); the bound is its
@@ -355,45 +435,85 @@ impl Sweep {
         let most_robots = self
             .highest(&Key::NETWORK_ROBOTS.name())
             .map_or(u64::MAX, |n| n as u64);
+        let checked = |r: u64| self.network(r).map(|n| (self.row_lints(r, &n), n));
         if self.rows.saturating_mul(most_robots) <= KEEP_ROBOTS {
-            use rayon::prelude::*;
-            let built: Vec<_> = (0..self.rows)
-                .into_par_iter()
-                .map(|r| self.network(r))
-                .collect();
+            let built: Vec<_> = (0..self.rows).into_par_iter().map(checked).collect();
             // The error of the first failing row, as below.
-            let nets = built
+            let (lints, nets): (Vec<_>, Vec<_>) = built
                 .into_iter()
-                .map(|n| n.map(Some))
-                .collect::<Result<Vec<_>, _>>()?;
+                .map(|n| n.map(|(l, n)| (l, Some(n))))
+                .collect::<Result<Vec<_>, _>>()?
+                .into_iter()
+                .unzip();
             if let Ok(mut b) = self.built.0.lock() {
                 *b = nets;
             }
-            return Ok(());
+            return Ok(first_of_each(lints));
         }
-        if self.rows <= ALL {
-            use rayon::prelude::*;
-            // The error of the first failing row, whichever thread finds it.
-            return match (0..self.rows)
-                .into_par_iter()
-                .find_map_first(|r| self.network(r).err())
-            {
-                Some(e) => Err(e),
-                None => Ok(()),
-            };
-        }
-        self.network(0)?;
-        let mut stride = self.samples * self.replicates;
-        for a in self.axes.iter().rev() {
-            let picks = a.len.min(PER_AXIS);
-            for j in 1..picks {
-                let k = j * (a.len - 1) / (picks - 1);
-                self.network(k * stride)?;
+        let rows: Vec<u64> = if self.rows <= ALL {
+            (0..self.rows).collect()
+        } else {
+            let mut rows = vec![0];
+            let mut stride = self.samples * self.replicates;
+            for a in self.axes.iter().rev() {
+                let picks = a.len.min(PER_AXIS);
+                for j in 1..picks {
+                    rows.push(j * (a.len - 1) / (picks - 1) * stride);
+                }
+                stride *= a.len;
             }
-            stride *= a.len;
-        }
-        Ok(())
+            rows
+        };
+        // The error of the first failing row, whichever thread finds it.
+        let lints = rows
+            .into_par_iter()
+            .map(|r| checked(r).map(|(l, _)| l))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(first_of_each(lints))
     }
+
+    /// What row `row` (of network `net`) most likely does not mean: a push that starts when
+    /// the run has ended, a metric window of one sample at its end.
+    fn row_lints(&self, row: u64, net: &crate::model::Network) -> Vec<SpecError> {
+        let end = net.stepping.duration;
+        let mut lints = Vec::new();
+        let at = |key: String, msg: String| SpecError {
+            file: self.file.clone(),
+            key,
+            row: (self.rows > 1).then_some(row),
+            msg,
+        };
+        for (k, d) in net.disturbances.iter().enumerate() {
+            if d.t0 >= end {
+                lints.push(at(
+                    Key::disturbance_t0(k + 1).name().into_owned(),
+                    format!(
+                        "the push starts at {} s, when the run has ended ({} s): it never acts",
+                        d.t0, end
+                    ),
+                ));
+            }
+        }
+        if net.metrics.t_from >= end {
+            lints.push(at(
+                Key::METRICS_T_FROM.name().into_owned(),
+                format!(
+                    "the metrics' window starts at {} s, where the run ends: it holds one sample",
+                    net.metrics.t_from
+                ),
+            ));
+        }
+        lints
+    }
+}
+
+/// The first lint of each key (the lowest row), in key order.
+fn first_of_each(per_row: Vec<Vec<SpecError>>) -> Vec<SpecError> {
+    let mut first: std::collections::BTreeMap<String, SpecError> = Default::default();
+    for lint in per_row.into_iter().flatten() {
+        first.entry(lint.key.clone()).or_insert(lint);
+    }
+    first.into_values().collect()
 }
 
 #[cfg(test)]

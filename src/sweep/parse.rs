@@ -197,25 +197,88 @@ impl<'a> Head<'a> {
     }
 }
 
+/// The `[[tables]]` that are one robot's: their columns are named by the robot they name
+/// (`robot_plant3.payload` is robot 3's), and tables naming the same robot are one.
+pub(super) const ROBOT_TABLES: &[&str] = &["robot_gains", "robot_plant"];
+
 /// Every parameter of one file, in canonical (column) order, and the position of each by name.
 pub(super) struct Params {
     pub(super) params: Vec<Param>,
     pub(super) index: HashMap<String, usize>,
+    /// Per [`ROBOT_TABLES`] entry, the robots its tables name, ascending (each once).
+    pub(super) robots: [Vec<usize>; 2],
+    /// Per [`ROBOT_TABLES`] entry, the robot each table names, in file order.
+    table_robots: [Vec<usize>; 2],
+    /// What the file may not mean (a key set twice for one robot): warnings, not errors.
+    pub(super) lints: Vec<SpecError>,
+}
+
+/// The robot each `[[arr]]` table names, in file order: refuses a table without `robot`, or
+/// whose `robot` is not one whole number (a robot's table is one robot's, and its columns are
+/// named by it).
+fn table_robots(table: &toml::Table, arr: &str, file: &str) -> Result<Vec<usize>, SpecError> {
+    let Some(toml::Value::Array(items)) = table.get(arr) else {
+        return Ok(Vec::new());
+    };
+    items
+        .iter()
+        .enumerate()
+        .map(|(k, item)| {
+            let name = format!("{arr}{}.robot", k + 1);
+            let t = item
+                .as_table()
+                .ok_or_else(|| err(file, arr, "expected [[tables]]"))?;
+            match t.get("robot") {
+                None => Err(err(
+                    file,
+                    &name,
+                    format!(
+                        "missing: [[{arr}]] table {} of the file names no robot; each names the \
+                         robot it is for (robot = 1 for the first)",
+                        k + 1
+                    ),
+                )),
+                Some(toml::Value::Integer(i)) if (1..=1024).contains(i) => Ok(*i as usize),
+                Some(v @ toml::Value::Integer(_)) => Err(err(
+                    file,
+                    &name,
+                    format!("expected a whole number in [1, 1024], got {v}"),
+                )),
+                Some(v) => Err(err(
+                    file,
+                    &name,
+                    format!(
+                        "expected one robot (a whole number in [1, 1024]), got {v}: a [[{arr}]] \
+                         table is one robot's and its columns are named by it; write one table \
+                         per robot"
+                    ),
+                )),
+            }
+        })
+        .collect()
 }
 
 impl Params {
-    /// The catalogue, with one block per `[[robot_gains]]`, `[[robot_plant]]` and
-    /// `[[disturbance]]` table of the file, every parameter at its default.
+    /// The catalogue, with one block per robot the `[[robot_gains]]` and `[[robot_plant]]`
+    /// tables name and one per `[[disturbance]]` table of the file, every parameter at its
+    /// default.
     pub(super) fn defaults(table: &toml::Table, file: &str) -> Result<Params, SpecError> {
         let mut defs = spec::catalogue();
         let n_dist = array_len(table, "disturbance", file)?;
-        let n_gains = array_len(table, "robot_gains", file)?;
-        let n_plants = array_len(table, "robot_plant", file)?;
-        for k in 1..=n_gains {
-            defs.extend(spec::robot_gains_defs(k));
+        let table_robots = [
+            table_robots(table, ROBOT_TABLES[0], file)?,
+            table_robots(table, ROBOT_TABLES[1], file)?,
+        ];
+        let robots = table_robots.clone().map(|mut r| {
+            r.sort_unstable();
+            r.dedup();
+            r
+        });
+        for &n in &robots[0] {
+            defs.extend(spec::robot_gains_defs(n));
         }
-        for k in 1..=n_plants {
-            defs.extend(spec::robot_plant_defs(k));
+        for &n in &robots[1] {
+            defs.extend(spec::robot_plant_defs(n));
         }
         for k in 1..=n_dist {
             defs.extend(spec::disturbance_defs(k));
@@ -232,7 +295,13 @@ impl Params {
                 def,
             })
             .collect();
-        Ok(Params { params, index })
+        Ok(Params {
+            params,
+            index,
+            robots,
+            table_robots,
+            lints: Vec::new(),
+        })
     }
 
     /// Sets every parameter the file gives: its sections, then its `[[tables]]`.
@@ -242,8 +311,29 @@ impl Params {
         }
         for arr in PARAM_TABLES {
             if let Some(toml::Value::Array(items)) = table.get(*arr) {
+                // A robot's table is numbered by its robot, and the tables of one robot set
+                // one block (the later of two that set a key holds, as it did when tables were
+                // applied in file order, and is named as a lint).
+                let by_robot = ROBOT_TABLES.iter().position(|t| t == arr);
+                let mut set_by: HashMap<String, usize> = HashMap::default();
                 for (k, item) in items.iter().enumerate() {
-                    self.read_table(item, arr, k + 1, file)?;
+                    let n = by_robot.map_or(k + 1, |t| self.table_robots[t][k]);
+                    for name in self.read_table(item, arr, n, file)? {
+                        if name.ends_with(".robot") || by_robot.is_none() {
+                            continue;
+                        }
+                        if let Some(first) = set_by.insert(name.clone(), k + 1) {
+                            self.lints.push(err(
+                                file,
+                                &name,
+                                format!(
+                                    "set twice for robot {n}, by [[{arr}]] tables {first} and {} \
+                                     of the file: the last holds",
+                                    k + 1
+                                ),
+                            ));
+                        }
+                    }
                 }
             }
         }
@@ -304,17 +394,19 @@ impl Params {
         )
     }
 
-    /// The keys of the `k`-th (1-based) table of the `[[arr]]` array.
+    /// The keys of a table of the `[[arr]]` array, into block `k` (1-based: the table's place
+    /// in the file, or the robot a robot's table names); returns the parameters it set.
     fn read_table(
         &mut self,
         item: &toml::Value,
         arr: &str,
         k: usize,
         file: &str,
-    ) -> Result<(), SpecError> {
+    ) -> Result<Vec<String>, SpecError> {
         let t = item
             .as_table()
             .ok_or_else(|| err(file, arr, "expected [[tables]]"))?;
+        let mut set = Vec::new();
         for (key, v) in t {
             let name = format!("{arr}{k}.{key}");
             if !self.index.contains_key(&name) {
@@ -328,8 +420,9 @@ impl Params {
                 ));
             }
             self.set(&name, v, file)?;
+            set.push(name);
         }
-        Ok(())
+        Ok(set)
     }
 
     /// Sets the values of the known parameter `name` from its TOML value.
@@ -413,7 +506,17 @@ fn check_zip_lengths(group: &[usize], params: &[Param], file: &str) -> Result<()
         let desc: Vec<String> = group
             .iter()
             .zip(&lens)
-            .map(|(&i, l)| format!("{} ({l} values)", params[i].def.name))
+            .map(|(&i, &l)| {
+                let what = match &params[i].values {
+                    Values::Fixed(_) => {
+                        "1 value: a list of one, or one value, is fixed, not an axis".to_string()
+                    }
+                    Values::Sampled { .. } => "a range without steps: sampled, not an axis".into(),
+                    _ if l == 1 => "1 value".into(),
+                    _ => format!("{l} values"),
+                };
+                format!("{} ({what})", params[i].def.name)
+            })
             .collect();
         return Err(err(
             file,

@@ -68,7 +68,8 @@ pub struct ParamDef {
 
 /// `name (unit)`, or `name` for an empty unit.
 fn with_unit(name: &str, unit: &str) -> String {
-    if unit.is_empty() {
+    // A ratio's "1" says nothing on an axis.
+    if unit.is_empty() || unit == "1" {
         name.to_string()
     } else {
         format!("{name} ({unit})")
@@ -106,6 +107,9 @@ pub(crate) const METHODS: &[&str] = &crate::model::Method::NAMES;
 pub(crate) const INITIAL_KINDS: &[&str] = &["paper", "random", "explicit"];
 /// What a random start's default stream follows.
 pub(crate) const SEED_BY: &[&str] = &["row", "replicate"];
+/// Where a row's `plant.seed` comes from: as given (`fixed`), or drawn from `sweep.seed` per
+/// replicate or per row.
+pub(crate) const PLANT_SEED_BY: &[&str] = &["fixed", "replicate", "row"];
 /// Modes of the plant (MODEL.md 9).
 pub(crate) const PLANT_MODES: &[&str] = &["auto", "plant", "exact"];
 /// Sampling designs.
@@ -424,6 +428,8 @@ catalogue! {
             "rad/s", "velocity of the tanh Coulomb smoothing";
         PLANT_SEED = "plant.seed", Int(0, i64::MAX), I(0),
             "", "stream of the per-robot draws and the sensor noise";
+        PLANT_SEED_BY = "plant.seed_by", Choice(PLANT_SEED_BY), S("fixed"),
+            "", "fixed: plant.seed as given; replicate: drawn from sweep.seed per replicate (the rows of a replicate share their plants and noise: common random numbers); row: per row";
         ACTUATOR_TAU_MAX = "actuator.tau_max", Real(NonNeg), N(f64::INFINITY),
             "N m", "torque limit of both actuated joints, inf = none";
         CONTROL_SAMPLE_STEPS = "control.sample_steps", Int(1, 1 << 20), I(1),
@@ -646,7 +652,9 @@ pub fn markdown_table() -> String {
     rows.extend(robot_plant_defs(1));
     rows.extend(disturbance_defs(1));
     for d in rows {
+        let robot_table = ["robot_gains1.robot", "robot_plant1.robot"].contains(&d.name.as_str());
         let default = match &d.default {
+            _ if robot_table => "(required)".to_string(),
             Value::Unset => "(unset)".to_string(),
             Value::Str(x) => format!("\"{x}\""),
             v => v.to_string(),

@@ -21,7 +21,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Union
 import pyarrow as pa
 
 from . import _native
-from ._native import EngineError, ResultsError, SweepError
+from ._native import ColumnError, EngineError, ResultsError, SweepError, SweepWarning
 
 __version__ = _native.__version__
 __all__ = [
@@ -35,7 +35,9 @@ __all__ = [
     "provenance",
     "compare",
     "SweepError",
+    "SweepWarning",
     "ResultsError",
+    "ColumnError",
     "EngineError",
 ]
 
@@ -132,6 +134,7 @@ def run(
     force: bool = False,
     allow_mixed: bool = False,
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
+    strict: bool = False,
 ) -> pa.Table:
     """Run a sweep: one row per network, as a pyarrow.Table (``syncsweep run``).
 
@@ -152,6 +155,8 @@ def run(
         precision (the file's first line then records the mix).
     progress: None (a tqdm bar on a terminal, when tqdm is installed), True (a tqdm bar),
         False (nothing), or a callable(done, total) told after every chunk.
+    strict: refuse (SweepError) a sweep whose lints would otherwise warn (SweepWarning:
+        replicates that cannot differ, a push after the run, a key set twice for one robot).
 
     The GIL is released while the engine runs. Ctrl-C raises KeyboardInterrupt within one
     chunk; with ``out`` every finished row is then on disk, whole, and ``resume=True``
@@ -164,7 +169,7 @@ def run(
     out_path = None if out is None else os.fspath(out)
     try:
         batches, _why, _summary = _native.run(
-            (kind, payload),
+            (kind, payload, bool(strict)),
             (engine, adapter, threads),
             shard,
             out_path,
@@ -187,6 +192,7 @@ def trace(
     engine: str = "auto",
     adapter: Optional[str] = None,
     threads: Optional[int] = None,
+    strict: bool = False,
 ) -> pa.Table:
     """The time series of one network of a sweep (``syncsweep trace``), as a pyarrow.Table.
 
@@ -197,7 +203,7 @@ def trace(
     """
     kind, payload = _sweep_source(sweep)
     batch, _why = _native.trace(
-        (kind, payload),
+        (kind, payload, bool(strict)),
         _count("row", row),
         _count("every", every),
         (engine, adapter, _count("threads", threads)),
@@ -280,6 +286,8 @@ def optimize(
     allow_mixed: bool = False,
     validate: Optional[int] = None,
     best: Optional[Union[str, "os.PathLike[str]"]] = None,
+    best_draws: str = "search",
+    strict: bool = False,
 ) -> Dict[str, Any]:
     """Search a sweep's ranges without steps for the best candidate (``syncsweep optimize``).
 
@@ -293,22 +301,28 @@ def optimize(
     validate: re-run each best candidate (and ``[optimize] reference``) on this many draws
         the search never saw.
     best: also write a sweep file pinned to the best candidates, which ``run`` reproduces.
+    best_draws: "search" (the search's own draws) or "validate" (the held-out draws of
+        ``validate``, each search's reference after its best: the validation file's rows).
 
     Returns ``{"evaluations": pyarrow.Table, "best": [dict per search], "engine": str,
-    "summary": str}``; each best has its ``search``, ``generation``, ``candidate``,
+    "summary": str}`` (and, with ``validate``, ``"validation"``: the held-out rows, the file
+    ``OUT.validate.EXT`` as ``read`` gives it); each best has its ``search``, ``generation``, ``candidate``,
     ``values`` (search key -> value), ``grid_point``, ``objective``, ``feasible``,
     ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives.
     """
     kind, payload = _sweep_source(sweep)
-    why, bests, summary = _native.optimize(
-        (kind, payload),
+    why, bests, summary, validation = _native.optimize(
+        (kind, payload, bool(strict)),
         os.fspath(out),
         (engine, adapter, _count("threads", threads)),
         (bool(resume), bool(force), bool(allow_mixed)),
         None if validate is None else _count("validate", validate),
-        None if best is None else os.fspath(best),
+        None if best is None else (os.fspath(best), best_draws),
     )
-    return {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
+    result = {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
+    if validation is not None:
+        result["validation"] = read(validation)
+    return result
 
 
 def keys() -> List[Dict[str, Any]]:

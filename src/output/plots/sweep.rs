@@ -303,6 +303,9 @@ pub fn plot_sweep_styled(
     register_embedded_font();
     let format = Format::of(out)?;
     let t = Table::read(csv)?;
+    if crate::output::search_file::is_search(&t.headers) {
+        return plot_candidates(&t, (x, y, color), style, format, out);
+    }
     let xc = t.col(x)?;
     let yc = y.map(|y| t.col(y)).transpose()?;
     let cl = classes(&t, color)?;
@@ -315,6 +318,58 @@ pub fn plot_sweep_styled(
     render!(format, out, &foot, |area| match &ya {
         Some((yn, ya)) => heatmap(area, &file, (x, &xa), (yn, ya), color, &cl, style),
         None => line_plot(area, &file, (x, &xa), color, &cl, style),
+    })
+}
+
+/// [`plot_sweep_styled`] of a search's evaluations file: one point per candidate (the mean of
+/// its draws, its aggregate for `opt.objective`), feasible candidates as ok rows and the others
+/// marked `infeasible`, one panel per search named by its grid point.
+fn plot_candidates(
+    t: &Table,
+    (x, y, color): (&str, Option<&str>, &str),
+    style: PlotStyle,
+    format: Format,
+    out: &Path,
+) -> Result<(), PlotError> {
+    let f = crate::output::search_file::SearchFile::of(&t.path, &t.headers, &t.rows)?;
+    let panels: Vec<(String, Table)> = f
+        .searches
+        .iter()
+        .map(|(s, name)| {
+            let (rows, lines) = f.candidate_rows(*s, &t.headers, &t.rows, &t.lines);
+            let p = Table {
+                path: t.path.clone(),
+                tag: t.tag.clone(),
+                headers: t.headers.clone(),
+                lines,
+                rows,
+            };
+            (name.clone(), p)
+        })
+        .collect();
+    let mut prepared = Vec::new();
+    for (name, p) in &panels {
+        let xc = p.col(x)?;
+        let yc = y.map(|y| p.col(y)).transpose()?;
+        let cl = classes(p, color)?;
+        check_scale(p, color, &cl, style.scale)?;
+        let xa = Axis::of(p, xc);
+        let ya = y.zip(yc.map(|c| Axis::of(p, c)));
+        prepared.push((name, cl, xa, ya));
+    }
+    create_parent(out)?;
+    let file = short_name(&t.path);
+    let foot = t.made_by(&file);
+    render!(format, out, &foot, |area| {
+        let cells = area.split_evenly((1, prepared.len().max(1)));
+        for (cell, (name, cl, xa, ya)) in cells.iter().zip(&prepared) {
+            let label = format!("{file}, {name}: candidates");
+            match ya {
+                Some((yn, ya)) => heatmap(cell, &label, (x, xa), (yn, ya), color, cl, style)?,
+                None => line_plot(cell, &label, (x, xa), color, cl, style)?,
+            }
+        }
+        Ok::<(), Box<dyn std::error::Error>>(())
     })
 }
 
@@ -341,7 +396,12 @@ fn check_scale(t: &Table, color: &str, cl: &[Class], scale: ColorScale) -> Resul
 /// far against the evaluations spent, one line per search. `metric` names the objective on
 /// the axis (with its unit from the metric columns); without it the axis says `opt.objective`.
 /// `out` is a PNG or an SVG by its extension.
-pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<(), PlotError> {
+pub fn plot_convergence(
+    csv: &Path,
+    metric: Option<&str>,
+    scale: ColorScale,
+    out: &Path,
+) -> Result<(), PlotError> {
     register_embedded_font();
     let format = Format::of(out)?;
     let t = Table::read(csv)?;
@@ -362,8 +422,23 @@ pub fn plot_convergence(csv: &Path, metric: Option<&str>, out: &Path) -> Result<
     create_parent(out)?;
     let file = short_name(csv);
     let foot = t.made_by(&file);
+    let names = crate::output::search_file::SearchFile::of(&t.path, &t.headers, &t.rows)?;
+    if scale == ColorScale::Log {
+        let objective = names.candidates.iter().filter(|c| c.feasible);
+        if let Some(v) = objective.filter_map(|c| c.objective).find(|v| *v <= 0.0) {
+            return Err(PlotError::NotPositive {
+                file: t.path.clone(),
+                column: "opt.objective".into(),
+                value: v,
+            });
+        }
+    }
     render!(format, out, &foot, |area| convergence::convergence_plot(
-        area, &t, &file, &label
+        area,
+        &t,
+        (&file, &label),
+        &names,
+        scale
     ))
 }
 

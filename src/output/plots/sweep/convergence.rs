@@ -67,8 +67,9 @@ fn curves(t: &Table) -> Result<Vec<Curve>, PlotError> {
 pub(super) fn convergence_plot<DB>(
     area: &Area<DB>,
     t: &Table,
-    file: &str,
-    label: &str,
+    (file, label): (&str, &str),
+    searches: &crate::output::search_file::SearchFile,
+    scale: super::ColorScale,
 ) -> DrawResult
 where
     DB: DrawingBackend,
@@ -79,7 +80,11 @@ where
         .iter()
         .flat_map(|c| c.1.iter().map(|p| p.1))
         .collect();
-    let yt = Tf::auto(all.iter().copied());
+    let yt = match scale {
+        super::ColorScale::Auto => Tf::auto(all.iter().copied()),
+        super::ColorScale::Linear => Tf::LINEAR,
+        super::ColorScale::Log => Tf::LOG,
+    };
     let yr = padded_range(all.iter().map(|v| yt.fwd(*v)), 0.08).unwrap_or((0.0, 1.0));
     let n_max = curves
         .iter()
@@ -95,7 +100,7 @@ where
                 width: 2,
                 dashed: false,
             };
-            Entry::new(key, format!("search {s}"))
+            Entry::new(key, searches.name(*s).to_string())
         })
         .collect();
     let title = format!("best {label} against evaluations ({n} searches of {file})");
