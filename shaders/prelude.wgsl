@@ -13,12 +13,18 @@ struct RobotParams {
     g: f32, // m/s^2, along -y
 }
 
-// The desired circle (trajectory::Trajectory): centre and radius (m), period (s).
+// The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
+// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`.
 struct Trajectory {
     center_x: f32, // m
     center_y: f32, // m
-    radius: f32, // m
-    t_final: f32, // s, once round
+    t_final: f32, // s, laps times round
+    laps: f32, // turns over t_final
+    harmonics: u32, // Harmonics used.
+    // Keeps the series at an even word.
+    pad: u32,
+    // m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
+    series: array<f32, 32>,
 }
 
 // The metric window and thresholds (model::MetricSettings); an infinite t_to arrives as
@@ -37,7 +43,7 @@ struct MetricSettings {
 // pulses are found through offsets into the flat buffers.
 struct NetParams {
     robot: RobotParams, // Shared by its robots.
-    trajectory: Trajectory, // The desired circle.
+    trajectory: Trajectory, // The desired path.
     metrics: MetricSettings, // Metric window.
     law: u32, // LAW_*
     // 1: errors wrapped to (-pi, pi].

@@ -1,4 +1,4 @@
-// Mirrors src/trajectory.rs (MODEL.md 2). The desired joint state comes from inverse kinematics
+// Mirrors core/src/model/trajectory.rs (MODEL.md 2, 10.1). The desired joint state comes from inverse kinematics
 // in f32 in the kernel (cancellation-free roots, kinematics.wgsl) rather than from a host table:
 // a table would cost steps x stages x 8 floats per distinct (robot, trajectory, dt), and the f32
 // IK error it would save is below the f32 state error anyway (BENCHMARKS.md).
@@ -13,16 +13,49 @@ struct Angle {
 
 fn angle(traj: Trajectory, t: f32) -> Angle {
     let tau0 = t / traj.t_final;
+    let turns = traj.laps * TWO_PI;
     if tau0 >= 1.0 {
-        return Angle(TWO_PI, 0.0, 0.0);
+        return Angle(turns, 0.0, 0.0);
     }
     let tau = max(tau0, 0.0);
     let t2 = tau * tau;
     let t3 = tau * tau * tau;
-    let theta = TWO_PI * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2);
-    let theta_dot = TWO_PI * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2) / traj.t_final;
-    let theta_ddot = TWO_PI * (60.0 * tau - 180.0 * t2 + 120.0 * t3) / (traj.t_final * traj.t_final);
+    let theta = turns * (10.0 * t3 - 15.0 * t3 * tau + 6.0 * t3 * t2);
+    let theta_dot = turns * (30.0 * t2 - 60.0 * t3 + 30.0 * t2 * t2) / traj.t_final;
+    let theta_ddot = turns * (60.0 * tau - 180.0 * t2 + 120.0 * t3) / (traj.t_final * traj.t_final);
     return Angle(theta, theta_dot, theta_ddot);
+}
+
+struct ShapeAt {
+    p: vec2<f32>,
+    d1: vec2<f32>,
+    d2: vec2<f32>,
+}
+
+// P, dP/dtheta, d2P/dtheta2; harmonic k's (cos, sin) of k theta by the angle sum, as on the CPU.
+fn shape_at(traj: Trajectory, theta: f32) -> ShapeAt {
+    let s1 = sin(theta);
+    let c1 = cos(theta);
+    var s = s1;
+    var c = c1;
+    var p = vec2<f32>(0.0, 0.0);
+    var d1 = vec2<f32>(0.0, 0.0);
+    var d2 = vec2<f32>(0.0, 0.0);
+    for (var k = 0u; k < traj.harmonics; k++) {
+        if k > 0u {
+            let s_next = s * c1 + c * s1;
+            c = c * c1 - s * s1;
+            s = s_next;
+        }
+        let kf = f32(k + 1u);
+        let a = vec2<f32>(traj.series[4u * k], traj.series[4u * k + 1u]);
+        let b = vec2<f32>(traj.series[4u * k + 2u], traj.series[4u * k + 3u]);
+        let value = a * c + b * s;
+        p += value;
+        d1 += (b * c - a * s) * kf;
+        d2 -= value * (kf * kf);
+    }
+    return ShapeAt(vec2<f32>(traj.center_x, traj.center_y) + p, d1, d2);
 }
 
 struct Point {
@@ -33,16 +66,10 @@ struct Point {
 
 fn point(traj: Trajectory, t: f32) -> Point {
     let a = angle(traj, t);
-    let s = sin(a.theta);
-    let c = cos(a.theta);
-    let r = traj.radius;
-    let p = vec2<f32>(traj.center_x, traj.center_y) + vec2<f32>(r * c, r * s);
-    let p_dot = vec2<f32>(-r * s * a.theta_dot, r * c * a.theta_dot);
-    let p_ddot = vec2<f32>(
-        -r * c * a.theta_dot * a.theta_dot - r * s * a.theta_ddot,
-        -r * s * a.theta_dot * a.theta_dot + r * c * a.theta_ddot,
-    );
-    return Point(p, p_dot, p_ddot);
+    let sh = shape_at(traj, a.theta);
+    let p_dot = sh.d1 * a.theta_dot;
+    let p_ddot = sh.d2 * a.theta_dot * a.theta_dot + sh.d1 * a.theta_ddot;
+    return Point(sh.p, p_dot, p_ddot);
 }
 
 struct Desired {
@@ -50,7 +77,7 @@ struct Desired {
     q: vec2<f32>,
     q_dot: vec2<f32>,
     q_ddot: vec2<f32>,
-    ok: bool, // false: the circle leaves the workspace (None on the CPU)
+    ok: bool, // false: the path leaves the workspace (None on the CPU)
 }
 
 fn desired(traj: Trajectory, robot: RobotParams, t: f32) -> Desired {

@@ -248,6 +248,7 @@ fn shared_desired_tables_change_no_bit() {
         max_robots: 6,
         duration: 0.3,
         spread: 0.5,
+        shapes: false,
     };
     let mut nets = Vec::new();
     for k in 0..48 {

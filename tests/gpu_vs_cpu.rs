@@ -279,6 +279,7 @@ fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
         max_robots: 4,
         duration: 0.4,
         spread: 0.5,
+        shapes: true,
     };
     // Compilation dominates: keep six specialisations, ten networks each.
     let mut kept: Vec<(Spec, usize)> = Vec::new();
@@ -384,6 +385,7 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
         max_robots: 16,
         duration: 0.6,
         spread: 0.5,
+        shapes: true,
     };
     let tolerances = [
         (ADAPTIVE_MIN_RTOL, ADAPTIVE_MIN_ATOL),
@@ -442,6 +444,7 @@ fn plant_rows_match_cpu(e: &'static GpuEngine) {
         max_robots: 8,
         duration: 0.5,
         spread: 0.5,
+        shapes: true,
     };
     let nets: Vec<_> = (0..48)
         .map(|_| {
@@ -550,7 +553,11 @@ fn dopri5_free_motion_keeps_energy_on_the_gpu(e: &'static GpuEngine) {
     let mut net = check::with_dopri5(check::paper_network(Method::Rk4, 0.01), 1e-5, 1e-7);
     net.law = syncsweep::model::Law::PdPlus;
     net.robot.g = 0.0;
-    net.trajectory.radius = 0.0;
+    net.trajectory = syncsweep::model::trajectory::Trajectory::circle(
+        net.trajectory.center,
+        0.0,
+        net.trajectory.t_final,
+    );
     net.stepping.duration = 2.0;
     for g in net.gains.iter_mut() {
         g.kp = Vec2::zeros();

@@ -38,6 +38,7 @@ fn batch(seed: u64, count: usize) -> Vec<Network> {
             max_robots: 4,
             duration: 0.6,
             spread: 0.3,
+            shapes: true,
         },
     );
     for k in 0..count {
@@ -45,6 +46,7 @@ fn batch(seed: u64, count: usize) -> Vec<Network> {
             max_robots: [2, 4, 6, 9][k % 4],
             duration: rng.random_range(0.2..0.8),
             spread: 0.4,
+            shapes: true,
         };
         let mut net = random_network(&mut rng, &o);
         if rng.random_bool(0.4) {

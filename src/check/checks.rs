@@ -1,7 +1,9 @@
 //! The checks: each test kernel against its CPU twin on random inputs.
 
 use super::cases::Cases;
-use super::fixtures::{adaptive_method, random_case, random_q, random_robot, random_state, single};
+use super::fixtures::{
+    adaptive_method, random_case, random_path, random_q, random_robot, random_state, single,
+};
 use super::harness::{
     as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PoseOut, StepNet,
     StepRobot, TrigOut,
@@ -15,7 +17,6 @@ use crate::engine::gpu::test_records::{
 };
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::model::robot::{Dynamics, Pose, RobotParams};
-use crate::model::trajectory::Trajectory;
 use crate::physics::control::Evaluation;
 use crate::physics::disturbance::Side;
 use crate::real::Vec2;
@@ -234,16 +235,23 @@ pub fn check_desired(
             l: robot.l.map(|x| x as f32 as f64),
             ..robot
         };
-        let t = rng.random_range(0.0..4.4f64) as f32 as f64;
-        let traj = Trajectory::default();
+        // Every shape (the paper's circle among them), up to a tenth past its end.
+        let traj = random_path(rng);
+        let t = (rng.random_range(0.0..1.1) * traj.t_final) as f32 as f64;
         // The scale of the rates: their largest values along the whole path.
-        let (_, pd, pdd) = traj.point(2.0);
+        let (pd, pdd) = (0..=64)
+            .map(|k| traj.point(traj.t_final * k as f64 / 64.0))
+            .fold((0.0f64, 0.0f64), |(a, b), (_, v, acc)| {
+                (a.max(v.norm()), b.max(acc.norm()))
+            });
         let d = traj.desired_checked(&rb32, t);
         let kap = d.map_or(1.0, |d| ik_kappa(&rb32, &d.q, &d.p));
+        let mut net = single(robot);
+        net.trajectory = traj;
         cs.push(
-            &single(robot),
+            &net,
             GpuDesiredIn { t: t as f32 },
-            (d, kap, pd.norm(), pdd.norm().max(pd.norm_squared())),
+            (d, kap, pd, pdd.max(pd * pd)),
         );
     })
     .run_per_case::<DesiredOut>(e, "test_desired")?;

@@ -5,6 +5,7 @@ use super::harness::r32;
 use super::tolerance::kappa;
 use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use crate::model::network::{Coupling, Scheme, Topology, TopologyKind};
+use crate::model::path::{check_path, PathSpec, Shape};
 use crate::model::robot::kinematics::inverse_kinematics_checked;
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
@@ -39,6 +40,41 @@ pub(crate) fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
             return q;
         }
     }
+}
+
+/// A path of every shape in turn at random, near the paper's circle, once or twice round at
+/// 3 to 4.5 s a lap: a new shape is a compile error here until it is drawn.
+pub(crate) fn random_path(rng: &mut impl Rng) -> Trajectory {
+    let shape = Shape::ALL[rng.random_range(0..Shape::ALL.len())];
+    let r = rng.random_range(0.03..0.06);
+    let spec = match shape {
+        Shape::Circle => PathSpec::Circle { radius: r },
+        Shape::Ellipse => PathSpec::Ellipse {
+            radius_x: r,
+            radius_y: r * rng.random_range(0.4..1.2),
+            angle: rng.random_range(-PI..PI),
+        },
+        Shape::Lemniscate => PathSpec::Lemniscate {
+            width: 2.0 * r,
+            height: r * rng.random_range(0.5..1.5),
+        },
+        Shape::Fourier => PathSpec::Fourier {
+            harmonics: (1..=rng.random_range(1..=4))
+                .map(|k| {
+                    let a = if k == 1 { r } else { r / (2 * k) as f64 };
+                    [(); 4].map(|_| a * rng.random_range(-1.0..1.0))
+                })
+                .collect(),
+        },
+    };
+    let center = Vec2::new(
+        0.14 + rng.random_range(-0.01..0.01),
+        0.21 + rng.random_range(-0.01..0.01),
+    );
+    // About the paper's speed per lap (4 s), so the runs stress the shapes, not the step.
+    let laps = rng.random_range(1..=2) as f64;
+    spec.trajectory(center, laps * rng.random_range(3.0..4.5), laps)
+        .expect("the drawn values are in range")
 }
 
 /// A topology of every kind in turn at random, with random parameters: a new kind is a
@@ -85,21 +121,24 @@ pub struct RandomNet {
     pub duration: f64,
     /// Initial angles within this of `q_des(0)` (rad); states are near the path, as in sweeps.
     pub spread: f64,
+    /// Draw every path shape ([`random_path`]); else the paper's circle.
+    pub shapes: bool,
 }
 
 /// A random network: size, scheme, topology, coupling strength, law, per-robot gains, wrap,
 /// pulses, method and step, all drawn; always a stable step for its law (computed_torque with
 /// `dt <= 0.01`, pd_plus with `Kd <= 2`, `dt = 2e-3`) so that it runs to the end.
 pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
-    // A robot that reaches the whole circle (a few +-10 % robots do not).
-    let robot = loop {
+    // A robot and a path it can follow all round (a few +-10 % robots cannot).
+    let (robot, traj) = loop {
         let r = random_robot(rng);
-        let traj = Trajectory::default();
-        if (0..64).all(|k| {
-            traj.desired_checked(&r, k as f64 / 63.0 * traj.t_final)
-                .is_some()
-        }) {
-            break r;
+        let traj = if o.shapes {
+            random_path(rng)
+        } else {
+            Trajectory::default()
+        };
+        if check_path(&r, &traj).is_ok() {
+            break (r, traj);
         }
     };
     let n = rng.random_range(1..=o.max_robots);
@@ -133,9 +172,8 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let gains = (0..n)
         .map(|_| if shared { g0 } else { draw_gains(&mut r2) })
         .collect();
-    let traj = Trajectory::default();
-    let q_des0 = inverse_kinematics_checked(&robot, &traj.point(0.0).0)
-        .expect("the paper's circle is reachable");
+    let q_des0 =
+        inverse_kinematics_checked(&robot, &traj.point(0.0).0).expect("the path was checked");
     let q0: Vec<Vec2<f64>> = (0..n)
         .map(|_| {
             q_des0
@@ -259,10 +297,13 @@ pub(super) fn single(robot: RobotParams) -> Network {
 pub(super) fn random_case(rng: &mut ChaCha8Rng) -> Network {
     let mut net = random_network(
         rng,
+        // The per-stage kernels take the desired state as an input: the circle's, whose f32
+        // error their bounds hold; the shapes are the `desired` check's and the whole runs'.
         &RandomNet {
             max_robots: 12,
             duration: 1.0,
             spread: 0.6,
+            shapes: false,
         },
     );
     // Exactly the parameters the GPU sees.
@@ -463,6 +504,7 @@ pub fn check_batch(seed: u64, random: usize, duration: f64) -> Vec<Network> {
         max_robots: 16,
         duration,
         spread: 0.5,
+        shapes: true,
     };
     for k in 0..random {
         let net = random_network(&mut rng, &o);

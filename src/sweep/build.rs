@@ -5,6 +5,7 @@ use super::spec::Key;
 use super::value::Value;
 use super::Sweep;
 use crate::model::network::{CouplingError, Scheme, Topology, TopologyKind};
+use crate::model::path::{PathSpec, Shape};
 use crate::model::plant::{Plant, PlantSpec, RobotPlantSpec, Spread};
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
@@ -167,25 +168,93 @@ fn robot(r: &Row) -> Result<RobotParams, BuildError> {
     Ok(robot)
 }
 
-/// The desired circle, which `robot` must reach all round.
+/// The desired path, which `robot` must follow all round (MODEL.md 10.1).
 fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
-    let trajectory = Trajectory {
-        center: Vec2::new(
-            r.num(Key::TRAJECTORY_CENTER_X),
-            r.num(Key::TRAJECTORY_CENTER_Y),
+    let shape = Shape::parse(r.str(Key::TRAJECTORY_SHAPE)).expect("checked by the catalogue");
+    let radius = r.num(Key::TRAJECTORY_RADIUS);
+    let or = |key: Key, default: f64| r.opt(key).unwrap_or(default);
+    // Each key the shape reads, so that an error names the one the user typed.
+    let (spec, keys): (PathSpec, &[Key]) = match shape {
+        Shape::Circle => (PathSpec::Circle { radius }, &[Key::TRAJECTORY_RADIUS]),
+        Shape::Ellipse => (
+            PathSpec::Ellipse {
+                radius_x: or(Key::TRAJECTORY_RADIUS_X, radius),
+                radius_y: or(Key::TRAJECTORY_RADIUS_Y, radius),
+                angle: r.num(Key::TRAJECTORY_ANGLE),
+            },
+            &[
+                Key::TRAJECTORY_RADIUS_X,
+                Key::TRAJECTORY_RADIUS_Y,
+                Key::TRAJECTORY_ANGLE,
+            ],
         ),
-        radius: r.num(Key::TRAJECTORY_RADIUS),
-        t_final: r.num(Key::TRAJECTORY_T_FINAL),
+        Shape::Lemniscate => (
+            PathSpec::Lemniscate {
+                width: or(Key::TRAJECTORY_WIDTH, 2.0 * radius),
+                height: or(Key::TRAJECTORY_HEIGHT, radius),
+            },
+            &[Key::TRAJECTORY_WIDTH, Key::TRAJECTORY_HEIGHT],
+        ),
+        Shape::Fourier => (fourier(r)?, &[Key::TRAJECTORY_HARMONICS]),
     };
-    trajectory
-        .validate()
-        .map_err(|e| e_section("trajectory", e.to_string()))?;
-    // The whole circle must be reachable in the chosen assembly mode.
-    r.sweep
-        .cache
-        .reach(robot, &trajectory)
-        .map_err(|e| e_section("trajectory", e.to_string()))?;
+    let center = Vec2::new(
+        r.num(Key::TRAJECTORY_CENTER_X),
+        r.num(Key::TRAJECTORY_CENTER_Y),
+    );
+    let laps = r.int(Key::TRAJECTORY_LAPS) as f64;
+    let trajectory = spec
+        .trajectory(center, r.num(Key::TRAJECTORY_T_FINAL), laps)
+        .map_err(|err| {
+            let key = keys.iter().find(|k| {
+                err.message()
+                    .starts_with(k.name().trim_start_matches("trajectory."))
+            });
+            match key {
+                Some(k) => e(*k, err.to_string()),
+                None => e_section("trajectory", err.to_string()),
+            }
+        })?;
+    // The whole path must be followable in the chosen assembly mode, away from singularities.
+    r.sweep.cache.reach(robot, &trajectory).map_err(|err| {
+        e_section(
+            "trajectory",
+            format!(
+                "{} = \"{}\": {err}",
+                Key::TRAJECTORY_SHAPE.name(),
+                shape.name()
+            ),
+        )
+    })?;
     Ok(trajectory)
+}
+
+/// `trajectory.harmonics` of a `fourier` path: rows of 4 numbers.
+fn fourier(r: &Row) -> Result<PathSpec, BuildError> {
+    let key = Key::TRAJECTORY_HARMONICS;
+    let m = r.matrix(key).ok_or_else(|| {
+        e(
+            key,
+            "shape = \"fourier\" needs trajectory.harmonics = [[a_x, b_x, a_y, b_y], ...] (m), \
+             one row per harmonic 1, 2, ...; [[0.053, 0.0, 0.0, 0.053]] is the paper's circle",
+        )
+    })?;
+    let harmonics = m
+        .iter()
+        .enumerate()
+        .map(|(k, row)| {
+            <[f64; 4]>::try_from(row.as_slice()).map_err(|_| {
+                e(
+                    key,
+                    format!(
+                        "row {} has {} numbers; each row is [a_x, b_x, a_y, b_y] (m)",
+                        k + 1,
+                        row.len()
+                    ),
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PathSpec::Fourier { harmonics })
 }
 
 /// The coupling of `n` robots and the algebraic connectivity of its graph.

@@ -3,6 +3,7 @@
 //! and topology asks the same questions on every row; the answers are the same bits.
 
 use crate::model::network::{Coupling, CouplingError, CouplingGraph, Scheme, Topology};
+use crate::model::path::check_path;
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
 use rustc_hash::FxHashMap as HashMap;
@@ -87,13 +88,16 @@ impl BuildCache {
         *self.policy.get().unwrap_or(&(true, true))
     }
 
-    /// Whether `robot` reaches every point of `trajectory` (checked at 65 points of the circle's
-    /// timing); the error says where it does not.
+    /// Whether `robot` can follow `trajectory`'s path ([`check_path`]); checked once per
+    /// robot and path.
     pub fn reach(
         &self,
         robot: &RobotParams,
         trajectory: &Trajectory,
     ) -> Result<(), crate::model::InvalidParameter> {
+        let series = trajectory.series[..trajectory.harmonics]
+            .iter()
+            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y]);
         let key = bits(
             robot
                 .m
@@ -101,28 +105,11 @@ impl BuildCache {
                 .chain(&robot.l)
                 .chain(&robot.lc)
                 .chain(&robot.inertia)
-                .chain([
-                    &robot.g,
-                    &trajectory.center.x,
-                    &trajectory.center.y,
-                    &trajectory.radius,
-                    &trajectory.t_final,
-                ])
-                .copied(),
+                .chain([&robot.g, &trajectory.center.x, &trajectory.center.y])
+                .copied()
+                .chain(series),
         );
-        let check = || {
-            for k in 0..=64 {
-                let t = trajectory.t_final * k as f64 / 64.0;
-                if trajectory.desired_checked(robot, t).is_none() {
-                    let (p, _, _) = trajectory.point(t);
-                    return Err(crate::model::InvalidParameter::new(format!(
-                        "the desired point ({:.4}, {:.4}) m is out of the robot's reach",
-                        p.x, p.y
-                    )));
-                }
-            }
-            Ok(())
-        };
+        let check = || check_path(robot, trajectory);
         if self.policy().0 {
             self.reach.get_or(key, check)
         } else {

@@ -97,6 +97,8 @@ pub(crate) fn column_label(column: &str) -> String {
 
 /// Names of the control laws.
 pub(crate) const LAWS: &[&str] = &crate::model::Law::NAMES;
+/// Names of the path shapes.
+pub(crate) const SHAPES: &[&str] = &crate::model::path::Shape::NAMES;
 /// Names of the coupling schemes.
 pub const SCHEMES: &[&str] = &["none", "laplacian", "cascade"];
 /// Names of the topologies.
@@ -316,10 +318,26 @@ catalogue! {
         ROBOT_I4 = "robot.i4", Real(NonNeg), N(0.004002),
             "kg m^2", "inertia of link 4 about its COM";
         ROBOT_G = "robot.g", Real(Any), N(9.81), "m/s^2", "gravity along -y";
-        TRAJECTORY_CENTER_X = "trajectory.center_x", Real(Any), N(0.14), "m", "circle centre x";
-        TRAJECTORY_CENTER_Y = "trajectory.center_y", Real(Any), N(0.21), "m", "circle centre y";
+        TRAJECTORY_CENTER_X = "trajectory.center_x", Real(Any), N(0.14), "m", "path centre x";
+        TRAJECTORY_CENTER_Y = "trajectory.center_y", Real(Any), N(0.21), "m", "path centre y";
         TRAJECTORY_RADIUS = "trajectory.radius", Real(NonNeg), N(0.053), "m", "circle radius";
-        TRAJECTORY_T_FINAL = "trajectory.t_final", Real(Pos), N(4.0), "s", "time to go once round";
+        TRAJECTORY_T_FINAL = "trajectory.t_final", Real(Pos), N(4.0),
+            "s", "time to go round the path laps times";
+        TRAJECTORY_SHAPE = "trajectory.shape", Choice(SHAPES), S("circle"),
+            "", "the path (MODEL.md 10.1); a shape's own keys are read for its rows only";
+        TRAJECTORY_LAPS = "trajectory.laps", Int(1, 1000), I(1), "", "turns of the path over t_final";
+        TRAJECTORY_RADIUS_X = "trajectory.radius_x", Real(NonNeg), Value::Unset,
+            "m", "ellipse: semi-axis along x before the turn (default trajectory.radius)";
+        TRAJECTORY_RADIUS_Y = "trajectory.radius_y", Real(NonNeg), Value::Unset,
+            "m", "ellipse: semi-axis along y before the turn (default trajectory.radius)";
+        TRAJECTORY_ANGLE = "trajectory.angle", Real(Any), N(0.0),
+            "rad", "ellipse: turn of its x semi-axis, counter-clockwise";
+        TRAJECTORY_WIDTH = "trajectory.width", Real(NonNeg), Value::Unset,
+            "m", "lemniscate: overall width along x (default 2 trajectory.radius)";
+        TRAJECTORY_HEIGHT = "trajectory.height", Real(NonNeg), Value::Unset,
+            "m", "lemniscate: overall height along y (default trajectory.radius)";
+        TRAJECTORY_HARMONICS = "trajectory.harmonics", Matrix, Value::Unset,
+            "m", "fourier: rows [a_x, b_x, a_y, b_y] of harmonics 1, 2, ... (at most 8)";
         NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "1", "number of robots N";
         NETWORK_SCHEME = "network.scheme", Choice(SCHEMES), S("laplacian"), "", "coupling scheme";
         NETWORK_TOPOLOGY = "network.topology", Choice(TOPOLOGIES), S("ring"),

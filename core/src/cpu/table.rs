@@ -7,10 +7,10 @@ use crate::model::{Network, Stepping};
 use crate::physics::integrate::tableau;
 use crate::real::{Mask, Real};
 
-/// What a desired table depends on, bit for bit (robot, circle, step, duration, method):
+/// What a desired table depends on, bit for bit (robot, path, step, duration, method):
 /// networks with equal keys share one table.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub struct TableKey([u64; 25]);
+pub struct TableKey(Vec<u64>);
 
 impl TableKey {
     /// The key of `net`'s fixed-step run.
@@ -18,23 +18,23 @@ impl TableKey {
         let r = &net.robot;
         let tr = &net.trajectory;
         let st = &net.stepping;
-        let mut k = [0u64; 25];
+        let series = tr.series[..tr.harmonics]
+            .iter()
+            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y]);
         let values =
             r.m.iter()
                 .chain(&r.l)
                 .chain(&r.lc)
                 .chain(&r.inertia)
-                .chain([&r.g, &tr.center.x, &tr.center.y, &tr.radius, &tr.t_final])
-                .chain([&st.dt, &st.duration]);
-        for (slot, x) in k.iter_mut().zip(values) {
-            *slot = x.to_bits();
-        }
-        k[24] = st.method as u64;
-        TableKey(k)
+                .chain([&r.g, &tr.center.x, &tr.center.y, &tr.laps, &tr.t_final])
+                .chain([&st.dt, &st.duration])
+                .map(|x| x.to_bits())
+                .chain(series.map(f64::to_bits));
+        TableKey(values.chain([st.method as u64]).collect())
     }
 }
 
-/// One desired state and whether the circle is out of the robot's reach there.
+/// One desired state and whether the path is out of the robot's reach there.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Entry {
     /// The desired state.

@@ -43,6 +43,7 @@ macro_rules! named_enum {
 mod invalid;
 pub mod network;
 mod pack;
+pub mod path;
 pub mod plant;
 pub mod robot;
 pub mod trajectory;

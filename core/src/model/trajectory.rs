@@ -1,30 +1,112 @@
-//! The desired path (MODEL.md 2, paper eqs. (33)-(34)): a circle traversed once with a quintic
-//! (minimum-jerk) timing law, then held, and its image in joint space by inverse kinematics.
+//! The desired path (MODEL.md 2 and 10.1): a closed curve `P(u)` as a Fourier series about its
+//! centre (the circle is one harmonic, paper eqs. (33)-(34)), run `laps` times with a quintic
+//! (minimum-jerk) timing law and then held, and its image in joint space by inverse kinematics.
 
+use crate::model::path::Shape;
 use crate::model::robot::kinematics::{inverse_kinematics, inverse_rates};
 use crate::model::robot::RobotParams;
 use crate::real::{Mask, Real, Vec2};
 use std::f64::consts::PI;
 
-/// The circle and its timing (`R = f64`), or one per lane.
+/// Harmonics a path may have: the Fourier shapes' terms live in the model (and in the GPU
+/// network's parameters) inline, so that every lane of a pack may run its own path.
+pub const MAX_HARMONICS: usize = 8;
+
+/// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Harmonic<R = f64> {
+    /// Cosine coefficients `(a_x,k, a_y,k)` (m).
+    pub a: Vec2<R>,
+    /// Sine coefficients `(b_x,k, b_y,k)` (m).
+    pub b: Vec2<R>,
+}
+
+/// The path and its timing (`R = f64`), or one per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Trajectory<R = f64> {
-    /// Circle centre (m).
+    /// What the path is (in a pack: lane 0's; for captions only, the series is the path).
+    pub shape: Shape,
+    /// The path's centre `c` (m).
     pub center: Vec2<R>,
-    /// Circle radius (m).
-    pub radius: R,
-    /// Time to go once round (s); after it the point holds still at `theta = 2 pi`.
+    /// Harmonics `k = 1 ..= harmonics` of `P(u) - c`; the rest are zero.
+    pub series: [Harmonic<R>; MAX_HARMONICS],
+    /// How many harmonics are used (in a pack: the most any lane uses).
+    pub harmonics: usize,
+    /// Turns of the path over `t_final` (a whole number; 1 in the paper).
+    pub laps: R,
+    /// Time to go round `laps` times (s); after it the point holds still at `u = 0`.
     pub t_final: R,
 }
 
 impl Default for Trajectory<f64> {
-    /// The paper's circle: centre `(0.14, 0.21)`, radius `0.053`, `t_final = 4 s`.
+    /// The paper's circle: centre `(0.14, 0.21)`, radius `0.053`, `t_final = 4 s`, once round.
     fn default() -> Self {
-        Self {
-            center: Vec2::new(0.14, 0.21),
-            radius: 0.053,
-            t_final: 4.0,
+        Self::circle(Vec2::new(0.14, 0.21), 0.053, 4.0)
+    }
+}
+
+impl Trajectory<f64> {
+    /// The circle of `radius` (m) about `center` (m), once round in `t_final` (s).
+    pub fn circle(center: Vec2<f64>, radius: f64, t_final: f64) -> Self {
+        let circle = Self::from_series(
+            center,
+            &[Harmonic {
+                a: Vec2::new(radius, 0.0),
+                b: Vec2::new(0.0, radius),
+            }],
+            t_final,
+        );
+        Trajectory {
+            shape: Shape::Circle,
+            ..circle
         }
+    }
+
+    /// The path `c + sum_k series[k - 1]`, once round in `t_final` (s); at most
+    /// [`MAX_HARMONICS`] harmonics (the caller checks).
+    pub fn from_series(center: Vec2<f64>, series: &[Harmonic], t_final: f64) -> Self {
+        let mut all = [Harmonic::default(); MAX_HARMONICS];
+        all[..series.len()].copy_from_slice(series);
+        Trajectory {
+            shape: Shape::Fourier,
+            center,
+            series: all,
+            harmonics: series.len(),
+            laps: 1.0,
+            t_final,
+        }
+    }
+
+    /// The same path, gone round `laps` times.
+    pub fn with_laps(self, laps: f64) -> Self {
+        Trajectory { laps, ..self }
+    }
+
+    /// The radius (m) when the path is a circle (one harmonic, `a = (r, 0)`, `b = (0, r)`).
+    pub fn circle_radius(&self) -> Option<f64> {
+        let h = &self.series[0];
+        (self.harmonics == 1 && h.a.y == 0.0 && h.b.x == 0.0 && h.a.x == h.b.y).then_some(h.a.x)
+    }
+
+    /// What the path is, for a caption: `circle centre (0.14, 0.21) m, radius 0.053 m`.
+    pub fn label(&self) -> String {
+        let g = short;
+        let mut s = format!(
+            "{} centre ({}, {}) m",
+            self.shape.name(),
+            g(self.center.x),
+            g(self.center.y)
+        );
+        s += &self.shape.describe(&self.series[..self.harmonics], short);
+        if self.laps != 1.0 {
+            s += &format!(", {} laps", self.laps);
+        }
+        s
+    }
+
+    /// `P(u)` (m) at path parameter `u` (one turn per unit), without the timing.
+    pub fn at(&self, u: f64) -> Vec2<f64> {
+        self.shape_at(u * 2.0 * PI).0
     }
 }
 
@@ -77,49 +159,83 @@ impl<R: Real> Desired<R> {
 impl<R: Real> Trajectory<R> {
     /// Lane `i` holds the trajectory `lane(i)`.
     pub fn gather<'a>(lane: impl Fn(usize) -> &'a Trajectory) -> Self {
+        let zero = Harmonic {
+            a: Vec2::zeros(),
+            b: Vec2::zeros(),
+        };
+        let mut series = [zero; MAX_HARMONICS];
+        for (k, h) in series.iter_mut().enumerate() {
+            *h = Harmonic {
+                a: Vec2::from_fn(|i| lane(i).series[k].a),
+                b: Vec2::from_fn(|i| lane(i).series[k].b),
+            };
+        }
         Trajectory {
+            shape: lane(0).shape,
             center: Vec2::from_fn(|i| lane(i).center),
-            radius: R::from_fn(|i| lane(i).radius),
+            series,
+            harmonics: (0..R::LANES).map(|i| lane(i).harmonics).max().unwrap_or(0),
+            laps: R::from_fn(|i| lane(i).laps),
             t_final: R::from_fn(|i| lane(i).t_final),
         }
     }
 
-    /// The path angle `theta(t)` (rad) and its first two time derivatives (rad/s, rad/s^2).
+    /// The path angle `theta(t) = 2 pi u(t)` (rad, `laps` turns, not wrapped) and its first two
+    /// time derivatives (rad/s, rad/s^2).
     #[inline(always)]
     pub fn angle(&self, t: R) -> (R, R, R) {
         let tau = t / self.t_final;
         let done = tau.ge(R::splat(1.0));
         let tau = tau.max(R::zero());
-        let two_pi = 2.0 * PI;
+        let turns = self.laps * (2.0 * PI);
         let (t2, t3) = (tau * tau, tau * tau * tau);
-        let theta = (t3 * 10.0 - t3 * 15.0 * tau + t3 * 6.0 * t2) * two_pi;
-        let theta_dot = (t2 * 30.0 - t3 * 60.0 + t2 * 30.0 * t2) * two_pi / self.t_final;
+        let theta = (t3 * 10.0 - t3 * 15.0 * tau + t3 * 6.0 * t2) * turns;
+        let theta_dot = (t2 * 30.0 - t3 * 60.0 + t2 * 30.0 * t2) * turns / self.t_final;
         let theta_ddot =
-            (tau * 60.0 - t2 * 180.0 + t3 * 120.0) * two_pi / (self.t_final * self.t_final);
+            (tau * 60.0 - t2 * 180.0 + t3 * 120.0) * turns / (self.t_final * self.t_final);
         (
-            R::select(done, R::splat(two_pi), theta),
+            R::select(done, turns, theta),
             R::select(done, R::zero(), theta_dot),
             R::select(done, R::zero(), theta_ddot),
         )
+    }
+
+    /// `P`, `dP/dtheta` and `d^2P/dtheta^2` at path angle `theta` (m, m/rad, m/rad^2).
+    /// Harmonic `k`'s `(cos k theta, sin k theta)` comes from the previous one by the angle
+    /// sum, so a path costs one `sin_cos` whatever its harmonics; for the circle the sums are
+    /// those of `r (cos theta, sin theta)` bit for bit (the other terms add zeros).
+    #[inline(always)]
+    pub fn shape_at(&self, theta: R) -> (Vec2<R>, Vec2<R>, Vec2<R>) {
+        let (s1, c1) = theta.sin_cos();
+        let (mut s, mut c) = (s1, c1);
+        let mut p = Vec2::zeros();
+        let mut d1 = Vec2::zeros();
+        let mut d2 = Vec2::zeros();
+        for (k, h) in self.series.iter().enumerate().take(self.harmonics) {
+            if k > 0 {
+                (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
+            }
+            let kf = R::splat((k + 1) as f64);
+            let value = h.a * c + h.b * s;
+            p += value;
+            d1 += (h.b * c - h.a * s) * kf;
+            d2 -= value * (kf * kf);
+        }
+        (self.center + p, d1, d2)
     }
 
     /// `P_des(t)` and its first two derivatives (m, m/s, m/s^2).
     #[inline(always)]
     pub fn point(&self, t: R) -> (Vec2<R>, Vec2<R>, Vec2<R>) {
         let (th, thd, thdd) = self.angle(t);
-        let (s, c) = th.sin_cos();
-        let r = self.radius;
-        let p = self.center + Vec2::new(r * c, r * s);
-        let p_dot = Vec2::new(-(r * s) * thd, r * c * thd);
-        let p_ddot = Vec2::new(
-            -(r * c) * thd * thd - r * s * thdd,
-            -(r * s) * thd * thd + r * c * thdd,
-        );
+        let (p, d1, d2) = self.shape_at(th);
+        let p_dot = d1 * thd;
+        let p_ddot = d2 * thd * thd + d1 * thdd;
         (p, p_dot, p_ddot)
     }
 
     /// The desired state at time `t` (s) for a robot with parameters `robot`, and the lanes
-    /// where the circle leaves the workspace.
+    /// where the path leaves the workspace.
     #[inline(always)]
     pub fn desired(&self, robot: &RobotParams<R>, t: R) -> (Desired<R>, R::Mask) {
         let (p, p_dot, p_ddot) = self.point(t);
@@ -146,23 +262,43 @@ impl Trajectory<f64> {
 
     /// Checks the parameters; the message names the offending one.
     pub fn validate(&self) -> Result<(), crate::model::InvalidParameter> {
-        if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(crate::model::InvalidParameter(format!(
-                "radius must be a non-negative length in m, got {}",
-                self.radius
-            )));
-        }
+        let bad = |m: String| Err(crate::model::InvalidParameter(m));
         if !(self.t_final.is_finite() && self.t_final > 0.0) {
-            return Err(crate::model::InvalidParameter(format!(
+            return bad(format!(
                 "t_final must be a positive time in s, got {}",
                 self.t_final
-            )));
-        }
-        if !(self.center.x.is_finite() && self.center.y.is_finite()) {
-            return Err(crate::model::InvalidParameter(
-                "center_x and center_y must be finite".into(),
             ));
         }
+        if !(self.laps >= 1.0 && self.laps.fract() == 0.0 && self.laps.is_finite()) {
+            return bad(format!(
+                "laps must be a whole number >= 1, got {}",
+                self.laps
+            ));
+        }
+        if !(self.center.x.is_finite() && self.center.y.is_finite()) {
+            return bad("center_x and center_y must be finite".into());
+        }
+        let finite = |h: &Harmonic| [h.a.x, h.a.y, h.b.x, h.b.y].iter().all(|x| x.is_finite());
+        if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
+            return bad(format!(
+                "a path has 1 to {MAX_HARMONICS} harmonics, got {}",
+                self.harmonics
+            ));
+        }
+        if !self.series.iter().all(finite) {
+            return bad("the path's coefficients must be finite lengths in m".into());
+        }
         Ok(())
+    }
+}
+
+/// `x` to 4 decimals, without trailing zeros (a caption's lengths in m and angles in rad).
+pub(crate) fn short(x: f64) -> String {
+    let s = format!("{x:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
     }
 }

@@ -60,8 +60,10 @@ pub struct Trace {
     pub robots: usize,
     /// The robot's parameters (to draw links and the workspace).
     pub robot: RobotParams,
-    /// Desired circle centre (m) and radius (m).
-    pub circle: ([f64; 2], f64),
+    /// The desired path (m), closed: its first point repeated at the end.
+    pub path: Vec<[f64; 2]>,
+    /// What the path is, for captions (`circle centre (0.14, 0.21) m, radius 0.053 m`).
+    pub path_label: String,
     /// Synchronisation threshold (m).
     pub eps_sync: f64,
     /// Tracking threshold (m).
@@ -72,16 +74,22 @@ pub struct Trace {
     pub points: Vec<TracePoint>,
 }
 
+/// Points of a trace's desired path (a figure draws it as a polyline).
+const PATH_SAMPLES: usize = 240;
+
 impl Trace {
     /// An empty trace for `net`.
     pub fn new(net: &Network) -> Self {
         Self {
             robots: net.robots(),
             robot: net.robot,
-            circle: (
-                [net.trajectory.center.x, net.trajectory.center.y],
-                net.trajectory.radius,
-            ),
+            path: (0..=PATH_SAMPLES)
+                .map(|k| {
+                    let p = net.trajectory.at(k as f64 / PATH_SAMPLES as f64);
+                    [p.x, p.y]
+                })
+                .collect(),
+            path_label: net.trajectory.label(),
             eps_sync: net.metrics.eps_sync,
             eps_track: net.metrics.eps_track,
             stepping: net.stepping,

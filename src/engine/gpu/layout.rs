@@ -27,16 +27,23 @@ gpu_struct! {
 }
 
 gpu_struct! {
-    /// The desired circle (trajectory::Trajectory): centre and radius (m), period (s).
+    /// The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
+    /// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`.
     pub struct GpuTrajectory => Trajectory {
         /// m
         pub center_x: f32,
         /// m
         pub center_y: f32,
-        /// m
-        pub radius: f32,
-        /// s, once round
+        /// s, laps times round
         pub t_final: f32,
+        /// turns over t_final
+        pub laps: f32,
+        /// Harmonics used.
+        pub harmonics: u32,
+        /// Keeps the series at an even word.
+        pub pad: u32,
+        /// m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
+        pub series: [f32; 32],
     }
 }
 
@@ -65,7 +72,7 @@ gpu_struct! {
     pub struct GpuNetParams => NetParams {
         /// Shared by its robots.
         pub robot: GpuRobotParams,
-        /// The desired circle.
+        /// The desired path.
         pub trajectory: GpuTrajectory,
         /// Metric window.
         pub metrics: GpuMetricSettings,

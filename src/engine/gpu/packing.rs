@@ -44,8 +44,11 @@ pub(crate) fn net_params(net: &Network) -> GpuNetParams {
         trajectory: GpuTrajectory {
             center_x: net.trajectory.center[0] as f32,
             center_y: net.trajectory.center[1] as f32,
-            radius: net.trajectory.radius as f32,
             t_final: net.trajectory.t_final as f32,
+            laps: net.trajectory.laps as f32,
+            harmonics: net.trajectory.harmonics as u32,
+            pad: 0,
+            series: series(&net.trajectory),
         },
         metrics: GpuMetricSettings {
             eps_sync: finite_f32(ms.eps_sync),
@@ -255,4 +258,14 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
             _ => Status::Ok,
         },
     }
+}
+
+/// The path's harmonics as [`GpuTrajectory::series`] holds them.
+fn series(t: &crate::model::trajectory::Trajectory) -> [f32; 32] {
+    const _: () = assert!(4 * crate::model::trajectory::MAX_HARMONICS == 32);
+    let mut out = [0.0f32; 32];
+    for (k, h) in t.series.iter().enumerate() {
+        out[4 * k..4 * k + 4].copy_from_slice(&[h.a.x, h.a.y, h.b.x, h.b.y].map(|x| x as f32));
+    }
+    out
 }

@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Writes an animated GIF ([`GIF_SIZE`] pixels) of the mechanisms moving: every robot's links
-/// `A B P D E` and joints, the path of each end effector so far, the desired circle and point,
+/// `A B P D E` and joints, the path of each end effector so far, the desired path and point,
 /// and the workspace outline. `frames` samples of the trace are shown, evenly spread from the
 /// first to the last; the frame delay follows the simulated time (clamped to 20..500 ms).
 pub fn animate_trace(trace: &Trace, path: &Path, frames: usize) -> Result<(), PlotError> {
@@ -47,7 +47,7 @@ struct Scene {
     l5: f64,
     entries: Vec<Entry>,
     outline: Vec<Vec<[f64; 2]>>,
-    circle: Vec<(f64, f64)>,
+    desired: Vec<(f64, f64)>,
     /// The x and y ranges (m) every frame covers, so that the view stands still.
     x: (f64, f64),
     y: (f64, f64),
@@ -74,14 +74,14 @@ fn render(
         .collect();
     let outline = workspace_outline(&trace.robot, 160);
     let (x, y) = view(trace, &mech, &outline);
-    let circle = super::trace_paths::desired_circle(trace, 240);
+    let desired = super::trace_paths::desired_path(trace);
     let scene = Scene {
         s,
         n,
         l5,
         entries: anim_entries(n),
         outline,
-        circle,
+        desired,
         x,
         y,
     };
@@ -146,31 +146,32 @@ fn frame_delay(t: &[f64], shown: usize) -> u32 {
     }
 }
 
-/// The x and y ranges every frame covers: every mechanism shown, the base, the desired circle
+/// The x and y ranges every frame covers: every mechanism shown, the base, the desired path
 /// and the workspace outline.
 fn view(trace: &Trace, mech: &[Vec<Links>], outline: &[Vec<[f64; 2]>]) -> ((f64, f64), (f64, f64)) {
     let l5 = trace.robot.l[4];
-    let ([cx, cy], r) = trace.circle;
     let xs = mech
         .iter()
         .flatten()
         .flatten()
         .flat_map(|m| m.iter().map(|p| p.0))
-        .chain([0.0, l5, cx - r, cx + r])
+        .chain([0.0, l5])
+        .chain(trace.path.iter().map(|p| p[0]))
         .chain(outline.iter().flatten().map(|p| p[0]));
     let ys = mech
         .iter()
         .flatten()
         .flatten()
         .flat_map(|m| m.iter().map(|p| p.1))
-        .chain([0.0, cy - r, cy + r])
+        .chain([0.0])
+        .chain(trace.path.iter().map(|p| p[1]))
         .chain(outline.iter().flatten().map(|p| p[1]));
     let x = padded_range(xs, 0.08).unwrap_or((-0.2, 0.5));
     let y = padded_range(ys, 0.08).unwrap_or((-0.2, 0.4));
     (x, y)
 }
 
-/// The legend: the robots, then the desired circle and point and the workspace.
+/// The legend: the robots, then the desired path and point and the workspace.
 fn anim_entries(n: usize) -> Vec<Entry> {
     let mut entries = robot_entries(n);
     entries.push(Entry::new(
@@ -179,7 +180,7 @@ fn anim_entries(n: usize) -> Vec<Entry> {
             width: 2,
             dashed: true,
         },
-        "desired circle",
+        "desired path",
     ));
     entries.push(Entry::new(
         Key::Marker {
@@ -233,7 +234,7 @@ fn draw_frame(root: &Area<BitMapBackend<'_>>, sc: &Scene, k: usize, mech: &[Link
         })
         .collect();
     lines.push(Line {
-        pts: sc.circle.clone(),
+        pts: sc.desired.clone(),
         color: BLACK,
         width: 1,
         dashed: true,

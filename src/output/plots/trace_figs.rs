@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 /// Writes the paper's figures for one traced network into `dir` (created if missing):
 ///
-/// - `paths.png` (Fig. 4a): x-y paths of every robot, the desired circle and the workspace
+/// - `paths.png` (Fig. 4a): x-y paths of every robot, the desired path and the workspace
 ///   outline, zoomed on the paths and, beside, the whole workspace with the links at `t = 0`;
 /// - `xy_time.png` (Figs. 4b, 4c): `x(t)` and `y(t)` per robot and desired, two panels;
 /// - `errors.png` (Fig. 5): tracking error per robot and synchronisation error vs `t` on

@@ -7,8 +7,7 @@ use super::trace_parts::{
 };
 use super::workspace::workspace_outline;
 use super::{
-    finite_runs, num_label, padded_range, robot_color, xy_chart, DrawResult, PlotError, XyChart,
-    XyFrame, FONT,
+    finite_runs, padded_range, robot_color, xy_chart, DrawResult, PlotError, XyChart, XyFrame, FONT,
 };
 use crate::output::trace::Trace;
 use plotters::prelude::*;
@@ -32,15 +31,12 @@ pub(super) fn paths_fig(
     let n = trace.robots;
     let entries = paths_entries(n);
     let title = format!(
-        "Fig. 4a: end-effector paths of {}, circle centre ({}, {}) m, radius {} m",
+        "Fig. 4a: end-effector paths of {}, {}",
         robots_word(n),
-        num_label(trace.circle.0[0]),
-        num_label(trace.circle.0[1]),
-        num_label(trace.circle.1)
+        trace.path_label
     );
     let outline = workspace_outline(&trace.robot, 160);
-    let circle = desired_circle(trace, 240);
-    let lines = path_lines(s, n, circle);
+    let lines = path_lines(s, n, desired_path(trace));
     let zoom_x = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.0)), 0.08)
         .unwrap_or((-0.1, 0.4));
     let zoom_y = padded_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)), 0.08)
@@ -63,7 +59,7 @@ pub(super) fn paths_fig(
     })
 }
 
-/// The legend: the robots, then the circle, the outline and the markers the panels draw.
+/// The legend: the robots, then the desired path, the outline and the markers the panels draw.
 fn paths_entries(n: usize) -> Vec<Entry> {
     let mut entries = robot_entries(n);
     entries.push(Entry::new(
@@ -72,7 +68,7 @@ fn paths_entries(n: usize) -> Vec<Entry> {
             width: 2,
             dashed: true,
         },
-        "desired circle",
+        "desired path",
     ));
     entries.push(Entry::new(
         Key::Line {
@@ -99,18 +95,13 @@ fn paths_entries(n: usize) -> Vec<Entry> {
     entries
 }
 
-pub(super) fn desired_circle(trace: &Trace, samples: usize) -> Vec<(f64, f64)> {
-    let ([cx, cy], r) = trace.circle;
-    (0..=samples)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / samples as f64;
-            (cx + r * a.cos(), cy + r * a.sin())
-        })
-        .collect()
+/// The desired path as the trace holds it, closed.
+pub(super) fn desired_path(trace: &Trace) -> Vec<(f64, f64)> {
+    trace.path.iter().map(|p| (p[0], p[1])).collect()
 }
 
-/// The lines both panels draw over the outline: every robot's path, then the desired circle.
-fn path_lines(s: &TraceSeries, n: usize, circle: Vec<(f64, f64)>) -> Vec<Line> {
+/// The lines both panels draw over the outline: every robot's path, then the desired path.
+fn path_lines(s: &TraceSeries, n: usize, desired: Vec<(f64, f64)>) -> Vec<Line> {
     let mut lines: Vec<Line> =
         s.p.iter()
             .enumerate()
@@ -122,7 +113,7 @@ fn path_lines(s: &TraceSeries, n: usize, circle: Vec<(f64, f64)>) -> Vec<Line> {
             })
             .collect();
     lines.push(Line {
-        pts: circle,
+        pts: desired,
         color: BLACK,
         width: 2,
         dashed: true,

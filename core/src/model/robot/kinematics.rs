@@ -126,9 +126,16 @@ pub fn forward_kinematics<R: Real>(robot: &RobotParams<R>, q: &Vec2<R>) -> (Pose
 /// `singular_tol` (or not a number).
 #[inline(always)]
 pub fn parallel_singular<R: Real>(pose: &Pose<R>, singular_tol: R) -> R::Mask {
+    !parallel_singular_margin(pose).ge(singular_tol)
+}
+
+/// `|det Phi_p| / (L3 L4) = |sin(theta3 - theta4)|`: 0 at a parallel singularity, 1 with the
+/// distal links at right angles.
+#[inline(always)]
+pub fn parallel_singular_margin<R: Real>(pose: &Pose<R>) -> R {
     let (s3, c3) = pose.sc3;
     let (s4, c4) = pose.sc4;
-    !(s3 * c4 - c3 * s4).abs().ge(singular_tol)
+    (s3 * c4 - c3 * s4).abs()
 }
 
 /// One root of `a z^2 + b z + c = 0`, `z = (-b + sigma sqrt(b^2 - 4ac)) / (2a)`, evaluated in
@@ -148,11 +155,10 @@ pub fn half_angle_root<R: Real>(a: R, b: R, c: R, sigma: f64) -> (R, R::Mask) {
     (z.atan() * 2.0, no_root)
 }
 
-/// Inverse kinematics, eq. (8): actuated angles `[q1, q2]` (rad) that put `P` at `point` (m),
-/// both elbows outward (`sigma1 = +1`, `sigma2 = -1`), and the lanes where `point` is out of
-/// reach.
+/// The half-angle quadratics `a z^2 + b z + c = 0` of eq. (8), `z = tan(q_k / 2)`, of the left
+/// arm (joint 1) and the right arm (joint 2) for `P` at `point` (m).
 #[inline(always)]
-pub fn inverse_kinematics<R: Real>(robot: &RobotParams<R>, point: &Vec2<R>) -> (Vec2<R>, R::Mask) {
+pub fn ik_quadratics<R: Real>(robot: &RobotParams<R>, point: &Vec2<R>) -> [(R, R, R); 2] {
     let [l1, l2, l3, l4, l5] = robot.l;
     let (x, y) = (point.x, point.y);
     let r2 = x * x + y * y;
@@ -163,9 +169,28 @@ pub fn inverse_kinematics<R: Real>(robot: &RobotParams<R>, point: &Vec2<R>) -> (
     let a2 = base2 - l2 * 2.0 * (l5 - x);
     let b2 = -(y * 4.0) * l2;
     let c2 = base2 + l2 * 2.0 * (l5 - x);
+    [(a1, b1, c1), (a2, b2, c2)]
+}
+
+/// Inverse kinematics, eq. (8): actuated angles `[q1, q2]` (rad) that put `P` at `point` (m),
+/// both elbows outward (`sigma1 = +1`, `sigma2 = -1`), and the lanes where `point` is out of
+/// reach.
+#[inline(always)]
+pub fn inverse_kinematics<R: Real>(robot: &RobotParams<R>, point: &Vec2<R>) -> (Vec2<R>, R::Mask) {
+    let [(a1, b1, c1), (a2, b2, c2)] = ik_quadratics(robot, point);
     let (q1, bad1) = half_angle_root(a1, b1, c1, 1.0);
     let (q2, bad2) = half_angle_root(a2, b2, c2, -1.0);
     (Vec2::new(q1, q2), bad1 | bad2)
+}
+
+/// Each arm's discriminant `b^2 - 4ac` of [`ik_quadratics`] relative to its scale
+/// `b^2 + 4 |ac|`: negative out of reach, 0 with the arm stretched or folded onto its distal
+/// link (a serial singularity, where `q_dot` is unbounded), up to 1 well inside.
+pub fn reach_margins(robot: &RobotParams, point: &Vec2<f64>) -> [f64; 2] {
+    ik_quadratics(robot, point).map(|(a, b, c)| {
+        let scale = b * b + 4.0 * (a * c).abs();
+        (b * b - 4.0 * a * c) / scale
+    })
 }
 
 /// Joint velocity and acceleration of one arm that keep its distal link's far end on a moving

@@ -1,0 +1,194 @@
+//! The paths of MODEL.md 10.1: each shape's point against its formula as MODEL.md writes it,
+//! its joint rates against finite differences of its own inverse kinematics, `laps`, the
+//! circle's other spellings (an ellipse of equal radii, one Fourier harmonic) giving the
+//! circle's rows, and paths that leave the workspace refused before anything runs.
+
+mod common;
+use common::*;
+use std::f64::consts::PI;
+use syncsweep::engine::cpu::simulate;
+use syncsweep::model::trajectory::Trajectory;
+use syncsweep::physics::metrics::Metrics;
+
+/// The trajectory of the one-row sweep with `keys` in its `[trajectory]` table.
+fn path(keys: &str) -> Trajectory {
+    net(&format!("[trajectory]\n{keys}\n"), 0).trajectory
+}
+
+/// The path parameter of MODEL.md 10.1: `u = laps (10 T^3 - 15 T^4 + 6 T^5) mod 1`.
+fn u_of(t: f64, t_final: f64, laps: f64) -> f64 {
+    let tt = (t / t_final).clamp(0.0, 1.0);
+    (laps * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5))).rem_euclid(1.0)
+}
+
+const SHAPES: [&str; 5] = [
+    "shape = \"circle\"\nradius = 0.05",
+    "shape = \"ellipse\"\nradius_x = 0.06\nradius_y = 0.03\nangle = 0.5",
+    "shape = \"lemniscate\"\nwidth = 0.12\nheight = 0.05",
+    "shape = \"fourier\"\nharmonics = [[0.05, 0.0, 0.0, 0.04], [0.0, 0.01, -0.008, 0.0], [0.004, 0.0, 0.0, 0.003]]",
+    "shape = \"ellipse\"\nradius_x = 0.05\nradius_y = 0.02\nlaps = 3\nt_final = 6.0",
+];
+
+/// Each shape's `P(u)` typed in from MODEL.md 10.1 (centre `(0.14, 0.21)`).
+fn typed(shape: usize, u: f64) -> V2 {
+    let (c, s) = ((2.0 * PI * u).cos(), (2.0 * PI * u).sin());
+    let d = match shape {
+        0 => V2::new(0.05 * c, 0.05 * s),
+        1 | 4 => {
+            let (rx, ry, a) = if shape == 1 {
+                (0.06, 0.03, 0.5f64)
+            } else {
+                (0.05, 0.02, 0.0)
+            };
+            let (x, y) = (rx * c, ry * s);
+            V2::new(a.cos() * x - a.sin() * y, a.sin() * x + a.cos() * y)
+        }
+        2 => V2::new(0.06 * c, 0.025 * (4.0 * PI * u).sin()),
+        3 => {
+            let h = [
+                [0.05, 0.0, 0.0, 0.04],
+                [0.0, 0.01, -0.008, 0.0],
+                [0.004, 0.0, 0.0, 0.003],
+            ];
+            let mut p = V2::zeros();
+            for (k, [ax, bx, ay, by]) in h.iter().enumerate() {
+                let w = 2.0 * PI * (k + 1) as f64 * u;
+                p += V2::new(ax * w.cos() + bx * w.sin(), ay * w.cos() + by * w.sin());
+            }
+            p
+        }
+        _ => unreachable!(),
+    };
+    V2::new(0.14, 0.21) + d
+}
+
+#[test]
+fn every_shape_runs_the_point_its_formula_gives() {
+    for (k, keys) in SHAPES.iter().enumerate() {
+        let tr = path(keys);
+        let laps = if k == 4 { 3.0 } else { 1.0 };
+        for j in 0..=400 {
+            let t = tr.t_final * 1.1 * j as f64 / 400.0;
+            let p = V2::from(tr.point(t).0);
+            let want = typed(k, u_of(t, tr.t_final, laps));
+            // theta reaches 2 pi laps (19 rad at 3 laps), not reduced: its rounding, about
+            // 4e-16 rad per turn, moves P by that times the radius and the harmonic.
+            assert!(
+                (p - want).norm() < 1e-15 * laps,
+                "{keys}: P({t}) = {p:?}, MODEL.md 10.1 gives {want:?}"
+            );
+        }
+    }
+}
+
+/// Joint rates by 4th-order central differences of `q_des` (h = 1e-3 s; see tests/trajectory.rs
+/// for the error budget), against the analytic ones, along the whole of every shape.
+#[test]
+fn every_shapes_joint_rates_match_finite_differences_of_its_inverse_kinematics() {
+    let r = table1();
+    for keys in SHAPES {
+        let tr = path(keys);
+        let q = |t: f64| src_desired(&tr, &r, t).unwrap().q;
+        let h = 1e-3;
+        for j in 1..300 {
+            let t = tr.t_final * j as f64 / 300.0 + 0.0011;
+            let d = src_desired(&tr, &r, t).unwrap();
+            let d1 = ((q(t + h) - q(t - h)) * 8.0 - (q(t + 2.0 * h) - q(t - 2.0 * h))) / (12.0 * h);
+            let d2 =
+                ((q(t + h) + q(t - h)) * 16.0 - (q(t + 2.0 * h) + q(t - 2.0 * h)) - q(t) * 30.0)
+                    / (12.0 * h * h);
+            // Scaled by the rates' size: three laps in 6 s move about 4x faster than the paper.
+            let scale = 1.0 + d.q_ddot.norm();
+            assert!(
+                (d.q_dot - d1).norm() < 1e-8 * scale,
+                "{keys}: q_dot {:?} vs FD {d1:?} at t = {t}",
+                d.q_dot
+            );
+            assert!(
+                (d.q_ddot - d2).norm() < 1e-5 * scale,
+                "{keys}: q_ddot {:?} vs FD {d2:?} at t = {t}",
+                d.q_ddot
+            );
+        }
+    }
+}
+
+#[test]
+fn laps_go_round_that_many_times_and_hold_at_the_start() {
+    let tr = path("laps = 2");
+    let (th, thd, thdd) = tr.angle(tr.t_final);
+    assert_eq!((th, thd, thdd), (4.0 * PI, 0.0, 0.0));
+    // Halfway in time is one lap in, by the symmetry of the quintic.
+    let half = V2::from(tr.point(tr.t_final / 2.0).0);
+    assert!((half - V2::new(0.193, 0.21)).norm() < 1e-15, "{half:?}");
+    let held = V2::from(tr.point(2.0 * tr.t_final).0);
+    assert!((held - V2::new(0.193, 0.21)).norm() < 1e-15, "{held:?}");
+}
+
+/// The metrics that a row writes, as numbers (None: no value).
+fn values(m: &Metrics) -> Vec<Option<f64>> {
+    vec![
+        m.sync_err_max,
+        m.sync_err_final,
+        m.sync_time,
+        m.track_err_final,
+        m.track_time,
+        Some(m.sync_iae),
+        m.tau_peak,
+        m.tau_rms,
+        Some(m.effort),
+        Some(m.steps as f64),
+    ]
+}
+
+#[test]
+fn the_circle_spelt_as_an_ellipse_or_one_harmonic_gives_the_circles_rows() {
+    let base = "[integrator]\nmethod = \"rk4\"\nduration = 5.0\n\
+                [[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 2.0\nduration = 0.1\n";
+    let run = |keys: &str| values(&simulate(&net(&format!("{base}[trajectory]\n{keys}\n"), 0)));
+    let circle = run("radius = 0.053");
+    let ellipse = run("shape = \"ellipse\"\nradius_x = 0.053\nradius_y = 0.053");
+    let fourier = run("shape = \"fourier\"\nharmonics = [[0.053, 0.0, 0.0, 0.053]]");
+    assert_eq!(
+        circle, fourier,
+        "one harmonic is the circle's sums bit for bit"
+    );
+    for (a, b) in circle.iter().zip(&ellipse) {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "{a} vs {b}");
+    }
+    // And the default is the circle.
+    assert_eq!(run(""), circle);
+}
+
+#[test]
+fn a_path_out_of_reach_or_through_a_singularity_is_refused_naming_where() {
+    let err = |keys: &str| {
+        syncsweep::Sweep::from_toml_str(&format!("[trajectory]\n{keys}\n"), "p.toml")
+            .and_then(|s| s.network(0))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let far = err("shape = \"ellipse\"\nradius_x = 0.2\nradius_y = 0.03");
+    assert!(
+        far.contains("trajectory: trajectory.shape = \"ellipse\": the path is out of the robot's reach at u = 0.000, P = (0.3400, 0.2100) m"),
+        "{far}"
+    );
+    // Up towards y = 0.45 m the arms stretch out: the edge is reached before the loop breaks.
+    let high = err("center_y = 0.3\nradius = 0.11");
+    assert!(
+        high.contains("trajectory.shape = \"circle\": the path is"),
+        "{high}"
+    );
+    assert!(high.contains("at u = 0."), "{high}");
+    let rows = err("shape = \"fourier\"\nharmonics = [[0.05, 0.0, 0.0]]");
+    assert!(
+        rows.contains("trajectory.harmonics") && rows.contains("row 1 has 3 numbers"),
+        "{rows}"
+    );
+    let none = err("shape = \"fourier\"");
+    assert!(none.contains("needs trajectory.harmonics"), "{none}");
+    let neg = err("shape = \"lemniscate\"\nwidth = -0.1");
+    assert!(neg.contains("trajectory.width"), "{neg}");
+}
