@@ -137,6 +137,11 @@ fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: 
         case LAW_COMPUTED_TORQUE: {
             return -pd;
         }
+        case LAW_PID: {
+            // A PID row always runs in the plant mode, whose controller holds the integral
+            // (plant.wgsl control): the exact loop never runs one.
+            return -pd;
+        }
         case LAW_PD_PLUS: {
             // D e_ddot + (C + Kd) e_dot + Kp e = 0.
             return -solve2(dy.d, dy.c * edi + pd);

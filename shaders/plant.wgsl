@@ -6,7 +6,8 @@
 //
 // plant_io[] per network, from net.plant_io_offset: the held torques (commanded x, y, applied
 // x, y per robot), then the last delay + 1 control instants' measurements (q, q_dot, a^: six
-// floats per robot), instant m in slot m % (delay + 1).
+// floats per robot), instant m in slot m % (delay + 1), then PID's integral z per robot (two
+// floats, PlantData::z on the CPU).
 
 // The held torques (PlantData::tau_cmd, tau on the CPU).
 var<private> plant_tau_cmd: array<vec2<f32>, MAX_ROBOTS>;
@@ -116,6 +117,12 @@ fn history_at(slot: u32, i: u32) -> u32 {
     return net.plant_io_offset + 4u * n + (slot * n + i) * 6u;
 }
 
+// Where robot i's PID integral z (rad s, MODEL.md 10.2) is in plant_io[], after the history.
+fn integral_at(i: u32) -> u32 {
+    let n = net_robots();
+    return net.plant_io_offset + 4u * n + (net.delay + 1u) * n * 6u + 2u * i;
+}
+
 fn history_vec(base: u32, k: u32) -> vec2<f32> {
     return vec2<f32>(plant_io[base + k], plant_io[base + k + 1u]);
 }
@@ -189,7 +196,18 @@ fn control(m: u32, des: Desired) -> bool {
         if wrap {
             ei = wrap2(ei);
         }
-        acc -= pd_feedback(gain_kp[i], gain_kd[i], ei, edi);
+        var feedback = pd_feedback(gain_kp[i], gain_kd[i], ei, edi);
+        let integrates = net_law() == LAW_PID;
+        let zi = integral_at(i);
+        var z = vec2<f32>(0.0, 0.0);
+        if integrates {
+            // plant_io starts poisoned: the integral starts at 0 at the first instant.
+            if m > 0u {
+                z = history_vec(zi, 0u);
+            }
+            feedback += robots_in[net.robot_offset + i].ki * z;
+        }
+        acc -= feedback;
         let q_ddot = acc * (1.0 / m_entry(i, i));
         let dy = reduced_dynamics(net.robot, q_i, qd_i, net.metrics.singular_tol);
         if dy.singular != SING_NONE {
@@ -200,6 +218,15 @@ fn control(m: u32, des: Desired) -> bool {
         // A torque that is not finite stays so (and stops the run as diverged).
         let lim = plants_in[net.plant_offset + i].tau_max;
         plant_tau[i] = select(clamp(tau, -lim, lim), tau, !is_finite_vec2(tau));
+        if integrates {
+            // Conditional integration: the integral is held while the command saturates.
+            let held = abs(tau.x) > lim.x || abs(tau.y) > lim.y;
+            if !held {
+                z += ei * net.ts;
+            }
+            plant_io[zi] = z.x;
+            plant_io[zi + 1u] = z.y;
+        }
     }
     return true;
 }

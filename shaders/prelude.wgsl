@@ -79,7 +79,7 @@ struct NetParams {
     delay: u32,
     // Into plants_in[]: the network's robots' plants.
     plant_offset: u32,
-    // Into plant_io[]: the held torques (4 n floats), then the delay's history.
+    // Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals.
     plant_io_offset: u32,
     // Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
     noise_key: u32,
@@ -96,6 +96,7 @@ struct NetParams {
 struct RobotIn {
     kp: vec2<f32>, // 1/s^2, per joint
     kd: vec2<f32>, // 1/s, per joint
+    ki: vec2<f32>, // 1/s^3, per joint (pid)
     q0: vec2<f32>, // rad
     qd0: vec2<f32>, // rad/s
     b: f32, // b_i of the coupling
@@ -189,10 +190,11 @@ const STATUS_SINGULAR: u32 = 4u;
 // Control laws (NetParams::law), model::Law.
 const LAW_COMPUTED_TORQUE: u32 = 0u;
 const LAW_PD_PLUS: u32 = 1u;
+const LAW_PID: u32 = 2u;
 // model::Law::cancels_dynamics: the error acceleration is -Kp e - Kd e_dot whatever the
 // robot's dynamics.
 fn law_cancels_dynamics(law: u32) -> bool {
-    return law == LAW_COMPUTED_TORQUE;
+    return law == LAW_COMPUTED_TORQUE || law == LAW_PID;
 }
 // Integration methods (NetParams::method), model::Method.
 const METHOD_EULER: u32 = 0u;

@@ -30,7 +30,8 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
         gains: vec![
             Gains {
                 kp: Vec2::new(100., 100.),
-                kd: Vec2::new(20., 20.)
+                kd: Vec2::new(20., 20.),
+                ki: Vec2::zeros(),
             };
             n
         ],

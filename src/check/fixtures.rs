@@ -5,10 +5,10 @@ use super::harness::r32;
 use super::tolerance::kappa;
 use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use crate::model::network::{Coupling, Scheme, Topology, TopologyKind};
-use crate::model::path::{check_path, PathSpec, Shape};
+use crate::model::path::{PathSpec, Shape};
 use crate::model::robot::kinematics::inverse_kinematics_checked;
 use crate::model::robot::RobotParams;
-use crate::model::trajectory::Trajectory;
+use crate::model::trajectory::{check_path, Trajectory};
 use crate::model::{Disturbance, Gains, Law, Method, MetricSettings, Network, Stepping};
 use crate::real::Vec2;
 use rand::{Rng, SeedableRng};
@@ -73,7 +73,7 @@ pub(crate) fn random_path(rng: &mut impl Rng) -> Trajectory {
     );
     // About the paper's speed per lap (4 s), so the runs stress the shapes, not the step.
     let laps = rng.random_range(1..=2) as f64;
-    spec.trajectory(center, laps * rng.random_range(3.0..4.5), laps)
+    Trajectory::from_spec(&spec, center, laps * rng.random_range(3.0..4.5), laps)
         .expect("the drawn values are in range")
 }
 
@@ -154,17 +154,23 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let law = draw_law(rng);
     let shared = rng.random_bool(0.5);
     let draw_gains = |rng: &mut ChaCha8Rng| match law {
-        Law::ComputedTorque => {
+        Law::ComputedTorque | Law::Pid => {
             let kp = rng.random_range(30.0..200.0);
             let kd = rng.random_range(8.0..30.0);
             Gains {
                 kp: Vec2::new(kp, kp * rng.random_range(0.8..1.25)),
                 kd: Vec2::new(kd, kd),
+                // Within the Routh bound Ki < Kp Kd of each joint's cubic (MODEL.md 10.2).
+                ki: match law {
+                    Law::Pid => Vec2::new(kp * kd, kp * kd) * rng.random_range(0.05..0.5),
+                    _ => Vec2::zeros(),
+                },
             }
         }
         Law::PdPlus => Gains {
             kp: Vec2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
             kd: Vec2::new(rng.random_range(0.3..2.0), rng.random_range(0.3..2.0)),
+            ki: Vec2::zeros(),
         },
     };
     let mut r2 = ChaCha8Rng::seed_from_u64(rng.random());
@@ -201,7 +207,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         })
         .collect();
     let (method, dt) = match law {
-        Law::ComputedTorque => (
+        Law::ComputedTorque | Law::Pid => (
             [Method::Euler, Method::Ode3, Method::Rk4][rng.random_range(0..3)],
             [0.01, 0.005, 0.002][rng.random_range(0..3)],
         ),
@@ -260,7 +266,8 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
         gains: vec![
             Gains {
                 kp: Vec2::new(100.0, 100.0),
-                kd: Vec2::new(20.0, 20.0)
+                kd: Vec2::new(20.0, 20.0),
+                ki: Vec2::zeros(),
             };
             n
         ],
@@ -387,6 +394,8 @@ fn law_weight(law: Law) -> f64 {
     match law {
         Law::ComputedTorque => 0.7,
         Law::PdPlus => 0.3,
+        // Its integral is the sampled controller's: [`with_random_plant`] draws it.
+        Law::Pid => 0.0,
     }
 }
 
@@ -424,7 +433,18 @@ pub fn dopri5_giving_up() -> Network {
 /// resolution apart (the cross-engine comparisons are encoder-free).
 pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
     use crate::model::plant::{PlantSpec, RobotPlantSpec, Spread};
-    net.law = Law::ComputedTorque;
+    // Computed torque, or half the time PID (MODEL.md 10.2) at a Ki below the Routh bound.
+    net.law = if rng.random_bool(0.5) {
+        Law::Pid
+    } else {
+        Law::ComputedTorque
+    };
+    for g in net.gains.iter_mut() {
+        g.ki = match net.law {
+            Law::Pid => Vec2::new(g.kp.x * g.kd.x, g.kp.y * g.kd.y) * rng.random_range(0.05..0.5),
+            _ => Vec2::zeros(),
+        };
+    }
     let spread = |rng: &mut R, lo: f64, hi: f64| Spread {
         nominal: rng.random_range(lo..hi),
         spread: rng.random_range(0.0..0.2),

@@ -202,8 +202,7 @@ fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
         r.num(Key::TRAJECTORY_CENTER_Y),
     );
     let laps = r.int(Key::TRAJECTORY_LAPS) as f64;
-    let trajectory = spec
-        .trajectory(center, r.num(Key::TRAJECTORY_T_FINAL), laps)
+    let trajectory = Trajectory::from_spec(&spec, center, r.num(Key::TRAJECTORY_T_FINAL), laps)
         .map_err(|err| {
             let key = keys.iter().find(|k| {
                 err.message()
@@ -320,7 +319,11 @@ fn adjacency(r: &Row, n: usize) -> Result<DMatrix<f64>, BuildError> {
 /// The gains of each of `n` robots: the shared ones (per joint where given), then each
 /// `[[robot_gains]]` table's, in file order.
 fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
-    let (kp, kd) = (r.num(Key::CONTROL_KP), r.num(Key::CONTROL_KD));
+    let (kp, kd, ki) = (
+        r.num(Key::CONTROL_KP),
+        r.num(Key::CONTROL_KD),
+        r.num(Key::CONTROL_KI),
+    );
     let shared = Gains {
         kp: Vec2::new(
             r.opt(Key::CONTROL_KP1).unwrap_or(kp),
@@ -329,6 +332,10 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
         kd: Vec2::new(
             r.opt(Key::CONTROL_KD1).unwrap_or(kd),
             r.opt(Key::CONTROL_KD2).unwrap_or(kd),
+        ),
+        ki: Vec2::new(
+            r.opt(Key::CONTROL_KI1).unwrap_or(ki),
+            r.opt(Key::CONTROL_KI2).unwrap_or(ki),
         ),
     };
     let mut gains = vec![shared; n];
@@ -340,6 +347,9 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
         }
         if let Some(x) = r.opt(Key::robot_gains_kd(k)) {
             g.kd = Vec2::new(x, x);
+        }
+        if let Some(x) = r.opt(Key::robot_gains_ki(k)) {
+            g.ki = Vec2::new(x, x);
         }
     }
     Ok(gains)
@@ -441,8 +451,18 @@ fn plant(
         v_eps: r.num(Key::PLANT_V_EPS),
         tau_max: r.num(Key::ACTUATOR_TAU_MAX),
     };
+    if mode == "exact" && law.needs_plant_mode() {
+        return Err(e(
+            Key::PLANT_MODE,
+            format!(
+                "\"exact\" cannot run control.law = \"{}\": its integral is held by the \
+                 sampled controller of the plant mode (MODEL.md 10.2); use \"auto\" or \"plant\"",
+                law.name()
+            ),
+        ));
+    }
     let spec = PlantSpec {
-        forced: mode == "plant",
+        forced: mode == "plant" || law.needs_plant_mode(),
         robot: network_robot,
         control_steps: r.int(Key::CONTROL_SAMPLE_STEPS) as u64,
         sigma_q: r.num(Key::SENSING_SIGMA_Q),
@@ -468,9 +488,9 @@ fn plant(
         return Err(e(
             Key::CONTROL_LAW,
             format!(
-                "the plant mode (MODEL.md 9) is defined for computed_torque, got {}; set \
-                 plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, or \
-                 use computed_torque",
+                "the plant mode (MODEL.md 9) is defined for computed_torque and pid, got {}; \
+                 set plant.mode = \"exact\" and leave [plant], [actuator], [sensing] neutral, \
+                 or use computed_torque",
                 law.name()
             ),
         ));

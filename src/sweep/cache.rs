@@ -3,9 +3,9 @@
 //! and topology asks the same questions on every row; the answers are the same bits.
 
 use crate::model::network::{Coupling, CouplingError, CouplingGraph, Scheme, Topology};
-use crate::model::path::check_path;
+
 use crate::model::robot::RobotParams;
-use crate::model::trajectory::Trajectory;
+use crate::model::trajectory::{check_path, Trajectory};
 use rustc_hash::FxHashMap as HashMap;
 use std::hash::Hash;
 use std::sync::{Arc, Mutex};

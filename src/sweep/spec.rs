@@ -357,6 +357,10 @@ catalogue! {
         CONTROL_KP2 = "control.kp2", Real(NonNeg), Value::Unset, "1/s^2", "joint-2 Kp (default control.kp)";
         CONTROL_KD1 = "control.kd1", Real(NonNeg), Value::Unset, "1/s", "joint-1 Kd (default control.kd)";
         CONTROL_KD2 = "control.kd2", Real(NonNeg), Value::Unset, "1/s", "joint-2 Kd (default control.kd)";
+        CONTROL_KI = "control.ki", Real(NonNeg), N(0.0),
+            "1/s^3", "pid: integral gain, both joints (MODEL.md 10.2; Ki < Kp Kd is stable)";
+        CONTROL_KI1 = "control.ki1", Real(NonNeg), Value::Unset, "1/s^3", "joint-1 Ki (default control.ki)";
+        CONTROL_KI2 = "control.ki2", Real(NonNeg), Value::Unset, "1/s^3", "joint-2 Ki (default control.ki)";
         CONTROL_WRAP_ERRORS = "control.wrap_errors", Flag, B(false), "", "wrap errors into (-pi, pi]";
         INTEGRATOR_METHOD = "integrator.method", Choice(METHODS), S("ode3"), "", "integration method";
         INTEGRATOR_DT = "integrator.dt", Real(Pos), N(0.01),
@@ -466,6 +470,7 @@ catalogue! {
         robot_gains_robot = "robot", Int(1, 1024), I(1), "", "robot (1-based)";
         robot_gains_kp = "kp", Real(NonNeg), Value::Unset, "1/s^2", "its Kp, both joints";
         robot_gains_kd = "kd", Real(NonNeg), Value::Unset, "1/s", "its Kd, both joints";
+        robot_gains_ki = "ki", Real(NonNeg), Value::Unset, "1/s^3", "its Ki (pid), both joints";
     }
     /// Catalogue entries of the `k`-th (1-based) `[[robot_plant]]` table: one robot's own
     /// plant (MODEL.md 9), each key unset = the network-wide value.

@@ -195,6 +195,8 @@ pub struct PlantData<R> {
     pub(super) initial: Measurement<R>,
     /// Control instants taken.
     pub(super) instants: u64,
+    /// PID's integral of the measured network error per robot (rad s, MODEL.md 10.2).
+    pub z: Vec<Vec2<R>>,
 }
 
 impl<R: Real> PlantData<R> {
@@ -209,7 +211,8 @@ impl<R: Real> PlantData<R> {
         };
         PlantData {
             tau_cmd: zeros.clone(),
-            tau: zeros,
+            tau: zeros.clone(),
+            z: zeros,
             history: vec![initial.clone(); plant.delay + 1],
             initial,
             instants: 0,

@@ -9,7 +9,7 @@
 use super::data::{not_finite, PackData, PlantData};
 use crate::model::robot::dynamics::reduced_dynamics;
 use crate::model::trajectory::Desired;
-use crate::model::{Pack, PlantPack};
+use crate::model::{Law, Pack, PlantPack};
 use crate::physics::control::{error_row, pd_feedback, RhsOut};
 use crate::physics::disturbance::{disturbance_force, Side};
 use crate::physics::metrics::Status;
@@ -103,6 +103,7 @@ fn control<R: Real>(
     let tol = pack.metrics.singular_tol;
     let mut singular = R::Mask::splat(false);
     let c = &pack.coupling;
+    let integrates = pack.law == Law::Pid;
     for i in 0..n {
         let (e, e_dot) = error_row(
             c,
@@ -113,7 +114,12 @@ fn control<R: Real>(
             &seen.q_dot,
             des,
         );
-        let mut acc = des.q_ddot * c.b[i] - pd_feedback(&pack.gains[i], &e, &e_dot);
+        let g = &pack.gains[i];
+        let mut feedback = pd_feedback(g, &e, &e_dot);
+        if integrates {
+            feedback += g.ki.component_mul(pd.z[i]);
+        }
+        let mut acc = des.q_ddot * c.b[i] - feedback;
         for j in (0..n).filter(|&j| j != i) {
             acc += seen.a[j] * c.w(i, j);
         }
@@ -126,6 +132,15 @@ fn control<R: Real>(
         // A torque that is not finite stays so (and stops the run as diverged).
         let sat = |x: R, l: R| R::select(x.is_finite(), x.max(-l).min(l), x);
         pd.tau[i] = Vec2::new(sat(tau.x, lim.x), sat(tau.y, lim.y));
+        if integrates {
+            // Conditional integration: the integral is held while the command saturates.
+            let held = tau.x.abs().gt(lim.x) | tau.y.abs().gt(lim.y);
+            let z = pd.z[i] + e * plant.ts;
+            pd.z[i] = Vec2::new(
+                R::select(held, pd.z[i].x, z.x),
+                R::select(held, pd.z[i].y, z.y),
+            );
+        }
     }
     pd.instants += 1;
     data.stop(singular, Status::Singular);

@@ -64,6 +64,10 @@ named_enum! {
         ComputedTorque = "computed_torque",
         /// `tau = D q_r_ddot + C q_r_dot + G - Kp e - Kd e_dot` (eq. (3) as printed).
         PdPlus = "pd_plus",
+        /// Computed torque with integral action on the network error (MODEL.md 10.2): the
+        /// sampled controller holds `z` and adds `-Ki z`, integrating only while its torque
+        /// does not saturate.
+        Pid = "pid",
     }
 }
 
@@ -74,7 +78,7 @@ impl Law {
     /// `law_cancels_dynamics` the prelude writes from this).
     pub const fn cancels_dynamics(&self) -> bool {
         match self {
-            Law::ComputedTorque => true,
+            Law::ComputedTorque | Law::Pid => true,
             Law::PdPlus => false,
         }
     }
@@ -82,8 +86,16 @@ impl Law {
     /// solves its row of the coupling loop with computed torque's error dynamics.
     pub const fn has_plant_controller(&self) -> bool {
         match self {
-            Law::ComputedTorque => true,
+            Law::ComputedTorque | Law::Pid => true,
             Law::PdPlus => false,
+        }
+    }
+    /// Whether the law runs in the plant mode only: its state (PID's integral) is held by the
+    /// sampled controller (MODEL.md 10.2), so a row of it always has a plant.
+    pub const fn needs_plant_mode(&self) -> bool {
+        match self {
+            Law::Pid => true,
+            Law::ComputedTorque | Law::PdPlus => false,
         }
     }
 }
@@ -132,6 +144,8 @@ pub struct Gains<R = f64> {
     pub kp: Vec2<R>,
     /// Derivative gain per joint (1/s under computed torque; N m s/rad under `pd_plus`).
     pub kd: Vec2<R>,
+    /// Integral gain per joint (1/s^3, `pid` only; 0 otherwise).
+    pub ki: Vec2<R>,
 }
 
 /// A force pulse at one robot's end effector (MODEL.md 8).

@@ -206,6 +206,7 @@ impl<R: Real> Pack<R> {
             .map(|r| Gains {
                 kp: Vec2::from_fn(|i| net(i).gains[r].kp),
                 kd: Vec2::from_fn(|i| net(i).gains[r].kd),
+                ki: Vec2::from_fn(|i| net(i).gains[r].ki),
             })
             .collect();
         let per_robot = |nw: &Network, r: usize| -> Vec<usize> {

@@ -1,14 +1,21 @@
-//! The shapes of the desired path (MODEL.md 10.1), each written as the Fourier series
-//! [`Trajectory`] runs, and the check that a path stays in the workspace and away from both
-//! chains' singular configurations.
+//! The shapes of the desired path (MODEL.md 10.1), each written as the Fourier series that
+//! [`crate::model::trajectory::Trajectory`] runs.
 
-use crate::model::robot::kinematics::{
-    forward_kinematics, inverse_kinematics, parallel_singular_margin, reach_margins,
-};
-use crate::model::robot::RobotParams;
-use crate::model::trajectory::{Harmonic, Trajectory, MAX_HARMONICS};
 use crate::model::InvalidParameter;
 use crate::real::Vec2;
+
+/// Harmonics a path may have: the Fourier shapes' terms live in the model (and in the GPU
+/// network's parameters) inline, so that every lane of a pack may run its own path.
+pub const MAX_HARMONICS: usize = 8;
+
+/// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Harmonic<R = f64> {
+    /// Cosine coefficients `(a_x,k, a_y,k)` (m).
+    pub a: Vec2<R>,
+    /// Sine coefficients `(b_x,k, b_y,k)` (m).
+    pub b: Vec2<R>,
+}
 
 named_enum! {
     /// The shape of the desired path (`trajectory.shape`, MODEL.md 10.1).
@@ -140,72 +147,4 @@ impl PathSpec {
             }
         })
     }
-
-    /// The trajectory about `center` (m), `laps` turns in `t_final` (s), not yet checked
-    /// against a robot ([`check_path`]).
-    pub fn trajectory(
-        &self,
-        center: Vec2<f64>,
-        t_final: f64,
-        laps: f64,
-    ) -> Result<Trajectory, InvalidParameter> {
-        let mut t = Trajectory::from_series(center, &self.series()?, t_final).with_laps(laps);
-        t.shape = self.shape();
-        t.validate()?;
-        Ok(t)
-    }
-}
-
-/// Values of `u` at which [`check_path`] tests a path.
-pub const CHECK_POINTS: usize = 1000;
-/// Least discriminant of either chain's inverse kinematics, relative to its scale.
-pub const REACH_MARGIN: f64 = 1e-6;
-/// Least `|det Phi_p|`, relative to its value at the start of the paper's circle.
-pub const PARALLEL_MARGIN: f64 = 1e-3;
-
-/// Whether `robot` can follow `trajectory`'s path (MODEL.md 10.1): at [`CHECK_POINTS`] values
-/// of `u` both chains' inverse kinematics have a real root with a margin (no point out of reach
-/// or at a serial singularity) and the passive chain's Jacobian is away from zero (no parallel
-/// singularity). The error names the first `u`, its point and the test that failed.
-pub fn check_path(robot: &RobotParams, trajectory: &Trajectory) -> Result<(), InvalidParameter> {
-    let start = Trajectory::default().at(0.0);
-    let reference = parallel_at(robot, &start)
-        .filter(|&d| d > 0.0)
-        .unwrap_or(1.0);
-    for k in 0..CHECK_POINTS {
-        let u = k as f64 / CHECK_POINTS as f64;
-        let p = trajectory.at(u);
-        let at = || format!("at u = {u:.3}, P = ({:.4}, {:.4}) m", p.x, p.y);
-        let [left, right] = reach_margins(robot, &p);
-        for (chain, margin) in [("left (joint 1)", left), ("right (joint 2)", right)] {
-            if !(margin >= REACH_MARGIN) {
-                let why = if margin < 0.0 {
-                    "out of the robot's reach".to_string()
-                } else {
-                    format!("at its reach's edge (a serial singularity: margin {margin:.1e})")
-                };
-                return Err(InvalidParameter::new(format!(
-                    "the path is {why} {}: the {chain} arm's inverse kinematics needs a \
-                     discriminant above {REACH_MARGIN:.0e} of its scale",
-                    at()
-                )));
-            }
-        }
-        let det = parallel_at(robot, &p).unwrap_or(0.0) / reference;
-        if !(det >= PARALLEL_MARGIN) {
-            return Err(InvalidParameter::new(format!(
-                "the path passes near a parallel singularity {}: |det Phi_p| is {det:.1e} of \
-                 its value at the paper circle's start, under {PARALLEL_MARGIN:.0e}",
-                at()
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// `|sin(theta3 - theta4)|` of the pose that puts `P` at `p`, or `None` out of reach.
-fn parallel_at(robot: &RobotParams, p: &Vec2<f64>) -> Option<f64> {
-    let (q, out) = inverse_kinematics(robot, p);
-    let (pose, bad) = forward_kinematics(robot, &q);
-    (!out && !bad).then(|| parallel_singular_margin(&pose))
 }

@@ -1,25 +1,17 @@
 //! The desired path (MODEL.md 2 and 10.1): a closed curve `P(u)` as a Fourier series about its
 //! centre (the circle is one harmonic, paper eqs. (33)-(34)), run `laps` times with a quintic
-//! (minimum-jerk) timing law and then held, and its image in joint space by inverse kinematics.
+//! (minimum-jerk) timing law and then held, its image in joint space by inverse kinematics, and
+//! the check that a robot can follow it.
 
-use crate::model::path::Shape;
-use crate::model::robot::kinematics::{inverse_kinematics, inverse_rates};
+pub use crate::model::path::{Harmonic, MAX_HARMONICS};
+use crate::model::path::{PathSpec, Shape};
+use crate::model::robot::kinematics::{
+    forward_kinematics, inverse_kinematics, inverse_rates, parallel_singular_margin, reach_margins,
+};
 use crate::model::robot::RobotParams;
+use crate::model::InvalidParameter;
 use crate::real::{Mask, Real, Vec2};
 use std::f64::consts::PI;
-
-/// Harmonics a path may have: the Fourier shapes' terms live in the model (and in the GPU
-/// network's parameters) inline, so that every lane of a pack may run its own path.
-pub const MAX_HARMONICS: usize = 8;
-
-/// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Harmonic<R = f64> {
-    /// Cosine coefficients `(a_x,k, a_y,k)` (m).
-    pub a: Vec2<R>,
-    /// Sine coefficients `(b_x,k, b_y,k)` (m).
-    pub b: Vec2<R>,
-}
 
 /// The path and its timing (`R = f64`), or one per lane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,6 +67,22 @@ impl Trajectory<f64> {
             laps: 1.0,
             t_final,
         }
+    }
+
+    /// The path `spec` about `center` (m), `laps` turns in `t_final` (s), not yet checked
+    /// against a robot ([`check_path`]).
+    pub fn from_spec(
+        spec: &PathSpec,
+        center: Vec2<f64>,
+        t_final: f64,
+        laps: f64,
+    ) -> Result<Self, InvalidParameter> {
+        let t = Trajectory {
+            shape: spec.shape(),
+            ..Self::from_series(center, &spec.series()?, t_final).with_laps(laps)
+        };
+        t.validate()?;
+        Ok(t)
     }
 
     /// The same path, gone round `laps` times.
@@ -301,4 +309,58 @@ pub(crate) fn short(x: f64) -> String {
     } else {
         s.into()
     }
+}
+
+/// Values of `u` at which [`check_path`] tests a path.
+pub const CHECK_POINTS: usize = 1000;
+/// Least discriminant of either chain's inverse kinematics, relative to its scale.
+pub const REACH_MARGIN: f64 = 1e-6;
+/// Least `|det Phi_p|`, relative to its value at the start of the paper's circle.
+pub const PARALLEL_MARGIN: f64 = 1e-3;
+
+/// Whether `robot` can follow `trajectory`'s path (MODEL.md 10.1): at [`CHECK_POINTS`] values
+/// of `u` both chains' inverse kinematics have a real root with a margin (no point out of reach
+/// or at a serial singularity) and the passive chain's Jacobian is away from zero (no parallel
+/// singularity). The error names the first `u`, its point and the test that failed.
+pub fn check_path(robot: &RobotParams, trajectory: &Trajectory) -> Result<(), InvalidParameter> {
+    let start = Trajectory::default().at(0.0);
+    let reference = parallel_at(robot, &start)
+        .filter(|&d| d > 0.0)
+        .unwrap_or(1.0);
+    for k in 0..CHECK_POINTS {
+        let u = k as f64 / CHECK_POINTS as f64;
+        let p = trajectory.at(u);
+        let at = || format!("at u = {u:.3}, P = ({:.4}, {:.4}) m", p.x, p.y);
+        let [left, right] = reach_margins(robot, &p);
+        for (chain, margin) in [("left (joint 1)", left), ("right (joint 2)", right)] {
+            if margin.is_nan() || margin < REACH_MARGIN {
+                let why = if margin < 0.0 {
+                    "out of the robot's reach".to_string()
+                } else {
+                    format!("at its reach's edge (a serial singularity: margin {margin:.1e})")
+                };
+                return Err(InvalidParameter::new(format!(
+                    "the path is {why} {}: the {chain} arm's inverse kinematics needs a \
+                     discriminant above {REACH_MARGIN:.0e} of its scale",
+                    at()
+                )));
+            }
+        }
+        let det = parallel_at(robot, &p).unwrap_or(0.0) / reference;
+        if det.is_nan() || det < PARALLEL_MARGIN {
+            return Err(InvalidParameter::new(format!(
+                "the path passes near a parallel singularity {}: |det Phi_p| is {det:.1e} of \
+                 its value at the paper circle's start, under {PARALLEL_MARGIN:.0e}",
+                at()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `|sin(theta3 - theta4)|` of the pose that puts `P` at `p`, or `None` out of reach.
+fn parallel_at(robot: &RobotParams, p: &Vec2<f64>) -> Option<f64> {
+    let (q, out) = inverse_kinematics(robot, p);
+    let (pose, bad) = forward_kinematics(robot, &q);
+    (!out && !bad).then(|| parallel_singular_margin(&pose))
 }

@@ -116,7 +116,7 @@ gpu_struct! {
         pub delay: u32,
         /// Into plants_in[]: the network's robots' plants.
         pub plant_offset: u32,
-        /// Into plant_io[]: the held torques (4 n floats), then the delay's history.
+        /// Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals.
         pub plant_io_offset: u32,
         /// Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
         pub noise_key: u32,
@@ -158,6 +158,8 @@ gpu_struct! {
         pub kp: [f32; 2],
         /// 1/s, per joint
         pub kd: [f32; 2],
+        /// 1/s^3, per joint (pid)
+        pub ki: [f32; 2],
         /// rad
         pub q0: [f32; 2],
         /// rad/s

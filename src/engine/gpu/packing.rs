@@ -115,9 +115,10 @@ pub(crate) struct Packed {
 }
 
 /// Floats of plant_io[] a network of `n` robots with delay `d` uses: its held torques
-/// (commanded, applied), then `d + 1` control instants of (q, q_dot, a^) per robot.
+/// (commanded, applied), then `d + 1` control instants of (q, q_dot, a^) per robot, then each
+/// robot's PID integral `z`.
 pub(crate) fn plant_io_floats(n: usize, delay: usize) -> usize {
-    4 * n + (delay + 1) * n * 6
+    4 * n + (delay + 1) * n * 6 + 2 * n
 }
 
 impl Packed {
@@ -133,6 +134,7 @@ impl Packed {
             self.robots.push(GpuRobotIn {
                 kp: v2(&g.kp),
                 kd: v2(&g.kd),
+                ki: v2(&g.ki),
                 q0: v2(&net.q0[i]),
                 qd0: v2(&net.qd0[i]),
                 b: net.coupling.b[i] as f32,
