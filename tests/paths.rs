@@ -8,7 +8,6 @@ use common::*;
 use std::f64::consts::PI;
 use syncsweep::engine::cpu::simulate;
 use syncsweep::model::trajectory::Trajectory;
-use syncsweep::physics::metrics::Metrics;
 
 /// The trajectory of the one-row sweep with `keys` in its `[trajectory]` table.
 fn path(keys: &str) -> Trajectory {
@@ -125,27 +124,12 @@ fn laps_go_round_that_many_times_and_hold_at_the_start() {
     assert!((held - V2::new(0.193, 0.21)).norm() < 1e-15, "{held:?}");
 }
 
-/// The metrics that a row writes, as numbers (None: no value).
-fn values(m: &Metrics) -> Vec<Option<f64>> {
-    vec![
-        m.sync_err_max,
-        m.sync_err_final,
-        m.sync_time,
-        m.track_err_final,
-        m.track_time,
-        Some(m.sync_iae),
-        m.tau_peak,
-        m.tau_rms,
-        Some(m.effort),
-        Some(m.steps as f64),
-    ]
-}
-
 #[test]
 fn the_circle_spelt_as_an_ellipse_or_one_harmonic_gives_the_circles_rows() {
     let base = "[integrator]\nmethod = \"rk4\"\nduration = 5.0\n\
                 [[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 2.0\nduration = 0.1\n";
-    let run = |keys: &str| values(&simulate(&net(&format!("{base}[trajectory]\n{keys}\n"), 0)));
+    let run =
+        |keys: &str| metric_values(&simulate(&net(&format!("{base}[trajectory]\n{keys}\n"), 0)));
     let circle = run("radius = 0.053");
     let ellipse = run("shape = \"ellipse\"\nradius_x = 0.053\nradius_y = 0.053");
     let fourier = run("shape = \"fourier\"\nharmonics = [[0.053, 0.0, 0.0, 0.053]]");
@@ -154,8 +138,10 @@ fn the_circle_spelt_as_an_ellipse_or_one_harmonic_gives_the_circles_rows() {
         "one harmonic is the circle's sums bit for bit"
     );
     for (a, b) in circle.iter().zip(&ellipse) {
-        let (a, b) = (a.unwrap(), b.unwrap());
-        assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "{a} vs {b}");
+        match (a, b) {
+            (Some(a), Some(b)) => assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-3), "{a} vs {b}"),
+            _ => assert_eq!(a, b, "a metric with a value in one run only"),
+        }
     }
     // And the default is the circle.
     assert_eq!(run(""), circle);

@@ -7,7 +7,6 @@ mod common;
 use common::*;
 use syncsweep::engine::cpu::simulate;
 use syncsweep::model::robot::RobotParams;
-use syncsweep::physics::metrics::Metrics;
 
 /// The case: 0.2 kg on every robot of a coupled ring, plant mode, rk4, 5 ms, 8 s.
 fn payload_case(law: &str, coupling: f64) -> String {
@@ -73,21 +72,6 @@ fn at_rest_the_integral_holds_the_payloads_gravity() {
     }
 }
 
-fn numbers(m: &Metrics) -> Vec<Option<f64>> {
-    vec![
-        m.sync_err_max,
-        m.sync_err_final,
-        m.sync_time,
-        m.track_err_final,
-        m.track_time,
-        Some(m.sync_iae),
-        m.tau_peak,
-        m.tau_rms,
-        Some(m.effort),
-        m.tau_sat_frac,
-    ]
-}
-
 #[test]
 fn pid_at_ki_zero_gives_computed_torques_rows() {
     // Noise, a delay, a limit and a push: every part of the sampled controller.
@@ -102,7 +86,7 @@ fn pid_at_ki_zero_gives_computed_torques_rows() {
         };
         let ct = simulate(&net(&case("computed_torque"), 0));
         let pid = simulate(&net(&case("pid"), 0));
-        assert_eq!(numbers(&ct), numbers(&pid), "{method}");
+        assert_eq!(metric_values(&ct), metric_values(&pid), "{method}");
     }
 }
 

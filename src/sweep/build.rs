@@ -204,10 +204,9 @@ fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
     let laps = r.int(Key::TRAJECTORY_LAPS) as f64;
     let trajectory = Trajectory::from_spec(&spec, center, r.num(Key::TRAJECTORY_T_FINAL), laps)
         .map_err(|err| {
-            let key = keys.iter().find(|k| {
-                err.message()
-                    .starts_with(k.name().trim_start_matches("trajectory."))
-            });
+            let key = keys
+                .iter()
+                .find(|k| k.name().strip_prefix("trajectory.") == err.param);
             match key {
                 Some(k) => e(*k, err.to_string()),
                 None => e_section("trajectory", err.to_string()),

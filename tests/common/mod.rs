@@ -388,3 +388,21 @@ pub fn src_desired(
         q_ddot: d.q_ddot.into(),
     })
 }
+
+/// The numbers a row writes of its metrics, in a fixed order (None: no value), so that two
+/// runs can be compared whole.
+pub fn metric_values(m: &Metrics) -> Vec<Option<f64>> {
+    vec![
+        m.sync_err_max,
+        m.sync_err_final,
+        m.sync_time,
+        m.track_err_final,
+        m.track_time,
+        Some(m.sync_iae),
+        m.tau_peak,
+        m.tau_rms,
+        Some(m.effort),
+        m.tau_sat_frac,
+        Some(m.steps as f64),
+    ]
+}

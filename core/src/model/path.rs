@@ -50,6 +50,17 @@ impl Shape {
     }
 }
 
+/// A path's value out of range: which shape parameter (`radius_x`, the name of its
+/// `trajectory.` key; `None` for the timing or the centre) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{error}")]
+pub struct PathParamError {
+    /// The shape parameter, as its key names it under `[trajectory]`.
+    pub param: Option<&'static str>,
+    /// What is wrong with it.
+    pub error: InvalidParameter,
+}
+
 /// One row's path: its shape and the shape's own parameters (m, rad).
 #[derive(Clone, Debug, PartialEq)]
 pub enum PathSpec {
@@ -93,14 +104,19 @@ impl PathSpec {
     }
 
     /// The harmonics of `P(u) - c`; the error names the parameter that is out of range.
-    pub fn series(&self) -> Result<Vec<Harmonic>, InvalidParameter> {
-        let non_neg = |name: &str, x: f64| {
+    pub fn series(&self) -> Result<Vec<Harmonic>, PathParamError> {
+        let bad = |param: &'static str, message: String| PathParamError {
+            param: Some(param),
+            error: InvalidParameter::new(message),
+        };
+        let non_neg = |param: &'static str, x: f64| {
             if x.is_finite() && x >= 0.0 {
                 Ok(x)
             } else {
-                Err(InvalidParameter::new(format!(
-                    "{name} must be a non-negative length in m, got {x}"
-                )))
+                Err(bad(
+                    param,
+                    format!("{param} must be a non-negative length in m, got {x}"),
+                ))
             }
         };
         let h = |ax: f64, bx: f64, ay: f64, by: f64| Harmonic {
@@ -122,9 +138,10 @@ impl PathSpec {
                     non_neg("radius_y", *radius_y)?,
                 );
                 if !angle.is_finite() {
-                    return Err(InvalidParameter::new(format!(
-                        "angle must be finite (rad), got {angle}"
-                    )));
+                    return Err(bad(
+                        "angle",
+                        format!("angle must be finite (rad), got {angle}"),
+                    ));
                 }
                 let (s, c) = angle.sin_cos();
                 vec![h(rx * c, -(ry * s), rx * s, ry * c)]
@@ -135,10 +152,14 @@ impl PathSpec {
             }
             PathSpec::Fourier { harmonics } => {
                 if harmonics.is_empty() || harmonics.len() > MAX_HARMONICS {
-                    return Err(InvalidParameter::new(format!(
-                        "harmonics takes 1 to {MAX_HARMONICS} rows [a_x, b_x, a_y, b_y], got {}",
-                        harmonics.len()
-                    )));
+                    return Err(bad(
+                        "harmonics",
+                        format!(
+                            "harmonics takes 1 to {MAX_HARMONICS} rows [a_x, b_x, a_y, b_y], \
+                             got {}",
+                            harmonics.len()
+                        ),
+                    ));
                 }
                 harmonics
                     .iter()

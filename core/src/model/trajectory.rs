@@ -4,7 +4,7 @@
 //! the check that a robot can follow it.
 
 pub use crate::model::path::{Harmonic, MAX_HARMONICS};
-use crate::model::path::{PathSpec, Shape};
+use crate::model::path::{PathParamError, PathSpec, Shape};
 use crate::model::robot::kinematics::{
     forward_kinematics, inverse_kinematics, inverse_rates, parallel_singular_margin, reach_margins,
 };
@@ -76,24 +76,15 @@ impl Trajectory<f64> {
         center: Vec2<f64>,
         t_final: f64,
         laps: f64,
-    ) -> Result<Self, InvalidParameter> {
+    ) -> Result<Self, PathParamError> {
         let t = Trajectory {
             shape: spec.shape(),
-            ..Self::from_series(center, &spec.series()?, t_final).with_laps(laps)
+            laps,
+            ..Self::from_series(center, &spec.series()?, t_final)
         };
-        t.validate()?;
+        t.validate()
+            .map_err(|error| PathParamError { param: None, error })?;
         Ok(t)
-    }
-
-    /// The same path, gone round `laps` times.
-    pub fn with_laps(self, laps: f64) -> Self {
-        Trajectory { laps, ..self }
-    }
-
-    /// The radius (m) when the path is a circle (one harmonic, `a = (r, 0)`, `b = (0, r)`).
-    pub fn circle_radius(&self) -> Option<f64> {
-        let h = &self.series[0];
-        (self.harmonics == 1 && h.a.y == 0.0 && h.b.x == 0.0 && h.a.x == h.b.y).then_some(h.a.x)
     }
 
     /// What the path is, for a caption: `circle centre (0.14, 0.21) m, radius 0.053 m`.
