@@ -171,3 +171,21 @@ fn the_cli_warns_before_it_runs_and_strict_refuses() {
     );
     assert!(!err.contains("engine: "), "{err}");
 }
+
+#[test]
+fn an_integral_gain_no_row_uses_is_named() {
+    let l = lints("[control]\nki = 300.0\n");
+    assert_eq!(l.len(), 1, "{l:?}");
+    assert!(
+        l[0].starts_with(
+            "l.toml: control.ki: an integral gain acts only under control.law = \"pid\""
+        ),
+        "{}",
+        l[0]
+    );
+    let robot = lints("[[robot_gains]]\nrobot = 2\nki = 50.0\n");
+    assert_eq!(robot.len(), 1, "{robot:?}");
+    // Where some row runs pid, or the gain is 0, there is nothing to say.
+    assert!(lints("[control]\nlaw = [\"computed_torque\", \"pid\"]\nki = 300.0\n").is_empty());
+    assert!(lints("[control]\nki = 0.0\n").is_empty());
+}

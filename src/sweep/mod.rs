@@ -171,6 +171,7 @@ impl Sweep {
         let mut sweep = sweep;
         sweep.lints.extend(row_lints);
         sweep.lints.extend(sweep.replicate_lint());
+        sweep.lints.extend(sweep.integral_lint());
         Ok(sweep)
     }
 
@@ -356,6 +357,28 @@ impl Sweep {
                  \"random\" (a start drawn per replicate), or plant spreads or sensor noise \
                  with plant.seed_by = \"replicate\"",
                 self.replicates
+            ),
+        ))
+    }
+
+    /// The lint of an integral gain that nothing uses: `control.ki` (or a joint's, or a
+    /// robot's) above 0 where no row runs `law = "pid"`, the one law that reads it.
+    fn integral_lint(&self) -> Option<SpecError> {
+        if self.may_use(&Key::CONTROL_LAW.name(), &Value::Str("pid")) {
+            return None;
+        }
+        let p = self.params.iter().find(|p| {
+            let n = p.def.name.as_str();
+            (n.starts_with("control.ki") || (n.starts_with("robot_gains") && n.ends_with(".ki")))
+                && self.highest(n).is_some_and(|x| x > 0.0)
+        })?;
+        Some(err(
+            &self.file,
+            &p.def.name,
+            format!(
+                "an integral gain acts only under control.law = \"pid\", which no row runs; set \
+                 law = \"pid\" (or [\"computed_torque\", \"pid\"] to compare), or leave {} out",
+                p.def.name
             ),
         ))
     }
