@@ -142,6 +142,10 @@ fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: 
             // (plant.wgsl control): the exact loop never runs one.
             return -pd;
         }
+        case LAW_ADAPTIVE: {
+            // The same for the adaptive law's estimate (plant.wgsl control, estimate.wgsl).
+            return -pd;
+        }
         case LAW_PD_PLUS: {
             // D e_ddot + (C + Kd) e_dot + Kp e = 0.
             return -solve2(dy.d, dy.c * edi + pd);

@@ -18,6 +18,7 @@ struct Dynamics {
     c: mat2x2<f32>,
     g: vec2<f32>,
     jp: mat2x2<f32>,
+    jp_dot_q_dot: vec2<f32>,
     passive_rates: vec2<f32>,
     singular: u32, // SING_*
 }
@@ -196,6 +197,12 @@ fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular
         dp_dq1.y + dp_dq3.y * r[0].x,
         dp_dq3.y * r[1].x,
     );
+    // P_ddot at q_ddot = 0: link 1 turns at q1_dot, link 3 at th3d with angular
+    // acceleration R_dot q_dot (the actuated one being zero).
+    let w1 = l1 * q_dot.x * q_dot.x;
+    let w3 = l3 * th3d * th3d;
+    let a3 = l3 * (r_dot * q_dot).x;
+    dy.jp_dot_q_dot = vec2<f32>(-w1 * c1 - a3 * s3 - w3 * c3, -w1 * s1 + a3 * c3 - w3 * s3);
     dy.pose = pose;
     dy.passive_rates = passive_rates;
     dy.singular = SING_NONE;

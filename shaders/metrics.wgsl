@@ -52,6 +52,13 @@ fn saturated(t: f32, over: f32) {
     }
 }
 
+// MetricAccumulator::payload_estimated: the largest payload estimate error (kg) of the latest
+// control instant; the last one taken is the row's.
+fn payload_estimated(err: f32) {
+    acc.payload_set = 1u;
+    acc.payload_err = err;
+}
+
 // The sample at time t closing a step of length dt (0 for t = 0), from out_p, out_p_des, out_tau.
 fn sample(t: f32, dt: f32) {
     let s = net.metrics;

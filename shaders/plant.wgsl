@@ -7,7 +7,8 @@
 // plant_io[] per network, from net.plant_io_offset: the held torques (commanded x, y, applied
 // x, y per robot), then the last delay + 1 control instants' measurements (q, q_dot, a^: six
 // floats per robot), instant m in slot m % (delay + 1), then PID's integral z per robot (two
-// floats, PlantData::z on the CPU).
+// floats, PlantData::z on the CPU), then the adaptive law's estimate per robot (one float,
+// PlantData::m_hat).
 
 // The held torques (PlantData::tau_cmd, tau on the CPU).
 var<private> plant_tau_cmd: array<vec2<f32>, MAX_ROBOTS>;
@@ -123,6 +124,12 @@ fn integral_at(i: u32) -> u32 {
     return net.plant_io_offset + 4u * n + (net.delay + 1u) * n * 6u + 2u * i;
 }
 
+// Where robot i's payload estimate m^ (kg, MODEL.md 10.3) is in plant_io[], after the integrals.
+fn estimate_at(i: u32) -> u32 {
+    let n = net_robots();
+    return net.plant_io_offset + 4u * n + (net.delay + 1u) * n * 6u + 2u * n + i;
+}
+
 fn history_vec(base: u32, k: u32) -> vec2<f32> {
     return vec2<f32>(plant_io[base + k], plant_io[base + k + 1u]);
 }
@@ -153,6 +160,8 @@ fn control(m: u32, des: Desired) -> bool {
     let delayed = m >= net.delay;
     let seen = (m + slots - net.delay % slots) % slots;
     let wrap = net_wrap_errors();
+    let adapts = net_law() == LAW_ADAPTIVE;
+    var worst = 0.0;
     for (var i = 0u; i < n; i++) {
         let own = history_at(now, i);
         let q_i = history_vec(own, 0u);
@@ -213,7 +222,23 @@ fn control(m: u32, des: Desired) -> bool {
         if dy.singular != SING_NONE {
             return false;
         }
-        let tau = dy.d * q_ddot + dy.c * qd_i + dy.g;
+        var tau = dy.d * q_ddot + dy.c * qd_i + dy.g;
+        if adapts {
+            // Certainty equivalence: the torque of the instant carries the estimate it held,
+            // which then moves with the measured state (MODEL.md 10.3). plant_io starts
+            // poisoned: the estimate starts at 0 at the first instant.
+            let mi = estimate_at(i);
+            var m_hat = 0.0;
+            if m > 0u {
+                m_hat = plant_io[mi];
+            }
+            tau += payload_regressor(dy, q_ddot, net.robot.g) * m_hat;
+            let y = payload_regressor(dy, history_vec(own, 4u), net.robot.g);
+            let rb = robots_in[net.robot_offset + i];
+            let next = payload_update(gain_kp[i], gain_kd[i], rb.gamma, rb.payload_max, dy, m_hat, y, ei, edi, net.ts);
+            plant_io[mi] = next;
+            worst = max(worst, abs(next - plants_in[net.plant_offset + i].payload));
+        }
         plant_tau_cmd[i] = tau;
         // A torque that is not finite stays so (and stops the run as diverged).
         let lim = plants_in[net.plant_offset + i].tau_max;
@@ -227,6 +252,9 @@ fn control(m: u32, des: Desired) -> bool {
             plant_io[zi] = z.x;
             plant_io[zi + 1u] = z.y;
         }
+    }
+    if adapts {
+        payload_estimated(worst);
     }
     return true;
 }

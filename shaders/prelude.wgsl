@@ -79,7 +79,8 @@ struct NetParams {
     delay: u32,
     // Into plants_in[]: the network's robots' plants.
     plant_offset: u32,
-    // Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals.
+    // Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals,
+    // the adaptive law's estimates.
     plant_io_offset: u32,
     // Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
     noise_key: u32,
@@ -100,6 +101,10 @@ struct RobotIn {
     q0: vec2<f32>, // rad
     qd0: vec2<f32>, // rad/s
     b: f32, // b_i of the coupling
+    // kg^2 s^2, the adaptive law's gain
+    gamma: f32,
+    // kg, the adaptive law's bound on its estimate
+    payload_max: f32,
     // Keeps the size a multiple of 8 (vec2 alignment).
     pad: f32,
 }
@@ -123,8 +128,8 @@ struct PlantRobot {
     coulomb: vec2<f32>, // N m, per joint
     // rad/s, the tanh smoothing of the Coulomb term
     v_eps: f32,
-    // Keeps tau_max at an even word (vec2 alignment).
-    pad: f32,
+    // kg, the payload at P already in `robot` (the adaptive law's estimate is scored by it)
+    payload: f32,
     // N m per joint, the actuators' limit (f32::MAX for none)
     tau_max: vec2<f32>,
 }
@@ -157,6 +162,9 @@ struct MetricAccumulator {
     effort: f32, // N^2 m^2 s
     // Torque components commanded beyond the limit (the plant mode), counted.
     tau_over: f32,
+    // 1: payload_err holds (the adaptive law).
+    payload_set: u32,
+    payload_err: f32, // kg
 }
 
 // Per network run state; the row read back. `t`, `h`, `rejected` are the adaptive run's
@@ -191,10 +199,11 @@ const STATUS_SINGULAR: u32 = 4u;
 const LAW_COMPUTED_TORQUE: u32 = 0u;
 const LAW_PD_PLUS: u32 = 1u;
 const LAW_PID: u32 = 2u;
+const LAW_ADAPTIVE: u32 = 3u;
 // model::Law::cancels_dynamics: the error acceleration is -Kp e - Kd e_dot whatever the
 // robot's dynamics.
 fn law_cancels_dynamics(law: u32) -> bool {
-    return law == LAW_COMPUTED_TORQUE || law == LAW_PID;
+    return law == LAW_COMPUTED_TORQUE || law == LAW_PID || law == LAW_ADAPTIVE;
 }
 // Integration methods (NetParams::method), model::Method.
 const METHOD_EULER: u32 = 0u;

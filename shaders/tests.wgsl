@@ -36,6 +36,7 @@ fn test_reduced_dynamics(@builtin(global_invocation_id) gid: vec3<u32>) {
         dy.g,
         row_major(dy.jp),
         dy.passive_rates,
+        dy.jp_dot_q_dot,
         f32(dy.singular),
     );
     store_dynamics_out(DYNAMICS_OUT_FLOATS * i, r);

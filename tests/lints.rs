@@ -189,3 +189,21 @@ fn an_integral_gain_no_row_uses_is_named() {
     assert!(lints("[control]\nlaw = [\"computed_torque\", \"pid\"]\nki = 300.0\n").is_empty());
     assert!(lints("[control]\nki = 0.0\n").is_empty());
 }
+
+#[test]
+fn an_adaptation_gain_no_row_uses_is_named() {
+    let l = lints("[control]\ngamma = 0.02\n");
+    assert_eq!(l.len(), 1, "{l:?}");
+    assert!(
+        l[0].starts_with(
+            "l.toml: control.gamma: the payload estimate's gain or bound acts only under \
+             control.law = \"adaptive\""
+        ),
+        "{}",
+        l[0]
+    );
+    assert_eq!(lints("[control]\npayload_max = 0.3\n").len(), 1);
+    // Where some row adapts, or the keys are left at their defaults, there is nothing to say.
+    assert!(lints("[control]\nlaw = [\"pid\", \"adaptive\"]\ngamma = 0.02\n").is_empty());
+    assert!(lints("[control]\nkp = 120.0\n").is_empty());
+}

@@ -8,14 +8,9 @@ use common::*;
 use syncsweep::engine::cpu::simulate;
 use syncsweep::model::robot::RobotParams;
 
-/// The issue's case: 0.2 kg on every robot of a coupled ring, plant mode, rk4, 5 ms, 8 s.
+/// The payload case at Ki = 300 (1/s^3).
 fn payload_case(law: &str, coupling: f64) -> String {
-    format!(
-        "[network]\nrobots = 4\ntopology = \"ring\"\ncoupling = {coupling}\n\
-         [control]\nlaw = \"{law}\"\nki = 300.0\n\
-         [integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 8.0\n\
-         [plant]\npayload = 0.2\n"
-    )
+    common::payload_case(law, coupling, "ki = 300.0")
 }
 
 #[test]
@@ -74,20 +69,11 @@ fn at_rest_the_integral_holds_the_payloads_gravity() {
 
 #[test]
 fn pid_at_ki_zero_gives_computed_torques_rows() {
-    // Noise, a delay, a limit and a push: every part of the sampled controller.
-    let rest = "[sensing]\nsigma_qd = 0.01\ndelay = 1\n[actuator]\ntau_max = 0.8\n\
-                [[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 2.0\nduration = 0.1\n";
-    for method in ["rk4", "dopri5"] {
-        let case = |law: &str| {
-            payload_case(law, 1.0)
-                .replace("ki = 300.0", "ki = 0.0")
-                .replace("method = \"rk4\"", &format!("method = \"{method}\""))
-                + rest
-        };
-        let ct = simulate(&net(&case("computed_torque"), 0));
-        let pid = simulate(&net(&case("pid"), 0));
-        assert_eq!(metric_values(&ct), metric_values(&pid), "{method}");
-    }
+    assert_computed_torques_rows("pid", |law, method| {
+        payload_case(law, 1.0)
+            .replace("ki = 300.0", "ki = 0.0")
+            .replace("method = \"rk4\"", &format!("method = \"{method}\""))
+    });
 }
 
 /// The largest distance of any end effector from `P_des` after the first second (m), on the
@@ -125,11 +111,7 @@ fn under_a_torque_limit_pid_strays_no_further_than_computed_torque() {
 #[test]
 fn pid_refuses_the_exact_mode_naming_why() {
     let text = payload_case("pid", 1.0).replace("payload = 0.2", "mode = \"exact\"");
-    let err = syncsweep::Sweep::from_toml_str(&text, "p.toml")
-        .and_then(|s| s.network(0))
-        .map(|_| ())
-        .unwrap_err()
-        .to_string();
+    let err = build_error(&text);
     assert!(
         err.contains("plant.mode")
             && err.contains("its integral is held by the sampled controller"),

@@ -32,6 +32,8 @@ fn paper_network(q0: &[(f64, f64)], duration: f64) -> Network {
                 kp: Vec2::new(100., 100.),
                 kd: Vec2::new(20., 20.),
                 ki: Vec2::zeros(),
+                gamma: 0.0,
+                payload_max: 0.0,
             };
             n
         ],

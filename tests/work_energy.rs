@@ -196,7 +196,7 @@ fn torques_are_the_control_laws_as_written() {
                 let tau = match net.law {
                     Law::ComputedTorque => dy.d * (qr_dd - pd) + dy.c * s.qd[i] + dy.g,
                     Law::PdPlus => dy.d * qr_dd + dy.c * qr_d + dy.g - pd,
-                    Law::Pid => unreachable!("a pid row runs in the plant mode"),
+                    Law::Pid | Law::Adaptive => unreachable!("{law} rows run in the plant mode"),
                 };
                 let scale = 1.0 + tau.norm();
                 assert!(

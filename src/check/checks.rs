@@ -121,7 +121,7 @@ pub fn check_forward_kinematics(
     Ok(vec![p, th, ok])
 }
 
-/// reduced_dynamics: D, C, G, J_P, passive rates.
+/// reduced_dynamics: D, C, G, J_P, passive rates, `J_P_dot q_dot`.
 pub fn check_reduced_dynamics(
     e: &GpuEngine,
     unit: f64,
@@ -176,6 +176,11 @@ pub fn check_reduced_dynamics(
         "passive (rad/s)",
         "64 unit kappa^2 of |q_dot|",
     );
+    let mut qa = Quantity::new(
+        "reduced_dynamics",
+        "J'q_dot (m/s^2)",
+        "64 unit kappa^3 of (L1 + L3) |q_dot|^2: rho twice, rho_dot",
+    );
     for (k, ((dy, kap, qdmax, rb), o)) in out.iter().enumerate() {
         let dmax = dy.d.amax();
         let gscale = rb.g
@@ -217,9 +222,16 @@ pub fn check_reduced_dynamics(
                 64.0 * unit * kap * kap,
                 || format!("case {k} passive{r}"),
             );
+            qa.cmp(
+                o.jp_dot_q_dot[r],
+                dy.jp_dot_q_dot[r],
+                (rb.l[0] + rb.l[2]) * qdmax.max(1e-3).powi(2),
+                64.0 * unit * kap.powi(3),
+                || format!("case {k} J_P_dot q_dot {r}"),
+            );
         }
     }
-    Ok(vec![qd, qc, qg, qj, qp])
+    Ok(vec![qd, qc, qg, qj, qp, qa])
 }
 
 /// desired: P_des, q_des and its rates at random times (before, across and after t_final).

@@ -154,7 +154,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let law = draw_law(rng);
     let shared = rng.random_bool(0.5);
     let draw_gains = |rng: &mut ChaCha8Rng| match law {
-        Law::ComputedTorque | Law::Pid => {
+        Law::ComputedTorque | Law::Pid | Law::Adaptive => {
             let kp = rng.random_range(30.0..200.0);
             let kd = rng.random_range(8.0..30.0);
             Gains {
@@ -165,12 +165,16 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
                     Law::Pid => Vec2::new(kp * kd, kp * kd) * rng.random_range(0.05..0.5),
                     _ => Vec2::zeros(),
                 },
+                gamma: 0.0,
+                payload_max: 0.0,
             }
         }
         Law::PdPlus => Gains {
             kp: Vec2::new(rng.random_range(2.0..20.0), rng.random_range(2.0..20.0)),
             kd: Vec2::new(rng.random_range(0.3..2.0), rng.random_range(0.3..2.0)),
             ki: Vec2::zeros(),
+            gamma: 0.0,
+            payload_max: 0.0,
         },
     };
     let mut r2 = ChaCha8Rng::seed_from_u64(rng.random());
@@ -207,7 +211,7 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
         })
         .collect();
     let (method, dt) = match law {
-        Law::ComputedTorque | Law::Pid => (
+        Law::ComputedTorque | Law::Pid | Law::Adaptive => (
             [Method::Euler, Method::Ode3, Method::Rk4][rng.random_range(0..3)],
             [0.01, 0.005, 0.002][rng.random_range(0..3)],
         ),
@@ -268,6 +272,8 @@ pub fn paper_network(method: Method, dt: f64) -> Network {
                 kp: Vec2::new(100.0, 100.0),
                 kd: Vec2::new(20.0, 20.0),
                 ki: Vec2::zeros(),
+                gamma: 0.0,
+                payload_max: 0.0,
             };
             n
         ],
@@ -394,8 +400,9 @@ fn law_weight(law: Law) -> f64 {
     match law {
         Law::ComputedTorque => 0.7,
         Law::PdPlus => 0.3,
-        // Its integral is the sampled controller's: [`with_random_plant`] draws it.
-        Law::Pid => 0.0,
+        // Their integral and estimate are the sampled controller's: [`with_random_plant`]
+        // draws them.
+        Law::Pid | Law::Adaptive => 0.0,
     }
 }
 
@@ -433,16 +440,19 @@ pub fn dopri5_giving_up() -> Network {
 /// resolution apart (the cross-engine comparisons are encoder-free).
 pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
     use crate::model::plant::{PlantSpec, RobotPlantSpec, Spread};
-    // Computed torque, or half the time PID (MODEL.md 10.2) at a Ki below the Routh bound.
-    net.law = if rng.random_bool(0.5) {
-        Law::Pid
-    } else {
-        Law::ComputedTorque
-    };
+    // Computed torque, PID (MODEL.md 10.2) at a Ki below the Routh bound, or the adaptive law
+    // (MODEL.md 10.3), a third of the time each.
+    net.law = [Law::ComputedTorque, Law::Pid, Law::Adaptive][rng.random_range(0..3)];
     for g in net.gains.iter_mut() {
         g.ki = match net.law {
             Law::Pid => Vec2::new(g.kp.x * g.kd.x, g.kp.y * g.kd.y) * rng.random_range(0.05..0.5),
             _ => Vec2::zeros(),
+        };
+        (g.gamma, g.payload_max) = match net.law {
+            // Gains where the estimate moves smoothly (above about 0.1 it bangs between its
+            // bounds, and f32 rounding picks other bangs), a bound that binds now and then.
+            Law::Adaptive => (rng.random_range(0.0..0.05), rng.random_range(0.1..1.0)),
+            _ => (0.0, 0.0),
         };
     }
     let spread = |rng: &mut R, lo: f64, hi: f64| Spread {

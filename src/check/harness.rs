@@ -209,14 +209,15 @@ impl Record for PoseOut {
     }
 }
 
-/// `test_reduced_dynamics`, per case: D, C, G, J_P, the passive rates (the kernel's singular
-/// flag is not compared: the cases keep `kappa <= 10`).
+/// `test_reduced_dynamics`, per case: D, C, G, J_P, the passive rates, `J_P_dot q_dot` (the
+/// kernel's singular flag is not compared: the cases keep `kappa <= 10`).
 pub(super) struct DynamicsOut {
     pub d: [[f64; 2]; 2],
     pub c: [[f64; 2]; 2],
     pub g: [f64; 2],
     pub jp: [[f64; 2]; 2],
     pub passive_rates: [f64; 2],
+    pub jp_dot_q_dot: [f64; 2],
 }
 
 impl Record for DynamicsOut {
@@ -228,6 +229,7 @@ impl Record for DynamicsOut {
             g: pair(r.g),
             jp: matrix(r.jp),
             passive_rates: pair(r.passive_rates),
+            jp_dot_q_dot: pair(r.jp_dot_q_dot),
         }
     }
 }

@@ -209,7 +209,8 @@ fn sample_bound(kind: Agreement, steps: usize, dur: f64, c: f64) -> Option<Sampl
             sum_tol,
         ),
         Agreement::Share => ("shares (1)", "2 U: a ratio of exact counts", 1.0, 2.0 * U),
-        Agreement::Steps | Agreement::Network => return None,
+        // The estimate is the controller's state, not a sample's sum.
+        Agreement::Steps | Agreement::Network | Agreement::Mass => return None,
     };
     Some(SampleBound {
         name,

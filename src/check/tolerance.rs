@@ -5,7 +5,7 @@
 use crate::engine::cpu;
 use crate::model::robot::{Dynamics, Pose, RobotParams};
 use crate::model::Network;
-use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
+use crate::physics::metrics::{Agreement, Metrics, Status, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use std::f64::consts::PI;
 use std::fmt;
@@ -196,6 +196,8 @@ pub struct RowTolerance {
     pub rel: f64,
     /// Absolute, on the settle times, in steps.
     pub time_steps: f64,
+    /// Absolute, on the adaptive law's payload estimate (kg).
+    pub mass: f64,
     /// `dopri5` rows: the step count must lie within what the CPU engine takes at the row's
     /// tolerances divided and multiplied by this factor (f32 rounding in the stage
     /// accelerations adds to the error estimate; at rtol 1e-5 on `pd_plus` the GPU takes the
@@ -214,6 +216,7 @@ pub const ROW_TOLERANCE: RowTolerance = RowTolerance {
     length: 2e-5,
     rel: 2e-3,
     time_steps: 2.5,
+    mass: 1e-4,
     adaptive_span: 4.0,
     adaptive_steps: 8.0,
     adaptive_rel: 1e-2,
@@ -286,7 +289,8 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "status, steps",
-                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5)",
+                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5); \
+                 a row diverged on both at the same step is not compared further",
             ),
             Quantity::new(
                 "run_batch",
@@ -306,6 +310,11 @@ pub fn compare_rows(
                 "run_batch",
                 "sync/track time",
                 "2.5 steps, or inside the CPU's times with the threshold -+ the length tolerance",
+            ),
+            Quantity::new(
+                "run_batch",
+                "payload_est_final",
+                "abs 1e-4 kg: the f32 state's drift integrated by the estimate's update (measured 2e-6); dopri5 + its step-sequence spread",
             ),
         ];
     }
@@ -349,6 +358,11 @@ pub fn compare_rows(
             qs[0].same((g.status, g.steps), (c.status, c.steps), || {
                 format!("row {k}")
             });
+        }
+        // A row that diverged on both engines at the same step agrees: its last samples grow
+        // without bound, where f32 and f64 part by more than any drift bound.
+        if c.status == Status::Diverged && (g.status, g.steps) == (c.status, c.steps) {
+            continue;
         }
         let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
         let d = net.stepping.duration;
@@ -406,6 +420,7 @@ pub fn compare_rows(
                     (3, scale, rel + own(&f) / scale + resampled)
                 }
                 Agreement::Share => (3, 1.0, 0.01 + own(&f) + resampled_share),
+                Agreement::Mass => (6, 1.0, tol.mass + own(&f)),
                 Agreement::TorqueIntegral => {
                     let scale = f(c).unwrap_or(0.0).abs().max(1e-6);
                     let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);

@@ -336,6 +336,8 @@ fn gains(r: &Row, n: usize) -> Result<Vec<Gains>, BuildError> {
             r.opt(Key::CONTROL_KI1).unwrap_or(ki),
             r.opt(Key::CONTROL_KI2).unwrap_or(ki),
         ),
+        gamma: r.num(Key::CONTROL_GAMMA),
+        payload_max: r.num(Key::CONTROL_PAYLOAD_MAX),
     };
     let mut gains = vec![shared; n];
     for &k in &r.sweep.gains_robots {
@@ -454,9 +456,13 @@ fn plant(
         return Err(e(
             Key::PLANT_MODE,
             format!(
-                "\"exact\" cannot run control.law = \"{}\": its integral is held by the \
-                 sampled controller of the plant mode (MODEL.md 10.2); use \"auto\" or \"plant\"",
-                law.name()
+                "\"exact\" cannot run control.law = \"{}\": {} is held by the sampled \
+                 controller of the plant mode (MODEL.md 10.2, 10.3); use \"auto\" or \"plant\"",
+                law.name(),
+                match law {
+                    Law::Adaptive => "its payload estimate",
+                    _ => "its integral",
+                }
             ),
         ));
     }

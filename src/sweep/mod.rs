@@ -171,7 +171,7 @@ impl Sweep {
         let mut sweep = sweep;
         sweep.lints.extend(row_lints);
         sweep.lints.extend(sweep.replicate_lint());
-        sweep.lints.extend(sweep.integral_lint());
+        sweep.lints.extend(sweep.law_gain_lints());
         Ok(sweep)
     }
 
@@ -361,26 +361,54 @@ impl Sweep {
         ))
     }
 
-    /// The lint of an integral gain that nothing uses: `control.ki` (or a joint's, or a
-    /// robot's) above 0 where no row runs `law = "pid"`, the one law that reads it.
-    fn integral_lint(&self) -> Option<SpecError> {
-        if self.may_use(&Key::CONTROL_LAW.name(), &Value::Str("pid")) {
-            return None;
+    /// The lints of gains that nothing reads: `control.ki` (or a joint's, or a robot's) above
+    /// 0 where no row runs `law = "pid"`, and `control.gamma` or `control.payload_max` set
+    /// where no row runs `law = "adaptive"`, the one law that reads each.
+    fn law_gain_lints(&self) -> Vec<SpecError> {
+        fn integral(n: &str) -> bool {
+            n.starts_with("control.ki") || (n.starts_with("robot_gains") && n.ends_with(".ki"))
         }
-        let p = self.params.iter().find(|p| {
-            let n = p.def.name.as_str();
-            (n.starts_with("control.ki") || (n.starts_with("robot_gains") && n.ends_with(".ki")))
-                && self.highest(n).is_some_and(|x| x > 0.0)
-        })?;
-        Some(err(
-            &self.file,
-            &p.def.name,
-            format!(
-                "an integral gain acts only under control.law = \"pid\", which no row runs; set \
-                 law = \"pid\" (or [\"computed_torque\", \"pid\"] to compare), or leave {} out",
-                p.def.name
+        fn adaptation(n: &str) -> bool {
+            n == "control.gamma" || n == "control.payload_max"
+        }
+        type Reads = fn(&str) -> bool;
+        let rules: [(&str, &str, Reads); 2] = [
+            ("pid", "an integral gain", integral),
+            (
+                "adaptive",
+                "the payload estimate's gain or bound",
+                adaptation,
             ),
-        ))
+        ];
+        let mut out = Vec::new();
+        for (law, what, reads) in rules {
+            if self.may_use(&Key::CONTROL_LAW.name(), &Value::Str(law)) {
+                continue;
+            }
+            // An integral gain acts once above 0; the estimate's keys once moved off their
+            // defaults.
+            let set = self.params.iter().find(|p| {
+                let n = p.def.name.as_str();
+                reads(n)
+                    && match law {
+                        "pid" => self.highest(n).is_some_and(|x| x > 0.0),
+                        _ => !matches!(&p.values, Values::Fixed(v) if *v == p.def.default),
+                    }
+            });
+            if let Some(p) = set {
+                out.push(err(
+                    &self.file,
+                    &p.def.name,
+                    format!(
+                        "{what} acts only under control.law = \"{law}\", which no row runs; set \
+                         law = \"{law}\" (or [\"computed_torque\", \"{law}\"] to compare), or \
+                         leave {} out",
+                        p.def.name
+                    ),
+                ));
+            }
+        }
+        out
     }
 
     /// The network of row `row`.

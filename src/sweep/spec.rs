@@ -361,6 +361,10 @@ catalogue! {
             "1/s^3", "pid: integral gain, both joints (MODEL.md 10.2; Ki < Kp Kd is stable)";
         CONTROL_KI1 = "control.ki1", Real(NonNeg), Value::Unset, "1/s^3", "joint-1 Ki (default control.ki)";
         CONTROL_KI2 = "control.ki2", Real(NonNeg), Value::Unset, "1/s^3", "joint-2 Ki (default control.ki)";
+        CONTROL_GAMMA = "control.gamma", Real(NonNeg), N(0.01),
+            "kg^2 s^2", "adaptive: adaptation gain of the payload estimate (MODEL.md 10.3)";
+        CONTROL_PAYLOAD_MAX = "control.payload_max", Real(NonNeg), N(0.5),
+            "kg", "adaptive: upper bound of the payload estimate (MODEL.md 10.3: keep it near the largest payload)";
         CONTROL_WRAP_ERRORS = "control.wrap_errors", Flag, B(false), "", "wrap errors into (-pi, pi]";
         INTEGRATOR_METHOD = "integrator.method", Choice(METHODS), S("ode3"), "", "integration method";
         INTEGRATOR_DT = "integrator.dt", Real(Pos), N(0.01),

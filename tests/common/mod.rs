@@ -406,3 +406,46 @@ pub fn metric_values(m: &Metrics) -> Vec<Option<f64>> {
         Some(m.steps as f64),
     ]
 }
+
+/// Runs `case(law, method)` and `case("computed_torque", method)` for rk4 and dopri5, each
+/// with sensor noise, a delay, a torque limit and a push (every part of the sampled
+/// controller), asserts their metrics equal, and returns `law`'s rows.
+pub fn assert_computed_torques_rows(
+    law: &str,
+    case: impl Fn(&str, &str) -> String,
+) -> Vec<Metrics> {
+    let rest = "[sensing]\nsigma_qd = 0.01\ndelay = 1\n[actuator]\ntau_max = 0.8\n\
+                [[disturbance]]\nrobot = 2\nfx = 1.0\nt0 = 2.0\nduration = 0.1\n";
+    ["rk4", "dopri5"]
+        .iter()
+        .map(|method| {
+            let run =
+                |l: &str| syncsweep::engine::cpu::simulate(&net(&(case(l, method) + rest), 0));
+            let (ct, other) = (run("computed_torque"), run(law));
+            assert_eq!(metric_values(&ct), metric_values(&other), "{law}, {method}");
+            assert_eq!(ct.status, other.status, "{law}, {method}");
+            other
+        })
+        .collect()
+}
+
+/// Why the network of row 0 of sweep file `text` cannot be built (panics if it can).
+pub fn build_error(text: &str) -> String {
+    Sweep::from_toml_str(text, "t.toml")
+        .and_then(|s| s.network(0))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
+/// The payload case of MODEL.md 10.2 and 10.3: 0.2 kg on every robot of a ring coupled by
+/// `coupling`, plant mode, rk4, 5 ms, 8 s, the paper's start and circle, under `law` with the
+/// `[control]` lines `gains`.
+pub fn payload_case(law: &str, coupling: f64, gains: &str) -> String {
+    format!(
+        "[network]\nrobots = 4\ntopology = \"ring\"\ncoupling = {coupling}\n\
+         [control]\nlaw = \"{law}\"\n{gains}\n\
+         [integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 8.0\n\
+         [plant]\npayload = 0.2\n"
+    )
+}

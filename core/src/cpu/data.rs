@@ -197,6 +197,8 @@ pub struct PlantData<R> {
     pub(super) instants: u64,
     /// PID's integral of the measured network error per robot (rad s, MODEL.md 10.2).
     pub z: Vec<Vec2<R>>,
+    /// The adaptive law's payload estimate per robot (kg, MODEL.md 10.3).
+    pub m_hat: Vec<R>,
 }
 
 impl<R: Real> PlantData<R> {
@@ -213,6 +215,7 @@ impl<R: Real> PlantData<R> {
             tau_cmd: zeros.clone(),
             tau: zeros.clone(),
             z: zeros,
+            m_hat: vec![R::zero(); n],
             history: vec![initial.clone(); plant.delay + 1],
             initial,
             instants: 0,

@@ -12,6 +12,7 @@ use crate::model::trajectory::Desired;
 use crate::model::{Law, Pack, PlantPack};
 use crate::physics::control::{error_row, pd_feedback, RhsOut};
 use crate::physics::disturbance::{disturbance_force, Side};
+use crate::physics::estimate::{payload_regressor, payload_update};
 use crate::physics::metrics::Status;
 use crate::physics::sensing::{measure, quantise, Measured};
 use crate::real::{Mask, Real, Vec2};
@@ -104,6 +105,7 @@ fn control<R: Real>(
     let mut singular = R::Mask::splat(false);
     let c = &pack.coupling;
     let integrates = pack.law == Law::Pid;
+    let adapts = pack.law == Law::Adaptive;
     for i in 0..n {
         let (e, e_dot) = error_row(
             c,
@@ -126,7 +128,15 @@ fn control<R: Real>(
         let q_ddot = acc * (R::splat(1.0) / c.m(i, i));
         let (dy, sing) = reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol);
         singular |= sing;
-        let tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
+        let mut tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
+        if adapts {
+            // Certainty equivalence: the torque of the instant carries the estimate it held,
+            // which then moves with the measured state (MODEL.md 10.3).
+            let m_hat = pd.m_hat[i];
+            tau += payload_regressor(&dy, &q_ddot, pack.robot.g) * m_hat;
+            let y = payload_regressor(&dy, &own.a[i], pack.robot.g);
+            pd.m_hat[i] = payload_update(g, &dy, m_hat, &y, (&e, &e_dot), plant.ts);
+        }
         let lim = plant.tau_max[i];
         pd.tau_cmd[i] = tau;
         // A torque that is not finite stays so (and stops the run as diverged).
@@ -143,6 +153,14 @@ fn control<R: Real>(
         }
     }
     pd.instants += 1;
+    if adapts {
+        let err = (0..n).fold(R::zero(), |worst, i| {
+            worst.max((pd.m_hat[i] - plant.payload[i]).abs())
+        });
+        // A lane singular at this instant keeps its last estimate's error, as the kernels do.
+        data.metrics
+            .payload_estimated(err, data.running & !singular);
+    }
     data.stop(singular, Status::Singular);
 }
 

@@ -68,6 +68,11 @@ named_enum! {
         /// sampled controller holds `z` and adds `-Ki z`, integrating only while its torque
         /// does not saturate.
         Pid = "pid",
+        /// Computed torque that estimates each robot's payload at `P` online (MODEL.md 10.3,
+        /// Slotine and Li): the sampled controller holds the estimate `m^`, adds its terms to
+        /// the model's and updates it by `-gamma Y^T D^^-1 s`, projected onto
+        /// `[0, payload_max]`.
+        Adaptive = "adaptive",
     }
 }
 
@@ -78,7 +83,7 @@ impl Law {
     /// `law_cancels_dynamics` the prelude writes from this).
     pub const fn cancels_dynamics(&self) -> bool {
         match self {
-            Law::ComputedTorque | Law::Pid => true,
+            Law::ComputedTorque | Law::Pid | Law::Adaptive => true,
             Law::PdPlus => false,
         }
     }
@@ -86,15 +91,16 @@ impl Law {
     /// solves its row of the coupling loop with computed torque's error dynamics.
     pub const fn has_plant_controller(&self) -> bool {
         match self {
-            Law::ComputedTorque | Law::Pid => true,
+            Law::ComputedTorque | Law::Pid | Law::Adaptive => true,
             Law::PdPlus => false,
         }
     }
-    /// Whether the law runs in the plant mode only: its state (PID's integral) is held by the
-    /// sampled controller (MODEL.md 10.2), so a row of it always has a plant.
+    /// Whether the law runs in the plant mode only: its state (PID's integral, the adaptive
+    /// law's payload estimate) is held by the sampled controller (MODEL.md 10.2, 10.3), so a
+    /// row of it always has a plant.
     pub const fn needs_plant_mode(&self) -> bool {
         match self {
-            Law::Pid => true,
+            Law::Pid | Law::Adaptive => true,
             Law::ComputedTorque | Law::PdPlus => false,
         }
     }
@@ -146,6 +152,11 @@ pub struct Gains<R = f64> {
     pub kd: Vec2<R>,
     /// Integral gain per joint (1/s^3, `pid` only; 0 otherwise).
     pub ki: Vec2<R>,
+    /// Adaptation gain `gamma` of the payload estimate (kg^2 s^2, `adaptive` only; 0
+    /// otherwise, which holds the estimate at 0: computed torque).
+    pub gamma: R,
+    /// Upper bound of the payload estimate's projection (kg, `adaptive` only).
+    pub payload_max: R,
 }
 
 /// A force pulse at one robot's end effector (MODEL.md 8).

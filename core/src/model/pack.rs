@@ -67,6 +67,8 @@ pub struct PlantPack<R: Real> {
     pub friction: Vec<Friction<R>>,
     /// Each robot's actuator limit per joint (N m; `inf` for none).
     pub tau_max: Vec<Vec2<R>>,
+    /// Each robot's true payload at `P` (kg), what the adaptive law's estimate is scored by.
+    pub payload: Vec<R>,
     /// Control period `Ts = n dt` (s).
     pub ts: R,
     /// Control period in steps `n`, the same in every lane.
@@ -109,6 +111,7 @@ impl<R: Real> PlantPack<R> {
                 })
                 .collect(),
             tau_max: (0..n).map(|r| Vec2::from_fn(|i| p(i).tau_max[r])).collect(),
+            payload: (0..n).map(|r| R::from_fn(|i| p(i).payload[r])).collect(),
             ts: R::from_fn(|i| p(i).control_steps as f64 * net(i).stepping.dt),
             control_steps: first.control_steps,
             delay: first.delay,
@@ -207,6 +210,8 @@ impl<R: Real> Pack<R> {
                 kp: Vec2::from_fn(|i| net(i).gains[r].kp),
                 kd: Vec2::from_fn(|i| net(i).gains[r].kd),
                 ki: Vec2::from_fn(|i| net(i).gains[r].ki),
+                gamma: R::from_fn(|i| net(i).gains[r].gamma),
+                payload_max: R::from_fn(|i| net(i).gains[r].payload_max),
             })
             .collect();
         let per_robot = |nw: &Network, r: usize| -> Vec<usize> {

@@ -46,6 +46,9 @@ pub struct Plant {
     pub friction: Vec<Friction>,
     /// Each robot's actuator limit per joint (N m); `inf` for none.
     pub tau_max: Vec<Vec2<f64>>,
+    /// Each robot's payload at `P` (kg), already folded into `robots`: what the adaptive
+    /// law's estimate is scored against.
+    pub payload: Vec<f64>,
     /// Control period in integrator steps `n`: `Ts = n dt`.
     pub control_steps: u64,
     /// Standard deviation of the angle noise (rad).
@@ -142,7 +145,7 @@ impl RobotPlantSpec {
 
     /// One robot drawn from `rng`: its four mass, four COM and four inertia factors, its
     /// payload, then its viscous and Coulomb coefficients of joints 1 and 2, in that order.
-    fn draw(&self, model: &RobotParams, rng: &mut ChaCha8Rng) -> (RobotParams, Friction) {
+    fn draw(&self, model: &RobotParams, rng: &mut ChaCha8Rng) -> (RobotParams, Friction, f64) {
         let s_m: [f64; 4] = std::array::from_fn(|j| self.mass_scale[j].draw(rng));
         let s_lc: [f64; 4] = std::array::from_fn(|j| self.lc_scale[j].draw(rng));
         let s_i: [f64; 4] = std::array::from_fn(|j| self.inertia_scale[j].draw(rng));
@@ -160,7 +163,7 @@ impl RobotPlantSpec {
             coulomb: Vec2::new(c[0], c[1]),
             v_eps: self.v_eps,
         };
-        (with_payload(&p, payload), friction)
+        (with_payload(&p, payload), friction, payload)
     }
 }
 
@@ -231,10 +234,18 @@ impl PlantSpec {
             return None;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let (robots_p, friction) = robots.iter().map(|r| r.draw(model, &mut rng)).unzip();
+        let mut drawn = (Vec::new(), Vec::new(), Vec::new());
+        for r in robots {
+            let (p, f, m_l) = r.draw(model, &mut rng);
+            drawn.0.push(p);
+            drawn.1.push(f);
+            drawn.2.push(m_l);
+        }
+        let (robots_p, friction, payload) = drawn;
         Some(Plant {
             robots: robots_p,
             friction,
+            payload,
             tau_max: robots
                 .iter()
                 .map(|r| Vec2::new(r.tau_max, r.tau_max))

@@ -86,9 +86,9 @@ pub fn error_acceleration<R: Real>(
 ) -> Vec2<R> {
     let pd = pd_feedback(gains, e, e_dot);
     match law {
-        // A PID row always has a plant (`Law::needs_plant_mode`), whose sampled controller
-        // holds the integral: the exact loop never runs one.
-        Law::ComputedTorque | Law::Pid => -pd,
+        // A PID or adaptive row always has a plant (`Law::needs_plant_mode`), whose sampled
+        // controller holds the integral or the estimate: the exact loop never runs one.
+        Law::ComputedTorque | Law::Pid | Law::Adaptive => -pd,
         // D e_ddot + (C + Kd) e_dot + Kp e = 0.
         Law::PdPlus => -dynamics.d.solve(dynamics.c * *e_dot + pd),
     }

@@ -54,6 +54,9 @@ pub struct Metrics {
     /// Fraction of torque components, over samples, robots and joints, commanded beyond the
     /// actuators' limit (1); 0 in the exact mode, which has none (MODEL.md 9).
     pub tau_sat_frac: Option<f64>,
+    /// Largest error of the adaptive law's payload estimates at the last control instant,
+    /// `max_i |m^_i - m_L,i|` (kg); `None` under the other laws.
+    pub payload_est_final: Option<f64>,
     /// Steps taken.
     pub steps: u64,
     /// How the run ended.
@@ -150,6 +153,9 @@ pub enum Agreement {
     /// A share of samples (1): absolute 0.01, since a value within rounding of its limit may
     /// count on one engine only.
     Share,
+    /// A mass the controller estimates (kg): absolute, the f32 state's drift integrated by
+    /// the estimate's update.
+    Mass,
     /// The time from which an error stays under a threshold (s).
     SettleTime(Threshold),
     /// A property of the network, not of its run, computed on the host for both engines: not
@@ -175,7 +181,7 @@ pub struct MetricColumn {
 }
 
 /// The metric columns of a results row, in order, after the parameters (README "Output").
-pub const METRIC_COLUMNS: [MetricColumn; 13] = [
+pub const METRIC_COLUMNS: [MetricColumn; 14] = [
     MetricColumn {
         name: "sync_err_max",
         unit: "m",
@@ -255,6 +261,14 @@ pub const METRIC_COLUMNS: [MetricColumn; 13] = [
         kind: CellKind::Value,
         agreement: Agreement::Share,
         meaning: "fraction of torque components (samples x robots x joints) commanded beyond `actuator.tau_max`; 0 in the exact mode",
+    },
+    MetricColumn {
+        name: "payload_est_final",
+        unit: "kg",
+        cell: |m, _| Cell::Value(m.payload_est_final),
+        kind: CellKind::Value,
+        agreement: Agreement::Mass,
+        meaning: "`adaptive`: largest `|m^_i - m_L,i|` of the payload estimates against the plant's payloads at the last control instant (empty under the other laws)",
     },
     MetricColumn {
         name: "lambda2",
@@ -340,6 +354,7 @@ pub struct MetricAccumulator<R: Real> {
     tau_count: R,
     effort: R,
     tau_over: R,
+    payload_err: R,
 }
 
 /// "Stays under the threshold from here on": the earliest sample time after the last violation,
@@ -367,6 +382,7 @@ impl<R: Real> MetricAccumulator<R> {
             tau_count: R::zero(),
             effort: R::zero(),
             tau_over: R::zero(),
+            payload_err: none,
         }
     }
 
@@ -377,6 +393,13 @@ impl<R: Real> MetricAccumulator<R> {
         let s = &self.settings;
         let take = take & t.ge(s.t_from - TIME_TOL) & t.le(s.t_to + TIME_TOL);
         self.tau_over = R::select(take, self.tau_over + over, self.tau_over);
+    }
+
+    /// Holds, in the lanes of `take`, the largest payload estimate error `err` (kg) of the
+    /// latest control instant (MODEL.md 10.3): the last one taken is the row's.
+    #[inline(always)]
+    pub fn payload_estimated(&mut self, err: R, take: R::Mask) {
+        self.payload_err = R::select(take, err, self.payload_err);
     }
 
     /// Takes the sample at time `t` (s), which ends a step of length `dt` (s; 0 for the sample
@@ -449,6 +472,7 @@ impl<R: Real> MetricAccumulator<R> {
             tau_rms: (count > 0.0).then(|| (self.tau_sq.lane(lane) / count).sqrt()),
             effort: self.effort.lane(lane),
             tau_sat_frac: (count > 0.0).then(|| self.tau_over.lane(lane) / count),
+            payload_est_final: some(self.payload_err),
             steps,
             status,
         }

@@ -6,6 +6,7 @@
 
 pub mod control;
 pub mod disturbance;
+pub mod estimate;
 pub mod integrate;
 pub mod metrics;
 pub mod sensing;

@@ -116,7 +116,8 @@ gpu_struct! {
         pub delay: u32,
         /// Into plants_in[]: the network's robots' plants.
         pub plant_offset: u32,
-        /// Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals.
+        /// Into plant_io[]: the held torques (4 n floats), the delay's history, PID's integrals,
+        /// the adaptive law's estimates.
         pub plant_io_offset: u32,
         /// Philox key of the sensor noise: lo32(seed) ^ hi32(seed).
         pub noise_key: u32,
@@ -144,8 +145,8 @@ gpu_struct! {
         pub coulomb: [f32; 2],
         /// rad/s, the tanh smoothing of the Coulomb term
         pub v_eps: f32,
-        /// Keeps tau_max at an even word (vec2 alignment).
-        pub pad: f32,
+        /// kg, the payload at P already in `robot` (the adaptive law's estimate is scored by it)
+        pub payload: f32,
         /// N m per joint, the actuators' limit (f32::MAX for none)
         pub tau_max: [f32; 2],
     }
@@ -166,6 +167,10 @@ gpu_struct! {
         pub qd0: [f32; 2],
         /// b_i of the coupling
         pub b: f32,
+        /// kg^2 s^2, the adaptive law's gain
+        pub gamma: f32,
+        /// kg, the adaptive law's bound on its estimate
+        pub payload_max: f32,
         /// Keeps the size a multiple of 8 (vec2 alignment).
         pub pad: f32,
     }
@@ -233,6 +238,10 @@ gpu_struct! {
         pub effort: f32,
         /// Torque components commanded beyond the limit (the plant mode), counted.
         pub tau_over: f32,
+        /// 1: payload_err holds (the adaptive law).
+        pub payload_set: u32,
+        /// kg
+        pub payload_err: f32,
     }
 }
 

@@ -116,9 +116,9 @@ pub(crate) struct Packed {
 
 /// Floats of plant_io[] a network of `n` robots with delay `d` uses: its held torques
 /// (commanded, applied), then `d + 1` control instants of (q, q_dot, a^) per robot, then each
-/// robot's PID integral `z`.
+/// robot's PID integral `z`, then each robot's payload estimate `m^`.
 pub(crate) fn plant_io_floats(n: usize, delay: usize) -> usize {
-    4 * n + (delay + 1) * n * 6 + 2 * n
+    4 * n + (delay + 1) * n * 6 + 2 * n + n
 }
 
 impl Packed {
@@ -138,6 +138,8 @@ impl Packed {
                 q0: v2(&net.q0[i]),
                 qd0: v2(&net.qd0[i]),
                 b: net.coupling.b[i] as f32,
+                gamma: g.gamma as f32,
+                payload_max: g.payload_max as f32,
                 pad: 0.0,
             });
         }
@@ -154,13 +156,14 @@ impl Packed {
         if let Some(plant) = &net.plant {
             p.plant_offset = self.plants.len() as u32;
             p.plant_io_offset = self.plant_io as u32;
-            for ((r, f), lim) in plant.robots.iter().zip(&plant.friction).zip(&plant.tau_max) {
+            for (i, r) in plant.robots.iter().enumerate() {
+                let (f, lim) = (&plant.friction[i], &plant.tau_max[i]);
                 self.plants.push(GpuPlantRobot {
                     robot: robot_params(r),
                     viscous: v2(&f.viscous),
                     coulomb: v2(&f.coulomb),
                     v_eps: f.v_eps as f32,
-                    pad: 0.0,
+                    payload: plant.payload[i] as f32,
                     tau_max: [finite_f32(lim.x), finite_f32(lim.y)],
                 });
             }
@@ -253,6 +256,7 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
         tau_rms: (a.tau_count > 0).then(|| (a.tau_sq as f64 / a.tau_count as f64).sqrt()),
         effort: a.effort as f64,
         tau_sat_frac: (a.tau_count > 0).then(|| a.tau_over as f64 / a.tau_count as f64),
+        payload_est_final: (a.payload_set != 0).then_some(a.payload_err as f64),
         steps: st.steps as u64,
         status: match st.status {
             STATUS_DIVERGED => Status::Diverged,

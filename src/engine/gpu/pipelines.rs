@@ -37,7 +37,7 @@ fn compiling<T>(what: &str, f: impl FnOnce() -> T) -> T {
 
 /// The shader sources in the order they are concatenated after the generated prelude: the
 /// network accessors, then one file per CPU module in dependency order, the batch entry points.
-pub(crate) const SHADER_FILES: [(&str, &str); 10] = [
+pub(crate) const SHADER_FILES: [(&str, &str); 11] = [
     ("net.wgsl", include_str!("../../../shaders/net.wgsl")),
     (
         "kinematics.wgsl",
@@ -58,6 +58,10 @@ pub(crate) const SHADER_FILES: [(&str, &str); 10] = [
     (
         "control.wgsl",
         include_str!("../../../shaders/control.wgsl"),
+    ),
+    (
+        "estimate.wgsl",
+        include_str!("../../../shaders/estimate.wgsl"),
     ),
     (
         "integrate.wgsl",

@@ -49,13 +49,14 @@ gpu_struct! {
 
 gpu_struct! {
     /// `test_reduced_dynamics`, per case: D, C and J_P row-major (as nalgebra's `(row, col)`),
-    /// G, the passive rates, and the kernel's singular flag.
+    /// G, the passive rates, J_P_dot q_dot, and the kernel's singular flag.
     pub struct GpuDynamicsOut => DynamicsOut {
         pub d: [f32; 4],
         pub c: [f32; 4],
         pub g: [f32; 2],
         pub jp: [f32; 4],
         pub passive_rates: [f32; 2],
+        pub jp_dot_q_dot: [f32; 2],
         pub singular: f32,
     }
 }

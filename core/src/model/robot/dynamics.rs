@@ -34,6 +34,10 @@ pub struct Dynamics<R = f64> {
     /// End-effector Jacobian `J_P = (dP/dq') rho` (m/rad): `P_dot = J_P q_dot`, and a force `F`
     /// at `P` acts as the joint torque `J_P^T F`.
     pub jp: Mat2<R>,
+    /// `J_P_dot q_dot` (m/s^2): the end effector's acceleration when the actuated joints'
+    /// accelerations are zero, so that `P_ddot = J_P q_ddot + J_P_dot q_dot` (the payload's
+    /// Coriolis terms of MODEL.md 10.3).
+    pub jp_dot_q_dot: Vec2<R>,
     /// Passive joint velocities `[q3_dot, q4_dot]` (rad/s).
     pub passive_rates: Vec2<R>,
 }
@@ -229,6 +233,15 @@ pub fn dynamics_at_pose<R: Real>(
         dp_dq1.y + dp_dq3.y * r.m00,
         dp_dq3.y * r.m01,
     );
+    // P_ddot at q_ddot = 0: link 1 turns at q1_dot, link 3 at th3d with angular
+    // acceleration R_dot q_dot (the actuated one being zero).
+    let w1 = l1 * q_dot.x * q_dot.x;
+    let w3 = l3 * th3d * th3d;
+    let a3 = l3 * r_dot_q_dot.x;
+    let jp_dot_q_dot = Vec2::new(
+        -(w1 * c1) - a3 * s3 - w3 * c3,
+        -(w1 * s1) + a3 * c3 - w3 * s3,
+    );
     Dynamics {
         pose: *pose,
         d,
@@ -236,6 +249,7 @@ pub fn dynamics_at_pose<R: Real>(
         c_q_dot,
         g,
         jp,
+        jp_dot_q_dot,
         passive_rates,
     }
 }
