@@ -14,17 +14,21 @@ struct RobotParams {
 }
 
 // The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
-// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`.
+// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`, or a
+// waypoints spline's knot k (point, tangent dP/du) there and its parameter at knots[k].
 struct Trajectory {
     center_x: f32, // m
     center_y: f32, // m
     t_final: f32, // s, laps times round
     laps: f32, // turns over t_final
-    harmonics: u32, // Harmonics used.
-    // Keeps the series at an even word.
-    pad: u32,
+    // Harmonics (or knots) used.
+    harmonics: u32,
+    // 1: a waypoints spline, 0: a Fourier series.
+    spline: u32,
     // m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
     series: array<f32, 32>,
+    // The spline's knot parameters u_k (1, one turn per unit; unused: 2)
+    knots: array<f32, 8>,
 }
 
 // The metric window and thresholds (model::MetricSettings); an infinite t_to arrives as

@@ -32,8 +32,55 @@ struct ShapeAt {
     d2: vec2<f32>,
 }
 
+// Knot k of a waypoints spline: its point about the centre and its tangent dP/du.
+fn knot_point(traj: Trajectory, k: u32) -> vec2<f32> {
+    return vec2<f32>(traj.series[4u * k], traj.series[4u * k + 1u]);
+}
+
+fn knot_tangent(traj: Trajectory, k: u32) -> vec2<f32> {
+    return vec2<f32>(traj.series[4u * k + 2u], traj.series[4u * k + 3u]);
+}
+
+// A waypoints path's P - c, dP/dtheta, d2P/dtheta2 (Trajectory::spline_at): the cubic Hermite
+// segment of the knots about u = theta / 2 pi (mod 1).
+fn spline_at(traj: Trajectory, theta: f32) -> ShapeAt {
+    var u = theta * (0.5 / 3.141592653589793);
+    u = u - floor(u);
+    var k = 0u;
+    for (var j = 1u; j < traj.harmonics; j++) {
+        if u >= traj.knots[j] {
+            k = j;
+        }
+    }
+    var next = k + 1u;
+    var u1 = 1.0;
+    if next < traj.harmonics {
+        u1 = traj.knots[next];
+    } else {
+        next = 0u;
+    }
+    let u0 = traj.knots[k];
+    let h = u1 - u0;
+    let t = (u - u0) / h;
+    let t2 = t * t;
+    let t3 = t * t * t;
+    let p0 = knot_point(traj, k);
+    let p1 = knot_point(traj, next);
+    let hm0 = knot_tangent(traj, k) * h;
+    let hm1 = knot_tangent(traj, next) * h;
+    let p = p0 * (2.0 * t3 - 3.0 * t2 + 1.0) + hm0 * (t3 - 2.0 * t2 + t) + p1 * (3.0 * t2 - 2.0 * t3) + hm1 * (t3 - t2);
+    let du = p0 * (6.0 * t2 - 6.0 * t) + hm0 * (3.0 * t2 - 4.0 * t + 1.0) + p1 * (6.0 * t - 6.0 * t2) + hm1 * (3.0 * t2 - 2.0 * t);
+    let du2 = p0 * (12.0 * t - 6.0) + hm0 * (6.0 * t - 4.0) + p1 * (6.0 - 12.0 * t) + hm1 * (6.0 * t - 2.0);
+    let per_rad = (0.5 / 3.141592653589793) / h;
+    return ShapeAt(p, du * per_rad, du2 * (per_rad * per_rad));
+}
+
 // P, dP/dtheta, d2P/dtheta2; harmonic k's (cos, sin) of k theta by the angle sum, as on the CPU.
 fn shape_at(traj: Trajectory, theta: f32) -> ShapeAt {
+    if traj.spline != 0u {
+        let s = spline_at(traj, theta);
+        return ShapeAt(vec2<f32>(traj.center_x, traj.center_y) + s.p, s.d1, s.d2);
+    }
     let s1 = sin(theta);
     let c1 = cos(theta);
     var s = s1;

@@ -20,13 +20,66 @@ fn u_of(t: f64, t_final: f64, laps: f64) -> f64 {
     (laps * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5))).rem_euclid(1.0)
 }
 
-const SHAPES: [&str; 5] = [
+const SHAPES: [&str; 6] = [
     "shape = \"circle\"\nradius = 0.05",
     "shape = \"ellipse\"\nradius_x = 0.06\nradius_y = 0.03\nangle = 0.5",
     "shape = \"lemniscate\"\nwidth = 0.12\nheight = 0.05",
     "shape = \"fourier\"\nharmonics = [[0.05, 0.0, 0.0, 0.04], [0.0, 0.01, -0.008, 0.0], [0.004, 0.0, 0.0, 0.003]]",
     "shape = \"ellipse\"\nradius_x = 0.05\nradius_y = 0.02\nlaps = 3\nt_final = 6.0",
+    "shape = \"waypoints\"\npoints = [[0.19, 0.21], [0.15, 0.25], [0.095, 0.22], [0.12, 0.18], [0.17, 0.175]]",
 ];
+
+/// The waypoints of `SHAPES[5]` (m) less the centre `(0.14, 0.21)` that `typed` adds back
+/// (a spline through points moved is the spline moved).
+const POINTS: [[f64; 2]; 5] = [
+    [0.05, 0.0],
+    [0.01, 0.04],
+    [-0.045, 0.01],
+    [-0.02, -0.03],
+    [0.03, -0.035],
+];
+
+/// The closed cubic spline through `POINTS` with knots at chord lengths (MODEL.md 10.1),
+/// written here in its second-derivative form (the engine solves for tangents): the moments
+/// `M_i` of `h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (d_i - d_{i-1})`, then
+/// the textbook segment formula.
+fn spline_by_moments(u: f64) -> V2 {
+    let p: Vec<V2> = POINTS.iter().map(|&[x, y]| V2::new(x, y)).collect();
+    let n = p.len();
+    let chord: Vec<f64> = (0..n).map(|i| (p[(i + 1) % n] - p[i]).norm()).collect();
+    let total: f64 = chord.iter().sum();
+    let h: Vec<f64> = chord.iter().map(|c| c / total).collect();
+    let mut x = vec![0.0; n + 1];
+    for i in 0..n {
+        x[i + 1] = x[i] + h[i];
+    }
+    let prev = |i: usize| (i + n - 1) % n;
+    let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+        if i == j {
+            2.0 * (h[prev(i)] + h[i])
+        } else if j == prev(i) {
+            h[prev(i)]
+        } else if j == (i + 1) % n {
+            h[i]
+        } else {
+            0.0
+        }
+    });
+    let d = |i: usize| (p[(i + 1) % n] - p[i]) / h[i];
+    let moments = |c: usize| {
+        let rhs = nalgebra::DVector::from_fn(n, |i, _| 6.0 * (d(i)[c] - d(prev(i))[c]));
+        a.clone().lu().solve(&rhs).unwrap()
+    };
+    let (mx, my) = (moments(0), moments(1));
+    let m: Vec<V2> = (0..n).map(|i| V2::new(mx[i], my[i])).collect();
+    let i = (0..n).rev().find(|&i| u >= x[i]).unwrap();
+    let (hi, j) = (h[i], (i + 1) % n);
+    let (l, r) = (x[i + 1] - u, u - x[i]);
+    m[i] * (l.powi(3) / (6.0 * hi))
+        + m[j] * (r.powi(3) / (6.0 * hi))
+        + (p[i] / hi - m[i] * (hi / 6.0)) * l
+        + (p[j] / hi - m[j] * (hi / 6.0)) * r
+}
 
 /// Each shape's `P(u)` typed in from MODEL.md 10.1 (centre `(0.14, 0.21)`).
 fn typed(shape: usize, u: f64) -> V2 {
@@ -56,6 +109,7 @@ fn typed(shape: usize, u: f64) -> V2 {
             }
             p
         }
+        5 => spline_by_moments(u),
         _ => unreachable!(),
     };
     V2::new(0.14, 0.21) + d
@@ -89,8 +143,20 @@ fn every_shapes_joint_rates_match_finite_differences_of_its_inverse_kinematics()
         let tr = path(keys);
         let q = |t: f64| src_desired(&tr, &r, t).unwrap().q;
         let h = 1e-3;
+        // A spline's third derivative jumps at its knots, where differences are not accurate.
+        let knots: Vec<f64> = tr.knots[..tr.harmonics].to_vec();
+        let near_knot = |t: f64| {
+            let (a, b) = (
+                u_of(t - 2.0 * h, tr.t_final, 1.0),
+                u_of(t + 2.0 * h, tr.t_final, 1.0),
+            );
+            tr.spline > 0.5 && knots.iter().any(|&k| (a <= k && k <= b) || b < a)
+        };
         for j in 1..300 {
             let t = tr.t_final * j as f64 / 300.0 + 0.0011;
+            if near_knot(t) {
+                continue;
+            }
             let d = src_desired(&tr, &r, t).unwrap();
             let d1 = ((q(t + h) - q(t - h)) * 8.0 - (q(t + 2.0 * h) - q(t - 2.0 * h))) / (12.0 * h);
             let d2 =
@@ -177,4 +243,29 @@ fn a_path_out_of_reach_or_through_a_singularity_is_refused_naming_where() {
     assert!(none.contains("needs trajectory.harmonics"), "{none}");
     let neg = err("shape = \"lemniscate\"\nwidth = -0.1");
     assert!(neg.contains("trajectory.width"), "{neg}");
+}
+
+#[test]
+fn waypoints_that_cannot_make_a_spline_are_refused_naming_the_key() {
+    for (points, says) in [
+        ("[[0.05, 0.0], [0.0, 0.04]]", "3 to 8 rows"),
+        (
+            "[[0.05, 0.0], [0.05, 0.0], [0.0, 0.04]]",
+            "points 1 and 2 coincide",
+        ),
+        (
+            "[[0.05, 0.0, 1.0], [0.0, 0.04], [-0.05, 0.0]]",
+            "row 1 has 3 numbers",
+        ),
+    ] {
+        let err = build_error(&format!(
+            "[trajectory]\nshape = \"waypoints\"\npoints = {points}\n"
+        ));
+        assert!(
+            err.contains("trajectory.points") && err.contains(says),
+            "{points}: {err}"
+        );
+    }
+    let err = build_error("[trajectory]\nshape = \"waypoints\"\n");
+    assert!(err.contains("needs trajectory.points"), "{err}");
 }

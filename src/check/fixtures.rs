@@ -47,6 +47,10 @@ pub(crate) fn random_q(rng: &mut impl Rng, robot: &RobotParams) -> Vec2<f64> {
 pub(crate) fn random_path(rng: &mut impl Rng) -> Trajectory {
     let shape = Shape::ALL[rng.random_range(0..Shape::ALL.len())];
     let r = rng.random_range(0.03..0.06);
+    let center = Vec2::new(
+        0.14 + rng.random_range(-0.01..0.01),
+        0.21 + rng.random_range(-0.01..0.01),
+    );
     let spec = match shape {
         Shape::Circle => PathSpec::Circle { radius: r },
         Shape::Ellipse => PathSpec::Ellipse {
@@ -66,11 +70,22 @@ pub(crate) fn random_path(rng: &mut impl Rng) -> Trajectory {
                 })
                 .collect(),
         },
+        // A polygon round the centre: 3 to 8 points at increasing angles, radii within 40 %.
+        Shape::Waypoints => {
+            let n = rng.random_range(3..=crate::model::path::MAX_WAYPOINTS);
+            let turn = rng.random_range(0.0..2.0 * PI);
+            PathSpec::Waypoints {
+                points: (0..n)
+                    .map(|k| {
+                        let a =
+                            turn + 2.0 * PI * (k as f64 + rng.random_range(-0.2..0.2)) / n as f64;
+                        let rk = r * rng.random_range(0.6..1.0);
+                        [center.x + rk * a.cos(), center.y + rk * a.sin()]
+                    })
+                    .collect(),
+            }
+        }
     };
-    let center = Vec2::new(
-        0.14 + rng.random_range(-0.01..0.01),
-        0.21 + rng.random_range(-0.01..0.01),
-    );
     // About the paper's speed per lap (4 s), so the runs stress the shapes, not the step.
     let laps = rng.random_range(1..=2) as f64;
     Trajectory::from_spec(&spec, center, laps * rng.random_range(3.0..4.5), laps)
@@ -448,12 +463,6 @@ pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
             Law::Pid => Vec2::new(g.kp.x * g.kd.x, g.kp.y * g.kd.y) * rng.random_range(0.05..0.5),
             _ => Vec2::zeros(),
         };
-        (g.gamma, g.payload_max) = match net.law {
-            // Gains where the estimate moves smoothly (above about 0.1 it bangs between its
-            // bounds, and f32 rounding picks other bangs), a bound that binds now and then.
-            Law::Adaptive => (rng.random_range(0.0..0.05), rng.random_range(0.1..1.0)),
-            _ => (0.0, 0.0),
-        };
     }
     let spread = |rng: &mut R, lo: f64, hi: f64| Spread {
         nominal: rng.random_range(lo..hi),
@@ -495,6 +504,20 @@ pub fn with_random_plant<R: Rng>(rng: &mut R, mut net: Network) -> Network {
         own.viscous = spread(rng, 0.0, 0.02);
     }
     net.plant = spec.plant_of(&net.robot, &robots).map(std::sync::Arc::new);
+    // The adaptive law at gains where its estimate moves smoothly, each robot's bound above its
+    // payload: where a bound binds, the f32 and f64 estimates leave it at instants apart and
+    // the runs part by more than the drift bounds (the projection is tested on the CPU,
+    // tests/adaptive.rs).
+    let payloads = net.plant.as_ref().expect("forced").payload.clone();
+    for (g, m_l) in net.gains.iter_mut().zip(payloads) {
+        (g.gamma, g.payload_max) = match net.law {
+            Law::Adaptive => (
+                rng.random_range(0.0..0.02),
+                m_l * rng.random_range(1.2..2.0) + 0.05,
+            ),
+            _ => (0.0, 0.0),
+        };
+    }
     net
 }
 

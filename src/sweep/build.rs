@@ -196,6 +196,7 @@ fn trajectory(r: &Row, robot: &RobotParams) -> Result<Trajectory, BuildError> {
             &[Key::TRAJECTORY_WIDTH, Key::TRAJECTORY_HEIGHT],
         ),
         Shape::Fourier => (fourier(r)?, &[Key::TRAJECTORY_HARMONICS]),
+        Shape::Waypoints => (waypoints(r)?, &[Key::TRAJECTORY_POINTS]),
     };
     let center = Vec2::new(
         r.num(Key::TRAJECTORY_CENTER_X),
@@ -253,6 +254,36 @@ fn fourier(r: &Row) -> Result<PathSpec, BuildError> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(PathSpec::Fourier { harmonics })
+}
+
+/// `trajectory.points` of a `waypoints` path: rows of 2 numbers.
+fn waypoints(r: &Row) -> Result<PathSpec, BuildError> {
+    let key = Key::TRAJECTORY_POINTS;
+    let m = r.matrix(key).ok_or_else(|| {
+        e(
+            key,
+            "shape = \"waypoints\" needs trajectory.points = [[x, y], ...] (m, where the path \
+             passes), 3 to 8 points in the order it visits them; [[0.19, 0.21], [0.14, 0.25], \
+             [0.09, 0.21], [0.14, 0.17]] is near the paper's circle",
+        )
+    })?;
+    let points = m
+        .iter()
+        .enumerate()
+        .map(|(k, row)| {
+            <[f64; 2]>::try_from(row.as_slice()).map_err(|_| {
+                e(
+                    key,
+                    format!(
+                        "row {} has {} numbers; each row is a point [x, y] (m)",
+                        k + 1,
+                        row.len()
+                    ),
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(PathSpec::Waypoints { points })
 }
 
 /// The coupling of `n` robots and the algebraic connectivity of its graph.

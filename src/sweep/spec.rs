@@ -336,6 +336,8 @@ catalogue! {
             "m", "lemniscate: overall width along x (default 2 trajectory.radius)";
         TRAJECTORY_HEIGHT = "trajectory.height", Real(NonNeg), Value::Unset,
             "m", "lemniscate: overall height along y (default trajectory.radius)";
+        TRAJECTORY_POINTS = "trajectory.points", Matrix, Value::Unset,
+            "m", "waypoints: rows [x, y] where the path passes, 3 to 8, the first at u = 0";
         TRAJECTORY_HARMONICS = "trajectory.harmonics", Matrix, Value::Unset,
             "m", "fourier: rows [a_x, b_x, a_y, b_y] of harmonics 1, 2, ... (at most 8)";
         NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "1", "number of robots N";

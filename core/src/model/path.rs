@@ -1,5 +1,6 @@
 //! The shapes of the desired path (MODEL.md 10.1), each written as the Fourier series that
-//! [`crate::model::trajectory::Trajectory`] runs.
+//! [`crate::model::trajectory::Trajectory`] runs, or (waypoints) as the knots and tangents of
+//! a closed cubic spline.
 
 use crate::model::InvalidParameter;
 use crate::real::Vec2;
@@ -8,7 +9,9 @@ use crate::real::Vec2;
 /// network's parameters) inline, so that every lane of a pack may run its own path.
 pub const MAX_HARMONICS: usize = 8;
 
-/// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m).
+/// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m). A
+/// waypoints path keeps its knots in the same slots: `a` the point about the centre (m), `b`
+/// the tangent `dP/du` there (m per turn).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Harmonic<R = f64> {
     /// Cosine coefficients `(a_x,k, a_y,k)` (m).
@@ -29,7 +32,24 @@ named_enum! {
         Lemniscate = "lemniscate",
         /// `c + sum_k (a_k cos 2 pi k u + b_k sin 2 pi k u)` from the user's coefficients.
         Fourier = "fourier",
+        /// The closed periodic cubic spline through the user's points (m, where the path
+        /// passes), knots at chord lengths.
+        Waypoints = "waypoints",
     }
+}
+
+/// Points a waypoints path may have: its knots share the harmonics' inline slots.
+pub const MAX_WAYPOINTS: usize = MAX_HARMONICS;
+
+/// The terms [`Trajectory`](crate::model::trajectory::Trajectory) runs for one path: its
+/// harmonics, or a spline's knots (`a` the point, `b` the tangent `dP/du`) with their path
+/// parameters `u_k` in `[0, 1)`, `u_0 = 0`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathTerms {
+    /// Harmonics `1 ..`, or the spline's knots.
+    pub terms: Vec<Harmonic>,
+    /// The spline's knot parameters (`None`: a Fourier series).
+    pub knots: Option<Vec<f64>>,
 }
 
 impl Shape {
@@ -46,6 +66,7 @@ impl Shape {
             ),
             Shape::Lemniscate => format!(", {} x {} m", g(2.0 * h[0].a.x), g(2.0 * h[1].b.y)),
             Shape::Fourier => format!(", {} harmonics", h.len()),
+            Shape::Waypoints => format!(", {} waypoints", h.len()),
         }
     }
 }
@@ -90,6 +111,11 @@ pub enum PathSpec {
         /// m, rows `[a_x, b_x, a_y, b_y]`, row `k - 1` harmonic `k`
         harmonics: Vec<[f64; 4]>,
     },
+    /// The user's points, in the order the path visits them (the first is `u = 0`).
+    Waypoints {
+        /// m, rows `[x, y]` where the path passes
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl PathSpec {
@@ -100,6 +126,19 @@ impl PathSpec {
             PathSpec::Ellipse { .. } => Shape::Ellipse,
             PathSpec::Lemniscate { .. } => Shape::Lemniscate,
             PathSpec::Fourier { .. } => Shape::Fourier,
+            PathSpec::Waypoints { .. } => Shape::Waypoints,
+        }
+    }
+
+    /// What the trajectory runs: the harmonics of `P(u) - c`, or a spline's knots; the error
+    /// names the parameter that is out of range.
+    pub fn terms(&self) -> Result<PathTerms, PathParamError> {
+        match self {
+            PathSpec::Waypoints { points } => periodic_spline(points),
+            _ => Ok(PathTerms {
+                terms: self.series()?,
+                knots: None,
+            }),
         }
     }
 
@@ -166,6 +205,85 @@ impl PathSpec {
                     .map(|&[ax, bx, ay, by]| h(ax, bx, ay, by))
                     .collect()
             }
+            PathSpec::Waypoints { .. } => {
+                return Err(bad(
+                    "points",
+                    "a waypoints path is a spline, not a series".into(),
+                ))
+            }
         })
     }
+}
+
+/// The closed cubic spline through `points` (m) with knots at cumulative
+/// chord lengths, `u_k = s_k / L`: the tangents `m_k = dP/du` that make it twice continuously
+/// differentiable all round, from the cyclic system
+/// `h_k m_{k-1} + 2 (h_{k-1} + h_k) m_k + h_{k-1} m_{k+1} = 3 (h_k d_{k-1} + h_{k-1} d_k)`,
+/// `h_k = u_{k+1} - u_k`, `d_k = (p_{k+1} - p_k) / h_k` (de Boor, A Practical Guide to
+/// Splines, ch. IV, the periodic end condition).
+fn periodic_spline(points: &[[f64; 2]]) -> Result<PathTerms, PathParamError> {
+    let bad = |message: String| PathParamError {
+        param: Some("points"),
+        error: InvalidParameter::new(message),
+    };
+    let n = points.len();
+    if !(3..=MAX_WAYPOINTS).contains(&n) {
+        return Err(bad(format!(
+            "points takes 3 to {MAX_WAYPOINTS} rows [x, y] (m), got {n}"
+        )));
+    }
+    if let Some(k) = points
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return Err(bad(format!("point {} is not a finite [x, y] in m", k + 1)));
+    }
+    let p: Vec<Vec2<f64>> = points.iter().map(|&[x, y]| Vec2::new(x, y)).collect();
+    let chord: Vec<f64> = (0..n).map(|k| (p[(k + 1) % n] - p[k]).norm()).collect();
+    if let Some(k) = chord.iter().position(|&c| c <= 1e-9) {
+        return Err(bad(format!(
+            "points {} and {} coincide; a spline's knots need distinct neighbours",
+            k + 1,
+            (k + 1) % n + 1
+        )));
+    }
+    let length: f64 = chord.iter().sum();
+    let h: Vec<f64> = chord.iter().map(|c| c / length).collect();
+    let mut knots = vec![0.0; n];
+    for k in 1..n {
+        knots[k] = knots[k - 1] + h[k - 1];
+    }
+    let d: Vec<Vec2<f64>> = (0..n)
+        .map(|k| (p[(k + 1) % n] - p[k]) * (1.0 / h[k]))
+        .collect();
+    let prev = |k: usize| (k + n - 1) % n;
+    let a = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+        let (hp, hk) = (h[prev(i)], h[i]);
+        if j == i {
+            2.0 * (hp + hk)
+        } else if j == prev(i) {
+            hk
+        } else if j == (i + 1) % n {
+            hp
+        } else {
+            0.0
+        }
+    });
+    let lu = a.lu();
+    let solve = |f: &dyn Fn(&Vec2<f64>) -> f64| {
+        let rhs = nalgebra::DVector::from_fn(n, |i, _| {
+            3.0 * (h[i] * f(&d[prev(i)]) + h[prev(i)] * f(&d[i]))
+        });
+        lu.solve(&rhs).expect("diagonally dominant")
+    };
+    let (mx, my) = (solve(&|v| v.x), solve(&|v| v.y));
+    Ok(PathTerms {
+        terms: (0..n)
+            .map(|k| Harmonic {
+                a: p[k],
+                b: Vec2::new(mx[k], my[k]),
+            })
+            .collect(),
+        knots: Some(knots),
+    })
 }

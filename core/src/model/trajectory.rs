@@ -4,7 +4,7 @@
 //! the check that a robot can follow it.
 
 pub use crate::model::path::{Harmonic, MAX_HARMONICS};
-use crate::model::path::{PathParamError, PathSpec, Shape};
+use crate::model::path::{PathParamError, PathSpec, PathTerms, Shape};
 use crate::model::robot::kinematics::{
     forward_kinematics, inverse_kinematics, inverse_rates, parallel_singular_margin, reach_margins,
 };
@@ -20,10 +20,16 @@ pub struct Trajectory<R = f64> {
     pub shape: Shape,
     /// The path's centre `c` (m).
     pub center: Vec2<R>,
-    /// Harmonics `k = 1 ..= harmonics` of `P(u) - c`; the rest are zero.
+    /// Harmonics `k = 1 ..= harmonics` of `P(u) - c`; the rest are zero. A waypoints path's
+    /// knots instead (point and tangent, [`Harmonic`]).
     pub series: [Harmonic<R>; MAX_HARMONICS],
-    /// How many harmonics are used (in a pack: the most any lane uses).
+    /// How many harmonics (or knots) are used (in a pack: the most any lane uses).
     pub harmonics: usize,
+    /// A waypoints path's knot parameters `u_k` in `[0, 1)`, `u_0 = 0`; the unused ones (and
+    /// a series' all) are 2, past every `u`.
+    pub knots: [R; MAX_HARMONICS],
+    /// 1 where the path is a spline through waypoints, 0 where it is a Fourier series.
+    pub spline: R,
     /// Turns of the path over `t_final` (a whole number; 1 in the paper).
     pub laps: R,
     /// Time to go round `laps` times (s); after it the point holds still at `u = 0`.
@@ -64,6 +70,8 @@ impl Trajectory<f64> {
             center,
             series: all,
             harmonics: series.len(),
+            knots: [UNUSED_KNOT; MAX_HARMONICS],
+            spline: 0.0,
             laps: 1.0,
             t_final,
         }
@@ -77,11 +85,21 @@ impl Trajectory<f64> {
         t_final: f64,
         laps: f64,
     ) -> Result<Self, PathParamError> {
-        let t = Trajectory {
+        let PathTerms { terms, knots } = spec.terms()?;
+        let mut t = Trajectory {
             shape: spec.shape(),
             laps,
-            ..Self::from_series(center, &spec.series()?, t_final)
+            ..Self::from_series(center, &terms, t_final)
         };
+        if let Some(knots) = knots {
+            // The points are where the path passes (MODEL.md 10.1): stored about the centre,
+            // which any value of serves.
+            for h in t.series.iter_mut().take(knots.len()) {
+                h.a -= center;
+            }
+            t.knots[..knots.len()].copy_from_slice(&knots);
+            t.spline = 1.0;
+        }
         t.validate()
             .map_err(|error| PathParamError { param: None, error })?;
         Ok(t)
@@ -174,6 +192,8 @@ impl<R: Real> Trajectory<R> {
             center: Vec2::from_fn(|i| lane(i).center),
             series,
             harmonics: (0..R::LANES).map(|i| lane(i).harmonics).max().unwrap_or(0),
+            knots: std::array::from_fn(|k| R::from_fn(|i| lane(i).knots[k])),
+            spline: R::from_fn(|i| lane(i).spline),
             laps: R::from_fn(|i| lane(i).laps),
             t_final: R::from_fn(|i| lane(i).t_final),
         }
@@ -220,7 +240,72 @@ impl<R: Real> Trajectory<R> {
             d1 += (h.b * c - h.a * s) * kf;
             d2 -= value * (kf * kf);
         }
-        (self.center + p, d1, d2)
+        let spline = self.spline.gt(R::splat(0.5));
+        if !spline.any() {
+            return (self.center + p, d1, d2);
+        }
+        let (sp, s1, s2) = self.spline_at(theta);
+        let pick = |a: Vec2<R>, b: Vec2<R>| {
+            Vec2::new(R::select(spline, a.x, b.x), R::select(spline, a.y, b.y))
+        };
+        (self.center + pick(sp, p), pick(s1, d1), pick(s2, d2))
+    }
+
+    /// A waypoints path's `P - c`, `dP/dtheta`, `d^2P/dtheta^2` at path angle `theta`: the
+    /// cubic Hermite segment of the knots about `u = theta / 2 pi` (mod 1), from the knots'
+    /// points and tangents. Every lane selects its own segment, so a lane's knots past its
+    /// last (at [`UNUSED_KNOT`]) are never taken and its last segment closes on knot 0.
+    #[inline(always)]
+    fn spline_at(&self, theta: R) -> (Vec2<R>, Vec2<R>, Vec2<R>) {
+        let u = theta * (0.5 / PI);
+        let u = u - u.floor();
+        let n = self.harmonics;
+        let pick = |m: R::Mask, a: Vec2<R>, b: Vec2<R>| {
+            Vec2::new(R::select(m, a.x, b.x), R::select(m, a.y, b.y))
+        };
+        let first = &self.series[0];
+        let (mut p0, mut m0, mut u0) = (first.a, first.b, R::zero());
+        let (mut p1, mut m1, mut u1) = (first.a, first.b, R::splat(1.0));
+        for k in 0..n {
+            let take = u.ge(self.knots[k]);
+            // The segment from knot k ends at knot k + 1, or closes on knot 0.
+            let (next_p, next_m, next_u) = if k + 1 < n {
+                let wraps = self.knots[k + 1].gt(R::splat(1.0));
+                let nk = &self.series[k + 1];
+                (
+                    pick(wraps, first.a, nk.a),
+                    pick(wraps, first.b, nk.b),
+                    R::select(wraps, R::splat(1.0), self.knots[k + 1]),
+                )
+            } else {
+                (first.a, first.b, R::splat(1.0))
+            };
+            p0 = pick(take, self.series[k].a, p0);
+            m0 = pick(take, self.series[k].b, m0);
+            u0 = R::select(take, self.knots[k], u0);
+            p1 = pick(take, next_p, p1);
+            m1 = pick(take, next_m, m1);
+            u1 = R::select(take, next_u, u1);
+        }
+        let h = u1 - u0;
+        let t = (u - u0) / h;
+        let (t2, t3) = (t * t, t * t * t);
+        let (hm0, hm1) = (m0 * h, m1 * h);
+        let p = p0 * (t3 * 2.0 - t2 * 3.0 + 1.0)
+            + hm0 * (t3 - t2 * 2.0 + t)
+            + p1 * (t2 * 3.0 - t3 * 2.0)
+            + hm1 * (t3 - t2);
+        let du = p0 * (t2 * 6.0 - t * 6.0)
+            + hm0 * (t2 * 3.0 - t * 4.0 + 1.0)
+            + p1 * (t * 6.0 - t2 * 6.0)
+            + hm1 * (t2 * 3.0 - t * 2.0);
+        let du2 = p0 * (t * 12.0 - 6.0)
+            + hm0 * (t * 6.0 - 4.0)
+            + p1 * (R::splat(6.0) - t * 12.0)
+            + hm1 * (t * 6.0 - 2.0);
+        // dP/dtheta = dP/du / (2 pi), per knot interval of length h.
+        let per_rad = R::splat(0.5 / PI) / h;
+        (p, du * per_rad, du2 * (per_rad * per_rad))
     }
 
     /// `P_des(t)` and its first two derivatives (m, m/s, m/s^2).
@@ -291,6 +376,9 @@ impl Trajectory<f64> {
     }
 }
 
+/// The knot parameter of a slot no knot uses: past every `u` in `[0, 1)`.
+pub const UNUSED_KNOT: f64 = 2.0;
+
 /// `x` to 4 decimals, without trailing zeros (a caption's lengths in m and angles in rad).
 pub(crate) fn short(x: f64) -> String {
     let s = format!("{x:.4}");
@@ -318,8 +406,14 @@ pub fn check_path(robot: &RobotParams, trajectory: &Trajectory) -> Result<(), In
     let reference = parallel_at(robot, &start)
         .filter(|&d| d > 0.0)
         .unwrap_or(1.0);
-    for k in 0..CHECK_POINTS {
-        let u = k as f64 / CHECK_POINTS as f64;
+    // The knots too: the points the path was asked to pass (MODEL.md 10.1).
+    let knots = if trajectory.spline > 0.5 {
+        trajectory.knots[..trajectory.harmonics].to_vec()
+    } else {
+        Vec::new()
+    };
+    let us = (0..CHECK_POINTS).map(|k| k as f64 / CHECK_POINTS as f64);
+    for u in us.chain(knots) {
         let p = trajectory.at(u);
         let at = || format!("at u = {u:.3}, P = ({:.4}, {:.4}) m", p.x, p.y);
         let [left, right] = reach_margins(robot, &p);

@@ -28,7 +28,8 @@ gpu_struct! {
 
 gpu_struct! {
     /// The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
-    /// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`.
+    /// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`, or a
+    /// waypoints spline's knot k (point, tangent dP/du) there and its parameter at knots[k].
     pub struct GpuTrajectory => Trajectory {
         /// m
         pub center_x: f32,
@@ -38,12 +39,14 @@ gpu_struct! {
         pub t_final: f32,
         /// turns over t_final
         pub laps: f32,
-        /// Harmonics used.
+        /// Harmonics (or knots) used.
         pub harmonics: u32,
-        /// Keeps the series at an even word.
-        pub pad: u32,
+        /// 1: a waypoints spline, 0: a Fourier series.
+        pub spline: u32,
         /// m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
         pub series: [f32; 32],
+        /// The spline's knot parameters u_k (1, one turn per unit; unused: 2)
+        pub knots: [f32; 8],
     }
 }
 

@@ -47,8 +47,9 @@ pub(crate) fn net_params(net: &Network) -> GpuNetParams {
             t_final: net.trajectory.t_final as f32,
             laps: net.trajectory.laps as f32,
             harmonics: net.trajectory.harmonics as u32,
-            pad: 0,
+            spline: (net.trajectory.spline > 0.5) as u32,
             series: series(&net.trajectory),
+            knots: net.trajectory.knots.map(|u| u as f32),
         },
         metrics: GpuMetricSettings {
             eps_sync: finite_f32(ms.eps_sync),
