@@ -5,7 +5,7 @@
 use crate::engine::cpu;
 use crate::model::robot::{Dynamics, Pose, RobotParams};
 use crate::model::Network;
-use crate::physics::metrics::{Agreement, Metrics, Status, Threshold, METRIC_COLUMNS};
+use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use std::f64::consts::PI;
 use std::fmt;
@@ -289,8 +289,7 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "status, steps",
-                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5); \
-                 a row diverged on both at the same step is not compared further",
+                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5)",
             ),
             Quantity::new(
                 "run_batch",
@@ -358,11 +357,6 @@ pub fn compare_rows(
             qs[0].same((g.status, g.steps), (c.status, c.steps), || {
                 format!("row {k}")
             });
-        }
-        // A row that diverged on both engines at the same step agrees: its last samples grow
-        // without bound, where f32 and f64 part by more than any drift bound.
-        if c.status == Status::Diverged && (g.status, g.steps) == (c.status, c.steps) {
-            continue;
         }
         let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
         let d = net.stepping.duration;

@@ -133,17 +133,16 @@ impl PathSpec {
     /// What the trajectory runs: the harmonics of `P(u) - c`, or a spline's knots; the error
     /// names the parameter that is out of range.
     pub fn terms(&self) -> Result<PathTerms, PathParamError> {
+        let series = |terms| Ok(PathTerms { terms, knots: None });
         match self {
             PathSpec::Waypoints { points } => periodic_spline(points),
-            _ => Ok(PathTerms {
-                terms: self.series()?,
-                knots: None,
-            }),
+            _ => series(self.series()?),
         }
     }
 
-    /// The harmonics of `P(u) - c`; the error names the parameter that is out of range.
-    pub fn series(&self) -> Result<Vec<Harmonic>, PathParamError> {
+    /// The harmonics of `P(u) - c` of a Fourier shape (a spline has none: `terms` takes it);
+    /// the error names the parameter that is out of range.
+    fn series(&self) -> Result<Vec<Harmonic>, PathParamError> {
         let bad = |param: &'static str, message: String| PathParamError {
             param: Some(param),
             error: InvalidParameter::new(message),
@@ -205,12 +204,7 @@ impl PathSpec {
                     .map(|&[ax, bx, ay, by]| h(ax, bx, ay, by))
                     .collect()
             }
-            PathSpec::Waypoints { .. } => {
-                return Err(bad(
-                    "points",
-                    "a waypoints path is a spline, not a series".into(),
-                ))
-            }
+            PathSpec::Waypoints { .. } => unreachable!("PathSpec::terms solves the spline"),
         })
     }
 }
