@@ -16,9 +16,13 @@ var<private> out_q_ddot: array<vec2<f32>, MAX_ROBOTS>;
 var<private> out_tau: array<vec2<f32>, MAX_ROBOTS>;
 var<private> out_p: array<vec2<f32>, MAX_ROBOTS>;
 var<private> out_p_des: vec2<f32>;
-// The state network_accelerations is evaluated at (the `q`, `q_dot` arguments on the CPU).
+// RhsOut::z_dot: the exact mode's pid integrals' rates (net_integrates).
+var<private> out_z_dot: array<vec2<f32>, MAX_ROBOTS>;
+// The state network_accelerations is evaluated at (the `q`, `q_dot`, `z` arguments on the CPU;
+// eval_z read only where net_integrates).
 var<private> eval_q: array<vec2<f32>, MAX_ROBOTS>;
 var<private> eval_q_dot: array<vec2<f32>, MAX_ROBOTS>;
+var<private> eval_z: array<vec2<f32>, MAX_ROBOTS>;
 
 fn wrap_angle(x: f32) -> f32 {
     let y = x - 2.0 * PI * floor((x + PI) / (2.0 * PI));
@@ -39,6 +43,9 @@ fn wrap2(v: vec2<f32>) -> vec2<f32> {
 // evaluation; a private array gathers in a few instructions (BENCHMARKS.md).
 var<private> gain_kp: array<vec2<f32>, MAX_ROBOTS>;
 var<private> gain_kd: array<vec2<f32>, MAX_ROBOTS>;
+var<private> gain_ki: array<vec2<f32>, MAX_ROBOTS>;
+// Pack::integral_weight: 1 where some robot's Ki is not 0, read where net_integrates.
+var<private> integral_weight: f32;
 var<private> coupling_b: array<f32, MAX_ROBOTS>;
 var<private> coupling_m: array<f32, MAT_CACHE>;
 var<private> coupling_m_inv: array<f32, MAT_CACHE>;
@@ -56,6 +63,16 @@ fn load_network() {
         gain_kd[i] = rb.kd;
         coupling_b[i] = rb.b;
     }
+    integral_weight = 0.0;
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            let ki = robots_in[net.robot_offset + i].ki;
+            gain_ki[i] = ki;
+            if any(ki != vec2<f32>(0.0, 0.0)) {
+                integral_weight = 1.0;
+            }
+        }
+    }
     if mats_cached() {
         let nn = n * n;
         for (var k = 0u; k < nn; k++) {
@@ -63,6 +80,12 @@ fn load_network() {
             coupling_m_inv[k] = coupling_in[net.mat_offset + nn + k];
         }
     }
+}
+
+// Pack::integrates: the integrator carries pid's integral (the exact mode; the plant mode's
+// controller holds it, plant.wgsl).
+fn net_integrates() -> bool {
+    return net_law() == LAW_PID && !net_plant();
 }
 
 fn m_entry(i: u32, j: u32) -> f32 {
@@ -138,8 +161,7 @@ fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: 
             return -pd;
         }
         case LAW_PID: {
-            // A PID row always runs in the plant mode, whose controller holds the integral
-            // (plant.wgsl control): the exact loop never runs one.
+            // The integral's term is the caller's (integral_feedback).
             return -pd;
         }
         case LAW_ADAPTIVE: {
@@ -155,6 +177,12 @@ fn error_acceleration(law: u32, kp: vec2<f32>, kd: vec2<f32>, dy: Dynamics, ei: 
             return vec2<f32>(nan_f32(), nan_f32());
         }
     }
+}
+
+// Ki z (the CPU's `+ 0` that keeps Ki = 0 computed torque's rows bit for bit is not needed
+// here: no GPU row is compared bit for bit with another law's).
+fn integral_feedback(ki: vec2<f32>, zi: vec2<f32>) -> vec2<f32> {
+    return ki * zi;
 }
 
 fn coupled_accelerations(q_des_ddot: vec2<f32>) {
@@ -185,15 +213,22 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
     }
     out_p_des = des.p;
     tracking_errors(des);
+    let integrates = net_integrates();
     for (var i = 0u; i < n; i++) {
         let kp = gain_kp[i];
         let kd = gain_kd[i];
+        // z_dot = e, and e_ddot gains -Ki z (MODEL.md 10.2).
+        var iz = vec2<f32>(0.0, 0.0);
+        if integrates {
+            out_z_dot[i] = e[i];
+            iz = integral_feedback(gain_ki[i], eval_z[i]);
+        }
         let force = disturbance_force(i, t, side);
         let pushed = any(force != vec2<f32>(0.0, 0.0));
         if !want_tau && !pushed && law_cancels_dynamics(net_law()) {
             // Neither its pose nor its dynamics is needed (the CPU's Evaluation::Stage): its
             // singularity is checked at the samples.
-            e_ddot[i] = -pd_feedback(kp, kd, e[i], e_dot[i]);
+            e_ddot[i] = -pd_feedback(kp, kd, e[i], e_dot[i]) - iz;
             tau_ext[i] = vec2<f32>(0.0, 0.0);
             continue;
         }
@@ -201,7 +236,7 @@ fn network_accelerations(t: f32, side: u32, want_tau: bool) -> bool {
         if dy.singular != SING_NONE {
             return false;
         }
-        var edd = error_acceleration(net_law(), kp, kd, dy, e[i], e_dot[i]);
+        var edd = error_acceleration(net_law(), kp, kd, dy, e[i], e_dot[i]) - iz;
         let te = transpose(dy.jp) * force;
         if pushed {
             edd += solve2(dy.d, te);

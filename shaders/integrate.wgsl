@@ -16,21 +16,33 @@ var<private> kq: array<array<vec2<f32>, MAX_ROBOTS>, KEPT_STAGES>;
 var<private> kv: array<array<vec2<f32>, MAX_ROBOTS>, KEPT_STAGES>;
 var<private> q_new: array<vec2<f32>, MAX_ROBOTS>;
 var<private> qd_new: array<vec2<f32>, MAX_ROBOTS>;
+// The exact mode's pid integrals (data.z, data.now.z_dot, StepWork's kz and z_new on the CPU),
+// touched only where net_integrates.
+var<private> cur_z: array<vec2<f32>, MAX_ROBOTS>;
+var<private> cur_z_dot: array<vec2<f32>, MAX_ROBOTS>;
+var<private> kz: array<array<vec2<f32>, MAX_ROBOTS>, KEPT_STAGES>;
+var<private> z_new: array<vec2<f32>, MAX_ROBOTS>;
 
 fn stage_side(c: f32) -> u32 {
     return select(SIDE_RIGHT, SIDE_LEFT, c >= 1.0);
 }
 
-// One step of size h from (t, cur_*): fills q_new, qd_new. False where the CPU returns
-// a singular lane from a stage. A FSAL pair's last stage is left to the caller.
+// One step of size h from (t, cur_*): fills q_new, qd_new (and z_new). False where the CPU
+// returns a singular lane from a stage. A FSAL pair's last stage is left to the caller.
 fn rk_step(method: u32, t: f32, h: f32) -> bool {
     let n = net_robots();
     let stages = STAGES[method];
+    let integrates = net_integrates();
     // A FSAL pair's last stage is the end state's evaluation: it needs no stage of its own.
     let evaluated = stages - TAB_FSAL[method];
     for (var i = 0u; i < n; i++) {
         kq[0][i] = cur_q_dot[i];
         kv[0][i] = cur_q_ddot[i];
+    }
+    if integrates {
+        for (var i = 0u; i < n; i++) {
+            kz[0][i] = cur_z_dot[i];
+        }
     }
     for (var s = 1u; s < evaluated; s++) {
         for (var i = 0u; i < n; i++) {
@@ -46,6 +58,18 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
             eval_q[i] = cur_q[i] + dq * h;
             eval_q_dot[i] = cur_q_dot[i] + dv * h;
         }
+        if integrates {
+            for (var i = 0u; i < n; i++) {
+                var dz = vec2<f32>(0.0, 0.0);
+                for (var j = 0u; j < s; j++) {
+                    let a = TAB_A[(method * PADDED_STAGES + s) * PADDED_STAGES + j];
+                    if a != 0.0 {
+                        dz += kz[j][i] * a;
+                    }
+                }
+                eval_z[i] = cur_z[i] + dz * h;
+            }
+        }
         let c = TAB_C[method * PADDED_STAGES + s];
         if !stage_accelerations(t + h * c, stage_side(c)) {
             return false;
@@ -53,6 +77,11 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
         for (var i = 0u; i < n; i++) {
             kv[s][i] = out_q_ddot[i];
             kq[s][i] = eval_q_dot[i];
+        }
+        if integrates {
+            for (var i = 0u; i < n; i++) {
+                kz[s][i] = out_z_dot[i];
+            }
         }
     }
     for (var i = 0u; i < n; i++) {
@@ -67,6 +96,18 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
         }
         q_new[i] = cur_q[i] + dq * h;
         qd_new[i] = cur_q_dot[i] + dv * h;
+    }
+    if integrates {
+        for (var i = 0u; i < n; i++) {
+            var dz = vec2<f32>(0.0, 0.0);
+            for (var s = 0u; s < evaluated; s++) {
+                let b = TAB_B[method * PADDED_STAGES + s];
+                if b != 0.0 {
+                    dz += kz[s][i] * b;
+                }
+            }
+            z_new[i] = cur_z[i] + dz * h;
+        }
     }
     return true;
 }
@@ -101,7 +142,26 @@ fn error_norm(method: u32, h: f32, rtol: f32, atol: f32) -> f32 {
         let b = ev * h / sv;
         sum += dot(a, a) + dot(b, b);
     }
-    return sqrt(sum / f32(4u * n));
+    if !net_integrates() {
+        return sqrt(sum / f32(4u * n));
+    }
+    // The integrals count where some Ki is not 0 (integrate.rs error_norm).
+    var sum_z = 0.0;
+    for (var i = 0u; i < n; i++) {
+        var ez = vec2<f32>(0.0, 0.0);
+        for (var s = 0u; s < kept; s++) {
+            let e = TAB_E[method * PADDED_STAGES + s];
+            if e != 0.0 {
+                ez += kz[s][i] * e;
+            }
+        }
+        if fsal {
+            ez += out_z_dot[i] * e_last;
+        }
+        let a = ez * h / (vec2<f32>(atol) + rtol * max(abs(cur_z[i]), abs(z_new[i])));
+        sum_z += dot(a, a);
+    }
+    return sqrt((sum + sum_z * integral_weight) / (f32(4u * n) + integral_weight * f32(2u * n)));
 }
 
 // Step-size update for an embedded pair of order `order` (TAB_ORDER) by integrate.rs's

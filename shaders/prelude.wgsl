@@ -139,11 +139,14 @@ struct PlantRobot {
 }
 
 // Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
-// evaluation (the first stage of the next step, data.now.q_ddot on the CPU).
+// evaluation (the first stage of the next step, data.now.q_ddot on the CPU); in the
+// exact mode of `pid` its integral and its rate (data.z, data.now.z_dot).
 struct RobotState {
     q: vec2<f32>, // rad
     q_dot: vec2<f32>, // rad/s
     q_ddot: vec2<f32>, // rad/s^2
+    z: vec2<f32>, // rad s
+    z_dot: vec2<f32>, // rad
 }
 
 // metrics::MetricAccumulator. Options become flags: `samples` counts window samples

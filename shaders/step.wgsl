@@ -21,7 +21,47 @@ fn finite_new(n: u32) -> bool {
     for (var i = 0u; i < n; i++) {
         ok = ok && is_finite_vec2(q_new[i]) && is_finite_vec2(qd_new[i]);
     }
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            ok = ok && is_finite_vec2(z_new[i]);
+        }
+    }
     return ok;
+}
+
+// eval_z = cur_z (or z_new), where the network integrates (the CPU's `z` arguments).
+fn integrals_from_cur(n: u32) {
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            eval_z[i] = cur_z[i];
+        }
+    }
+}
+
+fn integrals_from_new(n: u32) {
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            eval_z[i] = z_new[i];
+        }
+    }
+}
+
+// The accepted step's integrals, cur_z = z_new.
+fn accept_integrals(n: u32) {
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            cur_z[i] = z_new[i];
+        }
+    }
+}
+
+// cur_z_dot = out_z_dot: the evaluation just made is the new state's.
+fn keep_integral_rates(n: u32) {
+    if net_integrates() {
+        for (var i = 0u; i < n; i++) {
+            cur_z_dot[i] = out_z_dot[i];
+        }
+    }
 }
 
 // `!(|x| <= limit)` on the CPU: true for NaN too.
@@ -53,6 +93,7 @@ fn evaluate_now(t: f32) -> u32 {
         eval_q[i] = cur_q[i];
         eval_q_dot[i] = cur_q_dot[i];
     }
+    integrals_from_cur(n);
     if !network_accelerations(t, SIDE_RIGHT, true) {
         return STATUS_SINGULAR;
     }
@@ -62,6 +103,7 @@ fn evaluate_now(t: f32) -> u32 {
     for (var i = 0u; i < n; i++) {
         cur_q_ddot[i] = out_q_ddot[i];
     }
+    keep_integral_rates(n);
     return STATUS_RUNNING;
 }
 
@@ -121,6 +163,8 @@ fn begin(status: u32) -> u32 {
             cur_q[i] = st.q;
             cur_q_dot[i] = st.q_dot;
             cur_q_ddot[i] = st.q_ddot;
+            cur_z[i] = st.z;
+            cur_z_dot[i] = st.z_dot;
         }
         if net_plant() {
             plant_resume();
@@ -131,6 +175,7 @@ fn begin(status: u32) -> u32 {
         let rb = robots_in[net.robot_offset + i];
         cur_q[i] = rb.q0;
         cur_q_dot[i] = rb.qd0;
+        cur_z[i] = vec2<f32>(0.0, 0.0);
     }
     var st: u32;
     if net_plant() {
@@ -163,7 +208,7 @@ fn keep_state(status: u32) {
         return;
     }
     for (var i = 0u; i < net_robots(); i++) {
-        state_io[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i]);
+        state_io[net.robot_offset + i] = RobotState(cur_q[i], cur_q_dot[i], cur_q_ddot[i], cur_z[i], cur_z_dot[i]);
     }
     if net_plant() {
         plant_keep();
@@ -214,6 +259,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];
         }
+        accept_integrals(n);
         if net_plant() {
             status = plant_end_step(k, t_new);
         } else {
@@ -335,6 +381,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             eval_q[i] = q_new[i];
             eval_q_dot[i] = qd_new[i];
         }
+        integrals_from_new(n);
         let side = select(SIDE_RIGHT, SIDE_LEFT, on_edge);
         var evaluated: bool;
         if net_plant() {
@@ -367,6 +414,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];
         }
+        accept_integrals(n);
         t = t_new;
         if on_instant {
             status = plant_instant(m_next, t);
@@ -390,6 +438,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             for (var i = 0u; i < n; i++) {
                 cur_q_ddot[i] = out_q_ddot[i];
             }
+            keep_integral_rates(n);
         }
         steps += 1u;
         sample_step(t, h_try);

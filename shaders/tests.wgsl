@@ -70,11 +70,12 @@ fn test_network_accelerations(@builtin(global_invocation_id) gid: vec3<u32>) {
         let s = load_joint_state_in(robots + JOINT_STATE_IN_FLOATS * (net.robot_offset + r));
         eval_q[r] = s.q;
         eval_q_dot[r] = s.q_dot;
+        eval_z[r] = s.z;
     }
     let ok = network_accelerations(c.t, u32(c.side), true);
     for (var r = 0u; r < n; r++) {
         let o = ACCEL_ROBOT_FLOATS * (net.robot_offset + r);
-        store_accel_robot(o, AccelRobot(out_q_ddot[r], out_tau[r], out_p[r]));
+        store_accel_robot(o, AccelRobot(out_q_ddot[r], out_tau[r], out_p[r], out_z_dot[r]));
     }
     let o = ACCEL_ROBOT_FLOATS * dispatch_in.total_robots + ACCEL_NET_FLOATS * i;
     store_accel_net(o, AccelNet(out_p_des, select(0.0, 1.0, ok)));
@@ -98,11 +99,13 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         cur_q[r] = s.q;
         cur_q_dot[r] = s.q_dot;
         cur_q_ddot[r] = s.q_ddot;
+        cur_z[r] = s.z;
+        cur_z_dot[r] = s.z_dot;
     }
     let method = net_method();
     let ok = rk_step(method, t, h);
     for (var r = 0u; r < n; r++) {
-        store_step_robot(STEP_ROBOT_FLOATS * (net.robot_offset + r), StepRobot(q_new[r], qd_new[r]));
+        store_step_robot(STEP_ROBOT_FLOATS * (net.robot_offset + r), StepRobot(q_new[r], qd_new[r], z_new[r]));
     }
     // An adaptive method: the error norm, after the end state's evaluation (-1 where that is
     // singular).
@@ -111,6 +114,7 @@ fn test_rk_step(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var r = 0u; r < n; r++) {
             eval_q[r] = q_new[r];
             eval_q_dot[r] = qd_new[r];
+            eval_z[r] = z_new[r];
         }
         err = -1.0;
         if network_accelerations(t + h, SIDE_RIGHT, true) {

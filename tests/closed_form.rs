@@ -242,7 +242,7 @@ fn every_error_estimate_has_its_tableau_order() {
             .iter()
             .map(|&h| {
                 reference
-                    .step(0.0, h, &q, &qd, &qdd0)
+                    .step(0.0, h, &q, &qd, &qdd0, &[])
                     .expect("a regular step");
                 reference
                     .error_norm(0.0, h, &q, &qd)

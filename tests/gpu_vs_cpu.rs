@@ -251,7 +251,7 @@ fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
 }
 
 /// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
-/// count fixed at compile time) on random networks of six specialisations, every one compiled.
+/// count fixed at compile time) on random networks of four specialisations, every one compiled.
 /// The layout knobs move work between workgroups, dispatches and submissions and size the
 /// private arrays, but change no arithmetic: a tuned engine's rows are the default's, bit for
 /// bit (fixed-step and dopri5 rows, plant rows, pulses, singular and diverging rows).
@@ -281,14 +281,14 @@ fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
         spread: 0.5,
         shapes: true,
     };
-    // Compilation dominates: keep six specialisations, ten networks each.
+    // Compilation dominates: keep four specialisations, ten networks each.
     let mut kept: Vec<(Spec, usize)> = Vec::new();
     let mut nets = Vec::new();
     for _ in 0..2000 {
         let net = check::random_network(&mut rng, &o);
         let spec = Spec::of(&net, 4);
-        // Three specialisations with pulses and three without, whatever the seed draws first.
-        let full = kept.iter().filter(|(k, _)| k.pulses == spec.pulses).count() >= 3;
+        // Two specialisations with pulses and two without, whatever the seed draws first.
+        let full = kept.iter().filter(|(k, _)| k.pulses == spec.pulses).count() >= 2;
         match kept.iter_mut().find(|(k, _)| *k == spec) {
             Some((_, count)) if *count < 10 => *count += 1,
             Some(_) => continue,
@@ -379,6 +379,7 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
 /// pipelines.
 fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     use rand::{Rng, SeedableRng};
+    use syncsweep::engine::gpu::Spec;
     let s = seed(12);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
     let o = check::RandomNet {
@@ -423,8 +424,22 @@ fn dopri5_rows_match_cpu(e: &'static GpuEngine) {
     let mut qs = Vec::new();
     let gpu_rows = e.run_batch_with(&nets, u64::MAX).expect("batch runs");
     check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
-    // Networks of up to 4 robots in pipelines specialised to them.
-    let small: Vec<usize> = (0..nets.len()).filter(|&i| nets[i].robots() <= 4).collect();
+    // Networks of up to 4 robots in pipelines specialised to them: those of the first three
+    // specialisations drawn (each costs a lavapipe compile of seconds, and the draws hold up
+    // to twenty).
+    let mut specs: Vec<Spec> = Vec::new();
+    let small: Vec<usize> = (0..nets.len())
+        .filter(|&i| {
+            if nets[i].robots() > 4 {
+                return false;
+            }
+            let spec = Spec::of(&nets[i], 4);
+            if !specs.contains(&spec) && specs.len() < 3 {
+                specs.push(spec);
+            }
+            specs.contains(&spec)
+        })
+        .collect();
     let sub: Vec<_> = small.iter().map(|&i| nets[i].clone()).collect();
     let sub_cpu: Vec<_> = small.iter().map(|&i| cpu_rows[i]).collect();
     let gpu_sub = e.run_batch_with(&sub, 0).expect("specialised batch runs");

@@ -269,3 +269,54 @@ fn waypoints_that_cannot_make_a_spline_are_refused_naming_the_key() {
     let err = build_error("[trajectory]\nshape = \"waypoints\"\n");
     assert!(err.contains("needs trajectory.points"), "{err}");
 }
+
+/// `shape = "waypoints"` against SciPy's `CubicSpline(bc_type="periodic")` on chord-length
+/// knots (tests/fixtures/spline_periodic.py made the fixture): 3, 5 and 8 points, the point
+/// and, through the quintic timing, its velocity and acceleration along one lap.
+#[test]
+fn waypoints_equal_scipys_periodic_cubic_spline() {
+    let path_csv = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/spline_periodic.csv");
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(path_csv)
+        .expect("the fixture");
+    // Per set: (ours, SciPy's) of P, P_dot, P_ddot at each t.
+    type Pair = ([V2; 3], [V2; 3]);
+    let mut sets: std::collections::BTreeMap<String, Vec<Pair>> = Default::default();
+    for rec in reader.records() {
+        let rec = rec.unwrap();
+        let num = |k: usize| rec[k].parse::<f64>().unwrap();
+        let tr = path(&format!("shape = \"waypoints\"\npoints = {}", &rec[1]));
+        let (t, tf) = (num(2), tr.t_final);
+        let tt = (t / tf).clamp(0.0, 1.0);
+        let u_dot = 30.0 * tt * tt * (1.0 - tt) * (1.0 - tt) / tf;
+        let u_ddot = 60.0 * tt * (1.0 - tt) * (1.0 - 2.0 * tt) / (tf * tf);
+        let (d1, d2) = (V2::new(num(6), num(7)), V2::new(num(8), num(9)));
+        let want = [
+            V2::new(num(4), num(5)),
+            d1 * u_dot,
+            d2 * u_dot * u_dot + d1 * u_ddot,
+        ];
+        let (p, pd, pdd) = tr.point(t);
+        let got = [V2::from(p), V2::from(pd), V2::from(pdd)];
+        sets.entry(rec[0].to_string()).or_default().push((got, want));
+    }
+    assert_eq!(sets.len(), 3, "{:?}", sets.keys());
+    for (name, rows) in &sets {
+        for k in 0..3 {
+            let peak = rows.iter().map(|(_, w)| w[k].norm()).fold(0.0, f64::max);
+            let worst = rows
+                .iter()
+                .map(|(g, w)| (g[k] - w[k]).norm())
+                .fold(0.0, f64::max);
+            eprintln!("{name}: derivative {k}: worst {worst:e} of a peak {peak:e}");
+            // Two solves of the same periodic system (ours for tangents, SciPy's for its
+            // coefficients) agree to rounding; the timing polynomial's own rounding near the
+            // end of the lap (30 T^2 - 60 T^3 + 30 T^4 cancels) is of the peak's order.
+            assert!(
+                worst < 1e-13 * peak,
+                "{name}: derivative {k} differs from SciPy's by {worst:e} (peak {peak:e})"
+            );
+        }
+    }
+}

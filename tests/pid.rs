@@ -1,12 +1,14 @@
-//! Integral action (MODEL.md 10.2, `law = "pid"`), held by the plant mode's sampled controller,
-//! tested from physics: it removes the offset a payload leaves computed torque, settles where
-//! the motors hold the plant's own gravity (the closed form of the integral), gives computed
-//! torque's rows at `ki = 0`, and under a torque limit overshoots no more than computed torque.
+//! Integral action (MODEL.md 10.2, `law = "pid"`), held by the plant mode's sampled controller
+//! and in the exact mode a state of the integrator, tested from physics: it removes the offset
+//! a payload (or a lasting push) leaves computed torque, settles where the motors hold the
+//! plant's own gravity (the closed form of the integral), gives computed torque's rows at
+//! `ki = 0` in both modes, and under a torque limit overshoots no more than computed torque.
 
 mod common;
 use common::*;
 use syncsweep::engine::cpu::simulate;
 use syncsweep::model::robot::RobotParams;
+use syncsweep::physics::metrics::Status;
 
 /// The payload case at Ki = 300 (1/s^3).
 fn payload_case(law: &str, coupling: f64) -> String {
@@ -108,13 +110,75 @@ fn under_a_torque_limit_pid_strays_no_further_than_computed_torque() {
     }
 }
 
+/// The exact mode's paper network (coupled ring, Table II start) under `law` with `ki`
+/// (1/s^3), `method`, 12 s (the circle ends at 4 s), the first robot pushed by `(2, -1)` N from 0.5 s
+/// to the end: a constant force the model does not know, which computed torque answers with a
+/// standing offset `e = D^-1 J_P^T F / Kp`.
+fn pushed_exact(law: &str, ki: f64, method: &str, coupling: f64) -> String {
+    format!(
+        "[network]\nrobots = 4\ntopology = \"ring\"\ncoupling = {coupling}\n\
+         [control]\nlaw = \"{law}\"\nki = {ki}\n\
+         [integrator]\nmethod = \"{method}\"\ndt = 0.005\nduration = 12.0\n\
+         [plant]\nmode = \"exact\"\n\
+         [[disturbance]]\nrobot = 1\nfx = 2.0\nfy = -1.0\nt0 = 0.5\nduration = 20.0\n"
+    )
+}
+
+/// In the exact mode the integral is a state of the integrator (MODEL.md 10.2): at `ki = 0` it
+/// is integrated but read by nothing, and every method's rows (dopri5's, whose error norm then
+/// leaves it out) are computed torque's bit for bit, pushed and coupled.
 #[test]
-fn pid_refuses_the_exact_mode_naming_why() {
-    let text = payload_case("pid", 1.0).replace("payload = 0.2", "mode = \"exact\"");
-    let err = build_error(&text);
-    assert!(
-        err.contains("plant.mode")
-            && err.contains("its integral is held by the sampled controller"),
-        "{err}"
-    );
+fn pid_at_ki_zero_gives_computed_torques_rows_in_the_exact_mode() {
+    for method in ["euler", "ode3", "rk4", "dopri5"] {
+        for c in [0.0, 1.0] {
+            let text = |law: &str| {
+                pushed_exact(law, 0.0, method, c).replace("duration = 12.0", "duration = 3.0")
+            };
+            let ct = simulate(&net(&text("computed_torque"), 0));
+            let pid = simulate(&net(&text("pid"), 0));
+            assert_eq!(ct.status, Status::Ok, "{method}, c = {c}");
+            assert_eq!(metric_values(&ct), metric_values(&pid), "{method}, c = {c}");
+            assert_eq!(ct.steps, pid.steps, "{method}, c = {c}");
+        }
+    }
+}
+
+/// A push that lasts: computed torque keeps the pushed robot off the held point (and, coupled,
+/// the others with it), PID removes the offset (below 1 % of computed torque's) on every
+/// method, and at rest its motors give `G(q_des) - J_P^T F` (the integral's closed form
+/// `Ki z = D^-1 J_P^T F` of MODEL.md 10.2 with `e = e_dot = 0`), with `G` and `J_P` here
+/// from finite differences of this file's own kinematics.
+#[test]
+fn in_the_exact_mode_integral_action_removes_a_lasting_pushs_offset() {
+    for method in ["rk4", "dopri5"] {
+        for c in [0.0, 1.0] {
+            let ct = simulate(&net(&pushed_exact("computed_torque", 0.0, method, c), 0));
+            let text = pushed_exact("pid", 300.0, method, c);
+            let (pid, recs) = record(&net(&text, 0));
+            let (e_ct, e_pid) = (ct.track_err_final.unwrap(), pid.track_err_final.unwrap());
+            assert!(e_ct > 1e-3, "{method}, c = {c}: computed torque's offset {e_ct} m");
+            assert!(
+                e_pid < 0.01 * e_ct,
+                "{method}, c = {c}: PID's final error {e_pid} m against computed torque's {e_ct} m"
+            );
+            let last = recs.last().unwrap();
+            let r = table1();
+            let q = last.q[0];
+            let h = 1e-6;
+            let p = |q: V2| my_fk(&r, &q).unwrap().p;
+            let col = |k: usize| {
+                let mut dq = V2::zeros();
+                dq[k] = h;
+                (p(q + dq) - p(q - dq)) / (2.0 * h)
+            };
+            let f = V2::new(2.0, -1.0);
+            let jt_f = V2::new(col(0).dot(&f), col(1).dot(&f));
+            let held = gravity_fd(&r, &q) - jt_f;
+            let tau = last.tau[0];
+            assert!(
+                (tau - held).norm() < 1e-5 * held.norm(),
+                "{method}, c = {c}: held torque {tau:?}, G - J_P^T F = {held:?}"
+            );
+        }
+    }
 }

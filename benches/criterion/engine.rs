@@ -52,7 +52,7 @@ fn one_step(c: &mut Criterion) {
         g.bench_function(format!("{}_step_4_robots", method.name()), |b| {
             b.iter(|| {
                 reference
-                    .step(1.0, 0.01, black_box(&net.q0), &net.qd0, &qdd0)
+                    .step(1.0, 0.01, black_box(&net.q0), &net.qd0, &qdd0, &[])
                     .map(|(q, _)| q[0])
             })
         });

@@ -2,7 +2,8 @@
 
 use super::cases::Cases;
 use super::fixtures::{
-    adaptive_method, random_case, random_path, random_q, random_robot, random_state, single,
+    adaptive_method, random_case, random_integrals, random_path, random_q, random_robot,
+    random_state, single,
 };
 use super::harness::{
     as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PoseOut, StepNet,
@@ -145,6 +146,7 @@ pub fn check_reduced_dynamics(
         let input = GpuJointStateIn {
             q: f32v(&q),
             q_dot: f32v(&qd),
+            z: [0.0; 2],
         };
         let dy = Dynamics::checked(&rb32, &q, &qd, 1e-6).expect("kappa <= 10");
         let cpu = (dy, kappa(&rb32, &q).unwrap(), qd.amax(), rb32);
@@ -331,6 +333,7 @@ pub fn check_network_accelerations(
         let net = random_case(rng);
         let n = net.robots();
         let (q, qd) = random_state(rng, &net);
+        let z = random_integrals(rng, &net);
         // Stage times on pulse edges half the time.
         let t = if rng.random_bool(0.5) && !net.disturbances.is_empty() {
             let d = net.disturbances[0];
@@ -351,16 +354,19 @@ pub fn check_network_accelerations(
             .map(|i| GpuJointStateIn {
                 q: f32v(&q[i]),
                 q_dot: f32v(&qd[i]),
+                z: f32v(&z[i]),
             })
             .collect();
         let mut reference = Reference::new(&net);
+        reference.set_integrals(&z);
         let out = reference
             .evaluate(t, side, &q, &qd, Evaluation::Sample)
             .cloned();
+        let z_dot = reference.integral_rates().to_vec();
         let ok = out.is_some();
         let out = out.unwrap_or_else(|| crate::physics::control::RhsOut::new(n));
         let (s, kap) = accel_scale(&net, &q, &qd, t);
-        let cpu = (net.clone(), out, ok, s, kap, qd);
+        let cpu = (net.clone(), out, ok, s, kap, qd, z_dot);
         cs.push_network(&net, head, &states, cpu);
     })
     .run_per_network::<AccelRobot, AccelNet>(e, "test_network_accelerations")?;
@@ -376,7 +382,12 @@ pub fn check_network_accelerations(
     );
     let mut qp = Quantity::new("network_accelerations", "P (m)", "64 unit kappa of 0.5 m");
     let mut ok = Quantity::new("network_accelerations", "status", "exact");
-    for (k, ((net, o, good, s, kap, qd), g, robots)) in out.iter().enumerate() {
+    let mut qz = Quantity::new(
+        "network_accelerations",
+        "pid z_dot = e (rad)",
+        "64 unit of 4 pi (the angles it differences)",
+    );
+    for (k, ((net, o, good, s, kap, qd, z_dot), g, robots)) in out.iter().enumerate() {
         ok.same(g.ok, *good, || format!("case {k}"));
         if !good {
             continue;
@@ -398,6 +409,11 @@ pub fn check_network_accelerations(
                 qp.cmp(r.p[c], o.p[i][c], 0.5, 64.0 * unit * kap, || {
                     format!("case {k} robot {i} p{c}")
                 });
+                if let Some(zd) = z_dot.get(i) {
+                    qz.cmp(r.z_dot[c], zd[c], 4.0 * PI, 64.0 * unit, || {
+                        format!("case {k} robot {i} e{c}")
+                    });
+                }
             }
         }
         for (c, &gc) in g.p_des.iter().enumerate() {
@@ -406,7 +422,7 @@ pub fn check_network_accelerations(
             });
         }
     }
-    Ok(vec![qa, qt, qp, ok])
+    Ok(vec![qa, qt, qp, qz, ok])
 }
 
 /// rk_step: one step of every method from random states, and for the adaptive ones the error
@@ -428,19 +444,42 @@ pub fn check_rk_step(
         }
         let n = net.robots();
         let (q, qd) = random_state(rng, &net);
+        let z = random_integrals(rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
         let mut reference = Reference::new(&net);
+        reference.set_integrals(&z);
         let Some(out) = reference.evaluate(t, Side::Right, &q, &qd, Evaluation::Sample) else {
             return;
         };
         let qdd0: Vec<_> = out.q_ddot.iter().map(|x| r32(*x)).collect();
-        let (ok, q_new, qd_new) = match reference.step(t, h, &q, &qd, &qdd0) {
+        let zd0: Vec<_> = reference.integral_rates().iter().map(|x| r32(*x)).collect();
+        let (ok, q_new, qd_new) = match reference.step(t, h, &q, &qd, &qdd0, &zd0) {
             Some((q_new, qd_new)) => (true, q_new.to_vec(), qd_new.to_vec()),
             None => (false, vec![Vec2::zeros(); n], vec![Vec2::zeros(); n]),
         };
+        let z_new = reference.stepped_integrals().to_vec();
         let err =
             (ok && net.stepping.method.is_adaptive()).then(|| reference.error_norm(t, h, &q, &qd));
+        // Wrapped errors switch by 2 pi at +-pi: a stage within f32 reach of the switch lands
+        // on either side in either engine, and there the step is not a function of its inputs
+        // (README, Engines). Such a case (one whose step moves by more than 1e-3 when the
+        // angles move by 1e-6 rad, a few f32 ulps) is not compared.
+        if ok && net.wrap_errors {
+            let jumps = [1e-6, -1e-6].into_iter().any(|eps| {
+                let qp: Vec<_> = q.iter().map(|x| *x + Vec2::new(eps, eps)).collect();
+                reference
+                    .step(t, h, &qp, &qd, &qdd0, &zd0)
+                    .is_some_and(|(_, v)| {
+                        v.iter()
+                            .zip(&qd_new)
+                            .any(|(a, b)| (a - b).amax() > 1e-3 * (1.0 + b.amax()))
+                    })
+            });
+            if jumps {
+                return;
+            }
+        }
         let (s, kap) = accel_scale(&net, &q, &qd, t);
         let head = GpuStepIn {
             t: t as f32,
@@ -451,9 +490,12 @@ pub fn check_rk_step(
                 q: f32v(&q[i]),
                 q_dot: f32v(&qd[i]),
                 q_ddot: f32v(&qdd0[i]),
+                z: f32v(&z[i]),
+                z_dot: f32v(zd0.get(i).unwrap_or(&Vec2::zeros())),
             })
             .collect();
-        let cpu = (n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping);
+        let zs = (z, zd0, z_new);
+        let cpu = (n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping, zs);
         cs.push_network(&net, head, &states, cpu);
     })
     .run_per_network::<StepRobot, StepNet>(e, "test_rk_step")?;
@@ -464,12 +506,17 @@ pub fn check_rk_step(
     );
     let mut qv = Quantity::new("rk_step", "q_dot_new", "64 unit kappa of |q_dot| + h S_acc");
     let mut ok = Quantity::new("rk_step", "status", "exact");
+    let mut qz = Quantity::new(
+        "rk_step",
+        "pid z_new (rad s)",
+        "64 unit kappa of |z| + h 4 pi",
+    );
     let mut qe = Quantity::new(
         "rk_step",
         "error norm",
         "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
     );
-    for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, st), net_out, robots)) in
+    for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, st, (z, zd0, zn)), net_out, robots)) in
         out.iter().enumerate()
     {
         ok.same(net_out.ok, *good, || format!("case {k}"));
@@ -498,7 +545,17 @@ pub fn check_rk_step(
                             sum += aq * aq + av * av;
                         }
                     }
-                    let scale = (sum / (4 * n) as f64).sqrt();
+                    // The integrals' terms, each rate `e` erring like the angles it differences.
+                    let mut count = (4 * n) as f64;
+                    for (i, zi) in z.iter().enumerate().take(zn.len()) {
+                        for c in 0..2 {
+                            let sz = st.atol + st.rtol * zi[c].abs().max(zn[i][c].abs());
+                            let az = e_sum * (zd0[i].amax() + 4.0 * PI) * h / sz;
+                            sum += az * az;
+                            count += 1.0;
+                        }
+                    }
+                    let scale = (sum / count).sqrt();
                     qe.cmp(g, *c, scale, 64.0 * unit * kap, || {
                         format!("case {k} err (rtol {:e})", st.rtol)
                     });
@@ -517,8 +574,14 @@ pub fn check_rk_step(
                 qv.cmp(r.q_dot_new[c], vn[i][c], sv, tol, || {
                     format!("case {k} robot {i} qd{c}")
                 });
+                if let Some(zc) = zn.get(i) {
+                    let sz = z[i].amax() + h * 4.0 * PI;
+                    qz.cmp(r.z_new[c], zc[c], sz, tol, || {
+                        format!("case {k} robot {i} z{c}")
+                    });
+                }
             }
         }
     }
-    Ok(vec![qq, qv, ok, qe])
+    Ok(vec![qq, qv, qz, ok, qe])
 }

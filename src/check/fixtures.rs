@@ -382,6 +382,25 @@ pub(super) fn random_state(
 // ---------------------------------------------------------------------------------------------
 // Whole runs.
 
+/// Random `pid` integrals for the exact mode's networks that carry them (rad s, f32-exact),
+/// zeros for the others: of the size a run's integrals reach (`|e|` of a tenth of a radian
+/// over a second).
+pub(super) fn random_integrals(rng: &mut ChaCha8Rng, net: &Network) -> Vec<Vec2<f64>> {
+    let integrates = net.law == crate::model::Law::Pid && net.plant.is_none();
+    (0..net.robots())
+        .map(|_| {
+            if integrates {
+                r32(Vec2::new(
+                    rng.random_range(-0.1..0.1),
+                    rng.random_range(-0.1..0.1),
+                ))
+            } else {
+                Vec2::zeros()
+            }
+        })
+        .collect()
+}
+
 /// Rows of [`check_batch`] before the random networks.
 pub(crate) const PAPER_ROWS: usize = 7;
 
@@ -413,11 +432,12 @@ pub(super) fn adaptive_method(k: usize) -> Method {
 /// has its weight here, so that `syncsweep check` and the GPU tests cover a new one.
 fn law_weight(law: Law) -> f64 {
     match law {
-        Law::ComputedTorque => 0.7,
+        Law::ComputedTorque => 0.55,
         Law::PdPlus => 0.3,
-        // Their integral and estimate are the sampled controller's: [`with_random_plant`]
-        // draws them.
-        Law::Pid | Law::Adaptive => 0.0,
+        // The exact mode's integral, a state of the integrator (MODEL.md 10.2).
+        Law::Pid => 0.15,
+        // Its estimate is the sampled controller's: [`with_random_plant`] draws it.
+        Law::Adaptive => 0.0,
     }
 }
 

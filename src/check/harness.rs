@@ -262,6 +262,7 @@ pub(super) struct AccelRobot {
     pub q_ddot: [f64; 2],
     pub tau: [f64; 2],
     pub p: [f64; 2],
+    pub z_dot: [f64; 2],
 }
 
 impl Record for AccelRobot {
@@ -271,6 +272,7 @@ impl Record for AccelRobot {
             q_ddot: pair(r.q_ddot),
             tau: pair(r.tau),
             p: pair(r.p),
+            z_dot: pair(r.z_dot),
         }
     }
 }
@@ -295,6 +297,7 @@ impl Record for AccelNet {
 pub(super) struct StepRobot {
     pub q_new: [f64; 2],
     pub q_dot_new: [f64; 2],
+    pub z_new: [f64; 2],
 }
 
 impl Record for StepRobot {
@@ -303,6 +306,7 @@ impl Record for StepRobot {
         StepRobot {
             q_new: pair(r.q_new),
             q_dot_new: pair(r.q_dot_new),
+            z_new: pair(r.z_new),
         }
     }
 }

@@ -487,13 +487,10 @@ fn plant(
         return Err(e(
             Key::PLANT_MODE,
             format!(
-                "\"exact\" cannot run control.law = \"{}\": {} is held by the sampled \
-                 controller of the plant mode (MODEL.md 10.2, 10.3); use \"auto\" or \"plant\"",
+                "\"exact\" cannot run control.law = \"{}\": its payload estimate is held by \
+                 the sampled controller of the plant mode (MODEL.md 10.3); use \"auto\" or \
+                 \"plant\"",
                 law.name(),
-                match law {
-                    Law::Adaptive => "its payload estimate",
-                    _ => "its integral",
-                }
             ),
         ));
     }

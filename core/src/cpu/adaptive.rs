@@ -53,7 +53,9 @@ impl<R: Real> Stages<R> for ComputedStages<'_, R> {
         side: Side,
         q: &[Vec2<R>],
         q_dot: &[Vec2<R>],
+        z: &[Vec2<R>],
         q_ddot: &mut [Vec2<R>],
+        z_dot: &mut [Vec2<R>],
     ) -> R::Mask {
         let p = self.pack;
         if let Some((plant, tau)) = self.plant {
@@ -65,11 +67,10 @@ impl<R: Real> Stages<R> for ComputedStages<'_, R> {
             t,
             side,
             (&des, out_of_reach),
-            q,
-            q_dot,
+            (q, q_dot, z),
             self.work,
             self.out,
-            q_ddot,
+            (q_ddot, z_dot),
         )
     }
 }
@@ -86,9 +87,14 @@ enum At {
 #[inline(always)]
 fn evaluate<R: Real>(pack: &Pack<R>, data: &mut PackData<R>, t: R, side: Side, at: At) -> R::Mask {
     let (des, out_of_reach) = pack.trajectory.desired(&pack.robot, t);
-    let (q, q_dot) = match at {
-        At::Trial => (&data.step.q_new[..], &data.step.qd_new[..]),
-        At::Now => (&data.q[..], &data.q_dot[..]),
+    let nz = data.z.len();
+    let (q, q_dot, z) = match at {
+        At::Trial => (
+            &data.step.q_new[..],
+            &data.step.qd_new[..],
+            &data.step.z_new[..nz],
+        ),
+        At::Now => (&data.q[..], &data.q_dot[..], &data.z[..]),
     };
     let singular = match (&pack.plant, &data.plant) {
         (Some(plant), Some(pd)) => plant::evaluate_into(
@@ -108,6 +114,7 @@ fn evaluate<R: Real>(pack: &Pack<R>, data: &mut PackData<R>, t: R, side: Side, a
             &des,
             q,
             q_dot,
+            z,
             &mut data.work,
             &mut data.stage_out,
             Evaluation::Sample,
@@ -192,12 +199,14 @@ pub(super) fn run<R: Real, O: Observer<R>>(
                 (p, &pd.tau[..])
             }),
         };
+        let nz = data.z.len();
         let singular = rk_step(
             tab,
             t,
             h_try,
             &data.q,
             &data.q_dot,
+            (&data.z, &data.now.z_dot[..nz]),
             &data.now.q_ddot,
             &mut data.step,
             &mut stages,
@@ -217,6 +226,11 @@ pub(super) fn run<R: Real, O: Observer<R>>(
             &data.q,
             &data.q_dot,
             &data.end_out.q_ddot,
+            (
+                &data.z,
+                &data.end_out.z_dot[..nz],
+                pack.integral_weight,
+            ),
             &data.step,
             pack.rtol,
             pack.atol,
@@ -244,6 +258,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         let accept = !reject & moving;
         let bad = not_finite(&data.step.q_new)
             | not_finite(&data.step.qd_new)
+            | not_finite(&data.step.z_new[..nz])
             | too_fast(&data.step.qd_new, pack.metrics.speed_limit);
         data.stop(accept & bad, Status::Diverged);
         let accept = accept & data.running;
@@ -258,6 +273,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
 
         merge(&mut data.q, &data.step.q_new, accept);
         merge(&mut data.q_dot, &data.step.qd_new, accept);
+        merge(&mut data.z, &data.step.z_new[..nz], accept);
         data.t = R::select(accept, t_end, data.t);
         // The end evaluation is the new state's, except on a breakpoint:
         // on a pulse edge it saw the pulse from the left, and there the state is evaluated
@@ -328,6 +344,7 @@ fn merge<R: Real>(dst: &mut [Vec2<R>], src: &[Vec2<R>], lanes: R::Mask) {
 #[inline(always)]
 fn merge_rhs<R: Real>(dst: &mut RhsOut<R>, src: &RhsOut<R>, lanes: R::Mask) {
     merge(&mut dst.q_ddot, &src.q_ddot, lanes);
+    merge(&mut dst.z_dot, &src.z_dot, lanes);
     merge(&mut dst.tau, &src.tau, lanes);
     merge(&mut dst.p, &src.p, lanes);
     dst.p_des = Vec2::select(lanes, src.p_des, dst.p_des);

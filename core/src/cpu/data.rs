@@ -17,6 +17,8 @@ pub struct PackData<R: Real> {
     pub q: Vec<Vec2<R>>,
     /// Joint velocities per robot (rad/s).
     pub q_dot: Vec<Vec2<R>>,
+    /// The exact mode's `pid` integrals per robot (rad s; empty where the pack has none).
+    pub z: Vec<Vec2<R>>,
     /// The closed loop evaluated at `(t, q, q_dot)`: the current sample, and the first stage of
     /// the next step.
     pub now: RhsOut<R>,
@@ -45,6 +47,7 @@ impl<R: Real> PackData<R> {
             t: R::zero(),
             q: pack.q0.clone(),
             q_dot: pack.qd0.clone(),
+            z: integrals(pack),
             now: RhsOut::new(n),
             metrics: MetricAccumulator::new(pack.metrics),
             running: R::Mask::from_fn(|i| i < pack.lanes),
@@ -67,6 +70,7 @@ impl<R: Real> PackData<R> {
         self.t = R::zero();
         self.q.copy_from_slice(&pack.q0);
         self.q_dot.copy_from_slice(&pack.qd0);
+        self.z = integrals(pack);
         self.metrics = MetricAccumulator::new(pack.metrics);
         self.running = R::Mask::from_fn(|i| i < pack.lanes);
         self.status.fill(Status::Ok);
@@ -94,6 +98,12 @@ impl<R: Real> PackData<R> {
             .map(|i| self.metrics.finish(i, self.steps[i], self.status[i]))
             .collect()
     }
+}
+
+/// The integrals at the start, `z(0) = 0` (MODEL.md 10.2): one per robot where the pack
+/// integrates them, none elsewhere.
+fn integrals<R: Real>(pack: &Pack<R>) -> Vec<Vec2<R>> {
+    vec![Vec2::zeros(); if pack.integrates { pack.robots } else { 0 }]
 }
 
 /// The lanes where any robot's value is not finite.

@@ -64,6 +64,7 @@ pub(super) fn evaluate_now<R: Real>(
         des,
         &data.q,
         &data.q_dot,
+        &data.z,
         &mut data.work,
         &mut data.now,
         Evaluation::Sample,
@@ -178,7 +179,9 @@ impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
         side: Side,
         q: &[Vec2<R>],
         q_dot: &[Vec2<R>],
+        z: &[Vec2<R>],
         q_ddot: &mut [Vec2<R>],
+        z_dot: &mut [Vec2<R>],
     ) -> R::Mask {
         if let Some((plant, tau)) = self.plant {
             return plant::plant_accelerations(
@@ -191,33 +194,33 @@ impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
             t,
             side,
             (&des, out_of_reach),
-            q,
-            q_dot,
+            (q, q_dot, z),
             self.work,
             self.out,
-            q_ddot,
+            (q_ddot, z_dot),
         )
     }
 }
 
-/// An inner stage of a step, given the desired state at `t` and the lanes where it is out of
-/// reach: writes the accelerations into `q_ddot` and returns the lanes that failed.
-#[allow(clippy::too_many_arguments)]
+/// An inner stage of a step at state `(q, q_dot, z)`, given the desired state at `t` and the
+/// lanes where it is out of reach: writes the accelerations into `q_ddot` and the integrals'
+/// rates into `z_dot`, and returns the lanes that failed.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 #[inline(always)]
 pub(super) fn inner_stage<R: Real>(
     pack: &Pack<R>,
     t: R,
     side: Side,
     (des, out_of_reach): (&Desired<R>, R::Mask),
-    q: &[Vec2<R>],
-    q_dot: &[Vec2<R>],
+    (q, q_dot, z): (&[Vec2<R>], &[Vec2<R>], &[Vec2<R>]),
     work: &mut RhsWork<R>,
     out: &mut RhsOut<R>,
-    q_ddot: &mut [Vec2<R>],
+    (q_ddot, z_dot): (&mut [Vec2<R>], &mut [Vec2<R>]),
 ) -> R::Mask {
     let singular =
-        network_accelerations(pack, t, side, des, q, q_dot, work, out, Evaluation::Stage);
+        network_accelerations(pack, t, side, des, q, q_dot, z, work, out, Evaluation::Stage);
     q_ddot.copy_from_slice(&out.q_ddot);
+    z_dot.copy_from_slice(&out.z_dot[..z.len()]);
     singular | out_of_reach
 }
 
@@ -265,12 +268,14 @@ fn step<R: Real, O: Observer<R>>(
             (p, &pd.tau[..])
         }),
     };
+    let nz = data.z.len();
     let singular = rk_step(
         tab,
         data.t,
         h,
         &data.q,
         &data.q_dot,
+        (&data.z, &data.now.z_dot[..nz]),
         &data.now.q_ddot,
         &mut data.step,
         &mut stages,
@@ -280,10 +285,12 @@ fn step<R: Real, O: Observer<R>>(
     let st = &data.step;
     let bad = not_finite(&st.q_new)
         | not_finite(&st.qd_new)
+        | not_finite(&st.z_new[..nz])
         | too_fast(&st.qd_new, pack.metrics.speed_limit);
     data.stop(bad, Status::Diverged);
     std::mem::swap(&mut data.q, &mut data.step.q_new);
     std::mem::swap(&mut data.q_dot, &mut data.step.qd_new);
+    data.z.copy_from_slice(&data.step.z_new[..nz]);
     data.t = t_new;
     let (des, out_of_reach) = desireds.entry(pack, k, tab.b.len() - 1, t_new);
     match &pack.plant {

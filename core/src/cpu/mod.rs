@@ -412,6 +412,9 @@ fn desireds<'a>(idx: Option<&[usize]>, tables: &'a [DesiredTable]) -> Desireds<'
 /// `syncsweep check` and the tests compare other implementations with.
 pub struct Reference {
     pack: Pack<f64>,
+    /// The exact mode's `pid` integrals (rad s; empty for every other network): 0 unless set
+    /// by [`Reference::set_integrals`].
+    z: Vec<crate::real::Vec2<f64>>,
     work: crate::physics::control::RhsWork<f64>,
     out: crate::physics::control::RhsOut<f64>,
     step: crate::physics::integrate::StepWork<f64>,
@@ -421,12 +424,31 @@ impl Reference {
     /// The reference for `net`.
     pub fn new(net: &Network) -> Self {
         let n = net.robots();
+        let pack = Pack::new(&[net]);
         Reference {
-            pack: Pack::new(&[net]),
+            z: vec![crate::real::Vec2::zeros(); if pack.integrates { n } else { 0 }],
+            pack,
             work: crate::physics::control::RhsWork::new(n),
             out: crate::physics::control::RhsOut::new(n),
             step: crate::physics::integrate::StepWork::new(n),
         }
+    }
+
+    /// The integrals the next evaluations and steps start from (rad s, one per robot), where
+    /// the network has them (the exact mode of `pid`); ignored elsewhere.
+    pub fn set_integrals(&mut self, z: &[crate::real::Vec2<f64>]) {
+        let nz = self.z.len();
+        self.z.copy_from_slice(&z[..nz]);
+    }
+
+    /// The integrals' rates at the last evaluation (rad; empty without integrals).
+    pub fn integral_rates(&self) -> &[crate::real::Vec2<f64>] {
+        &self.out.z_dot[..self.z.len()]
+    }
+
+    /// The integrals at the end of the last [`Reference::step`] (rad s; empty without).
+    pub fn stepped_integrals(&self) -> &[crate::real::Vec2<f64>] {
+        &self.step.z_new[..self.z.len()]
     }
 
     /// Evaluation `what` at time `t` (s), angles `q` (rad) and velocities `q_dot` (rad/s),
@@ -449,6 +471,7 @@ impl Reference {
             &des,
             q,
             q_dot,
+            &self.z,
             &mut self.work,
             &mut self.out,
             what,
@@ -456,8 +479,9 @@ impl Reference {
         (!(singular || out_of_reach)).then_some(&self.out)
     }
 
-    /// One step of `h` (s) of the network's method from `(t, q, q_dot)`, whose acceleration
-    /// is `q_ddot0`: the new angles and velocities, or `None` where a stage was singular.
+    /// One step of `h` (s) of the network's method from `(t, q, q_dot)` (and the integrals
+    /// set, whose rates are `z_dot0`), whose acceleration is `q_ddot0`: the new angles and
+    /// velocities, or `None` where a stage was singular.
     #[allow(clippy::type_complexity)]
     pub fn step(
         &mut self,
@@ -466,6 +490,7 @@ impl Reference {
         q: &[crate::real::Vec2<f64>],
         q_dot: &[crate::real::Vec2<f64>],
         q_ddot0: &[crate::real::Vec2<f64>],
+        z_dot0: &[crate::real::Vec2<f64>],
     ) -> Option<(&[crate::real::Vec2<f64>], &[crate::real::Vec2<f64>])> {
         let mut stages = adaptive::ComputedStages {
             pack: &self.pack,
@@ -479,6 +504,7 @@ impl Reference {
             h,
             q,
             q_dot,
+            (&self.z, &z_dot0[..self.z.len()]),
             q_ddot0,
             &mut self.step,
             &mut stages,
@@ -505,6 +531,7 @@ impl Reference {
             &des,
             &self.step.q_new,
             &self.step.qd_new,
+            &self.step.z_new[..self.z.len()],
             &mut self.work,
             &mut self.out,
             crate::physics::control::Evaluation::Sample,
@@ -518,6 +545,11 @@ impl Reference {
             q,
             q_dot,
             &self.out.q_ddot,
+            (
+                &self.z,
+                &self.out.z_dot[..self.z.len()],
+                p.integral_weight,
+            ),
             &self.step,
             p.rtol,
             p.atol,

@@ -64,9 +64,10 @@ named_enum! {
         ComputedTorque = "computed_torque",
         /// `tau = D q_r_ddot + C q_r_dot + G - Kp e - Kd e_dot` (eq. (3) as printed).
         PdPlus = "pd_plus",
-        /// Computed torque with integral action on the network error (MODEL.md 10.2): the
-        /// sampled controller holds `z` and adds `-Ki z`, integrating only while its torque
-        /// does not saturate.
+        /// Computed torque with integral action on the network error (MODEL.md 10.2): `-Ki z`
+        /// added to the error acceleration, `z` the integral of `e`; a state of the
+        /// integrator in the exact mode, of the sampled controller in the plant mode (which
+        /// integrates only while its torque does not saturate).
         Pid = "pid",
         /// Computed torque that estimates each robot's payload at `P` online (MODEL.md 10.3,
         /// Slotine and Li): the sampled controller holds the estimate `m^`, adds its terms to
@@ -95,13 +96,15 @@ impl Law {
             Law::PdPlus => false,
         }
     }
-    /// Whether the law runs in the plant mode only: its state (PID's integral, the adaptive
-    /// law's payload estimate) is held by the sampled controller (MODEL.md 10.2, 10.3), so a
-    /// row of it always has a plant.
+
+    /// Whether the law runs in the plant mode only: the adaptive law's payload estimate is
+    /// held by the sampled controller (MODEL.md 10.3), so a row of it always has a plant.
+    /// (PID's integral is a state of the integrator in the exact mode, of the sampled
+    /// controller in the plant mode: MODEL.md 10.2.)
     pub const fn needs_plant_mode(&self) -> bool {
         match self {
-            Law::Pid | Law::Adaptive => true,
-            Law::ComputedTorque | Law::PdPlus => false,
+            Law::Adaptive => true,
+            Law::ComputedTorque | Law::PdPlus | Law::Pid => false,
         }
     }
 }

@@ -168,6 +168,12 @@ pub struct Pack<R: Real> {
     pub qd0: Vec<Vec2<R>>,
     /// The lanes' plants, in the plant mode (MODEL.md 9).
     pub plant: Option<PlantPack<R>>,
+    /// Whether the integrator carries `pid`'s integral `z` (the exact mode; in the plant mode
+    /// the sampled controller holds it, MODEL.md 10.2).
+    pub integrates: bool,
+    /// 1 in the lanes whose `Ki` is not 0 anywhere, 0 elsewhere: where an embedded pair's
+    /// error norm counts `pid`'s integral (`integrate::error_norm`).
+    pub integral_weight: R,
 }
 
 impl<R: Real> Pack<R> {
@@ -265,6 +271,15 @@ impl<R: Real> Pack<R> {
             q0: (0..n).map(|r| Vec2::from_fn(|i| net(i).q0[r])).collect(),
             qd0: (0..n).map(|r| Vec2::from_fn(|i| net(i).qd0[r])).collect(),
             plant: PlantPack::new(&net, n),
+            integrates: first.law == Law::Pid && first.plant.is_none(),
+            integral_weight: R::from_fn(|i| {
+                let any = net(i).gains.iter().any(|g| g.ki != Vec2::new(0.0, 0.0));
+                if any {
+                    1.0
+                } else {
+                    0.0
+                }
+            }),
         }
     }
 }

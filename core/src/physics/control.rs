@@ -86,8 +86,9 @@ pub fn error_acceleration<R: Real>(
 ) -> Vec2<R> {
     let pd = pd_feedback(gains, e, e_dot);
     match law {
-        // A PID or adaptive row always has a plant (`Law::needs_plant_mode`), whose sampled
-        // controller holds the integral or the estimate: the exact loop never runs one.
+        // PID's integral term is the caller's (`integral_feedback`, from the integrator's
+        // state); an adaptive row always has a plant (`Law::needs_plant_mode`), whose sampled
+        // controller holds the estimate.
         Law::ComputedTorque | Law::Pid | Law::Adaptive => -pd,
         // D e_ddot + (C + Kd) e_dot + Kp e = 0.
         Law::PdPlus => -dynamics.d.solve(dynamics.c * *e_dot + pd),
@@ -98,6 +99,14 @@ pub fn error_acceleration<R: Real>(
 #[inline(always)]
 pub fn pd_feedback<R: Real>(gains: &Gains<R>, e: &Vec2<R>, e_dot: &Vec2<R>) -> Vec2<R> {
     gains.kp.component_mul(*e) + gains.kd.component_mul(*e_dot)
+}
+
+/// The integral feedback `Ki z` of `pid` (rad/s^2), which the exact mode subtracts from
+/// `e_ddot` (MODEL.md 10.2). The `+ 0` turns a `-0` (from `Ki = 0` and `z < 0`) into `+0`,
+/// and `x - (+0)` is `x` for every `x`: `Ki = 0` gives computed torque's rows bit for bit.
+#[inline(always)]
+pub fn integral_feedback<R: Real>(gains: &Gains<R>, z: &Vec2<R>) -> Vec2<R> {
+    gains.ki.component_mul(*z) + Vec2::zeros()
 }
 
 /// `q_ddot = M^{-1} (e_ddot + b q_des_ddot)`, per joint component (rad/s^2). `e_ddot` is
@@ -168,6 +177,9 @@ impl<R: Real> RhsWork<R> {
 pub struct RhsOut<R = f64> {
     /// Joint accelerations (rad/s^2).
     pub q_ddot: Vec<Vec2<R>>,
+    /// The rates of the exact mode's `pid` integrals, `z_dot = e` (rad); written only where
+    /// the evaluation is given integrals.
+    pub z_dot: Vec<Vec2<R>>,
     /// Controller torques (N m); left as they were by an inner stage.
     pub tau: Vec<Vec2<R>>,
     /// End-effector positions (m); left as they were by an inner stage.
@@ -181,6 +193,7 @@ impl<R: Real> RhsOut<R> {
     pub fn new(n: usize) -> Self {
         Self {
             q_ddot: vec![Vec2::zeros(); n],
+            z_dot: vec![Vec2::zeros(); n],
             tau: vec![Vec2::zeros(); n],
             p: vec![Vec2::zeros(); n],
             p_des: Vec2::zeros(),
@@ -207,9 +220,10 @@ pub enum Evaluation {
 
 /// The closed loop of every network of `pack` at time `t` (s): accelerations (and for a
 /// [`Evaluation::Sample`] torques and end-effector positions) of every robot, given their
-/// angles `q` (rad), velocities `q_dot` (rad/s) and the desired state `des` at `t`. `side`
-/// selects the one-sided value of force pulses at their edges. Returns the lanes where a robot
-/// that had to be evaluated is singular.
+/// angles `q` (rad), velocities `q_dot` (rad/s), the exact mode's `pid` integrals `z` (rad s;
+/// empty for every other network) and the desired state `des` at `t`. `side` selects the
+/// one-sided value of force pulses at their edges. Returns the lanes where a robot that had
+/// to be evaluated is singular.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn network_accelerations<R: Real>(
@@ -219,6 +233,7 @@ pub fn network_accelerations<R: Real>(
     des: &Desired<R>,
     q: &[Vec2<R>],
     q_dot: &[Vec2<R>],
+    z: &[Vec2<R>],
     work: &mut RhsWork<R>,
     out: &mut RhsOut<R>,
     what: Evaluation,
@@ -234,6 +249,8 @@ pub fn network_accelerations<R: Real>(
         &mut work.e,
         &mut work.e_dot,
     );
+    // z_dot = e, and e_ddot gains -Ki z (MODEL.md 10.2).
+    out.z_dot[..z.len()].copy_from_slice(&work.e[..z.len()]);
     let tol = pack.metrics.singular_tol;
     let mut singular = R::Mask::splat(false);
     for i in 0..n {
@@ -245,8 +262,12 @@ pub fn network_accelerations<R: Real>(
             (Vec2::zeros(), R::Mask::splat(false))
         };
         let gains = &pack.gains[i];
+        let integral = z.get(i).map(|zi| integral_feedback(gains, zi));
         if what == Evaluation::Stage && pack.law.cancels_dynamics() {
-            let pd = -pd_feedback(gains, &work.e[i], &work.e_dot[i]);
+            let mut pd = -pd_feedback(gains, &work.e[i], &work.e_dot[i]);
+            if let Some(iz) = integral {
+                pd -= iz;
+            }
             work.e_ddot[i] = pd;
             if pushed.any() {
                 let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
@@ -259,7 +280,10 @@ pub fn network_accelerations<R: Real>(
         }
         let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
         singular |= sing;
-        let edd = error_acceleration(pack.law, gains, &dy, &work.e[i], &work.e_dot[i]);
+        let mut edd = error_acceleration(pack.law, gains, &dy, &work.e[i], &work.e_dot[i]);
+        if let Some(iz) = integral {
+            edd -= iz;
+        }
         if pulsed {
             let tau_ext = dy.jp.transpose() * force;
             work.e_ddot[i] = Vec2::select(pushed, edd + dy.d.solve(tau_ext), edd);

@@ -1,6 +1,7 @@
 //! Explicit Runge-Kutta steppers (MODEL.md 6): `euler`, `ode3` (Bogacki-Shampine), `rk4`, and
 //! the Dormand-Prince 5(4) pair with its error estimate, all as Butcher tableaux over the
-//! second-order state `(q, q_dot)` of a whole network. The adaptive engines read everything an
+//! second-order state `(q, q_dot)` of a whole network, and in the exact mode of `pid` its
+//! integral `z` (MODEL.md 10.2; an empty slice where the network has none). The adaptive engines read everything an
 //! embedded pair needs (its error weights, order and first-same-as-last stage) from its
 //! [`Tableau`], so that a new pair is a tableau, not new stepping code.
 //!
@@ -156,6 +157,12 @@ pub struct StepWork<R> {
     pub kq: Vec<Vec<Vec2<R>>>,
     /// `k_s` for `q_dot`: the accelerations at stage `s`.
     pub kv: Vec<Vec<Vec2<R>>>,
+    /// `k_s` for the integral `z`: the errors `e` at stage `s` (rad).
+    pub kz: Vec<Vec<Vec2<R>>>,
+    /// Stage state (integrals, rad s).
+    z_stage: Vec<Vec2<R>>,
+    /// The integrals at the end of the step (rad s).
+    pub z_new: Vec<Vec2<R>>,
     /// Stage state (angles).
     q_stage: Vec<Vec2<R>>,
     /// Stage state (velocities).
@@ -173,6 +180,9 @@ impl<R: Real> StepWork<R> {
         Self {
             kq: vec![z.clone(); MAX_STAGES],
             kv: vec![z.clone(); MAX_STAGES],
+            kz: vec![z.clone(); MAX_STAGES],
+            z_stage: z.clone(),
+            z_new: z.clone(),
             q_stage: z.clone(),
             qd_stage: z.clone(),
             q_new: z.clone(),
@@ -200,8 +210,10 @@ fn combine<R: Real>(y: Vec2<R>, h: R, coef: &[f64], k: &[Vec<Vec2<R>>], i: usize
 /// their surroundings' target features); an `#[inline(always)]` method is compiled into the
 /// kernel.
 pub trait Stages<R: Real> {
-    /// Stage `s` at time `t` (s), pulses seen from `side`, state `(q, q_dot)`: writes the
-    /// accelerations into `q_ddot` and returns the singular lanes.
+    /// Stage `s` at time `t` (s), pulses seen from `side`, state `(q, q_dot, z)`: writes the
+    /// accelerations into `q_ddot` and the integrals' rates (the errors) into `z_dot` (both
+    /// of `z`'s length, empty without an integral), and returns the singular lanes.
+    #[allow(clippy::too_many_arguments)]
     fn stage(
         &mut self,
         s: usize,
@@ -209,14 +221,17 @@ pub trait Stages<R: Real> {
         side: Side,
         q: &[Vec2<R>],
         q_dot: &[Vec2<R>],
+        z: &[Vec2<R>],
         q_ddot: &mut [Vec2<R>],
+        z_dot: &mut [Vec2<R>],
     ) -> R::Mask;
 }
 
-/// One step of size `h` (s) from `(t, q, q_dot)`: fills `work.q_new`, `work.qd_new`, and
-/// returns the lanes where a stage evaluation was singular.
+/// One step of size `h` (s) from `(t, q, q_dot, z)`: fills `work.q_new`, `work.qd_new` (and
+/// the first `z.len()` of `work.z_new`), and returns the lanes where a stage evaluation was
+/// singular.
 ///
-/// `q_ddot0` is `f(t, y)`'s acceleration, already evaluated; `f` evaluates the later stages.
+/// `q_ddot0` and `z_dot0` are `f(t, y)`'s, already evaluated; `f` evaluates the later stages.
 /// The last stage of a [`Tableau::fsal`] pair is left to the caller, who evaluates the end
 /// state anyway.
 #[allow(clippy::too_many_arguments)]
@@ -227,14 +242,17 @@ pub fn rk_step<R: Real, F: Stages<R>>(
     h: R,
     q: &[Vec2<R>],
     q_dot: &[Vec2<R>],
+    (z, z_dot0): (&[Vec2<R>], &[Vec2<R>]),
     q_ddot0: &[Vec2<R>],
     work: &mut StepWork<R>,
     f: &mut F,
 ) -> R::Mask {
     let n = q.len();
+    let nz = z.len();
     let stages = tab.b.len();
     work.kq[0].copy_from_slice(q_dot);
     work.kv[0].copy_from_slice(q_ddot0);
+    work.kz[0][..nz].copy_from_slice(z_dot0);
     // A FSAL pair's last stage is the end state's evaluation: it needs no stage of its own.
     let evaluated = if tab.fsal { stages - 1 } else { stages };
     let mut singular = R::Mask::splat(false);
@@ -243,6 +261,9 @@ pub fn rk_step<R: Real, F: Stages<R>>(
             work.q_stage[i] = combine(q[i], h, tab.a[s], &work.kq, i);
             work.qd_stage[i] = combine(q_dot[i], h, tab.a[s], &work.kv, i);
         }
+        for (i, &zi) in z.iter().enumerate() {
+            work.z_stage[i] = combine(zi, h, tab.a[s], &work.kz, i);
+        }
         let side = stage_side(tab.c[s]);
         singular |= f.stage(
             s,
@@ -250,7 +271,9 @@ pub fn rk_step<R: Real, F: Stages<R>>(
             side,
             &work.q_stage,
             &work.qd_stage,
+            &work.z_stage[..nz],
             &mut work.kv[s],
+            &mut work.kz[s][..nz],
         );
         work.kq[s].copy_from_slice(&work.qd_stage);
     }
@@ -258,12 +281,19 @@ pub fn rk_step<R: Real, F: Stages<R>>(
         work.q_new[i] = combine(q[i], h, &tab.b[..evaluated], &work.kq, i);
         work.qd_new[i] = combine(q_dot[i], h, &tab.b[..evaluated], &work.kv, i);
     }
+    for (i, &zi) in z.iter().enumerate() {
+        work.z_new[i] = combine(zi, h, &tab.b[..evaluated], &work.kz, i);
+    }
     singular
 }
 
 /// Hairer's scaled RMS error norm of the step of the embedded pair `tab` that [`rk_step`] just
 /// took into `work`, given the end state's acceleration `q_ddot_end = f(t + h, y_new)` (the
 /// last stage of a [`Tableau::fsal`] pair). A step is acceptable when the result is `<= 1`.
+///
+/// The integrals `z` (with `z_dot_end`, their rates at the end state) count in the lanes
+/// where `z_weight` is 1, not where it is 0: a lane whose `Ki` is 0 reads no integral, and
+/// its steps are then computed torque's exactly (MODEL.md 10.2, "Implementation").
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn error_norm<R: Real>(
@@ -272,6 +302,7 @@ pub fn error_norm<R: Real>(
     q: &[Vec2<R>],
     q_dot: &[Vec2<R>],
     q_ddot_end: &[Vec2<R>],
+    (z, z_dot_end, z_weight): (&[Vec2<R>], &[Vec2<R>], R),
     work: &StepWork<R>,
     rtol: R,
     atol: R,
@@ -318,7 +349,33 @@ pub fn error_norm<R: Real>(
             sum += a * a + b * b;
         }
     }
-    (sum / (4 * n) as f64).sqrt()
+    if z.is_empty() {
+        return (sum / (4 * n) as f64).sqrt();
+    }
+    let mut sum_z = R::zero();
+    for i in 0..z.len() {
+        let mut ez = Vec2::zeros();
+        for (s, &e) in tab.e.iter().enumerate() {
+            if e == 0.0 {
+                continue;
+            }
+            let k = if tab.fsal && s == last {
+                z_dot_end[i]
+            } else {
+                work.kz[s][i]
+            };
+            ez += k * R::splat(e);
+        }
+        for (ezc, zc, znc) in [
+            (ez.x, z[i].x, work.z_new[i].x),
+            (ez.y, z[i].y, work.z_new[i].y),
+        ] {
+            let a = ezc * h / (atol + rtol * zc.abs().max(znc.abs()));
+            sum_z += a * a;
+        }
+    }
+    let count = R::splat((4 * n) as f64) + z_weight * (2 * z.len()) as f64;
+    ((sum + sum_z * z_weight) / count).sqrt()
 }
 
 /// The step-size controller's constants (dimensionless), shared with the WGSL prelude.

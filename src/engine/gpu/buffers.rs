@@ -4,7 +4,7 @@
 //! dropped per chunk. A chunk binds only the part of each buffer it filled, so a larger buffer
 //! left from an earlier chunk changes nothing the kernels see.
 
-use super::layout::{GpuDispatch, GpuNetState, Slot, BINDINGS};
+use super::layout::{GpuDispatch, GpuNetState, GpuRobotState, Slot, BINDINGS};
 use super::packing::Packed;
 use super::{GpuEngine, GpuError, NAN_BITS};
 use bytemuck::Zeroable;
@@ -99,7 +99,7 @@ impl GpuEngine {
         };
         // Every state element is written before it is read (q0 at the first dispatch): NaN
         // poison makes any element the kernel forgot show up as a diverged row.
-        let state = poison(p.robots.len() * 6);
+        let state = poison(p.robots.len() * std::mem::size_of::<GpuRobotState>() / 4);
         let trace = poison(up.trace_floats);
         let plant_io = poison(p.plant_io);
         let test_out = poison(up.test_out_floats);

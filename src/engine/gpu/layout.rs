@@ -198,7 +198,8 @@ gpu_struct! {
 
 gpu_struct! {
     /// Per robot state kept between dispatches: q, q_dot, and q_ddot of the last sample
-    /// evaluation (the first stage of the next step, data.now.q_ddot on the CPU).
+    /// evaluation (the first stage of the next step, data.now.q_ddot on the CPU); in the
+    /// exact mode of `pid` its integral and its rate (data.z, data.now.z_dot).
     pub struct GpuRobotState => RobotState {
         /// rad
         pub q: [f32; 2],
@@ -206,6 +207,10 @@ gpu_struct! {
         pub q_dot: [f32; 2],
         /// rad/s^2
         pub q_ddot: [f32; 2],
+        /// rad s
+        pub z: [f32; 2],
+        /// rad
+        pub z_dot: [f32; 2],
     }
 }
 

@@ -79,6 +79,8 @@ gpu_struct! {
         pub q_ddot: [f32; 2],
         pub tau: [f32; 2],
         pub p: [f32; 2],
+        /// The integral's rate `e` (rad; 0 where the network does not integrate).
+        pub z_dot: [f32; 2],
     }
 }
 
@@ -95,6 +97,8 @@ gpu_struct! {
     pub struct GpuStepRobot => StepRobot {
         pub q_new: [f32; 2],
         pub q_dot_new: [f32; 2],
+        /// The integral after the step (rad s; 0 where the network does not integrate).
+        pub z_new: [f32; 2],
     }
 }
 
@@ -160,6 +164,8 @@ gpu_struct! {
     pub struct GpuJointStateIn => JointStateIn {
         pub q: [f32; 2],
         pub q_dot: [f32; 2],
+        /// The exact mode's `pid` integral (rad s; read where the network integrates).
+        pub z: [f32; 2],
     }
 }
 
@@ -196,6 +202,9 @@ gpu_struct! {
         pub q: [f32; 2],
         pub q_dot: [f32; 2],
         pub q_ddot: [f32; 2],
+        /// The exact mode's `pid` integral (rad s) and its rate (rad).
+        pub z: [f32; 2],
+        pub z_dot: [f32; 2],
     }
 }
 
