@@ -35,12 +35,12 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
     let integrates = net_integrates();
     // A FSAL pair's last stage is the end state's evaluation: it needs no stage of its own.
     let evaluated = stages - TAB_FSAL[method];
+    // The integral rides in the loops of (q, q_dot), so that it adds no loop iterations (a
+    // budget on llvmpipe: loop_iterations_per_step in src/engine/gpu/mod.rs).
     for (var i = 0u; i < n; i++) {
         kq[0][i] = cur_q_dot[i];
         kv[0][i] = cur_q_ddot[i];
-    }
-    if integrates {
-        for (var i = 0u; i < n; i++) {
+        if integrates {
             kz[0][i] = cur_z_dot[i];
         }
     }
@@ -48,25 +48,20 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
         for (var i = 0u; i < n; i++) {
             var dq = vec2<f32>(0.0, 0.0);
             var dv = vec2<f32>(0.0, 0.0);
+            var dz = vec2<f32>(0.0, 0.0);
             for (var j = 0u; j < s; j++) {
                 let a = TAB_A[(method * PADDED_STAGES + s) * PADDED_STAGES + j];
                 if a != 0.0 {
                     dq += kq[j][i] * a;
                     dv += kv[j][i] * a;
+                    if integrates {
+                        dz += kz[j][i] * a;
+                    }
                 }
             }
             eval_q[i] = cur_q[i] + dq * h;
             eval_q_dot[i] = cur_q_dot[i] + dv * h;
-        }
-        if integrates {
-            for (var i = 0u; i < n; i++) {
-                var dz = vec2<f32>(0.0, 0.0);
-                for (var j = 0u; j < s; j++) {
-                    let a = TAB_A[(method * PADDED_STAGES + s) * PADDED_STAGES + j];
-                    if a != 0.0 {
-                        dz += kz[j][i] * a;
-                    }
-                }
+            if integrates {
                 eval_z[i] = cur_z[i] + dz * h;
             }
         }
@@ -77,9 +72,7 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
         for (var i = 0u; i < n; i++) {
             kv[s][i] = out_q_ddot[i];
             kq[s][i] = eval_q_dot[i];
-        }
-        if integrates {
-            for (var i = 0u; i < n; i++) {
+            if integrates {
                 kz[s][i] = out_z_dot[i];
             }
         }
@@ -87,25 +80,20 @@ fn rk_step(method: u32, t: f32, h: f32) -> bool {
     for (var i = 0u; i < n; i++) {
         var dq = vec2<f32>(0.0, 0.0);
         var dv = vec2<f32>(0.0, 0.0);
+        var dz = vec2<f32>(0.0, 0.0);
         for (var s = 0u; s < evaluated; s++) {
             let b = TAB_B[method * PADDED_STAGES + s];
             if b != 0.0 {
                 dq += kq[s][i] * b;
                 dv += kv[s][i] * b;
+                if integrates {
+                    dz += kz[s][i] * b;
+                }
             }
         }
         q_new[i] = cur_q[i] + dq * h;
         qd_new[i] = cur_q_dot[i] + dv * h;
-    }
-    if integrates {
-        for (var i = 0u; i < n; i++) {
-            var dz = vec2<f32>(0.0, 0.0);
-            for (var s = 0u; s < evaluated; s++) {
-                let b = TAB_B[method * PADDED_STAGES + s];
-                if b != 0.0 {
-                    dz += kz[s][i] * b;
-                }
-            }
+        if integrates {
             z_new[i] = cur_z[i] + dz * h;
         }
     }
@@ -121,46 +109,42 @@ fn error_norm(method: u32, h: f32, rtol: f32, atol: f32) -> f32 {
     let fsal = TAB_FSAL[method] != 0u;
     let kept = select(stages, stages - 1u, fsal);
     let e_last = TAB_E[method * PADDED_STAGES + stages - 1u];
+    let integrates = net_integrates();
     var sum = 0.0;
+    var sum_z = 0.0;
     for (var i = 0u; i < n; i++) {
         var eq = vec2<f32>(0.0, 0.0);
         var ev = vec2<f32>(0.0, 0.0);
+        var ez = vec2<f32>(0.0, 0.0);
         for (var s = 0u; s < kept; s++) {
             let e = TAB_E[method * PADDED_STAGES + s];
             if e != 0.0 {
                 eq += kq[s][i] * e;
                 ev += kv[s][i] * e;
+                if integrates {
+                    ez += kz[s][i] * e;
+                }
             }
         }
         if fsal {
             eq += qd_new[i] * e_last;
             ev += out_q_ddot[i] * e_last;
+            ez += out_z_dot[i] * e_last;
         }
         let sq = vec2<f32>(atol) + rtol * max(abs(cur_q[i]), abs(q_new[i]));
         let sv = vec2<f32>(atol) + rtol * max(abs(cur_q_dot[i]), abs(qd_new[i]));
         let a = eq * h / sq;
         let b = ev * h / sv;
         sum += dot(a, a) + dot(b, b);
+        if integrates {
+            let c = ez * h / (vec2<f32>(atol) + rtol * max(abs(cur_z[i]), abs(z_new[i])));
+            sum_z += dot(c, c);
+        }
     }
-    if !net_integrates() {
+    if !integrates {
         return sqrt(sum / f32(4u * n));
     }
     // The integrals count where some Ki is not 0 (integrate.rs error_norm).
-    var sum_z = 0.0;
-    for (var i = 0u; i < n; i++) {
-        var ez = vec2<f32>(0.0, 0.0);
-        for (var s = 0u; s < kept; s++) {
-            let e = TAB_E[method * PADDED_STAGES + s];
-            if e != 0.0 {
-                ez += kz[s][i] * e;
-            }
-        }
-        if fsal {
-            ez += out_z_dot[i] * e_last;
-        }
-        let a = ez * h / (vec2<f32>(atol) + rtol * max(abs(cur_z[i]), abs(z_new[i])));
-        sum_z += dot(a, a);
-    }
     return sqrt((sum + sum_z * integral_weight) / (f32(4u * n) + integral_weight * f32(2u * n)));
 }
 

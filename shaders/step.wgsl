@@ -18,50 +18,14 @@ fn finite_out(n: u32) -> bool {
 
 fn finite_new(n: u32) -> bool {
     var ok = true;
+    let integrates = net_integrates();
     for (var i = 0u; i < n; i++) {
         ok = ok && is_finite_vec2(q_new[i]) && is_finite_vec2(qd_new[i]);
-    }
-    if net_integrates() {
-        for (var i = 0u; i < n; i++) {
+        if integrates {
             ok = ok && is_finite_vec2(z_new[i]);
         }
     }
     return ok;
-}
-
-// eval_z = cur_z (or z_new), where the network integrates (the CPU's `z` arguments).
-fn integrals_from_cur(n: u32) {
-    if net_integrates() {
-        for (var i = 0u; i < n; i++) {
-            eval_z[i] = cur_z[i];
-        }
-    }
-}
-
-fn integrals_from_new(n: u32) {
-    if net_integrates() {
-        for (var i = 0u; i < n; i++) {
-            eval_z[i] = z_new[i];
-        }
-    }
-}
-
-// The accepted step's integrals, cur_z = z_new.
-fn accept_integrals(n: u32) {
-    if net_integrates() {
-        for (var i = 0u; i < n; i++) {
-            cur_z[i] = z_new[i];
-        }
-    }
-}
-
-// cur_z_dot = out_z_dot: the evaluation just made is the new state's.
-fn keep_integral_rates(n: u32) {
-    if net_integrates() {
-        for (var i = 0u; i < n; i++) {
-            cur_z_dot[i] = out_z_dot[i];
-        }
-    }
 }
 
 // `!(|x| <= limit)` on the CPU: true for NaN too.
@@ -89,11 +53,14 @@ fn too_fast_new(n: u32, limit: f32) -> bool {
 // STATUS_* (RUNNING when all is well).
 fn evaluate_now(t: f32) -> u32 {
     let n = net_robots();
+    let integrates = net_integrates();
     for (var i = 0u; i < n; i++) {
         eval_q[i] = cur_q[i];
         eval_q_dot[i] = cur_q_dot[i];
+        if integrates {
+            eval_z[i] = cur_z[i];
+        }
     }
-    integrals_from_cur(n);
     if !network_accelerations(t, SIDE_RIGHT, true) {
         return STATUS_SINGULAR;
     }
@@ -102,8 +69,10 @@ fn evaluate_now(t: f32) -> u32 {
     }
     for (var i = 0u; i < n; i++) {
         cur_q_ddot[i] = out_q_ddot[i];
+        if integrates {
+            cur_z_dot[i] = out_z_dot[i];
+        }
     }
-    keep_integral_rates(n);
     return STATUS_RUNNING;
 }
 
@@ -234,6 +203,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var status = net_state_io[ni].status;
     let n = net_robots();
+    let integrates = net_integrates();
     var steps = net_state_io[ni].steps;
     acc = net_state_io[ni].acc;
     status = begin(status);
@@ -258,8 +228,10 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var i = 0u; i < n; i++) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];
+            if integrates {
+                cur_z[i] = z_new[i];
+            }
         }
-        accept_integrals(n);
         if net_plant() {
             status = plant_end_step(k, t_new);
         } else {
@@ -317,6 +289,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     var status = net_state_io[ni].status;
     let n = net_robots();
+    let integrates = net_integrates();
     var steps = net_state_io[ni].steps;
     var t = net_state_io[ni].t;
     var h = net_state_io[ni].h;
@@ -380,8 +353,10 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var i = 0u; i < n; i++) {
             eval_q[i] = q_new[i];
             eval_q_dot[i] = qd_new[i];
+            if integrates {
+                eval_z[i] = z_new[i];
+            }
         }
-        integrals_from_new(n);
         let side = select(SIDE_RIGHT, SIDE_LEFT, on_edge);
         var evaluated: bool;
         if net_plant() {
@@ -413,8 +388,10 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var i = 0u; i < n; i++) {
             cur_q[i] = q_new[i];
             cur_q_dot[i] = qd_new[i];
+            if integrates {
+                cur_z[i] = z_new[i];
+            }
         }
-        accept_integrals(n);
         t = t_new;
         if on_instant {
             status = plant_instant(m_next, t);
@@ -437,8 +414,10 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
             for (var i = 0u; i < n; i++) {
                 cur_q_ddot[i] = out_q_ddot[i];
+                if integrates {
+                    cur_z_dot[i] = out_z_dot[i];
+                }
             }
-            keep_integral_rates(n);
         }
         steps += 1u;
         sample_step(t, h_try);

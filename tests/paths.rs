@@ -275,7 +275,10 @@ fn waypoints_that_cannot_make_a_spline_are_refused_naming_the_key() {
 /// and, through the quintic timing, its velocity and acceleration along one lap.
 #[test]
 fn waypoints_equal_scipys_periodic_cubic_spline() {
-    let path_csv = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/spline_periodic.csv");
+    let path_csv = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/spline_periodic.csv"
+    );
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .from_path(path_csv)
@@ -299,7 +302,9 @@ fn waypoints_equal_scipys_periodic_cubic_spline() {
         ];
         let (p, pd, pdd) = tr.point(t);
         let got = [V2::from(p), V2::from(pd), V2::from(pdd)];
-        sets.entry(rec[0].to_string()).or_default().push((got, want));
+        sets.entry(rec[0].to_string())
+            .or_default()
+            .push((got, want));
     }
     assert_eq!(sets.len(), 3, "{:?}", sets.keys());
     for (name, rows) in &sets {

@@ -156,7 +156,10 @@ fn in_the_exact_mode_integral_action_removes_a_lasting_pushs_offset() {
             let text = pushed_exact("pid", 300.0, method, c);
             let (pid, recs) = record(&net(&text, 0));
             let (e_ct, e_pid) = (ct.track_err_final.unwrap(), pid.track_err_final.unwrap());
-            assert!(e_ct > 1e-3, "{method}, c = {c}: computed torque's offset {e_ct} m");
+            assert!(
+                e_ct > 1e-3,
+                "{method}, c = {c}: computed torque's offset {e_ct} m"
+            );
             assert!(
                 e_pid < 0.01 * e_ct,
                 "{method}, c = {c}: PID's final error {e_pid} m against computed torque's {e_ct} m"

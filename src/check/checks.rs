@@ -495,7 +495,20 @@ pub fn check_rk_step(
             })
             .collect();
         let zs = (z, zd0, z_new);
-        let cpu = (n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.stepping, zs);
+        let cpu = (
+            n,
+            q_new,
+            qd_new,
+            ok,
+            s,
+            kap,
+            h,
+            q,
+            qd,
+            err,
+            net.stepping,
+            zs,
+        );
         cs.push_network(&net, head, &states, cpu);
     })
     .run_per_network::<StepRobot, StepNet>(e, "test_rk_step")?;

@@ -226,11 +226,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
             &data.q,
             &data.q_dot,
             &data.end_out.q_ddot,
-            (
-                &data.z,
-                &data.end_out.z_dot[..nz],
-                pack.integral_weight,
-            ),
+            (&data.z, &data.end_out.z_dot[..nz], pack.integral_weight),
             &data.step,
             pack.rtol,
             pack.atol,

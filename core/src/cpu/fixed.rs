@@ -217,8 +217,18 @@ pub(super) fn inner_stage<R: Real>(
     out: &mut RhsOut<R>,
     (q_ddot, z_dot): (&mut [Vec2<R>], &mut [Vec2<R>]),
 ) -> R::Mask {
-    let singular =
-        network_accelerations(pack, t, side, des, q, q_dot, z, work, out, Evaluation::Stage);
+    let singular = network_accelerations(
+        pack,
+        t,
+        side,
+        des,
+        q,
+        q_dot,
+        z,
+        work,
+        out,
+        Evaluation::Stage,
+    );
     q_ddot.copy_from_slice(&out.q_ddot);
     z_dot.copy_from_slice(&out.z_dot[..z.len()]);
     singular | out_of_reach

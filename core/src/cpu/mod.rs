@@ -545,11 +545,7 @@ impl Reference {
             q,
             q_dot,
             &self.out.q_ddot,
-            (
-                &self.z,
-                &self.out.z_dot[..self.z.len()],
-                p.integral_weight,
-            ),
+            (&self.z, &self.out.z_dot[..self.z.len()], p.integral_weight),
             &self.step,
             p.rtol,
             p.atol,
