@@ -250,8 +250,6 @@ fn mixed_sizes_and_methods_share_the_loop_budget(e: &'static GpuEngine) {
     assert_all("mixed_sizes_and_methods", s, Ok(qs));
 }
 
-/// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
-/// count fixed at compile time) on random networks of four specialisations, every one compiled.
 /// The layout knobs move work between workgroups, dispatches and submissions and size the
 /// private arrays, but change no arithmetic: a tuned engine's rows are the default's, bit for
 /// bit (fixed-step and dopri5 rows, plant rows, pulses, singular and diverging rows).
@@ -260,16 +258,19 @@ fn tunings_change_no_row(e: &'static GpuEngine) {
     let s = seed(16);
     let nets = check::check_batch(s, 24, 0.3);
     let rows = e.run_batch(&nets).expect("batch runs");
-    for tuning in ["wg=32:spd=7:dps=3", "wg=128:cap=64"] {
-        let options = GpuOptions::parse(tuning).unwrap();
-        let tuned = GpuEngine::with_options(None, options).expect("a tuned engine");
-        let tuned_rows = tuned.run_batch(&nets).expect("batch runs");
-        for (k, (a, b)) in rows.iter().zip(&tuned_rows).enumerate() {
-            assert_eq!(a, b, "seed {s}, tuning {tuning}: row {k} differs");
-        }
+    // Every knob moved at once, in one tuned engine: each engine compiles pipelines of its own,
+    // at seconds of lavapipe's JIT apiece.
+    let tuning = "wg=32:spd=7:dps=3:cap=16";
+    let options = GpuOptions::parse(tuning).unwrap();
+    let tuned = GpuEngine::with_options(None, options).expect("a tuned engine");
+    let tuned_rows = tuned.run_batch(&nets).expect("batch runs");
+    for (k, (a, b)) in rows.iter().zip(&tuned_rows).enumerate() {
+        assert_eq!(a, b, "seed {s}, tuning {tuning}: row {k} differs");
     }
 }
 
+/// The specialised step pipelines (law, wrap, method, pulses and, up to 4 robots, the robot
+/// count fixed at compile time) on random networks of four specialisations, every one compiled.
 fn specialised_pipelines_match_cpu(e: &'static GpuEngine) {
     use rand::SeedableRng;
     use syncsweep::engine::gpu::Spec;
@@ -667,6 +668,14 @@ fn trial(name: &'static str, f: impl FnOnce() + Send + 'static) -> Trial {
 }
 
 fn main() {
+    // lavapipe JIT-compiles a pipeline on its first dispatch, with LLVM's optimisation passes
+    // ~60 to 90 s each on 2 cores when Mesa's shader cache is cold (a fresh machine, as in CI),
+    // ~10 s without them; the tests' batches are small, so their kernels run about as fast
+    // either way (BENCHMARKS.md, "Build and CI times"). Only llvmpipe reads GALLIVM_PERF; a
+    // value the caller set is kept. Set before any thread starts.
+    if std::env::var_os("GALLIVM_PERF").is_none() {
+        std::env::set_var("GALLIVM_PERF", "nopt");
+    }
     let args = Arguments::from_args();
     // Listing must not open a device.
     let adapter = if args.list {

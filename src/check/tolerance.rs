@@ -3,9 +3,10 @@
 //! ([`RowTolerance`], [`compare_rows`]).
 
 use crate::engine::cpu;
+use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use crate::model::robot::{Dynamics, Pose, RobotParams};
 use crate::model::Network;
-use crate::physics::metrics::{Agreement, Metrics, Threshold, METRIC_COLUMNS};
+use crate::physics::metrics::{Agreement, Metrics, Status, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
 use std::f64::consts::PI;
 use std::fmt;
@@ -228,35 +229,64 @@ struct StepReferences {
     tight: Metrics,
     /// At the row's tolerances scaled by 0.8 and 1.25: a slightly different sequence of
     /// steps, as f32 error estimates give the GPU. What these move the metrics by is what the
-    /// step sequence alone moves them by.
-    near: [Metrics; 2],
-    /// The steps taken at the row's tolerances scaled by `span` and `1 / span`.
+    /// step sequence alone moves them by. A row that stops early adds its runs at 4x and at
+    /// 1/4 down to 1/64 of its tolerances.
+    near: Vec<Metrics>,
+    /// The steps taken at the row's tolerances scaled by `span` and `1 / span` (`1 / span^2` at
+    /// the tightest tolerances the f32 engine takes); for a row that stops early, the fewest and
+    /// most over every scale tried.
     steps: (u64, u64),
 }
 
 impl StepReferences {
-    fn of(net: &Network, span: f64) -> Self {
+    fn of(net: &Network, span: f64, stopped_early: bool) -> Self {
         let st = net.stepping;
-        let nets: Vec<Network> = [
-            (1e-10, 1e-12),
-            (st.rtol * 0.8, st.atol * 0.8),
-            (st.rtol * 1.25, st.atol * 1.25),
-            (st.rtol * span, st.atol * span),
-            (st.rtol / span, st.atol / span),
-        ]
-        .into_iter()
-        .map(|(rtol, atol)| {
-            let mut n = net.clone();
-            n.stepping.rtol = rtol;
-            n.stepping.atol = atol;
-            n
-        })
-        .collect();
+        let mut scales = vec![0.8, 1.25, span, 1.0 / span];
+        // At the tightest tolerances the f32 engine takes, the rounding of its stage
+        // accelerations is as large as the error a step may make where a torque cancels
+        // gravity (PD+ and the plant mode: eps_f32 |G| / |M| ~ 1e-4 rad/s^2, and lavapipe's
+        // sin/cos err by 5e-6): its error estimate counts that rounding, and it steps as a CPU
+        // run at up to 1/16 of the tolerance does (measured: 202 steps against the CPU's 157
+        // at the row's tolerances, 186 at 1/4, 229 at 1/16 on an 11-robot pd_plus row).
+        let at_floor = st.rtol <= 2.0 * ADAPTIVE_MIN_RTOL || st.atol <= 2.0 * ADAPTIVE_MIN_ATOL;
+        // A run that stops early (singular or diverged) ends on the approach to a blow-up,
+        // where the step size shrinks with the accelerations and the last accepted steps decide
+        // the step count, the status (the CPU engine itself goes from singular to diverged
+        // between 1/16 and 1/64 of a row's tolerance) and the final values. There the f32
+        // rounding in the GPU's error estimate grows with the accelerations, and the GPU steps
+        // as a CPU run at a tighter tolerance does, down to one near f32's resolution (rtol
+        // 1e-5 / 64 = 1.6e-7, f32's epsilon 1.2e-7): such a row is also run at 1/span^3.
+        let deeper = if stopped_early {
+            2
+        } else {
+            i32::from(at_floor)
+        };
+        scales.extend((2..2 + deeper).map(|p| span.powi(-p)));
+        let nets: Vec<Network> = std::iter::once((1e-10, 1e-12))
+            .chain(scales.iter().map(|f| (st.rtol * f, st.atol * f)))
+            .map(|(rtol, atol)| {
+                let mut n = net.clone();
+                n.stepping.rtol = rtol;
+                n.stepping.atol = atol;
+                n
+            })
+            .collect();
         let m = cpu::run_batch(&nets);
+        let mut near = vec![m[1], m[2]];
+        // The loosest run's steps, and the most of the tighter ones'.
+        let tighter = if stopped_early { &m[3..] } else { &m[4..] };
+        let mut steps = (
+            m[3].steps,
+            tighter.iter().map(|r| r.steps).max().unwrap_or(0),
+        );
+        if stopped_early {
+            near.extend(&m[3..]);
+            steps.0 = m[3..].iter().map(|r| r.steps).min().unwrap_or(0);
+        }
         StepReferences {
             tight: m[0],
-            near: [m[1], m[2]],
-            steps: (m[3].steps, m[4].steps),
+            near,
+            steps,
         }
     }
 }
@@ -271,7 +301,12 @@ impl StepReferences {
 /// (`StepReferences`): the GPU's row must be as accurate as a CPU run at about
 /// those tolerances, not equal to one sequence of steps. Its step count must lie within the
 /// CPU's at tolerances from 1/4 to 4 times the row's, give or take 8 steps
-/// ([`RowTolerance::adaptive_span`]). Sums over steps (`sync_iae`,
+/// ([`RowTolerance::adaptive_span`]); from 1/16 at the tightest tolerances the f32 engine
+/// takes, where its rounding is as large as the error a step may make. A row that stops early
+/// (singular or diverged) ends on the approach to a blow-up, where the last steps decide the
+/// count, the status and the final values: it is held to the CPU's runs from 4x down to 1/64
+/// of its tolerances, either stopping status, their step counts -+ 8 and their spread of each
+/// metric. Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
 /// over other sample times and counts. Maxima and the final values are taken at shared times
@@ -289,7 +324,9 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "status, steps",
-                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances, -+ 8 (measured: -+ 5)",
+                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances (1/16 at the f32 \
+                 engine's tightest), -+ 8 (measured: -+ 5); a dopri5 row stopping early within \
+                 the CPU's at 1/64 to 4x, either stopping status",
             ),
             Quantity::new(
                 "run_batch",
@@ -321,7 +358,9 @@ pub fn compare_rows(
         let net = &nets[k];
         let adaptive = net.stepping.method.is_adaptive();
         // What the step sequence alone moves each quantity by (0 for fixed-step rows).
-        let references = adaptive.then(|| StepReferences::of(net, tol.adaptive_span));
+        let stopped_early = c.status != Status::Ok;
+        let references =
+            adaptive.then(|| StepReferences::of(net, tol.adaptive_span, stopped_early));
         // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
         // this tolerance: the GPU's answer must be as accurate as the CPU engine's. Where the
         // rtol 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries
@@ -329,8 +368,11 @@ pub fn compare_rows(
         // sequence alone moves the CPU's own value by.
         let own = |f: &dyn Fn(&Metrics) -> Option<f64>| match &references {
             Some(r) => {
-                let near = r.near.iter().filter(|m| m.status == c.status);
-                if r.tight.status == c.status {
+                // Runs that stop early end alike, singular or diverged.
+                let alike =
+                    |m: &Metrics| m.status == c.status || (stopped_early && m.status != Status::Ok);
+                let near = r.near.iter().filter(|m| alike(m));
+                if alike(&r.tight) {
                     std::iter::once(c)
                         .chain(near)
                         .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
@@ -343,15 +385,32 @@ pub fn compare_rows(
             None => 0.0,
         };
         if let Some(r) = &references {
-            qs[0].same(g.status, c.status, || format!("row {k} (dopri5) status"));
+            // A run that stops early may stop either way: the CPU's own statuses over the
+            // endgame's tolerances are the ones allowed.
+            let status = if stopped_early && r.near.iter().any(|m| m.status == g.status) {
+                g.status
+            } else {
+                c.status
+            };
+            qs[0].same(g.status, status, || format!("row {k} (dopri5) status"));
             let (loose, tight) = (r.steps.0 as f64, r.steps.1 as f64);
             let cs = c.steps as f64;
+            let span = if stopped_early {
+                "x4 to x1/64 (stopped early)"
+            } else {
+                "x4 to x1/4 (x1/16 at the f32 floor)"
+            };
             qs[0].within(
                 g.steps as f64,
                 cs,
                 cs.min(loose) - tol.adaptive_steps,
                 cs.max(tight) + tol.adaptive_steps,
-                || format!("row {k} (dopri5) steps (cpu at x4 / x1/4 the tolerances: {loose} / {tight})"),
+                || {
+                    format!(
+                        "row {k} (dopri5, {:?}) steps (cpu at {span} the tolerances: {loose} to {tight})",
+                        c.status
+                    )
+                },
             );
         } else {
             qs[0].same((g.status, g.steps), (c.status, c.steps), || {
