@@ -447,6 +447,28 @@ pub fn check_rk_step(
         let z = random_integrals(rng, &net);
         let t = (rng.random_range(0..90) as f64 * 0.01) as f32 as f64;
         let h = net.stepping.dt as f32 as f64;
+        // A stage time on a pulse edge in exact arithmetic (t = k 0.01, dyadic edges) is a few
+        // f32 ulps off it once t and h are rounded to f32: the CPU, given those rounded values,
+        // takes them as the exact times, and its 1e-9 s edge tolerance can put the stage on the
+        // other side of the edge from the GPU's (its tolerance is a few ulps of t, `edge_tol`,
+        // for exactly this; seen: a c = 1 stage 4.7e-9 s past the end of a 3.2 N push, q_dot_new
+        // 4.5 % apart). Whole runs hold the two sides together (`pulses_beside_a_stage_time`);
+        // here such a case is not compared.
+        let edge_tol = 1e-9 + 8.0 * f32::EPSILON as f64 * (t + h);
+        let on_edge = crate::physics::integrate::tableau(net.stepping.method)
+            .c
+            .iter()
+            .any(|c| {
+                let ts = t + c * h;
+                net.disturbances.iter().any(|d| {
+                    [d.t0, d.t0 + d.duration]
+                        .iter()
+                        .any(|e| (ts - e).abs() <= edge_tol)
+                })
+            });
+        if on_edge {
+            return;
+        }
         let mut reference = Reference::new(&net);
         reference.set_integrals(&z);
         let Some(out) = reference.evaluate(t, Side::Right, &q, &qd, Evaluation::Sample) else {

@@ -232,9 +232,9 @@ struct StepReferences {
     /// step sequence alone moves them by. A row that stops early adds its runs at 4x and at
     /// 1/4 down to 1/64 of its tolerances.
     near: Vec<Metrics>,
-    /// The steps taken at the row's tolerances scaled by `span` and `1 / span` (`1 / span^2` at
-    /// the tightest tolerances the f32 engine takes); for a row that stops early, the fewest and
-    /// most over every scale tried.
+    /// The steps taken at the row's tolerances scaled by `span` and `1 / span` (down to
+    /// `1 / span^3` at the tightest tolerances the f32 engine takes); for a row that stops
+    /// early, the fewest and most over every scale tried.
     steps: (u64, u64),
 }
 
@@ -244,23 +244,21 @@ impl StepReferences {
         let mut scales = vec![0.8, 1.25, span, 1.0 / span];
         // At the tightest tolerances the f32 engine takes, the rounding of its stage
         // accelerations is as large as the error a step may make where a torque cancels
-        // gravity (PD+ and the plant mode: eps_f32 |G| / |M| ~ 1e-4 rad/s^2, and lavapipe's
-        // sin/cos err by 5e-6): its error estimate counts that rounding, and it steps as a CPU
-        // run at up to 1/16 of the tolerance does (measured: 202 steps against the CPU's 157
-        // at the row's tolerances, 186 at 1/4, 229 at 1/16 on an 11-robot pd_plus row).
+        // gravity (PD+ and the plant mode: eps_f32 |G| / |M| ~ 1e-4 rad/s^2; lavapipe's
+        // sin/cos err by 5e-6; a waypoint spline adds its own): its error estimate counts that
+        // rounding, and it steps as a CPU run at a tighter tolerance does (measured: an
+        // 11-robot pd_plus row took 202 steps against the CPU's 157 at its tolerances, 186 at
+        // 1/4, 229 at 1/16; a 14-robot one on waypoints 358 against 221, 333 at 1/16 and 425 at
+        // 1/64).
         let at_floor = st.rtol <= 2.0 * ADAPTIVE_MIN_RTOL || st.atol <= 2.0 * ADAPTIVE_MIN_ATOL;
         // A run that stops early (singular or diverged) ends on the approach to a blow-up,
         // where the step size shrinks with the accelerations and the last accepted steps decide
         // the step count, the status (the CPU engine itself goes from singular to diverged
         // between 1/16 and 1/64 of a row's tolerance) and the final values. There the f32
-        // rounding in the GPU's error estimate grows with the accelerations, and the GPU steps
-        // as a CPU run at a tighter tolerance does, down to one near f32's resolution (rtol
-        // 1e-5 / 64 = 1.6e-7, f32's epsilon 1.2e-7): such a row is also run at 1/span^3.
-        let deeper = if stopped_early {
-            2
-        } else {
-            i32::from(at_floor)
-        };
+        // rounding in the GPU's error estimate grows with the accelerations.
+        // Both kinds step as the CPU does down to f32's resolution (rtol 1e-5 / 64 = 1.6e-7,
+        // f32's epsilon 1.2e-7): they are also run at 1/span^2 and 1/span^3.
+        let deeper = if stopped_early || at_floor { 2 } else { 0 };
         scales.extend((2..2 + deeper).map(|p| span.powi(-p)));
         let nets: Vec<Network> = std::iter::once((1e-10, 1e-12))
             .chain(scales.iter().map(|f| (st.rtol * f, st.atol * f)))
@@ -301,12 +299,13 @@ impl StepReferences {
 /// (`StepReferences`): the GPU's row must be as accurate as a CPU run at about
 /// those tolerances, not equal to one sequence of steps. Its step count must lie within the
 /// CPU's at tolerances from 1/4 to 4 times the row's, give or take 8 steps
-/// ([`RowTolerance::adaptive_span`]); from 1/16 at the tightest tolerances the f32 engine
+/// ([`RowTolerance::adaptive_span`]); from 1/64 at the tightest tolerances the f32 engine
 /// takes, where its rounding is as large as the error a step may make. A row that stops early
 /// (singular or diverged) ends on the approach to a blow-up, where the last steps decide the
 /// count, the status and the final values: it is held to the CPU's runs from 4x down to 1/64
 /// of its tolerances, either stopping status, their step counts -+ 8 and their spread of each
-/// metric. Sums over steps (`sync_iae`,
+/// metric; on any method, each metric of such a row may also differ by twice what starting
+/// every angle the length tolerance away moves the CPU's value by. Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
 /// over other sample times and counts. Maxima and the final values are taken at shared times
@@ -324,7 +323,7 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "status, steps",
-                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances (1/16 at the f32 \
+                "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances (1/64 at the f32 \
                  engine's tightest), -+ 8 (measured: -+ 5); a dopri5 row stopping early within \
                  the CPU's at 1/64 to 4x, either stopping status",
             ),
@@ -366,23 +365,53 @@ pub fn compare_rows(
         // rtol 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries
         // through), there is no error to measure, and what is left is twice what the step
         // sequence alone moves the CPU's own value by.
-        let own = |f: &dyn Fn(&Metrics) -> Option<f64>| match &references {
-            Some(r) => {
-                // Runs that stop early end alike, singular or diverged.
-                let alike =
-                    |m: &Metrics| m.status == c.status || (stopped_early && m.status != Status::Ok);
-                let near = r.near.iter().filter(|m| alike(m));
-                if alike(&r.tight) {
-                    std::iter::once(c)
-                        .chain(near)
-                        .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
-                        .fold(0.0, f64::max)
-                } else {
-                    near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
-                        .fold(0.0, f64::max)
+        // A row that stops early ends where its accelerations and torques grow without bound,
+        // so its last samples answer the f32 state's drift (the length tolerance, in rad) many
+        // times over: twice what moving every starting angle by that much either way moves
+        // the CPU's own value by (measured on a 6-robot Euler row going singular: the GPU's
+        // tau_peak 0.7 % off, the CPU's 0.035 % per 1e-6 rad).
+        let drifted: Vec<Metrics> = if stopped_early {
+            let runs: Vec<Network> = [tol.length, -tol.length]
+                .into_iter()
+                .map(|eps| {
+                    let mut n = net.clone();
+                    for q in &mut n.q0 {
+                        *q += Vec2::new(eps, eps);
+                    }
+                    n
+                })
+                .collect();
+            cpu::run_batch(&runs)
+        } else {
+            Vec::new()
+        };
+        let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+            drifted
+                .iter()
+                .filter(|m| m.status != Status::Ok)
+                .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+                .fold(0.0, f64::max)
+        };
+        let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+            drift(f).max(match &references {
+                Some(r) => {
+                    // Runs that stop early end alike, singular or diverged.
+                    let alike = |m: &Metrics| {
+                        m.status == c.status || (stopped_early && m.status != Status::Ok)
+                    };
+                    let near = r.near.iter().filter(|m| alike(m));
+                    if alike(&r.tight) {
+                        std::iter::once(c)
+                            .chain(near)
+                            .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
+                            .fold(0.0, f64::max)
+                    } else {
+                        near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+                            .fold(0.0, f64::max)
+                    }
                 }
-            }
-            None => 0.0,
+                None => 0.0,
+            })
         };
         if let Some(r) = &references {
             // A run that stops early may stop either way: the CPU's own statuses over the
@@ -398,7 +427,7 @@ pub fn compare_rows(
             let span = if stopped_early {
                 "x4 to x1/64 (stopped early)"
             } else {
-                "x4 to x1/4 (x1/16 at the f32 floor)"
+                "x4 to x1/4 (x1/64 at the f32 floor)"
             };
             qs[0].within(
                 g.steps as f64,
