@@ -270,21 +270,21 @@ impl StepReferences {
             })
             .collect();
         let m = cpu::run_batch(&nets);
-        let mut near = vec![m[1], m[2]];
-        // The loosest run's steps, and the most of the tighter ones'.
+        // m[3] is the loosest run, m[4..] the tighter ones; a row that stops early takes the
+        // fewest and most steps over all of them, and all of them as near runs.
+        let (loose, near) = if stopped_early {
+            (&m[3..], [&m[1..3], &m[3..]].concat())
+        } else {
+            (&m[3..4], m[1..3].to_vec())
+        };
         let tighter = if stopped_early { &m[3..] } else { &m[4..] };
-        let mut steps = (
-            m[3].steps,
-            tighter.iter().map(|r| r.steps).max().unwrap_or(0),
-        );
-        if stopped_early {
-            near.extend(&m[3..]);
-            steps.0 = m[3..].iter().map(|r| r.steps).min().unwrap_or(0);
-        }
         StepReferences {
             tight: m[0],
             near,
-            steps,
+            steps: (
+                loose.iter().map(|r| r.steps).min().unwrap_or(0),
+                tighter.iter().map(|r| r.steps).max().unwrap_or(0),
+            ),
         }
     }
 }
