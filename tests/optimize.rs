@@ -507,3 +507,133 @@ fn figures_of_an_evaluations_file_draw_candidates_per_search_named_by_their_grid
     );
     assert!(!svg.contains("90 rows"), "draws are not points");
 }
+
+#[test]
+fn wilson_intervals_equal_scipys() {
+    // tests/fixtures/wilson.csv: scipy.stats.binomtest(k, n).proportion_ci(method="wilson").
+    let text = include_str!("fixtures/wilson.csv");
+    let mut cases = 0;
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let (k, n) = (v[0] as usize, v[1] as usize);
+        let (lo, hi) = syncsweep::optimize::wilson(k, n);
+        assert!(
+            (lo - v[2]).abs() < 1e-12,
+            "{k} of {n}: low {lo} vs SciPy's {}",
+            v[2]
+        );
+        assert!(
+            (hi - v[3]).abs() < 1e-12,
+            "{k} of {n}: high {hi} vs SciPy's {}",
+            v[3]
+        );
+        // Its closed form: the interval's ends solve (k/n - p)^2 = z^2 p (1 - p) / n.
+        let (p, z) = (k as f64 / n as f64, 1.959_963_984_540_054_f64);
+        for e in [lo, hi] {
+            if e > 0.0 && e < 1.0 {
+                let gap = (p - e).powi(2) - z * z * e * (1.0 - e) / n as f64;
+                assert!(gap.abs() < 1e-12, "{k} of {n}: {e} leaves {gap}");
+            }
+        }
+        cases += 1;
+    }
+    assert_eq!(cases, 104);
+}
+
+/// The CVaR of `x` at level `a` when minimising, by Rockafellar and Uryasev's minimum over the
+/// draws: `min_c c + sum (x - c)+ / ((1 - a) n)`.
+fn cvar_ru(x: &[f64], a: f64) -> f64 {
+    let m = (1.0 - a) * x.len() as f64;
+    x.iter()
+        .map(|&c| c + x.iter().map(|&v| (v - c).max(0.0)).sum::<f64>() / m)
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn a_risk_aware_search_scores_cvar_and_a_chance_constraint_from_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    // Four draws, cvar:0.5 (the mean of the worse two), the constraint on 3 of 4 draws, motors
+    // weak enough that it binds on some draws of some candidates.
+    let text = SEARCH
+        .replace(
+            "draws = 3\n",
+            "draws = 4\naggregate = \"cvar:0.5\"\nchance = 0.75\n",
+        )
+        .replace("generations = 5\n", "generations = 4\n")
+        .replace("tau_max = 1.2\n", "tau_max = 0.7\n");
+    let sweep = write(dir.path(), "s.toml", &text);
+    let out = dir.path().join("e.csv");
+    let o = optimize(&sweep, &out, &["--validate", "8"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (h, r) = rows(&out);
+    let c = |n: &str| col(&h, n);
+    let (obj, viol, feas, iae, sat, status) = (
+        c("opt.objective"),
+        c("opt.violation"),
+        c("opt.feasible"),
+        c("sync_iae"),
+        c("tau_sat_frac"),
+        c("status"),
+    );
+    let mut saved_by_chance = 0;
+    for cand in r.chunks(4) {
+        let ok = cand.iter().all(|row| row[status] == "ok");
+        let x: Vec<f64> = cand.iter().map(|row| row[iae].parse().unwrap()).collect();
+        let want = cvar_ru(&x, 0.5);
+        let have: f64 = cand[0][obj].parse().unwrap();
+        assert!(
+            (have - want).abs() <= 1e-12 * want,
+            "objective {have} vs CVaR {want}"
+        );
+        let short: Vec<f64> = cand
+            .iter()
+            .map(|row| (row[sat].parse::<f64>().unwrap() - 0.05).max(0.0))
+            .collect();
+        let broken = short.iter().filter(|&&s| s > 0.0).count();
+        let worst = short.iter().cloned().fold(0.0, f64::max);
+        let want_violation = short.iter().sum::<f64>() - worst;
+        let have_violation: f64 = cand[0][viol].parse().unwrap();
+        if ok {
+            assert!(
+                (have_violation - want_violation).abs() < 1e-12,
+                "{have_violation} vs {want_violation}"
+            );
+            assert_eq!(
+                cand[0][feas] == "true",
+                broken <= 1,
+                "one draw in four may break it"
+            );
+            saved_by_chance += (broken == 1) as usize;
+        }
+    }
+    assert!(
+        saved_by_chance > 0,
+        "some candidate breaks the constraint on one draw only"
+    );
+    // --validate: per best, the share of the 8 held-out draws that kept the constraint, counted
+    // from the validation file, and its Wilson interval.
+    let err = String::from_utf8_lossy(&o.stderr);
+    let (vh, v) = rows(&dir.path().join("e.validate.csv"));
+    for s in 0..2 {
+        let kept = v
+            .iter()
+            .filter(|row| row[col(&vh, "opt.search")] == s.to_string())
+            .filter(|row| {
+                row[col(&vh, "status")] == "ok"
+                    && row[col(&vh, "tau_sat_frac")].parse::<f64>().unwrap() <= 0.05
+            })
+            .count();
+        let (lo, hi) = syncsweep::optimize::wilson(kept, 8);
+        let line = err
+            .lines()
+            .find(|l| l.starts_with(&format!("best of search {s}")))
+            .unwrap();
+        let want = format!(
+            "tau_sat_frac <= 0.05 on {kept} of 8 ({:.1} %, Wilson 95 % {:.1} to {:.1} %)",
+            100.0 * kept as f64 / 8.0,
+            100.0 * lo,
+            100.0 * hi
+        );
+        assert!(line.contains(&want), "{line}\nlacks {want}");
+    }
+}

@@ -323,13 +323,43 @@ fn best_dicts<'py>(
         d.set_item("objective", b.objective)?;
         d.set_item("feasible", b.rank.feasible)?;
         d.set_item("violation", b.rank.violation)?;
-        d.set_item("validated", b.validated.map(|v| v.0))?;
-        d.set_item("validated_feasible", b.validated.map(|v| v.1))?;
-        d.set_item("reference", b.reference.map(|v| v.0))?;
-        d.set_item("reference_feasible", b.reference.map(|v| v.1))?;
+        for (name, held) in [("validated", &b.validated), ("reference", &b.reference)] {
+            d.set_item(name, held.as_ref().map(|h| h.objective))?;
+            d.set_item(
+                format!("{name}_feasible"),
+                held.as_ref().map(|h| h.feasible),
+            )?;
+            d.set_item(
+                format!("{name}_constraints"),
+                held.as_ref()
+                    .map(|h| held_constraints(py, &report.spec, h))
+                    .transpose()?,
+            )?;
+        }
         best.append(d)?;
     }
     Ok(best)
+}
+
+/// Per constraint of a candidate held out: `{constraint, held, draws, share, wilson_lo,
+/// wilson_hi}` (the share of the draws that held it and its Wilson 95 % interval).
+fn held_constraints<'py>(
+    py: Python<'py>,
+    spec: &syncsweep::optimize::OptimizeSpec,
+    h: &syncsweep::optimize::Held,
+) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for ((c, k), (share, (lo, hi))) in spec.subject_to.iter().zip(&h.held).zip(h.shares()) {
+        let d = PyDict::new(py);
+        d.set_item("constraint", &c.text)?;
+        d.set_item("held", *k)?;
+        d.set_item("draws", h.draws)?;
+        d.set_item("share", share)?;
+        d.set_item("wilson_lo", lo)?;
+        d.set_item("wilson_hi", hi)?;
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 /// A results file's rows as one record batch, its columns typed by their names: a CSV, or the

@@ -452,6 +452,9 @@ def test_optimize_writes_what_the_cli_writes_and_reports_each_search(tmp_path):
     for b in r["best"]:
         assert set(b["values"]) == {"control.kp", "control.kd"}
         assert b["validated"] is not None and b["reference"] is not None
+        for held in b["validated_constraints"] + b["reference_constraints"]:
+            assert held["constraint"] == "tau_sat_frac <= 0.05" and held["draws"] == 4
+            assert held["wilson_lo"] <= held["share"] == held["held"] / 4 <= held["wilson_hi"]
     # The same search from the CLI: the same rows.
     text = (tmp_path / "best.toml").read_text()
     assert "py_search_best" in text

@@ -11,13 +11,14 @@
 
 pub mod cmaes;
 mod evaluations;
+pub mod pareto;
 mod pinned;
 mod report;
 pub mod spec;
 pub use report::best_lines;
 mod strategy;
 mod validation;
-pub use validation::path as validation_path;
+pub use validation::{path as validation_path, wilson};
 
 pub use spec::OptimizeSpec;
 
@@ -111,11 +112,39 @@ pub struct Best {
     pub rank: Rank,
     /// Its objective (the metric's unit), where every draw has one.
     pub objective: Option<f64>,
-    /// On the held-out draws of `--validate`: the objective (where every draw has one) and
-    /// whether every constraint held.
-    pub validated: Option<(Option<f64>, bool)>,
+    /// On the held-out draws of `--validate`.
+    pub validated: Option<Held>,
     /// The same for `[optimize] reference` at this search's grid point.
-    pub reference: Option<(Option<f64>, bool)>,
+    pub reference: Option<Held>,
+}
+
+/// A candidate on `--validate`'s held-out draws.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Held {
+    /// The objective (the metric's unit), where every draw has one.
+    pub objective: Option<f64>,
+    /// Whether it is feasible there (each constraint held on the share `chance` of the draws,
+    /// every draw `ok`).
+    pub feasible: bool,
+    /// Held-out draws.
+    pub draws: usize,
+    /// Per constraint of `subject_to`, in order: the draws on which it held.
+    pub held: Vec<usize>,
+}
+
+impl Held {
+    /// Per constraint: the share of the draws that held it and its Wilson 95 % interval.
+    pub fn shares(&self) -> Vec<(f64, (f64, f64))> {
+        self.held
+            .iter()
+            .map(|&k| {
+                (
+                    k as f64 / self.draws as f64,
+                    validation::wilson(k, self.draws),
+                )
+            })
+            .collect()
+    }
 }
 
 /// What a search did.
@@ -189,10 +218,27 @@ fn metric_value(metric: &str, m: &Metrics, net: &Network) -> Option<f64> {
 }
 
 /// A candidate scored on its draws: its rank (objective negated for `maximize`) and objective.
+///
+/// Its violation sums, draw by draw, a penalty for a draw that is not `ok` or has no value of
+/// the objective, and each constraint's shortfall, except on the [`OptimizeSpec::forgiven`]
+/// draws that break that constraint worst (none at `chance = 1`).
 fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64>) {
+    // shortfall[c][j]: constraint c on draw j.
+    let shortfall: Vec<Vec<f64>> = spec
+        .subject_to
+        .iter()
+        .map(|c| {
+            rows.iter()
+                .map(|(m, net)| {
+                    metric_value(c.metric, m, net).map_or(MISSING_PENALTY, |v| c.violation(v))
+                })
+                .collect()
+        })
+        .collect();
+    let forgiven = forgiven_draws(spec, &shortfall);
     let mut values = Vec::with_capacity(rows.len());
     let mut violation = 0.0;
-    for (m, net) in rows {
+    for (j, (m, net)) in rows.iter().enumerate() {
         if m.status != Status::Ok {
             violation += MISSING_PENALTY;
         }
@@ -200,11 +246,13 @@ fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64
             Some(v) => values.push(v),
             None => violation += MISSING_PENALTY,
         }
-        for c in &spec.subject_to {
-            violation += metric_value(c.metric, m, net).map_or(MISSING_PENALTY, |v| c.violation(v));
+        for (c, s) in shortfall.iter().enumerate() {
+            if !forgiven[c][j] {
+                violation += s[j];
+            }
         }
     }
-    let objective = (values.len() == rows.len()).then(|| spec.aggregate.of(&values));
+    let objective = (values.len() == rows.len()).then(|| spec.aggregate.of(&values, spec.maximize));
     let sign = if spec.maximize { -1.0 } else { 1.0 };
     (
         Rank {
@@ -214,6 +262,39 @@ fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64
         },
         objective,
     )
+}
+
+/// Per constraint, per draw: whether the draw is among the [`OptimizeSpec::forgiven`] ones
+/// that break the constraint worst (ties by draw order).
+fn forgiven_draws(spec: &OptimizeSpec, shortfall: &[Vec<f64>]) -> Vec<Vec<bool>> {
+    shortfall
+        .iter()
+        .map(|s| {
+            let mut out = vec![false; s.len()];
+            let mut order: Vec<usize> = (0..s.len()).filter(|&j| s[j] > 0.0).collect();
+            order.sort_by(|&a, &b| s[b].total_cmp(&s[a]).then(a.cmp(&b)));
+            for &j in order.iter().take(spec.forgiven(s.len())) {
+                out[j] = true;
+            }
+            out
+        })
+        .collect()
+}
+
+/// Per constraint of `spec`: on how many of `rows` it holds (the draw `ok` and its value on
+/// the right side of the bound).
+fn held(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> Vec<usize> {
+    spec.subject_to
+        .iter()
+        .map(|c| {
+            rows.iter()
+                .filter(|(m, net)| {
+                    m.status == Status::Ok
+                        && metric_value(c.metric, m, net).is_some_and(|v| c.violation(v) == 0.0)
+                })
+                .count()
+        })
+        .collect()
 }
 
 /// The plan of a search file: its spec, its space and where the draws go.
@@ -766,4 +847,26 @@ pub fn best_sweep_file(
             )),
         };
     pinned::best_file(sweep, &report.spec, &dims, text, (&points, draws))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chance_forgives_each_constraints_worst_draws_hand_computed() {
+        let t: toml::Table =
+            toml::from_str("minimize = \"sync_iae\"\ngenerations = 1\nchance = 0.75\n").unwrap();
+        let spec = OptimizeSpec::parse(&t, "s.toml").unwrap();
+        // Four draws, one forgiven per constraint: its largest shortfall (the first of a tie).
+        let shortfall = vec![
+            vec![0.0, 0.2, 0.5, 0.0],
+            vec![0.1, 0.1, 0.0, 0.0],
+            vec![0.0; 4],
+        ];
+        let f = forgiven_draws(&spec, &shortfall);
+        assert_eq!(f[0], [false, false, true, false]);
+        assert_eq!(f[1], [true, false, false, false]);
+        assert_eq!(f[2], [false; 4], "a draw that holds is not forgiven");
+    }
 }

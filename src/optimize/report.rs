@@ -1,6 +1,6 @@
 //! What a finished search says on stderr: each search's best.
 
-use super::{dimensions, OptimizeReport};
+use super::{dimensions, Held, OptimizeReport};
 use crate::sweep::Sweep;
 
 /// The lines on stderr at the end: each search's best (grid point, values, objective).
@@ -38,17 +38,39 @@ pub fn best_lines(sweep: &Sweep, report: &OptimizeReport) -> Vec<String> {
                 spec.draws,
                 if b.rank.feasible { "" } else { " (infeasible)" }
             );
-            let shown = |(o, feasible): (Option<f64>, bool)| {
+            let shown = |h: &Held| {
+                let held: Vec<String> = spec
+                    .subject_to
+                    .iter()
+                    .zip(&h.held)
+                    .zip(h.shares())
+                    .map(|((c, k), (share, (lo, hi)))| {
+                        format!(
+                            "{} on {k} of {} ({:.1} %, Wilson 95 % {:.1} to {:.1} %)",
+                            c.text,
+                            h.draws,
+                            100.0 * share,
+                            100.0 * lo,
+                            100.0 * hi
+                        )
+                    })
+                    .collect();
                 format!(
-                    "{}{}",
-                    o.map_or("(none)".to_string(), |o| format!("{o:.6e}")),
-                    if feasible { "" } else { " (infeasible)" }
+                    "{}{}{}",
+                    h.objective
+                        .map_or("(none)".to_string(), |o| format!("{o:.6e}")),
+                    if h.feasible { "" } else { " (infeasible)" },
+                    if held.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" [{}]", held.join("; "))
+                    }
                 )
             };
-            if let Some(v) = b.validated {
+            if let Some(v) = &b.validated {
                 line.push_str(&format!("; on the held-out draws {}", shown(v)));
             }
-            if let Some(v) = b.reference {
+            if let Some(v) = &b.reference {
                 line.push_str(&format!(", the reference there {}", shown(v)));
             }
             line

@@ -10,13 +10,14 @@ use crate::sweep::SpecError;
 pub const KEY_DOCS: &[(&str, &str, &str, &str)] = &[
     ("minimize", "a numeric metric column", "(none)", "the objective, smallest best (this or maximize)"),
     ("maximize", "a numeric metric column", "(none)", "the objective, largest best"),
-    ("subject_to", "a list of \"METRIC <= NUMBER\" or \">=\"", "[]", "constraints each draw of a candidate must hold; a candidate that breaks one is infeasible"),
+    ("subject_to", "a list of \"METRIC <= NUMBER\" or \">=\"", "[]", "constraints a candidate must hold on each draw (on the share `chance` of them); a candidate that breaks one is infeasible"),
     ("method", "cmaes, random, sobol", "\"cmaes\"", "how candidates are proposed: CMA-ES with IPOP restarts, or the random and Sobol baselines"),
     ("population", "a whole number >= 2", "(4 + 3 ln D)", "candidates per generation"),
     ("generations", "a whole number >= 1", "(none)", "generations of each search (this or budget)"),
     ("budget", "a whole number >= 1", "(none)", "evaluations (candidates x draws) of each search"),
     ("draws", "a whole number >= 1", "1", "draws of the plant and the start each candidate is scored on, the same for every candidate"),
-    ("aggregate", "mean, max, min, quantile:Q", "\"mean\"", "how a candidate's draws fold into its objective"),
+    ("aggregate", "mean, max, min, quantile:Q, cvar:A", "\"mean\"", "how a candidate's draws fold into its objective (cvar:A: the mean of its worst 1 - A share of draws)"),
+    ("chance", "a number in (0, 1]", "1.0", "the share of a candidate's draws on which each constraint must hold (1: every draw)"),
     ("seed", "a whole number >= 0", "0", "stream of the methods' draws and of the draws' seeds"),
     ("restarts", "a whole number >= 0", "4", "CMA-ES's IPOP restarts at most"),
     ("reference", "a table of search keys", "{}", "a candidate held against each best on --validate's held-out draws"),
@@ -68,14 +69,26 @@ pub enum Aggregate {
     Min,
     /// The `q`-quantile (linear interpolation between order statistics), `q` in `[0, 1]`.
     Quantile(f64),
+    /// The conditional value at risk at level `a` in `[0, 1)`: the mean of the worst `1 - a`
+    /// share of the draws (the largest values when minimising, the smallest when maximising),
+    /// the draw at the share's edge weighted by the part of it inside (Rockafellar and
+    /// Uryasev's CVaR of the draws' empirical distribution; `a = 0` is the mean).
+    Cvar(f64),
 }
 
 impl Aggregate {
-    /// The aggregate of `v` (not empty).
-    pub fn of(&self, v: &[f64]) -> f64 {
+    /// The aggregate of `v` (not empty); `maximize` says which end of the draws is the worst
+    /// (read by `Cvar` alone).
+    pub fn of(&self, v: &[f64], maximize: bool) -> f64 {
         let mut s = v.to_vec();
         s.sort_by(f64::total_cmp);
         match *self {
+            Aggregate::Cvar(a) => {
+                if !maximize {
+                    s.reverse();
+                }
+                cvar(&s, a)
+            }
             Aggregate::Mean => s.iter().sum::<f64>() / s.len() as f64,
             Aggregate::Max => s[s.len() - 1],
             Aggregate::Min => s[0],
@@ -86,6 +99,20 @@ impl Aggregate {
             }
         }
     }
+}
+
+/// The CVaR at level `a` of `worst_first` (the draws sorted worst first): the mean of the
+/// first `m = (1 - a) n` of them, the last one counted by its fraction of a draw.
+fn cvar(worst_first: &[f64], a: f64) -> f64 {
+    let n = worst_first.len() as f64;
+    let mut m = (1.0 - a) * n;
+    // (1 - 0.9) 20 is 1.9999999999999996: a share meant to be whole draws is whole draws.
+    if (m - m.round()).abs() < 1e-9 * n {
+        m = m.round();
+    }
+    let whole = m.ceil() as usize - 1;
+    let sum: f64 = worst_first[..whole].iter().sum();
+    (sum + (m - whole as f64) * worst_first[whole]) / m
 }
 
 /// A comparison of a constraint.
@@ -108,6 +135,15 @@ pub struct Constraint {
     pub bound: f64,
     /// As written.
     pub text: String,
+}
+
+impl OptimizeSpec {
+    /// How many of `draws` draws may break each constraint without counting:
+    /// `floor((1 - chance) draws)`.
+    pub fn forgiven(&self, draws: usize) -> usize {
+        // (1 - 0.9) 10 is 0.9999999999999998: a share meant to be one draw is one draw.
+        ((1.0 - self.chance) * draws as f64 + 1e-9).floor() as usize
+    }
 }
 
 impl Constraint {
@@ -142,6 +178,10 @@ pub struct OptimizeSpec {
     pub draws: usize,
     /// How the draws are folded.
     pub aggregate: Aggregate,
+    /// The share of a candidate's draws on which each constraint must hold, in `(0, 1]`:
+    /// the `floor((1 - chance) draws)` draws that break a constraint worst are not counted
+    /// in its violation.
+    pub chance: f64,
     /// The stream of the methods' draws and of the draws' seeds.
     pub seed: u64,
     /// CMA-ES's IPOP restarts at most.
@@ -249,15 +289,36 @@ impl OptimizeSpec {
             "mean" => Aggregate::Mean,
             "max" => Aggregate::Max,
             "min" => Aggregate::Min,
-            a => match a.strip_prefix("quantile:").map(str::parse::<f64>) {
-                Some(Ok(q)) if (0.0..=1.0).contains(&q) => Aggregate::Quantile(q),
+            a => {
+                let level = |prefix: &str| a.strip_prefix(prefix).map(str::parse::<f64>);
+                match (level("quantile:"), level("cvar:")) {
+                    (Some(Ok(q)), _) if (0.0..=1.0).contains(&q) => Aggregate::Quantile(q),
+                    (_, Some(Ok(l))) if (0.0..1.0).contains(&l) => Aggregate::Cvar(l),
+                    _ => {
+                        return Err(err(
+                            file,
+                            "aggregate",
+                            format!(
+                                "unknown aggregate \"{a}\"; expected mean, max, min, quantile:Q \
+                                 with Q in [0, 1], or cvar:A with A in [0, 1) (cvar:0.9: the \
+                                 mean of the worst 10 % of the draws)"
+                            ),
+                        ))
+                    }
+                }
+            }
+        };
+        let chance = match t.get("chance") {
+            None => 1.0,
+            Some(v) => match v.as_float().or(v.as_integer().map(|i| i as f64)) {
+                Some(c) if c > 0.0 && c <= 1.0 => c,
                 _ => {
                     return Err(err(
                         file,
-                        "aggregate",
+                        "chance",
                         format!(
-                            "unknown aggregate \"{a}\"; expected mean, max, min or quantile:Q \
-                             with Q in [0, 1]"
+                            "expected a share of draws in (0, 1], e.g. chance = 0.9 (each \
+                             constraint holds on at least 90 % of a candidate's draws), got {v}"
                         ),
                     ))
                 }
@@ -332,6 +393,7 @@ impl OptimizeSpec {
             budget,
             draws: whole("draws", 1)?.unwrap_or(1),
             aggregate,
+            chance,
             seed,
             restarts: whole("restarts", 0)?.unwrap_or(4),
             reference,
@@ -453,11 +515,97 @@ mod tests {
     #[test]
     fn aggregates() {
         let v = [3.0, 1.0, 2.0, 10.0];
-        assert_eq!(Aggregate::Mean.of(&v), 4.0);
-        assert_eq!(Aggregate::Max.of(&v), 10.0);
-        assert_eq!(Aggregate::Min.of(&v), 1.0);
-        assert_eq!(Aggregate::Quantile(0.5).of(&v), 2.5);
-        assert_eq!(Aggregate::Quantile(1.0).of(&v), 10.0);
+        assert_eq!(Aggregate::Mean.of(&v, false), 4.0);
+        assert_eq!(Aggregate::Max.of(&v, false), 10.0);
+        assert_eq!(Aggregate::Min.of(&v, false), 1.0);
+        assert_eq!(Aggregate::Quantile(0.5).of(&v, false), 2.5);
+        assert_eq!(Aggregate::Quantile(1.0).of(&v, false), 10.0);
+    }
+
+    #[test]
+    fn cvar_is_the_mean_of_the_worst_share_hand_computed() {
+        let v = [3.0, 1.0, 2.0, 10.0];
+        // Minimising, the worst draws are the largest.
+        assert_eq!(Aggregate::Cvar(0.0).of(&v, false), 4.0);
+        assert_eq!(Aggregate::Cvar(0.5).of(&v, false), (10.0 + 3.0) / 2.0);
+        assert_eq!(Aggregate::Cvar(0.75).of(&v, false), 10.0);
+        assert_eq!(Aggregate::Cvar(0.9).of(&v, false), 10.0);
+        // 1.6 draws: all of the worst and 0.6 of the next.
+        assert!((Aggregate::Cvar(0.6).of(&v, false) - (10.0 + 0.6 * 3.0) / 1.6).abs() < 1e-15);
+        // Maximising, the smallest.
+        assert_eq!(Aggregate::Cvar(0.5).of(&v, true), (1.0 + 2.0) / 2.0);
+        // 20 draws at 0.9: exactly the worst two, though (1 - 0.9) 20 is not 2 in binary.
+        let w: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(Aggregate::Cvar(0.9).of(&w, false), 19.5);
+        // The other aggregates do not read the direction.
+        assert_eq!(Aggregate::Quantile(0.5).of(&v, true), 2.5);
+    }
+
+    #[test]
+    fn cvar_equals_rockafellar_and_uryasevs_minimum() {
+        // CVaR_a = min_c c + sum (x - c)+ / ((1 - a) n), the minimum at a draw (the VaR):
+        // a formula of its own, held against the sorted sum on random draws.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..200 {
+            let n = 1 + case % 37;
+            let x: Vec<f64> = (0..n).map(|_| next() * 10.0 - 3.0).collect();
+            let a = (next() * 0.99).min(0.989);
+            let m = (1.0 - a) * n as f64;
+            let ru = x
+                .iter()
+                .map(|&c| c + x.iter().map(|&v| (v - c).max(0.0)).sum::<f64>() / m)
+                .fold(f64::INFINITY, f64::min);
+            let ours = Aggregate::Cvar(a).of(&x, false);
+            assert!(
+                (ours - ru).abs() <= 1e-12 * ru.abs().max(1.0),
+                "{x:?} a={a}: {ours} vs {ru}"
+            );
+            // Maximising is minimising the negated draws.
+            let neg: Vec<f64> = x.iter().map(|v| -v).collect();
+            let low = Aggregate::Cvar(a).of(&x, true);
+            assert!((low + Aggregate::Cvar(a).of(&neg, false)).abs() <= 1e-12 * ru.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn chance_forgives_the_share_of_draws_it_names() {
+        let with =
+            |c: &str| parse(&format!("minimize = \"sync_iae\"\ngenerations = 1\n{c}")).unwrap();
+        assert_eq!(with("").chance, 1.0);
+        for (chance, draws, forgiven) in [
+            ("1.0", 16, 0),
+            ("0.9", 10, 1),
+            ("0.9", 16, 1),
+            ("0.9", 20, 2),
+            ("0.9", 9, 0),
+            ("0.5", 3, 1),
+            ("0.25", 4, 3),
+        ] {
+            let s = with(&format!("chance = {chance}\n"));
+            assert_eq!(s.forgiven(draws), forgiven, "chance {chance} of {draws}");
+        }
+        for bad in ["0", "1.5", "-0.1", "\"most\""] {
+            let e = parse(&format!(
+                "minimize = \"sync_iae\"\ngenerations = 1\nchance = {bad}\n"
+            ))
+            .expect_err(bad);
+            assert!(e.contains("optimize.chance") && e.contains("(0, 1]"), "{e}");
+        }
+        let e = parse("minimize = \"sync_iae\"\ngenerations = 1\naggregate = \"cvar:1\"\n")
+            .unwrap_err();
+        assert!(e.contains("cvar:A with A in [0, 1)"), "{e}");
+        assert_eq!(
+            parse("minimize = \"sync_iae\"\ngenerations = 1\naggregate = \"cvar:0.9\"\n")
+                .unwrap()
+                .aggregate,
+            Aggregate::Cvar(0.9)
+        );
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! results file, so that the held-out figures come from a file a reader can rerun
 //! (`--best-draws validate` pins them).
 
-use super::{reference_point, score, Best, Plan};
+use super::{held, reference_point, score, Best, Held, Plan};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::model::Network;
@@ -68,7 +68,12 @@ pub(super) fn validate(
             .map(|i| (metrics[i], &nets[i]))
             .collect();
         let (rank, objective) = score(&plan.spec, &rows);
-        scores.push((objective, rank.feasible));
+        scores.push(Held {
+            objective,
+            feasible: rank.feasible,
+            draws: n,
+            held: held(&plan.spec, &rows),
+        });
         for (j, cells) in params[k * n..(k + 1) * n].iter_mut().enumerate() {
             cells.extend([
                 Value::Int(b.search as i64),
@@ -84,12 +89,27 @@ pub(super) fn validate(
     }
     let searches = best.len();
     for (k, b) in best.iter_mut().enumerate() {
-        b.validated = Some(scores[k]);
+        b.validated = Some(scores[k].clone());
         if reference.is_some() {
-            b.reference = Some(scores[searches + k]);
+            b.reference = Some(scores[searches + k].clone());
         }
     }
     write(plan, engine, file, (&params, &nets, &metrics))
+}
+
+/// The standard normal's 0.975 quantile: the Wilson interval's `z` at 95 %.
+const Z_95: f64 = 1.959_963_984_540_054;
+
+/// Wilson's score interval at 95 % for a share of `k` successes in `n` trials (`n >= 1`): the
+/// shares `p` with `(k / n - p)^2 <= z^2 p (1 - p) / n`, inside `[0, 1]` and never empty,
+/// unlike the normal approximation's at `k = 0` or `k = n`.
+pub fn wilson(k: usize, n: usize) -> (f64, f64) {
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z_95 * Z_95;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z_95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 /// The held-out rows into `file`, whole (a temporary file renamed onto it).

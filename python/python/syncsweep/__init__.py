@@ -308,7 +308,10 @@ def optimize(
     "summary": str}`` (and, with ``validate``, ``"validation"``: the held-out rows, the file
     ``OUT.validate.EXT`` as ``read`` gives it); each best has its ``search``, ``generation``, ``candidate``,
     ``values`` (search key -> value), ``grid_point``, ``objective``, ``feasible``,
-    ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives.
+    ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives and
+    ``validated_constraints`` / ``reference_constraints``: per constraint, a dict of the
+    held-out draws that kept it (``held`` of ``draws``), its ``share`` and the share's Wilson
+    95 % interval (``wilson_lo``, ``wilson_hi``).
     """
     kind, payload = _sweep_source(sweep)
     why, bests, summary, validation = _native.optimize(

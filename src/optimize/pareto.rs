@@ -1,0 +1,242 @@
+//! Ranking by several objectives at once (Deb, Pratap, Agarwal and Meyarivan 2002, NSGA-II):
+//! constraint domination, the fast non-dominated sort into fronts, the crowding distance
+//! within a front, and the hypervolume a set of points dominates. Every objective is
+//! minimised here (a maximised one enters negated), as the search's ranking does.
+//!
+//! Each function equals pymoo 0.6's on the same points (`NonDominatedSorting`, the
+//! `RankAndCrowding` survival's crowding distance, `HV`): `tests/pareto.rs` holds them to
+//! `tests/fixtures/pareto.json`, written by `tests/fixtures/pareto.py`.
+
+/// One candidate's objectives (minimised) and its total constraint violation (0: feasible).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// The aggregates of its objectives, each smallest best (a maximised one negated).
+    pub objectives: Vec<f64>,
+    /// Its total violation (`MISSING_PENALTY`s included); 0 where it is feasible.
+    pub violation: f64,
+}
+
+impl Point {
+    fn feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+}
+
+/// Whether `a` dominates `b` in its objectives: no worse in each, better in one.
+pub fn dominates(a: &[f64], b: &[f64]) -> bool {
+    let mut better = false;
+    for (x, y) in a.iter().zip(b) {
+        if x > y {
+            return false;
+        }
+        better |= x < y;
+    }
+    better
+}
+
+/// Deb's constraint domination: a feasible point dominates an infeasible one, of two
+/// infeasible ones the smaller violation dominates, and of two feasible ones the one that
+/// dominates in the objectives.
+pub fn constraint_dominates(a: &Point, b: &Point) -> bool {
+    match (a.feasible(), b.feasible()) {
+        (true, false) => true,
+        (false, true) => false,
+        (false, false) => a.violation < b.violation,
+        (true, true) => dominates(&a.objectives, &b.objectives),
+    }
+}
+
+/// The fast non-dominated sort under [`constraint_dominates`]: the indices of `points` front
+/// by front (the first front dominated by none), each front in index order.
+pub fn fronts(points: &[Point]) -> Vec<Vec<usize>> {
+    let n = points.len();
+    let mut dominated_by = vec![0usize; n];
+    let mut dominating: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for i in 0..n {
+        for j in i + 1..n {
+            if constraint_dominates(&points[i], &points[j]) {
+                dominating[i].push(j);
+                dominated_by[j] += 1;
+            } else if constraint_dominates(&points[j], &points[i]) {
+                dominating[j].push(i);
+                dominated_by[i] += 1;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut front: Vec<usize> = (0..n).filter(|&i| dominated_by[i] == 0).collect();
+    while !front.is_empty() {
+        let mut next = Vec::new();
+        for &i in &front {
+            for &j in &dominating[i] {
+                dominated_by[j] -= 1;
+                if dominated_by[j] == 0 {
+                    next.push(j);
+                }
+            }
+        }
+        next.sort_unstable();
+        out.push(std::mem::replace(&mut front, next));
+    }
+    out
+}
+
+/// The crowding distance of each point of one front (`objectives`, one row per point): per
+/// objective, the gap between its two neighbours over the objective's range, summed and
+/// divided by the number of objectives; the two ends of an objective infinite. As pymoo's
+/// `"cd"` computes it: a front of at most two points is all infinite, equal values keep
+/// their order in the front (so of two copies, one may be an end and the other not), and an
+/// objective equal on every point adds nothing (its ends included).
+pub fn crowding(objectives: &[Vec<f64>]) -> Vec<f64> {
+    let n = objectives.len();
+    if n <= 2 {
+        return vec![f64::INFINITY; n];
+    }
+    let m = objectives[0].len();
+    let mut out = vec![0.0; n];
+    for k in 0..m {
+        let column: Vec<f64> = objectives.iter().map(|o| o[k]).collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        // Stable, by value: pymoo's mergesort.
+        order.sort_by(|&a, &b| column[a].total_cmp(&column[b]));
+        let value = |r: usize| column[order[r]];
+        let last = n - 1;
+        let range = value(last) - value(0);
+        if range == 0.0 {
+            continue;
+        }
+        for r in 0..n {
+            let gap = if r == 0 || r == last {
+                f64::INFINITY
+            } else {
+                (value(r) - value(r - 1)) / range + (value(r + 1) - value(r)) / range
+            };
+            out[order[r]] += gap;
+        }
+    }
+    out.iter().map(|c| c / m as f64).collect()
+}
+
+/// The hypervolume (the product of the objectives' units) of the region that `points`
+/// dominate and that dominates `reference`: the Lebesgue measure of the union of the boxes
+/// `[p, reference]`. Points that do not dominate the reference in every objective add
+/// nothing. Exact, by slicing the last objective (each slice the hypervolume of one fewer
+/// objective): O(n^(d - 1) log n) for n points of d objectives, which suits fronts of a few
+/// thousand points in two or three.
+pub fn hypervolume(points: &[Vec<f64>], reference: &[f64]) -> f64 {
+    let inside: Vec<&[f64]> = points
+        .iter()
+        .map(Vec::as_slice)
+        .filter(|p| p.iter().zip(reference).all(|(x, r)| x < r))
+        .collect();
+    sliced(&inside, reference)
+}
+
+fn sliced(points: &[&[f64]], reference: &[f64]) -> f64 {
+    let d = reference.len();
+    if points.is_empty() {
+        return 0.0;
+    }
+    if d == 1 {
+        let best = points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+        return reference[0] - best;
+    }
+    if d == 2 {
+        // The staircase: by the first objective, each point's step below the lowest so far.
+        let mut sorted: Vec<&[f64]> = points.to_vec();
+        sorted.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        let mut area = 0.0;
+        let mut low = reference[1];
+        for p in sorted {
+            if p[1] < low {
+                area += (reference[0] - p[0]) * (low - p[1]);
+                low = p[1];
+            }
+        }
+        return area;
+    }
+    let mut sorted: Vec<&[f64]> = points.to_vec();
+    sorted.sort_by(|a, b| a[d - 1].total_cmp(&b[d - 1]));
+    let mut volume = 0.0;
+    for i in 0..sorted.len() {
+        let top = sorted.get(i + 1).map_or(reference[d - 1], |p| p[d - 1]);
+        let height = top - sorted[i][d - 1];
+        if height > 0.0 {
+            let slice: Vec<&[f64]> = sorted[..=i].iter().map(|p| &p[..d - 1]).collect();
+            volume += height * sliced(&slice, &reference[..d - 1]);
+        }
+    }
+    volume
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(o: &[f64], v: f64) -> Point {
+        Point {
+            objectives: o.to_vec(),
+            violation: v,
+        }
+    }
+
+    #[test]
+    fn fronts_hand_sorted() {
+        let p = [
+            pt(&[1.0, 4.0], 0.0),
+            pt(&[2.0, 2.0], 0.0),
+            pt(&[4.0, 1.0], 0.0),
+            pt(&[3.0, 3.0], 0.0),
+            pt(&[0.0, 0.0], 2.0),
+            pt(&[0.0, 0.0], 1.0),
+            pt(&[5.0, 5.0], 0.0),
+        ];
+        assert_eq!(
+            fronts(&p),
+            vec![vec![0, 1, 2], vec![3], vec![6], vec![5], vec![4]]
+        );
+    }
+
+    #[test]
+    fn hypervolume_closed_forms() {
+        // One point: a box.
+        assert_eq!(hypervolume(&[vec![1.0, 2.0]], &[3.0, 5.0]), 6.0);
+        assert_eq!(hypervolume(&[vec![1.0, 2.0, 0.5]], &[3.0, 5.0, 1.0]), 3.0);
+        // A staircase of three points against (4, 4): 3 + 2 + 1 columns of heights 1, 2, 3.
+        let stairs = [vec![1.0, 3.0], vec![2.0, 2.0], vec![3.0, 1.0]];
+        assert_eq!(hypervolume(&stairs, &[4.0, 4.0]), 3.0 + 2.0 + 1.0);
+        // A dominated point and one beyond the reference change nothing.
+        let more = [stairs.to_vec(), vec![vec![3.0, 3.0], vec![0.0, 9.0]]].concat();
+        assert_eq!(hypervolume(&more, &[4.0, 4.0]), 6.0);
+        // Three boxes [e_i / 2, 1] of the unit cube (e_i the axes), by inclusion and
+        // exclusion.
+        let pts = [
+            vec![0.5, 0.0, 0.0],
+            vec![0.0, 0.5, 0.0],
+            vec![0.0, 0.0, 0.5],
+        ];
+        // Each box 0.5, each pair's intersection 0.25, the three's 0.125.
+        let want = 3.0 * 0.5 - 3.0 * 0.25 + 0.125;
+        assert!((hypervolume(&pts, &[1.0, 1.0, 1.0]) - want).abs() < 1e-15);
+    }
+
+    #[test]
+    fn crowding_hand_computed() {
+        let f = [
+            vec![0.0, 4.0],
+            vec![1.0, 2.0],
+            vec![3.0, 1.0],
+            vec![4.0, 0.0],
+        ];
+        let c = crowding(&f);
+        assert!(c[0].is_infinite() && c[3].is_infinite());
+        // (3 - 0) / 4 + (4 - 1) / 4 over two objectives; (4 - 1) / 4 + (2 - 0) / 4.
+        assert!((c[1] - (0.75 + 0.75) / 2.0).abs() < 1e-15);
+        assert!((c[2] - (0.75 + 0.5) / 2.0).abs() < 1e-15);
+        assert_eq!(crowding(&f[..2]), vec![f64::INFINITY; 2]);
+        // A copy of an end: the end stays infinite, its copy is the next along.
+        let dup = [f.to_vec(), vec![f[0].clone()]].concat();
+        let c = crowding(&dup);
+        assert!(c[0].is_infinite() && c[4].is_infinite(), "{c:?}");
+    }
+}
