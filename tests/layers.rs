@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Bottom first. A module of layer `k` may import from layers `0..k` only.
-const LAYERS: [&str; 13] = [
+const LAYERS: [&str; 14] = [
     "real",
     "model",
     "physics",
@@ -20,6 +20,7 @@ const LAYERS: [&str; 13] = [
     "engine",
     "check",
     "sweep",
+    "stats",
     "output",
     "error",
     "runner",

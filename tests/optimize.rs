@@ -516,7 +516,7 @@ fn wilson_intervals_equal_scipys() {
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
         let (k, n) = (v[0] as usize, v[1] as usize);
-        let (lo, hi) = syncsweep::optimize::wilson(k, n);
+        let (lo, hi) = syncsweep::stats::wilson(k, n);
         assert!(
             (lo - v[2]).abs() < 1e-12,
             "{k} of {n}: low {lo} vs SciPy's {}",
@@ -623,7 +623,7 @@ fn a_risk_aware_search_scores_cvar_and_a_chance_constraint_from_its_rows() {
                     && row[col(&vh, "tau_sat_frac")].parse::<f64>().unwrap() <= 0.05
             })
             .count();
-        let (lo, hi) = syncsweep::optimize::wilson(kept, 8);
+        let (lo, hi) = syncsweep::stats::wilson(kept, 8);
         let line = err
             .lines()
             .find(|l| l.starts_with(&format!("best of search {s}")))

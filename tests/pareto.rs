@@ -2,7 +2,7 @@
 //! the fronts of the non-dominated sort, each front's crowding distance and the hypervolume,
 //! on sets of 2 and 3 objectives with ties and copies.
 
-use syncsweep::optimize::pareto::{crowding, fronts, hypervolume, Point};
+use syncsweep::stats::pareto::{crowding, fronts, hypervolume, Point};
 
 fn num(s: &str) -> Option<f64> {
     (!s.is_empty()).then(|| {

@@ -320,11 +320,23 @@ fn best_dicts<'py>(
             }
         }
         d.set_item("grid_point", point)?;
-        d.set_item("objective", b.objective)?;
+        d.set_item("objective", b.objective())?;
+        let objectives = PyDict::new(py);
+        for (o, v) in report.spec.objectives.iter().zip(&b.objectives) {
+            objectives.set_item(o.metric, *v)?;
+        }
+        d.set_item("objectives", objectives)?;
         d.set_item("feasible", b.rank.feasible)?;
         d.set_item("violation", b.rank.violation)?;
         for (name, held) in [("validated", &b.validated), ("reference", &b.reference)] {
-            d.set_item(name, held.as_ref().map(|h| h.objective))?;
+            d.set_item(name, held.as_ref().map(|h| h.objectives[0]))?;
+            if let Some(h) = held {
+                let objectives = PyDict::new(py);
+                for (o, v) in report.spec.objectives.iter().zip(&h.objectives) {
+                    objectives.set_item(o.metric, *v)?;
+                }
+                d.set_item(format!("{name}_objectives"), objectives)?;
+            }
             d.set_item(
                 format!("{name}_feasible"),
                 held.as_ref().map(|h| h.feasible),

@@ -178,6 +178,11 @@ struct OptimizeArgs {
     /// it gives the validation file's rows again).
     #[arg(long, default_value = "search", value_parser = ["search", "validate"], requires = "best")]
     best_draws: String,
+    /// With several objectives: write each search's front (the feasible candidates no other
+    /// evaluated candidate dominates, with their aggregates and the knee marked) to FRONT, CSV
+    /// or Parquet (refuses an existing file without --force or --resume).
+    #[arg(long, value_name = "FRONT")]
+    front: Option<PathBuf>,
     /// No progress lines.
     #[arg(short, long)]
     quiet: bool,
@@ -231,8 +236,9 @@ struct PlotArgs {
     #[arg(long)]
     y: Option<String>,
     /// The metric that colours the cells (or is plotted against x); with --convergence, the
-    /// search's objective metric, which names the axis.
-    #[arg(long, required_unless_present = "convergence")]
+    /// search's objective metric, which names the axis. A front file (optimize --front) takes
+    /// none: --x and --y name two of its objectives.
+    #[arg(long)]
     color: Option<String>,
     /// An evaluations file of `syncsweep optimize`: the best objective so far against the
     /// evaluations, one line per search.
@@ -397,6 +403,7 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
         policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
         quiet: a.quiet,
         validate: a.validate,
+        front: a.front.clone(),
     };
     check_outputs(&opts, a.best.as_deref())?;
     let e = &a.engine;
@@ -422,7 +429,18 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
             _ => BestDraws::Search,
         };
         write_best_file(&sweep, &text, &report, (path, which))?;
-        eprintln!("best: {} pins the best candidates", path.display());
+        eprintln!(
+            "best: {} pins the {}",
+            path.display(),
+            if report.spec.several() {
+                "points of each search's front"
+            } else {
+                "best candidates"
+            }
+        );
+    }
+    if let (Some(path), false) = (&a.front, report.interrupted) {
+        eprintln!("front: each search's front is in {}", path.display());
     }
     if report.interrupted {
         eprintln!(
@@ -508,7 +526,7 @@ fn draw_trace(
 }
 
 fn plot(a: PlotArgs) -> Result<ExitCode> {
-    use syncsweep::output::plots::{plot_convergence, plot_sweep_styled, PlotStyle};
+    use syncsweep::output::plots::{plot_convergence, plot_front, plot_sweep_styled, PlotStyle};
     refuse_overwrite(Some(&a.out), a.force)?;
     // clap admits only the names these take.
     let style = PlotStyle {
@@ -523,7 +541,8 @@ fn plot(a: PlotArgs) -> Result<ExitCode> {
         (false, Some(x), Some(color)) => {
             plot_sweep_styled(&a.file, x, a.y.as_deref(), color, style, &a.out)?
         }
-        _ => unreachable!("clap requires --x and --color without --convergence"),
+        (false, Some(x), None) => plot_front(&a.file, x, a.y.as_deref(), &a.out)?,
+        _ => unreachable!("clap requires --x without --convergence"),
     }
     eprintln!("plot: wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)

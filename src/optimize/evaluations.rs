@@ -4,13 +4,13 @@
 //! `--resume` reads the finished rows back, and the search replays its generations from them
 //! (no state file).
 
-use super::Dimension;
+use super::{Dimension, OptimizeSpec};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::output::batch::{ColumnData, RowBatch};
 use crate::output::csv::{FileTag, RowFormat};
 use crate::output::error::Contents;
-use crate::output::schema::search_schema;
+use crate::output::schema::{self, search_columns, search_schema};
 use crate::output::sink::{Layout, Policy, Rows, Sink, Target};
 use crate::sweep::Sweep;
 use std::path::Path;
@@ -22,7 +22,8 @@ pub(super) struct DoneRow {
     pub(super) generation: u64,
     pub(super) candidate: u64,
     pub(super) draw: u64,
-    pub(super) objective: Option<f64>,
+    /// Each objective's aggregate over the candidate's draws.
+    pub(super) objectives: Vec<Option<f64>>,
     pub(super) violation: f64,
     pub(super) feasible: bool,
     /// The values of the search keys.
@@ -44,7 +45,7 @@ impl Evaluations {
     pub(super) fn open(
         sweep: &Sweep,
         engine: &Engine,
-        dims: &[Dimension],
+        (spec, dims): (&OptimizeSpec, &[Dimension]),
         varying: usize,
         out: &Path,
         policy: Policy,
@@ -52,14 +53,16 @@ impl Evaluations {
         // An evaluations file has no row count fixed in advance (`rows=0 block=0..0`).
         let mut tag = FileTag::new(sweep, 0, 0, engine.maker());
         tag.total = 0;
+        let objectives = objective_names(spec);
         let format = RowFormat::new(sweep, engine.precision())
             .varying(varying)
-            .with_extra(crate::output::schema::SEARCH_COLUMNS.len());
-        let mut layout = Layout::new(Contents::Evaluations, tag, search_schema(sweep), format);
+            .with_extra(search_columns(&objectives, true).len());
+        let schema = search_schema(sweep, &objectives);
+        let mut layout = Layout::new(Contents::Evaluations, tag, schema, format);
         layout.restore = true;
         let sink = Sink::open(Target::File(out.to_path_buf()), layout, policy)?;
         let done = match sink.restored() {
-            Some(rows) => done_rows(rows, dims),
+            Some(rows) => done_rows(rows, spec, dims),
             None => Vec::new(),
         };
         Ok(Evaluations {
@@ -95,8 +98,27 @@ impl Evaluations {
     }
 }
 
+/// The metrics of `spec`'s objectives and their directions, in order.
+pub(super) fn objective_names(spec: &OptimizeSpec) -> Vec<(&'static str, bool)> {
+    spec.objectives
+        .iter()
+        .map(|o| (o.metric, o.maximize))
+        .collect()
+}
+
+/// The column of objective `k` of `spec`: `opt.objective` alone, `opt.minimize.METRIC` or
+/// `opt.maximize.METRIC` among several.
+fn objective_column(spec: &OptimizeSpec, k: usize) -> String {
+    if spec.several() {
+        let o = &spec.objectives[k];
+        schema::objective_column(o.metric, o.maximize)
+    } else {
+        "opt.objective".into()
+    }
+}
+
 /// What the rows of a resumed file say of their candidates.
-fn done_rows(rows: &RowBatch, dims: &[Dimension]) -> Vec<DoneRow> {
+fn done_rows(rows: &RowBatch, spec: &OptimizeSpec, dims: &[Dimension]) -> Vec<DoneRow> {
     let col = |name: &str| {
         let i = rows
             .schema
@@ -123,7 +145,9 @@ fn done_rows(rows: &RowBatch, dims: &[Dimension]) -> Vec<DoneRow> {
             generation: int("opt.generation", i),
             candidate: int("opt.candidate", i),
             draw: int("opt.draw", i),
-            objective: real("opt.objective", i),
+            objectives: (0..spec.objectives.len())
+                .map(|k| real(&objective_column(spec, k), i))
+                .collect(),
             violation: real("opt.violation", i).unwrap_or(f64::INFINITY),
             feasible: feasible[i],
             keys: dims

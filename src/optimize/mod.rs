@@ -11,14 +11,15 @@
 
 pub mod cmaes;
 mod evaluations;
-pub mod pareto;
+mod front;
+pub mod nsga2;
 mod pinned;
 mod report;
 pub mod spec;
 pub use report::best_lines;
 mod strategy;
 mod validation;
-pub use validation::{path as validation_path, wilson};
+pub use validation::path as validation_path;
 
 pub use spec::OptimizeSpec;
 
@@ -27,6 +28,7 @@ use crate::error::{Error, Result};
 use crate::model::Network;
 use crate::output::sink::{Policy, Rows};
 use crate::physics::metrics::{Metrics, Status, METRIC_COLUMNS};
+use crate::stats::pareto::{self, Point};
 use crate::sweep::design::{derive_seed, scale};
 use crate::sweep::{Key, Sweep, Value, Values};
 use cmaes::Rank;
@@ -93,9 +95,11 @@ pub struct OptimizeOptions {
     pub quiet: bool,
     /// Re-run each search's best candidate on this many draws it never saw.
     pub validate: Option<usize>,
+    /// With several objectives: write each search's front here (CSV or Parquet).
+    pub front: Option<PathBuf>,
 }
 
-/// The best candidate of one search.
+/// The best candidate of one search; with several objectives, one point of its front.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Best {
     /// The search (grid point, 0-based).
@@ -108,21 +112,28 @@ pub struct Best {
     pub values: Vec<f64>,
     /// The grid point's parameter values and the candidate's, in column order.
     pub params: Vec<Value>,
-    /// How it ranked.
+    /// How it ranked (by the first objective).
     pub rank: Rank,
-    /// Its objective (the metric's unit), where every draw has one.
-    pub objective: Option<f64>,
+    /// Its objectives' aggregates (their metrics' units), each where every draw has one.
+    pub objectives: Vec<Option<f64>>,
     /// On the held-out draws of `--validate`.
     pub validated: Option<Held>,
     /// The same for `[optimize] reference` at this search's grid point.
     pub reference: Option<Held>,
 }
 
+impl Best {
+    /// Its first objective's aggregate (the only one of a search of one objective).
+    pub fn objective(&self) -> Option<f64> {
+        self.objectives[0]
+    }
+}
+
 /// A candidate on `--validate`'s held-out draws.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Held {
-    /// The objective (the metric's unit), where every draw has one.
-    pub objective: Option<f64>,
+    /// Its objectives' aggregates (their metrics' units), each where every draw has one.
+    pub objectives: Vec<Option<f64>>,
     /// Whether it is feasible there (each constraint held on the share `chance` of the draws,
     /// every draw `ok`).
     pub feasible: bool,
@@ -140,7 +151,7 @@ impl Held {
             .map(|&k| {
                 (
                     k as f64 / self.draws as f64,
-                    validation::wilson(k, self.draws),
+                    crate::stats::wilson(k, self.draws),
                 )
             })
             .collect()
@@ -156,8 +167,12 @@ pub struct OptimizeReport {
     pub replayed: u64,
     /// Generations in all.
     pub generations: u64,
-    /// The best of each search.
+    /// The best of each search; with several objectives, every point of each search's front
+    /// (the feasible candidates no other evaluated candidate dominates), search by search.
     pub best: Vec<Best>,
+    /// With several objectives: per search, the hypervolume of its front after each
+    /// generation.
+    pub volumes: Vec<Volume>,
     /// Wall time (s).
     pub wall_s: f64,
     /// Of it, in the engine's batches (s); the rest is the search's own work: asking,
@@ -192,6 +207,20 @@ impl OptimizeReport {
     }
 }
 
+/// The hypervolume of one search's front, generation by generation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Volume {
+    /// The search (grid point, 0-based).
+    pub search: u64,
+    /// The corner it is measured from, per objective in its unit; `None` until a generation
+    /// had a candidate with every objective.
+    pub reference: Option<Vec<f64>>,
+    /// Whether the corner is 1.1 times the first generation's nadir (not `reference_point`).
+    pub derived: bool,
+    /// After each generation (the product of the objectives' units).
+    pub per_generation: Vec<f64>,
+}
+
 /// One search of the grid.
 struct Search {
     /// The grid point's parameter values (the search keys to be set).
@@ -201,6 +230,9 @@ struct Search {
     evaluations: usize,
     generations: usize,
     best: Option<Best>,
+    /// With several objectives: the front of every candidate so far, and its hypervolume.
+    front: Vec<Best>,
+    volume: Volume,
 }
 
 /// The seeds of draw `j`: its plant's (`plant.seed`) and its random start's (`initial.seed`).
@@ -217,12 +249,45 @@ fn metric_value(metric: &str, m: &Metrics, net: &Network) -> Option<f64> {
     (c.cell)(m, net).number()
 }
 
-/// A candidate scored on its draws: its rank (objective negated for `maximize`) and objective.
+/// A candidate scored on its draws.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Scored {
+    /// Each objective's aggregate (its metric's unit), where every draw has a value.
+    pub(crate) objectives: Vec<Option<f64>>,
+    /// Its total violation (0: feasible).
+    pub(crate) violation: f64,
+}
+
+impl Scored {
+    /// Its objectives as the search minimises them (a missing one infinite).
+    pub(crate) fn point(&self, spec: &OptimizeSpec) -> Point {
+        Point {
+            objectives: self
+                .objectives
+                .iter()
+                .zip(&spec.objectives)
+                .map(|(v, o)| v.map_or(f64::INFINITY, |v| o.minimised(v)))
+                .collect(),
+            violation: self.violation,
+        }
+    }
+
+    /// Its rank by the first objective.
+    pub(crate) fn rank(&self, spec: &OptimizeSpec) -> Rank {
+        Rank {
+            feasible: self.violation == 0.0,
+            objective: self.point(spec).objectives[0],
+            violation: self.violation,
+        }
+    }
+}
+
+/// A candidate scored on its draws: each objective's aggregate and the violation.
 ///
-/// Its violation sums, draw by draw, a penalty for a draw that is not `ok` or has no value of
-/// the objective, and each constraint's shortfall, except on the [`OptimizeSpec::forgiven`]
-/// draws that break that constraint worst (none at `chance = 1`).
-fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64>) {
+/// Its violation sums, draw by draw, a penalty for a draw that is not `ok` and for each
+/// objective it has no value of, and each constraint's shortfall, except on the
+/// [`OptimizeSpec::forgiven`] draws that break that constraint worst (none at `chance = 1`).
+fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> Scored {
     // shortfall[c][j]: constraint c on draw j.
     let shortfall: Vec<Vec<f64>> = spec
         .subject_to
@@ -236,15 +301,17 @@ fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64
         })
         .collect();
     let forgiven = forgiven_draws(spec, &shortfall);
-    let mut values = Vec::with_capacity(rows.len());
+    let mut values: Vec<Vec<f64>> = vec![Vec::with_capacity(rows.len()); spec.objectives.len()];
     let mut violation = 0.0;
     for (j, (m, net)) in rows.iter().enumerate() {
         if m.status != Status::Ok {
             violation += MISSING_PENALTY;
         }
-        match metric_value(spec.metric, m, net) {
-            Some(v) => values.push(v),
-            None => violation += MISSING_PENALTY,
+        for (o, v) in spec.objectives.iter().zip(&mut values) {
+            match metric_value(o.metric, m, net) {
+                Some(x) => v.push(x),
+                None => violation += MISSING_PENALTY,
+            }
         }
         for (c, s) in shortfall.iter().enumerate() {
             if !forgiven[c][j] {
@@ -252,16 +319,15 @@ fn score(spec: &OptimizeSpec, rows: &[(Metrics, &Network)]) -> (Rank, Option<f64
             }
         }
     }
-    let objective = (values.len() == rows.len()).then(|| spec.aggregate.of(&values, spec.maximize));
-    let sign = if spec.maximize { -1.0 } else { 1.0 };
-    (
-        Rank {
-            feasible: violation == 0.0,
-            objective: objective.map_or(f64::INFINITY, |o| sign * o),
-            violation,
-        },
-        objective,
-    )
+    Scored {
+        objectives: spec
+            .objectives
+            .iter()
+            .zip(&values)
+            .map(|(o, v)| (v.len() == rows.len()).then(|| spec.aggregate.of(v, o.maximize)))
+            .collect(),
+        violation,
+    }
 }
 
 /// Per constraint, per draw: whether the draw is among the [`OptimizeSpec::forgiven`] ones
@@ -358,6 +424,13 @@ pub fn optimize_with(
     let start = Instant::now();
     let table = sweep.search.as_ref().ok_or_else(|| not_a_search(sweep))?;
     let spec = OptimizeSpec::parse(table, &sweep.file)?;
+    if opts.front.is_some() && !spec.several() {
+        return Err(Error::Invalid(format!(
+            "--front: {} has one objective, so a best and no front; give several (minimize = \
+             [\"sync_iae\", \"tau_rms\"]) or leave --front out",
+            sweep.file
+        )));
+    }
     let dims = dimensions(sweep);
     reference_point(sweep, &spec, &dims)?;
     let index = |k: Key| sweep.param_index(&k.name()).expect("a catalogue key");
@@ -369,10 +442,7 @@ pub fn optimize_with(
         initial_kind: index(Key::INITIAL_KIND),
         spec,
     };
-    let population = plan
-        .spec
-        .population
-        .unwrap_or_else(|| cmaes::default_population(plan.dims.len()));
+    let population = plan.spec.population_of(plan.dims.len());
     let mut searches: Vec<Search> = (0..sweep.grid_rows())
         .map(|g| Search {
             base: sweep.assignment(g),
@@ -386,13 +456,20 @@ pub fn optimize_with(
             evaluations: 0,
             generations: 0,
             best: None,
+            front: Vec::new(),
+            volume: Volume {
+                search: g,
+                reference: plan.spec.reference_point.clone(),
+                derived: plan.spec.reference_point.is_none(),
+                per_generation: Vec::new(),
+            },
         })
         .collect();
     let mut file = engine.install(|| {
         Evaluations::open(
             sweep,
             engine,
-            &plan.dims,
+            (&plan.spec, &plan.dims),
             plan.plant_seed,
             &opts.out,
             opts.policy,
@@ -406,6 +483,7 @@ pub fn optimize_with(
         replayed: 0,
         generations: 0,
         best: Vec::new(),
+        volumes: Vec::new(),
         wall_s: 0.0,
         engine_s: 0.0,
         interrupted: false,
@@ -428,7 +506,7 @@ pub fn optimize_with(
             .map(|&s| (s, searches[s].strategy.ask()))
             .collect();
         let n_rows: usize = asked.iter().map(|(_, xs)| xs.len()).sum::<usize>() * plan.spec.draws;
-        let ranks = match replayed(&plan, &file.done, row, generation, &asked) {
+        let scored = match replayed(&plan, &file.done, row, generation, &asked) {
             Some(r) if !writing => {
                 report.replayed += n_rows as u64;
                 r
@@ -438,7 +516,7 @@ pub fn optimize_with(
                     file.begin(row)?;
                     writing = true;
                 }
-                let (ranks, done, engine_s) =
+                let (scored, done, engine_s) =
                     evaluate(&plan, &searches, engine, (row, generation), &asked)?;
                 report.engine_s += engine_s;
                 let rows = Rows {
@@ -449,33 +527,43 @@ pub fn optimize_with(
                 };
                 engine.install(|| file.write(&rows))?;
                 report.evaluated += n_rows as u64;
-                ranks
+                scored
             }
         };
-        for ((s, xs), rs) in asked.iter().zip(&ranks) {
+        for ((s, xs), ss) in asked.iter().zip(&scored) {
             let search = &mut searches[*s];
-            let only: Vec<Rank> = rs.iter().map(|r| r.0).collect();
-            search.strategy.tell(&only);
+            let points: Vec<Point> = ss.iter().map(|x| x.point(&plan.spec)).collect();
+            search.strategy.tell(&points);
             search.evaluations += xs.len() * plan.spec.draws;
             search.generations += 1;
-            for (c, (u, (rank, objective))) in xs.iter().zip(rs).enumerate() {
+            for (c, (u, sc)) in xs.iter().zip(ss).enumerate() {
+                let rank = sc.rank(&plan.spec);
                 let better = search
                     .best
                     .as_ref()
                     .is_none_or(|b| rank.order(&b.rank) == std::cmp::Ordering::Less);
-                if better {
-                    search.best = Some(Best {
+                let several = plan.spec.several();
+                if (several && rank.feasible) || (!several && better) {
+                    let candidate = Best {
                         search: *s as u64,
                         generation,
                         candidate: c as u64,
                         values: plan.dims.iter().zip(u).map(|(d, x)| d.value(*x)).collect(),
                         params: plan.values(&search.base, u, 0),
-                        rank: *rank,
-                        objective: *objective,
+                        rank,
+                        objectives: sc.objectives.clone(),
                         validated: None,
                         reference: None,
-                    });
+                    };
+                    if several {
+                        admit(&mut search.front, candidate, &plan.spec);
+                    } else {
+                        search.best = Some(candidate);
+                    }
                 }
+            }
+            if plan.spec.several() {
+                measure(&mut search.volume, &search.front, &points, &plan.spec);
             }
         }
         row += n_rows;
@@ -492,33 +580,98 @@ pub fn optimize_with(
     }
     engine.install(|| file.finish(report.interrupted))?;
     report.generations = generation;
-    report.best = searches.into_iter().filter_map(|s| s.best).collect();
+    if plan.spec.several() {
+        for s in &mut searches {
+            let key = |b: &Best| minimised(b, &plan.spec);
+            s.front.sort_by(|a, b| {
+                key(a)
+                    .iter()
+                    .zip(key(b))
+                    .map(|(x, y)| x.total_cmp(&y))
+                    .find(|o| o.is_ne())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
+        }
+        report.volumes = searches.iter().map(|s| s.volume.clone()).collect();
+        report.best = searches.into_iter().flat_map(|s| s.front).collect();
+    } else {
+        report.best = searches.into_iter().filter_map(|s| s.best).collect();
+    }
     if let (Some(n), false) = (opts.validate, report.interrupted) {
         let file = validation::path(&opts.out);
         engine.install(|| validation::validate(&plan, engine, &mut report.best, n, &file))?;
         report.validation = Some((n, file));
     }
+    if let (Some(path), false) = (&opts.front, report.interrupted) {
+        engine.install(|| front::write(sweep, engine, &report, path))?;
+    }
     report.wall_s = start.elapsed().as_secs_f64();
     Ok(report)
 }
 
-/// The ranks of a generation that the resumed file holds whole, its candidates checked
+/// `b`'s objectives as the search minimises them (a front point has every one).
+fn minimised(b: &Best, spec: &OptimizeSpec) -> Vec<f64> {
+    b.objectives
+        .iter()
+        .zip(&spec.objectives)
+        .map(|(v, o)| v.map_or(f64::INFINITY, |v| o.minimised(v)))
+        .collect()
+}
+
+/// Adds the feasible candidate `c` to the archive `front` unless a member dominates or equals
+/// it, and drops the members it dominates: the front of every candidate so far.
+fn admit(front: &mut Vec<Best>, c: Best, spec: &OptimizeSpec) {
+    let p = minimised(&c, spec);
+    if front.iter().any(|b| {
+        let q = minimised(b, spec);
+        q == p || pareto::dominates(&q, &p)
+    }) {
+        return;
+    }
+    front.retain(|b| !pareto::dominates(&p, &minimised(b, spec)));
+    front.push(c);
+}
+
+/// Records the hypervolume of `front` after a generation whose candidates scored `points`;
+/// the first generation with a candidate of every objective sets a corner not given
+/// ([`pareto::nadir_corner`]).
+fn measure(volume: &mut Volume, front: &[Best], points: &[Point], spec: &OptimizeSpec) {
+    if volume.reference.is_none() {
+        if let Some(corner) = pareto::nadir_corner(&pareto::corner_pool(points)) {
+            let units = corner.iter().zip(&spec.objectives);
+            volume.reference = Some(units.map(|(x, o)| o.minimised(*x)).collect());
+        }
+    }
+    let v = match &volume.reference {
+        Some(r) => {
+            let corner: Vec<f64> = r
+                .iter()
+                .zip(&spec.objectives)
+                .map(|(x, o)| o.minimised(*x))
+                .collect();
+            let points: Vec<Vec<f64>> = front.iter().map(|b| minimised(b, spec)).collect();
+            pareto::hypervolume(&points, &corner)
+        }
+        None => 0.0,
+    };
+    volume.per_generation.push(v);
+}
+
+/// The scores of a generation that the resumed file holds whole, its candidates checked
 /// against the file's; `None` where the file ends before the generation does.
-#[allow(clippy::type_complexity)]
 fn replayed(
     plan: &Plan,
     done: &[DoneRow],
     row: usize,
     generation: u64,
     asked: &[(usize, Vec<Vec<f64>>)],
-) -> Option<Vec<Vec<(Rank, Option<f64>)>>> {
+) -> Option<Vec<Vec<Scored>>> {
     let n: usize = asked.iter().map(|(_, xs)| xs.len()).sum::<usize>() * plan.spec.draws;
     let rows = done.get(row..row + n)?;
-    let sign = if plan.spec.maximize { -1.0 } else { 1.0 };
     let mut it = rows.iter();
     let mut out = Vec::new();
     for (s, xs) in asked {
-        let mut ranks = Vec::new();
+        let mut scored = Vec::new();
         for (c, u) in xs.iter().enumerate() {
             // The search keys' values this candidate writes.
             let want: Vec<u64> = plan
@@ -539,16 +692,12 @@ fn replayed(
                 first.get_or_insert(r);
             }
             let r = first?;
-            ranks.push((
-                Rank {
-                    feasible: r.feasible,
-                    objective: r.objective.map_or(f64::INFINITY, |o| sign * o),
-                    violation: r.violation,
-                },
-                r.objective,
-            ));
+            scored.push(Scored {
+                objectives: r.objectives.clone(),
+                violation: r.violation,
+            });
         }
-        out.push(ranks);
+        out.push(scored);
     }
     Some(out)
 }
@@ -561,16 +710,15 @@ struct Evaluated {
     metrics: Vec<Metrics>,
 }
 
-/// One generation of every active search in one batch: the ranks of its candidates, its
+/// One generation of every active search in one batch: the scores of its candidates, its
 /// rows, and the seconds the engine took over them.
-#[allow(clippy::type_complexity)]
 fn evaluate(
     plan: &Plan,
     searches: &[Search],
     engine: &Engine,
     (row, generation): (usize, u64),
     asked: &[(usize, Vec<Vec<f64>>)],
-) -> Result<(Vec<Vec<(Rank, Option<f64>)>>, Evaluated, f64)> {
+) -> Result<(Vec<Vec<Scored>>, Evaluated, f64)> {
     let draws = plan.spec.draws;
     let mut jobs: Vec<(usize, usize, u64)> = Vec::new();
     for (k, (_, xs)) in asked.iter().enumerate() {
@@ -599,39 +747,55 @@ fn evaluate(
     let t0 = Instant::now();
     let metrics = engine.install(|| engine.run_batch(&nets))?;
     let engine_s = t0.elapsed().as_secs_f64();
-    let mut ranks: Vec<Vec<(Rank, Option<f64>)>> = Vec::new();
+    let mut scored: Vec<Vec<Scored>> = Vec::new();
     let mut i = 0;
     for (s, xs) in asked {
-        let mut rs = Vec::new();
-        for c in 0..xs.len() {
-            let rows: Vec<(Metrics, &Network)> =
-                (i..i + draws).map(|k| (metrics[k], &nets[k])).collect();
-            let (rank, objective) = score(&plan.spec, &rows);
+        let ss: Vec<Scored> = (0..xs.len())
+            .map(|c| {
+                let at = i + c * draws;
+                let rows: Vec<(Metrics, &Network)> =
+                    (at..at + draws).map(|k| (metrics[k], &nets[k])).collect();
+                score(&plan.spec, &rows)
+            })
+            .collect();
+        // Several objectives: each candidate's front and crowding among its generation's.
+        let ranked = plan.spec.several().then(|| {
+            let points: Vec<Point> = ss.iter().map(|x| x.point(&plan.spec)).collect();
+            pareto::ranked(&points)
+        });
+        for (c, sc) in ss.iter().enumerate() {
             for (j, cells) in params[i..i + draws].iter_mut().enumerate() {
                 cells.extend([
                     Value::Int(*s as i64),
                     Value::Int(generation as i64),
                     Value::Int(c as i64),
                     Value::Int(j as i64),
-                    objective.map_or(Value::Unset, Value::Num),
-                    Value::Num(rank.violation),
-                    Value::Bool(rank.feasible),
                 ]);
+                cells.extend(
+                    sc.objectives
+                        .iter()
+                        .map(|o| o.map_or(Value::Unset, Value::Num)),
+                );
+                cells.extend([Value::Num(sc.violation), Value::Bool(sc.violation == 0.0)]);
+                if let Some(r) = &ranked {
+                    let (front, crowd) = r[c];
+                    cells.extend([Value::Int(front as i64), Value::Num(crowd)]);
+                }
             }
-            rs.push((rank, objective));
             i += draws;
         }
-        ranks.push(rs);
+        scored.push(ss);
     }
     let done = Evaluated {
         params,
         nets,
         metrics,
     };
-    Ok((ranks, done, engine_s))
+    Ok((scored, done, engine_s))
 }
 
-/// The terminal line after a generation: evaluations, the best so far, the rate.
+/// The terminal line after a generation: evaluations, the best so far (or the fronts' sizes
+/// and hypervolumes), the rate.
 fn progress_line(
     plan: &Plan,
     searches: &[Search],
@@ -639,23 +803,40 @@ fn progress_line(
     rows: usize,
     start: Instant,
 ) -> String {
-    let best = searches
-        .iter()
-        .filter_map(|s| s.best.as_ref())
-        .min_by(|a, b| a.rank.order(&b.rank));
-    let best = match best {
-        Some(b) if b.rank.feasible => format!(
-            "best {} {:.6e} (search {})",
-            plan.spec.metric,
-            b.objective.unwrap_or(f64::NAN),
-            b.search
-        ),
-        Some(_) => "no feasible candidate yet".to_string(),
-        None => String::new(),
+    let state = if plan.spec.several() {
+        let fronts: Vec<String> = searches
+            .iter()
+            .map(|s| {
+                format!(
+                    "{} ({:.4e})",
+                    s.front.len(),
+                    s.volume.per_generation.last().copied().unwrap_or(0.0)
+                )
+            })
+            .collect();
+        format!(
+            "front points (hypervolume) per search {}",
+            fronts.join(", ")
+        )
+    } else {
+        let best = searches
+            .iter()
+            .filter_map(|s| s.best.as_ref())
+            .min_by(|a, b| a.rank.order(&b.rank));
+        match best {
+            Some(b) if b.rank.feasible => format!(
+                "best {} {:.6e} (search {})",
+                plan.spec.objectives[0].metric,
+                b.objective().unwrap_or(f64::NAN),
+                b.search
+            ),
+            Some(_) => "no feasible candidate yet".to_string(),
+            None => String::new(),
+        }
     };
     let secs = start.elapsed().as_secs_f64().max(1e-9);
     format!(
-        "optimize: generation {generation}, {rows} evaluations, {best}, {:.3e} evaluations/s",
+        "optimize: generation {generation}, {rows} evaluations, {state}, {:.3e} evaluations/s",
         rows as f64 / secs
     )
 }
@@ -718,9 +899,7 @@ fn reference_point(
 pub fn work(sweep: &Sweep) -> Result<crate::runner::Work> {
     let table = sweep.search.as_ref().ok_or_else(|| not_a_search(sweep))?;
     let spec = OptimizeSpec::parse(table, &sweep.file)?;
-    let population = spec
-        .population
-        .unwrap_or_else(|| cmaes::default_population(dimensions(sweep).len()));
+    let population = spec.population_of(dimensions(sweep).len());
     let per_search = match (spec.generations, spec.budget) {
         (Some(g), _) => (population * spec.draws * g) as u64,
         (None, Some(b)) => b as u64,
@@ -773,6 +952,15 @@ pub fn check_outputs(opts: &OptimizeOptions, best: Option<&std::path::Path>) -> 
         return Err(Error::Invalid(
             "--validate 0: give at least one held-out draw".into(),
         ));
+    }
+    if let Some(front) = &opts.front {
+        if front == &opts.out {
+            return Err(Error::Invalid(
+                "--front names the evaluations file; give it a file of its own".into(),
+            ));
+        }
+        let p = opts.policy;
+        crate::output::sink::refuse_overwrite(front, p.force || p.resume)?;
     }
     if let Some(best) = best {
         if best == opts.out {

@@ -8,11 +8,12 @@ use crate::sweep::SpecError;
 /// The keys `[optimize]` takes: name, what it accepts, its default and its meaning (the
 /// `syncsweep keys` table).
 pub const KEY_DOCS: &[(&str, &str, &str, &str)] = &[
-    ("minimize", "a numeric metric column", "(none)", "the objective, smallest best (this or maximize)"),
-    ("maximize", "a numeric metric column", "(none)", "the objective, largest best"),
+    ("minimize", "a numeric metric column, or a list of them", "(none)", "the objective, smallest best (this, maximize or objectives); several: a Pareto front"),
+    ("maximize", "a numeric metric column, or a list of them", "(none)", "the objective, largest best"),
+    ("objectives", "a list of { minimize = \"M\" } or { maximize = \"M\" }", "(none)", "several objectives, some minimised and some maximised, in this order"),
     ("subject_to", "a list of \"METRIC <= NUMBER\" or \">=\"", "[]", "constraints a candidate must hold on each draw (on the share `chance` of them); a candidate that breaks one is infeasible"),
-    ("method", "cmaes, random, sobol", "\"cmaes\"", "how candidates are proposed: CMA-ES with IPOP restarts, or the random and Sobol baselines"),
-    ("population", "a whole number >= 2", "(4 + 3 ln D)", "candidates per generation"),
+    ("method", "cmaes, nsga2, random, sobol", "\"cmaes\" (one objective), \"nsga2\" (several)", "how candidates are proposed: CMA-ES with IPOP restarts, NSGA-II, or the random and Sobol baselines"),
+    ("population", "a whole number >= 2", "(4 + 3 ln D; nsga2: 40)", "candidates per generation"),
     ("generations", "a whole number >= 1", "(none)", "generations of each search (this or budget)"),
     ("budget", "a whole number >= 1", "(none)", "evaluations (candidates x draws) of each search"),
     ("draws", "a whole number >= 1", "1", "draws of the plant and the start each candidate is scored on, the same for every candidate"),
@@ -21,6 +22,7 @@ pub const KEY_DOCS: &[(&str, &str, &str, &str)] = &[
     ("seed", "a whole number >= 0", "0", "stream of the methods' draws and of the draws' seeds"),
     ("restarts", "a whole number >= 0", "4", "CMA-ES's IPOP restarts at most"),
     ("reference", "a table of search keys", "{}", "a candidate held against each best on --validate's held-out draws"),
+    ("reference_point", "a list of numbers, one per objective", "(1.1x the first generation's nadir)", "the corner the hypervolume of a front is measured from, in the objectives' units"),
 ];
 
 /// The keys `[optimize]` takes.
@@ -44,14 +46,16 @@ pub fn markdown_rows() -> String {
         .collect()
 }
 
-/// The search methods: CMA-ES, and two baselines that draw every generation afresh.
-pub(crate) const METHODS: &[&str] = &["cmaes", "random", "sobol"];
+/// The search methods: CMA-ES, NSGA-II, and two baselines that draw every generation afresh.
+pub(crate) const METHODS: &[&str] = &["cmaes", "nsga2", "random", "sobol"];
 
 /// How a search proposes candidates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
-    /// CMA-ES with IPOP restarts ([`super::cmaes`]).
+    /// CMA-ES with IPOP restarts ([`super::cmaes`]); one objective.
     Cmaes,
+    /// NSGA-II ([`super::nsga2`]): a front of several objectives (or one).
+    Nsga2,
     /// Independent uniform points of the box.
     Random,
     /// Owen-scrambled Sobol points of the box, in sequence.
@@ -156,13 +160,31 @@ impl Constraint {
     }
 }
 
-/// What `[optimize]` says.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OptimizeSpec {
+/// One objective: a metric column and its direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Objective {
     /// The metric column scored.
     pub metric: &'static str,
     /// Larger is better (`maximize`).
     pub maximize: bool,
+}
+
+impl Objective {
+    /// `value` as the search minimises it: negated where larger is better.
+    pub fn minimised(&self, value: f64) -> f64 {
+        if self.maximize {
+            -value
+        } else {
+            value
+        }
+    }
+}
+
+/// What `[optimize]` says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeSpec {
+    /// The objectives, in order (one: a best per search; several: a Pareto front).
+    pub objectives: Vec<Objective>,
     /// Constraints on metric columns.
     pub subject_to: Vec<Constraint>,
     /// How candidates are proposed.
@@ -189,6 +211,9 @@ pub struct OptimizeSpec {
     /// A candidate to hold the best against on `--validate`'s held-out draws (the paper's
     /// gains, say): a value for every search key, by column name.
     pub reference: Vec<(String, f64)>,
+    /// The corner a front's hypervolume is measured from, one value per objective in its
+    /// unit; `None`: 1.1 times the first generation's nadir.
+    pub reference_point: Option<Vec<f64>>,
 }
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
@@ -255,36 +280,36 @@ impl OptimizeSpec {
                 )),
             }
         };
-        let (metric_name, maximize) =
-            match (text("minimize")?, text("maximize")?) {
-                (Some(m), None) => (m, false),
-                (None, Some(m)) => (m, true),
-                (Some(_), Some(_)) => {
-                    return Err(err(file, "maximize", "give minimize or maximize, not both"))
-                }
-                (None, None) => return Err(err(
-                    file,
-                    "minimize",
-                    "a search needs an objective: minimize = \"sync_iae\" (or maximize = ...), \
-                     any numeric metric column",
-                )),
-            };
-        let metric_key = if maximize { "maximize" } else { "minimize" };
-        let method = match text("method")?.unwrap_or("cmaes") {
-            "cmaes" => Method::Cmaes,
-            "random" => Method::Random,
-            "sobol" => Method::Sobol,
-            m => {
+        let objectives = objectives(t, file)?;
+        let method = match text("method")? {
+            None if objectives.len() > 1 => Method::Nsga2,
+            None | Some("cmaes") => Method::Cmaes,
+            Some("nsga2") => Method::Nsga2,
+            Some("random") => Method::Random,
+            Some("sobol") => Method::Sobol,
+            Some(m) => {
+                let near = crate::sweep::suggest::did_you_mean(m, METHODS.iter().copied());
                 return Err(err(
                     file,
                     "method",
                     format!(
-                        "unknown method \"{m}\"; expected one of {}",
+                        "unknown method \"{m}\"{near}; expected one of {}",
                         METHODS.join(", ")
                     ),
-                ))
+                ));
             }
         };
+        if method == Method::Cmaes && objectives.len() > 1 {
+            return Err(err(
+                file,
+                "method",
+                format!(
+                    "CMA-ES ranks by one objective and this search has {}; use method = \"nsga2\" \
+                     (the default for several) for their Pareto front",
+                    objectives.len()
+                ),
+            ));
+        }
         let aggregate = match text("aggregate")?.unwrap_or("mean") {
             "mean" => Aggregate::Mean,
             "max" => Aggregate::Max,
@@ -383,9 +408,45 @@ impl OptimizeSpec {
                 ))
             }
         }
+        let reference_point = match t.get("reference_point") {
+            None => None,
+            Some(toml::Value::Array(a)) => {
+                let v: Option<Vec<f64>> = a
+                    .iter()
+                    .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                    .collect();
+                match v {
+                    Some(v) if v.len() == objectives.len() && v.iter().all(|x| x.is_finite()) => {
+                        Some(v)
+                    }
+                    _ => {
+                        return Err(err(
+                            file,
+                            "reference_point",
+                            format!(
+                                "expected {} numbers, one per objective in its unit ({}), got {}",
+                                objectives.len(),
+                                objectives
+                                    .iter()
+                                    .map(|o| o.metric)
+                                    .collect::<Vec<_>>()
+                                    .join(", "),
+                                toml::Value::Array(a.clone())
+                            ),
+                        ))
+                    }
+                }
+            }
+            Some(v) => {
+                return Err(err(
+                    file,
+                    "reference_point",
+                    format!("expected a list of numbers, one per objective, got {v}"),
+                ))
+            }
+        };
         Ok(OptimizeSpec {
-            metric: metric(file, metric_key, metric_name)?,
-            maximize,
+            objectives,
             subject_to,
             method,
             population: whole("population", 2)?,
@@ -397,8 +458,122 @@ impl OptimizeSpec {
             seed,
             restarts: whole("restarts", 0)?.unwrap_or(4),
             reference,
+            reference_point,
         })
     }
+
+    /// Candidates per generation: `population`, or the method's default over `dims`
+    /// dimensions (CMA-ES's `4 + floor(3 ln n)`; NSGA-II's 40).
+    pub fn population_of(&self, dims: usize) -> usize {
+        self.population.unwrap_or(match self.method {
+            Method::Nsga2 => 40,
+            _ => super::cmaes::default_population(dims),
+        })
+    }
+
+    /// Whether the search has several objectives (a front, not a best).
+    pub fn several(&self) -> bool {
+        self.objectives.len() > 1
+    }
+}
+
+/// The objectives of `[optimize]`: `minimize` or `maximize` (a metric or a list of them), or
+/// `objectives = [{ minimize = "M" }, { maximize = "N" }]`.
+fn objectives(t: &toml::Table, file: &str) -> Result<Vec<Objective>, SpecError> {
+    let names = |key: &str| -> Result<Option<Vec<String>>, SpecError> {
+        let bad = |v: &toml::Value| {
+            err(
+                file,
+                key,
+                format!("expected a metric column or a list of them, e.g. [\"sync_iae\", \"tau_rms\"], got {v}"),
+            )
+        };
+        match t.get(key) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(vec![s.clone()])),
+            Some(v @ toml::Value::Array(a)) => a
+                .iter()
+                .map(|x| x.as_str().map(str::to_string).ok_or_else(|| bad(v)))
+                .collect::<Result<Vec<_>, _>>()
+                .and_then(|l| {
+                    if l.is_empty() {
+                        Err(bad(v))
+                    } else {
+                        Ok(Some(l))
+                    }
+                }),
+            Some(v) => Err(bad(v)),
+        }
+    };
+    let listed: Vec<(String, bool, &str)> =
+        match (names("minimize")?, names("maximize")?, t.get("objectives")) {
+            (Some(m), None, None) => m.into_iter().map(|n| (n, false, "minimize")).collect(),
+            (None, Some(m), None) => m.into_iter().map(|n| (n, true, "maximize")).collect(),
+            (None, None, Some(toml::Value::Array(items))) if !items.is_empty() => items
+                .iter()
+                .map(|item| {
+                    let table = item.as_table().filter(|t| t.len() == 1);
+                    match table.and_then(|t| t.iter().next()) {
+                        Some((k, toml::Value::String(n))) if k == "minimize" || k == "maximize" => {
+                            Ok((n.clone(), k == "maximize", "objectives"))
+                        }
+                        _ => Err(err(
+                            file,
+                            "objectives",
+                            format!(
+                                "expected tables like {{ minimize = \"sync_iae\" }} or {{ maximize \
+                                 = \"...\" }}, got {item}"
+                            ),
+                        )),
+                    }
+                })
+                .collect::<Result<_, _>>()?,
+            (None, None, Some(v)) => {
+                return Err(err(
+                    file,
+                    "objectives",
+                    format!(
+                        "expected a list like [{{ minimize = \"sync_iae\" }}, {{ maximize = \
+                         \"...\" }}], got {v}"
+                    ),
+                ))
+            }
+            (None, None, None) => return Err(err(
+                file,
+                "minimize",
+                "a search needs an objective: minimize = \"sync_iae\" (or maximize = ..., or a \
+                     list of them), any numeric metric column",
+            )),
+            (_, Some(_), _) if t.contains_key("minimize") => {
+                return Err(err(
+                    file,
+                    "maximize",
+                    "give minimize or maximize, not both; to minimise some objectives and \
+                     maximise others write objectives = [{ minimize = \"...\" }, { maximize = \
+                     \"...\" }]",
+                ))
+            }
+            _ => {
+                return Err(err(
+                    file,
+                    "objectives",
+                    "give objectives or minimize/maximize, not both",
+                ))
+            }
+        };
+    let mut out: Vec<Objective> = Vec::new();
+    for (name, maximize, key) in listed {
+        let metric = metric(file, key, &name)?;
+        if out.iter().any(|o| o.metric == metric) {
+            return Err(err(
+                file,
+                key,
+                format!("{metric} is an objective twice; give each metric once"),
+            ));
+        }
+        out.push(Objective { metric, maximize });
+    }
+    Ok(out)
 }
 
 /// The numbers of `t` by dotted name (`{ "control.kp" = 100.0 }` or `{ control = { kp = 100.0 } }`).
@@ -500,8 +675,13 @@ mod tests {
              aggregate = \"quantile:0.9\"\nseed = 3\nrestarts = 0\n",
         )
         .unwrap();
-        assert_eq!(s.metric, "tau_rms");
-        assert!(s.maximize);
+        assert_eq!(
+            s.objectives,
+            [Objective {
+                metric: "tau_rms",
+                maximize: true
+            }]
+        );
         assert_eq!(s.subject_to[0].relation, Relation::AtMost);
         assert_eq!(s.subject_to[1].bound, 1e-3);
         assert_eq!(s.subject_to[1].relation, Relation::AtLeast);
@@ -510,6 +690,64 @@ mod tests {
             (Some(12), Some(100), 4, 3)
         );
         assert_eq!(s.aggregate, Aggregate::Quantile(0.9));
+    }
+
+    #[test]
+    fn several_objectives_read_back_and_pick_nsga2() {
+        let s = parse("minimize = [\"sync_iae\", \"tau_rms\"]\ngenerations = 3\n").unwrap();
+        assert_eq!(s.method, Method::Nsga2);
+        assert_eq!(s.population_of(3), 40);
+        assert!(s.several());
+        let s = parse(
+            "objectives = [{ minimize = \"sync_iae\" }, { maximize = \"tau_rms\" }]\n\
+             generations = 3\nreference_point = [0.1, 0.0]\n",
+        )
+        .unwrap();
+        assert_eq!(
+            s.objectives
+                .iter()
+                .map(|o| (o.metric, o.maximize))
+                .collect::<Vec<_>>(),
+            [("sync_iae", false), ("tau_rms", true)]
+        );
+        assert_eq!(s.reference_point, Some(vec![0.1, 0.0]));
+        assert_eq!(
+            parse("minimize = \"sync_iae\"\ngenerations = 3\n")
+                .unwrap()
+                .method,
+            Method::Cmaes
+        );
+        for (text, parts) in [
+            (
+                "minimize = [\"sync_iae\", \"tau_rms\"]\nmethod = \"cmaes\"\ngenerations = 3\n",
+                &["optimize.method", "nsga2"][..],
+            ),
+            (
+                "minimize = [\"sync_iae\", \"sync_iae\"]\ngenerations = 3\n",
+                &["optimize.minimize", "twice"],
+            ),
+            (
+                "minimize = \"sync_iae\"\nmaximize = \"tau_rms\"\ngenerations = 3\n",
+                &["optimize.maximize", "objectives = ["],
+            ),
+            (
+                "objectives = [{ lower = \"sync_iae\" }]\ngenerations = 3\n",
+                &["optimize.objectives", "minimize"],
+            ),
+            (
+                "minimize = [\"sync_iae\", \"tau_rms\"]\ngenerations = 3\nreference_point = [1.0]\n",
+                &["optimize.reference_point", "2 numbers", "sync_iae, tau_rms"],
+            ),
+            (
+                "minimize = []\ngenerations = 3\n",
+                &["optimize.minimize", "list"],
+            ),
+        ] {
+            let e = parse(text).expect_err(text);
+            for p in parts {
+                assert!(e.contains(p), "{text:?}: {e:?} lacks {p:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,8 +1,10 @@
-//! The methods a search proposes candidates by, behind one ask/tell face: CMA-ES and the two
-//! baselines (uniform random and Sobol points), which ignore what they are told.
+//! The methods a search proposes candidates by, behind one ask/tell face: CMA-ES, NSGA-II and
+//! the two baselines (uniform random and Sobol points), which ignore what they are told.
 
 use super::cmaes::{Cmaes, Rank};
+use super::nsga2::Nsga2;
 use super::spec::Method;
+use crate::stats::pareto::Point;
 use crate::sweep::design::{unit_coordinate, Design};
 
 /// One search's method and its state.
@@ -10,6 +12,8 @@ use crate::sweep::design::{unit_coordinate, Design};
 pub(crate) enum Strategy {
     /// CMA-ES in the unit box.
     Cmaes(Box<Cmaes>),
+    /// NSGA-II in the unit box.
+    Nsga2(Box<Nsga2>),
     /// A fresh design every generation: `population` points numbered on from `next`.
     Design {
         /// Random or Sobol.
@@ -30,6 +34,7 @@ impl Strategy {
     pub fn new(method: Method, n: usize, population: usize, restarts: usize, seed: u64) -> Self {
         match method {
             Method::Cmaes => Strategy::Cmaes(Box::new(Cmaes::new(n, population, restarts, seed))),
+            Method::Nsga2 => Strategy::Nsga2(Box::new(Nsga2::new(n, population, seed))),
             Method::Random | Method::Sobol => Strategy::Design {
                 design: if method == Method::Random {
                     Design::Random
@@ -48,6 +53,7 @@ impl Strategy {
     pub fn population(&self) -> usize {
         match self {
             Strategy::Cmaes(c) => c.population(),
+            Strategy::Nsga2(g) => g.population(),
             Strategy::Design { population, .. } => *population,
         }
     }
@@ -56,7 +62,7 @@ impl Strategy {
     pub(crate) fn converged(&self) -> bool {
         match self {
             Strategy::Cmaes(c) => c.converged(),
-            Strategy::Design { .. } => false,
+            Strategy::Nsga2(_) | Strategy::Design { .. } => false,
         }
     }
 
@@ -64,6 +70,7 @@ impl Strategy {
     pub(crate) fn ask(&mut self) -> Vec<Vec<f64>> {
         match self {
             Strategy::Cmaes(c) => c.ask(),
+            Strategy::Nsga2(g) => g.ask(),
             Strategy::Design {
                 design,
                 n,
@@ -84,10 +91,23 @@ impl Strategy {
         }
     }
 
-    /// Tells the ranks of the last `ask`'s candidates.
-    pub fn tell(&mut self, ranks: &[Rank]) {
-        if let Strategy::Cmaes(c) = self {
-            c.tell(ranks);
+    /// Tells the scores of the last `ask`'s candidates (objectives minimised); CMA-ES reads
+    /// the first objective.
+    pub fn tell(&mut self, points: &[Point]) {
+        match self {
+            Strategy::Cmaes(c) => {
+                let ranks: Vec<Rank> = points
+                    .iter()
+                    .map(|p| Rank {
+                        feasible: p.violation == 0.0,
+                        objective: p.objectives[0],
+                        violation: p.violation,
+                    })
+                    .collect();
+                c.tell(&ranks);
+            }
+            Strategy::Nsga2(g) => g.tell(points),
+            Strategy::Design { .. } => {}
         }
     }
 }

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::model::Network;
 use crate::output::csv::{FileTag, RowFormat};
 use crate::output::error::Contents;
-use crate::output::schema::validation_schema;
+use crate::output::schema::{search_columns, validation_schema};
 use crate::output::sink::{Durability, Layout, Policy, Rows, Sink, Target};
 use crate::physics::metrics::Metrics;
 use crate::sweep::Value;
@@ -67,25 +67,32 @@ pub(super) fn validate(
         let rows: Vec<(Metrics, &Network)> = (k * n..(k + 1) * n)
             .map(|i| (metrics[i], &nets[i]))
             .collect();
-        let (rank, objective) = score(&plan.spec, &rows);
-        scores.push(Held {
-            objective,
-            feasible: rank.feasible,
-            draws: n,
-            held: held(&plan.spec, &rows),
-        });
+        let sc = score(&plan.spec, &rows);
+        let feasible = sc.violation == 0.0;
         for (j, cells) in params[k * n..(k + 1) * n].iter_mut().enumerate() {
             cells.extend([
                 Value::Int(b.search as i64),
                 Value::Int(b.generation as i64),
                 Value::Int(b.candidate as i64),
                 Value::Int((first + j as u64) as i64),
-                objective.map_or(Value::Unset, Value::Num),
-                Value::Num(rank.violation),
-                Value::Bool(rank.feasible),
+            ]);
+            cells.extend(
+                sc.objectives
+                    .iter()
+                    .map(|o| o.map_or(Value::Unset, Value::Num)),
+            );
+            cells.extend([
+                Value::Num(sc.violation),
+                Value::Bool(feasible),
                 Value::Str(role),
             ]);
         }
+        scores.push(Held {
+            objectives: sc.objectives,
+            feasible,
+            draws: n,
+            held: held(&plan.spec, &rows),
+        });
     }
     let searches = best.len();
     for (k, b) in best.iter_mut().enumerate() {
@@ -95,21 +102,6 @@ pub(super) fn validate(
         }
     }
     write(plan, engine, file, (&params, &nets, &metrics))
-}
-
-/// The standard normal's 0.975 quantile: the Wilson interval's `z` at 95 %.
-const Z_95: f64 = 1.959_963_984_540_054;
-
-/// Wilson's score interval at 95 % for a share of `k` successes in `n` trials (`n >= 1`): the
-/// shares `p` with `(k / n - p)^2 <= z^2 p (1 - p) / n`, inside `[0, 1]` and never empty,
-/// unlike the normal approximation's at `k = 0` or `k = n`.
-pub fn wilson(k: usize, n: usize) -> (f64, f64) {
-    let (k, n) = (k as f64, n as f64);
-    let p = k / n;
-    let z2 = Z_95 * Z_95;
-    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
-    let half = Z_95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 /// The held-out rows into `file`, whole (a temporary file renamed onto it).
@@ -122,12 +114,18 @@ fn write(
     let sweep = plan.sweep;
     let mut tag = FileTag::new(sweep, 0, 0, engine.maker());
     tag.total = 0;
-    let extra = crate::output::schema::SEARCH_COLUMNS.len() + 1;
+    let objectives = super::evaluations::objective_names(&plan.spec);
+    let extra = search_columns(&objectives, false).len() + 1;
     let format = RowFormat::new(sweep, engine.precision())
         .varying(plan.plant_seed)
         .varying(plan.initial_seed)
         .with_extra(extra);
-    let mut layout = Layout::new(Contents::Validation, tag, validation_schema(sweep), format);
+    let mut layout = Layout::new(
+        Contents::Validation,
+        tag,
+        validation_schema(sweep, &objectives),
+        format,
+    );
     layout.durability = Durability::Whole;
     let policy = Policy {
         force: true,

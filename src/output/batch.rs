@@ -447,6 +447,15 @@ impl RowBatch {
         self.len += 1;
     }
 
+    /// Appends a row of parameter values, one per column in schema order.
+    pub(crate) fn push_values(&mut self, values: &[Value]) {
+        debug_assert_eq!(values.len(), self.columns.len());
+        for (v, c) in values.iter().zip(&mut self.columns) {
+            c.push_value(v);
+        }
+        self.len += 1;
+    }
+
     /// Appends a row of a results CSV, its cells in schema order.
     pub(crate) fn push_cells<'a>(
         &mut self,

@@ -83,6 +83,87 @@ pub(crate) const SEARCH_COLUMNS: [(&str, ColumnType); 7] = [
     ("opt.feasible", ColumnType::Bool),
 ];
 
+/// The columns of an evaluations file of several objectives in place of `opt.objective`: one
+/// per objective, its aggregate in the metric's unit, named by its direction so that the file
+/// says how it ranks: `opt.minimize.METRIC` or `opt.maximize.METRIC`.
+pub(crate) const OBJECTIVE_PREFIXES: [(&str, bool); 2] =
+    [("opt.minimize.", false), ("opt.maximize.", true)];
+
+/// The column of an objective of a search of several: `opt.minimize.METRIC` or
+/// `opt.maximize.METRIC`.
+pub fn objective_column(metric: &str, maximize: bool) -> String {
+    let (prefix, _) = OBJECTIVE_PREFIXES[maximize as usize];
+    format!("{prefix}{metric}")
+}
+
+/// The metric and direction of an objective column of a search of several; `None` for any
+/// other column.
+pub fn objective_of_column(name: &str) -> Option<(&str, bool)> {
+    OBJECTIVE_PREFIXES.iter().find_map(|(prefix, max)| {
+        let m = name.strip_prefix(prefix)?;
+        METRIC_COLUMNS
+            .iter()
+            .any(|c| c.name == m)
+            .then_some((m, *max))
+    })
+}
+
+/// The columns an evaluations file of several objectives has after `opt.feasible`: the
+/// candidate's front among its generation's candidates (0 first) and its crowding distance
+/// within that front.
+pub(crate) const FRONT_COLUMNS: [(&str, ColumnType); 2] = [
+    ("opt.rank", ColumnType::Int64),
+    ("opt.crowding", ColumnType::Float64),
+];
+
+/// The search columns of a search of `objectives` (metric, maximised): [`SEARCH_COLUMNS`] for
+/// one; for several, `opt.objective` split into one column per objective and, `fronts`,
+/// [`FRONT_COLUMNS`] after `opt.feasible` (a validation file has none).
+pub fn search_columns(objectives: &[(&str, bool)], fronts: bool) -> Vec<(String, ColumnType)> {
+    let mut out: Vec<(String, ColumnType)> = Vec::new();
+    for (name, ty) in SEARCH_COLUMNS {
+        if name == "opt.objective" && objectives.len() > 1 {
+            for (m, max) in objectives {
+                out.push((objective_column(m, *max), ColumnType::Float64));
+            }
+        } else {
+            out.push((name.to_string(), ty));
+        }
+    }
+    if objectives.len() > 1 && fronts {
+        out.extend(FRONT_COLUMNS.iter().map(|(n, t)| (n.to_string(), *t)));
+    }
+    out
+}
+
+/// The column a front file (`syncsweep optimize --front`) has last: whether the candidate is
+/// its search's knee.
+pub(crate) const KNEE_COLUMN: (&str, ColumnType) = ("opt.knee", ColumnType::Bool);
+
+/// The columns of a front file: `opt.search`, the grid's axes and the search keys (`params`,
+/// columns of `sweep`), `opt.generation`, `opt.candidate`, each objective's aggregate
+/// (`opt.minimize.METRIC` / `opt.maximize.METRIC`) and [`KNEE_COLUMN`].
+pub fn front_schema(sweep: &Sweep, params: &[usize], objectives: &[(&str, bool)]) -> Vec<Column> {
+    let col = |name: &str, ty: ColumnType| Column {
+        name: name.to_string(),
+        ty,
+    };
+    let mut cols = vec![col("opt.search", ColumnType::Int64)];
+    cols.extend(params.iter().map(|&i| {
+        let p = &sweep.params[i];
+        col(&p.def.name, ColumnType::of_kind(&p.def.kind))
+    }));
+    cols.push(col("opt.generation", ColumnType::Int64));
+    cols.push(col("opt.candidate", ColumnType::Int64));
+    cols.extend(
+        objectives
+            .iter()
+            .map(|(m, max)| col(&objective_column(m, *max), ColumnType::Float64)),
+    );
+    cols.push(col(KNEE_COLUMN.0, KNEE_COLUMN.1));
+    cols
+}
+
 /// The column a validation file (`syncsweep optimize --validate`) has after
 /// [`SEARCH_COLUMNS`]: whose rows it are, the search's `best` or the `reference`.
 pub(crate) const VALIDATION_COLUMNS: [(&str, ColumnType); 1] = [("opt.role", ColumnType::Name)];
@@ -100,9 +181,14 @@ pub fn column_type(name: &str) -> Option<ColumnType> {
     if let Some((_, ty)) = SEARCH_COLUMNS
         .iter()
         .chain(&VALIDATION_COLUMNS)
+        .chain(&FRONT_COLUMNS)
+        .chain(std::iter::once(&KNEE_COLUMN))
         .find(|(n, _)| *n == name)
     {
         return Some(*ty);
+    }
+    if objective_of_column(name).is_some() {
+        return Some(ColumnType::Float64);
     }
     lookup(name).map(|d| ColumnType::of_kind(&d.kind))
 }
@@ -131,25 +217,31 @@ pub fn sweep_schema(sweep: &Sweep) -> Vec<Column> {
     cols
 }
 
-/// The columns of a search's evaluations file: `sweep`'s, with [`SEARCH_COLUMNS`] between
-/// the parameters and the metrics.
-pub fn search_schema(sweep: &Sweep) -> Vec<Column> {
+/// The columns of a search's evaluations file: `sweep`'s, with [`search_columns`] of its
+/// `objectives` between the parameters and the metrics.
+pub fn search_schema(sweep: &Sweep, objectives: &[(&str, bool)]) -> Vec<Column> {
     let mut cols = sweep_schema(sweep);
     let at = cols.len() - METRIC_COLUMNS.len();
     cols.splice(
         at..at,
-        SEARCH_COLUMNS.iter().map(|(name, ty)| Column {
-            name: (*name).into(),
-            ty: *ty,
-        }),
+        search_columns(objectives, true)
+            .into_iter()
+            .map(|(name, ty)| Column { name, ty }),
     );
     cols
 }
 
 /// The columns of a search's validation file: [`search_schema`]'s, with
 /// [`VALIDATION_COLUMNS`] before the metrics.
-pub fn validation_schema(sweep: &Sweep) -> Vec<Column> {
-    let mut cols = search_schema(sweep);
+pub fn validation_schema(sweep: &Sweep, objectives: &[(&str, bool)]) -> Vec<Column> {
+    let mut cols = sweep_schema(sweep);
+    let at = cols.len() - METRIC_COLUMNS.len();
+    cols.splice(
+        at..at,
+        search_columns(objectives, false)
+            .into_iter()
+            .map(|(name, ty)| Column { name, ty }),
+    );
     let at = cols.len() - METRIC_COLUMNS.len();
     cols.splice(
         at..at,

@@ -8,9 +8,14 @@ use super::error::{OutputError, Result};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Whether a file of these columns is a search's evaluations file.
+/// Whether a file of these columns is a search's evaluations file (or its validation file).
 pub fn is_search(header: &[String]) -> bool {
-    header.iter().any(|h| h == "opt.search")
+    header.iter().any(|h| h == "opt.draw")
+}
+
+/// Whether a file of these columns is a search's front (`optimize --front`).
+pub fn is_front(header: &[String]) -> bool {
+    header.iter().any(|h| h == super::schema::KNEE_COLUMN.0)
 }
 
 /// One candidate of one generation of one search, over its draws.
@@ -22,9 +27,9 @@ pub struct Candidate {
     pub generation: u64,
     /// Its number in the generation.
     pub candidate: u64,
-    /// The aggregate of its draws the search ranked it by (`opt.objective`; none where a draw
-    /// has no value).
-    pub objective: Option<f64>,
+    /// The aggregates of its draws the search ranked it by, one per objective column
+    /// ([`SearchFile::objectives`]; none where a draw has no value).
+    pub objectives: Vec<Option<f64>>,
     /// Its total constraint violation.
     pub violation: f64,
     /// Whether every constraint held.
@@ -40,9 +45,22 @@ pub struct Candidate {
     pub first: usize,
 }
 
+impl Candidate {
+    /// Its first objective (the only one of a search of one).
+    pub fn objective(&self) -> Option<f64> {
+        self.objectives.first().copied().flatten()
+    }
+}
+
 /// An evaluations file, by search and candidate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SearchFile {
+    /// The objective columns: `opt.objective`, or per objective of a search of several
+    /// `opt.minimize.METRIC` or `opt.maximize.METRIC`.
+    pub objectives: Vec<String>,
+    /// Per objective column, whether it is maximised (as its name says; `opt.objective`'s
+    /// direction is the search file's, not the evaluations file's: false here).
+    pub maximize: Vec<bool>,
     /// The searches, in order, each named by the values of the grid's columns at it
     /// (`network.topology = ring`; `search 0` where the grid has one point).
     pub searches: Vec<(u64, String)>,
@@ -77,11 +95,18 @@ impl SearchFile {
                     suggestion: None,
                 })
         };
-        let (s, g, c, o, v, f) = (
+        let several: Vec<usize> = (0..header.len())
+            .filter(|&i| super::schema::objective_of_column(&header[i]).is_some())
+            .collect();
+        let objectives = if several.is_empty() {
+            vec![col("opt.objective")?]
+        } else {
+            several
+        };
+        let (s, g, c, v, f) = (
             col("opt.search")?,
             col("opt.generation")?,
             col("opt.candidate")?,
-            col("opt.objective")?,
             col("opt.violation")?,
             col("opt.feasible")?,
         );
@@ -133,7 +158,7 @@ impl SearchFile {
                     search: id.0,
                     generation: id.1,
                     candidate: id.2,
-                    objective: num(r, o),
+                    objectives: objectives.iter().map(|&o| num(r, o)).collect(),
                     violation: num(r, v).unwrap_or(f64::INFINITY),
                     feasible: r[f] == "true",
                     draws: 0,
@@ -166,6 +191,11 @@ impl SearchFile {
                 .collect();
         }
         Ok(SearchFile {
+            objectives: objectives.iter().map(|&i| header[i].clone()).collect(),
+            maximize: objectives
+                .iter()
+                .map(|&i| super::schema::objective_of_column(&header[i]).is_some_and(|o| o.1))
+                .collect(),
             searches,
             keys: keys.iter().map(|&i| header[i].clone()).collect(),
             grid: grid.iter().map(|&i| header[i].clone()).collect(),
@@ -225,7 +255,7 @@ impl SearchFile {
             .collect();
         let key = |c: &Candidate| {
             let o = c
-                .objective
+                .objective()
                 .map_or(f64::INFINITY, |o| if maximize { -o } else { o });
             (!c.feasible, if c.feasible { o } else { c.violation }, o)
         };
@@ -237,12 +267,96 @@ impl SearchFile {
         });
         c
     }
+
+    /// A candidate's objectives as its search minimised them (a missing one infinite).
+    pub fn minimised(&self, c: &Candidate) -> Vec<f64> {
+        c.objectives
+            .iter()
+            .zip(&self.maximize)
+            .map(|(o, &max)| o.map_or(f64::INFINITY, |o| if max { -o } else { o }))
+            .collect()
+    }
+
+    /// A candidate as the Pareto ranking sees it: minimised objectives, 0 violation where it
+    /// is feasible.
+    pub fn point(&self, c: &Candidate) -> crate::stats::pareto::Point {
+        crate::stats::pareto::Point {
+            objectives: self.minimised(c),
+            violation: if c.feasible {
+                0.0
+            } else {
+                c.violation.max(f64::MIN_POSITIVE)
+            },
+        }
+    }
+
+    /// Per generation of search `search`: the evaluations (candidates x draws) it has spent
+    /// by the generation's end, and the hypervolume of the front of its candidates so far,
+    /// from 1.1 times its first generation's nadir ([`crate::stats::pareto::nadir_corner`]).
+    pub fn volumes(&self, search: u64) -> Vec<(u64, f64)> {
+        use crate::stats::pareto::{corner_pool, dominates, hypervolume, nadir_corner};
+        let mine: Vec<&Candidate> = self
+            .candidates
+            .iter()
+            .filter(|c| c.search == search)
+            .collect();
+        let first: Vec<_> = mine
+            .iter()
+            .filter(|c| c.generation == 0)
+            .map(|c| self.point(c))
+            .collect();
+        let Some(corner) = nadir_corner(&corner_pool(&first)) else {
+            return Vec::new();
+        };
+        let mut out: Vec<(u64, f64)> = Vec::new();
+        let mut front: Vec<Vec<f64>> = Vec::new();
+        let mut spent = 0u64;
+        for (k, c) in mine.iter().enumerate() {
+            spent += c.draws as u64;
+            if c.feasible {
+                let p = self.minimised(c);
+                if !front.iter().any(|q| q == &p || dominates(q, &p)) {
+                    front.retain(|q| !dominates(&p, q));
+                    front.push(p);
+                }
+            }
+            let last = mine.get(k + 1).is_none_or(|n| n.generation != c.generation);
+            if last {
+                out.push((spent, hypervolume(&front, &corner)));
+            }
+        }
+        out
+    }
+
+    /// The front of search `search`: its feasible candidates that no other feasible candidate
+    /// of it dominates, by the first objective, best first.
+    pub fn front(&self, search: u64) -> Vec<&Candidate> {
+        let minimised = |c: &Candidate| self.minimised(c);
+        let feasible: Vec<(&Candidate, Vec<f64>)> = self
+            .candidates
+            .iter()
+            .filter(|c| c.search == search && c.feasible)
+            .map(|c| (c, minimised(c)))
+            .collect();
+        let mut front: Vec<(&Candidate, Vec<f64>)> = Vec::new();
+        for (c, p) in &feasible {
+            let beaten = feasible
+                .iter()
+                .any(|(_, q)| crate::stats::pareto::dominates(q, p));
+            if !beaten && !front.iter().any(|(_, q)| q == p) {
+                front.push((c, p.clone()));
+            }
+        }
+        front.sort_by(|a, b| a.1[0].total_cmp(&b.1[0]));
+        front.into_iter().map(|(c, _)| c).collect()
+    }
 }
 
 /// What a search file's `[optimize]` asked, where the sweep file its first run record names is
-/// at hand and is the one the evaluations came from (its SHA-256 is the identity line's): the
-/// objective's metric and whether it is maximised.
-pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
+/// at hand and is the one the evaluations came from (its SHA-256 is the identity line's): each
+/// objective's metric and whether it is maximised (`minimize` or `maximize`, a metric or a
+/// list, or `objectives = [{ minimize = "M" }, ...]`).
+pub fn objective_of(comments: &[String], hash: &str) -> Option<Vec<(String, bool)>> {
     use sha2::{Digest, Sha256};
     let record = comments.iter().find(|c| c.starts_with("# run "))?;
     let (_, fields) = super::provenance::comment(record)?;
@@ -253,9 +367,30 @@ pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
     }
     let table: toml::Table = toml::from_str(&text).ok()?;
     let opt = table.get("optimize")?.as_table()?;
-    match (opt.get("minimize"), opt.get("maximize")) {
-        (Some(toml::Value::String(m)), _) => Some((m.clone(), false)),
-        (_, Some(toml::Value::String(m))) => Some((m.clone(), true)),
+    let listed = |v: &toml::Value, max: bool| -> Option<Vec<(String, bool)>> {
+        match v {
+            toml::Value::String(m) => Some(vec![(m.clone(), max)]),
+            toml::Value::Array(a) => a
+                .iter()
+                .map(|m| Some((m.as_str()?.to_string(), max)))
+                .collect(),
+            _ => None,
+        }
+    };
+    match (
+        opt.get("minimize"),
+        opt.get("maximize"),
+        opt.get("objectives"),
+    ) {
+        (Some(v), _, _) => listed(v, false),
+        (_, Some(v), _) => listed(v, true),
+        (_, _, Some(toml::Value::Array(items))) => items
+            .iter()
+            .map(|i| {
+                let (k, v) = i.as_table()?.iter().next()?;
+                Some((v.as_str()?.to_string(), k == "maximize"))
+            })
+            .collect(),
         _ => None,
     }
 }

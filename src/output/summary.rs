@@ -41,7 +41,11 @@ fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<St
     );
     let _ = write!(s, "{}", provenance(t));
     let hash = t.tag.as_ref().map_or("", |tag| tag.hash.as_str());
-    let (metric, maximize) = match objective_of(&t.comments, hash) {
+    if f.objectives.len() > 1 {
+        return Ok(s + &front_summary(&f, top));
+    }
+    let (metric, maximize) = match objective_of(&t.comments, hash).and_then(|o| o.first().cloned())
+    {
         Some((m, max)) => {
             let _ = writeln!(
                 s,
@@ -82,7 +86,7 @@ fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<St
         let _ = writeln!(s, "{head}");
         for (i, c) in ranked.iter().take(top).enumerate() {
             let objective = c
-                .objective
+                .objective()
                 .map_or("none".to_string(), |o| format!("{}{unit}", number(o)));
             let mut line = format!(
                 "  {:>4} {:>10} {:>9} {:>14} {:>8} {:>9}",
@@ -100,6 +104,110 @@ fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<St
         }
     }
     Ok(s)
+}
+
+/// The summary of a front file (`optimize --front`): what made it, and per search its points
+/// and its knee.
+fn front_file_summary(path: &Path, t: &Table) -> String {
+    let mut s = String::new();
+    let col = |n: &str| t.header.iter().position(|h| h == n);
+    let (search, knee) = (col("opt.search"), col(super::schema::KNEE_COLUMN.0));
+    let mut searches: Vec<&str> = Vec::new();
+    if let Some(c) = search {
+        for r in &t.rows {
+            if !searches.contains(&r[c].as_str()) {
+                searches.push(&r[c]);
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "{}: a search's fronts: {} searches, {} points",
+        path.display(),
+        searches.len(),
+        t.rows.len()
+    );
+    let _ = write!(s, "{}", provenance(t));
+    for k in &searches {
+        let mine: Vec<&Vec<String>> = t
+            .rows
+            .iter()
+            .filter(|r| search.is_some_and(|c| r[c] == *k))
+            .collect();
+        let _ = writeln!(s, "\nsearch {k}: {} points", mine.len());
+        if let Some(r) = mine.iter().find(|r| knee.is_some_and(|c| r[c] == "true")) {
+            let cells: Vec<String> = t
+                .header
+                .iter()
+                .zip(r.iter())
+                .filter(|(h, _)| {
+                    h.as_str() != "opt.search" && h.as_str() != super::schema::KNEE_COLUMN.0
+                })
+                .map(|(h, v)| format!("{h} = {v}"))
+                .collect();
+            let _ = writeln!(s, "  knee: {}", cells.join(", "));
+        }
+    }
+    s
+}
+
+/// The fronts of an evaluations file of several objectives: per search, its front over every
+/// candidate of the file, the front's hypervolume from 1.1 times the first generation's nadir
+/// (as `optimize` measures it without `reference_point`), and its first `top` points by the
+/// first objective.
+fn front_summary(f: &super::search_file::SearchFile, top: usize) -> String {
+    let mut s = String::new();
+    let metrics: Vec<String> = f
+        .objectives
+        .iter()
+        .map(|c| super::schema::objective_of_column(c).map_or(c.clone(), |o| o.0.to_string()))
+        .collect();
+    let said: Vec<String> = metrics
+        .iter()
+        .zip(&f.maximize)
+        .map(|(m, max)| {
+            format!(
+                "{m}{} {}",
+                unit_of(m).map(|u| format!(" ({u})")).unwrap_or_default(),
+                if *max { "maximised" } else { "minimised" }
+            )
+        })
+        .collect();
+    let _ = writeln!(s, "  objectives {}", said.join(", "));
+    for (search, name) in &f.searches {
+        let front = f.front(*search);
+        let volume = f.volumes(*search).last().map(|v| v.1);
+        let _ = writeln!(
+            s,
+            "\n{name}: {} candidates, {} feasible; a front of {} points, hypervolume {} (from 1.1x \
+             the first generation's nadir); the first {} by {}:",
+            f.candidates.iter().filter(|c| c.search == *search).count(),
+            f.candidates.iter().filter(|c| c.search == *search && c.feasible).count(),
+            front.len(),
+            volume.map_or("none".to_string(), number),
+            top.min(front.len()),
+            metrics[0]
+        );
+        let mut head = format!("  {:>10} {:>9}", "generation", "candidate");
+        for m in &metrics {
+            let _ = write!(head, " {m:>14}");
+        }
+        for k in &f.keys {
+            let _ = write!(head, " {k:>16}");
+        }
+        let _ = writeln!(s, "{head}");
+        for c in front.iter().take(top) {
+            let mut line = format!("  {:>10} {:>9}", c.generation, c.candidate);
+            for o in &c.objectives {
+                let _ = write!(line, " {:>14}", o.map_or("none".to_string(), number));
+            }
+            for v in &c.keys {
+                let _ = write!(line, " {:>16}", number(*v));
+            }
+            let _ = writeln!(s, "{line}");
+        }
+    }
+    s
 }
 
 /// `v` with four significant digits: plain where `1e-3 <= |v| < 1e5` (`1.705`, `0.02`,
@@ -267,6 +375,9 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
     let t = Table::read(path)?;
     if super::search_file::is_search(&t.header) {
         return search_summary(path, &t, top);
+    }
+    if super::search_file::is_front(&t.header) {
+        return Ok(front_file_summary(path, &t));
     }
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;

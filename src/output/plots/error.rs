@@ -15,6 +15,18 @@ pub enum PlotError {
         /// The results file.
         file: PathBuf,
     },
+    /// A front file plotted with one axis: a front is drawn in two objectives.
+    #[error("{} is a search's front: give two objectives, --x and --y (e.g. --x sync_iae --y tau_rms)", .file.display())]
+    FrontNeedsY {
+        /// The front file.
+        file: PathBuf,
+    },
+    /// A figure of a results file asked for without the metric that colours it.
+    #[error("give --color METRIC, the metric that colours the cells (or is plotted against x): {} is not a search's front (optimize --front), the one file drawn without it", .file.display())]
+    NoColor {
+        /// The results file.
+        file: PathBuf,
+    },
     /// The results file has no rows.
     #[error("{} has no rows to plot", .file.display())]
     NoRows {

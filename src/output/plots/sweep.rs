@@ -2,6 +2,7 @@
 
 mod axes;
 mod convergence;
+mod front;
 mod heatmap;
 mod line;
 
@@ -303,6 +304,9 @@ pub fn plot_sweep_styled(
     register_embedded_font();
     let format = Format::of(out)?;
     let t = Table::read(csv)?;
+    if crate::output::search_file::is_front(&t.headers) {
+        return front_figure(&t, (x, y), format, out);
+    }
     if crate::output::search_file::is_search(&t.headers) {
         return plot_candidates(&t, (x, y, color), style, format, out);
     }
@@ -319,6 +323,42 @@ pub fn plot_sweep_styled(
         Some((yn, ya)) => heatmap(area, &file, (x, &xa), (yn, ya), color, &cl, style),
         None => line_plot(area, &file, (x, &xa), color, &cl, style),
     })
+}
+
+/// Plots a search's front file (`syncsweep optimize --front`): its points in two objectives
+/// (`x`, `y`: metrics or the file's objective columns), one colour per search, each knee
+/// ringed. Refuses a file that is not a front, and one axis.
+pub fn plot_front(file: &Path, x: &str, y: Option<&str>, out: &Path) -> Result<(), PlotError> {
+    register_embedded_font();
+    let format = Format::of(out)?;
+    let t = Table::read(file)?;
+    if !crate::output::search_file::is_front(&t.headers) {
+        return Err(PlotError::NoColor {
+            file: t.path.clone(),
+        });
+    }
+    front_figure(&t, (x, y), format, out)
+}
+
+fn front_figure(
+    t: &Table,
+    (x, y): (&str, Option<&str>),
+    format: Format,
+    out: &Path,
+) -> Result<(), PlotError> {
+    let y = y.ok_or_else(|| PlotError::FrontNeedsY {
+        file: t.path.clone(),
+    })?;
+    let (xc, yc) = (front::column(t, x)?, front::column(t, y)?);
+    create_parent(out)?;
+    let file = short_name(&t.path);
+    let foot = t.made_by(&file);
+    render!(format, out, &foot, |area| front::front_plot(
+        area,
+        t,
+        &file,
+        (xc, yc)
+    ))
 }
 
 /// [`plot_sweep_styled`] of a search's evaluations file: one point per candidate (the mean of
@@ -425,7 +465,7 @@ pub fn plot_convergence(
     let names = crate::output::search_file::SearchFile::of(&t.path, &t.headers, &t.rows)?;
     if scale == ColorScale::Log {
         let objective = names.candidates.iter().filter(|c| c.feasible);
-        if let Some(v) = objective.filter_map(|c| c.objective).find(|v| *v <= 0.0) {
+        if let Some(v) = objective.filter_map(|c| c.objective()).find(|v| *v <= 0.0) {
             return Err(PlotError::NotPositive {
                 file: t.path.clone(),
                 column: "opt.objective".into(),

@@ -1,5 +1,6 @@
 //! A search's convergence: the best feasible objective so far against the evaluations spent,
-//! one line per search (grid point) of an evaluations file (`syncsweep optimize`).
+//! one line per search (grid point) of an evaluations file (`syncsweep optimize`); for a
+//! search of several objectives, the hypervolume of its front so far.
 
 use super::super::legend::{Entry, Key};
 use super::super::{padded_range, robot_color, DrawResult, PlotError};
@@ -75,7 +76,37 @@ where
     DB: DrawingBackend,
     DB::ErrorType: 'static,
 {
-    let curves = curves(t)?;
+    let several = searches.objectives.len() > 1;
+    let curves = if several {
+        searches
+            .searches
+            .iter()
+            .map(|(s, _)| {
+                let v = searches.volumes(*s);
+                (*s, v.into_iter().map(|(n, h)| (n as f64, h)).collect())
+            })
+            .collect()
+    } else {
+        curves(t)?
+    };
+    let label = if several {
+        let metrics: Vec<&str> = searches
+            .objectives
+            .iter()
+            .map(|c| crate::output::schema::objective_of_column(c).map_or(c.as_str(), |o| o.0))
+            .collect();
+        let units: Vec<&str> = metrics
+            .iter()
+            .map(|m| crate::sweep::spec::column_unit(m).unwrap_or("1"))
+            .collect();
+        format!(
+            "hypervolume of the front of {} ({})",
+            metrics.join(" and "),
+            units.join(" x ")
+        )
+    } else {
+        format!("best {label}")
+    };
     let all: Vec<f64> = curves
         .iter()
         .flat_map(|c| c.1.iter().map(|p| p.1))
@@ -103,7 +134,14 @@ where
             Entry::new(key, searches.name(*s).to_string())
         })
         .collect();
-    let title = format!("best {label} against evaluations ({n} searches of {file})");
+    let title = format!(
+        "{label}{} against evaluations ({n} searches of {file})",
+        if several {
+            ", from 1.1x the first generation's nadir"
+        } else {
+            ""
+        }
+    );
     let body = title_and_legend(area, &title, 22, &entries)?;
     let mut chart = ChartBuilder::on(&body)
         .margin_right(25)
@@ -114,10 +152,7 @@ where
     mesh(
         &mut chart,
         "evaluations (candidates x draws, per search)",
-        &format!(
-            "best {label}{}",
-            if yt.is_log() { ", log scale" } else { "" }
-        ),
+        &format!("{label}{}", if yt.is_log() { ", log scale" } else { "" }),
         &|v: &f64| format!("{v:.0}"),
         &yt.fmt(yr),
         8,

@@ -81,6 +81,21 @@ pub fn fronts(points: &[Point]) -> Vec<Vec<usize>> {
     out
 }
 
+/// Each point's front under [`fronts`] (0 first) and its [`crowding`] distance within it.
+pub fn ranked(points: &[Point]) -> Vec<(usize, f64)> {
+    let mut out = vec![(0, 0.0); points.len()];
+    for (k, front) in fronts(points).into_iter().enumerate() {
+        let objectives: Vec<Vec<f64>> = front
+            .iter()
+            .map(|&i| points[i].objectives.clone())
+            .collect();
+        for (&i, c) in front.iter().zip(crowding(&objectives)) {
+            out[i] = (k, c);
+        }
+    }
+    out
+}
+
 /// The crowding distance of each point of one front (`objectives`, one row per point): per
 /// objective, the gap between its two neighbours over the objective's range, summed and
 /// divided by the number of objectives; the two ends of an objective infinite. As pymoo's
@@ -115,6 +130,73 @@ pub fn crowding(objectives: &[Vec<f64>]) -> Vec<f64> {
         }
     }
     out.iter().map(|c| c / m as f64).collect()
+}
+
+/// The corner a front's hypervolume is measured from when none is given: each objective's
+/// worst over `points` (minimised, finite; the first generation's) moved a tenth of its size
+/// further, 1.1 times it for a positive objective (or a tenth of the objective's spread where
+/// the worst is 0, or 1 where every point has 0); `None` for no points.
+pub fn nadir_corner(points: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let m = points.first()?.len();
+    Some(
+        (0..m)
+            .map(|k| {
+                let worst = points.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
+                let best = points.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
+                worst
+                    + if worst != 0.0 {
+                        0.1 * worst.abs()
+                    } else if worst > best {
+                        0.1 * (worst - best)
+                    } else {
+                        1.0
+                    }
+            })
+            .collect(),
+    )
+}
+
+/// The first generation's points a corner is taken from ([`nadir_corner`]): its feasible
+/// candidates with every objective, or, where none is feasible, all with every objective.
+pub fn corner_pool(points: &[Point]) -> Vec<Vec<f64>> {
+    let whole: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.objectives.iter().all(|x| x.is_finite()))
+        .collect();
+    let feasible: Vec<&Point> = whole.iter().copied().filter(|p| p.feasible()).collect();
+    let pool = if feasible.is_empty() { whole } else { feasible };
+    pool.into_iter().map(|p| p.objectives.clone()).collect()
+}
+
+/// The knee of a front (`points`, minimised): the point nearest the ideal once each objective
+/// is scaled to `[0, 1]` over the front (its best 0, its worst 1); `None` for no points.
+pub fn knee(points: &[Vec<f64>]) -> Option<usize> {
+    let first = points.first()?;
+    let m = first.len();
+    let low: Vec<f64> = (0..m)
+        .map(|k| points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let high: Vec<f64> = (0..m)
+        .map(|k| {
+            points
+                .iter()
+                .map(|p| p[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let distance = |p: &Vec<f64>| -> f64 {
+        (0..m)
+            .map(|k| {
+                let span = high[k] - low[k];
+                if span > 0.0 {
+                    ((p[k] - low[k]) / span).powi(2)
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    };
+    (0..points.len()).min_by(|&a, &b| distance(&points[a]).total_cmp(&distance(&points[b])))
 }
 
 /// The hypervolume (the product of the objectives' units) of the region that `points`
