@@ -238,10 +238,12 @@ fn run(
 }
 
 /// Runs a search (`syncsweep optimize`) into `out`; returns the engine line, each search's
-/// best as a dict, the summary line and the validation file (with `validate`); with `best`,
-/// writes the pinned sweep file there.
+/// best (or every point of each search's front) as a dict, the summary line, the validation
+/// file (with `validate`) and, for a search of several objectives, each search's hypervolume
+/// per generation; with `best`, writes the pinned sweep file there, with `front` the front.
 #[pyfunction]
-#[pyo3(signature = (sweep, out, engine, policy, validate, best))]
+#[pyo3(signature = (sweep, out, engine, policy, validate, best, front))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn optimize<'py>(
     py: Python<'py>,
     sweep: Source<'py>,
@@ -250,7 +252,14 @@ fn optimize<'py>(
     policy: (bool, bool, bool),
     validate: Option<usize>,
     best: Option<(PathBuf, String)>,
-) -> PyResult<(String, Bound<'py, PyList>, String, Option<PathBuf>)> {
+    front: Option<PathBuf>,
+) -> PyResult<(
+    String,
+    Bound<'py, PyList>,
+    String,
+    Option<PathBuf>,
+    Vec<(u64, Option<Vec<f64>>, Vec<f64>)>,
+)> {
     use syncsweep::optimize::{check_outputs, write_best_file, BestDraws, OptimizeOptions};
     let which = match best.as_ref().map(|b| b.1.as_str()) {
         None | Some("search") => BestDraws::Search,
@@ -268,6 +277,7 @@ fn optimize<'py>(
         policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
         quiet: true,
         validate,
+        front,
     };
     check_outputs(&opts, best.as_deref()).map_err(py_err)?;
     let mut stop: Option<PyErr> = None;
@@ -292,7 +302,18 @@ fn optimize<'py>(
         return Err(interrupted(py, e, kept));
     }
     let validation = report.validation.as_ref().map(|v| v.1.clone());
-    Ok((why, best_dicts(py, &sweep, &report)?, summary, validation))
+    let volumes = report
+        .volumes
+        .iter()
+        .map(|v| (v.search, v.reference.clone(), v.per_generation.clone()))
+        .collect();
+    Ok((
+        why,
+        best_dicts(py, &sweep, &report)?,
+        summary,
+        validation,
+        volumes,
+    ))
 }
 
 /// Each search's best candidate as a dict.

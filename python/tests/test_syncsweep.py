@@ -470,6 +470,28 @@ def test_optimize_writes_what_the_cli_writes_and_reports_each_search(tmp_path):
     assert not (tmp_path / "x.csv").exists()
 
 
+def test_optimize_of_two_objectives_returns_each_searchs_front(tmp_path):
+    search = {**SEARCH, "optimize": {**SEARCH["optimize"], "minimize": ["sync_iae", "tau_rms"],
+                                     "population": 8, "generations": 3}}
+    search["optimize"].pop("reference")
+    r = syncsweep.optimize(search, out=tmp_path / "e.parquet", engine="cpu",
+                           front=tmp_path / "front.csv")
+    cols = r["evaluations"].column_names
+    assert "opt.minimize.sync_iae" in cols and "opt.rank" in cols and "opt.objective" not in cols
+    front = r["front"]
+    assert front.num_rows == len(r["best"]) > 0
+    assert front.schema.field("opt.knee").type == pa.bool_()
+    for b in r["best"]:
+        assert b["feasible"] and set(b["objectives"]) == {"sync_iae", "tau_rms"}
+    # No front point dominates another.
+    pts = [(b["search"], b["objectives"]["sync_iae"], b["objectives"]["tau_rms"]) for b in r["best"]]
+    for s, x, y in pts:
+        assert not any(t == s and a <= x and c <= y and (a, c) != (x, y) for t, a, c in pts)
+    assert [v["search"] for v in r["volumes"]] == [0, 1]
+    for v in r["volumes"]:
+        assert len(v["per_generation"]) == 3 and v["per_generation"] == sorted(v["per_generation"])
+
+
 def _toml(d):
     """A sweep dict (sections of keys) as a TOML file's text."""
     import json

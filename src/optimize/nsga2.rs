@@ -1,13 +1,18 @@
 //! NSGA-II (Deb, Pratap, Agarwal and Meyarivan 2002) in the unit box: a population ranked by
 //! constraint domination into fronts and spread by crowding distance ([`crate::stats::pareto`]);
-//! offspring by binary tournaments, simulated binary crossover and polynomial mutation, with
-//! pymoo's defaults (`NSGA2`: SBX eta 15 with probability 0.9, each variable exchanged with
-//! probability 0.5; PM eta 20, each variable mutated with probability 1 / n); survivors the
-//! best `population` of parents and offspring together. The first generation is uniform in
-//! the box. Every draw comes from one seeded `ChaCha8Rng`, so a search is a function of its
-//! seed and of the points it is told (which is what `--resume` replays).
+//! offspring by binary tournaments, simulated binary crossover and polynomial mutation, as
+//! pymoo's `NSGA2` makes them: tournaments between the members of shuffled permutations of
+//! the survivors (the smaller violation where either is infeasible, else the one that
+//! dominates, else the more spread), SBX of index 15 on a pair with probability 0.9 (each
+//! variable with probability 0.5, the children exchanged with probability 0.5), PM of index
+//! 20 (each variable with probability 1 / n), and an offspring equal to a survivor or to an
+//! earlier offspring drawn again; survivors the best `population` of parents and offspring
+//! together. The first generation is uniform in the box. Every draw comes from one seeded
+//! `ChaCha8Rng`, so a search is a function of its seed and of the points it is told (which is
+//! what `--resume` replays).
 
-use crate::stats::pareto::{crowding, fronts, Point};
+use crate::stats::pareto::{crowding, dominates, fronts, Point};
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -23,7 +28,6 @@ const ETA_MUTATION: f64 = 20.0;
 struct Member {
     x: Vec<f64>,
     point: Point,
-    front: usize,
     crowding: f64,
 }
 
@@ -35,7 +39,12 @@ pub struct Nsga2 {
     rng: ChaCha8Rng,
     parents: Vec<Member>,
     asked: Vec<Vec<f64>>,
+    /// The tournament entrants still to come: shuffled permutations of the survivors.
+    entrants: Vec<usize>,
 }
+
+/// Offspring drawn again for being a copy, at most, per candidate asked (then a copy stays).
+const REDRAWS: usize = 100;
 
 impl Nsga2 {
     /// `population` candidates per generation over `n` dimensions, drawing from `seed`.
@@ -46,6 +55,7 @@ impl Nsga2 {
             rng: ChaCha8Rng::seed_from_u64(seed),
             parents: Vec::new(),
             asked: Vec::new(),
+            entrants: Vec::new(),
         }
     }
 
@@ -64,6 +74,8 @@ impl Nsga2 {
                 out.push((0..n).map(|_| self.rng.random::<f64>()).collect());
             }
         } else {
+            self.entrants.clear();
+            let mut tries = 0;
             while out.len() < self.population {
                 let a = self.tournament();
                 let b = self.tournament();
@@ -73,9 +85,12 @@ impl Nsga2 {
                 }
                 self.mutate(&mut c);
                 self.mutate(&mut d);
-                out.push(c);
-                if out.len() < self.population {
-                    out.push(d);
+                for child in [c, d] {
+                    let copy = self.parents.iter().any(|m| m.x == child) || out.contains(&child);
+                    tries += 1;
+                    if out.len() < self.population && (!copy || tries > REDRAWS * self.population) {
+                        out.push(child);
+                    }
                 }
             }
         }
@@ -93,13 +108,12 @@ impl Nsga2 {
                 .map(|(x, p)| Member {
                     x,
                     point: p.clone(),
-                    front: 0,
                     crowding: 0.0,
                 }),
         );
         let all: Vec<Point> = pool.iter().map(|m| m.point.clone()).collect();
         let mut survivors = Vec::with_capacity(self.population);
-        for (k, front) in fronts(&all).into_iter().enumerate() {
+        for front in fronts(&all) {
             if survivors.len() >= self.population {
                 break;
             }
@@ -115,7 +129,6 @@ impl Nsga2 {
             }
             for (i, c) in members {
                 let mut m = pool[i].clone();
-                m.front = k;
                 m.crowding = c;
                 survivors.push(m);
             }
@@ -123,12 +136,22 @@ impl Nsga2 {
         self.parents = survivors;
     }
 
+    /// The next tournament entrant: from shuffled permutations of the survivors, so that each
+    /// enters as often as any other.
+    fn entrant(&mut self) -> usize {
+        if self.entrants.is_empty() {
+            let mut perm: Vec<usize> = (0..self.parents.len()).collect();
+            perm.shuffle(&mut self.rng);
+            self.entrants = perm;
+        }
+        self.entrants.pop().expect("refilled above")
+    }
+
     /// A binary tournament among the survivors (pymoo's for NSGA-II): the smaller violation
-    /// if either is infeasible, else the lower front, else the larger crowding, else either
-    /// at random.
+    /// if either is infeasible, else the one that dominates, else the larger crowding, else
+    /// either at random.
     fn tournament(&mut self) -> usize {
-        let k = self.parents.len();
-        let (a, b) = (self.rng.random_range(0..k), self.rng.random_range(0..k));
+        let (a, b) = (self.entrant(), self.entrant());
         let (p, q) = (&self.parents[a], &self.parents[b]);
         let (va, vb) = (p.point.violation, q.point.violation);
         if va > 0.0 || vb > 0.0 {
@@ -140,8 +163,11 @@ impl Nsga2 {
                 self.either(a, b)
             };
         }
-        if p.front != q.front {
-            return if p.front < q.front { a } else { b };
+        if dominates(&p.point.objectives, &q.point.objectives) {
+            return a;
+        }
+        if dominates(&q.point.objectives, &p.point.objectives) {
+            return b;
         }
         if p.crowding != q.crowding {
             return if p.crowding > q.crowding { a } else { b };

@@ -287,14 +287,17 @@ def optimize(
     validate: Optional[int] = None,
     best: Optional[Union[str, "os.PathLike[str]"]] = None,
     best_draws: str = "search",
+    front: Optional[Union[str, "os.PathLike[str]"]] = None,
     strict: bool = False,
 ) -> Dict[str, Any]:
-    """Search a sweep's ranges without steps for the best candidate (``syncsweep optimize``).
+    """Search a sweep's ranges without steps for the best candidate (``syncsweep optimize``),
+    or, with several objectives, for each search's Pareto front.
 
     sweep: a search (a path, TOML text or dict with an ``[optimize]`` table: ``minimize`` or
-        ``maximize`` a metric, ``subject_to``, ``method`` cmaes/random/sobol, ``population``,
-        ``generations`` or ``budget``, ``draws``, ``aggregate``, ``seed``, ``reference``). Its
-        lists and stepped ranges are grid axes: one search per grid point.
+        ``maximize`` a metric or a list of them (or ``objectives``), ``subject_to``,
+        ``chance``, ``method`` cmaes/nsga2/random/sobol, ``population``, ``generations`` or
+        ``budget``, ``draws``, ``aggregate``, ``seed``, ``reference``, ``reference_point``).
+        Its lists and stepped ranges are grid axes: one search per grid point.
     out: the evaluations file (one row per candidate and draw, CSV or Parquet), which is also
         the checkpoint: ``resume=True`` continues a search an earlier call left there.
     force: overwrite an existing ``out`` (and ``best``).
@@ -303,6 +306,8 @@ def optimize(
     best: also write a sweep file pinned to the best candidates, which ``run`` reproduces.
     best_draws: "search" (the search's own draws) or "validate" (the held-out draws of
         ``validate``, each search's reference after its best: the validation file's rows).
+    front: with several objectives, also write each search's front there (CSV or Parquet),
+        and return it as ``"front"``.
 
     Returns ``{"evaluations": pyarrow.Table, "best": [dict per search], "engine": str,
     "summary": str}`` (and, with ``validate``, ``"validation"``: the held-out rows, the file
@@ -311,20 +316,30 @@ def optimize(
     ``violation`` and, with ``validate``, ``validated`` / ``reference`` objectives and
     ``validated_constraints`` / ``reference_constraints``: per constraint, a dict of the
     held-out draws that kept it (``held`` of ``draws``), its ``share`` and the share's Wilson
-    95 % interval (``wilson_lo``, ``wilson_hi``).
+    95 % interval (``wilson_lo``, ``wilson_hi``). With several objectives ``best`` holds
+    every point of each search's front (``objectives``: metric -> aggregate), and
+    ``"volumes"`` per search its hypervolume after each generation and the corner it is
+    measured from (``{"search", "reference", "per_generation"}``).
     """
     kind, payload = _sweep_source(sweep)
-    why, bests, summary, validation = _native.optimize(
+    why, bests, summary, validation, volumes = _native.optimize(
         (kind, payload, bool(strict)),
         os.fspath(out),
         (engine, adapter, _count("threads", threads)),
         (bool(resume), bool(force), bool(allow_mixed)),
         None if validate is None else _count("validate", validate),
         None if best is None else (os.fspath(best), best_draws),
+        None if front is None else os.fspath(front),
     )
     result = {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
     if validation is not None:
         result["validation"] = read(validation)
+    if volumes:
+        result["volumes"] = [
+            {"search": s, "reference": r, "per_generation": v} for s, r, v in volumes
+        ]
+    if front is not None:
+        result["front"] = read(front)
     return result
 
 

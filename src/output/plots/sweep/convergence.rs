@@ -135,12 +135,13 @@ where
         })
         .collect();
     let title = format!(
-        "{label}{} against evaluations ({n} searches of {file})",
+        "{label}{} against evaluations ({n} search{} of {file})",
         if several {
             ", from 1.1x the first generation's nadir"
         } else {
             ""
-        }
+        },
+        if n == 1 { "" } else { "es" }
     );
     let body = title_and_legend(area, &title, 22, &entries)?;
     let mut chart = ChartBuilder::on(&body)

@@ -120,9 +120,10 @@ where
             })
     };
     let title = format!(
-        "front: {} against {} ({n} searches of {file})",
+        "front: {} against {} ({n} search{} of {file})",
         metric(yc),
-        metric(xc)
+        metric(xc),
+        if n == 1 { "" } else { "es" }
     );
     let body = title_and_legend(area, &title, 22, &entries)?;
     let mut chart = ChartBuilder::on(&body)
