@@ -25,4 +25,8 @@ for metric in sync_iae tau_sat_frac; do
   "$bin" plot "$work/robustness.csv" --x plant.payload --y network.coupling --color "$metric" \
     --spread std --force -o "$out/robustness_$metric.png"
 done
+"$bin" optimize sweeps/tune_front.toml --engine cpu -q -o "$work/front.csv" \
+  --front "$work/front_points.csv"
+"$bin" plot "$work/front_points.csv" --x sync_iae --y tau_rms --force -o "$out/tune_front.png"
+"$bin" plot "$work/front.csv" --convergence --force -o "$out/tune_front_convergence.png"
 echo "figures: redrawn in $out"

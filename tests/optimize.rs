@@ -4,6 +4,9 @@
 //! and bad searches are refused before any work.
 
 mod common;
+// Searches of several objectives (fronts), in a file of their own.
+#[path = "optimize/front.rs"]
+mod front;
 use common::cli::{bin, read_rows as rows, results};
 use std::path::Path;
 use std::process::Stdio;

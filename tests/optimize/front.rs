@@ -4,8 +4,7 @@
 //! the pinned file reproduces the front's rows; a killed search resumes to the uninterrupted
 //! evaluations file and front byte for byte; the figures are drawn.
 
-mod common;
-use common::cli::{bin, read_rows as rows, results};
+use crate::common::cli::{bin, read_rows as rows, results};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Stdio;
