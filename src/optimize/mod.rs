@@ -609,6 +609,15 @@ pub fn optimize_with(
     Ok(report)
 }
 
+/// The index in `best` of each search's first entry (its best, or its front's first point):
+/// where a search's reference is held once, not once per front point. `best` lists the
+/// searches in order, each search's points together.
+fn first_of_each_search(best: &[Best]) -> Vec<usize> {
+    (0..best.len())
+        .filter(|&i| i == 0 || best[i - 1].search != best[i].search)
+        .collect()
+}
+
 /// `b`'s objectives as the search minimises them (a front point has every one).
 fn minimised(b: &Best, spec: &OptimizeSpec) -> Vec<f64> {
     b.objectives
@@ -1019,7 +1028,8 @@ pub fn best_sweep_file(
             (BestDraws::Search, _) => 0..first,
             (BestDraws::Validate, Some((n, _))) => {
                 if let Some(u) = reference_point(sweep, &report.spec, &dims)? {
-                    for b in &report.best {
+                    for &i in &first_of_each_search(&report.best) {
+                        let b = &report.best[i];
                         let mut v = b.params.clone();
                         for (d, x) in dims.iter().zip(&u) {
                             v[d.index] = Value::Num(d.value(*x));

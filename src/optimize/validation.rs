@@ -40,13 +40,14 @@ pub(super) fn validate(
 ) -> Result<()> {
     let reference = reference_point(plan.sweep, &plan.spec, &plan.dims)?;
     let first = plan.spec.draws as u64;
-    // (the search's best, its role, its parameter values): the bests, then the references,
-    // in the order of the pinned file's zip.
+    // (the search's best, its role, its parameter values): the bests (every front point),
+    // then one reference per search, in the order of the pinned file's zip.
+    let firsts = super::first_of_each_search(best);
     let mut candidates: Vec<(&Best, &'static str, Vec<Value>)> =
         best.iter().map(|b| (b, "best", b.params.clone())).collect();
     if let Some(u) = &reference {
-        for b in best.iter() {
-            candidates.push((b, "reference", plan.values(&b.params, u, 0)));
+        for &i in &firsts {
+            candidates.push((&best[i], "reference", plan.values(&best[i].params, u, 0)));
         }
     }
     let mut params = Vec::new();
@@ -94,11 +95,15 @@ pub(super) fn validate(
             held: held(&plan.spec, &rows),
         });
     }
-    let searches = best.len();
+    let points = best.len();
     for (k, b) in best.iter_mut().enumerate() {
         b.validated = Some(scores[k].clone());
         if reference.is_some() {
-            b.reference = Some(scores[searches + k].clone());
+            let of_search = firsts
+                .iter()
+                .rposition(|&i| i <= k)
+                .expect("the first point of every search is listed");
+            b.reference = Some(scores[points + of_search].clone());
         }
     }
     write(plan, engine, file, (&params, &nets, &metrics))

@@ -231,7 +231,8 @@ pub fn search_schema(sweep: &Sweep, objectives: &[(&str, bool)]) -> Vec<Column> 
     cols
 }
 
-/// The columns of a search's validation file: [`search_schema`]'s, with
+/// The columns of a search's validation file: `sweep`'s, with [`search_columns`] of its
+/// `objectives` (no front columns: a held-out row has no generation to rank in) and
 /// [`VALIDATION_COLUMNS`] before the metrics.
 pub fn validation_schema(sweep: &Sweep, objectives: &[(&str, bool)]) -> Vec<Column> {
     let mut cols = sweep_schema(sweep);

@@ -397,3 +397,64 @@ fn searches_of_several_objectives_are_refused_where_they_cannot_mean_it() {
         "{err}"
     );
 }
+
+#[test]
+fn a_front_is_validated_point_by_point_with_one_reference_per_search() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = SEARCH.replace(
+        "seed = 4\n",
+        "seed = 4\nreference = { \"control.kp\" = 100.0, \"control.kd\" = 20.0, \"network.coupling\" = 1.0 }\n",
+    );
+    let sweep = dir.path().join("s.toml");
+    std::fs::write(&sweep, text).unwrap();
+    let (out, front, best) = (
+        dir.path().join("e.csv"),
+        dir.path().join("front.csv"),
+        dir.path().join("best.toml"),
+    );
+    let b = best.to_str().unwrap();
+    let args = [
+        "--validate",
+        "3",
+        "--front",
+        front.to_str().unwrap(),
+        "--best",
+        b,
+        "--best-draws",
+        "validate",
+    ];
+    let o = optimize(&sweep, &out, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let points = rows(&front).1.len();
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines = err.lines().filter(|l| l.starts_with("  point ")).count();
+    assert_eq!(lines, points, "every front point on the held-out draws");
+    assert_eq!(
+        err.lines()
+            .filter(|l| l.contains("the reference there"))
+            .count(),
+        points
+    );
+    let (vh, v) = rows(&dir.path().join("e.validate.csv"));
+    let role = col(&vh, "opt.role");
+    assert_eq!(v.iter().filter(|r| r[role] == "best").count(), points * 3);
+    assert_eq!(
+        v.iter().filter(|r| r[role] == "reference").count(),
+        2 * 3,
+        "once per search"
+    );
+    // The pinned file gives the validation rows again, in order.
+    let again = dir.path().join("again.csv");
+    let o = bin()
+        .args(["run", "--engine", "cpu", "--quiet", "-o"])
+        .arg(&again)
+        .arg(&best)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ah, a) = rows(&again);
+    let m = |h: &[String], r: &[Vec<String>]| -> Vec<String> {
+        r.iter().map(|x| x[col(h, "sync_iae")].clone()).collect()
+    };
+    assert_eq!(m(&vh, &v), m(&ah, &a));
+}
