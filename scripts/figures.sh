@@ -25,6 +25,13 @@ for metric in sync_iae tau_sat_frac; do
   "$bin" plot "$work/robustness.csv" --x plant.payload --y network.coupling --color "$metric" \
     --spread std --force -o "$out/robustness_$metric.png"
 done
+for row in 2 3; do
+  "$bin" trace sweeps/waypoints.toml --row "$row" --engine cpu -o "$work/wp$row.csv" --force \
+    --plot "$work/wp$row"
+done
+cp "$work/wp2/paths.png" "$out/waypoints_ct_paths.png"
+cp "$work/wp3/paths.png" "$out/waypoints_pid_paths.png"
+
 "$bin" optimize sweeps/tune_front.toml --engine cpu -q -o "$work/front.csv" \
   --front "$work/front_points.csv"
 "$bin" plot "$work/front_points.csv" --x sync_iae --y tau_rms --force -o "$out/tune_front.png"
