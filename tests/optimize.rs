@@ -42,6 +42,18 @@ fn col(header: &[String], name: &str) -> usize {
         .unwrap_or_else(|| panic!("no column {name}"))
 }
 
+/// `syncsweep run` of a pinned `--best` file into `out`: its header and rows.
+fn run_pinned(best: &Path, out: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let o = bin()
+        .args(["run", "--engine", "cpu", "--quiet", "-o"])
+        .arg(out)
+        .arg(best)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    rows(out)
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -146,14 +158,7 @@ fn a_search_is_deterministic_advances_every_search_and_pins_its_best() {
             .collect()
     };
     let out = dir.path().join("best.csv");
-    let o = bin()
-        .args(["run", "--engine", "cpu", "--quiet", "-o"])
-        .arg(&out)
-        .arg(&best)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (bh, br) = rows(&out);
+    let (bh, br) = run_pinned(&best, &out);
     assert_eq!(br.len(), 2 * 3);
     let metrics = [
         "sync_err_max",
@@ -387,14 +392,7 @@ fn validate_writes_the_held_out_rows_that_the_pinned_file_reproduces() {
     assert_eq!(v[0][draw], "3", "the held-out draws follow the search's 3");
     // The pinned file gives the same rows again.
     let again = dir.path().join("again.csv");
-    let o = bin()
-        .args(["run", "--engine", "cpu", "--quiet", "-o"])
-        .arg(&again)
-        .arg(&best)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (ah, a) = rows(&again);
+    let (ah, a) = run_pinned(&best, &again);
     for m in ["sync_iae", "tau_sat_frac", "tau_rms", "status"] {
         let (x, y) = (col(&vh, m), col(&ah, m));
         let vm: Vec<&String> = v.iter().map(|r| &r[x]).collect();

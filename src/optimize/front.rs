@@ -13,7 +13,6 @@ use crate::output::csv::FileTag;
 use crate::output::error::Contents;
 use crate::output::schema::front_schema;
 use crate::output::sink::{Durability, Layout, Policy, Sink, Target};
-use crate::stats::pareto;
 use crate::sweep::{Sweep, Value};
 use std::path::Path;
 
@@ -35,17 +34,7 @@ pub fn write(sweep: &Sweep, engine: &Engine, report: &OptimizeReport, path: &Pat
             .iter()
             .filter(|b| b.search == v.search)
             .collect();
-        let points: Vec<Vec<f64>> = front
-            .iter()
-            .map(|b| {
-                b.objectives
-                    .iter()
-                    .zip(&spec.objectives)
-                    .map(|(x, o)| o.minimised(x.unwrap_or(f64::INFINITY)))
-                    .collect()
-            })
-            .collect();
-        let knee = pareto::knee(&points);
+        let knee = super::knee(&front, spec);
         for (k, b) in front.iter().enumerate() {
             let mut row = vec![Value::Int(b.search as i64)];
             row.extend(params.iter().map(|&i| b.params[i].clone()));

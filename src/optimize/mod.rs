@@ -215,8 +215,6 @@ pub struct Volume {
     /// The corner it is measured from, per objective in its unit; `None` until a generation
     /// had a candidate with every objective.
     pub reference: Option<Vec<f64>>,
-    /// Whether the corner is 1.1 times the first generation's nadir (not `reference_point`).
-    pub derived: bool,
     /// After each generation (the product of the objectives' units).
     pub per_generation: Vec<f64>,
 }
@@ -460,7 +458,6 @@ pub fn optimize_with(
             volume: Volume {
                 search: g,
                 reference: plan.spec.reference_point.clone(),
-                derived: plan.spec.reference_point.is_none(),
                 per_generation: Vec::new(),
             },
         })
@@ -630,15 +627,13 @@ fn minimised(b: &Best, spec: &OptimizeSpec) -> Vec<f64> {
 /// Adds the feasible candidate `c` to the archive `front` unless a member dominates or equals
 /// it, and drops the members it dominates: the front of every candidate so far.
 fn admit(front: &mut Vec<Best>, c: Best, spec: &OptimizeSpec) {
-    let p = minimised(&c, spec);
-    if front.iter().any(|b| {
-        let q = minimised(b, spec);
-        q == p || pareto::dominates(&q, &p)
-    }) {
-        return;
-    }
-    front.retain(|b| !pareto::dominates(&p, &minimised(b, spec)));
-    front.push(c);
+    pareto::admit(front, c, |b| minimised(b, spec));
+}
+
+/// The knee of one search's front ([`pareto::knee`]), as an index into `front`.
+fn knee(front: &[&Best], spec: &OptimizeSpec) -> Option<usize> {
+    let points: Vec<Vec<f64>> = front.iter().map(|b| minimised(b, spec)).collect();
+    pareto::knee(&points)
 }
 
 /// Records the hypervolume of `front` after a generation whose candidates scored `points`;

@@ -1,7 +1,6 @@
 //! What a finished search says on stderr: each search's best, or each search's front.
 
 use super::{dimensions, Best, Held, OptimizeReport};
-use crate::stats::pareto;
 use crate::sweep::Sweep;
 
 /// The lines on stderr at the end: each search's best (grid point, values, objective), or,
@@ -111,7 +110,7 @@ pub fn best_lines(sweep: &Sweep, report: &OptimizeReport) -> Vec<String> {
                     .map(|x| format!("{x:.6e}"))
                     .collect::<Vec<_>>()
                     .join(", "),
-                if v.derived {
+                if spec.reference_point.is_none() {
                     ", 1.1x the first generation's nadir"
                 } else {
                     ", reference_point"
@@ -127,17 +126,7 @@ pub fn best_lines(sweep: &Sweep, report: &OptimizeReport) -> Vec<String> {
             ));
             continue;
         };
-        let points: Vec<Vec<f64>> = front
-            .iter()
-            .map(|b| {
-                b.objectives
-                    .iter()
-                    .zip(&spec.objectives)
-                    .map(|(x, o)| o.minimised(x.unwrap_or(f64::INFINITY)))
-                    .collect()
-            })
-            .collect();
-        let knee = pareto::knee(&points).map(|k| front[k]);
+        let knee = super::knee(&front, spec).map(|k| front[k]);
         lines.push(format!(
             "front of search {}{}: {} points over {} draws, hypervolume {hv:.6e} {corner}{}",
             v.search,

@@ -294,7 +294,7 @@ impl SearchFile {
     /// by the generation's end, and the hypervolume of the front of its candidates so far,
     /// from 1.1 times its first generation's nadir ([`crate::stats::pareto::nadir_corner`]).
     pub fn volumes(&self, search: u64) -> Vec<(u64, f64)> {
-        use crate::stats::pareto::{corner_pool, dominates, hypervolume, nadir_corner};
+        use crate::stats::pareto::{admit, corner_pool, hypervolume, nadir_corner};
         let mine: Vec<&Candidate> = self
             .candidates
             .iter()
@@ -314,11 +314,7 @@ impl SearchFile {
         for (k, c) in mine.iter().enumerate() {
             spent += c.draws as u64;
             if c.feasible {
-                let p = self.minimised(c);
-                if !front.iter().any(|q| q == &p || dominates(q, &p)) {
-                    front.retain(|q| !dominates(&p, q));
-                    front.push(p);
-                }
+                admit(&mut front, self.minimised(c), Vec::clone);
             }
             let last = mine.get(k + 1).is_none_or(|n| n.generation != c.generation);
             if last {
@@ -331,21 +327,13 @@ impl SearchFile {
     /// The front of search `search`: its feasible candidates that no other feasible candidate
     /// of it dominates, by the first objective, best first.
     pub fn front(&self, search: u64) -> Vec<&Candidate> {
-        let minimised = |c: &Candidate| self.minimised(c);
-        let feasible: Vec<(&Candidate, Vec<f64>)> = self
+        let mut front: Vec<(&Candidate, Vec<f64>)> = Vec::new();
+        for c in self
             .candidates
             .iter()
             .filter(|c| c.search == search && c.feasible)
-            .map(|c| (c, minimised(c)))
-            .collect();
-        let mut front: Vec<(&Candidate, Vec<f64>)> = Vec::new();
-        for (c, p) in &feasible {
-            let beaten = feasible
-                .iter()
-                .any(|(_, q)| crate::stats::pareto::dominates(q, p));
-            if !beaten && !front.iter().any(|(_, q)| q == p) {
-                front.push((c, p.clone()));
-            }
+        {
+            crate::stats::pareto::admit(&mut front, (c, self.minimised(c)), |m| m.1.clone());
         }
         front.sort_by(|a, b| a.1[0].total_cmp(&b.1[0]));
         front.into_iter().map(|(c, _)| c).collect()
@@ -353,10 +341,10 @@ impl SearchFile {
 }
 
 /// What a search file's `[optimize]` asked, where the sweep file its first run record names is
-/// at hand and is the one the evaluations came from (its SHA-256 is the identity line's): each
-/// objective's metric and whether it is maximised (`minimize` or `maximize`, a metric or a
-/// list, or `objectives = [{ minimize = "M" }, ...]`).
-pub fn objective_of(comments: &[String], hash: &str) -> Option<Vec<(String, bool)>> {
+/// at hand and is the one the evaluations came from (its SHA-256 is the identity line's): the
+/// objective's metric and whether it is maximised. (A file of several objectives names each
+/// one's direction in its columns: [`SearchFile::maximize`].)
+pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
     use sha2::{Digest, Sha256};
     let record = comments.iter().find(|c| c.starts_with("# run "))?;
     let (_, fields) = super::provenance::comment(record)?;
@@ -367,30 +355,9 @@ pub fn objective_of(comments: &[String], hash: &str) -> Option<Vec<(String, bool
     }
     let table: toml::Table = toml::from_str(&text).ok()?;
     let opt = table.get("optimize")?.as_table()?;
-    let listed = |v: &toml::Value, max: bool| -> Option<Vec<(String, bool)>> {
-        match v {
-            toml::Value::String(m) => Some(vec![(m.clone(), max)]),
-            toml::Value::Array(a) => a
-                .iter()
-                .map(|m| Some((m.as_str()?.to_string(), max)))
-                .collect(),
-            _ => None,
-        }
-    };
-    match (
-        opt.get("minimize"),
-        opt.get("maximize"),
-        opt.get("objectives"),
-    ) {
-        (Some(v), _, _) => listed(v, false),
-        (_, Some(v), _) => listed(v, true),
-        (_, _, Some(toml::Value::Array(items))) => items
-            .iter()
-            .map(|i| {
-                let (k, v) = i.as_table()?.iter().next()?;
-                Some((v.as_str()?.to_string(), k == "maximize"))
-            })
-            .collect(),
+    match (opt.get("minimize"), opt.get("maximize")) {
+        (Some(toml::Value::String(m)), _) => Some((m.clone(), false)),
+        (_, Some(toml::Value::String(m))) => Some((m.clone(), true)),
         _ => None,
     }
 }

@@ -44,8 +44,7 @@ fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<St
     if f.objectives.len() > 1 {
         return Ok(s + &front_summary(&f, top));
     }
-    let (metric, maximize) = match objective_of(&t.comments, hash).and_then(|o| o.first().cloned())
-    {
+    let (metric, maximize) = match objective_of(&t.comments, hash) {
         Some((m, max)) => {
             let _ = writeln!(
                 s,

@@ -81,6 +81,21 @@ pub fn fronts(points: &[Point]) -> Vec<Vec<usize>> {
     out
 }
 
+/// Adds `item` to the archive `front` (its points by `key`, minimised) unless a member
+/// dominates or equals it, and drops the members it dominates: kept so for every item, the
+/// archive is the first of each point no item dominates.
+pub fn admit<T>(front: &mut Vec<T>, item: T, key: impl Fn(&T) -> Vec<f64>) {
+    let p = key(&item);
+    if front.iter().any(|m| {
+        let q = key(m);
+        q == p || dominates(&q, &p)
+    }) {
+        return;
+    }
+    front.retain(|m| !dominates(&p, &key(m)));
+    front.push(item);
+}
+
 /// Each point's front under [`fronts`] (0 first) and its [`crowding`] distance within it.
 pub fn ranked(points: &[Point]) -> Vec<(usize, f64)> {
     let mut out = vec![(0, 0.0); points.len()];

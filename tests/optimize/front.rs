@@ -4,9 +4,9 @@
 //! the pinned file reproduces the front's rows; a killed search resumes to the uninterrupted
 //! evaluations file and front byte for byte; the figures are drawn.
 
+use super::{col, optimize, run_pinned};
 use crate::common::cli::{bin, read_rows as rows, results};
 use std::collections::BTreeMap;
-use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
@@ -22,23 +22,6 @@ const SEARCH: &str = "[sweep]\nname = \"front_search\"\n\
     [metrics]\nt_from = 0.5\n\
     [plant]\npayload = 0.1\npayload_spread = 1.0\nmass_spread = 0.1\n\
     [actuator]\ntau_max = 1.0\n";
-
-fn optimize(sweep: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    bin()
-        .args(["optimize", "--engine", "cpu", "--quiet", "-o"])
-        .arg(out)
-        .arg(sweep)
-        .args(extra)
-        .output()
-        .unwrap()
-}
-
-fn col(header: &[String], name: &str) -> usize {
-    header
-        .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
 
 /// `a` dominates `b` (both minimised), written here from the definition.
 fn dominates(a: &[f64], b: &[f64]) -> bool {
@@ -215,14 +198,7 @@ fn the_front_is_feasible_non_dominated_and_reproduced_by_the_pinned_file() {
     }
     // The pinned file runs the front's points on the search's draws: their rows again.
     let again = dir.path().join("again.csv");
-    let o = bin()
-        .args(["run", "--engine", "cpu", "--quiet", "-o"])
-        .arg(&again)
-        .arg(&best)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (ah, a) = rows(&again);
+    let (ah, a) = run_pinned(&best, &again);
     assert_eq!(a.len(), f.len() * 3);
     let key_cols = [
         "network.topology",
@@ -445,14 +421,7 @@ fn a_front_is_validated_point_by_point_with_one_reference_per_search() {
     );
     // The pinned file gives the validation rows again, in order.
     let again = dir.path().join("again.csv");
-    let o = bin()
-        .args(["run", "--engine", "cpu", "--quiet", "-o"])
-        .arg(&again)
-        .arg(&best)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (ah, a) = rows(&again);
+    let (ah, a) = run_pinned(&best, &again);
     let m = |h: &[String], r: &[Vec<String>]| -> Vec<String> {
         r.iter().map(|x| x[col(h, "sync_iae")].clone()).collect()
     };
