@@ -11,6 +11,9 @@
 #      (shard K/N, --resume, engine choice, exit status, NSHARDS guard);
 #   2. a 4-task array (sbatch --wait) + merge job: merged CSV == unsharded run
 #      (cmp), and the merge job's summary == `syncsweep summary` of that run;
+#   2b. a grid of 4 searches (deploy/slurm/example_search.toml) as 2 array
+#      tasks (optimize --shard K/2 --validate 4) + merge job: the merged
+#      evaluations, front and validation files == the unsharded search's (cmp);
 #   3. the failure path: one task cannot write its shard (a folder stands
 #      where the file goes; root ignores read-only modes), its exit status
 #      reaches `sbatch --wait`, submit.sh names it, the merge is refused
@@ -232,6 +235,12 @@ check "sweep.sbatch passes syncsweep's exit status through (7)" \
   test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=1 STUB_RC=7)" = "rc=7"
 check "sweep.sbatch refuses an index >= NSHARDS" \
   test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=4)" = "rc=2"
+printf '[optimize]\nminimize = ["sync_iae", "tau_rms"]\n' > "$T/stub/s.toml"
+check "sweep.sbatch runs a search file's shard with optimize --shard K/N --resume and its front" \
+  test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=2)" = "optimize $T/stub/s.toml -o $T/stub/run/shard-2.csv --shard 2/4 --resume --engine $nogpu_engine --quiet --front $T/stub/run/front-2.csv"
+check "sweep.sbatch adds SYNCSWEEP_ARGS to the command" \
+  test "$(NSH=4 stub SLURM_ARRAY_TASK_ID=2 SYNCSWEEP_ARGS='--validate 8')" = "optimize $T/stub/s.toml -o $T/stub/run/shard-2.csv --shard 2/4 --resume --engine $nogpu_engine --quiet --front $T/stub/run/front-2.csv --validate 8"
+: > "$T/stub/s.toml"
 
 fi
 
@@ -351,6 +360,31 @@ check "each task wrote its own shard (4 different files)" \
 check "merged CSV equals the unsharded run byte for byte, run records aside (cmp)" same_rows "$run/all.csv" "$ref"
 check "merge job printed syncsweep summary of the merged CSV" \
   grep -qxFf <(grep -v '^[[:space:]]*$' "$T/ref.summary") "$run"/logs/merge-*.out
+
+# ------------------------------------------- 2b. a grid of searches --------
+# deploy/slurm/example_search.toml: 4 searches of two objectives as 2 array tasks
+# (optimize --shard K/2, with --validate through SYNCSWEEP_ARGS), merged: the
+# evaluations, front and validation files equal the unsharded search's.
+search=$deploy/example_search.toml
+sref=$T/search-ref
+mkdir -p "$sref"
+bgwait env "$tag" "$bin" optimize "$search" -o "$sref/all.csv" --front "$sref/front.csv" --validate 4 \
+  --engine "$SYNCSWEEP_ENGINE" --quiet || fail "unsharded reference search failed"
+s=$(date +%s%N)
+rc=0; bgwait env "$tag" RUNS_DIR="$T/runs" SYNCSWEEP="$bin" SYNCSWEEP_ARGS="--validate 4" \
+  bash "$deploy/submit.sh" --wait "$search" 2 search > "$T/search.out" 2>&1 || rc=$?
+say "search: array of 2 + merge under Slurm: $(( ($(date +%s%N) - s) / 1000000 )) ms"
+sed 's/^/  | /' "$T/search.out"
+run=$T/runs/search
+check "search: 2-task array + merge job exit 0 (sbatch --wait)" test $rc = 0
+check "search: each task ran its block of the 4 searches (searches=0..2/4, 2..4/4)" \
+  test "$(head -qn1 "$run"/shard-{0,1}.csv 2>/dev/null | grep -o 'searches=[^ ]*' | tr '\n' ' ')" = "searches=0..2/4 searches=2..4/4 "
+check "search: merged evaluations equal the unsharded search's, run records aside (cmp)" \
+  same_rows "$run/all.csv" "$sref/all.csv"
+check "search: merged fronts equal the unsharded search's (cmp)" \
+  same_rows "$run/front.csv" "$sref/front.csv"
+check "search: merged validation rows equal the unsharded search's (cmp)" \
+  same_rows "$run/all.validate.csv" "$sref/all.validate.csv"
 
 # ------------------------------------------------ 3. the failure path -------
 run=$T/runs/fail

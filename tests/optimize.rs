@@ -7,6 +7,9 @@ mod common;
 // Searches of several objectives (fronts), in a file of their own.
 #[path = "optimize/front.rs"]
 mod front;
+// A grid of searches in shards, merged.
+#[path = "optimize/shard.rs"]
+mod shard;
 use common::cli::{bin, read_rows as rows, results};
 use std::path::Path;
 use std::process::Stdio;

@@ -6,6 +6,9 @@
 # Expects RUN_DIR/shard-0.csv .. shard-(NSHARDS-1).csv (written by sweep.sbatch),
 # writes RUN_DIR/all.csv with `syncsweep merge` (which refuses overlaps, gaps and
 # shards of different sweeps) and prints `syncsweep summary RUN_DIR/all.csv`.
+# For a grid of searches, the shards are evaluations files, and their fronts
+# (front-K.csv) and validation files (shard-K.validate.csv), where written, merge
+# into RUN_DIR/front.csv and RUN_DIR/all.validate.csv.
 # It can also be run directly, without Slurm: bash merge.sbatch RUN_DIR NSHARDS.
 # The binary is $SYNCSWEEP (default: `syncsweep` on PATH).
 #SBATCH --job-name=syncsweep-merge
@@ -41,4 +44,19 @@ out="$run_dir/all.csv"
 # --force: all.csv is derived from the shards alone; a re-run after repairing a shard
 # rebuilds it (the shards themselves are never overwritten).
 "$bin" merge "${shards[@]}" -o "$out" --force
+# A grid of searches: its shards' fronts and validation files too, where they wrote them.
+for kind in front validate; do
+  files=()
+  for ((k = 0; k < nshards; k++)); do
+    if [ $kind = front ]; then f="$run_dir/front-$k.csv"; else f="$run_dir/shard-$k.validate.csv"; fi
+    [ -f "$f" ] && files+=("$f")
+  done
+  [ ${#files[@]} -eq 0 ] && continue
+  if [ ${#files[@]} -ne "$nshards" ]; then
+    echo "merge.sbatch: only ${#files[@]} of $nshards shards wrote a $kind file; not merged" >&2
+    exit 3
+  fi
+  if [ $kind = front ]; then to="$run_dir/front.csv"; else to="$run_dir/all.validate.csv"; fi
+  "$bin" merge "${files[@]}" -o "$to" --force
+done
 "$bin" summary "$out"

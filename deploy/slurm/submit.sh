@@ -4,6 +4,10 @@
 #
 #   deploy/slurm/submit.sh [--wait] SWEEP.toml NTASKS [RUN_NAME] [-- SBATCH_ARGS...]
 #
+#   SWEEP.toml   a sweep, or a search (an [optimize] table): then each task runs
+#                a block of its grid of searches (optimize --shard K/N) and the
+#                merge joins their evaluations (all.csv), fronts (front.csv) and
+#                validation files (all.validate.csv); NTASKS at most its searches
 #   RUN_NAME     defaults to the sweep file's name without .toml
 #   --wait       block until the array (and then the merge) finished; exit with
 #                the array's exit status if a shard failed, else the merge's
@@ -13,15 +17,18 @@
 #
 # Environment: RUNS_DIR (default ./runs), SYNCSWEEP (the binary; default
 # `syncsweep` on PATH, else ./target/release/syncsweep), SYNCSWEEP_ENGINE
-# (force auto|cpu|gpu), and sbatch's own SBATCH_PARTITION, SBATCH_ACCOUNT, ...
+# (force auto|cpu|gpu), SYNCSWEEP_ARGS (more options for each task's command, e.g.
+# "--validate 64"), and sbatch's own SBATCH_PARTITION, SBATCH_ACCOUNT, ...
 #
 # Layout: RUNS_DIR/RUN_NAME/{SWEEP.toml (a copy), shard-K.csv, all.csv,
 #         logs/shard-K.out, logs/shard-K.exit, logs/merge-JOBID.out, jobs.log}
+#         and for a search front-K.csv, front.csv (several objectives),
+#         shard-K.validate.csv, all.validate.csv (SYNCSWEEP_ARGS="--validate N")
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 usage() {
-  sed -n '5,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  sed -n '5,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
   exit 2
 }
 
@@ -58,6 +65,14 @@ fi
 [ -x "$bin" ] || { echo "submit.sh: $bin is not executable" >&2; exit 2; }
 bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
 export SYNCSWEEP=$bin
+
+# A search: refuse more tasks than it has searches before anything is submitted.
+if grep -q '^[[:space:]]*\[optimize\][[:space:]]*\(#.*\)\{0,1\}$' "$sweep"; then
+  "$bin" optimize "$sweep" --dry-run --shard "0/$ntasks" >/dev/null ||
+    { echo "submit.sh: $sweep cannot be run as $ntasks shards (above)" >&2; exit 2; }
+  plan=$("$bin" optimize "$sweep" --dry-run)
+  echo "search:    ${plan#plan: }"
+fi
 
 runs=${RUNS_DIR:-runs}
 mkdir -p "$runs/$name/logs"

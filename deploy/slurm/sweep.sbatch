@@ -4,7 +4,13 @@
 #   sbatch --array=0-7 deploy/slurm/sweep.sbatch SWEEP.toml RUN_DIR [NSHARDS]
 #
 # Task K of the array runs `syncsweep run SWEEP.toml --shard K/NSHARDS --resume`
-# into RUN_DIR/shard-K.csv. NSHARDS defaults to $SYNCSWEEP_SHARDS, else to the
+# into RUN_DIR/shard-K.csv. A search file (one with an [optimize] table) runs
+# `syncsweep optimize ... --shard K/NSHARDS --resume` instead, a block of its grid of
+# searches per task: its evaluations into RUN_DIR/shard-K.csv and, where it has
+# several objectives (`optimize --dry-run` says), its front into RUN_DIR/front-K.csv.
+# $SYNCSWEEP_ARGS (split on whitespace) is added to the command, e.g.
+# SYNCSWEEP_ARGS="--validate 64" (a search's held-out rows then go to
+# RUN_DIR/shard-K.validate.csv). NSHARDS defaults to $SYNCSWEEP_SHARDS, else to the
 # array size -- but only when the array is exactly 0..N-1, because re-submitting
 # some indices (`--array=3,7`) changes SLURM_ARRAY_TASK_COUNT, not the number of
 # shards. deploy/slurm/submit.sh always passes NSHARDS.
@@ -88,7 +94,19 @@ fi
 echo "syncsweep shard $k/$nshards of $sweep -> $out (engine $engine)" \
      "job ${SLURM_ARRAY_JOB_ID:-?}_$k on $(hostname -s) at $(date -u +%FT%TZ)"
 
-args=(run "$sweep" -o "$out" --shard "$k/$nshards" --resume --engine "$engine" --quiet)
+if grep -q '^[[:space:]]*\[optimize\][[:space:]]*\(#.*\)\{0,1\}$' "$sweep"; then
+  args=(optimize "$sweep" -o "$out" --shard "$k/$nshards" --resume --engine "$engine" --quiet)
+  plan=$("$bin" optimize "$sweep" --dry-run --shard "$k/$nshards") || {
+    rc=$?; echo "sweep.sbatch: $bin optimize --dry-run refused the search (exit $rc)" >&2; exit "$rc"; }
+  case " $plan " in
+    *" objectives=1 "*) ;;
+    *) args+=(--front "$run_dir/front-$k.csv") ;;
+  esac
+else
+  args=(run "$sweep" -o "$out" --shard "$k/$nshards" --resume --engine "$engine" --quiet)
+fi
+# shellcheck disable=SC2206 # extra options, one per word: the split is wanted
+[ -n "${SYNCSWEEP_ARGS:-}" ] && args+=($SYNCSWEEP_ARGS)
 # Use the CPUs Slurm gave the task, not every core of the node.
 [ -n "${SLURM_CPUS_PER_TASK:-}" ] && args+=(--threads "$SLURM_CPUS_PER_TASK")
 

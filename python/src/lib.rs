@@ -242,7 +242,7 @@ fn run(
 /// file (with `validate`) and, for a search of several objectives, each search's hypervolume
 /// per generation; with `best`, writes the pinned sweep file there, with `front` the front.
 #[pyfunction]
-#[pyo3(signature = (sweep, out, engine, policy, validate, best, front))]
+#[pyo3(signature = (sweep, out, engine, policy, validate, best, front, shard))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn optimize<'py>(
     py: Python<'py>,
@@ -253,6 +253,7 @@ fn optimize<'py>(
     validate: Option<usize>,
     best: Option<(PathBuf, String)>,
     front: Option<PathBuf>,
+    shard: Option<String>,
 ) -> PyResult<(
     String,
     Bound<'py, PyList>,
@@ -278,6 +279,10 @@ fn optimize<'py>(
         quiet: true,
         validate,
         front,
+        shard: shard
+            .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+            .transpose()
+            .map_err(py_err)?,
     };
     check_outputs(&opts, best.as_deref()).map_err(py_err)?;
     let mut stop: Option<PyErr> = None;

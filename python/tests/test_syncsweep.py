@@ -492,6 +492,23 @@ def test_optimize_of_two_objectives_returns_each_searchs_front(tmp_path):
         assert len(v["per_generation"]) == 3 and v["per_generation"] == sorted(v["per_generation"])
 
 
+def test_optimize_shards_merge_to_the_unsharded_search(tmp_path):
+    whole = tmp_path / "whole.csv"
+    syncsweep.optimize(SEARCH, out=whole, engine="cpu")
+    parts = []
+    for k in range(2):
+        part = tmp_path / f"shard-{k}.csv"
+        r = syncsweep.optimize(SEARCH, out=part, engine="cpu", shard=f"{k}/2")
+        assert [b["search"] for b in r["best"]] == [k]
+        assert syncsweep.provenance(r["evaluations"])["searches"] == f"{k}..{k + 1}/2"
+        parts.append(part)
+    cli("merge", parts[1], parts[0], "-o", tmp_path / "merged.csv")
+    rows = lambda p: [l for l in p.read_text().splitlines() if not l.startswith("# run")]
+    assert rows(tmp_path / "merged.csv") == rows(whole)
+    with pytest.raises(syncsweep.SweepError, match="at most 2 shards"):
+        syncsweep.optimize(SEARCH, out=tmp_path / "x.csv", engine="cpu", shard="0/3")
+
+
 def _toml(d):
     """A sweep dict (sections of keys) as a TOML file's text."""
     import json

@@ -149,8 +149,8 @@ struct OptimizeArgs {
     lint: LintOpts,
     /// Evaluations file, one row per candidate and draw: CSV, or Parquet where it ends in
     /// .parquet or .pq.
-    #[arg(short, long)]
-    out: PathBuf,
+    #[arg(short, long, required_unless_present = "dry_run")]
+    out: Option<PathBuf>,
     #[command(flatten)]
     engine: EngineOpts,
     /// Continue the search an earlier run left in the output (its finished generations are
@@ -183,6 +183,16 @@ struct OptimizeArgs {
     /// or Parquet (refuses an existing file without --force or --resume).
     #[arg(long, value_name = "FRONT")]
     front: Option<PathBuf>,
+    /// Run one shard of the grid of searches, a contiguous block of them numbered as in the
+    /// whole grid: K/N (shard K of N, K from 0 to N-1), N (K from SLURM_ARRAY_TASK_ID or
+    /// JOB_COMPLETION_INDEX), or auto; `syncsweep merge` joins the shards' evaluations,
+    /// validation and front files into the unsharded run's.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Print the plan (the searches, objectives, method, keys and evaluations, one line of
+    /// key=value fields) and stop, writing nothing.
+    #[arg(long)]
+    dry_run: bool,
     /// No progress lines.
     #[arg(short, long)]
     quiet: bool,
@@ -398,12 +408,25 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
         best_lines, check_outputs, write_best_file, BestDraws, OptimizeOptions,
     };
     let sweep = load(&a.sweep, &a.lint)?;
+    let shard = a
+        .shard
+        .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+        .transpose()?;
+    if a.dry_run {
+        println!("{}", syncsweep::optimize::plan_line(&sweep, shard)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let out = a
+        .out
+        .clone()
+        .expect("clap asks for --out without --dry-run");
     let opts = OptimizeOptions {
-        out: a.out.clone(),
+        out,
         policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
         quiet: a.quiet,
         validate: a.validate,
         front: a.front.clone(),
+        shard,
     };
     check_outputs(&opts, a.best.as_deref())?;
     let e = &a.engine;

@@ -8,7 +8,7 @@ use super::{Dimension, OptimizeSpec};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::output::batch::{ColumnData, RowBatch};
-use crate::output::csv::{FileTag, RowFormat};
+use crate::output::csv::{FileTag, RowFormat, SearchBlock};
 use crate::output::error::Contents;
 use crate::output::schema::{self, search_columns, search_schema};
 use crate::output::sink::{Layout, Policy, Rows, Sink, Target};
@@ -40,19 +40,17 @@ pub(super) struct Evaluations {
 
 impl Evaluations {
     /// Opens `out` for `sweep`'s evaluations (its parameter at `varying` written per row: the
-    /// draws set it): a new file, or with `--resume` the rows of an earlier session of the
-    /// same search and maker.
+    /// draws set it; of the searches `block` of a shard): a new file, or with `--resume` the
+    /// rows of an earlier session of the same search, shard and maker.
     pub(super) fn open(
         sweep: &Sweep,
         engine: &Engine,
         (spec, dims): (&OptimizeSpec, &[Dimension]),
-        varying: usize,
+        (varying, block): (usize, Option<SearchBlock>),
         out: &Path,
         policy: Policy,
     ) -> Result<Evaluations> {
-        // An evaluations file has no row count fixed in advance (`rows=0 block=0..0`).
-        let mut tag = FileTag::new(sweep, 0, 0, engine.maker());
-        tag.total = 0;
+        let tag = FileTag::of_search(sweep, engine.maker(), block);
         let objectives = objective_names(spec);
         let format = RowFormat::new(sweep, engine.precision())
             .varying(varying)
@@ -73,10 +71,13 @@ impl Evaluations {
     }
 
     /// Starts this session's rows at row `row` (the rows from it on are dropped: a
-    /// generation that a kill cut short is evaluated again), after its run record.
-    pub(super) fn begin(&mut self, row: usize) -> Result<()> {
+    /// generation that a kill cut short is evaluated again), after its run record; without
+    /// one (`record` false) where the session adds no row, so that resuming a finished
+    /// search leaves its file as it was.
+    pub(super) fn begin(&mut self, row: usize, record: bool) -> Result<()> {
         let keep = (row as u64).min(self.sink.done());
-        self.sink.begin(keep, Some(&self.record))?;
+        self.sink
+            .begin(keep, record.then_some(self.record.as_str()))?;
         self.done.truncate(row);
         Ok(())
     }

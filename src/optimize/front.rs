@@ -9,7 +9,7 @@ use super::{dimensions, evaluations::objective_names, Best, OptimizeReport};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::output::batch::RowBatch;
-use crate::output::csv::FileTag;
+use crate::output::csv::{FileTag, SearchBlock};
 use crate::output::error::Contents;
 use crate::output::schema::front_schema;
 use crate::output::sink::{Durability, Layout, Policy, Sink, Target};
@@ -17,7 +17,12 @@ use crate::sweep::{Sweep, Value};
 use std::path::Path;
 
 /// Writes the fronts of `report` (a search of `sweep` of several objectives) to `path`.
-pub fn write(sweep: &Sweep, engine: &Engine, report: &OptimizeReport, path: &Path) -> Result<()> {
+pub fn write(
+    sweep: &Sweep,
+    engine: &Engine,
+    (report, block): (&OptimizeReport, Option<SearchBlock>),
+    path: &Path,
+) -> Result<()> {
     let spec = &report.spec;
     let mut params: Vec<usize> = (0..sweep.params.len())
         .filter(|&i| sweep.params[i].values.is_axis())
@@ -49,8 +54,7 @@ pub fn write(sweep: &Sweep, engine: &Engine, report: &OptimizeReport, path: &Pat
             batch.push_values(&row);
         }
     }
-    let mut tag = FileTag::new(sweep, 0, 0, engine.maker());
-    tag.total = 0;
+    let tag = FileTag::of_search(sweep, engine.maker(), block);
     let layout = Layout::of_rows(Contents::Front, tag, schema, Durability::Whole);
     let policy = Policy {
         force: true,

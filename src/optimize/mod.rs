@@ -26,8 +26,10 @@ pub use spec::OptimizeSpec;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::Network;
+use crate::output::csv::SearchBlock;
 use crate::output::sink::{Policy, Rows};
 use crate::physics::metrics::{Metrics, Status, METRIC_COLUMNS};
+use crate::runner::Shard;
 use crate::stats::pareto::{self, Point};
 use crate::sweep::design::{derive_seed, scale};
 use crate::sweep::{Key, Sweep, Value, Values};
@@ -97,6 +99,9 @@ pub struct OptimizeOptions {
     pub validate: Option<usize>,
     /// With several objectives: write each search's front here (CSV or Parquet).
     pub front: Option<PathBuf>,
+    /// Run only this shard of the grid of searches: a contiguous block of them, numbered as
+    /// in the whole grid (`syncsweep merge` joins the shards' files).
+    pub shard: Option<Shard>,
 }
 
 /// The best candidate of one search; with several objectives, one point of its front.
@@ -369,6 +374,10 @@ struct Plan<'a> {
     plant_seed: usize,
     initial_seed: usize,
     initial_kind: usize,
+    /// The searches this run does (all, or a shard's block), by number in the grid.
+    searches: std::ops::Range<u64>,
+    /// What the files of a shard say of its searches (`None`: all of them).
+    block: Option<SearchBlock>,
 }
 
 impl Plan<'_> {
@@ -432,6 +441,7 @@ pub fn optimize_with(
     let dims = dimensions(sweep);
     reference_point(sweep, &spec, &dims)?;
     let index = |k: Key| sweep.param_index(&k.name()).expect("a catalogue key");
+    let (searches, block) = shard_block(sweep, opts.shard)?;
     let plan = Plan {
         sweep,
         dims,
@@ -439,6 +449,8 @@ pub fn optimize_with(
         initial_seed: index(Key::INITIAL_SEED),
         initial_kind: index(Key::INITIAL_KIND),
         spec,
+        searches,
+        block,
     };
     let population = plan.spec.population_of(plan.dims.len());
     let mut searches: Vec<Search> = (0..sweep.grid_rows())
@@ -467,7 +479,7 @@ pub fn optimize_with(
             sweep,
             engine,
             (&plan.spec, &plan.dims),
-            plan.plant_seed,
+            (plan.plant_seed, plan.block.clone()),
             &opts.out,
             opts.policy,
         )
@@ -488,7 +500,7 @@ pub fn optimize_with(
         validation: None,
     };
     loop {
-        let active: Vec<usize> = (0..searches.len())
+        let active: Vec<usize> = (plan.searches.start as usize..plan.searches.end as usize)
             .filter(|&s| plan.goes_on(&searches[s]))
             .collect();
         if active.is_empty() {
@@ -510,7 +522,7 @@ pub fn optimize_with(
             }
             _ => {
                 if !writing {
-                    file.begin(row)?;
+                    file.begin(row, true)?;
                     writing = true;
                 }
                 let (scored, done, engine_s) =
@@ -573,7 +585,7 @@ pub fn optimize_with(
         }
     }
     if !writing {
-        file.begin(row)?;
+        file.begin(row, report.replayed == 0)?;
     }
     engine.install(|| file.finish(report.interrupted))?;
     report.generations = generation;
@@ -589,7 +601,12 @@ pub fn optimize_with(
                     .unwrap_or(std::cmp::Ordering::Equal)
             });
         }
-        report.volumes = searches.iter().map(|s| s.volume.clone()).collect();
+        let mine = |s: &Search| plan.searches.contains(&s.volume.search);
+        report.volumes = searches
+            .iter()
+            .filter(|s| mine(s))
+            .map(|s| s.volume.clone())
+            .collect();
         report.best = searches.into_iter().flat_map(|s| s.front).collect();
     } else {
         report.best = searches.into_iter().filter_map(|s| s.best).collect();
@@ -600,10 +617,39 @@ pub fn optimize_with(
         report.validation = Some((n, file));
     }
     if let (Some(path), false) = (&opts.front, report.interrupted) {
-        engine.install(|| front::write(sweep, engine, &report, path))?;
+        engine.install(|| front::write(sweep, engine, (&report, plan.block.clone()), path))?;
     }
     report.wall_s = start.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// The searches of `shard` of the grid of `sweep` (all of them without one), and what its
+/// files say of them. Refuses more shards than searches: a shard must hold one.
+fn shard_block(
+    sweep: &Sweep,
+    shard: Option<Shard>,
+) -> Result<(std::ops::Range<u64>, Option<SearchBlock>)> {
+    let grid = sweep.grid_rows();
+    let Some(shard) = shard else {
+        return Ok((0..grid, None));
+    };
+    if shard.count > grid {
+        return Err(Error::Invalid(format!(
+            "--shard {}/{}: {} has {grid} search{} (one per grid point), so at most {grid} \
+             shard{}",
+            shard.index,
+            shard.count,
+            sweep.file,
+            if grid == 1 { "" } else { "es" },
+            if grid == 1 { "" } else { "s" },
+        )));
+    }
+    let (lo, hi) = shard.range(grid);
+    let block = SearchBlock {
+        held: vec![(lo, hi)],
+        of: grid,
+    };
+    Ok((lo..hi, Some(block)))
 }
 
 /// The index in `best` of each search's first entry (its best, or its front's first point):
@@ -924,6 +970,40 @@ pub fn work(sweep: &Sweep) -> Result<crate::runner::Work> {
         robot_steps: steps.saturating_mul(per_search),
         how,
     })
+}
+
+/// What `optimize --dry-run` prints: the searches a run of `sweep` (or of one `shard` of it)
+/// would do, numbered as in the grid, its objectives and its evaluations, as `key=value`
+/// fields on one line (for people and for scripts such as deploy/slurm's).
+pub fn plan_line(sweep: &Sweep, shard: Option<Shard>) -> Result<String> {
+    let table = sweep.search.as_ref().ok_or_else(|| not_a_search(sweep))?;
+    let spec = OptimizeSpec::parse(table, &sweep.file)?;
+    let (searches, _) = shard_block(sweep, shard)?;
+    let dims = dimensions(sweep);
+    let population = spec.population_of(dims.len());
+    let length = match (spec.generations, spec.budget) {
+        (Some(g), _) => format!("generations={g}"),
+        (None, Some(b)) => format!("budget={b}"),
+        (None, None) => String::new(),
+    };
+    let objectives: Vec<String> = spec
+        .objectives
+        .iter()
+        .map(|o| format!("{}:{}", if o.maximize { "max" } else { "min" }, o.metric))
+        .collect();
+    let keys: Vec<&str> = dims.iter().map(|d| d.name.as_str()).collect();
+    Ok(format!(
+        "plan: searches={}..{} of={} objectives={} {} method={} keys={} population={population} \
+         draws={} {length}",
+        searches.start,
+        searches.end,
+        sweep.grid_rows(),
+        objectives.len(),
+        objectives.join(","),
+        spec.method.name(),
+        keys.join(","),
+        spec.draws,
+    ))
 }
 
 /// The engine `choice` asks for, fitted to the search of `sweep` ([`work`]), and the line

@@ -62,6 +62,18 @@ pub enum Method {
     Sobol,
 }
 
+impl Method {
+    /// Its name in `optimize.method`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Cmaes => METHODS[0],
+            Method::Nsga2 => METHODS[1],
+            Method::Random => METHODS[2],
+            Method::Sobol => METHODS[3],
+        }
+    }
+}
+
 /// How the draws of one candidate are folded into its objective.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Aggregate {
@@ -410,6 +422,19 @@ impl OptimizeSpec {
         }
         let reference_point = match t.get("reference_point") {
             None => None,
+            // One objective has a best, not a front whose hypervolume needs a corner.
+            Some(_) if objectives.len() == 1 => {
+                return Err(err(
+                    file,
+                    "reference_point",
+                    format!(
+                        "is the corner of a front's hypervolume, and this search has one \
+                         objective ({}), so a best and no front; give several objectives or \
+                         leave reference_point out",
+                        objectives[0].metric
+                    ),
+                ))
+            }
             Some(toml::Value::Array(a)) => {
                 let v: Option<Vec<f64>> = a
                     .iter()
@@ -741,6 +766,10 @@ mod tests {
             (
                 "minimize = []\ngenerations = 3\n",
                 &["optimize.minimize", "list"],
+            ),
+            (
+                "minimize = \"sync_iae\"\ngenerations = 3\nreference_point = [1.0]\n",
+                &["optimize.reference_point", "one objective (sync_iae)", "no front"],
             ),
         ] {
             let e = parse(text).expect_err(text);

@@ -117,8 +117,7 @@ fn write(
     (params, nets, metrics): (&[Vec<Value>], &[Network], &[Metrics]),
 ) -> Result<()> {
     let sweep = plan.sweep;
-    let mut tag = FileTag::new(sweep, 0, 0, engine.maker());
-    tag.total = 0;
+    let tag = FileTag::of_search(sweep, engine.maker(), plan.block.clone());
     let objectives = super::evaluations::objective_names(&plan.spec);
     let extra = search_columns(&objectives, false).len() + 1;
     let format = RowFormat::new(sweep, engine.precision())

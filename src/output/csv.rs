@@ -42,6 +42,44 @@ pub struct FileTag {
     pub maker: Maker,
     /// Where rows of other makers were let in (`--allow-mixed`): what differed.
     pub mixed: Option<String>,
+    /// A file of a grid of searches that holds only some of them (`optimize --shard`, or a
+    /// merge with gaps): which (`searches=a..b/G`); `None` where it holds every search or is
+    /// not a search's file.
+    pub searches: Option<SearchBlock>,
+}
+
+/// The searches (grid points of a search file) a file holds: ranges of search numbers out of
+/// the grid's.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SearchBlock {
+    /// The ranges `a..b` of search numbers held, sorted and apart.
+    pub held: Vec<(u64, u64)>,
+    /// The searches of the whole grid.
+    pub of: u64,
+}
+
+impl SearchBlock {
+    /// `a..b,c..d/G`, as the identity line writes it.
+    pub fn field(&self) -> String {
+        let held: Vec<String> = self.held.iter().map(|(a, b)| format!("{a}..{b}")).collect();
+        format!("{}/{}", held.join(","), self.of)
+    }
+
+    /// Reads [`SearchBlock::field`]'s text back.
+    pub fn parse(v: &str) -> Option<SearchBlock> {
+        let (held, of) = v.split_once('/')?;
+        let held = held
+            .split(',')
+            .map(|r| {
+                let (a, b) = r.split_once("..")?;
+                Some((a.parse().ok()?, b.parse().ok()?))
+            })
+            .collect::<Option<Vec<(u64, u64)>>>()?;
+        Some(SearchBlock {
+            held,
+            of: of.parse().ok()?,
+        })
+    }
 }
 
 impl FileTag {
@@ -55,7 +93,18 @@ impl FileTag {
             end,
             maker,
             mixed: None,
+            searches: None,
         }
+    }
+
+    /// The tag of a file of a search (evaluations, validation, front) of `sweep` made by
+    /// `maker`: no rows fixed in advance (`rows=0 block=0..0`), and the searches `block` of
+    /// a shard.
+    pub fn of_search(sweep: &Sweep, maker: Maker, block: Option<SearchBlock>) -> Self {
+        let mut tag = FileTag::new(sweep, 0, 0, maker);
+        tag.total = 0;
+        tag.searches = block;
+        tag
     }
 
     /// Whether `other` holds the same rows of the same sweep (makers aside). Names compare
@@ -63,14 +112,21 @@ impl FileTag {
     /// the tag of the sweep that wrote it.
     pub(crate) fn same_rows(&self, other: &FileTag) -> bool {
         let name = |t: &FileTag| t.name.replace(char::is_whitespace, "_");
-        (name(self), &self.hash, self.total, self.start, self.end)
-            == (
-                name(other),
-                &other.hash,
-                other.total,
-                other.start,
-                other.end,
-            )
+        (
+            name(self),
+            &self.hash,
+            self.total,
+            self.start,
+            self.end,
+            &self.searches,
+        ) == (
+            name(other),
+            &other.hash,
+            other.total,
+            other.start,
+            other.end,
+            &other.searches,
+        )
     }
 
     /// The identity `line` of the file `path` that `--resume` would continue, checked against
@@ -137,6 +193,9 @@ impl FileTag {
             m.engine,
             m.precision
         );
+        if let Some(b) = &self.searches {
+            let _ = write!(s, " searches={}", b.field());
+        }
         if let Some(x) = &self.mixed {
             let _ = write!(s, " mixed={}", x.replace(char::is_whitespace, "_"));
         }
@@ -171,6 +230,7 @@ impl FileTag {
                 precision: unknown(),
             },
             mixed: None,
+            searches: None,
         };
         let (mut name, mut hash, mut total, mut block) = (false, false, false, false);
         for (k, v) in fields {
@@ -188,6 +248,7 @@ impl FileTag {
                 "engine" => tag.maker.engine = v,
                 "precision" => tag.maker.precision = v,
                 "mixed" => tag.mixed = Some(v),
+                "searches" => tag.searches = Some(SearchBlock::parse(&v)?),
                 _ => {}
             }
         }
@@ -196,7 +257,7 @@ impl FileTag {
 }
 
 /// One CSV cell, quoted where it must be (a matrix holds commas).
-fn cell(text: &str, out: &mut String) {
+pub(crate) fn cell(text: &str, out: &mut String) {
     if text.contains([',', '"', '\n', '\r']) {
         out.push('"');
         out.push_str(&text.replace('"', "\"\""));
@@ -470,10 +531,24 @@ mod tests {
             end: 4,
             maker: super::super::provenance::Maker::this_build("cpu", "f64"),
             mixed: None,
+            searches: None,
         };
         let back = FileTag::parse(&tag.line()).unwrap();
         assert_eq!(back.name, "my_sweep");
         assert!(back.same_rows(&tag) && tag.same_rows(&back));
+        // A shard of a grid of searches says which, and is another shard's file to no one.
+        let shard = |held: Vec<(u64, u64)>| FileTag {
+            total: 0,
+            end: 0,
+            searches: Some(SearchBlock { held, of: 5 }),
+            ..tag.clone()
+        };
+        let a = shard(vec![(0, 2), (3, 5)]);
+        assert!(a.line().contains(" searches=0..2,3..5/5"), "{}", a.line());
+        let back = FileTag::parse(&a.line()).unwrap();
+        assert_eq!(back.searches, a.searches);
+        assert!(back.same_rows(&a) && !back.same_rows(&shard(vec![(0, 2)])));
+        assert!(FileTag::parse(&a.line().replace("/5", "/x")).is_none());
     }
 
     #[test]

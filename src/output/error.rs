@@ -255,6 +255,48 @@ pub enum Refusal {
         /// The input after the gap, if any.
         before: Option<PathBuf>,
     },
+    /// `merge` of a search's files, one of which is not a shard's (`optimize --shard`) or is
+    /// of another grid of searches.
+    #[error("merge: {} {}", .path.display(), .why)]
+    NotAShard {
+        /// The input.
+        path: PathBuf,
+        /// What it holds instead.
+        why: String,
+    },
+    /// `merge` of search shards that both hold some searches.
+    #[error("merge: searches {from}..{to} are in both {} and {}", .a.display(), .b.display())]
+    SearchesTwice {
+        /// The first search held twice.
+        from: u64,
+        /// One past the last.
+        to: u64,
+        /// One input holding them.
+        a: PathBuf,
+        /// The other.
+        b: PathBuf,
+    },
+    /// `merge` found searches missing, without `--allow-gaps`.
+    #[error("merge: searches {from}..{to} of {of} are in none of the inputs (run their shard, optimize --shard K/N, and merge again); pass --allow-gaps to merge anyway")]
+    SearchesMissing {
+        /// The first missing search.
+        from: u64,
+        /// One past the last.
+        to: u64,
+        /// The searches of the grid.
+        of: u64,
+    },
+    /// `merge` met a row of a search file that its shard does not hold, or out of the order
+    /// the file's rows keep.
+    #[error("merge: {} line {line}: {why}; the file is damaged or edited (run its shard again with --force)", .path.display())]
+    SearchRowOutOfPlace {
+        /// The input.
+        path: PathBuf,
+        /// Its line (for Parquet, the row's place from 1).
+        line: u64,
+        /// What is wrong.
+        why: String,
+    },
 }
 
 fn short(hash: &str) -> &str {

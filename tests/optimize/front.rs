@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 /// Two searches (ring, complete) over Kp, Kd and the coupling: synchronisation against
 /// effort, on three draws of mismatched robots from random starts, under a saturation limit.
-const SEARCH: &str = "[sweep]\nname = \"front_search\"\n\
+pub(super) const SEARCH: &str = "[sweep]\nname = \"front_search\"\n\
     [optimize]\nminimize = [\"sync_iae\", \"tau_rms\"]\nsubject_to = [\"tau_sat_frac <= 0.05\"]\n\
     population = 12\ngenerations = 6\ndraws = 3\nseed = 4\n\
     [network]\ntopology = [\"ring\", \"complete\"]\ncoupling = { from = 0.1, to = 4.0, log = true }\n\

@@ -242,8 +242,9 @@ def read(path: Union[str, "os.PathLike[str]"]) -> pa.Table:
 
 def provenance(table: pa.Table) -> Dict[str, Any]:
     """What made a table's rows, from its schema metadata: the identity line's fields
-    (sweep, sha256, rows, block, version, commit, engine, precision, and mixed where rows of
-    several makers were let in) and the run records (``runs``, one dict per session)."""
+    (sweep, sha256, rows, block, version, commit, engine, precision, mixed where rows of
+    several makers were let in, and searches where a search's file holds a shard's searches,
+    ``"a..b/G"``) and the run records (``runs``, one dict per session)."""
     meta = table.schema.metadata or {}
     tag = meta.get(b"syncsweep.tag", b"").decode()
     runs = meta.get(b"syncsweep.runs", b"").decode()
@@ -288,6 +289,7 @@ def optimize(
     best: Optional[Union[str, "os.PathLike[str]"]] = None,
     best_draws: str = "search",
     front: Optional[Union[str, "os.PathLike[str]"]] = None,
+    shard: Optional[str] = None,
     strict: bool = False,
 ) -> Dict[str, Any]:
     """Search a sweep's ranges without steps for the best candidate (``syncsweep optimize``),
@@ -308,6 +310,10 @@ def optimize(
         ``validate``, each search's reference after its best: the validation file's rows).
     front: with several objectives, also write each search's front there (CSV or Parquet),
         and return it as ``"front"``.
+    shard: run one shard of the grid of searches, a contiguous block of them numbered as in
+        the whole grid: "K/N" (0-based K), "N" (K from SLURM_ARRAY_TASK_ID or
+        JOB_COMPLETION_INDEX) or "auto"; ``syncsweep merge`` joins the shards' files (the
+        evaluations, validation and front) into the unsharded run's.
 
     Returns ``{"evaluations": pyarrow.Table, "best": [dict per search], "engine": str,
     "summary": str}`` (and, with ``validate``, ``"validation"``: the held-out rows, the file
@@ -330,6 +336,7 @@ def optimize(
         None if validate is None else _count("validate", validate),
         None if best is None else (os.fspath(best), best_draws),
         None if front is None else os.fspath(front),
+        shard,
     )
     result = {"evaluations": read(out), "best": bests, "engine": why, "summary": summary}
     if validation is not None:

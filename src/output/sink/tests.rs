@@ -26,6 +26,7 @@ fn tag(engine: &str) -> FileTag {
         end: 10,
         maker: Maker::this_build(engine, "f64"),
         mixed: None,
+        searches: None,
     }
 }
 

@@ -1,4 +1,7 @@
-//! Joining shard outputs back into one file in row order.
+//! Joining shard outputs back into one file in row order (a sweep's rows here; a grid of
+//! searches' files in [`searches`]).
+
+mod searches;
 
 use super::batch::ColumnData;
 use super::csv::{is_parquet, FileTag};
@@ -36,7 +39,9 @@ fn ranges(rows: &[(u64, u64)]) -> String {
 
 /// Merges shard files into `out`. Refuses files of different sweeps, different columns or
 /// different makers (unless `allow_mixed`), overlapping rows, missing rows unless
-/// `allow_gaps`, and an existing output unless `force`. Run records (`# run` lines) are kept
+/// `allow_gaps`, and an existing output unless `force`. The shards of a grid of searches
+/// (their evaluations, validation or front files) merge by the same rules, by searches
+/// instead of rows ([`searches`]). Run records (`# run` lines) are kept
 /// before the rows they made. Returns the number of rows written.
 ///
 /// Inputs and output may be CSV or Parquet (by extension), in any mix: rows go from each
@@ -50,6 +55,9 @@ pub fn merge(inputs: &[PathBuf], out: &Path, opts: MergeOptions) -> Result<u64> 
     // Before reading the inputs, so that a refusal costs nothing.
     refuse_overwrite(out, opts.force)?;
     let mut parts = inputs.iter().map(read_part).collect::<Result<Vec<_>>>()?;
+    if let Some(kind) = searches::Kind::of(&parts[0].header) {
+        return searches::merge(parts, kind, out, opts);
+    }
     check_same_sweep(&parts)?;
     let mixed = mixed_makers(&parts, opts.allow_mixed)?;
     let base = &parts[0];
