@@ -277,6 +277,8 @@ mod damaged_results {
                 between: "network.scheme".into(),
                 paired_on: None,
                 higher_is_better: false,
+                level: 0.95,
+                test: Default::default(),
             },
         )
         .expect_err("compare refuses")

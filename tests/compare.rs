@@ -2,7 +2,7 @@
 //! numbers that narrows them.
 
 use std::fmt::Write as _;
-use syncsweep::output::compare::{compare, CompareOptions};
+use syncsweep::output::compare::{compare, CompareOptions, Test};
 use syncsweep::physics::metrics::METRIC_COLUMNS;
 
 fn options(paired: bool) -> CompareOptions {
@@ -11,6 +11,8 @@ fn options(paired: bool) -> CompareOptions {
         between: "network.topology".into(),
         paired_on: paired.then(|| "sweep.replicate".into()),
         higher_is_better: false,
+        level: 0.95,
+        test: Test::T,
     }
 }
 
@@ -82,7 +84,89 @@ fn the_interval_covers_a_known_difference_and_pairing_narrows_it() {
     );
     // Lower is better: complete has the lower value in every pair.
     assert_eq!((paired.pairs[0].a_wins, paired.pairs[0].b_wins), (0.0, 1.0));
-    assert!(paired.json().contains("\"ci95\": ["));
+    assert!(paired.json().contains("\"ci\": ["));
+    assert!(paired.json().contains("\"level\": 0.95") && paired.json().contains("\"p_holm\""));
+}
+
+#[test]
+fn p_values_and_levels_are_the_statistics_of_the_pairs() {
+    use syncsweep::stats::{ranks, student};
+    let dir = tempfile::tempdir().unwrap();
+    // A difference of 0.02 in noise of 0.1: not sure, so p lies inside (0, 1).
+    let file = synthetic(dir.path(), 0.02, 12);
+    let mut r = csv::Reader::from_path(&file).unwrap();
+    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<Vec<String>> = r
+        .records()
+        .map(|x| x.unwrap().iter().map(String::from).collect())
+        .collect();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (t, kp, rep, m) = (
+        col("network.topology"),
+        col("control.kp"),
+        col("sweep.replicate"),
+        col("sync_iae"),
+    );
+    let value = |topo: &str, k: &str, r: &str| -> f64 {
+        rows.iter()
+            .find(|x| x[t] == topo && x[kp] == k && x[rep] == r)
+            .map(|x| x[m].parse().unwrap())
+            .unwrap()
+    };
+    let mut d = Vec::new();
+    for k in ["50", "100"] {
+        for r in 0..12 {
+            let r = r.to_string();
+            d.push(value("ring", k, &r) - value("complete", k, &r));
+        }
+    }
+    for (level, test) in [(0.95, Test::T), (0.8, Test::T), (0.95, Test::Wilcoxon)] {
+        let c = compare(
+            &file,
+            &CompareOptions {
+                level,
+                test,
+                ..options(true)
+            },
+        )
+        .unwrap();
+        let p = &c.pairs[0];
+        let want = student::paired(&d);
+        assert_eq!(p.ci, want.interval(level), "the interval at {level}");
+        let p_want = match test {
+            Test::T => want.p(),
+            Test::Wilcoxon => ranks::wilcoxon(&d).p,
+        };
+        assert_eq!((p.p, p.p_holm), (p_want, p_want), "one pair: Holm leaves p");
+        assert!(p.p > 0.0 && p.p < 1.0);
+        assert!(c.text().contains(&format!("{} % interval", 100.0 * level)));
+    }
+    let wide = compare(
+        &file,
+        &CompareOptions {
+            level: 0.99,
+            ..options(true)
+        },
+    )
+    .unwrap();
+    let narrow = compare(
+        &file,
+        &CompareOptions {
+            level: 0.5,
+            ..options(true)
+        },
+    )
+    .unwrap();
+    assert!(wide.pairs[0].ci.0 < narrow.pairs[0].ci.0 && narrow.pairs[0].ci.1 < wide.pairs[0].ci.1);
+    let err = compare(
+        &file,
+        &CompareOptions {
+            level: 95.0,
+            ..options(true)
+        },
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("--level 95"), "{err}");
 }
 
 /// `text` (a sweep file) run into a Parquet file in `dir`.

@@ -527,7 +527,8 @@ fn trace(
 /// `syncsweep compare`: the levels of `between` against each other in the results file
 /// `path`; the comparison as the JSON the CLI's `--json` prints.
 #[pyfunction]
-#[pyo3(signature = (path, metric, between, paired_on=None, higher_is_better=false))]
+#[pyo3(signature = (path, metric, between, paired_on=None, higher_is_better=false, level=0.95, test="t"))]
+#[allow(clippy::too_many_arguments)]
 fn compare(
     py: Python<'_>,
     path: PathBuf,
@@ -535,13 +536,26 @@ fn compare(
     between: String,
     paired_on: Option<String>,
     higher_is_better: bool,
+    level: f64,
+    test: &str,
 ) -> PyResult<String> {
-    use syncsweep::output::compare::{compare, CompareOptions};
+    use syncsweep::output::compare::{compare, CompareOptions, Test};
+    let test = match test {
+        "t" => Test::T,
+        "wilcoxon" => Test::Wilcoxon,
+        other => {
+            return Err(ResultsError::new_err(format!(
+                "test={other:?}: expected \"t\" or \"wilcoxon\""
+            )))
+        }
+    };
     let opts = CompareOptions {
         metric,
         between,
         paired_on,
         higher_is_better,
+        level,
+        test,
     };
     py.detach(|| compare(&path, &opts))
         .map(|c| c.json())

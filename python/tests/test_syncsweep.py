@@ -399,6 +399,17 @@ def test_compare_equals_the_cli_json(tmp_path):
                           "sweep.replicate", "--json").stdout)
     assert got == want
     assert len(got["pairs"]) == 6 and got["unit"] == "m s"
+    ranked = syncsweep.compare(out, between="network.topology", paired_on="sweep.replicate",
+                               level=0.9, test="wilcoxon")
+    assert ranked == json.loads(cli("compare", out, "--between", "network.topology", "--paired-on",
+                                    "sweep.replicate", "--json", "--level", "0.9", "--test",
+                                    "wilcoxon").stdout)
+    assert ranked["test"] == "wilcoxon_signed_rank" and ranked["correction"] == "holm"
+    for p, q in zip(ranked["pairs"], got["pairs"]):
+        assert p["level"] == 0.9 and q["level"] == 0.95 and p["p_method"] in ("exact", "permutation")
+        assert p["p"] <= p["p_holm"] <= 1 and q["ci"][0] <= p["ci"][0] <= p["ci"][1] <= q["ci"][1]
+    with pytest.raises(syncsweep.ResultsError, match="wilcox"):
+        syncsweep.compare(out, between="network.topology", test="wilcox")
     # A misspelt name is a ValueError that names it and what it most likely meant.
     with pytest.raises(syncsweep.ColumnError, match="did you mean 'sync_time'"):
         syncsweep.compare(out, between="network.topology", metric="sync_tme")

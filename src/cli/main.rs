@@ -97,7 +97,8 @@ enum Command {
     /// marginals.
     Summary(SummaryArgs),
     /// How much a metric differs between the levels of one parameter, the others held
-    /// equal: mean and median difference, a 95 % t interval, the share each level wins.
+    /// equal: mean and median difference, a t interval (95 % or --level), two-sided p-values
+    /// (t or rank tests) with Holm's adjustment, the share each level wins.
     Compare(CompareArgs),
     /// Search a file's ranges without steps for the best gains and coupling ([optimize]):
     /// CMA-ES (or a baseline), one search per grid point, every candidate on the same draws.
@@ -337,6 +338,15 @@ struct CompareArgs {
     /// A higher value of the metric is the better one (default: lower).
     #[arg(long)]
     higher_is_better: bool,
+    /// The level of the intervals, a share in (0, 1).
+    #[arg(long, default_value_t = 0.95)]
+    level: f64,
+    /// The test of the p-values: t (Student's on the pair differences, Welch's unpaired), or
+    /// wilcoxon (the signed-rank test on the pair differences, Mann-Whitney's U unpaired;
+    /// exact, permutation or normal as SciPy chooses). Holm's adjustment over the pairs
+    /// follows either.
+    #[arg(long, default_value = "t", value_parser = ["t", "wilcoxon"])]
+    test: String,
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -672,7 +682,7 @@ fn summary(a: SummaryArgs) -> Result<ExitCode> {
 }
 
 fn compare(a: CompareArgs) -> Result<ExitCode> {
-    use syncsweep::output::compare::{compare, CompareOptions};
+    use syncsweep::output::compare::{compare, CompareOptions, Test};
     let c = compare(
         &a.file,
         &CompareOptions {
@@ -680,6 +690,11 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
             between: a.between,
             paired_on: a.paired_on,
             higher_is_better: a.higher_is_better,
+            level: a.level,
+            test: match a.test.as_str() {
+                "wilcoxon" => Test::Wilcoxon,
+                _ => Test::T,
+            },
         },
     )?;
     print!("{}", if a.json { c.json() } else { c.text() });

@@ -19,9 +19,23 @@
 use super::error::{OutputError, Result};
 use super::results::Table;
 use crate::physics::metrics::METRIC_COLUMNS;
+use crate::stats::holm::holm;
+use crate::stats::ranks;
+use crate::stats::student::{self, mean, variance};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Which test gives the p-values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Test {
+    /// Student's t: on the pair differences (paired), Welch's on the cell-centred rows.
+    #[default]
+    T,
+    /// The rank tests: Wilcoxon's signed ranks on the pair differences (paired), Mann-Whitney
+    /// U on the cell-centred rows (aligned ranks; one cell: the plain U test).
+    Wilcoxon,
+}
 
 /// What to compare.
 #[derive(Clone, Debug)]
@@ -34,6 +48,10 @@ pub struct CompareOptions {
     pub paired_on: Option<String>,
     /// Whether a higher value of the metric is the better one.
     pub higher_is_better: bool,
+    /// The interval's level, in (0, 1) (0.95).
+    pub level: f64,
+    /// The test of the p-values.
+    pub test: Test,
 }
 
 /// The comparison of two levels.
@@ -57,8 +75,16 @@ pub struct PairResult {
     pub mean: f64,
     /// The median difference.
     pub median: f64,
-    /// The 95 % interval of the estimate (lower, upper); NaN with too few values.
+    /// The interval of the estimate at the options' level (lower, upper): Student's t on the
+    /// pair differences, or Welch's; NaN with too few values.
     pub ci: (f64, f64),
+    /// The two-sided p-value of "no difference" by the options' test.
+    pub p: f64,
+    /// `p` adjusted by Holm's step-down over the pairs of this comparison.
+    pub p_holm: f64,
+    /// The rank test's null distribution (`exact`, `permutation`, `asymptotic`); `None`
+    /// under the t test.
+    pub null: Option<&'static str>,
     /// The share of differences in which A has the better value.
     pub a_wins: f64,
     /// The share in which B has.
@@ -101,6 +127,12 @@ pub struct Comparison {
 
 /// Compares the levels of `opts.between` in the results file `path` (CSV or Parquet).
 pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
+    if !(opts.level > 0.0 && opts.level < 1.0) {
+        return Err(OutputError::Invalid(format!(
+            "--level {}: the interval's level is a share between 0 and 1 (0.95 for 95 %)",
+            opts.level
+        )));
+    }
     let t = Table::read(path)?;
     let metric = t.column(&opts.metric, path)?;
     let between = t.column(&opts.between, path)?;
@@ -218,10 +250,10 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
                     let db = distinct(xb.iter().map(|x| x.1));
                     all += xa.len().max(xb.len());
                     most_each = most_each.max(xa.len().max(xb.len()));
-                    let ma = mean(da.iter().copied());
-                    let mb = mean(db.iter().copied());
+                    let ma = mean(&da);
+                    let mb = mean(&db);
                     cell_means.push(ma - mb);
-                    let m = mean(da.iter().chain(&db).copied());
+                    let m = mean(&[da.as_slice(), db.as_slice()].concat());
                     centred_a.extend(da.iter().map(|x| x - m));
                     centred_b.extend(db.iter().map(|x| x - m));
                     for va in &da {
@@ -232,23 +264,22 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
                     }
                 }
             }
-            let (estimate, ci) = if paired.is_some() {
-                let m = mean(kept.iter().copied());
-                let half =
-                    t95(kept.len() as f64 - 1.0) * (variance(&kept) / kept.len() as f64).sqrt();
-                (m, (m - half, m + half))
+            let (t, rank) = if paired.is_some() {
+                let rank = (opts.test == Test::Wilcoxon).then(|| ranks::wilcoxon(&kept));
+                (student::paired(&kept), rank)
             } else {
-                let m = mean(cell_means.iter().copied());
-                let (va, vb) = (
-                    variance(&centred_a) / centred_a.len() as f64,
-                    variance(&centred_b) / centred_b.len() as f64,
+                let m = mean(&cell_means);
+                let (na, nb) = (centred_a.len(), centred_b.len());
+                let t = student::welch_from(
+                    m,
+                    (variance(&centred_a) / na as f64, na),
+                    (variance(&centred_b) / nb as f64, nb),
                 );
-                let df = (va + vb).powi(2)
-                    / (va * va / (centred_a.len() as f64 - 1.0)
-                        + vb * vb / (centred_b.len() as f64 - 1.0));
-                let half = t95(df) * (va + vb).sqrt();
-                (m, (m - half, m + half))
+                let rank = (opts.test == Test::Wilcoxon)
+                    .then(|| ranks::mann_whitney(&centred_a, &centred_b));
+                (t, rank)
             };
+            let (estimate, ci) = (t.estimate, t.interval(opts.level));
             let unique = if paired.is_some() {
                 kept.len()
             } else {
@@ -290,10 +321,17 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
                 mean: estimate,
                 median: median(&mut kept.clone()),
                 ci,
+                p: rank.map_or_else(|| t.p(), |r| r.p),
+                p_holm: f64::NAN,
+                null: rank.map(|r| r.null.name()),
                 a_wins: wins(&|d| better(d)),
                 b_wins: wins(&|d| better(-d)),
             });
         }
+    }
+    let adjusted = holm(&pairs.iter().map(|p| p.p).collect::<Vec<_>>());
+    for (p, h) in pairs.iter_mut().zip(adjusted) {
+        p.p_holm = h;
     }
     Ok(Comparison {
         options: opts.clone(),
@@ -302,28 +340,6 @@ pub fn compare(path: &Path, opts: &CompareOptions) -> Result<Comparison> {
         left_out,
         pairs,
     })
-}
-
-fn mean(x: impl Iterator<Item = f64>) -> f64 {
-    let (mut s, mut n) = (0.0, 0usize);
-    for v in x {
-        s += v;
-        n += 1;
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
-    }
-}
-
-/// The sample variance (n - 1); NaN below two values.
-fn variance(x: &[f64]) -> f64 {
-    if x.len() < 2 {
-        return f64::NAN;
-    }
-    let m = mean(x.iter().copied());
-    x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() - 1) as f64
 }
 
 fn median(x: &mut [f64]) -> f64 {
@@ -339,29 +355,17 @@ fn median(x: &mut [f64]) -> f64 {
     }
 }
 
-/// The two-sided 95 % quantile of Student's t with `df` degrees of freedom (a table to 30,
-/// then the Cornish-Fisher expansion, within 1e-4 of the exact value there); NaN for df < 1.
-pub(crate) fn t95(df: f64) -> f64 {
-    const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    if df.is_nan() || df < 1.0 {
-        return f64::NAN;
-    }
-    if df < 30.5 {
-        // Welch's df is fractional: the next lower whole df, the wider interval.
-        return TABLE[(df.floor() as usize).clamp(1, 30) - 1];
-    }
-    let z: f64 = 1.959964;
-    let g1 = (z.powi(3) + z) / 4.0;
-    let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;
-    let g3 = (3.0 * z.powi(7) + 19.0 * z.powi(5) + 17.0 * z.powi(3) - 15.0 * z) / 384.0;
-    z + g1 / df + g2 / (df * df) + g3 / (df * df * df)
-}
-
 impl Comparison {
+    /// The test's name, as the JSON gives it.
+    fn test_name(&self) -> &'static str {
+        match (self.options.test, self.options.paired_on.is_some()) {
+            (Test::T, true) => "student_t_paired",
+            (Test::T, false) => "welch_t_cell_centred",
+            (Test::Wilcoxon, true) => "wilcoxon_signed_rank",
+            (Test::Wilcoxon, false) => "mann_whitney_u_cell_centred",
+        }
+    }
+
     /// The table `syncsweep compare` prints.
     pub fn text(&self) -> String {
         let o = &self.options;
@@ -369,6 +373,12 @@ impl Comparison {
             String::new()
         } else {
             format!(" ({})", self.unit)
+        };
+        let level = format!("{} %", 100.0 * o.level);
+        let test = match (o.test, o.paired_on.is_some()) {
+            (Test::T, _) => "the same t",
+            (Test::Wilcoxon, true) => "Wilcoxon's signed ranks on the pair differences",
+            (Test::Wilcoxon, false) => "Mann-Whitney U on the rows, cell means taken out",
         };
         let mut s = String::new();
         let _ =
@@ -378,8 +388,8 @@ impl Comparison {
             o.metric,
             o.between,
             match &o.paired_on {
-                Some(p) => format!("paired on {p} (t interval on the pair differences)"),
-                None => "unpaired (Welch t interval, cell means taken out)".into(),
+                Some(p) => format!("paired on {p}"),
+                None => "unpaired".into(),
             },
             self.rows,
             self.left_out,
@@ -387,21 +397,35 @@ impl Comparison {
         );
         let _ = writeln!(
             s,
-            "{:<14} {:<14} {:>6} {:>6} {:>13} {:>13} {:>27} {:>7} {:>7}",
+            "interval: {level}, {}; p: two-sided, {test}; p Holm: Holm's step-down over the {} \
+             pair{}",
+            if o.paired_on.is_some() {
+                "Student's t on the pair differences"
+            } else {
+                "Welch's t, cell means taken out"
+            },
+            self.pairs.len(),
+            if self.pairs.len() == 1 { "" } else { "s" }
+        );
+        let _ = writeln!(
+            s,
+            "{:<14} {:<14} {:>6} {:>6} {:>13} {:>13} {:>27} {:>10} {:>10} {:>7} {:>7}",
             "A",
             "B",
             "n",
             "cells",
             format!("mean A-B{u}"),
             "median",
-            "95 % interval",
+            format!("{level} interval"),
+            "p",
+            "p Holm",
             "A wins",
             "B wins"
         );
         for p in &self.pairs {
             let _ = writeln!(
                 s,
-                "{:<14} {:<14} {:>6} {:>6} {:>13.5e} {:>13.5e} [{:>12.5e}, {:>12.5e}] {:>6.1}% {:>6.1}%",
+                "{:<14} {:<14} {:>6} {:>6} {:>13.5e} {:>13.5e} [{:>12.5e}, {:>12.5e}] {:>10.3e} {:>10.3e} {:>6.1}% {:>6.1}%",
                 p.a,
                 p.b,
                 p.n,
@@ -410,6 +434,8 @@ impl Comparison {
                 p.median,
                 p.ci.0,
                 p.ci.1,
+                p.p,
+                p.p_holm,
                 100.0 * p.a_wins,
                 100.0 * p.b_wins
             );
@@ -444,7 +470,7 @@ impl Comparison {
             .iter()
             .map(|p| {
                 format!(
-                    "{{\"a\": {}, \"b\": {}, \"n\": {}, \"distinct\": {}, \"note\": {}, \"cells\": {}, \"mean\": {}, \"median\": {}, \"ci95\": [{}, {}], \"a_wins\": {}, \"b_wins\": {}}}",
+                    "{{\"a\": {}, \"b\": {}, \"n\": {}, \"distinct\": {}, \"note\": {}, \"cells\": {}, \"mean\": {}, \"median\": {}, \"ci\": [{}, {}], \"level\": {}, \"p\": {}, \"p_holm\": {}, \"p_method\": {}, \"a_wins\": {}, \"b_wins\": {}}}",
                     str_(&p.a),
                     str_(&p.b),
                     p.n,
@@ -455,38 +481,28 @@ impl Comparison {
                     num(p.median),
                     num(p.ci.0),
                     num(p.ci.1),
+                    num(o.level),
+                    num(p.p),
+                    num(p.p_holm),
+                    p.null.map_or("null".into(), str_),
                     num(p.a_wins),
                     num(p.b_wins)
                 )
             })
             .collect();
         format!(
-            "{{\"metric\": {}, \"unit\": {}, \"between\": {}, \"paired_on\": {}, \"interval\": {}, \"better\": {}, \"rows\": {}, \"left_out\": {}, \"pairs\": [{}]}}\n",
+            "{{\"metric\": {}, \"unit\": {}, \"between\": {}, \"paired_on\": {}, \"interval\": {}, \"level\": {}, \"test\": {}, \"correction\": \"holm\", \"better\": {}, \"rows\": {}, \"left_out\": {}, \"pairs\": [{}]}}\n",
             str_(&o.metric),
             str_(self.unit),
             str_(&o.between),
             o.paired_on.as_deref().map_or("null".into(), str_),
             str_(if o.paired_on.is_some() { "student_t_paired" } else { "welch_t_cell_centred" }),
+            num(o.level),
+            str_(self.test_name()),
             str_(if o.higher_is_better { "higher" } else { "lower" }),
             self.rows,
             self.left_out,
             pairs.join(", ")
         )
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn t_quantiles_match_the_tables() {
-        assert_eq!(t95(1.0), 12.706);
-        assert_eq!(t95(10.0), 2.228);
-        // Published: t(0.975, 40) = 2.0211, t(0.975, 120) = 1.9799.
-        assert!((t95(40.0) - 2.0211).abs() < 2e-4, "{}", t95(40.0));
-        assert!((t95(120.0) - 1.9799).abs() < 1e-4);
-        assert!((t95(1e9) - 1.96).abs() < 1e-3);
-        assert!(t95(0.5).is_nan());
     }
 }

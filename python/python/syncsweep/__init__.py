@@ -260,18 +260,24 @@ def compare(
     metric: str = "sync_iae",
     paired_on: Optional[str] = None,
     higher_is_better: bool = False,
+    level: float = 0.95,
+    test: str = "t",
 ) -> Dict[str, Any]:
     """How much `metric` differs between the levels of the parameter `between` in a results
     file, every other parameter held equal (``syncsweep compare``): for each pair of levels A,
-    B the mean and median of A - B, a 95 % interval ("ci95": Student's t on the pair
+    B the mean and median of A - B, an interval at `level` ("ci": Student's t on the pair
     differences with `paired_on`, e.g. "sweep.replicate" on a sweep with
     ``initial.seed_by = "replicate"``; Welch's t with each cell's mean taken out without it),
-    n, the cells that hold both, and the share of differences each level wins (lower is
-    better unless `higher_is_better`). Returns the dict ``syncsweep compare --json`` prints."""
+    the two-sided "p" of `test` ("t", or "wilcoxon": the signed-rank test on the pair
+    differences, Mann-Whitney's U unpaired; exact, permutation or normal as SciPy chooses,
+    said in "p_method") and "p_holm" (Holm's adjustment over the pairs), n, the cells that
+    hold both, and the share of differences each level wins (lower is better unless
+    `higher_is_better`). Returns the dict ``syncsweep compare --json`` prints."""
     import json
 
     return json.loads(
-        _native.compare(os.fspath(path), metric, between, paired_on, bool(higher_is_better))
+        _native.compare(os.fspath(path), metric, between, paired_on, bool(higher_is_better),
+                        float(level), test)
     )
 
 
