@@ -292,8 +292,10 @@ impl SearchFile {
 
     /// Per generation of search `search`: the evaluations (candidates x draws) it has spent
     /// by the generation's end, and the hypervolume of the front of its candidates so far,
-    /// from 1.1 times its first generation's nadir ([`crate::stats::pareto::nadir_corner`]).
-    pub fn volumes(&self, search: u64) -> Vec<(u64, f64)> {
+    /// from `reference` (the search's `reference_point`, per objective in its unit) or else
+    /// from 1.1 times its first generation's nadir ([`crate::stats::pareto::nadir_corner`]),
+    /// as the search measured it.
+    pub fn volumes(&self, search: u64, reference: Option<&[f64]>) -> Vec<(u64, f64)> {
         use crate::stats::pareto::{admit, corner_pool, hypervolume, nadir_corner};
         let mine: Vec<&Candidate> = self
             .candidates
@@ -305,7 +307,15 @@ impl SearchFile {
             .filter(|c| c.generation == 0)
             .map(|c| self.point(c))
             .collect();
-        let Some(corner) = nadir_corner(&corner_pool(&first)) else {
+        let given = reference
+            .filter(|r| r.len() == self.maximize.len())
+            .map(|r| {
+                r.iter()
+                    .zip(&self.maximize)
+                    .map(|(x, max)| if *max { -x } else { *x })
+                    .collect::<Vec<f64>>()
+            });
+        let Some(corner) = given.or_else(|| nadir_corner(&corner_pool(&first))) else {
             return Vec::new();
         };
         let mut out: Vec<(u64, f64)> = Vec::new();
@@ -340,11 +350,10 @@ impl SearchFile {
     }
 }
 
-/// What a search file's `[optimize]` asked, where the sweep file its first run record names is
-/// at hand and is the one the evaluations came from (its SHA-256 is the identity line's): the
-/// objective's metric and whether it is maximised. (A file of several objectives names each
-/// one's direction in its columns: [`SearchFile::maximize`].)
-pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
+/// The `[optimize]` table of the search file the first run record of `comments` names, where
+/// it is at hand and is the one the evaluations came from (its SHA-256 is the identity
+/// line's `hash`).
+fn optimize_table(comments: &[String], hash: &str) -> Option<toml::Table> {
     use sha2::{Digest, Sha256};
     let record = comments.iter().find(|c| c.starts_with("# run "))?;
     let (_, fields) = super::provenance::comment(record)?;
@@ -354,11 +363,43 @@ pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
         return None;
     }
     let table: toml::Table = toml::from_str(&text).ok()?;
-    let opt = table.get("optimize")?.as_table()?;
+    table.get("optimize")?.as_table().cloned()
+}
+
+/// What a search file's `[optimize]` asked ([`optimize_table`]): the objective's metric and
+/// whether it is maximised. (A file of several objectives names each one's direction in its
+/// columns: [`SearchFile::maximize`].)
+pub fn objective_of(comments: &[String], hash: &str) -> Option<(String, bool)> {
+    let opt = optimize_table(comments, hash)?;
     match (opt.get("minimize"), opt.get("maximize")) {
         (Some(toml::Value::String(m)), _) => Some((m.clone(), false)),
         (_, Some(toml::Value::String(m))) => Some((m.clone(), true)),
         _ => None,
+    }
+}
+
+/// The corner a search of several objectives measures its fronts' hypervolume from, where its
+/// search file gives `reference_point` ([`optimize_table`]): per objective, in its unit.
+pub fn reference_point_of(comments: &[String], hash: &str) -> Option<Vec<f64>> {
+    let opt = optimize_table(comments, hash)?;
+    opt.get("reference_point")?
+        .as_array()?
+        .iter()
+        .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+        .collect()
+}
+
+/// Where a figure or summary says its hypervolumes are measured from.
+pub fn corner_words(reference: Option<&[f64]>) -> String {
+    match reference {
+        Some(r) => format!(
+            "from reference_point [{}]",
+            r.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => "from 1.1x the first generation's nadir".into(),
     }
 }
 

@@ -42,7 +42,8 @@ fn search_summary(path: &Path, t: &Table, top: usize) -> super::error::Result<St
     let _ = write!(s, "{}", provenance(t));
     let hash = t.tag.as_ref().map_or("", |tag| tag.hash.as_str());
     if f.objectives.len() > 1 {
-        return Ok(s + &front_summary(&f, top));
+        let reference = super::search_file::reference_point_of(&t.comments, hash);
+        return Ok(s + &front_summary(&f, top, reference.as_deref()));
     }
     let (metric, maximize) = match objective_of(&t.comments, hash) {
         Some((m, max)) => {
@@ -154,7 +155,11 @@ fn front_file_summary(path: &Path, t: &Table) -> String {
 /// candidate of the file, the front's hypervolume from 1.1 times the first generation's nadir
 /// (as `optimize` measures it without `reference_point`), and its first `top` points by the
 /// first objective.
-fn front_summary(f: &super::search_file::SearchFile, top: usize) -> String {
+fn front_summary(
+    f: &super::search_file::SearchFile,
+    top: usize,
+    reference: Option<&[f64]>,
+) -> String {
     let mut s = String::new();
     let metrics: Vec<String> = f
         .objectives
@@ -175,15 +180,19 @@ fn front_summary(f: &super::search_file::SearchFile, top: usize) -> String {
     let _ = writeln!(s, "  objectives {}", said.join(", "));
     for (search, name) in &f.searches {
         let front = f.front(*search);
-        let volume = f.volumes(*search).last().map(|v| v.1);
+        let volume = f.volumes(*search, reference).last().map(|v| v.1);
         let _ = writeln!(
             s,
-            "\n{name}: {} candidates, {} feasible; a front of {} points, hypervolume {} (from 1.1x \
-             the first generation's nadir); the first {} by {}:",
+            "\n{name}: {} candidates, {} feasible; a front of {} points, hypervolume {} ({}); \
+             the first {} by {}:",
             f.candidates.iter().filter(|c| c.search == *search).count(),
-            f.candidates.iter().filter(|c| c.search == *search && c.feasible).count(),
+            f.candidates
+                .iter()
+                .filter(|c| c.search == *search && c.feasible)
+                .count(),
             front.len(),
             volume.map_or("none".to_string(), number),
+            super::search_file::corner_words(reference),
             top.min(front.len()),
             metrics[0]
         );

@@ -427,3 +427,53 @@ fn a_front_is_validated_point_by_point_with_one_reference_per_search() {
     };
     assert_eq!(m(&vh, &v), m(&ah, &a));
 }
+
+#[test]
+fn a_given_reference_point_is_the_corner_of_the_summary_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = SEARCH
+        .replace("seed = 4\n", "seed = 4\nreference_point = [0.2, 3.0]\n")
+        .replace("generations = 6", "generations = 3");
+    let sweep = super::write(dir.path(), "s.toml", &text);
+    let out = dir.path().join("e.csv");
+    // Not quiet: the progress lines give the search's own hypervolumes.
+    let o = bin()
+        .args(["optimize", "--engine", "cpu", "-o"])
+        .arg(&out)
+        .arg(&sweep)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{err}");
+    let last = err
+        .lines()
+        .rfind(|l| l.starts_with("optimize: generation 3,"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let theirs: Vec<f64> = last
+        .split('(')
+        .skip(1)
+        .filter_map(|p| p.split(')').next()?.parse().ok())
+        .collect();
+    assert_eq!(theirs.len(), 2, "{last}");
+    let summary = |p: &std::path::Path| {
+        let o = bin().arg("summary").arg(p).output().unwrap();
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let text = summary(&out);
+    let ours: Vec<f64> = text
+        .split("hypervolume ")
+        .skip(1)
+        .filter_map(|p| p.split(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(ours.len(), 2, "{text}");
+    for (a, b) in ours.iter().zip(&theirs) {
+        assert!(
+            (a - b).abs() <= 1e-3 * b.abs(),
+            "summary {a} against the search's {b}"
+        );
+    }
+    assert!(text.contains("(from reference_point [0.2, 3])"), "{text}");
+    // Away from its search file, the summary measures from the nadir, and says so.
+    std::fs::rename(&sweep, dir.path().join("moved.toml")).unwrap();
+    assert!(summary(&out).contains("(from 1.1x the first generation's nadir)"));
+}

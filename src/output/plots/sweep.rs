@@ -28,6 +28,8 @@ struct Table {
     path: std::path::PathBuf,
     /// The identity line: what made the rows.
     tag: Option<crate::output::csv::FileTag>,
+    /// The comment lines (identity, run records), with their `#`.
+    comments: Vec<String>,
     headers: Vec<String>,
     /// Each row's line in the file (its place from 1 in a Parquet file), for messages.
     lines: Vec<u64>,
@@ -49,6 +51,7 @@ impl Table {
         Ok(Table {
             path: file,
             tag: t.tag,
+            comments: t.comments,
             headers: t.header,
             lines: t.lines,
             rows: t.rows,
@@ -380,6 +383,7 @@ fn plot_candidates(
             let p = Table {
                 path: t.path.clone(),
                 tag: t.tag.clone(),
+                comments: t.comments.clone(),
                 headers: t.headers.clone(),
                 lines,
                 rows,

@@ -77,12 +77,14 @@ where
     DB::ErrorType: 'static,
 {
     let several = searches.objectives.len() > 1;
+    let hash = t.tag.as_ref().map_or("", |tag| tag.hash.as_str());
+    let reference = crate::output::search_file::reference_point_of(&t.comments, hash);
     let curves = if several {
         searches
             .searches
             .iter()
             .map(|(s, _)| {
-                let v = searches.volumes(*s);
+                let v = searches.volumes(*s, reference.as_deref());
                 (*s, v.into_iter().map(|(n, h)| (n as f64, h)).collect())
             })
             .collect()
@@ -137,9 +139,12 @@ where
     let title = format!(
         "{label}{} against evaluations ({n} search{} of {file})",
         if several {
-            ", from 1.1x the first generation's nadir"
+            format!(
+                ", {}",
+                crate::output::search_file::corner_words(reference.as_deref())
+            )
         } else {
-            ""
+            String::new()
         },
         if n == 1 { "" } else { "es" }
     );
@@ -204,6 +209,7 @@ mod tests {
                 .map(|c| [c.0, c.1, c.2, c.3].map(String::from).to_vec())
                 .collect(),
             tag: None,
+            comments: Vec::new(),
             lines: (2..8).collect(),
         };
         let c = curves(&t).unwrap();
