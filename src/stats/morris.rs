@@ -6,6 +6,7 @@
 //! output's change per unit of the normalised range (SALib's convention): `(y(x + delta e_j)
 //! - y(x)) / delta`, whichever way the trajectory stepped.
 
+use super::student::{mean, variance};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -100,11 +101,7 @@ pub fn analyze(
     (resamples, level, seed): (usize, f64, u64),
 ) -> Result<MorrisIndices, String> {
     let ee = effects(x, y, levels)?;
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let sd = |v: &[f64]| {
-        let m = mean(v);
-        (v.iter().map(|e| (e - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt()
-    };
+    let sd = |v: &[f64]| variance(v).sqrt();
     let z = Normal::standard().inverse_cdf(0.5 + level / 2.0);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let abs: Vec<Vec<f64>> = ee

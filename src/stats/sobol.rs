@@ -7,6 +7,7 @@
 //! zero); the intervals are bootstrap intervals over the base samples, of SALib's size (its
 //! resamples come from another random stream).
 
+use super::student::variance;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -118,12 +119,6 @@ fn second_order(s: &Split, (j, k): (usize, usize), r: &[usize]) -> f64 {
     vjk - first_order(s, j, r) - first_order(s, k, r)
 }
 
-/// The sample standard deviation (n - 1).
-fn sd(x: &[f64]) -> f64 {
-    let m = x.iter().sum::<f64>() / x.len() as f64;
-    (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (x.len() as f64 - 1.0)).sqrt()
-}
-
 /// The indices of the outputs `y` of Saltelli's rows over `d` inputs (SALib's order), with
 /// bootstrap intervals of `resamples` resamples at `level` (seeded). Refuses a count of rows
 /// that is not a whole number of base samples, and an output that does not vary.
@@ -180,7 +175,7 @@ pub fn analyze(
             return 0.0;
         }
         let v: Vec<f64> = draws.iter().map(|r| f(r)).collect();
-        z * sd(&v)
+        z * variance(&v).sqrt()
     };
     let pairs: Vec<(usize, usize)> = if second_order_too {
         (0..d)
