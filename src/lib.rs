@@ -23,8 +23,9 @@
 #![warn(missing_docs)]
 
 // The layers, bottom to top: real, model, physics, cpu (the syncsweep-core crate in core/,
-// re-exported at the same paths), interrupt, engine, check, sweep, stats, output, error,
-// runner, optimize, bench. A module imports only from the layers below it; tests/layers.rs reads every
+// re-exported at the same paths), interrupt, engine, check, stats, sweep, output, error,
+// runner, optimize, sensitivity, bench. A module imports only from the layers below it;
+// tests/layers.rs reads every
 // `crate::` path of both crates and holds that order.
 pub use syncsweep_core::{model, physics, real};
 
@@ -41,5 +42,6 @@ pub(crate) mod interrupt;
 pub mod optimize;
 pub mod output;
 pub mod runner;
+pub mod sensitivity;
 pub mod stats;
 pub mod sweep;

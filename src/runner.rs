@@ -299,10 +299,6 @@ pub fn run_sweep_with(
     opts: &RunOptions,
     hooks: RunHooks,
 ) -> Result<RunReport> {
-    let RunHooks {
-        on_start,
-        mut progress,
-    } = hooks;
     if sweep.search.is_some() {
         return Err(crate::sweep::SpecError {
             file: sweep.file.clone(),
@@ -314,6 +310,33 @@ pub fn run_sweep_with(
         }
         .into());
     }
+    if sweep.sensitivity.is_some() {
+        return Err(crate::sweep::SpecError {
+            file: sweep.file.clone(),
+            key: "sensitivity".into(),
+            row: None,
+            msg: "this file is a sensitivity analysis (it has [sensitivity]): run it with \
+                  `syncsweep sensitivity`, which writes its samples and their indices"
+                .into(),
+        }
+        .into());
+    }
+    run_rows(sweep, engine, opts, hooks, Contents::Rows)
+}
+
+/// [`run_sweep_with`] for any file of rows (`contents`: a sweep's rows, a sensitivity
+/// analysis's samples), without its refusals.
+pub(crate) fn run_rows(
+    sweep: &Sweep,
+    engine: &Engine,
+    opts: &RunOptions,
+    hooks: RunHooks,
+    contents: Contents,
+) -> Result<RunReport> {
+    let RunHooks {
+        on_start,
+        mut progress,
+    } = hooks;
     let started = opts.started.unwrap_or_else(Instant::now);
     if let Some(out) = opts
         .target
@@ -330,7 +353,7 @@ pub fn run_sweep_with(
         .shard
         .map_or((0, sweep.rows()), |s| s.range(sweep.rows()));
     let layout = Layout::new(
-        Contents::Rows,
+        contents,
         FileTag::new(sweep, start, end, engine.maker()),
         sweep_schema(sweep),
         RowFormat::new(sweep, engine.precision()),

@@ -1,6 +1,11 @@
 //! `syncsweep compare`: intervals that cover a known difference, and pairing on common random
 //! numbers that narrows them.
 
+mod common;
+// `syncsweep sensitivity`, from the command line.
+#[path = "compare/sensitivity.rs"]
+mod sensitivity;
+
 use std::fmt::Write as _;
 use syncsweep::output::compare::{compare, CompareOptions, Test};
 use syncsweep::physics::metrics::METRIC_COLUMNS;

@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Bottom first. A module of layer `k` may import from layers `0..k` only.
-const LAYERS: [&str; 14] = [
+const LAYERS: [&str; 15] = [
     "real",
     "model",
     "physics",
@@ -19,12 +19,13 @@ const LAYERS: [&str; 14] = [
     "interrupt",
     "engine",
     "check",
-    "sweep",
     "stats",
+    "sweep",
     "output",
     "error",
     "runner",
     "optimize",
+    "sensitivity",
     "bench",
 ];
 

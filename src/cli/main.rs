@@ -103,6 +103,10 @@ enum Command {
     /// Search a file's ranges without steps for the best gains and coupling ([optimize]):
     /// CMA-ES (or a baseline), one search per grid point, every candidate on the same draws.
     Optimize(OptimizeArgs),
+    /// Which factors move each metric ([sensitivity]): Sobol' indices (first, total, second
+    /// order) or Morris's screening over a file's ranges without steps, one analysis per grid
+    /// point; the samples' rows in SALib's order (-o), the indices (--indices).
+    Sensitivity(SensitivityArgs),
 }
 
 // The argument structs carry no doc comment of their own: clap would take it for the
@@ -237,11 +241,46 @@ struct TraceArgs {
 }
 
 #[derive(clap::Args)]
+struct SensitivityArgs {
+    /// The sensitivity file (TOML with a [sensitivity] table).
+    sweep: PathBuf,
+    #[command(flatten)]
+    lint: LintOpts,
+    /// The samples: one row per network, as `run` writes them (CSV, or Parquet for
+    /// .parquet/.pq). An existing non-empty file is refused without --resume or --force.
+    #[arg(short, long)]
+    out: PathBuf,
+    /// The indices, computed once every row is in the samples file: one row per grid point,
+    /// metric and factor (CSV, or Parquet for .parquet/.pq).
+    #[arg(long)]
+    indices: Option<PathBuf>,
+    #[command(flatten)]
+    engine: EngineOpts,
+    /// Run one shard of the samples (as `run --shard`); the indices come after a merge.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Continue into an existing samples file (as `run --resume`); a whole one is only
+    /// analysed again.
+    #[arg(long)]
+    resume: bool,
+    /// Overwrite an existing non-empty samples or indices file.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// With --resume: continue a file made by another syncsweep version, engine or
+    /// precision.
+    #[arg(long, requires = "resume")]
+    allow_mixed: bool,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
 struct PlotArgs {
     /// A results file, CSV or Parquet (from `run` or `merge`).
     file: PathBuf,
     /// The parameter on the x axis (a column name, e.g. control.kp).
-    #[arg(long, required_unless_present = "convergence")]
+    #[arg(long, required_unless_present_any = ["convergence", "indices"])]
     x: Option<String>,
     /// The parameter on the y axis: a heatmap (without it, a line/scatter plot).
     #[arg(long)]
@@ -255,6 +294,10 @@ struct PlotArgs {
     /// evaluations, one line per search.
     #[arg(long, conflicts_with_all = ["x", "y"])]
     convergence: bool,
+    /// An indices file of `syncsweep sensitivity`: one panel per metric, a bar per factor
+    /// and grid point with its interval.
+    #[arg(long, conflicts_with_all = ["x", "y", "color", "convergence"])]
+    indices: bool,
     /// The colour scale of a heatmap (the value axis of a line plot): auto is logarithmic
     /// where the values are positive and span more than two decades, and the legend says so.
     #[arg(long, default_value = "auto", value_parser = clap::builder::PossibleValuesParser::new(ColorScale::NAMES))]
@@ -376,6 +419,7 @@ fn real_main() -> Result<ExitCode> {
         Command::Summary(a) => summary(a),
         Command::Compare(a) => compare(a),
         Command::Optimize(a) => optimize(a),
+        Command::Sensitivity(a) => sensitivity(a),
     }
 }
 
@@ -485,6 +529,61 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn sensitivity(a: SensitivityArgs) -> Result<ExitCode> {
+    use syncsweep::sensitivity::{check_outputs, sensitivity_with, SensitivityOptions};
+    let started = std::time::Instant::now();
+    let sweep = load(&a.sweep, &a.lint)?;
+    let opts = SensitivityOptions {
+        run: RunOptions {
+            target: Target::File(a.out.clone()),
+            shard: a
+                .shard
+                .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+                .transpose()?,
+            policy: Policy::new(a.resume, a.force, a.allow_mixed)?,
+            quiet: a.quiet,
+            started: Some(started),
+        },
+        indices: a.indices.clone(),
+    };
+    check_outputs(&sweep, &opts)?;
+    let (engine, why) = engine(&a.engine, &sweep)?;
+    install_interrupt_handler();
+    let report = sensitivity_with(
+        &sweep,
+        &engine,
+        &opts,
+        RunHooks {
+            on_start: Some(&mut || eprintln!("{why}")),
+            progress: None,
+        },
+    )?;
+    eprintln!("{}", report.run.summary_line(&engine));
+    if report.run.interrupted {
+        eprintln!(
+            "interrupted: every finished row is written; run again with --resume to continue"
+        );
+        return Ok(ExitCode::from(130));
+    }
+    if let (Some(analysis), Some(path)) = (&report.analysis, &a.indices) {
+        for note in &analysis.notes {
+            eprintln!("note: {note}");
+        }
+        // A glance at the answer, where it fits a terminal.
+        if analysis.ranking.len() <= 24 {
+            for line in &analysis.ranking {
+                eprintln!("{line}");
+            }
+        }
+        eprintln!(
+            "indices: {} rows in {}",
+            analysis.batch.len(),
+            path.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn trace(a: TraceArgs) -> Result<ExitCode> {
     let sweep = load(&a.sweep, &a.lint)?;
     check_trace(&sweep, a.row, a.every)?;
@@ -569,6 +668,11 @@ fn plot(a: PlotArgs) -> Result<ExitCode> {
             .as_deref()
             .map(|s| Spread::from_name(s).expect("a spread's name")),
     };
+    if a.indices {
+        syncsweep::output::plots::plot_indices(&a.file, &a.out)?;
+        eprintln!("plot: wrote {}", a.out.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     match (a.convergence, &a.x, &a.color) {
         (true, _, _) => plot_convergence(&a.file, a.color.as_deref(), style.scale, &a.out)?,
         (false, Some(x), Some(color)) => {
@@ -598,8 +702,9 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
 }
 
 fn keys(a: KeysArgs) -> Result<ExitCode> {
-    let table =
-        syncsweep::sweep::spec::markdown_table() + &syncsweep::optimize::spec::markdown_rows();
+    let table = syncsweep::sweep::spec::markdown_table()
+        + &syncsweep::optimize::spec::markdown_rows()
+        + &syncsweep::sensitivity::spec::markdown_rows();
     let Some(filter) = a.filter else {
         print!("{table}");
         return Ok(ExitCode::SUCCESS);

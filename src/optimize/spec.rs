@@ -2,7 +2,6 @@
 //! constraints, by which method, with how many candidates, generations or evaluations, and on
 //! how many draws of the plant and the start each candidate is scored.
 
-use crate::physics::metrics::{CellKind, METRIC_COLUMNS};
 use crate::sweep::SpecError;
 
 /// The keys `[optimize]` takes: name, what it accepts, its default and its meaning (the
@@ -239,26 +238,7 @@ fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
 
 /// A metric column that holds numbers, by name.
 fn metric(file: &str, key: &str, name: &str) -> Result<&'static str, SpecError> {
-    let numeric: Vec<&str> = METRIC_COLUMNS
-        .iter()
-        .filter(|c| matches!(c.kind, CellKind::Value | CellKind::Time))
-        .map(|c| c.name)
-        .collect();
-    numeric
-        .iter()
-        .find(|&&c| c == name)
-        .copied()
-        .ok_or_else(|| {
-            let near = crate::sweep::suggest::did_you_mean(name, numeric.iter().copied());
-            err(
-                file,
-                key,
-                format!(
-                    "unknown metric \"{name}\"{near}; expected one of {}",
-                    numeric.join(", ")
-                ),
-            )
-        })
+    crate::sweep::spec::numeric_metric(name).map_err(|m| err(file, key, m))
 }
 
 impl OptimizeSpec {

@@ -24,7 +24,8 @@ mod workspace;
 pub use anim::{animate_trace, animation_frame};
 pub use error::PlotError;
 pub use sweep::{
-    plot_convergence, plot_front, plot_sweep, plot_sweep_styled, ColorScale, PlotStyle, Spread,
+    plot_convergence, plot_front, plot_indices, plot_sweep, plot_sweep_styled, ColorScale,
+    PlotStyle, Spread,
 };
 pub use trace_errors::LOG_FLOOR;
 pub use trace_figs::{plot_trace, plot_trace_with};

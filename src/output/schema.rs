@@ -168,6 +168,30 @@ pub fn front_schema(sweep: &Sweep, params: &[usize], objectives: &[(&str, bool)]
 /// [`SEARCH_COLUMNS`]: whose rows it are, the search's `best` or the `reference`.
 pub(crate) const VALIDATION_COLUMNS: [(&str, ColumnType); 1] = [("opt.role", ColumnType::Name)];
 
+/// The columns an indices file (`syncsweep sensitivity --indices`) has after its grid
+/// point's: which metric and factor (and second factor, for a pair's index) each row is of,
+/// how many base samples or trajectories it is over, then the estimator's indices (Sobol':
+/// dimensionless shares of the metric's variance; Morris: the metric's unit per unit of the
+/// factor's normalised range) and their intervals' half-widths.
+pub const INDEX_COLUMNS: [(&str, ColumnType); 16] = [
+    ("metric", ColumnType::Name),
+    ("parameter", ColumnType::Name),
+    ("parameter_2", ColumnType::Name),
+    ("base_samples", ColumnType::Int64),
+    ("trajectories", ColumnType::Int64),
+    ("S1", ColumnType::Float64),
+    ("S1_conf", ColumnType::Float64),
+    ("ST", ColumnType::Float64),
+    ("ST_conf", ColumnType::Float64),
+    ("S2", ColumnType::Float64),
+    ("S2_conf", ColumnType::Float64),
+    ("mu", ColumnType::Float64),
+    ("mu_star", ColumnType::Float64),
+    ("sigma", ColumnType::Float64),
+    ("mu_star_conf", ColumnType::Float64),
+    ("level", ColumnType::Float64),
+];
+
 /// The type of the column named `name` of any results file: `row`, a catalogue key, the
 /// replicate, or a metric; `None` for a name that is none of these (a file of another
 /// version).
@@ -183,6 +207,7 @@ pub fn column_type(name: &str) -> Option<ColumnType> {
         .chain(&VALIDATION_COLUMNS)
         .chain(&FRONT_COLUMNS)
         .chain(std::iter::once(&KNEE_COLUMN))
+        .chain(&INDEX_COLUMNS)
         .find(|(n, _)| *n == name)
     {
         return Some(*ty);

@@ -32,29 +32,36 @@ pub fn delta(levels: usize) -> f64 {
 }
 
 /// `trajectories` Morris trajectories of `d` inputs on a grid of `levels` (even) levels in
-/// the unit cube, `d + 1` rows each (Morris 1991): a base point of the levels from 0 to `1 -
-/// delta`, each input stepped once by `+delta` or `-delta` (directions and order drawn).
+/// the unit cube, `d + 1` rows each (Morris 1991), trajectory by trajectory ([`trajectory`]).
 pub fn trajectory_rows(trajectories: usize, d: usize, levels: usize, seed: u64) -> Vec<Vec<f64>> {
+    (0..trajectories as u64)
+        .flat_map(|t| trajectory(t, d, levels, seed))
+        .collect()
+}
+
+/// Trajectory `t`'s `d + 1` rows: a base point of the levels from 0 to `1 - delta`, each
+/// input stepped once by `+delta` or `-delta` (directions and order drawn from stream `t` of
+/// `seed`, so that a trajectory is computed from its number alone).
+pub fn trajectory(t: u64, d: usize, levels: usize, seed: u64) -> Vec<Vec<f64>> {
     let step = delta(levels);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(t);
     let below = levels / 2; // the levels 0 .. 1 - delta: x + delta stays on the grid
-    let mut rows = Vec::with_capacity(trajectories * (d + 1));
-    for _ in 0..trajectories {
-        let base: Vec<f64> = (0..d)
-            .map(|_| rng.random_range(0..below) as f64 / (levels as f64 - 1.0))
-            .collect();
-        let up: Vec<bool> = (0..d).map(|_| rng.random_bool(0.5)).collect();
-        let mut order: Vec<usize> = (0..d).collect();
-        order.shuffle(&mut rng);
-        // Start each input at its base, or a step above it where it will step down.
-        let mut x: Vec<f64> = (0..d)
-            .map(|j| if up[j] { base[j] } else { base[j] + step })
-            .collect();
+    let base: Vec<f64> = (0..d)
+        .map(|_| rng.random_range(0..below) as f64 / (levels as f64 - 1.0))
+        .collect();
+    let up: Vec<bool> = (0..d).map(|_| rng.random_bool(0.5)).collect();
+    let mut order: Vec<usize> = (0..d).collect();
+    order.shuffle(&mut rng);
+    // Start each input at its base, or a step above it where it will step down.
+    let mut x: Vec<f64> = (0..d)
+        .map(|j| if up[j] { base[j] } else { base[j] + step })
+        .collect();
+    let mut rows = Vec::with_capacity(d + 1);
+    rows.push(x.clone());
+    for &j in &order {
+        x[j] = if up[j] { base[j] + step } else { base[j] };
         rows.push(x.clone());
-        for &j in &order {
-            x[j] = if up[j] { base[j] + step } else { base[j] };
-            rows.push(x.clone());
-        }
     }
     rows
 }

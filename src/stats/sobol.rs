@@ -35,27 +35,38 @@ pub struct SobolIndices {
 /// the first and last `d` coordinates of an Owen-scrambled Sobol' sequence in `2 d`
 /// dimensions (seeded).
 pub fn saltelli_rows(base: usize, d: usize, second_order: bool, seed: u32) -> Vec<Vec<f64>> {
-    let mut rows = Vec::with_capacity(base * (2 * d + 2));
-    for i in 0..base {
-        let point = |dim: usize| sobol_burley::sample(i as u32, dim as u32, seed) as f64;
-        let a: Vec<f64> = (0..d).map(point).collect();
-        let b: Vec<f64> = (d..2 * d).map(point).collect();
-        rows.push(a.clone());
-        for j in 0..d {
-            let mut ab = a.clone();
-            ab[j] = b[j];
-            rows.push(ab);
-        }
-        if second_order {
-            for j in 0..d {
-                let mut ba = b.clone();
-                ba[j] = a[j];
-                rows.push(ba);
-            }
-        }
-        rows.push(b);
+    let rows = base as u64 * rows_per_base(d, second_order);
+    (0..rows)
+        .map(|r| {
+            (0..d)
+                .map(|dim| saltelli_coordinate(r, dim, d, second_order, seed))
+                .collect()
+        })
+        .collect()
+}
+
+/// Rows per base sample: A, AB_1 .. AB_d, (BA_1 .. BA_d,) B.
+pub fn rows_per_base(d: usize, second_order: bool) -> u64 {
+    if second_order {
+        2 * d as u64 + 2
+    } else {
+        d as u64 + 2
     }
-    rows
+}
+
+/// Coordinate `dim` (of `d`) of row `row` of [`saltelli_rows`], computed from the row alone
+/// (so a sweep's row means the same on any shard).
+pub fn saltelli_coordinate(row: u64, dim: usize, d: usize, second_order: bool, seed: u32) -> f64 {
+    let step = rows_per_base(d, second_order);
+    let (i, k) = (row / step, (row % step) as usize);
+    let from_b = match k {
+        0 => false,
+        k if k as u64 == step - 1 => true,
+        k if k <= d => dim == k - 1,
+        k => dim != k - 1 - d,
+    };
+    let column = if from_b { d + dim } else { dim };
+    sobol_burley::sample(i as u32, column as u32, seed) as f64
 }
 
 /// The outputs of Saltelli's rows split into A, B, AB_j and BA_j (each per base sample).

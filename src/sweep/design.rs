@@ -13,6 +13,27 @@ pub enum Design {
     Lhs,
     /// Owen-scrambled Sobol points (sobol_burley).
     Sobol,
+    /// Saltelli's rows of a Sobol' sensitivity analysis over `dims` inputs
+    /// ([`crate::stats::sobol::saltelli_coordinate`]), set by `[sensitivity]`, not by
+    /// `sweep.design`.
+    Saltelli {
+        /// Inputs (the ranges without steps).
+        dims: usize,
+        /// With the BA_j rows of second-order indices.
+        second_order: bool,
+        /// `sensitivity.seed`, the sequence's scrambling.
+        seed: u32,
+    },
+    /// Morris's trajectories over `dims` inputs on a grid of `levels` levels
+    /// ([`crate::stats::morris::trajectory`]), set by `[sensitivity]`.
+    Morris {
+        /// Inputs.
+        dims: usize,
+        /// Levels of each input's grid (even).
+        levels: usize,
+        /// `sensitivity.seed`.
+        seed: u64,
+    },
 }
 
 impl Design {
@@ -92,6 +113,16 @@ pub(crate) fn unit_coordinate(
             dim as u32,
             (derive_seed(seed, 7) & 0xFFFF_FFFF) as u32,
         ) as f64,
+        Design::Saltelli {
+            dims,
+            second_order,
+            seed,
+        } => crate::stats::sobol::saltelli_coordinate(sample, dim, dims, second_order, seed),
+        Design::Morris { dims, levels, seed } => {
+            let per = dims as u64 + 1;
+            crate::stats::morris::trajectory(sample / per, dims, levels, seed)
+                [(sample % per) as usize][dim]
+        }
     }
 }
 

@@ -11,6 +11,7 @@ mod cache;
 pub(crate) mod design;
 mod exact;
 mod parse;
+pub mod sensitivity;
 pub mod spec;
 mod spec_values;
 pub mod suggest;
@@ -38,7 +39,10 @@ pub struct Sweep {
     pub file: String,
     /// `sweep.name`, default the file stem.
     pub name: String,
-    /// SHA-256 of the file's bytes (hex): identifies the sweep in outputs.
+    /// SHA-256 of the file's bytes (hex): identifies the sweep in outputs. For a sensitivity
+    /// analysis, of the file's table without the keys only its indices read
+    /// ([`sensitivity::ANALYSIS_KEYS`]), so that they can change and the same
+    /// samples be analysed again.
     pub hash: String,
     /// `sweep.seed`.
     pub seed: u64,
@@ -53,6 +57,9 @@ pub struct Sweep {
     /// The `[optimize]` table of a search file (`crate::optimize`), as written; `None` for a
     /// sweep. A search's ranges without steps are its search space.
     pub search: Option<toml::Table>,
+    /// The `[sensitivity]` table of a sensitivity analysis's file (`crate::sensitivity`),
+    /// parsed; its ranges without steps are the factors, its design places their rows.
+    pub sensitivity: Option<sensitivity::SensitivitySpec>,
     /// What the file most likely does not mean, though it is valid (replicates that cannot
     /// differ, a push after the run, a key set twice for one robot): warnings naming the
     /// file, the key and the row where there is one, printed before a run (`--strict` makes
@@ -115,8 +122,20 @@ impl Sweep {
     /// Parses a sweep from TOML text; `file` names it in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Sweep, SpecError> {
         let table = parse::toml_table(text, file)?;
-        let hash = format!("{:x}", Sha256::digest(text.as_bytes()));
         parse::check_sections(&table, file)?;
+        let hash = match table.get("sensitivity") {
+            Some(toml::Value::Table(t)) => {
+                let mut samples = table.clone();
+                let mut t = t.clone();
+                for k in sensitivity::ANALYSIS_KEYS {
+                    t.remove(k);
+                }
+                samples.insert("sensitivity".into(), toml::Value::Table(t));
+                let canonical = toml::to_string(&samples).unwrap_or_default();
+                format!("{:x}", Sha256::digest(canonical.as_bytes()))
+            }
+            _ => format!("{:x}", Sha256::digest(text.as_bytes())),
+        };
         let head = parse::Head::read(&table, file)?;
         let name = head.name()?;
         let seed = head.uint("seed", 1, 0)?;
@@ -126,8 +145,13 @@ impl Sweep {
             Some(toml::Value::Table(t)) => Some(t.clone()),
             Some(_) => return Err(err(file, "optimize", "expected a table: [optimize]")),
         };
+        let sensitivity = match table.get("sensitivity") {
+            None => None,
+            Some(toml::Value::Table(t)) => Some(sensitivity::SensitivitySpec::parse(t, file)?),
+            Some(_) => return Err(err(file, "sensitivity", "expected a table: [sensitivity]")),
+        };
         // A search draws its candidates itself; its validation builds one random point.
-        let design = if search.is_some() {
+        let design = if search.is_some() || sensitivity.is_some() {
             Design::Random
         } else {
             head.design()?
@@ -136,7 +160,18 @@ impl Sweep {
         p.read(&table, file)?;
         let zipped = parse::zip_groups(head.zip(), &p, file)?;
         let (axes, sampled) = parse::axes(&p.params, &zipped);
-        let samples = parse::samples(&head, design, &p.params, &sampled, search.is_some())?;
+        let samples = parse::samples(
+            &head,
+            design,
+            &p.params,
+            &sampled,
+            search.is_some(),
+            sensitivity.as_ref(),
+        )?;
+        let design = match &sensitivity {
+            Some(s) => s.design(sampled.len()),
+            None => design,
+        };
         let (grid_rows, rows) = parse::row_counts(&axes, samples, replicates, file)?;
         let sweep = Sweep {
             file: file.to_string(),
@@ -148,6 +183,7 @@ impl Sweep {
             replicates,
             params: p.params,
             search,
+            sensitivity,
             lints: p.lints,
             gains_robots: p.robots[0].clone(),
             plant_robots: p.robots[1].clone(),

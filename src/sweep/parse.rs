@@ -32,7 +32,7 @@ fn sections() -> impl Iterator<Item = &'static str> {
     std::iter::once("sweep")
         .chain(PARAM_SECTIONS.iter().copied())
         .chain(PARAM_TABLES.iter().copied())
-        .chain(std::iter::once("optimize"))
+        .chain(["optimize", "sensitivity"])
 }
 
 /// The keys of `[sweep]`, in [`spec::SWEEP_KEYS`] order.
@@ -566,8 +566,12 @@ pub(super) fn samples(
     params: &[Param],
     sampled: &[usize],
     search: bool,
+    sensitivity: Option<&super::sensitivity::SensitivitySpec>,
 ) -> Result<u64, SpecError> {
     let given = head.has("samples");
+    if let Some(s) = sensitivity {
+        return analysis_samples(head, s, params, sampled, search);
+    }
     if search {
         // A search's ranges without steps are its search space, not a design's samples.
         for key in ["design", "samples", "replicates"] {
@@ -598,6 +602,66 @@ pub(super) fn samples(
     }
 }
 
+/// A sensitivity analysis's rows per grid point: its units (base samples, trajectories)
+/// times the rows of each over the ranges without steps, its factors. The analysis places
+/// them itself: no design, count or replicates of `[sweep]`, and no search.
+fn analysis_samples(
+    head: &Head,
+    spec: &super::sensitivity::SensitivitySpec,
+    params: &[Param],
+    sampled: &[usize],
+    search: bool,
+) -> Result<u64, SpecError> {
+    if search {
+        return Err(err(
+            head.file,
+            "sensitivity",
+            "a file is a search ([optimize]) or a sensitivity analysis ([sensitivity]), not \
+             both; keep one table",
+        ));
+    }
+    for key in ["design", "samples", "replicates"] {
+        if head.has(key) {
+            return Err(err(
+                head.file,
+                &format!("sweep.{key}"),
+                "a sensitivity analysis ([sensitivity]) places its own rows over its factors (the \
+                 ranges without steps); leave sweep.design, sweep.samples and sweep.replicates \
+                 out (a list or stepped range is a grid axis, one analysis per point)",
+            ));
+        }
+    }
+    if sampled.is_empty() {
+        return Err(err(
+            head.file,
+            "sensitivity",
+            "no factors: give each key to analyse as a range without steps, e.g. kp = { from = \
+             50.0, to = 400.0, log = true }",
+        ));
+    }
+    if sampled.len() > super::sensitivity::MOST_FACTORS {
+        return Err(err(
+            head.file,
+            &params[sampled[super::sensitivity::MOST_FACTORS]].def.name,
+            format!(
+                "{} factors: a sensitivity analysis takes at most {}",
+                sampled.len(),
+                super::sensitivity::MOST_FACTORS
+            ),
+        ));
+    }
+    spec.units()
+        .checked_mul(spec.unit_rows(sampled.len()))
+        .filter(|&r| spec.units() <= u32::MAX as u64 && r > 0)
+        .ok_or_else(|| {
+            err(
+                head.file,
+                "sensitivity.samples",
+                format!("at most {} base samples or trajectories", u32::MAX),
+            )
+        })
+}
+
 /// A grid has one sample, and neither a count of samples nor a range to sample.
 fn grid_samples(
     file: &str,
@@ -606,7 +670,7 @@ fn grid_samples(
     sampled: &[usize],
 ) -> Result<u64, SpecError> {
     if let Some(&i) = sampled.first() {
-        return Err(err(file, &params[i].def.name, "a range without `steps` needs a sampling design (sweep.design = random, lhs or sobol); a grid needs `steps`"));
+        return Err(err(file, &params[i].def.name, "a range without `steps` needs a sampling design (sweep.design = random, lhs or sobol), a [sensitivity] table (whose factors such ranges are) or an [optimize] table (its search space); a grid needs `steps`"));
     }
     if given {
         return Err(err(

@@ -95,6 +95,38 @@ pub(crate) fn column_label(column: &str) -> String {
     with_unit(column, column_unit(column).unwrap_or(""))
 }
 
+/// The metric columns that hold numbers (values and times, not counts or names): what an
+/// objective, a constraint or a sensitivity analysis can read.
+pub fn numeric_metrics() -> Vec<&'static str> {
+    crate::physics::metrics::METRIC_COLUMNS
+        .iter()
+        .filter(|c| {
+            matches!(
+                c.kind,
+                crate::physics::metrics::CellKind::Value | crate::physics::metrics::CellKind::Time
+            )
+        })
+        .map(|c| c.name)
+        .collect()
+}
+
+/// The numeric metric column `name`, or what to say of a name that is none (with the one
+/// it most likely meant).
+pub(crate) fn numeric_metric(name: &str) -> Result<&'static str, String> {
+    let numeric = numeric_metrics();
+    numeric
+        .iter()
+        .find(|&&c| c == name)
+        .copied()
+        .ok_or_else(|| {
+            let near = super::suggest::did_you_mean(name, numeric.iter().copied());
+            format!(
+                "unknown metric \"{name}\"{near}; expected one of {}",
+                numeric.join(", ")
+            )
+        })
+}
+
 /// Names of the control laws.
 pub(crate) const LAWS: &[&str] = &crate::model::Law::NAMES;
 /// Names of the path shapes.

@@ -27,6 +27,12 @@ pub enum PlotError {
         /// The results file.
         file: PathBuf,
     },
+    /// `plot --indices` of a file that is not an indices file.
+    #[error("{} is not an indices file (its columns lack metric, parameter and ST or mu_star): give the file `syncsweep sensitivity --indices` wrote", .file.display())]
+    NotIndices {
+        /// The file.
+        file: PathBuf,
+    },
     /// The results file has no rows.
     #[error("{} has no rows to plot", .file.display())]
     NoRows {

@@ -4,6 +4,7 @@ mod axes;
 mod convergence;
 mod front;
 mod heatmap;
+mod indices;
 mod line;
 
 use super::legend::{Entry, Key, Shape};
@@ -361,6 +362,25 @@ fn front_figure(
         t,
         &file,
         (xc, yc)
+    ))
+}
+
+/// Plots an indices file (`syncsweep sensitivity --indices`): one panel per metric, the
+/// factors along x, a bar per grid point with its interval. Refuses a file that is not one.
+pub fn plot_indices(file: &Path, out: &Path) -> Result<(), PlotError> {
+    register_embedded_font();
+    let format = Format::of(out)?;
+    let t = Table::read(file)?;
+    if !indices::is_indices(&t.headers) {
+        return Err(PlotError::NotIndices {
+            file: t.path.clone(),
+        });
+    }
+    create_parent(out)?;
+    let name = short_name(&t.path);
+    let foot = t.made_by(&name);
+    render!(format, out, &foot, |area| indices::indices_plot(
+        area, &t, &name
     ))
 }
 
