@@ -36,4 +36,7 @@ cp "$work/wp3/paths.png" "$out/waypoints_pid_paths.png"
   --front "$work/front_points.csv"
 "$bin" plot "$work/front_points.csv" --x sync_iae --y tau_rms --force -o "$out/tune_front.png"
 "$bin" plot "$work/front.csv" --convergence --force -o "$out/tune_front_convergence.png"
+"$bin" sensitivity sweeps/sensitivity.toml --engine cpu -q -o "$work/sa.csv" \
+  --indices "$work/sa_indices.csv"
+"$bin" plot "$work/sa_indices.csv" --indices --force -o "$out/sensitivity.png"
 echo "figures: redrawn in $out"

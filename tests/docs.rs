@@ -31,6 +31,15 @@ fn sweeps_key_table_is_the_catalogue() {
     );
 }
 
+#[test]
+fn sweeps_sensitivity_table_is_the_code_s() {
+    assert_table_is(
+        "docs/SWEEPS.md",
+        "| `[sensitivity]` key | default | accepts | meaning |",
+        &syncsweep::sweep::sensitivity::markdown_table(),
+    );
+}
+
 /// The Markdown table of `file` that starts with the line `head` is `want`.
 fn assert_table_is(file: &str, head: &str, want: &str) {
     let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));

@@ -62,6 +62,7 @@ pub(crate) fn py_err(e: impl Into<Error>) -> PyErr {
         .replace("--force", "force=True")
         .replace("--allow-mixed", "allow_mixed=True")
         .replace("--shard", "shard")
+        .replace("--indices", "indices=")
         .replace("--row", "row=")
         .replace("--every", "every")
         .replace("(-o)", "(out=)")
@@ -319,6 +320,77 @@ fn optimize<'py>(
         validation,
         volumes,
     ))
+}
+
+/// Runs a sensitivity analysis (`syncsweep sensitivity`): its samples into `out` and, with
+/// `indices`, the indices there; returns the engine line, the summary line, the notes (base
+/// samples left out, metrics not analysed) and the ranking lines.
+#[pyfunction]
+#[pyo3(signature = (sweep, out, indices, engine, shard, policy, progress))]
+#[allow(clippy::type_complexity)]
+fn sensitivity(
+    py: Python<'_>,
+    sweep: Source<'_>,
+    out: PathBuf,
+    indices: Option<PathBuf>,
+    engine: EngineArgs,
+    shard: Option<String>,
+    policy: (bool, bool, bool),
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(String, String, Vec<String>, Vec<String>)> {
+    use syncsweep::sensitivity::{check_outputs, sensitivity_with, SensitivityOptions};
+    let (sweep, _) = load(&sweep)?;
+    let opts = SensitivityOptions {
+        run: RunOptions {
+            target: Target::File(out),
+            shard: shard
+                .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+                .transpose()
+                .map_err(py_err)?,
+            policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
+            quiet: true,
+            started: Some(std::time::Instant::now()),
+        },
+        indices,
+    };
+    check_outputs(&sweep, &opts).map_err(py_err)?;
+    let mut stop: Option<PyErr> = None;
+    let outcome = py.detach(|| -> syncsweep::Result<_> {
+        let (engine, why) = engine_of(&sweep, &engine)?;
+        let mut tell = |done: u64, total: u64| -> bool {
+            Python::attach(|py| {
+                let told = match &progress {
+                    Some(f) => f.call1(py, (done, total)).map(|_| ()),
+                    None => Ok(()),
+                };
+                match py.check_signals().and(told) {
+                    Ok(()) => true,
+                    Err(e) => {
+                        stop = Some(e);
+                        false
+                    }
+                }
+            })
+        };
+        let hooks = RunHooks {
+            on_start: None,
+            progress: Some(&mut tell),
+        };
+        let report = sensitivity_with(&sweep, &engine, &opts, hooks)?;
+        Ok((report.run.summary_line(&engine), why, report))
+    });
+    let (summary, why, report) = outcome.map_err(py_err)?;
+    let kept = "every finished row is written; run again with resume=True to continue";
+    if let Some(e) = stop {
+        return Err(interrupted(py, e, kept));
+    }
+    if report.run.interrupted {
+        return Err(PyKeyboardInterrupt::new_err(format!("interrupted: {kept}")));
+    }
+    let (notes, ranking) = report
+        .analysis
+        .map_or((Vec::new(), Vec::new()), |a| (a.notes, a.ranking));
+    Ok((why, summary, notes, ranking))
 }
 
 /// Each search's best candidate as a dict.
@@ -609,6 +681,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(comment_fields, m)?)?;
     Ok(())
 }

@@ -576,3 +576,51 @@ def test_validate_writes_the_held_out_rows_and_best_pins_them(tmp_path):
     again = syncsweep.run(best, engine="cpu", progress=False)
     assert again.column("sync_iae").to_pylist() == v.column("sync_iae").to_pylist()
 
+
+
+SENSITIVITY = """[sweep]
+name = "py_sensitivity"
+[sensitivity]
+method = "sobol"
+samples = 8
+metrics = ["sync_iae", "tau_rms"]
+bootstrap = 100
+[network]
+topology = ["ring", "star"]
+coupling = { from = 0.0, to = 2.0 }
+[control]
+kp = { from = 25.0, to = 400.0, log = true }
+kd = { from = 5.0, to = 30.0 }
+[integrator]
+method = "rk4"
+dt = 0.01
+duration = 1.0
+[plant]
+mode = "plant"
+payload = 0.1
+payload_spread = 0.8
+"""
+
+
+def test_sensitivity_writes_what_the_cli_writes_and_returns_both_tables(tmp_path):
+    r = syncsweep.sensitivity(
+        SENSITIVITY, out=tmp_path / "s.csv", indices=tmp_path / "i.parquet", engine="cpu"
+    )
+    # 2 grid points x 8 base samples x (3 + 2) rows; 2 x 2 metrics x 3 factors.
+    assert r["samples"].num_rows == 80 and r["indices"].num_rows == 12
+    i = r["indices"].to_pandas()
+    assert list(i.columns[:3]) == ["network.topology", "metric", "parameter"]
+    assert str(i["base_samples"].dtype) == "int64" and str(i["ST"].dtype) == "float64"
+    assert len(r["ranking"]) == 4 and all("by ST:" in l for l in r["ranking"])
+    (tmp_path / "sa.toml").write_text(SENSITIVITY)
+    cli("sensitivity", tmp_path / "sa.toml", "-o", tmp_path / "c.csv", "--indices", tmp_path / "c.parquet", "--engine", "cpu")
+    rows = lambda p: [l for l in p.read_text().splitlines() if not l.startswith("# run")]
+    assert rows(tmp_path / "c.csv") == rows(tmp_path / "s.csv")
+    c = syncsweep.read(tmp_path / "c.parquet").to_pandas()
+    assert c.equals(i)
+    with pytest.raises(syncsweep.SweepError, match="merge"):
+        syncsweep.sensitivity(
+            SENSITIVITY, out=tmp_path / "x.csv", indices=tmp_path / "y.csv", shard="0/2"
+        )
+    with pytest.raises(syncsweep.SweepError, match="syncsweep sensitivity"):
+        syncsweep.run(SENSITIVITY)

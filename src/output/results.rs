@@ -44,6 +44,13 @@ impl Table {
     /// empty, without a header, cut off, ...) is refused with the message every command
     /// gives for it ([`super::damage::damaged`]).
     pub fn read(path: &Path) -> Result<Table> {
+        Table::read_columns(path, None)
+    }
+
+    /// [`Table::read`], keeping only the columns named in `keep` (in the file's order; a
+    /// name the file lacks is left for [`Table::column`] to refuse), so that a reader of a
+    /// few columns of a wide file does not hold every cell.
+    pub fn read_columns(path: &Path, keep: Option<&[&str]>) -> Result<Table> {
         check_results_file(path)?;
         let mut t = Table {
             tag: None,
@@ -52,24 +59,34 @@ impl Table {
             rows: Vec::new(),
             lines: Vec::new(),
         };
+        let kept = |header: &[String]| -> Vec<usize> {
+            (0..header.len())
+                .filter(|&i| keep.is_none_or(|k| k.contains(&header[i].as_str())))
+                .collect()
+        };
         if is_parquet(path) {
             let r = ParquetRows::open(path)?;
             t.comments = r.comments.clone();
-            t.header = r.header.clone();
+            let cols = kept(&r.header);
+            t.header = cols.iter().map(|&i| r.header[i].clone()).collect();
             for row in r {
-                t.rows.push(row?);
+                let row = row?;
+                t.rows.push(cols.iter().map(|&i| row[i].clone()).collect());
                 t.lines.push(t.rows.len() as u64);
             }
         } else {
             let (mut r, header) = open_csv(path)?;
-            t.header = header;
-            let want = t.header.len();
+            let cols = kept(&header);
+            t.header = cols.iter().map(|&i| header[i].clone()).collect();
+            let want = header.len();
             let mut rec = csv::StringRecord::new();
+            let mut last_cells = 0;
             while r
                 .read_record(&mut rec)
                 .map_err(|e| csv_damage(path, &e, want))?
             {
-                t.rows.push(rec.iter().map(String::from).collect());
+                t.rows.push(cols.iter().map(|&i| rec[i].to_string()).collect());
+                last_cells = rec.len();
             }
             // Each row's line, counted past the comment lines (which the reader's own count
             // puts at the start of the row after them).
@@ -87,7 +104,7 @@ impl Table {
                         path,
                         Damage::Torn {
                             line,
-                            cells: t.rows.last().map_or(0, Vec::len),
+                            cells: last_cells,
                             want,
                         },
                     ));

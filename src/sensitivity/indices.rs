@@ -75,6 +75,18 @@ pub fn indices_schema(sweep: &Sweep, spec: &SensitivitySpec) -> Vec<Column> {
     cols
 }
 
+/// The columns of a samples file the indices read: `row`, `status`, the grid axes, the
+/// factors and the metrics.
+pub fn read_columns(sweep: &Sweep) -> Vec<&str> {
+    let mut c = vec!["row", "status"];
+    let params = grid_params(sweep).into_iter().chain(sweep.sampled().iter().copied());
+    c.extend(params.map(|i| sweep.params[i].def.name.as_str()));
+    if let Some(spec) = &sweep.sensitivity {
+        c.extend(spec.metrics.iter().copied());
+    }
+    c
+}
+
 /// A cell as a number: `None` for an empty or unreadable cell, or one not finite.
 fn number(cell: &str) -> Option<f64> {
     cell.parse::<f64>().ok().filter(|x| x.is_finite())
@@ -157,6 +169,7 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
     let schema = indices_schema(sweep, spec);
     let mut batch = RowBatch::new(&schema);
     let (mut notes, mut ranking, mut refused) = (Vec::new(), Vec::new(), Vec::new());
+    let mut jobs: Vec<Job> = Vec::new();
     let what = spec.unit_name();
     for g in 0..rows / per_point {
         let row = |u: usize, k: usize| &t.rows[at[g * per_point + u * unit + k]];
@@ -243,96 +256,28 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
                 .flat_map(|&u| (0..unit).map(move |k| (u, k)))
                 .map(|(u, k)| number(&row(u, k)[mc]).expect("kept"))
                 .collect();
-            let boot = (
-                spec.bootstrap,
-                spec.level,
-                crate::sweep::design::derive_seed(spec.seed ^ 0xB007, g as u64),
-            );
-            let mut out = |cells: Vec<String>| {
-                let mut all = point.clone();
-                all.extend(cells);
-                batch
-                    .push_cells(all.iter().map(String::as_str))
-                    .map_err(|e| Error::Invalid(format!("indices: {e}")))
+            let x: Vec<Vec<f64>> = match spec.method {
+                Method::Sobol { .. } => Vec::new(),
+                Method::Morris { .. } => kept
+                    .iter()
+                    .flat_map(|&u| (0..unit).map(move |k| (u, k)))
+                    .map(|(u, k)| {
+                        factors
+                            .iter()
+                            .map(|&c| number(&row(u, k)[c]).unwrap_or(f64::NAN))
+                            .collect()
+                    })
+                    .collect(),
             };
-            let name = |j: usize| sweep.params[sweep.sampled()[j]].def.name.clone();
-            let level = cell(spec.level);
-            match spec.method {
-                Method::Sobol { second_order, .. } => {
-                    let s = match crate::stats::sobol::analyze(&y, d, second_order, boot) {
-                        Ok(s) => s,
-                        Err(e) => {
-                            notes.push(format!("{point_name}: {m} not analysed: {e}"));
-                            continue;
-                        }
-                    };
-                    let n = kept.len().to_string();
-                    for j in 0..d {
-                        let mut c = vec![m.to_string(), name(j)];
-                        if second_order {
-                            c.push(String::new());
-                        }
-                        c.extend([n.clone(), cell(s.s1[j]), cell(s.s1_conf[j])]);
-                        c.extend([cell(s.st[j]), cell(s.st_conf[j])]);
-                        if second_order {
-                            c.extend([String::new(), String::new()]);
-                        }
-                        c.push(level.clone());
-                        out(c)?;
-                    }
-                    let pairs = (0..d).flat_map(|j| (j + 1..d).map(move |k| (j, k)));
-                    for (p, (j, k)) in pairs.enumerate().take(s.s2.len()) {
-                        let mut c = vec![m.to_string(), name(j), name(k), n.clone()];
-                        c.extend(std::iter::repeat_n(String::new(), 4));
-                        c.extend([cell(s.s2[p]), cell(s.s2_conf[p]), level.clone()]);
-                        out(c)?;
-                    }
-                    ranking.push(rank_line(
-                        &point_name,
-                        m,
-                        "ST",
-                        (0..d).map(|j| (name(j), s.st[j], s.st_conf[j])),
-                    ));
-                }
-                Method::Morris { levels, .. } => {
-                    let x: Vec<Vec<f64>> = kept
-                        .iter()
-                        .flat_map(|&u| (0..unit).map(move |k| (u, k)))
-                        .map(|(u, k)| {
-                            factors
-                                .iter()
-                                .map(|&c| number(&row(u, k)[c]).unwrap_or(f64::NAN))
-                                .collect()
-                        })
-                        .collect();
-                    let s = match crate::stats::morris::analyze(&x, &y, levels as usize, boot) {
-                        Ok(s) => s,
-                        Err(e) => {
-                            notes.push(format!("{point_name}: {m} not analysed: {e}"));
-                            continue;
-                        }
-                    };
-                    let n = kept.len().to_string();
-                    for j in 0..d {
-                        out(vec![
-                            m.to_string(),
-                            name(j),
-                            n.clone(),
-                            cell(s.mu[j]),
-                            cell(s.mu_star[j]),
-                            cell(s.sigma[j]),
-                            cell(s.mu_star_conf[j]),
-                            level.clone(),
-                        ])?;
-                    }
-                    ranking.push(rank_line(
-                        &point_name,
-                        m,
-                        "mu_star",
-                        (0..d).map(|j| (name(j), s.mu_star[j], s.mu_star_conf[j])),
-                    ));
-                }
-            }
+            jobs.push(Job {
+                point: point.clone(),
+                point_name: point_name.clone(),
+                metric: m,
+                units: kept.len(),
+                y,
+                x,
+                seed: crate::sweep::design::derive_seed(spec.seed ^ 0xB007, g as u64),
+            });
         }
     }
     if !refused.is_empty() {
@@ -348,11 +293,105 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
             refused.join("; ")
         )));
     }
+    // The estimators, one analysis (grid point and metric) per task.
+    let estimates: Vec<std::result::Result<Estimate, String>> = {
+        use rayon::prelude::*;
+        jobs.par_iter().map(|j| estimate(spec, d, j)).collect()
+    };
+    let name = |j: usize| sweep.params[sweep.sampled()[j]].def.name.clone();
+    let level = cell(spec.level);
+    for (job, e) in jobs.iter().zip(estimates) {
+        let (point_name, m) = (&job.point_name, job.metric);
+        let mut out = |cells: Vec<String>| {
+            let mut all = job.point.clone();
+            all.extend(cells);
+            batch
+                .push_cells(all.iter().map(String::as_str))
+                .map_err(|e| Error::Invalid(format!("indices: {e}")))
+        };
+        let n = job.units.to_string();
+        match e {
+            Err(e) => notes.push(format!("{point_name}: {m} not analysed: {e}")),
+            Ok(Estimate::Sobol(s, second_order)) => {
+                for j in 0..d {
+                    let mut c = vec![m.to_string(), name(j)];
+                    if second_order {
+                        c.push(String::new());
+                    }
+                    c.extend([n.clone(), cell(s.s1[j]), cell(s.s1_conf[j])]);
+                    c.extend([cell(s.st[j]), cell(s.st_conf[j])]);
+                    if second_order {
+                        c.extend([String::new(), String::new()]);
+                    }
+                    c.push(level.clone());
+                    out(c)?;
+                }
+                let pairs = (0..d).flat_map(|j| (j + 1..d).map(move |k| (j, k)));
+                for (p, (j, k)) in pairs.enumerate().take(s.s2.len()) {
+                    let mut c = vec![m.to_string(), name(j), name(k), n.clone()];
+                    c.extend(std::iter::repeat_n(String::new(), 4));
+                    c.extend([cell(s.s2[p]), cell(s.s2_conf[p]), level.clone()]);
+                    out(c)?;
+                }
+                let by = (0..d).map(|j| (name(j), s.st[j], s.st_conf[j]));
+                ranking.push(rank_line(point_name, m, "ST", by));
+            }
+            Ok(Estimate::Morris(s)) => {
+                for j in 0..d {
+                    out(vec![
+                        m.to_string(),
+                        name(j),
+                        n.clone(),
+                        cell(s.mu[j]),
+                        cell(s.mu_star[j]),
+                        cell(s.sigma[j]),
+                        cell(s.mu_star_conf[j]),
+                        level.clone(),
+                    ])?;
+                }
+                let by = (0..d).map(|j| (name(j), s.mu_star[j], s.mu_star_conf[j]));
+                ranking.push(rank_line(point_name, m, "mu_star", by));
+            }
+        }
+    }
     Ok(Analysis {
         batch,
         notes,
         ranking,
     })
+}
+
+/// One analysis to run: a grid point's metric over its kept base samples (trajectories).
+struct Job<'a> {
+    point: Vec<String>,
+    point_name: String,
+    metric: &'a str,
+    units: usize,
+    /// The metric on the kept rows, in order.
+    y: Vec<f64>,
+    /// Morris: the factors' values on those rows.
+    x: Vec<Vec<f64>>,
+    /// The bootstrap's stream.
+    seed: u64,
+}
+
+/// What an estimator gave.
+enum Estimate {
+    Sobol(crate::stats::sobol::SobolIndices, bool),
+    Morris(crate::stats::morris::MorrisIndices),
+}
+
+fn estimate(spec: &SensitivitySpec, d: usize, j: &Job) -> std::result::Result<Estimate, String> {
+    let boot = (spec.bootstrap, spec.level, j.seed);
+    match spec.method {
+        Method::Sobol { second_order, .. } => {
+            crate::stats::sobol::analyze(&j.y, d, second_order, boot)
+                .map(|s| Estimate::Sobol(s, second_order))
+        }
+        Method::Morris { levels, .. } => {
+            crate::stats::morris::analyze(&j.x, &j.y, levels as usize, boot).map(Estimate::Morris)
+        }
+    }
 }
 
 /// `sync_iae at topology = ring, by ST: control.kp 0.61 ± 0.05, ...`, largest first.

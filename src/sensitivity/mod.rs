@@ -122,7 +122,7 @@ pub fn sensitivity_with(
 /// The indices of the samples file `samples` of `sweep` ([`indices::analyze`]).
 pub fn analyze_file(sweep: &Sweep, samples: &Path) -> Result<Analysis> {
     spec_of(sweep)?;
-    let t = Table::read(samples)?;
+    let t = Table::read_columns(samples, Some(&indices::read_columns(sweep)))?;
     indices::analyze(sweep, &t, samples)
 }
 

@@ -99,34 +99,49 @@ fn ptp(s: &Split, r: &[usize]) -> f64 {
     hi - lo
 }
 
-/// `num / var`, 0 where the output does not vary (as SALib returns).
-fn share(s: &Split, r: &[usize], num: f64) -> f64 {
-    let v = var(s, r);
-    if ptp(s, r) <= f64::EPSILON || v <= f64::EPSILON {
-        0.0
-    } else {
-        num / v
+/// Base samples (all of them, or a bootstrap resample) and the variance of A and B at them,
+/// 0 where the output does not vary there (every index is then 0, as SALib returns): computed
+/// once per resample, not once per index.
+struct Resample {
+    r: Vec<usize>,
+    den: f64,
+}
+
+impl Resample {
+    fn new(s: &Split, r: Vec<usize>) -> Resample {
+        let v = var(s, &r);
+        let den = if ptp(s, &r) <= f64::EPSILON || v <= f64::EPSILON {
+            0.0
+        } else {
+            v
+        };
+        Resample { r, den }
+    }
+
+    /// `num / var`, 0 where the output does not vary.
+    fn share(&self, num: f64) -> f64 {
+        if self.den == 0.0 {
+            0.0
+        } else {
+            num / self.den
+        }
+    }
+
+    fn mean(&self, f: impl Fn(usize) -> f64) -> f64 {
+        self.r.iter().map(|&i| f(i)).sum::<f64>() / self.r.len() as f64
     }
 }
 
-fn mean_at(r: &[usize], f: impl Fn(usize) -> f64) -> f64 {
-    r.iter().map(|&i| f(i)).sum::<f64>() / r.len() as f64
+fn first_order(s: &Split, j: usize, r: &Resample) -> f64 {
+    r.share(r.mean(|i| s.b[i] * (s.ab[j][i] - s.a[i])))
 }
 
-fn first_order(s: &Split, j: usize, r: &[usize]) -> f64 {
-    share(s, r, mean_at(r, |i| s.b[i] * (s.ab[j][i] - s.a[i])))
+fn total_order(s: &Split, j: usize, r: &Resample) -> f64 {
+    r.share(0.5 * r.mean(|i| (s.a[i] - s.ab[j][i]).powi(2)))
 }
 
-fn total_order(s: &Split, j: usize, r: &[usize]) -> f64 {
-    share(s, r, 0.5 * mean_at(r, |i| (s.a[i] - s.ab[j][i]).powi(2)))
-}
-
-fn second_order(s: &Split, (j, k): (usize, usize), r: &[usize]) -> f64 {
-    let vjk = share(
-        s,
-        r,
-        mean_at(r, |i| s.ba[j][i] * s.ab[k][i] - s.a[i] * s.b[i]),
-    );
+fn second_order(s: &Split, (j, k): (usize, usize), r: &Resample) -> f64 {
+    let vjk = r.share(r.mean(|i| s.ba[j][i] * s.ab[k][i] - s.a[i] * s.b[i]));
     vjk - first_order(s, j, r) - first_order(s, k, r)
 }
 
@@ -173,19 +188,20 @@ pub fn analyze(
             Vec::new()
         },
     };
-    let all: Vec<usize> = (0..n).collect();
+    let all = Resample::new(&s, (0..n).collect());
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let draws: Vec<Vec<usize>> = (0..resamples)
+    let draws: Vec<Resample> = (0..resamples)
         .map(|_| (0..n).map(|_| rng.random_range(0..n)).collect())
+        .map(|r| Resample::new(&s, r))
         .collect();
     let z = Normal::standard().inverse_cdf(0.5 + level / 2.0);
     // SALib gives no interval (0) where no resample varies.
-    let varies = draws.iter().any(|r| ptp(&s, r) != 0.0);
-    let conf = |f: &dyn Fn(&[usize]) -> f64| {
+    let varies = draws.iter().any(|r| ptp(&s, &r.r) != 0.0);
+    let conf = |f: &dyn Fn(&Resample) -> f64| {
         if resamples < 2 || !varies {
             return 0.0;
         }
-        let v: Vec<f64> = draws.iter().map(|r| f(r)).collect();
+        let v: Vec<f64> = draws.iter().map(f).collect();
         z * variance(&v).sqrt()
     };
     let pairs: Vec<(usize, usize)> = if second_order_too {

@@ -27,6 +27,7 @@ __version__ = _native.__version__
 __all__ = [
     "run",
     "optimize",
+    "sensitivity",
     "trace",
     "read",
     "keys",
@@ -353,6 +354,68 @@ def optimize(
         ]
     if front is not None:
         result["front"] = read(front)
+    return result
+
+
+def sensitivity(
+    sweep: Sweep,
+    *,
+    out: Union[str, "os.PathLike[str]"],
+    indices: Optional[Union[str, "os.PathLike[str]"]] = None,
+    engine: str = "auto",
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+    shard: Optional[str] = None,
+    resume: bool = False,
+    force: bool = False,
+    allow_mixed: bool = False,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
+    strict: bool = False,
+) -> Dict[str, Any]:
+    """Which factors move each metric (``syncsweep sensitivity``): Sobol' indices or Morris's
+    screening over a sweep's ranges without steps, one analysis per grid point.
+
+    sweep: a sensitivity analysis (a path, TOML text or dict with a ``[sensitivity]`` table:
+        ``method`` sobol/morris, ``samples`` (sobol), ``second_order``, ``trajectories`` and
+        ``levels`` (morris), ``metrics``, ``seed``, ``bootstrap``, ``level``, ``drop``).
+    out: the samples file (CSV or Parquet), one row per network in SALib's sample order, as
+        ``run`` writes rows: ``resume=True`` continues it, ``shard`` runs a block of it.
+    indices: also compute the indices once every row is in ``out`` and write them there
+        (CSV or Parquet); refused with ``shard`` (merge the shards, then call again with
+        ``resume=True``).
+    force: overwrite an existing ``out`` and ``indices``.
+
+    Returns ``{"samples": pyarrow.Table, "indices": pyarrow.Table (with indices), "notes":
+    [str], "ranking": [str], "engine": str, "summary": str}``: ``notes`` says which base
+    samples were left out (``drop = "base_sample"``) and which metrics could not be analysed,
+    ``ranking`` per grid point and metric the factors by total order (Morris: ``mu_star``).
+    Rows that are not ``ok`` refuse the analysis (SweepError naming each grid point's count;
+    the samples stay in ``out``) unless ``drop = "base_sample"``.
+    """
+    kind, payload = _sweep_source(sweep)
+    tell, close = _progress(progress)
+    try:
+        why, summary, notes, ranking = _native.sensitivity(
+            (kind, payload, bool(strict)),
+            os.fspath(out),
+            None if indices is None else os.fspath(indices),
+            (engine, adapter, _count("threads", threads)),
+            shard,
+            (bool(resume), bool(force), bool(allow_mixed)),
+            tell,
+        )
+    finally:
+        if close is not None:
+            close()
+    result = {
+        "samples": read(out),
+        "notes": notes,
+        "ranking": ranking,
+        "engine": why,
+        "summary": summary,
+    }
+    if indices is not None:
+        result["indices"] = read(indices)
     return result
 
 
