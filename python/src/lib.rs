@@ -327,7 +327,7 @@ fn optimize<'py>(
 /// samples left out, metrics not analysed) and the ranking lines.
 #[pyfunction]
 #[pyo3(signature = (sweep, out, indices, engine, shard, policy, progress))]
-#[allow(clippy::type_complexity)]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn sensitivity(
     py: Python<'_>,
     sweep: Source<'_>,

@@ -85,7 +85,8 @@ impl Table {
                 .read_record(&mut rec)
                 .map_err(|e| csv_damage(path, &e, want))?
             {
-                t.rows.push(cols.iter().map(|&i| rec[i].to_string()).collect());
+                t.rows
+                    .push(cols.iter().map(|&i| rec[i].to_string()).collect());
                 last_cells = rec.len();
             }
             // Each row's line, counted past the comment lines (which the reader's own count

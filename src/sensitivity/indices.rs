@@ -79,7 +79,9 @@ pub fn indices_schema(sweep: &Sweep, spec: &SensitivitySpec) -> Vec<Column> {
 /// factors and the metrics.
 pub fn read_columns(sweep: &Sweep) -> Vec<&str> {
     let mut c = vec!["row", "status"];
-    let params = grid_params(sweep).into_iter().chain(sweep.sampled().iter().copied());
+    let params = grid_params(sweep)
+        .into_iter()
+        .chain(sweep.sampled().iter().copied());
     c.extend(params.map(|i| sweep.params[i].def.name.as_str()));
     if let Some(spec) = &sweep.sensitivity {
         c.extend(spec.metrics.iter().copied());

@@ -45,9 +45,8 @@ pub fn markdown_rows() -> String {
 
 /// The `[sensitivity]` keys as docs/SWEEPS.md's table.
 pub fn markdown_table() -> String {
-    let mut t = String::from(
-        "| `[sensitivity]` key | default | accepts | meaning |\n|---|---|---|---|\n",
-    );
+    let mut t =
+        String::from("| `[sensitivity]` key | default | accepts | meaning |\n|---|---|---|---|\n");
     for (k, accepts, default, doc) in KEY_DOCS {
         t.push_str(&format!("| `{k}` | {default} | {accepts} | {doc} |\n"));
     }
