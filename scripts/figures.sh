@@ -30,6 +30,9 @@ for row in 2 3; do
     --plot "$work/wp$row"
 done
 cp "$work/wp2/paths.png" "$out/waypoints_ct_paths.png"
+"$bin" trace sweeps/payload.toml --row 5 --engine cpu -o "$work/adaptive.csv" --force \
+  --plot "$work/adaptive"
+cp "$work/adaptive/estimate.png" "$out/payload_adaptive_estimate.png"
 cp "$work/wp3/paths.png" "$out/waypoints_pid_paths.png"
 
 "$bin" optimize sweeps/tune_front.toml --engine cpu -q -o "$work/front.csv" \

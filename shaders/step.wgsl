@@ -102,6 +102,13 @@ fn trace_sample(k: u32, t: f32) {
         trace_out[r + TRACE_P + 1u] = out_p[i].y;
         trace_out[r + TRACE_TAU] = out_tau[i].x;
         trace_out[r + TRACE_TAU + 1u] = out_tau[i].y;
+        // The estimate the controller holds (plant_io starts poisoned: the host reads that
+        // as the estimate's start, 0).
+        var m_hat = 0.0;
+        if net_plant() && net_law() == LAW_ADAPTIVE {
+            m_hat = plant_io[estimate_at(i)];
+        }
+        trace_out[r + TRACE_M_HAT] = m_hat;
     }
 }
 

@@ -111,6 +111,48 @@ fn the_estimate_converges_to_each_robots_payload_on_a_moving_path() {
     );
 }
 
+/// The trace carries the estimate over time: within its bounds, its last sample is the estimate
+/// the row scores (`payload_est_final`, the largest error against each robot's payload), and
+/// the trace file writes it per robot in kg; a law that does not adapt writes no estimate.
+#[test]
+fn the_trace_holds_the_estimate_over_time_and_ends_on_the_rows() {
+    use syncsweep::output::trace::TraceCsv;
+    let text = "[network]\nrobots = 4\ncoupling = 1.0\n\
+                [control]\nlaw = \"adaptive\"\ngamma = 0.01\n\
+                [integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 3.0\n\
+                [plant]\npayload = 0.2\npayload_spread = 0.5\n";
+    let n = net(text, 0);
+    let engine = syncsweep::engine::Engine::cpu(1).unwrap();
+    let (trace, m) = engine.trace(&n, 1).unwrap();
+    let payload = n.plant.as_ref().unwrap().payload.clone();
+    assert_eq!(trace.payload, payload);
+    // Each sample holds the estimate after the control instant at or before it (the first at
+    // t = 0 moves it from 0), within the projection's bounds.
+    assert!(trace
+        .points
+        .iter()
+        .all(|p| p.m_hat.iter().all(|&m| (0.0..=0.5).contains(&m))));
+    let last = trace.points.last().unwrap();
+    let worst = last
+        .m_hat
+        .iter()
+        .zip(&payload)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert_eq!(Some(worst), m.payload_est_final);
+    // It moved: somewhere in the run each robot's estimate is more than half its payload.
+    for i in 0..4 {
+        let top = trace.points.iter().map(|p| p.m_hat[i]).fold(0.0, f64::max);
+        assert!(top > 0.5 * payload[i], "robot {i}: {top} of {}", payload[i]);
+    }
+    let header = trace.header();
+    assert_eq!(&header[header.len() - 4..], ["m_hat_1", "m_hat_2", "m_hat_3", "m_hat_4"]);
+    let ct = net(&text.replace("\"adaptive\"", "\"computed_torque\""), 0);
+    let (plain, _) = engine.trace(&ct, 1).unwrap();
+    assert!(plain.points.iter().all(|p| p.m_hat.is_empty()));
+    assert!(!plain.header().iter().any(|h| h.starts_with("m_hat")));
+}
+
 #[test]
 fn the_estimate_then_tracks_where_computed_torque_sags() {
     for c in [0.0, 1.0] {

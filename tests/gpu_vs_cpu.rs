@@ -371,6 +371,36 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
                 );
             }
         }
+        assert!(g.m_hat.is_empty() && c.m_hat.is_empty(), "no estimate outside the adaptive law");
+    }
+    // The adaptive law's estimate over time, in the plant mode: within the payload estimate's
+    // bound (check::Agreement::Mass, 1e-4 kg) at every sample.
+    let sweep = syncsweep::sweep::Sweep::from_toml_str(
+        "[network]\ncoupling = 1.0\n[control]\nlaw = \"adaptive\"\n\
+         [integrator]\nmethod = \"rk4\"\ndt = 0.005\nduration = 2.0\n\
+         [plant]\npayload = 0.2\npayload_spread = 0.5\n",
+        "adaptive.toml",
+    )
+    .unwrap();
+    let net = sweep.network(0).unwrap();
+    let cpu_trace = syncsweep::engine::Engine::cpu(1)
+        .unwrap()
+        .trace(&net, 5)
+        .unwrap()
+        .0;
+    let tr = e.trace(&net, 5).expect("trace runs");
+    assert_eq!(tr.points.len(), cpu_trace.points.len());
+    assert_eq!(tr.payload, cpu_trace.payload);
+    for (k, (g, c)) in tr.points.iter().zip(&cpu_trace.points).enumerate() {
+        assert_eq!((g.m_hat.len(), c.m_hat.len()), (4, 4), "sample {k}");
+        for i in 0..4 {
+            assert!(
+                (g.m_hat[i] - c.m_hat[i]).abs() < 1e-4,
+                "sample {k} robot {i}: m^ {} vs {}",
+                g.m_hat[i],
+                c.m_hat[i]
+            );
+        }
     }
 }
 

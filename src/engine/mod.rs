@@ -10,7 +10,7 @@ pub use syncsweep_core::cpu;
 
 use crate::model::Network;
 use crate::physics::metrics::Metrics;
-use crate::physics::trace::Trace;
+use crate::physics::trace::{Trace, TracePoint};
 use error::Result;
 
 /// The batch sizes that suit an engine ([`Engine::chunking`]).
@@ -270,9 +270,14 @@ impl Engine {
             Engine::Cpu { .. } => {
                 let mut trace = Trace::new(net);
                 let mut k = 0usize;
+                let estimates = trace.estimates();
                 let m = cpu::simulate_observed(net, &mut |s| {
                     if k.is_multiple_of(every) {
-                        trace.points.push(s.into());
+                        let mut p: TracePoint = s.into();
+                        if !estimates {
+                            p.m_hat.clear();
+                        }
+                        trace.points.push(p);
                     }
                     k += 1;
                 });

@@ -560,6 +560,7 @@ pub fn trace_batch(trace: &super::trace::Trace, single: bool) -> RowBatch {
         }
         row.push(precise(p.sync_err, single));
         row.push(precise(p.track_err, single));
+        row.extend(p.m_hat.iter().map(|&m| precise(m, single)));
         for (c, &x) in b.columns.iter_mut().zip(&row) {
             c.push_float(Some(x));
         }

@@ -17,7 +17,8 @@ pub trait TraceCsv {
 
 impl TraceCsv for Trace {
     /// The CSV header: `t, xd, yd`, per robot `q1_i, q2_i, dq1_i, dq2_i, x_i, y_i, tau1_i,
-    /// tau2_i` (robots numbered from 1), then `sync_err, track_err`.
+    /// tau2_i` (robots numbered from 1), then `sync_err, track_err`, and under the adaptive
+    /// law each robot's payload estimate `m_hat_i` (kg).
     fn header(&self) -> Vec<String> {
         let mut h = vec!["t".to_string(), "xd".into(), "yd".into()];
         for i in 1..=self.robots {
@@ -27,6 +28,9 @@ impl TraceCsv for Trace {
         }
         h.push("sync_err".into());
         h.push("track_err".into());
+        if self.estimates() {
+            h.extend((1..=self.robots).map(|i| format!("m_hat_{i}")));
+        }
         h
     }
 
@@ -59,6 +63,7 @@ impl TraceCsv for Trace {
             }
             rec.push(fmt(p.sync_err));
             rec.push(fmt(p.track_err));
+            rec.extend(p.m_hat.iter().map(|&m| fmt(m)));
             out.write_record(&rec)?;
         }
         out.flush()?;

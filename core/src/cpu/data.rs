@@ -136,6 +136,9 @@ pub struct Sample<'a> {
     pub q_dot: &'a [Vec2<f64>],
     /// End effectors, torques and the desired point at `t`.
     pub out: &'a RhsOut<f64>,
+    /// The adaptive law's payload estimate per robot (kg), in the plant mode (the other laws
+    /// leave it at 0; empty in the exact mode).
+    pub m_hat: &'a [f64],
 }
 
 impl From<&Sample<'_>> for crate::physics::trace::TracePoint {
@@ -149,6 +152,7 @@ impl From<&Sample<'_>> for crate::physics::trace::TracePoint {
             s.out.p.iter().map(v).collect(),
             s.out.tau.iter().map(v).collect(),
         )
+        .with_estimate(s.m_hat.to_vec())
     }
 }
 
@@ -176,6 +180,7 @@ impl Observer<f64> for Observe<'_> {
             q: &data.q,
             q_dot: &data.q_dot,
             out: &data.now,
+            m_hat: data.plant.as_ref().map_or(&[], |p| &p.m_hat[..]),
         });
     }
 }

@@ -26,6 +26,10 @@ pub struct TracePoint {
     pub sync_err: f64,
     /// `max_i |P_i - P_des|` (m).
     pub track_err: f64,
+    /// Per robot, the adaptive law's payload estimate `m^` (kg, MODEL.md 10.3) after the
+    /// control instant at or before `t` (at `t = 0`, after the first update from 0); empty
+    /// under the other laws.
+    pub m_hat: Vec<f64>,
 }
 
 impl TracePoint {
@@ -49,7 +53,14 @@ impl TracePoint {
             q_dot,
             p,
             tau,
+            m_hat: Vec::new(),
         }
+    }
+
+    /// The sample with the payload estimate per robot (kg) it held.
+    pub fn with_estimate(mut self, m_hat: Vec<f64>) -> TracePoint {
+        self.m_hat = m_hat;
+        self
     }
 }
 
@@ -72,12 +83,20 @@ pub struct Trace {
     pub stepping: Stepping,
     /// The samples, every `every`-th of the run's metric samples.
     pub points: Vec<TracePoint>,
+    /// Under the adaptive law, each robot's true payload (kg), which its estimate (each
+    /// sample's `m_hat`) is after; empty under the other laws.
+    pub payload: Vec<f64>,
 }
 
 /// Points of a trace's desired path (a figure draws it as a polyline).
 const PATH_SAMPLES: usize = 240;
 
 impl Trace {
+    /// Whether its samples carry the adaptive law's estimate.
+    pub fn estimates(&self) -> bool {
+        !self.payload.is_empty()
+    }
+
     /// An empty trace for `net`.
     pub fn new(net: &Network) -> Self {
         Self {
@@ -94,6 +113,10 @@ impl Trace {
             eps_track: net.metrics.eps_track,
             stepping: net.stepping,
             points: Vec::new(),
+            payload: match (&net.plant, net.law) {
+                (Some(p), crate::model::Law::Adaptive) => p.payload.clone(),
+                _ => Vec::new(),
+            },
         }
     }
 }

@@ -200,7 +200,8 @@ def trace(
     row: which row of the sweep (0-based, as in the ``row`` column).
     every: keep every K-th sample.
     Columns (float64): t (s), xd, yd (m), per robot i q1_i, q2_i (rad), dq1_i, dq2_i (rad/s),
-    x_i, y_i (m), tau1_i, tau2_i (N m), then sync_err, track_err (m).
+    x_i, y_i (m), tau1_i, tau2_i (N m), then sync_err, track_err (m), and under the
+    adaptive law each robot's payload estimate m_hat_i (kg).
     """
     kind, payload = _sweep_source(sweep)
     batch, _why = _native.trace(

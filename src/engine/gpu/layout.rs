@@ -325,8 +325,9 @@ pub fn side_code(s: Side) -> u32 {
 }
 
 /// A trace sample's layout in floats: `HEAD` (t, then p_des x, y), then `ROBOT` per robot, at
-/// offsets `Q`, `Q_DOT`, `P`, `TAU` (each an x, y pair) within it. WGSL `TRACE_*`.
-pub const TRACE_OFFSETS: [(&str, usize); 7] = [
+/// offsets `Q`, `Q_DOT`, `P`, `TAU` (each an x, y pair) and `M_HAT` (one float) within it.
+/// WGSL `TRACE_*`.
+pub const TRACE_OFFSETS: [(&str, usize); 8] = [
     ("HEAD", TRACE_HEAD),
     ("ROBOT", TRACE_ROBOT),
     ("P_DES", TRACE_P_DES),
@@ -334,11 +335,12 @@ pub const TRACE_OFFSETS: [(&str, usize); 7] = [
     ("Q_DOT", TRACE_Q_DOT),
     ("P", TRACE_P),
     ("TAU", TRACE_TAU),
+    ("M_HAT", TRACE_M_HAT),
 ];
 /// Floats of a trace sample before its robots.
 pub const TRACE_HEAD: usize = 3;
 /// Floats per robot of a trace sample.
-pub const TRACE_ROBOT: usize = 8;
+pub const TRACE_ROBOT: usize = 9;
 /// Offset of the desired point's x, y within the head (t is at 0).
 pub const TRACE_P_DES: usize = 1;
 /// Offset of a robot's joint angles within its floats.
@@ -349,6 +351,8 @@ pub const TRACE_Q_DOT: usize = 2;
 pub const TRACE_P: usize = 4;
 /// Offset of its torques.
 pub const TRACE_TAU: usize = 6;
+/// Offset of its payload estimate (kg; 0 where the law does not adapt).
+pub const TRACE_M_HAT: usize = 8;
 
 /// Floats of one trace sample of a network of `n` robots.
 pub fn trace_record(n: usize) -> usize {

@@ -442,14 +442,25 @@ impl GpuEngine {
                     .map(|i| pair(TRACE_HEAD + TRACE_ROBOT * i + field))
                     .collect()
             };
-            trace.points.push(TracePoint::new(
-                r[0] as f64,
-                pair(TRACE_P_DES),
-                robots(TRACE_Q),
-                robots(TRACE_Q_DOT),
-                robots(TRACE_P),
-                robots(TRACE_TAU),
-            ));
+            // A slot the controller has not written yet reads as the estimate's start, 0.
+            let m_hat: Vec<f64> = match trace.estimates() {
+                true => (0..n)
+                    .map(|i| r[TRACE_HEAD + TRACE_ROBOT * i + TRACE_M_HAT] as f64)
+                    .map(|m| if m.is_finite() { m } else { 0.0 })
+                    .collect(),
+                false => Vec::new(),
+            };
+            trace.points.push(
+                TracePoint::new(
+                    r[0] as f64,
+                    pair(TRACE_P_DES),
+                    robots(TRACE_Q),
+                    robots(TRACE_Q_DOT),
+                    robots(TRACE_P),
+                    robots(TRACE_TAU),
+                )
+                .with_estimate(m_hat),
+            );
         }
         Ok(trace)
     }

@@ -20,7 +20,9 @@ use std::path::{Path, PathBuf};
 /// - `xy_time.png` (Figs. 4b, 4c): `x(t)` and `y(t)` per robot and desired, two panels;
 /// - `errors.png` (Fig. 5): tracking error per robot and synchronisation error vs `t` on
 ///   logarithmic axes, with the `eps_track` / `eps_sync` lines;
-/// - `torques.png` (Fig. 6): `tau1` and `tau2` of every robot vs `t`, two panels.
+/// - `torques.png` (Fig. 6): `tau1` and `tau2` of every robot vs `t`, two panels;
+/// - under the adaptive law, `estimate.png`: each robot's payload estimate `m^` vs `t`, with
+///   its true payload dashed.
 ///
 /// Every figure is [`FIG_SIZE`](super::FIG_SIZE) pixels. Returns the paths written. See [`plot_trace_with`]
 /// for SVG and for figures that say which network they show.
@@ -49,6 +51,11 @@ pub fn plot_trace_with(
     let figs: [Fig; 4] = [paths_fig, xy_time_fig, errors_fig, torques_fig];
     for (path, f) in opts.files(dir).into_iter().zip(figs) {
         f(trace, &s, &path, opts)?;
+        out.push(path);
+    }
+    if trace.estimates() {
+        let path = dir.join(format!("estimate.{}", opts.format.extension()));
+        estimate_fig(trace, &s, &path, opts)?;
         out.push(path);
     }
     Ok(out)
@@ -176,5 +183,56 @@ fn torques_fig(
             &l2,
         )?;
         Ok(())
+    })
+}
+
+/// Each robot's payload estimate against time, its true payload dashed in its colour.
+fn estimate_fig(
+    trace: &Trace,
+    s: &TraceSeries,
+    path: &Path,
+    opts: &TraceFigures,
+) -> Result<(), PlotError> {
+    let n = trace.robots;
+    let mut entries = robot_entries(n);
+    entries.push(Entry::new(
+        Key::Line {
+            color: BLACK,
+            width: 2,
+            dashed: true,
+        },
+        "true payload",
+    ));
+    let title = format!(
+        "payload estimates of {} against time (adaptive law)",
+        robots_word(n)
+    );
+    let t = time_range(s);
+    let mut lines: Vec<Line> = (0..n)
+        .map(|i| Line {
+            pts: trace.points.iter().map(|p| (p.t, p.m_hat[i])).collect(),
+            color: robot_color(i, n),
+            width: 2,
+            dashed: false,
+        })
+        .collect();
+    lines.extend(trace.payload.iter().enumerate().map(|(i, &m)| Line {
+        pts: vec![(t.0, m), (t.1, m)],
+        color: robot_color(i, n),
+        width: 1,
+        dashed: true,
+    }));
+    let r = lin_range(lines.iter().flat_map(|l| l.pts.iter().map(|p| p.1)));
+    figure!(path, &title, opts, &entries, |area| {
+        line_panel(
+            area,
+            "estimate m^ held by each robot's controller",
+            "t [s]",
+            "m^ [kg]",
+            t,
+            r.0..r.1,
+            &axis_fmt(r),
+            &lines,
+        )
     })
 }
