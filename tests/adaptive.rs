@@ -146,7 +146,10 @@ fn the_trace_holds_the_estimate_over_time_and_ends_on_the_rows() {
         assert!(top > 0.5 * payload[i], "robot {i}: {top} of {}", payload[i]);
     }
     let header = trace.header();
-    assert_eq!(&header[header.len() - 4..], ["m_hat_1", "m_hat_2", "m_hat_3", "m_hat_4"]);
+    assert_eq!(
+        &header[header.len() - 4..],
+        ["m_hat_1", "m_hat_2", "m_hat_3", "m_hat_4"]
+    );
     let ct = net(&text.replace("\"adaptive\"", "\"computed_torque\""), 0);
     let (plain, _) = engine.trace(&ct, 1).unwrap();
     assert!(plain.points.iter().all(|p| p.m_hat.is_empty()));

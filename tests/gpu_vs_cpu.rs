@@ -371,7 +371,10 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
                 );
             }
         }
-        assert!(g.m_hat.is_empty() && c.m_hat.is_empty(), "no estimate outside the adaptive law");
+        assert!(
+            g.m_hat.is_empty() && c.m_hat.is_empty(),
+            "no estimate outside the adaptive law"
+        );
     }
     // The adaptive law's estimate over time, in the plant mode: within the payload estimate's
     // bound (check::Agreement::Mass, 1e-4 kg) at every sample.

@@ -65,11 +65,14 @@ fn control<R: Real>(
     let pd = data.plant.as_mut().expect("plant data in the plant mode");
     let m = pd.instants;
     let slots = plant.delay as u64 + 1;
-    let prev = pd.history[((m + slots - 1) % slots) as usize].q_dot.clone();
-    let now = &mut pd.history[(m % slots) as usize];
+    let (prev_slot, now_slot) = (((m + slots - 1) % slots) as usize, (m % slots) as usize);
     let (noisy, seeds) = (plant.noisy, &plant.seeds[..]);
     #[allow(clippy::needless_range_loop)] // i is the robot, an argument of measure
     for i in 0..n {
+        // The last instant's velocity, read before this instant's is written (with no delay
+        // both are one slot).
+        let prev = pd.history[prev_slot].q_dot[i];
+        let now = &mut pd.history[now_slot];
         let q = measure(
             noisy,
             seeds,
@@ -92,14 +95,25 @@ fn control<R: Real>(
         now.a[i] = if m == 0 {
             Vec2::zeros()
         } else {
-            (now.q_dot[i] - prev[i]) * (R::splat(1.0) / plant.ts)
+            (now.q_dot[i] - prev) * (R::splat(1.0) / plant.ts)
         };
     }
-    let own = pd.history[(m % slots) as usize].clone();
+    // The measurements are read while the controller's own state is written: borrowed field
+    // by field, not copied.
+    let PlantData {
+        history,
+        initial,
+        z: pd_z,
+        m_hat: pd_m_hat,
+        tau_cmd: pd_tau_cmd,
+        tau: pd_tau,
+        instants,
+    } = pd;
+    let own = &history[now_slot];
     let seen = if m >= plant.delay as u64 {
-        &pd.history[((m - plant.delay as u64) % slots) as usize]
+        &history[((m - plant.delay as u64) % slots) as usize]
     } else {
-        &pd.initial
+        &*initial
     };
     let tol = pack.metrics.singular_tol;
     let mut singular = R::Mask::splat(false);
@@ -119,7 +133,7 @@ fn control<R: Real>(
         let g = &pack.gains[i];
         let mut feedback = pd_feedback(g, &e, &e_dot);
         if integrates {
-            feedback += g.ki.component_mul(pd.z[i]);
+            feedback += g.ki.component_mul(pd_z[i]);
         }
         let mut acc = des.q_ddot * c.b[i] - feedback;
         for j in (0..n).filter(|&j| j != i) {
@@ -132,30 +146,30 @@ fn control<R: Real>(
         if adapts {
             // Certainty equivalence: the torque of the instant carries the estimate it held,
             // which then moves with the measured state (MODEL.md 10.3).
-            let m_hat = pd.m_hat[i];
+            let m_hat = pd_m_hat[i];
             tau += payload_regressor(&dy, &q_ddot, pack.robot.g) * m_hat;
             let y = payload_regressor(&dy, &own.a[i], pack.robot.g);
-            pd.m_hat[i] = payload_update(g, &dy, m_hat, &y, (&e, &e_dot), plant.ts);
+            pd_m_hat[i] = payload_update(g, &dy, m_hat, &y, (&e, &e_dot), plant.ts);
         }
         let lim = plant.tau_max[i];
-        pd.tau_cmd[i] = tau;
+        pd_tau_cmd[i] = tau;
         // A torque that is not finite stays so (and stops the run as diverged).
         let sat = |x: R, l: R| R::select(x.is_finite(), x.max(-l).min(l), x);
-        pd.tau[i] = Vec2::new(sat(tau.x, lim.x), sat(tau.y, lim.y));
+        pd_tau[i] = Vec2::new(sat(tau.x, lim.x), sat(tau.y, lim.y));
         if integrates {
             // Conditional integration: the integral is held while the command saturates.
             let held = tau.x.abs().gt(lim.x) | tau.y.abs().gt(lim.y);
-            let z = pd.z[i] + e * plant.ts;
-            pd.z[i] = Vec2::new(
-                R::select(held, pd.z[i].x, z.x),
-                R::select(held, pd.z[i].y, z.y),
+            let z = pd_z[i] + e * plant.ts;
+            pd_z[i] = Vec2::new(
+                R::select(held, pd_z[i].x, z.x),
+                R::select(held, pd_z[i].y, z.y),
             );
         }
     }
-    pd.instants += 1;
+    *instants += 1;
     if adapts {
         let err = (0..n).fold(R::zero(), |worst, i| {
-            worst.max((pd.m_hat[i] - plant.payload[i]).abs())
+            worst.max((pd_m_hat[i] - plant.payload[i]).abs())
         });
         // A lane singular at this instant keeps its last estimate's error, as the kernels do.
         data.metrics

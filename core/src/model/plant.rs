@@ -8,7 +8,7 @@
 //! counter-based generator ([`philox2x32`](crate::physics::sensing::philox2x32)) that any engine can evaluate on its own.
 
 use crate::model::robot::RobotParams;
-use crate::real::{Real, Vec2};
+use crate::real::{Mask, Real, Vec2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -28,7 +28,15 @@ impl<R: Real> Friction<R> {
     /// The friction torque at joint velocities `q_dot` (rad/s) (N m).
     #[inline(always)]
     pub fn torque(&self, q_dot: &Vec2<R>) -> Vec2<R> {
-        let k = |b: R, c: R, v: R| b * v + c * (v / self.v_eps).tanh();
+        // Without Coulomb friction in any lane the tanh is skipped: `0 tanh(v / v_eps)` is a
+        // zero of `v`'s sign (NaN for NaN), which leaves `b v` (`b >= 0`) bit for bit as it is.
+        let k = |b: R, c: R, v: R| {
+            if c.eq(R::zero()).all() {
+                b * v
+            } else {
+                b * v + c * (v / self.v_eps).tanh()
+            }
+        };
         Vec2::new(
             k(self.viscous.x, self.coulomb.x, q_dot.x),
             k(self.viscous.y, self.coulomb.y, q_dot.y),
