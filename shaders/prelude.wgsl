@@ -247,12 +247,13 @@ const STEP_GROW: f32 = 10.0;
 // A trace sample: TRACE_HEAD floats (t, then p_des), then TRACE_ROBOT floats per robot
 // at the offsets TRACE_Q, TRACE_Q_DOT, TRACE_P, TRACE_TAU (each an x, y pair).
 const TRACE_HEAD: u32 = 3u;
-const TRACE_ROBOT: u32 = 8u;
+const TRACE_ROBOT: u32 = 9u;
 const TRACE_P_DES: u32 = 1u;
 const TRACE_Q: u32 = 0u;
 const TRACE_Q_DOT: u32 = 2u;
 const TRACE_P: u32 = 4u;
 const TRACE_TAU: u32 = 6u;
+const TRACE_M_HAT: u32 = 8u;
 
 // Stages of every padded tableau below.
 const PADDED_STAGES: u32 = 7u;

@@ -141,9 +141,9 @@ fn the_trace_holds_the_estimate_over_time_and_ends_on_the_rows() {
         .fold(0.0, f64::max);
     assert_eq!(Some(worst), m.payload_est_final);
     // It moved: somewhere in the run each robot's estimate is more than half its payload.
-    for i in 0..4 {
+    for (i, m) in payload.iter().enumerate() {
         let top = trace.points.iter().map(|p| p.m_hat[i]).fold(0.0, f64::max);
-        assert!(top > 0.5 * payload[i], "robot {i}: {top} of {}", payload[i]);
+        assert!(top > 0.5 * m, "robot {i}: {top} of {m}");
     }
     let header = trace.header();
     assert_eq!(
