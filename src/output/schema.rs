@@ -192,6 +192,12 @@ pub const INDEX_COLUMNS: [(&str, ColumnType); 16] = [
     ("level", ColumnType::Float64),
 ];
 
+/// Whether a file's columns are an indices file's (`syncsweep sensitivity --indices`).
+pub fn is_indices(header: &[String]) -> bool {
+    let has = |n: &str| header.iter().any(|h| h == n);
+    has("metric") && has("parameter") && (has("ST") || has("mu_star"))
+}
+
 /// The type of the column named `name` of any results file: `row`, a catalogue key, the
 /// replicate, or a metric; `None` for a name that is none of these (a file of another
 /// version).

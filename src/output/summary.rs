@@ -376,6 +376,74 @@ fn identical_replicates(t: &Table, params: std::ops::Range<usize>, rep: usize) -
     ))
 }
 
+/// `sync_iae at topology = ring, by ST: control.kp 0.61 ± 0.05, ...`, largest first.
+pub(crate) fn rank_line(
+    point: &str,
+    metric: &str,
+    by: &str,
+    values: impl Iterator<Item = (String, f64, f64)>,
+) -> String {
+    let mut v: Vec<(String, f64, f64)> = values.collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let parts: Vec<String> = v
+        .iter()
+        .map(|(n, x, c)| format!("{n} {x:.3} ± {c:.3}"))
+        .collect();
+    format!("{metric} at {point}, by {by}: {}", parts.join(", "))
+}
+
+/// The summary of an indices file: what made it, how many grid points, metrics and factors
+/// it holds, and per grid point and metric the factors ranked by total order (Morris:
+/// `mu_star`), with their intervals.
+fn indices_summary(path: &Path, t: &Table) -> super::error::Result<String> {
+    let (mc, pc) = (t.column("metric", path)?, t.column("parameter", path)?);
+    let pair = t.header.iter().position(|h| h == "parameter_2");
+    let (by, conf) = if t.header.iter().any(|h| h == "ST") {
+        ("ST", "ST_conf")
+    } else {
+        ("mu_star", "mu_star_conf")
+    };
+    let (bc, cc) = (t.column(by, path)?, t.column(conf, path)?);
+    let num = |r: &[String], c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+    // (grid point, metric) in the file's order, and their factors' rows.
+    let mut groups: Vec<(String, String, Vec<(String, f64, f64)>)> = Vec::new();
+    let mut factors: Vec<&str> = Vec::new();
+    for r in &t.rows {
+        if pair.is_some_and(|c| !r[c].is_empty()) {
+            continue;
+        }
+        let point = match mc {
+            0 => "the sweep".to_string(),
+            _ => (0..mc)
+                .map(|c| format!("{} = {}", t.header[c], r[c]))
+                .collect::<Vec<_>>()
+                .join(", "),
+        };
+        if !factors.contains(&r[pc].as_str()) {
+            factors.push(&r[pc]);
+        }
+        let entry = (r[pc].clone(), num(r, bc), num(r, cc));
+        match groups.iter_mut().find(|g| g.0 == point && g.1 == r[mc]) {
+            Some(g) => g.2.push(entry),
+            None => groups.push((point, r[mc].clone(), vec![entry])),
+        }
+    }
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: indices of a sensitivity analysis, {} analyses (grid point x metric) over {} \
+         factors",
+        path.display(),
+        groups.len(),
+        factors.len()
+    );
+    let _ = write!(s, "{}", provenance(t));
+    for (point, metric, rows) in groups {
+        let _ = writeln!(s, "{}", rank_line(&point, &metric, by, rows.into_iter()));
+    }
+    Ok(s)
+}
+
 /// The summary text: counts by status, what the `by` column holds, the best `top` rows by
 /// `by` (smallest first), and per varying parameter the `by` column's statistics for each
 /// of its values, each with the rows it is taken over.
@@ -386,6 +454,9 @@ pub fn summary(path: &Path, by: &str, top: usize) -> super::error::Result<String
     }
     if super::search_file::is_front(&t.header) {
         return Ok(front_file_summary(path, &t));
+    }
+    if super::schema::is_indices(&t.header) {
+        return indices_summary(path, &t);
     }
     let status = t.column("status", path)?;
     let byc = t.column(by, path)?;

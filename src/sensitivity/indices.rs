@@ -336,7 +336,7 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
                     out(c)?;
                 }
                 let by = (0..d).map(|j| (name(j), s.st[j], s.st_conf[j]));
-                ranking.push(rank_line(point_name, m, "ST", by));
+                ranking.push(crate::output::summary::rank_line(point_name, m, "ST", by));
             }
             Ok(Estimate::Morris(s)) => {
                 for j in 0..d {
@@ -352,7 +352,9 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
                     ])?;
                 }
                 let by = (0..d).map(|j| (name(j), s.mu_star[j], s.mu_star_conf[j]));
-                ranking.push(rank_line(point_name, m, "mu_star", by));
+                ranking.push(crate::output::summary::rank_line(
+                    point_name, m, "mu_star", by,
+                ));
             }
         }
     }
@@ -394,20 +396,4 @@ fn estimate(spec: &SensitivitySpec, d: usize, j: &Job) -> std::result::Result<Es
             crate::stats::morris::analyze(&j.x, &j.y, levels as usize, boot).map(Estimate::Morris)
         }
     }
-}
-
-/// `sync_iae at topology = ring, by ST: control.kp 0.61 ± 0.05, ...`, largest first.
-fn rank_line(
-    point: &str,
-    metric: &str,
-    by: &str,
-    values: impl Iterator<Item = (String, f64, f64)>,
-) -> String {
-    let mut v: Vec<(String, f64, f64)> = values.collect();
-    v.sort_by(|a, b| b.1.total_cmp(&a.1));
-    let parts: Vec<String> = v
-        .iter()
-        .map(|(n, x, c)| format!("{n} {x:.3} ± {c:.3}"))
-        .collect();
-    format!("{metric} at {point}, by {by}: {}", parts.join(", "))
 }

@@ -161,6 +161,20 @@ fn sobol_samples_are_saltellis_rows_and_the_indices_their_estimators() {
             assert_eq!(pair[col("S2")].parse::<f64>().unwrap(), s.s2[1]);
         }
     }
+    // summary ranks each analysis's factors, as the run's own lines did.
+    let o = bin()
+        .args(["summary".as_ref(), indices.as_os_str()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let ranked: Vec<&str> = text.lines().filter(|l| l.contains(", by ST: ")).collect();
+    assert_eq!(ranked.len(), 4, "{text}");
+    for line in &ranked {
+        assert!(
+            err.contains(line),
+            "{line} is among the run's lines:\n{err}"
+        );
+    }
     // The figure.
     let fig = dir.path().join("i.png");
     let o = bin()

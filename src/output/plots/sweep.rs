@@ -371,7 +371,7 @@ pub fn plot_indices(file: &Path, out: &Path) -> Result<(), PlotError> {
     register_embedded_font();
     let format = Format::of(out)?;
     let t = Table::read(file)?;
-    if !indices::is_indices(&t.headers) {
+    if !crate::output::schema::is_indices(&t.headers) {
         return Err(PlotError::NotIndices {
             file: t.path.clone(),
         });

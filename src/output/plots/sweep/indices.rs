@@ -9,12 +9,6 @@ use super::axes::{cat_fmt, cat_ticks, mesh, title_and_legend, Tf};
 use super::{Area, Table};
 use plotters::prelude::*;
 
-/// Whether a file's columns are an indices file's.
-pub(super) fn is_indices(headers: &[String]) -> bool {
-    let has = |n: &str| headers.iter().any(|h| h == n);
-    has("metric") && has("parameter") && (has("ST") || has("mu_star"))
-}
-
 /// One bar: where, how tall, its interval's half-width.
 struct Bar {
     point: usize,
