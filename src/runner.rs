@@ -62,6 +62,19 @@ pub struct Work {
 const COUNTED_ROWS: u64 = 100_000;
 
 impl Work {
+    /// This work as a shard's engine choice reads it: the whole sweep's, so that every shard
+    /// of a run (or of a grid of searches) takes the same engine and their files merge, and
+    /// its line says so.
+    pub fn for_shard(mut self, shard: Option<Shard>) -> Work {
+        if let Some(s) = shard {
+            self.how.push_str(&format!(
+                "; the whole sweep's, for shard {}/{}, so that every shard takes the same engine",
+                s.index, s.count
+            ));
+        }
+        self
+    }
+
     /// The work of every row of `sweep` (rows of other robot counts, steps or durations
     /// included): summed over its rows, or estimated from [`COUNTED_ROWS`] of them spread
     /// evenly over a larger sweep.

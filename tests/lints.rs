@@ -126,6 +126,19 @@ fn auto_weighs_every_row_and_every_evaluation_of_a_search() {
         "{}",
         w.how
     );
+    // A shard chooses its engine by the whole grid's work, and says so: every shard then
+    // takes the same engine, and their files merge.
+    let shard = syncsweep::runner::Shard { index: 1, count: 2 };
+    let s = w.clone().for_shard(Some(shard));
+    assert_eq!(s.robot_steps, w.robot_steps);
+    assert!(
+        s.how.ends_with(
+            "the whole sweep's, for shard 1/2, so that every shard takes the same engine"
+        ),
+        "{}",
+        s.how
+    );
+    assert_eq!(w.clone().for_shard(None), w);
 }
 
 #[test]

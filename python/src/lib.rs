@@ -152,13 +152,22 @@ fn choice(engine: &str) -> PyResult<EngineChoice> {
 /// Which engine, where and on how many threads: `(engine, adapter, threads)`.
 type EngineArgs = (String, Option<String>, usize);
 
-/// The engine of `args` fitted to `sweep` (a search's work counted as a search's), and the
-/// line that says which and why.
-fn engine_of(sweep: &Sweep, args: &EngineArgs) -> syncsweep::Result<(syncsweep::Engine, String)> {
+/// The engine of `args` fitted to `sweep` (a search's work counted as a search's; a
+/// `shard`'s choice by the whole sweep's work, as on the CLI), and the line that says which
+/// and why.
+fn engine_of(
+    sweep: &Sweep,
+    args: &EngineArgs,
+    shard: Option<Shard>,
+) -> syncsweep::Result<(syncsweep::Engine, String)> {
     let c = choice(&args.0).map_err(|e| Error::Invalid(e.to_string()))?;
+    let how = (args.1.as_deref(), args.2);
     match sweep.search {
-        Some(_) => syncsweep::optimize::engine_for(sweep, c, args.1.as_deref(), args.2),
-        None => syncsweep::runner::engine_for(sweep, c, args.1.as_deref(), args.2),
+        Some(_) => syncsweep::optimize::engine_for(sweep, c, how, shard),
+        None => {
+            let work = syncsweep::runner::Work::of_sweep(sweep).for_shard(shard);
+            syncsweep::runner::engine_for_work(sweep, c, how, work)
+        }
     }
 }
 
@@ -197,7 +206,7 @@ fn run(
     };
     let mut stop: Option<PyErr> = None;
     let outcome = py.detach(|| -> syncsweep::Result<_> {
-        let (engine, why) = engine_of(&sweep, &engine)?;
+        let (engine, why) = engine_of(&sweep, &engine, opts.shard)?;
         let mut tell = |done: u64, total: u64| -> bool {
             Python::attach(|py| {
                 let told = match &progress {
@@ -289,7 +298,7 @@ fn optimize<'py>(
     let mut stop: Option<PyErr> = None;
     let (why, report, summary) = py
         .detach(|| -> syncsweep::Result<_> {
-            let (engine, why) = engine_of(&sweep, &engine)?;
+            let (engine, why) = engine_of(&sweep, &engine, opts.shard)?;
             // Ctrl-C stops the search after the generation in flight, as on the CLI.
             let mut go_on = |_: u64, _: u64| {
                 Python::attach(|py| py.check_signals())
@@ -356,7 +365,7 @@ fn sensitivity(
     check_outputs(&sweep, &opts).map_err(py_err)?;
     let mut stop: Option<PyErr> = None;
     let outcome = py.detach(|| -> syncsweep::Result<_> {
-        let (engine, why) = engine_of(&sweep, &engine)?;
+        let (engine, why) = engine_of(&sweep, &engine, opts.run.shard)?;
         let mut tell = |done: u64, total: u64| -> bool {
             Python::attach(|py| {
                 let told = match &progress {
@@ -586,7 +595,7 @@ fn trace(
     let (sweep, _) = load(&sweep)?;
     syncsweep::runner::check_trace(&sweep, row, every).map_err(py_err)?;
     let out = py.detach(|| -> syncsweep::Result<_> {
-        let (engine, why) = engine_of(&sweep, &engine)?;
+        let (engine, why) = engine_of(&sweep, &engine, None)?;
         let run = syncsweep::runner::trace_row(&sweep, &engine, row, every)?;
         let single = engine.precision() == "f32";
         let batch = syncsweep::output::batch::trace_batch(&run.trace, single);

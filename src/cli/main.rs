@@ -430,7 +430,7 @@ fn run(a: RunArgs) -> Result<ExitCode> {
         .shard
         .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
         .transpose()?;
-    let (engine, why) = engine(&a.engine, &sweep)?;
+    let (engine, why) = engine(&a.engine, &sweep, shard)?;
     install_interrupt_handler();
     let report = run_sweep_with(
         &sweep,
@@ -484,8 +484,12 @@ fn optimize(a: OptimizeArgs) -> Result<ExitCode> {
     };
     check_outputs(&opts, a.best.as_deref())?;
     let e = &a.engine;
-    let (engine, why) =
-        syncsweep::optimize::engine_for(&sweep, e.engine.into(), e.adapter.as_deref(), e.threads)?;
+    let (engine, why) = syncsweep::optimize::engine_for(
+        &sweep,
+        e.engine.into(),
+        (e.adapter.as_deref(), e.threads),
+        shard,
+    )?;
     install_interrupt_handler();
     let report = syncsweep::optimize::optimize_with(&sweep, &engine, &opts, &mut say_once(why))?;
     for line in best_lines(&sweep, &report) {
@@ -547,7 +551,7 @@ fn sensitivity(a: SensitivityArgs) -> Result<ExitCode> {
         indices: a.indices.clone(),
     };
     check_outputs(&sweep, &opts)?;
-    let (engine, why) = engine(&a.engine, &sweep)?;
+    let (engine, why) = engine(&a.engine, &sweep, opts.run.shard)?;
     install_interrupt_handler();
     let report = sensitivity_with(
         &sweep,
@@ -590,7 +594,7 @@ fn trace(a: TraceArgs) -> Result<ExitCode> {
     // Before tracing, so that a refusal costs no simulation.
     refuse_overwrite(a.out.as_deref(), a.force)?;
     refuse_overwrite(a.gif.as_deref(), a.force)?;
-    let (engine, why) = engine(&a.engine, &sweep)?;
+    let (engine, why) = engine(&a.engine, &sweep, None)?;
     let figures = syncsweep::output::plots::TraceFigures {
         subtitle: syncsweep::output::trace::row_caption(&sweep, a.row),
         made_by: format!(
@@ -821,14 +825,15 @@ fn load(path: &Path, lint: &LintOpts) -> Result<Sweep> {
     Ok(sweep)
 }
 
-/// The engine `opts` asks for, fitted to the sweep, and the line that says which and why
-/// (printed once the work starts, after any refusal).
-fn engine(opts: &EngineOpts, sweep: &Sweep) -> Result<(Engine, String)> {
-    syncsweep::runner::engine_for(
+/// The engine `opts` asks for, fitted to the sweep (a `shard`'s choice by the whole sweep's
+/// work), and the line that says which and why (printed once the work starts, after any
+/// refusal).
+fn engine(opts: &EngineOpts, sweep: &Sweep, shard: Option<Shard>) -> Result<(Engine, String)> {
+    syncsweep::runner::engine_for_work(
         sweep,
         opts.engine.into(),
-        opts.adapter.as_deref(),
-        opts.threads,
+        (opts.adapter.as_deref(), opts.threads),
+        syncsweep::runner::Work::of_sweep(sweep).for_shard(shard),
     )
 }
 

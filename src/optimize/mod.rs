@@ -1006,15 +1006,16 @@ pub fn plan_line(sweep: &Sweep, shard: Option<Shard>) -> Result<String> {
     ))
 }
 
-/// The engine `choice` asks for, fitted to the search of `sweep` ([`work`]), and the line
-/// that says which and why.
+/// The engine `choice` asks for, fitted to the search of `sweep` ([`work`]; a `shard`'s is
+/// the whole grid's, [`crate::runner::Work::for_shard`]), and the line that says which and why.
 pub fn engine_for(
     sweep: &Sweep,
     choice: crate::engine::EngineChoice,
-    adapter: Option<&str>,
-    threads: usize,
+    (adapter, threads): (Option<&str>, usize),
+    shard: Option<Shard>,
 ) -> Result<(Engine, String)> {
-    crate::runner::engine_for_work(sweep, choice, (adapter, threads), work(sweep)?)
+    let work = work(sweep)?.for_shard(shard);
+    crate::runner::engine_for_work(sweep, choice, (adapter, threads), work)
 }
 
 fn not_a_search(sweep: &Sweep) -> crate::sweep::SpecError {

@@ -405,8 +405,10 @@ fn indices_summary(path: &Path, t: &Table) -> super::error::Result<String> {
     };
     let (bc, cc) = (t.column(by, path)?, t.column(conf, path)?);
     let num = |r: &[String], c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
-    // (grid point, metric) in the file's order, and their factors' rows.
-    let mut groups: Vec<(String, String, Vec<(String, f64, f64)>)> = Vec::new();
+    // (grid point, metric) in the file's order, and their factors' rows: (grid point,
+    // metric, [(factor, index, half-width)]).
+    type Group = (String, String, Vec<(String, f64, f64)>);
+    let mut groups: Vec<Group> = Vec::new();
     let mut factors: Vec<&str> = Vec::new();
     for r in &t.rows {
         if pair.is_some_and(|c| !r[c].is_empty()) {
