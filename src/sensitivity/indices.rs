@@ -94,7 +94,7 @@ fn number(cell: &str) -> Option<f64> {
     cell.parse::<f64>().ok().filter(|x| x.is_finite())
 }
 
-/// `a, b` as text: an index, or an empty cell for one not defined.
+/// An index as text, or an empty cell where it is not defined.
 fn cell(x: f64) -> String {
     if x.is_finite() {
         format!("{x}")
@@ -193,25 +193,21 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
                 .join(", "),
         };
         // Units holding a row that is not ok, and those rows' statuses.
-        let mut not_ok: Vec<(usize, u64, String)> = Vec::new();
+        let mut not_ok: Vec<(u64, String)> = Vec::new();
         let mut bad_units = vec![false; units];
         for (u, bad) in bad_units.iter_mut().enumerate() {
             for k in 0..unit {
                 let r = row(u, k);
                 if r[status_c] != "ok" {
                     *bad = true;
-                    not_ok.push((
-                        u,
-                        (g * per_point + u * unit + k) as u64,
-                        r[status_c].clone(),
-                    ));
+                    not_ok.push(((g * per_point + u * unit + k) as u64, r[status_c].clone()));
                 }
             }
         }
         if !not_ok.is_empty() {
             let held = bad_units.iter().filter(|&&b| b).count();
             let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
-            for (_, _, s) in &not_ok {
+            for (_, s) in &not_ok {
                 *by.entry(s.as_str()).or_default() += 1;
             }
             let counts = by
@@ -224,7 +220,7 @@ pub fn analyze(sweep: &Sweep, t: &Table, path: &Path) -> Result<Analysis> {
                     "{point_name}: {} rows not ok ({counts}; the first, row {}), in {held} of \
                      {units} {what}s",
                     not_ok.len(),
-                    not_ok[0].1
+                    not_ok[0].0
                 ));
                 continue;
             }

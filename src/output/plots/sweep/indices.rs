@@ -16,7 +16,7 @@ struct Bar {
     value: f64,
     conf: f64,
     /// Sobol' total order (drawn light, to the right of first order) or Morris's sigma.
-    second: Option<f64>,
+    second: f64,
     second_conf: f64,
 }
 
@@ -80,7 +80,7 @@ where
                 .expect("listed"),
             value: num(r, first)?,
             conf: num(r, first_conf)?,
-            second: Some(num(r, second)?),
+            second: num(r, second)?,
             second_conf: if second_conf.is_empty() {
                 0.0
             } else {
@@ -164,7 +164,7 @@ where
         [
             b.value + b.conf,
             b.value - b.conf,
-            b.second.unwrap_or(0.0) + b.second_conf,
+            b.second + b.second_conf,
             0.0,
         ]
     });
@@ -224,7 +224,8 @@ where
             )))?;
         }
         whisker(&mut chart, left + 0.5 * w, b.value, b.conf)?;
-        if let Some(s) = b.second.filter(|s| s.is_finite()) {
+        if b.second.is_finite() {
+            let s = b.second;
             if sobol {
                 chart.draw_series(std::iter::once(Rectangle::new(
                     [(left + 1.1 * w, 0.0), (left + 1.9 * w, s)],
