@@ -180,6 +180,48 @@ fn interrupted(py: Python<'_>, stop: PyErr, what: &str) -> PyErr {
     }
 }
 
+/// How a call runs its rows into `target`: its shard (`"K/N"`, ...), its policy (`resume`,
+/// `force`, `allow_mixed`), no bar (the caller's `progress` is told instead), started now.
+fn run_options(
+    target: Target,
+    shard: Option<String>,
+    policy: (bool, bool, bool),
+) -> PyResult<RunOptions> {
+    Ok(RunOptions {
+        target,
+        shard: shard
+            .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
+            .transpose()
+            .map_err(py_err)?,
+        policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
+        quiet: true,
+        started: Some(std::time::Instant::now()),
+    })
+}
+
+/// The progress hook of a call: tells `progress` (done, total) after each chunk and checks
+/// for Ctrl-C; an exception from either stops the run there, kept in `stop` to be raised.
+fn telling<'a>(
+    progress: &'a Option<Py<PyAny>>,
+    stop: &'a mut Option<PyErr>,
+) -> impl FnMut(u64, u64) -> bool + 'a {
+    move |done, total| {
+        Python::attach(|py| {
+            let told = match progress {
+                Some(f) => f.call1(py, (done, total)).map(|_| ()),
+                None => Ok(()),
+            };
+            match py.check_signals().and(told) {
+                Ok(()) => true,
+                Err(e) => {
+                    *stop = Some(e);
+                    false
+                }
+            }
+        })
+    }
+}
+
 /// Runs a sweep; returns its rows (empty with `out`, whose file the caller reads), the line
 /// that says which engine and why, and the run's summary line.
 #[pyfunction]
@@ -194,34 +236,11 @@ fn run(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(Vec<ArrowBatch>, String, String)> {
     let (sweep, _) = load(&sweep)?;
-    let opts = RunOptions {
-        target: out.map_or(Target::Memory, Target::File),
-        shard: shard
-            .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
-            .transpose()
-            .map_err(py_err)?,
-        policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
-        quiet: true,
-        started: Some(std::time::Instant::now()),
-    };
+    let opts = run_options(out.map_or(Target::Memory, Target::File), shard, policy)?;
     let mut stop: Option<PyErr> = None;
     let outcome = py.detach(|| -> syncsweep::Result<_> {
         let (engine, why) = engine_of(&sweep, &engine, opts.shard)?;
-        let mut tell = |done: u64, total: u64| -> bool {
-            Python::attach(|py| {
-                let told = match &progress {
-                    Some(f) => f.call1(py, (done, total)).map(|_| ()),
-                    None => Ok(()),
-                };
-                match py.check_signals().and(told) {
-                    Ok(()) => true,
-                    Err(e) => {
-                        stop = Some(e);
-                        false
-                    }
-                }
-            })
-        };
+        let mut tell = telling(&progress, &mut stop);
         let hooks = RunHooks {
             on_start: None,
             progress: Some(&mut tell),
@@ -350,37 +369,14 @@ fn sensitivity(
     use syncsweep::sensitivity::{check_outputs, sensitivity_with, SensitivityOptions};
     let (sweep, _) = load(&sweep)?;
     let opts = SensitivityOptions {
-        run: RunOptions {
-            target: Target::File(out),
-            shard: shard
-                .map(|s| Shard::parse(&s, &|v| std::env::var(v).ok()))
-                .transpose()
-                .map_err(py_err)?,
-            policy: Policy::new(policy.0, policy.1, policy.2).map_err(py_err)?,
-            quiet: true,
-            started: Some(std::time::Instant::now()),
-        },
+        run: run_options(Target::File(out), shard, policy)?,
         indices,
     };
     check_outputs(&sweep, &opts).map_err(py_err)?;
     let mut stop: Option<PyErr> = None;
     let outcome = py.detach(|| -> syncsweep::Result<_> {
         let (engine, why) = engine_of(&sweep, &engine, opts.run.shard)?;
-        let mut tell = |done: u64, total: u64| -> bool {
-            Python::attach(|py| {
-                let told = match &progress {
-                    Some(f) => f.call1(py, (done, total)).map(|_| ()),
-                    None => Ok(()),
-                };
-                match py.check_signals().and(told) {
-                    Ok(()) => true,
-                    Err(e) => {
-                        stop = Some(e);
-                        false
-                    }
-                }
-            })
-        };
+        let mut tell = telling(&progress, &mut stop);
         let hooks = RunHooks {
             on_start: None,
             progress: Some(&mut tell),

@@ -254,24 +254,13 @@ impl OptimizeSpec {
                 ));
             }
         }
-        let text = |key: &str| -> Result<Option<&str>, SpecError> {
-            match t.get(key) {
-                None => Ok(None),
-                Some(toml::Value::String(s)) => Ok(Some(s)),
-                Some(v) => Err(err(file, key, format!("expected a string, got {v}"))),
-            }
+        let section = crate::sweep::section::Section {
+            t,
+            file,
+            name: "optimize",
         };
-        let whole = |key: &str, min: i64| -> Result<Option<usize>, SpecError> {
-            match t.get(key) {
-                None => Ok(None),
-                Some(toml::Value::Integer(i)) if *i >= min => Ok(Some(*i as usize)),
-                Some(v) => Err(err(
-                    file,
-                    key,
-                    format!("expected a whole number >= {min}, got {v}"),
-                )),
-            }
-        };
+        let text = |key: &str| section.text(key);
+        let whole = |key: &str, min: i64| section.whole(key, min).map(|n| n.map(|n| n as usize));
         let objectives = objectives(t, file)?;
         let method = match text("method")? {
             None if objectives.len() > 1 => Method::Nsga2,

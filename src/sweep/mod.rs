@@ -11,6 +11,7 @@ mod cache;
 pub(crate) mod design;
 mod exact;
 mod parse;
+pub(crate) mod section;
 pub mod sensitivity;
 pub mod spec;
 mod spec_values;

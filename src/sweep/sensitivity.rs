@@ -89,142 +89,110 @@ pub struct SensitivitySpec {
     pub drop_base_samples: bool,
 }
 
-fn err(file: &str, key: &str, msg: impl Into<String>) -> SpecError {
-    SpecError {
-        file: file.into(),
-        key: format!("sensitivity.{key}"),
-        row: None,
-        msg: msg.into(),
-    }
-}
-
 /// Most factors: the Saltelli rows take `2 D` dimensions of a Sobol' sequence of at most 256.
 pub const MOST_FACTORS: usize = 128;
 
 impl SensitivitySpec {
     /// Reads `[sensitivity]` of the sweep file `file`.
     pub fn parse(t: &toml::Table, file: &str) -> Result<SensitivitySpec, SpecError> {
+        let section = super::section::Section {
+            t,
+            file,
+            name: "sensitivity",
+        };
         for k in t.keys() {
             if !KEYS.contains(&k.as_str()) {
                 let near = super::suggest::did_you_mean(k, KEYS.iter().copied());
-                return Err(err(
-                    file,
+                return Err(section.err(
                     k,
                     format!("unknown key{near}; [sensitivity] takes {}", KEYS.join(", ")),
                 ));
             }
         }
-        let whole = |key: &str, min: i64| -> Result<Option<u64>, SpecError> {
-            match t.get(key) {
-                None => Ok(None),
-                Some(toml::Value::Integer(i)) if *i >= min => Ok(Some(*i as u64)),
-                Some(v) => Err(err(
-                    file,
-                    key,
-                    format!("expected a whole number >= {min}, got {v}"),
-                )),
-            }
-        };
-        let text = |key: &str| -> Result<Option<&str>, SpecError> {
-            match t.get(key) {
-                None => Ok(None),
-                Some(toml::Value::String(s)) => Ok(Some(s)),
-                Some(v) => Err(err(file, key, format!("expected a string, got {v}"))),
-            }
-        };
+        let whole = |key: &str, min: i64| section.whole(key, min);
+        let text = |key: &str| section.text(key);
         let not_for = |key: &str, method: &str| -> Result<(), SpecError> {
             match t.contains_key(key) {
-                true => Err(err(
-                    file,
+                true => Err(section.err(
                     key,
                     format!("method = \"{method}\" does not read {key}; leave it out"),
                 )),
                 false => Ok(()),
             }
         };
-        let method = match text("method")?.unwrap_or("sobol") {
-            "sobol" => {
-                not_for("trajectories", "sobol")?;
-                not_for("levels", "sobol")?;
-                let samples = whole("samples", 2)?.ok_or_else(|| {
-                    err(
-                        file,
-                        "samples",
-                        "Sobol' indices need a count of base samples: samples = N (N >= 2; \
+        let method =
+            match text("method")?.unwrap_or("sobol") {
+                "sobol" => {
+                    not_for("trajectories", "sobol")?;
+                    not_for("levels", "sobol")?;
+                    let samples = whole("samples", 2)?.ok_or_else(|| {
+                        section.err(
+                            "samples",
+                            "Sobol' indices need a count of base samples: samples = N (N >= 2; \
                          N (D + 2) rows per grid point, e.g. 512)",
-                    )
-                })?;
-                let second_order = match t.get("second_order") {
-                    None => false,
-                    Some(toml::Value::Boolean(b)) => *b,
-                    Some(v) => {
-                        return Err(err(
-                            file,
-                            "second_order",
-                            format!("expected true or false, got {v}"),
-                        ))
+                        )
+                    })?;
+                    let second_order = match t.get("second_order") {
+                        None => false,
+                        Some(toml::Value::Boolean(b)) => *b,
+                        Some(v) => {
+                            return Err(section
+                                .err("second_order", format!("expected true or false, got {v}")))
+                        }
+                    };
+                    Method::Sobol {
+                        samples,
+                        second_order,
                     }
-                };
-                Method::Sobol {
-                    samples,
-                    second_order,
                 }
-            }
-            "morris" => {
-                not_for("samples", "morris")?;
-                not_for("second_order", "morris")?;
-                let trajectories = whole("trajectories", 2)?.ok_or_else(|| {
-                    err(
-                        file,
-                        "trajectories",
+                "morris" => {
+                    not_for("samples", "morris")?;
+                    not_for("second_order", "morris")?;
+                    let trajectories = whole("trajectories", 2)?.ok_or_else(|| {
+                        section.err("trajectories",
                         "Morris's screening needs a count: trajectories = r (r >= 2; r (D + 1) \
                          rows per grid point, e.g. 20)",
                     )
-                })?;
-                let levels = whole("levels", 2)?.unwrap_or(4);
-                if levels % 2 != 0 {
-                    return Err(err(
-                        file,
-                        "levels",
-                        format!(
+                    })?;
+                    let levels = whole("levels", 2)?.unwrap_or(4);
+                    if levels % 2 != 0 {
+                        return Err(section.err(
+                            "levels",
+                            format!(
                             "{levels} levels: Morris's step of p / (2 (p - 1)) stays on the grid \
                              for an even p; give {} or {}",
                             levels - 1,
                             levels + 1
                         ),
-                    ));
+                        ));
+                    }
+                    Method::Morris {
+                        trajectories,
+                        levels,
+                    }
                 }
-                Method::Morris {
-                    trajectories,
-                    levels,
+                other => {
+                    return Err(section.err(
+                        "method",
+                        format!("unknown method \"{other}\"; expected sobol or morris"),
+                    ))
                 }
-            }
-            other => {
-                return Err(err(
-                    file,
-                    "method",
-                    format!("unknown method \"{other}\"; expected sobol or morris"),
-                ))
-            }
-        };
+            };
         let metrics = match t.get("metrics") {
             None => super::spec::numeric_metrics(),
             Some(toml::Value::Array(a)) if !a.is_empty() => a
                 .iter()
                 .map(|v| match v {
                     toml::Value::String(s) => {
-                        super::spec::numeric_metric(s).map_err(|m| err(file, "metrics", m))
+                        super::spec::numeric_metric(s).map_err(|m| section.err("metrics", m))
                     }
-                    other => Err(err(
-                        file,
-                        "metrics",
-                        format!("expected metric names, got {other}"),
-                    )),
+                    other => {
+                        Err(section.err("metrics", format!("expected metric names, got {other}")))
+                    }
                 })
                 .collect::<Result<_, _>>()?,
             Some(v) => {
-                return Err(err(
-                    file,
+                return Err(section.err(
                     "metrics",
                     format!("expected a list of metric names, e.g. [\"sync_iae\"], got {v}"),
                 ))
@@ -234,8 +202,7 @@ impl SensitivitySpec {
             None => 0.95,
             Some(toml::Value::Float(x)) if *x > 0.0 && *x < 1.0 => *x,
             Some(v) => {
-                return Err(err(
-                    file,
+                return Err(section.err(
                     "level",
                     format!("expected a number in (0, 1), e.g. 0.95, got {v}"),
                 ))
@@ -245,8 +212,7 @@ impl SensitivitySpec {
             "none" => false,
             "base_sample" => true,
             other => {
-                return Err(err(
-                    file,
+                return Err(section.err(
                     "drop",
                     format!("unknown drop \"{other}\"; expected \"none\" or \"base_sample\""),
                 ))
