@@ -229,8 +229,8 @@ struct StepReferences {
     tight: Metrics,
     /// At the row's tolerances scaled by 0.8 and 1.25: a slightly different sequence of
     /// steps, as f32 error estimates give the GPU. What these move the metrics by is what the
-    /// step sequence alone moves them by. A row that stops early adds its runs at 4x and at
-    /// 1/4 down to 1/64 of its tolerances.
+    /// step sequence alone moves them by. A row that stops early, or whose rtol 1e-10 run
+    /// does, adds its runs at 4x and at 1/4 (down to 1/64) of its tolerances.
     near: Vec<Metrics>,
     /// The steps taken at the row's tolerances scaled by `span` and `1 / span` (down to
     /// `1 / span^3` at the tightest tolerances the f32 engine takes); for a row that stops
@@ -270,13 +270,21 @@ impl StepReferences {
             })
             .collect();
         let m = cpu::run_batch(&nets);
+        // A row that runs to the end where its rtol 1e-10 run stops early sits on the edge of
+        // a blow-up: its tolerance decides how near the edge its steps pass, so its maxima
+        // (a torque peak on the approach) move with any change of the step sequence
+        // (measured: a 15-robot PID row at the f32 floor, tau_peak 2.77 to 2.91 N m over the
+        // CPU's runs from 1/2 to 4x its tolerances, diverged at 1/10). It is held to the
+        // spread of every run of its span that ends as it does (`alike` in compare_rows).
+        let unsettled = stopped_early || m[0].status != Status::Ok;
         // m[3] is the loosest run, m[4..] the tighter ones; a row that stops early takes the
         // fewest and most steps over all of them, and all of them as near runs.
-        let (loose, near) = if stopped_early {
-            (&m[3..], [&m[1..3], &m[3..]].concat())
+        let near = if unsettled {
+            [&m[1..3], &m[3..]].concat()
         } else {
-            (&m[3..4], m[1..3].to_vec())
+            m[1..3].to_vec()
         };
+        let loose = if stopped_early { &m[3..] } else { &m[3..4] };
         let tighter = if stopped_early { &m[3..] } else { &m[4..] };
         StepReferences {
             tight: m[0],
@@ -364,7 +372,8 @@ pub fn compare_rows(
         // this tolerance: the GPU's answer must be as accurate as the CPU engine's. Where the
         // rtol 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries
         // through), there is no error to measure, and what is left is twice what the step
-        // sequence alone moves the CPU's own value by.
+        // sequence alone moves the CPU's own value by, over the row's whole span of
+        // tolerances (StepReferences::near).
         // A row that stops early ends where its accelerations and torques grow without bound,
         // so its last samples answer the f32 state's drift (the length tolerance, in rad) many
         // times over: twice what moving every starting angle by that much either way moves
