@@ -151,7 +151,9 @@ fn parquet_holds_the_csv_rows_typed_and_small() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
 }
 
-const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 200 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
+/// 9,000 rows of 4,000 steps: long enough (4.5 s on one AVX-512 thread) that its journal
+/// holds several frames of rows, each a chunk of about 0.5 s, before the run ends.
+const LONGER: &str = "[sweep]\nname = \"longer\"\n[control]\nkp = { from = 50.0, to = 200.0, steps = 1500 }\nkd = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0]\n[integrator]\nmethod = \"rk4\"\ndt = 0.001\nduration = 4.0\n";
 
 /// Frames of rows in the journal `path` (0 while there is none): each frame is a kind byte,
 /// its length (u64, little-endian) and that many bytes, after the journal's first line.
@@ -205,6 +207,13 @@ fn killed_parquet_run(sweep: &str, out: &Path) -> PathBuf {
         .unwrap();
     let t0 = Instant::now();
     while row_frames(&journal) < 3 {
+        // Chunks take about 0.5 s each whatever the machine, so a machine fast enough to run
+        // the whole sweep in under 1.5 s would finish it first: say so rather than wait.
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its journal held three frames of rows: {sweep} is too \
+             short for this machine (make LONGER longer)"
+        );
         assert!(
             t0.elapsed() < Duration::from_secs(60),
             "rows appear in the journal"
