@@ -1,7 +1,7 @@
-// Mirrors src/robot/dynamics.rs (MODEL.md 1; paper eqs. (14)-(29)), blockwise as there: in the
-// order (actuated, passive) every block of D' and C' is diagonal, so rho = [I; R] products are
-// written per block. WGSL matrices are column-major; `rows2` builds one from its rows so the
-// code reads like nalgebra's Matrix2::new(m11, m12, m21, m22).
+// Mirrors core/src/model/robot/dynamics.rs (MODEL.md 1; paper eqs. (14)-(29)), blockwise as
+// there: in the order (actuated, passive) every block of D' and C' is diagonal, so rho = [I; R]
+// products are written per block. WGSL matrices are column-major; `rows2` builds one from its
+// rows so the code reads like nalgebra's Matrix2::new(m11, m12, m21, m22).
 
 const SING_NONE: u32 = 0u;
 const SING_UNASSEMBLABLE: u32 = 1u;
@@ -140,14 +140,17 @@ fn assembled_pose(robot: RobotParams, q: vec2<f32>, singular_tol: f32) -> Checke
     return CheckedPose(pose, SING_NONE);
 }
 
-fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular_tol: f32) -> Dynamics {
-    var dy: Dynamics;
-    let checked = assembled_pose(robot, q, singular_tol);
-    if checked.singular != SING_NONE {
-        dy.singular = checked.singular;
-        return dy;
-    }
-    let pose = checked.pose;
+// What the loop closure gives at a pose and actuated velocities before any mass enters (the
+// lengths only): chain_rates on the CPU.
+struct ChainRates {
+    r: mat2x2<f32>,
+    r_dot: mat2x2<f32>,
+    passive_rates: vec2<f32>,
+    jp: mat2x2<f32>,
+    jp_dot_q_dot: vec2<f32>,
+}
+
+fn chain_rates(robot: RobotParams, pose: Pose, q_dot: vec2<f32>) -> ChainRates {
     let l1 = robot.l[0];
     let l2 = robot.l[1];
     let l3 = robot.l[2];
@@ -181,17 +184,10 @@ fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular
     let phi_p_dot = rows2(-l3 * c3 * th3d, l4 * c4 * th4d, -l3 * s3 * th3d, l4 * s4 * th4d);
     let r_dot = (phi_p_inv * (phi_a_dot + phi_p_dot * r)) * -1.0;
 
-    let f = free_dynamics(robot, pose, q_dot, passive_rates);
-    let rt = transpose(r);
-    let dap_r = diag_mul(f.d_ap, r);
-    dy.d = diag2(f.d_aa) + dap_r + transpose(dap_r) + rt * diag_mul(f.d_pp, r);
-    dy.c = diag2(f.c_aa) + diag_mul(f.c_ap, r) + rt * diag2(f.c_pa) + (diag2(f.d_ap) + rt * diag2(f.d_pp)) * r_dot;
-    dy.g = f.g_a + rt * f.g_p;
-
     // P = B + L3 (cos theta3, sin theta3): dP/dq' has columns for q1 and q3 only.
     let dp_dq1 = vec2<f32>(-l1 * s1 - l3 * s3, l1 * c1 + l3 * c3);
     let dp_dq3 = vec2<f32>(-l3 * s3, l3 * c3);
-    dy.jp = rows2(
+    let jp = rows2(
         dp_dq1.x + dp_dq3.x * r[0].x,
         dp_dq3.x * r[1].x,
         dp_dq1.y + dp_dq3.y * r[0].x,
@@ -202,9 +198,34 @@ fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular
     let w1 = l1 * q_dot.x * q_dot.x;
     let w3 = l3 * th3d * th3d;
     let a3 = l3 * (r_dot * q_dot).x;
-    dy.jp_dot_q_dot = vec2<f32>(-w1 * c1 - a3 * s3 - w3 * c3, -w1 * s1 + a3 * c3 - w3 * s3);
+    let jp_dot_q_dot = vec2<f32>(-w1 * c1 - a3 * s3 - w3 * c3, -w1 * s1 + a3 * c3 - w3 * s3);
+    return ChainRates(r, r_dot, passive_rates, jp, jp_dot_q_dot);
+}
+
+// The dynamics at an assembled pose from its chain rates: the masses' part only.
+fn dynamics_with_rates(robot: RobotParams, pose: Pose, q_dot: vec2<f32>, rates: ChainRates) -> Dynamics {
+    var dy: Dynamics;
+    let r = rates.r;
+    let f = free_dynamics(robot, pose, q_dot, rates.passive_rates);
+    let rt = transpose(r);
+    let dap_r = diag_mul(f.d_ap, r);
+    dy.d = diag2(f.d_aa) + dap_r + transpose(dap_r) + rt * diag_mul(f.d_pp, r);
+    dy.c = diag2(f.c_aa) + diag_mul(f.c_ap, r) + rt * diag2(f.c_pa) + (diag2(f.d_ap) + rt * diag2(f.d_pp)) * rates.r_dot;
+    dy.g = f.g_a + rt * f.g_p;
+    dy.jp = rates.jp;
+    dy.jp_dot_q_dot = rates.jp_dot_q_dot;
     dy.pose = pose;
-    dy.passive_rates = passive_rates;
+    dy.passive_rates = rates.passive_rates;
     dy.singular = SING_NONE;
     return dy;
+}
+
+fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular_tol: f32) -> Dynamics {
+    let checked = assembled_pose(robot, q, singular_tol);
+    if checked.singular != SING_NONE {
+        var dy: Dynamics;
+        dy.singular = checked.singular;
+        return dy;
+    }
+    return dynamics_with_rates(robot, checked.pose, q_dot, chain_rates(robot, checked.pose, q_dot));
 }

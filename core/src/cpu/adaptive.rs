@@ -59,7 +59,9 @@ impl<R: Real> Stages<R> for ComputedStages<'_, R> {
     ) -> R::Mask {
         let p = self.pack;
         if let Some((plant, tau)) = self.plant {
-            return plant::plant_accelerations(p, plant, t, side, q, q_dot, tau, q_ddot, None);
+            return plant::plant_accelerations(
+                p, plant, t, side, q, q_dot, tau, q_ddot, None, None,
+            );
         }
         let (des, out_of_reach) = p.trajectory.desired(&p.robot, t);
         inner_stage(
@@ -106,6 +108,7 @@ fn evaluate<R: Real>(pack: &Pack<R>, data: &mut PackData<R>, t: R, side: Side, a
             &des,
             (q, q_dot),
             &mut data.stage_out,
+            false,
         ),
         _ => network_accelerations(
             pack,

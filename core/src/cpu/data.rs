@@ -1,6 +1,8 @@
 //! The mutable state of a pack of networks during a run (the `mjData` of this crate), and what
 //! an observer sees at each metric sample.
 
+use crate::model::robot::dynamics::ChainRates;
+use crate::model::robot::Pose;
 use crate::model::{Pack, PlantPack};
 use crate::physics::control::{RhsOut, RhsWork};
 use crate::physics::integrate::StepWork;
@@ -196,10 +198,13 @@ pub(super) struct Measurement<R> {
     pub(super) a: Vec<Vec2<R>>,
 }
 
+/// Each robot's pose, its singular lanes and its chain rates at one state.
+pub(super) type Kinematics<R> = (Pose<R>, ChainRates<R>, <R as Real>::Mask);
+
 /// The controller's state in the plant mode: the held torques and the measurements the delay
 /// still needs.
 #[derive(Clone, Debug)]
-pub struct PlantData<R> {
+pub struct PlantData<R: Real> {
     /// Commanded torque per robot, held until the next control instant (N m).
     pub tau_cmd: Vec<Vec2<R>>,
     /// Applied torque `sat(tau_cmd)` (N m).
@@ -214,6 +219,10 @@ pub struct PlantData<R> {
     pub z: Vec<Vec2<R>>,
     /// The adaptive law's payload estimate per robot (kg, MODEL.md 10.3).
     pub m_hat: Vec<R>,
+    /// Per robot, the pose (with its singular lanes) and chain rates of the last control
+    /// instant, when `PlantPack::shares_kinematics`: the evaluation at the same state reads
+    /// them (`plant::evaluate_now`).
+    pub(super) kinematics: Vec<Kinematics<R>>,
 }
 
 impl<R: Real> PlantData<R> {
@@ -234,6 +243,7 @@ impl<R: Real> PlantData<R> {
             history: vec![initial.clone(); plant.delay + 1],
             initial,
             instants: 0,
+            kinematics: Vec::with_capacity(if plant.shares_kinematics { n } else { 0 }),
         }
     }
 }

@@ -185,7 +185,7 @@ impl<R: Real> Stages<R> for FixedStages<'_, '_, R> {
     ) -> R::Mask {
         if let Some((plant, tau)) = self.plant {
             return plant::plant_accelerations(
-                self.pack, plant, t, side, q, q_dot, tau, q_ddot, None,
+                self.pack, plant, t, side, q, q_dot, tau, q_ddot, None, None,
             );
         }
         let (des, out_of_reach) = self.desireds.entry(self.pack, self.k, s - 1, t);

@@ -6,8 +6,10 @@
 //! Between control instants the robots are independent: a stage is one plant evaluation per
 //! robot, `D_p q_ddot = sat(tau) + tau_ext - tau_f - C_p q_dot - G_p`, with no coupling loop.
 
-use super::data::{not_finite, PackData, PlantData};
-use crate::model::robot::dynamics::reduced_dynamics;
+use super::data::{not_finite, Kinematics, PackData, PlantData};
+use crate::model::robot::dynamics::{
+    assembled_pose, chain_rates, dynamics_with_rates, reduced_dynamics,
+};
 use crate::model::trajectory::Desired;
 use crate::model::{Law, Pack, PlantPack};
 use crate::physics::control::{error_row, pd_feedback, RhsOut};
@@ -20,6 +22,8 @@ use crate::real::{Mask, Real, Vec2};
 /// The plants' accelerations at `(t, q, q_dot)` under the applied torques `tau`, pulses seen
 /// from `side`; with `p`, also the end effectors. Returns the singular lanes. A step's inner
 /// stage is this with no end effectors (between control instants the robots are independent).
+/// With `known`, the robots' kinematics at this state (the control instant's, see
+/// `PlantPack::shares_kinematics`) are taken from it.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn plant_accelerations<R: Real>(
@@ -32,11 +36,18 @@ pub(super) fn plant_accelerations<R: Real>(
     tau: &[Vec2<R>],
     q_ddot: &mut [Vec2<R>],
     mut p: Option<&mut [Vec2<R>]>,
+    known: Option<&[Kinematics<R>]>,
 ) -> R::Mask {
     let tol = pack.metrics.singular_tol;
     let mut singular = R::Mask::splat(false);
     for i in 0..q.len() {
-        let (dy, sing) = reduced_dynamics(&plant.robots[i], &q[i], &q_dot[i], tol);
+        let (dy, sing) = match known {
+            Some(k) => {
+                let (pose, rates, sing) = &k[i];
+                (dynamics_with_rates(&plant.robots[i], pose, &q_dot[i], rates), *sing)
+            }
+            None => reduced_dynamics(&plant.robots[i], &q[i], &q_dot[i], tol),
+        };
         singular |= sing;
         let mut rhs = tau[i] - plant.friction[i].torque(&q_dot[i]) - dy.c_q_dot - dy.g;
         if pack.pulses.iter().any(|p| p.robot == i) {
@@ -53,14 +64,15 @@ pub(super) fn plant_accelerations<R: Real>(
 
 /// Control instant `m` at the data's state: measures, estimates, and sets every robot's held
 /// torque from its own row of the loop (MODEL.md 9). Stops the lanes where the model is
-/// singular at a measured state.
+/// singular at a measured state. Returns whether it left the robots' kinematics at the state
+/// in `PlantData::kinematics` (`PlantPack::shares_kinematics`).
 #[inline(always)]
 fn control<R: Real>(
     pack: &Pack<R>,
     plant: &PlantPack<R>,
     data: &mut PackData<R>,
     des: &Desired<R>,
-) {
+) -> bool {
     let n = pack.robots;
     let pd = data.plant.as_mut().expect("plant data in the plant mode");
     let m = pd.instants;
@@ -108,6 +120,7 @@ fn control<R: Real>(
         tau_cmd: pd_tau_cmd,
         tau: pd_tau,
         instants,
+        kinematics,
     } = pd;
     let own = &history[now_slot];
     let seen = if m >= plant.delay as u64 {
@@ -120,6 +133,8 @@ fn control<R: Real>(
     let c = &pack.coupling;
     let integrates = pack.law == Law::Pid;
     let adapts = pack.law == Law::Adaptive;
+    let shares = plant.shares_kinematics;
+    kinematics.clear();
     for i in 0..n {
         let (e, e_dot) = error_row(
             c,
@@ -140,7 +155,16 @@ fn control<R: Real>(
             acc += seen.a[j] * c.w(i, j);
         }
         let q_ddot = acc * (R::splat(1.0) / c.m(i, i));
-        let (dy, sing) = reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol);
+        let (dy, sing) = if shares {
+            // The measured state is the state, and the plant's lengths are the model's: the
+            // plant's evaluation at it takes this pose and these rates.
+            let (pose, sing) = assembled_pose(&pack.robot, &own.q[i], tol);
+            let rates = chain_rates(&pack.robot, &pose, &own.q_dot[i]);
+            kinematics.push((pose, rates, sing));
+            (dynamics_with_rates(&pack.robot, &pose, &own.q_dot[i], &rates), sing)
+        } else {
+            reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol)
+        };
         singular |= sing;
         let mut tau = dy.d * q_ddot + dy.c_q_dot + dy.g;
         if adapts {
@@ -176,10 +200,12 @@ fn control<R: Real>(
             .payload_estimated(err, data.running & !singular);
     }
     data.stop(singular, Status::Singular);
+    shares
 }
 
 /// The data's state evaluated into `data.now` under the held torque (the current sample and
 /// the next step's first stage); stops the lanes that are singular or not finite there.
+/// `known`: a control instant at this state left the robots' kinematics.
 #[inline(always)]
 fn evaluate_now<R: Real>(
     pack: &Pack<R>,
@@ -187,6 +213,7 @@ fn evaluate_now<R: Real>(
     data: &mut PackData<R>,
     des: &Desired<R>,
     out_of_reach: R::Mask,
+    known: bool,
 ) {
     let pd = data.plant.as_ref().expect("plant data in the plant mode");
     let singular = evaluate_into(
@@ -198,6 +225,7 @@ fn evaluate_now<R: Real>(
         des,
         (&data.q, &data.q_dot),
         &mut data.now,
+        known,
     );
     data.stop(singular | out_of_reach, Status::Singular);
     let bad = not_finite(&data.now.q_ddot) | not_finite(&data.now.tau) | not_finite(&data.now.p);
@@ -232,8 +260,8 @@ pub(super) fn instant<R: Real>(
     des: &Desired<R>,
     out_of_reach: R::Mask,
 ) {
-    control(pack, plant, data, des);
-    evaluate_now(pack, plant, data, des, out_of_reach);
+    let known = control(pack, plant, data, des);
+    evaluate_now(pack, plant, data, des, out_of_reach, known);
 }
 
 /// The time of each lane's next control instant (s): `m Ts` for the `m`-th.
@@ -246,7 +274,8 @@ pub(super) fn next_instant<R: Real>(plant: &PlantPack<R>, data: &PackData<R>) ->
 /// The plants evaluated at `(t, q, q_dot)` under the held torques, pulses seen from `side`,
 /// into `out` (accelerations, end effectors, applied torques, the desired point `des.p`);
 /// returns the singular lanes. The plant mode's counterpart of a full
-/// `network_accelerations`.
+/// `network_accelerations`. `known`: the state is the last control instant's, whose
+/// kinematics `pd` holds.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn evaluate_into<R: Real>(
@@ -258,6 +287,7 @@ pub(super) fn evaluate_into<R: Real>(
     des: &Desired<R>,
     (q, q_dot): (&[Vec2<R>], &[Vec2<R>]),
     out: &mut RhsOut<R>,
+    known: bool,
 ) -> R::Mask {
     let singular = plant_accelerations(
         pack,
@@ -269,6 +299,7 @@ pub(super) fn evaluate_into<R: Real>(
         &pd.tau,
         &mut out.q_ddot,
         Some(&mut out.p),
+        known.then_some(&pd.kinematics[..]),
     );
     out.tau.copy_from_slice(&pd.tau);
     out.p_des = des.p;
@@ -286,8 +317,6 @@ pub(super) fn end_step<R: Real>(
     des: &Desired<R>,
     out_of_reach: R::Mask,
 ) {
-    if (k + 1).is_multiple_of(plant.control_steps) {
-        control(pack, plant, data, des);
-    }
-    evaluate_now(pack, plant, data, des, out_of_reach);
+    let known = (k + 1).is_multiple_of(plant.control_steps) && control(pack, plant, data, des);
+    evaluate_now(pack, plant, data, des, out_of_reach, known);
 }

@@ -85,6 +85,11 @@ pub struct PlantPack<R: Real> {
     pub delta_q: R,
     /// Each lane's seed (the noise).
     pub seeds: Vec<u64>,
+    /// Whether a control instant measures every robot's state exactly (no noise, no
+    /// encoder) and the plants have the model's link lengths, in every lane: then the
+    /// model's pose and chain rates at the instant are the plant's at the same state, and
+    /// the evaluation after the instant takes them instead of computing them again.
+    pub shares_kinematics: bool,
 }
 
 impl<R: Real> PlantPack<R> {
@@ -120,6 +125,13 @@ impl<R: Real> PlantPack<R> {
             noisy: (0..R::LANES).any(|i| p(i).sigma_q > 0.0 || p(i).sigma_qd > 0.0),
             delta_q: R::from_fn(|i| p(i).delta_q),
             seeds: (0..R::LANES).map(|i| p(i).seed).collect(),
+            shares_kinematics: (0..R::LANES).all(|i| {
+                let (p, model) = (p(i), &net(i).robot);
+                p.sigma_q == 0.0
+                    && p.sigma_qd == 0.0
+                    && p.delta_q == 0.0
+                    && p.robots.iter().all(|r| r.l == model.l)
+            }),
         })
     }
 }

@@ -170,13 +170,29 @@ pub fn reduced_dynamics<R: Real>(
     (dynamics_at_pose(robot, &pose, q_dot), singular)
 }
 
-/// [`reduced_dynamics`] at an assembled `pose`.
+/// What the loop closure gives at a pose and actuated velocities before any mass enters: the
+/// map from actuated to passive velocities, its rate, and the end effector's Jacobian. It
+/// depends on the link lengths only, so a model and a plant of the same lengths at the same
+/// state share it (the plant mode's control instants, `cpu::plant`).
+#[derive(Clone, Copy, Debug)]
+pub struct ChainRates<R = f64> {
+    /// `R = -Phi_p^{-1} Phi_a` (1): passive joint velocities per actuated joint velocity.
+    pub r: Mat2<R>,
+    /// `R_dot` (1/s).
+    pub r_dot: Mat2<R>,
+    /// `R_dot q_dot` (rad/s^2).
+    pub r_dot_q_dot: Vec2<R>,
+    /// Passive joint velocities `[q3_dot, q4_dot] = R q_dot` (rad/s).
+    pub passive_rates: Vec2<R>,
+    /// End-effector Jacobian `J_P` (m/rad), as in [`Dynamics::jp`].
+    pub jp: Mat2<R>,
+    /// `J_P_dot q_dot` (m/s^2), as in [`Dynamics::jp_dot_q_dot`].
+    pub jp_dot_q_dot: Vec2<R>,
+}
+
+/// The [`ChainRates`] at an assembled `pose` and actuated velocities `q_dot` (rad/s).
 #[inline(always)]
-pub fn dynamics_at_pose<R: Real>(
-    robot: &RobotParams<R>,
-    pose: &Pose<R>,
-    q_dot: &Vec2<R>,
-) -> Dynamics<R> {
+pub fn chain_rates<R: Real>(robot: &RobotParams<R>, pose: &Pose<R>, q_dot: &Vec2<R>) -> ChainRates<R> {
     let [l1, l2, l3, l4, _] = robot.l;
     let (phi_a, phi_p) = constraint_jacobian(robot, pose);
     let det = phi_p.m00 * phi_p.m11 - phi_p.m01 * phi_p.m10;
@@ -205,24 +221,8 @@ pub fn dynamics_at_pose<R: Real>(
         l4 * s4 * th4d,
     );
     let r_dot = -(phi_p_inv * (phi_a_dot + phi_p_dot * r));
-
-    let f = free_dynamics(robot, pose, q_dot, &passive_rates);
-    let rt = r.transpose();
-    let dap_r = r.scale_rows(f.d_ap);
-    let d = Mat2::from_diagonal(f.d_aa) + dap_r + dap_r.transpose() + rt * r.scale_rows(f.d_pp);
-    let c = Mat2::from_diagonal(f.c_aa)
-        + r.scale_rows(f.c_ap)
-        + rt * Mat2::from_diagonal(f.c_pa)
-        + (Mat2::from_diagonal(f.d_ap) + rt * Mat2::from_diagonal(f.d_pp)) * r_dot;
-    let g = f.g_a + rt * f.g_p;
-    // C q_dot = rho^T (C' rho q_dot + D' rho_dot q_dot), with rho q_dot = (q_dot, passive
-    // rates) and rho_dot q_dot = (0, R_dot q_dot): matrix-vector products only.
+    // rho_dot q_dot = (0, R_dot q_dot), from matrix-vector products only.
     let r_dot_q_dot = -(phi_p_inv * (phi_a_dot * *q_dot + phi_p_dot * passive_rates));
-    let v_a = f.c_aa.component_mul(*q_dot)
-        + f.c_ap.component_mul(passive_rates)
-        + f.d_ap.component_mul(r_dot_q_dot);
-    let v_p = f.c_pa.component_mul(*q_dot) + f.d_pp.component_mul(r_dot_q_dot);
-    let c_q_dot = v_a + rt * v_p;
 
     // P = B + L3 (cos theta3, sin theta3): dP/dq' has columns for q1 and q3 only.
     let dp_dq1 = Vec2::new(-(l1 * s1) - l3 * s3, l1 * c1 + l3 * c3);
@@ -242,6 +242,58 @@ pub fn dynamics_at_pose<R: Real>(
         -(w1 * c1) - a3 * s3 - w3 * c3,
         -(w1 * s1) + a3 * c3 - w3 * s3,
     );
+    ChainRates {
+        r,
+        r_dot,
+        r_dot_q_dot,
+        passive_rates,
+        jp,
+        jp_dot_q_dot,
+    }
+}
+
+/// [`reduced_dynamics`] at an assembled `pose`.
+#[inline(always)]
+pub fn dynamics_at_pose<R: Real>(
+    robot: &RobotParams<R>,
+    pose: &Pose<R>,
+    q_dot: &Vec2<R>,
+) -> Dynamics<R> {
+    dynamics_with_rates(robot, pose, q_dot, &chain_rates(robot, pose, q_dot))
+}
+
+/// [`dynamics_at_pose`] from the pose's [`ChainRates`] at `q_dot`: the masses' part only.
+#[inline(always)]
+pub fn dynamics_with_rates<R: Real>(
+    robot: &RobotParams<R>,
+    pose: &Pose<R>,
+    q_dot: &Vec2<R>,
+    rates: &ChainRates<R>,
+) -> Dynamics<R> {
+    let ChainRates {
+        r,
+        r_dot,
+        r_dot_q_dot,
+        passive_rates,
+        jp,
+        jp_dot_q_dot,
+    } = *rates;
+    let f = free_dynamics(robot, pose, q_dot, &passive_rates);
+    let rt = r.transpose();
+    let dap_r = r.scale_rows(f.d_ap);
+    let d = Mat2::from_diagonal(f.d_aa) + dap_r + dap_r.transpose() + rt * r.scale_rows(f.d_pp);
+    let c = Mat2::from_diagonal(f.c_aa)
+        + r.scale_rows(f.c_ap)
+        + rt * Mat2::from_diagonal(f.c_pa)
+        + (Mat2::from_diagonal(f.d_ap) + rt * Mat2::from_diagonal(f.d_pp)) * r_dot;
+    let g = f.g_a + rt * f.g_p;
+    // C q_dot = rho^T (C' rho q_dot + D' rho_dot q_dot), with rho q_dot = (q_dot, passive
+    // rates) and rho_dot q_dot = (0, R_dot q_dot): matrix-vector products only.
+    let v_a = f.c_aa.component_mul(*q_dot)
+        + f.c_ap.component_mul(passive_rates)
+        + f.d_ap.component_mul(r_dot_q_dot);
+    let v_p = f.c_pa.component_mul(*q_dot) + f.d_pp.component_mul(r_dot_q_dot);
+    let c_q_dot = v_a + rt * v_p;
     Dynamics {
         pose: *pose,
         d,
