@@ -57,9 +57,18 @@ fn philox2x32(ctr: vec2<u32>, key: u32) -> vec2<u32> {
 // normal_pair: the standard normal pair (joint 1, joint 2) of robot `robot`'s `what` (0
 // angles, 1 velocities) at control instant m, by Box-Muller (in f32 here, f64 on the CPU).
 fn normal_pair(key: u32, robot: u32, what: u32, m: u32) -> vec2<f32> {
+    let u = uniform_pair(key, robot, what, m);
+    return box_muller(u.x, u.y);
+}
+
+// The uniforms (u1, u2) of normal_pair, in (0, 1] and [0, 1).
+fn uniform_pair(key: u32, robot: u32, what: u32, m: u32) -> vec2<f32> {
     let x = philox2x32(vec2<u32>(m, 2u * robot + what), key);
-    let u1 = (f32(x.x) + 1.0) / 4294967296.0;
-    let u2 = f32(x.y) / 4294967296.0;
+    return vec2<f32>((f32(x.x) + 1.0) / 4294967296.0, f32(x.y) / 4294967296.0);
+}
+
+// Box-Muller: r (cos a, sin a), r = sqrt(-2 ln u1), a = 2 pi u2.
+fn box_muller(u1: f32, u2: f32) -> vec2<f32> {
     let r = sqrt(-2.0 * log(u1));
     let a = 6.283185307179586 * u2;
     return vec2<f32>(r * cos(a), r * sin(a));

@@ -398,6 +398,29 @@ fn philox_matches_the_random123_answers() {
     );
 }
 
+/// Box-Muller through the engine's own sine and cosine stays within 2 ulp of the same pair
+/// through libm's (the stated bound on the noise; the Philox words are exact).
+#[test]
+fn normal_pairs_are_libms_box_muller_to_two_ulp() {
+    let mut worst: f64 = 0.0;
+    for m in 0..20_000u64 {
+        let (seed, robot) = (m.wrapping_mul(0x9E37_79B9_7F4A_7C15), (m % 7) as usize);
+        let what = [Measured::Angle, Measured::Velocity][(m % 2) as usize];
+        let z = normal_pair(seed, robot, what, m);
+        let key = (seed as u32) ^ ((seed >> 32) as u32);
+        let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
+        let u1 = (x0 as f64 + 1.0) / 4_294_967_296.0;
+        let u2 = x1 as f64 / 4_294_967_296.0;
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+        for (got, want) in [(z.x, r * c), (z.y, r * s)] {
+            // In units of the pair's scale r: a cosine near 0 has no relative precision.
+            worst = worst.max((got - want).abs() / (r * f64::EPSILON));
+        }
+    }
+    assert!(worst <= 2.0, "{worst} ulp of r");
+}
+
 #[test]
 fn normal_pairs_have_unit_variance_and_no_correlation() {
     let n = 20_000;

@@ -174,6 +174,10 @@ macro_rules! lane_type {
                 ($name([$(sc[$i].0),*]), $name([$(sc[$i].1),*]))
             }
             #[inline(always)]
+            fn ln(self) -> Self {
+                self.map(f64::ln)
+            }
+            #[inline(always)]
             fn atan(self) -> Self {
                 self.map(f64::atan)
             }

@@ -107,6 +107,8 @@ pub trait Real:
     fn min(self, other: Self) -> Self;
     /// `(sin x, cos x)` (see [`sin_cos`]).
     fn sin_cos(self) -> (Self, Self);
+    /// Natural logarithm, the platform's `ln`.
+    fn ln(self) -> Self;
     /// Arc tangent (rad), the platform's `atan`.
     fn atan(self) -> Self;
     /// Hyperbolic tangent.
@@ -199,6 +201,10 @@ impl Real for f64 {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         trig::sin_cos(self)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        f64::ln(self)
     }
     #[inline(always)]
     fn atan(self) -> Self {
