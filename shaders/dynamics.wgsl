@@ -58,7 +58,26 @@ struct FreeDynamics {
     g_p: vec2<f32>,
 }
 
-fn free_dynamics(robot: RobotParams, pose: Pose, q_dot: vec2<f32>, passive_rates: vec2<f32>) -> FreeDynamics {
+// The products of a robot's masses and lengths free_dynamics needs, each [arm 1, arm 2]
+// (InertiaTerms on the CPU, formed once per robot there; here per evaluation).
+struct InertiaTerms {
+    proximal: vec2<f32>,
+    reach: vec2<f32>,
+    reach_cross: vec2<f32>,
+    distal: vec2<f32>,
+    distal_cross: vec2<f32>,
+    d_pp: vec2<f32>,
+    h: vec2<f32>,
+    g_proximal: vec2<f32>,
+    g_distal: vec2<f32>,
+    g_passive: vec2<f32>,
+    m_distal: vec2<f32>,
+    i_proximal: vec2<f32>,
+    i_distal: vec2<f32>,
+    g: f32,
+}
+
+fn inertia_terms(robot: RobotParams) -> InertiaTerms {
     let m1 = robot.m[0];
     let m2 = robot.m[1];
     let m3 = robot.m[2];
@@ -69,10 +88,32 @@ fn free_dynamics(robot: RobotParams, pose: Pose, q_dot: vec2<f32>, passive_rates
     let lc2 = robot.lc[1];
     let lc3 = robot.lc[2];
     let lc4 = robot.lc[3];
-    let i1 = robot.inertia[0];
-    let i2 = robot.inertia[1];
-    let i3 = robot.inertia[2];
-    let i4 = robot.inertia[3];
+    let g = robot.g;
+    var k: InertiaTerms;
+    k.proximal = vec2<f32>(m1 * lc1 * lc1, m2 * lc2 * lc2);
+    k.reach = vec2<f32>(l1 * l1 + lc3 * lc3, l2 * l2 + lc4 * lc4);
+    k.reach_cross = vec2<f32>(l1 * 2.0 * lc3, l2 * 2.0 * lc4);
+    k.distal = vec2<f32>(lc3 * lc3, lc4 * lc4);
+    k.distal_cross = vec2<f32>(l1 * lc3, l2 * lc4);
+    k.d_pp = vec2<f32>(m3 * lc3 * lc3 + robot.inertia[2], m4 * lc4 * lc4 + robot.inertia[3]);
+    k.h = vec2<f32>(-m3 * l1 * lc3, -m4 * l2 * lc4);
+    k.g_proximal = vec2<f32>(m1 * lc1 + m3 * l1, m2 * lc2 + m4 * l2);
+    k.g_distal = vec2<f32>(m3 * lc3, m4 * lc4);
+    k.g_passive = vec2<f32>(g * m3 * lc3, g * m4 * lc4);
+    k.m_distal = vec2<f32>(m3, m4);
+    k.i_proximal = vec2<f32>(robot.inertia[0], robot.inertia[1]);
+    k.i_distal = vec2<f32>(robot.inertia[2], robot.inertia[3]);
+    k.g = g;
+    return k;
+}
+
+fn free_dynamics(k: InertiaTerms, pose: Pose, q_dot: vec2<f32>, passive_rates: vec2<f32>) -> FreeDynamics {
+    let m3 = k.m_distal.x;
+    let m4 = k.m_distal.y;
+    let i1 = k.i_proximal.x;
+    let i2 = k.i_proximal.y;
+    let i3 = k.i_distal.x;
+    let i4 = k.i_distal.y;
     let s1 = pose.sc1.x;
     let c1 = pose.sc1.y;
     let s2 = pose.sc2.x;
@@ -87,28 +128,27 @@ fn free_dynamics(robot: RobotParams, pose: Pose, q_dot: vec2<f32>, passive_rates
     let s4r = s4 * c2 - c4 * s2;
     let c4r = c4 * c2 + s4 * s2;
 
-    let d11 = m1 * lc1 * lc1 + m3 * (l1 * l1 + lc3 * lc3 + 2.0 * l1 * lc3 * c3r) + i1 + i3;
-    let d13 = m3 * (lc3 * lc3 + l1 * lc3 * c3r) + i3;
-    let d22 = m2 * lc2 * lc2 + m4 * (l2 * l2 + lc4 * lc4 + 2.0 * l2 * lc4 * c4r) + i2 + i4;
-    let d24 = m4 * (lc4 * lc4 + l2 * lc4 * c4r) + i4;
-    let d33 = m3 * lc3 * lc3 + i3;
-    let d44 = m4 * lc4 * lc4 + i4;
+    // d11 = m1 lc1^2 + m3 (l1^2 + lc3^2 + 2 l1 lc3 cos q3) + i1 + i3, and so on.
+    let d11 = k.proximal.x + m3 * (k.reach.x + k.reach_cross.x * c3r) + i1 + i3;
+    let d13 = m3 * (k.distal.x + k.distal_cross.x * c3r) + i3;
+    let d22 = k.proximal.y + m4 * (k.reach.y + k.reach_cross.y * c4r) + i2 + i4;
+    let d24 = m4 * (k.distal.y + k.distal_cross.y * c4r) + i4;
 
-    let h1 = -m3 * l1 * lc3 * s3r;
-    let h2 = -m4 * l2 * lc4 * s4r;
+    let h1 = k.h.x * s3r;
+    let h2 = k.h.y * s4r;
     let q3d = passive_rates.x;
     let q4d = passive_rates.y;
 
-    let g = robot.g;
+    let g = k.g;
     var f: FreeDynamics;
     f.d_aa = vec2<f32>(d11, d22);
     f.d_ap = vec2<f32>(d13, d24);
-    f.d_pp = vec2<f32>(d33, d44);
+    f.d_pp = k.d_pp;
     f.c_aa = vec2<f32>(h1 * q3d, h2 * q4d);
     f.c_ap = vec2<f32>(h1 * (q_dot.x + q3d), h2 * (q_dot.y + q4d));
     f.c_pa = vec2<f32>(-h1 * q_dot.x, -h2 * q_dot.y);
-    f.g_a = vec2<f32>(g * ((m1 * lc1 + m3 * l1) * c1 + m3 * lc3 * c3), g * ((m2 * lc2 + m4 * l2) * c2 + m4 * lc4 * c4));
-    f.g_p = vec2<f32>(g * m3 * lc3 * c3, g * m4 * lc4 * c4);
+    f.g_a = vec2<f32>(g * (k.g_proximal.x * c1 + k.g_distal.x * c3), g * (k.g_proximal.y * c2 + k.g_distal.y * c4));
+    f.g_p = vec2<f32>(k.g_passive.x * c3, k.g_passive.y * c4);
     return f;
 }
 
@@ -203,10 +243,10 @@ fn chain_rates(robot: RobotParams, pose: Pose, q_dot: vec2<f32>) -> ChainRates {
 }
 
 // The dynamics at an assembled pose from its chain rates: the masses' part only.
-fn dynamics_with_rates(robot: RobotParams, pose: Pose, q_dot: vec2<f32>, rates: ChainRates) -> Dynamics {
+fn dynamics_with_rates(terms: InertiaTerms, pose: Pose, q_dot: vec2<f32>, rates: ChainRates) -> Dynamics {
     var dy: Dynamics;
     let r = rates.r;
-    let f = free_dynamics(robot, pose, q_dot, rates.passive_rates);
+    let f = free_dynamics(terms, pose, q_dot, rates.passive_rates);
     let rt = transpose(r);
     let dap_r = diag_mul(f.d_ap, r);
     dy.d = diag2(f.d_aa) + dap_r + transpose(dap_r) + rt * diag_mul(f.d_pp, r);
@@ -227,5 +267,5 @@ fn reduced_dynamics(robot: RobotParams, q: vec2<f32>, q_dot: vec2<f32>, singular
         dy.singular = checked.singular;
         return dy;
     }
-    return dynamics_with_rates(robot, checked.pose, q_dot, chain_rates(robot, checked.pose, q_dot));
+    return dynamics_with_rates(inertia_terms(robot), checked.pose, q_dot, chain_rates(robot, checked.pose, q_dot));
 }

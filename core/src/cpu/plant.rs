@@ -8,7 +8,7 @@
 
 use super::data::{not_finite, Kinematics, PackData, PlantData};
 use crate::model::robot::dynamics::{
-    assembled_pose, chain_rates, dynamics_with_rates, reduced_dynamics,
+    assembled_pose, chain_rates, dynamics_with_rates, reduced_dynamics_of,
 };
 use crate::model::trajectory::Desired;
 use crate::model::{Law, Pack, PlantPack};
@@ -44,9 +44,9 @@ pub(super) fn plant_accelerations<R: Real>(
         let (dy, sing) = match known {
             Some(k) => {
                 let (pose, rates, sing) = &k[i];
-                (dynamics_with_rates(&plant.robots[i], pose, &q_dot[i], rates), *sing)
+                (dynamics_with_rates(&plant.inertia[i], pose, &q_dot[i], rates), *sing)
             }
-            None => reduced_dynamics(&plant.robots[i], &q[i], &q_dot[i], tol),
+            None => reduced_dynamics_of(&plant.robots[i], &plant.inertia[i], &q[i], &q_dot[i], tol),
         };
         singular |= sing;
         let mut rhs = tau[i] - plant.friction[i].torque(&q_dot[i]) - dy.c_q_dot - dy.g;
@@ -161,9 +161,9 @@ fn control<R: Real>(
             let (pose, sing) = assembled_pose(&pack.robot, &own.q[i], tol);
             let rates = chain_rates(&pack.robot, &pose, &own.q_dot[i]);
             kinematics.push((pose, rates, sing));
-            (dynamics_with_rates(&pack.robot, &pose, &own.q_dot[i], &rates), sing)
+            (dynamics_with_rates(&pack.inertia, &pose, &own.q_dot[i], &rates), sing)
         } else {
-            reduced_dynamics(&pack.robot, &own.q[i], &own.q_dot[i], tol)
+            reduced_dynamics_of(&pack.robot, &pack.inertia, &own.q[i], &own.q_dot[i], tol)
         };
         singular |= sing;
         let mut tau = dy.d * q_ddot + dy.c_q_dot + dy.g;

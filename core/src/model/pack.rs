@@ -7,6 +7,7 @@
 
 use super::{Gains, Law, Method, MetricSettings, Network};
 use crate::model::plant::Friction;
+use crate::model::robot::dynamics::InertiaTerms;
 use crate::model::robot::RobotParams;
 use crate::model::trajectory::Trajectory;
 use crate::real::{Real, Vec2};
@@ -63,6 +64,8 @@ pub struct Pulse<R> {
 pub struct PlantPack<R: Real> {
     /// Each robot's true parameters.
     pub robots: Vec<RobotParams<R>>,
+    /// Each robot's products of masses and lengths, formed once for the pack.
+    pub inertia: Vec<InertiaTerms<R>>,
     /// Each robot's friction.
     pub friction: Vec<Friction<R>>,
     /// Each robot's actuator limit per joint (N m; `inf` for none).
@@ -108,6 +111,9 @@ impl<R: Real> PlantPack<R> {
             robots: (0..n)
                 .map(|r| RobotParams::gather(|i| &p(i).robots[r]))
                 .collect(),
+            inertia: (0..n)
+                .map(|r| InertiaTerms::of(&RobotParams::gather(|i| &p(i).robots[r])))
+                .collect(),
             friction: (0..n)
                 .map(|r| Friction {
                     viscous: Vec2::from_fn(|i| p(i).friction[r].viscous),
@@ -152,6 +158,8 @@ pub struct Pack<R: Real> {
     pub method: Method,
     /// The robot of each lane.
     pub robot: RobotParams<R>,
+    /// The robot's products of masses and lengths, formed once for the pack.
+    pub inertia: InertiaTerms<R>,
     /// The desired circle of each lane.
     pub trajectory: Trajectory<R>,
     /// The coupling of each lane.
@@ -264,6 +272,7 @@ impl<R: Real> Pack<R> {
             wrap_errors: first.wrap_errors,
             method: first.stepping.method,
             robot: RobotParams::gather(|i| &net(i).robot),
+            inertia: InertiaTerms::of(&RobotParams::gather(|i| &net(i).robot)),
             trajectory: Trajectory::gather(|i| &net(i).trajectory),
             coupling,
             gains,

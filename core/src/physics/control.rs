@@ -8,7 +8,7 @@
 //! Generic over [`Real`]: one network for `f64`, one network per lane otherwise, over a
 //! [`Pack`] of networks.
 
-use crate::model::robot::dynamics::{reduced_dynamics, Dynamics};
+use crate::model::robot::dynamics::{reduced_dynamics_of, Dynamics};
 use crate::model::trajectory::Desired;
 use crate::model::{Gains, LaneCoupling, Law, Pack};
 use crate::physics::disturbance::{disturbance_force, Side};
@@ -270,7 +270,7 @@ pub fn network_accelerations<R: Real>(
             }
             work.e_ddot[i] = pd;
             if pushed.any() {
-                let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
+                let (dy, sing) = reduced_dynamics_of(&pack.robot, &pack.inertia, &q[i], &q_dot[i], tol);
                 let tau_ext = dy.jp.transpose() * force;
                 let edd = pd + dy.d.solve(tau_ext);
                 work.e_ddot[i] = Vec2::select(pushed, edd, pd);
@@ -278,7 +278,7 @@ pub fn network_accelerations<R: Real>(
             }
             continue;
         }
-        let (dy, sing) = reduced_dynamics(&pack.robot, &q[i], &q_dot[i], tol);
+        let (dy, sing) = reduced_dynamics_of(&pack.robot, &pack.inertia, &q[i], &q_dot[i], tol);
         singular |= sing;
         let mut edd = error_acceleration(pack.law, gains, &dy, &work.e[i], &work.e_dot[i]);
         if let Some(iz) = integral {

@@ -94,19 +94,82 @@ pub struct FreeDynamics<R = f64> {
     pub g_p: Vec2<R>,
 }
 
+/// The products of a robot's masses and lengths that [`free_dynamics`] needs, each
+/// `[arm 1, arm 2]`, formed once per robot instead of at every evaluation. Each is the very
+/// subexpression of eqs. (27)-(29) that the evaluation would form, in the same order, so the
+/// dynamics are the same bits either way.
+#[derive(Clone, Copy, Debug)]
+pub struct InertiaTerms<R = f64> {
+    /// `m1 lc1^2`, `m2 lc2^2` (kg m^2).
+    pub proximal: [R; 2],
+    /// `l1^2 + lc3^2`, `l2^2 + lc4^2` (m^2).
+    pub reach: [R; 2],
+    /// `2 l1 lc3`, `2 l2 lc4` (m^2).
+    pub reach_cross: [R; 2],
+    /// `lc3^2`, `lc4^2` (m^2).
+    pub distal: [R; 2],
+    /// `l1 lc3`, `l2 lc4` (m^2).
+    pub distal_cross: [R; 2],
+    /// `d33 = m3 lc3^2 + i3`, `d44` (kg m^2).
+    pub d_pp: [R; 2],
+    /// `-m3 l1 lc3`, `-m4 l2 lc4` (kg m^2): the Coriolis coefficient per `sin q3`, `sin q4`.
+    pub h: [R; 2],
+    /// `m1 lc1 + m3 l1`, `m2 lc2 + m4 l2` (kg m).
+    pub g_proximal: [R; 2],
+    /// `m3 lc3`, `m4 lc4` (kg m).
+    pub g_distal: [R; 2],
+    /// `g m3 lc3`, `g m4 lc4` (N m).
+    pub g_passive: [R; 2],
+    /// `m3`, `m4` (kg).
+    pub m_distal: [R; 2],
+    /// `i1`, `i2` (kg m^2).
+    pub i_proximal: [R; 2],
+    /// `i3`, `i4` (kg m^2).
+    pub i_distal: [R; 2],
+    /// Gravity (m/s^2).
+    pub g: R,
+}
+
+impl<R: Real> InertiaTerms<R> {
+    /// The terms of `robot`.
+    #[inline(always)]
+    pub fn of(robot: &RobotParams<R>) -> Self {
+        let [m1, m2, m3, m4] = robot.m;
+        let [l1, l2, _, _, _] = robot.l;
+        let [lc1, lc2, lc3, lc4] = robot.lc;
+        let [i1, i2, i3, i4] = robot.inertia;
+        let g = robot.g;
+        InertiaTerms {
+            proximal: [m1 * lc1 * lc1, m2 * lc2 * lc2],
+            reach: [l1 * l1 + lc3 * lc3, l2 * l2 + lc4 * lc4],
+            reach_cross: [l1 * 2.0 * lc3, l2 * 2.0 * lc4],
+            distal: [lc3 * lc3, lc4 * lc4],
+            distal_cross: [l1 * lc3, l2 * lc4],
+            d_pp: [m3 * lc3 * lc3 + i3, m4 * lc4 * lc4 + i4],
+            h: [-m3 * l1 * lc3, -m4 * l2 * lc4],
+            g_proximal: [m1 * lc1 + m3 * l1, m2 * lc2 + m4 * l2],
+            g_distal: [m3 * lc3, m4 * lc4],
+            g_passive: [g * m3 * lc3, g * m4 * lc4],
+            m_distal: [m3, m4],
+            i_proximal: [i1, i2],
+            i_distal: [i3, i4],
+            g,
+        }
+    }
+}
+
 /// `D'`, `C'`, `G'` of the two open arms, eqs. (27)-(29), with `q3`, `q4` relative to the
-/// proximal links and `passive_rates = [q3_dot, q4_dot]`.
+/// proximal links and `passive_rates = [q3_dot, q4_dot]`, from the robot's [`InertiaTerms`].
 #[inline(always)]
 pub fn free_dynamics<R: Real>(
-    robot: &RobotParams<R>,
+    k: &InertiaTerms<R>,
     pose: &Pose<R>,
     q_dot: &Vec2<R>,
     passive_rates: &Vec2<R>,
 ) -> FreeDynamics<R> {
-    let [m1, m2, m3, m4] = robot.m;
-    let [l1, l2, _, _, _] = robot.l;
-    let [lc1, lc2, lc3, lc4] = robot.lc;
-    let [i1, i2, i3, i4] = robot.inertia;
+    let [m3, m4] = k.m_distal;
+    let [i1, i2] = k.i_proximal;
+    let [i3, i4] = k.i_distal;
     let (s1, c1) = pose.sc1;
     let (s2, c2) = pose.sc2;
     let (s3, c3) = pose.sc3;
@@ -115,31 +178,30 @@ pub fn free_dynamics<R: Real>(
     let (s3r, c3r) = (s3 * c1 - c3 * s1, c3 * c1 + s3 * s1);
     let (s4r, c4r) = (s4 * c2 - c4 * s2, c4 * c2 + s4 * s2);
 
-    let d11 = m1 * lc1 * lc1 + m3 * (l1 * l1 + lc3 * lc3 + l1 * 2.0 * lc3 * c3r) + i1 + i3;
-    let d13 = m3 * (lc3 * lc3 + l1 * lc3 * c3r) + i3;
-    let d22 = m2 * lc2 * lc2 + m4 * (l2 * l2 + lc4 * lc4 + l2 * 2.0 * lc4 * c4r) + i2 + i4;
-    let d24 = m4 * (lc4 * lc4 + l2 * lc4 * c4r) + i4;
-    let d33 = m3 * lc3 * lc3 + i3;
-    let d44 = m4 * lc4 * lc4 + i4;
+    // d11 = m1 lc1^2 + m3 (l1^2 + lc3^2 + 2 l1 lc3 cos q3) + i1 + i3, and so on.
+    let d11 = k.proximal[0] + m3 * (k.reach[0] + k.reach_cross[0] * c3r) + i1 + i3;
+    let d13 = m3 * (k.distal[0] + k.distal_cross[0] * c3r) + i3;
+    let d22 = k.proximal[1] + m4 * (k.reach[1] + k.reach_cross[1] * c4r) + i2 + i4;
+    let d24 = m4 * (k.distal[1] + k.distal_cross[1] * c4r) + i4;
 
-    let h1 = -m3 * l1 * lc3 * s3r;
-    let h2 = -m4 * l2 * lc4 * s4r;
+    let h1 = k.h[0] * s3r;
+    let h2 = k.h[1] * s4r;
     let (q1d, q2d) = (q_dot.x, q_dot.y);
     let (q3d, q4d) = (passive_rates.x, passive_rates.y);
 
-    let g = robot.g;
+    let g = k.g;
     FreeDynamics {
         d_aa: Vec2::new(d11, d22),
         d_ap: Vec2::new(d13, d24),
-        d_pp: Vec2::new(d33, d44),
+        d_pp: Vec2::new(k.d_pp[0], k.d_pp[1]),
         c_aa: Vec2::new(h1 * q3d, h2 * q4d),
         c_ap: Vec2::new(h1 * (q1d + q3d), h2 * (q2d + q4d)),
         c_pa: Vec2::new(-h1 * q1d, -h2 * q2d),
         g_a: Vec2::new(
-            g * ((m1 * lc1 + m3 * l1) * c1 + m3 * lc3 * c3),
-            g * ((m2 * lc2 + m4 * l2) * c2 + m4 * lc4 * c4),
+            g * (k.g_proximal[0] * c1 + k.g_distal[0] * c3),
+            g * (k.g_proximal[1] * c2 + k.g_distal[1] * c4),
         ),
-        g_p: Vec2::new(g * m3 * lc3 * c3, g * m4 * lc4 * c4),
+        g_p: Vec2::new(k.g_passive[0] * c3, k.g_passive[1] * c4),
     }
 }
 
@@ -166,8 +228,21 @@ pub fn reduced_dynamics<R: Real>(
     q_dot: &Vec2<R>,
     singular_tol: R,
 ) -> (Dynamics<R>, R::Mask) {
+    reduced_dynamics_of(robot, &InertiaTerms::of(robot), q, q_dot, singular_tol)
+}
+
+/// [`reduced_dynamics`] with the robot's [`InertiaTerms`] formed beforehand.
+#[inline(always)]
+pub fn reduced_dynamics_of<R: Real>(
+    robot: &RobotParams<R>,
+    terms: &InertiaTerms<R>,
+    q: &Vec2<R>,
+    q_dot: &Vec2<R>,
+    singular_tol: R,
+) -> (Dynamics<R>, R::Mask) {
     let (pose, singular) = assembled_pose(robot, q, singular_tol);
-    (dynamics_at_pose(robot, &pose, q_dot), singular)
+    let rates = chain_rates(robot, &pose, q_dot);
+    (dynamics_with_rates(terms, &pose, q_dot, &rates), singular)
 }
 
 /// What the loop closure gives at a pose and actuated velocities before any mass enters: the
@@ -259,13 +334,15 @@ pub fn dynamics_at_pose<R: Real>(
     pose: &Pose<R>,
     q_dot: &Vec2<R>,
 ) -> Dynamics<R> {
-    dynamics_with_rates(robot, pose, q_dot, &chain_rates(robot, pose, q_dot))
+    let rates = chain_rates(robot, pose, q_dot);
+    dynamics_with_rates(&InertiaTerms::of(robot), pose, q_dot, &rates)
 }
 
-/// [`dynamics_at_pose`] from the pose's [`ChainRates`] at `q_dot`: the masses' part only.
+/// [`dynamics_at_pose`] from the pose's [`ChainRates`] at `q_dot` and the robot's
+/// [`InertiaTerms`]: the masses' part only.
 #[inline(always)]
 pub fn dynamics_with_rates<R: Real>(
-    robot: &RobotParams<R>,
+    terms: &InertiaTerms<R>,
     pose: &Pose<R>,
     q_dot: &Vec2<R>,
     rates: &ChainRates<R>,
@@ -278,7 +355,7 @@ pub fn dynamics_with_rates<R: Real>(
         jp,
         jp_dot_q_dot,
     } = *rates;
-    let f = free_dynamics(robot, pose, q_dot, &passive_rates);
+    let f = free_dynamics(terms, pose, q_dot, &passive_rates);
     let rt = r.transpose();
     let dap_r = r.scale_rows(f.d_ap);
     let d = Mat2::from_diagonal(f.d_aa) + dap_r + dap_r.transpose() + rt * r.scale_rows(f.d_pp);
