@@ -44,7 +44,10 @@ pub(super) fn plant_accelerations<R: Real>(
         let (dy, sing) = match known {
             Some(k) => {
                 let (pose, rates, sing) = &k[i];
-                (dynamics_with_rates(&plant.inertia[i], pose, &q_dot[i], rates), *sing)
+                (
+                    dynamics_with_rates(&plant.inertia[i], pose, &q_dot[i], rates),
+                    *sing,
+                )
             }
             None => reduced_dynamics_of(&plant.robots[i], &plant.inertia[i], &q[i], &q_dot[i], tol),
         };
@@ -161,7 +164,10 @@ fn control<R: Real>(
             let (pose, sing) = assembled_pose(&pack.robot, &own.q[i], tol);
             let rates = chain_rates(&pack.robot, &pose, &own.q_dot[i]);
             kinematics.push((pose, rates, sing));
-            (dynamics_with_rates(&pack.inertia, &pose, &own.q_dot[i], &rates), sing)
+            (
+                dynamics_with_rates(&pack.inertia, &pose, &own.q_dot[i], &rates),
+                sing,
+            )
         } else {
             reduced_dynamics_of(&pack.robot, &pack.inertia, &own.q[i], &own.q_dot[i], tol)
         };

@@ -270,7 +270,8 @@ pub fn network_accelerations<R: Real>(
             }
             work.e_ddot[i] = pd;
             if pushed.any() {
-                let (dy, sing) = reduced_dynamics_of(&pack.robot, &pack.inertia, &q[i], &q_dot[i], tol);
+                let (dy, sing) =
+                    reduced_dynamics_of(&pack.robot, &pack.inertia, &q[i], &q_dot[i], tol);
                 let tau_ext = dy.jp.transpose() * force;
                 let edd = pd + dy.d.solve(tau_ext);
                 work.e_ddot[i] = Vec2::select(pushed, edd, pd);

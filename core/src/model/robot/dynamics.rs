@@ -267,7 +267,11 @@ pub struct ChainRates<R = f64> {
 
 /// The [`ChainRates`] at an assembled `pose` and actuated velocities `q_dot` (rad/s).
 #[inline(always)]
-pub fn chain_rates<R: Real>(robot: &RobotParams<R>, pose: &Pose<R>, q_dot: &Vec2<R>) -> ChainRates<R> {
+pub fn chain_rates<R: Real>(
+    robot: &RobotParams<R>,
+    pose: &Pose<R>,
+    q_dot: &Vec2<R>,
+) -> ChainRates<R> {
     let [l1, l2, l3, l4, _] = robot.l;
     let (phi_a, phi_p) = constraint_jacobian(robot, pose);
     let det = phi_p.m00 * phi_p.m11 - phi_p.m01 * phi_p.m10;
