@@ -9,7 +9,7 @@ use syncsweep::model::plant::{with_payload, PlantSpec, Spread};
 use syncsweep::model::robot::RobotParams;
 use syncsweep::model::Network;
 use syncsweep::physics::metrics::{Metrics, Status};
-use syncsweep::physics::sensing::{normal_pair, philox2x32, Measured};
+use syncsweep::physics::sensing::{noise_key, normal_pair, philox2x32, Measured};
 use syncsweep::sweep::Sweep;
 
 /// The paper's network (ring, c = 1, rk4) over `duration` s with `dt`, plus `extra` TOML.
@@ -294,6 +294,21 @@ fn every_instruction_set_steps_the_plant_mode_like_the_reference() {
     every_isa_is_the_reference(text);
 }
 
+#[test]
+fn sharing_a_control_instants_kinematics_changes_no_bit() {
+    // Rows without noise share the instant's pose and chain rates with the plant's evaluation
+    // when they run alone (the reference) or in a pack of their own kind; packed with a noisy
+    // row in the lanes of one vector, the pack shares nothing. Every instruction set's rows
+    // equal the reference's, so the two ways give the same bits.
+    let text = "[network]\ncoupling = [0.0, 1.5]\n\
+                [integrator]\nmethod = [\"rk4\", \"dopri5\"]\ndt = 0.01\nduration = 0.5\n\
+                [plant]\nmass_spread = 0.2\npayload = 0.2\nviscous = 0.01\nseed = [1, 2, 3]\n\
+                [actuator]\ntau_max = 0.8\n[sensing]\nsigma_qd = [0.0, 0.01, 0.0]\n\
+                [control]\nlaw = [\"computed_torque\", \"pid\"]\nki = 50.0\n";
+    let rows = every_isa_is_the_reference(text);
+    assert!(rows.iter().all(|m| m.status == Status::Ok));
+}
+
 /// Every instruction set's rows of the sweep `text` equal the scalar reference's; those rows.
 fn every_isa_is_the_reference(text: &str) -> Vec<Metrics> {
     let s = Sweep::from_toml_str(text, "simd.toml").unwrap();
@@ -407,8 +422,7 @@ fn normal_pairs_are_libms_box_muller_to_two_ulp() {
         let (seed, robot) = (m.wrapping_mul(0x9E37_79B9_7F4A_7C15), (m % 7) as usize);
         let what = [Measured::Angle, Measured::Velocity][(m % 2) as usize];
         let z = normal_pair(seed, robot, what, m);
-        let key = (seed as u32) ^ ((seed >> 32) as u32);
-        let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], key);
+        let [x0, x1] = philox2x32([m as u32, 2 * robot as u32 + what as u32], noise_key(seed));
         let u1 = (x0 as f64 + 1.0) / 4_294_967_296.0;
         let u2 = x1 as f64 / 4_294_967_296.0;
         let r = (-2.0 * u1.ln()).sqrt();

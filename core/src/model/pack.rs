@@ -107,13 +107,12 @@ impl<R: Real> PlantPack<R> {
             );
         }
         let p = |i: usize| plant(i).expect("checked above");
+        let robots: Vec<RobotParams<R>> = (0..n)
+            .map(|r| RobotParams::gather(|i| &p(i).robots[r]))
+            .collect();
         Some(PlantPack {
-            robots: (0..n)
-                .map(|r| RobotParams::gather(|i| &p(i).robots[r]))
-                .collect(),
-            inertia: (0..n)
-                .map(|r| InertiaTerms::of(&RobotParams::gather(|i| &p(i).robots[r])))
-                .collect(),
+            inertia: robots.iter().map(InertiaTerms::of).collect(),
+            robots,
             friction: (0..n)
                 .map(|r| Friction {
                     viscous: Vec2::from_fn(|i| p(i).friction[r].viscous),
@@ -265,14 +264,15 @@ impl<R: Real> Pack<R> {
                 });
             }
         }
+        let robot = RobotParams::gather(|i| &net(i).robot);
         Pack {
             lanes: nets.len(),
             robots: n,
             law: first.law,
             wrap_errors: first.wrap_errors,
             method: first.stepping.method,
-            robot: RobotParams::gather(|i| &net(i).robot),
-            inertia: InertiaTerms::of(&RobotParams::gather(|i| &net(i).robot)),
+            robot,
+            inertia: InertiaTerms::of(&robot),
             trajectory: Trajectory::gather(|i| &net(i).trajectory),
             coupling,
             gains,
