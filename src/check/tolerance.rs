@@ -313,7 +313,9 @@ impl StepReferences {
 /// count, the status and the final values: it is held to the CPU's runs from 4x down to 1/64
 /// of its tolerances, either stopping status, their step counts -+ 8 and their spread of each
 /// metric; on any method, each metric of such a row may also differ by twice what starting
-/// every angle the length tolerance away moves the CPU's value by. Sums over steps (`sync_iae`,
+/// every angle the length tolerance away moves the CPU's value by, and so may a row that runs
+/// to the end where the bounds without it fail (a row as sensitive to the f32 state's drift).
+/// Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
 /// over other sample times and counts. Maxima and the final values are taken at shared times
@@ -338,7 +340,8 @@ pub fn compare_rows(
             Quantity::new(
                 "run_batch",
                 "sync/track err",
-                "abs 2e-5 m: f32 state drift over a run (measured); dopri5 + its step-sequence spread",
+                "abs 2e-5 m: f32 state drift over a run (measured); dopri5 + its step-sequence spread; \
+                 a row stopping early, or failing this, + 2x the CPU's change under a start 2e-5 rad off",
             ),
             Quantity::new("run_batch", "sync_iae", "abs 2e-5 m x duration; dopri5 as above"),
             Quantity::new(
@@ -368,162 +371,201 @@ pub fn compare_rows(
         let stopped_early = c.status != Status::Ok;
         let references =
             adaptive.then(|| StepReferences::of(net, tol.adaptive_span, stopped_early));
-        // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about
-        // this tolerance: the GPU's answer must be as accurate as the CPU engine's. Where the
-        // rtol 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries
-        // through), there is no error to measure, and what is left is twice what the step
-        // sequence alone moves the CPU's own value by, over the row's whole span of
-        // tolerances (StepReferences::near).
+        let row = Row {
+            k,
+            net,
+            g,
+            c,
+            references: references.as_ref(),
+        };
         // A row that stops early ends where its accelerations and torques grow without bound,
         // so its last samples answer the f32 state's drift (the length tolerance, in rad) many
-        // times over: twice what moving every starting angle by that much either way moves
-        // the CPU's own value by (measured on a 6-robot Euler row going singular: the GPU's
-        // tau_peak 0.7 % off, the CPU's 0.035 % per 1e-6 rad).
-        let drifted: Vec<Metrics> = if stopped_early {
-            let runs: Vec<Network> = [tol.length, -tol.length]
-                .into_iter()
-                .map(|eps| {
-                    let mut n = net.clone();
-                    for q in &mut n.q0 {
-                        *q += Vec2::new(eps, eps);
-                    }
-                    n
-                })
-                .collect();
-            cpu::run_batch(&runs)
+        // times over: each metric may differ by twice what moving every starting angle by that
+        // much either way moves the CPU's own value by (measured on a 6-robot Euler row going
+        // singular: the GPU's tau_peak 0.7 % off, the CPU's 0.035 % per 1e-6 rad). A row that
+        // runs to the end is held to the same where the fixed bounds fail it: its metrics may
+        // be as sensitive to the drift (measured: an 8-robot adaptive ode3 row sampled every 3
+        // steps, its sync_err_final moved 6e-5 m by 1e-6 rad at the start, 3.5e-4 m off on
+        // the GPU against a 2e-5 m bound). Only such a row pays for the two extra CPU runs.
+        if stopped_early {
+            compare_row(&row, &drifted(net, tol.length), tol, qs);
         } else {
-            Vec::new()
-        };
-        let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {
-            drifted
-                .iter()
-                .filter(|m| m.status != Status::Ok)
-                .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
-                .fold(0.0, f64::max)
-        };
-        let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
-            drift(f).max(match &references {
-                Some(r) => {
-                    // Runs that stop early end alike, singular or diverged.
-                    let alike = |m: &Metrics| {
-                        m.status == c.status || (stopped_early && m.status != Status::Ok)
-                    };
-                    let near = r.near.iter().filter(|m| alike(m));
-                    if alike(&r.tight) {
-                        std::iter::once(c)
-                            .chain(near)
-                            .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
-                            .fold(0.0, f64::max)
-                    } else {
-                        near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
-                            .fold(0.0, f64::max)
-                    }
-                }
-                None => 0.0,
-            })
-        };
-        if let Some(r) = &references {
-            // A run that stops early may stop either way: the CPU's own statuses over the
-            // endgame's tolerances are the ones allowed.
-            let status = if stopped_early && r.near.iter().any(|m| m.status == g.status) {
-                g.status
+            let mut fixed = qs.clone();
+            compare_row(&row, &[], tol, &mut fixed);
+            let failures = |qs: &[Quantity]| qs.iter().map(|q| q.failures).sum::<usize>();
+            if failures(&fixed) > failures(qs) {
+                compare_row(&row, &drifted(net, tol.length), tol, qs);
             } else {
-                c.status
-            };
-            qs[0].same(g.status, status, || format!("row {k} (dopri5) status"));
-            let (loose, tight) = (r.steps.0 as f64, r.steps.1 as f64);
-            let cs = c.steps as f64;
-            let span = if stopped_early {
-                "x4 to x1/64 (stopped early)"
-            } else {
-                "x4 to x1/4 (x1/64 at the f32 floor)"
-            };
-            qs[0].within(
-                g.steps as f64,
-                cs,
-                cs.min(loose) - tol.adaptive_steps,
-                cs.max(tight) + tol.adaptive_steps,
-                || {
-                    format!(
-                        "row {k} (dopri5, {:?}) steps (cpu at {span} the tolerances: {loose} to {tight})",
-                        c.status
-                    )
-                },
-            );
-        } else {
-            qs[0].same((g.status, g.steps), (c.status, c.steps), || {
-                format!("row {k}")
-            });
+                *qs = fixed;
+            }
         }
-        let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
-        let d = net.stepping.duration;
-        // Sums over the steps are Riemann sums over other partitions: two with steps of at most
-        // dt differ by up to dt times the integrand's total variation, taken as 4x its peak.
-        let (dt, n) = (net.stepping.dt, net.robots() as f64);
-        let partition = |peak: Option<f64>| {
-            if adaptive {
-                4.0 * dt * peak.unwrap_or(0.0)
-            } else {
-                0.0
+    }
+}
+
+/// One row to compare, and what the CPU's step sequences do with it (`dopri5` rows).
+struct Row<'a> {
+    k: usize,
+    net: &'a Network,
+    g: &'a Metrics,
+    c: &'a Metrics,
+    references: Option<&'a StepReferences>,
+}
+
+/// The CPU's runs of `net` with every starting angle moved by `eps` (rad) either way.
+fn drifted(net: &Network, eps: f64) -> Vec<Metrics> {
+    let runs: Vec<Network> = [eps, -eps]
+        .into_iter()
+        .map(|eps| {
+            let mut n = net.clone();
+            for q in &mut n.q0 {
+                *q += Vec2::new(eps, eps);
             }
-        };
-        // A mean over samples at other times, and a few more or fewer of them: half the
-        // relative change of the mean square.
-        let resampled = match (c.tau_peak, c.tau_rms) {
-            (Some(p), Some(r)) if adaptive && r > 0.0 => {
-                let share = (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0);
-                0.5 * (4.0 * dt / d + share) * (p / r).powi(2)
+            n
+        })
+        .collect();
+    cpu::run_batch(&runs)
+}
+
+/// Compares one row into `qs`, each metric also allowed twice what the `drifted` runs that end
+/// as the row does move the CPU's value by.
+fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quantity]) {
+    let Row {
+        k,
+        net,
+        g,
+        c,
+        references,
+    } = *row;
+    let adaptive = net.stepping.method.is_adaptive();
+    let stopped_early = c.status != Status::Ok;
+    let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+        drifted
+            .iter()
+            .filter(|m| (m.status != Status::Ok) == stopped_early)
+            .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+            .fold(0.0, f64::max)
+    };
+    let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+        drift(f).max(match references {
+            Some(r) => {
+                // Runs that stop early end alike, singular or diverged.
+                let alike =
+                    |m: &Metrics| m.status == c.status || (stopped_early && m.status != Status::Ok);
+                let near = r.near.iter().filter(|m| alike(m));
+                if alike(&r.tight) {
+                    std::iter::once(c)
+                        .chain(near)
+                        .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
+                        .fold(0.0, f64::max)
+                } else {
+                    near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+                        .fold(0.0, f64::max)
+                }
             }
-            _ => 0.0,
+            None => 0.0,
+        })
+    };
+    if let Some(r) = &references {
+        // A run that stops early may stop either way: the CPU's own statuses over the
+        // endgame's tolerances are the ones allowed.
+        let status = if stopped_early && r.near.iter().any(|m| m.status == g.status) {
+            g.status
+        } else {
+            c.status
         };
-        // A share of the samples, whose count and times follow each engine's steps: at most
-        // the share of samples one engine has and the other has not.
-        let resampled_share = if adaptive {
-            (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0)
+        qs[0].same(g.status, status, || format!("row {k} (dopri5) status"));
+        let (loose, tight) = (r.steps.0 as f64, r.steps.1 as f64);
+        let cs = c.steps as f64;
+        let span = if stopped_early {
+            "x4 to x1/64 (stopped early)"
+        } else {
+            "x4 to x1/4 (x1/64 at the f32 floor)"
+        };
+        qs[0].within(
+            g.steps as f64,
+            cs,
+            cs.min(loose) - tol.adaptive_steps,
+            cs.max(tight) + tol.adaptive_steps,
+            || {
+                format!(
+                    "row {k} (dopri5, {:?}) steps (cpu at {span} the tolerances: {loose} to {tight})",
+                    c.status
+                )
+            },
+        );
+    } else {
+        qs[0].same((g.status, g.steps), (c.status, c.steps), || {
+            format!("row {k}")
+        });
+    }
+    let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
+    let d = net.stepping.duration;
+    // Sums over the steps are Riemann sums over other partitions: two with steps of at most
+    // dt differ by up to dt times the integrand's total variation, taken as 4x its peak.
+    let (dt, n) = (net.stepping.dt, net.robots() as f64);
+    let partition = |peak: Option<f64>| {
+        if adaptive {
+            4.0 * dt * peak.unwrap_or(0.0)
         } else {
             0.0
-        };
-        for col in &METRIC_COLUMNS {
-            let f = |m: &Metrics| (col.cell)(m, net).number();
-            let name = col.name;
-            // The group the quantity is reported in, its scale and its bound in that scale.
-            let (q, scale, bound) = match col.agreement {
-                Agreement::Steps | Agreement::Network => continue,
-                Agreement::SettleTime(which) => {
-                    let settle = Settle {
-                        which,
-                        name,
-                        time: &f,
-                    };
-                    compare_settle_time(net, settle, g, c, tol, k, &mut qs[5]);
-                    continue;
-                }
-                Agreement::Length => (1, 1.0, tol.length + own(&f)),
-                Agreement::SyncIntegral => {
-                    (2, d, tol.length + (own(&f) + partition(c.sync_err_max)) / d)
-                }
-                Agreement::Torque => {
-                    let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
-                    (3, scale, rel + own(&f) / scale)
-                }
-                Agreement::TorqueMean => {
-                    let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
-                    (3, scale, rel + own(&f) / scale + resampled)
-                }
-                Agreement::Share => (3, 1.0, 0.01 + own(&f) + resampled_share),
-                Agreement::Mass => (6, 1.0, tol.mass + own(&f)),
-                Agreement::TorqueIntegral => {
-                    let scale = f(c).unwrap_or(0.0).abs().max(1e-6);
-                    let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
-                    (4, scale, rel + (own(&f) + partition(tau_sq_peak)) / scale)
-                }
-            };
-            match (f(g), f(c)) {
-                (Some(a), Some(b)) => qs[q].cmp(a, b, scale, bound, || format!("row {k} {name}")),
-                (a, b) => qs[q].same(a.is_some(), b.is_some(), || {
-                    format!("row {k} {name} presence")
-                }),
+        }
+    };
+    // A mean over samples at other times, and a few more or fewer of them: half the
+    // relative change of the mean square.
+    let resampled = match (c.tau_peak, c.tau_rms) {
+        (Some(p), Some(r)) if adaptive && r > 0.0 => {
+            let share = (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0);
+            0.5 * (4.0 * dt / d + share) * (p / r).powi(2)
+        }
+        _ => 0.0,
+    };
+    // A share of the samples, whose count and times follow each engine's steps: at most
+    // the share of samples one engine has and the other has not.
+    let resampled_share = if adaptive {
+        (g.steps as f64 - c.steps as f64).abs() / (c.steps as f64 + 1.0)
+    } else {
+        0.0
+    };
+    for col in &METRIC_COLUMNS {
+        let f = |m: &Metrics| (col.cell)(m, net).number();
+        let name = col.name;
+        // The group the quantity is reported in, its scale and its bound in that scale.
+        let (q, scale, bound) = match col.agreement {
+            Agreement::Steps | Agreement::Network => continue,
+            Agreement::SettleTime(which) => {
+                let settle = Settle {
+                    which,
+                    name,
+                    time: &f,
+                };
+                compare_settle_time(net, settle, g, c, tol, k, &mut qs[5]);
+                continue;
             }
+            Agreement::Length => (1, 1.0, tol.length + own(&f)),
+            Agreement::SyncIntegral => {
+                (2, d, tol.length + (own(&f) + partition(c.sync_err_max)) / d)
+            }
+            Agreement::Torque => {
+                let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
+                (3, scale, rel + own(&f) / scale)
+            }
+            Agreement::TorqueMean => {
+                let scale = f(c).unwrap_or(1.0).abs().max(1e-3);
+                (3, scale, rel + own(&f) / scale + resampled)
+            }
+            Agreement::Share => (3, 1.0, 0.01 + own(&f) + resampled_share),
+            Agreement::Mass => (6, 1.0, tol.mass + own(&f)),
+            Agreement::TorqueIntegral => {
+                let scale = f(c).unwrap_or(0.0).abs().max(1e-6);
+                let tau_sq_peak = c.tau_peak.map(|p| 2.0 * n * p * p);
+                (4, scale, rel + (own(&f) + partition(tau_sq_peak)) / scale)
+            }
+        };
+        match (f(g), f(c)) {
+            (Some(a), Some(b)) => qs[q].cmp(a, b, scale, bound, || format!("row {k} {name}")),
+            (a, b) => qs[q].same(a.is_some(), b.is_some(), || {
+                format!("row {k} {name} presence")
+            }),
         }
     }
 }
