@@ -13,22 +13,21 @@ struct RobotParams {
     g: f32, // m/s^2, along -y
 }
 
-// The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
-// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`, or a
-// waypoints spline's knot k (point, tangent dP/du) there and its parameter at knots[k].
+// The desired path (trajectory::Trajectory): centre (m), timing (s, turns), and where its
+// terms are in paths_in[]: harmonic k's `(a_x, a_y, b_x, b_y)` (m) at
+// `path_offset + 4 (k - 1)`, or a waypoints spline's knot k (point, tangent dP/du) there
+// and its parameter at `path_offset + 4 harmonics + k`.
 struct Trajectory {
     center_x: f32, // m
     center_y: f32, // m
     t_final: f32, // s, laps times round
     laps: f32, // turns over t_final
-    // Harmonics (or knots) used.
+    // Harmonics (or knots) of the path.
     harmonics: u32,
     // 1: a waypoints spline, 0: a Fourier series.
     spline: u32,
-    // m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
-    series: array<f32, 32>,
-    // The spline's knot parameters u_k (1, one turn per unit; unused: 2)
-    knots: array<f32, 8>,
+    // Into paths_in[]: its terms, then (a spline) its knot parameters.
+    path_offset: u32,
 }
 
 // The metric window and thresholds (model::MetricSettings); an infinite t_to arrives as
@@ -332,8 +331,9 @@ var<private> TAB_E: array<f32, 28> = array<f32, 28>(
 @group(0) @binding(7) var<storage, read_write> state_io: array<RobotState>;
 @group(0) @binding(8) var<storage, read_write> net_state_io: array<NetState>;
 @group(0) @binding(9) var<storage, read_write> trace_out: array<f32>;
-@group(0) @binding(10) var<storage, read> test_in: array<f32>;
-@group(0) @binding(11) var<storage, read_write> test_out: array<f32>;
+@group(0) @binding(10) var<storage, read> paths_in: array<f32>;
+@group(0) @binding(11) var<storage, read> test_in: array<f32>;
+@group(0) @binding(12) var<storage, read_write> test_out: array<f32>;
 
 // Pipeline specialisation (pipelines.rs::Spec): a value other than SPEC_ANY fixes a
 // setting for every network of the dispatch, and the compiler drops the code of the

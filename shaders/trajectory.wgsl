@@ -32,34 +32,50 @@ struct ShapeAt {
     d2: vec2<f32>,
 }
 
-// Knot k of a waypoints spline: its point about the centre and its tangent dP/du.
+// Term k of a path in paths_in[]: a harmonic's (a_x, a_y, b_x, b_y), or a waypoints spline's
+// knot k, its point about the centre and its tangent dP/du.
+fn path_term(traj: Trajectory, k: u32) -> vec4<f32> {
+    let at = traj.path_offset + 4u * k;
+    return vec4<f32>(paths_in[at], paths_in[at + 1u], paths_in[at + 2u], paths_in[at + 3u]);
+}
+
 fn knot_point(traj: Trajectory, k: u32) -> vec2<f32> {
-    return vec2<f32>(traj.series[4u * k], traj.series[4u * k + 1u]);
+    return path_term(traj, k).xy;
 }
 
 fn knot_tangent(traj: Trajectory, k: u32) -> vec2<f32> {
-    return vec2<f32>(traj.series[4u * k + 2u], traj.series[4u * k + 3u]);
+    return path_term(traj, k).zw;
+}
+
+// A spline's knot parameter u_k, after its terms.
+fn knot_u(traj: Trajectory, k: u32) -> f32 {
+    return paths_in[traj.path_offset + 4u * traj.harmonics + k];
 }
 
 // A waypoints path's P - c, dP/dtheta, d2P/dtheta2 (Trajectory::spline_at): the cubic Hermite
-// segment of the knots about u = theta / 2 pi (mod 1).
+// segment of the knots about u = theta / 2 pi (mod 1). The last knot at or below u, by
+// bisection (the knots increase from u_0 = 0): the CPU's lanes scan them all, with selects.
 fn spline_at(traj: Trajectory, theta: f32) -> ShapeAt {
     var u = theta * (0.5 / 3.141592653589793);
     u = u - floor(u);
     var k = 0u;
-    for (var j = 1u; j < traj.harmonics; j++) {
-        if u >= traj.knots[j] {
-            k = j;
+    var above = traj.harmonics;
+    while above - k > 1u {
+        let mid = (k + above) / 2u;
+        if u >= knot_u(traj, mid) {
+            k = mid;
+        } else {
+            above = mid;
         }
     }
     var next = k + 1u;
     var u1 = 1.0;
     if next < traj.harmonics {
-        u1 = traj.knots[next];
+        u1 = knot_u(traj, next);
     } else {
         next = 0u;
     }
-    let u0 = traj.knots[k];
+    let u0 = knot_u(traj, k);
     let h = u1 - u0;
     let t = (u - u0) / h;
     let t2 = t * t;
@@ -95,8 +111,9 @@ fn shape_at(traj: Trajectory, theta: f32) -> ShapeAt {
             s = s_next;
         }
         let kf = f32(k + 1u);
-        let a = vec2<f32>(traj.series[4u * k], traj.series[4u * k + 1u]);
-        let b = vec2<f32>(traj.series[4u * k + 2u], traj.series[4u * k + 3u]);
+        let term = path_term(traj, k);
+        let a = term.xy;
+        let b = term.zw;
         let value = a * c + b * s;
         p += value;
         d1 += (b * c - a * s) * kf;

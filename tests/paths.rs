@@ -11,6 +11,8 @@ use syncsweep::model::trajectory::Trajectory;
 
 /// The trajectory of the one-row sweep with `keys` in its `[trajectory]` table.
 fn path(keys: &str) -> Trajectory {
+    let twelve = format!("{:?}", TWELVE.map(|h| h.to_vec()));
+    let keys = keys.replace("TWELVE", &twelve);
     net(&format!("[trajectory]\n{keys}\n"), 0).trajectory
 }
 
@@ -20,13 +22,32 @@ fn u_of(t: f64, t_final: f64, laps: f64) -> f64 {
     (laps * (10.0 * tt.powi(3) - 15.0 * tt.powi(4) + 6.0 * tt.powi(5))).rem_euclid(1.0)
 }
 
-const SHAPES: [&str; 6] = [
+const SHAPES: [&str; 7] = [
     "shape = \"circle\"\nradius = 0.05",
     "shape = \"ellipse\"\nradius_x = 0.06\nradius_y = 0.03\nangle = 0.5",
     "shape = \"lemniscate\"\nwidth = 0.12\nheight = 0.05",
     "shape = \"fourier\"\nharmonics = [[0.05, 0.0, 0.0, 0.04], [0.0, 0.01, -0.008, 0.0], [0.004, 0.0, 0.0, 0.003]]",
     "shape = \"ellipse\"\nradius_x = 0.05\nradius_y = 0.02\nlaps = 3\nt_final = 6.0",
     "shape = \"waypoints\"\npoints = [[0.19, 0.21], [0.15, 0.25], [0.095, 0.22], [0.12, 0.18], [0.17, 0.175]]",
+    // Twelve harmonics: more terms than a pack's lanes once held inline.
+    "shape = \"fourier\"\nharmonics = TWELVE",
+];
+
+/// `SHAPES[6]`'s harmonics, rows `[a_x, b_x, a_y, b_y]` (m): the circle of 0.05 m and eleven
+/// more, harmonic `k` of size about 3 mm / k.
+const TWELVE: [[f64; 4]; 12] = [
+    [0.05, 0.0, 0.0, 0.05],
+    [0.0015, -0.001, 0.0005, 0.0015],
+    [0.001, -0.000667, 0.000333, 0.001],
+    [0.00075, -0.0005, 0.00025, 0.00075],
+    [0.0006, -0.0004, 0.0002, 0.0006],
+    [0.0005, -0.000333, 0.000167, 0.0005],
+    [0.000429, -0.000286, 0.000143, 0.000429],
+    [0.000375, -0.00025, 0.000125, 0.000375],
+    [0.000333, -0.000222, 0.000111, 0.000333],
+    [0.0003, -0.0002, 0.0001, 0.0003],
+    [0.000273, -0.000182, 9.1e-05, 0.000273],
+    [0.00025, -0.000167, 8.3e-05, 0.00025],
 ];
 
 /// The waypoints of `SHAPES[5]` (m) less the centre `(0.14, 0.21)` that `typed` adds back
@@ -96,12 +117,13 @@ fn typed(shape: usize, u: f64) -> V2 {
             V2::new(a.cos() * x - a.sin() * y, a.sin() * x + a.cos() * y)
         }
         2 => V2::new(0.06 * c, 0.025 * (4.0 * PI * u).sin()),
-        3 => {
-            let h = [
+        3 | 6 => {
+            let three = [
                 [0.05, 0.0, 0.0, 0.04],
                 [0.0, 0.01, -0.008, 0.0],
                 [0.004, 0.0, 0.0, 0.003],
             ];
+            let h: &[[f64; 4]] = if shape == 3 { &three } else { &TWELVE };
             let mut p = V2::zeros();
             for (k, [ax, bx, ay, by]) in h.iter().enumerate() {
                 let w = 2.0 * PI * (k + 1) as f64 * u;
@@ -125,9 +147,11 @@ fn every_shape_runs_the_point_its_formula_gives() {
             let p = V2::from(tr.point(t).0);
             let want = typed(k, u_of(t, tr.t_final, laps));
             // theta reaches 2 pi laps (19 rad at 3 laps), not reduced: its rounding, about
-            // 4e-16 rad per turn, moves P by that times the radius and the harmonic.
+            // 4e-16 rad per turn, moves P by that times the radius and the harmonic; the
+            // angle-sum recurrence rounds once more per harmonic (measured: 1e-15 m at 12).
+            let terms = tr.series.len() as f64;
             assert!(
-                (p - want).norm() < 1e-15 * laps,
+                (p - want).norm() < 1e-15 * laps * (terms / 4.0).max(1.0),
                 "{keys}: P({t}) = {p:?}, MODEL.md 10.1 gives {want:?}"
             );
         }
@@ -144,7 +168,7 @@ fn every_shapes_joint_rates_match_finite_differences_of_its_inverse_kinematics()
         let q = |t: f64| src_desired(&tr, &r, t).unwrap().q;
         let h = 1e-3;
         // A spline's third derivative jumps at its knots, where differences are not accurate.
-        let knots: Vec<f64> = tr.knots[..tr.harmonics].to_vec();
+        let knots: Vec<f64> = tr.knots.to_vec();
         let near_knot = |t: f64| {
             let (a, b) = (
                 u_of(t - 2.0 * h, tr.t_final, 1.0),
@@ -248,7 +272,7 @@ fn a_path_out_of_reach_or_through_a_singularity_is_refused_naming_where() {
 #[test]
 fn waypoints_that_cannot_make_a_spline_are_refused_naming_the_key() {
     for (points, says) in [
-        ("[[0.05, 0.0], [0.0, 0.04]]", "3 to 8 rows"),
+        ("[[0.05, 0.0], [0.0, 0.04]]", "3 to 256 rows"),
         (
             "[[0.05, 0.0], [0.05, 0.0], [0.0, 0.04]]",
             "points 1 and 2 coincide",
@@ -271,7 +295,7 @@ fn waypoints_that_cannot_make_a_spline_are_refused_naming_the_key() {
 }
 
 /// `shape = "waypoints"` against SciPy's `CubicSpline(bc_type="periodic")` on chord-length
-/// knots (tests/fixtures/spline_periodic.py made the fixture): 3, 5 and 8 points, the point
+/// knots (tests/fixtures/spline_periodic.py made the fixture): 3, 5, 8 and 30 points, the point
 /// and, through the quintic timing, its velocity and acceleration along one lap.
 #[test]
 fn waypoints_equal_scipys_periodic_cubic_spline() {
@@ -306,7 +330,7 @@ fn waypoints_equal_scipys_periodic_cubic_spline() {
             .or_default()
             .push((got, want));
     }
-    assert_eq!(sets.len(), 3, "{:?}", sets.keys());
+    assert_eq!(sets.len(), 4, "{:?}", sets.keys());
     for (name, rows) in &sets {
         for k in 0..3 {
             let peak = rows.iter().map(|(_, w)| w[k].norm()).fold(0.0, f64::max);

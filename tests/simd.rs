@@ -51,7 +51,7 @@ fn batch(seed: u64, count: usize) -> Vec<Network> {
         let mut net = random_network(&mut rng, &o);
         if rng.random_bool(0.4) {
             net.robot = shared.robot;
-            net.trajectory = shared.trajectory;
+            net.trajectory = shared.trajectory.clone();
         }
         match rng.random_range(0..10) {
             // The adaptive integrator, with its own step sizes per lane.

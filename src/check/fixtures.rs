@@ -63,16 +63,16 @@ pub(crate) fn random_path(rng: &mut impl Rng) -> Trajectory {
             height: r * rng.random_range(0.5..1.5),
         },
         Shape::Fourier => PathSpec::Fourier {
-            harmonics: (1..=rng.random_range(1..=4))
+            harmonics: (1..=rng.random_range(1..=12))
                 .map(|k| {
                     let a = if k == 1 { r } else { r / (2 * k) as f64 };
                     [(); 4].map(|_| a * rng.random_range(-1.0..1.0))
                 })
                 .collect(),
         },
-        // A polygon round the centre: 3 to 8 points at increasing angles, radii within 40 %.
+        // A polygon round the centre: 3 to 20 points at increasing angles, radii within 40 %.
         Shape::Waypoints => {
-            let n = rng.random_range(3..=crate::model::path::MAX_WAYPOINTS);
+            let n = rng.random_range(3..=20);
             let turn = rng.random_range(0.0..2.0 * PI);
             PathSpec::Waypoints {
                 points: (0..n)

@@ -263,7 +263,7 @@ fn waypoints(r: &Row) -> Result<PathSpec, BuildError> {
         e(
             key,
             "shape = \"waypoints\" needs trajectory.points = [[x, y], ...] (m, where the path \
-             passes), 3 to 8 points in the order it visits them; [[0.19, 0.21], [0.14, 0.25], \
+             passes), 3 to 256 points in the order it visits them; [[0.19, 0.21], [0.14, 0.25], \
              [0.09, 0.21], [0.14, 0.17]] is near the paper's circle",
         )
     })?;

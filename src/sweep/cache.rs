@@ -95,9 +95,12 @@ impl BuildCache {
         robot: &RobotParams,
         trajectory: &Trajectory,
     ) -> Result<(), crate::model::InvalidParameter> {
-        let series = trajectory.series[..trajectory.harmonics]
+        let series = trajectory
+            .series
             .iter()
-            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y]);
+            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y])
+            .chain(trajectory.knots.iter().copied())
+            .chain([trajectory.spline]);
         let key = bits(
             robot
                 .m

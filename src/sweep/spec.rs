@@ -369,9 +369,9 @@ catalogue! {
         TRAJECTORY_HEIGHT = "trajectory.height", Real(NonNeg), Value::Unset,
             "m", "lemniscate: overall height along y (default trajectory.radius)";
         TRAJECTORY_POINTS = "trajectory.points", Matrix, Value::Unset,
-            "m", "waypoints: rows [x, y] where the path passes, 3 to 8, the first at u = 0";
+            "m", "waypoints: rows [x, y] where the path passes, 3 to 256, the first at u = 0";
         TRAJECTORY_HARMONICS = "trajectory.harmonics", Matrix, Value::Unset,
-            "m", "fourier: rows [a_x, b_x, a_y, b_y] of harmonics 1, 2, ... (at most 8)";
+            "m", "fourier: rows [a_x, b_x, a_y, b_y] of harmonics 1, 2, ... (at most 256)";
         NETWORK_ROBOTS = "network.robots", Int(1, 1024), I(4), "1", "number of robots N";
         NETWORK_SCHEME = "network.scheme", Choice(SCHEMES), S("laplacian"), "", "coupling scheme";
         NETWORK_TOPOLOGY = "network.topology", Choice(TOPOLOGIES), S("ring"),

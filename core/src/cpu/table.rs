@@ -18,9 +18,13 @@ impl TableKey {
         let r = &net.robot;
         let tr = &net.trajectory;
         let st = &net.stepping;
-        let series = tr.series[..tr.harmonics]
+        // A spline's knots and its flag too: the same numbers may be a series or a spline.
+        let series = tr
+            .series
             .iter()
-            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y]);
+            .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y])
+            .chain(tr.knots.iter().copied())
+            .chain([tr.spline]);
         let values =
             r.m.iter()
                 .chain(&r.l)
@@ -64,7 +68,7 @@ impl DesiredTable {
         let (des, out_of_reach) = net.trajectory.desired(&net.robot, 0.0);
         DesiredTable {
             robot: net.robot,
-            trajectory: net.trajectory,
+            trajectory: net.trajectory.clone(),
             stepping: net.stepping,
             per_step: tableau(net.stepping.method).b.len(),
             initial: Entry { des, out_of_reach },

@@ -5,9 +5,11 @@
 use crate::model::InvalidParameter;
 use crate::real::Vec2;
 
-/// Harmonics a path may have: the Fourier shapes' terms live in the model (and in the GPU
-/// network's parameters) inline, so that every lane of a pack may run its own path.
-pub const MAX_HARMONICS: usize = 8;
+/// Terms a path may have (harmonics of a Fourier series, or a spline's waypoints). The terms
+/// live out of line (a pack's lanes pad theirs to the longest; the GPU reads them from a
+/// table of the batch's distinct paths), so the bound only keeps a path's evaluation cost
+/// (one pass over its terms per evaluation) within reason.
+pub const MAX_TERMS: usize = 256;
 
 /// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m). A
 /// waypoints path keeps its knots in the same slots: `a` the point about the centre (m), `b`
@@ -37,9 +39,6 @@ named_enum! {
         Waypoints = "waypoints",
     }
 }
-
-/// Points a waypoints path may have: its knots share the harmonics' inline slots.
-pub const MAX_WAYPOINTS: usize = MAX_HARMONICS;
 
 /// The terms [`Trajectory`](crate::model::trajectory::Trajectory) runs for one path: its
 /// harmonics, or a spline's knots (`a` the point, `b` the tangent `dP/du`) with their path
@@ -189,11 +188,11 @@ impl PathSpec {
                 vec![h(w / 2.0, 0.0, 0.0, 0.0), h(0.0, 0.0, 0.0, ht / 2.0)]
             }
             PathSpec::Fourier { harmonics } => {
-                if harmonics.is_empty() || harmonics.len() > MAX_HARMONICS {
+                if harmonics.is_empty() || harmonics.len() > MAX_TERMS {
                     return Err(bad(
                         "harmonics",
                         format!(
-                            "harmonics takes 1 to {MAX_HARMONICS} rows [a_x, b_x, a_y, b_y], \
+                            "harmonics takes 1 to {MAX_TERMS} rows [a_x, b_x, a_y, b_y], \
                              got {}",
                             harmonics.len()
                         ),
@@ -221,9 +220,9 @@ fn periodic_spline(points: &[[f64; 2]]) -> Result<PathTerms, PathParamError> {
         error: InvalidParameter::new(message),
     };
     let n = points.len();
-    if !(3..=MAX_WAYPOINTS).contains(&n) {
+    if !(3..=MAX_TERMS).contains(&n) {
         return Err(bad(format!(
-            "points takes 3 to {MAX_WAYPOINTS} rows [x, y] (m), got {n}"
+            "points takes 3 to {MAX_TERMS} rows [x, y] (m), got {n}"
         )));
     }
     if let Some(k) = points

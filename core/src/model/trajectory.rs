@@ -3,7 +3,7 @@
 //! (minimum-jerk) timing law and then held, its image in joint space by inverse kinematics, and
 //! the check that a robot can follow it.
 
-pub use crate::model::path::{Harmonic, MAX_HARMONICS};
+pub use crate::model::path::{Harmonic, MAX_TERMS};
 use crate::model::path::{PathParamError, PathSpec, PathTerms, Shape};
 use crate::model::robot::kinematics::{
     forward_kinematics, inverse_kinematics, inverse_rates, parallel_singular_margin, reach_margins,
@@ -12,22 +12,22 @@ use crate::model::robot::RobotParams;
 use crate::model::InvalidParameter;
 use crate::real::{Mask, Real, Vec2};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// The path and its timing (`R = f64`), or one per lane.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory<R = f64> {
     /// What the path is (in a pack: lane 0's; for captions only, the series is the path).
     pub shape: Shape,
     /// The path's centre `c` (m).
     pub center: Vec2<R>,
-    /// Harmonics `k = 1 ..= harmonics` of `P(u) - c`; the rest are zero. A waypoints path's
-    /// knots instead (point and tangent, [`Harmonic`]).
-    pub series: [Harmonic<R>; MAX_HARMONICS],
-    /// How many harmonics (or knots) are used (in a pack: the most any lane uses).
-    pub harmonics: usize,
-    /// A waypoints path's knot parameters `u_k` in `[0, 1)`, `u_0 = 0`; the unused ones (and
-    /// a series' all) are 2, past every `u`.
-    pub knots: [R; MAX_HARMONICS],
+    /// Harmonics `k = 1 ..` of `P(u) - c`, or a waypoints path's knots (point and tangent,
+    /// [`Harmonic`]); in a pack, as many as the longest lane's, the shorter lanes' padded
+    /// with zeros.
+    pub series: Arc<[Harmonic<R>]>,
+    /// A waypoints path's knot parameters `u_k` in `[0, 1)`, `u_0 = 0`, one per term of
+    /// `series`; a padding lane's (and a series' all) are 2, past every `u`.
+    pub knots: Arc<[R]>,
     /// 1 where the path is a spline through waypoints, 0 where it is a Fourier series.
     pub spline: R,
     /// Turns of the path over `t_final` (a whole number; 1 in the paper).
@@ -61,16 +61,13 @@ impl Trajectory<f64> {
     }
 
     /// The path `c + sum_k series[k - 1]`, once round in `t_final` (s); at most
-    /// [`MAX_HARMONICS`] harmonics (the caller checks).
+    /// [`MAX_TERMS`] harmonics (the caller checks).
     pub fn from_series(center: Vec2<f64>, series: &[Harmonic], t_final: f64) -> Self {
-        let mut all = [Harmonic::default(); MAX_HARMONICS];
-        all[..series.len()].copy_from_slice(series);
         Trajectory {
             shape: Shape::Fourier,
             center,
-            series: all,
-            harmonics: series.len(),
-            knots: [UNUSED_KNOT; MAX_HARMONICS],
+            series: series.into(),
+            knots: vec![UNUSED_KNOT; series.len()].into(),
             spline: 0.0,
             laps: 1.0,
             t_final,
@@ -85,19 +82,21 @@ impl Trajectory<f64> {
         t_final: f64,
         laps: f64,
     ) -> Result<Self, PathParamError> {
-        let PathTerms { terms, knots } = spec.terms()?;
+        let PathTerms { mut terms, knots } = spec.terms()?;
+        if knots.is_some() {
+            // The points are where the path passes (MODEL.md 10.1): stored about the centre,
+            // which any value of serves.
+            for h in &mut terms {
+                h.a -= center;
+            }
+        }
         let mut t = Trajectory {
             shape: spec.shape(),
             laps,
             ..Self::from_series(center, &terms, t_final)
         };
         if let Some(knots) = knots {
-            // The points are where the path passes (MODEL.md 10.1): stored about the centre,
-            // which any value of serves.
-            for h in t.series.iter_mut().take(knots.len()) {
-                h.a -= center;
-            }
-            t.knots[..knots.len()].copy_from_slice(&knots);
+            t.knots = knots.into();
             t.spline = 1.0;
         }
         t.validate()
@@ -114,7 +113,7 @@ impl Trajectory<f64> {
             g(self.center.x),
             g(self.center.y)
         );
-        s += &self.shape.describe(&self.series[..self.harmonics], short);
+        s += &self.shape.describe(&self.series, short);
         if self.laps != 1.0 {
             s += &format!(", {} laps", self.laps);
         }
@@ -176,23 +175,23 @@ impl<R: Real> Desired<R> {
 impl<R: Real> Trajectory<R> {
     /// Lane `i` holds the trajectory `lane(i)`.
     pub fn gather<'a>(lane: impl Fn(usize) -> &'a Trajectory) -> Self {
-        let zero = Harmonic {
-            a: Vec2::zeros(),
-            b: Vec2::zeros(),
-        };
-        let mut series = [zero; MAX_HARMONICS];
-        for (k, h) in series.iter_mut().enumerate() {
-            *h = Harmonic {
-                a: Vec2::from_fn(|i| lane(i).series[k].a),
-                b: Vec2::from_fn(|i| lane(i).series[k].b),
-            };
-        }
+        let terms = (0..R::LANES)
+            .map(|i| lane(i).series.len())
+            .max()
+            .unwrap_or(0);
+        let term = |i: usize, k: usize| lane(i).series.get(k).copied().unwrap_or_default();
+        let series = (0..terms)
+            .map(|k| Harmonic {
+                a: Vec2::from_fn(|i| term(i, k).a),
+                b: Vec2::from_fn(|i| term(i, k).b),
+            })
+            .collect();
+        let knot = |i: usize, k: usize| lane(i).knots.get(k).copied().unwrap_or(UNUSED_KNOT);
         Trajectory {
             shape: lane(0).shape,
             center: Vec2::from_fn(|i| lane(i).center),
             series,
-            harmonics: (0..R::LANES).map(|i| lane(i).harmonics).max().unwrap_or(0),
-            knots: std::array::from_fn(|k| R::from_fn(|i| lane(i).knots[k])),
+            knots: (0..terms).map(|k| R::from_fn(|i| knot(i, k))).collect(),
             spline: R::from_fn(|i| lane(i).spline),
             laps: R::from_fn(|i| lane(i).laps),
             t_final: R::from_fn(|i| lane(i).t_final),
@@ -230,7 +229,7 @@ impl<R: Real> Trajectory<R> {
         let mut p = Vec2::zeros();
         let mut d1 = Vec2::zeros();
         let mut d2 = Vec2::zeros();
-        for (k, h) in self.series.iter().enumerate().take(self.harmonics) {
+        for (k, h) in self.series.iter().enumerate() {
             if k > 0 {
                 (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
             }
@@ -259,7 +258,7 @@ impl<R: Real> Trajectory<R> {
     fn spline_at(&self, theta: R) -> (Vec2<R>, Vec2<R>, Vec2<R>) {
         let u = theta * (0.5 / PI);
         let u = u - u.floor();
-        let n = self.harmonics;
+        let n = self.series.len();
         let pick = |m: R::Mask, a: Vec2<R>, b: Vec2<R>| {
             Vec2::new(R::select(m, a.x, b.x), R::select(m, a.y, b.y))
         };
@@ -363,10 +362,17 @@ impl Trajectory<f64> {
             return bad("center_x and center_y must be finite".into());
         }
         let finite = |h: &Harmonic| [h.a.x, h.a.y, h.b.x, h.b.y].iter().all(|x| x.is_finite());
-        if self.harmonics == 0 || self.harmonics > MAX_HARMONICS {
+        if self.series.is_empty() || self.series.len() > MAX_TERMS {
             return bad(format!(
-                "a path has 1 to {MAX_HARMONICS} harmonics, got {}",
-                self.harmonics
+                "a path has 1 to {MAX_TERMS} terms, got {}",
+                self.series.len()
+            ));
+        }
+        if self.knots.len() != self.series.len() {
+            return bad(format!(
+                "a path has one knot parameter per term: {} knots for {} terms",
+                self.knots.len(),
+                self.series.len()
             ));
         }
         if !self.series.iter().all(finite) {
@@ -408,7 +414,7 @@ pub fn check_path(robot: &RobotParams, trajectory: &Trajectory) -> Result<(), In
         .unwrap_or(1.0);
     // The knots too: the points the path was asked to pass (MODEL.md 10.1).
     let knots = if trajectory.spline > 0.5 {
-        trajectory.knots[..trajectory.harmonics].to_vec()
+        trajectory.knots.to_vec()
     } else {
         Vec::new()
     };

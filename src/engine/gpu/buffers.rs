@@ -123,6 +123,7 @@ impl GpuEngine {
                 Slot::State => (bytemuck::cast_slice(&state), storage),
                 Slot::NetState => (bytemuck::cast_slice(ns), storage),
                 Slot::Trace => (bytemuck::cast_slice(&trace), storage),
+                Slot::Paths => (bytemuck::cast_slice(&p.paths), storage),
                 Slot::TestIn => (bytemuck::cast_slice(up.test_in), storage),
                 Slot::TestOut => (bytemuck::cast_slice(&test_out), storage),
             };

@@ -27,9 +27,10 @@ gpu_struct! {
 }
 
 gpu_struct! {
-    /// The desired path (trajectory::Trajectory): centre (m), timing (s, turns) and its
-    /// Fourier series, harmonic k's `(a_x, a_y, b_x, b_y)` (m) at `series[4 (k - 1)..]`, or a
-    /// waypoints spline's knot k (point, tangent dP/du) there and its parameter at knots[k].
+    /// The desired path (trajectory::Trajectory): centre (m), timing (s, turns), and where its
+    /// terms are in paths_in[]: harmonic k's `(a_x, a_y, b_x, b_y)` (m) at
+    /// `path_offset + 4 (k - 1)`, or a waypoints spline's knot k (point, tangent dP/du) there
+    /// and its parameter at `path_offset + 4 harmonics + k`.
     pub struct GpuTrajectory => Trajectory {
         /// m
         pub center_x: f32,
@@ -39,14 +40,12 @@ gpu_struct! {
         pub t_final: f32,
         /// turns over t_final
         pub laps: f32,
-        /// Harmonics (or knots) used.
+        /// Harmonics (or knots) of the path.
         pub harmonics: u32,
         /// 1: a waypoints spline, 0: a Fourier series.
         pub spline: u32,
-        /// m, MAX_HARMONICS x (a_x, a_y, b_x, b_y)
-        pub series: [f32; 32],
-        /// The spline's knot parameters u_k (1, one turn per unit; unused: 2)
-        pub knots: [f32; 8],
+        /// Into paths_in[]: its terms, then (a spline) its knot parameters.
+        pub path_offset: u32,
     }
 }
 
@@ -393,6 +392,8 @@ pub enum Slot {
     NetState,
     /// Trace samples (floats, [`trace_record`] per sample).
     Trace,
+    /// The batch's distinct paths' terms (floats, [`GpuTrajectory`] says where).
+    Paths,
     /// Test kernel inputs (floats).
     TestIn,
     /// Test kernel outputs (floats).
@@ -413,7 +414,7 @@ pub struct Binding {
 
 /// Every binding, at its index: the WGSL declarations, the bind group layout and the upload
 /// are all built from this table.
-pub const BINDINGS: [Binding; 12] = [
+pub const BINDINGS: [Binding; 13] = [
     Binding {
         slot: Slot::Dispatch,
         name: "dispatch_in",
@@ -472,6 +473,12 @@ pub const BINDINGS: [Binding; 12] = [
         slot: Slot::Trace,
         name: "trace_out",
         access: Access::ReadWrite,
+        element: f32::wgsl,
+    },
+    Binding {
+        slot: Slot::Paths,
+        name: "paths_in",
+        access: Access::Read,
         element: f32::wgsl,
     },
     Binding {

@@ -473,16 +473,16 @@ impl GpuEngine {
             l.max_compute_workgroups_per_dimension as u64 * self.options.workgroup_size as u64;
         let mut chunks = Vec::new();
         let mut cur = Vec::new();
-        let mut used = [0u64; 8];
+        let mut used = [0u64; 9];
         for &i in idx {
             let add = network_bytes(&nets[i]);
-            let fits =
-                (0..8).all(|k| used[k] + add[k] <= cap_bytes) && (cur.len() as u64) < max_nets;
+            let fits = (0..used.len()).all(|k| used[k] + add[k] <= cap_bytes)
+                && (cur.len() as u64) < max_nets;
             if !fits && !cur.is_empty() {
                 chunks.push(std::mem::take(&mut cur));
-                used = [0; 8];
+                used = [0; 9];
             }
-            for k in 0..8 {
+            for k in 0..used.len() {
                 used[k] += add[k];
             }
             cur.push(i);

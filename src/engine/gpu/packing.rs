@@ -46,10 +46,9 @@ pub(crate) fn net_params(net: &Network) -> GpuNetParams {
             center_y: net.trajectory.center[1] as f32,
             t_final: net.trajectory.t_final as f32,
             laps: net.trajectory.laps as f32,
-            harmonics: net.trajectory.harmonics as u32,
+            harmonics: net.trajectory.series.len() as u32,
             spline: (net.trajectory.spline > 0.5) as u32,
-            series: series(&net.trajectory),
-            knots: net.trajectory.knots.map(|u| u as f32),
+            path_offset: 0,
         },
         metrics: GpuMetricSettings {
             eps_sync: finite_f32(ms.eps_sync),
@@ -111,6 +110,10 @@ pub(crate) struct Packed {
     pub dists: Vec<GpuDisturbance>,
     /// The plants of the plant-mode networks' robots, network after network.
     pub plants: Vec<GpuPlantRobot>,
+    /// The distinct paths' terms ([`path_floats`]), each once.
+    pub paths: Vec<f32>,
+    /// Where each distinct path's terms start in `paths`, by their bits.
+    path_offsets: std::collections::HashMap<Vec<u32>, u32>,
     /// Floats of plant_io[] the plant-mode networks use.
     pub plant_io: usize,
 }
@@ -130,6 +133,15 @@ impl Packed {
         p.robot_offset = self.robots.len() as u32;
         p.mat_offset = self.coupling.len() as u32;
         p.dist_offset = self.dists.len() as u32;
+        // Sweeps run few distinct paths over many networks: each is uploaded once.
+        let floats = path_floats(&net.trajectory);
+        let key: Vec<u32> = floats.iter().map(|x| x.to_bits()).collect();
+        let paths = &mut self.paths;
+        p.trajectory.path_offset = *self.path_offsets.entry(key).or_insert_with(|| {
+            let at = paths.len() as u32;
+            paths.extend_from_slice(&floats);
+            at
+        });
         for i in 0..n {
             let g = &net.gains[i];
             self.robots.push(GpuRobotIn {
@@ -202,9 +214,9 @@ impl Packed {
     }
 }
 
-/// Bytes one network adds to each buffer: (nets, robots, coupling, dists, state, net_state,
-/// plants, plant_io).
-pub(crate) fn network_bytes(net: &Network) -> [u64; 8] {
+/// Bytes one network adds to each buffer at most: (nets, robots, coupling, dists, state,
+/// net_state, plants, plant_io, paths).
+pub(crate) fn network_bytes(net: &Network) -> [u64; 9] {
     let n = net.robots() as u64;
     let plant = net.plant.as_ref();
     [
@@ -216,6 +228,7 @@ pub(crate) fn network_bytes(net: &Network) -> [u64; 8] {
         std::mem::size_of::<GpuNetState>() as u64,
         plant.map_or(0, |_| n * std::mem::size_of::<GpuPlantRobot>() as u64),
         plant.map_or(0, |p| 4 * plant_io_floats(n as usize, p.delay) as u64),
+        4 * 5 * net.trajectory.series.len() as u64,
     ]
 }
 
@@ -267,12 +280,17 @@ pub fn finish(st: &GpuNetState, net: Option<&Network>) -> Metrics {
     }
 }
 
-/// The path's harmonics as [`GpuTrajectory::series`] holds them.
-fn series(t: &crate::model::trajectory::Trajectory) -> [f32; 32] {
-    const _: () = assert!(4 * crate::model::trajectory::MAX_HARMONICS == 32);
-    let mut out = [0.0f32; 32];
-    for (k, h) in t.series.iter().enumerate() {
-        out[4 * k..4 * k + 4].copy_from_slice(&[h.a.x, h.a.y, h.b.x, h.b.y].map(|x| x as f32));
+/// A path's terms as paths_in[] holds them ([`GpuTrajectory`]): the terms, then a spline's
+/// knot parameters.
+fn path_floats(t: &crate::model::trajectory::Trajectory) -> Vec<f32> {
+    let terms = t
+        .series
+        .iter()
+        .flat_map(|h| [h.a.x, h.a.y, h.b.x, h.b.y].map(|x| x as f32));
+    let knots = t.knots.iter().map(|&u| u as f32);
+    if t.spline > 0.5 {
+        terms.chain(knots).collect()
+    } else {
+        terms.collect()
     }
-    out
 }
