@@ -10,6 +10,7 @@ use crate::error::Result;
 use crate::output::batch::{ColumnData, RowBatch};
 use crate::output::csv::{FileTag, RowFormat, SearchBlock};
 use crate::output::error::Contents;
+use crate::output::provenance::{finished_record, is_finished_record};
 use crate::output::schema::{self, search_columns, search_schema};
 use crate::output::sink::{Layout, Policy, Rows, Sink, Target};
 use crate::sweep::Sweep;
@@ -87,12 +88,18 @@ impl Evaluations {
         Ok(self.sink.write(rows)?)
     }
 
-    /// Makes the file whole (a Parquet file's footer), or, `interrupted`, leaves it for
-    /// `--resume`.
-    pub(super) fn finish(self, interrupted: bool) -> Result<()> {
+    /// Makes the file whole (a Parquet file's footer) and ends it with the record that says
+    /// its search finished ([`finished_record`]), or, `interrupted`, leaves it for `--resume`
+    /// without one.
+    pub(super) fn finish(mut self, interrupted: bool) -> Result<()> {
         if interrupted {
             self.sink.stop()?;
         } else {
+            // A finished search resumed adds nothing: its record stays the last line.
+            let last = self.sink.comments().last();
+            if !last.is_some_and(|c| is_finished_record(c)) {
+                self.sink.record(&finished_record())?;
+            }
             self.sink.finish()?;
         }
         Ok(())

@@ -286,6 +286,12 @@ pub enum Refusal {
         /// The searches of the grid.
         of: u64,
     },
+    /// `merge` met the evaluations of a search that did not finish, without `--allow-gaps`.
+    #[error("merge: {} holds the evaluations of an interrupted search: it does not end with the `# run finished=` record a finished search writes, so it lacks generations; finish it first (the shard's own `syncsweep optimize` command with --resume), or pass --allow-gaps to merge what it holds", .path.display())]
+    SearchUnfinished {
+        /// The input.
+        path: PathBuf,
+    },
     /// `merge` met a row of a search file that its shard does not hold, or out of the order
     /// the file's rows keep.
     #[error("merge: {} line {line}: {why}; the file is damaged or edited (run its shard again with --force)", .path.display())]

@@ -146,6 +146,19 @@ impl RunRecord {
     }
 }
 
+/// The record a search's evaluations file ends with once its search finished
+/// (`# run finished=TIME`, with its newline): the file of an interrupted search has none, so
+/// `merge` can tell the two apart (an interrupted file holds fewer generations, and rows
+/// alone cannot say so).
+pub fn finished_record() -> String {
+    format!("# run finished={}\n", utc_now())
+}
+
+/// Whether `line` is a [`finished_record`].
+pub fn is_finished_record(line: &str) -> bool {
+    line.trim_end().starts_with("# run finished=")
+}
+
 /// The command line of this process, shell-quoted where needed.
 pub(crate) fn command_line() -> String {
     std::env::args()

@@ -1,7 +1,7 @@
 //! A grid of searches in shards (`optimize --shard K/N`), as a cluster runs it: each shard's
 //! evaluations, validation and front files merge (`syncsweep merge`, inputs in any order, CSV
 //! and Parquet mixed) into the unsharded run's byte for byte; a shard cut short resumes to
-//! the uninterrupted shard; overlapping, missing and foreign shards are refused.
+//! the uninterrupted shard; overlapping, missing, foreign and unfinished shards are refused.
 
 use super::{optimize, write, SEARCH};
 use crate::common::cli::{bin, results};
@@ -145,6 +145,45 @@ fn a_cut_shard_resumes_and_bad_shards_are_refused() {
     let half = lines.len() / 2;
     let torn = &lines[half][..lines[half].len() / 2];
     std::fs::write(&cut, format!("{}{torn}", lines[..half].concat())).unwrap();
+    // Whole lines of some generations, as an interrupt leaves them: the merge refuses it
+    // (nothing in its rows shows that generations are missing), or with gaps allowed merges
+    // it into a file that is not finished either.
+    let stopped = d.join("stopped.csv");
+    std::fs::write(&stopped, lines[..half].concat()).unwrap();
+    let out = d.join("m.csv");
+    let err = refused(&merge(&[&shards[0], &stopped, &shards[2]], &out, &[]));
+    assert!(
+        err.contains("stopped.csv")
+            && err.contains("interrupted search")
+            && err.contains("--resume"),
+        "{err}"
+    );
+    ok(&merge(
+        &[&shards[0], &stopped, &shards[2]],
+        &out,
+        &["--allow-gaps"],
+    ));
+    let err = refused(&merge(&[&out], &d.join("again.csv"), &[]));
+    assert!(err.contains("interrupted search"), "{err}");
+    std::fs::remove_file(&out).unwrap();
+    // A finished search's file ends with the record that says so, and resuming it changes
+    // nothing.
+    let finished = std::fs::read_to_string(&shards[0]).unwrap();
+    assert!(
+        finished
+            .lines()
+            .last()
+            .unwrap()
+            .starts_with("# run finished="),
+        "{}",
+        finished.lines().last().unwrap()
+    );
+    ok(&optimize(
+        &sweep,
+        &shards[0],
+        &["--resume", "--shard", "0/3"],
+    ));
+    assert_eq!(std::fs::read_to_string(&shards[0]).unwrap(), finished);
     let err = refused(&optimize(&sweep, &cut, &["--resume", "--shard", "2/3"]));
     assert!(
         err.contains("searches=1..2/3") && err.contains("searches=2..3/3"),
@@ -157,7 +196,6 @@ fn a_cut_shard_resumes_and_bad_shards_are_refused() {
         "resumed = uninterrupted"
     );
 
-    let out = d.join("m.csv");
     let err = refused(&merge(&[&shards[0], &shards[2]], &out, &[]));
     assert!(err.contains("searches 1..2 of 3 are in none"), "{err}");
     let err = refused(&merge(&[&shards[0], &shards[1], &cut], &out, &[]));
@@ -184,6 +222,15 @@ fn a_cut_shard_resumes_and_bad_shards_are_refused() {
         results(&all),
         results(&whole),
         "gapped merge + its gap = whole"
+    );
+    let merged = std::fs::read_to_string(&all).unwrap();
+    let records: Vec<&str> = merged
+        .lines()
+        .filter(|l| l.starts_with("# run finished="))
+        .collect();
+    assert!(
+        records.len() == 1 && merged.lines().last() == records.first().copied(),
+        "one record of a finished search, at the end: {records:?}"
     );
     // A row its shard does not hold (an edited file) is refused, naming the line.
     let text = std::fs::read_to_string(&shards[0]).unwrap();

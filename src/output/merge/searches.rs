@@ -15,11 +15,12 @@ use super::{cells, check_same_sweep, mixed_makers, Format, Part, LINES_PER_WRITE
 use crate::output::csv::SearchBlock;
 use crate::output::damage::{damaged, Damage};
 use crate::output::error::{Contents, IoContext, OutputError, Refusal, Result};
+use crate::output::provenance::is_finished_record;
 use crate::output::results::ParquetRows;
 use crate::output::schema::{header_schema, KNEE_COLUMN, VALIDATION_COLUMNS};
 use crate::output::sink::{Durability, Layout, Policy, Sink, Target};
 use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Which file of a search the inputs are, by their columns.
@@ -351,7 +352,39 @@ fn blocks(parts: &[Part], allow_gaps: bool) -> Result<SearchBlock> {
     Ok(SearchBlock { held: out, of })
 }
 
+/// The record saying that the search of evaluations file `part` finished, where the file ends
+/// with one (an interrupted search's file does not).
+fn finished_record_of(part: &Part) -> Result<Option<String>> {
+    let last = match part.format {
+        Format::Csv => {
+            let label = part.path.display();
+            let mut f = File::open(&part.path).io(|| format!("merge: cannot open {label}"))?;
+            let len = f.metadata().io(|| format!("merge: {label}"))?.len();
+            // The record is one short line: the file's last few kB hold it.
+            f.seek(SeekFrom::Start(len.saturating_sub(4096)))
+                .io(|| format!("merge: {label}"))?;
+            let mut tail = Vec::new();
+            f.read_to_end(&mut tail).io(|| format!("merge: {label}"))?;
+            let tail = String::from_utf8_lossy(&tail);
+            match tail.strip_suffix('\n') {
+                Some(whole) => whole.rsplit('\n').next().map(|l| format!("{l}\n")),
+                None => None,
+            }
+        }
+        Format::Parquet => ParquetRows::open(&part.path)
+            .map_err(|e| e.context("merge"))?
+            .comments
+            .last()
+            .map(|l| format!("{}\n", l.trim_end())),
+    };
+    Ok(last.filter(|l| is_finished_record(l)))
+}
+
 /// Merges the search files `parts` (all of `kind`) into `out`; returns the rows written.
+/// Evaluations files must each end with the record of a finished search (unless
+/// `allow_gaps`): an interrupted search's rows lack its last generations, which nothing else
+/// in the merged file would show. The merged file ends with the latest of their records
+/// where every input has one.
 pub(super) fn merge(
     parts: Vec<Part>,
     kind: Kind,
@@ -361,6 +394,21 @@ pub(super) fn merge(
     check_same_sweep(&parts)?;
     let mixed = mixed_makers(&parts, opts.allow_mixed)?;
     let block = blocks(&parts, opts.allow_gaps)?;
+    let mut finished = Some(String::new());
+    if kind == Kind::Evaluations {
+        for p in &parts {
+            match finished_record_of(p)? {
+                Some(r) => finished = finished.map(|f| f.max(r)),
+                None if opts.allow_gaps => finished = None,
+                None => {
+                    return Err(Refusal::SearchUnfinished {
+                        path: p.path.clone(),
+                    }
+                    .into())
+                }
+            }
+        }
+    }
     // One file of every search: a copy.
     let whole = parts.len() == 1 && parts[0].tag.searches.is_none();
     let complete = whole || block.held == [(0, block.of)];
@@ -415,6 +463,9 @@ pub(super) fn merge(
         heads[k] = next_row(&mut streams[k], &mut sink, (&mut pending, &mut n_pending))?;
     }
     sink.write_lines(&pending, n_pending)?;
+    if let Some(record) = finished.filter(|_| kind == Kind::Evaluations) {
+        sink.record(&record)?;
+    }
     sink.finish()?;
     Ok(written)
 }
@@ -429,6 +480,9 @@ fn next_row(
         match s.next()? {
             None => return Ok(None),
             Some(Item::Row(key, line)) => return Ok(Some((key, line))),
+            // The inputs' records of a finished search: the merged file ends with one of its
+            // own.
+            Some(Item::Record(r)) if is_finished_record(&r) => {}
             Some(Item::Record(r)) => {
                 sink.write_lines(pending, *n_pending)?;
                 pending.clear();

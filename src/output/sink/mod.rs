@@ -383,6 +383,11 @@ impl Sink {
         Ok(())
     }
 
+    /// The identity line and the run records so far (those of a restored file included).
+    pub fn comments(&self) -> &[String] {
+        &self.comments
+    }
+
     /// Replaces the identity line, before [`Sink::finish`] writes it (a merge knows which rows
     /// it holds at the end); a [`Durability::Whole`] file only.
     pub fn retag(&mut self, line: &str) {
