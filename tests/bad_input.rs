@@ -380,6 +380,19 @@ mod damaged_results {
                 "check the path",
             ],
         );
+        // A Parquet run writes its file at the end; interrupted, only its journal is there.
+        let f = dir.path().join("cut.parquet");
+        std::fs::write(dir.path().join("cut.parquet.partial.rows"), "rows so far").unwrap();
+        assert_one_message(
+            &f,
+            &[
+                "cannot open",
+                "cut.parquet",
+                "was interrupted",
+                "cut.parquet.partial.rows",
+                "--resume",
+            ],
+        );
     }
 
     #[test]

@@ -79,7 +79,17 @@ pub fn damaged(path: &Path, d: Damage) -> OutputError {
         Damage::Unopenable(source) => {
             let verb = if path.is_dir() { "read" } else { "open" };
             let mut what = format!("cannot {verb} {f}: expected {expected}");
-            if source.kind() == std::io::ErrorKind::NotFound {
+            let journal = super::journal::journal_path(path);
+            if source.kind() == std::io::ErrorKind::NotFound && journal.exists() {
+                // A Parquet run writes its file when it ends; until then its rows are in
+                // the journal.
+                what.push_str(&format!(
+                    "; the run that writes it was interrupted ({} holds its rows so far): \
+                     finish it by giving the command that wrote it again with --resume \
+                     (`syncsweep run SWEEP.toml -o {f} --resume`, or `syncsweep optimize`)",
+                    journal.display()
+                ));
+            } else if source.kind() == std::io::ErrorKind::NotFound {
                 what.push_str("; check the path");
             }
             return OutputError::Io { what, source };
