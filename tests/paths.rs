@@ -29,7 +29,7 @@ const SHAPES: [&str; 7] = [
     "shape = \"fourier\"\nharmonics = [[0.05, 0.0, 0.0, 0.04], [0.0, 0.01, -0.008, 0.0], [0.004, 0.0, 0.0, 0.003]]",
     "shape = \"ellipse\"\nradius_x = 0.05\nradius_y = 0.02\nlaps = 3\nt_final = 6.0",
     "shape = \"waypoints\"\npoints = [[0.19, 0.21], [0.15, 0.25], [0.095, 0.22], [0.12, 0.18], [0.17, 0.175]]",
-    // Twelve harmonics: more terms than a pack's lanes once held inline.
+    // Twelve harmonics: a series of more than eight terms.
     "shape = \"fourier\"\nharmonics = TWELVE",
 ];
 

@@ -12,7 +12,7 @@ use crate::real::Vec2;
 pub const MAX_TERMS: usize = 256;
 
 /// Harmonic `k` of a path: `a cos(2 pi k u) + b sin(2 pi k u)`, per coordinate (m). A
-/// waypoints path keeps its knots in the same slots: `a` the point about the centre (m), `b`
+/// waypoints path keeps its knots in the same terms: `a` the point about the centre (m), `b`
 /// the tangent `dP/du` there (m per turn).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Harmonic<R = f64> {
