@@ -7,10 +7,11 @@
 //! `wide`, the quadrant comes from the low mantissa bits of `|x| 2/pi + 1.5 2^52` (which rounds
 //! to the nearest integer, ties to even), so every step is a plain IEEE operation or a bit
 //! operation on the same 64 bits: no float-to-integer conversion (AVX2 has none for 64-bit
-//! lanes) and no rounding instruction (SSE2 has none). Within 1 ulp of libm for
-//! `|x| <= 2^30` rad (`tests/real.rs`); beyond it, where the three-part reduction is no longer
-//! exact, the result is NaN, which the engine reports as a diverged run (a joint angle of 1e9
-//! rad has spun off long before).
+//! lanes) and no rounding instruction (SSE2 has none). Within 1 ulp of libm (of the value, or
+//! of 1 where the value is smaller) for `|x| <= 2^29` rad (`tests/real.rs`); beyond it, where
+//! `y DP1` (DP1 has 24 bits) is no longer exact and the reduction loses up to 6e-8, the result
+//! is NaN, which the engine reports as a diverged run (a joint angle of 5e8 rad has spun off
+//! long before).
 
 // The coefficients are written as Cephes publishes them.
 #![allow(clippy::excessive_precision)]
@@ -39,8 +40,8 @@ const COS: [f64; 6] = [
 /// `1.5 * 2^52`: adding it to a non-negative `v < 2^51` rounds `v` to an integer held in the
 /// low mantissa bits.
 const ROUND: f64 = 6755399441055744.0;
-/// Largest `|x|` (rad) with an accurate reduction.
-const LIMIT: f64 = 1073741824.0;
+/// Largest `|x|` (rad) with an accurate reduction: `y < 2^29` keeps `y DP1` exact.
+const LIMIT: f64 = 536870912.0;
 const SIGN: u64 = 1 << 63;
 
 #[inline(always)]
