@@ -315,6 +315,8 @@ impl StepReferences {
 /// metric; on any method, each metric of such a row may also differ by twice what starting
 /// every angle the length tolerance away moves the CPU's value by, and so may a row that runs
 /// to the end where the bounds without it fail (a row as sensitive to the f32 state's drift).
+/// A dopri5 row that ends otherwise on the GPU than on the CPU, as the CPU's own runs do at
+/// nearby tolerances, has its metrics compared with the CPU's run that ends as it does.
 /// Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
@@ -433,39 +435,12 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
         k,
         net,
         g,
-        c,
+        c: cpu_row,
         references,
     } = *row;
     let adaptive = net.stepping.method.is_adaptive();
-    let stopped_early = c.status != Status::Ok;
-    let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {
-        drifted
-            .iter()
-            .filter(|m| (m.status != Status::Ok) == stopped_early)
-            .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
-            .fold(0.0, f64::max)
-    };
-    let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
-        drift(f).max(match references {
-            Some(r) => {
-                // Runs that stop early end alike, singular or diverged.
-                let alike =
-                    |m: &Metrics| m.status == c.status || (stopped_early && m.status != Status::Ok);
-                let near = r.near.iter().filter(|m| alike(m));
-                if alike(&r.tight) {
-                    std::iter::once(c)
-                        .chain(near)
-                        .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
-                        .fold(0.0, f64::max)
-                } else {
-                    near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
-                        .fold(0.0, f64::max)
-                }
-            }
-            None => 0.0,
-        })
-    };
     if let Some(r) = &references {
+        let (c, stopped_early) = (cpu_row, cpu_row.status != Status::Ok);
         // A run that stops early may stop either way: the CPU's own statuses over the
         // endgame's tolerances are the ones allowed.
         let status = if stopped_early && r.near.iter().any(|m| m.status == g.status) {
@@ -494,10 +469,54 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
             },
         );
     } else {
+        let c = cpu_row;
         qs[0].same((g.status, g.steps), (c.status, c.steps), || {
             format!("row {k}")
         });
     }
+    // The metrics, against the CPU's run that ends as the GPU's row does: a dopri5 row on the
+    // edge of a blow-up that stops early on one engine and runs to the end on the other, as
+    // the CPU's own runs do at nearby tolerances (which the status check allows), is compared
+    // with the CPU's run of that ending nearest in steps (measured: a 2-robot row diverged on
+    // the CPU at its tolerances and at 0.8x, ran to the end at 1.25x and 4x and on the GPU,
+    // sync_err_final 2.5625e-4 m there against 1.3024e-3 m at divergence).
+    let c = references
+        .filter(|_| g.status != cpu_row.status)
+        .and_then(|r| {
+            r.near
+                .iter()
+                .filter(|m| m.status == g.status)
+                .min_by_key(|m| m.steps.abs_diff(g.steps))
+        })
+        .unwrap_or(cpu_row);
+    let stopped_early = c.status != Status::Ok;
+    let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+        drifted
+            .iter()
+            .filter(|m| (m.status != Status::Ok) == stopped_early)
+            .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+            .fold(0.0, f64::max)
+    };
+    let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
+        drift(f).max(match references {
+            Some(r) => {
+                // Runs that stop early end alike, singular or diverged.
+                let alike =
+                    |m: &Metrics| m.status == c.status || (stopped_early && m.status != Status::Ok);
+                let near = r.near.iter().filter(|m| alike(m));
+                if alike(&r.tight) {
+                    std::iter::once(c)
+                        .chain(near)
+                        .filter_map(|m| Some(2.0 * (f(m)? - f(&r.tight)?).abs()))
+                        .fold(0.0, f64::max)
+                } else {
+                    near.filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
+                        .fold(0.0, f64::max)
+                }
+            }
+            None => 0.0,
+        })
+    };
     let rel = if adaptive { tol.adaptive_rel } else { tol.rel };
     let d = net.stepping.duration;
     // Sums over the steps are Riemann sums over other partitions: two with steps of at most
