@@ -497,6 +497,12 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
             .filter_map(|m| Some(2.0 * (f(m)? - f(c)?).abs()))
             .fold(0.0, f64::max)
     };
+    // Twice the largest error (distance from the rtol 1e-10 run) of a CPU run at about this
+    // tolerance: the GPU's answer must be as accurate as the CPU engine's. Where the rtol
+    // 1e-10 run ends otherwise (it diverges on a network the row's tolerance carries through),
+    // there is no error to measure, and what is left is twice what the step sequence alone
+    // moves the CPU's own value by, over the row's whole span of tolerances
+    // (StepReferences::near).
     let own = |f: &dyn Fn(&Metrics) -> Option<f64>| {
         drift(f).max(match references {
             Some(r) => {

@@ -380,6 +380,25 @@ fn finished_record_of(part: &Part) -> Result<Option<String>> {
     Ok(last.filter(|l| is_finished_record(l)))
 }
 
+/// The latest of the evaluations files' finished records where every one of `parts` has one;
+/// `None` where one has none and `allow_gaps`, else the refusal that names it.
+fn latest_finished_record(parts: &[Part], allow_gaps: bool) -> Result<Option<String>> {
+    let mut latest = String::new();
+    for p in parts {
+        match finished_record_of(p)? {
+            Some(r) => latest = latest.max(r),
+            None if allow_gaps => return Ok(None),
+            None => {
+                return Err(Refusal::SearchUnfinished {
+                    path: p.path.clone(),
+                }
+                .into())
+            }
+        }
+    }
+    Ok(Some(latest))
+}
+
 /// Merges the search files `parts` (all of `kind`) into `out`; returns the rows written.
 /// Evaluations files must each end with the record of a finished search (unless
 /// `allow_gaps`): an interrupted search's rows lack its last generations, which nothing else
@@ -394,21 +413,10 @@ pub(super) fn merge(
     check_same_sweep(&parts)?;
     let mixed = mixed_makers(&parts, opts.allow_mixed)?;
     let block = blocks(&parts, opts.allow_gaps)?;
-    let mut finished = Some(String::new());
-    if kind == Kind::Evaluations {
-        for p in &parts {
-            match finished_record_of(p)? {
-                Some(r) => finished = finished.map(|f| f.max(r)),
-                None if opts.allow_gaps => finished = None,
-                None => {
-                    return Err(Refusal::SearchUnfinished {
-                        path: p.path.clone(),
-                    }
-                    .into())
-                }
-            }
-        }
-    }
+    let finished = match kind {
+        Kind::Evaluations => latest_finished_record(&parts, opts.allow_gaps)?,
+        Kind::Validation | Kind::Front => None,
+    };
     // One file of every search: a copy.
     let whole = parts.len() == 1 && parts[0].tag.searches.is_none();
     let complete = whole || block.held == [(0, block.of)];
@@ -463,7 +471,7 @@ pub(super) fn merge(
         heads[k] = next_row(&mut streams[k], &mut sink, (&mut pending, &mut n_pending))?;
     }
     sink.write_lines(&pending, n_pending)?;
-    if let Some(record) = finished.filter(|_| kind == Kind::Evaluations) {
+    if let Some(record) = finished {
         sink.record(&record)?;
     }
     sink.finish()?;
