@@ -209,7 +209,7 @@ const LAW_ADAPTIVE: u32 = 3u;
 // model::Law::cancels_dynamics: the error acceleration is -Kp e - Kd e_dot whatever the
 // robot's dynamics.
 fn law_cancels_dynamics(law: u32) -> bool {
-    return law == LAW_COMPUTED_TORQUE || law == LAW_PID || law == LAW_ADAPTIVE;
+    return law == LAW_COMPUTED_TORQUE || law == LAW_PID;
 }
 // Integration methods (NetParams::method), model::Method.
 const METHOD_EULER: u32 = 0u;
@@ -233,6 +233,12 @@ const MAX_ROBOTS: u32 = 64u;
 // Floats of the private copies of M and M^-1 (pipelines.rs::mat_cache): the whole matrix at
 // capacity 4, else 1 and the kernels read storage.
 const MAT_CACHE: u32 = 1u;
+// Robots the adaptive law's exact-mode loop holds in this variant (variant.rs::loop_robots).
+const LOOP_ROBOTS: u32 = 8u;
+// Floats of that loop's dense system, 2n rows of 2n + 1 (control.rs::adaptive_loop).
+const LOOP_CACHE: u32 = 272u;
+// dense.rs: a pivot at most this marks the adaptive law's exact-mode loop singular.
+const LOOP_PIVOT_TOL: f32 = 1e-6;
 // A SPEC_* value that leaves the setting to each network.
 const SPEC_ANY: u32 = 255u;
 // integrate.rs: rejections in a row after which a network counts as diverged.

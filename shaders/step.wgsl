@@ -107,6 +107,8 @@ fn trace_sample(k: u32, t: f32) {
         var m_hat = 0.0;
         if net_plant() && net_law() == LAW_ADAPTIVE {
             m_hat = plant_io[estimate_at(i)];
+        } else if net_estimates() {
+            m_hat = cur_z[i].x;
         }
         trace_out[r + TRACE_M_HAT] = m_hat;
     }
@@ -157,6 +159,7 @@ fn begin(status: u32) -> u32 {
     if net_plant() {
         st = plant_start();
     } else {
+        commit_estimates();
         st = evaluate_now(0.0);
     }
     if st == STATUS_RUNNING && too_fast_cur(n, net.metrics.speed_limit) {
@@ -239,6 +242,7 @@ fn step(@builtin(global_invocation_id) gid: vec3<u32>) {
                 cur_z[i] = z_new[i];
             }
         }
+        commit_estimates();
         if net_plant() {
             status = plant_end_step(k, t_new);
         } else {
@@ -399,6 +403,7 @@ fn step_adaptive(@builtin(global_invocation_id) gid: vec3<u32>) {
                 cur_z[i] = z_new[i];
             }
         }
+        commit_estimates();
         t = t_new;
         if on_instant {
             status = plant_instant(m_next, t);

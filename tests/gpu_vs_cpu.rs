@@ -407,6 +407,73 @@ fn trace_matches_cpu(e: &'static GpuEngine) {
     }
 }
 
+/// The adaptive law's exact mode (its estimate a state of the integrator, the coupled loop a
+/// dense solve) on the device: the payload case's ring without a payload, uncoupled and
+/// coupled, rk4 and dopri5, rows within the row tolerance and the estimate over time within
+/// the payload estimate's bound (1e-4 kg) at every traced sample; a network beyond the
+/// kernels' loop size is refused naming it.
+fn adaptive_exact_mode_matches_cpu(e: &'static GpuEngine) {
+    let text = |c: f64, method: &str| {
+        format!(
+            "[network]\nrobots = 4\ntopology = \"ring\"\ncoupling = {c}\n\
+             [control]\nlaw = \"adaptive\"\ngamma = 0.002\npayload_max = 0.5\n\
+             [integrator]\nmethod = \"{method}\"\ndt = 0.005\nduration = 3.0\n\
+             rtol = 1e-5\natol = 1e-7\n[plant]\nmode = \"exact\"\n\
+             [[disturbance]]\nrobot = 1\nfx = 2.0\nt0 = 1.5\nduration = 0.1\n"
+        )
+    };
+    let mut nets = Vec::new();
+    for c in [0.0, 1.0, 3.0] {
+        for method in ["rk4", "dopri5"] {
+            let sweep =
+                syncsweep::sweep::Sweep::from_toml_str(&text(c, method), "exact.toml").unwrap();
+            nets.push(sweep.network(0).unwrap());
+        }
+    }
+    let cpu_rows = cpu::run_batch(&nets);
+    let gpu_rows = e.run_batch(&nets).expect("batch runs");
+    assert!(cpu_rows
+        .iter()
+        .all(|r| r.status == syncsweep::physics::metrics::Status::Ok));
+    let mut qs = Vec::new();
+    check::compare_rows(&nets, &gpu_rows, &cpu_rows, ROW_TOLERANCE, &mut qs);
+    assert_all("adaptive_exact_mode", 0, Ok(qs));
+    let net = &nets[2];
+    let cpu_trace = syncsweep::engine::Engine::cpu(1)
+        .unwrap()
+        .trace(net, 5)
+        .unwrap()
+        .0;
+    let tr = e.trace(net, 5).expect("trace runs");
+    assert_eq!(tr.points.len(), cpu_trace.points.len());
+    assert_eq!(tr.payload, vec![0.0; 4]);
+    let mut top: f64 = 0.0;
+    for (k, (g, c)) in tr.points.iter().zip(&cpu_trace.points).enumerate() {
+        for i in 0..4 {
+            top = top.max(c.m_hat[i]);
+            assert!(
+                (g.m_hat[i] - c.m_hat[i]).abs() < 1e-4,
+                "sample {k} robot {i}: m^ {} vs {}",
+                g.m_hat[i],
+                c.m_hat[i]
+            );
+        }
+    }
+    assert!(top > 0.01, "the estimate moved: {top} kg");
+    let nine = syncsweep::sweep::Sweep::from_toml_str(
+        &(text(1.0, "rk4").replace("robots = 4", "robots = 9") + "[initial]\nkind = \"random\"\n"),
+        "nine.toml",
+    )
+    .unwrap()
+    .network(0)
+    .unwrap();
+    let err = e.run_batch(&[nine]).unwrap_err().to_string();
+    assert!(
+        err.contains("at most 8 robots") && err.contains("--engine cpu"),
+        "{err}"
+    );
+}
+
 /// dopri5 on the device: random networks (pulses on a third of them, both laws, 1 to 16
 /// robots) at the tightest tolerances the f32 engine takes and at loose ones, each network
 /// with its own step size, every twelfth in the plant mode, in the generic and in specialised
@@ -723,7 +790,11 @@ fn main() {
         );
     }
     type GpuTest = (&'static str, fn(&'static GpuEngine));
-    let gpu_tests: [GpuTest; 23] = [
+    let gpu_tests: [GpuTest; 24] = [
+        (
+            "adaptive_exact_mode_matches_cpu",
+            adaptive_exact_mode_matches_cpu,
+        ),
         (
             "device_trig_is_within_the_wgsl_bound",
             device_trig_is_within_the_wgsl_bound,

@@ -9,7 +9,7 @@ use super::harness::{
     as_floats, f32v, r32, AccelNet, AccelRobot, DesiredOut, DynamicsOut, PoseOut, StepNet,
     StepRobot, TrigOut,
 };
-use super::tolerance::{accel_scale, ik_kappa, kappa, Quantity, U};
+use super::tolerance::{accel_scale, ik_kappa, kappa, z_rate_scale, Quantity, U};
 use crate::engine::cpu::Reference;
 use crate::engine::gpu::layout::side_code;
 use crate::engine::gpu::packing::Packed;
@@ -18,6 +18,7 @@ use crate::engine::gpu::test_records::{
 };
 use crate::engine::gpu::{GpuEngine, GpuError};
 use crate::model::robot::{Dynamics, Pose, RobotParams};
+use crate::model::Law;
 use crate::physics::control::Evaluation;
 use crate::physics::disturbance::Side;
 use crate::real::Vec2;
@@ -365,8 +366,8 @@ pub fn check_network_accelerations(
         let z_dot = reference.integral_rates().to_vec();
         let ok = out.is_some();
         let out = out.unwrap_or_else(|| crate::physics::control::RhsOut::new(n));
-        let (s, kap) = accel_scale(&net, &q, &qd, t);
-        let cpu = (net.clone(), out, ok, s, kap, qd, z_dot);
+        let (s, kap) = accel_scale(&net, &q, &qd, &z, t);
+        let cpu = (net.clone(), out, ok, s, kap, (q, qd), z_dot);
         cs.push_network(&net, head, &states, cpu);
     })
     .run_per_network::<AccelRobot, AccelNet>(e, "test_network_accelerations")?;
@@ -384,10 +385,10 @@ pub fn check_network_accelerations(
     let mut ok = Quantity::new("network_accelerations", "status", "exact");
     let mut qz = Quantity::new(
         "network_accelerations",
-        "pid z_dot = e (rad)",
-        "64 unit of 4 pi (the angles it differences)",
+        "z_dot: pid's e (rad), adaptive's m^_dot (kg/s)",
+        "64 unit of 4 pi (pid: the angles it differences); 64 unit kappa of gamma |Y| |D^^-1| |s| (adaptive)",
     );
-    for (k, ((net, o, good, s, kap, qd, z_dot), g, robots)) in out.iter().enumerate() {
+    for (k, ((net, o, good, s, kap, (q, qd), z_dot), g, robots)) in out.iter().enumerate() {
         ok.same(g.ok, *good, || format!("case {k}"));
         if !good {
             continue;
@@ -410,7 +411,13 @@ pub fn check_network_accelerations(
                     format!("case {k} robot {i} p{c}")
                 });
                 if let Some(zd) = z_dot.get(i) {
-                    qz.cmp(r.z_dot[c], zd[c], 4.0 * PI, 64.0 * unit, || {
+                    // pid's rate is the errors, which no solve amplifies.
+                    let sz = z_rate_scale(net, &q[i], qd, i, *s);
+                    let tz = match net.law {
+                        Law::Adaptive => 64.0 * unit * kap,
+                        _ => 64.0 * unit,
+                    };
+                    qz.cmp(r.z_dot[c], zd[c], sz, tz, || {
                         format!("case {k} robot {i} e{c}")
                     });
                 }
@@ -502,7 +509,7 @@ pub fn check_rk_step(
                 return;
             }
         }
-        let (s, kap) = accel_scale(&net, &q, &qd, t);
+        let (s, kap) = accel_scale(&net, &q, &qd, &z, t);
         let head = GpuStepIn {
             t: t as f32,
             h: h as f32,
@@ -517,20 +524,7 @@ pub fn check_rk_step(
             })
             .collect();
         let zs = (z, zd0, z_new);
-        let cpu = (
-            n,
-            q_new,
-            qd_new,
-            ok,
-            s,
-            kap,
-            h,
-            q,
-            qd,
-            err,
-            net.stepping,
-            zs,
-        );
+        let cpu = (n, q_new, qd_new, ok, s, kap, h, q, qd, err, net.clone(), zs);
         cs.push_network(&net, head, &states, cpu);
     })
     .run_per_network::<StepRobot, StepNet>(e, "test_rk_step")?;
@@ -543,17 +537,18 @@ pub fn check_rk_step(
     let mut ok = Quantity::new("rk_step", "status", "exact");
     let mut qz = Quantity::new(
         "rk_step",
-        "pid z_new (rad s)",
-        "64 unit kappa of |z| + h 4 pi",
+        "z_new: pid's (rad s), adaptive's m^ (kg)",
+        "64 unit kappa of |z| + h (4 pi, or adaptive's gamma |Y| |D^^-1| |s|)",
     );
     let mut qe = Quantity::new(
         "rk_step",
         "error norm",
         "64 unit kappa of the norm of sum |e_s| (k_s scales) h / sc",
     );
-    for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, st, (z, zd0, zn)), net_out, robots)) in
+    for (k, ((n, qn, vn, good, s, kap, h, q, qd, err, net, (z, zd0, zn)), net_out, robots)) in
         out.iter().enumerate()
     {
+        let st = &net.stepping;
         ok.same(net_out.ok, *good, || format!("case {k}"));
         if !good {
             continue;
@@ -585,7 +580,8 @@ pub fn check_rk_step(
                     for (i, zi) in z.iter().enumerate().take(zn.len()) {
                         for c in 0..2 {
                             let sz = st.atol + st.rtol * zi[c].abs().max(zn[i][c].abs());
-                            let az = e_sum * (zd0[i].amax() + 4.0 * PI) * h / sz;
+                            let rate = z_rate_scale(net, &q[i], &qd[i], i, *s);
+                            let az = e_sum * (zd0[i].amax() + rate) * h / sz;
                             sum += az * az;
                             count += 1.0;
                         }
@@ -610,7 +606,7 @@ pub fn check_rk_step(
                     format!("case {k} robot {i} qd{c}")
                 });
                 if let Some(zc) = zn.get(i) {
-                    let sz = z[i].amax() + h * 4.0 * PI;
+                    let sz = z[i].amax() + h * z_rate_scale(net, &q[i], &qd[i], i, *s);
                     qz.cmp(r.z_new[c], zc[c], sz, tol, || {
                         format!("case {k} robot {i} z{c}")
                     });

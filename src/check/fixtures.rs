@@ -156,7 +156,13 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
             break (r, traj);
         }
     };
+    let law = draw_law(rng);
     let n = rng.random_range(1..=o.max_robots);
+    // The kernels take the adaptive law's exact-mode loop for up to MAX_LOOP_ROBOTS robots.
+    let n = match law {
+        Law::Adaptive => n.min(crate::engine::gpu::MAX_LOOP_ROBOTS),
+        _ => n,
+    };
     let scheme = [
         Scheme::None,
         Scheme::Laplacian,
@@ -166,7 +172,6 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
     let strength = rng.random_range(0.0..3.0);
     let coupling = Coupling::new(scheme, &random_topology(rng, n), strength, n)
         .expect("c >= 0 couplings invert");
-    let law = draw_law(rng);
     let shared = rng.random_bool(0.5);
     let draw_gains = |rng: &mut ChaCha8Rng| match law {
         Law::ComputedTorque | Law::Pid | Law::Adaptive => {
@@ -180,8 +185,15 @@ pub fn random_network(rng: &mut impl Rng, o: &RandomNet) -> Network {
                     Law::Pid => Vec2::new(kp * kd, kp * kd) * rng.random_range(0.05..0.5),
                     _ => Vec2::zeros(),
                 },
-                gamma: 0.0,
-                payload_max: 0.0,
+                // Below the stiff start of MODEL.md 10.3's exact mode (gamma = 0.01).
+                gamma: match law {
+                    Law::Adaptive => rng.random_range(1e-4..3e-3) as f32 as f64,
+                    _ => 0.0,
+                },
+                payload_max: match law {
+                    Law::Adaptive => rng.random_range(0.1..0.5) as f32 as f64,
+                    _ => 0.0,
+                },
             }
         }
         Law::PdPlus => Gains {
@@ -385,11 +397,23 @@ pub(super) fn random_state(
 /// Random `pid` integrals for the exact mode's networks that carry them (rad s, f32-exact),
 /// zeros for the others: of the size a run's integrals reach (`|e|` of a tenth of a radian
 /// over a second).
+///
+/// Under the adaptive law's exact mode, `z.x` is the payload estimate (kg): 0 (computed
+/// torque's loop) or its bound a fifth of the time each, else within `[0, payload_max]`.
 pub(super) fn random_integrals(rng: &mut ChaCha8Rng, net: &Network) -> Vec<Vec2<f64>> {
     let integrates = net.law == crate::model::Law::Pid && net.plant.is_none();
+    let estimates = net.law == crate::model::Law::Adaptive && net.plant.is_none();
     (0..net.robots())
-        .map(|_| {
-            if integrates {
+        .map(|i| {
+            if estimates {
+                let max = net.gains[i].payload_max;
+                let m = match rng.random_range(0..5) {
+                    0 => 0.0,
+                    1 => max,
+                    _ => rng.random_range(0.0..max),
+                };
+                Vec2::new(m as f32 as f64, 0.0)
+            } else if integrates {
                 r32(Vec2::new(
                     rng.random_range(-0.1..0.1),
                     rng.random_range(-0.1..0.1),
@@ -436,8 +460,9 @@ fn law_weight(law: Law) -> f64 {
         Law::PdPlus => 0.3,
         // The exact mode's integral, a state of the integrator (MODEL.md 10.2).
         Law::Pid => 0.15,
-        // Its estimate is the sampled controller's: [`with_random_plant`] draws it.
-        Law::Adaptive => 0.0,
+        // Its exact mode, the estimate a state of the integrator (MODEL.md 10.3); the plant
+        // mode's sampled estimate is [`with_random_plant`]'s.
+        Law::Adaptive => 0.1,
     }
 }
 

@@ -5,9 +5,10 @@
 use crate::engine::cpu;
 use crate::engine::gpu::{ADAPTIVE_MIN_ATOL, ADAPTIVE_MIN_RTOL};
 use crate::model::robot::{Dynamics, Pose, RobotParams};
-use crate::model::Network;
+use crate::model::{Law, Network};
 use crate::physics::metrics::{Agreement, Metrics, Status, Threshold, METRIC_COLUMNS};
 use crate::real::Vec2;
+use nalgebra::{DMatrix, Matrix2};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -148,7 +149,17 @@ pub(super) fn ik_kappa(robot: &RobotParams, q: &Vec2<f64>, p: &Vec2<f64>) -> f64
 
 /// Term scale of the accelerations of `net` at one state: the sum of the magnitudes of what is
 /// added up (a sum's error is U times this, not U times the result).
-pub(super) fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f64) -> (f64, f64) {
+///
+/// Under the adaptive law in the exact mode (`z.x` the estimates, kg) the estimates' terms add
+/// to each robot's, and the coupled solve is of the loop `K` of `control.rs::adaptive_loop`,
+/// whose inverse's row sums take the place of `M^-1`'s.
+pub(super) fn accel_scale(
+    net: &Network,
+    q: &[Vec2<f64>],
+    qd: &[Vec2<f64>],
+    z: &[Vec2<f64>],
+    t: f64,
+) -> (f64, f64) {
     let des = net.trajectory.desired_checked(&net.robot, t).unwrap();
     let n = q.len();
     let mut worst_kappa: f64 = 1.0;
@@ -163,7 +174,11 @@ pub(super) fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f
         let fmax: f64 = net.disturbances.iter().map(|d| d.force.amax()).sum();
         let terms = g.kp.amax() * 2.0 * PI + g.kd.amax() * (qd[i].amax() + des.q_dot.amax());
         // A law that does not cancel the dynamics solves D e_ddot = ... with C q_dot in it.
-        let si = if net.law.cancels_dynamics() {
+        let m_hat = estimate(net, z, i);
+        let si = if net.law == Law::Adaptive {
+            // The estimate's load m^ (C_L q_dot + G_L) through D^^^-1.
+            terms + dinv * m_hat * dy.jp.amax() * 2.0 * (dy.jp_dot_q_dot.amax() + net.robot.g)
+        } else if net.law.cancels_dynamics() {
             terms
         } else {
             dinv * (terms + dy.c.amax() * 2.0 * (qd[i].amax() + des.q_dot.amax()))
@@ -172,17 +187,77 @@ pub(super) fn accel_scale(net: &Network, q: &[Vec2<f64>], qd: &[Vec2<f64>], t: f
         s = s.max(si);
         dnorm = dnorm.max(dy.d.amax() + dy.c.amax() + dy.g.amax());
     }
-    let minv = (0..n)
-        .map(|i| {
-            net.coupling
-                .m_inv
-                .row(i)
-                .iter()
-                .map(|x| x.abs())
-                .sum::<f64>()
-        })
+    let inverse = match adaptive_loop_matrix(net, q, qd, z) {
+        Some(k) => k
+            .try_inverse()
+            .unwrap_or_else(|| DMatrix::from_element(1, 1, f64::INFINITY)),
+        None => net.coupling.m_inv.clone(),
+    };
+    let minv = (0..inverse.nrows())
+        .map(|i| inverse.row(i).iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     (s * minv.max(1.0), worst_kappa.max(dnorm * 0.0 + 1.0))
+}
+
+/// Robot `i`'s payload estimate (kg) where `net` carries one in `z.x` (the adaptive law's
+/// exact mode), held in its bounds as the engines read it; 0 elsewhere.
+fn estimate(net: &Network, z: &[Vec2<f64>], i: usize) -> f64 {
+    match (net.law, &net.plant, z.get(i)) {
+        (Law::Adaptive, None, Some(zi)) => zi.x.max(0.0).min(net.gains[i].payload_max),
+        _ => 0.0,
+    }
+}
+
+/// The adaptive law's exact-mode loop `M x I2 - blockdiag(m^_i D^^_i^-1 D_L)` at the state
+/// (`control.rs::adaptive_loop`, here from nalgebra), where some estimate is not 0; `None`
+/// elsewhere (the loop is `M`).
+fn adaptive_loop_matrix(
+    net: &Network,
+    q: &[Vec2<f64>],
+    qd: &[Vec2<f64>],
+    z: &[Vec2<f64>],
+) -> Option<DMatrix<f64>> {
+    let n = q.len();
+    if (0..n).all(|i| estimate(net, z, i) == 0.0) {
+        return None;
+    }
+    let mut k = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            k[(2 * i, 2 * j)] = net.coupling.m[(i, j)];
+            k[(2 * i + 1, 2 * j + 1)] = net.coupling.m[(i, j)];
+        }
+        let dy = Dynamics::checked(&net.robot, &q[i], &qd[i], 1e-6).ok()?;
+        let (d, jp): (Matrix2<f64>, Matrix2<f64>) = (dy.d.into(), dy.jp.into());
+        let d_l = jp.transpose() * jp;
+        let m_hat = estimate(net, z, i);
+        let b = (d + d_l * m_hat).try_inverse()? * d_l * m_hat;
+        for (r, c) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            k[(2 * i + r, 2 * i + c)] -= b[(r, c)];
+        }
+    }
+    Some(k)
+}
+
+/// Term scale of robot `i`'s controller-state rate `z_dot`, given the accelerations' term
+/// scale `s` (rad/s^2): under `pid` its errors (rad), erring like the angles they difference
+/// (4 pi); under the adaptive law's exact mode its estimate's rate (kg/s),
+/// `gamma |Y| |D^^^-1| |s|` by magnitudes, with `Y`'s acceleration at the scale `s`.
+pub(super) fn z_rate_scale(net: &Network, q: &Vec2<f64>, qd: &Vec2<f64>, i: usize, s: f64) -> f64 {
+    if net.law != Law::Adaptive {
+        return 4.0 * PI;
+    }
+    let Ok(dy) = Dynamics::checked(&net.robot, q, qd, 1e-6) else {
+        return f64::INFINITY;
+    };
+    let g = &net.gains[i];
+    let dinv = dy.d.try_inverse().map_or(f64::INFINITY, |d| d.amax() * 2.0);
+    let rows: f64 = net.coupling.m.row(i).iter().map(|x| x.abs()).sum::<f64>() + 1.0;
+    let psi = (g.kp.amax() / g.kd.amax()).min(g.kd.amax() * 0.5);
+    let s_err = rows * (2.0 * PI * psi + qd.amax() + 10.0);
+    let jp = dy.jp.amax() * 2.0;
+    let y = jp * (jp * s + dy.jp_dot_q_dot.amax() + net.robot.g);
+    g.gamma * y * dinv * 2.0 * s_err
 }
 
 // ---------------------------------------------------------------------------------------------

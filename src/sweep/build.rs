@@ -483,19 +483,8 @@ fn plant(
         v_eps: r.num(Key::PLANT_V_EPS),
         tau_max: r.num(Key::ACTUATOR_TAU_MAX),
     };
-    if mode == "exact" && law.needs_plant_mode() {
-        return Err(e(
-            Key::PLANT_MODE,
-            format!(
-                "\"exact\" cannot run control.law = \"{}\": its payload estimate is held by \
-                 the sampled controller of the plant mode (MODEL.md 10.3); use \"auto\" or \
-                 \"plant\"",
-                law.name(),
-            ),
-        ));
-    }
     let spec = PlantSpec {
-        forced: mode == "plant" || law.needs_plant_mode(),
+        forced: mode == "plant" || (mode == "auto" && law.auto_plant_mode()),
         robot: network_robot,
         control_steps: r.int(Key::CONTROL_SAMPLE_STEPS) as u64,
         sigma_q: r.num(Key::SENSING_SIGMA_Q),

@@ -273,6 +273,7 @@ pub(super) fn run<R: Real, O: Observer<R>>(
         merge(&mut data.q, &data.step.q_new, accept);
         merge(&mut data.q_dot, &data.step.qd_new, accept);
         merge(&mut data.z, &data.step.z_new[..nz], accept);
+        data.commit_estimates(pack);
         data.t = R::select(accept, t_end, data.t);
         // The end evaluation is the new state's, except on a breakpoint:
         // on a pulse edge it saw the pulse from the left, and there the state is evaluated

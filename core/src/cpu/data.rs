@@ -3,8 +3,9 @@
 
 use crate::model::robot::dynamics::ChainRates;
 use crate::model::robot::Pose;
-use crate::model::{Pack, PlantPack};
+use crate::model::{Law, Pack, PlantPack};
 use crate::physics::control::{RhsOut, RhsWork};
+use crate::physics::estimate::projected_estimate;
 use crate::physics::integrate::StepWork;
 use crate::physics::metrics::{MetricAccumulator, Metrics, Status};
 use crate::real::{Mask, Real, Vec2};
@@ -19,8 +20,11 @@ pub struct PackData<R: Real> {
     pub q: Vec<Vec2<R>>,
     /// Joint velocities per robot (rad/s).
     pub q_dot: Vec<Vec2<R>>,
-    /// The exact mode's `pid` integrals per robot (rad s; empty where the pack has none).
+    /// The exact mode's controller state per robot (empty where the pack has none): `pid`'s
+    /// integrals (rad s), or in `x` the adaptive law's payload estimates (kg).
     pub z: Vec<Vec2<R>>,
+    /// Whether `z.x` holds the adaptive law's estimates (the exact mode).
+    pub z_estimates: bool,
     /// The closed loop evaluated at `(t, q, q_dot)`: the current sample, and the first stage of
     /// the next step.
     pub now: RhsOut<R>,
@@ -50,6 +54,7 @@ impl<R: Real> PackData<R> {
             q: pack.q0.clone(),
             q_dot: pack.qd0.clone(),
             z: integrals(pack),
+            z_estimates: estimates(pack),
             now: RhsOut::new(n),
             metrics: MetricAccumulator::new(pack.metrics),
             running: R::Mask::from_fn(|i| i < pack.lanes),
@@ -73,11 +78,30 @@ impl<R: Real> PackData<R> {
         self.q.copy_from_slice(&pack.q0);
         self.q_dot.copy_from_slice(&pack.qd0);
         self.z = integrals(pack);
+        self.z_estimates = estimates(pack);
         self.metrics = MetricAccumulator::new(pack.metrics);
         self.running = R::Mask::from_fn(|i| i < pack.lanes);
         self.status.fill(Status::Ok);
         self.steps.fill(0);
         self.plant = pack.plant.as_ref().map(|p| PlantData::new(pack, p));
+    }
+
+    /// Under the adaptive law in the exact mode: each estimate `z.x` projected onto
+    /// `[0, payload_max]` (a step may overshoot a bound by its own increment; the evaluations
+    /// read it projected already), and the largest estimate error, against the model's
+    /// payload of 0, held for the running lanes' rows (`payload_est_final`). Nothing
+    /// elsewhere.
+    #[inline(always)]
+    pub(super) fn commit_estimates(&mut self, pack: &Pack<R>) {
+        if !self.z_estimates {
+            return;
+        }
+        let mut worst = R::zero();
+        for (z, gains) in self.z.iter_mut().zip(&pack.gains) {
+            z.x = projected_estimate(gains, z.x);
+            worst = worst.max(z.x);
+        }
+        self.metrics.payload_estimated(worst, self.running);
     }
 
     /// Stops the running lanes of `lanes` with `status`.
@@ -106,6 +130,11 @@ impl<R: Real> PackData<R> {
 /// integrates them, none elsewhere.
 fn integrals<R: Real>(pack: &Pack<R>) -> Vec<Vec2<R>> {
     vec![Vec2::zeros(); if pack.integrates { pack.robots } else { 0 }]
+}
+
+/// Whether the pack's `z.x` are the adaptive law's estimates: its exact mode.
+fn estimates<R: Real>(pack: &Pack<R>) -> bool {
+    pack.integrates && pack.law == Law::Adaptive
 }
 
 /// The lanes where any robot's value is not finite.
@@ -138,8 +167,8 @@ pub struct Sample<'a> {
     pub q_dot: &'a [Vec2<f64>],
     /// End effectors, torques and the desired point at `t`.
     pub out: &'a RhsOut<f64>,
-    /// The adaptive law's payload estimate per robot (kg), in the plant mode (the other laws
-    /// leave it at 0; empty in the exact mode).
+    /// The adaptive law's payload estimate per robot (kg; the other laws leave it at 0 in the
+    /// plant mode, empty in the exact mode).
     pub m_hat: &'a [f64],
 }
 
@@ -177,12 +206,20 @@ pub struct Observe<'f>(pub &'f mut dyn FnMut(&Sample));
 
 impl Observer<f64> for Observe<'_> {
     fn sample(&mut self, data: &PackData<f64>) {
+        let exact: Vec<f64>;
         (self.0)(&Sample {
             t: data.t,
             q: &data.q,
             q_dot: &data.q_dot,
             out: &data.now,
-            m_hat: data.plant.as_ref().map_or(&[], |p| &p.m_hat[..]),
+            m_hat: match &data.plant {
+                Some(p) => &p.m_hat[..],
+                None if data.z_estimates => {
+                    exact = data.z.iter().map(|z| z.x).collect();
+                    &exact
+                }
+                None => &[],
+            },
         });
     }
 }

@@ -111,7 +111,10 @@ pub(super) fn start<R: Real, O: Observer<R>>(
     observe: &mut O,
 ) {
     match &pack.plant {
-        None => evaluate_now(pack, data, Side::Right, des, out_of_reach),
+        None => {
+            data.commit_estimates(pack);
+            evaluate_now(pack, data, Side::Right, des, out_of_reach);
+        }
         Some(plant) => plant::instant(pack, plant, data, des, out_of_reach),
     }
     data.stop(
@@ -301,6 +304,7 @@ fn step<R: Real, O: Observer<R>>(
     std::mem::swap(&mut data.q, &mut data.step.q_new);
     std::mem::swap(&mut data.q_dot, &mut data.step.qd_new);
     data.z.copy_from_slice(&data.step.z_new[..nz]);
+    data.commit_estimates(pack);
     data.t = t_new;
     let (des, out_of_reach) = desireds.entry(pack, k, tab.b.len() - 1, t_new);
     match &pack.plant {

@@ -79,13 +79,14 @@ named_enum! {
 
 impl Law {
     /// Whether the closed-loop error acceleration is `-Kp e - Kd e_dot` whatever the robot's
-    /// dynamics (computed torque cancels them): an unpushed robot's inner stage then needs
-    /// neither its pose nor its dynamics (`network_accelerations`, and the WGSL
-    /// `law_cancels_dynamics` the prelude writes from this).
+    /// dynamics (computed torque and PID cancel them; the adaptive law's estimate puts the
+    /// payload's terms back): an unpushed robot's inner stage then needs neither its pose nor
+    /// its dynamics (`network_accelerations`, and the WGSL `law_cancels_dynamics` the prelude
+    /// writes from this).
     pub const fn cancels_dynamics(&self) -> bool {
         match self {
-            Law::ComputedTorque | Law::Pid | Law::Adaptive => true,
-            Law::PdPlus => false,
+            Law::ComputedTorque | Law::Pid => true,
+            Law::Adaptive | Law::PdPlus => false,
         }
     }
     /// Whether the plant mode's sampled controller (MODEL.md 9) is defined for the law: it
@@ -97,11 +98,13 @@ impl Law {
         }
     }
 
-    /// Whether the law runs in the plant mode only: the adaptive law's payload estimate is
-    /// held by the sampled controller (MODEL.md 10.3), so a row of it always has a plant.
-    /// (PID's integral is a state of the integrator in the exact mode, of the sampled
-    /// controller in the plant mode: MODEL.md 10.2.)
-    pub const fn needs_plant_mode(&self) -> bool {
+    /// Whether `plant.mode = "auto"` runs the law in the plant mode even where every plant key
+    /// is neutral: the adaptive law's estimate is what a sampled controller holds, and its
+    /// exact mode (MODEL.md 10.3, "Exact mode": a dense coupled loop that an estimate can make
+    /// singular, an estimate whose start is stiff) runs only where `plant.mode = "exact"` asks
+    /// for it. (PID's integral is a state of the integrator in
+    /// the exact mode, of the sampled controller in the plant mode: MODEL.md 10.2.)
+    pub const fn auto_plant_mode(&self) -> bool {
         match self {
             Law::Adaptive => true,
             Law::ComputedTorque | Law::PdPlus | Law::Pid => false,

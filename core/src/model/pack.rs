@@ -187,11 +187,13 @@ pub struct Pack<R: Real> {
     pub qd0: Vec<Vec2<R>>,
     /// The lanes' plants, in the plant mode (MODEL.md 9).
     pub plant: Option<PlantPack<R>>,
-    /// Whether the integrator carries `pid`'s integral `z` (the exact mode; in the plant mode
-    /// the sampled controller holds it, MODEL.md 10.2).
+    /// Whether the integrator carries a controller state `z` per robot, in the exact mode:
+    /// `pid`'s integral (rad s), or in `z.x` the adaptive law's payload estimate (kg, `z.y`
+    /// held at 0). In the plant mode the sampled controller holds them (MODEL.md 10.2, 10.3).
     pub integrates: bool,
-    /// 1 in the lanes whose `Ki` is not 0 anywhere, 0 elsewhere: where an embedded pair's
-    /// error norm counts `pid`'s integral (`integrate::error_norm`).
+    /// 1 in the lanes whose `Ki` (under `pid`) or `gamma` (under `adaptive`) is not 0
+    /// anywhere, 0 elsewhere: where an embedded pair's error norm counts `z`
+    /// (`integrate::error_norm`); elsewhere `z` stays 0.
     pub integral_weight: R,
 }
 
@@ -292,9 +294,12 @@ impl<R: Real> Pack<R> {
             q0: (0..n).map(|r| Vec2::from_fn(|i| net(i).q0[r])).collect(),
             qd0: (0..n).map(|r| Vec2::from_fn(|i| net(i).qd0[r])).collect(),
             plant: PlantPack::new(&net, n),
-            integrates: first.law == Law::Pid && first.plant.is_none(),
+            integrates: matches!(first.law, Law::Pid | Law::Adaptive) && first.plant.is_none(),
             integral_weight: R::from_fn(|i| {
-                let any = net(i).gains.iter().any(|g| g.ki != Vec2::new(0.0, 0.0));
+                let any = net(i).gains.iter().any(|g| match first.law {
+                    Law::Adaptive => g.gamma != 0.0,
+                    _ => g.ki != Vec2::new(0.0, 0.0),
+                });
                 if any {
                     1.0
                 } else {

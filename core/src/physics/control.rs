@@ -11,7 +11,11 @@
 use crate::model::robot::dynamics::{reduced_dynamics_of, Dynamics};
 use crate::model::trajectory::Desired;
 use crate::model::{Gains, LaneCoupling, Law, Pack};
+use crate::physics::dense::solve_augmented;
 use crate::physics::disturbance::{disturbance_force, Side};
+use crate::physics::estimate::{
+    estimated_inertia, payload_rate, payload_regressor, projected_estimate, projected_rate,
+};
 use crate::real::{Mask, Mat2, Real, Vec2};
 use std::f64::consts::PI;
 
@@ -87,8 +91,8 @@ pub fn error_acceleration<R: Real>(
     let pd = pd_feedback(gains, e, e_dot);
     match law {
         // PID's integral term is the caller's (`integral_feedback`, from the integrator's
-        // state); an adaptive row always has a plant (`Law::needs_plant_mode`), whose sampled
-        // controller holds the estimate.
+        // state); the adaptive law's estimate is the plant mode's sampled controller's, or in
+        // the exact mode `adaptive_loop`'s.
         Law::ComputedTorque | Law::Pid | Law::Adaptive => -pd,
         // D e_ddot + (C + Kd) e_dot + Kp e = 0.
         Law::PdPlus => -dynamics.d.solve(dynamics.c * *e_dot + pd),
@@ -145,6 +149,21 @@ pub fn applied_torque<R: Real>(
     *d * *q_ddot + *c_q_dot + *g - *tau_ext
 }
 
+/// Every robot's [`applied_torque`] at the accelerations `out.q_ddot` and the dynamics the
+/// evaluation kept in `work`, into `out.tau` (N m).
+#[inline(always)]
+fn applied_torques<R: Real>(work: &RhsWork<R>, out: &mut RhsOut<R>) {
+    for (i, tau) in out.tau.iter_mut().enumerate() {
+        *tau = applied_torque(
+            &work.d[i],
+            &work.c_q_dot[i],
+            &work.g[i],
+            &out.q_ddot[i],
+            &work.tau_ext[i],
+        );
+    }
+}
+
 /// Scratch space for [`network_accelerations`], allocated once per pack.
 #[derive(Clone, Debug)]
 pub struct RhsWork<R> {
@@ -155,6 +174,11 @@ pub struct RhsWork<R> {
     d: Vec<Mat2<R>>,
     c_q_dot: Vec<Vec2<R>>,
     g: Vec<Vec2<R>>,
+    /// The adaptive law's exact mode: each robot's dynamics, read again after the solve.
+    dy: Vec<Dynamics<R>>,
+    /// The adaptive law's exact mode: the coupled loop, `2n` rows of `2n + 1` (dimensionless,
+    /// its right-hand side rad/s^2), sized at its first use.
+    dense: Vec<R>,
 }
 
 impl<R: Real> RhsWork<R> {
@@ -168,6 +192,8 @@ impl<R: Real> RhsWork<R> {
             d: vec![Mat2::from_diagonal(Vec2::zeros()); n],
             c_q_dot: vec![Vec2::zeros(); n],
             g: vec![Vec2::zeros(); n],
+            dy: Vec::new(),
+            dense: Vec::new(),
         }
     }
 }
@@ -249,6 +275,9 @@ pub fn network_accelerations<R: Real>(
         &mut work.e,
         &mut work.e_dot,
     );
+    if pack.law == Law::Adaptive && !z.is_empty() {
+        return adaptive_loop(pack, t, side, des, q, q_dot, z, work, out, what);
+    }
     // z_dot = e, and e_ddot gains -Ki z (MODEL.md 10.2).
     out.z_dot[..z.len()].copy_from_slice(&work.e[..z.len()]);
     let tol = pack.metrics.singular_tol;
@@ -305,15 +334,116 @@ pub fn network_accelerations<R: Real>(
         &mut out.q_ddot,
     );
     if what == Evaluation::Sample {
-        for i in 0..n {
-            out.tau[i] = applied_torque(
-                &work.d[i],
-                &work.c_q_dot[i],
-                &work.g[i],
-                &out.q_ddot[i],
-                &work.tau_ext[i],
-            );
+        applied_torques(work, out);
+    }
+    singular
+}
+
+/// [`network_accelerations`] under the adaptive law in the exact mode (MODEL.md 10.3, "Exact
+/// mode"), after the tracking errors: `z.x` holds each robot's payload estimate `m^` (kg), and
+/// with the plant equal to the model robot `i`'s row of the loop is
+/// `(M q_ddot)_i - m^_i D^^_i^-1 D_L q_ddot_i = b_i q_des_ddot - Kp e_i - Kd e_dot_i +
+/// D^^_i^-1 (m^_i (C_L q_dot_i + G_L) + tau_ext_i)`, one dense `2n x 2n` system
+/// ([`solve_augmented`]). A lane whose every estimate is 0 has `M q_ddot = e_ddot +
+/// b q_des_ddot`, computed torque's loop, and takes computed torque's solve (the same
+/// numbers, so `gamma = 0` gives its rows bit for bit). Writes `z_dot = (m^_dot, 0)`, the
+/// projected continuous update at the solved accelerations. A robot is always evaluated in
+/// full: the estimate's terms need its dynamics.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn adaptive_loop<R: Real>(
+    pack: &Pack<R>,
+    t: R,
+    side: Side,
+    des: &Desired<R>,
+    q: &[Vec2<R>],
+    q_dot: &[Vec2<R>],
+    z: &[Vec2<R>],
+    work: &mut RhsWork<R>,
+    out: &mut RhsOut<R>,
+    what: Evaluation,
+) -> R::Mask {
+    let n = q.len();
+    let (rows, w) = (2 * n, 2 * n + 1);
+    work.dense.resize(rows * w, R::zero());
+    work.dy.clear();
+    let g_acc = pack.robot.g;
+    let mut singular = R::Mask::splat(false);
+    let mut estimating = R::Mask::splat(false);
+    for i in 0..n {
+        let gains = &pack.gains[i];
+        let (dy, sing) = reduced_dynamics_of(
+            &pack.robot,
+            &pack.inertia,
+            &q[i],
+            &q_dot[i],
+            pack.metrics.singular_tol,
+        );
+        singular |= sing;
+        let (force, pushed) = if pack.pulses.iter().any(|p| p.robot == i) {
+            disturbance_force(&pack.pulses, i, t, side)
+        } else {
+            (Vec2::zeros(), R::Mask::splat(false))
+        };
+        let m_hat = projected_estimate(gains, z[i].x);
+        let held = m_hat.gt(R::zero());
+        estimating |= held;
+        let d_hat = estimated_inertia(&dy, m_hat);
+        let tau_ext = dy.jp.transpose() * force;
+        let mut edd = -pd_feedback(gains, &work.e[i], &work.e_dot[i]);
+        edd = Vec2::select(pushed, edd + d_hat.solve(tau_ext), edd);
+        let load = payload_regressor(&dy, &Vec2::zeros(), g_acc) * m_hat;
+        work.e_ddot[i] = Vec2::select(held, edd + d_hat.solve(load), edd);
+        // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
+        let d_l = dy.jp.transpose() * dy.jp;
+        let b0 = d_hat.solve(Vec2::new(d_l.m00, d_l.m10)) * m_hat;
+        let b1 = d_hat.solve(Vec2::new(d_l.m01, d_l.m11)) * m_hat;
+        let k = &mut work.dense;
+        for j in 0..n {
+            let m = pack.coupling.m(i, j);
+            let (r0, r1) = (2 * i * w + 2 * j, (2 * i + 1) * w + 2 * j);
+            if j == i {
+                (k[r0], k[r0 + 1]) = (m - b0.x, -b1.x);
+                (k[r1], k[r1 + 1]) = (-b0.y, m - b1.y);
+            } else {
+                (k[r0], k[r0 + 1]) = (m, R::zero());
+                (k[r1], k[r1 + 1]) = (R::zero(), m);
+            }
         }
+        work.tau_ext[i] = tau_ext;
+        work.d[i] = dy.d;
+        work.c_q_dot[i] = dy.c_q_dot;
+        work.g[i] = dy.g;
+        out.p[i] = dy.pose.p;
+        work.dy.push(dy);
+    }
+    // Computed torque's solve; `e_ddot` becomes the right-hand side `e_ddot + b q_des_ddot`.
+    coupled_accelerations(
+        &pack.coupling,
+        &mut work.e_ddot,
+        &des.q_ddot,
+        &mut out.q_ddot,
+    );
+    if estimating.any() {
+        let k = &mut work.dense;
+        for (i, x) in work.e_ddot.iter().enumerate() {
+            k[2 * i * w + rows] = x.x;
+            k[(2 * i + 1) * w + rows] = x.y;
+        }
+        singular |= solve_augmented(k, rows) & estimating;
+        for (i, a) in out.q_ddot.iter_mut().enumerate() {
+            let dense = Vec2::new(k[2 * i * w + rows], k[(2 * i + 1) * w + rows]);
+            *a = Vec2::select(estimating, dense, *a);
+        }
+    }
+    for (i, (gains, dy)) in pack.gains.iter().zip(&work.dy).enumerate() {
+        let m_hat = projected_estimate(gains, z[i].x);
+        let y = payload_regressor(dy, &out.q_ddot[i], g_acc);
+        let rate = payload_rate(gains, dy, m_hat, &y, (&work.e[i], &work.e_dot[i]));
+        out.z_dot[i] = Vec2::new(projected_rate(gains, m_hat, rate), R::zero());
+    }
+    if what == Evaluation::Sample {
+        applied_torques(work, out);
     }
     singular
 }

@@ -55,7 +55,8 @@ pub struct Metrics {
     /// actuators' limit (1); 0 in the exact mode, which has none (MODEL.md 9).
     pub tau_sat_frac: Option<f64>,
     /// Largest error of the adaptive law's payload estimates at the last control instant,
-    /// `max_i |m^_i - m_L,i|` (kg); `None` under the other laws.
+    /// `max_i |m^_i - m_L,i|` (kg; in the exact mode `max_i |m^_i|` at the run's end); `None`
+    /// under the other laws.
     pub payload_est_final: Option<f64>,
     /// Steps taken.
     pub steps: u64,
@@ -268,7 +269,7 @@ pub const METRIC_COLUMNS: [MetricColumn; 14] = [
         cell: |m, _| Cell::Value(m.payload_est_final),
         kind: CellKind::Value,
         agreement: Agreement::Mass,
-        meaning: "`adaptive`: largest `|m^_i - m_L,i|` of the payload estimates against the plant's payloads at the last control instant (empty under the other laws)",
+        meaning: "`adaptive`: largest `|m^_i - m_L,i|` of the payload estimates against the plant's payloads at the last control instant (in the exact mode against 0, at the run's end; empty under the other laws)",
     },
     MetricColumn {
         name: "lambda2",

@@ -5,6 +5,7 @@
 //! and knows no engine; each function has a WGSL twin of the same name in `shaders/`.
 
 pub mod control;
+pub mod dense;
 pub mod disturbance;
 pub mod estimate;
 pub mod integrate;

@@ -115,6 +115,8 @@ impl Trace {
             points: Vec::new(),
             payload: match (&net.plant, net.law) {
                 (Some(p), crate::model::Law::Adaptive) => p.payload.clone(),
+                // The exact mode: the plant is the model, without a payload.
+                (None, crate::model::Law::Adaptive) => vec![0.0; net.robots()],
                 _ => Vec::new(),
             },
         }

@@ -25,7 +25,7 @@ pub(crate) use buffers::{Buffers, Upload};
 pub use context::{best_adapter, list_adapters, AdapterReport};
 pub use options::GpuOptions;
 
-use crate::model::{Method, Network};
+use crate::model::{Law, Method, Network};
 use crate::physics::metrics::Metrics;
 use crate::physics::trace::{Trace, TracePoint};
 use layout::*;
@@ -33,6 +33,7 @@ use packing::{finish, network_bytes, Packed};
 use pipelines::Pipelines;
 use std::fmt;
 pub use variant::Spec;
+pub(crate) use variant::MAX_LOOP_ROBOTS;
 use variant::{CAPACITIES, MAX_ROBOTS};
 
 /// Why the GPU engine cannot do what was asked: no adapter (or none of the name asked for), a
@@ -169,6 +170,14 @@ pub(crate) fn loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 
 /// over its neighbours), the evaluation and the sample.
 pub(crate) fn plant_loop_iterations_per_step(n: u64, n_dist: u64, stages: u64) -> u64 {
     stages * (2 + n_dist) * n + stages * (stages + 3) * n + 3 * n * n + 48 * n + 8
+}
+
+/// The loop iterations of one evaluation's dense solve under the adaptive law in the exact mode
+/// (`solve_augmented` of `2n` unknowns: the row exchanges and the elimination, `(2n)^3 / 3`
+/// each at most, the back substitution, and filling the system).
+pub(crate) fn dense_loop_iterations(n: u64) -> u64 {
+    let m = 2 * n;
+    2 * m * m * m / 3 + 3 * m * m + 4 * n + 8
 }
 
 /// As [`loop_iterations_per_step`] for one try of `step_adaptive` with a pair of `stages`
@@ -308,6 +317,16 @@ impl GpuEngine {
                 }
             }
             let r = n.robots();
+            if n.law == Law::Adaptive && n.plant.is_none() && r > MAX_LOOP_ROBOTS {
+                return Err(GpuError::Unfit {
+                    row: Some(i),
+                    why: format!(
+                        "the GPU engine runs the adaptive law's exact mode (a dense loop of 2n \
+                         unknowns per evaluation) for networks of at most {MAX_LOOP_ROBOTS} \
+                         robots, got {r}; use --engine cpu or plant.mode = \"plant\""
+                    ),
+                });
+            }
             if r == 0 || r > MAX_ROBOTS {
                 return Err(GpuError::Unfit {
                     row: Some(i),
@@ -561,14 +580,24 @@ impl GpuEngine {
         let adaptive = entry == "step_adaptive";
         let (robots, pulses) = (largest(&|n| n.robots()), largest(&|n| n.disturbances.len()));
         let stages = largest(&|n| n.stepping.method.stages());
-        let per_step = if adaptive {
-            loop_iterations_per_try(robots, pulses, stages)
-        } else if chunk.iter().any(|&i| nets[i].plant.is_some()) {
-            plant_loop_iterations_per_step(robots, pulses, stages)
-                .max(loop_iterations_per_step(robots, pulses, stages))
+        // The adaptive law's exact-mode loop: its elimination at every evaluation.
+        let dense = if chunk
+            .iter()
+            .any(|&i| nets[i].law == Law::Adaptive && nets[i].plant.is_none())
+        {
+            dense_loop_iterations(robots)
         } else {
-            loop_iterations_per_step(robots, pulses, stages)
+            0
         };
+        let per_step = (stages + 1) * dense
+            + if adaptive {
+                loop_iterations_per_try(robots, pulses, stages)
+            } else if chunk.iter().any(|&i| nets[i].plant.is_some()) {
+                plant_loop_iterations_per_step(robots, pulses, stages)
+                    .max(loop_iterations_per_step(robots, pulses, stages))
+            } else {
+                loop_iterations_per_step(robots, pulses, stages)
+            };
         // The first dispatch also evaluates and samples t = 0: one step's worth of slack.
         let spd = ((LOOP_BUDGET / per_step).saturating_sub(1) as u32)
             .clamp(1, self.options.steps_per_dispatch.max(1));

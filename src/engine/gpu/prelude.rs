@@ -11,7 +11,7 @@
 //! offsets Rust gives it (`tests::wgsl_layout_matches_rust`).
 
 use super::layout::{self, Access, BINDINGS};
-use super::variant::{mat_cache, Spec, ANY};
+use super::variant::{loop_cache, loop_robots, mat_cache, Spec, ANY};
 use super::wgsl::StructDef;
 use crate::model::{Law, Method};
 use crate::physics::integrate::{tableau, MAX_STAGES};
@@ -273,6 +273,24 @@ pub fn prelude(capacity: u32) -> String {
         mat_cache(capacity),
         "Floats of the private copies of M and M^-1 (pipelines.rs::mat_cache): the whole \
          matrix at capacity 4, else 1 and the kernels read storage.",
+    );
+    write_u32(
+        &mut out,
+        "LOOP_ROBOTS",
+        loop_robots(capacity),
+        "Robots the adaptive law's exact-mode loop holds in this variant (variant.rs::loop_robots).",
+    );
+    write_u32(
+        &mut out,
+        "LOOP_CACHE",
+        loop_cache(capacity),
+        "Floats of that loop's dense system, 2n rows of 2n + 1 (control.rs::adaptive_loop).",
+    );
+    let _ = writeln!(
+        out,
+        "// dense.rs: a pivot at most this marks the adaptive law's exact-mode loop singular.\n\
+         const LOOP_PIVOT_TOL: f32 = {};",
+        f32_literal(crate::physics::dense::LOOP_PIVOT_TOL)
     );
     write_u32(
         &mut out,

@@ -118,6 +118,25 @@ impl Spec {
     }
 }
 
+/// The most robots of a network under the adaptive law in the exact mode that the kernels take
+/// ([`MAX_LOOP_ROBOTS`]), within a variant of `capacity`.
+pub(crate) fn loop_robots(capacity: u32) -> u32 {
+    capacity.min(MAX_LOOP_ROBOTS as u32)
+}
+
+/// Floats of the adaptive law's exact-mode loop in a variant of `capacity`: `2n` rows of
+/// `2n + 1` for [`loop_robots`] robots.
+pub(crate) fn loop_cache(capacity: u32) -> u32 {
+    let n = loop_robots(capacity);
+    2 * n * (2 * n + 1)
+}
+
+/// The largest network the kernels take under the adaptive law in the exact mode: its loop is
+/// a dense system of `2n` unknowns per evaluation, whose `O(n^3)` elimination at 8 robots
+/// already takes a tenth of llvmpipe's loop budget per step (`LOOP_BUDGET`), and whose
+/// `4n^2` floats are private to each invocation.
+pub(crate) const MAX_LOOP_ROBOTS: usize = 8;
+
 /// Floats of each private copy of `M` and `M^{-1}` in the variant of `capacity` robots: the
 /// whole matrix up to 4 robots, none (storage reads) beyond, to keep private memory and
 /// lavapipe's compile time small (the speed of a copy at capacity 16 was not measured).
