@@ -254,6 +254,9 @@ pub(super) fn z_rate_scale(net: &Network, q: &Vec2<f64>, qd: &Vec2<f64>, i: usiz
     let dinv = dy.d.try_inverse().map_or(f64::INFINITY, |d| d.amax() * 2.0);
     let rows: f64 = net.coupling.m.row(i).iter().map(|x| x.abs()).sum::<f64>() + 1.0;
     let psi = (g.kp.amax() / g.kd.amax()).min(g.kd.amax() * 0.5);
+    // |s| = |e_dot + psi e| by magnitudes: errors of up to 2 pi per term, velocities of this
+    // robot and, at 10 rad/s, of its neighbours and the desired point (the kernel checks draw
+    // joint speeds within 5 rad/s).
     let s_err = rows * (2.0 * PI * psi + qd.amax() + 10.0);
     let jp = dy.jp.amax() * 2.0;
     let y = jp * (jp * s + dy.jp_dot_q_dot.amax() + net.robot.g);
