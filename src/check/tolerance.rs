@@ -415,7 +415,8 @@ pub fn compare_rows(
                 "status, steps",
                 "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances (1/64 at the f32 \
                  engine's tightest), -+ 8 (measured: -+ 5); a dopri5 row stopping early within \
-                 the CPU's at 1/64 to 4x, either stopping status",
+                 the CPU's at 1/64 to 4x, either stopping status; a fixed-step row stopping early \
+                 within the CPU's from a start 2e-5 rad off",
             ),
             Quantity::new(
                 "run_batch",
@@ -548,9 +549,29 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
         );
     } else {
         let c = cpu_row;
-        qs[0].same((g.status, g.steps), (c.status, c.steps), || {
-            format!("row {k}")
-        });
+        // A row that stops early stops where its state grows without bound, at a step the f32
+        // state's drift can move: the CPU's own runs from a start `tol.length` off (`drifted`)
+        // that stop as it does stop anywhere in a span, and so may the GPU's (measured: a
+        // 10-robot pid rk4 row diverging at step 43 on the CPU, at 42 from a start 1e-6 rad
+        // off and at 45 from 2e-5 rad, 42 on the GPU).
+        let steps = std::iter::once(c)
+            .chain(drifted)
+            .filter(|m| m.status == c.status)
+            .map(|m| m.steps);
+        let (lo, hi) = (steps.clone().min(), steps.max());
+        match (lo, hi) {
+            (Some(lo), Some(hi)) if c.status != Status::Ok && g.status == c.status => {
+                qs[0].within(g.steps as f64, c.steps as f64, lo as f64, hi as f64, || {
+                    format!(
+                        "row {k} ({:?}) steps (the CPU's from a start {:e} rad off: {lo} to {hi})",
+                        c.status, tol.length
+                    )
+                });
+            }
+            _ => qs[0].same((g.status, g.steps), (c.status, c.steps), || {
+                format!("row {k}")
+            }),
+        }
     }
     // The metrics, against the CPU's run that ends as the GPU's row does: a dopri5 row on the
     // edge of a blow-up that stops early on one engine and runs to the end on the other, as
