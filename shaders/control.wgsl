@@ -316,6 +316,15 @@ fn solve_augmented(n: u32) -> bool {
     return true;
 }
 
+// What adaptive_loop kept of robot i's dynamics (control.rs RhsWork::dy): D, J_P, J_P_dot q_dot.
+fn kept_dynamics(i: u32) -> Dynamics {
+    var dy: Dynamics;
+    dy.d = dyn_d[i];
+    dy.jp = loop_jp[i];
+    dy.jp_dot_q_dot = loop_jp_dot_q_dot[i];
+    return dy;
+}
+
 // control.rs::adaptive_loop: the adaptive law in the exact mode, after tracking_errors;
 // eval_z[i].x is robot i's estimate (kg). Row i of the loop is
 // (M q_ddot)_i - m^_i D^^_i^-1 D_L q_ddot_i = e_ddot_i + b_i q_des_ddot, with e_ddot_i =
@@ -351,26 +360,6 @@ fn adaptive_loop(t: f32, side: u32, want_tau: bool, des: Desired) -> bool {
             edd += solve2(d_hat, payload_regressor(dy, vec2<f32>(0.0, 0.0), g_acc) * m_hat);
         }
         e_ddot[i] = edd;
-        // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
-        let d_l = transpose(dy.jp) * dy.jp;
-        let b0 = solve2(d_hat, d_l[0]) * m_hat;
-        let b1 = solve2(d_hat, d_l[1]) * m_hat;
-        let r0 = 2u * i * w;
-        let r1 = r0 + w;
-        for (var j = 0u; j < n; j++) {
-            let m = m_entry(i, j);
-            if j == i {
-                loop_k[r0 + 2u * j] = m - b0.x;
-                loop_k[r0 + 2u * j + 1u] = -b1.x;
-                loop_k[r1 + 2u * j] = -b0.y;
-                loop_k[r1 + 2u * j + 1u] = m - b1.y;
-            } else {
-                loop_k[r0 + 2u * j] = m;
-                loop_k[r0 + 2u * j + 1u] = 0.0;
-                loop_k[r1 + 2u * j] = 0.0;
-                loop_k[r1 + 2u * j + 1u] = m;
-            }
-        }
         tau_ext[i] = te;
         out_p[i] = dy.pose.p;
         dyn_d[i] = dy.d;
@@ -382,9 +371,32 @@ fn adaptive_loop(t: f32, side: u32, want_tau: bool, des: Desired) -> bool {
     coupled_accelerations(des.q_ddot);
     if estimating {
         for (var i = 0u; i < n; i++) {
+            // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
+            let dy = kept_dynamics(i);
+            let m_hat = projected_estimate(robots_in[net.robot_offset + i].payload_max, eval_z[i].x);
+            let d_hat = estimated_inertia(dy, m_hat);
+            let d_l = transpose(dy.jp) * dy.jp;
+            let b0 = solve2(d_hat, d_l[0]) * m_hat;
+            let b1 = solve2(d_hat, d_l[1]) * m_hat;
+            let r0 = 2u * i * w;
+            let r1 = r0 + w;
+            for (var j = 0u; j < n; j++) {
+                let m = m_entry(i, j);
+                if j == i {
+                    loop_k[r0 + 2u * j] = m - b0.x;
+                    loop_k[r0 + 2u * j + 1u] = -b1.x;
+                    loop_k[r1 + 2u * j] = -b0.y;
+                    loop_k[r1 + 2u * j + 1u] = m - b1.y;
+                } else {
+                    loop_k[r0 + 2u * j] = m;
+                    loop_k[r0 + 2u * j + 1u] = 0.0;
+                    loop_k[r1 + 2u * j] = 0.0;
+                    loop_k[r1 + 2u * j + 1u] = m;
+                }
+            }
             let x = e_ddot[i] + des.q_ddot * coupling_b[i];
-            loop_k[2u * i * w + rows] = x.x;
-            loop_k[(2u * i + 1u) * w + rows] = x.y;
+            loop_k[r0 + rows] = x.x;
+            loop_k[r1 + rows] = x.y;
         }
         if !solve_augmented(rows) {
             return false;
@@ -395,10 +407,7 @@ fn adaptive_loop(t: f32, side: u32, want_tau: bool, des: Desired) -> bool {
     }
     for (var i = 0u; i < n; i++) {
         let rb = robots_in[net.robot_offset + i];
-        var dy: Dynamics;
-        dy.d = dyn_d[i];
-        dy.jp = loop_jp[i];
-        dy.jp_dot_q_dot = loop_jp_dot_q_dot[i];
+        let dy = kept_dynamics(i);
         let m_hat = projected_estimate(rb.payload_max, eval_z[i].x);
         let y = payload_regressor(dy, out_q_ddot[i], g_acc);
         let rate = payload_rate(gain_kp[i], gain_kd[i], rb.gamma, dy, m_hat, y, e[i], e_dot[i]);

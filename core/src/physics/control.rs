@@ -394,22 +394,6 @@ fn adaptive_loop<R: Real>(
         edd = Vec2::select(pushed, edd + d_hat.solve(tau_ext), edd);
         let load = payload_regressor(&dy, &Vec2::zeros(), g_acc) * m_hat;
         work.e_ddot[i] = Vec2::select(held, edd + d_hat.solve(load), edd);
-        // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
-        let d_l = dy.jp.transpose() * dy.jp;
-        let b0 = d_hat.solve(Vec2::new(d_l.m00, d_l.m10)) * m_hat;
-        let b1 = d_hat.solve(Vec2::new(d_l.m01, d_l.m11)) * m_hat;
-        let k = &mut work.dense;
-        for j in 0..n {
-            let m = pack.coupling.m(i, j);
-            let (r0, r1) = (2 * i * w + 2 * j, (2 * i + 1) * w + 2 * j);
-            if j == i {
-                (k[r0], k[r0 + 1]) = (m - b0.x, -b1.x);
-                (k[r1], k[r1 + 1]) = (-b0.y, m - b1.y);
-            } else {
-                (k[r0], k[r0 + 1]) = (m, R::zero());
-                (k[r1], k[r1 + 1]) = (R::zero(), m);
-            }
-        }
         work.tau_ext[i] = tau_ext;
         work.d[i] = dy.d;
         work.c_q_dot[i] = dy.c_q_dot;
@@ -426,7 +410,25 @@ fn adaptive_loop<R: Real>(
     );
     if estimating.any() {
         let k = &mut work.dense;
-        for (i, x) in work.e_ddot.iter().enumerate() {
+        for (i, (gains, dy)) in pack.gains.iter().zip(&work.dy).enumerate() {
+            // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
+            let m_hat = projected_estimate(gains, z[i].x);
+            let d_hat = estimated_inertia(dy, m_hat);
+            let d_l = dy.jp.transpose() * dy.jp;
+            let b0 = d_hat.solve(Vec2::new(d_l.m00, d_l.m10)) * m_hat;
+            let b1 = d_hat.solve(Vec2::new(d_l.m01, d_l.m11)) * m_hat;
+            for j in 0..n {
+                let m = pack.coupling.m(i, j);
+                let (r0, r1) = (2 * i * w + 2 * j, (2 * i + 1) * w + 2 * j);
+                if j == i {
+                    (k[r0], k[r0 + 1]) = (m - b0.x, -b1.x);
+                    (k[r1], k[r1 + 1]) = (-b0.y, m - b1.y);
+                } else {
+                    (k[r0], k[r0 + 1]) = (m, R::zero());
+                    (k[r1], k[r1 + 1]) = (R::zero(), m);
+                }
+            }
+            let x = work.e_ddot[i];
             k[2 * i * w + rows] = x.x;
             k[(2 * i + 1) * w + rows] = x.y;
         }
