@@ -254,6 +254,8 @@ def prepare_syncsweep(binary, engine, batch, workdir):
     }
 
     def run():
+        # syncsweep refuses to overwrite a finished results file; each timed run writes anew.
+        out_csv.unlink(missing_ok=True)
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - t0

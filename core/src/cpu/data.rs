@@ -137,14 +137,17 @@ fn estimates<R: Real>(pack: &Pack<R>) -> bool {
     pack.integrates && pack.law == Law::Adaptive
 }
 
-/// The lanes where any robot's value is not finite.
+/// The lanes where any robot's value is not finite. `x 0` is a zero for every finite `x` and
+/// NaN for an infinity or a NaN, so one test of the sum of those stands for a test of each
+/// value: the same lanes, without a comparison and a mask per value (the test per value was
+/// 8 % of a computed-torque run).
 #[inline(always)]
 pub(super) fn not_finite<R: Real>(v: &[Vec2<R>]) -> R::Mask {
-    let mut bad = R::Mask::splat(false);
+    let mut zeros = R::zero();
     for x in v {
-        bad |= !x.is_finite();
+        zeros = zeros + x.x * 0.0 + x.y * 0.0;
     }
-    bad
+    !zeros.is_finite()
 }
 
 /// The lanes where any joint speed exceeds `limit` (rad/s), or is not a number.

@@ -8,7 +8,7 @@
 
 use super::data::{not_finite, Kinematics, PackData, PlantData};
 use crate::model::robot::dynamics::{
-    assembled_pose, chain_rates, dynamics_with_rates, reduced_dynamics_of,
+    assembled_pose_of, chain_rates, dynamics_with_rates, reduced_dynamics_of,
 };
 use crate::model::trajectory::Desired;
 use crate::model::{Law, Pack, PlantPack};
@@ -82,6 +82,7 @@ fn control<R: Real>(
     let slots = plant.delay as u64 + 1;
     let (prev_slot, now_slot) = (((m + slots - 1) % slots) as usize, (m % slots) as usize);
     let (noisy, seeds) = (plant.noisy, &plant.seeds[..]);
+    let inv_ts = R::splat(1.0) / plant.ts;
     #[allow(clippy::needless_range_loop)] // i is the robot, an argument of measure
     for i in 0..n {
         // The last instant's velocity, read before this instant's is written (with no delay
@@ -110,7 +111,7 @@ fn control<R: Real>(
         now.a[i] = if m == 0 {
             Vec2::zeros()
         } else {
-            (now.q_dot[i] - prev) * (R::splat(1.0) / plant.ts)
+            (now.q_dot[i] - prev) * inv_ts
         };
     }
     // The measurements are read while the controller's own state is written: borrowed field
@@ -157,11 +158,11 @@ fn control<R: Real>(
         for j in (0..n).filter(|&j| j != i) {
             acc += seen.a[j] * c.w(i, j);
         }
-        let q_ddot = acc * (R::splat(1.0) / c.m(i, i));
+        let q_ddot = acc * c.m_own_inv[i];
         let (dy, sing) = if shares {
             // The measured state is the state, and the plant's lengths are the model's: the
             // plant's evaluation at it takes this pose and these rates.
-            let (pose, sing) = assembled_pose(&pack.robot, &own.q[i], tol);
+            let (pose, sing) = assembled_pose_of(&pack.robot, &pack.inertia.links, &own.q[i], tol);
             let rates = chain_rates(&pack.robot, &pose, &own.q_dot[i]);
             kinematics.push((pose, rates, sing));
             (

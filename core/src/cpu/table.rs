@@ -57,6 +57,8 @@ pub struct DesiredTable {
     stepping: Stepping,
     /// Entries per step: the stages after the first, then the end.
     per_step: usize,
+    /// Steps of the run (`Stepping::fixed_steps`, a division: formed once, not per entry).
+    steps: u64,
     initial: Entry,
     first_step: u64,
     entries: Vec<Entry>,
@@ -71,6 +73,7 @@ impl DesiredTable {
             trajectory: net.trajectory.clone(),
             stepping: net.stepping,
             per_step: tableau(net.stepping.method).b.len(),
+            steps: net.stepping.fixed_steps() as u64,
             initial: Entry { des, out_of_reach },
             first_step: 0,
             entries: Vec::new(),
@@ -84,7 +87,7 @@ impl DesiredTable {
 
     /// Steps of the run.
     pub fn steps(&self) -> u64 {
-        self.stepping.fixed_steps() as u64
+        self.steps
     }
 
     /// The times of step `k`'s entries (s): its inner stages, then its end.

@@ -25,6 +25,9 @@ pub struct LaneCoupling<R> {
     pub m_inv: Vec<R>,
     /// Weight of `q_des` in each reference (`N`).
     pub b: Vec<R>,
+    /// `1 / M(i, i)` (`N`): the plant mode's sampled controller solves its own row with it at
+    /// every instant, a division formed once instead.
+    pub m_own_inv: Vec<R>,
 }
 
 impl<R: Real> LaneCoupling<R> {
@@ -230,6 +233,9 @@ impl<R: Real> Pack<R> {
             m_inv: matrix(&|nw, i, j| nw.coupling.m_inv[(i, j)]),
             b: (0..n)
                 .map(|j| R::from_fn(|i| net(i).coupling.b[j]))
+                .collect(),
+            m_own_inv: (0..n)
+                .map(|j| R::from_fn(|i| 1.0 / net(i).coupling.m[(j, j)]))
                 .collect(),
         };
         let gains = (0..n)

@@ -191,16 +191,26 @@ impl<R: Real> StepWork<R> {
     }
 }
 
-/// `y + h sum_j coef_j k_j` over the stages `k` with non-zero coefficients.
+/// `out_i = y_i + h sum_j coef_j k_j[i]` for every robot `i`, over the stages with non-zero
+/// coefficients, each sum from zero in the order of `j`. Stage by stage rather than robot by
+/// robot: a coefficient is tested and a stage's slice looked up once per stage, not once per
+/// robot (a tenth of a computed-torque run went to that bookkeeping).
 #[inline(always)]
-fn combine<R: Real>(y: Vec2<R>, h: R, coef: &[f64], k: &[Vec<Vec2<R>>], i: usize) -> Vec2<R> {
-    let mut dy = Vec2::zeros();
-    for (j, &a) in coef.iter().enumerate() {
+fn combine<R: Real>(out: &mut [Vec2<R>], y: &[Vec2<R>], h: R, coef: &[f64], k: &[Vec<Vec2<R>>]) {
+    let n = y.len();
+    let out = &mut out[..n];
+    out.fill(Vec2::zeros());
+    for (kj, &a) in k.iter().zip(coef) {
         if a != 0.0 {
-            dy += k[j][i] * R::splat(a);
+            let a = R::splat(a);
+            for (dy, x) in out.iter_mut().zip(&kj[..n]) {
+                *dy += *x * a;
+            }
         }
     }
-    y + dy * h
+    for (dy, yi) in out.iter_mut().zip(y) {
+        *dy = *yi + *dy * h;
+    }
 }
 
 /// The accelerations of a network's inner stages: what [`rk_step`] evaluates.
@@ -247,7 +257,6 @@ pub fn rk_step<R: Real, F: Stages<R>>(
     work: &mut StepWork<R>,
     f: &mut F,
 ) -> R::Mask {
-    let n = q.len();
     let nz = z.len();
     let stages = tab.b.len();
     work.kq[0].copy_from_slice(q_dot);
@@ -257,13 +266,9 @@ pub fn rk_step<R: Real, F: Stages<R>>(
     let evaluated = if tab.fsal { stages - 1 } else { stages };
     let mut singular = R::Mask::splat(false);
     for s in 1..evaluated {
-        for i in 0..n {
-            work.q_stage[i] = combine(q[i], h, tab.a[s], &work.kq, i);
-            work.qd_stage[i] = combine(q_dot[i], h, tab.a[s], &work.kv, i);
-        }
-        for (i, &zi) in z.iter().enumerate() {
-            work.z_stage[i] = combine(zi, h, tab.a[s], &work.kz, i);
-        }
+        combine(&mut work.q_stage, q, h, tab.a[s], &work.kq);
+        combine(&mut work.qd_stage, q_dot, h, tab.a[s], &work.kv);
+        combine(&mut work.z_stage, z, h, tab.a[s], &work.kz);
         let side = stage_side(tab.c[s]);
         singular |= f.stage(
             s,
@@ -277,13 +282,9 @@ pub fn rk_step<R: Real, F: Stages<R>>(
         );
         work.kq[s].copy_from_slice(&work.qd_stage);
     }
-    for i in 0..n {
-        work.q_new[i] = combine(q[i], h, &tab.b[..evaluated], &work.kq, i);
-        work.qd_new[i] = combine(q_dot[i], h, &tab.b[..evaluated], &work.kv, i);
-    }
-    for (i, &zi) in z.iter().enumerate() {
-        work.z_new[i] = combine(zi, h, &tab.b[..evaluated], &work.kz, i);
-    }
+    combine(&mut work.q_new, q, h, &tab.b[..evaluated], &work.kq);
+    combine(&mut work.qd_new, q_dot, h, &tab.b[..evaluated], &work.kv);
+    combine(&mut work.z_new, z, h, &tab.b[..evaluated], &work.kz);
     singular
 }
 

@@ -13,7 +13,7 @@
 //! `D = Daa + Dap R + R^T Dap + R^T Dpp R`, `C = Caa + Cap R + R^T Cpa + (Dap + R^T Dpp) R_dot`
 //! (`Cpp = 0`), `G = Ga + R^T Gp`. This is eqs. (17)-(19) without the multiplications by zero.
 
-use super::kinematics::{forward_kinematics, parallel_singular, Pose, Singularity};
+use super::kinematics::{forward_kinematics_of, parallel_singular, LinkTerms, Pose, Singularity};
 use super::params::RobotParams;
 use crate::real::{Mat2, Real, Vec2};
 
@@ -95,9 +95,10 @@ pub struct FreeDynamics<R = f64> {
 }
 
 /// The products of a robot's masses and lengths that [`free_dynamics`] needs, each
-/// `[arm 1, arm 2]`, formed once per robot instead of at every evaluation. Each is the very
-/// subexpression of eqs. (27)-(29) that the evaluation would form, in the same order, so the
-/// dynamics are the same bits either way.
+/// `[arm 1, arm 2]`, and the lengths' [`LinkTerms`] that its kinematics needs, formed once per
+/// robot instead of at every evaluation. Each is the very subexpression of eqs. (27)-(29) (and
+/// of the kinematics) that the evaluation would form, in the same order, so the dynamics are
+/// the same bits either way.
 #[derive(Clone, Copy, Debug)]
 pub struct InertiaTerms<R = f64> {
     /// `m1 lc1^2`, `m2 lc2^2` (kg m^2).
@@ -128,6 +129,8 @@ pub struct InertiaTerms<R = f64> {
     pub i_distal: [R; 2],
     /// Gravity (m/s^2).
     pub g: R,
+    /// The link lengths' terms of [`forward_kinematics_of`].
+    pub links: LinkTerms<R>,
 }
 
 impl<R: Real> InertiaTerms<R> {
@@ -154,6 +157,7 @@ impl<R: Real> InertiaTerms<R> {
             i_proximal: [i1, i2],
             i_distal: [i3, i4],
             g,
+            links: LinkTerms::of(robot),
         }
     }
 }
@@ -214,7 +218,18 @@ pub fn assembled_pose<R: Real>(
     q: &Vec2<R>,
     singular_tol: R,
 ) -> (Pose<R>, R::Mask) {
-    let (pose, unassemblable) = forward_kinematics(robot, q);
+    assembled_pose_of(robot, &LinkTerms::of(robot), q, singular_tol)
+}
+
+/// [`assembled_pose`] with the robot's [`LinkTerms`] formed beforehand.
+#[inline(always)]
+pub fn assembled_pose_of<R: Real>(
+    robot: &RobotParams<R>,
+    links: &LinkTerms<R>,
+    q: &Vec2<R>,
+    singular_tol: R,
+) -> (Pose<R>, R::Mask) {
+    let (pose, unassemblable) = forward_kinematics_of(robot, links, q);
     let singular = unassemblable | parallel_singular(&pose, singular_tol);
     (pose, singular)
 }
@@ -240,7 +255,7 @@ pub fn reduced_dynamics_of<R: Real>(
     q_dot: &Vec2<R>,
     singular_tol: R,
 ) -> (Dynamics<R>, R::Mask) {
-    let (pose, singular) = assembled_pose(robot, q, singular_tol);
+    let (pose, singular) = assembled_pose_of(robot, &terms.links, q, singular_tol);
     let rates = chain_rates(robot, &pose, q_dot);
     (dynamics_with_rates(terms, &pose, q_dot, &rates), singular)
 }

@@ -88,11 +88,51 @@ pub enum Singularity {
     Parallel,
 }
 
+/// The terms of a robot's link lengths that [`forward_kinematics`] needs, formed once per
+/// robot instead of at every evaluation: each is the subexpression the evaluation would form,
+/// in the same order, so the pose is the same bits either way (a division saved is the
+/// largest part: two of the four in each evaluation).
+#[derive(Clone, Copy, Debug)]
+pub struct LinkTerms<R = f64> {
+    /// `L3^2` (m^2).
+    pub l3_sq: R,
+    /// `L3^2 - L4^2` (m^2).
+    pub l3_sq_less_l4_sq: R,
+    /// `1 / L3` (1/m).
+    pub inv_l3: R,
+    /// `1 / L4` (1/m).
+    pub inv_l4: R,
+}
+
+impl<R: Real> LinkTerms<R> {
+    /// The terms of `robot`.
+    #[inline(always)]
+    pub fn of(robot: &RobotParams<R>) -> Self {
+        let [_, _, l3, l4, _] = robot.l;
+        LinkTerms {
+            l3_sq: l3 * l3,
+            l3_sq_less_l4_sq: l3 * l3 - l4 * l4,
+            inv_l3: R::splat(1.0) / l3,
+            inv_l4: R::splat(1.0) / l4,
+        }
+    }
+}
+
 /// Forward kinematics: the assembled pose for actuated angles `q = [q1, q2]` (rad), and the
 /// lanes where the loop cannot close.
 #[inline(always)]
 pub fn forward_kinematics<R: Real>(robot: &RobotParams<R>, q: &Vec2<R>) -> (Pose<R>, R::Mask) {
-    let [l1, l2, l3, l4, l5] = robot.l;
+    forward_kinematics_of(robot, &LinkTerms::of(robot), q)
+}
+
+/// [`forward_kinematics`] with the robot's [`LinkTerms`] formed beforehand.
+#[inline(always)]
+pub fn forward_kinematics_of<R: Real>(
+    robot: &RobotParams<R>,
+    links: &LinkTerms<R>,
+    q: &Vec2<R>,
+) -> (Pose<R>, R::Mask) {
+    let [l1, l2, _, _, l5] = robot.l;
     let (s1, c1) = q.x.sin_cos();
     let (s2, c2) = q.y.sin_cos();
     let b = Vec2::new(l1 * c1, l1 * s1);
@@ -101,15 +141,15 @@ pub fn forward_kinematics<R: Real>(robot: &RobotParams<R>, q: &Vec2<R>) -> (Pose
     let dist2 = bd.norm_squared();
     let dist = dist2.sqrt();
     // Distance from B, along B->D, to the chord through the two intersections.
-    let a = (l3 * l3 - l4 * l4 + dist2) / (dist * 2.0);
-    let h2 = l3 * l3 - a * a;
+    let a = (links.l3_sq_less_l4_sq + dist2) / (dist * 2.0);
+    let h2 = links.l3_sq - a * a;
     let unassemblable = !(dist.gt(R::zero()) & h2.ge(R::zero()));
     let h = h2.sqrt();
     let u = bd * (R::splat(1.0) / dist);
     let left = Vec2::new(-u.y, u.x);
     let p = b + u * a + left * h;
-    let pb = (p - b) * (R::splat(1.0) / l3);
-    let pd = (p - d) * (R::splat(1.0) / l4);
+    let pb = (p - b) * links.inv_l3;
+    let pd = (p - d) * links.inv_l4;
     let pose = Pose {
         p,
         b,
