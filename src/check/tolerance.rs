@@ -310,6 +310,8 @@ struct StepReferences {
     /// step sequence alone moves them by. A row that stops early, or whose rtol 1e-10 run
     /// does, adds its runs at 4x and at 1/4 (down to 1/64) of its tolerances.
     near: Vec<Metrics>,
+    /// The factor on the row's tolerances of each run of `near`.
+    near_scales: Vec<f64>,
     /// The steps taken at the row's tolerances scaled by `span` and `1 / span` (down to
     /// `1 / span^3` at the tightest tolerances the f32 engine takes); for a row that stops
     /// early, the fewest and most over every scale tried.
@@ -362,17 +364,36 @@ impl StepReferences {
         } else {
             m[1..3].to_vec()
         };
+        let near_scales = scales[..near.len()].to_vec();
         let loose = if stopped_early { &m[3..] } else { &m[3..4] };
         let tighter = if stopped_early { &m[3..] } else { &m[4..] };
         StepReferences {
             tight: m[0],
             near,
+            near_scales,
             steps: (
                 loose.iter().map(|r| r.steps).min().unwrap_or(0),
                 tighter.iter().map(|r| r.steps).max().unwrap_or(0),
             ),
         }
     }
+}
+
+impl StepReferences {
+    /// The index in `near` of the CPU's run that ends as `g` does, nearest to it in steps.
+    fn ending_as(&self, g: &Metrics) -> Option<usize> {
+        (0..self.near.len())
+            .filter(|&i| self.near[i].status == g.status)
+            .min_by_key(|&i| self.near[i].steps.abs_diff(g.steps))
+    }
+}
+
+/// `net` with its `dopri5` tolerances scaled by `f`.
+fn with_tolerances_scaled(net: &Network, f: f64) -> Network {
+    let mut n = net.clone();
+    n.stepping.rtol *= f;
+    n.stepping.atol *= f;
+    n
 }
 
 /// Compares rows quantity by quantity into `qs` (created when empty).
@@ -394,7 +415,9 @@ impl StepReferences {
 /// every angle the length tolerance away moves the CPU's value by, and so may a row that runs
 /// to the end where the bounds without it fail (a row as sensitive to the f32 state's drift).
 /// A dopri5 row that ends otherwise on the GPU than on the CPU, as the CPU's own runs do at
-/// nearby tolerances, has its metrics compared with the CPU's run that ends as it does.
+/// nearby tolerances (stopping early where the CPU's row runs to the end, or the reverse), has
+/// its steps held to those runs' too and its metrics compared with the CPU's run that ends as
+/// it does, with the drift allowance of that run's tolerances.
 /// Sums over steps (`sync_iae`,
 /// `effort`) may also differ as Riemann sums over other partitions do (`dt` times 4x the
 /// integrand's peak), and `tau_rms`, a mean over samples, by half the change of a mean square
@@ -415,8 +438,9 @@ pub fn compare_rows(
                 "status, steps",
                 "exact; dopri5 steps within the CPU's at 1/4 to 4x the tolerances (1/64 at the f32 \
                  engine's tightest), -+ 8 (measured: -+ 5); a dopri5 row stopping early within \
-                 the CPU's at 1/64 to 4x, either stopping status; a fixed-step row stopping early \
-                 within the CPU's from a start 2e-5 rad off",
+                 the CPU's at 1/64 to 4x, either stopping status; a dopri5 row ending otherwise \
+                 than the CPU's as a CPU run at nearby tolerances does, within those runs; a \
+                 fixed-step row stopping early within the CPU's from a start 2e-5 rad off",
             ),
             Quantity::new(
                 "run_batch",
@@ -468,7 +492,19 @@ pub fn compare_rows(
         // be as sensitive to the drift (measured: an 8-robot adaptive ode3 row sampled every 3
         // steps, its sync_err_final moved 6e-5 m by 1e-6 rad at the start, 3.5e-4 m off on
         // the GPU against a 2e-5 m bound). Only such a row pays for the two extra CPU runs.
-        if stopped_early {
+        // A dopri5 row that ends otherwise than the CPU's, as a CPU run at nearby tolerances
+        // does, is held to that run, as sensitive to the drift as it is: the drifted runs are
+        // that run's (measured: a 9-robot row diverged at step 40 on the GPU, ran to the end on
+        // the CPU at its tolerances, 1.25x, 2x and 4x, diverged at 0.8x, 1/4, 1/16 and 1/64 at
+        // steps 41 to 45, sync_err_final 4.4e-5 m off the nearest of those).
+        let ending_otherwise = references
+            .as_ref()
+            .filter(|_| g.status != c.status)
+            .and_then(|r| r.ending_as(g).map(|i| r.near_scales[i]));
+        if let Some(f) = ending_otherwise {
+            let at = with_tolerances_scaled(net, f);
+            compare_row(&row, &drifted(&at, tol.length), tol, qs);
+        } else if stopped_early {
             compare_row(&row, &drifted(net, tol.length), tol, qs);
         } else {
             let mut fixed = qs.clone();
@@ -520,15 +556,25 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
     let adaptive = net.stepping.method.is_adaptive();
     if let Some(r) = &references {
         let (c, stopped_early) = (cpu_row, cpu_row.status != Status::Ok);
-        // A run that stops early may stop either way: the CPU's own statuses over the
-        // endgame's tolerances are the ones allowed.
-        let status = if stopped_early && r.near.iter().any(|m| m.status == g.status) {
+        // A run on the edge of a blow-up may end either way: the CPU's own statuses over the
+        // nearby tolerances (the endgame's, for a run that stops early) are the ones allowed,
+        // and the steps of those that end as the GPU's row does.
+        let status = if r.near.iter().any(|m| m.status == g.status) {
             g.status
         } else {
             c.status
         };
         qs[0].same(g.status, status, || format!("row {k} (dopri5) status"));
-        let (loose, tight) = (r.steps.0 as f64, r.steps.1 as f64);
+        let ending = r
+            .near
+            .iter()
+            .filter(|m| m.status == g.status)
+            .map(|m| m.steps);
+        let (mut loose, mut tight) = (r.steps.0 as f64, r.steps.1 as f64);
+        if g.status != c.status {
+            loose = ending.clone().min().map_or(loose, |s| loose.min(s as f64));
+            tight = ending.max().map_or(tight, |s| tight.max(s as f64));
+        }
         let cs = c.steps as f64;
         let span = if stopped_early {
             "x4 to x1/64 (stopped early)"
@@ -581,12 +627,7 @@ fn compare_row(row: &Row, drifted: &[Metrics], tol: RowTolerance, qs: &mut [Quan
     // sync_err_final 2.5625e-4 m there against 1.3024e-3 m at divergence).
     let c = references
         .filter(|_| g.status != cpu_row.status)
-        .and_then(|r| {
-            r.near
-                .iter()
-                .filter(|m| m.status == g.status)
-                .min_by_key(|m| m.steps.abs_diff(g.steps))
-        })
+        .and_then(|r| r.ending_as(g).map(|i| &r.near[i]))
         .unwrap_or(cpu_row);
     let stopped_early = c.status != Status::Ok;
     let drift = |f: &dyn Fn(&Metrics) -> Option<f64>| {

@@ -41,6 +41,17 @@ impl<R: Real> LaneCoupling<R> {
     pub fn m_inv(&self, i: usize, j: usize) -> R {
         self.m_inv[i * self.n + j]
     }
+    /// Row `i` of `M`: a loop over a row reads it as a slice, without an index computed and
+    /// checked per entry.
+    #[inline(always)]
+    pub fn m_row(&self, i: usize) -> &[R] {
+        &self.m[i * self.n..(i + 1) * self.n]
+    }
+    /// Row `i` of `M^{-1}`, as [`Self::m_row`].
+    #[inline(always)]
+    pub fn m_inv_row(&self, i: usize) -> &[R] {
+        &self.m_inv[i * self.n..(i + 1) * self.n]
+    }
     /// `W(i, j)`.
     #[inline(always)]
     pub fn w(&self, i: usize, j: usize) -> R {

@@ -63,9 +63,8 @@ pub fn error_row<R: Real>(
     let b = coupling.b[i];
     let mut ei = -(des.q * b);
     let mut edi = -(des.q_dot * b);
-    for j in 0..n {
-        let m = coupling.m(i, j);
-        let (qj, qdj) = if j == i { own } else { (q[j], q_dot[j]) };
+    for (j, ((&m, &qj), &qdj)) in coupling.m_row(i).iter().zip(q).zip(q_dot).enumerate() {
+        let (qj, qdj) = if j == i { own } else { (qj, qdj) };
         ei += qj * m;
         edi += qdj * m;
     }
@@ -128,8 +127,8 @@ pub fn coupled_accelerations<R: Real>(
     }
     for (i, qdd) in q_ddot.iter_mut().enumerate().take(n) {
         let mut acc = Vec2::zeros();
-        for (j, x) in e_ddot.iter().enumerate() {
-            acc += *x * coupling.m_inv(i, j);
+        for (x, &m_inv) in e_ddot.iter().zip(coupling.m_inv_row(i)) {
+            acc += *x * m_inv;
         }
         *qdd = acc;
     }
