@@ -36,11 +36,6 @@ impl<R: Real> LaneCoupling<R> {
     pub fn m(&self, i: usize, j: usize) -> R {
         self.m[i * self.n + j]
     }
-    /// `M^{-1}(i, j)`.
-    #[inline(always)]
-    pub fn m_inv(&self, i: usize, j: usize) -> R {
-        self.m_inv[i * self.n + j]
-    }
     /// Row `i` of `M`: a loop over a row reads it as a slice, without an index computed and
     /// checked per entry.
     #[inline(always)]

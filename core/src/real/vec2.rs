@@ -79,11 +79,6 @@ impl<R: Real> Vec2<R> {
     pub fn select(m: R::Mask, a: Self, b: Self) -> Self {
         Vec2::new(R::select(m, a.x, b.x), R::select(m, a.y, b.y))
     }
-    /// Both components finite, per lane.
-    #[inline(always)]
-    pub fn is_finite(self) -> R::Mask {
-        self.x.is_finite() & self.y.is_finite()
-    }
     /// Lane `i` as an `f64` vector.
     #[inline(always)]
     pub fn lane(self, i: usize) -> Vec2<f64> {
