@@ -27,7 +27,7 @@ fn estimated_inertia(dy: Dynamics, m_hat: f32) -> mat2x2<f32> {
 // [0, payload_max]: the plant mode's sampled update.
 fn payload_update(kp: vec2<f32>, kd: vec2<f32>, gamma: f32, payload_max: f32, dy: Dynamics, m_hat: f32, y: vec2<f32>, e: vec2<f32>, e_dot: vec2<f32>, ts: f32) -> f32 {
     let rate = payload_rate(kp, kd, gamma, dy, m_hat, y, e, e_dot);
-    return min(max(m_hat + rate * ts, 0.0), payload_max);
+    return projected_estimate(payload_max, m_hat + rate * ts);
 }
 
 // The estimate held in [0, payload_max]: what the exact mode's state z.x means.

@@ -340,14 +340,10 @@ impl StepReferences {
         // f32's epsilon 1.2e-7): they are also run at 1/span^2 and 1/span^3.
         let deeper = if stopped_early || at_floor { 2 } else { 0 };
         scales.extend((2..2 + deeper).map(|p| span.powi(-p)));
-        let nets: Vec<Network> = std::iter::once((1e-10, 1e-12))
-            .chain(scales.iter().map(|f| (st.rtol * f, st.atol * f)))
-            .map(|(rtol, atol)| {
-                let mut n = net.clone();
-                n.stepping.rtol = rtol;
-                n.stepping.atol = atol;
-                n
-            })
+        let mut tight = net.clone();
+        (tight.stepping.rtol, tight.stepping.atol) = (1e-10, 1e-12);
+        let nets: Vec<Network> = std::iter::once(tight)
+            .chain(scales.iter().map(|&f| with_tolerances_scaled(net, f)))
             .collect();
         let m = cpu::run_batch(&nets);
         // A row that runs to the end where its rtol 1e-10 run stops early sits on the edge of
@@ -377,9 +373,7 @@ impl StepReferences {
             ),
         }
     }
-}
 
-impl StepReferences {
     /// The index in `near` of the CPU's run that ends as `g` does, nearest to it in steps.
     fn ending_as(&self, g: &Metrics) -> Option<usize> {
         (0..self.near.len())

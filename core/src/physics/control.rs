@@ -173,8 +173,9 @@ pub struct RhsWork<R> {
     d: Vec<Mat2<R>>,
     c_q_dot: Vec<Vec2<R>>,
     g: Vec<Vec2<R>>,
-    /// The adaptive law's exact mode: each robot's dynamics, read again after the solve.
-    dy: Vec<Dynamics<R>>,
+    /// The adaptive law's exact mode: each robot's dynamics, its estimate held in its bounds
+    /// (kg) and the inertia `D^^` it assumes (kg m^2), read again after the solve.
+    dy: Vec<(Dynamics<R>, R, Mat2<R>)>,
     /// The adaptive law's exact mode: the coupled loop, `2n` rows of `2n + 1` (dimensionless,
     /// its right-hand side rad/s^2), sized at its first use.
     dense: Vec<R>,
@@ -398,7 +399,7 @@ fn adaptive_loop<R: Real>(
         work.c_q_dot[i] = dy.c_q_dot;
         work.g[i] = dy.g;
         out.p[i] = dy.pose.p;
-        work.dy.push(dy);
+        work.dy.push((dy, m_hat, d_hat));
     }
     // Computed torque's solve; `e_ddot` becomes the right-hand side `e_ddot + b q_des_ddot`.
     coupled_accelerations(
@@ -409,10 +410,9 @@ fn adaptive_loop<R: Real>(
     );
     if estimating.any() {
         let k = &mut work.dense;
-        for (i, (gains, dy)) in pack.gains.iter().zip(&work.dy).enumerate() {
+        for (i, (dy, m_hat, d_hat)) in work.dy.iter().enumerate() {
             // Block i of the loop's diagonal loses m^ D^^^-1 D_L, column by column.
-            let m_hat = projected_estimate(gains, z[i].x);
-            let d_hat = estimated_inertia(dy, m_hat);
+            let (m_hat, d_hat) = (*m_hat, *d_hat);
             let d_l = dy.jp.transpose() * dy.jp;
             let b0 = d_hat.solve(Vec2::new(d_l.m00, d_l.m10)) * m_hat;
             let b1 = d_hat.solve(Vec2::new(d_l.m01, d_l.m11)) * m_hat;
@@ -437,11 +437,10 @@ fn adaptive_loop<R: Real>(
             *a = Vec2::select(estimating, dense, *a);
         }
     }
-    for (i, (gains, dy)) in pack.gains.iter().zip(&work.dy).enumerate() {
-        let m_hat = projected_estimate(gains, z[i].x);
+    for (i, (gains, (dy, m_hat, _))) in pack.gains.iter().zip(&work.dy).enumerate() {
         let y = payload_regressor(dy, &out.q_ddot[i], g_acc);
-        let rate = payload_rate(gains, dy, m_hat, &y, (&work.e[i], &work.e_dot[i]));
-        out.z_dot[i] = Vec2::new(projected_rate(gains, m_hat, rate), R::zero());
+        let rate = payload_rate(gains, dy, *m_hat, &y, (&work.e[i], &work.e_dot[i]));
+        out.z_dot[i] = Vec2::new(projected_rate(gains, *m_hat, rate), R::zero());
     }
     if what == Evaluation::Sample {
         applied_torques(work, out);

@@ -54,7 +54,7 @@ pub fn payload_update<R: Real>(
     ts: R,
 ) -> R {
     let rate = payload_rate(gains, dy, m_hat, y, (e, e_dot));
-    (m_hat + rate * ts).max(R::zero()).min(gains.payload_max)
+    projected_estimate(gains, m_hat + rate * ts)
 }
 
 /// The estimate `m_hat` (kg) held in `[0, payload_max]`: what the exact mode's integrator
